@@ -1,0 +1,213 @@
+"""The ``marse`` command line: a thin typer layer over :mod:`marsecli.stages`.
+
+Each command parses its options, calls one stage function and prints a short result (or JSON
+with ``--json``). Known bad input (:class:`~marsecli.errors.MarseError`, unreadable files) ends
+in one ``error: …`` line on stderr and exit status 1, never a traceback.
+"""
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from marsecli import __version__
+from marsecli.errors import MarseError
+from marsecli.robot.arm import arm_to_toml, load_arm
+from marsecli.stages import kinematics as kin_stage
+from marsecli.stages import model as model_stage
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="marse",
+    help="Learning-based upper-limb rehabilitation: kinematics, models, controllers, trials.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+model_app = typer.Typer(help="The robot model: show it, check it, export it.", no_args_is_help=True)
+trajectory_app = typer.Typer(
+    help="Write reference exercises as task-space CSV.", no_args_is_help=True
+)
+app.add_typer(model_app, name="model")
+app.add_typer(trajectory_app, name="trajectory")
+
+ArmOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--arm", help="TOML file describing another arm (layout: `marse model show --toml`)."
+    ),
+]
+LimitsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--limits", help="Joint limits to enforce: 'workspace' (T4.1, default) or 'exercise'."
+    ),
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+
+
+def fail(message: str) -> None:
+    """Print ``error: message`` on stderr and exit with status 1."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(1)
+
+
+def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn known bad input raised inside ``command`` into ``error: …`` and exit 1."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except MarseError as exc:
+            fail(str(exc))
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            fail(f"{exc.filename}: {exc.strerror}")
+
+    return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"marse {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
+
+
+@app.command()
+@handles_errors
+def ik(
+    targets: Annotated[
+        Path, typer.Argument(help="CSV with t,wx,wy,wz,alpha,beta,gamma[,psi] (s, m, rad).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Joint trajectory t,q1..q7 (.csv, or .h5).")],
+    swivel: Annotated[
+        str | None,
+        typer.Option(
+            "--swivel", help="Swivel angle in radians, or the name of a column; default: psi."
+        ),
+    ] = None,
+    arm: ArmOption = None,
+    limits: LimitsOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles."""
+    summary = kin_stage.inverse(load_arm(arm), targets, out, swivel, limits)
+    if as_json:
+        typer.echo(json.dumps(summary.__dict__))
+    else:
+        typer.echo(
+            f"{summary.rows} targets -> {out}; FK residual {summary.max_position_error_m:.2e} m, "
+            f"within '{summary.limits}' limits"
+        )
+
+
+@app.command()
+@handles_errors
+def fk(
+    joints: Annotated[Path, typer.Argument(help="Joint trajectory t,q1..q7 (rad), .csv or .h5.")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Task-space CSV t,wx,wy,wz,alpha,beta,gamma,psi.")
+    ],
+    arm: ArmOption = None,
+    limits: LimitsOption = None,
+) -> None:
+    """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
+    rows = kin_stage.forward(load_arm(arm), joints, out, limits)
+    typer.echo(f"{rows} configurations -> {out}")
+
+
+@model_app.command("show")
+@handles_errors
+def model_show(
+    arm: ArmOption = None,
+    as_json: JsonOption = False,
+    as_toml: Annotated[
+        bool, typer.Option("--toml", help="Print the arm as an editable TOML file.")
+    ] = False,
+) -> None:
+    """The mDH table, limits and masses, and a numerical check of the model."""
+    description = load_arm(arm)
+    if as_toml:
+        typer.echo(arm_to_toml(description), nl=False)
+        return
+    info = model_stage.describe(description)
+    if as_json:
+        typer.echo(json.dumps(info, indent=2))
+        return
+    typer.echo(f"{info['name']}  (mDH, modified Denavit-Hartenberg)")
+    typer.echo(" i   alpha_{i-1}(deg)   a_{i-1}(m)   d_i(m)   offset(deg)   mass(kg)")
+    for row, mass in zip(info["mdh"], info["mass_kg"], strict=True):
+        typer.echo(
+            f"{row['joint']:>2}   {_deg(row['alpha_rad']):>14.1f}   {row['a_m']:>10.3f}   "
+            f"{row['d_m']:>6.3f}   {_deg(row['theta_offset_rad']):>11.1f}   {mass:>8.2f}"
+        )
+    for name, box in info["joint_limits_deg"].items():
+        typer.echo(f"limits '{name}' (deg): lower {_fmt(box['lower'])} upper {_fmt(box['upper'])}")
+    typer.echo(f"torque (N m): min {_fmt(info['torque_min_nm'])} max {_fmt(info['torque_max_nm'])}")
+    check = info["check"]
+    typer.echo(
+        f"check over {check['samples']} configurations: "
+        f"FK closed form vs Pinocchio {check['fk_closed_form_vs_pinocchio']:.1e}, "
+        f"URDF round trip M {check['urdf_mass_matrix_diff']:.1e} "
+        f"G {check['urdf_gravity_diff_nm']:.1e}, "
+        f"min eig(M) {check['min_mass_matrix_eigenvalue']:.3g}, "
+        f"gravity within torque limits: {check['gravity_within_torque_limits']}"
+    )
+
+
+@model_app.command("export-urdf")
+@handles_errors
+def model_export_urdf(
+    out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
+    arm: ArmOption = None,
+) -> None:
+    """Write the arm as URDF (Pinocchio loads it back with identical kinematics and dynamics)."""
+    model_stage.export_urdf(load_arm(arm), out)
+    typer.echo(f"wrote {out}")
+
+
+@trajectory_app.command("infinity")
+@handles_errors
+def trajectory_infinity(
+    out: Annotated[Path, typer.Option("--out", help="Task-space CSV to write.")],
+    period: Annotated[
+        float, typer.Option(help="Period T_sim in seconds (8 in ch. 2, 16 in ch. 4).")
+    ] = 16.0,
+    rate: Annotated[float, typer.Option(help="Samples per second.")] = 1000.0,
+    as_published: Annotated[
+        bool,
+        typer.Option("--as-published", help="Use (2.44) unshifted (it leaves the T4.1 workspace)."),
+    ] = False,
+    arm: ArmOption = None,
+    limits: LimitsOption = None,
+) -> None:
+    """The infinity-shaped exercise (2.44), checked against the joint limits before writing."""
+    targets = kin_stage.write_infinity(load_arm(arm), out, period, rate, as_published, limits)
+    typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
+
+
+def _deg(rad: float) -> float:
+    return rad * 180.0 / 3.141592653589793
+
+
+def _fmt(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.2f}" for v in values) + "]"
+
+
+def main() -> None:
+    """Console entry point."""
+    sys.exit(app())

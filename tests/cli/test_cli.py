@@ -1,0 +1,188 @@
+"""The command line end to end: real files in, real files out, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from marsecli.io.tables import read_joints, read_targets
+from marsecli.robot.kinematics import forward_kinematics
+from marsecli.robot.model import build_model, model_from_urdf
+
+
+def marse(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "marsecli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        check=False,
+    )
+
+
+def assert_one_line_error(result: subprocess.CompletedProcess, fragment: str) -> None:
+    assert result.returncode == 1, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ")
+    assert fragment in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_help_and_version():
+    top = marse("--help")
+    assert top.returncode == 0
+    for command in ("ik", "fk", "model", "trajectory"):
+        assert command in top.stdout
+    assert marse("ik", "--help").returncode == 0
+    assert marse("--version").stdout.startswith("marse ")
+
+
+def test_ik_on_the_infinity_exercise_retraces_it(tmp_path, arm):
+    targets, joints = tmp_path / "inf.csv", tmp_path / "joints.csv"
+    assert (
+        marse("trajectory", "infinity", "--period", 16, "--rate", 250, "--out", targets).returncode
+        == 0
+    )
+    result = marse("ik", targets, "--out", joints, "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["rows"] == 4001
+    assert summary["max_position_error_m"] < 1e-9
+    t, q = read_joints(joints)
+    wanted = read_targets(targets)
+    pose = forward_kinematics(arm, q)
+    assert np.abs(pose.wrist - wanted.wrist).max() < 1e-9
+    assert np.abs(pose.rotation - wanted.rotation).max() < 1e-9
+    np.testing.assert_array_equal(t, wanted.t)
+
+
+def test_fk_inverts_ik_through_hdf5(tmp_path):
+    targets, joints, back = tmp_path / "inf.csv", tmp_path / "joints.h5", tmp_path / "back.csv"
+    marse("trajectory", "infinity", "--rate", 50, "--out", targets)
+    assert marse("ik", targets, "--out", joints).returncode == 0
+    assert marse("fk", joints, "--out", back).returncode == 0
+    a, b = read_targets(targets), read_targets(back)
+    np.testing.assert_allclose(b.wrist, a.wrist, atol=1e-12)
+    np.testing.assert_allclose(b.psi, a.psi, atol=1e-9)
+
+
+def test_constant_swivel_and_other_arm(tmp_path, arm):
+    import dataclasses
+
+    from marsecli.robot.arm import arm_to_toml
+
+    arm_file = tmp_path / "tall.toml"
+    arm_file.write_text(
+        arm_to_toml(dataclasses.replace(arm, d=(0.145, 0.0, 0.30, 0.0, 0.29, 0.0, 0.0)))
+    )
+    targets = tmp_path / "t.csv"
+    targets.write_text("t,wx,wy,wz,alpha,beta,gamma\n0,0.35,0.2,0.35,3.1416,0.05,0.05\n")
+    out = tmp_path / "q.csv"
+    assert marse("ik", targets, "--out", out, "--swivel", -0.3, "--arm", arm_file).returncode == 0
+    shown = marse("model", "show", "--arm", arm_file, "--json")
+    assert json.loads(shown.stdout)["mdh"][2]["d_m"] == 0.30
+
+
+def test_model_show_and_urdf_export(tmp_path, arm):
+    shown = marse("model", "show", "--json")
+    check = json.loads(shown.stdout)["check"]
+    assert check["fk_closed_form_vs_pinocchio"] < 1e-12
+    assert check["urdf_mass_matrix_diff"] < 1e-12
+    assert check["min_mass_matrix_eigenvalue"] > 0
+    assert "ETS-MARSE" in marse("model", "show").stdout
+    assert "[arm.mdh]" in marse("model", "show", "--toml").stdout
+    urdf = tmp_path / "marse.urdf"
+    assert marse("model", "export-urdf", "--out", urdf).returncode == 0
+    loaded = model_from_urdf(urdf.read_text(), arm.gravity)
+    model = build_model(arm)
+    q = np.full(7, 0.3)
+    np.testing.assert_allclose(
+        pin.computeGeneralizedGravity(loaded, loaded.createData(), q),
+        pin.computeGeneralizedGravity(model, model.createData(), q),
+        atol=1e-12,
+    )
+
+
+TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
+
+
+@pytest.mark.parametrize(
+    ("body", "args", "fragment"),
+    [
+        (None, ["ik", "absent.csv", "--out", "q.csv"], "absent.csv: no such file"),
+        (
+            TARGET_HEADER + "\n0,0.9,0,0.3,3.14,0,0\n",
+            ["--swivel", "0"],
+            "line 2: the wrist target is 0.9",
+        ),
+        (
+            TARGET_HEADER + "\n0,0,0,0.545,3.14,0,0\n",
+            ["--swivel", "0"],
+            "vertical axis through the shoulder",
+        ),
+        (TARGET_HEADER + "\n0,nan,0,0.3,3.14,0,0\n", ["--swivel", "0"], "NaN or infinite"),
+        (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no swivel angle"),
+        (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", ["--swivel", "nan"], "--swivel must be"),
+        (
+            TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
+            ["--swivel", "psi"],
+            "missing column(s) psi",
+        ),
+        (
+            TARGET_HEADER + "\n0,0.3,-0.1,0.3,3.14,0,0\n",
+            ["--swivel", "1.5"],
+            "outside the 'workspace' range",
+        ),
+        (
+            TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
+            ["--swivel", "0", "--limits", "x"],
+            "unknown joint limits",
+        ),
+        (
+            TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
+            ["--swivel", "0", "--arm", "no.toml"],
+            "no such arm file",
+        ),
+        ("garbage\x00\xff", ["--swivel", "0"], "missing column"),
+    ],
+)
+def test_bad_input_gives_one_error_line(tmp_path, body, args, fragment):
+    if body is None:
+        result = marse(*args, cwd=tmp_path)
+    else:
+        (tmp_path / "in.csv").write_text(body)
+        result = marse("ik", "in.csv", "--out", "q.csv", *args, cwd=tmp_path)
+    assert_one_line_error(result, fragment)
+    assert not (tmp_path / "q.csv").exists()
+
+
+def test_failed_run_leaves_an_earlier_output_intact(tmp_path):
+    good = tmp_path / "good.csv"
+    good.write_text(TARGET_HEADER + ",psi\n0,0.3,0.15,0.35,3.1416,0.087,0.087,-0.17\n")
+    out = tmp_path / "q.csv"
+    assert marse("ik", good, "--out", out).returncode == 0
+    before = out.read_bytes()
+    bad = tmp_path / "bad.csv"
+    bad.write_text(
+        TARGET_HEADER + ",psi\n0,0.3,0.15,0.35,3.1416,0.087,0.087,-0.17\n1,0.9,0,0.3,3,0,0,0\n"
+    )
+    assert_one_line_error(marse("ik", bad, "--out", out), "line 3")
+    assert out.read_bytes() == before
+
+
+def test_fk_refuses_a_trajectory_outside_the_limits(tmp_path):
+    joints = tmp_path / "j.csv"
+    joints.write_text("t,q1,q2,q3,q4,q5,q6,q7\n0,0,0.5,0,0.5,0,0,0\n1,0,0.5,0,2.5,0,0,0\n")
+    assert_one_line_error(marse("fk", joints, "--out", tmp_path / "o.csv"), "line 3: joint 4")
+
+
+def test_published_infinity_is_refused_before_writing(tmp_path):
+    out = tmp_path / "inf.csv"
+    assert_one_line_error(
+        marse("trajectory", "infinity", "--as-published", "--out", out), "does not fit"
+    )
+    assert not out.exists()
