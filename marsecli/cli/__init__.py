@@ -124,10 +124,14 @@ def fk(
     ],
     arm: ArmOption = None,
     limits: LimitsOption = None,
+    as_json: JsonOption = False,
 ) -> None:
     """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
     rows = kin_stage.forward(load_arm(arm), joints, out, limits)
-    typer.echo(f"{rows} configurations -> {out}")
+    if as_json:
+        typer.echo(json.dumps({"rows": rows, "out": str(out)}))
+    else:
+        typer.echo(f"{rows} configurations -> {out}")
 
 
 @model_app.command("show")

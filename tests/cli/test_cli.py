@@ -64,7 +64,8 @@ def test_fk_inverts_ik_through_hdf5(tmp_path):
     targets, joints, back = tmp_path / "inf.csv", tmp_path / "joints.h5", tmp_path / "back.csv"
     marse("trajectory", "infinity", "--rate", 50, "--out", targets)
     assert marse("ik", targets, "--out", joints).returncode == 0
-    assert marse("fk", joints, "--out", back).returncode == 0
+    result = marse("fk", joints, "--out", back, "--json")
+    assert json.loads(result.stdout)["rows"] == 801
     a, b = read_targets(targets), read_targets(back)
     np.testing.assert_allclose(b.wrist, a.wrist, atol=1e-12)
     np.testing.assert_allclose(b.psi, a.psi, atol=1e-9)
