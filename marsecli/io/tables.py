@@ -7,8 +7,6 @@ byte-order mark, and refuse, naming the file and line, a missing column, a non-n
 infinity, and times that do not increase.
 """
 
-import csv
-import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -17,6 +15,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, atomic_path, read_artifact, require, write_artifact
+from marsecli.io.csvstream import open_text, read_numeric
 from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
@@ -39,47 +38,27 @@ JOINTS_SCHEMA = "marse.joints/1"
 def read_table(path: Path, required: Sequence[str]) -> dict[str, NDArray[np.float64]]:
     """Read a numeric CSV with a header line; every column is returned as a float array."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text CSV file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder, not a CSV file") from None
-    rows = list(csv.reader(io.StringIO(text)))
-    while rows and not rows[-1]:
-        rows.pop()
-    if not rows:
-        raise InputError(f"{path}: empty file; expected a header line {','.join(required)}")
-    header = [name.strip() for name in rows[0]]
-    if len(set(header)) != len(header):
-        raise InputError(f"{path}: repeated column names in the header")
-    missing = [name for name in required if name not in header]
-    if missing:
-        raise InputError(
-            f"{path}: missing column(s) {', '.join(missing)}; the header must include "
-            f"{','.join(required)}"
-        )
-    if len(rows) < 2:
-        raise InputError(f"{path}: no data rows after the header")
-    values = np.empty((len(rows) - 1, len(header)))
-    for n, row in enumerate(rows[1:]):
-        line = n + 2
-        if len(row) != len(header):
-            raise InputError(f"{path}: line {line} has {len(row)} fields, the header {len(header)}")
-        try:
-            values[n] = [float(x) for x in row]
-        except ValueError:
-            raise InputError(f"{path}: line {line} holds a value that is not a number") from None
-    bad = ~np.isfinite(values)
-    if bad.any():
-        n, k = np.argwhere(bad)[0]
-        raise InputError(f"{path}: line {n + 2}, column '{header[k]}' is NaN or infinite")
-    table = {name: values[:, k].copy() for k, name in enumerate(header)}
+    with open_text(path) as handle:
+        header = [name.strip() for name in handle.readline().rstrip("\n").split(",")]
+        if header == [""]:
+            raise InputError(f"{path}:1: empty file; expected a header {','.join(required)}")
+        if len(set(header)) != len(header):
+            raise InputError(f"{path}:1: repeated column names in the header")
+        missing = [name for name in required if name not in header]
+        if missing:
+            raise InputError(
+                f"{path}:1: missing column(s) {', '.join(missing)}; the header must include "
+                f"{','.join(required)}"
+            )
+        chunk = read_numeric(handle, path, len(header), first_line=2)
+    if len(chunk.values) == 0:
+        raise InputError(f"{path}:2: no data rows after the header")
+    table = {name: chunk.values[:, k].copy() for k, name in enumerate(header)}
     if "t" in table and np.any(np.diff(table["t"]) <= 0):
-        n = int(np.flatnonzero(np.diff(table["t"]) <= 0)[0])
-        raise InputError(f"{path}: line {n + 3}: time does not increase (t must rise strictly)")
+        row = int(np.flatnonzero(np.diff(table["t"]) <= 0)[0]) + 1
+        raise InputError(
+            f"{path}:{chunk.lines[row]}: time does not increase (t must rise strictly)"
+        )
     return table
 
 

@@ -131,7 +131,8 @@ def write_infinity(
 
 
 def _located(exc: MarseError, path: Path, offset: int) -> MarseError:
-    """``exc`` with the file and the line (CSV) or sample (HDF5) of its batch index."""
+    """``exc`` located as ``file:line`` (CSV, one header line) or ``file: sample k`` (HDF5)."""
     index = offset + (exc.index or 0)
-    place = f"sample {index}" if path.suffix.lower() in {".h5", ".hdf5"} else f"line {index + 2}"
-    return type(exc)(f"{path}: {place}: {exc}", index=index)
+    if path.suffix.lower() in {".h5", ".hdf5"}:
+        return type(exc)(f"{path}: sample {index}: {exc}", index=index)
+    return type(exc)(f"{path}:{index + 2}: {exc}", index=index)

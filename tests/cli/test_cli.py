@@ -118,7 +118,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
         (
             TARGET_HEADER + "\n0,0.9,0,0.3,3.14,0,0\n",
             ["--swivel", "0"],
-            "line 2: the wrist target is 0.9",
+            "in.csv:2: the wrist target is 0.9",
         ),
         (
             TARGET_HEADER + "\n0,0,0,0.545,3.14,0,0\n",
@@ -171,14 +171,14 @@ def test_failed_run_leaves_an_earlier_output_intact(tmp_path):
     bad.write_text(
         TARGET_HEADER + ",psi\n0,0.3,0.15,0.35,3.1416,0.087,0.087,-0.17\n1,0.9,0,0.3,3,0,0,0\n"
     )
-    assert_one_line_error(marse("ik", bad, "--out", out), "line 3")
+    assert_one_line_error(marse("ik", bad, "--out", out), "bad.csv:3:")
     assert out.read_bytes() == before
 
 
 def test_fk_refuses_a_trajectory_outside_the_limits(tmp_path):
     joints = tmp_path / "j.csv"
     joints.write_text("t,q1,q2,q3,q4,q5,q6,q7\n0,0,0.5,0,0.5,0,0,0\n1,0,0.5,0,2.5,0,0,0\n")
-    assert_one_line_error(marse("fk", joints, "--out", tmp_path / "o.csv"), "line 3: joint 4")
+    assert_one_line_error(marse("fk", joints, "--out", tmp_path / "o.csv"), "j.csv:3: joint 4")
 
 
 def test_published_infinity_is_refused_before_writing(tmp_path):

@@ -46,12 +46,12 @@ def test_windows_line_ends_bom_and_extra_columns(tmp_path):
         ("", "empty file"),
         ("t,wx,wy\n0,1,2\n", "missing column"),
         (HEADER + "\n", "no data rows"),
-        (HEADER + "\n0,0.3,0.1,0.3,3.1,0\n", "line 2 has 6 fields"),
-        (HEADER + "\n0,0.3,0.1,0.3,3.1,0,x\n", "line 2 holds a value that is not a number"),
-        (HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n1,0.3,nan,0.3,3.1,0,0\n", "line 3, column 'wy' is NaN"),
+        (HEADER + "\n0,0.3,0.1,0.3,3.1,0\n", "bad.csv:2: 6 fields"),
+        (HEADER + "\n0,0.3,0.1,0.3,3.1,0,x\n", "bad.csv:2: a value is not a number"),
+        (HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n1,0.3,nan,0.3,3.1,0,0\n", "bad.csv:3: column 3 is NaN"),
         (
             HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n0,0.3,0.1,0.3,3.1,0,0\n",
-            "line 3: time does not increase",
+            "bad.csv:3: time does not increase",
         ),
         ("t,t,wx\n0,0,0\n", "repeated column"),
     ],
@@ -66,7 +66,7 @@ def test_bad_tables_are_refused_with_their_line(tmp_path, body, message):
 def test_binary_and_missing_files(tmp_path):
     path = tmp_path / "bin.csv"
     path.write_bytes(b"\xff\xfe\x00\x81garbage")
-    with pytest.raises(InputError, match="not a text CSV"):
+    with pytest.raises(InputError, match="not a text file"):
         read_table(path, ["t"])
     with pytest.raises(InputError, match="no such file"):
         read_table(tmp_path / "absent.csv", ["t"])
