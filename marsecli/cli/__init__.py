@@ -19,6 +19,7 @@ from marsecli.errors import MarseError
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
+from marsecli.stages import recordings as rec_stage
 
 __all__ = ["app", "main"]
 
@@ -33,8 +34,14 @@ model_app = typer.Typer(help="The robot model: show it, check it, export it.", n
 trajectory_app = typer.Typer(
     help="Write reference exercises as task-space CSV.", no_args_is_help=True
 )
+synth_app = typer.Typer(
+    help="Write synthetic recordings in the real file layouts.", no_args_is_help=True
+)
+ingest_app = typer.Typer(help="Read recordings into HDF5 training sets.", no_args_is_help=True)
 app.add_typer(model_app, name="model")
 app.add_typer(trajectory_app, name="trajectory")
+app.add_typer(synth_app, name="synth")
+app.add_typer(ingest_app, name="ingest")
 
 ArmOption = Annotated[
     Path | None,
@@ -202,6 +209,173 @@ def trajectory_infinity(
     """The infinity-shaped exercise (2.44), checked against the joint limits before writing."""
     targets = kin_stage.write_infinity(load_arm(arm), out, period, rate, as_published, limits)
     typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
+
+
+SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+SubjectOption = Annotated[
+    str,
+    typer.Option(help="subject-1, subject-2, subject-3 (T3.4), subject-ch45 (ch. 4-5) or random."),
+]
+
+
+def _echo(result: dict, as_json: bool) -> None:
+    if as_json:
+        typer.echo(json.dumps(result))
+    else:
+        typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
+
+
+def _pair(text: str, name: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in text.split(","))
+    except ValueError:
+        fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
+    return a, b
+
+
+@synth_app.command("kinect")
+@handles_errors
+def synth_kinect(
+    out: Annotated[
+        Path, typer.Option("--out", help="CSV to write; ground truth goes to <stem>.truth.h5.")
+    ],
+    subject: SubjectOption = "subject-1",
+    motion: Annotated[
+        str,
+        typer.Option(
+            help="reaching (data collection), pick-and-place, diagonal-reaching, elbow-flexion."
+        ),
+    ] = "reaching",
+    seed: SeedOption = 0,
+    duration: Annotated[
+        float, typer.Option(help="Seconds of reaching (test motions have their own).")
+    ] = 240.0,
+    layout: Annotated[
+        str, typer.Option(help="wide (LSL-Kinect) or long (DumpKinectSkeleton).")
+    ] = "wide",
+    noise: Annotated[
+        float, typer.Option(help="Scale of the Kinect v2 position noise (0: exact).")
+    ] = 1.0,
+    as_json: JsonOption = False,
+) -> None:
+    """A synthetic Kinect v2 skeleton recording of a subject's right arm, with its ground truth."""
+    result = rec_stage.synth_kinect(
+        out,
+        subject=subject,
+        motion=motion,
+        seed=seed,
+        duration=duration,
+        layout=layout,
+        noise=noise,
+    )
+    _echo(result, as_json)
+
+
+@synth_app.command("myo")
+@handles_errors
+def synth_myo(
+    out: Annotated[
+        Path,
+        typer.Option("--out", help="Session folder to write (upperarm/, forearm/, labels.csv)."),
+    ],
+    subject: SubjectOption = "subject-ch45",
+    script: Annotated[
+        str, typer.Option(help="emg-training (classifier data) or mirror (20 s, ch. 5).")
+    ] = "emg-training",
+    seed: SeedOption = 0,
+    repetitions: Annotated[
+        int, typer.Option(help="Repetitions of each wrist movement (emg-training).")
+    ] = 9,
+    as_json: JsonOption = False,
+) -> None:
+    """A synthetic two-armband Myo session (Myo Data Capture layout) with its ground truth."""
+    _echo(
+        rec_stage.synth_myo(
+            out, subject=subject, script=script, seed=seed, repetitions=repetitions
+        ),
+        as_json,
+    )
+
+
+@ingest_app.command("kinect")
+@handles_errors
+def ingest_kinect(
+    files: Annotated[
+        list[Path], typer.Argument(help="Kinect v2 skeleton CSV files (wide or long layout).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
+    arm: Annotated[
+        str, typer.Option(help="right or left (mirrored onto the right-arm robot).")
+    ] = "right",
+    accept_inferred: Annotated[
+        bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
+    ] = False,
+    split: Annotated[
+        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1).")
+    ] = "333,300",
+    seed: SeedOption = 0,
+    limits: Annotated[
+        str, typer.Option(help="Joint limits that frames must respect (Fig. 3.1: exercise).")
+    ] = "exercise",
+    calibration: Annotated[
+        Path | None, typer.Option(help="TOML with [camera] rotation = 3x3 camera-to-base matrix.")
+    ] = None,
+    robot: ArmOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
+    result = rec_stage.ingest_kinect(
+        files,
+        out,
+        load_arm(robot),
+        arm=arm,
+        accept_inferred=accept_inferred,
+        split=_pair(split, "--split"),
+        seed=seed,
+        limits=limits,
+        camera_rotation=None if calibration is None else rec_stage.read_calibration(calibration),
+    )
+    _echo(result, as_json)
+
+
+@ingest_app.command("myo")
+@handles_errors
+def ingest_myo(
+    folders: Annotated[
+        list[Path], typer.Argument(help="Session folders with upperarm/ and forearm/.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
+    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
+    split: Annotated[
+        str, typer.Option(help="Training,validation fractions per class.")
+    ] = "0.7,0.15",
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Myo sessions -> forearm EMG windows with MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
+    result = rec_stage.ingest_myo(
+        folders, out, window=window, step=step, seed=seed, split=_pair(split, "--split")
+    )
+    _echo(result, as_json)
+
+
+@ingest_app.command("ninapro")
+@handles_errors
+def ingest_ninapro(
+    files: Annotated[list[Path], typer.Argument(help="NinaPro DB5 exercise-2 .mat files.")],
+    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    armband: Annotated[int, typer.Option(help="1 (EMG columns 1-8) or 2 (columns 9-16).")] = 1,
+    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
+    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """NinaPro DB5 -> EMG windows of the seven wrist classes, split by repetition."""
+    result = rec_stage.ingest_ninapro(
+        files, out, armband=armband, window=window, step=step, seed=seed
+    )
+    _echo(result, as_json)
 
 
 def _deg(rad: float) -> float:

@@ -25,11 +25,19 @@ from marsecli.errors import InputError, MarseError
 from marsecli.human.anthropometry import Subject, human_arm
 from marsecli.human.swivel_policy import SwivelPolicy, ou_noise
 from marsecli.robot.arm import Arm
-from marsecli.robot.hik import hik, limit_excess
+from marsecli.robot.hik import hik, limit_excess, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, link_transforms
 from marsecli.trajectories import quintic
 
-__all__ = ["MOTIONS", "TEST_MOTIONS", "ArmMotion", "generate_motion", "segment_frames"]
+__all__ = [
+    "MOTIONS",
+    "TEST_MOTIONS",
+    "ArmMotion",
+    "Step",
+    "generate_motion",
+    "scripted_motion",
+    "segment_frames",
+]
 
 #: Waypoint postures (deg, robot joint coordinates) and segment durations (s) of the test motions.
 TEST_MOTIONS: dict[str, tuple[tuple[tuple[float, ...], ...], tuple[float, ...]]] = {
@@ -71,7 +79,7 @@ MOTIONS = ("reaching", *TEST_MOTIONS)
 _REACH_LOW = (0, 20, -60, 10, -60, -20, -30)
 _REACH_HIGH = (90, 110, 40, 115, 60, 15, 40)
 # Columns that turn a link frame (z along the segment) into a segment frame with x along it.
-_Z_TO_X = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+_Z_TO_X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -177,15 +185,63 @@ def generate_motion(
 
 def _fits(arm: Arm, policy: SwivelPolicy, nominal: NDArray[np.float64]) -> bool:
     """Whether a nominal joint path, once the policy sets its swivel, stays reachable, smooth and
-    inside the range of motion with 8° of margin on the arm joints for the motor noise."""
+    inside the range of motion with 8° of margin for the motor noise."""
     pose = forward_kinematics(arm, nominal)
     try:
         q = hik(arm, pose.wrist, pose.rotation, policy(pose.wrist, pose.rotation[:, :, 0]))
     except MarseError:
         return False
-    margin = np.zeros(7)
-    margin[:4] = np.radians(8.0)
+    margin = np.radians(8.0)
     inside = np.all(q >= np.asarray(arm.limits().lower) + margin) and np.all(
         q <= np.asarray(arm.limits().upper) - margin
     )
     return bool(inside and np.abs(np.diff(q, axis=0)).max() < 0.2)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a scripted motion: move to ``posture`` (deg) in ``move`` s, hold for the rest
+    of ``duration`` s; ``label`` names the wrist movement performed (a name of
+    :data:`~marsecli.emg.MOVEMENTS`)."""
+
+    duration: float
+    posture: tuple[float, ...]
+    label: str
+    move: float = 0.4
+
+
+def scripted_motion(
+    subject: Subject, steps: list[Step], rate: float
+) -> tuple[ArmMotion, NDArray[np.float64], list[str]]:
+    """Sample a scripted joint-space motion; return it with each step's start time and label.
+
+    Postures move by rest-to-rest quintics (2.42); the swivel is whatever the posture gives.
+    """
+    arm = human_arm(subject)
+    current = steps[0].posture
+    parts, starts, labels, clock = [], [], [], 0.0
+    for step in steps:
+        if not 0 < step.move <= step.duration:
+            raise InputError("a step must move in a positive time no longer than the step")
+        moving = _joint_path(current, step.posture, step.move, rate)
+        hold = np.repeat(
+            np.radians(step.posture)[None], max(round((step.duration - step.move) * rate), 0), 0
+        )
+        parts += [moving, hold]
+        starts.append(clock)
+        labels.append(step.label)
+        clock += len(moving) / rate + len(hold) / rate
+        current = step.posture
+    q = np.concatenate(parts)
+    pose = forward_kinematics(arm, q)
+    excess = limit_excess(q, arm.limits()).max()
+    if excess > 1e-9:
+        raise MarseError(
+            f"scripted motion leaves the natural range of motion by {np.degrees(excess):.1f} deg"
+        )
+    hand = pose.wrist + subject.length("hand") * pose.rotation[:, :, 0]
+    psi = swivel_angle(pose.shoulder, pose.elbow, pose.wrist, undefined=0.0)
+    motion = ArmMotion(
+        np.arange(len(q)) / rate, q, pose.elbow, pose.wrist, hand, pose.rotation, psi, psi
+    )
+    return motion, np.asarray(starts), labels

@@ -18,7 +18,6 @@ long DumpKinectSkeleton CSV), keeps the four joints of the chosen arm, and per f
    exercise limits by default), counting them. Joints 5–7 are not checked: (3.35) gives an input
    feature built from the hand direction, not a frame the robot's wrist should reach.
 
-The frames are then split, seeded, into training, validation and test sets (3.38).
 """
 
 from dataclasses import dataclass, field
@@ -34,7 +33,7 @@ from marsecli.robot.arm import Arm
 from marsecli.robot.hik import hik, kinect_orientation, limit_excess, swivel_angle
 from marsecli.robot.kinematics import euler_to_rotation
 
-__all__ = ["KinectFrames", "KinectSet", "process_frames", "read_kinect", "split_indices"]
+__all__ = ["KinectFrames", "KinectSet", "process_frames", "read_kinect"]
 
 _LONG_MARK = "jointtype"
 
@@ -267,27 +266,3 @@ def process_frames(
         q=q[pick],
         counts=counts,
     )
-
-
-def split_indices(
-    n: int, sizes: tuple[float, float], rng: np.random.Generator
-) -> dict[str, NDArray[np.int64]]:
-    """Seeded random split into train / val / test (the rest).
-
-    ``sizes`` are counts (the thesis's (333, 300), (3.38)) when ≥ 1, or fractions of ``n``.
-    """
-    train, val = sizes
-    if train < 1 and val < 1:
-        train, val = round(train * n), round(val * n)
-    train, val = int(train), int(val)
-    if train <= 0 or val < 0 or train + val >= n:
-        raise InputError(
-            f"cannot split {n} frames into {train} training and {val} validation frames plus a "
-            "test set; record more or give fractions, e.g. --split 0.6,0.2"
-        )
-    order = rng.permutation(n)
-    return {
-        "train": np.sort(order[:train]),
-        "val": np.sort(order[train : train + val]),
-        "test": np.sort(order[train + val :]),
-    }

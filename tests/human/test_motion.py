@@ -1,0 +1,54 @@
+"""Synthetic arm motions: consistent postures, the swivel policy, natural range of motion."""
+
+import numpy as np
+import pytest
+
+from marsecli.human.anthropometry import human_arm, subject_by_name
+from marsecli.human.motion import MOTIONS, generate_motion, segment_frames
+from marsecli.human.swivel_policy import SwivelPolicy, ou_noise
+from marsecli.robot.hik import limit_excess, swivel_angle
+from marsecli.robot.kinematics import forward_kinematics
+
+
+@pytest.mark.parametrize("motion", MOTIONS)
+def test_motion_postures_are_consistent(motion):
+    subject = subject_by_name("subject-2")
+    arm = human_arm(subject)
+    m = generate_motion(subject, motion, np.random.default_rng(1), duration=20.0)
+    pose = forward_kinematics(arm, m.q)
+    np.testing.assert_allclose(pose.wrist, m.wrist, atol=1e-9)
+    np.testing.assert_allclose(pose.elbow, m.elbow, atol=1e-9)
+    psi = swivel_angle(pose.shoulder, pose.elbow, pose.wrist)
+    assert np.abs(np.angle(np.exp(1j * (psi - m.psi)))).max() < 1e-7
+    np.testing.assert_allclose(np.linalg.norm(m.hand - m.wrist, axis=1), subject.length("hand"))
+    assert limit_excess(m.q, arm.limits()).max() == 0
+    assert np.abs(np.diff(m.q, axis=0)).max() < 0.2  # smooth at 100 Hz
+
+
+def test_the_policy_is_smooth_subject_dependent_and_not_linear():
+    rng = np.random.default_rng(0)
+    a, b = SwivelPolicy.for_subject(rng, 0.5), SwivelPolicy.for_subject(rng, 0.5)
+    assert a.coeffs != b.coeffs
+    w = rng.uniform(-0.3, 0.3, (2000, 3))
+    k = rng.normal(size=(2000, 3))
+    k /= np.linalg.norm(k, axis=1)[:, None]
+    psi = a(w, k)
+    features = np.column_stack([np.ones(len(w)), w, k])
+    residual = psi - features @ np.linalg.lstsq(features, psi, rcond=None)[0]
+    assert np.degrees(residual.std()) > 1.0  # a linear model of [w, kappa] cannot fit it
+
+
+def test_motor_noise_statistics():
+    x = ou_noise(np.random.default_rng(0), 200_000, 0.01, tau=0.3, sigma=0.05)
+    assert x.std() == pytest.approx(0.05, rel=0.05)
+    lag = round(0.3 / 0.01)
+    assert np.corrcoef(x[:-lag], x[lag:])[0, 1] == pytest.approx(np.exp(-1), abs=0.05)
+
+
+def test_segment_frames_point_along_the_segments():
+    subject = subject_by_name("subject-1")
+    arm = human_arm(subject)
+    m = generate_motion(subject, "pick-and-place", np.random.default_rng(0))
+    upper, fore = segment_frames(arm, m.q)
+    np.testing.assert_allclose(upper[:, :, 0] * arm.d_e, m.elbow, atol=1e-12)
+    np.testing.assert_allclose(fore[:, :, 0] * arm.d_w, m.wrist - m.elbow, atol=1e-12)

@@ -1,0 +1,181 @@
+"""Myo ingest: both layouts, quaternion order from the header, common clocks, labels, refusals."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from marsecli.emg import MOVEMENTS
+from marsecli.errors import InputError
+from marsecli.ingest.myo import EMG_RATE, emg_windows, read_session
+from marsecli.io.artifacts import read_artifact
+from marsecli.stages.recordings import ingest_myo, synth_myo
+
+T0_US = 1_700_000_000_000_000
+QUAT = {
+    "upperarm": Rotation.from_euler("xyz", [10, 20, 30], degrees=True),
+    "forearm": Rotation.from_euler("z", 45, degrees=True),
+}
+
+
+def _emg_rows(n=800, seed=0):
+    """EMG in pairs sharing a timestamp every 10 ms (Myo SDK), as the Data Capture app writes."""
+    rng = np.random.default_rng(seed)
+    stamps = T0_US + 10_000 * (np.arange(n) // 2)
+    values = rng.integers(-100, 100, (n, 8))
+    return stamps, values
+
+
+def _data_capture(
+    folder, *, quat_norm=1.0, emg_value=None, header="timestamp,x,y,z,w", labels=True
+):
+    for band in ("upperarm", "forearm"):
+        sub = folder / band
+        sub.mkdir(parents=True)
+        stamps, values = _emg_rows()
+        if emg_value is not None and band == "forearm":
+            values[5, 3] = emg_value
+        lines = ["timestamp," + ",".join(f"emg{i}" for i in range(1, 9))]
+        lines += [f"{t}," + ",".join(map(str, v)) for t, v in zip(stamps, values, strict=True)]
+        (sub / "emg-1700000000.csv").write_text("\r\n".join(lines) + "\r\n", newline="")
+        x, y, z, w = QUAT[band].as_quat()
+        order = dict(zip("xyzw", (x, y, z, w), strict=True))
+        cols = header.split(",")[1:]
+        rows = [header]
+        for k in range(200):
+            scale = quat_norm if (band == "forearm" and k == 7) else 1.0
+            values = [order.get(c[-1], order["xyzw"[j]]) * scale for j, c in enumerate(cols)]
+            rows.append(f"{T0_US + 20_000 * k}," + ",".join(f"{v:.8f}" for v in values))
+        (sub / "orientation-1700000000.csv").write_text("\n".join(rows) + "\n")
+    if labels:
+        (folder / "labels.csv").write_text(
+            "start_us,end_us,movement\n"
+            f"{T0_US},{T0_US + 2_000_000},rest\n"
+            f"{T0_US + 2_000_000},{T0_US + 4_000_000},pronation\n"
+        )
+
+
+def test_data_capture_layout(tmp_path):
+    _data_capture(tmp_path)
+    session = read_session(tmp_path)
+    np.testing.assert_allclose(np.diff(session.emg_t), 1 / EMG_RATE, atol=1e-6)
+    for band, rot in QUAT.items():
+        got = Rotation.from_quat(session.quat[band])
+        assert np.degrees((got * rot.inv()).magnitude()).max() < 1e-5
+    # Pairs that share a timestamp are spread over two sample periods: sample 2k+1 is at its stamp.
+    stamps, values = _emg_rows()
+    k = 101
+    t_sample = stamps[2 * k + 1] * 1e-6
+    i = int(np.argmin(np.abs(session.emg_t - t_sample)))
+    np.testing.assert_allclose(session.emg["forearm"][i], values[2 * k + 1], atol=1e-6)
+    windows = emg_windows(session.emg_t, session.emg["forearm"], session.labels, 40, 10)
+    assert set(np.unique(windows["label"])) <= {-1, 0, MOVEMENTS.index("pronation")}
+
+
+@pytest.mark.parametrize("header", ["timestamp,w,x,y,z", "timestamp,x,y,z,w", "timestamp,z,w,y,x"])
+def test_component_order_comes_from_the_header(tmp_path, header):
+    _data_capture(tmp_path, header=header)
+    session = read_session(tmp_path)
+    got = Rotation.from_quat(session.quat["upperarm"][0])
+    assert np.degrees((got * QUAT["upperarm"].inv()).magnitude()) < 1e-5
+
+
+def test_myo_raw_layout_w_first_in_seconds(tmp_path):
+    for band in ("upperarm", "forearm"):
+        sub = tmp_path / band
+        sub.mkdir()
+        stamps, values = _emg_rows()
+        rows = ["timestamp," + ",".join(f"emg{i}" for i in range(1, 9)) + ",moving"]
+        rows += [
+            f"{t * 1e-6:.6f}," + ",".join(map(str, v)) + ",0"
+            for t, v in zip(stamps, values, strict=True)
+        ]
+        (sub / "emg.csv").write_text("\n".join(rows) + "\n")
+        x, y, z, w = QUAT[band].as_quat()
+        imu = ["timestamp,ori_w,ori_x,ori_y,ori_z,accel_1,accel_2,accel_3,gyro_1,gyro_2,gyro_3"]
+        imu += [
+            f"{(T0_US + 20_000 * k) * 1e-6:.6f},{w},{x},{y},{z},0,0,1,0,0,0" for k in range(200)
+        ]
+        (sub / "imu.csv").write_text("\n".join(imu) + "\n")
+    session = read_session(tmp_path)
+    got = Rotation.from_quat(session.quat["forearm"])
+    assert np.degrees((got * QUAT["forearm"].inv()).magnitude()).max() < 1e-5
+    assert session.labels is None
+
+
+def test_synthetic_imu_reproduces_the_segment_orientations(tmp_path):
+    """R_W^T q R_mount^T recovers the true segment frames within the 0.3 deg orientation noise."""
+    synth_myo(tmp_path / "s", subject="subject-ch45", script="mirror", seed=2)
+    session = read_session(tmp_path / "s")
+    truth = read_artifact(tmp_path / "s" / "truth.h5", "marse.myo-truth/1")
+    t_true = truth.data["imu_t"] + 1_704_067_200.0 + 3600.0 * 2  # the synthetic clock of seed 2
+    for band in ("upperarm", "forearm"):
+        idx = np.clip(np.searchsorted(t_true, session.imu_t), 0, len(t_true) - 1)
+        world, mount = truth.data["world"], truth.data[f"{band}/mount"]
+        measured = Rotation.from_quat(session.quat[band]).as_matrix()
+        segment = world.T @ measured @ mount.T
+        error = Rotation.from_matrix(
+            np.swapaxes(truth.data[f"{band}/segment"][idx], 1, 2) @ segment
+        )
+        assert np.degrees(np.median(error.magnitude())) < 1.5
+        assert np.degrees(np.percentile(error.magnitude(), 95)) < 5.0
+
+
+def test_enough_windows_for_the_thesis_emg_set(tmp_path):
+    """The default training script gives at least 500 labelled windows per movement (T5.2)."""
+    synth_myo(tmp_path / "train", subject="subject-ch45", script="emg-training", seed=0)
+    summary = ingest_myo([tmp_path / "train"], tmp_path / "emg.h5", seed=0)
+    assert min(summary["per_class"].values()) >= 500
+    emg = read_artifact(tmp_path / "emg.h5", "marse.emg/1")
+    assert emg.data["windows/wl_mav"].shape[1] == 16
+    assert emg.attrs["synthetic"] is True and emg.attrs["recordings"][0]["seed"] == "0"
+    n = len(emg.data["windows/label"])
+    parts = [emg.data[f"split/{k}"] for k in ("train", "val", "test")]
+    assert len(np.intersect1d(parts[0], parts[2])) == 0 and max(p.max() for p in parts) < n
+    assert len(parts[0]) / sum(map(len, parts)) == pytest.approx(0.7, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"quat_norm": 0.8}, r"orientation-1700000000.csv:9: quaternion norm 0.8000 is not 1"),
+        ({"emg_value": 200}, r"emg-1700000000.csv:7: EMG value outside the int8 range"),
+        ({"header": "timestamp,a,b,c,d"}, r":1: unknown layout"),
+    ],
+)
+def test_bad_sessions(tmp_path, kwargs, message):
+    _data_capture(tmp_path, **kwargs)
+    with pytest.raises(InputError, match=message):
+        read_session(tmp_path)
+
+
+def test_labels_must_cover_the_emg(tmp_path):
+    _data_capture(tmp_path)
+    (tmp_path / "labels.csv").write_text(
+        f"start_us,end_us,movement\n{T0_US},{T0_US + 2_000_000},rest\n"
+    )
+    with pytest.raises(
+        InputError, match=r"labels.csv:2: labels cover .* label the whole recording"
+    ):
+        read_session(tmp_path)
+    (tmp_path / "labels.csv").write_text(
+        f"start_us,end_us,movement\n{T0_US},{T0_US + 4_000_000},waving\n"
+    )
+    with pytest.raises(InputError, match=r"labels.csv:2: unknown movement 'waving'"):
+        read_session(tmp_path)
+
+
+def test_empty_and_truncated_files(tmp_path):
+    _data_capture(tmp_path)
+    emg = tmp_path / "forearm" / "emg-1700000000.csv"
+    text = emg.read_text()
+    emg.write_text(text[: len(text) // 2 - 7])
+    with pytest.raises(
+        InputError, match=r"emg-1700000000.csv:\d+: \d fields where the header has 9"
+    ):
+        read_session(tmp_path)
+    emg.write_text("")
+    with pytest.raises(InputError, match=r"emg-1700000000.csv:1: empty file"):
+        read_session(tmp_path)
+    (tmp_path / "forearm" / "emg-1700000000.csv").unlink()
+    with pytest.raises(InputError, match="no EMG file"):
+        read_session(tmp_path)
