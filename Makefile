@@ -10,8 +10,10 @@ STAMP  := $(VENV)/.installed
 PERIOD ?= 16
 RATE   ?= 1000
 
-.PHONY: help venv test test-all lint reproduce-thesis clean
+.PHONY: help venv test lint recordings reproduce-thesis clean
 .DEFAULT_GOAL := help
+# Keep every artifact, including those that only pattern rules mention.
+.SECONDARY:
 
 help: ## List the documented targets
 	@grep -E '^[a-zA-Z0-9_./-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  %-38s %s\n", $$1, $$2}'
@@ -51,8 +53,46 @@ data/processed/infinity_joints.h5: data/processed/infinity_targets.csv ## HIK of
 data/processed/infinity_fk.csv: data/processed/infinity_joints.h5 ## FK of it (retraces the targets)
 	$(MARSE) fk $< --out $@
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv ## Run every stage that exists so far
-	@echo "done: models/marse.urdf, reports/model.json, reports/infinity_ik.json, data/processed/"
+# ---- recordings (synthetic stand-ins for the thesis's data; see README) ---------------------
+SYNTH_SRC   := $(wildcard marsecli/synth/*.py marsecli/human/*.py) pyproject.toml
+INGEST_SRC  := $(wildcard marsecli/ingest/*.py marsecli/io/*.py marsecli/robot/*.py) pyproject.toml
+SUBJECTS    := subject-1 subject-2 subject-3
+MOTIONS     := pick-and-place diagonal-reaching elbow-flexion
+REACH_S     ?= 60
+REPS        ?= 9
+KINECT_RAW  := $(foreach s,$(SUBJECTS),data/raw/kinect/$(s)_reaching.csv)
+MOTION_RAW  := $(foreach m,$(MOTIONS),data/raw/kinect/subject-1_$(m).csv)
+MOTION_SETS := $(foreach m,$(MOTIONS),data/processed/motions/$(m).h5)
+seed_of = $(if $(findstring subject-1,$1),1,$(if $(findstring subject-2,$1),2,3))
+
+data/raw/kinect/%_reaching.csv: $(STAMP) $(SYNTH_SRC)
+	$(MARSE) synth kinect --subject $* --motion reaching --duration $(REACH_S) --seed $(call seed_of,$*) --out $@
+
+data/raw/kinect/subject-1_%.csv: $(STAMP) $(SYNTH_SRC)
+	$(MARSE) synth kinect --subject subject-1 --motion $* --seed 11 --out $@
+
+data/raw/myo/emg-training/labels.csv: $(STAMP) $(SYNTH_SRC) ## Synthetic Myo session for the EMG classifier
+	$(MARSE) synth myo --subject subject-ch45 --script emg-training --repetitions $(REPS) --seed 5 --out $(@D)
+
+data/raw/myo/mirror/labels.csv: $(STAMP) $(SYNTH_SRC) ## Synthetic 20 s mirror-therapy Myo session (ch. 5)
+	$(MARSE) synth myo --subject subject-ch45 --script mirror --seed 6 --out $(@D)
+
+data/processed/swivel.h5: $(KINECT_RAW) $(INGEST_SRC) ## Swivel training set: 3 subjects, split 333/300/rest (3.38)
+	$(MARSE) ingest kinect $(KINECT_RAW) --split 333,300 --seed 0 --out $@
+
+data/processed/motions/%.h5: data/raw/kinect/subject-1_%.csv $(INGEST_SRC)
+	$(MARSE) ingest kinect $< --split none --out $@
+
+data/processed/emg.h5: data/raw/myo/emg-training/labels.csv $(INGEST_SRC) ## EMG windows, features, 70/15/15 split
+	$(MARSE) ingest myo $(<D) --seed 0 --out $@
+
+data/processed/mirror.h5: data/raw/myo/mirror/labels.csv $(INGEST_SRC) ## Mirror session on common clocks
+	$(MARSE) ingest myo $(<D) --seed 0 --out $@
+
+recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
+
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings ## Run every stage that exists so far
+	@echo "done: models/, reports/model.json, reports/infinity_ik.json, data/raw/, data/processed/"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
-	find data/raw data/processed models reports -type f ! -name '.gitkeep' ! -name 'README.md' -delete
+	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

@@ -43,10 +43,10 @@ app.add_typer(trajectory_app, name="trajectory")
 app.add_typer(synth_app, name="synth")
 app.add_typer(ingest_app, name="ingest")
 
-ArmOption = Annotated[
+RobotOption = Annotated[
     Path | None,
     typer.Option(
-        "--arm", help="TOML file describing another arm (layout: `marse model show --toml`)."
+        "--robot", help="TOML file describing another arm (layout: `marse model show --toml`)."
     ),
 ]
 LimitsOption = Annotated[
@@ -107,12 +107,12 @@ def ik(
             "--swivel", help="Swivel angle in radians, or the name of a column; default: psi."
         ),
     ] = None,
-    arm: ArmOption = None,
+    robot: RobotOption = None,
     limits: LimitsOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles."""
-    summary = kin_stage.inverse(load_arm(arm), targets, out, swivel, limits)
+    summary = kin_stage.inverse(load_arm(robot), targets, out, swivel, limits)
     if as_json:
         typer.echo(json.dumps(summary.__dict__))
     else:
@@ -129,12 +129,12 @@ def fk(
     out: Annotated[
         Path, typer.Option("--out", help="Task-space CSV t,wx,wy,wz,alpha,beta,gamma,psi.")
     ],
-    arm: ArmOption = None,
+    robot: RobotOption = None,
     limits: LimitsOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
-    rows = kin_stage.forward(load_arm(arm), joints, out, limits)
+    rows = kin_stage.forward(load_arm(robot), joints, out, limits)
     if as_json:
         typer.echo(json.dumps({"rows": rows, "out": str(out)}))
     else:
@@ -144,14 +144,14 @@ def fk(
 @model_app.command("show")
 @handles_errors
 def model_show(
-    arm: ArmOption = None,
+    robot: RobotOption = None,
     as_json: JsonOption = False,
     as_toml: Annotated[
         bool, typer.Option("--toml", help="Print the arm as an editable TOML file.")
     ] = False,
 ) -> None:
     """The mDH table, limits and masses, and a numerical check of the model."""
-    description = load_arm(arm)
+    description = load_arm(robot)
     if as_toml:
         typer.echo(arm_to_toml(description), nl=False)
         return
@@ -184,10 +184,10 @@ def model_show(
 @handles_errors
 def model_export_urdf(
     out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
-    arm: ArmOption = None,
+    robot: RobotOption = None,
 ) -> None:
     """Write the arm as URDF (Pinocchio loads it back with identical kinematics and dynamics)."""
-    model_stage.export_urdf(load_arm(arm), out)
+    model_stage.export_urdf(load_arm(robot), out)
     typer.echo(f"wrote {out}")
 
 
@@ -203,11 +203,11 @@ def trajectory_infinity(
         bool,
         typer.Option("--as-published", help="Use (2.44) unshifted (it leaves the T4.1 workspace)."),
     ] = False,
-    arm: ArmOption = None,
+    robot: RobotOption = None,
     limits: LimitsOption = None,
 ) -> None:
     """The infinity-shaped exercise (2.44), checked against the joint limits before writing."""
-    targets = kin_stage.write_infinity(load_arm(arm), out, period, rate, as_published, limits)
+    targets = kin_stage.write_infinity(load_arm(robot), out, period, rate, as_published, limits)
     typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
 
 
@@ -311,7 +311,7 @@ def ingest_kinect(
         bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
     ] = False,
     split: Annotated[
-        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1).")
+        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1), or none.")
     ] = "333,300",
     seed: SeedOption = 0,
     limits: Annotated[
@@ -320,7 +320,7 @@ def ingest_kinect(
     calibration: Annotated[
         Path | None, typer.Option(help="TOML with [camera] rotation = 3x3 camera-to-base matrix.")
     ] = None,
-    robot: ArmOption = None,
+    robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
@@ -330,7 +330,7 @@ def ingest_kinect(
         load_arm(robot),
         arm=arm,
         accept_inferred=accept_inferred,
-        split=_pair(split, "--split"),
+        split=None if split == "none" else _pair(split, "--split"),
         seed=seed,
         limits=limits,
         camera_rotation=None if calibration is None else rec_stage.read_calibration(calibration),

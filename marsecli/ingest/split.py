@@ -9,12 +9,16 @@ __all__ = ["split_indices", "stratified_split"]
 
 
 def split_indices(
-    n: int, sizes: tuple[float, float], rng: np.random.Generator
+    n: int, sizes: tuple[float, float] | None, rng: np.random.Generator
 ) -> dict[str, NDArray[np.int64]]:
     """Seeded random split into train / val / test (the rest).
 
-    ``sizes`` are counts (the thesis's (333, 300), (3.38)) when ≥ 1, or fractions of ``n``.
+    ``sizes`` are counts (the thesis's (333, 300), (3.38)) when ≥ 1, or fractions of ``n``;
+    ``None`` puts every sample in the test set (recordings kept for evaluation only).
     """
+    if sizes is None:
+        empty = np.empty(0, dtype=np.int64)
+        return {"train": empty, "val": empty, "test": np.arange(n)}
     train, val = sizes
     if train < 1 and val < 1:
         train, val = round(train * n), round(val * n)

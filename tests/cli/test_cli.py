@@ -83,8 +83,8 @@ def test_constant_swivel_and_other_arm(tmp_path, arm):
     targets = tmp_path / "t.csv"
     targets.write_text("t,wx,wy,wz,alpha,beta,gamma\n0,0.35,0.2,0.35,3.1416,0.05,0.05\n")
     out = tmp_path / "q.csv"
-    assert marse("ik", targets, "--out", out, "--swivel", -0.3, "--arm", arm_file).returncode == 0
-    shown = marse("model", "show", "--arm", arm_file, "--json")
+    assert marse("ik", targets, "--out", out, "--swivel", -0.3, "--robot", arm_file).returncode == 0
+    shown = marse("model", "show", "--robot", arm_file, "--json")
     assert json.loads(shown.stdout)["mdh"][2]["d_m"] == 0.30
 
 
@@ -145,7 +145,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
         ),
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
-            ["--swivel", "0", "--arm", "no.toml"],
+            ["--swivel", "0", "--robot", "no.toml"],
             "no such arm file",
         ),
         ("garbage\x00\xff", ["--swivel", "0"], "missing column"),
