@@ -19,7 +19,6 @@ from marsecli.errors import MarseError
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
-from marsecli.stages import recordings as rec_stage
 
 __all__ = ["app", "main"]
 
@@ -218,6 +217,14 @@ SubjectOption = Annotated[
 ]
 
 
+def _recordings():
+    """The recordings stages, imported on first use (SciPy's signal module is slow to load and
+    the other commands do not need it)."""
+    from marsecli.stages import recordings
+
+    return recordings
+
+
 def _echo(result: dict, as_json: bool) -> None:
     if as_json:
         typer.echo(json.dumps(result))
@@ -259,7 +266,7 @@ def synth_kinect(
     as_json: JsonOption = False,
 ) -> None:
     """A synthetic Kinect v2 skeleton recording of a subject's right arm, with its ground truth."""
-    result = rec_stage.synth_kinect(
+    result = _recordings().synth_kinect(
         out,
         subject=subject,
         motion=motion,
@@ -290,7 +297,7 @@ def synth_myo(
 ) -> None:
     """A synthetic two-armband Myo session (Myo Data Capture layout) with its ground truth."""
     _echo(
-        rec_stage.synth_myo(
+        _recordings().synth_myo(
             out, subject=subject, script=script, seed=seed, repetitions=repetitions
         ),
         as_json,
@@ -324,7 +331,9 @@ def ingest_kinect(
     as_json: JsonOption = False,
 ) -> None:
     """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
-    result = rec_stage.ingest_kinect(
+    stages = _recordings()
+    rotation = None if calibration is None else stages.read_calibration(calibration)
+    result = stages.ingest_kinect(
         files,
         out,
         load_arm(robot),
@@ -333,7 +342,7 @@ def ingest_kinect(
         split=None if split == "none" else _pair(split, "--split"),
         seed=seed,
         limits=limits,
-        camera_rotation=None if calibration is None else rec_stage.read_calibration(calibration),
+        camera_rotation=rotation,
     )
     _echo(result, as_json)
 
@@ -354,7 +363,7 @@ def ingest_myo(
     as_json: JsonOption = False,
 ) -> None:
     """Myo sessions -> forearm EMG windows with MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
-    result = rec_stage.ingest_myo(
+    result = _recordings().ingest_myo(
         folders, out, window=window, step=step, seed=seed, split=_pair(split, "--split")
     )
     _echo(result, as_json)
@@ -372,7 +381,7 @@ def ingest_ninapro(
     as_json: JsonOption = False,
 ) -> None:
     """NinaPro DB5 -> EMG windows of the seven wrist classes, split by repetition."""
-    result = rec_stage.ingest_ninapro(
+    result = _recordings().ingest_ninapro(
         files, out, armband=armband, window=window, step=step, seed=seed
     )
     _echo(result, as_json)

@@ -195,7 +195,9 @@ def read_armband(folder: Path) -> ArmbandStream:
 
 
 def _on(stream: tuple[NDArray, NDArray], t: NDArray) -> NDArray:
-    return np.column_stack([np.interp(t, stream[0], stream[1][:, k]) for k in range(3)])
+    """Linear interpolation of every column of a ``(times, values)`` stream at ``t``."""
+    times, values = stream
+    return np.column_stack([np.interp(t, times, values[:, k]) for k in range(values.shape[1])])
 
 
 def read_labels(path: Path) -> tuple[NDArray, NDArray, NDArray, NDArray]:
@@ -238,13 +240,16 @@ def read_labels(path: Path) -> tuple[NDArray, NDArray, NDArray, NDArray]:
 
 @dataclass(frozen=True)
 class MyoSession:
-    """A session on common clocks: EMG ``(N, 8)`` per armband at ``emg_t`` (200 Hz) and
-    quaternions ``(M, 4)`` (x, y, z, w) per armband at ``imu_t`` (50 Hz), with labels."""
+    """A session on common clocks: EMG ``(N, 8)`` per armband at ``emg_t`` (200 Hz), and
+    quaternions ``(M, 4)`` (x, y, z, w) and, where recorded, accelerometer (g) and gyroscope
+    (deg/s) ``(M, 3)`` per armband at ``imu_t`` (50 Hz), with labels."""
 
     emg_t: NDArray[np.float64]
     emg: dict[str, NDArray[np.float64]]
     imu_t: NDArray[np.float64]
     quat: dict[str, NDArray[np.float64]]
+    accel: dict[str, NDArray[np.float64]]
+    gyro: dict[str, NDArray[np.float64]]
     labels: tuple[NDArray, NDArray, NDArray] | None
     files: tuple[Path, ...]
     meta: dict[str, str]
@@ -266,14 +271,16 @@ def read_session(folder: Path) -> MyoSession:
         )
     emg_t = start + np.arange(int((stop - start) * EMG_RATE) + 1) / EMG_RATE
     imu_t = start + np.arange(int((stop - start) * IMU_RATE) + 1) / IMU_RATE
-    emg, quat = {}, {}
+    emg, quat, accel, gyro = {}, {}, {}, {}
     for name, band in bands.items():
-        emg[name] = np.column_stack(
-            [np.interp(emg_t, band.emg_t, band.emg[:, k]) for k in range(8)]
-        )
+        emg[name] = _on((band.emg_t, band.emg), emg_t)
         keep = np.r_[True, np.diff(band.imu_t) > 0]  # duplicated packets
         slerp = Slerp(band.imu_t[keep], Rotation.from_quat(band.quat[keep]))
         quat[name] = slerp(imu_t).as_quat()
+        if band.accel is not None:
+            accel[name] = _on((band.imu_t, band.accel), imu_t)
+        if band.gyro is not None:
+            gyro[name] = _on((band.imu_t, band.gyro), imu_t)
     files = tuple(f for b in bands.values() for f in b.files)
     labels = None
     label_file = folder / "labels.csv"
@@ -290,7 +297,7 @@ def read_session(folder: Path) -> MyoSession:
         labels = (starts, ends, classes)
         files += (label_file,)
     meta = {**bands["upperarm"].meta, **bands["forearm"].meta}
-    return MyoSession(emg_t, emg, imu_t, quat, labels, files, meta)
+    return MyoSession(emg_t, emg, imu_t, quat, accel, gyro, labels, files, meta)
 
 
 def emg_windows(

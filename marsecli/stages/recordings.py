@@ -249,6 +249,10 @@ _EMG_UNITS = {
     "imu_t": "s",
     "quat_forearm": "unit quaternion (x, y, z, w)",
     "quat_upperarm": "unit quaternion (x, y, z, w)",
+    "accel_forearm": "g",
+    "accel_upperarm": "g",
+    "gyro_forearm": "deg/s",
+    "gyro_upperarm": "deg/s",
 }
 
 
@@ -278,11 +282,13 @@ def ingest_myo(
         streams.update(
             {
                 f"sessions/{k}/emg_t": session.emg_t,
-                f"sessions/{k}/forearm": session.emg["forearm"],
-                f"sessions/{k}/upperarm": session.emg["upperarm"],
+                f"sessions/{k}/forearm": session.emg["forearm"].astype(np.float32),
+                f"sessions/{k}/upperarm": session.emg["upperarm"].astype(np.float32),
                 f"sessions/{k}/imu_t": session.imu_t,
                 f"sessions/{k}/quat_forearm": session.quat["forearm"],
                 f"sessions/{k}/quat_upperarm": session.quat["upperarm"],
+                **{f"sessions/{k}/accel_{b}": v for b, v in session.accel.items()},
+                **{f"sessions/{k}/gyro_{b}": v for b, v in session.gyro.items()},
             }
         )
         files += list(session.files)

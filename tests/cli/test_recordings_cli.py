@@ -73,3 +73,26 @@ def test_bad_recording_arguments(tmp_path):
     assert not (tmp_path / "o.h5").exists() and not (tmp_path / "k.csv").exists()
     assert not (tmp_path / "s").exists()
     assert np.all([not p.name.endswith(".part") for p in tmp_path.iterdir()])
+
+
+def test_bad_recordings_through_the_command_line(tmp_path, arm):
+    """Each bad input gives `error: <file>:<line>: …`, exit 1, and no output file."""
+    from tests.ingest.test_kinect import POSTURES, _arm_points, _wide_text
+    from tests.ingest.test_myo import _data_capture
+
+    out = tmp_path / "out.h5"
+    _data_capture(tmp_path / "session", quat_norm=0.5)
+    assert_one_line_error(
+        marse("ingest", "myo", tmp_path / "session", "--out", out),
+        "orientation-1700000000.csv:9: quaternion norm 0.5000 is not 1",
+    )
+    text = _wide_text(_arm_points(arm, POSTURES))
+    cases = {
+        "nan.csv": (text.replace("1700000000.033333", "nan"), "nan.csv:5: column 1 is NaN"),
+        "cut.csv": (text[:-60], "cut.csv:7: "),
+        "layout.csv": ("a;b;c\n1;2;3\n", "layout.csv:1: unknown layout"),
+    }
+    for name, (body, fragment) in cases.items():
+        (tmp_path / name).write_text(body, newline="")
+        assert_one_line_error(marse("ingest", "kinect", tmp_path / name, "--out", out), fragment)
+    assert not out.exists()

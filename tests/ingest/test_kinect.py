@@ -242,3 +242,24 @@ def test_another_robot_changes_the_targets(tmp_path, arm):
     assert np.all(
         reach > np.linalg.norm(forward_kinematics(arm, POSTURES).wrist - arm.shoulder, axis=1)
     )
+
+
+def test_calibration_replaces_the_default_rotation(tmp_path, arm):
+    from marsecli.stages.recordings import read_calibration
+
+    path = tmp_path / "wide.csv"
+    yaw = np.radians(20.0)
+    turn = np.array([[np.cos(yaw), 0, np.sin(yaw)], [0, 1, 0], [-np.sin(yaw), 0, np.cos(yaw)]])
+    points = SHOULDER_CAM + (_arm_points(arm, POSTURES) - SHOULDER_CAM) @ turn.T  # sensor turned
+    path.write_text(_wide_text(points))
+    calibration = tmp_path / "cal.toml"
+    rotation = CAMERA_FROM_BODY.T @ turn.T
+    calibration.write_text("[camera]\nrotation = " + str(rotation.tolist()) + "\n")
+    frames = read_kinect(path)
+    result = process_frames(
+        frames, arm, limits="workspace", camera_rotation=read_calibration(calibration)
+    )
+    np.testing.assert_allclose(result.q[:, :4], POSTURES[:, :4], atol=1e-6)
+    calibration.write_text("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]\n")
+    with pytest.raises(InputError, match="proper 3x3 rotation"):
+        read_calibration(calibration)

@@ -179,3 +179,15 @@ def test_empty_and_truncated_files(tmp_path):
     (tmp_path / "forearm" / "emg-1700000000.csv").unlink()
     with pytest.raises(InputError, match="no EMG file"):
         read_session(tmp_path)
+
+
+def test_accelerometer_and_gyroscope_are_read(tmp_path):
+    """The synthetic accelerometer measures gravity (1 g); the gyroscope integrates to the turn
+    between orientation samples."""
+    synth_myo(tmp_path / "s", subject="subject-ch45", script="mirror", seed=3)
+    session = read_session(tmp_path / "s")
+    np.testing.assert_allclose(np.linalg.norm(session.accel["forearm"], axis=1), 1.0, atol=1e-3)
+    rotation = Rotation.from_quat(session.quat["forearm"])
+    step = (rotation[:-1].inv() * rotation[1:]).magnitude()
+    rate = np.linalg.norm(np.radians(session.gyro["forearm"][:-1]), axis=1) / 50.0
+    assert np.median(np.abs(step - rate)) < np.radians(1.0)
