@@ -16,6 +16,7 @@ import typer
 
 from marsecli import __version__
 from marsecli.errors import MarseError
+from marsecli.io.artifacts import atomic_path
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
@@ -103,21 +104,33 @@ def ik(
     swivel: Annotated[
         str | None,
         typer.Option(
-            "--swivel", help="Swivel angle in radians, or the name of a column; default: psi."
+            "--swivel",
+            help="Radians, a column name, gp:MODEL.h5, discomfort:MODEL.h5 or jacobian; default: "
+            "the psi column, else the GP in models/swivel_gp.h5.",
         ),
     ] = None,
+    std_max: Annotated[
+        float, typer.Option(help="Flag targets whose GP swivel std exceeds this (rad).")
+    ] = kin_stage.STD_MAX,
     robot: RobotOption = None,
     limits: LimitsOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles."""
-    summary = kin_stage.inverse(load_arm(robot), targets, out, swivel, limits)
+    summary = kin_stage.inverse(load_arm(robot), targets, out, swivel, limits, std_max)
     if as_json:
         typer.echo(json.dumps(summary.__dict__))
-    else:
+        return
+    typer.echo(
+        f"{summary.rows} targets -> {out}; swivel from {summary.swivel_source}; FK residual "
+        f"{summary.max_position_error_m:.2e} m, within '{summary.limits}' limits"
+    )
+    if summary.flagged:
+        lines = ", ".join(map(str, summary.flagged_lines))
         typer.echo(
-            f"{summary.rows} targets -> {out}; FK residual {summary.max_position_error_m:.2e} m, "
-            f"within '{summary.limits}' limits"
+            f"warning: {summary.flagged} targets have a GP swivel std above {std_max} rad "
+            f"(outside the training data), first lines: {lines}",
+            err=True,
         )
 
 
@@ -385,6 +398,124 @@ def ingest_ninapro(
         files, out, armband=armband, window=window, step=step, seed=seed
     )
     _echo(result, as_json)
+
+
+def _swivel_stages():
+    """The swivel stages, imported on first use (they load torch)."""
+    from marsecli.stages import swivel
+
+    return swivel
+
+
+@app.command("train-gp")
+@handles_errors
+def train_gp(
+    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
+    out: Annotated[Path, typer.Option("--out", help="GP model to write (marse.swivel-gp/1).")],
+    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
+    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    iterations: Annotated[
+        int, typer.Option(help="Gradient-ascent iterations per elite model.")
+    ] = 500,
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Train the GP swivel model (3.47)-(3.54): multi-start, elite, LML gradient ascent (T3.2)."""
+    result = _swivel_stages().train_gp(
+        data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
+    )
+    _echo(result, as_json)
+
+
+@app.command("tune-discomfort")
+@handles_errors
+def tune_discomfort(
+    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
+    out: Annotated[Path, typer.Option("--out", help="Weights to write (marse.discomfort/1).")],
+    points: Annotated[int, typer.Option(help="Training targets used (T3.2: 300).")] = 300,
+    initial: Annotated[int, typer.Option(help="Random initial weight sets.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial sets refined.")] = 4,
+    iterations: Annotated[int, typer.Option(help="Gradient iterations per elite set.")] = 500,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fit the discomfort-index weights E1, E2, E3, psi_n (3.42)-(3.45) to measured swivel."""
+    result = _swivel_stages().tune_discomfort_weights(
+        data,
+        out,
+        load_arm(robot),
+        seed=seed,
+        points=points,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+    )
+    _echo(result, as_json)
+
+
+@app.command("eval-hik")
+@handles_errors
+def eval_hik(
+    motions: Annotated[list[Path], typer.Argument(help="Ingested test motions (marse.kinect/1).")],
+    gp: Annotated[Path, typer.Option(help="GP model.")] = Path("models/swivel_gp.h5"),
+    discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
+        "models/discomfort.h5"
+    ),
+    out: Annotated[Path | None, typer.Option(help="Also write the results as JSON here.")] = None,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian."""
+    result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot))
+    if out is not None:
+        with atomic_path(out) as tmp:
+            tmp.write_text(json.dumps(result, indent=2) + "\n")
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    label = " (synthetic recordings)" if result["synthetic_data"] else ""
+    typer.echo(f"T3.6 RMS swivel error (rad){label}: ours | thesis")
+    for motion, row in result["T3.6_rms_rad"].items():
+        cells = []
+        for method in ("jacobian", "discomfort", "gp"):
+            ref = row.get("thesis", {}).get(method)
+            cells.append(
+                f"{method} {row[method]:.4f}" + (f" | {ref:.4f}" if ref is not None else "")
+            )
+        typer.echo(
+            f"  {motion:18s} "
+            + "   ".join(cells)
+            + ("" if row["ranking_as_thesis"] else "  (ranking differs)")
+        )
+    per = result["T3.3_per_query_ms"]
+    typer.echo(
+        "T3.3 time per query (ms): "
+        + ", ".join(
+            f"{m} {per['ours'][m]:.4f} | {per['thesis'][m]}"
+            for m in ("jacobian", "discomfort", "gp")
+        )
+    )
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {result['ranking_holds']}")
+
+
+@app.command()
+@handles_errors
+def bench(
+    as_json: JsonOption = False,
+    quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
+) -> None:
+    """Performance figures of SPEC section 8, each against a reference measured in the same run."""
+    from marsecli.bench import run_bench
+
+    result = run_bench(quick=quick)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    for name, row in result.items():
+        verdict = "ok" if row["pass"] else "MISSED"
+        typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")
 
 
 def _deg(rad: float) -> float:

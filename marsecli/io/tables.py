@@ -111,20 +111,24 @@ def write_joints(
     t: NDArray,
     q: NDArray,
     *,
+    extra: Mapping[str, NDArray] | None = None,
     config: str = "",
     inputs: Sequence[Mapping[str, str]] = (),
     attrs: Mapping | None = None,
 ) -> None:
-    """Write a joint trajectory as CSV, or as HDF5 with provenance when ``path`` ends in .h5."""
+    """Write a joint trajectory as CSV, or as HDF5 with provenance when ``path`` ends in .h5.
+
+    ``extra`` adds per-sample columns in radians (e.g. ``psi``, ``psi_std``)."""
+    extra = dict(extra or {})
     if _is_hdf5(path):
         artifact = Artifact(
             schema=JOINTS_SCHEMA,
-            data={"t": t, "q": q},
-            units={"t": "s", "q": "rad"},
+            data={"t": t, "q": q, **extra},
+            units={"t": "s", "q": "rad", **{name: "rad" for name in extra}},
             attrs=attrs or {},
             config=config,
             inputs=inputs,
         )
         write_artifact(path, artifact)
     else:
-        write_table(path, {"t": t, **{f"q{i + 1}": q[:, i] for i in range(7)}})
+        write_table(path, {"t": t, **{f"q{i + 1}": q[:, i] for i in range(7)}, **extra})

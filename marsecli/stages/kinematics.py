@@ -12,6 +12,7 @@ from marsecli.progress import chunked
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import check_joint_limits, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
+from marsecli.swivel.store import SwivelEstimate, estimate_swivel
 from marsecli.trajectories import (
     INFINITY_AS_PUBLISHED,
     INFINITY_DEFAULT,
@@ -21,66 +22,115 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-__all__ = ["IkSummary", "forward", "inverse", "write_infinity"]
+__all__ = ["DEFAULT_GP", "STD_MAX", "IkSummary", "forward", "inverse", "write_infinity"]
 
 _CHUNK = 200_000
 
 
+#: Where ``marse ik`` looks for the learned swivel model when nothing else gives ψ.
+DEFAULT_GP = Path("models/swivel_gp.h5")
+#: GP standard deviation (rad) above which a target is flagged as outside the training data.
+STD_MAX = 0.3
+
+
 @dataclass(frozen=True)
 class IkSummary:
-    """What ``marse ik`` did: sample count and the worst FK residuals of its own output."""
+    """What ``marse ik`` did: sample count, the worst FK residuals of its own output, where the
+    swivel angles came from, and the targets the GP is unsure of (``psi_std`` > ``std_max``)."""
 
     rows: int
     max_position_error_m: float
     max_orientation_error: float
     limits: str
+    swivel_source: str
+    max_psi_std: float | None = None
+    flagged: int = 0
+    flagged_lines: tuple[int, ...] = ()
 
 
-def parse_swivel(spec: str | None) -> tuple[float | None, str | None]:
-    """``--swivel`` as a number of radians or a column name (``None``: use ``psi``)."""
-    if spec is None:
-        return None, None
+def _is_column(spec: str | None) -> bool:
+    if spec is None or spec.split(":")[0] in ("gp", "discomfort", "jacobian"):
+        return False
     try:
-        return float(spec), None
+        float(spec)
     except ValueError:
-        return None, spec
+        return True
+    return False
+
+
+def _swivel(arm: Arm, targets: TaskTrajectory, spec: str | None, path: Path) -> SwivelEstimate:
+    """ψ for every target: a constant, a column, a swivel model, or by default the targets' psi
+    column, else the learned GP at :data:`DEFAULT_GP`."""
+    if _is_column(spec):
+        return SwivelEstimate(targets.psi, None, f"column {spec}")
+    if spec is None:
+        if targets.psi is not None:
+            return SwivelEstimate(targets.psi, None, "psi column")
+        if DEFAULT_GP.is_file():
+            spec = f"gp:{DEFAULT_GP}"
+        else:
+            raise InputError(
+                f"{path}: no swivel angle: give --swivel (radians, a column, gp:MODEL.h5, "
+                f"discomfort:MODEL.h5 or jacobian), add a psi column, or train {DEFAULT_GP}"
+            )
+    try:
+        value = float(spec)
+    except ValueError:
+        value = None
+    if value is not None:
+        if not np.isfinite(value):
+            raise InputError("--swivel must be a finite number of radians, a column or a model")
+        return SwivelEstimate(np.full(len(targets.t), value), None, f"constant {value:g} rad")
+    h = np.column_stack([targets.wrist, targets.euler])
+    return estimate_swivel(spec, arm, h)
 
 
 def inverse(
-    arm: Arm, targets_path: Path, out: Path, swivel: str | None = None, limits: str | None = None
+    arm: Arm,
+    targets_path: Path,
+    out: Path,
+    swivel: str | None = None,
+    limits: str | None = None,
+    std_max: float = STD_MAX,
 ) -> IkSummary:
-    """HIK of every target in a CSV; write ``t,q1…q7`` (CSV or HDF5), and check FK on it."""
-    value, column = parse_swivel(swivel)
-    targets = read_targets(targets_path, column)
-    if value is not None and not np.isfinite(value):
-        raise InputError("--swivel must be a finite number of radians or a column name")
+    """HIK of every target in a CSV; write ``t,q1…q7,psi[,psi_std]`` (CSV or HDF5), and check
+    FK on it."""
+    targets = read_targets(targets_path, swivel if _is_column(swivel) else None)
+    estimate = _swivel(arm, targets, swivel, targets_path)
     q = np.empty((len(targets.t), 7))
     for part in chunked(len(targets.t), _CHUNK, "inverse kinematics"):
         chunk = TaskTrajectory(
-            targets.t[part],
-            targets.wrist[part],
-            targets.euler[part],
-            None if targets.psi is None else targets.psi[part],
+            targets.t[part], targets.wrist[part], targets.euler[part], estimate.psi[part]
         )
         try:
-            q[part] = task_to_joint(arm, chunk, value, limits)
+            q[part] = task_to_joint(arm, chunk, None, limits)
         except MarseError as exc:
             if exc.index is None:
                 raise
             raise _located(exc, targets_path, part.start) from None
     pose = forward_kinematics(arm, q)
+    extra = {"psi": estimate.psi}
+    flagged = np.zeros(len(q), dtype=bool)
+    if estimate.std is not None:
+        extra["psi_std"] = estimate.std
+        flagged = estimate.std > std_max
     summary = IkSummary(
         rows=len(q),
         max_position_error_m=float(np.abs(pose.wrist - targets.wrist).max()),
         max_orientation_error=float(np.abs(pose.rotation - targets.rotation).max()),
         limits=arm.limits(limits).name,
+        swivel_source=estimate.source,
+        max_psi_std=None if estimate.std is None else float(estimate.std.max()),
+        flagged=int(flagged.sum()),
+        flagged_lines=tuple(int(i) + 2 for i in np.flatnonzero(flagged)[:20]),
     )
     write_joints(
         out,
         targets.t,
         q,
+        extra=extra,
         inputs=input_records([targets_path]),
-        attrs={"arm": arm.name, "limits": summary.limits},
+        attrs={"arm": arm.name, "limits": summary.limits, "swivel": estimate.source},
     )
     return summary
 
