@@ -89,9 +89,21 @@ data/processed/emg.h5: data/raw/myo/emg-training/labels.csv $(INGEST_SRC) ## EMG
 data/processed/mirror.h5: data/raw/myo/mirror/labels.csv $(INGEST_SRC) ## Mirror session on common clocks
 	$(MARSE) ingest myo $(<D) --seed 0 --out $@
 
+# ---- chapter 3: human-like IK ----------------------------------------------------------------
+SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/robot/*.py) pyproject.toml
+
+models/swivel_gp.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## GP swivel model (T3.2)
+	$(MARSE) train-gp $< --seed 0 --out $@
+
+models/discomfort.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## Discomfort-index weights (T3.2)
+	$(MARSE) tune-discomfort $< --seed 0 --out $@
+
+reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.3 and T3.6 on the test motions
+	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings ## Run every stage that exists so far
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json ## Run every stage that exists so far
 	@echo "done: models/, reports/model.json, reports/infinity_ik.json, data/raw/, data/processed/"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
