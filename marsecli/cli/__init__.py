@@ -215,11 +215,17 @@ def trajectory_infinity(
         bool,
         typer.Option("--as-published", help="Use (2.44) unshifted (it leaves the T4.1 workspace)."),
     ] = False,
+    swivel: Annotated[
+        str | None,
+        typer.Option(help="Let a model choose psi: gp:MODEL.h5, discomfort:MODEL.h5 or jacobian."),
+    ] = None,
     robot: RobotOption = None,
     limits: LimitsOption = None,
 ) -> None:
     """The infinity-shaped exercise (2.44), checked against the joint limits before writing."""
-    targets = kin_stage.write_infinity(load_arm(robot), out, period, rate, as_published, limits)
+    targets = kin_stage.write_infinity(
+        load_arm(robot), out, period, rate, as_published, limits, swivel
+    )
     typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
 
 

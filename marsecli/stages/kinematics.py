@@ -159,9 +159,11 @@ def write_infinity(
     rate: float,
     as_published: bool = False,
     limits: str | None = None,
+    swivel: str | None = None,
 ) -> TaskTrajectory:
     """Sample the infinity exercise (2.44) at ``rate`` Hz over one period, check it fits the
-    joint limits, and write it as a target CSV with its swivel angle."""
+    joint limits, and write it as a target CSV with its swivel angle: the exercise's own fixed
+    ψ, or the one a swivel model (``gp:FILE``, ``discomfort:FILE``, ``jacobian``) chooses."""
     base: InfinityExercise = INFINITY_AS_PUBLISHED if as_published else INFINITY_DEFAULT
     exercise = InfinityExercise(
         period=period, offset=base.offset, euler=base.euler, psi=base.psi, size=base.size
@@ -170,6 +172,10 @@ def write_infinity(
         raise InputError("--rate must be positive")
     t = np.arange(round(period * rate) + 1) / rate
     targets = infinity_exercise(t, exercise)
+    if swivel is not None:
+        h = np.column_stack([targets.wrist, targets.euler])
+        chosen = estimate_swivel(swivel, arm, h).psi
+        targets = TaskTrajectory(targets.t, targets.wrist, targets.euler, chosen)
     try:
         task_to_joint(arm, targets, None, limits)
     except MarseError as exc:

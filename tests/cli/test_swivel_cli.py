@@ -145,3 +145,13 @@ def test_the_gp_is_the_default_swivel_source(trained, tmp_path):
     assert json.loads(result.stdout)["swivel_source"] == "gp:models/swivel_gp.h5"
     (tmp_path / "models" / "swivel_gp.h5").unlink()
     assert_one_line_error(marse("ik", "t.csv", "--out", "q2.csv", cwd=tmp_path), "no swivel angle")
+
+
+def test_infinity_exercise_with_the_gp_swivel(trained, tmp_path):
+    out = tmp_path / "inf.csv"
+    result = marse(
+        "trajectory", "infinity", "--rate", 20, "--swivel", f"gp:{trained['gp']}", "--out", out
+    )
+    assert result.returncode == 0, result.stderr
+    psi = read_table(out, ["psi"])["psi"]
+    assert np.ptp(psi) > 0  # the model chose, not the fixed -10 deg
