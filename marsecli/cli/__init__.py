@@ -20,6 +20,7 @@ from marsecli.io.artifacts import atomic_path
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
+from marsecli.swivel.store import STD_MAX
 
 __all__ = ["app", "main"]
 
@@ -111,7 +112,7 @@ def ik(
     ] = None,
     std_max: Annotated[
         float, typer.Option(help="Flag targets whose GP swivel std exceeds this (rad).")
-    ] = kin_stage.STD_MAX,
+    ] = STD_MAX,
     robot: RobotOption = None,
     limits: LimitsOption = None,
     as_json: JsonOption = False,

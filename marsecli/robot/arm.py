@@ -44,6 +44,7 @@ from marsecli.errors import InputError
 from marsecli.robot.mdh import mdh_transform
 
 __all__ = [
+    "ARMATURE",
     "ETS_ALPHA",
     "ETS_THETA_OFFSET",
     "Arm",
@@ -61,6 +62,10 @@ N_JOINTS = 7
 ETS_ALPHA = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2)
 #: θ_i = q_i + offset_i; only θ₆ = q₆ − π/2 is offset (T3.1).
 ETS_THETA_OFFSET = (0.0, 0.0, 0.0, 0.0, 0.0, -math.pi / 2, 0.0)
+#: Reflected rotor inertia, kg m²: brushless motors through 1:100 harmonic drives (inertia × ratio²)
+#: — shoulder and elbow 2.6e-5 kg m² rotors (0.26), forearm and wrist 4e-6 kg m² rotors (0.04).
+#: A stated assumption: the thesis does not publish its drive train.
+ARMATURE = (0.26, 0.26, 0.26, 0.26, 0.04, 0.04, 0.04)
 #: Indices of d_i that carry the shoulder, upper-arm and forearm lengths; the others are 0.
 _LENGTH_INDEX = (0, 2, 4)
 
@@ -115,6 +120,8 @@ class Arm:
         Symmetric joint velocity limit, shape ``(7,)``, rad/s.
     torque_min, torque_max
         Motor torque limits, shape ``(7,)``, N m.
+    armature
+        Reflected rotor inertia of each joint's motor through its gear, shape ``(7,)``, kg m².
     gravity
         Magnitude of gravity along +z₀, m/s² (z₀ points down the hanging arm).
     alpha, a, theta_offset
@@ -131,13 +138,23 @@ class Arm:
     velocity_max: tuple[float, ...]
     torque_min: tuple[float, ...]
     torque_max: tuple[float, ...]
+    armature: tuple[float, ...] = (0.0,) * N_JOINTS
     gravity: float = 9.81
     alpha: tuple[float, ...] = ETS_ALPHA
     a: tuple[float, ...] = (0.0,) * N_JOINTS
     theta_offset: tuple[float, ...] = ETS_THETA_OFFSET
 
     def __post_init__(self) -> None:
-        for label in ("d", "mass", "velocity_max", "torque_min", "torque_max", "alpha", "a"):
+        for label in (
+            "d",
+            "mass",
+            "velocity_max",
+            "torque_min",
+            "torque_max",
+            "alpha",
+            "a",
+            "armature",
+        ):
             _check_vector(getattr(self, label), label)
         _check_vector(self.theta_offset, "theta_offset")
         if not np.allclose(self.alpha, ETS_ALPHA, atol=1e-9, rtol=0):
@@ -156,6 +173,8 @@ class Arm:
             raise InputError("mDH lengths must be positive: d3 (upper arm) and d5 (forearm) > 0")
         if min(self.mass) < 0:
             raise InputError("link masses must be non-negative")
+        if min(self.armature) < 0:
+            raise InputError("armature (reflected rotor inertia) must be non-negative")
         if np.shape(self.com) != (N_JOINTS, 3) or np.shape(self.inertia) != (N_JOINTS, 6):
             raise InputError("com must have shape (7, 3) and inertia (7, 6)")
         if not np.all(np.isfinite(self.com)) or not np.all(np.isfinite(self.inertia)):
@@ -231,6 +250,7 @@ class Arm:
                     "theta_offset": list(self.theta_offset),
                 },
                 "links": {
+                    "armature": list(self.armature),
                     "mass": list(self.mass),
                     "com": [list(c) for c in self.com],
                     "inertia": [list(i) for i in self.inertia],
@@ -312,6 +332,7 @@ def ets_marse() -> Arm:
         velocity_max=(deg(100.0),) * N_JOINTS,
         torque_min=(-25.38, -16.92, -30.60, -17.62, -15.93, -6.37, -6.37),
         torque_max=(25.38, 50.76, 30.60, 17.62, 15.93, 6.37, 6.37),
+        armature=ARMATURE,
     )
 
 
@@ -332,6 +353,7 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
             d=_floats(mdh["d"]),
             theta_offset=_floats(mdh.get("theta_offset", ETS_THETA_OFFSET)),
             mass=_floats(links["mass"]),
+            armature=_floats(links.get("armature", (0.0,) * N_JOINTS)),
             com=tuple(_floats(c) for c in links["com"]),
             inertia=tuple(_floats(i) for i in links.get("inertia", [[0.0] * 6] * N_JOINTS)),
             joint_limits=joint_limits,

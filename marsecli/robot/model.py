@@ -7,7 +7,8 @@ parent is ``R_x(α_{i-1}) D(a_{i-1}, 0, 0) D(0, 0, d_i) R_z(offset_i)`` — (3.1
 link's mass, centre of mass and inertia in link frame i. A frame ``wrist`` sits on joint 7.
 
 :func:`urdf_text` writes the same tree as URDF; :func:`model_from_urdf` reads one back (URDF has
-no gravity element: the arm's gravity is set on the loaded model).
+no gravity or armature element: both are set on the loaded model). The motors' reflected rotor
+inertia is Pinocchio's ``armature``, added to the diagonal of the mass matrix.
 """
 
 from xml.etree import ElementTree as ET
@@ -52,6 +53,7 @@ def build_model(arm: Arm) -> pin.Model:
         pin.Frame("wrist", parent, joint_frame, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
     )
     model.gravity.linear = np.array([0.0, 0.0, arm.gravity])
+    model.armature = np.asarray(arm.armature, dtype=float)
     return model
 
 
@@ -91,10 +93,13 @@ def urdf_text(arm: Arm) -> str:
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 
 
-def model_from_urdf(text: str, gravity: float = 9.81) -> pin.Model:
-    """Load a URDF string into Pinocchio, with gravity ``+gravity`` along z₀."""
+def model_from_urdf(text: str, gravity: float = 9.81, armature=None) -> pin.Model:
+    """Load a URDF string into Pinocchio, with gravity ``+gravity`` along z₀ and the motors'
+    reflected inertia ``armature`` (7,) kg m² (URDF has no element for either)."""
     model = pin.buildModelFromXML(text)
     model.gravity.linear = np.array([0.0, 0.0, gravity])
+    if armature is not None:
+        model.armature = np.asarray(armature, dtype=float)
     return model
 
 

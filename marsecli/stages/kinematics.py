@@ -12,7 +12,7 @@ from marsecli.progress import chunked
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import check_joint_limits, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
-from marsecli.swivel.store import SwivelEstimate, estimate_swivel
+from marsecli.swivel.store import STD_MAX, estimate_swivel, is_column, swivel_for_targets
 from marsecli.trajectories import (
     INFINITY_AS_PUBLISHED,
     INFINITY_DEFAULT,
@@ -22,15 +22,9 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-__all__ = ["DEFAULT_GP", "STD_MAX", "IkSummary", "forward", "inverse", "write_infinity"]
+__all__ = ["IkSummary", "forward", "inverse", "write_infinity"]
 
 _CHUNK = 200_000
-
-
-#: Where ``marse ik`` looks for the learned swivel model when nothing else gives ψ.
-DEFAULT_GP = Path("models/swivel_gp.h5")
-#: GP standard deviation (rad) above which a target is flagged as outside the training data.
-STD_MAX = 0.3
 
 
 @dataclass(frozen=True)
@@ -48,43 +42,6 @@ class IkSummary:
     flagged_lines: tuple[int, ...] = ()
 
 
-def _is_column(spec: str | None) -> bool:
-    if spec is None or spec.split(":")[0] in ("gp", "discomfort", "jacobian"):
-        return False
-    try:
-        float(spec)
-    except ValueError:
-        return True
-    return False
-
-
-def _swivel(arm: Arm, targets: TaskTrajectory, spec: str | None, path: Path) -> SwivelEstimate:
-    """ψ for every target: a constant, a column, a swivel model, or by default the targets' psi
-    column, else the learned GP at :data:`DEFAULT_GP`."""
-    if _is_column(spec):
-        return SwivelEstimate(targets.psi, None, f"column {spec}")
-    if spec is None:
-        if targets.psi is not None:
-            return SwivelEstimate(targets.psi, None, "psi column")
-        if DEFAULT_GP.is_file():
-            spec = f"gp:{DEFAULT_GP}"
-        else:
-            raise InputError(
-                f"{path}: no swivel angle: give --swivel (radians, a column, gp:MODEL.h5, "
-                f"discomfort:MODEL.h5 or jacobian), add a psi column, or train {DEFAULT_GP}"
-            )
-    try:
-        value = float(spec)
-    except ValueError:
-        value = None
-    if value is not None:
-        if not np.isfinite(value):
-            raise InputError("--swivel must be a finite number of radians, a column or a model")
-        return SwivelEstimate(np.full(len(targets.t), value), None, f"constant {value:g} rad")
-    h = np.column_stack([targets.wrist, targets.euler])
-    return estimate_swivel(spec, arm, h)
-
-
 def inverse(
     arm: Arm,
     targets_path: Path,
@@ -95,8 +52,8 @@ def inverse(
 ) -> IkSummary:
     """HIK of every target in a CSV; write ``t,q1…q7,psi[,psi_std]`` (CSV or HDF5), and check
     FK on it."""
-    targets = read_targets(targets_path, swivel if _is_column(swivel) else None)
-    estimate = _swivel(arm, targets, swivel, targets_path)
+    targets = read_targets(targets_path, swivel if is_column(swivel) else None)
+    estimate = swivel_for_targets(arm, targets, swivel, targets_path)
     q = np.empty((len(targets.t), 7))
     for part in chunked(len(targets.t), _CHUNK, "inverse kinematics"):
         chunk = TaskTrajectory(

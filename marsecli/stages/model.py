@@ -29,7 +29,7 @@ def describe(arm: Arm, samples: int = 500, seed: int = 0) -> dict:
     """
     model = build_model(arm)
     data = model.createData()
-    urdf = model_from_urdf(urdf_text(arm), arm.gravity)
+    urdf = model_from_urdf(urdf_text(arm), arm.gravity, arm.armature)
     urdf_data = urdf.createData()
     limits = arm.limits()
     q = np.random.default_rng(seed).uniform(limits.lower, limits.upper, (samples, 7))

@@ -13,16 +13,21 @@ from marsecli.robot.arm import Arm
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.gp import SwivelGP
 from marsecli.swivel.jacobian import JacobianIK
+from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
+    "DEFAULT_GP",
     "DISCOMFORT_SCHEMA",
     "GP_SCHEMA",
+    "STD_MAX",
     "SwivelEstimate",
     "estimate_swivel",
+    "is_column",
     "load_discomfort",
     "load_gp",
     "save_discomfort",
     "save_gp",
+    "swivel_for_targets",
 ]
 
 GP_SCHEMA = "marse.swivel-gp/1"
@@ -110,3 +115,49 @@ def estimate_swivel(spec: str, arm: Arm, h: NDArray[np.float64]) -> SwivelEstima
         f"unknown swivel source '{spec}'; use gp:MODEL.h5, discomfort:MODEL.h5, jacobian, "
         "a number of radians or a column name"
     )
+
+
+#: Where the learned swivel model is looked for when nothing else gives ψ.
+DEFAULT_GP = Path("models/swivel_gp.h5")
+#: GP standard deviation (rad) above which a target is flagged as outside the training data.
+STD_MAX = 0.3
+
+
+def is_column(spec: str | None) -> bool:
+    """Whether a ``--swivel`` value names a column (not a number, a model or nothing)."""
+    if spec is None or spec.split(":")[0] in ("gp", "discomfort", "jacobian"):
+        return False
+    try:
+        float(spec)
+    except ValueError:
+        return True
+    return False
+
+
+def swivel_for_targets(
+    arm: Arm, targets: TaskTrajectory, spec: str | None, path: Path
+) -> SwivelEstimate:
+    """ψ for every target: a constant, a column, a swivel model, or by default the targets' psi
+    column, else the learned GP at :data:`DEFAULT_GP`."""
+    if is_column(spec):
+        return SwivelEstimate(targets.psi, None, f"column {spec}")
+    if spec is None:
+        if targets.psi is not None:
+            return SwivelEstimate(targets.psi, None, "psi column")
+        if DEFAULT_GP.is_file():
+            spec = f"gp:{DEFAULT_GP}"
+        else:
+            raise InputError(
+                f"{path}: no swivel angle: give --swivel (radians, a column, gp:MODEL.h5, "
+                f"discomfort:MODEL.h5 or jacobian), add a psi column, or train {DEFAULT_GP}"
+            )
+    try:
+        value = float(spec)
+    except ValueError:
+        value = None
+    if value is not None:
+        if not np.isfinite(value):
+            raise InputError("--swivel must be a finite number of radians, a column or a model")
+        return SwivelEstimate(np.full(len(targets.t), value), None, f"constant {value:g} rad")
+    h = np.column_stack([targets.wrist, targets.euler])
+    return estimate_swivel(spec, arm, h)

@@ -98,7 +98,7 @@ def test_model_show_and_urdf_export(tmp_path, arm):
     assert "[arm.mdh]" in marse("model", "show", "--toml").stdout
     urdf = tmp_path / "marse.urdf"
     assert marse("model", "export-urdf", "--out", urdf).returncode == 0
-    loaded = model_from_urdf(urdf.read_text(), arm.gravity)
+    loaded = model_from_urdf(urdf.read_text(), arm.gravity, arm.armature)
     model = build_model(arm)
     q = np.full(7, 0.3)
     np.testing.assert_allclose(

@@ -12,7 +12,7 @@ def _sym(mass):
 
 def test_urdf_round_trip_gives_the_same_model(arm, q_inside):
     model = build_model(arm)
-    loaded = model_from_urdf(urdf_text(arm), arm.gravity)
+    loaded = model_from_urdf(urdf_text(arm), arm.gravity, arm.armature)
     data, ldata = model.createData(), loaded.createData()
     rng = np.random.default_rng(5)
     for q in q_inside[:200]:
