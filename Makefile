@@ -101,9 +101,22 @@ models/discomfort.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## Discomfort-index
 reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.3 and T3.6 on the test motions
 	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
 
+# ---- chapter 3: trials (simulated) -------------------------------------------------------------
+SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py) pyproject.toml
+CH3_CTRL   := smc smc-erl
+CH3_WHO    := none subject-1
+CH3_TRIALS := $(foreach c,$(CH3_CTRL),$(foreach w,$(CH3_WHO),$(foreach m,$(MOTIONS),reports/trials/ch3/$(c)_$(w)_$(m).h5)))
+subject_arg = $(if $(filter none,$1),,--subject $1)
+
+reports/trials/ch3/%.h5: pipelines/chapter3.toml $(SIM_SRC)
+	$(MARSE) simulate --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --out $@
+
+reports/trials_ch3.json: $(CH3_TRIALS) ## Metrics of the chapter-3 trials (smc, smc-erl; simulated)
+	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json ## Run every stage that exists so far
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json reports/trials_ch3.json ## Run every stage that exists so far
 	@echo "done: models/, reports/model.json, reports/infinity_ik.json, data/raw/, data/processed/"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)

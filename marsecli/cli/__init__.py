@@ -525,6 +525,73 @@ def bench(
         typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")
 
 
+@app.command()
+@handles_errors
+def simulate(
+    out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
+    controller: Annotated[str, typer.Option(help="smc or smc-erl.")] = "smc-erl",
+    trajectory: Annotated[
+        str,
+        typer.Option(
+            help="pick-and-place, diagonal-reaching, elbow-flexion, infinity, or a task CSV."
+        ),
+    ] = "pick-and-place",
+    subject: Annotated[
+        str | None,
+        typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
+    ] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML with [plant] and [trial] settings.")
+    ] = None,
+    offset: Annotated[float, typer.Option(help="Initial offset of every joint, deg.")] = 0.0,
+    scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """One simulated closed-loop trial at 1 kHz on the true plant (robot + wearer + unknowns)."""
+    from marsecli.stages.trials import simulate as run
+
+    result = run(
+        load_arm(robot),
+        out,
+        controller=controller,
+        trajectory=trajectory,
+        subject=subject,
+        config=config,
+        seed=seed,
+        offset_deg=offset,
+        scale=scale,
+    )
+    _echo(result, as_json)
+
+
+@app.command()
+@handles_errors
+def evaluate(
+    trials: Annotated[list[Path], typer.Argument(help="Trial artifacts (marse.trial/1).")],
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tracking RMS per joint (and mean of seven), torque RMS, chattering, violations, timing."""
+    from marsecli.stages.trials import evaluate as run
+
+    result = run(load_arm(robot), trials)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    for path, row in result.items():
+        v = row["violations"]
+        typer.echo(
+            f"{path}: {row['controller']} on {row['trajectory']} (subject {row['subject']}, "
+            f"simulated): mean RMS {row['mean_rms_rad'] * 1e4:.0f}e-4 rad, chattering "
+            f"{row['chattering_index']:.3g}, violations pos/vel/torque {v['position_steps']}/"
+            f"{v['velocity_steps']}/{v['torque_steps']}, "
+            f"step {row['step_time_median_s'] * 1e3:.3f} ms median, "
+            f"{row['step_time_p99_s'] * 1e3:.3f} ms p99" + (", DIVERGED" if row["diverged"] else "")
+        )
+
+
 def _deg(rad: float) -> float:
     return rad * 180.0 / 3.141592653589793
 

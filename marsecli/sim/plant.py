@@ -106,6 +106,8 @@ class Plant:
         lag = self.settings.actuator_lag
         decay = np.exp(-h / lag) if lag > 0 else 0.0
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
+        if lag == 0:
+            self.tau = command
         for _ in range(self.settings.substeps):
             tau0 = self.tau
             tau1 = command + (tau0 - command) * decay

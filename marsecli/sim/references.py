@@ -31,7 +31,7 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-__all__ = ["TRAJECTORIES", "make_reference"]
+__all__ = ["TRAJECTORIES", "default_limits", "make_reference"]
 
 TRAJECTORIES = (*TEST_MOTIONS, "infinity")
 
@@ -42,10 +42,21 @@ def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
     return Reference(spline(grid), spline(grid, 1), spline(grid, 2), dt)
 
 
+def default_limits(trajectory: str) -> str:
+    """The joint limits a trajectory is checked against: chapter 4's workspace (T4.1) for the
+    infinity exercise, chapter 3's exercise limits otherwise."""
+    return "workspace" if trajectory == "infinity" else "exercise"
+
+
 def make_reference(
-    arm: Arm, trajectory: str, dt: float = 1e-3, limits: str = "exercise", swivel: str | None = None
+    arm: Arm,
+    trajectory: str,
+    dt: float = 1e-3,
+    limits: str | None = None,
+    swivel: str | None = None,
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path)."""
+    limits = limits or default_limits(trajectory)
     if trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]

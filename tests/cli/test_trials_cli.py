@@ -1,0 +1,61 @@
+"""simulate and evaluate from the command line."""
+
+import json
+
+from marsecli.io.artifacts import read_artifact
+from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
+
+
+def test_simulate_and_evaluate(tmp_path):
+    out = tmp_path / "trial.h5"
+    result = marse(
+        "simulate",
+        "--out",
+        out,
+        "--controller",
+        "smc-erl",
+        "--trajectory",
+        "elbow-flexion",
+        "--subject",
+        "subject-2",
+        "--config",
+        "pipelines/chapter3.toml",
+        "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["steps"] == 6001
+    trial = read_artifact(out, "marse.trial/1")
+    for name in ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "step_time"):
+        assert name in trial.data and trial.units[name]
+    assert trial.attrs["simulated"] is True and "[plant]" in trial.config
+    metrics = json.loads(marse("evaluate", out, "--json").stdout)[str(out)]
+    assert len(metrics["rms_rad"]) == 7 and metrics["chattering_index"] > 0
+    assert "simulated" in marse("evaluate", out).stdout
+
+
+def test_bad_trial_inputs(tmp_path):
+    out = tmp_path / "trial.h5"
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--controller", "pid"), "unknown controller 'pid'"
+    )
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--trajectory", "circle"), "unknown trajectory"
+    )
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant]\nfriction = 3\n")
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--config", bad), "[plant] has unknown keys ['friction']"
+    )
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--config", tmp_path / "none.toml"), "no such config file"
+    )
+    far = tmp_path / "far.csv"
+    far.write_text(
+        TARGET_HEADER
+        + ",psi\n0,0.32,0.18,0.36,3.1416,0.05,0.05,-0.2\n1,0.32,-0.30,0.36,3.1416,0.05,0.05,-0.2\n"
+    )
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--trajectory", far), "outside the 'exercise' range"
+    )
+    assert not out.exists()
+    assert_one_line_error(marse("evaluate", tmp_path / "none.h5"), "no such file")
