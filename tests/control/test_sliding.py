@@ -1,10 +1,10 @@
-"""Sliding-mode controls: closed-loop convergence on the nominal plant, ISM disturbance rejection."""
+"""Sliding-mode controls: convergence on the nominal plant, ISM disturbance rejection."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from marsecli.control.base import FeedbackLinearisation, Reference, double_integrator
+from marsecli.control.base import FeedbackLinearisation, double_integrator
 from marsecli.control.controllers import make_controller
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, reaching_gain
 from marsecli.robot.model import build_model
