@@ -525,6 +525,41 @@ def bench(
         typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")
 
 
+@app.command("tune-mpc")
+@handles_errors
+def tune_mpc(
+    config: Annotated[
+        Path, typer.Option(help="TOML with an [mpc] section (K1, K2, Q, R, eta, …).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Terminal ingredients (marse.mpc/1).")],
+    repair: Annotated[
+        bool, typer.Option("--repair", help="Replace a failing eta by one that holds, recorded.")
+    ] = False,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Terminal ingredients (3.83)-(3.87): check K_mpc and eta, solve P, the terminal level."""
+    from marsecli.stages.mpc import tune_mpc as run
+
+    result = run(load_arm(robot), config, out, repair=repair)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    checks = result["checks"]
+    typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
+    real = checks["real_eigenvalues_3_84"]
+    if not real["holds"]:
+        typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {real['failing_joints']}")
+    alpha = checks["alpha"]
+    typer.echo(
+        f"terminal level: {result['alpha']:.4g} (input bound {alpha['input_bound']:.4g}, "
+        f"state bound {alpha['state_bound']:.4g}, requested {alpha['requested']})"
+    )
+    typer.echo("P11 ours " + ", ".join(f"{x:.1f}" for x in result["P11"]))
+    typer.echo("P11 thesis " + ", ".join(f"{x:g}" for x in result["published_P"]["P11"]))
+    typer.echo(f"-> {out}")
+
+
 @app.command()
 @handles_errors
 def simulate(

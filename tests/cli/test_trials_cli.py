@@ -59,3 +59,25 @@ def test_bad_trial_inputs(tmp_path):
     )
     assert not out.exists()
     assert_one_line_error(marse("evaluate", tmp_path / "none.h5"), "no such file")
+
+
+def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
+    out = tmp_path / "mpc.h5"
+    assert_one_line_error(
+        marse("tune-mpc", "--config", "pipelines/chapter3.toml", "--out", out),
+        "eta = 18.61 violates",
+    )
+    assert not out.exists()
+    result = marse(
+        "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", out, "--repair", "--json"
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["eta"] < 4.0 and summary["checks"]["repaired"]["eta"]["given"] == 18.61
+    saved = read_artifact(out, "marse.mpc/1")
+    assert saved.data["P"].shape == (14, 14) and saved.attrs["alpha"] == summary["alpha"]
+    partial = tmp_path / "partial.toml"
+    partial.write_text("[mpc]\nhorizon = 10\n")
+    assert_one_line_error(
+        marse("tune-mpc", "--config", partial, "--out", out), "[mpc] is missing dt, Q, R, K1, K2"
+    )

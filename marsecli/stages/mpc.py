@@ -1,0 +1,90 @@
+"""Stage of ``marse tune-mpc``: terminal ingredients from a config, every condition checked."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.robot.arm import Arm
+from marsecli.robot.model import build_model
+
+__all__ = ["MPC_SCHEMA", "tune_mpc"]
+
+MPC_SCHEMA = "marse.mpc/1"
+_REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
+#: The thesis's P (§3.6), for comparison only: it cannot come from (3.85) with its K, Q, R, η.
+PUBLISHED_P = {
+    "P11": [662, 879, 600, 831, 661, 594, 589],
+    "P12": [15.9, 18.9, 14.9, 18.2, 15.9, 14.8, 14.8],
+    "P22": [0.78, 0.83, 0.77, 0.82, 0.78, 0.77, 0.77],
+}
+
+
+def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
+    """Check and compute K_mpc, η, P, the terminal level and the input box; write them."""
+    try:
+        text = Path(config).read_text()
+        section = tomllib.loads(text)["mpc"]
+    except FileNotFoundError:
+        raise InputError(f"{config}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{config}: not valid TOML ({exc})") from None
+    except KeyError:
+        raise InputError(f"{config}: no [mpc] section") from None
+    missing = [key for key in _REQUIRED if key not in section]
+    if missing:
+        raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")
+    box = section.get("terminal_error_box_deg")
+    nu_max = virtual_input_box(arm, build_model(arm))
+    result = terminal_ingredients(
+        -np.asarray(section["K1"], float),
+        -np.asarray(section["K2"], float),
+        np.asarray(section["Q"], float),
+        np.asarray(section["R"], float),
+        nu_max,
+        eta=section.get("eta"),
+        repair=repair,
+        level=section.get("alpha"),
+        error_box=None if box is None else np.radians(np.asarray(box, float)),
+    )
+    data = {
+        "K": result.k,
+        "Q": result.q,
+        "R": result.r,
+        "P": result.p,
+        "nu_max": result.nu_max,
+        "horizon": np.array(int(section["horizon"])),
+        "dt": np.array(float(section["dt"])),
+    }
+    units = {
+        "K": "1/s^2, 1/s",
+        "Q": "-",
+        "R": "-",
+        "P": "-",
+        "nu_max": "rad/s^2",
+        "horizon": "steps",
+        "dt": "s",
+    }
+    attrs = {
+        "eta": result.eta,
+        "alpha": result.alpha,
+        "checks": result.checks,
+        "published_P": PUBLISHED_P,
+    }
+    write_artifact(
+        out,
+        Artifact(MPC_SCHEMA, data, units, attrs=attrs, config=text, inputs=input_records([config])),
+    )
+    return {
+        "out": str(out),
+        "eta": result.eta,
+        "alpha": result.alpha,
+        "checks": result.checks,
+        "P11": np.diag(result.p)[:7].tolist(),
+        "P12": np.diag(result.p, 7).tolist(),
+        "P22": np.diag(result.p)[7:].tolist(),
+        "published_P": PUBLISHED_P,
+    }

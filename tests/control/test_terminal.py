@@ -1,0 +1,80 @@
+"""Terminal ingredients: (3.85) holds, Ω_α is invariant under the terminal controller within U."""
+
+import numpy as np
+import pytest
+
+from marsecli.control.base import double_integrator
+from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+from marsecli.errors import InputError
+from marsecli.robot.model import build_model
+
+K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
+K2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
+Q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
+R = np.full(7, 0.01)
+NU = np.full(7, 20.0)
+
+
+def test_the_published_eta_is_refused_with_the_bound():
+    with pytest.raises(InputError, match=r"eta = 18.61 violates eta < .* = 4 \(slowest joint 7"):
+        terminal_ingredients(K1, K2, Q, R, NU, eta=18.61)
+    repaired = terminal_ingredients(K1, K2, Q, R, NU, eta=18.61, repair=True)
+    assert repaired.eta == pytest.approx(3.6)
+    assert repaired.checks["repaired"]["eta"] == {"given": 18.61, "used": pytest.approx(3.6)}
+    assert repaired.checks["real_eigenvalues_3_84"]["failing_joints"] == [1, 2, 3, 4, 5, 6, 7]
+
+
+def test_p_satisfies_3_85():
+    t = terminal_ingredients(K1, K2, Q, R, NU, eta=2.0)
+    a, b = double_integrator()
+    a_eta = a + b @ t.k + t.eta * np.eye(14)
+    lhs = a_eta.T @ t.p + t.p @ a_eta + t.q + t.k.T @ t.r @ t.k
+    assert np.abs(lhs).max() < 1e-8 * np.abs(t.p).max()
+    assert np.linalg.eigvalsh(t.p).min() > 0
+
+
+def test_terminal_region_is_invariant_and_respects_the_input_bound():
+    t = terminal_ingredients(K1, K2, Q, R, NU, eta=2.0)
+    a, b = double_integrator()
+    rng = np.random.default_rng(0)
+    closed = a + b @ t.k
+    step = np.eye(14) + 1e-4 * closed  # the terminal controller, integrated finely
+    for _ in range(200):
+        e = rng.normal(size=14)
+        e *= np.sqrt(t.alpha * rng.uniform(0.2, 1.0) / (e @ t.p @ e))
+        level = e @ t.p @ e
+        for _ in range(300):
+            assert np.all(np.abs(t.k @ e) <= t.nu_max + 1e-9)
+            e = step @ e
+            assert e @ t.p @ e <= level * (1 + 1e-9)
+            level = e @ t.p @ e
+    # The bound is tight: some point on the boundary of Ω_α reaches ν_max on some joint.
+    p_inv = np.linalg.inv(t.p)
+    reach = np.sqrt(t.alpha * np.einsum("ij,jk,ik->i", t.k, p_inv, t.k))
+    assert reach.max() == pytest.approx(t.nu_max[np.argmax(reach / t.nu_max)], rel=1e-9)
+
+
+def test_unstable_gain_and_bad_weights():
+    with pytest.raises(InputError, match=r"does not stabilise joint\(s\) \[3\]"):
+        terminal_ingredients(K1, np.r_[K2[:2], 1.0, K2[3:]], Q, R, NU)
+    with pytest.raises(InputError, match="positive diagonal"):
+        terminal_ingredients(K1, K2, -Q, R, NU)
+
+
+def test_input_box_keeps_torques_within_limits(arm):
+    import pinocchio as pin
+
+    model = build_model(arm)
+    nu_max = virtual_input_box(arm, model, samples=300)
+    data = model.createData()
+    rng = np.random.default_rng(1)
+    box = arm.limits("exercise")
+    for _ in range(300):
+        q = rng.uniform(box.lower, box.upper)
+        dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
+        nu = nu_max * rng.choice([-1.0, 1.0], 7)
+        tau = pin.crba(model, data, q)
+        tau = (np.triu(tau) + np.triu(tau, 1).T) @ nu + pin.nonLinearEffects(model, data, q, dq)
+        assert np.all(tau <= np.asarray(arm.torque_max) * 1.05) and np.all(
+            tau >= np.asarray(arm.torque_min) * 1.05
+        )
