@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 PERIOD ?= 16
 RATE   ?= 1000
 
-.PHONY: help venv test lint recordings reproduce-thesis clean
+.PHONY: help venv test test-all lint recordings reproduce-thesis clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -26,7 +26,10 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## Create or update the local virtual environment (.venv)
 
-test: $(STAMP) ## Run the test suite (what CI runs)
+test: $(STAMP) ## Run the test suite without the long runs marked slow (what CI runs)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+test-all: $(STAMP) ## Run every test, the slow ones too
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP) ## ruff check and format check
@@ -111,12 +114,15 @@ subject_arg = $(if $(filter none,$1),,--subject $1)
 reports/trials/ch3/%.h5: pipelines/chapter3.toml $(SIM_SRC)
 	$(MARSE) simulate --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --out $@
 
+models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the published eta is repaired (SPEC §9)
+	$(MARSE) tune-mpc --config $< --repair --out $@
+
 reports/trials_ch3.json: $(CH3_TRIALS) ## Metrics of the chapter-3 trials (smc, smc-erl; simulated)
 	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
 
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json reports/trials_ch3.json ## Run every stage that exists so far
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json ## Run every stage that exists so far
 	@echo "done: models/, reports/model.json, reports/infinity_ik.json, data/raw/, data/processed/"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)

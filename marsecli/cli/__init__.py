@@ -564,7 +564,7 @@ def tune_mpc(
 @handles_errors
 def simulate(
     out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
-    controller: Annotated[str, typer.Option(help="smc or smc-erl.")] = "smc-erl",
+    controller: Annotated[str, typer.Option(help="smc, smc-erl, mpc or mpc-ism.")] = "smc-erl",
     trajectory: Annotated[
         str,
         typer.Option(
@@ -580,6 +580,9 @@ def simulate(
     ] = None,
     offset: Annotated[float, typer.Option(help="Initial offset of every joint, deg.")] = 0.0,
     scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
+    mpc: Annotated[
+        Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
+    ] = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -597,6 +600,7 @@ def simulate(
         seed=seed,
         offset_deg=offset,
         scale=scale,
+        mpc=mpc,
     )
     _echo(result, as_json)
 

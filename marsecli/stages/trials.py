@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.control.controllers import make_controller
+from marsecli.control.controllers import make_controller, mpc_problem
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
@@ -79,6 +79,7 @@ def simulate(
     seed: int = 0,
     offset_deg: float = 0.0,
     scale: float = 1.0,
+    mpc: Path | None = None,
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact."""
     cfg, cfg_text = _config(config)
@@ -91,14 +92,18 @@ def simulate(
         true_model = add_wearer(true_model, arm, subject_by_name(subject, seed))
     plant = Plant(true_model, settings, arm.torque_min, arm.torque_max)
     q0 = reference.q[0] + np.radians(offset_deg)
-    log = run_trial(
-        make_controller(controller, nominal, reference), plant, reference, q0, len(reference.q)
-    )
+    problem = None
+    if controller.startswith("mpc"):
+        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits)
+    law = make_controller(controller, nominal, reference, problem)
+    log = run_trial(law, plant, reference, q0, len(reference.q))
     data = {name: getattr(log, name) for name in _UNITS}
     units = dict(_UNITS)
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
-        units[f"signals/{name}"] = "rad/s^2" if name == "nu" else "rad/s"
+        units[f"signals/{name}"] = {"sigma": "rad/s", "fallback": "1 when the fallback acted"}.get(
+            name, "rad/s^2"
+        )
     attrs = {
         "controller": controller,
         "trajectory": trajectory,
@@ -108,10 +113,12 @@ def simulate(
         "offset_deg": offset_deg,
         "parameter_scale": scale,
         "diverged": log.diverged,
+        "fallbacks": int(getattr(law, "fallbacks", 0)),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
-    inputs = input_records([Path(p) for p in (config, trajectory) if p and Path(p).is_file()])
+    sources = (config, trajectory, mpc if controller.startswith("mpc") else None)
+    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
@@ -120,6 +127,7 @@ def simulate(
         "out": str(out),
         "steps": len(log.t),
         "diverged": log.diverged,
+        "fallbacks": int(getattr(law, "fallbacks", 0)),
         "mean_rms_rad": float(rms.mean()),
     }
 
