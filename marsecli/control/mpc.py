@@ -203,10 +203,93 @@ class TubeMpc:
     def __init__(self, problem: MpcProblem) -> None:
         self.problem = problem
         self.joints = [_JointQP(problem, j) for j in range(7)]
+        n = problem.horizon
+        js = self.joints
+        self._phi = np.stack([jq.phi for jq in js])
+        self._gam = np.stack([jq.gam for jq in js])
+        self._gn = self._gam[:, n]
+        self._k = problem.k
+        self._qd = np.stack([jq.qd for jq in js])
+        self._p = problem.p
+        self._h = np.stack([jq.h_base for jq in js])
+        self._h_inv = np.linalg.inv(self._h)
+        self._s = np.einsum("jai,jik,jbk->jab", self._gn, self._h_inv, self._gn)  # Γ_N H⁻¹ Γ_Nᵀ
+        self._sp = np.einsum("jab,jbc->jac", self._s, self._p)
+        self._g = np.stack([jq.g for jq in js])
+        self._z_hi = np.tile(problem.z_hi, (1, n))
+        self._z_lo = np.tile(problem.z_lo, (1, n))
+
+    def _batched_data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
+        """:meth:`_JointQP.data` for every joint at once: r (7, N+1, 2), f (7, N), b (7, m)."""
+        n, dt = self.problem.horizon, self.problem.dt
+        zj = np.swapaxes(zd, 0, 1)
+        c = np.einsum("jka,ja->jk", zj[:, :-1], self._k)
+        r = np.einsum("jkab,jb->jka", self._phi, z0) - np.einsum("jkai,ji->jka", self._gam, c) - zj
+        f = dt * np.einsum("jkai,jab,jkb->ji", self._gam[:, :n], self._qd, r[:, :n])
+        f += np.einsum("jai,jab,jb->ji", self._gn, self._p, r[:, n])
+        const = 0.5 * dt * np.einsum("jka,jab,jkb->j", r[:, :n], self._qd, r[:, :n])
+        const += 0.5 * np.einsum("ja,jab,jb->j", r[:, n], self._p, r[:, n])
+        kr = np.einsum("jka,ja->jk", r[:, :n], self._k)
+        zabs = (r[:, 1:] + zj[:, 1:]).reshape(7, -1)
+        vhi, vlo = self.problem.v_hi[:, None], self.problem.v_lo[:, None]
+        b = np.concatenate([vhi - kr, kr - vlo, self._z_hi - zabs, zabs - self._z_lo], 1)
+        return r, f, b, const
+
+    def _fast(self, r: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, float] | str:
+        """The optimum when no input or state bound is active; else ``"bounds"`` (a bound is
+        active: solve the general problem) or ``"infeasible"`` (even without the bounds no plan
+        reaches the terminal set, so none with them does).
+
+        Without inequalities, the terminal error under multiplier μ is y(μ) = (I + 2μ S P)⁻¹ y₀
+        with S = Γ_N H⁻¹ Γ_Nᵀ and y₀ the unconstrained terminal error (2×2 per joint), so μ is
+        a scalar root of a cheap function; the plan is certified if it meets every bound.
+        """
+        n, alpha = self.problem.horizon, self.problem.alpha
+        x0 = -np.einsum("jik,jk->ji", self._h_inv, f)
+        y0 = np.einsum("jai,ji->ja", self._gn, x0) + r[:, n]
+
+        def terminal(mu: float) -> NDArray:
+            return np.linalg.solve(np.eye(2) + 2 * mu * self._sp, y0[..., None])[..., 0]
+
+        def level(y: NDArray) -> float:
+            return float(np.einsum("ja,jab,jb->", y, self._p, y))
+
+        mu = 0.0
+        if level(y0) > alpha:
+            hi = 1.0
+            while level(terminal(hi)) > alpha:
+                hi *= 10.0
+                if hi > 1e12:
+                    return "infeasible"
+            mu = brentq(
+                lambda m: level(terminal(m)) - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
+            )
+            y = terminal(mu)
+            x = -np.einsum(
+                "jik,jk->ji",
+                self._h_inv,
+                f + 2 * mu * np.einsum("jai,jab,jb->ji", self._gn, self._p, y),
+            )
+        else:
+            x = x0
+        if np.any(np.einsum("jmi,ji->jm", self._g, x) > b + _KKT_TOL * (1 + np.abs(b))):
+            return "bounds"
+        return x, mu
 
     def solve(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2)."""
-        datas = [jq.data(z0[j], zd[:, j]) for j, jq in enumerate(self.joints)]
+        r, f, b, const = self._batched_data(z0, zd)
+        fast = self._fast(r, f, b)
+        if fast == "infeasible":
+            return self._failed(z0, zd, None)
+        if fast != "bounds":
+            x, mu = fast
+            cost = float(
+                0.5 * np.einsum("ji,jik,jk->", x, self._h, x) + np.sum(f * x) + const.sum()
+            )
+            v0 = np.einsum("ja,ja->j", self._k, z0 - zd[0]) + x[:, 0]
+            return MpcSolution(v0, x, cost, mu, True, 7)
+        datas = [(r[j], f[j], b[j], const[j]) for j in range(7)]
         warm = 0
 
         def at(mu: float):
