@@ -13,6 +13,14 @@ Figures so far (chapter 3):
   L-BFGS starts on the same 20 points — target ≤ 5 s;
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
   ≥ 20× faster than both.
+
+Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC tuned with the
+repaired published parameters):
+
+* control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
+  median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
+* our MPC solve vs CVXPY + Clarabel on the same problems — target ≥ 50× faster;
+* real-time factor of an ``mpc-ism`` trial (simulated seconds per wall second) — target ≥ 10.
 """
 
 import time
@@ -155,4 +163,111 @@ def run_bench(quick: bool = False, seed: int = 0) -> dict:
         f"Jacobian {jac * 1e3:.3f} ms, discomfort {dis * 1e3:.3f} ms, GP {gp_seq * 1e3:.4f} ms "
         f"({slower:.0f}x)",
     )
+    results.update(_control_rows(quick))
     return results
+
+
+def _control_rows(quick: bool) -> dict:
+    """Control-step, MPC-solve and real-time figures (module docstring)."""
+    import warnings
+
+    from marsecli.control.controllers import make_controller
+    from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
+    from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+    from marsecli.robot.model import build_model
+    from marsecli.sim.plant import Plant, PlantSettings
+    from marsecli.sim.references import make_reference
+    from marsecli.sim.trial import run_trial
+
+    arm = ets_marse()
+    model = build_model(arm)
+    k1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
+    k2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
+    q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
+    terminal = terminal_ingredients(
+        k1,
+        k2,
+        q,
+        np.full(7, 0.01),
+        virtual_input_box(arm, model, samples=300),
+        eta=18.61,
+        repair=True,
+    )
+    box = arm.limits("exercise")
+    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
+    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    problem = MpcProblem.from_ingredients(
+        terminal.k,
+        terminal.q,
+        terminal.r,
+        terminal.p,
+        terminal.alpha,
+        terminal.nu_max,
+        z_lo,
+        z_hi,
+        10,
+        1e-3,
+    )
+    reference = make_reference(arm, "elbow-flexion")
+    steps = 300 if quick else 2000
+    rows = {}
+    for name in ("smc", "smc-erl", "mpc", "mpc-ism"):
+        plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
+        law = make_controller(name, model, reference, problem)
+        start = time.perf_counter()
+        log = run_trial(law, plant, reference, reference.q[0], steps)
+        wall = time.perf_counter() - start
+        median, p99 = float(np.median(log.step_time)), float(np.percentile(log.step_time, 99))
+        target = "median <= 0.10 ms, p99 <= 0.5 ms" if name == "mpc-ism" else "report"
+        passed = median <= 1e-4 and p99 <= 5e-4 if name == "mpc-ism" else True
+        rows[f"control_step_{name}"] = _row(
+            median,
+            0.387e-3,
+            target,
+            passed,
+            f"median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms (thesis MPC+ISM 0.387 ms)",
+        )
+        if name == "mpc-ism":
+            factor = steps * 1e-3 / wall
+            rows["real_time_factor_mpc_ism"] = _row(
+                wall,
+                steps * 1e-3,
+                ">= 10x real time",
+                factor >= 10,
+                f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
+            )
+    mpc = TubeMpc(problem)
+    rng = np.random.default_rng(0)
+    ours, ref, count = 0.0, 0.0, 0
+    for _ in range(40 if quick else 200):
+        zd = np.zeros((11, 7, 2))
+        zd[:, :, 0] = rng.uniform(np.asarray(box.lower) + 0.1, np.asarray(box.upper) - 0.1)
+        e = rng.normal(size=(7, 2))
+        e *= np.sqrt(problem.alpha * 0.5 / sum(e[j] @ problem.p[j] @ e[j] for j in range(7)))
+        z0 = zd[0] + e
+        start = time.perf_counter()
+        solution = mpc.solve(z0, zd)
+        ours += time.perf_counter() - start
+        if not solution.ok:
+            continue
+        start = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                reference_solve(problem, z0, zd)
+            except ValueError:
+                continue
+        ref += time.perf_counter() - start
+        count += 1
+        if count >= (5 if quick else 20):
+            break
+    ratio = ref / max(ours, 1e-12)
+    rows["mpc_solve_vs_cvxpy"] = _row(
+        ours / max(count, 1),
+        ref / max(count, 1),
+        ">= 50x faster than CVXPY + Clarabel",
+        ratio >= 50,
+        f"ours {ours / max(count, 1) * 1e3:.3f} ms, "
+        f"CVXPY + Clarabel {ref / max(count, 1) * 1e3:.1f} ms",
+    )
+    return rows
