@@ -96,6 +96,14 @@ def simulate(
     if controller.startswith("mpc"):
         problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits)
     law = make_controller(controller, nominal, reference, problem)
+    if problem is not None:
+        horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
+        z0 = np.column_stack([q0, np.zeros(7)])
+        if len(horizon) == problem.horizon + 1 and not law.mpc.solve(z0, horizon).ok:
+            raise InputError(
+                f"the initial state (offset {offset_deg:g} deg) is outside the MPC's feasible "
+                "region (Fig. 3.9): start closer to the reference or use a longer horizon"
+            )
     log = run_trial(law, plant, reference, q0, len(reference.q))
     data = {name: getattr(log, name) for name in _UNITS}
     units = dict(_UNITS)

@@ -81,3 +81,33 @@ def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
     assert_one_line_error(
         marse("tune-mpc", "--config", partial, "--out", out), "[mpc] is missing dt, Q, R, K1, K2"
     )
+
+
+def test_mpc_refuses_an_infeasible_initial_state(tmp_path):
+    mpc = tmp_path / "mpc.h5"
+    assert (
+        marse(
+            "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", mpc, "--repair"
+        ).returncode
+        == 0
+    )
+    out = tmp_path / "trial.h5"
+    result = marse(
+        "simulate",
+        "--controller",
+        "mpc",
+        "--trajectory",
+        "elbow-flexion",
+        "--offset",
+        5,
+        "--mpc",
+        mpc,
+        "--out",
+        out,
+    )
+    assert_one_line_error(result, "outside the MPC's feasible region")
+    assert not out.exists()
+    missing = marse(
+        "simulate", "--controller", "mpc-ism", "--mpc", tmp_path / "none.h5", "--out", out
+    )
+    assert_one_line_error(missing, "no such file")
