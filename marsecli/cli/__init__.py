@@ -560,6 +560,26 @@ def tune_mpc(
     typer.echo(f"-> {out}")
 
 
+@app.command("build-tube")
+@handles_errors
+def build_tube(
+    trial: Annotated[
+        Path, typer.Argument(help="A trial (marse.trial/1) whose mismatch builds the tube.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Tube artifact (marse.tube/1).")],
+    mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
+        "models/mpc.h5"
+    ),
+    limits: Annotated[str, typer.Option(help="State limits to tighten.")] = "exercise",
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
+    from marsecli.stages.mpc import build_tube as run
+
+    _echo(run(load_arm(robot), trial, mpc, out, limits), as_json)
+
+
 @app.command()
 @handles_errors
 def simulate(
@@ -583,6 +603,9 @@ def simulate(
     mpc: Annotated[
         Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
     ] = None,
+    tube: Annotated[
+        Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
+    ] = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -601,6 +624,7 @@ def simulate(
         offset_deg=offset,
         scale=scale,
         mpc=mpc,
+        tube=tube,
     )
     _echo(result, as_json)
 

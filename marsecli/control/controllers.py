@@ -6,6 +6,7 @@ reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone) and ``
 plus the ISM (3.61)–(3.68), T3.5 gains), all on the feedback-linearised nominal model (3.58).
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -132,12 +133,31 @@ class MpcController:
         return self.fl.torque(q, dq, nu), logged
 
 
-def mpc_problem(path: Path, arm: Arm, limits: str = "exercise") -> MpcProblem:
-    """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``."""
+def mpc_problem(
+    path: Path, arm: Arm, limits: str = "exercise", tube: Path | None = None
+) -> MpcProblem:
+    """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``, tightened by
+    the tube of ``marse build-tube`` when given."""
     artifact = read_artifact(path, "marse.mpc/1")
     box = arm.limits(limits)
     z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
     z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    if tube is not None:
+        tightened = read_artifact(tube, "marse.tube/1")
+        z_lo, z_hi = require(tightened, "z_lo", (2,)), require(tightened, "z_hi", (2,))
+        problem = MpcProblem.from_ingredients(
+            require(artifact, "K"),
+            require(artifact, "Q"),
+            require(artifact, "R"),
+            require(artifact, "P"),
+            float(artifact.attrs["alpha"]),
+            require(tightened, "v_hi"),
+            z_lo,
+            z_hi,
+            int(require(artifact, "horizon")),
+            float(require(artifact, "dt")),
+        )
+        return dataclasses.replace(problem, v_lo=require(tightened, "v_lo"))
     return MpcProblem.from_ingredients(
         require(artifact, "K"),
         require(artifact, "Q"),

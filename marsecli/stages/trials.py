@@ -80,6 +80,7 @@ def simulate(
     offset_deg: float = 0.0,
     scale: float = 1.0,
     mpc: Path | None = None,
+    tube: Path | None = None,
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact."""
     cfg, cfg_text = _config(config)
@@ -94,7 +95,7 @@ def simulate(
     q0 = reference.q[0] + np.radians(offset_deg)
     problem = None
     if controller.startswith("mpc"):
-        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits)
+        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
     law = make_controller(controller, nominal, reference, problem)
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
@@ -125,7 +126,7 @@ def simulate(
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
-    sources = (config, trajectory, mpc if controller.startswith("mpc") else None)
+    sources = (config, trajectory, *((mpc, tube) if controller.startswith("mpc") else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)

@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 from marsecli.io.artifacts import read_artifact
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
 
@@ -111,3 +113,42 @@ def test_mpc_refuses_an_infeasible_initial_state(tmp_path):
         "simulate", "--controller", "mpc-ism", "--mpc", tmp_path / "none.h5", "--out", out
     )
     assert_one_line_error(missing, "no such file")
+
+
+def _trial_file(path, noise, seed=0):
+    """A trial artifact of the nominal double integrators with a known mismatch (no plant)."""
+    from marsecli.io.artifacts import Artifact, write_artifact
+
+    rng = np.random.default_rng(seed)
+    n, dt = 400, 1e-3
+    nu = np.sin(np.arange(n)[:, None] * 0.01 + np.arange(7))
+    q, dq = np.zeros((n, 7)), np.zeros((n, 7))
+    for k in range(n - 1):
+        q[k + 1] = q[k] + dt * dq[k] + 0.5 * dt * dt * nu[k] + rng.normal(0, noise[0], 7)
+        dq[k + 1] = dq[k] + dt * nu[k] + rng.normal(0, noise[1], 7)
+    data = {"t": np.arange(n) * dt, "q_meas": q, "dq_meas": dq, "signals/nu": nu}
+    write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+
+
+def test_build_tube_from_a_trial(tmp_path):
+    mpc, tube = tmp_path / "mpc.h5", tmp_path / "tube.h5"
+    assert (
+        marse(
+            "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", mpc, "--repair"
+        ).returncode
+        == 0
+    )
+    small, large = tmp_path / "small.h5", tmp_path / "large.h5"
+    _trial_file(small, (1e-6, 1e-3))
+    _trial_file(large, (1e-6, 1.0))
+    result = marse("build-tube", small, "--mpc", mpc, "--out", tube, "--json")
+    assert result.returncode == 0, result.stderr
+    saved = read_artifact(tube, "marse.tube/1")
+    tuned = read_artifact(mpc, "marse.mpc/1")
+    assert np.all(saved.data["v_hi"] < tuned.data["nu_max"]) and np.all(saved.data["v_hi"] > 0)
+    assert json.loads(result.stdout)["samples"] == 399
+    assert_one_line_error(
+        marse("build-tube", large, "--mpc", mpc, "--out", tmp_path / "t2.h5"),
+        "the tube is larger than the constraint sets",
+    )
+    assert not (tmp_path / "t2.h5").exists()
