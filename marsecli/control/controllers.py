@@ -142,34 +142,25 @@ def mpc_problem(
     box = arm.limits(limits)
     z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
     z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    nu_max = require(artifact, "nu_max")
+    v_lo, v_hi = -nu_max, nu_max
     if tube is not None:
         tightened = read_artifact(tube, "marse.tube/1")
         z_lo, z_hi = require(tightened, "z_lo", (2,)), require(tightened, "z_hi", (2,))
-        problem = MpcProblem.from_ingredients(
-            require(artifact, "K"),
-            require(artifact, "Q"),
-            require(artifact, "R"),
-            require(artifact, "P"),
-            float(artifact.attrs["alpha"]),
-            require(tightened, "v_hi"),
-            z_lo,
-            z_hi,
-            int(require(artifact, "horizon")),
-            float(require(artifact, "dt")),
-        )
-        return dataclasses.replace(problem, v_lo=require(tightened, "v_lo"))
-    return MpcProblem.from_ingredients(
+        v_lo, v_hi = require(tightened, "v_lo"), require(tightened, "v_hi")
+    problem = MpcProblem.from_ingredients(
         require(artifact, "K"),
         require(artifact, "Q"),
         require(artifact, "R"),
         require(artifact, "P"),
         float(artifact.attrs["alpha"]),
-        require(artifact, "nu_max"),
+        v_hi,
         z_lo,
         z_hi,
         int(require(artifact, "horizon")),
         float(require(artifact, "dt")),
     )
+    return dataclasses.replace(problem, v_lo=np.asarray(v_lo, float))
 
 
 def make_controller(
