@@ -33,9 +33,7 @@ def test_substeps_converge_in_a_forced_trial(arm):
         )
         plant.reset(Q0)
         for _ in range(500):
-            plant.apply(
-                pin.computeGeneralizedGravity(nominal, data, plant.q) + 2.0 * (Q0 - plant.q) * 0
-            )
+            plant.apply(pin.computeGeneralizedGravity(nominal, data, plant.q))
         finals.append(plant.q.copy())
     assert np.abs(finals[0] - finals[1]).max() < 1e-6
 
