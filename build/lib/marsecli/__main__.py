@@ -1,0 +1,5 @@
+"""``python -m marsecli`` runs the ``marse`` command line."""
+
+from marsecli.cli import main
+
+main()

@@ -1,0 +1,273 @@
+"""``marse bench``: the speed figures of SPEC §8, each against a reference measured in the same run.
+
+Absolute times on shared machines are noisy, so every figure is reported with its reference (and
+their ratio) from the same process, each timed as the best of several repeats. The data are a
+synthetic subject's natural reaches (:mod:`marsecli.human.motion`), generated on the spot.
+
+Figures so far (chapter 3):
+
+* GP single query (3.53) vs scikit-learn's ``GaussianProcessRegressor.predict`` on the same model
+  — target ≤ 10 µs;
+* GP batched throughput vs the same scikit-learn model — target ≥ 10⁶ queries/s;
+* GP training (100 initial models → 4 elite × 500 iterations) vs scikit-learn's ``fit`` with 4
+  L-BFGS starts on the same 20 points — target ≤ 5 s;
+* Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
+  ≥ 20× faster than both.
+
+Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC tuned with the
+repaired published parameters):
+
+* control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
+  median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
+* our MPC solve vs CVXPY + Clarabel on the same problems — target ≥ 50× faster;
+* real-time factor of an ``mpc-ism`` trial (simulated seconds per wall second) — target ≥ 10.
+"""
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+from marsecli.human.anthropometry import subject_by_name
+from marsecli.human.motion import generate_motion
+from marsecli.robot.arm import ets_marse
+from marsecli.robot.hik import kinect_orientation
+from marsecli.swivel.discomfort import DiscomfortIK
+from marsecli.swivel.discomfort_tuning import tune_discomfort
+from marsecli.swivel.gp import SwivelGP, train_swivel_gp
+from marsecli.swivel.jacobian import JacobianIK
+
+__all__ = ["run_bench", "sklearn_twin"]
+
+
+def sklearn_twin(model: SwivelGP) -> GaussianProcessRegressor:
+    """scikit-learn's GP with our kernel (3.49) and hyperparameters, fitted to the same data."""
+    hyper = model.hyperparameters
+    kernel = ConstantKernel(hyper["sigma_f"] ** 2, "fixed") * RBF(
+        hyper["length_scales"], "fixed"
+    ) + WhiteKernel(hyper["sigma_n"] ** 2, "fixed")
+    return GaussianProcessRegressor(kernel, alpha=0.0, optimizer=None).fit(model.x, model.y)
+
+
+def _best(fn: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def _row(ours: float, reference: float, target: str, passed: bool, summary: str) -> dict:
+    return {
+        "ours_s": ours,
+        "reference_s": reference,
+        "ratio": reference / ours,
+        "target": target,
+        "pass": bool(passed),
+        "summary": summary,
+    }
+
+
+def _data(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    motion = generate_motion(subject_by_name("subject-1"), "reaching", rng, duration=60.0)
+    arm = ets_marse()
+    wrist = motion.wrist + arm.shoulder
+    h = np.column_stack([wrist, kinect_orientation(motion.wrist, motion.hand)])
+    return h[::5], motion.psi[::5]
+
+
+def run_bench(quick: bool = False, seed: int = 0) -> dict:
+    """Every figure as a dict row (module docstring)."""
+    repeats = 2 if quick else 5
+    calls = 2_000 if quick else 20_000
+    batch = 100_000 if quick else 1_000_000
+    h, psi = _data(seed)
+    n = len(h)
+    train, val = slice(0, n // 2), slice(n // 2, n)
+    results = {}
+
+    start = time.perf_counter()
+    model, _ = train_swivel_gp(h[train], psi[train], h[val], psi[val], np.random.default_rng(seed))
+    ours_train = time.perf_counter() - start
+    kernel = ConstantKernel(1.0) * RBF(np.ones(6)) + WhiteKernel(0.01)
+    reference = GaussianProcessRegressor(kernel, n_restarts_optimizer=3, random_state=seed)
+    ref_train = _best(lambda: reference.fit(model.x, model.y), 1)
+    results["gp_training"] = _row(
+        ours_train,
+        ref_train,
+        "<= 5 s",
+        ours_train <= 5.0,
+        f"ours {ours_train:.2f} s (100 -> 4 x 500), scikit-learn fit {ref_train:.2f} s",
+    )
+
+    twin = sklearn_twin(model)
+    query = h[n // 3].copy()
+    ours_one = _best(lambda: [model.predict_one(query) for _ in range(calls)], repeats) / calls
+    few = max(calls // 20, 50)
+    ref_one = _best(lambda: [twin.predict(query[None]) for _ in range(few)], repeats) / few
+    results["gp_single_query"] = _row(
+        ours_one,
+        ref_one,
+        "<= 10 us",
+        ours_one <= 10e-6,
+        f"ours {ours_one * 1e6:.2f} us, scikit-learn {ref_one * 1e6:.1f} us",
+    )
+
+    queries = h[np.random.default_rng(seed).integers(0, n, batch)]
+    ours_batch = _best(lambda: model.predict(queries), repeats)
+    ref_batch = _best(lambda: twin.predict(queries), 1)
+    rate = batch / ours_batch
+    results["gp_batch_throughput"] = _row(
+        ours_batch,
+        ref_batch,
+        ">= 1e6 queries/s",
+        rate >= 1e6,
+        f"ours {rate:.3g} /s, scikit-learn {batch / ref_batch:.3g} /s",
+    )
+
+    arm = ets_marse()
+    weights, _ = tune_discomfort(
+        arm,
+        h[train][:100],
+        psi[train][:100],
+        h[val][:50],
+        psi[val][:50],
+        np.random.default_rng(seed),
+        initial=20,
+        elite=1,
+        iterations=20,
+    )
+    steps = 50 if quick else 200
+    rows = h[:steps]
+
+    def sequence(make):
+        solver = make()
+        return lambda: [solver(row) for row in rows]
+
+    jac = (
+        _best(sequence(lambda: (lambda s: lambda r: s.swivel(r[:3]))(JacobianIK(arm))), repeats)
+        / steps
+    )
+    dis = _best(sequence(lambda: DiscomfortIK(arm, weights).swivel), repeats) / steps
+    gp_seq = _best(sequence(lambda: model.predict_one), repeats) / steps
+    slower = min(jac, dis) / gp_seq
+    results["online_ik_vs_gp"] = _row(
+        gp_seq,
+        min(jac, dis),
+        "GP >= 20x faster than both",
+        slower >= 20,
+        f"Jacobian {jac * 1e3:.3f} ms, discomfort {dis * 1e3:.3f} ms, GP {gp_seq * 1e3:.4f} ms "
+        f"({slower:.0f}x)",
+    )
+    results.update(_control_rows(quick))
+    return results
+
+
+def _control_rows(quick: bool) -> dict:
+    """Control-step, MPC-solve and real-time figures (module docstring)."""
+    import warnings
+
+    from marsecli.control.controllers import make_controller
+    from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
+    from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+    from marsecli.robot.model import build_model
+    from marsecli.sim.plant import Plant, PlantSettings
+    from marsecli.sim.references import make_reference
+    from marsecli.sim.trial import run_trial
+
+    arm = ets_marse()
+    model = build_model(arm)
+    k1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
+    k2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
+    q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
+    terminal = terminal_ingredients(
+        k1,
+        k2,
+        q,
+        np.full(7, 0.01),
+        virtual_input_box(arm, model, samples=300),
+        eta=18.61,
+        repair=True,
+    )
+    box = arm.limits("exercise")
+    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
+    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    problem = MpcProblem.from_ingredients(
+        terminal.k,
+        terminal.q,
+        terminal.r,
+        terminal.p,
+        terminal.alpha,
+        terminal.nu_max,
+        z_lo,
+        z_hi,
+        10,
+        1e-3,
+    )
+    reference = make_reference(arm, "elbow-flexion")
+    steps = 300 if quick else 2000
+    rows = {}
+    for name in ("smc", "smc-erl", "mpc", "mpc-ism"):
+        plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
+        law = make_controller(name, model, reference, problem)
+        start = time.perf_counter()
+        log = run_trial(law, plant, reference, reference.q[0], steps)
+        wall = time.perf_counter() - start
+        median, p99 = float(np.median(log.step_time)), float(np.percentile(log.step_time, 99))
+        target = "median <= 0.10 ms, p99 <= 0.5 ms" if name == "mpc-ism" else "report"
+        passed = median <= 1e-4 and p99 <= 5e-4 if name == "mpc-ism" else True
+        rows[f"control_step_{name}"] = _row(
+            median,
+            0.387e-3,
+            target,
+            passed,
+            f"median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms (thesis MPC+ISM 0.387 ms)",
+        )
+        if name == "mpc-ism":
+            factor = steps * 1e-3 / wall
+            rows["real_time_factor_mpc_ism"] = _row(
+                wall,
+                steps * 1e-3,
+                ">= 10x real time",
+                factor >= 10,
+                f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
+            )
+    mpc = TubeMpc(problem)
+    rng = np.random.default_rng(0)
+    ours, ref, count = 0.0, 0.0, 0
+    for _ in range(40 if quick else 200):
+        zd = np.zeros((11, 7, 2))
+        zd[:, :, 0] = rng.uniform(np.asarray(box.lower) + 0.1, np.asarray(box.upper) - 0.1)
+        e = rng.normal(size=(7, 2))
+        e *= np.sqrt(problem.alpha * 0.5 / sum(e[j] @ problem.p[j] @ e[j] for j in range(7)))
+        z0 = zd[0] + e
+        start = time.perf_counter()
+        solution = mpc.solve(z0, zd)
+        ours += time.perf_counter() - start
+        if not solution.ok:
+            continue
+        start = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                reference_solve(problem, z0, zd)
+            except ValueError:
+                continue
+        ref += time.perf_counter() - start
+        count += 1
+        if count >= (5 if quick else 20):
+            break
+    ratio = ref / max(ours, 1e-12)
+    rows["mpc_solve_vs_cvxpy"] = _row(
+        ours / max(count, 1),
+        ref / max(count, 1),
+        ">= 50x faster than CVXPY + Clarabel",
+        ratio >= 50,
+        f"ours {ours / max(count, 1) * 1e3:.3f} ms, "
+        f"CVXPY + Clarabel {ref / max(count, 1) * 1e3:.1f} ms",
+    )
+    return rows

@@ -1,0 +1,668 @@
+"""The ``marse`` command line: a thin typer layer over :mod:`marsecli.stages`.
+
+Each command parses its options, calls one stage function and prints a short result (or JSON
+with ``--json``). Known bad input (:class:`~marsecli.errors.MarseError`, unreadable files) ends
+in one ``error: …`` line on stderr and exit status 1, never a traceback.
+"""
+
+import functools
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from marsecli import __version__
+from marsecli.errors import MarseError
+from marsecli.io.artifacts import atomic_path
+from marsecli.robot.arm import arm_to_toml, load_arm
+from marsecli.stages import kinematics as kin_stage
+from marsecli.stages import model as model_stage
+from marsecli.swivel.store import STD_MAX
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="marse",
+    help="Learning-based upper-limb rehabilitation: kinematics, models, controllers, trials.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+model_app = typer.Typer(help="The robot model: show it, check it, export it.", no_args_is_help=True)
+trajectory_app = typer.Typer(
+    help="Write reference exercises as task-space CSV.", no_args_is_help=True
+)
+synth_app = typer.Typer(
+    help="Write synthetic recordings in the real file layouts.", no_args_is_help=True
+)
+ingest_app = typer.Typer(help="Read recordings into HDF5 training sets.", no_args_is_help=True)
+app.add_typer(model_app, name="model")
+app.add_typer(trajectory_app, name="trajectory")
+app.add_typer(synth_app, name="synth")
+app.add_typer(ingest_app, name="ingest")
+
+RobotOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--robot", help="TOML file describing another arm (layout: `marse model show --toml`)."
+    ),
+]
+LimitsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--limits", help="Joint limits to enforce: 'workspace' (T4.1, default) or 'exercise'."
+    ),
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+
+
+def fail(message: str) -> None:
+    """Print ``error: message`` on stderr and exit with status 1."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(1)
+
+
+def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn known bad input raised inside ``command`` into ``error: …`` and exit 1."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except MarseError as exc:
+            fail(str(exc))
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            fail(f"{exc.filename}: {exc.strerror}")
+
+    return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"marse {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
+
+
+@app.command()
+@handles_errors
+def ik(
+    targets: Annotated[
+        Path, typer.Argument(help="CSV with t,wx,wy,wz,alpha,beta,gamma[,psi] (s, m, rad).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Joint trajectory t,q1..q7 (.csv, or .h5).")],
+    swivel: Annotated[
+        str | None,
+        typer.Option(
+            "--swivel",
+            help="Radians, a column name, gp:MODEL.h5, discomfort:MODEL.h5 or jacobian; default: "
+            "the psi column, else the GP in models/swivel_gp.h5.",
+        ),
+    ] = None,
+    std_max: Annotated[
+        float, typer.Option(help="Flag targets whose GP swivel std exceeds this (rad).")
+    ] = STD_MAX,
+    robot: RobotOption = None,
+    limits: LimitsOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles."""
+    summary = kin_stage.inverse(load_arm(robot), targets, out, swivel, limits, std_max)
+    if as_json:
+        typer.echo(json.dumps(summary.__dict__))
+        return
+    typer.echo(
+        f"{summary.rows} targets -> {out}; swivel from {summary.swivel_source}; FK residual "
+        f"{summary.max_position_error_m:.2e} m, within '{summary.limits}' limits"
+    )
+    if summary.flagged:
+        lines = ", ".join(map(str, summary.flagged_lines))
+        typer.echo(
+            f"warning: {summary.flagged} targets have a GP swivel std above {std_max} rad "
+            f"(outside the training data), first lines: {lines}",
+            err=True,
+        )
+
+
+@app.command()
+@handles_errors
+def fk(
+    joints: Annotated[Path, typer.Argument(help="Joint trajectory t,q1..q7 (rad), .csv or .h5.")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Task-space CSV t,wx,wy,wz,alpha,beta,gamma,psi.")
+    ],
+    robot: RobotOption = None,
+    limits: LimitsOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
+    rows = kin_stage.forward(load_arm(robot), joints, out, limits)
+    if as_json:
+        typer.echo(json.dumps({"rows": rows, "out": str(out)}))
+    else:
+        typer.echo(f"{rows} configurations -> {out}")
+
+
+@model_app.command("show")
+@handles_errors
+def model_show(
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+    as_toml: Annotated[
+        bool, typer.Option("--toml", help="Print the arm as an editable TOML file.")
+    ] = False,
+) -> None:
+    """The mDH table, limits and masses, and a numerical check of the model."""
+    description = load_arm(robot)
+    if as_toml:
+        typer.echo(arm_to_toml(description), nl=False)
+        return
+    info = model_stage.describe(description)
+    if as_json:
+        typer.echo(json.dumps(info, indent=2))
+        return
+    typer.echo(f"{info['name']}  (mDH, modified Denavit-Hartenberg)")
+    typer.echo(" i   alpha_{i-1}(deg)   a_{i-1}(m)   d_i(m)   offset(deg)   mass(kg)")
+    for row, mass in zip(info["mdh"], info["mass_kg"], strict=True):
+        typer.echo(
+            f"{row['joint']:>2}   {_deg(row['alpha_rad']):>14.1f}   {row['a_m']:>10.3f}   "
+            f"{row['d_m']:>6.3f}   {_deg(row['theta_offset_rad']):>11.1f}   {mass:>8.2f}"
+        )
+    for name, box in info["joint_limits_deg"].items():
+        typer.echo(f"limits '{name}' (deg): lower {_fmt(box['lower'])} upper {_fmt(box['upper'])}")
+    typer.echo(f"torque (N m): min {_fmt(info['torque_min_nm'])} max {_fmt(info['torque_max_nm'])}")
+    check = info["check"]
+    typer.echo(
+        f"check over {check['samples']} configurations: "
+        f"FK closed form vs Pinocchio {check['fk_closed_form_vs_pinocchio']:.1e}, "
+        f"URDF round trip M {check['urdf_mass_matrix_diff']:.1e} "
+        f"G {check['urdf_gravity_diff_nm']:.1e}, "
+        f"min eig(M) {check['min_mass_matrix_eigenvalue']:.3g}, "
+        f"gravity within torque limits: {check['gravity_within_torque_limits']}"
+    )
+
+
+@model_app.command("export-urdf")
+@handles_errors
+def model_export_urdf(
+    out: Annotated[Path, typer.Option("--out", help="URDF file to write.")],
+    robot: RobotOption = None,
+) -> None:
+    """Write the arm as URDF (Pinocchio loads it back with identical kinematics and dynamics)."""
+    model_stage.export_urdf(load_arm(robot), out)
+    typer.echo(f"wrote {out}")
+
+
+@trajectory_app.command("infinity")
+@handles_errors
+def trajectory_infinity(
+    out: Annotated[Path, typer.Option("--out", help="Task-space CSV to write.")],
+    period: Annotated[
+        float, typer.Option(help="Period T_sim in seconds (8 in ch. 2, 16 in ch. 4).")
+    ] = 16.0,
+    rate: Annotated[float, typer.Option(help="Samples per second.")] = 1000.0,
+    as_published: Annotated[
+        bool,
+        typer.Option("--as-published", help="Use (2.44) unshifted (it leaves the T4.1 workspace)."),
+    ] = False,
+    swivel: Annotated[
+        str | None,
+        typer.Option(help="Let a model choose psi: gp:MODEL.h5, discomfort:MODEL.h5 or jacobian."),
+    ] = None,
+    robot: RobotOption = None,
+    limits: LimitsOption = None,
+) -> None:
+    """The infinity-shaped exercise (2.44), checked against the joint limits before writing."""
+    targets = kin_stage.write_infinity(
+        load_arm(robot), out, period, rate, as_published, limits, swivel
+    )
+    typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
+
+
+SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+SubjectOption = Annotated[
+    str,
+    typer.Option(help="subject-1, subject-2, subject-3 (T3.4), subject-ch45 (ch. 4-5) or random."),
+]
+
+
+def _recordings():
+    """The recordings stages, imported on first use (SciPy's signal module is slow to load and
+    the other commands do not need it)."""
+    from marsecli.stages import recordings
+
+    return recordings
+
+
+def _echo(result: dict, as_json: bool) -> None:
+    if as_json:
+        typer.echo(json.dumps(result))
+    else:
+        typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
+
+
+def _pair(text: str, name: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in text.split(","))
+    except ValueError:
+        fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
+    return a, b
+
+
+@synth_app.command("kinect")
+@handles_errors
+def synth_kinect(
+    out: Annotated[
+        Path, typer.Option("--out", help="CSV to write; ground truth goes to <stem>.truth.h5.")
+    ],
+    subject: SubjectOption = "subject-1",
+    motion: Annotated[
+        str,
+        typer.Option(
+            help="reaching (data collection), pick-and-place, diagonal-reaching, elbow-flexion."
+        ),
+    ] = "reaching",
+    seed: SeedOption = 0,
+    duration: Annotated[
+        float, typer.Option(help="Seconds of reaching (test motions have their own).")
+    ] = 240.0,
+    layout: Annotated[
+        str, typer.Option(help="wide (LSL-Kinect) or long (DumpKinectSkeleton).")
+    ] = "wide",
+    noise: Annotated[
+        float, typer.Option(help="Scale of the Kinect v2 position noise (0: exact).")
+    ] = 1.0,
+    as_json: JsonOption = False,
+) -> None:
+    """A synthetic Kinect v2 skeleton recording of a subject's right arm, with its ground truth."""
+    result = _recordings().synth_kinect(
+        out,
+        subject=subject,
+        motion=motion,
+        seed=seed,
+        duration=duration,
+        layout=layout,
+        noise=noise,
+    )
+    _echo(result, as_json)
+
+
+@synth_app.command("myo")
+@handles_errors
+def synth_myo(
+    out: Annotated[
+        Path,
+        typer.Option("--out", help="Session folder to write (upperarm/, forearm/, labels.csv)."),
+    ],
+    subject: SubjectOption = "subject-ch45",
+    script: Annotated[
+        str, typer.Option(help="emg-training (classifier data) or mirror (20 s, ch. 5).")
+    ] = "emg-training",
+    seed: SeedOption = 0,
+    repetitions: Annotated[
+        int, typer.Option(help="Repetitions of each wrist movement (emg-training).")
+    ] = 9,
+    as_json: JsonOption = False,
+) -> None:
+    """A synthetic two-armband Myo session (Myo Data Capture layout) with its ground truth."""
+    _echo(
+        _recordings().synth_myo(
+            out, subject=subject, script=script, seed=seed, repetitions=repetitions
+        ),
+        as_json,
+    )
+
+
+@ingest_app.command("kinect")
+@handles_errors
+def ingest_kinect(
+    files: Annotated[
+        list[Path], typer.Argument(help="Kinect v2 skeleton CSV files (wide or long layout).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
+    arm: Annotated[
+        str, typer.Option(help="right or left (mirrored onto the right-arm robot).")
+    ] = "right",
+    accept_inferred: Annotated[
+        bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
+    ] = False,
+    split: Annotated[
+        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1), or none.")
+    ] = "333,300",
+    seed: SeedOption = 0,
+    limits: Annotated[
+        str, typer.Option(help="Joint limits that frames must respect (Fig. 3.1: exercise).")
+    ] = "exercise",
+    calibration: Annotated[
+        Path | None, typer.Option(help="TOML with [camera] rotation = 3x3 camera-to-base matrix.")
+    ] = None,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
+    stages = _recordings()
+    rotation = None if calibration is None else stages.read_calibration(calibration)
+    result = stages.ingest_kinect(
+        files,
+        out,
+        load_arm(robot),
+        arm=arm,
+        accept_inferred=accept_inferred,
+        split=None if split == "none" else _pair(split, "--split"),
+        seed=seed,
+        limits=limits,
+        camera_rotation=rotation,
+    )
+    _echo(result, as_json)
+
+
+@ingest_app.command("myo")
+@handles_errors
+def ingest_myo(
+    folders: Annotated[
+        list[Path], typer.Argument(help="Session folders with upperarm/ and forearm/.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
+    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
+    split: Annotated[
+        str, typer.Option(help="Training,validation fractions per class.")
+    ] = "0.7,0.15",
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Myo sessions -> forearm EMG windows with MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
+    result = _recordings().ingest_myo(
+        folders, out, window=window, step=step, seed=seed, split=_pair(split, "--split")
+    )
+    _echo(result, as_json)
+
+
+@ingest_app.command("ninapro")
+@handles_errors
+def ingest_ninapro(
+    files: Annotated[list[Path], typer.Argument(help="NinaPro DB5 exercise-2 .mat files.")],
+    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    armband: Annotated[int, typer.Option(help="1 (EMG columns 1-8) or 2 (columns 9-16).")] = 1,
+    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
+    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """NinaPro DB5 -> EMG windows of the seven wrist classes, split by repetition."""
+    result = _recordings().ingest_ninapro(
+        files, out, armband=armband, window=window, step=step, seed=seed
+    )
+    _echo(result, as_json)
+
+
+def _swivel_stages():
+    """The swivel stages, imported on first use (they load torch)."""
+    from marsecli.stages import swivel
+
+    return swivel
+
+
+@app.command("train-gp")
+@handles_errors
+def train_gp(
+    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
+    out: Annotated[Path, typer.Option("--out", help="GP model to write (marse.swivel-gp/1).")],
+    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
+    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    iterations: Annotated[
+        int, typer.Option(help="Gradient-ascent iterations per elite model.")
+    ] = 500,
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Train the GP swivel model (3.47)-(3.54): multi-start, elite, LML gradient ascent (T3.2)."""
+    result = _swivel_stages().train_gp(
+        data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
+    )
+    _echo(result, as_json)
+
+
+@app.command("tune-discomfort")
+@handles_errors
+def tune_discomfort(
+    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
+    out: Annotated[Path, typer.Option("--out", help="Weights to write (marse.discomfort/1).")],
+    points: Annotated[int, typer.Option(help="Training targets used (T3.2: 300).")] = 300,
+    initial: Annotated[int, typer.Option(help="Random initial weight sets.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial sets refined.")] = 4,
+    iterations: Annotated[int, typer.Option(help="Gradient iterations per elite set.")] = 500,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fit the discomfort-index weights E1, E2, E3, psi_n (3.42)-(3.45) to measured swivel."""
+    result = _swivel_stages().tune_discomfort_weights(
+        data,
+        out,
+        load_arm(robot),
+        seed=seed,
+        points=points,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+    )
+    _echo(result, as_json)
+
+
+@app.command("eval-hik")
+@handles_errors
+def eval_hik(
+    motions: Annotated[list[Path], typer.Argument(help="Ingested test motions (marse.kinect/1).")],
+    gp: Annotated[Path, typer.Option(help="GP model.")] = Path("models/swivel_gp.h5"),
+    discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
+        "models/discomfort.h5"
+    ),
+    out: Annotated[Path | None, typer.Option(help="Also write the results as JSON here.")] = None,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian."""
+    result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot))
+    if out is not None:
+        with atomic_path(out) as tmp:
+            tmp.write_text(json.dumps(result, indent=2) + "\n")
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    label = " (synthetic recordings)" if result["synthetic_data"] else ""
+    typer.echo(f"T3.6 RMS swivel error (rad){label}: ours | thesis")
+    for motion, row in result["T3.6_rms_rad"].items():
+        cells = []
+        for method in ("jacobian", "discomfort", "gp"):
+            ref = row.get("thesis", {}).get(method)
+            cells.append(
+                f"{method} {row[method]:.4f}" + (f" | {ref:.4f}" if ref is not None else "")
+            )
+        typer.echo(
+            f"  {motion:18s} "
+            + "   ".join(cells)
+            + ("" if row["ranking_as_thesis"] else "  (ranking differs)")
+        )
+    per = result["T3.3_per_query_ms"]
+    typer.echo(
+        "T3.3 time per query (ms): "
+        + ", ".join(
+            f"{m} {per['ours'][m]:.4f} | {per['thesis'][m]}"
+            for m in ("jacobian", "discomfort", "gp")
+        )
+    )
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {result['ranking_holds']}")
+
+
+@app.command()
+@handles_errors
+def bench(
+    as_json: JsonOption = False,
+    quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
+) -> None:
+    """Performance figures of SPEC section 8, each against a reference measured in the same run."""
+    from marsecli.bench import run_bench
+
+    result = run_bench(quick=quick)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    for name, row in result.items():
+        verdict = "ok" if row["pass"] else "MISSED"
+        typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")
+
+
+@app.command("tune-mpc")
+@handles_errors
+def tune_mpc(
+    config: Annotated[
+        Path, typer.Option(help="TOML with an [mpc] section (K1, K2, Q, R, eta, …).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Terminal ingredients (marse.mpc/1).")],
+    repair: Annotated[
+        bool, typer.Option("--repair", help="Replace a failing eta by one that holds, recorded.")
+    ] = False,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Terminal ingredients (3.83)-(3.87): check K_mpc and eta, solve P, the terminal level."""
+    from marsecli.stages.mpc import tune_mpc as run
+
+    result = run(load_arm(robot), config, out, repair=repair)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    checks = result["checks"]
+    typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
+    real = checks["real_eigenvalues_3_84"]
+    if not real["holds"]:
+        typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {real['failing_joints']}")
+    alpha = checks["alpha"]
+    typer.echo(
+        f"terminal level: {result['alpha']:.4g} (input bound {alpha['input_bound']:.4g}, "
+        f"state bound {alpha['state_bound']:.4g}, requested {alpha['requested']})"
+    )
+    typer.echo("P11 ours " + ", ".join(f"{x:.1f}" for x in result["P11"]))
+    typer.echo("P11 thesis " + ", ".join(f"{x:g}" for x in result["published_P"]["P11"]))
+    typer.echo(f"-> {out}")
+
+
+@app.command("build-tube")
+@handles_errors
+def build_tube(
+    trial: Annotated[
+        Path, typer.Argument(help="A trial (marse.trial/1) whose mismatch builds the tube.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Tube artifact (marse.tube/1).")],
+    mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
+        "models/mpc.h5"
+    ),
+    limits: Annotated[str, typer.Option(help="State limits to tighten.")] = "exercise",
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
+    from marsecli.stages.mpc import build_tube as run
+
+    _echo(run(load_arm(robot), trial, mpc, out, limits), as_json)
+
+
+@app.command()
+@handles_errors
+def simulate(
+    out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
+    controller: Annotated[str, typer.Option(help="smc, smc-erl, mpc or mpc-ism.")] = "smc-erl",
+    trajectory: Annotated[
+        str,
+        typer.Option(
+            help="pick-and-place, diagonal-reaching, elbow-flexion, infinity, or a task CSV."
+        ),
+    ] = "pick-and-place",
+    subject: Annotated[
+        str | None,
+        typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
+    ] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML with [plant] and [trial] settings.")
+    ] = None,
+    offset: Annotated[float, typer.Option(help="Initial offset of every joint, deg.")] = 0.0,
+    scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
+    mpc: Annotated[
+        Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
+    ] = None,
+    tube: Annotated[
+        Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
+    ] = None,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """One simulated closed-loop trial at 1 kHz on the true plant (robot + wearer + unknowns)."""
+    from marsecli.stages.trials import simulate as run
+
+    result = run(
+        load_arm(robot),
+        out,
+        controller=controller,
+        trajectory=trajectory,
+        subject=subject,
+        config=config,
+        seed=seed,
+        offset_deg=offset,
+        scale=scale,
+        mpc=mpc,
+        tube=tube,
+    )
+    _echo(result, as_json)
+
+
+@app.command()
+@handles_errors
+def evaluate(
+    trials: Annotated[list[Path], typer.Argument(help="Trial artifacts (marse.trial/1).")],
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tracking RMS per joint (and mean of seven), torque RMS, chattering, violations, timing."""
+    from marsecli.stages.trials import evaluate as run
+
+    result = run(load_arm(robot), trials)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2))
+        return
+    for path, row in result.items():
+        v = row["violations"]
+        typer.echo(
+            f"{path}: {row['controller']} on {row['trajectory']} (subject {row['subject']}, "
+            f"simulated): mean RMS {row['mean_rms_rad'] * 1e4:.0f}e-4 rad, chattering "
+            f"{row['chattering_index']:.3g}, violations pos/vel/torque {v['position_steps']}/"
+            f"{v['velocity_steps']}/{v['torque_steps']}, "
+            f"step {row['step_time_median_s'] * 1e3:.3f} ms median, "
+            f"{row['step_time_p99_s'] * 1e3:.3f} ms p99" + (", DIVERGED" if row["diverged"] else "")
+        )
+
+
+def _deg(rad: float) -> float:
+    return rad * 180.0 / 3.141592653589793
+
+
+def _fmt(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:.2f}" for v in values) + "]"
+
+
+def main() -> None:
+    """Console entry point."""
+    sys.exit(app())

@@ -1,0 +1,61 @@
+"""Feedback linearisation on the nominal model (3.55)–(3.60), and the reference to track.
+
+``Γ = M₀(q) ν + h₀(q, q̇)`` (3.58) with M₀ from Pinocchio's CRBA and h₀ = C₀q̇ + G₀ from its
+``nonLinearEffects`` (RNEA with zero acceleration): the nominal arm then behaves as the double
+integrators q̈ = ν + ω₀ (3.59)–(3.60).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from marsecli.errors import InputError
+
+__all__ = ["FeedbackLinearisation", "Reference", "double_integrator"]
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Joint reference sampled every ``dt``: q_d, q̇_d, q̈_d, each ``(T, 7)`` (rad, rad/s, rad/s²)."""
+
+    q: NDArray[np.float64]
+    dq: NDArray[np.float64]
+    ddq: NDArray[np.float64]
+    dt: float
+
+    def __post_init__(self) -> None:
+        if not (self.q.shape == self.dq.shape == self.ddq.shape and self.q.shape[1:] == (7,)):
+            raise InputError("a reference needs q, dq, ddq of the same shape (T, 7)")
+
+    def at(self, k: int) -> tuple[NDArray, NDArray, NDArray]:
+        """The reference at step ``k`` (held at its last sample afterwards)."""
+        k = min(k, len(self.q) - 1)
+        return self.q[k], self.dq[k], self.ddq[k]
+
+
+def double_integrator(n: int = 7) -> tuple[NDArray, NDArray]:
+    """A and B of (3.60) for n joints: z = [q, q̇]."""
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    b = np.zeros((2 * n, n))
+    b[n:] = np.eye(n)
+    return a, b
+
+
+class FeedbackLinearisation:
+    """Γ = M₀ν + h₀ (3.58) on a nominal Pinocchio model."""
+
+    def __init__(self, model: pin.Model) -> None:
+        self.model = model
+        self.data = model.createData()
+
+    def torque(self, q: NDArray, dq: NDArray, nu: NDArray) -> NDArray:
+        mass = pin.crba(self.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        return mass @ nu + pin.nonLinearEffects(self.model, self.data, q, dq)
+
+    def mass(self, q: NDArray) -> NDArray:
+        mass = pin.crba(self.model, self.data, q)
+        return np.triu(mass) + np.triu(mass, 1).T

@@ -1,0 +1,177 @@
+"""The controllers a trial can run, each built from (nominal model, settings), with ``reset()``
+and ``step(k, q, dq) -> τ`` once per period.
+
+Implemented: ``smc`` (conventional SMC, T3.5 gains) and ``smc-erl`` (SMC with the exponential
+reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone) and ``mpc-ism`` (the MPC
+plus the ISM (3.61)–(3.68), T3.5 gains), all on the feedback-linearised nominal model (3.58).
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from marsecli.control.base import FeedbackLinearisation, Reference
+from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
+from marsecli.errors import InputError
+from marsecli.io.artifacts import read_artifact, require
+from marsecli.robot.arm import Arm
+
+__all__ = [
+    "CONTROLLERS",
+    "MpcController",
+    "SlidingModeController",
+    "SmcSettings",
+    "make_controller",
+    "mpc_problem",
+]
+
+#: λ of the SMC surfaces (T3.5, T4.3), 1/s.
+LAMBDA = (32.0, 26.0, 13.0, 38.0, 13.0, 5.0, 4.0)
+
+
+@dataclass(frozen=True)
+class SmcSettings:
+    """Surface slopes λ (1/s) and switching gains k (rad/s²); ``erl`` adds the reaching law."""
+
+    lam: tuple[float, ...] = LAMBDA
+    k: tuple[float, ...] = (600.0, 600.0, 600.0, 200.0, 800.0, 200.0, 100.0)
+    erl: ErlGains | None = None
+
+
+#: Conventional SMC of T3.5 and SMC-ERL of T4.3 (δ = 0.1, α = 20, p = 1).
+DEFAULTS = {
+    "smc": SmcSettings(),
+    "smc-erl": SmcSettings(
+        k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0),
+        erl=ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0)),
+    ),
+}
+CONTROLLERS = (*DEFAULTS, "mpc", "mpc-ism")
+
+
+@dataclass
+class SlidingModeController:
+    """Γ = M₀ν + h₀ with ν from a sliding surface on the tracking error."""
+
+    model: pin.Model
+    settings: SmcSettings
+    reference: Reference
+    log: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.fl = FeedbackLinearisation(self.model)
+        self.law = SlidingMode(
+            np.asarray(self.settings.lam, float),
+            np.asarray(self.settings.k, float),
+            self.settings.erl,
+        )
+
+    def reset(self) -> None:
+        """Nothing to forget: the conventional surfaces have no memory."""
+
+    def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
+        """Torque command and the logged signals (ν, s) at step ``k``."""
+        q_d, dq_d, ddq_d = self.reference.at(k)
+        nu, s = self.law.nu(q - q_d, dq - dq_d, ddq_d)
+        return self.fl.torque(q, dq, nu), {"nu": nu, "sigma": s}
+
+
+#: ISM gains of the proposed controller (T3.5): k, δ = 0.1, α = 20, p = 1.
+ISM_GAINS = ErlGains(k=(20.0, 25.0, 25.0, 15.0, 50.0, 45.0, 35.0))
+
+
+@dataclass
+class MpcController:
+    """ν = v_mpc (+ ν_ISM): the first input of the MPC (3.82), plus the ISM (3.68) if enabled.
+
+    When the MPC cannot certify a solution (infeasible state, solver failure) the terminal
+    controller K ē, saturated to the input box, is applied instead and counted in ``fallbacks``.
+    """
+
+    model: pin.Model
+    problem: MpcProblem
+    reference: Reference
+    ism: ErlGains | None = None
+
+    def __post_init__(self) -> None:
+        self.fl = FeedbackLinearisation(self.model)
+        self.mpc = TubeMpc(self.problem)
+        self.sliding = (
+            None if self.ism is None else IntegralSlidingMode(self.ism, self.reference.dt)
+        )
+        n = self.problem.horizon
+        z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
+        self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
+
+    def reset(self) -> None:
+        """Forget the fallback count and restart the ISM integral."""
+        self.fallbacks = 0
+        self._started = False
+
+    def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
+        q_d, dq_d, ddq_d = self.reference.at(k)
+        z0 = np.column_stack([q, dq])
+        solution = self.mpc.solve(z0, self._zd[k : k + self.problem.horizon + 1])
+        self.fallbacks += not solution.ok
+        v_mpc = solution.v0
+        logged = {"v_mpc": v_mpc, "fallback": np.full(7, float(not solution.ok))}
+        nu = v_mpc
+        if self.sliding is not None:
+            e = np.r_[q - q_d, dq - dq_d]
+            if not self._started:
+                self.sliding.reset(e)
+                self._started = True
+            v_ism, sigma = self.sliding.nu(e, v_mpc, ddq_d)
+            nu = v_mpc + v_ism
+            logged.update(v_ism=v_ism, sigma=sigma)
+        logged["nu"] = nu
+        return self.fl.torque(q, dq, nu), logged
+
+
+def mpc_problem(
+    path: Path, arm: Arm, limits: str = "exercise", tube: Path | None = None
+) -> MpcProblem:
+    """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``, tightened by
+    the tube of ``marse build-tube`` when given."""
+    artifact = read_artifact(path, "marse.mpc/1")
+    box = arm.limits(limits)
+    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
+    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    nu_max = require(artifact, "nu_max")
+    v_lo, v_hi = -nu_max, nu_max
+    if tube is not None:
+        tightened = read_artifact(tube, "marse.tube/1")
+        z_lo, z_hi = require(tightened, "z_lo", (2,)), require(tightened, "z_hi", (2,))
+        v_lo, v_hi = require(tightened, "v_lo"), require(tightened, "v_hi")
+    problem = MpcProblem.from_ingredients(
+        require(artifact, "K"),
+        require(artifact, "Q"),
+        require(artifact, "R"),
+        require(artifact, "P"),
+        float(artifact.attrs["alpha"]),
+        v_hi,
+        z_lo,
+        z_hi,
+        int(require(artifact, "horizon")),
+        float(require(artifact, "dt")),
+    )
+    return dataclasses.replace(problem, v_lo=np.asarray(v_lo, float))
+
+
+def make_controller(
+    name: str, model: pin.Model, reference: Reference, problem: MpcProblem | None = None
+):
+    """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
+    the ``problem`` of a tuned MPC (:func:`mpc_problem`)."""
+    if name in DEFAULTS:
+        return SlidingModeController(model, DEFAULTS[name], reference)
+    if name in ("mpc", "mpc-ism"):
+        if problem is None:
+            raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
+        return MpcController(model, problem, reference, ISM_GAINS if name == "mpc-ism" else None)
+    raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

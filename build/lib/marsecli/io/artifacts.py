@@ -1,0 +1,202 @@
+"""HDF5 artifacts with provenance (SPEC §4), written atomically.
+
+Every artifact carries the root attributes ``marse_version``, ``schema`` (``marse.<kind>/<n>``),
+``created`` (ISO 8601, UTC), ``config`` (the TOML text used) and ``inputs`` (JSON list of
+``{"path", "sha256"}``). Every dataset carries ``units``. Arrays are time-major.
+
+Writes go to a temporary file in the destination folder, which is renamed over the destination
+only once complete, so a failed run leaves no partial file and never damages an earlier one.
+"""
+
+import contextlib
+import hashlib
+import json
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli import __version__
+from marsecli.errors import InputError, SchemaError
+
+__all__ = [
+    "Artifact",
+    "atomic_dir",
+    "atomic_path",
+    "file_sha256",
+    "input_records",
+    "read_artifact",
+    "require",
+    "write_artifact",
+]
+
+_SCHEMA = re.compile(r"^(marse\.[a-z0-9_.-]+)/(\d+)$")
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """An artifact's content in memory.
+
+    Attributes
+    ----------
+    schema
+        ``"marse.<kind>/<version>"``.
+    data
+        Datasets by name (``/``-separated for groups).
+    units
+        Units of every dataset, by name.
+    attrs
+        Further root attributes (JSON-serialisable values), e.g. ``synthetic``, ``seed``.
+    config
+        The TOML text of the configuration used ("" when none).
+    inputs
+        ``[{"path": …, "sha256": …}]`` of the files it was made from.
+    created, marse_version
+        Filled in when read back.
+    """
+
+    schema: str
+    data: Mapping[str, NDArray]
+    units: Mapping[str, str]
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+    config: str = ""
+    inputs: Sequence[Mapping[str, str]] = ()
+    created: str = ""
+    marse_version: str = ""
+
+
+def _parse_schema(schema: str) -> tuple[str, int]:
+    match = _SCHEMA.match(schema)
+    if not match:
+        raise SchemaError(f"malformed schema name '{schema}'; expected 'marse.<kind>/<version>'")
+    return match.group(1), int(match.group(2))
+
+
+def file_sha256(path: Path) -> str:
+    """SHA-256 hex digest of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:
+    """Provenance records ``{"path", "sha256"}`` for input files."""
+    return [{"path": str(p), "sha256": file_sha256(Path(p))} for p in paths]
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it over ``path`` only on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def atomic_dir(path: Path) -> Iterator[Path]:
+    """Yield a new temporary folder beside ``path``; on success it replaces ``path`` (an earlier
+    folder there is removed only after the new one is in place), on failure it is removed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        yield tmp
+        old = None
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+            os.replace(path, old / path.name)
+        os.replace(tmp, path)
+        if old is not None:
+            shutil.rmtree(old)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_artifact(path: Path, artifact: Artifact) -> None:
+    """Write ``artifact`` to ``path`` atomically. Every dataset must have units."""
+    _parse_schema(artifact.schema)
+    missing = sorted(set(artifact.data) - set(artifact.units))
+    if missing:
+        raise ValueError(f"datasets without units: {missing}")
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+        h5.attrs["marse_version"] = __version__
+        h5.attrs["schema"] = artifact.schema
+        h5.attrs["created"] = datetime.now(UTC).isoformat(timespec="seconds")
+        h5.attrs["config"] = artifact.config
+        h5.attrs["inputs"] = json.dumps(list(artifact.inputs))
+        h5.attrs["attrs"] = json.dumps(dict(artifact.attrs))
+        for name, values in artifact.data.items():
+            arr = np.asarray(values)
+            dset = h5.create_dataset(
+                name, data=arr, compression="gzip" if arr.size > 4096 else None
+            )
+            dset.attrs["units"] = artifact.units[name]
+
+
+def read_artifact(path: Path, schema: str) -> Artifact:
+    """Read an artifact, refusing one whose schema kind or version differs from ``schema``."""
+    path = Path(path)
+    kind, version = _parse_schema(schema)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    try:
+        with h5py.File(path, "r") as h5:
+            found = str(h5.attrs.get("schema", ""))
+            if not found:
+                raise SchemaError(f"{path}: not a marse artifact (no 'schema' attribute)")
+            found_kind, found_version = _parse_schema(found)
+            if found_kind != kind:
+                raise SchemaError(f"{path}: holds '{found}', but '{schema}' is needed here")
+            if found_version != version:
+                raise SchemaError(
+                    f"{path}: schema version {found_version} of '{kind}', but this marse reads "
+                    f"version {version}; regenerate the file with this version of marse"
+                )
+            data, units = {}, {}
+
+            def visit(name: str, obj: object) -> None:
+                if isinstance(obj, h5py.Dataset):
+                    data[name] = obj[()]
+                    units[name] = str(obj.attrs.get("units", ""))
+
+            h5.visititems(visit)
+            return Artifact(
+                schema=found,
+                data=data,
+                units=units,
+                attrs=json.loads(h5.attrs.get("attrs", "{}")),
+                config=str(h5.attrs.get("config", "")),
+                inputs=json.loads(h5.attrs.get("inputs", "[]")),
+                created=str(h5.attrs.get("created", "")),
+                marse_version=str(h5.attrs.get("marse_version", "")),
+            )
+    except OSError as exc:
+        raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def require(artifact: Artifact, name: str, shape_tail: tuple[int, ...] = ()) -> NDArray:
+    """Dataset ``name`` of ``artifact`` as a float array whose trailing shape is ``shape_tail``."""
+    if name not in artifact.data:
+        raise SchemaError(f"artifact '{artifact.schema}' has no dataset '{name}'")
+    arr = np.asarray(artifact.data[name], dtype=float)
+    if shape_tail and arr.shape[-len(shape_tail) :] != shape_tail:
+        raise SchemaError(f"dataset '{name}' has shape {arr.shape}, expected (..., {shape_tail})")
+    return arr

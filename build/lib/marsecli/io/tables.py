@@ -1,0 +1,134 @@
+"""CSV tables of task-space targets and joint trajectories (SPEC §3), and their HDF5 twin.
+
+Targets: columns ``t,wx,wy,wz,alpha,beta,gamma`` (s, m in the base frame, rad; Euler order of
+(3.24)), optionally ``psi`` (rad) and any other columns. Joint trajectories: ``t,q1,…,q7`` (rad),
+as CSV or as a ``marse.joints/1`` HDF5 artifact. Readers accept ``\\r\\n`` line ends and a UTF-8
+byte-order mark, and refuse, naming the file and line, a missing column, a non-number, NaN or
+infinity, and times that do not increase.
+"""
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, atomic_path, read_artifact, require, write_artifact
+from marsecli.io.csvstream import open_text, read_numeric
+from marsecli.trajectories import TaskTrajectory
+
+__all__ = [
+    "JOINTS_SCHEMA",
+    "JOINT_COLUMNS",
+    "TARGET_COLUMNS",
+    "read_joints",
+    "read_table",
+    "read_targets",
+    "write_joints",
+    "write_table",
+    "write_targets",
+]
+
+TARGET_COLUMNS = ("t", "wx", "wy", "wz", "alpha", "beta", "gamma")
+JOINT_COLUMNS = ("t", *(f"q{i}" for i in range(1, 8)))
+JOINTS_SCHEMA = "marse.joints/1"
+
+
+def read_table(path: Path, required: Sequence[str]) -> dict[str, NDArray[np.float64]]:
+    """Read a numeric CSV with a header line; every column is returned as a float array."""
+    path = Path(path)
+    with open_text(path) as handle:
+        header = [name.strip() for name in handle.readline().rstrip("\n").split(",")]
+        if header == [""]:
+            raise InputError(f"{path}:1: empty file; expected a header {','.join(required)}")
+        if len(set(header)) != len(header):
+            raise InputError(f"{path}:1: repeated column names in the header")
+        missing = [name for name in required if name not in header]
+        if missing:
+            raise InputError(
+                f"{path}:1: missing column(s) {', '.join(missing)}; the header must include "
+                f"{','.join(required)}"
+            )
+        chunk = read_numeric(handle, path, len(header), first_line=2)
+    if len(chunk.values) == 0:
+        raise InputError(f"{path}:2: no data rows after the header")
+    table = {name: chunk.values[:, k].copy() for k, name in enumerate(header)}
+    if "t" in table and np.any(np.diff(table["t"]) <= 0):
+        row = int(np.flatnonzero(np.diff(table["t"]) <= 0)[0]) + 1
+        raise InputError(
+            f"{path}:{chunk.lines[row]}: time does not increase (t must rise strictly)"
+        )
+    return table
+
+
+def write_table(path: Path, columns: Mapping[str, NDArray]) -> None:
+    """Write equal-length columns as CSV (17 significant digits), atomically."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[name], float) for name in names])
+    with atomic_path(Path(path)) as tmp:
+        np.savetxt(tmp, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+
+
+def read_targets(path: Path, swivel_column: str | None = None) -> TaskTrajectory:
+    """Task-space targets from CSV; the swivel comes from ``swivel_column`` or else ``psi``."""
+    required = list(TARGET_COLUMNS) + ([swivel_column] if swivel_column else [])
+    table = read_table(path, required)
+    column = swivel_column or ("psi" if "psi" in table else None)
+    return TaskTrajectory(
+        t=table["t"],
+        wrist=np.column_stack([table["wx"], table["wy"], table["wz"]]),
+        euler=np.column_stack([table["alpha"], table["beta"], table["gamma"]]),
+        psi=table[column] if column else None,
+    )
+
+
+def write_targets(path: Path, targets: TaskTrajectory) -> None:
+    """Write task-space targets as CSV (with ``psi`` when present)."""
+    columns = {"t": targets.t}
+    columns.update(zip(TARGET_COLUMNS[1:4], targets.wrist.T, strict=True))
+    columns.update(zip(TARGET_COLUMNS[4:], targets.euler.T, strict=True))
+    if targets.psi is not None:
+        columns["psi"] = targets.psi
+    write_table(path, columns)
+
+
+def _is_hdf5(path: Path) -> bool:
+    return Path(path).suffix.lower() in {".h5", ".hdf5"}
+
+
+def read_joints(path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Times ``(T,)`` s and joint angles ``(T, 7)`` rad from CSV or a ``marse.joints/1`` file."""
+    if _is_hdf5(path):
+        artifact = read_artifact(path, JOINTS_SCHEMA)
+        return require(artifact, "t"), require(artifact, "q", (7,))
+    table = read_table(path, JOINT_COLUMNS)
+    return table["t"], np.column_stack([table[f"q{i}"] for i in range(1, 8)])
+
+
+def write_joints(
+    path: Path,
+    t: NDArray,
+    q: NDArray,
+    *,
+    extra: Mapping[str, NDArray] | None = None,
+    config: str = "",
+    inputs: Sequence[Mapping[str, str]] = (),
+    attrs: Mapping | None = None,
+) -> None:
+    """Write a joint trajectory as CSV, or as HDF5 with provenance when ``path`` ends in .h5.
+
+    ``extra`` adds per-sample columns in radians (e.g. ``psi``, ``psi_std``)."""
+    extra = dict(extra or {})
+    if _is_hdf5(path):
+        artifact = Artifact(
+            schema=JOINTS_SCHEMA,
+            data={"t": t, "q": q, **extra},
+            units={"t": "s", "q": "rad", **{name: "rad" for name in extra}},
+            attrs=attrs or {},
+            config=config,
+            inputs=inputs,
+        )
+        write_artifact(path, artifact)
+    else:
+        write_table(path, {"t": t, **{f"q{i + 1}": q[:, i] for i in range(7)}, **extra})

@@ -1,0 +1,1 @@
+"""The robot: its description (:mod:`.arm`), kinematics, human-like IK and Pinocchio model."""

@@ -1,0 +1,1 @@
+"""Simulation: the true plant a controller faces (robot + wearer + unknown dynamics) and trials."""

@@ -1,0 +1,73 @@
+"""Trial metrics (``marse evaluate``): tracking, effort, chattering, timing, limit violations.
+
+* RMS tracking error per joint (rad) and the thesis's summary, the mean of the seven (T3.8, T3.9);
+* torque RMS per joint (N m) and the chattering index: the torque power above 50 Hz, summed over
+  joints (N² m², Welch periodogram of the commanded torque);
+* Cartesian wrist error RMS (m), by FK of the true and reference joints;
+* settling time (last time the error leaves 5 % of its largest value, s) and overshoot (largest
+  error of the opposite sign to the initial error, % of the initial error) per joint — meaningful
+  for trials started with an offset;
+* limit violations (steps): true position outside the joint limits, |q̇| above the velocity
+  limit, commanded torque outside the torque limits (the plant then saturates);
+* controller time per step: median and 99th percentile (s).
+"""
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import welch
+
+from marsecli.robot.arm import Arm
+from marsecli.robot.kinematics import wrist_position
+
+__all__ = ["trial_metrics"]
+
+
+def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
+    peak = np.abs(error).max(0)
+    settle = np.zeros(error.shape[1])
+    overshoot = np.zeros(error.shape[1])
+    for j in range(error.shape[1]):
+        outside = np.flatnonzero(np.abs(error[:, j]) > 0.05 * peak[j])
+        settle[j] = t[outside[-1]] if len(outside) else 0.0
+        e0 = error[0, j]
+        if abs(e0) > 1e-9:
+            opposite = -np.sign(e0) * error[:, j]
+            overshoot[j] = 100.0 * max(opposite.max(), 0.0) / abs(e0)
+    return settle, overshoot
+
+
+def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") -> dict:
+    """Metrics of one trial's arrays (the datasets of a ``marse.trial/1`` artifact)."""
+    t, q, dq, q_ref = data["t"], data["q"], data["dq"], data["q_ref"]
+    tau_cmd, step_time = data["tau_cmd"], data["step_time"]
+    error = q - q_ref
+    rms = np.sqrt(np.mean(error**2, 0))
+    wrist_error = np.linalg.norm(wrist_position(arm, q) - wrist_position(arm, q_ref), axis=1)
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    freq, power = welch(tau_cmd, fs=1.0 / dt, axis=0, nperseg=min(1024, len(t)))
+    high = freq > 50.0
+    chattering = float(np.trapezoid(power[high], freq[high], axis=0).sum()) if high.any() else 0.0
+    box = arm.limits(limits)
+    position = np.any((q < np.asarray(box.lower)) | (q > np.asarray(box.upper)), 1)
+    velocity = np.any(np.abs(dq) > np.asarray(arm.velocity_max), 1)
+    torque = np.any(
+        (tau_cmd < np.asarray(arm.torque_min)) | (tau_cmd > np.asarray(arm.torque_max)), 1
+    )
+    settle, overshoot = _settling(t, error)
+    return {
+        "rms_rad": rms.tolist(),
+        "mean_rms_rad": float(rms.mean()),
+        "torque_rms_nm": np.sqrt(np.mean(data["tau"] ** 2, 0)).tolist(),
+        "chattering_index": chattering,
+        "cartesian_rms_m": float(np.sqrt(np.mean(wrist_error**2))),
+        "settling_time_s": settle.tolist(),
+        "overshoot_percent": overshoot.tolist(),
+        "violations": {
+            "position_steps": int(position.sum()),
+            "velocity_steps": int(velocity.sum()),
+            "torque_steps": int(torque.sum()),
+        },
+        "step_time_median_s": float(np.median(step_time)),
+        "step_time_p99_s": float(np.percentile(step_time, 99)),
+        "duration_s": float(t[-1] + dt),
+    }

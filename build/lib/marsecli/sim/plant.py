@@ -1,0 +1,171 @@
+"""The true plant: what a controller faces, never what it knows (SPEC §7).
+
+State: joint positions q, velocities v and the motors' delivered torque τ_m. Per control period
+Δt = 1 ms the commanded torque is saturated at the torque limits and held; the motors follow it
+with a first-order lag (time constant ``actuator_lag``); the arm obeys
+
+    M(q) q̈ + h(q, v) = τ_m − F_c tanh(v / v_s) − F_v v + J_f(q)ᵀ f_w(t),
+
+with the rigid-body model of robot + wearer (+ armature) evaluated by Pinocchio's ABA, Coulomb
+(smoothed over v_s = 0.01 rad/s) and viscous joint friction, and the wearer's force f_w at the
+forearm's centre along +z₀, ``f₀ (1 + ½ sin 2π f t)`` (held over each period). Integration:
+classical RK4 with ``substeps`` per period (1 by default; the lag is integrated exactly);
+:func:`energy_drift` and the tests show it converges (relative energy drift ~1e-11 over 2 s at
+one step per millisecond, and trials agree to within the sensor resolution with 8 sub-steps).
+
+Measurements: positions quantised by an encoder of ``encoder_bits`` per turn, velocities from the
+quantised positions by backward difference plus Gaussian noise, both delayed by ``delay`` periods.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from marsecli.errors import InputError
+
+__all__ = ["Plant", "PlantSettings", "energy_drift"]
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """Unknown dynamics and sensors; every field is documented in the module docstring."""
+
+    coulomb: tuple[float, ...] = (1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2)
+    viscous: tuple[float, ...] = (0.8, 0.8, 0.5, 0.5, 0.2, 0.1, 0.1)
+    stribeck_velocity: float = 0.01
+    actuator_lag: float = 0.003
+    wearer_force: float = 0.0
+    wearer_force_frequency: float = 0.3
+    encoder_bits: int = 18
+    velocity_noise: float = 0.002
+    delay: int = 1
+    substeps: int = 1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.substeps < 1 or self.delay < 0 or self.actuator_lag < 0:
+            raise InputError("plant: substeps >= 1, delay >= 0 and actuator_lag >= 0 are needed")
+        if len(self.coulomb) != 7 or len(self.viscous) != 7:
+            raise InputError("plant: coulomb and viscous friction need 7 values each")
+
+
+class Plant:
+    """The simulated arm. ``reset(q, v)``, then ``apply(τ_cmd)`` once per period; ``measure()``
+    returns what the sensors report."""
+
+    def __init__(
+        self, model: pin.Model, settings: PlantSettings, torque_min, torque_max, dt: float = 1e-3
+    ) -> None:
+        self.model, self.settings, self.dt = model, settings, dt
+        self.data = model.createData()
+        self.torque_min = np.asarray(torque_min, float)
+        self.torque_max = np.asarray(torque_max, float)
+        self._coulomb = np.asarray(settings.coulomb, float)
+        self._viscous = np.asarray(settings.viscous, float)
+        self._forearm = model.getJointId("j5_fps")
+        self._lever = model.inertias[self._forearm].lever.copy()
+        self._resolution = 2 * np.pi / 2**settings.encoder_bits
+
+    def reset(self, q: NDArray, v: NDArray | None = None) -> None:
+        """Start at rest (or at velocity ``v``) with zero motor torque."""
+        self.q = np.asarray(q, float).copy()
+        self.v = np.zeros(7) if v is None else np.asarray(v, float).copy()
+        self.tau = np.zeros(7)
+        self.t = 0.0
+        self.rng = np.random.default_rng(self.settings.seed)
+        quantised = self._quantise(self.q)
+        self._history = [(quantised, np.zeros(7))] * (self.settings.delay + 1)
+        self._last_quantised = quantised
+
+    def _quantise(self, q: NDArray) -> NDArray:
+        return np.round(q / self._resolution) * self._resolution
+
+    def wearer_torque(self, q: NDArray, t: float) -> NDArray:
+        """Joint torques of the wearer's force at the forearm (+z₀)."""
+        if self.settings.wearer_force == 0.0:
+            return np.zeros(7)
+        s = self.settings
+        force = s.wearer_force * (1 + 0.5 * np.sin(2 * np.pi * s.wearer_force_frequency * t))
+        pin.forwardKinematics(self.model, self.data, q)
+        jac = pin.getJointJacobian(self.model, self.data, self._forearm, pin.LOCAL_WORLD_ALIGNED)
+        rotation = self.data.oMi[self._forearm].rotation
+        arm_offset = rotation @ self._lever
+        linear = jac[:3] - np.cross(arm_offset, jac[3:].T).T  # velocity of the forearm's COM
+        return linear.T @ np.array([0.0, 0.0, force])
+
+    def _accel(self, q: NDArray, v: NDArray, tau: NDArray, external: NDArray) -> NDArray:
+        friction = self._coulomb * np.tanh(v / self.settings.stribeck_velocity) + self._viscous * v
+        return pin.aba(self.model, self.data, q, v, tau - friction + external)
+
+    def apply(self, tau_cmd: NDArray) -> None:
+        """Advance one period under the commanded torque ``tau_cmd`` (7,), N m."""
+        command = np.clip(np.asarray(tau_cmd, float), self.torque_min, self.torque_max)
+        h = self.dt / self.settings.substeps
+        lag = self.settings.actuator_lag
+        decay = np.exp(-h / lag) if lag > 0 else 0.0
+        external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
+        if lag == 0:
+            self.tau = command
+        for _ in range(self.settings.substeps):
+            tau0 = self.tau
+            tau1 = command + (tau0 - command) * decay
+            tau_mid = command + (tau0 - command) * np.sqrt(decay)
+            q, v = self.q, self.v
+            k1q, k1v = v, self._accel(q, v, tau0, external)
+            k2q, k2v = (
+                v + 0.5 * h * k1v,
+                self._accel(q + 0.5 * h * k1q, v + 0.5 * h * k1v, tau_mid, external),
+            )
+            k3q, k3v = (
+                v + 0.5 * h * k2v,
+                self._accel(q + 0.5 * h * k2q, v + 0.5 * h * k2v, tau_mid, external),
+            )
+            k4q, k4v = v + h * k3v, self._accel(q + h * k3q, v + h * k3v, tau1, external)
+            self.q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+            self.v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            self.tau = tau1
+            self.t += h
+        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.v))):
+            raise FloatingPointError("the plant state diverged")
+        quantised = self._quantise(self.q)
+        velocity = (quantised - self._last_quantised) / self.dt
+        velocity += self.rng.normal(0.0, self.settings.velocity_noise, 7)
+        self._last_quantised = quantised
+        self._history = [*self._history[1:], (quantised, velocity)]
+
+    def measure(self) -> tuple[NDArray, NDArray]:
+        """Measured (q, v), ``delay`` periods old."""
+        q, v = self._history[0]
+        return q.copy(), v.copy()
+
+
+def energy_drift(model: pin.Model, q0: NDArray, seconds: float, dt: float, substeps: int) -> float:
+    """Relative drift of the total energy of the unforced, frictionless arm integrated as the
+    plant integrates it (RK4, ``substeps`` per ``dt``) over ``seconds``."""
+    data = model.createData()
+    zero = np.zeros(7)
+
+    def energy(q, v):
+        return pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(
+            model, data, q
+        )
+
+    q, v = np.asarray(q0, float).copy(), zero.copy()
+    e0 = energy(q, v)
+    h = dt / substeps
+    for _ in range(round(seconds / h)):
+        k1q, k1v = v, pin.aba(model, data, q, v, zero)
+        k2q, k2v = (
+            v + 0.5 * h * k1v,
+            pin.aba(model, data, q + 0.5 * h * k1q, v + 0.5 * h * k1v, zero),
+        )
+        k3q, k3v = (
+            v + 0.5 * h * k2v,
+            pin.aba(model, data, q + 0.5 * h * k2q, v + 0.5 * h * k2v, zero),
+        )
+        k4q, k4v = v + h * k3v, pin.aba(model, data, q + h * k3q, v + h * k3v, zero)
+        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return abs(energy(q, v) - e0) / max(abs(e0), 1e-12)

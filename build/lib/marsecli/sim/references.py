@@ -1,0 +1,85 @@
+"""Joint references for trials: the chapter-3 motions, the infinity exercise, or a task-space CSV.
+
+* ``pick-and-place``, ``diagonal-reaching``, ``elbow-flexion`` — the waypoint postures of Fig. 3.11
+  (:data:`marsecli.human.motion.TEST_MOTIONS`) joined by rest-to-rest quintics (2.42)–(2.43):
+  q, q̇ and q̈ are exact;
+* ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
+* a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP.
+
+Task-space references are interpolated by a cubic spline per joint through the HIK solutions at
+the file's (or exercise's) sample times, which gives a twice-differentiable q_d with q̇_d, q̈_d.
+Every reference is checked against the joint limits before a trial starts.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from marsecli.control.base import Reference
+from marsecli.errors import InputError
+from marsecli.human.motion import TEST_MOTIONS
+from marsecli.io.tables import read_targets
+from marsecli.robot.arm import Arm
+from marsecli.robot.hik import check_joint_limits
+from marsecli.swivel.store import swivel_for_targets
+from marsecli.trajectories import (
+    INFINITY_DEFAULT,
+    TaskTrajectory,
+    infinity_exercise,
+    piecewise,
+    task_to_joint,
+)
+
+__all__ = ["TRAJECTORIES", "default_limits", "make_reference"]
+
+TRAJECTORIES = (*TEST_MOTIONS, "infinity")
+
+
+def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
+    grid = np.arange(0.0, t[-1] - t[0] + 0.5 * dt, dt)
+    spline = CubicSpline(t - t[0], q, axis=0, bc_type="clamped")
+    return Reference(spline(grid), spline(grid, 1), spline(grid, 2), dt)
+
+
+def default_limits(trajectory: str) -> str:
+    """The joint limits a trajectory is checked against: chapter 4's workspace (T4.1) for the
+    infinity exercise, chapter 3's exercise limits otherwise."""
+    return "workspace" if trajectory == "infinity" else "exercise"
+
+
+def make_reference(
+    arm: Arm,
+    trajectory: str,
+    dt: float = 1e-3,
+    limits: str | None = None,
+    swivel: str | None = None,
+) -> Reference:
+    """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path)."""
+    limits = limits or default_limits(trajectory)
+    if trajectory in TEST_MOTIONS:
+        postures, spans = TEST_MOTIONS[trajectory]
+        times = np.r_[0.0, np.cumsum(spans)]
+        t = np.arange(0.0, times[-1] + 0.5 * dt, dt)
+        q, dq, ddq = piecewise(times, np.radians(np.asarray(postures, float)), t)
+        reference = Reference(q, dq, ddq, dt)
+    elif trajectory == "infinity":
+        t = np.arange(0.0, INFINITY_DEFAULT.period + 0.5 * 0.01, 0.01)
+        targets = infinity_exercise(t, INFINITY_DEFAULT)
+        reference = _spline(t, task_to_joint(arm, targets, None, limits), dt)
+    else:
+        path = Path(trajectory)
+        if path.suffix.lower() != ".csv":
+            raise InputError(
+                f"unknown trajectory '{trajectory}'; use one of {', '.join(TRAJECTORIES)} or a "
+                "task-space CSV"
+            )
+        targets = read_targets(path)
+        psi = swivel_for_targets(arm, targets, swivel, path).psi
+        task = TaskTrajectory(targets.t, targets.wrist, targets.euler, psi)
+        reference = _spline(targets.t, task_to_joint(arm, task, None, limits), dt)
+    try:
+        check_joint_limits(reference.q, arm.limits(limits))
+    except InputError as exc:
+        raise InputError(f"trajectory '{trajectory}' leaves the joint limits: {exc}") from None
+    return reference

@@ -1,0 +1,153 @@
+"""Stage of ``marse tune-mpc``: terminal ingredients from a config, every condition checked."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.robot.arm import Arm
+from marsecli.robot.model import build_model
+
+__all__ = ["MPC_SCHEMA", "TUBE_SCHEMA", "build_tube", "tune_mpc"]
+
+MPC_SCHEMA = "marse.mpc/1"
+_REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
+#: The thesis's P (§3.6), for comparison only: it cannot come from (3.85) with its K, Q, R, η.
+PUBLISHED_P = {
+    "P11": [662, 879, 600, 831, 661, 594, 589],
+    "P12": [15.9, 18.9, 14.9, 18.2, 15.9, 14.8, 14.8],
+    "P22": [0.78, 0.83, 0.77, 0.82, 0.78, 0.77, 0.77],
+}
+
+
+def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
+    """Check and compute K_mpc, η, P, the terminal level and the input box; write them."""
+    try:
+        text = Path(config).read_text()
+        section = tomllib.loads(text)["mpc"]
+    except FileNotFoundError:
+        raise InputError(f"{config}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{config}: not valid TOML ({exc})") from None
+    except KeyError:
+        raise InputError(f"{config}: no [mpc] section") from None
+    missing = [key for key in _REQUIRED if key not in section]
+    if missing:
+        raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")
+    box = section.get("terminal_error_box_deg")
+    nu_max = virtual_input_box(arm, build_model(arm))
+    result = terminal_ingredients(
+        -np.asarray(section["K1"], float),
+        -np.asarray(section["K2"], float),
+        np.asarray(section["Q"], float),
+        np.asarray(section["R"], float),
+        nu_max,
+        eta=section.get("eta"),
+        repair=repair,
+        level=section.get("alpha"),
+        error_box=None if box is None else np.radians(np.asarray(box, float)),
+    )
+    data = {
+        "K": result.k,
+        "Q": result.q,
+        "R": result.r,
+        "P": result.p,
+        "nu_max": result.nu_max,
+        "horizon": np.array(int(section["horizon"])),
+        "dt": np.array(float(section["dt"])),
+    }
+    units = {
+        "K": "1/s^2, 1/s",
+        "Q": "-",
+        "R": "-",
+        "P": "-",
+        "nu_max": "rad/s^2",
+        "horizon": "steps",
+        "dt": "s",
+    }
+    attrs = {
+        "eta": result.eta,
+        "alpha": result.alpha,
+        "checks": result.checks,
+        "published_P": PUBLISHED_P,
+    }
+    write_artifact(
+        out,
+        Artifact(MPC_SCHEMA, data, units, attrs=attrs, config=text, inputs=input_records([config])),
+    )
+    return {
+        "out": str(out),
+        "eta": result.eta,
+        "alpha": result.alpha,
+        "checks": result.checks,
+        "P11": np.diag(result.p)[:7].tolist(),
+        "P12": np.diag(result.p, 7).tolist(),
+        "P22": np.diag(result.p)[7:].tolist(),
+        "published_P": PUBLISHED_P,
+    }
+
+
+TUBE_SCHEMA = "marse.tube/1"
+
+
+def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
+    """Tube set from a trial's one-step mismatch, and the constraints it tightens (3.76)."""
+    from marsecli.control.tube import joint_tubes, mismatch, tightened
+    from marsecli.io.artifacts import read_artifact, require
+
+    artifact = read_artifact(trial, "marse.trial/1")
+    if "signals/nu" not in artifact.data:
+        raise InputError(f"{trial}: no logged virtual control 'signals/nu'; re-run the trial")
+    t = require(artifact, "t")
+    dt = float(t[1] - t[0])
+    psi = mismatch(
+        require(artifact, "q_meas", (7,)),
+        require(artifact, "dq_meas", (7,)),
+        require(artifact, "signals/nu", (7,)),
+        dt,
+    )
+    tuned = read_artifact(mpc, MPC_SCHEMA)
+    k_full = require(tuned, "K")
+    k = np.column_stack([np.diag(k_full[:, :7]), np.diag(k_full[:, 7:])])
+    nu_max = require(tuned, "nu_max")
+    box = arm.limits(limits)
+    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
+    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    tubes = joint_tubes(psi)
+    tz_lo, tz_hi, tv_lo, tv_hi = tightened(tubes, k, z_lo, z_hi, -nu_max, nu_max)
+    width = max(len(tb.vertices) for tb in tubes)
+    faces = max(len(tb.equations) for tb in tubes)
+    vertices = np.full((7, width, 2), np.nan)
+    equations = np.full((7, faces, 3), np.nan)
+    for j, tb in enumerate(tubes):
+        vertices[j, : len(tb.vertices)] = tb.vertices
+        equations[j, : len(tb.equations)] = tb.equations
+    data = {
+        "vertices": vertices,
+        "equations": equations,
+        "ellipse_a": np.stack([tb.ellipse_a for tb in tubes]),
+        "ellipse_b": np.stack([tb.ellipse_b for tb in tubes]),
+        "mismatch": psi,
+        "z_lo": tz_lo,
+        "z_hi": tz_hi,
+        "v_lo": tv_lo,
+        "v_hi": tv_hi,
+    }
+    units = {name: "rad, rad/s" for name in data}
+    units.update(v_lo="rad/s^2", v_hi="rad/s^2", equations="n (rad, rad/s), offset; NaN pads")
+    write_artifact(
+        out,
+        Artifact(
+            TUBE_SCHEMA, data, units, attrs={"limits": limits}, inputs=input_records([trial, mpc])
+        ),
+    )
+    return {
+        "out": str(out),
+        "samples": len(psi),
+        "max_position_mismatch_rad": float(np.abs(psi[..., 0]).max()),
+        "max_velocity_mismatch_rad_s": float(np.abs(psi[..., 1]).max()),
+        "input_margin_lost": (nu_max - tv_hi).tolist(),
+    }

@@ -1,0 +1,168 @@
+"""Stages of ``marse train-gp``, ``marse tune-discomfort`` and ``marse eval-hik``."""
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.errors import InputError
+from marsecli.io.artifacts import input_records, read_artifact, require
+from marsecli.robot.arm import Arm
+from marsecli.swivel import thesis
+from marsecli.swivel.discomfort import DiscomfortIK
+from marsecli.swivel.discomfort_tuning import tune_discomfort
+from marsecli.swivel.gp import train_swivel_gp
+from marsecli.swivel.jacobian import JacobianIK
+from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, save_gp
+
+__all__ = ["evaluate_hik", "train_gp", "tune_discomfort_weights"]
+
+KINECT_SCHEMA = "marse.kinect/1"
+
+
+def _sets(path: Path) -> tuple[dict, dict]:
+    """Inputs h and swivel angles of each split of an ingested Kinect set."""
+    artifact = read_artifact(path, KINECT_SCHEMA)
+    h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
+    parts = {
+        name: require(artifact, f"split/{name}").astype(int) for name in ("train", "val", "test")
+    }
+    return {name: (h[idx], psi[idx]) for name, idx in parts.items()}, dict(artifact.attrs)
+
+
+def train_gp(
+    data: Path,
+    out: Path,
+    *,
+    seed: int = 0,
+    points: int = 20,
+    initial: int = 100,
+    elite: int = 4,
+    iterations: int = 500,
+) -> dict:
+    """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
+    sets, attrs = _sets(data)
+    start = time.perf_counter()
+    model, report = train_swivel_gp(
+        *sets["train"],
+        *sets["val"],
+        np.random.default_rng(seed),
+        points=points,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+        h_test=sets["test"][0],
+        psi_test=sets["test"][1],
+    )
+    seconds = time.perf_counter() - start
+    summary = {
+        "training_s": seconds,
+        "validation_rms": report.validation_rms_chosen,
+        "test_rms": report.test_rms,
+        "elite_validation_rms": report.validation_rms,
+        "lml": report.lml,
+        "points": points,
+        "initial": initial,
+        "elite": elite,
+        "iterations": iterations,
+        "seed": seed,
+        "synthetic_data": bool(attrs.get("synthetic", False)),
+    }
+    save_gp(out, model, summary, input_records([data]))
+    return {"out": str(out), **summary, "thesis": thesis.T3_2["gp"]}
+
+
+def tune_discomfort_weights(
+    data: Path,
+    out: Path,
+    arm: Arm,
+    *,
+    seed: int = 0,
+    points: int = 300,
+    initial: int = 100,
+    elite: int = 4,
+    iterations: int = 500,
+) -> dict:
+    """Tune the discomfort-index weights (T3.2, left column) and save them."""
+    sets, attrs = _sets(data)
+    h, psi = sets["train"]
+    if len(h) < points:
+        raise InputError(f"{data}: {len(h)} training targets, fewer than the {points} asked for")
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(h), points, replace=False)
+    start = time.perf_counter()
+    weights, info = tune_discomfort(
+        arm,
+        h[pick],
+        psi[pick],
+        *sets["val"],
+        rng,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+    )
+    seconds = time.perf_counter() - start
+    summary = {
+        "training_s": seconds,
+        **info,
+        "points": points,
+        "seed": seed,
+        "synthetic_data": bool(attrs.get("synthetic", False)),
+        "e1": list(weights.e1),
+        "e2": weights.e2,
+        "e3": weights.e3,
+        "psi_n": weights.psi_n,
+    }
+    save_discomfort(out, weights, summary, input_records([data]))
+    return {"out": str(out), **summary, "thesis": thesis.T3_2["discomfort"]}
+
+
+def _rms(estimate: np.ndarray, truth: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.angle(np.exp(1j * (estimate - truth))) ** 2)))
+
+
+def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> dict:
+    """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query)."""
+    if not motions:
+        raise InputError("give at least one ingested motion (marse.kinect/1)")
+    model, gp_attrs = load_gp(gp)
+    weights, dis_attrs = load_discomfort(discomfort)
+    methods = {
+        "jacobian": lambda: (lambda solver: lambda row: solver.swivel(row[:3]))(JacobianIK(arm)),
+        "discomfort": lambda: DiscomfortIK(arm, weights).swivel,
+        "gp": lambda: model.predict_one,
+    }
+    results, times, counts, synthetic = {}, {name: 0.0 for name in methods}, 0, True
+    for path in motions:
+        artifact = read_artifact(path, KINECT_SCHEMA)
+        h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
+        synthetic &= bool(artifact.attrs.get("synthetic", False))
+        name = Path(path).stem
+        results[name] = {}
+        for method, make in methods.items():
+            estimator = make()
+            start = time.perf_counter()
+            estimate = np.array([estimator(row) for row in h])
+            times[method] += time.perf_counter() - start
+            results[name][method] = _rms(estimate, psi)
+        results[name]["ranking_as_thesis"] = (
+            results[name]["gp"] < results[name]["discomfort"] < results[name]["jacobian"]
+        )
+        if name in thesis.T3_6:
+            results[name]["thesis"] = thesis.T3_6[name]
+        counts += len(h)
+    per_query_ms = {m: 1000.0 * t / counts for m, t in times.items()}
+    return {
+        "T3.6_rms_rad": results,
+        "T3.3_per_query_ms": {"ours": per_query_ms, "thesis": thesis.T3_3_MS},
+        "T3.2_training": {
+            "ours": {
+                "gp": {k: gp_attrs.get(k) for k in ("training_s", "validation_rms", "test_rms")},
+                "discomfort": {k: dis_attrs.get(k) for k in ("training_s", "validation_rms")},
+            },
+            "thesis": thesis.T3_2,
+        },
+        "ranking_holds": all(r["ranking_as_thesis"] for r in results.values()),
+        "synthetic_data": synthetic,
+        "samples": counts,
+    }

@@ -1,0 +1,157 @@
+"""Stages of ``marse simulate`` and ``marse evaluate``."""
+
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.control.controllers import make_controller, mpc_problem
+from marsecli.errors import InputError
+from marsecli.human.anthropometry import subject_by_name
+from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.robot.arm import Arm
+from marsecli.robot.model import build_model
+from marsecli.sim.metrics import trial_metrics
+from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.references import default_limits, make_reference
+from marsecli.sim.trial import run_trial
+from marsecli.sim.wearer import add_wearer, scale_model
+
+__all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
+
+TRIAL_SCHEMA = "marse.trial/1"
+_UNITS = {
+    "t": "s",
+    "q": "rad",
+    "dq": "rad/s",
+    "q_meas": "rad",
+    "dq_meas": "rad/s",
+    "q_ref": "rad",
+    "dq_ref": "rad/s",
+    "ddq_ref": "rad/s^2",
+    "tau": "N m (delivered)",
+    "tau_cmd": "N m (commanded)",
+    "step_time": "s (controller computation per step)",
+}
+
+
+def _config(path: Path | None) -> tuple[dict, str]:
+    if path is None:
+        return {}, ""
+    try:
+        text = Path(path).read_text()
+        return tomllib.loads(text), text
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
+    known = {f.name for f in fields(PlantSettings)}
+    unknown = sorted(set(section) - known)
+    if unknown:
+        raise InputError(f"[plant] has unknown keys {unknown}; known: {sorted(known)}")
+    values = dict(section)
+    values.setdefault("seed", seed)
+    if not subject_given:
+        values["wearer_force"] = 0.0
+    else:
+        values.setdefault("wearer_force", 10.0)
+    for key in ("coulomb", "viscous"):
+        if key in values:
+            values[key] = tuple(float(x) for x in values[key])
+    try:
+        return PlantSettings(**values)
+    except TypeError as exc:
+        raise InputError(f"[plant]: {exc}") from None
+
+
+def simulate(
+    arm: Arm,
+    out: Path,
+    *,
+    controller: str,
+    trajectory: str,
+    subject: str | None = None,
+    config: Path | None = None,
+    seed: int = 0,
+    offset_deg: float = 0.0,
+    scale: float = 1.0,
+    mpc: Path | None = None,
+    tube: Path | None = None,
+) -> dict:
+    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact."""
+    cfg, cfg_text = _config(config)
+    settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
+    limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
+    reference = make_reference(arm, trajectory, limits=limits)
+    nominal = build_model(arm)
+    true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
+    if subject is not None:
+        true_model = add_wearer(true_model, arm, subject_by_name(subject, seed))
+    plant = Plant(true_model, settings, arm.torque_min, arm.torque_max)
+    q0 = reference.q[0] + np.radians(offset_deg)
+    problem = None
+    if controller.startswith("mpc"):
+        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
+    law = make_controller(controller, nominal, reference, problem)
+    if problem is not None:
+        horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
+        z0 = np.column_stack([q0, np.zeros(7)])
+        if len(horizon) == problem.horizon + 1 and not law.mpc.solve(z0, horizon).ok:
+            raise InputError(
+                f"the initial state (offset {offset_deg:g} deg) is outside the MPC's feasible "
+                "region (Fig. 3.9): start closer to the reference or use a longer horizon"
+            )
+    log = run_trial(law, plant, reference, q0, len(reference.q))
+    data = {name: getattr(log, name) for name in _UNITS}
+    units = dict(_UNITS)
+    for name, values in log.signals.items():
+        data[f"signals/{name}"] = values
+        units[f"signals/{name}"] = {"sigma": "rad/s", "fallback": "1 when the fallback acted"}.get(
+            name, "rad/s^2"
+        )
+    attrs = {
+        "controller": controller,
+        "trajectory": trajectory,
+        "limits": limits,
+        "subject": subject or "none",
+        "seed": seed,
+        "offset_deg": offset_deg,
+        "parameter_scale": scale,
+        "diverged": log.diverged,
+        "fallbacks": int(getattr(law, "fallbacks", 0)),
+        "simulated": True,
+        "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
+    }
+    sources = (config, trajectory, *((mpc, tube) if controller.startswith("mpc") else ()))
+    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
+    write_artifact(
+        out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
+    )
+    rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
+    return {
+        "out": str(out),
+        "steps": len(log.t),
+        "diverged": log.diverged,
+        "fallbacks": int(getattr(law, "fallbacks", 0)),
+        "mean_rms_rad": float(rms.mean()),
+    }
+
+
+def evaluate(arm: Arm, trials: list[Path]) -> dict:
+    """Metrics of every trial, keyed by file name."""
+    if not trials:
+        raise InputError("give at least one trial file")
+    results = {}
+    for path in trials:
+        artifact = read_artifact(path, TRIAL_SCHEMA)
+        data = {name: require(artifact, name) for name in _UNITS}
+        keys = ("controller", "trajectory", "subject", "diverged")
+        results[str(path)] = {
+            **{k: artifact.attrs.get(k) for k in keys},
+            **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
+        }
+    return results

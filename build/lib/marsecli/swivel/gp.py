@@ -1,0 +1,264 @@
+"""Gaussian-process model of the swivel angle (3.47)–(3.54), trained as in T3.2.
+
+Kernel (3.49): squared exponential with one length-scale per input (ARD) plus a noise term,
+``k(a, b) = σ_f² exp(−½ Σ_d (a_d − b_d)²/l_d²) + σ_n² δ_ab``, over h = [w, o] (wrist position in
+the base frame, m; orientation angles (α, β, γ), rad). Zero prior mean, as the thesis.
+
+Training (:func:`train_swivel_gp`): 100 initial models — each its own random draw of p = 20
+training points and random hyperparameters — are ranked by their log marginal likelihood (3.51);
+the 4 best (the elite) are refined by 500 steps of gradient ascent (Adam on the log
+hyperparameters, analytic gradients), all models of a stage computed together as stacked arrays;
+the final model is the elite member with the smallest validation RMS.
+
+Prediction: mean (3.53) ``k_d α`` with ``α = Υ⁻¹Ψ``, variance (3.54) ``k(h, h) − k_d Υ⁻¹ k_dᵀ``
+(including the noise term, as (3.49) puts it in k). :meth:`SwivelGP.predict_one` is the
+allocation-free single-query path used online; :meth:`SwivelGP.predict` the batched one.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from marsecli.errors import InputError
+
+__all__ = ["SwivelGP", "TrainingReport", "log_marginal_likelihood", "train_swivel_gp"]
+
+N_INPUTS = 6
+_LOG_NOISE_MIN = np.log(1e-4)
+
+
+def _unpack(theta: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """(σ_f, l (…, 6), σ_n) from log hyperparameters ``θ = [log σ_f, log l₁…l₆, log σ_n]``."""
+    return np.exp(theta[..., 0]), np.exp(theta[..., 1:-1]), np.exp(theta[..., -1])
+
+
+def log_marginal_likelihood(
+    theta: ArrayLike, x: ArrayLike, y: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """LML (3.51) and its gradient with respect to the log hyperparameters, for a stack of models.
+
+    Parameters
+    ----------
+    theta
+        Log hyperparameters ``[log σ_f, log l₁…l₆, log σ_n]``, shape ``(B, 8)``.
+    x
+        Training inputs of every model, shape ``(B, p, 6)``.
+    y
+        Training outputs, shape ``(B, p)``, rad.
+
+    Returns
+    -------
+    lml : ndarray, shape ``(B,)``
+    grad : ndarray, shape ``(B, 8)``
+        ``∂LML/∂θ_j = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ_j)`` (Rasmussen & Williams 2006, eq. 5.9).
+    """
+    theta, x, y = np.asarray(theta, float), np.asarray(x, float), np.asarray(y, float)
+    sf, ls, sn = _unpack(theta)
+    p = x.shape[1]
+    diff2 = (x[:, :, None, :] - x[:, None, :, :]) ** 2  # (B, p, p, 6)
+    scaled = diff2 / ls[:, None, None, :] ** 2
+    kf = sf[:, None, None] ** 2 * np.exp(-0.5 * scaled.sum(-1))
+    eye = np.eye(p)
+    k = kf + sn[:, None, None] ** 2 * eye
+    chol = np.linalg.cholesky(k)
+    k_inv = np.linalg.inv(k)
+    alpha = np.einsum("bij,bj->bi", k_inv, y)
+    lml = (
+        -0.5 * np.einsum("bi,bi->b", y, alpha)
+        - np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(-1)
+        - 0.5 * p * np.log(2 * np.pi)
+    )
+    w = alpha[:, :, None] * alpha[:, None, :] - k_inv
+    grad = np.empty_like(theta)
+    grad[:, 0] = np.einsum("bij,bij->b", w, kf)  # ½ tr(W · 2K_f)
+    grad[:, 1:-1] = 0.5 * np.einsum("bij,bij,bijd->bd", w, kf, scaled)
+    grad[:, -1] = np.einsum("bii->b", w) * sn**2  # ½ tr(W · 2σ_n² I)
+    return lml, grad
+
+
+@dataclass(frozen=True)
+class SwivelGP:
+    """A trained swivel GP: inputs ``x`` (p, 6), outputs ``y`` (p,), log hyperparameters
+    ``theta`` (8,), and the derived ``alpha`` (p,) and Cholesky factor ``chol`` (p, p) of Υ."""
+
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    alpha: NDArray[np.float64] = field(repr=False)
+    chol: NDArray[np.float64] = field(repr=False)
+
+    @classmethod
+    def from_data(cls, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> "SwivelGP":
+        """Factorise Υ for inputs/outputs and hyperparameters (3.47)–(3.50)."""
+        x, y, theta = np.asarray(x, float), np.asarray(y, float), np.asarray(theta, float)
+        if x.ndim != 2 or x.shape[1] != N_INPUTS or y.shape != (x.shape[0],):
+            raise InputError(f"GP inputs must be (p, {N_INPUTS}) with p outputs")
+        if theta.shape != (N_INPUTS + 2,) or not np.all(np.isfinite(theta)):
+            raise InputError("GP hyperparameters must be 8 finite log values")
+        sf, ls, sn = _unpack(theta)
+        k = _se(x, x, sf, ls) + sn**2 * np.eye(len(x))
+        try:
+            chol = np.linalg.cholesky(k)
+        except np.linalg.LinAlgError:
+            raise InputError("the GP covariance is not positive definite; increase σ_n") from None
+        alpha = np.linalg.solve(chol.T, np.linalg.solve(chol, y))
+        model = cls(x, y, theta, alpha, chol)
+        model._prepare()
+        return model
+
+    def _prepare(self) -> None:
+        """Constants and buffers of the single-query path (kept on the frozen instance).
+
+        With inputs centred on ``c`` and scaled by 1/l, ``exp(−½‖x̃ᵢ − h̃‖²)`` factors into
+        ``exp(−½‖h̃‖²) · exp(−½‖x̃ᵢ‖²) · exp(x̃ᵢ·h̃)``: one mat-vec, one exp and two dots per query.
+        """
+        sf, ls, _ = _unpack(self.theta)
+        centre = self.x.mean(0)
+        inv_l = 1.0 / ls
+        scaled = (self.x - centre) * inv_l
+        weights = self.alpha * sf**2 * np.exp(-0.5 * np.sum(scaled * scaled, 1))
+        for name, value in (
+            ("_centre", centre),
+            ("_inv_l", inv_l),
+            ("_scaled", scaled),
+            ("_weights", weights),
+            ("_h", np.empty(N_INPUTS)),
+            ("_z", np.empty(len(self.x))),
+        ):
+            object.__setattr__(self, name, value)
+
+    @property
+    def hyperparameters(self) -> dict[str, object]:
+        """σ_f (rad), length-scales l (m, m, m, rad, rad, rad) and σ_n (rad)."""
+        sf, ls, sn = _unpack(self.theta)
+        return {"sigma_f": float(sf), "length_scales": ls.tolist(), "sigma_n": float(sn)}
+
+    def predict(
+        self, h: ArrayLike, return_std: bool = False
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Mean (3.53) and optionally standard deviation (√(3.54)) for inputs ``(N, 6)``, rad."""
+        h = np.atleast_2d(np.asarray(h, float))
+        if h.shape[1:] != (N_INPUTS,):
+            raise InputError(
+                f"swivel GP inputs need {N_INPUTS} columns [wx, wy, wz, alpha, beta, gamma]"
+            )
+        sf, ls, sn = _unpack(self.theta)
+        kd = _se(h, self.x, sf, ls)  # (N, p)
+        mean = kd @ self.alpha
+        if not return_std:
+            return mean
+        v = np.linalg.solve(self.chol, kd.T)  # (p, N)
+        var = sf**2 + sn**2 - np.sum(v * v, axis=0)
+        return mean, np.sqrt(np.maximum(var, 0.0))
+
+    def predict_one(self, h: NDArray[np.float64]) -> float:
+        """Mean (3.53) for one input ``(6,)``: the online path, no array allocation per call.
+
+        Beyond 37 length-scales from the data every kernel value is below 1e-300 and the mean
+        is the prior's, 0.
+        """
+        hs, z = self._h, self._z
+        np.subtract(h, self._centre, out=hs)
+        np.multiply(hs, self._inv_l, out=hs)
+        q = float(hs @ hs)
+        if q > 1400.0:
+            return 0.0
+        np.dot(self._scaled, hs, out=z)
+        np.exp(z, out=z)
+        return math.exp(-0.5 * q) * float(z @ self._weights)
+
+
+def _se(a: NDArray, b: NDArray, sf: float, ls: NDArray) -> NDArray:
+    """Squared-exponential part of (3.49) between rows of ``a`` and ``b``."""
+    a, b = a / ls, b / ls
+    d2 = np.sum(a * a, 1)[:, None] + np.sum(b * b, 1)[None, :] - 2.0 * a @ b.T
+    return sf**2 * np.exp(-0.5 * np.maximum(d2, 0.0))
+
+
+@dataclass(frozen=True)
+class TrainingReport:
+    """What :func:`train_swivel_gp` did: validation RMS of each elite member, the chosen one's
+    validation and test RMS (rad), its LML, and the iterations run."""
+
+    validation_rms: list[float]
+    chosen: int
+    validation_rms_chosen: float
+    test_rms: float | None
+    lml: float
+    iterations: int
+
+
+def _wrapped_rms(a: NDArray, b: NDArray) -> float:
+    return float(np.sqrt(np.mean(np.angle(np.exp(1j * (a - b))) ** 2)))
+
+
+def train_swivel_gp(
+    h_train: ArrayLike,
+    psi_train: ArrayLike,
+    h_val: ArrayLike,
+    psi_val: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    points: int = 20,
+    initial: int = 100,
+    elite: int = 4,
+    iterations: int = 500,
+    learning_rate: float = 0.05,
+    h_test: ArrayLike | None = None,
+    psi_test: ArrayLike | None = None,
+) -> tuple[SwivelGP, TrainingReport]:
+    """Multi-start, elite, gradient-ascent training of T3.2 (module docstring)."""
+    h_train, psi_train = np.asarray(h_train, float), np.asarray(psi_train, float)
+    h_val, psi_val = np.asarray(h_val, float), np.asarray(psi_val, float)
+    if len(h_train) < points:
+        raise InputError(
+            f"the training set has {len(h_train)} samples, fewer than the {points} GP points; "
+            "record more data or lower --points"
+        )
+    if len(h_val) == 0:
+        raise InputError("the validation set is empty; ingest with a validation split")
+    for name, arr in (("training", h_train), ("training", psi_train), ("validation", h_val)):
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"the {name} set contains NaN or infinite values")
+    if not (1 <= elite <= initial and iterations >= 0):
+        raise InputError("need 1 <= elite <= initial models and iterations >= 0")
+    subsets = np.stack([rng.choice(len(h_train), points, replace=False) for _ in range(initial)])
+    x, y = h_train[subsets], psi_train[subsets]
+    # Inputs that never vary (α = π in (3.35)) cannot inform their length-scale: start it long.
+    spread = np.where(h_train.std(0) > 1e-9, h_train.std(0), 1e3)
+    theta = np.column_stack(
+        [
+            np.log(rng.uniform(0.3, 3.0, initial)),
+            np.log(spread) + rng.uniform(np.log(0.3), np.log(10.0), (initial, N_INPUTS)),
+            np.log(rng.uniform(0.01, 0.3, initial)),
+        ]
+    )
+    lml, _ = log_marginal_likelihood(theta, x, y)
+    best = np.argsort(-lml)[:elite]
+    theta, x, y = theta[best], x[best], y[best]
+    m, v = np.zeros_like(theta), np.zeros_like(theta)
+    beta1, beta2 = 0.9, 0.999
+    for step in range(1, iterations + 1):  # Adam ascent, all elite models at once
+        _, grad = log_marginal_likelihood(theta, x, y)
+        m = beta1 * m + (1 - beta1) * grad
+        v = beta2 * v + (1 - beta2) * grad**2
+        theta = theta + learning_rate * (m / (1 - beta1**step)) / (
+            np.sqrt(v / (1 - beta2**step)) + 1e-8
+        )
+        theta[:, -1] = np.maximum(theta[:, -1], _LOG_NOISE_MIN)
+    models = [SwivelGP.from_data(x[k], y[k], theta[k]) for k in range(elite)]
+    val = [_wrapped_rms(model.predict(h_val), psi_val) for model in models]
+    chosen = int(np.argmin(val))
+    model = models[chosen]
+    test = None
+    if h_test is not None and psi_test is not None and len(h_test):
+        test = _wrapped_rms(model.predict(h_test), np.asarray(psi_test, float))
+    final_lml = float(
+        log_marginal_likelihood(
+            theta[chosen : chosen + 1], x[chosen : chosen + 1], y[chosen : chosen + 1]
+        )[0][0]
+    )
+    report = TrainingReport(val, chosen, val[chosen], test, final_lml, iterations)
+    return model, report
