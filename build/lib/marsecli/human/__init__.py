@@ -1,1 +1,0 @@
-"""The human arm: anthropometry, the swivel angle a person chooses, and natural arm motions."""

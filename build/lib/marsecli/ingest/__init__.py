@@ -1,1 +1,0 @@
-"""Ingest of real recordings: Kinect v2 skeletons, Myo armbands, NinaPro DB5 (FORMATS.md)."""

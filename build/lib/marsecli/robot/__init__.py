@@ -1,1 +1,0 @@
-"""The robot: its description (:mod:`.arm`), kinematics, human-like IK and Pinocchio model."""
