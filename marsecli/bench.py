@@ -148,10 +148,7 @@ def run_bench(quick: bool = False, seed: int = 0) -> dict:
         solver = make()
         return lambda: [solver(row) for row in rows]
 
-    jac = (
-        _best(sequence(lambda: (lambda s: lambda r: s.swivel(r[:3]))(JacobianIK(arm))), repeats)
-        / steps
-    )
+    jac = _best(sequence(lambda: JacobianIK(arm).swivel), repeats) / steps
     dis = _best(sequence(lambda: DiscomfortIK(arm, weights).swivel), repeats) / steps
     gp_seq = _best(sequence(lambda: model.predict_one), repeats) / steps
     slower = min(jac, dis) / gp_seq
@@ -171,6 +168,7 @@ def _control_rows(quick: bool) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     import warnings
 
+    from marsecli.control.base import state_box
     from marsecli.control.controllers import make_controller
     from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
     from marsecli.control.terminal import terminal_ingredients, virtual_input_box
@@ -193,9 +191,7 @@ def _control_rows(quick: bool) -> dict:
         eta=18.61,
         repair=True,
     )
-    box = arm.limits("exercise")
-    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
-    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    z_lo, z_hi = state_box(arm, "exercise")
     problem = MpcProblem.from_ingredients(
         terminal.k,
         terminal.q,
@@ -241,7 +237,7 @@ def _control_rows(quick: bool) -> dict:
     ours, ref, count = 0.0, 0.0, 0
     for _ in range(40 if quick else 200):
         zd = np.zeros((11, 7, 2))
-        zd[:, :, 0] = rng.uniform(np.asarray(box.lower) + 0.1, np.asarray(box.upper) - 0.1)
+        zd[:, :, 0] = rng.uniform(z_lo[:, 0] + 0.1, z_hi[:, 0] - 0.1)
         e = rng.normal(size=(7, 2))
         e *= np.sqrt(problem.alpha * 0.5 / sum(e[j] @ problem.p[j] @ e[j] for j in range(7)))
         z0 = zd[0] + e

@@ -12,8 +12,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import Arm
 
-__all__ = ["FeedbackLinearisation", "Reference", "double_integrator"]
+__all__ = ["FeedbackLinearisation", "Reference", "double_integrator", "state_box"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,14 @@ def double_integrator(n: int = 7) -> tuple[NDArray, NDArray]:
     b = np.zeros((2 * n, n))
     b[n:] = np.eye(n)
     return a, b
+
+
+def state_box(arm: Arm, limits: str = "exercise") -> tuple[NDArray, NDArray]:
+    """The state constraint set Z as per-joint bounds (7, 2): position (the ``limits`` box, rad)
+    and velocity (±the velocity limit, rad/s)."""
+    box = arm.limits(limits)
+    velocity = np.asarray(arm.velocity_max, float)
+    return np.column_stack([box.lower, -velocity]), np.column_stack([box.upper, velocity])
 
 
 class FeedbackLinearisation:

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from marsecli.control.base import FeedbackLinearisation, Reference
+from marsecli.control.base import FeedbackLinearisation, Reference, state_box
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
 from marsecli.errors import InputError
@@ -139,9 +139,7 @@ def mpc_problem(
     """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``, tightened by
     the tube of ``marse build-tube`` when given."""
     artifact = read_artifact(path, "marse.mpc/1")
-    box = arm.limits(limits)
-    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
-    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    z_lo, z_hi = state_box(arm, limits)
     nu_max = require(artifact, "nu_max")
     v_lo, v_hi = -nu_max, nu_max
     if tube is not None:

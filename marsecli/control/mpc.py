@@ -138,34 +138,7 @@ class _JointQP:
         rows_v = np.einsum("a,kai->ki", kj, self.gam[:n]) + np.eye(n)
         rows_z = self.gam[1:].reshape(2 * n, n)
         self.g = np.vstack([rows_v, -rows_v, rows_z, -rows_z])
-        self.v_lo, self.v_hi = problem.v_lo[j], problem.v_hi[j]
-        self.z_lo, self.z_hi = problem.z_lo[j], problem.z_hi[j]
         self.active: NDArray = np.zeros(0, dtype=int)
-
-    def data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
-        """Offsets r_k (N+1, 2), linear term f, inequality right-hand side b, constant."""
-        c = zd[:-1] @ self.kj
-        r = np.einsum("kab,b->ka", self.phi, z0) - np.einsum("kai,i->ka", self.gam, c) - zd
-        n = self.n
-        f = (
-            self.dt * np.einsum("kai,ab,kb->i", self.gam[:n], self.qd, r[:n])
-            + self.gam[n].T @ self.pj @ r[n]
-        )
-        const = (
-            0.5 * self.dt * np.einsum("ka,ab,kb->", r[:n], self.qd, r[:n])
-            + 0.5 * r[n] @ self.pj @ r[n]
-        )
-        kr = r[:n] @ self.kj
-        zabs = (r[1:] + zd[1:]).reshape(-1)
-        b = np.concatenate(
-            [
-                self.v_hi - kr,
-                kr - self.v_lo,
-                np.tile(self.z_hi, n) - zabs,
-                zabs - np.tile(self.z_lo, n),
-            ]
-        )
-        return r, f, b, const
 
     def solve(self, h: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, bool, bool]:
         """min ½ΠᵀhΠ + fᵀΠ s.t. GΠ ≤ b: (Π, solved, warm start certified)."""
@@ -219,8 +192,9 @@ class TubeMpc:
         self._z_hi = np.tile(problem.z_hi, (1, n))
         self._z_lo = np.tile(problem.z_lo, (1, n))
 
-    def _batched_data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
-        """:meth:`_JointQP.data` for every joint at once: r (7, N+1, 2), f (7, N), b (7, m)."""
+    def data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
+        """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
+        term f (7, N), inequality right-hand sides b (7, m) of GΠ ≤ b, constants (7,)."""
         n, dt = self.problem.horizon, self.problem.dt
         zj = np.swapaxes(zd, 0, 1)
         c = np.einsum("jka,ja->jk", zj[:, :-1], self._k)
@@ -278,10 +252,10 @@ class TubeMpc:
 
     def solve(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2)."""
-        r, f, b, const = self._batched_data(z0, zd)
+        r, f, b, const = self.data(z0, zd)
         fast = self._fast(r, f, b)
         if fast == "infeasible":
-            return self._failed(z0, zd, None)
+            return self._failed(z0, zd)
         if fast != "bounds":
             x, mu = fast
             cost = float(
@@ -316,31 +290,32 @@ class TubeMpc:
                 hi *= 10.0
                 _, level_hi, ok = at(hi)
             if not ok or level_hi > alpha:
-                return self._failed(z0, zd, datas)
+                return self._failed(z0, zd)
             try:
                 mu = brentq(
                     lambda m: at(m)[1] - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
                 )
             except (ValueError, RuntimeError):
-                return self._failed(z0, zd, datas)
+                return self._failed(z0, zd)
             pi, level, ok = at(mu)
             if level > alpha * (1 + 1e-9):
-                return self._failed(z0, zd, datas)
+                return self._failed(z0, zd)
         if not ok:
-            return self._failed(z0, zd, datas)
-        cost = self.cost(pi, z0, zd, datas)
+            return self._failed(z0, zd)
+        cost = self._cost(pi, f, const)
         v0 = np.array([jq.kj @ (z0[j] - zd[0, j]) + pi[j, 0] for j, jq in enumerate(self.joints)])
         return MpcSolution(v0, pi, cost, mu, True, warm)
 
-    def cost(self, pi: NDArray, z0: NDArray, zd: NDArray, datas=None) -> float:
+    def cost(self, pi: NDArray, z0: NDArray, zd: NDArray) -> float:
         """Objective (3.78) of a plan Π (7, N)."""
-        datas = datas or [jq.data(z0[j], zd[:, j]) for j, jq in enumerate(self.joints)]
-        total = 0.0
-        for jq, x, (_, f, _, const) in zip(self.joints, pi, datas, strict=True):
-            total += 0.5 * x @ jq.h_base @ x + f @ x + const
-        return float(total)
+        _, f, _, const = self.data(z0, zd)
+        return self._cost(pi, f, const)
 
-    def _failed(self, z0, zd, datas) -> MpcSolution:
+    def _cost(self, pi: NDArray, f: NDArray, const: NDArray) -> float:
+        return float(0.5 * np.einsum("ji,jik,jk->", pi, self._h, pi) + np.sum(f * pi) + const.sum())
+
+    def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:
+        """The saturated terminal controller K ē₀, flagged as not solved."""
         e0 = z0 - zd[0]
         v = np.clip(np.einsum("ja,ja->j", self.problem.k, e0), self.problem.v_lo, self.problem.v_hi)
         return MpcSolution(v, np.zeros((7, self.problem.horizon)), np.nan, np.nan, False, 0)

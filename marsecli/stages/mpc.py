@@ -95,6 +95,7 @@ TUBE_SCHEMA = "marse.tube/1"
 
 def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
     """Tube set from a trial's one-step mismatch, and the constraints it tightens (3.76)."""
+    from marsecli.control.base import state_box
     from marsecli.control.tube import joint_tubes, mismatch, tightened
     from marsecli.io.artifacts import read_artifact, require
 
@@ -113,9 +114,7 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
     k_full = require(tuned, "K")
     k = np.column_stack([np.diag(k_full[:, :7]), np.diag(k_full[:, 7:])])
     nu_max = require(tuned, "nu_max")
-    box = arm.limits(limits)
-    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
-    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    z_lo, z_hi = state_box(arm, limits)
     tubes = joint_tubes(psi)
     tz_lo, tz_hi, tv_lo, tv_hi = tightened(tubes, k, z_lo, z_hi, -nu_max, nu_max)
     width = max(len(tb.vertices) for tb in tubes)

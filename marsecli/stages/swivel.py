@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
 from marsecli.io.artifacts import input_records, read_artifact, require
 from marsecli.robot.arm import Arm
@@ -117,10 +118,6 @@ def tune_discomfort_weights(
     return {"out": str(out), **summary, "thesis": thesis.T3_2["discomfort"]}
 
 
-def _rms(estimate: np.ndarray, truth: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.angle(np.exp(1j * (estimate - truth))) ** 2)))
-
-
 def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> dict:
     """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query)."""
     if not motions:
@@ -128,7 +125,7 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
     model, gp_attrs = load_gp(gp)
     weights, dis_attrs = load_discomfort(discomfort)
     methods = {
-        "jacobian": lambda: (lambda solver: lambda row: solver.swivel(row[:3]))(JacobianIK(arm)),
+        "jacobian": lambda: JacobianIK(arm).swivel,
         "discomfort": lambda: DiscomfortIK(arm, weights).swivel,
         "gp": lambda: model.predict_one,
     }
@@ -144,7 +141,7 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
             start = time.perf_counter()
             estimate = np.array([estimator(row) for row in h])
             times[method] += time.perf_counter() - start
-            results[name][method] = _rms(estimate, psi)
+            results[name][method] = wrapped_rms(estimate, psi)
         results[name]["ranking_as_thesis"] = (
             results[name]["gp"] < results[name]["discomfort"] < results[name]["jacobian"]
         )

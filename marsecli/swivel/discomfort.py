@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from marsecli.angles import wrap
 from marsecli.errors import MarseError
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import hik
@@ -106,7 +107,7 @@ class DiscomfortIK:
             except MarseError:
                 break
             move = self.step * (hi - lo) / (2 * self.delta)
-            psi = float(np.angle(np.exp(1j * (psi - move))))
+            psi = float(wrap(psi - move))
             if abs(move) < self.tolerance:
                 break
         self.psi = psi

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
 
 __all__ = ["SwivelGP", "TrainingReport", "log_marginal_likelihood", "train_swivel_gp"]
@@ -190,10 +191,6 @@ class TrainingReport:
     iterations: int
 
 
-def _wrapped_rms(a: NDArray, b: NDArray) -> float:
-    return float(np.sqrt(np.mean(np.angle(np.exp(1j * (a - b))) ** 2)))
-
-
 def train_swivel_gp(
     h_train: ArrayLike,
     psi_train: ArrayLike,
@@ -249,12 +246,12 @@ def train_swivel_gp(
         )
         theta[:, -1] = np.maximum(theta[:, -1], _LOG_NOISE_MIN)
     models = [SwivelGP.from_data(x[k], y[k], theta[k]) for k in range(elite)]
-    val = [_wrapped_rms(model.predict(h_val), psi_val) for model in models]
+    val = [wrapped_rms(model.predict(h_val), psi_val) for model in models]
     chosen = int(np.argmin(val))
     model = models[chosen]
     test = None
     if h_test is not None and psi_test is not None and len(h_test):
-        test = _wrapped_rms(model.predict(h_test), np.asarray(psi_test, float))
+        test = wrapped_rms(model.predict(h_test), np.asarray(psi_test, float))
     final_lml = float(
         log_marginal_likelihood(
             theta[chosen : chosen + 1], x[chosen : chosen + 1], y[chosen : chosen + 1]

@@ -49,9 +49,10 @@ class JacobianIK:
         self.q14 = q
         return q
 
-    def swivel(self, wrist: ArrayLike) -> float:
-        """The swivel angle of the posture the method reaches for ``wrist``."""
-        q = self.solve(wrist)
+    def swivel(self, h: ArrayLike) -> float:
+        """The swivel angle of the posture reached for target ``h = [w, o]`` (6,); the method
+        uses only the wrist position w."""
+        q = self.solve(np.asarray(h, float)[:3])
         return float(
             swivel_angle(
                 self.arm.shoulder, elbow_position(self.arm, q), wrist_position(self.arm, q)

@@ -110,7 +110,7 @@ def estimate_swivel(spec: str, arm: Arm, h: NDArray[np.float64]) -> SwivelEstima
         return SwivelEstimate(np.array([solver.swivel(row) for row in h]), None, spec)
     if kind == "jacobian" and not path:
         jac = JacobianIK(arm)
-        return SwivelEstimate(np.array([jac.swivel(row[:3]) for row in h]), None, spec)
+        return SwivelEstimate(np.array([jac.swivel(row) for row in h]), None, spec)
     raise InputError(
         f"unknown swivel source '{spec}'; use gp:MODEL.h5, discomfort:MODEL.h5, jacobian, "
         "a number of radians or a column name"

@@ -65,9 +65,9 @@ def _compare(problem, count, seed):
         ).max() < 1e-3 * (1 + np.abs(ours.v0).max())
         compared += 1
         n = problem.horizon
+        _, _, bounds, _ = mpc.data(z0, zd)
         for j, jq in enumerate(mpc.joints):
-            _, _, b, _ = jq.data(z0[j], zd[:, j])
-            slack = b - jq.g @ ours.pi[j]
+            slack = bounds[j] - jq.g @ ours.pi[j]
             active_input += bool(np.any(slack[: 2 * n] < 1e-7))
             active_state += bool(np.any(slack[2 * n :] < 1e-7))
     return compared, active_input, active_state
@@ -94,8 +94,9 @@ def test_solution_is_kkt_certified(problem):
         if not s.ok:
             continue
         level = 0.0
+        offsets, _, bounds, _ = mpc.data(z0, zd)
         for j, jq in enumerate(mpc.joints):
-            r, _, b, _ = jq.data(z0[j], zd[:, j])
+            r, b = offsets[j], bounds[j]
             assert np.all(jq.g @ s.pi[j] <= b + 1e-9)
             e_n = jq.gam[jq.n] @ s.pi[j] + r[jq.n]
             level += e_n @ jq.pj @ e_n

@@ -92,7 +92,7 @@ def test_tuning_recovers_a_known_index(arm):
 def test_jacobian_swivel_is_read_off_its_posture(arm):
     target = wrist_position(arm, np.radians([30, 60, -20, 70, 0, 0, 0]))
     solver = JacobianIK(arm, gain=1.0, tolerance=1e-13, max_iterations=50)
-    psi = solver.swivel(target)
+    psi = solver.swivel(np.r_[target, np.pi, 0.0, 0.0])
     q = solver.q14
     pose = forward_kinematics(arm, np.r_[q, 0, 0, 0])
     assert psi == pytest.approx(float(swivel_angle(pose.shoulder, pose.elbow, pose.wrist)))
