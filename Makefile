@@ -106,18 +106,18 @@ reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.
 
 # ---- chapter 3: trials (simulated) -------------------------------------------------------------
 SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py) pyproject.toml
-CH3_CTRL   := smc smc-erl
-CH3_WHO    := none subject-1
+CH3_CTRL   := smc smc-erl mpc mpc-ism
+CH3_WHO    := none subject-1 subject-2 subject-3
 CH3_TRIALS := $(foreach c,$(CH3_CTRL),$(foreach w,$(CH3_WHO),$(foreach m,$(MOTIONS),reports/trials/ch3/$(c)_$(w)_$(m).h5)))
 subject_arg = $(if $(filter none,$1),,--subject $1)
 
-reports/trials/ch3/%.h5: pipelines/chapter3.toml $(SIM_SRC)
-	$(MARSE) simulate --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --out $@
+reports/trials/ch3/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
+	$(MARSE) simulate --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
 
 models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the published eta is repaired (SPEC §9)
 	$(MARSE) tune-mpc --config $< --repair --out $@
 
-reports/trials_ch3.json: $(CH3_TRIALS) ## Metrics of the chapter-3 trials (smc, smc-erl; simulated)
+reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x motion (simulated)
 	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
 
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested

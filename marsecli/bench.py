@@ -209,7 +209,7 @@ def _control_rows(quick: bool) -> dict:
     rows = {}
     for name in ("smc", "smc-erl", "mpc", "mpc-ism"):
         plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
-        law = make_controller(name, model, reference, problem)
+        law = make_controller(name, model, reference, problem, (arm.torque_min, arm.torque_max))
         start = time.perf_counter()
         log = run_trial(law, plant, reference, reference.q[0], steps)
         wall = time.perf_counter() - start

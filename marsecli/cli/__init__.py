@@ -643,16 +643,31 @@ def evaluate(
     if as_json:
         typer.echo(json.dumps(result, indent=2))
         return
-    for path, row in result.items():
+    for path, row in result["trials"].items():
         v = row["violations"]
+        mpc = f", MPC relaxed/fallback steps {row['relaxed']}/{row['fallbacks']}"
         typer.echo(
             f"{path}: {row['controller']} on {row['trajectory']} (subject {row['subject']}, "
             f"simulated): mean RMS {row['mean_rms_rad'] * 1e4:.0f}e-4 rad, chattering "
             f"{row['chattering_index']:.3g}, violations pos/vel/torque {v['position_steps']}/"
             f"{v['velocity_steps']}/{v['torque_steps']}, "
             f"step {row['step_time_median_s'] * 1e3:.3f} ms median, "
-            f"{row['step_time_p99_s'] * 1e3:.3f} ms p99" + (", DIVERGED" if row["diverged"] else "")
+            f"{row['step_time_p99_s'] * 1e3:.3f} ms p99"
+            + (mpc if row["controller"].startswith("mpc") else "")
+            + (", DIVERGED" if row["diverged"] else "")
         )
+    for table, columns in result["tables"].items():
+        typer.echo(f"{table} (simulated; mean RMS of seven joints, 1e-4 rad, ours / thesis):")
+        for column, entry in columns.items():
+            cells = ", ".join(
+                f"{c} {v['ours']:.0f} / {'-' if v['thesis'] is None else v['thesis']}"
+                for c, v in entry["rms_1e-4_rad"].items()
+            )
+            holds = "holds" if entry["ranking_holds"] else "does NOT hold"
+            typer.echo(
+                f"  {column}: {cells}; ranking {' < '.join(entry['ranking'])} {holds}; "
+                f"MPC limit-violation steps {entry['mpc_violation_steps']}"
+            )
 
 
 def _deg(rad: float) -> float:

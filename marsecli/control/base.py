@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
+from marsecli.robot.model import mass_matrix
 
 __all__ = ["FeedbackLinearisation", "Reference", "double_integrator", "state_box"]
 
@@ -60,11 +61,11 @@ class FeedbackLinearisation:
         self.model = model
         self.data = model.createData()
 
-    def torque(self, q: NDArray, dq: NDArray, nu: NDArray) -> NDArray:
-        mass = pin.crba(self.model, self.data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        return mass @ nu + pin.nonLinearEffects(self.model, self.data, q, dq)
+    def terms(self, q: NDArray, dq: NDArray) -> tuple[NDArray, NDArray]:
+        """M₀(q) and h₀(q, q̇)."""
+        mass = mass_matrix(self.model, self.data, q)
+        return mass, pin.nonLinearEffects(self.model, self.data, q, dq)
 
-    def mass(self, q: NDArray) -> NDArray:
-        mass = pin.crba(self.model, self.data, q)
-        return np.triu(mass) + np.triu(mass, 1).T
+    def torque(self, q: NDArray, dq: NDArray, nu: NDArray) -> NDArray:
+        mass, bias = self.terms(q, dq)
+        return mass @ nu + bias

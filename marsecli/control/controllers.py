@@ -81,6 +81,9 @@ class SlidingModeController:
         return self.fl.torque(q, dq, nu), {"nu": nu, "sigma": s}
 
 
+#: Codes of the logged ``mpc_status`` signal.
+MPC_STATUS = ("optimal", "relaxed", "fallback")
+
 #: ISM gains of the proposed controller (T3.5): k, δ = 0.1, α = 20, p = 1.
 ISM_GAINS = ErlGains(k=(20.0, 25.0, 25.0, 15.0, 50.0, 45.0, 35.0))
 
@@ -89,13 +92,22 @@ ISM_GAINS = ErlGains(k=(20.0, 25.0, 25.0, 15.0, 50.0, 45.0, 35.0))
 class MpcController:
     """ν = v_mpc (+ ν_ISM): the first input of the MPC (3.82), plus the ISM (3.68) if enabled.
 
-    When the MPC cannot certify a solution (infeasible state, solver failure) the terminal
-    controller K ē, saturated to the input box, is applied instead and counted in ``fallbacks``.
+    Dual mode: outside the feasible region (no plan reaches Ω_α, certified) the MPC is solved
+    without its terminal constraint, counted in ``relaxed`` (the thesis's remedy for such states,
+    §3.5.5); if a solve fails the terminal controller K ē, saturated to the input box, is applied
+    and counted in ``fallbacks``. Both are logged per step in ``mpc_status``.
+
+    Torque limits. The MPC's input box keeps M₀v_mpc + h₀ within the torque limits over the
+    exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share,
+    M₀ν_ISM, is clipped per joint to the torque that is left at this state, so the command
+    never leaves the limits. The clipped part acts on the surface as disturbance; (3.63) still
+    integrates v_mpc only.
     """
 
     model: pin.Model
     problem: MpcProblem
     reference: Reference
+    torque_limits: tuple[NDArray, NDArray]
     ism: ErlGains | None = None
 
     def __post_init__(self) -> None:
@@ -109,17 +121,22 @@ class MpcController:
         self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
 
     def reset(self) -> None:
-        """Forget the fallback count and restart the ISM integral."""
-        self.fallbacks = 0
+        """Forget the counts and the warm start, and restart the ISM integral."""
+        self.fallbacks = self.relaxed = 0
+        self.mpc.reset()
         self._started = False
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
         q_d, dq_d, ddq_d = self.reference.at(k)
         z0 = np.column_stack([q, dq])
-        solution = self.mpc.solve(z0, self._zd[k : k + self.problem.horizon + 1])
-        self.fallbacks += not solution.ok
+        solution = self.mpc.solve(z0, self._zd[k : k + self.problem.horizon + 1], relax=True)
+        code = MPC_STATUS.index(solution.status)
+        self.relaxed += code == 1
+        self.fallbacks += code == 2
         v_mpc = solution.v0
-        logged = {"v_mpc": v_mpc, "fallback": np.full(7, float(not solution.ok))}
+        logged = {"v_mpc": v_mpc, "mpc_status": np.full(7, float(code))}
+        mass, bias = self.fl.terms(q, dq)
+        tau = mass @ v_mpc + bias
         nu = v_mpc
         if self.sliding is not None:
             e = np.r_[q - q_d, dq - dq_d]
@@ -127,10 +144,13 @@ class MpcController:
                 self.sliding.reset(e)
                 self._started = True
             v_ism, sigma = self.sliding.nu(e, v_mpc, ddq_d)
-            nu = v_mpc + v_ism
+            lo, hi = self.torque_limits
+            total = np.clip(tau + mass @ v_ism, np.minimum(lo, tau), np.maximum(hi, tau))
+            v_ism = np.linalg.solve(mass, total - tau)
+            tau, nu = total, v_mpc + v_ism
             logged.update(v_ism=v_ism, sigma=sigma)
         logged["nu"] = nu
-        return self.fl.torque(q, dq, nu), logged
+        return tau, logged
 
 
 def mpc_problem(
@@ -162,14 +182,22 @@ def mpc_problem(
 
 
 def make_controller(
-    name: str, model: pin.Model, reference: Reference, problem: MpcProblem | None = None
+    name: str,
+    model: pin.Model,
+    reference: Reference,
+    problem: MpcProblem | None = None,
+    torque_limits: tuple[NDArray, NDArray] | None = None,
 ):
     """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
-    the ``problem`` of a tuned MPC (:func:`mpc_problem`)."""
+    the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max)."""
     if name in DEFAULTS:
         return SlidingModeController(model, DEFAULTS[name], reference)
     if name in ("mpc", "mpc-ism"):
         if problem is None:
             raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
-        return MpcController(model, problem, reference, ISM_GAINS if name == "mpc-ism" else None)
+        if torque_limits is None:
+            raise InputError(f"controller '{name}' needs the torque limits")
+        limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
+        ism = ISM_GAINS if name == "mpc-ism" else None
+        return MpcController(model, problem, reference, limits, ism)
     raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

@@ -25,6 +25,7 @@ equalities) in CVXPY and solves it with Clarabel: the tests compare the two.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import quadprog
@@ -36,6 +37,10 @@ from marsecli.errors import InputError
 __all__ = ["MpcProblem", "MpcSolution", "TubeMpc", "reference_solve"]
 
 _KKT_TOL = 1e-10
+_PIVOTS = 30
+_MU_MAX = 1e12
+_ITER = []
+_CACHE = 4096  # active sets whose factors are kept
 
 
 @dataclass(frozen=True)
@@ -99,16 +104,27 @@ class MpcProblem:
         )
 
 
-@dataclass
 class MpcSolution:
-    """First input v₀ (7,), the whole Π (7, N), cost, μ, and whether it is certified optimal."""
+    """First input v₀ (7,), μ, and how it was obtained: ``"optimal"`` (certified optimum of
+    (3.76)), ``"relaxed"`` (outside the feasible region: the optimum without the terminal
+    constraint) or ``"fallback"`` (the saturated terminal controller); the plan Π (7, N) and
+    its cost are computed when asked for (the controller needs only v₀)."""
 
-    v0: NDArray
-    pi: NDArray
-    cost: float
-    mu: float
-    ok: bool
-    warm_hits: int
+    def __init__(self, v0: NDArray, mu: float, status: str, plan) -> None:
+        self.v0, self.mu, self.status, self._plan = v0, mu, status, plan
+
+    @property
+    def ok(self) -> bool:
+        """True for a certified optimum of the full problem."""
+        return self.status == "optimal"
+
+    @cached_property
+    def pi(self) -> NDArray:
+        return self._plan()[0]
+
+    @cached_property
+    def cost(self) -> float:
+        return self._plan()[1]
 
 
 class _JointQP:
@@ -140,8 +156,8 @@ class _JointQP:
         self.g = np.vstack([rows_v, -rows_v, rows_z, -rows_z])
         self.active: NDArray = np.zeros(0, dtype=int)
 
-    def solve(self, h: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, bool, bool]:
-        """min ½ΠᵀhΠ + fᵀΠ s.t. GΠ ≤ b: (Π, solved, warm start certified)."""
+    def solve(self, h: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, bool]:
+        """min ½ΠᵀhΠ + fᵀΠ s.t. GΠ ≤ b: (Π, solved), from the certified warm start if it holds."""
         act = self.active
         if len(act) <= self.n:
             x, lam = self._equality(h, f, b, act)
@@ -150,13 +166,13 @@ class _JointQP:
                 and np.all(self.g @ x <= b + _KKT_TOL * (1 + np.abs(b)))
                 and np.all(lam >= -_KKT_TOL)
             ):
-                return x, True, True
+                return x, True
         try:
             x, _, _, _, _, iact = quadprog.solve_qp(h, -f, -self.g.T, -b)
         except ValueError:
-            return np.zeros(self.n), False, False
+            return np.zeros(self.n), False
         self.active = np.sort(iact[iact > 0] - 1)
-        return x, True, False
+        return x, True
 
     def _equality(self, h, f, b, act):
         if len(act) == 0:
@@ -185,12 +201,108 @@ class TubeMpc:
         self._qd = np.stack([jq.qd for jq in js])
         self._p = problem.p
         self._h = np.stack([jq.h_base for jq in js])
-        self._h_inv = np.linalg.inv(self._h)
-        self._s = np.einsum("jai,jik,jbk->jab", self._gn, self._h_inv, self._gn)  # Γ_N H⁻¹ Γ_Nᵀ
-        self._sp = np.einsum("jab,jbc->jac", self._s, self._p)
         self._g = np.stack([jq.g for jq in js])
         self._z_hi = np.tile(problem.z_hi, (1, n))
         self._z_lo = np.tile(problem.z_lo, (1, n))
+        # The plan in the inputs themselves: v = VΠ + Kr with V the (unit lower-triangular) input
+        # rows of G, so Π = W(v − Kr), W = V⁻¹, and the input bounds become simple bounds on v.
+        self._w = np.linalg.inv(self._g[:, :n])
+        self._hv = np.einsum("jki,jkl,jlm->jim", self._w, self._h, self._w)
+        self._t = np.einsum("jai,jik->jak", self._gn, self._w)  # ē_N = T v + c
+        self._gz = np.einsum("jmi,jik->jmk", self._g[:, 2 * n :], self._w)
+        self._chol = np.linalg.cholesky(self._p)  # P = C Cᵀ per joint
+        self._v_lo = np.repeat(problem.v_lo[:, None], n, 1)
+        self._v_hi = np.repeat(problem.v_hi[:, None], n, 1)
+        self._v_lo_tol = self._v_lo - _KKT_TOL * (1 + np.abs(self._v_lo))
+        self._v_hi_tol = self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi))
+        self._width = 2 * (n + 2)
+        self._eye = np.eye(n)
+        self._factors: dict[bytes, tuple[NDArray, ...]] = {}
+        self._joint_factors: dict[tuple[int, bytes], tuple[NDArray, ...]] = {}
+        self._maps()
+        self._zonotope()
+        self._prefactor()
+        self.reset()
+
+    def _prefactor(self) -> None:
+        """Factor the active sets a saturating input takes, a run of bounds at the start or the
+        end of the horizon on one side, so that a step rarely has to factor a new set."""
+        n = self.problem.horizon
+        empty = np.zeros((7, n), bool)
+        sets = [(empty, empty)]
+        for k in range(1, n + 1):
+            for run in (np.arange(n) < k, np.arange(n) >= n - k):
+                block = np.broadcast_to(run, (7, n)).copy()
+                sets += [(block, empty), (empty, block)]
+        for lo, hi in sets:
+            out = self._factor_all(lo, hi)
+            for j in range(7):
+                self._joint_factors[(j, lo[j].tobytes() + hi[j].tobytes())] = tuple(
+                    field[j] for field in out
+                )
+
+    def _maps(self) -> None:
+        """Everything the v-form needs is linear in u = [z₀, z_d,0…N] per joint (24 numbers):
+        the maps are read off :meth:`data` at unit vectors (it is affine in u), then composed."""
+        n = self.problem.horizon
+        width = self._width
+        rows_r, rows_f, rows_b = [], [], []
+        for i in range(width + 1):
+            u = np.zeros(width)
+            if i < width:
+                u[i] = 1.0
+            r, f, b, _ = self.data(
+                np.tile(u[:2], (7, 1)), np.tile(u[2:].reshape(n + 1, 1, 2), (1, 7, 1))
+            )
+            rows_r.append(r)
+            rows_f.append(f)
+            rows_b.append(b)
+        b0 = rows_b.pop()
+        rows_r.pop(), rows_f.pop()
+        rm = np.stack(rows_r, -1)  # (7, N+1, 2, 24): r_k = Rm_k u
+        fm = np.stack(rows_f, -1)  # (7, N, 24)
+        bm = np.stack(rows_b, -1) - b0[..., None]
+        krm = np.einsum("jkau,ja->jku", rm[:, :n], self._k)
+        self._f_map = np.einsum("jki,jku->jiu", self._w, fm) - self._hv @ krm
+        self._c_map = rm[:, n] - self._t @ krm
+        self._bz_map = bm[:, 2 * n :] + self._gz @ krm
+        self._bz0 = b0[:, 2 * n :]
+        self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
+        self._kr_map = krm
+        dt = self.problem.dt
+        c0 = dt * np.einsum("jkau,jab,jkbv->juv", rm[:, :n], self._qd, rm[:, :n])
+        c0 += np.einsum("jau,jab,jbv->juv", rm[:, n], self._p, rm[:, n])
+        cross = np.einsum("jiu,jik,jkv->juv", fm, self._w, krm)
+        self._const_map = (
+            c0 + np.swapaxes(krm, 1, 2) @ self._hv @ krm - cross - np.swapaxes(cross, 1, 2)
+        )
+
+    def _zonotope(self) -> None:
+        """The reachable terminal errors of each joint, c + T·box, as a polygon around c in
+        w = Cᵀē coordinates (the level is |w|²): generators sorted by angle, 2N edges."""
+        half = 0.5 * (self._v_hi - self._v_lo)
+        ct = np.swapaxes(self._chol, 1, 2)
+        self._ct = ct
+        self._mid = ct @ self._t @ (0.5 * (self._v_hi + self._v_lo))[..., None]
+        gens = np.einsum("jab,jbk->jka", ct, self._t) * half[..., None]  # (7, N, 2)
+        flip = (gens[..., 1] < 0) | ((gens[..., 1] == 0) & (gens[..., 0] < 0))
+        gens = np.where(flip[..., None], -gens, gens)
+        order = np.argsort(np.arctan2(gens[..., 1], gens[..., 0]), 1)
+        gens = np.take_along_axis(gens, order[..., None], 1)
+        steps = np.concatenate([2 * gens, -2 * gens], 1)
+        verts = -gens.sum(1)[:, None] + np.concatenate(
+            [np.zeros((7, 1, 2)), np.cumsum(steps, 1)], 1
+        )
+        self._edge_a, self._edge_d = verts[:, :-1], np.diff(verts, axis=1)
+        dd = np.einsum("jea,jea->je", self._edge_d, self._edge_d)
+        self._edge_dd = np.where(dd > 0, dd, 1.0)
+
+    def reset(self) -> None:
+        """Forget the warm start (the active bounds of the previous plan)."""
+        self._lo = np.zeros((7, self.problem.horizon), bool)
+        self._hi = np.zeros((7, self.problem.horizon), bool)
+        self._mu = 0.0
+        self._outside = False
 
     def data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -209,71 +321,195 @@ class TubeMpc:
         b = np.concatenate([vhi - kr, kr - vlo, self._z_hi - zabs, zabs - self._z_lo], 1)
         return r, f, b, const
 
-    def _fast(self, r: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, float] | str:
-        """The optimum when no input or state bound is active; else ``"bounds"`` (a bound is
-        active: solve the general problem) or ``"infeasible"`` (even without the bounds no plan
-        reaches the terminal set, so none with them does).
+    def solve(self, z0: NDArray, zd: NDArray, *, relax: bool = False) -> MpcSolution:
+        """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2).
 
-        Without inequalities, the terminal error under multiplier μ is y(μ) = (I + 2μ S P)⁻¹ y₀
-        with S = Γ_N H⁻¹ Γ_Nᵀ and y₀ the unconstrained terminal error (2×2 per joint), so μ is
-        a scalar root of a cheap function; the plan is certified if it meets every bound.
+        When no plan reaches Ω_α (certified by :meth:`_min_level`) the state is outside the
+        feasible region: with ``relax`` the problem without the terminal constraint (terminal
+        cost kept) is solved, the dual-mode step (status ``"relaxed"``); otherwise, and if a
+        solve fails, the saturated terminal controller is returned (status ``"fallback"``).
         """
-        n, alpha = self.problem.horizon, self.problem.alpha
-        x0 = -np.einsum("jik,jk->ji", self._h_inv, f)
-        y0 = np.einsum("jai,ji->ja", self._gn, x0) + r[:, n]
+        u = np.empty((7, self._width + 1, 1))
+        u[:, :2, 0] = z0
+        u[:, 2:-1, 0] = np.swapaxes(zd, 0, 1).reshape(7, -1)
+        u[:, -1] = 1.0
+        status, plan = "optimal", None
+        outside = self._outside and self._min_level(u) > self.problem.alpha
+        if not outside:
+            plan = self._pivot(u, True)
+            outside = plan is None and self._min_level(u) > self.problem.alpha
+        self._outside = outside  # outside states come in runs: test that first next time
+        if outside:
+            if not relax:
+                return self._failed(z0, zd)
+            status, plan = "relaxed", self._pivot(u, False)
+        if plan is not None:
+            v, mu = plan
 
-        def terminal(mu: float) -> NDArray:
-            return np.linalg.solve(np.eye(2) + 2 * mu * self._sp, y0[..., None])[..., 0]
+            def detail(v=v, u=u[:, :-1]) -> tuple[NDArray, float]:
+                f_v = (self._f_map @ u)[..., 0]
+                pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
+                cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
+                return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
-        def level(y: NDArray) -> float:
-            return float(np.einsum("ja,jab,jb->", y, self._p, y))
-
-        mu = 0.0
-        if level(y0) > alpha:
-            hi = 1.0
-            while level(terminal(hi)) > alpha:
-                hi *= 10.0
-                if hi > 1e12:
-                    return "infeasible"
-            mu = brentq(
-                lambda m: level(terminal(m)) - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
-            )
-            y = terminal(mu)
-            x = -np.einsum(
-                "jik,jk->ji",
-                self._h_inv,
-                f + 2 * mu * np.einsum("jai,jab,jb->ji", self._gn, self._p, y),
-            )
-        else:
-            x = x0
-        if np.any(np.einsum("jmi,ji->jm", self._g, x) > b + _KKT_TOL * (1 + np.abs(b))):
-            return "bounds"
-        return x, mu
-
-    def solve(self, z0: NDArray, zd: NDArray) -> MpcSolution:
-        """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2)."""
+            return MpcSolution(v[:, 0].copy(), mu, status, detail)
+        self.reset()
         r, f, b, const = self.data(z0, zd)
-        fast = self._fast(r, f, b)
-        if fast == "infeasible":
-            return self._failed(z0, zd)
-        if fast != "bounds":
-            x, mu = fast
-            cost = float(
-                0.5 * np.einsum("ji,jik,jk->", x, self._h, x) + np.sum(f * x) + const.sum()
+        return self._general(z0, zd, r, f, b, const, relax)
+
+    def _min_level(self, u: NDArray) -> float:
+        """min Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ over plans in the input box (state bounds ignored: a lower bound).
+
+        Per joint the reachable ē_N form a zonotope c + T·box in the plane; in w = Cᵀē_N
+        coordinates the level is |w|², so the minimum is the squared distance from the origin
+        to a convex polygon (precomputed by :meth:`_zonotope`), found exactly on its edges.
+        """
+        centre = self._ct @ (self._c_map @ u[:, :-1]) + self._mid  # (7, 2, 1)
+        a, d = self._edge_a + np.swapaxes(centre, 1, 2), self._edge_d
+        inside = np.all(d[..., 0] * a[..., 1] - d[..., 1] * a[..., 0] <= 0, 1)
+        t = np.clip(-np.einsum("jea,jea->je", a, d) / self._edge_dd, 0, 1)
+        near = a + t[..., None] * d
+        dist = np.einsum("jea,jea->je", near, near).min(1)
+        return float(np.where(inside, 0.0, dist).sum())
+
+    def _pivot(self, u: NDArray, terminal: bool) -> tuple[NDArray, float] | None:
+        """Block principal pivoting on the input bounds of all joints at once, with the terminal
+        multiplier μ solved exactly for each candidate active set; None if it does not settle,
+        a candidate set keeps the terminal set out of reach, or a state bound is violated.
+
+        For fixed active bounds the plan is affine in u (:meth:`_factor`), and the terminal
+        error under μ is y(μ) = (I + 2μSP)⁻¹y₀ with S = T_f H_ff⁻¹ T_fᵀ (2×2), so μ is the root
+        of a scalar secular equation (:meth:`_multiplier`). Bounds whose inputs leave their box
+        are fixed, fixed bounds with the wrong multiplier sign are freed, until the KKT
+        conditions hold (certified to 1e-10); then the state bounds are checked.
+        """
+        n, p, alpha = self.problem.horizon, self._p, self.problem.alpha
+        lo, hi = self._lo, self._hi
+        for _ in range(_PIVOTS):
+            fixed = lo | hi
+            maps, d_xg, d_z, lam, uc, uc_inv = self._factor(lo, hi)
+            out = (maps @ u)[..., 0]
+            x, y, grad, zc = (
+                out[:, :n],
+                out[:, n : n + 2],
+                out[:, n + 2 : 2 * n + 2],
+                out[:, 2 * n + 2 :],
             )
-            v0 = np.einsum("ja,ja->j", self._k, z0 - zd[0]) + x[:, 0]
-            return MpcSolution(v0, x, cost, mu, True, 7)
-        datas = [(r[j], f[j], b[j], const[j]) for j in range(7)]
-        warm = 0
+            mu = 0.0
+            py = (p @ y[..., None])[..., 0]
+            if terminal and np.sum(y * py) > alpha:
+                w0 = (uc @ y[..., None])[..., 0]
+                mu = self._multiplier(lam, w0 * w0)
+                if mu is None:  # these bounds keep Ω_α out of reach
+                    return None
+                y = (uc_inv @ (w0 / (1 + 2 * mu * lam))[..., None])[..., 0]
+                py = (p @ y[..., None])[..., 0]
+                xg = (d_xg @ py[..., None])[..., 0] * (2 * mu)
+                x, grad = x - xg[:, :n], grad + xg[:, n:]
+                zc = zc - (d_z @ py[..., None])[..., 0] * (2 * mu)
+            bad_x = (x < self._v_lo_tol) | (x > self._v_hi_tol)
+            tol_g = _KKT_TOL * (1 + np.abs(grad))
+            bad = np.where(fixed, (lo & (grad < -tol_g)) | (hi & (grad > tol_g)), bad_x)
+            if not bad.any():
+                if (terminal and np.sum(y * py) > alpha * (1 + 1e-9)) or np.any(zc > self._bz_tol):
+                    return None
+                self._lo[:, :-1], self._hi[:, :-1] = lo[:, 1:], hi[:, 1:]
+                self._lo[:, -1] = self._hi[:, -1] = False
+                return np.clip(x, self._v_lo, self._v_hi), mu
+            lo = np.where(fixed, lo & ~bad, x < self._v_lo_tol)
+            hi = np.where(fixed, hi & ~bad, x > self._v_hi_tol)
+        return None
+
+    def _factor(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
+        """The plan for an active set (inputs at their lower/upper bounds, each (7, N)) as affine
+        maps of ũ = [u, 1]: rows x₀ (N), terminal error y₀ (2), gradient (N) and state-bound
+        residuals G_z x − b_z (4N) at μ = 0; the μ-corrections of (x, gradient) and of the
+        residuals per unit 2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
+        :meth:`_multiplier`. Cached by the set."""
+        key = lo.tobytes() + hi.tobytes()
+        hit = self._factors.get(key)
+        if hit is not None:
+            return hit
+        if len(self._factors) >= _CACHE:
+            self._factors.clear()
+            if len(self._joint_factors) >= _CACHE:
+                self._joint_factors.clear()
+                self._prefactor()
+        # A new combination of the joints' sets is usually made of sets seen before.
+        keys = [(j, lo[j].tobytes() + hi[j].tobytes()) for j in range(7)]
+        parts = [self._joint_factors.get(k) for k in keys]
+        if all(part is not None for part in parts):
+            out = tuple(np.stack(field) for field in zip(*parts, strict=True))
+        else:
+            out = self._factor_all(lo, hi)
+            for j, k in enumerate(keys):
+                self._joint_factors[k] = tuple(field[j] for field in out)
+        self._factors[key] = out
+        return out
+
+    def _factor_all(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
+        """The factors of :meth:`_factor` computed for all joints at once."""
+        fixed = lo | hi
+        free = ~fixed
+        h, t, tt = self._hv, self._t, np.swapaxes(self._t, 1, 2)
+        hm = np.where(free[:, :, None] & free[:, None, :], h, 0.0)
+        inv = np.linalg.inv(hm + fixed[:, :, None] * self._eye)
+        xc = np.where(lo, self._v_lo, np.where(hi, self._v_hi, 0.0))
+        # rhs = free: −f_v − H x_c, fixed: x_c, with f_v = F ũ (no constant term)
+        f_aug = np.concatenate([self._f_map, np.zeros((7, self._f_map.shape[1], 1))], 2)
+        rhs = np.where(free[..., None], -f_aug, 0.0)
+        rhs[..., -1] += np.where(free, -(h @ xc[..., None])[..., 0], xc)
+        x_map = inv @ rhs
+        c_aug = np.concatenate([self._c_map, np.zeros((7, 2, 1))], 2)
+        y_map = t @ x_map + c_aug
+        g_map = h @ x_map + f_aug
+        bz_aug = np.concatenate([self._bz_map, self._bz0[..., None]], 2)
+        z_map = self._gz @ x_map - bz_aug
+        xu = inv @ np.where(free[:, :, None], tt, 0.0)
+        d_xg = np.concatenate([xu, tt - h @ xu], 1)
+        s = t @ xu
+        lam, vec = np.linalg.eigh(np.swapaxes(self._chol, 1, 2) @ s @ self._chol)
+        uc = np.swapaxes(vec, 1, 2) @ np.swapaxes(self._chol, 1, 2)
+        maps = np.concatenate([x_map, y_map, g_map, z_map], 1)
+        return maps, d_xg, self._gz @ xu, lam, uc, np.linalg.inv(uc)
+
+    def _multiplier(self, lam: NDArray, beta: NDArray) -> float | None:
+        """μ > 0 with Σ βᵢ/(1 + 2μλᵢ)² = α; None if no μ reaches α.
+
+        With P = CCᵀ and G = CᵀSC = UΛUᵀ, the terminal level under μ is Σ βᵢ/(1 + 2μλᵢ)² with
+        β = (UᵀCᵀy₀)²: the trust-region secular equation, solved by Newton's method on 1/√level
+        (Moré & Sorensen 1983), safeguarded by bisection on a bracket.
+        """
+        alpha = self.problem.alpha
+        lam, beta = lam.ravel(), beta.ravel()
+        if beta[lam <= 1e-12 * lam.max()].sum() >= alpha:
+            return None
+        lo, hi, mu = 0.0, _MU_MAX, self._mu
+        beta_lam = beta * lam
+        for _ in range(60):
+            inv = 1 / (1 + 2 * mu * lam)
+            inv2 = inv * inv
+            level = beta @ inv2
+            if abs(level - alpha) <= 1e-12 * alpha:
+                self._mu = mu
+                return mu
+            lo, hi = (mu, hi) if level > alpha else (lo, mu)
+            slope = -4 * (beta_lam @ (inv2 * inv))
+            step = (level**-0.5 - alpha**-0.5) / (-0.5 * level**-1.5 * slope)
+            mu = mu - step if lo < mu - step < hi else 0.5 * (lo + hi)
+        return mu
+
+    def _general(self, z0, zd, r, f, b, const, relax: bool) -> MpcSolution:
+        """The problem with state bounds active: each joint's QP by its certified warm start or
+        quadprog, μ by Brent's method on the terminal level."""
+        datas = [(r[j], f[j], b[j]) for j in range(7)]
 
         def at(mu: float):
-            nonlocal warm
             out, level, ok = [], 0.0, True
-            for jq, (r, f, b, _) in zip(self.joints, datas, strict=True):
+            for jq, (r, f, b) in zip(self.joints, datas, strict=True):
                 h = jq.h_base + 2 * mu * jq.h_term
                 fm = f + 2 * mu * jq.gam[jq.n].T @ jq.pj @ r[jq.n]
-                x, solved, hit = jq.solve(h, fm, b)
-                warm += hit
+                x, solved = jq.solve(h, fm, b)
                 ok &= solved
                 e_n = jq.gam[jq.n] @ x + r[jq.n]
                 level += e_n @ jq.pj @ e_n
@@ -282,29 +518,34 @@ class TubeMpc:
 
         alpha = self.problem.alpha
         pi, level, ok = at(0.0)
-        mu = 0.0
+        mu, status = 0.0, "optimal"
         if ok and level > alpha:
             hi = 1.0
-            _, level_hi, ok = at(hi)
-            while ok and level_hi > alpha and hi < 1e12:
+            _, level_hi, ok_hi = at(hi)
+            while ok_hi and level_hi > alpha and hi < _MU_MAX:
                 hi *= 10.0
-                _, level_hi, ok = at(hi)
-            if not ok or level_hi > alpha:
+                _, level_hi, ok_hi = at(hi)
+            if not ok_hi:
                 return self._failed(z0, zd)
-            try:
-                mu = brentq(
-                    lambda m: at(m)[1] - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
-                )
-            except (ValueError, RuntimeError):
-                return self._failed(z0, zd)
-            pi, level, ok = at(mu)
-            if level > alpha * (1 + 1e-9):
-                return self._failed(z0, zd)
+            if level_hi > alpha:
+                if not relax:
+                    return self._failed(z0, zd)
+                status = "relaxed"
+            else:
+                try:
+                    mu = brentq(
+                        lambda m: at(m)[1] - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
+                    )
+                except (ValueError, RuntimeError):
+                    return self._failed(z0, zd)
+                pi, level, ok = at(mu)
+                if level > alpha * (1 + 1e-9):
+                    return self._failed(z0, zd)
         if not ok:
             return self._failed(z0, zd)
         cost = self._cost(pi, f, const)
-        v0 = np.array([jq.kj @ (z0[j] - zd[0, j]) + pi[j, 0] for j, jq in enumerate(self.joints)])
-        return MpcSolution(v0, pi, cost, mu, True, warm)
+        v0 = np.einsum("ja,ja->j", self._k, z0 - zd[0]) + pi[:, 0]
+        return MpcSolution(v0, mu, status, lambda: (pi, cost))
 
     def cost(self, pi: NDArray, z0: NDArray, zd: NDArray) -> float:
         """Objective (3.78) of a plan Π (7, N)."""
@@ -318,18 +559,22 @@ class TubeMpc:
         """The saturated terminal controller K ē₀, flagged as not solved."""
         e0 = z0 - zd[0]
         v = np.clip(np.einsum("ja,ja->j", self.problem.k, e0), self.problem.v_lo, self.problem.v_hi)
-        return MpcSolution(v, np.zeros((7, self.problem.horizon)), np.nan, np.nan, False, 0)
+        plan = np.zeros((7, self.problem.horizon))
+        return MpcSolution(v, np.nan, "fallback", lambda: (plan, np.nan))
 
 
-def reference_solve(problem: MpcProblem, z0: NDArray, zd: NDArray) -> tuple[NDArray, float]:
-    """The same problem uncondensed in CVXPY, solved by Clarabel: (Π (7, N), optimal cost)."""
+def reference_solve(
+    problem: MpcProblem, z0: NDArray, zd: NDArray, *, terminal: bool = True
+) -> tuple[NDArray, float]:
+    """The same problem uncondensed in CVXPY, solved by Clarabel: (Π (7, N), optimal cost);
+    ``terminal=False`` drops the terminal constraint (the dual-mode problem)."""
     import cvxpy as cp
 
     n, dt = problem.horizon, problem.dt
     ad = np.array([[1.0, dt], [0.0, 1.0]])
     bd = np.array([0.5 * dt * dt, dt])
     pi = cp.Variable((7, n))
-    cost, cons, terminal = 0, [], 0
+    cost, cons, level = 0, [], 0
     for j in range(7):
         z = cp.Variable((n + 1, 2))
         cons.append(z[0] == z0[j])
@@ -345,8 +590,9 @@ def reference_solve(problem: MpcProblem, z0: NDArray, zd: NDArray) -> tuple[NDAr
             )
         e_n = z[n] - zd[n, j]
         cost += 0.5 * cp.quad_form(e_n, problem.p[j])
-        terminal += cp.quad_form(e_n, problem.p[j])
-    cons.append(terminal <= problem.alpha)
+        level += cp.quad_form(e_n, problem.p[j])
+    if terminal:
+        cons.append(level <= problem.alpha)
     prob = cp.Problem(cp.Minimize(cost / dt), cons)  # scaled by 1/Δt for the solver's tolerances
     try:
         prob.solve(

@@ -9,8 +9,12 @@ K_mpc = [diag(k_i1), diag(k_i2)] (3.84):
   a failing one is refused, or, when asked, repaired to 90 % of the bound (recorded);
 * P: the Lyapunov equation A_ηᵀP + PA_η + Q + KᵀRK = 0, the equality case of (3.85), solved by
   SciPy; any P with a negative semi-definite left-hand side of (3.85) would do;
-* α: the largest level with K Ω_α ⊆ U for Ω_α = {ē : ēᵀPē ≤ α} (Chen & Allgöwer 1998):
-  max_{ē∈Ω_α} K_i ē = √(α K_i P⁻¹ K_iᵀ), so α_U = min_i ν_max,i² / (K_i P⁻¹ K_iᵀ); and, the state
+* α: the largest level with K Ω_α ⊆ U ⊖ A for Ω_α = {ē : ēᵀPē ≤ α} (Chen & Allgöwer 1998),
+  where A = {|a| ≤ a_max} is the input reserve: the reference acceleration the input must also
+  carry while it tracks, and the friction it must overcome (the thesis's condition
+  K Ω_α ⊆ U holds for a resting, frictionless arm only):
+  max_{ē∈Ω_α} K_i ē = √(α K_i P⁻¹ K_iᵀ), so α_U = min_i (ν_max,i − a_max,i)² / (K_i P⁻¹ K_iᵀ);
+  and, the state
   version, the largest α with Ω_α inside an error box |ē_j| ≤ m_j: α_Z = min_j m_j² / (P⁻¹)_jj.
   The level used is min(requested, α_U, α_Z), and a requested level above it is reported.
 
@@ -18,6 +22,7 @@ The input box on ν (Assumption 1) comes from the torque limits with the nominal
 conservative over the exercise workspace: see :func:`virtual_input_box`.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,8 +33,9 @@ from scipy.linalg import solve_continuous_lyapunov
 from marsecli.control.base import double_integrator
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
+from marsecli.robot.model import mass_matrix
 
-__all__ = ["TerminalIngredients", "terminal_ingredients", "virtual_input_box"]
+__all__ = ["TerminalIngredients", "terminal_ingredients", "terminal_shape", "virtual_input_box"]
 
 
 @dataclass(frozen=True)
@@ -48,14 +54,25 @@ class TerminalIngredients:
 
 
 def virtual_input_box(
-    arm: Arm, model: pin.Model, limits: str = "exercise", samples: int = 2000, seed: int = 0
+    arm: Arm,
+    model: pin.Model,
+    limits: str = "exercise",
+    samples: int = 2000,
+    seed: int = 0,
+    shape: NDArray | None = None,
+    reserve: NDArray | None = None,
 ) -> NDArray:
     """Symmetric box |ν_j| ≤ ν_max,j such that Γ = M₀ν + h₀ stays within the torque limits for
     every sampled posture of the ``limits`` box and velocity within the velocity limits.
 
-    With ν_max = s·d, d_j = Γ̄_j / max_q M₀,jj (Γ̄ the smaller torque magnitude of each joint),
-    the scale s is the largest with Σ_j |M₀,ij| s d_j ≤ min(Γ_max,i − h₀,i, h₀,i − Γ_min,i) at
-    every sample and row (the asymmetric limits leave room for gravity).
+    The box is a + s·c with a ``reserve`` a (the reference's own acceleration and the friction
+    the input must overcome, carried before any feedback) and the largest multiple s of a
+    ``shape`` c: its worst corner at a sample is Σ_j |M₀,ij| (a_j + s c_j), which must fit the
+    torque left on the tighter side, min(Γ_max,i − h₀,i, h₀,i − Γ_min,i) (the asymmetric limits
+    leave room for gravity). The default shape is each joint's own capacity, Γ̄_j / max_q M₀,jj;
+    :func:`terminal_shape` gives the shape that maximises the terminal level α. The box is
+    Pareto-optimal: the binding row couples every joint (M₀ has no zero entries), so no
+    ν_max,j can grow alone.
     """
     rng = np.random.default_rng(seed)
     box = arm.limits(limits)
@@ -65,16 +82,26 @@ def virtual_input_box(
     for _ in range(samples):
         q = rng.uniform(box.lower, box.upper)
         dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
-        mass = pin.crba(model, data, q)
-        masses.append(np.abs(np.triu(mass) + np.triu(mass, 1).T))
+        masses.append(np.abs(mass_matrix(model, data, q)))
         biases.append(pin.nonLinearEffects(model, data, q, dq))
     masses, biases = np.array(masses), np.array(biases)
     room = np.minimum(hi - biases, biases - lo)  # torque left on both sides at each sample
-    d = np.minimum(-lo, hi) / masses[:, np.arange(7), np.arange(7)].max(0)
     if np.any(room <= 0):
         raise InputError("gravity and Coriolis torques alone exceed the torque limits somewhere")
-    scale = float(np.min(room / (masses @ d)))
-    return scale * d
+    if shape is None:
+        shape = np.minimum(-lo, hi) / masses[:, np.arange(7), np.arange(7)].max(0)
+    shape = np.asarray(shape, float)
+    reserve = np.zeros(7) if reserve is None else np.asarray(reserve, float)
+    left = room - masses @ reserve
+    if np.any(left <= 0):
+        raise InputError("the torque limits cannot carry the reserved reference acceleration")
+    return reserve + float(np.min(left / (masses @ shape))) * shape
+
+
+def terminal_shape(k: NDArray, p: NDArray) -> NDArray:
+    """c_i = max_{ēᵀPē ≤ 1} K_i ē = √(K_i P⁻¹ K_iᵀ): with the input box s·c the terminal level
+    α_U of (3.87) is s², the largest any box under the same torque budget allows."""
+    return np.sqrt(np.einsum("ij,jk,ik->i", k, np.linalg.inv(p), k))
 
 
 def _eigen_bound(k1: NDArray, k2: NDArray) -> NDArray:
@@ -89,14 +116,16 @@ def terminal_ingredients(
     k2: NDArray,
     q_diag: NDArray,
     r_diag: NDArray,
-    nu_max: NDArray,
+    nu_max: NDArray | Callable[[NDArray], NDArray],
     *,
     eta: float | None = None,
     repair: bool = False,
     level: float | None = None,
     error_box: NDArray | None = None,
+    reserve: NDArray | None = None,
 ) -> TerminalIngredients:
-    """Check and compute the terminal ingredients (module docstring)."""
+    """Check and compute the terminal ingredients (module docstring). ``nu_max`` is the input
+    box, or a function that makes one from the :func:`terminal_shape` of the computed P."""
     k1, k2 = np.asarray(k1, float), np.asarray(k2, float)
     q_diag, r_diag = np.asarray(q_diag, float), np.asarray(r_diag, float)
     if k1.shape != (7,) or k2.shape != (7,) or q_diag.shape != (14,) or r_diag.shape != (7,):
@@ -140,8 +169,12 @@ def terminal_ingredients(
     if np.linalg.eigvalsh(p).min() <= 0:
         raise InputError("the terminal penalty P from (3.85) is not positive definite")
     p_inv = np.linalg.inv(p)
-    nu_max = np.asarray(nu_max, float)
-    alpha_u = float(np.min(nu_max**2 / np.einsum("ij,jk,ik->i", k, p_inv, k)))
+    demand = terminal_shape(k, p)
+    nu_max = np.asarray(nu_max(demand) if callable(nu_max) else nu_max, float)
+    reserve = np.zeros(7) if reserve is None else np.asarray(reserve, float)
+    if np.any(nu_max <= reserve):
+        raise InputError("the input box does not exceed the reserved reference acceleration")
+    alpha_u = float(np.min((nu_max - reserve) / demand) ** 2)
     alpha_z = np.inf
     if error_box is not None:
         alpha_z = float(np.min(np.asarray(error_box, float) ** 2 / np.diag(p_inv)))

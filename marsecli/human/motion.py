@@ -40,6 +40,9 @@ __all__ = [
 ]
 
 #: Waypoint postures (deg, robot joint coordinates) and segment durations (s) of the test motions.
+#: Each stays at least 5 deg inside the chapter-3 exercise limits with a peak speed of at most
+#: 80 % of the velocity limit, the margin a tracking controller needs (the thesis gives no
+#: numbers for Fig. 3.11's motions).
 TEST_MOTIONS: dict[str, tuple[tuple[tuple[float, ...], ...], tuple[float, ...]]] = {
     "pick-and-place": (
         (
@@ -54,11 +57,11 @@ TEST_MOTIONS: dict[str, tuple[tuple[tuple[float, ...], ...], tuple[float, ...]]]
     ),
     "diagonal-reaching": (
         (
-            (70, 25, 0, 30, 0, 0, 0),
+            (65, 25, 0, 30, 0, 0, 0),
             (15, 105, -40, 45, -20, 0, 10),
-            (70, 25, 0, 30, 0, 0, 0),
+            (65, 25, 0, 30, 0, 0, 0),
             (15, 105, -40, 45, -20, 0, 10),
-            (70, 25, 0, 30, 0, 0, 0),
+            (65, 25, 0, 30, 0, 0, 0),
         ),
         (2.0, 2.0, 2.0, 2.0),
     ),
@@ -70,7 +73,7 @@ TEST_MOTIONS: dict[str, tuple[tuple[tuple[float, ...], ...], tuple[float, ...]]]
             (40, 25, -20, 110, 10, 0, 0),
             (40, 20, -20, 10, 0, 0, 0),
         ),
-        (1.5, 1.5, 1.5, 1.5),
+        (2.5, 2.5, 2.5, 2.5),
     ),
 }
 MOTIONS = ("reaching", *TEST_MOTIONS)

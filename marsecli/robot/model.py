@@ -15,11 +15,12 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import NDArray
 
 from marsecli.robot.arm import Arm
 from marsecli.robot.mdh import mdh_transform
 
-__all__ = ["JOINT_NAMES", "build_model", "model_from_urdf", "urdf_text"]
+__all__ = ["JOINT_NAMES", "build_model", "mass_matrix", "model_from_urdf", "urdf_text"]
 
 #: Joint names (T2.1): shoulder, elbow, forearm and wrist motions of the right arm.
 JOINT_NAMES = ("j1_sier", "j2_sfe", "j3_sier", "j4_efe", "j5_fps", "j6_wrud", "j7_wfe")
@@ -101,6 +102,14 @@ def model_from_urdf(text: str, gravity: float = 9.81, armature=None) -> pin.Mode
     if armature is not None:
         model.armature = np.asarray(armature, dtype=float)
     return model
+
+
+def mass_matrix(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
+    """M(q) from Pinocchio's CRBA, which fills only the upper triangle, made symmetric."""
+    mass = pin.crba(model, data, q).copy()
+    lower = np.tril_indices(model.nv, -1)
+    mass[lower] = mass.T[lower]
+    return mass
 
 
 def _vec(values) -> str:

@@ -6,9 +6,10 @@
 * ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
 * a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP.
 
-Task-space references are interpolated by a cubic spline per joint through the HIK solutions at
-the file's (or exercise's) sample times, which gives a twice-differentiable q_d with q̇_d, q̈_d.
-Every reference is checked against the joint limits before a trial starts.
+Task-space references are interpolated by a cubic spline per joint (periodic for a closed path)
+through the HIK solutions at the file's (or exercise's) sample times, which gives a
+twice-differentiable q_d with q̇_d, q̈_d.
+Every reference is checked against the joint and velocity limits before a trial starts.
 """
 
 from pathlib import Path
@@ -37,8 +38,13 @@ TRAJECTORIES = (*TEST_MOTIONS, "infinity")
 
 
 def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
+    """Periodic spline when the path closes (the infinity exercise), else not-a-knot: a clamped
+    end would force q̇_d = 0 onto a path that is moving there."""
     grid = np.arange(0.0, t[-1] - t[0] + 0.5 * dt, dt)
-    spline = CubicSpline(t - t[0], q, axis=0, bc_type="clamped")
+    closed = np.allclose(q[0], q[-1], atol=1e-9)
+    if closed:
+        q = np.concatenate([q[:-1], q[:1]])
+    spline = CubicSpline(t - t[0], q, axis=0, bc_type="periodic" if closed else "not-a-knot")
     return Reference(spline(grid), spline(grid, 1), spline(grid, 2), dt)
 
 
@@ -82,4 +88,12 @@ def make_reference(
         check_joint_limits(reference.q, arm.limits(limits))
     except InputError as exc:
         raise InputError(f"trajectory '{trajectory}' leaves the joint limits: {exc}") from None
+    excess = np.abs(reference.dq).max(0) / np.asarray(arm.velocity_max, float)
+    if np.any(excess > 1):
+        j = int(np.argmax(excess))
+        raise InputError(
+            f"trajectory '{trajectory}' exceeds the velocity limit of joint {j + 1}: "
+            f"{np.degrees(np.abs(reference.dq[:, j]).max()):.0f} deg/s > "
+            f"{np.degrees(arm.velocity_max[j]):.0f} deg/s"
+        )
     return reference

@@ -8,7 +8,7 @@ import pinocchio as pin
 from marsecli.io.artifacts import atomic_path
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import forward_kinematics
-from marsecli.robot.model import build_model, model_from_urdf, urdf_text
+from marsecli.robot.model import build_model, mass_matrix, model_from_urdf, urdf_text
 
 __all__ = ["describe", "export_urdf"]
 
@@ -46,10 +46,8 @@ def describe(arm: Arm, samples: int = 500, seed: int = 0) -> dict:
             np.abs(placement.translation - pose.wrist[k]).max(),
             np.abs(placement.rotation - pose.rotation[k]).max(),
         )
-        mass = pin.crba(model, data, q[k])
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        urdf_mass = pin.crba(urdf, urdf_data, q[k])
-        urdf_mass = np.triu(urdf_mass) + np.triu(urdf_mass, 1).T
+        mass = mass_matrix(model, data, q[k])
+        urdf_mass = mass_matrix(urdf, urdf_data, q[k])
         grav = pin.computeGeneralizedGravity(model, data, q[k])
         urdf_grav = pin.computeGeneralizedGravity(urdf, urdf_data, q[k])
         urdf_err = max(urdf_err, np.abs(mass - urdf_mass).max())

@@ -38,17 +38,21 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
     if missing:
         raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")
     box = section.get("terminal_error_box_deg")
-    nu_max = virtual_input_box(arm, build_model(arm))
+    reserve = np.asarray(section.get("input_reserve", np.zeros(7)), float)
+    if reserve.shape != (7,) or np.any(reserve < 0):
+        raise InputError(f"{config}: [mpc] input_reserve needs 7 values >= 0 (rad/s^2)")
+    model = build_model(arm)
     result = terminal_ingredients(
         -np.asarray(section["K1"], float),
         -np.asarray(section["K2"], float),
         np.asarray(section["Q"], float),
         np.asarray(section["R"], float),
-        nu_max,
+        lambda shape: virtual_input_box(arm, model, shape=shape, reserve=reserve),
         eta=section.get("eta"),
         repair=repair,
         level=section.get("alpha"),
         error_box=None if box is None else np.radians(np.asarray(box, float)),
+        reserve=reserve,
     )
     data = {
         "K": result.k,
@@ -56,6 +60,7 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "R": result.r,
         "P": result.p,
         "nu_max": result.nu_max,
+        "input_reserve": reserve,
         "horizon": np.array(int(section["horizon"])),
         "dt": np.array(float(section["dt"])),
     }
@@ -65,6 +70,7 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "R": "-",
         "P": "-",
         "nu_max": "rad/s^2",
+        "input_reserve": "rad/s^2 (reference acceleration and friction the box carries)",
         "horizon": "steps",
         "dt": "s",
     }

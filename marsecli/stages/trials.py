@@ -1,5 +1,6 @@
 """Stages of ``marse simulate`` and ``marse evaluate``."""
 
+import itertools
 import tomllib
 from dataclasses import fields
 from pathlib import Path
@@ -12,6 +13,7 @@ from marsecli.human.anthropometry import subject_by_name
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
+from marsecli.sim import thesis
 from marsecli.sim.metrics import trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import default_limits, make_reference
@@ -96,7 +98,7 @@ def simulate(
     problem = None
     if controller.startswith("mpc"):
         problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
-    law = make_controller(controller, nominal, reference, problem)
+    law = make_controller(controller, nominal, reference, problem, (arm.torque_min, arm.torque_max))
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
         z0 = np.column_stack([q0, np.zeros(7)])
@@ -110,9 +112,10 @@ def simulate(
     units = dict(_UNITS)
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
-        units[f"signals/{name}"] = {"sigma": "rad/s", "fallback": "1 when the fallback acted"}.get(
-            name, "rad/s^2"
-        )
+        units[f"signals/{name}"] = {
+            "sigma": "rad/s",
+            "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
+        }.get(name, "rad/s^2")
     attrs = {
         "controller": controller,
         "trajectory": trajectory,
@@ -123,6 +126,7 @@ def simulate(
         "parameter_scale": scale,
         "diverged": log.diverged,
         "fallbacks": int(getattr(law, "fallbacks", 0)),
+        "relaxed": int(getattr(law, "relaxed", 0)),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
@@ -137,21 +141,63 @@ def simulate(
         "steps": len(log.t),
         "diverged": log.diverged,
         "fallbacks": int(getattr(law, "fallbacks", 0)),
+        "relaxed": int(getattr(law, "relaxed", 0)),
         "mean_rms_rad": float(rms.mean()),
     }
 
 
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
-    """Metrics of every trial, keyed by file name."""
+    """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
     if not trials:
         raise InputError("give at least one trial file")
     results = {}
     for path in trials:
         artifact = read_artifact(path, TRIAL_SCHEMA)
         data = {name: require(artifact, name) for name in _UNITS}
-        keys = ("controller", "trajectory", "subject", "diverged")
+        keys = ("controller", "trajectory", "subject", "diverged", "fallbacks", "relaxed")
         results[str(path)] = {
             **{k: artifact.attrs.get(k) for k in keys},
             **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
         }
-    return results
+    return {"trials": results, "tables": chapter3_tables(list(results.values()))}
+
+
+def chapter3_tables(rows: list[dict]) -> dict:
+    """T3.8 (no subject) and T3.9 (subjects 1–3) from the trials that cover them, ours beside
+    the thesis's (mean RMS of seven joints, 1e-4 rad), with the checks the thesis claims: the
+    ranking mpc-ism < mpc < smc per column, no limit violation by the MPC controllers, and the
+    conventional SMC's chattering the highest. Columns without the needed trials are left out."""
+    by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
+    motions = sorted({r["trajectory"] for r in rows} & set(thesis.T3_8["smc"]))
+    controllers = sorted({r["controller"] for r in rows})
+    subjects = sorted({r["subject"] for r in rows} - {"none"})
+    tables: dict = {}
+    columns = [(m, "none") for m in motions] + [(m, s) for m in motions for s in subjects]
+    for motion, subject in columns:
+        present = {c: by[(c, motion, subject)] for c in controllers if (c, motion, subject) in by}
+        if not present:
+            continue
+        name = "T3.8" if subject == "none" else "T3.9"
+        column = {
+            c: {"ours": 1e4 * row["mean_rms_rad"], "thesis": _thesis(name, c, motion, subject)}
+            for c, row in present.items()
+        }
+        ranked = [c for c in thesis.RANKING if c in present]
+        rms = [present[c]["mean_rms_rad"] for c in ranked]
+        mpc_rows = [row for c, row in present.items() if c.startswith("mpc")]
+        checks = {
+            "ranking": ranked,
+            "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(rms)),
+            "mpc_violation_steps": sum(sum(row["violations"].values()) for row in mpc_rows),
+        }
+        if "smc" in present:
+            chatter = {c: row["chattering_index"] for c, row in present.items()}
+            checks["smc_chatters_most"] = max(chatter, key=chatter.get) == "smc"
+        tables.setdefault(name, {})[f"{motion}/{subject}"] = {"rms_1e-4_rad": column, **checks}
+    return tables
+
+
+def _thesis(table: str, controller: str, motion: str, subject: str) -> float | None:
+    if table == "T3.8":
+        return thesis.T3_8.get(controller, {}).get(motion)
+    return thesis.T3_9.get(controller, {}).get(motion, {}).get(subject)

@@ -25,12 +25,12 @@ def test_simulate_and_evaluate(tmp_path):
         "--json",
     )
     assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout)["steps"] == 6001
+    assert json.loads(result.stdout)["steps"] == 10001
     trial = read_artifact(out, "marse.trial/1")
     for name in ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "step_time"):
         assert name in trial.data and trial.units[name]
     assert trial.attrs["simulated"] is True and "[plant]" in trial.config
-    metrics = json.loads(marse("evaluate", out, "--json").stdout)[str(out)]
+    metrics = json.loads(marse("evaluate", out, "--json").stdout)["trials"][str(out)]
     assert len(metrics["rms_rad"]) == 7 and metrics["chattering_index"] > 0
     assert "simulated" in marse("evaluate", out).stdout
 

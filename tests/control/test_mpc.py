@@ -1,4 +1,5 @@
-"""The per-joint MPC against CVXPY + Clarabel on the same problem, its KKT certificate, fallback."""
+"""The per-joint MPC against CVXPY + Clarabel on the same problem, against its own quadprog path,
+its KKT certificate, the feasibility certificate, dual mode and fallback."""
 
 import warnings
 
@@ -12,7 +13,7 @@ K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
 K2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
 Q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
 R = np.full(7, 0.01)
-NU = np.array([7.5, 5.0, 23.0, 13.0, 124.0, 49.0, 52.0])
+NU = np.array([11.0, 9.5, 6.8, 11.7, 12.5, 7.5, 6.8])  # as `marse tune-mpc` sizes it
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def _case(problem, rng, at_limit=False):
     zd[:, :, 1] = vel + acc * steps[:, None]
     e = rng.normal(size=(7, 2))
     level = sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
-    e *= np.sqrt(problem.alpha * rng.uniform(0.05, 4.0) / level)
+    e *= np.sqrt(problem.alpha * rng.uniform(0.05, 2.0) / level)
     return zd[0] + e, zd
 
 
@@ -111,6 +112,69 @@ def test_infeasible_state_falls_back_to_the_saturated_terminal_controller(proble
     zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
     z0 = zd[0] + np.column_stack([np.full(7, 0.3), np.zeros(7)])  # far outside the feasible region
     s = mpc.solve(z0, zd)
-    assert not s.ok
+    assert not s.ok and s.status == "fallback"
     expected = np.clip(np.einsum("ja,ja->j", problem.k, z0 - zd[0]), problem.v_lo, problem.v_hi)
     np.testing.assert_allclose(s.v0, expected)
+
+
+def test_pivoting_agrees_with_the_quadprog_path(problem):
+    """Two algorithms on two formulations (inputs v with bounds, by block pivoting and the secular
+    equation; Π with general rows, by quadprog and Brent) give the same plan."""
+    mpc, other = TubeMpc(problem), TubeMpc(problem)
+    rng = np.random.default_rng(5)
+    checked = with_mu = 0
+    for _ in range(100):
+        z0, zd = _case(problem, rng)
+        ours = mpc.solve(z0, zd, relax=True)
+        if ours.status == "fallback":
+            continue
+        r, f, b, const = other.data(z0, zd)
+        general = other._general(z0, zd, r, f, b, const, relax=True)
+        assert general.status == ours.status
+        np.testing.assert_allclose(ours.pi, general.pi, atol=1e-7 * (1 + np.abs(general.pi).max()))
+        np.testing.assert_allclose(ours.v0, general.v0, atol=1e-7 * (1 + np.abs(general.v0).max()))
+        assert ours.cost == pytest.approx(general.cost, rel=1e-9)
+        checked += 1
+        with_mu += ours.mu > 0
+    assert checked >= 20 and with_mu >= 5, (checked, with_mu)
+
+
+def test_feasibility_certificate_against_brute_force(problem):
+    """The least terminal level any input plan reaches (zonotope distance) equals CVXPY's."""
+    import cvxpy as cp
+
+    mpc = TubeMpc(problem)
+    rng = np.random.default_rng(6)
+    n = problem.horizon
+    for _ in range(5):
+        z0, zd = _case(problem, rng)
+        u = np.empty((7, mpc._width + 1, 1))
+        u[:, :2, 0], u[:, 2:-1, 0], u[:, -1] = z0, np.swapaxes(zd, 0, 1).reshape(7, -1), 1.0
+        c = (mpc._c_map @ u[:, :-1])[..., 0]
+        v = cp.Variable((7, n))
+        level = sum(cp.quad_form(mpc._t[j] @ v[j] + c[j], problem.p[j]) for j in range(7))
+        box = [v <= problem.v_hi[:, None], v >= problem.v_lo[:, None]]
+        best = cp.Problem(cp.Minimize(level), box)
+        best.solve(solver=cp.CLARABEL)
+        assert mpc._min_level(u) == pytest.approx(best.value, rel=1e-6, abs=1e-12)
+
+
+def test_dual_mode_solves_the_problem_without_the_terminal_constraint(problem):
+    mpc = TubeMpc(problem)
+    rng = np.random.default_rng(8)
+    relaxed = 0
+    for _ in range(40):
+        z0, zd = _case(problem, rng)
+        s = mpc.solve(z0, zd, relax=True)
+        if s.status != "relaxed":
+            continue
+        assert mpc.solve(z0, zd).status == "fallback"  # without dual mode: the fallback
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _, cost_ref = reference_solve(problem, z0, zd, terminal=False)
+        assert s.cost == pytest.approx(cost_ref, rel=1e-6)
+        assert np.all(s.v0 <= problem.v_hi + 1e-9) and np.all(s.v0 >= problem.v_lo - 1e-9)
+        relaxed += 1
+        if relaxed == 5:
+            break
+    assert relaxed >= 3

@@ -6,7 +6,7 @@ import pytest
 from marsecli.control.base import double_integrator
 from marsecli.control.terminal import terminal_ingredients, virtual_input_box
 from marsecli.errors import InputError
-from marsecli.robot.model import build_model
+from marsecli.robot.model import build_model, mass_matrix
 
 K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
 K2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
@@ -73,8 +73,42 @@ def test_input_box_keeps_torques_within_limits(arm):
         q = rng.uniform(box.lower, box.upper)
         dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
         nu = nu_max * rng.choice([-1.0, 1.0], 7)
-        tau = pin.crba(model, data, q)
-        tau = (np.triu(tau) + np.triu(tau, 1).T) @ nu + pin.nonLinearEffects(model, data, q, dq)
+        tau = mass_matrix(model, data, q) @ nu + pin.nonLinearEffects(model, data, q, dq)
         assert np.all(tau <= np.asarray(arm.torque_max) * 1.05) and np.all(
             tau >= np.asarray(arm.torque_min) * 1.05
         )
+
+
+def test_input_box_carries_the_reserve_and_maximises_alpha(arm):
+    """With the terminal shape and a reserve, K Ω_α + reserve fits the box, tightly, and the
+    box's corners keep the torques within the limits at the sampled states."""
+    import pinocchio as pin
+
+    from marsecli.control.terminal import terminal_shape
+
+    model = build_model(arm)
+    reserve = np.array([5.5, 4.5, 4.5, 7.0, 8.5, 5.5, 6.0])
+    t = terminal_ingredients(
+        K1,
+        K2,
+        Q,
+        R,
+        lambda shape: virtual_input_box(arm, model, samples=300, shape=shape, reserve=reserve),
+        eta=2.0,
+        reserve=reserve,
+    )
+    reach = np.sqrt(t.alpha) * terminal_shape(t.k, t.p)
+    np.testing.assert_allclose(reach + reserve, t.nu_max, rtol=1e-9)  # every joint binds
+    data = model.createData()
+    rng = np.random.default_rng(4)
+    box = arm.limits("exercise")
+    for _ in range(300):
+        q = rng.uniform(box.lower, box.upper)
+        dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
+        mass = mass_matrix(model, data, q)
+        corner = t.nu_max * rng.choice([-1.0, 1.0], 7)
+        tau = mass @ corner + pin.nonLinearEffects(model, data, q, dq)
+        assert np.all(tau <= np.asarray(arm.torque_max) * 1.05)
+        assert np.all(tau >= np.asarray(arm.torque_min) * 1.05)
+    with pytest.raises(InputError, match="cannot carry the reserved"):
+        virtual_input_box(arm, model, samples=50, reserve=np.full(7, 100.0))

@@ -52,3 +52,16 @@ def test_segment_frames_point_along_the_segments():
     upper, fore = segment_frames(arm, m.q)
     np.testing.assert_allclose(upper[:, :, 0] * arm.d_e, m.elbow, atol=1e-12)
     np.testing.assert_allclose(fore[:, :, 0] * arm.d_w, m.wrist - m.elbow, atol=1e-12)
+
+
+def test_test_motions_keep_a_tracking_margin(arm):
+    """5 deg inside the exercise limits, at most 80 % of the velocity limit (TEST_MOTIONS)."""
+    from marsecli.human.motion import TEST_MOTIONS
+    from marsecli.sim.references import make_reference
+
+    box = arm.limits("exercise")
+    for name in TEST_MOTIONS:
+        reference = make_reference(arm, name)
+        margin = np.minimum(reference.q.min(0) - box.lower, box.upper - reference.q.max(0))
+        assert np.all(margin >= np.radians(5) - 1e-9), name
+        assert np.all(np.abs(reference.dq) <= 0.8 * np.asarray(arm.velocity_max)), name

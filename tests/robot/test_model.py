@@ -64,3 +64,12 @@ def test_mass_matrix_is_symmetric_positive_definite(arm, q_inside):
     for q in q_inside[:200]:
         assert np.linalg.eigvalsh(_sym(pin.crba(model, data, q))).min() > 0
     assert sum(model.inertias[j].mass for j in range(1, 8)) == np.sum(arm.mass)
+
+
+def test_mass_matrix_is_crba_made_symmetric(arm, q_inside):
+    from marsecli.robot.model import mass_matrix
+
+    model = build_model(arm)
+    data = model.createData()
+    for q in q_inside[:20]:
+        np.testing.assert_array_equal(mass_matrix(model, data, q), _sym(pin.crba(model, data, q)))
