@@ -105,7 +105,7 @@ reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.
 	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
 
 # ---- chapter 3: trials (simulated) -------------------------------------------------------------
-SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py) pyproject.toml
+SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) pyproject.toml
 CH3_CTRL   := smc smc-erl mpc mpc-ism
 CH3_WHO    := none subject-1 subject-2 subject-3
 CH3_TRIALS := $(foreach c,$(CH3_CTRL),$(foreach w,$(CH3_WHO),$(foreach m,$(MOTIONS),reports/trials/ch3/$(c)_$(w)_$(m).h5)))
