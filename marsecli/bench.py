@@ -14,8 +14,8 @@ Figures so far (chapter 3):
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
   ≥ 20× faster than both.
 
-Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC tuned with the
-repaired published parameters):
+Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC tuned from the
+``[mpc]`` section of a pipeline config, the published η repaired):
 
 * control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
   median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
@@ -25,6 +25,7 @@ repaired published parameters):
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -80,8 +81,10 @@ def _data(seed: int) -> tuple[np.ndarray, np.ndarray]:
     return h[::5], motion.psi[::5]
 
 
-def run_bench(quick: bool = False, seed: int = 0) -> dict:
-    """Every figure as a dict row (module docstring)."""
+def run_bench(
+    quick: bool = False, seed: int = 0, config: Path = Path("pipelines/chapter3.toml")
+) -> dict:
+    """Every figure as a dict row (module docstring); ``config`` holds the ``[mpc]`` section."""
     repeats = 2 if quick else 5
     calls = 2_000 if quick else 20_000
     batch = 100_000 if quick else 1_000_000
@@ -160,37 +163,26 @@ def run_bench(quick: bool = False, seed: int = 0) -> dict:
         f"Jacobian {jac * 1e3:.3f} ms, discomfort {dis * 1e3:.3f} ms, GP {gp_seq * 1e3:.4f} ms "
         f"({slower:.0f}x)",
     )
-    results.update(_control_rows(quick))
+    results.update(_control_rows(quick, config))
     return results
 
 
-def _control_rows(quick: bool) -> dict:
+def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     import warnings
 
     from marsecli.control.base import state_box
     from marsecli.control.controllers import make_controller
     from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
-    from marsecli.control.terminal import terminal_ingredients, virtual_input_box
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import make_reference
     from marsecli.sim.trial import run_trial
+    from marsecli.stages.mpc import mpc_ingredients
 
     arm = ets_marse()
     model = build_model(arm)
-    k1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
-    k2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
-    q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
-    terminal = terminal_ingredients(
-        k1,
-        k2,
-        q,
-        np.full(7, 0.01),
-        virtual_input_box(arm, model, samples=300),
-        eta=18.61,
-        repair=True,
-    )
+    terminal, section, _, _ = mpc_ingredients(arm, config, repair=True)
     z_lo, z_hi = state_box(arm, "exercise")
     problem = MpcProblem.from_ingredients(
         terminal.k,
@@ -201,8 +193,8 @@ def _control_rows(quick: bool) -> dict:
         terminal.nu_max,
         z_lo,
         z_hi,
-        10,
-        1e-3,
+        int(section["horizon"]),
+        float(section["dt"]),
     )
     reference = make_reference(arm, "elbow-flexion")
     steps = 300 if quick else 2000

@@ -512,11 +512,14 @@ def eval_hik(
 def bench(
     as_json: JsonOption = False,
     quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
+    config: Annotated[
+        Path, typer.Option(help="Pipeline config with the [mpc] section to tune.")
+    ] = Path("pipelines/chapter3.toml"),
 ) -> None:
     """Performance figures of SPEC section 8, each against a reference measured in the same run."""
     from marsecli.bench import run_bench
 
-    result = run_bench(quick=quick)
+    result = run_bench(quick=quick, config=config)
     if as_json:
         typer.echo(json.dumps(result, indent=2))
         return
@@ -664,9 +667,11 @@ def evaluate(
                 for c, v in entry["rms_1e-4_rad"].items()
             )
             holds = "holds" if entry["ranking_holds"] else "does NOT hold"
+            chatter = entry.get("smc_chatters_most")
             typer.echo(
                 f"  {column}: {cells}; ranking {' < '.join(entry['ranking'])} {holds}; "
                 f"MPC limit-violation steps {entry['mpc_violation_steps']}"
+                + ("" if chatter is None else f"; smc chatters most: {'yes' if chatter else 'no'}")
             )
 
 

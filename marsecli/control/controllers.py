@@ -139,7 +139,7 @@ class MpcController:
         tau = mass @ v_mpc + bias
         nu = v_mpc
         if self.sliding is not None:
-            e = np.r_[q - q_d, dq - dq_d]
+            e = np.concatenate([q - q_d, dq - dq_d])
             if not self._started:
                 self.sliding.reset(e)
                 self._started = True

@@ -12,6 +12,7 @@ Gains (T3.5, T4.3) are in rad/s² (they act on accelerations after linearisation
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,13 +44,16 @@ class ErlGains:
         ):
             raise InputError("reaching law (3.67) needs k > 0, 0 <= delta <= 1, alpha > 0, p > 0")
 
+    @cached_property
+    def arrays(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """k, δ, α and p as arrays."""
+        return tuple(np.asarray(x, float) for x in (self.k, self.delta, self.alpha, self.p))
+
 
 def reaching_gain(gains: ErlGains, s: NDArray) -> NDArray:
     """K(s) of (3.67), per joint."""
-    k, delta = np.asarray(gains.k), np.asarray(gains.delta)
-    return k / (
-        delta + (1 - delta) * np.exp(-np.asarray(gains.alpha) * np.abs(s) ** np.asarray(gains.p))
-    )
+    k, delta, alpha, p = gains.arrays
+    return k / (delta + (1 - delta) * np.exp(-alpha * np.abs(s) ** p))
 
 
 @dataclass

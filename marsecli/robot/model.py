@@ -11,6 +11,7 @@ no gravity or armature element: both are set on the loaded model). The motors' r
 inertia is Pinocchio's ``armature``, added to the diagonal of the mass matrix.
 """
 
+from functools import cache
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -107,9 +108,14 @@ def model_from_urdf(text: str, gravity: float = 9.81, armature=None) -> pin.Mode
 def mass_matrix(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
     """M(q) from Pinocchio's CRBA, which fills only the upper triangle, made symmetric."""
     mass = pin.crba(model, data, q).copy()
-    lower = np.tril_indices(model.nv, -1)
+    lower = _lower(model.nv)
     mass[lower] = mass.T[lower]
     return mass
+
+
+@cache
+def _lower(n: int) -> tuple[NDArray, NDArray]:
+    return np.tril_indices(n, -1)
 
 
 def _vec(values) -> str:

@@ -51,7 +51,9 @@ def run_trial(controller, plant: Plant, reference: Reference, q0: NDArray, steps
         out["q_meas"][k], out["dq_meas"][k] = q_meas, dq_meas
         out["tau_cmd"][k], out["tau"][k] = tau_cmd, plant.tau
         for name, value in logged.items():
-            signals.setdefault(name, np.zeros((n, 7)))[k] = value
+            if name not in signals:
+                signals[name] = np.zeros((n, 7))
+            signals[name][k] = value
         try:
             plant.apply(tau_cmd)
         except FloatingPointError:

@@ -11,7 +11,7 @@ from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 
-__all__ = ["MPC_SCHEMA", "TUBE_SCHEMA", "build_tube", "tune_mpc"]
+__all__ = ["MPC_SCHEMA", "TUBE_SCHEMA", "build_tube", "mpc_ingredients", "tune_mpc"]
 
 MPC_SCHEMA = "marse.mpc/1"
 _REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
@@ -23,8 +23,9 @@ PUBLISHED_P = {
 }
 
 
-def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
-    """Check and compute K_mpc, η, P, the terminal level and the input box; write them."""
+def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
+    """The ``[mpc]`` section of ``config`` checked and turned into terminal ingredients:
+    (ingredients, section, config text, input reserve)."""
     try:
         text = Path(config).read_text()
         section = tomllib.loads(text)["mpc"]
@@ -54,6 +55,12 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         error_box=None if box is None else np.radians(np.asarray(box, float)),
         reserve=reserve,
     )
+    return result, section, text, reserve
+
+
+def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
+    """Check and compute K_mpc, η, P, the terminal level and the input box; write them."""
+    result, section, text, reserve = mpc_ingredients(arm, config, repair=repair)
     data = {
         "K": result.k,
         "Q": result.q,

@@ -166,7 +166,8 @@ def chapter3_tables(rows: list[dict]) -> dict:
     """T3.8 (no subject) and T3.9 (subjects 1–3) from the trials that cover them, ours beside
     the thesis's (mean RMS of seven joints, 1e-4 rad), with the checks the thesis claims: the
     ranking mpc-ism < mpc < smc per column, no limit violation by the MPC controllers, and the
-    conventional SMC's chattering the highest. Columns without the needed trials are left out."""
+    conventional SMC's chattering the highest of the three (smc-erl, a chapter-4 baseline, is
+    listed but not ranked). Columns without the needed trials are left out."""
     by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
     motions = sorted({r["trajectory"] for r in rows} & set(thesis.T3_8["smc"]))
     controllers = sorted({r["controller"] for r in rows})
@@ -190,8 +191,8 @@ def chapter3_tables(rows: list[dict]) -> dict:
             "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(rms)),
             "mpc_violation_steps": sum(sum(row["violations"].values()) for row in mpc_rows),
         }
-        if "smc" in present:
-            chatter = {c: row["chattering_index"] for c, row in present.items()}
+        if "smc" in present:  # among the controllers chapter 3 compares (T3.8, Fig. 3.20)
+            chatter = {c: present[c]["chattering_index"] for c in ranked}
             checks["smc_chatters_most"] = max(chatter, key=chatter.get) == "smc"
         tables.setdefault(name, {})[f"{motion}/{subject}"] = {"rms_1e-4_rad": column, **checks}
     return tables

@@ -59,6 +59,14 @@ def test_bad_trial_inputs(tmp_path):
     assert_one_line_error(
         marse("simulate", "--out", out, "--trajectory", far), "outside the 'exercise' range"
     )
+    fast = tmp_path / "fast.csv"
+    fast.write_text(
+        TARGET_HEADER + ",psi\n0,0.32,0.18,0.36,3.1416,0.05,0.05,-0.2\n"
+        "0.05,0.32,0.22,0.36,3.1416,0.05,0.05,-0.2\n0.1,0.32,0.18,0.36,3.1416,0.05,0.05,-0.2\n"
+    )
+    assert_one_line_error(
+        marse("simulate", "--out", out, "--trajectory", fast), "exceeds the velocity limit"
+    )
     assert not out.exists()
     assert_one_line_error(marse("evaluate", tmp_path / "none.h5"), "no such file")
 

@@ -46,7 +46,7 @@ def _case(problem, rng, at_limit=False):
 def _compare(problem, count, seed):
     mpc = TubeMpc(problem)
     rng = np.random.default_rng(seed)
-    compared = active_input = active_state = 0
+    compared = active_input = active_state = with_mu = 0
     for trial in range(count):
         z0, zd = _case(problem, rng, at_limit=trial % 5 == 0)
         with warnings.catch_warnings():
@@ -59,11 +59,9 @@ def _compare(problem, count, seed):
         ours = mpc.solve(z0, zd)
         assert ours.ok
         assert abs(ours.cost - cost_ref) <= 1e-6 * abs(cost_ref)
-        # R Δt = 1e-5 makes the cost flat in Π: Clarabel's plan is 1e-8-optimal in cost but only
-        # ~1e-3 rad/s² accurate in the input of the lightly weighted joints.
-        assert np.abs(
-            ours.v0 - (np.einsum("ja,ja->j", problem.k, z0 - zd[0]) + pi_ref[:, 0])
-        ).max() < 1e-3 * (1 + np.abs(ours.v0).max())
+        v0_ref = np.einsum("ja,ja->j", problem.k, z0 - zd[0]) + pi_ref[:, 0]
+        assert np.abs(ours.v0 - v0_ref).max() <= 1e-6 * (1 + np.abs(v0_ref).max())
+        with_mu += ours.mu > 0
         compared += 1
         n = problem.horizon
         _, _, bounds, _ = mpc.data(z0, zd)
@@ -71,18 +69,25 @@ def _compare(problem, count, seed):
             slack = bounds[j] - jq.g @ ours.pi[j]
             active_input += bool(np.any(slack[: 2 * n] < 1e-7))
             active_state += bool(np.any(slack[2 * n :] < 1e-7))
-    return compared, active_input, active_state
+    return compared, active_input, active_state, with_mu
 
 
 def test_same_optimum_as_cvxpy_clarabel(problem):
-    compared, active_input, active_state = _compare(problem, 40, seed=0)
-    assert compared >= 8 and active_input >= 1, (compared, active_input, active_state)
+    """Same cost to 1e-6 and same first input to 1e-6 as Clarabel's plan polished on its
+    active set (:func:`~marsecli.control.mpc.polish`), bounds and terminal ellipsoid active."""
+    compared, active_input, active_state, with_mu = _compare(problem, 40, seed=0)
+    assert compared >= 15 and active_input >= 1 and with_mu >= 2, (
+        compared,
+        active_input,
+        active_state,
+        with_mu,
+    )
 
 
 @pytest.mark.slow
 def test_same_optimum_on_a_thousand_states(problem):
-    compared, _, _ = _compare(problem, 1000, seed=1)
-    assert compared >= 200
+    compared, active_input, active_state, with_mu = _compare(problem, 1000, seed=1)
+    assert compared >= 400 and active_input >= 50 and active_state >= 5 and with_mu >= 50
 
 
 def test_solution_is_kkt_certified(problem):

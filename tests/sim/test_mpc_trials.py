@@ -1,0 +1,72 @@
+"""Closed-loop MPC trials on the plant with a wearer: the torque command never leaves the limits,
+dual-mode and fallback steps are counted, and the ISM improves the tracking."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from marsecli.control.base import state_box
+from marsecli.control.controllers import MPC_STATUS, make_controller
+from marsecli.control.mpc import MpcProblem
+from marsecli.human.anthropometry import subject_by_name
+from marsecli.robot.model import build_model
+from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.references import make_reference
+from marsecli.sim.trial import run_trial
+from marsecli.sim.wearer import add_wearer
+from marsecli.stages.mpc import mpc_ingredients
+
+CONFIG = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
+
+
+@pytest.fixture(scope="module")
+def problem(arm):
+    terminal, section, _, _ = mpc_ingredients(arm, CONFIG, repair=True)
+    z_lo, z_hi = state_box(arm, "exercise")
+    return MpcProblem.from_ingredients(
+        terminal.k,
+        terminal.q,
+        terminal.r,
+        terminal.p,
+        terminal.alpha,
+        terminal.nu_max,
+        z_lo,
+        z_hi,
+        section["horizon"],
+        section["dt"],
+    )
+
+
+def _trial(arm, problem, name, steps=1500):
+    nominal = build_model(arm)
+    plant_model = add_wearer(nominal, arm, subject_by_name("subject-3", 0))
+    settings = PlantSettings(
+        coulomb=(1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2), wearer_force=10.0, actuator_lag=0.003
+    )
+    plant = Plant(plant_model, settings, arm.torque_min, arm.torque_max)
+    reference = make_reference(arm, "pick-and-place")
+    law = make_controller(name, nominal, reference, problem, (arm.torque_min, arm.torque_max))
+    return law, run_trial(law, plant, reference, reference.q[0], steps)
+
+
+@pytest.mark.parametrize("name", ["mpc", "mpc-ism"])
+def test_mpc_commands_stay_within_the_torque_limits(arm, problem, name):
+    law, log = _trial(arm, problem, name)
+    assert not log.diverged
+    assert np.all(log.tau_cmd <= np.asarray(arm.torque_max))
+    assert np.all(log.tau_cmd >= np.asarray(arm.torque_min))
+    status = log.signals["mpc_status"][:, 0]
+    assert set(np.unique(status)) <= set(range(len(MPC_STATUS)))
+    assert (status == 1).sum() == law.relaxed and (status == 2).sum() == law.fallbacks
+    box = arm.limits("exercise")
+    assert np.all((log.q >= box.lower) & (log.q <= box.upper))
+    assert np.all(np.abs(log.dq) <= np.asarray(arm.velocity_max))
+
+
+def test_the_ism_improves_on_the_mpc_alone(arm, problem):
+    rms = {}
+    for name in ("mpc", "mpc-ism"):
+        _, log = _trial(arm, problem, name)
+        rms[name] = np.sqrt(np.mean((log.q - log.q_ref) ** 2))
+    assert rms["mpc-ism"] < rms["mpc"]
