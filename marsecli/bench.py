@@ -173,7 +173,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
 
     from marsecli.control.base import state_box
     from marsecli.control.controllers import make_controller
-    from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
+    from marsecli.control.mpc import MpcProblem, TubeMpc
+    from marsecli.control.mpc_reference import reference_solve
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import make_reference

@@ -3,25 +3,30 @@
 Prediction model (3.77), discretised exactly at Δt: for each joint the double integrator
 z̄ = [q̄, q̄̇], ``z̄ₖ₊₁ = A_d z̄ₖ + B_d vₖ`` with ``vₖ = K ēₖ + Πₖ`` (3.82) and ``ēₖ = z̄ₖ − z_d,ₖ``.
 Cost (3.78)–(3.80): ``Δt Σ_{k<N} (½ēₖᵀQēₖ + ½ΠₖᵀRΠₖ) + ½ē_NᵀPē_N``. Constraints (3.76): ``vₖ`` in
-the (tightened) input box, ``z̄ₖ`` (k ≥ 1) in the (tightened) state box, and the terminal
-ellipsoid ``Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ ≤ α``.
+the (tightened) input box — (3.76) writes the box on Π, but bounding the applied v = Kē + Π is
+what keeps the torque within its limits — ``z̄ₖ`` (k ≥ 1) in the (tightened) state box, and the
+terminal ellipsoid ``Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ ≤ α``.
 
 Structure. Q, R and K are diagonal per joint and P, from (3.85), is block-diagonal in the joints'
-(q, q̇) pairs, so everything but the terminal ellipsoid separates. :class:`TubeMpc` condenses each
-joint's problem to an N-variable QP (Hessian factorised once) and couples the joints by one
-Lagrange multiplier μ ≥ 0 on the ellipsoid (dual decomposition; strong duality holds for this
-convex problem with a strictly feasible point): each joint solves its QP with terminal weight
-an extra 2μ·ē_NᵀPē_N, and μ is the root of the (decreasing) terminal level minus α, found by
-Brent's method (SciPy); μ = 0 when the ellipsoid is inactive.
+(q, q̇) pairs, so everything but the terminal ellipsoid separates, and the joints are coupled by
+one Lagrange multiplier μ ≥ 0 on the ellipsoid (strong duality holds: the problem is convex with a
+strictly feasible point).
 
-Each joint QP is solved by a warm start — the previous step's active set, accepted only when the
-KKT conditions certify it (primal feasibility and non-negative multipliers to 1e-10) — and
-otherwise by the Goldfarb–Idnani dual active-set method of the ``quadprog`` library. If a joint
-QP or the multiplier search fails, :meth:`TubeMpc.solve` reports it and the controller falls back
-to the terminal controller K ē, saturated to the input box (counted as a fallback event).
+The online solve (:meth:`TubeMpc.solve`) works on the inputs v themselves (Π = W(v − Kr) is a
+bijection), where the input box becomes simple bounds. Block principal pivoting on those bounds
+runs for all seven joints at once, warm-started from the previous step's active set; for each
+candidate set the plan is an affine map of the measured state and the reference, cached with the
+eigen-factors that turn the terminal condition into a scalar secular equation for μ (solved by
+safeguarded Newton). The result is accepted only when it is certified: KKT conditions to 1e-10,
+terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly —
+the least terminal level any input plan can reach is the distance from the origin to a polygon
+(a zonotope) per joint — and then, in dual mode, the problem is solved without the terminal
+constraint. When state bounds are active, each joint's condensed QP in Π is solved by a certified
+warm start or the Goldfarb–Idnani method of ``quadprog``, μ by Brent's method (SciPy). If anything
+fails, the saturated terminal controller K ē is returned, flagged ``"fallback"``.
 
-:func:`reference_solve` states the same problem uncondensed (states as variables, dynamics as
-equalities) in CVXPY and solves it with Clarabel: the tests compare the two.
+:mod:`marsecli.control.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
+polished): the tests compare the two.
 """
 
 from dataclasses import dataclass
@@ -34,7 +39,7 @@ from scipy.optimize import brentq
 
 from marsecli.errors import InputError
 
-__all__ = ["MpcProblem", "MpcSolution", "TubeMpc", "polish", "reference_solve"]
+__all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
 
 _KKT_TOL = 1e-10
 _PIVOTS = 30
@@ -484,17 +489,19 @@ class TubeMpc:
         lam, beta = lam.ravel(), beta.ravel()
         if beta[lam <= 1e-12 * lam.max()].sum() >= alpha:
             return None
+        pairs = list(zip(lam.tolist(), beta.tolist(), strict=True))  # 14 terms: plain floats
         lo, hi, mu = 0.0, _MU_MAX, self._mu
-        beta_lam = beta * lam
         for _ in range(60):
-            inv = 1 / (1 + 2 * mu * lam)
-            inv2 = inv * inv
-            level = beta @ inv2
+            level = slope = 0.0
+            for la, be in pairs:
+                inv = 1.0 / (1.0 + 2.0 * mu * la)
+                term = be * inv * inv
+                level += term
+                slope -= 4.0 * la * term * inv
             if abs(level - alpha) <= 1e-12 * alpha:
                 self._mu = mu
                 return mu
             lo, hi = (mu, hi) if level > alpha else (lo, mu)
-            slope = -4 * (beta_lam @ (inv2 * inv))
             step = (level**-0.5 - alpha**-0.5) / (-0.5 * level**-1.5 * slope)
             mu = mu - step if lo < mu - step < hi else 0.5 * (lo + hi)
         return mu
@@ -561,162 +568,3 @@ class TubeMpc:
         v = np.clip(np.einsum("ja,ja->j", self.problem.k, e0), self.problem.v_lo, self.problem.v_hi)
         plan = np.zeros((7, self.problem.horizon))
         return MpcSolution(v, np.nan, "fallback", lambda: (plan, np.nan))
-
-
-def reference_solve(
-    problem: MpcProblem, z0: NDArray, zd: NDArray, *, terminal: bool = True
-) -> tuple[NDArray, float]:
-    """The same problem uncondensed in CVXPY, solved by Clarabel: (Π (7, N), optimal cost);
-    ``terminal=False`` drops the terminal constraint (the dual-mode problem)."""
-    import cvxpy as cp
-
-    n, dt = problem.horizon, problem.dt
-    ad = np.array([[1.0, dt], [0.0, 1.0]])
-    bd = np.array([0.5 * dt * dt, dt])
-    pi = cp.Variable((7, n))
-    cost, cons, level = 0, [], 0
-    for j in range(7):
-        z = cp.Variable((n + 1, 2))
-        cons.append(z[0] == z0[j])
-        kj = problem.k[j]
-        for k in range(n):
-            e = z[k] - zd[k, j]
-            v = kj @ e + pi[j, k]
-            cons += [z[k + 1] == ad @ z[k] + bd * v, v <= problem.v_hi[j], v >= problem.v_lo[j]]
-            cons += [z[k + 1] <= problem.z_hi[j], z[k + 1] >= problem.z_lo[j]]
-            cost += dt * (
-                0.5 * cp.sum(cp.multiply(problem.q[j], cp.square(e)))
-                + 0.5 * problem.r[j] * cp.square(pi[j, k])
-            )
-        e_n = z[n] - zd[n, j]
-        cost += 0.5 * cp.quad_form(e_n, problem.p[j])
-        level += cp.quad_form(e_n, problem.p[j])
-    if terminal:
-        cons.append(level <= problem.alpha)
-    prob = cp.Problem(cp.Minimize(cost / dt), cons)  # scaled by 1/Δt for the solver's tolerances
-    try:
-        prob.solve(
-            solver=cp.CLARABEL,
-            tol_gap_abs=1e-14,
-            tol_gap_rel=1e-14,
-            tol_feas=1e-14,
-            tol_ktratio=1e-12,
-            max_iter=500,
-            static_regularization_constant=1e-12,
-        )
-    except cp.SolverError as exc:
-        raise InputError(f"the reference solver failed: {exc}") from None
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        raise InputError(f"the reference solver reports {prob.status}")
-    pi_value, cost_value = np.asarray(pi.value), float(prob.value) * dt
-    polished = polish(problem, z0, zd, pi_value, terminal)
-    return (pi_value, cost_value) if polished is None else polished
-
-
-def polish(
-    problem: MpcProblem, z0: NDArray, zd: NDArray, pi: NDArray, terminal: bool = True
-) -> tuple[NDArray, float] | None:
-    """Refine an interior-point plan on its active set, as OSQP's polishing does: the bounds the
-    plan touches (to 1e-7) become equalities and the uncondensed KKT system (states and Π as
-    unknowns, dynamics as equalities) is solved exactly, the terminal multiplier μ by Brent's
-    method when the ellipsoid is touched. Returns None unless the refined plan is feasible and
-    its multipliers have the right signs, i.e. unless it is certified optimal.
-    """
-    n, dt = problem.horizon, problem.dt
-    ad = np.array([[1.0, dt], [0.0, 1.0]])
-    bd = np.array([0.5 * dt * dt, dt])
-    m = n + 2 * (n + 1)  # unknowns per joint: Π (N), then z₀…z_N
-    systems, levels = [], 0.0
-    for j in range(7):
-        kj = problem.k[j]
-        z = [z0[j]]
-        for k in range(n):
-            z.append(ad @ z[k] + bd * (kj @ (z[k] - zd[k, j]) + pi[j, k]))
-        rows, rhs, signs = [], [], []
-
-        def zi(k: int, a: int) -> int:
-            return n + 2 * k + a
-
-        for a in range(2):  # z₀ = measured state
-            row = np.zeros(m)
-            row[zi(0, a)] = 1.0
-            rows.append(row), rhs.append(z0[j, a]), signs.append(0.0)
-        for k in range(n):  # z_{k+1} = A z_k + B (K(z_k − z_d,k) + Π_k)
-            for a in range(2):
-                row = np.zeros(m)
-                row[zi(k + 1, a)] = 1.0
-                row[zi(k, 0) : zi(k, 0) + 2] -= ad[a] + bd[a] * kj
-                row[k] -= bd[a]
-                rows.append(row), rhs.append(-bd[a] * kj @ zd[k, j]), signs.append(0.0)
-        for k in range(n):  # active input bounds: K(z_k − z_d,k) + Π_k = bound
-            v = kj @ (z[k] - zd[k, j]) + pi[j, k]
-            for bound, sign in ((problem.v_hi[j], 1.0), (problem.v_lo[j], -1.0)):
-                if abs(v - bound) <= 1e-7 * (1 + abs(bound)):
-                    row = np.zeros(m)
-                    row[k], row[zi(k, 0) : zi(k, 0) + 2] = 1.0, kj
-                    rows.append(row), rhs.append(bound + kj @ zd[k, j]), signs.append(sign)
-        for k in range(1, n + 1):  # active state bounds
-            for a in range(2):
-                for bound, sign in ((problem.z_hi[j, a], 1.0), (problem.z_lo[j, a], -1.0)):
-                    if abs(z[k][a] - bound) <= 1e-7 * (1 + abs(bound)):
-                        row = np.zeros(m)
-                        row[zi(k, a)] = 1.0
-                        rows.append(row), rhs.append(bound), signs.append(sign)
-        hess, grad = np.zeros((m, m)), np.zeros(m)
-        hess[:n, :n] = dt * problem.r[j] * np.eye(n)
-        for k in range(n):
-            block = slice(zi(k, 0), zi(k, 0) + 2)
-            hess[block, block] += dt * np.diag(problem.q[j])
-            grad[block] -= dt * problem.q[j] * zd[k, j]
-        terminal_block = slice(zi(n, 0), zi(n, 0) + 2)
-        systems.append((np.array(rows), np.array(rhs), np.array(signs), hess, grad, terminal_block))
-        e_n = z[n] - zd[n, j]
-        levels += e_n @ problem.p[j] @ e_n
-
-    def solve(mu: float):
-        plans, level, duals = [], 0.0, []
-        for j, (a_eq, b_eq, signs, hess, grad, tb) in enumerate(systems):
-            h, g = hess.copy(), grad.copy()
-            weight = (1 + 2 * mu) * problem.p[j]
-            h[tb, tb] += weight
-            g[tb] -= weight @ zd[n, j]
-            kkt = np.block([[h, a_eq.T], [a_eq, np.zeros((len(b_eq), len(b_eq)))]])
-            sol = np.linalg.solve(kkt, np.concatenate([-g, b_eq]))
-            w, lam = sol[:m], sol[m:]
-            e_n = w[tb] - zd[n, j]
-            level += e_n @ problem.p[j] @ e_n
-            plans.append(w)
-            duals.append(lam * signs)
-        return plans, level, duals
-
-    alpha = problem.alpha
-    mu = 0.0
-    touched = terminal and levels >= alpha * (1 - 1e-7)
-    if touched:
-        try:
-            mu = brentq(lambda x: solve(x)[1] - alpha, 0.0, 1e9, xtol=1e-15, rtol=1e-15)
-        except ValueError:
-            return None
-    plans, level, duals = solve(mu)
-    if terminal and level > alpha * (1 + 1e-9):
-        return None
-    if any(np.any(d < -1e-9 * (1 + np.abs(d).max())) for d in duals):
-        return None
-    refined = np.array([w[:n] for w in plans])
-    for j, w in enumerate(plans):
-        zs = w[n:].reshape(n + 1, 2)
-        v = np.einsum("a,ka->k", problem.k[j], zs[:n] - zd[:n, j]) + refined[j]
-        tol = 1e-9 * (1 + np.abs(problem.v_hi[j]))
-        if np.any(v > problem.v_hi[j] + tol) or np.any(v < problem.v_lo[j] - tol):
-            return None
-        if np.any(zs[1:] > problem.z_hi[j] + 1e-9) or np.any(zs[1:] < problem.z_lo[j] - 1e-9):
-            return None
-    cost = 0.0
-    for j, w in enumerate(plans):
-        zs = w[n:].reshape(n + 1, 2)
-        e = zs - zd[:, j]
-        cost += (
-            dt * 0.5 * (np.sum(problem.q[j] * e[:n] ** 2) + problem.r[j] * refined[j] @ refined[j])
-        )
-        cost += 0.5 * e[n] @ problem.p[j] @ e[n]
-    return refined, float(cost)

@@ -6,7 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
-from marsecli.control.mpc import MpcProblem, TubeMpc, reference_solve
+from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.control.mpc_reference import reference_solve
 from marsecli.control.terminal import terminal_ingredients
 
 K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
@@ -31,9 +32,9 @@ def _case(problem, rng, at_limit=False):
     acc = rng.uniform(-1.3, 1.3, 7) * problem.v_hi
     base = rng.uniform(problem.z_lo[:, 0] + 0.05, problem.z_hi[:, 0] - 0.05)
     vel = rng.uniform(-0.5, 0.5, 7)
-    if at_limit:  # heading into the position limit: state constraints bind
-        base, vel = problem.z_hi[:, 0] - 2e-3, np.full(7, 0.4)
-        acc = np.zeros(7)
+    if at_limit:  # a reference speeding past the velocity limit: state constraints bind
+        vel = problem.z_hi[:, 1] - 5e-3
+        acc = np.full(7, 2.0)
     zd = np.zeros((len(steps), 7, 2))
     zd[:, :, 0] = base + vel * steps[:, None] + 0.5 * acc * steps[:, None] ** 2
     zd[:, :, 1] = vel + acc * steps[:, None]
@@ -76,7 +77,7 @@ def test_same_optimum_as_cvxpy_clarabel(problem):
     """Same cost to 1e-6 and same first input to 1e-6 as Clarabel's plan polished on its
     active set (:func:`~marsecli.control.mpc.polish`), bounds and terminal ellipsoid active."""
     compared, active_input, active_state, with_mu = _compare(problem, 40, seed=0)
-    assert compared >= 15 and active_input >= 1 and with_mu >= 2, (
+    assert compared >= 15 and active_input >= 1 and active_state >= 1 and with_mu >= 2, (
         compared,
         active_input,
         active_state,
@@ -87,7 +88,7 @@ def test_same_optimum_as_cvxpy_clarabel(problem):
 @pytest.mark.slow
 def test_same_optimum_on_a_thousand_states(problem):
     compared, active_input, active_state, with_mu = _compare(problem, 1000, seed=1)
-    assert compared >= 400 and active_input >= 50 and active_state >= 5 and with_mu >= 50
+    assert compared >= 400 and active_input >= 50 and active_state >= 50 and with_mu >= 50
 
 
 def test_solution_is_kkt_certified(problem):
