@@ -19,7 +19,8 @@ Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC 
 
 * control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
   median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
-* our MPC solve vs CVXPY + Clarabel on the same problems — target ≥ 50× faster;
+* our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
+  problem, so only the solves are timed) — target ≥ 50× faster;
 * real-time factor of an ``mpc-ism`` trial (simulated seconds per wall second) — target ≥ 10.
 """
 
@@ -174,7 +175,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
     from marsecli.control.base import state_box
     from marsecli.control.controllers import make_controller
     from marsecli.control.mpc import MpcProblem, TubeMpc
-    from marsecli.control.mpc_reference import reference_solve
+    from marsecli.control.mpc_reference import ReferenceMpc
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import make_reference
@@ -225,7 +226,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
                 factor >= 10,
                 f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
             )
-    mpc = TubeMpc(problem)
+    mpc, reference_mpc = TubeMpc(problem), ReferenceMpc(problem)  # compiled once, not timed
     rng = np.random.default_rng(0)
     ours, ref, count = 0.0, 0.0, 0
     for _ in range(40 if quick else 200):
@@ -243,7 +244,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                reference_solve(problem, z0, zd)
+                reference_mpc.solve(z0, zd)
             except ValueError:
                 continue
         ref += time.perf_counter() - start

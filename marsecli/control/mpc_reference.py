@@ -10,67 +10,95 @@ from scipy.optimize import brentq
 from marsecli.control.mpc import MpcProblem
 from marsecli.errors import InputError
 
-__all__ = ["polish", "reference_solve"]
+__all__ = ["ReferenceMpc", "polish", "reference_solve"]
+
+
+class ReferenceMpc:
+    """The problem uncondensed in CVXPY with the measured state and the reference as parameters
+    (compiled once, re-solved by Clarabel for every state); ``terminal=False`` drops the
+    terminal constraint (the dual-mode problem)."""
+
+    def __init__(self, problem: MpcProblem, *, terminal: bool = True) -> None:
+        import cvxpy as cp
+
+        self.problem, self.terminal = problem, terminal
+        n, dt = problem.horizon, problem.dt
+        ad = np.array([[1.0, dt], [0.0, 1.0]])
+        bd = np.array([0.5 * dt * dt, dt])
+        self.z0 = cp.Parameter((7, 2))
+        self.zd = [cp.Parameter((n + 1, 2)) for _ in range(7)]
+        self.pi = cp.Variable((7, n))
+        cost, cons, level = 0, [], 0
+        for j in range(7):
+            # The errors are variables of their own, so that the parameters enter affinely (DPP).
+            z, e = cp.Variable((n + 1, 2)), cp.Variable((n + 1, 2))
+            cons += [z[0] == self.z0[j], e == z - self.zd[j]]
+            kj = problem.k[j]
+            for k in range(n):
+                v = kj @ e[k] + self.pi[j, k]
+                cons += [z[k + 1] == ad @ z[k] + bd * v]
+                cons += [v <= problem.v_hi[j], v >= problem.v_lo[j]]
+                cons += [z[k + 1] <= problem.z_hi[j], z[k + 1] >= problem.z_lo[j]]
+                cost += dt * (
+                    0.5 * cp.sum(cp.multiply(problem.q[j], cp.square(e[k])))
+                    + 0.5 * problem.r[j] * cp.square(self.pi[j, k])
+                )
+            cost += 0.5 * cp.quad_form(e[n], problem.p[j])
+            level += cp.quad_form(e[n], problem.p[j])
+        if terminal:
+            cons.append(level <= problem.alpha)
+        # Scaled by 1/Δt for the solver's tolerances.
+        self._problem = cp.Problem(cp.Minimize(cost / dt), cons)
+
+    def solve(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, float]:
+        """(Π (7, N), optimal cost) for state z₀ (7, 2) and reference z_d (N+1, 7, 2), polished
+        on the active set when that certifies (:func:`polish`)."""
+        import cvxpy as cp
+
+        self.z0.value = np.asarray(z0, float)
+        for j, parameter in enumerate(self.zd):
+            parameter.value = np.asarray(zd[:, j], float)
+        try:
+            self._problem.solve(
+                solver=cp.CLARABEL,
+                tol_gap_abs=1e-10,
+                tol_gap_rel=1e-10,
+                tol_feas=1e-10,
+                max_iter=500,
+            )
+        except cp.SolverError as exc:
+            raise InputError(f"the reference solver failed: {exc}") from None
+        if self._problem.status not in ("optimal", "optimal_inaccurate"):
+            raise InputError(f"the reference solver reports {self._problem.status}")
+        pi_value = np.asarray(self.pi.value)
+        cost_value = float(self._problem.value) * self.problem.dt
+        for tol in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4):  # the first active set that certifies
+            polished = polish(self.problem, z0, zd, pi_value, self.terminal, tol)
+            if polished is not None:
+                return polished
+        return pi_value, cost_value
 
 
 def reference_solve(
     problem: MpcProblem, z0: NDArray, zd: NDArray, *, terminal: bool = True
 ) -> tuple[NDArray, float]:
-    """The same problem uncondensed in CVXPY, solved by Clarabel: (Π (7, N), optimal cost);
-    ``terminal=False`` drops the terminal constraint (the dual-mode problem)."""
-    import cvxpy as cp
-
-    n, dt = problem.horizon, problem.dt
-    ad = np.array([[1.0, dt], [0.0, 1.0]])
-    bd = np.array([0.5 * dt * dt, dt])
-    pi = cp.Variable((7, n))
-    cost, cons, level = 0, [], 0
-    for j in range(7):
-        z = cp.Variable((n + 1, 2))
-        cons.append(z[0] == z0[j])
-        kj = problem.k[j]
-        for k in range(n):
-            e = z[k] - zd[k, j]
-            v = kj @ e + pi[j, k]
-            cons += [z[k + 1] == ad @ z[k] + bd * v, v <= problem.v_hi[j], v >= problem.v_lo[j]]
-            cons += [z[k + 1] <= problem.z_hi[j], z[k + 1] >= problem.z_lo[j]]
-            cost += dt * (
-                0.5 * cp.sum(cp.multiply(problem.q[j], cp.square(e)))
-                + 0.5 * problem.r[j] * cp.square(pi[j, k])
-            )
-        e_n = z[n] - zd[n, j]
-        cost += 0.5 * cp.quad_form(e_n, problem.p[j])
-        level += cp.quad_form(e_n, problem.p[j])
-    if terminal:
-        cons.append(level <= problem.alpha)
-    prob = cp.Problem(cp.Minimize(cost / dt), cons)  # scaled by 1/Δt for the solver's tolerances
-    try:
-        prob.solve(
-            solver=cp.CLARABEL,
-            tol_gap_abs=1e-14,
-            tol_gap_rel=1e-14,
-            tol_feas=1e-14,
-            tol_ktratio=1e-12,
-            max_iter=500,
-            static_regularization_constant=1e-12,
-        )
-    except cp.SolverError as exc:
-        raise InputError(f"the reference solver failed: {exc}") from None
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        raise InputError(f"the reference solver reports {prob.status}")
-    pi_value, cost_value = np.asarray(pi.value), float(prob.value) * dt
-    polished = polish(problem, z0, zd, pi_value, terminal)
-    return (pi_value, cost_value) if polished is None else polished
+    """One solve of :class:`ReferenceMpc` (compiles the problem each call)."""
+    return ReferenceMpc(problem, terminal=terminal).solve(z0, zd)
 
 
 def polish(
-    problem: MpcProblem, z0: NDArray, zd: NDArray, pi: NDArray, terminal: bool = True
+    problem: MpcProblem,
+    z0: NDArray,
+    zd: NDArray,
+    pi: NDArray,
+    terminal: bool = True,
+    tol: float = 1e-7,
 ) -> tuple[NDArray, float] | None:
     """Refine an interior-point plan on its active set, as OSQP's polishing does: the bounds the
-    plan touches (to 1e-7) become equalities and the uncondensed KKT system (states and Π as
-    unknowns, dynamics as equalities) is solved exactly, the terminal multiplier μ by Brent's
-    method when the ellipsoid is touched. Returns None unless the refined plan is feasible and
-    its multipliers have the right signs, i.e. unless it is certified optimal.
+    plan touches (to ``tol``, relative) become equalities and the uncondensed KKT system (states
+    and Π as unknowns, dynamics as equalities) is solved exactly, the terminal multiplier μ by
+    Brent's method when the ellipsoid is touched. Returns None unless the refined plan is
+    feasible and its multipliers have the right signs, i.e. unless it is certified optimal.
     """
     n, dt = problem.horizon, problem.dt
     ad = np.array([[1.0, dt], [0.0, 1.0]])
@@ -101,14 +129,14 @@ def polish(
         for k in range(n):  # active input bounds: K(z_k − z_d,k) + Π_k = bound
             v = kj @ (z[k] - zd[k, j]) + pi[j, k]
             for bound, sign in ((problem.v_hi[j], 1.0), (problem.v_lo[j], -1.0)):
-                if abs(v - bound) <= 1e-7 * (1 + abs(bound)):
+                if abs(v - bound) <= tol * (1 + abs(bound)):
                     row = np.zeros(m)
                     row[k], row[zi(k, 0) : zi(k, 0) + 2] = 1.0, kj
                     rows.append(row), rhs.append(bound + kj @ zd[k, j]), signs.append(sign)
         for k in range(1, n + 1):  # active state bounds
             for a in range(2):
                 for bound, sign in ((problem.z_hi[j, a], 1.0), (problem.z_lo[j, a], -1.0)):
-                    if abs(z[k][a] - bound) <= 1e-7 * (1 + abs(bound)):
+                    if abs(z[k][a] - bound) <= tol * (1 + abs(bound)):
                         row = np.zeros(m)
                         row[zi(k, a)] = 1.0
                         rows.append(row), rhs.append(bound), signs.append(sign)
@@ -141,7 +169,7 @@ def polish(
 
     alpha = problem.alpha
     mu = 0.0
-    touched = terminal and levels >= alpha * (1 - 1e-7)
+    touched = terminal and levels >= alpha * (1 - tol)
     if touched:
         try:
             mu = brentq(lambda x: solve(x)[1] - alpha, 0.0, 1e9, xtol=1e-15, rtol=1e-15)
@@ -156,8 +184,8 @@ def polish(
     for j, w in enumerate(plans):
         zs = w[n:].reshape(n + 1, 2)
         v = np.einsum("a,ka->k", problem.k[j], zs[:n] - zd[:n, j]) + refined[j]
-        tol = 1e-9 * (1 + np.abs(problem.v_hi[j]))
-        if np.any(v > problem.v_hi[j] + tol) or np.any(v < problem.v_lo[j] - tol):
+        margin = 1e-9 * (1 + np.abs(problem.v_hi[j]))
+        if np.any(v > problem.v_hi[j] + margin) or np.any(v < problem.v_lo[j] - margin):
             return None
         if np.any(zs[1:] > problem.z_hi[j] + 1e-9) or np.any(zs[1:] < problem.z_lo[j] - 1e-9):
             return None

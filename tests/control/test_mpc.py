@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.mpc_reference import reference_solve
+from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
 from marsecli.control.terminal import terminal_ingredients
 
 K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
@@ -45,7 +45,7 @@ def _case(problem, rng, at_limit=False):
 
 
 def _compare(problem, count, seed):
-    mpc = TubeMpc(problem)
+    mpc, reference = TubeMpc(problem), ReferenceMpc(problem)
     rng = np.random.default_rng(seed)
     compared = active_input = active_state = with_mu = 0
     for trial in range(count):
@@ -53,7 +53,7 @@ def _compare(problem, count, seed):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                pi_ref, cost_ref = reference_solve(problem, z0, zd)
+                pi_ref, cost_ref = reference.solve(z0, zd)
             except ValueError:
                 assert not mpc.solve(z0, zd).ok  # both see an infeasible state
                 continue
@@ -86,9 +86,9 @@ def test_same_optimum_as_cvxpy_clarabel(problem):
 
 
 @pytest.mark.slow
-def test_same_optimum_on_a_thousand_states(problem):
-    compared, active_input, active_state, with_mu = _compare(problem, 1000, seed=1)
-    assert compared >= 400 and active_input >= 50 and active_state >= 50 and with_mu >= 50
+def test_same_optimum_on_three_thousand_states(problem):
+    compared, active_input, active_state, with_mu = _compare(problem, 3000, seed=1)
+    assert compared >= 1500 and active_input >= 150 and active_state >= 150 and with_mu >= 150
 
 
 def test_solution_is_kkt_certified(problem):
