@@ -172,32 +172,19 @@ def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     import warnings
 
-    from marsecli.control.base import state_box
     from marsecli.control.controllers import make_controller
-    from marsecli.control.mpc import MpcProblem, TubeMpc
+    from marsecli.control.mpc import TubeMpc
     from marsecli.control.mpc_reference import ReferenceMpc
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import make_reference
     from marsecli.sim.trial import run_trial
-    from marsecli.stages.mpc import mpc_ingredients
+    from marsecli.stages.mpc import problem_from_config
 
     arm = ets_marse()
     model = build_model(arm)
-    terminal, section, _, _ = mpc_ingredients(arm, config, repair=True)
-    z_lo, z_hi = state_box(arm, "exercise")
-    problem = MpcProblem.from_ingredients(
-        terminal.k,
-        terminal.q,
-        terminal.r,
-        terminal.p,
-        terminal.alpha,
-        terminal.nu_max,
-        z_lo,
-        z_hi,
-        int(section["horizon"]),
-        float(section["dt"]),
-    )
+    problem = problem_from_config(arm, config, repair=True)
+    z_lo, z_hi = problem.z_lo, problem.z_hi
     reference = make_reference(arm, "elbow-flexion")
     steps = 300 if quick else 2000
     rows = {}

@@ -12,6 +12,12 @@ from marsecli.errors import InputError
 
 __all__ = ["ReferenceMpc", "polish", "reference_solve"]
 
+_SETTINGS = (
+    {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    {"static_regularization_constant": 1e-7},
+    {"presolve_enable": False},
+)
+
 
 class ReferenceMpc:
     """The problem uncondensed in CVXPY with the measured state and the reference as parameters
@@ -58,16 +64,14 @@ class ReferenceMpc:
         self.z0.value = np.asarray(z0, float)
         for j, parameter in enumerate(self.zd):
             parameter.value = np.asarray(zd[:, j], float)
-        try:
-            self._problem.solve(
-                solver=cp.CLARABEL,
-                tol_gap_abs=1e-10,
-                tol_gap_rel=1e-10,
-                tol_feas=1e-10,
-                max_iter=500,
-            )
-        except cp.SolverError as exc:
-            raise InputError(f"the reference solver failed: {exc}") from None
+        for settings in _SETTINGS:  # tight first, then what gets Clarabel past a stall
+            try:
+                self._problem.solve(solver=cp.CLARABEL, max_iter=500, **settings)
+                break
+            except cp.SolverError as exc:
+                failure = exc
+        else:
+            raise InputError(f"the reference solver failed: {failure}") from None
         if self._problem.status not in ("optimal", "optimal_inaccurate"):
             raise InputError(f"the reference solver reports {self._problem.status}")
         pi_value = np.asarray(self.pi.value)

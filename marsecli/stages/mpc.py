@@ -11,7 +11,14 @@ from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 
-__all__ = ["MPC_SCHEMA", "TUBE_SCHEMA", "build_tube", "mpc_ingredients", "tune_mpc"]
+__all__ = [
+    "MPC_SCHEMA",
+    "TUBE_SCHEMA",
+    "build_tube",
+    "mpc_ingredients",
+    "problem_from_config",
+    "tune_mpc",
+]
 
 MPC_SCHEMA = "marse.mpc/1"
 _REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
@@ -56,6 +63,28 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
         reserve=reserve,
     )
     return result, section, text, reserve
+
+
+def problem_from_config(arm: Arm, config: Path, *, repair: bool = False, limits: str = "exercise"):
+    """The MPC problem (:class:`~marsecli.control.mpc.MpcProblem`) tuned from ``config`` directly,
+    with the state box of ``limits`` (what ``tune-mpc`` then ``simulate`` would use)."""
+    from marsecli.control.base import state_box
+    from marsecli.control.mpc import MpcProblem
+
+    terminal, section, _, _ = mpc_ingredients(arm, config, repair=repair)
+    z_lo, z_hi = state_box(arm, limits)
+    return MpcProblem.from_ingredients(
+        terminal.k,
+        terminal.q,
+        terminal.r,
+        terminal.p,
+        terminal.alpha,
+        terminal.nu_max,
+        z_lo,
+        z_hi,
+        int(section["horizon"]),
+        float(section["dt"]),
+    )
 
 
 def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:

@@ -47,15 +47,19 @@ def _case(problem, rng, at_limit=False):
 def _compare(problem, count, seed):
     mpc, reference = TubeMpc(problem), ReferenceMpc(problem)
     rng = np.random.default_rng(seed)
-    compared = active_input = active_state = with_mu = 0
+    compared = active_input = active_state = with_mu = failures = 0
     for trial in range(count):
         z0, zd = _case(problem, rng, at_limit=trial % 5 == 0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
                 pi_ref, cost_ref = reference.solve(z0, zd)
-            except ValueError:
-                assert not mpc.solve(z0, zd).ok  # both see an infeasible state
+            except ValueError as exc:
+                ours = mpc.solve(z0, zd)
+                if "infeasible" in str(exc):  # both see an infeasible state, or a borderline one
+                    assert not ours.ok or _level(mpc, ours, z0, zd) >= problem.alpha * (1 - 1e-6)
+                else:
+                    failures += 1  # Clarabel stalled: no reference for this state
                 continue
         ours = mpc.solve(z0, zd)
         assert ours.ok
@@ -70,7 +74,19 @@ def _compare(problem, count, seed):
             slack = bounds[j] - jq.g @ ours.pi[j]
             active_input += bool(np.any(slack[: 2 * n] < 1e-7))
             active_state += bool(np.any(slack[2 * n :] < 1e-7))
+    assert failures <= count // 100, f"the reference failed on {failures} of {count} states"
     return compared, active_input, active_state, with_mu
+
+
+def _level(mpc, solution, z0, zd):
+    """Terminal level Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ of a solution's plan."""
+    offsets, _, _, _ = mpc.data(z0, zd)
+    n = mpc.problem.horizon
+    level = 0.0
+    for j, jq in enumerate(mpc.joints):
+        e_n = jq.gam[n] @ solution.pi[j] + offsets[j][n]
+        level += e_n @ jq.pj @ e_n
+    return level
 
 
 def test_same_optimum_as_cvxpy_clarabel(problem):
@@ -100,13 +116,10 @@ def test_solution_is_kkt_certified(problem):
         s = mpc.solve(z0, zd)
         if not s.ok:
             continue
-        level = 0.0
-        offsets, _, bounds, _ = mpc.data(z0, zd)
+        _, _, bounds, _ = mpc.data(z0, zd)
         for j, jq in enumerate(mpc.joints):
-            r, b = offsets[j], bounds[j]
-            assert np.all(jq.g @ s.pi[j] <= b + 1e-9)
-            e_n = jq.gam[jq.n] @ s.pi[j] + r[jq.n]
-            level += e_n @ jq.pj @ e_n
+            assert np.all(jq.g @ s.pi[j] <= bounds[j] + 1e-9)
+        level = _level(mpc, s, z0, zd)
         assert level <= problem.alpha * (1 + 1e-9)
         if s.mu > 0:
             assert level == pytest.approx(problem.alpha, rel=1e-9)

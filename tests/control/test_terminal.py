@@ -61,29 +61,31 @@ def test_unstable_gain_and_bad_weights():
         terminal_ingredients(K1, K2, -Q, R, NU)
 
 
-def test_input_box_keeps_torques_within_limits(arm):
+def _corners_fit(arm, model, nu_max, seed):
+    """Random corners of the box at fresh random states keep the torques within the limits
+    (5 % for the states the box's samples did not see)."""
     import pinocchio as pin
 
-    model = build_model(arm)
-    nu_max = virtual_input_box(arm, model, samples=300)
     data = model.createData()
-    rng = np.random.default_rng(1)
+    rng = np.random.default_rng(seed)
     box = arm.limits("exercise")
     for _ in range(300):
         q = rng.uniform(box.lower, box.upper)
         dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
         nu = nu_max * rng.choice([-1.0, 1.0], 7)
         tau = mass_matrix(model, data, q) @ nu + pin.nonLinearEffects(model, data, q, dq)
-        assert np.all(tau <= np.asarray(arm.torque_max) * 1.05) and np.all(
-            tau >= np.asarray(arm.torque_min) * 1.05
-        )
+        assert np.all(tau <= np.asarray(arm.torque_max) * 1.05)
+        assert np.all(tau >= np.asarray(arm.torque_min) * 1.05)
+
+
+def test_input_box_keeps_torques_within_limits(arm):
+    model = build_model(arm)
+    _corners_fit(arm, model, virtual_input_box(arm, model, samples=300), seed=1)
 
 
 def test_input_box_carries_the_reserve_and_maximises_alpha(arm):
     """With the terminal shape and a reserve, K Ω_α + reserve fits the box, tightly, and the
     box's corners keep the torques within the limits at the sampled states."""
-    import pinocchio as pin
-
     from marsecli.control.terminal import terminal_shape
 
     model = build_model(arm)
@@ -99,16 +101,6 @@ def test_input_box_carries_the_reserve_and_maximises_alpha(arm):
     )
     reach = np.sqrt(t.alpha) * terminal_shape(t.k, t.p)
     np.testing.assert_allclose(reach + reserve, t.nu_max, rtol=1e-9)  # every joint binds
-    data = model.createData()
-    rng = np.random.default_rng(4)
-    box = arm.limits("exercise")
-    for _ in range(300):
-        q = rng.uniform(box.lower, box.upper)
-        dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
-        mass = mass_matrix(model, data, q)
-        corner = t.nu_max * rng.choice([-1.0, 1.0], 7)
-        tau = mass @ corner + pin.nonLinearEffects(model, data, q, dq)
-        assert np.all(tau <= np.asarray(arm.torque_max) * 1.05)
-        assert np.all(tau >= np.asarray(arm.torque_min) * 1.05)
+    _corners_fit(arm, model, t.nu_max, seed=4)
     with pytest.raises(InputError, match="cannot carry the reserved"):
         virtual_input_box(arm, model, samples=50, reserve=np.full(7, 100.0))

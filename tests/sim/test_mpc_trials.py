@@ -6,36 +6,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.control.base import state_box
 from marsecli.control.controllers import MPC_STATUS, make_controller
-from marsecli.control.mpc import MpcProblem
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.robot.model import build_model
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
 from marsecli.sim.trial import run_trial
 from marsecli.sim.wearer import add_wearer
-from marsecli.stages.mpc import mpc_ingredients
+from marsecli.stages.mpc import problem_from_config
 
 CONFIG = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
 
 
 @pytest.fixture(scope="module")
 def problem(arm):
-    terminal, section, _, _ = mpc_ingredients(arm, CONFIG, repair=True)
-    z_lo, z_hi = state_box(arm, "exercise")
-    return MpcProblem.from_ingredients(
-        terminal.k,
-        terminal.q,
-        terminal.r,
-        terminal.p,
-        terminal.alpha,
-        terminal.nu_max,
-        z_lo,
-        z_hi,
-        section["horizon"],
-        section["dt"],
-    )
+    return problem_from_config(arm, CONFIG, repair=True)
 
 
 def _trial(arm, problem, name, steps=1500):
