@@ -80,6 +80,8 @@ class ReferenceMpc:
             polished = polish(self.problem, z0, zd, pi_value, self.terminal, tol)
             if polished is not None:
                 return polished
+        if self._problem.status != "optimal":
+            raise InputError(f"the reference solver reports {self._problem.status}, unpolished")
         return pi_value, cost_value
 
 
@@ -90,6 +92,52 @@ def reference_solve(
     return ReferenceMpc(problem, terminal=terminal).solve(z0, zd)
 
 
+def _joint_program(problem: MpcProblem, z0: NDArray, zd: NDArray, j: int):
+    """Joint j's QP uncondensed over w = [Π (N), z₀…z_N]: Hessian and gradient of the stage and
+    terminal costs, equalities E w = f (measured state, dynamics), inequalities G w ≤ h (input and
+    state bounds), and the terminal-error block of w."""
+    n, dt = problem.horizon, problem.dt
+    ad = np.array([[1.0, dt], [0.0, 1.0]])
+    bd = np.array([0.5 * dt * dt, dt])
+    m = n + 2 * (n + 1)
+    kj = problem.k[j]
+
+    def zi(k: int) -> slice:
+        return slice(n + 2 * k, n + 2 * k + 2)
+
+    e_rows, f = [], []
+    for a in range(2):
+        row = np.zeros(m)
+        row[zi(0)][a] = 1.0
+        e_rows.append(row), f.append(z0[j, a])
+    for k in range(n):  # z_{k+1} = A z_k + B (K(z_k − z_d,k) + Π_k)
+        for a in range(2):
+            row = np.zeros(m)
+            row[zi(k + 1)][a] = 1.0
+            row[zi(k)] -= ad[a] + bd[a] * kj
+            row[k] -= bd[a]
+            e_rows.append(row), f.append(-bd[a] * kj @ zd[k, j])
+    g_rows, h = [], []
+    for k in range(n):  # v_k = K(z_k − z_d,k) + Π_k within its box
+        row = np.zeros(m)
+        row[k], row[zi(k)] = 1.0, kj
+        offset = kj @ zd[k, j]
+        g_rows += [row, -row]
+        h += [problem.v_hi[j] + offset, -(problem.v_lo[j] + offset)]
+    for k in range(1, n + 1):
+        for a in range(2):
+            row = np.zeros(m)
+            row[zi(k)][a] = 1.0
+            g_rows += [row, -row]
+            h += [problem.z_hi[j, a], -problem.z_lo[j, a]]
+    hess, grad = np.zeros((m, m)), np.zeros(m)
+    hess[:n, :n] = dt * problem.r[j] * np.eye(n)
+    for k in range(n):
+        hess[zi(k), zi(k)] += dt * np.diag(problem.q[j])
+        grad[zi(k)] -= dt * problem.q[j] * zd[k, j]
+    return hess, grad, np.array(e_rows), np.array(f), np.array(g_rows), np.array(h), zi(n)
+
+
 def polish(
     problem: MpcProblem,
     z0: NDArray,
@@ -98,107 +146,80 @@ def polish(
     terminal: bool = True,
     tol: float = 1e-7,
 ) -> tuple[NDArray, float] | None:
-    """Refine an interior-point plan on its active set, as OSQP's polishing does: the bounds the
-    plan touches (to ``tol``, relative) become equalities and the uncondensed KKT system (states
-    and Π as unknowns, dynamics as equalities) is solved exactly, the terminal multiplier μ by
-    Brent's method when the ellipsoid is touched. Returns None unless the refined plan is
-    feasible and its multipliers have the right signs, i.e. unless it is certified optimal.
+    """Refine an interior-point plan into the exact optimum, as OSQP's polishing does, with a
+    primal–dual active-set iteration: the bounds the plan touches (to ``tol``, relative) start as
+    equalities, the uncondensed KKT system is solved exactly (the terminal multiplier μ by
+    Brent's method when the ellipsoid binds), then violated bounds are added and bounds with a
+    negative multiplier dropped until neither is left. Returns None if that does not settle,
+    i.e. unless the refined plan is certified optimal.
     """
-    n, dt = problem.horizon, problem.dt
-    ad = np.array([[1.0, dt], [0.0, 1.0]])
-    bd = np.array([0.5 * dt * dt, dt])
-    m = n + 2 * (n + 1)  # unknowns per joint: Π (N), then z₀…z_N
-    systems, levels = [], 0.0
-    for j in range(7):
-        kj = problem.k[j]
+    n = problem.horizon
+    programs = [_joint_program(problem, z0, zd, j) for j in range(7)]
+    active = []
+    for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
+        w = np.zeros(g_rows.shape[1])
+        w[:n] = pi[j]
         z = [z0[j]]
-        for k in range(n):
-            z.append(ad @ z[k] + bd * (kj @ (z[k] - zd[k, j]) + pi[j, k]))
-        rows, rhs, signs = [], [], []
-
-        def zi(k: int, a: int) -> int:
-            return n + 2 * k + a
-
-        for a in range(2):  # z₀ = measured state
-            row = np.zeros(m)
-            row[zi(0, a)] = 1.0
-            rows.append(row), rhs.append(z0[j, a]), signs.append(0.0)
-        for k in range(n):  # z_{k+1} = A z_k + B (K(z_k − z_d,k) + Π_k)
-            for a in range(2):
-                row = np.zeros(m)
-                row[zi(k + 1, a)] = 1.0
-                row[zi(k, 0) : zi(k, 0) + 2] -= ad[a] + bd[a] * kj
-                row[k] -= bd[a]
-                rows.append(row), rhs.append(-bd[a] * kj @ zd[k, j]), signs.append(0.0)
-        for k in range(n):  # active input bounds: K(z_k − z_d,k) + Π_k = bound
-            v = kj @ (z[k] - zd[k, j]) + pi[j, k]
-            for bound, sign in ((problem.v_hi[j], 1.0), (problem.v_lo[j], -1.0)):
-                if abs(v - bound) <= tol * (1 + abs(bound)):
-                    row = np.zeros(m)
-                    row[k], row[zi(k, 0) : zi(k, 0) + 2] = 1.0, kj
-                    rows.append(row), rhs.append(bound + kj @ zd[k, j]), signs.append(sign)
-        for k in range(1, n + 1):  # active state bounds
-            for a in range(2):
-                for bound, sign in ((problem.z_hi[j, a], 1.0), (problem.z_lo[j, a], -1.0)):
-                    if abs(z[k][a] - bound) <= tol * (1 + abs(bound)):
-                        row = np.zeros(m)
-                        row[zi(k, a)] = 1.0
-                        rows.append(row), rhs.append(bound), signs.append(sign)
-        hess, grad = np.zeros((m, m)), np.zeros(m)
-        hess[:n, :n] = dt * problem.r[j] * np.eye(n)
-        for k in range(n):
-            block = slice(zi(k, 0), zi(k, 0) + 2)
-            hess[block, block] += dt * np.diag(problem.q[j])
-            grad[block] -= dt * problem.q[j] * zd[k, j]
-        terminal_block = slice(zi(n, 0), zi(n, 0) + 2)
-        systems.append((np.array(rows), np.array(rhs), np.array(signs), hess, grad, terminal_block))
-        e_n = z[n] - zd[n, j]
-        levels += e_n @ problem.p[j] @ e_n
+        for k in range(n):  # the plan's states, as the dynamics give them
+            v = problem.k[j] @ (z[k] - zd[k, j]) + pi[j, k]
+            z.append(
+                np.array([[1.0, problem.dt], [0.0, 1.0]]) @ z[k]
+                + problem.dt * v * np.array([0.5 * problem.dt, 1.0])
+            )
+        w[n:] = np.concatenate(z)
+        active.append(np.abs(g_rows @ w - h) <= tol * (1 + np.abs(h)))
 
     def solve(mu: float):
-        plans, level, duals = [], 0.0, []
-        for j, (a_eq, b_eq, signs, hess, grad, tb) in enumerate(systems):
-            h, g = hess.copy(), grad.copy()
+        plans, duals, level = [], [], 0.0
+        for j, (hess, grad, e_rows, f, g_rows, h, tb) in enumerate(programs):
+            hm, gm = hess.copy(), grad.copy()
             weight = (1 + 2 * mu) * problem.p[j]
-            h[tb, tb] += weight
-            g[tb] -= weight @ zd[n, j]
-            kkt = np.block([[h, a_eq.T], [a_eq, np.zeros((len(b_eq), len(b_eq)))]])
-            sol = np.linalg.solve(kkt, np.concatenate([-g, b_eq]))
-            w, lam = sol[:m], sol[m:]
+            hm[tb, tb] += weight
+            gm[tb] -= weight @ zd[n, j]
+            a = np.vstack([e_rows, g_rows[active[j]]])
+            b = np.concatenate([f, h[active[j]]])
+            kkt = np.block([[hm, a.T], [a, np.zeros((len(b), len(b)))]])
+            sol = np.linalg.lstsq(kkt, np.concatenate([-gm, b]), rcond=None)[0]
+            w = sol[: len(gm)]
+            plans.append(w)
+            duals.append(sol[len(gm) + len(f) :])
             e_n = w[tb] - zd[n, j]
             level += e_n @ problem.p[j] @ e_n
-            plans.append(w)
-            duals.append(lam * signs)
-        return plans, level, duals
+        return plans, duals, level
 
     alpha = problem.alpha
-    mu = 0.0
-    touched = terminal and levels >= alpha * (1 - tol)
-    if touched:
-        try:
-            mu = brentq(lambda x: solve(x)[1] - alpha, 0.0, 1e9, xtol=1e-15, rtol=1e-15)
-        except ValueError:
-            return None
-    plans, level, duals = solve(mu)
-    if terminal and level > alpha * (1 + 1e-9):
-        return None
-    if any(np.any(d < -1e-9 * (1 + np.abs(d).max())) for d in duals):
+    for _ in range(30):
+        mu = 0.0
+        plans, duals, level = solve(0.0)
+        if terminal and level > alpha:
+            try:
+                mu = brentq(lambda x: solve(x)[2] - alpha, 0.0, 1e9, xtol=1e-15, rtol=1e-15)
+            except ValueError:
+                return None
+            plans, duals, level = solve(mu)
+        changed = False
+        for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
+            slack = h - g_rows @ plans[j]
+            violated = ~active[j] & (slack < -1e-9 * (1 + np.abs(h)))
+            negative = np.zeros_like(active[j])
+            if duals[j].size:
+                scale = 1 + np.abs(duals[j]).max()
+                negative[np.flatnonzero(active[j])] = duals[j] < -1e-9 * scale
+            if violated.any() or negative.any():
+                active[j] = (active[j] | violated) & ~negative
+                changed = True
+        if not changed:
+            break
+    else:
         return None
     refined = np.array([w[:n] for w in plans])
-    for j, w in enumerate(plans):
-        zs = w[n:].reshape(n + 1, 2)
-        v = np.einsum("a,ka->k", problem.k[j], zs[:n] - zd[:n, j]) + refined[j]
-        margin = 1e-9 * (1 + np.abs(problem.v_hi[j]))
-        if np.any(v > problem.v_hi[j] + margin) or np.any(v < problem.v_lo[j] - margin):
-            return None
-        if np.any(zs[1:] > problem.z_hi[j] + 1e-9) or np.any(zs[1:] < problem.z_lo[j] - 1e-9):
-            return None
     cost = 0.0
     for j, w in enumerate(plans):
-        zs = w[n:].reshape(n + 1, 2)
-        e = zs - zd[:, j]
+        e = w[n:].reshape(n + 1, 2) - zd[:, j]
         cost += (
-            dt * 0.5 * (np.sum(problem.q[j] * e[:n] ** 2) + problem.r[j] * refined[j] @ refined[j])
+            0.5
+            * problem.dt
+            * (np.sum(problem.q[j] * e[:n] ** 2) + problem.r[j] * refined[j] @ refined[j])
         )
         cost += 0.5 * e[n] @ problem.p[j] @ e[n]
     return refined, float(cost)
