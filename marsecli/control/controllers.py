@@ -145,8 +145,10 @@ class MpcController:
                 self._started = True
             v_ism, sigma = self.sliding.nu(e, v_mpc, ddq_d)
             lo, hi = self.torque_limits
-            total = np.clip(tau + mass @ v_ism, np.minimum(lo, tau), np.maximum(hi, tau))
-            v_ism = np.linalg.solve(mass, total - tau)
+            wanted = tau + mass @ v_ism
+            total = np.clip(wanted, np.minimum(lo, tau), np.maximum(hi, tau))
+            if np.any(total != wanted):  # clipped: the ν_ISM actually applied
+                v_ism = np.linalg.solve(mass, total - tau)
             tau, nu = total, v_mpc + v_ism
             logged.update(v_ism=v_ism, sigma=sigma)
         logged["nu"] = nu

@@ -37,13 +37,13 @@ import quadprog
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from marsecli.control import kernels
 from marsecli.errors import InputError
 
 __all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
 
-_KKT_TOL = 1e-10
+_KKT_TOL = kernels.KKT_TOL
 _PIVOTS = 30
-_MU_MAX = 1e12
 _ITER = []
 _CACHE = 4096  # active sets whose factors are kept
 
@@ -218,8 +218,14 @@ class TubeMpc:
         self._chol = np.linalg.cholesky(self._p)  # P = C Cᵀ per joint
         self._v_lo = np.repeat(problem.v_lo[:, None], n, 1)
         self._v_hi = np.repeat(problem.v_hi[:, None], n, 1)
-        self._v_lo_tol = self._v_lo - _KKT_TOL * (1 + np.abs(self._v_lo))
-        self._v_hi_tol = self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi))
+        self._bounds = np.stack(
+            [
+                self._v_lo,
+                self._v_hi,
+                self._v_lo - _KKT_TOL * (1 + np.abs(self._v_lo)),
+                self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi)),
+            ]
+        )
         self._width = 2 * (n + 2)
         self._eye = np.eye(n)
         self._factors: dict[bytes, tuple[NDArray, ...]] = {}
@@ -369,13 +375,15 @@ class TubeMpc:
         coordinates the level is |w|², so the minimum is the squared distance from the origin
         to a convex polygon (precomputed by :meth:`_zonotope`), found exactly on its edges.
         """
-        centre = self._ct @ (self._c_map @ u[:, :-1]) + self._mid  # (7, 2, 1)
-        a, d = self._edge_a + np.swapaxes(centre, 1, 2), self._edge_d
-        inside = np.all(d[..., 0] * a[..., 1] - d[..., 1] * a[..., 0] <= 0, 1)
-        t = np.clip(-np.einsum("jea,jea->je", a, d) / self._edge_dd, 0, 1)
-        near = a + t[..., None] * d
-        dist = np.einsum("jea,jea->je", near, near).min(1)
-        return float(np.where(inside, 0.0, dist).sum())
+        return kernels.min_level(
+            self._ct,
+            self._c_map,
+            u[:, :-1, 0],
+            self._mid[..., 0],
+            self._edge_a,
+            self._edge_d,
+            self._edge_dd,
+        )
 
     def _pivot(self, u: NDArray, terminal: bool) -> tuple[NDArray, float] | None:
         """Block principal pivoting on the input bounds of all joints at once, with the terminal
@@ -384,45 +392,39 @@ class TubeMpc:
 
         For fixed active bounds the plan is affine in u (:meth:`_factor`), and the terminal
         error under μ is y(μ) = (I + 2μSP)⁻¹y₀ with S = T_f H_ff⁻¹ T_fᵀ (2×2), so μ is the root
-        of a scalar secular equation (:meth:`_multiplier`). Bounds whose inputs leave their box
-        are fixed, fixed bounds with the wrong multiplier sign are freed, until the KKT
-        conditions hold (certified to 1e-10); then the state bounds are checked.
+        of a scalar secular equation (:func:`~marsecli.control.kernels.multiplier`). Bounds whose
+        inputs leave their box are fixed, fixed bounds with the wrong multiplier sign are freed,
+        until the KKT conditions hold (certified to 1e-10); then the state bounds are checked.
+        Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
         """
-        n, p, alpha = self.problem.horizon, self._p, self.problem.alpha
-        lo, hi = self._lo, self._hi
+        lo, hi = self._lo.copy(), self._hi.copy()
+        u2 = u[..., 0]
         for _ in range(_PIVOTS):
-            fixed = lo | hi
             maps, d_xg, d_z, lam, uc, uc_inv = self._factor(lo, hi)
-            out = (maps @ u)[..., 0]
-            x, y, grad, zc = (
-                out[:, :n],
-                out[:, n : n + 2],
-                out[:, n + 2 : 2 * n + 2],
-                out[:, 2 * n + 2 :],
+            outcome, x, mu = kernels.pivot_step(
+                maps,
+                d_xg,
+                d_z,
+                lam,
+                uc,
+                uc_inv,
+                self._p,
+                u2,
+                lo,
+                hi,
+                self._bounds,
+                self._bz_tol,
+                self.problem.alpha,
+                terminal,
+                self._mu,
             )
-            mu = 0.0
-            py = (p @ y[..., None])[..., 0]
-            if terminal and np.sum(y * py) > alpha:
-                w0 = (uc @ y[..., None])[..., 0]
-                mu = self._multiplier(lam, w0 * w0)
-                if mu is None:  # these bounds keep Ω_α out of reach
-                    return None
-                y = (uc_inv @ (w0 / (1 + 2 * mu * lam))[..., None])[..., 0]
-                py = (p @ y[..., None])[..., 0]
-                xg = (d_xg @ py[..., None])[..., 0] * (2 * mu)
-                x, grad = x - xg[:, :n], grad + xg[:, n:]
-                zc = zc - (d_z @ py[..., None])[..., 0] * (2 * mu)
-            bad_x = (x < self._v_lo_tol) | (x > self._v_hi_tol)
-            tol_g = _KKT_TOL * (1 + np.abs(grad))
-            bad = np.where(fixed, (lo & (grad < -tol_g)) | (hi & (grad > tol_g)), bad_x)
-            if not bad.any():
-                if (terminal and np.sum(y * py) > alpha * (1 + 1e-9)) or np.any(zc > self._bz_tol):
-                    return None
+            if outcome == kernels.CONVERGED:
+                self._mu = mu if mu > 0 else self._mu
                 self._lo[:, :-1], self._hi[:, :-1] = lo[:, 1:], hi[:, 1:]
                 self._lo[:, -1] = self._hi[:, -1] = False
-                return np.clip(x, self._v_lo, self._v_hi), mu
-            lo = np.where(fixed, lo & ~bad, x < self._v_lo_tol)
-            hi = np.where(fixed, hi & ~bad, x > self._v_hi_tol)
+                return x, mu
+            if outcome != kernels.CHANGED:
+                return None
         return None
 
     def _factor(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
@@ -430,7 +432,7 @@ class TubeMpc:
         maps of ũ = [u, 1]: rows x₀ (N), terminal error y₀ (2), gradient (N) and state-bound
         residuals G_z x − b_z (4N) at μ = 0; the μ-corrections of (x, gradient) and of the
         residuals per unit 2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
-        :meth:`_multiplier`. Cached by the set."""
+        :func:`~marsecli.control.kernels.multiplier`. Cached by the set."""
         key = lo.tobytes() + hi.tobytes()
         hit = self._factors.get(key)
         if hit is not None:
@@ -478,34 +480,6 @@ class TubeMpc:
         maps = np.concatenate([x_map, y_map, g_map, z_map], 1)
         return maps, d_xg, self._gz @ xu, lam, uc, np.linalg.inv(uc)
 
-    def _multiplier(self, lam: NDArray, beta: NDArray) -> float | None:
-        """μ > 0 with Σ βᵢ/(1 + 2μλᵢ)² = α; None if no μ reaches α.
-
-        With P = CCᵀ and G = CᵀSC = UΛUᵀ, the terminal level under μ is Σ βᵢ/(1 + 2μλᵢ)² with
-        β = (UᵀCᵀy₀)²: the trust-region secular equation, solved by Newton's method on 1/√level
-        (Moré & Sorensen 1983), safeguarded by bisection on a bracket.
-        """
-        alpha = self.problem.alpha
-        lam, beta = lam.ravel(), beta.ravel()
-        if beta[lam <= 1e-12 * lam.max()].sum() >= alpha:
-            return None
-        pairs = list(zip(lam.tolist(), beta.tolist(), strict=True))  # 14 terms: plain floats
-        lo, hi, mu = 0.0, _MU_MAX, self._mu
-        for _ in range(60):
-            level = slope = 0.0
-            for la, be in pairs:
-                inv = 1.0 / (1.0 + 2.0 * mu * la)
-                term = be * inv * inv
-                level += term
-                slope -= 4.0 * la * term * inv
-            if abs(level - alpha) <= 1e-12 * alpha:
-                self._mu = mu
-                return mu
-            lo, hi = (mu, hi) if level > alpha else (lo, mu)
-            step = (level**-0.5 - alpha**-0.5) / (-0.5 * level**-1.5 * slope)
-            mu = mu - step if lo < mu - step < hi else 0.5 * (lo + hi)
-        return mu
-
     def _general(self, z0, zd, r, f, b, const, relax: bool) -> MpcSolution:
         """The problem with state bounds active: each joint's QP by its certified warm start or
         quadprog, μ by Brent's method on the terminal level."""
@@ -529,7 +503,7 @@ class TubeMpc:
         if ok and level > alpha:
             hi = 1.0
             _, level_hi, ok_hi = at(hi)
-            while ok_hi and level_hi > alpha and hi < _MU_MAX:
+            while ok_hi and level_hi > alpha and hi < kernels.MU_MAX:
                 hi *= 10.0
                 _, level_hi, ok_hi = at(hi)
             if not ok_hi:

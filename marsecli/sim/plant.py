@@ -88,12 +88,12 @@ class Plant:
             return np.zeros(7)
         s = self.settings
         force = s.wearer_force * (1 + 0.5 * np.sin(2 * np.pi * s.wearer_force_frequency * t))
-        pin.forwardKinematics(self.model, self.data, q)
+        pin.computeJointJacobians(self.model, self.data, q)  # kinematics and every joint's J
         jac = pin.getJointJacobian(self.model, self.data, self._forearm, pin.LOCAL_WORLD_ALIGNED)
-        rotation = self.data.oMi[self._forearm].rotation
-        arm_offset = rotation @ self._lever
-        linear = jac[:3] - np.cross(arm_offset, jac[3:].T).T  # velocity of the forearm's COM
-        return linear.T @ np.array([0.0, 0.0, force])
+        r = self.data.oMi[self._forearm].rotation @ self._lever  # joint origin → forearm COM
+        # τ = J_pᵀ f with J_p = J_lin − [r]× J_ang the COM's Jacobian and f = (0, 0, F):
+        # J_pᵀ f = F (J_lin,z + r_y J_ang,x − r_x J_ang,y).
+        return force * (jac[2] + r[1] * jac[3] - r[0] * jac[4])
 
     def _accel(self, q: NDArray, v: NDArray, tau: NDArray, external: NDArray) -> NDArray:
         friction = self._coulomb * np.tanh(v / self.settings.stribeck_velocity) + self._viscous * v

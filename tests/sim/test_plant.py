@@ -101,3 +101,25 @@ def test_friction_dissipates(arm):
     for _ in range(800):
         plant.apply(pin.computeGeneralizedGravity(model, data, plant.q))
     assert np.abs(plant.v).max() < 0.05
+
+
+def test_wearer_force_torque_is_the_gradient_of_its_work(arm):
+    """τ = J_pᵀ f for the force f = (0, 0, F) at the forearm's centre of mass equals the
+    derivative of F·z_com(q), by central differences."""
+    model = add_wearer(build_model(arm), arm, subject_by_name("subject-1", 0))
+    plant = Plant(model, PlantSettings(wearer_force=10.0), arm.torque_min, arm.torque_max)
+    data = model.createData()
+
+    def work(q):
+        pin.forwardKinematics(model, data, q)
+        placement = data.oMi[plant._forearm]
+        return 10.0 * (placement.translation + placement.rotation @ plant._lever)[2]
+
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = rng.uniform(-1, 1, 7)
+        step = 1e-6
+        numeric = [(work(q + step * e) - work(q - step * e)) / (2 * step) for e in np.eye(7)]
+        torque = plant.wearer_torque(q, 0.0)
+        assert np.abs(torque).max() > 0.1
+        np.testing.assert_allclose(torque, numeric, atol=1e-6)

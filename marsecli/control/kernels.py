@@ -1,0 +1,168 @@
+"""Compiled inner loops of the MPC solve (:mod:`marsecli.control.mpc`), by Numba.
+
+Each kernel is the arithmetic of one step of :class:`~marsecli.control.mpc.TubeMpc` on arrays the
+solver prepares (the per-active-set factors, the problem data); the algorithm and its
+certificates are documented there. Compiled once per machine (``cache=True``).
+"""
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "CHANGED",
+    "CONVERGED",
+    "KKT_TOL",
+    "MU_MAX",
+    "REJECTED",
+    "UNREACHABLE",
+    "min_level",
+    "multiplier",
+    "pivot_step",
+]
+
+#: Outcomes of :func:`pivot_step`.
+CONVERGED, CHANGED, UNREACHABLE, REJECTED = 0, 1, 2, 3
+#: Tolerance of the KKT certificate (relative) and the largest multiplier tried.
+KKT_TOL = 1e-10
+MU_MAX = 1e12
+
+
+@njit(cache=True)
+def multiplier(lam, beta, alpha, mu):
+    """μ ≥ 0 with Σ βᵢ/(1 + 2μλᵢ)² = α by safeguarded Newton on 1/√level from ``mu``; −1 if no
+    μ reaches α (the terms with λ = 0 alone exceed it)."""
+    lam, beta = lam.ravel(), beta.ravel()
+    floor = 0.0
+    top = lam.max()
+    for i in range(lam.size):
+        if lam[i] <= 1e-12 * top:
+            floor += beta[i]
+    if floor >= alpha:
+        return -1.0
+    lo, hi = 0.0, MU_MAX
+    for _ in range(60):
+        level = 0.0
+        slope = 0.0
+        for i in range(lam.size):
+            inv = 1.0 / (1.0 + 2.0 * mu * lam[i])
+            term = beta[i] * inv * inv
+            level += term
+            slope -= 4.0 * lam[i] * term * inv
+        if abs(level - alpha) <= 1e-12 * alpha:
+            return mu
+        if level > alpha:
+            lo = mu
+        else:
+            hi = mu
+        step = (level**-0.5 - alpha**-0.5) / (-0.5 * level**-1.5 * slope)
+        mu = mu - step if lo < mu - step < hi else 0.5 * (lo + hi)
+    return mu
+
+
+@njit(cache=True)
+def min_level(ct, c_map, u, mid, edge_a, edge_d, edge_dd):
+    """Σⱼ of the squared distance from the origin to joint j's polygon of reachable terminal
+    errors (w = Cᵀē coordinates), centred at Cᵀc + mid with c = c_map u."""
+    total = 0.0
+    joints, edges = edge_a.shape[0], edge_a.shape[1]
+    width = c_map.shape[2]
+    for j in range(joints):
+        c0 = 0.0
+        c1 = 0.0
+        for i in range(width):
+            c0 += c_map[j, 0, i] * u[j, i]
+            c1 += c_map[j, 1, i] * u[j, i]
+        w0 = ct[j, 0, 0] * c0 + ct[j, 0, 1] * c1 + mid[j, 0]
+        w1 = ct[j, 1, 0] * c0 + ct[j, 1, 1] * c1 + mid[j, 1]
+        inside = True
+        best = np.inf
+        for e in range(edges):
+            a0 = edge_a[j, e, 0] + w0
+            a1 = edge_a[j, e, 1] + w1
+            d0, d1 = edge_d[j, e, 0], edge_d[j, e, 1]
+            if d0 * a1 - d1 * a0 > 0:
+                inside = False
+            t = min(max(-(a0 * d0 + a1 * d1) / edge_dd[j, e], 0.0), 1.0)
+            n0, n1 = a0 + t * d0, a1 + t * d1
+            best = min(best, n0 * n0 + n1 * n1)
+        if not inside:
+            total += best
+    return total
+
+
+@njit(cache=True)
+def pivot_step(
+    maps, d_xg, d_z, lam, uc, uc_inv, p, u, lo, hi, bounds, bz_tol, alpha, terminal, mu_guess
+):
+    """One block-pivoting step for a candidate active set (lo, hi): the plan, μ, the KKT check.
+
+    ``bounds`` rows are v_lo, v_hi, v_lo − tol, v_hi + tol (each (7, N)). Returns (outcome, x,
+    μ): CONVERGED with the certified plan (clipped to its box), CHANGED with lo and hi updated in
+    place, UNREACHABLE if this set keeps Ω_α out of reach, REJECTED if the settled plan breaks
+    the terminal or a state bound.
+    """
+    joints, n = lo.shape
+    rows, width = maps.shape[1], maps.shape[2]
+    out = np.zeros((joints, rows))
+    for j in range(joints):
+        for r in range(rows):
+            acc = 0.0
+            for i in range(width):
+                acc += maps[j, r, i] * u[j, i]
+            out[j, r] = acc
+    x = out[:, :n].copy()
+    y = out[:, n : n + 2].copy()
+    grad = out[:, n + 2 : 2 * n + 2].copy()
+    zc = out[:, 2 * n + 2 :].copy()
+    py = np.zeros((joints, 2))
+    level = 0.0
+    for j in range(joints):
+        py[j, 0] = p[j, 0, 0] * y[j, 0] + p[j, 0, 1] * y[j, 1]
+        py[j, 1] = p[j, 1, 0] * y[j, 0] + p[j, 1, 1] * y[j, 1]
+        level += y[j, 0] * py[j, 0] + y[j, 1] * py[j, 1]
+    mu = 0.0
+    if terminal and level > alpha:
+        w0 = np.zeros((joints, 2))
+        for j in range(joints):
+            w0[j, 0] = uc[j, 0, 0] * y[j, 0] + uc[j, 0, 1] * y[j, 1]
+            w0[j, 1] = uc[j, 1, 0] * y[j, 0] + uc[j, 1, 1] * y[j, 1]
+        mu = multiplier(lam, w0 * w0, alpha, mu_guess)
+        if mu < 0:
+            return UNREACHABLE, x, 0.0
+        level = 0.0
+        for j in range(joints):
+            s0 = w0[j, 0] / (1.0 + 2.0 * mu * lam[j, 0])
+            s1 = w0[j, 1] / (1.0 + 2.0 * mu * lam[j, 1])
+            y[j, 0] = uc_inv[j, 0, 0] * s0 + uc_inv[j, 0, 1] * s1
+            y[j, 1] = uc_inv[j, 1, 0] * s0 + uc_inv[j, 1, 1] * s1
+            py[j, 0] = p[j, 0, 0] * y[j, 0] + p[j, 0, 1] * y[j, 1]
+            py[j, 1] = p[j, 1, 0] * y[j, 0] + p[j, 1, 1] * y[j, 1]
+            level += y[j, 0] * py[j, 0] + y[j, 1] * py[j, 1]
+            for k in range(n):
+                x[j, k] -= 2 * mu * (d_xg[j, k, 0] * py[j, 0] + d_xg[j, k, 1] * py[j, 1])
+                grad[j, k] += 2 * mu * (d_xg[j, n + k, 0] * py[j, 0] + d_xg[j, n + k, 1] * py[j, 1])
+            for r in range(zc.shape[1]):
+                zc[j, r] -= 2 * mu * (d_z[j, r, 0] * py[j, 0] + d_z[j, r, 1] * py[j, 1])
+    changed = False
+    for j in range(joints):
+        for k in range(n):
+            if lo[j, k] or hi[j, k]:
+                tol = KKT_TOL * (1 + abs(grad[j, k]))
+                if (lo[j, k] and grad[j, k] < -tol) or (hi[j, k] and grad[j, k] > tol):
+                    lo[j, k] = hi[j, k] = False
+                    changed = True
+            elif x[j, k] < bounds[2, j, k]:
+                lo[j, k] = changed = True
+            elif x[j, k] > bounds[3, j, k]:
+                hi[j, k] = changed = True
+    if changed:
+        return CHANGED, x, mu
+    if terminal and level > alpha * (1 + 1e-9):
+        return REJECTED, x, mu
+    for j in range(joints):
+        for r in range(zc.shape[1]):
+            if zc[j, r] > bz_tol[j, r]:
+                return REJECTED, x, mu
+        for k in range(n):
+            x[j, k] = min(max(x[j, k], bounds[0, j, k]), bounds[1, j, k])
+    return CONVERGED, x, mu
