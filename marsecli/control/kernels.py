@@ -18,6 +18,7 @@ __all__ = [
     "min_level",
     "multiplier",
     "pivot_step",
+    "set_keys",
 ]
 
 #: Outcomes of :func:`pivot_step`.
@@ -25,6 +26,21 @@ CONVERGED, CHANGED, UNREACHABLE, REJECTED = 0, 1, 2, 3
 #: Tolerance of the KKT certificate (relative) and the largest multiplier tried.
 KKT_TOL = 1e-10
 MU_MAX = 1e12
+
+
+@njit(cache=True)
+def set_keys(lo, hi):
+    """One integer per joint naming its active set: bit k for an input at its lower bound,
+    bit N + k for one at its upper bound."""
+    joints, n = lo.shape
+    keys = np.zeros(joints, np.int64)
+    for j in range(joints):
+        for k in range(n):
+            if lo[j, k]:
+                keys[j] |= 1 << k
+            if hi[j, k]:
+                keys[j] |= 1 << (n + k)
+    return keys
 
 
 @njit(cache=True)
@@ -92,9 +108,26 @@ def min_level(ct, c_map, u, mid, edge_a, edge_d, edge_dd):
 
 @njit(cache=True)
 def pivot_step(
-    maps, d_xg, d_z, lam, uc, uc_inv, p, u, lo, hi, bounds, bz_tol, alpha, terminal, mu_guess
+    maps_s,
+    d_xg_s,
+    d_z_s,
+    lam_s,
+    uc_s,
+    uc_inv_s,
+    slots,
+    p,
+    u,
+    lo,
+    hi,
+    bounds,
+    bz_tol,
+    alpha,
+    terminal,
+    mu_guess,
 ):
     """One block-pivoting step for a candidate active set (lo, hi): the plan, μ, the KKT check.
+
+    The factors of each joint's set are read from the stores (7, slots, …) at ``slots``.
 
     ``bounds`` rows are v_lo, v_hi, v_lo − tol, v_hi + tol (each (7, N)). Returns (outcome, x,
     μ): CONVERGED with the certified plan (clipped to its box), CHANGED with lo and hi updated in
@@ -102,13 +135,14 @@ def pivot_step(
     the terminal or a state bound.
     """
     joints, n = lo.shape
-    rows, width = maps.shape[1], maps.shape[2]
+    rows, width = maps_s.shape[2], maps_s.shape[3]
     out = np.zeros((joints, rows))
     for j in range(joints):
+        mj, uj = maps_s[j, slots[j]], u[j]
         for r in range(rows):
             acc = 0.0
             for i in range(width):
-                acc += maps[j, r, i] * u[j, i]
+                acc += mj[r, i] * uj[i]
             out[j, r] = acc
     x = out[:, :n].copy()
     y = out[:, n : n + 2].copy()
@@ -124,25 +158,36 @@ def pivot_step(
     if terminal and level > alpha:
         w0 = np.zeros((joints, 2))
         for j in range(joints):
-            w0[j, 0] = uc[j, 0, 0] * y[j, 0] + uc[j, 0, 1] * y[j, 1]
-            w0[j, 1] = uc[j, 1, 0] * y[j, 0] + uc[j, 1, 1] * y[j, 1]
+            sj = slots[j]
+            w0[j, 0] = uc_s[j, sj, 0, 0] * y[j, 0] + uc_s[j, sj, 0, 1] * y[j, 1]
+            w0[j, 1] = uc_s[j, sj, 1, 0] * y[j, 0] + uc_s[j, sj, 1, 1] * y[j, 1]
+        lam = np.empty((joints, 2))
+        for j in range(joints):
+            lam[j] = lam_s[j, slots[j]]
         mu = multiplier(lam, w0 * w0, alpha, mu_guess)
         if mu < 0:
             return UNREACHABLE, x, 0.0
         level = 0.0
         for j in range(joints):
+            sj = slots[j]
             s0 = w0[j, 0] / (1.0 + 2.0 * mu * lam[j, 0])
             s1 = w0[j, 1] / (1.0 + 2.0 * mu * lam[j, 1])
-            y[j, 0] = uc_inv[j, 0, 0] * s0 + uc_inv[j, 0, 1] * s1
-            y[j, 1] = uc_inv[j, 1, 0] * s0 + uc_inv[j, 1, 1] * s1
+            y[j, 0] = uc_inv_s[j, sj, 0, 0] * s0 + uc_inv_s[j, sj, 0, 1] * s1
+            y[j, 1] = uc_inv_s[j, sj, 1, 0] * s0 + uc_inv_s[j, sj, 1, 1] * s1
             py[j, 0] = p[j, 0, 0] * y[j, 0] + p[j, 0, 1] * y[j, 1]
             py[j, 1] = p[j, 1, 0] * y[j, 0] + p[j, 1, 1] * y[j, 1]
             level += y[j, 0] * py[j, 0] + y[j, 1] * py[j, 1]
             for k in range(n):
-                x[j, k] -= 2 * mu * (d_xg[j, k, 0] * py[j, 0] + d_xg[j, k, 1] * py[j, 1])
-                grad[j, k] += 2 * mu * (d_xg[j, n + k, 0] * py[j, 0] + d_xg[j, n + k, 1] * py[j, 1])
+                x[j, k] -= (
+                    2 * mu * (d_xg_s[j, sj, k, 0] * py[j, 0] + d_xg_s[j, sj, k, 1] * py[j, 1])
+                )
+                grad[j, k] += (
+                    2
+                    * mu
+                    * (d_xg_s[j, sj, n + k, 0] * py[j, 0] + d_xg_s[j, sj, n + k, 1] * py[j, 1])
+                )
             for r in range(zc.shape[1]):
-                zc[j, r] -= 2 * mu * (d_z[j, r, 0] * py[j, 0] + d_z[j, r, 1] * py[j, 1])
+                zc[j, r] -= 2 * mu * (d_z_s[j, sj, r, 0] * py[j, 0] + d_z_s[j, sj, r, 1] * py[j, 1])
     changed = False
     for j in range(joints):
         for k in range(n):

@@ -45,7 +45,7 @@ __all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
 _KKT_TOL = kernels.KKT_TOL
 _PIVOTS = 30
 _ITER = []
-_CACHE = 4096  # active sets whose factors are kept
+_CACHE = 256  # active sets per joint whose factors are kept
 
 
 @dataclass(frozen=True)
@@ -228,8 +228,6 @@ class TubeMpc:
         )
         self._width = 2 * (n + 2)
         self._eye = np.eye(n)
-        self._factors: dict[bytes, tuple[NDArray, ...]] = {}
-        self._joint_factors: dict[tuple[int, bytes], tuple[NDArray, ...]] = {}
         self._maps()
         self._zonotope()
         self._prefactor()
@@ -240,17 +238,14 @@ class TubeMpc:
         end of the horizon on one side, so that a step rarely has to factor a new set."""
         n = self.problem.horizon
         empty = np.zeros((7, n), bool)
-        sets = [(empty, empty)]
+        self._slots: list[dict[int, int]] = [{} for _ in range(7)]
+        self._store: list[NDArray] = []
+        self._factor(empty, empty)
         for k in range(1, n + 1):
             for run in (np.arange(n) < k, np.arange(n) >= n - k):
                 block = np.broadcast_to(run, (7, n)).copy()
-                sets += [(block, empty), (empty, block)]
-        for lo, hi in sets:
-            out = self._factor_all(lo, hi)
-            for j in range(7):
-                self._joint_factors[(j, lo[j].tobytes() + hi[j].tobytes())] = tuple(
-                    field[j] for field in out
-                )
+                self._factor(block, empty)
+                self._factor(empty, block)
 
     def _maps(self) -> None:
         """Everything the v-form needs is linear in u = [z₀, z_d,0…N] per joint (24 numbers):
@@ -400,14 +395,9 @@ class TubeMpc:
         lo, hi = self._lo.copy(), self._hi.copy()
         u2 = u[..., 0]
         for _ in range(_PIVOTS):
-            maps, d_xg, d_z, lam, uc, uc_inv = self._factor(lo, hi)
             outcome, x, mu = kernels.pivot_step(
-                maps,
-                d_xg,
-                d_z,
-                lam,
-                uc,
-                uc_inv,
+                *self._store,
+                self._factor(lo, hi),
                 self._p,
                 u2,
                 lo,
@@ -427,32 +417,41 @@ class TubeMpc:
                 return None
         return None
 
-    def _factor(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
-        """The plan for an active set (inputs at their lower/upper bounds, each (7, N)) as affine
-        maps of ũ = [u, 1]: rows x₀ (N), terminal error y₀ (2), gradient (N) and state-bound
-        residuals G_z x − b_z (4N) at μ = 0; the μ-corrections of (x, gradient) and of the
-        residuals per unit 2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
-        :func:`~marsecli.control.kernels.multiplier`. Cached by the set."""
-        key = lo.tobytes() + hi.tobytes()
-        hit = self._factors.get(key)
-        if hit is not None:
-            return hit
-        if len(self._factors) >= _CACHE:
-            self._factors.clear()
-            if len(self._joint_factors) >= _CACHE:
-                self._joint_factors.clear()
-                self._prefactor()
-        # A new combination of the joints' sets is usually made of sets seen before.
-        keys = [(j, lo[j].tobytes() + hi[j].tobytes()) for j in range(7)]
-        parts = [self._joint_factors.get(k) for k in keys]
-        if all(part is not None for part in parts):
-            out = tuple(np.stack(field) for field in zip(*parts, strict=True))
-        else:
-            out = self._factor_all(lo, hi)
-            for j, k in enumerate(keys):
-                self._joint_factors[k] = tuple(field[j] for field in out)
-        self._factors[key] = out
-        return out
+    def _factor(self, lo: NDArray, hi: NDArray) -> NDArray:
+        """Slots (7,) of each joint's active set (inputs at their lower/upper bounds, each
+        (7, N)) in the factor stores, factoring the sets not seen before (:meth:`_factor_all`).
+
+        Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1] — rows x₀ (N),
+        terminal error y₀ (2), gradient (N) and state-bound residuals G_z x − b_z (4N) at μ = 0;
+        the μ-corrections of (x, gradient) and of the residuals per unit 2μPy; and the
+        eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
+        :func:`~marsecli.control.kernels.multiplier`."""
+        keys = kernels.set_keys(lo, hi).tolist()
+        slots = np.empty(7, np.int64)
+        missing = False
+        for j in range(7):
+            slot = self._slots[j].get(keys[j])
+            missing |= slot is None
+            slots[j] = -1 if slot is None else slot
+        if not missing:
+            return slots
+        new = [j for j in range(7) if slots[j] < 0]
+        if max(len(self._slots[j]) for j in new) >= _CACHE:
+            self._prefactor()  # start again from the saturation sets
+            return self._factor(lo, hi)
+        fresh = self._factor_all(lo, hi)
+        if not self._store:
+            self._store = [np.zeros((7, 64, *field.shape[1:])) for field in fresh]
+        capacity = self._store[0].shape[1]
+        if max(len(self._slots[j]) for j in new) >= capacity:  # grow by doubling
+            self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
+        for j in new:
+            slot = len(self._slots[j])
+            for store, field in zip(self._store, fresh, strict=True):
+                store[j, slot] = field[j]
+            self._slots[j][keys[j]] = slot
+            slots[j] = slot
+        return slots
 
     def _factor_all(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
         """The factors of :meth:`_factor` computed for all joints at once."""
