@@ -120,11 +120,11 @@ models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the p
 reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x motion (simulated)
 	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
 
-# Started 0.3 deg off the reference on every joint (inside the MPC's feasible region, Fig. 3.9).
+# Regulation at rest, started 0.3 deg off on every joint (inside the MPC's feasible region, Fig. 3.9).
 CH3_OFFSET := $(foreach c,$(CH3_CTRL),reports/trials/ch3-offset/$(c).h5)
 
 reports/trials/ch3-offset/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
-	$(MARSE) simulate --controller $* --trajectory elbow-flexion --offset 0.3 --config $< --mpc models/mpc.h5 --out $@
+	$(MARSE) simulate --controller $* --trajectory rest --offset 0.3 --config $< --mpc models/mpc.h5 --out $@
 
 reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot from an initial offset (simulated)
 	$(MARSE) evaluate $(CH3_OFFSET) --json > $@.part && mv $@.part $@
@@ -132,7 +132,7 @@ reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot fro
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
 reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json ## Run every stage that exists so far
-	@echo "done: models/, reports/model.json, reports/infinity_ik.json, data/raw/, data/processed/"
+	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json)"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

@@ -4,6 +4,8 @@
   (:data:`marsecli.human.motion.TEST_MOTIONS`) joined by rest-to-rest quintics (2.42)–(2.43):
   q, q̇ and q̈ are exact;
 * ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
+* ``rest`` — elbow-flexion's first posture held for 3 s: a regulation task, for trials started
+  off the reference (settling time and overshoot);
 * a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP.
 
 Task-space references are interpolated by a cubic spline per joint (periodic for a closed path)
@@ -34,7 +36,8 @@ from marsecli.trajectories import (
 
 __all__ = ["TRAJECTORIES", "default_limits", "make_reference"]
 
-TRAJECTORIES = (*TEST_MOTIONS, "infinity")
+TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest")
+_REST_SECONDS = 3.0
 
 
 def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
@@ -69,6 +72,11 @@ def make_reference(
         t = np.arange(0.0, times[-1] + 0.5 * dt, dt)
         q, dq, ddq = piecewise(times, np.radians(np.asarray(postures, float)), t)
         reference = Reference(q, dq, ddq, dt)
+    elif trajectory == "rest":
+        posture = np.radians(np.asarray(TEST_MOTIONS["elbow-flexion"][0][0], float))
+        steps = round(_REST_SECONDS / dt) + 1
+        q = np.repeat(posture[None], steps, 0)
+        reference = Reference(q, np.zeros_like(q), np.zeros_like(q), dt)
     elif trajectory == "infinity":
         t = np.arange(0.0, INFINITY_DEFAULT.period + 0.5 * 0.01, 0.01)
         targets = infinity_exercise(t, INFINITY_DEFAULT)
