@@ -14,14 +14,15 @@ Figures so far (chapter 3):
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
   ≥ 20× faster than both.
 
-Chapter 3's control (on a short elbow-flexion trial of the simulated plant, MPC tuned from the
-``[mpc]`` section of a pipeline config, the published η repaired):
+Chapter 3's control, on the 16 s infinity exercise of the simulated plant (1 s with ``--quick``),
+the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η repaired):
 
 * control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
   median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
 * our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
   problem, so only the solves are timed) — target ≥ 50× faster;
-* real-time factor of an ``mpc-ism`` trial (simulated seconds per wall second) — target ≥ 10.
+* real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
+  — target ≥ 10.
 """
 
 import time
@@ -177,22 +178,22 @@ def _control_rows(quick: bool, config: Path) -> dict:
     from marsecli.control.mpc_reference import ReferenceMpc
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
-    from marsecli.sim.references import make_reference
+    from marsecli.sim.references import default_limits, make_reference
     from marsecli.sim.trial import run_trial
     from marsecli.stages.mpc import problem_from_config
 
     arm = ets_marse()
     model = build_model(arm)
-    problem = problem_from_config(arm, config, repair=True)
+    problem = problem_from_config(arm, config, repair=True, limits=default_limits("infinity"))
     z_lo, z_hi = problem.z_lo, problem.z_hi
-    reference = make_reference(arm, "elbow-flexion")
-    steps = 300 if quick else 2000
+    reference = make_reference(arm, "infinity")
+    steps = 1000 if quick else len(reference.q)
     rows = {}
     for name in ("smc", "smc-erl", "mpc", "mpc-ism"):
         plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
         law = make_controller(name, model, reference, problem, (arm.torque_min, arm.torque_max))
         start = time.perf_counter()
-        log = run_trial(law, plant, reference, reference.q[0], steps)
+        log = run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
         wall = time.perf_counter() - start
         median, p99 = float(np.median(log.step_time)), float(np.percentile(log.step_time, 99))
         target = "median <= 0.10 ms, p99 <= 0.5 ms" if name == "mpc-ism" else "report"

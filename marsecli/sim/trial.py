@@ -32,9 +32,12 @@ class TrialLog:
     diverged: bool
 
 
-def run_trial(controller, plant: Plant, reference: Reference, q0: NDArray, steps: int) -> TrialLog:
-    """Run ``steps`` periods from rest at ``q0``; a diverging plant ends the trial early, logged."""
-    plant.reset(q0)
+def run_trial(
+    controller, plant: Plant, reference: Reference, q0: NDArray, steps: int, v0=None
+) -> TrialLog:
+    """Run ``steps`` periods from ``q0`` at velocity ``v0`` (rest by default); a diverging plant
+    ends the trial early, logged."""
+    plant.reset(q0, v0)
     controller.reset()
     n = steps
     out = {name: np.zeros((n, 7)) for name in ("q", "dq", "q_meas", "dq_meas", "tau", "tau_cmd")}

@@ -101,13 +101,15 @@ def simulate(
     law = make_controller(controller, nominal, reference, problem, (arm.torque_min, arm.torque_max))
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
-        z0 = np.column_stack([q0, np.zeros(7)])
+        z0 = np.column_stack([q0, reference.dq[0]])
         if len(horizon) == problem.horizon + 1 and not law.mpc.solve(z0, horizon).ok:
             raise InputError(
                 f"the initial state (offset {offset_deg:g} deg) is outside the MPC's feasible "
                 "region (Fig. 3.9): start closer to the reference or use a longer horizon"
             )
-    log = run_trial(law, plant, reference, q0, len(reference.q))
+    # The arm starts on the reference's state (a periodic exercise is joined in motion), its
+    # position offset by ``offset_deg``.
+    log = run_trial(law, plant, reference, q0, len(reference.q), reference.dq[0])
     data = {name: getattr(log, name) for name in _UNITS}
     units = dict(_UNITS)
     for name, values in log.signals.items():
