@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, state_box
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
@@ -144,12 +145,8 @@ class MpcController:
                 self.sliding.reset(e)
                 self._started = True
             v_ism, sigma = self.sliding.nu(e, v_mpc, ddq_d)
-            lo, hi = self.torque_limits
-            wanted = tau + mass @ v_ism
-            total = np.clip(wanted, np.minimum(lo, tau), np.maximum(hi, tau))
-            if np.any(total != wanted):  # clipped: the ν_ISM actually applied
-                v_ism = np.linalg.solve(mass, total - tau)
-            tau, nu = total, v_mpc + v_ism
+            tau, v_ism = kernels.share_torque(tau, mass, v_ism, *self.torque_limits)
+            nu = v_mpc + v_ism
             logged.update(v_ism=v_ism, sigma=sigma)
         logged["nu"] = nu
         return tau, logged

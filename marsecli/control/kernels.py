@@ -19,6 +19,7 @@ __all__ = [
     "multiplier",
     "pivot_step",
     "set_keys",
+    "share_torque",
 ]
 
 #: Outcomes of :func:`pivot_step`.
@@ -211,3 +212,20 @@ def pivot_step(
         for k in range(n):
             x[j, k] = min(max(x[j, k], bounds[0, j, k]), bounds[1, j, k])
     return CONVERGED, x, mu
+
+
+@njit(cache=True)
+def share_torque(tau_mpc, mass, v_ism, lo, hi):
+    """The ISM's torque M v_ism on top of the MPC's ``tau_mpc``, clipped per joint to what the
+    limits [lo, hi] leave (never tighter than tau_mpc itself): the command and the ν_ISM it
+    applies."""
+    wanted = tau_mpc + mass @ v_ism
+    total = np.empty_like(wanted)
+    clipped = False
+    for i in range(wanted.size):
+        low, high = min(lo[i], tau_mpc[i]), max(hi[i], tau_mpc[i])
+        total[i] = min(max(wanted[i], low), high)
+        clipped |= total[i] != wanted[i]
+    if clipped:
+        return total, np.linalg.solve(mass, total - tau_mpc)
+    return total, v_ism.copy()

@@ -24,6 +24,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.sim import rk4
 
 __all__ = ["Plant", "PlantSettings", "energy_drift"]
 
@@ -95,10 +96,6 @@ class Plant:
         # J_pᵀ f = F (J_lin,z + r_y J_ang,x − r_x J_ang,y).
         return force * (jac[2] + r[1] * jac[3] - r[0] * jac[4])
 
-    def _accel(self, q: NDArray, v: NDArray, tau: NDArray, external: NDArray) -> NDArray:
-        friction = self._coulomb * np.tanh(v / self.settings.stribeck_velocity) + self._viscous * v
-        return pin.aba(self.model, self.data, q, v, tau - friction + external)
-
     def apply(self, tau_cmd: NDArray) -> None:
         """Advance one period under the commanded torque ``tau_cmd`` (7,), N m."""
         command = np.clip(np.asarray(tau_cmd, float), self.torque_min, self.torque_max)
@@ -108,23 +105,22 @@ class Plant:
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
         if lag == 0:
             self.tau = command
+        friction = (self._coulomb, self._viscous, 1.0 / self.settings.stribeck_velocity)
+        zero = np.zeros(7)
         for _ in range(self.settings.substeps):
             tau0 = self.tau
             tau1 = command + (tau0 - command) * decay
-            tau_mid = command + (tau0 - command) * np.sqrt(decay)
+            tau_mid = command + (tau0 - command) * np.sqrt(decay) + external
             q, v = self.q, self.v
-            k1q, k1v = v, self._accel(q, v, tau0, external)
-            k2q, k2v = (
-                v + 0.5 * h * k1v,
-                self._accel(q + 0.5 * h * k1q, v + 0.5 * h * k1v, tau_mid, external),
-            )
-            k3q, k3v = (
-                v + 0.5 * h * k2v,
-                self._accel(q + 0.5 * h * k2q, v + 0.5 * h * k2v, tau_mid, external),
-            )
-            k4q, k4v = v + h * k3v, self._accel(q + h * k3q, v + h * k3v, tau1, external)
-            self.q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-            self.v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            _, _, net = rk4.stage(q, v, zero, zero, 0.0, tau0 + external, *friction)
+            a1 = pin.aba(self.model, self.data, q, v, net)
+            q2, v2, net = rk4.stage(q, v, v, a1, 0.5 * h, tau_mid, *friction)
+            a2 = pin.aba(self.model, self.data, q2, v2, net)
+            q3, v3, net = rk4.stage(q, v, v2, a2, 0.5 * h, tau_mid, *friction)
+            a3 = pin.aba(self.model, self.data, q3, v3, net)
+            q4, v4, net = rk4.stage(q, v, v3, a3, h, tau1 + external, *friction)
+            a4 = pin.aba(self.model, self.data, q4, v4, net)
+            self.q, self.v = rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
             self.tau = tau1
             self.t += h
         if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.v))):
