@@ -76,12 +76,9 @@ class Plant:
         self.tau = np.zeros(7)
         self.t = 0.0
         self.rng = np.random.default_rng(self.settings.seed)
-        quantised = self._quantise(self.q)
+        quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt)
         self._history = [(quantised, np.zeros(7))] * (self.settings.delay + 1)
         self._last_quantised = quantised
-
-    def _quantise(self, q: NDArray) -> NDArray:
-        return np.round(q / self._resolution) * self._resolution
 
     def wearer_torque(self, q: NDArray, t: float) -> NDArray:
         """Joint torques of the wearer's force at the forearm (+z₀)."""
@@ -108,25 +105,22 @@ class Plant:
         friction = (self._coulomb, self._viscous, 1.0 / self.settings.stribeck_velocity)
         zero = np.zeros(7)
         for _ in range(self.settings.substeps):
-            tau0 = self.tau
-            tau1 = command + (tau0 - command) * decay
-            tau_mid = command + (tau0 - command) * np.sqrt(decay) + external
+            start, middle, end, motor = rk4.torques(command, self.tau, decay, external)
             q, v = self.q, self.v
-            _, _, net = rk4.stage(q, v, zero, zero, 0.0, tau0 + external, *friction)
+            _, _, net = rk4.stage(q, v, zero, zero, 0.0, start, *friction)
             a1 = pin.aba(self.model, self.data, q, v, net)
-            q2, v2, net = rk4.stage(q, v, v, a1, 0.5 * h, tau_mid, *friction)
+            q2, v2, net = rk4.stage(q, v, v, a1, 0.5 * h, middle, *friction)
             a2 = pin.aba(self.model, self.data, q2, v2, net)
-            q3, v3, net = rk4.stage(q, v, v2, a2, 0.5 * h, tau_mid, *friction)
+            q3, v3, net = rk4.stage(q, v, v2, a2, 0.5 * h, middle, *friction)
             a3 = pin.aba(self.model, self.data, q3, v3, net)
-            q4, v4, net = rk4.stage(q, v, v3, a3, h, tau1 + external, *friction)
+            q4, v4, net = rk4.stage(q, v, v3, a3, h, end, *friction)
             a4 = pin.aba(self.model, self.data, q4, v4, net)
-            self.q, self.v = rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
-            self.tau = tau1
+            self.q, self.v, finite = rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
+            if not finite:
+                raise FloatingPointError("the plant state diverged")
+            self.tau = motor
             self.t += h
-        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.v))):
-            raise FloatingPointError("the plant state diverged")
-        quantised = self._quantise(self.q)
-        velocity = (quantised - self._last_quantised) / self.dt
+        quantised, velocity = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt)
         velocity += self.rng.normal(0.0, self.settings.velocity_noise, 7)
         self._last_quantised = quantised
         self._history = [*self._history[1:], (quantised, velocity)]

@@ -5,7 +5,7 @@ everything between the four calls of Pinocchio's ABA. Compiled once per machine 
 import numpy as np
 from numba import njit
 
-__all__ = ["combine", "stage"]
+__all__ = ["combine", "sense", "stage", "torques"]
 
 
 @njit(cache=True)
@@ -24,10 +24,40 @@ def stage(q, v, dq, dv, c, torque, coulomb, viscous, inv_stribeck):
 @njit(cache=True)
 def combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
     """The RK4 update of (q, v) from the four stages' velocities (v, v2, v3, v4) and
-    accelerations (a1…a4) over a step h."""
+    accelerations (a1…a4) over a step h, and whether it is finite."""
     n = q.size
     qn, vn = np.empty(n), np.empty(n)
+    finite = True
     for i in range(n):
         qn[i] = q[i] + h / 6 * (v[i] + 2 * v2[i] + 2 * v3[i] + v4[i])
         vn[i] = v[i] + h / 6 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i])
-    return qn, vn
+        finite &= np.isfinite(qn[i]) and np.isfinite(vn[i])
+    return qn, vn, finite
+
+
+@njit(cache=True)
+def torques(command, tau0, decay, external):
+    """Motor torque through the first-order lag over a step: at its start, middle and end
+    (τ → command with factor ``decay`` per step), each plus the ``external`` torque; and the
+    motor torque at the end."""
+    n = command.size
+    start, middle, end, motor = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    half = np.sqrt(decay)
+    for i in range(n):
+        motor[i] = command[i] + (tau0[i] - command[i]) * decay
+        start[i] = tau0[i] + external[i]
+        middle[i] = command[i] + (tau0[i] - command[i]) * half + external[i]
+        end[i] = motor[i] + external[i]
+    return start, middle, end, motor
+
+
+@njit(cache=True)
+def sense(q, last, resolution, dt):
+    """The encoder's reading of q (quantised to ``resolution``) and the velocity from its
+    difference with the ``last`` reading."""
+    n = q.size
+    reading, velocity = np.empty(n), np.empty(n)
+    for i in range(n):
+        reading[i] = np.round(q[i] / resolution) * resolution
+        velocity[i] = (reading[i] - last[i]) / dt
+    return reading, velocity
