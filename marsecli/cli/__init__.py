@@ -345,7 +345,7 @@ def ingest_kinect(
         str, typer.Option(help="Joint limits that frames must respect (Fig. 3.1: exercise).")
     ] = "exercise",
     calibration: Annotated[
-        Path | None, typer.Option(help="TOML with [camera] rotation = 3x3 camera-to-base matrix.")
+        Path | None, typer.Option(help="TOML with \\[camera] rotation = 3x3 camera-to-base matrix.")
     ] = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -513,7 +513,7 @@ def bench(
     as_json: JsonOption = False,
     quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
     config: Annotated[
-        Path, typer.Option(help="Pipeline config with the [mpc] section to tune.")
+        Path, typer.Option(help="Pipeline config with the \\[mpc] section to tune.")
     ] = Path("pipelines/chapter3.toml"),
 ) -> None:
     """Performance figures of SPEC section 8, each against a reference measured in the same run."""
@@ -532,7 +532,7 @@ def bench(
 @handles_errors
 def tune_mpc(
     config: Annotated[
-        Path, typer.Option(help="TOML with an [mpc] section (K1, K2, Q, R, eta, …).")
+        Path, typer.Option(help="TOML with an \\[mpc] section (K1, K2, Q, R, eta, …).")
     ],
     out: Annotated[Path, typer.Option("--out", help="Terminal ingredients (marse.mpc/1).")],
     repair: Annotated[
@@ -591,7 +591,7 @@ def simulate(
     trajectory: Annotated[
         str,
         typer.Option(
-            help="pick-and-place, diagonal-reaching, elbow-flexion, infinity, or a task CSV."
+            help="pick-and-place, diagonal-reaching, elbow-flexion, infinity, rest, or a task CSV."
         ),
     ] = "pick-and-place",
     subject: Annotated[
@@ -599,7 +599,7 @@ def simulate(
         typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
     ] = None,
     config: Annotated[
-        Path | None, typer.Option(help="TOML with [plant] and [trial] settings.")
+        Path | None, typer.Option(help="TOML with \\[plant] and \\[trial] settings.")
     ] = None,
     offset: Annotated[float, typer.Option(help="Initial offset of every joint, deg.")] = 0.0,
     scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
