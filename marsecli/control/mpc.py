@@ -527,11 +527,6 @@ class TubeMpc:
         v0 = np.einsum("ja,ja->j", self._k, z0 - zd[0]) + pi[:, 0]
         return MpcSolution(v0, mu, status, lambda: (pi, cost))
 
-    def cost(self, pi: NDArray, z0: NDArray, zd: NDArray) -> float:
-        """Objective (3.78) of a plan Π (7, N)."""
-        _, f, _, const = self.data(z0, zd)
-        return self._cost(pi, f, const)
-
     def _cost(self, pi: NDArray, f: NDArray, const: NDArray) -> float:
         return float(0.5 * np.einsum("ji,jik,jk->", pi, self._h, pi) + np.sum(f * pi) + const.sum())
 
