@@ -15,7 +15,7 @@ from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import mass_matrix
 
-__all__ = ["FeedbackLinearisation", "Reference", "double_integrator", "state_box"]
+__all__ = ["FeedbackLinearisation", "Reference", "double_integrator", "joint_step", "state_box"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,12 @@ def double_integrator(n: int = 7) -> tuple[NDArray, NDArray]:
     b = np.zeros((2 * n, n))
     b[n:] = np.eye(n)
     return a, b
+
+
+def joint_step(dt: float) -> tuple[NDArray, NDArray]:
+    """One joint's double integrator discretised exactly over ``dt``: z⁺ = A_d z + B_d ν with
+    z = [q, q̇] and ν held over the step."""
+    return np.array([[1.0, dt], [0.0, 1.0]]), np.array([0.5 * dt * dt, dt])
 
 
 def state_box(arm: Arm, limits: str = "exercise") -> tuple[NDArray, NDArray]:

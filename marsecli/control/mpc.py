@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from marsecli.control import kernels
+from marsecli.control.base import joint_step
 from marsecli.errors import InputError
 
 __all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
@@ -137,8 +138,7 @@ class _JointQP:
 
     def __init__(self, problem: MpcProblem, j: int) -> None:
         n, dt = problem.horizon, problem.dt
-        ad = np.array([[1.0, dt], [0.0, 1.0]])
-        bd = np.array([0.5 * dt * dt, dt])
+        ad, bd = joint_step(dt)
         kj = problem.k[j]
         acl = ad + np.outer(bd, kj)
         # z̄_k = Φ_k z₀ + Γ_k (Π − c), c_i = K z_d,i
@@ -340,10 +340,13 @@ class TubeMpc:
         u[:, 2:-1, 0] = np.swapaxes(zd, 0, 1).reshape(7, -1)
         u[:, -1] = 1.0
         status, plan = "optimal", None
-        outside = self._outside and self._min_level(u) > self.problem.alpha
+        least = self._min_level(u) if self._outside else None
+        outside = least is not None and least > self.problem.alpha
         if not outside:
             plan = self._pivot(u, True)
-            outside = plan is None and self._min_level(u) > self.problem.alpha
+            if plan is None:
+                least = self._min_level(u) if least is None else least
+                outside = least > self.problem.alpha
         self._outside = outside  # outside states come in runs: test that first next time
         if outside:
             if not relax:

@@ -7,6 +7,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from marsecli.control.base import joint_step
 from marsecli.control.mpc import MpcProblem
 from marsecli.errors import InputError
 
@@ -29,8 +30,7 @@ class ReferenceMpc:
 
         self.problem, self.terminal = problem, terminal
         n, dt = problem.horizon, problem.dt
-        ad = np.array([[1.0, dt], [0.0, 1.0]])
-        bd = np.array([0.5 * dt * dt, dt])
+        ad, bd = joint_step(dt)
         self.z0 = cp.Parameter((7, 2))
         self.zd = [cp.Parameter((n + 1, 2)) for _ in range(7)]
         self.pi = cp.Variable((7, n))
@@ -97,8 +97,7 @@ def _joint_program(problem: MpcProblem, z0: NDArray, zd: NDArray, j: int):
     terminal costs, equalities E w = f (measured state, dynamics), inequalities G w ≤ h (input and
     state bounds), and the terminal-error block of w."""
     n, dt = problem.horizon, problem.dt
-    ad = np.array([[1.0, dt], [0.0, 1.0]])
-    bd = np.array([0.5 * dt * dt, dt])
+    ad, bd = joint_step(dt)
     m = n + 2 * (n + 1)
     kj = problem.k[j]
 
@@ -154,6 +153,7 @@ def polish(
     i.e. unless the refined plan is certified optimal.
     """
     n = problem.horizon
+    ad, bd = joint_step(problem.dt)
     programs = [_joint_program(problem, z0, zd, j) for j in range(7)]
     active = []
     for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
@@ -162,10 +162,7 @@ def polish(
         z = [z0[j]]
         for k in range(n):  # the plan's states, as the dynamics give them
             v = problem.k[j] @ (z[k] - zd[k, j]) + pi[j, k]
-            z.append(
-                np.array([[1.0, problem.dt], [0.0, 1.0]]) @ z[k]
-                + problem.dt * v * np.array([0.5 * problem.dt, 1.0])
-            )
+            z.append(ad @ z[k] + bd * v)
         w[n:] = np.concatenate(z)
         active.append(np.abs(g_rows @ w - h) <= tol * (1 + np.abs(h)))
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from marsecli.control.base import joint_step
 from marsecli.errors import InputError
 
 __all__ = ["JointTube", "enclosing_ellipse", "joint_tubes", "mismatch", "tightened"]
@@ -28,9 +29,8 @@ __all__ = ["JointTube", "enclosing_ellipse", "joint_tubes", "mismatch", "tighten
 def mismatch(q: NDArray, dq: NDArray, nu: NDArray, dt: float) -> NDArray:
     """One-step mismatch ψ̄ (T−1, 7, 2) of measured states against the nominal prediction."""
     z = np.stack([q, dq], -1)
-    pred_q = z[:-1, :, 0] + dt * z[:-1, :, 1] + 0.5 * dt * dt * nu[:-1]
-    pred_v = z[:-1, :, 1] + dt * nu[:-1]
-    return z[1:] - np.stack([pred_q, pred_v], -1)
+    ad, bd = joint_step(dt)
+    return z[1:] - (z[:-1] @ ad.T + nu[:-1, :, None] * bd)
 
 
 @dataclass(frozen=True)

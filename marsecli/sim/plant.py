@@ -68,6 +68,11 @@ class Plant:
         self._forearm = model.getJointId("j5_fps")
         self._lever = model.inertias[self._forearm].lever.copy()
         self._resolution = 2 * np.pi / 2**settings.encoder_bits
+        self._h = dt / settings.substeps
+        lag = settings.actuator_lag
+        self._decay = float(np.exp(-self._h / lag)) if lag > 0 else 0.0  # torque lag per step
+        self._friction = (self._coulomb, self._viscous, 1.0 / settings.stribeck_velocity)
+        self._zero = np.zeros(7)
 
     def reset(self, q: NDArray, v: NDArray | None = None) -> None:
         """Start at rest (or at velocity ``v``) with zero motor torque."""
@@ -96,16 +101,12 @@ class Plant:
     def apply(self, tau_cmd: NDArray) -> None:
         """Advance one period under the commanded torque ``tau_cmd`` (7,), N m."""
         command = np.clip(np.asarray(tau_cmd, float), self.torque_min, self.torque_max)
-        h = self.dt / self.settings.substeps
-        lag = self.settings.actuator_lag
-        decay = np.exp(-h / lag) if lag > 0 else 0.0
+        h, friction, zero = self._h, self._friction, self._zero
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
-        if lag == 0:
+        if self.settings.actuator_lag == 0:
             self.tau = command
-        friction = (self._coulomb, self._viscous, 1.0 / self.settings.stribeck_velocity)
-        zero = np.zeros(7)
         for _ in range(self.settings.substeps):
-            start, middle, end, motor = rk4.torques(command, self.tau, decay, external)
+            start, middle, end, motor = rk4.torques(command, self.tau, self._decay, external)
             q, v = self.q, self.v
             _, _, net = rk4.stage(q, v, zero, zero, 0.0, start, *friction)
             a1 = pin.aba(self.model, self.data, q, v, net)
