@@ -120,6 +120,8 @@ class MpcController:
         n = self.problem.horizon
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
         self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
+        self._z0 = np.empty((7, 2))
+        self._status = [np.full(7, float(code)) for code in range(len(MPC_STATUS))]
 
     def reset(self) -> None:
         """Forget the counts and the warm start, and restart the ISM integral."""
@@ -128,28 +130,24 @@ class MpcController:
         self._started = False
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
-        q_d, dq_d, ddq_d = self.reference.at(k)
-        z0 = np.column_stack([q, dq])
-        solution = self.mpc.solve(z0, self._zd[k : k + self.problem.horizon + 1], relax=True)
+        _, dq_d, ddq_d = self.reference.at(k)
+        self._z0[:, 0], self._z0[:, 1] = q, dq
+        solution = self.mpc.solve(self._z0, self._zd[k : k + self.problem.horizon + 1], relax=True)
         code = MPC_STATUS.index(solution.status)
         self.relaxed += code == 1
         self.fallbacks += code == 2
         v_mpc = solution.v0
-        logged = {"v_mpc": v_mpc, "mpc_status": np.full(7, float(code))}
         mass, bias = self.fl.terms(q, dq)
         tau = mass @ v_mpc + bias
-        nu = v_mpc
-        if self.sliding is not None:
-            e = np.concatenate([q - q_d, dq - dq_d])
-            if not self._started:
-                self.sliding.reset(e)
-                self._started = True
-            v_ism, sigma = self.sliding.nu(e, v_mpc, ddq_d)
-            tau, v_ism = kernels.share_torque(tau, mass, v_ism, *self.torque_limits)
-            nu = v_mpc + v_ism
-            logged.update(v_ism=v_ism, sigma=sigma)
-        logged["nu"] = nu
-        return tau, logged
+        if self.sliding is None:
+            return tau, {"v_mpc": v_mpc, "mpc_status": self._status[code], "nu": v_mpc}
+        if not self._started:
+            self.sliding.reset(dq - dq_d)
+            self._started = True
+        v_ism, sigma = self.sliding.nu(dq - dq_d, v_mpc, ddq_d)
+        tau, v_ism = kernels.share_torque(tau, mass, v_ism, *self.torque_limits)
+        logged = {"v_mpc": v_mpc, "mpc_status": self._status[code], "v_ism": v_ism}
+        return tau, {**logged, "sigma": sigma, "nu": v_mpc + v_ism}
 
 
 def mpc_problem(

@@ -12,21 +12,39 @@ __all__ = [
     "CHANGED",
     "CONVERGED",
     "KKT_TOL",
+    "MISSING",
     "MU_MAX",
     "REJECTED",
     "UNREACHABLE",
+    "find_slots",
     "min_level",
     "multiplier",
+    "pack",
+    "pivot",
     "pivot_step",
     "set_keys",
     "share_torque",
 ]
 
-#: Outcomes of :func:`pivot_step`.
-CONVERGED, CHANGED, UNREACHABLE, REJECTED = 0, 1, 2, 3
+#: Outcomes of :func:`pivot_step` and :func:`pivot` (MISSING: an active set is not factored).
+CONVERGED, CHANGED, UNREACHABLE, REJECTED, MISSING = 0, 1, 2, 3, 4
 #: Tolerance of the KKT certificate (relative) and the largest multiplier tried.
 KKT_TOL = 1e-10
 MU_MAX = 1e12
+
+
+@njit(cache=True)
+def pack(z0, zd):
+    """u = [z₀, z_d,0, …, z_d,N, 1] per joint (7, 2N + 5) from z₀ (7, 2) and z_d (N + 1, 7, 2)."""
+    joints, steps = z0.shape[0], zd.shape[0]
+    u = np.empty((joints, 2 * steps + 3))
+    for j in range(joints):
+        u[j, 0], u[j, 1] = z0[j, 0], z0[j, 1]
+        for k in range(steps):
+            u[j, 2 + 2 * k] = zd[k, j, 0]
+            u[j, 3 + 2 * k] = zd[k, j, 1]
+        u[j, -1] = 1.0
+    return u
 
 
 @njit(cache=True)
@@ -42,6 +60,20 @@ def set_keys(lo, hi):
             if hi[j, k]:
                 keys[j] |= 1 << (n + k)
     return keys
+
+
+@njit(cache=True)
+def find_slots(lo, hi, keys, counts):
+    """Each joint's slot of its active set among the ``counts[j]`` sets named in ``keys[j]``
+    (:func:`set_keys`), −1 where the set is not there."""
+    names = set_keys(lo, hi)
+    slots = np.full(names.size, -1, np.int64)
+    for j in range(names.size):
+        for s in range(counts[j]):
+            if keys[j, s] == names[j]:
+                slots[j] = s
+                break
+    return slots
 
 
 @njit(cache=True)
@@ -108,6 +140,14 @@ def min_level(ct, c_map, u, mid, edge_a, edge_d, edge_dd):
 
 
 @njit(cache=True)
+def _row(m, r, u):
+    acc = 0.0
+    for i in range(u.size):
+        acc += m[r, i] * u[i]
+    return acc
+
+
+@njit(cache=True)
 def pivot_step(
     maps_s,
     d_xg_s,
@@ -128,7 +168,9 @@ def pivot_step(
 ):
     """One block-pivoting step for a candidate active set (lo, hi): the plan, μ, the KKT check.
 
-    The factors of each joint's set are read from the stores (7, slots, …) at ``slots``.
+    The factors of each joint's set are read from the stores (7, slots, …) at ``slots``; only
+    the rows a check needs are evaluated (the gradient at the fixed inputs, the state-bound
+    residuals once the set has settled).
 
     ``bounds`` rows are v_lo, v_hi, v_lo − tol, v_hi + tol (each (7, N)). Returns (outcome, x,
     μ): CONVERGED with the certified plan (clipped to its box), CHANGED with lo and hi updated in
@@ -136,20 +178,14 @@ def pivot_step(
     the terminal or a state bound.
     """
     joints, n = lo.shape
-    rows, width = maps_s.shape[2], maps_s.shape[3]
-    out = np.zeros((joints, rows))
+    x = np.empty((joints, n))
+    y = np.empty((joints, 2))
+    py = np.zeros((joints, 2))
     for j in range(joints):
         mj, uj = maps_s[j, slots[j]], u[j]
-        for r in range(rows):
-            acc = 0.0
-            for i in range(width):
-                acc += mj[r, i] * uj[i]
-            out[j, r] = acc
-    x = out[:, :n].copy()
-    y = out[:, n : n + 2].copy()
-    grad = out[:, n + 2 : 2 * n + 2].copy()
-    zc = out[:, 2 * n + 2 :].copy()
-    py = np.zeros((joints, 2))
+        for k in range(n):
+            x[j, k] = _row(mj, k, uj)
+        y[j, 0], y[j, 1] = _row(mj, n, uj), _row(mj, n + 1, uj)
     level = 0.0
     for j in range(joints):
         py[j, 0] = p[j, 0, 0] * y[j, 0] + p[j, 0, 1] * y[j, 1]
@@ -157,14 +193,13 @@ def pivot_step(
         level += y[j, 0] * py[j, 0] + y[j, 1] * py[j, 1]
     mu = 0.0
     if terminal and level > alpha:
-        w0 = np.zeros((joints, 2))
+        w0 = np.empty((joints, 2))
+        lam = np.empty((joints, 2))
         for j in range(joints):
             sj = slots[j]
             w0[j, 0] = uc_s[j, sj, 0, 0] * y[j, 0] + uc_s[j, sj, 0, 1] * y[j, 1]
             w0[j, 1] = uc_s[j, sj, 1, 0] * y[j, 0] + uc_s[j, sj, 1, 1] * y[j, 1]
-        lam = np.empty((joints, 2))
-        for j in range(joints):
-            lam[j] = lam_s[j, slots[j]]
+            lam[j] = lam_s[j, sj]
         mu = multiplier(lam, w0 * w0, alpha, mu_guess)
         if mu < 0:
             return UNREACHABLE, x, 0.0
@@ -182,19 +217,15 @@ def pivot_step(
                 x[j, k] -= (
                     2 * mu * (d_xg_s[j, sj, k, 0] * py[j, 0] + d_xg_s[j, sj, k, 1] * py[j, 1])
                 )
-                grad[j, k] += (
-                    2
-                    * mu
-                    * (d_xg_s[j, sj, n + k, 0] * py[j, 0] + d_xg_s[j, sj, n + k, 1] * py[j, 1])
-                )
-            for r in range(zc.shape[1]):
-                zc[j, r] -= 2 * mu * (d_z_s[j, sj, r, 0] * py[j, 0] + d_z_s[j, sj, r, 1] * py[j, 1])
     changed = False
     for j in range(joints):
+        mj, uj, dj = maps_s[j, slots[j]], u[j], d_xg_s[j, slots[j]]
         for k in range(n):
             if lo[j, k] or hi[j, k]:
-                tol = KKT_TOL * (1 + abs(grad[j, k]))
-                if (lo[j, k] and grad[j, k] < -tol) or (hi[j, k] and grad[j, k] > tol):
+                grad = _row(mj, n + 2 + k, uj)
+                grad += 2 * mu * (dj[n + k, 0] * py[j, 0] + dj[n + k, 1] * py[j, 1])
+                tol = KKT_TOL * (1 + abs(grad))
+                if (lo[j, k] and grad < -tol) or (hi[j, k] and grad > tol):
                     lo[j, k] = hi[j, k] = False
                     changed = True
             elif x[j, k] < bounds[2, j, k]:
@@ -206,12 +237,66 @@ def pivot_step(
     if terminal and level > alpha * (1 + 1e-9):
         return REJECTED, x, mu
     for j in range(joints):
-        for r in range(zc.shape[1]):
-            if zc[j, r] > bz_tol[j, r]:
+        mj, uj, dz = maps_s[j, slots[j]], u[j], d_z_s[j, slots[j]]
+        for r in range(bz_tol.shape[1]):
+            zc = _row(mj, 2 * n + 2 + r, uj) - 2 * mu * (dz[r, 0] * py[j, 0] + dz[r, 1] * py[j, 1])
+            if zc > bz_tol[j, r]:
                 return REJECTED, x, mu
         for k in range(n):
             x[j, k] = min(max(x[j, k], bounds[0, j, k]), bounds[1, j, k])
     return CONVERGED, x, mu
+
+
+@njit(cache=True)
+def pivot(
+    maps_s,
+    d_xg_s,
+    d_z_s,
+    lam_s,
+    uc_s,
+    uc_inv_s,
+    keys,
+    counts,
+    p,
+    u,
+    lo,
+    hi,
+    bounds,
+    bz_tol,
+    alpha,
+    terminal,
+    mu_guess,
+    budget,
+):
+    """Up to ``budget`` steps of :func:`pivot_step` from the active set (lo, hi), updated in
+    place. Returns (outcome, x, μ, steps taken); MISSING when a joint's set has no factors in
+    the stores (slots by :func:`find_slots`), CHANGED when the budget ran out."""
+    x = np.zeros(lo.shape)
+    for used in range(budget):
+        slots = find_slots(lo, hi, keys, counts)
+        if slots.min() < 0:
+            return MISSING, x, 0.0, used
+        outcome, x, mu = pivot_step(
+            maps_s,
+            d_xg_s,
+            d_z_s,
+            lam_s,
+            uc_s,
+            uc_inv_s,
+            slots,
+            p,
+            u,
+            lo,
+            hi,
+            bounds,
+            bz_tol,
+            alpha,
+            terminal,
+            mu_guess,
+        )
+        if outcome != CHANGED:
+            return outcome, x, mu, used + 1
+    return CHANGED, x, 0.0, budget
 
 
 @njit(cache=True)

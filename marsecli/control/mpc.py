@@ -45,7 +45,6 @@ __all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
 
 _KKT_TOL = kernels.KKT_TOL
 _PIVOTS = 30
-_ITER = []
 _CACHE = 256  # active sets per joint whose factors are kept
 
 
@@ -195,9 +194,11 @@ class TubeMpc:
     """Per-joint condensed QPs coupled by the terminal ellipsoid (module docstring)."""
 
     def __init__(self, problem: MpcProblem) -> None:
+        n = problem.horizon
+        if not 1 <= n <= 31:
+            raise InputError(f"MPC horizon {n}: 1 to 31 steps are supported")
         self.problem = problem
         self.joints = [_JointQP(problem, j) for j in range(7)]
-        n = problem.horizon
         js = self.joints
         self._phi = np.stack([jq.phi for jq in js])
         self._gam = np.stack([jq.gam for jq in js])
@@ -238,7 +239,8 @@ class TubeMpc:
         end of the horizon on one side, so that a step rarely has to factor a new set."""
         n = self.problem.horizon
         empty = np.zeros((7, n), bool)
-        self._slots: list[dict[int, int]] = [{} for _ in range(7)]
+        self._keys = np.full((7, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
+        self._count = np.zeros(7, np.int64)
         self._store: list[NDArray] = []
         self._factor(empty, empty)
         for k in range(1, n + 1):
@@ -335,10 +337,7 @@ class TubeMpc:
         cost kept) is solved, the dual-mode step (status ``"relaxed"``); otherwise, and if a
         solve fails, the saturated terminal controller is returned (status ``"fallback"``).
         """
-        u = np.empty((7, self._width + 1, 1))
-        u[:, :2, 0] = z0
-        u[:, 2:-1, 0] = np.swapaxes(zd, 0, 1).reshape(7, -1)
-        u[:, -1] = 1.0
+        u = kernels.pack(z0, zd)
         status, plan = "optimal", None
         least = self._min_level(u) if self._outside else None
         outside = least is not None and least > self.problem.alpha
@@ -355,7 +354,7 @@ class TubeMpc:
         if plan is not None:
             v, mu = plan
 
-            def detail(v=v, u=u[:, :-1]) -> tuple[NDArray, float]:
+            def detail(v=v, u=u[:, :-1, None]) -> tuple[NDArray, float]:
                 f_v = (self._f_map @ u)[..., 0]
                 pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
                 cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
@@ -376,7 +375,7 @@ class TubeMpc:
         return kernels.min_level(
             self._ct,
             self._c_map,
-            u[:, :-1, 0],
+            u[:, :-1],
             self._mid[..., 0],
             self._edge_a,
             self._edge_d,
@@ -396,13 +395,14 @@ class TubeMpc:
         Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
         """
         lo, hi = self._lo.copy(), self._hi.copy()
-        u2 = u[..., 0]
-        for _ in range(_PIVOTS):
-            outcome, x, mu = kernels.pivot_step(
+        budget = _PIVOTS
+        while True:
+            outcome, x, mu, used = kernels.pivot(
                 *self._store,
-                self._factor(lo, hi),
+                self._keys,
+                self._count,
                 self._p,
-                u2,
+                u,
                 lo,
                 hi,
                 self._bounds,
@@ -410,51 +410,49 @@ class TubeMpc:
                 self.problem.alpha,
                 terminal,
                 self._mu,
+                budget,
             )
-            if outcome == kernels.CONVERGED:
-                self._mu = mu if mu > 0 else self._mu
-                self._lo[:, :-1], self._hi[:, :-1] = lo[:, 1:], hi[:, 1:]
-                self._lo[:, -1] = self._hi[:, -1] = False
-                return x, mu
-            if outcome != kernels.CHANGED:
-                return None
-        return None
+            budget -= used
+            if outcome != kernels.MISSING:
+                break
+            self._factor(lo, hi)
+        if outcome != kernels.CONVERGED:
+            return None
+        self._mu = mu if mu > 0 else self._mu
+        self._lo[:, :-1], self._hi[:, :-1] = lo[:, 1:], hi[:, 1:]
+        self._lo[:, -1] = self._hi[:, -1] = False
+        return x, mu
 
-    def _factor(self, lo: NDArray, hi: NDArray) -> NDArray:
-        """Slots (7,) of each joint's active set (inputs at their lower/upper bounds, each
-        (7, N)) in the factor stores, factoring the sets not seen before (:meth:`_factor_all`).
+    def _factor(self, lo: NDArray, hi: NDArray) -> None:
+        """Store the factors of each joint's active set (inputs at their lower/upper bounds,
+        each (7, N)) that the stores do not hold yet (:meth:`_factor_all`); a full cache starts
+        again from the saturation sets.
 
         Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1] — rows x₀ (N),
         terminal error y₀ (2), gradient (N) and state-bound residuals G_z x − b_z (4N) at μ = 0;
         the μ-corrections of (x, gradient) and of the residuals per unit 2μPy; and the
         eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
-        :func:`~marsecli.control.kernels.multiplier`."""
-        keys = kernels.set_keys(lo, hi).tolist()
-        slots = np.empty(7, np.int64)
-        missing = False
-        for j in range(7):
-            slot = self._slots[j].get(keys[j])
-            missing |= slot is None
-            slots[j] = -1 if slot is None else slot
-        if not missing:
-            return slots
-        new = [j for j in range(7) if slots[j] < 0]
-        if max(len(self._slots[j]) for j in new) >= _CACHE:
-            self._prefactor()  # start again from the saturation sets
-            return self._factor(lo, hi)
+        :func:`~marsecli.control.kernels.multiplier`. The slot of a set is found by its key
+        (:func:`~marsecli.control.kernels.set_keys`) in ``_keys``."""
+        new = np.flatnonzero(kernels.find_slots(lo, hi, self._keys, self._count) < 0)
+        if len(new) == 0:
+            return
+        if self._count[new].max() >= _CACHE:
+            self._prefactor()
+            self._factor(lo, hi)
+            return
         fresh = self._factor_all(lo, hi)
         if not self._store:
             self._store = [np.zeros((7, 64, *field.shape[1:])) for field in fresh]
-        capacity = self._store[0].shape[1]
-        if max(len(self._slots[j]) for j in new) >= capacity:  # grow by doubling
+        if self._count[new].max() >= self._store[0].shape[1]:  # grow by doubling
             self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
+        keys = kernels.set_keys(lo, hi)
         for j in new:
-            slot = len(self._slots[j])
+            slot = self._count[j]
             for store, field in zip(self._store, fresh, strict=True):
                 store[j, slot] = field[j]
-            self._slots[j][keys[j]] = slot
-            slots[j] = slot
-        return slots
+            self._keys[j, slot] = keys[j]
+            self._count[j] += 1
 
     def _factor_all(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
         """The factors of :meth:`_factor` computed for all joints at once."""

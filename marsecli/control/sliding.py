@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
@@ -52,8 +53,25 @@ class ErlGains:
 
 def reaching_gain(gains: ErlGains, s: NDArray) -> NDArray:
     """K(s) of (3.67), per joint."""
-    k, delta, alpha, p = gains.arrays
-    return k / (delta + (1 - delta) * np.exp(-alpha * np.abs(s) ** p))
+    return _reaching(np.asarray(s, float), *gains.arrays)
+
+
+@njit(cache=True)
+def _reaching(s, k, delta, alpha, p):
+    gain = np.empty(s.size)
+    for i in range(s.size):
+        gain[i] = k[i] / (delta[i] + (1 - delta[i]) * np.exp(-alpha[i] * abs(s[i]) ** p[i]))
+    return gain
+
+
+@njit(cache=True)
+def _ism(de, de0, integral, nu_outer, ddq_d, dt, k, delta, alpha, p):
+    """ς, ν_ISM of :meth:`IntegralSlidingMode.nu`, and the integral advanced in place."""
+    sigma = de - de0 - integral
+    nu = -_reaching(sigma, k, delta, alpha, p) * np.sign(sigma)  # (ΞB)⁻¹ = I
+    for i in range(de.size):
+        integral[i] += dt * (nu_outer[i] - ddq_d[i])
+    return nu, sigma
 
 
 @dataclass
@@ -71,22 +89,20 @@ class SlidingMode:
 
 
 class IntegralSlidingMode:
-    """The ISM of (3.63)–(3.68) with Ξ = [0, I]; call ``reset(e0)``, then ``nu(e, nu_outer)``."""
+    """The ISM of (3.63)–(3.68) with Ξ = [0, I]; call ``reset(de0)``, then ``nu(de, nu_outer,
+    ddq_d)`` with ``de`` the velocity error ė (Ξ picks it from e = [e, ė])."""
 
     def __init__(self, gains: ErlGains, dt: float) -> None:
         self.gains, self.dt = gains, dt
 
-    def reset(self, e0: NDArray) -> None:
+    def reset(self, de0: NDArray) -> None:
         """Start with ς(0) = 0: the surface measures departure from the nominal closed loop."""
-        self.de0 = np.asarray(e0, float)[7:].copy()
+        self.de0 = np.asarray(de0, float).copy()
         self.integral = np.zeros(7)
 
-    def nu(self, e: NDArray, nu_outer: NDArray, ddq_d: NDArray) -> tuple[NDArray, NDArray]:
+    def nu(self, de: NDArray, nu_outer: NDArray, ddq_d: NDArray) -> tuple[NDArray, NDArray]:
         """ν_ISM and ς at this step; the integral advances with this step's outer control.
 
         With Ξ = [0, I], Ξ(Az + Bν − ż_d) = ν − q̈_d, so ς = ė − ė(0) − ∫(ν_outer − q̈_d).
         """
-        sigma = e[7:] - self.de0 - self.integral
-        nu_ism = -reaching_gain(self.gains, sigma) * np.sign(sigma)  # (ΞB)⁻¹ = I
-        self.integral = self.integral + self.dt * (nu_outer - ddq_d)
-        return nu_ism, sigma
+        return _ism(de, self.de0, self.integral, nu_outer, ddq_d, self.dt, *self.gains.arrays)

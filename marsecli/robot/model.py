@@ -11,11 +11,11 @@ no gravity or armature element: both are set on the loaded model). The motors' r
 inertia is Pinocchio's ``armature``, added to the diagonal of the mass matrix.
 """
 
-from functools import cache
 from xml.etree import ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.robot.arm import Arm
@@ -107,15 +107,18 @@ def model_from_urdf(text: str, gravity: float = 9.81, armature=None) -> pin.Mode
 
 def mass_matrix(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
     """M(q) from Pinocchio's CRBA, which fills only the upper triangle, made symmetric."""
-    mass = pin.crba(model, data, q).copy()
-    lower = _lower(model.nv)
-    mass[lower] = mass.T[lower]
-    return mass
+    return _symmetric(pin.crba(model, data, q))
 
 
-@cache
-def _lower(n: int) -> tuple[NDArray, NDArray]:
-    return np.tril_indices(n, -1)
+@njit(cache=True)
+def _symmetric(upper):
+    """A copy of ``upper`` with its strict lower triangle mirrored from the upper one."""
+    n = upper.shape[0]
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            out[i, j] = out[j, i] = upper[i, j]
+    return out
 
 
 def _vec(values) -> str:

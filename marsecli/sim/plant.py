@@ -73,6 +73,7 @@ class Plant:
         self._decay = float(np.exp(-self._h / lag)) if lag > 0 else 0.0  # torque lag per step
         self._friction = (self._coulomb, self._viscous, 1.0 / settings.stribeck_velocity)
         self._zero = np.zeros(7)
+        self._stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
 
     def reset(self, q: NDArray, v: NDArray | None = None) -> None:
         """Start at rest (or at velocity ``v``) with zero motor torque."""
@@ -81,14 +82,15 @@ class Plant:
         self.tau = np.zeros(7)
         self.t = 0.0
         self.rng = np.random.default_rng(self.settings.seed)
-        quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt)
+        self._noise = np.empty((0, 7))  # velocity noise, drawn in blocks (the same stream)
+        quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt, self._zero)
         self._history = [(quantised, np.zeros(7))] * (self.settings.delay + 1)
         self._last_quantised = quantised
 
     def wearer_torque(self, q: NDArray, t: float) -> NDArray:
         """Joint torques of the wearer's force at the forearm (+z₀)."""
         if self.settings.wearer_force == 0.0:
-            return np.zeros(7)
+            return self._zero
         s = self.settings
         force = s.wearer_force * (1 + 0.5 * np.sin(2 * np.pi * s.wearer_force_frequency * t))
         pin.computeJointJacobians(self.model, self.data, q)  # kinematics and every joint's J
@@ -100,31 +102,34 @@ class Plant:
 
     def apply(self, tau_cmd: NDArray) -> None:
         """Advance one period under the commanded torque ``tau_cmd`` (7,), N m."""
-        command = np.clip(np.asarray(tau_cmd, float), self.torque_min, self.torque_max)
         h, friction, zero = self._h, self._friction, self._zero
+        model, data = self.model, self.data
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
-        if self.settings.actuator_lag == 0:
-            self.tau = command
+        (_, _, net1), (q2, v2, net2), (q3, v3, net3), (q4, v4, net4) = self._stages
         for _ in range(self.settings.substeps):
-            start, middle, end, motor = rk4.torques(command, self.tau, self._decay, external)
+            start, middle, end, motor = rk4.torques(
+                tau_cmd, self.torque_min, self.torque_max, self.tau, self._decay, external
+            )
             q, v = self.q, self.v
-            _, _, net = rk4.stage(q, v, zero, zero, 0.0, start, *friction)
-            a1 = pin.aba(self.model, self.data, q, v, net)
-            q2, v2, net = rk4.stage(q, v, v, a1, 0.5 * h, middle, *friction)
-            a2 = pin.aba(self.model, self.data, q2, v2, net)
-            q3, v3, net = rk4.stage(q, v, v2, a2, 0.5 * h, middle, *friction)
-            a3 = pin.aba(self.model, self.data, q3, v3, net)
-            q4, v4, net = rk4.stage(q, v, v3, a3, h, end, *friction)
-            a4 = pin.aba(self.model, self.data, q4, v4, net)
+            rk4.stage(q, v, zero, zero, 0.0, start, *friction, q2, v2, net1)
+            a1 = pin.aba(model, data, q, v, net1)
+            rk4.stage(q, v, v, a1, 0.5 * h, middle, *friction, q2, v2, net2)
+            a2 = pin.aba(model, data, q2, v2, net2)
+            rk4.stage(q, v, v2, a2, 0.5 * h, middle, *friction, q3, v3, net3)
+            a3 = pin.aba(model, data, q3, v3, net3)
+            rk4.stage(q, v, v3, a3, h, end, *friction, q4, v4, net4)
+            a4 = pin.aba(model, data, q4, v4, net4)
             self.q, self.v, finite = rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
             if not finite:
                 raise FloatingPointError("the plant state diverged")
             self.tau = motor
             self.t += h
-        quantised, velocity = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt)
-        velocity += self.rng.normal(0.0, self.settings.velocity_noise, 7)
-        self._last_quantised = quantised
-        self._history = [*self._history[1:], (quantised, velocity)]
+        if not len(self._noise):
+            self._noise = self.rng.normal(0.0, self.settings.velocity_noise, (1000, 7))
+        noise, self._noise = self._noise[0], self._noise[1:]
+        reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
+        self._last_quantised = reading[0]
+        self._history = [*self._history[1:], reading]
 
     def measure(self) -> tuple[NDArray, NDArray]:
         """Measured (q, v), ``delay`` periods old."""

@@ -9,16 +9,14 @@ __all__ = ["combine", "sense", "stage", "torques"]
 
 
 @njit(cache=True)
-def stage(q, v, dq, dv, c, torque, coulomb, viscous, inv_stribeck):
-    """The stage state (q + c·dq, v + c·dv) and the joint torque there: ``torque`` minus the
-    friction, Coulomb (smoothed by tanh over the Stribeck velocity) plus viscous."""
-    n = q.size
-    qs, vs, net = np.empty(n), np.empty(n), np.empty(n)
-    for i in range(n):
+def stage(q, v, dq, dv, c, torque, coulomb, viscous, inv_stribeck, qs, vs, net):
+    """The stage state (q + c·dq, v + c·dv) into (qs, vs), and the joint torque there into
+    ``net``: ``torque`` minus the friction, Coulomb (smoothed by tanh over the Stribeck
+    velocity) plus viscous."""
+    for i in range(q.size):
         qs[i] = q[i] + c * dq[i]
         vs[i] = v[i] + c * dv[i]
         net[i] = torque[i] - coulomb[i] * np.tanh(vs[i] * inv_stribeck) - viscous[i] * vs[i]
-    return qs, vs, net
 
 
 @njit(cache=True)
@@ -36,28 +34,29 @@ def combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
 
 
 @njit(cache=True)
-def torques(command, tau0, decay, external):
-    """Motor torque through the first-order lag over a step: at its start, middle and end
-    (τ → command with factor ``decay`` per step), each plus the ``external`` torque; and the
-    motor torque at the end."""
-    n = command.size
+def torques(tau_cmd, lower, upper, tau0, decay, external):
+    """The command saturated at [lower, upper], and the motor torque through the first-order lag
+    over a step: at its start, middle and end (τ → command with factor ``decay`` per step; no
+    lag at all when it is 0), each plus the ``external`` torque; and the motor torque at the end."""
+    n = tau_cmd.size
     start, middle, end, motor = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     half = np.sqrt(decay)
     for i in range(n):
-        motor[i] = command[i] + (tau0[i] - command[i]) * decay
-        start[i] = tau0[i] + external[i]
-        middle[i] = command[i] + (tau0[i] - command[i]) * half + external[i]
+        command = min(max(tau_cmd[i], lower[i]), upper[i])
+        motor[i] = command + (tau0[i] - command) * decay
+        start[i] = (command if decay == 0.0 else tau0[i]) + external[i]
+        middle[i] = command + (tau0[i] - command) * half + external[i]
         end[i] = motor[i] + external[i]
     return start, middle, end, motor
 
 
 @njit(cache=True)
-def sense(q, last, resolution, dt):
+def sense(q, last, resolution, dt, noise):
     """The encoder's reading of q (quantised to ``resolution``) and the velocity from its
-    difference with the ``last`` reading."""
+    difference with the ``last`` reading, plus ``noise``."""
     n = q.size
     reading, velocity = np.empty(n), np.empty(n)
     for i in range(n):
         reading[i] = np.round(q[i] / resolution) * resolution
-        velocity[i] = (reading[i] - last[i]) / dt
+        velocity[i] = (reading[i] - last[i]) / dt + noise[i]
     return reading, velocity

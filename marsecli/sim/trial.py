@@ -62,9 +62,9 @@ def run_trial(
         except FloatingPointError:
             diverged, done = True, k + 1
             break
-    index = np.arange(done)
-    t = index * plant.dt
-    ref = [np.asarray([reference.at(k)[j] for k in index]) for j in range(3)]
+    index = np.minimum(np.arange(done), len(reference.q) - 1)  # held after its end, as `at`
+    t = np.arange(done) * plant.dt
+    ref = [reference.q[index], reference.dq[index], reference.ddq[index]]
     return TrialLog(
         t,
         out["q"][:done],

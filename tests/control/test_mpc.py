@@ -6,6 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
+from marsecli.control import kernels
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
 from marsecli.control.terminal import terminal_ingredients
@@ -167,9 +168,8 @@ def test_feasibility_certificate_against_brute_force(problem):
     n = problem.horizon
     for _ in range(5):
         z0, zd = _case(problem, rng)
-        u = np.empty((7, mpc._width + 1, 1))
-        u[:, :2, 0], u[:, 2:-1, 0], u[:, -1] = z0, np.swapaxes(zd, 0, 1).reshape(7, -1), 1.0
-        c = (mpc._c_map @ u[:, :-1])[..., 0]
+        u = kernels.pack(z0, zd)
+        c = (mpc._c_map @ u[:, :-1, None])[..., 0]
         v = cp.Variable((7, n))
         level = sum(cp.quad_form(mpc._t[j] @ v[j] + c[j], problem.p[j]) for j in range(7))
         box = [v <= problem.v_hi[:, None], v >= problem.v_lo[:, None]]

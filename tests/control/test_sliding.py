@@ -61,13 +61,13 @@ def test_ism_surface_stays_near_zero_under_a_matched_disturbance():
     dt = 1e-3
     ism = IntegralSlidingMode(ErlGains(k=(20.0,) * 7), dt)
     z = np.zeros(14)
-    ism.reset(z)
+    ism.reset(z[7:])
     sigmas = []
     for k in range(3000):
         t = k * dt
         omega = 8.0 * np.sin(2 * np.pi * 0.5 * t + np.arange(7))
         nu_outer = -25.0 * z[:7] - 10.0 * z[7:]
-        nu_ism, sigma = ism.nu(z, nu_outer, np.zeros(7))
+        nu_ism, sigma = ism.nu(z[7:], nu_outer, np.zeros(7))
         sigmas.append(sigma)
         acc = nu_outer + nu_ism + omega
         z = np.r_[z[:7] + dt * z[7:], z[7:] + dt * acc]
