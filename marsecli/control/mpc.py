@@ -191,9 +191,15 @@ class _JointQP:
 
 
 class TubeMpc:
-    """Per-joint condensed QPs coupled by the terminal ellipsoid (module docstring)."""
+    """Per-joint condensed QPs coupled by the terminal ellipsoid (module docstring).
 
-    def __init__(self, problem: MpcProblem) -> None:
+    ``learned=True`` is the learning-based MPC (4.34): the cost is taken along the learned
+    prediction z̃ₖ = z̄ₖ + Dₖ, where D (the effect of the learned disturbance, given for each
+    solve) shifts the predicted states, while the constraints and the terminal condition stay on
+    the nominal z̄. D enters the data affinely, like the reference, so the solver is unchanged.
+    """
+
+    def __init__(self, problem: MpcProblem, *, learned: bool = False) -> None:
         n = problem.horizon
         if not 1 <= n <= 31:
             raise InputError(f"MPC horizon {n}: 1 to 31 steps are supported")
@@ -227,7 +233,9 @@ class TubeMpc:
                 self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi)),
             ]
         )
-        self._width = 2 * (n + 2)
+        self.learned = learned
+        self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
+        self._no_offset = np.zeros((n, 7, 2))
         self._eye = np.eye(n)
         self._maps()
         self._zonotope()
@@ -254,20 +262,25 @@ class TubeMpc:
         the maps are read off :meth:`data` at unit vectors (it is affine in u), then composed."""
         n = self.problem.horizon
         width = self._width
-        rows_r, rows_f, rows_b = [], [], []
+        rows_r, rows_rc, rows_f, rows_b = [], [], [], []
         for i in range(width + 1):
             u = np.zeros(width)
             if i < width:
                 u[i] = 1.0
-            r, f, b, _ = self.data(
-                np.tile(u[:2], (7, 1)), np.tile(u[2:].reshape(n + 1, 1, 2), (1, 7, 1))
-            )
+            zd = np.tile(u[2 : 2 * n + 4].reshape(n + 1, 1, 2), (1, 7, 1))
+            dd = np.tile(u[2 * n + 4 :].reshape(-1, 1, 2), (1, 7, 1))
+            r, f, b, _ = self.data(np.tile(u[:2], (7, 1)), zd, dd if self.learned else None)
+            rc = r.copy()  # the errors the cost sees
+            if self.learned:
+                rc[:, 1:] += np.swapaxes(dd, 0, 1)
             rows_r.append(r)
+            rows_rc.append(rc)
             rows_f.append(f)
             rows_b.append(b)
         b0 = rows_b.pop()
-        rows_r.pop(), rows_f.pop()
+        rows_r.pop(), rows_rc.pop(), rows_f.pop()
         rm = np.stack(rows_r, -1)  # (7, N+1, 2, 24): r_k = Rm_k u
+        rcm = np.stack(rows_rc, -1)
         fm = np.stack(rows_f, -1)  # (7, N, 24)
         bm = np.stack(rows_b, -1) - b0[..., None]
         krm = np.einsum("jkau,ja->jku", rm[:, :n], self._k)
@@ -278,8 +291,8 @@ class TubeMpc:
         self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
         self._kr_map = krm
         dt = self.problem.dt
-        c0 = dt * np.einsum("jkau,jab,jkbv->juv", rm[:, :n], self._qd, rm[:, :n])
-        c0 += np.einsum("jau,jab,jbv->juv", rm[:, n], self._p, rm[:, n])
+        c0 = dt * np.einsum("jkau,jab,jkbv->juv", rcm[:, :n], self._qd, rcm[:, :n])
+        c0 += np.einsum("jau,jab,jbv->juv", rcm[:, n], self._p, rcm[:, n])
         cross = np.einsum("jiu,jik,jkv->juv", fm, self._w, krm)
         self._const_map = (
             c0 + np.swapaxes(krm, 1, 2) @ self._hv @ krm - cross - np.swapaxes(cross, 1, 2)
@@ -312,32 +325,42 @@ class TubeMpc:
         self._mu = 0.0
         self._outside = False
 
-    def data(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, ...]:
+    def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
-        term f (7, N), inequality right-hand sides b (7, m) of GΠ ≤ b, constants (7,)."""
+        term f (7, N), inequality right-hand sides b (7, m) of GΠ ≤ b, constants (7,); the cost
+        on ē_k + D_k for the learned offsets ``dd`` = D₁…D_N (N, 7, 2) if given."""
         n, dt = self.problem.horizon, self.problem.dt
         zj = np.swapaxes(zd, 0, 1)
         c = np.einsum("jka,ja->jk", zj[:, :-1], self._k)
         r = np.einsum("jkab,jb->jka", self._phi, z0) - np.einsum("jkai,ji->jka", self._gam, c) - zj
-        f = dt * np.einsum("jkai,jab,jkb->ji", self._gam[:, :n], self._qd, r[:, :n])
-        f += np.einsum("jai,jab,jb->ji", self._gn, self._p, r[:, n])
-        const = 0.5 * dt * np.einsum("jka,jab,jkb->j", r[:, :n], self._qd, r[:, :n])
-        const += 0.5 * np.einsum("ja,jab,jb->j", r[:, n], self._p, r[:, n])
+        rc = r.copy()
+        if dd is not None:
+            rc[:, 1:] += np.swapaxes(dd, 0, 1)
+        f = dt * np.einsum("jkai,jab,jkb->ji", self._gam[:, :n], self._qd, rc[:, :n])
+        f += np.einsum("jai,jab,jb->ji", self._gn, self._p, rc[:, n])
+        const = 0.5 * dt * np.einsum("jka,jab,jkb->j", rc[:, :n], self._qd, rc[:, :n])
+        const += 0.5 * np.einsum("ja,jab,jb->j", rc[:, n], self._p, rc[:, n])
         kr = np.einsum("jka,ja->jk", r[:, :n], self._k)
         zabs = (r[:, 1:] + zj[:, 1:]).reshape(7, -1)
         vhi, vlo = self.problem.v_hi[:, None], self.problem.v_lo[:, None]
         b = np.concatenate([vhi - kr, kr - vlo, self._z_hi - zabs, zabs - self._z_lo], 1)
         return r, f, b, const
 
-    def solve(self, z0: NDArray, zd: NDArray, *, relax: bool = False) -> MpcSolution:
-        """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2).
+    def solve(
+        self, z0: NDArray, zd: NDArray, dd: NDArray | None = None, *, relax: bool = False
+    ) -> MpcSolution:
+        """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2)
+        (and, for a learned MPC, the offsets D₁…D_N (N, 7, 2) of the learned prediction; zero
+        if not given).
 
         When no plan reaches Ω_α (certified by :meth:`_min_level`) the state is outside the
         feasible region: with ``relax`` the problem without the terminal constraint (terminal
         cost kept) is solved, the dual-mode step (status ``"relaxed"``); otherwise, and if a
         solve fails, the saturated terminal controller is returned (status ``"fallback"``).
         """
-        u = kernels.pack(z0, zd)
+        if dd is None or not self.learned:
+            dd = self._no_offset if self.learned else self._no_offset[:0]
+        u = kernels.pack(z0, zd, dd)
         status, plan = "optimal", None
         least = self._min_level(u) if self._outside else None
         outside = least is not None and least > self.problem.alpha
@@ -362,7 +385,7 @@ class TubeMpc:
 
             return MpcSolution(v[:, 0].copy(), mu, status, detail)
         self.reset()
-        r, f, b, const = self.data(z0, zd)
+        r, f, b, const = self.data(z0, zd, dd if self.learned else None)
         return self._general(z0, zd, r, f, b, const, relax)
 
     def _min_level(self, u: NDArray) -> float:

@@ -23,22 +23,26 @@ _SETTINGS = (
 class ReferenceMpc:
     """The problem uncondensed in CVXPY with the measured state and the reference as parameters
     (compiled once, re-solved by Clarabel for every state); ``terminal=False`` drops the
-    terminal constraint (the dual-mode problem)."""
+    terminal constraint (the dual-mode problem); ``learned=True`` takes the cost along the
+    learned prediction z̄ₖ + Dₖ (4.34), the offsets D a parameter too."""
 
-    def __init__(self, problem: MpcProblem, *, terminal: bool = True) -> None:
+    def __init__(self, problem: MpcProblem, *, terminal: bool = True, learned: bool = False):
         import cvxpy as cp
 
-        self.problem, self.terminal = problem, terminal
+        self.problem, self.terminal, self.learned = problem, terminal, learned
         n, dt = problem.horizon, problem.dt
         ad, bd = joint_step(dt)
         self.z0 = cp.Parameter((7, 2))
         self.zd = [cp.Parameter((n + 1, 2)) for _ in range(7)]
+        # D₀ = 0: the learned and nominal predictions start at the measured state.
+        self.dd = [cp.Parameter((n + 1, 2)) for _ in range(7)] if learned else None
         self.pi = cp.Variable((7, n))
         cost, cons, level = 0, [], 0
         for j in range(7):
             # The errors are variables of their own, so that the parameters enter affinely (DPP).
             z, e = cp.Variable((n + 1, 2)), cp.Variable((n + 1, 2))
             cons += [z[0] == self.z0[j], e == z - self.zd[j]]
+            ec = e if self.dd is None else e + self.dd[j]  # the errors the cost sees
             kj = problem.k[j]
             for k in range(n):
                 v = kj @ e[k] + self.pi[j, k]
@@ -46,24 +50,30 @@ class ReferenceMpc:
                 cons += [v <= problem.v_hi[j], v >= problem.v_lo[j]]
                 cons += [z[k + 1] <= problem.z_hi[j], z[k + 1] >= problem.z_lo[j]]
                 cost += dt * (
-                    0.5 * cp.sum(cp.multiply(problem.q[j], cp.square(e[k])))
+                    0.5 * cp.sum(cp.multiply(problem.q[j], cp.square(ec[k])))
                     + 0.5 * problem.r[j] * cp.square(self.pi[j, k])
                 )
-            cost += 0.5 * cp.quad_form(e[n], problem.p[j])
+            cost += 0.5 * cp.quad_form(ec[n], problem.p[j])
             level += cp.quad_form(e[n], problem.p[j])
         if terminal:
             cons.append(level <= problem.alpha)
         # Scaled by 1/Δt for the solver's tolerances.
         self._problem = cp.Problem(cp.Minimize(cost / dt), cons)
 
-    def solve(self, z0: NDArray, zd: NDArray) -> tuple[NDArray, float]:
-        """(Π (7, N), optimal cost) for state z₀ (7, 2) and reference z_d (N+1, 7, 2), polished
-        on the active set when that certifies (:func:`polish`)."""
+    def solve(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, float]:
+        """(Π (7, N), optimal cost) for state z₀ (7, 2), reference z_d (N+1, 7, 2) and, when
+        learned, offsets D₁…D_N (N, 7, 2), polished on the active set when that certifies
+        (:func:`polish`)."""
         import cvxpy as cp
 
         self.z0.value = np.asarray(z0, float)
         for j, parameter in enumerate(self.zd):
             parameter.value = np.asarray(zd[:, j], float)
+        offsets = np.zeros_like(zd)
+        if self.dd is not None and dd is not None:
+            offsets[1:] = dd
+        for j, parameter in enumerate(self.dd or ()):
+            parameter.value = offsets[:, j]
         for settings in _SETTINGS:  # tight first, then what gets Clarabel past a stall
             try:
                 self._problem.solve(solver=cp.CLARABEL, max_iter=500, **settings)
@@ -77,7 +87,7 @@ class ReferenceMpc:
         pi_value = np.asarray(self.pi.value)
         cost_value = float(self._problem.value) * self.problem.dt
         for tol in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4):  # the first active set that certifies
-            polished = polish(self.problem, z0, zd, pi_value, self.terminal, tol)
+            polished = polish(self.problem, z0, zd, pi_value, self.terminal, tol, offsets[1:])
             if polished is not None:
                 return polished
         if self._problem.status != "optimal":
@@ -86,16 +96,17 @@ class ReferenceMpc:
 
 
 def reference_solve(
-    problem: MpcProblem, z0: NDArray, zd: NDArray, *, terminal: bool = True
+    problem: MpcProblem, z0: NDArray, zd: NDArray, dd: NDArray | None = None, *, terminal=True
 ) -> tuple[NDArray, float]:
-    """One solve of :class:`ReferenceMpc` (compiles the problem each call)."""
-    return ReferenceMpc(problem, terminal=terminal).solve(z0, zd)
+    """One solve of :class:`ReferenceMpc` (compiles the problem each call; learned if ``dd``)."""
+    return ReferenceMpc(problem, terminal=terminal, learned=dd is not None).solve(z0, zd, dd)
 
 
-def _joint_program(problem: MpcProblem, z0: NDArray, zd: NDArray, j: int):
+def _joint_program(problem: MpcProblem, z0: NDArray, zd: NDArray, zc: NDArray, j: int):
     """Joint j's QP uncondensed over w = [Π (N), z₀…z_N]: Hessian and gradient of the stage and
-    terminal costs, equalities E w = f (measured state, dynamics), inequalities G w ≤ h (input and
-    state bounds), and the terminal-error block of w."""
+    terminal costs (whose reference is ``zc``: z_d − D for a learned MPC), equalities E w = f
+    (measured state, dynamics), inequalities G w ≤ h (input and state bounds), and the
+    terminal-error block of w."""
     n, dt = problem.horizon, problem.dt
     ad, bd = joint_step(dt)
     m = n + 2 * (n + 1)
@@ -133,7 +144,7 @@ def _joint_program(problem: MpcProblem, z0: NDArray, zd: NDArray, j: int):
     hess[:n, :n] = dt * problem.r[j] * np.eye(n)
     for k in range(n):
         hess[zi(k), zi(k)] += dt * np.diag(problem.q[j])
-        grad[zi(k)] -= dt * problem.q[j] * zd[k, j]
+        grad[zi(k)] -= dt * problem.q[j] * zc[k, j]
     return hess, grad, np.array(e_rows), np.array(f), np.array(g_rows), np.array(h), zi(n)
 
 
@@ -144,17 +155,21 @@ def polish(
     pi: NDArray,
     terminal: bool = True,
     tol: float = 1e-7,
+    dd: NDArray | None = None,
 ) -> tuple[NDArray, float] | None:
     """Refine an interior-point plan into the exact optimum, as OSQP's polishing does, with a
     primal–dual active-set iteration: the bounds the plan touches (to ``tol``, relative) start as
     equalities, the uncondensed KKT system is solved exactly (the terminal multiplier μ by
     Brent's method when the ellipsoid binds), then violated bounds are added and bounds with a
     negative multiplier dropped until neither is left. Returns None if that does not settle,
-    i.e. unless the refined plan is certified optimal.
+    i.e. unless the refined plan is certified optimal. ``dd``: the learned offsets D₁…D_N.
     """
     n = problem.horizon
     ad, bd = joint_step(problem.dt)
-    programs = [_joint_program(problem, z0, zd, j) for j in range(7)]
+    zc = np.array(zd, float)
+    if dd is not None:
+        zc[1:] -= dd
+    programs = [_joint_program(problem, z0, zd, zc, j) for j in range(7)]
     active = []
     for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
         w = np.zeros(g_rows.shape[1])
@@ -170,9 +185,8 @@ def polish(
         plans, duals, level = [], [], 0.0
         for j, (hess, grad, e_rows, f, g_rows, h, tb) in enumerate(programs):
             hm, gm = hess.copy(), grad.copy()
-            weight = (1 + 2 * mu) * problem.p[j]
-            hm[tb, tb] += weight
-            gm[tb] -= weight @ zd[n, j]
+            hm[tb, tb] += (1 + 2 * mu) * problem.p[j]
+            gm[tb] -= problem.p[j] @ zc[n, j] + 2 * mu * problem.p[j] @ zd[n, j]
             a = np.vstack([e_rows, g_rows[active[j]]])
             b = np.concatenate([f, h[active[j]]])
             kkt = np.block([[hm, a.T], [a, np.zeros((len(b), len(b)))]])
@@ -212,7 +226,7 @@ def polish(
     refined = np.array([w[:n] for w in plans])
     cost = 0.0
     for j, w in enumerate(plans):
-        e = w[n:].reshape(n + 1, 2) - zd[:, j]
+        e = w[n:].reshape(n + 1, 2) - zc[:, j]
         cost += (
             0.5
             * problem.dt

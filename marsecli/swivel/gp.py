@@ -23,60 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
+from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
 
-__all__ = ["SwivelGP", "TrainingReport", "log_marginal_likelihood", "train_swivel_gp"]
+__all__ = ["SwivelGP", "TrainingReport", "train_swivel_gp"]
 
 N_INPUTS = 6
 _LOG_NOISE_MIN = np.log(1e-4)
-
-
-def _unpack(theta: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """(σ_f, l (…, 6), σ_n) from log hyperparameters ``θ = [log σ_f, log l₁…l₆, log σ_n]``."""
-    return np.exp(theta[..., 0]), np.exp(theta[..., 1:-1]), np.exp(theta[..., -1])
-
-
-def log_marginal_likelihood(
-    theta: ArrayLike, x: ArrayLike, y: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """LML (3.51) and its gradient with respect to the log hyperparameters, for a stack of models.
-
-    Parameters
-    ----------
-    theta
-        Log hyperparameters ``[log σ_f, log l₁…l₆, log σ_n]``, shape ``(B, 8)``.
-    x
-        Training inputs of every model, shape ``(B, p, 6)``.
-    y
-        Training outputs, shape ``(B, p)``, rad.
-
-    Returns
-    -------
-    lml : ndarray, shape ``(B,)``
-    grad : ndarray, shape ``(B, 8)``
-        ``∂LML/∂θ_j = ½ tr((ααᵀ − K⁻¹) ∂K/∂θ_j)`` (Rasmussen & Williams 2006, eq. 5.9).
-    """
-    theta, x, y = np.asarray(theta, float), np.asarray(x, float), np.asarray(y, float)
-    sf, ls, sn = _unpack(theta)
-    p = x.shape[1]
-    diff2 = (x[:, :, None, :] - x[:, None, :, :]) ** 2  # (B, p, p, 6)
-    scaled = diff2 / ls[:, None, None, :] ** 2
-    kf = sf[:, None, None] ** 2 * np.exp(-0.5 * scaled.sum(-1))
-    eye = np.eye(p)
-    k = kf + sn[:, None, None] ** 2 * eye
-    chol = np.linalg.cholesky(k)
-    k_inv = np.linalg.inv(k)
-    alpha = np.einsum("bij,bj->bi", k_inv, y)
-    lml = (
-        -0.5 * np.einsum("bi,bi->b", y, alpha)
-        - np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(-1)
-        - 0.5 * p * np.log(2 * np.pi)
-    )
-    w = alpha[:, :, None] * alpha[:, None, :] - k_inv
-    grad = np.empty_like(theta)
-    grad[:, 0] = np.einsum("bij,bij->b", w, kf)  # ½ tr(W · 2K_f)
-    grad[:, 1:-1] = 0.5 * np.einsum("bij,bij,bijd->bd", w, kf, scaled)
-    grad[:, -1] = np.einsum("bii->b", w) * sn**2  # ½ tr(W · 2σ_n² I)
-    return lml, grad
 
 
 @dataclass(frozen=True)
@@ -98,8 +50,8 @@ class SwivelGP:
             raise InputError(f"GP inputs must be (p, {N_INPUTS}) with p outputs")
         if theta.shape != (N_INPUTS + 2,) or not np.all(np.isfinite(theta)):
             raise InputError("GP hyperparameters must be 8 finite log values")
-        sf, ls, sn = _unpack(theta)
-        k = _se(x, x, sf, ls) + sn**2 * np.eye(len(x))
+        sf, ls, sn = unpack(theta)
+        k = se_kernel(x, x, sf, ls) + sn**2 * np.eye(len(x))
         try:
             chol = np.linalg.cholesky(k)
         except np.linalg.LinAlgError:
@@ -115,7 +67,7 @@ class SwivelGP:
         With inputs centred on ``c`` and scaled by 1/l, ``exp(−½‖x̃ᵢ − h̃‖²)`` factors into
         ``exp(−½‖h̃‖²) · exp(−½‖x̃ᵢ‖²) · exp(x̃ᵢ·h̃)``: one mat-vec, one exp and two dots per query.
         """
-        sf, ls, _ = _unpack(self.theta)
+        sf, ls, _ = unpack(self.theta)
         centre = self.x.mean(0)
         inv_l = 1.0 / ls
         scaled = (self.x - centre) * inv_l
@@ -133,7 +85,7 @@ class SwivelGP:
     @property
     def hyperparameters(self) -> dict[str, object]:
         """σ_f (rad), length-scales l (m, m, m, rad, rad, rad) and σ_n (rad)."""
-        sf, ls, sn = _unpack(self.theta)
+        sf, ls, sn = unpack(self.theta)
         return {"sigma_f": float(sf), "length_scales": ls.tolist(), "sigma_n": float(sn)}
 
     def predict(
@@ -145,8 +97,8 @@ class SwivelGP:
             raise InputError(
                 f"swivel GP inputs need {N_INPUTS} columns [wx, wy, wz, alpha, beta, gamma]"
             )
-        sf, ls, sn = _unpack(self.theta)
-        kd = _se(h, self.x, sf, ls)  # (N, p)
+        sf, ls, sn = unpack(self.theta)
+        kd = se_kernel(h, self.x, sf, ls)  # (N, p)
         mean = kd @ self.alpha
         if not return_std:
             return mean
@@ -169,13 +121,6 @@ class SwivelGP:
         np.dot(self._scaled, hs, out=z)
         np.exp(z, out=z)
         return math.exp(-0.5 * q) * float(z @ self._weights)
-
-
-def _se(a: NDArray, b: NDArray, sf: float, ls: NDArray) -> NDArray:
-    """Squared-exponential part of (3.49) between rows of ``a`` and ``b``."""
-    a, b = a / ls, b / ls
-    d2 = np.sum(a * a, 1)[:, None] + np.sum(b * b, 1)[None, :] - 2.0 * a @ b.T
-    return sf**2 * np.exp(-0.5 * np.maximum(d2, 0.0))
 
 
 @dataclass(frozen=True)
@@ -235,16 +180,7 @@ def train_swivel_gp(
     lml, _ = log_marginal_likelihood(theta, x, y)
     best = np.argsort(-lml)[:elite]
     theta, x, y = theta[best], x[best], y[best]
-    m, v = np.zeros_like(theta), np.zeros_like(theta)
-    beta1, beta2 = 0.9, 0.999
-    for step in range(1, iterations + 1):  # Adam ascent, all elite models at once
-        _, grad = log_marginal_likelihood(theta, x, y)
-        m = beta1 * m + (1 - beta1) * grad
-        v = beta2 * v + (1 - beta2) * grad**2
-        theta = theta + learning_rate * (m / (1 - beta1**step)) / (
-            np.sqrt(v / (1 - beta2**step)) + 1e-8
-        )
-        theta[:, -1] = np.maximum(theta[:, -1], _LOG_NOISE_MIN)
+    theta = adam_ascent(theta, x, y, iterations, learning_rate, _LOG_NOISE_MIN)
     models = [SwivelGP.from_data(x[k], y[k], theta[k]) for k in range(elite)]
     val = [wrapped_rms(model.predict(h_val), psi_val) for model in models]
     chosen = int(np.argmin(val))

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from marsecli.control import kernels
+from marsecli.control.base import joint_step
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
 from marsecli.control.terminal import terminal_ingredients
@@ -45,24 +46,38 @@ def _case(problem, rng, at_limit=False):
     return zd[0] + e, zd
 
 
-def _compare(problem, count, seed):
-    mpc, reference = TubeMpc(problem), ReferenceMpc(problem)
+def _offsets(problem, rng):
+    """Offsets D₁…D_N (N, 7, 2) of a learned prediction: a random disturbance of up to 30 rad/s²
+    per joint, integrated along the horizon."""
+    ad, bd = joint_step(problem.dt)
+    omega = rng.uniform(-30.0, 30.0, (problem.horizon, 7))
+    dd, d = np.zeros((problem.horizon, 7, 2)), np.zeros((7, 2))
+    for k in range(problem.horizon):
+        d = d @ ad.T + omega[k][:, None] * bd
+        dd[k] = d
+    return dd
+
+
+def _compare(problem, count, seed, learned=False):
+    mpc = TubeMpc(problem, learned=learned)
+    reference = ReferenceMpc(problem, learned=learned)
     rng = np.random.default_rng(seed)
     compared = active_input = active_state = with_mu = failures = 0
     for trial in range(count):
         z0, zd = _case(problem, rng, at_limit=trial % 5 == 0)
+        dd = _offsets(problem, rng) if learned else None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                pi_ref, cost_ref = reference.solve(z0, zd)
+                pi_ref, cost_ref = reference.solve(z0, zd, dd)
             except ValueError as exc:
-                ours = mpc.solve(z0, zd)
+                ours = mpc.solve(z0, zd, dd)
                 if "infeasible" in str(exc):  # both see an infeasible state, or a borderline one
                     assert not ours.ok or _level(mpc, ours, z0, zd) >= problem.alpha * (1 - 1e-6)
                 else:
                     failures += 1  # Clarabel stalled: no reference for this state
                 continue
-        ours = mpc.solve(z0, zd)
+        ours = mpc.solve(z0, zd, dd)
         assert ours.ok
         assert abs(ours.cost - cost_ref) <= 1e-6 * abs(cost_ref)
         v0_ref = np.einsum("ja,ja->j", problem.k, z0 - zd[0]) + pi_ref[:, 0]
@@ -77,6 +92,36 @@ def _compare(problem, count, seed):
             active_state += bool(np.any(slack[2 * n :] < 1e-7))
     assert failures <= count // 100, f"the reference failed on {failures} of {count} states"
     return compared, active_input, active_state, with_mu
+
+
+def test_learned_mpc_same_optimum_as_cvxpy_clarabel(problem):
+    """The learning-based MPC (cost along z̄ + D, constraints on z̄) against the same problem in
+    CVXPY + Clarabel, compared as the nominal one."""
+    compared, active_input, active_state, with_mu = _compare(problem, 40, seed=4, learned=True)
+    assert compared >= 15 and active_input >= 1 and active_state >= 1 and with_mu >= 2, (
+        compared,
+        active_input,
+        active_state,
+        with_mu,
+    )
+
+
+def test_learned_offsets_change_the_plan_but_not_the_constraints(problem):
+    """With D = 0 the learned MPC is the nominal one; with D ≠ 0 its plan differs and still
+    meets the nominal constraints and terminal condition."""
+    nominal, learned = TubeMpc(problem), TubeMpc(problem, learned=True)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        z0, zd = _case(problem, rng)
+        a, b = nominal.solve(z0, zd), learned.solve(z0, zd, np.zeros((problem.horizon, 7, 2)))
+        assert a.status == b.status
+        if a.ok:
+            np.testing.assert_allclose(b.v0, a.v0, rtol=1e-9, atol=1e-9)
+    z0, zd = _case(problem, np.random.default_rng(6))
+    dd = _offsets(problem, rng)
+    shifted = learned.solve(z0, zd, dd)
+    assert shifted.ok and np.abs(shifted.v0 - nominal.solve(z0, zd).v0).max() > 1e-3
+    assert _level(learned, shifted, z0, zd) <= problem.alpha * (1 + 1e-9)
 
 
 def _level(mpc, solution, z0, zd):
@@ -103,8 +148,9 @@ def test_same_optimum_as_cvxpy_clarabel(problem):
 
 
 @pytest.mark.slow
-def test_same_optimum_on_three_thousand_states(problem):
-    compared, active_input, active_state, with_mu = _compare(problem, 3000, seed=1)
+@pytest.mark.parametrize("learned", [False, True])
+def test_same_optimum_on_three_thousand_states(problem, learned):
+    compared, active_input, active_state, with_mu = _compare(problem, 3000, 1, learned)
     assert compared >= 1500 and active_input >= 150 and active_state >= 150 and with_mu >= 150
 
 
@@ -168,7 +214,7 @@ def test_feasibility_certificate_against_brute_force(problem):
     n = problem.horizon
     for _ in range(5):
         z0, zd = _case(problem, rng)
-        u = kernels.pack(z0, zd)
+        u = kernels.pack(z0, zd, np.zeros((0, 7, 2)))
         c = (mpc._c_map @ u[:, :-1, None])[..., 0]
         v = cp.Variable((7, n))
         level = sum(cp.quad_form(mpc._t[j] @ v[j] + c[j], problem.p[j]) for j in range(7))

@@ -1,0 +1,184 @@
+"""The GP disturbance model ω_μ of (4.27)–(4.33), one GP per state dimension, and its training.
+
+Each of the 2n = 14 outputs has its own squared-exponential ARD kernel (4.29) over the 21
+regressors ζ = [z, v_mpc] and its own m points ζ₁…ζ_m taken from the collected data. The mean
+(4.32) is ``k_d(ζ) Υ⁻¹ w`` and the variance (4.33) ``k(ζ, ζ) − k_d Υ⁻¹ k_dᵀ`` (with the noise term
+that (4.29) puts in k). Inputs are standardised and outputs scaled by their spread before any of
+this; the model stores both.
+
+Training (:func:`train_disturbance`):
+
+1. hyperparameters by the log marginal likelihood — Adam ascent on all 14 GPs at once
+   (:func:`marsecli.gp.adam_ascent`) over a random subset of ``fit_points`` samples;
+2. the m points by greedy variance reduction (pivoted Cholesky of each GP's kernel over the
+   data: each next point is the sample the chosen ones explain worst). It spreads the points
+   along the trial instead of leaving gaps where random draws cluster; the training report
+   compares it with uniform random draws on held-out samples (R² per output);
+3. w = the targets at those points, Υ = K + σ_n²I factorised.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.disturbance.data import DisturbanceData
+from marsecli.errors import InputError
+from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
+
+__all__ = ["DisturbanceGP", "r_squared", "select_points", "train_disturbance"]
+
+_LOG_NOISE_MIN = np.log(1e-3)
+
+
+@dataclass(frozen=True)
+class DisturbanceGP:
+    """Fourteen GPs: points (14, m, 21) in standardised inputs, log hyperparameters (14, 23),
+    Υ⁻¹w (14, m), the Cholesky factors of Υ (14, m, m), and the standardisation (x_mean,
+    x_scale (21,), y_scale (14,))."""
+
+    points: NDArray
+    theta: NDArray
+    alpha: NDArray
+    chol: NDArray
+    x_mean: NDArray
+    x_scale: NDArray
+    y_scale: NDArray
+
+    @classmethod
+    def from_points(cls, points, targets, theta, x_mean, x_scale, y_scale) -> "DisturbanceGP":
+        """Factorise Υ of each GP for its points (14, m, 21) and scaled targets (14, m)."""
+        sf, ls, sn = unpack(theta)
+        upsilon = se_kernel(points, points, sf, ls) + sn[:, None, None] ** 2 * np.eye(
+            points.shape[1]
+        )
+        chol = np.linalg.cholesky(upsilon)
+        alpha = np.linalg.solve(upsilon, targets[..., None])[..., 0]
+        return cls(points, theta, alpha, chol, x_mean, x_scale, y_scale)
+
+    @property
+    def m(self) -> int:
+        return self.points.shape[1]
+
+    def predict(self, zeta: NDArray, return_var: bool = False):
+        """ω_μ (…, 14) at regressors ζ (…, 21) by (4.32), and the variance (4.33) if asked."""
+        zeta = np.asarray(zeta, float)
+        if zeta.shape[-1:] != (21,):
+            raise InputError("the disturbance model needs regressors [q, dq, v_mpc] (…, 21)")
+        flat = ((zeta.reshape(-1, 21) - self.x_mean) / self.x_scale)[None]
+        sf, ls, sn = unpack(self.theta)
+        kd = se_kernel(flat, self.points, sf, ls)  # (14, N, m)
+        mean = (np.einsum("knm,km->nk", kd, self.alpha) * self.y_scale).reshape(
+            *zeta.shape[:-1], 14
+        )
+        if not return_var:
+            return mean
+        v = np.linalg.solve(self.chol, np.swapaxes(kd, 1, 2))  # (14, m, N)
+        var = (sf**2 + sn**2)[:, None] - np.sum(v * v, 1)
+        var = (np.maximum(var, 0.0).T * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
+        return mean, var
+
+
+def select_points(x: NDArray, theta: NDArray, m: int) -> NDArray:
+    """Indices (14, m) of the greedy variance-reduction points of each GP among the rows of
+    x (N, 21): pivoted Cholesky of its kernel, each pivot the largest remaining diagonal."""
+    sf, ls, _ = unpack(theta)
+    outputs, n = len(theta), len(x)
+    chosen = np.zeros((outputs, m), np.int64)
+    factor = np.zeros((outputs, m, n))
+    residual = np.repeat((sf**2)[:, None], n, 1)
+    rows = np.arange(outputs)
+    for i in range(m):
+        pick = np.argmax(residual, 1)
+        chosen[:, i] = pick
+        column = se_kernel(x[None], x[pick][:, None, :], sf, ls)[..., 0]  # (14, N)
+        column -= np.einsum("ki,kin->kn", factor[rows, :i, pick], factor[:, :i])
+        pivot = np.sqrt(np.maximum(residual[rows, pick], 1e-300))
+        factor[:, i] = column / pivot[:, None]
+        residual = np.maximum(residual - factor[:, i] ** 2, 0.0)
+        residual[rows, pick] = -np.inf  # never again
+    return chosen
+
+
+def r_squared(predicted: NDArray, actual: NDArray) -> NDArray:
+    """Coefficient of determination per output column, 1 − SS_res/SS_tot."""
+    ss_res = np.sum((actual - predicted) ** 2, 0)
+    ss_tot = np.sum((actual - actual.mean(0)) ** 2, 0)
+    return 1.0 - ss_res / np.maximum(ss_tot, 1e-300)
+
+
+@dataclass(frozen=True)
+class TrainingReport:
+    """Held-out R² per output of the chosen points and of uniform random draws (their mean over
+    ``draws``), the final LML per output, samples used."""
+
+    r2_greedy: NDArray
+    r2_random: NDArray
+    lml: NDArray
+    samples: int
+    held_out: int
+
+
+def train_disturbance(
+    data: DisturbanceData,
+    rng: np.random.Generator,
+    *,
+    m: int = 30,
+    fit_points: int = 150,
+    iterations: int = 60,
+    learning_rate: float = 0.05,
+    stride: int = 5,
+    draws: int = 5,
+) -> tuple[DisturbanceGP, TrainingReport]:
+    """Train the fourteen GPs on ``data`` (module docstring).
+
+    Every ``stride``-th sample is a candidate point (the 1 kHz samples are strongly correlated);
+    one in five of those, in contiguous blocks of 0.5 s, is held out for the report."""
+    if not (np.all(np.isfinite(data.zeta)) and np.all(np.isfinite(data.xi))):
+        raise InputError("the disturbance data contain NaN or infinite values")
+    zeta, xi = data.zeta[::stride], data.xi[::stride]
+    block = max(1, 500 // stride)
+    held = (np.arange(len(zeta)) // block) % 5 == 4
+    train_x, train_y = zeta[~held], xi[~held]
+    if len(train_x) < max(2 * m, fit_points // 2):
+        raise InputError(
+            f"{len(train_x)} training samples (every {stride}th step) are too few for "
+            f"m = {m} points; give a longer trial or lower --points"
+        )
+    x_mean = train_x.mean(0)
+    x_scale = np.where(train_x.std(0) > 1e-9, train_x.std(0), 1.0)
+    y_scale = np.where(train_y.std(0) > 1e-12, train_y.std(0), 1.0)
+    x = (train_x - x_mean) / x_scale
+    y = train_y / y_scale
+    fit = np.stack([rng.choice(len(x), min(fit_points, len(x)), replace=False) for _ in range(14)])
+    theta0 = np.concatenate(
+        [np.zeros((14, 1)), np.full((14, 21), np.log(3.0)), np.full((14, 1), np.log(0.3))], 1
+    )
+    theta = adam_ascent(
+        theta0, x[fit], y.T[np.arange(14)[:, None], fit], iterations, learning_rate, _LOG_NOISE_MIN
+    )
+    rows = np.arange(14)[:, None]
+
+    def model(index: NDArray) -> DisturbanceGP:
+        return DisturbanceGP.from_points(
+            x[index], y.T[rows, index], theta, x_mean, x_scale, y_scale
+        )
+
+    chosen = model(select_points(x, theta, m))
+    report_r2 = np.full(14, np.nan), np.full(14, np.nan)
+    if held.any():
+        test_x, test_y = zeta[held], xi[held]
+        greedy = r_squared(chosen.predict(test_x), test_y)
+        random = np.mean(
+            [
+                r_squared(
+                    model(np.stack([rng.choice(len(x), m, replace=False)] * 14)).predict(test_x),
+                    test_y,
+                )
+                for _ in range(draws)
+            ],
+            0,
+        )
+        report_r2 = greedy, random
+    lml, _ = log_marginal_likelihood(theta, x[fit], y.T[rows, fit])
+    return chosen, TrainingReport(report_r2[0], report_r2[1], lml, len(train_x), int(held.sum()))
