@@ -587,7 +587,9 @@ def build_tube(
 @handles_errors
 def simulate(
     out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
-    controller: Annotated[str, typer.Option(help="smc, smc-erl, mpc or mpc-ism.")] = "smc-erl",
+    controller: Annotated[
+        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism or lbmpc-ism.")
+    ] = "smc-erl",
     trajectory: Annotated[
         str,
         typer.Option(
@@ -609,6 +611,10 @@ def simulate(
     tube: Annotated[
         Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
     ] = None,
+    disturbance: Annotated[
+        Path | None,
+        typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc-ism."),
+    ] = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -628,8 +634,27 @@ def simulate(
         scale=scale,
         mpc=mpc,
         tube=tube,
+        disturbance=disturbance,
     )
     _echo(result, as_json)
+
+
+@app.command("train-disturbance")
+@handles_errors
+def train_disturbance(
+    trials: Annotated[
+        list[Path], typer.Argument(help="Trials of an MPC controller (marse.trial/1).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Disturbance model (marse.disturbance/1).")],
+    points: Annotated[int, typer.Option(help="Inducing points m per GP (thesis: 30).")] = 30,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """GP disturbance model (4.27)-(4.33) from one or more trials, for lbmpc-ism."""
+    from marsecli.stages.disturbance import train as run
+
+    _echo(run(load_arm(robot), trials, out, points=points, seed=seed), as_json)
 
 
 @app.command()
@@ -656,10 +681,36 @@ def evaluate(
             f"{v['velocity_steps']}/{v['torque_steps']}, "
             f"step {row['step_time_median_s'] * 1e3:.3f} ms median, "
             f"{row['step_time_p99_s'] * 1e3:.3f} ms p99"
-            + (mpc if row["controller"].startswith("mpc") else "")
+            + (mpc if "mpc" in row["controller"] else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
-    for table, columns in result["tables"].items():
+    tables = dict(result["tables"])
+    for subject, entry in tables.pop("Fig4.10", {}).items():
+        steps = ", ".join(
+            f"{name} {rms * 1e4:.0f}"
+            for name, rms in zip(entry["trials"], entry["mean_rms_rad"], strict=True)
+        )
+        falls = "falls" if entry["falls_trial_to_trial"] else "does NOT fall"
+        typer.echo(
+            f"Fig. 4.10 (simulated, {subject}; mean RMS 1e-4 rad): {steps}; {falls} trial to "
+            f"trial; limit-violation steps {entry['violation_steps']}"
+        )
+    for subject, entry in tables.pop("T4.4", {}).items():
+        typer.echo(f"T4.4 (simulated, {subject}; ours / thesis):")
+        for name, cell in entry["controllers"].items():
+            ours, published = cell["ours"], cell["thesis"]
+            typer.echo(
+                f"  {name}: RMS {_fmt(ours['rms_rad'], 4)} / {_fmt(published['rms_rad'], 4)} rad, "
+                f"mean {ours['mean_rad']:.4f} / {published['mean_rad']:.4f}, normalised "
+                f"{ours['normalised']:.2f} / {published['normalised']:.2f}, step "
+                f"{ours['step_ms']:.3f} / {published['step_ms']:.3f} ms"
+            )
+        holds = "holds" if entry["ranking_holds"] else "does NOT hold"
+        typer.echo(
+            f"  ranking {' < '.join(entry['ranking'])} {holds}; lbmpc-ism limit-violation steps "
+            f"{entry['learned_violation_steps']}"
+        )
+    for table, columns in tables.items():
         typer.echo(f"{table} (simulated; mean RMS of seven joints, 1e-4 rad, ours / thesis):")
         for column, entry in columns.items():
             cells = ", ".join(
@@ -679,8 +730,8 @@ def _deg(rad: float) -> float:
     return rad * 180.0 / 3.141592653589793
 
 
-def _fmt(values: list[float]) -> str:
-    return "[" + ", ".join(f"{v:.2f}" for v in values) + "]"
+def _fmt(values: list[float], digits: int = 2) -> str:
+    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
 
 
 def main() -> None:

@@ -2,8 +2,10 @@
 and ``step(k, q, dq) -> τ`` once per period.
 
 Implemented: ``smc`` (conventional SMC, T3.5 gains) and ``smc-erl`` (SMC with the exponential
-reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone) and ``mpc-ism`` (the MPC
-plus the ISM (3.61)–(3.68), T3.5 gains), all on the feedback-linearised nominal model (3.58).
+reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone), ``mpc-ism`` (the MPC
+plus the ISM (3.61)–(3.68), T3.5 gains) and ``lbmpc-ism`` (the learning-based MPC (4.34)–(4.40)
+with a trained GP disturbance model, plus the ISM (4.11)–(4.16) with the T4.3 gains), all on the
+feedback-linearised nominal model (3.58).
 """
 
 import dataclasses
@@ -18,12 +20,15 @@ from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, state_box
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
+from marsecli.disturbance.model import DisturbanceGP
+from marsecli.disturbance.prediction import LearnedPrediction
 from marsecli.errors import InputError
 from marsecli.io.artifacts import read_artifact, require
 from marsecli.robot.arm import Arm
 
 __all__ = [
     "CONTROLLERS",
+    "MPC_CONTROLLERS",
     "MpcController",
     "SlidingModeController",
     "SmcSettings",
@@ -52,7 +57,8 @@ DEFAULTS = {
         erl=ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0)),
     ),
 }
-CONTROLLERS = (*DEFAULTS, "mpc", "mpc-ism")
+MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc-ism")
+CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS)
 
 
 @dataclass
@@ -85,8 +91,10 @@ class SlidingModeController:
 #: Codes of the logged ``mpc_status`` signal.
 MPC_STATUS = ("optimal", "relaxed", "fallback")
 
-#: ISM gains of the proposed controller (T3.5): k, δ = 0.1, α = 20, p = 1.
+#: ISM gains of the proposed controllers, k with δ = 0.1, α = 20, p = 1: chapter 3's (T3.5) for
+#: ``mpc-ism``, chapter 4's (T4.3) for ``lbmpc-ism``.
 ISM_GAINS = ErlGains(k=(20.0, 25.0, 25.0, 15.0, 50.0, 45.0, 35.0))
+ISM_GAINS_CH4 = ErlGains(k=(30.0, 30.0, 30.0, 10.0, 40.0, 10.0, 5.0))
 
 
 @dataclass
@@ -110,10 +118,16 @@ class MpcController:
     reference: Reference
     torque_limits: tuple[NDArray, NDArray]
     ism: ErlGains | None = None
+    disturbance: DisturbanceGP | None = None
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
-        self.mpc = TubeMpc(self.problem)
+        self.mpc = TubeMpc(self.problem, learned=self.disturbance is not None)
+        self.learned = (
+            None
+            if self.disturbance is None
+            else LearnedPrediction(self.disturbance, self.problem.horizon, self.problem.dt)
+        )
         self.sliding = (
             None if self.ism is None else IntegralSlidingMode(self.ism, self.reference.dt)
         )
@@ -127,12 +141,20 @@ class MpcController:
         """Forget the counts and the warm start, and restart the ISM integral."""
         self.fallbacks = self.relaxed = 0
         self.mpc.reset()
+        if self.learned is not None:
+            self.learned.reset()
         self._started = False
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
         _, dq_d, ddq_d = self.reference.at(k)
         self._z0[:, 0], self._z0[:, 1] = q, dq
-        solution = self.mpc.solve(self._z0, self._zd[k : k + self.problem.horizon + 1], relax=True)
+        zd = self._zd[k : k + self.problem.horizon + 1]
+        if self.learned is None:
+            solution = self.mpc.solve(self._z0, zd, relax=True)
+        else:
+            dd, _ = self.learned.offsets(self._z0)
+            solution = self.mpc.solve(self._z0, zd, dd, relax=True)
+            self.learned.advance(self._z0, solution.inputs, solution.v0)
         code = MPC_STATUS.index(solution.status)
         self.relaxed += code == 1
         self.fallbacks += code == 2
@@ -184,17 +206,27 @@ def make_controller(
     reference: Reference,
     problem: MpcProblem | None = None,
     torque_limits: tuple[NDArray, NDArray] | None = None,
+    *,
+    ism: ErlGains | None = None,
+    disturbance: DisturbanceGP | None = None,
 ):
     """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
-    the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max)."""
+    the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max),
+    ``lbmpc-ism`` a trained disturbance model; ``ism`` replaces the default ISM gains."""
     if name in DEFAULTS:
         return SlidingModeController(model, DEFAULTS[name], reference)
-    if name in ("mpc", "mpc-ism"):
+    if name in MPC_CONTROLLERS:
         if problem is None:
             raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
         if torque_limits is None:
             raise InputError(f"controller '{name}' needs the torque limits")
+        if name == "lbmpc-ism" and disturbance is None:
+            raise InputError(
+                "controller 'lbmpc-ism' needs a disturbance model: run `marse train-disturbance`"
+            )
         limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
-        ism = ISM_GAINS if name == "mpc-ism" else None
-        return MpcController(model, problem, reference, limits, ism)
+        default = {"mpc": None, "mpc-ism": ISM_GAINS, "lbmpc-ism": ISM_GAINS_CH4}[name]
+        gains = None if name == "mpc" else ism or default
+        learned = disturbance if name == "lbmpc-ism" else None
+        return MpcController(model, problem, reference, limits, gains, learned)
     raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

@@ -115,8 +115,9 @@ class MpcSolution:
     constraint) or ``"fallback"`` (the saturated terminal controller); the plan Π (7, N) and
     its cost are computed when asked for (the controller needs only v₀)."""
 
-    def __init__(self, v0: NDArray, mu: float, status: str, plan) -> None:
+    def __init__(self, v0: NDArray, mu: float, status: str, plan, inputs=None) -> None:
         self.v0, self.mu, self.status, self._plan = v0, mu, status, plan
+        self.inputs = inputs  # the planned v (7, N) when the solver has it at hand, else None
 
     @property
     def ok(self) -> bool:
@@ -383,7 +384,7 @@ class TubeMpc:
                 cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
                 return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
-            return MpcSolution(v[:, 0].copy(), mu, status, detail)
+            return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
         self.reset()
         r, f, b, const = self.data(z0, zd, dd if self.learned else None)
         return self._general(z0, zd, r, f, b, const, relax)

@@ -1,25 +1,31 @@
 """The GP disturbance model ω_μ of (4.27)–(4.33), one GP per state dimension, and its training.
 
 Each of the 2n = 14 outputs has its own squared-exponential ARD kernel (4.29) over the 21
-regressors ζ = [z, v_mpc] and its own m points ζ₁…ζ_m taken from the collected data. The mean
-(4.32) is ``k_d(ζ) Υ⁻¹ w`` and the variance (4.33) ``k(ζ, ζ) − k_d Υ⁻¹ k_dᵀ`` (with the noise term
-that (4.29) puts in k). Inputs are standardised and outputs scaled by their spread before any of
-this; the model stores both.
+regressors ζ = [z, v_mpc] and its own m inducing points ζ₁…ζ_m taken from the collected data.
+The mean is (4.32), ``k_d(ζ) Υ⁻¹ w``, with w the values at the inducing points that all the
+collected samples imply — the subset-of-regressors / DTC posterior (Quiñonero-Candela &
+Rasmussen 2005), ``k_d(ζ) β`` with ``β = (σ_n²Υ + K_mn K_nm)⁻¹ K_mn y`` — rather than the raw
+targets at those m samples alone: the same online cost, and every collected sample (of one
+trial or several) informs the model. The variance is DTC's form of (4.33),
+``k(ζ, ζ) − k_d Υ⁻¹ k_dᵀ + σ_n² k_d (σ_n²Υ + K_mn K_nm)⁻¹ k_dᵀ`` (with the noise term that
+(4.29) puts in k). Inputs are standardised and outputs scaled by their spread; the model stores
+both.
 
 Training (:func:`train_disturbance`):
 
 1. hyperparameters by the log marginal likelihood — Adam ascent on all 14 GPs at once
    (:func:`marsecli.gp.adam_ascent`) over a random subset of ``fit_points`` samples;
 2. the m points by greedy variance reduction (pivoted Cholesky of each GP's kernel over the
-   data: each next point is the sample the chosen ones explain worst). It spreads the points
-   along the trial instead of leaving gaps where random draws cluster; the training report
-   compares it with uniform random draws on held-out samples (R² per output);
-3. w = the targets at those points, Υ = K + σ_n²I factorised.
+   data: each next point is the sample the chosen ones explain worst), which spreads them
+   along the visited states; the training report compares it with uniform random draws on
+   held-out samples (R² per output);
+3. β and the factors of Υ and σ_n²Υ + K_mn K_nm.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.disturbance.data import DisturbanceData
@@ -29,32 +35,45 @@ from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
 __all__ = ["DisturbanceGP", "r_squared", "select_points", "train_disturbance"]
 
 _LOG_NOISE_MIN = np.log(1e-3)
+_JITTER = 1e-8
 
 
 @dataclass(frozen=True)
 class DisturbanceGP:
-    """Fourteen GPs: points (14, m, 21) in standardised inputs, log hyperparameters (14, 23),
-    Υ⁻¹w (14, m), the Cholesky factors of Υ (14, m, m), and the standardisation (x_mean,
-    x_scale (21,), y_scale (14,))."""
+    """Fourteen GPs: inducing points (14, m, 21) in standardised inputs, log hyperparameters
+    (14, 23), β (14, m), Cholesky factors of Υ (14, m, m) and of σ_n²Υ + K_mn K_nm (14, m, m),
+    and the standardisation (x_mean, x_scale (21,), y_scale (14,))."""
 
     points: NDArray
     theta: NDArray
-    alpha: NDArray
-    chol: NDArray
+    beta: NDArray
+    chol_mm: NDArray
+    chol_a: NDArray
     x_mean: NDArray
     x_scale: NDArray
     y_scale: NDArray
 
     @classmethod
-    def from_points(cls, points, targets, theta, x_mean, x_scale, y_scale) -> "DisturbanceGP":
-        """Factorise Υ of each GP for its points (14, m, 21) and scaled targets (14, m)."""
+    def fit(cls, points, x, y, theta, x_mean, x_scale, y_scale) -> "DisturbanceGP":
+        """The DTC posterior of each GP for inducing points (14, m, 21) given all standardised
+        samples x (N, 21) and scaled targets y (N, 14)."""
         sf, ls, sn = unpack(theta)
-        upsilon = se_kernel(points, points, sf, ls) + sn[:, None, None] ** 2 * np.eye(
-            points.shape[1]
-        )
-        chol = np.linalg.cholesky(upsilon)
-        alpha = np.linalg.solve(upsilon, targets[..., None])[..., 0]
-        return cls(points, theta, alpha, chol, x_mean, x_scale, y_scale)
+        m = points.shape[1]
+        kmm = se_kernel(points, points, sf, ls) + _JITTER * (sf**2)[:, None, None] * np.eye(m)
+        kmn = se_kernel(points, x[None], sf, ls)  # (14, m, N)
+        a = (sn**2)[:, None, None] * kmm + kmn @ np.swapaxes(kmn, 1, 2)
+        chol_a = np.linalg.cholesky(a)
+        rhs = np.einsum("kmn,nk->km", kmn, y)[..., None]
+        beta = _cho_solve(chol_a, rhs)[..., 0]
+        return cls(points, theta, beta, np.linalg.cholesky(kmm), chol_a, x_mean, x_scale, y_scale)
+
+    def __post_init__(self) -> None:
+        sf, ls, _ = unpack(self.theta)
+        inv_l = 1.0 / ls
+        # Constants of the compiled mean: points in length-scale units, σ_f² β in output units.
+        object.__setattr__(self, "_scaled", self.points * inv_l[:, None, :])
+        object.__setattr__(self, "_inv_l", inv_l / self.x_scale)  # raw ζ → scaled, per output
+        object.__setattr__(self, "_weight", sf[:, None] ** 2 * self.beta * self.y_scale[:, None])
 
     @property
     def m(self) -> int:
@@ -65,18 +84,46 @@ class DisturbanceGP:
         zeta = np.asarray(zeta, float)
         if zeta.shape[-1:] != (21,):
             raise InputError("the disturbance model needs regressors [q, dq, v_mpc] (…, 21)")
-        flat = ((zeta.reshape(-1, 21) - self.x_mean) / self.x_scale)[None]
-        sf, ls, sn = unpack(self.theta)
-        kd = se_kernel(flat, self.points, sf, ls)  # (14, N, m)
-        mean = (np.einsum("knm,km->nk", kd, self.alpha) * self.y_scale).reshape(
-            *zeta.shape[:-1], 14
-        )
+        flat = np.ascontiguousarray(zeta.reshape(-1, 21))
+        mean = _mean(flat, self.x_mean, self._inv_l, self._scaled, self._weight)
+        mean = mean.reshape(*zeta.shape[:-1], 14)
         if not return_var:
             return mean
-        v = np.linalg.solve(self.chol, np.swapaxes(kd, 1, 2))  # (14, m, N)
-        var = (sf**2 + sn**2)[:, None] - np.sum(v * v, 1)
+        sf, ls, sn = unpack(self.theta)
+        kd = se_kernel(((flat - self.x_mean) / self.x_scale)[None], self.points, sf, ls)
+        kd_t = np.swapaxes(kd, 1, 2)  # (14, m, N)
+        explained = np.sum(np.linalg.solve(self.chol_mm, kd_t) ** 2, 1)
+        left = np.sum(np.linalg.solve(self.chol_a, kd_t) ** 2, 1)
+        var = (sf**2 + sn**2)[:, None] - explained + (sn**2)[:, None] * left
         var = (np.maximum(var, 0.0).T * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
         return mean, var
+
+
+def _cho_solve(chol: NDArray, rhs: NDArray) -> NDArray:
+    """(L Lᵀ)⁻¹ rhs for stacked lower factors L."""
+    return np.linalg.solve(np.swapaxes(chol, -1, -2), np.linalg.solve(chol, rhs))
+
+
+@njit(cache=True, fastmath=True)
+def _mean(x, x_mean, inv_l, scaled, weight):
+    """Σᵢ cₖᵢ exp(−½‖x̃ₖ − p̃ₖᵢ‖²) per query and output k, with x̃ₖ = (x − x̄) ∘ inv_lₖ."""
+    queries, dims = x.shape
+    outputs, m = weight.shape
+    out = np.empty((queries, outputs))
+    xt = np.empty(dims)
+    for n in range(queries):
+        for k in range(outputs):
+            for d in range(dims):
+                xt[d] = (x[n, d] - x_mean[d]) * inv_l[k, d]
+            acc = 0.0
+            for i in range(m):
+                dist = 0.0
+                for d in range(dims):
+                    gap = xt[d] - scaled[k, i, d]
+                    dist += gap * gap
+                acc += weight[k, i] * np.exp(-0.5 * dist)
+            out[n, k] = acc
+    return out
 
 
 def select_points(x: NDArray, theta: NDArray, m: int) -> NDArray:
@@ -160,9 +207,7 @@ def train_disturbance(
     rows = np.arange(14)[:, None]
 
     def model(index: NDArray) -> DisturbanceGP:
-        return DisturbanceGP.from_points(
-            x[index], y.T[rows, index], theta, x_mean, x_scale, y_scale
-        )
+        return DisturbanceGP.fit(x[index], x, y, theta, x_mean, x_scale, y_scale)
 
     chosen = model(select_points(x, theta, m))
     report_r2 = np.full(14, np.nan), np.full(14, np.nan)

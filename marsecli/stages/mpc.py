@@ -55,7 +55,9 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
         -np.asarray(section["K2"], float),
         np.asarray(section["Q"], float),
         np.asarray(section["R"], float),
-        lambda shape: virtual_input_box(arm, model, shape=shape, reserve=reserve),
+        lambda shape: virtual_input_box(
+            arm, model, section.get("limits", "exercise"), shape=shape, reserve=reserve
+        ),
         eta=section.get("eta"),
         repair=repair,
         level=section.get("alpha"),

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.control.controllers import make_controller, mpc_problem
+from marsecli.control.controllers import CONTROLLERS, MPC_CONTROLLERS, make_controller, mpc_problem
+from marsecli.control.sliding import ErlGains
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
@@ -19,6 +20,7 @@ from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import default_limits, make_reference
 from marsecli.sim.trial import run_trial
 from marsecli.sim.wearer import add_wearer, scale_model
+from marsecli.stages.disturbance import load_disturbance
 
 __all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
 
@@ -70,6 +72,17 @@ def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSetti
         raise InputError(f"[plant]: {exc}") from None
 
 
+def _ism_gains(section: dict | None) -> ErlGains | None:
+    """The ``[ism]`` section's reaching-law gains (k, and optionally delta, alpha, p), or None
+    for the controller's own defaults."""
+    if section is None:
+        return None
+    unknown = sorted(set(section) - {"k", "delta", "alpha", "p"})
+    if unknown or "k" not in section:
+        raise InputError(f"[ism] needs k (7 values) and may set delta, alpha, p; got {unknown}")
+    return ErlGains(**{key: tuple(float(x) for x in value) for key, value in section.items()})
+
+
 def simulate(
     arm: Arm,
     out: Path,
@@ -83,9 +96,17 @@ def simulate(
     scale: float = 1.0,
     mpc: Path | None = None,
     tube: Path | None = None,
+    disturbance: Path | None = None,
 ) -> dict:
-    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact."""
+    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc-ism``
+    needs the ``disturbance`` model of ``marse train-disturbance``."""
     cfg, cfg_text = _config(config)
+    if controller not in CONTROLLERS:
+        raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
+    uses_mpc = controller in MPC_CONTROLLERS
+    if disturbance is not None and controller != "lbmpc-ism":
+        raise InputError("--disturbance is for the lbmpc-ism controller")
+    ism = _ism_gains(cfg.get("ism"))
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     reference = make_reference(arm, trajectory, limits=limits)
@@ -95,10 +116,23 @@ def simulate(
         true_model = add_wearer(true_model, arm, subject_by_name(subject, seed))
     plant = Plant(true_model, settings, arm.torque_min, arm.torque_max)
     q0 = reference.q[0] + np.radians(offset_deg)
-    problem = None
-    if controller.startswith("mpc"):
+    problem = learned = None
+    learned_from: list[str] = []
+    if uses_mpc:
         problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
-    law = make_controller(controller, nominal, reference, problem, (arm.torque_min, arm.torque_max))
+    if controller == "lbmpc-ism":
+        if disturbance is None:
+            raise InputError("lbmpc-ism needs --disturbance (a model of marse train-disturbance)")
+        learned, learned_from = load_disturbance(disturbance, arm, problem.dt)
+    law = make_controller(
+        controller,
+        nominal,
+        reference,
+        problem,
+        (arm.torque_min, arm.torque_max),
+        ism=ism,
+        disturbance=learned,
+    )
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
         z0 = np.column_stack([q0, reference.dq[0]])
@@ -129,10 +163,13 @@ def simulate(
         "diverged": log.diverged,
         "fallbacks": int(getattr(law, "fallbacks", 0)),
         "relaxed": int(getattr(law, "relaxed", 0)),
+        "ism_gains": None if getattr(law, "ism", None) is None else list(law.ism.k),
+        "disturbance": str(disturbance) if disturbance else None,
+        "learned_from": len(learned_from),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
-    sources = (config, trajectory, *((mpc, tube) if controller.startswith("mpc") else ()))
+    sources = (config, trajectory, *((mpc, tube, disturbance) if uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
@@ -156,12 +193,21 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
     for path in trials:
         artifact = read_artifact(path, TRIAL_SCHEMA)
         data = {name: require(artifact, name) for name in _UNITS}
-        keys = ("controller", "trajectory", "subject", "diverged", "fallbacks", "relaxed")
+        keys = (
+            "controller",
+            "trajectory",
+            "subject",
+            "diverged",
+            "fallbacks",
+            "relaxed",
+            "learned_from",
+        )
         results[str(path)] = {
             **{k: artifact.attrs.get(k) for k in keys},
             **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
         }
-    return {"trials": results, "tables": chapter3_tables(list(results.values()))}
+    rows = list(results.values())
+    return {"trials": results, "tables": {**chapter3_tables(rows), **chapter4_tables(rows)}}
 
 
 def chapter3_tables(rows: list[dict]) -> dict:
@@ -197,6 +243,58 @@ def chapter3_tables(rows: list[dict]) -> dict:
             chatter = {c: present[c]["chattering_index"] for c in ranked}
             checks["smc_chatters_most"] = max(chatter, key=chatter.get) == "smc"
         tables.setdefault(name, {})[f"{motion}/{subject}"] = {"rms_1e-4_rad": column, **checks}
+    return tables
+
+
+def chapter4_tables(rows: list[dict]) -> dict:
+    """T4.4 and Fig. 4.10 from the infinity trials, per subject: the RMS of each trial of the
+    learning chain (T1 ``mpc-ism``, then ``lbmpc-ism`` trained on 1, 2, … earlier trials) and
+    whether it falls from trial to trial; and the last learned trial against ``smc-erl`` and
+    ``smc`` — RMS per joint, mean, the mean normalised by the learned controller's, computation
+    time — beside the thesis's, with T4.4's ranking and the learned controller's violations."""
+    tables: dict = {}
+    infinity = [r for r in rows if r["trajectory"] == "infinity"]
+    for subject in sorted({r["subject"] for r in infinity}):
+        mine = [r for r in infinity if r["subject"] == subject]
+        chain = sorted(
+            (r for r in mine if r["controller"] in ("mpc-ism", "lbmpc-ism")),
+            key=lambda r: r.get("learned_from") or 0,
+        )
+        chain = [r for r in chain if r["controller"] == "lbmpc-ism" or not r.get("learned_from")]
+        if len(chain) >= 2 and chain[0]["controller"] == "mpc-ism":
+            rms = [r["mean_rms_rad"] for r in chain]
+            tables.setdefault("Fig4.10", {})[subject] = {
+                "trials": [f"T{k + 1}" for k in range(len(chain))],
+                "mean_rms_rad": rms,
+                "falls_trial_to_trial": all(a > b for a, b in itertools.pairwise(rms)),
+                "violation_steps": [sum(r["violations"].values()) for r in chain],
+            }
+        learned = [r for r in mine if r["controller"] == "lbmpc-ism"]
+        present = {c: r for r in mine for c in ("smc-erl", "smc") if r["controller"] == c}
+        if not learned or not present:
+            continue
+        present = {"lbmpc-ism": max(learned, key=lambda r: r.get("learned_from") or 0), **present}
+        reference = present["lbmpc-ism"]["mean_rms_rad"]
+        columns = {
+            c: {
+                "ours": {
+                    "rms_rad": r["rms_rad"],
+                    "mean_rad": r["mean_rms_rad"],
+                    "normalised": r["mean_rms_rad"] / reference,
+                    "step_ms": 1e3 * r["step_time_median_s"],
+                },
+                "thesis": thesis.T4_4[c],
+            }
+            for c, r in present.items()
+        }
+        ranked = [c for c in thesis.RANKING_CH4 if c in present]
+        means = [present[c]["mean_rms_rad"] for c in ranked]
+        tables.setdefault("T4.4", {})[subject] = {
+            "controllers": columns,
+            "ranking": ranked,
+            "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(means)),
+            "learned_violation_steps": sum(present["lbmpc-ism"]["violations"].values()),
+        }
     return tables
 
 

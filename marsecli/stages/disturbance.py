@@ -1,0 +1,127 @@
+"""Stage of ``marse train-disturbance``: the GP disturbance model from one or more trials, and the
+check that a model fits the arm and the control period it is used with."""
+
+import dataclasses
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.disturbance.data import SMOOTH, WINDOW, DisturbanceData, disturbance_data, one_step
+from marsecli.disturbance.model import DisturbanceGP, train_disturbance
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.robot.arm import Arm
+
+__all__ = ["DISTURBANCE_SCHEMA", "arm_fingerprint", "load_disturbance", "train"]
+
+DISTURBANCE_SCHEMA = "marse.disturbance/1"
+_FIELDS = ("points", "theta", "beta", "chol_mm", "chol_a", "x_mean", "x_scale", "y_scale")
+
+
+def arm_fingerprint(arm: Arm) -> str:
+    """The arm's name and a hash of its whole description (mDH table, inertias, limits)."""
+    digest = hashlib.sha256(repr(dataclasses.astuple(arm)).encode()).hexdigest()[:16]
+    return f"{arm.name}:{digest}"
+
+
+def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
+    artifact = read_artifact(path, "marse.trial/1")
+    if "signals/v_mpc" not in artifact.data:
+        controller = artifact.attrs.get("controller", "?")
+        raise InputError(
+            f"{path}: no logged MPC control 'signals/v_mpc' (controller '{controller}'); "
+            "the disturbance model learns from trials of mpc, mpc-ism or lbmpc-ism"
+        )
+    t = require(artifact, "t")
+    if len(t) < 2:
+        raise InputError(f"{path}: a trial of {len(t)} steps has no period")
+    dt = float(t[1] - t[0])
+    lead = int(artifact.attrs.get("plant", {}).get("delay", 1)) + 1
+    data = disturbance_data(
+        require(artifact, "q_meas", (7,)),
+        require(artifact, "dq_meas", (7,)),
+        require(artifact, "signals/v_mpc", (7,)),
+        dt,
+        lead,
+    )
+    return data, dt, str(artifact.attrs.get("controller", "?"))
+
+
+def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: int = 0) -> dict:
+    """Train on the trials' disturbance data and write the model with its learning residual."""
+    if not trials:
+        raise InputError("give at least one trial file")
+    if points < 2:
+        raise InputError("the disturbance model needs at least 2 inducing points")
+    parts = [_trial_data(Path(p)) for p in trials]
+    periods = {round(dt, 12) for _, dt, _ in parts}
+    if len(periods) != 1:
+        raise InputError(f"the trials have different control periods {sorted(periods)} s")
+    dt = parts[0][1]
+    data = DisturbanceData.concatenate([d for d, _, _ in parts])
+    model, report = train_disturbance(data, np.random.default_rng(seed), m=points)
+    residual = one_step(data.xi - model.predict(data.zeta), dt)  # builds the learned tube
+    arrays = {name: getattr(model, name) for name in _FIELDS}
+    units = dict.fromkeys(arrays, "standardised (see x_mean, x_scale, y_scale)")
+    units.update(
+        x_mean="rad, rad/s, rad/s^2",
+        x_scale="rad, rad/s, rad/s^2",
+        y_scale="rad/s, rad/s^2",
+        theta="log hyperparameters [log sf, log l_1..21, log sn]",
+    )
+    arrays.update(
+        mismatch=residual, r2_greedy=report.r2_greedy, r2_random=report.r2_random, lml=report.lml
+    )
+    units.update(
+        mismatch="rad, rad/s (one-period residual after the learned model)",
+        r2_greedy="- (held-out R^2 per output)",
+        r2_random="- (held-out R^2, random points)",
+        lml="nats",
+    )
+    attrs = {
+        "arm": arm_fingerprint(arm),
+        "dt": dt,
+        "m": points,
+        "seed": seed,
+        "trials": [str(p) for p in trials],
+        "controllers": [c for _, _, c in parts],
+        "samples": report.samples,
+        "held_out": report.held_out,
+        "filter": {"derivative_window": WINDOW, "smoothing_window": SMOOTH},
+        "simulated": True,
+    }
+    write_artifact(
+        out,
+        Artifact(
+            DISTURBANCE_SCHEMA, arrays, units, attrs=attrs, inputs=input_records(list(trials))
+        ),
+    )
+    return {
+        "out": str(out),
+        "trials": len(trials),
+        "samples": report.samples,
+        "points": points,
+        "r2_held_out": report.r2_greedy.round(3).tolist(),
+        "r2_random_points": report.r2_random.round(3).tolist(),
+        "residual_max_velocity_rad_s": float(np.abs(residual[..., 1]).max()),
+    }
+
+
+def load_disturbance(path: Path, arm: Arm, dt: float) -> tuple[DisturbanceGP, list[str]]:
+    """A trained model and the trials it learned from, refused if it was trained for another
+    arm or control period."""
+    artifact = read_artifact(path, DISTURBANCE_SCHEMA)
+    trained_for = artifact.attrs.get("arm")
+    if trained_for != arm_fingerprint(arm):
+        raise InputError(
+            f"{path}: trained for the arm '{trained_for}', not '{arm_fingerprint(arm)}'; "
+            "retrain it on trials of this arm"
+        )
+    period = float(artifact.attrs.get("dt", np.nan))
+    if not np.isclose(period, dt, rtol=1e-9, atol=0):
+        raise InputError(
+            f"{path}: trained at a control period of {period:g} s, not {dt:g} s; retrain it"
+        )
+    model = DisturbanceGP(**{name: require(artifact, name) for name in _FIELDS})
+    return model, list(artifact.attrs.get("trials", []))
