@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 PERIOD ?= 16
 RATE   ?= 1000
 
-.PHONY: help venv test test-all lint recordings reproduce-thesis clean
+.PHONY: help venv test test-all lint recordings learning-chain reproduce-thesis clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -129,10 +129,64 @@ reports/trials/ch3-offset/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
 reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot from an initial offset (simulated)
 	$(MARSE) evaluate $(CH3_OFFSET) --json > $@.part && mv $@.part $@
 
+# ---- chapter 4: learning from trial to trial (simulated) ------------------------------------
+# T1 mpc-ism -> learn on T1 -> T2 lbmpc-ism -> learn on T1+T2 -> T3 lbmpc-ism, the chapter-4
+# subject pushing along +z0 on the 16 s infinity exercise; smc and smc-erl beside (T4.4).
+CH4        := reports/trials/ch4
+CH4_RUN     = $(MARSE) simulate --subject subject-ch45 --trajectory infinity --config pipelines/chapter4.toml
+DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
+CH4_TRIALS := $(CH4)/T1.h5 $(CH4)/T2.h5 $(CH4)/T3.h5 $(CH4)/T2-cautious.h5 $(CH4)/smc-erl.h5 $(CH4)/smc.h5 \
+              $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5
+
+models/mpc_ch4.h5: pipelines/chapter4.toml $(SIM_SRC) ## Terminal ingredients of chapter 4 (input box over T4.1)
+	$(MARSE) tune-mpc --config $< --repair --out $@
+
+$(CH4)/T1.h5: pipelines/chapter4.toml models/mpc_ch4.h5 $(SIM_SRC)
+	$(CH4_RUN) --controller mpc-ism --mpc models/mpc_ch4.h5 --out $@
+
+models/disturbance_T1.h5: $(CH4)/T1.h5 $(DIST_SRC) ## GP disturbance model learned on T1
+	$(MARSE) train-disturbance $< --seed 0 --out $@
+
+$(CH4)/T2.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_T1.h5 $(DIST_SRC)
+	$(CH4_RUN) --controller lbmpc-ism --mpc models/mpc_ch4.h5 --disturbance models/disturbance_T1.h5 --out $@
+
+models/disturbance_T12.h5: $(CH4)/T1.h5 $(CH4)/T2.h5 $(DIST_SRC) ## GP disturbance model learned on T1 + T2
+	$(MARSE) train-disturbance $(CH4)/T1.h5 $(CH4)/T2.h5 --seed 0 --out $@
+
+$(CH4)/T3.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_T12.h5 $(DIST_SRC)
+	$(CH4_RUN) --controller lbmpc-ism --mpc models/mpc_ch4.h5 --disturbance models/disturbance_T12.h5 --out $@
+
+$(CH4)/T2-cautious.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_T1.h5 $(DIST_SRC)
+	$(CH4_RUN) --controller lbmpc-ism --mpc models/mpc_ch4.h5 --disturbance models/disturbance_T1.h5 --cautious 2 --out $@
+
+# The same chain without the ISM (mpc -> lbmpc): what the learned model does on its own.
+$(CH4)/mpc-T1.h5: pipelines/chapter4.toml models/mpc_ch4.h5 $(SIM_SRC)
+	$(CH4_RUN) --controller mpc --mpc models/mpc_ch4.h5 --out $@
+
+models/disturbance_mpc-T1.h5: $(CH4)/mpc-T1.h5 $(DIST_SRC)
+	$(MARSE) train-disturbance $< --seed 0 --out $@
+
+models/disturbance_mpc-T12.h5: $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(DIST_SRC)
+	$(MARSE) train-disturbance $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 --seed 0 --out $@
+
+$(CH4)/mpc-T2.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_mpc-T1.h5 $(DIST_SRC)
+	$(CH4_RUN) --controller lbmpc --mpc models/mpc_ch4.h5 --disturbance models/disturbance_mpc-T1.h5 --out $@
+
+$(CH4)/mpc-T3.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_mpc-T12.h5 $(DIST_SRC)
+	$(CH4_RUN) --controller lbmpc --mpc models/mpc_ch4.h5 --disturbance models/disturbance_mpc-T12.h5 --out $@
+
+$(CH4)/smc.h5 $(CH4)/smc-erl.h5: $(CH4)/%.h5: pipelines/chapter4.toml $(SIM_SRC)
+	$(CH4_RUN) --controller $* --out $@
+
+reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain and the SMC baselines (simulated)
+	$(MARSE) evaluate $(CH4_TRIALS) --json > $@.part && mv $@.part $@
+
+learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json ## Run every stage that exists so far
-	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json)"
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json ## Run every stage that exists so far
+	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json)"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

@@ -18,7 +18,9 @@ Chapter 3's control, on the 16 s infinity exercise of the simulated plant (1 s w
 the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η repaired):
 
 * control step of each controller, median and 99th percentile — targets for ``mpc-ism``:
-  median ≤ 0.10 ms, p99 ≤ 0.5 ms; the reference is the thesis's 0.387 ms (T3.5), a fixed figure;
+  median ≤ 0.10 ms, p99 ≤ 0.5 ms, and for ``lbmpc-ism`` (its GP learned, untimed, on the
+  ``mpc-ism`` trial): median ≤ 0.20 ms, p99 ≤ 1 ms; the reference is the thesis's 0.387 ms
+  (T3.5), a fixed figure;
 * our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
   problem, so only the solves are timed) — target ≥ 50× faster;
 * real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
@@ -176,6 +178,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
     from marsecli.control.controllers import make_controller
     from marsecli.control.mpc import TubeMpc
     from marsecli.control.mpc_reference import ReferenceMpc
+    from marsecli.disturbance.data import disturbance_data
+    from marsecli.disturbance.model import train_disturbance
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import default_limits, make_reference
@@ -189,24 +193,44 @@ def _control_rows(quick: bool, config: Path) -> dict:
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
     rows = {}
-    for name in ("smc", "smc-erl", "mpc", "mpc-ism"):
+    learned = None  # the disturbance model of lbmpc-ism, learned on the mpc-ism trial (not timed)
+    targets = {"mpc-ism": (1e-4, 5e-4), "lbmpc-ism": (2e-4, 1e-3)}
+    for name in ("smc", "smc-erl", "mpc", "mpc-ism", "lbmpc-ism"):
         runs = []
         for _ in range(1 if quick else 2):  # the better of two runs, as the other rows
             plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
-            law = make_controller(name, model, reference, problem, (arm.torque_min, arm.torque_max))
+            law = make_controller(
+                name,
+                model,
+                reference,
+                problem,
+                (arm.torque_min, arm.torque_max),
+                disturbance=learned,
+            )
             start = time.perf_counter()
             log = run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
-            runs.append((time.perf_counter() - start, log.step_time))
-        wall, step_time = min(runs, key=lambda run: run[0])
+            runs.append((time.perf_counter() - start, log))
+        wall, log = min(runs, key=lambda run: run[0])
+        step_time = log.step_time
+        if name == "mpc-ism":
+            data = disturbance_data(log.q_meas, log.dq_meas, log.signals["v_mpc"], 1e-3, 2)
+            learned, _ = train_disturbance(data, np.random.default_rng(0))
         median, p99 = float(np.median(step_time)), float(np.percentile(step_time, 99))
-        target = "median <= 0.10 ms, p99 <= 0.5 ms" if name == "mpc-ism" else "report"
-        passed = median <= 1e-4 and p99 <= 5e-4 if name == "mpc-ism" else True
+        limit = targets.get(name)
+        target = (
+            "report"
+            if limit is None
+            else (f"median <= {limit[0] * 1e3:.2f} ms, p99 <= {limit[1] * 1e3:.1f} ms")
+        )
+        passed = limit is None or (median <= limit[0] and p99 <= limit[1])
+        published = (0.687e-3, "LB-MPC+ISM") if name == "lbmpc-ism" else (0.387e-3, "MPC+ISM")
         rows[f"control_step_{name}"] = _row(
             median,
-            0.387e-3,
+            published[0],
             target,
             passed,
-            f"median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms (thesis MPC+ISM 0.387 ms)",
+            f"median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms "
+            f"(thesis {published[1]} {published[0] * 1e3:.3f} ms)",
         )
         if name == "mpc-ism":
             factor = steps * 1e-3 / wall

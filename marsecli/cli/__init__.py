@@ -567,7 +567,11 @@ def tune_mpc(
 @handles_errors
 def build_tube(
     trial: Annotated[
-        Path, typer.Argument(help="A trial (marse.trial/1) whose mismatch builds the tube.")
+        Path,
+        typer.Argument(
+            help="A trial (marse.trial/1) whose mismatch builds the tube, or a disturbance "
+            "model (marse.disturbance/1) whose learning residual does."
+        ),
     ],
     out: Annotated[Path, typer.Option("--out", help="Tube artifact (marse.tube/1).")],
     mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
@@ -615,6 +619,10 @@ def simulate(
         Path | None,
         typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc-ism."),
     ] = None,
+    cautious: Annotated[
+        float,
+        typer.Option(help="lbmpc-ism: tighten the state constraints by k std of the GP."),
+    ] = 0.0,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -635,6 +643,7 @@ def simulate(
         mpc=mpc,
         tube=tube,
         disturbance=disturbance,
+        cautious=cautious,
     )
     _echo(result, as_json)
 
@@ -694,6 +703,14 @@ def evaluate(
         typer.echo(
             f"Fig. 4.10 (simulated, {subject}; mean RMS 1e-4 rad): {steps}; {falls} trial to "
             f"trial; limit-violation steps {entry['violation_steps']}"
+        )
+    for name, entry in tables.pop("cautious", {}).items():
+        (plain, careful), (m0, m1) = entry["mean_rms_rad"], entry["margins"]
+        typer.echo(
+            f"cautious {entry['k']:g} sigma (simulated, {name}): mean RMS {plain * 1e4:.1f} -> "
+            f"{careful * 1e4:.1f}e-4 rad; closest approach to a position limit "
+            f"{m0['position_rad']:.4f} -> {m1['position_rad']:.4f} rad, to the velocity limit "
+            f"{m0['velocity_rad_s']:.3f} -> {m1['velocity_rad_s']:.3f} rad/s"
         )
     for subject, entry in tables.pop("T4.4", {}).items():
         typer.echo(f"T4.4 (simulated, {subject}; ours / thesis):")

@@ -57,7 +57,7 @@ DEFAULTS = {
         erl=ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0)),
     ),
 }
-MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc-ism")
+MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc", "lbmpc-ism")
 CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS)
 
 
@@ -107,9 +107,11 @@ class MpcController:
     and counted in ``fallbacks``. Both are logged per step in ``mpc_status``.
 
     Torque limits. The MPC's input box keeps M₀v_mpc + h₀ within the torque limits over the
-    exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share,
-    M₀ν_ISM, is clipped per joint to the torque that is left at this state, so the command
-    never leaves the limits. The clipped part acts on the surface as disturbance; (3.63) still
+    exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share
+    is limited joint by joint to the acceleration the torque left at this state can deliver
+    before M₀ is applied (:func:`~marsecli.control.kernels.share_torque`), so the command never
+    leaves the limits and no joint's saturation leaks into its neighbours through M₀'s
+    coupling terms. What is cut acts on that joint's own surface as disturbance; (3.63) still
     integrates v_mpc only.
     """
 
@@ -119,6 +121,7 @@ class MpcController:
     torque_limits: tuple[NDArray, NDArray]
     ism: ErlGains | None = None
     disturbance: DisturbanceGP | None = None
+    cautious: float = 0.0
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
@@ -152,8 +155,9 @@ class MpcController:
         if self.learned is None:
             solution = self.mpc.solve(self._z0, zd, relax=True)
         else:
-            dd, _ = self.learned.offsets(self._z0)
-            solution = self.mpc.solve(self._z0, zd, dd, relax=True)
+            dd, std = self.learned.offsets(self._z0, variance=self.cautious > 0)
+            tighten = None if std is None else self.cautious * std
+            solution = self.mpc.solve(self._z0, zd, dd, relax=True, tighten=tighten)
             self.learned.advance(self._z0, solution.inputs, solution.v0)
         code = MPC_STATUS.index(solution.status)
         self.relaxed += code == 1
@@ -209,10 +213,13 @@ def make_controller(
     *,
     ism: ErlGains | None = None,
     disturbance: DisturbanceGP | None = None,
+    cautious: float = 0.0,
 ):
     """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
     the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max),
-    ``lbmpc-ism`` a trained disturbance model; ``ism`` replaces the default ISM gains."""
+    ``lbmpc-ism`` a trained disturbance model (and, with ``cautious`` = k > 0, tightens the state
+    constraints by k standard deviations of the learned prediction); ``ism`` replaces the
+    default ISM gains."""
     if name in DEFAULTS:
         return SlidingModeController(model, DEFAULTS[name], reference)
     if name in MPC_CONTROLLERS:
@@ -220,13 +227,17 @@ def make_controller(
             raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
         if torque_limits is None:
             raise InputError(f"controller '{name}' needs the torque limits")
-        if name == "lbmpc-ism" and disturbance is None:
+        learning = name.startswith("lb")
+        if learning and disturbance is None:
             raise InputError(
-                "controller 'lbmpc-ism' needs a disturbance model: run `marse train-disturbance`"
+                f"controller '{name}' needs a disturbance model: run `marse train-disturbance`"
             )
         limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
-        default = {"mpc": None, "mpc-ism": ISM_GAINS, "lbmpc-ism": ISM_GAINS_CH4}[name]
-        gains = None if name == "mpc" else ism or default
-        learned = disturbance if name == "lbmpc-ism" else None
-        return MpcController(model, problem, reference, limits, gains, learned)
+        gains = None
+        if name.endswith("-ism"):
+            gains = ism or (ISM_GAINS_CH4 if learning else ISM_GAINS)
+        learned = disturbance if learning else None
+        if cautious < 0 or (cautious > 0 and not learning):
+            raise InputError("cautious k >= 0 applies to the learning-based MPC only")
+        return MpcController(model, problem, reference, limits, gains, learned, cautious)
     raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

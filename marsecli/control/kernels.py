@@ -305,16 +305,48 @@ def pivot(
 
 @njit(cache=True)
 def share_torque(tau_mpc, mass, v_ism, lo, hi):
-    """The ISM's torque M v_ism on top of the MPC's ``tau_mpc``, clipped per joint to what the
-    limits [lo, hi] leave (never tighter than tau_mpc itself): the command and the ν_ISM it
-    applies."""
-    wanted = tau_mpc + mass @ v_ism
-    total = np.empty_like(wanted)
-    clipped = False
-    for i in range(wanted.size):
-        low, high = min(lo[i], tau_mpc[i]), max(hi[i], tau_mpc[i])
-        total[i] = min(max(wanted[i], low), high)
-        clipped |= total[i] != wanted[i]
-    if clipped:
-        return total, np.linalg.solve(mass, total - tau_mpc)
-    return total, v_ism.copy()
+    """The ISM's torque M v_ism on top of the MPC's ``tau_mpc`` within the limits [lo, hi]
+    (never tighter than tau_mpc itself): the command and the ν_ISM it applies.
+
+    Each joint's ν_ISM is first limited to the acceleration its own torque headroom can deliver,
+    (limit − tau_mpc)/M_ii, and only then multiplied by M, so that the coupling terms M_ij ν_j
+    of the other rows compensate accelerations that are actually applied. (Clipping the torque
+    of a saturated joint alone would leave its coupling terms acting on its neighbours as a
+    false acceleration — on a light wrist joint, larger than its own ISM.) A joint whose
+    torque the coupling still pushes past a limit is held at that limit by changing its own
+    ν_ISM only, the others' kept, until no limit is passed (at most one round per joint)."""
+    n = v_ism.size
+    v = np.empty(n)
+    low, high = np.empty(n), np.empty(n)
+    for i in range(n):
+        low[i], high[i] = min(lo[i], tau_mpc[i]), max(hi[i], tau_mpc[i])
+        room_lo = (low[i] - tau_mpc[i]) / mass[i, i]
+        room_hi = (high[i] - tau_mpc[i]) / mass[i, i]
+        v[i] = min(max(v_ism[i], room_lo), room_hi)
+    target = np.empty(n)
+    held = np.zeros(n, np.bool_)
+    for _ in range(n):
+        total = tau_mpc + mass @ v
+        passed = False
+        for i in range(n):
+            if total[i] > high[i] or total[i] < low[i]:
+                target[i] = high[i] if total[i] > high[i] else low[i]
+                held[i] = passed = True
+        if not passed:
+            return np.minimum(np.maximum(total, low), high), v
+        index = np.flatnonzero(held)
+        sub = np.empty((index.size, index.size))
+        rhs = np.empty(index.size)
+        for a in range(index.size):
+            i = index[a]
+            rhs[a] = target[i] - tau_mpc[i]
+            for j in range(n):
+                if not held[j]:
+                    rhs[a] -= mass[i, j] * v[j]
+            for b in range(index.size):
+                sub[a, b] = mass[i, index[b]]
+        solved = np.linalg.solve(sub, rhs)
+        for a in range(index.size):
+            v[index[a]] = solved[a]
+    total = np.minimum(np.maximum(tau_mpc + mass @ v, low), high)
+    return total, np.linalg.solve(mass, total - tau_mpc)

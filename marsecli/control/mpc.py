@@ -290,6 +290,7 @@ class TubeMpc:
         self._bz_map = bm[:, 2 * n :] + self._gz @ krm
         self._bz0 = b0[:, 2 * n :]
         self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
+        self._bz_cut = self._bz_tol  # the state-bound tolerance less any cautious margin
         self._kr_map = krm
         dt = self.problem.dt
         c0 = dt * np.einsum("jkau,jab,jkbv->juv", rcm[:, :n], self._qd, rcm[:, :n])
@@ -348,11 +349,18 @@ class TubeMpc:
         return r, f, b, const
 
     def solve(
-        self, z0: NDArray, zd: NDArray, dd: NDArray | None = None, *, relax: bool = False
+        self,
+        z0: NDArray,
+        zd: NDArray,
+        dd: NDArray | None = None,
+        *,
+        relax: bool = False,
+        tighten: NDArray | None = None,
     ) -> MpcSolution:
         """Optimal Π for measured state z₀ (7, 2) and reference z_d over the horizon (N+1, 7, 2)
         (and, for a learned MPC, the offsets D₁…D_N (N, 7, 2) of the learned prediction; zero
-        if not given).
+        if not given). ``tighten`` (N, 7, 2) ≥ 0 moves the state bounds of z̄₁…z̄_N inwards by
+        that much (the cautious MPC's margin).
 
         When no plan reaches Ω_α (certified by :meth:`_min_level`) the state is outside the
         feasible region: with ``relax`` the problem without the terminal constraint (terminal
@@ -362,6 +370,11 @@ class TubeMpc:
         if dd is None or not self.learned:
             dd = self._no_offset if self.learned else self._no_offset[:0]
         u = kernels.pack(z0, zd, dd)
+        margin = None
+        if tighten is not None:
+            margin = np.swapaxes(tighten, 0, 1).reshape(7, -1)
+            margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
+        self._bz_cut = self._bz_tol if margin is None else self._bz_tol - margin
         status, plan = "optimal", None
         least = self._min_level(u) if self._outside else None
         outside = least is not None and least > self.problem.alpha
@@ -387,6 +400,8 @@ class TubeMpc:
             return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
         self.reset()
         r, f, b, const = self.data(z0, zd, dd if self.learned else None)
+        if margin is not None:
+            b[:, 2 * self.problem.horizon :] -= margin
         return self._general(z0, zd, r, f, b, const, relax)
 
     def _min_level(self, u: NDArray) -> float:
@@ -430,7 +445,7 @@ class TubeMpc:
                 lo,
                 hi,
                 self._bounds,
-                self._bz_tol,
+                self._bz_cut,
                 self.problem.alpha,
                 terminal,
                 self._mu,

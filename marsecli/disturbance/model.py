@@ -89,14 +89,11 @@ class DisturbanceGP:
         mean = mean.reshape(*zeta.shape[:-1], 14)
         if not return_var:
             return mean
-        sf, ls, sn = unpack(self.theta)
-        kd = se_kernel(((flat - self.x_mean) / self.x_scale)[None], self.points, sf, ls)
-        kd_t = np.swapaxes(kd, 1, 2)  # (14, m, N)
-        explained = np.sum(np.linalg.solve(self.chol_mm, kd_t) ** 2, 1)
-        left = np.sum(np.linalg.solve(self.chol_a, kd_t) ** 2, 1)
-        var = (sf**2 + sn**2)[:, None] - explained + (sn**2)[:, None] * left
-        var = (np.maximum(var, 0.0).T * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
-        return mean, var
+        sf, _, sn = unpack(self.theta)
+        var = _variance(
+            flat, self.x_mean, self._inv_l, self._scaled, sf**2, sn**2, self.chol_mm, self.chol_a
+        )
+        return mean, (var * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
 
 
 def _cho_solve(chol: NDArray, rhs: NDArray) -> NDArray:
@@ -123,6 +120,44 @@ def _mean(x, x_mean, inv_l, scaled, weight):
                     dist += gap * gap
                 acc += weight[k, i] * np.exp(-0.5 * dist)
             out[n, k] = acc
+    return out
+
+
+@njit(cache=True)
+def _forward_norm(chol, b):
+    """‖L⁻¹b‖² for a lower-triangular L, by forward substitution."""
+    n = b.size
+    w = np.empty(n)
+    total = 0.0
+    for i in range(n):
+        acc = b[i]
+        for j in range(i):
+            acc -= chol[i, j] * w[j]
+        w[i] = acc / chol[i, i]
+        total += w[i] * w[i]
+    return total
+
+
+@njit(cache=True)
+def _variance(x, x_mean, inv_l, scaled, sf2, sn2, chol_mm, chol_a):
+    """DTC variance (module docstring) per query and output, in scaled output units."""
+    queries, dims = x.shape
+    outputs, m = scaled.shape[0], scaled.shape[1]
+    out = np.empty((queries, outputs))
+    xt, kd = np.empty(dims), np.empty(m)
+    for n in range(queries):
+        for k in range(outputs):
+            for d in range(dims):
+                xt[d] = (x[n, d] - x_mean[d]) * inv_l[k, d]
+            for i in range(m):
+                dist = 0.0
+                for d in range(dims):
+                    gap = xt[d] - scaled[k, i, d]
+                    dist += gap * gap
+                kd[i] = sf2[k] * np.exp(-0.5 * dist)
+            explained = _forward_norm(chol_mm[k], kd)
+            left = _forward_norm(chol_a[k], kd)
+            out[n, k] = max(sf2[k] + sn2[k] - explained + sn2[k] * left, 0.0)
     return out
 
 

@@ -62,6 +62,10 @@ def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") 
         "cartesian_rms_m": float(np.sqrt(np.mean(wrist_error**2))),
         "settling_time_s": settle.tolist(),
         "overshoot_percent": overshoot.tolist(),
+        "margins": {  # the closest approach to a limit over the trial (negative: beyond it)
+            "position_rad": float(np.min(np.minimum(q - box.lower, np.asarray(box.upper) - q))),
+            "velocity_rad_s": float(np.min(np.asarray(arm.velocity_max) - np.abs(dq))),
+        },
         "violations": {
             "position_steps": int(position.sum()),
             "velocity_steps": int(velocity.sum()),

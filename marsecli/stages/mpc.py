@@ -137,23 +137,43 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
 TUBE_SCHEMA = "marse.tube/1"
 
 
-def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
-    """Tube set from a trial's one-step mismatch, and the constraints it tightens (3.76)."""
-    from marsecli.control.base import state_box
-    from marsecli.control.tube import joint_tubes, mismatch, tightened
+def _mismatch(source: Path):
+    """One-step mismatch (T, 7, 2) of a trial (measured against the nominal prediction under the
+    applied ν) or of a disturbance model (the residual of its learning, §4.4.2)."""
+    from marsecli.control.tube import mismatch
+    from marsecli.errors import SchemaError
     from marsecli.io.artifacts import read_artifact, require
 
-    artifact = read_artifact(trial, "marse.trial/1")
+    try:
+        artifact = read_artifact(source, "marse.trial/1")
+    except SchemaError:
+        try:
+            learned = read_artifact(source, "marse.disturbance/1")
+        except SchemaError:
+            raise InputError(
+                f"{source}: neither a trial (marse.trial/1) nor a disturbance model "
+                "(marse.disturbance/1)"
+            ) from None
+        return require(learned, "mismatch", (7, 2))
     if "signals/nu" not in artifact.data:
-        raise InputError(f"{trial}: no logged virtual control 'signals/nu'; re-run the trial")
+        raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
     t = require(artifact, "t")
-    dt = float(t[1] - t[0])
-    psi = mismatch(
+    return mismatch(
         require(artifact, "q_meas", (7,)),
         require(artifact, "dq_meas", (7,)),
         require(artifact, "signals/nu", (7,)),
-        dt,
+        float(t[1] - t[0]),
     )
+
+
+def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
+    """Tube set from a trial's one-step mismatch, or from the residual of a disturbance model's
+    learning (the learned controller's tube), and the constraints it tightens (3.76)."""
+    from marsecli.control.base import state_box
+    from marsecli.control.tube import joint_tubes, tightened
+    from marsecli.io.artifacts import read_artifact, require
+
+    psi = _mismatch(trial)
     tuned = read_artifact(mpc, MPC_SCHEMA)
     k_full = require(tuned, "K")
     k = np.column_stack([np.diag(k_full[:, :7]), np.diag(k_full[:, 7:])])

@@ -97,15 +97,17 @@ def simulate(
     mpc: Path | None = None,
     tube: Path | None = None,
     disturbance: Path | None = None,
+    cautious: float = 0.0,
 ) -> dict:
-    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc-ism``
-    needs the ``disturbance`` model of ``marse train-disturbance``."""
+    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
+    ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``."""
     cfg, cfg_text = _config(config)
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
     uses_mpc = controller in MPC_CONTROLLERS
-    if disturbance is not None and controller != "lbmpc-ism":
-        raise InputError("--disturbance is for the lbmpc-ism controller")
+    learning = controller.startswith("lb")
+    if disturbance is not None and not learning:
+        raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
     ism = _ism_gains(cfg.get("ism"))
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
@@ -120,9 +122,11 @@ def simulate(
     learned_from: list[str] = []
     if uses_mpc:
         problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
-    if controller == "lbmpc-ism":
+    if learning:
         if disturbance is None:
-            raise InputError("lbmpc-ism needs --disturbance (a model of marse train-disturbance)")
+            raise InputError(
+                f"{controller} needs --disturbance (a model of marse train-disturbance)"
+            )
         learned, learned_from = load_disturbance(disturbance, arm, problem.dt)
     law = make_controller(
         controller,
@@ -132,6 +136,7 @@ def simulate(
         (arm.torque_min, arm.torque_max),
         ism=ism,
         disturbance=learned,
+        cautious=cautious,
     )
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
@@ -166,6 +171,7 @@ def simulate(
         "ism_gains": None if getattr(law, "ism", None) is None else list(law.ism.k),
         "disturbance": str(disturbance) if disturbance else None,
         "learned_from": len(learned_from),
+        "cautious": cautious,
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
@@ -201,6 +207,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             "fallbacks",
             "relaxed",
             "learned_from",
+            "cautious",
         )
         results[str(path)] = {
             **{k: artifact.attrs.get(k) for k in keys},
@@ -247,23 +254,34 @@ def chapter3_tables(rows: list[dict]) -> dict:
 
 
 def chapter4_tables(rows: list[dict]) -> dict:
-    """T4.4 and Fig. 4.10 from the infinity trials, per subject: the RMS of each trial of the
-    learning chain (T1 ``mpc-ism``, then ``lbmpc-ism`` trained on 1, 2, … earlier trials) and
-    whether it falls from trial to trial; and the last learned trial against ``smc-erl`` and
-    ``smc`` — RMS per joint, mean, the mean normalised by the learned controller's, computation
-    time — beside the thesis's, with T4.4's ranking and the learned controller's violations."""
+    """T4.4 and Fig. 4.10 from the infinity trials, per subject: the RMS of each trial of a
+    learning chain (T1 ``mpc-ism``, then ``lbmpc-ism`` trained on 1, 2, … earlier trials; the
+    same for ``mpc`` → ``lbmpc`` without the ISM) and whether it falls from trial to trial; and
+    the last learned ``lbmpc-ism`` trial against ``smc-erl`` and ``smc`` — RMS per joint, mean,
+    the mean normalised by the learned controller's, computation time — beside the thesis's,
+    with T4.4's ranking and the learned controller's violations."""
     tables: dict = {}
     infinity = [r for r in rows if r["trajectory"] == "infinity"]
     for subject in sorted({r["subject"] for r in infinity}):
         mine = [r for r in infinity if r["subject"] == subject]
-        chain = sorted(
-            (r for r in mine if r["controller"] in ("mpc-ism", "lbmpc-ism")),
-            key=lambda r: r.get("learned_from") or 0,
-        )
-        chain = [r for r in chain if r["controller"] == "lbmpc-ism" or not r.get("learned_from")]
-        if len(chain) >= 2 and chain[0]["controller"] == "mpc-ism":
+        for first, learner in (("mpc-ism", "lbmpc-ism"), ("mpc", "lbmpc")):
+            chain = [r for r in mine if r["controller"] == first and not r.get("learned_from")]
+            chain += sorted(
+                (r for r in mine if r["controller"] == learner and not r.get("cautious")),
+                key=lambda r: r.get("learned_from") or 0,
+            )
+            for cautious in (r for r in mine if r["controller"] == learner and r.get("cautious")):
+                plain = [r for r in chain[1:] if r["learned_from"] == cautious["learned_from"]]
+                if plain:
+                    tables.setdefault("cautious", {})[f"{subject}/{learner}"] = {
+                        "k": cautious["cautious"],
+                        "mean_rms_rad": [plain[0]["mean_rms_rad"], cautious["mean_rms_rad"]],
+                        "margins": [plain[0]["margins"], cautious["margins"]],
+                    }
+            if len(chain) < 2 or chain[0]["controller"] != first:
+                continue
             rms = [r["mean_rms_rad"] for r in chain]
-            tables.setdefault("Fig4.10", {})[subject] = {
+            tables.setdefault("Fig4.10", {})[f"{subject}/{learner}"] = {
                 "trials": [f"T{k + 1}" for k in range(len(chain))],
                 "mean_rms_rad": rms,
                 "falls_trial_to_trial": all(a > b for a, b in itertools.pairwise(rms)),
