@@ -325,11 +325,15 @@ def share_torque(tau_mpc, mass, v_ism, lo, hi):
         v[i] = min(max(v_ism[i], room_lo), room_hi)
     target = np.empty(n)
     held = np.zeros(n, np.bool_)
+    total = np.empty(n)
     for _ in range(n):
-        total = tau_mpc + mass @ v
-        passed = False
         for i in range(n):
-            if total[i] > high[i] or total[i] < low[i]:
+            total[i] = tau_mpc[i]
+            for j in range(n):
+                total[i] += mass[i, j] * v[j]
+        passed = False
+        for i in range(n):  # held joints sit at their limit (to rounding: clipped on return)
+            if not held[i] and (total[i] > high[i] or total[i] < low[i]):
                 target[i] = high[i] if total[i] > high[i] else low[i]
                 held[i] = passed = True
         if not passed:
@@ -345,8 +349,33 @@ def share_torque(tau_mpc, mass, v_ism, lo, hi):
                     rhs[a] -= mass[i, j] * v[j]
             for b in range(index.size):
                 sub[a, b] = mass[i, index[b]]
-        solved = np.linalg.solve(sub, rhs)
+        solved = _solve_spd(sub, rhs)
         for a in range(index.size):
             v[index[a]] = solved[a]
     total = np.minimum(np.maximum(tau_mpc + mass @ v, low), high)
-    return total, np.linalg.solve(mass, total - tau_mpc)
+    return total, _solve_spd(mass.copy(), total - tau_mpc)
+
+
+@njit(cache=True)
+def _solve_spd(a, b):
+    """a⁻¹b for a small symmetric positive definite a (a principal block of M), by Cholesky in
+    place (a is overwritten)."""
+    n = b.size
+    for j in range(n):
+        for k in range(j):
+            a[j, j] -= a[j, k] * a[j, k]
+        a[j, j] = np.sqrt(a[j, j])
+        for i in range(j + 1, n):
+            for k in range(j):
+                a[i, j] -= a[i, k] * a[j, k]
+            a[i, j] /= a[j, j]
+    x = b.copy()
+    for i in range(n):
+        for k in range(i):
+            x[i] -= a[i, k] * x[k]
+        x[i] /= a[i, i]
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            x[i] -= a[k, i] * x[k]
+        x[i] /= a[i, i]
+    return x

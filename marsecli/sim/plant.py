@@ -74,6 +74,7 @@ class Plant:
         self._friction = (self._coulomb, self._viscous, 1.0 / settings.stribeck_velocity)
         self._zero = np.zeros(7)
         self._stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
+        self._torques = np.empty((3, 7))  # applied torque at a step's start, middle and end
 
     def reset(self, q: NDArray, v: NDArray | None = None) -> None:
         """Start at rest (or at velocity ``v``) with zero motor torque."""
@@ -106,11 +107,12 @@ class Plant:
         model, data = self.model, self.data
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
         (_, _, net1), (q2, v2, net2), (q3, v3, net3), (q4, v4, net4) = self._stages
+        start, middle, end = applied = self._torques
+        q, v = self.q, self.v  # advanced in place
         for _ in range(self.settings.substeps):
-            start, middle, end, motor = rk4.torques(
-                tau_cmd, self.torque_min, self.torque_max, self.tau, self._decay, external
+            rk4.torques(
+                tau_cmd, self.torque_min, self.torque_max, self.tau, self._decay, external, applied
             )
-            q, v = self.q, self.v
             rk4.stage(q, v, zero, zero, 0.0, start, *friction, q2, v2, net1)
             a1 = pin.aba(model, data, q, v, net1)
             rk4.stage(q, v, v, a1, 0.5 * h, middle, *friction, q2, v2, net2)
@@ -119,10 +121,8 @@ class Plant:
             a3 = pin.aba(model, data, q3, v3, net3)
             rk4.stage(q, v, v3, a3, h, end, *friction, q4, v4, net4)
             a4 = pin.aba(model, data, q4, v4, net4)
-            self.q, self.v, finite = rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
-            if not finite:
+            if not rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
                 raise FloatingPointError("the plant state diverged")
-            self.tau = motor
             self.t += h
         if not len(self._noise):
             self._noise = self.rng.normal(0.0, self.settings.velocity_noise, (1000, 7))

@@ -21,33 +21,29 @@ def stage(q, v, dq, dv, c, torque, coulomb, viscous, inv_stribeck, qs, vs, net):
 
 @njit(cache=True)
 def combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
-    """The RK4 update of (q, v) from the four stages' velocities (v, v2, v3, v4) and
-    accelerations (a1…a4) over a step h, and whether it is finite."""
-    n = q.size
-    qn, vn = np.empty(n), np.empty(n)
+    """The RK4 update of (q, v) in place from the four stages' velocities (v, v2, v3, v4) and
+    accelerations (a1…a4) over a step h; whether the result is finite."""
     finite = True
-    for i in range(n):
-        qn[i] = q[i] + h / 6 * (v[i] + 2 * v2[i] + 2 * v3[i] + v4[i])
-        vn[i] = v[i] + h / 6 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i])
-        finite &= np.isfinite(qn[i]) and np.isfinite(vn[i])
-    return qn, vn, finite
+    for i in range(q.size):
+        q[i] += h / 6 * (v[i] + 2 * v2[i] + 2 * v3[i] + v4[i])
+        v[i] += h / 6 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i])
+        finite &= np.isfinite(q[i]) and np.isfinite(v[i])
+    return finite
 
 
 @njit(cache=True)
-def torques(tau_cmd, lower, upper, tau0, decay, external):
+def torques(tau_cmd, lower, upper, motor, decay, external, out):
     """The command saturated at [lower, upper], and the motor torque through the first-order lag
     over a step: at its start, middle and end (τ → command with factor ``decay`` per step; no
-    lag at all when it is 0), each plus the ``external`` torque; and the motor torque at the end."""
-    n = tau_cmd.size
-    start, middle, end, motor = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    lag at all when it is 0), each plus the ``external`` torque, into the rows of ``out``
+    (3, n); the motor torque ``motor`` advanced to the step's end in place."""
     half = np.sqrt(decay)
-    for i in range(n):
+    for i in range(tau_cmd.size):
         command = min(max(tau_cmd[i], lower[i]), upper[i])
-        motor[i] = command + (tau0[i] - command) * decay
-        start[i] = (command if decay == 0.0 else tau0[i]) + external[i]
-        middle[i] = command + (tau0[i] - command) * half + external[i]
-        end[i] = motor[i] + external[i]
-    return start, middle, end, motor
+        out[0, i] = (command if decay == 0.0 else motor[i]) + external[i]
+        out[1, i] = command + (motor[i] - command) * half + external[i]
+        motor[i] = command + (motor[i] - command) * decay
+        out[2, i] = motor[i] + external[i]
 
 
 @njit(cache=True)
