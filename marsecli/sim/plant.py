@@ -45,6 +45,19 @@ class PlantSettings:
     substeps: int = 1
     seed: int = 0
 
+    @classmethod
+    def ideal(cls) -> "PlantSettings":
+        """The plant as the nominal model sees it (given the nominal model): no friction, lag,
+        delay or sensor noise, and a 40-bit encoder."""
+        return cls(
+            coulomb=(0.0,) * 7,
+            viscous=(0.0,) * 7,
+            actuator_lag=0.0,
+            encoder_bits=40,
+            velocity_noise=0.0,
+            delay=0,
+        )
+
     def __post_init__(self) -> None:
         if self.substeps < 1 or self.delay < 0 or self.actuator_lag < 0:
             raise InputError("plant: substeps >= 1, delay >= 0 and actuator_lag >= 0 are needed")

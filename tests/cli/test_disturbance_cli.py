@@ -81,22 +81,9 @@ def test_refusals(chain, tmp_path):
     assert_one_line_error(
         marse("train-disturbance", chain["smc"], "--out", out), "no logged MPC control"
     )
-    assert_one_line_error(
-        marse(
-            "simulate",
-            "--controller",
-            "lbmpc-ism",
-            "--trajectory",
-            "rest",
-            "--config",
-            CONFIG,
-            "--mpc",
-            chain["mpc"],
-            "--out",
-            out,
-        ),
-        "lbmpc-ism needs --disturbance",
-    )
+    learned = ("simulate", "--controller", "lbmpc-ism", "--trajectory", "rest", "--config", CONFIG)
+    learned += ("--mpc", chain["mpc"], "--out", out)
+    assert_one_line_error(marse(*learned), "lbmpc-ism needs --disturbance")
     assert_one_line_error(
         marse("train-disturbance", chain["t1"], "--points", "400", "--out", out), "too few"
     )
@@ -110,22 +97,5 @@ def test_refusals(chain, tmp_path):
             attrs = json.loads(h5.attrs["attrs"])
             attrs[key] = value
             h5.attrs["attrs"] = json.dumps(attrs)
-        assert_one_line_error(
-            marse(
-                "simulate",
-                "--controller",
-                "lbmpc-ism",
-                "--trajectory",
-                "rest",
-                "--config",
-                CONFIG,
-                "--mpc",
-                chain["mpc"],
-                "--disturbance",
-                other,
-                "--out",
-                out,
-            ),
-            message,
-        )
+        assert_one_line_error(marse(*learned, "--disturbance", other), message)
     assert not out.exists()

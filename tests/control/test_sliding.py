@@ -12,14 +12,7 @@ from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
 from marsecli.sim.trial import run_trial
 
-IDEAL = PlantSettings(
-    coulomb=(0.0,) * 7,
-    viscous=(0.0,) * 7,
-    actuator_lag=0.0,
-    encoder_bits=40,
-    velocity_noise=0.0,
-    delay=0,
-)
+IDEAL = PlantSettings.ideal()  # the plant as the nominal model sees it
 
 
 def test_feedback_linearisation_gives_double_integrators(arm):

@@ -18,15 +18,7 @@ from marsecli.sim.wearer import add_wearer
 from marsecli.stages.mpc import problem_from_config
 
 CONFIG = Path("pipelines/chapter4.toml")
-#: The plant as the nominal model sees it: no wearer, friction, lag, delay or sensor noise.
-IDEAL = PlantSettings(
-    coulomb=(0.0,) * 7,
-    viscous=(0.0,) * 7,
-    actuator_lag=0.0,
-    encoder_bits=40,
-    velocity_noise=0.0,
-    delay=0,
-)
+IDEAL = PlantSettings.ideal()  # the plant as the nominal model sees it
 
 
 @pytest.fixture(scope="module")
