@@ -592,7 +592,7 @@ def build_tube(
 def simulate(
     out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
     controller: Annotated[
-        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism or lbmpc-ism.")
+        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism, lbmpc or lbmpc-ism.")
     ] = "smc-erl",
     trajectory: Annotated[
         str,
@@ -617,11 +617,11 @@ def simulate(
     ] = None,
     disturbance: Annotated[
         Path | None,
-        typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc-ism."),
+        typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
     ] = None,
     cautious: Annotated[
         float,
-        typer.Option(help="lbmpc-ism: tighten the state constraints by k std of the GP."),
+        typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),
     ] = 0.0,
     seed: SeedOption = 0,
     robot: RobotOption = None,
