@@ -161,8 +161,9 @@ def polish(
     primal–dual active-set iteration: the bounds the plan touches (to ``tol``, relative) start as
     equalities, the uncondensed KKT system is solved exactly (the terminal multiplier μ by
     Brent's method when the ellipsoid binds), then violated bounds are added and bounds with a
-    negative multiplier dropped until neither is left. Returns None if that does not settle,
-    i.e. unless the refined plan is certified optimal. ``dd``: the learned offsets D₁…D_N.
+    negative multiplier dropped until neither is left. Returns None if that does not settle
+    or an active set's KKT system has no exact solution (dependent rows), i.e. unless the
+    refined plan is certified optimal. ``dd``: the learned offsets D₁…D_N.
     """
     n = problem.horizon
     ad, bd = joint_step(problem.dt)
@@ -182,7 +183,7 @@ def polish(
         active.append(np.abs(g_rows @ w - h) <= tol * (1 + np.abs(h)))
 
     def solve(mu: float):
-        plans, duals, level = [], [], 0.0
+        plans, duals, level, consistent = [], [], 0.0, True
         for j, (hess, grad, e_rows, f, g_rows, h, tb) in enumerate(programs):
             hm, gm = hess.copy(), grad.copy()
             hm[tb, tb] += (1 + 2 * mu) * problem.p[j]
@@ -190,24 +191,29 @@ def polish(
             a = np.vstack([e_rows, g_rows[active[j]]])
             b = np.concatenate([f, h[active[j]]])
             kkt = np.block([[hm, a.T], [a, np.zeros((len(b), len(b)))]])
-            sol = np.linalg.lstsq(kkt, np.concatenate([-gm, b]), rcond=None)[0]
+            rhs = np.concatenate([-gm, b])
+            sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+            # A degenerate active set (dependent rows) has no exact solution: not certifiable.
+            consistent &= bool(np.abs(kkt @ sol - rhs).max() <= 1e-8 * (1 + np.abs(rhs).max()))
             w = sol[: len(gm)]
             plans.append(w)
             duals.append(sol[len(gm) + len(f) :])
             e_n = w[tb] - zd[n, j]
             level += e_n @ problem.p[j] @ e_n
-        return plans, duals, level
+        return plans, duals, level, consistent
 
     alpha = problem.alpha
     for _ in range(30):
         mu = 0.0
-        plans, duals, level = solve(0.0)
+        plans, duals, level, consistent = solve(0.0)
         if terminal and level > alpha:
             try:
                 mu = brentq(lambda x: solve(x)[2] - alpha, 0.0, 1e9, xtol=1e-15, rtol=1e-15)
             except ValueError:
                 return None
-            plans, duals, level = solve(mu)
+            plans, duals, level, consistent = solve(mu)
+        if not consistent:
+            return None
         changed = False
         for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
             slack = h - g_rows @ plans[j]
