@@ -75,10 +75,6 @@ class DisturbanceGP:
         object.__setattr__(self, "_inv_l", inv_l / self.x_scale)  # raw ζ → scaled, per output
         object.__setattr__(self, "_weight", sf[:, None] ** 2 * self.beta * self.y_scale[:, None])
 
-    @property
-    def m(self) -> int:
-        return self.points.shape[1]
-
     def predict(self, zeta: NDArray, return_var: bool = False):
         """ω_μ (…, 14) at regressors ζ (…, 21) by (4.32), and the variance (4.33) if asked."""
         zeta = np.asarray(zeta, float)
