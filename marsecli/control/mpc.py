@@ -290,7 +290,6 @@ class TubeMpc:
         self._bz_map = bm[:, 2 * n :] + self._gz @ krm
         self._bz0 = b0[:, 2 * n :]
         self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
-        self._bz_cut = self._bz_tol  # the state-bound tolerance less any cautious margin
         self._kr_map = krm
         dt = self.problem.dt
         c0 = dt * np.einsum("jkau,jab,jkbv->juv", rcm[:, :n], self._qd, rcm[:, :n])
@@ -374,12 +373,12 @@ class TubeMpc:
         if tighten is not None:
             margin = np.swapaxes(tighten, 0, 1).reshape(7, -1)
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
-        self._bz_cut = self._bz_tol if margin is None else self._bz_tol - margin
+        bz_cut = self._bz_tol if margin is None else self._bz_tol - margin  # cautious margin
         status, plan = "optimal", None
         least = self._min_level(u) if self._outside else None
         outside = least is not None and least > self.problem.alpha
         if not outside:
-            plan = self._pivot(u, True)
+            plan = self._pivot(u, True, bz_cut)
             if plan is None:
                 least = self._min_level(u) if least is None else least
                 outside = least > self.problem.alpha
@@ -387,7 +386,7 @@ class TubeMpc:
         if outside:
             if not relax:
                 return self._failed(z0, zd)
-            status, plan = "relaxed", self._pivot(u, False)
+            status, plan = "relaxed", self._pivot(u, False, bz_cut)
         if plan is not None:
             v, mu = plan
 
@@ -421,7 +420,7 @@ class TubeMpc:
             self._edge_dd,
         )
 
-    def _pivot(self, u: NDArray, terminal: bool) -> tuple[NDArray, float] | None:
+    def _pivot(self, u: NDArray, terminal: bool, bz_cut: NDArray) -> tuple[NDArray, float] | None:
         """Block principal pivoting on the input bounds of all joints at once, with the terminal
         multiplier μ solved exactly for each candidate active set; None if it does not settle,
         a candidate set keeps the terminal set out of reach, or a state bound is violated.
@@ -430,7 +429,8 @@ class TubeMpc:
         error under μ is y(μ) = (I + 2μSP)⁻¹y₀ with S = T_f H_ff⁻¹ T_fᵀ (2×2), so μ is the root
         of a scalar secular equation (:func:`~marsecli.control.kernels.multiplier`). Bounds whose
         inputs leave their box are fixed, fixed bounds with the wrong multiplier sign are freed,
-        until the KKT conditions hold (certified to 1e-10); then the state bounds are checked.
+        until the KKT conditions hold (certified to 1e-10); then the state bounds are checked,
+        each against its tolerance ``bz_cut`` (less any cautious margin).
         Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
         """
         lo, hi = self._lo.copy(), self._hi.copy()
@@ -445,7 +445,7 @@ class TubeMpc:
                 lo,
                 hi,
                 self._bounds,
-                self._bz_cut,
+                bz_cut,
                 self.problem.alpha,
                 terminal,
                 self._mu,

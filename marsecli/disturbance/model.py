@@ -97,24 +97,32 @@ def _cho_solve(chol: NDArray, rhs: NDArray) -> NDArray:
     return np.linalg.solve(np.swapaxes(chol, -1, -2), np.linalg.solve(chol, rhs))
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
+def _kernel_row(x, x_mean, inv_l, scaled, k, xt, row):
+    """exp(−½‖x̃ − p̃ᵢ‖²) of output k's points p̃ᵢ into ``row``, x̃ = (x − x̄) ∘ inv_lₖ (into xt)."""
+    for d in range(x.size):
+        xt[d] = (x[d] - x_mean[d]) * inv_l[k, d]
+    for i in range(row.size):
+        dist = 0.0
+        for d in range(x.size):
+            gap = xt[d] - scaled[k, i, d]
+            dist += gap * gap
+        row[i] = np.exp(-0.5 * dist)
+
+
+@njit(cache=True)
 def _mean(x, x_mean, inv_l, scaled, weight):
-    """Σᵢ cₖᵢ exp(−½‖x̃ₖ − p̃ₖᵢ‖²) per query and output k, with x̃ₖ = (x − x̄) ∘ inv_lₖ."""
+    """Σᵢ cₖᵢ exp(−½‖x̃ₖ − p̃ₖᵢ‖²) per query and output k (:func:`_kernel_row`)."""
     queries, dims = x.shape
     outputs, m = weight.shape
     out = np.empty((queries, outputs))
-    xt = np.empty(dims)
+    xt, row = np.empty(dims), np.empty(m)
     for n in range(queries):
         for k in range(outputs):
-            for d in range(dims):
-                xt[d] = (x[n, d] - x_mean[d]) * inv_l[k, d]
+            _kernel_row(x[n], x_mean, inv_l, scaled, k, xt, row)
             acc = 0.0
             for i in range(m):
-                dist = 0.0
-                for d in range(dims):
-                    gap = xt[d] - scaled[k, i, d]
-                    dist += gap * gap
-                acc += weight[k, i] * np.exp(-0.5 * dist)
+                acc += weight[k, i] * row[i]
             out[n, k] = acc
     return out
 
@@ -143,14 +151,8 @@ def _variance(x, x_mean, inv_l, scaled, sf2, sn2, chol_mm, chol_a):
     xt, kd = np.empty(dims), np.empty(m)
     for n in range(queries):
         for k in range(outputs):
-            for d in range(dims):
-                xt[d] = (x[n, d] - x_mean[d]) * inv_l[k, d]
-            for i in range(m):
-                dist = 0.0
-                for d in range(dims):
-                    gap = xt[d] - scaled[k, i, d]
-                    dist += gap * gap
-                kd[i] = sf2[k] * np.exp(-0.5 * dist)
+            _kernel_row(x[n], x_mean, inv_l, scaled, k, xt, kd)
+            kd *= sf2[k]
             explained = _forward_norm(chol_mm[k], kd)
             left = _forward_norm(chol_a[k], kd)
             out[n, k] = max(sf2[k] + sn2[k] - explained + sn2[k] * left, 0.0)
