@@ -9,7 +9,7 @@ feedback-linearised nominal model (3.58).
 """
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,9 @@ from marsecli.robot.arm import Arm
 __all__ = [
     "CONTROLLERS",
     "MPC_CONTROLLERS",
+    "MPC_STATUS",
     "MpcController",
+    "SignalLog",
     "SlidingModeController",
     "SmcSettings",
     "make_controller",
@@ -61,14 +63,29 @@ MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc", "lbmpc-ism")
 CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS)
 
 
+class SignalLog:
+    """The signals a controller logs per step (``names``), written into preallocated rows
+    ``log`` (steps, len(names), 7) by ``step``; ``reset(steps)`` makes room for a trial."""
+
+    names: tuple[str, ...]
+
+    def _record(self, steps: int) -> None:
+        self.log = np.zeros((steps, len(self.names), 7))
+
+    def signals(self, steps: int) -> dict[str, NDArray]:
+        """The signals of the first ``steps`` steps by name, each (steps, 7)."""
+        return {name: self.log[:steps, i] for i, name in enumerate(self.names)}
+
+
 @dataclass
-class SlidingModeController:
-    """Γ = M₀ν + h₀ with ν from a sliding surface on the tracking error."""
+class SlidingModeController(SignalLog):
+    """Γ = M₀ν + h₀ with ν from a sliding surface on the tracking error; logs ν and s."""
 
     model: pin.Model
     settings: SmcSettings
     reference: Reference
-    log: dict = field(default_factory=dict)
+
+    names = ("nu", "sigma")
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
@@ -78,14 +95,16 @@ class SlidingModeController:
             self.settings.erl,
         )
 
-    def reset(self) -> None:
-        """Nothing to forget: the conventional surfaces have no memory."""
+    def reset(self, steps: int) -> None:
+        """Room for ``steps`` logged steps; the conventional surfaces have no memory."""
+        self._record(steps)
 
-    def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
-        """Torque command and the logged signals (ν, s) at step ``k``."""
+    def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
+        """The torque command at step ``k``."""
         q_d, dq_d, ddq_d = self.reference.at(k)
         nu, s = self.law.nu(q - q_d, dq - dq_d, ddq_d)
-        return self.fl.torque(q, dq, nu), {"nu": nu, "sigma": s}
+        self.log[k] = nu, s
+        return self.fl.torque(q, dq, nu)
 
 
 #: Codes of the logged ``mpc_status`` signal.
@@ -98,13 +117,14 @@ ISM_GAINS_CH4 = ErlGains(k=(30.0, 30.0, 30.0, 10.0, 40.0, 10.0, 5.0))
 
 
 @dataclass
-class MpcController:
+class MpcController(SignalLog):
     """ν = v_mpc (+ ν_ISM): the first input of the MPC (3.82), plus the ISM (3.68) if enabled.
 
     Dual mode: outside the feasible region (no plan reaches Ω_α, certified) the MPC is solved
     without its terminal constraint, counted in ``relaxed`` (the thesis's remedy for such states,
     §3.5.5); if a solve fails the terminal controller K ē, saturated to the input box, is applied
-    and counted in ``fallbacks``. Both are logged per step in ``mpc_status``.
+    and counted in ``fallbacks``. Both are logged per step in ``mpc_status`` (codes
+    :data:`MPC_STATUS`), with v_mpc, ν and, with the ISM, ν_ISM and ς.
 
     Torque limits. The MPC's input box keeps M₀v_mpc + h₀ within the torque limits over the
     exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share
@@ -138,42 +158,64 @@ class MpcController:
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
         self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
         self._z0 = np.empty((7, 2))
-        self._status = [np.full(7, float(code)) for code in range(len(MPC_STATUS))]
+        self._limits = np.stack(self.torque_limits)
+        self.names = (
+            ("v_mpc", "mpc_status", "nu")
+            if self.sliding is None
+            else ("v_mpc", "mpc_status", "v_ism", "sigma", "nu")
+        )
 
-    def reset(self) -> None:
-        """Forget the counts and the warm start, and restart the ISM integral."""
+    def reset(self, steps: int) -> None:
+        """Forget the counts and the warm start, restart the ISM integral, and make room for
+        ``steps`` logged steps."""
         self.fallbacks = self.relaxed = 0
         self.mpc.reset()
         if self.learned is not None:
             self.learned.reset()
         self._started = False
+        self._record(steps)
 
-    def step(self, k: int, q: NDArray, dq: NDArray) -> tuple[NDArray, dict[str, NDArray]]:
-        _, dq_d, ddq_d = self.reference.at(k)
-        self._z0[:, 0], self._z0[:, 1] = q, dq
+    def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
+        """The torque command at step ``k``."""
+        z0 = self._z0
+        z0[:, 0], z0[:, 1] = q, dq
         zd = self._zd[k : k + self.problem.horizon + 1]
         if self.learned is None:
-            solution = self.mpc.solve(self._z0, zd, relax=True)
+            solution = self.mpc.solve(z0, zd, relax=True)
         else:
-            dd, std = self.learned.offsets(self._z0, variance=self.cautious > 0)
+            dd, std = self.learned.offsets(z0, variance=self.cautious > 0)
             tighten = None if std is None else self.cautious * std
-            solution = self.mpc.solve(self._z0, zd, dd, relax=True, tighten=tighten)
-            self.learned.advance(self._z0, solution.inputs, solution.v0)
+            solution = self.mpc.solve(z0, zd, dd, relax=True, tighten=tighten)
+            self.learned.advance(z0, solution.inputs, solution.v0)
         code = MPC_STATUS.index(solution.status)
         self.relaxed += code == 1
         self.fallbacks += code == 2
         v_mpc = solution.v0
         mass, bias = self.fl.terms(q, dq)
         tau = mass @ v_mpc + bias
+        row = self.log[k]
         if self.sliding is None:
-            return tau, {"v_mpc": v_mpc, "mpc_status": self._status[code], "nu": v_mpc}
+            row[0], row[1], row[2] = v_mpc, code, v_mpc
+            return tau
+        _, dq_d, ddq_d = self.reference.at(k)
         if not self._started:
             self.sliding.reset(dq - dq_d)
             self._started = True
-        v_ism, sigma = self.sliding.nu(dq - dq_d, v_mpc, ddq_d)
-        tau, v_ism = kernels.share_torque(tau, mass, v_ism, *self.torque_limits)
-        logged = {"v_mpc": v_mpc, "mpc_status": self._status[code], "v_ism": v_ism}
-        return tau, {**logged, "sigma": sigma, "nu": v_mpc + v_ism}
+        sliding = self.sliding
+        return kernels.ism_command(
+            tau,
+            mass,
+            v_mpc,
+            dq,
+            dq_d,
+            ddq_d,
+            sliding.state,
+            sliding.gains.table,
+            sliding.dt,
+            self._limits,
+            code,
+            row,
+        )
 
 
 def mpc_problem(

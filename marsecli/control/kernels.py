@@ -8,6 +8,8 @@ certificates are documented there. Compiled once per machine (``cache=True``).
 import numpy as np
 from numba import njit
 
+from marsecli.control.sliding import ism
+
 __all__ = [
     "CHANGED",
     "CONVERGED",
@@ -17,6 +19,7 @@ __all__ = [
     "REJECTED",
     "UNREACHABLE",
     "find_slots",
+    "ism_command",
     "min_level",
     "multiplier",
     "pack",
@@ -263,8 +266,8 @@ def pivot(
     counts,
     p,
     u,
-    lo,
-    hi,
+    warm,
+    active,
     bounds,
     bz_tol,
     alpha,
@@ -272,9 +275,12 @@ def pivot(
     mu_guess,
     budget,
 ):
-    """Up to ``budget`` steps of :func:`pivot_step` from the active set (lo, hi), updated in
-    place. Returns (outcome, x, μ, steps taken); MISSING when a joint's set has no factors in
-    the stores (slots by :func:`find_slots`), CHANGED when the budget ran out."""
+    """Up to ``budget`` steps of :func:`pivot_step` from the active set ``active`` (2, 7, N:
+    inputs at their lower, upper bounds), updated in place. Returns (outcome, x, μ, steps
+    taken); MISSING when a joint's set has no factors in the stores (slots by
+    :func:`find_slots`), CHANGED when the budget ran out. On convergence the set, shifted by
+    one step (the next period's guess), is written into the warm start ``warm`` (2, 7, N)."""
+    lo, hi = active[0], active[1]
     x = np.zeros(lo.shape)
     for used in range(budget):
         slots = find_slots(lo, hi, keys, counts)
@@ -298,9 +304,33 @@ def pivot(
             terminal,
             mu_guess,
         )
+        if outcome == CONVERGED:
+            n = lo.shape[1]
+            for side in range(2):
+                for j in range(lo.shape[0]):
+                    for k in range(n - 1):
+                        warm[side, j, k] = active[side, j, k + 1]
+                    warm[side, j, n - 1] = False
         if outcome != CHANGED:
             return outcome, x, mu, used + 1
     return CHANGED, x, 0.0, budget
+
+
+@njit(cache=True)
+def ism_command(tau_mpc, mass, v_mpc, dq, dq_d, ddq_d, state, gains, dt, limits, code, row):
+    """The torque of v_mpc plus the ISM (:func:`~marsecli.control.sliding.ism` on the velocity
+    error dq − dq_d, its ``state`` advanced in place) shared within ``limits`` (rows min, max)
+    by :func:`share_torque`. The step's signals go into ``row`` (5, n): v_mpc, the MPC status
+    ``code``, the applied ν_ISM, ς and ν = v_mpc + ν_ISM."""
+    v_ism, sigma = ism(dq - dq_d, state, v_mpc, ddq_d, dt, gains)
+    tau, v_ism = share_torque(tau_mpc, mass, v_ism, limits[0], limits[1])
+    for i in range(v_mpc.size):
+        row[0, i] = v_mpc[i]
+        row[1, i] = code
+        row[2, i] = v_ism[i]
+        row[3, i] = sigma[i]
+        row[4, i] = v_mpc[i] + v_ism[i]
+    return tau
 
 
 @njit(cache=True)

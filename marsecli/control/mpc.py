@@ -321,8 +321,8 @@ class TubeMpc:
 
     def reset(self) -> None:
         """Forget the warm start (the active bounds of the previous plan)."""
-        self._lo = np.zeros((7, self.problem.horizon), bool)
-        self._hi = np.zeros((7, self.problem.horizon), bool)
+        self._warm = np.zeros((2, 7, self.problem.horizon), bool)  # inputs at lower, upper
+        self._active = self._warm.copy()  # the set being pivoted
         self._mu = 0.0
         self._outside = False
 
@@ -433,7 +433,8 @@ class TubeMpc:
         each against its tolerance ``bz_cut`` (less any cautious margin).
         Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
         """
-        lo, hi = self._lo.copy(), self._hi.copy()
+        active = self._active
+        active[:] = self._warm
         budget = _PIVOTS
         while True:
             outcome, x, mu, used = kernels.pivot(
@@ -442,8 +443,8 @@ class TubeMpc:
                 self._count,
                 self._p,
                 u,
-                lo,
-                hi,
+                self._warm,
+                active,
                 self._bounds,
                 bz_cut,
                 self.problem.alpha,
@@ -454,12 +455,10 @@ class TubeMpc:
             budget -= used
             if outcome != kernels.MISSING:
                 break
-            self._factor(lo, hi)
+            self._factor(active[0], active[1])
         if outcome != kernels.CONVERGED:
             return None
         self._mu = mu if mu > 0 else self._mu
-        self._lo[:, :-1], self._hi[:, :-1] = lo[:, 1:], hi[:, 1:]
-        self._lo[:, -1] = self._hi[:, -1] = False
         return x, mu
 
     def _factor(self, lo: NDArray, hi: NDArray) -> None:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 
-__all__ = ["ErlGains", "IntegralSlidingMode", "SlidingMode", "reaching_gain"]
+__all__ = ["ErlGains", "IntegralSlidingMode", "SlidingMode", "ism", "reaching_gain"]
 
 
 @dataclass(frozen=True)
@@ -46,18 +46,19 @@ class ErlGains:
             raise InputError("reaching law (3.67) needs k > 0, 0 <= delta <= 1, alpha > 0, p > 0")
 
     @cached_property
-    def arrays(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """k, δ, α and p as arrays."""
-        return tuple(np.asarray(x, float) for x in (self.k, self.delta, self.alpha, self.p))
+    def table(self) -> NDArray:
+        """k, δ, α and p as the rows of one array (4, 7)."""
+        return np.array([self.k, self.delta, self.alpha, self.p], float)
 
 
 def reaching_gain(gains: ErlGains, s: NDArray) -> NDArray:
     """K(s) of (3.67), per joint."""
-    return _reaching(np.asarray(s, float), *gains.arrays)
+    return _reaching(np.asarray(s, float), gains.table)
 
 
 @njit(cache=True)
-def _reaching(s, k, delta, alpha, p):
+def _reaching(s, gains):
+    k, delta, alpha, p = gains[0], gains[1], gains[2], gains[3]
     gain = np.empty(s.size)
     for i in range(s.size):
         gain[i] = k[i] / (delta[i] + (1 - delta[i]) * np.exp(-alpha[i] * abs(s[i]) ** p[i]))
@@ -65,12 +66,13 @@ def _reaching(s, k, delta, alpha, p):
 
 
 @njit(cache=True)
-def _ism(de, de0, integral, nu_outer, ddq_d, dt, k, delta, alpha, p):
-    """ς, ν_ISM of :meth:`IntegralSlidingMode.nu`, and the integral advanced in place."""
-    sigma = de - de0 - integral
-    nu = -_reaching(sigma, k, delta, alpha, p) * np.sign(sigma)  # (ΞB)⁻¹ = I
+def ism(de, state, nu_outer, ddq_d, dt, gains):
+    """ς and ν_ISM of :meth:`IntegralSlidingMode.nu` from the surface's ``state`` (2, n): ė(0)
+    and the integral, which advances in place; ``gains`` is :attr:`ErlGains.table`."""
+    sigma = de - state[0] - state[1]
+    nu = -_reaching(sigma, gains) * np.sign(sigma)  # (ΞB)⁻¹ = I
     for i in range(de.size):
-        integral[i] += dt * (nu_outer[i] - ddq_d[i])
+        state[1, i] += dt * (nu_outer[i] - ddq_d[i])
     return nu, sigma
 
 
@@ -90,19 +92,21 @@ class SlidingMode:
 
 class IntegralSlidingMode:
     """The ISM of (3.63)–(3.68) with Ξ = [0, I]; call ``reset(de0)``, then ``nu(de, nu_outer,
-    ddq_d)`` with ``de`` the velocity error ė (Ξ picks it from e = [e, ė])."""
+    ddq_d)`` with ``de`` the velocity error ė (Ξ picks it from e = [e, ė]). Its memory is
+    ``state`` (2, 7): ė(0) and the integral of the nominal closed loop."""
 
     def __init__(self, gains: ErlGains, dt: float) -> None:
         self.gains, self.dt = gains, dt
+        self.state = np.zeros((2, 7))
 
     def reset(self, de0: NDArray) -> None:
         """Start with ς(0) = 0: the surface measures departure from the nominal closed loop."""
-        self.de0 = np.asarray(de0, float).copy()
-        self.integral = np.zeros(7)
+        self.state[0] = de0
+        self.state[1] = 0.0
 
     def nu(self, de: NDArray, nu_outer: NDArray, ddq_d: NDArray) -> tuple[NDArray, NDArray]:
         """ν_ISM and ς at this step; the integral advances with this step's outer control.
 
         With Ξ = [0, I], Ξ(Az + Bν − ż_d) = ν − q̈_d, so ς = ė − ė(0) − ∫(ν_outer − q̈_d).
         """
-        return _ism(de, self.de0, self.integral, nu_outer, ddq_d, self.dt, *self.gains.arrays)
+        return ism(de, self.state, nu_outer, ddq_d, self.dt, self.gains.table)

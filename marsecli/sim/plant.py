@@ -76,18 +76,20 @@ class Plant:
         self.data = model.createData()
         self.torque_min = np.asarray(torque_min, float)
         self.torque_max = np.asarray(torque_max, float)
-        self._coulomb = np.asarray(settings.coulomb, float)
-        self._viscous = np.asarray(settings.viscous, float)
         self._forearm = model.getJointId("j5_fps")
         self._lever = model.inertias[self._forearm].lever.copy()
         self._resolution = 2 * np.pi / 2**settings.encoder_bits
         self._h = dt / settings.substeps
         lag = settings.actuator_lag
         self._decay = float(np.exp(-self._h / lag)) if lag > 0 else 0.0  # torque lag per step
-        self._friction = (self._coulomb, self._viscous, 1.0 / settings.stribeck_velocity)
+        inv_stribeck = np.full(7, 1.0 / settings.stribeck_velocity)
+        self._friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
+        self._limits = np.stack([self.torque_min, self.torque_max])
         self._zero = np.zeros(7)
-        self._stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
-        self._torques = np.empty((3, 7))  # applied torque at a step's start, middle and end
+        stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
+        self._stages = [(s, *s) for s in stages]  # each buffer with its rows, viewed once
+        torques = np.empty((3, 7))  # applied torque at a step's start, middle and end
+        self._torques = (torques, *torques)
 
     def reset(self, q: NDArray, v: NDArray | None = None) -> None:
         """Start at rest (or at velocity ``v``) with zero motor torque."""
@@ -97,6 +99,7 @@ class Plant:
         self.t = 0.0
         self.rng = np.random.default_rng(self.settings.seed)
         self._noise = np.empty((0, 7))  # velocity noise, drawn in blocks (the same stream)
+        self._drawn = 0  # rows of the block used
         quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt, self._zero)
         self._history = [(quantised, np.zeros(7))] * (self.settings.delay + 1)
         self._last_quantised = quantised
@@ -119,27 +122,27 @@ class Plant:
         h, friction, zero = self._h, self._friction, self._zero
         model, data = self.model, self.data
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
-        (_, _, net1), (q2, v2, net2), (q3, v3, net3), (q4, v4, net4) = self._stages
-        start, middle, end = applied = self._torques
+        (s1, _, _, net1), (s2, q2, v2, net2), (s3, q3, v3, net3), (s4, q4, v4, net4) = self._stages
+        applied, start, middle, end = self._torques
         q, v = self.q, self.v  # advanced in place
         for _ in range(self.settings.substeps):
-            rk4.torques(
-                tau_cmd, self.torque_min, self.torque_max, self.tau, self._decay, external, applied
-            )
-            rk4.stage(q, v, zero, zero, 0.0, start, *friction, q2, v2, net1)
+            rk4.torques(tau_cmd, self._limits, self.tau, self._decay, external, applied)
+            rk4.stage(q, v, zero, zero, 0.0, start, friction, s1)
             a1 = pin.aba(model, data, q, v, net1)
-            rk4.stage(q, v, v, a1, 0.5 * h, middle, *friction, q2, v2, net2)
+            rk4.stage(q, v, v, a1, 0.5 * h, middle, friction, s2)
             a2 = pin.aba(model, data, q2, v2, net2)
-            rk4.stage(q, v, v2, a2, 0.5 * h, middle, *friction, q3, v3, net3)
+            rk4.stage(q, v, v2, a2, 0.5 * h, middle, friction, s3)
             a3 = pin.aba(model, data, q3, v3, net3)
-            rk4.stage(q, v, v3, a3, h, end, *friction, q4, v4, net4)
+            rk4.stage(q, v, v3, a3, h, end, friction, s4)
             a4 = pin.aba(model, data, q4, v4, net4)
             if not rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
                 raise FloatingPointError("the plant state diverged")
             self.t += h
-        if not len(self._noise):
+        if self._drawn == len(self._noise):
             self._noise = self.rng.normal(0.0, self.settings.velocity_noise, (1000, 7))
-        noise, self._noise = self._noise[0], self._noise[1:]
+            self._drawn = 0
+        noise = self._noise[self._drawn]
+        self._drawn += 1
         reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
         self._last_quantised = reading[0]
         self._history = [*self._history[1:], reading]

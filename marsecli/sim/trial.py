@@ -4,12 +4,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
 from marsecli.sim.plant import Plant
 
-__all__ = ["TrialLog", "run_trial"]
+__all__ = ["TrialLog", "record", "run_trial"]
 
 
 @dataclass(frozen=True)
@@ -38,25 +39,19 @@ def run_trial(
     """Run ``steps`` periods from ``q0`` at velocity ``v0`` (rest by default); a diverging plant
     ends the trial early, logged."""
     plant.reset(q0, v0)
-    controller.reset()
     n = steps
-    out = {name: np.zeros((n, 7)) for name in ("q", "dq", "q_meas", "dq_meas", "tau", "tau_cmd")}
+    controller.reset(n)
+    rows = np.zeros((n, 6, 7))  # q, dq, q_meas, dq_meas, tau_cmd, tau per step
     step_time = np.zeros(n)
-    signals: dict[str, NDArray] = {}
     diverged = False
     done = n
+    clock = time.perf_counter
     for k in range(n):
         q_meas, dq_meas = plant.measure()
-        start = time.perf_counter()
-        tau_cmd, logged = controller.step(k, q_meas, dq_meas)
-        step_time[k] = time.perf_counter() - start
-        out["q"][k], out["dq"][k] = plant.q, plant.v
-        out["q_meas"][k], out["dq_meas"][k] = q_meas, dq_meas
-        out["tau_cmd"][k], out["tau"][k] = tau_cmd, plant.tau
-        for name, value in logged.items():
-            if name not in signals:
-                signals[name] = np.zeros((n, 7))
-            signals[name][k] = value
+        start = clock()
+        tau_cmd = controller.step(k, q_meas, dq_meas)
+        step_time[k] = clock() - start
+        record(rows[k], plant.q, plant.v, q_meas, dq_meas, tau_cmd, plant.tau)
         try:
             plant.apply(tau_cmd)
         except FloatingPointError:
@@ -65,18 +60,27 @@ def run_trial(
     index = np.minimum(np.arange(done), len(reference.q) - 1)  # held after its end, as `at`
     t = np.arange(done) * plant.dt
     ref = [reference.q[index], reference.dq[index], reference.ddq[index]]
+    q, dq, q_meas, dq_meas, tau_cmd, tau = np.moveaxis(rows[:done], 1, 0).copy()
     return TrialLog(
         t,
-        out["q"][:done],
-        out["dq"][:done],
-        out["q_meas"][:done],
-        out["dq_meas"][:done],
+        q,
+        dq,
+        q_meas,
+        dq_meas,
         ref[0],
         ref[1],
         ref[2],
-        out["tau"][:done],
-        out["tau_cmd"][:done],
+        tau,
+        tau_cmd,
         step_time[:done],
-        {k: v[:done] for k, v in signals.items()},
+        controller.signals(done),
         diverged,
     )
+
+
+@njit(cache=True)
+def record(row, q, dq, q_meas, dq_meas, tau_cmd, tau):
+    """One step's states and torques into ``row`` (6, n)."""
+    for i in range(q.size):
+        row[0, i], row[1, i], row[2, i] = q[i], dq[i], q_meas[i]
+        row[3, i], row[4, i], row[5, i] = dq_meas[i], tau_cmd[i], tau[i]
