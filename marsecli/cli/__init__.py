@@ -696,13 +696,21 @@ def evaluate(
     tables = dict(result["tables"])
     for subject, entry in tables.pop("Fig4.10", {}).items():
         steps = ", ".join(
-            f"{name} {rms * 1e4:.0f}"
+            f"{name} {rms * 1e4:.1f}"
             for name, rms in zip(entry["trials"], entry["mean_rms_rad"], strict=True)
         )
         falls = "falls" if entry["falls_trial_to_trial"] else "does NOT fall"
+        share = entry.get("compensation")
+        cancels = ""
+        if share is not None:
+            mean = sum(share) / len(share)
+            cancels = (
+                f"; its MPC cancels {min(share):.0%}-{max(share):.0%} (mean {mean:.0%}) of a "
+                "constant learned disturbance"
+            )
         typer.echo(
             f"Fig. 4.10 (simulated, {subject}; mean RMS 1e-4 rad): {steps}; {falls} trial to "
-            f"trial; limit-violation steps {entry['violation_steps']}"
+            f"trial; limit-violation steps {entry['violation_steps']}{cancels}"
         )
     for name, entry in tables.pop("cautious", {}).items():
         (plain, careful), (m0, m1) = entry["mean_rms_rad"], entry["margins"]

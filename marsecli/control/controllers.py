@@ -1,5 +1,6 @@
-"""The controllers a trial can run, each built from (nominal model, settings), with ``reset()``
-and ``step(k, q, dq) -> τ`` once per period.
+"""The controllers a trial can run, each built from (nominal model, settings), with
+``reset(steps)`` before a trial and ``step(k, q, dq) -> τ`` once per period; the signals each
+logs per step (:class:`SignalLog`) are read back with ``signals(steps)``.
 
 Implemented: ``smc`` (conventional SMC, T3.5 gains) and ``smc-erl`` (SMC with the exponential
 reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone), ``mpc-ism`` (the MPC

@@ -9,6 +9,7 @@ import numpy as np
 
 from marsecli.control.controllers import CONTROLLERS, MPC_CONTROLLERS, make_controller, mpc_problem
 from marsecli.control.sliding import ErlGains
+from marsecli.disturbance.prediction import compensation
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
@@ -172,6 +173,7 @@ def simulate(
         "disturbance": str(disturbance) if disturbance else None,
         "learned_from": len(learned_from),
         "cautious": cautious,
+        "compensation": list(compensation(problem)) if learning else None,
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
@@ -208,6 +210,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             "relaxed",
             "learned_from",
             "cautious",
+            "compensation",
         )
         results[str(path)] = {
             **{k: artifact.attrs.get(k) for k in keys},
@@ -286,6 +289,7 @@ def chapter4_tables(rows: list[dict]) -> dict:
                 "mean_rms_rad": rms,
                 "falls_trial_to_trial": all(a > b for a, b in itertools.pairwise(rms)),
                 "violation_steps": [sum(r["violations"].values()) for r in chain],
+                "compensation": chain[-1].get("compensation"),
             }
         learned = [r for r in mine if r["controller"] == "lbmpc-ism"]
         present = {c: r for r in mine for c in ("smc-erl", "smc") if r["controller"] == c}

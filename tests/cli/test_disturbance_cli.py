@@ -63,6 +63,9 @@ def test_learning_chain_runs_and_is_reported(chain):
     t2 = read_artifact(chain["t2"], "marse.trial/1")
     assert t2.attrs["controller"] == "lbmpc-ism" and t2.attrs["learned_from"] == 1
     assert t2.attrs["ism_gains"] == [30, 30, 30, 10, 40, 10, 5]  # T4.3, from the config
+    share = t2.attrs["compensation"]  # of a learned disturbance, by the tuned MPC's first input
+    assert len(share) == 7 and all(0 < s < 1 for s in share)
+    assert read_artifact(chain["t1"], "marse.trial/1").attrs["compensation"] is None
     result = json.loads(marse("evaluate", chain["t1"], chain["t2"], "--json").stdout)
     assert result["trials"][str(chain["t2"])]["learned_from"] == 1
     text = marse("evaluate", chain["t1"], chain["t2"], chain["smc"]).stdout

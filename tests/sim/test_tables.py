@@ -1,6 +1,7 @@
-"""T3.8/T3.9 assembly: the thesis's figures beside ours and the checks the thesis claims."""
+"""T3.8/T3.9, T4.4 and Fig. 4.10 assembly: the thesis's figures beside ours and the checks the
+thesis claims."""
 
-from marsecli.stages.trials import chapter3_tables
+from marsecli.stages.trials import chapter3_tables, chapter4_tables
 
 
 def _row(controller, subject, rms, chatter, violations=0, motion="elbow-flexion"):
@@ -33,3 +34,35 @@ def test_tables_rank_and_check():
     t39 = tables["T3.9"]["elbow-flexion/subject-2"]
     assert t39["rms_1e-4_rad"]["mpc"]["thesis"] == 271 and not t39["ranking_holds"]
     assert "smc_chatters_most" not in t39
+
+
+def _ch4(controller, rms, learned_from=0, compensation=None):
+    row = _row(controller, "subject-ch45", rms, 1.0, motion="infinity")
+    row.update(
+        learned_from=learned_from,
+        cautious=0.0,
+        compensation=compensation,
+        rms_rad=[rms] * 7,
+        step_time_median_s=1e-5,
+    )
+    return row
+
+
+def test_chapter4_tables_order_the_chain_and_rank_t4_4():
+    share = [0.3] * 7
+    rows = [
+        _ch4("lbmpc-ism", 0.0012, 2, share),
+        _ch4("mpc-ism", 0.0014),
+        _ch4("lbmpc-ism", 0.0013, 1, share),
+        _ch4("smc-erl", 0.01),
+        _ch4("smc", 0.3),
+    ]
+    tables = chapter4_tables(rows)
+    chain = tables["Fig4.10"]["subject-ch45/lbmpc-ism"]
+    assert chain["mean_rms_rad"] == [0.0014, 0.0013, 0.0012] and chain["falls_trial_to_trial"]
+    assert chain["compensation"] == share
+    t44 = tables["T4.4"]["subject-ch45"]
+    assert t44["ranking"] == ["lbmpc-ism", "smc-erl", "smc"] and t44["ranking_holds"]
+    assert t44["controllers"]["smc"]["ours"]["normalised"] == 0.3 / 0.0012
+    rows[0]["mean_rms_rad"] = 0.0015  # T3 worse than T2: the chain no longer falls
+    assert not chapter4_tables(rows)["Fig4.10"]["subject-ch45/lbmpc-ism"]["falls_trial_to_trial"]

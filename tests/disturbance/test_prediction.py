@@ -1,0 +1,53 @@
+"""How much of a learned disturbance the learned MPC cancels (:func:`compensation`), against the
+CVXPY + Clarabel reference and the limits of its weights."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from marsecli.control.mpc import MpcProblem
+from marsecli.control.mpc_reference import ReferenceMpc
+from marsecli.control.terminal import terminal_ingredients
+from marsecli.disturbance.prediction import accumulate, compensation
+
+K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
+K2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
+Q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
+R = np.full(7, 0.01)
+NU = np.array([11.0, 9.5, 6.8, 11.7, 12.5, 7.5, 6.8])
+
+
+@pytest.fixture(scope="module")
+def problem(arm):
+    t = terminal_ingredients(K1, K2, Q, R, NU, eta=3.6)
+    box = arm.limits("exercise")
+    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
+    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
+    return MpcProblem.from_ingredients(t.k, t.q, t.r, t.p, t.alpha, t.nu_max, z_lo, z_hi, 10, 1e-3)
+
+
+def test_the_thesis_weights_cancel_part_of_a_learned_disturbance(problem):
+    share = compensation(problem, omega=1.0)
+    assert np.all(share > 0.05) and np.all(share < 0.95)
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # CVXPY: the learned problem is not DPP
+def test_the_share_matches_the_reference_solver(problem):
+    omega = 1.0
+    n = problem.horizon
+    zd = np.zeros((n + 1, 7, 2))
+    zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
+    rates = np.zeros((n, 14))
+    rates[:, 7:] = omega
+    reference = ReferenceMpc(problem, learned=True)
+    base, _ = reference.solve(zd[0], zd, np.zeros((n, 7, 2)))
+    pushed, _ = reference.solve(zd[0], zd, accumulate(rates, problem.dt))
+    expected = -(pushed[:, 0] - base[:, 0]) / omega  # v₀ = Π₀ on the reference
+    assert np.allclose(compensation(problem, omega), expected, rtol=1e-6, atol=1e-8)
+
+
+def test_a_free_input_cancels_it_and_a_dear_one_hardly(problem):
+    assert np.allclose(compensation(dataclasses.replace(problem, r=problem.r * 1e-6)), 1, atol=1e-3)
+    shares = [compensation(dataclasses.replace(problem, r=problem.r * s)) for s in (0.1, 1, 10)]
+    assert np.all(shares[0] > shares[1]) and np.all(shares[1] > shares[2])
