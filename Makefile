@@ -183,10 +183,18 @@ reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain
 
 learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
 
+# ---- chapter 5: the wrist estimator ------------------------------------------------------------
+EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py) pyproject.toml
+
+models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
+	@mkdir -p reports
+	$(MARSE) train-emg $< --seed 0 --out $@ --json > reports/emg.json.part
+	mv reports/emg.json.part reports/emg.json
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json ## Run every stage that exists so far
-	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json)"
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 ## Run every stage that exists so far
+	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json)"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

@@ -278,8 +278,9 @@ def pivot(
     """Up to ``budget`` steps of :func:`pivot_step` from the active set ``active`` (2, 7, N:
     inputs at their lower, upper bounds), updated in place. Returns (outcome, x, μ, steps
     taken); MISSING when a joint's set has no factors in the stores (slots by
-    :func:`find_slots`), CHANGED when the budget ran out. On convergence the set, shifted by
-    one step (the next period's guess), is written into the warm start ``warm`` (2, 7, N)."""
+    :func:`find_slots`), CHANGED when the budget ran out. On convergence the set shifted by
+    one step, its last entry repeated (the next period's guess), is written into ``warm``
+    (2, 7, N)."""
     lo, hi = active[0], active[1]
     x = np.zeros(lo.shape)
     for used in range(budget):
@@ -310,7 +311,7 @@ def pivot(
                 for j in range(lo.shape[0]):
                     for k in range(n - 1):
                         warm[side, j, k] = active[side, j, k + 1]
-                    warm[side, j, n - 1] = False
+                    warm[side, j, n - 1] = active[side, j, n - 1]
         if outcome != CHANGED:
             return outcome, x, mu, used + 1
     return CHANGED, x, 0.0, budget

@@ -432,9 +432,14 @@ class TubeMpc:
         until the KKT conditions hold (certified to 1e-10); then the state bounds are checked,
         each against its tolerance ``bz_cut`` (less any cautious margin).
         Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
+
+        It starts from the previous plan's active set shifted by one step (its last input's
+        bound repeated: a saturated input usually stays so); if that start fails, it starts
+        again once with every input free, so a poor guess never decides the outcome.
         """
         active = self._active
         active[:] = self._warm
+        cold = not active.any()
         budget = _PIVOTS
         while True:
             outcome, x, mu, used = kernels.pivot(
@@ -453,11 +458,14 @@ class TubeMpc:
                 budget,
             )
             budget -= used
-            if outcome != kernels.MISSING:
+            if outcome == kernels.MISSING:
+                self._factor(active[0], active[1])
+            elif outcome == kernels.CONVERGED:
                 break
-            self._factor(active[0], active[1])
-        if outcome != kernels.CONVERGED:
-            return None
+            elif cold:
+                return None
+            else:
+                active[:], cold, budget = False, True, _PIVOTS
         self._mu = mu if mu > 0 else self._mu
         return x, mu
 

@@ -1,0 +1,108 @@
+"""Stage of ``marse train-emg``: the CNN of Fig. 5.4 and the baselines on the three feature pairs
+of an EMG window set, T5.2 beside the thesis, and loading the chosen CNN for streaming."""
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from marsecli.emg import FEATURE_PAIRS, MOVEMENTS
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.stages.recordings import EMG_SCHEMA
+from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
+from marsecli.wrist.cnn import WristCnn, train_cnn
+from marsecli.wrist.metrics import confusion, pair_accuracy
+from marsecli.wrist.thesis import T5_2
+
+__all__ = ["EMG_MODEL_SCHEMA", "load_wrist_cnn", "train"]
+
+EMG_MODEL_SCHEMA = "marse.emg_model/1"
+
+
+def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
+    labels = require(artifact, "windows/label").astype(np.int64)
+    splits = {}
+    for name in ("train", "val", "test"):
+        index = require(artifact, f"split/{name}").astype(np.int64)
+        index = index[labels[index] >= 0]
+        if len(index) == 0:
+            raise InputError(f"{path}: the {name} split has no labelled window")
+        splits[name] = index
+    missing = sorted(set(range(len(MOVEMENTS))) - set(labels[splits["train"]].tolist()))
+    if missing:
+        names = ", ".join(MOVEMENTS[k] for k in missing)
+        raise InputError(f"{path}: no training window of {names}; all 7 classes are needed")
+    return splits
+
+
+def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> dict:
+    """Train and compare every classifier on every feature pair; write the CNNs (the one with
+    the best validation accuracy chosen for streaming) and the T5.2 figures."""
+    path = Path(path)
+    if iterations < 10:
+        raise InputError("--iterations must be at least 10")
+    artifact = read_artifact(path, EMG_SCHEMA)
+    splits = _splits(artifact, path)
+    y = require(artifact, "windows/label").astype(np.int64)
+    y_train, y_val, y_test = (y[splits[k]] for k in ("train", "val", "test"))
+    data, units = {}, {}
+    accuracy: dict = {"cnn": {}, **{name: {} for name in BASELINES}}
+    validation, best_iterations = {}, {}
+    for pair in FEATURE_PAIRS:
+        x = require(artifact, f"windows/{pair}", (16,))
+        x_train, x_val, x_test = (x[splits[k]] for k in ("train", "val", "test"))
+        cnn, info = train_cnn(x_train, y_train, x_val, y_val, seed, iterations)
+        validation[pair], best_iterations[pair] = info.val_accuracy, info.best_iteration
+        predicted = {"cnn": cnn.predict(x_test)}
+        for name in BASELINES:
+            model = fit_baseline(name, x_train, y_train, np.random.default_rng(seed))
+            predicted[name] = model.predict(x_test)
+        for name, y_pred in predicted.items():
+            accuracy[name][pair] = pair_accuracy(y_test, y_pred)
+            data[f"confusion/{name}/{pair}"] = confusion(y_test, y_pred)
+            units[f"confusion/{name}/{pair}"] = "windows (row: true class, column: predicted)"
+        for key, value in cnn.state_dict().items():
+            data[f"cnn/{pair}/{key}"] = value.numpy()
+            units[f"cnn/{pair}/{key}"] = "counts" if key in ("mean", "std") else "-"
+    chosen = max(FEATURE_PAIRS, key=lambda p: (validation[p], -FEATURE_PAIRS.index(p)))
+    attrs = {
+        "classes": list(MOVEMENTS),
+        "feature_pairs": list(FEATURE_PAIRS),
+        "chosen": chosen,
+        "parameters": WristCnn().parameters_count(),
+        "iterations": iterations,
+        "best_iteration": best_iterations,
+        "val_accuracy_cnn": validation,
+        "gp_points": GP_POINTS,
+        "accuracy": accuracy,
+        "thesis_T5_2": T5_2,
+        "seed": seed,
+        "windows": {k: len(v) for k, v in splits.items()},
+        "synthetic": bool(artifact.attrs.get("synthetic", False)),
+        "source": artifact.attrs.get("source"),
+        "window": artifact.attrs.get("window"),
+        "step": artifact.attrs.get("step"),
+    }
+    write_artifact(
+        out, Artifact(EMG_MODEL_SCHEMA, data, units, attrs=attrs, inputs=input_records([path]))
+    )
+    return {
+        "out": str(out),
+        "chosen": chosen,
+        "synthetic": attrs["synthetic"],
+        "accuracy": accuracy,
+        "thesis": T5_2,
+    }
+
+
+def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:
+    """The chosen CNN of a ``marse train-emg`` model, its feature pair and the model's attrs."""
+    artifact = read_artifact(path, EMG_MODEL_SCHEMA)
+    pair = artifact.attrs["chosen"]
+    model = WristCnn()
+    state = {
+        key: torch.as_tensor(require(artifact, f"cnn/{pair}/{key}")) for key in model.state_dict()
+    }
+    model.load_state_dict(state)
+    return model, pair, dict(artifact.attrs)
