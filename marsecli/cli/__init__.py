@@ -592,7 +592,7 @@ def build_tube(
 def simulate(
     out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
     controller: Annotated[
-        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism, lbmpc or lbmpc-ism.")
+        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism, lbmpc, lbmpc-ism or fxt-sta-ppc.")
     ] = "smc-erl",
     trajectory: Annotated[
         str,
@@ -726,6 +726,18 @@ def evaluate(
             + (mpc if "mpc" in row["controller"] else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
+        if "funnel" in row:
+            f = row["funnel"]
+            bounds = f["settling_bound_s"] or [float("nan")] * 7
+            cells = ", ".join(
+                f"{measured:.2f} ({bound:.2f})"
+                for measured, bound in zip(row["settling_time_s"], bounds, strict=True)
+            )
+            typer.echo(
+                f"  funnel (5.42): outside {f['outside_steps']} steps, held at its edge "
+                f"{f['edge_steps']}; 5 % settling time per joint, s (fixed-time bound (5.51)): "
+                f"{cells}"
+            )
     tables = dict(result["tables"])
     for subject, entry in tables.pop("Fig4.10", {}).items():
         steps = ", ".join(

@@ -15,7 +15,14 @@ from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import mass_matrix
 
-__all__ = ["FeedbackLinearisation", "Reference", "double_integrator", "joint_step", "state_box"]
+__all__ = [
+    "FeedbackLinearisation",
+    "Reference",
+    "SignalLog",
+    "double_integrator",
+    "joint_step",
+    "state_box",
+]
 
 
 @dataclass(frozen=True)
@@ -75,3 +82,17 @@ class FeedbackLinearisation:
     def torque(self, q: NDArray, dq: NDArray, nu: NDArray) -> NDArray:
         mass, bias = self.terms(q, dq)
         return mass @ nu + bias
+
+
+class SignalLog:
+    """The signals a controller logs per step (``names``), written into preallocated rows
+    ``log`` (steps, len(names), 7) by ``step``; ``reset(steps)`` makes room for a trial."""
+
+    names: tuple[str, ...]
+
+    def _record(self, steps: int) -> None:
+        self.log = np.zeros((steps, len(self.names), 7))
+
+    def signals(self, steps: int) -> dict[str, NDArray]:
+        """The signals of the first ``steps`` steps by name, each (steps, 7)."""
+        return {name: self.log[:steps, i] for i, name in enumerate(self.names)}

@@ -4,9 +4,11 @@ logs per step (:class:`SignalLog`) are read back with ``signals(steps)``.
 
 Implemented: ``smc`` (conventional SMC, T3.5 gains) and ``smc-erl`` (SMC with the exponential
 reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone), ``mpc-ism`` (the MPC
-plus the ISM (3.61)–(3.68), T3.5 gains) and ``lbmpc-ism`` (the learning-based MPC (4.34)–(4.40)
-with a trained GP disturbance model, plus the ISM (4.11)–(4.16) with the T4.3 gains), all on the
-feedback-linearised nominal model (3.58).
+plus the ISM (3.61)–(3.68), T3.5 gains), ``lbmpc-ism`` (the learning-based MPC (4.34)–(4.40)
+with a trained GP disturbance model, plus the ISM (4.11)–(4.16) with the T4.3 gains) and
+``fxt-sta-ppc`` (the fixed-time super-twisting-like law with prescribed performance
+(5.41)–(5.57), :mod:`~marsecli.control.fixed_time`), all on the feedback-linearised nominal
+model (3.58).
 """
 
 import dataclasses
@@ -18,7 +20,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.control import kernels
-from marsecli.control.base import FeedbackLinearisation, Reference, state_box
+from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog, state_box
+from marsecli.control.fixed_time import SIMULATION, FixedTimeController, FixedTimeSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
 from marsecli.disturbance.model import DisturbanceGP
@@ -32,7 +35,6 @@ __all__ = [
     "MPC_CONTROLLERS",
     "MPC_STATUS",
     "MpcController",
-    "SignalLog",
     "SlidingModeController",
     "SmcSettings",
     "make_controller",
@@ -61,21 +63,7 @@ DEFAULTS = {
     ),
 }
 MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc", "lbmpc-ism")
-CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS)
-
-
-class SignalLog:
-    """The signals a controller logs per step (``names``), written into preallocated rows
-    ``log`` (steps, len(names), 7) by ``step``; ``reset(steps)`` makes room for a trial."""
-
-    names: tuple[str, ...]
-
-    def _record(self, steps: int) -> None:
-        self.log = np.zeros((steps, len(self.names), 7))
-
-    def signals(self, steps: int) -> dict[str, NDArray]:
-        """The signals of the first ``steps`` steps by name, each (steps, 7)."""
-        return {name: self.log[:steps, i] for i, name in enumerate(self.names)}
+CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS, "fxt-sta-ppc")
 
 
 @dataclass
@@ -257,14 +245,17 @@ def make_controller(
     ism: ErlGains | None = None,
     disturbance: DisturbanceGP | None = None,
     cautious: float = 0.0,
+    fixed_time: FixedTimeSettings = SIMULATION,
 ):
     """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
     the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max),
     ``lbmpc-ism`` a trained disturbance model (and, with ``cautious`` = k > 0, tightens the state
     constraints by k standard deviations of the learned prediction); ``ism`` replaces the
-    default ISM gains."""
+    default ISM gains; ``fxt-sta-ppc`` takes ``fixed_time`` (§5.5.2's by default)."""
     if name in DEFAULTS:
         return SlidingModeController(model, DEFAULTS[name], reference)
+    if name == "fxt-sta-ppc":
+        return FixedTimeController(model, fixed_time, reference)
     if name in MPC_CONTROLLERS:
         if problem is None:
             raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")

@@ -9,7 +9,10 @@
   for trials started with an offset;
 * limit violations (steps): true position outside the joint limits, |q̇| above the velocity
   limit, commanded torque outside the torque limits (the plant then saturates);
-* controller time per step: median and 99th percentile (s).
+* controller time per step: median and 99th percentile (s);
+* for a prescribed-performance trial (:func:`funnel_metrics`): the steps with an error outside
+  its funnel (5.42), per joint the time from which it stays inside, and whether it stays inside
+  after its settling time.
 """
 
 import numpy as np
@@ -19,7 +22,7 @@ from scipy.signal import welch
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
 
-__all__ = ["trial_metrics"]
+__all__ = ["funnel_metrics", "trial_metrics"]
 
 
 def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
@@ -74,4 +77,26 @@ def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") 
         "step_time_median_s": float(np.median(step_time)),
         "step_time_p99_s": float(np.percentile(step_time, 99)),
         "duration_s": float(t[-1] + dt),
+    }
+
+
+def funnel_metrics(t: NDArray, error: NDArray, eta: NDArray) -> dict:
+    """Containment of the error (T, 7) in the funnel |e| < η(t) (T, 7), rad."""
+    outside = np.abs(error) >= eta
+    inside_from: list[float | None] = []
+    for j in range(error.shape[1]):
+        out = np.flatnonzero(outside[:, j])
+        if not len(out):
+            inside_from.append(float(t[0]))
+        else:
+            inside_from.append(float(t[out[-1] + 1]) if out[-1] + 1 < len(t) else None)
+    settle, _ = _settling(t, error)
+    stays = [
+        bool(start is not None and start <= end + 1e-12)
+        for start, end in zip(inside_from, settle, strict=True)
+    ]
+    return {
+        "outside_steps": int(outside.any(1).sum()),
+        "inside_from_s": inside_from,
+        "inside_after_settling": stays,
     }

@@ -1,13 +1,22 @@
 """Stages of ``marse simulate`` and ``marse evaluate``."""
 
+import dataclasses
 import itertools
 import tomllib
 from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from marsecli.control.controllers import CONTROLLERS, MPC_CONTROLLERS, make_controller, mpc_problem
+from marsecli.control.fixed_time import (
+    REAL_TIME,
+    SIMULATION,
+    FixedTimeSettings,
+    reaching_bound,
+    settling_bound,
+)
 from marsecli.control.sliding import ErlGains
 from marsecli.disturbance.prediction import compensation
 from marsecli.errors import InputError
@@ -16,7 +25,7 @@ from marsecli.io.artifacts import Artifact, input_records, read_artifact, requir
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.sim import thesis
-from marsecli.sim.metrics import trial_metrics
+from marsecli.sim.metrics import funnel_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import default_limits, make_reference
 from marsecli.sim.trial import run_trial
@@ -84,6 +93,26 @@ def _ism_gains(section: dict | None) -> ErlGains | None:
     return ErlGains(**{key: tuple(float(x) for x in value) for key, value in section.items()})
 
 
+def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArray]:
+    """The ``[fxt]`` section: ``preset`` ("simulation", §5.5.2, or "real-time", §5.5.4), any
+    field of :class:`FixedTimeSettings` to override, and the disturbance bounds ``w`` (|ẇ|) and
+    ``w0`` (|w(0)|) for the fixed-time bound (5.56) (0 by default: the nominal bound)."""
+    section = dict(section or {})
+    presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
+    preset = section.pop("preset", "simulation")
+    if preset not in presets:
+        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
+    w, w0 = (np.asarray(section.pop(key, 0.0), float) for key in ("w", "w0"))
+    names = {f.name for f in fields(FixedTimeSettings)}
+    unknown = sorted(set(section) - names)
+    if unknown:
+        raise InputError(f"[fxt] has unknown keys {unknown}; known: preset, w, w0, {sorted(names)}")
+    values = {
+        k: tuple(map(float, v)) if isinstance(v, list) else float(v) for k, v in section.items()
+    }
+    return dataclasses.replace(presets[preset], **values), w, w0
+
+
 def simulate(
     arm: Arm,
     out: Path,
@@ -129,6 +158,7 @@ def simulate(
                 f"{controller} needs --disturbance (a model of marse train-disturbance)"
             )
         learned, learned_from = load_disturbance(disturbance, arm, problem.dt)
+    fixed_time, w, w0 = _fixed_time(cfg.get("fxt"))
     law = make_controller(
         controller,
         nominal,
@@ -138,6 +168,7 @@ def simulate(
         ism=ism,
         disturbance=learned,
         cautious=cautious,
+        fixed_time=fixed_time,
     )
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
@@ -155,7 +186,9 @@ def simulate(
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
         units[f"signals/{name}"] = {
-            "sigma": "rad/s",
+            "sigma": "1/s" if controller == "fxt-sta-ppc" else "rad/s",
+            "z": "- (transformed error)",
+            "eta": "rad (funnel half-width)",
             "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
         }.get(name, "rad/s^2")
     attrs = {
@@ -174,6 +207,7 @@ def simulate(
         "learned_from": len(learned_from),
         "cautious": cautious,
         "compensation": list(compensation(problem)) if learning else None,
+        **(_fixed_time_attrs(law, fixed_time, w, w0) if controller == "fxt-sta-ppc" else {}),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
@@ -190,6 +224,20 @@ def simulate(
         "fallbacks": int(getattr(law, "fallbacks", 0)),
         "relaxed": int(getattr(law, "relaxed", 0)),
         "mean_rms_rad": float(rms.mean()),
+    }
+
+
+def _fixed_time_attrs(law, settings: FixedTimeSettings, w: NDArray, w0: NDArray) -> dict:
+    """The fixed-time controller's parameters, funnel-edge count and bounds (5.51), (5.56)."""
+    return {
+        "fixed_time": dataclasses.asdict(settings),
+        "funnel_exits": int(law.funnel_exits),
+        "disturbance_bounds": {
+            "w": np.broadcast_to(w, 7).tolist(),
+            "w0": np.broadcast_to(w0, 7).tolist(),
+        },
+        "reaching_bound_s": reaching_bound(settings, w, w0).tolist(),
+        "settling_bound_s": settling_bound(settings, w, w0).tolist(),
     }
 
 
@@ -212,10 +260,19 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             "cautious",
             "compensation",
         )
-        results[str(path)] = {
+        row = {
             **{k: artifact.attrs.get(k) for k in keys},
             **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
         }
+        if "signals/eta" in artifact.data:
+            row["funnel"] = {
+                **funnel_metrics(
+                    data["t"], data["q"] - data["q_ref"], artifact.data["signals/eta"]
+                ),
+                "edge_steps": artifact.attrs.get("funnel_exits"),
+                "settling_bound_s": artifact.attrs.get("settling_bound_s"),
+            }
+        results[str(path)] = row
     rows = list(results.values())
     return {"trials": results, "tables": {**chapter3_tables(rows), **chapter4_tables(rows)}}
 
@@ -226,6 +283,7 @@ def chapter3_tables(rows: list[dict]) -> dict:
     ranking mpc-ism < mpc < smc per column, no limit violation by the MPC controllers, and the
     conventional SMC's chattering the highest of the three (smc-erl, a chapter-4 baseline, is
     listed but not ranked). Columns without the needed trials are left out."""
+    rows = [r for r in rows if r["controller"] in ("smc", "smc-erl", "mpc", "mpc-ism")]
     by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
     motions = sorted({r["trajectory"] for r in rows} & set(thesis.T3_8["smc"]))
     controllers = sorted({r["controller"] for r in rows})
