@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 PERIOD ?= 16
 RATE   ?= 1000
 
-.PHONY: help venv test test-all lint recordings learning-chain reproduce-thesis clean
+.PHONY: help venv test test-all lint recordings learning-chain mirror-trials reproduce-thesis clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -191,10 +191,27 @@ models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the b
 	$(MARSE) train-emg $< --seed 0 --out $@ --json > reports/emg.json.part
 	mv reports/emg.json.part reports/emg.json
 
+# The mirror trials (simulated): T5.4 on the 160 % plant, the arm started hanging (90 deg below
+# the calibration pose on joint 2), and T5.5 with the real-time parameters on the nominal plant.
+CH5        := reports/trials/ch5
+CH5_RUN     = $(MARSE) simulate --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
+MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/mirror.py) $(EMG_SRC) $(SIM_SRC)
+
+$(CH5)/T5.4.h5: pipelines/chapter5.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
+	$(CH5_RUN) --config $< --scale 1.6 --offset 0,-90,0,0,0,0,0 --out $@
+
+$(CH5)/T5.5.h5: pipelines/chapter5-realtime.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
+	$(CH5_RUN) --config $< --out $@
+
+reports/trials_ch5.json: $(CH5)/T5.4.h5 $(CH5)/T5.5.h5 ## T5.4 and T5.5: the mirror loop with fxt-sta-ppc (simulated)
+	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+
+mirror-trials: reports/trials_ch5.json ## Chapter 5's mirror trials only
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 ## Run every stage that exists so far
-	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json)"
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 reports/trials_ch5.json ## Run every stage that exists so far
+	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json, trials_ch5.json)"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

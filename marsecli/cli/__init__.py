@@ -607,7 +607,15 @@ def simulate(
     config: Annotated[
         Path | None, typer.Option(help="TOML with \\[plant] and \\[trial] settings.")
     ] = None,
-    offset: Annotated[float, typer.Option(help="Initial offset of every joint, deg.")] = 0.0,
+    offset: Annotated[
+        str, typer.Option(help="Initial offset, deg: one value for every joint, or seven.")
+    ] = "0",
+    recording: Annotated[
+        Path | None, typer.Option(help="mirror: the Myo session folder (left arm).")
+    ] = None,
+    emg: Annotated[
+        Path, typer.Option(help="mirror: the wrist classifier of `marse train-emg`.")
+    ] = Path("models/emg_cnn.h5"),
     scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
     mpc: Annotated[
         Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
@@ -638,14 +646,26 @@ def simulate(
         subject=subject,
         config=config,
         seed=seed,
-        offset_deg=offset,
+        offset_deg=_offsets(offset),
         scale=scale,
         mpc=mpc,
         tube=tube,
         disturbance=disturbance,
         cautious=cautious,
+        recording=recording,
+        emg=emg,
     )
     _echo(result, as_json)
+
+
+def _offsets(text: str) -> float | tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) not in (1, 7):
+        raise MarseError(f"--offset needs one value or seven, comma-separated, not '{text}'")
+    return values[0] if len(values) == 1 else values
 
 
 @app.command("train-disturbance")

@@ -32,6 +32,7 @@ from marsecli.trajectories import quintic
 __all__ = [
     "MOTIONS",
     "TEST_MOTIONS",
+    "Z_TO_X",
     "ArmMotion",
     "Step",
     "generate_motion",
@@ -82,7 +83,7 @@ MOTIONS = ("reaching", *TEST_MOTIONS)
 _REACH_LOW = (0, 20, -60, 10, -60, -20, -30)
 _REACH_HIGH = (90, 110, 40, 115, 60, 15, 40)
 # Columns that turn a link frame (z along the segment) into a segment frame with x along it.
-_Z_TO_X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+Z_TO_X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -117,9 +118,13 @@ class ArmMotion:
 
 def segment_frames(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     """Upper-arm and forearm orientations, each ``(..., 3, 3)``, with x along the segment
-    (shoulder → elbow, elbow → wrist): the convention of (5.11) and (5.14)."""
+    (shoulder → elbow, elbow → wrist): the convention of (5.11) and (5.14). The forearm frame is
+    that of the proximal forearm (the ulna), which pronation (q₅) does not turn: where the
+    thesis's forearm armband sits, so that pronation is left to the EMG estimator ((5.20))."""
     frames = link_transforms(arm, q)
-    return frames[..., 2, :3, :3] @ _Z_TO_X, frames[..., 4, :3, :3] @ _Z_TO_X
+    ulna = np.array(q, float, copy=True)
+    ulna[..., 4] = 0.0
+    return frames[..., 2, :3, :3] @ Z_TO_X, link_transforms(arm, ulna)[..., 4, :3, :3] @ Z_TO_X
 
 
 def _joint_path(start: tuple, end: tuple, duration: float, rate: float) -> NDArray[np.float64]:

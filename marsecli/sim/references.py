@@ -34,9 +34,9 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-__all__ = ["TRAJECTORIES", "default_limits", "make_reference"]
+__all__ = ["TRAJECTORIES", "default_limits", "make_reference", "mirror_reference"]
 
-TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest")
+TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest", "mirror")
 _REST_SECONDS = 3.0
 
 
@@ -57,16 +57,45 @@ def default_limits(trajectory: str) -> str:
     return "workspace" if trajectory == "infinity" else "exercise"
 
 
+def mirror_reference(arm: Arm, recording: Path, emg: Path, dt: float) -> Reference:
+    """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband recording of
+    the left arm (:func:`~marsecli.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
+    smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
+    carry their orientation noise), made twice differentiable by a cubic spline and delayed by
+    the Myo's latency (the reference holds its first pose meanwhile)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    from marsecli.ingest.myo import read_session
+    from marsecli.mirror import mirror_joints
+    from marsecli.stages.emg import load_wrist_cnn
+
+    cnn, pair, attrs = load_wrist_cnn(emg)
+    motion = mirror_joints(arm, read_session(recording), cnn, pair, attrs["window"], attrs["step"])
+    rate = 1.0 / float(np.median(np.diff(motion.t)))
+    smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
+    lag = np.arange(0.0, motion.latency, 1.0 / rate)
+    t = np.concatenate([lag, motion.t + motion.latency])
+    q = np.concatenate([np.repeat(smooth[:1], len(lag), 0), smooth])
+    return _spline(t, q, dt)
+
+
 def make_reference(
     arm: Arm,
     trajectory: str,
     dt: float = 1e-3,
     limits: str | None = None,
     swivel: str | None = None,
+    recording: Path | None = None,
+    emg: Path = Path("models/emg_cnn.h5"),
 ) -> Reference:
-    """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path)."""
+    """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
+    ``mirror`` needs the Myo ``recording`` folder and the wrist classifier ``emg``)."""
     limits = limits or default_limits(trajectory)
-    if trajectory in TEST_MOTIONS:
+    if trajectory == "mirror":
+        if recording is None:
+            raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
+        reference = mirror_reference(arm, Path(recording), Path(emg), dt)
+    elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]
         t = np.arange(0.0, times[-1] + 0.5 * dt, dt)

@@ -122,15 +122,18 @@ def simulate(
     subject: str | None = None,
     config: Path | None = None,
     seed: int = 0,
-    offset_deg: float = 0.0,
+    offset_deg: float | tuple[float, ...] = 0.0,
     scale: float = 1.0,
     mpc: Path | None = None,
     tube: Path | None = None,
     disturbance: Path | None = None,
     cautious: float = 0.0,
+    recording: Path | None = None,
+    emg: Path = Path("models/emg_cnn.h5"),
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
-    ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``."""
+    ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
+    trajectory a Myo ``recording`` and the wrist classifier ``emg``."""
     cfg, cfg_text = _config(config)
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
@@ -141,7 +144,7 @@ def simulate(
     ism = _ism_gains(cfg.get("ism"))
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
-    reference = make_reference(arm, trajectory, limits=limits)
+    reference = make_reference(arm, trajectory, limits=limits, recording=recording, emg=emg)
     nominal = build_model(arm)
     true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
     if subject is not None:
@@ -175,7 +178,7 @@ def simulate(
         z0 = np.column_stack([q0, reference.dq[0]])
         if len(horizon) == problem.horizon + 1 and not law.mpc.solve(z0, horizon).ok:
             raise InputError(
-                f"the initial state (offset {offset_deg:g} deg) is outside the MPC's feasible "
+                f"the initial state (offset {offset_deg} deg) is outside the MPC's feasible "
                 "region (Fig. 3.9): start closer to the reference or use a longer horizon"
             )
     # The arm starts on the reference's state (a periodic exercise is joined in motion), its
@@ -197,7 +200,7 @@ def simulate(
         "limits": limits,
         "subject": subject or "none",
         "seed": seed,
-        "offset_deg": offset_deg,
+        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
         "parameter_scale": scale,
         "diverged": log.diverged,
         "fallbacks": int(getattr(law, "fallbacks", 0)),
@@ -211,7 +214,8 @@ def simulate(
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
-    sources = (config, trajectory, *((mpc, tube, disturbance) if uses_mpc else ()))
+    mirrored = (emg, *sorted(Path(recording).rglob("*.csv"))) if trajectory == "mirror" else ()
+    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)

@@ -14,8 +14,13 @@ The wrist joints follow the movements in the robot's joint coordinates: flexion 
 extension −45° on q₇, radial +15° and ulnar −25° deviation on q₆, pronation +60° and supination
 −60° on q₅.
 
+The armbands are worn on the healthy left arm (as in §5.2), whose motion is the mirror image
+across the sagittal plane of the scripted right-arm motion: the truth's ``q`` is what the
+exoskeleton on the right arm should do (:mod:`marsecli.human.mirror`).
+
 Orientation: each armband reports ``R_W ⋅ R_seg ⋅ R_mount`` as a unit quaternion (x, y, z, w)
-at 50 Hz, where R_seg is the segment frame (x along the segment, :func:`segment_frames`), R_mount
+at 50 Hz, where R_seg is the left segment's frame (x along the segment: the mirror of
+:func:`~marsecli.human.motion.segment_frames`, whose forearm frame pronation does not turn), R_mount
 the armband's mounting (a roll about the segment drawn per armband, plus a 3° tilt) and R_W the
 armband's world frame: z up against gravity, heading drawn per session. Orientation noise is
 0.3° per axis. Accelerometer (g) and gyroscope (deg/s) follow from the same orientations (gravity
@@ -32,12 +37,13 @@ from scipy.spatial.transform import Rotation
 from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import Subject, human_arm
+from marsecli.human.armbands import BODY_TO_WORLD
+from marsecli.human.mirror import mirror_frame
 from marsecli.human.motion import Step, scripted_motion, segment_frames
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.synth.emg import EMG_RATE, FOREARM_MUSCLES, UPPER_ARM_MUSCLES, EmgModel
 
 __all__ = [
-    "BODY_TO_WORLD",
     "GENERATOR",
     "SCRIPTS",
     "TRUTH_SCHEMA",
@@ -49,8 +55,6 @@ GENERATOR = "marse.synth.myo"
 TRUTH_SCHEMA = "marse.myo-truth/1"
 SCRIPTS = ("emg-training", "mirror")
 IMU_RATE = 50.0
-#: Base frame (x forward, y right, z down) to a gravity-up world frame with heading 0.
-BODY_TO_WORLD = np.diag([1.0, -1.0, -1.0])
 _WRIST = {
     "rest": (0, 0, 0),
     "wrist_flexion": (0, 0, 45),
@@ -124,7 +128,7 @@ def write_myo_session(
     folder = Path(folder)
     heading = rng.uniform(-np.pi, np.pi)
     world = Rotation.from_euler("z", heading).as_matrix() @ BODY_TO_WORLD
-    upper, fore = segment_frames(human_arm(subject), motion.q)
+    upper, fore = (mirror_frame(f) for f in segment_frames(human_arm(subject), motion.q))
     comment = ", ".join(f"{k} : {v}" for k, v in meta.items())
     n_emg = len(motion.t)
     packet_jitter = np.rint(rng.normal(0, 300, (n_emg + 1) // 2)).astype(np.int64)
@@ -210,7 +214,7 @@ def write_myo_session(
             TRUTH_SCHEMA,
             truth,
             units,
-            attrs={**meta, "subject": subject.__dict__, "synthetic": True},
+            attrs={**meta, "subject": subject.__dict__, "arm": "left", "synthetic": True},
         ),
     )
     return {

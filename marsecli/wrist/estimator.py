@@ -2,8 +2,8 @@
 wrist frame (5.20).
 
 Each class drives one rotation of the hand relative to the forearm with a unit effort τ:
-pronation +τ_α and supination −τ_α (about the forearm's x axis), radial deviation +τ_β and ulnar
-−τ_β (y), flexion +τ_γ and extension −τ_γ (z); rest drives none. (5.19),
+pronation +τ_α and supination −τ_α, radial deviation +τ_β and ulnar −τ_β, flexion +τ_γ and
+extension −τ_γ (the signs of q₅, q₆, q₇ in the synthetic recordings); rest drives none. (5.19),
 δ̇ = A₁⁻¹τ − A₁⁻²A₂δ with diagonal A₁, A₂, is integrated exactly over each window increment with
 τ held. With §5.5.1's A₁ = 5·I, A₂ = 0.1·I a held movement turns the wrist at 0.2 rad/s, and the
 angles relax back with a time constant of A₁²/A₂ = 250 s.
@@ -62,8 +62,12 @@ def admittance(classes: NDArray, step: float, a1=A1, a2=A2, delta0=None) -> NDAr
 
 
 def wrist_orientation(r_f: NDArray, delta: NDArray) -> NDArray:
-    """O of (5.20): the forearm's orientation R_f (…, 3, 3) turned by R_z(δ_γ) R_y(δ_β) R_x(δ_α)."""
+    """O of (5.20): the forearm's frame R_f (…, 3, 3; x along the forearm, as
+    :func:`~marsecli.human.motion.segment_frames`) turned by the wrist angles δ. The rotations
+    follow the ETS-MARSE's wrist joints, pronation δ_α about x, then deviation δ_β about z,
+    then flexion δ_γ about y, so that δ_α, δ_β, δ_γ are q₅, q₆, q₇ exactly; (5.20) writes
+    R_z(δ_γ)R_y(δ_β)R_x(δ_α) in a forearm frame whose axes are labelled differently."""
     delta = np.asarray(delta, float)
     return (
-        np.asarray(r_f, float) @ rot_z(delta[..., 2]) @ rot_y(delta[..., 1]) @ rot_x(delta[..., 0])
+        np.asarray(r_f, float) @ rot_x(delta[..., 0]) @ rot_z(delta[..., 1]) @ rot_y(delta[..., 2])
     )

@@ -4,9 +4,10 @@ against its ODE, the wrist frame (5.20), T5.2's per-pair accuracy, and streaming
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from scipy.spatial.transform import Rotation
 
 from marsecli.emg import MOVEMENTS, feature_pairs, window_features
+from marsecli.human.motion import segment_frames
+from marsecli.robot.kinematics import link_transforms
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.estimator import EFFORT, admittance, wrist_orientation
 from marsecli.wrist.metrics import confusion, pair_accuracy
@@ -58,12 +59,16 @@ def test_a_held_flexion_turns_the_wrist_at_a_fifth_of_a_radian_per_second():
     assert delta[-1, 2] == pytest.approx(0.2, rel=2e-3) and np.all(delta[:, :2] == 0)
 
 
-def test_wrist_orientation_is_the_zyx_turn_of_the_forearm():
+def test_wrist_orientation_turns_the_forearm_as_the_robots_wrist_joints(arm):
     rng = np.random.default_rng(1)
-    r_f = Rotation.random(random_state=2).as_matrix()
-    delta = rng.uniform(-1, 1, 3)
-    expected = r_f @ Rotation.from_euler("ZYX", delta[::-1]).as_matrix()
-    assert np.allclose(wrist_orientation(r_f, delta), expected)
+    q = rng.uniform(-0.8, 0.8, 7)
+    _, forearm = segment_frames(arm, q)  # the ulna's frame: q5 does not turn it
+    frame7 = link_transforms(arm, q)[6, :3, :3]
+    hand = wrist_orientation(forearm, q[4:])
+    zero = q.copy()
+    zero[4:] = 0.0
+    offset = segment_frames(arm, zero)[1].T @ link_transforms(arm, zero)[6, :3, :3]
+    assert np.allclose(hand @ offset, frame7)
 
 
 def test_pair_accuracy_counts_each_movement_pair_alone():

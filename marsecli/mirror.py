@@ -1,0 +1,121 @@
+"""Mirror therapy (§5.3): a two-armband recording of the healthy left arm → joint angles of the
+exoskeleton on the right arm.
+
+1. Calibrate on the recording's first second, the arm still and extended to the front, and
+   read each segment's frame from its armband (:mod:`marsecli.human.armbands`).
+2. Human forward kinematics (5.11)–(5.16) with the robot's segment lengths: elbow E, wrist W,
+   forearm frame R_f (shoulder-relative).
+3. Reflect them across the sagittal plane onto the right side (:mod:`marsecli.human.mirror`).
+4. The wrist: the forearm EMG streamed through the CNN and the admittance filter (5.19)
+   (:class:`~marsecli.wrist.stream.WristStream`) gives δ, held from one window to the next;
+   the hand frame O from R_f and δ (5.20).
+5. Human-type inverse kinematics (§5.3.3–5.3.4, :func:`human_type_ik`): θ₁, θ₂, θ₄ from E and
+   W ((5.21), (5.24): the geometry of (3.19)–(3.23)), θ₃ from the upper arm's frame, θ₅…θ₇
+   from O ((5.25)–(5.31)); c₆ ≥ 0 is taken, so |θ₆| ≤ π/2 (Remark 1).
+
+The joint angles come at the armbands' 50 Hz; :func:`mirror_joints` also returns them delayed
+by the Myo's transport latency (50 ms, §5.5.4), which is what the controller receives.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.human.armbands import (
+    CALIBRATION_S,
+    arm_points,
+    calibrate,
+    front_frames,
+    segment_orientations,
+)
+from marsecli.human.mirror import mirror_frame, mirror_point
+from marsecli.human.motion import Z_TO_X, segment_frames
+from marsecli.ingest.myo import MyoSession
+from marsecli.robot.arm import Arm
+from marsecli.robot.hik import orientation_joints, position_joints
+from marsecli.robot.kinematics import link_transforms
+from marsecli.robot.mdh import rot_x
+from marsecli.wrist.cnn import WristCnn
+from marsecli.wrist.estimator import wrist_orientation
+from marsecli.wrist.stream import WristStream
+
+__all__ = [
+    "LATENCY_S",
+    "MirrorMotion",
+    "hand_frame",
+    "human_type_ik",
+    "humeral_rotation",
+    "mirror_joints",
+]
+
+#: The Myo's transport latency to the real-time controller (§5.5.4), s.
+LATENCY_S = 0.05
+
+
+@dataclass(frozen=True)
+class MirrorMotion:
+    """The right arm's joint angles (n, 7) at times t (s from the recording's start), the wrist
+    angles δ (n, 3) and movement classes (n,) behind them, and the latency to apply."""
+
+    t: NDArray
+    q: NDArray
+    delta: NDArray
+    classes: NDArray
+    latency: float
+
+
+def hand_frame(arm: Arm, forearm: NDArray, delta: NDArray) -> NDArray:
+    """Frame 7's orientation (…, 3, 3) for the forearm (ulna) frame and wrist angles δ: (5.20)
+    followed by the constant turn from the forearm convention to the robot's frame 7."""
+    zero = np.zeros(7)
+    offset = segment_frames(arm, zero)[1].T @ link_transforms(arm, zero)[6, :3, :3]
+    return wrist_orientation(forearm, delta) @ offset
+
+
+def humeral_rotation(arm: Arm, q12: NDArray, upper: NDArray) -> NDArray:
+    """θ₃ (…,) that turns the upper arm's frame to ``upper`` (…, 3, 3; x along the segment)
+    given θ₁, θ₂ (…, 2): frame 3 = frame 2 · R_x(α₂)R_z(θ₃ + offset₃)."""
+    q = np.zeros(q12.shape[:-1] + (7,))
+    q[..., :2] = q12
+    r02 = link_transforms(arm, q)[..., 1, :3, :3]
+    turn = rot_x(arm.alpha[2]).T @ np.swapaxes(r02, -1, -2) @ upper @ Z_TO_X.T
+    return np.arctan2(turn[..., 1, 0], turn[..., 0, 0]) - arm.theta_offset[2]
+
+
+def human_type_ik(
+    arm: Arm, elbow: NDArray, wrist: NDArray, hand: NDArray, upper: NDArray
+) -> NDArray:
+    """θ₁…θ₇ (…, 7) from the elbow and wrist positions (base frame), the upper arm's frame and
+    frame 7's orientation: θ₁, θ₂ (5.21) and θ₄ (5.24) from E and W, θ₃ from the upper arm's
+    frame — (5.23) reads it from W, which is singular when the elbow is straight, as in the
+    calibration pose; both agree elsewhere — and θ₅…θ₇ (5.25)–(5.31) from O."""
+    q14 = position_joints(arm, elbow, wrist)
+    q14[..., 2] = humeral_rotation(arm, q14[..., :2], upper)
+    return np.concatenate([q14, orientation_joints(arm, q14, hand)], -1)
+
+
+def mirror_joints(
+    arm: Arm, session: MyoSession, cnn: WristCnn, pair: str, window: int, step: int
+) -> MirrorMotion:
+    """The right arm's joints mirroring a left-arm session (module docstring)."""
+    t = session.imu_t - session.imu_t[0]
+    still = t < CALIBRATION_S
+    calibration = calibrate(
+        {band: q[still] for band, q in session.quat.items()}, front_frames(arm, "left")
+    )
+    frames = segment_orientations(calibration, session.quat)
+    elbow, wrist = arm_points(frames["upperarm"], frames["forearm"], arm.d_e, arm.d_w)
+    shoulder = np.asarray(arm.shoulder, float)
+    elbow, wrist = shoulder + mirror_point(elbow), shoulder + mirror_point(wrist)
+    upper, forearm = mirror_frame(frames["upperarm"]), mirror_frame(frames["forearm"])
+    rate = 1.0 / float(np.median(np.diff(session.emg_t)))
+    classes, delta = WristStream(cnn, pair, window, step, rate).push(session.emg["forearm"])
+    # Window k (k ≥ 1; the first primes the pair) ends at sample window − 1 + k·step.
+    ends = session.emg_t[window - 1 + step * (1 + np.arange(len(classes)))] - session.imu_t[0]
+    held = np.searchsorted(ends, t, side="right") - 1  # the latest window done by then
+    at = np.where(held >= 0, held, 0)
+    d = np.where((held >= 0)[:, None], delta[at], 0.0)
+    c = np.where(held >= 0, classes[at], 0)
+    q = human_type_ik(arm, elbow, wrist, hand_frame(arm, forearm, d), upper)
+    return MirrorMotion(t, q, d, c, LATENCY_S)

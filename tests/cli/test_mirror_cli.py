@@ -1,0 +1,63 @@
+"""The mirror-therapy loop from the command line: a synthetic left-arm Myo session, a small
+wrist classifier, and ``simulate --trajectory mirror`` with fxt-sta-ppc on the 160 % plant
+started with the arm hanging (90° below the reference's first pose); and the refusals."""
+
+import numpy as np
+import pytest
+
+from marsecli.io.artifacts import read_artifact
+from tests.cli.test_cli import assert_one_line_error, marse
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    root = tmp_path_factory.mktemp("mirror")
+    out = {"train": root / "train", "mirror": root / "mirror", "emg": root / "emg.h5"}
+    out["model"] = root / "emg_cnn.h5"
+    steps = [
+        ("synth", "myo", "--script", "emg-training", "--repetitions", "2", "--out", out["train"]),
+        ("ingest", "myo", out["train"], "--out", out["emg"]),
+        ("train-emg", out["emg"], "--iterations", "100", "--out", out["model"]),
+        ("synth", "myo", "--script", "mirror", "--seed", "6", "--out", out["mirror"]),
+    ]
+    for args in steps:
+        result = marse(*args)
+        assert result.returncode == 0, result.stderr
+    return out
+
+
+def test_the_mirror_trial_runs_from_the_recording(files, tmp_path):
+    trial = tmp_path / "t54.h5"
+    result = marse(
+        "simulate",
+        "--controller",
+        "fxt-sta-ppc",
+        "--trajectory",
+        "mirror",
+        "--recording",
+        files["mirror"],
+        "--emg",
+        files["model"],
+        "--scale",
+        "1.6",
+        "--offset",
+        "0,-90,0,0,0,0,0",
+        "--out",
+        trial,
+    )
+    assert result.returncode == 0, result.stderr
+    artifact = read_artifact(trial, "marse.trial/1")
+    assert artifact.attrs["trajectory"] == "mirror" and artifact.attrs["funnel_exits"] == 0
+    q_ref = artifact.data["q_ref"]
+    assert abs(np.degrees(q_ref[0, 1]) - 90) < 3  # starts in the calibration pose
+    assert len(q_ref) > 20_000  # 20 s and the 50 ms latency at 1 kHz
+    assert any(p["path"] == str(files["model"]) for p in artifact.inputs)
+
+
+def test_refusals(files, tmp_path):
+    out = tmp_path / "x.h5"
+    base = ("simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--out", out)
+    assert_one_line_error(marse(*base), "--recording")
+    assert_one_line_error(marse(*base, "--recording", tmp_path / "none"), "none")
+    assert_one_line_error(marse(*base[:-2], "--offset", "1,2", "--out", out), "--offset")
+    assert not out.exists()
