@@ -8,24 +8,8 @@ import pytest
 
 from marsecli.control import kernels
 from marsecli.control.base import joint_step
-from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.control.mpc import TubeMpc
 from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
-from marsecli.control.terminal import terminal_ingredients
-
-K1 = -np.array([253, 547, 99, 492, 252, 70, 31.0])
-K2 = -np.array([30, 33, 14, 32, 23, 12, 8.0])
-Q = np.array([660, 3100, 100, 2500, 650, 50, 10] + [1] * 7, float)
-R = np.full(7, 0.01)
-NU = np.array([11.0, 9.5, 6.8, 11.7, 12.5, 7.5, 6.8])  # as `marse tune-mpc` sizes it
-
-
-@pytest.fixture(scope="module")
-def problem(arm):
-    t = terminal_ingredients(K1, K2, Q, R, NU, eta=3.6)
-    box = arm.limits("exercise")
-    z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
-    z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
-    return MpcProblem.from_ingredients(t.k, t.q, t.r, t.p, t.alpha, t.nu_max, z_lo, z_hi, 10, 1e-3)
 
 
 def _case(problem, rng, at_limit=False):
