@@ -7,7 +7,14 @@ computed per channel over sliding windows, and the three feature pairs of T5.2.
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["FEATURE_PAIRS", "MOVEMENTS", "feature_pairs", "window_features", "window_starts"]
+__all__ = [
+    "FEATURE_PAIRS",
+    "MOVEMENTS",
+    "feature_pairs",
+    "saturated_seconds",
+    "window_features",
+    "window_starts",
+]
 
 #: Class order used everywhere (label k ↔ MOVEMENTS[k]).
 MOVEMENTS = (
@@ -61,3 +68,15 @@ def feature_pairs(mav: ArrayLike, wl: ArrayLike) -> dict[str, NDArray[np.float64
         "mav_mav": np.concatenate([mav[1:], mav[:-1]], axis=1),
         "wl_mav": np.concatenate([wl[1:], mav[1:]], axis=1),
     }
+
+
+def saturated_seconds(emg: ArrayLike, rate: float, min_run: float = 0.25) -> float:
+    """Seconds spent in stretches of at least ``min_run`` s during which some channel sits on the
+    int8 rails (−128 or 127): a saturated armband (too tight, or a loose electrode), whose
+    features no longer follow the muscle's activity."""
+    x = np.asarray(emg, float)
+    railed = np.any((x <= -128) | (x >= 127), axis=1).astype(np.int8)
+    edges = np.diff(np.concatenate([[0], railed, [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    runs = ends - starts
+    return float(runs[runs >= min_run * rate].sum() / rate)

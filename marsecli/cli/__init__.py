@@ -387,6 +387,19 @@ def ingest_myo(
         folders, out, window=window, step=step, seed=seed, split=_pair(split, "--split")
     )
     _echo(result, as_json)
+    _warn_saturation(folders, result["emg_saturated_s"])
+
+
+def _warn_saturation(folders: list[Path], saturated: list[dict[str, float]]) -> None:
+    for folder, bands in zip(folders, saturated, strict=True):
+        for band, seconds in bands.items():
+            if seconds > 0:
+                typer.echo(
+                    f"warning: {folder}: the {band} EMG sits on the int8 rails (+-128) for "
+                    f"{seconds:.2f} s in stretches of 0.25 s or more; its features there do not "
+                    "follow the muscles (armband too tight or an electrode loose)",
+                    err=True,
+                )
 
 
 @ingest_app.command("ninapro")
@@ -656,6 +669,8 @@ def simulate(
         emg=emg,
     )
     _echo(result, as_json)
+    if "emg_saturated_s" in result:
+        _warn_saturation([recording], [result["emg_saturated_s"]])
 
 
 def _offsets(text: str) -> float | tuple[float, ...]:

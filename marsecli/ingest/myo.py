@@ -19,8 +19,10 @@ linearly interpolated at 200 Hz and orientations slerped at 50 Hz over the time 
 Checks, each refused with ``file:line``: EMG values outside the int8 range, quaternions whose
 norm differs from 1 by more than 0.01 (the SDK streams normalised floats; 0.01 is far above float
 and int16-quantisation error), timestamps that go back, a label file that does not cover the
-forearm EMG (more than one window uncovered at either end), unknown movement names, and labels
-whose end is not after their start.
+forearm EMG (more than one window uncovered at either end), unknown movement names, labels
+whose end is not after their start, and a stream that stops for longer than :data:`MAX_GAP_S`
+(0.1 s of EMG, 0.2 s of orientation). EMG that sits on the int8 rails is kept but measured
+(:func:`~marsecli.emg.saturated_seconds`) and reported.
 """
 
 from dataclasses import dataclass
@@ -34,9 +36,13 @@ from marsecli.emg import MOVEMENTS, feature_pairs, window_features
 from marsecli.errors import InputError
 from marsecli.io.csvstream import NumericChunk, open_text, read_numeric
 
+#: Longest interruption of a stream that is interpolated across, s.
+MAX_GAP_S = {"EMG": 0.1, "orientation": 0.2}
+
 __all__ = [
     "EMG_RATE",
     "IMU_RATE",
+    "MAX_GAP_S",
     "QUATERNION_TOLERANCE",
     "ArmbandStream",
     "MyoSession",
@@ -135,6 +141,18 @@ def _quaternions(path: Path, header: list[str], chunk: NumericChunk) -> NDArray:
     return quat / norm[:, None]
 
 
+def _no_gaps(path: Path, t: NDArray, lines: NDArray, limit: float, stream: str) -> None:
+    """Refuse a stream that stops for longer than ``limit`` seconds (interpolating across it
+    would invent the motion or the muscle activity)."""
+    gaps = np.flatnonzero(np.diff(t) > limit)
+    if len(gaps):
+        k = gaps[0]
+        raise InputError(
+            f"{path}:{lines[k + 1]}: the {stream} stream stops for {t[k + 1] - t[k]:.2f} s "
+            f"(more than {limit:g} s); re-record, or cut the session before the gap"
+        )
+
+
 def read_armband(folder: Path) -> ArmbandStream:
     """Read one armband's folder in either layout (module docstring)."""
     folder = Path(folder)
@@ -161,9 +179,11 @@ def read_armband(folder: Path) -> ArmbandStream:
                     f"{path}:{chunk.lines[bad[0]]}: EMG value outside the int8 range -128…127"
                 )
             t = _spread_duplicates(_seconds(path, chunk.values[:, 0], chunk.lines, 1 / EMG_RATE))
+            _no_gaps(path, t, chunk.lines, MAX_GAP_S["EMG"], "EMG")
             emg = (t, values)
         elif has_quat:
             t = _seconds(path, chunk.values[:, 0], chunk.lines, 1 / IMU_RATE)
+            _no_gaps(path, t, chunk.lines, MAX_GAP_S["orientation"], "orientation")
             imu = (t, _quaternions(path, header, chunk))
             if all(f"accel_{i}" in header for i in (1, 2, 3)):
                 accel = (t, chunk.values[:, [header.index(f"accel_{i}") for i in (1, 2, 3)]])

@@ -69,8 +69,9 @@ def mirror_reference(arm: Arm, recording: Path, emg: Path, dt: float) -> Referen
     from marsecli.mirror import mirror_joints
     from marsecli.stages.emg import load_wrist_cnn
 
+    session = read_session(recording)
     cnn, pair, attrs = load_wrist_cnn(emg)
-    motion = mirror_joints(arm, read_session(recording), cnn, pair, attrs["window"], attrs["step"])
+    motion = mirror_joints(arm, session, cnn, pair, attrs["window"], attrs["step"])
     rate = 1.0 / float(np.median(np.diff(motion.t)))
     smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
     lag = np.arange(0.0, motion.latency, 1.0 / rate)

@@ -5,12 +5,12 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.emg import MOVEMENTS
+from marsecli.emg import MOVEMENTS, saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.motion import generate_motion
 from marsecli.ingest.kinect import process_frames, read_kinect
-from marsecli.ingest.myo import emg_windows, read_session
+from marsecli.ingest.myo import EMG_RATE, emg_windows, read_session
 from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import split_indices, stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
@@ -270,7 +270,7 @@ def ingest_myo(
     if not folders:
         raise InputError("give at least one Myo session folder")
     rng = np.random.default_rng(seed)
-    windows, splits, streams, files, metas = [], [], {}, [], []
+    windows, splits, streams, files, metas, saturated = [], [], {}, [], [], []
     for k, folder in enumerate(folders):
         session = read_session(folder)
         try:
@@ -293,6 +293,7 @@ def ingest_myo(
         )
         files += list(session.files)
         metas.append(session.meta)
+        saturated.append({b: saturated_seconds(x, EMG_RATE) for b, x in session.emg.items()})
     attrs = {
         "window": window,
         "step": step,
@@ -300,8 +301,12 @@ def ingest_myo(
         "source": "myo",
         "synthetic": all(m.get("synthetic") == "true" for m in metas),
         "recordings": metas,
+        "emg_saturated_s": saturated,
     }
-    return _emg_artifact(out, windows, splits, streams, attrs, files)
+    return {
+        **_emg_artifact(out, windows, splits, streams, attrs, files),
+        "emg_saturated_s": saturated,
+    }
 
 
 def ingest_ninapro(

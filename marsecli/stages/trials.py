@@ -19,8 +19,10 @@ from marsecli.control.fixed_time import (
 )
 from marsecli.control.sliding import ErlGains
 from marsecli.disturbance.prediction import compensation
+from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
+from marsecli.ingest.myo import EMG_RATE, read_session
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
@@ -215,13 +217,20 @@ def simulate(
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
     mirrored = (emg, *sorted(Path(recording).rglob("*.csv"))) if trajectory == "mirror" else ()
+    if trajectory == "mirror":
+        session = read_session(Path(recording))
+        attrs["emg_saturated_s"] = {
+            band: saturated_seconds(x, EMG_RATE) for band, x in session.emg.items()
+        }
     sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
+    extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if trajectory == "mirror" else {}
     return {
+        **extra,
         "out": str(out),
         "steps": len(log.t),
         "diverged": log.diverged,

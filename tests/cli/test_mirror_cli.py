@@ -61,3 +61,37 @@ def test_refusals(files, tmp_path):
     assert_one_line_error(marse(*base, "--recording", tmp_path / "none"), "none")
     assert_one_line_error(marse(*base[:-2], "--offset", "1,2", "--out", out), "--offset")
     assert not out.exists()
+
+
+def _copy(session, root):
+    import shutil
+
+    target = root / "copy"
+    shutil.copytree(session, target)
+    return target
+
+
+def test_bad_recordings(files, tmp_path):
+    out = tmp_path / "x.h5"
+    base = ("simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--emg")
+    base = (*base, files["model"], "--out", out)
+    missing = _copy(files["mirror"], tmp_path / "a")
+    for f in (missing / "forearm").glob("orientation-*.csv"):
+        f.unlink()
+    assert_one_line_error(marse(*base, "--recording", missing), "no orientation file")
+    gap = _copy(files["mirror"], tmp_path / "b")
+    path = next((gap / "upperarm").glob("orientation-*.csv"))
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:300] + lines[330:]) + "\n")  # 0.6 s without orientation
+    assert_one_line_error(marse(*base, "--recording", gap), "stops for")
+    railed = _copy(files["mirror"], tmp_path / "c")
+    path = next((railed / "forearm").glob("emg-*.csv"))
+    lines = path.read_text().splitlines()
+    for i in range(1000, 1200):  # 1 s of channel 1 at -128
+        cells = lines[i].split(",")
+        lines[i] = ",".join([cells[0], "-128", *cells[2:]])
+    path.write_text("\n".join(lines) + "\n")
+    result = marse(*base, "--recording", railed)
+    assert result.returncode == 0, result.stderr
+    assert "warning:" in result.stderr and "rails" in result.stderr
+    assert read_artifact(out, "marse.trial/1").attrs["emg_saturated_s"]["forearm"] >= 0.9
