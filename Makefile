@@ -191,14 +191,15 @@ models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the b
 	$(MARSE) train-emg $< --seed 0 --out $@ --json > reports/emg.json.part
 	mv reports/emg.json.part reports/emg.json
 
-# The mirror trials (simulated): T5.4 on the 160 % plant, the arm started hanging (90 deg below
-# the calibration pose on joint 2), and T5.5 with the real-time parameters on the nominal plant.
+# The mirror trials (simulated): T5.4 on the 160 % plant from a 90 deg offset on joints 2 and 4
+# (the arm hanging, the elbow bent: the joints whose ranges admit 90 deg from the calibration
+# pose), and T5.5 with the real-time parameters on the nominal plant.
 CH5        := reports/trials/ch5
 CH5_RUN     = $(MARSE) simulate --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
 MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/mirror.py) $(EMG_SRC) $(SIM_SRC)
 
 $(CH5)/T5.4.h5: pipelines/chapter5.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
-	$(CH5_RUN) --config $< --scale 1.6 --offset 0,-90,0,0,0,0,0 --out $@
+	$(CH5_RUN) --config $< --scale 1.6 --offset 0,-90,0,90,0,0,0 --out $@
 
 $(CH5)/T5.5.h5: pipelines/chapter5-realtime.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
 	$(CH5_RUN) --config $< --out $@

@@ -765,15 +765,34 @@ def evaluate(
             f = row["funnel"]
             bounds = f["settling_bound_s"] or [float("nan")] * 7
             cells = ", ".join(
-                f"{measured:.2f} ({bound:.2f})"
-                for measured, bound in zip(row["settling_time_s"], bounds, strict=True)
+                ("-" if measured is None else f"{measured:.2f}") + f" ({bound:.2f})"
+                for measured, bound in zip(f["offset_settling_s"], bounds, strict=True)
             )
             typer.echo(
                 f"  funnel (5.42): outside {f['outside_steps']} steps, held at its edge "
-                f"{f['edge_steps']}; 5 % settling time per joint, s (fixed-time bound (5.51)): "
-                f"{cells}"
+                f"{f['edge_steps']}; settling from the initial offset per joint, s (fixed-time "
+                f"bound (5.51)): {cells}"
             )
     tables = dict(result["tables"])
+    for name in ("T5.4", "T5.5"):
+        if name not in tables:
+            continue
+        entry = tables.pop(name)
+        typer.echo(f"{name} (simulated mirror trial; per joint, ours / thesis):")
+        for key, values in entry["ours"].items():
+            cells = ", ".join(
+                ("-" if v is None else f"{v:.4g}") + f" / {t:.4g}"
+                for v, t in zip(values, entry["thesis"][key], strict=True)
+            )
+            typer.echo(f"  {key:18s} {cells}")
+        checks = f"  outside the funnel {entry['outside_steps']} steps; inside after settling: "
+        checks += "yes" if entry["inside_after_settling"] else "NO"
+        if name == "T5.4":
+            within = "yes" if entry["settles_within_bound"] else "NO"
+            checks += (
+                f"; offset joints {entry['offset_joints']} settle within their bound: {within}"
+            )
+        typer.echo(checks)
     for subject, entry in tables.pop("Fig4.10", {}).items():
         steps = ", ".join(
             f"{name} {rms * 1e4:.1f}"

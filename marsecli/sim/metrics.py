@@ -81,7 +81,9 @@ def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") 
 
 
 def funnel_metrics(t: NDArray, error: NDArray, eta: NDArray) -> dict:
-    """Containment of the error (T, 7) in the funnel |e| < η(t) (T, 7), rad."""
+    """Containment of the error (T, 7) in the funnel |e| < η(t) (T, 7), rad; and, for the joints
+    started off their reference (|e(0)| ≥ 1 mrad), the 5 % settling time from that offset (the
+    last time |e| exceeds 5 % of |e(0)|, s) and the overshoot (% of |e(0)|); None elsewhere."""
     outside = np.abs(error) >= eta
     inside_from: list[float | None] = []
     for j in range(error.shape[1]):
@@ -95,8 +97,18 @@ def funnel_metrics(t: NDArray, error: NDArray, eta: NDArray) -> dict:
         bool(start is not None and start <= end + 1e-12)
         for start, end in zip(inside_from, settle, strict=True)
     ]
+    offset = np.abs(error[0]) >= 1e-3
+    _, overshoot = _settling(t, error)
+    from_offset = []
+    for j in range(error.shape[1]):
+        beyond = np.flatnonzero(np.abs(error[:, j]) > 0.05 * abs(error[0, j]))
+        from_offset.append(float(t[beyond[-1]]) if len(beyond) else 0.0)
     return {
         "outside_steps": int(outside.any(1).sum()),
         "inside_from_s": inside_from,
         "inside_after_settling": stays,
+        "offset_settling_s": [v if o else None for v, o in zip(from_offset, offset, strict=True)],
+        "offset_overshoot_percent": [
+            float(v) if o else None for v, o in zip(overshoot, offset, strict=True)
+        ],
     }

@@ -1,6 +1,8 @@
-"""The thesis's own figures for chapter 3's trials (T3.8, T3.9), printed beside ours.
+"""The thesis's own figures for the trials of chapters 3–5 (T3.8, T3.9, T4.4, T5.4, T5.5), printed
+beside ours.
 
-Mean of the seven joints' RMS tracking errors, in 1e-4 rad, measured on the ETS-MARSE.
+T3.8 and T3.9 give the mean of the seven joints' RMS tracking errors, in 1e-4 rad, measured on
+the ETS-MARSE; the others are per joint, in the units each names.
 """
 
 #: T3.8: without a subject, per motion and controller.
@@ -50,3 +52,18 @@ T4_4 = {
 }
 #: T4.4's ranking, best first; Fig. 4.10 (RMS per trial) is published as a figure only.
 RANKING_CH4 = ("lbmpc-ism", "smc-erl", "smc")
+
+#: T5.4: the mirror sequence on the 160 % plant from a 90° offset, fxt-sta-ppc with §5.5.2's
+#: parameters — RMS error (rad), 5 % settling time and its fixed-time bound (s), overshoot (%).
+T5_4 = {
+    "rms_rad": [0.1306, 0.1304, 0.0799, 0.1372, 0.0792, 0.0714, 0.0563],
+    "settling_s": [5.24, 5.38, 0.72, 11.05, 0.32, 0.196, 0.102],
+    "bound_s": [15.2, 15.2, 3.1, 15.2, 2.88, 2.88, 0.3958],
+    "overshoot_percent": [0.0, 0.0, 2.03, 0.0, 2.09, 5.24, 3.93],
+}
+#: T5.5: the real-time test with a healthy subject, §5.5.4's parameters — RMS error (rad) and
+#: RMS torque (N m) per joint.
+T5_5 = {
+    "rms_rad": [0.0099, 0.0083, 0.0063, 0.0135, 0.0125, 0.0085, 0.0079],
+    "torque_rms_nm": [6.4374, 21.5517, 5.1764, 9.3096, 2.2960, 1.5568, 0.9007],
+}

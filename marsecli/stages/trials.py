@@ -272,6 +272,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             "learned_from",
             "cautious",
             "compensation",
+            "parameter_scale",
         )
         row = {
             **{k: artifact.attrs.get(k) for k in keys},
@@ -287,7 +288,48 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             }
         results[str(path)] = row
     rows = list(results.values())
-    return {"trials": results, "tables": {**chapter3_tables(rows), **chapter4_tables(rows)}}
+    tables = {**chapter3_tables(rows), **chapter4_tables(rows), **chapter5_tables(rows)}
+    return {"trials": results, "tables": tables}
+
+
+def chapter5_tables(rows: list[dict]) -> dict:
+    """T5.4 (the mirror trial on a plant with scaled parameters) and T5.5 (on the nominal one)
+    from the ``fxt-sta-ppc`` mirror trials, ours beside the thesis's per joint, with the checks
+    the thesis claims: no step outside the funnel, every joint inside it after its settling
+    time, and (T5.4) each offset joint settled before its fixed-time bound."""
+    tables: dict = {}
+    for row in rows:
+        if row["controller"] != "fxt-sta-ppc" or row["trajectory"] != "mirror":
+            continue
+        funnel = row["funnel"]
+        checks = {
+            "outside_steps": funnel["outside_steps"],
+            "inside_after_settling": all(funnel["inside_after_settling"]),
+        }
+        if (row.get("parameter_scale") or 1.0) > 1.0:
+            settle, bound = funnel["offset_settling_s"], funnel["settling_bound_s"]
+            offset = [s is not None for s in settle]
+            tables["T5.4"] = {
+                "ours": {
+                    "rms_rad": row["rms_rad"],
+                    "settling_s": settle,
+                    "bound_s": bound,
+                    "overshoot_percent": funnel["offset_overshoot_percent"],
+                },
+                "thesis": thesis.T5_4,
+                **checks,
+                "offset_joints": [j + 1 for j, o in enumerate(offset) if o],
+                "settles_within_bound": all(
+                    s <= b for s, b, o in zip(settle, bound, offset, strict=True) if o
+                ),
+            }
+        else:
+            tables["T5.5"] = {
+                "ours": {"rms_rad": row["rms_rad"], "torque_rms_nm": row["torque_rms_nm"]},
+                "thesis": thesis.T5_5,
+                **checks,
+            }
+    return tables
 
 
 def chapter3_tables(rows: list[dict]) -> dict:

@@ -20,10 +20,8 @@ def test_trial_evaluation_and_refusal(tmp_path):
     assert trial.attrs["disturbance_bounds"]["w"] == [0.5] * 7
     row = json.loads(marse("evaluate", out, "--json").stdout)["trials"][str(out)]
     assert row["funnel"]["outside_steps"] == 0 and all(row["funnel"]["inside_after_settling"])
-    assert all(
-        s < b
-        for s, b in zip(row["settling_time_s"], row["funnel"]["settling_bound_s"], strict=True)
-    )
+    settle, bound = row["funnel"]["offset_settling_s"], row["funnel"]["settling_bound_s"]
+    assert all(s is not None and s < b for s, b in zip(settle, bound, strict=True))
     assert "fixed-time bound" in marse("evaluate", out).stdout
     bad = tmp_path / "bad.toml"
     bad.write_text("[fxt]\nalpha2 = 1.3\n")

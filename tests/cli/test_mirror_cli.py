@@ -1,6 +1,9 @@
 """The mirror-therapy loop from the command line: a synthetic left-arm Myo session, a small
 wrist classifier, and ``simulate --trajectory mirror`` with fxt-sta-ppc on the 160 % plant
-started with the arm hanging (90° below the reference's first pose); and the refusals."""
+started 90° off on joints 2 and 4 (the arm hanging, the elbow bent): the T5.4 checks; and the
+refusals."""
+
+import json
 
 import numpy as np
 import pytest
@@ -41,7 +44,7 @@ def test_the_mirror_trial_runs_from_the_recording(files, tmp_path):
         "--scale",
         "1.6",
         "--offset",
-        "0,-90,0,0,0,0,0",
+        "0,-90,0,90,0,0,0",
         "--out",
         trial,
     )
@@ -52,6 +55,9 @@ def test_the_mirror_trial_runs_from_the_recording(files, tmp_path):
     assert abs(np.degrees(q_ref[0, 1]) - 90) < 3  # starts in the calibration pose
     assert len(q_ref) > 20_000  # 20 s and the 50 ms latency at 1 kHz
     assert any(p["path"] == str(files["model"]) for p in artifact.inputs)
+    t54 = json.loads(marse("evaluate", trial, "--json").stdout)["tables"]["T5.4"]
+    assert t54["outside_steps"] == 0 and t54["inside_after_settling"]
+    assert t54["offset_joints"] == [2, 4] and t54["settles_within_bound"]
 
 
 def test_refusals(files, tmp_path):
