@@ -66,3 +66,22 @@ def test_refusals(windows, tmp_path):
     assert marse("ingest", "ninapro", partial, "--out", nina).returncode == 0
     assert_one_line_error(marse("train-emg", nina, "--out", out), "radial_deviation")
     assert not out.exists()
+
+
+def test_t5_2_ranking_on_the_synthetic_set(tmp_path):
+    """T5.2's claim, CNN ≥ GP classifier on every feature and movement pair, on a synthetic
+    session (two repetitions of each movement)."""
+    session, windows, out = tmp_path / "s", tmp_path / "emg.h5", tmp_path / "m.h5"
+    for args in (
+        ("synth", "myo", "--script", "emg-training", "--repetitions", "2", "--out", session),
+        ("ingest", "myo", session, "--out", windows),
+    ):
+        assert marse(*args).returncode == 0
+    result = marse("train-emg", windows, "--out", out, "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["synthetic"]
+    for pair, cnn in report["accuracy"]["cnn"].items():
+        gp = report["accuracy"]["gp"][pair]
+        for movement in ("flexion_extension", "ulnar_radial", "pronation_supination"):
+            assert cnn[movement] >= gp[movement], (pair, movement)
