@@ -20,7 +20,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from marsecli.control.base import Reference
-from marsecli.errors import InputError
+from marsecli.errors import InputError, JointLimitError
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.io.tables import read_targets
 from marsecli.robot.arm import Arm
@@ -124,7 +124,7 @@ def make_reference(
         reference = _spline(targets.t, task_to_joint(arm, task, None, limits), dt)
     try:
         check_joint_limits(reference.q, arm.limits(limits))
-    except InputError as exc:
+    except JointLimitError as exc:
         raise InputError(f"trajectory '{trajectory}' leaves the joint limits: {exc}") from None
     excess = np.abs(reference.dq).max(0) / np.asarray(arm.velocity_max, float)
     if np.any(excess > 1):

@@ -101,3 +101,39 @@ def test_bad_recordings(files, tmp_path):
     assert result.returncode == 0, result.stderr
     assert "warning:" in result.stderr and "rails" in result.stderr
     assert read_artifact(out, "marse.trial/1").attrs["emg_saturated_s"]["forearm"] >= 0.9
+
+
+def test_a_mirrored_pose_out_of_reach_is_refused(files, tmp_path):
+    """After the calibration the whole arm swings 100° about the vertical: the mirrored
+    shoulder leaves joint 1's range, and the trial is refused before it runs."""
+    from scipy.spatial.transform import Rotation
+
+    session = _copy(files["mirror"], tmp_path / "d")
+    turn = Rotation.from_euler("z", 100, degrees=True)
+    for band in ("upperarm", "forearm"):
+        path = next((session / band).glob("orientation-*.csv"))
+        lines = path.read_text().splitlines()
+        start = next(i for i, line in enumerate(lines) if line[:1].isdigit())
+        first = int(lines[start].split(",")[0])
+        for i in range(start, len(lines)):
+            cells = lines[i].split(",")
+            if int(cells[0]) - first > 3_000_000:  # after 3 s
+                q = (turn * Rotation.from_quat([float(c) for c in cells[1:5]])).as_quat()
+                lines[i] = ",".join([cells[0], *(f"{v:.7f}" for v in q)])
+        path.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "x.h5"
+    result = marse(
+        "simulate",
+        "--controller",
+        "fxt-sta-ppc",
+        "--trajectory",
+        "mirror",
+        "--recording",
+        session,
+        "--emg",
+        files["model"],
+        "--out",
+        out,
+    )
+    assert_one_line_error(result, "leaves the joint limits")
+    assert not out.exists()
