@@ -29,25 +29,16 @@ def files(tmp_path_factory):
     return out
 
 
+def _mirror(recording, model, *args):
+    """``marse simulate`` of fxt-sta-ppc on the mirror trajectory of ``recording``."""
+    mirror = ("--trajectory", "mirror", "--recording", recording, "--emg", model)
+    return marse("simulate", "--controller", "fxt-sta-ppc", *mirror, *args)
+
+
 def test_the_mirror_trial_runs_from_the_recording(files, tmp_path):
     trial = tmp_path / "t54.h5"
-    result = marse(
-        "simulate",
-        "--controller",
-        "fxt-sta-ppc",
-        "--trajectory",
-        "mirror",
-        "--recording",
-        files["mirror"],
-        "--emg",
-        files["model"],
-        "--scale",
-        "1.6",
-        "--offset",
-        "0,-90,0,90,0,0,0",
-        "--out",
-        trial,
-    )
+    offset = ("--scale", "1.6", "--offset", "0,-90,0,90,0,0,0")
+    result = _mirror(files["mirror"], files["model"], *offset, "--out", trial)
     assert result.returncode == 0, result.stderr
     artifact = read_artifact(trial, "marse.trial/1")
     assert artifact.attrs["trajectory"] == "mirror" and artifact.attrs["funnel_exits"] == 0
@@ -79,17 +70,15 @@ def _copy(session, root):
 
 def test_bad_recordings(files, tmp_path):
     out = tmp_path / "x.h5"
-    base = ("simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--emg")
-    base = (*base, files["model"], "--out", out)
     missing = _copy(files["mirror"], tmp_path / "a")
     for f in (missing / "forearm").glob("orientation-*.csv"):
         f.unlink()
-    assert_one_line_error(marse(*base, "--recording", missing), "no orientation file")
+    assert_one_line_error(_mirror(missing, files["model"], "--out", out), "no orientation file")
     gap = _copy(files["mirror"], tmp_path / "b")
     path = next((gap / "upperarm").glob("orientation-*.csv"))
     lines = path.read_text().splitlines()
     path.write_text("\n".join(lines[:300] + lines[330:]) + "\n")  # 0.6 s without orientation
-    assert_one_line_error(marse(*base, "--recording", gap), "stops for")
+    assert_one_line_error(_mirror(gap, files["model"], "--out", out), "stops for")
     railed = _copy(files["mirror"], tmp_path / "c")
     path = next((railed / "forearm").glob("emg-*.csv"))
     lines = path.read_text().splitlines()
@@ -97,7 +86,7 @@ def test_bad_recordings(files, tmp_path):
         cells = lines[i].split(",")
         lines[i] = ",".join([cells[0], "-128", *cells[2:]])
     path.write_text("\n".join(lines) + "\n")
-    result = marse(*base, "--recording", railed)
+    result = _mirror(railed, files["model"], "--out", out)
     assert result.returncode == 0, result.stderr
     assert "warning:" in result.stderr and "rails" in result.stderr
     assert read_artifact(out, "marse.trial/1").attrs["emg_saturated_s"]["forearm"] >= 0.9
@@ -122,18 +111,6 @@ def test_a_mirrored_pose_out_of_reach_is_refused(files, tmp_path):
                 lines[i] = ",".join([cells[0], *(f"{v:.7f}" for v in q)])
         path.write_text("\n".join(lines) + "\n")
     out = tmp_path / "x.h5"
-    result = marse(
-        "simulate",
-        "--controller",
-        "fxt-sta-ppc",
-        "--trajectory",
-        "mirror",
-        "--recording",
-        session,
-        "--emg",
-        files["model"],
-        "--out",
-        out,
-    )
+    result = _mirror(session, files["model"], "--out", out)
     assert_one_line_error(result, "leaves the joint limits")
     assert not out.exists()
