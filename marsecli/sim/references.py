@@ -70,6 +70,11 @@ def mirror_reference(arm: Arm, recording: Path, emg: Path, dt: float) -> Referen
     from marsecli.stages.emg import load_wrist_cnn
 
     session = read_session(recording)
+    if not emg.is_file():
+        raise InputError(
+            f"{emg}: no wrist classifier; train one with `marse train-emg` "
+            "(or make models/emg_cnn.h5)"
+        )
     cnn, pair, attrs = load_wrist_cnn(emg)
     motion = mirror_joints(arm, session, cnn, pair, attrs["window"], attrs["step"])
     rate = 1.0 / float(np.median(np.diff(motion.t)))

@@ -56,6 +56,9 @@ def test_refusals(files, tmp_path):
     base = ("simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--out", out)
     assert_one_line_error(marse(*base), "--recording")
     assert_one_line_error(marse(*base, "--recording", tmp_path / "none"), "none")
+    no_model = ("--emg", tmp_path / "none.h5")
+    result = marse(*base, "--recording", files["mirror"], *no_model)
+    assert_one_line_error(result, "train-emg")
     assert_one_line_error(marse(*base[:-2], "--offset", "1,2", "--out", out), "--offset")
     assert not out.exists()
 
