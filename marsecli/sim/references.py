@@ -22,6 +22,7 @@ from scipy.interpolate import CubicSpline
 from marsecli.control.base import Reference
 from marsecli.errors import InputError, JointLimitError
 from marsecli.human.motion import TEST_MOTIONS
+from marsecli.ingest.myo import MyoSession
 from marsecli.io.tables import read_targets
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import check_joint_limits
@@ -57,19 +58,17 @@ def default_limits(trajectory: str) -> str:
     return "workspace" if trajectory == "infinity" else "exercise"
 
 
-def mirror_reference(arm: Arm, recording: Path, emg: Path, dt: float) -> Reference:
-    """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband recording of
+def mirror_reference(arm: Arm, session: MyoSession, emg: Path, dt: float) -> Reference:
+    """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
     the left arm (:func:`~marsecli.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
     carry their orientation noise), made twice differentiable by a cubic spline and delayed by
     the Myo's latency (the reference holds its first pose meanwhile)."""
     from scipy.signal import butter, sosfiltfilt
 
-    from marsecli.ingest.myo import read_session
     from marsecli.mirror import mirror_joints
     from marsecli.stages.emg import load_wrist_cnn
 
-    session = read_session(recording)
     if not emg.is_file():
         raise InputError(
             f"{emg}: no wrist classifier; train one with `marse train-emg` "
@@ -91,16 +90,17 @@ def make_reference(
     dt: float = 1e-3,
     limits: str | None = None,
     swivel: str | None = None,
-    recording: Path | None = None,
+    recording: MyoSession | None = None,
     emg: Path = Path("models/emg_cnn.h5"),
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
-    ``mirror`` needs the Myo ``recording`` folder and the wrist classifier ``emg``)."""
+    ``mirror`` needs a Myo ``recording`` (:func:`~marsecli.ingest.myo.read_session`) and the
+    wrist classifier ``emg``)."""
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
             raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
-        reference = mirror_reference(arm, Path(recording), Path(emg), dt)
+        reference = mirror_reference(arm, recording, Path(emg), dt)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]

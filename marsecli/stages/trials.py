@@ -146,7 +146,8 @@ def simulate(
     ism = _ism_gains(cfg.get("ism"))
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
-    reference = make_reference(arm, trajectory, limits=limits, recording=recording, emg=emg)
+    session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
+    reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
     nominal = build_model(arm)
     true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
     if subject is not None:
@@ -216,9 +217,8 @@ def simulate(
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
-    mirrored = (emg, *sorted(Path(recording).rglob("*.csv"))) if trajectory == "mirror" else ()
-    if trajectory == "mirror":
-        session = read_session(Path(recording))
+    mirrored = (emg, *session.files) if session is not None else ()
+    if session is not None:
         attrs["emg_saturated_s"] = {
             band: saturated_seconds(x, EMG_RATE) for band, x in session.emg.items()
         }
@@ -228,7 +228,7 @@ def simulate(
         out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
-    extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if trajectory == "mirror" else {}
+    extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if session is not None else {}
     return {
         **extra,
         "out": str(out),
