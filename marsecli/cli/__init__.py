@@ -644,6 +644,12 @@ def simulate(
         float,
         typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),
     ] = 0.0,
+    supervisor: Annotated[
+        bool,
+        typer.Option(
+            "--supervisor", help="Run the controller inside the safety supervisor ([safety])."
+        ),
+    ] = False,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -667,6 +673,7 @@ def simulate(
         cautious=cautious,
         recording=recording,
         emg=emg,
+        supervised=supervisor,
     )
     _echo(result, as_json)
     if "emg_saturated_s" in result:
@@ -761,6 +768,15 @@ def evaluate(
             + (mpc if "mpc" in row["controller"] else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
+        if "supervisor" in row:
+            sup = row["supervisor"]
+            stop = sup["protective_stop_s"]
+            counts = ", ".join(f"{code} {n}" for code, n in sup["events"].items()) or "none"
+            typer.echo(
+                "  supervisor: "
+                + ("no protective stop" if stop is None else f"protective stop at {stop:.3f} s")
+                + f"; events {counts}"
+            )
         if "funnel" in row:
             f = row["funnel"]
             bounds = f["settling_bound_s"] or [float("nan")] * 7

@@ -26,6 +26,7 @@ from marsecli.ingest.myo import EMG_RATE, read_session
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
+from marsecli.safety.supervisor import EVENTS, SafetySettings, Supervisor, safe_reference
 from marsecli.sim import thesis
 from marsecli.sim.metrics import funnel_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
@@ -115,6 +116,16 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     return dataclasses.replace(presets[preset], **values), w, w0
 
 
+def _safety(section: dict) -> SafetySettings:
+    """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
+    :mod:`marsecli.safety.supervisor`)."""
+    names = {f.name for f in fields(SafetySettings)}
+    unknown = sorted(set(section) - names)
+    if unknown:
+        raise InputError(f"[safety] has unknown keys {unknown}; known: {sorted(names)}")
+    return SafetySettings(**section)
+
+
 def simulate(
     arm: Arm,
     out: Path,
@@ -132,6 +143,7 @@ def simulate(
     cautious: float = 0.0,
     recording: Path | None = None,
     emg: Path = Path("models/emg_cnn.h5"),
+    supervised: bool = False,
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
@@ -148,6 +160,10 @@ def simulate(
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
     reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    safety = _safety(cfg.get("safety", {})) if supervised else None
+    events: list = []
+    if safety is not None:
+        reference, events = safe_reference(arm, reference, limits, safety)
     nominal = build_model(arm)
     true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
     if subject is not None:
@@ -184,11 +200,31 @@ def simulate(
                 f"the initial state (offset {offset_deg} deg) is outside the MPC's feasible "
                 "region (Fig. 3.9): start closer to the reference or use a longer horizon"
             )
+    runner = law if safety is None else Supervisor(law, nominal, arm, reference, limits, safety)
     # The arm starts on the reference's state (a periodic exercise is joined in motion), its
     # position offset by ``offset_deg``.
-    log = run_trial(law, plant, reference, q0, len(reference.q), reference.dq[0])
+    log = run_trial(runner, plant, reference, q0, len(reference.q), reference.dq[0])
+    if safety is not None:
+        events = sorted(events + runner.events)
     data = {name: getattr(log, name) for name in _UNITS}
     units = dict(_UNITS)
+    if safety is not None:
+        data.update(
+            {
+                "events/t": np.array([e[0] for e in events], float),
+                "events/code": np.array([EVENTS.index(e[1]) for e in events], np.int64),
+                "events/joint": np.array([e[2] + 1 for e in events], np.int64),
+                "events/value": np.array([e[3] for e in events], float),
+            }
+        )
+        units.update(
+            {
+                "events/t": "s",
+                "events/code": "index into the attribute events",
+                "events/joint": "joint 1..7",
+                "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
+            }
+        )
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
         units[f"signals/{name}"] = {
@@ -214,6 +250,15 @@ def simulate(
         "cautious": cautious,
         "compensation": list(compensation(problem)) if learning else None,
         **(_fixed_time_attrs(law, fixed_time, w, w0) if controller == "fxt-sta-ppc" else {}),
+        **(
+            {}
+            if safety is None
+            else {
+                "supervisor": dataclasses.asdict(safety),
+                "events": list(EVENTS),
+                "protective_stop_s": runner.stop_at,
+            }
+        ),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
     }
@@ -278,6 +323,13 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             **{k: artifact.attrs.get(k) for k in keys},
             **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
         }
+        if "events/code" in artifact.data:
+            names = artifact.attrs["events"]
+            codes = artifact.data["events/code"]
+            row["supervisor"] = {
+                "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
+                "protective_stop_s": artifact.attrs.get("protective_stop_s"),
+            }
         if "signals/eta" in artifact.data:
             row["funnel"] = {
                 **funnel_metrics(

@@ -1,0 +1,1 @@
+"""Safety: the supervisor around every controller (protective stop, safe limits)."""

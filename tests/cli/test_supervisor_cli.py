@@ -1,0 +1,40 @@
+"""simulate --supervisor: the supervisor's events written into the trial artifact and reported
+by evaluate; the SMC-ERL baseline, whose chattering drives the light wrist joint 6 past its
+safe velocity on the elbow-flexion motion, is brought to a protective stop."""
+
+import json
+
+import numpy as np
+
+from marsecli.io.artifacts import read_artifact
+from marsecli.robot.arm import ets_marse
+from tests.cli.test_cli import assert_one_line_error, marse
+
+
+def test_supervised_trial_logs_its_events(tmp_path):
+    out = tmp_path / "sup.h5"
+    args = ("simulate", "--controller", "smc-erl", "--trajectory", "elbow-flexion")
+    result = marse(*args, "--supervisor", "--out", out)
+    assert result.returncode == 0, result.stderr
+    trial = read_artifact(out, "marse.trial/1")
+    names = trial.attrs["events"]
+    codes = [names[c] for c in trial.data["events/code"]]
+    assert "velocity" in codes and "stop-complete" in codes
+    assert trial.attrs["protective_stop_s"] is not None
+    arm = ets_marse()
+    tau = trial.data["tau_cmd"]
+    assert np.all(tau >= arm.torque_min) and np.all(tau <= arm.torque_max)
+    mode = trial.data["signals/supervisor_mode"][:, 0]
+    assert mode[-1] == 2  # holding where it stopped
+    row = json.loads(marse("evaluate", out, "--json").stdout)["trials"][str(out)]
+    assert row["supervisor"]["events"]["stop-complete"] == 1
+    assert "protective stop at" in marse("evaluate", out).stdout
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[safety]\nstop_time_s = -1\n")
+    refused = tmp_path / "refused.h5"
+    result = marse(*args, "--supervisor", "--config", bad, "--out", refused)
+    assert_one_line_error(result, "stop_time_s")
+    bad.write_text("[safety]\nmargin = 3\n")
+    result = marse(*args, "--supervisor", "--config", bad, "--out", refused)
+    assert_one_line_error(result, "unknown keys")
+    assert not refused.exists()
