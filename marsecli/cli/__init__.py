@@ -650,11 +650,16 @@ def simulate(
             "--supervisor", help="Run the controller inside the safety supervisor ([safety])."
         ),
     ] = False,
+    faults: Annotated[
+        str,
+        typer.Option(help="Faults to inject: kind:joint:start:duration:size, comma-separated."),
+    ] = "",
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """One simulated closed-loop trial at 1 kHz on the true plant (robot + wearer + unknowns)."""
+    from marsecli.sim.faults import parse_faults
     from marsecli.stages.trials import simulate as run
 
     result = run(
@@ -674,6 +679,7 @@ def simulate(
         recording=recording,
         emg=emg,
         supervised=supervisor,
+        faults=parse_faults(faults),
     )
     _echo(result, as_json)
     if "emg_saturated_s" in result:

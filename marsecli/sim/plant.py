@@ -15,6 +15,9 @@ one step per millisecond, and trials agree to within the sensor resolution with 
 
 Measurements: positions quantised by an encoder of ``encoder_bits`` per turn, velocities from the
 quantised positions by backward difference plus Gaussian noise, both delayed by ``delay`` periods.
+
+Faults (:mod:`marsecli.sim.faults`), when scheduled, act on the delivered torque (actuator loss,
+saturation), add the wearer's spasms, and corrupt the readings (drop-outs, encoder spikes).
 """
 
 from dataclasses import dataclass
@@ -25,6 +28,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.sim import rk4
+from marsecli.sim.faults import Fault, FaultSchedule
 
 __all__ = ["Plant", "PlantSettings", "energy_drift"]
 
@@ -70,7 +74,13 @@ class Plant:
     returns what the sensors report."""
 
     def __init__(
-        self, model: pin.Model, settings: PlantSettings, torque_min, torque_max, dt: float = 1e-3
+        self,
+        model: pin.Model,
+        settings: PlantSettings,
+        torque_min,
+        torque_max,
+        dt: float = 1e-3,
+        faults: tuple[Fault, ...] = (),
     ) -> None:
         self.model, self.settings, self.dt = model, settings, dt
         self.data = model.createData()
@@ -85,6 +95,7 @@ class Plant:
         inv_stribeck = np.full(7, 1.0 / settings.stribeck_velocity)
         self._friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
         self._limits = np.stack([self.torque_min, self.torque_max])
+        self.faults = FaultSchedule(faults, self.torque_min, self.torque_max) if faults else None
         self._zero = np.zeros(7)
         stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
         self._stages = [(s, *s) for s in stages]  # each buffer with its rows, viewed once
@@ -122,11 +133,16 @@ class Plant:
         h, friction, zero = self._h, self._friction, self._zero
         model, data = self.model, self.data
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
+        limits = self._limits
+        if self.faults is not None:
+            tau_cmd = self.faults.delivered(tau_cmd, self.t)
+            external = external + self.faults.wearer(self.t)
+            limits = self.faults.limits(self.t)
         (s1, _, _, net1), (s2, q2, v2, net2), (s3, q3, v3, net3), (s4, q4, v4, net4) = self._stages
         applied, start, middle, end = self._torques
         q, v = self.q, self.v  # advanced in place
         for _ in range(self.settings.substeps):
-            rk4.torques(tau_cmd, self._limits, self.tau, self._decay, external, applied)
+            rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
             rk4.stage(q, v, zero, zero, 0.0, start, friction, s1)
             a1 = pin.aba(model, data, q, v, net1)
             rk4.stage(q, v, v, a1, 0.5 * h, middle, friction, s2)
@@ -143,8 +159,12 @@ class Plant:
             self._drawn = 0
         noise = self._noise[self._drawn]
         self._drawn += 1
-        reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
-        self._last_quantised = reading[0]
+        if self.faults is not None and self.faults.frozen(self.t):
+            reading = self._history[-1]  # the sensors stop updating
+        else:
+            q = self.q if self.faults is None else self.q + self.faults.spike(self.t, self.dt)
+            reading = rk4.sense(q, self._last_quantised, self._resolution, self.dt, noise)
+            self._last_quantised = reading[0]
         self._history = [*self._history[1:], reading]
 
     def measure(self) -> tuple[NDArray, NDArray]:

@@ -28,6 +28,7 @@ from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import EVENTS, SafetySettings, Supervisor, safe_reference
 from marsecli.sim import thesis
+from marsecli.sim.faults import Fault
 from marsecli.sim.metrics import funnel_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import default_limits, make_reference
@@ -144,6 +145,7 @@ def simulate(
     recording: Path | None = None,
     emg: Path = Path("models/emg_cnn.h5"),
     supervised: bool = False,
+    faults: tuple[Fault, ...] = (),
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
@@ -168,7 +170,7 @@ def simulate(
     true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
     if subject is not None:
         true_model = add_wearer(true_model, arm, subject_by_name(subject, seed))
-    plant = Plant(true_model, settings, arm.torque_min, arm.torque_max)
+    plant = Plant(true_model, settings, arm.torque_min, arm.torque_max, faults=faults)
     q0 = reference.q[0] + np.radians(offset_deg)
     problem = learned = None
     learned_from: list[str] = []
@@ -261,6 +263,7 @@ def simulate(
         ),
         "simulated": True,
         "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
+        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
     }
     mirrored = (emg, *session.files) if session is not None else ()
     if session is not None:

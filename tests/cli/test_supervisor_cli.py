@@ -38,3 +38,21 @@ def test_supervised_trial_logs_its_events(tmp_path):
     result = marse(*args, "--supervisor", "--config", bad, "--out", refused)
     assert_one_line_error(result, "unknown keys")
     assert not refused.exists()
+
+
+def test_an_injected_spasm_is_caught(tmp_path):
+    out = tmp_path / "spasm.h5"
+    args = ("simulate", "--controller", "fxt-sta-ppc", "--trajectory", "elbow-flexion")
+    config = ("--config", "pipelines/chapter5-realtime.toml")
+    result = marse(*args, *config, "--supervisor", "--faults", "spasm:2:1.0:0.3:40", "--out", out)
+    assert result.returncode == 0, result.stderr
+    trial = read_artifact(out, "marse.trial/1")
+    assert trial.attrs["faults"] == [
+        {"kind": "spasm", "joint": 2, "start": 1.0, "duration": 0.3, "size": 40.0}
+    ]
+    stop = trial.attrs["protective_stop_s"]
+    assert stop is not None and 1.0 <= stop < 1.3
+    refused = tmp_path / "refused.h5"
+    bad = marse(*args, "--faults", "cramp:2:1:1:1", "--out", refused)
+    assert_one_line_error(bad, "unknown fault")
+    assert not refused.exists()
