@@ -696,6 +696,62 @@ def _offsets(text: str) -> float | tuple[float, ...]:
     return values[0] if len(values) == 1 else values
 
 
+@app.command()
+@handles_errors
+def faults(
+    scenarios: Annotated[
+        list[str],
+        typer.Argument(help="Fault schedules, each kind:joint:start:duration:size[,...]."),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Folder for the campaign's trials.")],
+    controllers: Annotated[str, typer.Option(help="Controllers, comma-separated.")] = "fxt-sta-ppc",
+    trajectories: Annotated[
+        str, typer.Option(help="Exercises, comma-separated.")
+    ] = "elbow-flexion",
+    config: Annotated[Path | None, typer.Option(help="TOML config for every cell.")] = None,
+    mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """A fault campaign: every scenario x controller x exercise, with the supervisor and without
+    (simulated); limit violations, protective stops and events per cell."""
+    from marsecli.stages.faults import campaign
+
+    result = campaign(
+        load_arm(robot),
+        out,
+        scenarios=scenarios,
+        controllers=[c for c in controllers.split(",") if c],
+        trajectories=[t for t in trajectories.split(",") if t],
+        config=config,
+        mpc=mpc,
+        seed=seed,
+    )
+    if as_json:
+        _echo(result, True)
+        return
+    typer.echo(
+        "fault campaign (simulated): scenario | controller | exercise | supervisor | "
+        "violation steps pos/vel/torque | protective stop | fault met | RMS x baseline"
+    )
+    for cell in result["cells"]:
+        v = cell["violations"]
+        stop = cell["protective_stop_s"]
+        typer.echo(
+            f"  {cell['scenario']} | {cell['controller']} | {cell['trajectory']} | "
+            f"{'on' if cell['supervisor'] else 'off'} | {v['position_steps']}/"
+            f"{v['velocity_steps']}/{v['torque_steps']} | "
+            f"{'-' if stop is None else f'{stop:.3f} s'} | "
+            f"{ {None: '-', True: 'yes', False: 'NO'}[cell['faults_met']] } | "
+            f"{cell['rms_ratio']:.2f}"
+        )
+    typer.echo(
+        f"violation steps: supervisor on {result['supervised_violation_steps']}, "
+        f"off {result['unsupervised_violation_steps']}"
+    )
+
+
 @app.command("train-disturbance")
 @handles_errors
 def train_disturbance(
