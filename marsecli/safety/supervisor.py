@@ -13,8 +13,9 @@ Escalating actions:
    brakes every joint, τ = M₀(−q̇/τ_s) + h₀ within the torque limits, τ_s = stop time / 6, so a
    velocity decays to e⁻⁶ (0.25 %) of itself within the stop time; once every joint is below
    1°/s, a gravity-compensated hold keeps the arm where it stopped, τ = M₀(K_p(q_s − q) − K_d q̇)
-   + h₀. Both are latched until the next trial: a person is never handed back to a controller
-   that faulted.
+   + h₀, q_s clamped into the safe set (a joint that stopped beyond its margin is brought back
+   inside). Both are latched until the next trial: a person is never handed back to a
+   controller that faulted.
 
 Defaults (:class:`SafetySettings`), and why:
 
@@ -23,8 +24,9 @@ Defaults (:class:`SafetySettings`), and why:
 * safe velocity 90 % of the limit: room for the stop's first millisecond;
 * tracking bound 15°: therapy motions are slow, a controller this far off has lost the arm;
 * reference velocity 80 % of the limit;
-* stale after 50 periods (50 ms, the Myo's update period) of identical readings while the
-  reference moves faster than 0.05 rad/s (at rest identical readings are legitimate);
+* stale after 10 periods of identical readings while the reference moves faster than
+  0.05 rad/s: an 18-bit encoder then changes every 0.5 ms, so 10 ms without a change is about 20
+  missed counts (at rest identical readings are legitimate);
 * stop time 0.3 s; hold gains K_p = 100 s⁻², K_d = 20 s⁻¹ (critically damped, 0.1 s).
 """
 
@@ -66,7 +68,7 @@ class SafetySettings:
     velocity_share: float = 0.9
     tracking_deg: float = 15.0
     reference_velocity_share: float = 0.8
-    stale_periods: int = 50
+    stale_periods: int = 10
     stop_time_s: float = 0.3
     hold_kp: float = 100.0
     hold_kd: float = 20.0
@@ -202,7 +204,7 @@ class Supervisor:
         finite_q = np.where(np.isfinite(q), q, self._hold)
         finite_dq = np.where(np.isfinite(dq), dq, 0.0)
         if self.mode == 1 and np.abs(finite_dq).max() < _STILL:
-            self.mode, self._hold = 2, finite_q.copy()
+            self.mode, self._hold = 2, np.clip(finite_q, self._lo, self._hi)
             self._event(t, "stop-complete", 0, t - self.stop_at, True)
         if self.mode == 1:
             nu = -self._brake * finite_dq

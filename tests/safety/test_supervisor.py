@@ -100,7 +100,7 @@ def test_a_frozen_sensor_is_stale(arm, setting):
     plant = Frozen(model, PlantSettings(), arm.torque_min, arm.torque_max)
     run_trial(law, plant, reference, reference.q[0], 2500, reference.dq[0])
     stale = [e for e in law.events if e[1] == "stale"]
-    assert stale and 1.0 < stale[0][0] < 1.0 + 0.06 + 0.01
+    assert stale and 1.0 < stale[0][0] < 1.0 + 0.02
 
 
 def test_the_reference_is_clamped_and_rate_limited(arm, setting):
