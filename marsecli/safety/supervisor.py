@@ -6,7 +6,10 @@ Escalating actions:
 
 1. Before the trial, the reference is clamped into the safe set (the joint limits less a margin)
    and its velocity limited (:func:`safe_reference`).
-2. Each period, a commanded torque beyond the torque limits is clamped to them.
+2. Each period, a reading no arm can produce — a position jump or a velocity beyond three times
+   the velocity limit's — is replaced by the last plausible one for the controller (an encoder
+   glitch); readings replaced for longer than ``stale_periods`` count as stale. A commanded
+   torque beyond the torque limits is clamped to them.
 3. A measurement or command that is not finite, a joint inside its position margin or beyond
    its safe velocity, a tracking error beyond its bound, or a stale measurement (unchanged for
    ``stale_periods`` while the reference moves) starts the protective stop: the nominal model
@@ -46,6 +49,7 @@ __all__ = ["EVENTS", "MODES", "SafetySettings", "Supervisor", "safe_reference"]
 EVENTS = (
     "reference-clamped",
     "reference-rate-limited",
+    "implausible-reading",
     "torque-clamped",
     "nonfinite",
     "position",
@@ -146,6 +150,8 @@ class Supervisor:
         self._active: set[tuple[str, int]] = set()
         self._last = None
         self._same = 0
+        self._good: tuple[NDArray, NDArray] | None = None
+        self._replaced = 0
         self._hold = np.zeros(7)
         self._modes = np.zeros(steps)
 
@@ -162,6 +168,22 @@ class Supervisor:
             self._active.add(key)
         elif not active:
             self._active.discard(key)
+
+    def _plausible(self, t: float, q: NDArray, dq: NDArray) -> tuple[NDArray, NDArray, bool]:
+        """The reading, or the last plausible one in its place; and whether it was replaced."""
+        limit = 3.0 * self._vmax / self.settings.velocity_share
+        finite = np.all(np.isfinite(q)) and np.all(np.isfinite(dq))
+        if self._good is None or not finite:
+            return q, dq, False
+        periods = self._replaced + self._same + 1  # since the reading last changed
+        jump = np.abs(q - self._good[0]) > limit * self.reference.dt * periods
+        wild = jump | (np.abs(dq) > limit)
+        self._event(t, "implausible-reading", int(np.argmax(wild)), q[np.argmax(wild)], wild.any())
+        if wild.any():
+            self._replaced += 1
+            return self._good[0], self._good[1], True
+        self._replaced = 0
+        return q, dq, False
 
     def _faults(self, k: int, q: NDArray, dq: NDArray) -> list[tuple[str, int, float]]:
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
@@ -180,11 +202,16 @@ class Supervisor:
         self._last = q.copy()
         if self._same >= self.settings.stale_periods and np.abs(dq_d).max() > _MOVING:
             found.append(("stale", int(np.argmax(np.abs(dq_d))), self._same))
+        if self._replaced > self.settings.stale_periods:
+            found.append(("stale", 0, self._replaced))
         return found
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
         """The torque for the motors at step ``k``."""
         t = k * self.reference.dt
+        q, dq, replaced = self._plausible(t, q, dq)
+        if not replaced and np.all(np.isfinite(q)) and np.all(np.isfinite(dq)):
+            self._good = (q.copy(), dq.copy())
         faults = self._faults(k, q, dq)
         if self.mode == 0 and faults:
             for code, joint, value in faults:

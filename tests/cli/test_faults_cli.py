@@ -21,7 +21,8 @@ def test_a_small_campaign(tmp_path):
     }
     assert all((out / f"{c['trial'].split('/')[-1]}").exists() for c in report["cells"])
     spiked = cells[("spike:4:1.0:0:0.3", True)]
-    assert spiked["faults_met"] and spiked["protective_stop_s"] >= 1.0
+    assert spiked["faults_met"] and spiked["events"].get("implausible-reading", 0) >= 1
+    assert spiked["protective_stop_s"] is None and spiked["rms_ratio"] < 1.1  # glitch ridden out
     assert cells[("none", True)]["faults_met"] is None
     assert cells[("none", True)]["rms_ratio"] == 1.0
     unsupervised = cells[("spike:4:1.0:0:0.3", False)]
