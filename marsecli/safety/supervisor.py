@@ -136,7 +136,9 @@ class Supervisor:
         box = arm.limits(limits)
         margin = np.radians(settings.position_margin_deg)
         self._lo, self._hi = np.asarray(box.lower) + margin, np.asarray(box.upper) - margin
-        self._vmax = settings.velocity_share * np.asarray(arm.velocity_max, float)
+        self._vlimit = np.asarray(arm.velocity_max, float)
+        self._vmax = settings.velocity_share * self._vlimit
+        self._range = (np.asarray(box.lower, float), np.asarray(box.upper, float))
         self._tmin, self._tmax = np.asarray(arm.torque_min), np.asarray(arm.torque_max)
         self._track = np.radians(settings.tracking_deg)
         self._brake = 6.0 / settings.stop_time_s
@@ -228,8 +230,11 @@ class Supervisor:
                     self._event(t, "torque-clamped", j, tau[j], clipped[j] != tau[j])
                 self._modes[k] = 0
                 return clipped
-        finite_q = np.where(np.isfinite(q), q, self._hold)
-        finite_dq = np.where(np.isfinite(dq), dq, 0.0)
+        # The fallback's model sees only readings an arm can have: non-finite ones replaced (the
+        # hold position, rest), the rest bounded to the joint ranges and 3x the velocity limit.
+        finite_q = np.clip(np.where(np.isfinite(q), q, self._hold), self._range[0], self._range[1])
+        speed = 3.0 * self._vlimit
+        finite_dq = np.clip(np.where(np.isfinite(dq), dq, 0.0), -speed, speed)
         if self.mode == 1 and np.abs(finite_dq).max() < _STILL:
             self.mode, self._hold = 2, np.clip(finite_q, self._lo, self._hi)
             self._event(t, "stop-complete", 0, t - self.stop_at, True)
