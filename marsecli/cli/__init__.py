@@ -782,6 +782,7 @@ def train_emg(
     """The CNN of Fig. 5.4 (313 parameters) and the GP/LDA/SVM baselines on T5.2's three
     feature pairs; prints T5.2 beside the thesis."""
     from marsecli.stages.emg import train as run
+    from marsecli.wrist.thesis import MOVEMENT_PAIRS
 
     result = run(windows, out, seed=seed, iterations=iterations)
     if as_json:
@@ -798,7 +799,7 @@ def train_emg(
             thesis = result["thesis"].get(name, {}).get(pair, {})
             cells = ", ".join(
                 f"{ours[m]:.2f} / " + (f"{thesis[m]:.2f}" if m in thesis else "-")
-                for m in ("flexion_extension", "ulnar_radial", "pronation_supination")
+                for m in MOVEMENT_PAIRS
             )
             typer.echo(f"  {name:4s} {pair:8s} {cells}; {ours['all']:.2f}")
 

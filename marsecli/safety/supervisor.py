@@ -142,7 +142,6 @@ class Supervisor:
         self._tmin, self._tmax = np.asarray(arm.torque_min), np.asarray(arm.torque_max)
         self._track = np.radians(settings.tracking_deg)
         self._brake = 6.0 / settings.stop_time_s
-        self.names = (*controller.names, "supervisor_mode")
 
     def reset(self, steps: int) -> None:
         """Back to running the controller, with room for ``steps`` logged steps."""

@@ -11,13 +11,10 @@ within half a second after.
 
 from pathlib import Path
 
-import numpy as np
-
 from marsecli.errors import InputError
-from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import Fault, parse_faults
-from marsecli.stages.trials import TRIAL_SCHEMA, evaluate, simulate
+from marsecli.stages.trials import evaluate, simulate
 
 __all__ = ["campaign"]
 
@@ -25,13 +22,10 @@ __all__ = ["campaign"]
 ANSWER_S = 0.5
 
 
-def _met(path: Path, fault: Fault) -> bool:
-    """Whether the supervisor logged an event while ``fault`` acted or within
+def _met(times: list[float], fault: Fault) -> bool:
+    """Whether an event (its ``times``, s) came while ``fault`` acted or within
     :data:`ANSWER_S` after it."""
-    times = read_artifact(path, TRIAL_SCHEMA).data.get("events/t", np.zeros(0))
-    return bool(
-        np.any((times >= fault.start - 1e-9) & (times <= fault.start + fault.duration + ANSWER_S))
-    )
+    return any(fault.start - 1e-9 <= t <= fault.start + fault.duration + ANSWER_S for t in times)
 
 
 def campaign(
@@ -77,7 +71,9 @@ def campaign(
     report = []
     for controller, trajectory, k, supervised, path in cells:
         row = rows[str(path)]
-        supervisor = row.get("supervisor", {"events": {}, "protective_stop_s": None})
+        supervisor = row.get(
+            "supervisor", {"events": {}, "event_times_s": [], "protective_stop_s": None}
+        )
         faults = [] if k == 0 else schedules[k - 1]
         report.append(
             {
@@ -92,7 +88,7 @@ def campaign(
                 "events": supervisor["events"],
                 "faults_met": None
                 if not (supervised and faults)
-                else all(_met(path, f) for f in faults),
+                else all(_met(supervisor["event_times_s"], f) for f in faults),
                 "rms_ratio": row["mean_rms_rad"]
                 / max(baseline[(controller, trajectory, supervised)], 1e-12),
             }

@@ -66,11 +66,17 @@ def _config(path: Path | None) -> tuple[dict, str]:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
 
 
-def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
-    known = {f.name for f in fields(PlantSettings)}
+def _only_fields(name: str, section: dict, settings: type, extra: tuple[str, ...] = ()) -> None:
+    """Refuse keys of the config section ``[name]`` that are neither fields of the dataclass
+    ``settings`` nor in ``extra``."""
+    known = {f.name for f in fields(settings)} | set(extra)
     unknown = sorted(set(section) - known)
     if unknown:
-        raise InputError(f"[plant] has unknown keys {unknown}; known: {sorted(known)}")
+        raise InputError(f"[{name}] has unknown keys {unknown}; known: {sorted(known)}")
+
+
+def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
+    _only_fields("plant", section, PlantSettings)
     values = dict(section)
     values.setdefault("seed", seed)
     if not subject_given:
@@ -102,15 +108,12 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     field of :class:`FixedTimeSettings` to override, and the disturbance bounds ``w`` (|ẇ|) and
     ``w0`` (|w(0)|) for the fixed-time bound (5.56) (0 by default: the nominal bound)."""
     section = dict(section or {})
+    _only_fields("fxt", section, FixedTimeSettings, ("preset", "w", "w0"))
     presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
     preset = section.pop("preset", "simulation")
     if preset not in presets:
         raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
     w, w0 = (np.asarray(section.pop(key, 0.0), float) for key in ("w", "w0"))
-    names = {f.name for f in fields(FixedTimeSettings)}
-    unknown = sorted(set(section) - names)
-    if unknown:
-        raise InputError(f"[fxt] has unknown keys {unknown}; known: preset, w, w0, {sorted(names)}")
     values = {
         k: tuple(map(float, v)) if isinstance(v, list) else float(v) for k, v in section.items()
     }
@@ -120,10 +123,7 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
 def _safety(section: dict) -> SafetySettings:
     """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
     :mod:`marsecli.safety.supervisor`)."""
-    names = {f.name for f in fields(SafetySettings)}
-    unknown = sorted(set(section) - names)
-    if unknown:
-        raise InputError(f"[safety] has unknown keys {unknown}; known: {sorted(names)}")
+    _only_fields("safety", section, SafetySettings)
     return SafetySettings(**section)
 
 
@@ -331,6 +331,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             codes = artifact.data["events/code"]
             row["supervisor"] = {
                 "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
+                "event_times_s": artifact.data["events/t"].tolist(),
                 "protective_stop_s": artifact.attrs.get("protective_stop_s"),
             }
         if "signals/eta" in artifact.data:

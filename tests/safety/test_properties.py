@@ -31,8 +31,6 @@ vector = st.lists(value, min_size=7, max_size=7).map(np.array)
 class Scripted:
     """A controller whose commands the test draws (any values at all)."""
 
-    names = ("nu",)
-
     def __init__(self, commands):
         self.commands = commands
 

@@ -23,7 +23,6 @@ class Faulty:
 
     def __init__(self, inner, start: int, fault: str) -> None:
         self.inner, self.start, self.fault = inner, start, fault
-        self.names = inner.names
 
     def reset(self, steps: int) -> None:
         self.inner.reset(steps)
