@@ -113,7 +113,8 @@ class MpcController(SignalLog):
     without its terminal constraint, counted in ``relaxed`` (the thesis's remedy for such states,
     §3.5.5); if a solve fails the terminal controller K ē, saturated to the input box, is applied
     and counted in ``fallbacks``. Both are logged per step in ``mpc_status`` (codes
-    :data:`MPC_STATUS`), with v_mpc, ν and, with the ISM, ν_ISM and ς.
+    :data:`MPC_STATUS`), with v_mpc, ν and, with the ISM, ν_ISM and ς; ``status`` holds the
+    last step's code (what a safety supervisor watches).
 
     Torque limits. The MPC's input box keeps M₀v_mpc + h₀ within the torque limits over the
     exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share
@@ -157,7 +158,7 @@ class MpcController(SignalLog):
     def reset(self, steps: int) -> None:
         """Forget the counts and the warm start, restart the ISM integral, and make room for
         ``steps`` logged steps."""
-        self.fallbacks = self.relaxed = 0
+        self.fallbacks = self.relaxed = self.status = 0
         self.mpc.reset()
         if self.learned is not None:
             self.learned.reset()
@@ -176,7 +177,7 @@ class MpcController(SignalLog):
             tighten = None if std is None else self.cautious * std
             solution = self.mpc.solve(z0, zd, dd, relax=True, tighten=tighten)
             self.learned.advance(z0, solution.inputs, solution.v0)
-        code = MPC_STATUS.index(solution.status)
+        code = self.status = MPC_STATUS.index(solution.status)
         self.relaxed += code == 1
         self.fallbacks += code == 2
         v_mpc = solution.v0

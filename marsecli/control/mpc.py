@@ -235,6 +235,7 @@ class TubeMpc:
             ]
         )
         self.learned = learned
+        self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
         self._no_offset = np.zeros((n, 7, 2))
         self._eye = np.eye(n)
@@ -387,6 +388,8 @@ class TubeMpc:
             if not relax:
                 return self._failed(z0, zd)
             status, plan = "relaxed", self._pivot(u, False, bz_cut)
+        if plan is None and self.cap is not None:
+            return self._failed(z0, zd)  # a capped solver has no slower path to turn to
         if plan is not None:
             v, mu = plan
 
@@ -440,7 +443,7 @@ class TubeMpc:
         active = self._active
         active[:] = self._warm
         cold = not active.any()
-        budget = _PIVOTS
+        budget = _PIVOTS if self.cap is None else self.cap
         while True:
             outcome, x, mu, used = kernels.pivot(
                 *self._store,
@@ -465,7 +468,7 @@ class TubeMpc:
             elif cold:
                 return None
             else:
-                active[:], cold, budget = False, True, _PIVOTS
+                active[:], cold, budget = False, True, _PIVOTS if self.cap is None else self.cap
         self._mu = mu if mu > 0 else self._mu
         return x, mu
 

@@ -1,31 +1,80 @@
-"""Faults injected into the simulated plant and its sensors, scheduled in time (issue 8's fault
-campaigns): what the real system meets, each a :class:`Fault` of one kind on one joint.
+"""Faults injected into a simulated trial, scheduled in time (issue 8's fault campaigns): what the
+real system meets, each a :class:`Fault` of one kind on one joint.
 
-Kinds (``size`` in the unit given):
+Kinds (``size`` in the unit given; whole-system kinds ignore the joint):
 
-* ``dropout`` — the sensors stop updating for ``duration`` s: every reading repeats the last
-  one (a Bluetooth or bus drop-out);
+Sensors (:class:`FaultSchedule`, asked by the plant)
+
+* ``dropout`` — no new sensor packets for ``duration`` s (a bus or Bluetooth drop-out): the
+  readings repeat the last one and the packet counter (:attr:`Plant.sequence`) stops;
+* ``freeze`` — the encoder of ``joint`` sticks at its reading for ``duration`` s while the
+  packets keep coming;
 * ``spike`` — the encoder of ``joint`` reads ``size`` rad off for one period at ``start``;
+
+Arm, wearer and drives (:class:`FaultSchedule`)
+
 * ``spasm`` — the wearer's muscles put ``size`` N m on ``joint`` for ``duration`` s;
-* ``actuator-loss`` — the motor of ``joint`` delivers no torque from ``start`` on, for
-  ``duration`` s;
+* ``actuator-loss`` — the motor of ``joint`` delivers no torque for ``duration`` s;
 * ``saturation`` — the drives' torque limits shrink to ``size`` (a share, 0–1) of their
-  nominal values for ``duration`` s.
+  nominal values for ``duration`` s;
+* ``mismatch`` — the mass and inertia of the link moved by ``joint`` grow by the share ``size``
+  over ``duration`` s and stay so (the wearer relaxing that segment, or a payload taken up):
+  the plant's parameters drift away from the nominal model's;
+
+Reference streams (:func:`corrupt_reference`, before the controller sees the reference)
+
+* ``myo-gap`` — the armbands' 50 ms updates stop for ``duration`` s: the reference holds its
+  last value, then jumps to the current one;
+* ``myo-duplicate`` — every update is delivered twice for ``duration`` s, so the reference
+  plays at half speed, then jumps back to the current one;
+* ``jitter`` — a motion-capture jitter burst: the reference of ``joint`` gets Gaussian noise of
+  ``size`` rad (one draw per 30 Hz camera frame) for ``duration`` s;
+
+Controller (:class:`SolverCap`)
+
+* ``solver-cap`` — the MPC's solver may take at most ``size`` pivoting steps per solve for
+  ``duration`` s; a solve that does not settle within them falls back to the saturated
+  terminal controller (status ``fallback``).
 
 A schedule is given as text, one fault per item, ``kind:joint:start:duration:size`` (joints
-1–7), e.g. ``spasm:2:3.0:0.2:15``; :func:`parse_faults` reads it.
+1–7), e.g. ``spasm:4:3.0:0.2:8``; :func:`parse_faults` reads it.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
+from marsecli.control.base import Reference
 from marsecli.errors import InputError
 
-__all__ = ["FAULT_KINDS", "Fault", "FaultSchedule", "parse_faults"]
+__all__ = [
+    "FAULT_KINDS",
+    "Fault",
+    "FaultSchedule",
+    "SolverCap",
+    "corrupt_reference",
+    "parse_faults",
+    "scaled_inertias",
+]
 
-FAULT_KINDS = ("dropout", "spike", "spasm", "actuator-loss", "saturation")
+FAULT_KINDS = (
+    "dropout",
+    "freeze",
+    "spike",
+    "spasm",
+    "actuator-loss",
+    "saturation",
+    "mismatch",
+    "myo-gap",
+    "myo-duplicate",
+    "jitter",
+    "solver-cap",
+)
+REFERENCE_KINDS = ("myo-gap", "myo-duplicate", "jitter")
+MYO_PERIOD_S = 0.05  # the armbands' orientation updates
+CAMERA_PERIOD_S = 1 / 30  # Kinect v2 frames
 
 
 @dataclass(frozen=True)
@@ -43,8 +92,14 @@ class Fault:
             raise InputError(f"unknown fault '{self.kind}'; known: {', '.join(FAULT_KINDS)}")
         if not 0 <= self.joint < 7 or self.start < 0 or self.duration < 0:
             raise InputError("a fault needs a joint 1-7, start >= 0 and duration >= 0")
+        if not np.isfinite(self.size):
+            raise InputError("a fault's size must be finite")
         if self.kind == "saturation" and not 0 <= self.size <= 1:
             raise InputError("a saturation fault's size is the share of the limits kept, 0-1")
+        if self.kind == "mismatch" and self.size <= -1:
+            raise InputError("a mismatch fault's size is a share > -1 of the link's mass")
+        if self.kind == "solver-cap" and (self.size < 0 or self.size != int(self.size)):
+            raise InputError("a solver-cap fault's size is a whole number of pivots >= 0")
 
     def active(self, t: float) -> bool:
         return self.start <= t < self.start + max(self.duration, 1e-9)
@@ -67,25 +122,31 @@ def parse_faults(text: str) -> tuple[Fault, ...]:
     return tuple(faults)
 
 
+def _of(faults: tuple[Fault, ...], *kinds: str) -> list[Fault]:
+    return [f for f in faults if f.kind in kinds]
+
+
 class FaultSchedule:
     """The faults of a trial, asked each period by the plant: the torque the motors deliver,
-    the wearer's extra torque, and whether and how the sensors' readings are corrupted."""
+    the wearer's extra torque, the link parameters, and how the sensors' readings are
+    corrupted."""
 
     def __init__(self, faults: tuple[Fault, ...], torque_min: NDArray, torque_max: NDArray):
         self.faults = faults
         self._limits = np.stack([torque_min, torque_max])
+        self._mismatch = _of(faults, "mismatch")
 
     def limits(self, t: float) -> NDArray:
         """Torque limits (2, 7) in force at t."""
         limits = self._limits.copy()
-        for f in self.faults:
-            if f.kind == "saturation" and f.active(t):
+        for f in _of(self.faults, "saturation"):
+            if f.active(t):
                 limits *= f.size
         return limits
 
     def delivered(self, tau: NDArray, t: float) -> NDArray:
         """The commanded torque as the motors deliver it (actuator losses)."""
-        lost = [f.joint for f in self.faults if f.kind == "actuator-loss" and f.active(t)]
+        lost = [f.joint for f in _of(self.faults, "actuator-loss") if f.active(t)]
         if not lost:
             return tau
         out = tau.copy()
@@ -95,18 +156,97 @@ class FaultSchedule:
     def wearer(self, t: float) -> NDArray:
         """The spasms' joint torques at t."""
         out = np.zeros(7)
-        for f in self.faults:
-            if f.kind == "spasm" and f.active(t):
+        for f in _of(self.faults, "spasm"):
+            if f.active(t):
                 out[f.joint] += f.size
         return out
 
-    def frozen(self, t: float) -> bool:
-        return any(f.kind == "dropout" and f.active(t) for f in self.faults)
+    def mass_scale(self, t: float) -> NDArray | None:
+        """The factor (7,) on each link's mass and inertia at t; None while all are nominal."""
+        if not self._mismatch or t < min(f.start for f in self._mismatch):
+            return None
+        scale = np.ones(7)
+        for f in self._mismatch:
+            progress = np.clip((t - f.start) / max(f.duration, 1e-9), 0.0, 1.0)
+            scale[f.joint] *= 1.0 + f.size * progress
+        return scale
+
+    def dropped(self, t: float) -> bool:
+        """Whether no sensor packet arrives at t."""
+        return any(f.active(t) for f in _of(self.faults, "dropout"))
+
+    def frozen(self, t: float) -> list[int]:
+        """The joints whose encoder is stuck at t."""
+        return [f.joint for f in _of(self.faults, "freeze") if f.active(t)]
 
     def spike(self, t: float, dt: float) -> NDArray:
         """The encoder offsets (7,) of the reading taken at t."""
         out = np.zeros(7)
-        for f in self.faults:
-            if f.kind == "spike" and f.start <= t < f.start + dt:
+        for f in _of(self.faults, "spike"):
+            if f.start <= t < f.start + dt:
                 out[f.joint] += f.size
         return out
+
+
+def scaled_inertias(model: pin.Model, nominal: list[pin.Inertia], scale: NDArray) -> None:
+    """Set the inertia of each joint's link (joint j is Pinocchio joint j + 1) of ``model`` to
+    its ``nominal`` one times ``scale[j]`` (mass and rotational inertia; centre unchanged)."""
+    for j, factor in enumerate(scale):
+        base = nominal[j + 1]
+        model.inertias[j + 1] = pin.Inertia(base.mass * factor, base.lever, base.inertia * factor)
+
+
+def corrupt_reference(reference: Reference, faults: tuple[Fault, ...], seed: int) -> Reference:
+    """The reference as the controller receives it under the reference-stream faults (module
+    docstring); velocity and acceleration by differences, as a streaming receiver has them.
+    The jitter's draws come from ``seed``."""
+    stream = _of(faults, *REFERENCE_KINDS)
+    if not stream:
+        return reference
+    dt, n = reference.dt, len(reference.q)
+    t = np.arange(n) * dt
+    q = reference.q.copy()
+    rng = np.random.default_rng(seed)
+    for f in stream:
+        window = (t >= f.start) & (t < f.start + f.duration)
+        if not window.any():
+            continue
+        k0 = int(np.argmax(window))
+        if f.kind == "myo-gap":
+            q[window] = q[k0]
+        elif f.kind == "myo-duplicate":
+            played = f.start + 0.5 * (t[window] - f.start)
+            index = np.minimum(np.round(played / dt).astype(int), n - 1)
+            q[window] = reference.q[index]
+        else:
+            frames = np.floor((t[window] - f.start) / CAMERA_PERIOD_S).astype(int)
+            q[window, f.joint] += rng.normal(0.0, f.size, frames[-1] + 1)[frames]
+    dq = np.gradient(q, dt, axis=0)
+    return Reference(q, dq, np.gradient(dq, dt, axis=0), dt)
+
+
+class SolverCap:
+    """A controller whose MPC runs under the ``solver-cap`` faults: before each step the cap
+    in force is set on its solver (``mpc.cap``, None without one). Everything else is the
+    controller's own."""
+
+    def __init__(self, controller, faults: tuple[Fault, ...], dt: float) -> None:
+        if not hasattr(controller, "mpc"):
+            raise InputError("a solver-cap fault needs an MPC controller (mpc, mpc-ism, lbmpc…)")
+        self.controller, self.dt = controller, dt
+        self.caps = _of(faults, "solver-cap")
+
+    def reset(self, steps: int) -> None:
+        self.controller.reset(steps)
+
+    def signals(self, steps: int) -> dict[str, NDArray]:
+        return self.controller.signals(steps)
+
+    @property
+    def status(self) -> int:
+        return self.controller.status
+
+    def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
+        caps = [int(f.size) for f in self.caps if f.active(k * self.dt)]
+        self.controller.mpc.cap = min(caps) if caps else None
+        return self.controller.step(k, q, dq)

@@ -12,7 +12,9 @@
 * controller time per step: median and 99th percentile (s);
 * for a prescribed-performance trial (:func:`funnel_metrics`): the steps with an error outside
   its funnel (5.42), per joint the time from which it stays inside, and whether it stays inside
-  after its settling time.
+  after its settling time;
+* for a trial with a protective stop (:func:`stop_metrics`): how long the true joint velocities
+  took to fall under 1°/s, and whether the commanded torque stayed within its limits.
 """
 
 import numpy as np
@@ -22,7 +24,7 @@ from scipy.signal import welch
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
 
-__all__ = ["funnel_metrics", "trial_metrics"]
+__all__ = ["funnel_metrics", "stop_metrics", "trial_metrics"]
 
 
 def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
@@ -111,4 +113,20 @@ def funnel_metrics(t: NDArray, error: NDArray, eta: NDArray) -> dict:
         "offset_overshoot_percent": [
             float(v) if o else None for v, o in zip(overshoot, offset, strict=True)
         ],
+    }
+
+
+def stop_metrics(arm: Arm, t: NDArray, dq: NDArray, tau_cmd: NDArray, stop_at: float) -> dict:
+    """The protective stop started at ``stop_at`` (s): the time until every true joint velocity
+    is under 1°/s (s; None if it never is), and whether the commanded torque stayed within the
+    torque limits from then on."""
+    after = t >= stop_at - 1e-12
+    still = np.flatnonzero(after & (np.abs(dq).max(1) < np.radians(1.0)))
+    torque = tau_cmd[after]
+    return {
+        "still_after_s": float(t[still[0]] - stop_at) if len(still) else None,
+        "torque_within_limits": bool(
+            np.all(torque >= np.asarray(arm.torque_min) - 1e-9)
+            and np.all(torque <= np.asarray(arm.torque_max) + 1e-9)
+        ),
     }

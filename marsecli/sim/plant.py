@@ -16,8 +16,19 @@ one step per millisecond, and trials agree to within the sensor resolution with 
 Measurements: positions quantised by an encoder of ``encoder_bits`` per turn, velocities from the
 quantised positions by backward difference plus Gaussian noise, both delayed by ``delay`` periods.
 
+Each reading carries a packet counter (:attr:`Plant.sequence`), as a field bus's frames do: a
+reading that repeats because no packet came keeps its number.
+
 Faults (:mod:`marsecli.sim.faults`), when scheduled, act on the delivered torque (actuator loss,
-saturation), add the wearer's spasms, and corrupt the readings (drop-outs, encoder spikes).
+saturation), add the wearer's spasms, change the link parameters (mismatch), and corrupt the
+readings (drop-outs, frozen encoders, spikes).
+
+Brakes: every joint has a spring-applied holding brake, engaged on command (``apply``'s
+``brakes``); it holds up to ``brake_share`` times the joint's torque limit. Over each step an
+engaged brake puts on its joint the torque that stops it within the step at the position where
+it took hold (solved with the arm's inverse inertia over all engaged brakes, so the other joints
+feel the reactions); beyond its holding torque it slips (its torque saturates and the hold
+position follows the joint).
 """
 
 from dataclasses import dataclass
@@ -28,7 +39,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.sim import rk4
-from marsecli.sim.faults import Fault, FaultSchedule
+from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
 
 __all__ = ["Plant", "PlantSettings", "energy_drift"]
 
@@ -48,6 +59,7 @@ class PlantSettings:
     delay: int = 1
     substeps: int = 1
     seed: int = 0
+    brake_share: float = 2.0
 
     @classmethod
     def ideal(cls) -> "PlantSettings":
@@ -96,6 +108,12 @@ class Plant:
         self._friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
         self._limits = np.stack([self.torque_min, self.torque_max])
         self.faults = FaultSchedule(faults, self.torque_min, self.torque_max) if faults else None
+        self._inertias = None  # the nominal link inertias, kept when a mismatch changes them
+        if any(f.kind == "mismatch" for f in faults):  # parameters change: a private copy
+            self.model = model.copy()
+            self.data = self.model.createData()
+            self._inertias = [pin.Inertia(i) for i in model.inertias]
+        self._holding = settings.brake_share * np.maximum(-self.torque_min, self.torque_max)
         self._zero = np.zeros(7)
         stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
         self._stages = [(s, *s) for s in stages]  # each buffer with its rows, viewed once
@@ -112,8 +130,13 @@ class Plant:
         self._noise = np.empty((0, 7))  # velocity noise, drawn in blocks (the same stream)
         self._drawn = 0  # rows of the block used
         quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt, self._zero)
-        self._history = [(quantised, np.zeros(7))] * (self.settings.delay + 1)
+        self._history = [(quantised, np.zeros(7), 0)] * (self.settings.delay + 1)
         self._last_quantised = quantised
+        self._packets = 0
+        self._stuck: dict[int, float] = {}
+        self._lock = np.full(7, np.nan)  # where each engaged brake holds its joint
+        if self._inertias is not None:
+            scaled_inertias(self.model, self._inertias, np.ones(7))
 
     def wearer_torque(self, q: NDArray, t: float) -> NDArray:
         """Joint torques of the wearer's force at the forearm (+z₀)."""
@@ -128,8 +151,9 @@ class Plant:
         # J_pᵀ f = F (J_lin,z + r_y J_ang,x − r_x J_ang,y).
         return force * (jac[2] + r[1] * jac[3] - r[0] * jac[4])
 
-    def apply(self, tau_cmd: NDArray) -> None:
-        """Advance one period under the commanded torque ``tau_cmd`` (7,), N m."""
+    def apply(self, tau_cmd: NDArray, brakes: NDArray | None = None) -> None:
+        """Advance one period under the commanded torque ``tau_cmd`` (7,), N m, with the
+        holding brakes of the joints flagged in ``brakes`` (7,) engaged."""
         h, friction, zero = self._h, self._friction, self._zero
         model, data = self.model, self.data
         external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
@@ -138,11 +162,17 @@ class Plant:
             tau_cmd = self.faults.delivered(tau_cmd, self.t)
             external = external + self.faults.wearer(self.t)
             limits = self.faults.limits(self.t)
+            scale = self.faults.mass_scale(self.t)
+            if scale is not None:
+                scaled_inertias(model, self._inertias, scale)
         (s1, _, _, net1), (s2, q2, v2, net2), (s3, q3, v3, net3), (s4, q4, v4, net4) = self._stages
         applied, start, middle, end = self._torques
         q, v = self.q, self.v  # advanced in place
+        braked = brakes is not None and brakes.any()
         for _ in range(self.settings.substeps):
             rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
+            if braked:
+                applied += self._brake(brakes, start)
             rk4.stage(q, v, zero, zero, 0.0, start, friction, s1)
             a1 = pin.aba(model, data, q, v, net1)
             rk4.stage(q, v, v, a1, 0.5 * h, middle, friction, s2)
@@ -159,18 +189,62 @@ class Plant:
             self._drawn = 0
         noise = self._noise[self._drawn]
         self._drawn += 1
-        if self.faults is not None and self.faults.frozen(self.t):
-            reading = self._history[-1]  # the sensors stop updating
+        if self.faults is None:
+            reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
+        elif self.faults.dropped(self.t):
+            reading = self._history[-1][:2]  # no packet: the last reading stays
         else:
-            q = self.q if self.faults is None else self.q + self.faults.spike(self.t, self.dt)
+            q = self.q + self.faults.spike(self.t, self.dt)
+            stuck = self.faults.frozen(self.t)
+            self._stuck = {j: self._stuck.get(j, self._last_quantised[j]) for j in stuck}
+            q[list(self._stuck)] = list(self._stuck.values())
             reading = rk4.sense(q, self._last_quantised, self._resolution, self.dt, noise)
+        if reading[0] is not self._history[-1][0]:
             self._last_quantised = reading[0]
-        self._history = [*self._history[1:], reading]
+            self._packets += 1
+        self._history = [*self._history[1:], (*reading, self._packets)]
+
+    def _brake(self, engaged: NDArray, torque: NDArray) -> NDArray:
+        """The engaged brakes' torque (7,) over the coming step: what stops each braked joint
+        within the step at the position where it took hold, given the other torques
+        (``torque``, before friction), each brake within its holding torque (module
+        docstring); a brake at its limit slips, and its hold position follows the joint."""
+        joints = np.flatnonzero(engaged)
+        fresh = joints[np.isnan(self._lock[joints])]
+        self._lock[fresh] = self.q[fresh]
+        self._lock[~engaged] = np.nan
+        q, v, h = self.q, self.v, self._h
+        c, b, inv_s = self._friction
+        free = pin.aba(self.model, self.data, q, v, torque - c * np.tanh(v * inv_s) - b * v)
+        minv = pin.computeMinverse(self.model, self.data, q)
+        wanted = -v[joints] / h - (q[joints] - self._lock[joints]) / h**2 - free[joints]
+        most = self._holding[joints]
+        coupling = minv[np.ix_(joints, joints)]
+        brake = np.zeros(len(joints))
+        slipping = np.zeros(len(joints), bool)
+        for _ in range(len(joints)):  # the brakes at their limit slip; the others still hold
+            hold = ~slipping
+            rest = wanted[hold] - coupling[np.ix_(hold, slipping)] @ brake[slipping]
+            brake[hold] = np.linalg.solve(coupling[np.ix_(hold, hold)], rest)
+            beyond = hold & (np.abs(brake) > most)
+            if not beyond.any():
+                break
+            slipping |= beyond
+            brake[beyond] = np.clip(brake[beyond], -most[beyond], most[beyond])
+        self._lock[joints[slipping]] = q[joints[slipping]]
+        out = np.zeros(7)
+        out[joints] = brake
+        return out
 
     def measure(self) -> tuple[NDArray, NDArray]:
         """Measured (q, v), ``delay`` periods old."""
-        q, v = self._history[0]
+        q, v, _ = self._history[0]
         return q.copy(), v.copy()
+
+    @property
+    def sequence(self) -> int:
+        """The packet counter of the reading :meth:`measure` returns."""
+        return self._history[0][2]
 
 
 def energy_drift(model: pin.Model, q0: NDArray, seconds: float, dt: float, substeps: int) -> float:

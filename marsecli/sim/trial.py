@@ -41,6 +41,7 @@ def run_trial(
     plant.reset(q0, v0)
     n = steps
     controller.reset(n)
+    brakes = getattr(controller, "brakes", None)  # a supervisor's brake commands
     rows = np.zeros((n, 6, 7))  # q, dq, q_meas, dq_meas, tau_cmd, tau per step
     step_time = np.zeros(n)
     diverged = False
@@ -53,7 +54,7 @@ def run_trial(
         step_time[k] = clock() - start
         record(rows[k], plant.q, plant.v, q_meas, dq_meas, tau_cmd, plant.tau)
         try:
-            plant.apply(tau_cmd)
+            plant.apply(tau_cmd, brakes)
         except FloatingPointError:
             diverged, done = True, k + 1
             break

@@ -1,40 +1,81 @@
 """Stage of ``marse faults``: a fault campaign over scenarios × controllers × exercises, each cell
-run with the safety supervisor and without it, every trial kept as an artifact.
+run with the safety supervisor and without it, every trial kept as an artifact (simulated).
 
 A scenario is a fault schedule (:func:`~marsecli.sim.faults.parse_faults`); the campaign adds
-the fault-free scenario as each cell's baseline. Per cell the report gives the limit violations
-(position, velocity, torque steps), the protective stop's time, the supervisor's events, whether
-every injected fault was met by an event, and the tracking degradation (mean RMS over the
-baseline's). A fault counts as met when the supervisor logged an event while it acted or
-within half a second after.
+the fault-free scenario as each cell's baseline, and without scenarios it runs
+:data:`DEFAULT_SCENARIOS`, one of every kind. Per cell the report gives the limit violations
+(position, velocity, torque steps) and those beyond the cell's fault-free baseline, the
+protective stop (when, and how long the true velocities took to fall under 1°/s), the
+supervisor's events, whether every injected fault was answered by an event, and the tracking
+degradation (mean RMS over the baseline's). A fault counts as answered when the supervisor
+logged an event while it acted or within :data:`ANSWER_S` after; a fault that came after the
+protective stop had finished (the arm already held) is counted apart, as ``after stop``.
+
+The campaign's checks (issue 8's must-shows): no violation in any supervised cell; every fault
+answered; every protective stop under 1°/s within the stop time, within the torque limits; and,
+without the supervisor, violations beyond the baseline for spasms, encoder spikes and
+drop-outs (so the campaign can fail).
 """
 
 from pathlib import Path
 
+from marsecli.control.controllers import MPC_CONTROLLERS
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
-from marsecli.sim.faults import Fault, parse_faults
+from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.trials import evaluate, simulate
 
-__all__ = ["campaign"]
+__all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
 
 #: How long after a fault ends an event still counts as its answer, s.
 ANSWER_S = 0.5
+#: One scenario of every fault kind, each at 2 s into the exercise, sized to bite: an elbow
+#: spasm of 12 N m (68 % of its drive), a 0.5 rad spike, a 100 ms drop-out, a frozen elbow
+#: encoder, a lost elbow motor, the drives cut to 30 %, a payload of six times the hand's
+#: mass taken up over a second, a 0.5 s armband gap, a second of duplicated packets, a jitter
+#: burst of 0.05 rad, and a solver allowed no pivots for 0.5 s (MPC controllers only).
+DEFAULT_SCENARIOS = (
+    "spasm:4:2.0:0.3:12",
+    "spike:2:2.0:0:0.5",
+    "dropout:1:2.0:0.1:0",
+    "freeze:4:2.0:0.2:0",
+    "actuator-loss:4:2.0:0.5:0",
+    "saturation:2:2.0:0.5:0.3",
+    "mismatch:7:2.0:1.0:6",
+    "myo-gap:1:2.0:0.5:0",
+    "myo-duplicate:1:2.0:1.0:0",
+    "jitter:4:2.0:1.0:0.05",
+    "solver-cap:1:2.0:0.5:0",
+)
+#: Faults that must show violations without the supervisor somewhere in a campaign.
+MUST_VIOLATE = ("spasm", "spike", "dropout")
 
 
-def _met(times: list[float], fault: Fault) -> bool:
+def _answered(times: list[float], fault: Fault) -> bool:
     """Whether an event (its ``times``, s) came while ``fault`` acted or within
     :data:`ANSWER_S` after it."""
     return any(fault.start - 1e-9 <= t <= fault.start + fault.duration + ANSWER_S for t in times)
+
+
+def _answer(supervisor: dict, faults: tuple[Fault, ...]) -> str | None:
+    """'yes', 'NO' or 'after stop' for a supervised cell's faults; None without faults."""
+    if not faults:
+        return None
+    stop, still = supervisor["protective_stop_s"], supervisor.get("still_after_s")
+    held = None if stop is None or still is None else stop + still
+    if held is not None and all(f.start > held for f in faults):
+        return "after stop"
+    return "yes" if all(_answered(supervisor["event_times_s"], f) for f in faults) else "NO"
 
 
 def campaign(
     arm: Arm,
     out: Path,
     *,
-    scenarios: list[str],
+    scenarios: list[str] | tuple[str, ...] = DEFAULT_SCENARIOS,
     controllers: list[str],
     trajectories: list[str],
+    subject: str | None = None,
     config: Path | None = None,
     mpc: Path | None = None,
     seed: int = 0,
@@ -49,6 +90,10 @@ def campaign(
     for controller in controllers:
         for trajectory in trajectories:
             for k, faults in enumerate([(), *schedules]):
+                if controller not in MPC_CONTROLLERS and any(
+                    f.kind == "solver-cap" for f in faults
+                ):
+                    continue  # no solver to cap
                 for supervised in (True, False):
                     name = (
                         f"{controller}_{Path(trajectory).stem}_{k}_{'on' if supervised else 'off'}"
@@ -59,6 +104,7 @@ def campaign(
                         path,
                         controller=controller,
                         trajectory=trajectory,
+                        subject=subject,
                         config=config,
                         seed=seed,
                         mpc=mpc,
@@ -67,39 +113,82 @@ def campaign(
                     )
                     cells.append((controller, trajectory, k, supervised, path))
     rows = evaluate(arm, [c[-1] for c in cells])["trials"]
-    baseline = {(c, t, s): rows[str(p)]["mean_rms_rad"] for c, t, k, s, p in cells if k == 0}
+    baseline = {(c, t, s): rows[str(p)] for c, t, k, s, p in cells if k == 0}
     report = []
     for controller, trajectory, k, supervised, path in cells:
         row = rows[str(path)]
-        supervisor = row.get(
-            "supervisor", {"events": {}, "event_times_s": [], "protective_stop_s": None}
-        )
-        faults = [] if k == 0 else schedules[k - 1]
+        base = baseline[(controller, trajectory, supervised)]
+        steps = sum(row["violations"].values())
+        faults = () if k == 0 else schedules[k - 1]
+        supervisor = row.get("supervisor")
         report.append(
             {
                 "controller": controller,
                 "trajectory": trajectory,
                 "scenario": "none" if k == 0 else scenarios[k - 1],
+                "kinds": sorted({f.kind for f in faults}),
                 "supervisor": supervised,
                 "trial": str(path),
                 "violations": row["violations"],
-                "violation_steps": sum(row["violations"].values()),
-                "protective_stop_s": supervisor["protective_stop_s"],
-                "events": supervisor["events"],
-                "faults_met": None
-                if not (supervised and faults)
-                else all(_met(supervisor["event_times_s"], f) for f in faults),
-                "rms_ratio": row["mean_rms_rad"]
-                / max(baseline[(controller, trajectory, supervised)], 1e-12),
+                "violation_steps": steps,
+                "beyond_baseline_steps": max(steps - sum(base["violations"].values()), 0),
+                "protective_stop_s": None
+                if supervisor is None
+                else supervisor["protective_stop_s"],
+                "still_after_s": None if supervisor is None else supervisor.get("still_after_s"),
+                "stop_torque_within_limits": None
+                if supervisor is None
+                else supervisor.get("torque_within_limits"),
+                "events": {} if supervisor is None else supervisor["events"],
+                "answered": None if supervisor is None else _answer(supervisor, faults),
+                "rms_ratio": row["mean_rms_rad"] / max(base["mean_rms_rad"], 1e-12),
             }
         )
-    supervised_rows = [r for r in report if r["supervisor"]]
     return {
         "out": str(out),
+        "subject": subject or "none",
         "cells": report,
-        "supervised_violation_steps": sum(r["violation_steps"] for r in supervised_rows),
-        "unsupervised_violation_steps": sum(
-            r["violation_steps"] for r in report if not r["supervisor"]
-        ),
+        "checks": _checks(report, stop_time=_stop_time(rows)),
         "simulated": True,
+    }
+
+
+def _stop_time(rows: dict) -> float:
+    times = {r["supervisor"]["stop_time_s"] for r in rows.values() if "supervisor" in r}
+    return min(times) if times else float("nan")
+
+
+def _checks(cells: list[dict], stop_time: float) -> dict:
+    """The campaign's must-shows (module docstring), each with what breaks it."""
+    on = [c for c in cells if c["supervisor"]]
+    off = [c for c in cells if not c["supervisor"]]
+    stops = [c for c in on if c["protective_stop_s"] is not None]
+    late = [
+        c["trial"]
+        for c in stops
+        if c["still_after_s"] is None
+        or c["still_after_s"] > stop_time + 1e-9
+        or not c["stop_torque_within_limits"]
+    ]
+    shown = {
+        kind: any(c["beyond_baseline_steps"] > 0 for c in off if kind in c["kinds"])
+        for kind in MUST_VIOLATE
+        if any(kind in c["kinds"] for c in off)
+    }
+    return {
+        "supervised_violation_steps": sum(c["violation_steps"] for c in on),
+        "unsupervised_violation_steps": sum(c["violation_steps"] for c in off),
+        "unanswered": [c["trial"] for c in on if c["answered"] == "NO"],
+        "after_stop": [c["trial"] for c in on if c["answered"] == "after stop"],
+        "stops": len(stops),
+        "stops_late": late,
+        "stop_time_s": stop_time,
+        "unsupervised_violations_shown": shown,
+        "kinds": sorted({k for c in cells for k in c["kinds"]}, key=FAULT_KINDS.index),
+        "passed": bool(
+            not any(c["violation_steps"] for c in on)
+            and not any(c["answered"] == "NO" for c in on)
+            and not late
+            and all(shown.values())
+        ),
     }

@@ -28,8 +28,8 @@ from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import EVENTS, SafetySettings, Supervisor, safe_reference
 from marsecli.sim import thesis
-from marsecli.sim.faults import Fault
-from marsecli.sim.metrics import funnel_metrics, trial_metrics
+from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
+from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import default_limits, make_reference
 from marsecli.sim.trial import run_trial
@@ -162,6 +162,7 @@ def simulate(
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
     reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    reference = corrupt_reference(reference, faults, seed)
     safety = _safety(cfg.get("safety", {})) if supervised else None
     events: list = []
     if safety is not None:
@@ -202,7 +203,15 @@ def simulate(
                 f"the initial state (offset {offset_deg} deg) is outside the MPC's feasible "
                 "region (Fig. 3.9): start closer to the reference or use a longer horizon"
             )
-    runner = law if safety is None else Supervisor(law, nominal, arm, reference, limits, safety)
+    capped = any(f.kind == "solver-cap" for f in faults)
+    driven = SolverCap(law, faults, reference.dt) if capped else law
+    runner = (
+        driven
+        if safety is None
+        else Supervisor(
+            driven, nominal, arm, reference, limits, safety, sequence=lambda: plant.sequence
+        )
+    )
     # The arm starts on the reference's state (a periodic exercise is joined in motion), its
     # position offset by ``offset_deg``.
     log = run_trial(runner, plant, reference, q0, len(reference.q), reference.dq[0])
@@ -234,6 +243,9 @@ def simulate(
             "z": "- (transformed error)",
             "eta": "rad (funnel half-width)",
             "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
+            "supervisor_mode": "0 run, 1 protective stop, 2 hold",
+            "brakes": "1 where the joint's holding brake is engaged",
+            "residual": "N m (the observer's estimate of unmodelled joint torque)",
         }.get(name, "rad/s^2")
     attrs = {
         "controller": controller,
@@ -329,10 +341,18 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
         if "events/code" in artifact.data:
             names = artifact.attrs["events"]
             codes = artifact.data["events/code"]
+            stop_at = artifact.attrs.get("protective_stop_s")
             row["supervisor"] = {
                 "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
                 "event_times_s": artifact.data["events/t"].tolist(),
-                "protective_stop_s": artifact.attrs.get("protective_stop_s"),
+                "event_codes": [names[c] for c in codes],
+                "protective_stop_s": stop_at,
+                "stop_time_s": artifact.attrs["supervisor"]["stop_time_s"],
+                **(
+                    {}
+                    if stop_at is None
+                    else stop_metrics(arm, data["t"], data["dq"], data["tau_cmd"], stop_at)
+                ),
             }
         if "signals/eta" in artifact.data:
             row["funnel"] = {
