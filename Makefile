@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 PERIOD ?= 16
 RATE   ?= 1000
 
-.PHONY: help venv test test-all lint recordings learning-chain mirror-trials reproduce-thesis clean
+.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -209,10 +209,24 @@ reports/trials_ch5.json: $(CH5)/T5.4.h5 $(CH5)/T5.5.h5 ## T5.4 and T5.5: the mir
 
 mirror-trials: reports/trials_ch5.json ## Chapter 5's mirror trials only
 
+# ---- safety: the fault campaign (simulated) ------------------------------------------------------
+SAFETY_SRC := $(wildcard marsecli/safety/*.py marsecli/stages/faults.py) $(SIM_SRC)
+
+reports/faults/campaign.json: pipelines/chapter3.toml models/mpc.h5 $(SAFETY_SRC) ## Every fault kind x 5 controllers x 2 exercises, supervisor on/off
+	$(MARSE) faults --out $(@D) --subject subject-1 --config $< --mpc models/mpc.h5 > reports/faults.txt
+
+fault-campaign: reports/faults/campaign.json ## The fault campaign only
+
+# ---- the report ------------------------------------------------------------------------------------
+REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/stages/report.py) pyproject.toml
+
+reports/thesis/index.html: reports/faults/campaign.json $(REPORT_SRC) ## report.md and a self-contained index.html
+	$(MARSE) report --faults reports/faults/campaign.json --out $(@D)
+
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 reports/trials_ch5.json ## Run every stage that exists so far
-	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json, trials_ch5.json)"
+reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 reports/trials_ch5.json reports/faults/campaign.json reports/thesis/index.html ## Run every stage that exists so far
+	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json, trials_ch5.json, faults/, thesis/index.html)"
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete

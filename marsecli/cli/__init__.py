@@ -956,6 +956,29 @@ def evaluate(
             )
 
 
+@app.command()
+@handles_errors
+def report(
+    out: Annotated[Path, typer.Option("--out", help="Folder of report.md and index.html.")] = Path(
+        "reports/thesis"
+    ),
+    faults: Annotated[
+        Path | None, typer.Option(help="A fault campaign's campaign.json (marse faults).")
+    ] = None,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The report of a run: every section its results allow, as report.md and a self-contained
+    index.html (figures embedded; opens without a server)."""
+    from marsecli.stages.report import build_report
+
+    result = build_report(load_arm(robot), out, faults=faults)
+    if as_json:
+        _echo(result, True)
+        return
+    typer.echo(f"report: {', '.join(result['sections'])} -> {result['index']}")
+
+
 def _deg(rad: float) -> float:
     return rad * 180.0 / 3.141592653589793
 

@@ -8,55 +8,66 @@ bus's specifications (torque lag, reading delay); never the plant itself.
 State estimate. Each period the nominal model predicts the next reading from the last estimate
 and the torque the drives deliver (the command through the lag, ``delay`` periods back). A
 joint's reading is replaced by its prediction when it is not finite, when it is one no arm can
-produce (a jump from the prediction or a velocity beyond three times the limit: an encoder
-glitch), when no new packet came (the bus's counter did not advance: a drop-out), or when its
-encoder is frozen (the same value for ``stale_periods`` while its reference moves). The
-controller, the checks and the stop all work on this estimate, so a stop never trusts a stale
-reading. A momentum observer on the nominal model (De Luca's residual,
+produce (a jump from the last trusted reading, or a velocity, beyond what three times the
+velocity limit allows: an encoder glitch), when no new packet came (the bus's counter did not
+advance: a drop-out), or when its encoder is frozen (the same value for ``stale_periods`` while
+its reference moved on). The controller, the checks and the stop all work on this estimate, so a
+stop never trusts a stale reading. A momentum observer on the nominal model (De Luca's residual,
 r = K_O(p − p₀ − ∫(τ + Cᵀq̇ − g + r)dt), p = M₀q̇) estimates the torque the model does not
 explain; its fast part (r less its ``residual_window_s`` average) is a spasm, a lost or
-saturated drive — anything pushing a joint — and its slow part a mismatch of the parameters.
-The observer is armed after five of its time constants, once r has settled on what the model
-leaves out at the start (friction, the wearer's arm), which becomes the slow part's start.
+saturated drive — anything pushing a joint — and its slow part a mismatch of the parameters. The
+observer is armed after five of its time constants, once r has settled on what the model leaves
+out at the start (friction, the wearer's arm), which becomes the slow part's start.
 
 Escalating actions:
 
-1. Before the trial the reference is clamped into the safe set (the joint limits less a margin)
-   and its velocity limited (:func:`safe_reference`).
-2. Each period: a replaced reading (above) is logged; the command is filtered by a velocity
-   barrier, ν ≤ α(v_b − q̇) and ν ≥ −α(v_b + q̇) on the acceleration it implies through M₀ (a
-   control barrier function of |q̇| ≤ v_b); a torque beyond the limits is clamped; an MPC
-   falling back to its terminal controller, and a slow residual beyond its share of the torque
-   limits (the model no longer fits), are logged.
-3. A measurement or command that is not finite, a joint inside its position margin or beyond
-   its safe velocity, a tracking error beyond its bound, a frozen encoder, readings missing for
+1. Before the trial the reference is clamped into the safe set (the joint limits less the
+   position margin) and its velocity and acceleration are limited (:func:`safe_reference`).
+2. Each period: a replaced reading (above) is logged; a torque beyond the limits is clamped;
+   the command then passes a velocity barrier on the acceleration it implies through M₀,
+   ν ≤ α(v̄⁺ − q̇) and ν ≥ −α(v̄⁻ + q̇) (a control barrier function of −v̄⁻ ≤ q̇ ≤ v̄⁺), where
+   the bound towards a limit is the lesser of the barrier speed and √(2 a d), the speed that
+   half the joint's torque over its own inertia (a) still stops within the distance d left to
+   the stop margin. A command the barrier cuts is allocated by a small QP: the torque within the
+   limits whose acceleration is nearest in M₀'s metric, so a saturated joint does not turn M₀'s
+   coupling into accelerations of the others. An MPC falling back to its terminal controller is
+   logged.
+3. A measurement or command that is not finite, a joint inside its stop margin or beyond its
+   safe velocity, a tracking error beyond its bound, a frozen encoder, readings missing for
    more than ``dropout_periods``, readings replaced for more than ``stale_periods``, an MPC
-   fallback for longer than ``stale_periods`` (solver failed), or a fast residual beyond its share of the
-   torque limits start the protective stop: the nominal model brakes every joint,
-   τ = M₀(−q̇/τ_s) + h₀ within the torque limits, τ_s = stop time / 6, so a velocity decays to
-   e⁻⁶ (0.25 %) of itself within the stop time. The holding brake of a joint that is pushed
-   (fast residual) or blind (frozen encoder) engages at once, and every brake engages if the
-   readings are still missing when the stop time has passed. Once every joint is seen (fresh
-   readings) below 1°/s, a gravity-compensated hold keeps the arm where it stopped,
-   τ = M₀(K_p(q_s − q) − K_d q̇) + h₀, q_s clamped into the safe set. Both are latched until
-   the next trial: a person is never handed back to a controller that faulted.
+   fallback for longer than ``stale_periods`` (solver failed), a fast residual beyond
+   ``external_share`` of the joint's torque limit, or a slow one beyond ``mismatch_share``,
+   start the protective stop. The joint that is pushed, overloaded, too fast, at its margin or
+   blind has its holding brake engaged at once. The others are braked on the nominal model with
+   what the observer says it leaves out, τ = M₀ν + h₀ − r (allocated as above), ν = −q̇/τ_s
+   with τ_s = stop time / 8, harder where that would not stop a joint before its limit (v²/2d)
+   and with half its torque while it is faster than the barrier. Two thirds into the stop
+   time, every brake engages on whatever still moves or is not seen; once every joint is seen
+   (fresh, trusted readings) under 1°/s the stop is complete and the arm rests on its brakes,
+   the motors compensating gravity and the residual (τ = h₀ − r). This is a category-1 stop
+   (controlled, then held by the brakes), latched until the next trial: a person is never
+   handed back to a controller that faulted.
 
 Defaults (:class:`SafetySettings`), and why:
 
-* position margin 3°: at the velocity limit (≤ 2 rad/s) the 1 ms delay, the 3 ms torque lag and
-  the braking leave a joint well under a degree past the point it was seen at;
-* safe velocity 90 % of the limit, the barrier at 80 % with α = 50 s⁻¹ (20 ms: slower than the
-  4 ms of lag and delay, so the barrier does not ring), the reference at 75 %;
+* position margin 3° for the reference, stop margin 1°: a joint that tracks is never near the
+  stop margin, and at the barrier's speed the drive stops a joint well within a degree;
+* safe velocity 95 % of the limit, the barrier at 80 % with α = 200 s⁻¹ (5 ms, the loop's
+  latency: 3 ms of lag and two periods), the reference at 80 % and 10 rad/s² (three times the
+  exercises' largest acceleration);
 * tracking bound 15°: therapy motions are slow, a controller this far off has lost the arm;
-* frozen after 10 periods of identical readings while the joint's reference moves faster than
-  0.05 rad/s: an 18-bit encoder then changes every 0.5 ms, so 10 ms without a change is about
-  20 missed counts (at rest identical readings are legitimate); readings missing for 3 periods
-  (bus frames are late by a period at times; 3 ms of prediction are good to micro-radians);
-* stop time 0.3 s; hold gains K_p = 100 s⁻², K_d = 20 s⁻¹ (critically damped, 0.1 s);
+* frozen after 10 periods of identical readings while the reference moved on by 1°: an 18-bit
+  encoder changes every 0.5 ms at 0.05 rad/s, but friction holds a joint still for tens of
+  milliseconds when it turns, so the reference's travel, not the time alone, tells a frozen
+  encoder from a joint at rest (a frozen moving joint also shows in the residual); readings
+  missing for 3 periods (bus frames are late by a period at times; 3 ms of prediction are good
+  to micro-radians);
+* stop time 0.3 s;
 * observer gain K_O = 50 s⁻¹ (a 20 ms residual: a spasm is seen within tens of milliseconds,
-  the velocity's quantisation noise is averaged out), fast residual 30 % and slow residual 30 %
-  of the joint's torque limit, slow average over 1 s: in fault-free trials of every controller
-  and wearer the residual stays well under both (``tests/safety``);
+  the velocity's quantisation noise is averaged out); fast and slow residuals at 50 % of the
+  joint's torque limit, slow average over 1 s: with the T3.4 wearers, whose arms the nominal
+  model does not have, fault-free trials of every controller reach about 30 % (the elbow and
+  the shoulder), so half the drive is the least that is not an arm;
 * drives: torque lag 3 ms, readings one period old (the plant's specification, SPEC §7).
 """
 
@@ -145,20 +156,18 @@ class SafetySettings:
         shares = (self.velocity_share, self.barrier_share, self.reference_velocity_share)
         if not all(0 < s <= 1 for s in shares):
             raise InputError("[safety] velocity shares must be in (0, 1]")
-        positive = (
-            self.stop_time_s,
-            self.barrier_rate,
-            self.observer_gain,
-            self.reference_acceleration,
-            self.external_share,
-            self.mismatch_share,
-            self.residual_window_s,
-        )
-        if not all(p > 0 for p in positive):
-            raise InputError(
-                "[safety] stop time, gains, barrier rate, residual shares and window must be "
-                "positive"
-            )
+        positive = {
+            "stop_time_s": self.stop_time_s,
+            "barrier_rate": self.barrier_rate,
+            "observer_gain": self.observer_gain,
+            "reference_acceleration": self.reference_acceleration,
+            "external_share": self.external_share,
+            "mismatch_share": self.mismatch_share,
+            "residual_window_s": self.residual_window_s,
+        }
+        wrong = [name for name, value in positive.items() if not value > 0]
+        if wrong:
+            raise InputError(f"[safety] {', '.join(wrong)} must be positive")
         if self.dropout_periods < 0 or self.delay_periods < 0 or self.actuator_lag_s < 0:
             raise InputError("[safety] dropout_periods, delay_periods and actuator_lag_s >= 0")
 
@@ -174,7 +183,8 @@ def safe_reference(
     A causal tracker of the given reference: each period it moves at the velocity that lands
     on the given position, held within the given velocity ± √(2 a |e|) for the error e still to
     close (so it catches up after a jump without overshooting), within the acceleration limit
-    of the last velocity and within the velocity limit. A reference inside all limits comes
+    of the last velocity, within the velocity limit and, towards a bound of the safe set,
+    within the speed that still stops there (√(2 a d)). A reference inside all limits comes
     back unchanged."""
     box = arm.limits(limits)
     margin = np.radians(settings.position_margin_deg)
@@ -190,6 +200,8 @@ def safe_reference(
         catch = np.sqrt(2.0 * accel * np.abs(error))
         wanted = np.clip(error / dt, reference.dq[k] - catch, reference.dq[k] + catch)
         v = np.clip(np.clip(wanted, v - accel * dt, v + accel * dt), -vmax, vmax)
+        room = np.maximum(q[k - 1] - lo, 0.0), np.maximum(hi - q[k - 1], 0.0)
+        v = np.clip(v, -np.sqrt(2.0 * accel * room[0]), np.sqrt(2.0 * accel * room[1]))
         q[k] = np.clip(q[k - 1] + v * dt, lo, hi)
         v = (q[k] - q[k - 1]) / dt
     events = []
@@ -272,6 +284,7 @@ class Supervisor:
         self._stuck = np.zeros(7, bool)
         self._since = self.reference.q[0].copy()  # the reference when each reading last changed
         self._replaced = np.zeros(7, int)
+        self._age = np.zeros(7, int)
         self._fallbacks = 0
         self._predicted: tuple[NDArray, NDArray] | None = None
         self._motor = np.zeros(7)  # the drives' torque, as the lag makes it
@@ -321,17 +334,19 @@ class Supervisor:
         moving = np.abs(q_d - self._since) > self._travel if self.mode == 0 else False
         self._stuck = (self._same >= self.settings.stale_periods) & (self._stuck | moving)
         self._frozen = self._stuck | (self._replaced > self.settings.stale_periods)
-        if self._predicted is None:
-            trusted = finite
-            q_hat = np.where(finite, q, self.reference.q[0])
-            return q_hat, np.where(finite, dq, 0.0), trusted
+        if self._predicted is None:  # the first reading: nothing to compare it with
+            self._anchor = np.where(finite, q, self.reference.q[0])
+            return self._anchor.copy(), np.where(finite, dq, 0.0), finite
         q_pred, dq_pred = self._predicted
-        limit = 3.0 * self._vlimit
+        limit = 3.0 * self._vlimit  # no arm moves this fast: a reading that says so is wrong
         with np.errstate(invalid="ignore"):
-            wild = finite & ((np.abs(q - q_pred) > limit * self.dt) | (np.abs(dq) > limit))
+            jump = np.abs(q - self._anchor) > limit * self.dt * (self._age + 1)
+            wild = fresh & finite & (jump | (np.abs(dq) > limit))
         self._episodes(t, "implausible-reading", wild, np.where(finite, q, np.nan))
         self._replaced = np.where(wild, self._replaced + 1, 0)
         trusted = finite & ~wild & ~self._frozen & fresh
+        self._anchor = np.where(trusted, q, self._anchor)  # the last trusted reading
+        self._age = np.where(trusted, 0, self._age + 1)  # periods since it
         return np.where(trusted, q, q_pred), np.where(trusted, dq, dq_pred), trusted
 
     def _residual(self, q: NDArray, dq: NDArray, mass: NDArray, trusted: bool) -> NDArray:

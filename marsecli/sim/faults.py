@@ -102,7 +102,10 @@ class Fault:
             raise InputError("a solver-cap fault's size is a whole number of pivots >= 0")
 
     def active(self, t: float) -> bool:
-        return self.start <= t < self.start + max(self.duration, 1e-9)
+        """Whether the fault acts at t: from its start for its duration (to within a
+        nanosecond, so a window of whole periods holds exactly that many periods)."""
+        begin = self.start - 1e-9
+        return begin <= t < max(begin + self.duration, begin + 2e-9)
 
 
 def parse_faults(text: str) -> tuple[Fault, ...]:

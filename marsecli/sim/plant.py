@@ -191,18 +191,18 @@ class Plant:
         self._drawn += 1
         if self.faults is None:
             reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
-        elif self.faults.dropped(self.t):
-            reading = self._history[-1][:2]  # no packet: the last reading stays
         else:
             q = self.q + self.faults.spike(self.t, self.dt)
             stuck = self.faults.frozen(self.t)
             self._stuck = {j: self._stuck.get(j, self._last_quantised[j]) for j in stuck}
             q[list(self._stuck)] = list(self._stuck.values())
             reading = rk4.sense(q, self._last_quantised, self._resolution, self.dt, noise)
-        if reading[0] is not self._history[-1][0]:
-            self._last_quantised = reading[0]
+        self._last_quantised = reading[0]  # the sensors sample on; the bus may not deliver
+        if self.faults is not None and self.faults.dropped(self.t):
+            self._history = [*self._history[1:], self._history[-1]]  # no packet: it stays
+        else:
             self._packets += 1
-        self._history = [*self._history[1:], (*reading, self._packets)]
+            self._history = [*self._history[1:], (*reading, self._packets)]
 
     def _brake(self, engaged: NDArray, torque: NDArray) -> NDArray:
         """The engaged brakes' torque (7,) over the coming step: what stops each braked joint

@@ -1,33 +1,60 @@
-"""marse faults: a small campaign runs every cell with and without the supervisor, keeps each
-trial, and reports violations, stops and whether the supervisor answered each fault."""
+"""marse faults and marse report: a small campaign runs every cell with and without the
+supervisor, keeps each trial, and reports violations, stops and how the supervisor answered each
+fault; its checks pass (no violation with the supervisor, violations without it for a spasm, a
+spike and a drop-out); the report shows its table and one figure per fault."""
 
 import json
 
 from tests.cli.test_cli import assert_one_line_error, marse
 
+SCENARIOS = ("spasm:4:2.0:0.3:12", "spike:2:2.0:0:0.5", "dropout:1:2.0:0.1:0")
+CELL = ("--controllers", "fxt-sta-ppc", "--trajectories", "pick-and-place")
+SETTING = ("--subject", "subject-1", "--config", "pipelines/chapter3.toml")
 
-def test_a_small_campaign(tmp_path):
+
+def test_a_small_campaign_and_its_report(tmp_path):
     out = tmp_path / "campaign"
-    args = ("faults", "spike:4:1.0:0:0.3", "--config", "pipelines/chapter5-realtime.toml")
-    result = marse(*args, "--out", out, "--json")
+    result = marse("faults", *SCENARIOS, *CELL, *SETTING, "--out", out)
     assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
-    cells = {(c["scenario"], c["supervisor"]): c for c in report["cells"]}
-    assert set(cells) == {
-        ("none", True),
-        ("none", False),
-        ("spike:4:1.0:0:0.3", True),
-        ("spike:4:1.0:0:0.3", False),
+    assert "campaign checks: passed" in result.stdout
+    campaign = json.loads((out / "campaign.json").read_text())
+    cells = {(c["scenario"], c["supervisor"]): c for c in campaign["cells"]}
+    assert set(cells) == {(s, on) for s in ("none", *SCENARIOS) for on in (True, False)}
+    assert all((out / f"{c['trial'].split('/')[-1]}").exists() for c in campaign["cells"])
+    checks = campaign["checks"]
+    assert checks["passed"] and checks["supervised_violation_steps"] == 0
+    assert checks["unsupervised_violations_shown"] == {
+        "spasm": True,
+        "spike": True,
+        "dropout": True,
     }
-    assert all((out / f"{c['trial'].split('/')[-1]}").exists() for c in report["cells"])
-    spiked = cells[("spike:4:1.0:0:0.3", True)]
-    assert spiked["faults_met"] and spiked["events"].get("implausible-reading", 0) >= 1
-    assert spiked["protective_stop_s"] is None and spiked["rms_ratio"] < 1.1  # glitch ridden out
-    assert cells[("none", True)]["faults_met"] is None
-    assert cells[("none", True)]["rms_ratio"] == 1.0
-    unsupervised = cells[("spike:4:1.0:0:0.3", False)]
-    assert unsupervised["violations"]["torque_steps"] > 0  # the campaign can fail
-    assert spiked["violation_steps"] == 0
-    text = marse(*args, "--out", tmp_path / "again").stdout
-    assert "violation steps: supervisor on" in text
+    spasm = cells[("spasm:4:2.0:0.3:12", True)]
+    assert spasm["answered"] == "yes" and spasm["events"].get("external-torque", 0) >= 1
+    assert spasm["still_after_s"] <= checks["stop_time_s"] and spasm["stop_torque_within_limits"]
+    spike = cells[("spike:2:2.0:0:0.5", True)]
+    assert spike["events"].get("implausible-reading", 0) >= 1 and spike["protective_stop_s"] is None
+    assert cells[("dropout:1:2.0:0.1:0", True)]["events"].get("dropout") == 1
+    assert cells[("none", True)]["answered"] is None and cells[("none", True)]["rms_ratio"] == 1.0
+
+    report = tmp_path / "report"
+    result = marse("report", "--faults", out / "campaign.json", "--out", report)
+    assert result.returncode == 0, result.stderr
+    page = (report / "index.html").read_text()
+    assert "Safety: fault campaign (simulated)" in page and "<table>" in page
+    assert page.count("data:image/png;base64,") == len(SCENARIOS)  # one figure per fault
+    assert sorted(p.name for p in report.glob("*.png")) == [
+        "fault-dropout.png",
+        "fault-spasm.png",
+        "fault-spike.png",
+    ]
+    assert "| fault | fxt-sta-ppc |" in (report / "report.md").read_text()
+
+
+def test_bad_campaigns_and_reports_are_refused(tmp_path):
     assert_one_line_error(marse("faults", "cramp:1:0:1:1", "--out", tmp_path / "x"), "cramp")
+    assert not (tmp_path / "x" / "campaign.json").exists()
+    assert_one_line_error(marse("report", "--out", tmp_path / "r"), "at least one result")
+    junk = tmp_path / "junk.json"
+    junk.write_text("{not json")
+    assert_one_line_error(marse("report", "--faults", junk, "--out", tmp_path / "r"), "not JSON")
+    assert not (tmp_path / "r").exists()

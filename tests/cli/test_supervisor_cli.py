@@ -1,6 +1,7 @@
 """simulate --supervisor: the supervisor's events written into the trial artifact and reported
 by evaluate; the SMC-ERL baseline, whose chattering drives the light wrist joint 6 past its
-safe velocity on the elbow-flexion motion, is brought to a protective stop."""
+velocity limit on the elbow-flexion motion, is held inside it by the velocity barrier and runs
+to the end; an injected spasm ends in a protective stop on the brakes."""
 
 import json
 
@@ -19,16 +20,19 @@ def test_supervised_trial_logs_its_events(tmp_path):
     trial = read_artifact(out, "marse.trial/1")
     names = trial.attrs["events"]
     codes = [names[c] for c in trial.data["events/code"]]
-    assert "velocity" in codes and "stop-complete" in codes
-    assert trial.attrs["protective_stop_s"] is not None
+    assert "velocity-limited" in codes and trial.attrs["protective_stop_s"] is None
     arm = ets_marse()
     tau = trial.data["tau_cmd"]
     assert np.all(tau >= arm.torque_min) and np.all(tau <= arm.torque_max)
-    mode = trial.data["signals/supervisor_mode"][:, 0]
-    assert mode[-1] == 2  # holding where it stopped
-    row = json.loads(marse("evaluate", out, "--json").stdout)["trials"][str(out)]
-    assert row["supervisor"]["events"]["stop-complete"] == 1
-    assert "protective stop at" in marse("evaluate", out).stdout
+    assert np.all(np.abs(trial.data["dq"]) <= arm.velocity_max)
+    assert np.all(trial.data["signals/supervisor_mode"] == 0)  # it ran to the end
+    free = tmp_path / "free.h5"
+    assert marse(*args, "--out", free).returncode == 0
+    rows = json.loads(marse("evaluate", out, free, "--json").stdout)["trials"]
+    assert rows[str(out)]["violations"]["velocity_steps"] == 0
+    assert rows[str(free)]["violations"]["velocity_steps"] > 0  # what the barrier prevents
+    assert rows[str(out)]["supervisor"]["events"]["velocity-limited"] >= 1
+    assert "no protective stop" in marse("evaluate", out).stdout
     bad = tmp_path / "bad.toml"
     bad.write_text("[safety]\nstop_time_s = -1\n")
     refused = tmp_path / "refused.h5"
@@ -52,6 +56,8 @@ def test_an_injected_spasm_is_caught(tmp_path):
     ]
     stop = trial.attrs["protective_stop_s"]
     assert stop is not None and 1.0 <= stop < 1.3
+    codes = [trial.attrs["events"][c] for c in trial.data["events/code"]]
+    assert "external-torque" in codes and "brake" in codes and "stop-complete" in codes
     refused = tmp_path / "refused.h5"
     bad = marse(*args, "--faults", "cramp:2:1:1:1", "--out", refused)
     assert_one_line_error(bad, "unknown fault")

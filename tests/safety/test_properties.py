@@ -46,16 +46,28 @@ class Scripted:
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    readings=st.lists(st.tuples(vector, vector), min_size=1, max_size=25),
+    readings=st.lists(st.tuples(vector, vector, st.booleans()), min_size=1, max_size=25),
     commands=st.lists(vector, min_size=1, max_size=5),
 )
 def test_the_supervisors_torque_is_always_finite_and_within_limits(readings, commands):
-    law = Supervisor(Scripted(commands), MODEL, ARM, REFERENCE, "exercise", SafetySettings())
+    """Readings, packets that come or do not (a drop-out), and commands all drawn at random."""
+    packets = [0]
+    law = Supervisor(
+        Scripted(commands),
+        MODEL,
+        ARM,
+        REFERENCE,
+        "exercise",
+        SafetySettings(),
+        sequence=lambda: packets[0],
+    )
     law.reset(len(readings))
-    for k, (q, dq) in enumerate(readings):
+    for k, (q, dq, arrived) in enumerate(readings):
+        packets[0] += arrived
         tau = law.step(k, q, dq)
         assert np.all(np.isfinite(tau))
         assert np.all(tau >= ARM.torque_min) and np.all(tau <= ARM.torque_max)
+        assert law.brakes.dtype == bool and law.mode in (0, 1, 2)
 
 
 def _myo_folder(root, name, data):

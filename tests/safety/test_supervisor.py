@@ -1,6 +1,8 @@
 """The supervisor: faulty controllers and sensors end in a logged protective stop that brings
 every joint under 1°/s within the stop time, never past a torque or position limit; a bad
-reference is clamped before the trial; without the supervisor the same faults break limits."""
+reference is clamped and caught up before the trial; the observer measures an injected torque;
+a drop-out is seen from the packet counter; the velocity barrier holds a runaway joint; without
+the supervisor the same faults break limits."""
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from marsecli.control.fixed_time import REAL_TIME
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor, safe_reference
+from marsecli.sim.faults import Fault
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
 from marsecli.sim.trial import run_trial
@@ -123,3 +126,91 @@ def test_the_reference_is_clamped_and_rate_limited(arm, setting):
     assert [(code, joint) for _, code, joint, _ in events] == [("reference-clamped", 0)]
     same, none = safe_reference(arm, reference, "exercise", SafetySettings())
     assert same is reference and none == []
+
+
+def _supervised(arm, model, reference, faults, steps, controller=None, settings=None):
+    """A supervised trial on the default plant with ``faults``, the supervisor reading the
+    plant's packet counter."""
+    plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max, faults=faults)
+    inner = controller or make_controller("fxt-sta-ppc", model, reference, fixed_time=REAL_TIME)
+    law = Supervisor(
+        inner,
+        model,
+        arm,
+        reference,
+        "exercise",
+        settings or SafetySettings(),
+        sequence=lambda: plant.sequence,
+    )
+    return law, run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
+
+
+def test_the_observer_sees_an_external_torque(arm, setting):
+    """The momentum observer's residual against the torque injected (a spasm below the stop
+    threshold, so the controller keeps the arm): a second, independent account of it."""
+    model, reference = setting
+    law, log = _supervised(arm, model, reference, (Fault("spasm", 3, 1.0, 0.4, 6.0),), 1600)
+    residual = log.signals["residual"][:, 3]
+    before = residual[900:1000].mean()
+    during = residual[1200:1400].mean() - before
+    assert abs(during - 6.0) < 1.0 and abs(residual[1500:].mean() - before) < 1.0
+    assert law.stop_at is None  # 6 N m is a third of the elbow's drive: no stop
+
+
+def test_a_spasm_is_logged_and_braked(arm, setting):
+    model, reference = setting
+    law, log = _supervised(arm, model, reference, (Fault("spasm", 3, 1.0, 0.3, 12.0),), 2000)
+    first = next(e for e in law.events if e[1] == "external-torque")
+    assert first[2] == 3 and 1.0 < first[0] < 1.06
+    assert ("brake", 3) in [(code, joint) for _, code, joint, _ in law.events]
+    assert log.signals["brakes"][-1].all() and log.signals["supervisor_mode"][-1, 0] == 2
+
+
+def test_a_dropout_is_seen_at_once_and_the_stop_waits_for_readings(arm, setting):
+    model, reference = setting
+    law, log = _supervised(arm, model, reference, (Fault("dropout", 0, 1.0, 0.5, 0.0),), 2500)
+    dropout = next(e for e in law.events if e[1] == "dropout")
+    assert 1.0 < dropout[0] <= 1.0 + 0.006  # a few periods, not the frozen-sensor count
+    done = next(e for e in law.events if e[1] == "stop-complete")
+    assert done[0] >= 1.5  # not before fresh readings say the arm is still
+    braked = [e[0] for e in law.events if e[1] == "brake"]
+    assert len(braked) == 7 and max(braked) <= dropout[0] + 0.21  # blind: the brakes took over
+    assert np.abs(log.dq[log.t > dropout[0] + SafetySettings().stop_time_s]).max() < np.radians(1)
+
+
+def test_the_velocity_barrier_keeps_a_runaway_wrist_inside_its_limit(arm, setting):
+    model, reference = setting
+
+    class Runaway(Faulty):
+        def step(self, k, q, dq):
+            tau = self.inner.step(k, q, dq).copy()
+            tau[5] = arm.torque_max[5]  # the wrist driven flat out
+            return tau
+
+    inner = Runaway(make_controller("fxt-sta-ppc", model, reference, fixed_time=REAL_TIME), 0, "")
+    law, log = _supervised(arm, model, reference, (), 1500, controller=inner)
+    assert np.abs(log.dq).max(0)[5] <= arm.velocity_max[5]
+    assert "velocity-limited" in [code for _, code, _, _ in law.events]
+
+
+def test_a_jump_in_the_reference_is_caught_up_without_overshoot(arm, setting):
+    _, reference = setting
+    bad = reference.q.copy()
+    bad[1000:, 0] += 0.3  # the shoulder's reference jumps by 0.3 rad
+    from marsecli.control.base import Reference
+
+    dq = np.gradient(bad, reference.dt, axis=0)
+    safe, events = safe_reference(
+        arm,
+        Reference(bad, dq, np.gradient(dq, reference.dt, axis=0), reference.dt),
+        "exercise",
+        SafetySettings(),
+    )
+    settings = SafetySettings()
+    velocity = np.diff(safe.q[:, 0]) / reference.dt
+    accel = np.diff(velocity) / reference.dt
+    assert np.abs(velocity).max() <= settings.reference_velocity_share * arm.velocity_max[0] + 1e-9
+    assert np.abs(accel).max() <= settings.reference_acceleration + 1e-6
+    gap = bad[:, 0] - safe.q[:, 0]
+    assert gap.min() > -1e-3 and np.abs(gap[2000:]).max() < 1e-6  # caught up from below
+    assert ("reference-rate-limited", 0) in [(code, joint) for _, code, joint, _ in events]

@@ -1,5 +1,6 @@
 """Closed-loop MPC trials on the plant with a wearer: the torque command never leaves the limits,
-dual-mode and fallback steps are counted, and the ISM improves the tracking."""
+dual-mode and fallback steps are counted, the ISM improves the tracking, and a solver capped
+by a fault falls back to the terminal controller while the cap lasts."""
 
 from pathlib import Path
 
@@ -7,8 +8,10 @@ import numpy as np
 import pytest
 
 from marsecli.control.controllers import MPC_STATUS, make_controller
+from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.robot.model import build_model
+from marsecli.sim.faults import Fault, SolverCap
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
 from marsecli.sim.trial import run_trial
@@ -55,3 +58,18 @@ def test_the_ism_improves_on_the_mpc_alone(arm, problem):
         _, log = _trial(arm, problem, name)
         rms[name] = np.sqrt(np.mean((log.q - log.q_ref) ** 2))
     assert rms["mpc-ism"] < rms["mpc"]
+
+
+def test_a_capped_solver_falls_back_while_the_cap_lasts(arm, problem):
+    nominal = build_model(arm)
+    reference = make_reference(arm, "pick-and-place")
+    law = make_controller("mpc", nominal, reference, problem, (arm.torque_min, arm.torque_max))
+    capped = SolverCap(law, (Fault("solver-cap", 0, 0.2, 0.1, 0.0),), reference.dt)
+    plant = Plant(nominal, PlantSettings(), arm.torque_min, arm.torque_max)
+    log = run_trial(capped, plant, reference, reference.q[0], 400)
+    status = log.signals["mpc_status"][:, 0]
+    assert np.all(status[200:300] == 2) and law.fallbacks == 100  # no pivots: every solve fails
+    assert np.all(status[:200] == 0) and law.mpc.cap is None
+    assert np.all(status[300:] < 2) and capped.status < 2  # solved again (relaxed, if outside)
+    with pytest.raises(InputError, match="MPC controller"):
+        SolverCap(make_controller("smc", nominal, reference), capped.caps, reference.dt)

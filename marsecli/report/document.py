@@ -1,0 +1,108 @@
+"""The report's document model and its two renderings: Markdown (``report.md``, figures beside
+it) and one self-contained HTML page (``index.html``, figures embedded, opens without a
+server). A report is a list of :class:`Section`, each a title and blocks: paragraphs, tables and
+figures."""
+
+import base64
+import html
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from marsecli.io.artifacts import atomic_path
+
+__all__ = ["Figure", "Section", "Table", "write_report"]
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table: a header and rows of cell texts (plain text)."""
+
+    header: list[str]
+    rows: list[list[str]]
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A PNG beside the report, with its caption."""
+
+    path: Path
+    caption: str
+
+
+@dataclass
+class Section:
+    """A titled part of the report: paragraphs (plain text), tables and figures, in order."""
+
+    title: str
+    blocks: list[str | Table | Figure] = field(default_factory=list)
+
+
+def _markdown(sections: list[Section], title: str) -> str:
+    parts = [f"# {title}"]
+    for section in sections:
+        parts.append(f"## {section.title}")
+        for block in section.blocks:
+            if isinstance(block, Table):
+                lines = [
+                    "| " + " | ".join(block.header) + " |",
+                    "|" + "---|" * len(block.header),
+                    *("| " + " | ".join(row) + " |" for row in block.rows),
+                ]
+                parts.append(
+                    ("\n".join(lines)) + (f"\n\n*{block.caption}*" if block.caption else "")
+                )
+            elif isinstance(block, Figure):
+                parts.append(f"![{block.caption}]({block.path.name})\n\n*{block.caption}*")
+            else:
+                parts.append(block)
+    return "\n\n".join(parts) + "\n"
+
+
+_STYLE = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
+color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}
+td,th{border:1px solid #bbb;padding:3px 7px;text-align:left}th{background:#eee}
+img{max-width:100%;border:1px solid #ddd}figcaption,.caption{font-size:0.85em;color:#555}
+h2{border-bottom:1px solid #ccc;margin-top:2em}nav a{margin-right:1em}"""
+
+
+def _html(sections: list[Section], title: str) -> str:
+    esc = html.escape
+    nav = " ".join(f'<a href="#s{i}">{esc(s.title)}</a>' for i, s in enumerate(sections))
+    body = [f"<h1>{esc(title)}</h1>", f"<nav>{nav}</nav>"]
+    for i, section in enumerate(sections):
+        body.append(f'<h2 id="s{i}">{esc(section.title)}</h2>')
+        for block in section.blocks:
+            if isinstance(block, Table):
+                head = "".join(f"<th>{esc(h)}</th>" for h in block.header)
+                rows = "".join(
+                    "<tr>" + "".join(f"<td>{esc(c)}</td>" for c in row) + "</tr>"
+                    for row in block.rows
+                )
+                caption = f'<p class="caption">{esc(block.caption)}</p>' if block.caption else ""
+                body.append(f"<table><tr>{head}</tr>{rows}</table>{caption}")
+            elif isinstance(block, Figure):
+                data = base64.b64encode(block.path.read_bytes()).decode("ascii")
+                body.append(
+                    f'<figure><img alt="{esc(block.caption)}" '
+                    f'src="data:image/png;base64,{data}"><figcaption>{esc(block.caption)}'
+                    "</figcaption></figure>"
+                )
+            else:
+                body.append(f"<p>{esc(block)}</p>")
+    return (
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{esc(title)}'
+        f"</title><style>{_STYLE}</style></head><body>{''.join(body)}</body></html>\n"
+    )
+
+
+def write_report(folder: Path, sections: list[Section], title: str) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``index.html`` into ``folder`` (the figures must be there
+    already); returns their paths."""
+    folder = Path(folder)
+    md, page = folder / "report.md", folder / "index.html"
+    with atomic_path(md) as tmp:
+        tmp.write_text(_markdown(sections, title), encoding="utf-8")
+    with atomic_path(page) as tmp:
+        tmp.write_text(_html(sections, title), encoding="utf-8")
+    return md, page
