@@ -82,28 +82,8 @@ from marsecli.control.base import Reference, mass_matrix
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 
-__all__ = ["EVENTS", "MODES", "SafetySettings", "Supervisor", "safe_reference"]
+__all__ = ["EVENTS", "MODES", "STOPS", "SafetySettings", "Supervisor", "safe_reference"]
 
-#: Event codes, in the order of the artifact's ``events/code``.
-EVENTS = (
-    "reference-clamped",
-    "reference-rate-limited",
-    "implausible-reading",
-    "torque-clamped",
-    "velocity-limited",
-    "solver-fallback",
-    "model-mismatch",
-    "nonfinite",
-    "position",
-    "velocity",
-    "tracking",
-    "stale",
-    "dropout",
-    "external-torque",
-    "solver-failed",
-    "brake",
-    "stop-complete",
-)
 #: Events that start the protective stop.
 STOPS = (
     "nonfinite",
@@ -115,6 +95,19 @@ STOPS = (
     "external-torque",
     "model-mismatch",
     "solver-failed",
+)
+#: Event codes, in the order of the artifact's ``events/code``: what is logged and acted on
+#: without a stop, the stop's causes, and the stop's own steps.
+EVENTS = (
+    "reference-clamped",
+    "reference-rate-limited",
+    "implausible-reading",
+    "torque-clamped",
+    "velocity-limited",
+    "solver-fallback",
+    *STOPS,
+    "brake",
+    "stop-complete",
 )
 #: Causes that also engage the holding brake of their joint at once: it is pushed, overloaded,
 #: too fast, at its limit, or not seen.

@@ -132,6 +132,7 @@ def campaign(
                 "violations": row["violations"],
                 "violation_steps": steps,
                 "beyond_baseline_steps": max(steps - sum(base["violations"].values()), 0),
+                "stop_causes": [] if supervisor is None else supervisor["stop_causes"],
                 "protective_stop_s": None
                 if supervisor is None
                 else supervisor["protective_stop_s"],

@@ -26,7 +26,7 @@ from marsecli.ingest.myo import EMG_RATE, read_session
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
-from marsecli.safety.supervisor import EVENTS, SafetySettings, Supervisor, safe_reference
+from marsecli.safety.supervisor import EVENTS, STOPS, SafetySettings, Supervisor, safe_reference
 from marsecli.sim import thesis
 from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
@@ -345,8 +345,14 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             row["supervisor"] = {
                 "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
                 "event_times_s": artifact.data["events/t"].tolist(),
-                "event_codes": [names[c] for c in codes],
                 "protective_stop_s": stop_at,
+                "stop_causes": sorted(
+                    {
+                        names[c]
+                        for c, t in zip(codes, artifact.data["events/t"], strict=True)
+                        if names[c] in STOPS and stop_at is not None and abs(t - stop_at) < 1e-9
+                    }
+                ),
                 "stop_time_s": artifact.attrs["supervisor"]["stop_time_s"],
                 **(
                     {}
