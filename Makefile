@@ -71,7 +71,9 @@ seed_of = $(if $(findstring subject-1,$1),1,$(if $(findstring subject-2,$1),2,3)
 data/raw/kinect/%_reaching.csv: $(STAMP) $(SYNTH_SRC)
 	$(MARSE) synth kinect --subject $* --motion reaching --duration $(REACH_S) --seed $(call seed_of,$*) --out $@
 
-data/raw/kinect/subject-1_%.csv: $(STAMP) $(SYNTH_SRC)
+# A static pattern: only the test motions (make would otherwise prefer this rule, whose stem is
+# shorter, for subject-1's reaching session too).
+$(MOTION_RAW): data/raw/kinect/subject-1_%.csv: $(STAMP) $(SYNTH_SRC)
 	$(MARSE) synth kinect --subject subject-1 --motion $* --seed 11 --out $@
 
 data/raw/myo/emg-training/labels.csv: $(STAMP) $(SYNTH_SRC) ## Synthetic Myo session for the EMG classifier

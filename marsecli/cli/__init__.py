@@ -231,6 +231,9 @@ def trajectory_infinity(
 
 
 SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+DurationOption = Annotated[
+    float | None, typer.Option(help="Keep only the exercise's first seconds (short trials).")
+]
 SubjectOption = Annotated[
     str,
     typer.Option(help="subject-1, subject-2, subject-3 (T3.4), subject-ch45 (ch. 4-5) or random."),
@@ -654,6 +657,7 @@ def simulate(
         str,
         typer.Option(help="Faults to inject: kind:joint:start:duration:size, comma-separated."),
     ] = "",
+    duration: DurationOption = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -680,6 +684,7 @@ def simulate(
         emg=emg,
         supervised=supervisor,
         faults=parse_faults(faults),
+        duration=duration,
     )
     _echo(result, as_json)
     if "emg_saturated_s" in result:
@@ -954,6 +959,84 @@ def evaluate(
                 f"MPC limit-violation steps {entry['mpc_violation_steps']}"
                 + ("" if chatter is None else f"; smc chatters most: {'yes' if chatter else 'no'}")
             )
+
+
+@app.command()
+@handles_errors
+def sweep(
+    out: Annotated[
+        Path, typer.Option("--out", help="The sweep's HDF5 table (resumed if it exists).")
+    ] = Path("reports/sweep/sweep.h5"),
+    controllers: Annotated[
+        str, typer.Option(help="Controllers, comma-separated.")
+    ] = "smc-erl,mpc-ism,fxt-sta-ppc",
+    trajectories: Annotated[
+        str, typer.Option(help="Exercises, comma-separated.")
+    ] = "elbow-flexion,pick-and-place",
+    subjects: Annotated[
+        str,
+        typer.Option(help="Wearers: none, subject-1..3, subject-ch45, random (one per seed)."),
+    ] = "random",
+    seeds: Annotated[str, typer.Option(help="Seeds: 0,1,5 or ranges 0-199.")] = "0-3",
+    config: Annotated[Path | None, typer.Option(help="TOML config for every task.")] = None,
+    mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    duration: DurationOption = None,
+    scheduler: Annotated[
+        str,
+        typer.Option(
+            help="local (an embedded Dask cluster), tcp://host:port (a running one) or none "
+            "(one after the other, here; no Dask needed)."
+        ),
+    ] = "local",
+    workers: Annotated[int, typer.Option(help="Workers of the embedded cluster.")] = 2,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """A grid of simulated trials (controller x exercise x wearer x seed) as independent tasks,
+    streamed into one HDF5 table; finished tasks are not run again."""
+    from marsecli.stages.sweep import parse_seeds, run_sweep
+
+    def progress(row: dict) -> None:
+        if not as_json:
+            outcome = row["error"] or f"mean RMS {row['mean_rms_rad'] * 1e4:.1f}e-4 rad"
+            typer.echo(f"  {row['task']}: {outcome} ({row['elapsed_s']:.1f} s)")
+
+    result = run_sweep(
+        load_arm(robot),
+        out,
+        controllers=[c for c in controllers.split(",") if c],
+        trajectories=[t for t in trajectories.split(",") if t],
+        subjects=[s for s in subjects.split(",") if s],
+        seeds=parse_seeds(seeds),
+        config=config,
+        mpc=mpc,
+        duration=duration,
+        scheduler=scheduler,
+        workers=workers,
+        progress=progress,
+    )
+    if as_json:
+        _echo(result, True)
+        return
+    typer.echo(
+        f"sweep (simulated): {result['tasks']} tasks in {out} ({result['ran']} run now, "
+        f"{result['skipped']} already there)"
+        + ("; INTERRUPTED: run it again to resume" if result["interrupted"] else "")
+    )
+    for controller, entry in result["controllers"].items():
+        q = entry["mean_rms_rad_quartiles"]
+        spread = "-" if q is None else " / ".join(f"{v * 1e4:.1f}" for v in q)
+        typer.echo(
+            f"  {controller}: {entry['finished']} of {entry['tasks']} finished; mean RMS "
+            f"min / q1 / median / q3 / max {spread} (1e-4 rad); violation steps "
+            f"{entry['violation_steps']}"
+        )
+    for failure in result["failures"]:
+        typer.echo(f"  failed: {failure['task']}: {failure['error']}")
+    if result["plot"]:
+        typer.echo(f"  box plot: {result['plot']}")
+    if result["interrupted"]:
+        raise typer.Exit(130)
 
 
 @app.command()

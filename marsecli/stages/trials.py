@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.control.base import Reference
 from marsecli.control.controllers import CONTROLLERS, MPC_CONTROLLERS, make_controller, mpc_problem
 from marsecli.control.fixed_time import (
     REAL_TIME,
@@ -146,10 +147,12 @@ def simulate(
     emg: Path = Path("models/emg_cnn.h5"),
     supervised: bool = False,
     faults: tuple[Fault, ...] = (),
+    duration: float | None = None,
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
-    trajectory a Myo ``recording`` and the wrist classifier ``emg``."""
+    trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
+    the exercise's start."""
     cfg, cfg_text = _config(config)
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
@@ -162,6 +165,13 @@ def simulate(
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
     reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
+        if not duration > 0:
+            raise InputError(f"--duration must be positive, not {duration}")
+        steps = min(len(reference.q), round(duration / reference.dt) + 1)
+        reference = Reference(
+            reference.q[:steps], reference.dq[:steps], reference.ddq[:steps], reference.dt
+        )
     reference = corrupt_reference(reference, faults, seed)
     safety = _safety(cfg.get("safety", {})) if supervised else None
     events: list = []
@@ -254,6 +264,7 @@ def simulate(
         "subject": subject or "none",
         "seed": seed,
         "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
+        "duration_s": duration,
         "parameter_scale": scale,
         "diverged": log.diverged,
         "fallbacks": int(getattr(law, "fallbacks", 0)),

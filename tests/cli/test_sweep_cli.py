@@ -1,0 +1,64 @@
+"""marse sweep: a grid of simulated trials streamed into one HDF5 table, here and on a local Dask
+cluster; a second run does not repeat finished tasks, an interrupted one resumes where it
+stopped, a failing task is a row with its error, and another grid on the same table is
+refused."""
+
+import json
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from marsecli.io.sweeptable import read_sweep
+from tests.cli.test_cli import assert_one_line_error, marse
+
+GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
+
+
+def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
+    out = tmp_path / "sweep.h5"
+    args = ("sweep", *GRID, "--subjects", "random,nobody", "--seeds", "0-1", "--duration", "0.5")
+    result = marse(*args, "--scheduler", "none", "--out", out, "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["tasks"] == 8 and summary["ran"] == 8 and summary["skipped"] == 0
+    assert {f["task"].split("|")[2] for f in summary["failures"]} == {"nobody"}
+    assert all("nobody" in f["error"] for f in summary["failures"])
+    table = read_sweep(out)["columns"]
+    assert len(set(table["task"])) == 8
+    ran = [e == "" for e in table["error"]]
+    assert np.all(np.isfinite(np.asarray(table["mean_rms_rad"])[ran]))
+    assert (tmp_path / "sweep.png").exists()  # the box plot
+    again = json.loads(marse(*args, "--scheduler", "none", "--out", out, "--json").stdout)
+    assert again["ran"] == 0 and again["skipped"] == 8
+    other = marse("sweep", *GRID, "--seeds", "5", "--scheduler", "none", "--out", out)
+    assert_one_line_error(other, "another sweep's grid")
+    assert_one_line_error(marse("sweep", "--seeds", "x", "--out", tmp_path / "s.h5"), "--seeds")
+
+
+def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path):
+    pytest.importorskip("distributed")
+    out = tmp_path / "sweep.h5"
+    args = [sys.executable, "-m", "marsecli", "sweep", *GRID, "--subjects", "random"]
+    args += ["--seeds", "0-5", "--duration", "1", "--workers", "2", "--out", str(out)]
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    finished = 0
+    for line in process.stdout:
+        finished += line.startswith("  ") and "|" in line
+        if finished == 3:
+            process.send_signal(signal.SIGINT)  # Ctrl-C in the middle of the sweep
+            break
+    rest, errors = process.communicate(timeout=120)
+    assert process.returncode == 130, errors
+    assert "INTERRUPTED" in rest
+    kept = len(read_sweep(out)["columns"]["task"])
+    assert 3 <= kept < 12
+    resumed = marse(*args[3:], "--json")
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads(resumed.stdout)
+    assert summary["skipped"] == kept and summary["ran"] == 12 - kept  # none repeated
+    tasks = read_sweep(out)["columns"]["task"]
+    assert len(tasks) == len(set(tasks)) == 12
+    assert not summary["failures"]
