@@ -9,8 +9,22 @@ STAMP  := $(VENV)/.installed
 
 PERIOD ?= 16
 RATE   ?= 1000
+REACH_S ?= 60
+REPS    ?= 9
+# The quick variant (make reproduce-quick): the same chain on small sets and short trials (the
+# chapter-3 trials on one motion with and without subject-1, a smaller fault campaign and sweep).
+ifdef QUICK
+REACH_S    := 12
+REPS       := 3
+DURATION   := 2
+CH3_WHO    := none subject-1
+CH3_MOVES  := pick-and-place
+FAULT_ARGS := --controllers mpc-ism,fxt-sta-ppc --trajectories elbow-flexion --duration 3
+SWEEP_ARGS := --controllers mpc-ism,fxt-sta-ppc --trajectories elbow-flexion --subjects random --seeds 0-1 --duration 1
+endif
+SIMULATE = $(MARSE) simulate $(if $(DURATION),--duration $(DURATION))
 
-.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis clean
+.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis reproduce-quick clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -36,7 +50,7 @@ lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
 # ---- the pipeline: each target is an artifact with its real prerequisites -------------------
-SOURCES := $(shell find marsecli -name '*.py') pyproject.toml
+SOURCES := $(shell find marsecli/ -name '*.py') pyproject.toml
 
 models/marse.urdf: $(STAMP) $(SOURCES) ## URDF of the ETS-MARSE nominal model
 	$(MARSE) model export-urdf --out $@
@@ -61,8 +75,6 @@ SYNTH_SRC   := $(wildcard marsecli/synth/*.py marsecli/human/*.py) pyproject.tom
 INGEST_SRC  := $(wildcard marsecli/ingest/*.py marsecli/io/*.py marsecli/robot/*.py) pyproject.toml
 SUBJECTS    := subject-1 subject-2 subject-3
 MOTIONS     := pick-and-place diagonal-reaching elbow-flexion
-REACH_S     ?= 60
-REPS        ?= 9
 KINECT_RAW  := $(foreach s,$(SUBJECTS),data/raw/kinect/$(s)_reaching.csv)
 MOTION_RAW  := $(foreach m,$(MOTIONS),data/raw/kinect/subject-1_$(m).csv)
 MOTION_SETS := $(foreach m,$(MOTIONS),data/processed/motions/$(m).h5)
@@ -109,12 +121,13 @@ reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.
 # ---- chapter 3: trials (simulated) -------------------------------------------------------------
 SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) pyproject.toml
 CH3_CTRL   := smc smc-erl mpc mpc-ism
-CH3_WHO    := none subject-1 subject-2 subject-3
-CH3_TRIALS := $(foreach c,$(CH3_CTRL),$(foreach w,$(CH3_WHO),$(foreach m,$(MOTIONS),reports/trials/ch3/$(c)_$(w)_$(m).h5)))
+CH3_WHO    ?= none subject-1 subject-2 subject-3
+CH3_MOVES  ?= $(MOTIONS)
+CH3_TRIALS := $(foreach c,$(CH3_CTRL),$(foreach w,$(CH3_WHO),$(foreach m,$(CH3_MOVES),reports/trials/ch3/$(c)_$(w)_$(m).h5)))
 subject_arg = $(if $(filter none,$1),,--subject $1)
 
 reports/trials/ch3/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
-	$(MARSE) simulate --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
+	$(SIMULATE) --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
 
 models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the published eta is repaired (SPEC §9)
 	$(MARSE) tune-mpc --config $< --repair --out $@
@@ -126,7 +139,7 @@ reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x
 CH3_OFFSET := $(foreach c,$(CH3_CTRL),reports/trials/ch3-offset/$(c).h5)
 
 reports/trials/ch3-offset/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
-	$(MARSE) simulate --controller $* --trajectory rest --offset 0.3 --config $< --mpc models/mpc.h5 --out $@
+	$(SIMULATE) --controller $* --trajectory rest --offset 0.3 --config $< --mpc models/mpc.h5 --out $@
 
 reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot from an initial offset (simulated)
 	$(MARSE) evaluate $(CH3_OFFSET) --json > $@.part && mv $@.part $@
@@ -135,7 +148,7 @@ reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot fro
 # T1 mpc-ism -> learn on T1 -> T2 lbmpc-ism -> learn on T1+T2 -> T3 lbmpc-ism, the chapter-4
 # subject pushing along +z0 on the 16 s infinity exercise; smc and smc-erl beside (T4.4).
 CH4        := reports/trials/ch4
-CH4_RUN     = $(MARSE) simulate --subject subject-ch45 --trajectory infinity --config pipelines/chapter4.toml
+CH4_RUN     = $(SIMULATE) --subject subject-ch45 --trajectory infinity --config pipelines/chapter4.toml
 DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
 CH4_TRIALS := $(CH4)/T1.h5 $(CH4)/T2.h5 $(CH4)/T3.h5 $(CH4)/T2-cautious.h5 $(CH4)/smc-erl.h5 $(CH4)/smc.h5 \
               $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5
@@ -193,11 +206,13 @@ models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the b
 	$(MARSE) train-emg $< --seed 0 --out $@ --json > reports/emg.json.part
 	mv reports/emg.json.part reports/emg.json
 
+reports/emg.json: models/emg_cnn.h5 ;  # written beside the model by its rule
+
 # The mirror trials (simulated): T5.4 on the 160 % plant from a 90 deg offset on joints 2 and 4
 # (the arm hanging, the elbow bent: the joints whose ranges admit 90 deg from the calibration
 # pose), and T5.5 with the real-time parameters on the nominal plant.
 CH5        := reports/trials/ch5
-CH5_RUN     = $(MARSE) simulate --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
+CH5_RUN     = $(SIMULATE) --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
 MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/mirror.py) $(EMG_SRC) $(SIM_SRC)
 
 $(CH5)/T5.4.h5: pipelines/chapter5.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
@@ -215,20 +230,47 @@ mirror-trials: reports/trials_ch5.json ## Chapter 5's mirror trials only
 SAFETY_SRC := $(wildcard marsecli/safety/*.py marsecli/stages/faults.py) $(SIM_SRC)
 
 reports/faults/campaign.json: pipelines/chapter3.toml models/mpc.h5 $(SAFETY_SRC) ## Every fault kind x 5 controllers x 2 exercises, supervisor on/off
-	$(MARSE) faults --out $(@D) --subject subject-1 --config $< --mpc models/mpc.h5 > reports/faults.txt
+	$(MARSE) faults --out $(@D) --subject subject-1 --config $< --mpc models/mpc.h5 $(FAULT_ARGS) > reports/faults.txt
 
 fault-campaign: reports/faults/campaign.json ## The fault campaign only
 
-# ---- the report ------------------------------------------------------------------------------------
-REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/stages/report.py) pyproject.toml
+# ---- a sweep over random wearers (simulated; an embedded Dask cluster) --------------------------
+SWEEP_ARGS ?= --controllers smc-erl,mpc-ism,fxt-sta-ppc --trajectories elbow-flexion,pick-and-place --subjects random --seeds 0-9 --duration 5
 
-reports/thesis/index.html: reports/faults/campaign.json $(REPORT_SRC) ## report.md and a self-contained index.html
-	$(MARSE) report --faults reports/faults/campaign.json --out $(@D)
+reports/sweep/sweep.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC) marsecli/stages/sweep.py ## 3 controllers x 2 exercises x 10 random wearers
+	@rm -f $@
+	$(MARSE) sweep --out $@ --config $< --mpc models/mpc.h5 $(SWEEP_ARGS) > reports/sweep.txt
+
+# ---- the tube of the learned controller (chapter 4: the learning residual of T1) --------------
+models/tube_ch4.h5: models/disturbance_T1.h5 models/mpc_ch4.h5 $(SIM_SRC) ## Tube hulls and ellipses (Figs. 2.17, 2.18)
+	$(MARSE) build-tube $< --mpc models/mpc_ch4.h5 --out $@
+
+# ---- the report ------------------------------------------------------------------------------------
+REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/report/*.md marsecli/stages/report.py) pyproject.toml
+REPORT_IN  := reports/hik.json reports/trials_ch3.json reports/trials_ch3_offset.json models/mpc.h5 \
+              models/tube_ch4.h5 reports/trials_ch4.json reports/emg.json models/emg_cnn.h5 \
+              reports/trials_ch5.json reports/faults/campaign.json reports/sweep/sweep.h5
+
+reports/thesis/index.html: $(REPORT_IN) $(REPORT_SRC) ## The report: report.md and a self-contained index.html
+	$(MARSE) report --out $(@D) --hik reports/hik.json --ch3 reports/trials_ch3.json \
+	  --ch3-offset reports/trials_ch3_offset.json --mpc models/mpc.h5 --tube models/tube_ch4.h5 \
+	  --ch4 reports/trials_ch4.json --emg reports/emg.json --emg-model models/emg_cnn.h5 \
+	  --ch5 reports/trials_ch5.json --faults reports/faults/campaign.json --sweep reports/sweep/sweep.h5
 
 recordings: data/processed/swivel.h5 $(MOTION_SETS) data/processed/emg.h5 data/processed/mirror.h5 ## Every recording, raw and ingested
 
-reproduce-thesis: models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings reports/hik.json models/mpc.h5 reports/trials_ch3.json reports/trials_ch3_offset.json reports/trials_ch4.json models/emg_cnn.h5 reports/trials_ch5.json reports/faults/campaign.json reports/thesis/index.html ## Run every stage that exists so far
-	@echo "done: models/, data/raw/, data/processed/, reports/ (hik.json, trials_ch3.json, trials_ch3_offset.json, trials_ch4.json, emg.json, trials_ch5.json, faults/, thesis/index.html)"
+reproduce-thesis: reports/thesis/index.html models/marse.urdf reports/model.json data/processed/infinity_fk.csv recordings ## Everything, ending in reports/thesis/index.html
+	@echo "done: reports/thesis/index.html (report.md beside it); every artifact in data/, models/, reports/"
+
+QUICK_DIR ?= build/quick
+
+reproduce-quick: $(STAMP) ## The same chain on small sets and 2 s trials, in build/quick (CI runs it)
+	mkdir -p $(QUICK_DIR)/data/raw $(QUICK_DIR)/data/processed $(QUICK_DIR)/models $(QUICK_DIR)/reports
+	ln -sfn $(CURDIR)/marsecli $(QUICK_DIR)/marsecli
+	ln -sfn $(CURDIR)/pipelines $(QUICK_DIR)/pipelines
+	ln -sfn $(CURDIR)/pyproject.toml $(QUICK_DIR)/pyproject.toml
+	$(MAKE) -j2 -C $(QUICK_DIR) -f $(CURDIR)/Makefile reproduce-thesis QUICK=1 VENV=$(abspath $(VENV)) STAMP=$(abspath $(STAMP))
 
 clean: ## Remove generated data, models and reports (keeps placeholders)
 	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete
+	rm -rf build

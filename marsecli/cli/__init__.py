@@ -726,6 +726,7 @@ def faults(
     ] = None,
     config: Annotated[Path | None, typer.Option(help="TOML config for every cell.")] = None,
     mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    duration: DurationOption = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -745,6 +746,7 @@ def faults(
         config=config,
         mpc=mpc,
         seed=seed,
+        duration=duration,
     )
     with atomic_path(out / "campaign.json") as tmp:
         tmp.write_text(json.dumps(result, indent=2) + "\n")
@@ -1039,27 +1041,61 @@ def sweep(
         raise typer.Exit(130)
 
 
+def _result_option(what: str):
+    return typer.Option(help=f"{what[0].upper()}{what[1:]}.")
+
+
 @app.command()
 @handles_errors
 def report(
     out: Annotated[Path, typer.Option("--out", help="Folder of report.md and index.html.")] = Path(
         "reports/thesis"
     ),
-    faults: Annotated[
-        Path | None, typer.Option(help="A fault campaign's campaign.json (marse faults).")
+    hik: Annotated[Path | None, _result_option("T3.2, T3.3, T3.6: marse eval-hik --out")] = None,
+    ch3: Annotated[Path | None, _result_option("T3.8, T3.9: marse evaluate --json")] = None,
+    ch3_offset: Annotated[
+        Path | None, _result_option("regulation from an offset: marse evaluate --json")
     ] = None,
+    mpc: Annotated[Path | None, _result_option("the tuned MPC: marse tune-mpc")] = None,
+    tube: Annotated[Path | None, _result_option("the tube set: marse build-tube")] = None,
+    ch4: Annotated[Path | None, _result_option("T4.4, Fig. 4.10: marse evaluate --json")] = None,
+    emg: Annotated[Path | None, _result_option("T5.2: marse train-emg --json")] = None,
+    emg_model: Annotated[
+        Path | None, _result_option("the EMG classifiers: marse train-emg --out")
+    ] = None,
+    ch5: Annotated[Path | None, _result_option("T5.4, T5.5: marse evaluate --json")] = None,
+    faults: Annotated[
+        Path | None, _result_option("a fault campaign's campaign.json: marse faults")
+    ] = None,
+    sweep: Annotated[Path | None, _result_option("a sweep's table: marse sweep")] = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """The report of a run: every section its results allow, as report.md and a self-contained
-    index.html (figures embedded; opens without a server)."""
+    """The report of a run: a section for every result given, as report.md and a
+    self-contained index.html (figures embedded; opens without a server)."""
     from marsecli.stages.report import build_report
 
-    result = build_report(load_arm(robot), out, faults=faults)
+    result = build_report(
+        load_arm(robot),
+        out,
+        hik=hik,
+        ch3=ch3,
+        ch3_offset=ch3_offset,
+        mpc=mpc,
+        tube=tube,
+        ch4=ch4,
+        emg=emg,
+        emg_model=emg_model,
+        ch5=ch5,
+        faults=faults,
+        sweep=sweep,
+    )
     if as_json:
         _echo(result, True)
         return
-    typer.echo(f"report: {', '.join(result['sections'])} -> {result['index']}")
+    typer.echo(f"report ({len(result['sections'])} sections) -> {result['index']}")
+    for title in result["sections"]:
+        typer.echo(f"  {title}")
 
 
 def _deg(rad: float) -> float:

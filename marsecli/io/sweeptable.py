@@ -36,6 +36,7 @@ class SweepTable:
     def __init__(self, path: Path, attrs: dict) -> None:
         self.path = Path(path)
         fresh = not self.path.exists()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self.h5 = h5py.File(self.path, "a")
         except OSError as exc:

@@ -79,8 +79,10 @@ def campaign(
     config: Path | None = None,
     mpc: Path | None = None,
     seed: int = 0,
+    duration: float | None = None,
 ) -> dict:
-    """Run every cell into the folder ``out`` (one trial artifact each) and report them."""
+    """Run every cell into the folder ``out`` (one trial artifact each) and report them;
+    ``duration`` (s) shortens every trial to the exercise's start."""
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
@@ -110,6 +112,7 @@ def campaign(
                         mpc=mpc,
                         supervised=supervised,
                         faults=faults,
+                        duration=duration,
                     )
                     cells.append((controller, trajectory, k, supervised, path))
     rows = evaluate(arm, [c[-1] for c in cells])["trials"]

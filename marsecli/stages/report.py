@@ -1,16 +1,36 @@
-"""Stage of ``marse report``: the report of a run, from the artifacts it made, written as
-``report.md`` and a self-contained ``index.html`` (:mod:`marsecli.report.document`)."""
+"""Stage of ``marse report``: the report of a run, from the results it wrote, as ``report.md``
+and a self-contained ``index.html`` (:mod:`marsecli.report.document`). Each result given adds
+its section (:mod:`marsecli.report.sections`, :mod:`marsecli.report.faults`); the first says
+what is simulated and synthetic, with the versions and seeds, and the last lists every
+deviation from the thesis."""
 
 import json
 from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
-from marsecli.report.document import write_report
+from marsecli.report import sections
+from marsecli.report.document import Figure, Section, Table, write_report
 from marsecli.report.faults import fault_section
 from marsecli.robot.arm import Arm
+from marsecli.stages.sweep import summarise
 
-__all__ = ["build_report"]
+__all__ = ["RESULTS", "build_report"]
+
+#: The results a report can take, by option name, and what each is.
+RESULTS = {
+    "hik": "T3.2, T3.3, T3.6 (marse eval-hik --out)",
+    "ch3": "T3.8, T3.9 (marse evaluate --json of the chapter-3 trials)",
+    "ch3_offset": "the regulation trials from an offset (marse evaluate --json)",
+    "mpc": "the tuned MPC (marse tune-mpc)",
+    "tube": "the tube set (marse build-tube)",
+    "ch4": "T4.4, Fig. 4.10 (marse evaluate --json of the chapter-4 chain)",
+    "emg": "T5.2 (marse train-emg --json)",
+    "emg_model": "the EMG classifiers with their confusion matrices (marse train-emg --out)",
+    "ch5": "T5.4, T5.5 (marse evaluate --json of the mirror trials)",
+    "faults": "a fault campaign's campaign.json (marse faults)",
+    "sweep": "a sweep's table (marse sweep)",
+}
 
 
 def _json(path: Path) -> dict:
@@ -22,22 +42,77 @@ def _json(path: Path) -> dict:
         raise InputError(f"{path}: not JSON ({exc.msg})") from None
 
 
-def build_report(arm: Arm, out: Path, *, faults: Path | None = None) -> dict:
+def _sweep(path: Path, folder: Path) -> Section:
+    summary = summarise(path)
+    rows = [
+        [
+            controller,
+            f"{entry['finished']} of {entry['tasks']}",
+            "-"
+            if entry["mean_rms_rad_quartiles"] is None
+            else " / ".join(f"{v * 1e4:.1f}" for v in entry["mean_rms_rad_quartiles"]),
+            str(entry["violation_steps"]),
+        ]
+        for controller, entry in summary["controllers"].items()
+    ]
+    blocks: list = [
+        Table(
+            [
+                "controller",
+                "finished",
+                "mean RMS min / q1 / median / q3 / max (1e-4 rad)",
+                "violations",
+            ],
+            rows,
+            f"Sweep of {summary['tasks']} simulated trials ({path.name})",
+        ),
+        f"Failed tasks: {len(summary['failures'])}"
+        + "".join(f"; {f['task']}: {f['error']}" for f in summary["failures"][:20]),
+    ]
+    if summary["plot"]:
+        copy = folder / "sweep.png"
+        copy.write_bytes(Path(summary["plot"]).read_bytes())
+        blocks.append(Figure(copy, "Distribution of the mean RMS per controller over the sweep"))
+    return Section("Sweep (simulated)", blocks)
+
+
+def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     """Write the report into the folder ``out`` (replaced whole, only once it is complete) from
-    the results given; returns where it went and its sections."""
-    sources = {"faults": faults}
-    if not any(sources.values()):
-        raise InputError("give at least one result to report (e.g. --faults campaign.json)")
-    campaign = _json(faults) if faults else None
+    the ``results`` given (keys of :data:`RESULTS`); returns where it went and its sections."""
+    unknown = set(results) - set(RESULTS)
+    if unknown:
+        raise InputError(f"unknown result '{sorted(unknown)[0]}'")
+    given = {k: Path(v) for k, v in results.items() if v is not None}
+    if not given:
+        raise InputError("give at least one result to report, e.g. --faults campaign.json")
+    for path in given.values():
+        if not path.exists():
+            raise InputError(f"{path}: no such file")
+    data = {k: _json(p) for k, p in given.items() if p.suffix == ".json"}
     out = Path(out)
     with atomic_dir(out) as folder:
-        sections = []
-        if campaign is not None:
-            sections.append(fault_section(arm, campaign, folder))
-        write_report(folder, sections, "marse: learning-based upper-limb rehabilitation")
+        parts = [sections.about(given)]
+        if "hik" in data:
+            parts.append(sections.chapter3_ik(data["hik"], folder))
+        if "ch3" in data:
+            parts.append(sections.chapter3_trials(data["ch3"], data.get("ch3_offset"), arm, folder))
+        if "mpc" in given:
+            parts.append(sections.mpc_regions(arm, given["mpc"], given.get("tube"), folder))
+        if "ch4" in data:
+            parts.append(sections.chapter4(data["ch4"], folder))
+        if "emg" in data and "ch5" in data:
+            parts.append(
+                sections.chapter5(data["emg"], given.get("emg_model"), data["ch5"], folder)
+            )
+        if "faults" in data:
+            parts.append(fault_section(arm, data["faults"], folder))
+        if "sweep" in given:
+            parts.append(_sweep(given["sweep"], folder))
+        parts.append(sections.deviations())
+        write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")
     return {
         "out": str(out),
         "index": str(out / "index.html"),
         "markdown": str(out / "report.md"),
-        "sections": [s.title for s in sections],
+        "sections": [s.title for s in parts],
     }

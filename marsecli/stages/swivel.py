@@ -119,7 +119,8 @@ def tune_discomfort_weights(
 
 
 def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> dict:
-    """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query)."""
+    """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query), with
+    the measured swivel angle and every method's estimate, frame by frame."""
     if not motions:
         raise InputError("give at least one ingested motion (marse.kinect/1)")
     model, gp_attrs = load_gp(gp)
@@ -130,18 +131,21 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
         "gp": lambda: model.predict_one,
     }
     results, times, counts, synthetic = {}, {name: 0.0 for name in methods}, 0, True
+    series: dict[str, dict[str, list[float]]] = {}
     for path in motions:
         artifact = read_artifact(path, KINECT_SCHEMA)
         h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
         synthetic &= bool(artifact.attrs.get("synthetic", False))
         name = Path(path).stem
         results[name] = {}
+        series[name] = {"psi": psi.tolist()}
         for method, make in methods.items():
             estimator = make()
             start = time.perf_counter()
             estimate = np.array([estimator(row) for row in h])
             times[method] += time.perf_counter() - start
             results[name][method] = wrapped_rms(estimate, psi)
+            series[name][method] = estimate.tolist()
         results[name]["ranking_as_thesis"] = (
             results[name]["gp"] < results[name]["discomfort"] < results[name]["jacobian"]
         )
@@ -162,4 +166,5 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
         "ranking_holds": all(r["ranking_as_thesis"] for r in results.values()),
         "synthetic_data": synthetic,
         "samples": counts,
+        "swivel_series_rad": series,  # measured ψ and each method's estimate, frame by frame
     }

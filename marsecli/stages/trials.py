@@ -337,6 +337,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             "controller",
             "trajectory",
             "subject",
+            "seed",
             "diverged",
             "fallbacks",
             "relaxed",

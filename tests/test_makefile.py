@@ -1,0 +1,87 @@
+"""The Makefile's graph (issue 9): with every artifact in place a second `make reproduce-thesis`
+runs nothing, touching one config re-runs only what depends on it, and every recording has the
+rule meant for it. Checked with `make -t` (touch the artifacts in order without running) and
+`make -n` (print what would run) in a scratch tree beside the sources."""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+FOLDERS = (
+    "data/raw/kinect",
+    "data/raw/myo/emg-training",
+    "data/raw/myo/mirror",
+    "data/processed/motions",
+    "models",
+    "reports/trials/ch3",
+    "reports/trials/ch3-offset",
+    "reports/trials/ch4",
+    "reports/trials/ch5",
+    "reports/faults",
+    "reports/sweep",
+    "reports/thesis",
+)
+
+
+@pytest.fixture
+def tree(tmp_path):
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    (tmp_path / "marsecli").symlink_to(ROOT / "marsecli")
+    (tmp_path / "pyproject.toml").symlink_to(ROOT / "pyproject.toml")
+    shutil.copytree(ROOT / "pipelines", tmp_path / "pipelines")  # the test touches these
+    for folder in FOLDERS:
+        (tmp_path / folder).mkdir(parents=True)
+    stamp = tmp_path / "stamp"
+    stamp.touch()
+    return tmp_path, [f"VENV={Path(sys.prefix)}", f"STAMP={stamp}"]
+
+
+def _make(tree, *args) -> list[str]:
+    folder, variables = tree
+    result = subprocess.run(
+        ["make", "-f", str(ROOT / "Makefile"), *args, *variables],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    return [line for line in result.stdout.splitlines() if "/marse " in line]
+
+
+def test_a_second_run_is_a_no_op_and_a_config_reruns_only_its_descendants(tree):
+    everything = _make(tree, "-n", "reproduce-thesis")
+    assert any("marse report" in line for line in everything)
+    _make(tree, "-t", "reproduce-thesis")  # every artifact in place, in order
+    assert _make(tree, "-n", "reproduce-thesis") == []
+    folder, _ = tree
+    config = folder / "pipelines" / "chapter4.toml"
+    later = time.time() + 10  # newer than every artifact just touched
+    os.utime(config, (later, later))
+    rerun = _make(tree, "-n", "reproduce-thesis")
+    outputs = [line.split("--out ")[-1].split()[0] for line in rerun if "--out " in line]
+    assert "models/mpc_ch4.h5" in outputs and "reports/trials/ch4/T1.h5" in outputs
+    assert "models/tube_ch4.h5" in outputs and "reports/thesis" in outputs
+    others = ("reports/trials/ch3", "reports/trials/ch5", "data/")
+    assert not any(o.startswith(others) for o in outputs)
+    assert not any("models/mpc.h5" == o or "models/swivel_gp.h5" == o for o in outputs)
+    assert any("trials_ch4.json" in line for line in rerun)
+
+
+def test_every_recording_has_its_own_rule(tree):
+    commands = _make(
+        tree,
+        "-n",
+        "data/raw/kinect/subject-1_reaching.csv",
+        "data/raw/kinect/subject-1_elbow-flexion.csv",
+    )
+    reaching, motion = commands
+    assert "--motion reaching" in reaching and "--duration 60 --seed 1" in reaching
+    assert "--motion elbow-flexion" in motion and "--seed 11" in motion
