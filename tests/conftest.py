@@ -36,3 +36,8 @@ def problem(arm: Arm) -> MpcProblem:
     z_lo = np.column_stack([box.lower, -np.asarray(arm.velocity_max)])
     z_hi = np.column_stack([box.upper, np.asarray(arm.velocity_max)])
     return MpcProblem.from_ingredients(t.k, t.q, t.r, t.p, t.alpha, t.nu_max, z_lo, z_hi, 10, 1e-3)
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """Tests marked ``first`` run first (a stable sort: the rest keep their order)."""
+    items.sort(key=lambda item: item.get_closest_marker("first") is None)

@@ -60,6 +60,7 @@ def _check_report(folder: Path, tmp_path: Path) -> None:
     for table in TABLES:
         assert table in markdown, table
     assert "simulated" in markdown and "synthetic" in markdown
+    assert "Checks: violation steps with the supervisor 0 " in markdown and "Passed." in markdown
     assert "ranking" in markdown and ("holds" in markdown)
     page = (folder / "index.html").read_text()
     assert page.count("data:image/png;base64,") >= 12  # every figure inside the page
@@ -87,6 +88,7 @@ def _check_report(folder: Path, tmp_path: Path) -> None:
     assert 0.03 < ink < 0.9  # text, tables and figures: neither blank nor a black page
 
 
+@pytest.mark.first
 def test_reproduce_quick_writes_a_complete_report_that_renders(tmp_path):
     quick = tmp_path / "quick"
     _make("reproduce-quick", ROOT, tmp_path, f"QUICK_DIR={quick}")

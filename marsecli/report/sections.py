@@ -414,6 +414,7 @@ def chapter5(emg: dict, emg_model: Path | None, ch5: dict, folder: Path) -> Sect
     """T5.2 (ours / thesis), the confusion matrices, T5.4 and T5.5, and the funnel of a trial."""
     blocks: list = []
     rows = []
+    pairs = ("flexion_extension", "ulnar_radial", "pronation_supination")
     for model, features in emg["accuracy"].items():
         for combo, accuracy in features.items():
             thesis = emg["thesis"].get(model, {}).get(combo, {})
@@ -421,12 +422,21 @@ def chapter5(emg: dict, emg_model: Path | None, ch5: dict, folder: Path) -> Sect
                 [
                     model,
                     combo,
-                    *(
-                        f"{accuracy[p]:.1f} / {_f(thesis.get(p))}"
-                        for p in ("flexion_extension", "ulnar_radial", "pronation_supination")
-                    ),
+                    *(f"{accuracy[p]:.1f} / {_f(thesis.get(p))}" for p in pairs),
                 ]
             )
+    chosen = emg["chosen"]
+    cnn = emg["accuracy"]["cnn"][chosen]
+    first = all(
+        cnn[p] >= emg["accuracy"][m][chosen][p]
+        for m in emg["accuracy"]
+        if m != "cnn"
+        for p in pairs
+    )
+    blocks.append(
+        f"The thesis's ranking, the CNN at least as accurate as every baseline on every movement "
+        f"pair (features {chosen}): {_holds(first)}."
+    )
     blocks.append(
         Table(
             ["model", "features", "flexion-extension", "ulnar-radial", "pronation-supination"],

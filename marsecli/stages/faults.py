@@ -146,6 +146,7 @@ def campaign(
                 "events": {} if supervisor is None else supervisor["events"],
                 "answered": None if supervisor is None else _answer(supervisor, faults),
                 "rms_ratio": row["mean_rms_rad"] / max(base["mean_rms_rad"], 1e-12),
+                "duration_s": row["duration_s"],
             }
         )
     return {
@@ -167,11 +168,11 @@ def _checks(cells: list[dict], stop_time: float) -> dict:
     on = [c for c in cells if c["supervisor"]]
     off = [c for c in cells if not c["supervisor"]]
     stops = [c for c in on if c["protective_stop_s"] is not None]
-    late = [
+    late = [  # a stop the trial ended during, before its time was up, is not late
         c["trial"]
         for c in stops
-        if c["still_after_s"] is None
-        or c["still_after_s"] > stop_time + 1e-9
+        if (c["still_after_s"] is None and c["duration_s"] >= c["protective_stop_s"] + stop_time)
+        or (c["still_after_s"] or 0.0) > stop_time + 1e-9
         or not c["stop_torque_within_limits"]
     ]
     shown = {

@@ -9,7 +9,7 @@ from tests.cli.test_cli import assert_one_line_error, marse
 
 SCENARIOS = ("spasm:4:2.0:0.3:12", "spike:2:2.0:0:0.5", "dropout:1:2.0:0.1:0")
 CELL = ("--controllers", "fxt-sta-ppc", "--trajectories", "pick-and-place")
-SETTING = ("--subject", "subject-1", "--config", "pipelines/chapter3.toml")
+SETTING = ("--subject", "subject-1", "--config", "pipelines/chapter3.toml", "--duration", "3")
 
 
 def test_a_small_campaign_and_its_report(tmp_path):
