@@ -230,7 +230,7 @@ mirror-trials: reports/trials_ch5.json ## Chapter 5's mirror trials only
 SAFETY_SRC := $(wildcard marsecli/safety/*.py marsecli/stages/faults.py) $(SIM_SRC)
 
 reports/faults/campaign.json: pipelines/chapter3.toml models/mpc.h5 $(SAFETY_SRC) ## Every fault kind x 5 controllers x 2 exercises, supervisor on/off
-	$(MARSE) faults --out $(@D) --subject subject-1 --config $< --mpc models/mpc.h5 $(FAULT_ARGS) > reports/faults.txt
+	$(MARSE) faults --out $(@D) --subject subject-1 --config $< --mpc models/mpc.h5 --scheduler local $(FAULT_ARGS) > reports/faults.txt
 
 fault-campaign: reports/faults/campaign.json ## The fault campaign only
 

@@ -21,6 +21,7 @@ from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
 from marsecli.swivel.store import STD_MAX
+from marsecli.tasks import SCHEDULER_HELP
 
 __all__ = ["app", "main"]
 
@@ -231,6 +232,8 @@ def trajectory_infinity(
 
 
 SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
+WorkersOption = Annotated[int, typer.Option(help="Workers of an embedded Dask cluster.")]
 DurationOption = Annotated[
     float | None, typer.Option(help="Keep only the exercise's first seconds (short trials).")
 ]
@@ -727,6 +730,8 @@ def faults(
     config: Annotated[Path | None, typer.Option(help="TOML config for every cell.")] = None,
     mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
     duration: DurationOption = None,
+    scheduler: SchedulerOption = "none",
+    workers: WorkersOption = 2,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -747,6 +752,8 @@ def faults(
         mpc=mpc,
         seed=seed,
         duration=duration,
+        scheduler=scheduler,
+        workers=workers,
     )
     with atomic_path(out / "campaign.json") as tmp:
         tmp.write_text(json.dumps(result, indent=2) + "\n")
@@ -983,14 +990,8 @@ def sweep(
     config: Annotated[Path | None, typer.Option(help="TOML config for every task.")] = None,
     mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
     duration: DurationOption = None,
-    scheduler: Annotated[
-        str,
-        typer.Option(
-            help="local (an embedded Dask cluster), tcp://host:port (a running one) or none "
-            "(one after the other, here; no Dask needed)."
-        ),
-    ] = "local",
-    workers: Annotated[int, typer.Option(help="Workers of the embedded cluster.")] = 2,
+    scheduler: SchedulerOption = "local",
+    workers: WorkersOption = 2,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:

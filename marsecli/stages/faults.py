@@ -24,6 +24,7 @@ from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.trials import evaluate, simulate
+from marsecli.tasks import run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
 
@@ -68,6 +69,11 @@ def _answer(supervisor: dict, faults: tuple[Fault, ...]) -> str | None:
     return "yes" if all(_answered(supervisor["event_times_s"], f) for f in faults) else "NO"
 
 
+def _cell(arm: Arm, path: Path, cell: dict) -> dict:
+    """One cell's trial, written to ``path``."""
+    return simulate(arm, path, **cell)
+
+
 def campaign(
     arm: Arm,
     out: Path,
@@ -80,15 +86,18 @@ def campaign(
     mpc: Path | None = None,
     seed: int = 0,
     duration: float | None = None,
+    scheduler: str = "none",
+    workers: int = 2,
 ) -> dict:
     """Run every cell into the folder ``out`` (one trial artifact each) and report them;
-    ``duration`` (s) shortens every trial to the exercise's start."""
+    ``duration`` (s) shortens every trial to the exercise's start; the cells run as tasks
+    (:func:`~marsecli.tasks.run_tasks`: here, or on a Dask cluster)."""
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cells = []
+    cells, tasks = [], []
     for controller in controllers:
         for trajectory in trajectories:
             for k, faults in enumerate([(), *schedules]):
@@ -101,20 +110,20 @@ def campaign(
                         f"{controller}_{Path(trajectory).stem}_{k}_{'on' if supervised else 'off'}"
                     )
                     path = out / f"{name}.h5"
-                    simulate(
-                        arm,
-                        path,
-                        controller=controller,
-                        trajectory=trajectory,
-                        subject=subject,
-                        config=config,
-                        seed=seed,
-                        mpc=mpc,
-                        supervised=supervised,
-                        faults=faults,
-                        duration=duration,
-                    )
+                    cell = {
+                        "controller": controller,
+                        "trajectory": trajectory,
+                        "subject": subject,
+                        "config": config,
+                        "seed": seed,
+                        "mpc": mpc,
+                        "supervised": supervised,
+                        "faults": faults,
+                        "duration": duration,
+                    }
+                    tasks.append((path, cell))
                     cells.append((controller, trajectory, k, supervised, path))
+    run_tasks(_cell, tasks, lambda _: None, shared=(arm,), scheduler=scheduler, workers=workers)
     rows = evaluate(arm, [c[-1] for c in cells])["trials"]
     baseline = {(c, t, s): rows[str(p)] for c, t, k, s, p in cells if k == 0}
     report = []

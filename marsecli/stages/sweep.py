@@ -24,6 +24,7 @@ from marsecli.io.sweeptable import SweepTable, read_sweep
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.stages.trials import evaluate, simulate
+from marsecli.tasks import run_tasks
 
 __all__ = ["parse_seeds", "run_sweep", "summarise"]
 
@@ -93,26 +94,6 @@ def _grid(controllers, trajectories, subjects, seeds) -> list[dict]:
     ]
 
 
-def _client(scheduler: str, workers: int):
-    """A Dask client: an embedded local cluster, or the cluster at ``scheduler``."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise InputError(
-            "the Dask scheduler needs the 'sweep' extra (pip install 'marse[sweep]'); "
-            "--scheduler none runs the tasks here"
-        ) from None
-    if scheduler == "local":
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
-        return Client(cluster), cluster
-    try:
-        return Client(scheduler, timeout="10s"), None
-    except (OSError, TimeoutError) as exc:
-        raise InputError(f"no Dask scheduler at {scheduler} ({exc})") from None
-
-
 def run_sweep(
     arm: Arm,
     out: Path,
@@ -157,11 +138,8 @@ def run_sweep(
             progress(row)
 
     try:
-        if scheduler == "none":
-            for spec in todo:
-                keep(_task(arm, spec, settings))
-        elif todo:
-            _on_dask(scheduler, workers, arm, todo, settings, keep)
+        tasks = [(spec, settings) for spec in todo]
+        run_tasks(_task, tasks, keep, shared=(arm,), scheduler=scheduler, workers=workers)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -172,25 +150,6 @@ def run_sweep(
         "skipped": len(grid) - len(todo),
         "interrupted": interrupted,
     }
-
-
-def _on_dask(scheduler: str, workers: int, arm: Arm, todo: list[dict], settings: dict, keep):
-    """The tasks on a Dask cluster, each row kept as its task finishes."""
-    from distributed import as_completed
-
-    client, cluster = _client(scheduler, workers)
-    try:
-        shared = client.scatter(arm, broadcast=True)
-        futures = [
-            client.submit(_task, shared, spec, settings, key=f"marse-{spec['task']}", pure=False)
-            for spec in todo
-        ]
-        for future in as_completed(futures):
-            keep(future.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def summarise(path: Path) -> dict:

@@ -62,3 +62,18 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
     tasks = read_sweep(out)["columns"]["task"]
     assert len(tasks) == len(set(tasks)) == 12
     assert not summary["failures"]
+
+
+def test_a_sweep_on_a_running_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "sweep.h5"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        args = ("sweep", *GRID, "--seeds", "0", "--duration", "0.5", "--out", out, "--json")
+        result = marse(*args, "--scheduler", cluster.scheduler_address)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["tasks"] == 2 and summary["ran"] == 2 and not summary["failures"]
+    bad = marse("sweep", "--seeds", "0", "--scheduler", "elsewhere", "--out", tmp_path / "b.h5")
+    assert_one_line_error(bad, "tcp://host:port")
