@@ -19,8 +19,10 @@ REPS       := 3
 DURATION   := 2
 CH3_WHO    := none subject-1
 CH3_MOVES  := pick-and-place
-FAULT_ARGS := --controllers mpc-ism,fxt-sta-ppc --trajectories elbow-flexion --duration 3
+FAULT_ARGS := --controllers fxt-sta-ppc --trajectories pick-and-place --duration 3
 SWEEP_ARGS := --controllers mpc-ism,fxt-sta-ppc --trajectories elbow-flexion --subjects random --seeds 0-1 --duration 1
+DISCOMFORT_ARGS := --points 100 --initial 20 --elite 2
+EMG_ARGS   := --iterations 300
 endif
 SIMULATE = $(MARSE) simulate $(if $(DURATION),--duration $(DURATION))
 
@@ -113,7 +115,7 @@ models/swivel_gp.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## GP swivel model (
 	$(MARSE) train-gp $< --seed 0 --out $@
 
 models/discomfort.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## Discomfort-index weights (T3.2)
-	$(MARSE) tune-discomfort $< --seed 0 --out $@
+	$(MARSE) tune-discomfort $< --seed 0 $(DISCOMFORT_ARGS) --out $@
 
 reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.3 and T3.6 on the test motions
 	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
@@ -203,7 +205,7 @@ EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py
 
 models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
 	@mkdir -p reports
-	$(MARSE) train-emg $< --seed 0 --out $@ --json > reports/emg.json.part
+	$(MARSE) train-emg $< --seed 0 $(EMG_ARGS) --out $@ --json > reports/emg.json.part
 	mv reports/emg.json.part reports/emg.json
 
 reports/emg.json: models/emg_cnn.h5 ;  # written beside the model by its rule
