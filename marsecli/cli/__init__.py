@@ -233,6 +233,8 @@ def trajectory_infinity(
 
 SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
 SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
+ControllersOption = Annotated[str, typer.Option(help="Controllers, comma-separated.")]
+ExercisesOption = Annotated[str, typer.Option(help="Exercises, comma-separated.")]
 WorkersOption = Annotated[int, typer.Option(help="Workers of an embedded Dask cluster.")]
 DurationOption = Annotated[
     float | None, typer.Option(help="Keep only the exercise's first seconds (short trials).")
@@ -717,12 +719,8 @@ def faults(
     out: Annotated[
         Path, typer.Option("--out", help="Folder for the campaign's trials and campaign.json.")
     ] = Path("reports/faults"),
-    controllers: Annotated[
-        str, typer.Option(help="Controllers, comma-separated.")
-    ] = "smc,smc-erl,mpc,mpc-ism,fxt-sta-ppc",
-    trajectories: Annotated[
-        str, typer.Option(help="Exercises, comma-separated.")
-    ] = "elbow-flexion,pick-and-place",
+    controllers: ControllersOption = "smc,smc-erl,mpc,mpc-ism,fxt-sta-ppc",
+    trajectories: ExercisesOption = "elbow-flexion,pick-and-place",
     subject: Annotated[
         str | None,
         typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
@@ -976,12 +974,8 @@ def sweep(
     out: Annotated[
         Path, typer.Option("--out", help="The sweep's HDF5 table (resumed if it exists).")
     ] = Path("reports/sweep/sweep.h5"),
-    controllers: Annotated[
-        str, typer.Option(help="Controllers, comma-separated.")
-    ] = "smc-erl,mpc-ism,fxt-sta-ppc",
-    trajectories: Annotated[
-        str, typer.Option(help="Exercises, comma-separated.")
-    ] = "elbow-flexion,pick-and-place",
+    controllers: ControllersOption = "smc-erl,mpc-ism,fxt-sta-ppc",
+    trajectories: ExercisesOption = "elbow-flexion,pick-and-place",
     subjects: Annotated[
         str,
         typer.Option(help="Wearers: none, subject-1..3, subject-ch45, random (one per seed)."),
