@@ -17,6 +17,7 @@ import typer
 from marsecli import __version__
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
+from marsecli.report import RESULTS
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
@@ -1036,8 +1037,8 @@ def sweep(
         raise typer.Exit(130)
 
 
-def _result_option(what: str):
-    return typer.Option(help=f"{what[0].upper()}{what[1:]}.")
+def _result_option(name: str):
+    return typer.Option(help=f"{RESULTS[name][0].upper()}{RESULTS[name][1:]}.")
 
 
 @app.command()
@@ -1046,23 +1047,17 @@ def report(
     out: Annotated[Path, typer.Option("--out", help="Folder of report.md and index.html.")] = Path(
         "reports/thesis"
     ),
-    hik: Annotated[Path | None, _result_option("T3.2, T3.3, T3.6: marse eval-hik --out")] = None,
-    ch3: Annotated[Path | None, _result_option("T3.8, T3.9: marse evaluate --json")] = None,
-    ch3_offset: Annotated[
-        Path | None, _result_option("regulation from an offset: marse evaluate --json")
-    ] = None,
-    mpc: Annotated[Path | None, _result_option("the tuned MPC: marse tune-mpc")] = None,
-    tube: Annotated[Path | None, _result_option("the tube set: marse build-tube")] = None,
-    ch4: Annotated[Path | None, _result_option("T4.4, Fig. 4.10: marse evaluate --json")] = None,
-    emg: Annotated[Path | None, _result_option("T5.2: marse train-emg --json")] = None,
-    emg_model: Annotated[
-        Path | None, _result_option("the EMG classifiers: marse train-emg --out")
-    ] = None,
-    ch5: Annotated[Path | None, _result_option("T5.4, T5.5: marse evaluate --json")] = None,
-    faults: Annotated[
-        Path | None, _result_option("a fault campaign's campaign.json: marse faults")
-    ] = None,
-    sweep: Annotated[Path | None, _result_option("a sweep's table: marse sweep")] = None,
+    hik: Annotated[Path | None, _result_option("hik")] = None,
+    ch3: Annotated[Path | None, _result_option("ch3")] = None,
+    ch3_offset: Annotated[Path | None, _result_option("ch3_offset")] = None,
+    mpc: Annotated[Path | None, _result_option("mpc")] = None,
+    tube: Annotated[Path | None, _result_option("tube")] = None,
+    ch4: Annotated[Path | None, _result_option("ch4")] = None,
+    emg: Annotated[Path | None, _result_option("emg")] = None,
+    emg_model: Annotated[Path | None, _result_option("emg_model")] = None,
+    ch5: Annotated[Path | None, _result_option("ch5")] = None,
+    faults: Annotated[Path | None, _result_option("faults")] = None,
+    sweep: Annotated[Path | None, _result_option("sweep")] = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:

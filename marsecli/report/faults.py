@@ -18,6 +18,8 @@ __all__ = ["fault_section", "fault_table", "plot_fault_trials"]
 
 #: Which controller's trial shows a fault, in order of preference (the thesis's proposals first).
 _SHOWN = ("mpc-ism", "fxt-sta-ppc", "smc-erl", "mpc", "smc", "lbmpc-ism")
+#: Kinds that act on the whole system: the joint shown is the one the fault moved most.
+_WHOLE = ("dropout", "saturation", "myo-gap", "myo-duplicate", "solver-cap")
 
 
 def fault_table(campaign: dict) -> Table:
@@ -131,10 +133,6 @@ def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str,
             bottom.legend(loc="best", fontsize=8)
         out.append((scenario, path))
     return out
-
-
-#: Kinds that act on the whole system: the joint shown is the one the fault moved most.
-_WHOLE = ("dropout", "saturation", "myo-gap", "myo-duplicate", "solver-cap")
 
 
 def fault_section(arm: Arm, campaign: dict, folder: Path) -> Section:

@@ -240,8 +240,6 @@ class Supervisor:
         self.dt = dt = reference.dt
         box = arm.limits(limits)
         self._range = (np.asarray(box.lower, float), np.asarray(box.upper, float))
-        margin = np.radians(settings.position_margin_deg)
-        self._lo, self._hi = self._range[0] + margin, self._range[1] - margin  # the safe set
         stop = np.radians(settings.stop_margin_deg)
         self._stop_lo, self._stop_hi = self._range[0] + stop, self._range[1] - stop
         self._vlimit = np.asarray(arm.velocity_max, float)
@@ -342,12 +340,13 @@ class Supervisor:
         self._age = np.where(trusted, 0, self._age + 1)  # periods since it
         return np.where(trusted, q, q_pred), np.where(trusted, dq, dq_pred), trusted
 
-    def _residual(self, q: NDArray, dq: NDArray, mass: NDArray, trusted: bool) -> NDArray:
+    def _residual(
+        self, dq: NDArray, mass: NDArray, coriolis: NDArray, gravity: NDArray, trusted: bool
+    ) -> NDArray:
         """The momentum observer's residual (fast and slow parts, each (7,)), advanced over the
-        period just measured; held while the readings are not trusted."""
-        model, data = self.model, self.data
-        coriolis = pin.computeCoriolisMatrix(model, data, q, dq)
-        beta = pin.computeGeneralizedGravity(model, data, q) - coriolis.T @ dq
+        period just measured from M₀, C₀ and g₀ at the estimate; held while the readings are
+        not trusted."""
+        beta = gravity - coriolis.T @ dq
         p = mass @ dq
         obs = self._observer
         if obs is None:
@@ -469,8 +468,10 @@ class Supervisor:
         dq = np.clip(dq, -speed, speed)
         model, data = self.model, self.data
         mass = mass_matrix(model, data, q)
-        bias = pin.nonLinearEffects(model, data, q, dq)
-        fast, slow = self._residual(q, dq, mass, seen)
+        coriolis = pin.computeCoriolisMatrix(model, data, q, dq)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        bias = coriolis @ dq + gravity  # h₀ = C₀q̇ + g₀, from the terms the observer needs
+        fast, slow = self._residual(dq, mass, coriolis, gravity, seen)
         self._residuals[k] = fast + slow
         faults = self._faults(k, q, dq, fast, slow)
         if faults:

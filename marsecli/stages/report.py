@@ -9,28 +9,13 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
-from marsecli.report import sections
+from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, Table, write_report
 from marsecli.report.faults import fault_section
 from marsecli.robot.arm import Arm
 from marsecli.stages.sweep import summarise
 
-__all__ = ["RESULTS", "build_report"]
-
-#: The results a report can take, by option name, and what each is.
-RESULTS = {
-    "hik": "T3.2, T3.3, T3.6 (marse eval-hik --out)",
-    "ch3": "T3.8, T3.9 (marse evaluate --json of the chapter-3 trials)",
-    "ch3_offset": "the regulation trials from an offset (marse evaluate --json)",
-    "mpc": "the tuned MPC (marse tune-mpc)",
-    "tube": "the tube set (marse build-tube)",
-    "ch4": "T4.4, Fig. 4.10 (marse evaluate --json of the chapter-4 chain)",
-    "emg": "T5.2 (marse train-emg --json)",
-    "emg_model": "the EMG classifiers with their confusion matrices (marse train-emg --out)",
-    "ch5": "T5.4, T5.5 (marse evaluate --json of the mirror trials)",
-    "faults": "a fault campaign's campaign.json (marse faults)",
-    "sweep": "a sweep's table (marse sweep)",
-}
+__all__ = ["build_report"]
 
 
 def _json(path: Path) -> dict:

@@ -158,14 +158,15 @@ def summarise(path: Path) -> dict:
     table = read_sweep(path)
     columns = table["columns"]
     controllers = list(dict.fromkeys(columns["controller"]))
+    names = np.asarray(columns["controller"])
     ok = np.array([e == "" for e in columns["error"]], bool)
     rms = np.asarray(columns["mean_rms_rad"])
     per = {}
     for controller in controllers:
-        mine = ok & (np.asarray(columns["controller"]) == controller)
+        mine = ok & (names == controller)
         values = rms[mine]
         per[controller] = {
-            "tasks": int(np.sum(np.asarray(columns["controller"]) == controller)),
+            "tasks": int(np.sum(names == controller)),
             "finished": int(mine.sum()),
             "mean_rms_rad_quartiles": np.percentile(values, [0, 25, 50, 75, 100]).tolist()
             if len(values)
@@ -176,9 +177,9 @@ def summarise(path: Path) -> dict:
     if any(v["finished"] for v in per.values()):
         with figure(plot, size=(7.0, 4.0)) as axes:
             ax = axes[0, 0]
-            names = [c for c in controllers if per[c]["finished"]]
-            values = [rms[ok & (np.asarray(columns["controller"]) == c)] * 1e4 for c in names]
-            ax.boxplot(values, tick_labels=names)
+            shown = [c for c in controllers if per[c]["finished"]]
+            values = [rms[ok & (names == c)] * 1e4 for c in shown]
+            ax.boxplot(values, tick_labels=shown)
             ax.set_ylabel("mean RMS tracking error (1e-4 rad)")
             ax.set_title(f"sweep of {len(rms)} simulated trials")
     failures = [
