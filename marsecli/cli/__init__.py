@@ -5,16 +5,31 @@ with ``--json``). Known bad input (:class:`~marsecli.errors.MarseError`, unreada
 in one ``error: …`` line on stderr and exit status 1, never a traceback.
 """
 
-import functools
 import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
-from marsecli import __version__
+from marsecli.cli import kinect as _kinect_commands  # noqa: F401  (registers its commands)
+from marsecli.cli.app import (
+    ControllersOption,
+    DurationOption,
+    ExercisesOption,
+    JsonOption,
+    LimitsOption,
+    RobotOption,
+    SchedulerOption,
+    SeedOption,
+    WorkersOption,
+    app,
+    echo_result,
+    handles_errors,
+    model_app,
+    trajectory_app,
+)
+from marsecli.cli.myo import warn_saturation
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
 from marsecli.report import RESULTS
@@ -22,79 +37,8 @@ from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.stages import model as model_stage
 from marsecli.swivel.store import STD_MAX
-from marsecli.tasks import SCHEDULER_HELP
 
 __all__ = ["app", "main"]
-
-app = typer.Typer(
-    name="marse",
-    help="Learning-based upper-limb rehabilitation: kinematics, models, controllers, trials.",
-    no_args_is_help=True,
-    pretty_exceptions_enable=False,
-    add_completion=False,
-)
-model_app = typer.Typer(help="The robot model: show it, check it, export it.", no_args_is_help=True)
-trajectory_app = typer.Typer(
-    help="Write reference exercises as task-space CSV.", no_args_is_help=True
-)
-synth_app = typer.Typer(
-    help="Write synthetic recordings in the real file layouts.", no_args_is_help=True
-)
-ingest_app = typer.Typer(help="Read recordings into HDF5 training sets.", no_args_is_help=True)
-app.add_typer(model_app, name="model")
-app.add_typer(trajectory_app, name="trajectory")
-app.add_typer(synth_app, name="synth")
-app.add_typer(ingest_app, name="ingest")
-
-RobotOption = Annotated[
-    Path | None,
-    typer.Option(
-        "--robot", help="TOML file describing another arm (layout: `marse model show --toml`)."
-    ),
-]
-LimitsOption = Annotated[
-    str | None,
-    typer.Option(
-        "--limits", help="Joint limits to enforce: 'workspace' (T4.1, default) or 'exercise'."
-    ),
-]
-JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
-
-
-def fail(message: str) -> None:
-    """Print ``error: message`` on stderr and exit with status 1."""
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(1)
-
-
-def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn known bad input raised inside ``command`` into ``error: …`` and exit 1."""
-
-    @functools.wraps(command)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return command(*args, **kwargs)
-        except MarseError as exc:
-            fail(str(exc))
-        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-            fail(f"{exc.filename}: {exc.strerror}")
-
-    return wrapper
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"marse {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(
-    version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
-    ] = False,
-) -> None:
-    """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
 
 
 @app.command()
@@ -232,203 +176,6 @@ def trajectory_infinity(
     typer.echo(f"{len(targets.t)} targets over {period:g} s -> {out}")
 
 
-SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
-SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
-ControllersOption = Annotated[str, typer.Option(help="Controllers, comma-separated.")]
-ExercisesOption = Annotated[str, typer.Option(help="Exercises, comma-separated.")]
-WorkersOption = Annotated[int, typer.Option(help="Workers of an embedded Dask cluster.")]
-DurationOption = Annotated[
-    float | None, typer.Option(help="Keep only the exercise's first seconds (short trials).")
-]
-SubjectOption = Annotated[
-    str,
-    typer.Option(help="subject-1, subject-2, subject-3 (T3.4), subject-ch45 (ch. 4-5) or random."),
-]
-
-
-def _recordings():
-    """The recordings stages, imported on first use (SciPy's signal module is slow to load and
-    the other commands do not need it)."""
-    from marsecli.stages import recordings
-
-    return recordings
-
-
-def _echo(result: dict, as_json: bool) -> None:
-    if as_json:
-        typer.echo(json.dumps(result))
-    else:
-        typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
-
-
-def _pair(text: str, name: str) -> tuple[float, float]:
-    try:
-        a, b = (float(x) for x in text.split(","))
-    except ValueError:
-        fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
-    return a, b
-
-
-@synth_app.command("kinect")
-@handles_errors
-def synth_kinect(
-    out: Annotated[
-        Path, typer.Option("--out", help="CSV to write; ground truth goes to <stem>.truth.h5.")
-    ],
-    subject: SubjectOption = "subject-1",
-    motion: Annotated[
-        str,
-        typer.Option(
-            help="reaching (data collection), pick-and-place, diagonal-reaching, elbow-flexion."
-        ),
-    ] = "reaching",
-    seed: SeedOption = 0,
-    duration: Annotated[
-        float, typer.Option(help="Seconds of reaching (test motions have their own).")
-    ] = 240.0,
-    layout: Annotated[
-        str, typer.Option(help="wide (LSL-Kinect) or long (DumpKinectSkeleton).")
-    ] = "wide",
-    noise: Annotated[
-        float, typer.Option(help="Scale of the Kinect v2 position noise (0: exact).")
-    ] = 1.0,
-    as_json: JsonOption = False,
-) -> None:
-    """A synthetic Kinect v2 skeleton recording of a subject's right arm, with its ground truth."""
-    result = _recordings().synth_kinect(
-        out,
-        subject=subject,
-        motion=motion,
-        seed=seed,
-        duration=duration,
-        layout=layout,
-        noise=noise,
-    )
-    _echo(result, as_json)
-
-
-@synth_app.command("myo")
-@handles_errors
-def synth_myo(
-    out: Annotated[
-        Path,
-        typer.Option("--out", help="Session folder to write (upperarm/, forearm/, labels.csv)."),
-    ],
-    subject: SubjectOption = "subject-ch45",
-    script: Annotated[
-        str, typer.Option(help="emg-training (classifier data) or mirror (20 s, ch. 5).")
-    ] = "emg-training",
-    seed: SeedOption = 0,
-    repetitions: Annotated[
-        int, typer.Option(help="Repetitions of each wrist movement (emg-training).")
-    ] = 9,
-    as_json: JsonOption = False,
-) -> None:
-    """A synthetic two-armband Myo session (Myo Data Capture layout) with its ground truth."""
-    _echo(
-        _recordings().synth_myo(
-            out, subject=subject, script=script, seed=seed, repetitions=repetitions
-        ),
-        as_json,
-    )
-
-
-@ingest_app.command("kinect")
-@handles_errors
-def ingest_kinect(
-    files: Annotated[
-        list[Path], typer.Argument(help="Kinect v2 skeleton CSV files (wide or long layout).")
-    ],
-    out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
-    arm: Annotated[
-        str, typer.Option(help="right or left (mirrored onto the right-arm robot).")
-    ] = "right",
-    accept_inferred: Annotated[
-        bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
-    ] = False,
-    split: Annotated[
-        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1), or none.")
-    ] = "333,300",
-    seed: SeedOption = 0,
-    limits: Annotated[
-        str, typer.Option(help="Joint limits that frames must respect (Fig. 3.1: exercise).")
-    ] = "exercise",
-    calibration: Annotated[
-        Path | None, typer.Option(help="TOML with \\[camera] rotation = 3x3 camera-to-base matrix.")
-    ] = None,
-    robot: RobotOption = None,
-    as_json: JsonOption = False,
-) -> None:
-    """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
-    stages = _recordings()
-    rotation = None if calibration is None else stages.read_calibration(calibration)
-    result = stages.ingest_kinect(
-        files,
-        out,
-        load_arm(robot),
-        arm=arm,
-        accept_inferred=accept_inferred,
-        split=None if split == "none" else _pair(split, "--split"),
-        seed=seed,
-        limits=limits,
-        camera_rotation=rotation,
-    )
-    _echo(result, as_json)
-
-
-@ingest_app.command("myo")
-@handles_errors
-def ingest_myo(
-    folders: Annotated[
-        list[Path], typer.Argument(help="Session folders with upperarm/ and forearm/.")
-    ],
-    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
-    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
-    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
-    split: Annotated[
-        str, typer.Option(help="Training,validation fractions per class.")
-    ] = "0.7,0.15",
-    seed: SeedOption = 0,
-    as_json: JsonOption = False,
-) -> None:
-    """Myo sessions -> forearm EMG windows with MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
-    result = _recordings().ingest_myo(
-        folders, out, window=window, step=step, seed=seed, split=_pair(split, "--split")
-    )
-    _echo(result, as_json)
-    _warn_saturation(folders, result["emg_saturated_s"])
-
-
-def _warn_saturation(folders: list[Path], saturated: list[dict[str, float]]) -> None:
-    for folder, bands in zip(folders, saturated, strict=True):
-        for band, seconds in bands.items():
-            if seconds > 0:
-                typer.echo(
-                    f"warning: {folder}: the {band} EMG sits on the int8 rails (+-128) for "
-                    f"{seconds:.2f} s in stretches of 0.25 s or more; its features there do not "
-                    "follow the muscles (armband too tight or an electrode loose)",
-                    err=True,
-                )
-
-
-@ingest_app.command("ninapro")
-@handles_errors
-def ingest_ninapro(
-    files: Annotated[list[Path], typer.Argument(help="NinaPro DB5 exercise-2 .mat files.")],
-    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
-    armband: Annotated[int, typer.Option(help="1 (EMG columns 1-8) or 2 (columns 9-16).")] = 1,
-    window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
-    step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
-    seed: SeedOption = 0,
-    as_json: JsonOption = False,
-) -> None:
-    """NinaPro DB5 -> EMG windows of the seven wrist classes, split by repetition."""
-    result = _recordings().ingest_ninapro(
-        files, out, armband=armband, window=window, step=step, seed=seed
-    )
-    _echo(result, as_json)
-
-
 def _swivel_stages():
     """The swivel stages, imported on first use (they load torch)."""
     from marsecli.stages import swivel
@@ -454,7 +201,7 @@ def train_gp(
     result = _swivel_stages().train_gp(
         data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
     )
-    _echo(result, as_json)
+    echo_result(result, as_json)
 
 
 @app.command("tune-discomfort")
@@ -481,7 +228,7 @@ def tune_discomfort(
         elite=elite,
         iterations=iterations,
     )
-    _echo(result, as_json)
+    echo_result(result, as_json)
 
 
 @app.command("eval-hik")
@@ -606,7 +353,7 @@ def build_tube(
     """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
     from marsecli.stages.mpc import build_tube as run
 
-    _echo(run(load_arm(robot), trial, mpc, out, limits), as_json)
+    echo_result(run(load_arm(robot), trial, mpc, out, limits), as_json)
 
 
 @app.command()
@@ -692,9 +439,9 @@ def simulate(
         faults=parse_faults(faults),
         duration=duration,
     )
-    _echo(result, as_json)
+    echo_result(result, as_json)
     if "emg_saturated_s" in result:
-        _warn_saturation([recording], [result["emg_saturated_s"]])
+        warn_saturation([recording], [result["emg_saturated_s"]])
 
 
 def _offsets(text: str) -> float | tuple[float, ...]:
@@ -757,7 +504,7 @@ def faults(
     with atomic_path(out / "campaign.json") as tmp:
         tmp.write_text(json.dumps(result, indent=2) + "\n")
     if as_json:
-        _echo(result, True)
+        echo_result(result, True)
         return
     typer.echo(
         f"fault campaign (simulated, subject {result['subject']}): scenario | controller | "
@@ -807,7 +554,7 @@ def train_disturbance(
     """GP disturbance model (4.27)-(4.33) from one or more trials, for lbmpc-ism."""
     from marsecli.stages.disturbance import train as run
 
-    _echo(run(load_arm(robot), trials, out, points=points, seed=seed), as_json)
+    echo_result(run(load_arm(robot), trials, out, points=points, seed=seed), as_json)
 
 
 @app.command("train-emg")
@@ -826,7 +573,7 @@ def train_emg(
 
     result = run(windows, out, seed=seed, iterations=iterations)
     if as_json:
-        _echo(result, True)
+        echo_result(result, True)
         return
     typer.echo(f"out: {result['out']}, streaming CNN on {result['chosen']}")
     kind = "synthetic EMG" if result["synthetic"] else "EMG"
@@ -1014,7 +761,7 @@ def sweep(
         progress=progress,
     )
     if as_json:
-        _echo(result, True)
+        echo_result(result, True)
         return
     typer.echo(
         f"sweep (simulated): {result['tasks']} tasks in {out} ({result['ran']} run now, "
@@ -1081,7 +828,7 @@ def report(
         sweep=sweep,
     )
     if as_json:
-        _echo(result, True)
+        echo_result(result, True)
         return
     typer.echo(f"report ({len(result['sections'])} sections) -> {result['index']}")
     for title in result["sections"]:

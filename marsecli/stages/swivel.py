@@ -9,6 +9,7 @@ from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
 from marsecli.io.artifacts import input_records, read_artifact, require
 from marsecli.robot.arm import Arm
+from marsecli.stages.kinect import KINECT_SCHEMA
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK
 from marsecli.swivel.discomfort_tuning import tune_discomfort
@@ -17,8 +18,6 @@ from marsecli.swivel.jacobian import JacobianIK
 from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, save_gp
 
 __all__ = ["evaluate_hik", "train_gp", "tune_discomfort_weights"]
-
-KINECT_SCHEMA = "marse.kinect/1"
 
 
 def _sets(path: Path) -> tuple[dict, dict]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from marsecli.io.tables import read_table
-from marsecli.stages.recordings import ingest_kinect, synth_kinect
+from marsecli.stages.kinect import ingest_kinect, synth_kinect
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
 
 

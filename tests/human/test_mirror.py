@@ -15,7 +15,7 @@ from marsecli.io.artifacts import read_artifact
 from marsecli.mirror import hand_frame, human_type_ik, humeral_rotation, mirror_joints
 from marsecli.robot.hik import position_joints
 from marsecli.robot.kinematics import elbow_position, link_transforms, wrist_position
-from marsecli.stages.recordings import synth_myo
+from marsecli.stages.myo import synth_myo
 from marsecli.wrist.cnn import WristCnn
 
 

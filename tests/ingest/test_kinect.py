@@ -11,7 +11,7 @@ from marsecli.io.artifacts import read_artifact
 from marsecli.kinect import CAMERA_FROM_BODY, JOINT_NAMES
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import forward_kinematics
-from marsecli.stages.recordings import ingest_kinect, synth_kinect, truth_path
+from marsecli.stages.kinect import ingest_kinect, synth_kinect, truth_path
 
 SHOULDER_CAM = np.array([0.17, 0.41, 2.2])
 POSTURES = np.radians(
@@ -245,7 +245,7 @@ def test_another_robot_changes_the_targets(tmp_path, arm):
 
 
 def test_calibration_replaces_the_default_rotation(tmp_path, arm):
-    from marsecli.stages.recordings import read_calibration
+    from marsecli.stages.kinect import read_calibration
 
     path = tmp_path / "wide.csv"
     yaw = np.radians(20.0)

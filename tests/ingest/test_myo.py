@@ -8,7 +8,7 @@ from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, emg_windows, read_session
 from marsecli.io.artifacts import read_artifact
-from marsecli.stages.recordings import ingest_myo, synth_myo
+from marsecli.stages.myo import ingest_myo, synth_myo
 
 T0_US = 1_700_000_000_000_000
 QUAT = {

@@ -7,7 +7,7 @@ import scipy.io
 from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.ninapro import read_ninapro
-from marsecli.stages.recordings import ingest_ninapro
+from marsecli.stages.myo import ingest_ninapro
 
 
 def _db5(path, offset=0, columns=16, seed=0):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from marsecli.stages.recordings import ingest_kinect, synth_kinect
+from marsecli.stages.kinect import ingest_kinect, synth_kinect
 from marsecli.stages.swivel import evaluate_hik, train_gp, tune_discomfort_weights
 
 

@@ -1,0 +1,136 @@
+"""The ``marse`` application, its sub-command groups, shared options and error handling.
+
+Command modules (:mod:`marsecli.cli.kinect`, :mod:`marsecli.cli.myo`, …) register their commands
+on these objects. Known bad input (:class:`~marsecli.errors.MarseError`, unreadable files) ends
+in one ``error: …`` line on stderr and exit status 1, never a traceback.
+"""
+
+import functools
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from marsecli import __version__
+from marsecli.errors import MarseError
+from marsecli.tasks import SCHEDULER_HELP
+
+__all__ = [
+    "JsonOption",
+    "LimitsOption",
+    "RobotOption",
+    "SeedOption",
+    "SubjectOption",
+    "app",
+    "echo_result",
+    "fail",
+    "handles_errors",
+    "ingest_app",
+    "model_app",
+    "number_pair",
+    "synth_app",
+    "trajectory_app",
+]
+
+app = typer.Typer(
+    name="marse",
+    help="Learning-based upper-limb rehabilitation: kinematics, models, controllers, trials.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+model_app = typer.Typer(help="The robot model: show it, check it, export it.", no_args_is_help=True)
+trajectory_app = typer.Typer(
+    help="Write reference exercises as task-space CSV.", no_args_is_help=True
+)
+synth_app = typer.Typer(
+    help="Write synthetic recordings in the real file layouts.", no_args_is_help=True
+)
+ingest_app = typer.Typer(help="Read recordings into HDF5 training sets.", no_args_is_help=True)
+app.add_typer(model_app, name="model")
+app.add_typer(trajectory_app, name="trajectory")
+app.add_typer(synth_app, name="synth")
+app.add_typer(ingest_app, name="ingest")
+
+RobotOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--robot", help="TOML file describing another arm (layout: `marse model show --toml`)."
+    ),
+]
+LimitsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--limits", help="Joint limits to enforce: 'workspace' (T4.1, default) or 'exercise'."
+    ),
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+
+
+def fail(message: str) -> None:
+    """Print ``error: message`` on stderr and exit with status 1."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(1)
+
+
+def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn known bad input raised inside ``command`` into ``error: …`` and exit 1."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except MarseError as exc:
+            fail(str(exc))
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            fail(f"{exc.filename}: {exc.strerror}")
+
+    return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"marse {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
+
+
+SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
+ControllersOption = Annotated[str, typer.Option(help="Controllers, comma-separated.")]
+ExercisesOption = Annotated[str, typer.Option(help="Exercises, comma-separated.")]
+WorkersOption = Annotated[int, typer.Option(help="Workers of an embedded Dask cluster.")]
+DurationOption = Annotated[
+    float | None, typer.Option(help="Keep only the exercise's first seconds (short trials).")
+]
+SubjectOption = Annotated[
+    str,
+    typer.Option(help="subject-1, subject-2, subject-3 (T3.4), subject-ch45 (ch. 4-5) or random."),
+]
+
+
+def echo_result(result: dict, as_json: bool) -> None:
+    """Print a result as ``key: value`` pairs, or as JSON."""
+    if as_json:
+        typer.echo(json.dumps(result))
+    else:
+        typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
+
+
+def number_pair(text: str, name: str) -> tuple[float, float]:
+    """Two comma-separated numbers of option ``name``."""
+    try:
+        a, b = (float(x) for x in text.split(","))
+    except ValueError:
+        fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
+    return a, b

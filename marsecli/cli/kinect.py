@@ -1,0 +1,108 @@
+"""``marse synth kinect`` and ``marse ingest kinect``: Kinect v2 skeleton recordings."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    JsonOption,
+    RobotOption,
+    SeedOption,
+    SubjectOption,
+    echo_result,
+    handles_errors,
+    ingest_app,
+    number_pair,
+    synth_app,
+)
+from marsecli.robot.arm import load_arm
+
+
+def _stages():
+    """The Kinect stages, imported on first use (SciPy's signal module is slow to load and the
+    other commands do not need it)."""
+    from marsecli.stages import kinect
+
+    return kinect
+
+
+@synth_app.command("kinect")
+@handles_errors
+def synth_kinect(
+    out: Annotated[
+        Path, typer.Option("--out", help="CSV to write; ground truth goes to <stem>.truth.h5.")
+    ],
+    subject: SubjectOption = "subject-1",
+    motion: Annotated[
+        str,
+        typer.Option(
+            help="reaching (data collection), pick-and-place, diagonal-reaching, elbow-flexion."
+        ),
+    ] = "reaching",
+    seed: SeedOption = 0,
+    duration: Annotated[
+        float, typer.Option(help="Seconds of reaching (test motions have their own).")
+    ] = 240.0,
+    layout: Annotated[
+        str, typer.Option(help="wide (LSL-Kinect) or long (DumpKinectSkeleton).")
+    ] = "wide",
+    noise: Annotated[
+        float, typer.Option(help="Scale of the Kinect v2 position noise (0: exact).")
+    ] = 1.0,
+    as_json: JsonOption = False,
+) -> None:
+    """A synthetic Kinect v2 skeleton recording of a subject's right arm, with its ground truth."""
+    result = _stages().synth_kinect(
+        out,
+        subject=subject,
+        motion=motion,
+        seed=seed,
+        duration=duration,
+        layout=layout,
+        noise=noise,
+    )
+    echo_result(result, as_json)
+
+
+@ingest_app.command("kinect")
+@handles_errors
+def ingest_kinect(
+    files: Annotated[
+        list[Path], typer.Argument(help="Kinect v2 skeleton CSV files (wide or long layout).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
+    arm: Annotated[
+        str, typer.Option(help="right or left (mirrored onto the right-arm robot).")
+    ] = "right",
+    accept_inferred: Annotated[
+        bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
+    ] = False,
+    split: Annotated[
+        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1), or none.")
+    ] = "333,300",
+    seed: SeedOption = 0,
+    limits: Annotated[
+        str, typer.Option(help="Joint limits that frames must respect (Fig. 3.1: exercise).")
+    ] = "exercise",
+    calibration: Annotated[
+        Path | None, typer.Option(help="TOML with \\[camera] rotation = 3x3 camera-to-base matrix.")
+    ] = None,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
+    stages = _stages()
+    rotation = None if calibration is None else stages.read_calibration(calibration)
+    result = stages.ingest_kinect(
+        files,
+        out,
+        load_arm(robot),
+        arm=arm,
+        accept_inferred=accept_inferred,
+        split=None if split == "none" else number_pair(split, "--split"),
+        seed=seed,
+        limits=limits,
+        camera_rotation=rotation,
+    )
+    echo_result(result, as_json)
