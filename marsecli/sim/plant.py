@@ -1,8 +1,9 @@
 """The true plant: what a controller faces, never what it knows (SPEC §7).
 
-State: joint positions q, velocities v and the motors' delivered torque τ_m. Per control period
-Δt = 1 ms the commanded torque is saturated at the torque limits and held; the motors follow it
-with a first-order lag (time constant ``actuator_lag``); the arm obeys
+State: joint positions q, velocities v and the motors' delivered torque τ_m (and, with the
+drive model, the current loop's torque τ_i). Per control period Δt = 1 ms the commanded torque
+is saturated at the torque limits and held; the motors follow it with a first-order lag (time
+constant ``actuator_lag``); the arm obeys
 
     M(q) q̈ + h(q, v) = τ_m − F_c tanh(v / v_s) − F_v v + J_f(q)ᵀ f_w(t),
 
@@ -12,6 +13,19 @@ forearm's centre along +z₀, ``f₀ (1 + ½ sin 2π f t)`` (held over each peri
 classical RK4 with ``substeps`` per period (1 by default; the lag is integrated exactly);
 :func:`energy_drift` and the tests show it converges (relative energy drift ~1e-11 over 2 s at
 one step per millisecond, and trials agree to within the sensor resolution with 8 sub-steps).
+
+The drive (off by default, then the above is all): a current (torque) loop of closed-loop
+bandwidth ``current_bandwidth`` (Hz, first order, T_c = 1/(2π f_c)) whose torque rises at most
+at ``torque_slew_share`` of the joint's torque range (τ_max − τ_min) per millisecond, in series
+with the lag (:mod:`marsecli.sim.drive`, solved exactly over each step). With both at 0 the
+plant is the lagged one above, bit for bit. The values in ``pipelines/*.toml`` and why: 1 kHz,
+what a PI current loop sampled at the thesis's 50 µs current-regulation period (§5.5.4, the
+PXI-7813R's FPGA) reaches with its phase margin (about a twentieth of the sampling rate); 10 %
+of the range per ms (the full range in 10 ms), a drive's configured current ramp: the windings'
+own limit, bus voltage over inductance, is tens of times faster for motors of this class behind
+a harmonic drive and never binds, while a step across a fifth of the range in a millisecond — a
+jolt the issue's measurements count — would excite the harmonic drive's flexspline and the
+wearer (``marsecli/report/deviations.md``).
 
 Measurements: positions quantised by an encoder of ``encoder_bits`` per turn, velocities from the
 quantised positions by backward difference plus Gaussian noise, both delayed by ``delay`` periods.
@@ -38,7 +52,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.sim import rk4
+from marsecli.sim import drive, rk4
 from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
 
 __all__ = ["Plant", "PlantSettings", "energy_drift"]
@@ -52,6 +66,8 @@ class PlantSettings:
     viscous: tuple[float, ...] = (0.8, 0.8, 0.5, 0.5, 0.2, 0.1, 0.1)
     stribeck_velocity: float = 0.01
     actuator_lag: float = 0.003
+    current_bandwidth: float = 0.0
+    torque_slew_share: float = 0.0
     wearer_force: float = 0.0
     wearer_force_frequency: float = 0.3
     encoder_bits: int = 18
@@ -77,6 +93,11 @@ class PlantSettings:
     def __post_init__(self) -> None:
         if self.substeps < 1 or self.delay < 0 or self.actuator_lag < 0:
             raise InputError("plant: substeps >= 1, delay >= 0 and actuator_lag >= 0 are needed")
+        if self.current_bandwidth < 0 or self.torque_slew_share < 0:
+            raise InputError(
+                "plant: current_bandwidth (Hz) and torque_slew_share (of the torque range per "
+                "ms) must be >= 0; 0 leaves the drive ideal"
+            )
         if len(self.coulomb) != 7 or len(self.viscous) != 7:
             raise InputError("plant: coulomb and viscous friction need 7 values each")
 
@@ -104,6 +125,11 @@ class Plant:
         self._h = dt / settings.substeps
         lag = settings.actuator_lag
         self._decay = float(np.exp(-self._h / lag)) if lag > 0 else 0.0  # torque lag per step
+        bandwidth, share = settings.current_bandwidth, settings.torque_slew_share
+        self._drive = bandwidth > 0 or share > 0  # the current loop and slew (module docstring)
+        self._loop = 1.0 / (2 * np.pi * bandwidth) if bandwidth > 0 else 0.0  # T_c, s
+        span = (self.torque_max - self.torque_min) / 1e-3  # the range per ms, in N m/s
+        self._slew = share * span if share > 0 else np.full(7, np.inf)
         inv_stribeck = np.full(7, 1.0 / settings.stribeck_velocity)
         self._friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
         self._limits = np.stack([self.torque_min, self.torque_max])
@@ -125,6 +151,7 @@ class Plant:
         self.q = np.asarray(q, float).copy()
         self.v = np.zeros(7) if v is None else np.asarray(v, float).copy()
         self.tau = np.zeros(7)
+        self.current = np.zeros(7)  # the current loop's torque (the drive model only)
         self.t = 0.0
         self.rng = np.random.default_rng(self.settings.seed)
         self._noise = np.empty((0, 7))  # velocity noise, drawn in blocks (the same stream)
@@ -170,7 +197,21 @@ class Plant:
         q, v = self.q, self.v  # advanced in place
         braked = brakes is not None and brakes.any()
         for _ in range(self.settings.substeps):
-            rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
+            if self._drive:
+                drive.torques(
+                    tau_cmd,
+                    limits,
+                    self.current,
+                    self.tau,
+                    self._loop,
+                    self._slew,
+                    self.settings.actuator_lag,
+                    h,
+                    external,
+                    applied,
+                )
+            else:
+                rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
             if braked:
                 applied += self._brake(brakes, start)
             rk4.stage(q, v, zero, zero, 0.0, start, friction, s1)
