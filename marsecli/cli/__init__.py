@@ -598,7 +598,9 @@ def evaluate(
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Tracking RMS per joint (and mean of seven), torque RMS, chattering, violations, timing."""
+    """Tracking RMS per joint (and mean of seven), torque RMS, chattering, violations, timing;
+    the commanded torque as a drive sees it (power above 50 Hz, slew, jumps), torque beyond its
+    limits as commanded and as applied, the MPC's optimal / dual-mode / fallback shares."""
     from marsecli.stages.trials import evaluate as run
 
     result = run(load_arm(robot), trials)
@@ -618,6 +620,31 @@ def evaluate(
             + (mpc if "mpc" in row["controller"] else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
+        d = row["drive"]
+
+        def joints(values, form):
+            return ", ".join(format(x, form) for x in values)
+
+        typer.echo(
+            f"  drive (commanded torque): power above 50 Hz {d['hf_share_total']:.1%} "
+            f"({joints(d['hf_share'], '.1%')}); slew p99/max "
+            f"{d['slew_p99_total_nm_per_ms']:.3g}/{d['slew_max_total_nm_per_ms']:.3g} N m/ms "
+            f"(p99 {joints(d['slew_p99_nm_per_ms'], '.3g')}; max "
+            f"{joints(d['slew_max_nm_per_ms'], '.3g')}); steps jumping > 20 % of the range "
+            f"{d['jump_share_total']:.2%}"
+        )
+        b = row["torque_beyond_limits"]
+        typer.echo(
+            f"  torque beyond its limits: commanded {b['commanded_steps']} steps "
+            f"({joints(b['commanded_per_joint'], 'd')}), applied {b['applied_steps']} "
+            f"({joints(b['applied_per_joint'], 'd')})"
+        )
+        if "mpc" in row:
+            m = row["mpc"]
+            typer.echo(
+                f"  MPC steps: optimal {m['optimal']:.1%}, dual mode {m['dual_mode']:.1%}, "
+                f"fallback {m['fallback']:.1%} (of {m['steps']})"
+            )
         if "supervisor" in row:
             sup = row["supervisor"]
             stop = sup["protective_stop_s"]

@@ -3,12 +3,22 @@
 * RMS tracking error per joint (rad) and the thesis's summary, the mean of the seven (T3.8, T3.9);
 * torque RMS per joint (N m) and the chattering index: the torque power above 50 Hz, summed over
   joints (N² m², Welch periodogram of the commanded torque);
+* the commanded torque as a drive sees it (:func:`torque_metrics`): its power share above 50 Hz
+  (:func:`high_frequency_share`), its slew, p99 and largest, N m per ms (:func:`torque_slew`),
+  the share of steps where it jumps by more than a fifth of the joint's torque range in one
+  step (:func:`jump_share`), per joint and in total;
+* the MPC's shares of optimal, dual-mode (relaxed: terminal constraint dropped) and fallback
+  steps (:func:`mpc_shares`), over the steps it ran;
 * Cartesian wrist error RMS (m), by FK of the true and reference joints;
 * settling time (last time the error leaves 5 % of its largest value, s) and overshoot (largest
   error of the opposite sign to the initial error, % of the initial error) per joint — meaningful
   for trials started with an offset;
 * limit violations (steps): true position outside the joint limits, |q̇| above the velocity
-  limit, commanded torque outside the torque limits (the plant then saturates);
+  limit, commanded torque outside the torque limits (the plant then saturates); and apart from
+  them (``torque_beyond_limits``) the torque steps outside the limits as the plant received it
+  (applied, ``torque_steps`` above) and as the controller asked for it before a safety
+  supervisor clamped it (commanded; the same without a supervisor), each also per joint
+  (:func:`beyond_limits`);
 * controller time per step: median and 99th percentile (s);
 * for a prescribed-performance trial (:func:`funnel_metrics`): the steps with an error outside
   its funnel (5.42), per joint the time from which it stays inside, and whether it stays inside
@@ -21,10 +31,24 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.signal import welch
 
+from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
 
-__all__ = ["funnel_metrics", "stop_metrics", "trial_metrics"]
+__all__ = [
+    "beyond_limits",
+    "funnel_metrics",
+    "high_frequency_share",
+    "jump_share",
+    "mpc_shares",
+    "stop_metrics",
+    "torque_metrics",
+    "torque_slew",
+    "trial_metrics",
+]
+
+#: The MPC's step codes (``signals/mpc_status``: 0 optimal, 1 relaxed, 2 fallback), as reported.
+MPC_SHARES = ("optimal", "dual_mode", "fallback")
 
 
 def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
@@ -41,10 +65,19 @@ def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
     return settle, overshoot
 
 
-def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") -> dict:
-    """Metrics of one trial's arrays (the datasets of a ``marse.trial/1`` artifact)."""
+def trial_metrics(
+    arm: Arm,
+    data: dict[str, NDArray],
+    limits: str = "exercise",
+    signals: dict[str, NDArray] | None = None,
+) -> dict:
+    """Metrics of one trial's arrays (the datasets of a ``marse.trial/1`` artifact) and, when
+    given, of its logged ``signals`` (without the ``signals/`` prefix): a supervisor's
+    ``tau_request`` (the controller's command before it, NaN where the controller did not run)
+    and ``supervisor_mode``, an MPC's ``mpc_status``."""
     t, q, dq, q_ref = data["t"], data["q"], data["dq"], data["q_ref"]
     tau_cmd, step_time = data["tau_cmd"], data["step_time"]
+    signals = signals or {}
     error = q - q_ref
     rms = np.sqrt(np.mean(error**2, 0))
     wrist_error = np.linalg.norm(wrist_position(arm, q) - wrist_position(arm, q_ref), axis=1)
@@ -55,11 +88,10 @@ def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") 
     box = arm.limits(limits)
     position = np.any((q < np.asarray(box.lower)) | (q > np.asarray(box.upper)), 1)
     velocity = np.any(np.abs(dq) > np.asarray(arm.velocity_max), 1)
-    torque = np.any(
-        (tau_cmd < np.asarray(arm.torque_min)) | (tau_cmd > np.asarray(arm.torque_max)), 1
-    )
+    applied = beyond_limits(tau_cmd, arm.torque_min, arm.torque_max)
+    commanded = beyond_limits(signals.get("tau_request", tau_cmd), arm.torque_min, arm.torque_max)
     settle, overshoot = _settling(t, error)
-    return {
+    out = {
         "rms_rad": rms.tolist(),
         "mean_rms_rad": float(rms.mean()),
         "torque_rms_nm": np.sqrt(np.mean(data["tau"] ** 2, 0)).tolist(),
@@ -74,12 +106,122 @@ def trial_metrics(arm: Arm, data: dict[str, NDArray], limits: str = "exercise") 
         "violations": {
             "position_steps": int(position.sum()),
             "velocity_steps": int(velocity.sum()),
-            "torque_steps": int(torque.sum()),
+            "torque_steps": applied["steps"],
         },
+        "torque_beyond_limits": {  # steps: as the plant received it, as the controller asked
+            "applied_steps": applied["steps"],
+            "applied_per_joint": applied["per_joint"],
+            "commanded_steps": commanded["steps"],
+            "commanded_per_joint": commanded["per_joint"],
+        },
+        "drive": torque_metrics(tau_cmd, dt, arm.torque_min, arm.torque_max),
         "step_time_median_s": float(np.median(step_time)),
         "step_time_p99_s": float(np.percentile(step_time, 99)),
         "duration_s": float(t[-1] + dt),
     }
+    if "mpc_status" in signals:
+        mode = signals.get("supervisor_mode")
+        out["mpc"] = mpc_shares(signals["mpc_status"], None if mode is None else mode[:, 0] == 0)
+    return out
+
+
+def high_frequency_share(tau: NDArray, dt: float, cutoff: float = 50.0) -> tuple[NDArray, float]:
+    """The share of each column's power above ``cutoff`` (Hz), and of all columns together.
+
+    With P_j(f) the one-sided Welch periodogram of column j of ``tau`` (T, n) less its mean
+    (Hann windows of min(1024, T) samples, half overlapping, each window's mean removed; sample
+    period ``dt``, s), the share is Σ_{f > cutoff} P_j(f) / Σ_f P_j(f) (sums over the bins: the
+    power, by Parseval), 0 for a constant column; the total is Σ_j Σ_{f > cutoff} P_j /
+    Σ_j Σ_f P_j, the joints' shares weighted by their power.
+
+    Returns
+    -------
+    share : ndarray (n,)
+        Per column, in [0, 1].
+    total : float
+        Over all columns, in [0, 1].
+    """
+    tau = _series(tau, "tau")
+    freq, power = welch(tau - tau.mean(0), fs=1.0 / dt, axis=0, nperseg=min(1024, len(tau)))
+    high, every = power[freq > cutoff].sum(0), power.sum(0)
+    share = np.divide(high, every, out=np.zeros_like(high), where=every > 0)
+    total = float(high.sum() / every.sum()) if every.sum() > 0 else 0.0
+    return share, total
+
+
+def torque_slew(tau: NDArray, dt: float, percentile: float = 99.0) -> dict:
+    """The slew of ``tau`` (T, n), N m, sampled every ``dt`` s: |τ_k − τ_{k−1}| / Δt in N m per
+    ms over the T − 1 steps; per column its ``percentile`` (linear interpolation, NumPy's
+    default) and its largest value, and the same of the largest column's slew at each step
+    (``*_total``: the worst joint, step by step). Keys ``p99``, ``max`` (lists, n), ``p99_total``,
+    ``max_total`` (floats); all 0 for a single sample."""
+    tau = _series(tau, "tau")
+    if len(tau) < 2:
+        zero = [0.0] * tau.shape[1]
+        return {"p99": zero, "max": zero, "p99_total": 0.0, "max_total": 0.0}
+    rate = np.abs(np.diff(tau, axis=0)) / (dt * 1e3)
+    worst = rate.max(1)
+    return {
+        "p99": np.percentile(rate, percentile, axis=0).tolist(),
+        "max": rate.max(0).tolist(),
+        "p99_total": float(np.percentile(worst, percentile)),
+        "max_total": float(worst.max()),
+    }
+
+
+def jump_share(tau: NDArray, span: NDArray, share: float = 0.2) -> tuple[NDArray, float]:
+    """The share of the T − 1 steps of ``tau`` (T, n) in which a column changes by more than
+    ``share`` of its ``span`` (n,) (a joint's torque range τ_max − τ_min): per column, and for
+    any column (total)."""
+    tau = _series(tau, "tau")
+    if len(tau) < 2:
+        return np.zeros(tau.shape[1]), 0.0
+    jumps = np.abs(np.diff(tau, axis=0)) > share * np.asarray(span, float)
+    return jumps.mean(0), float(jumps.any(1).mean())
+
+
+def beyond_limits(tau: NDArray, lower: NDArray, upper: NDArray) -> dict:
+    """The steps (rows of ``tau`` (T, n)) outside [``lower``, ``upper``] (n,): per column
+    (``per_joint``) and in any column (``steps``); NaN entries (no command) count as inside."""
+    tau = _series(tau, "tau")
+    with np.errstate(invalid="ignore"):
+        outside = (tau < np.asarray(lower)) | (tau > np.asarray(upper))
+    return {"steps": int(outside.any(1).sum()), "per_joint": outside.sum(0).tolist()}
+
+
+def torque_metrics(tau: NDArray, dt: float, torque_min: NDArray, torque_max: NDArray) -> dict:
+    """The commanded torque ``tau`` (T, 7), N m, every ``dt`` s, as a drive sees it: its power
+    share above 50 Hz (:func:`high_frequency_share`), its slew in N m per ms
+    (:func:`torque_slew`) and the share of steps jumping by more than 20 % of the joint's range
+    τ_max − τ_min (:func:`jump_share`), per joint and in total."""
+    share, total = high_frequency_share(tau, dt)
+    slew = torque_slew(tau, dt)
+    span = np.asarray(torque_max, float) - np.asarray(torque_min, float)
+    jumps, any_jump = jump_share(tau, span)
+    return {
+        "hf_share": share.tolist(),
+        "hf_share_total": total,
+        "slew_p99_nm_per_ms": slew["p99"],
+        "slew_max_nm_per_ms": slew["max"],
+        "slew_p99_total_nm_per_ms": slew["p99_total"],
+        "slew_max_total_nm_per_ms": slew["max_total"],
+        "jump_share": jumps.tolist(),
+        "jump_share_total": any_jump,
+    }
+
+
+def mpc_shares(status: NDArray, running: NDArray | None = None) -> dict:
+    """The MPC's steps by code (``status`` (T,) or (T, n) with equal columns: 0 optimal, 1 dual
+    mode — solved without its terminal constraint —, 2 fallback to the terminal controller), as
+    shares of the steps it ran (``running`` (T,), all by default; a supervisor's stop does not
+    run it), with their number ``steps``."""
+    codes = np.asarray(status)
+    codes = codes[:, 0] if codes.ndim == 2 else codes
+    if running is not None:
+        codes = codes[np.asarray(running, bool)]
+    n = len(codes)
+    shares = {name: float((codes == c).mean()) if n else 0.0 for c, name in enumerate(MPC_SHARES)}
+    return {**shares, "steps": n}
 
 
 def funnel_metrics(t: NDArray, error: NDArray, eta: NDArray) -> dict:
@@ -130,3 +272,11 @@ def stop_metrics(arm: Arm, t: NDArray, dq: NDArray, tau_cmd: NDArray, stop_at: f
             and np.all(torque <= np.asarray(arm.torque_max) + 1e-9)
         ),
     }
+
+
+def _series(values: NDArray, name: str) -> NDArray:
+    """``values`` as a float array (T, n), T >= 1 (a NaN, as of a diverged trial, propagates)."""
+    array = np.asarray(values, float)
+    if array.ndim != 2 or len(array) < 1:
+        raise InputError(f"{name} must be an array (steps, joints), not of shape {array.shape}")
+    return array

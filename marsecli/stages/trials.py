@@ -348,7 +348,16 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
         )
         row = {
             **{k: artifact.attrs.get(k) for k in keys},
-            **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise")),
+            **trial_metrics(
+                arm,
+                data,
+                artifact.attrs.get("limits", "exercise"),
+                {
+                    name.removeprefix("signals/"): artifact.data[name]
+                    for name in artifact.data
+                    if name.startswith("signals/")
+                },
+            ),
         }
         if "events/code" in artifact.data:
             names = artifact.attrs["events"]
