@@ -23,15 +23,18 @@ Escalating actions:
 
 1. Before the trial the reference is clamped into the safe set (the joint limits less the
    position margin) and its velocity and acceleration are limited (:func:`safe_reference`).
-2. Each period: a replaced reading (above) is logged; a torque beyond the limits is clamped;
-   the command then passes a velocity barrier on the acceleration it implies through M₀,
-   ν ≤ α(v̄⁺ − q̇) and ν ≥ −α(v̄⁻ + q̇) (a control barrier function of −v̄⁻ ≤ q̇ ≤ v̄⁺), where
-   the bound towards a limit is the lesser of the barrier speed and √(2 a d), the speed that
-   half the joint's torque over its own inertia (a) still stops within the distance d left to
-   the stop margin. A command the barrier cuts is allocated by a small QP: the torque within the
-   limits whose acceleration is nearest in M₀'s metric, so a saturated joint does not turn M₀'s
-   coupling into accelerations of the others. An MPC falling back to its terminal controller is
-   logged.
+2. Each period: a replaced reading (above) is logged; a torque beyond the limits is clamped,
+   and so is a torque the drive cannot reach within the period, beyond its slew limit
+   (``torque_slew_share`` of the joint's torque range per millisecond) from the last command:
+   the step's torque box is the limits within ± that slew of it, and every torque the
+   supervisor passes on, its own in a stop included, stays inside it. The command then passes
+   a velocity barrier on the acceleration it implies through M₀, ν ≤ α(v̄⁺ − q̇) and
+   ν ≥ −α(v̄⁻ + q̇) (a control barrier function of −v̄⁻ ≤ q̇ ≤ v̄⁺), where the bound towards a
+   limit is the lesser of the barrier speed and √(2 a d), the speed that half the joint's torque
+   over its own inertia (a) still stops within the distance d left to the stop margin. A
+   command the barrier cuts is allocated by a small QP: the torque within the step's box whose
+   acceleration is nearest in M₀'s metric, so a saturated joint does not turn M₀'s coupling
+   into accelerations of the others. An MPC falling back to its terminal controller is logged.
 3. A measurement or command that is not finite, a joint inside its stop margin or beyond its
    safe velocity, a tracking error beyond its bound, a frozen encoder, readings missing for
    more than ``dropout_periods``, readings replaced for more than ``stale_periods``, an MPC
@@ -68,7 +71,10 @@ Defaults (:class:`SafetySettings`), and why:
   joint's torque limit, slow average over 1 s: with the T3.4 wearers, whose arms the nominal
   model does not have, fault-free trials of every controller reach about 30 % (the elbow and
   the shoulder), so half the drive is the least that is not an arm;
-* drives: torque lag 3 ms, readings one period old (the plant's specification, SPEC §7).
+* drives: torque lag 3 ms, readings one period old (the plant's specification, SPEC §7); the
+  torque slew limit the drive's, none by default as the plant's default drive has none (``marse
+  simulate`` takes the plant's ``torque_slew_share``: in ``pipelines/*.toml`` 10 % of the
+  joint's torque range per millisecond, the drive's current ramp, :mod:`marsecli.sim.plant`).
 """
 
 from dataclasses import dataclass
@@ -103,6 +109,7 @@ EVENTS = (
     "reference-rate-limited",
     "implausible-reading",
     "torque-clamped",
+    "torque-slew-limited",
     "velocity-limited",
     "solver-fallback",
     *STOPS,
@@ -140,6 +147,7 @@ class SafetySettings:
     residual_window_s: float = 1.0
     actuator_lag_s: float = 0.003
     delay_periods: int = 1
+    torque_slew_share: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 <= self.stop_margin_deg <= self.position_margin_deg:
@@ -161,6 +169,11 @@ class SafetySettings:
         wrong = [name for name, value in positive.items() if not value > 0]
         if wrong:
             raise InputError(f"[safety] {', '.join(wrong)} must be positive")
+        if not self.torque_slew_share >= 0:
+            raise InputError(
+                "[safety] torque_slew_share (of the torque range per ms) must be >= 0; 0: no "
+                "slew limit"
+            )
         if self.dropout_periods < 0 or self.delay_periods < 0 or self.actuator_lag_s < 0:
             raise InputError("[safety] dropout_periods, delay_periods and actuator_lag_s >= 0")
 
@@ -246,6 +259,9 @@ class Supervisor:
         self._vmax = settings.velocity_share * self._vlimit
         self._vbar = settings.barrier_share * self._vlimit
         self._tmin, self._tmax = np.asarray(arm.torque_min), np.asarray(arm.torque_max)
+        span = self._tmax - self._tmin
+        share = settings.torque_slew_share
+        self._slew = share * span * dt / 1e-3 if share > 0 else None  # N m per period
         scale = np.maximum(-self._tmin, self._tmax)
         self._external = settings.external_share * scale
         self._mismatch = settings.mismatch_share * scale
@@ -282,6 +298,9 @@ class Supervisor:
         self._delivered = [np.zeros(7)] * (self.settings.delay_periods + 1)
         self._observer: dict | None = None
         self._modes = np.zeros(steps)
+        self._requests = np.full((steps, 7), np.nan)
+        self._last_tau = np.zeros(7)  # the last command passed on: the drives start at zero
+        self._lo, self._hi = self._tmin, self._tmax  # the step's torque box
         self._braking = np.zeros((steps, 7))
         self._residuals = np.zeros((steps, 7))
 
@@ -290,6 +309,7 @@ class Supervisor:
         out["supervisor_mode"] = np.repeat(self._modes[:steps, None], 7, 1)
         out["brakes"] = self._braking[:steps]
         out["residual"] = self._residuals[:steps]
+        out["tau_request"] = self._requests[:steps]
         return out
 
     def _event(self, t: float, code: str, joint: int, value: float, active: bool) -> None:
@@ -424,15 +444,17 @@ class Supervisor:
         return self._allocate(kept, mass, bias, (lo, hi))
 
     def _allocate(self, nu: NDArray, mass: NDArray, bias: NDArray, box=None) -> NDArray:
-        """The torque M₀ν' + h₀ within the torque limits whose acceleration ν' is nearest to
-        ``nu`` in M₀'s metric (and within ``box``, bounds on ν', when that can be met): a
-        small QP, so a saturated joint does not turn M₀'s coupling into accelerations of the
-        others; ``nu`` itself when its torque is within the limits."""
+        """The torque M₀ν' + h₀ within the step's torque box (the limits within the slew of the
+        last command) whose acceleration ν' is nearest to ``nu`` in M₀'s metric (and within
+        ``box``, bounds on ν', when that can be met): a small QP, so a saturated joint does not
+        turn M₀'s coupling into accelerations of the others; ``nu`` itself when its torque is
+        within the box."""
         tau = mass @ nu + bias
-        if np.all(tau >= self._tmin) and np.all(tau <= self._tmax):
+        lo, hi = self._lo, self._hi
+        if np.all(tau >= lo) and np.all(tau <= hi):
             return tau
         rows = [mass, -mass]
-        bounds = [self._tmin - bias, bias - self._tmax]
+        bounds = [lo - bias, bias - hi]
         if box is not None:
             rows, bounds = [*rows, self._eye, -self._eye], [*bounds, box[0], -box[1]]
         try:
@@ -440,11 +462,7 @@ class Supervisor:
                 0
             ]
         except ValueError:  # the box cannot be met within the limits: the limits alone
-            return (
-                self._allocate(nu, mass, bias)
-                if box is not None
-                else np.clip(tau, self._tmin, self._tmax)
-            )
+            return self._allocate(nu, mass, bias) if box is not None else np.clip(tau, lo, hi)
         return mass @ best + bias
 
     def _braking_acceleration(self, q: NDArray, dq: NDArray, mass: NDArray) -> NDArray:
@@ -477,8 +495,12 @@ class Supervisor:
         if faults:
             self._stop(t, faults)
         tau = None
+        if self._slew is not None:  # what the drives can reach from the last command
+            self._lo = np.maximum(self._tmin, self._last_tau - self._slew)
+            self._hi = np.minimum(self._tmax, self._last_tau + self._slew)
         if self.mode == 0:
             tau = self.controller.step(k, q, dq)
+            self._requests[k] = tau
             status = getattr(self.controller, "status", 0)
             self._fallbacks = self._fallbacks + 1 if status == 2 else 0
             self._event(t, "solver-fallback", 0, status, status == 2)
@@ -487,7 +509,11 @@ class Supervisor:
             else:  # the barrier acts on the torque the drives can deliver
                 limited = np.clip(tau, self._tmin, self._tmax)
                 self._episodes(t, "torque-clamped", limited != tau, tau)
-                tau = self._barrier(t, limited, q, dq, mass, bias)
+                reached = np.clip(limited, self._lo, self._hi)
+                self._episodes(
+                    t, "torque-slew-limited", reached != limited, limited - self._last_tau
+                )
+                tau = self._barrier(t, reached, q, dq, mass, bias)
         if self.mode == 1 and seen and np.abs(dq).max() < _STILL:
             self.mode = 2
             self._event(t, "stop-complete", 0, t - self.stop_at, True)
@@ -497,7 +523,8 @@ class Supervisor:
         if self.mode > 0:  # the stop, or the hold on the brakes, with what the model leaves out
             nu = self._braking_acceleration(q, dq, mass) if self.mode == 1 else self._zero
             tau = self._allocate(nu, mass, bias - (fast + slow))
-        clipped = np.clip(tau, self._tmin, self._tmax)
+        clipped = np.clip(tau, self._lo, self._hi)
+        self._last_tau = clipped
         self._modes[k] = self.mode
         self._braking[k] = self.brakes
         self._advance(q, dq, clipped)

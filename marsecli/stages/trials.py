@@ -121,11 +121,12 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     return dataclasses.replace(presets[preset], **values), w, w0
 
 
-def _safety(section: dict) -> SafetySettings:
+def _safety(section: dict, plant: PlantSettings) -> SafetySettings:
     """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
-    :mod:`marsecli.safety.supervisor`)."""
+    :mod:`marsecli.safety.supervisor`); the drive's slew limit, unless given, is the plant's
+    (``[plant] torque_slew_share``: the drive's specification)."""
     _only_fields("safety", section, SafetySettings)
-    return SafetySettings(**section)
+    return SafetySettings(**{"torque_slew_share": plant.torque_slew_share, **section})
 
 
 def simulate(
@@ -173,7 +174,7 @@ def simulate(
             reference.q[:steps], reference.dq[:steps], reference.ddq[:steps], reference.dt
         )
     reference = corrupt_reference(reference, faults, seed)
-    safety = _safety(cfg.get("safety", {})) if supervised else None
+    safety = _safety(cfg.get("safety", {}), settings) if supervised else None
     events: list = []
     if safety is not None:
         reference, events = safe_reference(arm, reference, limits, safety)
@@ -256,6 +257,7 @@ def simulate(
             "supervisor_mode": "0 run, 1 protective stop, 2 hold",
             "brakes": "1 where the joint's holding brake is engaged",
             "residual": "N m (the observer's estimate of unmodelled joint torque)",
+            "tau_request": "N m (the controller's command before the supervisor; NaN in a stop)",
         }.get(name, "rad/s^2")
     attrs = {
         "controller": controller,

@@ -9,6 +9,7 @@ import pytest
 
 from marsecli.control.controllers import make_controller
 from marsecli.control.fixed_time import REAL_TIME
+from marsecli.errors import InputError
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor, safe_reference
@@ -214,3 +215,45 @@ def test_a_jump_in_the_reference_is_caught_up_without_overshoot(arm, setting):
     gap = bad[:, 0] - safe.q[:, 0]
     assert gap.min() > -1e-3 and np.abs(gap[2000:]).max() < 1e-6  # caught up from below
     assert ("reference-rate-limited", 0) in [(code, joint) for _, code, joint, _ in events]
+
+
+class Chattering(Faulty):
+    """A working controller with ±8 N m added on the elbow, alternating every step from
+    ``start`` on: 16 N m jumps, beyond the drive's slew (10 % of 35 N m per ms)."""
+
+    def step(self, k, q, dq):
+        tau = self.inner.step(k, q, dq).copy()
+        if k >= self.start:
+            tau[3] += 8.0 if k % 2 else -8.0
+        return tau
+
+
+@pytest.mark.parametrize("share", [0.1, 0.0])
+def test_the_command_stays_within_the_drive_slew(arm, setting, share):
+    """Every command, from the drives' zero torque at the start on, changes by at most the
+    drive's slew in a period; the cut is logged, the controller's request kept as a signal;
+    a share of 0 leaves the jumps through."""
+    model, reference = setting
+    inner = Chattering(
+        make_controller("fxt-sta-ppc", model, reference, fixed_time=REAL_TIME), 300, ""
+    )
+    law, log = _supervised(
+        arm, model, reference, (), 600, inner, SafetySettings(torque_slew_share=share)
+    )
+    steps = np.abs(np.diff(np.vstack([np.zeros(7), log.tau_cmd]), axis=0))
+    span = np.asarray(arm.torque_max) - np.asarray(arm.torque_min)
+    request = log.signals["tau_request"]
+    cut = [(code, joint) for _, code, joint, _ in law.events if code == "torque-slew-limited"]
+    assert law.stop_at is None
+    if share:
+        assert np.all(steps <= share * span + 1e-9)
+        assert ("torque-slew-limited", 3) in cut
+        assert np.median(np.abs(np.diff(request[300:, 3]))) > 15.0  # the request still jumps
+    else:
+        assert steps[300:, 3].max() > 15.0 and not cut
+        np.testing.assert_allclose(request, log.tau_cmd)  # nothing else cut it
+
+
+def test_the_slew_share_is_checked():
+    with pytest.raises(InputError, match="torque_slew_share"):
+        SafetySettings(torque_slew_share=-1.0)
