@@ -45,8 +45,12 @@ def synth_kinect(
         float, typer.Option(help="Seconds of reaching (test motions have their own).")
     ] = 240.0,
     layout: Annotated[
-        str, typer.Option(help="wide (LSL-Kinect) or long (DumpKinectSkeleton).")
-    ] = "wide",
+        str,
+        typer.Option(
+            help="kinect-wide, lsl-kinect, kinect-log, kinect-text, kinect-positional, "
+            "kinect-positional-filtered or dump-kinect-skeleton (docs/formats.md)."
+        ),
+    ] = "kinect-wide",
     noise: Annotated[
         float, typer.Option(help="Scale of the Kinect v2 position noise (0: exact).")
     ] = 1.0,
@@ -65,11 +69,55 @@ def synth_kinect(
     echo_result(result, as_json)
 
 
+RateOption = Annotated[
+    float | None,
+    typer.Option(help="Frames per second, when the file has no usable time (Kinect v2: 30)."),
+]
+TimeUnitOption = Annotated[
+    str | None,
+    typer.Option("--time-unit", help="Unit of the time column: s, ms, us, ticks or datetime."),
+]
+BodyOption = Annotated[
+    str | None, typer.Option(help="Body id to keep (default: the one tracked longest).")
+]
+ThresholdOption = Annotated[
+    float | None,
+    typer.Option(
+        "--state-threshold",
+        help="Map filtered (non-integer) tracking states back: Tracked at or above this "
+        "fraction of Tracked's level, Inferred at half of it.",
+    ),
+]
+LayoutFileOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--layout", help="TOML description of another logger's columns (docs/formats.md)."
+    ),
+]
+
+
+def read_options(
+    arm: str,
+    rate: float | None,
+    time_unit: str | None,
+    body: str | None,
+    state_threshold: float | None,
+    layout: Path | None,
+):
+    """The Kinect reader's options from the command line's."""
+    from marsecli.ingest.kinect_layout import load_layout
+    from marsecli.ingest.kinect_read import ReadOptions
+
+    spec = None if layout is None else load_layout(layout)
+    return ReadOptions(arm, rate, time_unit, body, state_threshold, spec)
+
+
 @ingest_app.command("kinect")
 @handles_errors
 def ingest_kinect(
     files: Annotated[
-        list[Path], typer.Argument(help="Kinect v2 skeleton CSV files (wide or long layout).")
+        list[Path],
+        typer.Argument(help="Kinect v2 skeleton CSV files (any layout of docs/formats.md)."),
     ],
     out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
     arm: Annotated[
@@ -88,6 +136,11 @@ def ingest_kinect(
     calibration: Annotated[
         Path | None, typer.Option(help="TOML with \\[camera] rotation = 3x3 camera-to-base matrix.")
     ] = None,
+    rate: RateOption = None,
+    time_unit: TimeUnitOption = None,
+    body: BodyOption = None,
+    state_threshold: ThresholdOption = None,
+    layout: LayoutFileOption = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -98,7 +151,7 @@ def ingest_kinect(
         files,
         out,
         load_arm(robot),
-        arm=arm,
+        read=read_options(arm, rate, time_unit, body, state_threshold, layout),
         accept_inferred=accept_inferred,
         split=None if split == "none" else number_pair(split, "--split"),
         seed=seed,

@@ -144,40 +144,53 @@ class CsvTable:
         return None
 
     def name(self, column: int) -> str:
-        """The header's name of ``column`` (``column N`` for a header-less file)."""
-        return self.header[column] if column < len(self.header) else f"column {column + 1}"
+        """The header's name of ``column`` (its number from 1 in a header-less file)."""
+        return self.header[column] if column < len(self.header) else str(column + 1)
 
     def numbers(
-        self, columns: Sequence[int], *, finite: bool = True, rows: NDArray | None = None
+        self,
+        columns: Sequence[int],
+        *,
+        finite: bool = True,
+        empty_is_nan: bool = False,
+        rows: NDArray | None = None,
     ) -> NDArray[np.float64]:
         """``(n, len(columns))`` floats of those columns (of ``rows``, default all).
 
         Decimal commas are read where the file writes them. A field that is not a number is
-        refused with its line, column name and value; with ``finite`` so is NaN or infinity.
+        refused with its line, column name and value; with ``finite`` so is NaN or infinity;
+        with ``empty_is_nan`` an empty field reads as NaN (a logger's "no value").
         """
         columns = list(columns)
         pick = np.arange(len(self.rows)) if rows is None else np.asarray(rows)
         if len(pick) == 0 or not columns:
             return np.empty((len(pick), len(columns)))
         texts = [self.rows[k] for k in pick]
-        locale = self._locale_columns(texts, columns)
-        converters = {c: _comma_float for c in locale} or None
+        locale = {c: _comma_float for c in self._locale_columns(texts, columns)}
+        # The C parser alone first; Python converters only for the blocks that need them.
+        plans = [locale or None]
+        if empty_is_nan:
+            plans.append({c: _empty_or_float for c in columns})
         blocks = []
         for start in range(0, len(texts), _BLOCK):
             block = texts[start : start + _BLOCK]
-            try:
-                values = np.loadtxt(
-                    block,
-                    delimiter=self.delimiter,
-                    quotechar='"',
-                    usecols=columns,
-                    converters=converters,
-                    dtype=float,
-                    ndmin=2,
-                    comments=None,
-                )
-            except ValueError:
-                self._explain(pick[start : start + _BLOCK], columns)
+            for converters in plans:
+                try:
+                    values = np.loadtxt(
+                        block,
+                        delimiter=self.delimiter,
+                        quotechar='"',
+                        usecols=columns,
+                        converters=converters,
+                        dtype=float,
+                        ndmin=2,
+                        comments=None,
+                    )
+                    break
+                except ValueError:
+                    continue
+            else:
+                self._explain(pick[start : start + _BLOCK], columns, empty_is_nan)
                 raise InputError(
                     f"{self.where(int(pick[start]))}: these rows cannot be read"
                 ) from None
@@ -215,13 +228,14 @@ class CsvTable:
             )
         return sorted(found)
 
-    def _explain(self, rows: NDArray, columns: list[int]) -> None:
+    def _explain(self, rows: NDArray, columns: list[int], empty_is_nan: bool) -> None:
+        parse = _empty_or_float if empty_is_nan else _comma_float
         for k in rows:
             fields = _split(self.rows[k], self.delimiter)
             for c in columns:
                 value = fields[c].strip() if c < len(fields) else ""
                 try:
-                    _comma_float(value)
+                    parse(value)
                 except ValueError:
                     shown = f"'{value}'" if value else "an empty field"
                     raise InputError(
@@ -234,10 +248,14 @@ def _fold(name: str) -> str:
 
 
 def _comma_float(text: str) -> float:
-    text = text.strip()
-    if not _is_number(text):
+    """A number written with a decimal point or comma (no digit separators, no underscores)."""
+    if "_" in text:
         raise ValueError(text)
     return float(text.replace(",", "."))
+
+
+def _empty_or_float(text: str) -> float:
+    return _comma_float(text) if text.strip() else float("nan")
 
 
 def _field_counts(rows: list[str], delimiter: str) -> NDArray[np.int64]:

@@ -8,13 +8,15 @@ import numpy as np
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.motion import generate_motion
-from marsecli.ingest.kinect import process_frames, read_kinect
+from marsecli.ingest.kinect import process_frames
+from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.robot.arm import Arm
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
-from marsecli.synth.kinect import record_kinect, write_kinect, write_truth
+from marsecli.synth.kinect import record_kinect, write_truth
+from marsecli.synth.kinect_layouts import write_kinect
 
 __all__ = ["KINECT_SCHEMA", "ingest_kinect", "read_calibration", "synth_kinect", "truth_path"]
 
@@ -28,7 +30,7 @@ def synth_kinect(
     motion: str,
     seed: int,
     duration: float,
-    layout: str = "wide",
+    layout: str = "kinect-wide",
     noise: float = 1.0,
 ) -> dict:
     """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``."""
@@ -50,8 +52,8 @@ def synth_kinect(
         "synthetic": "true",
     }
     truth = truth_path(out)
-    write_kinect(out, recording, meta, layout)
-    write_truth(truth, recording, person, meta, _config(meta))
+    lines = write_kinect(out, recording, meta, layout)
+    write_truth(truth, recording, person, {**meta, "layout": layout}, _config(meta), lines)
     return {"frames": len(recording.timestamp), "out": str(out), "truth": str(truth)}
 
 
@@ -89,49 +91,69 @@ def ingest_kinect(
     out: Path,
     robot: Arm,
     *,
-    arm: str = "right",
+    read: ReadOptions | None = None,
     accept_inferred: bool = False,
-    split: tuple[float, float] = (333, 300),
+    split: tuple[float, float] | None = (333, 300),
     seed: int = 0,
     limits: str = "exercise",
     camera_rotation: np.ndarray | None = None,
 ) -> dict:
-    """Ingest Kinect recordings into one ``marse.kinect/1`` artifact with a seeded split."""
+    """Ingest Kinect recordings (any layout) into one ``marse.kinect/1`` artifact with a seeded
+    split; every frame not kept is counted by cause, per recording and in total."""
     if not files:
         raise InputError("give at least one Kinect recording")
-    sets, metas = [], []
+    read = read or ReadOptions()
+    sets, records = [], []
     for path in files:
-        frames = read_kinect(path, arm)
+        frames = read_kinect(path, read)
         try:
-            sets.append(
-                process_frames(
-                    frames,
-                    robot,
-                    arm=arm,
-                    accept_inferred=accept_inferred,
-                    camera_rotation=camera_rotation,
-                    limits=limits,
-                )
+            kept = process_frames(
+                frames,
+                robot,
+                arm=read.arm,
+                accept_inferred=accept_inferred,
+                camera_rotation=camera_rotation,
+                limits=limits,
             )
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from None
-        metas.append(frames.meta)
+        sets.append(kept)
+        records.append(
+            {
+                "file": str(path),
+                "layout": frames.layout,
+                "recognised_by": frames.evidence,
+                "state_encoding": frames.encoding,
+                "clock": frames.clock.as_dict(),
+                "counts": {**frames.counts, **kept.counts},
+                "meta": frames.meta,
+            }
+        )
+    counts: dict[str, int] = {}
+    for record in records:
+        for key, value in record["counts"].items():
+            if isinstance(value, int):
+                counts[key] = counts.get(key, 0) + value
+    if counts["kept"] == 0:
+        causes = ", ".join(f"{k}: {v}" for k, v in counts.items() if k != "kept")
+        raise InputError(
+            f"no frame of {len(files)} recording(s) can be kept ({causes}); nothing written"
+        )
     merged = {name: np.concatenate([getattr(s, name) for s in sets]) for name in _FIELDS}
     source = np.concatenate([np.full(len(s.t), k) for k, s in enumerate(sets)])
-    counts = {key: int(sum(s.counts[key] for s in sets)) for key in sets[0].counts}
     parts = split_indices(len(merged["t"]), split, np.random.default_rng(seed))
     data = {**merged, "h": np.column_stack([merged["target"], merged["o"]]), "source": source}
     data.update({f"split/{name}": idx for name, idx in parts.items()})
     units = dict(_UNITS, h="m, m, m, rad, rad, rad", source="index into inputs")
     units.update({f"split/{name}": "frame index" for name in parts})
-    synthetic = all(m.get("synthetic") == "true" for m in metas)
+    synthetic = all(r["meta"].get("synthetic") == "true" for r in records)
     attrs = {
         "counts": counts,
-        "arm": arm,
+        "arm": read.arm,
         "limits": limits,
         "split_seed": seed,
         "synthetic": synthetic,
-        "recordings": metas,
+        "recordings": records,
     }
     write_artifact(
         out,
@@ -140,9 +162,9 @@ def ingest_kinect(
     return {"out": str(out), **counts, **{name: len(idx) for name, idx in parts.items()}}
 
 
-_FIELDS = ("t", "shoulder", "elbow", "wrist", "hand", "psi", "flexion", "target", "o", "q")
+_FIELDS = ("t", "shoulder", "elbow", "wrist", "hand", "psi", "flexion", "target", "o", "q", "line")
 _UNITS = {
-    "t": "s (Unix)",
+    "t": "s (Unix, or from the recording's start: see recordings[k].clock.origin)",
     "shoulder": "m (base frame)",
     "elbow": "m (base frame)",
     "wrist": "m (base frame)",
@@ -152,4 +174,5 @@ _UNITS = {
     "target": "m (base frame, robot wrist target)",
     "o": "rad (3.35)",
     "q": "rad (robot HIK)",
+    "line": "line of the frame in its recording",
 }

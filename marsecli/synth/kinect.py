@@ -19,11 +19,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.errors import InputError
 from marsecli.human.anthropometry import Subject
 from marsecli.human.motion import ArmMotion
 from marsecli.human.swivel_policy import ou_noise
-from marsecli.io.artifacts import Artifact, atomic_path, write_artifact
+from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.kinect import (
     CAMERA_FROM_BODY,
     INFERRED,
@@ -38,7 +37,6 @@ __all__ = [
     "TRUTH_SCHEMA",
     "KinectRecording",
     "record_kinect",
-    "write_kinect",
     "write_truth",
 ]
 
@@ -172,62 +170,18 @@ def record_kinect(
     return KinectRecording(stamps, positions, state, arm, psi, psi_policy)
 
 
-def _config_line(pairs: dict[str, object]) -> str:
-    return ", ".join(f"{key} : {value}" for key, value in pairs.items())
-
-
-def write_kinect(
-    path: Path, recording: KinectRecording, meta: dict[str, object], layout: str = "wide"
-) -> None:
-    """Write ``recording`` in the wide LSL-Kinect layout or the long DumpKinectSkeleton one."""
-    if layout not in ("wide", "long"):
-        raise InputError(f"unknown Kinect layout '{layout}'; use wide or long")
-    frames = len(recording.timestamp)
-    with atomic_path(Path(path)) as tmp, open(tmp, "w", newline="") as out:
-        if layout == "wide":
-            out.write(_config_line(meta) + "\r\n\r\n")
-            header = ["Timestamp"]
-            for name in JOINT_NAMES:
-                header += [f"{name}_X", f"{name}_Y", f"{name}_Z", f"{name}_Conf"]
-            out.write(",".join(header) + "\r\n")
-            conf = recording.state / 2.0
-            table = np.concatenate([recording.positions, conf[..., None]], axis=-1).reshape(
-                frames, -1
-            )
-            np.savetxt(
-                out,
-                np.column_stack([recording.timestamp, table]),
-                delimiter=",",
-                fmt=["%.6f"] + ["%.6f", "%.6f", "%.6f", "%g"] * len(JOINT_NAMES),
-                newline="\r\n",
-            )
-        else:
-            out.write(
-                "# timestamp, jointType, position.X, position.Y, position.Z, orientation.X, "
-                "orientation.Y, orientation.Z, orientation.W, state\n"
-            )
-            out.write(f"# synthetic: {_config_line(meta)}\n")
-            ms = np.round((recording.timestamp - recording.timestamp[0]) * 1000.0, 3)
-            joints = np.arange(len(JOINT_NAMES))
-            rows = np.column_stack(
-                [
-                    np.repeat(ms, len(joints)),
-                    np.tile(joints, frames),
-                    recording.positions.reshape(-1, 3),
-                    np.tile([0.0, 0.0, 0.0, 1.0], (frames * len(joints), 1)),
-                    recording.state.reshape(-1),
-                ]
-            )
-            np.savetxt(
-                out, rows, delimiter=",", fmt=["%.3f", "%d"] + ["%.6f"] * 3 + ["%g"] * 4 + ["%d"]
-            )
-
-
 def write_truth(
-    path: Path, recording: KinectRecording, subject: Subject, meta: dict, config: str
+    path: Path,
+    recording: KinectRecording,
+    subject: Subject,
+    meta: dict,
+    config: str,
+    lines: NDArray[np.int64],
 ) -> None:
-    """Ground truth beside a synthetic recording: true arm points, swivel, subject."""
+    """Ground truth beside a synthetic recording: true arm points, swivel, subject, and the file
+    line that holds each frame (−1 where the layout left it out)."""
     data = {
+        "line": np.asarray(lines, dtype=np.int64),
         "timestamp": recording.timestamp,
         "shoulder": recording.truth[:, 0],
         "elbow": recording.truth[:, 1],
@@ -236,7 +190,7 @@ def write_truth(
         "psi": recording.psi,
         "psi_policy": recording.psi_policy,
     }
-    units = {"timestamp": "s (Unix)", "psi": "rad", "psi_policy": "rad"}
+    units = {"timestamp": "s (Unix)", "psi": "rad", "psi_policy": "rad", "line": "file line"}
     units.update(
         {
             k: "m (body frame, from the true shoulder)"

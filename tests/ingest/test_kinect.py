@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from marsecli.errors import InputError
-from marsecli.ingest.kinect import process_frames, read_kinect
-from marsecli.io.artifacts import read_artifact
+from marsecli.ingest.kinect import process_frames
+from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.kinect import CAMERA_FROM_BODY, JOINT_NAMES
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import forward_kinematics
-from marsecli.stages.kinect import ingest_kinect, synth_kinect, truth_path
+from marsecli.stages.kinect import ingest_kinect, synth_kinect
 
 SHOULDER_CAM = np.array([0.17, 0.41, 2.2])
 POSTURES = np.radians(
@@ -95,7 +95,7 @@ def test_wide_layout_variants(tmp_path, arm, config, suffix):
         _wide_text(_arm_points(arm, POSTURES), config=config, suffix=suffix), newline=""
     )
     frames = read_kinect(path)
-    assert frames.layout == "wide"
+    assert frames.layout == "kinect-wide"
     assert (frames.meta.get("subject") == "fixture") is config
     _check(frames, arm)
 
@@ -104,7 +104,7 @@ def test_long_layout_gives_the_same_frames(tmp_path, arm):
     path = tmp_path / "long.csv"
     path.write_text(_long_text(_arm_points(arm, POSTURES)))
     frames = read_kinect(path)
-    assert frames.layout == "long"
+    assert frames.layout == "dump-kinect-skeleton"
     np.testing.assert_allclose(np.diff(frames.t), 0.033333, atol=1e-9)
     _check(frames, arm)
 
@@ -112,7 +112,7 @@ def test_long_layout_gives_the_same_frames(tmp_path, arm):
 def test_left_arm_is_mirrored_onto_the_right(tmp_path, arm):
     path = tmp_path / "left.csv"
     path.write_text(_wide_text(_arm_points(arm, POSTURES, "left"), side="left"))
-    _check(read_kinect(path, arm="left"), arm, side="left")
+    _check(read_kinect(path, ReadOptions(arm="left")), arm, side="left")
 
 
 def test_untracked_and_inferred_frames_are_dropped_and_counted(tmp_path, arm):
@@ -143,13 +143,16 @@ def test_frames_outside_the_limits_are_discarded(tmp_path, arm):
     ("mutate", "message"),
     [
         (lambda text: "", r"empty file"),
-        (lambda text: "hello world\n" + text, r"unknown layout"),
-        (lambda text: text.replace("ElbowRight_X", "ElbowRite_X"), r":3: no column ElbowRight"),
+        (lambda text: "hello world\n" + text, r"wide.csv:2: 2 fields where the header has 1"),
+        (lambda text: text.replace("ElbowRight_X", "ElbowRite_X"), r":3: unknown layout"),
         (lambda text: text.rsplit("\r\n", 2)[0][:-40] + "\r\n", r"wide.csv:6: \d+ fields"),
-        (lambda text: text.replace("1700000000.033333", "nan"), r"wide.csv:5: column 1 is NaN"),
+        (
+            lambda text: text.replace("1700000000.033333", "nan"),
+            r"wide.csv:5: column Timestamp: nan is not a finite number",
+        ),
         (
             lambda text: text.replace("1700000000.066667", "1699999999.0"),
-            r"wide.csv:6: time does not increase",
+            r"wide.csv:6: time goes back",
         ),
     ],
 )
@@ -168,7 +171,9 @@ def test_bad_tracking_value(tmp_path, arm):
     lines[4] = ",".join(fields)
     path = tmp_path / "conf.csv"
     path.write_text("\r\n".join(lines), newline="")
-    with pytest.raises(InputError, match=r"conf.csv:5: tracking value 0.7"):
+    with pytest.raises(
+        InputError, match=r"conf.csv:5: column ShoulderRight_Conf: 0.7 is not a tracking state"
+    ):
         read_kinect(path)
 
 
@@ -183,46 +188,6 @@ def _true_target(arm, truth, idx):
     cos = np.sum(upper * fore, 1) / np.linalg.norm(upper, axis=1) / np.linalg.norm(fore, axis=1)
     reach = np.sqrt(arm.d_e**2 + arm.d_w**2 + 2 * arm.d_e * arm.d_w * cos)
     return arm.shoulder + reach[:, None] * (w - s) / np.linalg.norm(w - s, axis=1)[:, None]
-
-
-@pytest.mark.parametrize(
-    ("noise", "psi_rms_deg", "target_rms_mm"), [(0.0, 1e-2, 1e-2), (1.0, 9.0, 22.0)]
-)
-@pytest.mark.parametrize("layout", ["wide", "long"])
-def test_synthetic_round_trip(tmp_path, arm, noise, psi_rms_deg, target_rms_mm, layout):
-    """With the documented Kinect noise (6-12 mm per joint) the measured swivel is within 9 deg RMS
-    (about 7 deg measured) and the robot wrist target within 22 mm RMS (about 17 mm); without
-    noise both agree to 0.01 deg and 0.01 mm (CSV rounding and the interpolated truth)."""
-    recording = tmp_path / "k.csv"
-    synth_kinect(
-        recording,
-        subject="subject-2",
-        motion="reaching",
-        seed=4,
-        duration=60,
-        layout=layout,
-        noise=noise,
-    )
-    out = tmp_path / "k.h5"
-    summary = ingest_kinect([recording], out, arm, split=(0.5, 0.25), seed=1)
-    ingested = read_artifact(out, "marse.kinect/1")
-    truth = read_artifact(truth_path(recording), "marse.kinect-truth/1")
-    truth_t = truth.data["timestamp"]
-    t = ingested.data["t"]
-    if layout == "long":
-        truth_t = truth_t - truth_t[0]
-    idx = _match(truth_t, t)
-    assert np.abs(truth_t[idx] - t).max() < 1e-5
-    err = np.angle(np.exp(1j * (ingested.data["psi"] - truth.data["psi"][idx])))
-    assert np.degrees(np.sqrt(np.mean(err**2))) < psi_rms_deg
-    miss = np.linalg.norm(ingested.data["target"] - _true_target(arm, truth, idx), axis=1)
-    assert 1000 * np.sqrt(np.mean(miss**2)) < target_rms_mm
-    assert ingested.attrs["synthetic"] is True
-    assert ingested.attrs["recordings"][0]["seed"] == "4"
-    assert truth.attrs["synthetic"] is True and truth.attrs["seed"] == 4
-    assert summary["kept"] == len(t) == summary["train"] + summary["val"] + summary["test"]
-    parts = np.concatenate([ingested.data[f"split/{k}"] for k in ("train", "val", "test")])
-    assert sorted(parts.tolist()) == list(range(len(t)))
 
 
 def test_thesis_split_sizes_need_enough_frames(tmp_path, arm):

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from marsecli.errors import MarseError
-from marsecli.ingest.kinect import read_kinect
+from marsecli.ingest.kinect_read import read_kinect
 from marsecli.ingest.myo import read_armband, read_labels
 from marsecli.ingest.ninapro import read_ninapro
 from marsecli.io.tables import read_joints, read_targets

@@ -1,0 +1,128 @@
+"""A small TOML description of any other Kinect logger's CSV (``--layout LAYOUT.toml``).
+
+Columns are named as the header writes them, or numbered from 1 in a header-less file::
+
+    header = true                  # optional: true, false, or detected when omitted
+    time = "Time"                  # optional: the time column (else frames at rate)
+    time_unit = "ms"               # optional: s, ms, us, ticks or datetime (else detected)
+    rate = 30                      # optional: frames per second (needed without a usable time)
+    state = "levels"               # conf | levels | inferred | text | none
+    position_unit = "m"            # m or mm
+    [joints]                       # x, y, z[, state] of each joint of the arm ingested
+    ShoulderRight = ["sx", "sy", "sz", "ss"]
+    ElbowRight = ["ex", "ey", "ez", "es"]
+    WristRight = ["wx", "wy", "wz", "ws"]
+    HandRight = ["hx", "hy", "hz", "hs"]
+"""
+
+import difflib
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from marsecli.errors import InputError
+from marsecli.ingest.kinect_states import ENCODINGS
+from marsecli.ingest.timebase import TIME_UNITS
+from marsecli.io.csvtable import CsvTable
+from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
+
+__all__ = ["KinectLayout", "load_layout"]
+
+_KEYS = ("header", "time", "time_unit", "rate", "state", "position_unit", "joints")
+_SCALE = {"m": 1.0, "mm": 1e-3}
+
+
+@dataclass(frozen=True)
+class KinectLayout:
+    """A parsed layout file: ``joints`` maps joint names to their column references."""
+
+    source: str
+    joints: dict[str, tuple[str | int, ...]]
+    state: str = "levels"
+    time: str | int | None = None
+    time_unit: str | None = None
+    rate: float | None = None
+    header: bool | None = None
+    position_scale: float = 1.0
+
+    def index(self, table: CsvTable, ref: str | int) -> int:
+        """The 0-based column of a reference (a header name, or a 1-based number)."""
+        if isinstance(ref, int):
+            if not 1 <= ref <= table.width:
+                raise InputError(f"{self.source}: column {ref} is beyond the file's {table.width}")
+            return ref - 1
+        found = table.column(ref)
+        if found is None:
+            near = difflib.get_close_matches(ref, table.header, n=1)
+            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            raise InputError(f"{self.source}: {table.path} has no column '{ref}'{hint}")
+        return found
+
+
+def load_layout(path: Path) -> KinectLayout:
+    """Read and check a layout file (module docstring)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such layout file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a TOML layout file ({exc})") from None
+    for key in data:
+        if key not in _KEYS:
+            near = difflib.get_close_matches(key, _KEYS, n=1)
+            raise InputError(
+                f"{path}: unknown key '{key}'" + (f"; did you mean '{near[0]}'?" if near else "")
+            )
+    state = data.get("state", "levels")
+    if state not in ENCODINGS:
+        raise InputError(f"{path}: state must be one of {', '.join(ENCODINGS)}, not '{state}'")
+    unit = data.get("time_unit")
+    if unit is not None and unit not in (*TIME_UNITS, "datetime"):
+        raise InputError(f"{path}: time_unit must be s, ms, us, ticks or datetime, not '{unit}'")
+    rate = data.get("rate")
+    if rate is not None and not (isinstance(rate, int | float) and rate > 0):
+        raise InputError(f"{path}: rate must be a positive number of frames per second")
+    position_unit = data.get("position_unit", "m")
+    if position_unit not in _SCALE:
+        raise InputError(f"{path}: position_unit must be m or mm, not '{position_unit}'")
+    header = data.get("header")
+    if header is not None and not isinstance(header, bool):
+        raise InputError(f"{path}: header must be true or false")
+    joints = data.get("joints")
+    if not isinstance(joints, dict) or not joints:
+        raise InputError(f"{path}: needs a [joints] table: joint = [x, y, z, state] columns")
+    width = 3 if state == "none" else 4
+    for name, refs in joints.items():
+        if name not in JOINT_NAMES:
+            near = difflib.get_close_matches(name, JOINT_NAMES, n=1)
+            raise InputError(
+                f"{path}: unknown joint '{name}'" + (f"; did you mean '{near[0]}'?" if near else "")
+            )
+        if (
+            not isinstance(refs, list)
+            or len(refs) != width
+            or not all(isinstance(r, str | int) and not isinstance(r, bool) for r in refs)
+        ):
+            raise InputError(
+                f"{path}: joints.{name} needs {width} column names or numbers "
+                f"(x, y, z{', state' if width == 4 else ''})"
+            )
+    if not any(all(f"{j}{side}" in joints for j in ARM_JOINTS) for side in ("Right", "Left")):
+        raise InputError(
+            f"{path}: [joints] needs Shoulder, Elbow, Wrist and Hand of one arm "
+            "(e.g. ShoulderRight … HandRight)"
+        )
+    time = data.get("time")
+    if time is None and rate is None:
+        raise InputError(f"{path}: give the time column (time = …) or the frame rate (rate = …)")
+    return KinectLayout(
+        source=str(path),
+        joints={k: tuple(v) for k, v in joints.items()},
+        state=state,
+        time=time,
+        time_unit=unit,
+        rate=None if rate is None else float(rate),
+        header=header,
+        position_scale=_SCALE[position_unit],
+    )

@@ -1,0 +1,214 @@
+"""Frame times of a skeleton recording from whatever its time column holds.
+
+Recorders write time as Unix seconds, milliseconds or microseconds, .NET ticks (100 ns), a time
+relative to the start, a date-time string, or not at all. :func:`frame_times` turns a column into
+seconds and says how it decided:
+
+* **Unit from spacing and magnitude.** The median step between distinct stamps must be a frame
+  period between :data:`MIN_PERIOD_S` and :data:`MAX_PERIOD_S` in the chosen unit (5–120 frames
+  per second: the Kinect v2 gives 30 or 15, loggers may keep fewer); among the units that pass,
+  a value in the range of Unix time of 2000–2040 in that unit decides (absolute time); a unit
+  left ambiguous is refused, naming ``--time-unit``.
+* **Coarse stamps.** When consecutive frames share one stamp (LSL-Kinect's float-formatted
+  ``TimeSpan`` resolves only ~16 minutes; a date-time string 1 s), the stamps cannot time the
+  frames: frames are placed at the nominal rate from the first stamp (the recorder's stated
+  rate, or ``--rate``) and the count of frames is checked against the span of the stamps: the
+  frames must last within the stamps' resolution (and 20 %) of what the stamps span.
+* **No time column**: frames at ``--rate``.
+
+The result records the unit, the origin (absolute Unix or relative), the resolution and how the
+times were made, so the artifact says it.
+"""
+
+from dataclasses import dataclass
+from datetime import UTC, datetime
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.errors import InputError
+
+__all__ = ["TIME_UNITS", "Clock", "frame_times", "parse_datetimes"]
+
+#: Seconds per unit of every time unit a recorder may use.
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ticks": 1e-7}
+MIN_PERIOD_S, MAX_PERIOD_S = 1.0 / 120.0, 1.0 / 5.0
+#: Unix time (s) of 2000-01-01 and 2040-01-01: absolute stamps fall between.
+_UNIX_RANGE = (946_684_800.0, 2_208_988_800.0)
+#: .NET ticks of 1970-01-01 (DateTime ticks count from year 1).
+_DOTNET_EPOCH_TICKS = 621_355_968_000_000_000
+_COARSE_TOLERANCE = 0.2
+
+
+@dataclass(frozen=True)
+class Clock:
+    """How frame times were made: ``unit`` (a key of :data:`TIME_UNITS`, ``datetime`` or
+    ``none``), ``origin`` (``unix`` or ``relative``), ``source`` (``stamps`` or ``rate``), the
+    stamps' ``resolution_s``, the ``rate_hz`` used (0 when the stamps time the frames) and the
+    coarse-stamp check (``stamp_span_s`` against ``frames_span_s``)."""
+
+    unit: str
+    origin: str
+    source: str
+    resolution_s: float
+    rate_hz: float = 0.0
+    stamp_span_s: float = 0.0
+    frames_span_s: float = 0.0
+
+    def as_dict(self) -> dict:
+        """The clock as JSON-ready data."""
+        return dict(self.__dict__)
+
+
+def parse_datetimes(texts: list[str], where: list[str]) -> NDArray[np.float64]:
+    """Unix seconds of ISO-like date-time strings (``2020-07-06 14:20:30.433``, ``…T…``), or of
+    the 20-digit ``yyyyMMddHHmmssffffff`` form; local times are taken as UTC (offsets unknown)."""
+    out = np.empty(len(texts))
+    for k, text in enumerate(texts):
+        text = text.strip()
+        try:
+            if len(text) == 20 and text.isdigit():
+                stamp = datetime.strptime(text, "%Y%m%d%H%M%S%f")
+            else:
+                stamp = datetime.fromisoformat(text.replace("/", "-"))
+        except ValueError:
+            raise InputError(f"{where[k]}: '{text}' is not a date and time") from None
+        if stamp.tzinfo is None:
+            stamp = stamp.replace(tzinfo=UTC)
+        out[k] = stamp.timestamp()
+    return out
+
+
+def _choose_unit(stamps: NDArray, where: str) -> tuple[str, str]:
+    steps = np.diff(stamps)
+    step = float(np.median(steps[steps > 0]))
+    passing = [u for u, s in TIME_UNITS.items() if MIN_PERIOD_S <= step * s <= MAX_PERIOD_S]
+    absolute = [u for u in TIME_UNITS if _is_unix(stamps[0], u)]
+    both = [u for u in passing if u in absolute]
+    if len(both) == 1:
+        return both[0], "unix"
+    if len(passing) == 1:
+        return passing[0], "unix" if passing[0] in absolute else "relative"
+    names = ", ".join(passing) if passing else "none"
+    raise InputError(
+        f"{where}: cannot tell the time unit: frames are {step:g} units apart (units that give "
+        f"5-120 frames per second: {names}); give it with --time-unit s|ms|us|ticks"
+    )
+
+
+def _is_unix(value: float, unit: str) -> bool:
+    seconds = value * TIME_UNITS[unit]
+    if unit == "ticks" and value > _DOTNET_EPOCH_TICKS:
+        seconds = (value - _DOTNET_EPOCH_TICKS) * TIME_UNITS[unit]
+    return _UNIX_RANGE[0] <= seconds <= _UNIX_RANGE[1]
+
+
+def _coarse_unit(stamps: NDArray, where: str) -> tuple[str, str]:
+    for unit in TIME_UNITS:
+        if _is_unix(stamps[0], unit):
+            return unit, "unix"
+    raise InputError(
+        f"{where}: the stamps repeat from frame to frame and are not Unix time in any unit; give "
+        "the unit with --time-unit and the frame rate with --rate"
+    )
+
+
+def _quantum(stamps: NDArray) -> float:
+    """The largest power of ten that every stamp is a multiple of (what the digits resolve)."""
+    for k in range(15, -1, -1):
+        if np.all(np.mod(stamps, 10.0**k) == 0):
+            return 10.0**k
+    return 0.0
+
+
+def _scale(unit: str) -> float:
+    return 1.0 if unit == "datetime" else TIME_UNITS[unit]
+
+
+def _to_seconds(stamps: NDArray, unit: str) -> NDArray:
+    if unit == "ticks" and stamps[0] > _DOTNET_EPOCH_TICKS:
+        return (stamps - _DOTNET_EPOCH_TICKS) * TIME_UNITS["ticks"]
+    return stamps * TIME_UNITS[unit]
+
+
+def frame_times(
+    stamps: NDArray | None,
+    lines: list[str],
+    *,
+    unit: str | None = None,
+    rate: float | None = None,
+    nominal_rate: float | None = None,
+    count: int | None = None,
+    index: NDArray | None = None,
+) -> tuple[NDArray[np.float64], Clock]:
+    """Seconds of every frame and the :class:`Clock` that made them (module docstring).
+
+    Parameters
+    ----------
+    stamps
+        The time column's values ``(F,)`` (already seconds when ``unit == "datetime"``), or None
+        when the file has no time (then ``count`` frames at ``rate``).
+    lines
+        ``file:line`` of every frame, for messages.
+    unit
+        The unit when the user gave it (``--time-unit``), else detected.
+    rate
+        Frames per second given by the user (``--rate``); wins over ``nominal_rate``, the rate a
+        recorder states in its file.
+    index
+        Each frame's position in the recorder's stream (default 0, 1, …): frames placed at a rate
+        keep the slots of rows that were dropped before (LSL-Kinect's empty rows).
+    """
+    if rate is not None and not (np.isfinite(rate) and rate > 0):
+        raise InputError(f"--rate must be a positive number of frames per second, not {rate}")
+    if stamps is None:
+        if rate is None:
+            raise InputError(
+                f"{lines[0] if lines else 'the file'}: no time column; give the frame rate with "
+                "--rate (the Kinect v2 records 30 frames per second)"
+            )
+        n = int(count or 0)
+        return np.arange(n) / rate, Clock("none", "relative", "rate", 0.0, float(rate))
+    stamps = np.asarray(stamps, float)
+    if len(stamps) < 2:
+        raise InputError(f"{lines[0] if lines else 'the file'}: fewer than two frames")
+    steps = np.diff(stamps)
+    back = np.flatnonzero(steps < 0)
+    if len(back):
+        k = int(back[0]) + 1
+        raise InputError(
+            f"{lines[k]}: time goes back ({stamps[k]:.17g} after {stamps[k - 1]:.17g})"
+        )
+    if unit is not None and unit != "datetime" and unit not in TIME_UNITS:
+        raise InputError(f"--time-unit must be one of {', '.join(TIME_UNITS)}, not '{unit}'")
+    repeated = steps == 0
+    if unit is None:
+        unit, origin = (
+            _coarse_unit(stamps, lines[0]) if repeated.any() else _choose_unit(stamps, lines[0])
+        )
+    else:
+        origin = "unix" if unit == "datetime" or _is_unix(stamps[0], unit) else "relative"
+    seconds = stamps if unit == "datetime" else _to_seconds(stamps, unit)
+    distinct = np.diff(np.unique(seconds))
+    resolution = float(distinct.min()) if len(distinct) else _quantum(stamps) * _scale(unit)
+    use = rate if rate is not None else (nominal_rate if repeated.any() else None)
+    if use is None:
+        if repeated.any():
+            k = int(np.flatnonzero(repeated)[0]) + 1
+            raise InputError(
+                f"{lines[k]}: this frame has the same time as the one before; the stamps "
+                "cannot time the frames: give the frame rate with --rate"
+            )
+        return seconds, Clock(unit, origin, "stamps", resolution)
+    slot = np.arange(len(seconds)) if index is None else np.asarray(index) - index[0]
+    span = float(seconds[-1] - seconds[0])
+    frames_span = float(slot[-1]) / use
+    slack = resolution + _COARSE_TOLERANCE * frames_span
+    if abs(frames_span - span) > slack:
+        raise InputError(
+            f"{lines[0]}: {len(seconds)} frames at {use:g} Hz last {frames_span:.1f} s but the "
+            f"stamps span {span:.1f} s (resolution {resolution:g} s); give the real rate with "
+            "--rate"
+        )
+    t = seconds[0] + slot / use
+    return t, Clock(unit, origin, "rate", resolution, float(use), span, frames_span)
