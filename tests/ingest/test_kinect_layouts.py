@@ -1,9 +1,14 @@
 """Kinect layouts as real loggers write them: synth → ingest round trips for every layout, the
 time base, body choice, state encodings, layout files, and refusals that name line and column."""
 
+import json
+import shlex
+
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from marsecli.cli import app
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import load_layout
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
@@ -274,3 +279,34 @@ def test_nothing_kept_is_refused_and_not_written(tmp_path, arm):
     with pytest.raises(InputError, match=r"no frame .* can be kept.*nothing written"):
         ingest_kinect([_wide(tmp_path, rows)], out, arm, split=None)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("layout", sorted(SYNTH_LAYOUTS))
+def test_inspect_names_the_layout_and_its_command_works(tmp_path, layout):
+    """``marse inspect`` recognises each layout; the ingest command it prints succeeds."""
+    recording = tmp_path / "k.csv"
+    synth_kinect(recording, subject="subject-1", motion="reaching", seed=3, duration=15,
+                 layout=layout)  # fmt: skip
+    before = sorted(p.name for p in tmp_path.iterdir())
+    shown = CliRunner().invoke(app, ["inspect", str(recording), "--json"])
+    assert shown.exit_code == 0, shown.output
+    (described,) = json.loads(shown.output)
+    expected = {"kinect-log": "kinect-wide", "kinect-text": "kinect-wide"}
+    expected["kinect-positional-filtered"] = "kinect-positional"
+    assert described["layout"] == expected.get(layout, layout)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # inspect writes nothing
+    command = shlex.split(described["command"])
+    assert command[:3] == ["marse", "ingest", "kinect"]
+    command[command.index("--out") + 1] = str(tmp_path / "swivel.h5")
+    ran = CliRunner().invoke(app, command[1:])
+    assert ran.exit_code == 0, ran.output
+    kept = read_artifact(tmp_path / "swivel.h5", "marse.kinect/1").attrs["counts"]["kept"]
+    assert kept == described["ingest"]["kept"]
+
+
+def test_inspect_refuses_what_it_does_not_know(tmp_path):
+    path = tmp_path / "notes.txt"
+    path.write_text("hello\n")
+    result = CliRunner().invoke(app, ["inspect", str(path)])
+    assert result.exit_code == 1
+    assert result.output.count("\n") == 1 and "not a recording marse reads" in result.output

@@ -1,0 +1,104 @@
+"""``marse inspect`` for Kinect files: the layout and its evidence, the clock, tracking quality,
+what ingest would keep, and the ingest command (reads, never writes).
+
+When the file cannot be read without an option (a frame rate, a state threshold), the
+description is made with the Kinect v2's usual value (30 frames per second; threshold 0.9), says
+so in a warning, and the suggested command carries that option for the user to confirm.
+"""
+
+import shlex
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.errors import InputError
+from marsecli.ingest.describe import Description
+from marsecli.ingest.kinect import process_frames
+from marsecli.ingest.kinect_read import KinectFrames, ReadOptions, read_kinect, recognise
+from marsecli.io.csvtable import read_csv
+from marsecli.kinect import ARM_JOINTS, INFERRED, NOT_TRACKED, TRACKED
+from marsecli.robot.arm import Arm
+
+__all__ = ["describe_kinect"]
+
+#: Options tried when a file needs one, with the value assumed and the flag that sets it.
+_ASSUMED = (("--rate", "rate", 30.0), ("--state-threshold", "state_threshold", 0.9))
+
+
+def describe_kinect(
+    path: Path, robot: Arm, options: ReadOptions | None = None
+) -> Description | None:
+    """Describe a Kinect file, or None when it is not one (no layout recognised)."""
+    options = options or ReadOptions()
+    if options.layout is None:
+        try:
+            table = read_csv(Path(path))
+            if not table.rows:
+                return None
+            recognise(table, options.arm)
+        except InputError:
+            return None
+    warnings: list[str] = []
+    flags: list[str] = []
+    for _ in range(len(_ASSUMED) + 1):
+        try:
+            frames = read_kinect(path, options)
+            break
+        except InputError as exc:
+            text = str(exc)
+            assumed = next(
+                ((flag, name, value) for flag, name, value in _ASSUMED if flag in text), None
+            )
+            if assumed is None or getattr(options, assumed[1]) is not None:
+                raise
+            flag, name, value = assumed
+            options = replace(options, **{name: value})
+            flags += [flag, f"{value:g}"]
+            warnings.append(f"{text.split(': ', 1)[-1]} (assumed {flag} {value:g}: confirm it)")
+    kept = process_frames(frames, robot, arm=options.arm, limits="exercise")
+    command = ["marse", "ingest", "kinect", str(path), "--out", "swivel.h5", *flags]
+    if options.arm != "right":
+        command += ["--arm", options.arm]
+    if len(kept.t) < 700:
+        command += ["--split", "none"]
+    return Description(
+        path=str(path),
+        family="kinect",
+        layout=frames.layout,
+        evidence=frames.evidence,
+        facts=_facts(frames),
+        ingest={**frames.counts, **kept.counts},
+        command=shlex.join(command),
+        warnings=tuple(warnings),
+    )
+
+
+def _facts(frames: KinectFrames) -> dict:
+    clock = frames.clock
+    dt = np.diff(frames.t)
+    rate = clock.rate_hz or (1.0 / float(np.median(dt)) if len(dt) else 0.0)
+    gaps = np.flatnonzero(dt > 2.5 / rate) if rate else np.empty(0, dtype=int)
+    quality = {}
+    for k, joint in enumerate(ARM_JOINTS):
+        state = frames.state[:, k]
+        quality[joint] = {
+            "tracked": float(np.mean(state == TRACKED)),
+            "inferred": float(np.mean(state == INFERRED)),
+            "not_tracked": float(np.mean(state == NOT_TRACKED)),
+        }
+    return {
+        "frames": len(frames.t),
+        "rate_hz": round(rate, 3),
+        "duration_s": round(float(frames.t[-1] - frames.t[0]), 3),
+        "time": clock.as_dict(),
+        "gaps": {
+            "count": len(gaps),
+            "longest_s": round(float(dt[gaps].max()), 3) if len(gaps) else 0.0,
+            "first_line": int(frames.lines[gaps[0] + 1]) if len(gaps) else None,
+        },
+        "state_encoding": frames.encoding,
+        "tracking": quality,
+        "positions": "m (camera space)",
+        "meta": frames.meta,
+    }
