@@ -3,8 +3,9 @@
 Targets: columns ``t,wx,wy,wz,alpha,beta,gamma`` (s, m in the base frame, rad; Euler order of
 (3.24)), optionally ``psi`` (rad) and any other columns. Joint trajectories: ``t,q1,…,q7`` (rad),
 as CSV or as a ``marse.joints/1`` HDF5 artifact. Readers accept ``\\r\\n`` line ends and a UTF-8
-byte-order mark, and refuse, naming the file and line, a missing column, a non-number, NaN or
-infinity, and times that do not increase.
+byte-order mark, quoted fields and decimal commas (:mod:`marsecli.io.csvtable`), and refuse,
+naming the file and line, a missing column, a non-number, NaN or infinity, and times that do not
+increase.
 """
 
 from collections.abc import Mapping, Sequence
@@ -15,7 +16,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, atomic_path, read_artifact, require, write_artifact
-from marsecli.io.csvstream import open_text, read_numeric
+from marsecli.io.csvtable import read_csv
 from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
@@ -38,28 +39,29 @@ JOINTS_SCHEMA = "marse.joints/1"
 def read_table(path: Path, required: Sequence[str]) -> dict[str, NDArray[np.float64]]:
     """Read a numeric CSV with a header line; every column is returned as a float array."""
     path = Path(path)
-    with open_text(path) as handle:
-        header = [name.strip() for name in handle.readline().rstrip("\n").split(",")]
-        if header == [""]:
-            raise InputError(f"{path}:1: empty file; expected a header {','.join(required)}")
-        if len(set(header)) != len(header):
-            raise InputError(f"{path}:1: repeated column names in the header")
-        missing = [name for name in required if name not in header]
-        if missing:
-            raise InputError(
-                f"{path}:1: missing column(s) {', '.join(missing)}; the header must include "
-                f"{','.join(required)}"
-            )
-        chunk = read_numeric(handle, path, len(header), first_line=2)
-    if len(chunk.values) == 0:
-        raise InputError(f"{path}:2: no data rows after the header")
-    table = {name: chunk.values[:, k].copy() for k, name in enumerate(header)}
-    if "t" in table and np.any(np.diff(table["t"]) <= 0):
-        row = int(np.flatnonzero(np.diff(table["t"]) <= 0)[0]) + 1
+    try:
+        table = read_csv(path, header=True)
+    except InputError as exc:
+        if "empty file" not in str(exc):
+            raise
+        raise InputError(f"{path}:1: empty file; expected a header {','.join(required)}") from None
+    header = list(table.header)
+    if len(set(header)) != len(header):
+        raise InputError(f"{path}:{table.header_line}: repeated column names in the header")
+    missing = [name for name in required if name not in header]
+    if missing:
         raise InputError(
-            f"{path}:{chunk.lines[row]}: time does not increase (t must rise strictly)"
+            f"{path}:{table.header_line}: missing column(s) {', '.join(missing)}; the header "
+            f"must include {','.join(required)}"
         )
-    return table
+    if not table.rows:
+        raise InputError(f"{path}:{table.header_line + 1}: no data rows after the header")
+    values = table.numbers(range(len(header)))
+    columns = {name: values[:, k].copy() for k, name in enumerate(header)}
+    if "t" in columns and np.any(np.diff(columns["t"]) <= 0):
+        row = int(np.flatnonzero(np.diff(columns["t"]) <= 0)[0]) + 1
+        raise InputError(f"{table.where(row)}: time does not increase (t must rise strictly)")
+    return columns
 
 
 def write_table(path: Path, columns: Mapping[str, NDArray]) -> None:
