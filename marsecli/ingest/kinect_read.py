@@ -198,6 +198,11 @@ def _states(table, raw_columns, encoding, options, rows=None) -> NDArray[np.int6
     )
 
 
+def _is_compact_datetime(text: str) -> bool:
+    """A 20-digit ``yyyyMMddHHmmssffffff`` stamp (a DumpKinectSkeleton fork writes them)."""
+    return len(text) == 20 and text.isdigit() and text[:2] in ("19", "20")
+
+
 def _is_number(text: str) -> bool:
     try:
         float(text.replace(",", "."))
@@ -214,7 +219,7 @@ def _time(table: CsvTable, column: int | None, options, nominal, rows, unit=None
         return frame_times(None, lines, rate=options.rate, count=len(rows))
     first = table.text(column, rows[:1])[0]
     unit = options.time_unit or unit
-    if unit == "datetime" or (first and not _is_number(first)):
+    if unit == "datetime" or (first and not _is_number(first)) or _is_compact_datetime(first):
         stamps = parse_datetimes(table.text(column, rows), lines)
         unit = "datetime"
     else:

@@ -310,3 +310,49 @@ def test_inspect_refuses_what_it_does_not_know(tmp_path):
     result = CliRunner().invoke(app, ["inspect", str(path)])
     assert result.exit_code == 1
     assert result.output.count("\n") == 1 and "not a recording marse reads" in result.output
+
+
+def _dump_rows(frames, columns, stamp):
+    rows = []
+    for f in range(frames):
+        for j in range(len(JOINT_NAMES)):
+            xyz = [0.1 + 0.01 * j, 0.28 * (j % 2), 2.0]
+            fields = [stamp(f, j), str(j), *(f"{v:.5f}" for v in xyz)]
+            if columns >= 10:
+                fields += ["0", "0", "0", "1", "2"]
+            if columns == 16:
+                fields += ["-1", "-1", "-1", "-1", "0.1", "0.2"]
+            rows.append(", ".join(fields))
+    return rows
+
+
+@pytest.mark.parametrize("variant", ["2015", "ryanboyd", "seanhu"])
+def test_dump_kinect_skeleton_variants(tmp_path, variant):
+    """The 5-column header-less build, the 16-column fork with hand states, and the fork that
+    stamps every row anew with a 20-digit local date-time."""
+    path = tmp_path / "output_body.csv"
+    if variant == "2015":
+        rows = _dump_rows(6, 5, lambda f, j: f"{33.3 * f:.1f}")
+        path.write_text("\r\n".join(rows) + "\r\n")
+    elif variant == "ryanboyd":
+        header = (
+            "# timestamp, jointType, position.X, position.Y, position.Z, orientation.X, "
+            "orientation.Y, orientation.Z, orientation.W, joint.tracking.state, lefthand.state, "
+            "lefthand.conf, righthand.state, righthand.conf, lean.left_right, lean.front_back"
+        )
+        path.write_text(
+            header + "\n" + "\n".join(_dump_rows(6, 16, lambda f, j: f"{33.3 * f:.1f}"))
+        )
+    else:
+        header = (
+            "# timestamp, jointType, position.X, position.Y, position.Z, orientation.X, "
+            "orientation.Y, orientation.Z, orientation.W, state"
+        )
+        stamp = lambda f, j: f"20170412153012{(33333 * f + 40 * j):06d}"  # noqa: E731
+        path.write_text(header + "\n" + "\n".join(_dump_rows(6, 10, stamp)))
+    frames = read_kinect(path)
+    assert frames.layout == "dump-kinect-skeleton" and len(frames.t) == 6
+    np.testing.assert_allclose(np.diff(frames.t), 0.0333 if variant != "seanhu" else 0.033333,
+                               atol=1e-5)  # fmt: skip
+    assert frames.encoding == ("none" if variant == "2015" else "levels")
+    np.testing.assert_allclose(frames.positions[0, 0], [0.18, 0.0, 2.0])
