@@ -9,6 +9,11 @@ with a trained GP disturbance model, plus the ISM (4.11)–(4.16) with the T4.3 
 ``fxt-sta-ppc`` (the fixed-time super-twisting-like law with prescribed performance
 (5.41)–(5.57), :mod:`~marsecli.control.fixed_time`), all on the feedback-linearised nominal
 model (3.58).
+
+The switching terms of ``smc``, ``smc-erl`` and the ISM are discretised implicitly by default
+(backward Euler, Acary & Brogliato 2010: chattering-free at the thesis's gains) or explicitly
+(the sign at the sample), by :class:`ControlSettings` (a trial config's ``[control]`` section);
+the equations are in :mod:`marsecli.control.sliding`.
 """
 
 import dataclasses
@@ -23,7 +28,12 @@ from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog, state_box
 from marsecli.control.fixed_time import SIMULATION, FixedTimeController, FixedTimeSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.sliding import ErlGains, IntegralSlidingMode, SlidingMode
+from marsecli.control.sliding import (
+    ErlGains,
+    IntegralSlidingMode,
+    SlidingMode,
+    check_discretisation,
+)
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.disturbance.prediction import LearnedPrediction
 from marsecli.errors import InputError
@@ -34,6 +44,7 @@ __all__ = [
     "CONTROLLERS",
     "MPC_CONTROLLERS",
     "MPC_STATUS",
+    "ControlSettings",
     "MpcController",
     "SlidingModeController",
     "SmcSettings",
@@ -46,12 +57,28 @@ LAMBDA = (32.0, 26.0, 13.0, 38.0, 13.0, 5.0, 4.0)
 
 
 @dataclass(frozen=True)
+class ControlSettings:
+    """The ``[control]`` section of a trial config: settings shared by the controllers."""
+
+    discretisation: str = "implicit"
+    """How the switching terms of smc, smc-erl and the ISM are discretised: ``"implicit"``
+    (backward Euler, the sign at the next sample, solved as a projection onto the gain's
+    interval) or ``"explicit"`` (forward Euler, the sign at the sample), as
+    :mod:`marsecli.control.sliding` derives; the gains are the same."""
+
+    def __post_init__(self) -> None:
+        check_discretisation(self.discretisation)
+
+
+@dataclass(frozen=True)
 class SmcSettings:
-    """Surface slopes λ (1/s) and switching gains k (rad/s²); ``erl`` adds the reaching law."""
+    """Surface slopes λ (1/s) and switching gains k (rad/s²); ``erl`` adds the reaching law;
+    ``discretisation`` as :class:`ControlSettings`."""
 
     lam: tuple[float, ...] = LAMBDA
     k: tuple[float, ...] = (600.0, 600.0, 600.0, 200.0, 800.0, 200.0, 100.0)
     erl: ErlGains | None = None
+    discretisation: str = "implicit"
 
 
 #: Conventional SMC of T3.5 and SMC-ERL of T4.3 (δ = 0.1, α = 20, p = 1).
@@ -82,6 +109,8 @@ class SlidingModeController(SignalLog):
             np.asarray(self.settings.lam, float),
             np.asarray(self.settings.k, float),
             self.settings.erl,
+            self.reference.dt,
+            self.settings.discretisation,
         )
 
     def reset(self, steps: int) -> None:
@@ -132,6 +161,7 @@ class MpcController(SignalLog):
     ism: ErlGains | None = None
     disturbance: DisturbanceGP | None = None
     cautious: float = 0.0
+    discretisation: str = "implicit"
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
@@ -142,7 +172,9 @@ class MpcController(SignalLog):
             else LearnedPrediction(self.disturbance, self.problem.horizon, self.problem.dt)
         )
         self.sliding = (
-            None if self.ism is None else IntegralSlidingMode(self.ism, self.reference.dt)
+            None
+            if self.ism is None
+            else IntegralSlidingMode(self.ism, self.reference.dt, self.discretisation)
         )
         n = self.problem.horizon
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
@@ -202,6 +234,7 @@ class MpcController(SignalLog):
             sliding.state,
             sliding.gains.table,
             sliding.dt,
+            sliding.implicit,
             self._limits,
             code,
             row,
@@ -247,14 +280,19 @@ def make_controller(
     disturbance: DisturbanceGP | None = None,
     cautious: float = 0.0,
     fixed_time: FixedTimeSettings = SIMULATION,
+    control: ControlSettings = ControlSettings(),
 ):
     """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
     the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max),
     ``lbmpc-ism`` a trained disturbance model (and, with ``cautious`` = k > 0, tightens the state
     constraints by k standard deviations of the learned prediction); ``ism`` replaces the
-    default ISM gains; ``fxt-sta-ppc`` takes ``fixed_time`` (§5.5.2's by default)."""
+    default ISM gains; ``fxt-sta-ppc`` takes ``fixed_time`` (§5.5.2's by default); ``control``
+    chooses how the switching terms of the sliding modes are discretised (implicit by
+    default)."""
+    discretisation = control.discretisation
     if name in DEFAULTS:
-        return SlidingModeController(model, DEFAULTS[name], reference)
+        settings = dataclasses.replace(DEFAULTS[name], discretisation=discretisation)
+        return SlidingModeController(model, settings, reference)
     if name == "fxt-sta-ppc":
         return FixedTimeController(model, fixed_time, reference)
     if name in MPC_CONTROLLERS:
@@ -274,5 +312,7 @@ def make_controller(
         learned = disturbance if learning else None
         if cautious < 0 or (cautious > 0 and not learning):
             raise InputError("cautious k >= 0 applies to the learning-based MPC only")
-        return MpcController(model, problem, reference, limits, gains, learned, cautious)
+        return MpcController(
+            model, problem, reference, limits, gains, learned, cautious, discretisation
+        )
     raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

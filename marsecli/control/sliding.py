@@ -9,9 +9,48 @@
   and ν_ISM = (ΞB)⁻¹[−K(ς) sign(ς)] with the reaching law (3.67).
 
 Gains (T3.5, T4.3) are in rad/s² (they act on accelerations after linearisation).
+
+Discretisation (:data:`DISCRETISATIONS`). The control runs at a fixed period Δt, its command held
+over the period. Evaluating sign(s_k) at the sample (``"explicit"``, forward Euler) makes the
+discrete loop chatter around the surface with an amplitude ~Δt·k even without a disturbance: a
+step −Δt·k·sign(s_k) overshoots a surface closer than Δt·k, and the sign flips every step.
+``"implicit"`` (the default) is the backward-Euler discretisation of Acary & Brogliato (2010) and
+Huber, Acary & Brogliato (2016): the set-valued sign is evaluated at the *next* sample,
+u_k ∈ −k Sgn(s_{k+1}). Per joint the surface moves over one step as
+s_{k+1} = s̃_{k+1} + β(u_k + w_k), s̃_{k+1} its prediction without the switching term and w the
+matched disturbance, so the inclusion (without w) is solved in closed form by a projection onto
+the gain's interval::
+
+    u_k = −k proj_[−1, 1](s̃_{k+1} / (k β)) = −proj_[−k, k](s̃_{k+1} / β).
+
+Far from the surface (|s̃_{k+1}| > kβ) this is −k sign(s̃_{k+1}), the explicit law; within kβ of
+it, the input that puts s_{k+1} on the surface. So, with the thesis's gains unchanged, the
+surface is reached in finitely many steps and then held — s_k = 0 exactly without a disturbance,
+|s_k| ≤ β sup|w| under a matched disturbance |w| < k, instead of a band ~βk.
+
+* SMC, SMC-ERL. With ν = q̈_d − λė + u (the equivalent control (2.52) kept) on the nominal
+  q̈ = ν and q̈_d held over the step, the exact zero-order-hold step of e and ė gives
+  s_{k+1} = s_k − (λΔt)²/2 ė_k + β u_k with β = Δt(1 + λΔt/2): s̃_{k+1} = s_k − (λΔt)²/2 ė_k.
+* ISM. With Ξ = [0, I] and the integral of (3.63) advanced by Δt(ν_outer − q̈_d) per step,
+  ė_{k+1} − ė_k = Δt(ν_outer + ν_ISM − q̈_d + ω) gives exactly ς_{k+1} = ς_k + Δt(ν_ISM + ω):
+  s̃_{k+1} = ς_k and β = Δt.
+* The reaching law's state-dependent gain K(s) of (3.67) is taken semi-implicitly: the gain at
+  the sample, K_k = K(s_k), the sign implicit, u_k = −proj_[−K_k, K_k](s̃_{k+1}/β). It is closed
+  form, has the same fixed point (s_{k+1} = 0 wherever |s̃_{k+1}| ≤ K_k β, and K_k ≥ k) and never
+  crosses the surface from outside (|s̃_{k+1}| − βK_k > 0 there); the fully implicit
+  K(s_{k+1}) would only lower, by K(s_k) − K(s_{k+1}), the gain of a step that does not reach it.
+
+The prediction is the nominal, undelayed plant's; whatever it misses (the measurement delay, the
+actuators' lag, the model error) acts as w.
+
+References: V. Acary and B. Brogliato, "Implicit Euler numerical scheme and chattering-free
+implementation of sliding mode systems", Systems & Control Letters 59(5), 284–293, 2010;
+O. Huber, V. Acary and B. Brogliato, "Lyapunov stability and performance analysis of the
+implicit discrete sliding mode control", IEEE Transactions on Automatic Control 61(10),
+3016–3030, 2016.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -20,7 +59,20 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 
-__all__ = ["ErlGains", "IntegralSlidingMode", "SlidingMode", "ism", "reaching_gain"]
+__all__ = [
+    "DISCRETISATIONS",
+    "ErlGains",
+    "IntegralSlidingMode",
+    "SlidingMode",
+    "check_discretisation",
+    "constant_gain",
+    "ism",
+    "reaching_gain",
+    "smc",
+]
+
+#: How the switching terms are discretised (module docstring): forward or backward Euler.
+DISCRETISATIONS = ("explicit", "implicit")
 
 
 @dataclass(frozen=True)
@@ -53,41 +105,79 @@ class ErlGains:
 
 def reaching_gain(gains: ErlGains, s: NDArray) -> NDArray:
     """K(s) of (3.67), per joint."""
-    return _reaching(np.asarray(s, float), gains.table)
+    s, table = np.asarray(s, float), gains.table
+    return np.array([_gain(s[i], table, i) for i in range(s.size)])
+
+
+def constant_gain(k: NDArray) -> NDArray:
+    """A reaching-law table (4, n) whose K(s) = k for every s (δ = 1): the conventional SMC."""
+    k = np.asarray(k, float)
+    return np.stack([k, np.ones_like(k), np.ones_like(k), np.ones_like(k)])
+
+
+def check_discretisation(name: str) -> bool:
+    """True for ``"implicit"``, False for ``"explicit"``; any other name is refused."""
+    if name not in DISCRETISATIONS:
+        raise InputError(
+            f"discretisation must be one of {', '.join(DISCRETISATIONS)}, not '{name}'"
+        )
+    return name == "implicit"
 
 
 @njit(cache=True)
-def _reaching(s, gains):
-    k, delta, alpha, p = gains[0], gains[1], gains[2], gains[3]
-    gain = np.empty(s.size)
-    for i in range(s.size):
-        gain[i] = k[i] / (delta[i] + (1 - delta[i]) * np.exp(-alpha[i] * abs(s[i]) ** p[i]))
-    return gain
+def smc(e, de, ddq_d, lam, gains, dt, implicit):
+    """ν and s of the SMC (2.49)–(2.53), gain K(s) from the table ``gains`` (4, n) of (3.67)
+    (:func:`constant_gain` for the conventional law), explicit or implicit (module docstring)."""
+    n = e.size
+    nu, s = np.empty(n), np.empty(n)
+    for i in range(n):
+        s[i] = de[i] + lam[i] * e[i]
+        gain = _gain(s[i], gains, i)
+        if implicit:  # s̃_{k+1}, β of the zero-order-hold step of the nominal q̈ = ν
+            h = lam[i] * dt
+            u = _project(s[i] - 0.5 * h * h * de[i], dt * (1.0 + 0.5 * h), gain)
+        else:
+            u = -gain * np.sign(s[i])
+        nu[i] = ddq_d[i] - lam[i] * de[i] + u
+    return nu, s
 
 
 @njit(cache=True)
-def ism(de, state, nu_outer, ddq_d, dt, gains):
+def ism(de, state, nu_outer, ddq_d, dt, gains, implicit):
     """ς and ν_ISM of :meth:`IntegralSlidingMode.nu` from the surface's ``state`` (2, n): ė(0)
-    and the integral, which advances in place; ``gains`` is :attr:`ErlGains.table`."""
-    sigma = de - state[0] - state[1]
-    nu = -_reaching(sigma, gains) * np.sign(sigma)  # (ΞB)⁻¹ = I
-    for i in range(de.size):
+    and the integral, which advances in place; ``gains`` is :attr:`ErlGains.table`; explicit or
+    implicit (ς_{k+1} = ς_k + Δt ν_ISM: s̃_{k+1} = ς_k, β = Δt)."""
+    n = de.size
+    nu, sigma = np.empty(n), np.empty(n)
+    for i in range(n):
+        sigma[i] = de[i] - state[0, i] - state[1, i]
+        gain = _gain(sigma[i], gains, i)
+        # (ΞB)⁻¹ = I (3.68)
+        nu[i] = _project(sigma[i], dt, gain) if implicit else -gain * np.sign(sigma[i])
         state[1, i] += dt * (nu_outer[i] - ddq_d[i])
     return nu, sigma
 
 
 @dataclass
 class SlidingMode:
-    """Conventional SMC (``erl=None``) or SMC-ERL; ``nu(e, de, ddq_d)`` is the virtual control."""
+    """Conventional SMC (``erl=None``) or SMC-ERL at the period ``dt`` (s), explicit or
+    implicit; ``nu(e, de, ddq_d)`` is the virtual control."""
 
     lam: NDArray
     k: NDArray
     erl: ErlGains | None = None
+    dt: float = 1e-3
+    discretisation: str = "implicit"
+    gains: NDArray = field(init=False, repr=False)
+    implicit: bool = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.implicit = check_discretisation(self.discretisation)
+        self.lam = np.asarray(self.lam, float)
+        self.gains = constant_gain(self.k) if self.erl is None else self.erl.table
 
     def nu(self, e: NDArray, de: NDArray, ddq_d: NDArray) -> tuple[NDArray, NDArray]:
-        s = de + self.lam * e
-        gain = self.k if self.erl is None else reaching_gain(self.erl, s)
-        return ddq_d - self.lam * de - gain * np.sign(s), s
+        return smc(e, de, ddq_d, self.lam, self.gains, self.dt, self.implicit)
 
 
 class IntegralSlidingMode:
@@ -95,8 +185,10 @@ class IntegralSlidingMode:
     ddq_d)`` with ``de`` the velocity error ė (Ξ picks it from e = [e, ė]). Its memory is
     ``state`` (2, 7): ė(0) and the integral of the nominal closed loop."""
 
-    def __init__(self, gains: ErlGains, dt: float) -> None:
+    def __init__(self, gains: ErlGains, dt: float, discretisation: str = "implicit") -> None:
         self.gains, self.dt = gains, dt
+        self.discretisation = discretisation
+        self.implicit = check_discretisation(discretisation)
         self.state = np.zeros((2, 7))
 
     def reset(self, de0: NDArray) -> None:
@@ -109,4 +201,17 @@ class IntegralSlidingMode:
 
         With Ξ = [0, I], Ξ(Az + Bν − ż_d) = ν − q̈_d, so ς = ė − ė(0) − ∫(ν_outer − q̈_d).
         """
-        return ism(de, self.state, nu_outer, ddq_d, self.dt, self.gains.table)
+        return ism(de, self.state, nu_outer, ddq_d, self.dt, self.gains.table, self.implicit)
+
+
+@njit(cache=True)
+def _gain(s, gains, i):
+    """K(s) of (3.67) for joint i of the table (4, n): k/(δ + (1 − δ)e^{−α|s|^p})."""
+    delta = gains[1, i]
+    return gains[0, i] / (delta + (1 - delta) * np.exp(-gains[2, i] * abs(s) ** gains[3, i]))
+
+
+@njit(cache=True)
+def _project(prediction, beta, gain):
+    """The implicit switching input u ∈ −gain Sgn(prediction + βu): −proj_[−gain, gain](s̃/β)."""
+    return -min(max(prediction / beta, -gain), gain)

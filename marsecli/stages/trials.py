@@ -10,7 +10,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
-from marsecli.control.controllers import CONTROLLERS, MPC_CONTROLLERS, make_controller, mpc_problem
+from marsecli.control.controllers import (
+    CONTROLLERS,
+    MPC_CONTROLLERS,
+    ControlSettings,
+    make_controller,
+    mpc_problem,
+)
 from marsecli.control.fixed_time import (
     REAL_TIME,
     SIMULATION,
@@ -162,6 +168,9 @@ def simulate(
     if disturbance is not None and not learning:
         raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
     ism = _ism_gains(cfg.get("ism"))
+    control_section = cfg.get("control", {})
+    _only_fields("control", control_section, ControlSettings)
+    control = ControlSettings(**control_section)
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
@@ -205,6 +214,7 @@ def simulate(
         disturbance=learned,
         cautious=cautious,
         fixed_time=fixed_time,
+        control=control,
     )
     if problem is not None:
         horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
@@ -272,6 +282,7 @@ def simulate(
         "fallbacks": int(getattr(law, "fallbacks", 0)),
         "relaxed": int(getattr(law, "relaxed", 0)),
         "ism_gains": None if getattr(law, "ism", None) is None else list(law.ism.k),
+        "control": dataclasses.asdict(control),
         "disturbance": str(disturbance) if disturbance else None,
         "learned_from": len(learned_from),
         "cautious": cautious,

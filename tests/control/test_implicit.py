@@ -1,0 +1,142 @@
+"""Implicit (backward-Euler) against explicit discretisation of the switching terms, on the
+scalar double integrator they are derived for (marsecli.control.sliding's docstring): the
+implicit law reaches its surface in finitely many steps and then holds it — exactly without a
+disturbance, within Δt·sup|w| under a matched one below the gain — where the explicit law
+chatters with an amplitude ~Δt·gain; far from the surface both laws are the same."""
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from marsecli.control.controllers import ControlSettings, make_controller
+from marsecli.control.sliding import (
+    ErlGains,
+    IntegralSlidingMode,
+    SlidingMode,
+    check_discretisation,
+)
+from marsecli.errors import InputError
+
+DT = 1e-3
+LAM, K = 20.0, 50.0  # 1/s, rad/s²
+W = 10.0  # the matched disturbance's bound, a fifth of the gain (rad/s²)
+ERL = ErlGains(k=(K,) * 7)
+
+
+def _disturbance(k: int, bound: float) -> float:
+    return bound * np.sin(2 * np.pi * 2.0 * k * DT)
+
+
+def _smc_run(discretisation: str, erl: ErlGains | None, w: float, steps: int = 1500):
+    """s_k of the SMC on q̈ = ν + w (scalar, stepped exactly with ν and w held over Δt), from
+    an error of 0.2 rad, 1 rad/s; the reference q_d = 0."""
+    law = SlidingMode(np.full(7, LAM), np.full(7, K), erl, DT, discretisation)
+    e, de, s = 0.2, 1.0, []
+    zero = np.zeros(7)
+    for k in range(steps):
+        nu, sk = law.nu(np.full(7, e), np.full(7, de), zero)
+        s.append(sk[0])
+        a = nu[0] + _disturbance(k, w)
+        e, de = e + DT * de + 0.5 * DT * DT * a, de + DT * a
+    return np.array(s)
+
+
+def _ism_run(discretisation: str, w: float, steps: int = 1500):
+    """ς_k of the ISM on q̈ = ν_outer + ν_ISM + w under a PD outer control, started with a
+    velocity kick of 0.5 rad/s after its reset (ς_0 = 0.5 rad/s)."""
+    ism = IntegralSlidingMode(ERL, DT, discretisation)
+    z = np.zeros(2)
+    ism.reset(np.zeros(7))
+    z[1] = 0.5
+    sigma = []
+    for k in range(steps):
+        nu_outer = -25.0 * z[0] - 10.0 * z[1]
+        nu_ism, sg = ism.nu(np.full(7, z[1]), np.full(7, nu_outer), np.zeros(7))
+        sigma.append(sg[0])
+        a = nu_outer + nu_ism[0] + _disturbance(k, w)
+        z = np.array([z[0] + DT * z[1] + 0.5 * DT * DT * a, z[1] + DT * a])
+    return np.array(sigma)
+
+
+def _beta(lam: float) -> float:
+    return DT * (1 + 0.5 * lam * DT)
+
+
+def _reached(s: NDArray, band: float) -> int:
+    """The first step from which |s| stays within ``band``."""
+    outside = np.flatnonzero(np.abs(s) > band)
+    return int(outside[-1] + 1) if outside.size else 0
+
+
+CASES = [
+    ("smc", lambda d, w: _smc_run(d, None, w), _beta(LAM)),
+    ("smc-erl", lambda d, w: _smc_run(d, ERL, w), _beta(LAM)),
+    ("ism", _ism_run, DT),
+]
+
+
+@pytest.mark.parametrize(("name", "run", "beta"), CASES, ids=[c[0] for c in CASES])
+def test_implicit_reaches_the_surface_in_finite_steps_and_holds_it_exactly(name, run, beta):
+    s = run("implicit", 0.0)
+    reached = _reached(s, 1e-12)
+    assert 0 < reached < 500  # finitely many steps from the initial error
+    assert np.all(s[reached:] == pytest.approx(0.0, abs=1e-12))
+    # before, it approached at the gain's rate at least (K(s) >= k): no crossing, no chatter
+    assert np.all(np.sign(s[:reached]) == np.sign(s[0]))
+
+
+@pytest.mark.parametrize(("name", "run", "beta"), CASES, ids=[c[0] for c in CASES])
+def test_explicit_law_chatters_by_about_dt_times_the_gain(name, run, beta):
+    s = run("explicit", 0.0)[-500:]
+    assert np.abs(s).max() > 0.5 * beta * K  # the band the forward-Euler sign keeps
+    assert np.mean(np.diff(np.sign(s)) != 0) > 0.3  # switching at every other step or more
+
+
+@pytest.mark.parametrize(("name", "run", "beta"), CASES, ids=[c[0] for c in CASES])
+def test_implicit_keeps_a_matched_disturbance_within_dt_times_its_bound(name, run, beta):
+    s = run("implicit", W)
+    tail = np.abs(s[500:])
+    assert tail.max() <= beta * W * (1 + 1e-9)  # |s_{k+1}| = β|w_k| once on the surface
+    assert tail.max() > 0.5 * beta * W  # the bound is attained: the test can see w
+    explicit = np.abs(run("explicit", W)[500:]).max()
+    assert explicit > 0.5 * beta * K > 1.5 * tail.max()
+
+
+def test_the_laws_agree_far_from_the_surface():
+    rng = np.random.default_rng(3)
+    count = np.zeros(2, int)  # joints far from and near the surface
+    lam = np.asarray([32.0, 26.0, 13.0, 38.0, 13.0, 5.0, 4.0])
+    for erl in (None, ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0))):
+        k = np.asarray([600.0, 600.0, 600.0, 200.0, 800.0, 200.0, 100.0])
+        laws = [SlidingMode(lam, k, erl, DT, d) for d in ("explicit", "implicit")]
+        for _ in range(50):
+            e, de, ddq = rng.normal(0, 0.5, 7), rng.normal(0, 5.0, 7), rng.normal(0, 2.0, 7)
+            s = de + lam * e
+            far = np.abs(s) > 2 * (10 if erl else 1) * k * DT  # beyond K(s)·β for any s
+            count += far.sum(), (~far).sum()
+            (nu_x, s_x), (nu_i, s_i) = (law.nu(e, de, ddq) for law in laws)
+            np.testing.assert_array_equal(s_x, s_i)
+            np.testing.assert_allclose(nu_i[far], nu_x[far], rtol=1e-12)
+            assert np.all(np.abs(nu_i - (ddq - lam * de)) <= np.abs(nu_x - (ddq - lam * de)))
+    assert np.all(count > 50)
+    isms = [IntegralSlidingMode(ERL, DT, d) for d in ("explicit", "implicit")]
+    for ism in isms:
+        ism.reset(np.zeros(7))
+    de = np.array([-2.0, -1.5, -1.0, 0.8, 1.0, 1.5, 2.0])  # |ς| > K(ς)Δt <= 10 kΔt = 0.5
+    (v_x, _), (v_i, _) = (ism.nu(de, np.zeros(7), np.zeros(7)) for ism in isms)
+    np.testing.assert_allclose(v_i, v_x, rtol=1e-12)
+
+
+def test_the_setting_is_checked_and_reaches_the_controllers(arm):
+    from marsecli.robot.model import build_model
+    from marsecli.sim.references import make_reference
+
+    with pytest.raises(InputError, match="explicit, implicit"):
+        check_discretisation("backward")
+    with pytest.raises(InputError, match="explicit, implicit"):
+        ControlSettings(discretisation="Implicit")
+    model, reference = build_model(arm), make_reference(arm, "elbow-flexion")
+    for d in ("explicit", "implicit"):
+        law = make_controller("smc-erl", model, reference, control=ControlSettings(d))
+        assert law.law.implicit == (d == "implicit") and law.law.dt == reference.dt
+    assert make_controller("smc", model, reference).law.implicit  # the default
