@@ -13,7 +13,9 @@ exoskeleton on the right arm.
    W ((5.21), (5.24): the geometry of (3.19)–(3.23)), θ₃ from the upper arm's frame, θ₅…θ₇
    from O ((5.25)–(5.31)); c₆ ≥ 0 is taken, so |θ₆| ≤ π/2 (Remark 1).
 
-The joint angles come at the armbands' 50 Hz; :func:`mirror_joints` also returns them delayed
+The joint angles come at the armbands' common 50 Hz clock
+(:func:`~marsecli.ingest.myo.common_orientations`), the EMG on its own sample clock, streamed
+segment by segment; :func:`mirror_joints` also returns them delayed
 by the Myo's transport latency (50 ms, §5.5.4), which is what the controller receives.
 """
 
@@ -22,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.errors import InputError
 from marsecli.human.armbands import (
     CALIBRATION_S,
     arm_points,
@@ -99,6 +102,11 @@ def mirror_joints(
     arm: Arm, session: MyoSession, cnn: WristCnn, pair: str, window: int, step: int
 ) -> MirrorMotion:
     """The right arm's joints mirroring a left-arm session (module docstring)."""
+    if set(session.bands) != {"upperarm", "forearm"}:
+        raise InputError(
+            f"{session.name}: the mirror loop needs two armbands, upperarm/ and forearm/; this "
+            f"recording has {', '.join(session.bands)}"
+        )
     t = session.imu_t - session.imu_t[0]
     still = t < CALIBRATION_S
     calibration = calibrate(
@@ -109,10 +117,23 @@ def mirror_joints(
     shoulder = np.asarray(arm.shoulder, float)
     elbow, wrist = shoulder + mirror_point(elbow), shoulder + mirror_point(wrist)
     upper, forearm = mirror_frame(frames["upperarm"]), mirror_frame(frames["forearm"])
-    rate = 1.0 / float(np.median(np.diff(session.emg_t)))
-    classes, delta = WristStream(cnn, pair, window, step, rate).push(session.emg["forearm"])
-    # Window k (k ≥ 1; the first primes the pair) ends at sample window − 1 + k·step.
-    ends = session.emg_t[window - 1 + step * (1 + np.arange(len(classes)))] - session.imu_t[0]
+    fore = session.bands["forearm"]
+    # The forearm EMG streamed segment by segment (no window spans a gap in the recording), the
+    # admittance filter carried across; window k (k ≥ 1; the first primes the pair) of a
+    # segment starting at sample a ends at sample a + window − 1 + k·step.
+    ends_list, class_list, delta_list, admittance = [], [], [], None
+    starts = fore.emg_clock.starts
+    for a, b in zip(starts, np.r_[starts[1:], len(fore.emg)], strict=True):
+        stream = WristStream(cnn, pair, window, step, fore.emg_clock.rate)
+        if admittance is not None:
+            stream.filter = admittance
+        classes, delta = stream.push(fore.emg[a:b])
+        admittance = stream.filter
+        class_list.append(classes)
+        delta_list.append(delta)
+        ends_list.append(fore.emg_t[a + window - 1 + step * (1 + np.arange(len(classes)))])
+    classes, delta = np.concatenate(class_list), np.concatenate(delta_list)
+    ends = np.concatenate(ends_list) - session.imu_t[0]
     held = np.searchsorted(ends, t, side="right") - 1  # the latest window done by then
     at = np.where(held >= 0, held, 0)
     d = np.where((held >= 0)[:, None], delta[at], 0.0)

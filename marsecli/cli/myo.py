@@ -10,6 +10,7 @@ from marsecli.cli.app import (
     SeedOption,
     SubjectOption,
     echo_result,
+    fail,
     handles_errors,
     ingest_app,
     number_pair,
@@ -29,7 +30,7 @@ def _stages():
 def synth_myo(
     out: Annotated[
         Path,
-        typer.Option("--out", help="Session folder to write (upperarm/, forearm/, labels.csv)."),
+        typer.Option("--out", help="Folder to write (upperarm/, forearm/, labels.csv, truth.h5)."),
     ],
     subject: SubjectOption = "subject-ch45",
     script: Annotated[
@@ -39,22 +40,73 @@ def synth_myo(
     repetitions: Annotated[
         int, typer.Option(help="Repetitions of each wrist movement (emg-training).")
     ] = 9,
+    layout: Annotated[
+        str,
+        typer.Option(
+            help="myo-data-capture (Myo SDK logger), myo-raw (jonpas/myo-raw) or myo-python "
+            "(gesture recorder: one file per gesture with a meta.yaml)."
+        ),
+    ] = "myo-data-capture",
+    armbands: Annotated[
+        int, typer.Option(help="2 (upperarm/ and forearm/) or 1 (the forearm's, in the folder).")
+    ] = 2,
+    sessions: Annotated[int, typer.Option(help="Sessions written into the one folder.")] = 1,
+    stamps: Annotated[
+        str,
+        typer.Option(
+            help="regular (a pair every 10 ms) or real (bursty packets, stamps of four, a lost "
+            "stretch, a duplicate IMU stamp: as the Myo SDK delivers them)."
+        ),
+    ] = "regular",
+    extra_imu: Annotated[
+        bool,
+        typer.Option(
+            "--extra-imu/--no-extra-imu",
+            help="Also write orientationEuler-, accelerometer- and gyro- files (Data Capture).",
+        ),
+    ] = True,
     as_json: JsonOption = False,
 ) -> None:
-    """A synthetic two-armband Myo session (Myo Data Capture layout) with its ground truth."""
+    """Synthetic Myo recordings in a real recorder's layout, with their ground truth."""
     echo_result(
         _stages().synth_myo(
-            out, subject=subject, script=script, seed=seed, repetitions=repetitions
+            out,
+            subject=subject,
+            script=script,
+            seed=seed,
+            repetitions=repetitions,
+            layout=layout,
+            armbands=armbands,
+            sessions=sessions,
+            stamps=stamps,
+            extra_imu=extra_imu,
         ),
         as_json,
     )
+
+
+def _mapping(text: str | None) -> dict[str, str] | None:
+    """``NAME=MOVEMENT,…`` of --gestures."""
+    if not text:
+        return None
+    out = {}
+    for part in text.split(","):
+        name, sep, movement = part.partition("=")
+        if not sep or not name.strip() or not movement.strip():
+            fail(f"--gestures takes NAME=MOVEMENT pairs separated by commas, not '{part}'")
+        out[name.strip().lower().replace("-", "_")] = movement.strip()
+    return out
 
 
 @ingest_app.command("myo")
 @handles_errors
 def ingest_myo(
     folders: Annotated[
-        list[Path], typer.Argument(help="Session folders with upperarm/ and forearm/.")
+        list[Path],
+        typer.Argument(
+            help="Recordings: session folders (upperarm/ and forearm/, or one armband's files, "
+            "taken as the forearm's), gesture-recorder folders, or single Myo files."
+        ),
     ],
     out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
     window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
@@ -63,17 +115,70 @@ def ingest_myo(
         str, typer.Option(help="Training,validation fractions per class.")
     ] = "0.7,0.15",
     seed: SeedOption = 0,
+    session: Annotated[
+        str | None,
+        typer.Option(
+            help="The session (Unix-seconds stamp of its file names) of a folder with several."
+        ),
+    ] = None,
+    max_gap: Annotated[
+        float,
+        typer.Option(
+            help="Longest gap in the EMG (lost samples, s) that splits the stream into segments "
+            "(windows never span one); a longer one is refused."
+        ),
+    ] = 1.0,
+    gestures: Annotated[
+        str | None,
+        typer.Option(help="Gesture names of the files -> movements: NAME=MOVEMENT,…"),
+    ] = None,
+    classes: Annotated[
+        str | None,
+        typer.Option(help="Your own label set instead of the seven movements: NAME,NAME,…"),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Myo sessions -> forearm EMG windows with MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
+    """Myo recordings -> forearm EMG windows: MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
+    own = tuple(c.strip() for c in classes.split(",") if c.strip()) if classes else None
     result = _stages().ingest_myo(
-        folders, out, window=window, step=step, seed=seed, split=number_pair(split, "--split")
+        folders,
+        out,
+        window=window,
+        step=step,
+        seed=seed,
+        split=number_pair(split, "--split"),
+        session=session,
+        max_gap=max_gap,
+        gestures=_mapping(gestures),
+        **({"classes": own} if own else {}),
     )
-    echo_result(result, as_json)
-    warn_saturation(folders, result["emg_saturated_s"])
+    echo_result({k: v for k, v in result.items() if k != "recordings"}, as_json)
+    report_recordings(result["recordings"])
+    warn_saturation([r["recording"] for r in result["recordings"]], result["emg_saturated_s"])
 
 
-def warn_saturation(folders: list[Path], saturated: list[dict[str, float]]) -> None:
+def report_recordings(recordings: list[dict]) -> None:
+    """Say on stderr, per recording, what was dropped and why, the gaps, and the files ignored."""
+    for r in recordings:
+        w = r["windows"]
+        gaps = ", ".join(
+            f"{band}: {n} gap(s), {r['lost_samples'][band]} samples lost"
+            for band, n in r["gaps"].items()
+            if n
+        )
+        typer.echo(
+            f"note: {r['recording']} ({r['layout']}): {w['kept']} windows kept "
+            f"({w['unlabelled']} unlabelled); dropped {w['crosses_gap']} that would cross a gap, "
+            f"{w['primes_pair']} that only prime a T5.2 pair" + (f"; {gaps}" if gaps else ""),
+            err=True,
+        )
+        for item in r["ignored"]:
+            typer.echo(f"note: ignored {item['path']}: {item['reason']}", err=True)
+        for note in r["notes"]:
+            typer.echo(f"note: {r['recording']}: {note}", err=True)
+
+
+def warn_saturation(folders: list, saturated: list[dict[str, float]]) -> None:
     """Warn about EMG that sits on the int8 rails, per recording and armband."""
     for folder, bands in zip(folders, saturated, strict=True):
         for band, seconds in bands.items():

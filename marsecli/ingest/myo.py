@@ -1,350 +1,379 @@
-"""Two-armband Myo sessions → EMG windows, features and labels, and IMU orientations (chapter 5).
+"""Myo recordings as recorders write them → raw EMG and IMU streams on their sample clocks,
+labels, and EMG windows (chapter 5).
 
-A session is a folder with one sub-folder per armband, ``upperarm/`` and ``forearm/``, each in
-either layout of FORMATS.md (recognised from the headers, never from file names alone):
+A recording is found from a path (:func:`read_recordings`):
 
-* Myo Data Capture: ``emg-*.csv`` (``timestamp,emg1…emg8``) and ``orientation-*.csv``
-  (``timestamp,x,y,z,w``), optional ``accelerometer-*.csv`` and ``gyro-*.csv``;
-* myo_raw: ``timestamp,emg1…emg8[,moving]`` and
-  ``timestamp,ori_w,ori_x,ori_y,ori_z,accel_1…3,gyro_1…3``.
+* a folder with ``upperarm/`` and/or ``forearm/`` (marse's two-armband session), each holding
+  one armband's files; or a folder of one armband's files, taken as the **forearm**'s (every real
+  recording found has one armband; it trains the wrist classifier, while the mirror loop needs
+  both armbands and says so);
+* a folder may hold several sessions (Myo Data Capture names files by their start in Unix
+  seconds): ``session`` picks one, else the ingest refuses with the list. A gesture recorder's
+  folder (myo-python) holds one recording per gesture file, all read;
+* a single file stands for its session.
 
-and, for classifier training, ``labels.csv`` (``start_us,end_us,movement``) at its root. Lines
-starting with ``#`` are comments. The quaternion's component order is read from the header.
+Layouts and streams are recognised from the headers (:mod:`marsecli.ingest.myo_layouts`).
+Each stream keeps its samples exactly as written, in file order, on the clock of
+:mod:`marsecli.ingest.myo_clock` (the index at 200 Hz for EMG, 50 Hz for the IMU, anchored to the
+stamps, gaps split it into segments). EMG is never interpolated or reordered: windows and their
+features (MAV (5.17), WL (5.18)) are computed on the raw samples of one segment, never across a
+gap (:func:`segment_windows`). Only the mirror loop puts the two armbands' orientations on a
+common 50 Hz clock (:func:`common_orientations`, slerp), refusing an orientation gap longer than
+:data:`MAX_ORIENTATION_GAP_S`.
 
-Timestamps are converted to seconds from their spacing (µs in the Myo SDK; ms or s accepted, as
-some recorders write them). EMG samples that share a timestamp (the SDK delivers them in pairs)
-are spread back over the preceding sample periods. Both armbands are then put on one clock: EMG
-linearly interpolated at 200 Hz and orientations slerped at 50 Hz over the time both cover.
-
-Checks, each refused with ``file:line``: EMG values outside the int8 range, quaternions whose
-norm differs from 1 by more than 0.01 (the SDK streams normalised floats; 0.01 is far above float
-and int16-quantisation error), timestamps that go back, a label file that does not cover the
-forearm EMG (more than one window uncovered at either end), unknown movement names, labels
-whose end is not after their start, and a stream that stops for longer than :data:`MAX_GAP_S`
-(0.1 s of EMG, 0.2 s of orientation). EMG that sits on the int8 rails is kept but measured
-(:func:`~marsecli.emg.saturated_seconds`) and reported.
+Labels: ``labels.csv`` (``start_us,end_us,movement``; ``labels-<session>.csv`` first when a
+folder holds several sessions) at the session's root, or one gesture per myo-python file, from
+its ``…-meta.yaml`` (``gesture:``) or its name, mapped to the seven movements (or to the user's
+own names). Checks, each refused with ``file:line``, the column and the value: EMG outside the
+int8 range or not whole, quaternion norms off 1 by more than :data:`QUATERNION_TOLERANCE`,
+stamps that go back, gaps beyond ``max_gap``, labels that do not cover the EMG, unknown movement
+names. EMG on the int8 rails is kept and measured (:func:`~marsecli.emg.saturated_seconds`).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from marsecli.emg import MOVEMENTS, feature_pairs, window_features
+from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
-from marsecli.io.csvstream import NumericChunk, open_text, read_numeric
-
-#: Longest interruption of a stream that is interpolated across, s.
-MAX_GAP_S = {"EMG": 0.1, "orientation": 0.2}
+from marsecli.ingest.myo_layouts import (
+    MyoFile,
+    gesture_from_name,
+    gesture_movement,
+    read_meta_yaml,
+    recognise,
+)
+from marsecli.ingest.myo_streams import (
+    EMG_RATE,
+    IMU_RATE,
+    QUATERNION_TOLERANCE,
+    ArmbandStream,
+    read_armband_files,
+)
+from marsecli.ingest.myo_windows import emg_windows, segment_windows
+from marsecli.io.csvtable import read_csv
 
 __all__ = [
+    "BANDS",
     "EMG_RATE",
     "IMU_RATE",
-    "MAX_GAP_S",
+    "MAX_ORIENTATION_GAP_S",
     "QUATERNION_TOLERANCE",
     "ArmbandStream",
     "MyoSession",
+    "common_orientations",
+    "describe_myo",
     "emg_windows",
     "read_armband",
     "read_labels",
+    "read_recordings",
     "read_session",
+    "segment_windows",
 ]
 
-EMG_RATE, IMU_RATE = 200.0, 50.0
-QUATERNION_TOLERANCE = 0.01
-_EMG_COLUMNS = tuple(f"emg{i}" for i in range(1, 9))
-_QUAT_NAMES = (("x", "y", "z", "w"), ("ori_x", "ori_y", "ori_z", "ori_w"), ("qx", "qy", "qz", "qw"))
-
-
-@dataclass(frozen=True)
-class ArmbandStream:
-    """One armband's streams in seconds: EMG ``(N, 8)`` at ``emg_t``, quaternions ``(M, 4)``
-    (x, y, z, w) at ``imu_t``, and optional accelerometer / gyroscope ``(K, 3)`` at ``imu_t``."""
-
-    emg_t: NDArray[np.float64]
-    emg: NDArray[np.float64]
-    imu_t: NDArray[np.float64]
-    quat: NDArray[np.float64]
-    accel: NDArray[np.float64] | None
-    gyro: NDArray[np.float64] | None
-    files: tuple[Path, ...]
-    meta: dict[str, str]
-
-
-def _read_csv(path: Path) -> tuple[list[str], NumericChunk, dict[str, str]]:
-    """Header (lower case) and rows of a Myo CSV; ``#`` comment lines give ``key : value`` meta."""
-    meta: dict[str, str] = {}
-    with open_text(path) as handle:
-        line_no, line = 0, ""
-        while True:
-            line = handle.readline()
-            line_no += 1
-            if not line:
-                raise InputError(f"{path}:{line_no}: empty file, no header")
-            if line.lstrip().startswith("#"):
-                for part in line.lstrip("# ").split(","):
-                    key, sep, value = part.partition(":")
-                    if sep:
-                        meta[key.strip()] = value.strip()
-                continue
-            if line.strip():
-                break
-        header = [name.strip().lower() for name in line.strip().split(",")]
-        chunk = read_numeric(handle, path, len(header), line_no + 1)
-    if len(chunk.values) == 0:
-        raise InputError(f"{path}:{line_no + 1}: no data rows after the header")
-    return header, chunk, meta
-
-
-def _seconds(path: Path, stamps: NDArray, lines: NDArray, nominal_period: float) -> NDArray:
-    """Timestamps to seconds, choosing µs / ms / s from their spacing; refuse backward steps."""
-    back = np.flatnonzero(np.diff(stamps) < 0)
-    if len(back):
-        raise InputError(f"{path}:{lines[back[0] + 1]}: timestamp goes back")
-    span = (stamps[-1] - stamps[0]) / max(len(stamps) - 1, 1)
-    for scale in (1e-6, 1e-3, 1.0):
-        if 0.2 * nominal_period <= span * scale <= 5 * nominal_period:
-            return stamps * scale
-    if len(stamps) < 3:
-        return stamps * 1e-6
-    raise InputError(
-        f"{path}:{lines[0]}: timestamps advance {span:g} units per sample; expected µs (Myo SDK), "
-        "ms or s at the device rate"
-    )
-
-
-def _spread_duplicates(t: NDArray) -> NDArray:
-    """Samples sharing a timestamp (Myo EMG packets) spread back over preceding sample periods."""
-    out = t.copy()
-    starts = np.r_[0, np.flatnonzero(np.diff(t) > 0) + 1]
-    sizes = np.diff(np.r_[starts, len(t)])
-    position = np.arange(len(t)) - np.repeat(starts, sizes)
-    return out - (np.repeat(sizes, sizes) - 1 - position) / EMG_RATE
-
-
-def _quaternions(path: Path, header: list[str], chunk: NumericChunk) -> NDArray:
-    for names in _QUAT_NAMES:
-        if all(name in header for name in names):
-            quat = chunk.values[:, [header.index(n) for n in names]]
-            break
-    else:
-        raise InputError(f"{path}:{chunk.lines[0] - 1}: no quaternion columns (x,y,z,w or ori_w,…)")
-    norm = np.linalg.norm(quat, axis=1)
-    bad = np.flatnonzero(np.abs(norm - 1.0) > QUATERNION_TOLERANCE)
-    if len(bad):
-        raise InputError(
-            f"{path}:{chunk.lines[bad[0]]}: quaternion norm {norm[bad[0]]:.4f} is not 1 "
-            f"(tolerance {QUATERNION_TOLERANCE}); the file is corrupt or not an orientation stream"
-        )
-    return quat / norm[:, None]
-
-
-def _no_gaps(path: Path, t: NDArray, lines: NDArray, limit: float, stream: str) -> None:
-    """Refuse a stream that stops for longer than ``limit`` seconds (interpolating across it
-    would invent the motion or the muscle activity)."""
-    gaps = np.flatnonzero(np.diff(t) > limit)
-    if len(gaps):
-        k = gaps[0]
-        raise InputError(
-            f"{path}:{lines[k + 1]}: the {stream} stream stops for {t[k + 1] - t[k]:.2f} s "
-            f"(more than {limit:g} s); re-record, or cut the session before the gap"
-        )
-
-
-def read_armband(folder: Path) -> ArmbandStream:
-    """Read one armband's folder in either layout (module docstring)."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise InputError(f"{folder}: no such armband folder (expected upperarm/ and forearm/)")
-    emg = imu = accel = gyro = None
-    meta: dict[str, str] = {}
-    files = []
-    for path in sorted(folder.glob("*.csv")):
-        header, chunk, file_meta = _read_csv(path)
-        meta.update(file_meta)
-        files.append(path)
-        has_emg = all(c in header for c in _EMG_COLUMNS)
-        has_quat = any(all(n in header for n in names) for names in _QUAT_NAMES)
-        if header[0] != "timestamp":
-            raise InputError(f"{path}:{chunk.lines[0] - 1}: the first column must be 'timestamp'")
-        if has_emg:
-            values = chunk.values[:, [header.index(c) for c in _EMG_COLUMNS]]
-            bad = np.flatnonzero(
-                np.any((values < -128) | (values > 127) | (values != np.rint(values)), axis=1)
-            )
-            if len(bad):
-                raise InputError(
-                    f"{path}:{chunk.lines[bad[0]]}: EMG value outside the int8 range -128…127"
-                )
-            t = _spread_duplicates(_seconds(path, chunk.values[:, 0], chunk.lines, 1 / EMG_RATE))
-            _no_gaps(path, t, chunk.lines, MAX_GAP_S["EMG"], "EMG")
-            emg = (t, values)
-        elif has_quat:
-            t = _seconds(path, chunk.values[:, 0], chunk.lines, 1 / IMU_RATE)
-            _no_gaps(path, t, chunk.lines, MAX_GAP_S["orientation"], "orientation")
-            imu = (t, _quaternions(path, header, chunk))
-            if all(f"accel_{i}" in header for i in (1, 2, 3)):
-                accel = (t, chunk.values[:, [header.index(f"accel_{i}") for i in (1, 2, 3)]])
-                gyro = (t, chunk.values[:, [header.index(f"gyro_{i}") for i in (1, 2, 3)]])
-        elif header == ["timestamp", "x", "y", "z"]:
-            t = _seconds(path, chunk.values[:, 0], chunk.lines, 1 / IMU_RATE)
-            if path.name.startswith("accelerometer"):
-                accel = (t, chunk.values[:, 1:])
-            elif path.name.startswith("gyro"):
-                gyro = (t, chunk.values[:, 1:])
-        else:
-            raise InputError(
-                f"{path}:{chunk.lines[0] - 1}: unknown layout; expected an EMG header "
-                "timestamp,emg1…emg8 or an orientation header timestamp,x,y,z,w / timestamp,ori_w,…"
-            )
-    if emg is None or imu is None:
-        missing = "EMG" if emg is None else "orientation"
-        raise InputError(f"{folder}: no {missing} file in this armband folder")
-    return ArmbandStream(
-        emg[0],
-        emg[1],
-        imu[0],
-        imu[1],
-        None if accel is None else _on(accel, imu[0]),
-        None if gyro is None else _on(gyro, imu[0]),
-        tuple(files),
-        meta,
-    )
-
-
-def _on(stream: tuple[NDArray, NDArray], t: NDArray) -> NDArray:
-    """Linear interpolation of every column of a ``(times, values)`` stream at ``t``."""
-    times, values = stream
-    return np.column_stack([np.interp(t, times, values[:, k]) for k in range(values.shape[1])])
-
-
-def read_labels(path: Path) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """``labels.csv`` → start and end (s), class indices, file lines; refuse bad rows."""
-    with open_text(path) as handle:
-        lines = handle.read().splitlines()
-    rows = [
-        (k + 1, line)
-        for k, line in enumerate(lines)
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not rows or [c.strip() for c in rows[0][1].split(",")] != ["start_us", "end_us", "movement"]:
-        raise InputError(
-            f"{path}:{rows[0][0] if rows else 1}: expected the header start_us,end_us,movement"
-        )
-    starts, ends, classes, where = [], [], [], []
-    for line_no, line in rows[1:]:
-        fields = [f.strip() for f in line.split(",")]
-        if len(fields) != 3:
-            raise InputError(f"{path}:{line_no}: expected start_us,end_us,movement")
-        try:
-            start, end = float(fields[0]), float(fields[1])
-        except ValueError:
-            raise InputError(f"{path}:{line_no}: start_us and end_us must be numbers") from None
-        if fields[2] not in MOVEMENTS:
-            raise InputError(
-                f"{path}:{line_no}: unknown movement '{fields[2]}'; "
-                f"use one of {', '.join(MOVEMENTS)}"
-            )
-        if not end > start:
-            raise InputError(f"{path}:{line_no}: end_us must be after start_us")
-        starts.append(start * 1e-6)
-        ends.append(end * 1e-6)
-        classes.append(MOVEMENTS.index(fields[2]))
-        where.append(line_no)
-    if not starts:
-        raise InputError(f"{path}:2: no labels after the header")
-    return np.array(starts), np.array(ends), np.array(classes), np.array(where)
+BANDS = ("upperarm", "forearm")
+#: Longest orientation gap the mirror loop slerps across, s.
+MAX_ORIENTATION_GAP_S = 0.2
 
 
 @dataclass(frozen=True)
 class MyoSession:
-    """A session on common clocks: EMG ``(N, 8)`` per armband at ``emg_t`` (200 Hz), and
-    quaternions ``(M, 4)`` (x, y, z, w) and, where recorded, accelerometer (g) and gyroscope
-    (deg/s) ``(M, 3)`` per armband at ``imu_t`` (50 Hz), with labels."""
+    """One recording: its armbands (``forearm`` and/or ``upperarm``), labels as (start s,
+    end s, class) arrays, the files read and those ignored (with the reason)."""
 
-    emg_t: NDArray[np.float64]
-    emg: dict[str, NDArray[np.float64]]
-    imu_t: NDArray[np.float64]
-    quat: dict[str, NDArray[np.float64]]
-    accel: dict[str, NDArray[np.float64]]
-    gyro: dict[str, NDArray[np.float64]]
+    folder: Path
+    key: str
+    layout: str
+    bands: dict[str, ArmbandStream]
     labels: tuple[NDArray, NDArray, NDArray] | None
     files: tuple[Path, ...]
-    meta: dict[str, str]
+    ignored: tuple[tuple[str, str], ...] = ()
+    meta: dict[str, str] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+    @property
+    def emg(self) -> dict[str, NDArray[np.float64]]:
+        """Raw EMG per armband."""
+        return {name: band.emg for name, band in self.bands.items()}
+
+    @property
+    def name(self) -> str:
+        return f"{self.folder}" + (f" (session {self.key})" if self.key else "")
+
+    @cached_property
+    def _orientations(self) -> tuple[NDArray, dict[str, NDArray]]:
+        return common_orientations(self)
+
+    @property
+    def imu_t(self) -> NDArray[np.float64]:
+        """The common 50 Hz clock of the orientations (:func:`common_orientations`)."""
+        return self._orientations[0]
+
+    @property
+    def quat(self) -> dict[str, NDArray[np.float64]]:
+        return self._orientations[1]
 
 
-def read_session(folder: Path) -> MyoSession:
-    """Read a two-armband session folder onto common clocks (module docstring)."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise InputError(
-            f"{folder}: not a session folder (expected upperarm/, forearm/, labels.csv)"
-        )
-    bands = {name: read_armband(folder / name) for name in ("upperarm", "forearm")}
-    start = max(max(b.emg_t[0], b.imu_t[0]) for b in bands.values())
-    stop = min(min(b.emg_t[-1], b.imu_t[-1]) for b in bands.values())
-    if not stop - start > 1.0:
-        raise InputError(
-            f"{folder}: the two armbands overlap for less than 1 s; check their clocks"
-        )
-    emg_t = start + np.arange(int((stop - start) * EMG_RATE) + 1) / EMG_RATE
-    imu_t = start + np.arange(int((stop - start) * IMU_RATE) + 1) / IMU_RATE
-    emg, quat, accel, gyro = {}, {}, {}, {}
-    for name, band in bands.items():
-        emg[name] = _on((band.emg_t, band.emg), emg_t)
-        keep = np.r_[True, np.diff(band.imu_t) > 0]  # duplicated packets
-        slerp = Slerp(band.imu_t[keep], Rotation.from_quat(band.quat[keep]))
-        quat[name] = slerp(imu_t).as_quat()
-        if band.accel is not None:
-            accel[name] = _on((band.imu_t, band.accel), imu_t)
-        if band.gyro is not None:
-            gyro[name] = _on((band.imu_t, band.gyro), imu_t)
-    files = tuple(f for b in bands.values() for f in b.files)
-    labels = None
-    label_file = folder / "labels.csv"
-    if label_file.exists():
-        starts, ends, classes, where = read_labels(label_file)
-        window = 40 / EMG_RATE
-        if starts.min() > emg_t[0] + window or ends.max() < emg_t[-1] - window:
-            first, last = int(np.argmin(starts)), int(np.argmax(ends))
-            line = where[first] if starts.min() > emg_t[0] + window else where[last]
+def _band_folders(folder: Path) -> dict[str, Path]:
+    present = {b: folder / b for b in BANDS if (folder / b).is_dir()}
+    return present or {"forearm": folder}
+
+
+def _sessions(folder: Path) -> tuple[dict[str, dict[str, MyoFile]], list[MyoFile]]:
+    """The recognised files of one armband folder grouped by session, and the other files
+    (labels, ignored). Refuses a CSV of no known layout."""
+    groups: dict[str, dict[str, MyoFile]] = {}
+    loose, other = [], []
+    for path in sorted(p for p in folder.iterdir() if p.is_file()):
+        f = recognise(path)
+        if f is None:
+            if path.suffix.lower() == ".csv":
+                read_csv(path)  # an empty or non-text file is refused as such
+                raise InputError(
+                    f"{path}:1: unknown layout; expected a Myo header (timestamp,emg1…emg8; "
+                    "timestamp,x,y,z,w; timestamp,ori_w,…; index,timestamp,0…7; …), or move the "
+                    "file out of the recording's folder"
+                )
+            continue
+        if f.stream in ("labels", "index", "euler", "meta"):
+            other.append(f)
+        elif f.session:
+            groups.setdefault(f.session, {})[f.stream] = f
+        else:
+            loose.append(f)
+    if loose:
+        if len(groups) > 1:
             raise InputError(
-                f"{label_file}:{line}: labels cover {starts.min():.3f}–{ends.max():.3f} s but the "
-                f"EMG runs {emg_t[0]:.3f}–{emg_t[-1]:.3f} s; label the whole recording"
+                f"{loose[0].path}: its name does not say which of the sessions "
+                f"{', '.join(sorted(groups))} it belongs to; rename it as the recorder does"
             )
-        labels = (starts, ends, classes)
-        files += (label_file,)
-    meta = {**bands["upperarm"].meta, **bands["forearm"].meta}
-    return MyoSession(emg_t, emg, imu_t, quat, accel, gyro, labels, files, meta)
+        target = groups.setdefault(next(iter(groups), ""), {})
+        for f in loose:
+            target.setdefault(f.stream, f)
+    return {k: v for k, v in groups.items() if "emg" in v}, other
 
 
-def emg_windows(
-    t: NDArray,
-    emg: NDArray,
-    labels: tuple[NDArray, NDArray, NDArray] | None,
-    length: int,
-    step: int,
-) -> dict[str, NDArray]:
-    """Windows of one EMG stream: end times, MAV/WL and the T5.2 pairs for windows 1…n−1, and
-    each window's label (−1 when a window, or its predecessor, is not inside one label)."""
-    mav, wl = window_features(emg, length, step)
-    if len(mav) < 2:
-        raise InputError(f"the recording is shorter than two windows of {length} samples")
-    begin = t[np.arange(len(mav)) * step]
-    end = t[np.arange(len(mav)) * step + length - 1]
-    label = np.full(len(mav), -1)
-    if labels is not None:
-        starts, ends, classes = labels
-        inside = (begin[:, None] >= starts[None] - 1e-9) & (end[:, None] <= ends[None] + 1e-9)
-        has = inside.any(1)
-        label[has] = classes[inside[has].argmax(1)]
-    pair_label = np.where(label[1:] == label[:-1], label[1:], -1)
-    return {
-        "t": end[1:],
-        "mav": mav[1:],
-        "wl": wl[1:],
-        "label": pair_label,
-        **feature_pairs(mav, wl),
+def read_recordings(
+    path: Path,
+    *,
+    session: str | None = None,
+    need: tuple[str, ...] = (),
+    max_gap: float = 1.0,
+    gestures: dict[str, str] | None = None,
+    classes: tuple[str, ...] = MOVEMENTS,
+) -> list[MyoSession]:
+    """Every recording at ``path`` (module docstring); ``need`` lists the armbands that must be
+    there; ``gestures`` maps a gesture recorder's names to ``classes``."""
+    path = Path(path)
+    if path.is_file():
+        f = recognise(path)
+        if f is None or not (f.session or f.stream == "emg"):
+            raise InputError(f"{path}: not a Myo recording (unknown header or file name)")
+        path, session = path.parent, session or f.session
+    if not path.is_dir():
+        raise InputError(f"{path}: no such recording folder")
+    folders = _band_folders(path)
+    missing = [b for b in need if b not in folders]
+    if missing:
+        has = (
+            ", ".join(folders)
+            if len(folders) > 1 or (path / "forearm").is_dir()
+            else ("one armband (taken as the forearm)")
+        )
+        raise InputError(
+            f"{path}: the mirror loop needs two armbands, upperarm/ and forearm/; this recording "
+            f"has {has}"
+        )
+    grouped = {band: _sessions(folder) for band, folder in folders.items()}
+    keys = {band: sorted(g[0]) for band, g in grouped.items()}
+    python = all(
+        f.layout == "myo-python"
+        for g in grouped.values()
+        for s in g[0].values()
+        for f in s.values()
+    )
+    for band, available in keys.items():
+        if not available:
+            raise InputError(f"{folders[band]}: no EMG file in this armband folder")
+        if session is not None and session not in available:
+            raise InputError(
+                f"{folders[band]}: no session '{session}'; sessions here: {', '.join(available)}"
+            )
+        if session is None and len(available) > 1 and not python:
+            raise InputError(
+                f"{folders[band]}: {len(available)} sessions ({', '.join(available)}); choose "
+                "one with --session STAMP"
+            )
+    chosen = [session] if session is not None else keys[next(iter(keys))]
+    out = []
+    for key in chosen:
+        bands, ignored = {}, []
+        for band, (groups, other) in grouped.items():
+            files = (
+                groups.get(key) if len(groups) > 1 or key in groups else next(iter(groups.values()))
+            )
+            if files is None:
+                raise InputError(f"{folders[band]}: no session '{key}'")
+            bands[band] = read_armband_files(files, str(folders[band]), max_gap)
+            ignored += [(str(f.path), f.ignored) for f in other if f.ignored]
+            ignored += [
+                (str(f.path), f"another session ({s})")
+                for s, g in groups.items()
+                if s != key and not python
+                for f in g.values()
+            ]
+        out.append(_with_labels(path, key, bands, ignored, gestures, classes))
+    return out
+
+
+def read_armband(folder: Path, **options) -> ArmbandStream:
+    """The one armband whose files are in ``folder`` (:func:`read_session`)."""
+    session = read_session(folder, **options)
+    return next(iter(session.bands.values()))
+
+
+def read_session(path: Path, **options) -> MyoSession:
+    """The one recording at ``path`` (:func:`read_recordings`; refused when there are more)."""
+    sessions = read_recordings(path, **options)
+    if len(sessions) > 1:
+        raise InputError(
+            f"{path}: {len(sessions)} recordings ({', '.join(s.key for s in sessions)}); "
+            "choose one with --session"
+        )
+    return sessions[0]
+
+
+def _with_labels(folder, key, bands, ignored, gestures, classes) -> MyoSession:
+    fore = bands.get("forearm") or next(iter(bands.values()))
+    layout = fore.layout
+    files = [f for b in bands.values() for f in b.files]
+    t0, t1 = fore.emg_t[0], fore.emg_t[-1]
+    meta = {k: v for b in bands.values() for k, v in b.meta.items()}
+    for name in (f"labels-{key}.csv", "labels.csv"):
+        label_file = folder / name
+        if label_file.is_file():
+            starts, ends, found, where = read_labels(label_file, classes)
+            near = (ends > t0) & (starts < t1)
+            if not near.any():
+                if name != "labels.csv" or key == "":
+                    near = np.ones_like(near)
+                else:
+                    continue
+            starts, ends, found, where = starts[near], ends[near], found[near], where[near]
+            window = 40 / EMG_RATE
+            if starts.min() > t0 + window or ends.max() < t1 - window:
+                line = (
+                    where[np.argmin(starts)]
+                    if starts.min() > t0 + window
+                    else where[np.argmax(ends)]
+                )
+                raise InputError(
+                    f"{label_file}:{line}: labels cover {starts.min():.3f}–{ends.max():.3f} s but "
+                    f"the EMG runs {t0:.3f}–{t1:.3f} s; label the whole recording"
+                )
+            files.append(label_file)
+            return MyoSession(
+                folder,
+                key,
+                layout,
+                bands,
+                (starts, ends, found),
+                tuple(files),
+                tuple(ignored),
+                meta,
+            )
+    if layout == "myo-python":
+        meta_file = folder / f"{key}-meta.yaml"
+        gesture = None
+        if meta_file.is_file():
+            meta = {**meta, **read_meta_yaml(meta_file)}
+            files.append(meta_file)
+            gesture = meta.get("gesture")
+        named = gesture_from_name(key, gestures if gestures else _own(classes))
+        gesture = gesture or named
+        own = gestures if gestures else _own(classes)
+        movement = gesture_movement(gesture, own) if gesture else None
+        if movement is None or movement not in classes:
+            said = f"gesture '{gesture}'" if gesture else "no gesture"
+            raise InputError(
+                f"{meta_file if meta_file.is_file() else fore.files[0]}: {said}; expected one of "
+                f"{', '.join(classes)} (in the file name or the meta.yaml's 'gesture:'), or map "
+                "your names with --gestures NAME=MOVEMENT,…"
+            )
+        if named and gesture_movement(named, own) != movement:
+            raise InputError(
+                f"{meta_file}: gesture '{gesture}' but the file name says '{named}'; fix one"
+            )
+        meta["movement"] = movement
+        label = (np.array([t0 - 1.0]), np.array([t1 + 1.0]), np.array([classes.index(movement)]))
+        return MyoSession(folder, key, layout, bands, label, tuple(files), tuple(ignored), meta)
+    return MyoSession(folder, key, layout, bands, None, tuple(files), tuple(ignored), meta)
+
+
+def _own(classes: tuple[str, ...]) -> dict[str, str] | None:
+    return None if tuple(classes) == MOVEMENTS else {c: c for c in classes}
+
+
+def read_labels(
+    path: Path, classes: tuple[str, ...] = MOVEMENTS
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """``labels.csv`` → start and end (s), class indices, file lines; refuse bad rows."""
+    table = read_csv(path, header=True)
+    if [h.strip().lower() for h in table.header] != ["start_us", "end_us", "movement"]:
+        raise InputError(
+            f"{path}:{max(table.header_line, 1)}: expected the header start_us,end_us,movement"
+        )
+    if not len(table.rows):
+        raise InputError(f"{path}:{table.header_line + 1}: no labels after the header")
+    times = table.numbers([0, 1])
+    names = table.text(2)
+    for k, name in enumerate(names):
+        if name not in classes:
+            raise InputError(
+                f"{table.where(k)}: column movement: unknown movement '{name}'; use one of "
+                f"{', '.join(classes)}"
+            )
+        if not times[k, 1] > times[k, 0]:
+            raise InputError(f"{table.where(k)}: column end_us: end_us must be after start_us")
+    classes_of = np.array([classes.index(n) for n in names])
+    return times[:, 0] * 1e-6, times[:, 1] * 1e-6, classes_of, table.lines.copy()
+
+
+def common_orientations(session: MyoSession) -> tuple[NDArray, dict[str, NDArray]]:
+    """Both armbands' orientations slerped onto one 50 Hz clock over the time all streams cover;
+    refuse an armband without orientation or a gap longer than :data:`MAX_ORIENTATION_GAP_S`."""
+    bands = session.bands
+    for name, band in bands.items():
+        if band.quat is None:
+            raise InputError(f"{session.name}: no orientation file for the {name} armband")
+        t = band.imu_clock.t
+        gaps = np.flatnonzero(np.diff(t) > MAX_ORIENTATION_GAP_S)
+        if len(gaps):
+            k = int(gaps[0])
+            raise InputError(
+                f"{band.files[1]}: the orientation stream stops for {t[k + 1] - t[k]:.2f} s "
+                f"(more than {MAX_ORIENTATION_GAP_S:g} s); re-record, or cut the session "
+                "before the gap"
+            )
+    start = max(max(b.emg_t[0], b.imu_clock.t[0]) for b in bands.values())
+    stop = min(min(b.emg_t[-1], b.imu_clock.t[-1]) for b in bands.values())
+    if not stop - start > 1.0:
+        raise InputError(f"{session.name}: the armbands overlap for less than 1 s; check clocks")
+    imu_t = start + np.arange(int((stop - start) * IMU_RATE) + 1) / IMU_RATE
+    quat = {
+        name: Slerp(band.imu_clock.t, Rotation.from_quat(band.quat))(imu_t).as_quat()
+        for name, band in bands.items()
     }
+    return imu_t, quat
+
+
+def describe_myo(path: Path):
+    """What ``marse inspect`` says of a Myo recording at ``path``, or None if it is not one
+    (:func:`marsecli.ingest.myo_describe.describe_myo`)."""
+    from marsecli.ingest.myo_describe import describe_myo as describe
+
+    return describe(path)

@@ -7,7 +7,7 @@ import numpy as np
 from marsecli.emg import MOVEMENTS, saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
-from marsecli.ingest.myo import EMG_RATE, emg_windows, read_session
+from marsecli.ingest.myo import EMG_RATE, MyoSession, read_recordings, segment_windows
 from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
@@ -20,8 +20,21 @@ __all__ = ["EMG_SCHEMA", "ingest_myo", "ingest_ninapro", "synth_myo"]
 EMG_SCHEMA = "marse.emg/1"
 
 
-def synth_myo(out: Path, *, subject: str, script: str, seed: int, repetitions: int = 9) -> dict:
-    """Write a synthetic two-armband session folder (with ``labels.csv`` and ``truth.h5``)."""
+def synth_myo(
+    out: Path,
+    *,
+    subject: str,
+    script: str,
+    seed: int,
+    repetitions: int = 9,
+    layout: str = "myo-data-capture",
+    armbands: int = 2,
+    sessions: int = 1,
+    stamps: str = "regular",
+    extra_imu: bool = True,
+) -> dict:
+    """Write synthetic Myo recordings in ``layout`` (:mod:`marsecli.synth.myo`) with their
+    ground truth; the generator, its version and the seed are in every file."""
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     meta = {
@@ -33,8 +46,11 @@ def synth_myo(out: Path, *, subject: str, script: str, seed: int, repetitions: i
         "synthetic": "true",
     }
     start_us = int((EPOCH + 3600.0 * seed) * 1e6)
+    options = {"layout": layout, "armbands": armbands, "sessions": sessions, "stamps": stamps}
     with atomic_dir(Path(out)) as tmp:
-        summary = write_myo_session(tmp, person, script, rng, meta, start_us, repetitions)
+        summary = write_myo_session(
+            tmp, person, script, rng, meta, start_us, repetitions, extra_imu=extra_imu, **options
+        )
     return {**summary, "folder": str(out)}
 
 
@@ -45,13 +61,15 @@ def _emg_artifact(
     streams: dict,
     attrs: dict,
     inputs: list[Path],
+    classes: tuple[str, ...] = MOVEMENTS,
 ) -> dict:
     """Write windows of one or more recordings (concatenated, indices shifted) as marse.emg/1."""
     offsets = np.cumsum([0] + [len(w["t"]) for w in windows])
     data = {f"windows/{key}": np.concatenate([w[key] for w in windows]) for key in windows[0]}
-    data["windows/source"] = np.concatenate(
-        [np.full(len(w["t"]), k) for k, w in enumerate(windows)]
-    )
+    if "windows/source" not in data:  # else the caller's index into its recordings
+        data["windows/source"] = np.concatenate(
+            [np.full(len(w["t"]), k) for k, w in enumerate(windows)]
+        )
     for name in ("train", "val", "test"):
         data[f"split/{name}"] = np.concatenate(
             [s[name] + o for s, o in zip(splits, offsets, strict=False)]
@@ -64,7 +82,7 @@ def _emg_artifact(
             EMG_SCHEMA,
             data,
             units,
-            attrs={**attrs, "classes": list(MOVEMENTS)},
+            attrs={**attrs, "classes": list(classes)},
             inputs=input_records(inputs),
         ),
     )
@@ -73,7 +91,7 @@ def _emg_artifact(
         "out": str(out),
         "windows": len(label),
         "labelled": int((label >= 0).sum()),
-        "per_class": {MOVEMENTS[k]: int((label == k).sum()) for k in range(len(MOVEMENTS))},
+        "per_class": {classes[k]: int((label == k).sum()) for k in range(len(classes))},
         **{name: len(data[f"split/{name}"]) for name in ("train", "val", "test")},
     }
 
@@ -86,7 +104,15 @@ _EMG_UNITS = {
     "mav_mav": "counts",
     "wl_mav": "counts",
     "label": "class index (-1 unlabelled)",
-    "source": "index into inputs",
+    "source": "index into the recordings",
+    "start": "first sample of the window in its recording's EMG",
+    "emg": "counts (int8)",
+    "emg_segment": "segment of the sample clock",
+    "quat": "unit quaternion (x, y, z, w)",
+    "accel": "g",
+    "gyro": "deg/s",
+    "accel_t": "s",
+    "gyro_t": "s",
     "train": "window index",
     "val": "window index",
     "test": "window index",
@@ -103,6 +129,48 @@ _EMG_UNITS = {
 }
 
 
+def _streams(k: int, session: MyoSession) -> dict:
+    """Every armband's raw streams of recording ``k``, each on its own sample clock."""
+    out = {}
+    for name, band in session.bands.items():
+        root = f"recordings/{k}/{name}"
+        out[f"{root}/emg"] = band.emg.astype(np.int8)
+        out[f"{root}/emg_t"] = band.emg_t
+        out[f"{root}/emg_segment"] = band.emg_clock.segment
+        if band.quat is not None:
+            out[f"{root}/imu_t"] = band.imu_clock.t
+            out[f"{root}/quat"] = band.quat
+        for kind, stream in (("accel", band.accel), ("gyro", band.gyro)):
+            if stream is not None:
+                out[f"{root}/{kind}_t"], out[f"{root}/{kind}"] = stream[0].t, stream[1]
+    return out
+
+
+def _record(session: MyoSession, counts: dict, saturated: dict) -> dict:
+    """What the artifact says of one recording: layout, clocks, windows by cause."""
+    return {
+        **session.meta,
+        "path": str(session.folder),
+        "session": session.key,
+        "layout": session.layout,
+        "labels": "labels.csv"
+        if session.labels is not None and session.layout != "myo-python"
+        else session.meta.get("movement", ""),
+        "armbands": {
+            name: {
+                "files": [str(f) for f in band.files],
+                "emg_clock": band.emg_clock.summary(),
+                "imu_clock": band.imu_clock.summary() if band.imu_clock is not None else None,
+                "notes": list(band.notes),
+            }
+            for name, band in session.bands.items()
+        },
+        "ignored": [{"path": p, "reason": r} for p, r in session.ignored],
+        "windows": counts,
+        "emg_saturated_s": saturated,
+    }
+
+
 def ingest_myo(
     folders: list[Path],
     out: Path,
@@ -111,48 +179,87 @@ def ingest_myo(
     step: int = 10,
     seed: int = 0,
     split: tuple[float, float] = (0.7, 0.15),
+    session: str | None = None,
+    max_gap: float = 1.0,
+    gestures: dict[str, str] | None = None,
+    classes: tuple[str, ...] = MOVEMENTS,
 ) -> dict:
-    """Ingest two-armband sessions: forearm EMG windows with MAV/WL and T5.2 pairs, labels,
-    a seeded stratified split, and each session's streams on common clocks."""
+    """Ingest Myo recordings (:func:`~marsecli.ingest.myo.read_recordings`): the forearm's EMG
+    windows within clock segments with MAV/WL and the T5.2 pairs, labels, a seeded stratified
+    split, every armband's raw streams, and per recording its layout, clocks and the windows
+    kept and dropped by cause. An ingest that would keep no window is refused, never written."""
     if not folders:
-        raise InputError("give at least one Myo session folder")
+        raise InputError("give at least one Myo recording (a folder or a file)")
     rng = np.random.default_rng(seed)
-    windows, splits, streams, files, metas, saturated = [], [], {}, [], [], []
-    for k, folder in enumerate(folders):
-        session = read_session(folder)
-        try:
-            w = emg_windows(session.emg_t, session.emg["forearm"], session.labels, window, step)
-        except ValueError as exc:
-            raise InputError(f"{folder}: {exc}") from None
-        windows.append(w)
+    windows, splits, streams, files, records, saturated = [], [], {}, [], [], []
+    options = {"session": session, "max_gap": max_gap, "gestures": gestures, "classes": classes}
+    recordings = [rec for folder in folders for rec in read_recordings(folder, **options)]
+    for rec in recordings:
+        if "forearm" not in rec.bands:
+            raise InputError(
+                f"{rec.name}: the wrist classifier needs the forearm's armband; this recording "
+                "has only upperarm/"
+            )
+        w, counts = segment_windows(rec.bands["forearm"], rec.labels, window, step)
+        sat = {b: saturated_seconds(x, EMG_RATE) for b, x in rec.emg.items()}
+        records.append(_record(rec, counts, sat))
+        saturated.append(sat)
+        files += list(rec.files)
+        if w is None:
+            continue
+        windows.append({**w, "source": np.full(len(w["t"]), len(records) - 1)})
         splits.append(stratified_split(w["label"], split, rng))
-        streams.update(
-            {
-                f"sessions/{k}/emg_t": session.emg_t,
-                f"sessions/{k}/forearm": session.emg["forearm"].astype(np.float32),
-                f"sessions/{k}/upperarm": session.emg["upperarm"].astype(np.float32),
-                f"sessions/{k}/imu_t": session.imu_t,
-                f"sessions/{k}/quat_forearm": session.quat["forearm"],
-                f"sessions/{k}/quat_upperarm": session.quat["upperarm"],
-                **{f"sessions/{k}/accel_{b}": v for b, v in session.accel.items()},
-                **{f"sessions/{k}/gyro_{b}": v for b, v in session.gyro.items()},
-            }
+        streams.update(_streams(len(records) - 1, rec))
+    totals = {
+        cause: sum(r["windows"][cause] for r in records)
+        for cause in ("kept", "unlabelled", "crosses_gap", "primes_pair")
+    }
+    if not windows:
+        longest = max(
+            int(
+                np.diff(
+                    np.r_[r.bands["forearm"].emg_clock.starts, len(r.bands["forearm"].emg)]
+                ).max()
+            )
+            for r in recordings
         )
-        files += list(session.files)
-        metas.append(session.meta)
-        saturated.append({b: saturated_seconds(x, EMG_RATE) for b, x in session.emg.items()})
+        raise InputError(
+            f"{folders[0]}: no window of {window} samples to keep (the longest stretch without "
+            f"a gap has {longest} samples; {totals['primes_pair']} windows only prime a T5.2 "
+            "pair); nothing written; use a shorter --window or a longer recording"
+        )
     attrs = {
         "window": window,
         "step": step,
         "split_seed": seed,
         "source": "myo",
-        "synthetic": all(m.get("synthetic") == "true" for m in metas),
-        "recordings": metas,
+        "synthetic": all(r.get("synthetic") == "true" for r in records),
+        "recordings": records,
+        "emg_saturated_s": saturated,
+        "windows_by_cause": totals,
+    }
+    summary = _emg_artifact(out, windows, splits, streams, attrs, files, classes)
+    return {
+        **summary,
+        "dropped": {k: v for k, v in totals.items() if k not in ("kept", "unlabelled")},
+        "recordings": [_brief(r) for r in records],
         "emg_saturated_s": saturated,
     }
+
+
+def _brief(record: dict) -> dict:
+    """One recording's clock and windows for the terminal."""
+    clocks = {b: a["emg_clock"] for b, a in record["armbands"].items()}
     return {
-        **_emg_artifact(out, windows, splits, streams, attrs, files),
-        "emg_saturated_s": saturated,
+        "recording": record["path"]
+        + (f" (session {record['session']})" if record["session"] else ""),
+        "layout": record["layout"],
+        "gaps": {b: len(c["gaps"]) for b, c in clocks.items()},
+        "lost_samples": {b: c["lost_samples"] for b, c in clocks.items()},
+        "drift_ppm": {b: c["drift_ppm"] for b, c in clocks.items()},
+        "windows": record["windows"],
+        "ignored": record["ignored"],
+        "notes": [n for a in record["armbands"].values() for n in a["notes"]],
     }
 
 

@@ -173,7 +173,11 @@ def simulate(
     control = ControlSettings(**control_section)
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
-    session = read_session(Path(recording)) if trajectory == "mirror" and recording else None
+    session = (
+        read_session(Path(recording), need=("upperarm", "forearm"))
+        if trajectory == "mirror" and recording
+        else None
+    )
     reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
     if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
         if not duration > 0:

@@ -1,4 +1,5 @@
-"""Myo ingest: both layouts, quaternion order from the header, common clocks, labels, refusals."""
+"""Myo ingest: the layouts, quaternion order from the header, the raw samples kept as written,
+labels, one armband, several sessions, refusals."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,7 @@ from scipy.spatial.transform import Rotation
 
 from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
-from marsecli.ingest.myo import EMG_RATE, emg_windows, read_session
+from marsecli.ingest.myo import EMG_RATE, emg_windows, read_recordings, read_session
 from marsecli.io.artifacts import read_artifact
 from marsecli.stages.myo import ingest_myo, synth_myo
 
@@ -57,17 +58,18 @@ def _data_capture(
 def test_data_capture_layout(tmp_path):
     _data_capture(tmp_path)
     session = read_session(tmp_path)
-    np.testing.assert_allclose(np.diff(session.emg_t), 1 / EMG_RATE, atol=1e-6)
+    fore = session.bands["forearm"]
+    np.testing.assert_allclose(np.diff(fore.emg_t), 1 / EMG_RATE, atol=1e-6)  # float64 epoch s
     for band, rot in QUAT.items():
-        got = Rotation.from_quat(session.quat[band])
+        got = Rotation.from_quat(session.bands[band].quat)
         assert np.degrees((got * rot.inv()).magnitude()).max() < 1e-5
-    # Pairs that share a timestamp are spread over two sample periods: sample 2k+1 is at its stamp.
+    # The samples are the file's, in its order; each is no later than its packet's stamp and
+    # the second of every pair is exactly at it (the anchor is tight).
     stamps, values = _emg_rows()
-    k = 101
-    t_sample = stamps[2 * k + 1] * 1e-6
-    i = int(np.argmin(np.abs(session.emg_t - t_sample)))
-    np.testing.assert_allclose(session.emg["forearm"][i], values[2 * k + 1], atol=1e-6)
-    windows = emg_windows(session.emg_t, session.emg["forearm"], session.labels, 40, 10)
+    np.testing.assert_array_equal(fore.emg, values)
+    assert np.all(fore.emg_t <= stamps * 1e-6 + 1e-6)
+    np.testing.assert_allclose(fore.emg_t[1::2], stamps[1::2] * 1e-6, atol=1e-6)
+    windows = emg_windows(fore.emg_t, fore.emg, session.labels, 40, 10)
     assert set(np.unique(windows["label"])) <= {-1, 0, MOVEMENTS.index("pronation")}
 
 
@@ -75,7 +77,7 @@ def test_data_capture_layout(tmp_path):
 def test_component_order_comes_from_the_header(tmp_path, header):
     _data_capture(tmp_path, header=header)
     session = read_session(tmp_path)
-    got = Rotation.from_quat(session.quat["upperarm"][0])
+    got = Rotation.from_quat(session.bands["upperarm"].quat[0])
     assert np.degrees((got * QUAT["upperarm"].inv()).magnitude()) < 1e-5
 
 
@@ -97,9 +99,10 @@ def test_myo_raw_layout_w_first_in_seconds(tmp_path):
         ]
         (sub / "imu.csv").write_text("\n".join(imu) + "\n")
     session = read_session(tmp_path)
-    got = Rotation.from_quat(session.quat["forearm"])
+    got = Rotation.from_quat(session.bands["forearm"].quat)
     assert np.degrees((got * QUAT["forearm"].inv()).magnitude()).max() < 1e-5
-    assert session.labels is None
+    assert session.labels is None and session.layout == "myo-raw"
+    assert "already scaled" in session.bands["forearm"].notes[0]
 
 
 def test_synthetic_imu_reproduces_the_segment_orientations(tmp_path):
@@ -138,7 +141,7 @@ def test_enough_windows_for_the_thesis_emg_set(tmp_path):
     ("kwargs", "message"),
     [
         ({"quat_norm": 0.8}, r"orientation-1700000000.csv:9: quaternion norm 0.8000 is not 1"),
-        ({"emg_value": 200}, r"emg-1700000000.csv:7: EMG value outside the int8 range"),
+        ({"emg_value": 200}, r"emg-1700000000.csv:7: column emg4: 200 is not raw EMG"),
         ({"header": "timestamp,a,b,c,d"}, r":1: unknown layout"),
     ],
 )
@@ -160,7 +163,9 @@ def test_labels_must_cover_the_emg(tmp_path):
     (tmp_path / "labels.csv").write_text(
         f"start_us,end_us,movement\n{T0_US},{T0_US + 4_000_000},waving\n"
     )
-    with pytest.raises(InputError, match=r"labels.csv:2: unknown movement 'waving'"):
+    with pytest.raises(
+        InputError, match=r"labels.csv:2: column movement: unknown movement 'waving'"
+    ):
         read_session(tmp_path)
 
 
@@ -185,9 +190,114 @@ def test_accelerometer_and_gyroscope_are_read(tmp_path):
     """The synthetic accelerometer measures gravity (1 g); the gyroscope integrates to the turn
     between orientation samples."""
     synth_myo(tmp_path / "s", subject="subject-ch45", script="mirror", seed=3)
-    session = read_session(tmp_path / "s")
-    np.testing.assert_allclose(np.linalg.norm(session.accel["forearm"], axis=1), 1.0, atol=1e-3)
-    rotation = Rotation.from_quat(session.quat["forearm"])
+    band = read_session(tmp_path / "s").bands["forearm"]
+    np.testing.assert_allclose(np.linalg.norm(band.accel[1], axis=1), 1.0, atol=1e-3)
+    rotation = Rotation.from_quat(band.quat)
     step = (rotation[:-1].inv() * rotation[1:]).magnitude()
-    rate = np.linalg.norm(np.radians(session.gyro["forearm"][:-1]), axis=1) / 50.0
+    rate = np.linalg.norm(np.radians(band.gyro[1][:-1]), axis=1) / 50.0
     assert np.median(np.abs(step - rate)) < np.radians(1.0)
+
+
+def _one_band(folder, stamp, seed=0, labels=True):
+    """One armband's Myo Data Capture files in ``folder`` (as every real recording found)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    stamps, values = _emg_rows(seed=seed)
+    stamps = stamps - T0_US + stamp * 1_000_000
+    lines = ["timestamp," + ",".join(f"emg{i}" for i in range(1, 9))]
+    lines += [f"{t}," + ",".join(map(str, v)) for t, v in zip(stamps, values, strict=True)]
+    (folder / f"emg-{stamp}.csv").write_text("\n".join(lines) + "\n")
+    x, y, z, w = QUAT["forearm"].as_quat()
+    t_imu = stamp * 1_000_000 + 20_000 * np.arange(200)
+    (folder / f"orientation-{stamp}.csv").write_text(
+        "timestamp,x,y,z,w\n" + "".join(f"{t},{x},{y},{z},{w}\n" for t in t_imu)
+    )
+    (folder / f"orientationEuler-{stamp}.csv").write_text(
+        "timestamp,roll,pitch,yaw\n" + "".join(f"{t},0.1,0.2,0.3\n" for t in t_imu)
+    )
+    for kind in ("accelerometer", "gyro"):
+        (folder / f"{kind}-{stamp}.csv").write_text(
+            "timestamp,x,y,z\n" + "".join(f"{t},0,0,1\n" for t in t_imu)
+        )
+    if labels:
+        t0 = stamp * 1_000_000
+        (folder / f"labels-{stamp}.csv").write_text(
+            f"start_us,end_us,movement\n{t0},{t0 + 4_000_000},rest\n"
+        )
+    return values
+
+
+def test_one_armband_folder_trains_the_classifier_and_not_the_mirror(tmp_path):
+    values = _one_band(tmp_path / "rec", 1541872381)
+    session = read_session(tmp_path / "rec")
+    assert list(session.bands) == ["forearm"]
+    np.testing.assert_array_equal(session.bands["forearm"].emg, values)
+    ignored = dict(session.ignored)
+    assert (
+        "derives from the quaternion"
+        in ignored[str(tmp_path / "rec" / "orientationEuler-1541872381.csv")]
+    )
+    assert all("orientationEuler" not in p.name for p in session.files)
+    summary = ingest_myo([tmp_path / "rec"], tmp_path / "emg.h5")
+    assert summary["labelled"] > 0
+    emg = read_artifact(tmp_path / "emg.h5", "marse.emg/1")
+    paths = {p["path"] for p in emg.inputs}
+    assert str(tmp_path / "rec" / "emg-1541872381.csv") in paths
+    assert not any("orientationEuler" in p for p in paths)
+    with pytest.raises(InputError, match="the mirror loop needs two armbands"):
+        read_session(tmp_path / "rec", need=("upperarm", "forearm"))
+
+
+def test_several_sessions_in_one_folder(tmp_path):
+    first = _one_band(tmp_path / "rec", 1541872381)
+    second = _one_band(tmp_path / "rec", 1541872950, seed=1)
+    with pytest.raises(
+        InputError, match=r"2 sessions \(1541872381, 1541872950\); choose one with --session"
+    ):
+        read_recordings(tmp_path / "rec")
+    with pytest.raises(InputError, match="no session '123'; sessions here: 1541872381, 1541872950"):
+        read_recordings(tmp_path / "rec", session="123")
+    session = read_session(tmp_path / "rec", session="1541872950")
+    np.testing.assert_array_equal(session.bands["forearm"].emg, second)
+    assert not np.array_equal(first, second)
+    assert all("1541872381" not in p.name for p in session.files)  # only files read are inputs
+    assert any("another session" in r for _, r in session.ignored)
+    # A file stands for its session.
+    by_file = read_session(tmp_path / "rec" / "emg-1541872381.csv")
+    np.testing.assert_array_equal(by_file.bands["forearm"].emg, first)
+    ingest_myo([tmp_path / "rec"], tmp_path / "emg.h5", session="1541872950")
+    inputs = read_artifact(tmp_path / "emg.h5", "marse.emg/1").inputs
+    assert inputs and all("1541872381" not in p["path"] for p in inputs)
+
+
+def test_an_ingest_that_keeps_nothing_is_refused(tmp_path):
+    _one_band(tmp_path / "rec", 1541872381)
+    with pytest.raises(
+        InputError, match=r"no window of 900 samples to keep .* 800 samples.*nothing written"
+    ):
+        ingest_myo([tmp_path / "rec"], tmp_path / "emg.h5", window=900)
+    assert not (tmp_path / "emg.h5").exists()
+
+
+def test_myo_raw_int16_imu_is_scaled(tmp_path):
+    sub = tmp_path / "rec"
+    sub.mkdir()
+    stamps, values = _emg_rows()
+    rows = ["timestamp," + ",".join(f"emg{i}" for i in range(1, 9)) + ",moving,characteristic_num"]
+    rows += [
+        f"{float(t) * 1e-6!r}," + ",".join(map(str, v)) + ",,2"
+        for t, v in zip(stamps, values, strict=True)
+    ]
+    (sub / "2018-09-08T14:03:12_emg.csv").write_text("\n".join(rows) + "\n")
+    x, y, z, w = np.rint(QUAT["forearm"].as_quat() * 16384).astype(int)
+    imu = ["timestamp,ori_w,ori_x,ori_y,ori_z,accel_1,accel_2,accel_3,gyro_1,gyro_2,gyro_3"]
+    imu += [
+        f"{(T0_US + 20_000 * k) * 1e-6!r},{w},{x},{y},{z},0,0,2048,16,0,-32" for k in range(200)
+    ]
+    (sub / "2018-09-08T14:03:12_imu.csv").write_text("\n".join(imu) + "\n")
+    band = read_session(sub).bands["forearm"]
+    assert "raw int16" in band.notes[0]
+    np.testing.assert_allclose(band.accel[1][0], [0, 0, 1.0])
+    np.testing.assert_allclose(band.gyro[1][0], [1.0, 0, -2.0])
+    got = Rotation.from_quat(band.quat)
+    assert np.degrees((got * QUAT["forearm"].inv()).magnitude()).max() < 0.01
+    np.testing.assert_array_equal(band.emg, values)

@@ -1,0 +1,159 @@
+"""``marse inspect`` for Myo recordings: what a folder or file holds, how its layout was
+recognised, its clocks, gaps and saturation, what ``marse ingest myo`` would keep and drop, and
+the command to run. Reads, never writes."""
+
+import shlex
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.emg import saturated_seconds
+from marsecli.errors import InputError
+from marsecli.ingest.describe import Description
+from marsecli.ingest.myo import (
+    BANDS,
+    EMG_RATE,
+    _band_folders,
+    _sessions,
+    read_recordings,
+    segment_windows,
+)
+from marsecli.ingest.myo_layouts import recognise
+
+__all__ = ["describe_myo"]
+
+
+def _myo_files(folder: Path) -> list:
+    found = []
+    for sub in [folder, *(folder / b for b in BANDS)]:
+        if sub.is_dir():
+            for p in sorted(sub.iterdir()):
+                if p.is_file() and (f := recognise(p)) is not None and f.stream != "labels":
+                    found.append(f)
+    return found
+
+
+def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description | None:
+    """The :class:`~marsecli.ingest.describe.Description` of the Myo recording at ``path`` (a
+    session folder, a folder of several sessions, a gesture recorder's folder, or one file), or
+    None when ``path`` holds no Myo file."""
+    path = Path(path)
+    session = None
+    if path.is_file():
+        try:
+            f = recognise(path)
+        except InputError:
+            return None
+        if f is None or f.stream in ("labels", "index"):
+            return None
+        folder, session = path.parent, f.session or None
+        files = [f]
+    elif path.is_dir():
+        folder, files = path, _myo_files(path)
+        if not any(f.stream == "emg" for f in files):
+            return None
+    else:
+        return None
+    layout = next((f.layout for f in files if f.stream == "emg"), files[0].layout)
+    evidence = "; ".join(
+        sorted(
+            {
+                f"{f.path.name}: {f.evidence}"
+                for f in files
+                if f.stream in ("emg", "orientation", "imu")
+            }
+        )[:4]
+    )
+    bands = _band_folders(folder)
+    warnings: list[str] = []
+    keys: dict[str, list[str]] = {}
+    for band, sub in bands.items():
+        try:
+            keys[band] = sorted(_sessions(sub)[0])
+        except InputError as exc:
+            warnings.append(str(exc))
+            keys[band] = []
+    all_keys = sorted({k for ks in keys.values() for k in ks})
+    python = layout == "myo-python"
+    chosen = [session] if session else (all_keys if not python else [None])
+    facts: dict = {
+        "armbands": list(bands)
+        if len(bands) > 1 or (folder / "forearm").is_dir()
+        else [
+            "one armband (taken as the forearm: trains the classifier; the mirror loop "
+            "needs upperarm/ and forearm/)"
+        ],
+        "sessions": all_keys,
+    }
+    ingest: dict = {}
+    per_session = {}
+    for key in chosen:
+        try:
+            recordings = read_recordings(folder, session=key)
+        except InputError as exc:
+            warnings.append(f"ingest would refuse: {exc}")
+            continue
+        for rec in recordings:
+            entry = {}
+            for name, band in rec.bands.items():
+                c = band.emg_clock.summary()
+                entry[name] = {
+                    "emg_rows": c["samples"],
+                    "duration_s": round(c["duration_s"], 3),
+                    "effective_rate_hz": round(c["samples"] / max(c["duration_s"], 1e-9), 1),
+                    "emg_clock": "index at 200 Hz anchored to the stamps (µs)",
+                    "rows_per_stamp": c["rows_per_stamp"],
+                    "gaps": c["gaps"],
+                    "lost_samples": c["lost_samples"],
+                    "drift_ppm": c["drift_ppm"],
+                    "slip_s": c["slip_s"],
+                    "saturated_s": saturated_seconds(band.emg, EMG_RATE),
+                    "imu": None
+                    if band.imu_clock is None
+                    else {
+                        "rows": len(band.imu_clock.t),
+                        "gaps": len(band.imu_clock.gaps),
+                        "rows_per_stamp": band.imu_clock.rows_per_stamp,
+                    },
+                    "units": "EMG int8 counts; quaternion unit (x, y, z, w); accelerometer g; "
+                    "gyroscope deg/s",
+                    "notes": list(band.notes),
+                }
+                if entry[name]["saturated_s"] > 0:
+                    warnings.append(
+                        f"{rec.name}: {name} EMG on the int8 rails for "
+                        f"{entry[name]['saturated_s']:.2f} s"
+                    )
+            if "forearm" in rec.bands:
+                _, counts = segment_windows(rec.bands["forearm"], rec.labels, window, step)
+                ingest[rec.key or str(rec.folder)] = {
+                    **counts,
+                    "labels": "labels.csv"
+                    if rec.layout != "myo-python" and rec.labels is not None
+                    else rec.meta.get("movement", "none"),
+                    "ignored": [f"{Path(p).name}: {r}" for p, r in rec.ignored],
+                }
+            per_session[rec.key] = entry
+    facts["recordings"] = per_session
+    args = ["marse", "ingest", "myo", str(folder)]
+    if session or (len(all_keys) > 1 and not python):
+        pick = session or all_keys[0]
+        args += ["--session", pick]
+        if len(all_keys) > 1 and not python:
+            warnings.append(
+                f"{len(all_keys)} sessions in one folder ({', '.join(all_keys)}): ingest one at a "
+                "time with --session"
+            )
+    args += ["--out", f"{folder.name or 'myo'}.emg.h5"]
+    if np.any([w.startswith("ingest would refuse") for w in warnings]) and not per_session:
+        ingest["refused"] = True
+    return Description(
+        path=str(path),
+        family="myo",
+        layout=layout,
+        evidence=evidence,
+        facts=facts,
+        ingest=ingest,
+        command=shlex.join(args),
+        warnings=tuple(warnings),
+    )
