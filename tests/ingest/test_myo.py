@@ -301,3 +301,62 @@ def test_myo_raw_int16_imu_is_scaled(tmp_path):
     got = Rotation.from_quat(band.quat)
     assert np.degrees((got * QUAT["forearm"].inv()).magnitude()).max() < 0.01
     np.testing.assert_array_equal(band.emg, values)
+
+
+def _gesture_file(folder, key, meta=None, n=200):
+    folder.mkdir(parents=True, exist_ok=True)
+    stamps, values = _emg_rows(n)
+    rows = ["index,timestamp," + ",".join(map(str, range(8)))]
+    rows += [
+        f"{k},{t}," + ",".join(map(str, v))
+        for k, (t, v) in enumerate(zip(stamps, values, strict=True))
+    ]
+    (folder / f"{key}-emg.csv").write_text("\n".join(rows) + "\n")
+    if meta is not None:
+        (folder / f"{key}-meta.yaml").write_text(meta)
+    return values
+
+
+def test_gesture_files_are_labelled_from_meta_or_name(tmp_path):
+    _gesture_file(
+        tmp_path, "s1-flexion-01", "gesture: wrist_flexion  # the SDK's name\narm: left\n"
+    )
+    _gesture_file(tmp_path, "s1-pronation-01")  # no meta: the name says it
+    sessions = read_recordings(tmp_path)
+    got = {s.key: MOVEMENTS[int(s.labels[2][0])] for s in sessions}
+    assert got == {"s1-flexion-01": "wrist_flexion", "s1-pronation-01": "pronation"}
+    assert sessions[0].meta["arm"] == "left"
+    assert tmp_path / "s1-flexion-01-meta.yaml" in sessions[0].files
+    (tmp_path / "s1-pronation-01-meta.yaml").write_text("gesture: supination\n")
+    with pytest.raises(InputError, match="gesture 'supination' but the file name says 'pronation'"):
+        read_recordings(tmp_path)
+
+
+def test_gesture_names_of_ones_own(tmp_path):
+    _gesture_file(tmp_path, "s1-fist-01")
+    _gesture_file(tmp_path, "s1-open-01")
+    with pytest.raises(InputError, match=r"no gesture; expected one of rest, .*--gestures"):
+        read_recordings(tmp_path)
+    mapped = read_recordings(
+        tmp_path, gestures={"fist": "wrist_flexion", "open": "wrist_extension"}
+    )
+    assert [MOVEMENTS[int(s.labels[2][0])] for s in mapped] == ["wrist_flexion", "wrist_extension"]
+    own = ingest_myo([tmp_path], tmp_path / "own.h5", classes=("fist", "open"))
+    assert own["per_class"] == {"fist": 16, "open": 16}  # 17 windows, the first primes
+    assert read_artifact(tmp_path / "own.h5", "marse.emg/1").attrs["classes"] == ["fist", "open"]
+
+
+def test_a_gap_beyond_max_gap_is_refused_and_a_shorter_one_splits(tmp_path):
+    folder = tmp_path / "rec"
+    _one_band(folder, 1541872381)
+    path = folder / "emg-1541872381.csv"
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:401] + lines[461:]) + "\n")  # 60 samples (0.3 s) lost
+    with pytest.raises(
+        InputError, match=r"emg-1541872381.csv:402: the EMG stamps run 0.300 s ahead .* --max-gap"
+    ):
+        read_session(folder, max_gap=0.25)
+    clock = read_session(folder).bands["forearm"].emg_clock
+    assert clock.gaps[0]["samples"] == 60 and clock.gaps[0]["line"] == 402
+    assert clock.starts.tolist() == [0, 400]
+    assert np.all(np.diff(clock.t) > 0)

@@ -157,3 +157,21 @@ def test_describe_refuses_what_is_not_myo(tmp_path):
     kinect.write_text("Timestamp,SpineBase_X,SpineBase_Y\n0,1,2\n")
     assert describe_myo(kinect) is None and describe_myo(tmp_path) is None
     assert describe_myo(tmp_path / "missing") is None
+
+
+def test_the_mirror_loop_runs_on_real_stamps(tmp_path, arm):
+    """A two-armband session with bursty stamps, a lost EMG stretch and a lost IMU stretch still
+    mirrors onto the truth (the EMG streamed segment by segment, orientations slerped)."""
+    from marsecli.mirror import mirror_joints
+    from marsecli.wrist.cnn import WristCnn
+
+    folder = tmp_path / "mirror"
+    synth_myo(folder, subject="subject-ch45", script="mirror", seed=6, stamps="real")
+    data = read_session(folder, need=("upperarm", "forearm"))
+    assert data.bands["forearm"].emg_clock.lost_samples == 46
+    motion = mirror_joints(arm, data, WristCnn(), "wl_wl", 40, 10)
+    truth = read_artifact(folder / "truth.h5", "marse.myo-truth/1")
+    clock = data.imu_t[0] - truth.attrs["start_us"] * 1e-6
+    index = np.clip(np.searchsorted(truth.data["emg_t"], motion.t + clock), 0, None)
+    error = np.degrees(np.abs(motion.q - truth.data["q"][index]))
+    assert np.all(np.median(error[:, :4], 0) < 1.0) and np.all(error[:, :4].max(0) < 4.0)
