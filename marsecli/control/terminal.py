@@ -22,20 +22,30 @@ The input box on ν (Assumption 1) comes from the torque limits with the nominal
 conservative over the exercise workspace: see :func:`virtual_input_box`.
 """
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg import solve_continuous_lyapunov
+from scipy.linalg import eigh, solve_continuous_lyapunov
 
 from marsecli.control.base import double_integrator
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import mass_matrix
 
-__all__ = ["TerminalIngredients", "terminal_ingredients", "terminal_shape", "virtual_input_box"]
+__all__ = [
+    "TerminalIngredients",
+    "TerminalSet",
+    "certify_terminal_set",
+    "contains",
+    "enlarged_terminal_set",
+    "terminal_ingredients",
+    "terminal_shape",
+    "virtual_input_box",
+]
 
 
 @dataclass(frozen=True)
@@ -188,3 +198,187 @@ def terminal_ingredients(
     if level is not None and level > min(alpha_u, alpha_z):
         checks["alpha"]["note"] = f"requested {level:g} exceeds the largest admissible level"
     return TerminalIngredients(k, q, r, eta_used, p, alpha, nu_max, checks)
+
+
+@dataclass(frozen=True)
+class TerminalSet:
+    """An enlarged terminal set Ω = {ē : ēᵀPē ≤ α} (P (14, 14), block-diagonal per joint), the
+    Chen–Allgöwer set it contains (P_ca, α_ca), and its certificate
+    (:func:`certify_terminal_set`)."""
+
+    p: NDArray
+    alpha: float
+    p_ca: NDArray
+    alpha_ca: float
+    checks: dict = field(default_factory=dict)
+
+
+#: The margin the SDP keeps on its two decrease conditions, so that the exact certificate holds
+#: despite the solver's tolerances, and the relative tolerance of the bounds' certificate (where
+#: the enlarged set and Chen–Allgöwer's touch the same bound).
+_MARGIN = 1e-6
+_TOL = 1e-7
+
+
+def enlarged_terminal_set(
+    terminal: TerminalIngredients,
+    dt: float,
+    room: NDArray,
+    error_box: NDArray,
+    level: float | None = None,
+) -> TerminalSet:
+    """The largest ellipsoid (by volume, per joint) that is a certified terminal set for the
+    terminal controller ū = K ē at level α, and contains Chen–Allgöwer's Ω_α of ``terminal``.
+
+    Per joint j (the dynamics and the constraints decouple), with W_j = α P_j⁻¹ the shape of
+    Ω_j = {ē_j : ē_jᵀP_jē_j ≤ α} = {ē_j : ē_jᵀW_j⁻¹ē_j ≤ 1}, a small SDP (CVXPY + Clarabel):
+
+    maximise log det W_j subject to
+
+    * (3.85) for P_j = αW_j⁻¹ (a terminal cost, as an inequality): multiplied by W_j on both
+      sides, A_ηW + WA_ηᵀ + W Q̃ W / α ⪯ 0, Q̃ = Q_j + K_jᵀR_jK_j = LᵀL, which is by Schur's
+      complement [[A_ηW + WA_ηᵀ, WLᵀ], [LW, −αI]] ⪯ 0;
+    * invariance of the MPC's own (exactly discretised) prediction under K, A_cl = A_d + B_dK:
+      A_clᵀPA_cl ⪯ P ⇔ [[W, A_clW], [WA_clᵀ, W]] ⪰ 0 (the continuous (3.85) alone does not
+      imply it for a zero-order hold);
+    * the input bound K Ω_j ⊆ {|v| ≤ room_j}: K_jW_jK_jᵀ ≤ room_j²;
+    * the state box: (W_j)_11 ≤ m_e², (W_j)_22 ≤ m_v² (``error_box``, rad and rad/s);
+    * Chen–Allgöwer's set inside: W_j ⪰ α_ca P_ca,j⁻¹.
+
+    Since every joint's set is normalised to its own bounds, the 14-D Σ_j ē_jᵀP_jē_j ≤ α (the
+    MPC's one terminal constraint) is invariant and inside every bound too; the level α is a
+    scale (``level``, or 1), the set is what the constraints allow. P is also the terminal cost
+    and satisfies (3.85), so P ⪰ P_ca's Lyapunov solution (the least such P). A level at or
+    below α_ca leaves Chen–Allgöwer's set as it is.
+    """
+    import cvxpy as cp
+
+    from marsecli.control.base import joint_step
+
+    room, error_box = np.asarray(room, float), np.asarray(error_box, float)
+    if room.shape != (7,) or np.any(room <= 0):
+        raise InputError("the terminal set needs a positive input room for each of the 7 joints")
+    if error_box.shape != (14,) or np.any(error_box <= 0):
+        raise InputError("the terminal set needs a positive error box of 14 values (rad, rad/s)")
+    p_ca, alpha_ca = terminal.p, terminal.alpha
+    alpha = 1.0 if level is None else float(level)
+    if alpha <= alpha_ca:
+        checks = certify_terminal_set(
+            terminal.k, p_ca, alpha_ca, terminal.eta, terminal.q, terminal.r, dt, room, error_box
+        )
+        checks["method"] = "chen-allgower (the level requested does not exceed its level)"
+        return TerminalSet(p_ca, alpha_ca, p_ca, alpha_ca, checks)
+    ad, bd = joint_step(dt)
+    p = np.zeros((14, 14))
+    status = []
+    for j in range(7):
+        ix = [j, j + 7]
+        kj = terminal.k[j, ix]
+        q_tilde = terminal.q[np.ix_(ix, ix)] + terminal.r[j, j] * np.outer(kj, kj)
+        ell = np.linalg.cholesky(q_tilde).T
+        a_eta = np.array([[0.0, 1.0], [kj[0], kj[1]]]) + terminal.eta * np.eye(2)
+        a_cl = ad + np.outer(bd, kj)
+        w_ca = alpha_ca * np.linalg.inv(p_ca[np.ix_(ix, ix)])
+        w = cp.Variable((2, 2), symmetric=True)
+        shrink = 1 - _MARGIN
+        constraints = [
+            cp.bmat([[a_eta @ w + w @ a_eta.T, w @ ell.T], [ell @ w, -alpha * np.eye(2)]]) << 0,
+            cp.bmat([[shrink * w, a_cl @ w], [w @ a_cl.T, w]]) >> 0,
+            kj @ w @ kj <= room[j] ** 2,
+            w[0, 0] <= error_box[j] ** 2,
+            w[1, 1] <= error_box[j + 7] ** 2,
+            w >> w_ca,
+        ]
+        problem = cp.Problem(cp.Maximize(cp.log_det(w)), constraints)
+        with warnings.catch_warnings():  # "may be inaccurate": the certificate below decides
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=cp.CLARABEL)
+        status.append(problem.status)
+        if problem.status not in ("optimal", "optimal_inaccurate") or w.value is None:
+            raise InputError(
+                f"the terminal-set SDP of joint {j + 1} is {problem.status}; Chen–Allgöwer's "
+                "set must fit the same input room and error box"
+            )
+        w_j = 0.5 * (w.value + w.value.T)
+        # The bounds within the solver's tolerance: scale the shape onto them (a few 1e-9).
+        excess = max(kj @ w_j @ kj / room[j] ** 2, *(np.diag(w_j) / error_box[ix] ** 2))
+        p_j = alpha * np.linalg.inv(w_j / max(1.0, excess))
+        # (3.85) within the solver's tolerance: the least c ≥ 1 with c(A_ηᵀP + PA_η) + Q̃ ⪯ 0,
+        # the generalised eigenvalue of (Q̃, −(A_ηᵀP + PA_η)), makes it exact (c − 1 ~ 1e-8).
+        decay = -(a_eta.T @ p_j + p_j @ a_eta)
+        c = max(1.0, float(eigh(q_tilde, 0.5 * (decay + decay.T), eigvals_only=True).max()))
+        p[np.ix_(ix, ix)] = c * (1 + 1e-12) * p_j
+    # The SDP keeps margins; the certificate is exact and the set is used only if it passes.
+    checks = certify_terminal_set(
+        terminal.k, p, alpha, terminal.eta, terminal.q, terminal.r, dt, room, error_box
+    )
+    checks["contains_chen_allgower"] = contains(p, alpha, p_ca, alpha_ca)
+    checks["method"] = "lmi: max-volume invariant ellipsoid per joint (CVXPY + Clarabel)"
+    checks["solver_status"] = status
+    checks["volume_ratio"] = [
+        float(
+            np.sqrt(
+                np.linalg.det(p_ca[np.ix_(i, i)] / alpha_ca)
+                / np.linalg.det(p[np.ix_(i, i)] / alpha)
+            )
+        )
+        for i in ([j, j + 7] for j in range(7))
+    ]
+    if not (checks["holds"] and checks["contains_chen_allgower"]):
+        raise InputError(f"the enlarged terminal set failed its certificate: {checks}")
+    return TerminalSet(p, alpha, p_ca, alpha_ca, checks)
+
+
+def contains(p: NDArray, alpha: float, p_in: NDArray, alpha_in: float) -> bool:
+    """{ēᵀP_inē ≤ α_in} ⊆ {ēᵀPē ≤ α} ⇔ P/α ⪯ P_in/α_in, up to the solver's 1e-7 (relative:
+    the boundaries may touch where both sets reach the same bound)."""
+    gap = np.linalg.eigvalsh(p_in / alpha_in - p / alpha)
+    return bool(gap.min() >= -_TOL * np.abs(p_in / alpha_in).max())
+
+
+def certify_terminal_set(
+    k: NDArray,
+    p: NDArray,
+    alpha: float,
+    eta: float,
+    q: NDArray,
+    r: NDArray,
+    dt: float,
+    room: NDArray,
+    error_box: NDArray,
+) -> dict:
+    """The conditions a terminal set {ēᵀPē ≤ α} of ū = K ē must meet, checked exactly (but for
+    the bounds' relative 1e-7) per joint: (3.85) as an inequality (largest eigenvalue of its
+    left-hand side), the discrete decrease A_clᵀPA_cl − P ⪯ 0 (invariance of the MPC's
+    prediction under K), the input bound max_Ω |K_jē| = √(α K_jP⁻¹K_jᵀ) ≤ room_j and the state
+    box √(α(P⁻¹)_ii) ≤ m_i."""
+    from marsecli.control.base import joint_step
+
+    a, b = double_integrator()
+    ad, bd = joint_step(dt)
+    p_inv = np.linalg.inv(p)
+    lhs = (
+        (a + b @ k + eta * np.eye(14)).T @ p + p @ (a + b @ k + eta * np.eye(14)) + q + k.T @ r @ k
+    )
+    decrease = []
+    for j in range(7):
+        ix = [j, j + 7]
+        a_cl = ad + np.outer(bd, k[j, ix])
+        pj = p[np.ix_(ix, ix)]
+        decrease.append(float(np.linalg.eigvalsh(a_cl.T @ pj @ a_cl - pj).max()))
+    reach = np.sqrt(alpha * np.einsum("ij,jk,ik->i", k, p_inv, k))
+    extent = np.sqrt(alpha * np.diag(p_inv))
+    checks = {
+        "lyapunov_3_85_max_eig": float(np.linalg.eigvalsh(0.5 * (lhs + lhs.T)).max()),
+        "discrete_decrease_max_eig": decrease,
+        "input_reach": reach.tolist(),
+        "input_room": np.asarray(room, float).tolist(),
+        "state_extent": extent.tolist(),
+    }
+    checks["holds"] = bool(
+        checks["lyapunov_3_85_max_eig"] <= 0
+        and max(decrease) <= 0
+        and np.all(reach <= room * (1 + _TOL))
+        and np.all(extent <= error_box * (1 + _TOL))
+    )
+    return checks

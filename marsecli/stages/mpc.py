@@ -1,11 +1,16 @@
 """Stage of ``marse tune-mpc``: terminal ingredients from a config, every condition checked."""
 
+import dataclasses
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from marsecli.control.terminal import terminal_ingredients, virtual_input_box
+from marsecli.control.terminal import (
+    enlarged_terminal_set,
+    terminal_ingredients,
+    virtual_input_box,
+)
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.robot.arm import Arm
@@ -32,7 +37,16 @@ PUBLISHED_P = {
 
 def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     """The ``[mpc]`` section of ``config`` checked and turned into terminal ingredients:
-    (ingredients, section, config text, input reserve)."""
+    (ingredients, section, config text, input reserve).
+
+    The input box carries ``input_reserve`` (reference acceleration and friction) besides K ē;
+    the terminal set is certified for the MPC's nominal prediction, where the terminal
+    controller carries the reference's acceleration only (``terminal_reserve``, default the
+    whole ``input_reserve``): K Ω ⊆ U ⊖ terminal_reserve. ``terminal_set = "lmi"`` (default)
+    enlarges Chen–Allgöwer's Ω_α to the largest certified ellipsoid at the level ``alpha``
+    (:func:`~marsecli.control.terminal.enlarged_terminal_set`); ``"chen-allgower"`` keeps it.
+    The ingredients' P and α are those of the set used; Chen–Allgöwer's are in
+    ``checks["terminal_set"]``."""
     try:
         text = Path(config).read_text()
         section = tomllib.loads(text)["mpc"]
@@ -49,6 +63,14 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     reserve = np.asarray(section.get("input_reserve", np.zeros(7)), float)
     if reserve.shape != (7,) or np.any(reserve < 0):
         raise InputError(f"{config}: [mpc] input_reserve needs 7 values >= 0 (rad/s^2)")
+    inner = np.asarray(section.get("terminal_reserve", reserve), float)
+    if inner.shape != (7,) or np.any(inner < 0) or np.any(inner > reserve):
+        raise InputError(
+            f"{config}: [mpc] terminal_reserve needs 7 values between 0 and input_reserve"
+        )
+    method = section.get("terminal_set", "lmi")
+    if method not in ("lmi", "chen-allgower"):
+        raise InputError(f"{config}: [mpc] terminal_set is 'lmi' or 'chen-allgower'")
     model = build_model(arm)
     result = terminal_ingredients(
         -np.asarray(section["K1"], float),
@@ -62,8 +84,33 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
         repair=repair,
         level=section.get("alpha"),
         error_box=None if box is None else np.radians(np.asarray(box, float)),
-        reserve=reserve,
+        reserve=inner,
     )
+    if method == "lmi":
+        if box is None:
+            raise InputError(f"{config}: [mpc] terminal_set = 'lmi' needs terminal_error_box_deg")
+        enlarged = enlarged_terminal_set(
+            result,
+            float(section["dt"]),
+            result.nu_max - inner,
+            np.radians(np.asarray(box, float)),
+            section.get("alpha"),
+        )
+        checks = dict(result.checks)
+        checks["terminal_set"] = {
+            **enlarged.checks,
+            "alpha_chen_allgower": enlarged.alpha_ca,
+            "P_chen_allgower": {
+                "P11": np.diag(enlarged.p_ca)[:7].tolist(),
+                "P12": np.diag(enlarged.p_ca, 7).tolist(),
+                "P22": np.diag(enlarged.p_ca)[7:].tolist(),
+            },
+        }
+        result = dataclasses.replace(result, p=enlarged.p, alpha=enlarged.alpha, checks=checks)
+    else:
+        checks = dict(result.checks)
+        checks["terminal_set"] = {"method": "chen-allgower", "alpha_chen_allgower": result.alpha}
+        result = dataclasses.replace(result, checks=checks)
     return result, section, text, reserve
 
 
@@ -102,19 +149,26 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "horizon": np.array(int(section["horizon"])),
         "dt": np.array(float(section["dt"])),
     }
+    inner = result.checks["terminal_set"].get("P_chen_allgower")
+    if inner is not None:  # block-diagonal per joint: its three diagonals are the whole of it
+        p11, p12, p22 = (np.asarray(inner[key]) for key in ("P11", "P12", "P22"))
+        data["P_chen_allgower"] = np.diag(np.r_[p11, p22]) + np.diag(p12, 7) + np.diag(p12, -7)
     units = {
         "K": "1/s^2, 1/s",
         "Q": "-",
         "R": "-",
-        "P": "-",
+        "P": "- (terminal cost and, at level alpha, the terminal set)",
         "nu_max": "rad/s^2",
         "input_reserve": "rad/s^2 (reference acceleration and friction the box carries)",
+        "P_chen_allgower": "- (Chen-Allgower's set: level alpha_chen_allgower, inside P's)",
         "horizon": "steps",
         "dt": "s",
     }
     attrs = {
         "eta": result.eta,
         "alpha": result.alpha,
+        "terminal_set": result.checks["terminal_set"]["method"],
+        "alpha_chen_allgower": result.checks["terminal_set"]["alpha_chen_allgower"],
         "checks": result.checks,
         "published_P": PUBLISHED_P,
     }
@@ -126,6 +180,7 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "out": str(out),
         "eta": result.eta,
         "alpha": result.alpha,
+        "terminal_set": result.checks["terminal_set"]["method"],
         "checks": result.checks,
         "P11": np.diag(result.p)[:7].tolist(),
         "P12": np.diag(result.p, 7).tolist(),

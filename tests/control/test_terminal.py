@@ -104,3 +104,64 @@ def test_input_box_carries_the_reserve_and_maximises_alpha(arm):
     _corners_fit(arm, model, t.nu_max, seed=4)
     with pytest.raises(InputError, match="cannot carry the reserved"):
         virtual_input_box(arm, model, samples=50, reserve=np.full(7, 100.0))
+
+
+@pytest.fixture(scope="module")
+def enlarged():
+    from marsecli.control.terminal import enlarged_terminal_set
+
+    box = np.radians([5] * 7 + [100] * 7)
+    t = terminal_ingredients(K1, K2, Q, R, NU, eta=3.6, error_box=box, reserve=np.ones(7))
+    room = NU - 1.0
+    return t, enlarged_terminal_set(t, 1e-3, room, box, 1.2), room, box
+
+
+def test_the_enlarged_terminal_set_is_invariant_and_within_the_boxes(enlarged):
+    """Brute force on its boundary and inside: the discrete terminal controller keeps the level
+    from growing, and K ē and ē stay within the input room and the error box."""
+    from marsecli.control.base import joint_step
+
+    t, s, room, box = enlarged
+    assert s.checks["holds"] and s.alpha == 1.2
+    ad, bd = joint_step(1e-3)
+    rng = np.random.default_rng(1)
+    for j in range(7):
+        ix = [j, j + 7]
+        pj, kj = s.p[np.ix_(ix, ix)], t.k[j, ix]
+        chol = np.linalg.cholesky(np.linalg.inv(pj / s.alpha))  # boundary: ē = C [cos, sin]
+        angle = np.linspace(0, 2 * np.pi, 20001)
+        edge = chol @ np.stack([np.cos(angle), np.sin(angle)])
+        inner = edge * rng.uniform(0, 1, angle.size)
+        for e in (edge, inner):
+            after = (ad + np.outer(bd, kj)) @ e
+            level = np.einsum("ai,ab,bi->i", e, pj, e)
+            assert np.all(np.einsum("ai,ab,bi->i", after, pj, after) <= level * (1 + 1e-12))
+            assert np.all(np.abs(kj @ e) <= room[j] * (1 + 1e-7))
+            assert np.all(np.abs(e) <= box[ix, None] * (1 + 1e-7))
+
+
+def test_the_enlarged_terminal_set_contains_chen_allgower_and_satisfies_3_85(enlarged):
+    from marsecli.control.terminal import contains
+
+    t, s, _, _ = enlarged
+    assert s.checks["contains_chen_allgower"] and contains(s.p, s.alpha, t.p, t.alpha)
+    assert min(s.checks["volume_ratio"]) >= 1.0
+    # Chen–Allgöwer's boundary points lie inside the enlarged set
+    rng = np.random.default_rng(2)
+    e = rng.standard_normal((14, 5000))
+    e *= np.sqrt(t.alpha / np.einsum("ai,ab,bi->i", e, t.p, e))
+    assert np.all(np.einsum("ai,ab,bi->i", e, s.p, e) <= s.alpha * (1 + 1e-7))
+    a, b = double_integrator()
+    a_eta = a + b @ t.k + t.eta * np.eye(14)
+    lhs = a_eta.T @ s.p + s.p @ a_eta + t.q + t.k.T @ t.r @ t.k
+    assert np.linalg.eigvalsh(lhs).max() <= 0
+
+
+def test_a_level_at_chen_allgower_keeps_its_set(enlarged):
+    from marsecli.control.terminal import enlarged_terminal_set
+
+    t, _, room, box = enlarged
+    s = enlarged_terminal_set(t, 1e-3, room, box, t.alpha / 2)
+    assert s.alpha == t.alpha and np.array_equal(s.p, t.p)
+    with pytest.raises(InputError, match="positive input room"):
+        enlarged_terminal_set(t, 1e-3, -room, box, 1.2)
