@@ -107,21 +107,30 @@ def _wide_columns(table: CsvTable, arm: str) -> tuple[list[list[int]], str | Non
     """Per arm joint the x, y, z (and state) column indices of a wide header, with the state
     encoding's name; None when the header names no joint."""
     folded = [_fold(h) for h in table.header]
-    columns, encoding = [], None
+    columns, encoding, missing = [], None, []
     for joint in ARM_JOINTS:
         name = _fold(f"{joint}{arm}")
         xyz = []
         for axis in "xyz":
             hits = [k for k, f in enumerate(folded) if f in (name + axis, name + "position" + axis)]
-            if not hits:
-                return None
-            xyz.append(hits[0])
+            if hits:
+                xyz.append(hits[0])
+        if len(xyz) < 3:
+            missing.append(f"{joint}{arm}")
+            continue
         for suffix, kind in _STATE_SUFFIXES:
             if name + suffix in folded:
                 xyz.append(folded.index(name + suffix))
                 encoding = kind
                 break
         columns.append(xyz)
+    if len(missing) == len(ARM_JOINTS):
+        return None
+    if missing:
+        raise InputError(
+            f"{table.path}:{table.header_line}: no column {missing[0]}_X/_Y/_Z (the header names "
+            "the arm's other joints); describe the file with --layout LAYOUT.toml"
+        )
     if len({len(c) for c in columns}) != 1:
         missing = [j for j, c in zip(ARM_JOINTS, columns, strict=True) if len(c) == 3]
         raise InputError(

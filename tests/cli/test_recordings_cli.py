@@ -20,7 +20,7 @@ def test_synth_and_ingest_kinect_end_to_end(tmp_path):
     broken = tmp_path / "broken.csv"
     broken.write_text(raw.read_text().replace("ElbowRight_X", "Elbow_X"))
     assert_one_line_error(
-        marse("ingest", "kinect", broken, "--out", out), "broken.csv:3: no column ElbowRight"
+        marse("ingest", "kinect", broken, "--out", out), "broken.csv:3: no column ElbowRight_X"
     )
     assert out.read_bytes() == before
 
@@ -88,7 +88,10 @@ def test_bad_recordings_through_the_command_line(tmp_path, arm):
     )
     text = _wide_text(_arm_points(arm, POSTURES))
     cases = {
-        "nan.csv": (text.replace("1700000000.033333", "nan"), "nan.csv:5: column 1 is NaN"),
+        "nan.csv": (
+            text.replace("1700000000.033333", "nan"),
+            "nan.csv:5: column Timestamp: nan is not a finite number",
+        ),
         "cut.csv": (text[:-60], "cut.csv:7: "),
         "layout.csv": ("a;b;c\n1;2;3\n", "layout.csv:1: unknown layout"),
     }

@@ -144,7 +144,7 @@ def test_frames_outside_the_limits_are_discarded(tmp_path, arm):
     [
         (lambda text: "", r"empty file"),
         (lambda text: "hello world\n" + text, r"wide.csv:2: 2 fields where the header has 1"),
-        (lambda text: text.replace("ElbowRight_X", "ElbowRite_X"), r":3: unknown layout"),
+        (lambda text: text.replace("ElbowRight_X", "ElbowRite_X"), r":3: no column ElbowRight_X"),
         (lambda text: text.rsplit("\r\n", 2)[0][:-40] + "\r\n", r"wide.csv:6: \d+ fields"),
         (
             lambda text: text.replace("1700000000.033333", "nan"),
