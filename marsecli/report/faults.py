@@ -114,12 +114,12 @@ def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str,
                 if on.attrs.get("protective_stop_s") is not None:
                     ax.axvline(on.attrs["protective_stop_s"], color="C2", lw=1, label="stop")
                 ax.set_xlim(max(faults[0].start - 1.0, 0.0), min(faults[0].start + 3.0, t[-1]))
-            codes = on.data["events/code"]
-            names = [EVENTS[c] for c in codes]
+            # The trial's own list of event names decodes its codes.
+            names = [on.attrs.get("events", EVENTS)[c] for c in on.data["events/code"]]
             marks = [
                 (tt, n)
                 for tt, n in zip(on.data["events/t"], names, strict=True)
-                if n not in ("torque-clamped", "velocity-limited")
+                if n not in ("torque-clamped", "torque-slew-limited", "velocity-limited")
             ]
             for tt, _ in marks:
                 bottom.plot(tt, 0.0, "kv", ms=4)
