@@ -10,14 +10,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from marsecli.errors import InputError
+from marsecli.errors import InputError, UnreachableError
 from marsecli.robot.arm import Arm
-from marsecli.robot.hik import hik
+from marsecli.robot.feasible import SwivelIntervals, feasible_swivel, project_path
+from marsecli.robot.hik import check_joint_limits, hik
 from marsecli.robot.kinematics import euler_to_rotation
 
 __all__ = [
     "INFINITY_AS_PUBLISHED",
     "INFINITY_DEFAULT",
+    "ON_INFEASIBLE",
+    "STATUS_FLAGS",
+    "HikSolution",
     "InfinityExercise",
     "Polynomial",
     "TaskTrajectory",
@@ -25,6 +29,8 @@ __all__ = [
     "infinity_exercise",
     "piecewise",
     "quintic",
+    "solve_task",
+    "status_names",
     "task_to_joint",
 ]
 
@@ -237,3 +243,135 @@ def task_to_joint(
     if swivel is None:
         raise InputError("no swivel angle: give one (radians) or a target file with a psi column")
     return hik(arm, targets.wrist, targets.rotation, swivel, arm.limits(limits_name))
+
+
+#: What to do with a target whose preferred swivel angle leaves the limits: move it to the
+#: nearest feasible one, refuse the whole set (the HIK's behaviour before projection), or drop
+#: the target. Unreachable targets are refused by ``project`` and ``refuse``, dropped by ``skip``.
+ON_INFEASIBLE = ("project", "refuse", "skip")
+#: Per-target status, as bit flags (0 = ok: the preferred ψ is used and feasible).
+STATUS_FLAGS = {
+    "projected": 1,  # ψ moved to the feasible set (by ``shift``)
+    "gp-uncertain": 2,  # the GP's standard deviation is above the threshold
+    "discontinuity": 4,  # ψ jumped to an arc not connected to the previous one (by ``jump``)
+    "unreachable": 8,  # no ψ is feasible (``reason``)
+    "skipped": 16,  # left out of the output (``skip``)
+}
+
+
+def status_names(flags: int) -> list[str]:
+    """The names of a status value's flags (``["ok"]`` for 0)."""
+    return [name for name, bit in STATUS_FLAGS.items() if flags & bit] or ["ok"]
+
+
+@dataclass(frozen=True)
+class HikSolution:
+    """The HIK of a set of targets with projected swivel angles, and what happened to each.
+
+    Attributes
+    ----------
+    q
+        Joint angles, ``(N, 7)`` rad; NaN on targets left out (``kept`` False).
+    psi
+        Swivel angle used, ``(N,)`` rad; ``preferred`` the one the swivel source chose.
+    shift, jump
+        ``psi − preferred`` and the discontinuity arriving at each target, ``(N,)`` rad
+        (:class:`~marsecli.robot.feasible.SwivelPath`).
+    status
+        Flags of :data:`STATUS_FLAGS`, ``(N,)``.
+    kept
+        Targets with a posture, ``(N,)``.
+    sets
+        The feasible swivel sets (None with ``refuse``, which does not compute them).
+    """
+
+    q: NDArray[np.float64]
+    psi: NDArray[np.float64]
+    preferred: NDArray[np.float64]
+    shift: NDArray[np.float64]
+    jump: NDArray[np.float64]
+    status: NDArray[np.int64]
+    kept: NDArray[np.bool_]
+    sets: SwivelIntervals | None
+
+
+def solve_task(
+    arm: Arm,
+    targets: TaskTrajectory,
+    psi: ArrayLike | None = None,
+    limits_name: str | None = None,
+    *,
+    on_infeasible: str = "project",
+    rate_max: float | None = None,
+    uncertain: ArrayLike | None = None,
+) -> HikSolution:
+    """HIK (3.17)–(3.30) of every target with its swivel angle projected onto the feasible set.
+
+    Parameters
+    ----------
+    targets
+        Task-space targets; their ``psi`` is the preferred swivel angle unless ``psi`` is given.
+    limits_name
+        Joint limits to stay in (the arm's first set when ``None``).
+    on_infeasible
+        One of :data:`ON_INFEASIBLE`.
+    rate_max
+        Bound on the swivel rate of projected angles, rad/s (None: nearest feasible angle).
+    uncertain
+        ``(N,)`` booleans: targets whose swivel estimate is unsure (flagged ``gp-uncertain``).
+
+    Raises
+    ------
+    UnreachableError
+        A target without any feasible swivel angle (``project``), with the reason and index.
+    JointLimitError
+        A preferred swivel angle outside the feasible set (``refuse``).
+    """
+    if on_infeasible not in ON_INFEASIBLE:
+        raise InputError(
+            f"unknown --on-infeasible '{on_infeasible}'; use one of {', '.join(ON_INFEASIBLE)}"
+        )
+    preferred = (
+        targets.psi if psi is None else np.broadcast_to(np.asarray(psi, float), targets.t.shape)
+    )
+    if preferred is None:
+        raise InputError("no swivel angle: give one (radians) or a target file with a psi column")
+    preferred = np.asarray(preferred, float)
+    if not np.all(np.isfinite(preferred)):
+        raise InputError("swivel angles contain NaN or infinite values")
+    n = len(targets.t)
+    limits = arm.limits(limits_name)
+    status = np.zeros(n, np.int64)
+    if uncertain is not None:
+        status[np.asarray(uncertain, bool)] |= STATUS_FLAGS["gp-uncertain"]
+    rotation = targets.rotation
+    if on_infeasible == "refuse":
+        q = hik(arm, targets.wrist, rotation, preferred, limits)
+        zero = np.zeros(n)
+        return HikSolution(q, preferred, preferred, zero, zero, status, np.ones(n, bool), None)
+    sets = feasible_swivel(arm, targets.wrist, rotation, limits)
+    if on_infeasible == "project" and np.any(sets.empty):
+        i = int(np.flatnonzero(sets.empty)[0])
+        raise UnreachableError(
+            f"target unreachable within the '{limits.name}' limits, {sets.why(i)}; "
+            "use --on-infeasible skip to leave such targets out",
+            index=i,
+        )
+    path = project_path(sets, preferred, targets.t, rate_max)
+    kept = ~sets.empty
+    status[sets.empty] |= STATUS_FLAGS["unreachable"] | STATUS_FLAGS["skipped"]
+    moved = kept & (path.shift != 0)
+    if on_infeasible == "skip":
+        kept &= ~moved
+        status[moved] |= STATUS_FLAGS["skipped"]
+        used = np.where(kept, preferred, np.nan)
+        jump = np.zeros(n)
+    else:
+        status[moved] |= STATUS_FLAGS["projected"]
+        status[path.jump != 0] |= STATUS_FLAGS["discontinuity"]
+        used, jump = path.psi, path.jump
+    q = np.full((n, 7), np.nan)
+    if np.any(kept):
+        q[kept] = hik(arm, targets.wrist[kept], rotation[kept], used[kept])
+        check_joint_limits(q[kept], limits)  # holds by construction (1e-9 rad)
+    return HikSolution(q, used, preferred, path.shift, jump, status, kept, sets)
