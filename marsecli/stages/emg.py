@@ -43,6 +43,13 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     if iterations < 10:
         raise InputError("--iterations must be at least 10")
     artifact = read_artifact(path, EMG_SCHEMA)
+    classes = list(artifact.attrs.get("classes", MOVEMENTS))
+    if classes != list(MOVEMENTS):
+        raise InputError(
+            f"{path}: its classes are {', '.join(classes)}; the T5.2 classifiers are trained on "
+            f"the seven wrist movements ({', '.join(MOVEMENTS)}): ingest without a label set "
+            "of its own, or map its gestures onto these"
+        )
     splits = _splits(artifact, path)
     y = require(artifact, "windows/label").astype(np.int64)
     y_train, y_val, y_test = (y[splits[k]] for k in ("train", "val", "test"))

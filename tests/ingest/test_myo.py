@@ -344,6 +344,11 @@ def test_gesture_names_of_ones_own(tmp_path):
     own = ingest_myo([tmp_path], tmp_path / "own.h5", classes=("fist", "open"))
     assert own["per_class"] == {"fist": 16, "open": 16}  # 17 windows, the first primes
     assert read_artifact(tmp_path / "own.h5", "marse.emg/1").attrs["classes"] == ["fist", "open"]
+    from marsecli.stages.emg import train as train_emg
+
+    with pytest.raises(InputError, match=r"own.h5: its classes are fist, open; the T5.2"):
+        train_emg(tmp_path / "own.h5", tmp_path / "cnn.h5")
+    assert not (tmp_path / "cnn.h5").exists()
 
 
 def test_a_gap_beyond_max_gap_is_refused_and_a_shorter_one_splits(tmp_path):
