@@ -58,22 +58,32 @@ def inspect(
         return
     for d in described:
         typer.echo(f"{d.path}: {d.layout} ({d.family}), recognised by {d.evidence}")
-        for key, value in d.facts.items():
-            shown = json.dumps(value) if isinstance(value, dict | list) else value
-            typer.echo(f"  {key}: {shown}")
-        kept = {k: v for k, v in d.ingest.items() if isinstance(v, int) and "kept" in k}
-        dropped = {
-            k: v
-            for k, v in d.ingest.items()
-            if isinstance(v, int) and v and k.startswith(("dropped", "discarded", "lost"))
-        }
-        typer.echo(
-            "  ingest would keep: "
-            + (", ".join(f"{k} {v}" for k, v in kept.items()) or json.dumps(d.ingest))
-        )
-        typer.echo(
-            "  and drop: " + (", ".join(f"{k} {v}" for k, v in dropped.items()) or "nothing")
-        )
+        for line in _outline(d.facts, 1):
+            typer.echo(line)
+        typer.echo("  ingest would give:")
+        for line in _outline(d.ingest, 2):
+            typer.echo(line)
         for warning in d.warnings:
             typer.echo(f"  warning: {warning}")
         typer.echo(f"  run: {d.command}")
+
+
+def _outline(value: dict, depth: int) -> list[str]:
+    """Nested facts as indented ``key: value`` lines (short lists and scalars on one line)."""
+    lines = []
+    for key, item in value.items():
+        pad = "  " * depth
+        if isinstance(item, dict) and item:
+            lines.append(f"{pad}{key}:")
+            lines += _outline(item, depth + 1)
+        elif isinstance(item, list) and any(isinstance(x, dict | list) for x in item):
+            lines.append(f"{pad}{key}:")
+            lines += [f"{pad}  - {json.dumps(x)}" for x in item]
+        elif isinstance(item, list) and len(item) > 3:
+            lines.append(f"{pad}{key}:")
+            lines += [f"{pad}  - {x}" for x in item]
+        else:
+            lines.append(
+                f"{pad}{key}: {', '.join(map(str, item)) if isinstance(item, list) else item}"
+            )
+    return lines
