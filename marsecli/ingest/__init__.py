@@ -1,1 +1,1 @@
-"""Ingest of real recordings: Kinect v2 skeletons, Myo armbands, NinaPro DB5 (FORMATS.md)."""
+"""Ingest of real recordings: Kinect v2 skeletons, Myo armbands, NinaPro DB5 (docs/formats.md)."""

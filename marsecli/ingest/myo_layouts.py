@@ -1,6 +1,6 @@
 """Which Myo recorder wrote a file, which stream it holds and which session it belongs to.
 
-A file's layout is recognised from its header (FORMATS.md §Myo), never from its name alone; the
+A file's layout is recognised from its header (docs/formats.md, Myo), never from its name alone; the
 name gives the session it belongs to and, for the two headers that several streams share, the
 stream:
 
@@ -21,8 +21,8 @@ myo-python         ``index,timestamp,0,1,…,7``                            ``<n
                    acceleration_x…z``                                     ``.csv``, ``-meta.yaml``
 =================  ====================================================  =====================
 
-The myo-python / gesture-recorder layout follows FORMATS.md as documented; no public recorder
-writing it could be found to confirm it. Also recognised and ignored: ``labels*.csv``
+The myo-python / gesture-recorder layout follows the layout documented in docs/formats.md; no
+public recorder writing it could be found to confirm it. Also recognised and ignored: ``labels*.csv``
 (``start_us,end_us,movement``, read by the ingest) and the Myo Data Capture user's session index
 (``timestamp,wear,description``).
 """

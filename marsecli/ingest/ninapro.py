@@ -1,4 +1,4 @@
-"""NinaPro DB5 exercise-2 files → EMG windows of the seven wrist classes (FORMATS.md §NinaPro).
+"""NinaPro DB5 exercise-2 files → EMG windows of the seven wrist classes (docs/formats.md, NinaPro).
 
 DB5 records 16 EMG channels at 200 Hz from two Myo armbands on the forearm (columns 1–8 the first,
 9–16 the second, tilted 22.5°). Exercise 2 holds the wrist movements; within the exercise they are

@@ -1,4 +1,4 @@
-"""Synthetic recordings in the real file layouts (FORMATS.md), with their ground truth.
+"""Synthetic recordings in the real file layouts (docs/formats.md), with their ground truth.
 
 Every file written here says it is synthetic, with the generator's name, version and seed.
 """

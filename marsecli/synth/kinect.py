@@ -1,4 +1,4 @@
-"""Synthetic Kinect v2 skeleton recordings (FORMATS.md §Kinect) with ground truth.
+"""Synthetic Kinect v2 skeleton recordings (docs/formats.md, Kinect) with ground truth.
 
 The subject stands facing the sensor (2.2 m away, sensor 0.9 m above the floor) and moves the
 right arm (:mod:`marsecli.human.motion`); the rest of the body stands still but sways (an

@@ -1,4 +1,4 @@
-"""Synthetic two-armband Myo sessions in the Myo Data Capture layout (FORMATS.md §Myo).
+"""Synthetic two-armband Myo sessions in the Myo Data Capture layout (docs/formats.md, Myo).
 
 Two scripts:
 
