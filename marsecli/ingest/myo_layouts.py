@@ -22,9 +22,9 @@ myo-python         ``index,timestamp,0,1,…,7``                            ``<n
 =================  ====================================================  =====================
 
 The myo-python / gesture-recorder layout follows the layout documented in docs/formats.md; no
-public recorder writing it could be found to confirm it. Also recognised and ignored: ``labels*.csv``
-(``start_us,end_us,movement``, read by the ingest) and the Myo Data Capture user's session index
-(``timestamp,wear,description``).
+public recorder writing it could be found to confirm it. Also recognised and ignored:
+``labels*.csv`` (``start_us,end_us,movement``, read by the ingest) and the Myo Data Capture
+user's session index (``timestamp,wear,description``).
 """
 
 import re
