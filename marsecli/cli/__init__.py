@@ -33,6 +33,7 @@ from marsecli.cli.app import (
 from marsecli.cli.myo import warn_saturation
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
+from marsecli.io.outputs import install_signal_handlers
 from marsecli.report import RESULTS
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
@@ -873,4 +874,5 @@ def _fmt(values: list[float], digits: int = 2) -> str:
 
 def main() -> None:
     """Console entry point."""
+    install_signal_handlers()
     sys.exit(app())

@@ -15,6 +15,7 @@ import typer
 
 from marsecli import __version__
 from marsecli.errors import MarseError
+from marsecli.io.outputs import Stopped, command_scope
 from marsecli.tasks import SCHEDULER_HELP
 
 __all__ = [
@@ -76,18 +77,31 @@ def fail(message: str) -> None:
 
 
 def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn known bad input raised inside ``command`` into ``error: …`` and exit 1."""
+    """Run ``command`` as one command of the output layer (its inputs are never its outputs);
+    turn known bad input into ``error: …`` and exit 1, and a signal into one line and exit
+    130 (SIGINT) or 143 (SIGTERM), leaving any output being written as it was."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
-            return command(*args, **kwargs)
+            with command_scope():
+                return command(*args, **kwargs)
         except MarseError as exc:
             fail(str(exc))
-        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-            fail(f"{exc.filename}: {exc.strerror}")
+        except OSError as exc:
+            where = exc.filename or "a file"
+            fail(f"{where}: {exc.strerror or exc}")
+        except KeyboardInterrupt:
+            _stopped("SIGINT", 130)
+        except Stopped as exc:
+            _stopped(str(exc), exc.code)
 
     return wrapper
+
+
+def _stopped(name: str, code: int) -> None:
+    typer.echo(f"error: stopped by {name}; the output being written was left as it was", err=True)
+    raise typer.Exit(code)
 
 
 def _version(value: bool) -> None:

@@ -4,18 +4,15 @@ Every artifact carries the root attributes ``marse_version``, ``schema`` (``mars
 ``created`` (ISO 8601, UTC), ``config`` (the TOML text used) and ``inputs`` (JSON list of
 ``{"path", "sha256"}``). Every dataset carries ``units``. Arrays are time-major.
 
-Writes go to a temporary file in the destination folder, which is renamed over the destination
-only once complete, so a failed run leaves no partial file and never damages an earlier one.
+Writes go through the output layer (:mod:`marsecli.io.outputs`): a temporary file beside the
+destination, renamed over it only once complete, so a failed run leaves no partial file and
+never damages an earlier one.
 """
 
-import contextlib
 import hashlib
 import json
-import os
 import re
-import shutil
-import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,6 +24,7 @@ from numpy.typing import NDArray
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
+from marsecli.io.outputs import atomic_dir, atomic_path, note_input
 
 __all__ = [
     "Artifact",
@@ -95,41 +93,6 @@ def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:
     return [{"path": str(p), "sha256": file_sha256(Path(p))} for p in paths]
 
 
-@contextlib.contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it over ``path`` only on success."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-
-
-@contextlib.contextmanager
-def atomic_dir(path: Path) -> Iterator[Path]:
-    """Yield a new temporary folder beside ``path``; on success it replaces ``path`` (an earlier
-    folder there is removed only after the new one is in place), on failure it is removed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
-    try:
-        yield tmp
-        old = None
-        if path.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
-            os.replace(path, old / path.name)
-        os.replace(tmp, path)
-        if old is not None:
-            shutil.rmtree(old)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-
-
 def write_artifact(path: Path, artifact: Artifact) -> None:
     """Write ``artifact`` to ``path`` atomically. Every dataset must have units."""
     _parse_schema(artifact.schema)
@@ -157,6 +120,7 @@ def read_artifact(path: Path, schema: str) -> Artifact:
     kind, version = _parse_schema(schema)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
+    note_input(path)
     try:
         with h5py.File(path, "r") as h5:
             found = str(h5.attrs.get("schema", ""))

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.io.outputs import note_input
 
 __all__ = ["CsvTable", "read_csv", "read_text_lines"]
 
@@ -59,6 +60,7 @@ def read_text_lines(path: Path) -> list[str]:
         raise InputError(
             f"{path}: {size / 2**30:.1f} GiB is larger than the {MAX_BYTES >> 30} GiB read"
         )
+    note_input(path)
     raw = path.read_bytes()
     if b"\0" in raw[: 1 << 16]:
         raise InputError(f"{path}: not a text file")
@@ -186,6 +188,8 @@ class CsvTable:
                         ndmin=2,
                         comments=None,
                     )
+                    if len(values) != len(block):
+                        raise ValueError("a quoted field spans lines")
                     break
                 except ValueError:
                     continue
@@ -303,6 +307,9 @@ def _check_width(table: CsvTable) -> CsvTable:
     """Fix the table's width from the header (or the first row), tolerating one trailing
     separator on either side; refuse any other difference in the number of fields."""
     rows, delimiter = table.rows, table.delimiter
+    unbalanced = next((k for k, r in enumerate(rows) if r.count('"') % 2), None)
+    if unbalanced is not None:
+        raise InputError(f"{table.path}:{table.lines[unbalanced]}: a quote (\") is not closed")
     counts = _field_counts(rows, delimiter)
     header, trailing = table.header, ""
     if len(header) > 1 and header[-1] == "":

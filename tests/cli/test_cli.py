@@ -125,7 +125,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
             ["--swivel", "0"],
             "vertical axis through the shoulder",
         ),
-        (TARGET_HEADER + "\n0,nan,0,0.3,3.14,0,0\n", ["--swivel", "0"], "NaN or infinite"),
+        (TARGET_HEADER + "\n0,nan,0,0.3,3.14,0,0\n", ["--swivel", "0"], "nan is not a finite number"),
         (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no swivel angle"),
         (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", ["--swivel", "nan"], "--swivel must be"),
         (
@@ -148,7 +148,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
             ["--swivel", "0", "--robot", "no.toml"],
             "no such arm file",
         ),
-        ("garbage\x00\xff", ["--swivel", "0"], "missing column"),
+        ("garbage\x00\xff", ["--swivel", "0"], "not a text file"),
     ],
 )
 def test_bad_input_gives_one_error_line(tmp_path, body, args, fragment):
