@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError, UnreachableError
 from marsecli.robot.arm import Arm
-from marsecli.robot.feasible import SwivelIntervals, feasible_swivel, project_path
+from marsecli.robot.feasible import REASONS, SwivelIntervals, feasible_swivel, project_path
 from marsecli.robot.hik import check_joint_limits, hik
 from marsecli.robot.kinematics import euler_to_rotation
 
@@ -353,8 +353,8 @@ def solve_task(
     if on_infeasible == "project" and np.any(sets.empty):
         i = int(np.flatnonzero(sets.empty)[0])
         raise UnreachableError(
-            f"target unreachable within the '{limits.name}' limits, {sets.why(i)}; "
-            "use --on-infeasible skip to leave such targets out",
+            f"{sets.why(i)} (unreachable, {REASONS[int(sets.reason[i])]}, within the "
+            f"'{limits.name}' limits); use --on-infeasible skip to leave such targets out",
             index=i,
         )
     path = project_path(sets, preferred, targets.t, rate_max)

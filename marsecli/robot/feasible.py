@@ -72,6 +72,7 @@ REASONS = {
 }
 #: Below this sin θ₄ the arm counts as straight (code 6 of :data:`REASONS`).
 STRAIGHT_TOL = 1e-7
+_CHUNK = 50_000  # targets per pass (the arc tests hold ~41 x 7 angles per target)
 # Rows of SwivelForms.coef: (N₁, D₁, f₂, N₃, D₃, N₅, D₅, f₆, N₇, D₇).
 _ATAN2 = ((0, 0, 1), (2, 3, 4), (4, 5, 6), (6, 8, 9))  # (joint, numerator row, denominator row)
 _N_ROWS = 10
@@ -280,33 +281,38 @@ class SwivelIntervals:
         """Why target ``i`` has no feasible swivel angle (empty string when it has one)."""
         code = int(self.reason[i])
         name = self.limits.name
+        if code == 1 and self.distance[i] > self.reach[1]:
+            return (
+                f"the wrist target is {self.distance[i]:.4f} m from the shoulder but the arm "
+                f"reaches {self.reach[1]:.4f} m; bring the target closer"
+            )
         if code == 1:
             return (
-                f"out of reach: the wrist is {self.distance[i]:.4f} m from the shoulder, the arm "
-                f"reaches from {self.reach[0]:.4f} to {self.reach[1]:.4f} m"
+                f"the wrist target is {self.distance[i]:.4f} m from the shoulder, closer than "
+                f"the folded arm allows ({self.reach[0]:.4f} m); move it further away"
             )
         if code == 2:
             lo, hi = math.degrees(self.limits.lower[3]), math.degrees(self.limits.upper[3])
             return (
-                f"out of reach: the wrist is {self.distance[i]:.4f} m from the shoulder, which "
-                f"needs the elbow at q4 = {math.degrees(self.q4[i]):.2f} deg, outside the "
+                f"the wrist target is {self.distance[i]:.4f} m from the shoulder, which needs "
+                f"the elbow at q4 = {math.degrees(self.q4[i]):.2f} deg, outside the "
                 f"'{name}' range [{lo:.1f}, {hi:.1f}] deg"
             )
         if code == 3:
-            return f"out of reach: no swivel angle keeps joints 1-3 inside the '{name}' limits"
+            return f"no swivel angle keeps joints 1-3 inside the '{name}' limits"
         if code == 4:
             return (
-                "wrist orientation impossible: the shoulder admits swivel angles, but none "
-                f"keeps joints 5-7 inside the '{name}' limits at this orientation"
+                "the wrist orientation is impossible: the shoulder admits swivel angles, but "
+                f"none keeps joints 5-7 inside the '{name}' limits at this orientation"
             )
         if code == 5:
             return (
-                "singular: the wrist is on the vertical through the shoulder, where the swivel "
-                "angle is undefined"
+                "the wrist is on the vertical axis through the shoulder, where the swivel angle "
+                "is undefined (elbow singular); move the target off that axis"
             )
         if code == 6:
             return (
-                "singular: the arm is straight (q4 = 0), the elbow circle is a point and joints "
+                "the arm is straight (q4 = 0): the elbow circle is a point and joints "
                 "3 and 5 turn about one axis; bring the target a little closer"
             )
         return ""
@@ -350,35 +356,18 @@ def feasible_swivel(
     _, dist, reason = _geometry(arm, wrist)
     lo, hi = np.asarray(limits.lower), np.asarray(limits.upper)
     q4 = np.full(n, np.nan)
-    lower = np.full((n, 1), np.nan)
-    upper = np.full((n, 1), np.nan)
-    ok = np.flatnonzero(reason == 0)
-    if len(ok):
-        forms = swivel_forms(arm, wrist[ok], rotation[ok])
-        q4[ok] = forms.q4
-        roots = _roots(_boundary_equations(forms, limits)).reshape(len(ok), -1)
-        cuts = np.sort(np.where(np.isfinite(roots), roots, math.pi), -1)
-        cuts = np.concatenate(
-            [np.full((len(ok), 1), -math.pi), cuts, np.full((len(ok), 1), math.pi)], 1
-        )
-        width = np.diff(cuts, axis=1)
-        q_mid = forms_joints(forms, 0.5 * (cuts[:, 1:] + cuts[:, :-1]))
-        shoulder_ok = _inside(q_mid, lo, hi, slice(0, 4))
-        feasible = shoulder_ok & _inside(q_mid, lo, hi, slice(4, 7))
-        feasible = _fill_degenerate(feasible, width > 1e-12)
-        sub_reason = np.zeros(len(ok), np.int8)
-        elbow_out = (forms.q4 < lo[3]) | (forms.q4 > hi[3])
-        none = ~feasible.any(1)
-        sub_reason[none & ~shoulder_ok.any(1)] = 3
-        sub_reason[none & shoulder_ok.any(1)] = 4
-        sub_reason[elbow_out] = 2
-        sub_reason[np.abs(np.sin(forms.q4)) < STRAIGHT_TOL] = 6
-        reason[ok] = sub_reason
-        arc_lo, arc_hi = _runs(feasible, cuts)
-        m = arc_lo.shape[1]
-        lower = np.full((n, m), np.nan)
-        upper = np.full((n, m), np.nan)
-        lower[ok], upper[ok] = arc_lo, arc_hi
+    pieces = []
+    for start in range(0, n, _CHUNK):
+        part = np.arange(start, min(start + _CHUNK, n))
+        ok = part[reason[part] == 0]
+        if len(ok):
+            arc_lo, arc_hi, reason[ok], q4[ok] = _arcs(arm, wrist[ok], rotation[ok], lo, hi, limits)
+            pieces.append((ok, arc_lo, arc_hi))
+    m = max([piece[1].shape[1] for piece in pieces], default=1)
+    lower = np.full((n, m), np.nan)
+    upper = np.full((n, m), np.nan)
+    for ok, arc_lo, arc_hi in pieces:
+        lower[ok, : arc_lo.shape[1]], upper[ok, : arc_hi.shape[1]] = arc_lo, arc_hi
     return SwivelIntervals(
         lower,
         upper,
@@ -388,6 +377,30 @@ def feasible_swivel(
         q4,
         (abs(arm.d_e - arm.d_w), arm.d_e + arm.d_w),
     )
+
+
+def _arcs(
+    arm: Arm, wrist: NDArray, rotation: NDArray, lo: NDArray, hi: NDArray, limits: JointLimits
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Arcs (lower, upper), reason codes and θ₄ of reachable, regular wrist poses."""
+    forms = swivel_forms(arm, wrist, rotation)
+    roots = _roots(_boundary_equations(forms, limits)).reshape(len(wrist), -1)
+    cuts = np.sort(np.where(np.isfinite(roots), roots, math.pi), -1)
+    ends = np.full((len(wrist), 1), math.pi)
+    cuts = np.concatenate([-ends, cuts, ends], 1)
+    q_mid = forms_joints(forms, 0.5 * (cuts[:, 1:] + cuts[:, :-1]))
+    shoulder_ok = _inside(q_mid, lo, hi, slice(0, 4))
+    feasible = shoulder_ok & _inside(q_mid, lo, hi, slice(4, 7))
+    feasible = _fill_degenerate(feasible, np.diff(cuts, axis=1) > 1e-12)
+    reason = np.zeros(len(wrist), np.int8)
+    none = ~feasible.any(1)
+    reason[none & ~shoulder_ok.any(1)] = 3
+    reason[none & shoulder_ok.any(1)] = 4
+    reason[(forms.q4 < lo[3]) | (forms.q4 > hi[3])] = 2
+    reason[np.abs(np.sin(forms.q4)) < STRAIGHT_TOL] = 6
+    feasible &= (reason == 0)[:, None]
+    arc_lo, arc_hi = _runs(feasible, cuts)
+    return arc_lo, arc_hi, reason, forms.q4
 
 
 def _fill_degenerate(mask: NDArray, real: NDArray) -> NDArray:

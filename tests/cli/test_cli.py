@@ -135,8 +135,13 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
         ),
         (
             TARGET_HEADER + "\n0,0.3,-0.1,0.3,3.14,0,0\n",
-            ["--swivel", "1.5"],
+            ["--swivel", "1.5", "--on-infeasible", "refuse"],
             "outside the 'workspace' range",
+        ),
+        (
+            TARGET_HEADER + "\n0,0.3,-0.1,0.3,3.14,0,0\n",
+            ["--swivel", "1.5", "--on-infeasible", "ignore"],
+            "unknown --on-infeasible 'ignore'",
         ),
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",

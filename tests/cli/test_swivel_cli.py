@@ -157,3 +157,140 @@ def test_infinity_exercise_with_the_gp_swivel(trained, tmp_path):
     assert result.returncode == 0, result.stderr
     psi = read_table(out, ["psi"])["psi"]
     assert np.ptp(psi) > 0  # the model chose, not the fixed -10 deg
+
+
+@pytest.fixture(scope="module")
+def natural(tmp_path_factory):
+    """Unseen natural reaching (subject 2, its own seed) kept where the posture is inside the
+    robot's workspace limits: targets by FK of those postures on the robot."""
+    from marsecli.human.anthropometry import subject_by_name
+    from marsecli.human.motion import generate_motion
+    from marsecli.io.tables import write_targets
+    from marsecli.robot.arm import ets_marse
+    from marsecli.robot.hik import limit_excess
+    from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
+    from marsecli.trajectories import TaskTrajectory
+
+    robot = ets_marse()
+    rng = np.random.default_rng(22)
+    motion = generate_motion(subject_by_name("subject-2", 22), "reaching", rng, duration=20)
+    q = motion.q[::4]
+    q = q[limit_excess(q, robot.limits("workspace")).max(1) == 0]
+    pose = forward_kinematics(robot, q)
+    path = tmp_path_factory.mktemp("natural") / "targets.csv"
+    t = np.arange(len(q)) * 0.04
+    write_targets(path, TaskTrajectory(t, pose.wrist, rotation_to_euler(pose.rotation), None))
+    return path, pose
+
+
+@pytest.mark.parametrize("source", ["gp", "discomfort", "jacobian", "number"])
+def test_ik_answers_every_natural_target_inside_the_limits(trained, natural, tmp_path, source):
+    """Issue 18: every swivel source gives a posture for every target whose true posture is
+    inside the limits, inside them, with FK(q) = target to 1e-9; the status names every
+    projection."""
+    from marsecli.io.artifacts import read_artifact
+    from marsecli.robot.arm import ets_marse
+    from marsecli.robot.hik import limit_excess
+    from marsecli.robot.kinematics import forward_kinematics
+
+    targets, pose = natural
+    spec = {
+        "gp": f"gp:{trained['gp']}",
+        "discomfort": f"discomfort:{trained['dis']}",
+        "jacobian": "jacobian",
+        "number": "1.2",  # an elbow far up and out: infeasible for many targets
+    }[source]
+    out = tmp_path / "q.h5"
+    result = marse("ik", targets, "--out", out, "--swivel", spec, "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    art = read_artifact(out, "marse.joints/1")
+    q, status, shift = art.data["q"], art.data["status"].astype(int), art.data["psi_shift"]
+    assert summary["rows"] == summary["targets_in"] == len(pose.wrist) == len(q)
+    arm = ets_marse()
+    assert limit_excess(q, arm.limits("workspace")).max() == 0.0
+    back = forward_kinematics(arm, q)
+    assert np.abs(back.wrist - pose.wrist).max() < 1e-9
+    assert np.abs(back.rotation - pose.rotation).max() < 1e-9
+    # Every projection is named, in the file and in --json, and nothing else is.
+    np.testing.assert_array_equal((status & 1) != 0, shift != 0)
+    listed = {row["line"] for row in summary["targets"] if "projected" in row["status"]}
+    assert listed == {int(i) + 2 for i in np.flatnonzero(shift)}
+    assert summary["status_counts"]["projected"] == len(listed)
+    np.testing.assert_allclose(art.data["psi"] - art.data["psi_pref"], shift, atol=1e-12)
+    if source == "number":
+        assert listed, "a constant 1.2 rad should need projection somewhere"
+
+
+def test_refuse_skip_and_unreachable_targets(tmp_path):
+    """refuse keeps today's error; skip leaves targets out by name; an unreachable target is
+    refused with its reason under project. The first target's feasible set is about
+    [-1.03, 0.42] rad: psi = -0.3 is feasible there, 1.5 is not."""
+    pose = "0.32,0.18,0.36,3.1416,0.05,0.05"
+    targets = tmp_path / "t.csv"
+    targets.write_text(
+        f"{TARGET_HEADER},psi\n0,{pose},-0.3\n1,0.9,0.1,0.3,3.1416,0,0,0\n2,{pose},1.5\n"
+    )
+    out = tmp_path / "q.csv"
+    assert_one_line_error(marse("ik", targets, "--out", out), "t.csv:3: the wrist target is")
+    assert not out.exists()
+    result = marse("ik", targets, "--out", out, "--on-infeasible", "skip", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    rows = {row["line"]: row for row in summary["targets"]}
+    assert set(rows) == {3, 4} and summary["rows"] == 1
+    assert rows[3]["reason"] == "out-of-reach" and "unreachable" in rows[3]["status"]
+    assert "but the arm reaches" in rows[3]["detail"]
+    assert rows[4]["status"] == ["skipped"] and rows[4]["shift_rad"] < -1.0
+    assert read_table(out, ["t"])["t"].tolist() == [0.0]
+    text = marse("ik", targets, "--out", out, "--on-infeasible", "skip")
+    assert "warning: 2 targets left out, first: 3 (out-of-reach), 4" in text.stderr
+    one = tmp_path / "one.csv"
+    one.write_text(f"{TARGET_HEADER},psi\n0,{pose},-0.3\n1,{pose},1.5\n")
+    assert_one_line_error(
+        marse("ik", one, "--out", out, "--on-infeasible", "refuse"), "one.csv:3: joint"
+    )
+    projected = marse("ik", one, "--out", out, "--json")
+    row = json.loads(projected.stdout)["targets"][0]
+    assert row["line"] == 3 and row["status"] == ["projected"]
+    assert row["shift_rad"] == pytest.approx(0.42283 - 1.5, abs=1e-4)
+
+
+def test_a_jump_between_swivel_bands_is_flagged(tmp_path):
+    """A target held still whose feasible set is two arcs, about [-0.93, -0.17] and
+    [1.29, 1.89] rad, while the preferred swivel sweeps from one to the other through the gap:
+    one discontinuity, at the gap's middle, of the gap's size; with --swivel-rate the angle
+    stays in its band instead (none)."""
+    from marsecli.robot.arm import ets_marse
+    from marsecli.robot.feasible import MARGIN, feasible_swivel
+    from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
+
+    arm = ets_marse()
+    q = np.radians([88.0, 75.1, -21.7, 94.9, 63.5, -21.0, -35.0])
+    pose = forward_kinematics(arm, q)
+    sets = feasible_swivel(arm, pose.wrist[None], pose.rotation[None], arm.limits("workspace"))
+    (a0, a1), (b0, b1) = sets.arcs(0)
+    psi = np.linspace(0.5 * (a0 + a1), 0.5 * (b0 + b1), 41)
+    euler = rotation_to_euler(pose.rotation)
+    cells = ",".join(repr(float(v)) for v in (*pose.wrist, *euler))
+    targets = tmp_path / "gap.csv"
+    rows = [f"{i * 0.01},{cells},{float(p)!r}" for i, p in enumerate(psi)]
+    targets.write_text(f"{TARGET_HEADER},psi\n" + "\n".join(rows) + "\n")
+    result = marse("ik", targets, "--out", tmp_path / "q.csv", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    jumps = [row for row in summary["targets"] if "discontinuity" in row["status"]]
+    assert len(jumps) == summary["status_counts"]["discontinuity"] == 1
+    i = jumps[0]["line"] - 2
+    assert psi[i - 1] <= 0.5 * (a1 + b0) < psi[i]
+    assert jumps[0]["jump_rad"] == pytest.approx(b0 - a1 + 2 * MARGIN, abs=1e-9)
+    table = read_table(tmp_path / "q.csv", ["psi_jump", "status"])
+    assert table["psi_jump"][i] == pytest.approx(jumps[0]["jump_rad"])
+    assert int(table["status"][i]) & 4
+    text = marse("ik", targets, "--out", tmp_path / "q.csv")
+    assert f"warning: 1 targets jump between feasible swivel bands, first: {i + 2}" in text.stderr
+    smooth = marse("ik", targets, "--out", tmp_path / "s.csv", "--swivel-rate", "2.0", "--json")
+    assert json.loads(smooth.stdout)["status_counts"]["discontinuity"] == 0
+    held = read_table(tmp_path / "s.csv", ["psi"])["psi"]
+    assert np.all(np.abs(np.diff(held)) <= 2.0 * 0.01 + 1e-12)
+    assert held[-1] == pytest.approx(a1 - MARGIN)

@@ -156,8 +156,8 @@ def test_unreachable_poses_name_their_reason(arm):
     sets = feasible_swivel(arm, wrist, rotation, limits)
     names = [REASONS[int(code)] for code in sets.reason]
     assert names == ["reachable", "out-of-reach", "singular", "out-of-reach", "wrist-orientation"]
-    assert "reaches from" in sets.why(1)
-    assert "vertical through the shoulder" in sets.why(2)
+    assert "but the arm reaches 0.5170 m" in sets.why(1)
+    assert "vertical axis through the shoulder" in sets.why(2)
     assert "q4 = " in sets.why(3) and "'workspace'" in sets.why(3)
     assert "joints 5-7" in sets.why(4)
     assert sets.why(0) == ""
