@@ -570,8 +570,6 @@ def faults(
         scheduler=scheduler,
         workers=workers,
     )
-    with atomic_path(out / "campaign.json") as tmp:
-        tmp.write_text(json.dumps(result, indent=2) + "\n")
     if as_json:
         echo_result(result, True)
         return

@@ -17,10 +17,12 @@ without the supervisor, violations beyond the baseline for spasms, encoder spike
 drop-outs (so the campaign can fail).
 """
 
+import json
 from pathlib import Path
 
 from marsecli.control.controllers import MPC_CONTROLLERS
 from marsecli.errors import InputError
+from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.trials import evaluate, simulate
@@ -96,20 +98,39 @@ def campaign(
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    labels = _trajectory_labels(trajectories)
+    with atomic_dir(out) as folder:
+        grid = (scenarios, schedules, controllers, trajectories, labels)
+        options = (subject, config, mpc, seed, duration, scheduler, workers)
+        result = _run_cells(arm, folder, out, grid, options)
+        (folder / "campaign.json").write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def _trajectory_labels(trajectories: list[str]) -> list[str]:
+    """A file-name label per exercise, unique even when two exercises share a file name."""
+    stems = [Path(t).stem for t in trajectories]
+    return [
+        stem if stems.count(stem) == 1 else f"{stem}-{stems[:k].count(stem) + 1}"
+        for k, stem in enumerate(stems)
+    ]
+
+
+def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -> dict:
+    """Run every cell into ``folder`` (the campaign's folder ``out`` until it is committed)."""
+    scenarios, schedules, controllers, trajectories, labels = grid
+    subject, config, mpc, seed, duration, scheduler, workers = options
     cells, tasks = [], []
     for controller in controllers:
-        for trajectory in trajectories:
+        for trajectory, label in zip(trajectories, labels, strict=True):
             for k, faults in enumerate([(), *schedules]):
                 if controller not in MPC_CONTROLLERS and any(
                     f.kind == "solver-cap" for f in faults
                 ):
                     continue  # no solver to cap
                 for supervised in (True, False):
-                    name = (
-                        f"{controller}_{Path(trajectory).stem}_{k}_{'on' if supervised else 'off'}"
-                    )
-                    path = out / f"{name}.h5"
+                    name = f"{controller}_{label}_{k}_{'on' if supervised else 'off'}"
+                    path = folder / f"{name}.h5"
                     cell = {
                         "controller": controller,
                         "trajectory": trajectory,
@@ -140,7 +161,7 @@ def campaign(
                 "scenario": "none" if k == 0 else scenarios[k - 1],
                 "kinds": sorted({f.kind for f in faults}),
                 "supervisor": supervised,
-                "trial": str(path),
+                "trial": str(out / path.name),
                 "violations": row["violations"],
                 "violation_steps": steps,
                 "beyond_baseline_steps": max(steps - sum(base["violations"].values()), 0),

@@ -12,6 +12,7 @@ from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
@@ -52,8 +53,12 @@ def synth_kinect(
         "synthetic": "true",
     }
     truth = truth_path(out)
-    lines = write_kinect(out, recording, meta, layout)
-    write_truth(truth, recording, person, {**meta, "layout": layout}, _config(meta), lines)
+    # The recording and its truth are one unit: both come from this run, or neither is written.
+    with atomic_files({"recording": out, "truth": truth}) as tmp:
+        lines = write_kinect(tmp["recording"], recording, meta, layout)
+        write_truth(
+            tmp["truth"], recording, person, {**meta, "layout": layout}, _config(meta), lines
+        )
     return {"frames": len(recording.timestamp), "out": str(out), "truth": str(truth)}
 
 
