@@ -16,7 +16,6 @@ Columns are named as the header writes them, or numbered from 1 in a header-less
 """
 
 import difflib
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_states import ENCODINGS
 from marsecli.ingest.timebase import TIME_UNITS
 from marsecli.io.csvtable import CsvTable
+from marsecli.io.inputs import read_toml
 from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
 
 __all__ = ["KinectLayout", "load_layout"]
@@ -62,12 +62,7 @@ class KinectLayout:
 def load_layout(path: Path) -> KinectLayout:
     """Read and check a layout file (module docstring)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such layout file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not a TOML layout file ({exc})") from None
+    data, _ = read_toml(path, "layout file")
     for key in data:
         if key not in _KEYS:
             near = difflib.get_close_matches(key, _KEYS, n=1)

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, emg_windows
+from marsecli.io.inputs import regular_file
 
 __all__ = ["LOCAL_TO_CLASS", "REPETITION_SPLIT", "ninapro_windows", "read_ninapro"]
 
@@ -45,8 +46,7 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
     path = Path(path)
     if armband not in (1, 2):
         raise InputError("--armband must be 1 (columns 1–8) or 2 (columns 9–16)")
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
+    regular_file(path, "MATLAB file")
     try:
         mat = scipy.io.loadmat(path)
     except Exception as exc:  # scipy.io raises many kinds on malformed files; all mean the same

@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.outputs import atomic_dir, atomic_path, note_input
+from marsecli.io.inputs import open_hdf5
+from marsecli.io.outputs import atomic_dir, atomic_path
 
 __all__ = [
     "Artifact",
@@ -118,42 +119,53 @@ def read_artifact(path: Path, schema: str) -> Artifact:
     """Read an artifact, refusing one whose schema kind or version differs from ``schema``."""
     path = Path(path)
     kind, version = _parse_schema(schema)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    note_input(path)
-    try:
-        with h5py.File(path, "r") as h5:
-            found = str(h5.attrs.get("schema", ""))
-            if not found:
-                raise SchemaError(f"{path}: not a marse artifact (no 'schema' attribute)")
-            found_kind, found_version = _parse_schema(found)
-            if found_kind != kind:
-                raise SchemaError(f"{path}: holds '{found}', but '{schema}' is needed here")
-            if found_version != version:
-                raise SchemaError(
-                    f"{path}: schema version {found_version} of '{kind}', but this marse reads "
-                    f"version {version}; regenerate the file with this version of marse"
-                )
-            data, units = {}, {}
+    with open_hdf5(path) as h5:
+        found = str(h5.attrs.get("schema", ""))
+        if not found:
+            raise SchemaError(f"{path}: not a marse artifact (no 'schema' attribute)")
+        found_kind, found_version = _parse_schema(found)
+        if found_kind != kind:
+            raise SchemaError(f"{path}: holds '{found}', but '{schema}' is needed here")
+        if found_version != version:
+            raise SchemaError(
+                f"{path}: schema version {found_version} of '{kind}', but this marse reads "
+                f"version {version}; regenerate the file with this version of marse"
+            )
+        data, units = {}, {}
 
-            def visit(name: str, obj: object) -> None:
-                if isinstance(obj, h5py.Dataset):
-                    data[name] = obj[()]
-                    units[name] = str(obj.attrs.get("units", ""))
+        def visit(name: str, obj: object) -> None:
+            if isinstance(obj, h5py.Dataset):
+                data[name] = obj[()]
+                units[name] = str(obj.attrs.get("units", ""))
 
+        try:
             h5.visititems(visit)
             return Artifact(
                 schema=found,
                 data=data,
                 units=units,
-                attrs=json.loads(h5.attrs.get("attrs", "{}")),
+                attrs=_json_attr(h5, "attrs", {}, path),
                 config=str(h5.attrs.get("config", "")),
-                inputs=json.loads(h5.attrs.get("inputs", "[]")),
+                inputs=_json_attr(h5, "inputs", [], path),
                 created=str(h5.attrs.get("created", "")),
                 marse_version=str(h5.attrs.get("marse_version", "")),
             )
-    except OSError as exc:
-        raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+        except OSError as exc:
+            raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:
+    """A JSON root attribute, refused in one line when it is not valid JSON of the right kind."""
+    raw = h5.attrs.get(name)
+    if raw is None:
+        return default
+    try:
+        value = json.loads(raw)
+    except (TypeError, ValueError):
+        raise SchemaError(f"{path}: its '{name}' attribute is not valid JSON") from None
+    if not isinstance(value, type(default)):
+        raise SchemaError(f"{path}: its '{name}' attribute is not a {type(default).__name__}")
+    return value
 
 
 def require(artifact: Artifact, name: str, shape_tail: tuple[int, ...] = ()) -> NDArray:

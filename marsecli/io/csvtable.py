@@ -33,12 +33,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.io.outputs import note_input
+from marsecli.io.inputs import read_text
 
 __all__ = ["CsvTable", "read_csv", "read_text_lines"]
 
-#: Largest file read, bytes (a 1-hour Kinect recording is ~80 MB).
-MAX_BYTES = 2 << 30
 _BLOCK = 20_000
 _QUOTED = re.compile(r'"(?:[^"]|"")*"')
 _NUMBER = re.compile(
@@ -47,29 +45,9 @@ _NUMBER = re.compile(
 
 
 def read_text_lines(path: Path) -> list[str]:
-    """Every line of a text file without its line end (UTF-8, BOM tolerated), or one clear
-    refusal: a folder, a missing file, a file that is not text or is too large."""
-    path = Path(path)
-    if path.is_dir():
-        raise InputError(f"{path}: is a folder, not a file")
-    try:
-        size = path.stat().st_size
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    if size > MAX_BYTES:
-        raise InputError(
-            f"{path}: {size / 2**30:.1f} GiB is larger than the {MAX_BYTES >> 30} GiB read"
-        )
-    note_input(path)
-    raw = path.read_bytes()
-    if b"\0" in raw[: 1 << 16]:
-        raise InputError(f"{path}: not a text file")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise InputError(f"{path}:{line}: not UTF-8 text (byte {raw[exc.start]:#04x})") from None
-    return text.splitlines()
+    """Every line of a text file without its line end (:func:`~marsecli.io.inputs.read_text`:
+    a regular UTF-8 file within the size bounds), or one clear refusal."""
+    return read_text(Path(path)).splitlines()
 
 
 def _is_number(field: str) -> bool:
@@ -309,7 +287,7 @@ def _check_width(table: CsvTable) -> CsvTable:
     rows, delimiter = table.rows, table.delimiter
     unbalanced = next((k for k, r in enumerate(rows) if r.count('"') % 2), None)
     if unbalanced is not None:
-        raise InputError(f"{table.path}:{table.lines[unbalanced]}: a quote (\") is not closed")
+        raise InputError(f'{table.path}:{table.lines[unbalanced]}: a quote (") is not closed')
     counts = _field_counts(rows, delimiter)
     header, trailing = table.header, ""
     if len(header) > 1 and header[-1] == "":

@@ -30,7 +30,6 @@ massless. The radii are our assumption (sizes of an exoskeleton link with its cu
 """
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -41,6 +40,7 @@ import tomli_w
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.io.inputs import read_toml
 from marsecli.robot.mdh import mdh_transform
 
 __all__ = [
@@ -374,12 +374,7 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
 def arm_from_toml(path: Path) -> Arm:
     """Read an arm from a TOML file in the layout that ``marse model show --toml`` prints."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such arm file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    data, _ = read_toml(path, "arm file")
     return arm_from_dict(data, str(path))
 
 

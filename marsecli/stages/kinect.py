@@ -1,6 +1,5 @@
 """Stages of ``marse synth kinect`` and ``marse ingest kinect``: read, compute, write."""
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
 from marsecli.synth import EPOCH, GENERATOR_VERSION
@@ -69,15 +69,14 @@ def _config(meta: dict) -> str:
 
 def read_calibration(path: Path) -> np.ndarray:
     """The camera-to-base rotation of a calibration TOML (``[camera] rotation = [[…], …]``)."""
+    data, _ = read_toml(Path(path), "calibration file")
     try:
-        data = tomllib.loads(Path(path).read_text())
         rotation = np.asarray(data["camera"]["rotation"], dtype=float)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such calibration file") from None
-    except (tomllib.TOMLDecodeError, KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{path}: needs [camera] rotation = 3x3 matrix ({exc})") from None
     if (
         rotation.shape != (3, 3)
+        or not np.all(np.isfinite(rotation))
         or not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)
         or (np.linalg.det(rotation) < 0)
     ):
