@@ -140,6 +140,13 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _is_own_temp(path: Path) -> bool:
+    """Whether ``path`` is a temporary file of this process's output layer."""
+    return path.name.startswith(".") and f".{_TAG}-{os.getpid()}-" in path.name and (
+        path.name.endswith(".part")
+    )
+
+
 def _temp_name(path: Path, kind: str) -> Path:
     return path.with_name(f".{path.name}.{_TAG}-{os.getpid()}-{secrets.token_hex(4)}.{kind}")
 
@@ -231,6 +238,10 @@ def _prepare(path: Path) -> tuple[Path, int]:
 def atomic_files(paths: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
     """Yield a temporary path per output; on success all are renamed over their targets as one
     unit (module docstring, 4); on failure or a signal none is, and the temporaries go."""
+    own = {key for key, p in paths.items() if _is_own_temp(Path(p))}
+    if own:  # a temporary of an enclosing unit of this run: written in place, renamed by it
+        yield {key: Path(p) for key, p in paths.items()}
+        return
     prepared = {key: _prepare(Path(p)) for key, p in paths.items()}
     temps = {key: _temp_name(target, "part") for key, (target, _) in prepared.items()}
     shown = {key: Path(p) for key, p in paths.items()}

@@ -48,7 +48,10 @@ def test_windows_line_ends_bom_and_extra_columns(tmp_path):
         (HEADER + "\n", "no data rows"),
         (HEADER + "\n0,0.3,0.1,0.3,3.1,0\n", "bad.csv:2: 6 fields"),
         (HEADER + "\n0,0.3,0.1,0.3,3.1,0,x\n", "bad.csv:2: column gamma: .x. is not a number"),
-        (HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n1,0.3,nan,0.3,3.1,0,0\n", "bad.csv:3: column wy: nan is not a finite number"),
+        (
+            HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n1,0.3,nan,0.3,3.1,0,0\n",
+            "bad.csv:3: column wy: nan is not a finite number",
+        ),
         (
             HEADER + "\n0,0.3,0.1,0.3,3.1,0,0\n0,0.3,0.1,0.3,3.1,0,0\n",
             "bad.csv:3: time does not increase",
