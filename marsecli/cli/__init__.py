@@ -310,10 +310,14 @@ def eval_hik(
     ),
     out: Annotated[Path | None, typer.Option(help="Also write the results as JSON here.")] = None,
     robot: RobotOption = None,
+    limits: Annotated[
+        str, typer.Option("--limits", help="Joint limits of the feasible swivel sets.")
+    ] = "workspace",
     as_json: JsonOption = False,
 ) -> None:
-    """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian."""
-    result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot))
+    """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian;
+    T3.6 again with each estimate projected onto its target's feasible swivel set."""
+    result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if out is not None:
         with atomic_path(out) as tmp:
             tmp.write_text(json.dumps(result, indent=2) + "\n")
@@ -343,6 +347,26 @@ def eval_hik(
         )
     )
     typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {result['ranking_holds']}")
+    typer.echo(
+        "T3.6 with projection onto the feasible swivel set (rad): RMS before -> after, "
+        "share projected"
+    )
+    for motion, row in result["T3.6_projected"].items():
+        cells = [
+            f"{m} {row[m]['rms_before']:.4f} -> {row[m]['rms_after']:.4f} "
+            f"({100 * row[m]['projected_share']:.0f} %)"
+            for m in ("jacobian", "discomfort", "gp")
+            if row[m]["rms_after"] is not None
+        ]
+        typer.echo(
+            f"  {motion:18s} "
+            + "   ".join(cells)
+            + ("" if row["ranking_as_thesis"] else "  (ranking differs)")
+        )
+    typer.echo(
+        "ranking GP < discomfort < Jacobian with projection on every motion: "
+        f"{result['ranking_holds_projected']}"
+    )
 
 
 @app.command()

@@ -14,17 +14,18 @@ twice-differentiable q_d with q̇_d, q̈_d.
 Every reference is checked against the joint and velocity limits before a trial starts.
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from marsecli.control.base import Reference
-from marsecli.errors import InputError, JointLimitError
+from marsecli.errors import InputError, JointLimitError, MarseError
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.ingest.myo import MyoSession
 from marsecli.io.tables import read_targets
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.hik import check_joint_limits
 from marsecli.swivel.store import swivel_for_targets
 from marsecli.trajectories import (
@@ -32,12 +33,15 @@ from marsecli.trajectories import (
     TaskTrajectory,
     infinity_exercise,
     piecewise,
+    solve_task,
     task_to_joint,
 )
 
 __all__ = ["TRAJECTORIES", "default_limits", "make_reference", "mirror_reference"]
 
 TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest", "mirror")
+#: How far inside the limits projected task-space references stay, rad (0.06 deg).
+_SPLINE_MARGIN = 1e-3
 _REST_SECONDS = 3.0
 
 
@@ -50,6 +54,37 @@ def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
         q = np.concatenate([q[:-1], q[:1]])
     spline = CubicSpline(t - t[0], q, axis=0, bc_type="periodic" if closed else "not-a-knot")
     return Reference(spline(grid), spline(grid, 1), spline(grid, 2), dt)
+
+
+def _projected_joints(arm: Arm, task: TaskTrajectory, limits: str, path: Path) -> np.ndarray:
+    """HIK of a task-space file with each preferred swivel angle projected onto its feasible
+    set (:func:`~marsecli.trajectories.solve_task`) of limits :data:`_SPLINE_MARGIN` inside
+    ``limits`` (the spline between the samples bends past a joint that rests on its limit); a
+    jump between feasible bands, which the spline would turn into a joint-space leap, is
+    refused by time and size."""
+    box = arm.limits(limits)
+    inner = JointLimits(
+        f"{box.name}, {np.degrees(_SPLINE_MARGIN):.2f} deg inside",
+        tuple(v + _SPLINE_MARGIN for v in box.lower),
+        tuple(v - _SPLINE_MARGIN for v in box.upper),
+    )
+    inset = replace(arm, joint_limits=(inner, *arm.joint_limits))
+    try:
+        solution = solve_task(arm=inset, targets=task, limits_name=inner.name)
+    except MarseError as exc:
+        if exc.index is None:
+            raise
+        raise type(exc)(f"{path}:{exc.index + 2}: {exc}", index=exc.index) from None
+    jumps = np.flatnonzero(solution.jump)
+    if len(jumps):
+        k = int(jumps[0])
+        raise InputError(
+            f"{path}: the swivel angle jumps between feasible bands at t = {task.t[k]:.3f} s "
+            f"(by {solution.jump[k]:.3f} rad, {len(jumps)} jumps in all) to keep the joints "
+            f"inside the '{limits}' limits; smooth it with `marse ik --swivel-rate` and use "
+            "its psi column, or choose another swivel source"
+        )
+    return solution.q
 
 
 def default_limits(trajectory: str) -> str:
@@ -126,7 +161,7 @@ def make_reference(
         targets = read_targets(path)
         psi = swivel_for_targets(arm, targets, swivel, path).psi
         task = TaskTrajectory(targets.t, targets.wrist, targets.euler, psi)
-        reference = _spline(targets.t, task_to_joint(arm, task, None, limits), dt)
+        reference = _spline(targets.t, _projected_joints(arm, task, limits, path), dt)
     try:
         check_joint_limits(reference.q, arm.limits(limits))
     except JointLimitError as exc:

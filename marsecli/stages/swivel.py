@@ -8,7 +8,9 @@ import numpy as np
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
 from marsecli.io.artifacts import input_records, read_artifact, require
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import Arm, JointLimits
+from marsecli.robot.feasible import feasible_swivel, project_path
+from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.stages.kinect import KINECT_SCHEMA
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK
@@ -117,13 +119,23 @@ def tune_discomfort_weights(
     return {"out": str(out), **summary, "thesis": thesis.T3_2["discomfort"]}
 
 
-def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> dict:
+def evaluate_hik(
+    motions: list[Path], gp: Path, discomfort: Path, arm: Arm, limits: str | None = "workspace"
+) -> dict:
     """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query), with
-    the measured swivel angle and every method's estimate, frame by frame."""
+    the measured swivel angle and every method's estimate, frame by frame — and the same with
+    each estimate projected onto its target's feasible swivel set (issue 18): the share of
+    targets projected per method, the RMS before and after, the ranking with projection, and
+    the feasible band of every frame.
+
+    The sets keep joints 1–4 inside ``limits``: the orientation of a Kinect target (3.35) is
+    the hand direction with α = π, not the wearer's hand frame, and for most frames no swivel
+    angle puts joints 5–7 inside the limits at it (``unreachable_share_all_joints``)."""
     if not motions:
         raise InputError("give at least one ingested motion (marse.kinect/1)")
     model, gp_attrs = load_gp(gp)
     weights, dis_attrs = load_discomfort(discomfort)
+    box = arm.limits(limits)
     methods = {
         "jacobian": lambda: JacobianIK(arm).swivel,
         "discomfort": lambda: DiscomfortIK(arm, weights).swivel,
@@ -131,6 +143,8 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
     }
     results, times, counts, synthetic = {}, {name: 0.0 for name in methods}, 0, True
     series: dict[str, dict[str, list[float]]] = {}
+    projected_rms: dict[str, dict] = {}
+    bands: dict[str, dict] = {}
     for path in motions:
         artifact = read_artifact(path, KINECT_SCHEMA)
         h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
@@ -138,6 +152,19 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
         name = Path(path).stem
         results[name] = {}
         series[name] = {"psi": psi.tolist()}
+        rotation = euler_to_rotation(*h[:, 3:].T)
+        full = feasible_swivel(arm, h[:, :3], rotation, box)
+        sets = feasible_swivel(arm, h[:, :3], rotation, _arm_joints(box))
+        live = ~sets.empty
+        after: dict = {
+            "limits": f"{box.name}, joints 1-4",
+            "unreachable_share": float(np.mean(~live)),
+            "unreachable_share_all_joints": float(np.mean(full.empty)),
+            "measured_feasible_share_all_joints": float(np.mean(full.contains(psi))),
+            "measured_feasible_share": float(np.mean(sets.contains(psi)[live]))
+            if live.any()
+            else 0.0,
+        }
         for method, make in methods.items():
             estimator = make()
             start = time.perf_counter()
@@ -145,15 +172,35 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
             times[method] += time.perf_counter() - start
             results[name][method] = wrapped_rms(estimate, psi)
             series[name][method] = estimate.tolist()
+            projection = project_path(sets, estimate)
+            moved = projection.shift[live] != 0
+            after[method] = {
+                "rms_before": wrapped_rms(estimate[live], psi[live]) if live.any() else None,
+                "rms_after": wrapped_rms(projection.psi[live], psi[live]) if live.any() else None,
+                "projected_share": float(np.mean(moved)) if live.any() else 0.0,
+                "max_shift_rad": float(np.abs(projection.shift[live]).max(initial=0.0)),
+                "discontinuities": int(np.count_nonzero(projection.jump)),
+            }
+            series[name][f"{method}_projected"] = _listed(projection.psi)
         results[name]["ranking_as_thesis"] = (
             results[name]["gp"] < results[name]["discomfort"] < results[name]["jacobian"]
         )
+        after["ranking_as_thesis"] = (
+            after["gp"]["rms_after"]
+            < after["discomfort"]["rms_after"]
+            < after["jacobian"]["rms_after"]
+            if live.any()
+            else False
+        )
+        projected_rms[name] = after
+        bands[name] = {"lower": _listed(sets.lower), "upper": _listed(sets.upper)}
         if name in thesis.T3_6:
             results[name]["thesis"] = thesis.T3_6[name]
         counts += len(h)
     per_query_ms = {m: 1000.0 * t / counts for m, t in times.items()}
     return {
         "T3.6_rms_rad": results,
+        "T3.6_projected": projected_rms,
         "T3.3_per_query_ms": {"ours": per_query_ms, "thesis": thesis.T3_3_MS},
         "T3.2_training": {
             "ours": {
@@ -163,7 +210,23 @@ def evaluate_hik(motions: list[Path], gp: Path, discomfort: Path, arm: Arm) -> d
             "thesis": thesis.T3_2,
         },
         "ranking_holds": all(r["ranking_as_thesis"] for r in results.values()),
+        "ranking_holds_projected": all(r["ranking_as_thesis"] for r in projected_rms.values()),
         "synthetic_data": synthetic,
         "samples": counts,
         "swivel_series_rad": series,  # measured ψ and each method's estimate, frame by frame
+        "feasible_band_rad": bands,  # arcs (lower, upper) of the feasible ψ of every frame
     }
+
+
+def _arm_joints(box: JointLimits) -> JointLimits:
+    """``box`` on joints 1–4, joints 5–7 free."""
+    return JointLimits(
+        f"{box.name}, joints 1-4",
+        (*box.lower[:4], -np.pi, -np.pi, -np.pi),
+        (*box.upper[:4], np.pi, np.pi, np.pi),
+    )
+
+
+def _listed(values: np.ndarray) -> list:
+    """``values`` as nested lists with None for NaN (JSON has no NaN)."""
+    return np.where(np.isfinite(values), values, None).tolist()

@@ -30,3 +30,17 @@ def test_the_thesis_ranking_holds_on_unseen_motions(tmp_path, arm):
     assert result["ranking_holds"] and result["synthetic_data"]
     assert set(result["T3.3_per_query_ms"]["ours"]) == {"gp", "discomfort", "jacobian"}
     assert np.isfinite(result["T3.2_training"]["ours"]["gp"]["test_rms"])
+    # Issue 18: the same ranking with every estimate projected onto the feasible swivel set.
+    after = result["T3.6_projected"]
+    for motion in ("pick-and-place", "diagonal-reaching", "elbow-flexion"):
+        row = after[motion]
+        assert (
+            row["gp"]["rms_after"] < row["discomfort"]["rms_after"] < row["jacobian"]["rms_after"]
+        )
+        for method in ("gp", "discomfort", "jacobian"):
+            assert 0.0 <= row[method]["projected_share"] <= 1.0
+            if row[method]["projected_share"] == 0.0:
+                assert row[method]["rms_after"] == row[method]["rms_before"]
+        lower = result["feasible_band_rad"][motion]["lower"]
+        assert len(lower) == len(result["swivel_series_rad"][motion]["psi"])
+    assert result["ranking_holds_projected"]
