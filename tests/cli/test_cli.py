@@ -125,7 +125,11 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
             ["--swivel", "0"],
             "vertical axis through the shoulder",
         ),
-        (TARGET_HEADER + "\n0,nan,0,0.3,3.14,0,0\n", ["--swivel", "0"], "nan is not a finite number"),
+        (
+            TARGET_HEADER + "\n0,nan,0,0.3,3.14,0,0\n",
+            ["--swivel", "0"],
+            "nan is not a finite number",
+        ),
         (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no swivel angle"),
         (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", ["--swivel", "nan"], "--swivel must be"),
         (
