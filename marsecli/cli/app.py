@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from typer.exceptions import TyperException
 
 from marsecli import __version__
 from marsecli.errors import MarseError
@@ -31,6 +32,7 @@ __all__ = [
     "ingest_app",
     "model_app",
     "number_pair",
+    "run",
     "synth_app",
     "trajectory_app",
 ]
@@ -102,6 +104,20 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
 def _stopped(name: str, code: int) -> None:
     typer.echo(f"error: stopped by {name}; the output being written was left as it was", err=True)
     raise typer.Exit(code)
+
+
+def run(args: list[str] | None = None) -> int:
+    """Run the command line and give its exit status; a usage error (an unknown option, a value
+    of the wrong type or range) is one ``error: …`` line and exit 1 like any other bad input."""
+    try:
+        code = app(args, standalone_mode=False, prog_name="marse")
+    except TyperException as exc:
+        typer.echo(f"error: {exc.format_message()} (see --help)", err=True)
+        return 1
+    except typer.Abort:
+        typer.echo("error: stopped", err=True)
+        return 130
+    return int(code or 0)
 
 
 def _version(value: bool) -> None:
