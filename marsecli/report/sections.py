@@ -153,20 +153,73 @@ def chapter3_ik(hik: dict, folder: Path) -> Section:
             "T3.6: RMS swivel error (rad), ours / thesis",
         ),
     ]
+    projected = hik.get("T3.6_projected", {})
+    if projected:
+        blocks.append(
+            Table(
+                ["motion", *methods, "ranking as the thesis"],
+                [
+                    [
+                        motion,
+                        *(
+                            f"{_f(row[m]['rms_before'], 4)} → {_f(row[m]['rms_after'], 4)} "
+                            f"({100 * row[m]['projected_share']:.0f} %)"
+                            for m in methods
+                        ),
+                        _holds(row["ranking_as_thesis"]),
+                    ]
+                    for motion, row in projected.items()
+                ],
+                "T3.6 with each estimate projected onto its feasible swivel set (joints 1-4 "
+                "inside the limits): RMS before → after (rad), share of frames projected",
+            )
+        )
     series = hik.get("swivel_series_rad", {})
+    bands = hik.get("feasible_band_rad", {})
     if series:
         path = folder / "swivel.png"
         with figure(path, len(series), 1, size=(8.0, 2.4 * len(series))) as axes:
             for ax, (motion, values) in zip(axes[:, 0], series.items(), strict=True):
                 t = np.arange(len(values["psi"])) / 30.0
+                if motion in bands:
+                    _band(ax, t, bands[motion])
                 ax.plot(t, np.degrees(values["psi"]), "k", lw=1.5, label="measured")
                 for m in methods:
                     ax.plot(t, np.degrees(values[m]), lw=1, label=m)
+                shown = np.degrees(np.concatenate([values[k] for k in ("psi", *methods)]))
+                ax.set_ylim(max(shown.min() - 20, -180), min(shown.max() + 20, 180))
                 ax.set_ylabel(f"{motion}\nswivel (deg)")
             axes[0, 0].legend(fontsize=8, ncol=4)
             axes[-1, 0].set_xlabel("time (s, 30 Hz frames)")
-        blocks.append(Figure(path, "Swivel angle: measured (synthetic) and each method's estimate"))
+        blocks.append(
+            Figure(
+                path,
+                "Swivel angle: measured (synthetic) and each method's estimate, over the band "
+                "of feasible swivel angles (grey: joints 1-4 inside the limits)",
+            )
+        )
     return Section("Chapter 3: human-like inverse kinematics (synthetic recordings)", blocks)
+
+
+def _band(ax, t: np.ndarray, band: dict) -> None:
+    """The feasible swivel arcs of every frame, grey, in degrees on (−180, 180]."""
+    lower = np.array(band["lower"], dtype=float)
+    upper = np.array(band["upper"], dtype=float)
+    grid = np.linspace(-np.pi, np.pi, 361)
+    x = np.mod(grid[None, :, None] - lower[:, None, :], 2 * np.pi)
+    with np.errstate(invalid="ignore"):
+        inside = np.any(x <= (upper - lower)[:, None, :], -1)
+    if len(t) > 1:
+        ax.pcolormesh(
+            t,
+            np.degrees(grid),
+            inside.T,
+            cmap="Greys",
+            vmin=0,
+            vmax=4,
+            shading="nearest",
+            rasterized=True,
+        )
 
 
 def _rms_table(tables: dict, name: str) -> Table:
