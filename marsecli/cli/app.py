@@ -135,7 +135,9 @@ def _root(
     """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
 
 
-SeedOption = Annotated[int, typer.Option(help="Random seed (recorded in every output).")]
+SeedOption = Annotated[
+    int, typer.Option(min=0, max=2**32 - 1, help="Random seed (recorded in every output).")
+]
 SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
 ControllersOption = Annotated[str, typer.Option(help="Controllers, comma-separated.")]
 ExercisesOption = Annotated[str, typer.Option(help="Exercises, comma-separated.")]

@@ -40,6 +40,16 @@ REPETITION_SPLIT = {"train": (1, 3, 4), "val": (6,), "test": (2, 5)}
 _GLOBAL_OFFSET = 12
 
 
+def _numeric(mat: dict, name: str, path: Path) -> np.ndarray:
+    """A MATLAB variable as a float array, refused when it holds text or cells."""
+    value = mat[name]
+    if not isinstance(value, np.ndarray) or value.dtype.kind not in "biuf":
+        raise InputError(
+            f"{path}: variable '{name}' holds {getattr(value, 'dtype', type(value))}, not numbers"
+        )
+    return value.astype(float)
+
+
 def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
     """Read a DB5 ``.mat``: EMG of one armband ``(N, 8)``, our class per sample (−1 for movements
     we do not use) and the repetition per sample."""
@@ -53,7 +63,7 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
         raise InputError(f"{path}: not a readable MATLAB file ({exc})") from None
     if "emg" not in mat:
         raise InputError(f"{path}: no variable 'emg' (is this a NinaPro DB5 file?)")
-    emg = np.asarray(mat["emg"], dtype=float)
+    emg = _numeric(mat, "emg", path)
     if emg.ndim != 2 or emg.shape[1] not in (8, 16):
         raise InputError(f"{path}: 'emg' has shape {emg.shape}; DB5 has N×16 (or N×8)")
     if armband == 2 and emg.shape[1] < 16:
@@ -63,8 +73,8 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
     for name in (label_name, rep_name):
         if name not in mat:
             raise InputError(f"{path}: no variable '{name}'")
-    raw = np.asarray(mat[label_name]).reshape(-1)
-    rep = np.asarray(mat[rep_name]).reshape(-1)
+    raw = _numeric(mat, label_name, path).reshape(-1)
+    rep = _numeric(mat, rep_name, path).reshape(-1)
     if len(raw) != len(emg) or len(rep) != len(emg):
         raise InputError(f"{path}: '{label_name}' and '{rep_name}' must have one value per EMG row")
     if not np.all(np.isfinite(emg)):

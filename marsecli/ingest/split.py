@@ -4,6 +4,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.settings import number
 
 __all__ = ["split_indices", "stratified_split"]
 
@@ -19,9 +20,13 @@ def split_indices(
     if sizes is None:
         empty = np.empty(0, dtype=np.int64)
         return {"train": empty, "val": empty, "test": np.arange(n)}
-    train, val = sizes
+    train, val = (number(v, "--split", min=0) for v in sizes)
     if train < 1 and val < 1:
         train, val = round(train * n), round(val * n)
+    elif train != int(train) or val != int(val):
+        raise InputError(
+            f"--split {train:g},{val:g}: give whole counts (e.g. 333,300) or two fractions below 1"
+        )
     train, val = int(train), int(val)
     if train <= 0 or val < 0 or train + val >= n:
         raise InputError(

@@ -188,8 +188,10 @@ class Arm:
             raise InputError("velocity limits must be positive")
         if np.any(np.asarray(self.torque_min) >= np.asarray(self.torque_max)):
             raise InputError("torque_min must be below torque_max for every joint")
-        if self.gravity < 0:
-            raise InputError("gravity is a magnitude along +z0 and must be >= 0")
+        if np.any(np.asarray(self.torque_min) > 0) or np.any(np.asarray(self.torque_max) < 0):
+            raise InputError("every joint's torque range must contain zero (min <= 0 <= max)")
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            raise InputError("gravity is a magnitude along +z0 and must be a finite number >= 0")
 
     # Lengths of the human-like chain (T5.3).
     @property
@@ -347,7 +349,7 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
         )
         return Arm(
             name=str(arm.get("name", "arm")),
-            gravity=float(arm.get("gravity", 9.81)),
+            gravity=_floats([arm.get("gravity", 9.81)])[0],
             alpha=_floats(mdh.get("alpha", ETS_ALPHA)),
             a=_floats(mdh.get("a", (0.0,) * N_JOINTS)),
             d=_floats(mdh["d"]),
@@ -389,6 +391,12 @@ def load_arm(path: Path | None) -> Arm:
 
 
 def _floats(values) -> tuple[float, ...]:
+    """Numbers as written (a quoted "3.4" or a boolean is refused, never converted)."""
+    if isinstance(values, str) or not hasattr(values, "__iter__"):
+        raise InputError(f"expected a list of numbers, not {values!r}")
+    bad = [v for v in values if isinstance(v, bool) or not isinstance(v, int | float)]
+    if bad:
+        raise InputError(f"{bad[0]!r} is not a number")
     return tuple(float(v) for v in values)
 
 

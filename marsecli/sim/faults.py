@@ -40,6 +40,7 @@ A schedule is given as text, one fault per item, ``kind:joint:start:duration:siz
 1–7), e.g. ``spasm:4:3.0:0.2:8``; :func:`parse_faults` reads it.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,6 +122,8 @@ def parse_faults(text: str) -> tuple[Fault, ...]:
             raise InputError(
                 f"fault '{item}': joint, start, duration and size are numbers"
             ) from None
+        if not all(math.isfinite(v) for v in (start, duration, size)):
+            raise InputError(f"fault '{item}': start, duration and size must be finite numbers")
         faults.append(Fault(fields[0], joint - 1, start, duration, size))
     return tuple(faults)
 

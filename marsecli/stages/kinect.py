@@ -14,6 +14,7 @@ from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
+from marsecli.settings import number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
 from marsecli.synth.kinect import record_kinect, write_truth
@@ -35,13 +36,11 @@ def synth_kinect(
     noise: float = 1.0,
 ) -> dict:
     """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``."""
-    if duration <= 0:
-        raise InputError("--duration must be positive")
+    number(duration, "--duration", above=0.0, max=36_000.0)
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     arm_motion = generate_motion(person, motion, rng, duration=duration)
-    if noise < 0:
-        raise InputError("--noise must be >= 0 (1 is the documented Kinect v2 noise)")
+    number(noise, "--noise (1 is the documented Kinect v2 noise)", min=0.0, max=100.0)
     recording = record_kinect(person, arm_motion, rng, EPOCH + 3600.0 * seed, noise)
     meta = {
         "subject": person.name,

@@ -155,7 +155,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
             ["--swivel", "0", "--robot", "no.toml"],
-            "no such arm file",
+            "no.toml: no such file",
         ),
         ("garbage\x00\xff", ["--swivel", "0"], "not a text file"),
     ],

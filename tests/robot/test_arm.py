@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import arm_from_toml, arm_to_toml, cylinder_inertia, ets_marse
+from marsecli.robot.arm import (
+    arm_from_dict,
+    arm_from_toml,
+    arm_to_toml,
+    cylinder_inertia,
+    ets_marse,
+)
 
 
 def test_published_values(arm):
@@ -77,7 +83,7 @@ def test_bad_toml_files(tmp_path):
     path.write_text("[arm]\nname = 'x'\n")
     with pytest.raises(InputError, match="missing entry"):
         arm_from_toml(path)
-    with pytest.raises(InputError, match="no such arm file"):
+    with pytest.raises(InputError, match="absent.toml: no such file"):
         arm_from_toml(tmp_path / "absent.toml")
 
 
@@ -91,3 +97,20 @@ def test_arm_is_immutable():
     with pytest.raises(dataclasses.FrozenInstanceError):
         arm.name = "x"
     assert not arm.inertia_matrices.flags.writeable
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda d: d["arm"].__setitem__("gravity", float("nan")), "gravity .* finite"),
+        (lambda d: d["arm"]["links"]["mass"].__setitem__(0, "3.4"), "'3.4' is not a number"),
+        (lambda d: d["arm"]["links"].__setitem__("mass", "heavy"), "not 'heavy'"),
+        (lambda d: d["arm"]["limits"]["torque_min"].__setitem__(0, 1.0), "contain zero"),
+    ],
+)
+def test_nonsense_robot_files_are_refused(edit, message):
+    """A robot description is checked for types and physical sense, never converted silently."""
+    data = ets_marse().to_dict()
+    edit(data)
+    with pytest.raises(InputError, match=message):
+        arm_from_dict(data, "robot.toml")
