@@ -2,16 +2,34 @@
 or a running one at ``tcp://host:port``): what ``marse sweep`` and ``marse faults`` share. Dask
 is the optional extra ``sweep``; without it only ``scheduler="none"`` runs."""
 
+import logging
+import os
+import warnings
 from collections.abc import Callable, Sequence
 
 from marsecli.errors import InputError
 
-__all__ = ["SCHEDULER_HELP", "run_tasks"]
+__all__ = ["SCHEDULER_HELP", "check_workers", "max_workers", "run_tasks"]
 
 SCHEDULER_HELP = (
     "local (an embedded Dask cluster), tcp://host:port (a running one) or none (one after the "
     "other, here; no Dask needed)."
 )
+
+
+def max_workers() -> int:
+    """The most workers an embedded cluster may start: four per CPU of this machine."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_workers(workers: int) -> int:
+    """``workers`` if it is a sane number of worker processes, else an :class:`InputError`."""
+    most = max_workers()
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= most:
+        raise InputError(
+            f"--workers takes 1 to {most} (at most four per CPU of this machine), not {workers}"
+        )
+    return workers
 
 
 def _client(scheduler: str, workers: int):
@@ -24,9 +42,15 @@ def _client(scheduler: str, workers: int):
             "--scheduler none runs the tasks here"
         ) from None
     if scheduler == "local":
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        with warnings.catch_warnings():  # its HTTP port taken by another cluster: no matter
+            warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,  # its own warnings are not the command's output
+            )
         return Client(cluster), cluster
     if not scheduler.startswith("tcp://"):
         raise InputError(f"--scheduler: local, none or tcp://host:port, not '{scheduler}'")
@@ -44,9 +68,14 @@ def run_tasks(
     shared: tuple = (),
     scheduler: str = "none",
     workers: int = 2,
+    fail: Callable | None = None,
 ) -> None:
     """``keep(function(*shared, *task))`` for every task, as each finishes (in any order on a
-    cluster, where ``shared`` is sent to every worker once)."""
+    cluster, where ``shared`` is sent to every worker once). ``workers`` is checked before any
+    task starts (:func:`check_workers`). On a cluster, a task that raises (its worker died, it
+    was cancelled) ends the run, or is kept as ``keep(fail(task, exception))`` if ``fail`` is
+    given."""
+    check_workers(workers)
     if scheduler == "none":
         for task in tasks:
             keep(function(*shared, *task))
@@ -58,9 +87,15 @@ def run_tasks(
     client, cluster = _client(scheduler, workers)
     try:
         common = [client.scatter(value, broadcast=True) for value in shared]
-        futures = [client.submit(function, *common, *task, pure=False) for task in tasks]
+        futures = {client.submit(function, *common, *task, pure=False): task for task in tasks}
         for future in as_completed(futures):
-            keep(future.result())
+            try:
+                result = future.result()
+            except Exception as exc:  # the worker died or the task was cancelled
+                if fail is None:
+                    raise
+                result = fail(futures[future], exc)
+            keep(result)
     finally:
         client.close()
         if cluster is not None:

@@ -33,7 +33,7 @@ from marsecli.cli.app import (
 from marsecli.cli.myo import warn_saturation
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
-from marsecli.io.outputs import install_signal_handlers
+from marsecli.io.outputs import Stopped, install_signal_handlers
 from marsecli.report import RESULTS
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import kinematics as kin_stage
@@ -846,17 +846,32 @@ def sweep(
         str,
         typer.Option(help="Wearers: none, subject-1..3, subject-ch45, random (one per seed)."),
     ] = "random",
-    seeds: Annotated[str, typer.Option(help="Seeds: 0,1,5 or ranges 0-199.")] = "0-3",
+    seeds: Annotated[
+        str, typer.Option(help="Seeds: 0,1,5 or ranges 0-199 (at most 100000 tasks in a grid).")
+    ] = "0-3",
     config: Annotated[Path | None, typer.Option(help="TOML config for every task.")] = None,
     mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
     duration: DurationOption = None,
     scheduler: SchedulerOption = "local",
     workers: WorkersOption = 2,
+    restart: Annotated[
+        bool,
+        typer.Option(
+            "--restart",
+            help="Start over when the finished tasks were run with another config or grid "
+            "(the table is replaced once the new one is complete).",
+        ),
+    ] = False,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Run the failed tasks again.")
+    ] = False,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """A grid of simulated trials (controller x exercise x wearer x seed) as independent tasks,
-    streamed into one HDF5 table; finished tasks are not run again."""
+    """A grid of simulated trials (controller x exercise x wearer x seed) as independent tasks;
+    each finished task is journalled beside the table, so a sweep stopped in any way resumes
+    when run again (finished tasks are not run again); the table is built at the end."""
+    from marsecli.io.sweeptable import journal_path
     from marsecli.stages.sweep import parse_seeds, run_sweep
 
     def progress(row: dict) -> None:
@@ -864,27 +879,47 @@ def sweep(
             outcome = row["error"] or f"mean RMS {row['mean_rms_rad'] * 1e4:.1f}e-4 rad"
             typer.echo(f"  {row['task']}: {outcome} ({row['elapsed_s']:.1f} s)")
 
-    result = run_sweep(
-        load_arm(robot),
-        out,
-        controllers=[c for c in controllers.split(",") if c],
-        trajectories=[t for t in trajectories.split(",") if t],
-        subjects=[s for s in subjects.split(",") if s],
-        seeds=parse_seeds(seeds),
-        config=config,
-        mpc=mpc,
-        duration=duration,
-        scheduler=scheduler,
-        workers=workers,
-        progress=progress,
-    )
+    try:
+        result = run_sweep(
+            load_arm(robot),
+            out,
+            controllers=[c for c in controllers.split(",") if c],
+            trajectories=[t for t in trajectories.split(",") if t],
+            subjects=[s for s in subjects.split(",") if s],
+            seeds=parse_seeds(seeds),
+            config=config,
+            mpc=mpc,
+            duration=duration,
+            scheduler=scheduler,
+            workers=workers,
+            restart=restart,
+            retry_failed=retry_failed,
+            inputs=() if robot is None else (robot,),
+            progress=progress,
+        )
+    except (KeyboardInterrupt, Stopped):
+        if not as_json:
+            typer.echo(
+                f"sweep interrupted: the finished tasks are kept in {journal_path(out)}; run "
+                "the same command again to resume"
+            )
+        raise
     if as_json:
         echo_result(result, True)
         return
+    if result["torn_rows_dropped"]:
+        typer.echo(
+            f"warning: {journal_path(out)}: dropped its last row, cut short by a killed run; "
+            "that task ran again",
+            err=True,
+        )
+    merged = "; ".join(
+        f"{k} {v if isinstance(v, str) else ', '.join(v)}" for k, v in result["merged"].items()
+    )
     typer.echo(
         f"sweep (simulated): {result['tasks']} tasks in {out} ({result['ran']} run now, "
         f"{result['skipped']} already there)"
-        + ("; INTERRUPTED: run it again to resume" if result["interrupted"] else "")
+        + (f"; duplicate grid entries run once: {merged}" if merged else "")
     )
     for controller, entry in result["controllers"].items():
         q = entry["mean_rms_rad_quartiles"]
@@ -896,10 +931,10 @@ def sweep(
         )
     for failure in result["failures"]:
         typer.echo(f"  failed: {failure['task']}: {failure['error']}")
+    if result["failures"]:
+        typer.echo("  (--retry-failed runs the failed tasks again)")
     if result["plot"]:
         typer.echo(f"  box plot: {result['plot']}")
-    if result["interrupted"]:
-        raise typer.Exit(130)
 
 
 def _result_option(name: str):

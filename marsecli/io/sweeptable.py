@@ -1,13 +1,28 @@
-"""A sweep's results as one HDF5 table (``marse.sweep/1``), written row by row as tasks finish
-and flushed after each, so an interrupted sweep keeps what it finished and resumes from it.
+"""A sweep's results: an append-only journal of finished rows while the sweep runs, and one
+HDF5 table (``marse.sweep/1``) built from it atomically (docs/files.md, the output layer).
 
-Columns (one dataset each, all of one length): ``task`` (the task's key), ``controller``,
-``trajectory``, ``subject``, ``error`` (empty when the task ran) as strings; ``seed`` and
-``violation_steps`` as integers; ``mean_rms_rad``, ``chattering_index``, ``elapsed_s`` as floats;
-``rms_rad`` (n, 7). The grid, the config and the marse version are attributes.
+The journal (``<table>.journal``, :data:`JOURNAL_SCHEMA`) is JSON lines: the first line is the
+sweep's header (its grid, what its results depend on, and their hash), every further line one
+finished task's row. It is created whole (written beside, then renamed); each row is then
+appended in one ``write`` and ``fsync``'ed before the task counts as done, so a run killed at
+any byte leaves at most one torn last line, which :func:`read_journal` drops and counts. The
+HDF5 file is never open for writing while the sweep runs: it is (re)built from the rows at the
+end, as a new file renamed over the old one, after which the journal is removed.
+
+Table columns (one dataset each, all of one length, in the grid's order): ``task`` (the task's
+key), ``controller``, ``trajectory``, ``subject``, ``error`` (empty when the task ran) as
+strings; ``seed`` and ``violation_steps`` as integers; ``mean_rms_rad``, ``chattering_index``,
+``elapsed_s`` as floats; ``rms_rad`` (n, 7). Attributes: ``schema``, ``marse_version``,
+``simulated``, ``grid`` (JSON), ``config_text``, ``config_hash`` and ``depends`` (JSON: the
+hashes of what the results depend on).
 """
 
+import contextlib
+import fcntl
 import json
+import os
+import signal
+from collections.abc import Iterable
 from pathlib import Path
 
 import h5py
@@ -15,10 +30,23 @@ import numpy as np
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
+from marsecli.io.outputs import OutputError, atomic_path
 
-__all__ = ["SWEEP_SCHEMA", "SweepTable", "read_sweep"]
+__all__ = [
+    "JOURNAL_SCHEMA",
+    "ROW_FIELDS",
+    "SWEEP_SCHEMA",
+    "SweepJournal",
+    "journal_path",
+    "plain_row",
+    "read_journal",
+    "read_sweep",
+    "rows_of_table",
+    "write_sweep",
+]
 
 SWEEP_SCHEMA = "marse.sweep/1"
+JOURNAL_SCHEMA = "marse.sweep-journal/1"
 _STRINGS = ("task", "controller", "trajectory", "subject", "error")
 _NUMBERS = {
     "seed": np.int64,
@@ -27,57 +55,195 @@ _NUMBERS = {
     "chattering_index": np.float64,
     "elapsed_s": np.float64,
 }
+_UNITS = {
+    "seed": "1",
+    "violation_steps": "1",
+    "mean_rms_rad": "rad",
+    "chattering_index": "1",
+    "elapsed_s": "s",
+    "rms_rad": "rad",
+}
+#: The fields of one row, journal and table alike.
+ROW_FIELDS = (*_STRINGS, *_NUMBERS, "rms_rad")
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-class SweepTable:
-    """The table at ``path``, created with ``attrs`` if it does not exist, else opened to go
-    on; a file of another sweep (other ``attrs["grid"]``) is refused."""
+def journal_path(table: Path) -> Path:
+    """The journal beside the sweep table ``table``."""
+    table = Path(table)
+    return table.with_name(f"{table.name}.journal")
 
-    def __init__(self, path: Path, attrs: dict) -> None:
-        self.path = Path(path)
-        fresh = not self.path.exists()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+
+def plain_row(row: dict) -> dict:
+    """``row`` with JSON's own types (ints, floats, strings, a list of seven floats)."""
+    out = {name: str(row[name]) for name in _STRINGS}
+    for name, dtype in _NUMBERS.items():
+        out[name] = int(row[name]) if dtype is np.int64 else float(row[name])
+    rms = [float(v) for v in np.asarray(row["rms_rad"], float).ravel()]
+    if len(rms) != 7:
+        raise ValueError(f"a sweep row has seven rms_rad values, not {len(rms)}")
+    out["rms_rad"] = rms
+    return out
+
+
+def _check_row(row: object) -> bool:
+    if not isinstance(row, dict) or set(row) != set(ROW_FIELDS):
+        return False
+    if not all(isinstance(row[name], str) for name in _STRINGS):
+        return False
+    ints = ("seed", "violation_steps")
+    if not all(isinstance(row[n], int) and not isinstance(row[n], bool) for n in ints):
+        return False
+    floats = [row[n] for n in _NUMBERS if n not in ints] + list(row["rms_rad"])
+    return len(row["rms_rad"]) == 7 and all(isinstance(v, int | float) for v in floats)
+
+
+def read_journal(path: Path) -> tuple[dict, list[dict], int]:
+    """The header, the rows (in the order they were written) and the number of torn lines
+    dropped (0 or 1: the last line of a run killed while writing it) of the journal ``path``.
+
+    A damaged line anywhere else, or a damaged header, is refused: that is not a kill's doing.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    lines = data.split(b"\n")
+    torn = 0
+    if lines[-1] != b"":  # no newline at the end: the last write was cut short
+        torn = 1
+    lines = lines[:-1]
+    parsed = []
+    for number, line in enumerate(lines, start=1):
         try:
-            self.h5 = h5py.File(self.path, "a")
-        except OSError as exc:
-            raise InputError(f"{self.path}: cannot open as a sweep table ({exc})") from None
-        if fresh:
-            self.h5.attrs["schema"] = SWEEP_SCHEMA
-            self.h5.attrs["marse_version"] = __version__
-            self.h5.attrs["simulated"] = True
-            for key, value in attrs.items():
-                self.h5.attrs[key] = json.dumps(value)
-            text = h5py.string_dtype()
-            for name in _STRINGS:
-                self.h5.create_dataset(name, (0,), text, maxshape=(None,), chunks=(64,))
-            for name, dtype in _NUMBERS.items():
-                self.h5.create_dataset(name, (0,), dtype, maxshape=(None,), chunks=(64,))
-            self.h5.create_dataset("rms_rad", (0, 7), float, maxshape=(None, 7), chunks=(64, 7))
-            self.h5.flush()
-        elif self.h5.attrs.get("schema") != SWEEP_SCHEMA:
-            self.h5.close()
-            raise SchemaError(f"{self.path}: not a {SWEEP_SCHEMA} table")
-        elif json.loads(self.h5.attrs["grid"]) != attrs["grid"]:
-            self.h5.close()
+            parsed.append(json.loads(line))
+        except (json.JSONDecodeError, UnicodeDecodeError):
             raise InputError(
-                f"{self.path} holds another sweep's grid: give a new --out, or the same grid"
+                f"{path}: line {number} is damaged (not one JSON row); run with --restart to "
+                "start the sweep over"
+            ) from None
+    if not parsed or not isinstance(parsed[0], dict) or parsed[0].get("schema") != JOURNAL_SCHEMA:
+        raise SchemaError(
+            f"{path}: not a {JOURNAL_SCHEMA} journal; run with --restart to start the sweep over"
+        )
+    for number, row in enumerate(parsed[1:], start=2):
+        if not _check_row(row):
+            raise InputError(
+                f"{path}: line {number} is not a sweep row; run with --restart to start over"
             )
+    return parsed[0], parsed[1:], torn
 
-    def done(self) -> set[str]:
-        """The keys of the tasks already in the table."""
-        return {t.decode() if isinstance(t, bytes) else t for t in self.h5["task"][()]}
 
-    def append(self, row: dict) -> None:
-        """One finished task's row, flushed to disk."""
-        n = len(self.h5["task"])
-        for name in (*_STRINGS, *_NUMBERS, "rms_rad"):
-            dataset = self.h5[name]
-            dataset.resize(n + 1, axis=0)
-            dataset[n] = row[name]
-        self.h5.flush()
+class SweepJournal:
+    """The journal ``path`` written anew with ``header`` and ``rows`` (atomically: the old one
+    stays until the new one is complete), then held open, locked, to append finished rows.
+
+    A journal another running sweep holds is refused, so two runs never write one table.
+    """
+
+    def __init__(self, path: Path, header: dict, rows: Iterable[dict], *, shown: Path) -> None:
+        self.path = Path(path)
+        self.shown = Path(shown)
+        self.fd = -1
+        held = _lock(self.path, self.shown)  # a running sweep's journal is not replaced
+        try:
+            lines = [json.dumps(header)] + [json.dumps(plain_row(r)) for r in rows]
+            with atomic_path(self.path) as tmp:
+                with open(tmp, "w") as stream:
+                    stream.write("\n".join(lines) + "\n")
+                    stream.flush()
+                    os.fsync(stream.fileno())
+            _fsync_folder(self.path.parent)
+            self.fd = _lock(self.path, self.shown, create=False)
+        finally:
+            if held >= 0:
+                os.close(held)
+
+    def append(self, row: dict) -> dict:
+        """Append one finished row (made plain) and make it durable before returning it."""
+        row = plain_row(row)
+        line = (json.dumps(row) + "\n").encode()
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)  # never torn by Ctrl-C
+        try:
+            view = memoryview(line)
+            while view:
+                view = view[os.write(self.fd, view) :]
+            os.fsync(self.fd)
+        except OSError as exc:
+            raise OutputError(f"{self.shown}: cannot write: {exc.strerror or exc}") from None
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        return row
 
     def close(self) -> None:
-        self.h5.close()
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+    def remove(self) -> None:
+        """Remove the journal (its rows are in the table now)."""
+        self.close()
+        self.path.unlink(missing_ok=True)
+
+
+def _lock(path: Path, shown: Path, *, create: bool = True) -> int:
+    """An fd of ``path`` holding its exclusive lock (-1 if the file does not exist and
+    ``create`` is true); refuse if another process holds it."""
+    while True:
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND)
+        except FileNotFoundError:
+            if create:
+                return -1
+            raise
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise OutputError(
+                f"{shown}: another marse sweep is writing this table now; wait for it to end, "
+                "or give another --out"
+            ) from None
+        with contextlib.suppress(FileNotFoundError):
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                return fd
+        os.close(fd)  # replaced meanwhile: lock the new one
+
+
+def _fsync_folder(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
+    """The table of ``rows`` (in that order) into the new file ``path`` (a temporary one of the
+    output layer, :func:`~marsecli.io.outputs.atomic_path`, renamed over the table when
+    complete), flushed to disk; ``attrs`` values are stored as JSON (strings as they are)."""
+    with h5py.File(path, "w") as h5:
+        h5.attrs["schema"] = SWEEP_SCHEMA
+        h5.attrs["marse_version"] = __version__
+        h5.attrs["simulated"] = True
+        for key, value in attrs.items():
+            h5.attrs[key] = value if isinstance(value, str) else json.dumps(value)
+        for name in _STRINGS:
+            h5.create_dataset(name, data=[r[name] for r in rows], dtype=h5py.string_dtype())
+        for name, dtype in _NUMBERS.items():
+            h5.create_dataset(name, data=np.array([r[name] for r in rows], dtype))
+        rms = np.array([r["rms_rad"] for r in rows], float).reshape(len(rows), 7)
+        h5.create_dataset("rms_rad", data=rms)
+        for name, units in _UNITS.items():
+            h5[name].attrs["units"] = units
+    _fsync_file(path)
+
+
+def _fsync_file(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def read_sweep(path: Path) -> dict:
@@ -85,11 +251,21 @@ def read_sweep(path: Path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
-    with h5py.File(path, "r") as h5:
+    try:
+        h5 = h5py.File(path, "r")
+    except OSError:
+        raise InputError(f"{path}: not an HDF5 file (a damaged or foreign sweep table)") from None
+    with h5:
         if h5.attrs.get("schema") != SWEEP_SCHEMA:
             raise SchemaError(f"{path}: not a {SWEEP_SCHEMA} table")
-        columns = {name: h5[name][()] for name in (*_STRINGS, *_NUMBERS, "rms_rad")}
+        columns = {name: h5[name][()] for name in ROW_FIELDS}
         for name in _STRINGS:
             columns[name] = [v.decode() if isinstance(v, bytes) else v for v in columns[name]]
         attrs = {k: h5.attrs[k] for k in h5.attrs}
     return {"columns": columns, "attrs": attrs}
+
+
+def rows_of_table(columns: dict) -> list[dict]:
+    """The rows of a table's columns (:func:`read_sweep`), with JSON's own types."""
+    n = len(columns["task"])
+    return [plain_row({name: columns[name][k] for name in ROW_FIELDS}) for k in range(n)]

@@ -1,7 +1,7 @@
-"""marse sweep: a grid of simulated trials streamed into one HDF5 table, here and on a local Dask
-cluster; a second run does not repeat finished tasks, an interrupted one resumes where it
-stopped, a failing task is a row with its error, and another grid on the same table is
-refused."""
+"""marse sweep: a grid of simulated trials journalled and built into one HDF5 table, here and on
+a local Dask cluster; a second run does not repeat finished tasks, an interrupted one resumes
+where it stopped, a failing task is a row with its error, and another grid on the same table is
+refused (tests/cli/test_sweep_resume.py: kills, signals, edited configs, retries, bounds)."""
 
 import json
 import signal
@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from marsecli.io.sweeptable import read_sweep
+from marsecli.io.sweeptable import journal_path, read_journal, read_sweep
 from tests.cli.test_cli import assert_one_line_error, marse
 
 GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
@@ -34,7 +34,8 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     again = json.loads(marse(*args, "--scheduler", "none", "--out", out, "--json").stdout)
     assert again["ran"] == 0 and again["skipped"] == 8
     other = marse("sweep", *GRID, "--seeds", "5", "--scheduler", "none", "--out", out)
-    assert_one_line_error(other, "another sweep's grid")
+    assert_one_line_error(other, "another grid")
+    assert "--restart" in other.stderr
     assert_one_line_error(marse("sweep", "--seeds", "x", "--out", tmp_path / "s.h5"), "--seeds")
 
 
@@ -52,8 +53,10 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
             break
     rest, errors = process.communicate(timeout=120)
     assert process.returncode == 130, errors
-    assert "INTERRUPTED" in rest
-    kept = len(read_sweep(out)["columns"]["task"])
+    assert errors.strip().splitlines() == [errors.strip()] and "SIGINT" in errors
+    assert "run the same command again to resume" in rest
+    assert not out.exists()  # the table is built only once the grid is done
+    kept = len(read_journal(journal_path(out))[1])
     assert 3 <= kept < 12
     resumed = marse(*args[3:], "--json")
     assert resumed.returncode == 0, resumed.stderr
@@ -62,6 +65,7 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
     tasks = read_sweep(out)["columns"]["task"]
     assert len(tasks) == len(set(tasks)) == 12
     assert not summary["failures"]
+    assert not journal_path(out).exists()  # compacted into the table
 
 
 def test_a_sweep_on_a_running_dask_cluster(tmp_path):
