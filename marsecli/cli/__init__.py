@@ -504,6 +504,13 @@ def simulate(
         typer.Option(help="Faults to inject: kind:joint:start:duration:size, comma-separated."),
     ] = "",
     duration: DurationOption = None,
+    discretisation: Annotated[
+        str | None,
+        typer.Option(
+            help="Switching terms of smc, smc-erl and the ISM: implicit or explicit; "
+            "default the config's \\[control] (implicit)."
+        ),
+    ] = None,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -531,6 +538,7 @@ def simulate(
         supervised=supervisor,
         faults=parse_faults(faults),
         duration=duration,
+        discretisation=discretisation,
     )
     echo_result(result, as_json)
     if "emg_saturated_s" in result:

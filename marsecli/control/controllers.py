@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog, state_box
+from marsecli.control.estimator import JointObserver, ObserverSettings
 from marsecli.control.fixed_time import SIMULATION, FixedTimeController, FixedTimeSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.sliding import (
@@ -33,6 +34,7 @@ from marsecli.control.sliding import (
     IntegralSlidingMode,
     SlidingMode,
     check_discretisation,
+    effect_horizon,
 )
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.disturbance.prediction import LearnedPrediction
@@ -66,8 +68,52 @@ class ControlSettings:
     interval) or ``"explicit"`` (forward Euler, the sign at the sample), as
     :mod:`marsecli.control.sliding` derives; the gains are the same."""
 
+    velocity: str = "encoder"
+    """Where the controllers' state comes from: ``"encoder"``, the plant's readings as they
+    come (delayed positions and their backward difference), or ``"observer"``, the
+    delay-compensating velocity observer on the encoder's positions
+    (:mod:`marsecli.control.estimator`)."""
+    observer_bandwidth: float = 25.0
+    """Hz: the observer's error eigenvalues (all three at exp(−2π f Δt))."""
+    reading_delay: int = 0
+    """Periods between a sample and its reading, as the controller knows it: the observer
+    predicts over them and the implicit step's horizon includes them."""
+    drive_lag: float = 0.0
+    """s: the drive's lag from command to torque, as the controller knows it: the observer's
+    model, the ISM's nominal loop (3.63) and the implicit step's horizon include it
+    (:mod:`marsecli.control.sliding`). With 0 and ``reading_delay`` 0 the implicit step is
+    Acary & Brogliato's one-period step."""
+    implicit_horizon: float = 0.0
+    """s: the implicit step's horizon H if > 0; 0 (default) takes the time from a command to
+    its effect in the reading, Δt (1 + ``reading_delay``) + ``drive_lag``."""
+
     def __post_init__(self) -> None:
         check_discretisation(self.discretisation)
+        if self.velocity not in VELOCITY_SOURCES:
+            raise InputError(
+                f"control: velocity must be one of {', '.join(VELOCITY_SOURCES)}, "
+                f"not '{self.velocity}'"
+            )
+        ObserverSettings(self.observer_bandwidth, self.reading_delay, self.drive_lag)
+        if self.implicit_horizon < 0:
+            raise InputError("control: implicit_horizon must be >= 0 s (0: the default)")
+
+    def horizon(self, dt: float) -> float:
+        """The implicit step's horizon (s): :func:`~marsecli.control.sliding.effect_horizon`."""
+        if self.implicit_horizon > 0:
+            return self.implicit_horizon
+        return effect_horizon(dt, self.reading_delay, self.drive_lag)
+
+    def observer(self, dt: float) -> JointObserver | None:
+        """The velocity observer these settings ask for, or None (the encoder's readings)."""
+        if self.velocity != "observer":
+            return None
+        settings = ObserverSettings(self.observer_bandwidth, self.reading_delay, self.drive_lag)
+        return JointObserver(settings, dt)
+
+
+#: Where the controllers' joint velocities come from (:class:`ControlSettings`).
+VELOCITY_SOURCES = ("encoder", "observer")
 
 
 @dataclass(frozen=True)
@@ -79,6 +125,8 @@ class SmcSettings:
     k: tuple[float, ...] = (600.0, 600.0, 600.0, 200.0, 800.0, 200.0, 100.0)
     erl: ErlGains | None = None
     discretisation: str = "implicit"
+    control: ControlSettings = ControlSettings()
+    """The drive as the controller knows it and the velocity source."""
 
 
 #: Conventional SMC of T3.5 and SMC-ERL of T4.3 (δ = 0.1, α = 20, p = 1).
@@ -105,24 +153,48 @@ class SlidingModeController(SignalLog):
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
+        dt, control = self.reference.dt, self.settings.control
         self.law = SlidingMode(
             np.asarray(self.settings.lam, float),
             np.asarray(self.settings.k, float),
             self.settings.erl,
-            self.reference.dt,
+            dt,
             self.settings.discretisation,
+            control.drive_lag,
+            control.horizon(dt),
         )
+        self.observer = control.observer(dt)
 
     def reset(self, steps: int) -> None:
-        """Room for ``steps`` logged steps; the conventional surfaces have no memory."""
+        """Room for ``steps`` logged steps; the drive's nominal state and the observer start
+        at the first step."""
+        self._started = False
         self._record(steps)
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
         """The torque command at step ``k``."""
+        if not self._started:
+            start = _start(self.fl, self.observer, q, dq)
+            self.law.reset(start)
+            self._started = True
+        if self.observer is not None:
+            q, dq = self.observer.estimate(q)
         q_d, dq_d, ddq_d = self.reference.at(k)
         nu, s = self.law.nu(q - q_d, dq - dq_d, ddq_d)
         self.log[k] = nu, s
+        if self.observer is not None:
+            self.observer.record(nu)
         return self.fl.torque(q, dq, nu)
+
+
+def _start(fl: FeedbackLinearisation, observer: JointObserver | None, q, dq) -> NDArray:
+    """The acceleration the drive delivers at the start (7,): the zero torque's, −M₀⁻¹h₀ (the
+    plant starts with its motors off); the observer starts there."""
+    mass, bias = fl.terms(q, dq)
+    start = -np.linalg.solve(mass, bias)
+    if observer is not None:
+        observer.reset(q, dq, start)
+    return start
 
 
 #: Codes of the logged ``mpc_status`` signal.
@@ -162,9 +234,13 @@ class MpcController(SignalLog):
     disturbance: DisturbanceGP | None = None
     cautious: float = 0.0
     discretisation: str = "implicit"
+    control: ControlSettings = ControlSettings()
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
+        dt = self.reference.dt
+        self.observer = self.control.observer(dt)
+        self._lag, self._horizon = self.control.drive_lag, self.control.horizon(dt)
         self.mpc = TubeMpc(self.problem, learned=self.disturbance is not None)
         self.learned = (
             None
@@ -174,7 +250,7 @@ class MpcController(SignalLog):
         self.sliding = (
             None
             if self.ism is None
-            else IntegralSlidingMode(self.ism, self.reference.dt, self.discretisation)
+            else IntegralSlidingMode(self.ism, dt, self.discretisation, self._lag, self._horizon)
         )
         n = self.problem.horizon
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
@@ -199,6 +275,10 @@ class MpcController(SignalLog):
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
         """The torque command at step ``k``."""
+        if not self._started:
+            self._start = _start(self.fl, self.observer, q, dq)
+        if self.observer is not None:
+            q, dq = self.observer.estimate(q)
         z0 = self._z0
         z0[:, 0], z0[:, 1] = q, dq
         zd = self._zd[k : k + self.problem.horizon + 1]
@@ -218,13 +298,16 @@ class MpcController(SignalLog):
         row = self.log[k]
         if self.sliding is None:
             row[0], row[1], row[2] = v_mpc, code, v_mpc
+            self._started = True
+            if self.observer is not None:
+                self.observer.record(v_mpc)
             return tau
         _, dq_d, ddq_d = self.reference.at(k)
         if not self._started:
-            self.sliding.reset(dq - dq_d)
+            self.sliding.reset(dq - dq_d, self._start)
             self._started = True
         sliding = self.sliding
-        return kernels.ism_command(
+        tau = kernels.ism_command(
             tau,
             mass,
             v_mpc,
@@ -235,10 +318,15 @@ class MpcController(SignalLog):
             sliding.gains.table,
             sliding.dt,
             sliding.implicit,
+            self._lag,
+            self._horizon,
             self._limits,
             code,
             row,
         )
+        if self.observer is not None:
+            self.observer.record(row[4])
+        return tau
 
 
 def mpc_problem(
@@ -291,7 +379,9 @@ def make_controller(
     default)."""
     discretisation = control.discretisation
     if name in DEFAULTS:
-        settings = dataclasses.replace(DEFAULTS[name], discretisation=discretisation)
+        settings = dataclasses.replace(
+            DEFAULTS[name], discretisation=discretisation, control=control
+        )
         return SlidingModeController(model, settings, reference)
     if name == "fxt-sta-ppc":
         return FixedTimeController(model, fixed_time, reference)
@@ -313,6 +403,6 @@ def make_controller(
         if cautious < 0 or (cautious > 0 and not learning):
             raise InputError("cautious k >= 0 applies to the learning-based MPC only")
         return MpcController(
-            model, problem, reference, limits, gains, learned, cautious, discretisation
+            model, problem, reference, limits, gains, learned, cautious, discretisation, control
         )
     raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

@@ -8,7 +8,7 @@ certificates are documented there. Compiled once per machine (``cache=True``).
 import numpy as np
 from numba import njit
 
-from marsecli.control.sliding import ism
+from marsecli.control.sliding import ism, ism_delivered
 
 __all__ = [
     "CHANGED",
@@ -319,15 +319,31 @@ def pivot(
 
 @njit(cache=True)
 def ism_command(
-    tau_mpc, mass, v_mpc, dq, dq_d, ddq_d, state, gains, dt, implicit, limits, code, row
+    tau_mpc,
+    mass,
+    v_mpc,
+    dq,
+    dq_d,
+    ddq_d,
+    state,
+    gains,
+    dt,
+    implicit,
+    lag,
+    horizon,
+    limits,
+    code,
+    row,
 ):
     """The torque of v_mpc plus the ISM (:func:`~marsecli.control.sliding.ism` on the velocity
     error dq − dq_d, its ``state`` advanced in place; ``implicit``: the backward-Euler
-    switching term) shared within ``limits`` (rows min, max) by :func:`share_torque`. The step's
+    switching term looking ``horizon`` (s) ahead through the drive's ``lag``, s) shared within
+    ``limits`` (rows min, max) by :func:`share_torque`. The step's
     signals go into ``row`` (5, n): v_mpc, the MPC status ``code``, the applied ν_ISM, ς and
     ν = v_mpc + ν_ISM."""
-    v_ism, sigma = ism(dq - dq_d, state, v_mpc, ddq_d, dt, gains, implicit)
+    v_ism, sigma = ism(dq - dq_d, state, v_mpc, ddq_d, dt, gains, implicit, lag, horizon)
     tau, v_ism = share_torque(tau_mpc, mass, v_ism, limits[0], limits[1])
+    ism_delivered(state, v_ism, lag, dt)
     for i in range(v_mpc.size):
         row[0, i] = v_mpc[i]
         row[1, i] = code

@@ -56,16 +56,24 @@ class DisturbanceGP:
     @classmethod
     def fit(cls, points, x, y, theta, x_mean, x_scale, y_scale) -> "DisturbanceGP":
         """The DTC posterior of each GP for inducing points (14, m, 21) given all standardised
-        samples x (N, 21) and scaled targets y (N, 14)."""
+        samples x (N, 21) and scaled targets y (N, 14).
+
+        Computed in Υ's whitened coordinates, as GPflow's SGPR does (Titsias 2009): with
+        Υ = L Lᵀ and B = L⁻¹K_mn, σ_n²Υ + K_mn K_nm = L (σ_n² I + B Bᵀ) Lᵀ, whose middle factor
+        has every eigenvalue ≥ σ_n²; so chol_a = L · chol(σ_n² I + B Bᵀ), and β = L⁻ᵀ(σ_n² I +
+        B Bᵀ)⁻¹ B y. Forming σ_n²Υ + K_mn K_nm directly squares Υ's conditioning and fails
+        (a negative pivot) when the targets are ≈ 0 and σ_n is small against N."""
         sf, ls, sn = unpack(theta)
-        m = points.shape[1]
-        kmm = se_kernel(points, points, sf, ls) + _JITTER * (sf**2)[:, None, None] * np.eye(m)
+        kmm = se_kernel(points, points, sf, ls)
+        chol_mm = _jittered_cholesky(kmm, sf**2)
         kmn = se_kernel(points, x[None], sf, ls)  # (14, m, N)
-        a = (sn**2)[:, None, None] * kmm + kmn @ np.swapaxes(kmn, 1, 2)
-        chol_a = np.linalg.cholesky(a)
-        rhs = np.einsum("kmn,nk->km", kmn, y)[..., None]
-        beta = _cho_solve(chol_a, rhs)[..., 0]
-        return cls(points, theta, beta, np.linalg.cholesky(kmm), chol_a, x_mean, x_scale, y_scale)
+        b = np.linalg.solve(chol_mm, kmn)  # L⁻¹ K_mn, (14, m, N)
+        m = points.shape[1]
+        inner = (sn**2)[:, None, None] * np.eye(m) + b @ np.swapaxes(b, 1, 2)
+        chol_inner = np.linalg.cholesky(inner)  # eigenvalues ≥ σ_n² > 0
+        rhs = np.einsum("kmn,nk->km", b, y)[..., None]
+        beta = np.linalg.solve(np.swapaxes(chol_mm, -1, -2), _cho_solve(chol_inner, rhs))[..., 0]
+        return cls(points, theta, beta, chol_mm, chol_mm @ chol_inner, x_mean, x_scale, y_scale)
 
     def __post_init__(self) -> None:
         sf, ls, _ = unpack(self.theta)
@@ -90,6 +98,28 @@ class DisturbanceGP:
             flat, self.x_mean, self._inv_l, self._scaled, sf**2, sn**2, self.chol_mm, self.chol_a
         )
         return mean, (var * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
+
+
+def _jittered_cholesky(kmm: NDArray, variance: NDArray) -> NDArray:
+    """Lower Cholesky factors of the stacked Υ (14, m, m) with the smallest jitter
+    ``_JITTER``·σ_f²·10ʲ (j = 0…6) on the diagonal that makes each positive definite (GPy's
+    ``jitchol``; coincident inducing points make Υ singular)."""
+    eye = np.eye(kmm.shape[-1])
+    out = np.empty_like(kmm)
+    for k in range(kmm.shape[0]):
+        for j in range(7):
+            try:
+                out[k] = np.linalg.cholesky(kmm[k] + _JITTER * 10.0**j * variance[k] * eye)
+                break
+            except np.linalg.LinAlgError:
+                continue
+        else:
+            raise InputError(
+                f"the kernel matrix of output {k}'s inducing points is not positive definite "
+                "even with a jitter of 1e-2 of its variance; the points repeat: give more "
+                "distinct samples (a longer trial) or fewer points"
+            )
+    return out
 
 
 def _cho_solve(chol: NDArray, rhs: NDArray) -> NDArray:

@@ -155,11 +155,12 @@ def simulate(
     supervised: bool = False,
     faults: tuple[Fault, ...] = (),
     duration: float | None = None,
+    discretisation: str | None = None,
 ) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
     trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
-    the exercise's start."""
+    the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
     cfg, cfg_text = _config(config)
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
@@ -170,6 +171,8 @@ def simulate(
     ism = _ism_gains(cfg.get("ism"))
     control_section = cfg.get("control", {})
     _only_fields("control", control_section, ControlSettings)
+    if discretisation is not None:
+        control_section = {**control_section, "discretisation": discretisation}
     control = ControlSettings(**control_section)
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))

@@ -13,9 +13,13 @@ from tests.cli.test_cli import assert_one_line_error, marse
 
 
 def test_supervised_trial_logs_its_events(tmp_path):
+    """The explicit smc-erl, which chatters past the velocity limit when free (the implicit
+    default does not), inside the supervisor: every limit kept, each cut logged."""
     out = tmp_path / "sup.h5"
+    explicit = tmp_path / "explicit.toml"
+    explicit.write_text('[control]\ndiscretisation = "explicit"\n')
     args = ("simulate", "--controller", "smc-erl", "--trajectory", "elbow-flexion")
-    result = marse(*args, "--supervisor", "--out", out)
+    result = marse(*args, "--supervisor", "--config", explicit, "--out", out)
     assert result.returncode == 0, result.stderr
     trial = read_artifact(out, "marse.trial/1")
     names = trial.attrs["events"]
@@ -27,7 +31,7 @@ def test_supervised_trial_logs_its_events(tmp_path):
     assert np.all(np.abs(trial.data["dq"]) <= arm.velocity_max)
     assert np.all(trial.data["signals/supervisor_mode"] == 0)  # it ran to the end
     free = tmp_path / "free.h5"
-    assert marse(*args, "--out", free).returncode == 0
+    assert marse(*args, "--config", explicit, "--out", free).returncode == 0
     rows = json.loads(marse("evaluate", out, free, "--json").stdout)["trials"]
     assert rows[str(out)]["violations"]["velocity_steps"] == 0
     assert rows[str(free)]["violations"]["velocity_steps"] > 0  # what the barrier prevents

@@ -14,6 +14,7 @@ from marsecli.control.sliding import (
     IntegralSlidingMode,
     SlidingMode,
     check_discretisation,
+    effect_horizon,
 )
 from marsecli.errors import InputError
 
@@ -140,3 +141,75 @@ def test_the_setting_is_checked_and_reaches_the_controllers(arm):
         law = make_controller("smc-erl", model, reference, control=ControlSettings(d))
         assert law.law.implicit == (d == "implicit") and law.law.dt == reference.dt
     assert make_controller("smc", model, reference).law.implicit  # the default
+
+
+def _lagged_ism_run(horizon: float | None, lag_known: float, delay: int, steps: int = 3000):
+    """ς_k and ν_ISM of the ISM on a joint whose drive lags (T_a = 3 ms) and whose reading is
+    ``delay`` periods old, under the PD outer control and a slow matched disturbance (2 rad/s²,
+    0.5 Hz); the exact lagged plant is stepped by zero-order hold."""
+    lag = 0.003
+    phi = np.exp(-DT / lag)
+    ism = IntegralSlidingMode(ERL, DT, "implicit", lag_known, horizon)
+    ism.reset(np.zeros(7))
+    x = np.zeros(3)  # e, ė, delivered acceleration
+    history = [x.copy()] * (delay + 1)
+    sigma, nus = [], []
+    for k in range(steps):
+        seen = history[0]
+        nu_outer = -25.0 * seen[0] - 10.0 * seen[1]
+        nu_ism, sg = ism.nu(np.full(7, seen[1]), np.full(7, nu_outer), np.zeros(7))
+        sigma.append(sg[0])
+        nus.append(nu_ism[0])
+        nu, w = nu_outer + nu_ism[0], 2.0 * np.sin(2 * np.pi * 0.5 * k * DT)
+        share = lag * (1 - phi)  # ∫ of the lag's output over the step, per unit of a and ν
+        dv = share * x[2] + (DT - share) * nu + DT * w
+        dq = DT * x[1] + lag * (DT - share) * x[2] + (0.5 * DT**2 - lag * (DT - share)) * nu
+        x = np.array([x[0] + dq + 0.5 * DT**2 * w, x[1] + dv, phi * x[2] + (1 - phi) * nu])
+        history = [*history[1:], x.copy()]
+    return np.array(sigma), np.array(nus)
+
+
+def test_through_lag_and_delay_one_period_limit_cycles_the_step_to_the_effect_settles():
+    """Near the surface the implicit law is the linear feedback ς̃/β: with β = Δt (one period)
+    it limit-cycles through the drive's lag and the reading's delay; solved for the surface when
+    the command shows (H = Δt(1 + δ) + T_a, the in-flight acceleration counted) it settles, with
+    |ς| within a few Δt·(disturbance) and ν_ISM as smooth as the disturbance."""
+    horizon = effect_horizon(DT, 1, 0.003)
+    assert horizon == pytest.approx(0.005)
+    one_period, nu_one = _lagged_ism_run(None, 0.0, 1)
+    effect, nu_effect = _lagged_ism_run(horizon, 0.003, 1)
+    tail = slice(1000, None)
+    steps_one = np.abs(np.diff(nu_one[tail]))
+    steps_effect = np.abs(np.diff(nu_effect[tail]))
+    # a limit cycle of about 7 periods (~140 Hz) across the escalated gain (up to k/δ = 200)
+    assert steps_one.max() > 100.0 and np.abs(one_period[tail]).max() > 0.5
+    assert np.mean(np.diff(np.sign(one_period[tail])) != 0) > 0.1
+    assert steps_effect.max() < 0.05  # 2 rad/s² at 0.5 Hz moves by 6 mrad/s² per period
+    assert np.abs(effect[tail]).max() < 1.5 * horizon * 2.0  # ~H·sup|w|, as Δt·sup|w| above
+
+
+def test_without_a_lag_or_delay_the_step_is_the_one_period_step():
+    assert ControlSettings().horizon(DT) == DT and ControlSettings().observer(DT) is None
+    settings = ControlSettings(velocity="observer", reading_delay=1, drive_lag=0.003)
+    assert settings.horizon(DT) == pytest.approx(0.005)
+    assert ControlSettings(implicit_horizon=0.01).horizon(DT) == 0.01
+    with pytest.raises(InputError, match="velocity must be one of encoder, observer"):
+        ControlSettings(velocity="kalman")
+    a, b = _ism_run("implicit", W), _lagged_ism_default(W)
+    np.testing.assert_array_equal(a, b)
+
+
+def _lagged_ism_default(w: float) -> NDArray:
+    """_ism_run's implicit ISM built with lag 0 and the horizon Δt given explicitly."""
+    ism = IntegralSlidingMode(ERL, DT, "implicit", 0.0, DT)
+    z = np.zeros(2)
+    ism.reset(np.zeros(7))
+    z[1] = 0.5
+    sigma = []
+    for k in range(1500):
+        nu_outer = -25.0 * z[0] - 10.0 * z[1]
+        nu_ism, sg = ism.nu(np.full(7, z[1]), np.full(7, nu_outer), np.zeros(7))
+        sigma.append(sg[0])
+        a = nu_outer + nu_ism[0] + _disturbance(k, w)
+        z = np.array([z[0] + DT * z[1] + 0.5 * DT * DT * a, z[1] + DT * a])
+    return np.array(sigma)
