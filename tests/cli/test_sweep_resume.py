@@ -128,11 +128,11 @@ def _after(seconds: float):
     return lambda folder: time.monotonic() - start >= seconds
 
 
-def _kill_and_resume(tmp_path: Path, reference: dict, moments: list) -> None:
+def _kill_and_resume(tmp_path: Path, reference: dict, moments: list, must_kill=True) -> None:
     out = tmp_path / "sweep.h5"
     for ready in moments:
         status = _kill_when(out, ready)
-        assert status in (None, 0)
+        assert status is None if must_kill else status in (None, 0)
     final = subprocess.run(_command(out, "--json"), capture_output=True, text=True, check=False)
     assert final.returncode == 0, final.stderr
     summary = json.loads(final.stdout)
@@ -142,8 +142,9 @@ def _kill_and_resume(tmp_path: Path, reference: dict, moments: list) -> None:
 
 
 def test_a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_table(tmp_path, reference):
-    rng = random.Random()
-    moments = [_rows_in_journal(1), _journal_written, _building, _after(rng.uniform(0.5, 4.0))]
+    """Killed while its journal is written, after a random number of rows, and while its
+    table is built (the slow test below adds kills after random delays)."""
+    moments = [_journal_written, _rows_in_journal(random.randint(1, 5)), _building]
     _kill_and_resume(tmp_path, reference, moments)
 
 
@@ -153,7 +154,7 @@ def test_a_sweep_killed_many_times_resumes_to_the_uninterrupted_table(tmp_path, 
     moments = [_after(rng.uniform(0.5, 5.0)) for _ in range(8)]
     moments += [_rows_in_journal(k) for k in (0, 2, 4)] + [_building, _journal_written] * 2
     rng.shuffle(moments)
-    _kill_and_resume(tmp_path, reference, moments)
+    _kill_and_resume(tmp_path, reference, moments, must_kill=False)
 
 
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
