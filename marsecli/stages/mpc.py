@@ -1,7 +1,6 @@
 """Stage of ``marse tune-mpc``: terminal ingredients from a config, every condition checked."""
 
 import dataclasses
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ from marsecli.control.terminal import (
 )
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 
@@ -47,15 +47,10 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     (:func:`~marsecli.control.terminal.enlarged_terminal_set`); ``"chen-allgower"`` keeps it.
     The ingredients' P and α are those of the set used; Chen–Allgöwer's are in
     ``checks["terminal_set"]``."""
-    try:
-        text = Path(config).read_text()
-        section = tomllib.loads(text)["mpc"]
-    except FileNotFoundError:
-        raise InputError(f"{config}: no such config file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{config}: not valid TOML ({exc})") from None
-    except KeyError:
-        raise InputError(f"{config}: no [mpc] section") from None
+    data, text = read_toml(Path(config), "config file")
+    if "mpc" not in data:
+        raise InputError(f"{config}: no [mpc] section")
+    section = data["mpc"]
     missing = [key for key in _REQUIRED if key not in section]
     if missing:
         raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")

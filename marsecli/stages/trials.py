@@ -2,7 +2,6 @@
 
 import dataclasses
 import itertools
-import tomllib
 from dataclasses import fields
 from pathlib import Path
 
@@ -31,9 +30,11 @@ from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, read_session
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import EVENTS, STOPS, SafetySettings, Supervisor, safe_reference
+from marsecli.settings import check_sections
 from marsecli.sim import thesis
 from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
@@ -61,16 +62,20 @@ _UNITS = {
 }
 
 
+#: The sections a trial's config may have (each is checked key by key where it is read).
+CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
+
+
 def _config(path: Path | None) -> tuple[dict, str]:
+    """A trial config's tables and text; an unknown section is refused with the nearest."""
     if path is None:
         return {}, ""
-    try:
-        text = Path(path).read_text()
-        return tomllib.loads(text), text
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    data, text = read_toml(Path(path), "config file")
+    check_sections(data, CONFIG_SECTIONS, str(path))
+    for key in data.get("trial", {}):
+        if key != "limits":
+            raise InputError(f"{path}: unknown key '{key}' in [trial] (known: limits)")
+    return data, text
 
 
 def _only_fields(name: str, section: dict, settings: type, extra: tuple[str, ...] = ()) -> None:
