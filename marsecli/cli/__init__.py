@@ -6,6 +6,7 @@ in one ``error: …`` line on stderr and exit status 1, never a traceback.
 """
 
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -28,6 +29,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
     model_app,
+    run,
     trajectory_app,
 )
 from marsecli.cli.myo import warn_saturation
@@ -550,8 +552,10 @@ def _offsets(text: str) -> float | tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) not in (1, 7):
-        raise MarseError(f"--offset needs one value or seven, comma-separated, not '{text}'")
+    if len(values) not in (1, 7) or not all(math.isfinite(v) for v in values):
+        raise MarseError(
+            f"--offset needs one finite value or seven, comma-separated, not '{text}'"
+        )
     return values[0] if len(values) == 1 else values
 
 
@@ -1007,4 +1011,4 @@ def _fmt(values: list[float], digits: int = 2) -> str:
 def main() -> None:
     """Console entry point."""
     install_signal_handlers()
-    sys.exit(app())
+    sys.exit(run())

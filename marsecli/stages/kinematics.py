@@ -18,6 +18,7 @@ from marsecli.robot.arm import Arm
 from marsecli.robot.feasible import REASONS
 from marsecli.robot.hik import check_joint_limits, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
+from marsecli.settings import number
 from marsecli.swivel.store import STD_MAX, estimate_swivel, is_column, swivel_for_targets
 from marsecli.trajectories import (
     INFINITY_AS_PUBLISHED,
@@ -227,8 +228,10 @@ def write_infinity(
     exercise = InfinityExercise(
         period=period, offset=base.offset, euler=base.euler, psi=base.psi, size=base.size
     )
-    if rate <= 0:
-        raise InputError("--rate must be positive")
+    number(period, "--period", above=0.0, max=3600.0)
+    number(rate, "--rate", above=0.0, max=100_000.0)
+    if period * rate > 10_000_000:
+        raise InputError(f"--period x --rate = {period * rate:.0f} samples; at most 10 million")
     t = np.arange(round(period * rate) + 1) / rate
     targets = infinity_exercise(t, exercise)
     uncertain = None

@@ -15,6 +15,7 @@ from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
+from marsecli.settings import number
 
 __all__ = [
     "MPC_SCHEMA",
@@ -54,6 +55,15 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     missing = [key for key in _REQUIRED if key not in section]
     if missing:
         raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")
+    # Whole steps, never a truncated 2.5; bounded so that the QP stays a real-time one.
+    number(section["horizon"], f"{config}: [mpc] horizon", integer=True, min=1, max=200)
+    number(section["dt"], f"{config}: [mpc] dt", above=0.0, max=0.1)
+    for key in ("Q", "R", "K1", "K2"):
+        values = section[key]
+        if not isinstance(values, list) or not values:
+            raise InputError(f"{config}: [mpc] {key} must be a list of numbers")
+        for k, value in enumerate(values):
+            number(value, f"{config}: [mpc] {key}[{k}]", min=0.0)
     box = section.get("terminal_error_box_deg")
     reserve = np.asarray(section.get("input_reserve", np.zeros(7)), float)
     if reserve.shape != (7,) or np.any(reserve < 0):

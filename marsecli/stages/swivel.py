@@ -11,6 +11,7 @@ from marsecli.io.artifacts import input_records, read_artifact, require
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
+from marsecli.settings import number
 from marsecli.stages.kinect import KINECT_SCHEMA
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK
@@ -43,6 +44,10 @@ def train_gp(
     iterations: int = 500,
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
+    number(points, "--points", integer=True, min=2, max=100_000)
+    number(initial, "--initial", integer=True, min=1, max=100_000)
+    number(elite, "--elite", integer=True, min=1, max=initial)
+    number(iterations, "--iterations", integer=True, min=0, max=1_000_000)
     sets, attrs = _sets(data)
     start = time.perf_counter()
     model, report = train_swivel_gp(
