@@ -6,7 +6,9 @@
 * ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
 * ``rest`` — elbow-flexion's first posture held for 3 s: a regulation task, for trials started
   off the reference (settling time and overshoot);
-* a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP.
+* a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP;
+* ``mirror`` — a two-armband Myo session of the left arm mirrored onto the right (§5.3), its
+  swivel angle projected where the mirrored posture leaves the limits (:func:`mirror_reference`).
 
 Task-space references are interpolated by a cubic spline per joint (periodic for a closed path)
 through the HIK solutions at the file's (or exercise's) sample times, which gives a
@@ -14,14 +16,15 @@ twice-differentiable q_d with q̇_d, q̈_d.
 Every reference is checked against the joint and velocity limits before a trial starts.
 """
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from marsecli.control.base import Reference
-from marsecli.errors import InputError, JointLimitError, MarseError
+from marsecli.errors import InputError, JointLimitError, MarseError, UnreachableError
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.ingest.myo import MyoSession
 from marsecli.io.tables import read_targets
@@ -37,12 +40,28 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-__all__ = ["TRAJECTORIES", "default_limits", "make_reference", "mirror_reference"]
+if TYPE_CHECKING:  # marsecli.mirror imports torch: only the mirror trajectory loads it
+    from marsecli.mirror import MirrorSwivel
+
+__all__ = [
+    "TRAJECTORIES",
+    "MirrorReference",
+    "default_limits",
+    "make_reference",
+    "mirror_reference",
+]
 
 TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest", "mirror")
 #: How far inside the limits projected task-space references stay, rad (0.06 deg).
 _SPLINE_MARGIN = 1e-3
 _REST_SECONDS = 3.0
+_MIRROR_UNITS = {
+    "mirror/t": "s (from the recording's start; the reference lags it by the latency)",
+    "mirror/psi": "rad (swivel angle of the mirrored posture, 3.31)",
+    "mirror/psi_shift": "rad (swivel angle used minus psi; 0 where not projected)",
+    "mirror/psi_jump": "rad (discontinuity of the projected swivel angle; 0 where none)",
+    "mirror/projected": "1 where the mirrored posture left the limits and psi was projected",
+}
 
 
 def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
@@ -56,18 +75,22 @@ def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
     return Reference(spline(grid), spline(grid, 1), spline(grid, 2), dt)
 
 
+def _inset(box: JointLimits) -> JointLimits:
+    """``box`` narrowed by :data:`_SPLINE_MARGIN` on every side."""
+    return JointLimits(
+        f"{box.name}, {np.degrees(_SPLINE_MARGIN):.2f} deg inside",
+        tuple(v + _SPLINE_MARGIN for v in box.lower),
+        tuple(v - _SPLINE_MARGIN for v in box.upper),
+    )
+
+
 def _projected_joints(arm: Arm, task: TaskTrajectory, limits: str, path: Path) -> np.ndarray:
     """HIK of a task-space file with each preferred swivel angle projected onto its feasible
     set (:func:`~marsecli.trajectories.solve_task`) of limits :data:`_SPLINE_MARGIN` inside
     ``limits`` (the spline between the samples bends past a joint that rests on its limit); a
     jump between feasible bands, which the spline would turn into a joint-space leap, is
     refused by time and size."""
-    box = arm.limits(limits)
-    inner = JointLimits(
-        f"{box.name}, {np.degrees(_SPLINE_MARGIN):.2f} deg inside",
-        tuple(v + _SPLINE_MARGIN for v in box.lower),
-        tuple(v - _SPLINE_MARGIN for v in box.upper),
-    )
+    inner = _inset(arm.limits(limits))
     inset = replace(arm, joint_limits=(inner, *arm.joint_limits))
     try:
         solution = solve_task(arm=inset, targets=task, limits_name=inner.name)
@@ -93,15 +116,43 @@ def default_limits(trajectory: str) -> str:
     return "workspace" if trajectory == "infinity" else "exercise"
 
 
-def mirror_reference(arm: Arm, session: MyoSession, emg: Path, dt: float) -> Reference:
+@dataclass(frozen=True)
+class MirrorReference(Reference):
+    """The ``mirror`` trajectory's reference, with where its swivel angle was projected
+    (:class:`~marsecli.mirror.MirrorSwivel`) at the armbands' sample times ``swivel_t`` (s from
+    the recording's start; the reference lags them by the latency)."""
+
+    swivel: "MirrorSwivel | None" = None
+    swivel_t: np.ndarray | None = None
+
+    def swivel_datasets(self) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+        """The per-sample projection as a trial artifact's datasets (``mirror/…``) and units."""
+        s = self.swivel
+        data = {
+            "mirror/t": self.swivel_t,
+            "mirror/psi": s.psi,
+            "mirror/psi_shift": s.shift,
+            "mirror/psi_jump": s.jump,
+            "mirror/projected": s.projected.astype(np.int8),
+        }
+        return data, dict(_MIRROR_UNITS)
+
+
+def mirror_reference(
+    arm: Arm, session: MyoSession, emg: Path, dt: float, limits: str = "exercise"
+) -> MirrorReference:
     """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
     the left arm (:func:`~marsecli.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
-    carry their orientation noise), made twice differentiable by a cubic spline and delayed by
-    the Myo's latency (the reference holds its first pose meanwhile)."""
+    carry their orientation noise), kept inside ``limits`` by projecting the swivel angle of
+    every smoothed posture that leaves them onto the feasible set of its wrist pose,
+    :data:`_SPLINE_MARGIN` inside (:func:`~marsecli.mirror.project_mirrored`; after the filter,
+    whose overshoot would carry a joint resting on its limit past it), made twice
+    differentiable by a cubic spline and delayed by the Myo's latency (the reference holds its
+    first pose meanwhile). A pose no swivel angle brings inside is refused by time and reason."""
     from scipy.signal import butter, sosfiltfilt
 
-    from marsecli.mirror import mirror_joints
+    from marsecli.mirror import mirror_joints, project_mirrored
     from marsecli.stages.emg import load_wrist_cnn
 
     if not emg.is_file():
@@ -113,10 +164,15 @@ def mirror_reference(arm: Arm, session: MyoSession, emg: Path, dt: float) -> Ref
     motion = mirror_joints(arm, session, cnn, pair, attrs["window"], attrs["step"])
     rate = 1.0 / float(np.median(np.diff(motion.t)))
     smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
+    try:
+        smooth, swivel = project_mirrored(arm, smooth, motion.t, _inset(arm.limits(limits)))
+    except UnreachableError as exc:
+        raise UnreachableError(f"{session.name}: {exc}", index=exc.index) from None
     lag = np.arange(0.0, motion.latency, 1.0 / rate)
     t = np.concatenate([lag, motion.t + motion.latency])
     q = np.concatenate([np.repeat(smooth[:1], len(lag), 0), smooth])
-    return _spline(t, q, dt)
+    spline = _spline(t, q, dt)
+    return MirrorReference(spline.q, spline.dq, spline.ddq, dt, swivel, motion.t)
 
 
 def make_reference(
@@ -135,7 +191,7 @@ def make_reference(
     if trajectory == "mirror":
         if recording is None:
             raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
-        reference = mirror_reference(arm, recording, Path(emg), dt)
+        reference = mirror_reference(arm, recording, Path(emg), dt, limits)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]

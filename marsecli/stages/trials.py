@@ -39,7 +39,7 @@ from marsecli.sim import thesis
 from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
-from marsecli.sim.references import default_limits, make_reference
+from marsecli.sim.references import MirrorReference, default_limits, make_reference
 from marsecli.sim.trial import run_trial
 from marsecli.sim.wearer import add_wearer, scale_model
 from marsecli.stages.disturbance import load_disturbance
@@ -187,6 +187,7 @@ def simulate(
         else None
     )
     reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    mirror = reference if isinstance(reference, MirrorReference) else None
     if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
         if not duration > 0:
             raise InputError(f"--duration must be positive, not {duration}")
@@ -318,6 +319,11 @@ def simulate(
         attrs["emg_saturated_s"] = {
             band: saturated_seconds(x, EMG_RATE) for band, x in session.emg.items()
         }
+    if mirror is not None:  # where the swivel angle was projected, per armband sample
+        attrs["mirror_swivel"] = mirror.swivel.summary(mirror.swivel_t)
+        swivel_data, swivel_units = mirror.swivel_datasets()
+        data.update(swivel_data)
+        units.update(swivel_units)
     sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
@@ -325,6 +331,8 @@ def simulate(
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
     extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if session is not None else {}
+    if mirror is not None:
+        extra["mirror_swivel"] = attrs["mirror_swivel"]
     return {
         **extra,
         "out": str(out),

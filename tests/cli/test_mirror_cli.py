@@ -1,6 +1,7 @@
 """The mirror-therapy loop from the command line: a synthetic left-arm Myo session, a small
 wrist classifier, and ``simulate --trajectory mirror`` with fxt-sta-ppc on the 160 % plant
-started 90° off on joints 2 and 4 (the arm hanging, the elbow bent): the T5.4 checks; and the
+started 90° off on joints 2 and 4 (the arm hanging, the elbow bent): the T5.4 checks; a
+session whose mirrored elbow swings out of the limits (projected, named in the trial); and the
 refusals."""
 
 import json
@@ -49,6 +50,8 @@ def test_the_mirror_trial_runs_from_the_recording(files, tmp_path):
     t54 = json.loads(marse("evaluate", trial, "--json").stdout)["tables"]["T5.4"]
     assert t54["outside_steps"] == 0 and t54["inside_after_settling"]
     assert t54["offset_joints"] == [2, 4] and t54["settles_within_bound"]
+    swivel = artifact.attrs["mirror_swivel"]  # the session stays inside the limits as it is
+    assert swivel["projected"] == 0 and swivel["samples"] == len(artifact.data["mirror/t"])
 
 
 def test_refusals(files, tmp_path):
@@ -115,5 +118,98 @@ def test_a_mirrored_pose_out_of_reach_is_refused(files, tmp_path):
         path.write_text("\n".join(lines) + "\n")
     out = tmp_path / "x.h5"
     result = _mirror(session, files["model"], "--out", out)
-    assert_one_line_error(result, "leaves the joint limits")
+    assert_one_line_error(result, "leaves the joint limits and no swivel angle brings it back")
+    assert "t = 3.0" in result.stderr and "out-of-reach" in result.stderr
     assert not out.exists()
+
+
+def _swivel_session(source, target, degrees):
+    """A copy of the mirror session whose left elbow turns ``degrees`` about the shoulder–wrist
+    axis from 6 to 9 s and back from 15.5 to 18 s: both armbands turned by that rotation (read
+    in the calibrated base axes, carried to the armbands' world), the wrist where it was."""
+    import shutil
+
+    from scipy.spatial.transform import Rotation
+
+    from marsecli.human.armbands import (
+        CALIBRATION_S,
+        arm_points,
+        calibrate,
+        front_frames,
+        segment_orientations,
+    )
+    from marsecli.ingest.myo import read_session
+    from marsecli.robot.arm import ets_marse
+
+    arm = ets_marse()
+    shutil.copytree(source, target)
+    data = read_session(source)
+    t = data.imu_t
+    cal = calibrate(
+        {b: q[t - t[0] < CALIBRATION_S] for b, q in data.quat.items()}, front_frames(arm, "left")
+    )
+    frames = segment_orientations(cal, data.quat)
+    _, wrist = arm_points(frames["upperarm"], frames["forearm"], arm.d_e, arm.d_w)
+    eta = wrist / np.linalg.norm(wrist, axis=-1, keepdims=True)
+
+    def turn(s):
+        ramp = np.clip((s - 6.0) / 3.0, 0, 1) - np.clip((s - 15.5) / 2.5, 0, 1)
+        return np.radians(degrees) * ramp
+
+    for band in ("upperarm", "forearm"):
+        path = next((target / band).glob("orientation-*.csv"))
+        lines = path.read_text().splitlines()
+        start = next(i for i, line in enumerate(lines) if line[:1].isdigit())
+        for i in range(start, len(lines)):
+            cells = lines[i].split(",")
+            stamp = int(cells[0]) * 1e-6
+            k = min(int(np.searchsorted(t, stamp)), len(t) - 1)
+            a = Rotation.from_rotvec(turn(stamp - t[0]) * eta[k]).as_matrix()
+            world = Rotation.from_matrix(cal.world @ a @ cal.world.T)
+            q = (world * Rotation.from_quat([float(c) for c in cells[1:5]])).as_quat()
+            lines[i] = ",".join([cells[0], *(f"{v:.7f}" for v in q)])
+        path.write_text("\n".join(lines) + "\n")
+    return target
+
+
+def test_a_mirrored_swivel_outside_the_limits_is_projected(files, tmp_path):
+    """The elbow swung 45° out about the shoulder–wrist axis during the reach: the mirrored
+    postures leave joint 1's exercise range while every wrist pose keeps a feasible swivel
+    angle. The trial runs to the end inside the limits, with the projected samples, their
+    spans, the joint left, the largest shift and no discontinuity named in its attributes,
+    its per-sample datasets and the command's output."""
+    from marsecli.ingest.myo import read_session
+    from marsecli.mirror import mirror_joints
+    from marsecli.robot.arm import ets_marse
+    from marsecli.robot.feasible import feasible_swivel
+    from marsecli.robot.hik import check_joint_limits, limit_excess
+    from marsecli.robot.kinematics import forward_kinematics
+    from marsecli.stages.emg import load_wrist_cnn
+
+    arm = ets_marse()
+    box = arm.limits("exercise")
+    session = _swivel_session(files["mirror"], tmp_path / "swung", 45.0)
+    cnn, pair, attrs = load_wrist_cnn(files["model"])
+    raw = mirror_joints(arm, read_session(session), cnn, pair, attrs["window"], attrs["step"])
+    excess = limit_excess(raw.q, box)
+    outside = np.any(excess > 0, -1)
+    assert outside.sum() > 50 and np.flatnonzero(excess.max(0) > 0).tolist() == [0]
+    pose = forward_kinematics(arm, raw.q[outside])
+    assert not feasible_swivel(arm, pose.wrist, pose.rotation, box).empty.any()
+    trial = tmp_path / "swung.h5"
+    result = _mirror(session, files["model"], "--out", trial)
+    assert result.returncode == 0, result.stderr
+    assert "mirror_swivel" in result.stdout and "projected_share" in result.stdout
+    artifact = read_artifact(trial, "marse.trial/1")
+    assert len(artifact.data["q_ref"]) > 20_000  # the whole 20 s
+    check_joint_limits(artifact.data["q_ref"], box)
+    swivel = artifact.attrs["mirror_swivel"]
+    assert swivel["projected"] > 50 and swivel["projected_share"] > 0.05
+    assert list(swivel["joints_left"]) == ["q1"] and swivel["discontinuities"] == 0
+    assert all(6.0 <= a <= b <= 18.0 for a, b in swivel["projected_spans_s"])
+    projected = artifact.data["mirror/projected"].astype(bool)
+    shift = artifact.data["mirror/psi_shift"]
+    assert projected.sum() == swivel["projected"] and not shift[~projected].any()
+    assert swivel["max_shift_rad"] == pytest.approx(np.abs(shift).max())
+    assert swivel["max_shift_rad"] > 0.05
+    assert "rad" in artifact.units["mirror/psi_shift"]

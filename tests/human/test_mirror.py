@@ -79,3 +79,89 @@ def test_the_recording_mirrors_onto_the_truth(arm, session):
     error = np.degrees(np.abs(motion.q - truth.data["q"][index]))
     assert np.all(np.median(error[:, :4], 0) < 1.0) and np.all(error[:, :4].max(0) < 4.0)
     assert motion.latency == 0.05 and motion.q.shape == (len(data.imu_t), 7)
+
+
+def _swivelled(arm, q, turn):
+    """Postures with the wrist pose of ``q`` (n, 7) and the elbow turned by ``turn`` (n,) rad
+    about the shoulder–wrist axis (the HIK at ψ + turn), and that pose."""
+    from marsecli.robot.hik import hik, swivel_angle
+    from marsecli.robot.kinematics import forward_kinematics
+
+    pose = forward_kinematics(arm, q)
+    psi = swivel_angle(arm.shoulder, pose.elbow, pose.wrist)
+    return hik(arm, pose.wrist, pose.rotation, psi + turn), pose
+
+
+def test_a_mirrored_swivel_outside_the_limits_is_projected(arm):
+    """Postures inside the exercise limits with their elbows swivelled 1.2 rad out, some
+    leaving the limits that way: those, and only those, come back inside the limits with the
+    same wrist pose (FK to 1e-9), named as projected with their shift; the others are kept
+    bit for bit, and projecting again moves nothing."""
+    from marsecli.mirror import project_mirrored
+    from marsecli.robot.hik import check_joint_limits, limit_excess, swivel_angle
+    from marsecli.robot.kinematics import forward_kinematics
+
+    box = arm.limits("exercise")
+    q_in = _poses(arm, 300, 5)
+    q, pose = _swivelled(arm, q_in, np.full(len(q_in), 1.2))
+    outside = np.any(limit_excess(q, box) > 0, -1)
+    assert 10 < outside.sum() < len(q) - 10
+    t = 0.02 * np.arange(len(q))
+    got, swivel = project_mirrored(arm, q, t, box)
+    check_joint_limits(got, box)
+    after = forward_kinematics(arm, got)
+    np.testing.assert_allclose(after.wrist, pose.wrist, atol=1e-9)
+    np.testing.assert_allclose(after.rotation, pose.rotation, atol=1e-9)
+    assert np.array_equal(swivel.projected, outside)
+    assert np.array_equal(got[~outside], q[~outside])
+    used = swivel_angle(arm.shoulder, after.elbow, after.wrist)
+    shift = np.angle(np.exp(1j * (used - swivel.psi)))
+    np.testing.assert_allclose(shift, swivel.shift, atol=1e-9)
+    assert np.all(swivel.shift[outside] != 0) and not np.any(swivel.shift[~outside])
+    summary = swivel.summary(t)
+    assert summary["projected"] == outside.sum()
+    assert summary["projected_share"] == pytest.approx(outside.mean())
+    assert summary["max_shift_rad"] == pytest.approx(np.abs(swivel.shift).max())
+    assert set(summary["joints_left"]) == {
+        f"q{j + 1}" for j in np.flatnonzero(limit_excess(q, box).max(0) > 0)
+    }
+    again, second = project_mirrored(arm, got, t, box)
+    assert np.array_equal(again, got) and not second.projected.any()
+
+
+def test_a_mirrored_swivel_crossing_a_gap_is_a_named_jump(arm):
+    """A wrist pose held still whose feasible set (workspace limits) is two arcs while the
+    mirrored elbow sweeps from one to the other through the gap: the stream stays on the
+    nearer arc's edge, then leaps once, where the far arc becomes the nearer, by the gap."""
+    from marsecli.mirror import project_mirrored
+    from marsecli.robot.feasible import MARGIN, feasible_swivel
+    from marsecli.robot.hik import hik
+    from marsecli.robot.kinematics import forward_kinematics
+
+    box = arm.limits("workspace")
+    pose = forward_kinematics(arm, np.radians([88.0, 75.1, -21.7, 94.9, 63.5, -21.0, -35.0]))
+    (a0, a1), (b0, b1) = feasible_swivel(arm, pose.wrist[None], pose.rotation[None], box).arcs(0)
+    psi = np.linspace(0.5 * (a0 + a1), 0.5 * (b0 + b1), 41)
+    q = hik(arm, np.repeat(pose.wrist[None], 41, 0), np.repeat(pose.rotation[None], 41, 0), psi)
+    t = 0.02 * np.arange(41)
+    _, swivel = project_mirrored(arm, q, t, box)
+    k = int(np.flatnonzero(psi > 0.5 * (a1 + b0))[0])
+    assert np.flatnonzero(swivel.jump).tolist() == [k]
+    assert swivel.jump[k] == pytest.approx(b0 - a1 + 2 * MARGIN, abs=1e-9)
+    summary = swivel.summary(t)
+    assert summary["discontinuities"] == 1
+    assert summary["jumps"] == [{"t_s": t[k], "size_rad": swivel.jump[k]}]
+
+
+def test_a_mirrored_pose_without_a_feasible_swivel_is_refused_by_time(arm):
+    """The elbow bent past the exercise range (q4 = 118° > 115°): no swivel angle helps, and
+    the posture is refused with its time and reason."""
+    from marsecli.errors import UnreachableError
+    from marsecli.mirror import project_mirrored
+
+    q = np.repeat(np.radians([[30.0, 60.0, 0.0, 90.0, 0.0, 0.0, 0.0]]), 10, 0)
+    q[6:, 3] = np.radians(118.0)
+    t = 0.02 * np.arange(10)
+    with pytest.raises(UnreachableError, match=r"t = 0\.12 s .* q4 = 118\.00 deg") as info:
+        project_mirrored(arm, q, t, arm.limits("exercise"))
+    assert info.value.index == 6 and "4 samples in all" in str(info.value)
