@@ -52,6 +52,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.settings import bounded
 from marsecli.sim import drive, rk4
 from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
 
@@ -62,20 +63,22 @@ __all__ = ["Plant", "PlantSettings", "energy_drift"]
 class PlantSettings:
     """Unknown dynamics and sensors; every field is documented in the module docstring."""
 
-    coulomb: tuple[float, ...] = (1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2)
-    viscous: tuple[float, ...] = (0.8, 0.8, 0.5, 0.5, 0.2, 0.1, 0.1)
-    stribeck_velocity: float = 0.01
-    actuator_lag: float = 0.003
-    current_bandwidth: float = 0.0
-    torque_slew_share: float = 0.0
-    wearer_force: float = 0.0
-    wearer_force_frequency: float = 0.3
-    encoder_bits: int = 18
-    velocity_noise: float = 0.002
-    delay: int = 1
-    substeps: int = 1
-    seed: int = 0
-    brake_share: float = 2.0
+    # Bounds (marsecli.settings): physical sense (friction >= 0, positive time constants) and
+    # what keeps a trial a real-time one (delay, substeps, encoder resolution).
+    coulomb: tuple[float, ...] = bounded((1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2), min=0.0, max=1e3)
+    viscous: tuple[float, ...] = bounded((0.8, 0.8, 0.5, 0.5, 0.2, 0.1, 0.1), min=0.0, max=1e3)
+    stribeck_velocity: float = bounded(0.01, above=0.0, max=10.0)
+    actuator_lag: float = bounded(0.003, min=0.0, max=1.0)
+    current_bandwidth: float = bounded(0.0, min=0.0, max=1e6)
+    torque_slew_share: float = bounded(0.0, min=0.0, max=1e3)
+    wearer_force: float = bounded(0.0, min=-1e3, max=1e3)
+    wearer_force_frequency: float = bounded(0.3, min=0.0, max=100.0)
+    encoder_bits: int = bounded(18, min=1, max=40)
+    velocity_noise: float = bounded(0.002, min=0.0, max=10.0)
+    delay: int = bounded(1, min=0, max=1000)
+    substeps: int = bounded(1, min=1, max=1000)
+    seed: int = bounded(0, min=0)
+    brake_share: float = bounded(2.0, min=0.0, max=100.0)
 
     @classmethod
     def ideal(cls) -> "PlantSettings":

@@ -34,7 +34,7 @@ from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import EVENTS, STOPS, SafetySettings, Supervisor, safe_reference
-from marsecli.settings import check_sections
+from marsecli.settings import build_settings, check_sections
 from marsecli.sim import thesis
 from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
@@ -88,20 +88,11 @@ def _only_fields(name: str, section: dict, settings: type, extra: tuple[str, ...
 
 
 def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
-    _only_fields("plant", section, PlantSettings)
-    values = dict(section)
-    values.setdefault("seed", seed)
-    if not subject_given:
-        values["wearer_force"] = 0.0
-    else:
-        values.setdefault("wearer_force", 10.0)
-    for key in ("coulomb", "viscous"):
-        if key in values:
-            values[key] = tuple(float(x) for x in values[key])
-    try:
-        return PlantSettings(**values)
-    except TypeError as exc:
-        raise InputError(f"[plant]: {exc}") from None
+    """``[plant]`` checked key by key (marsecli.settings); the wearer's force only with a
+    wearer (10 N unless set)."""
+    settings = build_settings(PlantSettings, {"seed": seed, **section}, "[plant]")
+    force = section.get("wearer_force", 10.0) if subject_given else 0.0
+    return dataclasses.replace(settings, wearer_force=float(force))
 
 
 def _ism_gains(section: dict | None) -> ErlGains | None:

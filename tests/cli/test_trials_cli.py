@@ -46,7 +46,7 @@ def test_bad_trial_inputs(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[plant]\nfriction = 3\n")
     assert_one_line_error(
-        marse("simulate", "--out", out, "--config", bad), "[plant] has unknown keys ['friction']"
+        marse("simulate", "--out", out, "--config", bad), "[plant]: unknown key 'friction'"
     )
     assert_one_line_error(
         marse("simulate", "--out", out, "--config", tmp_path / "none.toml"), "no such config file"
