@@ -137,6 +137,17 @@ models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the p
 reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x motion (simulated)
 	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
 
+# T3.8/T3.9 again with the explicit switching terms (issue 17: the report sets them beside the
+# implicit ones); mpc has no switching term, its trials are the same and are shared.
+CH3X       := reports/trials/ch3-explicit
+CH3X_TRIALS := $(foreach c,smc smc-erl mpc-ism,$(foreach w,$(CH3_WHO),$(foreach m,$(CH3_MOVES),$(CH3X)/$(c)_$(w)_$(m).h5)))
+
+$(CH3X)/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
+	$(SIMULATE) --discretisation explicit --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
+
+reports/trials_ch3_explicit.json: $(CH3X_TRIALS) $(filter reports/trials/ch3/mpc_%,$(CH3_TRIALS)) ## T3.8/T3.9 with the explicit switching terms (simulated)
+	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+
 # Regulation at rest, started 0.3 deg off on every joint (inside the MPC's feasible region, Fig. 3.9).
 CH3_OFFSET := $(foreach c,$(CH3_CTRL),reports/trials/ch3-offset/$(c).h5)
 
@@ -195,6 +206,32 @@ $(CH4)/mpc-T3.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_m
 $(CH4)/smc.h5 $(CH4)/smc-erl.h5: $(CH4)/%.h5: pipelines/chapter4.toml $(SIM_SRC)
 	$(CH4_RUN) --controller $* --out $@
 
+# The chain and the SMC baselines again with the explicit switching terms (issue 17); the
+# chain without the ISM (mpc -> lbmpc) has none and is shared.
+CH4X        := reports/trials/ch4-explicit
+CH4X_TRIALS := $(CH4X)/T1.h5 $(CH4X)/T2.h5 $(CH4X)/T3.h5 $(CH4X)/smc-erl.h5 $(CH4X)/smc.h5
+
+$(CH4X)/T1.h5: pipelines/chapter4.toml models/mpc_ch4.h5 $(SIM_SRC)
+	$(CH4_RUN) --discretisation explicit --controller mpc-ism --mpc models/mpc_ch4.h5 --out $@
+
+models/disturbance_T1-explicit.h5: $(CH4X)/T1.h5 $(DIST_SRC)
+	$(MARSE) train-disturbance $< --seed 0 --out $@
+
+$(CH4X)/T2.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_T1-explicit.h5 $(DIST_SRC)
+	$(CH4_RUN) --discretisation explicit --controller lbmpc-ism --mpc models/mpc_ch4.h5 --disturbance models/disturbance_T1-explicit.h5 --out $@
+
+models/disturbance_T12-explicit.h5: $(CH4X)/T1.h5 $(CH4X)/T2.h5 $(DIST_SRC)
+	$(MARSE) train-disturbance $(CH4X)/T1.h5 $(CH4X)/T2.h5 --seed 0 --out $@
+
+$(CH4X)/T3.h5: pipelines/chapter4.toml models/mpc_ch4.h5 models/disturbance_T12-explicit.h5 $(DIST_SRC)
+	$(CH4_RUN) --discretisation explicit --controller lbmpc-ism --mpc models/mpc_ch4.h5 --disturbance models/disturbance_T12-explicit.h5 --out $@
+
+$(CH4X)/smc.h5 $(CH4X)/smc-erl.h5: $(CH4X)/%.h5: pipelines/chapter4.toml $(SIM_SRC)
+	$(CH4_RUN) --discretisation explicit --controller $* --out $@
+
+reports/trials_ch4_explicit.json: $(CH4X_TRIALS) $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5 ## T4.4 and Fig. 4.10 with the explicit switching terms (simulated)
+	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+
 reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain and the SMC baselines (simulated)
 	$(MARSE) evaluate $(CH4_TRIALS) --json > $@.part && mv $@.part $@
 
@@ -251,11 +288,13 @@ models/tube_ch4.h5: models/disturbance_T1.h5 models/mpc_ch4.h5 $(SIM_SRC) ## Tub
 REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/report/*.md marsecli/stages/report.py) pyproject.toml
 REPORT_IN  := reports/hik.json reports/trials_ch3.json reports/trials_ch3_offset.json models/mpc.h5 \
               models/tube_ch4.h5 reports/trials_ch4.json reports/emg.json models/emg_cnn.h5 \
+              reports/trials_ch3_explicit.json reports/trials_ch4_explicit.json \
               reports/trials_ch5.json reports/faults/campaign.json reports/sweep/sweep.h5
 
 reports/thesis/index.html: $(REPORT_IN) $(REPORT_SRC) ## The report: report.md and a self-contained index.html
 	$(MARSE) report --out $(@D) --hik reports/hik.json --ch3 reports/trials_ch3.json \
 	  --ch3-offset reports/trials_ch3_offset.json --mpc models/mpc.h5 --tube models/tube_ch4.h5 \
+	  --ch3-explicit reports/trials_ch3_explicit.json --ch4-explicit reports/trials_ch4_explicit.json \
 	  --ch4 reports/trials_ch4.json --emg reports/emg.json --emg-model models/emg_cnn.h5 \
 	  --ch5 reports/trials_ch5.json --faults reports/faults/campaign.json --sweep reports/sweep/sweep.h5
 

@@ -148,6 +148,9 @@ class SlidingModeController(SignalLog):
     model: pin.Model
     settings: SmcSettings
     reference: Reference
+    torque_limits: tuple[NDArray, NDArray] | None = None
+    """(min, max), N m: what the drive saturates at; with the observer, the acceleration it is
+    told was commanded is that of the saturated torque."""
 
     names = ("nu", "sigma")
 
@@ -182,9 +185,17 @@ class SlidingModeController(SignalLog):
         q_d, dq_d, ddq_d = self.reference.at(k)
         nu, s = self.law.nu(q - q_d, dq - dq_d, ddq_d)
         self.log[k] = nu, s
-        if self.observer is not None:
-            self.observer.record(nu)
-        return self.fl.torque(q, dq, nu)
+        if self.observer is None:
+            return self.fl.torque(q, dq, nu)
+        mass, bias = self.fl.terms(q, dq)
+        tau = mass @ nu + bias
+        if self.torque_limits is not None:
+            held = np.clip(tau, *self.torque_limits)
+            if np.any(held != tau):  # the drive saturates: the acceleration it delivers
+                self.observer.record(nu + np.linalg.solve(mass, held - tau))
+                return tau
+        self.observer.record(nu)
+        return tau
 
 
 def _start(fl: FeedbackLinearisation, observer: JointObserver | None, q, dq) -> NDArray:
@@ -382,7 +393,10 @@ def make_controller(
         settings = dataclasses.replace(
             DEFAULTS[name], discretisation=discretisation, control=control
         )
-        return SlidingModeController(model, settings, reference)
+        limits = None
+        if torque_limits is not None:
+            limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
+        return SlidingModeController(model, settings, reference, limits)
     if name == "fxt-sta-ppc":
         return FixedTimeController(model, fixed_time, reference)
     if name in MPC_CONTROLLERS:

@@ -11,6 +11,7 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, Table, write_report
+from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
 from marsecli.robot.arm import Arm
 from marsecli.stages.sweep import summarise
@@ -85,6 +86,17 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
             parts.append(sections.mpc_regions(arm, given["mpc"], given.get("tube"), folder))
         if "ch4" in data:
             parts.append(sections.chapter4(data["ch4"], folder))
+        if "ch3" in data or "ch4" in data:
+            parts.append(
+                drive_section(
+                    arm,
+                    folder,
+                    data.get("ch3"),
+                    data.get("ch3_explicit"),
+                    data.get("ch4"),
+                    data.get("ch4_explicit"),
+                )
+            )
         if "emg" in data and "ch5" in data:
             parts.append(
                 sections.chapter5(data["emg"], given.get("emg_model"), data["ch5"], folder)

@@ -1,0 +1,280 @@
+"""The report's section on the torque a drive sees (issue 17): per controller the commanded
+torque's spectrum, its power share above 50 Hz, its slew and jumps, the limits and the MPC's
+modes beside the tracking, for the implicit and the explicit sliding modes side by side; T3.8,
+T3.9, T4.4 and Fig. 4.10 with both, their ranking checks stated for both."""
+
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import welch
+
+from marsecli.io.artifacts import read_artifact
+from marsecli.report.document import Figure, Section, Table
+from marsecli.report.figures import figure
+from marsecli.robot.arm import Arm
+
+__all__ = ["TARGETS", "drive_section"]
+
+#: The issue's targets for mpc-ism and lbmpc-ism: HF share below, p99 slew per ms at most (of
+#: the joint's torque range), MPC optimal share at least, mean RMS at most this times the
+#: explicit / 10 ms / Chen–Allgöwer / no-drive baseline.
+TARGETS = {"hf_share": 0.05, "slew_share": 0.10, "optimal": 0.95, "rms_factor": 2.0}
+PROPOSED = ("mpc-ism", "lbmpc-ism")
+KINDS = ("implicit", "explicit")
+
+
+def _span(arm: Arm) -> np.ndarray:
+    return np.asarray(arm.torque_max, float) - np.asarray(arm.torque_min, float)
+
+
+def _name(path: str, row: dict) -> str:
+    """ch3 trials by controller; ch4's chain by its file's stem (T1, T2, …)."""
+    return row["controller"] if row["trajectory"] != "infinity" else Path(path).stem
+
+
+def _summary(trials: dict, span: np.ndarray, group) -> dict:
+    """Per group of trials: the worst HF share, p99 slew (share of range per ms), jump share,
+    the violation steps, commanded torque beyond the limits, the least optimal MPC share and
+    the mean RMS (mean, and range)."""
+    out: dict = {}
+    for path, row in trials.items():
+        out.setdefault(group(path, row), []).append(row)
+    summary = {}
+    for key, rows in out.items():
+        drive = [r["drive"] for r in rows]
+        mpc = [r["mpc"] for r in rows if r.get("mpc")]
+        rms = np.array([r["mean_rms_rad"] for r in rows]) * 1e4
+        summary[key] = {
+            "trials": len(rows),
+            "hf": max(d["hf_share_total"] for d in drive),
+            "slew": max(float(np.max(np.asarray(d["slew_p99_nm_per_ms"]) / span)) for d in drive),
+            "jump": max(d["jump_share_total"] for d in drive),
+            "violations": sum(sum(r["violations"].values()) for r in rows),
+            "commanded": sum(r["torque_beyond_limits"]["commanded_steps"] for r in rows),
+            "optimal": min((m["optimal"] for m in mpc), default=None),
+            "fallback": max((m["fallback"] for m in mpc), default=None),
+            "rms": (float(rms.mean()), float(rms.min()), float(rms.max())),
+        }
+    return summary
+
+
+def _pct(value) -> str:
+    return "-" if value is None else f"{100 * value:.1f}"
+
+
+def _modes_table(results: dict, span: np.ndarray, title: str) -> Table:
+    rows = []
+    summaries = {k: _summary(v["trials"], span, _name) for k, v in results.items()}
+    names = list(dict.fromkeys(n for s in summaries.values() for n in s))
+    for name in names:
+        for kind, summary in summaries.items():
+            if name not in summary:
+                continue
+            s = summary[name]
+            mean, lo, hi = s["rms"]
+            rows.append(
+                [
+                    name,
+                    kind,
+                    str(s["trials"]),
+                    f"{mean:.2f} ({lo:.2f}-{hi:.2f})",
+                    _pct(s["hf"]),
+                    _pct(s["slew"]),
+                    _pct(s["jump"]),
+                    f"{s['violations']} / {s['commanded']}",
+                    _pct(s["optimal"]),
+                    _pct(s["fallback"]),
+                ]
+            )
+    return Table(
+        [
+            "controller",
+            "switching terms",
+            "trials",
+            "mean RMS, mean (range) (1e-4 rad)",
+            "HF share > 50 Hz, worst (%)",
+            "p99 slew, worst joint (% of range / ms)",
+            "jumps > 20 % range (% of steps)",
+            "limit violation steps / torque commanded beyond limits",
+            "MPC optimal, least (%)",
+            "MPC fallback, most (%)",
+        ],
+        rows,
+        title,
+    )
+
+
+def _rankings(results: dict, names: tuple[str, ...]) -> tuple[list, list]:
+    """T3.8 / T3.9 (or T4.4) side by side: rows per column with each controller's RMS for
+    every discretisation and the ranking check of each; the checks in words."""
+    rows, words = [], []
+    for table in names:
+        columns = {k: v["tables"].get(table, {}) for k, v in results.items()}
+        keys = list(dict.fromkeys(c for cols in columns.values() for c in cols))
+        for column in keys:
+            entries = {k: cols[column] for k, cols in columns.items() if column in cols}
+            first = next(iter(entries.values()))
+            controllers = list(first.get("rms_1e-4_rad", first.get("controllers", {})))
+            cells, checks = [], []
+            for kind, entry in entries.items():
+                rms = {
+                    c: entry["rms_1e-4_rad"][c]["ours"]
+                    if "rms_1e-4_rad" in entry
+                    else entry["controllers"][c]["ours"]["mean_rad"] * 1e4
+                    for c in controllers
+                }
+                cells.append(f"{kind}: " + ", ".join(f"{c} {v:.1f}" for c, v in rms.items()))
+                ours = sorted((c for c in entry["ranking"] if c in rms), key=rms.get)
+                checks.append(
+                    f"{kind}: {' < '.join(ours)}; the thesis's {' < '.join(entry['ranking'])} "
+                    f"{'holds' if entry['ranking_holds'] else 'fails'}"
+                )
+            rows.append([table, column, "; ".join(cells), "; ".join(checks)])
+        for kind, cols in columns.items():
+            if cols:
+                held = sum(e["ranking_holds"] for e in cols.values())
+                words.append(
+                    f"{table}, {kind}: the thesis's ranking holds in {held} of {len(cols)}"
+                )
+    return rows, words
+
+
+def _learning(results: dict) -> list:
+    rows = []
+    for kind, result in results.items():
+        for chain, entry in result["tables"].get("Fig4.10", {}).items():
+            rows.append(
+                [
+                    chain,
+                    kind,
+                    " / ".join(f"{v * 1e4:.2f}" for v in entry["mean_rms_rad"]),
+                    "yes" if entry["falls_trial_to_trial"] else "no",
+                ]
+            )
+    return rows
+
+
+def _spectrum(path: Path, results: dict) -> Figure | None:
+    """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
+    one trial, implicit and explicit overlaid, the 50 Hz line marked."""
+    shown: dict = {}
+    for kind, result in results.items():
+        for trial, row in result["trials"].items():
+            name = _name(trial, row)
+            key = (row["trajectory"], row["subject"])
+            if row["trajectory"] == "infinity" and name not in ("T1", "T3", "smc", "smc-erl"):
+                continue
+            if row["trajectory"] != "infinity" and key != ("elbow-flexion", "subject-1"):
+                continue
+            label = (
+                name if row["trajectory"] != "infinity" else f"{row['controller']} ({name}, ch. 4)"
+            )
+            shown.setdefault(label, {})[kind] = Path(trial)
+    shown = {k: v for k, v in shown.items() if all(p.exists() for p in v.values())}
+    if not shown:
+        return None
+    cols = min(3, len(shown))
+    rows = -(-len(shown) // cols)
+    with figure(path, rows, cols, size=(4.2 * cols, 3.2 * rows)) as axes:
+        for ax, (label, kinds) in zip(axes.flat, shown.items(), strict=False):
+            for kind, trial in kinds.items():
+                tau = read_artifact(trial, "marse.trial/1").data["tau_cmd"]
+                freq, power = welch(tau - tau.mean(0), fs=1000.0, axis=0, nperseg=1024)
+                total = power.sum(1)
+                share = total[freq > 50].sum() / max(total.sum(), 1e-300)
+                style = "-" if kind == "implicit" else "--"
+                ax.semilogy(freq, total, style, lw=1, label=f"{kind}: {100 * share:.1f} % > 50 Hz")
+            ax.axvline(50.0, color="k", lw=0.6, ls=":")
+            ax.set_title(label, fontsize=9)
+            ax.set_xlabel("frequency (Hz)")
+            ax.set_ylabel("torque PSD, sum of joints (N² m²/Hz)")
+            ax.legend(fontsize=7)
+        for ax in list(axes.flat)[len(shown) :]:
+            ax.set_visible(False)
+    return Figure(
+        path,
+        "Spectrum of the commanded torque per controller (elbow flexion with subject 1; chapter 4: "
+        "the infinity exercise), implicit (solid) and explicit (dashed) switching terms "
+        "(simulated)",
+    )
+
+
+def drive_section(
+    arm: Arm,
+    folder: Path,
+    ch3: dict | None = None,
+    ch3_explicit: dict | None = None,
+    ch4: dict | None = None,
+    ch4_explicit: dict | None = None,
+) -> Section:
+    """The section of the module docstring from the evaluations given (``marse evaluate
+    --json``): the chapter-3 grid and the chapter-4 chain, implicit, and their explicit
+    re-runs."""
+    span = _span(arm)
+    blocks: list = [
+        "The commanded torque as a drive sees it (marse evaluate): its power share above 50 Hz "
+        "(Welch), its 99th-percentile slew in per cent of the joint's torque range per "
+        "millisecond, the share of steps jumping by more than a fifth of the range, the steps "
+        "beyond any limit, and the MPC's optimal (terminal constraint kept) and fallback "
+        "shares, beside the tracking. Implicit: the switching terms solved for the surface when "
+        "the command shows in the reading (5 ms: one period, the reading's delay, the drive's "
+        "lag), with the velocity observer; explicit: the sign at the sample, the same observer "
+        "and gains (mpc and lbmpc have no switching term: their trials are shared). "
+        f"Targets for {' and '.join(PROPOSED)}: HF share below "
+        f"{100 * TARGETS['hf_share']:.0f} %, p99 slew at most {100 * TARGETS['slew_share']:.0f} "
+        f"% of the range per ms, no violation, the MPC optimal in at least "
+        f"{100 * TARGETS['optimal']:.0f} % of steps.",
+    ]
+    for chapter, implicit, explicit in (("3", ch3, ch3_explicit), ("4", ch4, ch4_explicit)):
+        results = {k: v for k, v in zip(KINDS, (implicit, explicit), strict=True) if v}
+        if not results:
+            continue
+        blocks.append(
+            _modes_table(
+                results,
+                span,
+                f"Chapter {chapter}: torque, limits and MPC modes per "
+                "controller beside tracking (simulated; worst trial of each group)",
+            )
+        )
+        names = ("T3.8", "T3.9") if chapter == "3" else ("T4.4",)
+        rows, words = _rankings(results, names)
+        if rows:
+            blocks.append(
+                Table(
+                    ["table", "column", "mean RMS (1e-4 rad)", "ranking, ours and the thesis's"],
+                    rows,
+                    f"{', '.join(names)} re-run: "
+                    + " / ".join(results)
+                    + " switching terms side by side (simulated)",
+                )
+            )
+            blocks.append("Ranking checks: " + "; ".join(words) + ".")
+        if chapter == "4":
+            learning = _learning(results)
+            if learning:
+                blocks.append(
+                    Table(
+                        ["chain", "switching terms", "T1 / T2 / T3 mean RMS (1e-4 rad)", "falls"],
+                        learning,
+                        "Fig. 4.10 re-run, implicit and explicit (simulated)",
+                    )
+                )
+    spectra = {k: v for k, v in zip(KINDS, (ch3, ch3_explicit), strict=True) if v}
+    extra = {k: v for k, v in zip(KINDS, (ch4, ch4_explicit), strict=True) if v}
+    merged = {
+        kind: {
+            "trials": {
+                **spectra.get(kind, {}).get("trials", {}),
+                **extra.get(kind, {}).get("trials", {}),
+            }
+        }
+        for kind in KINDS
+        if kind in spectra or kind in extra
+    }
+    shown = _spectrum(folder / "torque_spectrum.png", merged)
+    if shown is not None:
+        blocks.append(shown)
+    return Section(
+        "The torque a drive sees: implicit and explicit sliding modes (simulated)", blocks
+    )
