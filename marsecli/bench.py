@@ -173,9 +173,10 @@ def run_bench(
 
 def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
+    import tomllib
     import warnings
 
-    from marsecli.control.controllers import make_controller
+    from marsecli.control.controllers import ControlSettings, make_controller
     from marsecli.control.mpc import TubeMpc
     from marsecli.control.mpc_reference import ReferenceMpc
     from marsecli.disturbance.data import disturbance_data
@@ -189,6 +190,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
     arm = ets_marse()
     model = build_model(arm)
     problem = problem_from_config(arm, config, repair=True, limits=default_limits("infinity"))
+    # the controllers as the pipeline configures them (the observer, the implicit step's horizon)
+    control = ControlSettings(**tomllib.loads(Path(config).read_text()).get("control", {}))
     z_lo, z_hi = problem.z_lo, problem.z_hi
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
@@ -206,6 +209,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
                 problem,
                 (arm.torque_min, arm.torque_max),
                 disturbance=learned,
+                control=control,
             )
             start = time.perf_counter()
             log = run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
@@ -245,7 +249,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
     rng = np.random.default_rng(0)
     ours, ref, count = 0.0, 0.0, 0
     for _ in range(40 if quick else 200):
-        zd = np.zeros((11, 7, 2))
+        zd = np.zeros((problem.horizon + 1, 7, 2))  # the configured horizon's plan
         zd[:, :, 0] = rng.uniform(z_lo[:, 0] + 0.1, z_hi[:, 0] - 0.1)
         e = rng.normal(size=(7, 2))
         e *= np.sqrt(problem.alpha * 0.5 / sum(e[j] @ problem.p[j] @ e[j] for j in range(7)))
