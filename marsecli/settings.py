@@ -129,9 +129,12 @@ def _convert(value: Any, kind: Any, name: str, bounds: Mapping) -> Any:
     return value
 
 
-def build_settings(cls: type, section: Mapping, where: str, *, extra: Iterable[str] = ()) -> Any:
+def build_settings(
+    cls: type, section: Mapping, where: str, *, extra: Iterable[str] = (), base: Any = None
+) -> Any:
     """A ``cls`` (a settings dataclass) from the table ``section`` of ``where`` (module
-    docstring); keys in ``extra`` are allowed but left to the caller."""
+    docstring); keys in ``extra`` are allowed but left to the caller; with ``base`` (an instance,
+    e.g. a preset) the table's values replace its fields."""
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     known = [*fields, *extra]
     for key in section:
@@ -144,7 +147,7 @@ def build_settings(cls: type, section: Mapping, where: str, *, extra: Iterable[s
         if key in fields
     }
     try:
-        return cls(**values)
+        return cls(**values) if base is None else dataclasses.replace(base, **values)
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
     except (TypeError, ValueError) as exc:

@@ -552,9 +552,10 @@ def _offsets(text: str) -> float | tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) not in (1, 7) or not all(math.isfinite(v) for v in values):
+    if len(values) not in (1, 7) or not all(math.isfinite(v) and abs(v) <= 360 for v in values):
         raise MarseError(
-            f"--offset needs one finite value or seven, comma-separated, not '{text}'"
+            f"--offset needs one value or seven, comma-separated, each within +-360 deg, "
+            f"not '{text}'"
         )
     return values[0] if len(values) == 1 else values
 

@@ -34,7 +34,7 @@ from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import EVENTS, STOPS, SafetySettings, Supervisor, safe_reference
-from marsecli.settings import build_settings, check_sections
+from marsecli.settings import build_settings, check_sections, number
 from marsecli.sim import thesis
 from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
@@ -78,15 +78,6 @@ def _config(path: Path | None) -> tuple[dict, str]:
     return data, text
 
 
-def _only_fields(name: str, section: dict, settings: type, extra: tuple[str, ...] = ()) -> None:
-    """Refuse keys of the config section ``[name]`` that are neither fields of the dataclass
-    ``settings`` nor in ``extra``."""
-    known = {f.name for f in fields(settings)} | set(extra)
-    unknown = sorted(set(section) - known)
-    if unknown:
-        raise InputError(f"[{name}] has unknown keys {unknown}; known: {sorted(known)}")
-
-
 def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
     """``[plant]`` checked key by key (marsecli.settings); the wearer's force only with a
     wearer (10 N unless set)."""
@@ -98,12 +89,7 @@ def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSetti
 def _ism_gains(section: dict | None) -> ErlGains | None:
     """The ``[ism]`` section's reaching-law gains (k, and optionally delta, alpha, p), or None
     for the controller's own defaults."""
-    if section is None:
-        return None
-    unknown = sorted(set(section) - {"k", "delta", "alpha", "p"})
-    if unknown or "k" not in section:
-        raise InputError(f"[ism] needs k (7 values) and may set delta, alpha, p; got {unknown}")
-    return ErlGains(**{key: tuple(float(x) for x in value) for key, value in section.items()})
+    return None if section is None else build_settings(ErlGains, section, "[ism]")
 
 
 def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArray]:
@@ -111,24 +97,27 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     field of :class:`FixedTimeSettings` to override, and the disturbance bounds ``w`` (|ẇ|) and
     ``w0`` (|w(0)|) for the fixed-time bound (5.56) (0 by default: the nominal bound)."""
     section = dict(section or {})
-    _only_fields("fxt", section, FixedTimeSettings, ("preset", "w", "w0"))
     presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
     preset = section.pop("preset", "simulation")
     if preset not in presets:
         raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
-    w, w0 = (np.asarray(section.pop(key, 0.0), float) for key in ("w", "w0"))
-    values = {
-        k: tuple(map(float, v)) if isinstance(v, list) else float(v) for k, v in section.items()
-    }
-    return dataclasses.replace(presets[preset], **values), w, w0
+    bounds = []
+    for key in ("w", "w0"):
+        given = section.pop(key, 0.0)
+        values = given if isinstance(given, list) else [given]
+        if len(values) not in (1, 7):
+            raise InputError(f"[fxt] {key} needs one value or seven")
+        bounds.append(np.array([number(v, f"[fxt] {key}", min=0.0) for v in values]))
+    settings = build_settings(FixedTimeSettings, section, "[fxt]", base=presets[preset])
+    return settings, bounds[0], bounds[1]
 
 
 def _safety(section: dict, plant: PlantSettings) -> SafetySettings:
     """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
     :mod:`marsecli.safety.supervisor`); the drive's slew limit, unless given, is the plant's
     (``[plant] torque_slew_share``: the drive's specification)."""
-    _only_fields("safety", section, SafetySettings)
-    return SafetySettings(**{"torque_slew_share": plant.torque_slew_share, **section})
+    values = {"torque_slew_share": plant.torque_slew_share, **section}
+    return build_settings(SafetySettings, values, "[safety]")
 
 
 def simulate(
@@ -166,10 +155,9 @@ def simulate(
         raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
     ism = _ism_gains(cfg.get("ism"))
     control_section = cfg.get("control", {})
-    _only_fields("control", control_section, ControlSettings)
     if discretisation is not None:
         control_section = {**control_section, "discretisation": discretisation}
-    control = ControlSettings(**control_section)
+    control = build_settings(ControlSettings, control_section, "[control]")
     settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
     limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
     session = (

@@ -29,4 +29,6 @@ def test_trial_evaluation_and_refusal(tmp_path):
     assert_one_line_error(marse(*args, "--config", bad, "--out", refused), "alpha2")
     assert not refused.exists()
     bad.write_text("[fxt]\ngain = 1\n")
-    assert_one_line_error(marse(*args, "--config", bad, "--out", refused), "unknown keys")
+    assert_one_line_error(
+        marse(*args, "--config", bad, "--out", refused), "[fxt]: unknown key 'gain'"
+    )

@@ -44,7 +44,7 @@ def test_supervised_trial_logs_its_events(tmp_path):
     assert_one_line_error(result, "stop_time_s")
     bad.write_text("[safety]\nmargin = 3\n")
     result = marse(*args, "--supervisor", "--config", bad, "--out", refused)
-    assert_one_line_error(result, "unknown keys")
+    assert_one_line_error(result, "[safety]: unknown key 'margin'")
     assert not refused.exists()
 
 

@@ -49,7 +49,8 @@ def test_bad_trial_inputs(tmp_path):
         marse("simulate", "--out", out, "--config", bad), "[plant]: unknown key 'friction'"
     )
     assert_one_line_error(
-        marse("simulate", "--out", out, "--config", tmp_path / "none.toml"), "no such config file"
+        marse("simulate", "--out", out, "--config", tmp_path / "none.toml"),
+        "none.toml: no such file",
     )
     far = tmp_path / "far.csv"
     far.write_text(
@@ -57,7 +58,8 @@ def test_bad_trial_inputs(tmp_path):
         + ",psi\n0,0.32,0.18,0.36,3.1416,0.05,0.05,-0.2\n1,0.32,-0.30,0.36,3.1416,0.05,0.05,-0.2\n"
     )
     assert_one_line_error(
-        marse("simulate", "--out", out, "--trajectory", far), "outside the 'exercise' range"
+        marse("simulate", "--out", out, "--trajectory", far),
+        "no swivel angle keeps joints 1-3 inside the 'exercise",
     )
     fast = tmp_path / "fast.csv"
     fast.write_text(
