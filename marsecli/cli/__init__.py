@@ -5,7 +5,6 @@ with ``--json``). Known bad input (:class:`~marsecli.errors.MarseError`, unreada
 in one ``error: …`` line on stderr and exit status 1, never a traceback.
 """
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -35,6 +34,7 @@ from marsecli.cli.app import (
 from marsecli.cli.myo import warn_saturation
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
+from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, install_signal_handlers
 from marsecli.report import RESULTS
 from marsecli.robot.arm import arm_to_toml, load_arm
@@ -90,7 +90,7 @@ def ik(
         load_arm(robot), targets, out, swivel, limits, std_max, on_infeasible, swivel_rate
     )
     if as_json:
-        typer.echo(json.dumps(summary.__dict__))
+        typer.echo(dumps(summary.__dict__))
         return
     counts = summary.status_counts
     typer.echo(
@@ -139,7 +139,7 @@ def fk(
     """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
     rows = kin_stage.forward(load_arm(robot), joints, out, limits)
     if as_json:
-        typer.echo(json.dumps({"rows": rows, "out": str(out)}))
+        typer.echo(dumps({"rows": rows, "out": str(out)}))
     else:
         typer.echo(f"{rows} configurations -> {out}")
 
@@ -160,7 +160,7 @@ def model_show(
         return
     info = model_stage.describe(description)
     if as_json:
-        typer.echo(json.dumps(info, indent=2))
+        typer.echo(dumps(info, indent=2))
         return
     typer.echo(f"{info['name']}  (mDH, modified Denavit-Hartenberg)")
     typer.echo(" i   alpha_{i-1}(deg)   a_{i-1}(m)   d_i(m)   offset(deg)   mass(kg)")
@@ -322,9 +322,9 @@ def eval_hik(
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if out is not None:
         with atomic_path(out) as tmp:
-            tmp.write_text(json.dumps(result, indent=2) + "\n")
+            tmp.write_text(dumps(result, indent=2) + "\n")
     if as_json:
-        typer.echo(json.dumps(result, indent=2))
+        typer.echo(dumps(result, indent=2))
         return
     label = " (synthetic recordings)" if result["synthetic_data"] else ""
     typer.echo(f"T3.6 RMS swivel error (rad){label}: ours | thesis")
@@ -385,7 +385,7 @@ def bench(
 
     result = run_bench(quick=quick, config=config)
     if as_json:
-        typer.echo(json.dumps(result, indent=2))
+        typer.echo(dumps(result, indent=2))
         return
     for name, row in result.items():
         verdict = "ok" if row["pass"] else "MISSED"
@@ -410,7 +410,7 @@ def tune_mpc(
 
     result = run(load_arm(robot), config, out, repair=repair)
     if as_json:
-        typer.echo(json.dumps(result, indent=2))
+        typer.echo(dumps(result, indent=2))
         return
     checks = result["checks"]
     typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
@@ -709,7 +709,7 @@ def evaluate(
 
     result = run(load_arm(robot), trials)
     if as_json:
-        typer.echo(json.dumps(result, indent=2))
+        typer.echo(dumps(result, indent=2))
         return
     for path, row in result["trials"].items():
         v = row["violations"]

@@ -6,7 +6,6 @@ in one ``error: …`` line on stderr and exit status 1, never a traceback.
 """
 
 import functools
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -16,6 +15,7 @@ from typer.exceptions import TyperException
 
 from marsecli import __version__
 from marsecli.errors import MarseError
+from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, command_scope
 from marsecli.tasks import SCHEDULER_HELP
 
@@ -154,7 +154,7 @@ SubjectOption = Annotated[
 def echo_result(result: dict, as_json: bool) -> None:
     """Print a result as ``key: value`` pairs, or as JSON."""
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(dumps(result))
     else:
         typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
 

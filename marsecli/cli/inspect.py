@@ -1,6 +1,5 @@
 """``marse inspect``: what a recording is, what ingest would make of it, and how to run it."""
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -16,6 +15,7 @@ from marsecli.cli.kinect import (
     read_options,
 )
 from marsecli.errors import InputError
+from marsecli.io.jsontext import dumps
 from marsecli.robot.arm import load_arm
 
 
@@ -54,7 +54,7 @@ def inspect(
             )
         described.append(found)
     if as_json:
-        typer.echo(json.dumps([d.as_dict() for d in described], indent=2))
+        typer.echo(dumps([d.as_dict() for d in described], indent=2))
         return
     for d in described:
         typer.echo(f"{d.path}: {d.layout} ({d.family}), recognised by {d.evidence}")
@@ -78,7 +78,7 @@ def _outline(value: dict, depth: int) -> list[str]:
             lines += _outline(item, depth + 1)
         elif isinstance(item, list) and any(isinstance(x, dict | list) for x in item):
             lines.append(f"{pad}{key}:")
-            lines += [f"{pad}  - {json.dumps(x)}" for x in item]
+            lines += [f"{pad}  - {dumps(x)}" for x in item]
         elif isinstance(item, list) and len(item) > 3:
             lines.append(f"{pad}{key}:")
             lines += [f"{pad}  - {x}" for x in item]

@@ -17,11 +17,11 @@ without the supervisor, violations beyond the baseline for spasms, encoder spike
 drop-outs (so the campaign can fail).
 """
 
-import json
 from pathlib import Path
 
 from marsecli.control.controllers import MPC_CONTROLLERS
 from marsecli.errors import InputError
+from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
@@ -103,7 +103,7 @@ def campaign(
         grid = (scenarios, schedules, controllers, trajectories, labels)
         options = (subject, config, mpc, seed, duration, scheduler, workers)
         result = _run_cells(arm, folder, out, grid, options)
-        (folder / "campaign.json").write_text(json.dumps(result, indent=2) + "\n")
+        (folder / "campaign.json").write_text(dumps(result, indent=2) + "\n")
     return result
 
 

@@ -337,6 +337,21 @@ def _fixed_time_attrs(law, settings: FixedTimeSettings, w: NDArray, w0: NDArray)
     }
 
 
+def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
+    """A trial's time series, checked: one row per step, seven joints, finite values."""
+    data = {name: require(artifact, name) for name in _UNITS}
+    steps = len(data["t"])
+    for name, values in data.items():
+        shape = (steps,) if name in ("t", "step_time") else (steps, 7)
+        if values.shape != shape:
+            raise InputError(f"{path}: dataset '{name}' has shape {values.shape}, not {shape}")
+        if not np.all(np.isfinite(values)):
+            raise InputError(
+                f"{path}: dataset '{name}' holds NaN or infinite values; not a trial marse wrote"
+            )
+    return data
+
+
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
     """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
     if not trials:
@@ -344,7 +359,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
     results = {}
     for path in trials:
         artifact = read_artifact(path, TRIAL_SCHEMA)
-        data = {name: require(artifact, name) for name in _UNITS}
+        data = _trial_data(artifact, path)
         keys = (
             "controller",
             "trajectory",
