@@ -90,6 +90,8 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
                 return command(*args, **kwargs)
         except MarseError as exc:
             fail(str(exc))
+        except BrokenPipeError:
+            raise typer.Exit(141) from None  # the reader of our output went away (| head)
         except OSError as exc:
             where = exc.filename or "a file"
             fail(f"{where}: {exc.strerror or exc}")

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.inputs import open_hdf5
-from marsecli.io.outputs import atomic_dir, atomic_path
+from marsecli.io.outputs import atomic_dir, atomic_path, current_arm
 
 __all__ = [
     "Artifact",
@@ -106,7 +106,11 @@ def write_artifact(path: Path, artifact: Artifact) -> None:
         h5.attrs["created"] = datetime.now(UTC).isoformat(timespec="seconds")
         h5.attrs["config"] = artifact.config
         h5.attrs["inputs"] = json.dumps(list(artifact.inputs))
-        h5.attrs["attrs"] = json.dumps(dict(artifact.attrs))
+        attrs = dict(artifact.attrs)
+        arm = current_arm()
+        if arm is not None:
+            attrs.setdefault("arm_fingerprint", arm)
+        h5.attrs["attrs"] = json.dumps(attrs)
         for name, values in artifact.data.items():
             arr = np.asarray(values)
             dset = h5.create_dataset(
@@ -138,13 +142,15 @@ def read_artifact(path: Path, schema: str) -> Artifact:
                 data[name] = obj[()]
                 units[name] = str(obj.attrs.get("units", ""))
 
+        attrs = _json_attr(h5, "attrs", {}, path)
+        _check_arm(attrs, path)
         try:
             h5.visititems(visit)
             return Artifact(
                 schema=found,
                 data=data,
                 units=units,
-                attrs=_json_attr(h5, "attrs", {}, path),
+                attrs=attrs,
                 config=str(h5.attrs.get("config", "")),
                 inputs=_json_attr(h5, "inputs", [], path),
                 created=str(h5.attrs.get("created", "")),
@@ -152,6 +158,19 @@ def read_artifact(path: Path, schema: str) -> Artifact:
             )
         except OSError as exc:
             raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def _check_arm(attrs: dict, path: Path) -> None:
+    """Refuse an artifact made for another arm than the running command's."""
+    made, using = attrs.get("arm_fingerprint"), current_arm()
+    if not isinstance(made, dict) or using is None:
+        return
+    if made.get("fingerprint") != using["fingerprint"]:
+        raise SchemaError(
+            f"{path}: made for the arm '{made.get('name')}' ({made.get('fingerprint')}), not "
+            f"for this command's '{using['name']}' ({using['fingerprint']}); make it again "
+            "with the same --robot"
+        )
 
 
 def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:

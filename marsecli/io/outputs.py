@@ -45,8 +45,10 @@ __all__ = [
     "atomic_files",
     "atomic_path",
     "command_scope",
+    "current_arm",
     "install_signal_handlers",
     "note_input",
+    "use_arm",
 ]
 
 #: The file marking a folder as marse's own output (JSON: what wrote it, and its files).
@@ -68,18 +70,34 @@ class Stopped(BaseException):
 
 
 _inputs: list[tuple[Path, tuple[int, int]]] | None = None
+_arm: list[dict[str, str]] = []
 _stop: list[int] = []
 
 
 @contextlib.contextmanager
 def command_scope() -> Iterator[None]:
-    """One command's life: the inputs it notes, the outputs checked against them."""
+    """One command's life: the inputs it notes, the outputs checked against them, and the arm
+    it works for (:func:`use_arm`)."""
     global _inputs
     previous, _inputs = _inputs, []
+    depth = len(_arm)
     try:
         yield
     finally:
         _inputs = previous
+        del _arm[depth:]
+
+
+def use_arm(name: str, fingerprint: str) -> None:
+    """Record the arm the running command works for (no-op outside a command): artifacts it
+    writes carry it, and artifacts it reads that were made for another arm are refused."""
+    if _inputs is not None:
+        _arm.append({"name": name, "fingerprint": fingerprint})
+
+
+def current_arm() -> dict[str, str] | None:
+    """The running command's arm (``name``, ``fingerprint``), or None."""
+    return _arm[-1] if _arm and _inputs is not None else None
 
 
 def note_input(path: Path) -> None:
@@ -142,8 +160,10 @@ def _alive(pid: int) -> bool:
 
 def _is_own_temp(path: Path) -> bool:
     """Whether ``path`` is a temporary file of this process's output layer."""
-    return path.name.startswith(".") and f".{_TAG}-{os.getpid()}-" in path.name and (
-        path.name.endswith(".part")
+    return (
+        path.name.startswith(".")
+        and f".{_TAG}-{os.getpid()}-" in path.name
+        and (path.name.endswith(".part"))
     )
 
 

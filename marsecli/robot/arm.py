@@ -29,6 +29,7 @@ and their cylinders are twice as long as their centre-of-mass distance. Bodies 2
 massless. The radii are our assumption (sizes of an exoskeleton link with its cuff).
 """
 
+import hashlib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -41,6 +42,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.io.inputs import read_toml
+from marsecli.io.outputs import use_arm
 from marsecli.robot.mdh import mdh_transform
 
 __all__ = [
@@ -239,6 +241,11 @@ class Arm:
         known = ", ".join(lim.name for lim in self.joint_limits)
         raise InputError(f"unknown joint limits '{name}'; this arm has: {known}")
 
+    @cached_property
+    def fingerprint(self) -> str:
+        """A short hash of everything that defines the arm (its TOML text)."""
+        return hashlib.sha256(arm_to_toml(self).encode()).hexdigest()[:16]
+
     def to_dict(self) -> dict:
         """Plain-data form (the TOML layout of :func:`arm_to_toml`)."""
         return {
@@ -386,8 +393,11 @@ def arm_to_toml(arm: Arm) -> str:
 
 
 def load_arm(path: Path | None) -> Arm:
-    """The arm described in ``path``, or the ETS-MARSE when ``path`` is ``None``."""
-    return ets_marse() if path is None else arm_from_toml(path)
+    """The arm described in ``path``, or the ETS-MARSE when ``path`` is ``None``; the running
+    command works for it (its artifacts carry its fingerprint)."""
+    arm = ets_marse() if path is None else arm_from_toml(path)
+    use_arm(arm.name, arm.fingerprint)
+    return arm
 
 
 def _floats(values) -> tuple[float, ...]:

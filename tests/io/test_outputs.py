@@ -208,3 +208,16 @@ def test_artifacts_round_trip_and_malformed_attributes_are_refused(tmp_path):
         h5.attrs["attrs"] = "{not json"
     with pytest.raises(SchemaError, match="'attrs' attribute is not valid JSON"):
         read_artifact(path, "marse.test/1")
+
+
+def test_an_artifact_made_for_another_arm_is_refused(tmp_path):
+    trial = tmp_path / "a.h5"
+    assert marse("simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+                 "--duration", "0.05", "--out", trial).returncode == 0  # fmt: skip
+    other = tmp_path / "other.toml"
+    text = marse("model", "show", "--toml").stdout
+    start = text.index("mass = [")
+    other.write_text(text[:start] + text[start:].replace("3.4", "3.5", 1))
+    line = one_error_line(marse("evaluate", trial, "--robot", other))
+    assert "a.h5: made for the arm 'ETS-MARSE'" in line and "same --robot" in line
+    assert marse("evaluate", trial).returncode == 0
