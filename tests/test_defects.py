@@ -1,6 +1,7 @@
-"""Issue 22's defects, one test each where no other test shows it (the rest:
-tests/io/test_outputs.py, tests/test_kill.py, tests/test_fuzz_cli.py, tests/cli/test_sweep_resume.py, tests/test_settings.py):
-nonsense is refused in one line naming the value, before any work, and nothing is written."""
+"""Issue 22's defects, one test each where no other test shows it (the others are in
+tests/io/test_outputs.py, tests/test_kill.py, tests/test_fuzz_cli.py, tests/test_settings.py and
+tests/cli/test_sweep_resume.py): nonsense is refused in one line naming the value, before any
+work, and nothing is written."""
 
 import contextlib
 import io
