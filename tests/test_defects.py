@@ -125,3 +125,17 @@ def test_a_failed_campaign_leaves_the_previous_one(tmp_path, monkeypatch, arm):
 def test_exercises_with_one_file_name_get_their_own_cells():
     labels = faults_stage._trajectory_labels(["a/ex.csv", "b/ex.csv", "elbow-flexion", "c/ex.csv"])
     assert labels == ["ex-1", "ex-2", "elbow-flexion", "ex-3"]
+
+
+def test_malformed_report_inputs_are_refused(tmp_path):
+    (tmp_path / "bad.json").write_text('{"rows": 3}')
+    (tmp_path / "list.json").write_text("[1, 2]")
+    (tmp_path / "broken.json").write_text("{")
+    for option, name, message in (
+        ("--ch3", "bad.json", "not the result file that `marse report --ch3` expects"),
+        ("--faults", "bad.json", "not the result file that `marse report --faults` expects"),
+        ("--faults", "list.json", "a JSON object is expected"),
+        ("--hik", "broken.json", "not JSON"),
+    ):
+        line = _error(["report", option, tmp_path / name, "--out", tmp_path / "r"], tmp_path)
+        assert message in line, line

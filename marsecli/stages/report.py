@@ -9,6 +9,7 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
+from marsecli.io.inputs import read_text
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, Table, write_report
 from marsecli.report.drive import drive_section
@@ -20,12 +21,14 @@ __all__ = ["build_report"]
 
 
 def _json(path: Path) -> dict:
+    """A stage's JSON result (through the input layer), which must be a JSON object."""
     try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
+        value = json.loads(read_text(Path(path), "result file"))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not JSON ({exc.msg})") from None
+    if not isinstance(value, dict):
+        raise InputError(f"{path}: not a result of a marse stage (a JSON object is expected)")
+    return value
 
 
 def _sweep(path: Path, folder: Path) -> Section:
@@ -77,34 +80,42 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     data = {k: _json(p) for k, p in given.items() if p.suffix == ".json"}
     out = Path(out)
     with atomic_dir(out) as folder:
+
+        def part(key: str, build, *args) -> None:
+            """Add one section; a result file that is not what it needs is refused by name."""
+            try:
+                parts.append(build(*args))
+            except (KeyError, TypeError, IndexError, AttributeError, ValueError) as exc:
+                if isinstance(exc, InputError):
+                    raise
+                raise InputError(
+                    f"{given[key]}: not the result file that `marse report --{key}` expects "
+                    f"({type(exc).__name__}: {exc}); give the file its stage wrote"
+                ) from None
+
         parts = [sections.about(given)]
         if "hik" in data:
-            parts.append(sections.chapter3_ik(data["hik"], folder))
+            part("hik", sections.chapter3_ik, data["hik"], folder)
         if "ch3" in data:
-            parts.append(sections.chapter3_trials(data["ch3"], data.get("ch3_offset"), arm, folder))
+            part("ch3", sections.chapter3_trials, data["ch3"], data.get("ch3_offset"), arm, folder)
         if "mpc" in given:
-            parts.append(sections.mpc_regions(arm, given["mpc"], given.get("tube"), folder))
+            part("mpc", sections.mpc_regions, arm, given["mpc"], given.get("tube"), folder)
         if "ch4" in data:
-            parts.append(sections.chapter4(data["ch4"], folder))
+            part("ch4", sections.chapter4, data["ch4"], folder)
         if "ch3" in data or "ch4" in data:
-            parts.append(
-                drive_section(
-                    arm,
-                    folder,
-                    data.get("ch3"),
-                    data.get("ch3_explicit"),
-                    data.get("ch4"),
-                    data.get("ch4_explicit"),
-                )
+            drive = (
+                data.get("ch3"),
+                data.get("ch3_explicit"),
+                data.get("ch4"),
+                data.get("ch4_explicit"),
             )
+            part("ch3" if "ch3" in data else "ch4", drive_section, arm, folder, *drive)
         if "emg" in data and "ch5" in data:
-            parts.append(
-                sections.chapter5(data["emg"], given.get("emg_model"), data["ch5"], folder)
-            )
+            part("ch5", sections.chapter5, data["emg"], given.get("emg_model"), data["ch5"], folder)
         if "faults" in data:
-            parts.append(fault_section(arm, data["faults"], folder))
+            part("faults", fault_section, arm, data["faults"], folder)
         if "sweep" in given:
-            parts.append(_sweep(given["sweep"], folder))
+            part("sweep", _sweep, given["sweep"], folder)
         parts.append(sections.deviations())
         write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")
     return {
