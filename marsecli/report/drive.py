@@ -154,22 +154,35 @@ def _learning(results: dict) -> list:
     return rows
 
 
+def _preference(key: tuple[str, str]) -> int:
+    """Which chapter-3 trial the spectrum shows: elbow flexion with subject 1 (the issue's
+    baseline), else any with subject 1, else any."""
+    return 0 if key == ("elbow-flexion", "subject-1") else 1 if key[1] == "subject-1" else 2
+
+
 def _spectrum(path: Path, results: dict) -> Figure | None:
     """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
     one trial, implicit and explicit overlaid, the 50 Hz line marked."""
     shown: dict = {}
+    chosen: dict = {}  # per chapter-3 controller the (motion, wearer) shown, the same for both
     for kind, result in results.items():
         for trial, row in result["trials"].items():
             name = _name(trial, row)
             key = (row["trajectory"], row["subject"])
-            if row["trajectory"] == "infinity" and name not in ("T1", "T3", "smc", "smc-erl"):
-                continue
-            if row["trajectory"] != "infinity" and key != ("elbow-flexion", "subject-1"):
-                continue
-            label = (
-                name if row["trajectory"] != "infinity" else f"{row['controller']} ({name}, ch. 4)"
-            )
+            if row["trajectory"] == "infinity":
+                if name not in ("T1", "T3", "smc", "smc-erl"):
+                    continue
+                label = f"{row['controller']} ({name}, ch. 4)"
+            else:
+                best = chosen.get(name)
+                if best is None or _preference(key) < _preference(best):
+                    chosen[name] = best = key
+                if key != best:
+                    continue
+                label = f"{name} ({key[0]}, {key[1]})"
             shown.setdefault(label, {})[kind] = Path(trial)
+    keep = {f"{n} ({k[0]}, {k[1]})" for n, k in chosen.items()}
+    shown = {k: v for k, v in shown.items() if "ch. 4" in k or k in keep}
     shown = {k: v for k, v in shown.items() if all(p.exists() for p in v.values())}
     if not shown:
         return None
@@ -193,9 +206,9 @@ def _spectrum(path: Path, results: dict) -> Figure | None:
             ax.set_visible(False)
     return Figure(
         path,
-        "Spectrum of the commanded torque per controller (elbow flexion with subject 1; chapter 4: "
-        "the infinity exercise), implicit (solid) and explicit (dashed) switching terms "
-        "(simulated)",
+        "Spectrum of the commanded torque per controller (chapter 3: elbow flexion with subject 1 "
+        "where it was run; chapter 4: the infinity exercise), implicit (solid) and explicit "
+        "(dashed) switching terms (simulated)",
     )
 
 
