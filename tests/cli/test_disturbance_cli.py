@@ -64,7 +64,10 @@ def test_learning_chain_runs_and_is_reported(chain):
     assert t2.attrs["controller"] == "lbmpc-ism" and t2.attrs["learned_from"] == 1
     assert t2.attrs["ism_gains"] == [30, 30, 30, 10, 40, 10, 5]  # T4.3, from the config
     share = t2.attrs["compensation"]  # of a learned disturbance, by the tuned MPC's first input
-    assert len(share) == 7 and all(0 < s < 1 for s in share)
+    # it counteracts the disturbance: 91-106 % per joint with the 20 ms horizon and the LMI
+    # terminal cost (the first input also corrects the deviation predicted over the horizon;
+    # 24-67 % at 10 ms with the Lyapunov P), computed from the tuned MPC alone
+    assert len(share) == 7 and all(0 < s < 1.5 for s in share)
     assert read_artifact(chain["t1"], "marse.trial/1").attrs["compensation"] is None
     result = json.loads(marse("evaluate", chain["t1"], chain["t2"], "--json").stdout)
     assert result["trials"][str(chain["t2"])]["learned_from"] == 1
