@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 
@@ -21,6 +22,9 @@ MARSE = [sys.executable, "-m", "marsecli"]
 JOINTS = "t,q1,q2,q3,q4,q5,q6,q7\n" + "".join(
     f"{k / 100},0.5,{0.5 + k / 1000},0,1,0,0,0\n" for k in range(300)
 )
+
+
+TRIAL = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc", "--duration", "1"]
 
 
 def _digest(path: Path) -> str:
@@ -47,13 +51,21 @@ def _complete(kind: str, path: Path) -> None:
     elif kind == "session":
         assert (path / MANIFEST).is_file()
         read_artifact(path / "truth.h5", "marse.myo-truth/1")
+    elif kind == "trial":
+        read_artifact(path, "marse.trial/1")
+    elif kind == "gp":
+        read_artifact(path, "marse.swivel-gp/1")
+    elif kind == "urdf":
+        ElementTree.parse(path)
 
 
 def _commands(root: Path) -> dict[str, tuple[str, list[str], Path]]:
     joints = root / "q.csv"
     joints.write_text(JOINTS)
-    recording = root / "rec.csv"
+    recording, swivel = root / "rec.csv", root / "rec.h5"
     subprocess.run([*MARSE, "synth", "kinect", "--duration", "8", "--out", recording], check=True)
+    ingest = ["ingest", "kinect", recording, "--out", swivel, "--split", "0.5,0.2"]
+    subprocess.run([*MARSE, *ingest], check=True, capture_output=True)
     return {
         "fk": ("targets", ["fk", str(joints), "--out", str(root / "t.csv")], root / "t.csv"),
         "synth-kinect": (
@@ -70,6 +82,26 @@ def _commands(root: Path) -> dict[str, tuple[str, list[str], Path]]:
             "swivel",
             ["ingest", "kinect", str(recording), "--out", str(root / "w.h5"), "--split", "none"],
             root / "w.h5",
+        ),
+        "simulate": ("trial", [*TRIAL, "--out", str(root / "t.h5")], root / "t.h5"),
+        "train-gp": (
+            "gp",
+            [
+                "train-gp",
+                str(swivel),
+                "--points",
+                "30",
+                "--initial",
+                "5",
+                "--out",
+                str(root / "g.h5"),
+            ],
+            root / "g.h5",
+        ),
+        "export-urdf": (
+            "urdf",
+            ["model", "export-urdf", "--out", str(root / "m.urdf")],
+            root / "m.urdf",
         ),
     }
 
@@ -103,8 +135,9 @@ def _kill_loop(tmp_path: Path, name: str, rounds: int, seed: int) -> None:
         else:
             assert code in (128 + sent, -sent), (code, stderr)  # -sent: killed before startup
             if code == 128 + sent:
+                # One line, unless the signal came while the line itself was being written.
                 lines = stderr.strip().splitlines()
-                assert len(lines) == 1 and lines[0].startswith("error: stopped by"), stderr
+                assert len(lines) <= 1 and all(x.startswith("error: stop") for x in lines), stderr
         # Either the old output, byte for byte, or a new one that reads back complete.
         assert _digest(out) == old or _complete(kind, out) is None
     subprocess.run([*MARSE, *args], check=True, capture_output=True)
@@ -112,12 +145,16 @@ def _kill_loop(tmp_path: Path, name: str, rounds: int, seed: int) -> None:
     _complete(kind, out)
 
 
-@pytest.mark.parametrize("name", ["fk", "synth-kinect", "synth-myo", "ingest-kinect"])
+FAST = ["fk", "synth-kinect", "synth-myo", "ingest-kinect", "simulate"]
+EVERY = [*FAST, "train-gp", "export-urdf"]
+
+
+@pytest.mark.parametrize("name", FAST)
 def test_killed_writes_leave_old_or_new_outputs(tmp_path, name):
     _kill_loop(tmp_path, name, rounds=3, seed=hash(name) % 1000)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["fk", "synth-kinect", "synth-myo", "ingest-kinect"])
+@pytest.mark.parametrize("name", EVERY)
 def test_killed_writes_many_times(tmp_path, name):
     _kill_loop(tmp_path, name, rounds=15, seed=7)

@@ -116,9 +116,12 @@ def run(args: list[str] | None = None) -> int:
     except TyperException as exc:
         typer.echo(f"error: {exc.format_message()} (see --help)", err=True)
         return 1
-    except typer.Abort:
-        typer.echo("error: stopped", err=True)
+    except (typer.Abort, KeyboardInterrupt):
+        typer.echo("error: stopped by SIGINT", err=True)
         return 130
+    except Stopped as exc:  # a signal before or after the command itself ran
+        typer.echo(f"error: stopped by {exc}", err=True)
+        return exc.code
     return int(code or 0)
 
 

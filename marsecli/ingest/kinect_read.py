@@ -195,6 +195,8 @@ def _states(table, raw_columns, encoding, options, rows=None) -> NDArray[np.int6
     def column(j):
         return table.name(raw_columns[j])
 
+    if not len(pick):
+        return np.empty((0, len(raw_columns)), dtype=np.int64)
     sample = table.text(raw_columns[0], pick[:1])[0]
     if encoding != "inferred" and sample and not _is_number(sample):
         texts = [table.text(c, pick) for c in raw_columns]
@@ -348,6 +350,16 @@ def _read_positional(
 
 def _read_long(table: CsvTable, options: ReadOptions, layout: str, evidence: str) -> KinectFrames:
     names = _long_names(table)
+    if names and table.width != len(names):
+        raise InputError(
+            f"{table.where(0)}: {table.width} fields where the header comment names "
+            f"{len(names)} ({', '.join(names[:3])}, …)"
+        )
+    if table.width < 5:
+        raise InputError(
+            f"{table.where(0)}: {table.width} fields; one joint per row needs at least "
+            "timestamp, jointType, X, Y, Z"
+        )
     wanted = [JOINT_NAMES.index(f"{j}{options.arm.capitalize()}") for j in ARM_JOINTS]
     joint = table.numbers([1])[:, 0]
     if np.any((joint != np.rint(joint)) | (joint < 0) | (joint > 24)):

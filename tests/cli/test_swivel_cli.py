@@ -124,7 +124,8 @@ def test_bad_swivel_inputs(trained, tmp_path):
     nan = tmp_path / "nan.csv"
     nan.write_text(TARGET_HEADER + "\n0,nan,0.1,0.3,3.1416,0,0\n")
     assert_one_line_error(
-        marse("ik", nan, "--out", tmp_path / "q.csv", "--swivel", f"gp:{trained['gp']}"), "NaN"
+        marse("ik", nan, "--out", tmp_path / "q.csv", "--swivel", f"gp:{trained['gp']}"),
+        "nan is not a finite number",
     )
     assert not (tmp_path / "q.csv").exists() and not (tmp_path / "gp.h5").exists()
 
