@@ -48,6 +48,7 @@ __all__ = [
     "current_arm",
     "install_signal_handlers",
     "note_input",
+    "sync",
     "use_arm",
 ]
 
@@ -219,7 +220,7 @@ def _committing(folder: Path) -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _sync(path: Path) -> None:
+def sync(path: Path) -> None:
     """Flush a file's (or a folder's entries') data to the disk."""
     fd = os.open(path, os.O_RDONLY)
     try:
@@ -281,7 +282,7 @@ def atomic_files(paths: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
             if not temps[key].exists():
                 raise OutputError(f"{shown[key]}: nothing was written")
             os.chmod(temps[key], mode)
-            _sync(temps[key])  # on the disk before it is renamed over the old output
+            sync(temps[key])  # on the disk before it is renamed over the old output
         first = next(iter(prepared.values()))[0]
         journal = _temp_name(first, "unit")
         pairs = [[str(temps[k]), str(prepared[k][0])] for k in prepared]
@@ -291,7 +292,7 @@ def atomic_files(paths: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
             for tmp, final in pairs:
                 os.replace(tmp, final)
             journal.unlink(missing_ok=True)
-            _sync(first.parent)
+            sync(first.parent)
     except OSError as exc:
         key = next((k for k, t in temps.items() if exc.filename in (str(t), t)), None)
         raise _wrap(exc, shown[key] if key else next(iter(shown.values()))) from None
@@ -342,7 +343,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
         files = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
         (tmp / MANIFEST).write_text(json.dumps({"written_by": "marse", "files": files}))
         for name in files:
-            _sync(tmp / name)
+            sync(tmp / name)
         old = _temp_name(path, "old")
         with _committing(path.parent):
             if path.exists():

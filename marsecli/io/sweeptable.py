@@ -30,7 +30,7 @@ import numpy as np
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.outputs import OutputError, atomic_path
+from marsecli.io.outputs import OutputError, atomic_path, sync
 
 __all__ = [
     "JOURNAL_SCHEMA",
@@ -235,15 +235,7 @@ def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
         h5.create_dataset("rms_rad", data=rms)
         for name, units in _UNITS.items():
             h5[name].attrs["units"] = units
-    _fsync_file(path)
-
-
-def _fsync_file(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    sync(path)
 
 
 def read_sweep(path: Path) -> dict:
