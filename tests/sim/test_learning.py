@@ -1,12 +1,13 @@
 """Learning from trial to trial in simulation (chapter 4): with nothing to learn the model
 learns ≈ 0 and lbmpc-ism tracks as mpc-ism; with the wearer pushing, learning helps."""
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from marsecli.control.controllers import ISM_GAINS_CH4, make_controller
+from marsecli.control.controllers import ISM_GAINS_CH4, ControlSettings, make_controller
 from marsecli.disturbance.data import DisturbanceData, disturbance_data
 from marsecli.disturbance.model import train_disturbance
 from marsecli.human.anthropometry import subject_by_name
@@ -19,6 +20,9 @@ from marsecli.stages.mpc import problem_from_config
 
 CONFIG = Path("pipelines/chapter4.toml")
 IDEAL = PlantSettings.ideal()  # the plant as the nominal model sees it
+# the chains on the trial plant (its delay and lag) run the controllers as chapter 4 configures
+# them: the velocity observer and the implicit step to the command's effect
+CONTROL = ControlSettings(**tomllib.loads(CONFIG.read_text())["control"])
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +31,7 @@ def setting(arm):
     return build_model(arm), make_reference(arm, "infinity"), problem
 
 
-def _trial(arm, setting, name, plant_model, settings, steps, model=None):
+def _trial(arm, setting, name, plant_model, settings, steps, model=None, control=None):
     nominal, reference, problem = setting
     plant = Plant(plant_model, settings, arm.torque_min, arm.torque_max)
     law = make_controller(
@@ -38,6 +42,7 @@ def _trial(arm, setting, name, plant_model, settings, steps, model=None):
         (arm.torque_min, arm.torque_max),
         ism=ISM_GAINS_CH4,
         disturbance=model,
+        control=control or ControlSettings(),
     )
     log = run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
     data = disturbance_data(log.q_meas, log.dq_meas, log.signals["v_mpc"], 1e-3, settings.delay + 1)
@@ -74,7 +79,7 @@ def _chain(arm, setting, steps, trials, first="mpc", learner="lbmpc"):
             if learned is None:
                 learned = np.sqrt(np.mean(model.predict(datas[0].zeta)[:, 7:] ** 2, 0))
         name = learner if model else first
-        log, data = _trial(arm, setting, name, wearer, pushing, steps, model)
+        log, data = _trial(arm, setting, name, wearer, pushing, steps, model, CONTROL)
         logs.append(log), datas.append(data)
     return logs, learned
 
