@@ -145,8 +145,8 @@ def _kill_loop(tmp_path: Path, name: str, rounds: int, seed: int) -> None:
     _complete(kind, out)
 
 
-FAST = ["fk", "synth-kinect", "synth-myo", "ingest-kinect", "simulate"]
-EVERY = [*FAST, "train-gp", "export-urdf"]
+FAST = ["fk", "synth-kinect", "synth-myo", "ingest-kinect"]
+EVERY = [*FAST, "simulate", "train-gp", "export-urdf"]
 
 
 @pytest.mark.parametrize("name", FAST)
