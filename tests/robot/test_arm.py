@@ -83,7 +83,7 @@ def test_bad_toml_files(tmp_path):
     path.write_text("[arm]\nname = 'x'\n")
     with pytest.raises(InputError, match="missing entry"):
         arm_from_toml(path)
-    with pytest.raises(InputError, match="absent.toml: no such file"):
+    with pytest.raises(InputError, match=r"absent\.toml: no such file"):
         arm_from_toml(tmp_path / "absent.toml")
 
 
