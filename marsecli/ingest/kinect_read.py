@@ -34,7 +34,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import KinectLayout
 from marsecli.ingest.kinect_states import states_from_numbers, states_from_text
 from marsecli.ingest.timebase import Clock, frame_times, parse_datetimes
-from marsecli.io.csvtable import CsvTable, read_csv
+from marsecli.io.csvtable import CsvTable, is_number, read_csv
 from marsecli.kinect import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 
 __all__ = ["KINECT_LAYOUTS", "KinectFrames", "ReadOptions", "read_kinect", "recognise"]
@@ -198,7 +198,7 @@ def _states(table, raw_columns, encoding, options, rows=None) -> NDArray[np.int6
     if not len(pick):
         return np.empty((0, len(raw_columns)), dtype=np.int64)
     sample = table.text(raw_columns[0], pick[:1])[0]
-    if encoding != "inferred" and sample and not _is_number(sample):
+    if encoding != "inferred" and sample and not is_number(sample):
         texts = [table.text(c, pick) for c in raw_columns]
         return states_from_text(
             [list(r) for r in zip(*texts, strict=True)], where=where, column=column
@@ -214,14 +214,6 @@ def _is_compact_datetime(text: str) -> bool:
     return len(text) == 20 and text.isdigit() and text[:2] in ("19", "20")
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text.replace(",", "."))
-    except ValueError:
-        return False
-    return True
-
-
 def _time(table: CsvTable, column: int | None, options, nominal, rows, unit=None, slots=None):
     """Frame times of ``rows`` from a time column (numbers or date-times) or the rate;
     ``slots`` are the frames' positions in the recorder's stream (default: consecutive)."""
@@ -230,7 +222,7 @@ def _time(table: CsvTable, column: int | None, options, nominal, rows, unit=None
         return frame_times(None, lines, rate=options.rate, count=len(rows))
     first = table.text(column, rows[:1])[0]
     unit = options.time_unit or unit
-    if unit == "datetime" or (first and not _is_number(first)) or _is_compact_datetime(first):
+    if unit == "datetime" or (first and not is_number(first)) or _is_compact_datetime(first):
         stamps = parse_datetimes(table.text(column, rows), lines)
         unit = "datetime"
     else:

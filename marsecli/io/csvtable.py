@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from marsecli.errors import InputError
 from marsecli.io.inputs import read_text
 
-__all__ = ["CsvTable", "read_csv", "read_text_lines"]
+__all__ = ["CsvTable", "is_number", "read_csv", "read_text_lines"]
 
 _BLOCK = 20_000
 _QUOTED = re.compile(r'"(?:[^"]|"")*"')
@@ -50,7 +50,9 @@ def read_text_lines(path: Path) -> list[str]:
     return read_text(Path(path)).splitlines()
 
 
-def _is_number(field: str) -> bool:
+def is_number(field: str) -> bool:
+    """Whether a field is a number as recorders write it (decimal point or comma, exponent,
+    nan, inf)."""
     return bool(_NUMBER.match(field.strip()))
 
 
@@ -64,7 +66,7 @@ def _is_preamble(line: str, delimiter: str) -> bool:
         return True
     fields = [f for f in _split(stripped, delimiter) if f.strip()]
     return bool(fields) and all(
-        ":" in f and f.partition(":")[0].strip() and not _is_number(f.partition(":")[0])
+        ":" in f and f.partition(":")[0].strip() and not is_number(f.partition(":")[0])
         for f in fields
     )
 
@@ -206,7 +208,7 @@ class CsvTable:
                 continue
             fields = _split(text, self.delimiter)
             found.update(
-                c for c in columns if c < len(fields) and "," in fields[c] and _is_number(fields[c])
+                c for c in columns if c < len(fields) and "," in fields[c] and is_number(fields[c])
             )
         return sorted(found)
 
@@ -270,7 +272,7 @@ def read_csv(path: Path, *, header: bool | None = None) -> CsvTable:
     header_line = 0
     if body:
         first = _split(body[0][1], delimiter)
-        is_header = header if header is not None else not all(_is_number(f) for f in first if f)
+        is_header = header if header is not None else not all(is_number(f) for f in first if f)
         if is_header:
             names = tuple(f.strip() for f in first)
             header_line = body[0][0]
