@@ -73,8 +73,8 @@ data/processed/infinity_fk.csv: data/processed/infinity_joints.h5 ## FK of it (r
 	$(MARSE) fk $< --out $@
 
 # ---- recordings (synthetic stand-ins for the thesis's data; see README) ---------------------
-SYNTH_SRC   := $(wildcard marsecli/synth/*.py marsecli/human/*.py) pyproject.toml
-INGEST_SRC  := $(wildcard marsecli/ingest/*.py marsecli/io/*.py marsecli/robot/*.py) pyproject.toml
+SYNTH_SRC   := $(wildcard marsecli/synth/*.py marsecli/human/*.py) $(STAMP)
+INGEST_SRC  := $(wildcard marsecli/ingest/*.py marsecli/io/*.py marsecli/robot/*.py) $(STAMP)
 SUBJECTS    := subject-1 subject-2 subject-3
 MOTIONS     := pick-and-place diagonal-reaching elbow-flexion
 KINECT_RAW  := $(foreach s,$(SUBJECTS),data/raw/kinect/$(s)_reaching.csv)
@@ -109,7 +109,7 @@ data/processed/mirror.h5: data/raw/myo/mirror/labels.csv $(INGEST_SRC) ## Mirror
 	$(MARSE) ingest myo $(<D) --seed 0 --out $@
 
 # ---- chapter 3: human-like IK ----------------------------------------------------------------
-SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/robot/*.py) pyproject.toml
+SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/robot/*.py) $(STAMP)
 
 models/swivel_gp.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## GP swivel model (T3.2)
 	$(MARSE) train-gp $< --seed 0 --out $@
@@ -121,7 +121,7 @@ reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.
 	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
 
 # ---- chapter 3: trials (simulated) -------------------------------------------------------------
-SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) pyproject.toml
+SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) $(STAMP)
 CH3_CTRL   := smc smc-erl mpc mpc-ism
 CH3_WHO    ?= none subject-1 subject-2 subject-3
 CH3_MOVES  ?= $(MOTIONS)
@@ -238,7 +238,7 @@ reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain
 learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
 
 # ---- chapter 5: the wrist estimator ------------------------------------------------------------
-EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py) pyproject.toml
+EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py) $(STAMP)
 
 models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
 	@mkdir -p reports
@@ -285,7 +285,7 @@ models/tube_ch4.h5: models/disturbance_T1.h5 models/mpc_ch4.h5 $(SIM_SRC) ## Tub
 	$(MARSE) build-tube $< --mpc models/mpc_ch4.h5 --out $@
 
 # ---- the report ------------------------------------------------------------------------------------
-REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/report/*.md marsecli/stages/report.py) pyproject.toml
+REPORT_SRC := $(wildcard marsecli/report/*.py marsecli/report/*.md marsecli/stages/report.py) $(STAMP)
 REPORT_IN  := reports/hik.json reports/trials_ch3.json reports/trials_ch3_offset.json models/mpc.h5 \
               models/tube_ch4.h5 reports/trials_ch4.json reports/emg.json models/emg_cnn.h5 \
               reports/trials_ch3_explicit.json reports/trials_ch4_explicit.json \
