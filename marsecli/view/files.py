@@ -1,0 +1,82 @@
+"""The view's files: a trial artifact in (``marse.trial/1``, docs/formats.md), one HTML page
+out, written atomically (:mod:`marsecli.io.outputs`)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from marsecli.errors import InputError, MarseError
+from marsecli.human.anthropometry import Subject, subject_by_name
+from marsecli.io.artifacts import atomic_path, read_artifact, require
+from marsecli.robot.arm import Arm
+from marsecli.view.animation import view_commands
+from marsecli.view.motion import FPS, TrialMotion
+from marsecli.view.page import page_html
+
+__all__ = ["TRIAL_SCHEMA", "legend", "read_motion", "render_view", "write_page"]
+
+TRIAL_SCHEMA = "marse.trial/1"
+
+
+def read_motion(path: Path) -> TrialMotion:
+    """The motion of the trial in ``path``; a file that is not a trial, or whose time and
+    joint datasets are missing, malformed or not finite, is refused in one line."""
+    path = Path(path)
+    artifact = read_artifact(path, TRIAL_SCHEMA)
+    try:
+        t = require(artifact, "t")
+        q, q_ref = require(artifact, "q", (7,)), require(artifact, "q_ref", (7,))
+    except MarseError as exc:
+        raise InputError(f"{path}: {exc}; not a complete trial") from None
+    n = len(t)
+    if t.ndim != 1 or n < 2 or q.shape != (n, 7) or q_ref.shape != (n, 7):
+        raise InputError(f"{path}: t, q and q_ref need one row per sample (at least two)")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.isfinite(q_ref))):
+        raise InputError(f"{path}: t, q or q_ref hold NaN or infinite values")
+    if np.any(np.diff(t) <= 0):
+        raise InputError(f"{path}: its time t does not increase")
+    mode = artifact.data.get("signals/supervisor_mode")
+    mode = np.zeros(n) if mode is None else np.asarray(mode, float).reshape(n, -1).max(1)
+    attrs = artifact.attrs
+    subject = attrs.get("subject")
+    controller, trajectory = attrs.get("controller", "?"), attrs.get("trajectory", "?")
+    return TrialMotion(
+        t=t,
+        q=q,
+        q_ref=q_ref,
+        mode=mode,
+        event_t=np.asarray(artifact.data.get("events/t", np.zeros(0)), float),
+        subject=None if subject in (None, "none") else str(subject),
+        seed=int(attrs.get("seed", 0)),
+        title=f"{path.name}: {controller} on {trajectory} (simulated)",
+    )
+
+
+def wearer(motion: TrialMotion) -> Subject | None:
+    """The trial's simulated wearer (a thesis subject, or the random one of its seed)."""
+    return None if motion.subject is None else subject_by_name(motion.subject, motion.seed)
+
+
+def legend(motion: TrialMotion, subject: Subject | None) -> str:
+    """The page's caption: what is drawn and what the colours mean."""
+    who = "no wearer simulated" if subject is None else f"wearer {subject.name} (skin)"
+    return (
+        f"{motion.title}; {who}. Green: the ETS-MARSE, amber while the safety supervisor acts, "
+        "red in a protective stop, dark red on the brakes. Yellow: the reference wrist path and "
+        "target; pink: the wrist's path; blue sheet: the swivel plane."
+    )
+
+
+def render_view(arm: Arm, trial: Path, fps: float = FPS) -> str:
+    """The HTML page of the trial in ``trial`` (:func:`marsecli.view.page.page_html`)."""
+    motion = read_motion(trial)
+    subject = wearer(motion)
+    commands = view_commands(arm, motion, subject, fps)
+    return page_html(commands, motion.title, legend(motion, subject))
+
+
+def write_page(page: str, out: Path) -> dict:
+    """Write a view's page to ``out`` (only once complete); returns where and its size."""
+    with atomic_path(Path(out)) as tmp:
+        tmp.write_text(page, encoding="utf-8")
+    return {"out": str(out), "bytes": len(page.encode("utf-8"))}
