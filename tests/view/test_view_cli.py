@@ -1,0 +1,84 @@
+"""marse view: the page written (atomically, beside the trial by default) or served on
+127.0.0.1 until Ctrl-C; bad input is one error line with no output left behind."""
+
+import json
+import signal
+import subprocess
+import sys
+import urllib.request
+
+import h5py
+import numpy as np
+
+from marsecli.io.artifacts import Artifact, write_artifact
+from tests.cli.test_cli import assert_one_line_error, marse
+
+
+def test_view_writes_one_page(trial, page, tmp_path):
+    out = tmp_path / "view.html"
+    result = marse("view", trial, "--out", out, "--json")
+    assert result.returncode == 0, result.stderr
+    written = json.loads(result.stdout)
+    assert written["out"] == str(out) and written["bytes"] == out.stat().st_size
+    assert out.read_text(encoding="utf-8") == page
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["view.html"]  # no temporary left
+    beside = marse("view", trial)
+    assert beside.returncode == 0, beside.stderr
+    assert trial.with_suffix(".html").read_text(encoding="utf-8") == page
+    assert "--serve" in marse("view", "--help").stdout
+
+
+def _trial_without(name: str, path, source) -> None:
+    with h5py.File(source) as h5:
+        data = {k: h5[k][()] for k in ("t", "q", "q_ref") if k != name}
+    write_artifact(path, Artifact("marse.trial/1", data, {k: "-" for k in data}))
+
+
+def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
+    out = tmp_path / "view.html"
+    text = tmp_path / "notes.txt"
+    text.write_text("not a trial\n")
+    cases = {
+        tmp_path / "missing.h5": "no such file",
+        text: "not a readable HDF5 file",
+        tmp_path / "other.h5": "'marse.trial/1' is needed here",
+        tmp_path / "no_q.h5": "no dataset 'q'",
+        tmp_path / "nan.h5": "NaN or infinite",
+    }
+    other = Artifact("marse.kinect/1", {"t": np.zeros(3)}, {"t": "s"})
+    write_artifact(tmp_path / "other.h5", other)
+    _trial_without("q", tmp_path / "no_q.h5", trial)
+    with h5py.File(trial) as h5:
+        q = h5["q"][()]
+        t, q_ref = h5["t"][()], h5["q_ref"][()]
+    q[5, 2] = np.nan
+    data = {"t": t, "q": q, "q_ref": q_ref}
+    write_artifact(tmp_path / "nan.h5", Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+    for path, fragment in cases.items():
+        assert_one_line_error(marse("view", path, "--out", out), fragment)
+        assert not out.exists()
+    assert_one_line_error(marse("view", trial, "--fps", "0", "--out", out), "--fps")
+    assert not out.exists()
+
+
+def test_serve_answers_on_loopback_until_ctrl_c(trial, page):
+    server = subprocess.Popen(
+        [sys.executable, "-m", "marsecli", "view", str(trial), "--serve", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = server.stdout.readline()
+        assert line.startswith("serving http://127.0.0.1:"), line + server.stderr.read()
+        url = line.split()[1]
+        with urllib.request.urlopen(url, timeout=30) as answer:
+            assert answer.read().decode("utf-8") == page
+        server.send_signal(signal.SIGINT)
+        out, err = server.communicate(timeout=60)
+    finally:
+        if server.poll() is None:
+            server.kill()
+            server.wait()
+    assert server.returncode == 0, err
+    assert out.strip() == "stopped serving"
