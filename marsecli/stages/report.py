@@ -14,6 +14,7 @@ from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, Table, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
+from marsecli.report.views import add_views
 from marsecli.robot.arm import Arm
 from marsecli.stages.sweep import summarise
 
@@ -116,6 +117,7 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
             part("faults", fault_section, arm, data["faults"], folder)
         if "sweep" in given:
             part("sweep", _sweep, given["sweep"], folder)
+        add_views(arm, parts, data, folder)
         parts.append(sections.deviations())
         write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")
     return {

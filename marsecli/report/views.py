@@ -1,0 +1,58 @@
+"""The report's 3-D views: one MeshCat page (:mod:`marsecli.view`) of each chapter's
+representative trial, written beside the report as ``view-<result>.html`` and named at the end
+of that chapter's section.
+
+The representative trial of a chapter is the last one of its chapter's controller, with a
+wearer where there is one (the last trial of chapter 4's learning chain); of the fault campaign,
+the first supervised trial that ended in a protective stop (its colour cue shows it).
+"""
+
+from pathlib import Path
+
+from marsecli.report.document import Section
+from marsecli.robot.arm import Arm
+from marsecli.view.files import render_view, write_page
+
+__all__ = ["CHAPTERS", "add_views", "representative"]
+
+#: Result key → (the start of its section's title, the chapter's controller).
+CHAPTERS = {
+    "ch3": ("Chapter 3: robust MPC", "mpc-ism"),
+    "ch4": ("Chapter 4", "lbmpc-ism"),
+    "ch5": ("Chapter 5", "fxt-sta-ppc"),
+    "faults": ("Safety", None),
+}
+
+
+def representative(key: str, result: dict) -> Path | None:
+    """The trial that result ``key`` (:data:`CHAPTERS`) is shown by, or ``None``."""
+    if key == "faults":
+        stops = [
+            c["trial"]
+            for c in result.get("cells", [])
+            if c.get("supervisor") and c.get("protective_stop_s") is not None
+        ]
+        return Path(stops[0]) if stops else None
+    controller = CHAPTERS[key][1]
+    trials = [(p, r) for p, r in result.get("trials", {}).items() if isinstance(r, dict)]
+    chosen = [p for p, r in trials if r.get("controller") == controller] or [p for p, _ in trials]
+    worn = [p for p in chosen if result["trials"][p].get("subject") not in (None, "none")]
+    return Path((worn or chosen)[-1]) if chosen else None
+
+
+def add_views(arm: Arm, parts: list[Section], results: dict[str, dict], folder: Path) -> None:
+    """Write the view of each chapter in ``results`` that has a section in ``parts`` into
+    ``folder`` and name it at the end of the section."""
+    for key, (title, _) in CHAPTERS.items():
+        section = next((s for s in parts if s.title.startswith(title)), None)
+        trial = representative(key, results[key]) if key in results else None
+        if section is None or trial is None:
+            continue
+        name = f"view-{key}.html"
+        write_page(render_view(arm, trial), Path(folder) / name)
+        section.blocks.append(
+            f"3-D view of the trial {trial.name} (simulated): {name} beside this report, an "
+            "animation of the exoskeleton and its wearer with the reference and actual wrist "
+            "paths, the swivel plane and the safety supervisor's colour cue (MeshCat; opens "
+            "in a browser without a server or a network)."
+        )
