@@ -37,7 +37,14 @@ from marsecli.robot.mdh import rot_x
 from marsecli.view.motion import FPS, TrialMotion, frame_samples, severity
 from marsecli.view.scene import ALARM_COLOURS, Body, robot_bodies, wearer_bodies
 
-__all__ = ["ROOT", "link_path", "swivel_frames", "view_commands", "world_from_base"]
+__all__ = [
+    "ROOT",
+    "camera_direction",
+    "link_path",
+    "swivel_frames",
+    "view_commands",
+    "world_from_base",
+]
 
 ROOT = Path(("meshcat", "marse"))
 _TARGET, _SWIVEL = ROOT.append("target"), ROOT.append("swivel")
@@ -143,12 +150,30 @@ def swivel_frames(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _stage(arm: Arm) -> list[dict]:
-    """The camera in front of the arm, right of it and above, looking at the world's origin;
-    the viewer's floor grid and world axes hidden (the arm is not standing on that floor)."""
-    reach = arm.d_e + arm.d_w
-    # MeshCat's camera sits in a y-up frame: (x, y, z) there is (x, -z, y) in the world.
-    camera = [1.15 * reach, 0.5 * reach, 0.75 * reach]
+#: Where the camera looks from when the wrist's path spans no plane: front, right, above.
+_FRONT = np.array([1.15, -0.75, 0.5])
+
+
+def camera_direction(world: NDArray[np.float64], wrist: NDArray[np.float64]) -> NDArray:
+    """Unit vector from the world's origin to the camera: across the plane in which the wrist
+    moves most (its path's least principal axis, on the side of :data:`_FRONT`, tilted towards
+    it), so that the exercise's shape faces the viewer; :data:`_FRONT` for a path along a line."""
+    front = _FRONT / np.linalg.norm(_FRONT)
+    points = wrist @ world[:3, :3].T
+    spread = np.linalg.svd(points - points.mean(0), full_matrices=False)
+    if len(points) < 3 or spread.S[1] < 1e-2 * max(spread.S[0], 1e-12):
+        return front
+    normal = spread.Vh[2] * np.sign(spread.Vh[2] @ front or 1.0)
+    direction = 0.45 * normal + 0.55 * front
+    return direction / np.linalg.norm(direction)
+
+
+def _stage(arm: Arm, direction: NDArray[np.float64]) -> list[dict]:
+    """The camera along ``direction``, looking at the world's origin; the viewer's floor grid
+    and world axes hidden (the arm is not standing on that floor)."""
+    x, y, z = 1.45 * (arm.d_e + arm.d_w) * direction
+    # MeshCat's camera sits in a y-up frame: (x, y, z) here is (x, z, -y) there.
+    camera = [float(x), float(z), float(-y)]
     lens = Path(("Cameras", "default", "rotated", "<object>"))
     return [
         SetProperty("visible", False, Path(("Grid",))).lower(),
@@ -209,7 +234,7 @@ def view_commands(
     animation.clips[_SWIVEL] = _pose_clip(swivel_frames(arm, q), fps)
     return [
         SetTransform(world, ROOT).lower(),
-        *_stage(arm),
+        *_stage(arm, camera_direction(world, actual)),
         *objects,
         SetAnimation(animation, play=True, repetitions=math.inf).lower(),
     ]

@@ -1,5 +1,5 @@
-"""The view's files: a trial artifact in (``marse.trial/1``, docs/formats.md), one HTML page
-out, written atomically (:mod:`marsecli.io.outputs`)."""
+"""The view's files: a trial artifact in (``marse.trial/1``, as ``marse simulate`` writes it),
+one HTML page out, written atomically (:mod:`marsecli.io.outputs`, docs/files.md)."""
 
 from pathlib import Path
 

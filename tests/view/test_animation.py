@@ -11,7 +11,7 @@ from marsecli.human.anthropometry import subject_by_name
 from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.kinematics import forward_kinematics, link_transforms
-from marsecli.view.animation import view_commands
+from marsecli.view.animation import camera_direction, view_commands
 from marsecli.view.motion import TrialMotion, frame_samples, severity
 from marsecli.view.page import page_html
 from marsecli.view.scene import ALARM_COLOURS, ROBOT_COLOUR, robot_bodies, wearer_bodies
@@ -159,3 +159,19 @@ def _title_and_legend(page: str) -> tuple[str, str]:
     title = re.search(r"<title>(.*?)</title>", page).group(1)
     legend = re.search(r'<div id="marse-legend">(.*?)</div>', page).group(1)
     return html.unescape(title), html.unescape(legend)
+
+
+def test_the_camera_faces_the_plane_the_wrist_moves_in():
+    world = np.eye(4)
+    angle = np.linspace(0, 2 * np.pi, 200)
+    normal = np.array([0.0, -0.6, 0.8])
+    u = np.array([1.0, 0.0, 0.0])
+    circle = 0.1 * (np.outer(np.cos(angle), u) + np.outer(np.sin(angle), np.cross(normal, u)))
+    for side in (normal, -normal):
+        direction = camera_direction(world, circle + side * 0.0)
+        assert abs(np.linalg.norm(direction) - 1) < 1e-12
+        assert direction @ normal > 0.5  # across the circle's plane, on the front side
+    line = np.outer(np.linspace(0, 0.2, 50), u)
+    front = camera_direction(world, line)
+    np.testing.assert_allclose(front, camera_direction(world, line[:2]))
+    assert front @ normal < direction @ normal
