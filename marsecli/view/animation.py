@@ -12,7 +12,7 @@ down the hanging arm, so the base is turned upside down into the viewer's z-up w
 - ``target``: the reference wrist position, moving;
 - ``swivel``: the swivel plane through shoulder, wrist and elbow (3.10)–(3.17), its x axis from
   the shoulder to the wrist (η) and its y axis towards the elbow;
-- the robot's bars and cuffs change colour while the safety supervisor acts
+- the robot's bars, cuffs and actuators change colour while the safety supervisor acts
   (:data:`marsecli.view.scene.ALARM_COLOURS`).
 
 Animation keys are frame numbers at :data:`marsecli.view.motion.FPS` frames per second from

@@ -13,7 +13,7 @@ from marsecli.view.animation import view_commands
 from marsecli.view.motion import FPS, TrialMotion
 from marsecli.view.page import page_html
 
-__all__ = ["TRIAL_SCHEMA", "legend", "read_motion", "render_view", "write_page"]
+__all__ = ["TRIAL_SCHEMA", "legend", "read_motion", "render_view", "wearer", "write_page"]
 
 TRIAL_SCHEMA = "marse.trial/1"
 
