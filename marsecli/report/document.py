@@ -1,7 +1,7 @@
 """The report's document model and its two renderings: Markdown (``report.md``, figures beside
 it) and one self-contained HTML page (``index.html``, figures embedded, opens without a
-server). A report is a list of :class:`Section`, each a title and blocks: paragraphs, tables and
-figures."""
+server). A report is a list of :class:`Section`, each a title and blocks: paragraphs, tables,
+figures and links to pages beside the report."""
 
 import base64
 import html
@@ -10,7 +10,7 @@ from pathlib import Path
 
 from marsecli.io.artifacts import atomic_path
 
-__all__ = ["Figure", "Section", "Table", "write_report"]
+__all__ = ["Figure", "Link", "Section", "Table", "write_report"]
 
 
 @dataclass(frozen=True)
@@ -30,12 +30,21 @@ class Figure:
     caption: str
 
 
+@dataclass(frozen=True)
+class Link:
+    """A paragraph ``text`` followed by a link to ``href``, a file beside the report."""
+
+    text: str
+    href: str
+    label: str
+
+
 @dataclass
 class Section:
     """A titled part of the report: paragraphs (plain text), tables and figures, in order."""
 
     title: str
-    blocks: list[str | Table | Figure] = field(default_factory=list)
+    blocks: list[str | Table | Figure | Link] = field(default_factory=list)
 
 
 def _markdown(sections: list[Section], title: str) -> str:
@@ -54,6 +63,8 @@ def _markdown(sections: list[Section], title: str) -> str:
                 )
             elif isinstance(block, Figure):
                 parts.append(f"![{block.caption}]({block.path.name})\n\n*{block.caption}*")
+            elif isinstance(block, Link):
+                parts.append(f"{block.text} [{block.label}]({block.href})")
             else:
                 parts.append(block)
     return "\n\n".join(parts) + "\n"
@@ -87,6 +98,10 @@ def _html(sections: list[Section], title: str) -> str:
                     f'<figure><img alt="{esc(block.caption)}" '
                     f'src="data:image/png;base64,{data}"><figcaption>{esc(block.caption)}'
                     "</figcaption></figure>"
+                )
+            elif isinstance(block, Link):
+                body.append(
+                    f'<p>{esc(block.text)} <a href="{esc(block.href)}">{esc(block.label)}</a></p>'
                 )
             else:
                 body.append(f"<p>{esc(block)}</p>")

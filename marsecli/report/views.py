@@ -9,7 +9,7 @@ the first supervised trial that ended in a protective stop (its colour cue shows
 
 from pathlib import Path
 
-from marsecli.report.document import Section
+from marsecli.report.document import Link, Section
 from marsecli.robot.arm import Arm
 from marsecli.view.files import render_view, write_page
 
@@ -51,8 +51,12 @@ def add_views(arm: Arm, parts: list[Section], results: dict[str, dict], folder: 
         name = f"view-{key}.html"
         write_page(render_view(arm, trial), Path(folder) / name)
         section.blocks.append(
-            f"3-D view of the trial {trial.name} (simulated): {name} beside this report, an "
-            "animation of the exoskeleton and its wearer with the reference and actual wrist "
-            "paths, the swivel plane and the safety supervisor's colour cue (MeshCat; opens "
-            "in a browser without a server or a network)."
+            Link(
+                f"3-D view of the trial {trial.name} (simulated): an animation of the "
+                "exoskeleton and its wearer with the reference and actual wrist paths, the "
+                "swivel plane and the safety supervisor's colour cue (MeshCat; opens in a "
+                "browser without a server or a network).",
+                name,
+                f"Open {name}",
+            )
         )

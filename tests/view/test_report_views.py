@@ -26,8 +26,8 @@ def test_each_chapter_section_names_its_view(trial, page, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["view-ch5.html", "view-faults.html"]
     for name in ("view-ch5.html", "view-faults.html"):
         assert (tmp_path / name).read_text(encoding="utf-8") == page
-    assert mirror.blocks[0] == "text" and "view-ch5.html" in mirror.blocks[1]
-    assert trial.name in safety.blocks[0] and "view-faults.html" in safety.blocks[0]
+    assert mirror.blocks[0] == "text" and mirror.blocks[1].href == "view-ch5.html"
+    assert trial.name in safety.blocks[0].text and safety.blocks[0].href == "view-faults.html"
 
 
 def test_the_representative_trial_of_each_chapter():
