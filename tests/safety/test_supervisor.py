@@ -257,3 +257,29 @@ def test_the_command_stays_within_the_drive_slew(arm, setting, share):
 def test_the_slew_share_is_checked():
     with pytest.raises(InputError, match="torque_slew_share"):
         SafetySettings(torque_slew_share=-1.0)
+
+
+def test_the_mode_sequence_of_a_spasm_trial_is_unchanged(arm, tmp_path):
+    """An elbow spasm of 12 N m at 0.5 s under smc-erl with the supervisor: it runs, stops when
+    the observer sees the push and holds once the arm is still, at the steps the supervisor
+    took before it was split into its parts (533, 683)."""
+    from marsecli.io.artifacts import read_artifact
+    from marsecli.sim.faults import parse_faults
+    from marsecli.stages.trials import simulate
+
+    out = tmp_path / "spasm.h5"
+    faults = parse_faults("spasm:4:0.5:0.3:12")
+    simulate(
+        arm,
+        out,
+        controller="smc-erl",
+        trajectory="elbow-flexion",
+        supervised=True,
+        faults=faults,
+        duration=1.5,
+    )
+    trial = read_artifact(out, "marse.trial/1")
+    mode = trial.data["signals/supervisor_mode"][:, 0]
+    changes = np.flatnonzero(np.diff(mode)) + 1
+    assert changes.tolist() == [533, 683] and mode[[0, *changes]].tolist() == [0, 1, 2]
+    assert trial.attrs["protective_stop_s"] == pytest.approx(0.533)

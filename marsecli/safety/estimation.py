@@ -1,0 +1,108 @@
+"""The supervisor's state estimate: which readings it trusts, and the prediction of the next
+reading on the nominal model that replaces those it does not (the module docstring of
+:mod:`marsecli.safety.supervisor`, "State estimate")."""
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from marsecli.control.base import Reference
+from marsecli.safety.events import EventLog
+from marsecli.safety.settings import SafeLimits, SafetySettings
+
+__all__ = ["StateEstimator"]
+
+
+class StateEstimator:
+    """Each period: the estimate (q, q̇) from a reading and the prediction, with the counts the
+    checks use (``missing`` periods without a packet, ``same`` periods of an unchanged reading,
+    ``replaced`` periods of implausible readings, ``frozen`` joints); then :meth:`advance`
+    predicts the next reading from the torque the drives deliver (``delivered``)."""
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        reference: Reference,
+        settings: SafetySettings,
+        limits: SafeLimits,
+        sequence: Callable[[], int] | None,
+    ) -> None:
+        self.model, self.data, self.reference = model, data, reference
+        self.settings, self.limits, self.sequence = settings, limits, sequence
+        self.dt = dt = reference.dt
+        lag = settings.actuator_lag_s
+        self._decay = float(np.exp(-dt / lag)) if lag > 0 else 0.0
+
+    def reset(self) -> None:
+        """Forget the readings: the next one is the first."""
+        self._packet = None
+        self.missing = 0
+        self._last = None  # the previous reading, for the frozen-encoder count
+        self.same = np.zeros(7, int)
+        self._stuck = np.zeros(7, bool)
+        self._since = self.reference.q[0].copy()  # the reference when each reading last changed
+        self.replaced = np.zeros(7, int)
+        self._age = np.zeros(7, int)
+        self._predicted: tuple[NDArray, NDArray] | None = None
+        self._motor = np.zeros(7)  # the drives' torque, as the lag makes it
+        self._delivered = [np.zeros(7)] * (self.settings.delay_periods + 1)
+
+    @property
+    def delivered(self) -> NDArray:
+        """The torque (7,) the drives delivered over the period just measured, N m."""
+        return self._delivered[0]
+
+    def estimate(
+        self, k: int, q: NDArray, dq: NDArray, running: bool, log: EventLog
+    ) -> tuple[NDArray, NDArray, NDArray]:
+        """The state estimate (q, q̇) and which joints' readings it trusts; implausible readings
+        are logged. A frozen encoder is told by the reference moving on only while
+        ``running`` (the controller tracks it)."""
+        t = k * self.dt
+        packet = None if self.sequence is None else self.sequence()
+        fresh = packet is None or packet != self._packet
+        self._packet = packet
+        self.missing = 0 if fresh else self.missing + 1
+        finite = np.isfinite(q) & np.isfinite(dq)
+        q_d, _, _ = self.reference.at(k)
+        if fresh and self._last is not None:
+            changed = q != self._last
+            self.same = np.where(changed, 0, self.same + 1)
+            self._since = np.where(changed, q_d, self._since)
+        if fresh:
+            self._last = q.copy()
+        # Frozen: unchanged while tracking a reference that moved on by more than the freeze
+        # travel, and until it changes.
+        moving = np.abs(q_d - self._since) > self.limits.travel if running else False
+        self._stuck = (self.same >= self.settings.stale_periods) & (self._stuck | moving)
+        self.frozen = self._stuck | (self.replaced > self.settings.stale_periods)
+        if self._predicted is None:  # the first reading: nothing to compare it with
+            self._anchor = np.where(finite, q, self.reference.q[0])
+            return self._anchor.copy(), np.where(finite, dq, 0.0), finite
+        q_pred, dq_pred = self._predicted
+        limit = 3.0 * self.limits.vlimit  # no arm moves this fast: a reading that says so is wrong
+        with np.errstate(invalid="ignore"):
+            jump = np.abs(q - self._anchor) > limit * self.dt * (self._age + 1)
+            wild = fresh & finite & (jump | (np.abs(dq) > limit))
+        log.episodes(t, "implausible-reading", wild, np.where(finite, q, np.nan))
+        self.replaced = np.where(wild, self.replaced + 1, 0)
+        trusted = finite & ~wild & ~self.frozen & fresh
+        self._anchor = np.where(trusted, q, self._anchor)  # the last trusted reading
+        self._age = np.where(trusted, 0, self._age + 1)  # periods since it
+        return np.where(trusted, q, q_pred), np.where(trusted, dq, dq_pred), trusted
+
+    def advance(self, q: NDArray, dq: NDArray, tau: NDArray, brakes: NDArray) -> None:
+        """The drives' torque through the lag, and the prediction of the next reading under the
+        torque delivered over the period it spans (``delay`` periods back); a joint whose brake
+        is engaged (``brakes`` (7,)) stays where it is."""
+        half = np.sqrt(self._decay)
+        delivered = tau + (self._motor - tau) * half  # over the period just commanded
+        self._motor = tau + (self._motor - tau) * self._decay
+        self._delivered = [*self._delivered[1:], delivered]
+        torque = self._delivered[0]
+        acc = pin.aba(self.model, self.data, q, dq, torque)
+        q_next, dq_next = q + dq * self.dt + 0.5 * acc * self.dt**2, dq + acc * self.dt
+        self._predicted = (np.where(brakes, q, q_next), np.where(brakes, 0.0, dq_next))
