@@ -176,9 +176,10 @@ def _control_rows(quick: bool, config: Path) -> dict:
     import tomllib
     import warnings
 
-    from marsecli.control.controllers import ControlSettings, make_controller
+    from marsecli.control.controllers import ControlSettings
     from marsecli.control.mpc import TubeMpc
     from marsecli.control.mpc_reference import ReferenceMpc
+    from marsecli.control.registry import make_controller
     from marsecli.disturbance.data import disturbance_data
     from marsecli.disturbance.model import train_disturbance
     from marsecli.robot.model import build_model

@@ -43,6 +43,10 @@ class Reference:
         k = min(k, len(self.q) - 1)
         return self.q[k], self.dq[k], self.ddq[k]
 
+    def head(self, steps: int) -> "Reference":
+        """The reference's first ``steps`` samples (all of it if it is shorter)."""
+        return Reference(self.q[:steps], self.dq[:steps], self.ddq[:steps], self.dt)
+
 
 def double_integrator(n: int = 7) -> tuple[NDArray, NDArray]:
     """A and B of (3.60) for n joints: z = [q, q̇]."""

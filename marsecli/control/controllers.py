@@ -1,14 +1,14 @@
-"""The controllers a trial can run, each built from (nominal model, settings), with
-``reset(steps)`` before a trial and ``step(k, q, dq) -> τ`` once per period; the signals each
-logs per step (:class:`SignalLog`) are read back with ``signals(steps)``.
+"""The controllers a trial can run, each built from (nominal model, settings) and implementing
+:class:`~marsecli.control.protocol.Controller`: ``reset(steps)`` before a trial and
+``step(k, q, dq) -> τ`` once per period; the signals each logs per step (:class:`SignalLog`)
+are read back with ``signals(steps)``. :mod:`marsecli.control.registry` builds them by name.
 
-Implemented: ``smc`` (conventional SMC, T3.5 gains) and ``smc-erl`` (SMC with the exponential
-reaching law, T4.3 gains), ``mpc`` (the robust MPC (3.76)–(3.82) alone), ``mpc-ism`` (the MPC
-plus the ISM (3.61)–(3.68), T3.5 gains), ``lbmpc-ism`` (the learning-based MPC (4.34)–(4.40)
-with a trained GP disturbance model, plus the ISM (4.11)–(4.16) with the T4.3 gains) and
-``fxt-sta-ppc`` (the fixed-time super-twisting-like law with prescribed performance
-(5.41)–(5.57), :mod:`~marsecli.control.fixed_time`), all on the feedback-linearised nominal
-model (3.58).
+Here: :class:`SlidingModeController` (``smc``, conventional SMC, T3.5 gains; ``smc-erl``, SMC
+with the exponential reaching law, T4.3 gains) and :class:`MpcController` (the robust MPC
+(3.76)–(3.82), alone or plus the ISM (3.61)–(3.68), T3.5 gains; the learning-based MPC
+(4.34)–(4.40) with a trained GP disturbance model, alone or plus the ISM (4.11)–(4.16) with the
+T4.3 gains), both on the feedback-linearised nominal model (3.58); the fixed-time law
+``fxt-sta-ppc`` is :mod:`~marsecli.control.fixed_time`'s.
 
 The switching terms of ``smc``, ``smc-erl`` and the ISM are discretised implicitly by default
 (backward Euler, Acary & Brogliato 2010: chattering-free at the thesis's gains) or explicitly
@@ -27,8 +27,8 @@ from numpy.typing import NDArray
 from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog, state_box
 from marsecli.control.estimator import JointObserver, ObserverSettings
-from marsecli.control.fixed_time import SIMULATION, FixedTimeController, FixedTimeSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.control.protocol import Controller, MpcStatus, WithoutSolver
 from marsecli.control.sliding import (
     ErlGains,
     IntegralSlidingMode,
@@ -43,14 +43,10 @@ from marsecli.io.artifacts import read_artifact, require
 from marsecli.robot.arm import Arm
 
 __all__ = [
-    "CONTROLLERS",
-    "MPC_CONTROLLERS",
-    "MPC_STATUS",
     "ControlSettings",
     "MpcController",
     "SlidingModeController",
     "SmcSettings",
-    "make_controller",
     "mpc_problem",
 ]
 
@@ -137,12 +133,10 @@ DEFAULTS = {
         erl=ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0)),
     ),
 }
-MPC_CONTROLLERS = ("mpc", "mpc-ism", "lbmpc", "lbmpc-ism")
-CONTROLLERS = (*DEFAULTS, *MPC_CONTROLLERS, "fxt-sta-ppc")
 
 
 @dataclass
-class SlidingModeController(SignalLog):
+class SlidingModeController(SignalLog, WithoutSolver, Controller):
     """Γ = M₀ν + h₀ with ν from a sliding surface on the tracking error; logs ν and s."""
 
     model: pin.Model
@@ -153,6 +147,7 @@ class SlidingModeController(SignalLog):
     told was commanded is that of the saturated torque."""
 
     names = ("nu", "sigma")
+    funnel_exits = 0
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
@@ -208,8 +203,8 @@ def _start(fl: FeedbackLinearisation, observer: JointObserver | None, q, dq) -> 
     return start
 
 
-#: Codes of the logged ``mpc_status`` signal.
-MPC_STATUS = ("optimal", "relaxed", "fallback")
+#: The MPC's solution status by the solver's word.
+_STATUS = {status.name.lower(): status for status in MpcStatus}
 
 #: ISM gains of the proposed controllers, k with δ = 0.1, α = 20, p = 1: chapter 3's (T3.5) for
 #: ``mpc-ism``, chapter 4's (T4.3) for ``lbmpc-ism``.
@@ -218,7 +213,7 @@ ISM_GAINS_CH4 = ErlGains(k=(30.0, 30.0, 30.0, 10.0, 40.0, 10.0, 5.0))
 
 
 @dataclass
-class MpcController(SignalLog):
+class MpcController(SignalLog, Controller):
     """ν = v_mpc (+ ν_ISM): the first input of the MPC (3.82), plus the ISM (3.68) if enabled.
 
     Dual mode: outside the feasible region (no plan reaches Ω_α, certified) the MPC is solved
@@ -246,6 +241,9 @@ class MpcController(SignalLog):
     cautious: float = 0.0
     discretisation: str = "implicit"
     control: ControlSettings = ControlSettings()
+
+    mpc_status = MpcStatus.OPTIMAL
+    fallbacks = relaxed = funnel_exits = 0
 
     def __post_init__(self) -> None:
         self.fl = FeedbackLinearisation(self.model)
@@ -277,7 +275,8 @@ class MpcController(SignalLog):
     def reset(self, steps: int) -> None:
         """Forget the counts and the warm start, restart the ISM integral, and make room for
         ``steps`` logged steps."""
-        self.fallbacks = self.relaxed = self.status = 0
+        self.fallbacks = self.relaxed = 0
+        self.mpc_status = MpcStatus.OPTIMAL
         self.mpc.reset()
         if self.learned is not None:
             self.learned.reset()
@@ -300,9 +299,10 @@ class MpcController(SignalLog):
             tighten = None if std is None else self.cautious * std
             solution = self.mpc.solve(z0, zd, dd, relax=True, tighten=tighten)
             self.learned.advance(z0, solution.inputs, solution.v0)
-        code = self.status = MPC_STATUS.index(solution.status)
-        self.relaxed += code == 1
-        self.fallbacks += code == 2
+        status = self.mpc_status = _STATUS[solution.status]
+        self.relaxed += status is MpcStatus.RELAXED
+        self.fallbacks += status is MpcStatus.FALLBACK
+        code = int(status)
         v_mpc = solution.v0
         mass, bias = self.fl.terms(q, dq)
         tau = mass @ v_mpc + bias
@@ -339,6 +339,19 @@ class MpcController(SignalLog):
             self.observer.record(row[4])
         return tau
 
+    def set_solver_cap(self, cap: int | None) -> None:
+        self.mpc.cap = cap
+
+    def can_start(self, q0: NDArray, dq0: NDArray) -> bool:
+        """Whether the MPC has a plan from (q0, q̇0) over the reference's first horizon, with
+        its terminal constraint (the feasible region, Fig. 3.9); a reference shorter than the
+        horizon is not checked."""
+        n = self.problem.horizon
+        horizon = np.stack([self.reference.q, self.reference.dq], -1)[: n + 1]
+        if len(horizon) < n + 1:
+            return True
+        return self.mpc.solve(np.column_stack([q0, dq0]), horizon).ok
+
 
 def mpc_problem(
     path: Path, arm: Arm, limits: str = "exercise", tube: Path | None = None
@@ -366,57 +379,3 @@ def mpc_problem(
         float(require(artifact, "dt")),
     )
     return dataclasses.replace(problem, v_lo=np.asarray(v_lo, float))
-
-
-def make_controller(
-    name: str,
-    model: pin.Model,
-    reference: Reference,
-    problem: MpcProblem | None = None,
-    torque_limits: tuple[NDArray, NDArray] | None = None,
-    *,
-    ism: ErlGains | None = None,
-    disturbance: DisturbanceGP | None = None,
-    cautious: float = 0.0,
-    fixed_time: FixedTimeSettings = SIMULATION,
-    control: ControlSettings = ControlSettings(),
-):
-    """A controller by name (:data:`CONTROLLERS`) with its thesis parameters; the MPC ones need
-    the ``problem`` of a tuned MPC (:func:`mpc_problem`) and the torque limits (min, max),
-    ``lbmpc-ism`` a trained disturbance model (and, with ``cautious`` = k > 0, tightens the state
-    constraints by k standard deviations of the learned prediction); ``ism`` replaces the
-    default ISM gains; ``fxt-sta-ppc`` takes ``fixed_time`` (§5.5.2's by default); ``control``
-    chooses how the switching terms of the sliding modes are discretised (implicit by
-    default)."""
-    discretisation = control.discretisation
-    if name in DEFAULTS:
-        settings = dataclasses.replace(
-            DEFAULTS[name], discretisation=discretisation, control=control
-        )
-        limits = None
-        if torque_limits is not None:
-            limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
-        return SlidingModeController(model, settings, reference, limits)
-    if name == "fxt-sta-ppc":
-        return FixedTimeController(model, fixed_time, reference)
-    if name in MPC_CONTROLLERS:
-        if problem is None:
-            raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
-        if torque_limits is None:
-            raise InputError(f"controller '{name}' needs the torque limits")
-        learning = name.startswith("lb")
-        if learning and disturbance is None:
-            raise InputError(
-                f"controller '{name}' needs a disturbance model: run `marse train-disturbance`"
-            )
-        limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
-        gains = None
-        if name.endswith("-ism"):
-            gains = ism or (ISM_GAINS_CH4 if learning else ISM_GAINS)
-        learned = disturbance if learning else None
-        if cautious < 0 or (cautious > 0 and not learning):
-            raise InputError("cautious k >= 0 applies to the learning-based MPC only")
-        return MpcController(
-            model, problem, reference, limits, gains, learned, cautious, discretisation, control
-        )
-    raise InputError(f"unknown controller '{name}'; available: {', '.join(CONTROLLERS)}")

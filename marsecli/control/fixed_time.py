@@ -30,6 +30,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog
+from marsecli.control.protocol import Controller, WithoutSolver
 from marsecli.errors import InputError
 
 __all__ = [
@@ -162,11 +163,12 @@ def _law(e, de, ddq_d, t, dt, integral, gains, scalars, out):
     return held
 
 
-class FixedTimeController(SignalLog):
+class FixedTimeController(SignalLog, WithoutSolver, Controller):
     """Γ = M₀v + h₀ (5.33) with v of (5.54); logs ν, s, z and η per step and counts the steps
     with a joint held at the funnel's edge (``funnel_exits``)."""
 
     names = ("nu", "sigma", "z", "eta")
+    funnel_exits = 0
 
     def __init__(self, model: pin.Model, settings: FixedTimeSettings, reference: Reference):
         self.settings, self.reference = settings, reference

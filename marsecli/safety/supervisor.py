@@ -91,6 +91,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference, mass_matrix
+from marsecli.control.protocol import Controller, MpcStatus
 from marsecli.robot.arm import Arm
 from marsecli.safety.barrier import Barrier
 from marsecli.safety.estimation import StateEstimator
@@ -112,16 +113,15 @@ __all__ = [
 
 
 class Supervisor:
-    """Wraps a controller (``reset(steps)``, ``step(k, q, dq) -> τ``, ``signals``; an MPC's
-    ``status`` is watched when it has one) with the checks and actions of the module
-    docstring. ``sequence`` returns the packet counter of the latest reading (a drop-out leaves
-    it unchanged; without it every reading counts as new). ``events`` lists (t, code, joint,
-    value); ``brakes`` (7,) flags the holding brakes to engage; ``mode`` is the
-    :class:`~marsecli.safety.modes.Mode`."""
+    """Wraps a controller (:class:`~marsecli.control.protocol.Controller`; its MPC's status is
+    watched) with the checks and actions of the module docstring. ``sequence`` returns the
+    packet counter of the latest reading (a drop-out leaves it unchanged; without it every
+    reading counts as new). ``events`` lists (t, code, joint, value); ``brakes`` (7,) flags the
+    holding brakes to engage; ``mode`` is the :class:`~marsecli.safety.modes.Mode`."""
 
     def __init__(
         self,
-        controller,
+        controller: Controller,
         model: pin.Model,
         arm: Arm,
         reference: Reference,
@@ -211,8 +211,8 @@ class Supervisor:
         if machine.mode == Mode.RUN:
             tau = self.controller.step(k, q, dq)
             self._requests[k] = tau
-            status = getattr(self.controller, "status", 0)
-            failed = status == 2
+            status = self.controller.mpc_status
+            failed = status == MpcStatus.FALLBACK
             self._fallbacks = self._fallbacks + 1 if failed else 0
             log.event(t, "solver-fallback", 0, status, failed)
             if not np.all(np.isfinite(tau)):

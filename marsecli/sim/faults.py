@@ -48,6 +48,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.control.protocol import Controller, MpcStatus
 from marsecli.errors import InputError
 
 __all__ = [
@@ -231,14 +232,13 @@ def corrupt_reference(reference: Reference, faults: tuple[Fault, ...], seed: int
     return Reference(q, dq, np.gradient(dq, dt, axis=0), dt)
 
 
-class SolverCap:
+class SolverCap(Controller):
     """A controller whose MPC runs under the ``solver-cap`` faults: before each step the cap
-    in force is set on its solver (``mpc.cap``, None without one). Everything else is the
-    controller's own."""
+    in force is set on its solver (none without one). Everything else is the controller's
+    own."""
 
-    def __init__(self, controller, faults: tuple[Fault, ...], dt: float) -> None:
-        if not hasattr(controller, "mpc"):
-            raise InputError("a solver-cap fault needs an MPC controller (mpc, mpc-ism, lbmpc…)")
+    def __init__(self, controller: Controller, faults: tuple[Fault, ...], dt: float) -> None:
+        controller.set_solver_cap(None)  # no cap before the first step; refused without an MPC
         self.controller, self.dt = controller, dt
         self.caps = _of(faults, "solver-cap")
 
@@ -249,10 +249,28 @@ class SolverCap:
         return self.controller.signals(steps)
 
     @property
-    def status(self) -> int:
-        return self.controller.status
+    def mpc_status(self) -> MpcStatus:
+        return self.controller.mpc_status
+
+    @property
+    def fallbacks(self) -> int:
+        return self.controller.fallbacks
+
+    @property
+    def relaxed(self) -> int:
+        return self.controller.relaxed
+
+    @property
+    def funnel_exits(self) -> int:
+        return self.controller.funnel_exits
+
+    def set_solver_cap(self, cap: int | None) -> None:
+        self.controller.set_solver_cap(cap)
+
+    def can_start(self, q0: NDArray, dq0: NDArray) -> bool:
+        return self.controller.can_start(q0, dq0)
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
         caps = [int(f.size) for f in self.caps if f.active(k * self.dt)]
-        self.controller.mpc.cap = min(caps) if caps else None
+        self.controller.set_solver_cap(min(caps) if caps else None)
         return self.controller.step(k, q, dq)

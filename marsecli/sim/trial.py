@@ -8,9 +8,12 @@ from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.control.protocol import ControlLoop
+from marsecli.safety.supervisor import Event
+from marsecli.sim.build import Trial
 from marsecli.sim.plant import Plant
 
-__all__ = ["TrialLog", "record", "run_trial"]
+__all__ = ["TrialLog", "record", "run", "run_trial"]
 
 
 @dataclass(frozen=True)
@@ -33,8 +36,19 @@ class TrialLog:
     diverged: bool
 
 
+def run(trial: Trial) -> tuple[TrialLog, list[Event]]:
+    """A built trial (:func:`~marsecli.sim.build.build_trial`) over its whole reference, from q0
+    at the reference's velocity (a periodic exercise is joined in motion); its log and, with a
+    supervisor, every event (the reference's edits and the supervisor's) in time order."""
+    reference = trial.reference
+    log = run_trial(trial.loop, trial.plant, reference, trial.q0, len(reference.q), reference.dq[0])
+    if trial.supervisor is None:
+        return log, trial.events
+    return log, sorted(trial.events + trial.supervisor.events)
+
+
 def run_trial(
-    controller, plant: Plant, reference: Reference, q0: NDArray, steps: int, v0=None
+    controller: ControlLoop, plant: Plant, reference: Reference, q0: NDArray, steps: int, v0=None
 ) -> TrialLog:
     """Run ``steps`` periods from ``q0`` at velocity ``v0`` (rest by default); a diverging plant
     ends the trial early, logged."""

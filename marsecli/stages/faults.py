@@ -19,7 +19,7 @@ drop-outs (so the campaign can fail).
 
 from pathlib import Path
 
-from marsecli.control.controllers import MPC_CONTROLLERS
+from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
@@ -124,7 +124,7 @@ def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -
     for controller in controllers:
         for trajectory, label in zip(trajectories, labels, strict=True):
             for k, faults in enumerate([(), *schedules]):
-                if controller not in MPC_CONTROLLERS and any(
+                if not ControllerSpec.parse(controller).uses_mpc and any(
                     f.kind == "solver-cap" for f in faults
                 ):
                     continue  # no solver to cap

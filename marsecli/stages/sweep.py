@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from marsecli import __version__
-from marsecli.control.controllers import CONTROLLERS
+from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError, MarseError
 from marsecli.io.outputs import OutputError, atomic_path, note_input
 from marsecli.io.sweeptable import (
@@ -141,9 +141,8 @@ def _unique(values: list) -> tuple[list, list]:
 def _grid(controllers, trajectories, subjects, seeds) -> tuple[list[dict], dict]:
     """The grid's tasks and the entries given more than once (merged: each runs once; repeated
     seeds as ranges)."""
-    unknown = [c for c in controllers if c not in CONTROLLERS]
-    if unknown:
-        raise InputError(f"unknown controller '{unknown[0]}'; available: {', '.join(CONTROLLERS)}")
+    for controller in controllers:  # an unknown name is refused with the nearest
+        ControllerSpec.parse(controller)
     if not (controllers and trajectories and subjects and seeds):
         raise InputError("a sweep needs at least one controller, trajectory, subject and seed")
     axes, merged = {}, {}

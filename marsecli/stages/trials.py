@@ -1,4 +1,8 @@
-"""Stages of ``marse simulate`` and ``marse evaluate``."""
+"""Stages of ``marse simulate`` and ``marse evaluate``.
+
+``marse simulate`` loads what a trial needs (its config, the Myo recording, the tuned MPC, the
+disturbance model), builds the trial (:func:`~marsecli.sim.build.build_trial`), runs it
+(:func:`~marsecli.sim.trial.run`) and writes it as a ``marse.trial/1`` artifact."""
 
 import dataclasses
 import itertools
@@ -8,41 +12,25 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.control.base import Reference
-from marsecli.control.controllers import (
-    CONTROLLERS,
-    MPC_CONTROLLERS,
-    ControlSettings,
-    make_controller,
-    mpc_problem,
-)
-from marsecli.control.fixed_time import (
-    REAL_TIME,
-    SIMULATION,
-    FixedTimeSettings,
-    reaching_bound,
-    settling_bound,
-)
-from marsecli.control.sliding import ErlGains
+from marsecli.control.controllers import mpc_problem
+from marsecli.control.fixed_time import reaching_bound, settling_bound
+from marsecli.control.registry import ControllerSpec, Family
 from marsecli.disturbance.prediction import compensation
 from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
-from marsecli.human.anthropometry import subject_by_name
-from marsecli.ingest.myo import EMG_RATE, read_session
+from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
-from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
-from marsecli.robot.model import build_model
-from marsecli.safety.supervisor import EVENTS, STOPS, SafetySettings, Supervisor, safe_reference
-from marsecli.settings import build_settings, check_sections, number
+from marsecli.safety.supervisor import EVENTS, STOPS, Event
 from marsecli.sim import thesis
-from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
+from marsecli.sim.build import Trial, build_trial
+from marsecli.sim.faults import Fault
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
-from marsecli.sim.plant import Plant, PlantSettings
-from marsecli.sim.references import MirrorReference, default_limits, make_reference
-from marsecli.sim.trial import run_trial
-from marsecli.sim.wearer import add_wearer, scale_model
+from marsecli.sim.plant import PlantSettings
+from marsecli.sim.references import MirrorReference, make_reference
+from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
+from marsecli.stages.trial_config import read_config, trial_settings
 
 __all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
 
@@ -60,64 +48,21 @@ _UNITS = {
     "tau_cmd": "N m (commanded)",
     "step_time": "s (controller computation per step)",
 }
-
-
-#: The sections a trial's config may have (each is checked key by key where it is read).
-CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
-
-
-def _config(path: Path | None) -> tuple[dict, str]:
-    """A trial config's tables and text; an unknown section is refused with the nearest."""
-    if path is None:
-        return {}, ""
-    data, text = read_toml(Path(path), "config file")
-    check_sections(data, CONFIG_SECTIONS, str(path))
-    for key in data.get("trial", {}):
-        if key != "limits":
-            raise InputError(f"{path}: unknown key '{key}' in [trial] (known: limits)")
-    return data, text
-
-
-def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
-    """``[plant]`` checked key by key (marsecli.settings); the wearer's force only with a
-    wearer (10 N unless set)."""
-    settings = build_settings(PlantSettings, {"seed": seed, **section}, "[plant]")
-    force = section.get("wearer_force", 10.0) if subject_given else 0.0
-    return dataclasses.replace(settings, wearer_force=float(force))
-
-
-def _ism_gains(section: dict | None) -> ErlGains | None:
-    """The ``[ism]`` section's reaching-law gains (k, and optionally delta, alpha, p), or None
-    for the controller's own defaults."""
-    return None if section is None else build_settings(ErlGains, section, "[ism]")
-
-
-def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArray]:
-    """The ``[fxt]`` section: ``preset`` ("simulation", §5.5.2, or "real-time", §5.5.4), any
-    field of :class:`FixedTimeSettings` to override, and the disturbance bounds ``w`` (|ẇ|) and
-    ``w0`` (|w(0)|) for the fixed-time bound (5.56) (0 by default: the nominal bound)."""
-    section = dict(section or {})
-    presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
-    preset = section.pop("preset", "simulation")
-    if preset not in presets:
-        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
-    bounds = []
-    for key in ("w", "w0"):
-        given = section.pop(key, 0.0)
-        values = given if isinstance(given, list) else [given]
-        if len(values) not in (1, 7):
-            raise InputError(f"[fxt] {key} needs one value or seven")
-        bounds.append(np.array([number(v, f"[fxt] {key}", min=0.0) for v in values]))
-    settings = build_settings(FixedTimeSettings, section, "[fxt]", base=presets[preset])
-    return settings, bounds[0], bounds[1]
-
-
-def _safety(section: dict, plant: PlantSettings) -> SafetySettings:
-    """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
-    :mod:`marsecli.safety.supervisor`); the drive's slew limit, unless given, is the plant's
-    (``[plant] torque_slew_share``: the drive's specification)."""
-    values = {"torque_slew_share": plant.torque_slew_share, **section}
-    return build_settings(SafetySettings, values, "[safety]")
+_EVENT_UNITS = {
+    "events/t": "s",
+    "events/code": "index into the attribute events",
+    "events/joint": "joint 1..7",
+    "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
+}
+_SIGNAL_UNITS = {
+    "z": "- (transformed error)",
+    "eta": "rad (funnel half-width)",
+    "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
+    "supervisor_mode": "0 run, 1 protective stop, 2 hold",
+    "brakes": "1 where the joint's holding brake is engaged",
+    "residual": "N m (the observer's estimate of unmodelled joint torque)",
+    "tau_request": "N m (the controller's command before the supervisor; NaN in a stop)",
+}
 
 
 def simulate(
@@ -146,93 +91,105 @@ def simulate(
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
     trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
     the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
-    cfg, cfg_text = _config(config)
-    if controller not in CONTROLLERS:
-        raise InputError(f"unknown controller '{controller}'; available: {', '.join(CONTROLLERS)}")
-    uses_mpc = controller in MPC_CONTROLLERS
-    learning = controller.startswith("lb")
-    if disturbance is not None and not learning:
+    cfg, cfg_text = read_config(config)
+    spec = ControllerSpec.parse(controller)
+    if disturbance is not None and not spec.learned:
         raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
-    ism = _ism_gains(cfg.get("ism"))
-    control_section = cfg.get("control", {})
-    if discretisation is not None:
-        control_section = {**control_section, "discretisation": discretisation}
-    control = build_settings(ControlSettings, control_section, "[control]")
-    settings = _plant_settings(cfg.get("plant", {}), subject is not None, seed)
-    limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
+    settings, w, w0 = trial_settings(
+        cfg,
+        trajectory,
+        subject_given=subject is not None,
+        seed=seed,
+        supervised=supervised,
+        discretisation=discretisation,
+    )
     session = (
         read_session(Path(recording), need=("upperarm", "forearm"))
         if trajectory == "mirror" and recording
         else None
     )
-    reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    reference = make_reference(arm, trajectory, limits=settings.limits, recording=session, emg=emg)
     mirror = reference if isinstance(reference, MirrorReference) else None
     if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
         if not duration > 0:
             raise InputError(f"--duration must be positive, not {duration}")
-        steps = min(len(reference.q), round(duration / reference.dt) + 1)
-        reference = Reference(
-            reference.q[:steps], reference.dq[:steps], reference.ddq[:steps], reference.dt
-        )
-    reference = corrupt_reference(reference, faults, seed)
-    safety = _safety(cfg.get("safety", {}), settings) if supervised else None
-    events: list = []
-    if safety is not None:
-        reference, events = safe_reference(arm, reference, limits, safety)
-    nominal = build_model(arm)
-    true_model = scale_model(nominal, scale) if scale != 1.0 else nominal
-    if subject is not None:
-        true_model = add_wearer(true_model, arm, subject_by_name(subject, seed))
-    plant = Plant(true_model, settings, arm.torque_min, arm.torque_max, faults=faults)
-    q0 = reference.q[0] + np.radians(offset_deg)
+        reference = reference.head(round(duration / reference.dt) + 1)
     problem = learned = None
     learned_from: list[str] = []
-    if uses_mpc:
-        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, limits, tube)
-    if learning:
+    if spec.uses_mpc:
+        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, settings.limits, tube)
+    if spec.learned:
         if disturbance is None:
             raise InputError(
                 f"{controller} needs --disturbance (a model of marse train-disturbance)"
             )
         learned, learned_from = load_disturbance(disturbance, arm, problem.dt)
-    fixed_time, w, w0 = _fixed_time(cfg.get("fxt"))
-    law = make_controller(
-        controller,
-        nominal,
+    trial = build_trial(
+        arm,
+        spec,
         reference,
-        problem,
-        (arm.torque_min, arm.torque_max),
-        ism=ism,
+        settings,
+        problem=problem,
         disturbance=learned,
         cautious=cautious,
-        fixed_time=fixed_time,
-        control=control,
+        faults=faults,
+        seed=seed,
+        offset_deg=offset_deg,
+        scale=scale,
+        subject=subject,
     )
-    if problem is not None:
-        horizon = np.stack([reference.q, reference.dq], -1)[: problem.horizon + 1]
-        z0 = np.column_stack([q0, reference.dq[0]])
-        if len(horizon) == problem.horizon + 1 and not law.mpc.solve(z0, horizon).ok:
-            raise InputError(
-                f"the initial state (offset {offset_deg} deg) is outside the MPC's feasible "
-                "region (Fig. 3.9): start closer to the reference or use a longer horizon"
-            )
-    capped = any(f.kind == "solver-cap" for f in faults)
-    driven = SolverCap(law, faults, reference.dt) if capped else law
-    runner = (
-        driven
-        if safety is None
-        else Supervisor(
-            driven, nominal, arm, reference, limits, safety, sequence=lambda: plant.sequence
-        )
+    log, events = run(trial)
+    data, units = _datasets(trial, log, events)
+    given = {
+        "controller": controller,
+        "trajectory": trajectory,
+        "limits": settings.limits,
+        "subject": subject or "none",
+        "seed": seed,
+        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
+        "duration_s": duration,
+        "parameter_scale": scale,
+    }
+    attrs = {
+        **given,
+        **_run_attrs(trial, log),
+        "disturbance": str(disturbance) if disturbance else None,
+        "learned_from": len(learned_from),
+        "cautious": cautious,
+        "compensation": list(compensation(problem)) if spec.learned else None,
+        **(_fixed_time_attrs(trial, w, w0) if spec.family is Family.FIXED_TIME else {}),
+        **_supervisor_attrs(trial),
+        "simulated": True,
+        "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
+        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
+    }
+    mirrored = (emg, *session.files) if session is not None else ()
+    extra = _mirror_parts(session, mirror, data, units)
+    attrs.update(extra)
+    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if spec.uses_mpc else ()))
+    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
+    write_artifact(
+        out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
-    # The arm starts on the reference's state (a periodic exercise is joined in motion), its
-    # position offset by ``offset_deg``.
-    log = run_trial(runner, plant, reference, q0, len(reference.q), reference.dq[0])
-    if safety is not None:
-        events = sorted(events + runner.events)
+    rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
+    return {
+        **extra,
+        "out": str(out),
+        "steps": len(log.t),
+        "diverged": log.diverged,
+        "fallbacks": int(trial.controller.fallbacks),
+        "relaxed": int(trial.controller.relaxed),
+        "mean_rms_rad": float(rms.mean()),
+    }
+
+
+def _datasets(
+    trial: Trial, log: TrialLog, events: list[Event]
+) -> tuple[dict[str, NDArray], dict[str, str]]:
+    """A trial's datasets and their units: the log, the supervisor's events, the signals."""
     data = {name: getattr(log, name) for name in _UNITS}
     units = dict(_UNITS)
-    if safety is not None:
+    if trial.supervisor is not None:
         data.update(
             {
                 "events/t": np.array([e[0] for e in events], float),
@@ -241,93 +198,65 @@ def simulate(
                 "events/value": np.array([e[3] for e in events], float),
             }
         )
-        units.update(
-            {
-                "events/t": "s",
-                "events/code": "index into the attribute events",
-                "events/joint": "joint 1..7",
-                "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
-            }
-        )
+        units.update(_EVENT_UNITS)
+    sigma = "1/s" if trial.spec.family is Family.FIXED_TIME else "rad/s"
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
-        units[f"signals/{name}"] = {
-            "sigma": "1/s" if controller == "fxt-sta-ppc" else "rad/s",
-            "z": "- (transformed error)",
-            "eta": "rad (funnel half-width)",
-            "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
-            "supervisor_mode": "0 run, 1 protective stop, 2 hold",
-            "brakes": "1 where the joint's holding brake is engaged",
-            "residual": "N m (the observer's estimate of unmodelled joint torque)",
-            "tau_request": "N m (the controller's command before the supervisor; NaN in a stop)",
-        }.get(name, "rad/s^2")
-    attrs = {
-        "controller": controller,
-        "trajectory": trajectory,
-        "limits": limits,
-        "subject": subject or "none",
-        "seed": seed,
-        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
-        "duration_s": duration,
-        "parameter_scale": scale,
+        units[f"signals/{name}"] = sigma if name == "sigma" else _SIGNAL_UNITS.get(name, "rad/s^2")
+    return data, units
+
+
+def _run_attrs(trial: Trial, log: TrialLog) -> dict:
+    """What the run and its controller say: divergence, the MPC's counts, the ISM's gains and
+    the controllers' settings."""
+    law = trial.controller
+    return {
         "diverged": log.diverged,
-        "fallbacks": int(getattr(law, "fallbacks", 0)),
-        "relaxed": int(getattr(law, "relaxed", 0)),
-        "ism_gains": None if getattr(law, "ism", None) is None else list(law.ism.k),
-        "control": dataclasses.asdict(control),
-        "disturbance": str(disturbance) if disturbance else None,
-        "learned_from": len(learned_from),
-        "cautious": cautious,
-        "compensation": list(compensation(problem)) if learning else None,
-        **(_fixed_time_attrs(law, fixed_time, w, w0) if controller == "fxt-sta-ppc" else {}),
-        **(
-            {}
-            if safety is None
-            else {
-                "supervisor": dataclasses.asdict(safety),
-                "events": list(EVENTS),
-                "protective_stop_s": runner.stop_at,
-            }
-        ),
-        "simulated": True,
-        "plant": {f.name: getattr(settings, f.name) for f in fields(PlantSettings)},
-        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
+        "fallbacks": int(law.fallbacks),
+        "relaxed": int(law.relaxed),
+        "ism_gains": None if trial.ism_gains is None else list(trial.ism_gains.k),
+        "control": dataclasses.asdict(trial.settings.control),
     }
-    mirrored = (emg, *session.files) if session is not None else ()
+
+
+def _supervisor_attrs(trial: Trial) -> dict:
+    """The supervisor's settings, event names and protective stop (none without one)."""
+    if trial.supervisor is None:
+        return {}
+    return {
+        "supervisor": dataclasses.asdict(trial.supervisor.settings),
+        "events": list(EVENTS),
+        "protective_stop_s": trial.supervisor.stop_at,
+    }
+
+
+def _mirror_parts(
+    session: MyoSession | None,
+    mirror: MirrorReference | None,
+    data: dict[str, NDArray],
+    units: dict[str, str],
+) -> dict:
+    """A mirror trial's EMG saturation and projected swivel angle (attributes, returned), and
+    the swivel's datasets (added to ``data`` and ``units``)."""
+    extra = {}
     if session is not None:
-        attrs["emg_saturated_s"] = {
+        extra["emg_saturated_s"] = {
             band: saturated_seconds(x, EMG_RATE) for band, x in session.emg.items()
         }
     if mirror is not None:  # where the swivel angle was projected, per armband sample
-        attrs["mirror_swivel"] = mirror.swivel.summary(mirror.swivel_t)
+        extra["mirror_swivel"] = mirror.swivel.summary(mirror.swivel_t)
         swivel_data, swivel_units = mirror.swivel_datasets()
         data.update(swivel_data)
         units.update(swivel_units)
-    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if uses_mpc else ()))
-    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
-    write_artifact(
-        out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
-    )
-    rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
-    extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if session is not None else {}
-    if mirror is not None:
-        extra["mirror_swivel"] = attrs["mirror_swivel"]
-    return {
-        **extra,
-        "out": str(out),
-        "steps": len(log.t),
-        "diverged": log.diverged,
-        "fallbacks": int(getattr(law, "fallbacks", 0)),
-        "relaxed": int(getattr(law, "relaxed", 0)),
-        "mean_rms_rad": float(rms.mean()),
-    }
+    return extra
 
 
-def _fixed_time_attrs(law, settings: FixedTimeSettings, w: NDArray, w0: NDArray) -> dict:
+def _fixed_time_attrs(trial: Trial, w: NDArray, w0: NDArray) -> dict:
     """The fixed-time controller's parameters, funnel-edge count and bounds (5.51), (5.56)."""
+    settings = trial.settings.fixed_time
     return {
         "fixed_time": dataclasses.asdict(settings),
-        "funnel_exits": int(law.funnel_exits),
+        "funnel_exits": int(trial.controller.funnel_exits),
         "disturbance_bounds": {
             "w": np.broadcast_to(w, 7).tolist(),
             "w0": np.broadcast_to(w0, 7).tolist(),

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from marsecli.control.controllers import make_controller
 from marsecli.control.fixed_time import (
     EDGE,
     REAL_TIME,
@@ -19,6 +18,7 @@ from marsecli.control.fixed_time import (
     sliding_bound,
     transform,
 )
+from marsecli.control.registry import make_controller
 from marsecli.errors import InputError
 from marsecli.robot.model import build_model
 from marsecli.sim.plant import Plant, PlantSettings

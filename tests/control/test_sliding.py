@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from marsecli.control.base import FeedbackLinearisation, double_integrator
-from marsecli.control.controllers import make_controller
+from marsecli.control.registry import make_controller
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, reaching_gain
 from marsecli.robot.model import build_model
 from marsecli.sim.plant import Plant, PlantSettings

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from marsecli.control.protocol import WithoutSolver
 from marsecli.errors import MarseError
 from marsecli.ingest.kinect_read import read_kinect
 from marsecli.ingest.myo import read_armband, read_labels
@@ -28,7 +29,7 @@ value = st.one_of(
 vector = st.lists(value, min_size=7, max_size=7).map(np.array)
 
 
-class Scripted:
+class Scripted(WithoutSolver):
     """A controller whose commands the test draws (any values at all)."""
 
     def __init__(self, commands):

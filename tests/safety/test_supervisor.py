@@ -7,16 +7,18 @@ the supervisor the same faults break limits."""
 import numpy as np
 import pytest
 
-from marsecli.control.controllers import make_controller
 from marsecli.control.fixed_time import REAL_TIME
+from marsecli.control.registry import ControllerSpec, make_controller
 from marsecli.errors import InputError
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model
+from marsecli.safety.modes import Mode
 from marsecli.safety.supervisor import SafetySettings, Supervisor, safe_reference
-from marsecli.sim.faults import Fault
+from marsecli.sim.build import TrialSettings, build_trial
+from marsecli.sim.faults import Fault, parse_faults
 from marsecli.sim.plant import Plant, PlantSettings
-from marsecli.sim.references import make_reference
-from marsecli.sim.trial import run_trial
+from marsecli.sim.references import default_limits, make_reference
+from marsecli.sim.trial import run, run_trial
 
 ARM = ets_marse()
 
@@ -33,6 +35,10 @@ class Faulty:
 
     def signals(self, steps):
         return self.inner.signals(steps)
+
+    @property
+    def mpc_status(self):
+        return self.inner.mpc_status
 
     def step(self, k, q, dq):
         tau = self.inner.step(k, q, dq)
@@ -259,27 +265,26 @@ def test_the_slew_share_is_checked():
         SafetySettings(torque_slew_share=-1.0)
 
 
-def test_the_mode_sequence_of_a_spasm_trial_is_unchanged(arm, tmp_path):
-    """An elbow spasm of 12 N m at 0.5 s under smc-erl with the supervisor: it runs, stops when
-    the observer sees the push and holds once the arm is still, at the steps the supervisor
-    took before it was split into its parts (533, 683)."""
-    from marsecli.io.artifacts import read_artifact
-    from marsecli.sim.faults import parse_faults
-    from marsecli.stages.trials import simulate
-
-    out = tmp_path / "spasm.h5"
-    faults = parse_faults("spasm:4:0.5:0.3:12")
-    simulate(
+def test_the_mode_sequence_of_a_spasm_trial_is_unchanged(arm):
+    """An elbow spasm of 12 N m at 0.5 s under smc-erl, as `marse simulate --supervisor` builds
+    it: the supervisor runs, stops when the observer sees the push and holds once the arm is
+    still, at the steps the supervisor took before it was split into its parts (533, 683)."""
+    limits = default_limits("elbow-flexion")
+    safety = SafetySettings(torque_slew_share=PlantSettings().torque_slew_share)
+    trial = build_trial(
         arm,
-        out,
-        controller="smc-erl",
-        trajectory="elbow-flexion",
-        supervised=True,
-        faults=faults,
-        duration=1.5,
+        ControllerSpec.parse("smc-erl"),
+        make_reference(arm, "elbow-flexion", limits=limits).head(1501),
+        TrialSettings(safety=safety, limits=limits),
+        faults=parse_faults("spasm:4:0.5:0.3:12"),
     )
-    trial = read_artifact(out, "marse.trial/1")
-    mode = trial.data["signals/supervisor_mode"][:, 0]
+    log, events = run(trial)
+    mode = log.signals["supervisor_mode"][:, 0]
     changes = np.flatnonzero(np.diff(mode)) + 1
-    assert changes.tolist() == [533, 683] and mode[[0, *changes]].tolist() == [0, 1, 2]
-    assert trial.attrs["protective_stop_s"] == pytest.approx(0.533)
+    assert changes.tolist() == [533, 683]
+    assert [Mode(m) for m in mode[[0, *changes]]] == [Mode.RUN, Mode.STOP, Mode.HOLD]
+    assert trial.supervisor.stop_at == pytest.approx(0.533)
+    at_stop = [(code, joint) for t, code, joint, _ in events if t == trial.supervisor.stop_at]
+    assert ("external-torque", 3) in at_stop and ("brake", 3) in at_stop  # the elbow, braked
+    complete = [t for t, code, _, _ in events if code == "stop-complete"]
+    assert complete == [pytest.approx(0.683)] and events == sorted(events)

@@ -7,15 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.control.controllers import ISM_GAINS_CH4, ControlSettings, make_controller
+from marsecli.control.controllers import ISM_GAINS_CH4, ControlSettings
+from marsecli.control.registry import ControllerSpec
 from marsecli.disturbance.data import DisturbanceData, disturbance_data
 from marsecli.disturbance.model import train_disturbance
-from marsecli.human.anthropometry import subject_by_name
-from marsecli.robot.model import build_model
-from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.build import TrialSettings, build_trial
+from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import make_reference
-from marsecli.sim.trial import run_trial
-from marsecli.sim.wearer import add_wearer
+from marsecli.sim.trial import run
 from marsecli.stages.mpc import problem_from_config
 
 CONFIG = Path("pipelines/chapter4.toml")
@@ -28,36 +27,35 @@ CONTROL = ControlSettings(**tomllib.loads(CONFIG.read_text())["control"])
 @pytest.fixture(scope="module")
 def setting(arm):
     problem = problem_from_config(arm, CONFIG, repair=True, limits="workspace")
-    return build_model(arm), make_reference(arm, "infinity"), problem
+    return make_reference(arm, "infinity"), problem
 
 
-def _trial(arm, setting, name, plant_model, settings, steps, model=None, control=None):
-    nominal, reference, problem = setting
-    plant = Plant(plant_model, settings, arm.torque_min, arm.torque_max)
-    law = make_controller(
-        name,
-        nominal,
-        reference,
-        problem,
-        (arm.torque_min, arm.torque_max),
-        ism=ISM_GAINS_CH4,
+def _trial(arm, setting, name, subject, settings, steps, model=None, control=None):
+    """The first ``steps`` of the exercise with ``name`` on the plant of ``settings``, with the
+    ``subject``'s arm (None: none), as ``marse simulate`` builds and runs it."""
+    reference, problem = setting
+    trial = build_trial(
+        arm,
+        ControllerSpec.parse(name),
+        reference.head(steps),
+        TrialSettings(settings, control or ControlSettings(), ISM_GAINS_CH4),
+        problem=problem,
         disturbance=model,
-        control=control or ControlSettings(),
+        subject=subject,
     )
-    log = run_trial(law, plant, reference, reference.q[0], steps, reference.dq[0])
+    log, _ = run(trial)
     data = disturbance_data(log.q_meas, log.dq_meas, log.signals["v_mpc"], 1e-3, settings.delay + 1)
     return log, data
 
 
 def test_with_nothing_to_learn_the_model_learns_zero(arm, setting):
-    nominal = setting[0]
-    log1, data = _trial(arm, setting, "mpc-ism", nominal, IDEAL, 3000)
+    log1, data = _trial(arm, setting, "mpc-ism", None, IDEAL, 3000)
     model, _ = train_disturbance(data, np.random.default_rng(0))
     learned = np.sqrt(np.mean(model.predict(data.zeta)[:, 7:] ** 2, 0))
     # What is left is the ISM's own chattering (its reaching law escalates at 1 kHz), smoothed:
     # under 0.1 rad/s², against several rad/s² with the wearer (the test below).
     assert learned.max() < 0.1, learned
-    log2, _ = _trial(arm, setting, "lbmpc-ism", nominal, IDEAL, 3000, model)
+    log2, _ = _trial(arm, setting, "lbmpc-ism", None, IDEAL, 3000, model)
     rms1 = np.sqrt(np.mean((log1.q - log1.q_ref) ** 2))
     rms2 = np.sqrt(np.mean((log2.q - log2.q_ref) ** 2))
     assert rms2 == pytest.approx(rms1, rel=0.01)
@@ -66,8 +64,6 @@ def test_with_nothing_to_learn_the_model_learns_zero(arm, setting):
 def _chain(arm, setting, steps, trials, first="mpc", learner="lbmpc"):
     """Logs of T1 (``first``), T2, … (``learner``, learned on all earlier trials), and the RMS
     per velocity output of the first learned model over T1's data."""
-    nominal = setting[0]
-    wearer = add_wearer(nominal, arm, subject_by_name("subject-ch45"))
     pushing = PlantSettings(wearer_force=10.0)
     logs, datas, learned = [], [], None
     for _ in range(trials):
@@ -79,7 +75,7 @@ def _chain(arm, setting, steps, trials, first="mpc", learner="lbmpc"):
             if learned is None:
                 learned = np.sqrt(np.mean(model.predict(datas[0].zeta)[:, 7:] ** 2, 0))
         name = learner if model else first
-        log, data = _trial(arm, setting, name, wearer, pushing, steps, model, CONTROL)
+        log, data = _trial(arm, setting, name, "subject-ch45", pushing, steps, model, CONTROL)
         logs.append(log), datas.append(data)
     return logs, learned
 

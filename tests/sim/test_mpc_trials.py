@@ -7,15 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.control.controllers import MPC_STATUS, make_controller
+from marsecli.control.protocol import MpcStatus
+from marsecli.control.registry import ControllerSpec, make_controller
 from marsecli.errors import InputError
-from marsecli.human.anthropometry import subject_by_name
 from marsecli.robot.model import build_model
+from marsecli.sim.build import TrialSettings, build_trial
 from marsecli.sim.faults import Fault, SolverCap
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
-from marsecli.sim.trial import run_trial
-from marsecli.sim.wearer import add_wearer
+from marsecli.sim.trial import run, run_trial
 from marsecli.stages.mpc import problem_from_config
 
 CONFIG = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
@@ -27,15 +27,15 @@ def problem(arm):
 
 
 def _trial(arm, problem, name, steps=1500):
-    nominal = build_model(arm)
-    plant_model = add_wearer(nominal, arm, subject_by_name("subject-3", 0))
     settings = PlantSettings(
         coulomb=(1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2), wearer_force=10.0, actuator_lag=0.003
     )
-    plant = Plant(plant_model, settings, arm.torque_min, arm.torque_max)
-    reference = make_reference(arm, "pick-and-place")
-    law = make_controller(name, nominal, reference, problem, (arm.torque_min, arm.torque_max))
-    return law, run_trial(law, plant, reference, reference.q[0], steps)
+    reference = make_reference(arm, "pick-and-place").head(steps)
+    spec = ControllerSpec.parse(name)
+    trial = build_trial(
+        arm, spec, reference, TrialSettings(settings), problem=problem, subject="subject-3"
+    )
+    return trial.controller, run(trial)[0]
 
 
 @pytest.mark.parametrize("name", ["mpc", "mpc-ism"])
@@ -45,7 +45,7 @@ def test_mpc_commands_stay_within_the_torque_limits(arm, problem, name):
     assert np.all(log.tau_cmd <= np.asarray(arm.torque_max))
     assert np.all(log.tau_cmd >= np.asarray(arm.torque_min))
     status = log.signals["mpc_status"][:, 0]
-    assert set(np.unique(status)) <= set(range(len(MPC_STATUS)))
+    assert set(np.unique(status)) <= {int(s) for s in MpcStatus}
     assert (status == 1).sum() == law.relaxed and (status == 2).sum() == law.fallbacks
     box = arm.limits("exercise")
     assert np.all((log.q >= box.lower) & (log.q <= box.upper))
@@ -70,6 +70,7 @@ def test_a_capped_solver_falls_back_while_the_cap_lasts(arm, problem):
     status = log.signals["mpc_status"][:, 0]
     assert np.all(status[200:300] == 2) and law.fallbacks == 100  # no pivots: every solve fails
     assert np.all(status[:200] == 0) and law.mpc.cap is None
-    assert np.all(status[300:] < 2) and capped.status < 2  # solved again (relaxed, if outside)
+    solved = np.all(status[300:] < 2) and capped.mpc_status < MpcStatus.FALLBACK
+    assert solved  # solved again (relaxed, if outside)
     with pytest.raises(InputError, match="MPC controller"):
         SolverCap(make_controller("smc", nominal, reference), capped.caps, reference.dt)

@@ -1,0 +1,101 @@
+"""A trial's config (``marse simulate --config``): its file read and checked, and its sections
+parsed into :class:`~marsecli.sim.build.TrialSettings`."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.control.controllers import ControlSettings
+from marsecli.control.fixed_time import REAL_TIME, SIMULATION, FixedTimeSettings
+from marsecli.control.sliding import ErlGains
+from marsecli.errors import InputError
+from marsecli.io.inputs import read_toml
+from marsecli.safety.supervisor import SafetySettings
+from marsecli.settings import build_settings, check_sections, number
+from marsecli.sim.build import TrialSettings
+from marsecli.sim.plant import PlantSettings
+from marsecli.sim.references import default_limits
+
+__all__ = ["CONFIG_SECTIONS", "read_config", "trial_settings"]
+
+#: The sections a trial's config may have (each is checked key by key where it is read).
+CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
+
+
+def read_config(path: Path | None) -> tuple[dict, str]:
+    """A trial config's tables and text; an unknown section is refused with the nearest."""
+    if path is None:
+        return {}, ""
+    data, text = read_toml(Path(path), "config file")
+    check_sections(data, CONFIG_SECTIONS, str(path))
+    for key in data.get("trial", {}):
+        if key != "limits":
+            raise InputError(f"{path}: unknown key '{key}' in [trial] (known: limits)")
+    return data, text
+
+
+def _plant_settings(section: dict, subject_given: bool, seed: int) -> PlantSettings:
+    """``[plant]`` checked key by key (marsecli.settings); the wearer's force only with a
+    wearer (10 N unless set)."""
+    settings = build_settings(PlantSettings, {"seed": seed, **section}, "[plant]")
+    force = section.get("wearer_force", 10.0) if subject_given else 0.0
+    return dataclasses.replace(settings, wearer_force=float(force))
+
+
+def _ism_gains(section: dict | None) -> ErlGains | None:
+    """The ``[ism]`` section's reaching-law gains (k, and optionally delta, alpha, p), or None
+    for the controller's own defaults."""
+    return None if section is None else build_settings(ErlGains, section, "[ism]")
+
+
+def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArray]:
+    """The ``[fxt]`` section: ``preset`` ("simulation", §5.5.2, or "real-time", §5.5.4), any
+    field of :class:`FixedTimeSettings` to override, and the disturbance bounds ``w`` (|ẇ|) and
+    ``w0`` (|w(0)|) for the fixed-time bound (5.56) (0 by default: the nominal bound)."""
+    section = dict(section or {})
+    presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
+    preset = section.pop("preset", "simulation")
+    if preset not in presets:
+        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
+    bounds = []
+    for key in ("w", "w0"):
+        given = section.pop(key, 0.0)
+        values = given if isinstance(given, list) else [given]
+        if len(values) not in (1, 7):
+            raise InputError(f"[fxt] {key} needs one value or seven")
+        bounds.append(np.array([number(v, f"[fxt] {key}", min=0.0) for v in values]))
+    settings = build_settings(FixedTimeSettings, section, "[fxt]", base=presets[preset])
+    return settings, bounds[0], bounds[1]
+
+
+def _safety(section: dict, plant: PlantSettings) -> SafetySettings:
+    """The ``[safety]`` section: any field of :class:`SafetySettings` (defaults documented in
+    :mod:`marsecli.safety.supervisor`); the drive's slew limit, unless given, is the plant's
+    (``[plant] torque_slew_share``: the drive's specification)."""
+    values = {"torque_slew_share": plant.torque_slew_share, **section}
+    return build_settings(SafetySettings, values, "[safety]")
+
+
+def trial_settings(
+    cfg: dict,
+    trajectory: str,
+    *,
+    subject_given: bool,
+    seed: int,
+    supervised: bool,
+    discretisation: str | None,
+) -> tuple[TrialSettings, NDArray, NDArray]:
+    """A trial config's settings (``discretisation`` replaces its ``[control]`` one), and the
+    fixed-time bound's disturbance bounds w, w0 (:func:`_fixed_time`)."""
+    ism = _ism_gains(cfg.get("ism"))
+    control_section = cfg.get("control", {})
+    if discretisation is not None:
+        control_section = {**control_section, "discretisation": discretisation}
+    control = build_settings(ControlSettings, control_section, "[control]")
+    plant = _plant_settings(cfg.get("plant", {}), subject_given, seed)
+    limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
+    safety = _safety(cfg.get("safety", {}), plant) if supervised else None
+    fixed_time, w, w0 = _fixed_time(cfg.get("fxt"))
+    return TrialSettings(plant, control, ism, fixed_time, safety, limits), w, w0
