@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
-from marsecli.control.registry import ControllerSpec, Family
+from marsecli.control.registry import ControllerName, ControllerSpec, Family
 from marsecli.disturbance.prediction import compensation
 from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
@@ -358,7 +358,7 @@ def chapter5_tables(rows: list[dict]) -> dict:
     time, and (T5.4) each offset joint settled before its fixed-time bound."""
     tables: dict = {}
     for row in rows:
-        if row["controller"] != "fxt-sta-ppc" or row["trajectory"] != "mirror":
+        if row["controller"] != ControllerName.FXT_STA_PPC or row["trajectory"] != "mirror":
             continue
         funnel = row["funnel"]
         checks = {
@@ -415,7 +415,7 @@ def chapter3_tables(rows: list[dict]) -> dict:
         }
         ranked = [c for c in thesis.RANKING if c in present]
         rms = [present[c]["mean_rms_rad"] for c in ranked]
-        mpc_rows = [row for c, row in present.items() if c.startswith("mpc")]
+        mpc_rows = [row for c, row in present.items() if ControllerSpec.parse(c).uses_mpc]
         checks = {
             "ranking": ranked,
             "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(rms)),
