@@ -25,7 +25,7 @@ from typing import Any
 
 from marsecli.errors import InputError
 
-__all__ = ["bounded", "build_settings", "check_sections", "number"]
+__all__ = ["bounded", "build_settings", "check_sections", "did_you_mean", "number"]
 
 
 def bounded(default: Any, *, min: float | None = None, max: float | None = None,
@@ -37,7 +37,8 @@ def bounded(default: Any, *, min: float | None = None, max: float | None = None,
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def _nearest(name: str, choices: Iterable[str]) -> str:
+def did_you_mean(name: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the choice nearest to ``name``, or ``""``."""
     near = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
     return f"; did you mean '{near[0]}'?" if near else ""
 
@@ -48,7 +49,7 @@ def check_sections(config: Mapping, allowed: Iterable[str], where: str) -> None:
     for name in config:
         if name not in allowed:
             raise InputError(
-                f"{where}: unknown section [{name}]{_nearest(name, allowed)} "
+                f"{where}: unknown section [{name}]{did_you_mean(name, allowed)} "
                 f"(known: {', '.join(f'[{a}]' for a in allowed)})"
             )
 
@@ -99,7 +100,7 @@ def _convert(value: Any, kind: Any, name: str, bounds: Mapping) -> Any:
         if value not in choices:
             raise InputError(
                 f"{name} = {value!r} is not one of {', '.join(map(repr, choices))}"
-                + (_nearest(value, choices) if isinstance(value, str) else "")
+                + (did_you_mean(value, choices) if isinstance(value, str) else "")
             )
         return value
     if origin is tuple:
@@ -139,7 +140,7 @@ def build_settings(
     known = [*fields, *extra]
     for key in section:
         if key not in known:
-            raise InputError(f"{where}: unknown key '{key}'{_nearest(key, known)}")
+            raise InputError(f"{where}: unknown key '{key}'{did_you_mean(key, known)}")
     hints = typing.get_type_hints(cls)
     values = {
         key: _convert(value, hints[key], f"{where}: {key}", fields[key].metadata)

@@ -36,7 +36,7 @@ from marsecli.control.protocol import Controller
 from marsecli.control.sliding import ErlGains
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.errors import InputError
-from marsecli.settings import _nearest
+from marsecli.settings import did_you_mean
 
 __all__ = ["ControllerName", "ControllerSpec", "Family", "ism_gains", "make_controller"]
 
@@ -79,7 +79,7 @@ class ControllerSpec:
         except ValueError:
             names = [n.value for n in ControllerName]
             raise InputError(
-                f"unknown controller '{name}'{_nearest(str(name), names)} "
+                f"unknown controller '{name}'{did_you_mean(str(name), names)} "
                 f"(available: {', '.join(names)})"
             ) from None
 
