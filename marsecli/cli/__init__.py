@@ -34,6 +34,17 @@ from marsecli.cli.app import (
 from marsecli.cli.myo import warn_saturation
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import atomic_path
+from marsecli.io.contracts import (
+    DISCOMFORT,
+    DISTURBANCE,
+    EMG,
+    EMG_MODEL,
+    KINECT,
+    MPC,
+    SWIVEL_GP,
+    TRIAL,
+    TUBE,
+)
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, install_signal_handlers
 from marsecli.report import RESULTS
@@ -257,8 +268,10 @@ def _swivel_stages():
 @app.command("train-gp")
 @handles_errors
 def train_gp(
-    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
-    out: Annotated[Path, typer.Option("--out", help="GP model to write (marse.swivel-gp/1).")],
+    data: Annotated[
+        Path, typer.Argument(help=f"Ingested Kinect set ({KINECT.schema}) with splits.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help=f"GP model to write ({SWIVEL_GP.schema}).")],
     points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
     initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
     elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
@@ -278,8 +291,10 @@ def train_gp(
 @app.command("tune-discomfort")
 @handles_errors
 def tune_discomfort(
-    data: Annotated[Path, typer.Argument(help="Ingested Kinect set (marse.kinect/1) with splits.")],
-    out: Annotated[Path, typer.Option("--out", help="Weights to write (marse.discomfort/1).")],
+    data: Annotated[
+        Path, typer.Argument(help=f"Ingested Kinect set ({KINECT.schema}) with splits.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help=f"Weights to write ({DISCOMFORT.schema}).")],
     points: Annotated[int, typer.Option(help="Training targets used (T3.2: 300).")] = 300,
     initial: Annotated[int, typer.Option(help="Random initial weight sets.")] = 100,
     elite: Annotated[int, typer.Option(help="Best initial sets refined.")] = 4,
@@ -305,7 +320,9 @@ def tune_discomfort(
 @app.command("eval-hik")
 @handles_errors
 def eval_hik(
-    motions: Annotated[list[Path], typer.Argument(help="Ingested test motions (marse.kinect/1).")],
+    motions: Annotated[
+        list[Path], typer.Argument(help=f"Ingested test motions ({KINECT.schema}).")
+    ],
     gp: Annotated[Path, typer.Option(help="GP model.")] = Path("models/swivel_gp.h5"),
     discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
         "models/discomfort.h5"
@@ -398,7 +415,7 @@ def tune_mpc(
     config: Annotated[
         Path, typer.Option(help="TOML with an \\[mpc] section (K1, K2, Q, R, eta, …).")
     ],
-    out: Annotated[Path, typer.Option("--out", help="Terminal ingredients (marse.mpc/1).")],
+    out: Annotated[Path, typer.Option("--out", help=f"Terminal ingredients ({MPC.schema}).")],
     repair: Annotated[
         bool, typer.Option("--repair", help="Replace a failing eta by one that holds, recorded.")
     ] = False,
@@ -433,11 +450,11 @@ def build_tube(
     trial: Annotated[
         Path,
         typer.Argument(
-            help="A trial (marse.trial/1) whose mismatch builds the tube, or a disturbance "
-            "model (marse.disturbance/1) whose learning residual does."
+            help=f"A trial ({TRIAL.schema}) whose mismatch builds the tube, or a disturbance "
+            f"model ({DISTURBANCE.schema}) whose learning residual does."
         ),
     ],
-    out: Annotated[Path, typer.Option("--out", help="Tube artifact (marse.tube/1).")],
+    out: Annotated[Path, typer.Option("--out", help=f"Tube artifact ({TUBE.schema}).")],
     mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
         "models/mpc.h5"
     ),
@@ -454,7 +471,7 @@ def build_tube(
 @app.command()
 @handles_errors
 def simulate(
-    out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
+    out: Annotated[Path, typer.Option("--out", help=f"Trial artifact to write ({TRIAL.schema}).")],
     controller: Annotated[
         str, typer.Option(help="smc, smc-erl, mpc, mpc-ism, lbmpc, lbmpc-ism or fxt-sta-ppc.")
     ] = "smc-erl",
@@ -647,9 +664,9 @@ def faults(
 @handles_errors
 def train_disturbance(
     trials: Annotated[
-        list[Path], typer.Argument(help="Trials of an MPC controller (marse.trial/1).")
+        list[Path], typer.Argument(help=f"Trials of an MPC controller ({TRIAL.schema}).")
     ],
-    out: Annotated[Path, typer.Option("--out", help="Disturbance model (marse.disturbance/1).")],
+    out: Annotated[Path, typer.Option("--out", help=f"Disturbance model ({DISTURBANCE.schema}).")],
     points: Annotated[int, typer.Option(help="Inducing points m per GP (thesis: 30).")] = 30,
     seed: SeedOption = 0,
     robot: RobotOption = None,
@@ -664,8 +681,8 @@ def train_disturbance(
 @app.command("train-emg")
 @handles_errors
 def train_emg(
-    windows: Annotated[Path, typer.Argument(help="EMG windows of `marse ingest` (marse.emg/1).")],
-    out: Annotated[Path, typer.Option("--out", help="Classifier model (marse.emg_model/1).")],
+    windows: Annotated[Path, typer.Argument(help=f"EMG windows of `marse ingest` ({EMG.schema}).")],
+    out: Annotated[Path, typer.Option("--out", help=f"Classifier model ({EMG_MODEL.schema}).")],
     iterations: Annotated[int, typer.Option(help="Adam iterations of each CNN.")] = 1000,
     seed: SeedOption = 0,
     as_json: JsonOption = False,
@@ -698,7 +715,7 @@ def train_emg(
 @app.command()
 @handles_errors
 def evaluate(
-    trials: Annotated[list[Path], typer.Argument(help="Trial artifacts (marse.trial/1).")],
+    trials: Annotated[list[Path], typer.Argument(help=f"Trial artifacts ({TRIAL.schema}).")],
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:

@@ -16,6 +16,7 @@ from marsecli.cli.app import (
     number_pair,
     synth_app,
 )
+from marsecli.io.contracts import KINECT
 from marsecli.robot.arm import load_arm
 
 
@@ -119,7 +120,7 @@ def ingest_kinect(
         list[Path],
         typer.Argument(help="Kinect v2 skeleton CSV files (any layout of docs/formats.md)."),
     ],
-    out: Annotated[Path, typer.Option("--out", help="marse.kinect/1 HDF5 to write.")],
+    out: Annotated[Path, typer.Option("--out", help=f"{KINECT.schema} HDF5 to write.")],
     arm: Annotated[
         str, typer.Option(help="right or left (mirrored onto the right-arm robot).")
     ] = "right",

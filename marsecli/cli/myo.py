@@ -16,6 +16,7 @@ from marsecli.cli.app import (
     number_pair,
     synth_app,
 )
+from marsecli.io.contracts import EMG
 
 
 def _stages():
@@ -108,7 +109,7 @@ def ingest_myo(
             "taken as the forearm's), gesture-recorder folders, or single Myo files."
         ),
     ],
-    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    out: Annotated[Path, typer.Option("--out", help=f"{EMG.schema} HDF5 to write.")],
     window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
     step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,
     split: Annotated[
@@ -195,7 +196,7 @@ def warn_saturation(folders: list, saturated: list[dict[str, float]]) -> None:
 @handles_errors
 def ingest_ninapro(
     files: Annotated[list[Path], typer.Argument(help="NinaPro DB5 exercise-2 .mat files.")],
-    out: Annotated[Path, typer.Option("--out", help="marse.emg/1 HDF5 to write.")],
+    out: Annotated[Path, typer.Option("--out", help=f"{EMG.schema} HDF5 to write.")],
     armband: Annotated[int, typer.Option(help="1 (EMG columns 1-8) or 2 (columns 9-16).")] = 1,
     window: Annotated[int, typer.Option(help="Window length in EMG samples (200 Hz).")] = 40,
     step: Annotated[int, typer.Option(help="Window increment in EMG samples.")] = 10,

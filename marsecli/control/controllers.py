@@ -39,7 +39,8 @@ from marsecli.control.sliding import (
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.disturbance.prediction import LearnedPrediction
 from marsecli.errors import InputError
-from marsecli.io.artifacts import read_artifact, require
+from marsecli.io.artifacts import require
+from marsecli.io.contracts import MPC, TUBE
 from marsecli.robot.arm import Arm
 
 __all__ = [
@@ -345,12 +346,12 @@ def mpc_problem(
 ) -> MpcProblem:
     """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``, tightened by
     the tube of ``marse build-tube`` when given."""
-    artifact = read_artifact(path, "marse.mpc/1")
+    artifact = MPC.read(path)
     z_lo, z_hi = state_box(arm, limits)
     nu_max = require(artifact, "nu_max")
     v_lo, v_hi = -nu_max, nu_max
     if tube is not None:
-        tightened = read_artifact(tube, "marse.tube/1")
+        tightened = TUBE.read(tube)
         z_lo, z_hi = require(tightened, "z_lo", (2,)), require(tightened, "z_hi", (2,))
         v_lo, v_hi = require(tightened, "v_lo"), require(tightened, "v_hi")
     problem = MpcProblem.from_ingredients(

@@ -1,7 +1,7 @@
 """A sweep's results: an append-only journal of finished rows while the sweep runs, and one
-HDF5 table (``marse.sweep/1``) built from it atomically (docs/files.md, the output layer).
+HDF5 table (``SWEEP``) built from it atomically (docs/files.md, the output layer).
 
-The journal (``<table>.journal``, :data:`JOURNAL_SCHEMA`) is JSON lines: the first line is the
+The journal (``<table>.journal``, ``SWEEP_JOURNAL``) is JSON lines: the first line is the
 sweep's header (its grid, what its results depend on, and their hash), every further line one
 finished task's row. It is created whole (written beside, then renamed); each row is then
 appended in one ``write`` and ``fsync``'ed before the task counts as done, so a run killed at
@@ -30,12 +30,11 @@ import numpy as np
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
+from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
 from marsecli.io.outputs import OutputError, atomic_path, sync
 
 __all__ = [
-    "JOURNAL_SCHEMA",
     "ROW_FIELDS",
-    "SWEEP_SCHEMA",
     "SweepJournal",
     "journal_path",
     "plain_row",
@@ -45,8 +44,6 @@ __all__ = [
     "write_sweep",
 ]
 
-SWEEP_SCHEMA = "marse.sweep/1"
-JOURNAL_SCHEMA = "marse.sweep-journal/1"
 _STRINGS = ("task", "controller", "trajectory", "subject", "error")
 _NUMBERS = {
     "seed": np.int64,
@@ -120,9 +117,14 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
                 f"{path}: line {number} is damaged (not one JSON row); run with --restart to "
                 "start the sweep over"
             ) from None
-    if not parsed or not isinstance(parsed[0], dict) or parsed[0].get("schema") != JOURNAL_SCHEMA:
+    if (
+        not parsed
+        or not isinstance(parsed[0], dict)
+        or parsed[0].get("schema") != SWEEP_JOURNAL.schema
+    ):
         raise SchemaError(
-            f"{path}: not a {JOURNAL_SCHEMA} journal; run with --restart to start the sweep over"
+            f"{path}: not a {SWEEP_JOURNAL.schema} journal; run with --restart to start the "
+            "sweep over"
         )
     for number, row in enumerate(parsed[1:], start=2):
         if not _check_row(row):
@@ -222,7 +224,7 @@ def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
     output layer, :func:`~marsecli.io.outputs.atomic_path`, renamed over the table when
     complete), flushed to disk; ``attrs`` values are stored as JSON (strings as they are)."""
     with h5py.File(path, "w") as h5:
-        h5.attrs["schema"] = SWEEP_SCHEMA
+        h5.attrs["schema"] = SWEEP.schema
         h5.attrs["marse_version"] = __version__
         h5.attrs["simulated"] = True
         for key, value in attrs.items():
@@ -248,8 +250,8 @@ def read_sweep(path: Path) -> dict:
     except OSError:
         raise InputError(f"{path}: not an HDF5 file (a damaged or foreign sweep table)") from None
     with h5:
-        if h5.attrs.get("schema") != SWEEP_SCHEMA:
-            raise SchemaError(f"{path}: not a {SWEEP_SCHEMA} table")
+        if h5.attrs.get("schema") != SWEEP.schema:
+            raise SchemaError(f"{path}: not a {SWEEP.schema} table")
         columns = {name: h5[name][()] for name in ROW_FIELDS}
         for name in _STRINGS:
             columns[name] = [v.decode() if isinstance(v, bytes) else v for v in columns[name]]

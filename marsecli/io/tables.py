@@ -2,7 +2,7 @@
 
 Targets: columns ``t,wx,wy,wz,alpha,beta,gamma`` (s, m in the base frame, rad; Euler order of
 (3.24)), optionally ``psi`` (rad) and any other columns. Joint trajectories: ``t,q1,…,q7`` (rad),
-as CSV or as a ``marse.joints/1`` HDF5 artifact. Readers accept ``\\r\\n`` line ends and a UTF-8
+as CSV or as a ``JOINTS`` HDF5 artifact. Readers accept ``\\r\\n`` line ends and a UTF-8
 byte-order mark, quoted fields and decimal commas (:mod:`marsecli.io.csvtable`), and refuse,
 naming the file and line, a missing column, a non-number, NaN or infinity, and times that do not
 increase.
@@ -15,12 +15,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, atomic_path, read_artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, atomic_path, require, write_artifact
+from marsecli.io.contracts import JOINTS
 from marsecli.io.csvtable import read_csv
 from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
-    "JOINTS_SCHEMA",
     "JOINT_COLUMNS",
     "TARGET_COLUMNS",
     "read_joints",
@@ -33,7 +33,6 @@ __all__ = [
 
 TARGET_COLUMNS = ("t", "wx", "wy", "wz", "alpha", "beta", "gamma")
 JOINT_COLUMNS = ("t", *(f"q{i}" for i in range(1, 8)))
-JOINTS_SCHEMA = "marse.joints/1"
 
 
 def read_table(path: Path, required: Sequence[str]) -> dict[str, NDArray[np.float64]]:
@@ -100,9 +99,9 @@ def _is_hdf5(path: Path) -> bool:
 
 
 def read_joints(path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Times ``(T,)`` s and joint angles ``(T, 7)`` rad from CSV or a ``marse.joints/1`` file."""
+    """Times ``(T,)`` s and joint angles ``(T, 7)`` rad from CSV or a ``JOINTS`` file."""
     if _is_hdf5(path):
-        artifact = read_artifact(path, JOINTS_SCHEMA)
+        artifact = JOINTS.read(path)
         return require(artifact, "t"), require(artifact, "q", (7,))
     table = read_table(path, JOINT_COLUMNS)
     return table["t"], np.column_stack([table[f"q{i}"] for i in range(1, 8)])
@@ -124,7 +123,7 @@ def write_joints(
     extra = dict(extra or {})
     if _is_hdf5(path):
         artifact = Artifact(
-            schema=JOINTS_SCHEMA,
+            schema=JOINTS.schema,
             data={"t": t, "q": q, **extra},
             units={"t": "s", "q": "rad", **{name: "rad" for name in extra}},
             attrs=attrs or {},

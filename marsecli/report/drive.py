@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import welch
 
-from marsecli.io.artifacts import read_artifact
+from marsecli.io.contracts import TRIAL
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
@@ -191,7 +191,7 @@ def _spectrum(path: Path, results: dict) -> Figure | None:
     with figure(path, rows, cols, size=(4.2 * cols, 3.2 * rows)) as axes:
         for ax, (label, kinds) in zip(axes.flat, shown.items(), strict=False):
             for kind, trial in kinds.items():
-                tau = read_artifact(trial, "marse.trial/1").data["tau_cmd"]
+                tau = TRIAL.read(trial).data["tau_cmd"]
                 freq, power = welch(tau - tau.mean(0), fs=1000.0, axis=0, nperseg=1024)
                 total = power.sum(1)
                 share = total[freq > 50].sum() / max(total.sum(), 1e-300)

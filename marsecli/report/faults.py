@@ -6,13 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.io.artifacts import read_artifact
+from marsecli.io.contracts import TRIAL
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import EVENTS
 from marsecli.sim.faults import parse_faults
-from marsecli.stages.trials import TRIAL_SCHEMA
 
 __all__ = ["fault_section", "fault_table", "plot_fault_trials"]
 
@@ -92,7 +91,7 @@ def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str,
         shown = _shown_cell(campaign, scenario)
         if shown is None:
             continue
-        on, off = (read_artifact(Path(c["trial"]), TRIAL_SCHEMA) for c in shown)
+        on, off = (TRIAL.read(Path(c["trial"])) for c in shown)
         faults = parse_faults(scenario)
         t = on.data["t"]
         lost = np.abs(off.data["q"] - on.data["q"]).max(0)

@@ -14,7 +14,7 @@ import numpy as np
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.mpc import TubeMpc
 from marsecli.emg import MOVEMENTS
-from marsecli.io.artifacts import read_artifact
+from marsecli.io.contracts import EMG_MODEL, TRIAL, TUBE
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
@@ -284,7 +284,7 @@ def chapter3_trials(ch3: dict, offset: dict | None, arm: Arm, folder: Path) -> S
 
 
 def _tracking(arm: Arm, trial_path: Path, folder: Path) -> list:
-    trial = read_artifact(trial_path, "marse.trial/1")
+    trial = TRIAL.read(trial_path)
     d, attrs = trial.data, trial.attrs
     t = d["t"]
     moving = np.flatnonzero(np.ptp(d["q_ref"], 0) > np.radians(5))
@@ -364,7 +364,7 @@ def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path, joint: int
         Figure(path, f"Joint {joint + 1}'s (e, de/dt) plane: Fig. 3.9's regions from this run"),
     ]
     if tube is not None:
-        blocks.append(_tube_figure(read_artifact(tube, "marse.tube/1"), folder))
+        blocks.append(_tube_figure(TUBE.read(tube), folder))
     return Section("The MPC's terminal and feasible regions, and its tube", blocks)
 
 
@@ -498,7 +498,7 @@ def chapter5(emg: dict, emg_model: Path | None, ch5: dict, folder: Path) -> Sect
         )
     )
     if emg_model is not None:
-        blocks.append(_confusion(read_artifact(emg_model, "marse.emg_model/1"), emg, folder))
+        blocks.append(_confusion(EMG_MODEL.read(emg_model), emg, folder))
     for name in ("T5.4", "T5.5"):
         table = ch5["tables"].get(name)
         if table is None:
@@ -546,7 +546,7 @@ def _confusion(model, emg: dict, folder: Path) -> Figure:
 
 
 def _funnel(trial_path: Path, folder: Path) -> Figure:
-    trial = read_artifact(trial_path, "marse.trial/1")
+    trial = TRIAL.read(trial_path)
     d = trial.data
     t, error, eta = d["t"], d["q"] - d["q_ref"], d["signals/eta"]
     path = folder / "funnel.png"

@@ -71,7 +71,7 @@ def trial_metrics(
     limits: str = "exercise",
     signals: dict[str, NDArray] | None = None,
 ) -> dict:
-    """Metrics of one trial's arrays (the datasets of a ``marse.trial/1`` artifact) and, when
+    """Metrics of one trial's arrays (the datasets of a ``TRIAL`` artifact) and, when
     given, of its logged ``signals`` (without the ``signals/`` prefix): a supervisor's
     ``tau_request`` (the controller's command before it, NaN where the controller did not run)
     and ``supervisor_mode``, an MPC's ``mpc_status``."""

@@ -10,12 +10,12 @@ import numpy as np
 from marsecli.disturbance.data import SMOOTH, WINDOW, DisturbanceData, disturbance_data, one_step
 from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.io.contracts import DISTURBANCE, TRIAL
 from marsecli.robot.arm import Arm
 
-__all__ = ["DISTURBANCE_SCHEMA", "arm_fingerprint", "load_disturbance", "train"]
+__all__ = ["arm_fingerprint", "load_disturbance", "train"]
 
-DISTURBANCE_SCHEMA = "marse.disturbance/1"
 _FIELDS = ("points", "theta", "beta", "chol_mm", "chol_a", "x_mean", "x_scale", "y_scale")
 
 
@@ -26,7 +26,7 @@ def arm_fingerprint(arm: Arm) -> str:
 
 
 def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
-    artifact = read_artifact(path, "marse.trial/1")
+    artifact = TRIAL.read(path)
     if "signals/v_mpc" not in artifact.data:
         controller = artifact.attrs.get("controller", "?")
         raise InputError(
@@ -94,7 +94,7 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
     write_artifact(
         out,
         Artifact(
-            DISTURBANCE_SCHEMA, arrays, units, attrs=attrs, inputs=input_records(list(trials))
+            DISTURBANCE.schema, arrays, units, attrs=attrs, inputs=input_records(list(trials))
         ),
     )
     return {
@@ -111,7 +111,7 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
 def load_disturbance(path: Path, arm: Arm, dt: float) -> tuple[DisturbanceGP, list[str]]:
     """A trained model and the trials it learned from, refused if it was trained for another
     arm or control period."""
-    artifact = read_artifact(path, DISTURBANCE_SCHEMA)
+    artifact = DISTURBANCE.read(path)
     trained_for = artifact.attrs.get("arm")
     if trained_for != arm_fingerprint(arm):
         raise InputError(

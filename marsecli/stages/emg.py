@@ -8,16 +8,14 @@ import torch
 
 from marsecli.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
-from marsecli.stages.myo import EMG_SCHEMA
+from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.metrics import confusion, pair_accuracy
 from marsecli.wrist.thesis import T5_2
 
-__all__ = ["EMG_MODEL_SCHEMA", "load_wrist_cnn", "train"]
-
-EMG_MODEL_SCHEMA = "marse.emg_model/1"
+__all__ = ["load_wrist_cnn", "train"]
 
 
 def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
@@ -42,7 +40,7 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     path = Path(path)
     if iterations < 10:
         raise InputError("--iterations must be at least 10")
-    artifact = read_artifact(path, EMG_SCHEMA)
+    artifact = EMG.read(path)
     classes = list(artifact.attrs.get("classes", MOVEMENTS))
     if classes != list(MOVEMENTS):
         raise InputError(
@@ -92,7 +90,7 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
         "step": artifact.attrs.get("step"),
     }
     write_artifact(
-        out, Artifact(EMG_MODEL_SCHEMA, data, units, attrs=attrs, inputs=input_records([path]))
+        out, Artifact(EMG_MODEL.schema, data, units, attrs=attrs, inputs=input_records([path]))
     )
     return {
         "out": str(out),
@@ -105,7 +103,7 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
 
 def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:
     """The chosen CNN of a ``marse train-emg`` model, its feature pair and the model's attrs."""
-    artifact = read_artifact(path, EMG_MODEL_SCHEMA)
+    artifact = EMG_MODEL.read(path)
     pair = artifact.attrs["chosen"]
     model = WristCnn()
     state = {

@@ -11,6 +11,7 @@ from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.contracts import KINECT
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
@@ -20,9 +21,7 @@ from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
 from marsecli.synth.kinect import record_kinect, write_truth
 from marsecli.synth.kinect_layouts import write_kinect
 
-__all__ = ["KINECT_SCHEMA", "ingest_kinect", "read_calibration", "synth_kinect", "truth_path"]
-
-KINECT_SCHEMA = "marse.kinect/1"
+__all__ = ["ingest_kinect", "read_calibration", "synth_kinect", "truth_path"]
 
 
 def synth_kinect(
@@ -101,7 +100,7 @@ def ingest_kinect(
     limits: str = "exercise",
     camera_rotation: np.ndarray | None = None,
 ) -> dict:
-    """Ingest Kinect recordings (any layout) into one ``marse.kinect/1`` artifact with a seeded
+    """Ingest Kinect recordings (any layout) into one ``KINECT`` artifact with a seeded
     split; every frame not kept is counted by cause, per recording and in total."""
     if not files:
         raise InputError("give at least one Kinect recording")
@@ -160,7 +159,7 @@ def ingest_kinect(
     }
     write_artifact(
         out,
-        Artifact(KINECT_SCHEMA, data, units, attrs=attrs, inputs=input_records(files)),
+        Artifact(KINECT.schema, data, units, attrs=attrs, inputs=input_records(files)),
     )
     return {"out": str(out), **counts, **{name: len(idx) for name, idx in parts.items()}}
 

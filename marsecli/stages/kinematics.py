@@ -7,8 +7,8 @@ import numpy as np
 
 from marsecli.errors import InputError, MarseError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.contracts import JOINTS
 from marsecli.io.tables import (
-    JOINTS_SCHEMA,
     read_joints,
     read_targets,
     write_joints,
@@ -179,7 +179,7 @@ def inverse(
         data = {"t": targets.t[kept], "q": q, **extra}
         units = {"t": "s", "q": "rad", **{name: IK_COLUMNS[name] for name in extra}}
         artifact = Artifact(
-            JOINTS_SCHEMA, data, units, attrs=attrs, inputs=input_records([targets_path])
+            JOINTS.schema, data, units, attrs=attrs, inputs=input_records([targets_path])
         )
         write_artifact(out, artifact)
     else:

@@ -12,21 +12,19 @@ from marsecli.control.terminal import (
 )
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.settings import number
 
 __all__ = [
-    "MPC_SCHEMA",
-    "TUBE_SCHEMA",
     "build_tube",
     "mpc_ingredients",
     "problem_from_config",
     "tune_mpc",
 ]
 
-MPC_SCHEMA = "marse.mpc/1"
 _REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
 #: The thesis's P (§3.6), for comparison only: it cannot come from (3.85) with its K, Q, R, η.
 PUBLISHED_P = {
@@ -179,7 +177,7 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
     }
     write_artifact(
         out,
-        Artifact(MPC_SCHEMA, data, units, attrs=attrs, config=text, inputs=input_records([config])),
+        Artifact(MPC.schema, data, units, attrs=attrs, config=text, inputs=input_records([config])),
     )
     return {
         "out": str(out),
@@ -194,25 +192,22 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
     }
 
 
-TUBE_SCHEMA = "marse.tube/1"
-
-
 def _mismatch(source: Path):
     """One-step mismatch (T, 7, 2) of a trial (measured against the nominal prediction under the
     applied ν) or of a disturbance model (the residual of its learning, §4.4.2)."""
     from marsecli.control.tube import mismatch
     from marsecli.errors import SchemaError
-    from marsecli.io.artifacts import read_artifact, require
+    from marsecli.io.artifacts import require
 
     try:
-        artifact = read_artifact(source, "marse.trial/1")
+        artifact = TRIAL.read(source)
     except SchemaError:
         try:
-            learned = read_artifact(source, "marse.disturbance/1")
+            learned = DISTURBANCE.read(source)
         except SchemaError:
             raise InputError(
-                f"{source}: neither a trial (marse.trial/1) nor a disturbance model "
-                "(marse.disturbance/1)"
+                f"{source}: neither a trial ({TRIAL.schema}) nor a disturbance model "
+                f"({DISTURBANCE.schema})"
             ) from None
         return require(learned, "mismatch", (7, 2))
     if "signals/nu" not in artifact.data:
@@ -231,10 +226,10 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
     learning (the learned controller's tube), and the constraints it tightens (3.76)."""
     from marsecli.control.base import state_box
     from marsecli.control.tube import joint_tubes, tightened
-    from marsecli.io.artifacts import read_artifact, require
+    from marsecli.io.artifacts import require
 
     psi = _mismatch(trial)
-    tuned = read_artifact(mpc, MPC_SCHEMA)
+    tuned = MPC.read(mpc)
     k_full = require(tuned, "K")
     k = np.column_stack([np.diag(k_full[:, :7]), np.diag(k_full[:, 7:])])
     nu_max = require(tuned, "nu_max")
@@ -264,7 +259,7 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
     write_artifact(
         out,
         Artifact(
-            TUBE_SCHEMA, data, units, attrs={"limits": limits}, inputs=input_records([trial, mpc])
+            TUBE.schema, data, units, attrs={"limits": limits}, inputs=input_records([trial, mpc])
         ),
     )
     return {

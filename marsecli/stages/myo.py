@@ -11,13 +11,12 @@ from marsecli.ingest.myo import EMG_RATE, MyoSession, read_recordings, segment_w
 from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
+from marsecli.io.contracts import EMG
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
 
-__all__ = ["EMG_SCHEMA", "ingest_myo", "ingest_ninapro", "synth_myo"]
-
-EMG_SCHEMA = "marse.emg/1"
+__all__ = ["ingest_myo", "ingest_ninapro", "synth_myo"]
 
 
 def synth_myo(
@@ -63,7 +62,7 @@ def _emg_artifact(
     inputs: list[Path],
     classes: tuple[str, ...] = MOVEMENTS,
 ) -> dict:
-    """Write windows of one or more recordings (concatenated, indices shifted) as marse.emg/1."""
+    """Write windows of one or more recordings (concatenated, indices shifted) as ``EMG``."""
     offsets = np.cumsum([0] + [len(w["t"]) for w in windows])
     data = {f"windows/{key}": np.concatenate([w[key] for w in windows]) for key in windows[0]}
     if "windows/source" not in data:  # else the caller's index into its recordings
@@ -79,7 +78,7 @@ def _emg_artifact(
     write_artifact(
         out,
         Artifact(
-            EMG_SCHEMA,
+            EMG.schema,
             data,
             units,
             attrs={**attrs, "classes": list(classes)},

@@ -39,9 +39,9 @@ import numpy as np
 from marsecli import __version__
 from marsecli.control.controllers import CONTROLLERS
 from marsecli.errors import InputError, MarseError
+from marsecli.io.contracts import SWEEP_JOURNAL
 from marsecli.io.outputs import OutputError, atomic_path, note_input
 from marsecli.io.sweeptable import (
-    JOURNAL_SCHEMA,
     SweepJournal,
     journal_path,
     read_journal,
@@ -221,7 +221,7 @@ def _header(arm, grid, config, mpc, duration) -> dict:
         "marse_version": __version__,
     }
     return {
-        "schema": JOURNAL_SCHEMA,
+        "schema": SWEEP_JOURNAL.schema,
         "config_hash": _sha256(json.dumps(depends, sort_keys=True).encode()),
         "depends": depends,
         "grid": {

@@ -7,12 +7,12 @@ import numpy as np
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
-from marsecli.io.artifacts import input_records, read_artifact, require
+from marsecli.io.artifacts import input_records, require
+from marsecli.io.contracts import KINECT
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.settings import number
-from marsecli.stages.kinect import KINECT_SCHEMA
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK
 from marsecli.swivel.discomfort_tuning import tune_discomfort
@@ -25,7 +25,7 @@ __all__ = ["evaluate_hik", "train_gp", "tune_discomfort_weights"]
 
 def _sets(path: Path) -> tuple[dict, dict]:
     """Inputs h and swivel angles of each split of an ingested Kinect set."""
-    artifact = read_artifact(path, KINECT_SCHEMA)
+    artifact = KINECT.read(path)
     h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
     parts = {
         name: require(artifact, f"split/{name}").astype(int) for name in ("train", "val", "test")
@@ -137,7 +137,7 @@ def evaluate_hik(
     the hand direction with α = π, not the wearer's hand frame, and for most frames no swivel
     angle puts joints 5–7 inside the limits at it (``unreachable_share_all_joints``)."""
     if not motions:
-        raise InputError("give at least one ingested motion (marse.kinect/1)")
+        raise InputError(f"give at least one ingested motion ({KINECT.schema})")
     model, gp_attrs = load_gp(gp)
     weights, dis_attrs = load_discomfort(discomfort)
     box = arm.limits(limits)
@@ -151,7 +151,7 @@ def evaluate_hik(
     projected_rms: dict[str, dict] = {}
     bands: dict[str, dict] = {}
     for path in motions:
-        artifact = read_artifact(path, KINECT_SCHEMA)
+        artifact = KINECT.read(path)
         h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
         synthetic &= bool(artifact.attrs.get("synthetic", False))
         name = Path(path).stem

@@ -29,7 +29,8 @@ from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, read_session
-from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.io.contracts import TRIAL
 from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
@@ -44,9 +45,8 @@ from marsecli.sim.trial import run_trial
 from marsecli.sim.wearer import add_wearer, scale_model
 from marsecli.stages.disturbance import load_disturbance
 
-__all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
+__all__ = ["evaluate", "simulate"]
 
-TRIAL_SCHEMA = "marse.trial/1"
 _UNITS = {
     "t": "s",
     "q": "rad",
@@ -142,7 +142,7 @@ def simulate(
     duration: float | None = None,
     discretisation: str | None = None,
 ) -> dict:
-    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
+    """One closed-loop trial at 1 kHz, written as a ``TRIAL`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
     trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
     the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
@@ -306,7 +306,7 @@ def simulate(
     sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
-        out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
+        out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
     extra = {"emg_saturated_s": attrs["emg_saturated_s"]} if session is not None else {}
@@ -358,7 +358,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
         raise InputError("give at least one trial file")
     results = {}
     for path in trials:
-        artifact = read_artifact(path, TRIAL_SCHEMA)
+        artifact = TRIAL.read(path)
         data = _trial_data(artifact, path)
         keys = (
             "controller",

@@ -8,7 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, read_artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, require, write_artifact
+from marsecli.io.contracts import DISCOMFORT, SWIVEL_GP
 from marsecli.robot.arm import Arm
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.gp import SwivelGP
@@ -17,8 +18,6 @@ from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
     "DEFAULT_GP",
-    "DISCOMFORT_SCHEMA",
-    "GP_SCHEMA",
     "STD_MAX",
     "SwivelEstimate",
     "estimate_swivel",
@@ -30,8 +29,6 @@ __all__ = [
     "swivel_for_targets",
 ]
 
-GP_SCHEMA = "marse.swivel-gp/1"
-DISCOMFORT_SCHEMA = "marse.discomfort/1"
 _H_UNITS = "m, m, m, rad, rad, rad"
 
 
@@ -55,13 +52,15 @@ def save_gp(
     }
     write_artifact(
         path,
-        Artifact(GP_SCHEMA, data, units, attrs={**attrs, **model.hyperparameters}, inputs=inputs),
+        Artifact(
+            SWIVEL_GP.schema, data, units, attrs={**attrs, **model.hyperparameters}, inputs=inputs
+        ),
     )
 
 
 def load_gp(path: Path) -> tuple[SwivelGP, dict]:
     """A saved GP, refactorised from its data and checked against the stored factor."""
-    artifact = read_artifact(path, GP_SCHEMA)
+    artifact = SWIVEL_GP.read(path)
     model = SwivelGP.from_data(
         require(artifact, "x", (6,)), require(artifact, "y"), require(artifact, "theta")
     )
@@ -76,11 +75,11 @@ def save_discomfort(
     """Write the ten tuned weights [E₁ (7), E₂, E₃, ψ_n]."""
     data = {"weights": weights.as_vector()}
     units = {"weights": "E1 (1/rad^2) x7, E2 (1/J), E3 (1/rad^2), psi_n (rad); f is unitless"}
-    write_artifact(path, Artifact(DISCOMFORT_SCHEMA, data, units, attrs=attrs, inputs=inputs))
+    write_artifact(path, Artifact(DISCOMFORT.schema, data, units, attrs=attrs, inputs=inputs))
 
 
 def load_discomfort(path: Path) -> tuple[DiscomfortWeights, dict]:
-    artifact = read_artifact(path, DISCOMFORT_SCHEMA)
+    artifact = DISCOMFORT.read(path)
     vector = require(artifact, "weights")
     if vector.shape != (10,):
         raise InputError(f"{path}: 'weights' must hold 10 values")

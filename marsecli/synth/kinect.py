@@ -23,6 +23,7 @@ from marsecli.human.anthropometry import Subject
 from marsecli.human.motion import ArmMotion
 from marsecli.human.swivel_policy import ou_noise
 from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.contracts import KINECT_TRUTH
 from marsecli.kinect import (
     CAMERA_FROM_BODY,
     INFERRED,
@@ -34,14 +35,12 @@ from marsecli.kinect import (
 
 __all__ = [
     "GENERATOR",
-    "TRUTH_SCHEMA",
     "KinectRecording",
     "record_kinect",
     "write_truth",
 ]
 
 GENERATOR = "marse.synth.kinect"
-TRUTH_SCHEMA = "marse.kinect-truth/1"
 _RATE, _JITTER, _DROP = 30.0, 0.002, 0.01
 _SENSOR_DISTANCE, _SENSOR_HEIGHT = 2.2, 0.9
 _NOISE = {"Shoulder": 0.006, "Elbow": 0.008, "Wrist": 0.008, "Hand": 0.012}
@@ -198,4 +197,4 @@ def write_truth(
         }
     )
     attrs = {**meta, "subject": subject.__dict__, "synthetic": True}
-    write_artifact(path, Artifact(TRUTH_SCHEMA, data, units, attrs=attrs, config=config))
+    write_artifact(path, Artifact(KINECT_TRUTH.schema, data, units, attrs=attrs, config=config))

@@ -60,6 +60,7 @@ from marsecli.human.armbands import BODY_TO_WORLD
 from marsecli.human.mirror import mirror_frame
 from marsecli.human.motion import Step, scripted_motion, segment_frames
 from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.contracts import MYO_TRUTH
 from marsecli.synth.emg import EMG_RATE, FOREARM_MUSCLES, UPPER_ARM_MUSCLES, EmgModel
 
 __all__ = [
@@ -67,13 +68,11 @@ __all__ = [
     "LAYOUTS",
     "SCRIPTS",
     "STAMPS",
-    "TRUTH_SCHEMA",
     "script_steps",
     "write_myo_session",
 ]
 
 GENERATOR = "marse.synth.myo"
-TRUTH_SCHEMA = "marse.myo-truth/1"
 SCRIPTS = ("emg-training", "mirror")
 LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
 STAMPS = ("regular", "real")
@@ -403,7 +402,7 @@ def write_myo_session(
         write_artifact(
             folder / ("truth.h5" if sessions == 1 else f"truth-{stamp}.h5"),
             Artifact(
-                TRUTH_SCHEMA,
+                MYO_TRUTH.schema,
                 truth,
                 units,
                 attrs={

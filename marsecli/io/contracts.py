@@ -1,0 +1,121 @@
+"""Every artifact kind marse writes or reads: its schema name, version and typed reader/writer.
+
+This module is the one place that spells a schema name (``marse.<kind>/<version>``); every other
+module names an artifact by its :class:`Contract`. What each artifact holds, and which command
+writes and reads it, is described in docs/artifacts.md (one section per contract).
+"""
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from numpy.typing import NDArray
+
+from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
+
+__all__ = [
+    "CONTRACTS",
+    "DISCOMFORT",
+    "DISTURBANCE",
+    "EMG",
+    "EMG_MODEL",
+    "JOINTS",
+    "KINECT",
+    "KINECT_TRUTH",
+    "MPC",
+    "MYO_TRUTH",
+    "SWEEP",
+    "SWEEP_JOURNAL",
+    "SWIVEL_GP",
+    "TRIAL",
+    "TUBE",
+    "Contract",
+]
+
+
+@dataclass(frozen=True)
+class Contract:
+    """One artifact kind: ``name`` and ``version`` make its schema ``marse.<name>/<version>``.
+
+    Attributes
+    ----------
+    name
+        The kind, e.g. ``"trial"``.
+    version
+        The layout's version; a reader refuses any other.
+    description
+        What the artifact holds, in one line.
+    """
+
+    name: str
+    version: int
+    description: str
+
+    @property
+    def schema(self) -> str:
+        """The schema name stored in the file's ``schema`` attribute, e.g. ``marse.trial/1``."""
+        return f"marse.{self.name}/{self.version}"
+
+    def read(self, path: Path) -> Artifact:
+        """Read the artifact at ``path``, refusing one of another kind or version."""
+        return read_artifact(path, self.schema)
+
+    def artifact(
+        self,
+        data: Mapping[str, NDArray],
+        units: Mapping[str, str],
+        *,
+        attrs: Mapping[str, Any] | None = None,
+        config: str = "",
+        inputs: Sequence[Mapping[str, str]] = (),
+    ) -> Artifact:
+        """An in-memory artifact of this kind (every dataset of ``data`` needs its ``units``)."""
+        return Artifact(self.schema, data, units, dict(attrs or {}), config, inputs)
+
+    def write(
+        self,
+        path: Path,
+        data: Mapping[str, NDArray],
+        units: Mapping[str, str],
+        *,
+        attrs: Mapping[str, Any] | None = None,
+        config: str = "",
+        inputs: Sequence[Mapping[str, str]] = (),
+    ) -> None:
+        """Write an artifact of this kind to ``path`` atomically."""
+        write_artifact(path, self.artifact(data, units, attrs=attrs, config=config, inputs=inputs))
+
+
+KINECT = Contract("kinect", 1, "Ingested Kinect motions in the base frame, with splits.")
+KINECT_TRUTH = Contract("kinect-truth", 1, "The ground truth beside a synthetic Kinect recording.")
+EMG = Contract("emg", 1, "EMG feature windows of Myo or NinaPro recordings, labelled, split.")
+MYO_TRUTH = Contract("myo-truth", 1, "The ground truth beside a synthetic Myo session.")
+SWIVEL_GP = Contract("swivel-gp", 1, "The GP swivel-angle model: training set, hyperparameters.")
+DISCOMFORT = Contract("discomfort", 1, "The fitted weights of the discomfort index.")
+JOINTS = Contract("joints", 1, "A joint trajectory: times and angles, with per-target extras.")
+EMG_MODEL = Contract("emg_model", 1, "The wrist EMG classifiers (CNN and baselines) and scores.")
+MPC = Contract("mpc", 1, "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.")
+TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
+DISTURBANCE = Contract("disturbance", 1, "The sparse GP disturbance model of the learning MPC.")
+TRIAL = Contract("trial", 1, "One closed-loop trial at 1 kHz, logged step by step.")
+SWEEP = Contract("sweep", 1, "A sweep's table: one row of metrics per grid task.")
+SWEEP_JOURNAL = Contract("sweep-journal", 1, "The JSON-lines journal of a running sweep.")
+
+#: Every contract, in the order of the data's way from recordings to trials and sweeps.
+CONTRACTS: tuple[Contract, ...] = (
+    KINECT,
+    KINECT_TRUTH,
+    EMG,
+    MYO_TRUTH,
+    SWIVEL_GP,
+    DISCOMFORT,
+    JOINTS,
+    EMG_MODEL,
+    MPC,
+    TUBE,
+    DISTURBANCE,
+    TRIAL,
+    SWEEP,
+    SWEEP_JOURNAL,
+)
