@@ -23,11 +23,18 @@ class MarseError(ValueError):
         What is wrong, where, and what to do.
     index
         Position of the offending sample in a batch (0-based), when there is one.
+    remedy
+        What the caller can change to fix it, as a key (``"points"``, ``"restart"``, …) that a
+        front end turns into its own words: the command line names its option
+        (:mod:`marsecli.cli.remedies`), so the library never speaks in command-line flags.
     """
 
-    def __init__(self, message: str, *, index: int | None = None) -> None:
+    def __init__(
+        self, message: str, *, index: int | None = None, remedy: str | None = None
+    ) -> None:
         super().__init__(message)
         self.index = index
+        self.remedy = remedy
 
 
 class InputError(MarseError):

@@ -14,6 +14,7 @@ import typer
 from typer.exceptions import TyperException
 
 from marsecli import __version__
+from marsecli.cli.remedies import error_message
 from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, command_scope
@@ -89,7 +90,7 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
             with command_scope():
                 return command(*args, **kwargs)
         except MarseError as exc:
-            fail(str(exc))
+            fail(error_message(exc))
         except BrokenPipeError:
             raise typer.Exit(141) from None  # the reader of our output went away (| head)
         except OSError as exc:

@@ -402,14 +402,12 @@ def make_controller(
         return FixedTimeController(model, fixed_time, reference)
     if name in MPC_CONTROLLERS:
         if problem is None:
-            raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
+            raise InputError(f"controller '{name}' needs a tuned MPC", remedy="mpc")
         if torque_limits is None:
             raise InputError(f"controller '{name}' needs the torque limits")
         learning = name.startswith("lb")
         if learning and disturbance is None:
-            raise InputError(
-                f"controller '{name}' needs a disturbance model: run `marse train-disturbance`"
-            )
+            raise InputError(f"controller '{name}' needs a disturbance model", remedy="disturbance")
         limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
         gains = None
         if name.endswith("-ism"):

@@ -253,7 +253,8 @@ def train_disturbance(
     if len(train_x) < max(2 * m, fit_points // 2):
         raise InputError(
             f"{len(train_x)} training samples (every {stride}th step) are too few for "
-            f"m = {m} points; give a longer trial or lower --points"
+            f"m = {m} points; give a longer trial or fewer points",
+            remedy="points",
         )
     x_mean = train_x.mean(0)
     x_scale = np.where(train_x.std(0) > 1e-9, train_x.std(0), 1.0)

@@ -168,8 +168,8 @@ def _check_arm(attrs: dict, path: Path) -> None:
     if made.get("fingerprint") != using["fingerprint"]:
         raise SchemaError(
             f"{path}: made for the arm '{made.get('name')}' ({made.get('fingerprint')}), not "
-            f"for this command's '{using['name']}' ({using['fingerprint']}); make it again "
-            "with the same --robot"
+            f"for this command's '{using['name']}' ({using['fingerprint']})",
+            remedy="robot",
         )
 
 

@@ -114,23 +114,17 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
             parsed.append(json.loads(line))
         except (json.JSONDecodeError, UnicodeDecodeError):
             raise InputError(
-                f"{path}: line {number} is damaged (not one JSON row); run with --restart to "
-                "start the sweep over"
+                f"{path}: line {number} is damaged (not one JSON row)", remedy="restart"
             ) from None
     if (
         not parsed
         or not isinstance(parsed[0], dict)
         or parsed[0].get("schema") != SWEEP_JOURNAL.schema
     ):
-        raise SchemaError(
-            f"{path}: not a {SWEEP_JOURNAL.schema} journal; run with --restart to start the "
-            "sweep over"
-        )
+        raise SchemaError(f"{path}: not a {SWEEP_JOURNAL.schema} journal", remedy="restart")
     for number, row in enumerate(parsed[1:], start=2):
         if not _check_row(row):
-            raise InputError(
-                f"{path}: line {number} is not a sweep row; run with --restart to start over"
-            )
+            raise InputError(f"{path}: line {number} is not a sweep row", remedy="restart")
     return parsed[0], parsed[1:], torn
 
 
@@ -201,8 +195,8 @@ def _lock(path: Path, shown: Path, *, create: bool = True) -> int:
         except BlockingIOError:
             os.close(fd)
             raise OutputError(
-                f"{shown}: another marse sweep is writing this table now; wait for it to end, "
-                "or give another --out"
+                f"{shown}: another marse sweep is writing this table now; wait for it to end",
+                remedy="out",
             ) from None
         with contextlib.suppress(FileNotFoundError):
             if os.stat(path).st_ino == os.fstat(fd).st_ino:

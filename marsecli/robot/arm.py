@@ -371,13 +371,11 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
             torque_max=_floats(limits["torque_max"]),
         )
     except KeyError as exc:
-        raise InputError(f"{source}: missing entry {exc}; see `marse model show --toml`") from None
+        raise InputError(f"{source}: missing entry {exc}", remedy="arm_layout") from None
     except (TypeError, AttributeError) as exc:
-        raise InputError(
-            f"{source}: malformed entry ({exc}); see `marse model show --toml`"
-        ) from None
+        raise InputError(f"{source}: malformed entry ({exc})", remedy="arm_layout") from None
     except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
+        raise InputError(f"{source}: {exc}", remedy=exc.remedy) from None
 
 
 def arm_from_toml(path: Path) -> Arm:

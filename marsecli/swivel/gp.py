@@ -157,7 +157,8 @@ def train_swivel_gp(
     if len(h_train) < points:
         raise InputError(
             f"the training set has {len(h_train)} samples, fewer than the {points} GP points; "
-            "record more data or lower --points"
+            "record more data or use fewer points",
+            remedy="points",
         )
     if len(h_val) == 0:
         raise InputError("the validation set is empty; ingest with a validation split")

@@ -279,8 +279,9 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
     run = dict(subjects=["random"], seeds=[0, 1, 2], duration=0.05, scheduler="none", **GRID)
     journal = journal_path(out)
     journal.write_text("")  # an empty file where the journal goes: not a journal
-    with pytest.raises(ValueError, match="--restart"):
+    with pytest.raises(ValueError, match="journal") as refused:
         sweep_stage.run_sweep(arm, out, **run)
+    assert refused.value.remedy == "restart"
     journal.unlink()
     sweep_stage.run_sweep(arm, out, **run)
     header = json.dumps(_journal_header(arm, run))

@@ -1,0 +1,26 @@
+"""A library error names the problem; the command line adds the option that fixes it."""
+
+import pytest
+
+from marsecli.cli.remedies import REMEDIES, error_message
+from marsecli.control.controllers import make_controller
+from marsecli.errors import InputError
+from marsecli.robot.model import build_model
+
+
+def test_the_command_line_adds_the_option_of_a_remedy():
+    assert error_message(InputError("too few samples", remedy="points")) == (
+        "too few samples; lower --points"
+    )
+    assert error_message(InputError("no remedy here")) == "no remedy here"
+
+
+def test_every_remedy_names_an_option_or_a_command():
+    for key, words in REMEDIES.items():
+        assert "--" in words or "`marse" in words, key
+
+
+def test_a_library_error_leaves_the_flag_to_the_command_line(arm):
+    with pytest.raises(InputError, match=r"needs a tuned MPC$") as refused:
+        make_controller("mpc", build_model(arm), reference=None)
+    assert "--" not in str(refused.value) and refused.value.remedy == "mpc"
