@@ -131,7 +131,7 @@ subject_arg = $(if $(filter none,$1),,--subject $1)
 reports/trials/ch3/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
 	$(SIMULATE) --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
 
-models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the published eta is repaired (SPEC §9)
+models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the published eta is repaired (docs/deviations.md)
 	$(MARSE) tune-mpc --config $< --repair --out $@
 
 reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x motion (simulated)

@@ -1,4 +1,4 @@
-"""``marse bench``: the speed figures of SPEC §8, each against a reference measured in the same run.
+"""``marse bench``: the speed figures (docs/commands.md), each beside a reference of the same run.
 
 Absolute times on shared machines are noisy, so every figure is reported with its reference (and
 their ratio) from the same process, each timed as the best of several repeats. The data are a

@@ -24,7 +24,7 @@ NOT_TRACKED, INFERRED, TRACKED = 0, 1, 2
 ARM_JOINTS = ("Shoulder", "Elbow", "Wrist", "Hand")
 
 #: Rotation from the body frame (x forward, y right, z down: the robot base frame's axes) to the
-#: camera frame of a sensor the subject faces (SPEC §6): x_cam = y₀, y_cam = −z₀, z_cam = −x₀.
+#: camera frame of a sensor the subject faces (docs/robot.md): x_cam = y₀, y_cam = −z₀, z_cam = −x₀.
 CAMERA_FROM_BODY = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
 
 

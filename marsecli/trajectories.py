@@ -144,7 +144,7 @@ def piecewise(
 
 @dataclass(frozen=True)
 class TaskTrajectory:
-    """Task-space targets sampled in time (the CSV columns of SPEC §3).
+    """Task-space targets sampled in time (the CSV columns of docs/commands.md, ik).
 
     Attributes
     ----------
@@ -202,7 +202,7 @@ class InfinityExercise:
 INFINITY_AS_PUBLISHED = InfinityExercise(
     period=8.0, offset=(0.267, 0.0, 0.25), psi=np.radians(-45.0)
 )
-#: Our adaptation (SPEC §9): shifted 0.10 m towards +y₀, ψ = −10°, the published orientation;
+#: Our adaptation (docs/deviations.md): shifted 0.10 m to +y₀, ψ = −10°, the published orientation;
 #: it stays inside T4.1 over the whole period (tested).
 INFINITY_DEFAULT = InfinityExercise()
 

@@ -87,7 +87,7 @@ def test_default_infinity_fits_the_workspace_and_retraces(arm):
 
 
 def test_published_infinity_leaves_the_workspace(arm):
-    """SPEC §9: for every constant swivel angle, (2.44) as placed breaks q1 or q3."""
+    """docs/deviations.md: for every constant swivel angle, (2.44) as placed breaks q1 or q3."""
     t = np.linspace(0, 8, 801)
     for psi in np.radians(np.arange(-60, 61, 5)):
         exercise = InfinityExercise(period=8.0, offset=INFINITY_AS_PUBLISHED.offset, psi=psi)

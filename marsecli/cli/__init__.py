@@ -397,7 +397,7 @@ def bench(
         Path, typer.Option(help="Pipeline config with the \\[mpc] section to tune.")
     ] = Path("pipelines/chapter3.toml"),
 ) -> None:
-    """Performance figures of SPEC section 8, each against a reference measured in the same run."""
+    """Performance figures (docs/commands.md), each against a reference measured in the same run."""
     from marsecli.bench import run_bench
 
     result = run_bench(quick=quick, config=config)

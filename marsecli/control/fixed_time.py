@@ -18,7 +18,7 @@ Fixed-time bounds: Lemma 1 (5.38) gives the sliding phase's (5.51) from (5.50); 
 the reaching phase's (5.56), for a disturbance with |w(0)| < W₀ and |ẇ| < W.
 
 Parameters: :data:`SIMULATION` (§5.5.2, with α₂ = 0.7 — the published list 1.2, 1.3, 0.7 has one
-value too many and only 0.7 satisfies ½ < α₂ < 1, SPEC §9) and :data:`REAL_TIME` (§5.5.4).
+value too many and only 0.7 fits ½ < α₂ < 1, docs/deviations.md) and :data:`REAL_TIME` (§5.5.4).
 """
 
 import math

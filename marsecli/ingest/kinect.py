@@ -4,7 +4,7 @@ From the raw frames of one arm (:func:`~marsecli.ingest.kinect_read.read_kinect`
 docs/formats.md), per frame:
 
 1. drops the frame if one of them is NotTracked (or Inferred, unless accepted), counting it;
-2. maps camera space to the base frame with the default rotation of SPEC §6 (x₀ = −z_cam,
+2. maps camera space to the base frame with the default rotation of docs/robot.md (x₀ = −z_cam,
    y₀ = x_cam, z₀ = −y_cam) or a calibration, translating the measured shoulder onto the robot's
    shoulder point s = (0, 0, d_s); a left arm is mirrored across the sagittal plane (y₀ → −y₀) so
    that it looks like the right arm the robot is built for;

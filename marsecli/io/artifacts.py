@@ -1,4 +1,4 @@
-"""HDF5 artifacts with provenance (SPEC §4), written atomically.
+"""HDF5 artifacts with provenance (docs/artifacts.md), written atomically.
 
 Every artifact carries the root attributes ``marse_version``, ``schema`` (``marse.<kind>/<n>``),
 ``created`` (ISO 8601, UTC), ``config`` (the TOML text used) and ``inputs`` (JSON list of

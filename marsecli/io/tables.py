@@ -1,4 +1,4 @@
-"""CSV tables of task-space targets and joint trajectories (SPEC §3), and their HDF5 twin.
+"""CSV tables of task-space targets and joint trajectories (docs/commands.md), and their HDF5 twin.
 
 Targets: columns ``t,wx,wy,wz,alpha,beta,gamma`` (s, m in the base frame, rad; Euler order of
 (3.24)), optionally ``psi`` (rad) and any other columns. Joint trajectories: ``t,q1,…,q7`` (rad),

@@ -566,7 +566,7 @@ def _funnel(trial_path: Path, folder: Path) -> Figure:
 
 
 def deviations() -> Section:
-    """Every deviation from the thesis (SPEC §9 and what this project found), from one list."""
+    """Every deviation from the thesis, from one list (package file; docs/deviations.md)."""
     text = resources.files("marsecli.report").joinpath("deviations.md").read_text("utf-8")
     items = [" ".join(item.split()) for item in text.split("\n- ")[1:]]
     return Section("Deviations from the thesis", items)

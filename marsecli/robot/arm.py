@@ -1,4 +1,4 @@
-"""The arm as data: an immutable description built from an mDH table (SPEC §6, T2.1/T3.1, T5.3).
+"""The arm as data: an immutable description from an mDH table (docs/robot.md, T2.1/T3.1, T5.3).
 
 :class:`Arm` holds what is known of a 7-DoF arm with the ETS-MARSE joint structure — its mDH
 table, link masses, centres of mass and inertias, and its limits. Nothing here computes
@@ -294,7 +294,7 @@ def _tensor_to_six(tensor: NDArray[np.float64]) -> tuple[float, ...]:
 
 
 def ets_marse() -> Arm:
-    """The ETS-MARSE: parameters of T5.3, limits of SPEC §6 (assumptions: module docstring)."""
+    """The ETS-MARSE: parameters of T5.3, limits of docs/robot.md (assumptions: see the module)."""
     d_s, d_e, d_w = 0.145, 0.25, 0.267
     d = (d_s, 0.0, d_e, 0.0, d_w, 0.0, 0.0)
     mass = (3.4, 0.0, 3.4, 0.0, 1.98, 0.78, 0.5)

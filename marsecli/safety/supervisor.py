@@ -71,7 +71,7 @@ Defaults (:class:`SafetySettings`), and why:
   joint's torque limit, slow average over 1 s: with the T3.4 wearers, whose arms the nominal
   model does not have, fault-free trials of every controller reach about 30 % (the elbow and
   the shoulder), so half the drive is the least that is not an arm;
-* drives: torque lag 3 ms, readings one period old (the plant's specification, SPEC §7); the
+* drives: torque lag 3 ms, readings one period old (the plant's, docs/robot.md); the
   torque slew limit the drive's, none by default as the plant's default drive has none (``marse
   simulate`` takes the plant's ``torque_slew_share``: in ``pipelines/*.toml`` 10 % of the
   joint's torque range per millisecond, the drive's current ramp, :mod:`marsecli.sim.plant`).

@@ -1,4 +1,4 @@
-"""The true plant: what a controller faces, never what it knows (SPEC §7).
+"""The true plant: what a controller faces, never what it knows (docs/robot.md).
 
 State: joint positions q, velocities v and the motors' delivered torque τ_m (and, with the
 drive model, the current loop's torque τ_i). Per control period Δt = 1 ms the commanded torque

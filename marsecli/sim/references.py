@@ -3,10 +3,10 @@
 * ``pick-and-place``, ``diagonal-reaching``, ``elbow-flexion`` — the waypoint postures of Fig. 3.11
   (:data:`marsecli.human.motion.TEST_MOTIONS`) joined by rest-to-rest quintics (2.42)–(2.43):
   q, q̇ and q̈ are exact;
-* ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
+* ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, docs/deviations.md) through the HIK;
 * ``rest`` — elbow-flexion's first posture held for 3 s: a regulation task, for trials started
   off the reference (settling time and overshoot);
-* a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP;
+* a CSV of task-space targets (docs/commands.md, ik) through the HIK, ψ from its ``psi`` or the GP;
 * ``mirror`` — a two-armband Myo session of the left arm mirrored onto the right (§5.3), its
   swivel angle projected where the mirrored posture leaves the limits (:func:`mirror_reference`).
 

@@ -1,4 +1,4 @@
-"""One closed-loop trial at 1 kHz: controller ↔ plant, logged step by step (SPEC §4 trial)."""
+"""One closed-loop trial at 1 kHz: controller ↔ plant, logged per step (docs/artifacts.md)."""
 
 import time
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""The wearer's arm as extra bodies on the robot's links (SPEC §7).
+"""The wearer's arm as extra bodies on the robot's links (docs/robot.md, the plant).
 
 The upper arm rides on link 3, the forearm on link 5 and the hand on link 7, each a rigid body with
 the subject's segment mass, centre of mass and radii of gyration (de Leva 1996, via

@@ -8,7 +8,7 @@ T3_6 = {
 }
 #: T3.3: average online computation time per query (ms).
 T3_3_MS = {"jacobian": 0.810, "discomfort": 1.437, "gp": 0.042}
-#: T3.2: offline training (s) and RMS errors (rad; printed as "√rad", SPEC §9).
+#: T3.2: offline training (s) and RMS errors (rad; printed as "√rad", docs/deviations.md).
 T3_2 = {
     "discomfort": {"training_s": 1623.23, "validation_rms": 0.431, "test_rms": 0.4129},
     "gp": {"training_s": 58.64, "validation_rms": 0.1134, "test_rms": 0.11725},

@@ -117,7 +117,7 @@ def test_published_bounds_and_parameter_checks():
     # With W = W0 = 0, (5.51) gives T5.4's 15.2 s for the joints with K1 = 0.2 (joints 1, 2, 4).
     assert np.allclose(settling_bound(SIMULATION, 0.0, 0.0)[[0, 1, 3]], 15.2, atol=0.05)
     with pytest.raises(InputError, match="alpha2"):
-        dataclasses.replace(SIMULATION, alpha2=1.3)  # the list's other value (SPEC §9)
+        dataclasses.replace(SIMULATION, alpha2=1.3)  # the list's other value (docs/deviations.md)
     with pytest.raises(InputError, match="K3 > W"):
         reaching_bound(SIMULATION, 5.0, 0.0)
 

@@ -71,7 +71,7 @@ def test_chapter_two_convention_is_the_mirror(arm, q_inside):
 
 
 def test_natural_right_elbow_has_negative_swivel(arm):
-    """Wrist in front of the shoulder, elbow out to the right (+y0): psi < 0 (SPEC §9)."""
+    """Wrist in front of the shoulder, elbow out to the right (+y0): psi < 0 (docs/robot.md)."""
     s = arm.shoulder
     w = s + np.array([0.4, 0.0, 0.0])
     e = s + np.array([0.2, 0.1, 0.05])

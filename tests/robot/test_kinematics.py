@@ -38,7 +38,7 @@ def test_wrist_equals_pinocchio_frame(arm, q_inside):
 
 
 def test_conventions_of_the_base_frame(arm):
-    """SPEC §6: q2 = 90° puts the elbow forward (+x0); with q1 = 90° too, to the right (+y0)."""
+    """docs/robot.md: q2 = 90° puts the elbow forward (+x0); with q1 = 90°, to the right (+y0)."""
     forward = elbow_position(arm, [0, np.pi / 2, 0, 0, 0, 0, 0])
     right = elbow_position(arm, [np.pi / 2, np.pi / 2, 0, 0, 0, 0, 0])
     hanging = wrist_position(arm, np.zeros(7))

@@ -28,7 +28,7 @@ def test_infinity_is_a_smooth_closed_path(arm):
 
 
 def _write_targets(path, t, pose, psi):
-    """A task-space CSV (SPEC §3) of wrist poses with a preferred swivel column."""
+    """A task-space CSV (docs/commands.md, ik) of wrist poses with a preferred swivel column."""
     from marsecli.robot.kinematics import rotation_to_euler
 
     euler = rotation_to_euler(pose.rotation)
