@@ -66,7 +66,7 @@ def test_nonsense_options_are_refused(tmp_path, args, message):
 
 def test_split_is_never_truncated(tmp_path, kinect):
     recording, _ = kinect
-    for split, message in (("2.9,1.9", "give whole counts"), ("nan,1", "finite number")):
+    for split, message in (("2.9,1.9", "--split as whole counts"), ("nan,1", "finite number")):
         assert message in _error(
             ["ingest", "kinect", recording, "--split", split, "--out", tmp_path / "w.h5"], tmp_path
         )

@@ -17,6 +17,19 @@ REMEDIES: dict[str, str] = {
     "mpc": "give --mpc, a model of `marse tune-mpc`",
     "disturbance": "give --disturbance, a model of `marse train-disturbance`",
     "out": "give another --out",
+    "swivel": "give --swivel: radians, a column, gp:MODEL.h5, discomfort:MODEL.h5 or jacobian",
+    "arm": "give --arm right or left",
+    "armband": "give --armband 1 or 2",
+    "layout": "describe the file with --layout LAYOUT.toml (docs/formats.md)",
+    "state_threshold": "use the raw file or give --state-threshold",
+    "rate": "give the frame rate with --rate",
+    "real_rate": "give the real rate with --rate",
+    "time_unit": "give it with --time-unit s|ms|us|ticks|datetime",
+    "clock": "give the unit with --time-unit and the frame rate with --rate",
+    "split": "give --split as whole counts (e.g. 333,300) or two fractions below 1 (e.g. 0.6,0.2)",
+    "session": "choose one with --session STAMP",
+    "gestures": "map your names with --gestures NAME=MOVEMENT,…",
+    "max_gap": "cut the recording there or raise --max-gap",
 }
 
 

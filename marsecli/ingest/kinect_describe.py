@@ -22,8 +22,12 @@ from marsecli.robot.arm import Arm
 
 __all__ = ["describe_kinect"]
 
-#: Options tried when a file needs one, with the value assumed and the flag that sets it.
-_ASSUMED = (("--rate", "rate", 30.0), ("--state-threshold", "state_threshold", 0.9))
+#: Options tried when a file needs one (by the remedy of its error), with the value assumed and
+#: the flag that sets it.
+_ASSUMED = {
+    "rate": ("--rate", "rate", 30.0),
+    "state_threshold": ("--state-threshold", "state_threshold", 0.9),
+}
 
 
 def describe_kinect(
@@ -47,9 +51,7 @@ def describe_kinect(
             break
         except InputError as exc:
             text = str(exc)
-            assumed = next(
-                ((flag, name, value) for flag, name, value in _ASSUMED if flag in text), None
-            )
+            assumed = _ASSUMED.get(exc.remedy or "")
             if assumed is None or getattr(options, assumed[1]) is not None:
                 raise
             flag, name, value = assumed

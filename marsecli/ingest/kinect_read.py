@@ -129,7 +129,8 @@ def _wide_columns(table: CsvTable, arm: str) -> tuple[list[list[int]], str | Non
     if missing:
         raise InputError(
             f"{table.path}:{table.header_line}: no column {missing[0]}_X/_Y/_Z (the header names "
-            "the arm's other joints); describe the file with --layout LAYOUT.toml"
+            "the arm's other joints)",
+            remedy="layout",
         )
     if len({len(c) for c in columns}) != 1:
         missing = [j for j, c in zip(ARM_JOINTS, columns, strict=True) if len(c) == 3]
@@ -152,8 +153,8 @@ def recognise(table: CsvTable, arm: str = "Right") -> tuple[str, str]:
             return "kinect-wide", f"per-joint columns (Shoulder{arm.capitalize()}_X/_Y/_Z, …)"
         raise InputError(
             f"{table.path}:{table.header_line}: unknown layout: the header names no "
-            f"Shoulder{arm.capitalize()}_X/_Y/_Z columns; describe the file with --layout "
-            "LAYOUT.toml"
+            f"Shoulder{arm.capitalize()}_X/_Y/_Z columns",
+            remedy="layout",
         )
     if table.width == 100:
         return "kinect-positional", "100 numbers per row: 25 joints x (x, y, z, state)"
@@ -161,7 +162,8 @@ def recognise(table: CsvTable, arm: str = "Right") -> tuple[str, str]:
         return "dump-kinect-skeleton", f"{table.width} numbers per row: one joint per row"
     raise InputError(
         f"{table.where(0)}: unknown layout: {table.width} numbers per row and no header (expected "
-        "100 for 25 joints x (x, y, z, state)); describe the file with --layout LAYOUT.toml"
+        "100 for 25 joints x (x, y, z, state))",
+        remedy="layout",
     )
 
 
@@ -169,7 +171,7 @@ def read_kinect(path: Path, options: ReadOptions | None = None) -> KinectFrames:
     """Read a Kinect v2 skeleton file in any layout of the module docstring."""
     options = options or ReadOptions()
     if options.arm not in ("right", "left"):
-        raise InputError(f"--arm must be right or left, not '{options.arm}'")
+        raise InputError(f"the arm must be right or left, not '{options.arm}'", remedy="arm")
     table = read_csv(Path(path), header=options.layout.header if options.layout else None)
     if not table.rows:
         raise InputError(f"{table.where()}: no frames after the header")
@@ -459,8 +461,9 @@ def _frames(
         if not 0.1 <= upper <= 0.6:
             raise InputError(
                 f"{table.path}: the upper arm measures {upper:g} position units; Kinect camera "
-                "space is in metres (0.2-0.4 m): if the file is in millimetres, describe it with "
-                '--layout LAYOUT.toml and position_unit = "mm"'
+                "space is in metres (0.2-0.4 m); a file in millimetres needs a layout with "
+                'position_unit = "mm"',
+                remedy="layout",
             )
     return KinectFrames(
         t=t,

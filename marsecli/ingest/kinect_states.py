@@ -68,16 +68,16 @@ def _checked(out, values, valid, encoding, threshold, where, column) -> NDArray[
     if threshold is None:
         row, j = (int(x) for x in np.argwhere(~valid)[0])
         place = f"{where(row)}: column {column(j)}" if where else "a state"
-        hint = (
-            "; this looks like a filtered copy: use the raw file or --state-threshold"
-            if np.isfinite(values[row, j])
-            else ""
-        )
+        filtered = bool(np.isfinite(values[row, j]))
         raise InputError(
-            f"{place}: {values[row, j]:g} is not a tracking state ({_describe(encoding)}){hint}"
+            f"{place}: {values[row, j]:g} is not a tracking state ({_describe(encoding)})"
+            + ("; this looks like a filtered copy" if filtered else ""),
+            remedy="state_threshold" if filtered else None,
         )
     if not 0 < threshold <= 1:
-        raise InputError(f"--state-threshold must lie in (0, 1], not {threshold}")
+        raise InputError(
+            f"the state threshold must lie in (0, 1], not {threshold}", remedy="state_threshold"
+        )
     level = np.nan_to_num(values) / _TOP[encoding]
     if encoding == "inferred":
         # 0 is tracked here: invert so that 1 means tracked.

@@ -205,8 +205,8 @@ def read_recordings(
             )
         if session is None and len(available) > 1 and not python:
             raise InputError(
-                f"{folders[band]}: {len(available)} sessions ({', '.join(available)}); choose "
-                "one with --session STAMP"
+                f"{folders[band]}: {len(available)} sessions ({', '.join(available)})",
+                remedy="session",
             )
     chosen = [session] if session is not None else keys[next(iter(keys))]
     out = []
@@ -241,8 +241,8 @@ def read_session(path: Path, **options) -> MyoSession:
     sessions = read_recordings(path, **options)
     if len(sessions) > 1:
         raise InputError(
-            f"{path}: {len(sessions)} recordings ({', '.join(s.key for s in sessions)}); "
-            "choose one with --session"
+            f"{path}: {len(sessions)} recordings ({', '.join(s.key for s in sessions)})",
+            remedy="session",
         )
     return sessions[0]
 
@@ -301,8 +301,8 @@ def _with_labels(folder, key, bands, ignored, gestures, classes) -> MyoSession:
             said = f"gesture '{gesture}'" if gesture else "no gesture"
             raise InputError(
                 f"{meta_file if meta_file.is_file() else fore.files[0]}: {said}; expected one of "
-                f"{', '.join(classes)} (in the file name or the meta.yaml's 'gesture:'), or map "
-                "your names with --gestures NAME=MOVEMENT,…"
+                f"{', '.join(classes)} (in the file name or the meta.yaml's 'gesture:')",
+                remedy="gestures",
             )
         if named and gesture_movement(named, own) != movement:
             raise InputError(

@@ -183,7 +183,8 @@ def sample_clock(
             raise InputError(
                 f"{path}:{lines[k]}: the {stream} stamps run {seconds:.3f} s ahead of the "
                 f"{rate:g} Hz sample clock here (about {samples} samples lost), more than "
-                f"--max-gap {max_gap:g} s; cut the recording there or raise --max-gap"
+                f"the longest gap allowed, {max_gap:g} s",
+                remedy="max_gap",
             )
         gaps.append(
             {"line": int(lines[k]), "seconds": round(seconds, 4), "samples": samples, "kind": kind}

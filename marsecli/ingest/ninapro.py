@@ -55,7 +55,9 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
     we do not use) and the repetition per sample."""
     path = Path(path)
     if armband not in (1, 2):
-        raise InputError("--armband must be 1 (columns 1–8) or 2 (columns 9–16)")
+        raise InputError(
+            "the armband must be 1 (columns 1–8) or 2 (columns 9–16)", remedy="armband"
+        )
     regular_file(path, "MATLAB file")
     try:
         mat = scipy.io.loadmat(path)

@@ -24,14 +24,13 @@ def split_indices(
     if train < 1 and val < 1:
         train, val = round(train * n), round(val * n)
     elif train != int(train) or val != int(val):
-        raise InputError(
-            f"--split {train:g},{val:g}: give whole counts (e.g. 333,300) or two fractions below 1"
-        )
+        raise InputError(f"a split of {train:g},{val:g} mixes counts and fractions", remedy="split")
     train, val = int(train), int(val)
     if train <= 0 or val < 0 or train + val >= n:
         raise InputError(
             f"cannot split {n} frames into {train} training and {val} validation frames plus a "
-            "test set; record more or give fractions, e.g. --split 0.6,0.2"
+            "test set; record more or split by fractions",
+            remedy="split",
         )
     order = rng.permutation(n)
     return {

@@ -92,7 +92,8 @@ def _choose_unit(stamps: NDArray, where: str) -> tuple[str, str]:
     names = ", ".join(passing) if passing else "none"
     raise InputError(
         f"{where}: cannot tell the time unit: frames are {step:g} units apart (units that give "
-        f"5-120 frames per second: {names}); give it with --time-unit s|ms|us|ticks"
+        f"5-120 frames per second: {names})",
+        remedy="time_unit",
     )
 
 
@@ -108,8 +109,8 @@ def _coarse_unit(stamps: NDArray, where: str) -> tuple[str, str]:
         if _is_unix(stamps[0], unit):
             return unit, "unix"
     raise InputError(
-        f"{where}: the stamps repeat from frame to frame and are not Unix time in any unit; give "
-        "the unit with --time-unit and the frame rate with --rate"
+        f"{where}: the stamps repeat from frame to frame and are not Unix time in any unit",
+        remedy="clock",
     )
 
 
@@ -160,12 +161,15 @@ def frame_times(
         keep the slots of rows that were dropped before (LSL-Kinect's empty rows).
     """
     if rate is not None and not (np.isfinite(rate) and rate > 0):
-        raise InputError(f"--rate must be a positive number of frames per second, not {rate}")
+        raise InputError(
+            f"the rate must be a positive number of frames per second, not {rate}", remedy="rate"
+        )
     if stamps is None:
         if rate is None:
             raise InputError(
-                f"{lines[0] if lines else 'the file'}: no time column; give the frame rate with "
-                "--rate (the Kinect v2 records 30 frames per second)"
+                f"{lines[0] if lines else 'the file'}: no time column, so the frame rate is "
+                "needed (the Kinect v2 records 30 frames per second)",
+                remedy="rate",
             )
         n = int(count or 0)
         return np.arange(n) / rate, Clock("none", "relative", "rate", 0.0, float(rate))
@@ -180,7 +184,10 @@ def frame_times(
             f"{lines[k]}: time goes back ({stamps[k]:.17g} after {stamps[k - 1]:.17g})"
         )
     if unit is not None and unit != "datetime" and unit not in TIME_UNITS:
-        raise InputError(f"--time-unit must be one of {', '.join(TIME_UNITS)}, not '{unit}'")
+        raise InputError(
+            f"the time unit must be one of {', '.join(TIME_UNITS)}, not '{unit}'",
+            remedy="time_unit",
+        )
     repeated = steps == 0
     if unit is None:
         unit, origin = (
@@ -197,7 +204,8 @@ def frame_times(
             k = int(np.flatnonzero(repeated)[0]) + 1
             raise InputError(
                 f"{lines[k]}: this frame has the same time as the one before; the stamps "
-                "cannot time the frames: give the frame rate with --rate"
+                "cannot time the frames",
+                remedy="rate",
             )
         return seconds, Clock(unit, origin, "stamps", resolution)
     slot = np.arange(len(seconds)) if index is None else np.asarray(index) - index[0]
@@ -207,8 +215,8 @@ def frame_times(
     if abs(frames_span - span) > slack:
         raise InputError(
             f"{lines[0]}: {len(seconds)} frames at {use:g} Hz last {frames_span:.1f} s but the "
-            f"stamps span {span:.1f} s (resolution {resolution:g} s); give the real rate with "
-            "--rate"
+            f"stamps span {span:.1f} s (resolution {resolution:g} s)",
+            remedy="real_rate",
         )
     t = seconds[0] + slot / use
     return t, Clock(unit, origin, "rate", resolution, float(use), span, frames_span)

@@ -147,8 +147,9 @@ def swivel_for_targets(
             spec = f"gp:{DEFAULT_GP}"
         else:
             raise InputError(
-                f"{path}: no swivel angle: give --swivel (radians, a column, gp:MODEL.h5, "
-                f"discomfort:MODEL.h5 or jacobian), add a psi column, or train {DEFAULT_GP}"
+                f"{path}: no swivel angle: add a psi column, train {DEFAULT_GP}, or choose "
+                "another swivel source",
+                remedy="swivel",
             )
     try:
         value = float(spec)
@@ -156,7 +157,10 @@ def swivel_for_targets(
         value = None
     if value is not None:
         if not np.isfinite(value):
-            raise InputError("--swivel must be a finite number of radians, a column or a model")
+            raise InputError(
+                "the swivel angle must be a finite number of radians, a column or a model",
+                remedy="swivel",
+            )
         return SwivelEstimate(np.full(len(targets.t), value), None, f"constant {value:g} rad")
     h = np.column_stack([targets.wrist, targets.euler])
     return estimate_swivel(spec, arm, h)

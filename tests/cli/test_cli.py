@@ -131,7 +131,11 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
             "nan is not a finite number",
         ),
         (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no swivel angle"),
-        (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", ["--swivel", "nan"], "--swivel must be"),
+        (
+            TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
+            ["--swivel", "nan"],
+            "a column or a model; give --swivel",
+        ),
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
             ["--swivel", "psi"],

@@ -119,24 +119,27 @@ def test_relative_time_units_from_spacing(scale, unit):
 
 def test_ambiguous_unit_names_the_option():
     stamps = np.arange(30) * 1e5  # 10 frames/s in us, or 100 in ticks; neither absolute
-    with pytest.raises(InputError, match=r"cannot tell the time unit.*--time-unit"):
+    with pytest.raises(InputError, match=r"cannot tell the time unit") as refused:
         frame_times(stamps, [f"f:{k}" for k in range(30)])
+    assert refused.value.remedy == "time_unit"
     t, clock = frame_times(stamps, [f"f:{k}" for k in range(30)], unit="us")
     assert clock.unit == "us" and t[1] == pytest.approx(0.1)
 
 
 def test_coarse_stamps_inconsistent_with_rate_are_refused():
     stamps = np.repeat(1_600_000_000.0 + np.arange(10), 30)  # 30 frames per 1 s stamp
-    with pytest.raises(InputError, match="give the real rate with --rate"):
+    with pytest.raises(InputError, match=r"the stamps span 9\.0 s") as refused:
         frame_times(stamps, [f"f:{k}" for k in range(300)], rate=10)
+    assert refused.value.remedy == "real_rate"
     _, clock = frame_times(stamps, [f"f:{k}" for k in range(300)], rate=30)
     assert clock.source == "rate" and clock.resolution_s == 1.0
 
 
 def test_date_time_column_with_one_second_resolution(tmp_path):
     rows = [_row(f"2020-07-06 14:20:{k // 30:02d}") for k in range(90)]
-    with pytest.raises(InputError, match=r"w.csv:3: .*same time.*--rate"):
+    with pytest.raises(InputError, match=r"w.csv:3: .*same time") as refused:
         read_kinect(_wide(tmp_path, rows))
+    assert refused.value.remedy == "rate"
     frames = read_kinect(_wide(tmp_path, rows), ReadOptions(rate=30))
     assert frames.clock.unit == "datetime"
     np.testing.assert_allclose(np.diff(frames.t), 1 / 30, atol=1e-6)
@@ -178,9 +181,10 @@ def test_filtered_states_refused_with_the_fix(tmp_path):
     with pytest.raises(
         InputError,
         match=r"w.csv:6: column ShoulderRight_Conf: 0.95 is not a tracking state \(0, 0.5, 1\); "
-        "this looks like a filtered copy: use the raw file or --state-threshold",
-    ):
+        "this looks like a filtered copy",
+    ) as refused:
         read_kinect(path)
+    assert refused.value.remedy == "state_threshold"
     frames = read_kinect(path, ReadOptions(state_threshold=0.9))
     assert np.all(frames.state == 2)
 
@@ -269,8 +273,9 @@ def test_layout_file_reads_any_logger(tmp_path):
 def test_unknown_header_names_its_line(tmp_path):
     path = tmp_path / "x.csv"
     path.write_text("# made by hand\n\nfoo,bar\n1,2\n")
-    with pytest.raises(InputError, match=r"x.csv:3: unknown layout.*--layout"):
+    with pytest.raises(InputError, match=r"x.csv:3: unknown layout") as refused:
         read_kinect(path)
+    assert refused.value.remedy == "layout"
 
 
 def test_nothing_kept_is_refused_and_not_written(tmp_path, arm):

@@ -250,10 +250,9 @@ def test_one_armband_folder_trains_the_classifier_and_not_the_mirror(tmp_path):
 def test_several_sessions_in_one_folder(tmp_path):
     first = _one_band(tmp_path / "rec", 1541872381)
     second = _one_band(tmp_path / "rec", 1541872950, seed=1)
-    with pytest.raises(
-        InputError, match=r"2 sessions \(1541872381, 1541872950\); choose one with --session"
-    ):
+    with pytest.raises(InputError, match=r"2 sessions \(1541872381, 1541872950\)") as refused:
         read_recordings(tmp_path / "rec")
+    assert refused.value.remedy == "session"
     with pytest.raises(InputError, match="no session '123'; sessions here: 1541872381, 1541872950"):
         read_recordings(tmp_path / "rec", session="123")
     session = read_session(tmp_path / "rec", session="1541872950")
@@ -335,8 +334,9 @@ def test_gesture_files_are_labelled_from_meta_or_name(tmp_path):
 def test_gesture_names_of_ones_own(tmp_path):
     _gesture_file(tmp_path, "s1-fist-01")
     _gesture_file(tmp_path, "s1-open-01")
-    with pytest.raises(InputError, match=r"no gesture; expected one of rest, .*--gestures"):
+    with pytest.raises(InputError, match=r"no gesture; expected one of rest, ") as refused:
         read_recordings(tmp_path)
+    assert refused.value.remedy == "gestures"
     mapped = read_recordings(
         tmp_path, gestures={"fist": "wrist_flexion", "open": "wrist_extension"}
     )
@@ -358,9 +358,10 @@ def test_a_gap_beyond_max_gap_is_refused_and_a_shorter_one_splits(tmp_path):
     lines = path.read_text().splitlines()
     path.write_text("\n".join(lines[:401] + lines[461:]) + "\n")  # 60 samples (0.3 s) lost
     with pytest.raises(
-        InputError, match=r"emg-1541872381.csv:402: the EMG stamps run 0.300 s ahead .* --max-gap"
-    ):
+        InputError, match=r"emg-1541872381.csv:402: the EMG stamps run 0.300 s ahead .* 0.25 s"
+    ) as refused:
         read_session(folder, max_gap=0.25)
+    assert refused.value.remedy == "max_gap"
     clock = read_session(folder).bands["forearm"].emg_clock
     assert clock.gaps[0]["samples"] == 60 and clock.gaps[0]["line"] == 402
     assert clock.starts.tolist() == [0, 400]
