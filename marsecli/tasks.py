@@ -27,7 +27,9 @@ def check_workers(workers: int) -> int:
     most = max_workers()
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= most:
         raise InputError(
-            f"--workers takes 1 to {most} (at most four per CPU of this machine), not {workers}"
+            f"the workers must number 1 to {most} (at most four per CPU of this machine), not "
+            f"{workers}",
+            remedy="workers",
         )
     return workers
 
@@ -38,8 +40,8 @@ def _client(scheduler: str, workers: int):
         from distributed import Client, LocalCluster
     except ImportError:
         raise InputError(
-            "the Dask scheduler needs the 'sweep' extra (pip install 'marse[sweep]'); "
-            "--scheduler none runs the tasks here"
+            "the Dask scheduler needs the 'sweep' extra (pip install 'marse[sweep]')",
+            remedy="scheduler",
         ) from None
     if scheduler == "local":
         with warnings.catch_warnings():  # its HTTP port taken by another cluster: no matter
@@ -53,7 +55,10 @@ def _client(scheduler: str, workers: int):
             )
         return Client(cluster), cluster
     if not scheduler.startswith("tcp://"):
-        raise InputError(f"--scheduler: local, none or tcp://host:port, not '{scheduler}'")
+        raise InputError(
+            f"the scheduler is local, none or tcp://host:port, not '{scheduler}'",
+            remedy="scheduler",
+        )
     try:
         return Client(scheduler, timeout="10s"), None
     except (OSError, TimeoutError) as exc:

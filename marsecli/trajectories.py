@@ -329,7 +329,9 @@ def solve_task(
     """
     if on_infeasible not in ON_INFEASIBLE:
         raise InputError(
-            f"unknown --on-infeasible '{on_infeasible}'; use one of {', '.join(ON_INFEASIBLE)}"
+            f"unknown infeasibility policy '{on_infeasible}'; use one of "
+            f"{', '.join(ON_INFEASIBLE)}",
+            remedy="on_infeasible",
         )
     preferred = (
         targets.psi if psi is None else np.broadcast_to(np.asarray(psi, float), targets.t.shape)
@@ -354,8 +356,9 @@ def solve_task(
         i = int(np.flatnonzero(sets.empty)[0])
         raise UnreachableError(
             f"{sets.why(i)} (unreachable, {REASONS[int(sets.reason[i])]}, within the "
-            f"'{limits.name}' limits); use --on-infeasible skip to leave such targets out",
+            f"'{limits.name}' limits)",
             index=i,
+            remedy="skip_unreachable",
         )
     path = project_path(sets, preferred, targets.t, rate_max)
     kept = ~sets.empty

@@ -30,6 +30,16 @@ REMEDIES: dict[str, str] = {
     "session": "choose one with --session STAMP",
     "gestures": "map your names with --gestures NAME=MOVEMENT,…",
     "max_gap": "cut the recording there or raise --max-gap",
+    "swivel_rate": "smooth it with `marse ik --swivel-rate`",
+    "recording": "give --recording, a Myo session folder",
+    "repair": "pass --repair to use one that holds",
+    "workers": "give another --workers",
+    "scheduler": "give --scheduler local, none or tcp://host:port (none runs the tasks here)",
+    "on_infeasible": "the option is --on-infeasible",
+    "skip_unreachable": "use --on-infeasible skip to leave such targets out",
+    "repetitions": "give --repetitions 1 or more",
+    "armbands": "give --armbands 1 or 2",
+    "sessions": "give --sessions 1 or more",
 }
 
 

@@ -167,8 +167,8 @@ def terminal_ingredients(
         slow = int(np.argmax(_eigen_bound(k1, k2))) + 1
         raise InputError(
             f"eta = {eta:g} violates eta < -lambda_max(A + B K_mpc) = {bound:.4g} (slowest joint "
-            f"{slow}: k = {-k1[slow - 1]:g}, {-k2[slow - 1]:g}); choose a smaller eta or "
-            "pass --repair"
+            f"{slow}: k = {-k1[slow - 1]:g}, {-k2[slow - 1]:g}); choose a smaller eta",
+            remedy="repair",
         )
     a, b = double_integrator()
     k = np.hstack([np.diag(k1), np.diag(k2)])

@@ -97,15 +97,18 @@ def _projected_joints(arm: Arm, task: TaskTrajectory, limits: str, path: Path) -
     except MarseError as exc:
         if exc.index is None:
             raise
-        raise type(exc)(f"{path}:{exc.index + 2}: {exc}", index=exc.index) from None
+        raise type(exc)(
+            f"{path}:{exc.index + 2}: {exc}", index=exc.index, remedy=exc.remedy
+        ) from None
     jumps = np.flatnonzero(solution.jump)
     if len(jumps):
         k = int(jumps[0])
         raise InputError(
             f"{path}: the swivel angle jumps between feasible bands at t = {task.t[k]:.3f} s "
             f"(by {solution.jump[k]:.3f} rad, {len(jumps)} jumps in all) to keep the joints "
-            f"inside the '{limits}' limits; smooth it with `marse ik --swivel-rate` and use "
-            "its psi column, or choose another swivel source"
+            f"inside the '{limits}' limits; smooth it within the feasible set and use its psi "
+            "column, or choose another swivel source",
+            remedy="swivel_rate",
         )
     return solution.q
 
@@ -190,7 +193,7 @@ def make_reference(
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
-            raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
+            raise InputError("the mirror exercise needs a Myo session", remedy="recording")
         reference = mirror_reference(arm, recording, Path(emg), dt, limits)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]

@@ -255,7 +255,8 @@ def write_infinity(
         if exc.index is None:
             raise
         raise type(exc)(
-            f"the infinity exercise at t = {t[exc.index]:.3f} s does not fit: {exc}"
+            f"the infinity exercise at t = {t[exc.index]:.3f} s does not fit: {exc}",
+            remedy=exc.remedy,
         ) from None
     keep = solution.kept
     written = TaskTrajectory(
@@ -269,5 +270,5 @@ def _located(exc: MarseError, path: Path, offset: int) -> MarseError:
     """``exc`` located as ``file:line`` (CSV, one header line) or ``file: sample k`` (HDF5)."""
     index = offset + (exc.index or 0)
     if path.suffix.lower() in {".h5", ".hdf5"}:
-        return type(exc)(f"{path}: sample {index}: {exc}", index=index)
-    return type(exc)(f"{path}:{index + 2}: {exc}", index=index)
+        return type(exc)(f"{path}: sample {index}: {exc}", index=index, remedy=exc.remedy)
+    return type(exc)(f"{path}:{index + 2}: {exc}", index=index, remedy=exc.remedy)

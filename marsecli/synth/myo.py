@@ -100,7 +100,7 @@ def script_steps(script: str, rng: np.random.Generator, repetitions: int = 9) ->
     """The steps of ``script`` (module docstring)."""
     if script == "emg-training":
         if repetitions < 1:
-            raise InputError("--repetitions must be at least 1")
+            raise InputError("the repetitions must be at least 1", remedy="repetitions")
         steps = [Step(2.0, _with_wrist(_HOLD_ARM, "rest"), "rest")]
         for _ in range(repetitions):
             for k in rng.permutation(np.arange(1, len(MOVEMENTS))):
@@ -314,9 +314,14 @@ def write_myo_session(
     if stamps not in STAMPS:
         raise InputError(f"unknown stamps '{stamps}'; choose one of {', '.join(STAMPS)}")
     if armbands not in (1, 2) or (layout == "myo-python" and armbands != 1):
-        raise InputError("--armbands is 1 or 2 (myo-python recordings have one armband: 1)")
+        raise InputError(
+            "a session has 1 or 2 armbands (myo-python recordings have one)", remedy="armbands"
+        )
     if sessions < 1 or (layout == "myo-python" and sessions != 1):
-        raise InputError("--sessions must be at least 1 (myo-python: one gesture per file)")
+        raise InputError(
+            "the sessions must be at least 1 (myo-python: one gesture per file)",
+            remedy="sessions",
+        )
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     comment = ", ".join(f"{k} : {v}" for k, v in meta.items())

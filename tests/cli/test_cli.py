@@ -149,7 +149,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
         (
             TARGET_HEADER + "\n0,0.3,-0.1,0.3,3.14,0,0\n",
             ["--swivel", "1.5", "--on-infeasible", "ignore"],
-            "unknown --on-infeasible 'ignore'",
+            "unknown infeasibility policy 'ignore'",
         ),
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",

@@ -258,7 +258,7 @@ def test_nonsensical_bounds_and_outputs_are_refused_before_any_work(tmp_path, mo
     out = tmp_path / "sweep.h5"
     start = time.monotonic()
     local = marse("sweep", "--workers", "0", "--scheduler", "local", "--out", out)
-    assert_one_line_error(local, "--workers takes 1 to")
+    assert_one_line_error(local, "workers must number 1 to")
     assert_one_line_error(marse(*ARGS[:-2], "--workers", "0", "--out", out), "--workers")
     huge = marse(*ARGS[:-2], "--seeds", "0-100000000", "--out", out)
     assert_one_line_error(huge, "at most 100000 tasks")
