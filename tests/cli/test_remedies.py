@@ -1,7 +1,11 @@
 """A library error names the problem; the command line adds the option that fixes it."""
 
+import re
+from pathlib import Path
+
 import pytest
 
+import marsecli
 from marsecli.cli.remedies import REMEDIES, error_message
 from marsecli.control.controllers import make_controller
 from marsecli.errors import InputError
@@ -24,3 +28,15 @@ def test_a_library_error_leaves_the_flag_to_the_command_line(arm):
     with pytest.raises(InputError, match=r"needs a tuned MPC$") as refused:
         make_controller("mpc", build_model(arm), reference=None)
     assert "--" not in str(refused.value) and refused.value.remedy == "mpc"
+
+
+def test_every_remedy_the_library_gives_has_its_words_on_the_command_line():
+    package = Path(marsecli.__file__).parent
+    given = {
+        key
+        for path in package.rglob("*.py")
+        for key in re.findall(r'remedy="([a-z_]+)"', path.read_text(encoding="utf-8"))
+    }
+    assert "points" in given
+    assert sorted(given - set(REMEDIES)) == []
+    assert sorted(set(REMEDIES) - given) == []
