@@ -32,6 +32,7 @@ LAYERS: dict[str, int] = {
     "marsecli.ingest": 1,
     "marsecli.synth": 1,
     "marsecli.trajectories": 1,
+    "marsecli.targets": 1,
     "marsecli.tasks": 1,
     # L2 control (may import disturbance, never the reverse)
     "marsecli.control": 2,
