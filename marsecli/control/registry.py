@@ -151,13 +151,11 @@ def make_controller(
     if spec.family is Family.FIXED_TIME:
         return FixedTimeController(model, fixed_time, reference)
     if problem is None:
-        raise InputError(f"controller '{name}' needs a tuned MPC: run `marse tune-mpc` first")
+        raise InputError(f"controller '{name}' needs a tuned MPC", remedy="mpc")
     if torque_limits is None:
         raise InputError(f"controller '{name}' needs the torque limits")
     if spec.learned and disturbance is None:
-        raise InputError(
-            f"controller '{name}' needs a disturbance model: run `marse train-disturbance`"
-        )
+        raise InputError(f"controller '{name}' needs a disturbance model", remedy="disturbance")
     limits = (np.asarray(torque_limits[0], float), np.asarray(torque_limits[1], float))
     learned = disturbance if spec.learned else None
     if cautious < 0 or (cautious > 0 and not spec.learned):

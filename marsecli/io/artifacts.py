@@ -1,4 +1,4 @@
-"""HDF5 artifacts with provenance (SPEC §4), written atomically.
+"""HDF5 artifacts with provenance (docs/artifacts.md), written atomically.
 
 Every artifact carries the root attributes ``marse_version``, ``schema`` (``marse.<kind>/<n>``),
 ``created`` (ISO 8601, UTC), ``config`` (the TOML text used) and ``inputs`` (JSON list of
@@ -168,8 +168,8 @@ def _check_arm(attrs: dict, path: Path) -> None:
     if made.get("fingerprint") != using["fingerprint"]:
         raise SchemaError(
             f"{path}: made for the arm '{made.get('name')}' ({made.get('fingerprint')}), not "
-            f"for this command's '{using['name']}' ({using['fingerprint']}); make it again "
-            "with the same --robot"
+            f"for this command's '{using['name']}' ({using['fingerprint']})",
+            remedy="robot",
         )
 
 

@@ -3,10 +3,10 @@
 * ``pick-and-place``, ``diagonal-reaching``, ``elbow-flexion`` — the waypoint postures of Fig. 3.11
   (:data:`marsecli.human.motion.TEST_MOTIONS`) joined by rest-to-rest quintics (2.42)–(2.43):
   q, q̇ and q̈ are exact;
-* ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, SPEC §9) through the HIK;
+* ``infinity`` — the 16 s exercise (2.44) (our T4.1 adaptation, docs/deviations.md) through the HIK;
 * ``rest`` — elbow-flexion's first posture held for 3 s: a regulation task, for trials started
   off the reference (settling time and overshoot);
-* a CSV of task-space targets (SPEC §3) through the HIK, ψ from its ``psi`` column or the GP;
+* a CSV of task-space targets (docs/commands.md, ik) through the HIK, ψ from its ``psi`` or the GP;
 * ``mirror`` — a two-armband Myo session of the left arm mirrored onto the right (§5.3), its
   swivel angle projected where the mirrored posture leaves the limits (:func:`mirror_reference`).
 
@@ -97,15 +97,18 @@ def _projected_joints(arm: Arm, task: TaskTrajectory, limits: str, path: Path) -
     except MarseError as exc:
         if exc.index is None:
             raise
-        raise type(exc)(f"{path}:{exc.index + 2}: {exc}", index=exc.index) from None
+        raise type(exc)(
+            f"{path}:{exc.index + 2}: {exc}", index=exc.index, remedy=exc.remedy
+        ) from None
     jumps = np.flatnonzero(solution.jump)
     if len(jumps):
         k = int(jumps[0])
         raise InputError(
             f"{path}: the swivel angle jumps between feasible bands at t = {task.t[k]:.3f} s "
             f"(by {solution.jump[k]:.3f} rad, {len(jumps)} jumps in all) to keep the joints "
-            f"inside the '{limits}' limits; smooth it with `marse ik --swivel-rate` and use "
-            "its psi column, or choose another swivel source"
+            f"inside the '{limits}' limits; smooth it within the feasible set and use its psi "
+            "column, or choose another swivel source",
+            remedy="swivel_rate",
         )
     return solution.q
 
@@ -190,7 +193,7 @@ def make_reference(
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
-            raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
+            raise InputError("the mirror exercise needs a Myo session", remedy="recording")
         reference = mirror_reference(arm, recording, Path(emg), dt, limits)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]

@@ -7,8 +7,8 @@ import numpy as np
 
 from marsecli.errors import InputError, MarseError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
+from marsecli.io.contracts import JOINTS
 from marsecli.io.tables import (
-    JOINTS_SCHEMA,
     read_joints,
     read_targets,
     write_joints,
@@ -179,7 +179,7 @@ def inverse(
         data = {"t": targets.t[kept], "q": q, **extra}
         units = {"t": "s", "q": "rad", **{name: IK_COLUMNS[name] for name in extra}}
         artifact = Artifact(
-            JOINTS_SCHEMA, data, units, attrs=attrs, inputs=input_records([targets_path])
+            JOINTS.schema, data, units, attrs=attrs, inputs=input_records([targets_path])
         )
         write_artifact(out, artifact)
     else:
@@ -255,7 +255,8 @@ def write_infinity(
         if exc.index is None:
             raise
         raise type(exc)(
-            f"the infinity exercise at t = {t[exc.index]:.3f} s does not fit: {exc}"
+            f"the infinity exercise at t = {t[exc.index]:.3f} s does not fit: {exc}",
+            remedy=exc.remedy,
         ) from None
     keep = solution.kept
     written = TaskTrajectory(
@@ -269,5 +270,5 @@ def _located(exc: MarseError, path: Path, offset: int) -> MarseError:
     """``exc`` located as ``file:line`` (CSV, one header line) or ``file: sample k`` (HDF5)."""
     index = offset + (exc.index or 0)
     if path.suffix.lower() in {".h5", ".hdf5"}:
-        return type(exc)(f"{path}: sample {index}: {exc}", index=index)
-    return type(exc)(f"{path}:{index + 2}: {exc}", index=index)
+        return type(exc)(f"{path}: sample {index}: {exc}", index=index, remedy=exc.remedy)
+    return type(exc)(f"{path}:{index + 2}: {exc}", index=index, remedy=exc.remedy)

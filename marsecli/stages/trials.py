@@ -19,7 +19,8 @@ from marsecli.disturbance.prediction import compensation
 from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
-from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.io.contracts import TRIAL
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import EVENTS, STOPS, Event
 from marsecli.sim import thesis
@@ -32,9 +33,8 @@ from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.trial_config import read_config, trial_settings
 
-__all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
+__all__ = ["evaluate", "simulate"]
 
-TRIAL_SCHEMA = "marse.trial/1"
 _UNITS = {
     "t": "s",
     "q": "rad",
@@ -87,7 +87,7 @@ def simulate(
     duration: float | None = None,
     discretisation: str | None = None,
 ) -> dict:
-    """One closed-loop trial at 1 kHz, written as a ``marse.trial/1`` artifact; ``lbmpc`` and
+    """One closed-loop trial at 1 kHz, written as a ``TRIAL`` artifact; ``lbmpc`` and
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
     trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
     the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
@@ -169,7 +169,7 @@ def simulate(
     sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if spec.uses_mpc else ()))
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     write_artifact(
-        out, Artifact(TRIAL_SCHEMA, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
+        out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
     return {
@@ -287,7 +287,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
         raise InputError("give at least one trial file")
     results = {}
     for path in trials:
-        artifact = read_artifact(path, TRIAL_SCHEMA)
+        artifact = TRIAL.read(path)
         data = _trial_data(artifact, path)
         keys = (
             "controller",

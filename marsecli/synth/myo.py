@@ -60,6 +60,7 @@ from marsecli.human.armbands import BODY_TO_WORLD
 from marsecli.human.mirror import mirror_frame
 from marsecli.human.motion import Step, scripted_motion, segment_frames
 from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.contracts import MYO_TRUTH
 from marsecli.synth.emg import EMG_RATE, FOREARM_MUSCLES, UPPER_ARM_MUSCLES, EmgModel
 
 __all__ = [
@@ -67,13 +68,11 @@ __all__ = [
     "LAYOUTS",
     "SCRIPTS",
     "STAMPS",
-    "TRUTH_SCHEMA",
     "script_steps",
     "write_myo_session",
 ]
 
 GENERATOR = "marse.synth.myo"
-TRUTH_SCHEMA = "marse.myo-truth/1"
 SCRIPTS = ("emg-training", "mirror")
 LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
 STAMPS = ("regular", "real")
@@ -101,7 +100,7 @@ def script_steps(script: str, rng: np.random.Generator, repetitions: int = 9) ->
     """The steps of ``script`` (module docstring)."""
     if script == "emg-training":
         if repetitions < 1:
-            raise InputError("--repetitions must be at least 1")
+            raise InputError("the repetitions must be at least 1", remedy="repetitions")
         steps = [Step(2.0, _with_wrist(_HOLD_ARM, "rest"), "rest")]
         for _ in range(repetitions):
             for k in rng.permutation(np.arange(1, len(MOVEMENTS))):
@@ -315,9 +314,14 @@ def write_myo_session(
     if stamps not in STAMPS:
         raise InputError(f"unknown stamps '{stamps}'; choose one of {', '.join(STAMPS)}")
     if armbands not in (1, 2) or (layout == "myo-python" and armbands != 1):
-        raise InputError("--armbands is 1 or 2 (myo-python recordings have one armband: 1)")
+        raise InputError(
+            "a session has 1 or 2 armbands (myo-python recordings have one)", remedy="armbands"
+        )
     if sessions < 1 or (layout == "myo-python" and sessions != 1):
-        raise InputError("--sessions must be at least 1 (myo-python: one gesture per file)")
+        raise InputError(
+            "the sessions must be at least 1 (myo-python: one gesture per file)",
+            remedy="sessions",
+        )
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     comment = ", ".join(f"{k} : {v}" for k, v in meta.items())
@@ -403,7 +407,7 @@ def write_myo_session(
         write_artifact(
             folder / ("truth.h5" if sessions == 1 else f"truth-{stamp}.h5"),
             Artifact(
-                TRUTH_SCHEMA,
+                MYO_TRUTH.schema,
                 truth,
                 units,
                 attrs={

@@ -7,22 +7,21 @@ import numpy as np
 
 from marsecli.errors import InputError, MarseError
 from marsecli.human.anthropometry import Subject, subject_by_name
-from marsecli.io.artifacts import atomic_path, read_artifact, require
+from marsecli.io.artifacts import atomic_path, require
+from marsecli.io.contracts import TRIAL
 from marsecli.robot.arm import Arm
 from marsecli.view.animation import view_commands
 from marsecli.view.motion import FPS, TrialMotion
 from marsecli.view.page import page_html
 
-__all__ = ["TRIAL_SCHEMA", "legend", "read_motion", "render_view", "wearer", "write_page"]
-
-TRIAL_SCHEMA = "marse.trial/1"
+__all__ = ["legend", "read_motion", "render_view", "wearer", "write_page"]
 
 
 def read_motion(path: Path) -> TrialMotion:
     """The motion of the trial in ``path``; a file that is not a trial, or whose time and
     joint datasets are missing, malformed or not finite, is refused in one line."""
     path = Path(path)
-    artifact = read_artifact(path, TRIAL_SCHEMA)
+    artifact = TRIAL.read(path)
     try:
         t = require(artifact, "t")
         q, q_ref = require(artifact, "q", (7,)), require(artifact, "q_ref", (7,))

@@ -258,7 +258,7 @@ def test_nonsensical_bounds_and_outputs_are_refused_before_any_work(tmp_path, mo
     out = tmp_path / "sweep.h5"
     start = time.monotonic()
     local = marse("sweep", "--workers", "0", "--scheduler", "local", "--out", out)
-    assert_one_line_error(local, "--workers takes 1 to")
+    assert_one_line_error(local, "workers must number 1 to")
     assert_one_line_error(marse(*ARGS[:-2], "--workers", "0", "--out", out), "--workers")
     huge = marse(*ARGS[:-2], "--seeds", "0-100000000", "--out", out)
     assert_one_line_error(huge, "at most 100000 tasks")
@@ -279,8 +279,9 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
     run = dict(subjects=["random"], seeds=[0, 1, 2], duration=0.05, scheduler="none", **GRID)
     journal = journal_path(out)
     journal.write_text("")  # an empty file where the journal goes: not a journal
-    with pytest.raises(ValueError, match="--restart"):
+    with pytest.raises(ValueError, match="journal") as refused:
         sweep_stage.run_sweep(arm, out, **run)
+    assert refused.value.remedy == "restart"
     journal.unlink()
     sweep_stage.run_sweep(arm, out, **run)
     header = json.dumps(_journal_header(arm, run))

@@ -1,0 +1,49 @@
+"""What the command line adds to a library error: the option or command that fixes it.
+
+The library names the problem and, in :attr:`~marsecli.errors.MarseError.remedy`, what the
+caller can change; this table says it in the command line's words.
+"""
+
+from marsecli.errors import MarseError
+
+__all__ = ["REMEDIES", "error_message"]
+
+#: Remedy key of a library error → what to do on the command line.
+REMEDIES: dict[str, str] = {
+    "points": "lower --points",
+    "restart": "give --restart to start the sweep over",
+    "robot": "make it again with the same --robot",
+    "arm_layout": "see `marse model show --toml` for the layout",
+    "mpc": "give --mpc, a model of `marse tune-mpc`",
+    "disturbance": "give --disturbance, a model of `marse train-disturbance`",
+    "out": "give another --out",
+    "swivel": "give --swivel: radians, a column, gp:MODEL.h5, discomfort:MODEL.h5 or jacobian",
+    "arm": "give --arm right or left",
+    "armband": "give --armband 1 or 2",
+    "layout": "describe the file with --layout LAYOUT.toml (docs/formats.md)",
+    "state_threshold": "use the raw file or give --state-threshold",
+    "rate": "give the frame rate with --rate",
+    "real_rate": "give the real rate with --rate",
+    "time_unit": "give it with --time-unit s|ms|us|ticks|datetime",
+    "clock": "give the unit with --time-unit and the frame rate with --rate",
+    "split": "give --split as whole counts (e.g. 333,300) or two fractions below 1 (e.g. 0.6,0.2)",
+    "session": "choose one with --session STAMP",
+    "gestures": "map your names with --gestures NAME=MOVEMENT,…",
+    "max_gap": "cut the recording there or raise --max-gap",
+    "swivel_rate": "smooth it with `marse ik --swivel-rate`",
+    "recording": "give --recording, a Myo session folder",
+    "repair": "pass --repair to use one that holds",
+    "workers": "give another --workers",
+    "scheduler": "give --scheduler local, none or tcp://host:port (none runs the tasks here)",
+    "on_infeasible": "the option is --on-infeasible",
+    "skip_unreachable": "use --on-infeasible skip to leave such targets out",
+    "repetitions": "give --repetitions 1 or more",
+    "armbands": "give --armbands 1 or 2",
+    "sessions": "give --sessions 1 or more",
+}
+
+
+def error_message(exc: MarseError) -> str:
+    """The one-line message of ``exc`` with its command-line remedy, when it has one."""
+    remedy = REMEDIES.get(exc.remedy or "")
+    return f"{exc}; {remedy}" if remedy else str(exc)
