@@ -7,13 +7,14 @@ from typing import Annotated
 import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
+from marsecli.io.contracts import TRIAL
 from marsecli.robot.arm import load_arm
 
 
 @app.command()
 @handles_errors
 def view(
-    trial: Annotated[Path, typer.Argument(help="A trial (marse.trial/1) of marse simulate.")],
+    trial: Annotated[Path, typer.Argument(help=f"A trial ({TRIAL.schema}) of marse simulate.")],
     out: Annotated[
         Path | None,
         typer.Option("--out", help="The HTML page to write; default: the trial's name with .html."),

@@ -2,7 +2,7 @@
 
 ``marse simulate`` loads what a trial needs (its config, the Myo recording, the tuned MPC, the
 disturbance model), builds the trial (:func:`~marsecli.sim.build.build_trial`), runs it
-(:func:`~marsecli.sim.trial.run`) and writes it as a ``marse.trial/1`` artifact."""
+(:func:`~marsecli.sim.trial.run`) and writes it as a trial artifact (``contracts.TRIAL``)."""
 
 import dataclasses
 import itertools

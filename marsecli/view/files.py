@@ -1,4 +1,4 @@
-"""The view's files: a trial artifact in (``marse.trial/1``, as ``marse simulate`` writes it),
+"""The view's files: a trial artifact in (``contracts.TRIAL``, as ``marse simulate`` writes it),
 one HTML page out, written atomically (:mod:`marsecli.io.outputs`, docs/files.md)."""
 
 from pathlib import Path
