@@ -2,4 +2,5 @@
 
 from marsecli.cli import main
 
-main()
+if __name__ == "__main__":  # not when a child process of ``marse live`` imports it
+    main()

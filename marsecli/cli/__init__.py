@@ -14,6 +14,7 @@ import typer
 
 from marsecli.cli import inspect as _inspect_command  # noqa: F401  (registers its commands)
 from marsecli.cli import kinect as _kinect_commands  # noqa: F401
+from marsecli.cli import live as _live_commands  # noqa: F401
 from marsecli.cli.app import (
     ControllersOption,
     DurationOption,

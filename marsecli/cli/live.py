@@ -1,0 +1,145 @@
+"""``marse live mirror`` and ``marse replay``: the mirror loop on Lab Streaming Layer streams,
+and a recorded session published as such streams (:mod:`marsecli.live`)."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
+
+live_app = typer.Typer(
+    help="Run the therapy loop live from Lab Streaming Layer streams (this machine only).",
+    no_args_is_help=True,
+)
+app.add_typer(live_app, name="live")
+
+UpperOption = Annotated[
+    str, typer.Option("--myo-upper", help="Upper-arm armband: its LSL streams' name prefix.")
+]
+ForeOption = Annotated[
+    str, typer.Option("--myo-fore", help="Forearm armband: its LSL streams' name prefix.")
+]
+EmgSuffixOption = Annotated[
+    str, typer.Option(help="Suffix of an armband's EMG stream (8 channels, 200 Hz).")
+]
+OrientationSuffixOption = Annotated[
+    str, typer.Option(help="Suffix of an armband's orientation stream (4 channels, 50 Hz).")
+]
+OrderOption = Annotated[
+    str, typer.Option("--quaternion-order", help="Orientation channels: wxyz or xyzw.")
+]
+
+
+def _names(upper: str, fore: str) -> dict[str, str]:
+    return {"upperarm": upper, "forearm": fore}
+
+
+def _order(order: str) -> str:
+    from marsecli.errors import InputError
+    from marsecli.live.replay import QUATERNION_ORDERS
+
+    if order not in QUATERNION_ORDERS:
+        raise InputError(
+            f"--quaternion-order is one of {', '.join(QUATERNION_ORDERS)}, not {order}"
+        )
+    return order
+
+
+@live_app.command("mirror")
+@handles_errors
+def live_mirror(
+    myo_upper: UpperOption = "myo-upperarm",
+    myo_fore: ForeOption = "myo-forearm",
+    emg: Annotated[Path, typer.Option(help="Wrist classifier (marse train-emg).")] = Path(
+        "models/emg_cnn.h5"
+    ),
+    controller: Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl.")] = "fxt-sta-ppc",
+    duration: Annotated[
+        float | None, typer.Option(help="Seconds of therapy (default: until a stream stops).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Write the session's log (marse.live/1, HDF5).")
+    ] = None,
+    record: Annotated[
+        Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")
+    ] = None,
+    emg_suffix: EmgSuffixOption = "-EMG",
+    orientation_suffix: OrientationSuffixOption = "-Orientation",
+    quaternion_order: OrderOption = "wxyz",
+    timeout: Annotated[float, typer.Option(help="Seconds to wait for each stream.")] = 5.0,
+    stall: Annotated[
+        float, typer.Option(help="A stream silent this long (s) stops the session.")
+    ] = 0.5,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The mirror loop live: two armbands' streams drive the exoskeleton's reference and the
+    controller on the simulated plant at 1 kHz; reference and state published as LSL streams
+    marse-reference and marse-state."""
+    from marsecli.live.session import live_mirror as run
+    from marsecli.robot.arm import load_arm
+
+    result = run(
+        load_arm(robot),
+        _names(myo_upper, myo_fore),
+        emg=emg,
+        controller=controller,
+        duration=duration,
+        out=out,
+        record=record,
+        order=_order(quaternion_order),
+        emg_suffix=emg_suffix,
+        orientation_suffix=orientation_suffix,
+        timeout=timeout,
+        stall_s=stall,
+    )
+    if result["protective_stop_s"] is not None:
+        typer.echo(
+            f"warning: protective stop at t = {result['protective_stop_s']:.3f} s: "
+            f"{result['stop_cause']}",
+            err=True,
+        )
+    echo_result(result, as_json)
+
+
+@app.command("replay")
+@handles_errors
+def replay(
+    session: Annotated[Path, typer.Argument(help="A Myo recording (any layout ingest reads).")],
+    as_lsl: Annotated[
+        bool, typer.Option("--as-lsl", help="Publish it as LSL streams at its real rate.")
+    ] = False,
+    myo_upper: UpperOption = "myo-upperarm",
+    myo_fore: ForeOption = "myo-forearm",
+    stamp: Annotated[
+        str | None, typer.Option("--session", help="Which session of the folder.")
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option(help="Publish only the first seconds, then stop.")
+    ] = None,
+    linger: Annotated[
+        float, typer.Option(help="Seconds the streams stay up after the last sample.")
+    ] = 1.0,
+    wait: Annotated[
+        float, typer.Option(help="Seconds to wait for every stream's consumer.")
+    ] = 120.0,
+    quaternion_order: OrderOption = "wxyz",
+    as_json: JsonOption = False,
+) -> None:
+    """Publish a recorded session as the streams a Myo bridge gives, for marse live."""
+    from marsecli.errors import InputError
+    from marsecli.live.session import replay_session
+
+    if not as_lsl:
+        raise InputError("marse replay publishes over LSL only: give --as-lsl")
+    result = replay_session(
+        session,
+        _names(myo_upper, myo_fore),
+        session=stamp,
+        duration=duration,
+        linger=linger,
+        order=_order(quaternion_order),
+        wait=wait,
+    )
+    echo_result(result, as_json)

@@ -1,0 +1,334 @@
+"""The mirror-therapy loop live (§5.3): two armbands' LSL streams in, the exoskeleton's
+controller on the simulated plant at 1 kHz in real time, its reference and state out as LSL
+streams (:data:`REFERENCE`, :data:`STATE`), the session recorded.
+
+Two processes: the **planner** (:mod:`marsecli.live.planner`) reads the streams and writes
+the reference rows into shared memory; the **loop** ticks at 1 kHz
+(:class:`~marsecli.live.ticker.Ticker`, under the FIFO real-time policy where the system
+allows it, the collector paused) from ``margin_s`` after the reference's first row. Each
+tick: the plant's reading, the supervised controller's step
+(:class:`~marsecli.safety.supervisor.Supervisor`), the plant's step, and every ``chunk``
+ticks the outlets. The reference trails the healthy arm by the stream's delay
+(:func:`~marsecli.live.mirror_stream.delay_s`, 1.21 s) plus the margin. Before the first
+tick the same controller, supervisor and plant run a few steps on copies (:func:`_warm_up`:
+Numba compiles on a first call).
+
+Faults, handled as the supervisor handles their offline kinds:
+
+* the reference runs dry (the streams are late): it holds its last row, as under a Myo gap
+  (``myo-gap`` of :mod:`marsecli.sim.faults`), and the late rows take over when they come;
+* dry for longer than ``dry_s`` (0.2 s, the longest orientation gap the offline loop bridges,
+  :data:`~marsecli.ingest.myo.MAX_ORIENTATION_GAP_S`), a stream gone or stalled
+  (:meth:`~marsecli.live.myo_input.MyoInput.fault`), or the mirror loop refusing a pose (no
+  feasible swivel angle): a **protective stop**. The stream fault reaches the supervisor as the
+  drop-out it knows: the packet counter it watches stops until it has latched its stop (its
+  ``dropout`` event), then counts on, and the stop runs on the arm's readings. The session ends
+  ``hold_s`` after the arm rests on its brakes.
+"""
+
+import contextlib
+import dataclasses
+import gc
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+from queue import Empty
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.control.base import Reference
+from marsecli.control.controllers import make_controller
+from marsecli.control.fixed_time import SIMULATION
+from marsecli.errors import InputError
+from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
+from marsecli.live.lsl import StreamSpec, outlet
+from marsecli.live.planner import PlannerJob, SharedReference, plan
+from marsecli.live.ticker import Ticker
+from marsecli.robot.arm import Arm
+from marsecli.robot.model import build_model
+from marsecli.safety.supervisor import SafetySettings, Supervisor
+from marsecli.sim.plant import Plant, PlantSettings
+
+__all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_mirror"]
+
+#: Controllers the live loop runs (the MPC ones need their tuned problem: offline only).
+LIVE_CONTROLLERS = ("fxt-sta-ppc", "smc", "smc-erl")
+REFERENCE = StreamSpec("marse-reference", "Position", 7, 1000.0)
+STATE = StreamSpec("marse-state", "Position", 14, 1000.0)
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    """The session's length (s; None: until a stream stops, at most ``longest_s``), the margin
+    before the first tick, the dry spell and hold of the module docstring, the outlets'
+    chunk (ticks) and how long to wait for the first reference row (s)."""
+
+    duration: float | None = None
+    margin_s: float = 0.1
+    dry_s: float = MAX_ORIENTATION_GAP_S
+    hold_s: float = 0.5
+    chunk: int = 10
+    longest_s: float = 600.0
+    start_timeout_s: float = 60.0
+
+
+@dataclass(frozen=True)
+class LiveLog:
+    """Per tick: reference (q, q̇), true and measured joints, commanded torque, whether the
+    reference was held (dry), supervisor mode; the supervisor's events; what ended the
+    session; the schedule's summary."""
+
+    q_ref: NDArray
+    dq_ref: NDArray
+    q: NDArray
+    q_meas: NDArray
+    tau: NDArray
+    held: NDArray
+    mode: NDArray
+    events: list
+    stop_at: float | None
+    cause: str | None
+    timing: dict
+    projected: int = 0
+    recorded: list | None = None
+    record_error: str | None = None
+
+
+_SETTINGS, _PLANT, _SAFETY = LiveSettings(), PlantSettings(), SafetySettings()
+
+
+def run_mirror(
+    arm: Arm,
+    job: dict,
+    controller: str,
+    settings: LiveSettings = _SETTINGS,
+    plant_settings: PlantSettings = _PLANT,
+    safety: SafetySettings = _SAFETY,
+    limits: str = "exercise",
+) -> LiveLog:
+    """The live session of the module docstring, the planner started with ``job`` (the
+    fields of :class:`~marsecli.live.planner.PlannerJob` but the shared reference's); refused
+    before the first tick when the streams cannot be opened or never give a reference."""
+    if controller not in LIVE_CONTROLLERS:
+        raise InputError(
+            f"controller '{controller}' is not run live; choose one of "
+            f"{', '.join(LIVE_CONTROLLERS)}"
+        )
+    dt = 1e-3
+    steps = round((settings.duration or settings.longest_s) / dt) + 1
+    shared = SharedReference(steps, dt)
+    context = multiprocessing.get_context("spawn")
+    queue, stop = context.Queue(), context.Event()
+    planner = context.Process(
+        target=plan,
+        args=(
+            PlannerJob(
+                arm=arm,
+                limits=limits,
+                safety=safety,
+                memory=shared.memory.name,
+                steps=steps,
+                dt=dt,
+                **job,
+            ),
+            queue,
+            stop,
+        ),
+        name="marse-planner",
+        daemon=True,
+    )
+    planner.start()
+    summary: dict = {}
+    try:
+        _started(planner, queue, shared, settings.start_timeout_s + job["timeout"])
+        log = _loop(arm, shared, queue, controller, settings, plant_settings, safety, limits)
+    finally:
+        stop.set()
+        summary = _finished(planner, queue)
+        shared.close(unlink=True)
+    events = sorted(summary.get("events", []) + log.events)
+    return dataclasses.replace(
+        log,
+        events=events,
+        projected=summary.get("projected", 0),
+        recorded=summary.get("recorded"),
+        record_error=summary.get("record_error"),
+    )
+
+
+def _started(planner, queue, shared: SharedReference, timeout: float) -> None:
+    """Wait for the planner's streams and the reference's first row; refuse in one line what
+    stops them."""
+    deadline = time.monotonic() + timeout
+    while shared.ready == 0:
+        try:
+            kind, text = queue.get(timeout=0.01)
+        except Empty:
+            kind, text = None, None
+        if kind in ("error", "fault"):
+            raise InputError(text)
+        if not planner.is_alive():
+            raise InputError("the live planner stopped before the first reference row")
+        if time.monotonic() > deadline:
+            raise InputError(
+                f"no reference within {timeout:g} s: check that all four streams flow (both "
+                "armbands' EMG and orientation)"
+            )
+
+
+def _finished(planner, queue) -> dict:
+    """The planner's summary once it has closed the streams and written the recording."""
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and (planner.is_alive() or not queue.empty()):
+        try:
+            kind, payload = queue.get(timeout=0.1)
+        except Empty:
+            continue
+        if kind == "done":
+            planner.join(timeout=5.0)
+            return payload
+    planner.join(timeout=1.0)
+    return {}
+
+
+def _warm_up(arm, nominal, reference, controller, plant_settings, safety, limits) -> None:
+    """A few steps of the same controller, supervisor and plant on copies, so that their
+    first calls (Numba's compilation, Pinocchio's buffers) happen before the first tick."""
+    first = Reference(
+        reference.q[:1].copy(), reference.dq[:1].copy(), reference.ddq[:1].copy(), reference.dt
+    )
+    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, reference.dt)
+    law = make_controller(
+        controller, nominal, first, None, (arm.torque_min, arm.torque_max), fixed_time=SIMULATION
+    )
+    runner = Supervisor(law, nominal, arm, first, limits, safety, sequence=lambda: plant.sequence)
+    plant.reset(first.q[0], first.dq[0])
+    runner.reset(3)
+    for k in range(3):
+        plant.apply(runner.step(k, *plant.measure()), runner.brakes)
+
+
+def _loop(arm, shared, queue, controller, settings, plant_settings, safety, limits) -> LiveLog:
+    reference = shared.reference
+    dt, steps = reference.dt, len(reference.q)
+    nominal = build_model(arm)
+    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, dt)
+    law = make_controller(
+        controller,
+        nominal,
+        reference,
+        None,
+        (arm.torque_min, arm.torque_max),
+        fixed_time=SIMULATION,
+    )
+    _warm_up(arm, nominal, reference, controller, plant_settings, safety, limits)
+    frozen: list[int] = []  # the packet counter the supervisor sees while a fault stops it
+
+    def sequence() -> int:
+        return frozen[0] if frozen else plant.sequence
+
+    runner = Supervisor(law, nominal, arm, reference, limits, safety, sequence=sequence)
+    ref_out = outlet(REFERENCE, "marse-live-reference", [f"q{j}" for j in range(1, 8)], "rad")
+    state_out = outlet(
+        STATE,
+        "marse-live-state",
+        [f"q{j}" for j in range(1, 8)] + [f"dq{j}" for j in range(1, 8)],
+        "rad",
+    )
+    plant.reset(reference.q[0], reference.dq[0])
+    runner.reset(steps)
+    log = np.zeros((steps, 4, 7))  # q_ref, q, q_meas, tau
+    held = np.zeros(steps, bool)
+    cause, dry, rested = None, 0, None
+    dry_ticks = round(settings.dry_s / dt)
+    chunk = np.zeros((settings.chunk, 21))
+    ticker = Ticker(dt)
+    from marsecli.live.lsl import pylsl
+
+    clock = pylsl().local_clock
+    gc.collect()
+    gc.disable()
+    priority = _realtime()
+    done = steps
+    time.sleep(max(settings.margin_s, 0.0))
+    ticker.start()
+    try:
+        for k in range(steps):
+            ticker.wait(k)
+            if k >= shared.ready and k:  # dry: hold the last row (a Myo gap)
+                reference.q[k] = reference.q[k - 1]
+                reference.dq[k] = 0.0
+                reference.ddq[k] = 0.0
+                held[k], dry = True, dry + 1
+            else:
+                dry = 0
+            if cause is None and (dry > dry_ticks or shared.faulted):
+                cause = (
+                    _fault(queue)
+                    if shared.faulted
+                    else (f"the reference ran dry for {settings.dry_s:g} s (the streams are late)")
+                )
+                frozen.append(plant.sequence)
+            if frozen and runner.mode != 0:
+                frozen.clear()  # the stop is latched: the readings count again
+            q_meas, dq_meas = plant.measure()
+            tau = runner.step(k, q_meas, dq_meas)
+            log[k] = reference.q[k], plant.q, q_meas, tau
+            plant.apply(tau, runner.brakes)
+            row = k % settings.chunk
+            chunk[row, :7] = reference.q[k]
+            chunk[row, 7:14], chunk[row, 14:] = q_meas, dq_meas
+            if row == settings.chunk - 1:
+                stamp = clock()
+                ref_out.push_chunk(chunk[:, :7], stamp)
+                state_out.push_chunk(chunk[:, 7:], stamp)
+            ticker.done(k)
+            if runner.mode == 2 and rested is None:
+                rested = k
+            if rested is not None and (k - rested) * dt >= settings.hold_s:
+                done = k + 1
+                break
+    finally:
+        _normal()
+        gc.enable()
+    if cause is None and runner.stop_at is not None:
+        cause = "the supervisor's own checks"
+    return LiveLog(
+        log[:done, 0],
+        reference.dq[:done].copy(),
+        log[:done, 1],
+        log[:done, 2],
+        log[:done, 3],
+        held[:done],
+        runner.signals(done)["supervisor_mode"][:, 0],
+        list(runner.events),
+        runner.stop_at,
+        cause,
+        {**ticker.summary(), "realtime_priority": priority},
+    )
+
+
+def _fault(queue) -> str:
+    """The planner's word on its fault (it sends it as it raises the flag)."""
+    try:
+        _, text = queue.get(timeout=0.05)
+    except Empty:
+        return "the planner reports a fault"
+    return text
+
+
+def _realtime() -> bool:
+    """Run this thread under the FIFO real-time policy where the system allows (root, or
+    CAP_SYS_NICE): the loop then preempts the machine's other work."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+    except (PermissionError, OSError, AttributeError):
+        return False
+    return True
+
+
+def _normal() -> None:
+    with contextlib.suppress(PermissionError, OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

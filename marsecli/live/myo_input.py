@@ -1,0 +1,108 @@
+"""Two Myo armbands' LSL streams in: resolved and checked before anything starts, polled
+without blocking, every sample kept for the session's recording, and their faults named.
+
+Stamps: a stream's stamps are the times its samples were taken, on the bridge's clock (LSL's
+``local_clock`` for a bridge, the recording's Unix clock for ``marse replay``, which says so in
+the stream's description); the mirror loop computes on them, never on arrival times.
+
+Faults (:meth:`MyoInput.fault`): a stream that goes away (its outlet closed: the bridge quit or
+the device was lost) and a stream that stalls, no sample for ``stall_s`` (a Bluetooth drop-out
+longer than a Myo gap), end the session with a protective stop.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.live.lsl import StreamSpec, inlet, myo_streams, pylsl
+from marsecli.live.mirror_stream import BANDS
+from marsecli.live.replay import QUATERNION_ORDERS
+
+__all__ = ["MyoInput", "Received"]
+
+
+@dataclass
+class Received:
+    """Everything one stream delivered: stamps (s) and values, in arrival order."""
+
+    spec: StreamSpec
+    t: list = field(default_factory=list)
+    values: list = field(default_factory=list)
+    unix: bool = False  # stamps on the Unix clock (a replay) rather than LSL's
+    last_arrival: float | None = None
+
+    def arrays(self) -> tuple[NDArray, NDArray]:
+        return np.asarray(self.t, float), np.asarray(self.values, float).reshape(
+            -1, self.spec.channels
+        )
+
+
+class MyoInput:
+    """The EMG and orientation streams of the upper-arm and forearm armbands named
+    ``names`` (armband → LSL name prefix), resolved within ``timeout`` s."""
+
+    def __init__(
+        self,
+        names: dict[str, str],
+        timeout: float = 5.0,
+        order: str = "wxyz",
+        emg_suffix: str = "-EMG",
+        orientation_suffix: str = "-Orientation",
+        stall_s: float = 0.5,
+    ) -> None:
+        self.stall_s = stall_s
+        self._order = QUATERNION_ORDERS[order]
+        self.streams: dict[tuple[str, str], Received] = {}
+        self.inlets = {}
+        for band in BANDS:
+            for spec in myo_streams(names[band], emg_suffix, orientation_suffix):
+                key = (band, spec.kind)
+                stream = inlet(spec, timeout)
+                clock = stream.info(timeout).desc().child("marse").child_value("clock")
+                self.inlets[key] = stream
+                self.streams[key] = Received(spec, unix=clock == "unix")
+        self._lost: str | None = None
+        self._clock = pylsl().local_clock
+
+    def poll(self, sink) -> None:
+        """Pull what every stream has without waiting; hand each chunk to ``sink(band, kind,
+        stamps, values)`` (orientation as x, y, z, w)."""
+        lsl = pylsl()
+        now = self._clock()
+        for key, stream in self.inlets.items():
+            try:
+                values, stamps = stream.pull_chunk(timeout=0.0, max_samples=512, as_numpy=True)
+            except lsl.LostError:
+                self._lost = self._lost or self.streams[key].spec.name
+                continue
+            if stamps is None or not len(stamps):
+                continue
+            got = self.streams[key]
+            values = np.asarray(values, float)
+            if key[1] == "Orientation":
+                values = values[:, self._order]
+            got.t.extend(np.asarray(stamps, float).tolist())
+            got.values.extend(values)
+            got.last_arrival = now
+            sink(*key, np.asarray(stamps, float), values)
+
+    def fault(self) -> str | None:
+        """What ends the session, in words, or None: a stream gone, or one that stalled."""
+        if self._lost:
+            return f"LSL stream '{self._lost}' went away (its outlet closed)"
+        now = self._clock()
+        for got in self.streams.values():
+            if got.last_arrival is not None and now - got.last_arrival > self.stall_s:
+                return f"LSL stream '{got.spec.name}' stalled: no sample for {self.stall_s:g} s"
+        return None
+
+    def close(self) -> None:
+        for stream in self.inlets.values():
+            stream.close_stream()
+
+    @staticmethod
+    def unix_offset() -> float:
+        """Unix time less LSL's clock, s (to write LSL-clock stamps as Unix ones)."""
+        return time.time() - pylsl().local_clock()

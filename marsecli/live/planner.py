@@ -1,0 +1,180 @@
+"""The mirror loop's planner, in a process of its own beside the 1 kHz loop (two cores, and no
+interpreter lock shared with the loop): it resolves and polls the armbands' streams every
+:data:`POLL_S` without blocking, keeps every sample for the recording, runs the streaming mirror
+reference (:class:`~marsecli.live.mirror_stream.MirrorStream`), passes each new block of 1 kHz
+rows through the supervisor's reference guard (:func:`~marsecli.safety.supervisor.safe_reference`,
+continued from the last row, so a block inside the safe set comes back as given) and writes it
+into the reference the loop reads, in shared memory (:class:`SharedReference`).
+
+It tells the loop (its queue): ``("started", None)`` once the streams are open, ``("error",
+text)`` when they cannot be (before the loop starts) or the mirror loop refuses a pose,
+``("fault", text)`` when a stream goes away or stalls
+(:meth:`~marsecli.live.myo_input.MyoInput.fault`), and at the end ``("done", summary)``: the
+guard's events, the projected samples, the recording's files.
+"""
+
+import time
+from dataclasses import dataclass
+from multiprocessing.shared_memory import SharedMemory
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.control.base import Reference
+from marsecli.errors import MarseError
+from marsecli.safety.supervisor import SafetySettings, safe_reference
+
+__all__ = ["POLL_S", "PlannerJob", "SharedReference", "plan"]
+
+#: How often the planner polls the streams, s.
+POLL_S = 0.005
+
+
+class SharedReference:
+    """A reference of ``steps`` rows at ``dt`` in shared memory: q, q̇, q̈ and the count of rows
+    written (``ready``) and a fault flag, seen by both processes."""
+
+    def __init__(self, steps: int, dt: float, name: str | None = None) -> None:
+        size = (3 * steps * 7 + 2) * 8
+        self.memory = SharedMemory(name=name, create=name is None, size=size)
+        self.steps, self.dt = steps, dt
+        buf = np.ndarray((3 * steps * 7 + 2,), float, self.memory.buf)
+        self._flags = buf[-2:]
+        rows = buf[:-2].reshape(3, steps, 7)
+        self.reference = Reference(rows[0], rows[1], rows[2], dt)
+        if name is None:
+            buf[:] = 0.0
+
+    @property
+    def ready(self) -> int:
+        return int(self._flags[0])
+
+    @ready.setter
+    def ready(self, value: int) -> None:
+        self._flags[0] = value
+
+    @property
+    def faulted(self) -> bool:
+        return bool(self._flags[1])
+
+    def fault(self) -> None:
+        self._flags[1] = 1.0
+
+    def close(self, unlink: bool = False) -> None:
+        del self.reference, self._flags
+        self.memory.close()
+        if unlink:
+            self.memory.unlink()
+
+
+@dataclass(frozen=True)
+class PlannerJob:
+    """What the planner process needs (picklable): the arm, the streams' names and layout,
+    the wrist model, the limits and safety settings, the shared reference's name and size,
+    where to record."""
+
+    arm: object
+    names: dict[str, str]
+    order: str
+    emg_suffix: str
+    orientation_suffix: str
+    timeout: float
+    stall_s: float
+    emg: Path
+    limits: str
+    safety: SafetySettings
+    memory: str
+    steps: int
+    dt: float
+    record: Path | None
+
+
+def plan(job: PlannerJob, queue, stop) -> None:
+    """The planner process (module docstring); ends when ``stop`` is set."""
+    import torch
+
+    from marsecli.live.mirror_stream import MirrorStream
+    from marsecli.live.myo_input import MyoInput
+    from marsecli.live.record import write_capture
+    from marsecli.stages.emg import load_wrist_cnn
+
+    torch.set_num_threads(1)
+    shared = SharedReference(job.steps, job.dt, job.memory)
+    try:
+        cnn, pair, attrs = load_wrist_cnn(job.emg)
+        source = MyoInput(
+            job.names, job.timeout, job.order, job.emg_suffix, job.orientation_suffix, job.stall_s
+        )
+    except MarseError as exc:
+        queue.put(("error", str(exc)))
+        shared.close()
+        return
+    queue.put(("started", None))
+    stream = MirrorStream(job.arm, cnn, pair, attrs["window"], attrs["step"], job.limits)
+    guard = _Guard(shared, job.arm, job.limits, job.safety)
+
+    def sink(band: str, kind: str, t: NDArray, values: NDArray) -> None:
+        if kind == "EMG":
+            stream.push_emg(band, t, values)
+        else:
+            stream.push_orientation(band, t, values)
+
+    failed = False
+    while not stop.is_set():
+        if not failed:
+            try:
+                source.poll(sink)
+                guard.append(*stream.update())
+            except MarseError as exc:
+                failed = True
+                shared.fault()
+                queue.put(("error" if shared.ready == 0 else "fault", str(exc)))
+            fault = source.fault()
+            if fault and not failed:
+                failed = True
+                shared.fault()
+                queue.put(("fault", fault))
+        time.sleep(POLL_S)
+    source.close()
+    summary = {"events": guard.events, "projected": stream.projected, "recorded": None}
+    if job.record is not None:
+        try:
+            summary["recorded"] = write_capture(job.record, source.streams, source.unix_offset())
+        except MarseError as exc:
+            summary["record_error"] = str(exc)
+    queue.put(("done", summary))
+    shared.close()
+
+
+class _Guard:
+    """New rows through the reference guard into the shared reference (module docstring)."""
+
+    def __init__(self, shared: SharedReference, arm, limits: str, safety: SafetySettings):
+        self.shared, self.arm, self.limits, self.safety = shared, arm, limits, safety
+        self.events: list = []
+
+    def append(self, q: NDArray, dq: NDArray, ddq: NDArray) -> None:
+        shared = self.shared
+        ref, at = shared.reference, shared.ready
+        room = len(ref.q) - at
+        if not len(q) or room <= 0:
+            return
+        q, dq, ddq = q[:room], dq[:room], ddq[:room]
+        # The last row leads the block, with the guard's own velocity after it (a difference;
+        # after the first row, the reference's), so the guard continues where it was.
+        lead = 1 if at else 0
+        moved = (ref.q[at - 1] - ref.q[at - 2]) / ref.dt if at >= 2 else ref.dq[0]
+        block = Reference(
+            np.vstack([ref.q[at - lead : at], q]),
+            np.vstack([np.reshape(moved, (1, 7))[:lead], dq]),
+            np.vstack([ref.ddq[at - lead : at], ddq]),
+            ref.dt,
+        )
+        guarded, events = safe_reference(self.arm, block, self.limits, self.safety)
+        shift = (at - lead) * ref.dt
+        self.events += [(t + shift, *rest) for t, *rest in events]
+        ref.q[at : at + len(q)] = guarded.q[lead:]
+        ref.dq[at : at + len(q)] = guarded.dq[lead:]
+        ref.ddq[at : at + len(q)] = guarded.ddq[lead:]
+        shared.ready = at + len(q)
