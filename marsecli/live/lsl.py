@@ -1,12 +1,13 @@
 """Lab Streaming Layer for marse, kept on this machine.
 
 liblsl reads its configuration when it is first used, from the file ``LSLAPICFG`` names: marse
-points it at its own ``lsl_api.cfg`` (beside this module) before pylsl is imported, so every
-stream it resolves or publishes stays on the loopback interface: IPv4 only, the ``machine``
-resolve scope (no multicast leaves the host), outlets listening on 127.0.0.1, streams found by
-asking 127.0.0.1 directly (``KnownPeers``), in marse's own session (``SessionID = marse-live``:
-only marse's streams are seen). The README's "Live in the lab" section says how to reach devices
-elsewhere.
+points it at its own ``lsl_api.cfg`` (beside this module) before pylsl is imported, so nothing
+it sends leaves this machine: IPv4 only, the ``machine`` resolve scope (no multicast or
+broadcast address in use), the query responder on 127.0.0.1, streams found by asking 127.0.0.1
+directly (``KnownPeers``), in marse's own session (``SessionID = marse-live``: only marse's
+streams are seen). liblsl still binds an outlet's data port on every IPv4 interface (its
+``ListenAddress`` covers the query responder only); with no peer but 127.0.0.1 nobody is told
+of it.
 
 Streams (names are options of ``marse live`` and ``marse replay``, with these defaults):
 
@@ -84,8 +85,8 @@ def inlet(spec: StreamSpec, timeout: float):
     info = found[0]
     if info.channel_count() != spec.channels:
         raise InputError(
-            f"LSL stream '{spec.name}' has {info.channel_count()} channels; a {spec.kind} "
-            f"stream has {spec.channels}"
+            f"LSL stream '{spec.name}' has {info.channel_count()} channels; {spec.kind} "
+            f"streams have {spec.channels}"
         )
     stream = lsl.StreamInlet(info, max_buflen=30, recover=False)
     stream.open_stream(timeout)

@@ -142,8 +142,15 @@ def run_mirror(
     planner.start()
     summary: dict = {}
     try:
-        _started(planner, queue, shared, settings.start_timeout_s + job["timeout"])
-        log = _loop(arm, shared, queue, controller, settings, plant_settings, safety, limits)
+        _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
+        timeout = settings.start_timeout_s + job["timeout"]
+        log = _loop(
+            arm,
+            shared,
+            queue,
+            (controller, settings, plant_settings, safety, limits),
+            lambda: _started(planner, queue, shared, timeout),
+        )
     finally:
         stop.set()
         summary = _finished(planner, queue)
@@ -193,24 +200,28 @@ def _finished(planner, queue) -> dict:
     return {}
 
 
-def _warm_up(arm, nominal, reference, controller, plant_settings, safety, limits) -> None:
-    """A few steps of the same controller, supervisor and plant on copies, so that their
-    first calls (Numba's compilation, Pinocchio's buffers) happen before the first tick."""
-    first = Reference(
-        reference.q[:1].copy(), reference.dq[:1].copy(), reference.ddq[:1].copy(), reference.dt
-    )
-    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, reference.dt)
-    law = make_controller(
-        controller, nominal, first, None, (arm.torque_min, arm.torque_max), fixed_time=SIMULATION
-    )
-    runner = Supervisor(law, nominal, arm, first, limits, safety, sequence=lambda: plant.sequence)
-    plant.reset(first.q[0], first.dq[0])
+def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> None:
+    """A few steps of the same controller, supervisor and plant on copies at the middle of the
+    limits, so that their first calls (Numba's compilation, Pinocchio's buffers) are done
+    before the first tick."""
+    box = arm.limits(limits)
+    middle = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
+    still = Reference(middle[None], np.zeros((1, 7)), np.zeros((1, 7)), 1e-3)
+    nominal = build_model(arm)
+    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, still.dt)
+    torque = (arm.torque_min, arm.torque_max)
+    law = make_controller(controller, nominal, still, None, torque, fixed_time=SIMULATION)
+    runner = Supervisor(law, nominal, arm, still, limits, safety, sequence=lambda: plant.sequence)
+    plant.reset(still.q[0])
     runner.reset(3)
     for k in range(3):
         plant.apply(runner.step(k, *plant.measure()), runner.brakes)
 
 
-def _loop(arm, shared, queue, controller, settings, plant_settings, safety, limits) -> LiveLog:
+def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> LiveLog:
+    """Build the plant, controller, supervisor and outlets, wait for the reference
+    (``started``), then tick (module docstring)."""
+    controller, settings, plant_settings, safety, limits = setup
     reference = shared.reference
     dt, steps = reference.dt, len(reference.q)
     nominal = build_model(arm)
@@ -223,7 +234,6 @@ def _loop(arm, shared, queue, controller, settings, plant_settings, safety, limi
         (arm.torque_min, arm.torque_max),
         fixed_time=SIMULATION,
     )
-    _warm_up(arm, nominal, reference, controller, plant_settings, safety, limits)
     frozen: list[int] = []  # the packet counter the supervisor sees while a fault stops it
 
     def sequence() -> int:
@@ -237,6 +247,7 @@ def _loop(arm, shared, queue, controller, settings, plant_settings, safety, limi
         [f"q{j}" for j in range(1, 8)] + [f"dq{j}" for j in range(1, 8)],
         "rad",
     )
+    started()
     plant.reset(reference.q[0], reference.dq[0])
     runner.reset(steps)
     log = np.zeros((steps, 4, 7))  # q_ref, q, q_meas, tau

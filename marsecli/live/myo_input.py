@@ -74,7 +74,7 @@ class MyoInput:
         for key, stream in self.inlets.items():
             try:
                 values, stamps = stream.pull_chunk(timeout=0.0, max_samples=512, as_numpy=True)
-            except lsl.LostError:
+            except lsl.util.LostError:
                 self._lost = self._lost or self.streams[key].spec.name
                 continue
             if stamps is None or not len(stamps):

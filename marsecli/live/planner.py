@@ -28,7 +28,7 @@ from marsecli.safety.supervisor import SafetySettings, safe_reference
 __all__ = ["POLL_S", "PlannerJob", "SharedReference", "plan"]
 
 #: How often the planner polls the streams, s.
-POLL_S = 0.005
+POLL_S = 0.01
 
 
 class SharedReference:

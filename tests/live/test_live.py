@@ -1,0 +1,212 @@
+"""The live mirror loop over LSL on this machine only (marsecli/live/lsl_api.cfg): the streaming
+reference against the offline one, ``marse replay`` into ``marse live mirror`` against
+``simulate --trajectory mirror``, the recorded session re-ingested, a stream that stops, a
+stream of the wrong layout. Every subprocess has a timeout: a hang fails the test."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from marsecli.ingest.myo import read_session, segment_windows
+from marsecli.io.artifacts import read_artifact
+from tests.cli.test_cli import assert_one_line_error, marse
+
+#: What the live reference may differ from the offline one by, rad: the zero-phase filter's
+#: backward pass cut 1 s after each sample (marsecli/live/mirror_stream.py), below half the
+#: 18-bit encoder's step (2.4e-5 rad).
+BOUND = 1e-5
+_TIMEOUT = 600  # s for any one command: the machine is shared
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    root = tmp_path_factory.mktemp("live")
+    out = {"train": root / "train", "mirror": root / "mirror", "emg": root / "emg.h5"}
+    out["model"] = root / "emg_cnn.h5"
+    steps = [
+        ("synth", "myo", "--script", "emg-training", "--repetitions", "2", "--out", out["train"]),
+        ("ingest", "myo", out["train"], "--out", out["emg"]),
+        ("train-emg", out["emg"], "--iterations", "100", "--out", out["model"]),
+        ("synth", "myo", "--script", "mirror", "--seed", "6", "--out", out["mirror"]),
+    ]
+    for args in steps:
+        result = marse(*args)
+        assert result.returncode == 0, result.stderr
+    return out
+
+
+def _names(tag: str) -> tuple[str, ...]:
+    """Stream names of this test run only."""
+    prefix = f"t{os.getpid()}-{tag}"
+    return ("--myo-upper", f"{prefix}-upper", "--myo-fore", f"{prefix}-fore")
+
+
+def _replay(session: Path, names: tuple[str, ...], *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "marsecli", "replay", str(session), "--as-lsl", *names, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _live(files, names, *args) -> subprocess.CompletedProcess:
+    command = ["live", "mirror", *names, "--emg", str(files["model"]), "--json", *map(str, args)]
+    return subprocess.run(
+        [sys.executable, "-m", "marsecli", *command],
+        capture_output=True,
+        text=True,
+        timeout=_TIMEOUT,
+        check=False,
+    )
+
+
+def _finish(replay: subprocess.Popen) -> str:
+    try:
+        _, err = replay.communicate(timeout=_TIMEOUT)
+    finally:
+        replay.kill()
+    return err
+
+
+def test_the_lsl_configuration_keeps_to_this_machine():
+    from marsecli.live.lsl import CONFIG, SESSION_ID, StreamSpec, inlet, outlet, pylsl
+
+    lsl = pylsl()
+    assert os.environ["LSLAPICFG"] == str(CONFIG)
+    spec = StreamSpec(f"t{os.getpid()}-config", "Position", 7, 1000.0)
+    published = outlet(spec, "marse-test", [f"q{j}" for j in range(1, 8)], "rad")
+    stream = inlet(spec, 5.0)
+    info = stream.info(5.0)
+    assert info.session_id() == SESSION_ID  # the packaged file is the one liblsl read
+    assert [s.session_id() for s in lsl.resolve_streams(1.0)] == [SESSION_ID] * len(
+        lsl.resolve_streams(1.0)
+    )
+    wrong = StreamSpec(spec.name, "EMG", 8, 200.0)
+    from marsecli.errors import InputError
+
+    with pytest.raises(InputError, match="has 7 channels; EMG streams have 8"):
+        inlet(wrong, 5.0)
+    del stream, published
+
+
+def test_the_streaming_reference_is_the_offline_one(files, arm):
+    """The samples pushed a few at a time, as a poll finds them: every row within BOUND of
+    the offline reference."""
+    from marsecli.live.mirror_stream import MirrorStream
+    from marsecli.sim.references import mirror_reference
+    from marsecli.stages.emg import load_wrist_cnn
+
+    session = read_session(files["mirror"], need=("upperarm", "forearm"))
+    offline = mirror_reference(arm, session, files["model"], 1e-3, "exercise")
+    cnn, pair, attrs = load_wrist_cnn(files["model"])
+    stream = MirrorStream(arm, cnn, pair, attrs["window"], attrs["step"], "exercise")
+    bands = session.bands
+    first = min(min(b.emg_t[0], b.imu_clock.t[0]) for b in bands.values())
+    sent = {(band, kind): 0 for band in bands for kind in ("emg", "imu")}
+    rows = []
+    for now in np.arange(first, first + 8.0, 0.005):
+        for band, b in bands.items():
+            for kind, t, values in (("emg", b.emg_t, b.emg), ("imu", b.imu_clock.t, b.quat)):
+                due = int(np.searchsorted(t, now, side="right"))
+                a, sent[(band, kind)] = sent[(band, kind)], due
+                push = stream.push_emg if kind == "emg" else stream.push_orientation
+                push(band, t[a:due], values[a:due])
+        q, dq, _ = stream.update()
+        rows.append((q, dq))
+    q = np.vstack([r[0] for r in rows])
+    dq = np.vstack([r[1] for r in rows])
+    assert len(q) > 6000  # 8 s of samples, less the stream's delay
+    assert np.abs(q - offline.q[: len(q)]).max() < BOUND
+    assert np.abs(dq - offline.dq[: len(q)]).max() < 1e-3
+
+
+def _compare(files, tmp_path, seconds: float) -> dict:
+    """Replay the mirror session into the live loop for ``seconds``; the live reference against
+    the supervised offline trial's, and the recording against the session."""
+    names = _names(f"run{int(seconds)}")
+    replay = _replay(files["mirror"], names)
+    log, record = tmp_path / "live.h5", tmp_path / "recorded"
+    result = _live(files, names, "--duration", seconds, "--out", log, "--record", record)
+    _finish(replay)
+    assert result.returncode == 0, result.stderr
+    assert "protective stop" not in result.stderr and "Traceback" not in result.stderr
+    trial = tmp_path / "offline.h5"
+    offline = marse(
+        "simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--supervisor",
+        "--recording", files["mirror"], "--emg", files["model"], "--out", trial,
+    )  # fmt: skip
+    assert offline.returncode == 0, offline.stderr
+    live = read_artifact(log, "marse.live/1")
+    q_ref = live.data["q_ref"]
+    assert len(q_ref) == round(seconds * 1000) + 1
+    reference = read_artifact(trial, "marse.trial/1").data["q_ref"][: len(q_ref)]
+    error = np.abs(q_ref - reference).max()
+    assert error < BOUND, error
+    assert not live.data["held"].any() and live.attrs["protective_stop_s"] is None
+    # The recording re-ingests to the windows of the session it was replayed from.
+    again = read_session(record, need=("upperarm", "forearm"))
+    source = read_session(files["mirror"], need=("upperarm", "forearm"))
+    for band in ("upperarm", "forearm"):
+        ours, _ = segment_windows(again.bands[band], None, 40, 10)
+        theirs, _ = segment_windows(source.bands[band], None, 40, 10)
+        n = len(ours["t"])
+        assert n > 20 * seconds  # 20 windows a second
+        assert np.array_equal(ours["start"], theirs["start"][:n])
+        assert np.array_equal(ours["mav"], theirs["mav"][:n])
+        assert np.array_equal(ours["wl"], theirs["wl"][:n])
+        assert np.abs(ours["t"] - theirs["t"][:n]).max() < 2e-6
+    return {"error": error, **live.attrs["ticks"]}
+
+
+def test_replay_into_live_mirror_reproduces_the_offline_reference(files, tmp_path):
+    _compare(files, tmp_path, 3.0)
+
+
+@pytest.mark.slow
+def test_twenty_seconds_of_replay_into_live_mirror(files, tmp_path):
+    """The whole 20 s session (the loop's ticks cover it less the stream's delay)."""
+    measured = _compare(files, tmp_path, 18.5)
+    print(measured)
+
+
+def test_a_stream_that_stops_ends_in_a_protective_stop(files, tmp_path):
+    names = _names("stop")
+    replay = _replay(files["mirror"], names, "--duration", "8", "--linger", "0")
+    log = tmp_path / "live.h5"
+    result = _live(files, names, "--duration", "15", "--out", log)
+    _finish(replay)
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1 and "protective stop" in warning[0]
+    assert "went away" in warning[0] or "stalled" in warning[0] or "ran dry" in warning[0]
+    live = read_artifact(log, "marse.live/1")
+    assert live.data["supervisor_mode"][-1] == 2  # resting on the brakes
+    assert live.attrs["events"].get("stop-complete") == 1
+    assert len(live.data["q_ref"]) < 15_000  # ended after the stop, not at --duration
+
+
+def test_a_stream_of_the_wrong_layout_is_refused_before_the_loop(files, tmp_path):
+    from marsecli.live.lsl import pylsl
+
+    lsl = pylsl()
+    names = _names("bad")
+    bad = lsl.StreamOutlet(lsl.StreamInfo(f"{names[1]}-EMG", "EMG", 6, 200.0, "float32", "bad"))
+    log = tmp_path / "live.h5"
+    result = _live(files, names, "--duration", "2", "--timeout", "10", "--out", log)
+    assert_one_line_error(result, "has 6 channels; EMG streams have 8")
+    assert not log.exists()
+    del bad
+
+
+def test_refusals(files, tmp_path):
+    assert_one_line_error(marse("replay", files["mirror"]), "--as-lsl")
+    names = _names("none")
+    result = _live(files, names, "--controller", "mpc", "--duration", "1")
+    assert_one_line_error(result, "not run live")
+    assert_one_line_error(_live(files, names, "--quaternion-order", "zyx"), "wxyz")
