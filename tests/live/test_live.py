@@ -169,8 +169,8 @@ def test_replay_into_live_mirror_reproduces_the_offline_reference(files, tmp_pat
 
 @pytest.mark.slow
 def test_twenty_seconds_of_replay_into_live_mirror(files, tmp_path):
-    """The whole 20 s session (the loop's ticks cover it less the stream's delay)."""
-    measured = _compare(files, tmp_path, 18.5)
+    """The 20 s session: 16 s of ticks (the reference trails the streams by 1.3 s or more)."""
+    measured = _compare(files, tmp_path, 16.0)
     print(measured)
 
 
