@@ -56,7 +56,8 @@ def live_mirror(
     ),
     controller: Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl.")] = "fxt-sta-ppc",
     duration: Annotated[
-        float | None, typer.Option(help="Seconds of therapy (default: until a stream stops).")
+        float | None,
+        typer.Option(help="Seconds of therapy (default: until a stream stops, at most 300)."),
     ] = None,
     out: Annotated[
         Path | None, typer.Option(help="Write the session's log (marse.live/1, HDF5).")

@@ -70,7 +70,7 @@ class LiveSettings:
     dry_s: float = MAX_ORIENTATION_GAP_S
     hold_s: float = 0.5
     chunk: int = 10
-    longest_s: float = 600.0
+    longest_s: float = 300.0
     start_timeout_s: float = 60.0
 
 
