@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
+from marsecli.io.contracts import LIVE
 
 live_app = typer.Typer(
     help="Run the therapy loop live from Lab Streaming Layer streams (this machine only).",
@@ -60,7 +61,7 @@ def live_mirror(
         typer.Option(help="Seconds of therapy (default: until a stream stops, at most 300)."),
     ] = None,
     out: Annotated[
-        Path | None, typer.Option(help="Write the session's log (marse.live/1, HDF5).")
+        Path | None, typer.Option(help=f"Write the session's log ({LIVE.schema}, HDF5).")
     ] = None,
     record: Annotated[
         Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")

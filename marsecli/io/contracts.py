@@ -99,6 +99,7 @@ MPC = Contract("mpc", 1, "Tuned MPC terminal ingredients: K_mpc, eta, P, termina
 TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
 DISTURBANCE = Contract("disturbance", 1, "The sparse GP disturbance model of the learning MPC.")
 TRIAL = Contract("trial", 1, "One closed-loop trial at 1 kHz, logged step by step.")
+LIVE = Contract("live", 1, "A live mirror-therapy session's log at 1 kHz, as the loop ran it.")
 SWEEP = Contract("sweep", 1, "A sweep's table: one row of metrics per grid task.")
 SWEEP_JOURNAL = Contract("sweep-journal", 1, "The JSON-lines journal of a running sweep.")
 
@@ -116,6 +117,7 @@ CONTRACTS: tuple[Contract, ...] = (
     TUBE,
     DISTURBANCE,
     TRIAL,
+    LIVE,
     SWEEP,
     SWEEP_JOURNAL,
 )

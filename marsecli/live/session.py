@@ -1,6 +1,6 @@
 """The stages of ``marse live mirror`` and ``marse replay --as-lsl``: inputs read and checked,
-the loop run, its log written as a ``marse.live/1`` artifact and the armbands' streams recorded
-(:mod:`marsecli.live.record`)."""
+the loop run, its log written as a live artifact (``contracts.LIVE``) and the armbands' streams
+recorded (:mod:`marsecli.live.record`)."""
 
 from collections import Counter
 from pathlib import Path
@@ -10,14 +10,13 @@ import numpy as np
 from marsecli.errors import InputError
 from marsecli.ingest.myo import read_session
 from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.contracts import LIVE
 from marsecli.live.mirror_loop import LiveSettings, run_mirror
 from marsecli.live.mirror_stream import delay_s
 from marsecli.live.replay import myo_tracks, replay
 from marsecli.robot.arm import Arm
 
-__all__ = ["LIVE_SCHEMA", "live_mirror", "replay_session"]
-
-LIVE_SCHEMA = "marse.live/1"
+__all__ = ["live_mirror", "replay_session"]
 
 
 def live_mirror(
@@ -91,7 +90,7 @@ def live_mirror(
             "streams": names,
             "event_log": [[float(t), code, int(j) + 1, float(v)] for t, code, j, v in log.events],
         }
-        write_artifact(Path(out), Artifact(LIVE_SCHEMA, data, units, attrs=attrs_out))
+        write_artifact(Path(out), Artifact(LIVE.schema, data, units, attrs=attrs_out))
         result["out"] = str(out)
     if record is not None:
         if log.record_error:
