@@ -7,8 +7,9 @@ synthetic subject's natural reaches (:mod:`marsecli.human.motion`), generated on
 Figures so far (chapter 3):
 
 * GP single query (3.53) vs scikit-learn's ``GaussianProcessRegressor.predict`` on the same model
-  — target ≤ 10 µs;
-* GP batched throughput vs the same scikit-learn model — target ≥ 10⁶ queries/s;
+  — target ≤ 5 µs;
+* GP batched throughput vs the same scikit-learn model (same kernel and training points, both
+  with the BLAS threads the process has) — target ≥ 3× scikit-learn's;
 * GP training (100 initial models → 4 elite × 500 iterations) vs scikit-learn's ``fit`` with 4
   L-BFGS starts on the same 20 points — target ≤ 5 s;
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
@@ -119,21 +120,22 @@ def run_bench(
     results["gp_single_query"] = _row(
         ours_one,
         ref_one,
-        "<= 10 us",
-        ours_one <= 10e-6,
+        "<= 5 us",
+        ours_one <= 5e-6,
         f"ours {ours_one * 1e6:.2f} us, scikit-learn {ref_one * 1e6:.1f} us",
     )
 
     queries = h[np.random.default_rng(seed).integers(0, n, batch)]
     ours_batch = _best(lambda: model.predict(queries), repeats)
-    ref_batch = _best(lambda: twin.predict(queries), 1)
+    ref_batch = _best(lambda: twin.predict(queries), 2)
     rate = batch / ours_batch
     results["gp_batch_throughput"] = _row(
         ours_batch,
         ref_batch,
-        ">= 1e6 queries/s",
-        rate >= 1e6,
-        f"ours {rate:.3g} /s, scikit-learn {batch / ref_batch:.3g} /s",
+        ">= 3x scikit-learn's queries/s",
+        ref_batch >= 3 * ours_batch,
+        f"ours {rate:.3g} /s, scikit-learn {batch / ref_batch:.3g} /s "
+        f"({ref_batch / ours_batch:.1f}x)",
     )
 
     arm = ets_marse()

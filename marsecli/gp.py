@@ -4,12 +4,34 @@ models with its analytic gradient, and Adam ascent on it.
 
 Kernel (3.49)/(4.29): ``k(a, b) = σ_f² exp(−½ Σ_d (a_d − b_d)²/l_d²) + σ_n² δ_ab``, hyperparameters
 as logs ``θ = [log σ_f, log l₁…l_D, log σ_n]`` (any input dimension D).
+
+Prediction of one model from inputs centred on ``c`` and scaled by 1/l (x̃ = (x − c)/l): the
+batched mean and standard deviation (:func:`se_predict`, blocks of queries through preallocated
+buffers, ``−½‖h̃ − x̃ᵢ‖² = h̃·x̃ᵢ − ½‖h̃‖² − ½‖x̃ᵢ‖²`` by one matrix product per block) and the
+compiled single-query mean (:func:`se_mean_one`).
 """
 
-import numpy as np
-from numpy.typing import ArrayLike, NDArray
+import math
 
-__all__ = ["adam_ascent", "log_marginal_likelihood", "se_kernel", "unpack"]
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.blas import dtrsm
+
+__all__ = [
+    "adam_ascent",
+    "log_marginal_likelihood",
+    "se_kernel",
+    "se_mean_one",
+    "se_predict",
+    "unpack",
+]
+
+#: Queries per block of :func:`se_predict` (its buffers stay in the cache).
+BLOCK = 2048
+#: The least log kernel value of :func:`se_predict`: below, exp gives subnormal numbers, which
+#: slow every later operation a hundredfold; the mean moves by less than 1e-250.
+LOG_FLOOR = -600.0
 
 
 def unpack(theta: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -25,6 +47,70 @@ def se_kernel(a: NDArray, b: NDArray, sf, ls: NDArray) -> NDArray:
     d2 = np.sum(a * a, -1)[..., :, None] + np.sum(b * b, -1)[..., None, :]
     d2 = d2 - 2.0 * a @ np.swapaxes(b, -1, -2)
     return np.asarray(sf)[..., None, None] ** 2 * np.exp(-0.5 * np.maximum(d2, 0.0))
+
+
+def se_predict(
+    h: NDArray,
+    centre: NDArray,
+    inv_l: NDArray,
+    scaled: NDArray,
+    log_sf2: float,
+    alpha: NDArray,
+    chol: NDArray | None = None,
+    prior_var: float = 0.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Mean ``k_d α`` and, with ``chol``, the standard deviation ``√(prior_var − ‖L⁻¹k_dᵀ‖²)``
+    for queries ``h (N, D)``; training inputs ``scaled (p, D)`` as x̃, kernel amplitude
+    ``log σ_f²``, ``alpha`` (p,) and the Cholesky factor ``chol`` (p, p) of the covariance.
+
+    Per block of :data:`BLOCK` queries the kernel row is one product, two broadcast sums, a
+    clip (the squared distance is ≥ 0; :data:`LOG_FLOOR`) and one ``exp`` in place, ``log σ_f²``
+    folded in."""
+    n, p = len(h), len(scaled)
+    mean = np.empty(n)
+    std = None if chol is None else np.empty(n)
+    offset = log_sf2 - 0.5 * np.einsum("ij,ij->i", scaled, scaled)  # log σ_f² − ½‖x̃ᵢ‖²
+    size = max(min(BLOCK, n), 1)
+    hs, half, flat = np.empty((size, h.shape[1])), np.empty(size), np.empty(size * p)
+    for first in range(0, n, size):
+        last = min(first + size, n)
+        b = last - first
+        hb, nb = hs[:b], half[:b]
+        kb = flat[: b * p].reshape(p, b).T  # (b, p) in Fortran order, as LAPACK's trsm takes it
+        np.subtract(h[first:last], centre, out=hb)
+        np.multiply(hb, inv_l, out=hb)
+        np.matmul(hb, scaled.T, out=kb)
+        np.einsum("ij,ij->i", hb, hb, out=nb)
+        nb *= -0.5
+        kb += nb[:, None]
+        kb += offset
+        np.clip(kb, min(LOG_FLOOR, log_sf2), log_sf2, out=kb)
+        np.exp(kb, out=kb)
+        np.matmul(kb, alpha, out=mean[first:last])
+        if std is not None:  # the rows of k_d L⁻ᵀ, in place
+            v = dtrsm(1.0, chol, kb, side=1, lower=1, trans_a=1, overwrite_b=1)
+            var = np.einsum("ij,ij->i", v, v, out=nb)
+            np.subtract(prior_var, var, out=var)
+            np.sqrt(np.maximum(var, 0.0, out=var), out=std[first:last])
+    return mean, std
+
+
+@njit(cache=True)
+def se_mean_one(h, centre, inv_l, scaled, weights):
+    """Mean ``Σᵢ wᵢ exp(−½‖h̃ − x̃ᵢ‖²)`` for one query ``h (D,)`` with ``weights = σ_f² α``:
+    one compiled pass, nothing allocated but the scaled query."""
+    d = h.size
+    hs = np.empty(d)
+    for j in range(d):
+        hs[j] = (h[j] - centre[j]) * inv_l[j]
+    total = 0.0
+    for i in range(scaled.shape[0]):
+        s = 0.0
+        for j in range(d):
+            t = hs[j] - scaled[i, j]
+            s += t * t
+        total += weights[i] * math.exp(-0.5 * s)
+    return total
 
 
 def log_marginal_likelihood(

@@ -12,10 +12,10 @@ the final model is the elite member with the smallest validation RMS.
 
 Prediction: mean (3.53) ``k_d α`` with ``α = Υ⁻¹Ψ``, variance (3.54) ``k(h, h) − k_d Υ⁻¹ k_dᵀ``
 (including the noise term, as (3.49) puts it in k). :meth:`SwivelGP.predict_one` is the
-allocation-free single-query path used online; :meth:`SwivelGP.predict` the batched one.
+compiled single-query path used online; :meth:`SwivelGP.predict` the batched one, in blocks
+through preallocated buffers (:mod:`marsecli.gp`).
 """
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +23,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
-from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
+from marsecli.gp import (
+    adam_ascent,
+    log_marginal_likelihood,
+    se_kernel,
+    se_mean_one,
+    se_predict,
+    unpack,
+)
 
 __all__ = ["SwivelGP", "TrainingReport", "train_swivel_gp"]
 
@@ -62,23 +69,16 @@ class SwivelGP:
         return model
 
     def _prepare(self) -> None:
-        """Constants and buffers of the single-query path (kept on the frozen instance).
-
-        With inputs centred on ``c`` and scaled by 1/l, ``exp(−½‖x̃ᵢ − h̃‖²)`` factors into
-        ``exp(−½‖h̃‖²) · exp(−½‖x̃ᵢ‖²) · exp(x̃ᵢ·h̃)``: one mat-vec, one exp and two dots per query.
-        """
+        """Constants of prediction (kept on the frozen instance): the inputs centred on their
+        mean and scaled by 1/l, and σ_f² α (:func:`marsecli.gp.se_predict`)."""
         sf, ls, _ = unpack(self.theta)
         centre = self.x.mean(0)
         inv_l = 1.0 / ls
-        scaled = (self.x - centre) * inv_l
-        weights = self.alpha * sf**2 * np.exp(-0.5 * np.sum(scaled * scaled, 1))
         for name, value in (
             ("_centre", centre),
             ("_inv_l", inv_l),
-            ("_scaled", scaled),
-            ("_weights", weights),
-            ("_h", np.empty(N_INPUTS)),
-            ("_z", np.empty(len(self.x))),
+            ("_scaled", (self.x - centre) * inv_l),
+            ("_weights", self.alpha * sf**2),
         ):
             object.__setattr__(self, name, value)
 
@@ -97,30 +97,23 @@ class SwivelGP:
             raise InputError(
                 f"swivel GP inputs need {N_INPUTS} columns [wx, wy, wz, alpha, beta, gamma]"
             )
-        sf, ls, sn = unpack(self.theta)
-        kd = se_kernel(h, self.x, sf, ls)  # (N, p)
-        mean = kd @ self.alpha
-        if not return_std:
-            return mean
-        v = np.linalg.solve(self.chol, kd.T)  # (p, N)
-        var = sf**2 + sn**2 - np.sum(v * v, axis=0)
-        return mean, np.sqrt(np.maximum(var, 0.0))
+        sf, _, sn = unpack(self.theta)
+        mean, std = se_predict(
+            h,
+            self._centre,
+            self._inv_l,
+            self._scaled,
+            2.0 * float(self.theta[0]),
+            self.alpha,
+            self.chol if return_std else None,
+            float(sf**2 + sn**2),
+        )
+        return (mean, std) if return_std else mean
 
     def predict_one(self, h: NDArray[np.float64]) -> float:
-        """Mean (3.53) for one input ``(6,)``: the online path, no array allocation per call.
-
-        Beyond 37 length-scales from the data every kernel value is below 1e-300 and the mean
-        is the prior's, 0.
-        """
-        hs, z = self._h, self._z
-        np.subtract(h, self._centre, out=hs)
-        np.multiply(hs, self._inv_l, out=hs)
-        q = float(hs @ hs)
-        if q > 1400.0:
-            return 0.0
-        np.dot(self._scaled, hs, out=z)
-        np.exp(z, out=z)
-        return math.exp(-0.5 * q) * float(z @ self._weights)
+        """Mean (3.53) for one input ``(6,)``: the online path, one compiled call
+        (:func:`marsecli.gp.se_mean_one`)."""
+        return se_mean_one(h, self._centre, self._inv_l, self._scaled, self._weights)
 
 
 @dataclass(frozen=True)

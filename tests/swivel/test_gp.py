@@ -6,7 +6,7 @@ from scipy.optimize import approx_fprime
 
 from marsecli.bench import sklearn_twin
 from marsecli.errors import InputError, SchemaError
-from marsecli.gp import log_marginal_likelihood
+from marsecli.gp import BLOCK, log_marginal_likelihood, se_kernel, unpack
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.swivel.gp import SwivelGP, train_swivel_gp
 from marsecli.swivel.store import load_gp, save_gp
@@ -39,6 +39,29 @@ def test_same_mean_and_variance_as_scikit_learn(seed):
     ] == pytest.approx(twin.log_marginal_likelihood_value_, abs=1e-9)
     single = np.array([model.predict_one(row) for row in h[20:]])
     np.testing.assert_allclose(single, mean, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_blocked_prediction_equals_the_kernel_algebra(seed):
+    """Mean and variance in blocks (several, the last one partial), one query and none, against
+    (3.53)–(3.54) from the kernel matrix and a dense solve, to 1e-12; the single query too."""
+    h, psi = _data(n=2 * BLOCK + 321, seed=seed)
+    h[-300:, :3] += 3.0  # far from the data: the kernel underflows, the mean is the prior's
+    rng = np.random.default_rng(seed)
+    theta = np.r_[
+        np.log(rng.uniform(0.5, 2)), np.log(rng.uniform(0.2, 2, 6)), np.log(rng.uniform(0.02, 0.2))
+    ]
+    model = SwivelGP.from_data(h[:20], psi[:20], theta)
+    sf, ls, sn = unpack(theta)
+    kd = se_kernel(h, model.x, sf, ls)
+    v = np.linalg.solve(model.chol, kd.T)
+    mean, std = model.predict(h, return_std=True)
+    np.testing.assert_allclose(mean, kd @ model.alpha, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(std**2, sf**2 + sn**2 - np.sum(v * v, 0), atol=1e-12, rtol=0)
+    np.testing.assert_allclose(model.predict(h[7]), mean[7:8], atol=1e-12, rtol=0)
+    assert model.predict(np.empty((0, 6))).shape == (0,)
+    single = np.array([model.predict_one(row) for row in h[::37]])
+    np.testing.assert_allclose(single, mean[::37], atol=1e-12, rtol=0)
 
 
 def test_gp_reproduces_its_training_points_without_noise():
