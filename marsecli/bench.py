@@ -13,7 +13,10 @@ Figures so far (chapter 3):
 * GP training (100 initial models → 4 elite × 500 iterations) vs scikit-learn's ``fit`` with 4
   L-BFGS starts on the same 20 points — target ≤ 5 s;
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
-  ≥ 20× faster than both.
+  ≥ 20× faster than both;
+* each of those two baselines per query (compiled, T3.3's iterations and tolerances) vs the
+  thesis's 0.81 and 1.44 ms (T3.3, fixed figures) — target: at or below them, so that T3.3
+  compares methods, not interpreters.
 
 Chapter 3's control, on the 16 s infinity exercise of the simulated plant (1 s with ``--quick``),
 the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η repaired):
@@ -169,8 +172,28 @@ def run_bench(
         f"Jacobian {jac * 1e3:.3f} ms, discomfort {dis * 1e3:.3f} ms, GP {gp_seq * 1e3:.4f} ms "
         f"({slower:.0f}x)",
     )
+    results.update(_baseline_rows(jac, dis))
     results.update(_control_rows(quick, config))
     return results
+
+
+#: The baselines' online time per query in T3.3 (s): Jacobian, discomfort.
+THESIS_BASELINES = {"jacobian": 0.81e-3, "discomfort": 1.44e-3}
+
+
+def _baseline_rows(jacobian: float, discomfort: float) -> dict:
+    """Per-query time of each baseline against the thesis's (module docstring)."""
+    rows = {}
+    for name, ours in (("jacobian", jacobian), ("discomfort", discomfort)):
+        thesis = THESIS_BASELINES[name]
+        rows[f"{name}_query"] = _row(
+            ours,
+            thesis,
+            f"<= {thesis * 1e3:.2f} ms (thesis T3.3)",
+            ours <= thesis,
+            f"ours {ours * 1e3:.3f} ms, thesis {thesis * 1e3:.2f} ms",
+        )
+    return rows
 
 
 def _control_rows(quick: bool, config: Path) -> dict:

@@ -18,7 +18,8 @@ median training target: the online step α_ψ = 0.1 of T3.3 is then a Newton ste
 
 Online (:class:`DiscomfortIK`): (3.46) descends f from the previous solution (the first from 0),
 ``ψ ← ψ − α_ψ f'(ψ)`` — (3.46) is printed with +, which would climb f — with f' by central
-differences, until the step is below 10⁻⁶ rad or after 30 iterations (T3.3).
+differences, until the step is below 10⁻⁶ rad or after 30 iterations (T3.3); compiled
+(:func:`marsecli.swivel.compiled.descend`).
 """
 
 from dataclasses import dataclass
@@ -26,16 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from marsecli.angles import wrap
-from marsecli.errors import MarseError
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import hik
 from marsecli.robot.kinematics import euler_to_rotation
+from marsecli.swivel.compiled import ELBOW_WEIGHT, THETA_M, descend, mdh_table
 
 __all__ = ["GRID", "DiscomfortIK", "DiscomfortWeights", "discomfort", "discomfort_terms"]
 
-THETA_M = np.radians([5.0, 5.0, 0.0, 90.0, 0.0, 0.0, 0.0])
-ELBOW_MASS, GRAVITY = 5.0, 9.81
 GRID = np.radians(np.arange(-180.0, 180.0, 2.0))
 
 
@@ -62,7 +60,7 @@ def discomfort_terms(arm: Arm, h: NDArray, psi: NDArray) -> tuple[NDArray, NDArr
     ``h`` ``(…, 6)`` at swivel angles ``psi`` ``(…)``; NaN where the posture is unreachable."""
     q = hik(arm, h[..., :3], euler_to_rotation(h[..., 3], h[..., 4], h[..., 5]), psi)
     height = -(arm.d_s + arm.d_e * np.cos(q[..., 1]))  # (3.44)
-    return (q - THETA_M) ** 2, ELBOW_MASS * GRAVITY * height
+    return (q - THETA_M) ** 2, ELBOW_WEIGHT * height
 
 
 def discomfort(arm: Arm, weights: DiscomfortWeights, h: ArrayLike, psi: ArrayLike) -> NDArray:
@@ -88,6 +86,8 @@ class DiscomfortIK:
     delta: float = 1e-6
 
     def __post_init__(self) -> None:
+        self._table = mdh_table(self.arm)
+        self._weights = self.weights.as_vector()
         self.reset()
 
     def reset(self) -> None:
@@ -96,19 +96,14 @@ class DiscomfortIK:
 
     def swivel(self, h: ArrayLike) -> float:
         """The swivel angle for one target ``(6,)``, warm-started from the previous one."""
-        h = np.asarray(h, float)
-        pair = np.broadcast_to(h, (2, 6))
-        psi = self.psi
-        for _ in range(self.max_iterations):
-            try:
-                lo, hi = discomfort(
-                    self.arm, self.weights, pair, np.array([psi - self.delta, psi + self.delta])
-                )
-            except MarseError:
-                break
-            move = self.step * (hi - lo) / (2 * self.delta)
-            psi = float(wrap(psi - move))
-            if abs(move) < self.tolerance:
-                break
-        self.psi = psi
-        return psi
+        self.psi = descend(
+            self._table,
+            self._weights,
+            np.asarray(h, float),
+            float(self.psi),
+            self.step,
+            self.tolerance,
+            self.max_iterations,
+            self.delta,
+        )
+        return self.psi

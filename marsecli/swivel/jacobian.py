@@ -4,7 +4,8 @@ For each target in sequence, the first four joints iterate ``θ ← θ + α_w J�
 the pseudo-inverse ``J⁺ = Jᵀ(JJᵀ)⁻¹`` (3.40) of the 3×4 positional Jacobian (3.41), from the
 previous target's solution (the first from [5, 5, 0, 90]°), until ``‖e_w‖ < 10⁻¹⁵`` m or 30
 iterations (T3.3, α_w = 0.01). The last three joints then follow from the orientation (3.30), and
-the swivel angle is read off the resulting posture (3.31)–(3.34).
+the swivel angle is read off the resulting posture (3.31)–(3.34). The iteration is compiled
+(:func:`marsecli.swivel.compiled.newton`).
 """
 
 from dataclasses import dataclass
@@ -14,7 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import orientation_joints, swivel_angle
-from marsecli.robot.kinematics import elbow_position, position_jacobian, wrist_position
+from marsecli.robot.kinematics import elbow_position, wrist_position
+from marsecli.swivel.compiled import mdh_table, newton
 
 __all__ = ["JacobianIK"]
 
@@ -30,6 +32,7 @@ class JacobianIK:
     first_guess_deg: tuple[float, float, float, float] = (5.0, 5.0, 0.0, 90.0)
 
     def __post_init__(self) -> None:
+        self._table = mdh_table(self.arm)
         self.reset()
 
     def reset(self) -> None:
@@ -38,16 +41,11 @@ class JacobianIK:
 
     def solve(self, wrist: ArrayLike) -> NDArray[np.float64]:
         """θ₁…θ₄ for one wrist target ``(3,)`` m, warm-started from the previous solution."""
-        q = self.q14
         target = np.asarray(wrist, float)
-        for _ in range(self.max_iterations):
-            error = target - wrist_position(self.arm, q)
-            if np.linalg.norm(error) < self.tolerance:
-                break
-            jac = position_jacobian(self.arm, q)
-            q = q + self.gain * jac.T @ np.linalg.solve(jac @ jac.T, error)
-        self.q14 = q
-        return q
+        self.q14 = newton(
+            self._table, self.q14, target, self.gain, self.tolerance, self.max_iterations
+        )
+        return self.q14
 
     def swivel(self, h: ArrayLike) -> float:
         """The swivel angle of the posture reached for target ``h = [w, o]`` (6,); the method

@@ -3,8 +3,17 @@
 import numpy as np
 import pytest
 
+from marsecli.angles import wrap
+from marsecli.errors import MarseError
 from marsecli.robot.hik import swivel_angle
-from marsecli.robot.kinematics import euler_to_rotation, forward_kinematics, wrist_position
+from marsecli.robot.kinematics import (
+    euler_to_rotation,
+    forward_kinematics,
+    position_jacobian,
+    wrist_position,
+)
+from marsecli.swivel.compiled import _discomfort as compiled_discomfort
+from marsecli.swivel.compiled import mdh_table
 from marsecli.swivel.discomfort import GRID, DiscomfortIK, DiscomfortWeights, discomfort
 from marsecli.swivel.discomfort_tuning import tune_discomfort
 from marsecli.swivel.jacobian import JacobianIK
@@ -96,3 +105,65 @@ def test_jacobian_swivel_is_read_off_its_posture(arm):
     q = solver.q14
     pose = forward_kinematics(arm, np.r_[q, 0, 0, 0])
     assert psi == pytest.approx(float(swivel_angle(pose.shoulder, pose.elbow, pose.wrist)))
+
+
+def _newton_reference(arm, q, target, gain=0.01, tolerance=1e-15, iterations=30):
+    """The Newton–Raphson of (3.39)–(3.41) on the batched kinematics, step by step."""
+    for _ in range(iterations):
+        error = target - wrist_position(arm, q)
+        if np.linalg.norm(error) < tolerance:
+            break
+        jac = position_jacobian(arm, q)
+        q = q + gain * jac.T @ np.linalg.solve(jac @ jac.T, error)
+    return q
+
+
+def _descent_reference(arm, weights, h, psi, step=0.1, tolerance=1e-6, iterations=30, delta=1e-6):
+    """The descent (3.46) on the batched discomfort (3.42), step by step."""
+    pair = np.broadcast_to(h, (2, 6))
+    for _ in range(iterations):
+        try:
+            lo, hi = discomfort(arm, weights, pair, np.array([psi - delta, psi + delta]))
+        except MarseError:
+            break
+        move = step * (hi - lo) / (2 * delta)
+        psi = float(wrap(psi - move))
+        if abs(move) < tolerance:
+            break
+    return psi
+
+
+def test_compiled_jacobian_equals_the_batched_kinematics(arm):
+    """Each call of the compiled Newton–Raphson gives what the same algorithm on the batched
+    kinematics gives from the same start, to 1e-12, along a sequence of reachable targets (each
+    warm-started from the previous solution)."""
+    jac = JacobianIK(arm)
+    for row in _targets(arm, 300, seed=11):
+        q = _newton_reference(arm, jac.q14, row[:3])
+        np.testing.assert_allclose(jac.solve(row[:3]), q, atol=1e-12, rtol=0)
+
+
+def test_compiled_descent_equals_the_batched_discomfort(arm):
+    """The compiled discomfort equals (3.42) on the batched HIK to 1e-12 (relative), and each
+    call of the compiled descent gives what the same algorithm gives from the same start, with
+    unreachable targets among them (which stop it where it is). The descent's f' is a central
+    difference over ±1e-6 rad: one rounding of f (2e-16 |f|, |f| < 10 here) moves a step
+    α_ψ f' by up to 1e-10, so over at most 30 steps of a converging descent (the weights scaled
+    as the tuning scales them, α_ψ f'' < 1; with larger weights the iteration oscillates and
+    amplifies any rounding) the descents agree to 3e-9, not to the last bit."""
+    h = _targets(arm, 300, seed=11)
+    psi = np.random.default_rng(2).uniform(-1.5, 0.5, len(h))
+    table, weights, q = mdh_table(arm), TRUE.as_vector(), np.empty(7)
+    values = discomfort(arm, TRUE, h, psi)
+    assert np.all(np.abs(values) < 10)
+    compiled = [
+        compiled_discomfort(table, weights, row[:3], euler_to_rotation(*row[3:]), angle, q)
+        for row, angle in zip(h, psi, strict=True)
+    ]
+    np.testing.assert_allclose(compiled, values, rtol=1e-12, atol=0)
+    h[::50, :3] *= 3.0  # beyond the arm's reach
+    tuned = DiscomfortWeights.from_vector(np.r_[0.2 * weights[:9], weights[9]])
+    dis = DiscomfortIK(arm, tuned)
+    for row in h:
+        expected = _descent_reference(arm, tuned, row, dis.psi)
+        assert abs(dis.swivel(row) - expected) <= 30 * 1e-10
