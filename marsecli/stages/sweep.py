@@ -18,7 +18,8 @@ processes, one thread each), an address ``tcp://host:port`` uses a running Dask 
 works). A subject ``random`` draws a new wearer from each seed, so ``--subjects random --seeds
 0-199`` is 200 random wearers. A task that fails is a row with its error, listed in the
 summary; it does not stop the sweep. The summary gives, per controller, the distribution of
-the mean RMS over the grid (quartiles) and a box plot beside the table.
+the mean RMS over the grid (quartiles) and a box plot beside the table, and the run's
+throughput: the tasks it ran per minute of wall time, the cluster's start-up included.
 
 Bounds checked before any work: at most :data:`MAX_TASKS` tasks in one grid, seeds between 0
 and 2**63 - 1, ``workers`` (:func:`~marsecli.tasks.check_workers`), a positive finite
@@ -313,7 +314,7 @@ def run_sweep(
     )
     header = _header(arm, grid, config, mpc, duration)
     settings = {"config": config, "mpc": mpc, "duration": duration}
-    ran, kept, todo = 0, {}, []
+    ran, kept, todo, wall = 0, {}, [], 0.0
     try:
         with atomic_path(out) as table:  # out checked now; the table is committed at the end
             kept, torn, journalled = _resume(out, journal, header, restart)
@@ -333,6 +334,7 @@ def run_sweep(
 
             try:
                 tasks = [(spec, settings) for spec in todo]
+                start = time.perf_counter()
                 run_tasks(
                     _task,
                     tasks,
@@ -342,6 +344,7 @@ def run_sweep(
                     workers=workers,
                     fail=lambda task, exc: _failed(task[0], exc),
                 )
+                wall = time.perf_counter() - start
             finally:
                 writer.close()
             attrs = {
@@ -360,6 +363,19 @@ def run_sweep(
         "skipped": len(grid) - len(todo),
         "merged": merged,
         "torn_rows_dropped": torn,
+        "throughput": _throughput(ran, wall, scheduler, workers),
+    }
+
+
+def _throughput(ran: int, wall: float, scheduler: str, workers: int) -> dict:
+    """This run's tasks per minute of wall time (the cluster's start-up included), and where
+    they ran."""
+    return {
+        "tasks_run": ran,
+        "wall_s": wall,
+        "trials_per_minute": ran / wall * 60.0 if ran and wall > 0 else None,
+        "scheduler": scheduler,
+        "workers": {"none": 1, "local": workers}.get(scheduler),  # a cluster's own: not known
     }
 
 

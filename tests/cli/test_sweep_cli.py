@@ -24,6 +24,9 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["tasks"] == 8 and summary["ran"] == 8 and summary["skipped"] == 0
+    speed = summary["throughput"]
+    assert speed["tasks_run"] == 8 and speed["workers"] == 1 and speed["scheduler"] == "none"
+    assert speed["trials_per_minute"] == pytest.approx(8 / speed["wall_s"] * 60)
     assert {f["task"].split("|")[2] for f in summary["failures"]} == {"nobody"}
     assert all("nobody" in f["error"] for f in summary["failures"])
     table = read_sweep(out)["columns"]
@@ -33,6 +36,12 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     assert (tmp_path / "sweep.png").exists()  # the box plot
     again = json.loads(marse(*args, "--scheduler", "none", "--out", out, "--json").stdout)
     assert again["ran"] == 0 and again["skipped"] == 8
+    assert again["throughput"] | {"wall_s": 0} == {
+        **speed,
+        "tasks_run": 0,
+        "wall_s": 0,
+        "trials_per_minute": None,
+    }
     other = marse("sweep", *GRID, "--seeds", "5", "--scheduler", "none", "--out", out)
     assert_one_line_error(other, "another grid")
     assert "--restart" in other.stderr
