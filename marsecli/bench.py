@@ -28,7 +28,7 @@ the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η 
 * our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
   problem, so only the solves are timed) — target ≥ 50× faster;
 * real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
-  — target ≥ 10.
+  — target ≥ 50.
 """
 
 import time
@@ -266,8 +266,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
             rows["real_time_factor_mpc_ism"] = _row(
                 wall,
                 steps * 1e-3,
-                ">= 10x real time",
-                factor >= 10,
+                ">= 50x real time",
+                factor >= 50,
                 f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
             )
     mpc, reference_mpc = TubeMpc(problem), ReferenceMpc(problem)  # compiled once, not timed
