@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import SINGULAR_TOL
 
-__all__ = ["ELBOW_WEIGHT", "THETA_M", "descend", "mdh_table", "newton"]
+__all__ = ["ELBOW_WEIGHT", "THETA_M", "descend", "mdh_table", "newton", "posture_swivel"]
 
 #: θ_m of (3.43) and m_e g of (3.44): m_e = 5 kg (§3.6), g = 9.81 m/s².
 THETA_M = np.radians([5.0, 5.0, 0.0, 90.0, 0.0, 0.0, 0.0])
@@ -117,6 +117,32 @@ def newton(table, q14, target, gain, tolerance, max_iterations):
             step = gain * jac[0, i] * y[0] + gain * jac[1, i] * y[1] + gain * jac[2, i] * y[2]
             q[i] = q[i] + step
     return q
+
+
+@njit(cache=True)
+def posture_swivel(table, q):
+    """Swivel angle (3.31)–(3.34) of the posture θ₁…θ₄ ``q``, as
+    :func:`marsecli.robot.hik.swivel_angle` of its elbow (3.8) and wrist (3.9); NaN where it is
+    undefined (the wrist on the shoulder or on the vertical through it)."""
+    ds, de = table[2, 0], table[2, 2]
+    w = np.empty(3)
+    _wrist(table, q, w)
+    c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
+    rx, ry, rz = de * c1 * s2, de * s1 * s2, ds + de * c2 - ds  # elbow − shoulder
+    sx, sy, sz = w[0], w[1], w[2] - ds
+    dist = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if dist < SINGULAR_TOL:
+        return np.nan
+    ex, ey, ez = sx / dist, sy / dist, sz / dist
+    px, py, pz = -ez * ex, -ez * ey, 1.0 - ez * ez
+    norm = math.sqrt(px * px + py * py + pz * pz)
+    if norm < SINGULAR_TOL:
+        return np.nan
+    ux, uy, uz = px / norm, py / norm, pz / norm
+    vx, vy, vz = ey * uz - ez * uy, ez * ux - ex * uz, ex * uy - ey * ux
+    along = rx * ex + ry * ey + rz * ez
+    nx, ny, nz = rx - along * ex, ry - along * ey, rz - along * ez
+    return math.atan2(nx * vx + ny * vy + nz * vz, nx * ux + ny * uy + nz * uz)
 
 
 @njit(cache=True)

@@ -8,6 +8,7 @@ the swivel angle is read off the resulting posture (3.31)–(3.34). The iteratio
 (:func:`marsecli.swivel.compiled.newton`).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import orientation_joints, swivel_angle
 from marsecli.robot.kinematics import elbow_position, wrist_position
-from marsecli.swivel.compiled import mdh_table, newton
+from marsecli.swivel.compiled import mdh_table, newton, posture_swivel
 
 __all__ = ["JacobianIK"]
 
@@ -51,11 +52,12 @@ class JacobianIK:
         """The swivel angle of the posture reached for target ``h = [w, o]`` (6,); the method
         uses only the wrist position w."""
         q = self.solve(np.asarray(h, float)[:3])
-        return float(
+        psi = posture_swivel(self._table, q)
+        if math.isnan(psi):  # undefined: the batched form says where and why
             swivel_angle(
                 self.arm.shoulder, elbow_position(self.arm, q), wrist_position(self.arm, q)
             )
-        )
+        return psi
 
     def joints(self, wrist: ArrayLike, rotation: ArrayLike) -> NDArray[np.float64]:
         """All seven joints: the Newton–Raphson arm posture, then (3.30) for the wrist."""

@@ -7,6 +7,7 @@ from marsecli.angles import wrap
 from marsecli.errors import MarseError
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import (
+    elbow_position,
     euler_to_rotation,
     forward_kinematics,
     position_jacobian,
@@ -134,13 +135,15 @@ def _descent_reference(arm, weights, h, psi, step=0.1, tolerance=1e-6, iteration
 
 
 def test_compiled_jacobian_equals_the_batched_kinematics(arm):
-    """Each call of the compiled Newton–Raphson gives what the same algorithm on the batched
-    kinematics gives from the same start, to 1e-12, along a sequence of reachable targets (each
-    warm-started from the previous solution)."""
+    """Each call of the compiled Newton–Raphson gives the posture and swivel angle the same
+    algorithm on the batched kinematics gives from the same start, to 1e-12, along a sequence of
+    reachable targets (each warm-started from the previous solution)."""
     jac = JacobianIK(arm)
     for row in _targets(arm, 300, seed=11):
         q = _newton_reference(arm, jac.q14, row[:3])
-        np.testing.assert_allclose(jac.solve(row[:3]), q, atol=1e-12, rtol=0)
+        psi = swivel_angle(arm.shoulder, elbow_position(arm, q), wrist_position(arm, q))
+        assert jac.swivel(row) == pytest.approx(float(psi), abs=1e-12)
+        np.testing.assert_allclose(jac.q14, q, atol=1e-12, rtol=0)
 
 
 def test_compiled_descent_equals_the_batched_discomfort(arm):
