@@ -7,12 +7,16 @@ synthetic subject's natural reaches (:mod:`marsecli.human.motion`), generated on
 Figures so far (chapter 3):
 
 * GP single query (3.53) vs scikit-learn's ``GaussianProcessRegressor.predict`` on the same model
-  — target ≤ 10 µs;
-* GP batched throughput vs the same scikit-learn model — target ≥ 10⁶ queries/s;
+  — target ≤ 5 µs;
+* GP batched throughput vs the same scikit-learn model (same kernel and training points, both
+  with the BLAS threads the process has) — target ≥ 3× scikit-learn's;
 * GP training (100 initial models → 4 elite × 500 iterations) vs scikit-learn's ``fit`` with 4
   L-BFGS starts on the same 20 points — target ≤ 5 s;
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
-  ≥ 20× faster than both.
+  ≥ 20× faster than both;
+* each of those two baselines per query (compiled, T3.3's iterations and tolerances) vs the
+  thesis's 0.81 and 1.44 ms (T3.3, fixed figures) — target: at or below them, so that T3.3
+  compares methods, not interpreters.
 
 Chapter 3's control, on the 16 s infinity exercise of the simulated plant (1 s with ``--quick``),
 the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η repaired):
@@ -24,7 +28,7 @@ the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η 
 * our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
   problem, so only the solves are timed) — target ≥ 50× faster;
 * real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
-  — target ≥ 10.
+  — target ≥ 50.
 """
 
 import time
@@ -119,21 +123,22 @@ def run_bench(
     results["gp_single_query"] = _row(
         ours_one,
         ref_one,
-        "<= 10 us",
-        ours_one <= 10e-6,
+        "<= 5 us",
+        ours_one <= 5e-6,
         f"ours {ours_one * 1e6:.2f} us, scikit-learn {ref_one * 1e6:.1f} us",
     )
 
     queries = h[np.random.default_rng(seed).integers(0, n, batch)]
     ours_batch = _best(lambda: model.predict(queries), repeats)
-    ref_batch = _best(lambda: twin.predict(queries), 1)
+    ref_batch = _best(lambda: twin.predict(queries), 2)
     rate = batch / ours_batch
     results["gp_batch_throughput"] = _row(
         ours_batch,
         ref_batch,
-        ">= 1e6 queries/s",
-        rate >= 1e6,
-        f"ours {rate:.3g} /s, scikit-learn {batch / ref_batch:.3g} /s",
+        ">= 3x scikit-learn's queries/s",
+        ref_batch >= 3 * ours_batch,
+        f"ours {rate:.3g} /s, scikit-learn {batch / ref_batch:.3g} /s "
+        f"({ref_batch / ours_batch:.1f}x)",
     )
 
     arm = ets_marse()
@@ -167,8 +172,28 @@ def run_bench(
         f"Jacobian {jac * 1e3:.3f} ms, discomfort {dis * 1e3:.3f} ms, GP {gp_seq * 1e3:.4f} ms "
         f"({slower:.0f}x)",
     )
+    results.update(_baseline_rows(jac, dis))
     results.update(_control_rows(quick, config))
     return results
+
+
+#: The baselines' online time per query in T3.3 (s): Jacobian, discomfort.
+THESIS_BASELINES = {"jacobian": 0.81e-3, "discomfort": 1.44e-3}
+
+
+def _baseline_rows(jacobian: float, discomfort: float) -> dict:
+    """Per-query time of each baseline against the thesis's (module docstring)."""
+    rows = {}
+    for name, ours in (("jacobian", jacobian), ("discomfort", discomfort)):
+        thesis = THESIS_BASELINES[name]
+        rows[f"{name}_query"] = _row(
+            ours,
+            thesis,
+            f"<= {thesis * 1e3:.2f} ms (thesis T3.3)",
+            ours <= thesis,
+            f"ours {ours * 1e3:.3f} ms, thesis {thesis * 1e3:.2f} ms",
+        )
+    return rows
 
 
 def _control_rows(quick: bool, config: Path) -> dict:
@@ -242,8 +267,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
             rows["real_time_factor_mpc_ism"] = _row(
                 wall,
                 steps * 1e-3,
-                ">= 10x real time",
-                factor >= 10,
+                ">= 50x real time",
+                factor >= 50,
                 f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
             )
     mpc, reference_mpc = TubeMpc(problem), ReferenceMpc(problem)  # compiled once, not timed
