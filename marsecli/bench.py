@@ -21,8 +21,9 @@ the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η 
   median ≤ 0.10 ms, p99 ≤ 0.5 ms, and for ``lbmpc-ism`` (its GP learned, untimed, on the
   ``mpc-ism`` trial): median ≤ 0.20 ms, p99 ≤ 1 ms; the reference is the thesis's 0.387 ms
   (T3.5), a fixed figure;
-* our MPC solve vs CVXPY + Clarabel on the same problems (compiled once as a parametrised
-  problem, so only the solves are timed) — target ≥ 50× faster;
+* our MPC solve vs DAQP and Clarabel called directly on the same problems, per state class,
+  cold and warm (:mod:`marsecli.bench_mpc`) — targets: median and p99 ≥ 2× faster than DAQP
+  (classes A, C, D) and ≥ 50× faster than Clarabel (every class), the optima agreeing;
 * real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
   — target ≥ 10.
 """
@@ -174,11 +175,9 @@ def run_bench(
 def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     import tomllib
-    import warnings
 
+    from marsecli.bench_mpc import mpc_peer_rows
     from marsecli.control.controllers import ControlSettings, make_controller
-    from marsecli.control.mpc import TubeMpc
-    from marsecli.control.mpc_reference import ReferenceMpc
     from marsecli.disturbance.data import disturbance_data
     from marsecli.disturbance.model import train_disturbance
     from marsecli.robot.model import build_model
@@ -192,7 +191,6 @@ def _control_rows(quick: bool, config: Path) -> dict:
     problem = problem_from_config(arm, config, repair=True, limits=default_limits("infinity"))
     # the controllers as the pipeline configures them (the observer, the implicit step's horizon)
     control = ControlSettings(**tomllib.loads(Path(config).read_text()).get("control", {}))
-    z_lo, z_hi = problem.z_lo, problem.z_hi
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
     rows = {}
@@ -245,38 +243,5 @@ def _control_rows(quick: bool, config: Path) -> dict:
                 factor >= 10,
                 f"{factor:.2f}x real time ({steps} steps in {wall:.2f} s)",
             )
-    mpc, reference_mpc = TubeMpc(problem), ReferenceMpc(problem)  # compiled once, not timed
-    rng = np.random.default_rng(0)
-    ours, ref, count = 0.0, 0.0, 0
-    for _ in range(40 if quick else 200):
-        zd = np.zeros((problem.horizon + 1, 7, 2))  # the configured horizon's plan
-        zd[:, :, 0] = rng.uniform(z_lo[:, 0] + 0.1, z_hi[:, 0] - 0.1)
-        e = rng.normal(size=(7, 2))
-        e *= np.sqrt(problem.alpha * 0.5 / sum(e[j] @ problem.p[j] @ e[j] for j in range(7)))
-        z0 = zd[0] + e
-        start = time.perf_counter()
-        solution = mpc.solve(z0, zd)
-        ours += time.perf_counter() - start
-        if not solution.ok:
-            continue
-        start = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                reference_mpc.solve(z0, zd)
-            except ValueError:
-                continue
-        ref += time.perf_counter() - start
-        count += 1
-        if count >= (5 if quick else 20):
-            break
-    ratio = ref / max(ours, 1e-12)
-    rows["mpc_solve_vs_cvxpy"] = _row(
-        ours / max(count, 1),
-        ref / max(count, 1),
-        ">= 50x faster than CVXPY + Clarabel",
-        ratio >= 50,
-        f"ours {ours / max(count, 1) * 1e3:.3f} ms, "
-        f"CVXPY + Clarabel {ref / max(count, 1) * 1e3:.1f} ms",
-    )
+    rows.update(mpc_peer_rows(problem, quick))
     return rows

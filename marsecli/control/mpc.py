@@ -33,15 +33,13 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-import quadprog
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
-from marsecli.control import kernels
+from marsecli.control import active_set, kernels
 from marsecli.control.base import joint_step
 from marsecli.errors import InputError
 
-__all__ = ["MpcProblem", "MpcSolution", "TubeMpc"]
+__all__ = ["CondensedQp", "MpcProblem", "MpcSolution", "TubeMpc"]
 
 _KKT_TOL = kernels.KKT_TOL
 _PIVOTS = 30
@@ -109,6 +107,27 @@ class MpcProblem:
         )
 
 
+@dataclass(frozen=True)
+class CondensedQp:
+    """One solve's problem in the inputs v (7, N) themselves, as a general solver takes it:
+    minimise Σⱼ ½vⱼᵀhⱼvⱼ + fⱼᵀvⱼ + const subject to v_lo ≤ v ≤ v_hi, z_lo ≤ gⱼvⱼ ≤ z_hi (the
+    predicted states z̄₁…z̄_N, position and velocity interleaved, 2N rows per joint) and, with the
+    terminal constraint, Σⱼ (tⱼvⱼ + cⱼ)ᵀpⱼ(tⱼvⱼ + cⱼ) ≤ α (the terminal errors ē_N)."""
+
+    h: NDArray
+    f: NDArray
+    const: float
+    v_lo: NDArray
+    v_hi: NDArray
+    g: NDArray
+    z_lo: NDArray
+    z_hi: NDArray
+    t: NDArray
+    c: NDArray
+    p: NDArray
+    alpha: float
+
+
 class MpcSolution:
     """First input v₀ (7,), μ, and how it was obtained: ``"optimal"`` (certified optimum of
     (3.76)), ``"relaxed"`` (outside the feasible region: the optimum without the terminal
@@ -134,7 +153,8 @@ class MpcSolution:
 
 
 class _JointQP:
-    """One joint's condensed QP: ē_k = Γ_k Π + r_k with r affine in (z₀, reference)."""
+    """One joint's condensed QP in Π: ē_k = Γ_k Π + r_k with r affine in (z₀, reference); the
+    rows G of its inequalities GΠ ≤ b (:meth:`TubeMpc.data`)."""
 
     def __init__(self, problem: MpcProblem, j: int) -> None:
         n, dt = problem.horizon, problem.dt
@@ -159,36 +179,6 @@ class _JointQP:
         rows_v = np.einsum("a,kai->ki", kj, self.gam[:n]) + np.eye(n)
         rows_z = self.gam[1:].reshape(2 * n, n)
         self.g = np.vstack([rows_v, -rows_v, rows_z, -rows_z])
-        self.active: NDArray = np.zeros(0, dtype=int)
-
-    def solve(self, h: NDArray, f: NDArray, b: NDArray) -> tuple[NDArray, bool]:
-        """min ½ΠᵀhΠ + fᵀΠ s.t. GΠ ≤ b: (Π, solved), from the certified warm start if it holds."""
-        act = self.active
-        if len(act) <= self.n:
-            x, lam = self._equality(h, f, b, act)
-            if (
-                x is not None
-                and np.all(self.g @ x <= b + _KKT_TOL * (1 + np.abs(b)))
-                and np.all(lam >= -_KKT_TOL)
-            ):
-                return x, True
-        try:
-            x, _, _, _, _, iact = quadprog.solve_qp(h, -f, -self.g.T, -b)
-        except ValueError:
-            return np.zeros(self.n), False
-        self.active = np.sort(iact[iact > 0] - 1)
-        return x, True
-
-    def _equality(self, h, f, b, act):
-        if len(act) == 0:
-            return np.linalg.solve(h, -f), np.zeros(0)
-        ga = self.g[act]
-        kkt = np.block([[h, ga.T], [ga, np.zeros((len(act), len(act)))]])
-        try:
-            sol = np.linalg.solve(kkt, np.concatenate([-f, b[act]]))
-        except np.linalg.LinAlgError:
-            return None, None
-        return sol[: self.n], sol[self.n :]
 
 
 class TubeMpc:
@@ -234,6 +224,15 @@ class TubeMpc:
                 self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi)),
             ]
         )
+        # the inputs' and the states' rows of the state-bounded problem (:mod:`active_set`)
+        self._rows = np.concatenate(
+            [np.broadcast_to(np.eye(n), (7, n, n)), self._gz[:, : 2 * n]], 1
+        )
+        self._scale = np.linalg.norm(self._rows, axis=2)
+        self._j0 = np.stack([active_set.inverse_factor(h) for h in self._hv])
+        self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
+        self._cache = active_set.new_cache(7, n)
+        self._no_margin = np.zeros((7, 4 * n))
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
@@ -326,6 +325,9 @@ class TubeMpc:
         self._active = self._warm.copy()  # the set being pivoted
         self._mu = 0.0
         self._outside = False
+        self._sets = np.zeros((7, 6 * self.problem.horizon), np.int64)  # active_set's warm start
+        self._counts = np.zeros(7, np.int64)
+        self._bounded = False  # the last plan had a state bound active: start with active_set
 
     def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -378,7 +380,8 @@ class TubeMpc:
         status, plan = "optimal", None
         least = self._min_level(u) if self._outside else None
         outside = least is not None and least > self.problem.alpha
-        if not outside:
+        bounded = self._bounded and self.cap is None  # state bounds come in runs as well
+        if not outside and not bounded:
             plan = self._pivot(u, True, bz_cut)
             if plan is None:
                 least = self._min_level(u) if least is None else least
@@ -387,24 +390,100 @@ class TubeMpc:
         if outside:
             if not relax:
                 return self._failed(z0, zd)
-            status, plan = "relaxed", self._pivot(u, False, bz_cut)
+            status = "relaxed"
+            if not bounded:
+                plan = self._pivot(u, False, bz_cut)
         if plan is None and self.cap is not None:
             return self._failed(z0, zd)  # a capped solver has no slower path to turn to
-        if plan is not None:
-            v, mu = plan
+        if plan is None:
+            status, plan = self._state_bounded(u, margin, status, relax)
+        if plan is None:
+            return self._failed(z0, zd)
+        v, mu = plan
 
-            def detail(v=v, u=u[:, :-1, None]) -> tuple[NDArray, float]:
-                f_v = (self._f_map @ u)[..., 0]
-                pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
-                cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
-                return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
+        def detail(v=v, u=u[:, :-1, None]) -> tuple[NDArray, float]:
+            f_v = (self._f_map @ u)[..., 0]
+            pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
+            cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
+            return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
-            return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
-        self.reset()
-        r, f, b, const = self.data(z0, zd, dd if self.learned else None)
-        if margin is not None:
-            b[:, 2 * self.problem.horizon :] -= margin
-        return self._general(z0, zd, r, f, b, const, relax)
+        return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
+
+    def _state_bounded(
+        self, u: NDArray, margin: NDArray | None, status: str, relax: bool
+    ) -> tuple[str, tuple[NDArray, float] | None]:
+        """The problem with every bound, by :func:`~marsecli.control.active_set.solve_joints`
+        warm-started from the previous such solve: (status, plan or None). With the terminal
+        constraint unless ``status`` is already ``"relaxed"``; if no plan reaches Ω_α (or the
+        solve fails where :meth:`_min_level` puts Ω_α out of reach), without it in dual mode
+        (``relax``)."""
+        f, c, upper, lower = active_set.problem_data(
+            u,
+            self._f_map,
+            self._c_map,
+            self._bz_map,
+            self._bz0,
+            self._no_margin if margin is None else margin,
+            self._v_lo,
+            self._v_hi,
+        )
+        for terminal in (True, False) if status == "optimal" else (False,):
+            if not terminal and not relax:
+                break
+            outcome, v, mu = active_set.solve_joints(
+                self._hv,
+                self._j0,
+                self._tpt,
+                self._t,
+                f,
+                c,
+                self._p,
+                self._chol,
+                self._rows,
+                upper,
+                lower,
+                self._scale,
+                self.problem.alpha,
+                terminal,
+                self._mu,
+                self._sets,
+                self._counts,
+                self._cache,
+            )
+            if outcome == active_set.CONVERGED:
+                self._mu = mu if mu > 0 else self._mu
+                n = self.problem.horizon
+                self._bounded = active_set.shift_sets(self._sets, self._counts, n)
+                return ("optimal" if terminal else "relaxed"), (v, mu)
+            self._sets[:], self._counts[:] = 0, 0
+            if outcome == active_set.FAILED and self._min_level(u) <= self.problem.alpha:
+                break  # Ω_α is within reach: a failed solve is not a reason for dual mode
+        self._bounded = False
+        return status, None
+
+    def condensed(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> CondensedQp:
+        """The problem :meth:`solve` solves for these arguments (no cautious margin), condensed
+        in v (:class:`CondensedQp`): what a peer solver is given in ``marse bench``."""
+        n = self.problem.horizon
+        if dd is None or not self.learned:
+            dd = self._no_offset if self.learned else self._no_offset[:0]
+        u = kernels.pack(z0, zd, dd)[:, :-1, None]
+        bz = (self._bz_map @ u)[..., 0] + self._bz0
+        const = 0.5 * float(np.sum(u * (self._const_map @ u)))
+        return CondensedQp(
+            self._hv,
+            (self._f_map @ u)[..., 0],
+            const,
+            self._v_lo,
+            self._v_hi,
+            self._gz[:, : 2 * n],
+            -bz[:, 2 * n :],
+            bz[:, : 2 * n],
+            self._t,
+            (self._c_map @ u)[..., 0],
+            self._p,
+            self.problem.alpha,
+        )
 
     def _min_level(self, u: NDArray) -> float:
         """min Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ over plans in the input box (state bounds ignored: a lower bound).
@@ -528,57 +607,6 @@ class TubeMpc:
         uc = np.swapaxes(vec, 1, 2) @ np.swapaxes(self._chol, 1, 2)
         maps = np.concatenate([x_map, y_map, g_map, z_map], 1)
         return maps, d_xg, self._gz @ xu, lam, uc, np.linalg.inv(uc)
-
-    def _general(self, z0, zd, r, f, b, const, relax: bool) -> MpcSolution:
-        """The problem with state bounds active: each joint's QP by its certified warm start or
-        quadprog, μ by Brent's method on the terminal level."""
-        datas = [(r[j], f[j], b[j]) for j in range(7)]
-
-        def at(mu: float):
-            out, level, ok = [], 0.0, True
-            for jq, (r, f, b) in zip(self.joints, datas, strict=True):
-                h = jq.h_base + 2 * mu * jq.h_term
-                fm = f + 2 * mu * jq.gam[jq.n].T @ jq.pj @ r[jq.n]
-                x, solved = jq.solve(h, fm, b)
-                ok &= solved
-                e_n = jq.gam[jq.n] @ x + r[jq.n]
-                level += e_n @ jq.pj @ e_n
-                out.append(x)
-            return np.array(out), level, ok
-
-        alpha = self.problem.alpha
-        pi, level, ok = at(0.0)
-        mu, status = 0.0, "optimal"
-        if ok and level > alpha:
-            hi = 1.0
-            _, level_hi, ok_hi = at(hi)
-            while ok_hi and level_hi > alpha and hi < kernels.MU_MAX:
-                hi *= 10.0
-                _, level_hi, ok_hi = at(hi)
-            if not ok_hi:
-                return self._failed(z0, zd)
-            if level_hi > alpha:
-                if not relax:
-                    return self._failed(z0, zd)
-                status = "relaxed"
-            else:
-                try:
-                    mu = brentq(
-                        lambda m: at(m)[1] - alpha, 0.0, hi, xtol=1e-15, rtol=1e-15, maxiter=200
-                    )
-                except (ValueError, RuntimeError):
-                    return self._failed(z0, zd)
-                pi, level, ok = at(mu)
-                if level > alpha * (1 + 1e-9):
-                    return self._failed(z0, zd)
-        if not ok:
-            return self._failed(z0, zd)
-        cost = self._cost(pi, f, const)
-        v0 = np.einsum("ja,ja->j", self._k, z0 - zd[0]) + pi[:, 0]
-        return MpcSolution(v0, mu, status, lambda: (pi, cost))
-
-    def _cost(self, pi: NDArray, f: NDArray, const: NDArray) -> float:
-        return float(0.5 * np.einsum("ji,jik,jk->", pi, self._h, pi) + np.sum(f * pi) + const.sum())
 
     def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """The saturated terminal controller K ē₀, flagged as not solved."""

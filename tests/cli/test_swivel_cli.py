@@ -135,7 +135,7 @@ def test_bench_reports_ratios():
     assert result.returncode == 0, result.stderr
     rows = json.loads(result.stdout)
     names = ("gp_single_query", "gp_batch_throughput", "gp_training", "online_ik_vs_gp")
-    control = ("control_step_mpc-ism", "control_step_lbmpc-ism", "mpc_solve_vs_cvxpy")
+    control = ("control_step_mpc-ism", "control_step_lbmpc-ism", "mpc_vs_clarabel_A_cold")
     for name in (*names, *control, "real_time_factor_mpc_ism"):
         assert rows[name]["ratio"] > 0 and rows[name]["reference_s"] > 0
 

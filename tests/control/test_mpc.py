@@ -167,23 +167,37 @@ def test_infeasible_state_falls_back_to_the_saturated_terminal_controller(proble
     np.testing.assert_allclose(s.v0, expected)
 
 
-def test_pivoting_agrees_with_the_quadprog_path(problem):
-    """Two algorithms on two formulations (inputs v with bounds, by block pivoting and the secular
-    equation; Π with general rows, by quadprog and Brent) give the same plan."""
+def _condensed_cost(qp, v):
+    return 0.5 * np.einsum("jk,jkl,jl->", v, qp.h, v) + np.sum(qp.f * v) + qp.const
+
+
+def test_pivoting_agrees_with_the_active_set_method(problem):
+    """Two algorithms on the problem in v (block pivoting on the input bounds with the secular
+    equation; the dual active-set method on every bound, μ by the sets' secular equation) give
+    the same plan, each from a cold start."""
     mpc, other = TubeMpc(problem), TubeMpc(problem)
     rng = np.random.default_rng(5)
     checked = with_mu = 0
     for _ in range(100):
         z0, zd = _case(problem, rng)
+        mpc.reset()
         ours = mpc.solve(z0, zd, relax=True)
         if ours.status == "fallback":
             continue
-        r, f, b, const = other.data(z0, zd)
-        general = other._general(z0, zd, r, f, b, const, relax=True)
-        assert general.status == ours.status
-        np.testing.assert_allclose(ours.pi, general.pi, atol=1e-7 * (1 + np.abs(general.pi).max()))
-        np.testing.assert_allclose(ours.v0, general.v0, atol=1e-7 * (1 + np.abs(general.v0).max()))
-        assert ours.cost == pytest.approx(general.cost, rel=1e-9)
+        other.reset()
+        status, (v, mu) = other._state_bounded(
+            kernels.pack(z0, zd, np.zeros((0, 7, 2))), None, "optimal", True
+        )
+        assert status == ours.status
+        scale = 1 + np.abs(v).max()
+        np.testing.assert_allclose(ours.inputs, v, atol=1e-7 * scale)
+        assert mu == pytest.approx(ours.mu, rel=1e-6, abs=1e-9)
+        qp = mpc.condensed(z0, zd)
+        assert ours.cost == pytest.approx(_condensed_cost(qp, v), rel=1e-9)
+        if mu > 0:  # the ellipsoid active: the terminal level at α
+            y = np.einsum("jak,jk->ja", qp.t, v) + qp.c
+            level = np.einsum("ja,jab,jb->", y, qp.p, y)
+            assert level == pytest.approx(problem.alpha, rel=1e-9)
         checked += 1
         with_mu += ours.mu > 0
     assert checked >= 20 and with_mu >= 5, (checked, with_mu)

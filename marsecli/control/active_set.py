@@ -1,0 +1,620 @@
+"""The MPC with its state bounds (3.76): a dual active-set method per joint, μ by the secular
+equation of the active sets, compiled by Numba.
+
+For a fixed terminal multiplier μ each joint's problem in its inputs v (N) is a dense QP,
+``min ½vᵀH_μv + f_μᵀv`` with ``H_μ = H + 2μTᵀPT``, ``f_μ = f + 2μTᵀPc``, subject to the input box
+and the state box of the predicted z̄₁…z̄_N (rows G, two-sided). It is solved by the method of
+Goldfarb and Idnani (1983): from the unconstrained minimum, the most violated constraint is added
+until none is, a constraint whose multiplier would turn negative leaving on the way; the
+factors J = L⁻ᵀQ (H_μ = LLᵀ, QR of L⁻¹N_A) and R are updated by Givens rotations. A joint starts
+from its active set of the previous solve, shifted by one step (the warm start): the set's
+equality-constrained plan is computed, constraints with negative multipliers are dropped, and
+the iteration goes on from there.
+
+The joints are coupled by μ only. For fixed active sets the terminal errors follow
+``y(μ′) = (I + 2(μ′ − μ)SP)⁻¹ y(μ)`` with ``S = TJ₂J₂ᵀTᵀ`` (J₂ the null-space columns of J), so μ
+solves a scalar secular equation; the QPs are solved again at that μ from their sets, until the
+sets no longer change and the terminal level is α (or μ = 0 and the level is below it), the root
+kept inside a bracket of μ where the level is known to be above and below α.
+
+The result is certified before it is returned (:func:`certify`): every constraint met and the
+multipliers nonnegative to the KKT tolerance, stationarity ``H_μv + f_μ = N_A u`` to it, the
+terminal level ≤ α(1 + 1e-9) and equal to α when μ > 0.
+"""
+
+import numpy as np
+from numba import njit
+
+from marsecli.control.kernels import KKT_TOL, MU_MAX
+
+__all__ = [
+    "CONVERGED",
+    "FAILED",
+    "UNREACHABLE",
+    "inverse_factor",
+    "new_cache",
+    "problem_data",
+    "shift_sets",
+    "solve_joints",
+]
+
+#: Outcomes of :func:`solve_joints`.
+CONVERGED, UNREACHABLE, FAILED = 0, 1, 2
+_OUTER = 60  # μ iterations
+_INNER = 400  # active-set changes per joint and μ
+
+
+@njit(cache=True)
+def inverse_factor(h):
+    """Jᵀ = L⁻¹ for H = LLᵀ (rows of the result are the columns of J = L⁻ᵀ); None-free: a
+    matrix that is not positive definite gives NaN."""
+    n = h.shape[0]
+    low = np.zeros((n, n))
+    for j in range(n):
+        acc = h[j, j]
+        for k in range(j):
+            acc -= low[j, k] * low[j, k]
+        low[j, j] = np.sqrt(acc) if acc > 0 else np.nan
+        for i in range(j + 1, n):
+            acc = h[i, j]
+            for k in range(j):
+                acc -= low[i, k] * low[j, k]
+            low[i, j] = acc / low[j, j]
+    inv = np.zeros((n, n))
+    for i in range(n):
+        inv[i, i] = 1.0 / low[i, i]
+        for j in range(i):
+            acc = 0.0
+            for k in range(j, i):
+                acc += low[i, k] * inv[k, j]
+            inv[i, j] = -acc / low[i, i]
+    return inv
+
+
+@njit(cache=True)
+def _normal(rows, c, out):
+    """The constraint c in the ≥ form nᵀx ≥ b: c = 2i for row i's upper bound (n = −row),
+    c = 2i + 1 for its lower bound (n = row)."""
+    i = c // 2
+    sign = 1.0 if c % 2 else -1.0
+    for k in range(rows.shape[1]):
+        out[k] = sign * rows[i, k]
+
+
+@njit(cache=True)
+def _rhs(upper, lower, c):
+    i = c // 2
+    return lower[i] if c % 2 else -upper[i]
+
+
+@njit(cache=True)
+def _add(jt, rmat, q, d):
+    """Append the constraint with d = Jᵀn to the factors (Givens rotations on rows q… of Jᵀ)."""
+    n = jt.shape[0]
+    for i in range(n - 1, q, -1):
+        a, b = d[i - 1], d[i]
+        if b == 0.0:
+            continue
+        h = np.hypot(a, b)
+        cs, sn = a / h, b / h
+        d[i - 1], d[i] = h, 0.0
+        for k in range(n):
+            x, y = jt[i - 1, k], jt[i, k]
+            jt[i - 1, k] = cs * x + sn * y
+            jt[i, k] = -sn * x + cs * y
+    for i in range(q + 1):
+        rmat[i, q] = d[i]
+
+
+@njit(cache=True)
+def _drop(jt, rmat, q, pos, act, u):
+    """Remove the active constraint at position ``pos`` (of q) from the factors, the list and
+    the multipliers."""
+    n = jt.shape[0]
+    for col in range(pos, q - 1):
+        for i in range(col + 2):
+            rmat[i, col] = rmat[i, col + 1]
+        act[col], u[col] = act[col + 1], u[col + 1]
+    for i in range(q):
+        rmat[i, q - 1] = 0.0
+    for i in range(pos, q - 1):
+        a, b = rmat[i, i], rmat[i + 1, i]
+        if b == 0.0:
+            continue
+        h = np.hypot(a, b)
+        cs, sn = a / h, b / h
+        for col in range(i, q - 1):
+            x, y = rmat[i, col], rmat[i + 1, col]
+            rmat[i, col] = cs * x + sn * y
+            rmat[i + 1, col] = -sn * x + cs * y
+        rmat[i + 1, i] = 0.0
+        for k in range(n):
+            x, y = jt[i, k], jt[i + 1, k]
+            jt[i, k] = cs * x + sn * y
+            jt[i + 1, k] = -sn * x + cs * y
+
+
+@njit(cache=True)
+def _back(rmat, q, d, out):
+    """out = R⁻¹d (R upper triangular, q × q)."""
+    for i in range(q - 1, -1, -1):
+        acc = d[i]
+        for k in range(i + 1, q):
+            acc -= rmat[i, k] * out[k]
+        out[i] = acc / rmat[i, i]
+
+
+@njit(cache=True)
+def _equality(jt, rmat, q, act, rows, upper, lower, f, x, u):
+    """The plan with the q active constraints as equalities and their multipliers:
+    x = x₀ + J₁R⁻ᵀr, u = R⁻¹R⁻ᵀr, r = b_A − N_Aᵀx₀, x₀ = −JJᵀf."""
+    n = jt.shape[0]
+    d = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(n):
+            acc += jt[i, k] * f[k]
+        d[i] = acc
+    for k in range(n):
+        acc = 0.0
+        for i in range(n):
+            acc -= jt[i, k] * d[i]
+        x[k] = acc
+    if q == 0:
+        return
+    nrm = np.empty(n)
+    w = np.empty(q)
+    for a in range(q):
+        _normal(rows, act[a], nrm)
+        acc = _rhs(upper, lower, act[a])
+        for k in range(n):
+            acc -= nrm[k] * x[k]
+        # forward substitution: Rᵀw = r
+        for i in range(a):
+            acc -= rmat[i, a] * w[i]
+        w[a] = acc / rmat[a, a]
+    for i in range(q):
+        for k in range(n):
+            x[k] += jt[i, k] * w[i]
+    _back(rmat, q, w, u)
+
+
+@njit(cache=True)
+def _key(act, q):
+    """The set act[:q] as a bit mask (three words: constraints 0…191)."""
+    key = np.zeros(3, np.int64)
+    for a in range(q):
+        key[act[a] // 64] |= np.int64(1) << np.int64(act[a] % 64)
+    return key
+
+
+@njit(cache=True)
+def _warm(jt, rmat, rows, scale, act, q, keys, sizes, acts, jts, rs, meta):
+    """Factor the warm set act[:q] (its independent constraints) into jt and rmat, or copy the
+    factors from the cache (keys, sizes, acts, jts, rs; meta = [sets held, next slot]) when it
+    holds them; a newly factored set is stored when the cache is given (meta.size > 0). Returns
+    the number of constraints factored."""
+    n = jt.shape[0]
+    key = _key(act, q)
+    for slot in range(meta[0] if meta.size else 0):
+        if keys[slot, 0] == key[0] and keys[slot, 1] == key[1] and keys[slot, 2] == key[2]:
+            jt[:] = jts[slot]
+            rmat[:] = rs[slot]
+            size = sizes[slot]
+            act[:size] = acts[slot, :size]
+            return size
+    nrm = np.empty(n)
+    d = np.empty(n)
+    kept = 0
+    for a in range(q):
+        _normal(rows, act[a], nrm)
+        for i in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += jt[i, k] * nrm[k]
+            d[i] = acc
+        tail = 0.0
+        for i in range(kept, n):
+            tail += d[i] * d[i]
+        if kept < n and tail > 1e-20 * scale[act[a] // 2] ** 2:
+            _add(jt, rmat, kept, d)
+            act[kept] = act[a]
+            kept += 1
+    if meta.size:
+        slot = meta[1]
+        keys[slot] = key
+        sizes[slot] = kept
+        acts[slot, :kept] = act[:kept]
+        jts[slot] = jt
+        rs[slot] = rmat
+        meta[0] = max(meta[0], slot + 1)
+        meta[1] = (slot + 1) % keys.shape[0]
+    return kept
+
+
+@njit(cache=True)
+def _qp(jt, rmat, h, f, rows, upper, lower, scale, act, q, x, u, cache):
+    """Goldfarb–Idnani from the active set act[:q] (module docstring), its factors from
+    ``cache`` (:func:`_warm`). Returns the final q, or −1 if the constraints are inconsistent
+    or the iteration does not settle."""
+    n, m = jt.shape[0], rows.shape[0]
+    q = _warm(jt, rmat, rows, scale, act, q, *cache)
+    nrm = np.empty(n)
+    d = np.empty(n)
+    _equality(jt, rmat, q, act, rows, upper, lower, f, x, u)
+    while q > 0:
+        worst, pos = 0.0, -1
+        for a in range(q):
+            if u[a] < worst:
+                worst, pos = u[a], a
+        if pos < 0:
+            break
+        _drop(jt, rmat, q, pos, act, u)
+        q -= 1
+        _equality(jt, rmat, q, act, rows, upper, lower, f, x, u)
+    z = np.empty(n)
+    r = np.empty(n)
+    for _ in range(_INNER):
+        # the most violated constraint (slack per unit row norm)
+        best, p = 0.0, -1
+        for i in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += rows[i, k] * x[k]
+            for c in (2 * i, 2 * i + 1):
+                slack = (acc - lower[i]) if c % 2 else (upper[i] - acc)
+                bound = lower[i] if c % 2 else upper[i]
+                if slack < -KKT_TOL * (1 + abs(bound)) and slack / scale[i] < best:
+                    inactive = True
+                    for a in range(q):
+                        if act[a] == c:
+                            inactive = False
+                    if inactive:
+                        best, p = slack / scale[i], c
+        if p < 0:
+            return q
+        _normal(rows, p, nrm)
+        slack = best * scale[p // 2]
+        up = 0.0
+        added = False
+        for _ in range(_INNER):
+            for i in range(n):
+                acc = 0.0
+                for k in range(n):
+                    acc += jt[i, k] * nrm[k]
+                d[i] = acc
+            for k in range(n):
+                acc = 0.0
+                for i in range(q, n):
+                    acc += jt[i, k] * d[i]
+                z[k] = acc
+            _back(rmat, q, d, r)
+            t1, drop = np.inf, -1
+            for a in range(q):
+                if r[a] > 0 and u[a] / r[a] < t1:
+                    t1, drop = u[a] / r[a], a
+            zn = 0.0
+            for k in range(n):
+                zn += z[k] * nrm[k]
+            t2 = -slack / zn if zn > 1e-14 * scale[p // 2] ** 2 else np.inf
+            if t1 == np.inf and t2 == np.inf:
+                return -1
+            t = min(t1, t2)
+            for a in range(q):
+                u[a] -= t * r[a]
+            up += t
+            if t2 < np.inf:
+                for k in range(n):
+                    x[k] += t * z[k]
+                slack += t * zn
+            if t2 <= t1:
+                _add(jt, rmat, q, d)
+                act[q], u[q] = p, up
+                q += 1
+                added = True
+                break
+            _drop(jt, rmat, q, drop, act, u)
+            q -= 1
+        if not added:
+            return -1
+    return -1
+
+
+@njit(cache=True)
+def _certified(h, f, rows, upper, lower, act, q, x, u):
+    """KKT to the tolerance: every constraint met, u ≥ 0, H x + f = N_A u."""
+    n, m = x.size, rows.shape[0]
+    for i in range(m):
+        acc = 0.0
+        for k in range(n):
+            acc += rows[i, k] * x[k]
+        if acc > upper[i] + KKT_TOL * (1 + abs(upper[i])):
+            return False
+        if acc < lower[i] - KKT_TOL * (1 + abs(lower[i])):
+            return False
+    grad = h @ x + f
+    size = 1.0
+    for k in range(n):
+        size = max(size, abs(f[k]))
+    nrm = np.empty(n)
+    for a in range(q):
+        if u[a] < -KKT_TOL * (1 + abs(u[a])):
+            return False
+        _normal(rows, act[a], nrm)
+        for k in range(n):
+            grad[k] -= u[a] * nrm[k]
+    for k in range(n):
+        if abs(grad[k]) > KKT_TOL * size:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _at(mu, h0, j0, tpt, t, p, f0, c, rows, upper, lower, scale, sets, counts, x, y, s_mat, cache):
+    """Every joint's QP at μ from its set (updated): plans x, terminal errors y, S per joint;
+    False if a QP fails or is not certified. At μ = 0 the factors of warm sets are cached."""
+    joints, n = f0.shape
+    u = np.empty(n)
+    rmat = np.zeros((n, n))
+    keys, sizes, acts, jts, rs, meta = cache
+    for j in range(joints):
+        if mu == 0.0:
+            h = h0[j]
+            f = f0[j].copy()
+            jt = j0[j].copy()
+            held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j])
+        else:
+            h = h0[j] + 2 * mu * tpt[j]
+            f = f0[j] + 2 * mu * (t[j].T @ (p[j] @ c[j]))
+            jt = inverse_factor(h)
+            held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j, :0])
+        q = _qp(
+            jt, rmat, h, f, rows[j], upper[j], lower[j], scale[j], sets[j], counts[j], x[j], u, held
+        )
+        if q < 0 or not _certified(h, f, rows[j], upper[j], lower[j], sets[j], q, x[j], u):
+            return False
+        counts[j] = q
+        tj = t[j]
+        for a in range(2):
+            acc = c[j, a]
+            for k in range(n):
+                acc += tj[a, k] * x[j, k]
+            y[j, a] = acc
+        s00 = s01 = s11 = 0.0
+        for i in range(q, n):
+            t0 = 0.0
+            t1 = 0.0
+            for k in range(n):
+                t0 += tj[0, k] * jt[i, k]
+                t1 += tj[1, k] * jt[i, k]
+            s00 += t0 * t0
+            s01 += t0 * t1
+            s11 += t1 * t1
+        s_mat[j, 0, 0], s_mat[j, 0, 1], s_mat[j, 1, 0], s_mat[j, 1, 1] = s00, s01, s01, s11
+    return True
+
+
+@njit(cache=True)
+def _level(p, y):
+    total = 0.0
+    for j in range(y.shape[0]):
+        for a in range(2):
+            for b in range(2):
+                total += y[j, a] * p[j, a, b] * y[j, b]
+    return total
+
+
+@njit(cache=True)
+def _secular(chol, s_mat, y, alpha, mu, lo, hi, zero_tried):
+    """The μ′ at which the terminal level of the current sets is α (module docstring), kept
+    inside the bracket (lo, hi); 0 if these sets reach it without the multiplier and μ = 0 is
+    not ``zero_tried``; −1 if no μ′ reaches α with these sets."""
+    joints = y.shape[0]
+    lam = np.empty(2 * joints)
+    beta = np.empty(2 * joints)
+    for j in range(joints):
+        ct = chol[j].T
+        g = ct @ s_mat[j] @ chol[j]
+        w = ct @ y[j]
+        a, b, d = g[0, 0], g[0, 1], g[1, 1]
+        root = np.hypot(0.5 * (a - d), b)
+        l0, l1 = 0.5 * (a + d) + root, 0.5 * (a + d) - root
+        if b != 0.0:
+            e0, e1 = l0 - d, b
+            norm = np.hypot(e0, e1)
+            e0, e1 = e0 / norm, e1 / norm
+        elif a >= d:
+            e0, e1 = 1.0, 0.0
+        else:
+            e0, e1 = 0.0, 1.0
+        lam[2 * j], lam[2 * j + 1] = max(l0, 0.0), max(l1, 0.0)
+        beta[2 * j] = (e0 * w[0] + e1 * w[1]) ** 2
+        beta[2 * j + 1] = (-e1 * w[0] + e0 * w[1]) ** 2
+    top = lam.max()
+    floor = 0.0
+    for i in range(lam.size):
+        if lam[i] <= 1e-12 * top:
+            floor += beta[i]
+    if floor >= alpha:
+        return -1.0
+    at_zero = 0.0
+    for i in range(lam.size):
+        inv = 1.0 / (1.0 + 2.0 * (0.0 - mu) * lam[i])
+        at_zero += beta[i] * inv * inv
+    if not zero_tried and at_zero <= alpha:
+        return 0.0  # these sets reach Ω_α without the multiplier: try μ = 0 itself
+    # Newton on level^(-1/2), from μ, within the model's own bracket
+    m_lo, m_hi = max(lo, 0.0), min(hi, MU_MAX)
+    m_lo_model, m_hi_model = 0.0, MU_MAX
+    x = mu
+    for _ in range(100):
+        level = 0.0
+        slope = 0.0
+        for i in range(lam.size):
+            inv = 1.0 / (1.0 + 2.0 * (x - mu) * lam[i])
+            term = beta[i] * inv * inv
+            level += term
+            slope -= 4.0 * lam[i] * term * inv
+        if abs(level - alpha) <= 1e-14 * alpha:
+            break
+        if level > alpha:
+            m_lo_model = x
+        else:
+            m_hi_model = x
+        step = (level**-0.5 - alpha**-0.5) / (-0.5 * level**-1.5 * slope)
+        nxt = x - step
+        if not m_lo_model < nxt < m_hi_model:
+            nxt = 0.5 * (m_lo_model + m_hi_model)
+        x = nxt
+    if m_lo < x < m_hi:
+        return x
+    if m_hi >= MU_MAX:
+        return max(10.0 * m_lo, 1.0)
+    return 0.5 * (m_lo + m_hi)
+
+
+@njit(cache=True)
+def solve_joints(
+    h0,
+    j0,
+    tpt,
+    t,
+    f0,
+    c,
+    p,
+    chol,
+    rows,
+    upper,
+    lower,
+    scale,
+    alpha,
+    terminal,
+    mu,
+    sets,
+    counts,
+    cache,
+):
+    """The MPC's optimum with state bounds (module docstring). Per joint j: H (N, N), its
+    factor Jᵀ = L⁻¹ (:func:`inverse_factor`), TᵀPT (N, N), T (2, N), f (N), c (2), P and its
+    Cholesky factor C (2, 2); constraint rows (M, N) with bounds ``upper``, ``lower`` (M) and
+    row norms ``scale``; the active sets ``sets`` (7, 2M) of ``counts`` constraints, the warm
+    start, updated in place. ``mu`` is the first guess of μ; ``cache`` holds factors of warm
+    sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ)."""
+    joints, n = f0.shape
+    x = np.zeros((joints, n))
+    y = np.zeros((joints, 2))
+    s_mat = np.zeros((joints, 2, 2))
+    if not terminal:
+        mu = 0.0
+    lo, hi = 0.0, np.inf
+    zero_tried = False
+    for _ in range(_OUTER):
+        if not _at(
+            mu,
+            h0,
+            j0,
+            tpt,
+            t,
+            p,
+            f0,
+            c,
+            rows,
+            upper,
+            lower,
+            scale,
+            sets,
+            counts,
+            x,
+            y,
+            s_mat,
+            cache,
+        ):
+            return FAILED, x, mu
+        level = _level(p, y)
+        zero_tried |= mu == 0.0
+        if not terminal or (mu == 0.0 and level <= alpha):
+            return CONVERGED, x, 0.0
+        if mu > 0.0 and abs(level - alpha) <= 1e-10 * alpha:
+            return CONVERGED, x, mu
+        if level > alpha:
+            lo = max(lo, mu)
+        else:
+            hi = min(hi, mu)
+        if lo >= MU_MAX:
+            return UNREACHABLE, x, mu
+        nxt = _secular(chol, s_mat, y, alpha, mu, lo, hi, zero_tried)
+        if nxt < 0:
+            nxt = max(10.0 * lo, 1.0) if hi == np.inf else 0.5 * (lo + hi)
+        if hi == np.inf and nxt > MU_MAX:
+            nxt = MU_MAX
+        mu = nxt
+    return FAILED, x, mu
+
+
+@njit(cache=True)
+def problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi):
+    """The vectors of :func:`solve_joints` from u = [z₀, z_d, (D), 1] per joint
+    (:func:`~marsecli.control.kernels.pack`) and the maps of
+    :class:`~marsecli.control.mpc.TubeMpc`: f = F u, c = C u and the bounds of the rows (the
+    input box, then the state box B u + b₀ less the cautious ``margin``, upper rows then lower)."""
+    joints, n, width = f_map.shape
+    f = np.zeros((joints, n))
+    c = np.zeros((joints, 2))
+    upper = np.empty((joints, 3 * n))
+    lower = np.empty((joints, 3 * n))
+    for j in range(joints):
+        for i in range(width):
+            uj = u[j, i]
+            for k in range(n):
+                f[j, k] += f_map[j, k, i] * uj
+            c[j, 0] += c_map[j, 0, i] * uj
+            c[j, 1] += c_map[j, 1, i] * uj
+        for k in range(n):
+            upper[j, k], lower[j, k] = v_hi[j, k], v_lo[j, k]
+        for r in range(2 * n):
+            hi = bz0[j, r] - margin[j, r]
+            lo = bz0[j, 2 * n + r] - margin[j, 2 * n + r]
+            for i in range(width):
+                hi += bz_map[j, r, i] * u[j, i]
+                lo += bz_map[j, 2 * n + r, i] * u[j, i]
+            upper[j, n + r], lower[j, n + r] = hi, -lo
+    return f, c, upper, lower
+
+
+def new_cache(joints: int, n: int, slots: int = 32) -> tuple[np.ndarray, ...]:
+    """An empty cache of factored warm sets for :func:`solve_joints`, ``slots`` per joint."""
+    return (
+        np.zeros((joints, slots, 3), np.int64),
+        np.zeros((joints, slots), np.int64),
+        np.zeros((joints, slots, n), np.int64),
+        np.zeros((joints, slots, n, n)),
+        np.zeros((joints, slots, n, n)),
+        np.zeros((joints, 2), np.int64),
+    )
+
+
+@njit(cache=True)
+def shift_sets(sets, counts, n):
+    """The active sets moved one step on (the next solve's warm start). Rows are the N inputs
+    then the states z̄₁…z̄_N (two rows a step): a constraint of step k becomes step k − 1's,
+    step 0's are dropped, the last step's are kept as well. Returns whether a state bound was
+    active."""
+    state = False
+    for j in range(counts.size):
+        out = np.empty(2 * counts[j], np.int64)
+        kept = 0
+        for a in range(counts[j]):
+            c = sets[j, a]
+            row = c // 2
+            state |= row >= n
+            width = 1 if row < n else 2
+            step = row if row < n else (row - n) // 2
+            if step > 0:
+                out[kept] = c - 2 * width
+                kept += 1
+            if step == n - 1:
+                out[kept] = c
+                kept += 1
+        counts[j] = min(kept, sets.shape[1])
+        sets[j, : counts[j]] = out[: counts[j]]
+    return state

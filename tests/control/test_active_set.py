@@ -1,0 +1,116 @@
+"""The state-bounded MPC solve (:mod:`marsecli.control.active_set`) against CVXPY + Clarabel and
+the pivoting path, warm-started along closed-loop sequences, and the bench's peers
+(:mod:`marsecli.bench_mpc`) on the same problem."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from marsecli.bench_mpc import ClarabelPeer, DaqpPeer, agreement, state_sequences
+from marsecli.control import active_set, kernels
+from marsecli.control.mpc import TubeMpc
+from marsecli.control.mpc_reference import reference_solve
+
+
+def _pack(z0, zd):
+    return kernels.pack(z0, zd, np.zeros((0, 7, 2)))
+
+
+@pytest.fixture(scope="module")
+def sequences(problem):
+    mpc = TubeMpc(problem)
+    states, qps = state_sequences(mpc, 16, 6, seed=3)
+    return mpc, states, qps
+
+
+def test_every_state_class_is_drawn(sequences):
+    _, states, _ = sequences
+    kinds = {state.kind for state in states}
+    assert kinds >= {"A", "C", "D"}, kinds
+
+
+def test_state_bounded_solves_match_cvxpy_clarabel(problem, sequences):
+    """Cold and warm solves where state bounds are active: the CVXPY reference's cost and
+    first input, the plan inside every bound."""
+    mpc, states, qps = sequences
+    checked = 0
+    for warm in (False, True):
+        for state, qp in zip(states, qps, strict=True):
+            if state.start or not warm:
+                mpc.reset()
+            solution = mpc.solve(state.z0, state.zd, relax=True)
+            if state.kind != "D" or checked >= 16:
+                continue
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                pi_ref, cost_ref = reference_solve(
+                    problem, state.z0, state.zd, terminal=solution.status == "optimal"
+                )
+            assert solution.cost == pytest.approx(cost_ref, rel=1e-6)
+            v0 = np.einsum("ja,ja->j", problem.k, state.z0 - state.zd[0]) + pi_ref[:, 0]
+            np.testing.assert_allclose(solution.v0, v0, atol=1e-6 * (1 + np.abs(v0).max()))
+            z = np.einsum("jmk,jk->jm", qp.g, solution.inputs)
+            assert np.all(z <= qp.z_hi + 1e-9) and np.all(z >= qp.z_lo - 1e-9)
+            checked += 1
+    assert checked >= 8, checked
+
+
+def test_warm_and_cold_starts_give_the_same_plan(sequences):
+    mpc, states, _ = sequences
+    warm_plans, cold_plans = [], []
+    for state in states:
+        if state.start:
+            mpc.reset()
+        warm_plans.append(mpc.solve(state.z0, state.zd, relax=True).inputs)
+    for state in states:
+        mpc.reset()
+        cold_plans.append(mpc.solve(state.z0, state.zd, relax=True).inputs)
+    for warm, cold in zip(warm_plans, cold_plans, strict=True):
+        np.testing.assert_allclose(warm, cold, atol=1e-7 * (1 + np.abs(cold).max()))
+
+
+def test_unreachable_terminal_set_is_reported(problem):
+    """Far outside the feasible region, with the active-set method first: without dual mode
+    the solver falls back, with it the problem without the terminal constraint is solved."""
+    mpc = TubeMpc(problem)
+    zd = np.zeros((problem.horizon + 1, 7, 2))
+    zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
+    z0 = zd[0] + np.column_stack([np.full(7, 0.3), np.zeros(7)])
+    assert mpc._state_bounded(_pack(z0, zd), None, "optimal", False) == ("optimal", None)
+    status, (v, mu) = mpc._state_bounded(_pack(z0, zd), None, "optimal", True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, cost_ref = reference_solve(problem, z0, zd, terminal=False)
+    qp = mpc.condensed(z0, zd)
+    cost = 0.5 * np.einsum("jk,jkl,jl->", v, qp.h, v) + np.sum(qp.f * v) + qp.const
+    assert status == "relaxed" and mu == 0 and cost == pytest.approx(cost_ref, rel=1e-6)
+
+
+def test_shifted_sets_move_one_step():
+    n = 4
+    sets = np.zeros((1, 24), np.int64)
+    # input 0 at its upper bound, input 3 at its lower, the velocity of z̄₂ at its upper bound
+    sets[0, :3] = [2 * 0, 2 * 3 + 1, 2 * (n + 2 * 1 + 1)]
+    counts = np.array([3])
+    assert active_set.shift_sets(sets, counts, n)
+    assert sorted(sets[0, : counts[0]]) == sorted([2 * 2 + 1, 2 * 3 + 1, 2 * (n + 1)])
+
+
+def test_the_peers_solve_the_same_problem(sequences):
+    """DAQP (the QP without the ellipsoid, where it is inactive) and Clarabel (the SOCP) reach
+    marse's optimum: DAQP's first input to 1e-6 and cost to 1e-8, Clarabel's cost to 1e-8."""
+    mpc, states, qps = sequences
+    daqp_peer = DaqpPeer(qps[0])
+    cone, plain = ClarabelPeer(qps[0], True), ClarabelPeer(qps[0], False)
+    compared = 0
+    for state, qp in zip(states, qps, strict=True):
+        mpc.reset()
+        solution = mpc.solve(state.z0, state.zd, relax=True)
+        if solution.mu == 0:
+            first, cost, gap = agreement(qp, solution.inputs, daqp_peer.solve(qp, False))
+            assert first and cost, (state.kind, gap)
+            compared += 1
+        peer = plain if solution.status == "relaxed" else cone
+        assert agreement(qp, solution.inputs, peer.solve(qp))[1], state.kind
+    assert compared >= 20
