@@ -21,9 +21,11 @@ safeguarded Newton). The result is accepted only when it is certified: KKT condi
 terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly —
 the least terminal level any input plan can reach is the distance from the origin to a polygon
 (a zonotope) per joint — and then, in dual mode, the problem is solved without the terminal
-constraint. When state bounds are active, each joint's condensed QP in Π is solved by a certified
-warm start or the Goldfarb–Idnani method of ``quadprog``, μ by Brent's method (SciPy). If anything
-fails, the saturated terminal controller K ē is returned, flagged ``"fallback"``.
+constraint. When state bounds are active (or the pivoting does not settle), every bound is
+handled by the compiled dual active-set method of :mod:`marsecli.control.active_set`, warm-started
+from the previous such solve, μ by the secular equation of its active sets, certified by the same
+KKT check; a run of such states goes to it directly. If anything fails, the saturated terminal
+controller K ē is returned, flagged ``"fallback"``.
 
 :mod:`marsecli.control.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
 polished): the tests compare the two.

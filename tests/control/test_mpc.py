@@ -1,4 +1,4 @@
-"""The per-joint MPC against CVXPY + Clarabel on the same problem, against its own quadprog path,
+"""The per-joint MPC against CVXPY + Clarabel on the same problem, against its active-set path,
 its KKT certificate, the feasibility certificate, dual mode and fallback."""
 
 import warnings
