@@ -544,7 +544,7 @@ def solve_joints(
             return UNREACHABLE, x, mu
         nxt = _secular(chol, s_mat, y, alpha, mu, lo, hi, zero_tried)
         if nxt < 0:
-            nxt = max(10.0 * lo, 1.0) if hi == np.inf else 0.5 * (lo + hi)
+            nxt = MU_MAX if hi == np.inf else 0.5 * (lo + hi)  # these sets never reach α
         if hi == np.inf and nxt > MU_MAX:
             nxt = MU_MAX
         mu = nxt

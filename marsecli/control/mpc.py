@@ -380,9 +380,9 @@ class TubeMpc:
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
         bz_cut = self._bz_tol if margin is None else self._bz_tol - margin  # cautious margin
         status, plan = "optimal", None
-        least = self._min_level(u) if self._outside else None
-        outside = least is not None and least > self.problem.alpha
         bounded = self._bounded and self.cap is None  # state bounds come in runs as well
+        least = self._min_level(u) if self._outside or bounded else None
+        outside = least is not None and least > self.problem.alpha
         if not outside and not bounded:
             plan = self._pivot(u, True, bz_cut)
             if plan is None:
