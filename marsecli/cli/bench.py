@@ -1,0 +1,34 @@
+"""``marse bench``: the performance figures (:mod:`marsecli.bench`)."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    JsonOption,
+    app,
+    handles_errors,
+)
+from marsecli.io.jsontext import dumps
+
+
+@app.command()
+@handles_errors
+def bench(
+    as_json: JsonOption = False,
+    quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
+    config: Annotated[
+        Path, typer.Option(help="Pipeline config with the \\[mpc] section to tune.")
+    ] = Path("pipelines/chapter3.toml"),
+) -> None:
+    """Performance figures of SPEC section 8, each against a reference measured in the same run."""
+    from marsecli.bench import run_bench
+
+    result = run_bench(quick=quick, config=config)
+    if as_json:
+        typer.echo(dumps(result, indent=2))
+        return
+    for name, row in result.items():
+        verdict = "ok" if row["pass"] else "MISSED"
+        typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")

@@ -1,0 +1,76 @@
+"""``marse tune-mpc`` and ``marse build-tube``: the MPC's terminal ingredients and its tube
+(:mod:`marsecli.stages.mpc`)."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    JsonOption,
+    RobotOption,
+    app,
+    echo_result,
+    handles_errors,
+)
+from marsecli.io.jsontext import dumps
+from marsecli.robot.arm import load_arm
+
+
+@app.command("tune-mpc")
+@handles_errors
+def tune_mpc(
+    config: Annotated[
+        Path, typer.Option(help="TOML with an \\[mpc] section (K1, K2, Q, R, eta, …).")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Terminal ingredients (marse.mpc/1).")],
+    repair: Annotated[
+        bool, typer.Option("--repair", help="Replace a failing eta by one that holds, recorded.")
+    ] = False,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Terminal ingredients (3.83)-(3.87): check K_mpc and eta, solve P, the terminal level."""
+    from marsecli.stages.mpc import tune_mpc as run
+
+    result = run(load_arm(robot), config, out, repair=repair)
+    if as_json:
+        typer.echo(dumps(result, indent=2))
+        return
+    checks = result["checks"]
+    typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
+    real = checks["real_eigenvalues_3_84"]
+    if not real["holds"]:
+        typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {real['failing_joints']}")
+    alpha = checks["alpha"]
+    typer.echo(
+        f"terminal level: {result['alpha']:.4g} (input bound {alpha['input_bound']:.4g}, "
+        f"state bound {alpha['state_bound']:.4g}, requested {alpha['requested']})"
+    )
+    typer.echo("P11 ours " + ", ".join(f"{x:.1f}" for x in result["P11"]))
+    typer.echo("P11 thesis " + ", ".join(f"{x:g}" for x in result["published_P"]["P11"]))
+    typer.echo(f"-> {out}")
+
+
+@app.command("build-tube")
+@handles_errors
+def build_tube(
+    trial: Annotated[
+        Path,
+        typer.Argument(
+            help="A trial (marse.trial/1) whose mismatch builds the tube, or a disturbance "
+            "model (marse.disturbance/1) whose learning residual does."
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Tube artifact (marse.tube/1).")],
+    mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
+        "models/mpc.h5"
+    ),
+    limits: Annotated[str, typer.Option(help="State limits to tighten.")] = "exercise",
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
+    from marsecli.stages.mpc import build_tube as run
+
+    echo_result(run(load_arm(robot), trial, mpc, out, limits), as_json)

@@ -1,0 +1,124 @@
+"""``marse sweep``: a grid of simulated trials as resumable tasks (:mod:`marsecli.stages.sweep`)."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    ControllersOption,
+    DurationOption,
+    ExercisesOption,
+    JsonOption,
+    RobotOption,
+    SchedulerOption,
+    WorkersOption,
+    app,
+    echo_result,
+    handles_errors,
+)
+from marsecli.io.outputs import Stopped
+from marsecli.robot.arm import load_arm
+
+
+@app.command()
+@handles_errors
+def sweep(
+    out: Annotated[
+        Path, typer.Option("--out", help="The sweep's HDF5 table (resumed if it exists).")
+    ] = Path("reports/sweep/sweep.h5"),
+    controllers: ControllersOption = "smc-erl,mpc-ism,fxt-sta-ppc",
+    trajectories: ExercisesOption = "elbow-flexion,pick-and-place",
+    subjects: Annotated[
+        str,
+        typer.Option(help="Wearers: none, subject-1..3, subject-ch45, random (one per seed)."),
+    ] = "random",
+    seeds: Annotated[
+        str, typer.Option(help="Seeds: 0,1,5 or ranges 0-199 (at most 100000 tasks in a grid).")
+    ] = "0-3",
+    config: Annotated[Path | None, typer.Option(help="TOML config for every task.")] = None,
+    mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    duration: DurationOption = None,
+    scheduler: SchedulerOption = "local",
+    workers: WorkersOption = 2,
+    restart: Annotated[
+        bool,
+        typer.Option(
+            "--restart",
+            help="Start over when the finished tasks were run with another config or grid "
+            "(the table is replaced once the new one is complete).",
+        ),
+    ] = False,
+    retry_failed: Annotated[
+        bool, typer.Option("--retry-failed", help="Run the failed tasks again.")
+    ] = False,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """A grid of simulated trials (controller x exercise x wearer x seed) as independent tasks;
+    each finished task is journalled beside the table, so a sweep stopped in any way resumes
+    when run again (finished tasks are not run again); the table is built at the end."""
+    from marsecli.io.sweeptable import journal_path
+    from marsecli.stages.sweep import parse_seeds, run_sweep
+
+    def progress(row: dict) -> None:
+        if not as_json:
+            outcome = row["error"] or f"mean RMS {row['mean_rms_rad'] * 1e4:.1f}e-4 rad"
+            typer.echo(f"  {row['task']}: {outcome} ({row['elapsed_s']:.1f} s)")
+
+    try:
+        result = run_sweep(
+            load_arm(robot),
+            out,
+            controllers=[c for c in controllers.split(",") if c],
+            trajectories=[t for t in trajectories.split(",") if t],
+            subjects=[s for s in subjects.split(",") if s],
+            seeds=parse_seeds(seeds),
+            config=config,
+            mpc=mpc,
+            duration=duration,
+            scheduler=scheduler,
+            workers=workers,
+            restart=restart,
+            retry_failed=retry_failed,
+            inputs=() if robot is None else (robot,),
+            progress=progress,
+        )
+    except (KeyboardInterrupt, Stopped):
+        if not as_json:
+            typer.echo(
+                f"sweep interrupted: the finished tasks are kept in {journal_path(out)}; run "
+                "the same command again to resume"
+            )
+        raise
+    if as_json:
+        echo_result(result, True)
+        return
+    if result["torn_rows_dropped"]:
+        typer.echo(
+            f"warning: {journal_path(out)}: dropped its last row, cut short by a killed run; "
+            "that task ran again",
+            err=True,
+        )
+    merged = "; ".join(
+        f"{k} {v if isinstance(v, str) else ', '.join(v)}" for k, v in result["merged"].items()
+    )
+    typer.echo(
+        f"sweep (simulated): {result['tasks']} tasks in {out} ({result['ran']} run now, "
+        f"{result['skipped']} already there)"
+        + (f"; duplicate grid entries run once: {merged}" if merged else "")
+    )
+    for controller, entry in result["controllers"].items():
+        q = entry["mean_rms_rad_quartiles"]
+        spread = "-" if q is None else " / ".join(f"{v * 1e4:.1f}" for v in q)
+        typer.echo(
+            f"  {controller}: {entry['finished']} of {entry['tasks']} finished; mean RMS "
+            f"min / q1 / median / q3 / max {spread} (1e-4 rad); violation steps "
+            f"{entry['violation_steps']}"
+        )
+    for failure in result["failures"]:
+        typer.echo(f"  failed: {failure['task']}: {failure['error']}")
+    if result["failures"]:
+        typer.echo("  (--retry-failed runs the failed tasks again)")
+    if result["plot"]:
+        typer.echo(f"  box plot: {result['plot']}")

@@ -1,0 +1,129 @@
+"""``marse simulate``: one simulated closed-loop trial (:mod:`marsecli.stages.trials`)."""
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    DurationOption,
+    JsonOption,
+    RobotOption,
+    SeedOption,
+    app,
+    echo_result,
+    handles_errors,
+)
+from marsecli.cli.myo import warn_saturation
+from marsecli.errors import MarseError
+from marsecli.robot.arm import load_arm
+
+
+@app.command()
+@handles_errors
+def simulate(
+    out: Annotated[Path, typer.Option("--out", help="Trial artifact to write (marse.trial/1).")],
+    controller: Annotated[
+        str, typer.Option(help="smc, smc-erl, mpc, mpc-ism, lbmpc, lbmpc-ism or fxt-sta-ppc.")
+    ] = "smc-erl",
+    trajectory: Annotated[
+        str,
+        typer.Option(
+            help="pick-and-place, diagonal-reaching, elbow-flexion, infinity, rest, or a task CSV."
+        ),
+    ] = "pick-and-place",
+    subject: Annotated[
+        str | None,
+        typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
+    ] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML with \\[plant] and \\[trial] settings.")
+    ] = None,
+    offset: Annotated[
+        str, typer.Option(help="Initial offset, deg: one value for every joint, or seven.")
+    ] = "0",
+    recording: Annotated[
+        Path | None, typer.Option(help="mirror: the Myo session folder (left arm).")
+    ] = None,
+    emg: Annotated[
+        Path, typer.Option(help="mirror: the wrist classifier of `marse train-emg`.")
+    ] = Path("models/emg_cnn.h5"),
+    scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
+    mpc: Annotated[
+        Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
+    ] = None,
+    tube: Annotated[
+        Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
+    ] = None,
+    disturbance: Annotated[
+        Path | None,
+        typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
+    ] = None,
+    cautious: Annotated[
+        float,
+        typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),
+    ] = 0.0,
+    supervisor: Annotated[
+        bool,
+        typer.Option(
+            "--supervisor", help="Run the controller inside the safety supervisor ([safety])."
+        ),
+    ] = False,
+    faults: Annotated[
+        str,
+        typer.Option(help="Faults to inject: kind:joint:start:duration:size, comma-separated."),
+    ] = "",
+    duration: DurationOption = None,
+    discretisation: Annotated[
+        str | None,
+        typer.Option(
+            help="Switching terms of smc, smc-erl and the ISM: implicit or explicit; "
+            "default the config's \\[control] (implicit)."
+        ),
+    ] = None,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """One simulated closed-loop trial at 1 kHz on the true plant (robot + wearer + unknowns)."""
+    from marsecli.sim.faults import parse_faults
+    from marsecli.stages.trials import simulate as run
+
+    result = run(
+        load_arm(robot),
+        out,
+        controller=controller,
+        trajectory=trajectory,
+        subject=subject,
+        config=config,
+        seed=seed,
+        offset_deg=_offsets(offset),
+        scale=scale,
+        mpc=mpc,
+        tube=tube,
+        disturbance=disturbance,
+        cautious=cautious,
+        recording=recording,
+        emg=emg,
+        supervised=supervisor,
+        faults=parse_faults(faults),
+        duration=duration,
+        discretisation=discretisation,
+    )
+    echo_result(result, as_json)
+    if "emg_saturated_s" in result:
+        warn_saturation([recording], [result["emg_saturated_s"]])
+
+
+def _offsets(text: str) -> float | tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) not in (1, 7) or not all(math.isfinite(v) and abs(v) <= 360 for v in values):
+        raise MarseError(
+            f"--offset needs one value or seven, comma-separated, each within +-360 deg, "
+            f"not '{text}'"
+        )
+    return values[0] if len(values) == 1 else values
