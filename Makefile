@@ -59,15 +59,14 @@ models/marse.urdf: $(STAMP) $(SOURCES) ## URDF of the ETS-MARSE nominal model
 
 reports/model.json: $(STAMP) $(SOURCES) ## Model description and self-check (FK, URDF, M, gravity)
 	@mkdir -p reports
-	$(MARSE) model show --json > $@.part && mv $@.part $@
+	$(MARSE) model show --out $@
 
 data/processed/infinity_targets.csv: $(STAMP) $(SOURCES) ## Infinity exercise (2.44), adapted to T4.1
 	$(MARSE) trajectory infinity --period $(PERIOD) --rate $(RATE) --out $@
 
 data/processed/infinity_joints.h5: data/processed/infinity_targets.csv ## HIK of the infinity exercise
 	@mkdir -p reports
-	$(MARSE) ik $< --out $@ --json > reports/infinity_ik.json.part
-	mv reports/infinity_ik.json.part reports/infinity_ik.json
+	$(MARSE) ik $< --out $@ --result reports/infinity_ik.json
 
 data/processed/infinity_fk.csv: data/processed/infinity_joints.h5 ## FK of it (retraces the targets)
 	$(MARSE) fk $< --out $@
@@ -135,7 +134,7 @@ models/mpc.h5: pipelines/chapter3.toml $(SIM_SRC) ## Terminal ingredients; the p
 	$(MARSE) tune-mpc --config $< --repair --out $@
 
 reports/trials_ch3.json: $(CH3_TRIALS) ## T3.8/T3.9: every controller x wearer x motion (simulated)
-	$(MARSE) evaluate $(CH3_TRIALS) --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $(CH3_TRIALS) --out $@
 
 # T3.8/T3.9 again with the explicit switching terms (issue 17: the report sets them beside the
 # implicit ones); mpc has no switching term, its trials are the same and are shared.
@@ -146,7 +145,7 @@ $(CH3X)/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
 	$(SIMULATE) --discretisation explicit --controller $(word 1,$(subst _, ,$*)) $(call subject_arg,$(word 2,$(subst _, ,$*))) --trajectory $(word 3,$(subst _, ,$*)) --config $< --mpc models/mpc.h5 --out $@
 
 reports/trials_ch3_explicit.json: $(CH3X_TRIALS) $(filter reports/trials/ch3/mpc_%,$(CH3_TRIALS)) ## T3.8/T3.9 with the explicit switching terms (simulated)
-	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $^ --out $@
 
 # Regulation at rest, started 0.3 deg off on every joint (inside the MPC's feasible region, Fig. 3.9).
 CH3_OFFSET := $(foreach c,$(CH3_CTRL),reports/trials/ch3-offset/$(c).h5)
@@ -155,7 +154,7 @@ reports/trials/ch3-offset/%.h5: pipelines/chapter3.toml models/mpc.h5 $(SIM_SRC)
 	$(SIMULATE) --controller $* --trajectory rest --offset 0.3 --config $< --mpc models/mpc.h5 --out $@
 
 reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot from an initial offset (simulated)
-	$(MARSE) evaluate $(CH3_OFFSET) --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $(CH3_OFFSET) --out $@
 
 # ---- chapter 4: learning from trial to trial (simulated) ------------------------------------
 # T1 mpc-ism -> learn on T1 -> T2 lbmpc-ism -> learn on T1+T2 -> T3 lbmpc-ism, the chapter-4
@@ -230,10 +229,10 @@ $(CH4X)/smc.h5 $(CH4X)/smc-erl.h5: $(CH4X)/%.h5: pipelines/chapter4.toml $(SIM_S
 	$(CH4_RUN) --discretisation explicit --controller $* --out $@
 
 reports/trials_ch4_explicit.json: $(CH4X_TRIALS) $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5 ## T4.4 and Fig. 4.10 with the explicit switching terms (simulated)
-	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $^ --out $@
 
 reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain and the SMC baselines (simulated)
-	$(MARSE) evaluate $(CH4_TRIALS) --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $(CH4_TRIALS) --out $@
 
 learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
 
@@ -242,8 +241,7 @@ EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py
 
 models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
 	@mkdir -p reports
-	$(MARSE) train-emg $< --seed 0 $(EMG_ARGS) --out $@ --json > reports/emg.json.part
-	mv reports/emg.json.part reports/emg.json
+	$(MARSE) train-emg $< --seed 0 $(EMG_ARGS) --out $@ --result reports/emg.json
 
 reports/emg.json: models/emg_cnn.h5 ;  # written beside the model by its rule
 
@@ -261,7 +259,7 @@ $(CH5)/T5.5.h5: pipelines/chapter5-realtime.toml data/raw/myo/mirror/labels.csv 
 	$(CH5_RUN) --config $< --out $@
 
 reports/trials_ch5.json: $(CH5)/T5.4.h5 $(CH5)/T5.5.h5 ## T5.4 and T5.5: the mirror loop with fxt-sta-ppc (simulated)
-	$(MARSE) evaluate $^ --json > $@.part && mv $@.part $@
+	$(MARSE) evaluate $^ --out $@
 
 mirror-trials: reports/trials_ch5.json ## Chapter 5's mirror trials only
 

@@ -61,6 +61,10 @@ def _make(tree, *args) -> list[str]:
 def test_a_second_run_is_a_no_op_and_a_config_reruns_only_its_descendants(tree):
     everything = _make(tree, "-n", "reproduce-thesis")
     assert any("marse report" in line for line in everything)
+    # every stage writes its own result file; none is captured from its output
+    assert not any(">" in line for line in everything if "marse " in line and "--json" in line)
+    evaluations = [line for line in everything if "marse evaluate" in line]
+    assert len(evaluations) == 6 and all(" --out reports/trials_" in x for x in evaluations)
     _make(tree, "-t", "reproduce-thesis")  # every artifact in place, in order
     assert _make(tree, "-n", "reproduce-thesis") == []
     folder, _ = tree

@@ -17,16 +17,20 @@ from marsecli import __version__
 from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, command_scope
+from marsecli.report.document import Table
 from marsecli.tasks import SCHEDULER_HELP
 
 __all__ = [
     "JsonOption",
     "LimitsOption",
+    "ResultOption",
     "RobotOption",
     "SeedOption",
+    "SideResultOption",
     "SubjectOption",
     "app",
     "echo_result",
+    "echo_table",
     "fail",
     "handles_errors",
     "ingest_app",
@@ -70,6 +74,16 @@ LimitsOption = Annotated[
     ),
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+ResultOption = Annotated[
+    Path | None,
+    typer.Option("--out", help="Also write the result as JSON here (atomically).", dir_okay=False),
+]
+SideResultOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--result", help="Also write the result as JSON here (atomically).", dir_okay=False
+    ),
+]
 
 
 def fail(message: str) -> None:
@@ -171,3 +185,13 @@ def number_pair(text: str, name: str) -> tuple[float, float]:
     except ValueError:
         fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
     return a, b
+
+
+def echo_table(table: Table) -> None:
+    """Print a result table (:mod:`marsecli.report.tables`) as text: its caption, then the
+    header and the rows in aligned columns."""
+    typer.echo(f"{table.caption}:")
+    lines = [table.header, *table.rows]
+    widths = [max(len(row[k]) for row in lines) for k in range(len(table.header))]
+    for row in lines:
+        typer.echo("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())

@@ -10,11 +10,13 @@ from marsecli.cli.app import (
     JsonOption,
     LimitsOption,
     RobotOption,
+    SideResultOption,
     app,
     handles_errors,
     trajectory_app,
 )
 from marsecli.io.jsontext import dumps
+from marsecli.io.results import write_json
 from marsecli.robot.arm import load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.swivel.store import STD_MAX
@@ -57,6 +59,7 @@ def ik(
     ] = None,
     robot: RobotOption = None,
     limits: LimitsOption = None,
+    summary_out: SideResultOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles, each
@@ -64,6 +67,8 @@ def ik(
     summary = kin_stage.inverse(
         load_arm(robot), targets, out, swivel, limits, std_max, on_infeasible, swivel_rate
     )
+    if summary_out is not None:
+        write_json(summary_out, summary.__dict__)
     if as_json:
         typer.echo(dumps(summary.__dict__))
         return

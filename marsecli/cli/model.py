@@ -8,11 +8,13 @@ import typer
 
 from marsecli.cli.app import (
     JsonOption,
+    ResultOption,
     RobotOption,
     handles_errors,
     model_app,
 )
 from marsecli.io.jsontext import dumps
+from marsecli.io.results import write_json
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import model as model_stage
 
@@ -21,6 +23,7 @@ from marsecli.stages import model as model_stage
 @handles_errors
 def model_show(
     robot: RobotOption = None,
+    out: ResultOption = None,
     as_json: JsonOption = False,
     as_toml: Annotated[
         bool, typer.Option("--toml", help="Print the arm as an editable TOML file.")
@@ -32,6 +35,8 @@ def model_show(
         typer.echo(arm_to_toml(description), nl=False)
         return
     info = model_stage.describe(description)
+    if out is not None:
+        write_json(out, info)
     if as_json:
         typer.echo(dumps(info, indent=2))
         return

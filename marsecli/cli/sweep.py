@@ -15,9 +15,12 @@ from marsecli.cli.app import (
     WorkersOption,
     app,
     echo_result,
+    echo_table,
     handles_errors,
 )
 from marsecli.io.outputs import Stopped
+from marsecli.io.results import SweepSummary
+from marsecli.report.tables import sweep_table
 from marsecli.robot.arm import load_arm
 
 
@@ -108,14 +111,7 @@ def sweep(
         f"{result['skipped']} already there)"
         + (f"; duplicate grid entries run once: {merged}" if merged else "")
     )
-    for controller, entry in result["controllers"].items():
-        q = entry["mean_rms_rad_quartiles"]
-        spread = "-" if q is None else " / ".join(f"{v * 1e4:.1f}" for v in q)
-        typer.echo(
-            f"  {controller}: {entry['finished']} of {entry['tasks']} finished; mean RMS "
-            f"min / q1 / median / q3 / max {spread} (1e-4 rad); violation steps "
-            f"{entry['violation_steps']}"
-        )
+    echo_table(sweep_table(SweepSummary.from_json(result), out.name))
     for failure in result["failures"]:
         typer.echo(f"  failed: {failure['task']}: {failure['error']}")
     if result["failures"]:

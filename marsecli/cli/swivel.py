@@ -8,14 +8,17 @@ import typer
 
 from marsecli.cli.app import (
     JsonOption,
+    ResultOption,
     RobotOption,
     SeedOption,
     app,
     echo_result,
+    echo_table,
     handles_errors,
 )
-from marsecli.io.artifacts import atomic_path
 from marsecli.io.jsontext import dumps
+from marsecli.io.results import HikResult, write_json
+from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
 from marsecli.robot.arm import load_arm
 
 
@@ -82,7 +85,7 @@ def eval_hik(
     discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
         "models/discomfort.h5"
     ),
-    out: Annotated[Path | None, typer.Option(help="Also write the results as JSON here.")] = None,
+    out: ResultOption = None,
     robot: RobotOption = None,
     limits: Annotated[
         str, typer.Option("--limits", help="Joint limits of the feasible swivel sets.")
@@ -93,51 +96,19 @@ def eval_hik(
     T3.6 again with each estimate projected onto its target's feasible swivel set."""
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if out is not None:
-        with atomic_path(out) as tmp:
-            tmp.write_text(dumps(result, indent=2) + "\n")
+        write_json(out, result)
     if as_json:
         typer.echo(dumps(result, indent=2))
         return
-    label = " (synthetic recordings)" if result["synthetic_data"] else ""
-    typer.echo(f"T3.6 RMS swivel error (rad){label}: ours | thesis")
-    for motion, row in result["T3.6_rms_rad"].items():
-        cells = []
-        for method in ("jacobian", "discomfort", "gp"):
-            ref = row.get("thesis", {}).get(method)
-            cells.append(
-                f"{method} {row[method]:.4f}" + (f" | {ref:.4f}" if ref is not None else "")
-            )
+    hik = HikResult.from_json(result)
+    if hik.synthetic_data:
+        typer.echo(f"synthetic recordings, {hik.samples} test frames")
+    for table in (training_table(hik), query_time_table(hik), swivel_table(hik)):
+        echo_table(table)
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {hik.ranking_holds}")
+    if hik.t3_6_projected:
+        echo_table(projected_table(hik))
         typer.echo(
-            f"  {motion:18s} "
-            + "   ".join(cells)
-            + ("" if row["ranking_as_thesis"] else "  (ranking differs)")
+            "ranking GP < discomfort < Jacobian with projection on every motion: "
+            f"{hik.ranking_holds_projected}"
         )
-    per = result["T3.3_per_query_ms"]
-    typer.echo(
-        "T3.3 time per query (ms): "
-        + ", ".join(
-            f"{m} {per['ours'][m]:.4f} | {per['thesis'][m]}"
-            for m in ("jacobian", "discomfort", "gp")
-        )
-    )
-    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {result['ranking_holds']}")
-    typer.echo(
-        "T3.6 with projection onto the feasible swivel set (rad): RMS before -> after, "
-        "share projected"
-    )
-    for motion, row in result["T3.6_projected"].items():
-        cells = [
-            f"{m} {row[m]['rms_before']:.4f} -> {row[m]['rms_after']:.4f} "
-            f"({100 * row[m]['projected_share']:.0f} %)"
-            for m in ("jacobian", "discomfort", "gp")
-            if row[m]["rms_after"] is not None
-        ]
-        typer.echo(
-            f"  {motion:18s} "
-            + "   ".join(cells)
-            + ("" if row["ranking_as_thesis"] else "  (ranking differs)")
-        )
-    typer.echo(
-        "ranking GP < discomfort < Jacobian with projection on every motion: "
-        f"{result['ranking_holds_projected']}"
-    )

@@ -15,10 +15,14 @@ from marsecli.control.controllers import mpc_problem
 from marsecli.control.mpc import TubeMpc
 from marsecli.emg import MOVEMENTS
 from marsecli.io.artifacts import read_artifact
+from marsecli.io.results import METHODS, EmgResult, Evaluation, HikResult, read_json
+from marsecli.report import tables
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
+from marsecli.report.tables import holds
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
+from marsecli.wrist.thesis import MOVEMENT_PAIRS
 
 __all__ = [
     "about",
@@ -44,14 +48,6 @@ _PACKAGES = (
     "matplotlib",
     "dask",
 )
-
-
-def _f(value, digits: int = 1) -> str:
-    return "-" if value is None else f"{value:.{digits}f}"
-
-
-def _holds(flag: bool) -> str:
-    return "holds" if flag else "does NOT hold"
 
 
 def about(inputs: dict[str, Path]) -> Section:
@@ -88,7 +84,7 @@ def _provenance(path: Path) -> list[str]:
     """Whether a result is simulated, whether its data are synthetic, and the seeds it records
     ('-' where it says nothing)."""
     if path.suffix == ".json":
-        data = json.loads(path.read_text())
+        data = read_json(path)
         rows = data.get("trials", {}).values()
         simulated = data.get("simulated", True if rows else None)
         synthetic = data.get("synthetic", data.get("synthetic_data"))
@@ -107,75 +103,18 @@ def _provenance(path: Path) -> list[str]:
     return [flag(simulated), flag(synthetic), ", ".join(map(str, seeds)) or "-"]
 
 
-def chapter3_ik(hik: dict, folder: Path) -> Section:
+def chapter3_ik(hik: HikResult, folder: Path) -> Section:
     """T3.2, T3.3 and T3.6 (ours / thesis) and the swivel estimates against the measured angle."""
-    t32 = hik["T3.2_training"]
-    rows = []
-    for method in ("gp", "discomfort"):
-        ours, theirs = t32["ours"][method], t32["thesis"][method]
-        rows.append(
-            [
-                method,
-                f"{_f(ours.get('training_s'), 2)} / {_f(theirs.get('training_s'), 2)}",
-                f"{_f(ours.get('validation_rms'), 4)} / {_f(theirs.get('validation_rms'), 4)}",
-                f"{_f(ours.get('test_rms'), 4)} / {_f(theirs.get('test_rms'), 4)}",
-            ]
-        )
-    t33 = hik["T3.3_per_query_ms"]
-    t36 = hik["T3.6_rms_rad"]
-    methods = ("jacobian", "discomfort", "gp")
-    motion_rows = []
-    for motion, row in t36.items():
-        thesis = row.get("thesis", {})
-        motion_rows.append(
-            [
-                motion,
-                *(f"{row[m]:.4f} / {_f(thesis.get(m), 4)}" for m in methods),
-                _holds(row["ranking_as_thesis"]),
-            ]
-        )
     blocks: list = [
-        f"Synthetic recordings ({hik['samples']} test frames). Ranking gp < discomfort < "
-        f"jacobian on every test motion: {_holds(hik['ranking_holds'])}.",
-        Table(
-            ["method", "training (s)", "validation RMS (rad)", "test RMS (rad)"],
-            rows,
-            "T3.2: training of the swivel-angle models, ours / thesis",
-        ),
-        Table(
-            ["method", "per query (ms), ours / thesis"],
-            [[m, f"{t33['ours'][m]:.4f} / {t33['thesis'][m]}"] for m in methods],
-            "T3.3: time per online query (ours in Python on this machine)",
-        ),
-        Table(
-            ["motion", *methods, "ranking as the thesis"],
-            motion_rows,
-            "T3.6: RMS swivel error (rad), ours / thesis",
-        ),
+        f"Synthetic recordings ({hik.samples} test frames). Ranking gp < discomfort < "
+        f"jacobian on every test motion: {holds(hik.ranking_holds)}.",
+        tables.training_table(hik),
+        tables.query_time_table(hik),
+        tables.swivel_table(hik),
     ]
-    projected = hik.get("T3.6_projected", {})
-    if projected:
-        blocks.append(
-            Table(
-                ["motion", *methods, "ranking as the thesis"],
-                [
-                    [
-                        motion,
-                        *(
-                            f"{_f(row[m]['rms_before'], 4)} → {_f(row[m]['rms_after'], 4)} "
-                            f"({100 * row[m]['projected_share']:.0f} %)"
-                            for m in methods
-                        ),
-                        _holds(row["ranking_as_thesis"]),
-                    ]
-                    for motion, row in projected.items()
-                ],
-                "T3.6 with each estimate projected onto its feasible swivel set (joints 1-4 "
-                "inside the limits): RMS before → after (rad), share of frames projected",
-            )
-        )
-    series = hik.get("swivel_series_rad", {})
-    bands = hik.get("feasible_band_rad", {})
+    if hik.t3_6_projected:
+        blocks.append(tables.projected_table(hik))
+    series, bands = hik.series, hik.bands
     if series:
         path = folder / "swivel.png"
         with figure(path, len(series), 1, size=(8.0, 2.4 * len(series))) as axes:
@@ -184,9 +123,9 @@ def chapter3_ik(hik: dict, folder: Path) -> Section:
                 if motion in bands:
                     _band(ax, t, bands[motion])
                 ax.plot(t, np.degrees(values["psi"]), "k", lw=1.5, label="measured")
-                for m in methods:
+                for m in METHODS:
                     ax.plot(t, np.degrees(values[m]), lw=1, label=m)
-                shown = np.degrees(np.concatenate([values[k] for k in ("psi", *methods)]))
+                shown = np.degrees(np.concatenate([values[k] for k in ("psi", *METHODS)]))
                 ax.set_ylim(max(shown.min() - 20, -180), min(shown.max() + 20, 180))
                 ax.set_ylabel(f"{motion}\nswivel (deg)")
             axes[0, 0].legend(fontsize=8, ncol=4)
@@ -222,61 +161,27 @@ def _band(ax, t: np.ndarray, band: dict) -> None:
         )
 
 
-def _rms_table(tables: dict, name: str) -> Table:
-    columns = tables[name]
-    controllers = list(next(iter(columns.values()))["rms_1e-4_rad"])
-    rows = []
-    for column, entry in columns.items():
-        cells = [
-            f"{v['ours']:.0f} / {'-' if v['thesis'] is None else v['thesis']}"
-            for v in entry["rms_1e-4_rad"].values()
-        ]
-        rows.append(
-            [
-                column,
-                *cells,
-                f"{' < '.join(entry['ranking'])} {_holds(entry['ranking_holds'])}",
-                str(entry["mpc_violation_steps"]),
-            ]
-        )
-    return Table(
-        ["motion / wearer", *controllers, "ranking", "MPC violation steps"],
-        rows,
-        f"{name}: mean RMS of the seven joints (1e-4 rad), ours / thesis (simulated)",
-    )
-
-
-def chapter3_trials(ch3: dict, offset: dict | None, arm: Arm, folder: Path) -> Section:
+def chapter3_trials(ch3: Evaluation, offset: Evaluation | None, arm: Arm, folder: Path) -> Section:
     """T3.8 and T3.9, the regulation from an offset, and one trial's tracking in figures."""
-    tables = ch3["tables"]
-    holds = [e["ranking_holds"] for t in ("T3.8", "T3.9") for e in tables.get(t, {}).values()]
-    rows = ch3["trials"].values()
+    columns = [*ch3.t3_8.values(), *ch3.t3_9.values()]
+    checks = [e.ranking_holds for e in columns]
+    rows = ch3.trials.values()
     controllers = ", ".join(dict.fromkeys(r["controller"] for r in rows))
     motions = ", ".join(dict.fromkeys(r["trajectory"] for r in rows))
     wearers = ", ".join(w for w in dict.fromkeys(r["subject"] for r in rows) if w != "none")
     blocks: list = [
         f"Simulated trials of {controllers} on {motions}, without a wearer (T3.8) and with "
         f"{wearers or 'no'} wearer (T3.9). The thesis's ranking mpc-ism < mpc < smc "
-        f"{_holds(all(holds))} in {sum(holds)} of {len(holds)} columns.",
+        f"{holds(all(checks))} in {sum(checks)} of {len(checks)} columns.",
     ]
-    blocks += [_rms_table(tables, name) for name in ("T3.8", "T3.9") if name in tables]
+    blocks += [
+        tables.rms_table(ch3, name)
+        for name, kept in (("T3.8", ch3.t3_8), ("T3.9", ch3.t3_9))
+        if kept
+    ]
     if offset is not None:
-        rows = [
-            [
-                row["controller"],
-                " ".join(f"{s:.2f}" for s in row["settling_time_s"]),
-                " ".join(f"{o:.0f}" for o in row["overshoot_percent"]),
-            ]
-            for row in offset["trials"].values()
-        ]
-        blocks.append(
-            Table(
-                ["controller", "settling time per joint (s)", "overshoot per joint (%)"],
-                rows,
-                "Regulation at rest from a 0.3 deg offset on every joint (simulated)",
-            )
-        )
-    shown = [p for p, r in ch3["trials"].items() if r["controller"] == "mpc-ism"]
+        blocks.append(tables.offset_table(offset))
+    shown = [p for p, r in ch3.trials.items() if r["controller"] == "mpc-ism"]
     shown = [p for p in shown if "subject-1" in p and "pick-and-place" in p] or shown
     if shown:
         blocks += _tracking(arm, Path(shown[0]), folder)
@@ -360,7 +265,7 @@ def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path, joint: int
         f"The MPC of models/mpc.h5 (N = {problem.horizon}, dt = {problem.dt * 1e3:.0f} ms, "
         f"alpha = {problem.alpha:.4g}). Feasible states found on a 61 x 61 grid: "
         f"{int(feasible.sum())}; the terminal region lies inside it: "
-        f"{_holds(bool(feasible[level <= problem.alpha].all()))}.",
+        f"{holds(bool(feasible[level <= problem.alpha].all()))}.",
         Figure(path, f"Joint {joint + 1}'s (e, de/dt) plane: Fig. 3.9's regions from this run"),
     ]
     if tube is not None:
@@ -395,66 +300,24 @@ def _tube_figure(tube, folder: Path) -> Figure:
     )
 
 
-def chapter4(ch4: dict, folder: Path) -> Section:
+def chapter4(ch4: Evaluation, folder: Path) -> Section:
     """T4.4 and Fig. 4.10 (ours / thesis), the trial-to-trial RMS in a figure."""
-    tables = ch4["tables"]
-    blocks: list = []
-    for subject, entry in tables.get("T4.4", {}).items():
-        rows = []
-        for controller, values in entry["controllers"].items():
-            ours, theirs = values["ours"], values["thesis"]
-            rows.append(
-                [
-                    controller,
-                    f"{ours['mean_rad'] * 1e4:.1f} / {theirs['mean_rad'] * 1e4:.1f}",
-                    f"{ours['normalised']:.2f} / {theirs['normalised']:.2f}",
-                    f"{ours['step_ms']:.3f} / {theirs['step_ms']:.3f}",
-                ]
-            )
-        blocks.append(
-            Table(
-                ["controller", "mean RMS (1e-4 rad)", "normalised", "step (ms)"],
-                rows,
-                f"T4.4 (simulated, {subject}), ours / thesis; ranking "
-                f"{' < '.join(entry['ranking'])} {_holds(entry['ranking_holds'])}",
-            )
-        )
-    learning = tables.get("Fig4.10", {})
+    blocks: list = tables.t44_tables(ch4)
+    learning = ch4.fig4_10
     if learning:
-        rows = [
-            [
-                name,
-                " / ".join(f"{v * 1e4:.1f}" for v in entry["mean_rms_rad"]),
-                "yes" if entry["falls_trial_to_trial"] else "no",
-                " ".join(f"{100 * c:.0f}" for c in entry["compensation"]),
-            ]
-            for name, entry in learning.items()
-        ]
-        blocks.append(
-            Table(
-                [
-                    "chain",
-                    "T1 / T2 / T3 mean RMS (1e-4 rad)",
-                    "falls trial to trial",
-                    "compensated (%)",
-                ],
-                rows,
-                "Fig. 4.10: learning from trial to trial (simulated); the share of a constant "
-                "learned disturbance the MPC's first input cancels, per joint",
-            )
-        )
+        blocks.append(tables.learning_table(ch4))
         path = folder / "learning.png"
         with figure(path, size=(7.0, 3.8)) as axes:
             ax = axes[0, 0]
-            for k, (name, entry) in enumerate(learning.items()):
-                values = np.asarray(entry["mean_rms_rad"]) * 1e4
+            for k, (name, chain) in enumerate(learning.items()):
+                values = np.asarray(chain.mean_rms_rad) * 1e4
                 ax.bar(np.arange(len(values)) + 0.4 * k, values, 0.4, label=name)
             ax.set_xticks(np.arange(3) + 0.2, ["T1", "T2", "T3"])
             ax.set_yscale("log")
             ax.set_ylabel("mean RMS (1e-4 rad)")
             ax.legend(fontsize=8)
         blocks.append(Figure(path, "Trial-to-trial RMS (Fig. 4.10 from this run, simulated)"))
-        falls = [e["falls_trial_to_trial"] for e in learning.values()]
+        falls = [chain.falls_trial_to_trial for chain in learning.values()]
         blocks.insert(
             0,
             "The thesis's Fig. 4.10 shows the RMS falling from trial to trial; here it "
@@ -463,72 +326,31 @@ def chapter4(ch4: dict, folder: Path) -> Section:
     return Section("Chapter 4: learning-based MPC from trial to trial (simulated)", blocks)
 
 
-def chapter5(emg: dict, emg_model: Path | None, ch5: dict, folder: Path) -> Section:
+def chapter5(emg: EmgResult, emg_model: Path | None, ch5: Evaluation, folder: Path) -> Section:
     """T5.2 (ours / thesis), the confusion matrices, T5.4 and T5.5, and the funnel of a trial."""
-    blocks: list = []
-    rows = []
-    pairs = ("flexion_extension", "ulnar_radial", "pronation_supination")
-    for model, features in emg["accuracy"].items():
-        for combo, accuracy in features.items():
-            thesis = emg["thesis"].get(model, {}).get(combo, {})
-            rows.append(
-                [
-                    model,
-                    combo,
-                    *(f"{accuracy[p]:.1f} / {_f(thesis.get(p))}" for p in pairs),
-                ]
-            )
-    chosen = emg["chosen"]
-    cnn = emg["accuracy"]["cnn"][chosen]
+    chosen = emg.chosen
+    cnn = emg.accuracy["cnn"][chosen]
     first = all(
-        cnn[p] >= emg["accuracy"][m][chosen][p]
-        for m in emg["accuracy"]
+        cnn[p] >= emg.accuracy[m][chosen][p]
+        for m in emg.accuracy
         if m != "cnn"
-        for p in pairs
+        for p in MOVEMENT_PAIRS
     )
-    blocks.append(
+    blocks: list = [
         f"The thesis's ranking, the CNN at least as accurate as every baseline on every movement "
-        f"pair (features {chosen}): {_holds(first)}."
-    )
-    blocks.append(
-        Table(
-            ["model", "features", "flexion-extension", "ulnar-radial", "pronation-supination"],
-            rows,
-            "T5.2: accuracy (%) per movement pair on synthetic EMG, ours / thesis",
-        )
-    )
+        f"pair (features {chosen}): {holds(first)}.",
+        tables.emg_table(emg),
+    ]
     if emg_model is not None:
-        blocks.append(_confusion(read_artifact(emg_model, "marse.emg_model/1"), emg, folder))
-    for name in ("T5.4", "T5.5"):
-        table = ch5["tables"].get(name)
-        if table is None:
-            continue
-        rows = [
-            [
-                key,
-                *(
-                    f"{o:.4g} / {t:.4g}" if o is not None else f"- / {t:.4g}"
-                    for o, t in zip(table["ours"][key], table["thesis"][key], strict=True)
-                ),
-            ]
-            for key in table["ours"]
-        ]
-        blocks.append(
-            Table(
-                ["quantity", *(f"joint {j}" for j in range(1, 8))],
-                rows,
-                f"{name} (simulated), ours / thesis; funnel left {table['outside_steps']} "
-                f"steps, inside after settling: {table['inside_after_settling']}",
-            )
-        )
-    funnel = [p for p, r in ch5["trials"].items() if "funnel" in r]
+        blocks.append(_confusion(read_artifact(emg_model, "marse.emg_model/1"), chosen, folder))
+    blocks += [tables.mirror_table(ch5, name) for name in ("T5.4", "T5.5") if name in ch5.mirror]
+    funnel = [p for p, r in ch5.trials.items() if "funnel" in r]
     if funnel:
         blocks.append(_funnel(Path(funnel[-1]), folder))
     return Section("Chapter 5: mirror therapy with the fixed-time controller (simulated)", blocks)
 
 
-def _confusion(model, emg: dict, folder: Path) -> Figure:
-    chosen = emg["chosen"]
+def _confusion(model, chosen: str, folder: Path) -> Figure:
     names = [n for n in ("cnn", "gp", "lda", "svm") if f"confusion/{n}/{chosen}" in model.data]
     path = folder / "confusion.png"
     with figure(path, 1, len(names), size=(3.2 * len(names), 3.4)) as axes:

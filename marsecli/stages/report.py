@@ -4,65 +4,60 @@ its section (:mod:`marsecli.report.sections`, :mod:`marsecli.report.faults`); th
 what is simulated and synthetic, with the versions and seeds, and the last lists every
 deviation from the thesis."""
 
-import json
 from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
-from marsecli.io.inputs import read_text
+from marsecli.io.results import EmgResult, Evaluation, HikResult, SweepSummary, read_json
 from marsecli.report import RESULTS, sections
-from marsecli.report.document import Figure, Section, Table, write_report
+from marsecli.report.document import Figure, Section, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
+from marsecli.report.tables import sweep_table
 from marsecli.robot.arm import Arm
 from marsecli.stages.sweep import summarise
 
 __all__ = ["build_report"]
 
 
-def _json(path: Path) -> dict:
-    """A stage's JSON result (through the input layer), which must be a JSON object."""
-    try:
-        value = json.loads(read_text(Path(path), "result file"))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not JSON ({exc.msg})") from None
-    if not isinstance(value, dict):
-        raise InputError(f"{path}: not a result of a marse stage (a JSON object is expected)")
-    return value
-
-
 def _sweep(path: Path, folder: Path) -> Section:
-    summary = summarise(path)
-    rows = [
-        [
-            controller,
-            f"{entry['finished']} of {entry['tasks']}",
-            "-"
-            if entry["mean_rms_rad_quartiles"] is None
-            else " / ".join(f"{v * 1e4:.1f}" for v in entry["mean_rms_rad_quartiles"]),
-            str(entry["violation_steps"]),
-        ]
-        for controller, entry in summary["controllers"].items()
-    ]
+    summary = SweepSummary.from_json(summarise(path))
     blocks: list = [
-        Table(
-            [
-                "controller",
-                "finished",
-                "mean RMS min / q1 / median / q3 / max (1e-4 rad)",
-                "violations",
-            ],
-            rows,
-            f"Sweep of {summary['tasks']} simulated trials ({path.name})",
-        ),
-        f"Failed tasks: {len(summary['failures'])}"
-        + "".join(f"; {f['task']}: {f['error']}" for f in summary["failures"][:20]),
+        sweep_table(summary, path.name),
+        f"Failed tasks: {len(summary.failures)}"
+        + "".join(f"; {task}: {error}" for task, error in summary.failures[:20]),
     ]
-    if summary["plot"]:
+    if summary.plot:
         copy = folder / "sweep.png"
-        copy.write_bytes(Path(summary["plot"]).read_bytes())
+        copy.write_bytes(Path(summary.plot).read_bytes())
         blocks.append(Figure(copy, "Distribution of the mean RMS per controller over the sweep"))
     return Section("Sweep (simulated)", blocks)
+
+
+#: How each JSON result reads (the others are taken as their stage wrote them).
+_KINDS = {
+    "hik": HikResult.from_json,
+    "ch3": Evaluation.from_json,
+    "ch3_explicit": Evaluation.from_json,
+    "ch3_offset": Evaluation.from_json,
+    "ch4": Evaluation.from_json,
+    "ch4_explicit": Evaluation.from_json,
+    "ch5": Evaluation.from_json,
+    "emg": EmgResult.from_json,
+}
+
+
+def _typed(key: str, path: Path, value: dict):
+    """The result ``value`` of ``--key`` typed; refused by name when it is not that result."""
+    if key not in _KINDS:
+        return value
+    try:
+        return _KINDS[key](value)
+    except InputError as exc:
+        raise InputError(
+            f"{path}: not the result file that `marse report --{key}` expects ({exc}); give "
+            "the file its stage wrote"
+        ) from None
 
 
 def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
@@ -77,7 +72,8 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     for path in given.values():
         if not path.exists():
             raise InputError(f"{path}: no such file")
-    data = {k: _json(p) for k, p in given.items() if p.suffix == ".json"}
+    data = {k: read_json(p) for k, p in given.items() if p.suffix == ".json"}
+    typed = {k: _typed(k, given[k], v) for k, v in data.items()}
     out = Path(out)
     with atomic_dir(out) as folder:
 
@@ -94,14 +90,15 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
                 ) from None
 
         parts = [sections.about(given)]
-        if "hik" in data:
-            part("hik", sections.chapter3_ik, data["hik"], folder)
-        if "ch3" in data:
-            part("ch3", sections.chapter3_trials, data["ch3"], data.get("ch3_offset"), arm, folder)
+        if "hik" in typed:
+            part("hik", sections.chapter3_ik, typed["hik"], folder)
+        if "ch3" in typed:
+            offset = typed.get("ch3_offset")
+            part("ch3", sections.chapter3_trials, typed["ch3"], offset, arm, folder)
         if "mpc" in given:
             part("mpc", sections.mpc_regions, arm, given["mpc"], given.get("tube"), folder)
-        if "ch4" in data:
-            part("ch4", sections.chapter4, data["ch4"], folder)
+        if "ch4" in typed:
+            part("ch4", sections.chapter4, typed["ch4"], folder)
         if "ch3" in data or "ch4" in data:
             drive = (
                 data.get("ch3"),
@@ -110,8 +107,9 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
                 data.get("ch4_explicit"),
             )
             part("ch3" if "ch3" in data else "ch4", drive_section, arm, folder, *drive)
-        if "emg" in data and "ch5" in data:
-            part("ch5", sections.chapter5, data["emg"], given.get("emg_model"), data["ch5"], folder)
+        if "emg" in typed and "ch5" in typed:
+            emg, ch5 = typed["emg"], typed["ch5"]
+            part("ch5", sections.chapter5, emg, given.get("emg_model"), ch5, folder)
         if "faults" in data:
             part("faults", fault_section, arm, data["faults"], folder)
         if "sweep" in given:

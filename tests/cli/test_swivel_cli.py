@@ -42,7 +42,7 @@ def test_eval_hik_prints_ours_beside_the_thesis(trained, tmp_path):
         out,
     )
     assert result.returncode == 0, result.stderr
-    assert "pick-and-place" in result.stdout and "| 0.2154" in result.stdout
+    assert "pick-and-place" in result.stdout and "/ 0.2154" in result.stdout
     assert "synthetic" in result.stdout
     saved = json.loads(out.read_text())
     assert saved["T3.6_rms_rad"]["pick-and-place"]["thesis"]["jacobian"] == 0.5082

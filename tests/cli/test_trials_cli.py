@@ -5,6 +5,7 @@ import json
 import numpy as np
 
 from marsecli.io.artifacts import read_artifact
+from marsecli.io.results import Evaluation, read_result
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
 
 
@@ -30,9 +31,31 @@ def test_simulate_and_evaluate(tmp_path):
     for name in ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "step_time"):
         assert name in trial.data and trial.units[name]
     assert trial.attrs["simulated"] is True and "[plant]" in trial.config
-    metrics = json.loads(marse("evaluate", out, "--json").stdout)["trials"][str(out)]
+    printed = json.loads(marse("evaluate", out, "--json").stdout)
+    metrics = printed["trials"][str(out)]
     assert len(metrics["rms_rad"]) == 7 and metrics["chattering_index"] > 0
     assert "simulated" in marse("evaluate", out).stdout
+    _evaluate_writes_its_result_file(out, printed, tmp_path)
+
+
+def _evaluate_writes_its_result_file(trial, printed: dict, tmp_path) -> None:
+    """evaluate --out writes what --json prints, readable as the typed result; bad input
+    leaves the file it would have replaced as it was."""
+    saved = tmp_path / "evaluation.json"
+    result = marse("evaluate", trial, "--out", saved)
+    assert result.returncode == 0, result.stderr
+    assert "simulated" in result.stdout
+    assert json.loads(saved.read_text()) == printed
+    evaluation = read_result(saved, Evaluation.from_json, "an evaluation")
+    assert evaluation.trials[str(trial)]["controller"] == "smc-erl"
+    before = saved.read_bytes()
+    junk = tmp_path / "junk.h5"
+    junk.write_text("not a trial")
+    for bad in (tmp_path / "none.h5", junk):
+        assert_one_line_error(marse("evaluate", trial, bad, "--out", saved), bad.name)
+        assert saved.read_bytes() == before
+    assert_one_line_error(marse("evaluate", trial, "--out", trial), "trial.h5")
+    assert read_artifact(trial, "marse.trial/1").attrs["controller"] == "smc-erl"
 
 
 def test_bad_trial_inputs(tmp_path):
