@@ -1,0 +1,121 @@
+"""``marse train-gp``, ``marse tune-discomfort`` and ``marse eval-hik``: the swivel-angle models
+of chapter 3 (:mod:`marsecli.stages.swivel`)."""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from marsecli.cli.app import (
+    JsonOption,
+    ResultOption,
+    RobotOption,
+    SeedOption,
+    app,
+    echo_result,
+    echo_table,
+    handles_errors,
+)
+from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
+from marsecli.io.jsontext import dumps
+from marsecli.io.results import HikResult, write_json
+from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
+from marsecli.robot.arm import load_arm
+
+
+def _swivel_stages():
+    """The swivel stages, imported on first use (they load torch)."""
+    from marsecli.stages import swivel
+
+    return swivel
+
+
+@app.command("train-gp")
+@handles_errors
+def train_gp(
+    data: Annotated[
+        Path, typer.Argument(help=f"Ingested Kinect set ({KINECT.schema}) with splits.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help=f"GP model to write ({SWIVEL_GP.schema}).")],
+    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
+    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    iterations: Annotated[
+        int, typer.Option(help="Gradient-ascent iterations per elite model.")
+    ] = 500,
+    seed: SeedOption = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Train the GP swivel model (3.47)-(3.54): multi-start, elite, LML gradient ascent (T3.2)."""
+    result = _swivel_stages().train_gp(
+        data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
+    )
+    echo_result(result, as_json)
+
+
+@app.command("tune-discomfort")
+@handles_errors
+def tune_discomfort(
+    data: Annotated[
+        Path, typer.Argument(help=f"Ingested Kinect set ({KINECT.schema}) with splits.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help=f"Weights to write ({DISCOMFORT.schema}).")],
+    points: Annotated[int, typer.Option(help="Training targets used (T3.2: 300).")] = 300,
+    initial: Annotated[int, typer.Option(help="Random initial weight sets.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial sets refined.")] = 4,
+    iterations: Annotated[int, typer.Option(help="Gradient iterations per elite set.")] = 500,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fit the discomfort-index weights E1, E2, E3, psi_n (3.42)-(3.45) to measured swivel."""
+    result = _swivel_stages().tune_discomfort_weights(
+        data,
+        out,
+        load_arm(robot),
+        seed=seed,
+        points=points,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+    )
+    echo_result(result, as_json)
+
+
+@app.command("eval-hik")
+@handles_errors
+def eval_hik(
+    motions: Annotated[
+        list[Path], typer.Argument(help=f"Ingested test motions ({KINECT.schema}).")
+    ],
+    gp: Annotated[Path, typer.Option(help="GP model.")] = Path("models/swivel_gp.h5"),
+    discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
+        "models/discomfort.h5"
+    ),
+    out: ResultOption = None,
+    robot: RobotOption = None,
+    limits: Annotated[
+        str, typer.Option("--limits", help="Joint limits of the feasible swivel sets.")
+    ] = "workspace",
+    as_json: JsonOption = False,
+) -> None:
+    """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian;
+    T3.6 again with each estimate projected onto its target's feasible swivel set."""
+    result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
+    if out is not None:
+        write_json(out, result)
+    if as_json:
+        typer.echo(dumps(result, indent=2))
+        return
+    hik = HikResult.from_json(result)
+    if hik.synthetic_data:
+        typer.echo(f"synthetic recordings, {hik.samples} test frames")
+    for table in (training_table(hik), query_time_table(hik), swivel_table(hik)):
+        echo_table(table)
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {hik.ranking_holds}")
+    if hik.t3_6_projected:
+        echo_table(projected_table(hik))
+        typer.echo(
+            "ranking GP < discomfort < Jacobian with projection on every motion: "
+            f"{hik.ranking_holds_projected}"
+        )
