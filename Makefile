@@ -109,7 +109,7 @@ data/processed/mirror.h5: data/raw/myo/mirror/labels.csv $(INGEST_SRC) ## Mirror
 	$(MARSE) ingest myo $(<D) --seed 0 --out $@
 
 # ---- chapter 3: human-like IK ----------------------------------------------------------------
-SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/robot/*.py) pyproject.toml
+SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/learning/*.py marsecli/robot/*.py) pyproject.toml
 
 models/swivel_gp.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## GP swivel model (T3.2)
 	$(MARSE) train-gp $< --seed 0 --out $@

@@ -14,7 +14,8 @@ both.
 Training (:func:`train_disturbance`):
 
 1. hyperparameters by the log marginal likelihood — Adam ascent on all 14 GPs at once
-   (:func:`marsecli.gp.adam_ascent`) over a random subset of ``fit_points`` samples;
+   (:func:`marsecli.learning.gaussian_process.adam_ascent`) over a random subset of
+   ``fit_points`` samples;
 2. the m points by greedy variance reduction (pivoted Cholesky of each GP's kernel over the
    data: each next point is the sample the chosen ones explain worst), which spreads them
    along the visited states; the training report compares it with uniform random draws on
@@ -30,7 +31,12 @@ from numpy.typing import NDArray
 
 from marsecli.disturbance.data import DisturbanceData
 from marsecli.errors import InputError
-from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
+from marsecli.learning.gaussian_process import (
+    adam_ascent,
+    log_marginal_likelihood,
+    se_kernel,
+    unpack,
+)
 
 __all__ = ["DisturbanceGP", "r_squared", "select_points", "train_disturbance"]
 

@@ -23,7 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
-from marsecli.gp import adam_ascent, log_marginal_likelihood, se_kernel, unpack
+from marsecli.learning.gaussian_process import (
+    adam_ascent,
+    log_marginal_likelihood,
+    se_kernel,
+    unpack,
+)
 
 __all__ = ["SwivelGP", "TrainingReport", "train_swivel_gp"]
 

@@ -16,7 +16,7 @@ from marsecli.disturbance.prediction import (
     learned_states,
 )
 from marsecli.errors import InputError
-from marsecli.gp import unpack
+from marsecli.learning.gaussian_process import unpack
 
 
 def _smooth_trial(dt=1e-3, steps=6000, seed=0):

@@ -6,8 +6,8 @@ from scipy.optimize import approx_fprime
 
 from marsecli.bench import sklearn_twin
 from marsecli.errors import InputError, SchemaError
-from marsecli.gp import log_marginal_likelihood
 from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.learning.gaussian_process import log_marginal_likelihood
 from marsecli.swivel.gp import SwivelGP, train_swivel_gp
 from marsecli.swivel.store import load_gp, save_gp
 

@@ -1,0 +1,1 @@
+"""What the trainers share: the Gaussian-process algebra and the multi-start, elite search."""
