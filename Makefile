@@ -252,7 +252,7 @@ reports/emg.json: models/emg_cnn.h5 ;  # written beside the model by its rule
 # pose), and T5.5 with the real-time parameters on the nominal plant.
 CH5        := reports/trials/ch5
 CH5_RUN     = $(SIMULATE) --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
-MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/mirror.py) $(EMG_SRC) $(SIM_SRC)
+MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/sim/mirror.py) $(EMG_SRC) $(SIM_SRC)
 
 $(CH5)/T5.4.h5: pipelines/chapter5.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
 	$(CH5_RUN) --config $< --scale 1.6 --offset 0,-90,0,90,0,0,0 --out $@

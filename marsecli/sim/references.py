@@ -40,8 +40,8 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-if TYPE_CHECKING:  # marsecli.mirror imports torch: only the mirror trajectory loads it
-    from marsecli.mirror import MirrorSwivel
+if TYPE_CHECKING:  # marsecli.sim.mirror imports torch: only the mirror trajectory loads it
+    from marsecli.sim.mirror import MirrorSwivel
 
 __all__ = [
     "TRAJECTORIES",
@@ -119,7 +119,7 @@ def default_limits(trajectory: str) -> str:
 @dataclass(frozen=True)
 class MirrorReference(Reference):
     """The ``mirror`` trajectory's reference, with where its swivel angle was projected
-    (:class:`~marsecli.mirror.MirrorSwivel`) at the armbands' sample times ``swivel_t`` (s from
+    (:class:`~marsecli.sim.mirror.MirrorSwivel`) at the armbands' sample times ``swivel_t`` (s from
     the recording's start; the reference lags them by the latency)."""
 
     swivel: "MirrorSwivel | None" = None
@@ -142,17 +142,17 @@ def mirror_reference(
     arm: Arm, session: MyoSession, emg: Path, dt: float, limits: str = "exercise"
 ) -> MirrorReference:
     """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
-    the left arm (:func:`~marsecli.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
+    the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
     carry their orientation noise), kept inside ``limits`` by projecting the swivel angle of
     every smoothed posture that leaves them onto the feasible set of its wrist pose,
-    :data:`_SPLINE_MARGIN` inside (:func:`~marsecli.mirror.project_mirrored`; after the filter,
+    :data:`_SPLINE_MARGIN` inside (:func:`~marsecli.sim.mirror.project_mirrored`; after the filter,
     whose overshoot would carry a joint resting on its limit past it), made twice
     differentiable by a cubic spline and delayed by the Myo's latency (the reference holds its
     first pose meanwhile). A pose no swivel angle brings inside is refused by time and reason."""
     from scipy.signal import butter, sosfiltfilt
 
-    from marsecli.mirror import mirror_joints, project_mirrored
+    from marsecli.sim.mirror import mirror_joints, project_mirrored
     from marsecli.stages.emg import load_wrist_cnn
 
     if not emg.is_file():

@@ -179,11 +179,11 @@ def test_a_mirrored_swivel_outside_the_limits_is_projected(files, tmp_path):
     spans, the joint left, the largest shift and no discontinuity named in its attributes,
     its per-sample datasets and the command's output."""
     from marsecli.ingest.myo import read_session
-    from marsecli.mirror import mirror_joints
     from marsecli.robot.arm import ets_marse
     from marsecli.robot.feasible import feasible_swivel
     from marsecli.robot.hik import check_joint_limits, limit_excess
     from marsecli.robot.kinematics import forward_kinematics
+    from marsecli.sim.mirror import mirror_joints
     from marsecli.stages.emg import load_wrist_cnn
 
     arm = ets_marse()

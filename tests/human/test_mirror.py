@@ -12,9 +12,9 @@ from marsecli.human.mirror import mirror_frame, mirror_point
 from marsecli.human.motion import segment_frames
 from marsecli.ingest.myo import read_session
 from marsecli.io.artifacts import read_artifact
-from marsecli.mirror import hand_frame, human_type_ik, humeral_rotation, mirror_joints
 from marsecli.robot.hik import position_joints
 from marsecli.robot.kinematics import elbow_position, link_transforms, wrist_position
+from marsecli.sim.mirror import hand_frame, human_type_ik, humeral_rotation, mirror_joints
 from marsecli.stages.myo import synth_myo
 from marsecli.wrist.cnn import WristCnn
 
@@ -97,9 +97,9 @@ def test_a_mirrored_swivel_outside_the_limits_is_projected(arm):
     leaving the limits that way: those, and only those, come back inside the limits with the
     same wrist pose (FK to 1e-9), named as projected with their shift; the others are kept
     bit for bit, and projecting again moves nothing."""
-    from marsecli.mirror import project_mirrored
     from marsecli.robot.hik import check_joint_limits, limit_excess, swivel_angle
     from marsecli.robot.kinematics import forward_kinematics
+    from marsecli.sim.mirror import project_mirrored
 
     box = arm.limits("exercise")
     q_in = _poses(arm, 300, 5)
@@ -133,10 +133,10 @@ def test_a_mirrored_swivel_crossing_a_gap_is_a_named_jump(arm):
     """A wrist pose held still whose feasible set (workspace limits) is two arcs while the
     mirrored elbow sweeps from one to the other through the gap: the stream stays on the
     nearer arc's edge, then leaps once, where the far arc becomes the nearer, by the gap."""
-    from marsecli.mirror import project_mirrored
     from marsecli.robot.feasible import MARGIN, feasible_swivel
     from marsecli.robot.hik import hik
     from marsecli.robot.kinematics import forward_kinematics
+    from marsecli.sim.mirror import project_mirrored
 
     box = arm.limits("workspace")
     pose = forward_kinematics(arm, np.radians([88.0, 75.1, -21.7, 94.9, 63.5, -21.0, -35.0]))
@@ -157,7 +157,7 @@ def test_a_mirrored_pose_without_a_feasible_swivel_is_refused_by_time(arm):
     """The elbow bent past the exercise range (q4 = 118° > 115°): no swivel angle helps, and
     the posture is refused with its time and reason."""
     from marsecli.errors import UnreachableError
-    from marsecli.mirror import project_mirrored
+    from marsecli.sim.mirror import project_mirrored
 
     q = np.repeat(np.radians([[30.0, 60.0, 0.0, 90.0, 0.0, 0.0, 0.0]]), 10, 0)
     q[6:, 3] = np.radians(118.0)

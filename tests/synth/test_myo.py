@@ -162,7 +162,7 @@ def test_describe_refuses_what_is_not_myo(tmp_path):
 def test_the_mirror_loop_runs_on_real_stamps(tmp_path, arm):
     """A two-armband session with bursty stamps, a lost EMG stretch and a lost IMU stretch still
     mirrors onto the truth (the EMG streamed segment by segment, orientations slerped)."""
-    from marsecli.mirror import mirror_joints
+    from marsecli.sim.mirror import mirror_joints
     from marsecli.wrist.cnn import WristCnn
 
     folder = tmp_path / "mirror"
