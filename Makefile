@@ -238,7 +238,7 @@ reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain
 learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
 
 # ---- chapter 5: the wrist estimator ------------------------------------------------------------
-EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py) pyproject.toml
+EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py) pyproject.toml
 
 models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
 	@mkdir -p reports

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from marsecli.emg import feature_pairs, window_features, window_starts
+from marsecli.wrist.emg import feature_pairs, window_features, window_starts
 
 
 @pytest.mark.parametrize(("length", "step"), [(40, 10), (20, 20), (7, 3)])

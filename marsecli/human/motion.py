@@ -210,7 +210,7 @@ def _fits(arm: Arm, policy: SwivelPolicy, nominal: NDArray[np.float64]) -> bool:
 class Step:
     """One step of a scripted motion: move to ``posture`` (deg) in ``move`` s, hold for the rest
     of ``duration`` s; ``label`` names the wrist movement performed (a name of
-    :data:`~marsecli.emg.MOVEMENTS`)."""
+    :data:`~marsecli.wrist.emg.MOVEMENTS`)."""
 
     duration: float
     posture: tuple[float, ...]

@@ -27,7 +27,7 @@ its ``…-meta.yaml`` (``gesture:``) or its name, mapped to the seven movements 
 own names). Checks, each refused with ``file:line``, the column and the value: EMG outside the
 int8 range or not whole, quaternion norms off 1 by more than :data:`QUATERNION_TOLERANCE`,
 stamps that go back, gaps beyond ``max_gap``, labels that do not cover the EMG, unknown movement
-names. EMG on the int8 rails is kept and measured (:func:`~marsecli.emg.saturated_seconds`).
+names. EMG on the int8 rails is kept and measured (:func:`~marsecli.wrist.emg.saturated_seconds`).
 """
 
 from dataclasses import dataclass, field
@@ -38,7 +38,6 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.myo_layouts import (
     MyoFile,
@@ -56,6 +55,7 @@ from marsecli.ingest.myo_streams import (
 )
 from marsecli.ingest.myo_windows import emg_windows, segment_windows
 from marsecli.io.csvtable import read_csv
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
     "BANDS",

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.ingest.describe import Description
 from marsecli.ingest.myo import (
@@ -19,6 +18,7 @@ from marsecli.ingest.myo import (
     segment_windows,
 )
 from marsecli.ingest.myo_layouts import recognise
+from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["describe_myo"]
 

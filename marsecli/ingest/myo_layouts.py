@@ -31,9 +31,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.io.csvtable import read_text_lines
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
     "GESTURE_NAMES",

@@ -4,9 +4,9 @@ segment, never across a gap, with the T5.2 pairs, labels, and the windows droppe
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.emg import feature_pairs, window_features, window_starts
 from marsecli.errors import InputError
 from marsecli.ingest.myo_streams import ArmbandStream
+from marsecli.wrist.emg import feature_pairs, window_features, window_starts
 
 __all__ = ["emg_windows", "segment_windows"]
 

@@ -18,10 +18,10 @@ import numpy as np
 import scipy.io
 from numpy.typing import NDArray
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, emg_windows
 from marsecli.io.inputs import regular_file
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = ["LOCAL_TO_CLASS", "REPETITION_SPLIT", "ninapro_windows", "read_ninapro"]
 

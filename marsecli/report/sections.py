@@ -13,12 +13,12 @@ import numpy as np
 
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.mpc import TubeMpc
-from marsecli.emg import MOVEMENTS
 from marsecli.io.artifacts import read_artifact
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
     "about",

@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from marsecli.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, read_artifact, require, write_artifact
 from marsecli.stages.myo import EMG_SCHEMA
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
+from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.wrist.metrics import confusion, pair_accuracy
 from marsecli.wrist.thesis import T5_2
 

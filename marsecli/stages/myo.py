@@ -4,7 +4,6 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.emg import MOVEMENTS, saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_recordings, segment_windows
@@ -14,6 +13,7 @@ from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_art
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
+from marsecli.wrist.emg import MOVEMENTS, saturated_seconds
 
 __all__ = ["EMG_SCHEMA", "ingest_myo", "ingest_ninapro", "synth_myo"]
 

@@ -25,7 +25,6 @@ from marsecli.control.fixed_time import (
 )
 from marsecli.control.sliding import ErlGains
 from marsecli.disturbance.prediction import compensation
-from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, read_session
@@ -43,6 +42,7 @@ from marsecli.sim.references import MirrorReference, default_limits, make_refere
 from marsecli.sim.trial import run_trial
 from marsecli.sim.wearer import add_wearer, scale_model
 from marsecli.stages.disturbance import load_disturbance
+from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
 

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.signal import butter, lfilter, sosfilt
 
-from marsecli.emg import MOVEMENTS
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = ["FOREARM_MUSCLES", "UPPER_ARM_MUSCLES", "EmgModel", "activations"]
 
@@ -78,7 +78,7 @@ def activations(
     smoothing: float = 0.05,
 ) -> NDArray[np.float64]:
     """Muscle activations ``(T, M)`` for per-sample movement labels ``(T,)`` (indices into
-    :data:`~marsecli.emg.MOVEMENTS`), with a log-normal factor per hold and first-order onset
+    :data:`~marsecli.wrist.emg.MOVEMENTS`), with a log-normal factor per hold and first-order onset
     and offset (time constant ``smoothing`` s)."""
     table = np.array([[spec.get(m, 0.0) for m in MOVEMENTS] for _, spec in muscles.values()]).T
     target = np.maximum(table[labels], _TONIC)

@@ -53,7 +53,6 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import Subject, human_arm
 from marsecli.human.armbands import BODY_TO_WORLD
@@ -61,6 +60,7 @@ from marsecli.human.mirror import mirror_frame
 from marsecli.human.motion import Step, scripted_motion, segment_frames
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.synth.emg import EMG_RATE, FOREARM_MUSCLES, UPPER_ARM_MUSCLES, EmgModel
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
     "GENERATOR",

@@ -12,15 +12,15 @@ angles relax back with a time constant of A₁²/A₂ = 250 s.
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.emg import MOVEMENTS
 from marsecli.robot.mdh import rot_x, rot_y, rot_z
+from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = ["A1", "A2", "EFFORT", "Admittance", "admittance", "wrist_orientation"]
 
 A1 = (5.0, 5.0, 5.0)
 A2 = (0.1, 0.1, 0.1)
 
-#: τ = (τ_α, τ_β, τ_γ) of each class, in :data:`~marsecli.emg.MOVEMENTS` order.
+#: τ = (τ_α, τ_β, τ_γ) of each class, in :data:`~marsecli.wrist.emg.MOVEMENTS` order.
 EFFORT = np.array(
     [
         {

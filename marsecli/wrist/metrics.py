@@ -4,7 +4,7 @@ import numpy as np
 from numpy.typing import NDArray
 from sklearn.metrics import confusion_matrix
 
-from marsecli.emg import MOVEMENTS
+from marsecli.wrist.emg import MOVEMENTS
 from marsecli.wrist.thesis import MOVEMENT_PAIRS
 
 __all__ = ["confusion", "pair_accuracy"]

@@ -1,12 +1,12 @@
 """Streaming wrist estimation (Fig. 5.4 online): raw forearm EMG in, one movement class and the
 wrist angles δ out per window increment, with the same features as ingest
-(:func:`~marsecli.emg.window_features`, :func:`~marsecli.emg.feature_pairs`)."""
+(:func:`~marsecli.wrist.emg.window_features`, :func:`~marsecli.wrist.emg.feature_pairs`)."""
 
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.emg import feature_pairs, window_features
 from marsecli.wrist.cnn import WristCnn
+from marsecli.wrist.emg import feature_pairs, window_features
 from marsecli.wrist.estimator import A1, A2, Admittance
 
 __all__ = ["WristStream"]

@@ -1,7 +1,7 @@
 """The thesis's EMG classification results (T5.2), printed beside ours: test accuracy (%) per
 feature pair and movement pair, for the deep CNN and the GP classifier."""
 
-#: Movement pairs of T5.2's columns, each two classes of :data:`~marsecli.emg.MOVEMENTS`.
+#: Movement pairs of T5.2's columns, each two classes of :data:`~marsecli.wrist.emg.MOVEMENTS`.
 MOVEMENT_PAIRS = {
     "flexion_extension": ("wrist_flexion", "wrist_extension"),
     "ulnar_radial": ("ulnar_deviation", "radial_deviation"),

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import scipy.io
 
-from marsecli.emg import MOVEMENTS
 from marsecli.io.artifacts import read_artifact
+from marsecli.wrist.emg import MOVEMENTS
 from tests.cli.test_cli import assert_one_line_error, marse
 
 

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, emg_windows, read_recordings, read_session
 from marsecli.io.artifacts import read_artifact
 from marsecli.stages.myo import ingest_myo, synth_myo
+from marsecli.wrist.emg import MOVEMENTS
 
 T0_US = 1_700_000_000_000_000
 QUAT = {

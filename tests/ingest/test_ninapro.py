@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import scipy.io
 
-from marsecli.emg import MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.ingest.ninapro import read_ninapro
 from marsecli.stages.myo import ingest_ninapro
+from marsecli.wrist.emg import MOVEMENTS
 
 
 def _db5(path, offset=0, columns=16, seed=0):

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from marsecli.emg import MOVEMENTS, window_features
 from marsecli.synth.emg import FOREARM_MUSCLES, EmgModel
+from marsecli.wrist.emg import MOVEMENTS, window_features
 
 
 def _session(seed, shift=0.0, hold=800):

@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.emg import window_features
 from marsecli.ingest.myo import describe_myo, read_session
 from marsecli.io.artifacts import read_artifact
 from marsecli.stages.myo import ingest_myo, synth_myo
+from marsecli.wrist.emg import window_features
 
 CASES = {
     "data-capture": {},

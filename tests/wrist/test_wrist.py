@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from marsecli.emg import MOVEMENTS, feature_pairs, window_features
 from marsecli.human.motion import segment_frames
 from marsecli.robot.kinematics import link_transforms
 from marsecli.wrist.cnn import WristCnn, train_cnn
+from marsecli.wrist.emg import MOVEMENTS, feature_pairs, window_features
 from marsecli.wrist.estimator import EFFORT, admittance, wrist_orientation
 from marsecli.wrist.metrics import confusion, pair_accuracy
 from marsecli.wrist.stream import WristStream
