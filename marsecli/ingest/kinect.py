@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import MarseError
 from marsecli.ingest.kinect_read import KinectFrames
-from marsecli.kinect import CAMERA_FROM_BODY, INFERRED, NOT_TRACKED
+from marsecli.ingest.kinect_sdk import CAMERA_FROM_BODY, INFERRED, NOT_TRACKED
 from marsecli.robot.arm import Arm
 from marsecli.robot.hik import hik, kinect_orientation, limit_excess, swivel_angle
 from marsecli.robot.kinematics import euler_to_rotation

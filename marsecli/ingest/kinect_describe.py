@@ -16,8 +16,8 @@ from marsecli.errors import InputError
 from marsecli.ingest.describe import Description
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import KinectFrames, ReadOptions, read_kinect, recognise
+from marsecli.ingest.kinect_sdk import ARM_JOINTS, INFERRED, NOT_TRACKED, TRACKED
 from marsecli.io.csvtable import read_csv
-from marsecli.kinect import ARM_JOINTS, INFERRED, NOT_TRACKED, TRACKED
 from marsecli.robot.arm import Arm
 
 __all__ = ["describe_kinect"]

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from marsecli.errors import InputError
+from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import ENCODINGS
 from marsecli.ingest.timebase import TIME_UNITS
 from marsecli.io.csvtable import CsvTable
 from marsecli.io.inputs import read_toml
-from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
 
 __all__ = ["KinectLayout", "load_layout"]
 

@@ -32,10 +32,10 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import KinectLayout
+from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.ingest.kinect_states import states_from_numbers, states_from_text
 from marsecli.ingest.timebase import Clock, frame_times, parse_datetimes
 from marsecli.io.csvtable import CsvTable, is_number, read_csv
-from marsecli.kinect import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 
 __all__ = ["KINECT_LAYOUTS", "KinectFrames", "ReadOptions", "read_kinect", "recognise"]
 

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.kinect import INFERRED, NOT_TRACKED, TRACKED
+from marsecli.ingest.kinect_sdk import INFERRED, NOT_TRACKED, TRACKED
 
 __all__ = ["ENCODINGS", "states_from_numbers", "states_from_text"]
 

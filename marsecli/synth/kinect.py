@@ -22,8 +22,7 @@ from numpy.typing import NDArray
 from marsecli.human.anthropometry import Subject
 from marsecli.human.motion import ArmMotion
 from marsecli.human.swivel_policy import ou_noise
-from marsecli.io.artifacts import Artifact, write_artifact
-from marsecli.kinect import (
+from marsecli.ingest.kinect_sdk import (
     CAMERA_FROM_BODY,
     INFERRED,
     JOINT_NAMES,
@@ -31,6 +30,7 @@ from marsecli.kinect import (
     TRACKED,
     arm_joint_indices,
 )
+from marsecli.io.artifacts import Artifact, write_artifact
 
 __all__ = [
     "GENERATOR",

@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.ingest.kinect_sdk import JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.io.artifacts import atomic_path
-from marsecli.kinect import JOINT_NAMES, NOT_TRACKED, TRACKED
 
 __all__ = ["SYNTH_LAYOUTS", "write_kinect"]
 

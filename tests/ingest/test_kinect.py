@@ -8,7 +8,7 @@ import pytest
 from marsecli.errors import InputError
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
-from marsecli.kinect import CAMERA_FROM_BODY, JOINT_NAMES
+from marsecli.ingest.kinect_sdk import CAMERA_FROM_BODY, JOINT_NAMES
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.stages.kinect import ingest_kinect, synth_kinect

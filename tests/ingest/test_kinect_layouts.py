@@ -12,10 +12,10 @@ from marsecli.cli import app
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import load_layout
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
+from marsecli.ingest.kinect_sdk import JOINT_NAMES
 from marsecli.ingest.timebase import frame_times
 from marsecli.io.artifacts import read_artifact
 from marsecli.io.csvtable import read_csv
-from marsecli.kinect import JOINT_NAMES
 from marsecli.stages.kinect import ingest_kinect, synth_kinect, truth_path
 from marsecli.synth.kinect_layouts import SYNTH_LAYOUTS
 
