@@ -11,24 +11,18 @@ D as data. The model varies on a scale of tens of milliseconds (its data are smo
 the last step and interpolated linearly in between (two queries instead of N). The variance
 (4.33) is propagated the same way (independent periods, per coordinate), for the cautious
 tightening of the state constraints.
-
-How much of a learned disturbance the MPC acts on is set by its cost: :func:`compensation`
-measures, per joint, the share of a constant learned acceleration that the first input cancels.
 """
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.disturbance.model import DisturbanceGP
-from marsecli.errors import InputError
 
 __all__ = [
     "LearnedPrediction",
     "accumulate",
     "accumulate_variance",
-    "compensation",
     "learned_states",
 ]
 
@@ -113,23 +107,3 @@ class LearnedPrediction:
         v = np.repeat(v0[:, None], self.n, 1) if inputs is None else inputs
         self._states = learned_states(z0, v, self._dd, self.dt)
         self._inputs = np.concatenate([v[:, 1:], v[:, -1:]], 1)
-
-
-def compensation(problem: MpcProblem, omega: float = 1e-3) -> NDArray:
-    """Per joint, −Δv₀/ω: the share of a constant learned acceleration ω on q̈ (the prediction's
-    D of :func:`accumulate`) that the learned MPC's first input cancels, at rest on the centre
-    of the state box with no constraint active. 1 would cancel it outright; the weights Q, R, P
-    and the horizon decide, since over N steps a disturbance moves the predicted velocity by
-    only NΔtω and the position by ½(NΔt)²ω."""
-    mpc = TubeMpc(problem, learned=True)
-    n = problem.horizon
-    zd = np.zeros((n + 1, 7, 2))
-    zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
-    z0 = zd[0].copy()
-    rates = np.zeros((n, 14))
-    rates[:, 7:] = omega
-    base = mpc.solve(z0, zd, np.zeros((n, 7, 2)))
-    pushed = mpc.solve(z0, zd, accumulate(rates, problem.dt))
-    if not (base.ok and pushed.ok):
-        raise InputError("the MPC has no interior optimum at rest: check its input box")
-    return -(pushed.v0 - base.v0) / omega

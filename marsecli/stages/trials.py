@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.control.compensation import compensation
 from marsecli.control.controllers import (
     CONTROLLERS,
     MPC_CONTROLLERS,
@@ -24,7 +25,6 @@ from marsecli.control.fixed_time import (
     settling_bound,
 )
 from marsecli.control.sliding import ErlGains
-from marsecli.disturbance.prediction import compensation
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, read_session

@@ -6,8 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from marsecli.control.compensation import compensation
 from marsecli.control.mpc_reference import ReferenceMpc
-from marsecli.disturbance.prediction import accumulate, compensation
+from marsecli.disturbance.prediction import accumulate
 
 
 def test_the_thesis_weights_cancel_part_of_a_learned_disturbance(problem):
