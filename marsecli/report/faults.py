@@ -12,7 +12,7 @@ from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import EVENTS
 from marsecli.sim.faults import parse_faults
-from marsecli.stages.trials import TRIAL_SCHEMA
+from marsecli.sim.trial import TRIAL_SCHEMA
 
 __all__ = ["fault_section", "fault_table", "plot_fault_trials"]
 

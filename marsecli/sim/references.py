@@ -40,8 +40,9 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-if TYPE_CHECKING:  # marsecli.sim.mirror imports torch: only the mirror trajectory loads it
+if TYPE_CHECKING:  # both import torch: only the mirror trajectory loads them
     from marsecli.sim.mirror import MirrorSwivel
+    from marsecli.wrist.stream import WristClassifier
 
 __all__ = [
     "TRAJECTORIES",
@@ -139,10 +140,10 @@ class MirrorReference(Reference):
 
 
 def mirror_reference(
-    arm: Arm, session: MyoSession, emg: Path, dt: float, limits: str = "exercise"
+    arm: Arm, session: MyoSession, wrist: "WristClassifier", dt: float, limits: str = "exercise"
 ) -> MirrorReference:
     """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
-    the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
+    the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the ``wrist`` CNN),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
     carry their orientation noise), kept inside ``limits`` by projecting the swivel angle of
     every smoothed posture that leaves them onto the feasible set of its wrist pose,
@@ -153,15 +154,8 @@ def mirror_reference(
     from scipy.signal import butter, sosfiltfilt
 
     from marsecli.sim.mirror import mirror_joints, project_mirrored
-    from marsecli.stages.emg import load_wrist_cnn
 
-    if not emg.is_file():
-        raise InputError(
-            f"{emg}: no wrist classifier; train one with `marse train-emg` "
-            "(or make models/emg_cnn.h5)"
-        )
-    cnn, pair, attrs = load_wrist_cnn(emg)
-    motion = mirror_joints(arm, session, cnn, pair, attrs["window"], attrs["step"])
+    motion = mirror_joints(arm, session, wrist.model, wrist.pair, wrist.window, wrist.step)
     rate = 1.0 / float(np.median(np.diff(motion.t)))
     smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
     try:
@@ -182,16 +176,18 @@ def make_reference(
     limits: str | None = None,
     swivel: str | None = None,
     recording: MyoSession | None = None,
-    emg: Path = Path("models/emg_cnn.h5"),
+    wrist: "WristClassifier | None" = None,
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
     ``mirror`` needs a Myo ``recording`` (:func:`~marsecli.ingest.myo.read_session`) and the
-    wrist classifier ``emg``)."""
+    ``wrist`` classifier (:class:`~marsecli.wrist.stream.WristClassifier`))."""
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
             raise InputError("--trajectory mirror needs --recording (a Myo session folder)")
-        reference = mirror_reference(arm, recording, Path(emg), dt, limits)
+        if wrist is None:
+            raise InputError("--trajectory mirror needs the wrist classifier (--emg)")
+        reference = mirror_reference(arm, recording, wrist, dt, limits)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]

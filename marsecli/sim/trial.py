@@ -10,7 +10,10 @@ from numpy.typing import NDArray
 from marsecli.control.base import Reference
 from marsecli.sim.plant import Plant
 
-__all__ = ["TrialLog", "record", "run_trial"]
+__all__ = ["TRIAL_SCHEMA", "TrialLog", "record", "run_trial"]
+
+#: Schema of the artifact a trial is written as (by `marse simulate`).
+TRIAL_SCHEMA = "marse.trial/1"
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,10 @@ from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.wrist.metrics import confusion, pair_accuracy
+from marsecli.wrist.stream import WristClassifier
 from marsecli.wrist.thesis import T5_2
 
-__all__ = ["EMG_MODEL_SCHEMA", "load_wrist_cnn", "train"]
+__all__ = ["EMG_MODEL_SCHEMA", "load_wrist_classifier", "load_wrist_cnn", "train"]
 
 EMG_MODEL_SCHEMA = "marse.emg_model/1"
 
@@ -113,3 +114,15 @@ def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:
     }
     model.load_state_dict(state)
     return model, pair, dict(artifact.attrs)
+
+
+def load_wrist_classifier(path: Path) -> WristClassifier:
+    """The chosen CNN of a ``marse train-emg`` model with its feature pair and windows, for the
+    mirror loop; a missing file is named with how to make one."""
+    if not path.is_file():
+        raise InputError(
+            f"{path}: no wrist classifier; train one with `marse train-emg` "
+            "(or make models/emg_cnn.h5)"
+        )
+    model, pair, attrs = load_wrist_cnn(path)
+    return WristClassifier(model, pair, attrs["window"], attrs["step"])

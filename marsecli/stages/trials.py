@@ -39,14 +39,13 @@ from marsecli.sim.faults import Fault, SolverCap, corrupt_reference
 from marsecli.sim.metrics import funnel_metrics, stop_metrics, trial_metrics
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import MirrorReference, default_limits, make_reference
-from marsecli.sim.trial import run_trial
+from marsecli.sim.trial import TRIAL_SCHEMA, run_trial
 from marsecli.sim.wearer import add_wearer, scale_model
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["TRIAL_SCHEMA", "evaluate", "simulate"]
 
-TRIAL_SCHEMA = "marse.trial/1"
 _UNITS = {
     "t": "s",
     "q": "rad",
@@ -165,7 +164,12 @@ def simulate(
         if trajectory == "mirror" and recording
         else None
     )
-    reference = make_reference(arm, trajectory, limits=limits, recording=session, emg=emg)
+    wrist = None
+    if session is not None:  # the mirror loop's CNN: torch is loaded for it alone
+        from marsecli.stages.emg import load_wrist_classifier
+
+        wrist = load_wrist_classifier(Path(emg))
+    reference = make_reference(arm, trajectory, limits=limits, recording=session, wrist=wrist)
     mirror = reference if isinstance(reference, MirrorReference) else None
     if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
         if not duration > 0:

@@ -2,6 +2,8 @@
 wrist angles δ out per window increment, with the same features as ingest
 (:func:`~marsecli.wrist.emg.window_features`, :func:`~marsecli.wrist.emg.feature_pairs`)."""
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -9,7 +11,18 @@ from marsecli.wrist.cnn import WristCnn
 from marsecli.wrist.emg import feature_pairs, window_features
 from marsecli.wrist.estimator import A1, A2, Admittance
 
-__all__ = ["WristStream"]
+__all__ = ["WristClassifier", "WristStream"]
+
+
+@dataclass(frozen=True)
+class WristClassifier:
+    """A trained CNN with the feature pair it reads and the EMG windows it was trained on:
+    ``window`` samples, one every ``step``."""
+
+    model: WristCnn
+    pair: str
+    window: int
+    step: int
 
 
 class WristStream:
