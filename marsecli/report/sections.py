@@ -12,8 +12,8 @@ import h5py
 import numpy as np
 
 from marsecli.control.controllers import mpc_problem
-from marsecli.control.mpc import TubeMpc
-from marsecli.io.artifacts import read_artifact
+from marsecli.errors import InputError
+from marsecli.io.artifacts import read_artifact, require
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
@@ -323,27 +323,20 @@ def _tracking(arm: Arm, trial_path: Path, folder: Path) -> list:
     ]
 
 
-def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path, joint: int = 3) -> Section:
+def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path) -> Section:
     """The terminal region Ω_α and the MPC's feasible region (states from which a plan reaches
-    Ω_α within the horizon, found by solving on a grid) in a joint's (e, ė) plane, and the tube
-    hulls of the measured mismatch."""
+    Ω_α within the horizon, found by ``marse tune-mpc`` on a grid) in a joint's (e, ė) plane,
+    and the tube hulls of the measured mismatch."""
     problem = mpc_problem(mpc, arm, "exercise")
-    solver = TubeMpc(problem)
-    box = arm.limits("exercise")
-    centre = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
-    horizon = np.zeros((problem.horizon + 1, 7, 2))
-    horizon[:, :, 0] = centre
+    tuned = read_artifact(mpc, "marse.mpc/1")
+    if "feasible/ok" not in tuned.data:
+        raise InputError(
+            f"{mpc}: no feasible-region grid (tuned by an older marse); re-run `marse tune-mpc`"
+        )
+    joint = int(tuned.attrs["feasible_joint"])
+    e, de = require(tuned, "feasible/e"), require(tuned, "feasible/de")
+    feasible = require(tuned, "feasible/ok", (len(e),)) != 0
     p = problem.p[joint]
-    reach = np.sqrt(problem.alpha * np.diag(np.linalg.inv(p)))  # the ellipse's half-widths
-    e = np.linspace(-3 * reach[0], 3 * reach[0], 61)
-    de = np.linspace(-3 * reach[1], 3 * reach[1], 61)
-    feasible = np.zeros((len(de), len(e)), bool)
-    for a, rate in enumerate(de):
-        for b, err in enumerate(e):
-            z0 = np.column_stack([centre, np.zeros(7)])
-            z0[joint] += (err, rate)
-            solver.reset()
-            feasible[a, b] = solver.solve(z0, horizon).ok
     path = folder / "regions.png"
     grid_e, grid_de = np.meshgrid(e, de)
     level = np.einsum(
@@ -357,8 +350,8 @@ def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path, joint: int
         ax.set_ylabel("de/dt (rad/s)")
         ax.set_title("terminal region (red) inside the feasible region (blue)")
     blocks: list = [
-        f"The MPC of models/mpc.h5 (N = {problem.horizon}, dt = {problem.dt * 1e3:.0f} ms, "
-        f"alpha = {problem.alpha:.4g}). Feasible states found on a 61 x 61 grid: "
+        f"The MPC of {mpc} (N = {problem.horizon}, dt = {problem.dt * 1e3:.0f} ms, "
+        f"alpha = {problem.alpha:.4g}). Feasible states found on a {len(de)} x {len(e)} grid: "
         f"{int(feasible.sum())}; the terminal region lies inside it: "
         f"{_holds(bool(feasible[level <= problem.alpha].all()))}.",
         Figure(path, f"Joint {joint + 1}'s (e, de/dt) plane: Fig. 3.9's regions from this run"),

@@ -28,6 +28,8 @@ __all__ = [
 
 MPC_SCHEMA = "marse.mpc/1"
 _REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
+#: The joint limits whose state box the stored feasible region is computed with.
+_REGION_LIMITS = "exercise"
 #: The thesis's P (§3.6), for comparison only: it cannot come from (3.85) with its K, Q, R, η.
 PUBLISHED_P = {
     "P11": [662, 879, 600, 831, 661, 594, 589],
@@ -119,13 +121,12 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     return result, section, text, reserve
 
 
-def problem_from_config(arm: Arm, config: Path, *, repair: bool = False, limits: str = "exercise"):
-    """The MPC problem (:class:`~marsecli.control.mpc.MpcProblem`) tuned from ``config`` directly,
-    with the state box of ``limits`` (what ``tune-mpc`` then ``simulate`` would use)."""
+def _problem(arm: Arm, terminal, section: dict, limits: str):
+    """The MPC problem of terminal ingredients and their ``[mpc]`` section, with the state box
+    of ``limits``."""
     from marsecli.control.base import state_box
     from marsecli.control.mpc import MpcProblem
 
-    terminal, section, _, _ = mpc_ingredients(arm, config, repair=repair)
     z_lo, z_hi = state_box(arm, limits)
     return MpcProblem.from_ingredients(
         terminal.k,
@@ -141,9 +142,25 @@ def problem_from_config(arm: Arm, config: Path, *, repair: bool = False, limits:
     )
 
 
+def problem_from_config(arm: Arm, config: Path, *, repair: bool = False, limits: str = "exercise"):
+    """The MPC problem (:class:`~marsecli.control.mpc.MpcProblem`) tuned from ``config`` directly,
+    with the state box of ``limits`` (what ``tune-mpc`` then ``simulate`` would use)."""
+    terminal, section, _, _ = mpc_ingredients(arm, config, repair=repair)
+    return _problem(arm, terminal, section, limits)
+
+
 def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
-    """Check and compute K_mpc, η, P, the terminal level and the input box; write them."""
+    """Check and compute K_mpc, η, P, the terminal level and the input box, and the feasible
+    region of the MPC they make with the exercise limits' state box (the report's Fig. 3.9,
+    :func:`~marsecli.control.regions.feasible_grid`); write them."""
+    from marsecli.control.regions import feasible_grid
+
     result, section, text, reserve = mpc_ingredients(arm, config, repair=repair)
+    box = arm.limits(_REGION_LIMITS)
+    region = feasible_grid(
+        _problem(arm, result, section, _REGION_LIMITS),
+        0.5 * (np.asarray(box.lower) + np.asarray(box.upper)),
+    )
     data = {
         "K": result.k,
         "Q": result.q,
@@ -153,6 +170,9 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "input_reserve": reserve,
         "horizon": np.array(int(section["horizon"])),
         "dt": np.array(float(section["dt"])),
+        "feasible/e": region.e,
+        "feasible/de": region.de,
+        "feasible/ok": region.feasible.astype(np.int8),
     }
     inner = result.checks["terminal_set"].get("P_chen_allgower")
     if inner is not None:  # block-diagonal per joint: its three diagonals are the whole of it
@@ -168,6 +188,9 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "P_chen_allgower": "- (Chen-Allgower's set: level alpha_chen_allgower, inside P's)",
         "horizon": "steps",
         "dt": "s",
+        "feasible/e": "rad (the joint's error about the centre of its exercise range)",
+        "feasible/de": "rad/s",
+        "feasible/ok": "1: a plan reaches the terminal set from (e[column], de[row])",
     }
     attrs = {
         "eta": result.eta,
@@ -176,6 +199,8 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "alpha_chen_allgower": result.checks["terminal_set"]["alpha_chen_allgower"],
         "checks": result.checks,
         "published_P": PUBLISHED_P,
+        "feasible_joint": region.joint,
+        "feasible_limits": _REGION_LIMITS,
     }
     write_artifact(
         out,

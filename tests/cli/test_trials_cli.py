@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from marsecli.io.artifacts import read_artifact
+from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
 
 
@@ -88,6 +88,16 @@ def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
     assert summary["eta"] < 4.0 and summary["checks"]["repaired"]["eta"]["given"] == 18.61
     saved = read_artifact(out, "marse.mpc/1")
     assert saved.data["P"].shape == (14, 14) and saved.attrs["alpha"] == summary["alpha"]
+    region = saved.data["feasible/ok"]  # Fig. 3.9's grid, computed once here for the report
+    assert region.shape == (61, 61) and 0 < region.sum() < region.size
+    assert saved.attrs["feasible_joint"] == 3
+    older = tmp_path / "older.h5"  # a file tuned before the grid was stored
+    kept = {k: v for k, v in saved.data.items() if not k.startswith("feasible/")}
+    write_artifact(older, Artifact("marse.mpc/1", kept, dict.fromkeys(kept, "-"), saved.attrs))
+    assert_one_line_error(
+        marse("report", "--mpc", older, "--out", tmp_path / "report"),
+        f"{older}: no feasible-region grid (tuned by an older marse); re-run `marse tune-mpc`",
+    )
     partial = tmp_path / "partial.toml"
     partial.write_text("[mpc]\nhorizon = 10\n")
     assert_one_line_error(
