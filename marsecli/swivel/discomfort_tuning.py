@@ -8,6 +8,7 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError
+from marsecli.learning.multistart import elite_search
 from marsecli.robot.arm import Arm
 from marsecli.swivel.discomfort import GRID, DiscomfortWeights, discomfort, discomfort_terms
 
@@ -80,19 +81,27 @@ def tune_discomfort(
     )
     with torch.no_grad():
         first = rms(torch.from_numpy(start), joint, energy, target, hard=True)
-    best = torch.argsort(first)[:elite].numpy()
-    params = torch.tensor(start[best], requires_grad=True)
-    optimiser = torch.optim.Adam([params], lr=learning_rate)
-    for _ in range(iterations):
-        optimiser.zero_grad()
-        loss = rms(params, joint, energy, target).sum()
-        loss.backward()
-        optimiser.step()
-    vjoint, venergy = tables(h_val)
+
+    def refine(best: NDArray) -> torch.Tensor:
+        params = torch.tensor(start[best], requires_grad=True)
+        optimiser = torch.optim.Adam([params], lr=learning_rate)
+        for _ in range(iterations):
+            optimiser.zero_grad()
+            loss = rms(params, joint, energy, target).sum()
+            loss.backward()
+            optimiser.step()
+        return params
+
+    def validate(params: torch.Tensor) -> NDArray:
+        vjoint, venergy = tables(h_val)
+        with torch.no_grad():
+            return rms(params, vjoint, venergy, torch.from_numpy(psi_val), hard=True).numpy()
+
+    params, val, chosen = elite_search(
+        first, elite, refine, validate, rank=lambda s: torch.argsort(s).numpy()
+    )
     with torch.no_grad():
-        val = rms(params, vjoint, venergy, torch.from_numpy(psi_val), hard=True).numpy()
         train = rms(params, joint, energy, target, hard=True).numpy()
-    chosen = int(np.argmin(val))
     weights = DiscomfortWeights.from_vector(params[chosen].detach().numpy())
     weights = _normalise(arm, weights, h_train, step)
     return weights, {

@@ -8,7 +8,8 @@ Training (:func:`train_swivel_gp`): 100 initial models — each its own random d
 training points and random hyperparameters — are ranked by their log marginal likelihood (3.51);
 the 4 best (the elite) are refined by 500 steps of gradient ascent (Adam on the log
 hyperparameters, analytic gradients), all models of a stage computed together as stacked arrays;
-the final model is the elite member with the smallest validation RMS.
+the final model is the elite member with the smallest validation RMS
+(:func:`~marsecli.learning.multistart.elite_search`).
 
 Prediction: mean (3.53) ``k_d α`` with ``α = Υ⁻¹Ψ``, variance (3.54) ``k(h, h) − k_d Υ⁻¹ k_dᵀ``
 (including the noise term, as (3.49) puts it in k). :meth:`SwivelGP.predict_one` is the
@@ -29,6 +30,7 @@ from marsecli.learning.gaussian_process import (
     se_kernel,
     unpack,
 )
+from marsecli.learning.multistart import elite_search
 
 __all__ = ["SwivelGP", "TrainingReport", "train_swivel_gp"]
 
@@ -183,12 +185,16 @@ def train_swivel_gp(
         ]
     )
     lml, _ = log_marginal_likelihood(theta, x, y)
-    best = np.argsort(-lml)[:elite]
-    theta, x, y = theta[best], x[best], y[best]
-    theta = adam_ascent(theta, x, y, iterations, learning_rate, _LOG_NOISE_MIN)
-    models = [SwivelGP.from_data(x[k], y[k], theta[k]) for k in range(elite)]
-    val = [wrapped_rms(model.predict(h_val), psi_val) for model in models]
-    chosen = int(np.argmin(val))
+
+    def refine(best: NDArray) -> tuple[NDArray, NDArray, NDArray, list[SwivelGP]]:
+        xb, yb = x[best], y[best]
+        fitted = adam_ascent(theta[best], xb, yb, iterations, learning_rate, _LOG_NOISE_MIN)
+        return fitted, xb, yb, [SwivelGP.from_data(xb[k], yb[k], fitted[k]) for k in range(elite)]
+
+    def validate(refined: tuple) -> list[float]:
+        return [wrapped_rms(model.predict(h_val), psi_val) for model in refined[3]]
+
+    (theta, x, y, models), val, chosen = elite_search(-lml, elite, refine, validate)
     model = models[chosen]
     test = None
     if h_test is not None and psi_test is not None and len(h_test):
