@@ -16,7 +16,8 @@ import pytest
 
 from marsecli.io.artifacts import read_artifact
 from marsecli.io.outputs import MANIFEST
-from marsecli.io.tables import read_joints, read_targets
+from marsecli.io.tables import read_joints
+from marsecli.targets import read_targets
 
 MARSE = [sys.executable, "-m", "marsecli"]
 JOINTS = "t,q1,q2,q3,q4,q5,q6,q7\n" + "".join(

@@ -1,11 +1,10 @@
-"""CSV tables of task-space targets and joint trajectories (SPEC §3), and their HDF5 twin.
+"""Numeric CSV tables and joint trajectories, and their HDF5 twin.
 
-Targets: columns ``t,wx,wy,wz,alpha,beta,gamma`` (s, m in the base frame, rad; Euler order of
-(3.24)), optionally ``psi`` (rad) and any other columns. Joint trajectories: ``t,q1,…,q7`` (rad),
-as CSV or as a ``marse.joints/1`` HDF5 artifact. Readers accept ``\\r\\n`` line ends and a UTF-8
-byte-order mark, quoted fields and decimal commas (:mod:`marsecli.io.csvtable`), and refuse,
-naming the file and line, a missing column, a non-number, NaN or infinity, and times that do not
-increase.
+Joint trajectories: ``t,q1,…,q7`` (rad), as CSV or as a ``marse.joints/1`` HDF5 artifact;
+task-space targets are :mod:`marsecli.targets`, read with :func:`read_table`. Readers accept
+``\\r\\n`` line ends and a UTF-8 byte-order mark, quoted fields and decimal commas
+(:mod:`marsecli.io.csvtable`), and refuse, naming the file and line, a missing column, a
+non-number, NaN or infinity, and times that do not increase.
 """
 
 from collections.abc import Mapping, Sequence
@@ -17,21 +16,16 @@ from numpy.typing import NDArray
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, atomic_path, read_artifact, require, write_artifact
 from marsecli.io.csvtable import read_csv
-from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
     "JOINTS_SCHEMA",
     "JOINT_COLUMNS",
-    "TARGET_COLUMNS",
     "read_joints",
     "read_table",
-    "read_targets",
     "write_joints",
     "write_table",
-    "write_targets",
 ]
 
-TARGET_COLUMNS = ("t", "wx", "wy", "wz", "alpha", "beta", "gamma")
 JOINT_COLUMNS = ("t", *(f"q{i}" for i in range(1, 8)))
 JOINTS_SCHEMA = "marse.joints/1"
 
@@ -70,29 +64,6 @@ def write_table(path: Path, columns: Mapping[str, NDArray]) -> None:
     data = np.column_stack([np.asarray(columns[name], float) for name in names])
     with atomic_path(Path(path)) as tmp:
         np.savetxt(tmp, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-
-
-def read_targets(path: Path, swivel_column: str | None = None) -> TaskTrajectory:
-    """Task-space targets from CSV; the swivel comes from ``swivel_column`` or else ``psi``."""
-    required = list(TARGET_COLUMNS) + ([swivel_column] if swivel_column else [])
-    table = read_table(path, required)
-    column = swivel_column or ("psi" if "psi" in table else None)
-    return TaskTrajectory(
-        t=table["t"],
-        wrist=np.column_stack([table["wx"], table["wy"], table["wz"]]),
-        euler=np.column_stack([table["alpha"], table["beta"], table["gamma"]]),
-        psi=table[column] if column else None,
-    )
-
-
-def write_targets(path: Path, targets: TaskTrajectory) -> None:
-    """Write task-space targets as CSV (with ``psi`` when present)."""
-    columns = {"t": targets.t}
-    columns.update(zip(TARGET_COLUMNS[1:4], targets.wrist.T, strict=True))
-    columns.update(zip(TARGET_COLUMNS[4:], targets.euler.T, strict=True))
-    if targets.psi is not None:
-        columns["psi"] = targets.psi
-    write_table(path, columns)
 
 
 def _is_hdf5(path: Path) -> bool:

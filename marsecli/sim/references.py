@@ -27,10 +27,10 @@ from marsecli.control.base import Reference
 from marsecli.errors import InputError, JointLimitError, MarseError, UnreachableError
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.ingest.myo import MyoSession
-from marsecli.io.tables import read_targets
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.hik import check_joint_limits
 from marsecli.swivel.store import swivel_for_targets
+from marsecli.targets import read_targets
 from marsecli.trajectories import (
     INFINITY_DEFAULT,
     TaskTrajectory,

@@ -7,19 +7,14 @@ import numpy as np
 
 from marsecli.errors import InputError, MarseError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
-from marsecli.io.tables import (
-    JOINTS_SCHEMA,
-    read_joints,
-    read_targets,
-    write_joints,
-    write_targets,
-)
+from marsecli.io.tables import JOINTS_SCHEMA, read_joints, write_joints
 from marsecli.robot.arm import Arm
 from marsecli.robot.feasible import REASONS
 from marsecli.robot.hik import check_joint_limits, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
 from marsecli.settings import number
 from marsecli.swivel.store import STD_MAX, estimate_swivel, is_column, swivel_for_targets
+from marsecli.targets import read_targets, write_targets
 from marsecli.trajectories import (
     INFINITY_AS_PUBLISHED,
     INFINITY_DEFAULT,

@@ -8,9 +8,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from marsecli.io.tables import read_joints, read_targets
+from marsecli.io.tables import read_joints
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.robot.model import build_model, model_from_urdf
+from marsecli.targets import read_targets
 
 
 def marse(*args: str, cwd=None) -> subprocess.CompletedProcess:

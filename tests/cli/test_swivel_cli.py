@@ -166,10 +166,10 @@ def natural(tmp_path_factory):
     robot's workspace limits: targets by FK of those postures on the robot."""
     from marsecli.human.anthropometry import subject_by_name
     from marsecli.human.motion import generate_motion
-    from marsecli.io.tables import write_targets
     from marsecli.robot.arm import ets_marse
     from marsecli.robot.hik import limit_excess
     from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
+    from marsecli.targets import write_targets
     from marsecli.trajectories import TaskTrajectory
 
     robot = ets_marse()

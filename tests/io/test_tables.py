@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from marsecli.errors import InputError
-from marsecli.io.tables import read_joints, read_table, read_targets, write_joints, write_targets
+from marsecli.io.tables import read_joints, read_table, write_joints
+from marsecli.targets import read_targets, write_targets
 from marsecli.trajectories import infinity_exercise
 
 HEADER = "t,wx,wy,wz,alpha,beta,gamma"

@@ -12,11 +12,12 @@ from marsecli.errors import MarseError
 from marsecli.ingest.kinect_read import read_kinect
 from marsecli.ingest.myo import read_armband, read_labels
 from marsecli.ingest.ninapro import read_ninapro
-from marsecli.io.tables import read_joints, read_targets
+from marsecli.io.tables import read_joints
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.references import make_reference
+from marsecli.targets import read_targets
 
 ARM = ets_marse()
 MODEL = build_model(ARM)
