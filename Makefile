@@ -162,7 +162,7 @@ reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot fro
 # subject pushing along +z0 on the 16 s infinity exercise; smc and smc-erl beside (T4.4).
 CH4        := reports/trials/ch4
 CH4_RUN     = $(SIMULATE) --subject subject-ch45 --trajectory infinity --config pipelines/chapter4.toml
-DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
+DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/learning/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
 CH4_TRIALS := $(CH4)/T1.h5 $(CH4)/T2.h5 $(CH4)/T3.h5 $(CH4)/T2-cautious.h5 $(CH4)/smc-erl.h5 $(CH4)/smc.h5 \
               $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5
 
