@@ -108,7 +108,7 @@ data/processed/mirror.h5: data/raw/myo/mirror/labels.csv $(INGEST_SRC) ## Mirror
 	$(MARSE) ingest myo $(<D) --seed 0 --out $@
 
 # ---- chapter 3: human-like IK ----------------------------------------------------------------
-SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/robot/*.py) $(STAMP)
+SWIVEL_SRC := $(wildcard marsecli/swivel/*.py marsecli/learning/*.py marsecli/robot/*.py) $(STAMP)
 
 models/swivel_gp.h5: data/processed/swivel.h5 $(SWIVEL_SRC) ## GP swivel model (T3.2)
 	$(MARSE) train-gp $< --seed 0 --out $@
@@ -161,7 +161,7 @@ reports/trials_ch3_offset.json: $(CH3_OFFSET) ## Settling time and overshoot fro
 # subject pushing along +z0 on the 16 s infinity exercise; smc and smc-erl beside (T4.4).
 CH4        := reports/trials/ch4
 CH4_RUN     = $(SIMULATE) --subject subject-ch45 --trajectory infinity --config pipelines/chapter4.toml
-DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
+DIST_SRC   := $(wildcard marsecli/disturbance/*.py marsecli/learning/*.py marsecli/stages/disturbance.py) $(SIM_SRC)
 CH4_TRIALS := $(CH4)/T1.h5 $(CH4)/T2.h5 $(CH4)/T3.h5 $(CH4)/T2-cautious.h5 $(CH4)/smc-erl.h5 $(CH4)/smc.h5 \
               $(CH4)/mpc-T1.h5 $(CH4)/mpc-T2.h5 $(CH4)/mpc-T3.h5
 
@@ -237,7 +237,7 @@ reports/trials_ch4.json: $(CH4_TRIALS) ## T4.4 and Fig. 4.10: the learning chain
 learning-chain: reports/trials_ch4.json ## Chapter 4's trial-to-trial learning chain only
 
 # ---- chapter 5: the wrist estimator ------------------------------------------------------------
-EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py marsecli/emg.py) $(STAMP)
+EMG_SRC := $(wildcard marsecli/wrist/*.py marsecli/stages/emg.py) $(STAMP)
 
 models/emg_cnn.h5: data/processed/emg.h5 $(EMG_SRC) ## CNN of Fig. 5.4 and the baselines; T5.2 in reports/emg.json
 	@mkdir -p reports
@@ -250,7 +250,7 @@ reports/emg.json: models/emg_cnn.h5 ;  # written beside the model by its rule
 # pose), and T5.5 with the real-time parameters on the nominal plant.
 CH5        := reports/trials/ch5
 CH5_RUN     = $(SIMULATE) --controller fxt-sta-ppc --trajectory mirror --recording data/raw/myo/mirror --emg models/emg_cnn.h5
-MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/mirror.py) $(EMG_SRC) $(SIM_SRC)
+MIRROR_SRC := $(wildcard marsecli/human/*.py marsecli/sim/mirror.py) $(EMG_SRC) $(SIM_SRC)
 
 $(CH5)/T5.4.h5: pipelines/chapter5.toml data/raw/myo/mirror/labels.csv models/emg_cnn.h5 $(MIRROR_SRC)
 	$(CH5_RUN) --config $< --scale 1.6 --offset 0,-90,0,90,0,0,0 --out $@

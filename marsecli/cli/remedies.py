@@ -32,6 +32,8 @@ REMEDIES: dict[str, str] = {
     "max_gap": "cut the recording there or raise --max-gap",
     "swivel_rate": "smooth it with `marse ik --swivel-rate`",
     "recording": "give --recording, a Myo session folder",
+    "emg": "give --emg, a model of `marse train-emg`",
+    "retune": "tune it again with `marse tune-mpc`",
     "repair": "pass --repair to use one that holds",
     "workers": "give another --workers",
     "scheduler": "give --scheduler local, none or tcp://host:port (none runs the tasks here)",

@@ -2,7 +2,7 @@
 
 :func:`~marsecli.sim.references.mirror_reference` computes the ``mirror`` trajectory from a
 whole recording. :class:`MirrorStream` computes the same reference from samples pushed a few at
-a time, stage by stage, with the pieces of the offline loop (:mod:`marsecli.mirror`):
+a time, stage by stage, with the pieces of the offline loop (:mod:`marsecli.sim.mirror`):
 
 1. the armbands' orientations slerped onto the common 50 Hz clock from the latest start of the
    four streams (:func:`~marsecli.ingest.myo.common_orientations`), a clock point once every
@@ -16,7 +16,7 @@ a time, stage by stage, with the pieces of the offline loop (:mod:`marsecli.mirr
    ``lookahead`` samples follow it — the offline filter starts its backward pass at the
    recording's end, and the difference decays with the distance (at 50 samples, 1 s, it is
    below 1e-5 rad, a fifth of the 18-bit encoder's step: measured in ``tests/live``);
-4. the swivel projection into the limits (:func:`~marsecli.mirror.project_mirrored`, sample by
+4. the swivel projection into the limits (:func:`~marsecli.sim.mirror.project_mirrored`, sample by
    sample) and the cubic spline at 1 kHz, each piece through the final samples around it
    (``knots`` on either side; a not-a-knot spline's influence falls by 2 − √3 per knot), the
    Myo's latency ahead of the first sample held as offline.
@@ -43,8 +43,8 @@ from marsecli.human.armbands import (
 )
 from marsecli.human.mirror import mirror_frame, mirror_point
 from marsecli.ingest.myo import EMG_RATE, IMU_RATE
-from marsecli.mirror import LATENCY_S, hand_frame, human_type_ik, project_mirrored
 from marsecli.robot.arm import Arm
+from marsecli.sim.mirror import LATENCY_S, hand_frame, human_type_ik, project_mirrored
 from marsecli.sim.references import _inset
 from marsecli.wrist.cnn import WristCnn
 from marsecli.wrist.stream import WristStream

@@ -27,10 +27,10 @@ from marsecli.control.base import Reference
 from marsecli.errors import InputError, JointLimitError, MarseError, UnreachableError
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.ingest.myo import MyoSession
-from marsecli.io.tables import read_targets
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.hik import check_joint_limits
 from marsecli.swivel.store import swivel_for_targets
+from marsecli.targets import read_targets
 from marsecli.trajectories import (
     INFINITY_DEFAULT,
     TaskTrajectory,
@@ -40,8 +40,9 @@ from marsecli.trajectories import (
     task_to_joint,
 )
 
-if TYPE_CHECKING:  # marsecli.mirror imports torch: only the mirror trajectory loads it
-    from marsecli.mirror import MirrorSwivel
+if TYPE_CHECKING:  # both import torch: only the mirror trajectory loads them
+    from marsecli.sim.mirror import MirrorSwivel
+    from marsecli.wrist.stream import WristClassifier
 
 __all__ = [
     "TRAJECTORIES",
@@ -122,7 +123,7 @@ def default_limits(trajectory: str) -> str:
 @dataclass(frozen=True)
 class MirrorReference(Reference):
     """The ``mirror`` trajectory's reference, with where its swivel angle was projected
-    (:class:`~marsecli.mirror.MirrorSwivel`) at the armbands' sample times ``swivel_t`` (s from
+    (:class:`~marsecli.sim.mirror.MirrorSwivel`) at the armbands' sample times ``swivel_t`` (s from
     the recording's start; the reference lags them by the latency)."""
 
     swivel: "MirrorSwivel | None" = None
@@ -142,29 +143,22 @@ class MirrorReference(Reference):
 
 
 def mirror_reference(
-    arm: Arm, session: MyoSession, emg: Path, dt: float, limits: str = "exercise"
+    arm: Arm, session: MyoSession, wrist: "WristClassifier", dt: float, limits: str = "exercise"
 ) -> MirrorReference:
     """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
-    the left arm (:func:`~marsecli.mirror.mirror_joints`, the wrist from the CNN of ``emg``),
+    the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the ``wrist`` CNN),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
     carry their orientation noise), kept inside ``limits`` by projecting the swivel angle of
     every smoothed posture that leaves them onto the feasible set of its wrist pose,
-    :data:`_SPLINE_MARGIN` inside (:func:`~marsecli.mirror.project_mirrored`; after the filter,
+    :data:`_SPLINE_MARGIN` inside (:func:`~marsecli.sim.mirror.project_mirrored`; after the filter,
     whose overshoot would carry a joint resting on its limit past it), made twice
     differentiable by a cubic spline and delayed by the Myo's latency (the reference holds its
     first pose meanwhile). A pose no swivel angle brings inside is refused by time and reason."""
     from scipy.signal import butter, sosfiltfilt
 
-    from marsecli.mirror import mirror_joints, project_mirrored
-    from marsecli.stages.emg import load_wrist_cnn
+    from marsecli.sim.mirror import mirror_joints, project_mirrored
 
-    if not emg.is_file():
-        raise InputError(
-            f"{emg}: no wrist classifier; train one with `marse train-emg` "
-            "(or make models/emg_cnn.h5)"
-        )
-    cnn, pair, attrs = load_wrist_cnn(emg)
-    motion = mirror_joints(arm, session, cnn, pair, attrs["window"], attrs["step"])
+    motion = mirror_joints(arm, session, wrist.model, wrist.pair, wrist.window, wrist.step)
     rate = 1.0 / float(np.median(np.diff(motion.t)))
     smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
     try:
@@ -185,16 +179,18 @@ def make_reference(
     limits: str | None = None,
     swivel: str | None = None,
     recording: MyoSession | None = None,
-    emg: Path = Path("models/emg_cnn.h5"),
+    wrist: "WristClassifier | None" = None,
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
     ``mirror`` needs a Myo ``recording`` (:func:`~marsecli.ingest.myo.read_session`) and the
-    wrist classifier ``emg``)."""
+    ``wrist`` classifier (:class:`~marsecli.wrist.stream.WristClassifier`))."""
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
             raise InputError("the mirror exercise needs a Myo session", remedy="recording")
-        reference = mirror_reference(arm, recording, Path(emg), dt, limits)
+        if wrist is None:
+            raise InputError("the mirror exercise needs the wrist classifier", remedy="emg")
+        reference = mirror_reference(arm, recording, wrist, dt, limits)
     elif trajectory in TEST_MOTIONS:
         postures, spans = TEST_MOTIONS[trajectory]
         times = np.r_[0.0, np.cumsum(spans)]

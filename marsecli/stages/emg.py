@@ -6,16 +6,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from marsecli.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
+from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
 from marsecli.wrist.metrics import confusion, pair_accuracy
+from marsecli.wrist.stream import WristClassifier
 from marsecli.wrist.thesis import T5_2
 
-__all__ = ["load_wrist_cnn", "train"]
+__all__ = ["load_wrist_classifier", "load_wrist_cnn", "train"]
 
 
 def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
@@ -111,3 +112,12 @@ def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:
     }
     model.load_state_dict(state)
     return model, pair, dict(artifact.attrs)
+
+
+def load_wrist_classifier(path: Path) -> WristClassifier:
+    """The chosen CNN of a ``marse train-emg`` model with its feature pair and windows, for the
+    mirror loop; a missing file is named with how to make one."""
+    if not path.is_file():
+        raise InputError(f"{path}: no wrist classifier", remedy="emg")
+    model, pair, attrs = load_wrist_cnn(path)
+    return WristClassifier(model, pair, attrs["window"], attrs["step"])

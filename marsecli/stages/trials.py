@@ -12,11 +12,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.control.compensation import compensation
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.registry import ControllerName, ControllerSpec, Family
-from marsecli.disturbance.prediction import compensation
-from marsecli.emg import saturated_seconds
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
@@ -32,6 +31,7 @@ from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.trial_config import read_config, trial_settings
+from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["evaluate", "simulate"]
 
@@ -108,7 +108,14 @@ def simulate(
         if trajectory == "mirror" and recording
         else None
     )
-    reference = make_reference(arm, trajectory, limits=settings.limits, recording=session, emg=emg)
+    wrist = None
+    if session is not None:  # the mirror loop's CNN: torch is loaded for it alone
+        from marsecli.stages.emg import load_wrist_classifier
+
+        wrist = load_wrist_classifier(Path(emg))
+    reference = make_reference(
+        arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
+    )
     mirror = reference if isinstance(reference, MirrorReference) else None
     if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
         if not duration > 0:

@@ -8,12 +8,13 @@ Training (:func:`train_swivel_gp`): 100 initial models — each its own random d
 training points and random hyperparameters — are ranked by their log marginal likelihood (3.51);
 the 4 best (the elite) are refined by 500 steps of gradient ascent (Adam on the log
 hyperparameters, analytic gradients), all models of a stage computed together as stacked arrays;
-the final model is the elite member with the smallest validation RMS.
+the final model is the elite member with the smallest validation RMS
+(:func:`~marsecli.learning.multistart.elite_search`).
 
 Prediction: mean (3.53) ``k_d α`` with ``α = Υ⁻¹Ψ``, variance (3.54) ``k(h, h) − k_d Υ⁻¹ k_dᵀ``
 (including the noise term, as (3.49) puts it in k). :meth:`SwivelGP.predict_one` is the
 compiled single-query path used online; :meth:`SwivelGP.predict` the batched one, in blocks
-through preallocated buffers (:mod:`marsecli.gp`).
+through preallocated buffers (:mod:`marsecli.learning.gaussian_process`).
 """
 
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
-from marsecli.gp import (
+from marsecli.learning.gaussian_process import (
     adam_ascent,
     log_marginal_likelihood,
     se_kernel,
@@ -31,6 +32,7 @@ from marsecli.gp import (
     se_predict,
     unpack,
 )
+from marsecli.learning.multistart import elite_search
 
 __all__ = ["SwivelGP", "TrainingReport", "train_swivel_gp"]
 
@@ -70,7 +72,8 @@ class SwivelGP:
 
     def _prepare(self) -> None:
         """Constants of prediction (kept on the frozen instance): the inputs centred on their
-        mean and scaled by 1/l, and σ_f² α (:func:`marsecli.gp.se_predict`)."""
+        mean and scaled by 1/l, and σ_f² α (:func:`~marsecli.learning.gaussian_process.se_predict`).
+        """
         sf, ls, _ = unpack(self.theta)
         centre = self.x.mean(0)
         inv_l = 1.0 / ls
@@ -112,7 +115,7 @@ class SwivelGP:
 
     def predict_one(self, h: NDArray[np.float64]) -> float:
         """Mean (3.53) for one input ``(6,)``: the online path, one compiled call
-        (:func:`marsecli.gp.se_mean_one`)."""
+        (:func:`marsecli.learning.gaussian_process.se_mean_one`)."""
         return se_mean_one(h, self._centre, self._inv_l, self._scaled, self._weights)
 
 
@@ -172,12 +175,16 @@ def train_swivel_gp(
         ]
     )
     lml, _ = log_marginal_likelihood(theta, x, y)
-    best = np.argsort(-lml)[:elite]
-    theta, x, y = theta[best], x[best], y[best]
-    theta = adam_ascent(theta, x, y, iterations, learning_rate, _LOG_NOISE_MIN)
-    models = [SwivelGP.from_data(x[k], y[k], theta[k]) for k in range(elite)]
-    val = [wrapped_rms(model.predict(h_val), psi_val) for model in models]
-    chosen = int(np.argmin(val))
+
+    def refine(best: NDArray) -> tuple[NDArray, NDArray, NDArray, list[SwivelGP]]:
+        xb, yb = x[best], y[best]
+        fitted = adam_ascent(theta[best], xb, yb, iterations, learning_rate, _LOG_NOISE_MIN)
+        return fitted, xb, yb, [SwivelGP.from_data(xb[k], yb[k], fitted[k]) for k in range(elite)]
+
+    def validate(refined: tuple) -> list[float]:
+        return [wrapped_rms(model.predict(h_val), psi_val) for model in refined[3]]
+
+    (theta, x, y, models), val, chosen = elite_search(-lml, elite, refine, validate)
     model = models[chosen]
     test = None
     if h_test is not None and psi_test is not None and len(h_test):

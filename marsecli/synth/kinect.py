@@ -22,9 +22,7 @@ from numpy.typing import NDArray
 from marsecli.human.anthropometry import Subject
 from marsecli.human.motion import ArmMotion
 from marsecli.human.swivel_policy import ou_noise
-from marsecli.io.artifacts import Artifact, write_artifact
-from marsecli.io.contracts import KINECT_TRUTH
-from marsecli.kinect import (
+from marsecli.ingest.kinect_sdk import (
     CAMERA_FROM_BODY,
     INFERRED,
     JOINT_NAMES,
@@ -32,6 +30,8 @@ from marsecli.kinect import (
     TRACKED,
     arm_joint_indices,
 )
+from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.contracts import KINECT_TRUTH
 
 __all__ = [
     "GENERATOR",

@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.emg import window_features
 from marsecli.ingest.myo import describe_myo, read_session
 from marsecli.io.artifacts import read_artifact
 from marsecli.stages.myo import ingest_myo, synth_myo
+from marsecli.wrist.emg import window_features
 
 CASES = {
     "data-capture": {},
@@ -162,7 +162,7 @@ def test_describe_refuses_what_is_not_myo(tmp_path):
 def test_the_mirror_loop_runs_on_real_stamps(tmp_path, arm):
     """A two-armband session with bursty stamps, a lost EMG stretch and a lost IMU stretch still
     mirrors onto the truth (the EMG streamed segment by segment, orientations slerped)."""
-    from marsecli.mirror import mirror_joints
+    from marsecli.sim.mirror import mirror_joints
     from marsecli.wrist.cnn import WristCnn
 
     folder = tmp_path / "mirror"
