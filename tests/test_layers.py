@@ -57,17 +57,14 @@ ONE_ALGORITHM: dict[str, str] = {
     "marsecli/control/kernels.py": "the same solve's compiled inner loops, step for step",
     "marsecli/robot/feasible.py": "the feasible swivel set of a wrist pose and its projection",
     "marsecli/ingest/kinect_read.py": "one reader that recognises every Kinect v2 layout",
+    "marsecli/control/active_set.py": "the dual active-set method on the stacked joint QPs",
 }
-#: Modules over MAX_LINES that do several jobs: known debt, each to be split (the CLI and the
-#: supervisor are being split this round). Remove an entry when its module is split.
+#: Modules over MAX_LINES that do several jobs: known debt, each to be split. Remove an entry
+#: when its module is split.
 TO_SPLIT: dict[str, str] = {
-    "marsecli/cli/__init__.py": "every command's typer layer in one file",
-    "marsecli/safety/supervisor.py": "limits, stops and events of the supervisor together",
-    "marsecli/stages/trials.py": "simulate and evaluate, with the controllers' settings",
-    "marsecli/report/sections.py": "every report section in one module",
+    "marsecli/stages/trials.py": "simulate and evaluate, with the chapters' tables",
     "marsecli/stages/sweep.py": "the sweep's grid, journal handling and summary figure",
     "marsecli/synth/myo.py": "the session scripts and the Myo file writers",
-    "marsecli/control/controllers.py": "the controller table and the MPC artifact's loading",
     "marsecli/robot/arm.py": "the arm's data, its TOML layout and the ETS-MARSE defaults",
 }
 
@@ -115,7 +112,6 @@ def _package(module: str) -> str:
     return key[0] if key else module
 
 
-@pytest.mark.xfail(strict=True, reason="known violations remain until the layer moves merge")
 def test_no_module_imports_from_a_higher_layer():
     violations = [f"{m}: not in the layer table" for m in _modules() if _layer(m) is None]
     for module, path in _modules().items():
@@ -127,7 +123,6 @@ def test_no_module_imports_from_a_higher_layer():
     assert violations == [], "layer violations:\n" + "\n".join(violations)
 
 
-@pytest.mark.xfail(strict=True, reason="known violations remain until the layer moves merge")
 def test_packages_import_each_other_without_cycles():
     graph: dict[str, set[str]] = defaultdict(set)
     for module, path in _modules().items():

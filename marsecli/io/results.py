@@ -1,12 +1,7 @@
-"""The JSON result files of marse's stages, typed: a frozen dataclass per result kind, read
-strictly from the JSON a stage wrote, and the one reader and writer of those files (written
-atomically, docs/files.md). A stage's JSON is what it returned, written as it was (so every number
-in it is the stage's own); the classes here are what the command line and the report read of
-it, each field named once instead of looked up by string wherever a table is built.
-
-``from_json`` raises :class:`~marsecli.errors.InputError` naming the first missing or
-mistyped field; :func:`read_result` adds the file's name, so a file that is not the result
-expected is refused in one line."""
+"""The stages' JSON result files, typed: a frozen dataclass per result kind (what the command
+line and the report read, each field named once), and the one reader and atomic writer of those
+files (docs/files.md). ``from_json`` names the first missing or mistyped field and
+:func:`read_result` the file, so a file that is not the result expected is refused in one line."""
 
 import json
 from collections.abc import Callable, Mapping
