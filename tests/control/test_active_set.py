@@ -1,13 +1,13 @@
 """The state-bounded MPC solve (:mod:`marsecli.control.active_set`) against CVXPY + Clarabel and
 the pivoting path, warm-started along closed-loop sequences, and the bench's peers
-(:mod:`marsecli.bench_mpc`) on the same problem."""
+(:mod:`marsecli.bench.mpc`) on the same problem."""
 
 import warnings
 
 import numpy as np
 import pytest
 
-from marsecli.bench_mpc import ClarabelPeer, DaqpPeer, agreement, state_sequences
+from marsecli.bench.mpc import ClarabelPeer, DaqpPeer, agreement, state_sequences
 from marsecli.control import active_set, kernels
 from marsecli.control.mpc import TubeMpc
 from marsecli.control.mpc_reference import reference_solve

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.bench.rows import row
 from marsecli.control.base import joint_step
 from marsecli.control.mpc import CondensedQp, MpcProblem, TubeMpc
 
@@ -288,7 +289,6 @@ _HOW = {
 def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
     """The rows ``mpc_vs_<peer>_<class>_<cold|warm>`` (module docstring): marse's median and
     p99 against the peer's on the same states, the agreement of every peer solve."""
-    from marsecli.bench import _row
 
     mpc = TubeMpc(problem)  # compiled and warmed up by the sequences' solves, not timed
     states, qps = state_sequences(mpc, 12 if quick else 48, 5 if quick else 10)
@@ -310,7 +310,7 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
                 # the cost is flat: Clarabel is held to the cost, its first inputs reported
                 agrees = cost == total and (first == total or peer == "clarabel")
                 passed = median[1] >= target * median[0] and p99[1] >= target * p99[0] and agrees
-                rows[f"mpc_vs_{peer}_{kind}_{start}"] = _row(
+                rows[f"mpc_vs_{peer}_{kind}_{start}"] = row(
                     median[0],
                     median[1],
                     f"median and p99 >= {target:g}x faster, optimum agrees",

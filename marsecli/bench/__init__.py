@@ -26,20 +26,20 @@ the MPC tuned from the ``[mpc]`` section of a pipeline config (the published η 
   ``mpc-ism`` trial): median ≤ 0.20 ms, p99 ≤ 1 ms; the reference is the thesis's 0.387 ms
   (T3.5), a fixed figure;
 * our MPC solve vs DAQP and Clarabel called directly on the same problems, per state class,
-  cold and warm (:mod:`marsecli.bench_mpc`) — targets: median and p99 ≥ 2× faster than DAQP
+  cold and warm (:mod:`marsecli.bench.mpc`) — targets: median and p99 ≥ 2× faster than DAQP
   (classes A, C, D) and ≥ 50× faster than Clarabel (every class), the optima agreeing;
 * real-time factor of the ``mpc-ism`` trial (simulated seconds per wall second, plant included)
   — target ≥ 50.
 """
 
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
+from marsecli.bench.rows import best_time, row
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.motion import generate_motion
 from marsecli.robot.arm import ets_marse
@@ -59,26 +59,6 @@ def sklearn_twin(model: SwivelGP) -> GaussianProcessRegressor:
         hyper["length_scales"], "fixed"
     ) + WhiteKernel(hyper["sigma_n"] ** 2, "fixed")
     return GaussianProcessRegressor(kernel, alpha=0.0, optimizer=None).fit(model.x, model.y)
-
-
-def _best(fn: Callable[[], object], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
-def _row(ours: float, reference: float, target: str, passed: bool, summary: str) -> dict:
-    return {
-        "ours_s": ours,
-        "reference_s": reference,
-        "ratio": reference / ours,
-        "target": target,
-        "pass": bool(passed),
-        "summary": summary,
-    }
 
 
 def _data(seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -107,8 +87,8 @@ def run_bench(
     ours_train = time.perf_counter() - start
     kernel = ConstantKernel(1.0) * RBF(np.ones(6)) + WhiteKernel(0.01)
     reference = GaussianProcessRegressor(kernel, n_restarts_optimizer=3, random_state=seed)
-    ref_train = _best(lambda: reference.fit(model.x, model.y), 1)
-    results["gp_training"] = _row(
+    ref_train = best_time(lambda: reference.fit(model.x, model.y), 1)
+    results["gp_training"] = row(
         ours_train,
         ref_train,
         "<= 5 s",
@@ -118,10 +98,10 @@ def run_bench(
 
     twin = sklearn_twin(model)
     query = h[n // 3].copy()
-    ours_one = _best(lambda: [model.predict_one(query) for _ in range(calls)], repeats) / calls
+    ours_one = best_time(lambda: [model.predict_one(query) for _ in range(calls)], repeats) / calls
     few = max(calls // 20, 50)
-    ref_one = _best(lambda: [twin.predict(query[None]) for _ in range(few)], repeats) / few
-    results["gp_single_query"] = _row(
+    ref_one = best_time(lambda: [twin.predict(query[None]) for _ in range(few)], repeats) / few
+    results["gp_single_query"] = row(
         ours_one,
         ref_one,
         "<= 5 us",
@@ -130,10 +110,10 @@ def run_bench(
     )
 
     queries = h[np.random.default_rng(seed).integers(0, n, batch)]
-    ours_batch = _best(lambda: model.predict(queries), repeats)
-    ref_batch = _best(lambda: twin.predict(queries), 2)
+    ours_batch = best_time(lambda: model.predict(queries), repeats)
+    ref_batch = best_time(lambda: twin.predict(queries), 2)
     rate = batch / ours_batch
-    results["gp_batch_throughput"] = _row(
+    results["gp_batch_throughput"] = row(
         ours_batch,
         ref_batch,
         ">= 3x scikit-learn's queries/s",
@@ -159,13 +139,13 @@ def run_bench(
 
     def sequence(make):
         solver = make()
-        return lambda: [solver(row) for row in rows]
+        return lambda: [solver(target) for target in rows]
 
-    jac = _best(sequence(lambda: JacobianIK(arm).swivel), repeats) / steps
-    dis = _best(sequence(lambda: DiscomfortIK(arm, weights).swivel), repeats) / steps
-    gp_seq = _best(sequence(lambda: model.predict_one), repeats) / steps
+    jac = best_time(sequence(lambda: JacobianIK(arm).swivel), repeats) / steps
+    dis = best_time(sequence(lambda: DiscomfortIK(arm, weights).swivel), repeats) / steps
+    gp_seq = best_time(sequence(lambda: model.predict_one), repeats) / steps
     slower = min(jac, dis) / gp_seq
-    results["online_ik_vs_gp"] = _row(
+    results["online_ik_vs_gp"] = row(
         gp_seq,
         min(jac, dis),
         "GP >= 20x faster than both",
@@ -187,7 +167,7 @@ def _baseline_rows(jacobian: float, discomfort: float) -> dict:
     rows = {}
     for name, ours in (("jacobian", jacobian), ("discomfort", discomfort)):
         thesis = THESIS_BASELINES[name]
-        rows[f"{name}_query"] = _row(
+        rows[f"{name}_query"] = row(
             ours,
             thesis,
             f"<= {thesis * 1e3:.2f} ms (thesis T3.3)",
@@ -201,7 +181,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     import tomllib
 
-    from marsecli.bench_mpc import mpc_peer_rows
+    from marsecli.bench.mpc import mpc_peer_rows
     from marsecli.control.controllers import ControlSettings
     from marsecli.control.registry import make_controller
     from marsecli.disturbance.data import disturbance_data
@@ -252,7 +232,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
         )
         passed = limit is None or (median <= limit[0] and p99 <= limit[1])
         published = (0.687e-3, "LB-MPC+ISM") if name == "lbmpc-ism" else (0.387e-3, "MPC+ISM")
-        rows[f"control_step_{name}"] = _row(
+        rows[f"control_step_{name}"] = row(
             median,
             published[0],
             target,
@@ -262,7 +242,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
         )
         if name == "mpc-ism":
             factor = steps * 1e-3 / wall
-            rows["real_time_factor_mpc_ism"] = _row(
+            rows["real_time_factor_mpc_ism"] = row(
                 wall,
                 steps * 1e-3,
                 ">= 50x real time",
