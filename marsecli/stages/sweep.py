@@ -30,7 +30,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import time
 from itertools import product
 from pathlib import Path
@@ -52,7 +51,7 @@ from marsecli.io.sweeptable import (
 )
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm, arm_to_toml
-from marsecli.stages.trials import evaluate, simulate
+from marsecli.stages.trials import simulated_metrics
 from marsecli.tasks import check_workers, run_tasks
 
 __all__ = ["MAX_SEED", "MAX_TASKS", "parse_seeds", "run_sweep", "summarise"]
@@ -90,23 +89,20 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _task(arm: Arm, spec: dict, settings: dict) -> dict:
-    """One task: the trial of ``spec`` reduced to its row (an error row if it fails)."""
+    """One task: the trial of ``spec`` reduced in memory to its row (an error row if it
+    fails)."""
     start = time.perf_counter()
     row = {**spec, "error": "", "rms_rad": np.full(7, np.nan)}
     row.update(mean_rms_rad=np.nan, chattering_index=np.nan, violation_steps=-1)
     try:
-        with tempfile.TemporaryDirectory() as folder:
-            path = Path(folder) / "trial.h5"
-            simulate(
-                arm,
-                path,
-                controller=spec["controller"],
-                trajectory=spec["trajectory"],
-                subject=None if spec["subject"] == "none" else spec["subject"],
-                seed=spec["seed"],
-                **settings,
-            )
-            metrics = evaluate(arm, [path])["trials"][str(path)]
+        metrics = simulated_metrics(
+            arm,
+            controller=spec["controller"],
+            trajectory=spec["trajectory"],
+            subject=None if spec["subject"] == "none" else spec["subject"],
+            seed=spec["seed"],
+            **settings,
+        )
         row.update(
             rms_rad=np.asarray(metrics["rms_rad"]),
             mean_rms_rad=metrics["mean_rms_rad"],

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
+from marsecli.control.mpc import MpcProblem
 from marsecli.control.registry import ControllerName, ControllerSpec, Family
 from marsecli.disturbance.prediction import compensation
 from marsecli.emg import saturated_seconds
@@ -33,7 +34,7 @@ from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.trial_config import read_config, trial_settings
 
-__all__ = ["evaluate", "simulate"]
+__all__ = ["evaluate", "simulate", "simulated_metrics"]
 
 _UNITS = {
     "t": "s",
@@ -91,6 +92,111 @@ def simulate(
     ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
     trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
     the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
+    run_ = _simulated(
+        arm,
+        controller=controller,
+        trajectory=trajectory,
+        subject=subject,
+        config=config,
+        seed=seed,
+        offset_deg=offset_deg,
+        scale=scale,
+        mpc=mpc,
+        tube=tube,
+        disturbance=disturbance,
+        cautious=cautious,
+        recording=recording,
+        emg=emg,
+        supervised=supervised,
+        faults=faults,
+        duration=duration,
+        discretisation=discretisation,
+    )
+    trial, log, events, session = run_.trial, run_.log, run_.events, run_.session
+    settings, spec = trial.settings, trial.spec
+    data, units = _datasets(trial, log, events)
+    given = {
+        "controller": controller,
+        "trajectory": trajectory,
+        "limits": settings.limits,
+        "subject": subject or "none",
+        "seed": seed,
+        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
+        "duration_s": duration,
+        "parameter_scale": scale,
+    }
+    attrs = {
+        **given,
+        **_run_attrs(trial, log),
+        "disturbance": str(disturbance) if disturbance else None,
+        "learned_from": len(run_.learned_from),
+        "cautious": cautious,
+        "compensation": list(compensation(run_.problem)) if spec.learned else None,
+        **(_fixed_time_attrs(trial, run_.w, run_.w0) if spec.family is Family.FIXED_TIME else {}),
+        **_supervisor_attrs(trial),
+        "simulated": True,
+        "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
+        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
+    }
+    mirrored = (emg, *session.files) if session is not None else ()
+    extra = _mirror_parts(session, run_.mirror, data, units)
+    attrs.update(extra)
+    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if spec.uses_mpc else ()))
+    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
+    config_text = run_.config_text
+    write_artifact(
+        out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=config_text, inputs=inputs)
+    )
+    rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
+    return {
+        **extra,
+        "out": str(out),
+        "steps": len(log.t),
+        "diverged": log.diverged,
+        "fallbacks": int(trial.controller.fallbacks),
+        "relaxed": int(trial.controller.relaxed),
+        "mean_rms_rad": float(rms.mean()),
+    }
+
+
+@dataclasses.dataclass(frozen=True)
+class _Simulated:
+    """A trial run by :func:`_simulated`, with what its artifact records of its making."""
+
+    trial: Trial
+    log: TrialLog
+    events: list[Event]
+    config_text: str
+    session: MyoSession | None
+    mirror: MirrorReference | None
+    problem: MpcProblem | None
+    learned_from: list[str]
+    w: NDArray
+    w0: NDArray
+
+
+def _simulated(
+    arm: Arm,
+    *,
+    controller: str,
+    trajectory: str,
+    subject: str | None = None,
+    config: Path | None = None,
+    seed: int = 0,
+    offset_deg: float | tuple[float, ...] = 0.0,
+    scale: float = 1.0,
+    mpc: Path | None = None,
+    tube: Path | None = None,
+    disturbance: Path | None = None,
+    cautious: float = 0.0,
+    recording: Path | None = None,
+    emg: Path = Path("models/emg_cnn.h5"),
+    supervised: bool = False,
+    faults: tuple[Fault, ...] = (),
+    duration: float | None = None,
+    discretisation: str | None = None,
+) -> _Simulated:
+    """Load what the trial of :func:`simulate`'s arguments needs, build it and run it."""
     cfg, cfg_text = read_config(config)
     spec = ControllerSpec.parse(controller)
     if disturbance is not None and not spec.learned:
@@ -139,48 +245,37 @@ def simulate(
         subject=subject,
     )
     log, events = run(trial)
-    data, units = _datasets(trial, log, events)
-    given = {
-        "controller": controller,
-        "trajectory": trajectory,
-        "limits": settings.limits,
-        "subject": subject or "none",
-        "seed": seed,
-        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
-        "duration_s": duration,
-        "parameter_scale": scale,
-    }
-    attrs = {
-        **given,
-        **_run_attrs(trial, log),
-        "disturbance": str(disturbance) if disturbance else None,
-        "learned_from": len(learned_from),
-        "cautious": cautious,
-        "compensation": list(compensation(problem)) if spec.learned else None,
-        **(_fixed_time_attrs(trial, w, w0) if spec.family is Family.FIXED_TIME else {}),
-        **_supervisor_attrs(trial),
-        "simulated": True,
-        "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
-        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
-    }
-    mirrored = (emg, *session.files) if session is not None else ()
-    extra = _mirror_parts(session, mirror, data, units)
-    attrs.update(extra)
-    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if spec.uses_mpc else ()))
-    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
-    write_artifact(
-        out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=cfg_text, inputs=inputs)
+    return _Simulated(trial, log, events, cfg_text, session, mirror, problem, learned_from, w, w0)
+
+
+def simulated_metrics(
+    arm: Arm,
+    *,
+    controller: str,
+    trajectory: str,
+    subject: str | None = None,
+    config: Path | None = None,
+    seed: int = 0,
+    mpc: Path | None = None,
+    duration: float | None = None,
+) -> dict:
+    """The trial :func:`simulate` would write for these arguments, reduced in memory to the
+    metrics ``evaluate`` reads from its file (:func:`~marsecli.sim.metrics.trial_metrics`, the
+    same arrays, checked the same way) and whether it diverged: what a sweep's task keeps."""
+    run_ = _simulated(
+        arm,
+        controller=controller,
+        trajectory=trajectory,
+        subject=subject,
+        config=config,
+        seed=seed,
+        mpc=mpc,
+        duration=duration,
     )
-    rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
-    return {
-        **extra,
-        "out": str(out),
-        "steps": len(log.t),
-        "diverged": log.diverged,
-        "fallbacks": int(trial.controller.fallbacks),
-        "relaxed": int(trial.controller.relaxed),
-        "mean_rms_rad": float(rms.mean()),
-    }
+    log = run_.log
+    data = _checked({name: getattr(log, name) for name in _UNITS}, "the simulated trial")
+    limits = run_.trial.settings.limits
+    return {"diverged": log.diverged, **trial_metrics(arm, data, limits, log.signals)}
 
 
 def _datasets(
@@ -267,8 +362,13 @@ def _fixed_time_attrs(trial: Trial, w: NDArray, w0: NDArray) -> dict:
 
 
 def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
-    """A trial's time series, checked: one row per step, seven joints, finite values."""
-    data = {name: require(artifact, name) for name in _UNITS}
+    """A trial's time series, checked (:func:`_checked`)."""
+    return _checked({name: require(artifact, name) for name in _UNITS}, path)
+
+
+def _checked(data: dict[str, NDArray], path: Path | str) -> dict[str, NDArray]:
+    """A trial's time series ``data``, checked: one row per step, seven joints, finite
+    values."""
     steps = len(data["t"])
     for name, values in data.items():
         shape = (steps,) if name in ("t", "step_time") else (steps, 7)

@@ -212,16 +212,16 @@ def test_an_edited_config_is_refused_on_resume_and_accepted_with_restart(tmp_pat
 def test_retry_failed_runs_the_failed_tasks_again(arm, tmp_path, reference, monkeypatch):
     """A task that hit a full disk is a failure row; a plain resume keeps it, --retry-failed
     runs it again, and the table is then the uninterrupted one."""
-    real = sweep_stage.simulate
+    real = sweep_stage.simulated_metrics
     calls = []
 
-    def disk_full_once(arm, path, **kw):
+    def disk_full_once(arm, **kw):
         calls.append(kw["seed"])
         if kw["seed"] == 1 and calls.count(1) == 1:
-            raise OSError(errno.ENOSPC, "No space left on device", str(path))
-        return real(arm, path, **kw)
+            raise OSError(errno.ENOSPC, "No space left on device", str(kw["mpc"]))
+        return real(arm, **kw)
 
-    monkeypatch.setattr(sweep_stage, "simulate", disk_full_once)
+    monkeypatch.setattr(sweep_stage, "simulated_metrics", disk_full_once)
     out = tmp_path / "sweep.h5"
     run = dict(subjects=["random"], seeds=[0, 1, 2], duration=0.05, scheduler="none", **GRID)
     first = sweep_stage.run_sweep(arm, out, **run)
