@@ -5,8 +5,6 @@ import ast
 from collections import defaultdict
 from pathlib import Path
 
-import pytest
-
 import marsecli
 
 PACKAGE = Path(marsecli.__file__).parent
@@ -62,7 +60,6 @@ ONE_ALGORITHM: dict[str, str] = {
 #: Modules over MAX_LINES that do several jobs: known debt, each to be split. Remove an entry
 #: when its module is split.
 TO_SPLIT: dict[str, str] = {
-    "marsecli/stages/trials.py": "simulate and evaluate, with the chapters' tables",
     "marsecli/stages/sweep.py": "the sweep's grid, journal handling and summary figure",
     "marsecli/synth/myo.py": "the session scripts and the Myo file writers",
     "marsecli/robot/arm.py": "the arm's data, its TOML layout and the ETS-MARSE defaults",

@@ -1,5 +1,5 @@
 """``marse evaluate``: the metrics and tables of simulated trials
-(:mod:`marsecli.stages.trials`)."""
+(:mod:`marsecli.stages.evaluate`)."""
 
 from pathlib import Path
 from typing import Annotated
@@ -34,7 +34,7 @@ def evaluate(
     the commanded torque as a drive sees it (power above 50 Hz, slew, jumps), torque beyond its
     limits as commanded and as applied, the MPC's optimal / dual-mode / fallback shares; the
     tables the trials cover (T3.8, T3.9, T4.4, Fig. 4.10, T5.4, T5.5)."""
-    from marsecli.stages.trials import evaluate as run
+    from marsecli.stages.evaluate import evaluate as run
 
     result = run(load_arm(robot), trials)
     if out is not None:

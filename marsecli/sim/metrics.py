@@ -37,6 +37,7 @@ from marsecli.robot.kinematics import wrist_position
 
 __all__ = [
     "beyond_limits",
+    "checked_series",
     "funnel_metrics",
     "high_frequency_share",
     "jump_share",
@@ -280,3 +281,18 @@ def _series(values: NDArray, name: str) -> NDArray:
     if array.ndim != 2 or len(array) < 1:
         raise InputError(f"{name} must be an array (steps, joints), not of shape {array.shape}")
     return array
+
+
+def checked_series(data: dict[str, NDArray], where: object) -> dict[str, NDArray]:
+    """A trial's time series ``data``, checked: one row per step, seven joints, finite values;
+    ``where`` (a file, or what the series are) names them in the refusal."""
+    steps = len(data["t"])
+    for name, values in data.items():
+        shape = (steps,) if name in ("t", "step_time") else (steps, 7)
+        if values.shape != shape:
+            raise InputError(f"{where}: dataset '{name}' has shape {values.shape}, not {shape}")
+        if not np.all(np.isfinite(values)):
+            raise InputError(
+                f"{where}: dataset '{name}' holds NaN or infinite values; not a trial marse wrote"
+            )
+    return data

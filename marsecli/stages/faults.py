@@ -25,7 +25,8 @@ from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
-from marsecli.stages.trials import evaluate, simulate
+from marsecli.stages.evaluate import evaluate
+from marsecli.stages.trials import simulate
 from marsecli.tasks import run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]

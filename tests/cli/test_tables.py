@@ -20,7 +20,7 @@ from marsecli.report.tables import (
     swivel_table,
     training_table,
 )
-from marsecli.stages.trials import chapter4_tables
+from marsecli.stages.evaluate import chapter4_tables
 from tests.cli.test_cli import assert_one_line_error, marse
 
 METHODS = ("jacobian", "discomfort", "gp")

@@ -6,8 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from marsecli.stages.evaluate import evaluate
 from marsecli.stages.mpc import tune_mpc
-from marsecli.stages.trials import evaluate, simulate, simulated_metrics
+from marsecli.stages.trials import simulate, simulated_metrics
 
 CONFIG = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
 

@@ -4,7 +4,7 @@ thesis claims."""
 import numpy as np
 
 from marsecli.sim.metrics import funnel_metrics
-from marsecli.stages.trials import chapter3_tables, chapter4_tables, chapter5_tables
+from marsecli.stages.evaluate import chapter3_tables, chapter4_tables, chapter5_tables
 
 
 def _row(controller, subject, rms, chatter, violations=0, motion="elbow-flexion"):

@@ -1,0 +1,243 @@
+"""The stage of ``marse evaluate``: every trial's metrics read back from its file
+(:func:`~marsecli.sim.metrics.trial_metrics`), and the chapters' tables they cover (T3.8/T3.9,
+T4.4 and Fig. 4.10, T5.4/T5.5) beside the thesis's figures."""
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.control.registry import ControllerName, ControllerSpec
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, require
+from marsecli.io.contracts import TRIAL
+from marsecli.robot.arm import Arm
+from marsecli.safety.supervisor import STOPS
+from marsecli.sim import thesis
+from marsecli.sim.metrics import checked_series, funnel_metrics, stop_metrics, trial_metrics
+from marsecli.stages.trials import SERIES_UNITS
+
+__all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
+
+
+def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
+    """A trial's time series, checked (:func:`_checked`)."""
+    return checked_series({name: require(artifact, name) for name in SERIES_UNITS}, path)
+
+
+def evaluate(arm: Arm, trials: list[Path]) -> dict:
+    """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
+    if not trials:
+        raise InputError("give at least one trial file")
+    results = {}
+    for path in trials:
+        artifact = TRIAL.read(path)
+        data = _trial_data(artifact, path)
+        keys = (
+            "controller",
+            "trajectory",
+            "subject",
+            "seed",
+            "diverged",
+            "fallbacks",
+            "relaxed",
+            "learned_from",
+            "cautious",
+            "compensation",
+            "parameter_scale",
+        )
+        row = {
+            **{k: artifact.attrs.get(k) for k in keys},
+            **trial_metrics(
+                arm,
+                data,
+                artifact.attrs.get("limits", "exercise"),
+                {
+                    name.removeprefix("signals/"): artifact.data[name]
+                    for name in artifact.data
+                    if name.startswith("signals/")
+                },
+            ),
+        }
+        if "events/code" in artifact.data:
+            names = artifact.attrs["events"]
+            codes = artifact.data["events/code"]
+            stop_at = artifact.attrs.get("protective_stop_s")
+            row["supervisor"] = {
+                "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
+                "event_times_s": artifact.data["events/t"].tolist(),
+                "protective_stop_s": stop_at,
+                "stop_causes": sorted(
+                    {
+                        names[c]
+                        for c, t in zip(codes, artifact.data["events/t"], strict=True)
+                        if names[c] in STOPS and stop_at is not None and abs(t - stop_at) < 1e-9
+                    }
+                ),
+                "stop_time_s": artifact.attrs["supervisor"]["stop_time_s"],
+                **(
+                    {}
+                    if stop_at is None
+                    else stop_metrics(arm, data["t"], data["dq"], data["tau_cmd"], stop_at)
+                ),
+            }
+        if "signals/eta" in artifact.data:
+            row["funnel"] = {
+                **funnel_metrics(
+                    data["t"], data["q"] - data["q_ref"], artifact.data["signals/eta"]
+                ),
+                "edge_steps": artifact.attrs.get("funnel_exits"),
+                "settling_bound_s": artifact.attrs.get("settling_bound_s"),
+            }
+        results[str(path)] = row
+    rows = list(results.values())
+    tables = {**chapter3_tables(rows), **chapter4_tables(rows), **chapter5_tables(rows)}
+    return {"trials": results, "tables": tables}
+
+
+def chapter5_tables(rows: list[dict]) -> dict:
+    """T5.4 (the mirror trial on a plant with scaled parameters) and T5.5 (on the nominal one)
+    from the ``fxt-sta-ppc`` mirror trials, ours beside the thesis's per joint, with the checks
+    the thesis claims: no step outside the funnel, every joint inside it after its settling
+    time, and (T5.4) each offset joint settled before its fixed-time bound."""
+    tables: dict = {}
+    for row in rows:
+        if row["controller"] != ControllerName.FXT_STA_PPC or row["trajectory"] != "mirror":
+            continue
+        funnel = row["funnel"]
+        checks = {
+            "outside_steps": funnel["outside_steps"],
+            "inside_after_settling": all(funnel["inside_after_settling"]),
+        }
+        if (row.get("parameter_scale") or 1.0) > 1.0:
+            settle, bound = funnel["offset_settling_s"], funnel["settling_bound_s"]
+            offset = [s is not None for s in settle]
+            tables["T5.4"] = {
+                "ours": {
+                    "rms_rad": row["rms_rad"],
+                    "settling_s": settle,
+                    "bound_s": bound,
+                    "overshoot_percent": funnel["offset_overshoot_percent"],
+                },
+                "thesis": thesis.T5_4,
+                **checks,
+                "offset_joints": [j + 1 for j, o in enumerate(offset) if o],
+                "settles_within_bound": all(
+                    s <= b for s, b, o in zip(settle, bound, offset, strict=True) if o
+                ),
+            }
+        else:
+            tables["T5.5"] = {
+                "ours": {"rms_rad": row["rms_rad"], "torque_rms_nm": row["torque_rms_nm"]},
+                "thesis": thesis.T5_5,
+                **checks,
+            }
+    return tables
+
+
+def chapter3_tables(rows: list[dict]) -> dict:
+    """T3.8 (no subject) and T3.9 (subjects 1–3) from the trials that cover them, ours beside
+    the thesis's (mean RMS of seven joints, 1e-4 rad), with the checks the thesis claims: the
+    ranking mpc-ism < mpc < smc per column, no limit violation by the MPC controllers, and the
+    conventional SMC's chattering the highest of the three (smc-erl, a chapter-4 baseline, is
+    listed but not ranked). Columns without the needed trials are left out."""
+    rows = [r for r in rows if r["controller"] in ("smc", "smc-erl", "mpc", "mpc-ism")]
+    by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
+    motions = sorted({r["trajectory"] for r in rows} & set(thesis.T3_8["smc"]))
+    controllers = sorted({r["controller"] for r in rows})
+    subjects = sorted({r["subject"] for r in rows} - {"none"})
+    tables: dict = {}
+    columns = [(m, "none") for m in motions] + [(m, s) for m in motions for s in subjects]
+    for motion, subject in columns:
+        present = {c: by[(c, motion, subject)] for c in controllers if (c, motion, subject) in by}
+        if not present:
+            continue
+        name = "T3.8" if subject == "none" else "T3.9"
+        column = {
+            c: {"ours": 1e4 * row["mean_rms_rad"], "thesis": _thesis(name, c, motion, subject)}
+            for c, row in present.items()
+        }
+        ranked = [c for c in thesis.RANKING if c in present]
+        rms = [present[c]["mean_rms_rad"] for c in ranked]
+        mpc_rows = [row for c, row in present.items() if ControllerSpec.parse(c).uses_mpc]
+        checks = {
+            "ranking": ranked,
+            "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(rms)),
+            "mpc_violation_steps": sum(sum(row["violations"].values()) for row in mpc_rows),
+        }
+        if "smc" in present:  # among the controllers chapter 3 compares (T3.8, Fig. 3.20)
+            chatter = {c: present[c]["chattering_index"] for c in ranked}
+            checks["smc_chatters_most"] = max(chatter, key=chatter.get) == "smc"
+        tables.setdefault(name, {})[f"{motion}/{subject}"] = {"rms_1e-4_rad": column, **checks}
+    return tables
+
+
+def chapter4_tables(rows: list[dict]) -> dict:
+    """T4.4 and Fig. 4.10 from the infinity trials, per subject: the RMS of each trial of a
+    learning chain (T1 ``mpc-ism``, then ``lbmpc-ism`` trained on 1, 2, … earlier trials; the
+    same for ``mpc`` → ``lbmpc`` without the ISM) and whether it falls from trial to trial; and
+    the last learned ``lbmpc-ism`` trial against ``smc-erl`` and ``smc`` — RMS per joint, mean,
+    the mean normalised by the learned controller's, computation time — beside the thesis's,
+    with T4.4's ranking and the learned controller's violations."""
+    tables: dict = {}
+    infinity = [r for r in rows if r["trajectory"] == "infinity"]
+    for subject in sorted({r["subject"] for r in infinity}):
+        mine = [r for r in infinity if r["subject"] == subject]
+        for first, learner in (("mpc-ism", "lbmpc-ism"), ("mpc", "lbmpc")):
+            chain = [r for r in mine if r["controller"] == first and not r.get("learned_from")]
+            chain += sorted(
+                (r for r in mine if r["controller"] == learner and not r.get("cautious")),
+                key=lambda r: r.get("learned_from") or 0,
+            )
+            for cautious in (r for r in mine if r["controller"] == learner and r.get("cautious")):
+                plain = [r for r in chain[1:] if r["learned_from"] == cautious["learned_from"]]
+                if plain:
+                    tables.setdefault("cautious", {})[f"{subject}/{learner}"] = {
+                        "k": cautious["cautious"],
+                        "mean_rms_rad": [plain[0]["mean_rms_rad"], cautious["mean_rms_rad"]],
+                        "margins": [plain[0]["margins"], cautious["margins"]],
+                    }
+            if len(chain) < 2 or chain[0]["controller"] != first:
+                continue
+            rms = [r["mean_rms_rad"] for r in chain]
+            tables.setdefault("Fig4.10", {})[f"{subject}/{learner}"] = {
+                "trials": [f"T{k + 1}" for k in range(len(chain))],
+                "mean_rms_rad": rms,
+                "falls_trial_to_trial": all(a > b for a, b in itertools.pairwise(rms)),
+                "violation_steps": [sum(r["violations"].values()) for r in chain],
+                "compensation": chain[-1].get("compensation"),
+            }
+        learned = [r for r in mine if r["controller"] == "lbmpc-ism"]
+        present = {c: r for r in mine for c in ("smc-erl", "smc") if r["controller"] == c}
+        if not learned or not present:
+            continue
+        present = {"lbmpc-ism": max(learned, key=lambda r: r.get("learned_from") or 0), **present}
+        reference = present["lbmpc-ism"]["mean_rms_rad"]
+        columns = {
+            c: {
+                "ours": {
+                    "rms_rad": r["rms_rad"],
+                    "mean_rad": r["mean_rms_rad"],
+                    "normalised": r["mean_rms_rad"] / reference,
+                    "step_ms": 1e3 * r["step_time_median_s"],
+                },
+                "thesis": thesis.T4_4[c],
+            }
+            for c, r in present.items()
+        }
+        ranked = [c for c in thesis.RANKING_CH4 if c in present]
+        means = [present[c]["mean_rms_rad"] for c in ranked]
+        tables.setdefault("T4.4", {})[subject] = {
+            "controllers": columns,
+            "ranking": ranked,
+            "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(means)),
+            "learned_violation_steps": sum(present["lbmpc-ism"]["violations"].values()),
+        }
+    return tables
+
+
+def _thesis(table: str, controller: str, motion: str, subject: str) -> float | None:
+    if table == "T3.8":
+        return thesis.T3_8.get(controller, {}).get(motion)
+    return thesis.T3_9.get(controller, {}).get(motion, {}).get(subject)
