@@ -1,5 +1,5 @@
-"""``marse live mirror`` and ``marse replay``: the mirror loop on Lab Streaming Layer streams,
-and a recorded session published as such streams (:mod:`marsecli.live`)."""
+"""``marse live mirror``, ``marse live kinect`` and ``marse replay``: the therapy loop on Lab
+Streaming Layer streams, and a recording published as such streams (:mod:`marsecli.live`)."""
 
 from pathlib import Path
 from typing import Annotated
@@ -27,6 +27,25 @@ EmgSuffixOption = Annotated[
 OrientationSuffixOption = Annotated[
     str, typer.Option(help="Suffix of an armband's orientation stream (4 channels, 50 Hz).")
 ]
+StreamOption = Annotated[
+    str,
+    typer.Option(
+        "--stream", help="The LSL-Kinect skeleton stream's name (LSL-Kinect's own by default)."
+    ),
+]
+ArmOption = Annotated[str, typer.Option("--arm", help="The tracked arm: right or left.")]
+DurationOption = Annotated[
+    float | None,
+    typer.Option(help="Seconds of therapy (default: until a stream stops, at most 300)."),
+]
+OutOption = Annotated[
+    Path | None, typer.Option(help=f"Write the session's log ({LIVE.schema}, HDF5).")
+]
+TimeoutOption = Annotated[float, typer.Option(help="Seconds to wait for each stream.")]
+StallOption = Annotated[
+    float, typer.Option(help="A stream silent this long (s) stops the session.")
+]
+ControllerOption = Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl.")]
 OrderOption = Annotated[
     str, typer.Option("--quaternion-order", help="Orientation channels: wxyz or xyzw.")
 ]
@@ -55,24 +74,17 @@ def live_mirror(
     emg: Annotated[Path, typer.Option(help="Wrist classifier (marse train-emg).")] = Path(
         "models/emg_cnn.h5"
     ),
-    controller: Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl.")] = "fxt-sta-ppc",
-    duration: Annotated[
-        float | None,
-        typer.Option(help="Seconds of therapy (default: until a stream stops, at most 300)."),
-    ] = None,
-    out: Annotated[
-        Path | None, typer.Option(help=f"Write the session's log ({LIVE.schema}, HDF5).")
-    ] = None,
+    controller: ControllerOption = "fxt-sta-ppc",
+    duration: DurationOption = None,
+    out: OutOption = None,
     record: Annotated[
         Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")
     ] = None,
     emg_suffix: EmgSuffixOption = "-EMG",
     orientation_suffix: OrientationSuffixOption = "-Orientation",
     quaternion_order: OrderOption = "wxyz",
-    timeout: Annotated[float, typer.Option(help="Seconds to wait for each stream.")] = 5.0,
-    stall: Annotated[
-        float, typer.Option(help="A stream silent this long (s) stops the session.")
-    ] = 0.5,
+    timeout: TimeoutOption = 5.0,
+    stall: StallOption = 0.5,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -96,6 +108,56 @@ def live_mirror(
         timeout=timeout,
         stall_s=stall,
     )
+    _report(result, as_json)
+
+
+@live_app.command("kinect")
+@handles_errors
+def live_kinect(
+    stream: StreamOption = "EuroMov-Mocap-Kinect",
+    gp: Annotated[Path, typer.Option(help="Swivel GP (marse train-gp).")] = Path(
+        "models/swivel_gp.h5"
+    ),
+    controller: ControllerOption = "fxt-sta-ppc",
+    duration: DurationOption = None,
+    out: OutOption = None,
+    record: Annotated[
+        Path | None, typer.Option(help="Record the skeleton stream (LSL-Kinect CSV).")
+    ] = None,
+    arm: ArmOption = "right",
+    channels: Annotated[
+        int,
+        typer.Option(help="The stream's channel count (LSL-Kinect: a time, then 25 joints x 4)."),
+    ] = 101,
+    timeout: TimeoutOption = 5.0,
+    stall: StallOption = 0.5,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The swivel-GP loop live: an LSL-Kinect skeleton stream gives the swivel estimates and the
+    joint reference (human-like IK) of the controller on the simulated plant at 1 kHz;
+    reference and state published as LSL streams marse-reference and marse-state."""
+    from marsecli.live.session import live_kinect as run
+    from marsecli.robot.arm import load_arm
+
+    result = run(
+        load_arm(robot),
+        stream,
+        gp=gp,
+        controller=controller,
+        duration=duration,
+        out=out,
+        record=record,
+        side=arm,
+        channels=channels,
+        timeout=timeout,
+        stall_s=stall,
+    )
+    _report(result, as_json)
+
+
+def _report(result: dict, as_json: bool) -> None:
+    """A session's result, a protective stop said in one warning line."""
     if result["protective_stop_s"] is not None:
         typer.echo(
             f"warning: protective stop at t = {result['protective_stop_s']:.3f} s: "
@@ -108,7 +170,10 @@ def live_mirror(
 @app.command("replay")
 @handles_errors
 def replay(
-    session: Annotated[Path, typer.Argument(help="A Myo recording (any layout ingest reads).")],
+    session: Annotated[
+        Path,
+        typer.Argument(help="A Myo or Kinect recording (any layout ingest reads)."),
+    ],
     as_lsl: Annotated[
         bool, typer.Option("--as-lsl", help="Publish it as LSL streams at its real rate.")
     ] = False,
@@ -127,14 +192,29 @@ def replay(
         float, typer.Option(help="Seconds to wait for every stream's consumer.")
     ] = 120.0,
     quaternion_order: OrderOption = "wxyz",
+    stream: StreamOption = "EuroMov-Mocap-Kinect",
+    arm: ArmOption = "right",
     as_json: JsonOption = False,
 ) -> None:
-    """Publish a recorded session as the streams a Myo bridge gives, for marse live."""
+    """Publish a recorded session as the streams a Myo bridge gives, or a Kinect recording as
+    the skeleton stream LSL-Kinect gives, for marse live."""
     from marsecli.errors import InputError
-    from marsecli.live.session import replay_session
+    from marsecli.ingest.kinect_read import ReadOptions
+    from marsecli.live.session import is_kinect_recording, replay_kinect, replay_session
 
     if not as_lsl:
         raise InputError("marse replay publishes over LSL only: give --as-lsl")
+    if is_kinect_recording(session, arm):
+        result = replay_kinect(
+            session,
+            stream,
+            read=ReadOptions(arm=arm),
+            duration=duration,
+            linger=linger,
+            wait=wait,
+        )
+        echo_result(result, as_json)
+        return
     result = replay_session(
         session,
         _names(myo_upper, myo_fore),

@@ -14,6 +14,12 @@ Streams (names are options of ``marse live`` and ``marse replay``, with these de
 * a Myo armband ``NAME`` publishes ``NAME-EMG`` (8 channels, 200 Hz, raw counts) and
   ``NAME-Orientation`` (4 channels, 50 Hz, a unit quaternion in ``w, x, y, z`` order, as the
   Myo SDK and common Myo→LSL bridges give it; ``--quaternion-order`` for others);
+* an LSL-Kinect skeleton publishes ``EuroMov-Mocap-Kinect`` (:data:`LSL_KINECT`: type
+  ``MoCap``, 101 double channels at a nominal 15 Hz: ``Timestamp``, the frame's Unix time in ms,
+  then ``<Joint>_X``, ``_Y``, ``_Z`` (m, camera space) and ``_Conf`` (the tracking state / 2:
+  0 not tracked, 0.5 inferred, 1 tracked) of the Kinect v2's 25 joints in ``JointType`` order,
+  labelled so in the stream's ``<channels>`` description; every field but the time 0 when no
+  body is selected), as KarimaBak/LSL-KinectV2 declares it;
 * marse publishes ``marse-reference`` (7 channels, 1 kHz, the joint reference, rad) and
   ``marse-state`` (14 channels, 1 kHz, the arm's measured joint positions, rad, then
   velocities, rad/s).
@@ -28,6 +34,7 @@ from marsecli.errors import InputError
 
 __all__ = [
     "CONFIG",
+    "LSL_KINECT",
     "SESSION_ID",
     "StreamSpec",
     "inlet",
@@ -58,6 +65,10 @@ class StreamSpec:
     kind: str
     channels: int
     rate: float
+
+
+#: LSL-Kinect's skeleton stream (module docstring).
+LSL_KINECT = StreamSpec("EuroMov-Mocap-Kinect", "MoCap", 101, 15.0)
 
 
 def myo_streams(

@@ -1,22 +1,23 @@
-"""The mirror loop's planner, in a process of its own beside the 1 kHz loop (two cores, and no
-interpreter lock shared with the loop): it resolves and polls the armbands' streams every
-:data:`POLL_S` without blocking, keeps every sample for the recording, runs the streaming mirror
-reference (:class:`~marsecli.live.mirror_stream.MirrorStream`), passes each new block of 1 kHz
-rows through the supervisor's reference guard (:func:`~marsecli.safety.supervisor.safe_reference`,
-continued from the last row, so a block inside the safe set comes back as given) and writes it
-into the reference the loop reads, in shared memory (:class:`SharedReference`).
+"""The live loop's planner, in a process of its own beside the 1 kHz loop (two cores, and no
+interpreter lock shared with the loop): it opens its **feed** (:class:`Source`, :class:`Feed`:
+the Myo armbands' streams through the mirror reference, :mod:`marsecli.live.myo_feed`, or an
+LSL-Kinect skeleton through the swivel GP and the human-like IK, :mod:`marsecli.live.kinect_feed`)
+and polls it every :data:`POLL_S` without blocking, passes each new block of 1 kHz rows through
+the supervisor's reference guard (:func:`~marsecli.safety.supervisor.safe_reference`, continued
+from the last row, so a block inside the safe set comes back as given) and writes it into the
+reference the loop reads, in shared memory (:class:`SharedReference`).
 
 It tells the loop (its queue): ``("started", None)`` once the streams are open, ``("error",
-text)`` when they cannot be (before the loop starts) or the mirror loop refuses a pose,
-``("fault", text)`` when a stream goes away or stalls
-(:meth:`~marsecli.live.myo_input.MyoInput.fault`), and at the end ``("done", summary)``: the
-guard's events, the projected samples, the recording's files.
+text)`` when they cannot be (before the loop starts) or the feed refuses a pose, ``("fault",
+text)`` when a stream goes away or stalls (:meth:`Feed.fault`), and at the end ``("done",
+summary)``: the guard's events, the feed's summary, the recording's files.
 """
 
 import time
 from dataclasses import dataclass
 from multiprocessing.shared_memory import SharedMemory
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,7 +26,7 @@ from marsecli.control.base import Reference
 from marsecli.errors import MarseError
 from marsecli.safety.supervisor import SafetySettings, safe_reference
 
-__all__ = ["POLL_S", "PlannerJob", "SharedReference", "plan"]
+__all__ = ["POLL_S", "Feed", "PlannerJob", "SharedReference", "Source", "plan"]
 
 #: How often the planner polls the streams, s.
 POLL_S = 0.01
@@ -68,20 +69,42 @@ class SharedReference:
             self.memory.unlink()
 
 
+class Feed(Protocol):
+    """Streams in, reference rows out: what the planner polls."""
+
+    def poll(self) -> tuple[NDArray, NDArray, NDArray]:
+        """The streams' new samples taken in: the new final rows (q, q̇, q̈) at 1 kHz."""
+
+    def fault(self) -> str | None:
+        """A stream gone or stalled, in words, or None."""
+
+    def close(self) -> None:
+        """Close the streams."""
+
+    def summary(self) -> dict:
+        """What the session's log keeps of the feed (picklable)."""
+
+    def record(self, path: Path) -> list[str]:
+        """Write what the streams delivered to ``path``, atomically; the files written."""
+
+
+class Source(Protocol):
+    """A feed's settings (picklable): how long to wait for its streams (s), what to check when
+    no reference comes, and how to open it (refused with a :class:`MarseError`)."""
+
+    timeout: float
+    waiting: str
+
+    def open(self, arm, limits: str) -> Feed: ...
+
+
 @dataclass(frozen=True)
 class PlannerJob:
-    """What the planner process needs (picklable): the arm, the streams' names and layout,
-    the wrist model, the limits and safety settings, the shared reference's name and size,
-    where to record."""
+    """What the planner process needs (picklable): the arm, the feed's source, the limits and
+    safety settings, the shared reference's name and size, where to record."""
 
     arm: object
-    names: dict[str, str]
-    order: str
-    emg_suffix: str
-    orientation_suffix: str
-    timeout: float
-    stall_s: float
-    emg: Path
+    source: Source
     limits: str
     safety: SafetySettings
     memory: str
@@ -92,55 +115,35 @@ class PlannerJob:
 
 def plan(job: PlannerJob, queue, stop) -> None:
     """The planner process (module docstring); ends when ``stop`` is set."""
-    import torch
-
-    from marsecli.live.mirror_stream import MirrorStream
-    from marsecli.live.myo_input import MyoInput
-    from marsecli.live.record import write_capture
-    from marsecli.stages.emg import load_wrist_cnn
-
-    torch.set_num_threads(1)
     shared = SharedReference(job.steps, job.dt, job.memory)
     try:
-        cnn, pair, attrs = load_wrist_cnn(job.emg)
-        source = MyoInput(
-            job.names, job.timeout, job.order, job.emg_suffix, job.orientation_suffix, job.stall_s
-        )
+        feed = job.source.open(job.arm, job.limits)
     except MarseError as exc:
         queue.put(("error", str(exc)))
         shared.close()
         return
     queue.put(("started", None))
-    stream = MirrorStream(job.arm, cnn, pair, attrs["window"], attrs["step"], job.limits)
     guard = _Guard(shared, job.arm, job.limits, job.safety)
-
-    def sink(band: str, kind: str, t: NDArray, values: NDArray) -> None:
-        if kind == "EMG":
-            stream.push_emg(band, t, values)
-        else:
-            stream.push_orientation(band, t, values)
-
     failed = False
     while not stop.is_set():
         if not failed:
             try:
-                source.poll(sink)
-                guard.append(*stream.update())
+                guard.append(*feed.poll())
             except MarseError as exc:
                 failed = True
                 shared.fault()
                 queue.put(("error" if shared.ready == 0 else "fault", str(exc)))
-            fault = source.fault()
+            fault = feed.fault()
             if fault and not failed:
                 failed = True
                 shared.fault()
                 queue.put(("fault", fault))
         time.sleep(POLL_S)
-    source.close()
-    summary = {"events": guard.events, "projected": stream.projected, "recorded": None}
+    feed.close()
+    summary = {"events": guard.events, **feed.summary(), "recorded": None}
     if job.record is not None:
         try:
-            summary["recorded"] = write_capture(job.record, source.streams, source.unix_offset())
+            summary["recorded"] = feed.record(job.record)
         except MarseError as exc:
             summary["record_error"] = str(exc)
     queue.put(("done", summary))

@@ -1,26 +1,39 @@
-"""A live session's armband streams written in the Myo Data Capture layout (docs/formats.md,
-Myo): ``upperarm/`` and ``forearm/``, each with ``emg-<s>.csv`` (``timestamp,emg1…emg8``) and
-``orientation-<s>.csv`` (``timestamp,x,y,z,w``), stamps in Unix µs, so that ``marse ingest
-myo`` and ``simulate --trajectory mirror --recording`` read it. The folder appears whole or
-not at all (:func:`~marsecli.io.outputs.atomic_dir`)."""
+"""A live session's streams recorded in layouts ingest reads (docs/formats.md), each written
+whole or not at all (:mod:`marsecli.io.outputs`).
+
+* The armbands (:func:`write_capture`): the Myo Data Capture layout, ``upperarm/`` and
+  ``forearm/``, each with ``emg-<s>.csv`` (``timestamp,emg1…emg8``) and ``orientation-<s>.csv``
+  (``timestamp,x,y,z,w``), stamps in Unix µs, so that ``marse ingest myo`` and ``simulate
+  --trajectory mirror --recording`` read it.
+* The skeleton (:func:`write_skeleton`): LSL-Kinect's own CSV (the ``lsl-kinect`` layout), its
+  preamble with the nominal rate, ``TimeSpan`` (the stream's Unix-time channel, ms) and every
+  other channel under its label, one row per sample as it came, so that ``marse ingest kinect``
+  reads the frames the loop read.
+"""
 
 from pathlib import Path
 
 import numpy as np
 
 from marsecli.errors import InputError
-from marsecli.io.outputs import atomic_dir
-from marsecli.live.myo_input import Received
+from marsecli.io.outputs import atomic_dir, atomic_path
+from marsecli.live.lsl_input import Received
 
-__all__ = ["write_capture"]
+__all__ = ["write_capture", "write_skeleton"]
 
 _COMMENT = "# generator : marse live mirror"
 
 
-def write_capture(folder: Path, streams: dict[tuple[str, str], Received], unix_offset: float):
-    """Write every stream's samples (``(band, kind)`` → what it delivered) into ``folder``;
-    stamps on LSL's clock are moved to Unix time by ``unix_offset`` s. Returns the files'
-    relative paths."""
+def write_capture(
+    folder: Path,
+    streams: dict[tuple[str, str], Received],
+    unix_offset: float,
+    order: list[int],
+) -> list[str]:
+    """Write every stream's samples (``(band, kind)`` → what it delivered) into ``folder``,
+    orientations taken in ``order`` (the indices of x, y, z, w in the stream); stamps on
+    LSL's clock are moved to Unix time by ``unix_offset`` s. Returns the files' relative
+    paths."""
     unix = {
         key: np.asarray(got.t) + (0.0 if got.unix else unix_offset) for key, got in streams.items()
     }
@@ -43,9 +56,31 @@ def write_capture(folder: Path, streams: dict[tuple[str, str], Received], unix_o
                 rows, fmt = np.column_stack([us, np.rint(values)]), "%d"
             else:
                 name, header = f"orientation-{stamp}.csv", "timestamp,x,y,z,w"
-                rows, fmt = np.column_stack([us, values]), ["%d"] + ["%.9g"] * 4
+                rows, fmt = np.column_stack([us, values[:, order]]), ["%d"] + ["%.9g"] * 4
             with open(sub / name, "w", newline="") as out:
                 out.write(f"{_COMMENT}\n{header}\n")
                 np.savetxt(out, rows, delimiter=",", fmt=fmt)
             written.append(f"{band}/{name}")
     return written
+
+
+def write_skeleton(path: Path, got: Received, labels: list[str] | None) -> list[str]:
+    """Write the skeleton stream's samples (``labels`` its channels', LSL-Kinect's when None)
+    to the CSV ``path``. Returns the file's name."""
+    from marsecli.live.kinect_stream import skeleton_labels
+
+    _, values = got.arrays()
+    if not len(values):
+        raise InputError(f"nothing to record: no sample came on {got.spec.name}")
+    header = ["TimeSpan", *(labels or skeleton_labels())[1:]]
+    preamble = (
+        f"Software : LSL_Kinect,Stream nominal rate : {got.spec.rate:g},"
+        f"Sequence Name : {got.spec.name},generator : marse live kinect"
+    )
+    with atomic_path(Path(path)) as tmp, open(tmp, "w", newline="") as out:
+        out.write(f"{preamble}\r\n\r\n{','.join(header)}\r\n")
+        np.savetxt(
+            out, values, delimiter=",", fmt=["%.6f"] + ["%.9g"] * (values.shape[1] - 1),
+            newline="\r\n",
+        )  # fmt: skip
+    return [Path(path).name]

@@ -1,10 +1,18 @@
-"""A recorded Myo session published as LSL streams at its real rate (``marse replay --as-lsl``).
+"""A recording published as LSL streams at its real rate (``marse replay --as-lsl``).
 
-Each armband of the session becomes the two streams a Myo→LSL bridge publishes
-(:func:`~marsecli.live.lsl.myo_streams`): EMG and orientation, every sample stamped with its
-time on the recording's sample clock (:mod:`marsecli.ingest.myo_clock`, Unix s; marked in the
-stream's description, ``<marse><clock>unix</clock></marse>``) and pushed when that time comes
-round again, so ``marse live mirror`` sees the numbers ``simulate --trajectory mirror`` sees.
+* A Myo session: each armband becomes the two streams a Myo→LSL bridge publishes
+  (:func:`~marsecli.live.lsl.myo_streams`), EMG and orientation, every sample stamped with its
+  time on the recording's sample clock (:mod:`marsecli.ingest.myo_clock`, Unix s), so ``marse
+  live mirror`` sees the numbers ``simulate --trajectory mirror`` sees.
+* A Kinect recording (any layout ``ingest kinect`` reads): LSL-Kinect's skeleton stream
+  (:data:`~marsecli.live.lsl.LSL_KINECT`), one sample per frame as ``ingest kinect`` reads it,
+  stamped with the frame's time (Unix s, its ``Timestamp`` channel the same in ms); the tracked
+  arm's shoulder, elbow, wrist and hand at their joints' channels, every other joint not
+  tracked (zeros: a reader keeps only those four), so ``marse live kinect`` sees the frames
+  ``ingest kinect`` sees.
+
+Every stream says its stamps are on the Unix clock in its description
+(``<marse><clock>unix</clock></marse>``); each sample is pushed when its time comes round again.
 """
 
 import time
@@ -14,10 +22,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.ingest.kinect_read import KinectFrames
 from marsecli.ingest.myo import MyoSession
-from marsecli.live.lsl import StreamSpec, myo_streams, pylsl
+from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
+from marsecli.live.lsl import LSL_KINECT, StreamSpec, myo_streams, pylsl
 
-__all__ = ["QUATERNION_ORDERS", "Track", "myo_tracks", "replay"]
+__all__ = ["QUATERNION_ORDERS", "Track", "kinect_track", "myo_tracks", "replay"]
 
 #: Component orders of an orientation stream, and the index of x, y, z, w in each.
 QUATERNION_ORDERS = {"wxyz": [1, 2, 3, 0], "xyzw": [0, 1, 2, 3]}
@@ -26,11 +36,14 @@ _TICK_S = 0.002  # how often the replay pushes what is due
 
 @dataclass(frozen=True)
 class Track:
-    """One stream to publish: its spec, sample stamps (s) and values (n, channels)."""
+    """One stream to publish: its spec, sample stamps (s) and values (n, channels), its
+    channels' labels (none: unlabelled) and LSL channel format."""
 
     spec: StreamSpec
     t: NDArray
     values: NDArray
+    labels: tuple[str, ...] = ()
+    format: str = "float32"
 
 
 def myo_tracks(session: MyoSession, names: dict[str, str], order: str = "wxyz") -> list[Track]:
@@ -43,6 +56,20 @@ def myo_tracks(session: MyoSession, names: dict[str, str], order: str = "wxyz") 
         tracks.append(Track(emg, stream.emg_t, stream.emg))
         tracks.append(Track(orientation, stream.imu_clock.t, stream.quat[:, back]))
     return tracks
+
+
+def kinect_track(frames: KinectFrames, side: str, name: str = LSL_KINECT.name) -> Track:
+    """The skeleton stream ``name`` of one arm's ``frames`` (module docstring)."""
+    from marsecli.live.kinect_stream import skeleton_labels
+
+    spec = StreamSpec(name, LSL_KINECT.kind, LSL_KINECT.channels, LSL_KINECT.rate)
+    values = np.zeros((len(frames.t), spec.channels))
+    values[:, 0] = frames.t * 1000.0
+    for k, joint in enumerate(ARM_JOINTS):
+        at = 1 + 4 * JOINT_NAMES.index(joint + side.capitalize())
+        values[:, at : at + 3] = frames.positions[:, k]
+        values[:, at + 3] = frames.state[:, k] / 2.0
+    return Track(spec, frames.t, values, tuple(skeleton_labels()), "double64")
 
 
 def replay(
@@ -60,7 +87,11 @@ def replay(
     outlets = []
     for track in tracks:
         spec = track.spec
-        info = lsl.StreamInfo(spec.name, spec.kind, spec.channels, spec.rate, "float32", spec.name)
+        info = lsl.StreamInfo(
+            spec.name, spec.kind, spec.channels, spec.rate, track.format, spec.name
+        )
+        if track.labels:
+            info.set_channel_labels(list(track.labels))
         info.desc().append_child("marse").append_child_value("clock", "unix")
         outlets.append(lsl.StreamOutlet(info))
     waited = time.monotonic()

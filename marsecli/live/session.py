@@ -1,6 +1,6 @@
-"""The stages of ``marse live mirror`` and ``marse replay --as-lsl``: inputs read and checked,
-the loop run, its log written as a live artifact (``contracts.LIVE``) and the armbands' streams
-recorded (:mod:`marsecli.live.record`)."""
+"""The stages of ``marse live mirror``, ``marse live kinect`` and ``marse replay --as-lsl``:
+inputs read and checked, the loop run (:func:`~marsecli.live.loop.run_live`), its log written
+as a live artifact (``contracts.LIVE``) and its streams recorded (:mod:`marsecli.live.record`)."""
 
 from collections import Counter
 from pathlib import Path
@@ -8,15 +8,32 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.errors import InputError
+from marsecli.ingest.kinect_read import ReadOptions, read_kinect, recognise
 from marsecli.ingest.myo import read_session
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import LIVE
-from marsecli.live.mirror_loop import LiveSettings, run_mirror
+from marsecli.io.csvtable import read_csv
+from marsecli.live.kinect_feed import KinectSource
+from marsecli.live.loop import LiveLog, LiveSettings, run_live
+from marsecli.live.lsl import LSL_KINECT
 from marsecli.live.mirror_stream import delay_s
-from marsecli.live.replay import myo_tracks, replay
+from marsecli.live.myo_feed import MyoSource
+from marsecli.live.planner import Source
+from marsecli.live.replay import kinect_track, myo_tracks, replay
 from marsecli.robot.arm import Arm
 
-__all__ = ["live_mirror", "replay_session"]
+__all__ = [
+    "KINECT_MARGIN_S",
+    "is_kinect_recording",
+    "live_kinect",
+    "live_mirror",
+    "replay_kinect",
+    "replay_session",
+]
+
+#: The Kinect loop's margin before its first tick, s: two frame periods of LSL-Kinect's 15 Hz
+#: and a poll's slack (a row is final once the frame after it has come).
+KINECT_MARGIN_S = 2.0 / LSL_KINECT.rate + 0.05
 
 
 def live_mirror(
@@ -34,63 +51,82 @@ def live_mirror(
     timeout: float = 5.0,
     stall_s: float = 0.5,
 ) -> dict:
-    """One live mirror session (:mod:`marsecli.live.mirror_loop`) from the armbands' streams
-    ``names`` (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``; its log
-    into ``out`` and its streams into ``record`` (Myo Data Capture layout) when given."""
-    if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be positive, not {duration}")
+    """One live mirror session (:mod:`marsecli.live.loop`) from the armbands' streams ``names``
+    (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``; its log into
+    ``out`` and its streams into ``record`` (Myo Data Capture layout) when given."""
+    _positive(duration)
     if not Path(emg).is_file():
         raise InputError(f"{emg}: no wrist classifier; train one with `marse train-emg`")
-    job = {
-        "names": names,
-        "order": order,
-        "emg_suffix": emg_suffix,
-        "orientation_suffix": orientation_suffix,
-        "timeout": timeout,
-        "stall_s": stall_s,
-        "emg": Path(emg),
-        "record": None if record is None else Path(record),
-    }
-    log = run_mirror(arm, job, controller, LiveSettings(duration=duration))
+    source = MyoSource(names, Path(emg), order, emg_suffix, orientation_suffix, timeout, stall_s)
+    settings = LiveSettings(duration=duration)
+    return _session(
+        arm, source, controller, settings, out, record, names, delay_s() + settings.margin_s
+    )
+
+
+def live_kinect(
+    arm: Arm,
+    stream: str = LSL_KINECT.name,
+    *,
+    gp: Path,
+    controller: str = "fxt-sta-ppc",
+    duration: float | None = None,
+    out: Path | None = None,
+    record: Path | None = None,
+    side: str = "right",
+    channels: int = LSL_KINECT.channels,
+    timeout: float = 5.0,
+    stall_s: float = 0.5,
+) -> dict:
+    """One live Kinect session (:mod:`marsecli.live.loop`) from the skeleton stream ``stream``
+    (:mod:`marsecli.live.kinect_stream`), the swivel angle from the GP ``gp``; its log into
+    ``out`` (with each frame's swivel angles and joints) and its stream into ``record``
+    (LSL-Kinect's CSV) when given."""
+    _positive(duration)
+    if side not in ("right", "left"):
+        raise InputError(f"--arm is right or left, not {side}")
+    if not Path(gp).is_file():
+        raise InputError(f"{gp}: no swivel GP; train one with `marse train-gp`")
+    source = KinectSource(Path(gp), stream, channels, side, timeout, stall_s)
+    settings = LiveSettings(duration=duration, margin_s=KINECT_MARGIN_S)
+    return _session(
+        arm, source, controller, settings, out, record, {"skeleton": stream}, settings.margin_s
+    )
+
+
+def _positive(duration: float | None) -> None:
+    if duration is not None and not duration > 0:
+        raise InputError(f"--duration must be positive, not {duration}")
+
+
+def _session(
+    arm: Arm,
+    source: Source,
+    controller: str,
+    settings: LiveSettings,
+    out: Path | None,
+    record: Path | None,
+    streams: dict[str, str],
+    delay: float,
+) -> dict:
+    """Run the loop on ``source``; the result, the log written to ``out``."""
+    record = None if record is None else Path(record)
+    log = run_live(arm, source, controller, settings, record=record)
     result = {
         "ticks": log.timing,
-        "delay_s": round(delay_s() + LiveSettings().margin_s, 3),
+        "delay_s": round(delay, 3),
         "reference_held_ticks": int(log.held.sum()),
-        "projected_samples": log.projected,
+        "projected_samples": log.feed.get("projected", 0),
         "protective_stop_s": log.stop_at,
         "stop_cause": log.cause,
         "events": dict(Counter(code for _, code, _, _ in log.events)),
     }
+    frames = log.feed.get("frames")
+    if frames is not None:
+        result["frames"] = len(frames["t"])
+        result["frame_counts"] = log.feed.get("counts", {})
     if out is not None:
-        n = len(log.q_ref)
-        dt = 1e-3
-        data = {
-            "t": np.arange(n) * dt,
-            "q_ref": log.q_ref,
-            "dq_ref": log.dq_ref,
-            "q": log.q,
-            "q_meas": log.q_meas,
-            "tau_cmd": log.tau,
-            "held": log.held.astype(np.int8),
-            "supervisor_mode": log.mode,
-        }
-        units = {
-            "t": "s (from the recording's start)",
-            "q_ref": "rad",
-            "dq_ref": "rad/s",
-            "q": "rad",
-            "q_meas": "rad",
-            "tau_cmd": "N m",
-            "held": "1 where the reference held its last row (the streams late)",
-            "supervisor_mode": "0 run, 1 protective stop, 2 hold",
-        }
-        attrs_out = {
-            **result,
-            "controller": controller,
-            "streams": names,
-            "event_log": [[float(t), code, int(j) + 1, float(v)] for t, code, j, v in log.events],
-        }
-        write_artifact(Path(out), Artifact(LIVE.schema, data, units, attrs=attrs_out))
+        _write_log(Path(out), log, controller, streams, result, frames)
         result["out"] = str(out)
     if record is not None:
         if log.record_error:
@@ -98,6 +134,54 @@ def live_mirror(
         result["recorded"] = log.recorded
         result["record"] = str(record)
     return result
+
+
+def _write_log(
+    out: Path, log: LiveLog, controller: str, streams: dict, result: dict, frames: dict | None
+) -> None:
+    """The session's log (``contracts.LIVE``; docs/artifacts.md)."""
+    n = len(log.q_ref)
+    data = {
+        "t": np.arange(n) * 1e-3,
+        "q_ref": log.q_ref,
+        "dq_ref": log.dq_ref,
+        "q": log.q,
+        "q_meas": log.q_meas,
+        "tau_cmd": log.tau,
+        "held": log.held.astype(np.int8),
+        "supervisor_mode": log.mode,
+    }
+    units = {
+        "t": "s (from the recording's start)",
+        "q_ref": "rad",
+        "dq_ref": "rad/s",
+        "q": "rad",
+        "q_meas": "rad",
+        "tau_cmd": "N m",
+        "held": "1 where the reference held its last row (the streams late)",
+        "supervisor_mode": "0 run, 1 protective stop, 2 hold",
+    }
+    if frames is not None:
+        data.update({f"frames/{key}": value for key, value in frames.items()})
+        units.update(_FRAME_UNITS)
+    attrs = {
+        **result,
+        "controller": controller,
+        "streams": streams,
+        "event_log": [[float(t), code, int(j) + 1, float(v)] for t, code, j, v in log.events],
+    }
+    write_artifact(out, Artifact(LIVE.schema, data, units, attrs=attrs))
+
+
+_FRAME_UNITS = {
+    "frames/t": "s (from the first solved frame)",
+    "frames/psi_measured": "rad (the skeleton's swivel angle)",
+    "frames/psi_gp": "rad (the swivel GP's estimate)",
+    "frames/psi_std": "rad (the GP's standard deviation)",
+    "frames/solved": "1 where the frame was solved, 0 where no swivel angle is feasible",
+    "frames/psi": "rad (the GP's estimate projected onto the feasible interval; NaN: skipped)",
+    "frames/q": "rad (human-like IK; NaN where skipped)",
+}
 
 
 def replay_session(
@@ -112,10 +196,38 @@ def replay_session(
 ) -> dict:
     """Publish the Myo recording at ``path`` (any layout ingest reads) as LSL streams
     (:mod:`marsecli.live.replay`)."""
-    if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be positive, not {duration}")
+    _positive(duration)
     recording = read_session(Path(path), session=session)
     missing = [band for band in recording.bands if recording.bands[band].quat is None]
     if missing:
         raise InputError(f"{path}: no orientation stream for the {', '.join(missing)} armband")
     return replay(myo_tracks(recording, names, order), duration, linger, wait)
+
+
+def replay_kinect(
+    path: Path,
+    stream: str = LSL_KINECT.name,
+    *,
+    read: ReadOptions | None = None,
+    duration: float | None = None,
+    linger: float = 1.0,
+    wait: float = 120.0,
+) -> dict:
+    """Publish the Kinect recording at ``path`` (any layout ingest reads) as an LSL-Kinect
+    skeleton stream (:mod:`marsecli.live.replay`)."""
+    _positive(duration)
+    read = read or ReadOptions()
+    frames = read_kinect(Path(path), read)
+    return replay([kinect_track(frames, read.arm, stream)], duration, linger, wait)
+
+
+def is_kinect_recording(path: Path, side: str = "right") -> bool:
+    """Whether ``path`` is a file in a Kinect layout ``ingest kinect`` recognises by its content
+    (else it is taken for a Myo recording)."""
+    if not Path(path).is_file():
+        return False
+    try:
+        recognise(read_csv(Path(path)), side)
+    except InputError:
+        return False
+    return True

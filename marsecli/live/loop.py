@@ -1,17 +1,18 @@
-"""The mirror-therapy loop live (§5.3): two armbands' LSL streams in, the exoskeleton's
-controller on the simulated plant at 1 kHz in real time, its reference and state out as LSL
-streams (:data:`REFERENCE`, :data:`STATE`), the session recorded.
+"""The therapy loop live: LSL streams in (two armbands for the mirror loop, §5.3; an LSL-Kinect
+skeleton for the swivel-GP loop, §3), the exoskeleton's controller on the simulated plant at
+1 kHz in real time, its reference and state out as LSL streams (:data:`REFERENCE`,
+:data:`STATE`), the session recorded.
 
-Two processes: the **planner** (:mod:`marsecli.live.planner`) reads the streams and writes
-the reference rows into shared memory; the **loop** ticks at 1 kHz
+Two processes: the **planner** (:mod:`marsecli.live.planner`) reads the streams through its
+feed and writes the reference rows into shared memory; the **loop** ticks at 1 kHz
 (:class:`~marsecli.live.ticker.Ticker`, under the FIFO real-time policy where the system
 allows it, the collector paused) from ``margin_s`` after the reference's first row. Each
 tick: the plant's reading, the supervised controller's step
 (:class:`~marsecli.safety.supervisor.Supervisor`), the plant's step, and every ``chunk``
-ticks the outlets. The reference trails the healthy arm by the stream's delay
-(:func:`~marsecli.live.mirror_stream.delay_s`, 1.21 s) plus the margin. Before the first
-tick the same controller, supervisor and plant run a few steps on copies (:func:`_warm_up`:
-Numba compiles on a first call).
+ticks the outlets. The reference trails the streams by the feed's delay (the mirror's
+:func:`~marsecli.live.mirror_stream.delay_s`, 1.21 s; a Kinect frame period) plus the margin.
+Before the first tick the same controller, supervisor and plant run a few steps on copies
+(:func:`_warm_up`: Numba compiles on a first call).
 
 Faults, handled as the supervisor handles their offline kinds:
 
@@ -19,8 +20,8 @@ Faults, handled as the supervisor handles their offline kinds:
   (``myo-gap`` of :mod:`marsecli.sim.faults`), and the late rows take over when they come;
 * dry for longer than ``dry_s`` (0.2 s, the longest orientation gap the offline loop bridges,
   :data:`~marsecli.ingest.myo.MAX_ORIENTATION_GAP_S`), a stream gone or stalled
-  (:meth:`~marsecli.live.myo_input.MyoInput.fault`), or the mirror loop refusing a pose (no
-  feasible swivel angle): a **protective stop**. The stream fault reaches the supervisor as the
+  (:meth:`~marsecli.live.planner.Feed.fault`), or the feed refusing a pose (no feasible
+  swivel angle): a **protective stop**. The stream fault reaches the supervisor as the
   drop-out it knows: the packet counter it watches stops until it has latched its stop (its
   ``dropout`` event), then counts on, and the stop runs on the arm's readings. The session ends
   ``hold_s`` after the arm rests on its brakes.
@@ -32,7 +33,8 @@ import gc
 import multiprocessing
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 from queue import Empty
 
 import numpy as np
@@ -44,14 +46,14 @@ from marsecli.control.fixed_time import SIMULATION
 from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
-from marsecli.live.planner import PlannerJob, SharedReference, plan
+from marsecli.live.planner import PlannerJob, SharedReference, Source, plan
 from marsecli.live.ticker import Ticker
 from marsecli.robot.arm import Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.plant import Plant, PlantSettings
 
-__all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_mirror"]
+__all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_live"]
 
 #: Controllers the live loop runs (the MPC ones need their tuned problem: offline only).
 LIVE_CONTROLLERS = ("fxt-sta-ppc", "smc", "smc-erl")
@@ -78,7 +80,7 @@ class LiveSettings:
 class LiveLog:
     """Per tick: reference (q, q̇), true and measured joints, commanded torque, whether the
     reference was held (dry), supervisor mode; the supervisor's events; what ended the
-    session; the schedule's summary."""
+    session; the schedule's summary; the feed's summary and the recording's files."""
 
     q_ref: NDArray
     dq_ref: NDArray
@@ -91,7 +93,7 @@ class LiveLog:
     stop_at: float | None
     cause: str | None
     timing: dict
-    projected: int = 0
+    feed: dict = field(default_factory=dict)
     recorded: list | None = None
     record_error: str | None = None
 
@@ -99,18 +101,19 @@ class LiveLog:
 _SETTINGS, _PLANT, _SAFETY = LiveSettings(), PlantSettings(), SafetySettings()
 
 
-def run_mirror(
+def run_live(
     arm: Arm,
-    job: dict,
+    source: Source,
     controller: str,
     settings: LiveSettings = _SETTINGS,
     plant_settings: PlantSettings = _PLANT,
     safety: SafetySettings = _SAFETY,
     limits: str = "exercise",
+    record: Path | None = None,
 ) -> LiveLog:
-    """The live session of the module docstring, the planner started with ``job`` (the
-    fields of :class:`~marsecli.live.planner.PlannerJob` but the shared reference's); refused
-    before the first tick when the streams cannot be opened or never give a reference."""
+    """The live session of the module docstring, the planner's feed opened from ``source``,
+    its streams recorded into ``record`` when given; refused before the first tick when the
+    streams cannot be opened or never give a reference."""
     if controller not in LIVE_CONTROLLERS:
         raise InputError(
             f"controller '{controller}' is not run live; choose one of "
@@ -126,12 +129,13 @@ def run_mirror(
         args=(
             PlannerJob(
                 arm=arm,
+                source=source,
                 limits=limits,
                 safety=safety,
                 memory=shared.memory.name,
                 steps=steps,
                 dt=dt,
-                **job,
+                record=record,
             ),
             queue,
             stop,
@@ -143,29 +147,29 @@ def run_mirror(
     summary: dict = {}
     try:
         _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
-        timeout = settings.start_timeout_s + job["timeout"]
+        timeout = settings.start_timeout_s + source.timeout
         log = _loop(
             arm,
             shared,
             queue,
             (controller, settings, plant_settings, safety, limits),
-            lambda: _started(planner, queue, shared, timeout),
+            lambda: _started(planner, queue, shared, timeout, source.waiting),
         )
     finally:
         stop.set()
         summary = _finished(planner, queue)
         shared.close(unlink=True)
-    events = sorted(summary.get("events", []) + log.events)
+    events = sorted(summary.pop("events", []) + log.events)
     return dataclasses.replace(
         log,
         events=events,
-        projected=summary.get("projected", 0),
-        recorded=summary.get("recorded"),
-        record_error=summary.get("record_error"),
+        recorded=summary.pop("recorded", None),
+        record_error=summary.pop("record_error", None),
+        feed=summary,
     )
 
 
-def _started(planner, queue, shared: SharedReference, timeout: float) -> None:
+def _started(planner, queue, shared: SharedReference, timeout: float, waiting: str) -> None:
     """Wait for the planner's streams and the reference's first row; refuse in one line what
     stops them."""
     deadline = time.monotonic() + timeout
@@ -179,10 +183,7 @@ def _started(planner, queue, shared: SharedReference, timeout: float) -> None:
         if not planner.is_alive():
             raise InputError("the live planner stopped before the first reference row")
         if time.monotonic() > deadline:
-            raise InputError(
-                f"no reference within {timeout:g} s: check that all four streams flow (both "
-                "armbands' EMG and orientation)"
-            )
+            raise InputError(f"no reference within {timeout:g} s: {waiting}")
 
 
 def _finished(planner, queue) -> dict:

@@ -1,0 +1,216 @@
+"""The live Kinect loop over LSL on this machine only (marsecli/live/lsl_api.cfg): the streaming
+swivel estimates and joint reference against the offline chain (``ingest kinect`` + ``ik
+--swivel gp:``), ``marse replay`` of a synthetic LSL-Kinect recording into ``marse live
+kinect`` (the same estimates and reference, the recording re-ingested, a stream that stops), a
+stream of the wrong channel count. Every subprocess has a timeout: a hang fails the test."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from marsecli.ingest.kinect import process_frames
+from marsecli.ingest.kinect_read import read_kinect
+from marsecli.io.artifacts import read_artifact
+from tests.cli.test_cli import assert_one_line_error, marse
+
+#: What the live swivel angles and joints may differ from the offline chain's by, rad: both
+#: compute the same frames with the same functions, so only the GP's batched products differ
+#: (measured: 0, or a few 1e-16).
+BOUND = 1e-12
+_TIMEOUT = 600  # s for any one command: the machine is shared
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    from marsecli.robot.arm import ets_marse
+    from marsecli.stages.kinect import ingest_kinect, synth_kinect
+    from marsecli.stages.swivel import train_gp
+
+    root = tmp_path_factory.mktemp("live-kinect")
+    raw, data, gp = root / "train.csv", root / "train.h5", root / "gp.h5"
+    synth_kinect(raw, subject="subject-1", motion="reaching", seed=1, duration=40)
+    ingest_kinect([raw], data, ets_marse(), split=(0.4, 0.2), seed=0)
+    train_gp(data, gp, iterations=100)
+    session = root / "session.csv"
+    synth_kinect(
+        session, subject="subject-1", motion="reaching", seed=2, duration=12, layout="lsl-kinect"
+    )
+    return {"gp": gp, "session": session}
+
+
+def _offline(arm, files) -> dict:
+    """The offline chain on the recording: ingest's frames, the GP's swivel angle, HIK."""
+    from marsecli.swivel.store import STD_MAX, estimate_swivel
+    from marsecli.trajectories import TaskTrajectory, solve_task
+
+    kept = process_frames(read_kinect(files["session"]), arm)
+    h = np.column_stack([kept.target, kept.o])
+    estimate = estimate_swivel(f"gp:{files['gp']}", arm, h)
+    task = TaskTrajectory(kept.t, kept.target, kept.o, estimate.psi)
+    solution = solve_task(
+        arm, task, None, "exercise", on_infeasible="skip", uncertain=estimate.std > STD_MAX
+    )
+    first = int(np.flatnonzero(solution.kept)[0])
+    held = np.maximum.accumulate(np.where(solution.kept, np.arange(len(kept.t)), 0))
+    return {
+        "t": kept.t - kept.t[first],
+        "psi_measured": kept.psi,
+        "psi_gp": estimate.psi,
+        "psi": solution.psi,
+        "q": solution.q,
+        "path_t": kept.t[first:] - kept.t[first],  # the frames the reference goes through
+        "path_q": solution.q[held][first:],
+    }
+
+
+def _rows(offline: dict, n: int) -> np.ndarray:
+    """The offline joints at 1 kHz from the first frame, as the live loop interpolates them."""
+    grid, t, q = np.arange(n) * 1e-3, offline["path_t"], offline["path_q"]
+    return np.column_stack([np.interp(grid, t, q[:, j]) for j in range(7)])
+
+
+def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
+    from marsecli.live.kinect_stream import KinectStream, arm_channels, skeleton_frames
+    from marsecli.live.replay import kinect_track
+    from marsecli.swivel.store import load_gp
+
+    offline = _offline(arm, files)
+    track = kinect_track(read_kinect(files["session"]), "right")
+    model, _ = load_gp(files["gp"])
+    stream = KinectStream(arm, model, "right", "exercise")
+    channels = arm_channels(list(track.labels), "right")
+    rows = [stream.push(skeleton_frames(track.t[:1], track.values[:1], channels))]
+    rows += [
+        stream.push(skeleton_frames(track.t[k : k + 3], track.values[k : k + 3], channels))
+        for k in range(1, len(track.t), 3)
+    ]
+    frames = stream.frames()
+    for key in ("t", "psi_measured", "psi_gp", "psi", "q"):
+        assert _differ(frames[key], offline[key]) <= BOUND, key
+    assert frames["solved"].sum() < len(frames["t"])  # frames were skipped: their hold checked
+    q = np.vstack([r[0] for r in rows])
+    assert len(q) == int(offline["path_t"][-1] * 1000 + 1e-6) + 1
+    assert np.abs(q - _rows(offline, len(q))).max() <= BOUND
+    dq = np.vstack([r[1] for r in rows])
+    # q̇ is each segment's slope: a row's difference to the next within its segment.
+    segment = np.searchsorted(offline["path_t"], np.arange(len(q)) * 1e-3, side="right")
+    inside = segment[:-1] == segment[1:]
+    slope = np.diff(q, axis=0) / 1e-3
+    assert inside.mean() > 0.9
+    assert np.abs(slope[inside] - dq[:-1][inside]).max() < 1e-6
+
+
+def _differ(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest difference of two arrays equal in where they are NaN (skipped frames)."""
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    return float(np.nanmax(np.abs(a - b))) if np.isfinite(a).any() else 0.0
+
+
+def test_a_wrong_label_is_refused():
+    from marsecli.errors import InputError
+    from marsecli.live.kinect_stream import arm_channels, skeleton_labels
+
+    assert arm_channels(None, "left").shape == (4, 4)
+    labels = [label for label in skeleton_labels() if label != "WristRight_Conf"]
+    with pytest.raises(InputError, match="no channel WristRight_Conf"):
+        arm_channels(labels, "right")
+
+
+def _name(tag: str) -> str:
+    """A stream name of this test run only."""
+    return f"t{os.getpid()}-kinect-{tag}"
+
+
+def _replay(files, name: str, *args: str) -> subprocess.Popen:
+    command = ["replay", str(files["session"]), "--as-lsl", "--stream", name, *args]
+    return subprocess.Popen(
+        [sys.executable, "-m", "marsecli", *command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _live(files, name: str, *args) -> subprocess.CompletedProcess:
+    command = ["live", "kinect", "--stream", name, "--gp", str(files["gp"]), "--json"]
+    return subprocess.run(
+        [sys.executable, "-m", "marsecli", *command, *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=_TIMEOUT,
+        check=False,
+    )
+
+
+def _finish(replay: subprocess.Popen) -> str:
+    try:
+        _, err = replay.communicate(timeout=_TIMEOUT)
+    finally:
+        replay.kill()
+    return err
+
+
+def test_replay_into_live_kinect_gives_the_offline_chain_then_stops(files, arm, tmp_path):
+    """One replay, cut after 6 s of its 12: the swivel estimates and joint reference of the
+    offline chain on the frames that came, a logged protective stop and a clean exit once the
+    stream goes away, the recording re-ingested to the frames replayed."""
+    name = _name("run")
+    replay = _replay(files, name, "--duration", "6", "--linger", "0")
+    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
+    result = _live(files, name, "--duration", "20", "--out", log, "--record", record)
+    err = _finish(replay)
+    assert replay.returncode == 0, err
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1 and "protective stop" in warning[0], result.stderr
+    assert "went away" in warning[0] or "stalled" in warning[0] or "ran dry" in warning[0]
+    live = read_artifact(log, "marse.live/1")
+    assert live.data["supervisor_mode"][-1] == 2  # resting on the brakes
+    assert live.attrs["events"].get("stop-complete") == 1
+    assert len(live.data["q_ref"]) < 12_000  # ended after the stop, not at --duration
+    offline = _offline(arm, files)
+    frames = {key: live.data[f"frames/{key}"] for key in ("t", "psi_measured", "psi_gp", "psi")}
+    n = len(frames["t"])
+    assert n > 15 * 5  # 15 frames a second, 6 s published
+    for key, value in frames.items():
+        assert _differ(value, offline[key][:n]) <= BOUND, key
+    assert _differ(live.data["frames/q"], offline["q"][:n]) <= BOUND
+    # The reference the loop ran, before the stop and inside the frames that came.
+    stop = live.attrs["protective_stop_s"]
+    ran = live.data["t"] < min(stop, frames["t"][-1] - 0.1)
+    q_ref = live.data["q_ref"][ran]
+    assert len(q_ref) > 4000
+    assert np.abs(q_ref - _rows(offline, len(q_ref))).max() <= BOUND
+    assert not live.data["held"][ran].any()
+    # The recording re-ingests to the frames replayed.
+    again, source = read_kinect(record), read_kinect(files["session"])
+    m = len(again.t)
+    assert m >= n and again.layout == "lsl-kinect"
+    assert np.array_equal(again.positions, source.positions[:m])
+    assert np.array_equal(again.state, source.state[:m])
+    assert np.abs(again.t - source.t[:m]).max() < 1e-6
+
+
+def test_a_stream_of_the_wrong_channel_count_is_refused_before_the_loop(files, tmp_path):
+    from marsecli.live.lsl import pylsl
+
+    lsl = pylsl()
+    name = _name("bad")
+    bad = lsl.StreamOutlet(lsl.StreamInfo(name, "MoCap", 76, 15.0, "double64", "bad"))
+    log = tmp_path / "live.h5"
+    result = _live(files, name, "--duration", "2", "--timeout", "10", "--out", log)
+    assert_one_line_error(result, "has 76 channels; MoCap streams have 101")
+    assert not log.exists()
+    del bad
+
+
+def test_refusals(files, tmp_path):
+    name = _name("none")
+    assert_one_line_error(_live(files, name, "--controller", "mpc"), "not run live")
+    assert_one_line_error(_live(files, name, "--arm", "middle"), "right or left")
+    missing = tmp_path / "gp.h5"
+    assert_one_line_error(marse("live", "kinect", "--gp", missing), "train-gp")
