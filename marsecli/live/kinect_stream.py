@@ -12,8 +12,10 @@ Each LSL-Kinect sample (:data:`~marsecli.live.lsl.LSL_KINECT`: a Unix-time chann
    wrist pose h, then the human-like IK (3.17)–(3.30) with that angle projected onto the
    feasible swivel interval (:func:`~marsecli.trajectories.solve_task`); a frame that admits no
    feasible swivel angle (the Kinect's hand orientation often puts joints 5–7 out of their
-   limits) is skipped, as ``ik --on-infeasible skip`` does, and counted: the arm holds the
-   last solved frame's joints through it (the exoskeleton stays where it cannot follow);
+   limits) is skipped, as ``ik --on-infeasible skip`` does, and counted;
+   every frame with a body that gives no joints (skipped, or dropped in step 1) holds the last
+   solved frame's joints (the exoskeleton stays where it cannot follow), so the reference
+   keeps the stream's pace; only a stream without a body or without samples runs it dry;
 3. the 1 kHz rows between consecutive frames by linear interpolation of the joints (q̇ the
    segment's slope, q̈ zero), from the first solved frame; a row is final once the frame after
    it has come.
@@ -108,7 +110,7 @@ class KinectStream:
             if key != "frames_read":
                 self.counts[key] = self.counts.get(key, 0) + value
         if not len(kept.t):
-            return _EMPTY
+            return self._hold(frames.t, [None] * len(frames.t))
         h = np.column_stack([kept.target, kept.o])
         psi, std = self.gp.predict(h, return_std=True)
         task = TaskTrajectory(kept.t, kept.target, kept.o, psi)
@@ -121,10 +123,15 @@ class KinectStream:
         new = (kept.t, kept.psi, psi, std, solved, solution.psi, solution.q)
         for key, value in zip(_FRAME_FIELDS, new, strict=True):
             self._frames[key].extend(value)
-        for t, q, ok in zip(kept.t, solution.q, solved, strict=True):
-            if ok or self._q:
-                self._t.append(float(t))
-                self._q.append(q if ok else self._q[-1])
+        joints = dict(zip(kept.line[solved].tolist(), solution.q[solved], strict=True))
+        return self._hold(frames.t, [joints.get(line) for line in frames.lines.tolist()])
+
+    def _hold(self, t: NDArray, q: list) -> tuple[NDArray, NDArray, NDArray]:
+        """Each frame's joints (None: the last solved ones) onto the path; its new rows."""
+        for stamp, joints in zip(t, q, strict=True):
+            if joints is not None or self._q:
+                self._t.append(float(stamp))
+                self._q.append(self._q[-1] if joints is None else joints)
         return self._rows() if self._t else _EMPTY
 
     def joints(self) -> tuple[NDArray, NDArray]:

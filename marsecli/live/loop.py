@@ -41,8 +41,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
-from marsecli.control.controllers import make_controller
 from marsecli.control.fixed_time import SIMULATION
+from marsecli.control.registry import make_controller
 from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
