@@ -119,7 +119,8 @@ def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
     write_artifact(older, Artifact("marse.mpc/1", kept, dict.fromkeys(kept, "-"), saved.attrs))
     assert_one_line_error(
         marse("report", "--mpc", older, "--out", tmp_path / "report"),
-        f"{older}: no feasible-region grid (tuned by an older marse); tune it again with `marse tune-mpc`",
+        f"{older}: no feasible-region grid (tuned by an older marse); "
+        "tune it again with `marse tune-mpc`",
     )
     partial = tmp_path / "partial.toml"
     partial.write_text("[mpc]\nhorizon = 10\n")
