@@ -18,6 +18,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
+from marsecli.report.faults import checks_sentence
 from marsecli.robot.arm import load_arm
 
 
@@ -89,16 +90,7 @@ def faults(
             f"{stopped} | {cell['answered'] or '-'} | {cell['rms_ratio']:.2f}"
         )
     checks = result["checks"]
-    shown = ", ".join(
-        f"{k} {'yes' if v else 'NO'}" for k, v in checks["unsupervised_violations_shown"].items()
-    )
-    typer.echo(
-        f"violation steps: supervisor on {checks['supervised_violation_steps']}, off "
-        f"{checks['unsupervised_violation_steps']}; unanswered faults "
-        f"{len(checks['unanswered'])}; stops {checks['stops']}, late "
-        f"{len(checks['stops_late'])} (stop time {checks['stop_time_s']} s); without the "
-        f"supervisor, violations beyond the baseline for: {shown or '-'}"
-    )
+    typer.echo(checks_sentence(checks))
     typer.echo(
         f"campaign checks: {'passed' if checks['passed'] else 'FAILED'} -> {out / 'campaign.json'}"
     )

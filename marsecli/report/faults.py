@@ -13,7 +13,7 @@ from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import EVENTS
 from marsecli.sim.faults import parse_faults
 
-__all__ = ["fault_section", "fault_table", "plot_fault_trials"]
+__all__ = ["checks_sentence", "fault_section", "fault_table", "plot_fault_trials"]
 
 #: Which controller's trial shows a fault, in order of preference (the thesis's proposals first).
 _SHOWN = ("mpc-ism", "fxt-sta-ppc", "smc-erl", "mpc", "smc", "lbmpc-ism")
@@ -134,25 +134,31 @@ def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str,
     return out
 
 
-def fault_section(arm: Arm, campaign: dict, folder: Path) -> Section:
-    """The section, its figures written into ``folder``."""
-    checks = campaign["checks"]
+def checks_sentence(checks: dict) -> str:
+    """The campaign's checks in one sentence (the report's and the command line's)."""
     shown = ", ".join(
         f"{kind} {'yes' if ok else 'NO'}"
         for kind, ok in checks["unsupervised_violations_shown"].items()
     )
+    return (
+        f"Checks: violation steps with the supervisor {checks['supervised_violation_steps']} "
+        f"(without it {checks['unsupervised_violation_steps']}); unanswered faults "
+        f"{len(checks['unanswered'])}; protective stops {checks['stops']}, late "
+        f"{len(checks['stops_late'])} (stop time {checks['stop_time_s']} s); violations beyond "
+        f"the baseline without the supervisor for: {shown or '-'}. "
+        f"{'Passed' if checks['passed'] else 'FAILED'}."
+    )
+
+
+def fault_section(arm: Arm, campaign: dict, folder: Path) -> Section:
+    """The section, its figures written into ``folder``."""
     blocks: list = [
         f"Every fault x controller x exercise, with the safety supervisor and without, on the "
         f"simulated plant with wearer {campaign['subject']}. A fault counts as answered when the "
         "supervisor logged an event while it acted or within 0.5 s; 'after stop': the arm was "
         "already held on its brakes when it came.",
         fault_table(campaign),
-        f"Checks: violation steps with the supervisor {checks['supervised_violation_steps']} "
-        f"(without it {checks['unsupervised_violation_steps']}); unanswered faults "
-        f"{len(checks['unanswered'])}; protective stops {checks['stops']}, late "
-        f"{len(checks['stops_late'])} (stop time {checks['stop_time_s']} s); violations beyond "
-        f"the baseline without the supervisor for: {shown or '-'}. "
-        f"{'Passed' if checks['passed'] else 'FAILED'}.",
+        checks_sentence(campaign["checks"]),
     ]
     for scenario, path in plot_fault_trials(arm, campaign, folder):
         blocks.append(
