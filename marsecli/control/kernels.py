@@ -158,7 +158,6 @@ def _row(m, r, u):
 def pivot_step(
     maps_s,
     d_xg_s,
-    d_z_s,
     lam_s,
     uc_s,
     uc_inv_s,
@@ -168,6 +167,8 @@ def pivot_step(
     lo,
     hi,
     bounds,
+    gz,
+    bz,
     bz_tol,
     alpha,
     terminal,
@@ -176,8 +177,10 @@ def pivot_step(
     """One block-pivoting step for a candidate active set (lo, hi): the plan, μ, the KKT check.
 
     The factors of each joint's set are read from the stores (7, slots, …) at ``slots``; only
-    the rows a check needs are evaluated (the gradient at the fixed inputs, the state-bound
-    residuals once the set has settled).
+    the rows a check needs are evaluated (the gradient at the fixed inputs). Once the set has
+    settled the predicted states z̄ = G_z x (``gz``: their 2N rows, 7 × 2N × N) are checked
+    against the state box, whose bounds depend on u through z₀ alone: ``bz`` (7, 4N, 3) holds
+    each bound's coefficients of (z₀, 1), upper rows then lower.
 
     ``bounds`` rows are v_lo, v_hi, v_lo − tol, v_hi + tol (each (7, N)). Returns (outcome, x,
     μ): CONVERGED with the certified plan (clipped to its box), CHANGED with lo and hi updated in
@@ -243,11 +246,17 @@ def pivot_step(
         return CHANGED, x, mu
     if terminal and level > alpha * (1 + 1e-9):
         return REJECTED, x, mu
+    rows = gz.shape[1]
     for j in range(joints):
-        mj, uj, dz = maps_s[j, slots[j]], u[j], d_z_s[j, slots[j]]
-        for r in range(bz_tol.shape[1]):
-            zc = _row(mj, 2 * n + 2 + r, uj) - 2 * mu * (dz[r, 0] * py[j, 0] + dz[r, 1] * py[j, 1])
-            if zc > bz_tol[j, r]:
+        z0, z1 = u[j, 0], u[j, 1]
+        for r in range(rows):
+            z = 0.0
+            for k in range(n):
+                z += gz[j, r, k] * x[j, k]
+            up, down = bz[j, r], bz[j, rows + r]
+            if z - (up[0] * z0 + up[1] * z1 + up[2]) > bz_tol[j, r]:
+                return REJECTED, x, mu
+            if -z - (down[0] * z0 + down[1] * z1 + down[2]) > bz_tol[j, rows + r]:
                 return REJECTED, x, mu
         for k in range(n):
             x[j, k] = min(max(x[j, k], bounds[0, j, k]), bounds[1, j, k])
@@ -258,7 +267,6 @@ def pivot_step(
 def pivot(
     maps_s,
     d_xg_s,
-    d_z_s,
     lam_s,
     uc_s,
     uc_inv_s,
@@ -269,6 +277,8 @@ def pivot(
     warm,
     active,
     bounds,
+    gz,
+    bz,
     bz_tol,
     alpha,
     terminal,
@@ -290,7 +300,6 @@ def pivot(
         outcome, x, mu = pivot_step(
             maps_s,
             d_xg_s,
-            d_z_s,
             lam_s,
             uc_s,
             uc_inv_s,
@@ -300,6 +309,8 @@ def pivot(
             lo,
             hi,
             bounds,
+            gz,
+            bz,
             bz_tol,
             alpha,
             terminal,

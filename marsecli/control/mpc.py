@@ -291,6 +291,10 @@ class TubeMpc:
         self._c_map = rm[:, n] - self._t @ krm
         self._bz_map = bm[:, 2 * n :] + self._gz @ krm
         self._bz0 = b0[:, 2 * n :]
+        # the state box's bounds depend on u through z₀ alone (z̄ follows from z₀ and v): their
+        # coefficients of (z₀, 1), and the predicted states' rows, for the pivoting's check
+        self._bz_lin = np.concatenate([self._bz_map[..., :2], self._bz0[..., None]], 2)
+        self._gz_rows = np.ascontiguousarray(self._gz[:, : 2 * n])
         self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
         self._kr_map = krm
         dt = self.problem.dt
@@ -535,6 +539,8 @@ class TubeMpc:
                 self._warm,
                 active,
                 self._bounds,
+                self._gz_rows,
+                self._bz_lin,
                 bz_cut,
                 self.problem.alpha,
                 terminal,
@@ -559,9 +565,8 @@ class TubeMpc:
         again from the saturation sets.
 
         Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1] — rows x₀ (N),
-        terminal error y₀ (2), gradient (N) and state-bound residuals G_z x − b_z (4N) at μ = 0;
-        the μ-corrections of (x, gradient) and of the residuals per unit 2μPy; and the
-        eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
+        terminal error y₀ (2) and gradient (N) at μ = 0; the μ-corrections of (x, gradient) per
+        unit 2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
         :func:`~marsecli.control.kernels.multiplier`. The slot of a set is found by its key
         (:func:`~marsecli.control.kernels.set_keys`) in ``_keys``."""
         new = np.flatnonzero(kernels.find_slots(lo, hi, self._keys, self._count) < 0)
@@ -600,15 +605,13 @@ class TubeMpc:
         c_aug = np.concatenate([self._c_map, np.zeros((7, 2, 1))], 2)
         y_map = t @ x_map + c_aug
         g_map = h @ x_map + f_aug
-        bz_aug = np.concatenate([self._bz_map, self._bz0[..., None]], 2)
-        z_map = self._gz @ x_map - bz_aug
         xu = inv @ np.where(free[:, :, None], tt, 0.0)
         d_xg = np.concatenate([xu, tt - h @ xu], 1)
         s = t @ xu
         lam, vec = np.linalg.eigh(np.swapaxes(self._chol, 1, 2) @ s @ self._chol)
         uc = np.swapaxes(vec, 1, 2) @ np.swapaxes(self._chol, 1, 2)
-        maps = np.concatenate([x_map, y_map, g_map, z_map], 1)
-        return maps, d_xg, self._gz @ xu, lam, uc, np.linalg.inv(uc)
+        maps = np.concatenate([x_map, y_map, g_map], 1)
+        return maps, d_xg, lam, uc, np.linalg.inv(uc)
 
     def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """The saturated terminal controller K ē₀, flagged as not solved."""
