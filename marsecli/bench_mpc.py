@@ -15,7 +15,9 @@ only the vectors change from one solve to the next.
 
 States come from closed-loop sequences (the nominal prediction model driven by marse's first
 input, the reference moving on) started as the bench draws them — near the terminal set, far
-outside it, or on a reference speeding past the velocity limit — and each state is put in the
+outside it, or on a reference speeding past the velocity limit — and from single states on the
+edge of the feasible region (where the ellipsoid is active: a band so thin that one step
+leaves it, so each such state starts afresh); each state is put in the
 class of marse's optimum there: D a state bound active, else C dual mode (outside the feasible
 region), else B the ellipsoid active (μ > 0), else A. Cold solves forget the warm start before
 each state; warm solves run each sequence in order; each state's time is the best of a few
@@ -140,10 +142,12 @@ class ClarabelPeer:
         return np.concatenate(parts)
 
     def solve(self, qp: CondensedQp) -> NDArray | None:
-        """The optimal v (7, N), or None if Clarabel does not report it solved."""
+        """The optimal v (7, N), or None if Clarabel reports neither ``Solved`` nor
+        ``AlmostSolved`` (its reduced tolerances, which it reaches on the edge of the feasible
+        region, where the feasible plans are few: the agreement check judges the answer)."""
         self.solver.update(q=qp.f.ravel(), b=self._b(qp))
         result = self.solver.solve()
-        if str(result.status) != "Solved":
+        if str(result.status) not in ("Solved", "AlmostSolved"):
             return None
         return np.reshape(result.x, (self.joints, self.n))
 
@@ -171,6 +175,23 @@ def _reference(problem: MpcProblem, rng, steps: int, at_limit: bool) -> NDArray:
     return zd
 
 
+def _at_boundary(mpc: TubeMpc, zd: NDArray, rng) -> NDArray:
+    """A state on the edge of the feasible region along a random error direction (scale by
+    bisection, 0.999 of the largest that marse solves without dual mode): the ellipsoid is
+    active there only in a thin band, which one closed-loop step leaves."""
+    e = rng.normal(size=(7, 2))
+    lo, hi = 0.0, 1.0
+    while mpc.solve(zd[0] + hi * e, zd).ok:
+        lo, hi = hi, 2.0 * hi
+        mpc.reset()
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        mpc.reset()
+        lo, hi = (mid, hi) if mpc.solve(zd[0] + mid * e, zd).ok else (lo, mid)
+    mpc.reset()
+    return zd[0] + 0.999 * lo * e
+
+
 def state_sequences(
     mpc: TubeMpc, count: int, length: int, seed: int = 0
 ) -> tuple[list[_State], list[CondensedQp]]:
@@ -182,11 +203,16 @@ def state_sequences(
     states: list[_State] = []
     for index in range(count):
         draw = index % 4  # near the terminal set, on its boundary, far outside, at the limit
+        if draw == 1:
+            for _ in range(length):
+                zd = _reference(problem, rng, n + 1, False)
+                states.append(_State(_at_boundary(mpc, zd, rng), zd, True))
+            continue
         zd_all = _reference(problem, rng, length + n + 1, draw == 3)
         e = rng.normal(size=(7, 2))
         e *= np.sqrt(
             problem.alpha
-            * (0.5, 4.0, 60.0, 0.5)[draw]
+            * {0: 0.5, 2: 60.0, 3: 0.5}[draw]
             / sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
         )
         z = zd_all[0] + e
