@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 from marsecli.errors import InputError
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import KinectFrames
+from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import states_from_numbers
-from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
 from marsecli.robot.arm import Arm
 from marsecli.swivel.gp import SwivelGP
 from marsecli.swivel.store import STD_MAX

@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_read import KinectFrames
+from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.myo import MyoSession
-from marsecli.kinect import ARM_JOINTS, JOINT_NAMES
 from marsecli.live.lsl import LSL_KINECT, StreamSpec, myo_streams, pylsl
 
 __all__ = ["QUATERNION_ORDERS", "Track", "kinect_track", "myo_tracks", "replay"]

@@ -99,12 +99,12 @@ def test_the_streaming_reference_is_the_offline_one(files, arm):
     the offline reference."""
     from marsecli.live.mirror_stream import MirrorStream
     from marsecli.sim.references import mirror_reference
-    from marsecli.stages.emg import load_wrist_cnn
+    from marsecli.stages.emg import load_wrist_classifier
 
     session = read_session(files["mirror"], need=("upperarm", "forearm"))
-    offline = mirror_reference(arm, session, files["model"], 1e-3, "exercise")
-    cnn, pair, attrs = load_wrist_cnn(files["model"])
-    stream = MirrorStream(arm, cnn, pair, attrs["window"], attrs["step"], "exercise")
+    wrist = load_wrist_classifier(files["model"])
+    offline = mirror_reference(arm, session, wrist, 1e-3, "exercise")
+    stream = MirrorStream(arm, wrist.model, wrist.pair, wrist.window, wrist.step, "exercise")
     bands = session.bands
     first = min(min(b.emg_t[0], b.imu_clock.t[0]) for b in bands.values())
     sent = {(band, kind): 0 for band in bands for kind in ("emg", "imu")}
