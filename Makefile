@@ -7,6 +7,13 @@ BIN    := $(VENV)/bin
 MARSE  := $(BIN)/marse
 STAMP  := $(VENV)/.installed
 
+# make -j2 and pytest -n 2 run two processes at a time on two cores: one BLAS/OpenMP thread each.
+# The matrices are small, and idle BLAS threads spin: with two threads a process, the disturbance
+# model's training took six times the CPU time under load for the same bits. Set them to override.
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
+
 PERIOD ?= 16
 RATE   ?= 1000
 REACH_S ?= 60

@@ -1,13 +1,17 @@
 """The command line end to end: real files in, real files out, one-line errors."""
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
+from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from marsecli.cli.app import run
 from marsecli.io.tables import read_joints
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.robot.model import build_model, model_from_urdf
@@ -15,13 +19,14 @@ from marsecli.targets import read_targets
 
 
 def marse(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "marsecli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        check=False,
-    )
+    """`marse ARGS` run in this process through the console script's own :func:`run`, its
+    stdout and stderr captured: the installed command's code path without a new interpreter's
+    seconds of imports. An exception that escapes it fails the test, as a traceback would.
+    The console script itself runs as a subprocess in :func:`test_the_installed_command`."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd or "."), redirect_stdout(out), redirect_stderr(err):
+        code = run([str(a) for a in args])
+    return subprocess.CompletedProcess(["marse", *args], code, out.getvalue(), err.getvalue())
 
 
 def assert_one_line_error(result: subprocess.CompletedProcess, fragment: str) -> None:
@@ -40,6 +45,20 @@ def test_help_and_version():
         assert command in top.stdout
     assert marse("ik", "--help").returncode == 0
     assert marse("--version").stdout.startswith("marse ")
+
+
+def test_the_installed_command():
+    """The console script as a user runs it: a new process, its exit status and its streams."""
+    shown = subprocess.run(
+        [sys.executable, "-m", "marsecli", "--version"], capture_output=True, text=True
+    )
+    assert shown.returncode == 0 and shown.stdout.startswith("marse ")
+    bad = subprocess.run(
+        [sys.executable, "-m", "marsecli", "fk", "missing.h5", "--out", "x.csv"],
+        capture_output=True,
+        text=True,
+    )
+    assert_one_line_error(bad, "missing.h5")
 
 
 def test_ik_on_the_infinity_exercise_retraces_it(tmp_path, arm):

@@ -18,7 +18,7 @@ import pytest
 
 from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_sweep
 from marsecli.stages import sweep as sweep_stage
-from tests.cli.test_cli import assert_one_line_error
+from tests.cli.test_cli import assert_one_line_error, marse
 
 GRID = dict(controllers=["smc-erl", "fxt-sta-ppc"], trajectories=["elbow-flexion"])
 SEEDS = "0-2"
@@ -38,16 +38,6 @@ ARGS = (
     "none",
 )
 COMPARED = [name for name in ROW_FIELDS if name != "elapsed_s"]
-
-
-def marse(*args) -> subprocess.CompletedProcess:
-    """The command line run in this process (no start-up cost; signals need a subprocess)."""
-    from typer.testing import CliRunner
-
-    from marsecli.cli import app
-
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    return subprocess.CompletedProcess(args, result.exit_code, result.stdout, result.stderr)
 
 
 def _command(out: Path, *extra: str) -> list[str]:

@@ -25,14 +25,16 @@ from marsecli.io.outputs import (
     command_scope,
     note_input,
 )
+from tests.cli.test_cli import marse
 
 MARSE = [sys.executable, "-m", "marsecli"]
 JOINTS = "t,q1,q2,q3,q4,q5,q6,q7\n0,0.5,0.5,0,1,0,0,0\n1,0.5,0.6,0,1,0,0,0\n"
 
 
-def marse(*args, cwd=None, **kwargs) -> subprocess.CompletedProcess:
+def marse_process(*args, preexec_fn) -> subprocess.CompletedProcess:
+    """`marse ARGS` in a new process set up by ``preexec_fn`` (a umask, a resource limit)."""
     return subprocess.run(
-        [*MARSE, *map(str, args)], capture_output=True, text=True, cwd=cwd, **kwargs
+        [*MARSE, *map(str, args)], capture_output=True, text=True, preexec_fn=preexec_fn
     )
 
 
@@ -175,7 +177,10 @@ def test_modes_follow_the_umask_and_are_kept(tmp_path):
     joints = tmp_path / "q.csv"
     joints.write_text(JOINTS)
     out = tmp_path / "t.csv"
-    assert marse("fk", joints, "--out", out, preexec_fn=lambda: os.umask(0o027)).returncode == 0
+    assert (
+        marse_process("fk", joints, "--out", out, preexec_fn=lambda: os.umask(0o027)).returncode
+        == 0
+    )
     assert out.stat().st_mode & 0o777 == 0o640
     out.chmod(0o604)
     assert marse("fk", joints, "--out", out).returncode == 0
@@ -194,7 +199,9 @@ def _umask() -> int:
 def test_a_file_size_limit_is_one_error_line_not_a_crash(tmp_path):
     recording = tmp_path / "k.csv"
     small = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))  # noqa: E731
-    result = marse("synth", "kinect", "--duration", "5", "--out", recording, preexec_fn=small)
+    result = marse_process(
+        "synth", "kinect", "--duration", "5", "--out", recording, preexec_fn=small
+    )
     line = one_error_line(result)
     assert "k.csv: cannot write: the file is larger than this system's file-size limit" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == []
