@@ -14,6 +14,7 @@ import scipy.io
 
 from marsecli.cli.app import run
 from marsecli.errors import InputError
+from marsecli.io.campaign import FaultCampaign
 from marsecli.io.outputs import MANIFEST
 from marsecli.stages import faults as faults_stage
 
@@ -106,7 +107,8 @@ def test_a_mat_file_with_text_emg_is_refused(tmp_path):
 
 def test_a_failed_campaign_leaves_the_previous_one(tmp_path, monkeypatch, arm):
     out = tmp_path / "faults"
-    monkeypatch.setattr(faults_stage, "_run_cells", lambda *a: {"cells": [], "passed": True})
+    empty = FaultCampaign(str(out), "none", (), faults_stage._checks([], None))
+    monkeypatch.setattr(faults_stage, "_run_cells", lambda *a: empty)
     faults_stage.campaign(arm, out, scenarios=["spasm:4:1:0.5:5"], controllers=["smc"],
                           trajectories=["elbow-flexion"])  # fmt: skip
     before = (out / "campaign.json").read_text()

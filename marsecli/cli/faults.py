@@ -70,27 +70,27 @@ def faults(
         workers=workers,
     )
     if as_json:
-        echo_result(result, True)
+        echo_result(result.to_json(), True)
         return
     typer.echo(
-        f"fault campaign (simulated, subject {result['subject']}): scenario | controller | "
+        f"fault campaign (simulated, subject {result.subject}): scenario | controller | "
         "exercise | supervisor | violation steps pos/vel/torque (beyond baseline) | protective "
         "stop (under 1 deg/s after) | fault answered | RMS x baseline"
     )
-    for cell in result["cells"]:
-        v = cell["violations"]
-        stop, still = cell["protective_stop_s"], cell["still_after_s"]
+    for cell in result.cells:
+        v = cell.violations
+        stop, still = cell.protective_stop_s, cell.still_after_s
         stopped = "-" if stop is None else f"{stop:.3f} s"
         if stop is not None:
             stopped += " (never)" if still is None else f" ({still:.3f} s)"
         typer.echo(
-            f"  {cell['scenario']} | {cell['controller']} | {cell['trajectory']} | "
-            f"{'on' if cell['supervisor'] else 'off'} | {v['position_steps']}/"
-            f"{v['velocity_steps']}/{v['torque_steps']} ({cell['beyond_baseline_steps']}) | "
-            f"{stopped} | {cell['answered'] or '-'} | {cell['rms_ratio']:.2f}"
+            f"  {cell.scenario} | {cell.controller} | {cell.trajectory} | "
+            f"{'on' if cell.supervisor else 'off'} | {v.position_steps}/"
+            f"{v.velocity_steps}/{v.torque_steps} ({cell.beyond_baseline_steps}) | "
+            f"{stopped} | {cell.answered or '-'} | {cell.rms_ratio:.2f}"
         )
-    checks = result["checks"]
-    typer.echo(checks_sentence(checks))
+    typer.echo(checks_sentence(result.checks))
     typer.echo(
-        f"campaign checks: {'passed' if checks['passed'] else 'FAILED'} -> {out / 'campaign.json'}"
+        f"campaign checks: {'passed' if result.checks.passed else 'FAILED'} -> "
+        f"{out / 'campaign.json'}"
     )

@@ -3,12 +3,15 @@ torque's spectrum, its power share above 50 Hz, its slew and jumps, the limits a
 modes beside the tracking, for the implicit and the explicit sliding modes side by side; T3.8,
 T3.9, T4.4 and Fig. 4.10 with both, their ranking checks stated for both."""
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.signal import welch
 
 from marsecli.io.contracts import TRIAL
+from marsecli.io.results import Evaluation, RmsColumn, T44Entry
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
@@ -62,9 +65,9 @@ def _pct(value) -> str:
     return "-" if value is None else f"{100 * value:.1f}"
 
 
-def _modes_table(results: dict, span: np.ndarray, title: str) -> Table:
+def _modes_table(results: dict[str, Evaluation], span: np.ndarray, title: str) -> Table:
     rows = []
-    summaries = {k: _summary(v["trials"], span, _name) for k, v in results.items()}
+    summaries = {k: _summary(v.trials, span, _name) for k, v in results.items()}
     names = list(dict.fromkeys(n for s in summaries.values() for n in s))
     for name in names:
         for kind, summary in summaries.items():
@@ -104,51 +107,58 @@ def _modes_table(results: dict, span: np.ndarray, title: str) -> Table:
     )
 
 
-def _rankings(results: dict, names: tuple[str, ...]) -> tuple[list, list]:
+def _table(result: Evaluation, name: str) -> Mapping[str, RmsColumn | T44Entry]:
+    """The ranked table ``name`` (T3.8, T3.9 or T4.4) of ``result``, by column."""
+    return {"T3.8": result.t3_8, "T3.9": result.t3_9, "T4.4": result.t4_4}[name]
+
+
+def _rms(entry: RmsColumn | T44Entry) -> dict[str, float]:
+    """Each controller's mean RMS (1e-4 rad), ours, in one column of T3.8, T3.9 or T4.4."""
+    if isinstance(entry, RmsColumn):
+        return {c: ours for c, (ours, _) in entry.rms.items()}
+    return {c: row.ours.mean_rad * 1e4 for c, row in entry.controllers.items()}
+
+
+def _rankings(results: dict[str, Evaluation], names: tuple[str, ...]) -> tuple[list, list]:
     """T3.8 / T3.9 (or T4.4) side by side: rows per column with each controller's RMS for
     every discretisation and the ranking check of each; the checks in words."""
     rows, words = [], []
     for table in names:
-        columns = {k: v["tables"].get(table, {}) for k, v in results.items()}
+        columns = {k: _table(v, table) for k, v in results.items()}
         keys = list(dict.fromkeys(c for cols in columns.values() for c in cols))
         for column in keys:
             entries = {k: cols[column] for k, cols in columns.items() if column in cols}
-            first = next(iter(entries.values()))
-            controllers = list(first.get("rms_1e-4_rad", first.get("controllers", {})))
+            controllers = list(_rms(next(iter(entries.values()))))
             cells, checks = [], []
             for kind, entry in entries.items():
-                rms = {
-                    c: entry["rms_1e-4_rad"][c]["ours"]
-                    if "rms_1e-4_rad" in entry
-                    else entry["controllers"][c]["ours"]["mean_rad"] * 1e4
-                    for c in controllers
-                }
+                every = _rms(entry)
+                rms = {c: every[c] for c in controllers}
                 cells.append(f"{kind}: " + ", ".join(f"{c} {v:.1f}" for c, v in rms.items()))
-                ours = sorted((c for c in entry["ranking"] if c in rms), key=rms.get)
+                ours = sorted((c for c in entry.ranking if c in rms), key=rms.get)
                 checks.append(
-                    f"{kind}: {' < '.join(ours)}; the thesis's {' < '.join(entry['ranking'])} "
-                    f"{'holds' if entry['ranking_holds'] else 'fails'}"
+                    f"{kind}: {' < '.join(ours)}; the thesis's {' < '.join(entry.ranking)} "
+                    f"{'holds' if entry.ranking_holds else 'fails'}"
                 )
             rows.append([table, column, "; ".join(cells), "; ".join(checks)])
         for kind, cols in columns.items():
             if cols:
-                held = sum(e["ranking_holds"] for e in cols.values())
+                held = sum(e.ranking_holds for e in cols.values())
                 words.append(
                     f"{table}, {kind}: the thesis's ranking holds in {held} of {len(cols)}"
                 )
     return rows, words
 
 
-def _learning(results: dict) -> list:
+def _learning(results: dict[str, Evaluation]) -> list:
     rows = []
     for kind, result in results.items():
-        for chain, entry in result["tables"].get("Fig4.10", {}).items():
+        for chain, entry in result.fig4_10.items():
             rows.append(
                 [
                     chain,
                     kind,
-                    " / ".join(f"{v * 1e4:.2f}" for v in entry["mean_rms_rad"]),
-                    "yes" if entry["falls_trial_to_trial"] else "no",
+                    " / ".join(f"{v * 1e4:.2f}" for v in entry.mean_rms_rad),
+                    "yes" if entry.falls_trial_to_trial else "no",
                 ]
             )
     return rows
@@ -160,13 +170,14 @@ def _preference(key: tuple[str, str]) -> int:
     return 0 if key == ("elbow-flexion", "subject-1") else 1 if key[1] == "subject-1" else 2
 
 
-def _spectrum(path: Path, results: dict) -> Figure | None:
+def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -> Figure | None:
     """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
-    one trial, implicit and explicit overlaid, the 50 Hz line marked."""
+    one trial (``results``: per discretisation, the trials' metrics by file), implicit and
+    explicit overlaid, the 50 Hz line marked."""
     shown: dict = {}
     chosen: dict = {}  # per chapter-3 controller the (motion, wearer) shown, the same for both
-    for kind, result in results.items():
-        for trial, row in result["trials"].items():
+    for kind, trials in results.items():
+        for trial, row in trials.items():
             name = _name(trial, row)
             key = (row["trajectory"], row["subject"])
             if row["trajectory"] == "infinity":
@@ -215,10 +226,10 @@ def _spectrum(path: Path, results: dict) -> Figure | None:
 def drive_section(
     arm: Arm,
     folder: Path,
-    ch3: dict | None = None,
-    ch3_explicit: dict | None = None,
-    ch4: dict | None = None,
-    ch4_explicit: dict | None = None,
+    ch3: Evaluation | None = None,
+    ch3_explicit: Evaluation | None = None,
+    ch4: Evaluation | None = None,
+    ch4_explicit: Evaluation | None = None,
 ) -> Section:
     """The section of the module docstring from the evaluations given (``marse evaluate
     --json``): the chapter-3 grid and the chapter-4 chain, implicit, and their explicit
@@ -277,10 +288,8 @@ def drive_section(
     extra = {k: v for k, v in zip(KINDS, (ch4, ch4_explicit), strict=True) if v}
     merged = {
         kind: {
-            "trials": {
-                **spectra.get(kind, {}).get("trials", {}),
-                **extra.get(kind, {}).get("trials", {}),
-            }
+            **(spectra[kind].trials if kind in spectra else {}),
+            **(extra[kind].trials if kind in extra else {}),
         }
         for kind in KINDS
         if kind in spectra or kind in extra

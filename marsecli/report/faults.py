@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell
 from marsecli.io.contracts import TRIAL
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
@@ -21,27 +22,27 @@ _SHOWN = ("mpc-ism", "fxt-sta-ppc", "smc-erl", "mpc", "smc", "lbmpc-ism")
 _WHOLE = ("dropout", "saturation", "myo-gap", "myo-duplicate", "solver-cap")
 
 
-def fault_table(campaign: dict) -> Table:
+def fault_table(campaign: FaultCampaign) -> Table:
     """The faults × controllers table: per cell, over the exercises, the
     violation steps with the supervisor / those beyond the fault-free baseline without it, how
     the fault was answered, and the longest time the protective stop took to bring every joint
     under 1°/s."""
-    cells = campaign["cells"]
-    controllers = list(dict.fromkeys(c["controller"] for c in cells))
-    scenarios = list(dict.fromkeys(c["scenario"] for c in cells))
+    cells = campaign.cells
+    controllers = list(dict.fromkeys(c.controller for c in cells))
+    scenarios = list(dict.fromkeys(c.scenario for c in cells))
     rows = []
     for scenario in scenarios:
         row = [f"`{scenario}`"]
         for controller in controllers:
-            mine = [c for c in cells if c["scenario"] == scenario and c["controller"] == controller]
+            mine = [c for c in cells if c.scenario == scenario and c.controller == controller]
             if not mine:
                 row.append("n/a")
                 continue
-            on = [c for c in mine if c["supervisor"]]
-            off = [c for c in mine if not c["supervisor"]]
-            answers = {c["answered"] for c in on} - {None}
+            on = [c for c in mine if c.supervisor]
+            off = [c for c in mine if not c.supervisor]
+            answers = {c.answered for c in on} - {None}
             answer = "NO" if "NO" in answers else ", ".join(sorted(answers)) or "-"
-            still = [c["still_after_s"] for c in on if c["protective_stop_s"] is not None]
+            still = [c.still_after_s for c in on if c.protective_stop_s is not None]
             stop = (
                 "no stop"
                 if not still
@@ -50,8 +51,8 @@ def fault_table(campaign: dict) -> Table:
                 else f"still in {max(still):.2f} s"
             )
             row.append(
-                f"{sum(c['violation_steps'] for c in on)} / "
-                f"{sum(c['beyond_baseline_steps'] for c in off)}; {answer}; {stop}"
+                f"{sum(c.violation_steps for c in on)} / "
+                f"{sum(c.beyond_baseline_steps for c in off)}; {answer}; {stop}"
             )
         rows.append(row)
     return Table(
@@ -63,35 +64,35 @@ def fault_table(campaign: dict) -> Table:
     )
 
 
-def _shown_cell(campaign: dict, scenario: str) -> tuple[dict, dict] | None:
+def _shown_cell(campaign: FaultCampaign, scenario: str) -> tuple[FaultCell, FaultCell] | None:
     """The supervised and unsupervised cells that show ``scenario``: the first exercise, the
     first preferred controller whose supervised run answered the fault."""
-    cells = [c for c in campaign["cells"] if c["scenario"] == scenario]
-    for controller in (*_SHOWN, *dict.fromkeys(c["controller"] for c in cells)):
-        on = [c for c in cells if c["controller"] == controller and c["supervisor"]]
-        if on and on[0]["answered"] == "yes":
+    cells = [c for c in campaign.cells if c.scenario == scenario]
+    for controller in (*_SHOWN, *dict.fromkeys(c.controller for c in cells)):
+        on = [c for c in cells if c.controller == controller and c.supervisor]
+        if on and on[0].answered == "yes":
             off = next(
                 c
                 for c in cells
-                if c["controller"] == controller
-                and not c["supervisor"]
-                and c["trajectory"] == on[0]["trajectory"]
+                if c.controller == controller
+                and not c.supervisor
+                and c.trajectory == on[0].trajectory
             )
             return on[0], off
     return None
 
 
-def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str, Path]]:
+def plot_fault_trials(arm: Arm, campaign: FaultCampaign, folder: Path) -> list[tuple[str, Path]]:
     """One figure per scenario (PNG in ``folder``): the faulted joint's position and speed with
     the supervisor and without, the fault's window, the protective stop and the events."""
     out = []
-    for scenario in dict.fromkeys(c["scenario"] for c in campaign["cells"]):
+    for scenario in dict.fromkeys(c.scenario for c in campaign.cells):
         if scenario == "none":
             continue
         shown = _shown_cell(campaign, scenario)
         if shown is None:
             continue
-        on, off = (TRIAL.read(Path(c["trial"])) for c in shown)
+        on, off = (TRIAL.read(Path(c.trial)) for c in shown)
         faults = parse_faults(scenario)
         t = on.data["t"]
         lost = np.abs(off.data["q"] - on.data["q"]).max(0)
@@ -125,40 +126,38 @@ def plot_fault_trials(arm: Arm, campaign: dict, folder: Path) -> list[tuple[str,
             top.set_ylabel(f"joint {joint + 1} (deg)")
             bottom.set_ylabel(f"|joint {joint + 1} velocity| (rad/s)")
             bottom.set_xlabel("time (s)")
-            top.set_title(
-                f"{scenario} on {shown[0]['controller']}, {shown[0]['trajectory']} (simulated)"
-            )
+            top.set_title(f"{scenario} on {shown[0].controller}, {shown[0].trajectory} (simulated)")
             top.legend(loc="best", fontsize=8)
             bottom.legend(loc="best", fontsize=8)
         out.append((scenario, path))
     return out
 
 
-def checks_sentence(checks: dict) -> str:
+def checks_sentence(checks: CampaignChecks) -> str:
     """The campaign's checks in one sentence (the report's and the command line's)."""
     shown = ", ".join(
         f"{kind} {'yes' if ok else 'NO'}"
-        for kind, ok in checks["unsupervised_violations_shown"].items()
+        for kind, ok in checks.unsupervised_violations_shown.items()
     )
     return (
-        f"Checks: violation steps with the supervisor {checks['supervised_violation_steps']} "
-        f"(without it {checks['unsupervised_violation_steps']}); unanswered faults "
-        f"{len(checks['unanswered'])}; protective stops {checks['stops']}, late "
-        f"{len(checks['stops_late'])} (stop time {checks['stop_time_s']} s); violations beyond "
+        f"Checks: violation steps with the supervisor {checks.supervised_violation_steps} "
+        f"(without it {checks.unsupervised_violation_steps}); unanswered faults "
+        f"{len(checks.unanswered)}; protective stops {checks.stops}, late "
+        f"{len(checks.stops_late)} (stop time {checks.stop_time_s} s); violations beyond "
         f"the baseline without the supervisor for: {shown or '-'}. "
-        f"{'Passed' if checks['passed'] else 'FAILED'}."
+        f"{'Passed' if checks.passed else 'FAILED'}."
     )
 
 
-def fault_section(arm: Arm, campaign: dict, folder: Path) -> Section:
+def fault_section(arm: Arm, campaign: FaultCampaign, folder: Path) -> Section:
     """The section, its figures written into ``folder``."""
     blocks: list = [
         f"Every fault x controller x exercise, with the safety supervisor and without, on the "
-        f"simulated plant with wearer {campaign['subject']}. A fault counts as answered when the "
+        f"simulated plant with wearer {campaign.subject}. A fault counts as answered when the "
         "supervisor logged an event while it acted or within 0.5 s; 'after stop': the arm was "
         "already held on its brakes when it came.",
         fault_table(campaign),
-        checks_sentence(campaign["checks"]),
+        checks_sentence(campaign.checks),
     ]
     for scenario, path in plot_fault_trials(arm, campaign, folder):
         blocks.append(

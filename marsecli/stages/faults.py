@@ -21,6 +21,7 @@ from pathlib import Path
 
 from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
+from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell, ViolationSteps
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
@@ -91,7 +92,7 @@ def campaign(
     duration: float | None = None,
     scheduler: str = "none",
     workers: int = 2,
-) -> dict:
+) -> FaultCampaign:
     """Run every cell into the folder ``out`` (one trial artifact each) and report them;
     ``duration`` (s) shortens every trial to the exercise's start; the cells run as tasks
     (:func:`~marsecli.tasks.run_tasks`: here, or on a Dask cluster)."""
@@ -104,7 +105,7 @@ def campaign(
         grid = (scenarios, schedules, controllers, trajectories, labels)
         options = (subject, config, mpc, seed, duration, scheduler, workers)
         result = _run_cells(arm, folder, out, grid, options)
-        (folder / "campaign.json").write_text(dumps(result, indent=2) + "\n")
+        (folder / "campaign.json").write_text(dumps(result.to_json(), indent=2) + "\n")
     return result
 
 
@@ -117,7 +118,7 @@ def _trajectory_labels(trajectories: list[str]) -> list[str]:
     ]
 
 
-def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -> dict:
+def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -> FaultCampaign:
     """Run every cell into ``folder`` (the campaign's folder ``out`` until it is committed)."""
     scenarios, schedules, controllers, trajectories, labels = grid
     subject, config, mpc, seed, duration, scheduler, workers = options
@@ -152,79 +153,81 @@ def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -
     for controller, trajectory, k, supervised, path in cells:
         row = rows[str(path)]
         base = baseline[(controller, trajectory, supervised)]
-        steps = sum(row["violations"].values())
+        violations = ViolationSteps(**row["violations"])
         faults = () if k == 0 else schedules[k - 1]
         supervisor = row.get("supervisor")
         report.append(
-            {
-                "controller": controller,
-                "trajectory": trajectory,
-                "scenario": "none" if k == 0 else scenarios[k - 1],
-                "kinds": sorted({f.kind for f in faults}),
-                "supervisor": supervised,
-                "trial": str(out / path.name),
-                "violations": row["violations"],
-                "violation_steps": steps,
-                "beyond_baseline_steps": max(steps - sum(base["violations"].values()), 0),
-                "stop_causes": [] if supervisor is None else supervisor["stop_causes"],
-                "protective_stop_s": None
-                if supervisor is None
-                else supervisor["protective_stop_s"],
-                "still_after_s": None if supervisor is None else supervisor.get("still_after_s"),
-                "stop_torque_within_limits": None
+            FaultCell(
+                controller=controller,
+                trajectory=trajectory,
+                scenario="none" if k == 0 else scenarios[k - 1],
+                kinds=tuple(sorted({f.kind for f in faults})),
+                supervisor=supervised,
+                trial=str(out / path.name),
+                violations=violations,
+                violation_steps=violations.total,
+                beyond_baseline_steps=max(
+                    violations.total - ViolationSteps(**base["violations"]).total, 0
+                ),
+                stop_causes=() if supervisor is None else tuple(supervisor["stop_causes"]),
+                protective_stop_s=None if supervisor is None else supervisor["protective_stop_s"],
+                still_after_s=None if supervisor is None else supervisor.get("still_after_s"),
+                stop_torque_within_limits=None
                 if supervisor is None
                 else supervisor.get("torque_within_limits"),
-                "events": {} if supervisor is None else supervisor["events"],
-                "answered": None if supervisor is None else _answer(supervisor, faults),
-                "rms_ratio": row["mean_rms_rad"] / max(base["mean_rms_rad"], 1e-12),
-                "duration_s": row["duration_s"],
-            }
+                events={} if supervisor is None else dict(supervisor["events"]),
+                answered=None if supervisor is None else _answer(supervisor, faults),
+                rms_ratio=row["mean_rms_rad"] / max(base["mean_rms_rad"], 1e-12),
+                duration_s=row["duration_s"],
+            )
         )
-    return {
-        "out": str(out),
-        "subject": subject or "none",
-        "cells": report,
-        "checks": _checks(report, stop_time=_stop_time(rows)),
-        "simulated": True,
-    }
+    return FaultCampaign(
+        out=str(out),
+        subject=subject or "none",
+        cells=tuple(report),
+        checks=_checks(report, stop_time=_stop_time(rows)),
+    )
 
 
-def _stop_time(rows: dict) -> float:
+def _stop_time(rows: dict) -> float | None:
     times = {r["supervisor"]["stop_time_s"] for r in rows.values() if "supervisor" in r}
-    return min(times) if times else float("nan")
+    return min(times) if times else None
 
 
-def _checks(cells: list[dict], stop_time: float) -> dict:
+def _checks(cells: list[FaultCell], stop_time: float | None) -> CampaignChecks:
     """The campaign's must-shows (module docstring), each with what breaks it."""
-    on = [c for c in cells if c["supervisor"]]
-    off = [c for c in cells if not c["supervisor"]]
-    stops = [c for c in on if c["protective_stop_s"] is not None]
-    late = [  # a stop the trial ended during, before its time was up, is not late
-        c["trial"]
+    on = [c for c in cells if c.supervisor]
+    off = [c for c in cells if not c.supervisor]
+    stops = [c for c in on if c.protective_stop_s is not None]
+    late = tuple(  # a stop the trial ended during, before its time was up, is not late
+        c.trial
         for c in stops
-        if (c["still_after_s"] is None and c["duration_s"] >= c["protective_stop_s"] + stop_time)
-        or (c["still_after_s"] or 0.0) > stop_time + 1e-9
-        or not c["stop_torque_within_limits"]
-    ]
+        if stop_time is not None
+        and (
+            (c.still_after_s is None and c.duration_s >= c.protective_stop_s + stop_time)
+            or (c.still_after_s or 0.0) > stop_time + 1e-9
+            or not c.stop_torque_within_limits
+        )
+    )
     shown = {
-        kind: any(c["beyond_baseline_steps"] > 0 for c in off if kind in c["kinds"])
+        kind: any(c.beyond_baseline_steps > 0 for c in off if kind in c.kinds)
         for kind in MUST_VIOLATE
-        if any(kind in c["kinds"] for c in off)
+        if any(kind in c.kinds for c in off)
     }
-    return {
-        "supervised_violation_steps": sum(c["violation_steps"] for c in on),
-        "unsupervised_violation_steps": sum(c["violation_steps"] for c in off),
-        "unanswered": [c["trial"] for c in on if c["answered"] == "NO"],
-        "after_stop": [c["trial"] for c in on if c["answered"] == "after stop"],
-        "stops": len(stops),
-        "stops_late": late,
-        "stop_time_s": stop_time,
-        "unsupervised_violations_shown": shown,
-        "kinds": sorted({k for c in cells for k in c["kinds"]}, key=FAULT_KINDS.index),
-        "passed": bool(
-            not any(c["violation_steps"] for c in on)
-            and not any(c["answered"] == "NO" for c in on)
+    return CampaignChecks(
+        supervised_violation_steps=sum(c.violation_steps for c in on),
+        unsupervised_violation_steps=sum(c.violation_steps for c in off),
+        unanswered=tuple(c.trial for c in on if c.answered == "NO"),
+        after_stop=tuple(c.trial for c in on if c.answered == "after stop"),
+        stops=len(stops),
+        stops_late=late,
+        stop_time_s=stop_time,
+        unsupervised_violations_shown=shown,
+        kinds=tuple(sorted({k for c in cells for k in c.kinds}, key=FAULT_KINDS.index)),
+        passed=bool(
+            not any(c.violation_steps for c in on)
+            and not any(c.answered == "NO" for c in on)
             and not late
             and all(shown.values())
         ),
-    }
+    )

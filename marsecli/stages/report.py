@@ -8,6 +8,7 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
+from marsecli.io.campaign import FaultCampaign
 from marsecli.io.results import EmgResult, Evaluation, HikResult, SweepSummary, read_json
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
@@ -45,6 +46,7 @@ _KINDS = {
     "ch4_explicit": Evaluation.from_json,
     "ch5": Evaluation.from_json,
     "emg": EmgResult.from_json,
+    "faults": FaultCampaign.from_json,
 }
 
 
@@ -102,17 +104,17 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
             part("ch4", sections.chapter4, typed["ch4"], folder)
         if "ch3" in data or "ch4" in data:
             drive = (
-                data.get("ch3"),
-                data.get("ch3_explicit"),
-                data.get("ch4"),
-                data.get("ch4_explicit"),
+                typed.get("ch3"),
+                typed.get("ch3_explicit"),
+                typed.get("ch4"),
+                typed.get("ch4_explicit"),
             )
             part("ch3" if "ch3" in data else "ch4", drive_section, arm, folder, *drive)
         if "emg" in typed and "ch5" in typed:
             emg, ch5 = typed["emg"], typed["ch5"]
             part("ch5", sections.chapter5, emg, given.get("emg_model"), ch5, folder)
-        if "faults" in data:
-            part("faults", fault_section, arm, data["faults"], folder)
+        if "faults" in typed:
+            part("faults", fault_section, arm, typed["faults"], folder)
         if "sweep" in given:
             part("sweep", _sweep, given["sweep"], folder)
         add_views(arm, parts, data, folder)
