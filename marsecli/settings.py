@@ -12,7 +12,8 @@ checks every value against its field before the class's own checks run:
   — physical sense (positive masses and time constants, friction ≥ 0) and resource bounds
   (horizon, delay, workers) are stated where the field is declared.
 
-:func:`number` checks one command-line value the same way.
+:func:`number` checks one value the same way (a command-line option's, named by the quantity; its
+``remedy`` key lets the command line name the option, :mod:`marsecli.cli.remedies`).
 """
 
 import dataclasses
@@ -62,21 +63,27 @@ def number(
     min: float | None = None,
     max: float | None = None,
     above: float | None = None,
+    remedy: str | None = None,
 ) -> float:
-    """``value`` of option or key ``name`` if it is a finite number (whole with ``integer``)
-    within the bounds; else one clear refusal."""
+    """``value`` of the quantity or key ``name`` if it is a finite number (whole with
+    ``integer``) within the bounds; else one clear refusal, whose ``remedy`` key says what
+    fixes it (:class:`~marsecli.errors.MarseError`: the command line names its option)."""
+
+    def refuse(problem: str) -> InputError:
+        return InputError(f"{name} must be {problem}", remedy=remedy)
+
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"{name} must be a number, not {value!r}")
+        raise refuse(f"a number, not {value!r}")
     if not math.isfinite(value):
-        raise InputError(f"{name} must be a finite number, not {value}")
+        raise refuse(f"a finite number, not {value}")
     if integer and value != int(value):
-        raise InputError(f"{name} must be a whole number, not {value}")
+        raise refuse(f"a whole number, not {value}")
     if min is not None and value < min:
-        raise InputError(f"{name} must be at least {min:g}, not {value:g}")
+        raise refuse(f"at least {min:g}, not {value:g}")
     if max is not None and value > max:
-        raise InputError(f"{name} must be at most {max:g}, not {value:g}")
+        raise refuse(f"at most {max:g}, not {value:g}")
     if above is not None and value <= above:
-        raise InputError(f"{name} must be greater than {above:g}, not {value:g}")
+        raise refuse(f"greater than {above:g}, not {value:g}")
     return int(value) if integer else float(value)
 
 

@@ -46,10 +46,11 @@ def kinect(tmp_path_factory):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["synth", "kinect", "--noise", "nan"], "--noise .* must be a finite number, not nan"),
+        (["synth", "kinect", "--noise", "nan"], "noise .* finite number, not nan; .*--noise"),
         (["synth", "kinect", "--seed", "-1"], "Invalid value for '--seed'"),
-        (["trajectory", "infinity", "--period", "nan"], "--period must be a finite number"),
-        (["trajectory", "infinity", "--period", "1e6", "--rate", "1e5"], "--period must be at"),
+        (["trajectory", "infinity", "--period", "nan"], r"period \(s\) must be a finite.*--period"),
+        (["trajectory", "infinity", "--period", "1e6", "--rate", "1e5"],
+         r"period \(s\) must be at most .*--period"),
         (["simulate", "--trajectory", "elbow-flexion", "--offset", "nan"], "--offset needs one"),
         (["simulate", "--trajectory", "elbow-flexion", "--scale", "0"], "--scale .* greater th"),
         (["simulate", "--trajectory", "elbow-flexion", "--scale", "-1"], "--scale .* greater th"),
@@ -76,7 +77,7 @@ def test_split_is_never_truncated(tmp_path, kinect):
 def test_an_empty_gp_is_refused(tmp_path, kinect):
     _, swivel = kinect
     line = _error(["train-gp", swivel, "--points", "0", "--out", tmp_path / "g.h5"], tmp_path)
-    assert "--points must be at least 2, not 0" in line
+    assert "points must be at least 2, not 0; give another --points" in line
 
 
 def test_configs_with_nonsense_are_refused(tmp_path):

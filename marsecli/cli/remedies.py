@@ -42,6 +42,14 @@ REMEDIES: dict[str, str] = {
     "repetitions": "give --repetitions 1 or more",
     "armbands": "give --armbands 1 or 2",
     "sessions": "give --sessions 1 or more",
+    "duration": "give another --duration",
+    "noise": "give another --noise",
+    "gp_points": "give another --points",
+    "initial": "give another --initial",
+    "elite": "give another --elite (at most --initial)",
+    "iterations": "give another --iterations",
+    "period": "give another --period or --rate",
+    "sample_rate": "give another --rate",
 }
 
 

@@ -20,7 +20,7 @@ def split_indices(
     if sizes is None:
         empty = np.empty(0, dtype=np.int64)
         return {"train": empty, "val": empty, "test": np.arange(n)}
-    train, val = (number(v, "--split", min=0) for v in sizes)
+    train, val = (number(v, "the split", min=0, remedy="split") for v in sizes)
     if train < 1 and val < 1:
         train, val = round(train * n), round(val * n)
     elif train != int(train) or val != int(val):

@@ -40,7 +40,9 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     the best validation accuracy chosen for streaming) and the T5.2 figures."""
     path = Path(path)
     if iterations < 10:
-        raise InputError("--iterations must be at least 10")
+        raise InputError(
+            f"the iterations must be at least 10, not {iterations}", remedy="iterations"
+        )
     artifact = EMG.read(path)
     classes = list(artifact.attrs.get("classes", MOVEMENTS))
     if classes != list(MOVEMENTS):

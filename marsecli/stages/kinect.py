@@ -35,11 +35,12 @@ def synth_kinect(
     noise: float = 1.0,
 ) -> dict:
     """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``."""
-    number(duration, "--duration", above=0.0, max=36_000.0)
+    number(duration, "the duration (s)", above=0.0, max=36_000.0, remedy="duration")
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     arm_motion = generate_motion(person, motion, rng, duration=duration)
-    number(noise, "--noise (1 is the documented Kinect v2 noise)", min=0.0, max=100.0)
+    noise_name = "the noise (1 is the documented Kinect v2 noise)"
+    number(noise, noise_name, min=0.0, max=100.0, remedy="noise")
     recording = record_kinect(person, arm_motion, rng, EPOCH + 3600.0 * seed, noise)
     meta = {
         "subject": person.name,

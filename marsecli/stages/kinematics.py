@@ -224,10 +224,13 @@ def write_infinity(
     exercise = InfinityExercise(
         period=period, offset=base.offset, euler=base.euler, psi=base.psi, size=base.size
     )
-    number(period, "--period", above=0.0, max=3600.0)
-    number(rate, "--rate", above=0.0, max=100_000.0)
+    number(period, "the period (s)", above=0.0, max=3600.0, remedy="period")
+    number(rate, "the sample rate (Hz)", above=0.0, max=100_000.0, remedy="sample_rate")
     if period * rate > 10_000_000:
-        raise InputError(f"--period x --rate = {period * rate:.0f} samples; at most 10 million")
+        raise InputError(
+            f"the period x the sample rate = {period * rate:.0f} samples; at most 10 million",
+            remedy="period",
+        )
     t = np.arange(round(period * rate) + 1) / rate
     targets = infinity_exercise(t, exercise)
     uncertain = None

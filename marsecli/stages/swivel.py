@@ -44,10 +44,10 @@ def train_gp(
     iterations: int = 500,
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
-    number(points, "--points", integer=True, min=2, max=100_000)
-    number(initial, "--initial", integer=True, min=1, max=100_000)
-    number(elite, "--elite", integer=True, min=1, max=initial)
-    number(iterations, "--iterations", integer=True, min=0, max=1_000_000)
+    number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
+    number(initial, "the initial models", integer=True, min=1, max=100_000, remedy="initial")
+    number(elite, "the elite models", integer=True, min=1, max=initial, remedy="elite")
+    number(iterations, "the iterations", integer=True, min=0, max=1_000_000, remedy="iterations")
     sets, attrs = _sets(data)
     start = time.perf_counter()
     model, report = train_swivel_gp(
