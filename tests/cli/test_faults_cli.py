@@ -3,20 +3,29 @@ supervisor, keeps each trial, and reports violations, stops and how the supervis
 fault; its checks pass (no violation with the supervisor, violations without it for a spasm, a
 spike and a drop-out); the report shows its table and one figure per fault."""
 
+import contextlib
+import io
 import json
 
-from tests.cli.test_cli import assert_one_line_error, marse
+from marsecli.cli.app import run
+from tests.test_defects import _error
 
 SCENARIOS = ("spasm:4:2.0:0.3:12", "spike:2:2.0:0:0.5", "dropout:1:2.0:0.1:0")
 CELL = ("--controllers", "fxt-sta-ppc", "--trajectories", "pick-and-place")
 SETTING = ("--subject", "subject-1", "--config", "pipelines/chapter3.toml", "--duration", "3")
 
 
+def _stdout(*args) -> str:
+    """What the command line prints, run in this process (a subprocess adds only its start)."""
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert run([str(a) for a in args]) == 0
+    return printed.getvalue()
+
+
 def test_a_small_campaign_and_its_report(tmp_path):
     out = tmp_path / "campaign"
-    result = marse("faults", *SCENARIOS, *CELL, *SETTING, "--out", out)
-    assert result.returncode == 0, result.stderr
-    assert "campaign checks: passed" in result.stdout
+    assert "campaign checks: passed" in _stdout("faults", *SCENARIOS, *CELL, *SETTING, "--out", out)
     campaign = json.loads((out / "campaign.json").read_text())
     cells = {(c["scenario"], c["supervisor"]): c for c in campaign["cells"]}
     assert set(cells) == {(s, on) for s in ("none", *SCENARIOS) for on in (True, False)}
@@ -37,8 +46,7 @@ def test_a_small_campaign_and_its_report(tmp_path):
     assert cells[("none", True)]["answered"] is None and cells[("none", True)]["rms_ratio"] == 1.0
 
     report = tmp_path / "report"
-    result = marse("report", "--faults", out / "campaign.json", "--out", report)
-    assert result.returncode == 0, result.stderr
+    _stdout("report", "--faults", out / "campaign.json", "--out", report)
     page = (report / "index.html").read_text()
     assert "Safety: fault campaign (simulated)" in page and "<table>" in page
     assert page.count("data:image/png;base64,") == len(SCENARIOS)  # one figure per fault
@@ -51,10 +59,8 @@ def test_a_small_campaign_and_its_report(tmp_path):
 
 
 def test_bad_campaigns_and_reports_are_refused(tmp_path):
-    assert_one_line_error(marse("faults", "cramp:1:0:1:1", "--out", tmp_path / "x"), "cramp")
-    assert not (tmp_path / "x" / "campaign.json").exists()
-    assert_one_line_error(marse("report", "--out", tmp_path / "r"), "at least one result")
+    assert "cramp" in _error(["faults", "cramp:1:0:1:1", "--out", tmp_path / "x"], tmp_path)
+    assert "at least one result" in _error(["report", "--out", tmp_path / "r"], tmp_path)
     junk = tmp_path / "junk.json"
     junk.write_text("{not json")
-    assert_one_line_error(marse("report", "--faults", junk, "--out", tmp_path / "r"), "not JSON")
-    assert not (tmp_path / "r").exists()
+    assert "not JSON" in _error(["report", "--faults", junk, "--out", tmp_path / "r"], tmp_path)

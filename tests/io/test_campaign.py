@@ -1,17 +1,15 @@
 """The fault campaign's typed result: written and read back unchanged, key for key, and a file
 that is not a campaign refused in one line naming what is wrong."""
 
-import contextlib
-import io
 import json
 
 import pytest
 
-from marsecli.cli.app import run
 from marsecli.errors import InputError
 from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell, ViolationSteps
 from marsecli.io.jsontext import dumps, loads
 from marsecli.io.results import read_result
+from tests.test_defects import _error
 
 
 def _cell(scenario: str, supervisor: bool) -> FaultCell:
@@ -83,10 +81,5 @@ def test_a_malformed_campaign_is_refused_in_one_line(tmp_path, damage, message):
         FaultCampaign.from_json(json.loads(dumps(value)))
     path = tmp_path / "campaign.json"
     path.write_text(dumps(value))
-    stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
-        code = run(["report", "--faults", str(path), "--out", str(tmp_path / "report")])
-    lines = stderr.getvalue().strip().splitlines()
-    assert code == 1 and len(lines) == 1, stderr.getvalue()
-    assert lines[0].startswith(f"error: {path}: not the result file") and message in lines[0]
-    assert not (tmp_path / "report").exists()
+    line = _error(["report", "--faults", path, "--out", tmp_path / "report"], tmp_path)
+    assert line.startswith(f"error: {path}: not the result file") and message in line
