@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError, UnreachableError
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.feasible import REASONS, SwivelIntervals, feasible_swivel, project_path
 from marsecli.robot.hik import check_joint_limits, hik
 from marsecli.robot.kinematics import euler_to_rotation
@@ -373,7 +373,7 @@ def solve_task(
         status[moved] |= STATUS_FLAGS["projected"]
         status[path.jump != 0] |= STATUS_FLAGS["discontinuity"]
         used, jump = path.psi, path.jump
-    q = np.full((n, 7), np.nan)
+    q = np.full((n, N_JOINTS), np.nan)
     if np.any(kept):
         q[kept] = hik(arm, targets.wrist[kept], rotation[kept], used[kept])
         check_joint_limits(q[kept], limits)  # holds by construction (1e-9 rad)

@@ -19,7 +19,7 @@ from marsecli.io.contracts import TRIAL
 from marsecli.io.jsontext import dumps
 from marsecli.io.results import Evaluation, write_json
 from marsecli.report.tables import evaluation_tables
-from marsecli.robot.arm import load_arm
+from marsecli.robot.arm import N_JOINTS, load_arm
 
 
 @app.command()
@@ -91,7 +91,7 @@ def evaluate(
             )
         if "funnel" in row:
             f = row["funnel"]
-            bounds = f["settling_bound_s"] or [float("nan")] * 7
+            bounds = f["settling_bound_s"] or [float("nan")] * N_JOINTS
             cells = ", ".join(
                 ("-" if measured is None else f"{measured:.2f}") + f" ({bound:.2f})"
                 for measured, bound in zip(f["offset_settling_s"], bounds, strict=True)

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.disturbance.prediction import accumulate
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["compensation"]
 
@@ -20,12 +21,12 @@ def compensation(problem: MpcProblem, omega: float = 1e-3) -> NDArray:
     the predicted velocity by only NΔtω and the position by ½(NΔt)²ω."""
     mpc = TubeMpc(problem, learned=True)
     n = problem.horizon
-    zd = np.zeros((n + 1, 7, 2))
+    zd = np.zeros((n + 1, N_JOINTS, 2))
     zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
     z0 = zd[0].copy()
-    rates = np.zeros((n, 14))
-    rates[:, 7:] = omega
-    base = mpc.solve(z0, zd, np.zeros((n, 7, 2)))
+    rates = np.zeros((n, 2 * N_JOINTS))
+    rates[:, N_JOINTS:] = omega
+    base = mpc.solve(z0, zd, np.zeros((n, N_JOINTS, 2)))
     pushed = mpc.solve(z0, zd, accumulate(rates, problem.dt))
     if not (base.ok and pushed.ok):
         raise InputError("the MPC has no interior optimum at rest: check its input box")

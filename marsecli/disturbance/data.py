@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from scipy.signal import savgol_filter
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["WINDOW", "DisturbanceData", "disturbance_data", "one_step"]
 
@@ -37,7 +38,8 @@ class DisturbanceData:
     xi: NDArray
 
     def __post_init__(self) -> None:
-        if self.zeta.shape[1:] != (21,) or self.xi.shape != (len(self.zeta), 14):
+        n = len(self.zeta)
+        if self.zeta.shape[1:] != (3 * N_JOINTS,) or self.xi.shape != (n, 2 * N_JOINTS):
             raise InputError("disturbance data need ζ (T, 21) and ξ (T, 14)")
 
     @classmethod
@@ -55,7 +57,7 @@ def disturbance_data(
     smooth: int = SMOOTH,
 ) -> DisturbanceData:
     """ζ and ξ (module docstring) from measured q, q̇ and the logged v_mpc, each (T, 7)."""
-    if not (q.shape == dq.shape == v_mpc.shape and q.shape[1:] == (7,)):
+    if not (q.shape == dq.shape == v_mpc.shape and q.shape[1:] == (N_JOINTS,)):
         raise InputError("disturbance data need q, dq and v_mpc of the same shape (T, 7)")
     if window % 2 == 0 or window <= ORDER or smooth % 2 == 0 or smooth <= 2:
         raise InputError(f"the filter windows must be odd and above {ORDER}")
@@ -73,4 +75,5 @@ def disturbance_data(
 def one_step(xi: NDArray, dt: float) -> NDArray:
     """The state change (T, 7, 2) over one period Δt that a constant uncertainty ξ (T, 14) adds to
     the double integrators, ∫₀^Δt e^{Aτ} dτ ξ = [Δt ξ_q + ½Δt² ξ_q̇, Δt ξ_q̇] per joint."""
-    return np.stack([dt * xi[:, :7] + 0.5 * dt * dt * xi[:, 7:], dt * xi[:, 7:]], -1)
+    position, velocity = xi[:, :N_JOINTS], xi[:, N_JOINTS:]
+    return np.stack([dt * position + 0.5 * dt * dt * velocity, dt * velocity], -1)

@@ -37,11 +37,14 @@ from marsecli.learning.gaussian_process import (
     se_kernel,
     unpack,
 )
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["DisturbanceGP", "r_squared", "select_points", "train_disturbance"]
 
 _LOG_NOISE_MIN = np.log(1e-3)
 _JITTER = 1e-8
+#: Jitters tried, 10⁰ … 10⁶ times ``_JITTER``, before Υ is taken as singular.
+_JITTER_TRIES = 7
 
 
 @dataclass(frozen=True)
@@ -92,18 +95,18 @@ class DisturbanceGP:
     def predict(self, zeta: NDArray, return_var: bool = False):
         """ω_μ (…, 14) at regressors ζ (…, 21) by (4.32), and the variance (4.33) if asked."""
         zeta = np.asarray(zeta, float)
-        if zeta.shape[-1:] != (21,):
+        if zeta.shape[-1:] != (3 * N_JOINTS,):
             raise InputError("the disturbance model needs regressors [q, dq, v_mpc] (…, 21)")
-        flat = np.ascontiguousarray(zeta.reshape(-1, 21))
+        flat = np.ascontiguousarray(zeta.reshape(-1, 3 * N_JOINTS))
         mean = _mean(flat, self.x_mean, self._inv_l, self._scaled, self._weight)
-        mean = mean.reshape(*zeta.shape[:-1], 14)
+        mean = mean.reshape(*zeta.shape[:-1], 2 * N_JOINTS)
         if not return_var:
             return mean
         sf, _, sn = unpack(self.theta)
         var = _variance(
             flat, self.x_mean, self._inv_l, self._scaled, sf**2, sn**2, self.chol_mm, self.chol_a
         )
-        return mean, (var * self.y_scale**2).reshape(*zeta.shape[:-1], 14)
+        return mean, (var * self.y_scale**2).reshape(*zeta.shape[:-1], 2 * N_JOINTS)
 
 
 def _jittered_cholesky(kmm: NDArray, variance: NDArray) -> NDArray:
@@ -113,7 +116,7 @@ def _jittered_cholesky(kmm: NDArray, variance: NDArray) -> NDArray:
     eye = np.eye(kmm.shape[-1])
     out = np.empty_like(kmm)
     for k in range(kmm.shape[0]):
-        for j in range(7):
+        for j in range(_JITTER_TRIES):
             try:
                 out[k] = np.linalg.cholesky(kmm[k] + _JITTER * 10.0**j * variance[k] * eye)
                 break
@@ -267,33 +270,31 @@ def train_disturbance(
     y_scale = np.where(train_y.std(0) > 1e-12, train_y.std(0), 1.0)
     x = (train_x - x_mean) / x_scale
     y = train_y / y_scale
-    fit = np.stack([rng.choice(len(x), min(fit_points, len(x)), replace=False) for _ in range(14)])
+    outputs = 2 * N_JOINTS  # one GP per entry of ξ
+    fit = np.stack(
+        [rng.choice(len(x), min(fit_points, len(x)), replace=False) for _ in range(outputs)]
+    )
     theta0 = np.concatenate(
-        [np.zeros((14, 1)), np.full((14, 21), np.log(3.0)), np.full((14, 1), np.log(0.3))], 1
+        [
+            np.zeros((outputs, 1)),
+            np.full((outputs, 3 * N_JOINTS), np.log(3.0)),
+            np.full((outputs, 1), np.log(0.3)),
+        ],
+        1,
     )
-    theta = adam_ascent(
-        theta0, x[fit], y.T[np.arange(14)[:, None], fit], iterations, learning_rate, _LOG_NOISE_MIN
-    )
-    rows = np.arange(14)[:, None]
+    rows = np.arange(outputs)[:, None]
+    theta = adam_ascent(theta0, x[fit], y.T[rows, fit], iterations, learning_rate, _LOG_NOISE_MIN)
 
     def model(index: NDArray) -> DisturbanceGP:
         return DisturbanceGP.fit(x[index], x, y, theta, x_mean, x_scale, y_scale)
 
     chosen = model(select_points(x, theta, m))
-    report_r2 = np.full(14, np.nan), np.full(14, np.nan)
+    report_r2 = np.full(outputs, np.nan), np.full(outputs, np.nan)
     if held.any():
         test_x, test_y = zeta[held], xi[held]
         greedy = r_squared(chosen.predict(test_x), test_y)
-        random = np.mean(
-            [
-                r_squared(
-                    model(np.stack([rng.choice(len(x), m, replace=False)] * 14)).predict(test_x),
-                    test_y,
-                )
-                for _ in range(draws)
-            ],
-            0,
-        )
+        shared = (np.stack([rng.choice(len(x), m, replace=False)] * outputs) for _ in range(draws))
+        random = np.mean([r_squared(model(k).predict(test_x), test_y) for k in shared], 0)
         report_r2 = greedy, random
     lml, _ = log_marginal_likelihood(theta, x[fit], y.T[rows, fit])
     return chosen, TrainingReport(report_r2[0], report_r2[1], lml, len(train_x), int(held.sum()))

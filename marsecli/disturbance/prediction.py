@@ -18,6 +18,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.disturbance.model import DisturbanceGP
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = [
     "LearnedPrediction",
@@ -83,7 +84,7 @@ class LearnedPrediction:
     def reset(self) -> None:
         """No previous plan: the first period evaluates ω_μ at the measured state, inputs 0."""
         self._states = None
-        self._inputs = np.zeros((7, self.n))
+        self._inputs = np.zeros((N_JOINTS, self.n))
 
     def offsets(self, z0: NDArray, variance: bool = False) -> tuple[NDArray, NDArray | None]:
         """(D (N, 7, 2), its standard deviation (N, 7, 2) if ``variance``) at measured z₀ (7, 2)."""

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from marsecli.errors import MarseError
 from marsecli.ingest.kinect_read import KinectFrames
 from marsecli.ingest.kinect_sdk import CAMERA_FROM_BODY, INFERRED, NOT_TRACKED
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.hik import hik, kinect_orientation, limit_excess, swivel_angle
 from marsecli.robot.kinematics import euler_to_rotation
 
@@ -99,7 +99,7 @@ def process_frames(
     target = robot.shoulder + reach[:, None] * direction
     o = kinect_orientation(w, m)
     if not len(t):
-        q = np.empty((0, 7))
+        q = np.empty((0, N_JOINTS))
     else:
         q = hik(robot, target, euler_to_rotation(*o.T), psi)
     inside = limit_excess(q, robot.limits(limits))[:, :4].max(-1) <= 1e-12

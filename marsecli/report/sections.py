@@ -20,7 +20,7 @@ from marsecli.report import tables
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.report.tables import holds
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import wrist_position
 from marsecli.wrist.emg import MOVEMENTS
 from marsecli.wrist.thesis import MOVEMENT_PAIRS
@@ -271,7 +271,7 @@ def _tube_figure(tube, folder: Path) -> Figure:
     d = tube.data
     path = folder / "tubes.png"
     with figure(path, 2, 4, size=(11.0, 5.0)) as axes:
-        for j in range(7):
+        for j in range(N_JOINTS):
             ax = axes[j // 4, j % 4]
             points = d["mismatch"][:, j]
             ax.plot(points[:, 0], points[:, 1], ".", ms=1, color="0.6")
@@ -367,7 +367,7 @@ def _funnel(trial_path: Path, folder: Path) -> Figure:
     t, error, eta = d["t"], d["q"] - d["q_ref"], d["signals/eta"]
     path = folder / "funnel.png"
     with figure(path, 2, 4, size=(11.0, 5.0)) as axes:
-        for j in range(7):
+        for j in range(N_JOINTS):
             ax = axes[j // 4, j % 4]
             ax.fill_between(t, -eta[:, j], eta[:, j], color="C0", alpha=0.2)
             ax.plot(t, error[:, j], "C3", lw=0.8)

@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import Arm, JointLimits
+from marsecli.robot.arm import N_JOINTS, Arm, JointLimits
 from marsecli.robot.hik import SINGULAR_TOL, Z_HAT, elbow_on_circle, hik, swivel_circle
 from marsecli.robot.kinematics import link_transforms
 from marsecli.robot.mdh import mdh_transform
@@ -182,7 +182,7 @@ def forms_joints(forms: SwivelForms, psi: ArrayLike) -> NDArray[np.float64]:
     psi = psi.reshape(len(forms.q4), -1)
     basis = np.stack([np.sin(psi), np.cos(psi), np.ones_like(psi)], -1)  # (N, K, 3)
     v = np.swapaxes(forms.coef @ np.swapaxes(basis, -1, -2), -1, -2)  # (N, K, 10)
-    q = np.empty(psi.shape + (7,))
+    q = np.empty(psi.shape + (N_JOINTS,))
     for joint, num, den in _ATAN2:
         q[..., joint] = np.arctan2(v[..., num], v[..., den])
     q[..., 1] = np.arccos(np.clip(v[..., 2], -1.0, 1.0))
@@ -390,7 +390,7 @@ def _arcs(
     cuts = np.concatenate([-ends, cuts, ends], 1)
     q_mid = forms_joints(forms, 0.5 * (cuts[:, 1:] + cuts[:, :-1]))
     shoulder_ok = _inside(q_mid, lo, hi, slice(0, 4))
-    feasible = shoulder_ok & _inside(q_mid, lo, hi, slice(4, 7))
+    feasible = shoulder_ok & _inside(q_mid, lo, hi, slice(4, N_JOINTS))
     feasible = _fill_degenerate(feasible, np.diff(cuts, axis=1) > 1e-12)
     reason = np.zeros(len(wrist), np.int8)
     none = ~feasible.any(1)

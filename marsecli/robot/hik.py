@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError, JointLimitError, UnreachableError
-from marsecli.robot.arm import Arm, JointLimits
+from marsecli.robot.arm import N_JOINTS, Arm, JointLimits
 from marsecli.robot.kinematics import link_transforms
 
 __all__ = [
@@ -207,7 +207,7 @@ def orientation_joints(arm: Arm, q14: ArrayLike, rotation: ArrayLike) -> NDArray
         Desired orientation O_d of frame 7 in the base frame, shape ``(..., 3, 3)``.
     """
     q14 = np.asarray(q14, float)
-    q = np.zeros(q14.shape[:-1] + (7,))
+    q = np.zeros(q14.shape[:-1] + (N_JOINTS,))
     q[..., :4] = q14
     r04 = link_transforms(arm, q)[..., 3, :3, :3]
     o = np.swapaxes(r04, -1, -2) @ np.asarray(rotation, float)  # rotation part of (3.28)
@@ -229,12 +229,12 @@ def limit_excess(q: ArrayLike, limits: JointLimits) -> NDArray[np.float64]:
 def check_joint_limits(q: ArrayLike, limits: JointLimits, tol: float = 1e-9) -> None:
     """Raise :class:`JointLimitError` naming the first sample and joint beyond ``limits``."""
     q = np.asarray(q, float)
-    excess = limit_excess(q, limits).reshape(-1, 7)
+    excess = limit_excess(q, limits).reshape(-1, N_JOINTS)
     bad = excess > tol
     if np.any(bad):
         row = int(np.flatnonzero(bad.any(-1))[0])
         joint = int(np.flatnonzero(bad[row])[0])
-        value = np.degrees(q.reshape(-1, 7)[row, joint])
+        value = np.degrees(q.reshape(-1, N_JOINTS)[row, joint])
         lo, hi = np.degrees(limits.lower[joint]), np.degrees(limits.upper[joint])
         raise JointLimitError(
             f"joint {joint + 1} = {value:.2f} deg is {np.degrees(excess[row, joint]):.2f} deg "

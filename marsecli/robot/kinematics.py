@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.mdh import mdh_transform, rot_x, rot_y, rot_z
 
 __all__ = [
@@ -44,7 +44,7 @@ class ArmPose:
     rotation: NDArray[np.float64]
 
 
-def _joints(q: ArrayLike, n: int = 7) -> NDArray[np.float64]:
+def _joints(q: ArrayLike, n: int = N_JOINTS) -> NDArray[np.float64]:
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (n,):
         raise ValueError(f"joint angles need a last axis of length {n}, got shape {q.shape}")
@@ -66,7 +66,7 @@ def link_transforms(arm: Arm, q: ArrayLike) -> NDArray[np.float64]:
     q = _joints(q)
     out = np.empty(q.shape + (4, 4))
     pose = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
-    for i in range(7):
+    for i in range(N_JOINTS):
         step = mdh_transform(arm.alpha[i], arm.a[i], q[..., i] + arm.theta_offset[i], arm.d[i])
         pose = pose @ step
         out[..., i, :, :] = pose
@@ -127,7 +127,7 @@ def position_jacobian(arm: Arm, q: ArrayLike) -> NDArray[np.float64]:
         Joint angles, shape ``(..., 4)`` or ``(..., 7)`` (only the first four are used), rad.
     """
     q = np.asarray(q, dtype=float)
-    q7 = np.zeros(q.shape[:-1] + (7,))
+    q7 = np.zeros(q.shape[:-1] + (N_JOINTS,))
     q7[..., :4] = q[..., :4]
     frames = link_transforms(arm, q7)
     wrist = frames[..., 4, :3, 3]

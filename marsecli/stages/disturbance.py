@@ -12,7 +12,7 @@ from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
 from marsecli.io.contracts import DISTURBANCE, TRIAL
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 
 __all__ = ["arm_fingerprint", "load_disturbance", "train"]
 
@@ -39,9 +39,9 @@ def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
     dt = float(t[1] - t[0])
     lead = int(artifact.attrs.get("plant", {}).get("delay", 1)) + 1
     data = disturbance_data(
-        require(artifact, "q_meas", (7,)),
-        require(artifact, "dq_meas", (7,)),
-        require(artifact, "signals/v_mpc", (7,)),
+        require(artifact, "q_meas", (N_JOINTS,)),
+        require(artifact, "dq_meas", (N_JOINTS,)),
+        require(artifact, "signals/v_mpc", (N_JOINTS,)),
         dt,
         lead,
     )

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from marsecli.io.artifacts import atomic_path
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.robot.model import build_model, mass_matrix, model_from_urdf, urdf_text
 
@@ -32,12 +32,12 @@ def describe(arm: Arm, samples: int = 500, seed: int = 0) -> dict:
     urdf = model_from_urdf(urdf_text(arm), arm.gravity, arm.armature)
     urdf_data = urdf.createData()
     limits = arm.limits()
-    q = np.random.default_rng(seed).uniform(limits.lower, limits.upper, (samples, 7))
+    q = np.random.default_rng(seed).uniform(limits.lower, limits.upper, (samples, N_JOINTS))
     pose = forward_kinematics(arm, q)
     wrist_frame = model.getFrameId("wrist")
     fk_err = urdf_err = gravity_err = 0.0
     min_eig = np.inf
-    gravity_lo, gravity_hi = np.zeros(7), np.zeros(7)
+    gravity_lo, gravity_hi = np.zeros(N_JOINTS), np.zeros(N_JOINTS)
     for k in range(samples):
         pin.framesForwardKinematics(model, data, q[k])
         placement = data.oMf[wrist_frame]
@@ -64,7 +64,7 @@ def describe(arm: Arm, samples: int = 500, seed: int = 0) -> dict:
                 "d_m": arm.d[i],
                 "theta_offset_rad": arm.theta_offset[i],
             }
-            for i in range(7)
+            for i in range(N_JOINTS)
         ],
         "mass_kg": list(arm.mass),
         "com_m": [list(c) for c in arm.com],

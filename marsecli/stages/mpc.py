@@ -14,7 +14,7 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.inputs import read_toml
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.settings import number
 
@@ -65,11 +65,11 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
         for k, value in enumerate(values):
             number(value, f"{config}: [mpc] {key}[{k}]", min=0.0)
     box = section.get("terminal_error_box_deg")
-    reserve = np.asarray(section.get("input_reserve", np.zeros(7)), float)
-    if reserve.shape != (7,) or np.any(reserve < 0):
+    reserve = np.asarray(section.get("input_reserve", np.zeros(N_JOINTS)), float)
+    if reserve.shape != (N_JOINTS,) or np.any(reserve < 0):
         raise InputError(f"{config}: [mpc] input_reserve needs 7 values >= 0 (rad/s^2)")
     inner = np.asarray(section.get("terminal_reserve", reserve), float)
-    if inner.shape != (7,) or np.any(inner < 0) or np.any(inner > reserve):
+    if inner.shape != (N_JOINTS,) or np.any(inner < 0) or np.any(inner > reserve):
         raise InputError(
             f"{config}: [mpc] terminal_reserve needs 7 values between 0 and input_reserve"
         )
@@ -106,9 +106,9 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
             **enlarged.checks,
             "alpha_chen_allgower": enlarged.alpha_ca,
             "P_chen_allgower": {
-                "P11": np.diag(enlarged.p_ca)[:7].tolist(),
-                "P12": np.diag(enlarged.p_ca, 7).tolist(),
-                "P22": np.diag(enlarged.p_ca)[7:].tolist(),
+                "P11": np.diag(enlarged.p_ca)[:N_JOINTS].tolist(),
+                "P12": np.diag(enlarged.p_ca, N_JOINTS).tolist(),
+                "P22": np.diag(enlarged.p_ca)[N_JOINTS:].tolist(),
             },
         }
         result = dataclasses.replace(result, p=enlarged.p, alpha=enlarged.alpha, checks=checks)
@@ -175,7 +175,9 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
     inner = result.checks["terminal_set"].get("P_chen_allgower")
     if inner is not None:  # block-diagonal per joint: its three diagonals are the whole of it
         p11, p12, p22 = (np.asarray(inner[key]) for key in ("P11", "P12", "P22"))
-        data["P_chen_allgower"] = np.diag(np.r_[p11, p22]) + np.diag(p12, 7) + np.diag(p12, -7)
+        data["P_chen_allgower"] = (
+            np.diag(np.r_[p11, p22]) + np.diag(p12, N_JOINTS) + np.diag(p12, -N_JOINTS)
+        )
     units = {
         "K": "1/s^2, 1/s",
         "Q": "-",
@@ -210,9 +212,9 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "alpha": result.alpha,
         "terminal_set": result.checks["terminal_set"]["method"],
         "checks": result.checks,
-        "P11": np.diag(result.p)[:7].tolist(),
-        "P12": np.diag(result.p, 7).tolist(),
-        "P22": np.diag(result.p)[7:].tolist(),
+        "P11": np.diag(result.p)[:N_JOINTS].tolist(),
+        "P12": np.diag(result.p, N_JOINTS).tolist(),
+        "P22": np.diag(result.p)[N_JOINTS:].tolist(),
         "published_P": PUBLISHED_P,
     }
 
@@ -234,14 +236,14 @@ def _mismatch(source: Path):
                 f"{source}: neither a trial ({TRIAL.schema}) nor a disturbance model "
                 f"({DISTURBANCE.schema})"
             ) from None
-        return require(learned, "mismatch", (7, 2))
+        return require(learned, "mismatch", (N_JOINTS, 2))
     if "signals/nu" not in artifact.data:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
     t = require(artifact, "t")
     return mismatch(
-        require(artifact, "q_meas", (7,)),
-        require(artifact, "dq_meas", (7,)),
-        require(artifact, "signals/nu", (7,)),
+        require(artifact, "q_meas", (N_JOINTS,)),
+        require(artifact, "dq_meas", (N_JOINTS,)),
+        require(artifact, "signals/nu", (N_JOINTS,)),
         float(t[1] - t[0]),
     )
 
@@ -256,15 +258,15 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
     psi = _mismatch(trial)
     tuned = MPC.read(mpc)
     k_full = require(tuned, "K")
-    k = np.column_stack([np.diag(k_full[:, :7]), np.diag(k_full[:, 7:])])
+    k = np.column_stack([np.diag(k_full[:, :N_JOINTS]), np.diag(k_full[:, N_JOINTS:])])
     nu_max = require(tuned, "nu_max")
     z_lo, z_hi = state_box(arm, limits)
     tubes = joint_tubes(psi)
     tz_lo, tz_hi, tv_lo, tv_hi = tightened(tubes, k, z_lo, z_hi, -nu_max, nu_max)
     width = max(len(tb.vertices) for tb in tubes)
     faces = max(len(tb.equations) for tb in tubes)
-    vertices = np.full((7, width, 2), np.nan)
-    equations = np.full((7, faces, 3), np.nan)
+    vertices = np.full((N_JOINTS, width, 2), np.nan)
+    equations = np.full((N_JOINTS, faces, 3), np.nan)
     for j, tb in enumerate(tubes):
         vertices[j, : len(tb.vertices)] = tb.vertices
         equations[j, : len(tb.equations)] = tb.equations

@@ -12,6 +12,7 @@ from marsecli.control.fixed_time import REAL_TIME, SIMULATION, FixedTimeSettings
 from marsecli.control.sliding import ErlGains
 from marsecli.errors import InputError
 from marsecli.io.inputs import read_toml
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.supervisor import SafetySettings
 from marsecli.settings import build_settings, check_sections, number
 from marsecli.sim.build import TrialSettings
@@ -63,7 +64,7 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     for key in ("w", "w0"):
         given = section.pop(key, 0.0)
         values = given if isinstance(given, list) else [given]
-        if len(values) not in (1, 7):
+        if len(values) not in (1, N_JOINTS):
             raise InputError(f"[fxt] {key} needs one value or seven")
         bounds.append(np.array([number(v, f"[fxt] {key}", min=0.0) for v in values]))
     settings = build_settings(FixedTimeSettings, section, "[fxt]", base=presets[preset])

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.hik import SINGULAR_TOL
 
 __all__ = ["ELBOW_WEIGHT", "THETA_M", "descend", "mdh_table", "newton", "posture_swivel"]
@@ -206,10 +206,11 @@ def _discomfort(table, weights, wrist, rotation, psi, q):
     if not _hik(table, wrist, rotation, psi, q):
         return np.nan
     value = 0.0
-    for j in range(7):
+    for j in range(N_JOINTS):
         value += weights[j] * (q[j] - THETA_M[j]) ** 2
     height = -(table[2, 0] + table[2, 2] * math.cos(q[1]))  # (3.44)
-    return value + weights[7] * (ELBOW_WEIGHT * height) + weights[8] * (weights[9] - psi) ** 2
+    e2, e3, psi_n = weights[N_JOINTS], weights[N_JOINTS + 1], weights[N_JOINTS + 2]
+    return value + e2 * (ELBOW_WEIGHT * height) + e3 * (psi_n - psi) ** 2
 
 
 @njit(cache=True)
@@ -220,7 +221,7 @@ def descend(table, weights, h, psi, step, tolerance, max_iterations, delta):
     rotation = np.empty((3, 3))
     _rotation(h[3], h[4], h[5], rotation)
     wrist = h[:3]
-    q = np.empty(7)
+    q = np.empty(N_JOINTS)
     for _ in range(max_iterations):
         lo = _discomfort(table, weights, wrist, rotation, psi - delta, q)
         hi = _discomfort(table, weights, wrist, rotation, psi + delta, q)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.hik import hik
 from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.swivel.compiled import ELBOW_WEIGHT, THETA_M, descend, mdh_table
@@ -52,7 +52,8 @@ class DiscomfortWeights:
     @classmethod
     def from_vector(cls, v: ArrayLike) -> "DiscomfortWeights":
         v = np.asarray(v, float)
-        return cls(tuple(float(x) for x in v[:7]), float(v[7]), float(v[8]), float(v[9]))
+        e1, (e2, e3, psi_n) = v[:N_JOINTS], v[N_JOINTS : N_JOINTS + 3]
+        return cls(tuple(float(x) for x in e1), float(e2), float(e3), float(psi_n))
 
 
 def discomfort_terms(arm: Arm, h: NDArray, psi: NDArray) -> tuple[NDArray, NDArray]:

@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from marsecli.errors import InputError
 from marsecli.learning.multistart import elite_search
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.swivel.discomfort import GRID, DiscomfortWeights, discomfort, discomfort_terms
 
 __all__ = ["tune_discomfort"]
@@ -53,7 +53,7 @@ def tune_discomfort(
 
     def rms(params, joint, energy, target, hard=False):
         """RMS swivel error of weight sets ``params`` (B, 10)."""
-        e1, e2, e3, psi_n = params[:, :7], params[:, 7], params[:, 8], params[:, 9]
+        e1, (e2, e3, psi_n) = params[:, :N_JOINTS], params[:, N_JOINTS : N_JOINTS + 3].T
         f = (
             torch.einsum("ngj,bj->bng", joint, e1)
             + e2[:, None, None] * energy[None]
@@ -70,10 +70,10 @@ def tune_discomfort(
             estimate = angle
         return torch.sqrt(torch.mean(_wrap(estimate - target) ** 2, -1))
 
-    sign = rng.choice([-1.0, 1.0], (initial, 7))
+    sign = rng.choice([-1.0, 1.0], (initial, N_JOINTS))
     start = np.column_stack(
         [
-            sign * 10 ** rng.uniform(-1, 2, (initial, 7)),
+            sign * 10 ** rng.uniform(-1, 2, (initial, N_JOINTS)),
             10 ** rng.uniform(-2, 1, initial),
             10 ** rng.uniform(-1, 2, initial),
             rng.uniform(-np.pi, np.pi / 2, initial),

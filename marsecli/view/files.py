@@ -9,7 +9,7 @@ from marsecli.errors import InputError, MarseError
 from marsecli.human.anthropometry import Subject, subject_by_name
 from marsecli.io.artifacts import atomic_path, require
 from marsecli.io.contracts import TRIAL
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.view.animation import view_commands
 from marsecli.view.motion import FPS, TrialMotion
 from marsecli.view.page import page_html
@@ -24,11 +24,11 @@ def read_motion(path: Path) -> TrialMotion:
     artifact = TRIAL.read(path)
     try:
         t = require(artifact, "t")
-        q, q_ref = require(artifact, "q", (7,)), require(artifact, "q_ref", (7,))
+        q, q_ref = require(artifact, "q", (N_JOINTS,)), require(artifact, "q_ref", (N_JOINTS,))
     except MarseError as exc:
         raise InputError(f"{path}: {exc}; not a complete trial") from None
     n = len(t)
-    if t.ndim != 1 or n < 2 or q.shape != (n, 7) or q_ref.shape != (n, 7):
+    if t.ndim != 1 or n < 2 or q.shape != (n, N_JOINTS) or q_ref.shape != (n, N_JOINTS):
         raise InputError(f"{path}: t, q and q_ref need one row per sample (at least two)")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.isfinite(q_ref))):
         raise InputError(f"{path}: t, q or q_ref hold NaN or infinite values")

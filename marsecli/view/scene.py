@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.human.anthropometry import Subject
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import link_transforms
 
 __all__ = [
@@ -103,7 +103,7 @@ def _along(axis: NDArray[np.float64], start: float, end: float) -> NDArray[np.fl
 def hand_axis(arm: Arm) -> NDArray[np.float64]:
     """The forearm's direction in link frame 7 with the wrist neutral (q₆ = q₇ = 0): the hand
     extends along it past the wrist, as the hand bodies of the ETS-MARSE (T5.3)."""
-    frames = link_transforms(arm, np.zeros(7))
+    frames = link_transforms(arm, np.zeros(N_JOINTS))
     axis = frames[6, :3, :3].T @ frames[4, :3, 2]
     return np.round(axis, 12) + 0.0
 
