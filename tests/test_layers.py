@@ -62,7 +62,6 @@ ONE_ALGORITHM: dict[str, str] = {
 TO_SPLIT: dict[str, str] = {
     "marsecli/stages/sweep.py": "the sweep's grid, journal handling and summary figure",
     "marsecli/synth/myo.py": "the session scripts and the Myo file writers",
-    "marsecli/robot/arm.py": "the arm's data, its TOML layout and the ETS-MARSE defaults",
 }
 
 

@@ -6,13 +6,8 @@ import numpy as np
 import pytest
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import (
-    arm_from_dict,
-    arm_from_toml,
-    arm_to_toml,
-    cylinder_inertia,
-    ets_marse,
-)
+from marsecli.robot.arm_toml import arm_from_dict, arm_from_toml, arm_to_toml
+from marsecli.robot.ets_marse import cylinder_inertia, ets_marse
 
 
 def test_published_values(arm):
