@@ -61,7 +61,6 @@ ONE_ALGORITHM: dict[str, str] = {
 #: when its module is split.
 TO_SPLIT: dict[str, str] = {
     "marsecli/stages/sweep.py": "the sweep's grid, journal handling and summary figure",
-    "marsecli/synth/myo.py": "the session scripts and the Myo file writers",
 }
 
 
