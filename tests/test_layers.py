@@ -57,11 +57,6 @@ ONE_ALGORITHM: dict[str, str] = {
     "marsecli/ingest/kinect_read.py": "one reader that recognises every Kinect v2 layout",
     "marsecli/control/active_set.py": "the dual active-set method on the stacked joint QPs",
 }
-#: Modules over MAX_LINES that do several jobs: known debt, each to be split. Remove an entry
-#: when its module is split.
-TO_SPLIT: dict[str, str] = {
-    "marsecli/stages/sweep.py": "the sweep's grid, journal handling and summary figure",
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -146,8 +141,7 @@ def test_modules_stay_small_unless_they_hold_one_algorithm():
         for path in _modules().values()
         if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES
     }
-    listed = {**ONE_ALGORITHM, **TO_SPLIT}
-    unexplained = {path: n for path, n in long.items() if path not in listed}
+    unexplained = {path: n for path, n in long.items() if path not in ONE_ALGORITHM}
     assert unexplained == {}, f"modules over {MAX_LINES} lines, not listed: {unexplained}"
-    stale = sorted(set(listed) - set(long))
+    stale = sorted(set(ONE_ALGORITHM) - set(long))
     assert stale == [], f"listed as long but no longer over {MAX_LINES} lines: {stale}"

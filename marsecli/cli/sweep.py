@@ -62,7 +62,8 @@ def sweep(
     each finished task is journalled beside the table, so a sweep stopped in any way resumes
     when run again (finished tasks are not run again); the table is built at the end."""
     from marsecli.io.sweeptable import journal_path
-    from marsecli.stages.sweep import parse_seeds, run_sweep
+    from marsecli.stages.sweep import run_sweep
+    from marsecli.stages.sweep_grid import parse_seeds
 
     def progress(row: dict) -> None:
         if not as_json:

@@ -90,11 +90,10 @@ def simulate(
 ) -> None:
     """One simulated closed-loop trial at 1 kHz on the true plant (robot + wearer + unknowns)."""
     from marsecli.sim.faults import parse_faults
+    from marsecli.stages.trial_request import TrialRequest
     from marsecli.stages.trials import simulate as run
 
-    result = run(
-        load_arm(robot),
-        out,
+    request = TrialRequest(
         controller=controller,
         trajectory=trajectory,
         subject=subject,
@@ -113,6 +112,7 @@ def simulate(
         duration=duration,
         discretisation=discretisation,
     )
+    result = run(load_arm(robot), out, request)
     echo_result(result, as_json)
     if "emg_saturated_s" in result:
         warn_saturation([recording], [result["emg_saturated_s"]])

@@ -16,7 +16,7 @@ from marsecli.report.faults import fault_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views
 from marsecli.robot.arm import Arm
-from marsecli.stages.sweep import summarise
+from marsecli.stages.sweep_summary import summarise
 
 __all__ = ["build_report"]
 

@@ -15,21 +15,20 @@ from marsecli.control.compensation import compensation
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem
-from marsecli.control.registry import ControllerSpec, Family
-from marsecli.errors import InputError
+from marsecli.control.registry import Family
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import TRIAL
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import EVENTS, Event
 from marsecli.sim.build import Trial, build_trial
-from marsecli.sim.faults import Fault
 from marsecli.sim.metrics import checked_series, trial_metrics
 from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.trial_config import read_config, trial_settings
+from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["SERIES_UNITS", "simulate", "simulated_metrics"]
@@ -65,82 +64,44 @@ _SIGNAL_UNITS = {
 }
 
 
-def simulate(
-    arm: Arm,
-    out: Path,
-    *,
-    controller: str,
-    trajectory: str,
-    subject: str | None = None,
-    config: Path | None = None,
-    seed: int = 0,
-    offset_deg: float | tuple[float, ...] = 0.0,
-    scale: float = 1.0,
-    mpc: Path | None = None,
-    tube: Path | None = None,
-    disturbance: Path | None = None,
-    cautious: float = 0.0,
-    recording: Path | None = None,
-    emg: Path = Path("models/emg_cnn.h5"),
-    supervised: bool = False,
-    faults: tuple[Fault, ...] = (),
-    duration: float | None = None,
-    discretisation: str | None = None,
-) -> dict:
+def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     """One closed-loop trial at 1 kHz, written as a ``TRIAL`` artifact; ``lbmpc`` and
-    ``lbmpc-ism`` need the ``disturbance`` model of ``marse train-disturbance``, the ``mirror``
-    trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s) keeps only
-    the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
-    run_ = _simulated(
-        arm,
-        controller=controller,
-        trajectory=trajectory,
-        subject=subject,
-        config=config,
-        seed=seed,
-        offset_deg=offset_deg,
-        scale=scale,
-        mpc=mpc,
-        tube=tube,
-        disturbance=disturbance,
-        cautious=cautious,
-        recording=recording,
-        emg=emg,
-        supervised=supervised,
-        faults=faults,
-        duration=duration,
-        discretisation=discretisation,
-    )
+    ``lbmpc-ism`` need the request's ``disturbance`` model of ``marse train-disturbance``, the
+    ``mirror`` trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s)
+    keeps only the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
+    run_ = _simulated(arm, request)
     trial, log, events, session = run_.trial, run_.log, run_.events, run_.session
     settings, spec = trial.settings, trial.spec
     data, units = _datasets(trial, log, events)
+    offset = request.offset_deg
     given = {
-        "controller": controller,
-        "trajectory": trajectory,
+        "controller": request.controller,
+        "trajectory": request.trajectory,
         "limits": settings.limits,
-        "subject": subject or "none",
-        "seed": seed,
-        "offset_deg": offset_deg if np.ndim(offset_deg) == 0 else list(offset_deg),
-        "duration_s": duration,
-        "parameter_scale": scale,
+        "subject": request.subject or "none",
+        "seed": request.seed,
+        "offset_deg": offset if np.ndim(offset) == 0 else list(offset),
+        "duration_s": request.duration,
+        "parameter_scale": request.scale,
     }
     attrs = {
         **given,
         **_run_attrs(trial, log),
-        "disturbance": str(disturbance) if disturbance else None,
+        "disturbance": str(request.disturbance) if request.disturbance else None,
         "learned_from": len(run_.learned_from),
-        "cautious": cautious,
+        "cautious": request.cautious,
         "compensation": list(compensation(run_.problem)) if spec.learned else None,
         **(_fixed_time_attrs(trial, run_.w, run_.w0) if spec.family is Family.FIXED_TIME else {}),
         **_supervisor_attrs(trial),
         "simulated": True,
         "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
-        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in faults],
+        "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in request.faults],
     }
-    mirrored = (emg, *session.files) if session is not None else ()
+    mirrored = (request.emg, *session.files) if session is not None else ()
     extra = _mirror_parts(session, run_.mirror, data, units)
     attrs.update(extra)
-    sources = (config, trajectory, *mirrored, *((mpc, tube, disturbance) if spec.uses_mpc else ()))
+    models = (request.mpc, request.tube, request.disturbance) if spec.uses_mpc else ()
+    sources = (request.config, request.trajectory, *mirrored, *models)
     inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
     config_text = run_.config_text
     write_artifact(
@@ -174,68 +135,40 @@ class _Simulated:
     w0: NDArray
 
 
-def _simulated(
-    arm: Arm,
-    *,
-    controller: str,
-    trajectory: str,
-    subject: str | None = None,
-    config: Path | None = None,
-    seed: int = 0,
-    offset_deg: float | tuple[float, ...] = 0.0,
-    scale: float = 1.0,
-    mpc: Path | None = None,
-    tube: Path | None = None,
-    disturbance: Path | None = None,
-    cautious: float = 0.0,
-    recording: Path | None = None,
-    emg: Path = Path("models/emg_cnn.h5"),
-    supervised: bool = False,
-    faults: tuple[Fault, ...] = (),
-    duration: float | None = None,
-    discretisation: str | None = None,
-) -> _Simulated:
-    """Load what the trial of :func:`simulate`'s arguments needs, build it and run it."""
-    cfg, cfg_text = read_config(config)
-    spec = ControllerSpec.parse(controller)
-    if disturbance is not None and not spec.learned:
-        raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
+def _simulated(arm: Arm, request: TrialRequest) -> _Simulated:
+    """Load what ``request``'s trial needs, build it and run it."""
+    cfg, cfg_text = read_config(request.config)
+    spec, trajectory = request.spec, request.trajectory
     settings, w, w0 = trial_settings(
         cfg,
         trajectory,
-        subject_given=subject is not None,
-        seed=seed,
-        supervised=supervised,
-        discretisation=discretisation,
+        subject_given=request.subject is not None,
+        seed=request.seed,
+        supervised=request.supervised,
+        discretisation=request.discretisation,
     )
     session = (
-        read_session(Path(recording), need=("upperarm", "forearm"))
-        if trajectory == "mirror" and recording
+        read_session(Path(request.recording), need=("upperarm", "forearm"))
+        if trajectory == "mirror" and request.recording
         else None
     )
     wrist = None
     if session is not None:  # the mirror loop's CNN: torch is loaded for it alone
         from marsecli.stages.emg import load_wrist_classifier
 
-        wrist = load_wrist_classifier(Path(emg))
+        wrist = load_wrist_classifier(Path(request.emg))
     reference = make_reference(
         arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
     )
     mirror = reference if isinstance(reference, MirrorReference) else None
-    if duration is not None:  # a shortened trial: the exercise's first ``duration`` seconds
-        if not duration > 0:
-            raise InputError(f"--duration must be positive, not {duration}")
-        reference = reference.head(round(duration / reference.dt) + 1)
+    if request.duration is not None:  # a shortened trial: the exercise's first seconds
+        reference = reference.head(round(request.duration / reference.dt) + 1)
     problem = learned = None
     learned_from: list[str] = []
     if spec.uses_mpc:
-        problem = mpc_problem(mpc or Path("models/mpc.h5"), arm, settings.limits, tube)
+        problem = mpc_problem(request.mpc_file, arm, settings.limits, request.tube)
     if spec.learned:
-        if disturbance is None:
-            raise InputError(
-                f"{controller} needs --disturbance (a model of marse train-disturbance)"
-            )
-        learned, learned_from = load_disturbance(disturbance, arm, problem.dt)
+        learned, learned_from = load_disturbance(request.disturbance, arm, problem.dt)
     trial = build_trial(
         arm,
         spec,
@@ -243,41 +176,22 @@ def _simulated(
         settings,
         problem=problem,
         disturbance=learned,
-        cautious=cautious,
-        faults=faults,
-        seed=seed,
-        offset_deg=offset_deg,
-        scale=scale,
-        subject=subject,
+        cautious=request.cautious,
+        faults=request.faults,
+        seed=request.seed,
+        offset_deg=request.offset_deg,
+        scale=request.scale,
+        subject=request.subject,
     )
     log, events = run(trial)
     return _Simulated(trial, log, events, cfg_text, session, mirror, problem, learned_from, w, w0)
 
 
-def simulated_metrics(
-    arm: Arm,
-    *,
-    controller: str,
-    trajectory: str,
-    subject: str | None = None,
-    config: Path | None = None,
-    seed: int = 0,
-    mpc: Path | None = None,
-    duration: float | None = None,
-) -> dict:
-    """The trial :func:`simulate` would write for these arguments, reduced in memory to the
-    metrics ``evaluate`` reads from its file (:func:`~marsecli.sim.metrics.trial_metrics`, the
-    same arrays, checked the same way) and whether it diverged: what a sweep's task keeps."""
-    run_ = _simulated(
-        arm,
-        controller=controller,
-        trajectory=trajectory,
-        subject=subject,
-        config=config,
-        seed=seed,
-        mpc=mpc,
-        duration=duration,
-    )
+def simulated_metrics(arm: Arm, request: TrialRequest) -> dict:
+    """The trial :func:`simulate` would write for ``request``, reduced in memory to the metrics
+    ``evaluate`` reads from its file (:func:`~marsecli.sim.metrics.trial_metrics`, the same
+    arrays, checked the same way) and whether it diverged: what a sweep's task keeps."""
+    run_ = _simulated(arm, request)
     log = run_.log
     series = {name: getattr(log, name) for name in SERIES_UNITS}
     data = checked_series(series, "the simulated trial")
@@ -360,8 +274,8 @@ def _fixed_time_attrs(trial: Trial, w: NDArray, w0: NDArray) -> dict:
         "fixed_time": dataclasses.asdict(settings),
         "funnel_exits": int(trial.controller.funnel_exits),
         "disturbance_bounds": {
-            "w": np.broadcast_to(w, 7).tolist(),
-            "w0": np.broadcast_to(w0, 7).tolist(),
+            "w": np.broadcast_to(w, N_JOINTS).tolist(),
+            "w0": np.broadcast_to(w0, N_JOINTS).tolist(),
         },
         "reaching_bound_s": reaching_bound(settings, w, w0).tolist(),
         "settling_bound_s": settling_bound(settings, w, w0).tolist(),

@@ -18,6 +18,8 @@ import pytest
 
 from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_sweep
 from marsecli.stages import sweep as sweep_stage
+from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
+from marsecli.stages.sweep_journal import journal_header
 from tests.cli.test_cli import assert_one_line_error
 
 GRID = dict(controllers=["smc-erl", "fxt-sta-ppc"], trajectories=["elbow-flexion"])
@@ -84,7 +86,7 @@ def reference(arm, tmp_path_factory) -> dict:
         arm,
         out,
         subjects=["random"],
-        seeds=sweep_stage.parse_seeds(SEEDS),
+        seeds=parse_seeds(SEEDS),
         duration=0.05,
         scheduler="none",
         **GRID,
@@ -215,11 +217,11 @@ def test_retry_failed_runs_the_failed_tasks_again(arm, tmp_path, reference, monk
     real = sweep_stage.simulated_metrics
     calls = []
 
-    def disk_full_once(arm, **kw):
-        calls.append(kw["seed"])
-        if kw["seed"] == 1 and calls.count(1) == 1:
-            raise OSError(errno.ENOSPC, "No space left on device", str(kw["mpc"]))
-        return real(arm, **kw)
+    def disk_full_once(arm, request):
+        calls.append(request.seed)
+        if request.seed == 1 and calls.count(1) == 1:
+            raise OSError(errno.ENOSPC, "No space left on device", str(request.mpc))
+        return real(arm, request)
 
     monkeypatch.setattr(sweep_stage, "simulated_metrics", disk_full_once)
     out = tmp_path / "sweep.h5"
@@ -301,10 +303,8 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
 
 
 def _journal_header(arm, run: dict) -> dict:
-    grid, _ = sweep_stage._grid(
-        run["controllers"], run["trajectories"], run["subjects"], run["seeds"]
-    )
-    return sweep_stage._header(arm, grid, None, None, run["duration"])
+    grid, _ = sweep_grid(run["controllers"], run["trajectories"], run["subjects"], run["seeds"])
+    return journal_header(arm, grid, None, None, run["duration"])
 
 
 def _rows(table: dict) -> list[dict]:

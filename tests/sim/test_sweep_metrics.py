@@ -8,6 +8,7 @@ import pytest
 
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.mpc import tune_mpc
+from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate, simulated_metrics
 
 CONFIG = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
@@ -27,7 +28,7 @@ def mpc(arm, tmp_path_factory) -> Path:
 def test_in_memory_metrics_are_those_of_the_written_trial(
     arm, mpc, tmp_path, controller, subject, seed
 ):
-    given = dict(
+    request = TrialRequest(
         controller=controller,
         trajectory="elbow-flexion",
         subject=subject,
@@ -37,9 +38,9 @@ def test_in_memory_metrics_are_those_of_the_written_trial(
         duration=0.4,
     )
     path = tmp_path / "trial.h5"
-    simulate(arm, path, **given)
+    simulate(arm, path, request)
     written = evaluate(arm, [path])["trials"][str(path)]
-    kept = simulated_metrics(arm, **given)
+    kept = simulated_metrics(arm, request)
     assert set(kept) <= set(written)
     timed = [key for key in kept if key.startswith("step_time")]  # the two runs' own clocks
     assert timed

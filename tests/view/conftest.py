@@ -9,6 +9,7 @@ import umsgpack
 
 from marsecli.robot.arm import ets_marse
 from marsecli.sim.faults import parse_faults
+from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate
 from marsecli.view.files import render_view
 
@@ -19,9 +20,7 @@ CALL = 'marse_command("'
 @pytest.fixture(scope="session")
 def trial(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "spasm.h5"
-    simulate(
-        ets_marse(),
-        out,
+    request = TrialRequest(
         controller="fxt-sta-ppc",
         trajectory="elbow-flexion",
         subject="subject-1",
@@ -30,6 +29,7 @@ def trial(tmp_path_factory) -> Path:
         faults=parse_faults("spasm:2:1.0:0.3:40"),
         duration=2.0,
     )
+    simulate(ets_marse(), out, request)
     return out
 
 

@@ -1,0 +1,116 @@
+"""A sweep's journal header and resume rules (:mod:`marsecli.stages.sweep`, its docstring):
+what the finished rows depend on, the refusal to resume after any of it changed, the rows kept,
+and the refusal of an output that is one of the sweep's inputs."""
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from marsecli import __version__
+from marsecli.errors import InputError
+from marsecli.io.contracts import SWEEP_JOURNAL
+from marsecli.io.outputs import OutputError, note_input
+from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
+from marsecli.robot.arm import Arm, arm_to_toml
+from marsecli.stages.sweep_grid import seed_text
+
+__all__ = ["check_outputs", "journal_header", "resume"]
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+_CHANGES = {
+    "tasks": "another grid (other controllers, trajectories, subjects or seeds)",
+    "config_text": "another config file text",
+    "mpc": "another MPC file",
+    "trajectory_files": "changed trajectory files",
+    "robot": "another robot",
+    "duration_s": "another --duration",
+    "marse_version": "another marse version",
+}
+
+
+def journal_header(arm: Arm, grid: list[dict], config, mpc, duration) -> dict:
+    """The journal's header: the grid, what its rows depend on, and the hash of that."""
+    specs = {key: sorted({spec[key] for spec in grid}) for key in ("controller", "trajectory")}
+    config_text = Path(config).read_text() if config else ""
+    files = {t: _sha256(Path(t).read_bytes()) for t in specs["trajectory"] if Path(t).is_file()}
+    depends = {
+        "tasks": _sha256("\n".join(sorted(spec["task"] for spec in grid)).encode()),
+        "config_text": _sha256(config_text.encode()),
+        "mpc": None if mpc is None else _sha256(Path(mpc).read_bytes()),
+        "trajectory_files": files,
+        "robot": _sha256(arm_to_toml(arm).encode()),
+        "duration_s": duration,
+        "marse_version": __version__,
+    }
+    return {
+        "schema": SWEEP_JOURNAL.schema,
+        "config_hash": _sha256(json.dumps(depends, sort_keys=True).encode()),
+        "depends": depends,
+        "grid": {
+            "controllers": list(dict.fromkeys(s["controller"] for s in grid)),
+            "trajectories": list(dict.fromkeys(s["trajectory"] for s in grid)),
+            "subjects": list(dict.fromkeys(s["subject"] for s in grid)),
+            "seeds": seed_text([s["seed"] for s in grid]),
+            "config": None if config is None else str(config),
+            "mpc": None if mpc is None else str(mpc),
+            "duration_s": duration,
+        },
+        "config_text": config_text,
+    }
+
+
+def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
+    """Refuse to resume a sweep whose rows depend on something else than this run's."""
+    old = theirs.get("depends") or {}
+    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"][key]]
+    what = "; ".join(changed) or "another configuration"
+    if not old:
+        what = "unknown settings (its table records no config hash: an older marse wrote it)"
+    raise InputError(
+        f"{out}: its finished tasks were run with {what}; give --restart to start this sweep "
+        "over (its table is replaced when the new one is complete), or another --out"
+    )
+
+
+def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict, int, bool]:
+    """The rows already finished (by task), the torn rows dropped, and whether anything but
+    the table itself holds them (a journal)."""
+    if journal.exists():
+        theirs, rows, torn = read_journal(journal)
+        if restart:
+            return {}, torn, True
+        if theirs.get("config_hash") != header["config_hash"]:
+            _refuse_changed(out, theirs, header)
+        return {row["task"]: row for row in rows}, torn, True  # a later row of a task wins
+    if out.exists():
+        if restart:
+            return {}, 0, True
+        table = read_sweep(out)
+        attrs = table["attrs"]
+        if attrs.get("config_hash") != header["config_hash"]:
+            theirs = {"depends": json.loads(attrs.get("depends", "{}"))}
+            _refuse_changed(out, theirs, header)
+        return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
+    return {}, 0, True
+
+
+def check_outputs(out: Path, journal: Path, inputs: list) -> None:
+    """Refuse a table or journal that is one of the sweep's inputs (before any work)."""
+    given = [Path(p) for p in inputs if p is not None and Path(p).exists()]
+    for path in given:
+        note_input(path)
+    for output in (out, journal):
+        if not output.exists():
+            continue
+        info = os.stat(output)
+        for path in given:
+            other = os.stat(path)
+            if (other.st_dev, other.st_ino) == (info.st_dev, info.st_ino):
+                raise OutputError(
+                    f"{output}: is also an input of this command ({path}); give another --out"
+                )

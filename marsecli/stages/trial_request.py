@@ -1,0 +1,100 @@
+"""What a simulated trial is asked to be: one :class:`TrialRequest`, built by ``marse simulate``,
+by a sweep's task and by a fault campaign's cell, checked once, and run by
+:mod:`marsecli.stages.trials`."""
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from marsecli.control.registry import ControllerSpec
+from marsecli.errors import InputError
+from marsecli.sim.faults import Fault
+
+__all__ = ["DEFAULT_EMG", "DEFAULT_MPC", "TrialRequest", "check_duration"]
+
+#: The wrist classifier of ``marse train-emg`` a mirror trial uses unless told otherwise.
+DEFAULT_EMG = Path("models/emg_cnn.h5")
+#: The tuned MPC of ``marse tune-mpc`` the MPC controllers use unless told otherwise.
+DEFAULT_MPC = Path("models/mpc.h5")
+
+
+@dataclass(frozen=True)
+class TrialRequest:
+    """One closed-loop trial's inputs, as given (the files are read when it runs).
+
+    Attributes
+    ----------
+    controller
+        A controller's name (``control.registry``), e.g. ``mpc-ism``.
+    trajectory
+        A built-in exercise (``pick-and-place``, …, ``mirror``) or a task-space CSV file.
+    subject
+        The wearer (``subject-1``…, ``random``), or ``None`` for no wearer.
+    config
+        The TOML config (``[plant]``, ``[trial]``, ``[control]``, …), or ``None`` for defaults.
+    seed
+        The plant's and the random wearer's seed.
+    offset_deg
+        The initial joint offset, deg: one value for every joint, or one per joint.
+    scale
+        The true link parameters × this (chapter 5: 1.6).
+    mpc, tube
+        The tuned MPC (default :data:`DEFAULT_MPC`) and the tube tightening its constraints.
+    disturbance, cautious
+        The GP disturbance model of the learning-based MPC and its tightening, std.
+    recording, emg
+        A mirror trial's Myo session folder and wrist classifier.
+    supervised
+        Whether the controller runs inside the safety supervisor.
+    faults
+        Faults to inject.
+    duration
+        Keep only the exercise's first ``duration`` seconds (``None``: all of it).
+    discretisation
+        ``implicit`` or ``explicit`` switching terms, replacing the config's ``[control]``.
+    """
+
+    controller: str
+    trajectory: str
+    subject: str | None = None
+    config: Path | None = None
+    seed: int = 0
+    offset_deg: float | tuple[float, ...] = 0.0
+    scale: float = 1.0
+    mpc: Path | None = None
+    tube: Path | None = None
+    disturbance: Path | None = None
+    cautious: float = 0.0
+    recording: Path | None = None
+    emg: Path = DEFAULT_EMG
+    supervised: bool = False
+    faults: tuple[Fault, ...] = ()
+    duration: float | None = None
+    discretisation: str | None = None
+
+    def __post_init__(self) -> None:
+        spec = self.spec  # an unknown controller is refused with the nearest name
+        if self.disturbance is not None and not spec.learned:
+            raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
+        if spec.learned and self.disturbance is None:
+            raise InputError(
+                f"{self.controller} needs --disturbance (a model of marse train-disturbance)"
+            )
+        check_duration(self.duration)
+
+    @property
+    def spec(self) -> ControllerSpec:
+        """The requested controller's family and parts."""
+        return ControllerSpec.parse(self.controller)
+
+    @property
+    def mpc_file(self) -> Path:
+        """The tuned MPC the trial reads (MPC controllers only)."""
+        return self.mpc or DEFAULT_MPC
+
+
+def check_duration(duration: float | None) -> None:
+    """Refuse a trial length that is not a positive finite number of seconds (``None``: the
+    whole exercise)."""
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration must be a positive number of seconds, not {duration}")
