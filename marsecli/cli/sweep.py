@@ -18,6 +18,7 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
+from marsecli.cli.trials import MpcOption, TrialConfigOption
 from marsecli.io.outputs import Stopped
 from marsecli.io.results import SweepSummary
 from marsecli.report.tables import sweep_table
@@ -39,8 +40,8 @@ def sweep(
     seeds: Annotated[
         str, typer.Option(help="Seeds: 0,1,5 or ranges 0-199 (at most 100000 tasks in a grid).")
     ] = "0-3",
-    config: Annotated[Path | None, typer.Option(help="TOML config for every task.")] = None,
-    mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    config: TrialConfigOption = None,
+    mpc: MpcOption = None,
     duration: DurationOption = None,
     scheduler: SchedulerOption = "local",
     workers: WorkersOption = 2,

@@ -19,7 +19,18 @@ from marsecli.cli.myo import warn_saturation
 from marsecli.control.registry import ControllerName
 from marsecli.errors import MarseError
 from marsecli.io.contracts import TRIAL
-from marsecli.robot.arm import load_arm
+from marsecli.robot.arm import N_JOINTS, load_arm
+from marsecli.stages.trial_request import DEFAULT_EMG, DEFAULT_MPC
+
+#: ``--config`` of the commands that run trials (simulate, sweep).
+TrialConfigOption = Annotated[
+    Path | None,
+    typer.Option(help="TOML of the trials' settings: \\[plant], \\[trial], \\[control], ..."),
+]
+#: ``--mpc`` of the commands that run trials.
+MpcOption = Annotated[
+    Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default {DEFAULT_MPC}.")
+]
 
 
 @app.command()
@@ -39,9 +50,7 @@ def simulate(
         str | None,
         typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
     ] = None,
-    config: Annotated[
-        Path | None, typer.Option(help="TOML with \\[plant] and \\[trial] settings.")
-    ] = None,
+    config: TrialConfigOption = None,
     offset: Annotated[
         str, typer.Option(help="Initial offset, deg: one value for every joint, or seven.")
     ] = "0",
@@ -50,11 +59,9 @@ def simulate(
     ] = None,
     emg: Annotated[
         Path, typer.Option(help="mirror: the wrist classifier of `marse train-emg`.")
-    ] = Path("models/emg_cnn.h5"),
+    ] = DEFAULT_EMG,
     scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
-    mpc: Annotated[
-        Path | None, typer.Option(help="Tuned MPC (marse tune-mpc); default models/mpc.h5.")
-    ] = None,
+    mpc: MpcOption = None,
     tube: Annotated[
         Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
     ] = None,
@@ -123,7 +130,8 @@ def _offsets(text: str) -> float | tuple[float, ...]:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
-    if len(values) not in (1, 7) or not all(math.isfinite(v) and abs(v) <= 360 for v in values):
+    within = all(math.isfinite(v) and abs(v) <= 360 for v in values)
+    if len(values) not in (1, N_JOINTS) or not within:
         raise MarseError(
             f"--offset needs one value or seven, comma-separated, each within +-360 deg, "
             f"not '{text}'"

@@ -50,7 +50,7 @@ SERIES_UNITS = {
 _EVENT_UNITS = {
     "events/t": "s",
     "events/code": "index into the attribute events",
-    "events/joint": "joint 1..7",
+    "events/joint": f"joint 1..{N_JOINTS}",
     "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
 }
 _SIGNAL_UNITS = {

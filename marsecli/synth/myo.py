@@ -95,9 +95,7 @@ def write_myo_session(
         emg_us, emg_keep = emg_stamps(n_emg, t0_us, rng, stamps == "real")
         imu_us, imu_keep = imu_stamps(imu_t, t0_us, rng, stamps == "real")
         for name in bands:
-            b = band_streams(
-                subject, frames[name][0], frames[name][1], sample_labels, imu_t, world, rng
-            )
+            b = band_streams(*frames[name], sample_labels, imu_t, world, rng)
             sub = folder / name if armbands == 2 else folder
             if layout == "myo-python":
                 bounds = np.column_stack(

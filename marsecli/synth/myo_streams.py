@@ -75,7 +75,14 @@ def imu_stamps(t: NDArray, start_us: int, rng: np.random.Generator, real: bool):
     return np.maximum.accumulate(stamp), keep
 
 
-def band_streams(subject, segment, muscles, sample_labels, imu_t, world, rng):
+def band_streams(
+    segment: NDArray,
+    muscles: dict[str, tuple[float, dict[str, float]]],
+    sample_labels: NDArray,
+    imu_t: NDArray,
+    world: NDArray,
+    rng: np.random.Generator,
+) -> dict[str, NDArray]:
     """One armband's true streams: orientation, gravity, turn rate at ``imu_t``, raw EMG."""
     roll = rng.uniform(-np.pi, np.pi)
     mount = Rotation.from_euler("xy", [roll, np.radians(3.0) * rng.standard_normal()]).as_matrix()

@@ -20,6 +20,7 @@ from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_
 from marsecli.stages import sweep as sweep_stage
 from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
 from marsecli.stages.sweep_journal import journal_header
+from tests.cli.in_process import marse
 from tests.cli.test_cli import assert_one_line_error
 
 GRID = dict(controllers=["smc-erl", "fxt-sta-ppc"], trajectories=["elbow-flexion"])
@@ -40,16 +41,6 @@ ARGS = (
     "none",
 )
 COMPARED = [name for name in ROW_FIELDS if name != "elapsed_s"]
-
-
-def marse(*args) -> subprocess.CompletedProcess:
-    """The command line run in this process (no start-up cost; signals need a subprocess)."""
-    from typer.testing import CliRunner
-
-    from marsecli.cli import app
-
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    return subprocess.CompletedProcess(args, result.exit_code, result.stdout, result.stderr)
 
 
 def _command(out: Path, *extra: str) -> list[str]:

@@ -1,12 +1,17 @@
 """simulate and evaluate from the command line."""
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
 from marsecli.io.results import Evaluation, read_result
-from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
+from marsecli.robot.arm import N_JOINTS
+from tests.cli.in_process import marse
+from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error
+from tests.cli.test_cli import marse as marse_main
 
 
 def test_simulate_and_evaluate(tmp_path):
@@ -33,7 +38,7 @@ def test_simulate_and_evaluate(tmp_path):
     assert trial.attrs["simulated"] is True and "[plant]" in trial.config
     printed = json.loads(marse("evaluate", out, "--json").stdout)
     metrics = printed["trials"][str(out)]
-    assert len(metrics["rms_rad"]) == 7 and metrics["chattering_index"] > 0
+    assert len(metrics["rms_rad"]) == N_JOINTS and metrics["chattering_index"] > 0
     assert "simulated" in marse("evaluate", out).stdout
     _evaluate_writes_its_result_file(out, printed, tmp_path)
 
@@ -60,8 +65,8 @@ def _evaluate_writes_its_result_file(trial, printed: dict, tmp_path) -> None:
 
 def test_bad_trial_inputs(tmp_path):
     out = tmp_path / "trial.h5"
-    assert_one_line_error(
-        marse("simulate", "--out", out, "--controller", "pid"), "'pid' is not one of"
+    assert_one_line_error(  # a usage error: its one line is python -m marsecli's own
+        marse_main("simulate", "--out", out, "--controller", "pid"), "'pid' is not one of"
     )
     assert_one_line_error(
         marse("simulate", "--out", out, "--trajectory", "circle"), "unknown trajectory"
@@ -96,21 +101,32 @@ def test_bad_trial_inputs(tmp_path):
     assert_one_line_error(marse("evaluate", tmp_path / "none.h5"), "no such file")
 
 
-def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory) -> tuple[Path, dict]:
+    """Chapter 3's MPC tuned with --repair (one tuning for the tests of this module), and what
+    the command printed."""
+    out = tmp_path_factory.mktemp("tuned") / "mpc.h5"
+    result = marse(
+        "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", out, "--repair", "--json"
+    )
+    assert result.returncode == 0, result.stderr
+    return out, json.loads(result.stdout)
+
+
+def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path, tuned):
     out = tmp_path / "mpc.h5"
     assert_one_line_error(
         marse("tune-mpc", "--config", "pipelines/chapter3.toml", "--out", out),
         "eta = 18.61 violates",
     )
     assert not out.exists()
-    result = marse(
-        "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", out, "--repair", "--json"
-    )
-    assert result.returncode == 0, result.stderr
-    summary = json.loads(result.stdout)
+    out, summary = tuned
     assert summary["eta"] < 4.0 and summary["checks"]["repaired"]["eta"]["given"] == 18.61
     saved = read_artifact(out, "marse.mpc/1")
-    assert saved.data["P"].shape == (14, 14) and saved.attrs["alpha"] == summary["alpha"]
+    assert (
+        saved.data["P"].shape == (2 * N_JOINTS, 2 * N_JOINTS)
+        and saved.attrs["alpha"] == summary["alpha"]
+    )
     region = saved.data["feasible/ok"]  # Fig. 3.9's grid, computed once here for the report
     assert region.shape == (61, 61) and 0 < region.sum() < region.size
     assert saved.attrs["feasible_joint"] == 3
@@ -129,14 +145,8 @@ def test_tune_mpc_refuses_the_published_eta_and_repairs_on_request(tmp_path):
     )
 
 
-def test_mpc_refuses_an_infeasible_initial_state(tmp_path):
-    mpc = tmp_path / "mpc.h5"
-    assert (
-        marse(
-            "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", mpc, "--repair"
-        ).returncode
-        == 0
-    )
+def test_mpc_refuses_an_infeasible_initial_state(tmp_path, tuned):
+    mpc = tuned[0]
     out = tmp_path / "trial.h5"
     result = marse(
         "simulate",
@@ -165,23 +175,17 @@ def _trial_file(path, noise, seed=0):
 
     rng = np.random.default_rng(seed)
     n, dt = 400, 1e-3
-    nu = np.sin(np.arange(n)[:, None] * 0.01 + np.arange(7))
-    q, dq = np.zeros((n, 7)), np.zeros((n, 7))
+    nu = np.sin(np.arange(n)[:, None] * 0.01 + np.arange(N_JOINTS))
+    q, dq = np.zeros((n, N_JOINTS)), np.zeros((n, N_JOINTS))
     for k in range(n - 1):
-        q[k + 1] = q[k] + dt * dq[k] + 0.5 * dt * dt * nu[k] + rng.normal(0, noise[0], 7)
-        dq[k + 1] = dq[k] + dt * nu[k] + rng.normal(0, noise[1], 7)
+        q[k + 1] = q[k] + dt * dq[k] + 0.5 * dt * dt * nu[k] + rng.normal(0, noise[0], N_JOINTS)
+        dq[k + 1] = dq[k] + dt * nu[k] + rng.normal(0, noise[1], N_JOINTS)
     data = {"t": np.arange(n) * dt, "q_meas": q, "dq_meas": dq, "signals/nu": nu}
     write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
 
 
-def test_build_tube_from_a_trial(tmp_path):
-    mpc, tube = tmp_path / "mpc.h5", tmp_path / "tube.h5"
-    assert (
-        marse(
-            "tune-mpc", "--config", "pipelines/chapter3.toml", "--out", mpc, "--repair"
-        ).returncode
-        == 0
-    )
+def test_build_tube_from_a_trial(tmp_path, tuned):
+    mpc, tube = tuned[0], tmp_path / "tube.h5"
     small, large = tmp_path / "small.h5", tmp_path / "large.h5"
     _trial_file(small, (1e-6, 1e-3))
     _trial_file(large, (1e-6, 1.0))

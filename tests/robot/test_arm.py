@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 from marsecli.robot.arm_toml import arm_from_dict, arm_from_toml, arm_to_toml
 from marsecli.robot.ets_marse import cylinder_inertia, ets_marse
 
@@ -59,10 +60,10 @@ def test_cylinder_inertia_against_integration():
     ("change", "message"),
     [
         ({"d": (0.1, 0.05, 0.25, 0.0, 0.267, 0.0, 0.0)}, "must be 0 for joint"),
-        ({"alpha": (0.0,) * 7}, "joint structure"),
+        ({"alpha": (0.0,) * N_JOINTS}, "joint structure"),
         ({"mass": (1.0, -1.0, 1.0, 0.0, 1.0, 1.0, 1.0)}, "non-negative"),
-        ({"velocity_max": (1.0,) * 6}, "needs 7 values"),
-        ({"torque_min": (30.0,) * 7}, "below torque_max"),
+        ({"velocity_max": (1.0,) * (N_JOINTS - 1)}, f"needs {N_JOINTS} values"),
+        ({"torque_min": (30.0,) * N_JOINTS}, "below torque_max"),
     ],
 )
 def test_inconsistent_arms_are_refused(arm, change, message):
