@@ -48,7 +48,9 @@ def _unique(values: list) -> tuple[list, list]:
     return list(dict.fromkeys(values)), list(dict.fromkeys(repeated))
 
 
-def sweep_grid(controllers, trajectories, subjects, seeds) -> tuple[list[dict], dict]:
+def sweep_grid(
+    controllers: list[str], trajectories: list[str], subjects: list[str], seeds: list[int]
+) -> tuple[list[dict], dict]:
     """The grid's tasks and the entries given more than once (merged: each runs once; repeated
     seeds as ranges)."""
     for controller in controllers:  # an unknown name is refused with the nearest

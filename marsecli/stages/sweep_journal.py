@@ -33,7 +33,9 @@ _CHANGES = {
 }
 
 
-def journal_header(arm: Arm, grid: list[dict], config, mpc, duration) -> dict:
+def journal_header(
+    arm: Arm, grid: list[dict], config: Path | None, mpc: Path | None, duration: float | None
+) -> dict:
     """The journal's header: the grid, what its rows depend on, and the hash of that."""
     specs = {key: sorted({spec[key] for spec in grid}) for key in ("controller", "trajectory")}
     config_text = Path(config).read_text() if config else ""

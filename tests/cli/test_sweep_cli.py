@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from marsecli.io.sweeptable import journal_path, read_journal, read_sweep
-from tests.cli.test_cli import assert_one_line_error, marse
+from tests.cli.in_process import marse
+from tests.cli.test_cli import assert_one_line_error
 
 GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
 
@@ -67,7 +68,7 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
     assert not out.exists()  # the table is built only once the grid is done
     kept = len(read_journal(journal_path(out))[1])
     assert 3 <= kept < 12
-    resumed = marse(*args[3:], "--json")
+    resumed = subprocess.run([*args, "--json"], capture_output=True, text=True, check=False)
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads(resumed.stdout)
     assert summary["skipped"] == kept and summary["ran"] == 12 - kept  # none repeated
