@@ -27,6 +27,7 @@ from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.evaluate import evaluate
+from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate
 from marsecli.tasks import run_tasks
 
@@ -73,9 +74,9 @@ def _answer(supervisor: dict, faults: tuple[Fault, ...]) -> str | None:
     return "yes" if all(_answered(supervisor["event_times_s"], f) for f in faults) else "NO"
 
 
-def _cell(arm: Arm, path: Path, cell: dict) -> dict:
+def _cell(arm: Arm, path: Path, cell: TrialRequest) -> dict:
     """One cell's trial, written to ``path``."""
-    return simulate(arm, path, **cell)
+    return simulate(arm, path, cell)
 
 
 def campaign(
@@ -133,17 +134,17 @@ def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -
                 for supervised in (True, False):
                     name = f"{controller}_{label}_{k}_{'on' if supervised else 'off'}"
                     path = folder / f"{name}.h5"
-                    cell = {
-                        "controller": controller,
-                        "trajectory": trajectory,
-                        "subject": subject,
-                        "config": config,
-                        "seed": seed,
-                        "mpc": mpc,
-                        "supervised": supervised,
-                        "faults": faults,
-                        "duration": duration,
-                    }
+                    cell = TrialRequest(
+                        controller=controller,
+                        trajectory=trajectory,
+                        subject=subject,
+                        config=config,
+                        seed=seed,
+                        mpc=mpc,
+                        supervised=supervised,
+                        faults=faults,
+                        duration=duration,
+                    )
                     tasks.append((path, cell))
                     cells.append((controller, trajectory, k, supervised, path))
     run_tasks(_cell, tasks, lambda _: None, shared=(arm,), scheduler=scheduler, workers=workers)
