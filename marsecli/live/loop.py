@@ -5,8 +5,10 @@ skeleton for the swivel-GP loop, §3), the exoskeleton's controller on the simul
 
 Two processes: the **planner** (:mod:`marsecli.live.planner`) reads the streams through its
 feed and writes the reference rows into shared memory; the **loop** ticks at 1 kHz
-(:class:`~marsecli.live.ticker.Ticker`, under the FIFO real-time policy where the system
-allows it, the collector paused) from ``margin_s`` after the reference's first row. Each
+(:class:`~marsecli.live.ticker.Ticker`, which defines its deadline misses) from ``margin_s``
+after the reference's first row, kept free of what makes a tick late (:func:`_realtime`): on a
+core of its own, the planner on the others, under the FIFO real-time policy (else a nice of
+−10, else as it was: the summary says which), the collector frozen and paused. Each
 tick: the plant's reading, the supervised controller's step
 (:class:`~marsecli.safety.supervisor.Supervisor`), the plant's step, and every ``chunk``
 ticks the outlets. The reference trails the streams by the feed's delay (the mirror's
@@ -48,7 +50,7 @@ from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
 from marsecli.live.planner import PlannerJob, SharedReference, Source, plan
 from marsecli.live.ticker import Ticker
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.plant import Plant, PlantSettings
@@ -57,8 +59,8 @@ __all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_live"]
 
 #: Controllers the live loop runs (the MPC ones need their tuned problem: offline only).
 LIVE_CONTROLLERS = ("fxt-sta-ppc", "smc", "smc-erl")
-REFERENCE = StreamSpec("marse-reference", "Position", 7, 1000.0)
-STATE = StreamSpec("marse-state", "Position", 14, 1000.0)
+REFERENCE = StreamSpec("marse-reference", "Position", N_JOINTS, 1000.0)
+STATE = StreamSpec("marse-state", "Position", 2 * N_JOINTS, 1000.0)
 
 
 @dataclass(frozen=True)
@@ -144,6 +146,7 @@ def run_live(
         daemon=True,
     )
     planner.start()
+    loop_cpu = _pin(planner.pid)
     summary: dict = {}
     try:
         _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
@@ -154,6 +157,7 @@ def run_live(
             queue,
             (controller, settings, plant_settings, safety, limits),
             lambda: _started(planner, queue, shared, timeout, source.waiting),
+            loop_cpu,
         )
     finally:
         stop.set()
@@ -207,7 +211,7 @@ def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> 
     before the first tick."""
     box = arm.limits(limits)
     middle = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
-    still = Reference(middle[None], np.zeros((1, 7)), np.zeros((1, 7)), 1e-3)
+    still = Reference(middle[None], np.zeros((1, N_JOINTS)), np.zeros((1, N_JOINTS)), 1e-3)
     nominal = build_model(arm)
     plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, still.dt)
     torque = (arm.torque_min, arm.torque_max)
@@ -219,9 +223,11 @@ def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> 
         plant.apply(runner.step(k, *plant.measure()), runner.brakes)
 
 
-def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> LiveLog:
+def _loop(
+    arm: Arm, shared: SharedReference, queue, setup: tuple, started, cpu: int | None
+) -> LiveLog:
     """Build the plant, controller, supervisor and outlets, wait for the reference
-    (``started``), then tick (module docstring)."""
+    (``started``), then tick on ``cpu`` (module docstring)."""
     controller, settings, plant_settings, safety, limits = setup
     reference = shared.reference
     dt, steps = reference.dt, len(reference.q)
@@ -241,28 +247,28 @@ def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> Li
         return frozen[0] if frozen else plant.sequence
 
     runner = Supervisor(law, nominal, arm, reference, limits, safety, sequence=sequence)
-    ref_out = outlet(REFERENCE, "marse-live-reference", [f"q{j}" for j in range(1, 8)], "rad")
+    joints = range(1, N_JOINTS + 1)
+    ref_out = outlet(REFERENCE, "marse-live-reference", [f"q{j}" for j in joints], "rad")
     state_out = outlet(
-        STATE,
-        "marse-live-state",
-        [f"q{j}" for j in range(1, 8)] + [f"dq{j}" for j in range(1, 8)],
-        "rad",
+        STATE, "marse-live-state", [f"q{j}" for j in joints] + [f"dq{j}" for j in joints], "rad"
     )
     started()
     plant.reset(reference.q[0], reference.dq[0])
     runner.reset(steps)
-    log = np.zeros((steps, 4, 7))  # q_ref, q, q_meas, tau
-    held = np.zeros(steps, bool)
+    log = np.full((steps, 4, N_JOINTS), 0.0)  # q_ref, q, q_meas, tau; touched before the ticks
+    held = np.full(steps, False)
     cause, dry, rested = None, 0, None
     dry_ticks = round(settings.dry_s / dt)
-    chunk = np.zeros((settings.chunk, 21))
-    ticker = Ticker(dt)
+    chunk = np.zeros((settings.chunk, 3 * N_JOINTS))
+    ticker = Ticker(steps, dt)
     from marsecli.live.lsl import pylsl
 
     clock = pylsl().local_clock
     gc.collect()
+    gc.freeze()  # what exists now is never scanned again
     gc.disable()
-    priority = _realtime()
+    cores = os.sched_getaffinity(0)
+    scheduling = _realtime(cpu)
     done = steps
     time.sleep(max(settings.margin_s, 0.0))
     ticker.start()
@@ -287,15 +293,17 @@ def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> Li
                 frozen.clear()  # the stop is latched: the readings count again
             q_meas, dq_meas = plant.measure()
             tau = runner.step(k, q_meas, dq_meas)
-            log[k] = reference.q[k], plant.q, q_meas, tau
+            entry = log[k]
+            entry[0], entry[1], entry[2], entry[3] = reference.q[k], plant.q, q_meas, tau
             plant.apply(tau, runner.brakes)
             row = k % settings.chunk
-            chunk[row, :7] = reference.q[k]
-            chunk[row, 7:14], chunk[row, 14:] = q_meas, dq_meas
+            line = chunk[row]
+            line[:N_JOINTS] = reference.q[k]
+            line[N_JOINTS : 2 * N_JOINTS], line[2 * N_JOINTS :] = q_meas, dq_meas
             if row == settings.chunk - 1:
                 stamp = clock()
-                ref_out.push_chunk(chunk[:, :7], stamp)
-                state_out.push_chunk(chunk[:, 7:], stamp)
+                ref_out.push_chunk(chunk[:, :N_JOINTS], stamp)
+                state_out.push_chunk(chunk[:, N_JOINTS:], stamp)
             ticker.done(k)
             if runner.mode == 2 and rested is None:
                 rested = k
@@ -303,8 +311,9 @@ def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> Li
                 done = k + 1
                 break
     finally:
-        _normal()
+        _normal(scheduling, cores)
         gc.enable()
+        gc.unfreeze()
     if cause is None and runner.stop_at is not None:
         cause = "the supervisor's own checks"
     return LiveLog(
@@ -318,7 +327,7 @@ def _loop(arm: Arm, shared: SharedReference, queue, setup: tuple, started) -> Li
         list(runner.events),
         runner.stop_at,
         cause,
-        {**ticker.summary(), "realtime_priority": priority},
+        {**ticker.summary(), "scheduling": scheduling, "cpu": cpu},
     )
 
 
@@ -331,16 +340,44 @@ def _fault(queue) -> str:
     return text
 
 
-def _realtime() -> bool:
-    """Run this thread under the FIFO real-time policy where the system allows (root, or
-    CAP_SYS_NICE): the loop then preempts the machine's other work."""
+def _pin(planner: int) -> int | None:
+    """The loop's core (the last this process may use) and the planner's (the others), so that
+    neither waits on the other's; None where there is one core or the system refuses."""
+    try:
+        cores = sorted(os.sched_getaffinity(0))
+        if len(cores) < 2:
+            return None
+        os.sched_setaffinity(planner, cores[:-1])
+    except (OSError, AttributeError):
+        return None
+    return cores[-1]
+
+
+def _realtime(cpu: int | None) -> str:
+    """Move this thread (the loop) onto ``cpu`` and raise its priority as far as the system
+    allows: the FIFO real-time policy (root or CAP_SYS_NICE; the loop then preempts the
+    machine's other work), else a nice of −10, else none. Which one is in effect."""
+    if cpu is not None:
+        with contextlib.suppress(OSError):
+            os.sched_setaffinity(0, {cpu})
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
+        return "fifo"
     except (PermissionError, OSError, AttributeError):
-        return False
-    return True
+        pass
+    try:
+        os.nice(-10)
+    except (PermissionError, OSError):
+        return "normal"
+    return "nice -10"
 
 
-def _normal() -> None:
+def _normal(scheduling: str, cores: set[int]) -> None:
+    """Undo :func:`_realtime`: this thread back on ``cores`` at its priority."""
+    with contextlib.suppress(OSError):
+        os.sched_setaffinity(0, cores)
     with contextlib.suppress(PermissionError, OSError, AttributeError):
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        if scheduling == "fifo":
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        elif scheduling == "nice -10":
+            os.nice(10)

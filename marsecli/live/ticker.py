@@ -1,58 +1,75 @@
-"""A 1 kHz schedule on the monotonic clock: sleep until shortly before each tick, spin to it,
-and count the ticks that end after their deadline (the next tick's start)."""
+"""A 1 kHz schedule on the monotonic clock, and what it kept of each tick.
+
+Tick ``k`` owns the slot ``[start + k·T, start + (k + 1)·T)`` (T the period, 1 ms).
+:meth:`Ticker.wait` sleeps until :data:`SPIN_NS` before the slot opens (``time.sleep`` overshoots
+by up to a scheduler tick), then spins on ``time.perf_counter_ns`` to it; :meth:`Ticker.done`
+marks the tick's control output published (the torque applied, its reference and state rows in
+the outlets' buffer). The tick's **lateness** is how long after its slot's end that came (zero
+when within the slot); a **deadline miss** is a tick with lateness above zero. A late tick
+delays the next ones' starts, never their slots: lateness is measured against the fixed grid, so
+a stall counts once for every slot it overruns.
+"""
 
 import time
 
 import numpy as np
 
-__all__ = ["LATE_BINS_MS", "Ticker"]
+__all__ = ["FINISH_BINS_MS", "SPIN_NS", "Ticker"]
 
-#: Histogram edges of how long each tick's work took, ms (the last bin: beyond a period).
-LATE_BINS_MS = (0.0, 0.25, 0.5, 0.75, 1.0, 2.0, 5.0, np.inf)
-_SPIN_S = 2e-4  # woken this long before a tick, the rest is spun
+#: Histogram edges of when a tick's output was published, ms after its slot opened (past 1: late).
+FINISH_BINS_MS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 5.0, np.inf)
+#: The loop wakes this long before a slot opens and spins the rest, ns.
+SPIN_NS = 300_000
 
 
 class Ticker:
-    """Ticks every ``period`` s from :meth:`start`; :meth:`wait` blocks until tick ``k``
-    begins, :meth:`done` records that its work ended (a miss when after tick ``k + 1``'s
-    start)."""
+    """Ticks every ``period`` s from :meth:`start`, for at most ``ticks`` ticks (module docstring).
+    Each tick's publication time is kept in a preallocated array: nothing allocates per tick."""
 
-    def __init__(self, period: float = 1e-3) -> None:
+    def __init__(self, ticks: int, period: float = 1e-3) -> None:
         self.period = period
-        self.misses = 0
-        self.ticks = 0
-        self.worst = 0.0
-        self._counts = np.zeros(len(LATE_BINS_MS) - 1, int)
+        self._period_ns = round(period * 1e9)
+        self._finish = np.zeros(ticks, np.int64)  # ns after the slot opened
+        self._finish.fill(0)  # touched now, not as the ticks run
+        self._ticks = 0
+        self._origin = 0
 
     def start(self) -> None:
-        self.origin = time.monotonic()
+        self._origin = time.perf_counter_ns()
 
     def wait(self, k: int) -> None:
-        due = self.origin + k * self.period
-        ahead = due - time.monotonic() - _SPIN_S
+        """Block until tick ``k``'s slot opens."""
+        due = self._origin + k * self._period_ns
+        ahead = due - time.perf_counter_ns() - SPIN_NS
         if ahead > 0:
-            time.sleep(ahead)
-        while time.monotonic() < due:
+            time.sleep(ahead * 1e-9)
+        while time.perf_counter_ns() < due:
             pass
-        self._begun = due
 
     def done(self, k: int) -> None:
-        took = time.monotonic() - self._begun
-        self.ticks += 1
-        self.worst = max(self.worst, took)
-        if took > self.period:
-            self.misses += 1
-        self._counts[np.searchsorted(LATE_BINS_MS, 1e3 * took, side="right") - 1] += 1
+        """Tick ``k``'s output is published."""
+        self._finish[k] = time.perf_counter_ns() - self._origin - k * self._period_ns
+        self._ticks = k + 1
 
     def summary(self) -> dict:
-        """Ticks, deadline misses, the longest tick (ms) and the histogram of tick times."""
-        edges = LATE_BINS_MS
+        """Ticks, deadline misses, the p99 and largest lateness (ms), the p50, p99 and latest
+        publication (ms after the slot opened) and their histogram (module docstring)."""
+        finish = self._finish[: self._ticks] * 1e-6
+        period = 1e3 * self.period
+        late = np.maximum(finish - period, 0.0)
+        counts, _ = np.histogram(finish, bins=FINISH_BINS_MS)
+        edges = zip(FINISH_BINS_MS[:-1], FINISH_BINS_MS[1:], counts, strict=True)
+
+        def ms(values, q: float) -> float:
+            return round(float(np.percentile(values, q)), 3) if len(values) else 0.0
+
         return {
-            "ticks": self.ticks,
-            "deadline_misses": self.misses,
-            "longest_tick_ms": round(1e3 * self.worst, 3),
-            "tick_ms_histogram": {
-                f"{a:g}-{b:g}": int(c)
-                for a, b, c in zip(edges[:-1], edges[1:], self._counts, strict=True)
-            },
+            "ticks": self._ticks,
+            "deadline_misses": int(np.count_nonzero(late)),
+            "lateness_ms_p99": ms(late, 99),
+            "lateness_ms_max": ms(late, 100),
+            "publish_ms_p50": ms(finish, 50),
+            "publish_ms_p99": ms(finish, 99),
+            "publish_ms_max": ms(finish, 100),
+            "publish_ms_histogram": {f"{a:g}-{b:g}": int(c) for a, b, c in edges},
         }
