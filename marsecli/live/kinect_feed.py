@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from marsecli.live.kinect_stream import KinectStream, arm_channels, skeleton_frames
 from marsecli.live.lsl import LSL_KINECT, StreamSpec
 from marsecli.live.lsl_input import StreamInputs
+from marsecli.live.planner import NO_ROWS
 from marsecli.robot.arm import Arm
 
 __all__ = ["KinectFeed", "KinectSource"]
@@ -57,7 +58,7 @@ class KinectFeed:
         self.inputs.poll(lambda _, t, values: chunks.append((t, values)))
         rows = [self.stream.push(skeleton_frames(t, v, self.channels)) for t, v in chunks]
         if not rows:
-            return _EMPTY
+            return NO_ROWS
         return tuple(np.vstack([r[k] for r in rows]) for k in range(3))
 
     def fault(self) -> str | None:
@@ -77,6 +78,3 @@ class KinectFeed:
         from marsecli.live.record import write_skeleton
 
         return write_skeleton(path, self.inputs.streams["skeleton"], self.labels)
-
-
-_EMPTY = (np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7)))

@@ -11,11 +11,18 @@ Each LSL-Kinect sample (:data:`~marsecli.live.lsl.LSL_KINECT`: a Unix-time chann
 2. ``ik --swivel gp:MODEL``'s steps on the targets: the swivel GP's estimate (3.49) from the
    wrist pose h, then the human-like IK (3.17)–(3.30) with that angle projected onto the
    feasible swivel interval (:func:`~marsecli.trajectories.solve_task`); a frame that admits no
-   feasible swivel angle (the Kinect's hand orientation often puts joints 5–7 out of their
-   limits) is skipped, as ``ik --on-infeasible skip`` does, and counted;
+   feasible swivel angle is skipped, as ``ik --on-infeasible skip`` does, and counted
+   (``skipped_unreachable``). Such frames are many, by design of the chain, not of the live
+   path: the orientation o of (3.35) has its roll fixed at π and only the hand's direction
+   measured, and ``ingest kinect`` keeps it as the GP's input feature, checking joints 1–4 only
+   (:mod:`marsecli.ingest.kinect`); as HIK's wrist target it asks joint 6 (the wrist's
+   flexion) for more than its exercise range in most frames of a reaching motion (80 % of the
+   synthetic ``reaching`` frames at their measured swivel angle, no feasible angle at all in
+   63 %; the offline chain on the same frames skips the same ones, ``tests/live``);
    every frame with a body that gives no joints (skipped, or dropped in step 1) holds the last
-   solved frame's joints (the exoskeleton stays where it cannot follow), so the reference
-   keeps the stream's pace; only a stream without a body or without samples runs it dry;
+   solved frame's joints (the exoskeleton stays where it cannot follow, inside the exercise
+   limits), counted as ``held_last_solved``, so the reference keeps the stream's pace; only a
+   stream without a body or without samples runs it dry;
 3. the 1 kHz rows between consecutive frames by linear interpolation of the joints (q̇ the
    segment's slope, q̈ zero), from the first solved frame; a row is final once the frame after
    it has come.
@@ -34,7 +41,8 @@ from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import KinectFrames
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import states_from_numbers
-from marsecli.robot.arm import Arm
+from marsecli.live.planner import NO_ROWS
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.swivel.gp import SwivelGP
 from marsecli.swivel.store import STD_MAX
 from marsecli.trajectories import TaskTrajectory, solve_task
@@ -94,17 +102,18 @@ class KinectStream:
         self.arm, self.gp, self.side, self.limits, self.dt = arm, gp, side, limits, dt
         self.rows = 0
         self.projected = 0  # frames whose GP angle was moved into the feasible interval
-        self.counts: dict[str, int] = {"skipped_unreachable": 0}
+        self.counts: dict[str, int] = {"skipped_unreachable": 0, "held_last_solved": 0}
         self._frames: dict[str, list] = {k: [] for k in _FRAME_FIELDS}
         self._t: list[float] = []  # the solved frames' stamps and joints
         self._q: list = []
 
     def push(self, frames: KinectFrames) -> tuple[NDArray, NDArray, NDArray]:
-        """The new frames through steps 1–2; the rows they make final (q, q̇, q̈), each (k, 7)."""
+        """The new frames through steps 1–2; the rows they make final (q, q̇, q̈), each
+        (k, N_JOINTS)."""
         for key, value in frames.counts.items():
             self.counts[key] = self.counts.get(key, 0) + value
         if not len(frames.t):
-            return _EMPTY
+            return NO_ROWS
         kept = process_frames(frames, self.arm, arm=self.side, limits=self.limits)
         for key, value in kept.counts.items():
             if key != "frames_read":
@@ -132,19 +141,20 @@ class KinectStream:
             if joints is not None or self._q:
                 self._t.append(float(stamp))
                 self._q.append(self._q[-1] if joints is None else joints)
-        return self._rows() if self._t else _EMPTY
+                self.counts["held_last_solved"] += joints is None
+        return self._rows() if self._t else NO_ROWS
 
     def joints(self) -> tuple[NDArray, NDArray]:
         """The frames the reference goes through: stamps (s) and joints (rad, held where a
         frame was skipped)."""
-        return np.asarray(self._t, float), np.asarray(self._q, float).reshape(-1, 7)
+        return np.asarray(self._t, float), np.asarray(self._q, float).reshape(-1, N_JOINTS)
 
     def frames(self) -> dict[str, NDArray]:
         """Per kept frame: ``t`` (s from the first solved frame), ``psi_measured``, ``psi_gp``,
         ``psi_std``, ``solved`` (1, or 0 where skipped), ``psi`` and ``q`` (rad; NaN where
         skipped)."""
         out = {key: np.asarray(value, float) for key, value in self._frames.items()}
-        out["q"] = out["q"].reshape(-1, 7)
+        out["q"] = out["q"].reshape(-1, N_JOINTS)
         out["solved"] = out["solved"].astype(np.int8)
         if self._t:
             out["t"] = out["t"] - self._t[0]
@@ -155,13 +165,13 @@ class KinectStream:
         stamps, origin = self._t, self._t[0]
         rows = int(np.floor((stamps[-1] - origin) / self.dt + 1e-9)) + 1
         if rows <= self.rows:
-            return _EMPTY
+            return NO_ROWS
         grid = np.arange(self.rows, rows) * self.dt
         self.rows = rows
         first = max(bisect.bisect_right(stamps, origin + grid[0]) - 1, 0)
         t = np.asarray(stamps[first:], float) - origin
         q = np.asarray(self._q[first:], float)
-        rows_q = np.column_stack([np.interp(grid, t, q[:, j]) for j in range(7)])
+        rows_q = np.column_stack([np.interp(grid, t, q[:, j]) for j in range(N_JOINTS)])
         if len(t) < 2:
             return rows_q, np.zeros_like(rows_q), np.zeros_like(rows_q)
         segment = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 2)
@@ -170,4 +180,3 @@ class KinectStream:
 
 
 _FRAME_FIELDS = ("t", "psi_measured", "psi_gp", "psi_std", "solved", "psi", "q")
-_EMPTY = (np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7)))

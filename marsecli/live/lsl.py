@@ -20,8 +20,8 @@ Streams (names are options of ``marse live`` and ``marse replay``, with these de
   0 not tracked, 0.5 inferred, 1 tracked) of the Kinect v2's 25 joints in ``JointType`` order,
   labelled so in the stream's ``<channels>`` description; every field but the time 0 when no
   body is selected), as KarimaBak/LSL-KinectV2 declares it;
-* marse publishes ``marse-reference`` (7 channels, 1 kHz, the joint reference, rad) and
-  ``marse-state`` (14 channels, 1 kHz, the arm's measured joint positions, rad, then
+* marse publishes ``marse-reference`` (a channel per joint, 1 kHz, the joint reference, rad)
+  and ``marse-state`` (two per joint, 1 kHz, the arm's measured joint positions, rad, then
   velocities, rad/s).
 """
 

@@ -43,7 +43,8 @@ from marsecli.human.armbands import (
 )
 from marsecli.human.mirror import mirror_frame, mirror_point
 from marsecli.ingest.myo import EMG_RATE, IMU_RATE
-from marsecli.robot.arm import Arm
+from marsecli.live.planner import NO_ROWS
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.sim.mirror import LATENCY_S, hand_frame, human_type_ik, project_mirrored
 from marsecli.sim.references import _inset
 from marsecli.wrist.cnn import WristCnn
@@ -105,9 +106,9 @@ class MirrorStream:
         self._points = 0  # common clock points slerped
         self._calibration = None
         self._quat: dict[str, list] = {band: [] for band in BANDS}  # per clock point
-        self._x = np.zeros((0, 7))  # unwrapped mirrored joints per clock point
-        self._forward = np.zeros((0, 7))  # the filter's forward pass over them
-        self._smooth = np.zeros((0, 7))  # final filtered and projected samples
+        self._x = np.zeros((0, N_JOINTS))  # unwrapped mirrored joints per clock point
+        self._forward = np.zeros((0, N_JOINTS))  # the filter's forward pass over them
+        self._smooth = np.zeros((0, N_JOINTS))  # final filtered and projected samples
         self._filter: dict | None = None
         self._emg_done = 0  # forearm EMG samples pushed to the wrist stream
         self._wrist: WristStream | None = None
@@ -131,10 +132,10 @@ class MirrorStream:
 
     def update(self) -> tuple[NDArray, NDArray, NDArray]:
         """Advance every stage as far as the samples allow: the new final rows (q, q̇, q̈),
-        each (k, 7)."""
+        each (k, N_JOINTS)."""
         if self.start is None:
             if not all(b.emg_t and b.imu_t for b in self.bands.values()):
-                return _EMPTY
+                return NO_ROWS
             self.start = max(max(b.emg_t[0], b.imu_t[0]) for b in self.bands.values())
         self._wrist_windows()
         if self._new_points():
@@ -223,7 +224,7 @@ class MirrorStream:
         n = len(self._x)
         if self._filter is None:
             if n < 2 * self.lookahead:
-                return _EMPTY
+                return NO_ROWS
             rate = 1.0 / float(np.median(np.diff(self._clock(n))))
             sos = butter(4, 3.0, fs=rate, output="sos")
             pad = 3 * (2 * len(sos) + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum()))
@@ -238,7 +239,7 @@ class MirrorStream:
             self._forward = np.vstack([self._forward, y])
         final, have = n - self.lookahead, len(self._smooth)
         if final <= have:
-            return _EMPTY
+            return NO_ROWS
         x, pad = self._x, f["pad"]
         right = 2 * x[-1] - x[-2 : -pad - 2 : -1]
         tail, _ = sosfilt(f["sos"], right, axis=0, zi=f["state"])
@@ -259,13 +260,10 @@ class MirrorStream:
         last = len(t) - 1 - self.knots
         rows = int(np.floor(t[last] / self.dt + 1e-9)) if last >= 1 else 0
         if rows <= self.rows:
-            return _EMPTY
+            return NO_ROWS
         grid = np.arange(self.rows, rows) * self.dt
         first = max(int(np.searchsorted(t, grid[0], side="right")) - 1 - self.knots, 0)
         q = np.concatenate([np.repeat(self._smooth[:1], len(lag), 0), self._smooth])
         spline = CubicSpline(t[first:], q[first:], axis=0, bc_type="not-a-knot")
         self.rows = rows
         return spline(grid), spline(grid, 1), spline(grid, 2)
-
-
-_EMPTY = (np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7)))

@@ -24,12 +24,15 @@ from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
 from marsecli.errors import MarseError
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.supervisor import SafetySettings, safe_reference
 
-__all__ = ["POLL_S", "Feed", "PlannerJob", "SharedReference", "Source", "plan"]
+__all__ = ["NO_ROWS", "POLL_S", "Feed", "PlannerJob", "SharedReference", "Source", "plan"]
 
 #: How often the planner polls the streams, s.
 POLL_S = 0.01
+#: A feed's answer when no row is final yet: (q, q̇, q̈), each (0, N_JOINTS).
+NO_ROWS = (np.zeros((0, N_JOINTS)),) * 3
 
 
 class SharedReference:
@@ -37,12 +40,12 @@ class SharedReference:
     written (``ready``) and a fault flag, seen by both processes."""
 
     def __init__(self, steps: int, dt: float, name: str | None = None) -> None:
-        size = (3 * steps * 7 + 2) * 8
+        size = (3 * steps * N_JOINTS + 2) * 8
         self.memory = SharedMemory(name=name, create=name is None, size=size)
         self.steps, self.dt = steps, dt
-        buf = np.ndarray((3 * steps * 7 + 2,), float, self.memory.buf)
+        buf = np.ndarray((3 * steps * N_JOINTS + 2,), float, self.memory.buf)
         self._flags = buf[-2:]
-        rows = buf[:-2].reshape(3, steps, 7)
+        rows = buf[:-2].reshape(3, steps, N_JOINTS)
         self.reference = Reference(rows[0], rows[1], rows[2], dt)
         if name is None:
             buf[:] = 0.0
@@ -170,7 +173,7 @@ class _Guard:
         moved = (ref.q[at - 1] - ref.q[at - 2]) / ref.dt if at >= 2 else ref.dq[0]
         block = Reference(
             np.vstack([ref.q[at - lead : at], q]),
-            np.vstack([np.reshape(moved, (1, 7))[:lead], dq]),
+            np.vstack([np.reshape(moved, (1, N_JOINTS))[:lead], dq]),
             np.vstack([ref.ddq[at - lead : at], ddq]),
             ref.dt,
         )
