@@ -1,6 +1,8 @@
 """``marse live mirror``, ``marse live kinect`` and ``marse replay``: the therapy loop on Lab
 Streaming Layer streams, and a recording published as such streams (:mod:`marsecli.live`)."""
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -49,6 +51,31 @@ ControllerOption = Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl
 OrderOption = Annotated[
     str, typer.Option("--quaternion-order", help="Orientation channels: wxyz or xyzw.")
 ]
+EmgOption = Annotated[Path, typer.Option(help="Wrist classifier (marse train-emg).")]
+GpOption = Annotated[Path, typer.Option(help="Swivel GP (marse train-gp).")]
+RecordMyoOption = Annotated[
+    Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")
+]
+RecordKinectOption = Annotated[
+    Path | None, typer.Option(help="Record the skeleton stream (LSL-Kinect CSV).")
+]
+ChannelsOption = Annotated[
+    int, typer.Option(help="The stream's channel count (LSL-Kinect: a time, then 25 joints x 4).")
+]
+RecordingArgument = Annotated[
+    Path, typer.Argument(help="A Myo or Kinect recording (any layout ingest reads).")
+]
+AsLslOption = Annotated[
+    bool, typer.Option("--as-lsl", help="Publish it as LSL streams at its real rate.")
+]
+StampOption = Annotated[str | None, typer.Option("--session", help="Which session of the folder.")]
+FirstSecondsOption = Annotated[
+    float | None, typer.Option(help="Publish only the first seconds, then stop.")
+]
+LingerOption = Annotated[
+    float, typer.Option(help="Seconds the streams stay up after the last sample.")
+]
+WaitOption = Annotated[float, typer.Option(help="Seconds to wait for every stream's consumer.")]
 
 
 def _names(upper: str, fore: str) -> dict[str, str]:
@@ -71,15 +98,11 @@ def _order(order: str) -> str:
 def live_mirror(
     myo_upper: UpperOption = "myo-upperarm",
     myo_fore: ForeOption = "myo-forearm",
-    emg: Annotated[Path, typer.Option(help="Wrist classifier (marse train-emg).")] = Path(
-        "models/emg_cnn.h5"
-    ),
+    emg: EmgOption = Path("models/emg_cnn.h5"),
     controller: ControllerOption = "fxt-sta-ppc",
     duration: DurationOption = None,
     out: OutOption = None,
-    record: Annotated[
-        Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")
-    ] = None,
+    record: RecordMyoOption = None,
     emg_suffix: EmgSuffixOption = "-EMG",
     orientation_suffix: OrientationSuffixOption = "-Orientation",
     quaternion_order: OrderOption = "wxyz",
@@ -92,43 +115,23 @@ def live_mirror(
     controller on the simulated plant at 1 kHz; reference and state published as LSL streams
     marse-reference and marse-state."""
     from marsecli.live.session import live_mirror as run
-    from marsecli.robot.arm import load_arm
 
-    result = run(
-        load_arm(robot),
-        _names(myo_upper, myo_fore),
-        emg=emg,
-        controller=controller,
-        duration=duration,
-        out=out,
-        record=record,
-        order=_order(quaternion_order),
-        emg_suffix=emg_suffix,
-        orientation_suffix=orientation_suffix,
-        timeout=timeout,
-        stall_s=stall,
-    )
-    _report(result, as_json)
+    common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
+    source = {"emg": emg, "emg_suffix": emg_suffix, "orientation_suffix": orientation_suffix}
+    common.run(run, _names(myo_upper, myo_fore), order=_order(quaternion_order), **source)
 
 
 @live_app.command("kinect")
 @handles_errors
 def live_kinect(
     stream: StreamOption = "EuroMov-Mocap-Kinect",
-    gp: Annotated[Path, typer.Option(help="Swivel GP (marse train-gp).")] = Path(
-        "models/swivel_gp.h5"
-    ),
+    gp: GpOption = Path("models/swivel_gp.h5"),
     controller: ControllerOption = "fxt-sta-ppc",
     duration: DurationOption = None,
     out: OutOption = None,
-    record: Annotated[
-        Path | None, typer.Option(help="Record the skeleton stream (LSL-Kinect CSV).")
-    ] = None,
+    record: RecordKinectOption = None,
     arm: ArmOption = "right",
-    channels: Annotated[
-        int,
-        typer.Option(help="The stream's channel count (LSL-Kinect: a time, then 25 joints x 4)."),
-    ] = 101,
+    channels: ChannelsOption = 101,
     timeout: TimeoutOption = 5.0,
     stall: StallOption = 0.5,
     robot: RobotOption = None,
@@ -138,59 +141,60 @@ def live_kinect(
     joint reference (human-like IK) of the controller on the simulated plant at 1 kHz;
     reference and state published as LSL streams marse-reference and marse-state."""
     from marsecli.live.session import live_kinect as run
-    from marsecli.robot.arm import load_arm
 
-    result = run(
-        load_arm(robot),
-        stream,
-        gp=gp,
-        controller=controller,
-        duration=duration,
-        out=out,
-        record=record,
-        side=arm,
-        channels=channels,
-        timeout=timeout,
-        stall_s=stall,
-    )
-    _report(result, as_json)
+    common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
+    common.run(run, stream, gp=gp, side=arm, channels=channels)
 
 
-def _report(result: dict, as_json: bool) -> None:
-    """A session's result, a protective stop said in one warning line."""
-    if result["protective_stop_s"] is not None:
-        typer.echo(
-            f"warning: protective stop at t = {result['protective_stop_s']:.3f} s: "
-            f"{result['stop_cause']}",
-            err=True,
+@dataclass(frozen=True)
+class _Common:
+    """The options every live command has."""
+
+    controller: str
+    duration: float | None
+    out: Path | None
+    record: Path | None
+    timeout: float
+    stall: float
+    robot: Path | None
+    as_json: bool
+
+    def run(self, stage: Callable[..., dict], streams, **source) -> None:
+        """Run the session ``stage`` on ``streams``; its result, a protective stop said in one
+        warning line."""
+        from marsecli.robot.arm import load_arm
+
+        result = stage(
+            load_arm(self.robot),
+            streams,
+            controller=self.controller,
+            duration=self.duration,
+            out=self.out,
+            record=self.record,
+            timeout=self.timeout,
+            stall_s=self.stall,
+            **source,
         )
-    echo_result(result, as_json)
+        if result["protective_stop_s"] is not None:
+            typer.echo(
+                f"warning: protective stop at t = {result['protective_stop_s']:.3f} s: "
+                f"{result['stop_cause']}",
+                err=True,
+            )
+        echo_result(result, as_json=self.as_json)
 
 
 @app.command("replay")
 @handles_errors
 def replay(
-    session: Annotated[
-        Path,
-        typer.Argument(help="A Myo or Kinect recording (any layout ingest reads)."),
-    ],
-    as_lsl: Annotated[
-        bool, typer.Option("--as-lsl", help="Publish it as LSL streams at its real rate.")
-    ] = False,
+    session: RecordingArgument,
+    as_lsl: AsLslOption = False,
     myo_upper: UpperOption = "myo-upperarm",
     myo_fore: ForeOption = "myo-forearm",
-    stamp: Annotated[
-        str | None, typer.Option("--session", help="Which session of the folder.")
-    ] = None,
-    duration: Annotated[
-        float | None, typer.Option(help="Publish only the first seconds, then stop.")
-    ] = None,
-    linger: Annotated[
-        float, typer.Option(help="Seconds the streams stay up after the last sample.")
-    ] = 1.0,
-    wait: Annotated[
-        float, typer.Option(help="Seconds to wait for every stream's consumer.")
-    ] = 120.0,
+    stamp: StampOption = None,
+    duration: FirstSecondsOption = None,
+    linger: LingerOption = 1.0,
+    wait: WaitOption = 120.0,
     quaternion_order: OrderOption = "wxyz",
     stream: StreamOption = "EuroMov-Mocap-Kinect",
     arm: ArmOption = "right",

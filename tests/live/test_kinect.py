@@ -2,11 +2,8 @@
 swivel estimates and joint reference against the offline chain (``ingest kinect`` + ``ik
 --swivel gp:``), ``marse replay`` of a synthetic LSL-Kinect recording into ``marse live
 kinect`` (the same estimates and reference, the recording re-ingested, a stream that stops), a
-stream of the wrong channel count. Every subprocess has a timeout: a hang fails the test."""
-
-import os
-import subprocess
-import sys
+stream of the wrong channel count. ``marse replay`` runs in a process of its own, the live loop
+in this one (tests/live/conftest.py)."""
 
 import numpy as np
 import pytest
@@ -14,13 +11,14 @@ import pytest
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import read_kinect
 from marsecli.io.artifacts import read_artifact
-from tests.cli.test_cli import assert_one_line_error, marse
+from marsecli.robot.arm import N_JOINTS
+from tests.cli.test_cli import assert_one_line_error
+from tests.live.conftest import WAIT_FOR_REPLAY, cli, name, replay_process
 
 #: What the live swivel angles and joints may differ from the offline chain's by, rad: both
 #: compute the same frames with the same functions, so only the GP's batched products differ
 #: (measured: 0, or a few 1e-16).
 BOUND = 1e-12
-_TIMEOUT = 600  # s for any one command: the machine is shared
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +73,7 @@ def _offline(arm, files) -> dict:
 def _rows(offline: dict, n: int) -> np.ndarray:
     """The offline joints at 1 kHz from the first frame, as the live loop interpolates them."""
     grid, t, q = np.arange(n) * 1e-3, offline["path_t"], offline["path_q"]
-    return np.column_stack([np.interp(grid, t, q[:, j]) for j in range(7)])
+    return np.column_stack([np.interp(grid, t, q[:, j]) for j in range(N_JOINTS)])
 
 
 def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
@@ -97,9 +95,15 @@ def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
     for key in ("t", "psi_measured", "psi_gp", "psi", "q"):
         assert _differ(frames[key], offline[key]) <= BOUND, key
     assert frames["solved"].sum() < len(frames["t"])  # frames were skipped: their hold checked
+    assert stream.counts["skipped_unreachable"] == len(frames["t"]) - frames["solved"].sum()
+    # Every frame read from the first solved one is on the path; those not solved hold.
+    held = len(offline["path_t"]) - frames["solved"].sum()
+    assert held > 0 and stream.counts["held_last_solved"] == held
     q = np.vstack([r[0] for r in rows])
     assert len(q) == int(offline["path_t"][-1] * 1000 + 1e-6) + 1
     assert np.abs(q - _rows(offline, len(q))).max() <= BOUND
+    box = arm.limits("exercise")  # never commanded outside the exercise's limits
+    assert np.all(q >= box.lower) and np.all(q <= box.upper)
     dq = np.vstack([r[1] for r in rows])
     # q̇ is each segment's slope: a row's difference to the next within its segment.
     segment = np.searchsorted(offline["path_t"], np.arange(len(q)) * 1e-3, side="right")
@@ -125,50 +129,24 @@ def test_a_wrong_label_is_refused():
         arm_channels(labels, "right")
 
 
-def _name(tag: str) -> str:
-    """A stream name of this test run only."""
-    return f"t{os.getpid()}-kinect-{tag}"
-
-
-def _replay(files, name: str, *args: str) -> subprocess.Popen:
-    command = ["replay", str(files["session"]), "--as-lsl", "--stream", name, *args]
-    return subprocess.Popen(
-        [sys.executable, "-m", "marsecli", *command],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def _live(files, name: str, *args) -> subprocess.CompletedProcess:
-    command = ["live", "kinect", "--stream", name, "--gp", str(files["gp"]), "--json"]
-    return subprocess.run(
-        [sys.executable, "-m", "marsecli", *command, *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=_TIMEOUT,
-        check=False,
-    )
-
-
-def _finish(replay: subprocess.Popen) -> str:
-    try:
-        _, err = replay.communicate(timeout=_TIMEOUT)
-    finally:
-        replay.kill()
-    return err
+def _live(files, stream: str, *args):
+    return cli("live", "kinect", "--stream", stream, "--gp", files["gp"], "--json", *args)
 
 
 def test_replay_into_live_kinect_gives_the_offline_chain_then_stops(files, arm, tmp_path):
     """One replay, cut after 6 s of its 12: the swivel estimates and joint reference of the
     offline chain on the frames that came, a logged protective stop and a clean exit once the
     stream goes away, the recording re-ingested to the frames replayed."""
-    name = _name("run")
-    replay = _replay(files, name, "--duration", "6", "--linger", "0")
+    stream = name("kinect-run")
     log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
-    result = _live(files, name, "--duration", "20", "--out", log, "--record", record)
-    err = _finish(replay)
-    assert replay.returncode == 0, err
+    replay = (files["session"], "--stream", stream, "--duration", "6", "--linger", "0")
+    with replay_process(*replay) as finish:
+        result = _live(
+            files, stream, "--duration", "20", "--out", log, "--record", record,
+            "--timeout", WAIT_FOR_REPLAY,
+        )  # fmt: skip
+        replayed = finish()
+    assert replayed.returncode == 0, replayed.stderr
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
@@ -208,18 +186,18 @@ def test_a_stream_of_the_wrong_channel_count_is_refused_before_the_loop(files, t
     from marsecli.live.lsl import pylsl
 
     lsl = pylsl()
-    name = _name("bad")
-    bad = lsl.StreamOutlet(lsl.StreamInfo(name, "MoCap", 76, 15.0, "double64", "bad"))
+    stream = name("kinect-bad")
+    bad = lsl.StreamOutlet(lsl.StreamInfo(stream, "MoCap", 76, 15.0, "double64", "bad"))
     log = tmp_path / "live.h5"
-    result = _live(files, name, "--duration", "2", "--timeout", "10", "--out", log)
+    result = _live(files, stream, "--duration", "2", "--timeout", "10", "--out", log)
     assert_one_line_error(result, "has 76 channels; MoCap streams have 101")
     assert not log.exists()
     del bad
 
 
 def test_refusals(files, tmp_path):
-    name = _name("none")
-    assert_one_line_error(_live(files, name, "--controller", "mpc"), "not run live")
-    assert_one_line_error(_live(files, name, "--arm", "middle"), "right or left")
+    stream = name("kinect-none")
+    assert_one_line_error(_live(files, stream, "--controller", "mpc"), "not run live")
+    assert_one_line_error(_live(files, stream, "--arm", "middle"), "right or left")
     missing = tmp_path / "gp.h5"
-    assert_one_line_error(marse("live", "kinect", "--gp", missing), "train-gp")
+    assert_one_line_error(cli("live", "kinect", "--gp", missing), "train-gp")

@@ -1,76 +1,51 @@
 """The live mirror loop over LSL on this machine only (marsecli/live/lsl_api.cfg): the streaming
 reference against the offline one, ``marse replay`` into ``marse live mirror`` against
 ``simulate --trajectory mirror``, the recorded session re-ingested, a stream that stops, a
-stream of the wrong layout. Every subprocess has a timeout: a hang fails the test."""
+stream of the wrong layout. ``marse replay`` runs in a process of its own, and so does the
+live loop where the replay into it is compared with the offline trial (tests/live/conftest.py);
+the rest runs in this process."""
 
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from marsecli.ingest.myo import read_session, segment_windows
 from marsecli.io.artifacts import read_artifact
-from tests.cli.test_cli import assert_one_line_error, marse
+from marsecli.robot.arm import N_JOINTS
+from tests.cli.test_cli import assert_one_line_error
+from tests.live.conftest import WAIT_FOR_REPLAY, cli, marse_process, name, replay_process
 
 #: What the live reference may differ from the offline one by, rad: the zero-phase filter's
 #: backward pass cut 1 s after each sample (marsecli/live/mirror_stream.py), below half the
 #: 18-bit encoder's step (2.4e-5 rad).
 BOUND = 1e-5
-_TIMEOUT = 600  # s for any one command: the machine is shared
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
+    from marsecli.stages.emg import train
+    from marsecli.stages.myo import ingest_myo, synth_myo
+
     root = tmp_path_factory.mktemp("live")
     out = {"train": root / "train", "mirror": root / "mirror", "emg": root / "emg.h5"}
     out["model"] = root / "emg_cnn.h5"
-    steps = [
-        ("synth", "myo", "--script", "emg-training", "--repetitions", "2", "--out", out["train"]),
-        ("ingest", "myo", out["train"], "--out", out["emg"]),
-        ("train-emg", out["emg"], "--iterations", "100", "--out", out["model"]),
-        ("synth", "myo", "--script", "mirror", "--seed", "6", "--out", out["mirror"]),
-    ]
-    for args in steps:
-        result = marse(*args)
-        assert result.returncode == 0, result.stderr
+    subject = "subject-ch45"
+    synth_myo(out["train"], subject=subject, script="emg-training", seed=0, repetitions=2)
+    ingest_myo([out["train"]], out["emg"])
+    train(out["emg"], out["model"], iterations=100)
+    synth_myo(out["mirror"], subject=subject, script="mirror", seed=6)
     return out
 
 
 def _names(tag: str) -> tuple[str, ...]:
-    """Stream names of this test run only."""
-    prefix = f"t{os.getpid()}-{tag}"
-    return ("--myo-upper", f"{prefix}-upper", "--myo-fore", f"{prefix}-fore")
+    """Stream name options of this test run only."""
+    return ("--myo-upper", name(f"{tag}-upper"), "--myo-fore", name(f"{tag}-fore"))
 
 
-def _replay(session: Path, names: tuple[str, ...], *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "marsecli", "replay", str(session), "--as-lsl", *names, *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def _live(files, names, *args) -> subprocess.CompletedProcess:
-    command = ["live", "mirror", *names, "--emg", str(files["model"]), "--json", *map(str, args)]
-    return subprocess.run(
-        [sys.executable, "-m", "marsecli", *command],
-        capture_output=True,
-        text=True,
-        timeout=_TIMEOUT,
-        check=False,
-    )
-
-
-def _finish(replay: subprocess.Popen) -> str:
-    try:
-        _, err = replay.communicate(timeout=_TIMEOUT)
-    finally:
-        replay.kill()
-    return err
+def _live(files, names, *args, run=cli):
+    """``marse live mirror`` on the streams ``names`` (in this process unless ``run`` says)."""
+    return run("live", "mirror", *names, "--emg", files["model"], "--json", *args)
 
 
 def test_the_lsl_configuration_keeps_to_this_machine():
@@ -78,8 +53,8 @@ def test_the_lsl_configuration_keeps_to_this_machine():
 
     lsl = pylsl()
     assert os.environ["LSLAPICFG"] == str(CONFIG)
-    spec = StreamSpec(f"t{os.getpid()}-config", "Position", 7, 1000.0)
-    published = outlet(spec, "marse-test", [f"q{j}" for j in range(1, 8)], "rad")
+    spec = StreamSpec(name("config"), "Position", N_JOINTS, 1000.0)
+    published = outlet(spec, "marse-test", [f"q{j}" for j in range(1, N_JOINTS + 1)], "rad")
     stream = inlet(spec, 5.0)
     info = stream.info(5.0)
     assert info.session_id() == SESSION_ID  # the packaged file is the one liblsl read
@@ -89,7 +64,7 @@ def test_the_lsl_configuration_keeps_to_this_machine():
     wrong = StreamSpec(spec.name, "EMG", 8, 200.0)
     from marsecli.errors import InputError
 
-    with pytest.raises(InputError, match="has 7 channels; EMG streams have 8"):
+    with pytest.raises(InputError, match=f"has {N_JOINTS} channels; EMG streams have 8"):
         inlet(wrong, 5.0)
     del stream, published
 
@@ -126,21 +101,27 @@ def test_the_streaming_reference_is_the_offline_one(files, arm):
 
 
 def _compare(files, tmp_path, seconds: float) -> dict:
-    """Replay the mirror session into the live loop for ``seconds``; the live reference against
-    the supervised offline trial's, and the recording against the session."""
+    """Replay the mirror session into the live loop for ``seconds``, both commands in processes
+    of their own (the end-to-end proof); the live reference against the supervised offline
+    trial's, and the recording against the session."""
+    from marsecli.robot.arm import ets_marse
+    from marsecli.stages.trials import simulate
+
     names = _names(f"run{int(seconds)}")
-    replay = _replay(files["mirror"], names)
     log, record = tmp_path / "live.h5", tmp_path / "recorded"
-    result = _live(files, names, "--duration", seconds, "--out", log, "--record", record)
-    _finish(replay)
+    with replay_process(files["mirror"], *names) as finish:
+        result = _live(
+            files, names, "--duration", seconds, "--out", log, "--record", record,
+            run=marse_process,
+        )  # fmt: skip
+        finish()
     assert result.returncode == 0, result.stderr
     assert "protective stop" not in result.stderr and "Traceback" not in result.stderr
     trial = tmp_path / "offline.h5"
-    offline = marse(
-        "simulate", "--controller", "fxt-sta-ppc", "--trajectory", "mirror", "--supervisor",
-        "--recording", files["mirror"], "--emg", files["model"], "--out", trial,
+    simulate(
+        ets_marse(), trial, controller="fxt-sta-ppc", trajectory="mirror", supervised=True,
+        recording=files["mirror"], emg=files["model"],
     )  # fmt: skip
-    assert offline.returncode == 0, offline.stderr
     live = read_artifact(log, "marse.live/1")
     q_ref = live.data["q_ref"]
     assert len(q_ref) == round(seconds * 1000) + 1
@@ -176,10 +157,10 @@ def test_twenty_seconds_of_replay_into_live_mirror(files, tmp_path):
 
 def test_a_stream_that_stops_ends_in_a_protective_stop(files, tmp_path):
     names = _names("stop")
-    replay = _replay(files["mirror"], names, "--duration", "8", "--linger", "0")
     log = tmp_path / "live.h5"
-    result = _live(files, names, "--duration", "15", "--out", log)
-    _finish(replay)
+    with replay_process(files["mirror"], *names, "--duration", "8", "--linger", "0") as finish:
+        result = _live(files, names, "--duration", "15", "--out", log, "--timeout", WAIT_FOR_REPLAY)
+        finish()
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
@@ -205,7 +186,7 @@ def test_a_stream_of_the_wrong_layout_is_refused_before_the_loop(files, tmp_path
 
 
 def test_refusals(files, tmp_path):
-    assert_one_line_error(marse("replay", files["mirror"]), "--as-lsl")
+    assert_one_line_error(cli("replay", files["mirror"]), "--as-lsl")
     names = _names("none")
     result = _live(files, names, "--controller", "mpc", "--duration", "1")
     assert_one_line_error(result, "not run live")

@@ -1,0 +1,77 @@
+"""What the live tests share: stream names of this run only, the command line in this process
+(:func:`cli`), and ``marse`` in a process of its own with a timeout (a hang fails the test):
+``marse replay`` always (in this process its thread would wait on the interpreter lock the live
+loop holds while it spins), the live loop where a test proves the commands end to end."""
+
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from typer.testing import CliRunner
+
+from marsecli.cli import app
+
+#: Seconds any one command may take: the machine is shared.
+TIMEOUT = 600
+#: Seconds a live loop in this process waits for the replay's streams (``--timeout``): the
+#: replay's process is still importing marse when the loop starts.
+WAIT_FOR_REPLAY = 120
+
+
+@dataclass(frozen=True)
+class Ran:
+    """A command's exit status and output, from this process or another."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def name(tag: str) -> str:
+    """A stream name (or name prefix) of this test run only."""
+    return f"t{os.getpid()}-{tag}"
+
+
+def cli(*args) -> Ran:
+    """``marse ARGS`` in this process."""
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    return Ran(result.exit_code, result.stdout, result.stderr)
+
+
+def marse_process(*args) -> Ran:
+    """``marse ARGS`` in a process of its own."""
+    result = subprocess.run(
+        [sys.executable, "-m", "marsecli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        check=False,
+    )
+    return Ran(result.returncode, result.stdout, result.stderr)
+
+
+@contextmanager
+def replay_process(*args) -> Iterator[Callable[[], Ran]]:
+    """``marse replay ARGS --as-lsl`` in a process of its own while the block runs; the block
+    gets the call that waits for it to end."""
+    replay = subprocess.Popen(
+        [sys.executable, "-m", "marsecli", "replay", *map(str, args), "--as-lsl"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+    def finish() -> Ran:
+        out, err = replay.communicate(timeout=TIMEOUT)
+        return Ran(replay.returncode, out, err)
+
+    try:
+        yield finish
+    finally:
+        replay.kill()
+        replay.communicate()
