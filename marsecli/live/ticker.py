@@ -18,7 +18,10 @@ __all__ = ["FINISH_BINS_MS", "SPIN_NS", "Ticker"]
 
 #: Histogram edges of when a tick's output was published, ms after its slot opened (past 1: late).
 FINISH_BINS_MS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 5.0, np.inf)
-#: The loop wakes this long before a slot opens and spins the rest, ns.
+#: The loop wakes this long before a slot opens and spins the rest, ns. Not longer: a FIFO
+#: thread busy beyond the kernel's real-time budget (``sched_rt_runtime_us``) is stopped for the
+#: rest of the budget's period (measured: 0.8 ms of spin on top of a tick's 0.3 ms of work gives
+#: stalls of 50 ms; 0.3 ms none).
 SPIN_NS = 300_000
 
 
