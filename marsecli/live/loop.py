@@ -7,11 +7,13 @@ Two processes: the **planner** (:mod:`marsecli.live.planner`) reads the streams 
 feed and writes the reference rows into shared memory; the **loop** ticks at 1 kHz
 (:class:`~marsecli.live.ticker.Ticker`, which defines its deadline misses) from ``margin_s``
 after the reference's first row, kept free of what makes a tick late (:func:`_realtime`): on a
-core of its own, the planner on the others, under the FIFO real-time policy (else a nice of
-−10, else as it was: the summary says which), the collector frozen and paused. Each
-tick: the plant's reading, the supervised controller's step
-(:class:`~marsecli.safety.supervisor.Supervisor`), the plant's step, and every ``chunk``
-ticks the outlets. The reference trails the streams by the feed's delay (the mirror's
+core of its own, the planner on the others
+(:func:`~marsecli.live.ticker.keep_off_loop_core`; not ``marse replay``: on a loaded machine one
+core for it, the planner and the rest stalls the streams), under the FIFO real-time policy
+(else a nice of −10, else as it was: the summary says which), the collector frozen and paused.
+Each tick: the plant's reading, the supervised controller's step
+(:class:`~marsecli.safety.supervisor.Supervisor`), the plant's step, and every ``chunk`` ticks
+the outlets. The reference trails the streams by the feed's delay (the mirror's
 :func:`~marsecli.live.mirror_stream.delay_s`, 1.21 s; a Kinect frame period) plus the margin.
 Before the first tick the same controller, supervisor and plant run a few steps on copies
 (:func:`_warm_up`: Numba compiles on a first call).
@@ -49,7 +51,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
 from marsecli.live.planner import PlannerJob, SharedReference, Source, plan
-from marsecli.live.ticker import Ticker
+from marsecli.live.ticker import Ticker, keep_off_loop_core
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
@@ -146,9 +148,11 @@ def run_live(
         daemon=True,
     )
     planner.start()
-    loop_cpu = _pin(planner.pid)
+    cores = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    loop_cpu = keep_off_loop_core(planner.pid)
     summary: dict = {}
     try:
+        keep_off_loop_core()  # the outlets' threads, made before the loop takes its core, too
         _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
         timeout = settings.start_timeout_s + source.timeout
         log = _loop(
@@ -160,6 +164,8 @@ def run_live(
             loop_cpu,
         )
     finally:
+        if cores is not None:
+            os.sched_setaffinity(0, cores)
         stop.set()
         summary = _finished(planner, queue)
         shared.close(unlink=True)
@@ -267,7 +273,6 @@ def _loop(
     gc.collect()
     gc.freeze()  # what exists now is never scanned again
     gc.disable()
-    cores = os.sched_getaffinity(0)
     scheduling = _realtime(cpu)
     done = steps
     time.sleep(max(settings.margin_s, 0.0))
@@ -311,7 +316,7 @@ def _loop(
                 done = k + 1
                 break
     finally:
-        _normal(scheduling, cores)
+        _normal(scheduling)
         gc.enable()
         gc.unfreeze()
     if cause is None and runner.stop_at is not None:
@@ -340,19 +345,6 @@ def _fault(queue) -> str:
     return text
 
 
-def _pin(planner: int) -> int | None:
-    """The loop's core (the last this process may use) and the planner's (the others), so that
-    neither waits on the other's; None where there is one core or the system refuses."""
-    try:
-        cores = sorted(os.sched_getaffinity(0))
-        if len(cores) < 2:
-            return None
-        os.sched_setaffinity(planner, cores[:-1])
-    except (OSError, AttributeError):
-        return None
-    return cores[-1]
-
-
 def _realtime(cpu: int | None) -> str:
     """Move this thread (the loop) onto ``cpu`` and raise its priority as far as the system
     allows: the FIFO real-time policy (root or CAP_SYS_NICE; the loop then preempts the
@@ -372,10 +364,8 @@ def _realtime(cpu: int | None) -> str:
     return "nice -10"
 
 
-def _normal(scheduling: str, cores: set[int]) -> None:
-    """Undo :func:`_realtime`: this thread back on ``cores`` at its priority."""
-    with contextlib.suppress(OSError):
-        os.sched_setaffinity(0, cores)
+def _normal(scheduling: str) -> None:
+    """Undo :func:`_realtime`'s priority (:func:`run_live` gives the cores back)."""
     with contextlib.suppress(PermissionError, OSError, AttributeError):
         if scheduling == "fifo":
             os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

@@ -10,11 +10,12 @@ delays the next ones' starts, never their slots: lateness is measured against th
 a stall counts once for every slot it overruns.
 """
 
+import os
 import time
 
 import numpy as np
 
-__all__ = ["FINISH_BINS_MS", "SPIN_NS", "Ticker"]
+__all__ = ["FINISH_BINS_MS", "SPIN_NS", "Ticker", "keep_off_loop_core", "loop_core"]
 
 #: Histogram edges of when a tick's output was published, ms after its slot opened (past 1: late).
 FINISH_BINS_MS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 5.0, np.inf)
@@ -23,6 +24,30 @@ FINISH_BINS_MS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 5.0, np.inf)
 #: rest of the budget's period (measured: 0.8 ms of spin on top of a tick's 0.3 ms of work gives
 #: stalls of 50 ms; 0.3 ms none).
 SPIN_NS = 300_000
+
+
+def loop_core() -> int | None:
+    """The core the 1 kHz loop ticks on: the last this process may use; None where it may use
+    only one (or the system does not say)."""
+    try:
+        cores = sorted(os.sched_getaffinity(0))
+    except (OSError, AttributeError):
+        return None
+    return cores[-1] if len(cores) > 1 else None
+
+
+def keep_off_loop_core(pid: int = 0) -> int | None:
+    """Keep process ``pid`` (0: this thread) off :func:`loop_core`, so that its work never
+    delays a tick (the planner; the threads liblsl starts in the loop's process); the loop's
+    core, or None where there is none or the system refuses."""
+    core = loop_core()
+    if core is None:
+        return None
+    try:
+        os.sched_setaffinity(pid, os.sched_getaffinity(0) - {core})
+    except OSError:
+        return None
+    return core
 
 
 class Ticker:
