@@ -1,7 +1,8 @@
-"""What the live tests share: stream names of this run only, the command line in this process
-(:func:`cli`), and ``marse`` in a process of its own with a timeout (a hang fails the test):
-``marse replay`` always (in this process its thread would wait on the interpreter lock the live
-loop holds while it spins), the live loop where a test proves the commands end to end."""
+"""What the live tests share (the command line in this process is
+:func:`tests.cli.test_cli.marse`): stream names of this run only, and ``marse`` in a process of
+its own with a timeout (a hang fails the test): ``marse replay`` always (in this process its
+thread would wait on the interpreter lock the live loop holds while it spins), the live loop
+where a test proves the commands end to end."""
 
 import os
 import subprocess
@@ -9,10 +10,6 @@ import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-
-from typer.testing import CliRunner
-
-from marsecli.cli import app
 
 #: Seconds any one command may take: the machine is shared.
 TIMEOUT = 600
@@ -33,14 +30,6 @@ class Ran:
 def name(tag: str) -> str:
     """A stream name (or name prefix) of this test run only."""
     return f"t{os.getpid()}-{tag}"
-
-
-def cli(*args) -> Ran:
-    """``marse ARGS`` in this process."""
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    if result.exception is not None and not isinstance(result.exception, SystemExit):
-        raise result.exception
-    return Ran(result.exit_code, result.stdout, result.stderr)
 
 
 def marse_process(*args) -> Ran:

@@ -12,8 +12,8 @@ from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import read_kinect
 from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
-from tests.cli.test_cli import assert_one_line_error
-from tests.live.conftest import WAIT_FOR_REPLAY, cli, name, replay_process
+from tests.cli.test_cli import assert_one_line_error, marse
+from tests.live.conftest import WAIT_FOR_REPLAY, name, replay_process
 
 #: What the live swivel angles and joints may differ from the offline chain's by, rad: both
 #: compute the same frames with the same functions, so only the GP's batched products differ
@@ -130,7 +130,7 @@ def test_a_wrong_label_is_refused():
 
 
 def _live(files, stream: str, *args):
-    return cli("live", "kinect", "--stream", stream, "--gp", files["gp"], "--json", *args)
+    return marse("live", "kinect", "--stream", stream, "--gp", files["gp"], "--json", *args)
 
 
 def test_replay_into_live_kinect_gives_the_offline_chain_then_stops(files, arm, tmp_path):
@@ -200,4 +200,4 @@ def test_refusals(files, tmp_path):
     assert_one_line_error(_live(files, stream, "--controller", "mpc"), "not run live")
     assert_one_line_error(_live(files, stream, "--arm", "middle"), "right or left")
     missing = tmp_path / "gp.h5"
-    assert_one_line_error(cli("live", "kinect", "--gp", missing), "train-gp")
+    assert_one_line_error(marse("live", "kinect", "--gp", missing), "train-gp")

@@ -13,8 +13,8 @@ import pytest
 from marsecli.ingest.myo import read_session, segment_windows
 from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
-from tests.cli.test_cli import assert_one_line_error
-from tests.live.conftest import WAIT_FOR_REPLAY, cli, marse_process, name, replay_process
+from tests.cli.test_cli import assert_one_line_error, marse
+from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process
 
 #: What the live reference may differ from the offline one by, rad: the zero-phase filter's
 #: backward pass cut 1 s after each sample (marsecli/live/mirror_stream.py), below half the
@@ -43,7 +43,7 @@ def _names(tag: str) -> tuple[str, ...]:
     return ("--myo-upper", name(f"{tag}-upper"), "--myo-fore", name(f"{tag}-fore"))
 
 
-def _live(files, names, *args, run=cli):
+def _live(files, names, *args, run=marse):
     """``marse live mirror`` on the streams ``names`` (in this process unless ``run`` says)."""
     return run("live", "mirror", *names, "--emg", files["model"], "--json", *args)
 
@@ -186,7 +186,7 @@ def test_a_stream_of_the_wrong_layout_is_refused_before_the_loop(files, tmp_path
 
 
 def test_refusals(files, tmp_path):
-    assert_one_line_error(cli("replay", files["mirror"]), "--as-lsl")
+    assert_one_line_error(marse("replay", files["mirror"]), "--as-lsl")
     names = _names("none")
     result = _live(files, names, "--controller", "mpc", "--duration", "1")
     assert_one_line_error(result, "not run live")
