@@ -32,6 +32,11 @@ class ControlLoop(Protocol):
     """What a trial runs once per period (:func:`~marsecli.sim.trial.run_trial`): a controller,
     or a wrapper around one."""
 
+    brakes: NDArray | None = None
+    """The holding brakes the plant is to engage (7,) bool: one array for the whole trial,
+    read after ``reset`` and updated in place by ``step``; None: never any (a controller never
+    brakes; a safety supervisor does)."""
+
     def reset(self, steps: int) -> None:
         """Start a trial of ``steps`` periods: state, counts and signal rows back to the start."""
         ...

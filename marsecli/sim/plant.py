@@ -52,6 +52,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 from marsecli.settings import bounded
 from marsecli.sim import drive, rk4
 from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
@@ -85,8 +86,8 @@ class PlantSettings:
         """The plant as the nominal model sees it (given the nominal model): no friction, lag,
         delay or sensor noise, and a 40-bit encoder."""
         return cls(
-            coulomb=(0.0,) * 7,
-            viscous=(0.0,) * 7,
+            coulomb=(0.0,) * N_JOINTS,
+            viscous=(0.0,) * N_JOINTS,
             actuator_lag=0.0,
             encoder_bits=40,
             velocity_noise=0.0,
@@ -101,8 +102,8 @@ class PlantSettings:
                 "plant: current_bandwidth (Hz) and torque_slew_share (of the torque range per "
                 "ms) must be >= 0; 0 leaves the drive ideal"
             )
-        if len(self.coulomb) != 7 or len(self.viscous) != 7:
-            raise InputError("plant: coulomb and viscous friction need 7 values each")
+        if len(self.coulomb) != N_JOINTS or len(self.viscous) != N_JOINTS:
+            raise InputError(f"plant: coulomb and viscous friction need {N_JOINTS} values each")
 
 
 class Plant:
@@ -132,9 +133,9 @@ class Plant:
         self._drive = bandwidth > 0 or share > 0  # the current loop and slew (module docstring)
         self._loop = 1.0 / (2 * np.pi * bandwidth) if bandwidth > 0 else 0.0  # T_c, s
         span = (self.torque_max - self.torque_min) / 1e-3  # the range per ms, in N m/s
-        self._slew = share * span if share > 0 else np.full(7, np.inf)
-        inv_stribeck = np.full(7, 1.0 / settings.stribeck_velocity)
-        self._friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
+        self._slew = share * span if share > 0 else np.full(N_JOINTS, np.inf)
+        inv_stribeck = np.full(N_JOINTS, 1.0 / settings.stribeck_velocity)
+        friction = np.stack([settings.coulomb, settings.viscous, inv_stribeck])
         self._limits = np.stack([self.torque_min, self.torque_max])
         self.faults = FaultSchedule(faults, self.torque_min, self.torque_max) if faults else None
         self._inertias = None  # the nominal link inertias, kept when a mismatch changes them
@@ -143,33 +144,46 @@ class Plant:
             self.data = self.model.createData()
             self._inertias = [pin.Inertia(i) for i in model.inertias]
         self._holding = settings.brake_share * np.maximum(-self.torque_min, self.torque_max)
-        self._zero = np.zeros(7)
-        stages = np.empty((4, 3, 7))  # (q, v, net torque) of each RK4 stage
-        self._stages = [(s, *s) for s in stages]  # each buffer with its rows, viewed once
-        torques = np.empty((3, 7))  # applied torque at a step's start, middle and end
-        self._torques = (torques, *torques)
+        self._zero = np.zeros(N_JOINTS)
+        # the arrays of the compiled step (marsecli.sim.rk4), allocated once: the state, the
+        # RK4 stages, the applied torques with the friction, and their views used per step
+        self._state = np.zeros((4, N_JOINTS))  # q, v, motor torque, current-loop torque
+        self.q, self.v, self.tau, self.current = self._state
+        self._rk4 = np.empty((4, 4, N_JOINTS))  # (q, v, net torque, acceleration) per stage
+        self._stage_views = [(s[0], s[1], s[2]) for s in self._rk4]
+        self._forces = np.empty((6, N_JOINTS))
+        self._forces[3:] = friction
+        self._applied = self._forces[:3]  # at a step's start, middle and end
+        # the readings on the bus: a ring of delay + 1 (q, v), the oldest at ``_oldest``
+        self._reads = np.zeros((settings.delay + 1, 2, N_JOINTS))
+        self._scratch = np.empty((2, N_JOINTS))  # a reading the bus may not deliver
+        self._wearer = settings.wearer_force != 0.0
+        self._external = np.zeros(N_JOINTS)  # the wearer's torque of the period
 
     def reset(self, q: NDArray, v: NDArray | None = None) -> None:
         """Start at rest (or at velocity ``v``) with zero motor torque."""
-        self.q = np.asarray(q, float).copy()
-        self.v = np.zeros(7) if v is None else np.asarray(v, float).copy()
-        self.tau = np.zeros(7)
-        self.current = np.zeros(7)  # the current loop's torque (the drive model only)
+        self._state[0] = q
+        self._state[1:] = 0.0
+        if v is not None:
+            self._state[1] = v
         self.t = 0.0
         self.rng = np.random.default_rng(self.settings.seed)
-        self._noise = np.empty((0, 7))  # velocity noise, drawn in blocks (the same stream)
+        self._noise = np.empty((0, N_JOINTS))  # velocity noise, drawn in blocks (one stream)
         self._drawn = 0  # rows of the block used
-        quantised, _ = rk4.sense(self.q, self.q, self._resolution, self.dt, self._zero)
-        self._history = [(quantised, np.zeros(7), 0)] * (self.settings.delay + 1)
-        self._last_quantised = quantised
+        self._last = self.q.copy()  # the encoder's last reading, delivered or not
+        rk4.sense(self.q, self._last, self._resolution, self.dt, self._zero, self._scratch)
+        self._reads[:, 0], self._reads[:, 1] = self._last, 0.0
+        self._sequence = [0] * (self.settings.delay + 1)  # each reading's packet number
+        self._oldest = 0
         self._packets = 0
         self._stuck: dict[int, float] = {}
-        self._lock = np.full(7, np.nan)  # where each engaged brake holds its joint
+        self._lock = np.full(N_JOINTS, np.nan)  # where each engaged brake holds its joint
         if self._inertias is not None:
-            scaled_inertias(self.model, self._inertias, np.ones(7))
+            scaled_inertias(self.model, self._inertias, np.ones(N_JOINTS))
 
     def wearer_torque(self, q: NDArray, t: float) -> NDArray:
-        """Joint torques of the wearer's force at the forearm (+z₀)."""
+        """Joint torques of the wearer's force at the forearm (+z₀), in an array of the plant's
+        that the next call overwrites."""
         if self.settings.wearer_force == 0.0:
             return self._zero
         s = self.settings
@@ -177,28 +191,28 @@ class Plant:
         pin.computeJointJacobians(self.model, self.data, q)  # kinematics and every joint's J
         jac = pin.getJointJacobian(self.model, self.data, self._forearm, pin.LOCAL_WORLD_ALIGNED)
         r = self.data.oMi[self._forearm].rotation @ self._lever  # joint origin → forearm COM
-        # τ = J_pᵀ f with J_p = J_lin − [r]× J_ang the COM's Jacobian and f = (0, 0, F):
-        # J_pᵀ f = F (J_lin,z + r_y J_ang,x − r_x J_ang,y).
-        return force * (jac[2] + r[1] * jac[3] - r[0] * jac[4])
+        rk4.wearer(force, jac, r, self._external)  # τ = J_pᵀ f, f = (0, 0, F) at the COM
+        return self._external
 
     def apply(self, tau_cmd: NDArray, brakes: NDArray | None = None) -> None:
         """Advance one period under the commanded torque ``tau_cmd`` (7,), N m, with the
         holding brakes of the joints flagged in ``brakes`` (7,) engaged."""
-        h, friction, zero = self._h, self._friction, self._zero
-        model, data = self.model, self.data
-        external = self.wearer_torque(self.q, self.t)  # held over the period, like the command
+        h, model, data = self._h, self.model, self.data
+        state, stages, forces, applied = self._state, self._rk4, self._forces, self._applied
+        # held over the period, like the command
+        external = self.wearer_torque(self.q, self.t) if self._wearer else self._zero
         limits = self._limits
-        if self.faults is not None:
-            tau_cmd = self.faults.delivered(tau_cmd, self.t)
-            external = external + self.faults.wearer(self.t)
-            limits = self.faults.limits(self.t)
-            scale = self.faults.mass_scale(self.t)
+        faults = self.faults
+        if faults is not None:
+            tau_cmd = faults.delivered(tau_cmd, self.t)
+            external = external + faults.wearer(self.t)
+            limits = faults.limits(self.t)
+            scale = faults.mass_scale(self.t)
             if scale is not None:
                 scaled_inertias(model, self._inertias, scale)
-        (s1, _, _, net1), (s2, q2, v2, net2), (s3, q3, v3, net3), (s4, q4, v4, net4) = self._stages
-        applied, start, middle, end = self._torques
-        q, v = self.q, self.v  # advanced in place
+        (q1, v1, net1), (q2, v2, net2), (q3, v3, net3), (q4, v4, net4) = self._stage_views
         braked = brakes is not None and brakes.any()
+        aba, stage = pin.aba, rk4.stage
         for _ in range(self.settings.substeps):
             if self._drive:
                 drive.torques(
@@ -216,37 +230,44 @@ class Plant:
             else:
                 rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
             if braked:
-                applied += self._brake(brakes, start)
-            rk4.stage(q, v, zero, zero, 0.0, start, friction, s1)
-            a1 = pin.aba(model, data, q, v, net1)
-            rk4.stage(q, v, v, a1, 0.5 * h, middle, friction, s2)
-            a2 = pin.aba(model, data, q2, v2, net2)
-            rk4.stage(q, v, v2, a2, 0.5 * h, middle, friction, s3)
-            a3 = pin.aba(model, data, q3, v3, net3)
-            rk4.stage(q, v, v3, a3, h, end, friction, s4)
-            a4 = pin.aba(model, data, q4, v4, net4)
-            if not rk4.combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
+                applied += self._brake(brakes, forces[0])
+            rk4.first(state, stages, forces)
+            stage(state, stages, forces, aba(model, data, q1, v1, net1), 1, 0.5 * h)
+            stage(state, stages, forces, aba(model, data, q2, v2, net2), 2, 0.5 * h)
+            stage(state, stages, forces, aba(model, data, q3, v3, net3), 3, h)
+            if not rk4.combine(state, stages, aba(model, data, q4, v4, net4), h):
                 raise FloatingPointError("the plant state diverged")
             self.t += h
         if self._drawn == len(self._noise):
-            self._noise = self.rng.normal(0.0, self.settings.velocity_noise, (1000, 7))
+            self._noise = self.rng.normal(0.0, self.settings.velocity_noise, (1000, N_JOINTS))
             self._drawn = 0
         noise = self._noise[self._drawn]
         self._drawn += 1
-        if self.faults is None:
-            reading = rk4.sense(self.q, self._last_quantised, self._resolution, self.dt, noise)
+        oldest = self._oldest
+        if faults is None:  # the reading replaces the oldest on the bus
+            rk4.sense(self.q, self._last, self._resolution, self.dt, noise, self._reads[oldest])
+            self._packets += 1
+            self._sequence[oldest] = self._packets
         else:
-            q = self.q + self.faults.spike(self.t, self.dt)
-            stuck = self.faults.frozen(self.t)
-            self._stuck = {j: self._stuck.get(j, self._last_quantised[j]) for j in stuck}
-            q[list(self._stuck)] = list(self._stuck.values())
-            reading = rk4.sense(q, self._last_quantised, self._resolution, self.dt, noise)
-        self._last_quantised = reading[0]  # the sensors sample on; the bus may not deliver
-        if self.faults is not None and self.faults.dropped(self.t):
-            self._history = [*self._history[1:], self._history[-1]]  # no packet: it stays
+            self._faulty_reading(faults, noise, oldest)
+        self._oldest = (oldest + 1) % len(self._sequence)
+
+    def _faulty_reading(self, faults: FaultSchedule, noise: NDArray, oldest: int) -> None:
+        """The sensors' reading under the faults (spikes, frozen encoders) into the bus's slot
+        ``oldest``, or, when no packet comes, the newest reading repeated there."""
+        q = self.q + faults.spike(self.t, self.dt)
+        stuck = faults.frozen(self.t)
+        self._stuck = {j: self._stuck.get(j, self._last[j]) for j in stuck}
+        q[list(self._stuck)] = list(self._stuck.values())
+        rk4.sense(q, self._last, self._resolution, self.dt, noise, self._scratch)
+        if faults.dropped(self.t):  # no packet: the newest reading stays, with its number
+            newest = oldest - 1
+            self._reads[oldest] = self._reads[newest]
+            self._sequence[oldest] = self._sequence[newest]
         else:
             self._packets += 1
-            self._history = [*self._history[1:], (*reading, self._packets)]
+            self._reads[oldest] = self._scratch
+            self._sequence[oldest] = self._packets
 
     def _brake(self, engaged: NDArray, torque: NDArray) -> NDArray:
         """The engaged brakes' torque (7,) over the coming step: what stops each braked joint
@@ -258,7 +279,7 @@ class Plant:
         self._lock[fresh] = self.q[fresh]
         self._lock[~engaged] = np.nan
         q, v, h = self.q, self.v, self._h
-        c, b, inv_s = self._friction
+        c, b, inv_s = self._forces[3:]
         free = pin.aba(self.model, self.data, q, v, torque - c * np.tanh(v * inv_s) - b * v)
         minv = pin.computeMinverse(self.model, self.data, q)
         wanted = -v[joints] / h - (q[joints] - self._lock[joints]) / h**2 - free[joints]
@@ -276,26 +297,33 @@ class Plant:
             slipping |= beyond
             brake[beyond] = np.clip(brake[beyond], -most[beyond], most[beyond])
         self._lock[joints[slipping]] = q[joints[slipping]]
-        out = np.zeros(7)
+        out = np.zeros(N_JOINTS)
         out[joints] = brake
         return out
 
     def measure(self) -> tuple[NDArray, NDArray]:
         """Measured (q, v), ``delay`` periods old."""
-        q, v, _ = self._history[0]
+        q, v = self._reads[self._oldest]
         return q.copy(), v.copy()
+
+    @property
+    def state(self) -> NDArray:
+        """(4, 7): q, v, the delivered motor torque and the current loop's torque, updated in
+        place by :meth:`apply` (the rows are :attr:`q`, :attr:`v`, :attr:`tau`,
+        :attr:`current`)."""
+        return self._state
 
     @property
     def sequence(self) -> int:
         """The packet counter of the reading :meth:`measure` returns."""
-        return self._history[0][2]
+        return self._sequence[self._oldest]
 
 
 def energy_drift(model: pin.Model, q0: NDArray, seconds: float, dt: float, substeps: int) -> float:
     """Relative drift of the total energy of the unforced, frictionless arm integrated as the
     plant integrates it (RK4, ``substeps`` per ``dt``) over ``seconds``."""
     data = model.createData()
-    zero = np.zeros(7)
+    zero = np.zeros(N_JOINTS)
 
     def energy(q, v):
         return pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(

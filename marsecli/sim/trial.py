@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
 from marsecli.control.protocol import ControlLoop
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.supervisor import Event
 from marsecli.sim.build import Trial
 from marsecli.sim.plant import Plant
@@ -55,20 +56,21 @@ def run_trial(
     plant.reset(q0, v0)
     n = steps
     controller.reset(n)
-    brakes = getattr(controller, "brakes", None)  # a supervisor's brake commands
-    rows = np.zeros((n, 6, 7))  # q, dq, q_meas, dq_meas, tau_cmd, tau per step
+    brakes = controller.brakes
+    rows = np.zeros((n, 6, N_JOINTS))  # q, dq, q_meas, dq_meas, tau_cmd, tau per step
     step_time = np.zeros(n)
     diverged = False
     done = n
-    clock = time.perf_counter
+    clock, step = time.perf_counter, controller.step
+    measure, apply, state = plant.measure, plant.apply, plant.state
     for k in range(n):
-        q_meas, dq_meas = plant.measure()
+        q_meas, dq_meas = measure()
         start = clock()
-        tau_cmd = controller.step(k, q_meas, dq_meas)
+        tau_cmd = step(k, q_meas, dq_meas)
         step_time[k] = clock() - start
-        record(rows[k], plant.q, plant.v, q_meas, dq_meas, tau_cmd, plant.tau)
+        record(rows[k], state, q_meas, dq_meas, tau_cmd)
         try:
-            plant.apply(tau_cmd, brakes)
+            apply(tau_cmd, brakes)
         except FloatingPointError:
             diverged, done = True, k + 1
             break
@@ -94,8 +96,9 @@ def run_trial(
 
 
 @njit(cache=True)
-def record(row, q, dq, q_meas, dq_meas, tau_cmd, tau):
-    """One step's states and torques into ``row`` (6, n)."""
-    for i in range(q.size):
-        row[0, i], row[1, i], row[2, i] = q[i], dq[i], q_meas[i]
-        row[3, i], row[4, i], row[5, i] = dq_meas[i], tau_cmd[i], tau[i]
+def record(row, state, q_meas, dq_meas, tau_cmd):
+    """One step into ``row`` (6, n): the true q, q̇ and delivered torque from the plant's
+    ``state`` (:attr:`~marsecli.sim.plant.Plant.state`), the reading and the command."""
+    for i in range(tau_cmd.size):
+        row[0, i], row[1, i], row[2, i] = state[0, i], state[1, i], q_meas[i]
+        row[3, i], row[4, i], row[5, i] = dq_meas[i], tau_cmd[i], state[2, i]

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from marsecli.control.fixed_time import REAL_TIME
+from marsecli.control.protocol import ControlLoop
 from marsecli.control.registry import ControllerSpec, make_controller
 from marsecli.errors import InputError
 from marsecli.robot.arm import ets_marse
@@ -23,7 +24,7 @@ from marsecli.sim.trial import run, run_trial
 ARM = ets_marse()
 
 
-class Faulty:
+class Faulty(ControlLoop):
     """A working controller whose torque a fault replaces from ``start`` on (a test double of a
     failing controller: NaN, or a runaway torque on one joint)."""
 
