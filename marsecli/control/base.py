@@ -12,7 +12,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import mass_matrix
 
 __all__ = [
@@ -35,8 +35,9 @@ class Reference:
     dt: float
 
     def __post_init__(self) -> None:
-        if not (self.q.shape == self.dq.shape == self.ddq.shape and self.q.shape[1:] == (7,)):
-            raise InputError("a reference needs q, dq, ddq of the same shape (T, 7)")
+        shape = self.q.shape
+        if not (shape == self.dq.shape == self.ddq.shape and shape[1:] == (N_JOINTS,)):
+            raise InputError(f"a reference needs q, dq, ddq of the same shape (T, {N_JOINTS})")
 
     def at(self, k: int) -> tuple[NDArray, NDArray, NDArray]:
         """The reference at step ``k`` (held at its last sample afterwards)."""
@@ -48,7 +49,7 @@ class Reference:
         return Reference(self.q[:steps], self.dq[:steps], self.ddq[:steps], self.dt)
 
 
-def double_integrator(n: int = 7) -> tuple[NDArray, NDArray]:
+def double_integrator(n: int = N_JOINTS) -> tuple[NDArray, NDArray]:
     """A and B of (3.60) for n joints: z = [q, q̇]."""
     a = np.zeros((2 * n, 2 * n))
     a[:n, n:] = np.eye(n)
@@ -95,7 +96,7 @@ class SignalLog:
     names: tuple[str, ...]
 
     def _record(self, steps: int) -> None:
-        self.log = np.zeros((steps, len(self.names), 7))
+        self.log = np.zeros((steps, len(self.names), N_JOINTS))
 
     def signals(self, steps: int) -> dict[str, NDArray]:
         """The signals of the first ``steps`` steps by name, each (steps, 7)."""

@@ -41,7 +41,7 @@ from marsecli.disturbance.prediction import LearnedPrediction
 from marsecli.errors import InputError
 from marsecli.io.artifacts import require
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 
 __all__ = [
     "ControlSettings",
@@ -265,8 +265,23 @@ class MpcController(SignalLog, Controller):
         n = self.problem.horizon
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
         self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
-        self._z0 = np.empty((7, 2))
-        self._limits = np.stack(self.torque_limits)
+        self._z0 = np.empty((N_JOINTS, 2))
+        self._window = n + 1  # the reference's samples over the horizon
+        limits = np.stack(self.torque_limits)
+        sliding = self.sliding
+        self._ism = (  # the ISM's arguments of kernels.ism_command that stay over a trial
+            None
+            if sliding is None
+            else (
+                sliding.state,
+                sliding.gains.table,
+                sliding.dt,
+                sliding.implicit,
+                self._lag,
+                self._horizon,
+                limits,
+            )
+        )
         self.names = (
             ("v_mpc", "mpc_status", "nu")
             if self.sliding is None
@@ -292,7 +307,7 @@ class MpcController(SignalLog, Controller):
             q, dq = self.observer.estimate(q)
         z0 = self._z0
         z0[:, 0], z0[:, 1] = q, dq
-        zd = self._zd[k : k + self.problem.horizon + 1]
+        zd = self._zd[k : k + self._window]
         if self.learned is None:
             solution = self.mpc.solve(z0, zd, relax=True)
         else:
@@ -318,24 +333,7 @@ class MpcController(SignalLog, Controller):
         if not self._started:
             self.sliding.reset(dq - dq_d, self._start)
             self._started = True
-        sliding = self.sliding
-        tau = kernels.ism_command(
-            tau,
-            mass,
-            v_mpc,
-            dq,
-            dq_d,
-            ddq_d,
-            sliding.state,
-            sliding.gains.table,
-            sliding.dt,
-            sliding.implicit,
-            self._lag,
-            self._horizon,
-            self._limits,
-            code,
-            row,
-        )
+        tau = kernels.ism_command(tau, mass, v_mpc, dq, dq_d, ddq_d, *self._ism, code, row)
         if self.observer is not None:
             self.observer.record(row[4])
         return tau

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["JointObserver", "ObserverSettings", "observer_matrices"]
 
@@ -93,9 +94,9 @@ class JointObserver:
     def __init__(self, settings: ObserverSettings, dt: float) -> None:
         self.settings, self.dt = settings, dt
         self.f, self.g, self.gain = observer_matrices(settings, dt)
-        self.prior = np.zeros((7, 4))
-        self.now = np.zeros((7, 4))
-        self.sent = np.zeros((settings.delay + 1, 7))  # ν_{k−δ}, …, ν_{k−1}, then ν_k
+        self.prior = np.zeros((N_JOINTS, 4))
+        self.now = np.zeros((N_JOINTS, 4))
+        self.sent = np.zeros((settings.delay + 1, N_JOINTS))  # ν_{k−δ}, …, ν_{k−1}, then ν_k
         self._fresh = True
 
     def reset(self, q: NDArray, v: NDArray, a: NDArray) -> None:

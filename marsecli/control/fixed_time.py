@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog
 from marsecli.control.protocol import Controller, WithoutSolver
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = [
     "EDGE",
@@ -80,8 +81,8 @@ class FixedTimeSettings:
         if self.lam1 <= 0 or self.lam2 <= 0 or not 0 < self.delta < 1 or self.p <= 1:
             raise InputError("(5.48), (5.53), (5.57) need lam1, lam2 > 0, 0 < delta < 1, p > 1")
         gains = [np.asarray(k, float) for k in (self.k1, self.k2, self.k3)]
-        if any(g.shape != (7,) or np.any(g <= 0) for g in gains):
-            raise InputError("K1, K2 and K3 need 7 positive values each")
+        if any(g.shape != (N_JOINTS,) or np.any(g <= 0) for g in gains):
+            raise InputError(f"K1, K2 and K3 need {N_JOINTS} positive values each")
 
     @property
     def table(self) -> NDArray:
@@ -178,7 +179,7 @@ class FixedTimeController(SignalLog, WithoutSolver, Controller):
             [s.eta0, s.eta_inf, s.l, s.lam1, s.lam2, s.alpha1, s.alpha2, s.delta, s.p]
         )
         self._gains = s.table
-        self._integral = np.zeros(7)
+        self._integral = np.zeros(N_JOINTS)
 
     def reset(self, steps: int) -> None:
         """Restart the funnel's clock and the super-twisting integral; room for ``steps``."""
@@ -223,8 +224,8 @@ def reaching_bound(settings: FixedTimeSettings, w: NDArray, w0: NDArray) -> NDAr
     required. (A negative bracket, which (5.56) allows for some gains, is reported as computed.)"""
     k1, k2, k3 = settings.table
     w, w0 = (
-        np.broadcast_to(np.asarray(w, float), (7,)),
-        np.broadcast_to(np.asarray(w0, float), (7,)),
+        np.broadcast_to(np.asarray(w, float), (N_JOINTS,)),
+        np.broadcast_to(np.asarray(w0, float), (N_JOINTS,)),
     )
     if np.any(k3 <= w):
         raise InputError("(5.56) needs K3 > W on every joint")

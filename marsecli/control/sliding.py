@@ -82,6 +82,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = [
     "DISCRETISATIONS",
@@ -106,14 +107,14 @@ class ErlGains:
     """k (rad/s²), δ ∈ [0, 1], α > 0 and p > 0 of the exponential reaching law (3.67), per joint."""
 
     k: tuple[float, ...]
-    delta: tuple[float, ...] = (0.1,) * 7
-    alpha: tuple[float, ...] = (20.0,) * 7
-    p: tuple[float, ...] = (1.0,) * 7
+    delta: tuple[float, ...] = (0.1,) * N_JOINTS
+    alpha: tuple[float, ...] = (20.0,) * N_JOINTS
+    p: tuple[float, ...] = (1.0,) * N_JOINTS
 
     def __post_init__(self) -> None:
         arrays = [np.asarray(x, float) for x in (self.k, self.delta, self.alpha, self.p)]
-        if any(a.shape != (7,) for a in arrays):
-            raise InputError("reaching-law gains need 7 values each")
+        if any(a.shape != (N_JOINTS,) for a in arrays):
+            raise InputError(f"reaching-law gains need {N_JOINTS} values each")
         k, delta, alpha, p = arrays
         if (
             np.any(k <= 0)
@@ -268,7 +269,7 @@ class IntegralSlidingMode:
         self.implicit = check_discretisation(discretisation)
         self.lag = lag
         self.horizon = dt if horizon is None else horizon
-        self.state = np.zeros((4, 7))
+        self.state = np.zeros((4, N_JOINTS))
 
     def reset(self, de0: NDArray, delivered: NDArray | None = None) -> None:
         """Start with ς(0) = 0: the surface measures departure from the nominal closed loop;

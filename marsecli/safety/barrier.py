@@ -7,6 +7,7 @@ import numpy as np
 import quadprog
 from numpy.typing import NDArray
 
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.events import EventLog
 from marsecli.safety.settings import SafeLimits
 
@@ -21,7 +22,7 @@ class Barrier:
 
     def __init__(self, limits: SafeLimits, rate: float) -> None:
         self.limits, self.rate = limits, rate
-        self._eye = np.eye(7)
+        self._eye = np.eye(N_JOINTS)
 
     def limit(
         self,

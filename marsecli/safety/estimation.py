@@ -9,6 +9,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.events import EventLog
 from marsecli.safety.settings import SafeLimits, SafetySettings
 
@@ -41,14 +42,14 @@ class StateEstimator:
         self._packet = None
         self.missing = 0
         self._last = None  # the previous reading, for the frozen-encoder count
-        self.same = np.zeros(7, int)
-        self._stuck = np.zeros(7, bool)
+        self.same = np.zeros(N_JOINTS, int)
+        self._stuck = np.zeros(N_JOINTS, bool)
         self._since = self.reference.q[0].copy()  # the reference when each reading last changed
-        self.replaced = np.zeros(7, int)
-        self._age = np.zeros(7, int)
+        self.replaced = np.zeros(N_JOINTS, int)
+        self._age = np.zeros(N_JOINTS, int)
         self._predicted: tuple[NDArray, NDArray] | None = None
-        self._motor = np.zeros(7)  # the drives' torque, as the lag makes it
-        self._delivered = [np.zeros(7)] * (self.settings.delay_periods + 1)
+        self._motor = np.zeros(N_JOINTS)  # the drives' torque, as the lag makes it
+        self._delivered = [np.zeros(N_JOINTS)] * (self.settings.delay_periods + 1)
 
     @property
     def delivered(self) -> NDArray:

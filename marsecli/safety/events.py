@@ -3,6 +3,8 @@ the log that records each episode's start once (:class:`EventLog`)."""
 
 from numpy.typing import NDArray
 
+from marsecli.robot.arm import N_JOINTS
+
 __all__ = ["BRAKED", "EVENTS", "STOPS", "Event", "EventLog"]
 
 #: An event: (t (s), code, joint (0-based), value).
@@ -57,5 +59,5 @@ class EventLog:
 
     def episodes(self, t: float, code: str, flags: NDArray, values: NDArray) -> None:
         """:meth:`event` for each joint: ``flags`` (7,) whether it is active, ``values`` (7,)."""
-        for j in range(7):
+        for j in range(N_JOINTS):
             self.event(t, code, j, values[j], bool(flags[j]))

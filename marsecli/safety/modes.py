@@ -7,6 +7,7 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.estimation import StateEstimator
 from marsecli.safety.events import BRAKED, EventLog
 from marsecli.safety.settings import SafeLimits, SafetySettings
@@ -37,7 +38,7 @@ class ModeMachine:
         """Back to running, no brake engaged."""
         self.mode = Mode.RUN
         self.stop_at: float | None = None
-        self.brakes = np.zeros(7, bool)
+        self.brakes = np.zeros(N_JOINTS, bool)
 
     def faults(
         self,
@@ -78,7 +79,7 @@ class ModeMachine:
         for code, joint, value in faults:
             log.event(t, code, joint, value, True)
             if code in BRAKED:
-                self.engage(t, np.arange(7) == joint, log)
+                self.engage(t, np.arange(N_JOINTS) == joint, log)
         if self.mode == Mode.RUN:
             self.mode, self.stop_at = Mode.STOP, t
 
@@ -94,6 +95,6 @@ class ModeMachine:
         if self.mode == Mode.STOP and seen and np.abs(dq).max() < _STILL:
             self.mode = Mode.HOLD
             log.event(t, "stop-complete", 0, t - self.stop_at, True)
-            self.engage(t, np.ones(7, bool), log)  # the brakes hold the stopped arm
+            self.engage(t, np.ones(N_JOINTS, bool), log)  # the brakes hold the stopped arm
         if self.mode == Mode.STOP and t - self.stop_at >= self.limits.handover:
-            self.engage(t, np.ones(7, bool), log)  # not stopped, or not seen, in time
+            self.engage(t, np.ones(N_JOINTS, bool), log)  # not stopped, or not seen, in time

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.settings import SafetySettings
 
 __all__ = ["MomentumObserver", "ObserverState"]
@@ -35,7 +36,7 @@ class MomentumObserver:
         self.gain, self.dt = settings.observer_gain, dt
         self._smooth = dt / settings.residual_window_s
         self._arming = max(1, round(5.0 / (settings.observer_gain * dt)))  # 5 time constants
-        self._zero = np.zeros(7)
+        self._zero = np.zeros(N_JOINTS)
 
     def reset(self) -> None:
         """Start again at the next period's momentum."""
@@ -59,7 +60,7 @@ class MomentumObserver:
         p = mass @ dq
         obs = self.state
         if obs is None:
-            self.state = obs = ObserverState(p, np.zeros(7), np.zeros(7))
+            self.state = obs = ObserverState(p, np.zeros(N_JOINTS), np.zeros(N_JOINTS))
         elif trusted:
             obs.integral = obs.integral + (delivered - obs.beta + obs.r) * self.dt
             obs.r = self.gain * (p - obs.p0 - obs.integral)

@@ -3,7 +3,7 @@
 import numpy as np
 
 from marsecli.control.base import Reference
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.events import Event
 from marsecli.safety.settings import SafetySettings
 
@@ -45,7 +45,7 @@ def safe_reference(
     events = []
     clamped = (reference.q < lo) | (reference.q > hi)
     changed = np.abs(q - reference.q) > 1e-9
-    for j in range(7):
+    for j in range(N_JOINTS):
         edges = np.flatnonzero(np.diff(np.concatenate([[0], changed[:, j], [0]]).astype(int)))
         for start, end in zip(edges[::2], edges[1::2], strict=True):
             beyond = np.flatnonzero(clamped[start:end, j])

@@ -92,7 +92,7 @@ from numpy.typing import NDArray
 
 from marsecli.control.base import Reference, mass_matrix
 from marsecli.control.protocol import Controller, MpcStatus
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.barrier import Barrier
 from marsecli.safety.estimation import StateEstimator
 from marsecli.safety.events import EVENTS, STOPS, Event, EventLog
@@ -138,7 +138,7 @@ class Supervisor:
         self.observer = MomentumObserver(settings, dt)
         self.barrier = Barrier(bounds, settings.barrier_rate)
         self.machine = ModeMachine(settings, bounds)
-        self._zero = np.zeros(7)
+        self._zero = np.zeros(N_JOINTS)
 
     @property
     def mode(self) -> Mode:
@@ -166,15 +166,15 @@ class Supervisor:
         self.observer.reset()
         self._fallbacks = 0
         self._modes = np.zeros(steps)
-        self._requests = np.full((steps, 7), np.nan)
-        self._last_tau = np.zeros(7)  # the last command passed on: the drives start at zero
+        self._requests = np.full((steps, N_JOINTS), np.nan)
+        self._last_tau = np.zeros(N_JOINTS)  # the last command passed on: the drives start at zero
         self._lo, self._hi = self.limits.tmin, self.limits.tmax  # the step's torque box
-        self._braking = np.zeros((steps, 7))
-        self._residuals = np.zeros((steps, 7))
+        self._braking = np.zeros((steps, N_JOINTS))
+        self._residuals = np.zeros((steps, N_JOINTS))
 
     def signals(self, steps: int) -> dict[str, NDArray]:
         out = self.controller.signals(steps)
-        out["supervisor_mode"] = np.repeat(self._modes[:steps, None], 7, 1)
+        out["supervisor_mode"] = np.repeat(self._modes[:steps, None], N_JOINTS, 1)
         out["brakes"] = self._braking[:steps]
         out["residual"] = self._residuals[:steps]
         out["tau_request"] = self._requests[:steps]

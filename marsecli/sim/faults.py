@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from marsecli.control.base import Reference
 from marsecli.control.protocol import Controller, MpcStatus
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = [
     "FAULT_KINDS",
@@ -92,7 +93,7 @@ class Fault:
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
             raise InputError(f"unknown fault '{self.kind}'; known: {', '.join(FAULT_KINDS)}")
-        if not 0 <= self.joint < 7 or self.start < 0 or self.duration < 0:
+        if not 0 <= self.joint < N_JOINTS or self.start < 0 or self.duration < 0:
             raise InputError("a fault needs a joint 1-7, start >= 0 and duration >= 0")
         if not np.isfinite(self.size):
             raise InputError("a fault's size must be finite")
@@ -162,7 +163,7 @@ class FaultSchedule:
 
     def wearer(self, t: float) -> NDArray:
         """The spasms' joint torques at t."""
-        out = np.zeros(7)
+        out = np.zeros(N_JOINTS)
         for f in _of(self.faults, "spasm"):
             if f.active(t):
                 out[f.joint] += f.size
@@ -172,7 +173,7 @@ class FaultSchedule:
         """The factor (7,) on each link's mass and inertia at t; None while all are nominal."""
         if not self._mismatch or t < min(f.start for f in self._mismatch):
             return None
-        scale = np.ones(7)
+        scale = np.ones(N_JOINTS)
         for f in self._mismatch:
             progress = np.clip((t - f.start) / max(f.duration, 1e-9), 0.0, 1.0)
             scale[f.joint] *= 1.0 + f.size * progress
@@ -188,7 +189,7 @@ class FaultSchedule:
 
     def spike(self, t: float, dt: float) -> NDArray:
         """The encoder offsets (7,) of the reading taken at t."""
-        out = np.zeros(7)
+        out = np.zeros(N_JOINTS)
         for f in _of(self.faults, "spike"):
             if f.start <= t < f.start + dt:
                 out[f.joint] += f.size

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from scipy.signal import welch
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import wrist_position
 
 __all__ = [
@@ -288,7 +288,7 @@ def checked_series(data: dict[str, NDArray], where: object) -> dict[str, NDArray
     ``where`` (a file, or what the series are) names them in the refusal."""
     steps = len(data["t"])
     for name, values in data.items():
-        shape = (steps,) if name in ("t", "step_time") else (steps, 7)
+        shape = (steps,) if name in ("t", "step_time") else (steps, N_JOINTS)
         if values.shape != shape:
             raise InputError(f"{where}: dataset '{name}' has shape {values.shape}, not {shape}")
         if not np.all(np.isfinite(values)):

@@ -43,7 +43,7 @@ from marsecli.human.armbands import (
 from marsecli.human.mirror import mirror_frame, mirror_point
 from marsecli.human.motion import Z_TO_X, segment_frames
 from marsecli.ingest.myo import MyoSession
-from marsecli.robot.arm import Arm, JointLimits
+from marsecli.robot.arm import N_JOINTS, Arm, JointLimits
 from marsecli.robot.feasible import MARGIN, REASONS, feasible_swivel, project_path
 from marsecli.robot.hik import hik, limit_excess, orientation_joints, position_joints, swivel_angle
 from marsecli.robot.kinematics import elbow_position, link_transforms, wrist_position
@@ -104,7 +104,7 @@ class MirrorSwivel:
         edges = np.flatnonzero(np.diff(np.r_[0, self.projected.astype(np.int8), 0]))
         pairs = zip(edges[::2], edges[1::2], strict=True)
         spans = [[float(t[a]), float(t[b - 1])] for a, b in pairs]
-        worst = self.excess.max(0) if len(self.excess) else np.zeros(7)
+        worst = self.excess.max(0) if len(self.excess) else np.zeros(N_JOINTS)
         k = int(np.argmax(np.abs(self.shift))) if len(moved) else None
         jumps = np.flatnonzero(self.jump)
         return {
@@ -140,7 +140,7 @@ class MirrorMotion:
 def hand_frame(arm: Arm, forearm: NDArray, delta: NDArray) -> NDArray:
     """Frame 7's orientation (…, 3, 3) for the forearm (ulna) frame and wrist angles δ: (5.20)
     followed by the constant turn from the forearm convention to the robot's frame 7."""
-    zero = np.zeros(7)
+    zero = np.zeros(N_JOINTS)
     offset = segment_frames(arm, zero)[1].T @ link_transforms(arm, zero)[6, :3, :3]
     return wrist_orientation(forearm, delta) @ offset
 
@@ -148,7 +148,7 @@ def hand_frame(arm: Arm, forearm: NDArray, delta: NDArray) -> NDArray:
 def humeral_rotation(arm: Arm, q12: NDArray, upper: NDArray) -> NDArray:
     """θ₃ (…,) that turns the upper arm's frame to ``upper`` (…, 3, 3; x along the segment)
     given θ₁, θ₂ (…, 2): frame 3 = frame 2 · R_x(α₂)R_z(θ₃ + offset₃)."""
-    q = np.zeros(q12.shape[:-1] + (7,))
+    q = np.zeros(q12.shape[:-1] + (N_JOINTS,))
     q[..., :2] = q12
     r02 = link_transforms(arm, q)[..., 1, :3, :3]
     turn = rot_x(arm.alpha[2]).T @ np.swapaxes(r02, -1, -2) @ upper @ Z_TO_X.T
