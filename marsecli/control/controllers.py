@@ -180,13 +180,15 @@ class SlidingModeController(SignalLog, WithoutSolver, Controller):
             q, dq = self.observer.estimate(q)
         q_d, dq_d, ddq_d = self.reference.at(k)
         nu, s = self.law.nu(q - q_d, dq - dq_d, ddq_d)
-        self.log[k] = nu, s
+        row = self.log[k]
+        row[0], row[1] = nu, s
         if self.observer is None:
             return self.fl.torque(q, dq, nu)
         mass, bias = self.fl.terms(q, dq)
         tau = mass @ nu + bias
         if self.torque_limits is not None:
-            held = np.clip(tau, *self.torque_limits)
+            lo, hi = self.torque_limits
+            held = np.minimum(np.maximum(tau, lo), hi)  # np.clip's result, without its overhead
             if np.any(held != tau):  # the drive saturates: the acceleration it delivers
                 self.observer.record(nu + np.linalg.solve(mass, held - tau))
                 return tau
