@@ -95,7 +95,7 @@ class JointObserver:
         self.settings, self.dt = settings, dt
         self.f, self.g, self.gain = observer_matrices(settings, dt)
         self.prior = np.zeros((N_JOINTS, 4))
-        self.now = np.zeros((N_JOINTS, 4))
+        self.now = np.zeros((4, N_JOINTS))  # the estimate at t_k, by rows (q, q̇, a, d)
         self.sent = np.zeros((settings.delay + 1, N_JOINTS))  # ν_{k−δ}, …, ν_{k−1}, then ν_k
         self._fresh = True
 
@@ -113,12 +113,12 @@ class JointObserver:
     def estimate(self, y: NDArray) -> tuple[NDArray, NDArray]:
         """(q̂, q̂̇) at this period from the reading y (7,), ``delay`` periods old."""
         observe(self.prior, self.now, self.sent, self.f, self.g, self.gain, y)
-        return self.now[:, 0], self.now[:, 1]
+        return self.now[0], self.now[1]
 
     @property
     def delivered(self) -> NDArray:
         """â (7,): the acceleration the drive delivers now, nominally (the lag's state)."""
-        return self.now[:, 2]
+        return self.now[2]
 
     def record(self, nu: NDArray) -> None:
         """This period's ν (7,); advances the prior to the next reading's sample time."""
@@ -138,7 +138,7 @@ def _step(x, f, g, nu):
 
 @njit(cache=True)
 def observe(prior, now, sent, f, g, gain, y):
-    """Correct ``prior`` (7, 4) with the reading y in place, and write into ``now`` its
+    """Correct ``prior`` (7, 4) with the reading y in place, and write into ``now`` (4, 7) its
     prediction over the commands ``sent[:-1]`` (the δ sent since the reading's sample)."""
     joints, delay = prior.shape[0], sent.shape[0] - 1
     for j in range(joints):
@@ -148,7 +148,7 @@ def observe(prior, now, sent, f, g, gain, y):
         x = prior[j].copy()
         for i in range(delay):
             x = _step(x, f, g, sent[i, j])
-        now[j] = x
+        now[:, j] = x
 
 
 @njit(cache=True)
