@@ -23,9 +23,7 @@ ALLOWED: dict[str, str] = {
 #: Modules (by the start of their path) whose owners name their counts this round, split or
 #: not; remove an entry when its modules are done.
 PENDING = (
-    "bench/mpc", "cli/trials", "control/base", "control/controllers", "control/estimator",
-    "control/fixed_time", "control/mpc", "control/regions", "control/sliding", "control/terminal",
-    "live/", "safety/", "sim/", "stages/sweep", "stages/trials",
+    "bench/mpc", "control/mpc", "control/regions", "control/terminal",
 )  # fmt: skip
 
 
