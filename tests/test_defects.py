@@ -52,8 +52,8 @@ def kinect(tmp_path_factory):
         (["trajectory", "infinity", "--period", "1e6", "--rate", "1e5"],
          r"period \(s\) must be at most .*--period"),
         (["simulate", "--trajectory", "elbow-flexion", "--offset", "nan"], "--offset needs one"),
-        (["simulate", "--trajectory", "elbow-flexion", "--scale", "0"], "--scale .* greater th"),
-        (["simulate", "--trajectory", "elbow-flexion", "--scale", "-1"], "--scale .* greater th"),
+        (["simulate", "--trajectory", "elbow-flexion", "--scale", "0"], "scale .* greater th.*--scale"),  # noqa: E501
+        (["simulate", "--trajectory", "elbow-flexion", "--scale", "-1"], "scale .* greater th.*--scale"),  # noqa: E501
         (["simulate", "--trajectory", "elbow-flexion", "--faults", "spasm:4:nan:1:5"],
          "start, duration and size must be finite"),
     ],

@@ -50,6 +50,9 @@ REMEDIES: dict[str, str] = {
     "iterations": "give another --iterations",
     "period": "give another --period or --rate",
     "sample_rate": "give another --rate",
+    "seeds": "give --seeds as numbers and ranges, e.g. 0-199",
+    "no_disturbance": "leave out --disturbance",
+    "scale": "give another --scale",
 }
 
 

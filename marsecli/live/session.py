@@ -84,7 +84,7 @@ def live_kinect(
     (LSL-Kinect's CSV) when given."""
     _positive(duration)
     if side not in ("right", "left"):
-        raise InputError(f"--arm is right or left, not {side}")
+        raise InputError(f"the arm is right or left, not {side}", remedy="arm")
     if not Path(gp).is_file():
         raise InputError(f"{gp}: no swivel GP; train one with `marse train-gp`")
     source = KinectSource(Path(gp), stream, channels, side, timeout, stall_s)
@@ -96,7 +96,7 @@ def live_kinect(
 
 def _positive(duration: float | None) -> None:
     if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be positive, not {duration}")
+        raise InputError(f"the duration must be positive, not {duration}", remedy="duration")
 
 
 def _session(

@@ -58,7 +58,13 @@ def add_wearer(model: pin.Model, arm: Arm, subject: Subject) -> pin.Model:
 def scale_model(model: pin.Model, factor: float) -> pin.Model:
     """A copy of ``model`` whose link masses, inertias and armature are ``factor`` times larger
     (chapter 5's "160 % of the nominal parameters" is ``factor = 1.6``)."""
-    number(factor, "--scale (the true link parameters over the nominal ones)", above=0.0, max=10.0)
+    number(
+        factor,
+        "the plant's scale (its link parameters over the nominal ones)",
+        above=0.0,
+        max=10.0,
+        remedy="scale",
+    )
     out = model.copy()
     for j in range(1, out.njoints):
         inertia = out.inertias[j]

@@ -24,19 +24,24 @@ def parse_seeds(text: str) -> list[int]:
         try:
             low, high = int(first), int(last if dash else first)
         except ValueError:
-            raise InputError(f"--seeds takes numbers and ranges like 0-199, not '{text}'") from None
+            raise InputError(
+                f"the seeds are numbers and ranges like 0-199, not '{text}'", remedy="seeds"
+            ) from None
         if high < low:
-            raise InputError(f"--seeds: the range {part} runs backwards; write {high}-{low}")
+            raise InputError(f"the seed range {part} runs backwards; write {high}-{low}")
         if high > MAX_SEED:
-            raise InputError(f"--seeds: {high} is too large; seeds run from 0 to {MAX_SEED}")
+            raise InputError(
+                f"the seed {high} is too large; seeds run from 0 to {MAX_SEED}", remedy="seeds"
+            )
         spans.append((low, high))
     if not spans:
-        raise InputError("--seeds needs at least one seed")
+        raise InputError("a sweep needs at least one seed", remedy="seeds")
     count = sum(high - low + 1 for low, high in spans)
     if count > MAX_TASKS:
         raise InputError(
-            f"--seeds '{text}' gives {count} seeds; a sweep runs at most {MAX_TASKS} tasks "
-            "(split it into several sweeps)"
+            f"the seeds '{text}' are {count}; a sweep runs at most {MAX_TASKS} tasks "
+            "(split it into several sweeps)",
+            remedy="seeds",
         )
     return [seed for low, high in spans for seed in range(low, high + 1)]
 

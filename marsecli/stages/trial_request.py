@@ -75,10 +75,14 @@ class TrialRequest:
     def __post_init__(self) -> None:
         spec = self.spec  # an unknown controller is refused with the nearest name
         if self.disturbance is not None and not spec.learned:
-            raise InputError("--disturbance is for the learning-based controllers lbmpc, lbmpc-ism")
+            raise InputError(
+                f"{self.controller} learns nothing: a disturbance model is for the "
+                "learning-based controllers lbmpc, lbmpc-ism",
+                remedy="no_disturbance",
+            )
         if spec.learned and self.disturbance is None:
             raise InputError(
-                f"{self.controller} needs --disturbance (a model of marse train-disturbance)"
+                f"{self.controller} needs a learned disturbance model", remedy="disturbance"
             )
         check_duration(self.duration)
 
@@ -97,4 +101,7 @@ def check_duration(duration: float | None) -> None:
     """Refuse a trial length that is not a positive finite number of seconds (``None``: the
     whole exercise)."""
     if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration must be a positive number of seconds, not {duration}")
+        raise InputError(
+            f"the duration must be a positive number of seconds, not {duration}",
+            remedy="duration",
+        )

@@ -89,7 +89,8 @@ def test_refusals(chain, tmp_path):
     )
     learned = ("simulate", "--controller", "lbmpc-ism", "--trajectory", "rest", "--config", CONFIG)
     learned += ("--mpc", chain["mpc"], "--out", out)
-    assert_one_line_error(marse(*learned), "lbmpc-ism needs --disturbance")
+    needs = "lbmpc-ism needs a learned disturbance model; give --disturbance"
+    assert_one_line_error(marse(*learned), needs)
     assert_one_line_error(
         marse("train-disturbance", chain["t1"], "--points", "400", "--out", out), "too few"
     )
