@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import savgol_filter
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
@@ -57,6 +56,8 @@ def disturbance_data(
     smooth: int = SMOOTH,
 ) -> DisturbanceData:
     """ζ and ξ (module docstring) from measured q, q̇ and the logged v_mpc, each (T, 7)."""
+    from scipy.signal import savgol_filter  # here: a second of start-up
+
     if not (q.shape == dq.shape == v_mpc.shape and q.shape[1:] == (N_JOINTS,)):
         raise InputError("disturbance data need q, dq and v_mpc of the same shape (T, 7)")
     if window % 2 == 0 or window <= ORDER or smooth % 2 == 0 or smooth <= 2:

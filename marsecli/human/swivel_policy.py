@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import lfilter
 
 __all__ = ["POPULATION", "SwivelPolicy", "ou_noise"]
 
@@ -69,6 +68,8 @@ def ou_noise(
 ) -> NDArray[np.float64]:
     """Stationary Ornstein–Uhlenbeck samples (time constant ``tau`` s, std ``sigma``), exact
     discretisation at step ``dt`` s."""
+    from scipy.signal import lfilter  # here: a second of start-up
+
     phi = np.exp(-dt / tau)
     shocks = rng.normal(0.0, sigma * np.sqrt(1 - phi**2), n)
     shocks[0] = rng.normal(0.0, sigma)

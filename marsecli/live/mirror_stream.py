@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfilt, sosfilt_zi
 from scipy.spatial.transform import Rotation, Slerp
 
 from marsecli.human.armbands import (
@@ -221,6 +220,8 @@ class MirrorStream:
 
     def _finalise(self) -> tuple[NDArray, NDArray, NDArray]:
         """Filter and project the samples that are final now; spline the rows they settle."""
+        from scipy.signal import butter, sosfilt, sosfilt_zi  # here: a second of start-up
+
         n = len(self._x)
         if self._filter is None:
             if n < 2 * self.lookahead:

@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.signal import welch
 
 from marsecli.io.contracts import TRIAL
 from marsecli.io.results import Evaluation, RmsColumn, T44Entry
@@ -174,6 +173,8 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
     """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
     one trial (``results``: per discretisation, the trials' metrics by file), implicit and
     explicit overlaid, the 50 Hz line marked."""
+    from scipy.signal import welch  # here: a second of start-up
+
     shown: dict = {}
     chosen: dict = {}  # per chapter-3 controller the (motion, wearer) shown, the same for both
     for kind, trials in results.items():

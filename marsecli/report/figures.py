@@ -1,11 +1,10 @@
 """Figures for the report, drawn with matplotlib's object interface (no pyplot, no display:
-a PNG each, rendered by Agg)."""
+a PNG each, rendered by Agg). matplotlib is imported when a figure is drawn, so that commands
+that draw none start without it."""
 
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-
-from matplotlib.figure import Figure
 
 from marsecli.io.artifacts import atomic_path
 
@@ -16,6 +15,8 @@ __all__ = ["figure"]
 def figure(path: Path, rows: int = 1, cols: int = 1, size=(8.0, 4.5)) -> Iterator:
     """The axes (``rows`` × ``cols``) of a new figure, saved to ``path`` (PNG, 110 dpi) when
     the block ends without error."""
+    from matplotlib.figure import Figure  # here: matplotlib is most of a command's start-up
+
     fig = Figure(figsize=size, layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False)
     yield axes

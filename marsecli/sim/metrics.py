@@ -29,7 +29,6 @@
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import welch
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS, Arm
@@ -76,6 +75,8 @@ def trial_metrics(
     given, of its logged ``signals`` (without the ``signals/`` prefix): a supervisor's
     ``tau_request`` (the controller's command before it, NaN where the controller did not run)
     and ``supervisor_mode``, an MPC's ``mpc_status``."""
+    from scipy.signal import welch  # here: a second of start-up
+
     t, q, dq, q_ref = data["t"], data["q"], data["dq"], data["q_ref"]
     tau_cmd, step_time = data["tau_cmd"], data["step_time"]
     signals = signals or {}
@@ -142,6 +143,8 @@ def high_frequency_share(tau: NDArray, dt: float, cutoff: float = 50.0) -> tuple
     total : float
         Over all columns, in [0, 1].
     """
+    from scipy.signal import welch  # here: a second of start-up
+
     tau = _series(tau, "tau")
     freq, power = welch(tau - tau.mean(0), fs=1.0 / dt, axis=0, nperseg=min(1024, len(tau)))
     high, every = power[freq > cutoff].sum(0), power.sum(0)

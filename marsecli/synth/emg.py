@@ -36,7 +36,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import butter, lfilter, sosfilt
 
 from marsecli.wrist.emg import MOVEMENTS
 
@@ -67,8 +66,6 @@ UPPER_ARM_MUSCLES: dict[str, tuple[float, dict[str, float]]] = {
     "triceps_brachii": (0.0, {"rest": 0.03}),
 }
 _TONIC, _WIDTH, _GAIN, _NOISE = 0.03, 35.0, 60.0, 1.5
-_BAND_FRESH = butter(4, [10.0, 90.0], "bandpass", fs=EMG_RATE, output="sos")
-_BAND_TIRED = butter(4, [5.0, 60.0], "bandpass", fs=EMG_RATE, output="sos")
 
 
 def activations(
@@ -85,6 +82,8 @@ def activations(
     change = np.flatnonzero(np.diff(labels)) + 1
     for start, stop in zip(np.r_[0, change], np.r_[change, len(labels)], strict=True):
         target[start:stop] *= np.exp(rng.normal(0.0, 0.2, target.shape[1]))
+    from scipy.signal import lfilter  # here: a second of start-up
+
     alpha = 1.0 - np.exp(-1.0 / (EMG_RATE * smoothing))
     return lfilter([alpha], [1.0, alpha - 1.0], target, axis=0, zi=target[:1] * (1 - alpha))[0]
 
@@ -105,6 +104,8 @@ class EmgModel:
 
     def raw(self, labels: NDArray[np.int64], rng: np.random.Generator) -> NDArray[np.int8]:
         """Raw 8-channel EMG, int8, at 200 Hz for per-sample movement labels."""
+        from scipy.signal import butter, sosfilt  # here: a second of start-up
+
         act = activations(self.muscles, labels, rng)
         # Fatigue grows with the strongest muscle's work: 1 after 5 minutes at full activation.
         fatigue = np.clip(np.cumsum(act.max(1)) / EMG_RATE / 300.0, 0.0, 1.0)
