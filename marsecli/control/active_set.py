@@ -36,6 +36,7 @@ __all__ = [
     "problem_data",
     "shift_sets",
     "solve_joints",
+    "state_bounded",
 ]
 
 #: Outcomes of :func:`solve_joints`.
@@ -618,3 +619,53 @@ def shift_sets(sets, counts, n):
         counts[j] = min(kept, sets.shape[1])
         sets[j, : counts[j]] = out[: counts[j]]
     return state
+
+
+@njit(cache=True)
+def state_bounded(u, margin, terminal_first, relax, least, alpha, data, sets, counts, cache, state):
+    """The problem with every bound (:func:`solve_joints`), warm-started from ``sets``:
+    (found, with the terminal constraint, plans (7, N), μ). With the terminal constraint first
+    if ``terminal_first``; if no plan reaches Ω_α (or the solve fails where the least terminal
+    level ``least`` is beyond α), without it in dual mode (``relax``). ``data`` holds the
+    problem's matrices (H, Jᵀ, TᵀPT, T, P, C, rows, row norms, and the maps of
+    :func:`problem_data`); ``state`` = [μ of the last solve, a state bound was active in it],
+    updated."""
+    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_map, bz0, v_lo, v_hi = data
+    f, c, upper, lower = problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi)
+    n = f.shape[1]
+    v = np.zeros_like(f)
+    for attempt in range(0 if terminal_first else 1, 2):
+        terminal = attempt == 0
+        if not terminal and not relax:
+            break
+        outcome, v, mu = solve_joints(
+            h0,
+            j0,
+            tpt,
+            t,
+            f,
+            c,
+            p,
+            chol,
+            rows,
+            upper,
+            lower,
+            scale,
+            alpha,
+            terminal,
+            state[0],
+            sets,
+            counts,
+            cache,
+        )
+        if outcome == CONVERGED:
+            if mu > 0:
+                state[0] = mu
+            state[1] = 1.0 if shift_sets(sets, counts, n) else 0.0
+            return True, terminal, v, mu
+        sets[:] = 0
+        counts[:] = 0
+        if outcome == FAILED and least <= alpha:
+            break  # Ω_α is within reach: a failed solve is not a reason for dual mode
+    state[1] = 0.0
+    return False, terminal_first, v, 0.0

@@ -18,14 +18,17 @@ runs for all seven joints at once, warm-started from the previous step's active 
 candidate set the plan is an affine map of the measured state and the reference, cached with the
 eigen-factors that turn the terminal condition into a scalar secular equation for μ (solved by
 safeguarded Newton). The result is accepted only when it is certified: KKT conditions to 1e-10,
-terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly —
-the least terminal level any input plan can reach is the distance from the origin to a polygon
-(a zonotope) per joint — and then, in dual mode, the problem is solved without the terminal
-constraint. When state bounds are active (or the pivoting does not settle), every bound is
-handled by the compiled dual active-set method of :mod:`marsecli.control.active_set`, warm-started
-from the previous such solve, μ by the secular equation of its active sets, certified by the same
-KKT check; a run of such states goes to it directly. If anything fails, the saturated terminal
-controller K ē is returned, flagged ``"fallback"``.
+terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly,
+before any pivoting — the least terminal level any input plan can reach is the distance from the
+origin to a polygon (a zonotope) per joint — and then, in dual mode, the problem is solved
+without the terminal constraint. When state bounds are active (or the pivoting does not settle),
+every bound is handled by the compiled dual active-set method of
+:mod:`marsecli.control.active_set`, warm-started from the previous such solve (or, with none,
+from the pivoting's last input set), μ by the secular equation of its active sets, certified by
+the same KKT check; a run of such states goes to it directly. The whole route is one compiled
+call (:mod:`marsecli.control.mpc_route`); Python only factors a pivoting set met for the first
+time. If anything fails, the saturated terminal controller K ē is returned, flagged
+``"fallback"``.
 
 :mod:`marsecli.control.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
 polished): the tests compare the two.
@@ -37,14 +40,13 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.control import active_set, kernels
+from marsecli.control import active_set, kernels, mpc_route
 from marsecli.control.base import joint_step
 from marsecli.errors import InputError
 
 __all__ = ["CondensedQp", "MpcProblem", "MpcSolution", "TubeMpc"]
 
 _KKT_TOL = kernels.KKT_TOL
-_PIVOTS = 30
 _CACHE = 256  # active sets per joint whose factors are kept
 
 
@@ -242,6 +244,30 @@ class TubeMpc:
         self._eye = np.eye(n)
         self._maps()
         self._zonotope()
+        self._zonotope_data = (
+            self._ct,
+            self._c_map,
+            self._mid[..., 0],
+            self._edge_a,
+            self._edge_d,
+            self._edge_dd,
+        )
+        self._bounded_data = (
+            self._hv,
+            self._j0,
+            self._tpt,
+            self._t,
+            self._p,
+            self._chol,
+            self._rows,
+            self._scale,
+            self._f_map,
+            self._c_map,
+            self._bz_map,
+            self._bz0,
+            self._v_lo,
+            self._v_hi,
+        )
         self._prefactor()
         self.reset()
 
@@ -329,11 +355,10 @@ class TubeMpc:
         """Forget the warm start (the active bounds of the previous plan)."""
         self._warm = np.zeros((2, 7, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
-        self._mu = 0.0
-        self._outside = False
-        self._sets = np.zeros((7, 6 * self.problem.horizon), np.int64)  # active_set's warm start
-        self._counts = np.zeros(7, np.int64)
-        self._bounded = False  # the last plan had a state bound active: start with active_set
+        sets = np.zeros((7, 6 * self.problem.horizon), np.int64)  # active_set's warm start
+        # [μ of the last plan, a state bound was active in it (start with active_set)]
+        self._state = np.zeros(2)
+        self._warm_sets = (sets, np.zeros(7, np.int64), self._cache, self._state)
 
     def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -377,95 +402,74 @@ class TubeMpc:
         """
         if dd is None or not self.learned:
             dd = self._no_offset if self.learned else self._no_offset[:0]
-        u = kernels.pack(z0, zd, dd)
-        margin = None
+        z0, zd = np.ascontiguousarray(z0, float), np.ascontiguousarray(zd, float)
+        dd = np.ascontiguousarray(dd, float)
+        margin = self._no_margin
         if tighten is not None:
             margin = np.swapaxes(tighten, 0, 1).reshape(7, -1)
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
-        bz_cut = self._bz_tol if margin is None else self._bz_tol - margin  # cautious margin
-        status, plan = "optimal", None
-        bounded = self._bounded and self.cap is None  # state bounds come in runs as well
-        least = self._min_level(u) if self._outside or bounded else None
-        outside = least is not None and least > self.problem.alpha
-        if not outside and not bounded:
-            plan = self._pivot(u, True, bz_cut)
-            if plan is None:
-                least = self._min_level(u) if least is None else least
-                outside = least > self.problem.alpha
-        self._outside = outside  # outside states come in runs: test that first next time
-        if outside:
-            if not relax:
-                return self._failed(z0, zd)
-            status = "relaxed"
-            if not bounded:
-                plan = self._pivot(u, False, bz_cut)
-        if plan is None and self.cap is not None:
-            return self._failed(z0, zd)  # a capped solver has no slower path to turn to
-        if plan is None:
-            status, plan = self._state_bounded(u, margin, status, relax)
-        if plan is None:
+        cap = -1 if self.cap is None else self.cap
+        while True:
+            outcome, v, mu = mpc_route.solve(
+                z0,
+                zd,
+                dd,
+                margin,
+                relax,
+                cap,
+                self.problem.alpha,
+                tuple(self._store),
+                (
+                    self._keys,
+                    self._count,
+                    self._p,
+                    self._warm,
+                    self._active,
+                    self._bounds,
+                    self._gz_rows,
+                    self._bz_lin,
+                    self._bz_tol,
+                ),
+                self._zonotope_data,
+                self._bounded_data,
+                self._warm_sets,
+            )
+            if outcome != mpc_route.MISSING:
+                break
+            self._factor(self._active[0], self._active[1])
+        if outcome == mpc_route.FALLBACK:
             return self._failed(z0, zd)
-        v, mu = plan
 
-        def detail(v=v, u=u[:, :-1, None]) -> tuple[NDArray, float]:
+        def detail(v=v) -> tuple[NDArray, float]:
+            u = kernels.pack(z0, zd, dd)[:, :-1, None]
             f_v = (self._f_map @ u)[..., 0]
             pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
             cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
             return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
+        status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
         return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
 
     def _state_bounded(
         self, u: NDArray, margin: NDArray | None, status: str, relax: bool
     ) -> tuple[str, tuple[NDArray, float] | None]:
-        """The problem with every bound, by :func:`~marsecli.control.active_set.solve_joints`
-        warm-started from the previous such solve: (status, plan or None). With the terminal
-        constraint unless ``status`` is already ``"relaxed"``; if no plan reaches Ω_α (or the
-        solve fails where :meth:`_min_level` puts Ω_α out of reach), without it in dual mode
-        (``relax``)."""
-        f, c, upper, lower = active_set.problem_data(
+        """The problem with every bound, by the active-set method alone
+        (:func:`~marsecli.control.active_set.state_bounded`) warm-started from the previous such
+        solve: (status, plan or None). With the terminal constraint unless ``status`` is already
+        ``"relaxed"``; if no plan reaches Ω_α, without it in dual mode (``relax``)."""
+        found, terminal, v, mu = active_set.state_bounded(
             u,
-            self._f_map,
-            self._c_map,
-            self._bz_map,
-            self._bz0,
             self._no_margin if margin is None else margin,
-            self._v_lo,
-            self._v_hi,
+            status == "optimal",
+            relax,
+            self._min_level(u),
+            self.problem.alpha,
+            self._bounded_data,
+            *self._warm_sets,
         )
-        for terminal in (True, False) if status == "optimal" else (False,):
-            if not terminal and not relax:
-                break
-            outcome, v, mu = active_set.solve_joints(
-                self._hv,
-                self._j0,
-                self._tpt,
-                self._t,
-                f,
-                c,
-                self._p,
-                self._chol,
-                self._rows,
-                upper,
-                lower,
-                self._scale,
-                self.problem.alpha,
-                terminal,
-                self._mu,
-                self._sets,
-                self._counts,
-                self._cache,
-            )
-            if outcome == active_set.CONVERGED:
-                self._mu = mu if mu > 0 else self._mu
-                n = self.problem.horizon
-                self._bounded = active_set.shift_sets(self._sets, self._counts, n)
-                return ("optimal" if terminal else "relaxed"), (v, mu)
-            self._sets[:], self._counts[:] = 0, 0
-            if outcome == active_set.FAILED and self._min_level(u) <= self.problem.alpha:
-                break  # Ω_α is within reach: a failed solve is not a reason for dual mode
-        self._bounded = False
-        return status, None
+        if not found:
+            return status, None
+        return ("optimal" if terminal else "relaxed"), (v, mu)
 
     def condensed(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> CondensedQp:
         """The problem :meth:`solve` solves for these arguments (no cautious margin), condensed
@@ -498,66 +502,8 @@ class TubeMpc:
         coordinates the level is |w|², so the minimum is the squared distance from the origin
         to a convex polygon (precomputed by :meth:`_zonotope`), found exactly on its edges.
         """
-        return kernels.min_level(
-            self._ct,
-            self._c_map,
-            u[:, :-1],
-            self._mid[..., 0],
-            self._edge_a,
-            self._edge_d,
-            self._edge_dd,
-        )
-
-    def _pivot(self, u: NDArray, terminal: bool, bz_cut: NDArray) -> tuple[NDArray, float] | None:
-        """Block principal pivoting on the input bounds of all joints at once, with the terminal
-        multiplier μ solved exactly for each candidate active set; None if it does not settle,
-        a candidate set keeps the terminal set out of reach, or a state bound is violated.
-
-        For fixed active bounds the plan is affine in u (:meth:`_factor`), and the terminal
-        error under μ is y(μ) = (I + 2μSP)⁻¹y₀ with S = T_f H_ff⁻¹ T_fᵀ (2×2), so μ is the root
-        of a scalar secular equation (:func:`~marsecli.control.kernels.multiplier`). Bounds whose
-        inputs leave their box are fixed, fixed bounds with the wrong multiplier sign are freed,
-        until the KKT conditions hold (certified to 1e-10); then the state bounds are checked,
-        each against its tolerance ``bz_cut`` (less any cautious margin).
-        Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
-
-        It starts from the previous plan's active set shifted by one step (its last input's
-        bound repeated: a saturated input usually stays so); if that start fails, it starts
-        again once with every input free, so a poor guess never decides the outcome.
-        """
-        active = self._active
-        active[:] = self._warm
-        cold = not active.any()
-        budget = _PIVOTS if self.cap is None else self.cap
-        while True:
-            outcome, x, mu, used = kernels.pivot(
-                *self._store,
-                self._keys,
-                self._count,
-                self._p,
-                u,
-                self._warm,
-                active,
-                self._bounds,
-                self._gz_rows,
-                self._bz_lin,
-                bz_cut,
-                self.problem.alpha,
-                terminal,
-                self._mu,
-                budget,
-            )
-            budget -= used
-            if outcome == kernels.MISSING:
-                self._factor(active[0], active[1])
-            elif outcome == kernels.CONVERGED:
-                break
-            elif cold:
-                return None
-            else:
-                active[:], cold, budget = False, True, _PIVOTS if self.cap is None else self.cap
-        self._mu = mu if mu > 0 else self._mu
-        return x, mu
+        ct, c_map, mid, edge_a, edge_d, edge_dd = self._zonotope_data
+        return kernels.min_level(ct, c_map, u[:, :-1], mid, edge_a, edge_d, edge_dd)
 
     def _factor(self, lo: NDArray, hi: NDArray) -> None:
         """Store the factors of each joint's active set (inputs at their lower/upper bounds,
