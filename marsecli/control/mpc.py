@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from marsecli.control import active_set, kernels, mpc_route
 from marsecli.control.base import joint_step
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["CondensedQp", "MpcProblem", "MpcSolution", "TubeMpc"]
 
@@ -89,18 +90,20 @@ class MpcProblem:
         cls, k_full, q_full, r_full, p_full, alpha, nu_max, z_lo, z_hi, horizon, dt
     ):
         """Per-joint blocks from the 14-state matrices of :mod:`marsecli.control.terminal`."""
-        idx = np.arange(7)
-        p = np.stack([p_full[np.ix_([j, j + 7], [j, j + 7])] for j in range(7)])
+        idx = np.arange(N_JOINTS)
+        p = np.stack(
+            [p_full[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] for j in range(N_JOINTS)]
+        )
         off = np.abs(p_full).copy()
-        for j in range(7):
-            off[np.ix_([j, j + 7], [j, j + 7])] = 0.0
+        for j in range(N_JOINTS):
+            off[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] = 0.0
         if off.max() > 1e-9 * np.abs(p_full).max():
             raise InputError("P is not block-diagonal per joint; the MPC decomposition needs it")
         return cls(
             int(horizon),
             float(dt),
-            np.column_stack([k_full[idx, idx], k_full[idx, idx + 7]]),
-            np.column_stack([np.diag(q_full)[:7], np.diag(q_full)[7:]]),
+            np.column_stack([k_full[idx, idx], k_full[idx, idx + N_JOINTS]]),
+            np.column_stack([np.diag(q_full)[:N_JOINTS], np.diag(q_full)[N_JOINTS:]]),
             np.diag(r_full).copy(),
             p,
             float(alpha),
@@ -199,7 +202,7 @@ class TubeMpc:
         if not 1 <= n <= 31:
             raise InputError(f"MPC horizon {n}: 1 to 31 steps are supported")
         self.problem = problem
-        self.joints = [_JointQP(problem, j) for j in range(7)]
+        self.joints = [_JointQP(problem, j) for j in range(N_JOINTS)]
         js = self.joints
         self._phi = np.stack([jq.phi for jq in js])
         self._gam = np.stack([jq.gam for jq in js])
@@ -230,17 +233,17 @@ class TubeMpc:
         )
         # the inputs' and the states' rows of the state-bounded problem (:mod:`active_set`)
         self._rows = np.concatenate(
-            [np.broadcast_to(np.eye(n), (7, n, n)), self._gz[:, : 2 * n]], 1
+            [np.broadcast_to(np.eye(n), (N_JOINTS, n, n)), self._gz[:, : 2 * n]], 1
         )
         self._scale = np.linalg.norm(self._rows, axis=2)
         self._j0 = np.stack([active_set.inverse_factor(h) for h in self._hv])
         self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
-        self._cache = active_set.new_cache(7, n)
-        self._no_margin = np.zeros((7, 4 * n))
+        self._cache = active_set.new_cache(N_JOINTS, n)
+        self._no_margin = np.zeros((N_JOINTS, 4 * n))
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
-        self._no_offset = np.zeros((n, 7, 2))
+        self._no_offset = np.zeros((n, N_JOINTS, 2))
         self._eye = np.eye(n)
         self._maps()
         self._zonotope()
@@ -275,14 +278,14 @@ class TubeMpc:
         """Factor the active sets a saturating input takes, a run of bounds at the start or the
         end of the horizon on one side, so that a step rarely has to factor a new set."""
         n = self.problem.horizon
-        empty = np.zeros((7, n), bool)
-        self._keys = np.full((7, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
-        self._count = np.zeros(7, np.int64)
+        empty = np.zeros((N_JOINTS, n), bool)
+        self._keys = np.full((N_JOINTS, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
+        self._count = np.zeros(N_JOINTS, np.int64)
         self._store: list[NDArray] = []
         self._factor(empty, empty)
         for k in range(1, n + 1):
             for run in (np.arange(n) < k, np.arange(n) >= n - k):
-                block = np.broadcast_to(run, (7, n)).copy()
+                block = np.broadcast_to(run, (N_JOINTS, n)).copy()
                 self._factor(block, empty)
                 self._factor(empty, block)
 
@@ -296,9 +299,9 @@ class TubeMpc:
             u = np.zeros(width)
             if i < width:
                 u[i] = 1.0
-            zd = np.tile(u[2 : 2 * n + 4].reshape(n + 1, 1, 2), (1, 7, 1))
-            dd = np.tile(u[2 * n + 4 :].reshape(-1, 1, 2), (1, 7, 1))
-            r, f, b, _ = self.data(np.tile(u[:2], (7, 1)), zd, dd if self.learned else None)
+            zd = np.tile(u[2 : 2 * n + 4].reshape(n + 1, 1, 2), (1, N_JOINTS, 1))
+            dd = np.tile(u[2 * n + 4 :].reshape(-1, 1, 2), (1, N_JOINTS, 1))
+            r, f, b, _ = self.data(np.tile(u[:2], (N_JOINTS, 1)), zd, dd if self.learned else None)
             rc = r.copy()  # the errors the cost sees
             if self.learned:
                 rc[:, 1:] += np.swapaxes(dd, 0, 1)
@@ -345,7 +348,7 @@ class TubeMpc:
         gens = np.take_along_axis(gens, order[..., None], 1)
         steps = np.concatenate([2 * gens, -2 * gens], 1)
         verts = -gens.sum(1)[:, None] + np.concatenate(
-            [np.zeros((7, 1, 2)), np.cumsum(steps, 1)], 1
+            [np.zeros((N_JOINTS, 1, 2)), np.cumsum(steps, 1)], 1
         )
         self._edge_a, self._edge_d = verts[:, :-1], np.diff(verts, axis=1)
         dd = np.einsum("jea,jea->je", self._edge_d, self._edge_d)
@@ -353,12 +356,12 @@ class TubeMpc:
 
     def reset(self) -> None:
         """Forget the warm start (the active bounds of the previous plan)."""
-        self._warm = np.zeros((2, 7, self.problem.horizon), bool)  # inputs at lower, upper
+        self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
-        sets = np.zeros((7, 6 * self.problem.horizon), np.int64)  # active_set's warm start
+        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
         # [μ of the last plan, a state bound was active in it (start with active_set)]
         self._state = np.zeros(2)
-        self._warm_sets = (sets, np.zeros(7, np.int64), self._cache, self._state)
+        self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
 
     def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -376,7 +379,7 @@ class TubeMpc:
         const = 0.5 * dt * np.einsum("jka,jab,jkb->j", rc[:, :n], self._qd, rc[:, :n])
         const += 0.5 * np.einsum("ja,jab,jb->j", rc[:, n], self._p, rc[:, n])
         kr = np.einsum("jka,ja->jk", r[:, :n], self._k)
-        zabs = (r[:, 1:] + zj[:, 1:]).reshape(7, -1)
+        zabs = (r[:, 1:] + zj[:, 1:]).reshape(N_JOINTS, -1)
         vhi, vlo = self.problem.v_hi[:, None], self.problem.v_lo[:, None]
         b = np.concatenate([vhi - kr, kr - vlo, self._z_hi - zabs, zabs - self._z_lo], 1)
         return r, f, b, const
@@ -406,7 +409,7 @@ class TubeMpc:
         dd = np.ascontiguousarray(dd, float)
         margin = self._no_margin
         if tighten is not None:
-            margin = np.swapaxes(tighten, 0, 1).reshape(7, -1)
+            margin = np.swapaxes(tighten, 0, 1).reshape(N_JOINTS, -1)
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
         cap = -1 if self.cap is None else self.cap
         while True:
@@ -524,7 +527,7 @@ class TubeMpc:
             return
         fresh = self._factor_all(lo, hi)
         if not self._store:
-            self._store = [np.zeros((7, 64, *field.shape[1:])) for field in fresh]
+            self._store = [np.zeros((N_JOINTS, 64, *field.shape[1:])) for field in fresh]
         if self._count[new].max() >= self._store[0].shape[1]:  # grow by doubling
             self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
         keys = kernels.set_keys(lo, hi)
@@ -544,11 +547,11 @@ class TubeMpc:
         inv = np.linalg.inv(hm + fixed[:, :, None] * self._eye)
         xc = np.where(lo, self._v_lo, np.where(hi, self._v_hi, 0.0))
         # rhs = free: −f_v − H x_c, fixed: x_c, with f_v = F ũ (no constant term)
-        f_aug = np.concatenate([self._f_map, np.zeros((7, self._f_map.shape[1], 1))], 2)
+        f_aug = np.concatenate([self._f_map, np.zeros((N_JOINTS, self._f_map.shape[1], 1))], 2)
         rhs = np.where(free[..., None], -f_aug, 0.0)
         rhs[..., -1] += np.where(free, -(h @ xc[..., None])[..., 0], xc)
         x_map = inv @ rhs
-        c_aug = np.concatenate([self._c_map, np.zeros((7, 2, 1))], 2)
+        c_aug = np.concatenate([self._c_map, np.zeros((N_JOINTS, 2, 1))], 2)
         y_map = t @ x_map + c_aug
         g_map = h @ x_map + f_aug
         xu = inv @ np.where(free[:, :, None], tt, 0.0)
@@ -563,5 +566,5 @@ class TubeMpc:
         """The saturated terminal controller K ē₀, flagged as not solved."""
         e0 = z0 - zd[0]
         v = np.clip(np.einsum("ja,ja->j", self.problem.k, e0), self.problem.v_lo, self.problem.v_hi)
-        plan = np.zeros((7, self.problem.horizon))
+        plan = np.zeros((N_JOINTS, self.problem.horizon))
         return MpcSolution(v, np.nan, "fallback", lambda: (plan, np.nan))

@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 from marsecli.control.base import joint_step
 from marsecli.control.mpc import MpcProblem
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["ReferenceMpc", "polish", "reference_solve"]
 
@@ -32,13 +33,13 @@ class ReferenceMpc:
         self.problem, self.terminal, self.learned = problem, terminal, learned
         n, dt = problem.horizon, problem.dt
         ad, bd = joint_step(dt)
-        self.z0 = cp.Parameter((7, 2))
-        self.zd = [cp.Parameter((n + 1, 2)) for _ in range(7)]
+        self.z0 = cp.Parameter((N_JOINTS, 2))
+        self.zd = [cp.Parameter((n + 1, 2)) for _ in range(N_JOINTS)]
         # D₀ = 0: the learned and nominal predictions start at the measured state.
-        self.dd = [cp.Parameter((n + 1, 2)) for _ in range(7)] if learned else None
-        self.pi = cp.Variable((7, n))
+        self.dd = [cp.Parameter((n + 1, 2)) for _ in range(N_JOINTS)] if learned else None
+        self.pi = cp.Variable((N_JOINTS, n))
         cost, cons, level = 0, [], 0
-        for j in range(7):
+        for j in range(N_JOINTS):
             # The errors are variables of their own, so that the parameters enter affinely (DPP).
             z, e = cp.Variable((n + 1, 2)), cp.Variable((n + 1, 2))
             cons += [z[0] == self.z0[j], e == z - self.zd[j]]
@@ -170,7 +171,7 @@ def polish(
     zc = np.array(zd, float)
     if dd is not None:
         zc[1:] -= dd
-    programs = [_joint_program(problem, z0, zd, zc, j) for j in range(7)]
+    programs = [_joint_program(problem, z0, zd, zc, j) for j in range(N_JOINTS)]
     active = []
     for j, (_, _, _, _, g_rows, h, _) in enumerate(programs):
         w = np.zeros(g_rows.shape[1])

@@ -7,6 +7,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["FeasibleGrid", "feasible_grid"]
 
@@ -29,7 +30,7 @@ def feasible_grid(
     Ω_α's half-widths in joint ``joint``'s (e, ė) plane, the arm at rest on ``centre`` (7,) rad
     otherwise and the reference held there; a state is feasible where the solve is optimal."""
     solver = TubeMpc(problem)
-    horizon = np.zeros((problem.horizon + 1, 7, 2))
+    horizon = np.zeros((problem.horizon + 1, N_JOINTS, 2))
     horizon[:, :, 0] = centre
     p = problem.p[joint]
     reach = np.sqrt(problem.alpha * np.diag(np.linalg.inv(p)))  # the ellipse's half-widths
@@ -38,7 +39,7 @@ def feasible_grid(
     feasible = np.zeros((len(de), len(e)), bool)
     for a, rate in enumerate(de):
         for b, err in enumerate(e):
-            z0 = np.column_stack([centre, np.zeros(7)])
+            z0 = np.column_stack([centre, np.zeros(N_JOINTS)])
             z0[joint] += (err, rate)
             solver.reset()
             feasible[a, b] = solver.solve(z0, horizon).ok

@@ -33,7 +33,7 @@ from scipy.linalg import eigh, solve_continuous_lyapunov
 
 from marsecli.control.base import double_integrator
 from marsecli.errors import InputError
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import mass_matrix
 
 __all__ = [
@@ -91,7 +91,7 @@ def virtual_input_box(
     masses, biases = [], []
     for _ in range(samples):
         q = rng.uniform(box.lower, box.upper)
-        dq = rng.uniform(-1, 1, 7) * np.asarray(arm.velocity_max)
+        dq = rng.uniform(-1, 1, N_JOINTS) * np.asarray(arm.velocity_max)
         masses.append(np.abs(mass_matrix(model, data, q)))
         biases.append(pin.nonLinearEffects(model, data, q, dq))
     masses, biases = np.array(masses), np.array(biases)
@@ -99,9 +99,9 @@ def virtual_input_box(
     if np.any(room <= 0):
         raise InputError("gravity and Coriolis torques alone exceed the torque limits somewhere")
     if shape is None:
-        shape = np.minimum(-lo, hi) / masses[:, np.arange(7), np.arange(7)].max(0)
+        shape = np.minimum(-lo, hi) / masses[:, np.arange(N_JOINTS), np.arange(N_JOINTS)].max(0)
     shape = np.asarray(shape, float)
-    reserve = np.zeros(7) if reserve is None else np.asarray(reserve, float)
+    reserve = np.zeros(N_JOINTS) if reserve is None else np.asarray(reserve, float)
     left = room - masses @ reserve
     if np.any(left <= 0):
         raise InputError("the torque limits cannot carry the reserved reference acceleration")
@@ -138,11 +138,19 @@ def terminal_ingredients(
     box, or a function that makes one from the :func:`terminal_shape` of the computed P."""
     k1, k2 = np.asarray(k1, float), np.asarray(k2, float)
     q_diag, r_diag = np.asarray(q_diag, float), np.asarray(r_diag, float)
-    if k1.shape != (7,) or k2.shape != (7,) or q_diag.shape != (14,) or r_diag.shape != (7,):
-        raise InputError("K_mpc needs 7 + 7 gains, Q 14 and R 7 diagonal entries")
+    if (
+        k1.shape != (N_JOINTS,)
+        or k2.shape != (N_JOINTS,)
+        or q_diag.shape != (2 * N_JOINTS,)
+        or r_diag.shape != (N_JOINTS,)
+    ):
+        raise InputError(
+            f"K_mpc needs {N_JOINTS} + {N_JOINTS} gains, Q {2 * N_JOINTS} and R {N_JOINTS} "
+            "diagonal entries"
+        )
     if np.any(q_diag <= 0) or np.any(r_diag <= 0):
         raise InputError("Q and R must be positive diagonal matrices")
-    unstable = [i + 1 for i in range(7) if not (k1[i] < 0 and k2[i] < 0)]
+    unstable = [i + 1 for i in range(N_JOINTS) if not (k1[i] < 0 and k2[i] < 0)]
     if unstable:
         raise InputError(
             f"K_mpc does not stabilise joint(s) {unstable}: (3.84) needs k_i1 < 0 and k_i2 < 0"
@@ -151,7 +159,7 @@ def terminal_ingredients(
     disc = k2**2 + 4 * k1
     checks["real_eigenvalues_3_84"] = {
         "holds": bool(np.all(disc > 0)),
-        "failing_joints": [i + 1 for i in range(7) if disc[i] <= 0],
+        "failing_joints": [i + 1 for i in range(N_JOINTS) if disc[i] <= 0],
     }
     bound = float(-_eigen_bound(k1, k2).max())
     checks["eta_bound"] = bound
@@ -173,7 +181,7 @@ def terminal_ingredients(
     a, b = double_integrator()
     k = np.hstack([np.diag(k1), np.diag(k2)])
     q, r = np.diag(q_diag), np.diag(r_diag)
-    a_eta = a + b @ k + eta_used * np.eye(14)
+    a_eta = a + b @ k + eta_used * np.eye(2 * N_JOINTS)
     p = solve_continuous_lyapunov(a_eta.T, -(q + k.T @ r @ k))
     p = 0.5 * (p + p.T)
     if np.linalg.eigvalsh(p).min() <= 0:
@@ -181,7 +189,7 @@ def terminal_ingredients(
     p_inv = np.linalg.inv(p)
     demand = terminal_shape(k, p)
     nu_max = np.asarray(nu_max(demand) if callable(nu_max) else nu_max, float)
-    reserve = np.zeros(7) if reserve is None else np.asarray(reserve, float)
+    reserve = np.zeros(N_JOINTS) if reserve is None else np.asarray(reserve, float)
     if np.any(nu_max <= reserve):
         raise InputError("the input box does not exceed the reserved reference acceleration")
     alpha_u = float(np.min((nu_max - reserve) / demand) ** 2)
@@ -256,10 +264,14 @@ def enlarged_terminal_set(
     from marsecli.control.base import joint_step
 
     room, error_box = np.asarray(room, float), np.asarray(error_box, float)
-    if room.shape != (7,) or np.any(room <= 0):
-        raise InputError("the terminal set needs a positive input room for each of the 7 joints")
-    if error_box.shape != (14,) or np.any(error_box <= 0):
-        raise InputError("the terminal set needs a positive error box of 14 values (rad, rad/s)")
+    if room.shape != (N_JOINTS,) or np.any(room <= 0):
+        raise InputError(
+            f"the terminal set needs a positive input room for each of the {N_JOINTS} joints"
+        )
+    if error_box.shape != (2 * N_JOINTS,) or np.any(error_box <= 0):
+        raise InputError(
+            f"the terminal set needs a positive error box of {2 * N_JOINTS} values (rad, rad/s)"
+        )
     p_ca, alpha_ca = terminal.p, terminal.alpha
     alpha = 1.0 if level is None else float(level)
     if alpha <= alpha_ca:
@@ -269,10 +281,10 @@ def enlarged_terminal_set(
         checks["method"] = "chen-allgower (the level requested does not exceed its level)"
         return TerminalSet(p_ca, alpha_ca, p_ca, alpha_ca, checks)
     ad, bd = joint_step(dt)
-    p = np.zeros((14, 14))
+    p = np.zeros((2 * N_JOINTS, 2 * N_JOINTS))
     status = []
-    for j in range(7):
-        ix = [j, j + 7]
+    for j in range(N_JOINTS):
+        ix = [j, j + N_JOINTS]
         kj = terminal.k[j, ix]
         q_tilde = terminal.q[np.ix_(ix, ix)] + terminal.r[j, j] * np.outer(kj, kj)
         ell = np.linalg.cholesky(q_tilde).T
@@ -286,7 +298,7 @@ def enlarged_terminal_set(
             cp.bmat([[shrink * w, a_cl @ w], [w @ a_cl.T, w]]) >> 0,
             kj @ w @ kj <= room[j] ** 2,
             w[0, 0] <= error_box[j] ** 2,
-            w[1, 1] <= error_box[j + 7] ** 2,
+            w[1, 1] <= error_box[j + N_JOINTS] ** 2,
             w >> w_ca,
         ]
         problem = cp.Problem(cp.Maximize(cp.log_det(w)), constraints)
@@ -322,7 +334,7 @@ def enlarged_terminal_set(
                 / np.linalg.det(p[np.ix_(i, i)] / alpha)
             )
         )
-        for i in ([j, j + 7] for j in range(7))
+        for i in ([j, j + N_JOINTS] for j in range(N_JOINTS))
     ]
     if not (checks["holds"] and checks["contains_chen_allgower"]):
         raise InputError(f"the enlarged terminal set failed its certificate: {checks}")
@@ -358,11 +370,14 @@ def certify_terminal_set(
     ad, bd = joint_step(dt)
     p_inv = np.linalg.inv(p)
     lhs = (
-        (a + b @ k + eta * np.eye(14)).T @ p + p @ (a + b @ k + eta * np.eye(14)) + q + k.T @ r @ k
+        (a + b @ k + eta * np.eye(2 * N_JOINTS)).T @ p
+        + p @ (a + b @ k + eta * np.eye(2 * N_JOINTS))
+        + q
+        + k.T @ r @ k
     )
     decrease = []
-    for j in range(7):
-        ix = [j, j + 7]
+    for j in range(N_JOINTS):
+        ix = [j, j + N_JOINTS]
         a_cl = ad + np.outer(bd, k[j, ix])
         pj = p[np.ix_(ix, ix)]
         decrease.append(float(np.linalg.eigvalsh(a_cl.T @ pj @ a_cl - pj).max()))
