@@ -20,15 +20,20 @@ edge of the feasible region (where the ellipsoid is active: a band so thin that 
 leaves it, so each such state starts afresh); each state is put in the
 class of marse's optimum there: D a state bound active, else C dual mode (outside the feasible
 region), else B the ellipsoid active (μ > 0), else A. Cold solves forget the warm start before
-each state; warm solves run each sequence in order; each state's time is the best of a few
-passes. The first input and the cost of every peer solve are checked against marse's in the
-same run (first input ≤ 1e-6 abs, cost ≤ 1e-8 rel): a row passes when its median and p99
-ratios meet the target and every cost agrees, and, for DAQP, every first input (an interior
-point's first input is only as exact as its tolerance where the cost is flat in the inputs, so
-Clarabel's are reported, not required).
+each state; warm solves run each sequence in order; each solver runs its solves in a loop of its
+own over the states (interleaved, each solver would run in the cache the other has just filled:
+on this machine that alone costs a small solve 100 µs or more, whoever solves first); each
+state's time is the best of a few passes. The first input and the cost of every peer solve are
+checked against marse's in the same run (first input ≤ 1e-6 abs, cost ≤ 1e-8 rel); where a peer's
+differs (an interior point stops at its tolerance, which leaves the first input loose where the
+cost is flat in the inputs), the polished CVXPY + Clarabel reference
+(:mod:`marsecli.control.mpc_reference`) is solved for that state and decides: a row passes when
+its median and p99 ratios meet the target and marse's optimum agrees with the peer's or, where
+they differ, with the reference's.
 """
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +42,8 @@ from numpy.typing import NDArray
 from marsecli.bench.rows import row
 from marsecli.control.base import joint_step
 from marsecli.control.mpc import CondensedQp, MpcProblem, TubeMpc
+from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = [
     "CLASSES",
@@ -167,10 +174,10 @@ def _reference(problem: MpcProblem, rng, steps: int, at_limit: bool) -> NDArray:
     time_ = np.arange(steps) * problem.dt
     base = rng.uniform(problem.z_lo[:, 0] + 0.1, problem.z_hi[:, 0] - 0.1)
     if at_limit:
-        vel, acc = problem.z_hi[:, 1] - rng.uniform(1e-3, 1e-2, 7), np.full(7, 2.0)
+        vel, acc = problem.z_hi[:, 1] - rng.uniform(1e-3, 1e-2, N_JOINTS), np.full(N_JOINTS, 2.0)
     else:
-        vel, acc = rng.uniform(-0.5, 0.5, 7), rng.uniform(-1.0, 1.0, 7) * problem.v_hi
-    zd = np.zeros((steps, 7, 2))
+        vel, acc = rng.uniform(-0.5, 0.5, N_JOINTS), rng.uniform(-1.0, 1.0, N_JOINTS) * problem.v_hi
+    zd = np.zeros((steps, N_JOINTS, 2))
     zd[:, :, 0] = base + vel * time_[:, None] + 0.5 * acc * time_[:, None] ** 2
     zd[:, :, 1] = vel + acc * time_[:, None]
     return zd
@@ -180,7 +187,7 @@ def _at_boundary(mpc: TubeMpc, zd: NDArray, rng) -> NDArray:
     """A state on the edge of the feasible region along a random error direction (scale by
     bisection, 0.999 of the largest that marse solves without dual mode): the ellipsoid is
     active there only in a thin band, which one closed-loop step leaves."""
-    e = rng.normal(size=(7, 2))
+    e = rng.normal(size=(N_JOINTS, 2))
     lo, hi = 0.0, 1.0
     while mpc.solve(zd[0] + hi * e, zd).ok:
         lo, hi = hi, 2.0 * hi
@@ -210,11 +217,11 @@ def state_sequences(
                 states.append(_State(_at_boundary(mpc, zd, rng), zd, True))
             continue
         zd_all = _reference(problem, rng, length + n + 1, draw == 3)
-        e = rng.normal(size=(7, 2))
+        e = rng.normal(size=(N_JOINTS, 2))
         e *= np.sqrt(
             problem.alpha
             * {0: 0.5, 2: 60.0, 3: 0.5}[draw]
-            / sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
+            / sum(e[j] @ problem.p[j] @ e[j] for j in range(N_JOINTS))
         )
         z = zd_all[0] + e
         mpc.reset()
@@ -258,37 +265,84 @@ def agreement(qp: CondensedQp, ours: NDArray, theirs: NDArray | None) -> tuple[b
     return gap <= _V0_TOL, abs(cost - peer) <= _COST_TOL * max(abs(cost), 1.0), gap
 
 
+def _references(mpc: TubeMpc) -> dict:
+    """The polished CVXPY + Clarabel reference (:mod:`marsecli.control.mpc_reference`), with and
+    without the terminal constraint, compiled when first asked for."""
+    from marsecli.control.mpc_reference import ReferenceMpc
+
+    made: dict[bool, ReferenceMpc] = {}
+
+    def solve(state: _State, terminal: bool) -> tuple[NDArray, float] | None:
+        if terminal not in made:
+            made[terminal] = ReferenceMpc(mpc.problem, terminal=terminal)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                pi, cost = made[terminal].solve(state.z0, state.zd)
+        except InputError:
+            return None
+        v0 = np.einsum("ja,ja->j", mpc.problem.k, state.z0 - state.zd[0]) + pi[:, 0]
+        return v0, cost
+
+    return {"solve": solve}
+
+
+def _settle(tally: list, first: bool, cost: bool, gap: float, referee) -> None:
+    """Count one peer solve in ``tally`` = [solves, first inputs that agree, costs that agree,
+    largest first-input difference, first inputs decided by the reference, of which marse's
+    agrees]; a first input or cost the peer does not match is decided by ``referee()`` (the
+    polished reference agrees with marse's optimum, or None if it has no answer)."""
+    tally[0] += 1
+    tally[1] += first
+    tally[2] += cost
+    tally[3] = max(tally[3], gap)
+    if not (first and cost):
+        tally[4] += 1
+        tally[5] += bool(referee())
+
+
 def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: int) -> dict:
-    """Solve times (s), each state's the best of ``passes`` passes: ``times[kind, start, peer]``
-    the peer's and ``times[kind, start, "marse", peer]`` marse's on the same states, start
-    ``"cold"`` or ``"warm"``; ``agree[peer, kind]`` = [solves, first inputs that agree, costs
-    that agree, largest first-input difference] (:func:`agreement`)."""
+    """Solve times (s), each state's the best of ``passes`` passes, each solver in a loop of its
+    own over the states (so that no solver runs in the cache another has just filled):
+    ``times[kind, start, peer]`` the peer's and ``times[kind, start, "marse", peer]`` marse's on
+    the same states, start ``"cold"`` or ``"warm"``; ``agree[peer, kind]`` (:func:`_settle`),
+    every peer solve compared with marse's (:func:`agreement`) and, where it differs, the
+    polished reference solved for that state deciding whether marse's optimum is right."""
     daqp_peer = DaqpPeer(qps[0])
     cone, plain = ClarabelPeer(qps[0], True), ClarabelPeer(qps[0], False)
+    reference = _references(mpc)["solve"]
     best: dict[tuple[str, str, int], float] = {}
     agree: dict[tuple[str, str], list] = {}
     for start in ("cold", "warm"):
-        for _ in range(passes):
-            for i, (state, qp) in enumerate(zip(states, qps, strict=True)):
+        for round_ in range(passes):
+            solutions = []
+            for i, state in enumerate(states):
                 if start == "cold" or state.start:
                     mpc.reset()
                 took, solution = _time(lambda s=state: mpc.solve(s.z0, s.zd, relax=True))
                 best[start, "marse", i] = min(best.get((start, "marse", i), np.inf), took)
-                peers = {}
+                solutions.append(solution)
+            peers = {"daqp": [], "clarabel": []}
+            for i, (solution, qp) in enumerate(zip(solutions, qps, strict=True)):
                 if solution.mu == 0:  # DAQP's problem is marse's
-                    peers["daqp"] = lambda q=qp, w=start == "warm": daqp_peer.solve(q, w)
+                    peers["daqp"].append((i, lambda q=qp, w=start == "warm": daqp_peer.solve(q, w)))
                 if start == "cold":  # an interior point method has no warm start
                     peer = plain if solution.status == "relaxed" else cone
-                    peers["clarabel"] = lambda q=qp, p=peer: p.solve(q)
-                for name, solve in peers.items():
+                    peers["clarabel"].append((i, lambda q=qp, p=peer: p.solve(q)))
+            for name, solves in peers.items():
+                for i, solve in solves:
                     took, v = _time(solve)
                     best[start, name, i] = min(best.get((start, name, i), np.inf), took)
-                    first, cost, gap = agreement(qp, solution.inputs, v)
-                    tally = agree.setdefault((name, state.kind), [0, 0, 0, 0.0])
-                    tally[0] += 1
-                    tally[1] += first
-                    tally[2] += cost
-                    tally[3] = max(tally[3], gap)
+                    if round_ > 0:
+                        continue
+                    ours, state = solutions[i], states[i]
+
+                    def referee(ours=ours, state=state) -> bool:
+                        ref = reference(state, ours.status == "optimal")
+                        return ref is not None and _agrees(ours, *ref)
+
+                    tally = agree.setdefault((name, state.kind), [0, 0, 0, 0.0, 0, 0])
+                    _settle(tally, *agreement(qps[i], ours.inputs, v), referee)
     times: dict[tuple, list[float]] = {}
     for i, state in enumerate(states):
         for start in ("cold", "warm"):
@@ -301,6 +355,14 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
                     best[start, "marse", i]
                 )
     return {"times": times, "agree": agree}
+
+
+def _agrees(ours, v0: NDArray, cost: float) -> bool:
+    """marse's first input and cost against the polished reference's (1e-6 abs, 1e-8 rel)."""
+    return bool(
+        np.max(np.abs(ours.v0 - v0)) <= _V0_TOL
+        and abs(ours.cost - cost) <= _COST_TOL * max(abs(cost), 1.0)
+    )
 
 
 #: Speed targets: marse's median and p99 at least this many times faster than the peer's.
@@ -323,7 +385,7 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
     rows = {}
     for peer, classes in _PEERS.items():
         for kind in classes:
-            total, first, cost, gap = agree.get((peer, kind), (0, 0, 0, 0.0))
+            total, first, cost, gap, decided, right = agree.get((peer, kind), (0,) * 6)
             for start in ("cold", "warm"):
                 theirs = np.asarray(times.get((kind, start, peer), []))
                 if theirs.size == 0:
@@ -332,9 +394,10 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
                 median = (np.median(ours), np.median(theirs))
                 p99 = (np.percentile(ours, 99), np.percentile(theirs, 99))
                 target = TARGETS[peer]
-                # an interior point's first input is as exact as its tolerance lets it be where
-                # the cost is flat: Clarabel is held to the cost, its first inputs reported
-                agrees = cost == total and (first == total or peer == "clarabel")
+                # where the peer's first input or cost differs (an interior point stops at its
+                # tolerance, which leaves the first input loose where the cost is flat), the
+                # polished reference decides: the row agrees only if marse's optimum is right
+                agrees = right == decided
                 passed = median[1] >= target * median[0] and p99[1] >= target * p99[0] and agrees
                 rows[f"mpc_vs_{peer}_{kind}_{start}"] = row(
                     median[0],
@@ -344,8 +407,9 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
                     f"class {kind} ({CLASSES[kind]}), {start}, {theirs.size} states: "
                     f"median {median[0] * 1e6:.1f} vs {median[1] * 1e6:.1f} us "
                     f"({median[1] / median[0]:.1f}x), p99 {p99[0] * 1e6:.1f} vs "
-                    f"{p99[1] * 1e6:.1f} us ({p99[1] / p99[0]:.1f}x); cost agrees {cost}/{total}, "
-                    f"first input {first}/{total} (max diff {gap:.1e}); "
+                    f"{p99[1] * 1e6:.1f} us ({p99[1] / p99[0]:.1f}x); {peer} agrees: cost "
+                    f"{cost}/{total}, first input {first}/{total} (max diff {gap:.1e}); "
+                    f"where not, the polished reference agrees with marse {right}/{decided}; "
                     f"{_HOW[peer]}",
                 )
     return rows
