@@ -265,33 +265,30 @@ def agreement(qp: CondensedQp, ours: NDArray, theirs: NDArray | None) -> tuple[b
     return gap <= _V0_TOL, abs(cost - peer) <= _COST_TOL * max(abs(cost), 1.0), gap
 
 
-def _references(mpc: TubeMpc) -> dict:
-    """The polished CVXPY + Clarabel reference (:mod:`marsecli.control.mpc_reference`), with and
-    without the terminal constraint, compiled when first asked for."""
+def _reference_agrees(mpc: TubeMpc, made: dict, state: _State, ours) -> bool:
+    """Whether marse's first input and cost agree (1e-6 abs, 1e-8 rel) with those of the polished
+    CVXPY + Clarabel reference (:mod:`marsecli.control.mpc_reference`, compiled into ``made``
+    once with and once without the terminal constraint) for this state."""
     from marsecli.control.mpc_reference import ReferenceMpc
 
-    made: dict[bool, ReferenceMpc] = {}
-
-    def solve(state: _State, terminal: bool) -> tuple[NDArray, float] | None:
-        if terminal not in made:
-            made[terminal] = ReferenceMpc(mpc.problem, terminal=terminal)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                pi, cost = made[terminal].solve(state.z0, state.zd)
-        except InputError:
-            return None
-        v0 = np.einsum("ja,ja->j", mpc.problem.k, state.z0 - state.zd[0]) + pi[:, 0]
-        return v0, cost
-
-    return {"solve": solve}
+    terminal = ours.status == "optimal"
+    if terminal not in made:
+        made[terminal] = ReferenceMpc(mpc.problem, terminal=terminal)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pi, cost = made[terminal].solve(state.z0, state.zd)
+    except InputError:
+        return False
+    v0 = np.einsum("ja,ja->j", mpc.problem.k, state.z0 - state.zd[0]) + pi[:, 0]
+    gap = np.max(np.abs(ours.v0 - v0))
+    return bool(gap <= _V0_TOL and abs(ours.cost - cost) <= _COST_TOL * max(abs(cost), 1.0))
 
 
 def _settle(tally: list, first: bool, cost: bool, gap: float, referee) -> None:
     """Count one peer solve in ``tally`` = [solves, first inputs that agree, costs that agree,
     largest first-input difference, first inputs decided by the reference, of which marse's
-    agrees]; a first input or cost the peer does not match is decided by ``referee()`` (the
-    polished reference agrees with marse's optimum, or None if it has no answer)."""
+    agrees]; a first input or cost the peer does not match is decided by ``referee()``."""
     tally[0] += 1
     tally[1] += first
     tally[2] += cost
@@ -310,7 +307,7 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
     polished reference solved for that state deciding whether marse's optimum is right."""
     daqp_peer = DaqpPeer(qps[0])
     cone, plain = ClarabelPeer(qps[0], True), ClarabelPeer(qps[0], False)
-    reference = _references(mpc)["solve"]
+    made: dict = {}  # the references, compiled when first needed
     best: dict[tuple[str, str, int], float] = {}
     agree: dict[tuple[str, str], list] = {}
     for start in ("cold", "warm"):
@@ -336,11 +333,7 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
                     if round_ > 0:
                         continue
                     ours, state = solutions[i], states[i]
-
-                    def referee(ours=ours, state=state) -> bool:
-                        ref = reference(state, ours.status == "optimal")
-                        return ref is not None and _agrees(ours, *ref)
-
+                    referee = lambda o=ours, s=state: _reference_agrees(mpc, made, s, o)  # noqa: E731
                     tally = agree.setdefault((name, state.kind), [0, 0, 0, 0.0, 0, 0])
                     _settle(tally, *agreement(qps[i], ours.inputs, v), referee)
     times: dict[tuple, list[float]] = {}
@@ -355,14 +348,6 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
                     best[start, "marse", i]
                 )
     return {"times": times, "agree": agree}
-
-
-def _agrees(ours, v0: NDArray, cost: float) -> bool:
-    """marse's first input and cost against the polished reference's (1e-6 abs, 1e-8 rel)."""
-    return bool(
-        np.max(np.abs(ours.v0 - v0)) <= _V0_TOL
-        and abs(ours.cost - cost) <= _COST_TOL * max(abs(cost), 1.0)
-    )
 
 
 #: Speed targets: marse's median and p99 at least this many times faster than the peer's.
