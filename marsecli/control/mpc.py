@@ -18,14 +18,17 @@ runs for all seven joints at once, warm-started from the previous step's active 
 candidate set the plan is an affine map of the measured state and the reference, cached with the
 eigen-factors that turn the terminal condition into a scalar secular equation for μ (solved by
 safeguarded Newton). The result is accepted only when it is certified: KKT conditions to 1e-10,
-terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly —
-the least terminal level any input plan can reach is the distance from the origin to a polygon
-(a zonotope) per joint — and then, in dual mode, the problem is solved without the terminal
-constraint. When state bounds are active (or the pivoting does not settle), every bound is
-handled by the compiled dual active-set method of :mod:`marsecli.control.active_set`, warm-started
-from the previous such solve, μ by the secular equation of its active sets, certified by the same
-KKT check; a run of such states goes to it directly. If anything fails, the saturated terminal
-controller K ē is returned, flagged ``"fallback"``.
+terminal level ≤ α, state bounds met. A state outside the feasible region is recognised exactly,
+before any pivoting — the least terminal level any input plan can reach is the distance from the
+origin to a polygon (a zonotope) per joint — and then, in dual mode, the problem is solved
+without the terminal constraint. When state bounds are active (or the pivoting does not settle),
+every bound is handled by the compiled dual active-set method of
+:mod:`marsecli.control.active_set`, warm-started from the previous such solve (or, with none,
+from the pivoting's last input set), μ by the secular equation of its active sets, certified by
+the same KKT check; a run of such states goes to it directly. The whole route is one compiled
+call (:mod:`marsecli.control.mpc_route`); Python only factors a pivoting set met for the first
+time. If anything fails, the saturated terminal controller K ē is returned, flagged
+``"fallback"``.
 
 :mod:`marsecli.control.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
 polished): the tests compare the two.
@@ -37,14 +40,14 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.control import active_set, kernels
+from marsecli.control import active_set, kernels, mpc_route
 from marsecli.control.base import joint_step
 from marsecli.errors import InputError
+from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["CondensedQp", "MpcProblem", "MpcSolution", "TubeMpc"]
 
 _KKT_TOL = kernels.KKT_TOL
-_PIVOTS = 30
 _CACHE = 256  # active sets per joint whose factors are kept
 
 
@@ -87,18 +90,20 @@ class MpcProblem:
         cls, k_full, q_full, r_full, p_full, alpha, nu_max, z_lo, z_hi, horizon, dt
     ):
         """Per-joint blocks from the 14-state matrices of :mod:`marsecli.control.terminal`."""
-        idx = np.arange(7)
-        p = np.stack([p_full[np.ix_([j, j + 7], [j, j + 7])] for j in range(7)])
+        idx = np.arange(N_JOINTS)
+        p = np.stack(
+            [p_full[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] for j in range(N_JOINTS)]
+        )
         off = np.abs(p_full).copy()
-        for j in range(7):
-            off[np.ix_([j, j + 7], [j, j + 7])] = 0.0
+        for j in range(N_JOINTS):
+            off[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] = 0.0
         if off.max() > 1e-9 * np.abs(p_full).max():
             raise InputError("P is not block-diagonal per joint; the MPC decomposition needs it")
         return cls(
             int(horizon),
             float(dt),
-            np.column_stack([k_full[idx, idx], k_full[idx, idx + 7]]),
-            np.column_stack([np.diag(q_full)[:7], np.diag(q_full)[7:]]),
+            np.column_stack([k_full[idx, idx], k_full[idx, idx + N_JOINTS]]),
+            np.column_stack([np.diag(q_full)[:N_JOINTS], np.diag(q_full)[N_JOINTS:]]),
             np.diag(r_full).copy(),
             p,
             float(alpha),
@@ -197,7 +202,7 @@ class TubeMpc:
         if not 1 <= n <= 31:
             raise InputError(f"MPC horizon {n}: 1 to 31 steps are supported")
         self.problem = problem
-        self.joints = [_JointQP(problem, j) for j in range(7)]
+        self.joints = [_JointQP(problem, j) for j in range(N_JOINTS)]
         js = self.joints
         self._phi = np.stack([jq.phi for jq in js])
         self._gam = np.stack([jq.gam for jq in js])
@@ -228,20 +233,44 @@ class TubeMpc:
         )
         # the inputs' and the states' rows of the state-bounded problem (:mod:`active_set`)
         self._rows = np.concatenate(
-            [np.broadcast_to(np.eye(n), (7, n, n)), self._gz[:, : 2 * n]], 1
+            [np.broadcast_to(np.eye(n), (N_JOINTS, n, n)), self._gz[:, : 2 * n]], 1
         )
         self._scale = np.linalg.norm(self._rows, axis=2)
         self._j0 = np.stack([active_set.inverse_factor(h) for h in self._hv])
         self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
-        self._cache = active_set.new_cache(7, n)
-        self._no_margin = np.zeros((7, 4 * n))
+        self._cache = active_set.new_cache(N_JOINTS, n)
+        self._no_margin = np.zeros((N_JOINTS, 4 * n))
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
-        self._no_offset = np.zeros((n, 7, 2))
+        self._no_offset = np.zeros((n, N_JOINTS, 2))
         self._eye = np.eye(n)
         self._maps()
         self._zonotope()
+        self._zonotope_data = (
+            self._ct,
+            self._c_map,
+            self._mid[..., 0],
+            self._edge_a,
+            self._edge_d,
+            self._edge_dd,
+        )
+        self._bounded_data = (
+            self._hv,
+            self._j0,
+            self._tpt,
+            self._t,
+            self._p,
+            self._chol,
+            self._rows,
+            self._scale,
+            self._f_map,
+            self._c_map,
+            self._bz_map,
+            self._bz0,
+            self._v_lo,
+            self._v_hi,
+        )
         self._prefactor()
         self.reset()
 
@@ -249,14 +278,14 @@ class TubeMpc:
         """Factor the active sets a saturating input takes, a run of bounds at the start or the
         end of the horizon on one side, so that a step rarely has to factor a new set."""
         n = self.problem.horizon
-        empty = np.zeros((7, n), bool)
-        self._keys = np.full((7, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
-        self._count = np.zeros(7, np.int64)
+        empty = np.zeros((N_JOINTS, n), bool)
+        self._keys = np.full((N_JOINTS, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
+        self._count = np.zeros(N_JOINTS, np.int64)
         self._store: list[NDArray] = []
         self._factor(empty, empty)
         for k in range(1, n + 1):
             for run in (np.arange(n) < k, np.arange(n) >= n - k):
-                block = np.broadcast_to(run, (7, n)).copy()
+                block = np.broadcast_to(run, (N_JOINTS, n)).copy()
                 self._factor(block, empty)
                 self._factor(empty, block)
 
@@ -270,9 +299,9 @@ class TubeMpc:
             u = np.zeros(width)
             if i < width:
                 u[i] = 1.0
-            zd = np.tile(u[2 : 2 * n + 4].reshape(n + 1, 1, 2), (1, 7, 1))
-            dd = np.tile(u[2 * n + 4 :].reshape(-1, 1, 2), (1, 7, 1))
-            r, f, b, _ = self.data(np.tile(u[:2], (7, 1)), zd, dd if self.learned else None)
+            zd = np.tile(u[2 : 2 * n + 4].reshape(n + 1, 1, 2), (1, N_JOINTS, 1))
+            dd = np.tile(u[2 * n + 4 :].reshape(-1, 1, 2), (1, N_JOINTS, 1))
+            r, f, b, _ = self.data(np.tile(u[:2], (N_JOINTS, 1)), zd, dd if self.learned else None)
             rc = r.copy()  # the errors the cost sees
             if self.learned:
                 rc[:, 1:] += np.swapaxes(dd, 0, 1)
@@ -319,7 +348,7 @@ class TubeMpc:
         gens = np.take_along_axis(gens, order[..., None], 1)
         steps = np.concatenate([2 * gens, -2 * gens], 1)
         verts = -gens.sum(1)[:, None] + np.concatenate(
-            [np.zeros((7, 1, 2)), np.cumsum(steps, 1)], 1
+            [np.zeros((N_JOINTS, 1, 2)), np.cumsum(steps, 1)], 1
         )
         self._edge_a, self._edge_d = verts[:, :-1], np.diff(verts, axis=1)
         dd = np.einsum("jea,jea->je", self._edge_d, self._edge_d)
@@ -327,13 +356,12 @@ class TubeMpc:
 
     def reset(self) -> None:
         """Forget the warm start (the active bounds of the previous plan)."""
-        self._warm = np.zeros((2, 7, self.problem.horizon), bool)  # inputs at lower, upper
+        self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
-        self._mu = 0.0
-        self._outside = False
-        self._sets = np.zeros((7, 6 * self.problem.horizon), np.int64)  # active_set's warm start
-        self._counts = np.zeros(7, np.int64)
-        self._bounded = False  # the last plan had a state bound active: start with active_set
+        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
+        # [μ of the last plan, a state bound was active in it (start with active_set)]
+        self._state = np.zeros(2)
+        self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
 
     def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -351,7 +379,7 @@ class TubeMpc:
         const = 0.5 * dt * np.einsum("jka,jab,jkb->j", rc[:, :n], self._qd, rc[:, :n])
         const += 0.5 * np.einsum("ja,jab,jb->j", rc[:, n], self._p, rc[:, n])
         kr = np.einsum("jka,ja->jk", r[:, :n], self._k)
-        zabs = (r[:, 1:] + zj[:, 1:]).reshape(7, -1)
+        zabs = (r[:, 1:] + zj[:, 1:]).reshape(N_JOINTS, -1)
         vhi, vlo = self.problem.v_hi[:, None], self.problem.v_lo[:, None]
         b = np.concatenate([vhi - kr, kr - vlo, self._z_hi - zabs, zabs - self._z_lo], 1)
         return r, f, b, const
@@ -377,95 +405,74 @@ class TubeMpc:
         """
         if dd is None or not self.learned:
             dd = self._no_offset if self.learned else self._no_offset[:0]
-        u = kernels.pack(z0, zd, dd)
-        margin = None
+        z0, zd = np.ascontiguousarray(z0, float), np.ascontiguousarray(zd, float)
+        dd = np.ascontiguousarray(dd, float)
+        margin = self._no_margin
         if tighten is not None:
-            margin = np.swapaxes(tighten, 0, 1).reshape(7, -1)
+            margin = np.swapaxes(tighten, 0, 1).reshape(N_JOINTS, -1)
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
-        bz_cut = self._bz_tol if margin is None else self._bz_tol - margin  # cautious margin
-        status, plan = "optimal", None
-        bounded = self._bounded and self.cap is None  # state bounds come in runs as well
-        least = self._min_level(u) if self._outside or bounded else None
-        outside = least is not None and least > self.problem.alpha
-        if not outside and not bounded:
-            plan = self._pivot(u, True, bz_cut)
-            if plan is None:
-                least = self._min_level(u) if least is None else least
-                outside = least > self.problem.alpha
-        self._outside = outside  # outside states come in runs: test that first next time
-        if outside:
-            if not relax:
-                return self._failed(z0, zd)
-            status = "relaxed"
-            if not bounded:
-                plan = self._pivot(u, False, bz_cut)
-        if plan is None and self.cap is not None:
-            return self._failed(z0, zd)  # a capped solver has no slower path to turn to
-        if plan is None:
-            status, plan = self._state_bounded(u, margin, status, relax)
-        if plan is None:
+        cap = -1 if self.cap is None else self.cap
+        while True:
+            outcome, v, mu = mpc_route.solve(
+                z0,
+                zd,
+                dd,
+                margin,
+                relax,
+                cap,
+                self.problem.alpha,
+                tuple(self._store),
+                (
+                    self._keys,
+                    self._count,
+                    self._p,
+                    self._warm,
+                    self._active,
+                    self._bounds,
+                    self._gz_rows,
+                    self._bz_lin,
+                    self._bz_tol,
+                ),
+                self._zonotope_data,
+                self._bounded_data,
+                self._warm_sets,
+            )
+            if outcome != mpc_route.MISSING:
+                break
+            self._factor(self._active[0], self._active[1])
+        if outcome == mpc_route.FALLBACK:
             return self._failed(z0, zd)
-        v, mu = plan
 
-        def detail(v=v, u=u[:, :-1, None]) -> tuple[NDArray, float]:
+        def detail(v=v) -> tuple[NDArray, float]:
+            u = kernels.pack(z0, zd, dd)[:, :-1, None]
             f_v = (self._f_map @ u)[..., 0]
             pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
             cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
             return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
+        status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
         return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
 
     def _state_bounded(
         self, u: NDArray, margin: NDArray | None, status: str, relax: bool
     ) -> tuple[str, tuple[NDArray, float] | None]:
-        """The problem with every bound, by :func:`~marsecli.control.active_set.solve_joints`
-        warm-started from the previous such solve: (status, plan or None). With the terminal
-        constraint unless ``status`` is already ``"relaxed"``; if no plan reaches Ω_α (or the
-        solve fails where :meth:`_min_level` puts Ω_α out of reach), without it in dual mode
-        (``relax``)."""
-        f, c, upper, lower = active_set.problem_data(
+        """The problem with every bound, by the active-set method alone
+        (:func:`~marsecli.control.active_set.state_bounded`) warm-started from the previous such
+        solve: (status, plan or None). With the terminal constraint unless ``status`` is already
+        ``"relaxed"``; if no plan reaches Ω_α, without it in dual mode (``relax``)."""
+        found, terminal, v, mu = active_set.state_bounded(
             u,
-            self._f_map,
-            self._c_map,
-            self._bz_map,
-            self._bz0,
             self._no_margin if margin is None else margin,
-            self._v_lo,
-            self._v_hi,
+            status == "optimal",
+            relax,
+            self._min_level(u),
+            self.problem.alpha,
+            self._bounded_data,
+            *self._warm_sets,
         )
-        for terminal in (True, False) if status == "optimal" else (False,):
-            if not terminal and not relax:
-                break
-            outcome, v, mu = active_set.solve_joints(
-                self._hv,
-                self._j0,
-                self._tpt,
-                self._t,
-                f,
-                c,
-                self._p,
-                self._chol,
-                self._rows,
-                upper,
-                lower,
-                self._scale,
-                self.problem.alpha,
-                terminal,
-                self._mu,
-                self._sets,
-                self._counts,
-                self._cache,
-            )
-            if outcome == active_set.CONVERGED:
-                self._mu = mu if mu > 0 else self._mu
-                n = self.problem.horizon
-                self._bounded = active_set.shift_sets(self._sets, self._counts, n)
-                return ("optimal" if terminal else "relaxed"), (v, mu)
-            self._sets[:], self._counts[:] = 0, 0
-            if outcome == active_set.FAILED and self._min_level(u) <= self.problem.alpha:
-                break  # Ω_α is within reach: a failed solve is not a reason for dual mode
-        self._bounded = False
-        return status, None
+        if not found:
+            return status, None
+        return ("optimal" if terminal else "relaxed"), (v, mu)
 
     def condensed(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> CondensedQp:
         """The problem :meth:`solve` solves for these arguments (no cautious margin), condensed
@@ -498,66 +505,8 @@ class TubeMpc:
         coordinates the level is |w|², so the minimum is the squared distance from the origin
         to a convex polygon (precomputed by :meth:`_zonotope`), found exactly on its edges.
         """
-        return kernels.min_level(
-            self._ct,
-            self._c_map,
-            u[:, :-1],
-            self._mid[..., 0],
-            self._edge_a,
-            self._edge_d,
-            self._edge_dd,
-        )
-
-    def _pivot(self, u: NDArray, terminal: bool, bz_cut: NDArray) -> tuple[NDArray, float] | None:
-        """Block principal pivoting on the input bounds of all joints at once, with the terminal
-        multiplier μ solved exactly for each candidate active set; None if it does not settle,
-        a candidate set keeps the terminal set out of reach, or a state bound is violated.
-
-        For fixed active bounds the plan is affine in u (:meth:`_factor`), and the terminal
-        error under μ is y(μ) = (I + 2μSP)⁻¹y₀ with S = T_f H_ff⁻¹ T_fᵀ (2×2), so μ is the root
-        of a scalar secular equation (:func:`~marsecli.control.kernels.multiplier`). Bounds whose
-        inputs leave their box are fixed, fixed bounds with the wrong multiplier sign are freed,
-        until the KKT conditions hold (certified to 1e-10); then the state bounds are checked,
-        each against its tolerance ``bz_cut`` (less any cautious margin).
-        Each step's arithmetic is compiled (:func:`~marsecli.control.kernels.pivot_step`).
-
-        It starts from the previous plan's active set shifted by one step (its last input's
-        bound repeated: a saturated input usually stays so); if that start fails, it starts
-        again once with every input free, so a poor guess never decides the outcome.
-        """
-        active = self._active
-        active[:] = self._warm
-        cold = not active.any()
-        budget = _PIVOTS if self.cap is None else self.cap
-        while True:
-            outcome, x, mu, used = kernels.pivot(
-                *self._store,
-                self._keys,
-                self._count,
-                self._p,
-                u,
-                self._warm,
-                active,
-                self._bounds,
-                self._gz_rows,
-                self._bz_lin,
-                bz_cut,
-                self.problem.alpha,
-                terminal,
-                self._mu,
-                budget,
-            )
-            budget -= used
-            if outcome == kernels.MISSING:
-                self._factor(active[0], active[1])
-            elif outcome == kernels.CONVERGED:
-                break
-            elif cold:
-                return None
-            else:
-                active[:], cold, budget = False, True, _PIVOTS if self.cap is None else self.cap
-        self._mu = mu if mu > 0 else self._mu
-        return x, mu
+        ct, c_map, mid, edge_a, edge_d, edge_dd = self._zonotope_data
+        return kernels.min_level(ct, c_map, u[:, :-1], mid, edge_a, edge_d, edge_dd)
 
     def _factor(self, lo: NDArray, hi: NDArray) -> None:
         """Store the factors of each joint's active set (inputs at their lower/upper bounds,
@@ -578,7 +527,7 @@ class TubeMpc:
             return
         fresh = self._factor_all(lo, hi)
         if not self._store:
-            self._store = [np.zeros((7, 64, *field.shape[1:])) for field in fresh]
+            self._store = [np.zeros((N_JOINTS, 64, *field.shape[1:])) for field in fresh]
         if self._count[new].max() >= self._store[0].shape[1]:  # grow by doubling
             self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
         keys = kernels.set_keys(lo, hi)
@@ -598,11 +547,11 @@ class TubeMpc:
         inv = np.linalg.inv(hm + fixed[:, :, None] * self._eye)
         xc = np.where(lo, self._v_lo, np.where(hi, self._v_hi, 0.0))
         # rhs = free: −f_v − H x_c, fixed: x_c, with f_v = F ũ (no constant term)
-        f_aug = np.concatenate([self._f_map, np.zeros((7, self._f_map.shape[1], 1))], 2)
+        f_aug = np.concatenate([self._f_map, np.zeros((N_JOINTS, self._f_map.shape[1], 1))], 2)
         rhs = np.where(free[..., None], -f_aug, 0.0)
         rhs[..., -1] += np.where(free, -(h @ xc[..., None])[..., 0], xc)
         x_map = inv @ rhs
-        c_aug = np.concatenate([self._c_map, np.zeros((7, 2, 1))], 2)
+        c_aug = np.concatenate([self._c_map, np.zeros((N_JOINTS, 2, 1))], 2)
         y_map = t @ x_map + c_aug
         g_map = h @ x_map + f_aug
         xu = inv @ np.where(free[:, :, None], tt, 0.0)
@@ -617,5 +566,5 @@ class TubeMpc:
         """The saturated terminal controller K ē₀, flagged as not solved."""
         e0 = z0 - zd[0]
         v = np.clip(np.einsum("ja,ja->j", self.problem.k, e0), self.problem.v_lo, self.problem.v_hi)
-        plan = np.zeros((7, self.problem.horizon))
+        plan = np.zeros((N_JOINTS, self.problem.horizon))
         return MpcSolution(v, np.nan, "fallback", lambda: (plan, np.nan))
