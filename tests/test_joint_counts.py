@@ -20,11 +20,6 @@ ALLOWED: dict[str, str] = {
     "io/sweeptable.py": "layer 0: io may not import robot.arm, where N_JOINTS lives",
     "io/tables.py": "layer 0: io may not import robot.arm, where N_JOINTS lives",
 }
-#: Modules (by the start of their path) whose owners name their counts this round, split or
-#: not; remove an entry when its modules are done.
-PENDING = (
-    "bench/mpc", "control/mpc", "control/regions", "control/terminal",
-)  # fmt: skip
 
 
 def _name(call: ast.Call) -> str:
@@ -81,12 +76,11 @@ def test_the_check_finds_a_bare_count_and_leaves_other_sevens():
         assert bare_counts(source) == [], source
 
 
-def test_no_bare_joint_count_in_the_converted_modules():
+def test_no_bare_joint_count_in_the_package():
     bare = [
         f"{relative}:{line}"
         for path in sorted(PACKAGE.rglob("*.py"))
         if (relative := path.relative_to(PACKAGE).as_posix()) not in ALLOWED
-        and not relative.startswith(PENDING)
         for line in bare_counts(path.read_text(encoding="utf-8"))
     ]
     assert bare == [], "bare joint counts (use N_JOINTS of marsecli.robot.arm):\n" + "\n".join(bare)
