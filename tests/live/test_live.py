@@ -105,6 +105,7 @@ def _compare(files, tmp_path, seconds: float) -> dict:
     of their own (the end-to-end proof); the live reference against the supervised offline
     trial's, and the recording against the session."""
     from marsecli.robot.arm import ets_marse
+    from marsecli.stages.trial_request import TrialRequest
     from marsecli.stages.trials import simulate
 
     names = _names(f"run{int(seconds)}")
@@ -118,10 +119,11 @@ def _compare(files, tmp_path, seconds: float) -> dict:
     assert result.returncode == 0, result.stderr
     assert "protective stop" not in result.stderr and "Traceback" not in result.stderr
     trial = tmp_path / "offline.h5"
-    simulate(
-        ets_marse(), trial, controller="fxt-sta-ppc", trajectory="mirror", supervised=True,
+    request = TrialRequest(
+        controller="fxt-sta-ppc", trajectory="mirror", supervised=True,
         recording=files["mirror"], emg=files["model"],
     )  # fmt: skip
+    simulate(ets_marse(), trial, request)
     live = read_artifact(log, "marse.live/1")
     q_ref = live.data["q_ref"]
     assert len(q_ref) == round(seconds * 1000) + 1
