@@ -16,25 +16,23 @@ only the vectors change from one solve to the next.
 States come from closed-loop sequences (the nominal prediction model driven by marse's first
 input, the reference moving on) started as the bench draws them — near the terminal set, far
 outside it, or on a reference speeding past the velocity limit — and from single states on the
-edge of the feasible region (where the ellipsoid is active: a band so thin that one step
-leaves it, so each such state starts afresh); each state is put in the
-class of marse's optimum there: D a state bound active, else C dual mode (outside the feasible
-region), else B the ellipsoid active (μ > 0), else A. Cold solves forget the warm start before
-each state; warm solves run each sequence in order; each solver runs its solves in a loop of its
-own over the states (interleaved, each solver would run in the cache the other has just filled:
-on this machine that alone costs a small solve 100 µs or more, whoever solves first); each
-state's time is the best of a few passes. The first input and the cost of every peer solve are
+edge of the feasible region (the ellipsoid active in a band so thin that one step leaves it:
+each such state starts afresh); a state's class is marse's optimum's: D a state bound active, else
+C dual mode (outside the feasible region), else B the ellipsoid active (μ > 0), else A. Cold
+solves forget the warm start before each state; warm solves run each sequence in order; each
+solver runs in a loop of its own over the states (interleaved, each would run in the cache the
+other has just filled: that alone costs a small solve 100 µs here); each state's time is the best
+of a few passes. The first input and the cost of every peer solve are
 checked against marse's in the same run (first input ≤ 1e-6 abs, cost ≤ 1e-8 rel); where a peer's
-differs (an interior point stops at its tolerance, which leaves the first input loose where the
-cost is flat in the inputs), the polished CVXPY + Clarabel reference
-(:mod:`marsecli.control.mpc_reference`) is solved for that state and decides: a row passes when
-its median and p99 ratios meet the target and marse's optimum agrees with the peer's or, where
-they differ, with the reference's.
+differs (an interior point stops at its tolerance, leaving the first input loose where the cost is
+flat), a referee decides (:func:`_reference_agrees`). A row passes when its median and p99 ratios
+meet the target and marse's optimum agrees with the peer's or, where not, the referee's.
 """
 
 import time
 import warnings
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -150,9 +148,7 @@ class ClarabelPeer:
         return np.concatenate(parts)
 
     def solve(self, qp: CondensedQp) -> NDArray | None:
-        """The optimal v (7, N), or None if Clarabel reports neither ``Solved`` nor
-        ``AlmostSolved`` (its reduced tolerances, which it reaches on the edge of the feasible
-        region, where the feasible plans are few: the agreement check judges the answer)."""
+        """The optimal v (7, N), or None unless Clarabel reports ``Solved`` or ``AlmostSolved``."""
         self.solver.update(q=qp.f.ravel(), b=self._b(qp))
         result = self.solver.solve()
         if str(result.status) not in ("Solved", "AlmostSolved"):
@@ -265,16 +261,19 @@ def agreement(qp: CondensedQp, ours: NDArray, theirs: NDArray | None) -> tuple[b
     return gap <= _V0_TOL, abs(cost - peer) <= _COST_TOL * max(abs(cost), 1.0), gap
 
 
-def _reference_agrees(mpc: TubeMpc, made: dict, state: _State, ours) -> bool:
-    """Whether marse's first input and cost agree (1e-6 abs, 1e-8 rel) with those of the polished
-    CVXPY + Clarabel reference (:mod:`marsecli.control.mpc_reference`, compiled into ``made``
-    once with and once without the terminal constraint) for this state."""
-    from marsecli.control.mpc_reference import ReferenceMpc
+def _reference_agrees(mpc: TubeMpc, made: dict, state: _State, ours, qp: CondensedQp) -> bool:
+    """Whether marse's first input and cost agree (1e-6 abs, 1e-8 rel) with the referee's: with
+    μ > 0 the exact Lagrangian solve (:func:`~marsecli.control.mpc_reference.lagrangian_solve`;
+    an interior point on the cone stops 1e-5 short in v₀), else the polished CVXPY + Clarabel
+    reference (compiled into ``made`` once with, once without the terminal constraint)."""
+    from marsecli.control.mpc_reference import ReferenceMpc, lagrangian_solve
 
     terminal = ours.status == "optimal"
-    if terminal not in made:
-        made[terminal] = ReferenceMpc(mpc.problem, terminal=terminal)
     try:
+        if terminal and ours.mu > 0:
+            return all(agreement(qp, ours.inputs, lagrangian_solve(qp))[:2])
+        if terminal not in made:
+            made[terminal] = ReferenceMpc(mpc.problem, terminal=terminal)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             pi, cost = made[terminal].solve(state.z0, state.zd)
@@ -287,9 +286,10 @@ def _reference_agrees(mpc: TubeMpc, made: dict, state: _State, ours) -> bool:
 
 def _settle(tally: list, first: bool, cost: bool, gap: float, referee) -> None:
     """Count one peer solve in ``tally`` = [solves, first inputs that agree, costs that agree,
-    largest first-input difference, first inputs decided by the reference, of which marse's
-    agrees]; a first input or cost the peer does not match is decided by ``referee()``."""
+    largest first-input difference, first inputs decided by the referee, of which marse's
+    agrees, peer failures]; what the peer does not match is decided by ``referee()``."""
     tally[0] += 1
+    tally[6] += gap == np.inf
     tally[1] += first
     tally[2] += cost
     tally[3] = max(tally[3], gap)
@@ -302,9 +302,7 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
     """Solve times (s), each state's the best of ``passes`` passes, each solver in a loop of its
     own over the states (so that no solver runs in the cache another has just filled):
     ``times[kind, start, peer]`` the peer's and ``times[kind, start, "marse", peer]`` marse's on
-    the same states, start ``"cold"`` or ``"warm"``; ``agree[peer, kind]`` (:func:`_settle`),
-    every peer solve compared with marse's (:func:`agreement`) and, where it differs, the
-    polished reference solved for that state deciding whether marse's optimum is right."""
+    the same states, start ``"cold"`` or ``"warm"``; ``agree[peer, kind]`` (:func:`_settle`)."""
     daqp_peer = DaqpPeer(qps[0])
     cone, plain = ClarabelPeer(qps[0], True), ClarabelPeer(qps[0], False)
     made: dict = {}  # the references, compiled when first needed
@@ -333,8 +331,8 @@ def measure(mpc: TubeMpc, states: list[_State], qps: list[CondensedQp], passes: 
                     if round_ > 0:
                         continue
                     ours, state = solutions[i], states[i]
-                    referee = lambda o=ours, s=state: _reference_agrees(mpc, made, s, o)  # noqa: E731
-                    tally = agree.setdefault((name, state.kind), [0, 0, 0, 0.0, 0, 0])
+                    referee = partial(_reference_agrees, mpc, made, state, ours, qps[i])
+                    tally = agree.setdefault((name, state.kind), [0, 0, 0, 0.0, 0, 0, 0])
                     _settle(tally, *agreement(qps[i], ours.inputs, v), referee)
     times: dict[tuple, list[float]] = {}
     for i, state in enumerate(states):
@@ -370,7 +368,7 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
     rows = {}
     for peer, classes in _PEERS.items():
         for kind in classes:
-            total, first, cost, gap, decided, right = agree.get((peer, kind), (0,) * 6)
+            total, first, cost, gap, decided, right, failed = agree.get((peer, kind), (0,) * 7)
             for start in ("cold", "warm"):
                 theirs = np.asarray(times.get((kind, start, peer), []))
                 if theirs.size == 0:
@@ -393,8 +391,10 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
                     f"median {median[0] * 1e6:.1f} vs {median[1] * 1e6:.1f} us "
                     f"({median[1] / median[0]:.1f}x), p99 {p99[0] * 1e6:.1f} vs "
                     f"{p99[1] * 1e6:.1f} us ({p99[1] / p99[0]:.1f}x); {peer} agrees: cost "
-                    f"{cost}/{total}, first input {first}/{total} (max diff {gap:.1e}); "
-                    f"where not, the polished reference agrees with marse {right}/{decided}; "
+                    f"{cost}/{total}, first input {first}/{total} (max diff {gap:.1e}), "
+                    f"{failed} failed; where not, the referee (mu > 0: DAQP on the Lagrangian, "
+                    f"mu by Brent; else polished CVXPY + Clarabel) agrees with marse "
+                    f"{right}/{decided}; "
                     f"{_HOW[peer]}",
                 )
     return rows

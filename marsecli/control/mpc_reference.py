@@ -8,11 +8,11 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from marsecli.control.base import joint_step
-from marsecli.control.mpc import MpcProblem
+from marsecli.control.mpc import CondensedQp, MpcProblem
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
 
-__all__ = ["ReferenceMpc", "polish", "reference_solve"]
+__all__ = ["ReferenceMpc", "lagrangian_solve", "polish", "reference_solve"]
 
 _SETTINGS = (
     {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
@@ -241,3 +241,45 @@ def polish(
         )
         cost += 0.5 * e[n] @ problem.p[j] @ e[n]
     return refined, float(cost)
+
+
+def lagrangian_solve(qp: CondensedQp, tol: float = 1e-12) -> NDArray:
+    """The optimal v (7, N) of the condensed problem (:class:`~marsecli.control.mpc.CondensedQp`)
+    by duality, independent of marse's solver: for a multiplier μ ≥ 0 DAQP (dual active set, to
+    ``tol``) minimises the Lagrangian cost + μ(Σⱼ ē_N,ⱼᵀPⱼē_N,ⱼ − α) over the input and state
+    boxes, exactly; the terminal level of that minimiser falls with μ, and Brent's method finds
+    the μ where it meets α (μ = 0 if the ellipsoid is inactive). Such a minimiser is the optimum
+    (a saddle point of the Lagrangian), to the active-set solver's precision, where an interior
+    point on the second-order cone stops short of it (first inputs 1e-5 apart)."""
+    import daqp
+    from scipy.linalg import block_diag
+
+    joints, n = qp.f.shape
+    a = block_diag(*qp.g)
+    upper = np.concatenate([qp.v_hi.ravel(), qp.z_hi.ravel()])
+    lower = np.concatenate([qp.v_lo.ravel(), qp.z_lo.ravel()])
+    sense = np.zeros(len(upper), np.int32)
+    pt, pc = qp.p @ qp.t, np.einsum("jab,jb->ja", qp.p, qp.c)
+
+    def minimiser(mu: float) -> NDArray:
+        hess = block_diag(*(qp.h + 2 * mu * np.swapaxes(qp.t, 1, 2) @ pt))
+        grad = (qp.f + 2 * mu * np.einsum("jak,ja->jk", qp.t, pc)).ravel()
+        x, _, flag, _ = daqp.solve(
+            hess, grad, a, upper, lower, sense, primal_tol=tol, dual_tol=tol, iter_limit=100_000
+        )
+        if flag <= 0:
+            raise InputError(f"DAQP reports flag {flag} on the Lagrangian")
+        return np.reshape(x, (joints, n))
+
+    def excess(mu: float) -> float:
+        e = np.einsum("jak,jk->ja", qp.t, minimiser(mu)) + qp.c
+        return float(np.einsum("ja,jab,jb->", e, qp.p, e)) - qp.alpha
+
+    if excess(0.0) <= 0:
+        return minimiser(0.0)
+    hi = 1.0
+    while excess(hi) > 0:
+        if hi > 1e12:
+            raise InputError("no multiplier reaches the terminal set: infeasible")
+        hi *= 4.0
+    return minimiser(brentq(excess, 0.0, hi, xtol=1e-15, rtol=1e-15))
