@@ -368,11 +368,11 @@ def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
     rows = {}
     for peer, classes in _PEERS.items():
         for kind in classes:
-            total, first, cost, gap, decided, right, failed = agree.get((peer, kind), (0,) * 7)
             for start in ("cold", "warm"):
                 theirs = np.asarray(times.get((kind, start, peer), []))
                 if theirs.size == 0:
                     continue
+                total, first, cost, gap, decided, right, failed = agree[peer, kind]
                 ours = np.asarray(times[kind, start, "marse", peer])
                 median = (np.median(ours), np.median(theirs))
                 p99 = (np.percentile(ours, 99), np.percentile(theirs, 99))
