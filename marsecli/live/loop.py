@@ -352,11 +352,9 @@ def _realtime(cpu: int | None) -> str:
     if cpu is not None:
         with contextlib.suppress(OSError):
             os.sched_setaffinity(0, {cpu})
-    try:
+    with contextlib.suppress(PermissionError, OSError, AttributeError):
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(10))
         return "fifo"
-    except (PermissionError, OSError, AttributeError):
-        pass
     try:
         os.nice(-10)
     except (PermissionError, OSError):

@@ -9,7 +9,6 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 
 #: Seconds any one command may take: the machine is shared.
 TIMEOUT = 600
@@ -18,34 +17,24 @@ TIMEOUT = 600
 WAIT_FOR_REPLAY = 120
 
 
-@dataclass(frozen=True)
-class Ran:
-    """A command's exit status and output, from this process or another."""
-
-    returncode: int
-    stdout: str
-    stderr: str
-
-
 def name(tag: str) -> str:
     """A stream name (or name prefix) of this test run only."""
     return f"t{os.getpid()}-{tag}"
 
 
-def marse_process(*args) -> Ran:
+def marse_process(*args) -> subprocess.CompletedProcess:
     """``marse ARGS`` in a process of its own."""
-    result = subprocess.run(
+    return subprocess.run(
         [sys.executable, "-m", "marsecli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=TIMEOUT,
         check=False,
     )
-    return Ran(result.returncode, result.stdout, result.stderr)
 
 
 @contextmanager
-def replay_process(*args) -> Iterator[Callable[[], Ran]]:
+def replay_process(*args) -> Iterator[Callable[[], subprocess.CompletedProcess]]:
     """``marse replay ARGS --as-lsl`` in a process of its own while the block runs; the block
     gets the call that waits for it to end."""
     replay = subprocess.Popen(
@@ -55,9 +44,9 @@ def replay_process(*args) -> Iterator[Callable[[], Ran]]:
         text=True,
     )
 
-    def finish() -> Ran:
+    def finish() -> subprocess.CompletedProcess:
         out, err = replay.communicate(timeout=TIMEOUT)
-        return Ran(replay.returncode, out, err)
+        return subprocess.CompletedProcess(replay.args, replay.returncode, out, err)
 
     try:
         yield finish
