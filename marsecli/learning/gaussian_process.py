@@ -21,6 +21,7 @@ from scipy.linalg.blas import dtrsm
 __all__ = [
     "adam_ascent",
     "log_marginal_likelihood",
+    "pack_mean_one",
     "se_kernel",
     "se_mean_one",
     "se_predict",
@@ -96,21 +97,34 @@ def se_predict(
 
 
 @njit(cache=True)
-def se_mean_one(h, centre, inv_l, scaled, weights):
-    """Mean ``Σᵢ wᵢ exp(−½‖h̃ − x̃ᵢ‖²)`` for one query ``h (D,)`` with ``weights = σ_f² α``:
-    one compiled pass, nothing allocated but the scaled query."""
+def se_mean_one(h, packed):
+    """Mean ``Σᵢ wᵢ exp(−½‖h̃ − x̃ᵢ‖²)`` for one query ``h (D,)``, ``h̃ = (h − c)/l``, in one
+    compiled pass that allocates nothing. ``packed`` (p + 2, D + 1) holds everything the mean
+    needs in one array, so that a call unboxes two arrays (:func:`pack_mean_one`)."""
     d = h.size
-    hs = np.empty(d)
-    for j in range(d):
-        hs[j] = (h[j] - centre[j]) * inv_l[j]
     total = 0.0
-    for i in range(scaled.shape[0]):
+    for i in range(2, packed.shape[0]):
         s = 0.0
         for j in range(d):
-            t = hs[j] - scaled[i, j]
+            t = (h[j] - packed[0, j]) * packed[1, j] - packed[i, j]
             s += t * t
-        total += weights[i] * math.exp(-0.5 * s)
+        total += packed[i, d] * math.exp(-0.5 * s)
     return total
+
+
+def pack_mean_one(
+    centre: NDArray[np.float64],
+    inv_l: NDArray[np.float64],
+    scaled: NDArray[np.float64],
+    weights: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """The array of :func:`se_mean_one`: the centre c and 1/l (rows 0 and 1), then the scaled
+    inputs x̃ᵢ with their weights ``σ_f² αᵢ`` in the last column."""
+    p, d = scaled.shape
+    packed = np.zeros((p + 2, d + 1))
+    packed[0, :d], packed[1, :d] = centre, inv_l
+    packed[2:, :d], packed[2:, d] = scaled, weights
+    return packed
 
 
 def log_marginal_likelihood(

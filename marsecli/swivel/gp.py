@@ -27,6 +27,7 @@ from marsecli.errors import InputError
 from marsecli.learning.gaussian_process import (
     adam_ascent,
     log_marginal_likelihood,
+    pack_mean_one,
     se_kernel,
     se_mean_one,
     se_predict,
@@ -72,16 +73,18 @@ class SwivelGP:
 
     def _prepare(self) -> None:
         """Constants of prediction (kept on the frozen instance): the inputs centred on their
-        mean and scaled by 1/l, and σ_f² α (:func:`~marsecli.learning.gaussian_process.se_predict`).
-        """
+        mean and scaled by 1/l (:func:`~marsecli.learning.gaussian_process.se_predict`), and
+        the single query's packed array with σ_f² α (:func:`~marsecli.learning.gaussian_process.
+        se_mean_one`)."""
         sf, ls, _ = unpack(self.theta)
         centre = self.x.mean(0)
         inv_l = 1.0 / ls
+        scaled = (self.x - centre) * inv_l
         for name, value in (
             ("_centre", centre),
             ("_inv_l", inv_l),
-            ("_scaled", (self.x - centre) * inv_l),
-            ("_weights", self.alpha * sf**2),
+            ("_scaled", scaled),
+            ("_packed", pack_mean_one(centre, inv_l, scaled, self.alpha * sf**2)),
         ):
             object.__setattr__(self, name, value)
 
@@ -116,7 +119,7 @@ class SwivelGP:
     def predict_one(self, h: NDArray[np.float64]) -> float:
         """Mean (3.53) for one input ``(6,)``: the online path, one compiled call
         (:func:`marsecli.learning.gaussian_process.se_mean_one`)."""
-        return se_mean_one(h, self._centre, self._inv_l, self._scaled, self._weights)
+        return se_mean_one(h, self._packed)
 
 
 @dataclass(frozen=True)
