@@ -30,6 +30,7 @@ from marsecli.control.kernels import KKT_TOL, MU_MAX
 __all__ = [
     "CONVERGED",
     "FAILED",
+    "RELAXED",
     "UNREACHABLE",
     "inverse_factor",
     "new_cache",
@@ -39,8 +40,9 @@ __all__ = [
     "state_bounded",
 ]
 
-#: Outcomes of :func:`solve_joints`.
-CONVERGED, UNREACHABLE, FAILED = 0, 1, 2
+#: Outcomes of :func:`solve_joints` (RELAXED: Ω_α is out of reach, and the plan is the optimum
+#: without the terminal constraint, the μ = 0 solve met on the way).
+CONVERGED, UNREACHABLE, FAILED, RELAXED = 0, 1, 2, 3
 _OUTER = 60  # μ iterations
 _INNER = 400  # active-set changes per joint and μ
 
@@ -73,13 +75,66 @@ def inverse_factor(h):
 
 
 @njit(cache=True)
-def _normal(rows, c, out):
+def _bands(rows, bands, rows_t):
+    """Each row's nonzero columns [first, last) into ``bands`` (M, 2), and the rows transposed
+    into ``rows_t`` (N, M), if not there yet: the inputs' rows are unit vectors, a state's row
+    ends at its step, so products over the band alone are exact and cheaper."""
+    if bands[0, 1] > 0:
+        return
+    n = rows.shape[1]
+    rows_t[:] = rows.T
+    for i in range(rows.shape[0]):
+        first, last = 0, 0
+        for k in range(n):
+            if rows[i, k] != 0.0:
+                first = k
+                break
+        for k in range(n - 1, -1, -1):
+            if rows[i, k] != 0.0:
+                last = k + 1
+                break
+        bands[i, 0], bands[i, 1] = min(first, last), last
+
+
+@njit(cache=True)
+def _row_dot(rows, band, i, x):
+    """Row i of the constraints times x, over its band."""
+    acc = 0.0
+    for k in range(band[i, 0], band[i, 1]):
+        acc += rows[i, k] * x[k]
+    return acc
+
+
+@njit(cache=True)
+def _all_rows(rows_t, x, out):
+    """out = every constraint row times x (column by column: the same sums as
+    :func:`_row_dot`, in the same order)."""
+    out[:] = 0.0
+    for k in range(rows_t.shape[0]):
+        xk = x[k]
+        if xk != 0.0:
+            for i in range(rows_t.shape[1]):
+                out[i] += rows_t[k, i] * xk
+
+
+@njit(cache=True)
+def _sign(c):
     """The constraint c in the ≥ form nᵀx ≥ b: c = 2i for row i's upper bound (n = −row),
     c = 2i + 1 for its lower bound (n = row)."""
+    return 1.0 if c % 2 else -1.0
+
+
+@njit(cache=True)
+def _times_normal(jt, rows, band, c, d):
+    """d = Jᵀn for the normal n of constraint c (:func:`_sign`)."""
     i = c // 2
-    sign = 1.0 if c % 2 else -1.0
-    for k in range(rows.shape[1]):
-        out[k] = sign * rows[i, k]
+    sign = _sign(c)
+    lo, hi = band[i, 0], band[i, 1]
+    for r in range(jt.shape[0]):
+        acc = 0.0
+        for k in range(lo, hi):
+            acc += jt[r, k] * rows[i, k]
+        d[r] = sign * acc
 
 
 @njit(cache=True)
@@ -146,7 +201,7 @@ def _back(rmat, q, d, out):
 
 
 @njit(cache=True)
-def _equality(jt, rmat, q, act, rows, upper, lower, f, x, u):
+def _equality(jt, rmat, q, act, rows, band, upper, lower, f, x, u):
     """The plan with the q active constraints as equalities and their multipliers:
     x = x₀ + J₁R⁻ᵀr, u = R⁻¹R⁻ᵀr, r = b_A − N_Aᵀx₀, x₀ = −JJᵀf."""
     n = jt.shape[0]
@@ -156,20 +211,18 @@ def _equality(jt, rmat, q, act, rows, upper, lower, f, x, u):
         for k in range(n):
             acc += jt[i, k] * f[k]
         d[i] = acc
-    for k in range(n):
-        acc = 0.0
-        for i in range(n):
-            acc -= jt[i, k] * d[i]
-        x[k] = acc
+    x[:] = 0.0
+    for i in range(n):
+        for k in range(n):
+            x[k] -= jt[i, k] * d[i]
     if q == 0:
         return
-    nrm = np.empty(n)
     w = np.empty(q)
     for a in range(q):
-        _normal(rows, act[a], nrm)
+        i, sign = act[a] // 2, _sign(act[a])
         acc = _rhs(upper, lower, act[a])
-        for k in range(n):
-            acc -= nrm[k] * x[k]
+        for k in range(band[i, 0], band[i, 1]):
+            acc -= sign * rows[i, k] * x[k]
         # forward substitution: Rᵀw = r
         for i in range(a):
             acc -= rmat[i, a] * w[i]
@@ -190,7 +243,7 @@ def _key(act, q):
 
 
 @njit(cache=True)
-def _warm(jt, rmat, rows, scale, act, q, keys, sizes, acts, jts, rs, meta):
+def _warm(jt, rmat, rows, band, scale, act, q, keys, sizes, acts, jts, rs, meta):
     """Factor the warm set act[:q] (its independent constraints) into jt and rmat, or copy the
     factors from the cache (keys, sizes, acts, jts, rs; meta = [sets held, next slot]) when it
     holds them; a newly factored set is stored when the cache is given (meta.size > 0). Returns
@@ -204,16 +257,10 @@ def _warm(jt, rmat, rows, scale, act, q, keys, sizes, acts, jts, rs, meta):
             size = sizes[slot]
             act[:size] = acts[slot, :size]
             return size
-    nrm = np.empty(n)
     d = np.empty(n)
     kept = 0
     for a in range(q):
-        _normal(rows, act[a], nrm)
-        for i in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += jt[i, k] * nrm[k]
-            d[i] = acc
+        _times_normal(jt, rows, band, act[a], d)
         tail = 0.0
         for i in range(kept, n):
             tail += d[i] * d[i]
@@ -234,15 +281,14 @@ def _warm(jt, rmat, rows, scale, act, q, keys, sizes, acts, jts, rs, meta):
 
 
 @njit(cache=True)
-def _qp(jt, rmat, h, f, rows, upper, lower, scale, act, q, x, u, cache):
+def _qp(jt, rmat, f, rows, band, rows_t, upper, lower, scale, act, q, x, u, cache):
     """Goldfarb–Idnani from the active set act[:q] (module docstring), its factors from
     ``cache`` (:func:`_warm`). Returns the final q, or −1 if the constraints are inconsistent
     or the iteration does not settle."""
     n, m = jt.shape[0], rows.shape[0]
-    q = _warm(jt, rmat, rows, scale, act, q, *cache)
-    nrm = np.empty(n)
+    q = _warm(jt, rmat, rows, band, scale, act, q, *cache)
     d = np.empty(n)
-    _equality(jt, rmat, q, act, rows, upper, lower, f, x, u)
+    _equality(jt, rmat, q, act, rows, band, upper, lower, f, x, u)
     while q > 0:
         worst, pos = 0.0, -1
         for a in range(q):
@@ -252,16 +298,16 @@ def _qp(jt, rmat, h, f, rows, upper, lower, scale, act, q, x, u, cache):
             break
         _drop(jt, rmat, q, pos, act, u)
         q -= 1
-        _equality(jt, rmat, q, act, rows, upper, lower, f, x, u)
+        _equality(jt, rmat, q, act, rows, band, upper, lower, f, x, u)
     z = np.empty(n)
     r = np.empty(n)
+    rx = np.empty(m)
     for _ in range(_INNER):
         # the most violated constraint (slack per unit row norm)
         best, p = 0.0, -1
+        _all_rows(rows_t, x, rx)
         for i in range(m):
-            acc = 0.0
-            for k in range(n):
-                acc += rows[i, k] * x[k]
+            acc = rx[i]
             for c in (2 * i, 2 * i + 1):
                 slack = (acc - lower[i]) if c % 2 else (upper[i] - acc)
                 bound = lower[i] if c % 2 else upper[i]
@@ -274,29 +320,21 @@ def _qp(jt, rmat, h, f, rows, upper, lower, scale, act, q, x, u, cache):
                         best, p = slack / scale[i], c
         if p < 0:
             return q
-        _normal(rows, p, nrm)
         slack = best * scale[p // 2]
         up = 0.0
         added = False
         for _ in range(_INNER):
-            for i in range(n):
-                acc = 0.0
+            _times_normal(jt, rows, band, p, d)
+            z[:] = 0.0
+            for i in range(q, n):
                 for k in range(n):
-                    acc += jt[i, k] * nrm[k]
-                d[i] = acc
-            for k in range(n):
-                acc = 0.0
-                for i in range(q, n):
-                    acc += jt[i, k] * d[i]
-                z[k] = acc
+                    z[k] += jt[i, k] * d[i]
             _back(rmat, q, d, r)
             t1, drop = np.inf, -1
             for a in range(q):
                 if r[a] > 0 and u[a] / r[a] < t1:
                     t1, drop = u[a] / r[a], a
-            zn = 0.0
-            for k in range(n):
-                zn += z[k] * nrm[k]
+            zn = _sign(p) * _row_dot(rows, band, p // 2, z)
             t2 = -slack / zn if zn > 1e-14 * scale[p // 2] ** 2 else np.inf
             if t1 == np.inf and t2 == np.inf:
                 return -1
@@ -322,13 +360,13 @@ def _qp(jt, rmat, h, f, rows, upper, lower, scale, act, q, x, u, cache):
 
 
 @njit(cache=True)
-def _certified(h, f, rows, upper, lower, act, q, x, u):
+def _certified(h, f, rows, band, rows_t, upper, lower, act, q, x, u):
     """KKT to the tolerance: every constraint met, u ≥ 0, H x + f = N_A u."""
     n, m = x.size, rows.shape[0]
+    rx = np.empty(m)
+    _all_rows(rows_t, x, rx)
     for i in range(m):
-        acc = 0.0
-        for k in range(n):
-            acc += rows[i, k] * x[k]
+        acc = rx[i]
         if acc > upper[i] + KKT_TOL * (1 + abs(upper[i])):
             return False
         if acc < lower[i] - KKT_TOL * (1 + abs(lower[i])):
@@ -337,13 +375,12 @@ def _certified(h, f, rows, upper, lower, act, q, x, u):
     size = 1.0
     for k in range(n):
         size = max(size, abs(f[k]))
-    nrm = np.empty(n)
     for a in range(q):
         if u[a] < -KKT_TOL * (1 + abs(u[a])):
             return False
-        _normal(rows, act[a], nrm)
-        for k in range(n):
-            grad[k] -= u[a] * nrm[k]
+        i, sign = act[a] // 2, _sign(act[a])
+        for k in range(band[i, 0], band[i, 1]):
+            grad[k] -= u[a] * (sign * rows[i, k])
     for k in range(n):
         if abs(grad[k]) > KKT_TOL * size:
             return False
@@ -351,28 +388,70 @@ def _certified(h, f, rows, upper, lower, act, q, x, u):
 
 
 @njit(cache=True)
-def _at(mu, h0, j0, tpt, t, p, f0, c, rows, upper, lower, scale, sets, counts, x, y, s_mat, cache):
+def _pin(jt, rmat, tj, pj, yj, u, mu, pins, j):
+    """Pin joint j if its set fixes its plan (N constraints) and stays optimal for every larger μ:
+    H_μx + f_μ = Hx + f + μg with g = 2TᵀPy, so the multipliers are u + (μ′ − μ)s with N_A s = g,
+    s = R⁻¹Jᵀg; s ≥ 0 keeps them nonnegative (then x also minimises the terminal level)."""
+    n = jt.shape[0]
+    g = 2.0 * (tj.T @ (pj @ yj))
+    d = jt @ g
+    slope = pins[2][j]
+    _back(rmat, n, d, slope)
+    pins[0][j] = slope.min() >= 0.0
+    pins[1][j] = u[:n]
+    pins[3][j] = mu
+
+
+@njit(cache=True)
+def _at(
+    mu, h0, j0, tpt, t, p, f0, c, rows, upper, lower, scale, sets, counts, x, y, s_mat, cache, pins
+):
     """Every joint's QP at μ from its set (updated): plans x, terminal errors y, S per joint;
-    False if a QP fails or is not certified. At μ = 0 the factors of warm sets are cached."""
+    False if a QP fails or is not certified. At μ = 0 the factors of warm sets are cached. A
+    joint pinned at an earlier μ (:func:`_pin`, ``pins`` = (pinned, u, s, μ)) keeps its plan,
+    with the multipliers moved along s, where they certify it."""
     joints, n = f0.shape
     u = np.empty(n)
     rmat = np.zeros((n, n))
-    keys, sizes, acts, jts, rs, meta = cache
+    keys, sizes, acts, jts, rs, meta, bands, rows_t = cache
     for j in range(joints):
+        band, con_t = bands[j], rows_t[j]
         if mu == 0.0:
             h = h0[j]
             f = f0[j].copy()
-            jt = j0[j].copy()
-            held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j])
         else:
             h = h0[j] + 2 * mu * tpt[j]
             f = f0[j] + 2 * mu * (t[j].T @ (p[j] @ c[j]))
+        if pins[0][j]:
+            u[:] = pins[1][j] + (mu - pins[3][j]) * pins[2][j]
+            if _certified(h, f, rows[j], band, con_t, upper[j], lower[j], sets[j], n, x[j], u):
+                continue  # its plan, terminal error and S (zero) are those of the earlier μ
+            pins[0][j] = False
+        if mu == 0.0:
+            jt = j0[j].copy()
+            held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j])
+        else:
             jt = inverse_factor(h)
             held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j, :0])
         q = _qp(
-            jt, rmat, h, f, rows[j], upper[j], lower[j], scale[j], sets[j], counts[j], x[j], u, held
+            jt,
+            rmat,
+            f,
+            rows[j],
+            band,
+            con_t,
+            upper[j],
+            lower[j],
+            scale[j],
+            sets[j],
+            counts[j],
+            x[j],
+            u,
+            held,
         )
-        if q < 0 or not _certified(h, f, rows[j], upper[j], lower[j], sets[j], q, x[j], u):
+        if q < 0 or not _certified(
+            h, f, rows[j], band, con_t, upper[j], lower[j], sets[j], q, x[j], u
+        ):
             return False
         counts[j] = q
         tj = t[j]
@@ -392,6 +471,8 @@ def _at(mu, h0, j0, tpt, t, p, f0, c, rows, upper, lower, scale, sets, counts, x
             s01 += t0 * t1
             s11 += t1 * t1
         s_mat[j, 0, 0], s_mat[j, 0, 1], s_mat[j, 1, 0], s_mat[j, 1, 1] = s00, s01, s01, s11
+        if q == n:
+            _pin(jt, rmat, tj, p[j], y[j], u, mu, pins, j)
     return True
 
 
@@ -502,6 +583,8 @@ def solve_joints(
     start, updated in place. ``mu`` is the first guess of μ; ``cache`` holds factors of warm
     sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ)."""
     joints, n = f0.shape
+    for j in range(joints):
+        _bands(rows[j], cache[6][j], cache[7][j])
     x = np.zeros((joints, n))
     y = np.zeros((joints, 2))
     s_mat = np.zeros((joints, 2, 2))
@@ -509,6 +592,13 @@ def solve_joints(
         mu = 0.0
     lo, hi = 0.0, np.inf
     zero_tried = False
+    free = (x.copy(), sets.copy(), counts.copy())  # the μ = 0 solve: dual mode's optimum
+    pins = (
+        np.zeros(joints, np.bool_),
+        np.zeros((joints, n)),
+        np.zeros((joints, n)),
+        np.zeros(joints),
+    )
     for _ in range(_OUTER):
         if not _at(
             mu,
@@ -529,12 +619,15 @@ def solve_joints(
             y,
             s_mat,
             cache,
+            pins,
         ):
             return FAILED, x, mu
         level = _level(p, y)
-        zero_tried |= mu == 0.0
         if not terminal or (mu == 0.0 and level <= alpha):
             return CONVERGED, x, 0.0
+        if mu == 0.0 and not zero_tried:
+            free[0][:], free[1][:], free[2][:] = x, sets, counts
+            zero_tried = True
         if mu > 0.0 and abs(level - alpha) <= 1e-10 * alpha:
             return CONVERGED, x, mu
         if level > alpha:
@@ -542,6 +635,9 @@ def solve_joints(
         else:
             hi = min(hi, mu)
         if lo >= MU_MAX:
+            if zero_tried:
+                sets[:], counts[:] = free[1], free[2]
+                return RELAXED, free[0], 0.0
             return UNREACHABLE, x, mu
         nxt = _secular(chol, s_mat, y, alpha, mu, lo, hi, zero_tried)
         if nxt < 0:
@@ -583,7 +679,8 @@ def problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi):
 
 
 def new_cache(joints: int, n: int, slots: int = 32) -> tuple[np.ndarray, ...]:
-    """An empty cache of factored warm sets for :func:`solve_joints`, ``slots`` per joint."""
+    """An empty cache of factored warm sets for :func:`solve_joints`, ``slots`` per joint,
+    and of the constraint rows' bands and transpose (:func:`_bands`)."""
     return (
         np.zeros((joints, slots, 3), np.int64),
         np.zeros((joints, slots), np.int64),
@@ -591,6 +688,8 @@ def new_cache(joints: int, n: int, slots: int = 32) -> tuple[np.ndarray, ...]:
         np.zeros((joints, slots, n, n)),
         np.zeros((joints, slots, n, n)),
         np.zeros((joints, 2), np.int64),
+        np.zeros((joints, 3 * n, 2), np.int64),
+        np.zeros((joints, n, 3 * n)),
     )
 
 
@@ -658,6 +757,8 @@ def state_bounded(u, margin, terminal_first, relax, least, alpha, data, sets, co
             counts,
             cache,
         )
+        if outcome == RELAXED and relax:
+            outcome, terminal = CONVERGED, False
         if outcome == CONVERGED:
             if mu > 0:
                 state[0] = mu
