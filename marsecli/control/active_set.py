@@ -17,7 +17,14 @@ solves a scalar secular equation; the QPs are solved again at that μ from their
 sets no longer change and the terminal level is α (or μ = 0 and the level is below it), the root
 kept inside a bracket of μ where the level is known to be above and below α.
 
-The result is certified before it is returned (:func:`certify`): every constraint met and the
+A joint whose N active constraints fix its plan is pinned when the gradient g = 2TᵀPy of its
+terminal level lies in the cone of their normals (N_A s = g, s ≥ 0): its multipliers at any
+larger μ are u + (μ′ − μ)s, so its plan stays optimal and is only certified again, not solved;
+the plan also minimises that joint's own level. Ω_α is out of reach once the pinned joints' levels
+alone exceed α, or the level at μ = MU_MAX does; the μ = 0 solve met on the way (the terminal
+constraint inactive) is then dual mode's optimum.
+
+The result is certified before it is returned (:func:`_certified`): every constraint met and the
 multipliers nonnegative to the KKT tolerance, stationarity ``H_μv + f_μ = N_A u`` to it, the
 terminal level ≤ α(1 + 1e-9) and equal to α when μ > 0.
 """
@@ -281,6 +288,25 @@ def _warm(jt, rmat, rows, band, scale, act, q, keys, sizes, acts, jts, rs, meta)
 
 
 @njit(cache=True)
+def _violation(value, upper, lower, scale, c):
+    """Constraint c's slack per unit row norm at a row value, if it is violated beyond the
+    tolerance; else 0."""
+    i = c // 2
+    bound = lower[i] if c % 2 else upper[i]
+    slack = (value - bound) if c % 2 else (bound - value)
+    return slack / scale[i] if slack < -KKT_TOL * (1 + abs(bound)) else 0.0
+
+
+@njit(cache=True)
+def _active(act, q, c):
+    """Whether constraint c is among the q active ones."""
+    for a in range(q):
+        if act[a] == c:
+            return True
+    return False
+
+
+@njit(cache=True)
 def _qp(jt, rmat, f, rows, band, rows_t, upper, lower, scale, act, q, x, u, cache):
     """Goldfarb–Idnani from the active set act[:q] (module docstring), its factors from
     ``cache`` (:func:`_warm`). Returns the final q, or −1 if the constraints are inconsistent
@@ -302,24 +328,36 @@ def _qp(jt, rmat, f, rows, band, rows_t, upper, lower, scale, act, q, x, u, cach
     z = np.empty(n)
     r = np.empty(n)
     rx = np.empty(m)
+    cand = np.empty(2 * m, np.int64)
+    depth = np.empty(2 * m)
+    held = taken = 0
     for _ in range(_INNER):
-        # the most violated constraint (slack per unit row norm)
+        # the next violated constraint (slack per unit row norm): the last scan's, most violated
+        # first, while it still is; else the most violated of a new scan
         best, p = 0.0, -1
-        _all_rows(rows_t, x, rx)
-        for i in range(m):
-            acc = rx[i]
-            for c in (2 * i, 2 * i + 1):
-                slack = (acc - lower[i]) if c % 2 else (upper[i] - acc)
-                bound = lower[i] if c % 2 else upper[i]
-                if slack < -KKT_TOL * (1 + abs(bound)) and slack / scale[i] < best:
-                    inactive = True
-                    for a in range(q):
-                        if act[a] == c:
-                            inactive = False
-                    if inactive:
-                        best, p = slack / scale[i], c
+        while taken < held and p < 0:
+            c = cand[taken]
+            taken += 1
+            best = _violation(_row_dot(rows, band, c // 2, x), upper, lower, scale, c)
+            if best < 0.0 and not _active(act, q, c):
+                p = c
         if p < 0:
-            return q
+            _all_rows(rows_t, x, rx)
+            held = taken = 0
+            for i in range(m):
+                for c in (2 * i, 2 * i + 1):
+                    v = _violation(rx[i], upper, lower, scale, c)
+                    if v < 0.0 and not _active(act, q, c):
+                        k = held
+                        while k > 0 and depth[k - 1] > v:
+                            depth[k], cand[k] = depth[k - 1], cand[k - 1]
+                            k -= 1
+                        depth[k], cand[k] = v, c
+                        held += 1
+            if held == 0:
+                return q
+            best, p = depth[0], cand[0]
+            taken = 1
         slack = best * scale[p // 2]
         up = 0.0
         added = False
@@ -487,6 +525,19 @@ def _level(p, y):
 
 
 @njit(cache=True)
+def _pinned_level(p, y, pinned):
+    """The terminal level of the pinned joints alone (:func:`_pin`): each one's plan minimises
+    its own level, so no plan's total level is below it."""
+    total = 0.0
+    for j in range(y.shape[0]):
+        if pinned[j]:
+            for a in range(2):
+                for b in range(2):
+                    total += y[j, a] * p[j, a, b] * y[j, b]
+    return total
+
+
+@njit(cache=True)
 def _secular(chol, s_mat, y, alpha, mu, lo, hi, zero_tried):
     """The μ′ at which the terminal level of the current sets is α (module docstring), kept
     inside the bracket (lo, hi); 0 if these sets reach it without the multiplier and μ = 0 is
@@ -581,7 +632,8 @@ def solve_joints(
     Cholesky factor C (2, 2); constraint rows (M, N) with bounds ``upper``, ``lower`` (M) and
     row norms ``scale``; the active sets ``sets`` (7, 2M) of ``counts`` constraints, the warm
     start, updated in place. ``mu`` is the first guess of μ; ``cache`` holds factors of warm
-    sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ)."""
+    sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ); with RELAXED the
+    plans and the sets are those of the μ = 0 solve."""
     joints, n = f0.shape
     for j in range(joints):
         _bands(rows[j], cache[6][j], cache[7][j])
@@ -634,7 +686,7 @@ def solve_joints(
             lo = max(lo, mu)
         else:
             hi = min(hi, mu)
-        if lo >= MU_MAX:
+        if lo >= MU_MAX or _pinned_level(p, y, pins[0]) > alpha * (1 + 1e-10):
             if zero_tried:
                 sets[:], counts[:] = free[1], free[2]
                 return RELAXED, free[0], 0.0
