@@ -27,8 +27,9 @@ PIVOTS = 30
 @njit(cache=True)
 def _pivot(store, pivoting, u, bz_cut, alpha, terminal, mu_guess, cap):
     """Block pivoting from the previous plan's active set shifted by one step (``warm``), and
-    once more from every input free if that start fails: (outcome, plan, μ) with outcome
-    CONVERGED, MISSING (the set in ``active`` needs factors) or REJECTED."""
+    once more from every input free if that start does not settle (or settles on a set that
+    keeps Ω_α out of reach): (outcome, plan, μ) with outcome CONVERGED, MISSING (the set in
+    ``active`` needs factors) or REJECTED."""
     maps_s, d_xg_s, lam_s, uc_s, uc_inv_s = store
     keys, counts, p, warm, active, bounds, gz, bz = pivoting
     active[:] = warm
@@ -57,7 +58,9 @@ def _pivot(store, pivoting, u, bz_cut, alpha, terminal, mu_guess, cap):
             budget,
         )
         budget -= used
-        if outcome == kernels.MISSING or outcome == kernels.CONVERGED:
+        # a settled set that breaks a state bound (REJECTED) is the optimum without them, which
+        # any start reaches again: only a start that did not settle is tried once more
+        if outcome != kernels.CHANGED and outcome != kernels.UNREACHABLE:
             return outcome, x, mu
         if cold:
             return kernels.REJECTED, x, mu
