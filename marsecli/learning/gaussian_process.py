@@ -7,8 +7,8 @@ as logs ``θ = [log σ_f, log l₁…l_D, log σ_n]`` (any input dimension D).
 
 Prediction of one model from inputs centred on ``c`` and scaled by 1/l (x̃ = (x − c)/l): the
 batched mean and standard deviation (:func:`se_predict`, blocks of queries through preallocated
-buffers, ``−½‖h̃ − x̃ᵢ‖² = h̃·x̃ᵢ − ½‖h̃‖² − ½‖x̃ᵢ‖²`` by one matrix product per block) and the
-compiled single-query mean (:func:`se_mean_one`).
+buffers, the log kernel of a block in one compiled pass) and the compiled single-query mean
+(:func:`se_mean_one`).
 """
 
 import math
@@ -64,36 +64,50 @@ def se_predict(
     for queries ``h (N, D)``; training inputs ``scaled (p, D)`` as x̃, kernel amplitude
     ``log σ_f²``, ``alpha`` (p,) and the Cholesky factor ``chol`` (p, p) of the covariance.
 
-    Per block of :data:`BLOCK` queries the kernel row is one product, two broadcast sums, a
-    clip (the squared distance is ≥ 0; :data:`LOG_FLOOR`) and one ``exp`` in place, ``log σ_f²``
-    folded in."""
-    n, p = len(h), len(scaled)
+    Per block of :data:`BLOCK` queries the log kernel values ``log σ_f² − ½‖h̃ − x̃ᵢ‖²``, floored
+    at :data:`LOG_FLOOR`, come from one compiled pass (:func:`_log_kernel`), then one ``exp`` in
+    place and one matrix–vector product."""
+    n, (p, d) = len(h), scaled.shape
     mean = np.empty(n)
     std = None if chol is None else np.empty(n)
-    offset = log_sf2 - 0.5 * np.einsum("ij,ij->i", scaled, scaled)  # log σ_f² − ½‖x̃ᵢ‖²
     size = max(min(BLOCK, n), 1)
-    hs, half, flat = np.empty((size, h.shape[1])), np.empty(size), np.empty(size * p)
+    ht, var_b, flat = np.empty((d, size)), np.empty(size), np.empty(size * p)
+    floor = min(LOG_FLOOR, log_sf2)
     for first in range(0, n, size):
         last = min(first + size, n)
         b = last - first
-        hb, nb = hs[:b], half[:b]
-        kb = flat[: b * p].reshape(p, b).T  # (b, p) in Fortran order, as LAPACK's trsm takes it
-        np.subtract(h[first:last], centre, out=hb)
-        np.multiply(hb, inv_l, out=hb)
-        np.matmul(hb, scaled.T, out=kb)
-        np.einsum("ij,ij->i", hb, hb, out=nb)
-        nb *= -0.5
-        kb += nb[:, None]
-        kb += offset
-        np.clip(kb, min(LOG_FLOOR, log_sf2), log_sf2, out=kb)
-        np.exp(kb, out=kb)
+        kt = flat[: b * p].reshape(p, b)  # k_dᵀ; its transpose (b, p) is in Fortran order
+        _log_kernel(h[first:last], centre, inv_l, scaled, log_sf2, floor, ht, kt)
+        np.exp(kt, out=kt)
+        kb = kt.T
         np.matmul(kb, alpha, out=mean[first:last])
-        if std is not None:  # the rows of k_d L⁻ᵀ, in place
+        if std is not None:  # the rows of k_d L⁻ᵀ, in place (LAPACK's trsm takes Fortran order)
             v = dtrsm(1.0, chol, kb, side=1, lower=1, trans_a=1, overwrite_b=1)
-            var = np.einsum("ij,ij->i", v, v, out=nb)
+            var = np.einsum("ij,ij->i", v, v, out=var_b[:b])
             np.subtract(prior_var, var, out=var)
             np.sqrt(np.maximum(var, 0.0, out=var), out=std[first:last])
     return mean, std
+
+
+@njit(cache=True)
+def _log_kernel(h, centre, inv_l, scaled, log_sf2, floor, ht, out):
+    """``out[i, q] = max(log σ_f² − ½‖h̃_q − x̃ᵢ‖², floor)`` for the queries ``h (b, D)``, with
+    h̃ = (h − c)/l kept in ``ht (D, ≥ b)``; the squared distance summed over d in order, as
+    :func:`se_mean_one` does, and the loops over queries innermost, so that they vectorise."""
+    b, d = h.shape
+    for k in range(d):
+        for q in range(b):
+            ht[k, q] = (h[q, k] - centre[k]) * inv_l[k]
+    for i in range(scaled.shape[0]):
+        row = out[i]
+        row[:] = 0.0
+        for k in range(d):
+            x = scaled[i, k]
+            for q in range(b):
+                t = ht[k, q] - x
+                row[q] += t * t
+        for q in range(b):
+            row[q] = max(log_sf2 - 0.5 * row[q], floor)
 
 
 @njit(cache=True)
