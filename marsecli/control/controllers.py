@@ -265,6 +265,7 @@ class MpcController(SignalLog, Controller):
             else IntegralSlidingMode(self.ism, dt, self.discretisation, self._lag, self._horizon)
         )
         n = self.problem.horizon
+        self._rates = np.stack([self.reference.dq, self.reference.ddq], 1)  # (T, 2, 7), the ISM's
         z = np.stack([self.reference.q, self.reference.dq], -1)  # (T, 7, 2)
         self._zd = np.concatenate([z, np.repeat(z[-1:], n + 1, 0)])
         self._z0 = np.empty((N_JOINTS, 2))
@@ -323,19 +324,19 @@ class MpcController(SignalLog, Controller):
         code = int(status)
         v_mpc = solution.v0
         mass, bias = self.fl.terms(q, dq)
-        tau = mass @ v_mpc + bias
         row = self.log[k]
         if self.sliding is None:
+            tau = mass @ v_mpc + bias
             row[0], row[1], row[2] = v_mpc, code, v_mpc
             self._started = True
             if self.observer is not None:
                 self.observer.record(v_mpc)
             return tau
-        _, dq_d, ddq_d = self.reference.at(k)
         if not self._started:
+            _, dq_d, _ = self.reference.at(k)
             self.sliding.reset(dq - dq_d, self._start)
             self._started = True
-        tau = kernels.ism_command(tau, mass, v_mpc, dq, dq_d, ddq_d, *self._ism, code, row)
+        tau = kernels.ism_command(v_mpc, mass, bias, dq, self._rates, k, *self._ism, code, row)
         if self.observer is not None:
             self.observer.record(row[4])
         return tau

@@ -330,12 +330,12 @@ def pivot(
 
 @njit(cache=True)
 def ism_command(
-    tau_mpc,
-    mass,
     v_mpc,
+    mass,
+    bias,
     dq,
-    dq_d,
-    ddq_d,
+    rates,
+    k,
     state,
     gains,
     dt,
@@ -346,13 +346,16 @@ def ism_command(
     code,
     row,
 ):
-    """The torque of v_mpc plus the ISM (:func:`~marsecli.control.sliding.ism` on the velocity
-    error dq − dq_d, its ``state`` advanced in place; ``implicit``: the backward-Euler
-    switching term looking ``horizon`` (s) ahead through the drive's ``lag``, s) shared within
-    ``limits`` (rows min, max) by :func:`share_torque`. The step's
-    signals go into ``row`` (5, n): v_mpc, the MPC status ``code``, the applied ν_ISM, ς and
-    ν = v_mpc + ν_ISM."""
-    v_ism, sigma = ism(dq - dq_d, state, v_mpc, ddq_d, dt, gains, implicit, lag, horizon)
+    """The torque of v_mpc, M v_mpc + h (3.58) from the nominal ``mass`` and ``bias``, plus the
+    ISM (:func:`~marsecli.control.sliding.ism` on the velocity error dq − q̇_d, its ``state``
+    advanced in place; ``implicit``: the backward-Euler switching term looking ``horizon`` (s)
+    ahead through the drive's ``lag``, s) shared within ``limits`` (rows min, max) by
+    :func:`share_torque`. The reference's (q̇_d, q̈_d) at step ``k`` are ``rates[k]`` (T, 2, n),
+    held at the last sample after its end. The step's signals go into ``row`` (5, n): v_mpc,
+    the MPC status ``code``, the applied ν_ISM, ς and ν = v_mpc + ν_ISM."""
+    now = rates[min(k, rates.shape[0] - 1)]
+    tau_mpc = mass @ v_mpc + bias
+    v_ism, sigma = ism(dq - now[0], state, v_mpc, now[1], dt, gains, implicit, lag, horizon)
     tau, v_ism = share_torque(tau_mpc, mass, v_ism, limits[0], limits[1])
     ism_delivered(state, v_ism, lag, dt)
     for i in range(v_mpc.size):

@@ -240,6 +240,8 @@ class TubeMpc:
         self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
         self._cache = active_set.new_cache(N_JOINTS, n)
         self._no_margin = np.zeros((N_JOINTS, 4 * n))
+        self._route: mpc_route.RouteData | None = None  # the route's arrays (_route_data)
+        self._routed: tuple | None = None  # the warm starts packed in it
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
@@ -413,13 +415,30 @@ class TubeMpc:
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
         cap = -1 if self.cap is None else self.cap
         while True:
-            outcome, v, mu = mpc_route.solve(
-                z0,
-                zd,
-                dd,
-                margin,
-                relax,
-                cap,
+            outcome, v, mu = mpc_route.solve(z0, zd, dd, margin, relax, cap, self._route_data())
+            if outcome != mpc_route.MISSING:
+                break
+            self._factor(self._active[0], self._active[1])
+            self._route = None  # the stores may have grown or started again
+        if outcome == mpc_route.FALLBACK:
+            return self._failed(z0, zd)
+
+        def detail(v=v) -> tuple[NDArray, float]:
+            u = kernels.pack(z0, zd, dd)[:, :-1, None]
+            f_v = (self._f_map @ u)[..., 0]
+            pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
+            cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
+            return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
+
+        status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
+        return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
+
+    def _route_data(self) -> mpc_route.RouteData:
+        """The compiled route's arrays as one argument, packed again after a reset or a new
+        factor (either may replace arrays; the stores are written in place otherwise)."""
+        if self._route is None or self._routed is not self._warm_sets:
+            self._routed = self._warm_sets
+            self._route = mpc_route.RouteData(
                 self.problem.alpha,
                 tuple(self._store),
                 (
@@ -437,21 +456,7 @@ class TubeMpc:
                 self._bounded_data,
                 self._warm_sets,
             )
-            if outcome != mpc_route.MISSING:
-                break
-            self._factor(self._active[0], self._active[1])
-        if outcome == mpc_route.FALLBACK:
-            return self._failed(z0, zd)
-
-        def detail(v=v) -> tuple[NDArray, float]:
-            u = kernels.pack(z0, zd, dd)[:, :-1, None]
-            f_v = (self._f_map @ u)[..., 0]
-            pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
-            cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
-            return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
-
-        status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
-        return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
+        return self._route
 
     def _state_bounded(
         self, u: NDArray, margin: NDArray | None, status: str, relax: bool

@@ -9,19 +9,42 @@ or the pivoting does not settle, the dual active-set method on every bound
 (:func:`~marsecli.control.active_set.state_bounded`), started from the pivoting's last input set
 when it has no warm start of its own. The steps and their certificates are documented in
 :mod:`marsecli.control.mpc`; this module only orders them.
+
+The arrays that outlive a solve (the factors, the problem's data, the warm starts) reach the
+call as one :class:`RouteData`, a Numba structure passed by reference: unpacking some forty
+arrays per call would cost more than a typical solve's arithmetic.
 """
 
 import numpy as np
 from numba import njit
+from numba.core import types
+from numba.experimental import structref
 
 from marsecli.control import active_set, kernels
 
-__all__ = ["FALLBACK", "MISSING", "OPTIMAL", "PIVOTS", "RELAXED", "solve"]
+__all__ = ["FALLBACK", "MISSING", "OPTIMAL", "PIVOTS", "RELAXED", "RouteData", "solve"]
 
 #: Outcomes of :func:`solve` (MISSING: an active set of the pivoting is not factored yet).
 OPTIMAL, RELAXED, FALLBACK, MISSING = 0, 1, 2, 3
 #: Pivoting steps allowed from each start.
 PIVOTS = 30
+
+
+@structref.register
+class _RouteType(types.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(kind)) for name, kind in fields)
+
+
+class RouteData(structref.StructRefProxy):
+    """What :func:`solve` reads besides the state: ``RouteData(alpha, store, pivoting,
+    zonotope, bounded, warm_sets)`` (the fields as :func:`solve` documents them). It holds the
+    arrays themselves, not copies: what the route updates in place, the caller sees."""
+
+
+structref.define_proxy(
+    RouteData, _RouteType, ["alpha", "store", "pivoting", "zonotope", "bounded", "warm_sets"]
+)
 
 
 @njit(cache=True)
@@ -86,17 +109,20 @@ def _seed(active, sets, counts):
 
 
 @njit(cache=True)
-def solve(z0, zd, dd, margin, relax, cap, alpha, store, pivoting, zonotope, bounded, warm_sets):
+def solve(z0, zd, dd, margin, relax, cap, data):
     """One MPC solve (module docstring): (outcome, plans v (7, N), μ).
 
     z₀ (7, 2), z_d (N + 1, 7, 2) and the learned offsets ``dd`` (N or 0, 7, 2) give u
     (:func:`~marsecli.control.kernels.pack`); ``margin`` (7, 4N) moves the state bounds inwards;
     ``cap`` ≥ 0 limits the pivoting steps (and forbids the active-set method), −1 for none.
-    ``store`` holds the factors of the pivoting's sets, ``pivoting`` = (their keys and counts, P,
-    the warm and the current input sets, the input bounds, the state rows and bounds, their
-    tolerance), ``zonotope`` the data of :func:`~marsecli.control.kernels.min_level`,
+    ``data`` (:class:`RouteData`) holds the terminal level α; ``store`` holds the factors of the
+    pivoting's sets, ``pivoting`` = (their keys and counts, P, the warm and the current input
+    sets, the input bounds, the state rows and bounds, their tolerance), ``zonotope`` the data
+    of :func:`~marsecli.control.kernels.min_level`,
     ``bounded`` that of :func:`~marsecli.control.active_set.state_bounded`; ``warm_sets`` = (its
     sets, counts, cache, state [μ, a state bound was active]), updated in place."""
+    alpha, store, pivoting, zonotope = data.alpha, data.store, data.pivoting, data.zonotope
+    bounded, warm_sets = data.bounded, data.warm_sets
     u = kernels.pack(z0, zd, dd)
     bz_cut = pivoting[8] - margin
     ct, c_map, mid, edge_a, edge_d, edge_dd = zonotope

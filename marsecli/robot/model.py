@@ -106,19 +106,20 @@ def model_from_urdf(text: str, gravity: float = 9.81, armature=None) -> pin.Mode
 
 
 def mass_matrix(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
-    """M(q) from Pinocchio's CRBA, which fills only the upper triangle, made symmetric."""
-    return _symmetric(pin.crba(model, data, q))
+    """M(q) from Pinocchio's CRBA, which fills only the upper triangle, made symmetric (in the
+    array CRBA returns, a new one per call)."""
+    mass = pin.crba(model, data, q)
+    _mirror(mass)
+    return mass
 
 
 @njit(cache=True)
-def _symmetric(upper):
-    """A copy of ``upper`` with its strict lower triangle mirrored from the upper one."""
+def _mirror(upper):
+    """The strict lower triangle of ``upper`` mirrored from its upper one, in place."""
     n = upper.shape[0]
-    out = np.empty((n, n))
     for i in range(n):
-        for j in range(i, n):
-            out[i, j] = out[j, i] = upper[i, j]
-    return out
+        for j in range(i + 1, n):
+            upper[j, i] = upper[i, j]
 
 
 def _vec(values) -> str:
