@@ -145,13 +145,14 @@ class Plant:
             self._inertias = [pin.Inertia(i) for i in model.inertias]
         self._holding = settings.brake_share * np.maximum(-self.torque_min, self.torque_max)
         self._zero = np.zeros(N_JOINTS)
-        # the arrays of the compiled step (marsecli.sim.rk4), allocated once: the state, the
-        # RK4 stages, the applied torques with the friction, and their views used per step
-        self._state = np.zeros((4, N_JOINTS))  # q, v, motor torque, current-loop torque
+        # the compiled step's workspace (marsecli.sim.rk4), allocated once, and its views: the
+        # state, each RK4 stage's (q, v, net torque) for ABA, the applied torques
+        self._work = np.zeros((rk4.ROWS, N_JOINTS))
+        self._state = self._work[:4]  # q, v, motor torque, current-loop torque
         self.q, self.v, self.tau, self.current = self._state
-        self._rk4 = np.empty((4, 4, N_JOINTS))  # (q, v, net torque, acceleration) per stage
-        self._stage_views = [(s[0], s[1], s[2]) for s in self._rk4]
-        self._forces = np.empty((6, N_JOINTS))
+        stages = self._work[rk4.STAGES : rk4.FORCES].reshape(4, 4, N_JOINTS)
+        self._stage_views = [(s[0], s[1], s[2]) for s in stages]
+        self._forces = self._work[rk4.FORCES :]
         self._forces[3:] = friction
         self._applied = self._forces[:3]  # at a step's start, middle and end
         # the readings on the bus: a ring of delay + 1 (q, v), the oldest at ``_oldest``
@@ -197,8 +198,7 @@ class Plant:
     def apply(self, tau_cmd: NDArray, brakes: NDArray | None = None) -> None:
         """Advance one period under the commanded torque ``tau_cmd`` (7,), N m, with the
         holding brakes of the joints flagged in ``brakes`` (7,) engaged."""
-        h, model, data = self._h, self.model, self.data
-        state, stages, forces, applied = self._state, self._rk4, self._forces, self._applied
+        h, model, data, work = self._h, self.model, self.data, self._work
         # held over the period, like the command
         external = self.wearer_torque(self.q, self.t) if self._wearer else self._zero
         limits = self._limits
@@ -225,17 +225,17 @@ class Plant:
                     self.settings.actuator_lag,
                     h,
                     external,
-                    applied,
+                    self._applied,
                 )
             else:
-                rk4.torques(tau_cmd, limits, self.tau, self._decay, external, applied)
+                rk4.torques(tau_cmd, limits, self._decay, external, work)
             if braked:
-                applied += self._brake(brakes, forces[0])
-            rk4.first(state, stages, forces)
-            stage(state, stages, forces, aba(model, data, q1, v1, net1), 1, 0.5 * h)
-            stage(state, stages, forces, aba(model, data, q2, v2, net2), 2, 0.5 * h)
-            stage(state, stages, forces, aba(model, data, q3, v3, net3), 3, h)
-            if not rk4.combine(state, stages, aba(model, data, q4, v4, net4), h):
+                self._applied += self._brake(brakes, self._forces[0])
+            rk4.first(work)
+            stage(work, aba(model, data, q1, v1, net1), 1, 0.5 * h)
+            stage(work, aba(model, data, q2, v2, net2), 2, 0.5 * h)
+            stage(work, aba(model, data, q3, v3, net3), 3, h)
+            if not rk4.combine(work, aba(model, data, q4, v4, net4), h):
                 raise FloatingPointError("the plant state diverged")
             self.t += h
         if self._drawn == len(self._noise):
@@ -302,9 +302,9 @@ class Plant:
         return out
 
     def measure(self) -> tuple[NDArray, NDArray]:
-        """Measured (q, v), ``delay`` periods old."""
-        q, v = self._reads[self._oldest]
-        return q.copy(), v.copy()
+        """Measured (q, v), ``delay`` periods old (a copy: the bus's slot is overwritten)."""
+        q, v = self._reads[self._oldest].copy()
+        return q, v
 
     @property
     def state(self) -> NDArray:

@@ -2,75 +2,85 @@
 everything between the four calls of Pinocchio's ABA, each a single call on a few preallocated
 arrays. Compiled once per machine (``cache=True``).
 
-The arrays: ``state`` (4, n) holds q, v, the motor torque and the current loop's torque;
-``stages`` (4, 4, n) holds per RK4 stage its (q, v, net joint torque, acceleration);
-``forces`` (6, n) holds the applied torque at a step's start, middle and end, then the Coulomb
-level, the viscous coefficient and 1/(Stribeck velocity) per joint.
+The arrays live in one workspace ``work`` (:data:`ROWS`, n), so that each compiled call takes
+one array for them: rows 0–3 the state (q, v, the motor torque, the current loop's torque),
+then per RK4 stage s its (q, v, net joint torque, acceleration) from row ``STAGES + 4 s``, then
+the applied torque at a step's start, middle and end and the Coulomb level, the viscous
+coefficient and 1/(Stribeck velocity) per joint from row ``FORCES``.
 """
 
 import numpy as np
 from numba import njit
 
-__all__ = ["combine", "first", "sense", "stage", "torques", "wearer"]
+__all__ = ["FORCES", "ROWS", "STAGES", "combine", "first", "sense", "stage", "torques", "wearer"]
+
+#: The workspace's first stage row, first force row, and its rows.
+STAGES, FORCES, ROWS = 4, 20, 26
 
 
 @njit(cache=True)
-def _net(forces, row, i, vs):
-    """Joint i's torque at velocity ``vs``: the applied torque ``forces[row]`` minus the
+def _net(work, row, i, vs):
+    """Joint i's torque at velocity ``vs``: the applied torque of force row ``row`` minus the
     friction, Coulomb (smoothed by tanh over the Stribeck velocity) plus viscous."""
-    return forces[row, i] - forces[3, i] * np.tanh(vs * forces[5, i]) - forces[4, i] * vs
+    return (
+        work[FORCES + row, i]
+        - work[FORCES + 3, i] * np.tanh(vs * work[FORCES + 5, i])
+        - work[FORCES + 4, i] * vs
+    )
 
 
 @njit(cache=True)
-def first(state, stages, forces):
-    """The first stage, (q, v) and the net torque at the step's start, into ``stages[0]``."""
-    for i in range(state.shape[1]):
-        stages[0, 0, i] = state[0, i]
-        stages[0, 1, i] = state[1, i]
-        stages[0, 2, i] = _net(forces, 0, i, state[1, i])
+def first(work):
+    """The first stage, (q, v) and the net torque at the step's start."""
+    for i in range(work.shape[1]):
+        work[STAGES, i] = work[0, i]
+        work[STAGES + 1, i] = work[1, i]
+        work[STAGES + 2, i] = _net(work, 0, i, work[1, i])
 
 
 @njit(cache=True)
-def stage(state, stages, forces, a, s, c):
-    """Stage ``s`` (1–3) from the previous one, whose acceleration ``a`` it keeps in
-    ``stages[s − 1, 3]``: (q + c·v_{s−1}, v + c·a_{s−1}) and the net torque there under the
-    applied torque of the step's middle (stages 1, 2) or end (stage 3)."""
+def stage(work, a, s, c):
+    """Stage ``s`` (1–3) from the previous one, whose acceleration ``a`` it keeps: (q + c·v_{s−1},
+    v + c·a_{s−1}) and the net torque there under the applied torque of the step's middle
+    (stages 1, 2) or end (stage 3)."""
     row = (s + 1) // 2
-    for i in range(state.shape[1]):
-        stages[s - 1, 3, i] = a[i]
-        stages[s, 0, i] = state[0, i] + c * stages[s - 1, 1, i]
-        vs = state[1, i] + c * a[i]
-        stages[s, 1, i] = vs
-        stages[s, 2, i] = _net(forces, row, i, vs)
+    this, last = STAGES + 4 * s, STAGES + 4 * (s - 1)
+    for i in range(work.shape[1]):
+        work[last + 3, i] = a[i]
+        work[this, i] = work[0, i] + c * work[last + 1, i]
+        vs = work[1, i] + c * a[i]
+        work[this + 1, i] = vs
+        work[this + 2, i] = _net(work, row, i, vs)
 
 
 @njit(cache=True)
-def combine(state, stages, a4, h):
+def combine(work, a4, h):
     """The RK4 update of (q, v) in place from the four stages' velocities and accelerations
     (the last, ``a4``, given) over a step h; whether the result is finite."""
     finite = True
-    for i in range(state.shape[1]):
-        v2, v3, v4 = stages[1, 1, i], stages[2, 1, i], stages[3, 1, i]
-        a1, a2, a3 = stages[0, 3, i], stages[1, 3, i], stages[2, 3, i]
-        state[0, i] += h / 6 * (state[1, i] + 2 * v2 + 2 * v3 + v4)
-        state[1, i] += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4[i])
-        finite &= np.isfinite(state[0, i]) and np.isfinite(state[1, i])
+    for i in range(work.shape[1]):
+        v2, v3, v4 = work[STAGES + 5, i], work[STAGES + 9, i], work[STAGES + 13, i]
+        a1, a2, a3 = work[STAGES + 3, i], work[STAGES + 7, i], work[STAGES + 11, i]
+        work[0, i] += h / 6 * (work[1, i] + 2 * v2 + 2 * v3 + v4)
+        work[1, i] += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4[i])
+        finite &= np.isfinite(work[0, i]) and np.isfinite(work[1, i])
     return finite
 
 
 @njit(cache=True)
-def torques(tau_cmd, limits, motor, decay, external, out):
-    """The command saturated at ``limits`` (rows lower, upper), and the motor torque through the
-    first-order lag over a step: at its start, middle and end (τ → command with factor ``decay``
-    per step; no lag at all when it is 0), each plus the ``external`` torque, into the rows
-    0–2 of ``out``; the motor torque ``motor`` advanced to the step's end in place."""
+def torques(tau_cmd, limits, decay, external, work):
+    """The command saturated at ``limits`` (rows lower, upper), and the motor torque (row 2)
+    through the first-order lag over a step: at its start, middle and end (τ → command with
+    factor ``decay`` per step; no lag at all when it is 0), each plus the ``external`` torque,
+    into the applied rows; the motor torque advanced to the step's end in place."""
     half = np.sqrt(decay)
     for i in range(tau_cmd.size):
         command = min(max(tau_cmd[i], limits[0, i]), limits[1, i])
-        out[0, i] = (command if decay == 0.0 else motor[i]) + external[i]
-        out[1, i] = command + (motor[i] - command) * half + external[i]
-        motor[i] = command + (motor[i] - command) * decay
-        out[2, i] = motor[i] + external[i]
+        motor = work[2, i]
+        work[FORCES, i] = (command if decay == 0.0 else motor) + external[i]
+        work[FORCES + 1, i] = command + (motor - command) * half + external[i]
+        work[2, i] = command + (motor - command) * decay
+        work[FORCES + 2, i] = work[2, i] + external[i]
 
 
 @njit(cache=True)
