@@ -206,8 +206,8 @@ def _start(fl: FeedbackLinearisation, observer: JointObserver | None, q, dq) -> 
     return start
 
 
-#: The MPC's solution status by the solver's word.
-_STATUS = {status.name.lower(): status for status in MpcStatus}
+#: The MPC's solution status and its logged code by the solver's word.
+_STATUS = {status.name.lower(): (status, int(status)) for status in MpcStatus}
 
 #: ISM gains of the proposed controllers, k with δ = 0.1, α = 20, p = 1: chapter 3's (T3.5) for
 #: ``mpc-ism``, chapter 4's (T4.3) for ``lbmpc-ism``.
@@ -303,43 +303,58 @@ class MpcController(SignalLog, Controller):
         self._record(steps)
 
     def step(self, k: int, q: NDArray, dq: NDArray) -> NDArray:
-        """The torque command at step ``k``."""
+        """The torque command at step ``k``; the nominal MPC with the ISM takes one compiled
+        call for the solve and the ISM (:meth:`~marsecli.control.mpc.TubeMpc.solve_ism`)."""
         if not self._started:
             self._start = _start(self.fl, self.observer, q, dq)
         if self.observer is not None:
             q, dq = self.observer.estimate(q)
+        if not self._started and self.sliding is not None:
+            self.sliding.reset(dq - self.reference.at(k)[1], self._start)
+        self._started = True
         z0 = self._z0
         z0[:, 0], z0[:, 1] = q, dq
         zd = self._zd[k : k + self._window]
-        if self.learned is None:
-            solution = self.mpc.solve(z0, zd, relax=True)
-        else:
-            dd, std = self.learned.offsets(z0, variance=self.cautious > 0)
-            tighten = None if std is None else self.cautious * std
-            solution = self.mpc.solve(z0, zd, dd, relax=True, tighten=tighten)
-            self.learned.advance(z0, solution.inputs, solution.v0)
-        status = self.mpc_status = _STATUS[solution.status]
-        self.relaxed += status is MpcStatus.RELAXED
-        self.fallbacks += status is MpcStatus.FALLBACK
-        code = int(status)
-        v_mpc = solution.v0
         mass, bias = self.fl.terms(q, dq)
         row = self.log[k]
-        if self.sliding is None:
-            tau = mass @ v_mpc + bias
-            row[0], row[1], row[2] = v_mpc, code, v_mpc
-            self._started = True
-            if self.observer is not None:
-                self.observer.record(v_mpc)
-            return tau
-        if not self._started:
-            _, dq_d, _ = self.reference.at(k)
-            self.sliding.reset(dq - dq_d, self._start)
-            self._started = True
-        tau = kernels.ism_command(v_mpc, mass, bias, dq, self._rates, k, *self._ism, code, row)
+        if self.sliding is not None and self.learned is None:
+            ism = (mass, bias, dq, self._rates, k, *self._ism, row)
+            word, tau = self.mpc.solve_ism(z0, zd, ism)
+            code = self._count(word)
+            if code == MpcStatus.FALLBACK:  # tau holds the terminal controller's v₀
+                tau = self._command(tau, code, k, dq, mass, bias, row)
+        else:
+            if self.learned is None:
+                solution = self.mpc.solve(z0, zd, relax=True)
+            else:
+                dd, std = self.learned.offsets(z0, variance=self.cautious > 0)
+                tighten = None if std is None else self.cautious * std
+                solution = self.mpc.solve(z0, zd, dd, relax=True, tighten=tighten)
+                self.learned.advance(z0, solution.inputs, solution.v0)
+            code = self._count(solution.status)
+            tau = self._command(solution.v0, code, k, dq, mass, bias, row)
         if self.observer is not None:
-            self.observer.record(row[4])
+            self.observer.record(row[2] if self.sliding is None else row[4])
         return tau
+
+    def _count(self, word: str) -> int:
+        """The MPC's status of the solver's ``word`` kept and counted: its logged code."""
+        status, code = _STATUS[word]
+        self.mpc_status = status
+        if status is not MpcStatus.OPTIMAL:
+            self.relaxed += status is MpcStatus.RELAXED
+            self.fallbacks += status is MpcStatus.FALLBACK
+        return code
+
+    def _command(
+        self, v: NDArray, code: int, k: int, dq: NDArray, mass: NDArray, bias: NDArray, row: NDArray
+    ) -> NDArray:
+        """The torque of the MPC's input v, M₀v + h₀ (3.58), plus the ISM's (3.68) if enabled
+        (:func:`~marsecli.control.kernels.ism_command`); the step's signals into ``row``."""
+        if self.sliding is None:
+            row[0], row[1], row[2] = v, code, v
+            return mass @ v + bias
+        return kernels.ism_command(v, mass, bias, dq, self._rates, k, *self._ism, code, row)
 
     def set_solver_cap(self, cap: int | None) -> None:
         self.mpc.cap = cap

@@ -34,6 +34,7 @@ time. If anything fails, the saturated terminal controller K ē is returned, fla
 polished): the tests compare the two.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -245,7 +246,8 @@ class TubeMpc:
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
-        self._no_offset = np.zeros((n, N_JOINTS, 2))
+        # the offsets D of a solve given none: zeros, or no rows for a nominal MPC
+        self._no_offset = np.zeros((n if learned else 0, N_JOINTS, 2))
         self._eye = np.eye(n)
         self._maps()
         self._zonotope()
@@ -406,20 +408,14 @@ class TubeMpc:
         solve fails, the saturated terminal controller is returned (status ``"fallback"``).
         """
         if dd is None or not self.learned:
-            dd = self._no_offset if self.learned else self._no_offset[:0]
+            dd = self._no_offset
         z0, zd = np.ascontiguousarray(z0, float), np.ascontiguousarray(zd, float)
         dd = np.ascontiguousarray(dd, float)
         margin = self._no_margin
         if tighten is not None:
             margin = np.swapaxes(tighten, 0, 1).reshape(N_JOINTS, -1)
             margin = np.concatenate([margin, margin], 1)  # upper and lower bounds alike
-        cap = -1 if self.cap is None else self.cap
-        while True:
-            outcome, v, mu = mpc_route.solve(z0, zd, dd, margin, relax, cap, self._route_data())
-            if outcome != mpc_route.MISSING:
-                break
-            self._factor(self._active[0], self._active[1])
-            self._route = None  # the stores may have grown or started again
+        outcome, v, mu = self._solve_routed(mpc_route.solve, z0, zd, dd, margin, relax)
         if outcome == mpc_route.FALLBACK:
             return self._failed(z0, zd)
 
@@ -432,6 +428,40 @@ class TubeMpc:
 
         status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
         return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
+
+    def solve_ism(self, z0: NDArray, zd: NDArray, ism: tuple) -> tuple[str, NDArray]:
+        """The nominal MPC's step in dual mode (:meth:`solve` with ``relax``, z₀ (7, 2) and z_d
+        (N+1, 7, 2) contiguous) and the ISM's command on its first input in one compiled call
+        (:func:`~marsecli.control.mpc_route.solve_ism`, ``ism`` the ISM's arguments there):
+        (status, τ); after a failed solve (status ``"fallback"``) the saturated terminal
+        controller's v₀ instead of τ, the ISM not applied."""
+        outcome, out = self._solve_routed(
+            mpc_route.solve_ism, z0, zd, self._no_offset, self._no_margin, True, ism
+        )
+        if outcome == mpc_route.FALLBACK:
+            return "fallback", self._failed(z0, zd).v0
+        return ("optimal" if outcome == mpc_route.OPTIMAL else "relaxed"), out
+
+    def _solve_routed(
+        self,
+        route: Callable[..., tuple],
+        z0: NDArray,
+        zd: NDArray,
+        dd: NDArray,
+        margin: NDArray,
+        relax: bool,
+        *extra,
+    ) -> tuple:
+        """``route`` (:func:`~marsecli.control.mpc_route.solve` or ``solve_ism``) on these
+        arguments, the solver cap and the route's data, again after factoring the active sets
+        it found missing, until none is: its result."""
+        cap = -1 if self.cap is None else self.cap
+        while True:
+            result = route(z0, zd, dd, margin, relax, cap, *extra, self._route_data())
+            if result[0] != mpc_route.MISSING:
+                return result
+            self._factor(self._active[0], self._active[1])
+            self._route = None  # the stores may have grown or started again
 
     def _route_data(self) -> mpc_route.RouteData:
         """The compiled route's arrays as one argument, packed again after a reset or a new
@@ -484,7 +514,7 @@ class TubeMpc:
         in v (:class:`CondensedQp`): what a peer solver is given in ``marse bench``."""
         n = self.problem.horizon
         if dd is None or not self.learned:
-            dd = self._no_offset if self.learned else self._no_offset[:0]
+            dd = self._no_offset
         u = kernels.pack(z0, zd, dd)[:, :-1, None]
         bz = (self._bz_map @ u)[..., 0] + self._bz0
         const = 0.5 * float(np.sum(u * (self._const_map @ u)))

@@ -10,6 +10,10 @@ or the pivoting does not settle, the dual active-set method on every bound
 when it has no warm start of its own. The steps and their certificates are documented in
 :mod:`marsecli.control.mpc`; this module only orders them.
 
+:func:`solve_ism` follows the solve with the ISM's command on the plan's first input
+(:func:`~marsecli.control.kernels.ism_command`), so that a step of the nominal MPC + ISM
+controller is one compiled call.
+
 The arrays that outlive a solve (the factors, the problem's data, the warm starts) reach the
 call as one :class:`RouteData`, a Numba structure passed by reference: unpacking some forty
 arrays per call would cost more than a typical solve's arithmetic.
@@ -22,7 +26,7 @@ from numba.experimental import structref
 
 from marsecli.control import active_set, kernels
 
-__all__ = ["FALLBACK", "MISSING", "OPTIMAL", "PIVOTS", "RELAXED", "RouteData", "solve"]
+__all__ = ["FALLBACK", "MISSING", "OPTIMAL", "PIVOTS", "RELAXED", "RouteData", "solve", "solve_ism"]
 
 #: Outcomes of :func:`solve` (MISSING: an active set of the pivoting is not factored yet).
 OPTIMAL, RELAXED, FALLBACK, MISSING = 0, 1, 2, 3
@@ -151,3 +155,34 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if not found:
         return FALLBACK, x, mu
     return (OPTIMAL if terminal else RELAXED), x, mu
+
+
+@njit(cache=True)
+def solve_ism(z0, zd, dd, margin, relax, cap, ism, data):
+    """:func:`solve`, then on an optimal or relaxed plan the torque of its first input plus the
+    ISM's (:func:`~marsecli.control.kernels.ism_command` with the outcome as the status code;
+    ``ism`` holds that function's other arguments, in its order): (outcome, τ (7,)); for
+    FALLBACK and MISSING τ is empty and the ISM untouched."""
+    outcome, v, _ = solve(z0, zd, dd, margin, relax, cap, data)
+    if outcome == FALLBACK or outcome == MISSING:
+        return outcome, np.empty(0)
+    mass, bias, dq, rates, k, state, gains, dt, implicit, lag, horizon, limits, row = ism
+    v_mpc = v[:, 0].copy()
+    tau = kernels.ism_command(
+        v_mpc,
+        mass,
+        bias,
+        dq,
+        rates,
+        k,
+        state,
+        gains,
+        dt,
+        implicit,
+        lag,
+        horizon,
+        limits,
+        outcome,
+        row,
+    )
+    return outcome, tau

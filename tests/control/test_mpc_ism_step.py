@@ -1,0 +1,97 @@
+"""The nominal MPC + ISM step in one compiled call (TubeMpc.solve_ism) against the solve and the
+ISM's command taken one after the other: the same status, torque, signals and ISM state, bit for
+bit, over optimal, relaxed and failed (capped) solves, alone and in a closed-loop trial."""
+
+from functools import partial
+
+import numpy as np
+
+from marsecli.control import kernels
+from marsecli.control.controllers import ISM_GAINS
+from marsecli.control.mpc import TubeMpc
+from marsecli.control.registry import make_controller
+from marsecli.robot.model import build_model
+from marsecli.sim.faults import Fault, SolverCap
+from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.references import make_reference
+from marsecli.sim.trial import run_trial
+
+
+def _state(problem, rng):
+    """A start z₀ around a reference z_d over the horizon, inside or outside the terminal set."""
+    steps = np.arange(problem.horizon + 1) * problem.dt
+    base = rng.uniform(problem.z_lo[:, 0] + 0.05, problem.z_hi[:, 0] - 0.05)
+    vel = rng.uniform(-0.5, 0.5, 7)
+    acc = rng.uniform(-1.3, 1.3, 7) * problem.v_hi
+    zd = np.zeros((len(steps), 7, 2))
+    zd[:, :, 0] = base + vel * steps[:, None] + 0.5 * acc * steps[:, None] ** 2
+    zd[:, :, 1] = vel + acc * steps[:, None]
+    e = rng.normal(size=(7, 2))
+    level = sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
+    e *= np.sqrt(problem.alpha * rng.uniform(0.05, 3.0) / level)
+    return np.ascontiguousarray(zd[0] + e), zd
+
+
+def test_solve_ism_is_the_solve_then_the_ism_command(arm, problem):
+    rng = np.random.default_rng(3)
+    apart, together = TubeMpc(problem), TubeMpc(problem)
+    rates = rng.normal(size=(50, 2, 7))
+    limits = np.stack([np.asarray(arm.torque_min, float), np.asarray(arm.torque_max, float)])
+    states = [rng.normal(size=(4, 7)) for _ in range(2)]
+    states[1][:] = states[0]
+    words = set()
+    for trial in range(300):
+        z0, zd = _state(problem, rng)
+        apart.cap = together.cap = 0 if trial % 7 == 0 else None  # some solves fail
+        a = rng.normal(size=(7, 7))
+        mass, bias = a @ a.T + 7 * np.eye(7), rng.normal(size=7) * 5
+        dq, k = rng.normal(size=7), int(rng.integers(0, 60))
+        rows = np.zeros((2, 5, 7))
+        ism = (ISM_GAINS.table, 1e-3, True, 0.003, 0.005, limits)
+        solution = apart.solve(z0, zd, relax=True)
+        code = {"optimal": 0, "relaxed": 1, "fallback": 2}[solution.status]
+        tau = kernels.ism_command(
+            solution.v0, mass, bias, dq, rates, k, states[0], *ism, code, rows[0]
+        )
+        word, out = together.solve_ism(z0, zd, (mass, bias, dq, rates, k, states[1], *ism, rows[1]))
+        words.add(word)
+        assert word == solution.status
+        if word == "fallback":  # the terminal controller's v₀; the ISM is the caller's to apply
+            assert np.array_equal(out, solution.v0)
+            kernels.ism_command(out, mass, bias, dq, rates, k, states[1], *ism, code, rows[1])
+        else:
+            assert np.array_equal(out, tau)
+        assert np.array_equal(rows[0], rows[1]) and np.array_equal(states[0], states[1])
+    assert words == {"optimal", "relaxed", "fallback"}
+
+
+def _apart(mpc, z0, zd, ism):
+    """TubeMpc.solve_ism as the solve, then the ISM's command (the step before the one call)."""
+    solution = mpc.solve(z0, zd, relax=True)
+    if solution.status == "fallback":
+        return "fallback", solution.v0
+    code = 0 if solution.status == "optimal" else 1
+    mass, bias, dq, rates, k, *rest, row = ism
+    return solution.status, kernels.ism_command(
+        solution.v0, mass, bias, dq, rates, k, *rest, code, row
+    )
+
+
+def test_an_mpc_ism_trial_is_the_same_as_with_the_solve_and_the_ism_apart(arm, problem):
+    nominal = build_model(arm)
+    reference = make_reference(arm, "pick-and-place")
+    logs = []
+    for split in (False, True):
+        law = make_controller(
+            "mpc-ism", nominal, reference, problem, (arm.torque_min, arm.torque_max)
+        )
+        if split:
+            law.mpc.solve_ism = partial(_apart, law.mpc)
+        capped = SolverCap(law, (Fault("solver-cap", 0, 0.2, 0.1, 0.0),), reference.dt)
+        plant = Plant(nominal, PlantSettings(wearer_force=10.0), arm.torque_min, arm.torque_max)
+        logs.append(run_trial(capped, plant, reference, reference.q[0], 400))
+    status = logs[0].signals["mpc_status"][:, 0]
+    assert np.all(status[200:300] == 2) and np.any(status[:200] < 2)
+    assert np.array_equal(logs[0].tau_cmd, logs[1].tau_cmd) and np.array_equal(logs[0].q, logs[1].q)
+    for name, signal in logs[0].signals.items():
+        assert np.array_equal(signal, logs[1].signals[name]), name
