@@ -76,7 +76,8 @@ def simulate(
     supervisor: Annotated[
         bool,
         typer.Option(
-            "--supervisor", help="Run the controller inside the safety supervisor ([safety])."
+            "--supervisor",
+            help="Run the controller inside the safety supervisor (the config's \\[safety]).",
         ),
     ] = False,
     faults: Annotated[

@@ -3,15 +3,18 @@
 import contextlib
 import io
 import json
+import re
 import subprocess
 import sys
 from contextlib import redirect_stderr, redirect_stdout
 
+import click
 import numpy as np
 import pinocchio as pin
 import pytest
+import typer
 
-from marsecli.cli.app import run
+from marsecli.cli.app import app, run
 from marsecli.io.tables import read_joints
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.robot.model import build_model, model_from_urdf
@@ -45,6 +48,25 @@ def test_help_and_version():
         assert command in top.stdout
     assert marse("ik", "--help").returncode == 0
     assert marse("--version").stdout.startswith("marse ")
+
+
+def test_no_help_text_loses_a_bracketed_word():
+    """Rich reads an unescaped ``[word]`` in a help text as markup and drops it (a config
+    section would vanish from ``--help``): every such bracket is written ``\\[word]``."""
+
+    def texts(command: click.Command, path: str):
+        yield path, command.help or ""
+        for param in command.params:
+            yield f"{path} {param.name}", getattr(param, "help", None) or ""
+        for name, sub in getattr(command, "commands", {}).items():
+            yield from texts(sub, f"{path} {name}")
+
+    eaten = [
+        (where, text)
+        for where, text in texts(typer.main.get_command(app), "marse")
+        if re.search(r"(?<!\\)\[[A-Za-z_][\w.-]*\]", text)
+    ]
+    assert not eaten, eaten
 
 
 def test_the_installed_command():
