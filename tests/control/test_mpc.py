@@ -12,8 +12,9 @@ from marsecli.control.mpc import TubeMpc
 from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
 
 
-def _case(problem, rng, at_limit=False):
-    """A reference that accelerates (inputs near their bounds) and a start near the terminal set."""
+def mpc_case(problem, rng, at_limit=False, spread=2.0):
+    """A reference that accelerates (inputs near their bounds) and a start near the terminal set
+    (its level up to ``spread`` × α: outside it too when ``spread`` > 1)."""
     steps = np.arange(problem.horizon + 1) * problem.dt
     acc = rng.uniform(-1.3, 1.3, 7) * problem.v_hi
     base = rng.uniform(problem.z_lo[:, 0] + 0.05, problem.z_hi[:, 0] - 0.05)
@@ -26,7 +27,7 @@ def _case(problem, rng, at_limit=False):
     zd[:, :, 1] = vel + acc * steps[:, None]
     e = rng.normal(size=(7, 2))
     level = sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
-    e *= np.sqrt(problem.alpha * rng.uniform(0.05, 2.0) / level)
+    e *= np.sqrt(problem.alpha * rng.uniform(0.05, spread) / level)
     return zd[0] + e, zd
 
 
@@ -48,7 +49,7 @@ def _compare(problem, count, seed, learned=False):
     rng = np.random.default_rng(seed)
     compared = active_input = active_state = with_mu = failures = 0
     for trial in range(count):
-        z0, zd = _case(problem, rng, at_limit=trial % 5 == 0)
+        z0, zd = mpc_case(problem, rng, at_limit=trial % 5 == 0)
         dd = _offsets(problem, rng) if learned else None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -96,12 +97,12 @@ def test_learned_offsets_change_the_plan_but_not_the_constraints(problem):
     nominal, learned = TubeMpc(problem), TubeMpc(problem, learned=True)
     rng = np.random.default_rng(5)
     for _ in range(10):
-        z0, zd = _case(problem, rng)
+        z0, zd = mpc_case(problem, rng)
         a, b = nominal.solve(z0, zd), learned.solve(z0, zd, np.zeros((problem.horizon, 7, 2)))
         assert a.status == b.status
         if a.ok:
             np.testing.assert_allclose(b.v0, a.v0, rtol=1e-9, atol=1e-9)
-    z0, zd = _case(problem, np.random.default_rng(6))
+    z0, zd = mpc_case(problem, np.random.default_rng(6))
     dd = _offsets(problem, rng)
     shifted = learned.solve(z0, zd, dd)
     assert shifted.ok and np.abs(shifted.v0 - nominal.solve(z0, zd).v0).max() > 1e-3
@@ -143,7 +144,7 @@ def test_solution_is_kkt_certified(problem):
     mpc = TubeMpc(problem)
     rng = np.random.default_rng(3)
     for _ in range(20):
-        z0, zd = _case(problem, rng)
+        z0, zd = mpc_case(problem, rng)
         s = mpc.solve(z0, zd)
         if not s.ok:
             continue
@@ -179,7 +180,7 @@ def test_pivoting_agrees_with_the_active_set_method(problem):
     rng = np.random.default_rng(5)
     checked = with_mu = 0
     for _ in range(100):
-        z0, zd = _case(problem, rng)
+        z0, zd = mpc_case(problem, rng)
         mpc.reset()
         ours = mpc.solve(z0, zd, relax=True)
         if ours.status == "fallback":
@@ -211,7 +212,7 @@ def test_feasibility_certificate_against_brute_force(problem):
     rng = np.random.default_rng(6)
     n = problem.horizon
     for _ in range(5):
-        z0, zd = _case(problem, rng)
+        z0, zd = mpc_case(problem, rng)
         u = kernels.pack(z0, zd, np.zeros((0, 7, 2)))
         c = (mpc._c_map @ u[:, :-1, None])[..., 0]
         v = cp.Variable((7, n))
@@ -227,7 +228,7 @@ def test_dual_mode_solves_the_problem_without_the_terminal_constraint(problem):
     rng = np.random.default_rng(8)
     relaxed = 0
     for _ in range(40):
-        z0, zd = _case(problem, rng)
+        z0, zd = mpc_case(problem, rng)
         s = mpc.solve(z0, zd, relax=True)
         if s.status != "relaxed":
             continue

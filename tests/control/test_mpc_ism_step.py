@@ -15,21 +15,7 @@ from marsecli.sim.faults import Fault, SolverCap
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.references import make_reference
 from marsecli.sim.trial import run_trial
-
-
-def _state(problem, rng):
-    """A start z₀ around a reference z_d over the horizon, inside or outside the terminal set."""
-    steps = np.arange(problem.horizon + 1) * problem.dt
-    base = rng.uniform(problem.z_lo[:, 0] + 0.05, problem.z_hi[:, 0] - 0.05)
-    vel = rng.uniform(-0.5, 0.5, 7)
-    acc = rng.uniform(-1.3, 1.3, 7) * problem.v_hi
-    zd = np.zeros((len(steps), 7, 2))
-    zd[:, :, 0] = base + vel * steps[:, None] + 0.5 * acc * steps[:, None] ** 2
-    zd[:, :, 1] = vel + acc * steps[:, None]
-    e = rng.normal(size=(7, 2))
-    level = sum(e[j] @ problem.p[j] @ e[j] for j in range(7))
-    e *= np.sqrt(problem.alpha * rng.uniform(0.05, 3.0) / level)
-    return np.ascontiguousarray(zd[0] + e), zd
+from tests.control.test_mpc import mpc_case
 
 
 def test_solve_ism_is_the_solve_then_the_ism_command(arm, problem):
@@ -41,7 +27,7 @@ def test_solve_ism_is_the_solve_then_the_ism_command(arm, problem):
     states[1][:] = states[0]
     words = set()
     for trial in range(300):
-        z0, zd = _state(problem, rng)
+        z0, zd = mpc_case(problem, rng, spread=3.0)
         apart.cap = together.cap = 0 if trial % 7 == 0 else None  # some solves fail
         a = rng.normal(size=(7, 7))
         mass, bias = a @ a.T + 7 * np.eye(7), rng.normal(size=7) * 5
