@@ -50,10 +50,10 @@ $(STAMP): pyproject.toml
 venv: $(STAMP) ## Create or update the local virtual environment (.venv)
 
 test: $(STAMP) ## Run the test suite without the long runs marked slow (what CI runs; 2 workers)
-	$(BIN)/python -m pytest -q -m "not slow" -n 2 --durations=20
+	$(BIN)/python -m pytest -q -m "not slow" -n 2 --dist loadgroup --durations=20
 
 test-all: $(STAMP) ## Run every test, the slow ones too
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

@@ -89,6 +89,7 @@ def _check_report(folder: Path, tmp_path: Path) -> None:
 
 
 @pytest.mark.first
+@pytest.mark.xdist_group("cores")  # beside no live loop (tests/live/test_live.py)
 def test_reproduce_quick_writes_a_complete_report_that_renders(tmp_path):
     quick = tmp_path / "quick"
     _make("reproduce-quick", ROOT, tmp_path, f"QUICK_DIR={quick}")

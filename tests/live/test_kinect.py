@@ -15,6 +15,11 @@ from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.live.conftest import WAIT_FOR_REPLAY, name, replay_process
 
+# The live loop holds a core at real-time priority while it runs: on the same worker as the
+# reproduce chain (make -j2), never beside it, so that the replay's process is not starved
+# (`--dist loadgroup` in the Makefile).
+pytestmark = pytest.mark.xdist_group("cores")
+
 #: What the live swivel angles and joints may differ from the offline chain's by, rad: both
 #: compute the same frames with the same functions, so only the GP's batched products differ
 #: (measured: 0, or a few 1e-16).

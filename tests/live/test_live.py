@@ -16,6 +16,11 @@ from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process
 
+# The live loop holds a core at real-time priority while it runs: on the same worker as the
+# reproduce chain (make -j2), never beside it, so that the replay's process is not starved
+# (`--dist loadgroup` in the Makefile).
+pytestmark = pytest.mark.xdist_group("cores")
+
 #: What the live reference may differ from the offline one by, rad: the zero-phase filter's
 #: backward pass cut 1 s after each sample (marsecli/live/mirror_stream.py), below half the
 #: 18-bit encoder's step (2.4e-5 rad).
