@@ -32,6 +32,7 @@ import secrets
 import shutil
 import signal
 import stat
+import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -360,7 +361,11 @@ def atomic_dir(path: Path) -> Iterator[Path]:
 def install_signal_handlers() -> None:
     """Turn SIGTERM into :class:`Stopped` and SIGINT into KeyboardInterrupt, remembering either
     so that a write in progress is never committed after it (a library that swallows the
-    exception cannot make it commit); and make a file-size limit an error instead of a crash."""
+    exception cannot make it commit); and make a file-size limit an error instead of a crash.
+
+    A signal that lands in a finaliser or a weakref callback raises where Python cannot
+    propagate it and would print it with a traceback: that one is kept quiet, since it is
+    remembered and raised again before any commit (and the command ends in its one error line)."""
 
     def stop(signum: int, frame: object) -> None:
         _stop.append(signum)
@@ -368,6 +373,11 @@ def install_signal_handlers() -> None:
             raise KeyboardInterrupt
         raise Stopped(signum)
 
+    def unraisable(info: "sys.UnraisableHookArgs") -> None:
+        if not (_stop and isinstance(info.exc_value, KeyboardInterrupt | Stopped)):
+            sys.__unraisablehook__(info)
+
     for signum in _SIGNALS:
         signal.signal(signum, stop)
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    sys.unraisablehook = unraisable

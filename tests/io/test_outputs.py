@@ -207,6 +207,29 @@ def test_a_file_size_limit_is_one_error_line_not_a_crash(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def test_a_signal_in_a_finaliser_prints_no_traceback_and_still_stops_the_commit():
+    """SIGINT that lands inside ``__del__`` (or a weakref callback) cannot propagate there:
+    nothing is printed for it, and it is raised again before any commit."""
+    script = (
+        "import os, signal\n"
+        "from marsecli.io.outputs import _raise_if_stopped, install_signal_handlers\n"
+        "install_signal_handlers()\n"
+        "class Finalised:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "Finalised()\n"
+        "print('went on')\n"
+        "try:\n"
+        "    _raise_if_stopped()\n"
+        "except KeyboardInterrupt:\n"
+        "    print('raised again')\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    assert result.stdout.split() == ["went", "on", "raised", "again"]
+
+
 def test_artifacts_round_trip_and_malformed_attributes_are_refused(tmp_path):
     path = tmp_path / "a.h5"
     write_artifact(path, Artifact("marse.test/1", {"x": np.arange(3.0)}, {"x": "m"}))
