@@ -52,6 +52,10 @@ _KKT_TOL = kernels.KKT_TOL
 _CACHE = 256  # active sets per joint whose factors are kept
 
 
+#: The status word of a route outcome that found a plan.
+_WORDS = {mpc_route.OPTIMAL: "optimal", mpc_route.RELAXED: "relaxed"}
+
+
 @dataclass(frozen=True)
 class MpcProblem:
     """The MPC's data, per joint j = 1…7.
@@ -426,8 +430,7 @@ class TubeMpc:
             cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
             return pi, float(cost + 0.5 * np.sum(u * (self._const_map @ u)))
 
-        status = "optimal" if outcome == mpc_route.OPTIMAL else "relaxed"
-        return MpcSolution(v[:, 0].copy(), mu, status, detail, v)
+        return MpcSolution(v[:, 0].copy(), mu, _WORDS[outcome], detail, v)
 
     def solve_ism(self, z0: NDArray, zd: NDArray, ism: tuple) -> tuple[str, NDArray]:
         """The nominal MPC's step in dual mode (:meth:`solve` with ``relax``, z₀ (7, 2) and z_d
@@ -440,7 +443,7 @@ class TubeMpc:
         )
         if outcome == mpc_route.FALLBACK:
             return "fallback", self._failed(z0, zd).v0
-        return ("optimal" if outcome == mpc_route.OPTIMAL else "relaxed"), out
+        return _WORDS[outcome], out
 
     def _solve_routed(
         self,
