@@ -6,6 +6,10 @@ thin layer over it.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from marsecli import compiled_cache
+
+compiled_cache.configure()  # before anything imports Numba
+
 try:
     __version__ = version("marse")
 except PackageNotFoundError:  # running from a source tree that was not installed

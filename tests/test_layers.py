@@ -16,6 +16,7 @@ LAYERS: dict[str, int] = {
     "marsecli": 0,
     "marsecli.__main__": 6,
     "marsecli.errors": 0,
+    "marsecli.compiled_cache": 0,
     "marsecli.angles": 0,
     "marsecli.progress": 0,
     "marsecli.settings": 0,
