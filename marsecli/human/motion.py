@@ -82,6 +82,9 @@ MOTIONS = ("reaching", *TEST_MOTIONS)
 #: Ranges (deg) of the random waypoint postures of ``reaching``.
 _REACH_LOW = (0, 20, -60, 10, -60, -20, -30)
 _REACH_HIGH = (90, 110, 40, 115, 60, 15, 40)
+#: First postures tried before a reaching motion is given up: some admit no reach that stays
+#: inside the subject's range of motion.
+_STARTS = 20
 # Columns that turn a link frame (z along the segment) into a segment frame with x along it.
 Z_TO_X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 
@@ -157,7 +160,7 @@ def generate_motion(
     paths = []
     if motion == "reaching":
         current = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
-        total = 0.0
+        total, starts = 0.0, 1
         while total < duration:
             for _ in range(200):
                 target = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
@@ -166,7 +169,12 @@ def generate_motion(
                 if _fits(arm, policy, path):
                     break
             else:
-                raise MarseError("could not draw a reach inside the natural range of motion")
+                if paths or starts == _STARTS:
+                    raise MarseError("could not draw a reach inside the natural range of motion")
+                # no reach leaves this first posture inside the range: start from another one
+                current = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
+                starts += 1
+                continue
             paths.append(path)
             current, total = target, total + span
     else:

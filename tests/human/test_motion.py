@@ -65,3 +65,11 @@ def test_test_motions_keep_a_tracking_margin(arm):
         margin = np.minimum(reference.q.min(0) - box.lower, box.upper - reference.q.max(0))
         assert np.all(margin >= np.radians(5) - 1e-9), name
         assert np.all(np.abs(reference.dq) <= 0.8 * np.asarray(arm.velocity_max)), name
+
+
+def test_reaching_starts_again_from_a_first_posture_that_admits_no_reach():
+    # seed 13's first posture for subject-1 admits no reach inside the range of motion
+    subject = subject_by_name("subject-1", 13)
+    m = generate_motion(subject, "reaching", np.random.default_rng(13), duration=5.0)
+    assert m.t[-1] >= 5.0 - 0.01
+    assert limit_excess(m.q, human_arm(subject).limits()).max() == 0
