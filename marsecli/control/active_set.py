@@ -6,10 +6,11 @@ For a fixed terminal multiplier μ each joint's problem in its inputs v (N) is a
 and the state box of the predicted z̄₁…z̄_N (rows G, two-sided). It is solved by the method of
 Goldfarb and Idnani (1983): from the unconstrained minimum, the most violated constraint is added
 until none is, a constraint whose multiplier would turn negative leaving on the way; the
-factors J = L⁻ᵀQ (H_μ = LLᵀ, QR of L⁻¹N_A) and R are updated by Givens rotations. A joint starts
-from its active set of the previous solve, shifted by one step (the warm start): the set's
-equality-constrained plan is computed, constraints with negative multipliers are dropped, and
-the iteration goes on from there.
+factors J = L⁻ᵀQ (H_μ = LLᵀ, QR of L⁻¹N_A) and R are updated by a Householder reflection when a
+constraint is added, by Givens rotations when one is dropped. A joint starts from its active set
+of the previous solve, shifted by one step (the warm start): the set's equality-constrained plan
+is computed, constraints with negative multipliers are dropped, and the iteration goes on from
+there.
 
 The joints are coupled by μ only. For fixed active sets the terminal errors follow
 ``y(μ′) = (I + 2(μ′ − μ)SP)⁻¹ y(μ)`` with ``S = TJ₂J₂ᵀTᵀ`` (J₂ the null-space columns of J), so μ
@@ -19,10 +20,16 @@ kept inside a bracket of μ where the level is known to be above and below α.
 
 A joint whose N active constraints fix its plan is pinned when the gradient g = 2TᵀPy of its
 terminal level lies in the cone of their normals (N_A s = g, s ≥ 0): its multipliers at any
-larger μ are u + (μ′ − μ)s, so its plan stays optimal and is only certified again, not solved;
-the plan also minimises that joint's own level. Ω_α is out of reach once the pinned joints' levels
-alone exceed α, or the level at μ = MU_MAX does; the μ = 0 solve met on the way (the terminal
-constraint inactive) is then dual mode's optimum.
+larger μ are u + (μ′ − μ)s, so its plan stays optimal and is only certified again, not solved.
+
+Ω_α is out of reach once a lower bound of the least terminal level over the feasible plans
+exceeds α (:func:`_floor`), or the level at μ = MU_MAX does; the μ = 0 solve met on the way (the
+terminal constraint inactive) is then dual mode's optimum. Per joint, with w = Cᵀy its terminal
+error in the level's metric (P = CCᵀ) and e = Cw/‖w‖, every feasible plan's level is at least
+φ² for φ = min eᵀ(Tv + c) ≥ 0 over the feasible plans (Cauchy–Schwarz); φ, a linear program, is
+bounded below by its Lagrangian with the multipliers of the current active set on the state rows
+and the input box kept (a closed form). The bound holds for any multipliers; it is tight at the
+plan of least level, so a vertex near it (the μ = 0 solve, most often) decides.
 
 The result is certified before it is returned (:func:`_certified`): every constraint met and the
 multipliers nonnegative to the KKT tolerance, stationarity ``H_μv + f_μ = N_A u`` to it, the
@@ -137,11 +144,23 @@ def _times_normal(jt, rows, band, c, d):
     i = c // 2
     sign = _sign(c)
     lo, hi = band[i, 0], band[i, 1]
-    for r in range(jt.shape[0]):
+    n = jt.shape[0]
+    r = 0
+    while r + 4 <= n:  # four sums at once, each in its own order: latency, not rounding
+        a0 = a1 = a2 = a3 = 0.0
+        for k in range(lo, hi):
+            rk = rows[i, k]
+            a0 += jt[r, k] * rk
+            a1 += jt[r + 1, k] * rk
+            a2 += jt[r + 2, k] * rk
+            a3 += jt[r + 3, k] * rk
+        d[r], d[r + 1], d[r + 2], d[r + 3] = sign * a0, sign * a1, sign * a2, sign * a3
+        r += 4
+    for rest in range(r, n):
         acc = 0.0
         for k in range(lo, hi):
-            acc += jt[r, k] * rows[i, k]
-        d[r] = sign * acc
+            acc += jt[rest, k] * rows[i, k]
+        d[rest] = sign * acc
 
 
 @njit(cache=True)
@@ -152,19 +171,39 @@ def _rhs(upper, lower, c):
 
 @njit(cache=True)
 def _add(jt, rmat, q, d):
-    """Append the constraint with d = Jᵀn to the factors (Givens rotations on rows q… of Jᵀ)."""
+    """Append the constraint with d = Jᵀn to the factors: one Householder reflection on rows
+    q… of Jᵀ takes d[q:] to a multiple of its first unit vector (a sum per row of Jᵀ, in
+    order, then an update of each)."""
     n = jt.shape[0]
-    for i in range(n - 1, q, -1):
-        a, b = d[i - 1], d[i]
-        if b == 0.0:
-            continue
-        h = np.hypot(a, b)
-        cs, sn = a / h, b / h
-        d[i - 1], d[i] = h, 0.0
-        for k in range(n):
-            x, y = jt[i - 1, k], jt[i, k]
-            jt[i - 1, k] = cs * x + sn * y
-            jt[i, k] = -sn * x + cs * y
+    if q < n - 1:
+        norm = 0.0
+        for i in range(q, n):
+            norm += d[i] * d[i]
+        norm = np.sqrt(norm)
+        if norm > 0.0:
+            head = d[q] + (norm if d[q] >= 0.0 else -norm)  # v = d[q:] + sign(d_q)‖d[q:]‖e₁
+            vv = head * head
+            for i in range(q + 1, n):
+                vv += d[i] * d[i]
+            w = np.zeros(n)
+            for k in range(n):
+                w[k] = head * jt[q, k]
+            for i in range(q + 1, n):
+                di = d[i]
+                for k in range(n):
+                    w[k] += di * jt[i, k]
+            scale = 2.0 / vv
+            for k in range(n):
+                w[k] *= scale
+            for k in range(n):
+                jt[q, k] -= head * w[k]
+            for i in range(q + 1, n):
+                di = d[i]
+                for k in range(n):
+                    jt[i, k] -= di * w[k]
+            d[q] = -norm if d[q] >= 0.0 else norm
+            for i in range(q + 1, n):
+                d[i] = 0.0
     for i in range(q + 1):
         rmat[i, q] = d[i]
 
@@ -441,10 +480,62 @@ def _pin(jt, rmat, tj, pj, yj, u, mu, pins, j):
 
 
 @njit(cache=True)
+def _floor(jt, rmat, q, act, rows, band, upper, lower, tj, cj, cholj, yj):
+    """A lower bound of the least terminal level of one joint over its feasible plans (module
+    docstring), from its plan's terminal error y and active set act[:q] with factors J, R (any
+    μ: the feasible set does not depend on it)."""
+    n = jt.shape[0]
+    w0 = cholj[0, 0] * yj[0] + cholj[1, 0] * yj[1]
+    w1 = cholj[0, 1] * yj[0] + cholj[1, 1] * yj[1]
+    norm = np.hypot(w0, w1)
+    if norm == 0.0:
+        return 0.0
+    e0 = (cholj[0, 0] * w0 + cholj[0, 1] * w1) / norm
+    e1 = (cholj[1, 0] * w0 + cholj[1, 1] * w1) / norm
+    grad = e0 * tj[0] + e1 * tj[1]
+    phi = e0 * cj[0] + e1 * cj[1]
+    d = jt @ grad
+    s = np.empty(n)
+    _back(rmat, q, d, s)  # N_A s = grad when q = N; its projection on the active normals else
+    for a in range(q):
+        i = act[a] // 2
+        if i < n or s[a] <= 0.0:
+            continue  # the input box is kept whole below
+        sign = _sign(act[a])
+        for k in range(band[i, 0], band[i, 1]):
+            grad[k] -= s[a] * sign * rows[i, k]
+        phi += s[a] * _rhs(upper, lower, act[a])
+    for k in range(n):
+        phi += min(grad[k] * lower[k], grad[k] * upper[k])
+    return phi * phi if phi > 0.0 else 0.0
+
+
+@njit(cache=True)
 def _at(
-    mu, h0, j0, tpt, t, p, f0, c, rows, upper, lower, scale, sets, counts, x, y, s_mat, cache, pins
+    mu,
+    h0,
+    j0,
+    tpt,
+    t,
+    p,
+    chol,
+    f0,
+    c,
+    rows,
+    upper,
+    lower,
+    scale,
+    sets,
+    counts,
+    x,
+    y,
+    s_mat,
+    cache,
+    pins,
+    floors,
 ):
-    """Every joint's QP at μ from its set (updated): plans x, terminal errors y, S per joint;
+    """Every joint's QP at μ from its set (updated): plans x, terminal errors y, S per joint,
+    and the largest lower bound of its least terminal level so far (``floors``, :func:`_floor`);
     False if a QP fails or is not certified. At μ = 0 the factors of warm sets are cached. A
     joint pinned at an earlier μ (:func:`_pin`, ``pins`` = (pinned, u, s, μ)) keeps its plan,
     with the multipliers moved along s, where they certify it."""
@@ -509,6 +600,10 @@ def _at(
             s01 += t0 * t1
             s11 += t1 * t1
         s_mat[j, 0, 0], s_mat[j, 0, 1], s_mat[j, 1, 0], s_mat[j, 1, 1] = s00, s01, s01, s11
+        floor = _floor(
+            jt, rmat, q, sets[j], rows[j], band, upper[j], lower[j], tj, c[j], chol[j], y[j]
+        )
+        floors[j] = max(floors[j], floor)
         if q == n:
             _pin(jt, rmat, tj, p[j], y[j], u, mu, pins, j)
     return True
@@ -521,19 +616,6 @@ def _level(p, y):
         for a in range(2):
             for b in range(2):
                 total += y[j, a] * p[j, a, b] * y[j, b]
-    return total
-
-
-@njit(cache=True)
-def _pinned_level(p, y, pinned):
-    """The terminal level of the pinned joints alone (:func:`_pin`): each one's plan minimises
-    its own level, so no plan's total level is below it."""
-    total = 0.0
-    for j in range(y.shape[0]):
-        if pinned[j]:
-            for a in range(2):
-                for b in range(2):
-                    total += y[j, a] * p[j, a, b] * y[j, b]
     return total
 
 
@@ -651,6 +733,7 @@ def solve_joints(
         np.zeros((joints, n)),
         np.zeros(joints),
     )
+    floors = np.zeros(joints)
     for _ in range(_OUTER):
         if not _at(
             mu,
@@ -659,6 +742,7 @@ def solve_joints(
             tpt,
             t,
             p,
+            chol,
             f0,
             c,
             rows,
@@ -672,6 +756,7 @@ def solve_joints(
             s_mat,
             cache,
             pins,
+            floors,
         ):
             return FAILED, x, mu
         level = _level(p, y)
@@ -686,7 +771,7 @@ def solve_joints(
             lo = max(lo, mu)
         else:
             hi = min(hi, mu)
-        if lo >= MU_MAX or _pinned_level(p, y, pins[0]) > alpha * (1 + 1e-10):
+        if lo >= MU_MAX or floors.sum() > alpha * (1 + 1e-10):
             if zero_tried:
                 sets[:], counts[:] = free[1], free[2]
                 return RELAXED, free[0], 0.0

@@ -4,6 +4,7 @@ the pivoting path, warm-started along closed-loop sequences, and the bench's pee
 
 import warnings
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
@@ -114,3 +115,52 @@ def test_the_peers_solve_the_same_problem(sequences):
         peer = plain if solution.status == "relaxed" else cone
         assert agreement(qp, solution.inputs, peer.solve(qp))[1], state.kind
     assert compared >= 20
+
+
+def _floors_and_least(mpc, z0, zd):
+    """Each joint's bound of its least terminal level after the μ = 0 solve (the certificate
+    of :func:`active_set._floor`), and that least level from CVXPY + Clarabel."""
+    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_map, bz0, v_lo, v_hi = mpc._bounded_data
+    f, c, upper, lower = active_set.problem_data(
+        _pack(z0, zd), f_map, c_map, bz_map, bz0, mpc._no_margin, v_lo, v_hi
+    )
+    joints, n = f.shape
+    cache = active_set.new_cache(joints, n)
+    for j in range(joints):
+        active_set._bands(rows[j], cache[6][j], cache[7][j])
+    sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
+    x, y, s_mat = np.zeros((joints, n)), np.zeros((joints, 2)), np.zeros((joints, 2, 2))
+    pins = (
+        np.zeros(joints, np.bool_),
+        np.zeros((joints, n)),
+        np.zeros((joints, n)),
+        np.zeros(joints),
+    )
+    floors = np.zeros(joints)
+    args = (h0, j0, tpt, t, p, chol, f, c, rows, upper, lower, scale, sets, counts, x, y, s_mat)
+    assert active_set._at(0.0, *args, cache, pins, floors)
+    least = np.empty(joints)
+    for j in range(joints):
+        v = cp.Variable(n)
+        level = cp.sum_squares(chol[j].T @ (t[j] @ v + c[j]))
+        rows_v = rows[j] @ v
+        cp.Problem(cp.Minimize(level), [rows_v <= upper[j], rows_v >= lower[j]]).solve("CLARABEL")
+        least[j] = level.value
+    return floors, least
+
+
+def test_the_least_level_bound_holds_and_decides_where_the_terminal_set_is_out_of_reach(
+    problem, sequences
+):
+    """Below every joint's least terminal level (CVXPY) in the state-bounded states; within 1 %
+    of it, and so beyond α, far outside the feasible region (where it replaces a second solve)."""
+    mpc, states, _ = sequences
+    for state in [s for s in states if s.kind == "D"][:12]:
+        floors, least = _floors_and_least(mpc, state.z0, state.zd)
+        assert np.all(floors <= least + 1e-7 * (1 + least)), (floors, least)
+    zd = np.zeros((problem.horizon + 1, 7, 2))
+    zd[:, :, 0] = 0.5 * (problem.z_lo[:, 0] + problem.z_hi[:, 0])
+    z0 = zd[0] + np.column_stack([np.full(7, 0.3), np.zeros(7)])
+    floors, least = _floors_and_least(mpc, z0, zd)
+    assert np.all(floors <= least + 1e-7 * (1 + least))
+    assert floors.sum() >= 0.99 * least.sum() and floors.sum() > problem.alpha
