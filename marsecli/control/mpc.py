@@ -246,7 +246,6 @@ class TubeMpc:
         self._cache = active_set.new_cache(N_JOINTS, n)
         self._no_margin = np.zeros((N_JOINTS, 4 * n))
         self._route: mpc_route.RouteData | None = None  # the route's arrays (_route_data)
-        self._routed: tuple | None = None  # the warm starts packed in it
         self.learned = learned
         self.cap: int | None = None  # pivots allowed per solve (a solver-cap fault); None: all
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
@@ -280,7 +279,12 @@ class TubeMpc:
             self._v_hi,
         )
         self._prefactor()
-        self.reset()
+        self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
+        self._active = self._warm.copy()  # the set being pivoted
+        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
+        # [μ of the last plan, a state bound was active in it (start with active_set)]
+        self._state = np.zeros(2)
+        self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
 
     def _prefactor(self) -> None:
         """Factor the active sets a saturating input takes, a run of bounds at the start or the
@@ -363,13 +367,13 @@ class TubeMpc:
         self._edge_dd = np.where(dd > 0, dd, 1.0)
 
     def reset(self) -> None:
-        """Forget the warm start (the active bounds of the previous plan)."""
-        self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
-        self._active = self._warm.copy()  # the set being pivoted
-        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
-        # [μ of the last plan, a state bound was active in it (start with active_set)]
-        self._state = np.zeros(2)
-        self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
+        """Forget the warm start (the active bounds of the previous plan), in place: the
+        compiled route's arguments (:meth:`_route_data`) stay valid."""
+        self._warm[:] = False
+        self._active[:] = False
+        self._warm_sets[0][:] = 0
+        self._warm_sets[1][:] = 0
+        self._state[:] = 0.0
 
     def data(self, z0: NDArray, zd: NDArray, dd: NDArray | None = None) -> tuple[NDArray, ...]:
         """Condensed data of every joint: offsets r (7, N+1, 2) with ē_k = Γ_k Π + r_k, linear
@@ -467,10 +471,9 @@ class TubeMpc:
             self._route = None  # the stores may have grown or started again
 
     def _route_data(self) -> mpc_route.RouteData:
-        """The compiled route's arrays as one argument, packed again after a reset or a new
-        factor (either may replace arrays; the stores are written in place otherwise)."""
-        if self._route is None or self._routed is not self._warm_sets:
-            self._routed = self._warm_sets
+        """The compiled route's arrays as one argument, packed again after a new factor (which
+        may replace the stores; everything else is written in place)."""
+        if self._route is None:
             self._route = mpc_route.RouteData(
                 self.problem.alpha,
                 tuple(self._store),
