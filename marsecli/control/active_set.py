@@ -48,6 +48,7 @@ __all__ = [
     "UNREACHABLE",
     "inverse_factor",
     "new_cache",
+    "no_pins",
     "problem_data",
     "shift_sets",
     "solve_joints",
@@ -511,6 +512,17 @@ def _floor(jt, rmat, q, act, rows, band, upper, lower, tj, cj, cholj, yj):
 
 
 @njit(cache=True)
+def no_pins(joints, n):
+    """The record of pinned joints for :func:`_at` with none pinned: (pinned, u, s, μ)."""
+    return (
+        np.zeros(joints, np.bool_),
+        np.zeros((joints, n)),
+        np.zeros((joints, n)),
+        np.zeros(joints),
+    )
+
+
+@njit(cache=True)
 def _at(
     mu,
     h0,
@@ -727,12 +739,7 @@ def solve_joints(
     lo, hi = 0.0, np.inf
     zero_tried = False
     free = (x.copy(), sets.copy(), counts.copy())  # the μ = 0 solve: dual mode's optimum
-    pins = (
-        np.zeros(joints, np.bool_),
-        np.zeros((joints, n)),
-        np.zeros((joints, n)),
-        np.zeros(joints),
-    )
+    pins = no_pins(joints, n)
     floors = np.zeros(joints)
     for _ in range(_OUTER):
         if not _at(

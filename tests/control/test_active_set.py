@@ -130,13 +130,7 @@ def _floors_and_least(mpc, z0, zd):
         active_set._bands(rows[j], cache[6][j], cache[7][j])
     sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
     x, y, s_mat = np.zeros((joints, n)), np.zeros((joints, 2)), np.zeros((joints, 2, 2))
-    pins = (
-        np.zeros(joints, np.bool_),
-        np.zeros((joints, n)),
-        np.zeros((joints, n)),
-        np.zeros(joints),
-    )
-    floors = np.zeros(joints)
+    pins, floors = active_set.no_pins(joints, n), np.zeros(joints)
     args = (h0, j0, tpt, t, p, chol, f, c, rows, upper, lower, scale, sets, counts, x, y, s_mat)
     assert active_set._at(0.0, *args, cache, pins, floors)
     least = np.empty(joints)
