@@ -523,34 +523,16 @@ def no_pins(joints, n):
 
 
 @njit(cache=True)
-def _at(
-    mu,
-    h0,
-    j0,
-    tpt,
-    t,
-    p,
-    chol,
-    f0,
-    c,
-    rows,
-    upper,
-    lower,
-    scale,
-    sets,
-    counts,
-    x,
-    y,
-    s_mat,
-    cache,
-    pins,
-    floors,
-):
+def _at(mu, problem, work, bound):
     """Every joint's QP at μ from its set (updated): plans x, terminal errors y, S per joint,
-    and the largest lower bound of its least terminal level so far (``floors``, :func:`_floor`);
-    False if a QP fails or is not certified. At μ = 0 the factors of warm sets are cached. A
-    joint pinned at an earlier μ (:func:`_pin`, ``pins`` = (pinned, u, s, μ)) keeps its plan,
-    with the multipliers moved along s, where they certify it."""
+    and, with ``bound``, the largest lower bound of its least terminal level so far (``floors``,
+    :func:`_floor`); False if a QP fails or is not certified. ``problem`` = (H, Jᵀ, TᵀPT, T, P,
+    C, f, c, rows, upper, lower, scale) as :func:`solve_joints` takes them; ``work`` = (sets,
+    counts, x, y, S, cache, pins, floors), updated. At μ = 0 the factors of warm sets are
+    cached. A joint pinned at an earlier μ (:func:`_pin`, ``pins`` = (pinned, u, s, μ)) keeps
+    its plan, with the multipliers moved along s, where they certify it."""
+    h0, j0, tpt, t, p, chol, f0, c, rows, upper, lower, scale = problem
+    sets, counts, x, y, s_mat, cache, pins, floors = work
     joints, n = f0.shape
     u = np.empty(n)
     rmat = np.zeros((n, n))
@@ -612,10 +594,11 @@ def _at(
             s01 += t0 * t1
             s11 += t1 * t1
         s_mat[j, 0, 0], s_mat[j, 0, 1], s_mat[j, 1, 0], s_mat[j, 1, 1] = s00, s01, s01, s11
-        floor = _floor(
-            jt, rmat, q, sets[j], rows[j], band, upper[j], lower[j], tj, c[j], chol[j], y[j]
-        )
-        floors[j] = max(floors[j], floor)
+        if bound:
+            floor = _floor(
+                jt, rmat, q, sets[j], rows[j], band, upper[j], lower[j], tj, c[j], chol[j], y[j]
+            )
+            floors[j] = max(floors[j], floor)
         if q == n:
             _pin(jt, rmat, tj, p[j], y[j], u, mu, pins, j)
     return True
@@ -739,32 +722,11 @@ def solve_joints(
     lo, hi = 0.0, np.inf
     zero_tried = False
     free = (x.copy(), sets.copy(), counts.copy())  # the μ = 0 solve: dual mode's optimum
-    pins = no_pins(joints, n)
+    problem = (h0, j0, tpt, t, p, chol, f0, c, rows, upper, lower, scale)
     floors = np.zeros(joints)
+    work = (sets, counts, x, y, s_mat, cache, no_pins(joints, n), floors)
     for _ in range(_OUTER):
-        if not _at(
-            mu,
-            h0,
-            j0,
-            tpt,
-            t,
-            p,
-            chol,
-            f0,
-            c,
-            rows,
-            upper,
-            lower,
-            scale,
-            sets,
-            counts,
-            x,
-            y,
-            s_mat,
-            cache,
-            pins,
-            floors,
-        ):
+        if not _at(mu, problem, work, terminal):
             return FAILED, x, mu
         level = _level(p, y)
         if not terminal or (mu == 0.0 and level <= alpha):

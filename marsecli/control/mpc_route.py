@@ -164,28 +164,10 @@ def solve(z0, zd, dd, margin, relax, cap, data):
 def solve_ism(z0, zd, dd, margin, relax, cap, ism, data):
     """:func:`solve`, then on an optimal or relaxed plan the torque of its first input plus the
     ISM's (:func:`~marsecli.control.kernels.ism_command` with the outcome as the status code;
-    ``ism`` holds that function's other arguments, in its order): (outcome, τ (7,)); for
-    FALLBACK and MISSING τ is empty and the ISM untouched."""
+    ``ism`` holds that function's other arguments in its order, the status code left out):
+    (outcome, τ (7,)); for FALLBACK and MISSING τ is empty and the ISM untouched."""
     outcome, v, _ = solve(z0, zd, dd, margin, relax, cap, data)
     if outcome == FALLBACK or outcome == MISSING:
         return outcome, np.empty(0)
-    mass, bias, dq, rates, k, state, gains, dt, implicit, lag, horizon, limits, row = ism
-    v_mpc = v[:, 0].copy()
-    tau = kernels.ism_command(
-        v_mpc,
-        mass,
-        bias,
-        dq,
-        rates,
-        k,
-        state,
-        gains,
-        dt,
-        implicit,
-        lag,
-        horizon,
-        limits,
-        outcome,
-        row,
-    )
+    tau = kernels.ism_command(v[:, 0].copy(), *ism[:-1], outcome, ism[-1])
     return outcome, tau

@@ -159,11 +159,11 @@ def generate_motion(
     policy = policy or SwivelPolicy.for_subject(rng, arm.d_e + arm.d_w)
     paths = []
     if motion == "reaching":
-        current = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
+        current = _posture(rng)
         total, starts = 0.0, 1
         while total < duration:
             for _ in range(200):
-                target = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
+                target = _posture(rng)
                 span = float(rng.uniform(0.8, 2.0))
                 path = _joint_path(current, target, span, rate)
                 if _fits(arm, policy, path):
@@ -172,7 +172,7 @@ def generate_motion(
                 if paths or starts == _STARTS:
                     raise MarseError("could not draw a reach inside the natural range of motion")
                 # no reach leaves this first posture inside the range: start from another one
-                current = tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
+                current = _posture(rng)
                 starts += 1
                 continue
             paths.append(path)
@@ -197,6 +197,11 @@ def generate_motion(
     pose = forward_kinematics(arm, q)
     hand = pose.wrist + subject.length("hand") * pose.rotation[:, :, 0]
     return ArmMotion(t, q, pose.elbow, pose.wrist, hand, pose.rotation, psi, psi_policy)
+
+
+def _posture(rng: np.random.Generator) -> tuple[float, ...]:
+    """A random waypoint posture of ``reaching`` (deg)."""
+    return tuple(float(v) for v in rng.uniform(_REACH_LOW, _REACH_HIGH))
 
 
 def _fits(arm: Arm, policy: SwivelPolicy, nominal: NDArray[np.float64]) -> bool:

@@ -130,9 +130,10 @@ def _floors_and_least(mpc, z0, zd):
         active_set._bands(rows[j], cache[6][j], cache[7][j])
     sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
     x, y, s_mat = np.zeros((joints, n)), np.zeros((joints, 2)), np.zeros((joints, 2, 2))
-    pins, floors = active_set.no_pins(joints, n), np.zeros(joints)
-    args = (h0, j0, tpt, t, p, chol, f, c, rows, upper, lower, scale, sets, counts, x, y, s_mat)
-    assert active_set._at(0.0, *args, cache, pins, floors)
+    floors = np.zeros(joints)
+    problem = (h0, j0, tpt, t, p, chol, f, c, rows, upper, lower, scale)
+    work = (sets, counts, x, y, s_mat, cache, active_set.no_pins(joints, n), floors)
+    assert active_set._at(0.0, problem, work, True)
     least = np.empty(joints)
     for j in range(joints):
         v = cp.Variable(n)
