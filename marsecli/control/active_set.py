@@ -265,19 +265,24 @@ def _equality(jt, rmat, q, act, rows, band, upper, lower, f, x, u):
     if q == 0:
         return
     w = np.empty(q)
-    for a in range(q):
-        i, sign = act[a] // 2, _sign(act[a])
-        acc = _rhs(upper, lower, act[a])
-        for k in range(band[i, 0], band[i, 1]):
-            acc -= sign * rows[i, k] * x[k]
-        # forward substitution: Rᵀw = r
-        for i in range(a):
-            acc -= rmat[i, a] * w[i]
-        w[a] = acc / rmat[a, a]
+    _forward(rmat, q, act, rows, band, upper, lower, x, w)
     for i in range(q):
         for k in range(n):
             x[k] += jt[i, k] * w[i]
     _back(rmat, q, w, u)
+
+
+@njit(cache=True)
+def _forward(rmat, q, act, rows, band, upper, lower, x0, w):
+    """w = R⁻ᵀr with r = b_A − N_Aᵀx₀ (forward substitution; :func:`_equality`)."""
+    for a in range(q):
+        i, sign = act[a] // 2, _sign(act[a])
+        acc = _rhs(upper, lower, act[a])
+        for k in range(band[i, 0], band[i, 1]):
+            acc -= sign * rows[i, k] * x0[k]
+        for i in range(a):
+            acc -= rmat[i, a] * w[i]
+        w[a] = acc / rmat[a, a]
 
 
 @njit(cache=True)
@@ -292,9 +297,10 @@ def _key(act, q):
 @njit(cache=True)
 def _warm(jt, rmat, rows, band, scale, act, q, keys, sizes, acts, jts, rs, meta):
     """Factor the warm set act[:q] (its independent constraints) into jt and rmat, or copy the
-    factors from the cache (keys, sizes, acts, jts, rs; meta = [sets held, next slot]) when it
-    holds them; a newly factored set is stored when the cache is given (meta.size > 0). Returns
-    the number of constraints factored."""
+    factors from the cache (keys, sizes, acts, jts, rs; meta = [sets held, next slot, first slot
+    of the ring]) when it holds them; a newly factored set is stored when the cache is given
+    (meta.size > 0), in the ring after the tail runs (:func:`new_cache`). Returns the number of
+    constraints factored."""
     n = jt.shape[0]
     key = _key(act, q)
     for slot in range(meta[0] if meta.size else 0):
@@ -323,7 +329,7 @@ def _warm(jt, rmat, rows, band, scale, act, q, keys, sizes, acts, jts, rs, meta)
         jts[slot] = jt
         rs[slot] = rmat
         meta[0] = max(meta[0], slot + 1)
-        meta[1] = (slot + 1) % keys.shape[0]
+        meta[1] = slot + 1 if slot + 1 < keys.shape[0] else meta[2]
     return kept
 
 
@@ -712,8 +718,12 @@ def solve_joints(
     sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ); with RELAXED the
     plans and the sets are those of the μ = 0 solve."""
     joints, n = f0.shape
+    sizes, acts, rs, bands = cache[1], cache[2], cache[4], cache[6]
     for j in range(joints):
-        _bands(rows[j], cache[6][j], cache[7][j])
+        runs = (sizes[j], acts[j], rs[j])
+        counts[j] = _tail_start(
+            j0[j], f0[j], rows[j], bands[j], upper[j], lower[j], sets[j], counts[j], runs
+        )
     x = np.zeros((joints, n))
     y = np.zeros((joints, 2))
     s_mat = np.zeros((joints, 2, 2))
@@ -755,12 +765,15 @@ def solve_joints(
 
 
 @njit(cache=True)
-def problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi):
+def problem_data(u, f_map, c_map, bz_lin, margin, v_lo, v_hi):
     """The vectors of :func:`solve_joints` from u = [z₀, z_d, (D), 1] per joint
     (:func:`~marsecli.control.kernels.pack`) and the maps of
-    :class:`~marsecli.control.mpc.TubeMpc`: f = F u, c = C u and the bounds of the rows (the
-    input box, then the state box B u + b₀ less the cautious ``margin``, upper rows then lower)."""
-    joints, n, width = f_map.shape
+    :class:`~marsecli.control.mpc.TubeMpc`: f = F u and c = C u (F and C stored u-major,
+    (7, width, rows), so that the inner loop runs over their rows, each sum still in the order of
+    u), and the bounds of the rows: the input box, then the state box, whose bounds depend on u
+    through z₀ alone (``bz_lin`` (7, 4N, 3): each bound's coefficients of (z₀, 1), upper rows
+    then lower), less the cautious ``margin``."""
+    joints, width, n = f_map.shape
     f = np.zeros((joints, n))
     c = np.zeros((joints, 2))
     upper = np.empty((joints, 3 * n))
@@ -769,34 +782,136 @@ def problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi):
         for i in range(width):
             uj = u[j, i]
             for k in range(n):
-                f[j, k] += f_map[j, k, i] * uj
-            c[j, 0] += c_map[j, 0, i] * uj
-            c[j, 1] += c_map[j, 1, i] * uj
+                f[j, k] += f_map[j, i, k] * uj
+            c[j, 0] += c_map[j, i, 0] * uj
+            c[j, 1] += c_map[j, i, 1] * uj
         for k in range(n):
             upper[j, k], lower[j, k] = v_hi[j, k], v_lo[j, k]
+        z0, z1 = u[j, 0], u[j, 1]
         for r in range(2 * n):
-            hi = bz0[j, r] - margin[j, r]
-            lo = bz0[j, 2 * n + r] - margin[j, 2 * n + r]
-            for i in range(width):
-                hi += bz_map[j, r, i] * u[j, i]
-                lo += bz_map[j, 2 * n + r, i] * u[j, i]
-            upper[j, n + r], lower[j, n + r] = hi, -lo
+            up, down = bz_lin[j, r], bz_lin[j, 2 * n + r]
+            upper[j, n + r] = up[0] * z0 + up[1] * z1 + up[2] - margin[j, r]
+            lower[j, n + r] = -(down[0] * z0 + down[1] * z1 + down[2] - margin[j, 2 * n + r])
     return f, c, upper, lower
 
 
-def new_cache(joints: int, n: int, slots: int = 32) -> tuple[np.ndarray, ...]:
-    """An empty cache of factored warm sets for :func:`solve_joints`, ``slots`` per joint,
-    and of the constraint rows' bands and transpose (:func:`_bands`)."""
-    return (
-        np.zeros((joints, slots, 3), np.int64),
-        np.zeros((joints, slots), np.int64),
-        np.zeros((joints, slots, n), np.int64),
-        np.zeros((joints, slots, n, n)),
-        np.zeros((joints, slots, n, n)),
-        np.zeros((joints, 2), np.int64),
+def new_cache(j0: np.ndarray, rows: np.ndarray, scale: np.ndarray, slots: int = 32) -> tuple:
+    """The cache of factored sets at μ = 0 for :func:`solve_joints`, from every joint's Jᵀ at
+    μ = 0, constraint rows and row norms: the rows' bands and transpose (:func:`_bands`), the
+    factors of the 2N tail runs of velocity bounds (:func:`_fill_runs`, kept for good), and a
+    ring of ``slots`` warm sets after them."""
+    joints, n = j0.shape[:2]
+    total = 2 * n + slots
+    cache = (
+        np.zeros((joints, total, 3), np.int64),
+        np.zeros((joints, total), np.int64),
+        np.zeros((joints, total, n), np.int64),
+        np.zeros((joints, total, n, n)),
+        np.zeros((joints, total, n, n)),
+        np.zeros((joints, 3), np.int64),
         np.zeros((joints, 3 * n, 2), np.int64),
         np.zeros((joints, n, 3 * n)),
     )
+    _fill_runs(j0, rows, scale, cache)
+    return cache
+
+
+@njit(cache=True)
+def _run(n, side, k0, act):
+    """Tail run (``side`` 0: upper bounds, 1: lower) of the velocity bounds of steps k0 + 1…N
+    into act, the last step's first: its size. Rows are the N inputs, then two a step (z̄'s
+    position, velocity)."""
+    for k in range(n - 1, k0 - 1, -1):
+        act[n - 1 - k] = 2 * (n + 2 * k + 1) + side
+    return n - k0
+
+
+@njit(cache=True)
+def _fill_runs(j0, rows, scale, cache):
+    """Each joint's bands (:func:`_bands`) and the factors of its tail runs (:func:`_run`) into
+    the cache's first 2N slots (side s, first step k0 at slot sN + k0); the ring follows."""
+    keys, sizes, acts, jts, rs, meta, bands, rows_t = cache
+    joints, n = j0.shape[:2]
+    act = np.empty(n, np.int64)
+    for j in range(joints):
+        _bands(rows[j], bands[j], rows_t[j])
+        for side in range(2):
+            for k0 in range(n):
+                q = _run(n, side, k0, act)
+                jt, rmat = j0[j].copy(), np.zeros((n, n))
+                _warm(
+                    jt,
+                    rmat,
+                    rows[j],
+                    bands[j],
+                    scale[j],
+                    act,
+                    q,
+                    keys[j],
+                    sizes[j],
+                    acts[j],
+                    jts[j],
+                    rs[j],
+                    meta[j],
+                )
+        meta[j, 2] = meta[j, 1] = 2 * n
+
+
+@njit(cache=True)
+def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
+    """The start set of a joint whose start set ``act[:q]`` holds no state bound: the tail run
+    of velocity bounds (:func:`_run`) its unconstrained plan x₀ = −H⁻¹f breaks at the horizon's
+    end, from its first broken step on, shortened to the longest run whose multipliers
+    R⁻¹R⁻ᵀ(b_A − N_Aᵀx₀) are all nonnegative (bisection on the run's first step, the runs'
+    factors ``runs`` = (sizes, acts, Rs) from the cache); ``act[:q]`` as it is when x₀ keeps
+    the last step's velocity bounds or a state bound is already in the set. Returns the start
+    set's size. Only a start: the active-set method then drops and adds what it must."""
+    n = j0.shape[0]
+    for a in range(q):
+        if act[a] // 2 >= n:
+            return q
+    d = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(i + 1):  # Jᵀ = L⁻¹ is lower triangular
+            acc += j0[i, k] * f[k]
+        d[i] = acc
+    x0 = np.zeros(n)
+    for i in range(n):
+        di = d[i]
+        for k in range(i + 1):
+            x0[k] -= j0[i, k] * di
+    last = 3 * n - 1
+    value = _row_dot(rows, band, last, x0)
+    if value > upper[last] + KKT_TOL * (1 + abs(upper[last])):
+        side = 0
+    elif value < lower[last] - KKT_TOL * (1 + abs(lower[last])):
+        side = 1
+    else:
+        return q
+    first = n - 1
+    for k in range(n):
+        r = n + 2 * k + 1
+        value = _row_dot(rows, band, r, x0)
+        if (side == 0 and value > upper[r]) or (side == 1 and value < lower[r]):
+            first = k
+            break
+    sizes, acts, rs = runs
+    lo, hi = first, n - 1  # the last step's bound alone has a positive multiplier
+    w, u = np.empty(n), np.empty(n)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        slot = side * n + mid
+        size = sizes[slot]
+        _forward(rs[slot], size, acts[slot], rows, band, upper, lower, x0, w)
+        _back(rs[slot], size, w, u)
+        if u[:size].min() >= 0.0:
+            hi = mid
+        else:
+            lo = mid + 1
+    slot = side * n + lo
+    act[: sizes[slot]] = acts[slot, : sizes[slot]]
+    return sizes[slot]
 
 
 @njit(cache=True)
@@ -835,8 +950,8 @@ def state_bounded(u, margin, terminal_first, relax, least, alpha, data, sets, co
     problem's matrices (H, Jᵀ, TᵀPT, T, P, C, rows, row norms, and the maps of
     :func:`problem_data`); ``state`` = [μ of the last solve, a state bound was active in it],
     updated."""
-    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_map, bz0, v_lo, v_hi = data
-    f, c, upper, lower = problem_data(u, f_map, c_map, bz_map, bz0, margin, v_lo, v_hi)
+    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = data
+    f, c, upper, lower = problem_data(u, f_map, c_map, bz_lin, margin, v_lo, v_hi)
     n = f.shape[1]
     v = np.zeros_like(f)
     for attempt in range(0 if terminal_first else 1, 2):

@@ -148,10 +148,22 @@ def min_level(ct, c_map, u, mid, edge_a, edge_d, edge_dd):
 
 @njit(cache=True)
 def _row(m, r, u):
+    """Row r of the map m, stored u-major (width, rows), times u."""
     acc = 0.0
     for i in range(u.size):
-        acc += m[r, i] * u[i]
+        acc += m[i, r] * u[i]
     return acc
+
+
+@njit(cache=True)
+def _rows(m, u, rows, out):
+    """The first ``rows`` rows of the map m, stored u-major (width, rows), times u into out:
+    the sums of :func:`_row`, in its order, the inner loop over the rows."""
+    out[:rows] = 0.0
+    for i in range(u.size):
+        ui = u[i]
+        for r in range(rows):
+            out[r] += m[i, r] * ui
 
 
 @njit(cache=True)
@@ -176,11 +188,11 @@ def pivot_step(
 ):
     """One block-pivoting step for a candidate active set (lo, hi): the plan, μ, the KKT check.
 
-    The factors of each joint's set are read from the stores (7, slots, …) at ``slots``; only
-    the rows a check needs are evaluated (the gradient at the fixed inputs). Once the set has
-    settled the predicted states z̄ = G_z x (``gz``: their 2N rows, 7 × 2N × N) are checked
-    against the state box, whose bounds depend on u through z₀ alone: ``bz`` (7, 4N, 3) holds
-    each bound's coefficients of (z₀, 1), upper rows then lower.
+    The factors of each joint's set are read from the stores (7, slots, …) at ``slots``, the
+    maps u-major; only the rows a check needs are evaluated (the gradient at the fixed inputs).
+    Once the set has settled the predicted states z̄ = G_z x (``gz``: their 2N rows, stored
+    x-major, 7 × N × 2N) are checked against the state box, whose bounds depend on u through z₀
+    alone: ``bz`` (7, 4N, 3) holds each bound's coefficients of (z₀, 1), upper rows then lower.
 
     ``bounds`` rows are v_lo, v_hi, v_lo − tol, v_hi + tol (each (7, N)). Returns (outcome, x,
     μ): CONVERGED with the certified plan (clipped to its box), CHANGED with lo and hi updated in
@@ -191,11 +203,11 @@ def pivot_step(
     x = np.empty((joints, n))
     y = np.empty((joints, 2))
     py = np.zeros((joints, 2))
+    plan = np.empty(max(n + 2, gz.shape[2]))
     for j in range(joints):
-        mj, uj = maps_s[j, slots[j]], u[j]
-        for k in range(n):
-            x[j, k] = _row(mj, k, uj)
-        y[j, 0], y[j, 1] = _row(mj, n, uj), _row(mj, n + 1, uj)
+        _rows(maps_s[j, slots[j]], u[j], n + 2, plan)
+        x[j] = plan[:n]
+        y[j, 0], y[j, 1] = plan[n], plan[n + 1]
     level = 0.0
     for j in range(joints):
         py[j, 0] = p[j, 0, 0] * y[j, 0] + p[j, 0, 1] * y[j, 1]
@@ -246,13 +258,12 @@ def pivot_step(
         return CHANGED, x, mu
     if terminal and level > alpha * (1 + 1e-9):
         return REJECTED, x, mu
-    rows = gz.shape[1]
+    rows = gz.shape[2]
     for j in range(joints):
         z0, z1 = u[j, 0], u[j, 1]
+        _rows(gz[j], x[j], rows, plan)
         for r in range(rows):
-            z = 0.0
-            for k in range(n):
-                z += gz[j, r, k] * x[j, k]
+            z = plan[r]
             up, down = bz[j, r], bz[j, rows + r]
             if z - (up[0] * z0 + up[1] * z1 + up[2]) > bz_tol[j, r]:
                 return REJECTED, x, mu

@@ -243,7 +243,6 @@ class TubeMpc:
         self._scale = np.linalg.norm(self._rows, axis=2)
         self._j0 = np.stack([active_set.inverse_factor(h) for h in self._hv])
         self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
-        self._cache = active_set.new_cache(N_JOINTS, n)
         self._no_margin = np.zeros((N_JOINTS, 4 * n))
         self._route: mpc_route.RouteData | None = None  # the route's arrays (_route_data)
         self.learned = learned
@@ -271,13 +270,13 @@ class TubeMpc:
             self._chol,
             self._rows,
             self._scale,
-            self._f_map,
-            self._c_map,
-            self._bz_map,
-            self._bz0,
+            # u-major, as active_set.problem_data reads them
+            *(np.ascontiguousarray(np.swapaxes(m, 1, 2)) for m in (self._f_map, self._c_map)),
+            self._bz_lin,
             self._v_lo,
             self._v_hi,
         )
+        self._cache = active_set.new_cache(self._j0, self._rows, self._scale)
         self._prefactor()
         self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
@@ -335,7 +334,7 @@ class TubeMpc:
         # the state box's bounds depend on u through z₀ alone (z̄ follows from z₀ and v): their
         # coefficients of (z₀, 1), and the predicted states' rows, for the pivoting's check
         self._bz_lin = np.concatenate([self._bz_map[..., :2], self._bz0[..., None]], 2)
-        self._gz_rows = np.ascontiguousarray(self._gz[:, : 2 * n])
+        self._gz_rows = np.ascontiguousarray(np.swapaxes(self._gz[:, : 2 * n], 1, 2))  # x-major
         self._bz_tol = _KKT_TOL * (1 + np.abs(self._bz0))
         self._kr_map = krm
         dt = self.problem.dt
@@ -554,9 +553,10 @@ class TubeMpc:
         each (7, N)) that the stores do not hold yet (:meth:`_factor_all`); a full cache starts
         again from the saturation sets.
 
-        Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1] — rows x₀ (N),
-        terminal error y₀ (2) and gradient (N) at μ = 0; the μ-corrections of (x, gradient) per
-        unit 2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
+        Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1], stored u-major
+        (as :func:`~marsecli.control.kernels.pivot_step` reads them) — rows x₀ (N), terminal
+        error y₀ (2) and gradient (N) at μ = 0; the μ-corrections of (x, gradient) per unit
+        2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
         :func:`~marsecli.control.kernels.multiplier`. The slot of a set is found by its key
         (:func:`~marsecli.control.kernels.set_keys`) in ``_keys``."""
         new = np.flatnonzero(kernels.find_slots(lo, hi, self._keys, self._count) < 0)
@@ -600,7 +600,7 @@ class TubeMpc:
         s = t @ xu
         lam, vec = np.linalg.eigh(np.swapaxes(self._chol, 1, 2) @ s @ self._chol)
         uc = np.swapaxes(vec, 1, 2) @ np.swapaxes(self._chol, 1, 2)
-        maps = np.concatenate([x_map, y_map, g_map], 1)
+        maps = np.ascontiguousarray(np.swapaxes(np.concatenate([x_map, y_map, g_map], 1), 1, 2))
         return maps, d_xg, lam, uc, np.linalg.inv(uc)
 
     def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:

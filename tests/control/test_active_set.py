@@ -120,14 +120,12 @@ def test_the_peers_solve_the_same_problem(sequences):
 def _floors_and_least(mpc, z0, zd):
     """Each joint's bound of its least terminal level after the μ = 0 solve (the certificate
     of :func:`active_set._floor`), and that least level from CVXPY + Clarabel."""
-    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_map, bz0, v_lo, v_hi = mpc._bounded_data
+    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = mpc._bounded_data
     f, c, upper, lower = active_set.problem_data(
-        _pack(z0, zd), f_map, c_map, bz_map, bz0, mpc._no_margin, v_lo, v_hi
+        _pack(z0, zd), f_map, c_map, bz_lin, mpc._no_margin, v_lo, v_hi
     )
     joints, n = f.shape
-    cache = active_set.new_cache(joints, n)
-    for j in range(joints):
-        active_set._bands(rows[j], cache[6][j], cache[7][j])
+    cache = active_set.new_cache(j0, rows, scale)
     sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
     x, y, s_mat = np.zeros((joints, n)), np.zeros((joints, 2)), np.zeros((joints, 2, 2))
     floors = np.zeros(joints)
