@@ -542,7 +542,7 @@ def _at(mu, problem, work, bound):
     joints, n = f0.shape
     u = np.empty(n)
     rmat = np.zeros((n, n))
-    keys, sizes, acts, jts, rs, meta, bands, rows_t = cache
+    keys, sizes, acts, jts, rs, meta, bands, rows_t = cache[:8]
     for j in range(joints):
         band, con_t = bands[j], rows_t[j]
         if mu == 0.0:
@@ -718,9 +718,9 @@ def solve_joints(
     sets at μ = 0 (:func:`new_cache`). Returns (outcome, plans (7, N), μ); with RELAXED the
     plans and the sets are those of the μ = 0 solve."""
     joints, n = f0.shape
-    sizes, acts, rs, bands = cache[1], cache[2], cache[4], cache[6]
+    sizes, acts, bands, grams = cache[1], cache[2], cache[6], cache[8]
     for j in range(joints):
-        runs = (sizes[j], acts[j], rs[j])
+        runs = (sizes[j], acts[j], grams[j])
         counts[j] = _tail_start(
             j0[j], f0[j], rows[j], bands[j], upper[j], lower[j], sets[j], counts[j], runs
         )
@@ -798,8 +798,9 @@ def problem_data(u, f_map, c_map, bz_lin, margin, v_lo, v_hi):
 def new_cache(j0: np.ndarray, rows: np.ndarray, scale: np.ndarray, slots: int = 32) -> tuple:
     """The cache of factored sets at μ = 0 for :func:`solve_joints`, from every joint's Jᵀ at
     μ = 0, constraint rows and row norms: the rows' bands and transpose (:func:`_bands`), the
-    factors of the 2N tail runs of velocity bounds (:func:`_fill_runs`, kept for good), and a
-    ring of ``slots`` warm sets after them."""
+    factors of the 2N tail runs of velocity bounds (:func:`_fill_runs`, kept for good) with
+    the maps from their residuals to their multipliers, and a ring of ``slots`` warm sets after
+    them."""
     joints, n = j0.shape[:2]
     total = 2 * n + slots
     cache = (
@@ -811,6 +812,7 @@ def new_cache(j0: np.ndarray, rows: np.ndarray, scale: np.ndarray, slots: int = 
         np.zeros((joints, 3), np.int64),
         np.zeros((joints, 3 * n, 2), np.int64),
         np.zeros((joints, n, 3 * n)),
+        np.zeros((joints, 2 * n, n, n)),
     )
     _fill_runs(j0, rows, scale, cache)
     return cache
@@ -829,8 +831,10 @@ def _run(n, side, k0, act):
 @njit(cache=True)
 def _fill_runs(j0, rows, scale, cache):
     """Each joint's bands (:func:`_bands`) and the factors of its tail runs (:func:`_run`) into
-    the cache's first 2N slots (side s, first step k0 at slot sN + k0); the ring follows."""
-    keys, sizes, acts, jts, rs, meta, bands, rows_t = cache
+    the cache's first 2N slots (side s, first step k0 at slot sN + k0; the ring follows), and
+    each run's map (N_AᵀH⁻¹N_A)⁻¹ = R⁻¹R⁻ᵀ from the residuals b_A − N_Aᵀx to the multipliers of
+    its equality-constrained plan from x (:func:`_tail_start`)."""
+    keys, sizes, acts, jts, rs, meta, bands, rows_t, grams = cache
     joints, n = j0.shape[:2]
     act = np.empty(n, np.int64)
     for j in range(joints):
@@ -854,6 +858,8 @@ def _fill_runs(j0, rows, scale, cache):
                     rs[j],
                     meta[j],
                 )
+                inv = np.linalg.inv(rmat[:q, :q])
+                grams[j, side * n + k0, :q, :q] = inv @ inv.T
         meta[j, 2] = meta[j, 1] = 2 * n
 
 
@@ -862,10 +868,11 @@ def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
     """The start set of a joint whose start set ``act[:q]`` holds no state bound: the tail run
     of velocity bounds (:func:`_run`) its unconstrained plan x₀ = −H⁻¹f breaks at the horizon's
     end, from its first broken step on, shortened to the longest run whose multipliers
-    R⁻¹R⁻ᵀ(b_A − N_Aᵀx₀) are all nonnegative (bisection on the run's first step, the runs'
-    factors ``runs`` = (sizes, acts, Rs) from the cache); ``act[:q]`` as it is when x₀ keeps
-    the last step's velocity bounds or a state bound is already in the set. Returns the start
-    set's size. Only a start: the active-set method then drops and adds what it must."""
+    (N_AᵀH⁻¹N_A)⁻¹(b_A − N_Aᵀx₀) are all nonnegative (the run from the first broken step, else
+    bisection on the run's first step; ``runs`` = (sizes, acts, those maps) from the cache);
+    ``act[:q]`` as it is when x₀ keeps the last step's velocity bounds or a state bound is
+    already in the set. Returns the start set's size. Only a start: the active-set method then
+    drops and adds what it must."""
     n = j0.shape[0]
     for a in range(q):
         if act[a] // 2 >= n:
@@ -881,6 +888,7 @@ def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
         di = d[i]
         for k in range(i + 1):
             x0[k] -= j0[i, k] * di
+    # each step's velocity bound on the side the last step breaks: its residual b − nᵀx₀
     last = 3 * n - 1
     value = _row_dot(rows, band, last, x0)
     if value > upper[last] + KKT_TOL * (1 + abs(upper[last])):
@@ -889,26 +897,31 @@ def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
         side = 1
     else:
         return q
+    residual = np.empty(n)
     first = n - 1
-    for k in range(n):
+    for k in range(n - 1, -1, -1):
         r = n + 2 * k + 1
         value = _row_dot(rows, band, r, x0)
-        if (side == 0 and value > upper[r]) or (side == 1 and value < lower[r]):
+        residual[n - 1 - k] = value - upper[r] if side == 0 else lower[r] - value
+        if residual[n - 1 - k] > 0.0:
             first = k
-            break
-    sizes, acts, rs = runs
+    sizes, acts, grams = runs
+    u = np.empty(n)
     lo, hi = first, n - 1  # the last step's bound alone has a positive multiplier
-    w, u = np.empty(n), np.empty(n)
+    mid = first
     while lo < hi:
-        mid = (lo + hi) // 2
-        slot = side * n + mid
-        size = sizes[slot]
-        _forward(rs[slot], size, acts[slot], rows, band, upper, lower, x0, w)
-        _back(rs[slot], size, w, u)
+        size = n - mid
+        gram = grams[side * n + mid]
+        u[:size] = 0.0
+        for b in range(size):
+            rb = residual[b]
+            for a in range(size):
+                u[a] += gram[b, a] * rb
         if u[:size].min() >= 0.0:
             hi = mid
         else:
             lo = mid + 1
+        mid = (lo + hi) // 2
     slot = side * n + lo
     act[: sizes[slot]] = acts[slot, : sizes[slot]]
     return sizes[slot]
