@@ -157,3 +157,66 @@ def test_the_least_level_bound_holds_and_decides_where_the_terminal_set_is_out_o
     floors, least = _floors_and_least(mpc, z0, zd)
     assert np.all(floors <= least + 1e-7 * (1 + least))
     assert floors.sum() >= 0.99 * least.sum() and floors.sum() > problem.alpha
+
+
+def test_the_tail_runs_are_factored_with_their_multiplier_maps(sequences):
+    """Each of the cache's first 2N slots holds the run of velocity bounds from its step to the
+    horizon's end on its side, and the map from residuals to multipliers (N_AᵀH⁻¹N_A)⁻¹ of it,
+    checked against numpy's inverse of H and of that Gram matrix."""
+    mpc = sequences[0]
+    h0, _, _, _, _, _, rows = mpc._bounded_data[:7]
+    n = mpc.problem.horizon
+    sizes, acts, grams = mpc._cache[1], mpc._cache[2], mpc._cache[8]
+    for j in (0, 3, 6):
+        h_inv = np.linalg.inv(h0[j])
+        for side in (0, 1):
+            for k0 in (0, 7, n - 1):
+                slot = side * n + k0
+                act = acts[j, slot, : sizes[j, slot]]
+                steps = [(c // 2 - n - 1) // 2 for c in act]
+                assert sorted(steps) == list(range(k0, n)), (j, side, k0)
+                assert {c % 2 for c in act} == {side} and all((c // 2 - n) % 2 for c in act)
+                normals = (1.0 if side else -1.0) * rows[j][act // 2]
+                gram = np.linalg.inv(normals @ h_inv @ normals.T)
+                size = len(act)
+                np.testing.assert_allclose(grams[j, slot, :size, :size], gram, rtol=1e-7)
+
+
+def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences):
+    """On the state-bounded states, every joint whose μ = 0 optimum (from no start at all)
+    holds a run of velocity bounds to the horizon's end starts from that set itself in at least
+    nine cases of ten; a joint whose unconstrained plan breaks no state bound keeps its start."""
+    mpc, states, _ = sequences
+    h0, j0, _, _, _, _, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = mpc._bounded_data
+    cache = mpc._cache
+    sizes, acts, bands, rows_t, grams = cache[1], cache[2], cache[6], cache[7], cache[8]
+    n = mpc.problem.horizon
+    runs = right = kept = 0
+    for state in [s for s in states if s.kind == "D"]:
+        f, _, upper, lower = active_set.problem_data(
+            _pack(state.z0, state.zd), f_map, c_map, bz_lin, mpc._no_margin, v_lo, v_hi
+        )
+        for j in range(7):
+            args = (rows[j], bands[j], upper[j], lower[j])
+            start = np.array([3, 5] + [0] * (6 * n - 2))  # two inputs at their upper bounds
+            size = active_set._tail_start(
+                j0[j], f[j], *args, start, 2, (sizes[j], acts[j], grams[j])
+            )
+            act, x, u = np.zeros(6 * n, np.int64), np.zeros(n), np.zeros(n)
+            held = tuple(a[j] for a in cache[:5]) + (cache[5][j, :0],)
+            q = active_set._qp(
+                j0[j].copy(), np.zeros((n, n)), f[j], rows[j], bands[j], rows_t[j],
+                upper[j], lower[j], scale[j], act, 0, x, u, held,
+            )  # fmt: skip
+            optimum = sorted(act[:q])
+            x0 = -np.linalg.solve(h0[j], f[j])
+            values = rows[j][n:] @ x0
+            if np.all(values <= upper[j][n:] + 1e-9) and np.all(values >= lower[j][n:] - 1e-9):
+                kept += size == 2 and list(start[:2]) == [3, 5]
+                continue
+            if optimum and all(c // 2 >= n and (c // 2 - n) % 2 for c in optimum):
+                if (optimum[-1] // 2 - n - 1) // 2 == n - 1:
+                    runs += 1
+                    right += sorted(start[:size]) == optimum
+    assert runs >= 20 and right >= 0.9 * runs, (runs, right)
+    assert kept > 0
