@@ -46,6 +46,7 @@ __all__ = [
     "FAILED",
     "RELAXED",
     "UNREACHABLE",
+    "breaks_state_bounds",
     "inverse_factor",
     "new_cache",
     "no_pins",
@@ -765,14 +766,16 @@ def solve_joints(
 
 
 @njit(cache=True)
-def problem_data(u, f_map, c_map, bz_lin, margin, v_lo, v_hi):
-    """The vectors of :func:`solve_joints` from u = [z₀, z_d, (D), 1] per joint
-    (:func:`~marsecli.control.kernels.pack`) and the maps of
-    :class:`~marsecli.control.mpc.TubeMpc`: f = F u and c = C u (F and C stored u-major,
+def problem_data(u, margin, data):
+    """The vectors (f, c, upper, lower) of :func:`solve_joints` from u = [z₀, z_d, (D), 1] per
+    joint (:func:`~marsecli.control.kernels.pack`) and the maps in ``data`` (as
+    :func:`state_bounded` takes it) of :class:`~marsecli.control.mpc.TubeMpc`: f = F u and
+    c = C u (F and C stored u-major,
     (7, width, rows), so that the inner loop runs over their rows, each sum still in the order of
     u), and the bounds of the rows: the input box, then the state box, whose bounds depend on u
     through z₀ alone (``bz_lin`` (7, 4N, 3): each bound's coefficients of (z₀, 1), upper rows
     then lower), less the cautious ``margin``."""
+    f_map, c_map, bz_lin, v_lo, v_hi = data[8:]
     joints, width, n = f_map.shape
     f = np.zeros((joints, n))
     c = np.zeros((joints, 2))
@@ -864,6 +867,54 @@ def _fill_runs(j0, rows, scale, cache):
 
 
 @njit(cache=True)
+def _free_plan(j0, f):
+    """x₀ = −H⁻¹f = −L⁻ᵀL⁻¹f, the plan without constraints, from Jᵀ = L⁻¹ (lower triangular)."""
+    n = j0.shape[0]
+    d = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(i + 1):
+            acc += j0[i, k] * f[k]
+        d[i] = acc
+    x0 = np.zeros(n)
+    for i in range(n):
+        di = d[i]
+        for k in range(i + 1):
+            x0[k] -= j0[i, k] * di
+    return x0
+
+
+@njit(cache=True)
+def _outside(rows, band, upper, lower, x, first, last):
+    """Whether x breaks one of the rows first…last − 1 (beyond the KKT tolerance)."""
+    for r in range(first, last):
+        value = _row_dot(rows, band, r, x)
+        if value > upper[r] + KKT_TOL * (1 + abs(upper[r])):
+            return True
+        if value < lower[r] - KKT_TOL * (1 + abs(lower[r])):
+            return True
+    return False
+
+
+@njit(cache=True)
+def breaks_state_bounds(vectors, data, cache):
+    """Whether some joint's plan without constraints (:func:`_free_plan`) for the vectors of
+    :func:`problem_data` keeps its input box and leaves its state box: then that plan is its
+    optimum on the input bounds alone at μ = 0, and a state bound must be active there. A solve
+    with no warm start then goes to the active-set method at once
+    (:mod:`~marsecli.control.mpc_route`), not through the block pivoting first."""
+    f, _, upper, lower = vectors
+    j0, rows, bands = data[1], data[6], cache[6]
+    joints, n = f.shape
+    for j in range(joints):
+        x0 = _free_plan(j0[j], f[j])
+        if _outside(rows[j], bands[j], upper[j], lower[j], x0, n, 3 * n):
+            if not _outside(rows[j], bands[j], upper[j], lower[j], x0, 0, n):
+                return True
+    return False
+
+
+@njit(cache=True)
 def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
     """The start set of a joint whose start set ``act[:q]`` holds no state bound: the tail run
     of velocity bounds (:func:`_run`) its unconstrained plan x₀ = −H⁻¹f breaks at the horizon's
@@ -877,17 +928,7 @@ def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
     for a in range(q):
         if act[a] // 2 >= n:
             return q
-    d = np.zeros(n)
-    for i in range(n):
-        acc = 0.0
-        for k in range(i + 1):  # Jᵀ = L⁻¹ is lower triangular
-            acc += j0[i, k] * f[k]
-        d[i] = acc
-    x0 = np.zeros(n)
-    for i in range(n):
-        di = d[i]
-        for k in range(i + 1):
-            x0[k] -= j0[i, k] * di
+    x0 = _free_plan(j0, f)
     # each step's velocity bound on the side the last step breaks: its residual b − nᵀx₀
     last = 3 * n - 1
     value = _row_dot(rows, band, last, x0)
@@ -955,16 +996,17 @@ def shift_sets(sets, counts, n):
 
 
 @njit(cache=True)
-def state_bounded(u, margin, terminal_first, relax, least, alpha, data, sets, counts, cache, state):
-    """The problem with every bound (:func:`solve_joints`), warm-started from ``sets``:
+def state_bounded(vectors, terminal_first, relax, least, alpha, data, sets, counts, cache, state):
+    """The problem with every bound (:func:`solve_joints`) for the vectors of
+    :func:`problem_data`, warm-started from ``sets``:
     (found, with the terminal constraint, plans (7, N), μ). With the terminal constraint first
     if ``terminal_first``; if no plan reaches Ω_α (or the solve fails where the least terminal
     level ``least`` is beyond α), without it in dual mode (``relax``). ``data`` holds the
     problem's matrices (H, Jᵀ, TᵀPT, T, P, C, rows, row norms, and the maps of
     :func:`problem_data`); ``state`` = [μ of the last solve, a state bound was active in it],
     updated."""
-    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = data
-    f, c, upper, lower = problem_data(u, f_map, c_map, bz_lin, margin, v_lo, v_hi)
+    h0, j0, tpt, t, p, chol, rows, scale = data[:8]
+    f, c, upper, lower = vectors
     n = f.shape[1]
     v = np.zeros_like(f)
     for attempt in range(0 if terminal_first else 1, 2):

@@ -500,9 +500,9 @@ class TubeMpc:
         (:func:`~marsecli.control.active_set.state_bounded`) warm-started from the previous such
         solve: (status, plan or None). With the terminal constraint unless ``status`` is already
         ``"relaxed"``; if no plan reaches Ω_α, without it in dual mode (``relax``)."""
+        margin = self._no_margin if margin is None else margin
         found, terminal, v, mu = active_set.state_bounded(
-            u,
-            self._no_margin if margin is None else margin,
+            active_set.problem_data(u, margin, self._bounded_data),
             status == "optimal",
             relax,
             self._min_level(u),

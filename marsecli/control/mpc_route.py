@@ -7,8 +7,11 @@ constraint; the block pivoting on the input bounds (:func:`~marsecli.control.ker
 with the terminal constraint or, outside, without it (dual mode); where a state bound is active
 or the pivoting does not settle, the dual active-set method on every bound
 (:func:`~marsecli.control.active_set.state_bounded`), started from the pivoting's last input set
-when it has no warm start of its own. The steps and their certificates are documented in
-:mod:`marsecli.control.mpc`; this module only orders them.
+when it has no warm start of its own. A solve with no warm start at all whose plan without
+constraints leaves the state box (:func:`~marsecli.control.active_set.breaks_state_bounds`)
+goes to that method at once: the pivoting would only end in a plan that breaks a state bound,
+after touching the factors of every input set it tried. The steps and their certificates are
+documented in :mod:`marsecli.control.mpc`; this module only orders them.
 
 :func:`solve_ism` follows the solve with the ISM's command on the plan's first input
 (:func:`~marsecli.control.kernels.ism_command`), so that a step of the nominal MPC + ISM
@@ -141,6 +144,12 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if outside and not relax:
         return FALLBACK, np.zeros((margin.shape[0], 1)), 0.0
     status = RELAXED if outside else OPTIMAL
+    # with no warm start at all, a plan without constraints that leaves the state box sends the
+    # solve to the active-set method at once
+    cold = cap < 0 and counts.sum() == 0 and not pivots[3].any()
+    if cold:
+        vectors = active_set.problem_data(u, margin, bounded)
+        bounded_first = active_set.breaks_state_bounds(vectors, bounded, cache)
     if not bounded_first:
         outcome, x, mu = _pivot(store, pivots, u, bz_cut, alpha, not outside, state[0], cap)
         if outcome == kernels.MISSING:
@@ -152,8 +161,10 @@ def solve(z0, zd, dd, margin, relax, cap, data):
         if cap >= 0:
             return FALLBACK, x, mu  # a capped solver has no slower path to turn to
         _seed(pivots[4], sets, counts)
+    if not cold:
+        vectors = active_set.problem_data(u, margin, bounded)
     found, terminal, x, mu = active_set.state_bounded(
-        u, margin, not outside, relax, least, alpha, bounded, sets, counts, cache, state
+        vectors, not outside, relax, least, alpha, bounded, sets, counts, cache, state
     )
     if not found:
         return FALLBACK, x, mu

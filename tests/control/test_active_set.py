@@ -120,10 +120,8 @@ def test_the_peers_solve_the_same_problem(sequences):
 def _floors_and_least(mpc, z0, zd):
     """Each joint's bound of its least terminal level after the μ = 0 solve (the certificate
     of :func:`active_set._floor`), and that least level from CVXPY + Clarabel."""
-    h0, j0, tpt, t, p, chol, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = mpc._bounded_data
-    f, c, upper, lower = active_set.problem_data(
-        _pack(z0, zd), f_map, c_map, bz_lin, mpc._no_margin, v_lo, v_hi
-    )
+    h0, j0, tpt, t, p, chol, rows, scale = mpc._bounded_data[:8]
+    f, c, upper, lower = active_set.problem_data(_pack(z0, zd), mpc._no_margin, mpc._bounded_data)
     joints, n = f.shape
     cache = active_set.new_cache(j0, rows, scale)
     sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
@@ -187,14 +185,14 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
     holds a run of velocity bounds to the horizon's end starts from that set itself in at least
     nine cases of ten; a joint whose unconstrained plan breaks no state bound keeps its start."""
     mpc, states, _ = sequences
-    h0, j0, _, _, _, _, rows, scale, f_map, c_map, bz_lin, v_lo, v_hi = mpc._bounded_data
+    h0, j0, _, _, _, _, rows, scale = mpc._bounded_data[:8]
     cache = mpc._cache
     sizes, acts, bands, rows_t, grams = cache[1], cache[2], cache[6], cache[7], cache[8]
     n = mpc.problem.horizon
     runs = right = kept = 0
     for state in [s for s in states if s.kind == "D"]:
         f, _, upper, lower = active_set.problem_data(
-            _pack(state.z0, state.zd), f_map, c_map, bz_lin, mpc._no_margin, v_lo, v_hi
+            _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
         )
         for j in range(7):
             args = (rows[j], bands[j], upper[j], lower[j])
