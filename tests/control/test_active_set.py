@@ -218,3 +218,45 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
                     right += sorted(start[:size]) == optimum
     assert runs >= 20 and right >= 0.9 * runs, (runs, right)
     assert kept > 0
+
+
+def test_cold_solves_go_straight_to_the_active_set_method_only_where_state_bounds_bind(
+    sequences,
+):
+    """The route's test (:func:`active_set.breaks_state_bounds`): true for nine in ten of the
+    state-bounded states, never where the optimum holds no state bound (classes A–C: in dual
+    mode a joint's free plan may leave both boxes, and the input bounds bring it back)."""
+    mpc, states, _ = sequences
+    flagged: dict[str, list[bool]] = {}
+    for state in states:
+        vectors = active_set.problem_data(
+            _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
+        )
+        flag = active_set.breaks_state_bounds(vectors, mpc._bounded_data, mpc._cache)
+        flagged.setdefault(state.kind, []).append(bool(flag))
+    assert not any(flagged.get("A", []) + flagged.get("B", []) + flagged.get("C", []))
+    assert np.mean(flagged["D"]) >= 0.9, np.mean(flagged["D"])
+
+
+def test_a_free_plan_that_leaves_both_boxes_does_not_send_the_solve_past_the_pivoting(sequences):
+    """One joint's free plan leaving its state box alone flags the state; leaving its input box
+    as well does not (the input bounds may bring its states back)."""
+    mpc, states, _ = sequences
+    n = mpc.problem.horizon
+    state = next(s for s in states if s.kind == "D")
+    f, c, upper, lower = active_set.problem_data(
+        _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
+    )
+    x0 = np.stack([-np.linalg.solve(h, fj) for h, fj in zip(mpc._bounded_data[0], f, strict=True)])
+    rows = mpc._bounded_data[6]
+    values = np.einsum("jmk,jk->jm", rows, x0)
+    leaves = np.any((values[:, n:] > upper[:, n:]) | (values[:, n:] < lower[:, n:]), axis=1)
+    j = int(np.flatnonzero(leaves)[0])
+    upper, lower = upper.copy(), lower.copy()
+    others = np.arange(7) != j
+    upper[others], lower[others] = np.inf, -np.inf  # only joint j can leave a box
+    upper[j, :n], lower[j, :n] = np.abs(x0[j]).max() + 1.0, -np.abs(x0[j]).max() - 1.0
+    data, cache = mpc._bounded_data, mpc._cache
+    assert active_set.breaks_state_bounds((f, c, upper, lower), data, cache)
+    upper[j, 0] = x0[j, 0] - 1e-3  # its first input now breaks its bound as well
+    assert not active_set.breaks_state_bounds((f, c, upper, lower), data, cache)
