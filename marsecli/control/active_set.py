@@ -46,7 +46,6 @@ __all__ = [
     "FAILED",
     "RELAXED",
     "UNREACHABLE",
-    "breaks_state_bounds",
     "inverse_factor",
     "new_cache",
     "no_pins",
@@ -882,36 +881,6 @@ def _free_plan(j0, f):
         for k in range(i + 1):
             x0[k] -= j0[i, k] * di
     return x0
-
-
-@njit(cache=True)
-def _outside(rows, band, upper, lower, x, first, last):
-    """Whether x breaks one of the rows first…last − 1 (beyond the KKT tolerance)."""
-    for r in range(first, last):
-        value = _row_dot(rows, band, r, x)
-        if value > upper[r] + KKT_TOL * (1 + abs(upper[r])):
-            return True
-        if value < lower[r] - KKT_TOL * (1 + abs(lower[r])):
-            return True
-    return False
-
-
-@njit(cache=True)
-def breaks_state_bounds(vectors, data, cache):
-    """Whether some joint's plan without constraints (:func:`_free_plan`) for the vectors of
-    :func:`problem_data` keeps its input box and leaves its state box: then that plan is its
-    optimum on the input bounds alone at μ = 0, and a state bound must be active there. A solve
-    with no warm start then goes to the active-set method at once
-    (:mod:`~marsecli.control.mpc_route`), not through the block pivoting first."""
-    f, _, upper, lower = vectors
-    j0, rows, bands = data[1], data[6], cache[6]
-    joints, n = f.shape
-    for j in range(joints):
-        x0 = _free_plan(j0[j], f[j])
-        if _outside(rows[j], bands[j], upper[j], lower[j], x0, n, 3 * n):
-            if not _outside(rows[j], bands[j], upper[j], lower[j], x0, 0, n):
-                return True
-    return False
 
 
 @njit(cache=True)

@@ -19,6 +19,7 @@ __all__ = [
     "REJECTED",
     "UNREACHABLE",
     "find_slots",
+    "free_plan_leaves_states",
     "ism_command",
     "min_level",
     "multiplier",
@@ -258,20 +259,47 @@ def pivot_step(
         return CHANGED, x, mu
     if terminal and level > alpha * (1 + 1e-9):
         return REJECTED, x, mu
-    rows = gz.shape[2]
     for j in range(joints):
-        z0, z1 = u[j, 0], u[j, 1]
-        _rows(gz[j], x[j], rows, plan)
-        for r in range(rows):
-            z = plan[r]
-            up, down = bz[j, r], bz[j, rows + r]
-            if z - (up[0] * z0 + up[1] * z1 + up[2]) > bz_tol[j, r]:
-                return REJECTED, x, mu
-            if -z - (down[0] * z0 + down[1] * z1 + down[2]) > bz_tol[j, rows + r]:
-                return REJECTED, x, mu
+        if _leaves_states(gz[j], bz[j], bz_tol[j], x[j], u[j, 0], u[j, 1], plan):
+            return REJECTED, x, mu
         for k in range(n):
             x[j, k] = min(max(x[j, k], bounds[0, j, k]), bounds[1, j, k])
     return CONVERGED, x, mu
+
+
+@njit(cache=True)
+def _leaves_states(gz, bz, bz_tol, x, z0, z1, buffer):
+    """Whether one joint's predicted states G_z x (``gz`` x-major, N × 2N) leave its state box
+    beyond ``bz_tol`` (the box's bounds ``bz`` (4N, 3) as coefficients of (z₀, 1), upper rows
+    then lower; :func:`pivot_step`), with ``buffer`` (≥ 2N) for the states."""
+    rows = gz.shape[1]
+    _rows(gz, x, rows, buffer)
+    for r in range(rows):
+        up, down = bz[r], bz[rows + r]
+        if buffer[r] - (up[0] * z0 + up[1] * z1 + up[2]) > bz_tol[r]:
+            return True
+        if -buffer[r] - (down[0] * z0 + down[1] * z1 + down[2]) > bz_tol[rows + r]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def free_plan_leaves_states(maps_s, slots, u, bounds, gz, bz, bz_tol):
+    """Whether some joint's plan with every input free (the set at ``slots`` in the stores)
+    keeps its input box (``bounds`` rows 2, 3, with the tolerance; :func:`pivot_step`) and
+    leaves its state box: that plan is then its optimum on the input bounds alone at μ = 0, so a
+    state bound must be active in the solve (:mod:`~marsecli.control.mpc_route`)."""
+    joints, n = bounds.shape[1], bounds.shape[2]
+    plan = np.empty(n)
+    states = np.empty(gz.shape[2])
+    for j in range(joints):
+        _rows(maps_s[j, slots[j]], u[j], n, plan)
+        inside = True
+        for k in range(n):
+            inside &= bounds[2, j, k] <= plan[k] <= bounds[3, j, k]
+        if inside and _leaves_states(gz[j], bz[j], bz_tol[j], plan, u[j, 0], u[j, 1], states):
+            return True
+    return False
 
 
 @njit(cache=True)

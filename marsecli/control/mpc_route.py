@@ -7,10 +7,11 @@ constraint; the block pivoting on the input bounds (:func:`~marsecli.control.ker
 with the terminal constraint or, outside, without it (dual mode); where a state bound is active
 or the pivoting does not settle, the dual active-set method on every bound
 (:func:`~marsecli.control.active_set.state_bounded`), started from the pivoting's last input set
-when it has no warm start of its own. A solve with no warm start at all whose plan without
-constraints leaves the state box (:func:`~marsecli.control.active_set.breaks_state_bounds`)
-goes to that method at once: the pivoting would only end in a plan that breaks a state bound,
-after touching the factors of every input set it tried. The steps and their certificates are
+when it has no warm start of its own. A solve with no warm start at all in which some joint's
+plan without constraints keeps its input box and leaves its state box
+(:func:`~marsecli.control.kernels.free_plan_leaves_states`) goes to that method at once: the
+pivoting could only end in a plan that breaks a state bound, after touching the factors of every
+input set it tried. The steps and their certificates are
 documented in :mod:`marsecli.control.mpc`; this module only orders them.
 
 :func:`solve_ism` follows the solve with the ISM's command on the plan's first input
@@ -144,12 +145,11 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if outside and not relax:
         return FALLBACK, np.zeros((margin.shape[0], 1)), 0.0
     status = RELAXED if outside else OPTIMAL
-    # with no warm start at all, a plan without constraints that leaves the state box sends the
-    # solve to the active-set method at once
-    cold = cap < 0 and counts.sum() == 0 and not pivots[3].any()
-    if cold:
-        vectors = active_set.problem_data(u, margin, bounded)
-        bounded_first = active_set.breaks_state_bounds(vectors, bounded, cache)
+    if cap < 0 and counts.sum() == 0 and not pivots[3].any():  # no warm start at all
+        free = kernels.find_slots(pivots[3][0], pivots[3][1], pivoting[0], pivoting[1])
+        if free.min() >= 0:
+            maps, bounds, gz, bz = store[0], pivoting[5], pivoting[6], pivoting[7]
+            bounded_first = kernels.free_plan_leaves_states(maps, free, u, bounds, gz, bz, bz_cut)
     if not bounded_first:
         outcome, x, mu = _pivot(store, pivots, u, bz_cut, alpha, not outside, state[0], cap)
         if outcome == kernels.MISSING:
@@ -161,8 +161,7 @@ def solve(z0, zd, dd, margin, relax, cap, data):
         if cap >= 0:
             return FALLBACK, x, mu  # a capped solver has no slower path to turn to
         _seed(pivots[4], sets, counts)
-    if not cold:
-        vectors = active_set.problem_data(u, margin, bounded)
+    vectors = active_set.problem_data(u, margin, bounded)
     found, terminal, x, mu = active_set.state_bounded(
         vectors, not outside, relax, least, alpha, bounded, sets, counts, cache, state
     )

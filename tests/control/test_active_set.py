@@ -220,20 +220,33 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
     assert kept > 0
 
 
+def _free_plan_leaves_states(mpc, state, bounds=None, bz_tol=None):
+    """The route's test (:func:`kernels.free_plan_leaves_states`) on a state, as the route
+    calls it with no warm start (the bounds and tolerances the solver's unless given)."""
+    free = np.zeros((7, mpc.problem.horizon), bool)
+    slots = kernels.find_slots(free, free, mpc._keys, mpc._count)
+    u = _pack(np.ascontiguousarray(state.z0), np.ascontiguousarray(state.zd))
+    return kernels.free_plan_leaves_states(
+        mpc._store[0],
+        slots,
+        u,
+        mpc._bounds if bounds is None else bounds,
+        mpc._gz_rows,
+        mpc._bz_lin,
+        mpc._bz_tol if bz_tol is None else bz_tol,
+    )
+
+
 def test_cold_solves_go_straight_to_the_active_set_method_only_where_state_bounds_bind(
     sequences,
 ):
-    """The route's test (:func:`active_set.breaks_state_bounds`): true for nine in ten of the
-    state-bounded states, never where the optimum holds no state bound (classes A–C: in dual
-    mode a joint's free plan may leave both boxes, and the input bounds bring it back)."""
+    """True for nine in ten of the state-bounded states, never where the optimum holds no state
+    bound (classes A–C: in dual mode a joint's free plan may leave both boxes, and the input
+    bounds bring it back)."""
     mpc, states, _ = sequences
     flagged: dict[str, list[bool]] = {}
     for state in states:
-        vectors = active_set.problem_data(
-            _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
-        )
-        flag = active_set.breaks_state_bounds(vectors, mpc._bounded_data, mpc._cache)
-        flagged.setdefault(state.kind, []).append(bool(flag))
+        flagged.setdefault(state.kind, []).append(bool(_free_plan_leaves_states(mpc, state)))
     assert not any(flagged.get("A", []) + flagged.get("B", []) + flagged.get("C", []))
     assert np.mean(flagged["D"]) >= 0.9, np.mean(flagged["D"])
 
@@ -242,21 +255,13 @@ def test_a_free_plan_that_leaves_both_boxes_does_not_send_the_solve_past_the_piv
     """One joint's free plan leaving its state box alone flags the state; leaving its input box
     as well does not (the input bounds may bring its states back)."""
     mpc, states, _ = sequences
-    n = mpc.problem.horizon
-    state = next(s for s in states if s.kind == "D")
-    f, c, upper, lower = active_set.problem_data(
-        _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
-    )
-    x0 = np.stack([-np.linalg.solve(h, fj) for h, fj in zip(mpc._bounded_data[0], f, strict=True)])
-    rows = mpc._bounded_data[6]
-    values = np.einsum("jmk,jk->jm", rows, x0)
-    leaves = np.any((values[:, n:] > upper[:, n:]) | (values[:, n:] < lower[:, n:]), axis=1)
-    j = int(np.flatnonzero(leaves)[0])
-    upper, lower = upper.copy(), lower.copy()
-    others = np.arange(7) != j
-    upper[others], lower[others] = np.inf, -np.inf  # only joint j can leave a box
-    upper[j, :n], lower[j, :n] = np.abs(x0[j]).max() + 1.0, -np.abs(x0[j]).max() - 1.0
-    data, cache = mpc._bounded_data, mpc._cache
-    assert active_set.breaks_state_bounds((f, c, upper, lower), data, cache)
-    upper[j, 0] = x0[j, 0] - 1e-3  # its first input now breaks its bound as well
-    assert not active_set.breaks_state_bounds((f, c, upper, lower), data, cache)
+    state = next(s for s in states if s.kind == "D" and _free_plan_leaves_states(mpc, s))
+    for j in range(7):  # the joint whose states alone flag it
+        bz_tol = np.full_like(mpc._bz_tol, np.inf)
+        bz_tol[j] = mpc._bz_tol[j]
+        if _free_plan_leaves_states(mpc, state, bz_tol=bz_tol):
+            break
+    bounds = mpc._bounds.copy()
+    bounds[2:, j, 0] = bounds[3, j, 0] + 1e3, bounds[3, j, 0] + 2e3  # its first input's box moved
+    assert not _free_plan_leaves_states(mpc, state, bounds, bz_tol)
+    assert _free_plan_leaves_states(mpc, state, mpc._bounds.copy(), bz_tol)
