@@ -12,6 +12,14 @@ of the previous solve, shifted by one step (the warm start): the set's equality-
 is computed, constraints with negative multipliers are dropped, and the iteration goes on from
 there.
 
+A joint whose start set holds no state bound starts instead from a tail run of velocity bounds
+when its unconstrained plan breaks the last step's (:func:`_tail_start`): the joint at its speed
+limit over the horizon's end, the set the state-bounded optima hold almost always. Adding those
+up to N constraints one by one was most of a cold solve. The 2N runs of each joint are factored
+once, with the maps (N_AᵀH⁻¹N_A)⁻¹ from their residuals to their multipliers, so that the
+longest run whose multipliers are all nonnegative is found by bisection on its first step at a
+matrix-vector product a probe; the active-set method then corrects the start as it would any.
+
 The joints are coupled by μ only. For fixed active sets the terminal errors follow
 ``y(μ′) = (I + 2(μ′ − μ)SP)⁻¹ y(μ)`` with ``S = TJ₂J₂ᵀTᵀ`` (J₂ the null-space columns of J), so μ
 solves a scalar secular equation; the QPs are solved again at that μ from their sets, until the
