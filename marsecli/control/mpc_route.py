@@ -11,8 +11,8 @@ when it has no warm start of its own. A solve with no warm start at all in which
 plan without constraints keeps its input box and leaves its state box
 (:func:`~marsecli.control.kernels.free_plan_leaves_states`) goes to that method at once: the
 pivoting could only end in a plan that breaks a state bound, after touching the factors of every
-input set it tried. The steps and their certificates are
-documented in :mod:`marsecli.control.mpc`; this module only orders them.
+input set it tried. The steps and their certificates are documented in
+:mod:`marsecli.control.mpc`; this module only orders them.
 
 :func:`solve_ism` follows the solve with the ISM's command on the plan's first input
 (:func:`~marsecli.control.kernels.ism_command`), so that a step of the nominal MPC + ISM
