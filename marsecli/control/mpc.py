@@ -281,8 +281,9 @@ class TubeMpc:
         self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
         sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
-        # [μ of the last plan, a state bound was active in it (start with active_set)]
-        self._state = np.zeros(2)
+        # [μ of the last plan, a state bound was active in it (start with active_set), a plan
+        # was made since the last reset]
+        self._state = np.zeros(3)
         self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
 
     def _prefactor(self) -> None:

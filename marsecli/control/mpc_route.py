@@ -131,7 +131,8 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     sets, the input bounds, the state rows and bounds, their tolerance), ``zonotope`` the data
     of :func:`~marsecli.control.kernels.min_level`,
     ``bounded`` that of :func:`~marsecli.control.active_set.state_bounded`; ``warm_sets`` = (its
-    sets, counts, cache, state [μ, a state bound was active]), updated in place."""
+    sets, counts, cache, state [μ, a state bound was active, a plan was made since the
+    last reset]), updated in place."""
     alpha, store, pivoting, zonotope = data.alpha, data.store, data.pivoting, data.zonotope
     bounded, warm_sets = data.bounded, data.warm_sets
     u = kernels.pack(z0, zd, dd)
@@ -145,7 +146,9 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if outside and not relax:
         return FALLBACK, np.zeros((margin.shape[0], 1)), 0.0
     status = RELAXED if outside else OPTIMAL
-    if cap < 0 and counts.sum() == 0 and not pivots[3].any():  # no warm start at all
+    cold = cap < 0 and state[2] == 0.0  # the first solve since a reset: no warm start at all
+    state[2] = 1.0
+    if cold:
         free = kernels.find_slots(pivots[3][0], pivots[3][1], pivoting[0], pivoting[1])
         if free.min() >= 0:
             maps, bounds, gz, bz = store[0], pivoting[5], pivoting[6], pivoting[7]
@@ -153,6 +156,7 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if not bounded_first:
         outcome, x, mu = _pivot(store, pivots, u, bz_cut, alpha, not outside, state[0], cap)
         if outcome == kernels.MISSING:
+            state[2] = 0.0 if cold else 1.0  # a cold solve is cold again once they are
             return MISSING, x, mu
         if outcome == kernels.CONVERGED:
             if mu > 0:
