@@ -777,11 +777,10 @@ def problem_data(u, margin, data):
     """The vectors (f, c, upper, lower) of :func:`solve_joints` from u = [z₀, z_d, (D), 1] per
     joint (:func:`~marsecli.control.kernels.pack`) and the maps in ``data`` (as
     :func:`state_bounded` takes it) of :class:`~marsecli.control.mpc.TubeMpc`: f = F u and
-    c = C u (F and C stored u-major,
-    (7, width, rows), so that the inner loop runs over their rows, each sum still in the order of
-    u), and the bounds of the rows: the input box, then the state box, whose bounds depend on u
-    through z₀ alone (``bz_lin`` (7, 4N, 3): each bound's coefficients of (z₀, 1), upper rows
-    then lower), less the cautious ``margin``."""
+    c = C u (F and C stored u-major, (7, width, rows), so that the inner loop runs over their
+    rows, each sum still in the order of u), and the bounds of the rows: the input box, then the
+    state box, whose bounds depend on u through z₀ alone (``bz_lin`` (7, 4N, 3): each bound's
+    coefficients of (z₀, 1), upper rows then lower), less the cautious ``margin``."""
     f_map, c_map, bz_lin, v_lo, v_hi = data[8:]
     joints, width, n = f_map.shape
     f = np.zeros((joints, n))
