@@ -47,7 +47,7 @@ terminal level ≤ α(1 + 1e-9) and equal to α when μ > 0.
 import numpy as np
 from numba import njit
 
-from marsecli.control.kernels import KKT_TOL, MU_MAX
+from marsecli.control.kernels import KKT_TOL, MU_MAX, box_bound
 
 __all__ = [
     "CONVERGED",
@@ -100,10 +100,8 @@ def inverse_factor(h):
 @njit(cache=True)
 def _bands(rows, bands, rows_t):
     """Each row's nonzero columns [first, last) into ``bands`` (M, 2), and the rows transposed
-    into ``rows_t`` (N, M), if not there yet: the inputs' rows are unit vectors, a state's row
-    ends at its step, so products over the band alone are exact and cheaper."""
-    if bands[0, 1] > 0:
-        return
+    into ``rows_t`` (N, M): the inputs' rows are unit vectors, a state's row ends at its step,
+    so products over the band alone are exact and cheaper."""
     n = rows.shape[1]
     rows_t[:] = rows.T
     for i in range(rows.shape[0]):
@@ -730,7 +728,7 @@ def solve_joints(
     for j in range(joints):
         runs = (sizes[j], acts[j], grams[j])
         counts[j] = _tail_start(
-            j0[j], f0[j], rows[j], bands[j], upper[j], lower[j], sets[j], counts[j], runs
+            j0[j], f0[j], rows[j], bands[j], upper[j], lower[j], scale[j], sets[j], counts[j], runs
         )
     x = np.zeros((joints, n))
     y = np.zeros((joints, 2))
@@ -798,9 +796,8 @@ def problem_data(u, margin, data):
             upper[j, k], lower[j, k] = v_hi[j, k], v_lo[j, k]
         z0, z1 = u[j, 0], u[j, 1]
         for r in range(2 * n):
-            up, down = bz_lin[j, r], bz_lin[j, 2 * n + r]
-            upper[j, n + r] = up[0] * z0 + up[1] * z1 + up[2] - margin[j, r]
-            lower[j, n + r] = -(down[0] * z0 + down[1] * z1 + down[2] - margin[j, 2 * n + r])
+            upper[j, n + r] = box_bound(bz_lin[j, r], z0, z1) - margin[j, r]
+            lower[j, n + r] = -(box_bound(bz_lin[j, 2 * n + r], z0, z1) - margin[j, 2 * n + r])
     return f, c, upper, lower
 
 
@@ -891,7 +888,7 @@ def _free_plan(j0, f):
 
 
 @njit(cache=True)
-def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
+def _tail_start(j0, f, rows, band, upper, lower, scale, act, q, runs):
     """The start set of a joint whose start set ``act[:q]`` holds no state bound: the tail run
     of velocity bounds (:func:`_run`) its unconstrained plan x₀ = −H⁻¹f breaks at the horizon's
     end, from its first broken step on, shortened to the longest run whose multipliers
@@ -905,24 +902,23 @@ def _tail_start(j0, f, rows, band, upper, lower, act, q, runs):
         if act[a] // 2 >= n:
             return q
     x0 = _free_plan(j0, f)
-    # each step's velocity bound on the side the last step breaks: its residual b − nᵀx₀
-    last = 3 * n - 1
+    last = 3 * n - 1  # the last step's velocity row
     value = _row_dot(rows, band, last, x0)
-    if value > upper[last] + KKT_TOL * (1 + abs(upper[last])):
+    if _violation(value, upper, lower, scale, 2 * last) < 0.0:
         side = 0
-    elif value < lower[last] - KKT_TOL * (1 + abs(lower[last])):
+    elif _violation(value, upper, lower, scale, 2 * last + 1) < 0.0:
         side = 1
     else:
         return q
-    residual = np.empty(n)
-    first = n - 1
-    for k in range(n - 1, -1, -1):
-        r = n + 2 * k + 1
-        value = _row_dot(rows, band, r, x0)
-        residual[n - 1 - k] = value - upper[r] if side == 0 else lower[r] - value
-        if residual[n - 1 - k] > 0.0:
-            first = k
     sizes, acts, grams = runs
+    whole = acts[side * n]  # the run of every step on that side, the last step's first
+    residual = np.empty(n)  # b − nᵀx₀ of each of its bounds, in its order
+    first = n - 1
+    for a in range(n):
+        c = whole[a]
+        residual[a] = _rhs(upper, lower, c) - _sign(c) * _row_dot(rows, band, c // 2, x0)
+        if residual[a] > 0.0:
+            first = n - 1 - a
     u = np.empty(n)
     lo, hi = first, n - 1  # the last step's bound alone has a positive multiplier
     mid = first

@@ -18,6 +18,7 @@ __all__ = [
     "MU_MAX",
     "REJECTED",
     "UNREACHABLE",
+    "box_bound",
     "find_slots",
     "free_plan_leaves_states",
     "ism_command",
@@ -275,12 +276,17 @@ def _leaves_states(gz, bz, bz_tol, x, z0, z1, buffer):
     rows = gz.shape[1]
     _rows(gz, x, rows, buffer)
     for r in range(rows):
-        up, down = bz[r], bz[rows + r]
-        if buffer[r] - (up[0] * z0 + up[1] * z1 + up[2]) > bz_tol[r]:
+        if buffer[r] - box_bound(bz[r], z0, z1) > bz_tol[r]:
             return True
-        if -buffer[r] - (down[0] * z0 + down[1] * z1 + down[2]) > bz_tol[rows + r]:
+        if -buffer[r] - box_bound(bz[rows + r], z0, z1) > bz_tol[rows + r]:
             return True
     return False
+
+
+@njit(cache=True)
+def box_bound(coefficients, z0, z1):
+    """A state-box bound from its coefficients of (z₀, 1) (``bz`` of :func:`pivot_step`)."""
+    return coefficients[0] * z0 + coefficients[1] * z1 + coefficients[2]
 
 
 @njit(cache=True)

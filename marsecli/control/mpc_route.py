@@ -156,7 +156,8 @@ def solve(z0, zd, dd, margin, relax, cap, data):
     if not bounded_first:
         outcome, x, mu = _pivot(store, pivots, u, bz_cut, alpha, not outside, state[0], cap)
         if outcome == kernels.MISSING:
-            state[2] = 0.0 if cold else 1.0  # a cold solve is cold again once they are
+            if cold:
+                state[2] = 0.0  # still the first solve once its factors are there
             return MISSING, x, mu
         if outcome == kernels.CONVERGED:
             if mu > 0:

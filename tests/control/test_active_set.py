@@ -195,7 +195,7 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
             _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
         )
         for j in range(7):
-            args = (rows[j], bands[j], upper[j], lower[j])
+            args = (rows[j], bands[j], upper[j], lower[j], scale[j])
             start = np.array([3, 5] + [0] * (6 * n - 2))  # two inputs at their upper bounds
             size = active_set._tail_start(
                 j0[j], f[j], *args, start, 2, (sizes[j], acts[j], grams[j])
