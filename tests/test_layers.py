@@ -146,3 +146,130 @@ def test_modules_stay_small_unless_they_hold_one_algorithm():
     assert unexplained == {}, f"modules over {MAX_LINES} lines, not listed: {unexplained}"
     stale = sorted(set(ONE_ALGORITHM) - set(long))
     assert stale == [], f"listed as long but no longer over {MAX_LINES} lines: {stale}"
+
+
+#: Only io/ touches files (docs/architecture.md): modules elsewhere import none of these …
+FILE_IMPORTS = frozenset(
+    {
+        "fcntl",
+        "glob",
+        "gzip",
+        "h5py",
+        "importlib.metadata",
+        "importlib.resources",
+        "io",
+        "pickle",
+        "scipy.io",
+        "shutil",
+        "tarfile",
+        "tempfile",
+        "tomllib",
+        "zipfile",
+    }
+)
+#: … call none of these functions of ``os`` and ``os.path`` …
+OS_FILE = frozenset(
+    "access chmod chown fdopen fstat fsync link listdir lstat makedirs mkdir mkfifo open "
+    "readlink remove removedirs rename renames replace rmdir scandir stat statvfs symlink "
+    "truncate unlink utime walk".split()
+)
+OS_PATH = frozenset(
+    "exists getatime getctime getmtime getsize isdir isfile islink lexists realpath "
+    "samefile".split()
+)
+#: … no method of these names (those of pathlib, NumPy, matplotlib that reach a file) …
+FILE_METHODS = frozenset(
+    "chmod exists fromfile genfromtxt hardlink_to is_dir is_file is_symlink iterdir loadmat "
+    "loadtxt lstat mkdir read_bytes read_text readlink resolve rglob rmdir samefile savefig "
+    "savemat savetxt savez savez_compressed symlink_to to_csv tofile touch unlink write_bytes "
+    "write_text".split()
+)
+#: … and no ``load``/``save`` of these modules.
+SAVERS = frozenset({"joblib", "np", "numpy", "pickle", "torch"})
+#: (module, what) the walk finds outside io/ that touches no file of the user's, and why.
+NOT_FILE_ACCESS: dict[tuple[str, str], str] = {
+    ("marsecli/live/planner.py", ".unlink()"): "releases the planner's shared-memory block "
+    "(multiprocessing.shared_memory), which no path of the user's names",
+}
+
+
+def _imported(node: ast.Import | ast.ImportFrom) -> set[str]:
+    if isinstance(node, ast.Import):
+        return {alias.name for alias in node.names}
+    if node.level:
+        return set()
+    base = node.module or ""
+    return {base} | {f"{base}.{alias.name}" for alias in node.names}
+
+
+def _file_call(node: ast.Call) -> str | None:
+    """What file access the call ``node`` is, told from its shape (None: none)."""
+    func = node.func
+    if isinstance(func, ast.Name):
+        return "open()" if func.id == "open" else None
+    if not isinstance(func, ast.Attribute):
+        return None
+    name, receiver = func.attr, func.value
+    module = receiver.id if isinstance(receiver, ast.Name) else None
+    if module == "os":
+        return f"os.{name}()" if name in OS_FILE else None
+    if isinstance(receiver, ast.Attribute) and receiver.attr == "path":
+        if isinstance(receiver.value, ast.Name) and receiver.value.id == "os":
+            return f"os.path.{name}()" if name in OS_PATH else None
+    one_target = len(node.args) == 1 and not node.keywords
+    if (
+        name in FILE_METHODS
+        or (name in ("load", "save") and module in SAVERS)
+        # str.replace takes two arguments, datetime.replace keywords; Path.replace one target
+        or (name in ("replace", "rename") and one_target and module != "dataclasses")
+        or (name in ("stat", "glob") and len(node.args) + len(node.keywords) <= 1)
+        # Path.open(mode): marse's own open(arm, limits) methods take no text first
+        or (name == "open" and (not node.args or isinstance(node.args[0], ast.Constant)))
+    ):
+        return f".{name}()"
+    return None
+
+
+def _file_access(tree: ast.AST) -> list[tuple[int, str]]:
+    """Every import of a file module and every call that reaches a file, by line."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            names = _imported(node)
+            hit = sorted(n for n in names if n in FILE_IMPORTS or n.split(".")[0] in FILE_IMPORTS)
+            if isinstance(node, ast.ImportFrom) and node.module in ("os", "os.path"):
+                hit += sorted(a.name for a in node.names if a.name in OS_FILE | OS_PATH)
+            found += [(node.lineno, f"import {name}") for name in hit]
+        elif isinstance(node, ast.Call) and (what := _file_call(node)):
+            found.append((node.lineno, what))
+    return found
+
+
+def test_only_io_touches_files():
+    violations, allowed = [], set()
+    for module, path in _modules().items():
+        if module == "marsecli.io" or module.startswith("marsecli.io."):
+            continue
+        name = str(path.relative_to(PACKAGE.parent))
+        for line, what in _file_access(ast.parse(path.read_text(encoding="utf-8"))):
+            if (name, what) in NOT_FILE_ACCESS:
+                allowed.add((name, what))
+            else:
+                violations.append(f"{name}:{line}: {what}")
+    assert violations == [], "file access outside marsecli/io/:\n" + "\n".join(violations)
+    stale = sorted(set(NOT_FILE_ACCESS) - allowed)
+    assert stale == [], f"allowed but no longer found: {stale}"
+
+
+def test_the_file_access_walk_tells_a_file_call_from_a_lookalike():
+    found = _file_access(
+        ast.parse(
+            "import h5py\nfrom importlib import resources\nfrom os import replace\n"
+            "open(p)\np.read_text()\np.replace(q)\nos.stat(p)\nos.path.isfile(p)\n"
+            "np.load(p)\nfig.savefig(p)\np.open('w')\np.stat()\np.glob('*.csv')\n"
+            "s.replace('a', 'b')\ndataclasses.replace(x)\nt.replace(tzinfo=UTC)\n"
+            "feed.open(arm, limits)\n"
+            "os.getpid()\nos.path.join(a, b)\njson.loads(t)\nd.items()\nimport os\n"
+        )
+    )
+    assert sorted(line for line, _ in found) == list(range(1, 14))
