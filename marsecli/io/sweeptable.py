@@ -31,6 +31,7 @@ import numpy as np
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
+from marsecli.io.inputs import open_hdf5
 from marsecli.io.outputs import OutputError, atomic_path, sync
 
 __all__ = [
@@ -235,15 +236,10 @@ def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
 
 
 def read_sweep(path: Path) -> dict:
-    """Every column of a sweep table (strings decoded) and its attributes."""
+    """Every column of a sweep table (strings decoded) and its attributes, read through the
+    checked opener (:func:`~marsecli.io.inputs.open_hdf5`: nothing kept outside the file)."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        h5 = h5py.File(path, "r")
-    except OSError:
-        raise InputError(f"{path}: not an HDF5 file (a damaged or foreign sweep table)") from None
-    with h5:
+    with open_hdf5(path) as h5:
         if h5.attrs.get("schema") != SWEEP.schema:
             raise SchemaError(f"{path}: not a {SWEEP.schema} table")
         columns = {name: h5[name][()] for name in ROW_FIELDS}
