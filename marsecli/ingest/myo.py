@@ -55,6 +55,7 @@ from marsecli.ingest.myo_streams import (
 )
 from marsecli.ingest.myo_windows import emg_windows, segment_windows
 from marsecli.io.csvtable import read_csv
+from marsecli.io.paths import files_in, is_file, is_folder
 from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
@@ -119,7 +120,7 @@ class MyoSession:
 
 
 def _band_folders(folder: Path) -> dict[str, Path]:
-    present = {b: folder / b for b in BANDS if (folder / b).is_dir()}
+    present = {b: folder / b for b in BANDS if is_folder(folder / b)}
     return present or {"forearm": folder}
 
 
@@ -128,7 +129,7 @@ def _sessions(folder: Path) -> tuple[dict[str, dict[str, MyoFile]], list[MyoFile
     (labels, ignored). Refuses a CSV of no known layout."""
     groups: dict[str, dict[str, MyoFile]] = {}
     loose, other = [], []
-    for path in sorted(p for p in folder.iterdir() if p.is_file()):
+    for path in files_in(folder):
         f = recognise(path)
         if f is None:
             if path.suffix.lower() == ".csv":
@@ -169,19 +170,19 @@ def read_recordings(
     """Every recording at ``path`` (module docstring); ``need`` lists the armbands that must be
     there; ``gestures`` maps a gesture recorder's names to ``classes``."""
     path = Path(path)
-    if path.is_file():
+    if is_file(path):
         f = recognise(path)
         if f is None or not (f.session or f.stream == "emg"):
             raise InputError(f"{path}: not a Myo recording (unknown header or file name)")
         path, session = path.parent, session or f.session
-    if not path.is_dir():
+    if not is_folder(path):
         raise InputError(f"{path}: no such recording folder")
     folders = _band_folders(path)
     missing = [b for b in need if b not in folders]
     if missing:
         has = (
             ", ".join(folders)
-            if len(folders) > 1 or (path / "forearm").is_dir()
+            if len(folders) > 1 or is_folder(path / "forearm")
             else ("one armband (taken as the forearm)")
         )
         raise InputError(
@@ -255,7 +256,7 @@ def _with_labels(folder, key, bands, ignored, gestures, classes) -> MyoSession:
     meta = {k: v for b in bands.values() for k, v in b.meta.items()}
     for name in (f"labels-{key}.csv", "labels.csv"):
         label_file = folder / name
-        if label_file.is_file():
+        if is_file(label_file):
             starts, ends, found, where = read_labels(label_file, classes)
             near = (ends > t0) & (starts < t1)
             if not near.any():
@@ -289,7 +290,7 @@ def _with_labels(folder, key, bands, ignored, gestures, classes) -> MyoSession:
     if layout == "myo-python":
         meta_file = folder / f"{key}-meta.yaml"
         gesture = None
-        if meta_file.is_file():
+        if is_file(meta_file):
             meta = {**meta, **read_meta_yaml(meta_file)}
             files.append(meta_file)
             gesture = meta.get("gesture")
@@ -300,7 +301,7 @@ def _with_labels(folder, key, bands, ignored, gestures, classes) -> MyoSession:
         if movement is None or movement not in classes:
             said = f"gesture '{gesture}'" if gesture else "no gesture"
             raise InputError(
-                f"{meta_file if meta_file.is_file() else fore.files[0]}: {said}; expected one of "
+                f"{meta_file if is_file(meta_file) else fore.files[0]}: {said}; expected one of "
                 f"{', '.join(classes)} (in the file name or the meta.yaml's 'gesture:')",
                 remedy="gestures",
             )

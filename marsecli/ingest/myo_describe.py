@@ -18,6 +18,7 @@ from marsecli.ingest.myo import (
     segment_windows,
 )
 from marsecli.ingest.myo_layouts import recognise
+from marsecli.io.paths import files_in, is_file, is_folder
 from marsecli.wrist.emg import saturated_seconds
 
 __all__ = ["describe_myo"]
@@ -26,9 +27,9 @@ __all__ = ["describe_myo"]
 def _myo_files(folder: Path) -> list:
     found = []
     for sub in [folder, *(folder / b for b in BANDS)]:
-        if sub.is_dir():
-            for p in sorted(sub.iterdir()):
-                if p.is_file() and (f := recognise(p)) is not None and f.stream != "labels":
+        if is_folder(sub):
+            for p in files_in(sub):
+                if (f := recognise(p)) is not None and f.stream != "labels":
                     found.append(f)
     return found
 
@@ -39,7 +40,7 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
     None when ``path`` holds no Myo file."""
     path = Path(path)
     session = None
-    if path.is_file():
+    if is_file(path):
         try:
             f = recognise(path)
         except InputError:
@@ -48,7 +49,7 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
             return None
         folder, session = path.parent, f.session or None
         files = [f]
-    elif path.is_dir():
+    elif is_folder(path):
         folder, files = path, _myo_files(path)
         if not any(f.stream == "emg" for f in files):
             return None
@@ -78,7 +79,7 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
     chosen = [session] if session else (all_keys if not python else [None])
     facts: dict = {
         "armbands": list(bands)
-        if len(bands) > 1 or (folder / "forearm").is_dir()
+        if len(bands) > 1 or is_folder(folder / "forearm")
         else [
             "one armband (taken as the forearm: trains the classifier; the mirror loop "
             "needs upperarm/ and forearm/)"

@@ -15,12 +15,11 @@ Split by repetition (the usual DB5 protocol trains on 1, 3, 4, 6 and tests on 2,
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.myo import EMG_RATE, emg_windows
-from marsecli.io.inputs import regular_file
+from marsecli.io.matfile import read_mat
 from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = ["LOCAL_TO_CLASS", "REPETITION_SPLIT", "ninapro_windows", "read_ninapro"]
@@ -58,11 +57,7 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
         raise InputError(
             "the armband must be 1 (columns 1–8) or 2 (columns 9–16)", remedy="armband"
         )
-    regular_file(path, "MATLAB file")
-    try:
-        mat = scipy.io.loadmat(path)
-    except Exception as exc:  # scipy.io raises many kinds on malformed files; all mean the same
-        raise InputError(f"{path}: not a readable MATLAB file ({exc})") from None
+    mat = read_mat(path)
     if "emg" not in mat:
         raise InputError(f"{path}: no variable 'emg' (is this a NinaPro DB5 file?)")
     emg = _numeric(mat, "emg", path)

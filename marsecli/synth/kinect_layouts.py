@@ -31,7 +31,6 @@ layout leaves the frame out), so a round trip can compare ingested frames with t
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TextIO
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +38,7 @@ from numpy.typing import NDArray
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_sdk import JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.io.artifacts import atomic_path
+from marsecli.io.textout import TextOut, csv_cell, text_file
 
 __all__ = ["SYNTH_LAYOUTS", "write_kinect"]
 
@@ -46,15 +46,11 @@ _DOTNET_EPOCH_TICKS = 621_355_968_000_000_000
 _STATE_TEXT = ("NotTracked", "Inferred", "Tracked")
 
 
-def _pairs(meta: dict[str, object]) -> str:
-    return ", ".join(f"{key} : {value}" for key, value in meta.items())
+def _pairs(meta: dict[str, object], delimiter: str = ", ") -> str:
+    return delimiter.join(csv_cell(f"{key} : {value}") for key, value in meta.items())
 
 
-def _number_rows(out: TextIO, rows: NDArray, fmt: list[str], newline: str = "\r\n") -> None:
-    np.savetxt(out, rows, delimiter=",", fmt=fmt, newline=newline)
-
-
-def _write_wide(out: TextIO, recording, meta) -> NDArray:
+def _write_wide(out: TextOut, recording, meta) -> NDArray:
     frames = len(recording.timestamp)
     out.write(_pairs(meta) + "\r\n\r\n")
     header = ["Timestamp"]
@@ -63,8 +59,7 @@ def _write_wide(out: TextIO, recording, meta) -> NDArray:
     out.write(",".join(header) + "\r\n")
     conf = recording.state / 2.0
     table = np.concatenate([recording.positions, conf[..., None]], axis=-1).reshape(frames, -1)
-    _number_rows(
-        out,
+    out.numbers(
         np.column_stack([recording.timestamp, table]),
         ["%.6f"] + ["%.6f", "%.6f", "%.6f", "%g"] * len(JOINT_NAMES),
     )
@@ -77,11 +72,11 @@ def _french(value: float) -> str:
     return f'"{mantissa.rstrip("0").rstrip(".").replace(".", ",")}E+{int(exponent):02d}"'
 
 
-def _write_lsl(out: TextIO, recording, meta) -> NDArray:
+def _write_lsl(out: TextOut, recording, meta) -> NDArray:
     pick = np.flatnonzero(np.r_[True, np.diff(np.floor(recording.timestamp * 15)) > 0])
     out.write(
         "Software : LSL_Kinect,Version : 1.0.4.1,Stream nominal rate : 15,Sequence Name : "
-        f"synthetic,{','.join(f'{k} : {v}' for k, v in meta.items())}\r\n\r\n"
+        f"synthetic,{_pairs(meta, ',')}\r\n\r\n"
     )
     header = ["TimeSpan"]
     for name in JOINT_NAMES:
@@ -100,14 +95,14 @@ def _write_lsl(out: TextIO, recording, meta) -> NDArray:
     return lines
 
 
-def _write_log(out: TextIO, recording, meta) -> NDArray:
+def _write_log(out: TextOut, recording, meta) -> NDArray:
     frames = len(recording.timestamp)
     order = np.random.default_rng(int(str(meta.get("seed", 0)))).permutation(len(JOINT_NAMES))
     header = ["Timestamp", "Index", "BodyID"]
     for j in order:
         header += [f"{JOINT_NAMES[j]}_{a}" for a in "XYZ"] + [f"{JOINT_NAMES[j]}_inferred"]
     header += ["HandRightState", "HandLeftState", ""]
-    out.write("# " + _pairs(meta) + "\n")
+    out.comment(_pairs(meta))
     out.write(",".join(header) + "\n")
     bystander = np.zeros(frames, bool)
     bystander[frames // 3 : 2 * frames // 3] = True
@@ -134,12 +129,12 @@ def _write_log(out: TextIO, recording, meta) -> NDArray:
     return lines
 
 
-def _write_text(out: TextIO, recording, meta) -> NDArray:
+def _write_text(out: TextOut, recording, meta) -> NDArray:
     frames = len(recording.timestamp)
     header = ["Time"]
     for name in JOINT_NAMES:
         header += [f"{name}_X", f"{name}_Y", f"{name}_Z", f"{name}_TrackingState"]
-    out.write("# " + _pairs(meta) + "\r\n")
+    out.comment(_pairs(meta))
     out.write(";".join(header) + "\r\n")
     ticks = np.rint(recording.timestamp * 1e7).astype(np.int64) + _DOTNET_EPOCH_TICKS
     for f in range(frames):
@@ -151,7 +146,7 @@ def _write_text(out: TextIO, recording, meta) -> NDArray:
     return 3 + np.arange(frames)
 
 
-def _write_positional(out: TextIO, recording, meta, filtered: bool = False) -> NDArray:
+def _write_positional(out: TextOut, recording, meta, filtered: bool = False) -> NDArray:
     frames = len(recording.timestamp)
     state = recording.state.astype(float)
     if filtered:
@@ -172,13 +167,13 @@ def _write_positional(out: TextIO, recording, meta, filtered: bool = False) -> N
     return lines
 
 
-def _write_dump(out: TextIO, recording, meta) -> NDArray:
+def _write_dump(out: TextOut, recording, meta) -> NDArray:
     frames = len(recording.timestamp)
     out.write(
         "# timestamp, jointType, position.X, position.Y, position.Z, orientation.X, "
         "orientation.Y, orientation.Z, orientation.W, state\r\n"
     )
-    out.write(f"# {_pairs(meta)}\r\n")
+    out.comment(_pairs(meta))
     ms = (recording.timestamp - recording.timestamp[0]) * 1000.0
     joints = len(JOINT_NAMES)
     for f in range(frames):
@@ -209,5 +204,6 @@ def write_kinect(
     frame (−1 where the layout leaves it out)."""
     if layout not in SYNTH_LAYOUTS:
         raise InputError(f"unknown Kinect layout '{layout}'; use one of {', '.join(SYNTH_LAYOUTS)}")
-    with atomic_path(Path(path)) as tmp, open(tmp, "w", newline="", encoding="utf-8") as out:
+    newline = "\n" if layout == "kinect-log" else "\r\n"
+    with atomic_path(Path(path)) as tmp, text_file(tmp, newline) as out:
         return SYNTH_LAYOUTS[layout](out, recording, meta)

@@ -23,6 +23,7 @@ from marsecli.human.mirror import mirror_frame
 from marsecli.human.motion import scripted_motion, segment_frames
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import MYO_TRUTH
+from marsecli.io.textout import text_file
 from marsecli.synth.emg import EMG_RATE, FOREARM_MUSCLES, UPPER_ARM_MUSCLES
 from marsecli.synth.myo_files import LAYOUTS, write_data_capture, write_myo_python, write_myo_raw
 from marsecli.synth.myo_scripts import labels_at, script_steps
@@ -49,8 +50,8 @@ def write_myo_session(
     stamps: str = "regular",
     extra_imu: bool = True,
 ) -> dict[str, object]:
-    """Write synthetic recordings into ``folder`` (new or empty; the stage writes it into a
-    temporary folder that it renames) with their ground truth (``truth.h5``, or
+    """Write synthetic recordings into the empty folder ``folder`` (the stage's temporary
+    folder, renamed when complete) with their ground truth (``truth.h5``, or
     ``truth-<stamp>.h5`` per session when there are several), as the module docstring says."""
     if layout not in LAYOUTS:
         raise InputError(f"unknown Myo layout '{layout}'; choose one of {', '.join(LAYOUTS)}")
@@ -66,7 +67,6 @@ def write_myo_session(
             remedy="sessions",
         )
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     comment = ", ".join(f"{k} : {v}" for k, v in meta.items())
     bands = ("upperarm", "forearm") if armbands == 2 else ("forearm",)
     label_rows, summary = [], {"sessions": [], "emg_samples": 0, "imu_samples": 0}
@@ -172,8 +172,10 @@ def write_myo_session(
         summary["seconds"] = float(motion.t[-1])
         summary["steps"] = len(steps)
     if layout != "myo-python":
-        with open(folder / "labels.csv", "w", newline="") as out:
-            out.write(f"# {comment}\nstart_us,end_us,movement\n")
+        with text_file(folder / "labels.csv") as out:
+            out.comment(comment)
+            out.cells(["start_us", "end_us", "movement"])
             for a, z, name in label_rows:
-                out.write(f"{a},{z},{name}\n")
+                out.write(f"{a},{z},")
+                out.cells([name])
     return {"folder": str(folder), "layout": layout, **summary}

@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.io.paths import make_folder
+from marsecli.io.textout import text_file
 from marsecli.synth.emg import EMG_RATE
 
 __all__ = ["LAYOUTS", "write_csv", "write_data_capture", "write_myo_python", "write_myo_raw"]
@@ -23,10 +25,13 @@ LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
 
 
 def write_csv(path: Path, header: str, rows: NDArray, fmt, comment: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as out:
-        out.write(f"# {comment}\n{header}\n")
-        np.savetxt(out, rows, delimiter=",", fmt=fmt)
+    """A CSV of ``rows`` (numbers, by ``fmt``) under ``header`` and the ``# comment`` line, in
+    a folder of the session being written (made if missing)."""
+    make_folder(path.parent)
+    with text_file(path) as out:
+        out.comment(comment)
+        out.cells(header.split(","))
+        out.numbers(rows, fmt)
 
 
 def write_data_capture(sub: Path, stamp: int, b: dict, emg_us, imu_us, extra, comment):
@@ -58,9 +63,9 @@ def write_myo_raw(sub: Path, start_us: int, b: dict, emg_us, imu_us, comment):
     from datetime import UTC, datetime
 
     name = datetime.fromtimestamp(start_us // 1_000_000, UTC).strftime("%Y-%m-%dT%H-%M-%S")
-    sub.mkdir(parents=True, exist_ok=True)
-    with open(sub / f"{name}_emg.csv", "w", newline="") as out:
-        out.write(f"# {comment}\n")
+    make_folder(sub)
+    with text_file(sub / f"{name}_emg.csv") as out:
+        out.comment(comment)
         out.write("timestamp," + ",".join(f"emg{i}" for i in range(1, 9)))
         out.write(",moving,characteristic_num\n")
         for k, (t, v) in enumerate(zip(emg_us, b["emg"], strict=True)):
@@ -72,8 +77,8 @@ def write_myo_raw(sub: Path, start_us: int, b: dict, emg_us, imu_us, comment):
             np.rint(b["gyro"] * 16),
         ]
     ).astype(np.int64)
-    with open(sub / f"{name}_imu.csv", "w", newline="") as out:
-        out.write(f"# {comment}\n")
+    with text_file(sub / f"{name}_imu.csv") as out:
+        out.comment(comment)
         out.write(
             "timestamp,ori_w,ori_x,ori_y,ori_z,accel_1,accel_2,accel_3,gyro_1,gyro_2,gyro_3\n"
         )
@@ -112,5 +117,6 @@ def write_myo_python(
         )
         lines = [f"gesture: {movement}", "arm: left", "mirror_left_arm: false"]
         lines += [f"{k}: {v}" for k, v in meta.items()]
-        (folder / f"{key}-meta.yaml").write_text("\n".join(lines) + "\n")
+        with text_file(folder / f"{key}-meta.yaml") as out:
+            out.write("\n".join(lines) + "\n")
     return keys

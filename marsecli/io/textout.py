@@ -1,0 +1,80 @@
+"""Text files marse writes (CSV recordings, reports, pages, URDF), and the one rule for every
+text cell of a CSV file.
+
+A cell that comes from text (a label, a stream or channel name, a movement, a ``key : value``
+pair), not a number marse formats, is written through :func:`csv_cell`:
+
+* one a spreadsheet would run as a formula — it begins with ``=``, ``+``, ``-``, ``@``, a tab
+  or a carriage return, after any blanks — gets a leading ``'`` (OWASP's advice on CSV
+  injection);
+* a line break inside it becomes a space, so that a cell never adds a line;
+* one holding a separator (``,`` or ``;``) or a quote is quoted, ``"`` doubled, so that it never
+  adds a field either; marse's CSV reader (:mod:`marsecli.io.csvtable`) reads it back whole.
+"""
+
+import re
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.io.outputs import atomic_path
+
+__all__ = ["FORMULA_STARTS", "TextOut", "csv_cell", "text_file", "write_text"]
+
+#: The first characters that make a spreadsheet read a cell as a formula.
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+_BREAK = re.compile(r"\r\n|[\r\n\v\f\x1c-\x1e\x85\u2028\u2029]")
+
+
+def csv_cell(text: object) -> str:
+    """``text`` as one inert CSV cell (module docstring)."""
+    cell = str(text)
+    if cell.startswith(FORMULA_STARTS) or cell.lstrip().startswith(FORMULA_STARTS):
+        cell = "'" + cell
+    cell = _BREAK.sub(" ", cell)
+    if any(c in cell for c in ',;"'):
+        cell = '"' + cell.replace('"', '""') + '"'
+    return cell
+
+
+class TextOut:
+    """A text file being written (:func:`text_file`): lines of text cells, comments, marse's
+    own text, and blocks of numbers, each line ended by ``newline``."""
+
+    def __init__(self, stream: TextIO, newline: str) -> None:
+        self._stream = stream
+        self.newline = newline
+
+    def cells(self, cells: Iterable[object], delimiter: str = ",") -> None:
+        """One line of text cells, each made inert (:func:`csv_cell`)."""
+        self._stream.write(delimiter.join(csv_cell(c) for c in cells) + self.newline)
+
+    def comment(self, text: str) -> None:
+        """One ``# text`` line (a line break in ``text`` becomes a space)."""
+        self._stream.write("# " + _BREAK.sub(" ", text) + self.newline)
+
+    def write(self, text: str) -> None:
+        """Text marse composed itself (numbers, constant names, its own line ends), as it is."""
+        self._stream.write(text)
+
+    def numbers(self, rows: NDArray, fmt: str | Sequence[str], delimiter: str = ",") -> None:
+        """The rows of ``rows``, a line each, every number formatted by ``fmt``."""
+        np.savetxt(self._stream, rows, delimiter=delimiter, fmt=fmt, newline=self.newline)
+
+
+@contextmanager
+def text_file(path: Path, newline: str = "\n") -> Iterator[TextOut]:
+    """A new UTF-8 text file at ``path``: a temporary path of the output layer
+    (:func:`~marsecli.io.outputs.atomic_path`) or a file in a folder it is building."""
+    with open(path, "w", newline="", encoding="utf-8") as stream:
+        yield TextOut(stream, newline)
+
+
+def write_text(path: Path, text: str) -> None:
+    """``text`` (UTF-8) into the file ``path``, which is replaced only once it is complete."""
+    with atomic_path(Path(path)) as tmp:
+        tmp.write_text(text, encoding="utf-8")
