@@ -17,11 +17,13 @@ import numpy as np
 
 from marsecli.errors import InputError
 from marsecli.io.outputs import atomic_dir, atomic_path
+from marsecli.io.paths import make_folder
+from marsecli.io.textout import text_file
 from marsecli.live.lsl_input import Received
 
 __all__ = ["write_capture", "write_skeleton"]
 
-_COMMENT = "# generator : marse live mirror"
+_COMMENT = "generator : marse live mirror"
 
 
 def write_capture(
@@ -46,8 +48,7 @@ def write_capture(
         for (band, kind), got in streams.items():
             _, values = got.arrays()
             us = np.rint(unix[(band, kind)] * 1e6).astype(np.int64)
-            sub = tmp / band
-            sub.mkdir(exist_ok=True)
+            sub = make_folder(tmp / band)
             if kind == "EMG":
                 name, header = (
                     f"emg-{stamp}.csv",
@@ -57,9 +58,10 @@ def write_capture(
             else:
                 name, header = f"orientation-{stamp}.csv", "timestamp,x,y,z,w"
                 rows, fmt = np.column_stack([us, values[:, order]]), ["%d"] + ["%.9g"] * 4
-            with open(sub / name, "w", newline="") as out:
-                out.write(f"{_COMMENT}\n{header}\n")
-                np.savetxt(out, rows, delimiter=",", fmt=fmt)
+            with text_file(sub / name) as out:
+                out.comment(_COMMENT)
+                out.cells(header.split(","))
+                out.numbers(rows, fmt)
             written.append(f"{band}/{name}")
     return written
 
@@ -74,13 +76,14 @@ def write_skeleton(path: Path, got: Received, labels: list[str] | None) -> list[
         raise InputError(f"nothing to record: no sample came on {got.spec.name}")
     header = ["TimeSpan", *(labels or skeleton_labels())[1:]]
     preamble = (
-        f"Software : LSL_Kinect,Stream nominal rate : {got.spec.rate:g},"
-        f"Sequence Name : {got.spec.name},generator : marse live kinect"
+        "Software : LSL_Kinect",
+        f"Stream nominal rate : {got.spec.rate:g}",
+        f"Sequence Name : {got.spec.name}",
+        "generator : marse live kinect",
     )
-    with atomic_path(Path(path)) as tmp, open(tmp, "w", newline="") as out:
-        out.write(f"{preamble}\r\n\r\n{','.join(header)}\r\n")
-        np.savetxt(
-            out, values, delimiter=",", fmt=["%.6f"] + ["%.9g"] * (values.shape[1] - 1),
-            newline="\r\n",
-        )  # fmt: skip
+    with atomic_path(Path(path)) as tmp, text_file(tmp, "\r\n") as out:
+        out.cells(preamble)
+        out.write("\r\n")
+        out.cells(header)  # the stream's own labels: made inert (io/textout.py)
+        out.numbers(values, ["%.6f"] + ["%.9g"] * (values.shape[1] - 1))
     return [Path(path).name]

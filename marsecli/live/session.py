@@ -13,6 +13,7 @@ from marsecli.ingest.myo import read_session
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import LIVE
 from marsecli.io.csvtable import read_csv
+from marsecli.io.paths import is_file
 from marsecli.live.kinect_feed import KinectSource
 from marsecli.live.loop import LiveLog, LiveSettings, run_live
 from marsecli.live.lsl import LSL_KINECT
@@ -55,7 +56,7 @@ def live_mirror(
     (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``; its log into
     ``out`` and its streams into ``record`` (Myo Data Capture layout) when given."""
     _positive(duration)
-    if not Path(emg).is_file():
+    if not is_file(emg):
         raise InputError(f"{emg}: no wrist classifier; train one with `marse train-emg`")
     source = MyoSource(names, Path(emg), order, emg_suffix, orientation_suffix, timeout, stall_s)
     settings = LiveSettings(duration=duration)
@@ -85,7 +86,7 @@ def live_kinect(
     _positive(duration)
     if side not in ("right", "left"):
         raise InputError(f"the arm is right or left, not {side}", remedy="arm")
-    if not Path(gp).is_file():
+    if not is_file(gp):
         raise InputError(f"{gp}: no swivel GP; train one with `marse train-gp`")
     source = KinectSource(Path(gp), stream, channels, side, timeout, stall_s)
     settings = LiveSettings(duration=duration, margin_s=KINECT_MARGIN_S)
@@ -224,7 +225,7 @@ def replay_kinect(
 def is_kinect_recording(path: Path, side: str = "right") -> bool:
     """Whether ``path`` is a file in a Kinect layout ``ingest kinect`` recognises by its content
     (else it is taken for a Myo recording)."""
-    if not Path(path).is_file():
+    if not is_file(path):
         return False
     try:
         recognise(read_csv(Path(path)), side)
