@@ -4,15 +4,12 @@ The library is importable on its own; the ``marse`` command line (``marsecli.cli
 thin layer over it.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from marsecli import compiled_cache
+from marsecli.io.package import installed_version
 
 compiled_cache.configure()  # before anything imports Numba
 
-try:
-    __version__ = version("marse")
-except PackageNotFoundError:  # running from a source tree that was not installed
-    __version__ = "0.0.0+unknown"
+#: "0.0.0+unknown" when running from a source tree that was not installed.
+__version__ = installed_version("marse") or "0.0.0+unknown"
 
 __all__ = ["__version__"]

@@ -12,16 +12,17 @@ import hashlib
 import os
 from pathlib import Path
 
+from marsecli.io.package import source_files
+
 __all__ = ["cache_dir", "configure"]
 
 
 def cache_dir(package: Path, base: Path) -> Path:
     """``base``/<digest of the package's modules that use Numba, their paths and texts>."""
     digest = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
-        text = path.read_bytes()
+    for name, text in source_files(package):
         if b"numba" in text:
-            digest.update(path.relative_to(package).as_posix().encode())
+            digest.update(name.encode())
             digest.update(text)
     return base / digest.hexdigest()[:16]
 

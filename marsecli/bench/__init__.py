@@ -179,13 +179,12 @@ def _baseline_rows(jacobian: float, discomfort: float) -> dict:
 
 def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
-    import tomllib
-
     from marsecli.bench.mpc import mpc_peer_rows
     from marsecli.control.controllers import ControlSettings
     from marsecli.control.registry import make_controller
     from marsecli.disturbance.data import disturbance_data
     from marsecli.disturbance.model import train_disturbance
+    from marsecli.io.inputs import read_toml
     from marsecli.robot.model import build_model
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import default_limits, make_reference
@@ -196,7 +195,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
     model = build_model(arm)
     problem = problem_from_config(arm, config, repair=True, limits=default_limits("infinity"))
     # the controllers as the pipeline configures them (the observer, the implicit step's horizon)
-    control = ControlSettings(**tomllib.loads(Path(config).read_text()).get("control", {}))
+    control = ControlSettings(**read_toml(Path(config), "config file")[0].get("control", {}))
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
     rows = {}

@@ -16,6 +16,7 @@ from marsecli.cli.kinect import (
 )
 from marsecli.errors import InputError
 from marsecli.io.jsontext import dumps
+from marsecli.io.paths import exists, is_file
 from marsecli.robot.arm import load_arm
 
 
@@ -42,9 +43,9 @@ def inspect(
     options = read_options(arm, rate, time_unit, body, state_threshold, layout)
     described = []
     for path in paths:
-        if not path.exists():
+        if not exists(path):
             raise InputError(f"{path}: no such file or folder")
-        found = describe_kinect(path, load_arm(robot), options) if path.is_file() else None
+        found = describe_kinect(path, load_arm(robot), options) if is_file(path) else None
         found = found or describe_myo(path)
         if found is None:
             raise InputError(

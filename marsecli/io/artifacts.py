@@ -195,3 +195,14 @@ def require(artifact: Artifact, name: str, shape_tail: tuple[int, ...] = ()) -> 
     if shape_tail and arr.shape[-len(shape_tail) :] != shape_tail:
         raise SchemaError(f"dataset '{name}' has shape {arr.shape}, expected (..., {shape_tail})")
     return arr
+
+
+def read_provenance(path: Path) -> dict[str, Any]:
+    """What the HDF5 file ``path`` says of its origin, read through the checked opener: its
+    root attributes ``simulated``, ``synthetic`` and ``seed`` where present, those of its JSON
+    ``attrs`` over them."""
+    path = Path(path)
+    with open_hdf5(path) as h5:
+        said = {k: h5.attrs[k] for k in ("synthetic", "seed", "simulated") if k in h5.attrs}
+        said.update(_json_attr(h5, "attrs", {}, path))
+    return said

@@ -27,10 +27,10 @@ Streams (names are options of ``marse live`` and ``marse replay``, with these de
 
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from types import ModuleType
 
 from marsecli.errors import InputError
+from marsecli.io.package import package_file
 
 __all__ = [
     "CONFIG",
@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 #: The liblsl configuration marse uses (module docstring).
-CONFIG = Path(__file__).with_name("lsl_api.cfg")
+CONFIG = package_file("marsecli.live", "lsl_api.cfg")
 #: The LSL session of marse's streams (``[lab] SessionID`` of :data:`CONFIG`).
 SESSION_ID = "marse-live"
 

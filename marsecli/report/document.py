@@ -8,7 +8,8 @@ import html
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from marsecli.io.artifacts import atomic_path
+from marsecli.io.images import image_bytes
+from marsecli.io.textout import write_text
 
 __all__ = ["Figure", "Link", "Section", "Table", "write_report"]
 
@@ -93,7 +94,7 @@ def _html(sections: list[Section], title: str) -> str:
                 caption = f'<p class="caption">{esc(block.caption)}</p>' if block.caption else ""
                 body.append(f"<table><tr>{head}</tr>{rows}</table>{caption}")
             elif isinstance(block, Figure):
-                data = base64.b64encode(block.path.read_bytes()).decode("ascii")
+                data = base64.b64encode(image_bytes(block.path)).decode("ascii")
                 body.append(
                     f'<figure><img alt="{esc(block.caption)}" '
                     f'src="data:image/png;base64,{data}"><figcaption>{esc(block.caption)}'
@@ -116,8 +117,6 @@ def write_report(folder: Path, sections: list[Section], title: str) -> tuple[Pat
     already); returns their paths."""
     folder = Path(folder)
     md, page = folder / "report.md", folder / "index.html"
-    with atomic_path(md) as tmp:
-        tmp.write_text(_markdown(sections, title), encoding="utf-8")
-    with atomic_path(page) as tmp:
-        tmp.write_text(_html(sections, title), encoding="utf-8")
+    write_text(md, _markdown(sections, title))
+    write_text(page, _html(sections, title))
     return md, page

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from marsecli.io.contracts import TRIAL
+from marsecli.io.paths import exists
 from marsecli.io.results import Evaluation, RmsColumn, T44Entry
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
@@ -195,7 +196,7 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
             shown.setdefault(label, {})[kind] = Path(trial)
     keep = {f"{n} ({k[0]}, {k[1]})" for n, k in chosen.items()}
     shown = {k: v for k, v in shown.items() if "ch. 4" in k or k in keep}
-    shown = {k: v for k, v in shown.items() if all(p.exists() for p in v.values())}
+    shown = {k: v for k, v in shown.items() if all(exists(p) for p in v.values())}
     if not shown:
         return None
     cols = min(3, len(shown))

@@ -6,7 +6,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from marsecli.io.artifacts import atomic_path
+from marsecli.io.images import save_png
 
 __all__ = ["figure"]
 
@@ -20,5 +20,4 @@ def figure(path: Path, rows: int = 1, cols: int = 1, size=(8.0, 4.5)) -> Iterato
     fig = Figure(figsize=size, layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False)
     yield axes
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+    save_png(fig, path, dpi=110)

@@ -3,18 +3,16 @@ thesis's figures beside ours, the ranking checks, and the figures a reader expec
 number comes from the artifacts given; the thesis's come from :mod:`marsecli.sim.thesis`,
 :mod:`marsecli.swivel.thesis` and :mod:`marsecli.wrist.thesis` through those artifacts."""
 
-import json
 import platform
-from importlib import metadata, resources
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from marsecli.control.controllers import mpc_problem
 from marsecli.errors import InputError
-from marsecli.io.artifacts import require
+from marsecli.io.artifacts import read_provenance, require
 from marsecli.io.contracts import EMG_MODEL, MPC, TRIAL, TUBE
+from marsecli.io.package import installed_version, package_text
 from marsecli.io.results import METHODS, EmgResult, Evaluation, HikResult, read_json
 from marsecli.report import tables
 from marsecli.report.document import Figure, Section, Table
@@ -54,12 +52,7 @@ _PACKAGES = (
 def about(inputs: dict[str, Path]) -> Section:
     """What the report is made of: simulation and synthetic data said plainly, the versions,
     and every input with the seed its artifact records."""
-    versions = []
-    for name in _PACKAGES:
-        try:
-            versions.append([name, metadata.version(name)])
-        except metadata.PackageNotFoundError:
-            versions.append([name, "not installed"])
+    versions = [[name, installed_version(name) or "not installed"] for name in _PACKAGES]
     versions.append(["python", platform.python_version()])
     rows = []
     for label, path in inputs.items():
@@ -91,10 +84,7 @@ def _provenance(path: Path) -> list[str]:
         synthetic = data.get("synthetic", data.get("synthetic_data"))
         seeds = sorted({row["seed"] for row in rows if row.get("seed") is not None})
     else:
-        with h5py.File(path, "r") as h5:
-            attrs = {k: h5.attrs[k] for k in ("synthetic", "seed", "simulated") if k in h5.attrs}
-            if "attrs" in h5.attrs:
-                attrs.update(json.loads(h5.attrs["attrs"]))
+        attrs = read_provenance(path)
         simulated, synthetic = attrs.get("simulated"), attrs.get("synthetic")
         seeds = [] if attrs.get("seed") is None else [attrs["seed"]]
 
@@ -383,6 +373,6 @@ def _funnel(trial_path: Path, folder: Path) -> Figure:
 
 def deviations() -> Section:
     """Every deviation from the thesis, from one list (package file; docs/deviations.md)."""
-    text = resources.files("marsecli.report").joinpath("deviations.md").read_text("utf-8")
+    text = package_text("marsecli.report", "deviations.md")
     items = [" ".join(item.split()) for item in text.split("\n- ")[1:]]
     return Section("Deviations from the thesis", items)

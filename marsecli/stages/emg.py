@@ -9,6 +9,7 @@ import torch
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
 from marsecli.io.contracts import EMG, EMG_MODEL
+from marsecli.io.paths import is_file
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
@@ -119,7 +120,7 @@ def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:
 def load_wrist_classifier(path: Path) -> WristClassifier:
     """The chosen CNN of a ``marse train-emg`` model with its feature pair and windows, for the
     mirror loop; a missing file is named with how to make one."""
-    if not path.is_file():
+    if not is_file(path):
         raise InputError(f"{path}: no wrist classifier", remedy="emg")
     model, pair, attrs = load_wrist_cnn(path)
     return WristClassifier(model, pair, attrs["window"], attrs["step"])

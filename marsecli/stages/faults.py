@@ -24,6 +24,7 @@ from marsecli.errors import InputError
 from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell, ViolationSteps
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
+from marsecli.io.textout import write_text
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.evaluate import evaluate
@@ -106,7 +107,7 @@ def campaign(
         grid = (scenarios, schedules, controllers, trajectories, labels)
         options = (subject, config, mpc, seed, duration, scheduler, workers)
         result = _run_cells(arm, folder, out, grid, options)
-        (folder / "campaign.json").write_text(dumps(result.to_json(), indent=2) + "\n")
+        write_text(folder / "campaign.json", dumps(result.to_json(), indent=2) + "\n")
     return result
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from marsecli.io.artifacts import atomic_path
+from marsecli.io.textout import write_text
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import forward_kinematics
 from marsecli.robot.model import build_model, mass_matrix, model_from_urdf, urdf_text
@@ -15,8 +15,7 @@ __all__ = ["describe", "export_urdf"]
 
 def export_urdf(arm: Arm, out: Path) -> None:
     """Write the URDF of ``arm`` atomically."""
-    with atomic_path(Path(out)) as tmp:
-        tmp.write_text(urdf_text(arm))
+    write_text(Path(out), urdf_text(arm))
 
 
 def describe(arm: Arm, samples: int = 500, seed: int = 0) -> dict:

@@ -9,6 +9,8 @@ from pathlib import Path
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
 from marsecli.io.campaign import FaultCampaign
+from marsecli.io.images import copy_image
+from marsecli.io.paths import exists
 from marsecli.io.results import EmgResult, Evaluation, HikResult, SweepSummary, read_json
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
@@ -31,7 +33,7 @@ def _sweep(path: Path, folder: Path) -> Section:
     ]
     if summary.plot:
         copy = folder / "sweep.png"
-        copy.write_bytes(Path(summary.plot).read_bytes())
+        copy_image(Path(summary.plot), copy)
         blocks.append(Figure(copy, "Distribution of the mean RMS per controller over the sweep"))
     return Section("Sweep (simulated)", blocks)
 
@@ -73,7 +75,7 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     if not given:
         raise InputError("give at least one result to report, e.g. --faults campaign.json")
     for path in given.values():
-        if not path.exists():
+        if not exists(path):
             raise InputError(f"{path}: no such file")
     data = {k: read_json(p) for k, p in given.items() if p.suffix == ".json"}
     typed = {k: _typed(k, given[k], v) for k, v in data.items()}

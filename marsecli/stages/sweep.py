@@ -33,6 +33,7 @@ import numpy as np
 
 from marsecli.errors import MarseError
 from marsecli.io.outputs import atomic_path
+from marsecli.io.paths import remove_file
 from marsecli.io.sweeptable import SweepJournal, journal_path, write_sweep
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.stages.sweep_grid import sweep_grid
@@ -158,7 +159,7 @@ def run_sweep(
                 "depends": header["depends"],
             }
             write_sweep(table, [kept[spec["task"]] for spec in grid], attrs)
-        journal.unlink(missing_ok=True)  # compacted: its rows are the table's now
+        remove_file(journal)  # compacted: its rows are the table's now
     except _Unchanged:
         torn = 0
     return {

@@ -4,13 +4,15 @@ and the refusal of an output that is one of the sweep's inputs."""
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 from marsecli import __version__
 from marsecli.errors import InputError
+from marsecli.io.artifacts import file_sha256
 from marsecli.io.contracts import SWEEP_JOURNAL
+from marsecli.io.inputs import read_text
 from marsecli.io.outputs import OutputError, note_input
+from marsecli.io.paths import exists, is_file, same_file
 from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
 from marsecli.stages.sweep_grid import seed_text
@@ -38,12 +40,12 @@ def journal_header(
 ) -> dict:
     """The journal's header: the grid, what its rows depend on, and the hash of that."""
     specs = {key: sorted({spec[key] for spec in grid}) for key in ("controller", "trajectory")}
-    config_text = Path(config).read_text() if config else ""
-    files = {t: _sha256(Path(t).read_bytes()) for t in specs["trajectory"] if Path(t).is_file()}
+    config_text = read_text(Path(config), "config file") if config else ""
+    files = {t: file_sha256(Path(t)) for t in specs["trajectory"] if is_file(t)}
     depends = {
         "tasks": _sha256("\n".join(sorted(spec["task"] for spec in grid)).encode()),
         "config_text": _sha256(config_text.encode()),
-        "mpc": None if mpc is None else _sha256(Path(mpc).read_bytes()),
+        "mpc": None if mpc is None else file_sha256(Path(mpc)),
         "trajectory_files": files,
         "robot": _sha256(arm_to_toml(arm).encode()),
         "duration_s": duration,
@@ -82,14 +84,14 @@ def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
 def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict, int, bool]:
     """The rows already finished (by task), the torn rows dropped, and whether anything but
     the table itself holds them (a journal)."""
-    if journal.exists():
+    if exists(journal):
         theirs, rows, torn = read_journal(journal)
         if restart:
             return {}, torn, True
         if theirs.get("config_hash") != header["config_hash"]:
             _refuse_changed(out, theirs, header)
         return {row["task"]: row for row in rows}, torn, True  # a later row of a task wins
-    if out.exists():
+    if exists(out):
         if restart:
             return {}, 0, True
         table = read_sweep(out)
@@ -103,16 +105,12 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
 
 def check_outputs(out: Path, journal: Path, inputs: list) -> None:
     """Refuse a table or journal that is one of the sweep's inputs (before any work)."""
-    given = [Path(p) for p in inputs if p is not None and Path(p).exists()]
+    given = [Path(p) for p in inputs if p is not None and exists(p)]
     for path in given:
         note_input(path)
     for output in (out, journal):
-        if not output.exists():
-            continue
-        info = os.stat(output)
         for path in given:
-            other = os.stat(path)
-            if (other.st_dev, other.st_ino) == (info.st_dev, info.st_ino):
+            if same_file(output, path):
                 raise OutputError(
                     f"{output}: is also an input of this command ({path}); give another --out"
                 )

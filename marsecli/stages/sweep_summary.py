@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.io.paths import exists
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
 
@@ -49,6 +50,6 @@ def summarise(path: Path) -> dict:
         "tasks": len(rms),
         "controllers": per,
         "failures": failures,
-        "plot": str(plot) if plot.exists() else None,
+        "plot": str(plot) if exists(plot) else None,
         "simulated": True,
     }

@@ -19,6 +19,7 @@ from marsecli.control.registry import Family
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import TRIAL
+from marsecli.io.paths import is_file
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import EVENTS, Event
 from marsecli.sim.build import Trial, build_trial
@@ -102,7 +103,7 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     attrs.update(extra)
     models = (request.mpc, request.tube, request.disturbance) if spec.uses_mpc else ()
     sources = (request.config, request.trajectory, *mirrored, *models)
-    inputs = input_records([Path(p) for p in sources if p and Path(p).is_file()])
+    inputs = input_records([Path(p) for p in sources if p and is_file(p)])
     config_text = run_.config_text
     write_artifact(
         out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=config_text, inputs=inputs)

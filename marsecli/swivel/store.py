@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, require, write_artifact
 from marsecli.io.contracts import DISCOMFORT, SWIVEL_GP
+from marsecli.io.paths import is_file
 from marsecli.robot.arm import Arm
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.gp import SwivelGP
@@ -143,7 +144,7 @@ def swivel_for_targets(
     if spec is None:
         if targets.psi is not None:
             return SwivelEstimate(targets.psi, None, "psi column")
-        if DEFAULT_GP.is_file():
+        if is_file(DEFAULT_GP):
             spec = f"gp:{DEFAULT_GP}"
         else:
             raise InputError(

@@ -7,8 +7,9 @@ import numpy as np
 
 from marsecli.errors import InputError, MarseError
 from marsecli.human.anthropometry import Subject, subject_by_name
-from marsecli.io.artifacts import atomic_path, require
+from marsecli.io.artifacts import require
 from marsecli.io.contracts import TRIAL
+from marsecli.io.textout import write_text
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.view.animation import view_commands
 from marsecli.view.motion import FPS, TrialMotion
@@ -76,6 +77,5 @@ def render_view(arm: Arm, trial: Path, fps: float = FPS) -> str:
 
 def write_page(page: str, out: Path) -> dict:
     """Write a view's page to ``out`` (only once complete); returns where and its size."""
-    with atomic_path(Path(out)) as tmp:
-        tmp.write_text(page, encoding="utf-8")
+    write_text(Path(out), page)
     return {"out": str(out), "bytes": len(page.encode("utf-8"))}

@@ -13,10 +13,10 @@ picture or a test); without it the animation plays in a loop.
 import base64
 import html
 from functools import cache
-from pathlib import Path
 
-import meshcat
 import umsgpack
+
+from marsecli.io.package import package_text
 
 __all__ = ["page_html", "viewer_script"]
 
@@ -45,8 +45,7 @@ background:rgba(255,255,255,0.8);border-radius:4px;max-width:60vw}"""
 @cache
 def viewer_script() -> str:
     """MeshCat's viewer (``viewer/dist/main.min.js`` of the installed package)."""
-    path = Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js"
-    return path.read_text(encoding="utf-8")
+    return package_text("meshcat", "viewer/dist/main.min.js")
 
 
 def _packed(command: dict) -> str:
