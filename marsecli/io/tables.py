@@ -17,6 +17,7 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, atomic_path, require, write_artifact
 from marsecli.io.contracts import JOINTS
 from marsecli.io.csvtable import read_csv
+from marsecli.io.textout import text_file
 
 __all__ = [
     "JOINT_COLUMNS",
@@ -61,8 +62,9 @@ def write_table(path: Path, columns: Mapping[str, NDArray]) -> None:
     """Write equal-length columns as CSV (17 significant digits), atomically."""
     names = list(columns)
     data = np.column_stack([np.asarray(columns[name], float) for name in names])
-    with atomic_path(Path(path)) as tmp:
-        np.savetxt(tmp, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    with atomic_path(Path(path)) as tmp, text_file(tmp) as out:
+        out.cells(names)
+        out.numbers(data, "%.17g")
 
 
 def _is_hdf5(path: Path) -> bool:
