@@ -157,7 +157,7 @@ FILE_IMPORTS = frozenset(
         "h5py",
         "importlib.metadata",
         "importlib.resources",
-        "io",
+        "io.open",
         "pickle",
         "scipy.io",
         "shutil",
@@ -179,13 +179,14 @@ OS_PATH = frozenset(
 )
 #: … no method of these names (those of pathlib, NumPy, matplotlib that reach a file) …
 FILE_METHODS = frozenset(
-    "chmod exists fromfile genfromtxt hardlink_to is_dir is_file is_symlink iterdir loadmat "
-    "loadtxt lstat mkdir read_bytes read_text readlink resolve rglob rmdir samefile savefig "
-    "savemat savetxt savez savez_compressed symlink_to to_csv tofile touch unlink write_bytes "
-    "write_text".split()
+    "chmod exists fromfile genfromtxt hardlink_to imread imsave is_dir is_file is_symlink "
+    "iterdir loadmat loadtxt lstat memmap mkdir read_bytes read_text readlink resolve rglob "
+    "rmdir samefile savefig savemat savetxt savez savez_compressed symlink_to to_csv tofile "
+    "touch unlink write_bytes write_text".split()
 )
-#: … and no ``load``/``save`` of these modules.
+#: … no ``load``/``save`` of these modules, no ``open`` of these.
 SAVERS = frozenset({"joblib", "np", "numpy", "pickle", "torch"})
+OPENERS = frozenset({"bz2", "codecs", "gzip", "io", "lzma"})
 #: (module, what) the walk finds outside io/ that touches no file of the user's, and why.
 NOT_FILE_ACCESS: dict[tuple[str, str], str] = {
     ("marsecli/live/planner.py", ".unlink()"): "releases the planner's shared-memory block "
@@ -225,6 +226,7 @@ def _file_call(node: ast.Call) -> str | None:
         or (name in ("stat", "glob") and len(node.args) + len(node.keywords) <= 1)
         # Path.open(mode): marse's own open(arm, limits) methods take no text first
         or (name == "open" and (not node.args or isinstance(node.args[0], ast.Constant)))
+        or (name == "open" and module in OPENERS)
     ):
         return f".{name}()"
     return None
@@ -262,14 +264,28 @@ def test_only_io_touches_files():
 
 
 def test_the_file_access_walk_tells_a_file_call_from_a_lookalike():
-    found = _file_access(
-        ast.parse(
-            "import h5py\nfrom importlib import resources\nfrom os import replace\n"
-            "open(p)\np.read_text()\np.replace(q)\nos.stat(p)\nos.path.isfile(p)\n"
-            "np.load(p)\nfig.savefig(p)\np.open('w')\np.stat()\np.glob('*.csv')\n"
-            "s.replace('a', 'b')\ndataclasses.replace(x)\nt.replace(tzinfo=UTC)\n"
-            "feed.open(arm, limits)\n"
-            "os.getpid()\nos.path.join(a, b)\njson.loads(t)\nd.items()\nimport os\n"
-        )
-    )
-    assert sorted(line for line, _ in found) == list(range(1, 14))
+    touching = [
+        "import h5py",
+        "from importlib import resources",
+        "from os import replace",
+        "open(p)",
+        "p.read_text()",
+        "p.replace(q)",
+        "os.stat(p)",
+        "os.path.isfile(p)",
+        "np.load(p)",
+        "fig.savefig(p)",
+        "p.open('w')",
+        "p.stat()",
+        "p.glob('*.csv')",
+        "io.open(p)",
+    ]
+    lookalikes = [
+        "s.replace('a', 'b')", "dataclasses.replace(x)", "t.replace(tzinfo=UTC)",
+        "feed.open(arm, limits)", "os.getpid()", "os.path.join(a, b)", "json.loads(t)",
+        "d.items()", "import os", "from io import BytesIO",
+    ]  # fmt: skip
+    for line in touching:
+        assert _file_access(ast.parse(line)), line
+    for line in lookalikes:
+        assert not _file_access(ast.parse(line)), line
