@@ -179,14 +179,15 @@ OS_PATH = frozenset(
 )
 #: … no method of these names (those of pathlib, NumPy, matplotlib that reach a file) …
 FILE_METHODS = frozenset(
-    "chmod exists fromfile genfromtxt hardlink_to imread imsave is_dir is_file is_symlink "
-    "iterdir loadmat loadtxt lstat memmap mkdir read_bytes read_text readlink resolve rglob "
-    "rmdir samefile savefig savemat savetxt savez savez_compressed symlink_to to_csv tofile "
-    "touch unlink write_bytes write_text".split()
+    "buildGeomFromUrdf buildModelFromUrdf chmod exists fromfile genfromtxt hardlink_to imread "
+    "imsave is_dir is_file is_symlink iterdir loadmat loadtxt lstat memmap mkdir read_bytes "
+    "read_text readlink resolve rglob rmdir samefile savefig savemat savetxt savez "
+    "savez_compressed symlink_to to_csv tofile touch unlink write_bytes write_text".split()
 )
-#: … no ``load``/``save`` of these modules, no ``open`` of these.
+#: … no ``load``/``save`` of these modules, no ``open`` or ``parse`` of these.
 SAVERS = frozenset({"joblib", "np", "numpy", "pickle", "torch"})
 OPENERS = frozenset({"bz2", "codecs", "gzip", "io", "lzma"})
+PARSERS = frozenset({"ET", "ElementTree"})
 #: (module, what) the walk finds outside io/ that touches no file of the user's, and why.
 NOT_FILE_ACCESS: dict[tuple[str, str], str] = {
     ("marsecli/live/planner.py", ".unlink()"): "releases the planner's shared-memory block "
@@ -227,6 +228,7 @@ def _file_call(node: ast.Call) -> str | None:
         # Path.open(mode): marse's own open(arm, limits) methods take no text first
         or (name == "open" and (not node.args or isinstance(node.args[0], ast.Constant)))
         or (name == "open" and module in OPENERS)
+        or (name == "parse" and module in PARSERS)
     ):
         return f".{name}()"
     return None
@@ -265,25 +267,16 @@ def test_only_io_touches_files():
 
 def test_the_file_access_walk_tells_a_file_call_from_a_lookalike():
     touching = [
-        "import h5py",
-        "from importlib import resources",
-        "from os import replace",
-        "open(p)",
-        "p.read_text()",
-        "p.replace(q)",
-        "os.stat(p)",
-        "os.path.isfile(p)",
-        "np.load(p)",
-        "fig.savefig(p)",
-        "p.open('w')",
-        "p.stat()",
-        "p.glob('*.csv')",
-        "io.open(p)",
-    ]
+        "import h5py", "from importlib import resources", "from os import replace", "open(p)",
+        "p.read_text()", "p.replace(q)", "os.stat(p)", "os.path.isfile(p)", "np.load(p)",
+        "fig.savefig(p)", "p.open('w')", "p.stat()", "p.glob('*.csv')", "io.open(p)",
+        "ET.parse(p)", "pin.buildModelFromUrdf(p)",
+    ]  # fmt: skip
     lookalikes = [
         "s.replace('a', 'b')", "dataclasses.replace(x)", "t.replace(tzinfo=UTC)",
         "feed.open(arm, limits)", "os.getpid()", "os.path.join(a, b)", "json.loads(t)",
-        "d.items()", "import os", "from io import BytesIO",
+        "d.items()", "import os", "from io import BytesIO", "ControllerSpec.parse(text)",
+        "pin.buildModelFromXML(text)",
     ]  # fmt: skip
     for line in touching:
         assert _file_access(ast.parse(line)), line
