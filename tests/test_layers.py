@@ -146,3 +146,139 @@ def test_modules_stay_small_unless_they_hold_one_algorithm():
     assert unexplained == {}, f"modules over {MAX_LINES} lines, not listed: {unexplained}"
     stale = sorted(set(ONE_ALGORITHM) - set(long))
     assert stale == [], f"listed as long but no longer over {MAX_LINES} lines: {stale}"
+
+
+#: Only io/ touches files (docs/architecture.md): modules elsewhere import none of these …
+FILE_IMPORTS = frozenset(
+    {
+        "fcntl",
+        "glob",
+        "gzip",
+        "h5py",
+        "importlib.metadata",
+        "importlib.resources",
+        "io.open",
+        "pickle",
+        "scipy.io",
+        "shutil",
+        "tarfile",
+        "tempfile",
+        "tomllib",
+        "zipfile",
+    }
+)
+#: … call none of these functions of ``os`` and ``os.path`` …
+OS_FILE = frozenset(
+    "access chmod chown fdopen fstat fsync link listdir lstat makedirs mkdir mkfifo open "
+    "readlink remove removedirs rename renames replace rmdir scandir stat statvfs symlink "
+    "truncate unlink utime walk".split()
+)
+OS_PATH = frozenset(
+    "exists getatime getctime getmtime getsize isdir isfile islink lexists realpath "
+    "samefile".split()
+)
+#: … no method of these names (those of pathlib, NumPy, matplotlib that reach a file) …
+FILE_METHODS = frozenset(
+    "buildGeomFromUrdf buildModelFromUrdf chmod exists fromfile genfromtxt hardlink_to imread "
+    "imsave is_dir is_file is_symlink iterdir loadmat loadtxt lstat memmap mkdir read_bytes "
+    "read_text readlink resolve rglob rmdir samefile savefig savemat savetxt savez "
+    "savez_compressed symlink_to to_csv tofile touch unlink write_bytes write_text".split()
+)
+#: … no ``load``/``save`` of these modules, no ``open`` or ``parse`` of these.
+SAVERS = frozenset({"joblib", "np", "numpy", "pickle", "torch"})
+OPENERS = frozenset({"bz2", "codecs", "gzip", "io", "lzma"})
+PARSERS = frozenset({"ET", "ElementTree"})
+#: (module, what) the walk finds outside io/ that touches no file of the user's, and why.
+NOT_FILE_ACCESS: dict[tuple[str, str], str] = {
+    ("marsecli/live/planner.py", ".unlink()"): "releases the planner's shared-memory block "
+    "(multiprocessing.shared_memory), which no path of the user's names",
+}
+
+
+def _imported(node: ast.Import | ast.ImportFrom) -> set[str]:
+    if isinstance(node, ast.Import):
+        return {alias.name for alias in node.names}
+    if node.level:
+        return set()
+    base = node.module or ""
+    return {base} | {f"{base}.{alias.name}" for alias in node.names}
+
+
+def _file_call(node: ast.Call) -> str | None:
+    """What file access the call ``node`` is, told from its shape (None: none)."""
+    func = node.func
+    if isinstance(func, ast.Name):
+        return "open()" if func.id == "open" else None
+    if not isinstance(func, ast.Attribute):
+        return None
+    name, receiver = func.attr, func.value
+    module = receiver.id if isinstance(receiver, ast.Name) else None
+    if module == "os":
+        return f"os.{name}()" if name in OS_FILE else None
+    if isinstance(receiver, ast.Attribute) and receiver.attr == "path":
+        if isinstance(receiver.value, ast.Name) and receiver.value.id == "os":
+            return f"os.path.{name}()" if name in OS_PATH else None
+    one_target = len(node.args) == 1 and not node.keywords
+    if (
+        name in FILE_METHODS
+        or (name in ("load", "save") and module in SAVERS)
+        # str.replace takes two arguments, datetime.replace keywords; Path.replace one target
+        or (name in ("replace", "rename") and one_target and module != "dataclasses")
+        or (name in ("stat", "glob") and len(node.args) + len(node.keywords) <= 1)
+        # Path.open(mode): marse's own open(arm, limits) methods take no text first
+        or (name == "open" and (not node.args or isinstance(node.args[0], ast.Constant)))
+        or (name == "open" and module in OPENERS)
+        or (name == "parse" and module in PARSERS)
+    ):
+        return f".{name}()"
+    return None
+
+
+def _file_access(tree: ast.AST) -> list[tuple[int, str]]:
+    """Every import of a file module and every call that reaches a file, by line."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            names = _imported(node)
+            hit = sorted(n for n in names if n in FILE_IMPORTS or n.split(".")[0] in FILE_IMPORTS)
+            if isinstance(node, ast.ImportFrom) and node.module in ("os", "os.path"):
+                hit += sorted(a.name for a in node.names if a.name in OS_FILE | OS_PATH)
+            found += [(node.lineno, f"import {name}") for name in hit]
+        elif isinstance(node, ast.Call) and (what := _file_call(node)):
+            found.append((node.lineno, what))
+    return found
+
+
+def test_only_io_touches_files():
+    violations, allowed = [], set()
+    for module, path in _modules().items():
+        if module == "marsecli.io" or module.startswith("marsecli.io."):
+            continue
+        name = str(path.relative_to(PACKAGE.parent))
+        for line, what in _file_access(ast.parse(path.read_text(encoding="utf-8"))):
+            if (name, what) in NOT_FILE_ACCESS:
+                allowed.add((name, what))
+            else:
+                violations.append(f"{name}:{line}: {what}")
+    assert violations == [], "file access outside marsecli/io/:\n" + "\n".join(violations)
+    stale = sorted(set(NOT_FILE_ACCESS) - allowed)
+    assert stale == [], f"allowed but no longer found: {stale}"
+
+
+def test_the_file_access_walk_tells_a_file_call_from_a_lookalike():
+    touching = [
+        "import h5py", "from importlib import resources", "from os import replace", "open(p)",
+        "p.read_text()", "p.replace(q)", "os.stat(p)", "os.path.isfile(p)", "np.load(p)",
+        "fig.savefig(p)", "p.open('w')", "p.stat()", "p.glob('*.csv')", "io.open(p)",
+        "ET.parse(p)", "pin.buildModelFromUrdf(p)",
+    ]  # fmt: skip
+    lookalikes = [
+        "s.replace('a', 'b')", "dataclasses.replace(x)", "t.replace(tzinfo=UTC)",
+        "feed.open(arm, limits)", "os.getpid()", "os.path.join(a, b)", "json.loads(t)",
+        "d.items()", "import os", "from io import BytesIO", "ControllerSpec.parse(text)",
+        "pin.buildModelFromXML(text)",
+    ]  # fmt: skip
+    for line in touching:
+        assert _file_access(ast.parse(line)), line
+    for line in lookalikes:
+        assert not _file_access(ast.parse(line)), line
