@@ -26,12 +26,16 @@ from typing import Any
 
 from marsecli.errors import InputError
 
-__all__ = ["bounded", "build_settings", "check_sections", "did_you_mean", "number"]
+__all__ = ["MAX_SEED", "bounded", "build_settings", "check_sections", "did_you_mean", "number"]
+
+#: The largest random seed anywhere (a config's, an option's, a sweep's): 32 bits.
+MAX_SEED = 2**32 - 1
 
 
-def bounded(default: Any, *, min: float | None = None, max: float | None = None,
-            above: float | None = None) -> Any:  # fmt: skip
-    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`)."""
+def bounded(default: Any = dataclasses.MISSING, *, min: float | None = None,
+            max: float | None = None, above: float | None = None) -> Any:  # fmt: skip
+    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`); without
+    ``default`` a required one."""
     metadata = {k: v for k, v in (("min", min), ("max", max), ("above", above)) if v is not None}
     if isinstance(default, list | dict | set):
         raise TypeError("mutable defaults are not settings")
@@ -69,8 +73,12 @@ def number(
     ``integer``) within the bounds; else one clear refusal, whose ``remedy`` key says what
     fixes it (:class:`~marsecli.errors.MarseError`: the command line names its option)."""
 
+    limits = [f"> {above:g}"] if above is not None else [f">= {min:g}"] if min is not None else []
+    limits += [f"<= {max:g}"] if max is not None else []
+    valid = f" (valid: {' and '.join(limits)})" if limits else ""
+
     def refuse(problem: str) -> InputError:
-        return InputError(f"{name} must be {problem}", remedy=remedy)
+        return InputError(f"{name} must be {problem}{valid}", remedy=remedy)
 
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise refuse(f"a number, not {value!r}")

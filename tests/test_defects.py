@@ -77,7 +77,10 @@ def test_split_is_never_truncated(tmp_path, kinect):
 def test_an_empty_gp_is_refused(tmp_path, kinect):
     _, swivel = kinect
     line = _error(["train-gp", swivel, "--points", "0", "--out", tmp_path / "g.h5"], tmp_path)
-    assert "points must be at least 2, not 0; give another --points" in line
+    assert (
+        "points must be at least 2, not 0 (valid: >= 2 and <= 100000); give another --points"
+        in line
+    )
 
 
 def test_configs_with_nonsense_are_refused(tmp_path):
@@ -85,7 +88,7 @@ def test_configs_with_nonsense_are_refused(tmp_path):
     cases = {
         "[trail]\nlimits = 'exercise'\n": "unknown section [trail]; did you mean 'trial'",
         "[mpc]\nhorizon = 2.5\ndt = 0.001\nQ = [1]\nR = [1]\nK1 = [1]\nK2 = [1]\n": (
-            "[mpc] horizon must be a whole number, not 2.5"
+            "horizon must be a whole number, not 2.5"
         ),
         "[plant]\nstribeck_velocity = 0\n": "stribeck_velocity must be greater than 0",
         "[plant]\nencoder_bits = 2000\n": "encoder_bits must be at most 40",

@@ -75,6 +75,8 @@ def test_number_checks_one_value():
         number(0, "--workers", integer=True, min=1)
     with pytest.raises(InputError, match="--noise must be a finite number, not nan"):
         number(float("nan"), "--noise", min=0)
-    with pytest.raises(InputError, match=r"^the noise must be at least 0, not -1$") as refused:
+    with pytest.raises(
+        InputError, match=r"^the noise must be at least 0, not -1 \(valid: >= 0\)$"
+    ) as refused:
         number(-1, "the noise", min=0, remedy="noise")
     assert refused.value.remedy == "noise"

@@ -19,6 +19,7 @@ from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import Stopped, command_scope
 from marsecli.report.document import Table
+from marsecli.settings import MAX_SEED
 from marsecli.tasks import SCHEDULER_HELP
 
 __all__ = [
@@ -156,7 +157,7 @@ def _root(
 
 
 SeedOption = Annotated[
-    int, typer.Option(min=0, max=2**32 - 1, help="Random seed (recorded in every output).")
+    int, typer.Option(min=0, max=MAX_SEED, help="Random seed (recorded in every output).")
 ]
 SchedulerOption = Annotated[str, typer.Option(help=f"Where the tasks run: {SCHEDULER_HELP}")]
 ControllersOption = Annotated[str, typer.Option(help="Controllers, comma-separated.")]

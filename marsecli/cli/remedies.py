@@ -30,6 +30,9 @@ REMEDIES: dict[str, str] = {
     "session": "choose one with --session STAMP",
     "gestures": "map your names with --gestures NAME=MOVEMENT,…",
     "max_gap": "cut the recording there or raise --max-gap",
+    "max_gap_value": "give another --max-gap",
+    "window": "give another --window",
+    "step": "give another --step",
     "swivel_rate": "smooth it with `marse ik --swivel-rate`",
     "recording": "give --recording, a Myo session folder",
     "emg": "give --emg, a model of `marse train-emg`",
@@ -53,6 +56,13 @@ REMEDIES: dict[str, str] = {
     "seeds": "give --seeds as numbers and ranges, e.g. 0-199",
     "no_disturbance": "leave out --disturbance",
     "scale": "give another --scale",
+    "seed": "give another --seed",
+    "timeout": "give another --timeout",
+    "stall": "give another --stall",
+    "channels": "give another --channels",
+    "linger": "give another --linger",
+    "wait": "give another --wait",
+    "cautious": "give another --cautious",
 }
 
 

@@ -42,6 +42,7 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import require
 from marsecli.io.contracts import MPC, TUBE
 from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.settings import bounded
 
 __all__ = [
     "ControlSettings",
@@ -70,17 +71,17 @@ class ControlSettings:
     come (delayed positions and their backward difference), or ``"observer"``, the
     delay-compensating velocity observer on the encoder's positions
     (:mod:`marsecli.control.estimator`)."""
-    observer_bandwidth: float = 25.0
+    observer_bandwidth: float = bounded(25.0, above=0.0, max=500.0)
     """Hz: the observer's error eigenvalues (all three at exp(−2π f Δt))."""
-    reading_delay: int = 0
+    reading_delay: int = bounded(0, min=0, max=1000)
     """Periods between a sample and its reading, as the controller knows it: the observer
     predicts over them and the implicit step's horizon includes them."""
-    drive_lag: float = 0.0
+    drive_lag: float = bounded(0.0, min=0.0, max=1.0)
     """s: the drive's lag from command to torque, as the controller knows it: the observer's
     model, the ISM's nominal loop (3.63) and the implicit step's horizon include it
     (:mod:`marsecli.control.sliding`). With 0 and ``reading_delay`` 0 the implicit step is
     Acary & Brogliato's one-period step."""
-    implicit_horizon: float = 0.0
+    implicit_horizon: float = bounded(0.0, min=0.0, max=1.0)
     """s: the implicit step's horizon H if > 0; 0 (default) takes the time from a command to
     its effect in the reading, Δt (1 + ``reading_delay``) + ``drive_lag``."""
 

@@ -33,6 +33,7 @@ from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog
 from marsecli.control.protocol import Controller, WithoutSolver
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
+from marsecli.settings import bounded
 
 __all__ = [
     "EDGE",
@@ -57,18 +58,18 @@ class FixedTimeSettings:
     """Funnel η₀, η∞ (rad) and l (1/s); surface λ₁, λ₂, α₁, α₂ and δ; law p and K₁, K₂, K₃
     (7 values each)."""
 
-    eta0: float
-    eta_inf: float
-    l: float  # noqa: E741 — the thesis's name
-    lam1: float
-    lam2: float
-    alpha1: float
-    alpha2: float
-    delta: float
-    p: float
-    k1: tuple[float, ...]
-    k2: tuple[float, ...]
-    k3: tuple[float, ...]
+    eta0: float = bounded(max=10.0)
+    eta_inf: float = bounded(max=10.0)
+    l: float = bounded(max=1e3)  # noqa: E741 — the thesis's name
+    lam1: float = bounded(max=1e4)
+    lam2: float = bounded(max=1e4)
+    alpha1: float = bounded(max=10.0)
+    alpha2: float = bounded()
+    delta: float = bounded()
+    p: float = bounded(max=100.0)
+    k1: tuple[float, ...] = bounded(max=1e6)
+    k2: tuple[float, ...] = bounded(max=1e6)
+    k3: tuple[float, ...] = bounded(max=1e6)
 
     def __post_init__(self) -> None:
         if not 0 < self.eta_inf < self.eta0 or self.l <= 0:

@@ -83,6 +83,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
+from marsecli.settings import bounded
 
 __all__ = [
     "DISCRETISATIONS",
@@ -106,10 +107,10 @@ DISCRETISATIONS = ("explicit", "implicit")
 class ErlGains:
     """k (rad/s²), δ ∈ [0, 1], α > 0 and p > 0 of the exponential reaching law (3.67), per joint."""
 
-    k: tuple[float, ...]
+    k: tuple[float, ...] = bounded(max=1e6)
     delta: tuple[float, ...] = (0.1,) * N_JOINTS
-    alpha: tuple[float, ...] = (20.0,) * N_JOINTS
-    p: tuple[float, ...] = (1.0,) * N_JOINTS
+    alpha: tuple[float, ...] = bounded((20.0,) * N_JOINTS, max=1e6)
+    p: tuple[float, ...] = bounded((1.0,) * N_JOINTS, max=100.0)
 
     def __post_init__(self) -> None:
         arrays = [np.asarray(x, float) for x in (self.k, self.delta, self.alpha, self.p)]

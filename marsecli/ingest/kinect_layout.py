@@ -22,7 +22,7 @@ from pathlib import Path
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import ENCODINGS
-from marsecli.ingest.timebase import TIME_UNITS
+from marsecli.ingest.timebase import TIME_UNITS, check_rate
 from marsecli.io.csvtable import CsvTable
 from marsecli.io.inputs import read_toml
 
@@ -76,8 +76,8 @@ def load_layout(path: Path) -> KinectLayout:
     if unit is not None and unit not in (*TIME_UNITS, "datetime"):
         raise InputError(f"{path}: time_unit must be s, ms, us, ticks or datetime, not '{unit}'")
     rate = data.get("rate")
-    if rate is not None and not (isinstance(rate, int | float) and rate > 0):
-        raise InputError(f"{path}: rate must be a positive number of frames per second")
+    if rate is not None:
+        check_rate(rate, f"{path}: rate (frames/s)", remedy=None)
     position_unit = data.get("position_unit", "m")
     if position_unit not in _SCALE:
         raise InputError(f"{path}: position_unit must be m or mm, not '{position_unit}'")

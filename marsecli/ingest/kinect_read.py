@@ -34,7 +34,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import KinectLayout
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.ingest.kinect_states import states_from_numbers, states_from_text
-from marsecli.ingest.timebase import Clock, frame_times, parse_datetimes
+from marsecli.ingest.timebase import FRAME_RATES, Clock, frame_times, parse_datetimes
 from marsecli.io.csvtable import CsvTable, is_number, read_csv
 
 __all__ = ["KINECT_LAYOUTS", "KinectFrames", "ReadOptions", "read_kinect", "recognise"]
@@ -254,7 +254,7 @@ def _nominal_rate(table: CsvTable) -> float | None:
                 rate = float(value.replace(",", "."))
             except ValueError:
                 continue
-            if rate > 0:
+            if FRAME_RATES[0] <= rate <= FRAME_RATES[1]:
                 return rate
     return None
 

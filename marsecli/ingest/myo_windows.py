@@ -6,9 +6,22 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.myo_streams import ArmbandStream
+from marsecli.settings import number
 from marsecli.wrist.emg import feature_pairs, window_features, window_starts
 
-__all__ = ["emg_windows", "segment_windows"]
+__all__ = ["check_windows", "emg_windows", "segment_windows"]
+
+#: The longest window and step, EMG samples: 10 s at the armbands' 200 Hz.
+MAX_WINDOW = 2000
+
+
+def check_windows(length: int, step: int) -> None:
+    """Refuse a window length (at least 2 samples: WL needs a difference) or step that is not a
+    whole number of EMG samples up to :data:`MAX_WINDOW`."""
+    number(length, "the window (EMG samples)", integer=True, min=2, max=MAX_WINDOW, remedy="window")
+    number(
+        step, "the window step (EMG samples)", integer=True, min=1, max=MAX_WINDOW, remedy="step"
+    )
 
 
 def emg_windows(

@@ -38,6 +38,8 @@ LOCAL_TO_CLASS = {
 }
 REPETITION_SPLIT = {"train": (1, 3, 4), "val": (6,), "test": (2, 5)}
 _GLOBAL_OFFSET = 12
+#: The largest movement label or repetition a DB5 file may hold (it has 52 and 6).
+_MAX_INDEX = 1000
 
 
 def _numeric(mat: dict, name: str, path: Path) -> np.ndarray:
@@ -79,6 +81,14 @@ def read_ninapro(path: Path, armband: int = 1) -> dict[str, NDArray]:
     rep = _numeric(mat, rep_name, path).reshape(-1)
     if len(raw) != len(emg) or len(rep) != len(emg):
         raise InputError(f"{path}: '{label_name}' and '{rep_name}' must have one value per EMG row")
+    for name, values in ((label_name, raw), (rep_name, rep)):
+        whole = np.isfinite(values) & (values == np.round(values))
+        bad = np.flatnonzero(~whole | (values < 0) | (values > _MAX_INDEX))
+        if len(bad):
+            raise InputError(
+                f"{path}: '{name}' row {bad[0] + 1} is {values[bad[0]]:g}; it must be a whole "
+                f"number from 0 to {_MAX_INDEX}"
+            )
     if not np.all(np.isfinite(emg)):
         row = int(np.flatnonzero(~np.isfinite(emg).all(1))[0])
         raise InputError(f"{path}: emg row {row + 1} is NaN or infinite")

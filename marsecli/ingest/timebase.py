@@ -27,8 +27,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.settings import number
 
-__all__ = ["TIME_UNITS", "Clock", "frame_times", "parse_datetimes"]
+__all__ = ["FRAME_RATES", "TIME_UNITS", "Clock", "check_rate", "frame_times", "parse_datetimes"]
+
+#: The frame rates a recording may have, frames/s (a Kinect v2 records 30, LSL-Kinect 15).
+FRAME_RATES = (1.0, 10_000.0)
+
+
+def check_rate(
+    rate: float, name: str = "the rate (frames/s)", remedy: str | None = "rate"
+) -> float:
+    """``rate`` if it is a finite frame rate within :data:`FRAME_RATES`; else one refusal."""
+    low, high = FRAME_RATES
+    return number(rate, name, min=low, max=high, remedy=remedy)
+
 
 #: Seconds per unit of every time unit a recorder may use.
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ticks": 1e-7}
@@ -160,10 +173,8 @@ def frame_times(
         Each frame's position in the recorder's stream (default 0, 1, …): frames placed at a rate
         keep the slots of rows that were dropped before (LSL-Kinect's empty rows).
     """
-    if rate is not None and not (np.isfinite(rate) and rate > 0):
-        raise InputError(
-            f"the rate must be a positive number of frames per second, not {rate}", remedy="rate"
-        )
+    if rate is not None:
+        check_rate(rate)
     if stamps is None:
         if rate is None:
             raise InputError(

@@ -20,7 +20,8 @@ from marsecli.live.mirror_stream import delay_s
 from marsecli.live.myo_feed import MyoSource
 from marsecli.live.planner import Source
 from marsecli.live.replay import kinect_track, myo_tracks, replay
-from marsecli.robot.arm import Arm
+from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.settings import number
 
 __all__ = [
     "KINECT_MARGIN_S",
@@ -34,6 +35,8 @@ __all__ = [
 #: The Kinect loop's margin before its first tick, s: two frame periods of LSL-Kinect's 15 Hz
 #: and a poll's slack (a row is final once the frame after it has come).
 KINECT_MARGIN_S = 2.0 / LSL_KINECT.rate + 0.05
+#: The longest live session, s (:class:`~marsecli.live.loop.LiveSettings`).
+LONGEST_S = LiveSettings.longest_s
 
 
 def live_mirror(
@@ -54,7 +57,7 @@ def live_mirror(
     """One live mirror session (:mod:`marsecli.live.loop`) from the armbands' streams ``names``
     (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``; its log into
     ``out`` and its streams into ``record`` (Myo Data Capture layout) when given."""
-    _positive(duration)
+    _live_times(duration, timeout, stall_s)
     if not Path(emg).is_file():
         raise InputError(f"{emg}: no wrist classifier; train one with `marse train-emg`")
     source = MyoSource(names, Path(emg), order, emg_suffix, orientation_suffix, timeout, stall_s)
@@ -82,7 +85,8 @@ def live_kinect(
     (:mod:`marsecli.live.kinect_stream`), the swivel angle from the GP ``gp``; its log into
     ``out`` (with each frame's swivel angles and joints) and its stream into ``record``
     (LSL-Kinect's CSV) when given."""
-    _positive(duration)
+    _live_times(duration, timeout, stall_s)
+    number(channels, "the channel count", integer=True, min=1, max=10_000, remedy="channels")
     if side not in ("right", "left"):
         raise InputError(f"the arm is right or left, not {side}", remedy="arm")
     if not Path(gp).is_file():
@@ -94,9 +98,30 @@ def live_kinect(
     )
 
 
-def _positive(duration: float | None) -> None:
-    if duration is not None and not duration > 0:
-        raise InputError(f"the duration must be positive, not {duration}", remedy="duration")
+def _live_times(duration: float | None, timeout: float, stall_s: float) -> None:
+    """Refuse a live session's length beyond :data:`LONGEST_S` (its reference is reserved in
+    shared memory for the whole length before it starts), and a stream timeout or stall that is
+    not a positive number of seconds (a negative timeout would wait for ever)."""
+    if duration is not None:
+        number(duration, "the duration (s)", above=0.0, remedy="duration")
+        if duration > LONGEST_S:
+            raise InputError(
+                f"the duration must be at most {LONGEST_S:g} s, not {duration:g}: the session's "
+                f"reference is reserved in shared memory for its whole length before it starts "
+                f"({3 * N_JOINTS * 8:d} kB per second)",
+                remedy="duration",
+            )
+    number(timeout, "the stream timeout (s)", above=0.0, max=600.0, remedy="timeout")
+    number(stall_s, "the stall (s)", above=0.0, max=60.0, remedy="stall")
+
+
+def _replay_times(duration: float | None, linger: float, wait: float) -> None:
+    """Refuse a replay's length, linger or wait for consumers that is not a finite number of
+    seconds (positive, but a linger of 0), each at most an hour."""
+    if duration is not None:
+        number(duration, "the duration (s)", above=0.0, remedy="duration")
+    number(linger, "the linger (s)", min=0.0, max=3600.0, remedy="linger")
+    number(wait, "the wait for consumers (s)", above=0.0, max=3600.0, remedy="wait")
 
 
 def _session(
@@ -196,7 +221,7 @@ def replay_session(
 ) -> dict:
     """Publish the Myo recording at ``path`` (any layout ingest reads) as LSL streams
     (:mod:`marsecli.live.replay`)."""
-    _positive(duration)
+    _replay_times(duration, linger, wait)
     recording = read_session(Path(path), session=session)
     missing = [band for band in recording.bands if recording.bands[band].quat is None]
     if missing:
@@ -215,7 +240,7 @@ def replay_kinect(
 ) -> dict:
     """Publish the Kinect recording at ``path`` (any layout ingest reads) as an LSL-Kinect
     skeleton stream (:mod:`marsecli.live.replay`)."""
-    _positive(duration)
+    _replay_times(duration, linger, wait)
     read = read or ReadOptions()
     frames = read_kinect(Path(path), read)
     return replay([kinect_track(frames, read.arm, stream)], duration, linger, wait)

@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import Arm
+from marsecli.settings import bounded
 
 __all__ = ["SafeLimits", "SafetySettings"]
 
@@ -17,25 +18,25 @@ __all__ = ["SafeLimits", "SafetySettings"]
 class SafetySettings:
     """Thresholds of the supervisor (module docstring for the defaults' reasoning)."""
 
-    position_margin_deg: float = 3.0
+    position_margin_deg: float = bounded(3.0, max=90.0)
     stop_margin_deg: float = 1.0
     velocity_share: float = 0.95
     barrier_share: float = 0.8
-    barrier_rate: float = 200.0
-    tracking_deg: float = 15.0
+    barrier_rate: float = bounded(200.0, max=1e4)
+    tracking_deg: float = bounded(15.0, max=360.0)
     reference_velocity_share: float = 0.8
-    reference_acceleration: float = 10.0
-    stale_periods: int = 10
-    freeze_travel_deg: float = 1.0
-    dropout_periods: int = 3
-    stop_time_s: float = 0.3
-    observer_gain: float = 50.0
-    external_share: float = 0.5
-    mismatch_share: float = 0.5
-    residual_window_s: float = 1.0
-    actuator_lag_s: float = 0.003
-    delay_periods: int = 1
-    torque_slew_share: float = 0.0
+    reference_acceleration: float = bounded(10.0, max=1e4)
+    stale_periods: int = bounded(10, max=10_000)
+    freeze_travel_deg: float = bounded(1.0, above=0.0, max=360.0)
+    dropout_periods: int = bounded(3, max=10_000)
+    stop_time_s: float = bounded(0.3, max=60.0)
+    observer_gain: float = bounded(50.0, max=1e4)
+    external_share: float = bounded(0.5, max=100.0)
+    mismatch_share: float = bounded(0.5, max=100.0)
+    residual_window_s: float = bounded(1.0, max=60.0)
+    actuator_lag_s: float = bounded(0.003, max=1.0)
+    delay_periods: int = bounded(1, max=1000)
+    torque_slew_share: float = bounded(0.0, max=1e3)
 
     def __post_init__(self) -> None:
         if not 0 <= self.stop_margin_deg <= self.position_margin_deg:

@@ -57,6 +57,7 @@ __all__ = [
     "Fault",
     "FaultSchedule",
     "SolverCap",
+    "check_within",
     "corrupt_reference",
     "parse_faults",
     "scaled_inertias",
@@ -112,8 +113,9 @@ class Fault:
 
 
 def parse_faults(text: str) -> tuple[Fault, ...]:
-    """Faults from ``kind:joint:start:duration:size`` items separated by commas."""
-    faults = []
+    """Faults from ``kind:joint:start:duration:size`` items separated by commas; the same fault
+    given twice is refused (it would act twice and be counted twice)."""
+    faults: list[Fault] = []
     for item in filter(None, (part.strip() for part in text.split(","))):
         fields = item.split(":")
         if len(fields) != 5:
@@ -126,8 +128,22 @@ def parse_faults(text: str) -> tuple[Fault, ...]:
             ) from None
         if not all(math.isfinite(v) for v in (start, duration, size)):
             raise InputError(f"fault '{item}': start, duration and size must be finite numbers")
-        faults.append(Fault(fields[0], joint - 1, start, duration, size))
+        fault = Fault(fields[0], joint - 1, start, duration, size)
+        if fault in faults:
+            raise InputError(f"fault '{item}' is given twice; give each fault once")
+        faults.append(fault)
     return tuple(faults)
+
+
+def check_within(faults: tuple[Fault, ...], length_s: float) -> None:
+    """Refuse a fault that starts after the trial's last sample (``length_s`` s in): it would
+    inject nothing."""
+    for f in faults:
+        if f.start >= length_s - 1e-9:
+            raise InputError(
+                f"the {f.kind} fault at {f.start:g} s starts after the trial's end: the trial "
+                f"lasts {length_s:g} s; schedule it within that"
+            )
 
 
 def _of(faults: tuple[Fault, ...], *kinds: str) -> list[Fault]:

@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
-from marsecli.settings import bounded
+from marsecli.settings import MAX_SEED, bounded
 from marsecli.sim import drive, rk4
 from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
 
@@ -78,7 +78,7 @@ class PlantSettings:
     velocity_noise: float = bounded(0.002, min=0.0, max=10.0)
     delay: int = bounded(1, min=0, max=1000)
     substeps: int = bounded(1, min=1, max=1000)
-    seed: int = bounded(0, min=0)
+    seed: int = bounded(0, min=0, max=MAX_SEED)
     brake_share: float = bounded(2.0, min=0.0, max=100.0)
 
     @classmethod

@@ -25,7 +25,7 @@ from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell, Viola
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
-from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
+from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate
@@ -100,6 +100,17 @@ def campaign(
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
+    for k, schedule in enumerate(schedules):
+        if not schedule:
+            raise InputError(f"scenario {k + 1} is empty: the fault-free baseline runs anyway")
+        first = [set(s) for s in schedules].index(set(schedule))
+        if first < k:
+            raise InputError(
+                f"scenario '{scenarios[k]}' is given twice (as scenario {first + 1} and "
+                f"{k + 1}); give each scenario once"
+            )
+        if duration is not None:  # each cell checks against its exercise's length as it runs
+            check_within(schedule, duration)
     out = Path(out)
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:

@@ -12,6 +12,7 @@ from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import KINECT
+from marsecli.io.distinct import distinct_inputs
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
@@ -105,6 +106,7 @@ def ingest_kinect(
     split; every frame not kept is counted by cause, per recording and in total."""
     if not files:
         raise InputError("give at least one Kinect recording")
+    distinct_inputs(files, "recording")
     read = read or ReadOptions()
     sets, records = [], []
     for path in files:

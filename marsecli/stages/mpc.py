@@ -2,6 +2,7 @@
 
 import dataclasses
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -16,16 +17,39 @@ from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
-from marsecli.settings import number
+from marsecli.settings import bounded, build_settings
 
 __all__ = [
+    "MpcSettings",
     "build_tube",
     "mpc_ingredients",
     "problem_from_config",
     "tune_mpc",
 ]
 
-_REQUIRED = ("horizon", "dt", "Q", "R", "K1", "K2")
+
+@dataclasses.dataclass(frozen=True)
+class MpcSettings:
+    """A config's ``[mpc]`` section (docs/commands.md, ``tune-mpc``), each value bounded
+    (:func:`~marsecli.settings.build_settings`): whole steps, never a truncated 2.5, and a horizon
+    and period that keep the QP a real-time one; weights, gains and reserves >= 0; η, the level α
+    and the error box positive."""
+
+    horizon: int = bounded(min=1, max=200)
+    dt: float = bounded(above=0.0, max=0.1)
+    Q: tuple[float, ...] = bounded(min=0.0, max=1e9)
+    R: tuple[float, ...] = bounded(min=0.0, max=1e9)
+    K1: tuple[float, ...] = bounded(min=0.0, max=1e9)
+    K2: tuple[float, ...] = bounded(min=0.0, max=1e9)
+    eta: float | None = bounded(None, above=0.0, max=1e6)
+    alpha: float | None = bounded(None, above=0.0, max=1e12)
+    input_reserve: tuple[float, ...] = bounded((0.0,) * N_JOINTS, min=0.0, max=1e6)
+    terminal_reserve: tuple[float, ...] | None = bounded(None, min=0.0, max=1e6)
+    terminal_set: Literal["lmi", "chen-allgower"] = "lmi"
+    terminal_error_box_deg: tuple[float, ...] | None = bounded(None, above=0.0, max=1e6)
+    limits: str = "exercise"
+
+
 #: The joint limits whose state box the stored feasible region is computed with.
 _REGION_LIMITS = "exercise"
 #: The thesis's P (§3.6), for comparison only: it cannot come from (3.85) with its K, Q, R, η.
@@ -51,43 +75,34 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     data, text = read_toml(Path(config), "config file")
     if "mpc" not in data:
         raise InputError(f"{config}: no [mpc] section")
-    section = data["mpc"]
-    missing = [key for key in _REQUIRED if key not in section]
+    fields = dataclasses.fields(MpcSettings)
+    missing = [
+        f.name for f in fields if f.default is dataclasses.MISSING and f.name not in data["mpc"]
+    ]
     if missing:
         raise InputError(f"{config}: [mpc] is missing {', '.join(missing)}")
-    # Whole steps, never a truncated 2.5; bounded so that the QP stays a real-time one.
-    number(section["horizon"], f"{config}: [mpc] horizon", integer=True, min=1, max=200)
-    number(section["dt"], f"{config}: [mpc] dt", above=0.0, max=0.1)
-    for key in ("Q", "R", "K1", "K2"):
-        values = section[key]
-        if not isinstance(values, list) or not values:
-            raise InputError(f"{config}: [mpc] {key} must be a list of numbers")
-        for k, value in enumerate(values):
-            number(value, f"{config}: [mpc] {key}[{k}]", min=0.0)
-    box = section.get("terminal_error_box_deg")
-    reserve = np.asarray(section.get("input_reserve", np.zeros(N_JOINTS)), float)
-    if reserve.shape != (N_JOINTS,) or np.any(reserve < 0):
+    section = build_settings(MpcSettings, data["mpc"], f"{config}: [mpc]")
+    box = section.terminal_error_box_deg
+    reserve = np.asarray(section.input_reserve, float)
+    if reserve.shape != (N_JOINTS,):
         raise InputError(f"{config}: [mpc] input_reserve needs 7 values >= 0 (rad/s^2)")
-    inner = np.asarray(section.get("terminal_reserve", reserve), float)
-    if inner.shape != (N_JOINTS,) or np.any(inner < 0) or np.any(inner > reserve):
+    given = section.terminal_reserve
+    inner = reserve if given is None else np.asarray(given, float)
+    if inner.shape != (N_JOINTS,) or np.any(inner > reserve):
         raise InputError(
             f"{config}: [mpc] terminal_reserve needs 7 values between 0 and input_reserve"
         )
-    method = section.get("terminal_set", "lmi")
-    if method not in ("lmi", "chen-allgower"):
-        raise InputError(f"{config}: [mpc] terminal_set is 'lmi' or 'chen-allgower'")
+    method = section.terminal_set
     model = build_model(arm)
     result = terminal_ingredients(
-        -np.asarray(section["K1"], float),
-        -np.asarray(section["K2"], float),
-        np.asarray(section["Q"], float),
-        np.asarray(section["R"], float),
-        lambda shape: virtual_input_box(
-            arm, model, section.get("limits", "exercise"), shape=shape, reserve=reserve
-        ),
-        eta=section.get("eta"),
+        -np.asarray(section.K1, float),
+        -np.asarray(section.K2, float),
+        np.asarray(section.Q, float),
+        np.asarray(section.R, float),
+        lambda shape: virtual_input_box(arm, model, section.limits, shape=shape, reserve=reserve),
+        eta=section.eta,
         repair=repair,
-        level=section.get("alpha"),
+        level=section.alpha,
         error_box=None if box is None else np.radians(np.asarray(box, float)),
         reserve=inner,
     )
@@ -96,10 +111,10 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
             raise InputError(f"{config}: [mpc] terminal_set = 'lmi' needs terminal_error_box_deg")
         enlarged = enlarged_terminal_set(
             result,
-            float(section["dt"]),
+            section.dt,
             result.nu_max - inner,
             np.radians(np.asarray(box, float)),
-            section.get("alpha"),
+            section.alpha,
         )
         checks = dict(result.checks)
         checks["terminal_set"] = {
@@ -119,7 +134,7 @@ def mpc_ingredients(arm: Arm, config: Path, *, repair: bool = False):
     return result, section, text, reserve
 
 
-def _problem(arm: Arm, terminal, section: dict, limits: str):
+def _problem(arm: Arm, terminal, section: MpcSettings, limits: str):
     """The MPC problem of terminal ingredients and their ``[mpc]`` section, with the state box
     of ``limits``."""
     from marsecli.control.base import state_box
@@ -135,8 +150,8 @@ def _problem(arm: Arm, terminal, section: dict, limits: str):
         terminal.nu_max,
         z_lo,
         z_hi,
-        int(section["horizon"]),
-        float(section["dt"]),
+        section.horizon,
+        section.dt,
     )
 
 
@@ -166,8 +181,8 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         "P": result.p,
         "nu_max": result.nu_max,
         "input_reserve": reserve,
-        "horizon": np.array(int(section["horizon"])),
-        "dt": np.array(float(section["dt"])),
+        "horizon": np.array(section.horizon),
+        "dt": np.array(section.dt),
         "feasible/e": region.e,
         "feasible/de": region.de,
         "feasible/ok": region.feasible.astype(np.int8),

@@ -7,10 +7,13 @@ import numpy as np
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_recordings, segment_windows
+from marsecli.ingest.myo_windows import check_windows
 from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
 from marsecli.io.contracts import EMG
+from marsecli.io.distinct import distinct_inputs
+from marsecli.settings import number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
@@ -189,6 +192,9 @@ def ingest_myo(
     kept and dropped by cause. An ingest that would keep no window is refused, never written."""
     if not folders:
         raise InputError("give at least one Myo recording (a folder or a file)")
+    check_windows(window, step)
+    number(max_gap, "the longest gap (s)", above=0.0, max=3600.0, remedy="max_gap_value")
+    distinct_inputs(folders, "recording")
     rng = np.random.default_rng(seed)
     windows, splits, streams, files, records, saturated = [], [], {}, [], [], []
     options = {"session": session, "max_gap": max_gap, "gestures": gestures, "classes": classes}
@@ -274,6 +280,8 @@ def ingest_ninapro(
     """Ingest NinaPro DB5 exercise-2 files with the repetition-based split."""
     if not files:
         raise InputError("give at least one NinaPro .mat file")
+    check_windows(window, step)
+    distinct_inputs(files, "NinaPro file")
     rng = np.random.default_rng(seed)
     windows, splits, numbering = [], [], []
     for path in files:

@@ -6,13 +6,12 @@ from itertools import product
 
 from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
+from marsecli.settings import MAX_SEED
 
-__all__ = ["MAX_SEED", "MAX_TASKS", "parse_seeds", "seed_text", "sweep_grid"]
+__all__ = ["MAX_TASKS", "parse_seeds", "seed_text", "sweep_grid"]
 
 #: The most tasks one sweep's grid may hold (split a larger study into several sweeps).
 MAX_TASKS = 100_000
-#: The largest seed (the table stores seeds as 64-bit integers).
-MAX_SEED = 2**63 - 1
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -25,14 +24,18 @@ def parse_seeds(text: str) -> list[int]:
             low, high = int(first), int(last if dash else first)
         except ValueError:
             raise InputError(
-                f"the seeds are numbers and ranges like 0-199, not '{text}'", remedy="seeds"
+                f"the seeds are whole numbers from 0 to {MAX_SEED} and ranges like 0-199, not "
+                f"'{text}'",
+                remedy="seeds",
             ) from None
+        if low < 0 or high < 0 or high > MAX_SEED:
+            raise InputError(
+                f"the seed {low if low < 0 else high} is out of range; seeds "
+                f"run from 0 to {MAX_SEED}",
+                remedy="seeds",
+            )
         if high < low:
             raise InputError(f"the seed range {part} runs backwards; write {high}-{low}")
-        if high > MAX_SEED:
-            raise InputError(
-                f"the seed {high} is too large; seeds run from 0 to {MAX_SEED}", remedy="seeds"
-            )
         spans.append((low, high))
     if not spans:
         raise InputError("a sweep needs at least one seed", remedy="seeds")

@@ -2,12 +2,12 @@
 by a sweep's task and by a fault campaign's cell, checked once, and run by
 :mod:`marsecli.stages.trials`."""
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
+from marsecli.settings import MAX_SEED, number
 from marsecli.sim.faults import Fault
 
 __all__ = ["DEFAULT_EMG", "DEFAULT_MPC", "TrialRequest", "check_duration"]
@@ -85,6 +85,8 @@ class TrialRequest:
                 f"{self.controller} needs a learned disturbance model", remedy="disturbance"
             )
         check_duration(self.duration)
+        number(self.seed, "the seed", integer=True, min=0, max=MAX_SEED, remedy="seed")
+        number(self.cautious, "the caution (GP std)", min=0.0, max=10.0, remedy="cautious")
 
     @property
     def spec(self) -> ControllerSpec:
@@ -98,10 +100,7 @@ class TrialRequest:
 
 
 def check_duration(duration: float | None) -> None:
-    """Refuse a trial length that is not a positive finite number of seconds (``None``: the
-    whole exercise)."""
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise InputError(
-            f"the duration must be a positive number of seconds, not {duration}",
-            remedy="duration",
-        )
+    """Refuse a trial length that is not a positive finite number of seconds, at most an hour
+    (``None``: the whole exercise)."""
+    if duration is not None:
+        number(duration, "the duration (s)", above=0.0, max=3600.0, remedy="duration")

@@ -22,6 +22,7 @@ from marsecli.io.contracts import TRIAL
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import EVENTS, Event
 from marsecli.sim.build import Trial, build_trial
+from marsecli.sim.faults import check_within
 from marsecli.sim.metrics import checked_series, trial_metrics
 from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import MirrorReference, make_reference
@@ -163,6 +164,7 @@ def _simulated(arm: Arm, request: TrialRequest) -> _Simulated:
     mirror = reference if isinstance(reference, MirrorReference) else None
     if request.duration is not None:  # a shortened trial: the exercise's first seconds
         reference = reference.head(round(request.duration / reference.dt) + 1)
+    check_within(request.faults, (len(reference.q) - 1) * reference.dt)
     problem = learned = None
     learned_from: list[str] = []
     if spec.uses_mpc:
