@@ -73,8 +73,12 @@ def number(
     ``integer``) within the bounds; else one clear refusal, whose ``remedy`` key says what
     fixes it (:class:`~marsecli.errors.MarseError`: the command line names its option)."""
 
-    limits = [f"> {above:g}"] if above is not None else [f">= {min:g}"] if min is not None else []
-    limits += [f"<= {max:g}"] if max is not None else []
+    def show(x: float) -> str:  # a whole int exactly (a seed), else as %g
+        return str(x) if isinstance(x, int) and not isinstance(x, bool) else f"{x:g}"
+
+    limits = [f"> {show(above)}"] if above is not None else []
+    limits += [f">= {show(min)}"] if min is not None and above is None else []
+    limits += [f"<= {show(max)}"] if max is not None else []
     valid = f" (valid: {' and '.join(limits)})" if limits else ""
 
     def refuse(problem: str) -> InputError:
@@ -87,11 +91,11 @@ def number(
     if integer and value != int(value):
         raise refuse(f"a whole number, not {value}")
     if min is not None and value < min:
-        raise refuse(f"at least {min:g}, not {value:g}")
+        raise refuse(f"at least {show(min)}, not {show(value)}")
     if max is not None and value > max:
-        raise refuse(f"at most {max:g}, not {value:g}")
+        raise refuse(f"at most {show(max)}, not {show(value)}")
     if above is not None and value <= above:
-        raise refuse(f"greater than {above:g}, not {value:g}")
+        raise refuse(f"greater than {show(above)}, not {show(value)}")
     return int(value) if integer else float(value)
 
 

@@ -9,6 +9,7 @@ import torch
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
 from marsecli.io.contracts import EMG, EMG_MODEL
+from marsecli.settings import number
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
@@ -39,10 +40,7 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     """Train and compare every classifier on every feature pair; write the CNNs (the one with
     the best validation accuracy chosen for streaming) and the T5.2 figures."""
     path = Path(path)
-    if iterations < 10:
-        raise InputError(
-            f"the iterations must be at least 10, not {iterations}", remedy="iterations"
-        )
+    number(iterations, "the iterations", integer=True, min=10, max=1_000_000, remedy="iterations")
     artifact = EMG.read(path)
     classes = list(artifact.attrs.get("classes", MOVEMENTS))
     if classes != list(MOVEMENTS):

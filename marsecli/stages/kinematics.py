@@ -108,6 +108,8 @@ def inverse(
     """HIK of every target in a CSV with its swivel angle projected onto the feasible set
     (:func:`~marsecli.trajectories.solve_task`); write ``t,q1…q7`` and the columns of
     :data:`IK_COLUMNS` (CSV or HDF5), and check FK on it."""
+    number(std_max, "the GP swivel std bound (rad)", above=0.0, max=10.0, remedy="std_max")
+    _check_swivel_rate(swivel_rate)
     targets = read_targets(targets_path, swivel if is_column(swivel) else None)
     estimate = swivel_for_targets(arm, targets, swivel, targets_path)
     uncertain = None if estimate.std is None else estimate.std > std_max
@@ -226,6 +228,7 @@ def write_infinity(
     )
     number(period, "the period (s)", above=0.0, max=3600.0, remedy="period")
     number(rate, "the sample rate (Hz)", above=0.0, max=100_000.0, remedy="sample_rate")
+    _check_swivel_rate(swivel_rate)
     if period * rate > 10_000_000:
         raise InputError(
             f"the period x the sample rate = {period * rate:.0f} samples; at most 10 million",
@@ -271,3 +274,9 @@ def _located(exc: MarseError, path: Path, offset: int) -> MarseError:
     if path.suffix.lower() in {".h5", ".hdf5"}:
         return type(exc)(f"{path}: sample {index}: {exc}", index=index, remedy=exc.remedy)
     return type(exc)(f"{path}:{index + 2}: {exc}", index=index, remedy=exc.remedy)
+
+
+def _check_swivel_rate(rate: float | None) -> None:
+    """Refuse a swivel-rate bound (rad/s) that is not a positive finite number."""
+    if rate is not None:
+        number(rate, "the swivel rate (rad/s)", above=0.0, max=1e4, remedy="swivel_rate_value")

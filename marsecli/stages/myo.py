@@ -37,6 +37,8 @@ def synth_myo(
 ) -> dict:
     """Write synthetic Myo recordings in ``layout`` (:mod:`marsecli.synth.myo`) with their
     ground truth; the generator, its version and the seed are in every file."""
+    number(repetitions, "the repetitions", integer=True, min=1, max=100, remedy="repetitions")
+    number(sessions, "the sessions", integer=True, min=1, max=100, remedy="sessions")
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     meta = {

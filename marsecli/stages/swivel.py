@@ -45,9 +45,7 @@ def train_gp(
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
     number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
-    number(initial, "the initial models", integer=True, min=1, max=100_000, remedy="initial")
-    number(elite, "the elite models", integer=True, min=1, max=initial, remedy="elite")
-    number(iterations, "the iterations", integer=True, min=0, max=1_000_000, remedy="iterations")
+    _check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     start = time.perf_counter()
     model, report = train_swivel_gp(
@@ -91,6 +89,8 @@ def tune_discomfort_weights(
     iterations: int = 500,
 ) -> dict:
     """Tune the discomfort-index weights (T3.2, left column) and save them."""
+    number(points, "the training targets", integer=True, min=1, max=100_000, remedy="gp_points")
+    _check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     h, psi = sets["train"]
     if len(h) < points:
@@ -235,3 +235,11 @@ def _arm_joints(box: JointLimits) -> JointLimits:
 def _listed(values: np.ndarray) -> list:
     """``values`` as nested lists with None for NaN (JSON has no NaN)."""
     return np.where(np.isfinite(values), values, None).tolist()
+
+
+def _check_search(initial: int, elite: int, iterations: int) -> None:
+    """Refuse a multistart search (initial models, the elite refined, their iterations) that is
+    not whole numbers within its bounds."""
+    number(initial, "the initial models", integer=True, min=1, max=100_000, remedy="initial")
+    number(elite, "the elite models", integer=True, min=1, max=initial, remedy="elite")
+    number(iterations, "the iterations", integer=True, min=0, max=1_000_000, remedy="iterations")
