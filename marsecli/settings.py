@@ -79,7 +79,7 @@ def number(
     limits = [f"> {show(above)}"] if above is not None else []
     limits += [f">= {show(min)}"] if min is not None and above is None else []
     limits += [f"<= {show(max)}"] if max is not None else []
-    valid = f" (valid: {' and '.join(limits)})" if limits else ""
+    valid = f"; valid: {' and '.join(limits)}" if limits else ""
 
     def refuse(problem: str) -> InputError:
         return InputError(f"{name} must be {problem}{valid}", remedy=remedy)

@@ -78,8 +78,7 @@ def test_an_empty_gp_is_refused(tmp_path, kinect):
     _, swivel = kinect
     line = _error(["train-gp", swivel, "--points", "0", "--out", tmp_path / "g.h5"], tmp_path)
     assert (
-        "points must be at least 2, not 0 (valid: >= 2 and <= 100000); give another --points"
-        in line
+        "points must be at least 2, not 0; valid: >= 2 and <= 100000; give another --points" in line
     )
 
 

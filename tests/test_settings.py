@@ -76,7 +76,7 @@ def test_number_checks_one_value():
     with pytest.raises(InputError, match="--noise must be a finite number, not nan"):
         number(float("nan"), "--noise", min=0)
     with pytest.raises(
-        InputError, match=r"^the noise must be at least 0, not -1 \(valid: >= 0\)$"
+        InputError, match=r"^the noise must be at least 0, not -1; valid: >= 0$"
     ) as refused:
         number(-1, "the noise", min=0, remedy="noise")
     assert refused.value.remedy == "noise"

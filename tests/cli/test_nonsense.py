@@ -50,9 +50,9 @@ def _config(tmp_path: Path, old: str, new: str) -> Path:
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        ("alpha = nan", "alpha must be a finite number, not nan (valid: > 0 and <= 1e+12)"),
+        ("alpha = nan", "alpha must be a finite number, not nan; valid: > 0 and <= 1e+12"),
         ("alpha = inf", "alpha must be a finite number, not inf"),
-        ("alpha = -1", "alpha must be greater than 0, not -1 (valid: > 0 and <= 1e+12)"),
+        ("alpha = -1", "alpha must be greater than 0, not -1; valid: > 0 and <= 1e+12"),
         ("eta = -3", "eta must be greater than 0, not -3"),
         ("input_reserve = [nan, 1, 1, 1, 1, 1, 1]", "input_reserve[0] must be a finite number"),
     ],
@@ -170,7 +170,7 @@ def test_ingest_refuses_nonsense(recordings, tmp_path, args, message):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("rate = 1e308", "rate (frames/s) must be at most 10000, not 1e+308 (valid: >= 1 and"),
+        ("rate = 1e308", "rate (frames/s) must be at most 10000, not 1e+308; valid: >= 1 and"),
         ("rate = inf", "rate (frames/s) must be a finite number"),
         ("rate = 0.001", "rate (frames/s) must be at least 1"),
         ("rate = true", "rate (frames/s) must be a number, not True"),
