@@ -58,6 +58,7 @@ REMEDIES: dict[str, str] = {
     "scale": "give another --scale",
     "seed": "give another --seed",
     "std_max": "give another --std-max",
+    "state_threshold_value": "give another --state-threshold",
     "swivel_rate_value": "give another --swivel-rate",
     "timeout": "give another --timeout",
     "stall": "give another --stall",

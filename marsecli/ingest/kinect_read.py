@@ -34,8 +34,9 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import KinectLayout
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.ingest.kinect_states import states_from_numbers, states_from_text
-from marsecli.ingest.timebase import FRAME_RATES, Clock, frame_times, parse_datetimes
+from marsecli.ingest.timebase import FRAME_RATES, Clock, check_rate, frame_times, parse_datetimes
 from marsecli.io.csvtable import CsvTable, is_number, read_csv
+from marsecli.settings import number
 
 __all__ = ["KINECT_LAYOUTS", "KinectFrames", "ReadOptions", "read_kinect", "recognise"]
 
@@ -78,6 +79,13 @@ class ReadOptions:
     body: str | None = None
     state_threshold: float | None = None
     layout: KinectLayout | None = None
+
+    def __post_init__(self) -> None:
+        if self.rate is not None:
+            check_rate(self.rate)
+        if self.state_threshold is not None:
+            number(self.state_threshold, "the state threshold", above=0.0, max=1.0,
+                   remedy="state_threshold_value")  # fmt: skip
 
 
 @dataclass

@@ -160,6 +160,8 @@ def recordings(tmp_path_factory):
         (["kinect", "{r}/k.csv", "{r}/k-link.csv"], "k-link.csv: the recording is given twice (as"),
         (["kinect", "{r}/k.csv", "--rate", "1e308"], "rate (frames/s) must be at most 10000"),
         (["kinect", "{r}/k.csv", "--rate", "nan"], "rate (frames/s) must be a finite number"),
+        (["kinect", "{r}/k.csv", "--state-threshold", "nan"], "state threshold must be a finite"),
+        (["kinect", "{r}/k.csv", "--state-threshold", "2"], "state threshold must be at most 1"),
     ],
 )
 def test_ingest_refuses_nonsense(recordings, tmp_path, args, message):
