@@ -12,6 +12,7 @@ from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
 from marsecli.io.contracts import DISTURBANCE, TRIAL
+from marsecli.io.distinct import distinct_inputs
 from marsecli.robot.arm import N_JOINTS, Arm
 
 __all__ = ["arm_fingerprint", "load_disturbance", "train"]
@@ -54,6 +55,7 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
         raise InputError("give at least one trial file")
     if points < 2:
         raise InputError("the disturbance model needs at least 2 inducing points")
+    distinct_inputs(trials, "trial")
     parts = [_trial_data(Path(p)) for p in trials]
     periods = {round(dt, 12) for _, dt, _ in parts}
     if len(periods) != 1:
