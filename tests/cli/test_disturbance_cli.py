@@ -106,3 +106,11 @@ def test_refusals(chain, tmp_path):
             h5.attrs["attrs"] = json.dumps(attrs)
         assert_one_line_error(marse(*learned, "--disturbance", other), message)
     assert not out.exists()
+
+
+def test_a_trial_given_twice_is_refused(chain, tmp_path):
+    """Issue 31: its data would be learned twice."""
+    out = tmp_path / "model.h5"
+    twice = marse("train-disturbance", chain["t1"], chain["t1"], "--out", out)
+    assert_one_line_error(twice, "t1.h5: the trial is given twice; give each once")
+    assert not out.exists()

@@ -292,10 +292,3 @@ def test_tune_discomfort_refuses_negative_points(recordings, tmp_path):
     )
     assert "training targets must be at least 1, not -1" in line
 
-
-def test_train_disturbance_refuses_a_trial_given_twice(tmp_path):
-    trial = tmp_path / "t.h5"
-    args = ["simulate", "--controller", "smc", "--trajectory", "rest", "--duration", "0.2"]
-    assert run([*args, "--out", str(trial)]) == 0
-    line = refused(["train-disturbance", trial, trial, "--out", tmp_path / "out.h5"], tmp_path)
-    assert "t.h5: the trial is given twice; give each once" in line
