@@ -27,8 +27,8 @@ from marsecli.io.outputs import atomic_dir
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
-from marsecli.stages.trial_request import TrialRequest
-from marsecli.stages.trials import simulate
+from marsecli.stages.trial_request import TrialRequest, check_duration
+from marsecli.stages.trials import exercise_seconds, simulate
 from marsecli.tasks import run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
@@ -109,8 +109,11 @@ def campaign(
                 f"scenario '{scenarios[k]}' is given twice (as scenario {first + 1} and "
                 f"{k + 1}); give each scenario once"
             )
-        if duration is not None:  # each cell checks against its exercise's length as it runs
-            check_within(schedule, duration)
+    check_duration(duration)
+    for trajectory in trajectories:  # a fault after the exercise's end would inject nothing
+        seconds = exercise_seconds(arm, trajectory, config, duration)
+        for schedule in schedules:
+            check_within(schedule, seconds)
     out = Path(out)
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:

@@ -19,7 +19,7 @@ from marsecli.sim.build import TrialSettings
 from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import default_limits
 
-__all__ = ["CONFIG_SECTIONS", "read_config", "trial_settings"]
+__all__ = ["CONFIG_SECTIONS", "read_config", "trial_limits", "trial_settings"]
 
 #: The sections a trial's config may have (each is checked key by key where it is read).
 CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
@@ -96,7 +96,13 @@ def trial_settings(
         control_section = {**control_section, "discretisation": discretisation}
     control = build_settings(ControlSettings, control_section, "[control]")
     plant = _plant_settings(cfg.get("plant", {}), subject_given, seed)
-    limits = cfg.get("trial", {}).get("limits", default_limits(trajectory))
+    limits = trial_limits(cfg, trajectory)
     safety = _safety(cfg.get("safety", {}), plant) if supervised else None
     fixed_time, w, w0 = _fixed_time(cfg.get("fxt"))
     return TrialSettings(plant, control, ism, fixed_time, safety, limits), w, w0
+
+
+def trial_limits(cfg: dict, trajectory: str) -> str:
+    """The joint limits a trial of ``trajectory`` keeps: the config's ``[trial] limits``, else
+    the trajectory's own (:func:`~marsecli.sim.references.default_limits`)."""
+    return cfg.get("trial", {}).get("limits", default_limits(trajectory))

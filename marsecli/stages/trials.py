@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.control.base import Reference
 from marsecli.control.compensation import compensation
 from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
@@ -28,11 +29,11 @@ from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
-from marsecli.stages.trial_config import read_config, trial_settings
+from marsecli.stages.trial_config import read_config, trial_limits, trial_settings
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
-__all__ = ["SERIES_UNITS", "simulate", "simulated_metrics"]
+__all__ = ["SERIES_UNITS", "exercise_seconds", "simulate", "simulated_metrics"]
 
 #: A trial's time series and their units (every trial artifact holds them).
 SERIES_UNITS = {
@@ -162,9 +163,8 @@ def _simulated(arm: Arm, request: TrialRequest) -> _Simulated:
         arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
     )
     mirror = reference if isinstance(reference, MirrorReference) else None
-    if request.duration is not None:  # a shortened trial: the exercise's first seconds
-        reference = reference.head(round(request.duration / reference.dt) + 1)
-    check_within(request.faults, (len(reference.q) - 1) * reference.dt)
+    reference = _shortened(reference, request.duration)
+    check_within(request.faults, _seconds(reference))
     problem = learned = None
     learned_from: list[str] = []
     if spec.uses_mpc:
@@ -187,6 +187,26 @@ def _simulated(arm: Arm, request: TrialRequest) -> _Simulated:
     )
     log, events = run(trial)
     return _Simulated(trial, log, events, cfg_text, session, mirror, problem, learned_from, w, w0)
+
+
+def _shortened(reference: Reference, duration: float | None) -> Reference:
+    """A shortened trial's reference: the exercise's first ``duration`` seconds (all of it for
+    None)."""
+    return reference if duration is None else reference.head(round(duration / reference.dt) + 1)
+
+
+def _seconds(reference: Reference) -> float:
+    return (len(reference.q) - 1) * reference.dt
+
+
+def exercise_seconds(
+    arm: Arm, trajectory: str, config: Path | None, duration: float | None
+) -> float:
+    """How long a trial of ``trajectory`` with ``config`` lasts (its first ``duration`` s), known
+    without running it: what a campaign checks its faults against before any cell runs."""
+    cfg, _ = read_config(config)
+    reference = make_reference(arm, trajectory, limits=trial_limits(cfg, trajectory))
+    return _seconds(_shortened(reference, duration))
 
 
 def simulated_metrics(arm: Arm, request: TrialRequest) -> dict:

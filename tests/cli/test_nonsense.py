@@ -108,12 +108,18 @@ def test_simulate_refuses_nonsense_options(tmp_path, option, message):
     [
         (["spasm:4:1:0.3:12", "spasm:4:1:0.3:12"], "is given twice (as scenario 1 and 2)"),
         (["spasm:4:1:0.3:12,spike:2:1:0:0.5", "spike:2:1:0:0.5,spasm:4:1:0.3:12"], "twice"),
-        (["spasm:4:5:0.3:12"], "starts after the trial's end: the trial lasts 3 s"),
+        (
+            ["spasm:4:5:0.3:12", "--duration", "3"],
+            "starts after the trial's end: the trial lasts 3",
+        ),
+        (["spike:2:9:0:0.5"], "starts after the trial's end: the trial lasts 7 s"),
     ],
 )
 def test_a_campaign_refuses_repeated_and_late_faults(tmp_path, scenarios, message):
-    args = ["faults", *scenarios, "--controllers", "smc", "--trajectories", "elbow-flexion"]
-    assert message in refused([*args, "--duration", "3", "--out", tmp_path / "out"], tmp_path)
+    """Before any cell runs: pick-and-place lasts 7 s, elbow-flexion 10 s."""
+    exercises = ["--trajectories", "elbow-flexion,pick-and-place"]
+    args = ["faults", *scenarios, "--controllers", "smc,smc-erl", *exercises]
+    assert message in refused([*args, "--out", tmp_path / "out"], tmp_path)
 
 
 def test_a_campaign_of_an_empty_scenario_is_refused(arm, tmp_path):
@@ -291,4 +297,3 @@ def test_tune_discomfort_refuses_negative_points(recordings, tmp_path):
         ["tune-discomfort", swivel, "--points", "-1", "--out", tmp_path / "out.h5"], tmp_path
     )
     assert "training targets must be at least 1, not -1" in line
-
