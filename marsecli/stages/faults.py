@@ -99,6 +99,10 @@ def campaign(
     (:func:`~marsecli.tasks.run_tasks`: here, or on a Dask cluster)."""
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
+    for name, given in (("controller", controllers), ("exercise", trajectories)):
+        repeated = [v for k, v in enumerate(given) if v in given[:k]]
+        if repeated:
+            raise InputError(f"the {name} {repeated[0]} is given twice; give each once")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
     for k, schedule in enumerate(schedules):
         if not schedule:

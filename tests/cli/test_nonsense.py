@@ -113,12 +113,14 @@ def test_simulate_refuses_nonsense_options(tmp_path, option, message):
             "starts after the trial's end: the trial lasts 3",
         ),
         (["spike:2:9:0:0.5"], "starts after the trial's end: the trial lasts 7 s"),
+        (["--controllers", "smc,smc"], "the controller smc is given twice; give each once"),
+        (["--trajectories", "rest,rest"], "the exercise rest is given twice; give each once"),
     ],
 )
 def test_a_campaign_refuses_repeated_and_late_faults(tmp_path, scenarios, message):
     """Before any cell runs: pick-and-place lasts 7 s, elbow-flexion 10 s."""
     exercises = ["--trajectories", "elbow-flexion,pick-and-place"]
-    args = ["faults", *scenarios, "--controllers", "smc,smc-erl", *exercises]
+    args = ["faults", "--controllers", "smc,smc-erl", *exercises, *scenarios]
     assert message in refused([*args, "--out", tmp_path / "out"], tmp_path)
 
 
