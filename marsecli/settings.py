@@ -26,12 +26,16 @@ from typing import Any
 
 from marsecli.errors import InputError
 
-__all__ = ["bounded", "build_settings", "check_sections", "did_you_mean", "number"]
+__all__ = ["MAX_SEED", "bounded", "build_settings", "check_sections", "did_you_mean", "number"]
+
+#: The largest random seed anywhere (a config's, an option's, a sweep's): 32 bits.
+MAX_SEED = 2**32 - 1
 
 
-def bounded(default: Any, *, min: float | None = None, max: float | None = None,
-            above: float | None = None) -> Any:  # fmt: skip
-    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`)."""
+def bounded(default: Any = dataclasses.MISSING, *, min: float | None = None,
+            max: float | None = None, above: float | None = None) -> Any:  # fmt: skip
+    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`); without
+    ``default`` a required one."""
     metadata = {k: v for k, v in (("min", min), ("max", max), ("above", above)) if v is not None}
     if isinstance(default, list | dict | set):
         raise TypeError("mutable defaults are not settings")
@@ -69,8 +73,16 @@ def number(
     ``integer``) within the bounds; else one clear refusal, whose ``remedy`` key says what
     fixes it (:class:`~marsecli.errors.MarseError`: the command line names its option)."""
 
+    def show(x: float) -> str:  # a whole int exactly (a seed), else as %g
+        return str(x) if isinstance(x, int) and not isinstance(x, bool) else f"{x:g}"
+
+    limits = [f"> {show(above)}"] if above is not None else []
+    limits += [f">= {show(min)}"] if min is not None and above is None else []
+    limits += [f"<= {show(max)}"] if max is not None else []
+    valid = f"; valid: {' and '.join(limits)}" if limits else ""
+
     def refuse(problem: str) -> InputError:
-        return InputError(f"{name} must be {problem}", remedy=remedy)
+        return InputError(f"{name} must be {problem}{valid}", remedy=remedy)
 
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise refuse(f"a number, not {value!r}")
@@ -79,11 +91,11 @@ def number(
     if integer and value != int(value):
         raise refuse(f"a whole number, not {value}")
     if min is not None and value < min:
-        raise refuse(f"at least {min:g}, not {value:g}")
+        raise refuse(f"at least {show(min)}, not {show(value)}")
     if max is not None and value > max:
-        raise refuse(f"at most {max:g}, not {value:g}")
+        raise refuse(f"at most {show(max)}, not {show(value)}")
     if above is not None and value <= above:
-        raise refuse(f"greater than {above:g}, not {value:g}")
+        raise refuse(f"greater than {show(above)}, not {show(value)}")
     return int(value) if integer else float(value)
 
 

@@ -26,10 +26,10 @@ from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import atomic_dir
 from marsecli.io.textout import write_text
 from marsecli.robot.arm import Arm
-from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
+from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
-from marsecli.stages.trial_request import TrialRequest
-from marsecli.stages.trials import simulate
+from marsecli.stages.trial_request import TrialRequest, check_duration
+from marsecli.stages.trials import exercise_seconds, simulate
 from marsecli.tasks import run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
@@ -100,7 +100,25 @@ def campaign(
     (:func:`~marsecli.tasks.run_tasks`: here, or on a Dask cluster)."""
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
+    for name, given in (("controller", controllers), ("exercise", trajectories)):
+        repeated = [v for k, v in enumerate(given) if v in given[:k]]
+        if repeated:
+            raise InputError(f"the {name} {repeated[0]} is given twice; give each once")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
+    for k, schedule in enumerate(schedules):
+        if not schedule:
+            raise InputError(f"scenario {k + 1} is empty: the fault-free baseline runs anyway")
+        first = [set(s) for s in schedules].index(set(schedule))
+        if first < k:
+            raise InputError(
+                f"scenario '{scenarios[k]}' is given twice (as scenario {first + 1} and "
+                f"{k + 1}); give each scenario once"
+            )
+    check_duration(duration)
+    for trajectory in trajectories:  # a fault after the exercise's end would inject nothing
+        seconds = exercise_seconds(arm, trajectory, config, duration)
+        for schedule in schedules:
+            check_within(schedule, seconds)
     out = Path(out)
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:
