@@ -79,7 +79,9 @@ data/processed/infinity_fk.csv: data/processed/infinity_joints.h5 ## FK of it (r
 	$(MARSE) fk $< --out $@
 
 # ---- recordings (synthetic stand-ins for the thesis's data; see README) ---------------------
-SYNTH_SRC   := $(wildcard marsecli/synth/*.py marsecli/human/*.py) $(STAMP)
+# A recording is made only when it is missing (its prerequisites are order-only): a real one put
+# in its place is used, whatever its modification time, and never replaced. `marse synth` itself
+# refuses to replace a file it cannot prove it wrote. Remove a synthetic one to make it again.
 INGEST_SRC  := $(wildcard marsecli/ingest/*.py marsecli/io/*.py marsecli/robot/*.py) $(STAMP)
 SUBJECTS    := subject-1 subject-2 subject-3
 MOTIONS     := pick-and-place diagonal-reaching elbow-flexion
@@ -88,18 +90,18 @@ MOTION_RAW  := $(foreach m,$(MOTIONS),data/raw/kinect/subject-1_$(m).csv)
 MOTION_SETS := $(foreach m,$(MOTIONS),data/processed/motions/$(m).h5)
 seed_of = $(if $(findstring subject-1,$1),1,$(if $(findstring subject-2,$1),2,3))
 
-data/raw/kinect/%_reaching.csv: $(STAMP) $(SYNTH_SRC)
+data/raw/kinect/%_reaching.csv: | $(STAMP)
 	$(MARSE) synth kinect --subject $* --motion reaching --duration $(REACH_S) --seed $(call seed_of,$*) --out $@
 
 # A static pattern: only the test motions (make would otherwise prefer this rule, whose stem is
 # shorter, for subject-1's reaching session too).
-$(MOTION_RAW): data/raw/kinect/subject-1_%.csv: $(STAMP) $(SYNTH_SRC)
+$(MOTION_RAW): data/raw/kinect/subject-1_%.csv: | $(STAMP)
 	$(MARSE) synth kinect --subject subject-1 --motion $* --seed 11 --out $@
 
-data/raw/myo/emg-training/labels.csv: $(STAMP) $(SYNTH_SRC) ## Synthetic Myo session for the EMG classifier
+data/raw/myo/emg-training/labels.csv: | $(STAMP) ## Synthetic Myo session for the EMG classifier
 	$(MARSE) synth myo --subject subject-ch45 --script emg-training --repetitions $(REPS) --seed 5 --out $(@D)
 
-data/raw/myo/mirror/labels.csv: $(STAMP) $(SYNTH_SRC) ## Synthetic 20 s mirror-therapy Myo session (ch. 5)
+data/raw/myo/mirror/labels.csv: | $(STAMP) ## Synthetic 20 s mirror-therapy Myo session (ch. 5)
 	$(MARSE) synth myo --subject subject-ch45 --script mirror --seed 6 --out $(@D)
 
 data/processed/swivel.h5: $(KINECT_RAW) $(INGEST_SRC) ## Swivel training set: 3 subjects, split 333/300/rest (3.38)

@@ -91,3 +91,19 @@ def test_every_recording_has_its_own_rule(tree):
     reaching, motion = commands
     assert "--motion reaching" in reaching and "--duration 60 --seed 1" in reaching
     assert "--motion elbow-flexion" in motion and "--seed 11" in motion
+
+
+def test_a_real_recording_with_an_older_time_is_never_planned_over(tree):
+    """A real CSV put where a synthetic one goes, with the old modification time `cp -p` or
+    `tar -x` leave, is used as it is: make plans no `synth` over it (issue 31, finding 8)."""
+    folder, _ = tree
+    real = folder / "data/raw/kinect/subject-1_reaching.csv"
+    real.write_text("a real recording\n")
+    os.utime(real, (1_000_000, 1_000_000))  # 1970: older than every source and the stamp
+    session = folder / "data/raw/myo/mirror/labels.csv"
+    session.write_text("a real session\n")
+    os.utime(session, (1_000_000, 1_000_000))
+    planned = _make(tree, "-n", "data/processed/swivel.h5", "data/processed/mirror.h5")
+    assert not any("synth" in line and "subject-1_reaching" in line for line in planned)
+    assert not any("synth myo" in line and "mirror" in line for line in planned)
+    assert any("synth kinect --subject subject-2" in line for line in planned)  # still missing

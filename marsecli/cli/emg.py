@@ -15,6 +15,7 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.io.contracts import EMG, EMG_MODEL
+from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import EmgResult, write_json
 from marsecli.report.tables import emg_table
 
@@ -33,6 +34,7 @@ def train_emg(
     feature pairs; prints T5.2 beside the thesis."""
     from marsecli.stages.emg import train as run
 
+    claim_outputs([out, summary], inputs=[windows])
     result = run(windows, out, seed=seed, iterations=iterations)
     if summary is not None:
         write_json(summary, result)

@@ -17,6 +17,7 @@ from marsecli.cli.app import (
 from marsecli.control.registry import ControllerSpec
 from marsecli.io.contracts import TRIAL
 from marsecli.io.jsontext import dumps
+from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import Evaluation, write_json
 from marsecli.report.tables import evaluation_tables
 from marsecli.robot.arm import N_JOINTS, load_arm
@@ -36,6 +37,7 @@ def evaluate(
     tables the trials cover (T3.8, T3.9, T4.4, Fig. 4.10, T5.4, T5.5)."""
     from marsecli.stages.evaluate import evaluate as run
 
+    claim_outputs([out], inputs=[*trials, robot])
     result = run(load_arm(robot), trials)
     if out is not None:
         write_json(out, result)

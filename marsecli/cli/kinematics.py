@@ -16,6 +16,7 @@ from marsecli.cli.app import (
     trajectory_app,
 )
 from marsecli.io.jsontext import dumps
+from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import write_json
 from marsecli.robot.arm import load_arm
 from marsecli.stages import kinematics as kin_stage
@@ -64,6 +65,7 @@ def ik(
 ) -> None:
     """Human-like inverse kinematics (3.17)-(3.30): task-space targets to joint angles, each
     swivel angle projected onto the feasible set of its target; status per target."""
+    claim_outputs([out, summary_out], inputs=[targets, robot])
     summary = kin_stage.inverse(
         load_arm(robot), targets, out, swivel, limits, std_max, on_infeasible, swivel_rate
     )

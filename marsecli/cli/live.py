@@ -10,6 +10,7 @@ import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
 from marsecli.io.contracts import LIVE
+from marsecli.io.outputs import claim_outputs
 
 live_app = typer.Typer(
     help="Run the therapy loop live from Lab Streaming Layer streams (this machine only).",
@@ -116,6 +117,7 @@ def live_mirror(
     marse-reference and marse-state."""
     from marsecli.live.session import live_mirror as run
 
+    claim_outputs([out], folders=[record], inputs=[emg, robot])
     common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
     source = {"emg": emg, "emg_suffix": emg_suffix, "orientation_suffix": orientation_suffix}
     common.run(run, _names(myo_upper, myo_fore), order=_order(quaternion_order), **source)
@@ -142,6 +144,7 @@ def live_kinect(
     reference and state published as LSL streams marse-reference and marse-state."""
     from marsecli.live.session import live_kinect as run
 
+    claim_outputs([out, record], inputs=[gp, robot])
     common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
     common.run(run, stream, gp=gp, side=arm, channels=channels)
 

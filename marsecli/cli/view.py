@@ -8,6 +8,7 @@ import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
 from marsecli.io.contracts import TRIAL
+from marsecli.io.outputs import commit_outputs
 from marsecli.robot.arm import load_arm
 
 
@@ -48,5 +49,6 @@ def view(
         target = trial.with_suffix(".html") if out is None else out
         echo_result(write_page(page, target), as_json)
     if serve:
+        commit_outputs()  # the page is there while it is served
         serve_page(page, port, lambda url: typer.echo(f"serving {url} (Ctrl-C stops)"))
         typer.echo("stopped serving")

@@ -9,7 +9,6 @@ destination, renamed over it only once complete, so a failed run leaves no parti
 never damages an earlier one.
 """
 
-import hashlib
 import json
 import re
 from collections.abc import Mapping, Sequence
@@ -25,6 +24,7 @@ from numpy.typing import NDArray
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.inputs import open_hdf5
+from marsecli.io.manifest import file_sha256
 from marsecli.io.outputs import atomic_dir, atomic_path, current_arm
 
 __all__ = [
@@ -78,15 +78,6 @@ def _parse_schema(schema: str) -> tuple[str, int]:
     if not match:
         raise SchemaError(f"malformed schema name '{schema}'; expected 'marse.<kind>/<version>'")
     return match.group(1), int(match.group(2))
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 hex digest of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def input_records(paths: Sequence[Path]) -> list[dict[str, str]]:

@@ -2,19 +2,25 @@
 
 Its promises, each kept here and nowhere else:
 
-1. **An output is never an input.** Readers note the files they read (:func:`note_input`); an
-   output that is one of them, by resolved path or by inode, is refused before anything is
-   written.
+1. **An output is never an input, nor another output.** Readers note the files they read
+   (:func:`note_input`); a command declares at its start the outputs it writes and the inputs
+   it knows (:func:`claim_outputs`). An output that is an input, or holds one (a folder), or
+   that is another output of the command or lies inside it, by resolved path or by inode, is
+   refused before any work, and again before anything is written.
 2. **Nothing marse did not write is deleted or replaced.** A file is written beside its target
    and renamed over it only when complete. A folder output is built beside its target and
-   swapped in; an existing folder is replaced only if it is empty or marse wrote it (it holds
-   marse's manifest, :data:`MANIFEST`, written last), else the command is refused.
-3. **Non-regular targets are never replaced.** A device, FIFO or socket at the output path is
-   refused; a symbolic link is written through (its target file is replaced, the link stays).
-4. **Several files are one unit** (:func:`atomic_files`): all are written to temporary names,
-   then a journal naming them is written and the renames done under blocked signals; a run that
-   dies in between leaves the journal, and the next write to any of the files completes the
-   unit first. Temporary files of dead runs beside an output are removed by the next run.
+   swapped in; an existing folder is replaced only if it is empty or its manifest
+   (:mod:`marsecli.io.manifest`) lists exactly what it holds, file names and content hashes,
+   else the command is refused, naming what marse did not write. A synthetic generator
+   replaces a file only if it can prove it wrote it (:func:`require_own`).
+3. **Nothing is written outside the paths given.** A device, FIFO or socket at the output path
+   is refused; a symbolic link is written through (its target file is replaced, the link
+   stays), but no folder is made for a link's target, and a link loop is refused.
+4. **A command's outputs are one unit.** In a command (:func:`command_scope`) each write is
+   completed under a temporary name and held; when the command ends without an error or a
+   signal, all are committed together (:mod:`marsecli.io.units`), else none is. Writes that
+   must land at once say so (``now=True``: a sweep's resume journal), as do writes outside a
+   command and inside a folder being built.
 5. **Modes**: a new file gets ``0666 & ~umask`` (folders ``0777 & ~umask``); a replaced file
    keeps its mode.
 6. **Errors name the user's path**, never a temporary one (:class:`OutputError`).
@@ -25,18 +31,39 @@ Its promises, each kept here and nowhere else:
 
 import contextlib
 import errno
-import fcntl
-import json
 import os
-import secrets
-import shutil
 import signal
 import stat
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from marsecli.errors import MarseError
+from marsecli.io.manifest import MANIFEST, file_sha256, write_manifest
+from marsecli.io.targets import (
+    Key,
+    OutputError,
+    check_distinct,
+    check_folder,
+    check_folder_place,
+    check_not_input,
+    file_target,
+    folder_target,
+    in_temp,
+    inode,
+    make_parents,
+)
+from marsecli.io.units import (
+    Rename,
+    clean,
+    commit,
+    is_own_temp,
+    remove,
+    shown_of,
+    sync,
+    temp_name,
+    umask,
+)
 
 __all__ = [
     "MANIFEST",
@@ -45,22 +72,20 @@ __all__ = [
     "atomic_dir",
     "atomic_files",
     "atomic_path",
+    "claim_outputs",
     "command_scope",
+    "commit_outputs",
     "current_arm",
+    "discard",
     "install_signal_handlers",
     "note_input",
+    "reading_outputs",
+    "require_own",
     "sync",
     "use_arm",
 ]
 
-#: The file marking a folder as marse's own output (JSON: what wrote it, and its files).
-MANIFEST = ".marse-manifest.json"
-_TAG = "marse"
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
-class OutputError(MarseError):
-    """An output that cannot be written where the user asked, said with the user's path."""
 
 
 class Stopped(BaseException):
@@ -71,163 +96,96 @@ class Stopped(BaseException):
         self.code = 128 + signum
 
 
-_inputs: list[tuple[Path, tuple[int, int]]] | None = None
-_arm: list[dict[str, str]] = []
+@dataclass
+class _Command:
+    """One running command: the inputs it read, the arm it works for, and its outputs written
+    so far and held until it ends (module docstring, 4)."""
+
+    arm: list[dict[str, str]]
+    inputs: list[Key] = field(default_factory=list)
+    renames: list[Rename] = field(default_factory=list)
+    discard: list[Path] = field(default_factory=list)
+    checking: bool = False
+
+
+_command: _Command | None = None
 _stop: list[int] = []
 
 
 @contextlib.contextmanager
 def command_scope() -> Iterator[None]:
-    """One command's life: the inputs it notes, the outputs checked against them, and the arm
-    it works for (:func:`use_arm`)."""
-    global _inputs
-    previous, _inputs = _inputs, []
-    depth = len(_arm)
+    """One command's life: the inputs it notes, the outputs checked against them, the arm it
+    works for (:func:`use_arm`), and its outputs, committed together when it ends without an
+    error or a signal (module docstring, 4); otherwise none is, and their temporaries go."""
+    global _command
+    previous = _command
+    scope = _command = _Command(arm=list(previous.arm) if previous else [])
     try:
         yield
+        commit_outputs()
     finally:
-        _inputs = previous
-        del _arm[depth:]
+        _command = previous
+        for rename in scope.renames:
+            remove(rename.temp)
+
+
+def commit_outputs() -> None:
+    """Commit the outputs the running command holds now, as one unit (at its end, or before it
+    serves a page until stopped); a signal received meanwhile refuses them."""
+    if _command is None or not (_command.renames or _command.discard):
+        return
+    _raise_if_stopped()
+    renames, _command.renames = _command.renames, []
+    discards, _command.discard = _command.discard, []
+    _commit(renames, discards)
 
 
 def use_arm(name: str, fingerprint: str) -> None:
     """Record the arm the running command works for (no-op outside a command): artifacts it
     writes carry it, and artifacts it reads that were made for another arm are refused."""
-    if _inputs is not None:
-        _arm.append({"name": name, "fingerprint": fingerprint})
+    if _command is not None:
+        _command.arm.append({"name": name, "fingerprint": fingerprint})
 
 
 def current_arm() -> dict[str, str] | None:
     """The running command's arm (``name``, ``fingerprint``), or None."""
-    return _arm[-1] if _arm and _inputs is not None else None
+    return _command.arm[-1] if _command is not None and _command.arm else None
 
 
 def note_input(path: Path) -> None:
-    """Remember that the running command reads ``path`` (no-op outside a command)."""
-    if _inputs is None:
+    """Remember that the running command reads ``path`` (no-op outside a command, or inside
+    :func:`reading_outputs`)."""
+    if _command is None or _command.checking:
         return
-    with contextlib.suppress(OSError):
-        info = os.stat(path)
-        _inputs.append((Path(path).resolve(), (info.st_dev, info.st_ino)))
-
-
-def _check_not_input(path: Path, shown: Path) -> None:
-    if not _inputs:
-        return
-    resolved = path.resolve()
-    try:
-        info = os.stat(path)
-        inode = (info.st_dev, info.st_ino)
-    except OSError:
-        inode = None
-    for source, source_inode in _inputs:
-        if source == resolved or source_inode == inode:
-            raise OutputError(
-                f"{shown}: is also an input of this command ({source}); write the output elsewhere"
-            )
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _target(path: Path) -> Path:
-    """The regular file that ``path`` names (a symlink's target), or refuse a special file."""
-    real = path.resolve() if path.is_symlink() else path
-    try:
-        mode = os.stat(real).st_mode
-    except FileNotFoundError:
-        return real
-    if stat.S_ISDIR(mode):
-        raise OutputError(f"{path}: is a folder; give a file name")
-    if not stat.S_ISREG(mode):
-        raise OutputError(
-            f"{path}: is not a regular file (a device, FIFO or socket); marse writes only "
-            "regular files and never replaces another kind"
-        )
-    return real
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _is_own_temp(path: Path) -> bool:
-    """Whether ``path`` is a temporary file of this process's output layer."""
-    return (
-        path.name.startswith(".")
-        and f".{_TAG}-{os.getpid()}-" in path.name
-        and (path.name.endswith(".part"))
-    )
-
-
-def _temp_name(path: Path, kind: str) -> Path:
-    return path.with_name(f".{path.name}.{_TAG}-{os.getpid()}-{secrets.token_hex(4)}.{kind}")
-
-
-def _leftovers(path: Path, kind: str) -> list[Path]:
-    """Temporary files (or folders) of ``kind`` beside ``path`` whose run has ended."""
-    prefix = f".{path.name}.{_TAG}-"
-    found = []
-    with contextlib.suppress(FileNotFoundError):
-        for entry in path.parent.iterdir():
-            name = entry.name
-            if name.startswith(prefix) and name.endswith(f".{kind}"):
-                pid = name[len(prefix) :].split("-", 1)[0]
-                if pid.isdigit() and not _alive(int(pid)):
-                    found.append(entry)
-    return found
-
-
-def _clean(path: Path) -> None:
-    """Finish a unit a dead run left half renamed, then remove that run's temporary files."""
-    for journal in _leftovers(path, "unit"):
-        with contextlib.suppress(OSError, ValueError):
-            for tmp, final in json.loads(journal.read_text()):
-                if Path(tmp).exists():
-                    os.replace(tmp, final)
-        journal.unlink(missing_ok=True)
-    for old in _leftovers(path, "old"):
-        moved = old / path.name
-        if moved.exists() and not path.exists():
-            os.replace(moved, path)  # the swap died between its two renames: put it back
-        shutil.rmtree(old, ignore_errors=True)
-    for part in _leftovers(path, "part"):
-        if part.is_dir():
-            shutil.rmtree(part, ignore_errors=True)
-        else:
-            part.unlink(missing_ok=True)
+    node = inode(path)
+    if node is not None:
+        with contextlib.suppress(OSError, RuntimeError):
+            _command.inputs.append((Path(path).resolve(), node))
 
 
 @contextlib.contextmanager
-def _committing(folder: Path) -> Iterator[None]:
-    """The renames of one commit: SIGINT/SIGTERM held (delivered afterwards) and the folder
-    locked, so that two runs writing the same outputs cannot interleave their renames."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    fd = os.open(folder, os.O_RDONLY)
+def reading_outputs() -> Iterator[None]:
+    """Reads inside the block look at what the command is about to replace (whether marse
+    wrote it), not at its inputs: they are not noted."""
+    if _command is None:
+        yield
+        return
+    before, _command.checking = _command.checking, True
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
-        os.close(fd)
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        _command.checking = before
 
 
-def sync(path: Path) -> None:
-    """Flush a file's (or a folder's entries') data to the disk."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+def _inputs() -> list[Key]:
+    return _command.inputs if _command is not None else []
+
+
+def _check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
+    """Refuse ``outputs`` (target, the user's path, whether a folder) that are one path or file,
+    or one inside another, among themselves and with the outputs the command holds."""
+    held = [(r.target, r.shown, r.old is not None) for r in (_command.renames if _command else [])]
+    check_distinct([*held, *outputs])
 
 
 def _raise_if_stopped() -> None:
@@ -247,115 +205,173 @@ def _wrap(error: OSError, shown: Path) -> OutputError:
     return OutputError(f"{shown}: cannot write: {reason}")
 
 
+def _commit(renames: list[Rename], discards: list[Path]) -> None:
+    """Commit ``renames`` as one unit (:func:`~marsecli.io.units.commit`), each folder checked
+    again under the lock, then remove ``discards``."""
+    if not renames and not discards:
+        return
+
+    def check() -> None:
+        for rename in renames:
+            if rename.old is not None:
+                check_folder(rename.target, rename.shown)
+
+    try:
+        commit(renames, check, discards)
+    except OSError as exc:
+        raise _wrap(exc, shown_of(exc, renames) if renames else discards[0]) from None
+
+
+def _hold_or_commit(renames: list[Rename], shown: list[Path], now: bool) -> None:
+    """Hold ``renames`` until the command ends, or commit them now: with ``now``, outside a
+    command, and in a folder being built."""
+    if now or _command is None or any(in_temp(p) for p in shown):
+        _commit(renames, [])
+    else:
+        _command.renames.extend(renames)
+
+
+@contextlib.contextmanager
+def _saying(shown: Path) -> Iterator[None]:
+    """A system error in the block said in one line with the user's path."""
+    try:
+        yield
+    except OSError as exc:
+        raise _wrap(exc, shown) from None
+
+
 def _prepare(path: Path) -> tuple[Path, int]:
     """Check an output file, clean what dead runs left, and give the file to replace and the
     mode the new one gets."""
     path = Path(path)
-    target = _target(path)
-    _check_not_input(target, path)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _wrap(exc, path) from None
-    _clean(target)
-    try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
-    except FileNotFoundError:
-        mode = 0o666 & ~_umask()
-    return target, mode
+    with _saying(path):
+        target = file_target(path)
+        check_not_input(target, path, _inputs())
+        make_parents(target, path)
+        clean(target)
+        exists = os.path.lexists(target)
+        return target, stat.S_IMODE(os.stat(target).st_mode) if exists else 0o666 & ~umask()
 
 
 @contextlib.contextmanager
-def atomic_files(paths: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
-    """Yield a temporary path per output; on success all are renamed over their targets as one
-    unit (module docstring, 4); on failure or a signal none is, and the temporaries go."""
-    own = {key for key, p in paths.items() if _is_own_temp(Path(p))}
-    if own:  # a temporary of an enclosing unit of this run: written in place, renamed by it
-        yield {key: Path(p) for key, p in paths.items()}
-        return
-    prepared = {key: _prepare(Path(p)) for key, p in paths.items()}
-    temps = {key: _temp_name(target, "part") for key, (target, _) in prepared.items()}
+def atomic_files(paths: Mapping[str, Path], *, now: bool = False) -> Iterator[dict[str, Path]]:
+    """Yield a temporary path per output. When the block ends without an error or a signal they
+    become the outputs: with the command's other outputs when it ends, or at once with ``now``
+    (module docstring, 4); on failure or a signal none is, and the temporaries go."""
     shown = {key: Path(p) for key, p in paths.items()}
+    if any(is_own_temp(p) for p in shown.values()):  # a temporary of an enclosing unit
+        yield shown
+        return
+    prepared = {key: _prepare(p) for key, p in shown.items()}
+    if not now:
+        _check_distinct([(target, shown[key], False) for key, (target, _) in prepared.items()])
+    temps = {key: temp_name(target, "part") for key, (target, _) in prepared.items()}
+    renames = []
     try:
         yield temps
         _raise_if_stopped()
-        for key, (_, mode) in prepared.items():
+        for key, (target, mode) in prepared.items():
             if not temps[key].exists():
                 raise OutputError(f"{shown[key]}: nothing was written")
             os.chmod(temps[key], mode)
             sync(temps[key])  # on the disk before it is renamed over the old output
-        first = next(iter(prepared.values()))[0]
-        journal = _temp_name(first, "unit")
-        pairs = [[str(temps[k]), str(prepared[k][0])] for k in prepared]
-        with _committing(first.parent):
-            if len(pairs) > 1:
-                journal.write_text(json.dumps(pairs))
-            for tmp, final in pairs:
-                os.replace(tmp, final)
-            journal.unlink(missing_ok=True)
-            sync(first.parent)
+            renames.append(Rename(temps[key], target, shown[key]))
     except OSError as exc:
         key = next((k for k, t in temps.items() if exc.filename in (str(t), t)), None)
         raise _wrap(exc, shown[key] if key else next(iter(shown.values()))) from None
     finally:
-        for tmp in temps.values():
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+        if len(renames) < len(temps):
+            for tmp in temps.values():
+                remove(tmp)
+    _hold_or_commit(renames, list(shown.values()), now)
 
 
 @contextlib.contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; it replaces ``path`` only when the block ends
-    without an error or a signal (module docstring)."""
-    with atomic_files({"out": path}) as temps:
+def atomic_path(path: Path, *, now: bool = False) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; it replaces ``path`` only when the block (and the
+    command, unless ``now``) ends without an error or a signal (module docstring)."""
+    with atomic_files({"out": path}, now=now) as temps:
         yield temps["out"]
 
 
-def _check_folder(path: Path) -> None:
-    if path.is_symlink() or (path.exists() and not path.is_dir()):
-        raise OutputError(f"{path}: exists and is not a folder; give a folder name")
-    if path.is_dir() and any(path.iterdir()) and not (path / MANIFEST).is_file():
+def claim_outputs(
+    files: Iterable[Path | None] = (),
+    folders: Iterable[Path | None] = (),
+    inputs: Iterable[Path | None] = (),
+) -> None:
+    """Declare, at a command's start, the files and folders it writes and the inputs it knows
+    (None entries are left out; the inputs are noted, :func:`note_input`). Refused here, before
+    any work: two outputs at one path or file, an output inside a folder output, an output that
+    is an input or holds one, and one that marse may not replace (module docstring, 1-3)."""
+    for path in inputs:
+        if path is not None:
+            note_input(Path(path))
+    claimed = []
+    for path in (Path(p) for p in files if p is not None):
+        with _saying(path):
+            target = file_target(path)
+            check_not_input(target, path, _inputs())
+        claimed.append((target, path, False))
+    for path in (Path(p) for p in folders if p is not None):
+        with _saying(path):
+            target = folder_target(path)
+            check_folder_place(target, path, _inputs())
+            check_folder(target, path)
+        claimed.append((target, path, True))
+    _check_distinct(claimed)
+
+
+def require_own(path: Path, recorded: str | None) -> None:
+    """Refuse to replace the file ``path``, if there is one, unless its content is the one
+    marse recorded writing there (SHA-256 ``recorded``; None: no record)."""
+    path = Path(path)
+    with _saying(path):
+        target = file_target(path)
+        foreign = target.exists() and (recorded is None or file_sha256(target) != recorded)
+    if foreign:
         raise OutputError(
-            f"{path}: a folder that marse did not write (it has no {MANIFEST}); give a new or "
-            "empty folder, or move its content away"
+            f"{path}: marse did not write this file (or it changed since), so it is kept; move "
+            "it away or give another --out"
         )
+
+
+def discard(path: Path) -> None:
+    """Remove the file ``path`` once the command's outputs are committed (at once outside a
+    command): a file they make obsolete, such as a sweep's resume journal."""
+    if _command is None:
+        Path(path).unlink(missing_ok=True)
+    else:
+        _command.discard.append(Path(path))
 
 
 @contextlib.contextmanager
 def atomic_dir(path: Path) -> Iterator[Path]:
-    """Yield a new temporary folder beside ``path``; on success its manifest is written last and
-    it replaces ``path`` (which must be new, empty or marse's own); else it is removed."""
-    path = Path(path)
-    _check_not_input(path, path)
-    inside = [src for src, _ in _inputs or () if src.is_relative_to(path.resolve())]
-    if inside:
-        raise OutputError(f"{path}: holds an input of this command ({inside[0]}); write elsewhere")
+    """Yield a new temporary folder beside ``path``; when the block (and the command) ends
+    without an error or a signal, its manifest is written and it replaces ``path`` (which must
+    be new, empty or marse's own); else it is removed."""
+    shown = Path(path)
+    with _saying(shown):
+        target = folder_target(shown)
+        check_folder_place(target, shown, _inputs())
+        make_parents(target, shown)
+        clean(target)
+        check_folder(target, shown)
+    _check_distinct([(target, shown, True)])
+    tmp = temp_name(target, "part")
+    rename = None
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _wrap(exc, path) from None
-    _clean(path)
-    _check_folder(path)
-    tmp = _temp_name(path, "part")
-    try:
-        tmp.mkdir(mode=0o777 & ~_umask())
+        tmp.mkdir(mode=0o777 & ~umask())
         yield tmp
         _raise_if_stopped()
-        files = sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*") if p.is_file())
-        (tmp / MANIFEST).write_text(json.dumps({"written_by": "marse", "files": files}))
-        for name in files:
+        for name in write_manifest(tmp):
             sync(tmp / name)
-        old = _temp_name(path, "old")
-        with _committing(path.parent):
-            if path.exists():
-                old.mkdir()
-                os.replace(path, old / path.name)
-            os.replace(tmp, path)
-        shutil.rmtree(old, ignore_errors=True)
+        rename = Rename(tmp, target, shown, old=temp_name(target, "old"))
     except OSError as exc:
-        raise _wrap(exc, path) from None
+        raise _wrap(exc, shown) from None
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if rename is None:
+            remove(tmp)
+    _hold_or_commit([rename], [shown], now=False)
 
 
 def install_signal_handlers() -> None:

@@ -142,7 +142,7 @@ class SweepJournal:
         held = _lock(self.path, self.shown)  # a running sweep's journal is not replaced
         try:
             lines = [json.dumps(header)] + [json.dumps(plain_row(r)) for r in rows]
-            with atomic_path(self.path) as tmp:
+            with atomic_path(self.path, now=True) as tmp:  # appended to from now on
                 with open(tmp, "w") as stream:
                     stream.write("\n".join(lines) + "\n")
                     stream.flush()

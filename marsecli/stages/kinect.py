@@ -10,10 +10,11 @@ from marsecli.human.motion import generate_motion
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
-from marsecli.io.artifacts import Artifact, input_records, write_artifact
-from marsecli.io.contracts import KINECT
+from marsecli.io.artifacts import Artifact, file_sha256, input_records, write_artifact
+from marsecli.io.contracts import KINECT, KINECT_TRUTH
 from marsecli.io.inputs import read_toml
-from marsecli.io.outputs import atomic_files
+from marsecli.io.outputs import atomic_files, claim_outputs
+from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
@@ -34,7 +35,11 @@ def synth_kinect(
     layout: str = "kinect-wide",
     noise: float = 1.0,
 ) -> dict:
-    """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``."""
+    """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``, which
+    records the recording's hash; files there that marse did not write are refused first."""
+    truth = truth_path(out)
+    claim_outputs([out, truth])
+    check_own_recording(out, truth, KINECT_TRUTH.schema)
     number(duration, "the duration (s)", above=0.0, max=36_000.0, remedy="duration")
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
@@ -51,13 +56,11 @@ def synth_kinect(
         "generator": f"{KINECT_GENERATOR} {GENERATOR_VERSION}",
         "synthetic": "true",
     }
-    truth = truth_path(out)
     # The recording and its truth are one unit: both come from this run, or neither is written.
     with atomic_files({"recording": out, "truth": truth}) as tmp:
         lines = write_kinect(tmp["recording"], recording, meta, layout)
-        write_truth(
-            tmp["truth"], recording, person, {**meta, "layout": layout}, _config(meta), lines
-        )
+        attrs = {**meta, "layout": layout, RECORDING_SHA256: file_sha256(tmp["recording"])}
+        write_truth(tmp["truth"], recording, person, attrs, _config(meta), lines)
     return {"frames": len(recording.timestamp), "out": str(out), "truth": str(truth)}
 
 

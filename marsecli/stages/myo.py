@@ -11,6 +11,7 @@ from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
 from marsecli.io.contracts import EMG
+from marsecli.io.outputs import claim_outputs
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
@@ -33,7 +34,9 @@ def synth_myo(
     extra_imu: bool = True,
 ) -> dict:
     """Write synthetic Myo recordings in ``layout`` (:mod:`marsecli.synth.myo`) with their
-    ground truth; the generator, its version and the seed are in every file."""
+    ground truth; the generator, its version and the seed are in every file. A folder at
+    ``out`` that is not marse's own as it is now is refused first."""
+    claim_outputs(folders=[out])
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     meta = {

@@ -9,6 +9,7 @@ from pathlib import Path
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
 from marsecli.io.campaign import FaultCampaign
+from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import EmgResult, Evaluation, HikResult, SweepSummary, read_json
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
@@ -23,16 +24,17 @@ __all__ = ["build_report"]
 
 
 def _sweep(path: Path, folder: Path) -> Section:
-    summary = SweepSummary.from_json(summarise(path))
+    """The sweep's section, its box plot drawn into the report's folder (never beside the
+    table)."""
+    plot = folder / "sweep.png"
+    summary = SweepSummary.from_json(summarise(path, plot))
     blocks: list = [
         sweep_table(summary, path.name),
         f"Failed tasks: {len(summary.failures)}"
         + "".join(f"; {task}: {error}" for task, error in summary.failures[:20]),
     ]
     if summary.plot:
-        copy = folder / "sweep.png"
-        copy.write_bytes(Path(summary.plot).read_bytes())
-        blocks.append(Figure(copy, "Distribution of the mean RMS per controller over the sweep"))
+        blocks.append(Figure(plot, "Distribution of the mean RMS per controller over the sweep"))
     return Section("Sweep (simulated)", blocks)
 
 
@@ -72,6 +74,7 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     given = {k: Path(v) for k, v in results.items() if v is not None}
     if not given:
         raise InputError("give at least one result to report, e.g. --faults campaign.json")
+    claim_outputs(folders=[out], inputs=given.values())
     for path in given.values():
         if not path.exists():
             raise InputError(f"{path}: no such file")

@@ -32,12 +32,12 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.errors import MarseError
-from marsecli.io.outputs import atomic_path
+from marsecli.io.outputs import atomic_path, claim_outputs, discard, reading_outputs
 from marsecli.io.sweeptable import SweepJournal, journal_path, write_sweep
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.stages.sweep_grid import sweep_grid
-from marsecli.stages.sweep_journal import check_outputs, journal_header, resume
-from marsecli.stages.sweep_summary import summarise
+from marsecli.stages.sweep_journal import journal_header, resume
+from marsecli.stages.sweep_summary import plot_path, summarise
 from marsecli.stages.trial_request import TrialRequest, check_duration
 from marsecli.stages.trials import simulated_metrics
 from marsecli.tasks import check_workers, run_tasks
@@ -114,14 +114,16 @@ def run_sweep(
     grid, merged = sweep_grid(controllers, trajectories, subjects, seeds)
     check_workers(workers)
     check_duration(duration)
-    journal = journal_path(out)
-    check_outputs(out, journal, [config, mpc, *inputs, *map(Path, {s["trajectory"] for s in grid})])
+    journal, plot = journal_path(out), plot_path(out)
+    files = [config, mpc, *inputs, *map(Path, {s["trajectory"] for s in grid})]
+    claim_outputs([out, journal, plot], inputs=files)
     header = journal_header(arm, grid, config, mpc, duration)
     settings = {"config": config, "mpc": mpc, "duration": duration}
     ran, kept, todo, wall = 0, {}, [], 0.0
     try:
         with atomic_path(out) as table:  # out checked now; the table is committed at the end
-            kept, torn, journalled = resume(out, journal, header, restart)
+            with reading_outputs():  # this sweep's own table and journal, not its inputs
+                kept, torn, journalled = resume(out, journal, header, restart)
             if retry_failed:
                 kept = {task: row for task, row in kept.items() if not row["error"]}
             todo = [spec for spec in grid if spec["task"] not in kept]
@@ -158,11 +160,12 @@ def run_sweep(
                 "depends": header["depends"],
             }
             write_sweep(table, [kept[spec["task"]] for spec in grid], attrs)
-        journal.unlink(missing_ok=True)  # compacted: its rows are the table's now
+            summary = summarise(table, plot, shown=out)
+        discard(journal)  # compacted: its rows are the table's once it is committed
     except _Unchanged:
-        torn = 0
+        torn, summary = 0, summarise(out, plot)
     return {
-        **summarise(out),
+        **summary,
         "ran": ran,
         "skipped": len(grid) - len(todo),
         "merged": merged,

@@ -1,21 +1,19 @@
 """A sweep's journal header and resume rules (:mod:`marsecli.stages.sweep`, its docstring):
-what the finished rows depend on, the refusal to resume after any of it changed, the rows kept,
-and the refusal of an output that is one of the sweep's inputs."""
+what the finished rows depend on, the refusal to resume after any of it changed, and the rows
+kept."""
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 from marsecli import __version__
 from marsecli.errors import InputError
 from marsecli.io.contracts import SWEEP_JOURNAL
-from marsecli.io.outputs import OutputError, note_input
 from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
 from marsecli.stages.sweep_grid import seed_text
 
-__all__ = ["check_outputs", "journal_header", "resume"]
+__all__ = ["journal_header", "resume"]
 
 
 def _sha256(data: bytes) -> str:
@@ -99,20 +97,3 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
             _refuse_changed(out, theirs, header)
         return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
     return {}, 0, True
-
-
-def check_outputs(out: Path, journal: Path, inputs: list) -> None:
-    """Refuse a table or journal that is one of the sweep's inputs (before any work)."""
-    given = [Path(p) for p in inputs if p is not None and Path(p).exists()]
-    for path in given:
-        note_input(path)
-    for output in (out, journal):
-        if not output.exists():
-            continue
-        info = os.stat(output)
-        for path in given:
-            other = os.stat(path)
-            if (other.st_dev, other.st_ino) == (info.st_dev, info.st_ino):
-                raise OutputError(
-                    f"{output}: is also an input of this command ({path}); give another --out"
-                )

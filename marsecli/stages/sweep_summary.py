@@ -1,5 +1,5 @@
 """A sweep's summary (:mod:`marsecli.stages.sweep`): per controller the quartiles of the mean
-RMS over its finished tasks, the failures, and the box plot beside the table."""
+RMS over its finished tasks, the failures, and their box plot."""
 
 from pathlib import Path
 
@@ -8,12 +8,18 @@ import numpy as np
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
 
-__all__ = ["summarise"]
+__all__ = ["plot_path", "summarise"]
 
 
-def summarise(path: Path) -> dict:
-    """Per controller the quartiles of the mean RMS over its finished tasks, the failures, and
-    a box plot (``<table>.png`` beside the table)."""
+def plot_path(table: Path) -> Path:
+    """Where ``marse sweep`` draws the box plot of the table ``table``: beside it."""
+    return Path(table).with_suffix(".png")
+
+
+def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:
+    """Per controller the quartiles of the mean RMS over the finished tasks of the table
+    ``path`` (``shown`` is its name in the summary, ``path`` by default), the failures, and
+    their box plot drawn into ``plot`` (none when no task finished)."""
     table = read_sweep(path)
     columns = table["columns"]
     controllers = list(dict.fromkeys(columns["controller"]))
@@ -32,8 +38,8 @@ def summarise(path: Path) -> dict:
             else None,
             "violation_steps": int(np.asarray(columns["violation_steps"])[mine].sum()),
         }
-    plot = Path(path).with_suffix(".png")
-    if any(v["finished"] for v in per.values()):
+    drawn = any(v["finished"] for v in per.values())
+    if drawn:
         with figure(plot, size=(7.0, 4.0)) as axes:
             ax = axes[0, 0]
             shown = [c for c in controllers if per[c]["finished"]]
@@ -45,10 +51,10 @@ def summarise(path: Path) -> dict:
         {"task": t, "error": e} for t, e in zip(columns["task"], columns["error"], strict=True) if e
     ]
     return {
-        "out": str(path),
+        "out": str(shown or path),
         "tasks": len(rms),
         "controllers": per,
         "failures": failures,
-        "plot": str(plot) if plot.exists() else None,
+        "plot": str(plot) if drawn else None,
         "simulated": True,
     }

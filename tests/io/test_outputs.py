@@ -69,7 +69,7 @@ def test_folders_marse_did_not_write_are_never_emptied(tmp_path):
         with atomic_dir(empty) as tmp:
             (tmp / "a.txt").write_text(content)
         assert (empty / "a.txt").read_text() == content
-        assert json.loads((empty / MANIFEST).read_text())["files"] == ["a.txt"]
+        assert list(json.loads((empty / MANIFEST).read_text())["files"]) == ["a.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d", "e"]
 
 
