@@ -18,6 +18,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
+from marsecli.io.outputs import claim_outputs
 from marsecli.report.faults import checks_sentence
 from marsecli.robot.arm import load_arm
 
@@ -55,6 +56,8 @@ def faults(
     violation gets through the supervisor, written to OUT/campaign.json."""
     from marsecli.stages.faults import DEFAULT_SCENARIOS, campaign
 
+    exercises = [Path(t) for t in trajectories.split(",") if t]
+    claim_outputs(folders=[out], inputs=[config, mpc, robot, *exercises])
     result = campaign(
         load_arm(robot),
         out,

@@ -19,6 +19,7 @@ from marsecli.cli.myo import warn_saturation
 from marsecli.control.registry import ControllerName
 from marsecli.errors import MarseError
 from marsecli.io.contracts import TRIAL
+from marsecli.io.outputs import claim_outputs
 from marsecli.robot.arm import N_JOINTS, load_arm
 from marsecli.stages.trial_request import DEFAULT_EMG, DEFAULT_MPC
 
@@ -101,6 +102,9 @@ def simulate(
     from marsecli.stages.trial_request import TrialRequest
     from marsecli.stages.trials import simulate as run
 
+    mirror = emg if trajectory == "mirror" else None  # read only by the mirror trials
+    known = [config, mpc, tube, disturbance, recording, mirror, robot, Path(trajectory)]
+    claim_outputs([out], inputs=known)
     request = TrialRequest(
         controller=controller,
         trajectory=trajectory,
