@@ -42,8 +42,10 @@ def resolved(path: Path, shown: Path) -> Path:
     """``path`` absolute with every link followed, or one line for a link loop."""
     try:
         return Path(path).resolve()
-    except (OSError, RuntimeError):
+    except RuntimeError:
         raise OutputError(f"{shown}: a symbolic link loop; give another path") from None
+    except OSError as exc:
+        raise OutputError(f"{shown}: cannot follow it: {exc.strerror or exc}") from None
 
 
 def inode(path: Path) -> tuple[int, int] | None:
