@@ -12,7 +12,7 @@ Its promises, each kept here and nowhere else:
    swapped in; an existing folder is replaced only if it is empty or its manifest
    (:mod:`marsecli.io.manifest`) lists exactly what it holds, file names and content hashes,
    else the command is refused, naming what marse did not write. A synthetic generator
-   replaces a file only if it can prove it wrote it (:func:`require_own`).
+   replaces a file only if it can prove it wrote it (:mod:`marsecli.io.synthetic`).
 3. **Nothing is written outside the paths given.** A device, FIFO or socket at the output path
    is refused; a symbolic link is written through (its target file is replaced, the link
    stays), but no folder is made for a link's target, and a link loop is refused.
@@ -39,7 +39,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from marsecli.io.manifest import MANIFEST, file_sha256, write_manifest
+from marsecli.io.manifest import MANIFEST, write_manifest
 from marsecli.io.targets import (
     Key,
     OutputError,
@@ -80,7 +80,6 @@ __all__ = [
     "install_signal_handlers",
     "note_input",
     "reading_outputs",
-    "require_own",
     "sync",
     "use_arm",
 ]
@@ -319,20 +318,6 @@ def claim_outputs(
             check_folder(target, path)
         claimed.append((target, path, True))
     _check_distinct(claimed)
-
-
-def require_own(path: Path, recorded: str | None) -> None:
-    """Refuse to replace the file ``path``, if there is one, unless its content is the one
-    marse recorded writing there (SHA-256 ``recorded``; None: no record)."""
-    path = Path(path)
-    with _saying(path):
-        target = file_target(path)
-        foreign = target.exists() and (recorded is None or file_sha256(target) != recorded)
-    if foreign:
-        raise OutputError(
-            f"{path}: marse did not write this file (or it changed since), so it is kept; move "
-            "it away or give another --out"
-        )
 
 
 def discard(path: Path) -> None:

@@ -8,9 +8,11 @@ from pathlib import Path
 
 from marsecli.errors import MarseError
 from marsecli.io.artifacts import read_artifact
-from marsecli.io.outputs import reading_outputs, require_own
+from marsecli.io.manifest import file_sha256
+from marsecli.io.outputs import reading_outputs
+from marsecli.io.targets import OutputError, file_target
 
-__all__ = ["RECORDING_SHA256", "check_own_recording"]
+__all__ = ["RECORDING_SHA256", "check_own_recording", "require_own"]
 
 #: The truth's attribute holding the SHA-256 of the recording written with it.
 RECORDING_SHA256 = "recording_sha256"
@@ -28,3 +30,19 @@ def check_own_recording(recording: Path, truth: Path, schema: str) -> None:
             except MarseError:
                 require_own(truth, None)
     require_own(recording, recorded if isinstance(recorded, str) else None)
+
+
+def require_own(path: Path, recorded: str | None) -> None:
+    """Refuse to replace the file ``path``, if there is one, unless its content is the one
+    marse recorded writing there (SHA-256 ``recorded``; None: no record)."""
+    path = Path(path)
+    try:
+        target = file_target(path)
+        foreign = target.exists() and (recorded is None or file_sha256(target) != recorded)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot read it: {exc.strerror or exc}") from None
+    if foreign:
+        raise OutputError(
+            f"{path}: marse did not write this file (or it changed since), so it is kept; move "
+            "it away or give another --out"
+        )
