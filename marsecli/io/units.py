@@ -113,6 +113,8 @@ def _complete(journal: Path) -> None:
             temp, target, *old = (Path(p) for p in entry)
             if temp.exists():
                 _swap(temp, target, old[0] if old else None)
+            if old and target.exists():
+                shutil.rmtree(old[0], ignore_errors=True)  # the folder it replaced
     journal.unlink(missing_ok=True)
 
 

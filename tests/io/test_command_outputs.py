@@ -219,3 +219,26 @@ def test_links_as_outputs_make_no_folder_elsewhere_and_a_loop_is_one_line(tmp_pa
     assert_one_line_error(marse(*SYNTH_MYO, loop), "loop: a symbolic link loop")
     assert_one_line_error(marse(*SYNTH_MYO, loop / "s"), "a symbolic link loop")
     assert _names(tmp_path) == ["d.csv", "dd", "loop", "q.csv"]
+
+
+def test_a_dead_units_folder_swap_is_completed_from_the_journal_beside_any_target(tmp_path):
+    """A run died during the renames of its unit (a folder and a file, in two folders): the
+    journal beside the file names the folder's swap too, and the next write completes both."""
+    folder, result = tmp_path / "rep", tmp_path / "json" / "r.json"
+    with atomic_dir(folder) as tmp:
+        (tmp / "a.txt").write_text("old")
+    result.parent.mkdir()
+    dead = 999_999
+    new_folder = tmp_path / f".rep.marse-{dead}-0000.part"
+    new_folder.mkdir()
+    (new_folder / "a.txt").write_text("new")
+    new_result = result.with_name(f".r.json.marse-{dead}-0000.part")
+    new_result.write_text("new")
+    old = tmp_path / f".rep.marse-{dead}-0001.old"
+    entries = [[str(new_folder), str(folder), str(old)], [str(new_result), str(result)]]
+    result.with_name(f".r.json.marse-{dead}-0002.unit").write_text(json.dumps(entries))
+    with atomic_path(result) as tmp:
+        assert (folder / "a.txt").read_text() == "new"  # the dead unit, completed first
+        tmp.write_text("newer")
+    assert result.read_text() == "newer"
+    assert _names(tmp_path) == ["json", "json/r.json", "rep", "rep/a.txt"]
