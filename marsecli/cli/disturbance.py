@@ -15,6 +15,7 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.io.contracts import DISTURBANCE, TRIAL
+from marsecli.io.outputs import claim_outputs
 from marsecli.robot.arm import load_arm
 
 
@@ -33,4 +34,5 @@ def train_disturbance(
     """GP disturbance model (4.27)-(4.33) from one or more trials, for lbmpc-ism."""
     from marsecli.stages.disturbance import train as run
 
+    claim_outputs([out], inputs=[*trials, robot])
     echo_result(run(load_arm(robot), trials, out, points=points, seed=seed), as_json)

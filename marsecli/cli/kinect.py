@@ -17,6 +17,7 @@ from marsecli.cli.app import (
     synth_app,
 )
 from marsecli.io.contracts import KINECT
+from marsecli.io.outputs import claim_outputs
 from marsecli.robot.arm import load_arm
 
 
@@ -146,6 +147,7 @@ def ingest_kinect(
     as_json: JsonOption = False,
 ) -> None:
     """Kinect skeletons -> swivel angles and robot wrist targets in the base frame, split (3.38)."""
+    claim_outputs([out], inputs=[*files, calibration, layout, robot])
     stages = _stages()
     rotation = None if calibration is None else stages.read_calibration(calibration)
     result = stages.ingest_kinect(

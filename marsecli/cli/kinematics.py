@@ -119,6 +119,7 @@ def fk(
     as_json: JsonOption = False,
 ) -> None:
     """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
+    claim_outputs([out], inputs=[joints, robot])
     rows = kin_stage.forward(load_arm(robot), joints, out, limits)
     if as_json:
         typer.echo(dumps({"rows": rows, "out": str(out)}))

@@ -15,6 +15,7 @@ from marsecli.cli.app import (
 )
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.jsontext import dumps
+from marsecli.io.outputs import claim_outputs
 from marsecli.robot.arm import load_arm
 
 
@@ -34,6 +35,7 @@ def tune_mpc(
     """Terminal ingredients (3.83)-(3.87): check K_mpc and eta, solve P, the terminal level."""
     from marsecli.stages.mpc import tune_mpc as run
 
+    claim_outputs([out], inputs=[config, robot])
     result = run(load_arm(robot), config, out, repair=repair)
     if as_json:
         typer.echo(dumps(result, indent=2))
@@ -74,4 +76,5 @@ def build_tube(
     """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
     from marsecli.stages.mpc import build_tube as run
 
+    claim_outputs([out], inputs=[trial, mpc, robot])
     echo_result(run(load_arm(robot), trial, mpc, out, limits), as_json)

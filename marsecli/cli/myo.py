@@ -17,6 +17,7 @@ from marsecli.cli.app import (
     synth_app,
 )
 from marsecli.io.contracts import EMG
+from marsecli.io.outputs import claim_outputs
 
 
 def _stages():
@@ -140,6 +141,7 @@ def ingest_myo(
     as_json: JsonOption = False,
 ) -> None:
     """Myo recordings -> forearm EMG windows: MAV (5.17), WL (5.18), T5.2 pairs, labels, split."""
+    claim_outputs([out], inputs=folders)
     own = tuple(c.strip() for c in classes.split(",") if c.strip()) if classes else None
     result = _stages().ingest_myo(
         folders,
@@ -204,6 +206,7 @@ def ingest_ninapro(
     as_json: JsonOption = False,
 ) -> None:
     """NinaPro DB5 -> EMG windows of the seven wrist classes, split by repetition."""
+    claim_outputs([out], inputs=files)
     result = _stages().ingest_ninapro(
         files, out, armband=armband, window=window, step=step, seed=seed
     )

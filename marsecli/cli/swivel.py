@@ -18,6 +18,7 @@ from marsecli.cli.app import (
 )
 from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
 from marsecli.io.jsontext import dumps
+from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import HikResult, write_json
 from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
 from marsecli.robot.arm import load_arm
@@ -47,6 +48,7 @@ def train_gp(
     as_json: JsonOption = False,
 ) -> None:
     """Train the GP swivel model (3.47)-(3.54): multi-start, elite, LML gradient ascent (T3.2)."""
+    claim_outputs([out], inputs=[data])
     result = _swivel_stages().train_gp(
         data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
     )
@@ -69,6 +71,7 @@ def tune_discomfort(
     as_json: JsonOption = False,
 ) -> None:
     """Fit the discomfort-index weights E1, E2, E3, psi_n (3.42)-(3.45) to measured swivel."""
+    claim_outputs([out], inputs=[data, robot])
     result = _swivel_stages().tune_discomfort_weights(
         data,
         out,
@@ -101,6 +104,7 @@ def eval_hik(
 ) -> None:
     """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian;
     T3.6 again with each estimate projected onto its target's feasible swivel set."""
+    claim_outputs([out], inputs=[*motions, gp, discomfort, robot])
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if out is not None:
         write_json(out, result)
