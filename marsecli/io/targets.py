@@ -144,7 +144,12 @@ def check_folder_place(path: Path, shown: Path, inputs: list[Key]) -> None:
 def check_folder(path: Path, shown: Path) -> None:
     """Refuse a folder output ``path`` that exists and is not marse's own as it is now: empty,
     or exactly what its manifest lists (:func:`~marsecli.io.manifest.foreign_entry`)."""
-    if path.is_symlink() or (path.exists() and not path.is_dir()):
+    if path.is_symlink():
+        raise OutputError(
+            f"{shown}: is a symbolic link; marse replaces a folder output whole, never through "
+            "a link: give the folder itself or a new one"
+        )
+    if path.exists() and not path.is_dir():
         raise OutputError(f"{shown}: exists and is not a folder; give a folder name")
     why = foreign_entry(path) if path.is_dir() else None
     if why:
