@@ -302,19 +302,20 @@ def claim_outputs(
     (None entries are left out; the inputs are noted, :func:`note_input`). Refused here, before
     any work: two outputs at one path or file, an output inside a folder output, an output that
     is an input or holds one, and one that marse may not replace (module docstring, 1-3)."""
-    for path in inputs:
-        if path is not None:
-            note_input(Path(path))
+    given = [Path(p) for p in inputs if p is not None]
+    for path in given:
+        note_input(path)
+    known = [*_inputs(), *((p.resolve(), inode(p)) for p in given if inode(p) is not None)]
     claimed = []
     for path in (Path(p) for p in files if p is not None):
         with _saying(path):
             target = file_target(path)
-            check_not_input(target, path, _inputs())
+            check_not_input(target, path, known)
         claimed.append((target, path, False))
     for path in (Path(p) for p in folders if p is not None):
         with _saying(path):
             target = folder_target(path)
-            check_folder_place(target, path, _inputs())
+            check_folder_place(target, path, known)
             check_folder(target, path)
         claimed.append((target, path, True))
     _check_distinct(claimed)

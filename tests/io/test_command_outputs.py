@@ -95,6 +95,8 @@ def test_two_outputs_at_one_file_are_refused_before_any_work(tmp_path):
                 tmp.write_text(text)
     with pytest.raises(OutputError, match="overlaps"):
         claim_outputs([tmp_path / "d" / "x.csv"], folders=[tmp_path / "d"])
+    with pytest.raises(OutputError, match="is also an input"):  # a library caller's too
+        claim_outputs([hard], inputs=[windows, model])
     assert not a.exists() and not (tmp_path / "d").exists()
 
 
