@@ -100,10 +100,16 @@ def _leftovers(path: Path, kind: str) -> list[Path]:
 
 def _swap(temp: Path, target: Path, old: Path | None) -> None:
     """Rename ``temp`` over ``target``; a folder target is moved into ``old`` first."""
-    if old is not None and target.exists():
-        old.mkdir(exist_ok=True)
-        os.replace(target, old / target.name)
-    os.replace(temp, target)
+    if old is None or not target.exists():
+        os.replace(temp, target)
+        return
+    old.mkdir(exist_ok=True)
+    os.replace(target, old / target.name)
+    try:
+        os.replace(temp, target)
+    except OSError:
+        os.replace(old / target.name, target)  # put the old folder back
+        raise
 
 
 def _complete(journal: Path) -> None:
@@ -181,7 +187,7 @@ def commit(renames: list[Rename], check: Callable[[], None], discard: list[Path]
             for journal in journals:
                 journal.write_text(text)
                 sync(journal)
-            started = True
+            started = bool(journals)  # a lone rename that fails has changed nothing
             for rename in renames:
                 _swap(rename.temp, rename.target, rename.old)
             for path in discard:
