@@ -13,6 +13,7 @@ from marsecli.ingest.split import stratified_split
 from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
 from marsecli.io.contracts import EMG
 from marsecli.io.distinct import distinct_inputs
+from marsecli.io.outputs import claim_outputs
 from marsecli.settings import number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
@@ -36,9 +37,11 @@ def synth_myo(
     extra_imu: bool = True,
 ) -> dict:
     """Write synthetic Myo recordings in ``layout`` (:mod:`marsecli.synth.myo`) with their
-    ground truth; the generator, its version and the seed are in every file."""
+    ground truth; the generator, its version and the seed are in every file. A folder at
+    ``out`` that is not marse's own as it is now is refused first."""
     number(repetitions, "the repetitions", integer=True, min=1, max=100, remedy="repetitions")
     number(sessions, "the sessions", integer=True, min=1, max=100, remedy="sessions")
+    claim_outputs(folders=[out])
     rng = np.random.default_rng(seed)
     person = subject_by_name(subject, seed)
     meta = {

@@ -1,6 +1,6 @@
 """A sweep's journal header and resume rules (:mod:`marsecli.stages.sweep`, its docstring):
-what the finished rows depend on, the refusal to resume after any of it changed, the rows kept,
-and the refusal of an output that is one of the sweep's inputs."""
+what the finished rows depend on, the refusal to resume after any of it changed, and the rows
+kept."""
 
 import hashlib
 import json
@@ -11,13 +11,12 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import file_sha256
 from marsecli.io.contracts import SWEEP_JOURNAL
 from marsecli.io.inputs import read_text
-from marsecli.io.outputs import OutputError, note_input
-from marsecli.io.paths import exists, is_file, same_file
+from marsecli.io.paths import exists, is_file
 from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
 from marsecli.stages.sweep_grid import seed_text
 
-__all__ = ["check_outputs", "journal_header", "resume"]
+__all__ = ["journal_header", "resume"]
 
 
 def _sha256(data: bytes) -> str:
@@ -101,16 +100,3 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
             _refuse_changed(out, theirs, header)
         return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
     return {}, 0, True
-
-
-def check_outputs(out: Path, journal: Path, inputs: list) -> None:
-    """Refuse a table or journal that is one of the sweep's inputs (before any work)."""
-    given = [Path(p) for p in inputs if p is not None and exists(p)]
-    for path in given:
-        note_input(path)
-    for output in (out, journal):
-        for path in given:
-            if same_file(output, path):
-                raise OutputError(
-                    f"{output}: is also an input of this command ({path}); give another --out"
-                )
