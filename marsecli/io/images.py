@@ -1,12 +1,12 @@
 """The report's images: a matplotlib figure saved as a PNG, and a PNG read back to embed in a
-page or copied into the report's folder (both files marse wrote)."""
+page (a file marse wrote)."""
 
 from pathlib import Path
 from typing import Any
 
 from marsecli.io.outputs import atomic_path
 
-__all__ = ["copy_image", "image_bytes", "save_png"]
+__all__ = ["image_bytes", "save_png"]
 
 
 def save_png(fig: Any, path: Path, dpi: int = 110) -> None:
@@ -19,9 +19,3 @@ def image_bytes(path: Path) -> bytes:
     """The bytes of the image ``path``."""
     return Path(path).read_bytes()
 
-
-def copy_image(source: Path, path: Path) -> None:
-    """A copy of the image ``source`` at ``path``, replaced only once complete."""
-    data = image_bytes(source)
-    with atomic_path(Path(path)) as tmp:
-        tmp.write_bytes(data)
