@@ -1,8 +1,11 @@
 """Serve a view's page on 127.0.0.1 only, until interrupted (Ctrl-C or SIGTERM).
 
 The page is self-contained (:mod:`marsecli.view.page`), so a plain HTTP server that answers
-every GET with it is enough; it listens on the loopback interface alone (MeshCat's own server
-listens for browsers on every interface).
+every GET with it is enough (MeshCat's own server, which listens for browsers on every
+interface, is never started); it listens on the loopback interface alone, and answers only a
+request that names it as ``127.0.0.1:PORT`` or ``localhost:PORT`` in its ``Host`` header: a
+page of another site whose name was made to resolve to 127.0.0.1 (DNS rebinding) sends its own
+name there, and gets 403.
 """
 
 from collections.abc import Callable
@@ -19,9 +22,13 @@ def serve_page(page: str, port: int, ready: Callable[[str], None]) -> None:
     """Answer every GET on ``HOST:port`` (0: a free port) with ``page``; ``ready`` receives the
     address once the server listens. Returns, with the socket closed, when interrupted."""
     body = page.encode("utf-8")
+    hosts: set[str] = set()
 
     class Handler(BaseHTTPRequestHandler):
         def do_GET(self) -> None:
+            if (self.headers.get("Host") or "").lower() not in hosts:
+                self.send_error(403, "not a request for this machine's page")
+                return
             self.send_response(200)
             self.send_header("Content-Type", "text/html; charset=utf-8")
             self.send_header("Content-Length", str(len(body)))
@@ -34,7 +41,9 @@ def serve_page(page: str, port: int, ready: Callable[[str], None]) -> None:
 
     with ThreadingHTTPServer((HOST, port), Handler) as server:
         server.daemon_threads = True
-        ready(f"http://{HOST}:{server.server_address[1]}/")
+        bound = server.server_address[1]
+        hosts.update({f"{HOST}:{bound}", f"localhost:{bound}"})
+        ready(f"http://{HOST}:{bound}/")
         try:
             server.serve_forever(poll_interval=_POLL)
         except KeyboardInterrupt:

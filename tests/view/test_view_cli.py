@@ -82,3 +82,42 @@ def test_serve_answers_on_loopback_until_ctrl_c(trial, page):
             server.wait()
     assert server.returncode == 0, err
     assert out.strip() == "stopped serving"
+
+
+def _status(url: str, host: str | None) -> int:
+    """The HTTP status of a GET of ``url`` (on loopback) with the ``Host`` header ``host``
+    (None: none sent)."""
+    import http.client
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(url)
+    connection = http.client.HTTPConnection(parts.hostname, parts.port, timeout=30)
+    try:
+        connection.putrequest("GET", "/", skip_host=True)
+        if host is not None:
+            connection.putheader("Host", host)
+        connection.endheaders()
+        return connection.getresponse().status
+    finally:
+        connection.close()
+
+
+def test_serve_answers_only_requests_for_this_machine(trial):
+    """DNS rebinding: a page of another site that resolves to 127.0.0.1 names its own host."""
+    server = subprocess.Popen(
+        [sys.executable, "-m", "marsecli", "view", str(trial), "--serve", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = server.stdout.readline().split()[1]
+        port = url.rstrip("/").rsplit(":", 1)[1]
+        assert _status(url, f"127.0.0.1:{port}") == 200
+        assert _status(url, f"LocalHost:{port}") == 200
+        for host in ("attacker.example", f"attacker.example:{port}", "127.0.0.1", "localhost:1",
+                     f"127.0.0.1:{port}.attacker.example", None):  # fmt: skip
+            assert _status(url, host) == 403, host
+    finally:
+        server.kill()
+        server.wait()
