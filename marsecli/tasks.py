@@ -1,15 +1,30 @@
 """Independent tasks run here, one after the other, or on a Dask cluster (an embedded local one,
 or a running one at ``tcp://host:port``): what ``marse sweep`` and ``marse faults`` share. Dask
-is the optional extra ``sweep``; without it only ``scheduler="none"`` runs."""
+is the optional extra ``sweep``; without it only ``scheduler="none"`` runs.
+
+The embedded cluster is this machine's and this run's alone: its scheduler and workers listen on
+127.0.0.1 only and speak TLS with credentials made for the run (in memory, never on disk), so no
+other process, even on this machine, can submit work to it; Dask's HTTP servers (distributed
+starts one per scheduler and worker whatever the dashboard option) serve nothing, on 127.0.0.1
+at a free port. A running cluster named by ``tcp://host:port`` is the user's choice, reached as
+they set it up.
+"""
 
 import logging
 import os
-import warnings
 from collections.abc import Callable, Sequence
+from urllib.parse import urlsplit
 
 from marsecli.errors import InputError
 
-__all__ = ["SCHEDULER_HELP", "check_workers", "max_workers", "run_tasks"]
+__all__ = [
+    "SCHEDULER_HELP",
+    "check_scheduler",
+    "check_workers",
+    "local_cluster",
+    "max_workers",
+    "run_tasks",
+]
 
 SCHEDULER_HELP = (
     "local (an embedded Dask cluster), tcp://host:port (a running one) or none (one after the "
@@ -34,31 +49,73 @@ def check_workers(workers: int) -> int:
     return workers
 
 
+def check_scheduler(scheduler: str) -> str:
+    """``scheduler`` if it is ``local``, ``none`` or a well-formed ``tcp://host:port`` (a host, a
+    port from 1 to 65535, nothing else), else an :class:`InputError`."""
+    if scheduler in ("local", "none"):
+        return scheduler
+    try:
+        parts = urlsplit(scheduler)
+        port = parts.port
+    except ValueError:  # a port out of range or not a number
+        port = None
+    if (
+        scheduler != f"tcp://{parts.netloc}"  # no path, query or fragment
+        or not parts.hostname
+        or not port
+        or not parts.netloc.endswith(f":{port}")
+        or parts.username is not None
+        or any(c.isspace() or not c.isprintable() for c in scheduler)
+    ):
+        raise InputError(
+            f"the scheduler is local, none or tcp://host:port, not {scheduler!r}",
+            remedy="scheduler",
+        )
+    return scheduler
+
+
+def local_cluster(workers: int):
+    """An embedded cluster on 127.0.0.1 speaking TLS with this run's credentials (module
+    docstring), and those credentials."""
+    import dask
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    try:
+        security = Security.temporary()
+    except ImportError:
+        raise InputError(
+            "the embedded Dask cluster needs the 'sweep' extra (pip install 'marse[sweep]')",
+            remedy="scheduler",
+        ) from None
+    no_pages = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
+    with dask.config.set(no_pages):  # the workers' processes are given this configuration too
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            protocol="tls://",
+            security=security,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+            silence_logs=logging.ERROR,  # its own warnings are not the command's output
+        )
+    return cluster, security
+
+
 def _client(scheduler: str, workers: int):
     """A Dask client and the cluster it started (None for a running cluster)."""
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client
     except ImportError:
         raise InputError(
             "the Dask scheduler needs the 'sweep' extra (pip install 'marse[sweep]')",
             remedy="scheduler",
         ) from None
     if scheduler == "local":
-        with warnings.catch_warnings():  # its HTTP port taken by another cluster: no matter
-            warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,  # its own warnings are not the command's output
-            )
-        return Client(cluster), cluster
-    if not scheduler.startswith("tcp://"):
-        raise InputError(
-            f"the scheduler is local, none or tcp://host:port, not '{scheduler}'",
-            remedy="scheduler",
-        )
+        cluster, security = local_cluster(workers)
+        return Client(cluster, security=security), cluster
     try:
         return Client(scheduler, timeout="10s"), None
     except (OSError, TimeoutError) as exc:
@@ -76,11 +133,12 @@ def run_tasks(
     fail: Callable | None = None,
 ) -> None:
     """``keep(function(*shared, *task))`` for every task, as each finishes (in any order on a
-    cluster, where ``shared`` is sent to every worker once). ``workers`` is checked before any
-    task starts (:func:`check_workers`). On a cluster, a task that raises (its worker died, it
-    was cancelled) ends the run, or is kept as ``keep(fail(task, exception))`` if ``fail`` is
-    given."""
+    cluster, where ``shared`` is sent to every worker once). ``workers`` and ``scheduler`` are
+    checked before any task starts (:func:`check_workers`, :func:`check_scheduler`). On a
+    cluster, a task that raises (its worker died, it was cancelled) ends the run, or is kept as
+    ``keep(fail(task, exception))`` if ``fail`` is given."""
     check_workers(workers)
+    check_scheduler(scheduler)
     if scheduler == "none":
         for task in tasks:
             keep(function(*shared, *task))

@@ -29,7 +29,7 @@ from marsecli.sim.faults import FAULT_KINDS, Fault, parse_faults
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate
-from marsecli.tasks import run_tasks
+from marsecli.tasks import check_scheduler, run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
 
@@ -100,6 +100,7 @@ def campaign(
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
+    check_scheduler(scheduler)
     out = Path(out)
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:

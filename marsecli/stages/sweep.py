@@ -22,8 +22,8 @@ the mean RMS over the grid (quartiles) and a box plot beside the table, and the 
 throughput: the tasks it ran per minute of wall time, the cluster's start-up included.
 
 Bounds checked before any work: at most :data:`MAX_TASKS` tasks in one grid, seeds between 0
-and 2**63 - 1, ``workers`` (:func:`~marsecli.tasks.check_workers`), a positive finite
-``duration``.
+and 2**63 - 1, ``workers`` (:func:`~marsecli.tasks.check_workers`), the scheduler
+(:func:`~marsecli.tasks.check_scheduler`), a positive finite ``duration``.
 """
 
 import time
@@ -40,7 +40,7 @@ from marsecli.stages.sweep_journal import check_outputs, journal_header, resume
 from marsecli.stages.sweep_summary import summarise
 from marsecli.stages.trial_request import TrialRequest, check_duration
 from marsecli.stages.trials import simulated_metrics
-from marsecli.tasks import check_workers, run_tasks
+from marsecli.tasks import check_scheduler, check_workers, run_tasks
 
 __all__ = ["run_sweep"]
 
@@ -113,6 +113,7 @@ def run_sweep(
     out = Path(out)
     grid, merged = sweep_grid(controllers, trajectories, subjects, seeds)
     check_workers(workers)
+    check_scheduler(scheduler)
     check_duration(duration)
     journal = journal_path(out)
     check_outputs(out, journal, [config, mpc, *inputs, *map(Path, {s["trajectory"] for s in grid})])
