@@ -1,13 +1,15 @@
 """Lab Streaming Layer for marse, kept on this machine.
 
 liblsl reads its configuration when it is first used, from the file ``LSLAPICFG`` names: marse
-points it at its own ``lsl_api.cfg`` (beside this module) before pylsl is imported, so nothing
-it sends leaves this machine: IPv4 only, the ``machine`` resolve scope (no multicast or
-broadcast address in use), the query responder on 127.0.0.1, streams found by asking 127.0.0.1
-directly (``KnownPeers``), in marse's own session (``SessionID = marse-live``: only marse's
-streams are seen). liblsl still binds an outlet's data port on every IPv4 interface (its
-``ListenAddress`` covers the query responder only); with no peer but 127.0.0.1 nobody is told
-of it.
+points it at its own ``lsl_api.cfg`` (beside this module) before pylsl is imported: IPv4 only,
+the ``machine`` resolve scope (no multicast or broadcast address in use), the query responder on
+127.0.0.1, streams found by asking 127.0.0.1 directly (``KnownPeers``), in marse's own session
+(``SessionID = marse-live``: only marse's streams are seen). No liblsl setting places an
+outlet's data and service servers (its ``ListenAddress`` covers the query responder only), so
+before liblsl's first use marse also holds every socket it opens to the loopback interface
+(:mod:`marsecli.live.loopback`): the outlets' servers, the resolver's and the time probes'
+sockets all bind 127.0.0.1, and nothing another machine sends reaches them; where that cannot be
+done (not Linux), marse refuses to stream, in one line.
 
 Streams (names are options of ``marse live`` and ``marse replay``, with these defaults):
 
@@ -31,6 +33,7 @@ from pathlib import Path
 from types import ModuleType
 
 from marsecli.errors import InputError
+from marsecli.live.loopback import hold_to_loopback
 
 __all__ = [
     "CONFIG",
@@ -53,7 +56,9 @@ def pylsl() -> ModuleType:
     """pylsl, with liblsl configured by :data:`CONFIG` (set before its first use)."""
     os.environ["LSLAPICFG"] = str(CONFIG)
     import pylsl as lsl
+    from pylsl.lib import lib
 
+    hold_to_loopback(lib)
     return lsl
 
 
