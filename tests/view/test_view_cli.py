@@ -61,29 +61,6 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     assert not out.exists()
 
 
-def test_serve_answers_on_loopback_until_ctrl_c(trial, page):
-    server = subprocess.Popen(
-        [sys.executable, "-m", "marsecli", "view", str(trial), "--serve", "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        line = server.stdout.readline()
-        assert line.startswith("serving http://127.0.0.1:"), line + server.stderr.read()
-        url = line.split()[1]
-        with urllib.request.urlopen(url, timeout=30) as answer:
-            assert answer.read().decode("utf-8") == page
-        server.send_signal(signal.SIGINT)
-        out, err = server.communicate(timeout=60)
-    finally:
-        if server.poll() is None:
-            server.kill()
-            server.wait()
-    assert server.returncode == 0, err
-    assert out.strip() == "stopped serving"
-
-
 def _status(url: str, host: str | None) -> int:
     """The HTTP status of a GET of ``url`` (on loopback) with the ``Host`` header ``host``
     (None: none sent)."""
@@ -102,8 +79,9 @@ def _status(url: str, host: str | None) -> int:
         connection.close()
 
 
-def test_serve_answers_only_requests_for_this_machine(trial):
-    """DNS rebinding: a page of another site that resolves to 127.0.0.1 names its own host."""
+def test_serve_answers_only_this_machine_on_loopback_until_ctrl_c(trial, page):
+    """Only requests for this machine's page (DNS rebinding: a page of another site whose name
+    resolves to 127.0.0.1 sends its own host name) are answered."""
     server = subprocess.Popen(
         [sys.executable, "-m", "marsecli", "view", str(trial), "--serve", "--port", "0"],
         stdout=subprocess.PIPE,
@@ -111,13 +89,21 @@ def test_serve_answers_only_requests_for_this_machine(trial):
         text=True,
     )
     try:
-        url = server.stdout.readline().split()[1]
+        line = server.stdout.readline()
+        assert line.startswith("serving http://127.0.0.1:"), line + server.stderr.read()
+        url = line.split()[1]
+        with urllib.request.urlopen(url, timeout=30) as answer:
+            assert answer.read().decode("utf-8") == page
         port = url.rstrip("/").rsplit(":", 1)[1]
-        assert _status(url, f"127.0.0.1:{port}") == 200
         assert _status(url, f"LocalHost:{port}") == 200
         for host in ("attacker.example", f"attacker.example:{port}", "127.0.0.1", "localhost:1",
                      f"127.0.0.1:{port}.attacker.example", None):  # fmt: skip
             assert _status(url, host) == 403, host
+        server.send_signal(signal.SIGINT)
+        out, err = server.communicate(timeout=60)
     finally:
-        server.kill()
-        server.wait()
+        if server.poll() is None:
+            server.kill()
+            server.wait()
+    assert server.returncode == 0, err
+    assert out.strip() == "stopped serving"
