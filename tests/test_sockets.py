@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from tests.cli.test_cli import assert_one_line_error, marse
+from tests.cli.test_sweep_cli import GRID
 from tests.live.conftest import TIMEOUT, WAIT_FOR_REPLAY, name
 
 # The live loop holds a core at real-time priority while it runs: beside no other live test.
@@ -25,14 +26,14 @@ pytestmark = pytest.mark.xdist_group("cores")
 _LOOK = 0.05
 #: The kernel's socket tables (/proc/PID/net), for its network namespace.
 _TABLES = ("tcp", "tcp6", "udp", "udp6")
-GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
 
 
 def _address(field: str) -> tuple[str, int]:
     """The IP address and port of a /proc/net socket table's ``ADDR:PORT`` field."""
     ip, port = field.split(":")
     raw = bytes.fromhex(ip)
-    words = b"".join(raw[k : k + 4][::-1] for k in range(0, len(raw), 4))  # host-order words
+    order = -1 if sys.byteorder == "little" else 1  # the kernel prints host-order words
+    words = b"".join(raw[k : k + 4][::order] for k in range(0, len(raw), 4))
     family = socket.AF_INET if len(raw) == 4 else socket.AF_INET6
     return socket.inet_ntop(family, words), int(port, 16)
 
@@ -143,6 +144,8 @@ def test_replay_and_live_mirror_listen_on_loopback_only(mirror_files, tmp_path):
         seen = _watch([live, replay])
     finally:
         code, err = _finish(live)
+        if code:  # the replay would wait for a consumer
+            replay.kill()
         _finish(replay)
     assert code == 0, err
     _assert_loopback(seen)
@@ -201,6 +204,10 @@ def test_the_embedded_cluster_runs_code_for_this_run_only():
 
     from marsecli.tasks import local_cluster
 
+    def listening() -> set[int]:
+        return {port for _, _, port, listens in _sockets(os.getpid()) if listens}
+
+    before = listening()
     cluster, security = local_cluster(1)
     with cluster, distributed.Client(cluster, security=security) as client:
         assert client.submit(sum, [1, 2]).result() == 3
@@ -211,8 +218,8 @@ def test_the_embedded_cluster_runs_code_for_this_run_only():
             distributed.Client(plain, timeout="20s")
         with pytest.raises(OSError):
             distributed.Client(address, timeout="20s", security=Security.temporary())
-        ports = {port for _, _, port, listening in _sockets(os.getpid()) if listening}
-        assert all(_no_page(port) for port in ports)
+        ports = listening() - before  # the cluster's: its scheduler's, nanny's and worker's
+        assert ports and all(_no_page(port) for port in ports)
 
 
 @pytest.mark.parametrize(
