@@ -237,3 +237,19 @@ def test_a_malformed_scheduler_is_refused_before_any_work(address, tmp_path):
     faults = marse(*campaign, "--scheduler", address, "--out", tmp_path / "campaign")
     assert_one_line_error(faults, "tcp://host:port")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_library_that_cannot_be_held_to_loopback_is_refused():
+    """A library whose sockets marse cannot hold to loopback (here libm, which binds none) is
+    refused in one line before it is used (in a process of its own: the hold is for life)."""
+    code = (
+        "import ctypes, ctypes.util\n"
+        "from marsecli.live.loopback import hold_to_loopback\n"
+        "hold_to_loopback(ctypes.CDLL(ctypes.util.find_library('m')))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=TIMEOUT, check=False
+    )
+    assert result.returncode == 1
+    assert "InputError: liblsl would serve the streams on every network interface" in result.stderr
+    assert "does not call bind" in result.stderr
