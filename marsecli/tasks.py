@@ -148,6 +148,8 @@ def run_tasks(
     from distributed import as_completed
 
     client, cluster = _client(scheduler, workers)
+    tornado = logging.getLogger("tornado.application")
+    tornado.addFilter(_cancel_race)
     try:
         common = [client.scatter(value, broadcast=True) for value in shared]
         futures = {client.submit(function, *common, *task, pure=False): task for task in tasks}
@@ -163,3 +165,12 @@ def run_tasks(
         client.close()
         if cluster is not None:
             cluster.close()
+        tornado.removeFilter(_cancel_race)
+
+
+def _cancel_race(record: logging.LogRecord) -> bool:
+    """False for tornado's report that distributed's ``sync`` could not cancel its call on
+    Ctrl-C (its ``cancel`` callback's ``future`` not yet bound: a NameError): the interrupt is
+    the command's to report, in one line."""
+    error = record.exc_info[1] if record.exc_info else None
+    return not (isinstance(error, NameError) and "'future'" in str(error))

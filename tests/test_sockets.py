@@ -2,8 +2,8 @@
 --as-lsl`` into ``marse live mirror``, ``marse view --serve`` and a sweep on the embedded Dask
 cluster, listed from /proc while each runs (every process of each command's tree), none bound
 or connected on another address; the embedded cluster runs no code for a client without the
-run's credentials and serves no page; a malformed scheduler address is refused before any
-work. All traffic here is to 127.0.0.1."""
+run's credentials and serves no page (nor reports distributed's Ctrl-C race); a malformed
+scheduler address is refused before any work. All traffic here is to 127.0.0.1."""
 
 import http.client
 import os
@@ -253,3 +253,37 @@ def test_a_library_that_cannot_be_held_to_loopback_is_refused():
     assert result.returncode == 1
     assert "InputError: liblsl would serve the streams on every network interface" in result.stderr
     assert "does not call bind" in result.stderr
+
+
+def _unbound_future() -> None:
+    """distributed's ``sync`` cancel callback when Ctrl-C comes before its call has a future."""
+    future: object
+
+    def cancel() -> None:
+        if future is not None:  # noqa: F821 (unbound, as there)
+            pass
+
+    cancel()
+
+
+def test_ctrl_c_before_a_dask_call_starts_is_not_reported_by_tornado(caplog):
+    """That race's report (tornado's ERROR with a traceback) is dropped while tasks run on a
+    cluster; any other error of tornado's is kept."""
+    pytest.importorskip("distributed")
+    import logging
+
+    from marsecli.tasks import run_tasks
+
+    tornado = logging.getLogger("tornado.application")
+
+    def keep(_result) -> None:
+        for error in (_unbound_future, lambda: 1 / 0):
+            try:
+                error()
+            except Exception:
+                tornado.error("Exception in callback", exc_info=True)
+
+    with caplog.at_level(logging.ERROR, logger="tornado.application"):
+        run_tasks(abs, [(-1,)], keep, scheduler="local", workers=1)
+    errors = [r.exc_info[0] for r in caplog.records if r.name == "tornado.application"]
+    assert errors == [ZeroDivisionError]
