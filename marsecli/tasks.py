@@ -13,6 +13,7 @@ they set it up.
 import logging
 import os
 from collections.abc import Callable, Sequence
+from importlib.util import find_spec
 from urllib.parse import urlsplit
 
 from marsecli.errors import InputError
@@ -51,7 +52,10 @@ def check_workers(workers: int) -> int:
 
 def check_scheduler(scheduler: str) -> str:
     """``scheduler`` if it is ``local``, ``none`` or a well-formed ``tcp://host:port`` (a host, a
-    port from 1 to 65535, nothing else), else an :class:`InputError`."""
+    port from 1 to 65535, nothing else), else an :class:`InputError`; ``local`` also needs the
+    'sweep' extra installed (Dask, and cryptography for the cluster's credentials)."""
+    if scheduler == "local" and not all(map(find_spec, ("distributed", "cryptography"))):
+        raise _needs_extra("the embedded Dask cluster")
     if scheduler in ("local", "none"):
         return scheduler
     try:
@@ -74,6 +78,12 @@ def check_scheduler(scheduler: str) -> str:
     return scheduler
 
 
+def _needs_extra(what: str) -> InputError:
+    return InputError(
+        f"{what} needs the 'sweep' extra (pip install 'marse[sweep]')", remedy="scheduler"
+    )
+
+
 def local_cluster(workers: int):
     """An embedded cluster on 127.0.0.1 speaking TLS with this run's credentials (module
     docstring), and those credentials."""
@@ -81,13 +91,7 @@ def local_cluster(workers: int):
     from distributed import LocalCluster
     from distributed.security import Security
 
-    try:
-        security = Security.temporary()
-    except ImportError:
-        raise InputError(
-            "the embedded Dask cluster needs the 'sweep' extra (pip install 'marse[sweep]')",
-            remedy="scheduler",
-        ) from None
+    security = Security.temporary()
     no_pages = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
     with dask.config.set(no_pages):  # the workers' processes are given this configuration too
         cluster = LocalCluster(
@@ -109,10 +113,7 @@ def _client(scheduler: str, workers: int):
     try:
         from distributed import Client
     except ImportError:
-        raise InputError(
-            "the Dask scheduler needs the 'sweep' extra (pip install 'marse[sweep]')",
-            remedy="scheduler",
-        ) from None
+        raise _needs_extra("the Dask scheduler") from None
     if scheduler == "local":
         cluster, security = local_cluster(workers)
         return Client(cluster, security=security), cluster
