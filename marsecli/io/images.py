@@ -18,4 +18,3 @@ def save_png(fig: Any, path: Path, dpi: int = 110) -> None:
 def image_bytes(path: Path) -> bytes:
     """The bytes of the image ``path``."""
     return Path(path).read_bytes()
-

@@ -30,7 +30,7 @@ from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.trial_request import TrialRequest, check_duration
 from marsecli.stages.trials import exercise_seconds, simulate
-from marsecli.tasks import run_tasks
+from marsecli.tasks import check_scheduler, run_tasks
 
 __all__ = ["ANSWER_S", "DEFAULT_SCENARIOS", "MUST_VIOLATE", "campaign"]
 
@@ -105,6 +105,7 @@ def campaign(
         if repeated:
             raise InputError(f"the {name} {repeated[0]} is given twice; give each once")
     schedules = [parse_faults(text) for text in scenarios]  # refuse bad text before running
+    check_scheduler(scheduler)
     for k, schedule in enumerate(schedules):
         if not schedule:
             raise InputError(f"scenario {k + 1} is empty: the fault-free baseline runs anyway")

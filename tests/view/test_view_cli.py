@@ -61,7 +61,27 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     assert not out.exists()
 
 
-def test_serve_answers_on_loopback_until_ctrl_c(trial, page):
+def _status(url: str, host: str | None) -> int:
+    """The HTTP status of a GET of ``url`` (on loopback) with the ``Host`` header ``host``
+    (None: none sent)."""
+    import http.client
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(url)
+    connection = http.client.HTTPConnection(parts.hostname, parts.port, timeout=30)
+    try:
+        connection.putrequest("GET", "/", skip_host=True)
+        if host is not None:
+            connection.putheader("Host", host)
+        connection.endheaders()
+        return connection.getresponse().status
+    finally:
+        connection.close()
+
+
+def test_serve_answers_only_this_machine_on_loopback_until_ctrl_c(trial, page):
+    """Only requests for this machine's page (DNS rebinding: a page of another site whose name
+    resolves to 127.0.0.1 sends its own host name) are answered."""
     server = subprocess.Popen(
         [sys.executable, "-m", "marsecli", "view", str(trial), "--serve", "--port", "0"],
         stdout=subprocess.PIPE,
@@ -74,6 +94,11 @@ def test_serve_answers_on_loopback_until_ctrl_c(trial, page):
         url = line.split()[1]
         with urllib.request.urlopen(url, timeout=30) as answer:
             assert answer.read().decode("utf-8") == page
+        port = url.rstrip("/").rsplit(":", 1)[1]
+        assert _status(url, f"LocalHost:{port}") == 200
+        for host in ("attacker.example", f"attacker.example:{port}", "127.0.0.1", "localhost:1",
+                     f"127.0.0.1:{port}.attacker.example", None):  # fmt: skip
+            assert _status(url, host) == 403, host
         server.send_signal(signal.SIGINT)
         out, err = server.communicate(timeout=60)
     finally:
