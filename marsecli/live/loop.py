@@ -191,9 +191,21 @@ def _started(planner, queue, shared: SharedReference, timeout: float, waiting: s
         if kind in ("error", "fault"):
             raise InputError(text)
         if not planner.is_alive():
+            _last_word(queue)
             raise InputError("the live planner stopped before the first reference row")
         if time.monotonic() > deadline:
             raise InputError(f"no reference within {timeout:g} s: {waiting}")
+
+
+def _last_word(queue) -> None:
+    """Raise the error a planner that has just ended sent (its queue may still be flushing)."""
+    while True:
+        try:
+            kind, text = queue.get(timeout=1.0)
+        except Empty:
+            return
+        if kind in ("error", "fault"):
+            raise InputError(text)
 
 
 def _finished(planner, queue) -> dict:
