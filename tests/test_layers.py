@@ -282,3 +282,35 @@ def test_the_file_access_walk_tells_a_file_call_from_a_lookalike():
         assert _file_access(ast.parse(line)), line
     for line in lookalikes:
         assert not _file_access(ast.parse(line)), line
+
+
+#: Where marse may open a socket, by the library that opens it: each is held to loopback there
+#: (docs/architecture.md), so no other module may reach the library around it.
+NETWORK_IMPORTS: dict[str, frozenset[str]] = {
+    "pylsl": frozenset({"marsecli/live/lsl.py"}),
+    "distributed": frozenset({"marsecli/tasks.py"}),
+    "dask": frozenset({"marsecli/tasks.py"}),
+    "http.server": frozenset({"marsecli/view/serve.py"}),
+    "socketserver": frozenset(),
+    "socket": frozenset({"marsecli/live/loopback.py"}),
+    "zmq": frozenset(),
+    "meshcat.servers": frozenset(),
+    "tornado": frozenset(),
+    "asyncio": frozenset(),
+}
+
+
+def test_sockets_are_opened_only_where_they_are_held_to_loopback():
+    found = []
+    for path in _modules().values():
+        where = str(path.relative_to(PACKAGE.parent))
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import | ast.ImportFrom) and not getattr(node, "level", 0):
+                for name in _imported(node):
+                    library = next(
+                        (k for k in NETWORK_IMPORTS if name == k or name.startswith(k + ".")),
+                        None,
+                    )
+                    if library and where not in NETWORK_IMPORTS[library]:
+                        found.append(f"{where} imports {name}")
+    assert found == [], "network libraries reached outside their one module:\n" + "\n".join(found)
