@@ -21,6 +21,7 @@ LAYERS: dict[str, int] = {
     "marsecli.progress": 0,
     "marsecli.settings": 0,
     "marsecli.io": 0,
+    "marsecli.testpoint": 0,
     # L1 domain
     "marsecli.robot": 1,
     "marsecli.human": 1,

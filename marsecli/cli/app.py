@@ -6,6 +6,7 @@ in one ``error: …`` line on stderr and exit status 1, never a traceback.
 """
 
 import functools
+import signal
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -38,6 +39,8 @@ __all__ = [
     "model_app",
     "number_pair",
     "run",
+    "signal_behind",
+    "stopped_line",
     "synth_app",
     "trajectory_app",
 ]
@@ -110,17 +113,40 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         except OSError as exc:
             where = exc.filename or "a file"
             fail(f"{where}: {exc.strerror or exc}")
-        except KeyboardInterrupt:
-            _stopped("SIGINT", 130)
-        except Stopped as exc:
-            _stopped(str(exc), exc.code)
+        except (KeyboardInterrupt, Stopped, SystemError) as exc:
+            signum = signal_behind(exc)
+            if signum is None:
+                raise
+            raise typer.Exit(stopped_line(signum, STOPPED_NOTE)) from None
 
     return wrapper
 
 
-def _stopped(name: str, code: int) -> None:
-    typer.echo(f"error: stopped by {name}; the output being written was left as it was", err=True)
-    raise typer.Exit(code)
+#: What a signal leaves: an output is replaced only when complete (docs/files.md).
+STOPPED_NOTE = "any output not yet complete was left as it was"
+
+
+def stopped_line(signum: int, note: str = "") -> int:
+    """Print the one line of a command stopped by signal ``signum`` and give its exit status,
+    128 + ``signum`` (130 for SIGINT, 143 for SIGTERM)."""
+    name = signal.Signals(signum).name
+    typer.echo(f"error: stopped by {name}" + (f"; {note}" if note else ""), err=True)
+    return 128 + signum
+
+
+def signal_behind(exc: BaseException | None) -> int | None:
+    """The signal that ``exc`` stands for: SIGINT for a KeyboardInterrupt, a
+    :class:`~marsecli.io.outputs.Stopped`'s own, also as the cause or context of another
+    exception (Numba's dispatcher reports a signal in a compiled call as a SystemError)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return signal.SIGINT
+        if isinstance(exc, Stopped):
+            return exc.signum
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def run(args: list[str] | None = None) -> int:
@@ -131,12 +157,13 @@ def run(args: list[str] | None = None) -> int:
     except TyperException as exc:
         typer.echo(f"error: {exc.format_message()} (see --help)", err=True)
         return 1
-    except (typer.Abort, KeyboardInterrupt):
-        typer.echo("error: stopped by SIGINT", err=True)
-        return 130
-    except Stopped as exc:  # a signal before or after the command itself ran
-        typer.echo(f"error: stopped by {exc}", err=True)
-        return exc.code
+    except typer.Abort:
+        return stopped_line(signal.SIGINT)
+    except (KeyboardInterrupt, Stopped, SystemError) as exc:  # a signal outside the command
+        signum = signal_behind(exc)
+        if signum is None:
+            raise
+        return stopped_line(signum)
     return int(code or 0)
 
 

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
+from marsecli.io.hdf5_file import new_hdf5
 from marsecli.io.inputs import open_hdf5
 from marsecli.io.outputs import atomic_dir, atomic_path, current_arm
 
@@ -100,7 +101,7 @@ def write_artifact(path: Path, artifact: Artifact) -> None:
     missing = sorted(set(artifact.data) - set(artifact.units))
     if missing:
         raise ValueError(f"datasets without units: {missing}")
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with atomic_path(path) as tmp, new_hdf5(tmp) as h5:
         h5.attrs["marse_version"] = __version__
         h5.attrs["schema"] = artifact.schema
         h5.attrs["created"] = datetime.now(UTC).isoformat(timespec="seconds")

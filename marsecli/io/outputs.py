@@ -37,6 +37,7 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from marsecli.errors import MarseError
+from marsecli.testpoint import pause
 
 __all__ = [
     "MANIFEST",
@@ -47,6 +48,7 @@ __all__ = [
     "atomic_path",
     "command_scope",
     "current_arm",
+    "held_signals",
     "install_signal_handlers",
     "note_input",
     "sync",
@@ -68,12 +70,14 @@ class Stopped(BaseException):
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
+        self.signum = signum
         self.code = 128 + signum
 
 
 _inputs: list[tuple[Path, tuple[int, int]]] | None = None
 _arm: list[dict[str, str]] = []
 _stop: list[int] = []
+_held: list[int] = []
 
 
 @contextlib.contextmanager
@@ -208,17 +212,34 @@ def _clean(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def _committing(folder: Path) -> Iterator[None]:
-    """The renames of one commit: SIGINT/SIGTERM held (delivered afterwards) and the folder
-    locked, so that two runs writing the same outputs cannot interleave their renames."""
+def held_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block is done, then stop the command: for steps that
+    must not be cut in half. Marse's handlers only note a signal that comes in the block (it
+    may reach any thread); for other handlers it is blocked in this thread."""
     old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    fd = os.open(folder, os.O_RDONLY)
+    start = len(_stop)
+    _held.append(start)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
         yield
     finally:
-        os.close(fd)
+        _held.pop()
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    if not _held and len(_stop) > start:
+        _raise(_stop[-1])
+
+
+@contextlib.contextmanager
+def _committing(folder: Path) -> Iterator[None]:
+    """The renames of one commit: signals held (:func:`held_signals`) and the folder locked, so
+    that two runs writing the same outputs cannot interleave their renames."""
+    with held_signals():
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            pause("commit")
+            yield
+        finally:
+            os.close(fd)
 
 
 def sync(path: Path) -> None:
@@ -230,20 +251,28 @@ def sync(path: Path) -> None:
         os.close(fd)
 
 
+def _raise(signum: int) -> None:
+    raise KeyboardInterrupt if signum == signal.SIGINT else Stopped(signum)
+
+
 def _raise_if_stopped() -> None:
     if _stop:
-        signum = _stop[-1]
-        raise KeyboardInterrupt if signum == signal.SIGINT else Stopped(signum)
+        _raise(_stop[-1])
 
 
 def _wrap(error: OSError, shown: Path) -> OutputError:
+    """The user's path and the system's reason, never a temporary file's name."""
     reason = {
         errno.ENOSPC: "no space left on the device",
+        errno.EDQUOT: "the disk quota is exceeded",
         errno.EFBIG: "the file is larger than this system's file-size limit",
         errno.EROFS: "the file system is read-only",
         errno.EACCES: "permission denied",
         errno.EPERM: "permission denied",
-    }.get(error.errno, error.strerror or str(error))
+        errno.ENAMETOOLONG: "the name is too long for the file system",
+    }.get(error.errno)
+    if reason is None:
+        reason = os.strerror(error.errno).lower() if error.errno else "the system refused it"
     return OutputError(f"{shown}: cannot write: {reason}")
 
 
@@ -294,12 +323,13 @@ def atomic_files(paths: Mapping[str, Path]) -> Iterator[dict[str, Path]]:
                 os.replace(tmp, final)
             journal.unlink(missing_ok=True)
             sync(first.parent)
+        pause("committed")
     except OSError as exc:
         key = next((k for k, t in temps.items() if exc.filename in (str(t), t)), None)
         raise _wrap(exc, shown[key] if key else next(iter(shown.values()))) from None
     finally:
         for tmp in temps.values():
-            with contextlib.suppress(FileNotFoundError):
+            with contextlib.suppress(OSError):  # gone, or never made (read-only, too long)
                 tmp.unlink()
 
 
@@ -369,9 +399,8 @@ def install_signal_handlers() -> None:
 
     def stop(signum: int, frame: object) -> None:
         _stop.append(signum)
-        if signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise Stopped(signum)
+        if not _held:
+            _raise(signum)
 
     def unraisable(info: "sys.UnraisableHookArgs") -> None:
         if not (_stop and isinstance(info.exc_value, KeyboardInterrupt | Stopped)):

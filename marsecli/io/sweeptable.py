@@ -21,7 +21,6 @@ import contextlib
 import fcntl
 import json
 import os
-import signal
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -31,7 +30,8 @@ import numpy as np
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
-from marsecli.io.outputs import OutputError, atomic_path, sync
+from marsecli.io.hdf5_file import new_hdf5
+from marsecli.io.outputs import OutputError, atomic_path, held_signals, sync
 
 __all__ = [
     "ROW_FIELDS",
@@ -62,7 +62,6 @@ _UNITS = {
 }
 #: The fields of one row, journal and table alike.
 ROW_FIELDS = (*_STRINGS, *_NUMBERS, "rms_rad")
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def journal_path(table: Path) -> Path:
@@ -157,16 +156,14 @@ class SweepJournal:
         """Append one finished row (made plain) and make it durable before returning it."""
         row = plain_row(row)
         line = (json.dumps(row) + "\n").encode()
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)  # never torn by Ctrl-C
         try:
-            view = memoryview(line)
-            while view:
-                view = view[os.write(self.fd, view) :]
-            os.fsync(self.fd)
+            with held_signals():  # never torn by Ctrl-C
+                view = memoryview(line)
+                while view:
+                    view = view[os.write(self.fd, view) :]
+                os.fsync(self.fd)
         except OSError as exc:
             raise OutputError(f"{self.shown}: cannot write: {exc.strerror or exc}") from None
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         return row
 
     def close(self) -> None:
@@ -217,7 +214,7 @@ def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
     """The table of ``rows`` (in that order) into the new file ``path`` (a temporary one of the
     output layer, :func:`~marsecli.io.outputs.atomic_path`, renamed over the table when
     complete), flushed to disk; ``attrs`` values are stored as JSON (strings as they are)."""
-    with h5py.File(path, "w") as h5:
+    with new_hdf5(path) as h5:
         h5.attrs["schema"] = SWEEP.schema
         h5.attrs["marse_version"] = __version__
         h5.attrs["simulated"] = True

@@ -5,8 +5,10 @@ figures and links to pages beside the report."""
 
 import base64
 import html
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import quote
 
 from marsecli.io.artifacts import atomic_path
 
@@ -47,26 +49,44 @@ class Section:
     blocks: list[str | Table | Figure | Link] = field(default_factory=list)
 
 
+#: Characters that start Markdown markup anywhere in a line (``_`` unless inside a word).
+_MARKUP = re.compile(r"[\\`*\[\]|~]|(?<!\w)_|_(?!\w)")
+#: What starts a heading, a quote or a list at the beginning of a paragraph.
+_LINE_START = re.compile(r"^[#+>-]|^\d{1,9}[.)](?=\s|$)")
+
+
+def _md(text: str, paragraph: bool = False) -> str:
+    """Plain text (an artifact's names and values among it) as Markdown that shows it as it
+    is: on one line, no HTML (``&`` and ``<`` as entities), markup characters backslash-escaped
+    (and, for a ``paragraph``, a heading's, quote's or list's mark at its start)."""
+    text = " ".join(str(text).split()).replace("&", "&amp;").replace("<", "&lt;")
+    text = _MARKUP.sub(lambda m: "\\" + m.group(), text)
+    if not paragraph:
+        return text
+    return _LINE_START.sub(lambda m: m.group()[:-1] + "\\" + m.group()[-1], text)
+
+
 def _markdown(sections: list[Section], title: str) -> str:
-    parts = [f"# {title}"]
+    parts = [f"# {_md(title)}"]
     for section in sections:
-        parts.append(f"## {section.title}")
+        parts.append(f"## {_md(section.title)}")
         for block in section.blocks:
             if isinstance(block, Table):
                 lines = [
-                    "| " + " | ".join(block.header) + " |",
+                    "| " + " | ".join(map(_md, block.header)) + " |",
                     "|" + "---|" * len(block.header),
-                    *("| " + " | ".join(row) + " |" for row in block.rows),
+                    *("| " + " | ".join(map(_md, row)) + " |" for row in block.rows),
                 ]
-                parts.append(
-                    ("\n".join(lines)) + (f"\n\n*{block.caption}*" if block.caption else "")
-                )
+                caption = f"\n\n*{_md(block.caption)}*" if block.caption else ""
+                parts.append("\n".join(lines) + caption)
             elif isinstance(block, Figure):
-                parts.append(f"![{block.caption}]({block.path.name})\n\n*{block.caption}*")
+                caption = _md(block.caption)
+                parts.append(f"![{caption}]({quote(block.path.name)})\n\n*{caption}*")
             elif isinstance(block, Link):
-                parts.append(f"{block.text} [{block.label}]({block.href})")
+                text = _md(block.text, paragraph=True)
+                parts.append(f"{text} [{_md(block.label)}]({quote(block.href)})")
             else:
-                parts.append(block)
+                parts.append(_md(block, paragraph=True))
     return "\n\n".join(parts) + "\n"
 
 

@@ -41,6 +41,7 @@ from marsecli.stages.sweep_summary import summarise
 from marsecli.stages.trial_request import TrialRequest, check_duration
 from marsecli.stages.trials import simulated_metrics
 from marsecli.tasks import check_workers, run_tasks
+from marsecli.testpoint import pause
 
 __all__ = ["run_sweep"]
 
@@ -132,6 +133,7 @@ def run_sweep(
             def keep(row: dict) -> None:
                 nonlocal ran
                 kept[row["task"]] = writer.append(row)
+                pause("sweep-row")
                 ran += 1
                 if progress:
                     progress(kept[row["task"]])

@@ -1,0 +1,168 @@
+"""Signals and system errors (issue 31): Ctrl-C or SIGTERM at any moment (while the command line
+loads, inside a compiled call, in a commit, after it, after the command) gives one line and exit
+130 or 143 with every output old or complete; a full disk, a file-size limit, a read-only file
+system and an over-long name give one line naming the user's path, never a crash. The command
+is stopped where the signal should land by the test points of :mod:`marsecli.testpoint`."""
+
+import contextlib
+import hashlib
+import io
+import os
+import resource
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import typer
+
+from marsecli.cli.app import handles_errors
+from marsecli.io.artifacts import read_artifact
+from marsecli.testpoint import VARIABLE
+
+MARSE = [sys.executable, "-m", "marsecli"]
+TRIAL = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc", "--duration", "0.05"]
+
+
+def stopped_at(point: str, args: list, signum: int | None, stops: int = 1) -> subprocess.Popen:
+    """Start ``marse ARGS`` paused at test point ``point``; at its ``stops``-th stop send it
+    ``signum`` (None: none) and let it go on. The process, its output still to be read."""
+    env = {**os.environ, VARIABLE: point}
+    pipe = subprocess.PIPE
+    process = subprocess.Popen(
+        [*MARSE, *map(str, args)], env=env, stdout=pipe, stderr=pipe, text=True
+    )
+    for k in range(stops):
+        _, status = os.waitpid(process.pid, os.WUNTRACED)
+        assert os.WIFSTOPPED(status), f"marse ended ({status}) before reaching {point}"
+        if k == stops - 1 and signum is not None:
+            process.send_signal(signum)
+        process.send_signal(signal.SIGCONT)
+    return process
+
+
+def _one_stop_line(process: subprocess.Popen, status: int) -> str:
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == status, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: stopped by "), err
+    return out
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_a_signal_while_the_command_line_loads_is_one_line():
+    for signum, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        _one_stop_line(stopped_at("loading", ["--version"], signum), status)
+
+
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_in_the_commit_waits_for_its_renames(tmp_path, signum, status):
+    """Held while the unit's files are renamed (other threads may take the signal): both files
+    are the new run's, never one old and one new."""
+    out = tmp_path / "k.csv"
+    synth = ["synth", "kinect", "--duration", "2", "--out", out]
+    subprocess.run([*MARSE, *map(str, synth)], check=True, capture_output=True)
+    old = (_digest(out), _digest(tmp_path / "k.truth.h5"))
+    _one_stop_line(stopped_at("commit", [*synth, "--seed", "5"], signum), status)
+    new = (_digest(out), _digest(tmp_path / "k.truth.h5"))
+    assert new[0] != old[0] and new[1] != old[1]
+    read_artifact(tmp_path / "k.truth.h5", "marse.kinect-truth/1")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv", "k.truth.h5"]
+
+
+@pytest.mark.parametrize("point", ["committed", "finished"])
+def test_ctrl_c_after_the_commit_is_one_line_and_the_output_complete(tmp_path, point):
+    out = tmp_path / "t.h5"
+    printed = _one_stop_line(stopped_at(point, [*TRIAL, "--out", out], signal.SIGINT), 130)
+    read_artifact(out, "marse.trial/1")
+    assert printed.startswith("out: ") == (point == "finished")  # the result, if it got so far
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
+
+
+def test_a_signal_reported_by_a_compiled_call_is_the_signal():
+    """Numba's dispatcher reports a KeyboardInterrupt raised while it ran as a SystemError
+    ('returned a result with an exception set') caused by it: one line and 130, as for Ctrl-C."""
+
+    @handles_errors
+    def compiled_call() -> None:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("<CPUDispatcher(f)> returned a result with an exception set") from exc
+
+    @handles_errors
+    def broken() -> None:
+        raise SystemError("a real bug")
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(typer.Exit) as stop:
+        compiled_call()
+    assert stop.value.exit_code == 130
+    assert err.getvalue().startswith("error: stopped by SIGINT") and err.getvalue().count("\n") == 1
+    with pytest.raises(SystemError, match="a real bug"):
+        broken()
+
+
+def _fails_in_one_line(args: list, shown: Path, reason: str, preexec_fn=None) -> None:
+    result = subprocess.run(
+        [*MARSE, *map(str, args)], capture_output=True, text=True, preexec_fn=preexec_fn
+    )
+    assert result.returncode == 1, (result.returncode, result.stderr[-2000:])
+    assert result.stderr.strip() == f"error: {shown}: cannot write: {reason}", result.stderr
+
+
+def test_a_file_size_limit_is_one_line_and_the_old_output_stays(tmp_path):
+    """HDF5 meeting the limit used to print dozens of tracebacks from its deallocators, then
+    crash the interpreter freeing the file (exit -11)."""
+    out = tmp_path / "t.h5"
+    out.write_bytes(b"the old output")
+    limit = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))  # noqa: E731
+    reason = "the file is larger than this system's file-size limit"
+    _fails_in_one_line([*TRIAL, "--out", out], out, reason, preexec_fn=limit)
+    assert out.read_bytes() == b"the old output"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
+
+
+def test_an_over_long_name_is_named_as_the_user_gave_it(tmp_path):
+    """A name the file system takes, but not with the temporary file's suffix: the error names
+    the user's file, never the hidden temporary one."""
+    out = tmp_path / ("a" * 250 + ".h5")
+    _fails_in_one_line([*TRIAL, "--out", out], out, "the name is too long for the file system")
+    result = subprocess.run(
+        [*MARSE, *TRIAL, "--out", tmp_path / ("a" * 300 + ".h5")], capture_output=True, text=True
+    )
+    assert result.returncode == 1 and len(result.stderr.strip().splitlines()) == 1
+    assert "a" * 300 in result.stderr and ".part" not in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@contextlib.contextmanager
+def _tmpfs(folder: Path, options: str):
+    """A small tmpfs mounted at ``folder`` (root only), unmounted afterwards."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a file system needs root")
+    folder.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", folder], check=True)
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", folder], check=True)
+
+
+def test_a_full_disk_is_one_line_and_the_old_output_stays(tmp_path):
+    with _tmpfs(tmp_path / "disk", "size=32k") as disk:
+        out = disk / "t.h5"
+        out.write_bytes(b"the old output")
+        _fails_in_one_line([*TRIAL, "--out", out], out, "no space left on the device")
+        assert out.read_bytes() == b"the old output"
+        assert [p.name for p in disk.iterdir()] == ["t.h5"]
+
+
+def test_a_read_only_file_system_is_named_by_the_users_path(tmp_path):
+    with _tmpfs(tmp_path / "disk", "ro,size=64k") as disk:
+        out = disk / "t.h5"
+        _fails_in_one_line([*TRIAL, "--out", out], out, "the file system is read-only")
