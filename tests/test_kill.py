@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import zlib
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -152,7 +153,7 @@ EVERY = [*FAST, "simulate", "train-gp", "export-urdf"]
 
 @pytest.mark.parametrize("name", FAST)
 def test_killed_writes_leave_old_or_new_outputs(tmp_path, name):
-    _kill_loop(tmp_path, name, rounds=3, seed=hash(name) % 1000)
+    _kill_loop(tmp_path, name, rounds=3, seed=zlib.crc32(name.encode()))  # the same every run
 
 
 @pytest.mark.slow

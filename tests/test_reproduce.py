@@ -89,6 +89,7 @@ def _check_report(folder: Path, tmp_path: Path) -> None:
 
 
 @pytest.mark.first
+@pytest.mark.timeout(1800)  # about 4 minutes beside the other tests (README)
 @pytest.mark.xdist_group("cores")  # beside no live loop (tests/live/test_live.py)
 def test_reproduce_quick_writes_a_complete_report_that_renders(tmp_path):
     quick = tmp_path / "quick"
@@ -97,6 +98,7 @@ def test_reproduce_quick_writes_a_complete_report_that_renders(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(7200)  # 26 minutes on a shared 2-core machine (README)
 def test_reproduce_thesis_in_a_scratch_tree(tmp_path):
     tree = tmp_path / "tree"
     tree.mkdir()

@@ -54,7 +54,7 @@ from marsecli.cli import live as _live  # noqa: F401
 
 # isort: on
 from marsecli.cli.app import app, run, signal_behind, stopped_line
-from marsecli.io.outputs import Stopped, install_signal_handlers
+from marsecli.io.signals import Stopped, install_signal_handlers
 
 for _signum, _handler in _loading.items():  # a library that imports the commands keeps its own
     signal.signal(_signum, _handler)

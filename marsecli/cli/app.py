@@ -18,7 +18,8 @@ from marsecli import __version__
 from marsecli.cli.remedies import error_message
 from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
-from marsecli.io.outputs import Stopped, command_scope
+from marsecli.io.outputs import command_scope
+from marsecli.io.signals import Stopped
 from marsecli.report.document import Table
 from marsecli.tasks import SCHEDULER_HELP
 

@@ -12,7 +12,7 @@ Its promises, each kept here and nowhere else:
 3. **Non-regular targets are never replaced.** A device, FIFO or socket at the output path is
    refused; a symbolic link is written through (its target file is replaced, the link stays).
 4. **Several files are one unit** (:func:`atomic_files`): all are written to temporary names,
-   then a journal naming them is written and the renames done under blocked signals; a run that
+   then a journal naming them is written and the renames done with signals held; a run that
    dies in between leaves the journal, and the next write to any of the files completes the
    unit first. Temporary files of dead runs beside an output are removed by the next run.
 5. **Modes**: a new file gets ``0666 & ~umask`` (folders ``0777 & ~umask``); a replaced file
@@ -20,7 +20,8 @@ Its promises, each kept here and nowhere else:
 6. **Errors name the user's path**, never a temporary one (:class:`OutputError`).
 7. **SIGINT and SIGTERM** abandon a write in progress (the old output stays as it was) and the
    command ends with one line and exit status 130 or 143; a signal that arrives while the renames
-   are done waits until they are done. A file-size limit (SIGXFSZ) becomes an error, not a crash.
+   are done waits until they are done (:mod:`marsecli.io.signals`). A file-size limit (SIGXFSZ)
+   becomes an error, not a crash.
 """
 
 import contextlib
@@ -30,13 +31,13 @@ import json
 import os
 import secrets
 import shutil
-import signal
 import stat
-import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from marsecli.errors import MarseError
+from marsecli.io.signals import Stopped, held_signals, install_signal_handlers
+from marsecli.io.signals import raise_if_stopped as _raise_if_stopped
 from marsecli.testpoint import pause
 
 __all__ = [
@@ -48,7 +49,6 @@ __all__ = [
     "atomic_path",
     "command_scope",
     "current_arm",
-    "held_signals",
     "install_signal_handlers",
     "note_input",
     "sync",
@@ -58,26 +58,14 @@ __all__ = [
 #: The file marking a folder as marse's own output (JSON: what wrote it, and its files).
 MANIFEST = ".marse-manifest.json"
 _TAG = "marse"
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class OutputError(MarseError):
     """An output that cannot be written where the user asked, said with the user's path."""
 
 
-class Stopped(BaseException):
-    """SIGTERM (or SIGINT) received: the command stops; ``code`` is the exit status."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-        self.code = 128 + signum
-
-
 _inputs: list[tuple[Path, tuple[int, int]]] | None = None
 _arm: list[dict[str, str]] = []
-_stop: list[int] = []
-_held: list[int] = []
 
 
 @contextlib.contextmanager
@@ -212,23 +200,6 @@ def _clean(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def held_signals() -> Iterator[None]:
-    """SIGINT and SIGTERM wait until the block is done, then stop the command: for steps that
-    must not be cut in half. Marse's handlers only note a signal that comes in the block (it
-    may reach any thread); for other handlers it is blocked in this thread."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    start = len(_stop)
-    _held.append(start)
-    try:
-        yield
-    finally:
-        _held.pop()
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-    if not _held and len(_stop) > start:
-        _raise(_stop[-1])
-
-
-@contextlib.contextmanager
 def _committing(folder: Path) -> Iterator[None]:
     """The renames of one commit: signals held (:func:`held_signals`) and the folder locked, so
     that two runs writing the same outputs cannot interleave their renames."""
@@ -249,15 +220,6 @@ def sync(path: Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
-
-
-def _raise(signum: int) -> None:
-    raise KeyboardInterrupt if signum == signal.SIGINT else Stopped(signum)
-
-
-def _raise_if_stopped() -> None:
-    if _stop:
-        _raise(_stop[-1])
 
 
 def _wrap(error: OSError, shown: Path) -> OutputError:
@@ -386,27 +348,3 @@ def atomic_dir(path: Path) -> Iterator[Path]:
         raise _wrap(exc, path) from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def install_signal_handlers() -> None:
-    """Turn SIGTERM into :class:`Stopped` and SIGINT into KeyboardInterrupt, remembering either
-    so that a write in progress is never committed after it (a library that swallows the
-    exception cannot make it commit); and make a file-size limit an error instead of a crash.
-
-    A signal that lands in a finaliser or a weakref callback raises where Python cannot
-    propagate it and would print it with a traceback: that one is kept quiet, since it is
-    remembered and raised again before any commit (and the command ends in its one error line)."""
-
-    def stop(signum: int, frame: object) -> None:
-        _stop.append(signum)
-        if not _held:
-            _raise(signum)
-
-    def unraisable(info: "sys.UnraisableHookArgs") -> None:
-        if not (_stop and isinstance(info.exc_value, KeyboardInterrupt | Stopped)):
-            sys.__unraisablehook__(info)
-
-    for signum in _SIGNALS:
-        signal.signal(signum, stop)
-    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    sys.unraisablehook = unraisable

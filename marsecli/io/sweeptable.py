@@ -31,7 +31,8 @@ from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
 from marsecli.io.hdf5_file import new_hdf5
-from marsecli.io.outputs import OutputError, atomic_path, held_signals, sync
+from marsecli.io.outputs import OutputError, atomic_path, sync
+from marsecli.io.signals import held_signals
 
 __all__ = [
     "ROW_FIELDS",

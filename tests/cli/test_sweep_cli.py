@@ -13,6 +13,7 @@ import pytest
 
 from marsecli.io.sweeptable import journal_path, read_journal, read_sweep
 from tests.cli.test_cli import assert_one_line_error, marse
+from tests.test_signals import stopped_at
 
 GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
 
@@ -53,20 +54,14 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
     out = tmp_path / "sweep.h5"
     args = [sys.executable, "-m", "marsecli", "sweep", *GRID, "--subjects", "random"]
     args += ["--seeds", "0-5", "--duration", "1", "--workers", "2", "--out", str(out)]
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    finished = 0
-    for line in process.stdout:
-        finished += line.startswith("  ") and "|" in line
-        if finished == 3:
-            process.send_signal(signal.SIGINT)  # Ctrl-C in the middle of the sweep
-            break
+    process = stopped_at("sweep-row", args[3:], signal.SIGINT, stops=3)  # Ctrl-C at the third row
     rest, errors = process.communicate(timeout=120)
     assert process.returncode == 130, errors
     assert errors.strip().splitlines() == [errors.strip()] and "SIGINT" in errors
     assert "run the same command again to resume" in rest
     assert not out.exists()  # the table is built only once the grid is done
     kept = len(read_journal(journal_path(out))[1])
-    assert 3 <= kept < 12
+    assert kept == 3
     resumed = subprocess.run([*args, "--json"], capture_output=True, text=True, check=False)
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads(resumed.stdout)

@@ -21,6 +21,7 @@ from marsecli.stages import sweep as sweep_stage
 from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
 from marsecli.stages.sweep_journal import journal_header
 from tests.cli.test_cli import assert_one_line_error, marse
+from tests.test_signals import stopped_at
 
 GRID = dict(controllers=["smc-erl", "fxt-sta-ppc"], trajectories=["elbow-flexion"])
 SEEDS = "0-2"
@@ -162,19 +163,13 @@ def test_sigterm_and_sigint_end_a_sweep_in_one_line_and_it_resumes(
     tmp_path, reference, signum, status
 ):
     out = tmp_path / "sweep.h5"
-    process = subprocess.Popen(
-        _command(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    for line in process.stdout:
-        if "|" in line:  # one task finished
-            process.send_signal(signum)
-            break
+    process = stopped_at("sweep-row", [*ARGS, "--out", out], signum)  # the first row is kept
     rest, errors = process.communicate(timeout=60)
     assert process.returncode == status, errors
     assert len(errors.strip().splitlines()) == 1 and errors.startswith("error: stopped by")
     assert "run the same command again to resume" in rest
     kept = len(read_journal(journal_path(out))[1])
-    assert 1 <= kept < 6
+    assert kept == 1
     again = subprocess.run(_command(out, "--json"), capture_output=True, text=True, check=False)
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)

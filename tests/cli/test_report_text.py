@@ -1,0 +1,27 @@
+"""report.md shows the text it takes from artifacts as it is (issue 31): no HTML of theirs, no
+markup, no line that becomes a heading or ends a table; index.html escapes it too."""
+
+import json
+
+from tests.cli.test_cli import marse
+
+HOSTILE = "<script>alert(1)</script> | `code` [link](javascript:x) *em*\n# heading"
+
+
+def test_html_and_markup_from_a_trial_are_escaped_in_report_md(tmp_path):
+    trial, evaluation = tmp_path / "t.h5", tmp_path / "ev.json"
+    short = ("--trajectory", "elbow-flexion", "--controller", "smc-erl", "--duration", "0.05")
+    assert marse("simulate", *short, "--out", trial).returncode == 0
+    assert marse("evaluate", trial, "--out", evaluation).returncode == 0
+    result = json.loads(evaluation.read_text())
+    for row in result["trials"].values():
+        row["trajectory"] = HOSTILE  # a trajectory may be any CSV file's name
+    evaluation.write_text(json.dumps(result))
+    report = tmp_path / "report"
+    assert marse("report", "--ch3", evaluation, "--out", report).returncode == 0
+    markdown = (report / "report.md").read_text()
+    line = next(x for x in markdown.splitlines() if x.startswith("Simulated trials of"))
+    assert "&lt;script>alert(1)&lt;/script> \\| \\`code\\` \\[link\\](javascript:x)" in line
+    assert "\\*em\\* # heading" in line  # one line: the '#' starts no heading
+    assert "<script" not in markdown and "\n# heading" not in markdown
+    assert "<script" not in (report / "index.html").read_text()
