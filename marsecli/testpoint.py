@@ -4,7 +4,8 @@ When ``$MARSE_TEST_PAUSE`` names a point, the process stops itself (SIGSTOP) eac
 reaches it; the test waits for the stop (``os.waitpid(pid, os.WUNTRACED)``), sends its signal
 and continues the process (SIGCONT), so the signal lands exactly there. Unset, nothing happens.
 
-The points: ``loading`` (the command line's modules are being imported), ``sweep-row`` (a
+The points: ``loading`` (the command line's modules are being imported), ``parsing`` (typer
+is reading the command line, outside any command's error handling), ``sweep-row`` (a
 sweep's row is in its journal; on a Dask cluster too), ``commit`` (an output's renames are about
 to be done, signals held), ``committed`` (they are done) and ``finished`` (the command has ended,
 its exit status known).

@@ -54,9 +54,11 @@ def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def test_a_signal_while_the_command_line_loads_is_one_line():
-    for signum, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
-        _one_stop_line(stopped_at("loading", ["--version"], signum), status)
+def test_a_signal_while_the_command_line_loads_or_parses_is_one_line():
+    """Loading: an import's traceback; parsing: typer turned Ctrl-C into a silent exit 130."""
+    for point in ("loading", "parsing"):
+        for signum, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+            _one_stop_line(stopped_at(point, [*TRIAL, "--help"], signum), status)
 
 
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

@@ -22,6 +22,7 @@ from marsecli.io.outputs import command_scope
 from marsecli.io.signals import Stopped
 from marsecli.report.document import Table
 from marsecli.tasks import SCHEDULER_HELP
+from marsecli.testpoint import pause
 
 __all__ = [
     "JsonOption",
@@ -127,11 +128,15 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
 STOPPED_NOTE = "any output not yet complete was left as it was"
 
 
+_said: list[int] = []  # the signals stopped_line has told of
+
+
 def stopped_line(signum: int, note: str = "") -> int:
     """Print the one line of a command stopped by signal ``signum`` and give its exit status,
     128 + ``signum`` (130 for SIGINT, 143 for SIGTERM)."""
     name = signal.Signals(signum).name
     typer.echo(f"error: stopped by {name}" + (f"; {note}" if note else ""), err=True)
+    _said.append(signum)
     return 128 + signum
 
 
@@ -153,8 +158,11 @@ def signal_behind(exc: BaseException | None) -> int | None:
 def run(args: list[str] | None = None) -> int:
     """Run the command line and give its exit status; a usage error (an unknown option, a value
     of the wrong type or range) is one ``error: …`` line and exit 1 like any other bad input."""
+    said = len(_said)
     try:
         code = app(args, standalone_mode=False, prog_name="marse")
+        if code == 130 and len(_said) == said:  # typer's silent exit for Ctrl-C as it parses
+            return stopped_line(signal.SIGINT)
     except TyperException as exc:
         typer.echo(f"error: {exc.format_message()} (see --help)", err=True)
         return 1
@@ -181,6 +189,7 @@ def _root(
     ] = False,
 ) -> None:
     """marse — from recordings of a healthy arm to simulated therapy trials on the ETS-MARSE."""
+    pause("parsing")
 
 
 SeedOption = Annotated[
