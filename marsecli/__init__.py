@@ -4,9 +4,13 @@ The library is importable on its own; the ``marse`` command line (``marsecli.cli
 thin layer over it.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from marsecli.startup import quiet_start
 
-from marsecli import compiled_cache
+quiet_start()  # first: a Ctrl-C while the command loads is one line, not a traceback
+
+from importlib.metadata import PackageNotFoundError, version  # noqa: E402
+
+from marsecli import compiled_cache  # noqa: E402
 
 compiled_cache.configure()  # before anything imports Numba
 

@@ -22,6 +22,7 @@ LAYERS: dict[str, int] = {
     "marsecli.settings": 0,
     "marsecli.io": 0,
     "marsecli.testpoint": 0,
+    "marsecli.startup": 0,
     # L1 domain
     "marsecli.robot": 1,
     "marsecli.human": 1,

@@ -6,31 +6,8 @@ Each command parses its options, calls one stage function and prints a short res
 with ``--json``). Known bad input ends in one ``error: …`` line on stderr and exit status 1.
 """
 
-# ruff: noqa: E402 -- the handler for a signal during the imports is set before them
-import os
 import signal
 import sys
-import threading
-
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
-def _end_start(signum: int, frame: object) -> None:
-    """A signal while the commands load: nothing is being written yet, so end at once, in one
-    line (the exception an import would raise could surface anywhere, in any form)."""
-    os.write(2, f"error: stopped by {signal.Signals(signum).name}\n".encode())
-    os._exit(128 + signum)
-
-
-_loading = {
-    signum: signal.signal(signum, _end_start)
-    for signum in SIGNALS
-    if threading.current_thread() is threading.main_thread()
-    and signal.getsignal(signum) not in (None, signal.SIG_IGN)
-}
-from marsecli.testpoint import pause
-
-pause("loading")
 
 # The order of registration is the order of `marse --help`.
 # isort: off
@@ -55,9 +32,9 @@ from marsecli.cli import live as _live  # noqa: F401
 # isort: on
 from marsecli.cli.app import app, run, signal_behind, stopped_line
 from marsecli.io.signals import Stopped, install_signal_handlers
+from marsecli.testpoint import pause
 
-for _signum, _handler in _loading.items():  # a library that imports the commands keeps its own
-    signal.signal(_signum, _handler)
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 __all__ = ["app", "main"]
 

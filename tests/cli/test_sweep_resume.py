@@ -20,6 +20,7 @@ from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_
 from marsecli.stages import sweep as sweep_stage
 from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
 from marsecli.stages.sweep_journal import journal_header
+from marsecli.testpoint import VARIABLE
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.test_signals import stopped_at
 
@@ -86,8 +87,19 @@ def reference(arm, tmp_path_factory) -> dict:
 
 
 def _kill_when(out: Path, ready, timeout: float = 60.0) -> int | None:
-    """Start the sweep, SIGKILL it as soon as ``ready(folder)`` holds, return its exit status
-    (None if it was killed, the status if it ended first)."""
+    """Start the sweep, SIGKILL it as soon as ``ready(folder)`` holds (an int: once that many
+    rows are journalled, at the test point), return its exit status (None if it was killed, the
+    status if it ended first)."""
+    if isinstance(ready, int):
+        env = {**os.environ, VARIABLE: "sweep-row"}
+        process = subprocess.Popen(_command(out), env=env, stdout=subprocess.DEVNULL)
+        for k in range(1, ready + 1):
+            _, status = os.waitpid(process.pid, os.WUNTRACED)
+            if not os.WIFSTOPPED(status):  # fewer rows were left to run
+                return os.waitstatus_to_exitcode(status)
+            process.send_signal(signal.SIGKILL if k == ready else signal.SIGCONT)
+        process.wait()
+        return None
     process = subprocess.Popen(_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     end = time.monotonic() + timeout
     while process.poll() is None and time.monotonic() < end:
@@ -98,14 +110,6 @@ def _kill_when(out: Path, ready, timeout: float = 60.0) -> int | None:
         time.sleep(0.002)
     process.communicate(timeout=timeout)
     return process.returncode
-
-
-def _rows_in_journal(at_least: int):
-    def ready(folder: Path) -> bool:
-        journal = folder / "sweep.h5.journal"
-        return journal.exists() and journal.read_bytes().count(b"\n") >= 1 + at_least
-
-    return ready
 
 
 def _building(folder: Path) -> bool:
@@ -143,9 +147,9 @@ def _kill_and_resume(tmp_path: Path, reference: dict, moments: list) -> int:
 def test_a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_table(tmp_path, reference):
     """Killed while its journal is written, after a random number of rows, and while its
     table is built (the slow test below adds kills after random delays)."""
-    moments = [_journal_written, _rows_in_journal(1), _building]
+    moments = [_journal_written, 1, _building]
     # The journal's and the table's temporary files live for milliseconds: a kill may miss
-    # them; the one after the first row (five tasks still to run) does not.
+    # them; the one at the first row (the test point) does not.
     assert _kill_and_resume(tmp_path, reference, moments) >= 1
 
 
@@ -153,7 +157,7 @@ def test_a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_table(tmp
 def test_a_sweep_killed_many_times_resumes_to_the_uninterrupted_table(tmp_path, reference):
     rng = random.Random()
     moments = [_after(rng.uniform(0.5, 5.0)) for _ in range(8)]
-    moments += [_rows_in_journal(k) for k in (0, 2, 4)] + [_building, _journal_written] * 2
+    moments += [1, 2, 4] + [_building, _journal_written] * 2
     rng.shuffle(moments)
     _kill_and_resume(tmp_path, reference, moments)
 
