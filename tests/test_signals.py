@@ -109,6 +109,34 @@ def test_a_signal_reported_by_a_compiled_call_is_the_signal():
         broken()
 
 
+def test_an_exception_after_a_signal_is_the_signal():
+    """An extension module whose initialisation a Ctrl-C cut short raises ImportError
+    ('initialization failed') without a trace of the signal: once one was received, the
+    command still ends in its one line and 130."""
+    script = (
+        "import os, signal\n"
+        "from marsecli.cli.app import handles_errors\n"
+        "from marsecli.io.signals import install_signal_handlers\n"
+        "install_signal_handlers()\n"
+        "@handles_errors\n"
+        "def command():\n"
+        "    try:\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "    except KeyboardInterrupt:\n"
+        "        pass  # what an extension's initialisation does with it\n"
+        "    raise ImportError('initialization failed')\n"
+        "try:\n"
+        "    command()\n"
+        "except SystemExit:\n"
+        "    raise\n"
+        "except Exception as exc:  # typer.Exit\n"
+        "    raise SystemExit(exc.exit_code) from None\n"
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert result.returncode == 130, result.stderr
+    assert result.stderr.startswith("error: stopped by SIGINT") and result.stderr.count("\n") == 1
+
+
 def _fails_in_one_line(args: list, shown: Path, reason: str, preexec_fn=None) -> None:
     result = subprocess.run(
         [*MARSE, *map(str, args)], capture_output=True, text=True, preexec_fn=preexec_fn
@@ -165,6 +193,9 @@ def test_a_full_disk_is_one_line_and_the_old_output_stays(tmp_path):
 
 
 def test_a_read_only_file_system_is_named_by_the_users_path(tmp_path):
-    with _tmpfs(tmp_path / "disk", "ro,size=64k") as disk:
+    with _tmpfs(tmp_path / "disk", "size=64k") as disk:
         out = disk / "t.h5"
+        out.write_bytes(b"the old output")
+        subprocess.run(["mount", "-o", "remount,ro", disk], check=True)
         _fails_in_one_line([*TRIAL, "--out", out], out, "the file system is read-only")
+        assert out.read_bytes() == b"the old output"

@@ -19,7 +19,7 @@ from marsecli.cli.remedies import error_message
 from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import command_scope
-from marsecli.io.signals import Stopped
+from marsecli.io.signals import Stopped, last_signal
 from marsecli.report.document import Table
 from marsecli.tasks import SCHEDULER_HELP
 from marsecli.testpoint import pause
@@ -115,7 +115,9 @@ def handles_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         except OSError as exc:
             where = exc.filename or "a file"
             fail(f"{where}: {exc.strerror or exc}")
-        except (KeyboardInterrupt, Stopped, SystemError) as exc:
+        except typer.Exit:
+            raise
+        except BaseException as exc:
             signum = signal_behind(exc)
             if signum is None:
                 raise
@@ -143,7 +145,9 @@ def stopped_line(signum: int, note: str = "") -> int:
 def signal_behind(exc: BaseException | None) -> int | None:
     """The signal that ``exc`` stands for: SIGINT for a KeyboardInterrupt, a
     :class:`~marsecli.io.outputs.Stopped`'s own, also as the cause or context of another
-    exception (Numba's dispatcher reports a signal in a compiled call as a SystemError)."""
+    exception (Numba's dispatcher reports a signal in a compiled call as a SystemError); and
+    once a signal has been received, any exception: an extension module whose initialisation
+    it interrupted raises ImportError('initialization failed') with no trace of it."""
     seen: set[int] = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
@@ -152,7 +156,7 @@ def signal_behind(exc: BaseException | None) -> int | None:
             return exc.signum
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
-    return None
+    return last_signal()
 
 
 def run(args: list[str] | None = None) -> int:
@@ -168,7 +172,9 @@ def run(args: list[str] | None = None) -> int:
         return 1
     except typer.Abort:
         return stopped_line(signal.SIGINT)
-    except (KeyboardInterrupt, Stopped, SystemError) as exc:  # a signal outside the command
+    except SystemExit:
+        raise
+    except BaseException as exc:  # a signal outside the command
         signum = signal_behind(exc)
         if signum is None:
             raise

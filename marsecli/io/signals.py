@@ -8,7 +8,7 @@ import signal
 import sys
 from collections.abc import Iterator
 
-__all__ = ["Stopped", "held_signals", "install_signal_handlers", "raise_if_stopped"]
+__all__ = ["Stopped", "held_signals", "install_signal_handlers", "last_signal", "raise_if_stopped"]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _stop: list[int] = []  # every signal received, in order
@@ -26,6 +26,11 @@ class Stopped(BaseException):
 
 def _raise(signum: int) -> None:
     raise KeyboardInterrupt if signum == signal.SIGINT else Stopped(signum)
+
+
+def last_signal() -> int | None:
+    """The last SIGINT or SIGTERM this process received (with marse's handlers), or None."""
+    return _stop[-1] if _stop else None
 
 
 def raise_if_stopped() -> None:
