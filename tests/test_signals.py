@@ -137,6 +137,37 @@ def test_an_exception_after_a_signal_is_the_signal():
     assert result.stderr.startswith("error: stopped by SIGINT") and result.stderr.count("\n") == 1
 
 
+PROBE = """
+import ctypes, os, signal, sys
+from marsecli.cli import main
+from marsecli.io.signals import install_signal_handlers
+install_signal_handlers()
+run = ctypes.pythonapi.PyRun_String  # how an extension runs Python code
+run.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.py_object, ctypes.py_object]
+run.restype = ctypes.py_object
+scope = {"os": os, "signal": signal}
+try:
+    run(b"os.kill(os.getpid(), signal.SIGINT)", 257, scope, scope)
+except KeyboardInterrupt:
+    pass
+sys.argv = ["marse", "--version"]
+main()
+"""
+
+
+def test_an_interrupt_that_passed_through_an_extension_does_not_kill_the_exit(tmp_path):
+    """Once a KeyboardInterrupt has passed through code an extension ran with PyRun_String, even
+    one caught, Python's exit (``python -m``, the console script) kills the process by SIGINT:
+    status -2 after the command's line. The command's own status stands."""
+    (tmp_path / "probe.py").write_text(PROBE)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    result = subprocess.run(
+        [sys.executable, "-m", "probe"], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert result.returncode == 0, (result.returncode, result.stderr)
+    assert result.stdout.startswith("marse ") and result.stderr == ""
+
+
 def _fails_in_one_line(args: list, shown: Path, reason: str, preexec_fn=None) -> None:
     result = subprocess.run(
         [*MARSE, *map(str, args)], capture_output=True, text=True, preexec_fn=preexec_fn

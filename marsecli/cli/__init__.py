@@ -6,6 +6,8 @@ Each command parses its options, calls one stage function and prints a short res
 with ``--json``). Known bad input ends in one ``error: …`` line on stderr and exit status 1.
 """
 
+import contextlib
+import os
 import signal
 import sys
 
@@ -31,7 +33,7 @@ from marsecli.cli import live as _live  # noqa: F401
 
 # isort: on
 from marsecli.cli.app import app, run, signal_behind, stopped_line
-from marsecli.io.signals import Stopped, install_signal_handlers
+from marsecli.io.signals import Stopped, install_signal_handlers, last_signal
 from marsecli.testpoint import pause
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -56,4 +58,17 @@ def main() -> None:
         signal.signal(signum, signal.SIG_IGN)
     if late and code == 0:
         code = stopped_line(late[0], "the command had finished: its outputs are complete")
+    if late or last_signal() is not None:
+        _exit_now(code)
     sys.exit(code)
+
+
+def _exit_now(code: int) -> None:
+    """Exit with ``code`` at once, the output flushed: once a KeyboardInterrupt has passed through
+    code an extension ran with PyRun_String (a lazy import cut short), even one caught, Python's
+    own exit kills the process by SIGINT (status -2) after the command's one line. The command's
+    work is done and unwound by now."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
