@@ -130,11 +130,14 @@ def test_robot_files(tmp_path_factory, path, index, item):
             entry[index] = item
     else:
         target[path[-1]] = item
-    with contextlib.suppress(TypeError, ValueError):
-        robot = root / "arm.toml"
-        robot.write_text(tomli_w.dumps(data))
-        out = root / "m.urdf"
-        _run(["model", "export-urdf", "--robot", robot, "--out", out], root, (out,))
+    try:
+        text = tomli_w.dumps(data)
+    except (TypeError, ValueError):  # a value TOML cannot hold: no file to give marse
+        return
+    robot = root / "arm.toml"
+    robot.write_text(text)
+    out = root / "m.urdf"
+    _run(["model", "export-urdf", "--robot", robot, "--out", out], root, (out,))
 
 
 COMMANDS = {
