@@ -7,7 +7,6 @@ import os
 import signal
 import sys
 import threading
-from multiprocessing import parent_process
 from pathlib import Path
 
 from marsecli.testpoint import pause
@@ -19,7 +18,8 @@ def is_the_command() -> bool:
     """Whether this process is the ``marse`` command (its console script or ``python -m
     marsecli``), not a library user or a worker process it started."""
     command = Path(sys.argv[0]).name == "marse" or sys.orig_argv[1:3] == ["-m", "marsecli"]
-    return command and parent_process() is None
+    started = sys.modules.get("multiprocessing")  # a child has it loaded (importing it takes long)
+    return command and (started is None or started.parent_process() is None)
 
 
 def _end(signum: int, frame: object) -> None:
