@@ -109,30 +109,31 @@ def test_a_signal_reported_by_a_compiled_call_is_the_signal():
         broken()
 
 
+CUT_SHORT = """
+import os, signal
+import typer
+from marsecli.cli.app import handles_errors
+from marsecli.io.signals import install_signal_handlers
+install_signal_handlers()
+@handles_errors
+def command():
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+    except KeyboardInterrupt:
+        pass  # what an extension's initialisation does with it
+    raise ImportError("initialization failed")
+try:
+    command()
+except typer.Exit as exc:
+    raise SystemExit(exc.exit_code) from None
+"""
+
+
 def test_an_exception_after_a_signal_is_the_signal():
     """An extension module whose initialisation a Ctrl-C cut short raises ImportError
     ('initialization failed') without a trace of the signal: once one was received, the
     command still ends in its one line and 130."""
-    script = (
-        "import os, signal\n"
-        "from marsecli.cli.app import handles_errors\n"
-        "from marsecli.io.signals import install_signal_handlers\n"
-        "install_signal_handlers()\n"
-        "@handles_errors\n"
-        "def command():\n"
-        "    try:\n"
-        "        os.kill(os.getpid(), signal.SIGINT)\n"
-        "    except KeyboardInterrupt:\n"
-        "        pass  # what an extension's initialisation does with it\n"
-        "    raise ImportError('initialization failed')\n"
-        "try:\n"
-        "    command()\n"
-        "except SystemExit:\n"
-        "    raise\n"
-        "except Exception as exc:  # typer.Exit\n"
-        "    raise SystemExit(exc.exit_code) from None\n"
-    )
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-c", CUT_SHORT], capture_output=True, text=True)
     assert result.returncode == 130, result.stderr
     assert result.stderr.startswith("error: stopped by SIGINT") and result.stderr.count("\n") == 1
 
