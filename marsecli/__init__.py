@@ -4,8 +4,12 @@ The library is importable on its own; the ``marse`` command line (``marsecli.cli
 thin layer over it.
 """
 
-from marsecli import compiled_cache
-from marsecli.io.package import installed_version
+from marsecli.startup import quiet_start
+
+quiet_start()  # first: a Ctrl-C while the command loads is one line, not a traceback
+
+from marsecli import compiled_cache  # noqa: E402
+from marsecli.io.package import installed_version  # noqa: E402
 
 compiled_cache.configure()  # before anything imports Numba
 

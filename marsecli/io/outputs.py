@@ -26,20 +26,21 @@ Its promises, each kept here and nowhere else:
 6. **Errors name the user's path**, never a temporary one (:class:`OutputError`).
 7. **SIGINT and SIGTERM** abandon a write in progress (the old output stays as it was) and the
    command ends with one line and exit status 130 or 143; a signal that arrives while the renames
-   are done waits until they are done. A file-size limit (SIGXFSZ) becomes an error, not a crash.
+   are done waits until they are done (:mod:`marsecli.io.signals`). A file-size limit (SIGXFSZ)
+   becomes an error, not a crash.
 """
 
 import contextlib
 import errno
 import os
-import signal
 import stat
-import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from marsecli.io.manifest import MANIFEST, write_manifest
+from marsecli.io.signals import Stopped, install_signal_handlers
+from marsecli.io.signals import raise_if_stopped as _raise_if_stopped
 from marsecli.io.targets import (
     Key,
     OutputError,
@@ -64,6 +65,7 @@ from marsecli.io.units import (
     temp_name,
     umask,
 )
+from marsecli.testpoint import pause
 
 __all__ = [
     "MANIFEST",
@@ -84,16 +86,6 @@ __all__ = [
     "use_arm",
 ]
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
-class Stopped(BaseException):
-    """SIGTERM (or SIGINT) received: the command stops; ``code`` is the exit status."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.code = 128 + signum
-
 
 @dataclass
 class _Command:
@@ -108,7 +100,6 @@ class _Command:
 
 
 _command: _Command | None = None
-_stop: list[int] = []
 
 
 @contextlib.contextmanager
@@ -187,20 +178,19 @@ def _check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
     check_distinct([*held, *outputs])
 
 
-def _raise_if_stopped() -> None:
-    if _stop:
-        signum = _stop[-1]
-        raise KeyboardInterrupt if signum == signal.SIGINT else Stopped(signum)
-
-
 def _wrap(error: OSError, shown: Path) -> OutputError:
+    """The user's path and the system's reason, never a temporary file's name."""
     reason = {
         errno.ENOSPC: "no space left on the device",
+        errno.EDQUOT: "the disk quota is exceeded",
         errno.EFBIG: "the file is larger than this system's file-size limit",
         errno.EROFS: "the file system is read-only",
         errno.EACCES: "permission denied",
         errno.EPERM: "permission denied",
-    }.get(error.errno, error.strerror or str(error))
+        errno.ENAMETOOLONG: "the name is too long for the file system",
+    }.get(error.errno)
+    if reason is None:
+        reason = os.strerror(error.errno).lower() if error.errno else "the system refused it"
     return OutputError(f"{shown}: cannot write: {reason}")
 
 
@@ -219,6 +209,7 @@ def _commit(renames: list[Rename], discards: list[Path]) -> None:
         commit(renames, check, discards)
     except OSError as exc:
         raise _wrap(exc, shown_of(exc, renames) if renames else discards[0]) from None
+    pause("committed")
 
 
 def _hold_or_commit(renames: list[Rename], shown: list[Path], now: bool) -> None:
@@ -358,28 +349,3 @@ def atomic_dir(path: Path) -> Iterator[Path]:
         if rename is None:
             remove(tmp)
     _hold_or_commit([rename], [shown], now=False)
-
-
-def install_signal_handlers() -> None:
-    """Turn SIGTERM into :class:`Stopped` and SIGINT into KeyboardInterrupt, remembering either
-    so that a write in progress is never committed after it (a library that swallows the
-    exception cannot make it commit); and make a file-size limit an error instead of a crash.
-
-    A signal that lands in a finaliser or a weakref callback raises where Python cannot
-    propagate it and would print it with a traceback: that one is kept quiet, since it is
-    remembered and raised again before any commit (and the command ends in its one error line)."""
-
-    def stop(signum: int, frame: object) -> None:
-        _stop.append(signum)
-        if signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise Stopped(signum)
-
-    def unraisable(info: "sys.UnraisableHookArgs") -> None:
-        if not (_stop and isinstance(info.exc_value, KeyboardInterrupt | Stopped)):
-            sys.__unraisablehook__(info)
-
-    for signum in _SIGNALS:
-        signal.signal(signum, stop)
-    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    sys.unraisablehook = unraisable

@@ -14,10 +14,12 @@ import json
 import os
 import secrets
 import shutil
-import signal
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+
+from marsecli.io.signals import held_signals
+from marsecli.testpoint import pause
 
 __all__ = [
     "Rename",
@@ -32,7 +34,6 @@ __all__ = [
 ]
 
 _TAG = "marse"
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 @dataclass(frozen=True)
@@ -148,27 +149,30 @@ def sync(path: Path) -> None:
 
 @contextlib.contextmanager
 def _committing(folders: list[Path]) -> Iterator[None]:
-    """The renames of one commit: SIGINT/SIGTERM held (delivered afterwards) and the folders
-    locked, so that two runs writing the same outputs cannot interleave their renames."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    fds = []
-    try:
-        for folder in folders:
-            fds.append(os.open(folder, os.O_RDONLY))
-            fcntl.flock(fds[-1], fcntl.LOCK_EX)
-        yield
-    finally:
-        for fd in fds:
-            os.close(fd)
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    """The renames of one commit: SIGINT/SIGTERM held until they are done (:func:`held_signals`)
+    and the folders locked, so that two runs writing the same outputs cannot interleave their
+    renames."""
+    with held_signals():
+        fds = []
+        try:
+            for folder in folders:
+                fds.append(os.open(folder, os.O_RDONLY))
+                fcntl.flock(fds[-1], fcntl.LOCK_EX)
+            pause("commit")
+            yield
+        finally:
+            for fd in fds:
+                os.close(fd)
 
 
 def remove(path: Path) -> None:
-    """Remove a temporary file or folder (gone already: nothing to do)."""
+    """Remove a temporary file or folder (gone already, or never made on a read-only file system
+    or under a name too long: nothing to do)."""
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path, ignore_errors=True)
     else:
-        path.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
 
 
 def commit(renames: list[Rename], check: Callable[[], None], discard: list[Path]) -> None:

@@ -20,7 +20,9 @@ from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_
 from marsecli.stages import sweep as sweep_stage
 from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
 from marsecli.stages.sweep_journal import journal_header
+from marsecli.testpoint import VARIABLE
 from tests.cli.test_cli import assert_one_line_error, marse
+from tests.test_signals import stopped_at
 
 GRID = dict(controllers=["smc-erl", "fxt-sta-ppc"], trajectories=["elbow-flexion"])
 SEEDS = "0-2"
@@ -85,8 +87,19 @@ def reference(arm, tmp_path_factory) -> dict:
 
 
 def _kill_when(out: Path, ready, timeout: float = 60.0) -> int | None:
-    """Start the sweep, SIGKILL it as soon as ``ready(folder)`` holds, return its exit status
-    (None if it was killed, the status if it ended first)."""
+    """Start the sweep, SIGKILL it as soon as ``ready(folder)`` holds (an int: once that many
+    rows are journalled, at the test point), return its exit status (None if it was killed, the
+    status if it ended first)."""
+    if isinstance(ready, int):
+        env = {**os.environ, VARIABLE: "sweep-row"}
+        process = subprocess.Popen(_command(out), env=env, stdout=subprocess.DEVNULL)
+        for k in range(1, ready + 1):
+            _, status = os.waitpid(process.pid, os.WUNTRACED)
+            if not os.WIFSTOPPED(status):  # fewer rows were left to run
+                return os.waitstatus_to_exitcode(status)
+            process.send_signal(signal.SIGKILL if k == ready else signal.SIGCONT)
+        process.wait()
+        return None
     process = subprocess.Popen(_command(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     end = time.monotonic() + timeout
     while process.poll() is None and time.monotonic() < end:
@@ -97,14 +110,6 @@ def _kill_when(out: Path, ready, timeout: float = 60.0) -> int | None:
         time.sleep(0.002)
     process.communicate(timeout=timeout)
     return process.returncode
-
-
-def _rows_in_journal(at_least: int):
-    def ready(folder: Path) -> bool:
-        journal = folder / "sweep.h5.journal"
-        return journal.exists() and journal.read_bytes().count(b"\n") >= 1 + at_least
-
-    return ready
 
 
 def _building(folder: Path) -> bool:
@@ -142,9 +147,9 @@ def _kill_and_resume(tmp_path: Path, reference: dict, moments: list) -> int:
 def test_a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_table(tmp_path, reference):
     """Killed while its journal is written, after a random number of rows, and while its
     table is built (the slow test below adds kills after random delays)."""
-    moments = [_journal_written, _rows_in_journal(1), _building]
+    moments = [_journal_written, 1, _building]
     # The journal's and the table's temporary files live for milliseconds: a kill may miss
-    # them; the one after the first row (five tasks still to run) does not.
+    # them; the one at the first row (the test point) does not.
     assert _kill_and_resume(tmp_path, reference, moments) >= 1
 
 
@@ -152,7 +157,7 @@ def test_a_sweep_killed_at_random_moments_resumes_to_the_uninterrupted_table(tmp
 def test_a_sweep_killed_many_times_resumes_to_the_uninterrupted_table(tmp_path, reference):
     rng = random.Random()
     moments = [_after(rng.uniform(0.5, 5.0)) for _ in range(8)]
-    moments += [_rows_in_journal(k) for k in (0, 2, 4)] + [_building, _journal_written] * 2
+    moments += [1, 2, 4] + [_building, _journal_written] * 2
     rng.shuffle(moments)
     _kill_and_resume(tmp_path, reference, moments)
 
@@ -162,19 +167,13 @@ def test_sigterm_and_sigint_end_a_sweep_in_one_line_and_it_resumes(
     tmp_path, reference, signum, status
 ):
     out = tmp_path / "sweep.h5"
-    process = subprocess.Popen(
-        _command(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    for line in process.stdout:
-        if "|" in line:  # one task finished
-            process.send_signal(signum)
-            break
+    process = stopped_at("sweep-row", [*ARGS, "--out", out], signum)  # the first row is kept
     rest, errors = process.communicate(timeout=60)
     assert process.returncode == status, errors
     assert len(errors.strip().splitlines()) == 1 and errors.startswith("error: stopped by")
     assert "run the same command again to resume" in rest
     kept = len(read_journal(journal_path(out))[1])
-    assert 1 <= kept < 6
+    assert kept == 1
     again = subprocess.run(_command(out, "--json"), capture_output=True, text=True, check=False)
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)
