@@ -78,10 +78,11 @@ def test_a_signal_in_the_commit_waits_for_its_renames(tmp_path, signum, status):
 
 @pytest.mark.parametrize("point", ["committed", "finished"])
 def test_ctrl_c_after_the_commit_is_one_line_and_the_output_complete(tmp_path, point):
+    """The outputs are committed as the command ends, after its result is printed."""
     out = tmp_path / "t.h5"
     printed = _one_stop_line(stopped_at(point, [*TRIAL, "--out", out], signal.SIGINT), 130)
     read_artifact(out, "marse.trial/1")
-    assert printed.startswith("out: ") == (point == "finished")  # the result, if it got so far
+    assert printed.startswith("out: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
 
 
@@ -189,17 +190,21 @@ def test_a_file_size_limit_is_one_line_and_the_old_output_stays(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
 
 
-def test_an_over_long_name_is_named_as_the_user_gave_it(tmp_path):
-    """A name the file system takes, but not with the temporary file's suffix: the error names
-    the user's file, never the hidden temporary one."""
+def test_a_long_name_is_written_and_an_over_long_one_is_named_as_the_user_gave_it(tmp_path):
+    """A name the file system takes is written, even where the temporary's suffix would not fit
+    beside it (its temporaries are named by the name's digest); one it does not take is refused
+    naming the user's file, never the hidden temporary one."""
     out = tmp_path / ("a" * 250 + ".h5")
-    _fails_in_one_line([*TRIAL, "--out", out], out, "the name is too long for the file system")
+    result = subprocess.run([*MARSE, *TRIAL, "--out", out], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
     result = subprocess.run(
-        [*MARSE, *TRIAL, "--out", tmp_path / ("a" * 300 + ".h5")], capture_output=True, text=True
+        [*MARSE, *TRIAL, "--out", tmp_path / ("b" * 300 + ".h5")], capture_output=True, text=True
     )
     assert result.returncode == 1 and len(result.stderr.strip().splitlines()) == 1
-    assert "a" * 300 in result.stderr and ".part" not in result.stderr
-    assert list(tmp_path.iterdir()) == []
+    assert result.stderr.strip().endswith("cannot write: the name is too long for the file system")
+    assert "b" * 300 in result.stderr and ".part" not in result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
 
 
 @contextlib.contextmanager

@@ -10,6 +10,7 @@ any of the targets does the remaining renames first (:func:`clean`).
 
 import contextlib
 import fcntl
+import hashlib
 import json
 import os
 import secrets
@@ -57,9 +58,21 @@ def shown_of(error: OSError, renames: list[Rename]) -> Path:
     return (hit or renames)[0].shown
 
 
+#: Longest output name (in bytes) kept whole in its temporaries' names: the temporary's suffix
+#: (``.marse-PID-XXXXXXXX.part``) must still fit in the file system's 255 bytes.
+_WHOLE_NAME = 200
+
+
+def _stem(path: Path) -> str:
+    """What the temporaries of ``path`` are named after: its name, or the digest of a name so
+    long that a temporary's suffix would not fit."""
+    name = os.fsencode(path.name)
+    return path.name if len(name) <= _WHOLE_NAME else hashlib.sha256(name).hexdigest()[:32]
+
+
 def temp_name(path: Path, kind: str) -> Path:
     """A new temporary name of this process beside ``path``."""
-    return path.with_name(f".{path.name}.{_TAG}-{os.getpid()}-{secrets.token_hex(4)}.{kind}")
+    return path.with_name(f".{_stem(path)}.{_TAG}-{os.getpid()}-{secrets.token_hex(4)}.{kind}")
 
 
 def is_own_temp(path: Path) -> bool:
@@ -87,7 +100,7 @@ def _alive(pid: int) -> bool:
 
 def _leftovers(path: Path, kind: str) -> list[Path]:
     """Temporary files (or folders) of ``kind`` beside ``path`` whose run has ended."""
-    prefix = f".{path.name}.{_TAG}-"
+    prefix = f".{_stem(path)}.{_TAG}-"
     found = []
     with contextlib.suppress(FileNotFoundError, NotADirectoryError):
         for entry in path.parent.iterdir():
@@ -168,10 +181,10 @@ def _committing(folders: list[Path]) -> Iterator[None]:
 def remove(path: Path) -> None:
     """Remove a temporary file or folder (gone already, or never made on a read-only file system
     or under a name too long: nothing to do)."""
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path, ignore_errors=True)
-    else:
-        with contextlib.suppress(OSError):
+    with contextlib.suppress(OSError):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
             path.unlink(missing_ok=True)
 
 
