@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.inputs import open_hdf5
+from marsecli.io.inputs import HDF5_DAMAGE, open_hdf5
+from marsecli.io.jsontext import loads
 from marsecli.io.outputs import atomic_dir, atomic_path, current_arm
 
 __all__ = [
@@ -39,6 +40,10 @@ __all__ = [
 ]
 
 _SCHEMA = re.compile(r"^(marse\.[a-z0-9_.-]+)/(\d+)$")
+#: The longest JSON attribute read (a trial's is a few kB).
+MAX_ATTRIBUTE_CHARS = 16 << 20
+#: The kinds of dataset read as numbers: booleans, integers and floats.
+_NUMERIC = "biuf"
 
 
 @dataclass(frozen=True)
@@ -120,11 +125,13 @@ def write_artifact(path: Path, artifact: Artifact) -> None:
 
 
 def read_artifact(path: Path, schema: str) -> Artifact:
-    """Read an artifact, refusing one whose schema kind or version differs from ``schema``."""
+    """Read an artifact, refusing one whose schema kind or version differs from ``schema``, one
+    whose attributes are not text (or JSON of the right kind), and one holding a dataset that
+    is not numbers."""
     path = Path(path)
     kind, version = _parse_schema(schema)
     with open_hdf5(path) as h5:
-        found = str(h5.attrs.get("schema", ""))
+        found = _text_attr(h5, "schema", path)
         if not found:
             raise SchemaError(f"{path}: not a marse artifact (no 'schema' attribute)")
         found_kind, found_version = _parse_schema(found)
@@ -135,29 +142,40 @@ def read_artifact(path: Path, schema: str) -> Artifact:
                 f"{path}: schema version {found_version} of '{kind}', but this marse reads "
                 f"version {version}; regenerate the file with this version of marse"
             )
-        data, units = {}, {}
-
-        def visit(name: str, obj: object) -> None:
-            if isinstance(obj, h5py.Dataset):
-                data[name] = obj[()]
-                units[name] = str(obj.attrs.get("units", ""))
-
         attrs = _json_attr(h5, "attrs", {}, path)
         _check_arm(attrs, path)
-        try:
-            h5.visititems(visit)
-            return Artifact(
-                schema=found,
-                data=data,
-                units=units,
-                attrs=attrs,
-                config=str(h5.attrs.get("config", "")),
-                inputs=_json_attr(h5, "inputs", [], path),
-                created=str(h5.attrs.get("created", "")),
-                marse_version=str(h5.attrs.get("marse_version", "")),
+        data, units = _datasets(h5, path)
+        return Artifact(
+            schema=found,
+            data=data,
+            units=units,
+            attrs=attrs,
+            config=_text_attr(h5, "config", path),
+            inputs=_json_attr(h5, "inputs", [], path),
+            created=_text_attr(h5, "created", path),
+            marse_version=_text_attr(h5, "marse_version", path),
+        )
+
+
+def _datasets(h5: h5py.File, path: Path) -> tuple[dict[str, NDArray], dict[str, str]]:
+    """Every dataset's values and units; a dataset of text (or records) is refused."""
+    data, units = {}, {}
+
+    def visit(name: str, obj: object) -> None:
+        if isinstance(obj, h5py.Dataset):
+            data[name] = obj[()]
+            units[name] = str(obj.attrs.get("units", ""))
+
+    try:
+        h5.visititems(visit)
+    except HDF5_DAMAGE as exc:
+        raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+    for name, values in data.items():
+        if np.asarray(values).dtype.kind not in _NUMERIC:
+            raise SchemaError(
+                f"{path}: dataset '{name}' holds {np.asarray(values).dtype}, not numbers"
             )
-        except OSError as exc:
-            raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
+    return data, units
 
 
 def _check_arm(attrs: dict, path: Path) -> None:
@@ -173,15 +191,39 @@ def _check_arm(attrs: dict, path: Path) -> None:
         )
 
 
-def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:
-    """A JSON root attribute, refused in one line when it is not valid JSON of the right kind."""
-    raw = h5.attrs.get(name)
-    if raw is None:
-        return default
+def _attr(h5: h5py.File, name: str, path: Path) -> object:
+    """A root attribute's value (None when absent); one line when it cannot be read."""
     try:
-        value = json.loads(raw)
-    except (TypeError, ValueError):
-        raise SchemaError(f"{path}: its '{name}' attribute is not valid JSON") from None
+        return h5.attrs.get(name)
+    except HDF5_DAMAGE as exc:
+        raise SchemaError(f"{path}: its '{name}' attribute cannot be read ({exc})") from None
+
+
+def _text_attr(h5: h5py.File, name: str, path: Path) -> str:
+    """A root attribute that holds text ("" when absent); refused when it holds anything else."""
+    raw = _attr(h5, name, path)
+    if raw is None:
+        return ""
+    if isinstance(raw, bytes | np.bytes_):
+        try:
+            return bytes(raw).decode()
+        except UnicodeDecodeError:
+            raise SchemaError(f"{path}: its '{name}' attribute is not UTF-8 text") from None
+    if not isinstance(raw, str):
+        raise SchemaError(f"{path}: its '{name}' attribute is not text")
+    return raw
+
+
+def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:
+    """A JSON root attribute, refused in one line when it is not valid JSON of the right kind
+    (strict, bounded JSON: :func:`~marsecli.io.jsontext.loads`)."""
+    if _attr(h5, name, path) is None:
+        return default
+    text = _text_attr(h5, name, path)
+    try:
+        value = loads(text, MAX_ATTRIBUTE_CHARS)
+    except json.JSONDecodeError as exc:
+        raise SchemaError(f"{path}: its '{name}' attribute is not valid JSON ({exc.msg})") from None
     if not isinstance(value, type(default)):
         raise SchemaError(f"{path}: its '{name}' attribute is not a {type(default).__name__}")
     return value
@@ -191,6 +233,8 @@ def require(artifact: Artifact, name: str, shape_tail: tuple[int, ...] = ()) -> 
     """Dataset ``name`` of ``artifact`` as a float array whose trailing shape is ``shape_tail``."""
     if name not in artifact.data:
         raise SchemaError(f"artifact '{artifact.schema}' has no dataset '{name}'")
+    if np.asarray(artifact.data[name]).dtype.kind not in _NUMERIC:
+        raise SchemaError(f"dataset '{name}' of '{artifact.schema}' does not hold numbers")
     arr = np.asarray(artifact.data[name], dtype=float)
     if shape_tail and arr.shape[-len(shape_tail) :] != shape_tail:
         raise SchemaError(f"dataset '{name}' has shape {arr.shape}, expected (..., {shape_tail})")

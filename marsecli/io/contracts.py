@@ -6,13 +6,16 @@ writes and reads it, is described in docs/artifacts.md (one section per contract
 """
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from numpy.typing import NDArray
 
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
+from marsecli.io.jsontext import MAYBE, NUMBER
+from marsecli.io.jsontext import field as json_field
 
 __all__ = [
     "CONTRACTS",
@@ -46,11 +49,15 @@ class Contract:
         The layout's version; a reader refuses any other.
     description
         What the artifact holds, in one line.
+    attributes
+        The JSON kind of each attribute its readers use (``None`` in a kind admits null); an
+        artifact holding one of another kind is refused in one line naming it.
     """
 
     name: str
     version: int
     description: str
+    attributes: Mapping[str, type | tuple[type, ...]] = field(default_factory=dict, hash=False)
 
     @property
     def schema(self) -> str:
@@ -58,8 +65,16 @@ class Contract:
         return f"marse.{self.name}/{self.version}"
 
     def read(self, path: Path) -> Artifact:
-        """Read the artifact at ``path``, refusing one of another kind or version."""
-        return read_artifact(path, self.schema)
+        """Read the artifact at ``path``, refusing one of another kind or version, or one whose
+        attributes are not of their kinds."""
+        artifact = read_artifact(path, self.schema)
+        for key, kind in self.attributes.items():
+            if key in artifact.attrs:
+                try:
+                    json_field(artifact.attrs, key, kind)
+                except InputError as exc:
+                    raise SchemaError(f"{path}: its attribute {exc}") from None
+        return artifact
 
     def artifact(
         self,
@@ -98,7 +113,27 @@ EMG_MODEL = Contract("emg_model", 1, "The wrist EMG classifiers (CNN and baselin
 MPC = Contract("mpc", 1, "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.")
 TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
 DISTURBANCE = Contract("disturbance", 1, "The sparse GP disturbance model of the learning MPC.")
-TRIAL = Contract("trial", 1, "One closed-loop trial at 1 kHz, logged step by step.")
+_NULL = type(None)
+#: What a trial's attributes are (marsecli.stages.trials writes them; docs/artifacts.md).
+_TRIAL_ATTRIBUTES: dict[str, type | tuple[type, ...]] = {
+    **dict.fromkeys(("controller", "trajectory", "limits", "subject"), str),
+    **dict.fromkeys(("seed", "fallbacks", "relaxed", "learned_from", "funnel_exits"), int),
+    **dict.fromkeys(("diverged", "simulated", "synthetic"), bool),
+    **dict.fromkeys(("parameter_scale", "cautious"), NUMBER),
+    **dict.fromkeys(("duration_s", "protective_stop_s"), MAYBE),
+    **dict.fromkeys(("ism_gains", "compensation"), (list, _NULL)),
+    **dict.fromkeys(("events", "faults", "reaching_bound_s", "settling_bound_s"), list),
+    **dict.fromkeys(
+        ("control", "plant", "supervisor", "fixed_time", "disturbance_bounds", "arm_fingerprint"),
+        dict,
+    ),
+    **dict.fromkeys(("emg_saturated_s", "mirror_swivel"), dict),
+    "offset_deg": (int, float, list),
+    "disturbance": (str, _NULL),
+}
+TRIAL = Contract(
+    "trial", 1, "One closed-loop trial at 1 kHz, logged step by step.", _TRIAL_ATTRIBUTES
+)
 LIVE = Contract("live", 1, "A live mirror-therapy session's log at 1 kHz, as the loop ran it.")
 SWEEP = Contract("sweep", 1, "A sweep's table: one row of metrics per grid task.")
 SWEEP_JOURNAL = Contract("sweep-journal", 1, "The JSON-lines journal of a running sweep.")

@@ -5,14 +5,18 @@ Every reader opens its files through these functions, so that one rule holds for
 * only a **regular file** is read (a symbolic link is followed); a FIFO, a device (``/dev/zero``)
   or a socket is refused before it is opened, so no read can hang or run without end;
 * a text file is at most :data:`MAX_TEXT_BYTES` and a line at most :data:`MAX_LINE_CHARS`;
+* a TOML file is at most :data:`MAX_TOML_BYTES`, and its tables and lists nest at most
+  :data:`~marsecli.io.jsontext.MAX_DEPTH` deep (checked on the text before it is parsed);
 * an HDF5 file may hold neither external or soft links, nor datasets stored outside it (external
-  storage, virtual datasets), and no dataset may declare more than :data:`MAX_DATASET_BYTES`, or
-  more than :data:`MAX_EXPANSION` times the file's own size, before any of it is read;
+  storage, virtual datasets), and its datasets may not declare more than :data:`MAX_DATASET_BYTES`,
+  or more than :data:`MAX_EXPANSION` times the file's own size, one by one or all together,
+  before any of it is read; a file too damaged to walk is refused in one line;
 * every file read is noted as an input of the running command
   (:func:`~marsecli.io.outputs.note_input`), which its outputs may then not overwrite.
 """
 
 import os
+import re
 import stat
 import tomllib
 from pathlib import Path
@@ -20,6 +24,7 @@ from pathlib import Path
 import h5py
 
 from marsecli.errors import InputError
+from marsecli.io.jsontext import MAX_DEPTH, depth
 from marsecli.io.outputs import note_input
 
 __all__ = [
@@ -27,6 +32,7 @@ __all__ = [
     "MAX_EXPANSION",
     "MAX_LINE_CHARS",
     "MAX_TEXT_BYTES",
+    "MAX_TOML_BYTES",
     "open_hdf5",
     "read_text",
     "read_toml",
@@ -41,6 +47,17 @@ MAX_LINE_CHARS = 1 << 20
 #: (compression of smooth signals stays far below).
 MAX_DATASET_BYTES = 4 << 30
 MAX_EXPANSION = 1000
+#: Largest TOML file read (configs, robot and layout files are a few kB).
+MAX_TOML_BYTES = 1 << 20
+#: What h5py raises on a damaged file while it walks or reads it.
+HDF5_DAMAGE = (OSError, RuntimeError, KeyError, ValueError, TypeError, SystemError)
+
+# TOML strings (replaced by one key-like character) and comments (dropped) before the depth
+# scan, so that brackets and dots inside them do not count.
+_TOML_STRINGS = re.compile(
+    r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|#[^\n]*'
+)
+_TOML_DOTTED = re.compile(r"[\w-]+(?:[ \t]*\.[ \t]*[\w-]+){" + str(MAX_DEPTH) + ",}")
 
 
 def regular_file(path: Path, what: str = "file") -> Path:
@@ -95,12 +112,45 @@ def read_text(path: Path, what: str = "file") -> str:
 
 
 def read_toml(path: Path, what: str = "TOML file") -> tuple[dict, str]:
-    """A TOML file's tables and its text (the text goes into artifacts as their config)."""
+    """A TOML file's tables and its text (the text goes into artifacts as their config), within
+    :data:`MAX_TOML_BYTES` and nested at most :data:`~marsecli.io.jsontext.MAX_DEPTH` deep."""
+    path = regular_file(path, what)
+    size = path.stat().st_size
+    if size > MAX_TOML_BYTES:
+        raise InputError(
+            f"{path}: {size / 2**20:.1f} MiB is larger than the {MAX_TOML_BYTES >> 20} MiB "
+            f"marse reads as a {what}"
+        )
     text = read_text(path, what)
+    if _toml_depth(text) > MAX_DEPTH:
+        raise InputError(_too_deep(path))
     try:
-        return tomllib.loads(text), text
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise InputError(_too_deep(path)) from None
+    if depth(data) > MAX_DEPTH:
+        raise InputError(_too_deep(path))
+    return data, text
+
+
+def _too_deep(path: Path) -> str:
+    return f"{path}: tables and lists nest deeper than the {MAX_DEPTH} levels marse reads"
+
+
+def _toml_depth(text: str) -> int:
+    """An upper estimate of a TOML text's nesting: its longest dotted key, or its deepest
+    brackets and braces, outside strings and comments (tomllib recurses on both, and a
+    100 000-part dotted key costs it gigabytes)."""
+    bare = _TOML_STRINGS.sub(lambda m: "" if m.group().startswith("#") else "s", text)
+    if _TOML_DOTTED.search(bare):
+        return MAX_DEPTH + 1
+    level = deepest = 0
+    for char in re.sub(r"[^\[\]{}]+", "", bare):
+        level = level + 1 if char in "[{" else max(level - 1, 0)
+        deepest = max(deepest, level)
+    return deepest
 
 
 def _line_ends(text: str):
@@ -116,7 +166,7 @@ def open_hdf5(path: Path) -> h5py.File:
     path = regular_file(path, "HDF5 file")
     try:
         h5 = h5py.File(path, "r")
-    except OSError as exc:
+    except HDF5_DAMAGE as exc:
         raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
     try:
         _check_hdf5(h5, path)
@@ -128,9 +178,10 @@ def open_hdf5(path: Path) -> h5py.File:
 
 def _check_hdf5(h5: h5py.File, path: Path) -> None:
     limit = min(MAX_DATASET_BYTES, MAX_EXPANSION * max(path.stat().st_size, 1 << 20))
+    total = 0
 
-    def visit(name: str, link: object) -> str | None:
-        # Return the reason to stop the walk (raising inside h5py's callback is not safe).
+    def check(name: str, link: object) -> str | None:
+        nonlocal total
         if isinstance(link, h5py.ExternalLink | h5py.SoftLink):
             return f"'{name}' is a link to data outside the file"
         obj = h5.get(name)
@@ -138,13 +189,29 @@ def _check_hdf5(h5: h5py.File, path: Path) -> None:
             if obj.is_virtual or obj.external:
                 return f"dataset '{name}' keeps its data outside the file (external or virtual)"
             declared = obj.size * obj.dtype.itemsize
+            total += declared
             if declared > limit:
                 return (
                     f"dataset '{name}' declares {declared / 2**20:.0f} MiB, more than a file of "
                     f"this size can hold ({limit / 2**20:.0f} MiB)"
                 )
+            if total > limit:
+                return (
+                    f"its datasets declare {total / 2**20:.0f} MiB together (at '{name}'), more "
+                    f"than a file of this size can hold ({limit / 2**20:.0f} MiB)"
+                )
         return None
 
-    problem = h5.visititems_links(visit)
+    def visit(name: str, link: object) -> str | None:
+        # Return the reason to stop the walk (raising inside h5py's callback is not safe).
+        try:
+            return check(name, link)
+        except HDF5_DAMAGE as exc:
+            return f"'{name}' is damaged ({exc})"
+
+    try:
+        problem = h5.visititems_links(visit)
+    except HDF5_DAMAGE as exc:
+        problem = f"it is damaged ({exc})"
     if problem:
         raise InputError(f"{path}: {problem}; refused")

@@ -1,8 +1,10 @@
 """JSON that every reader accepts: results and reports written by marse never hold ``NaN`` or
 ``Infinity`` (not JSON); an undefined number (a settling time never reached, a metric of an
 empty set) is written as ``null``, and NumPy numbers and arrays as plain JSON. Read back, such
-JSON is strict too (:func:`loads`), and its fields are taken with their kinds checked
-(:func:`field`, :func:`numbers`, :func:`entries`)."""
+JSON is strict too (:func:`loads`: no ``NaN``, nested at most :data:`MAX_DEPTH` deep, of bounded
+size), and its fields are taken with their kinds checked (:func:`field`, :func:`numbers`,
+:func:`entries`). Every JSON marse reads (results, artifacts' attributes, journals) goes through
+:func:`loads`."""
 
 import json
 import math
@@ -15,7 +17,21 @@ from marsecli.errors import InputError
 
 T = TypeVar("T")
 
-__all__ = ["MAYBE", "NUMBER", "dumps", "entries", "field", "loads", "numbers"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAYBE",
+    "NUMBER",
+    "depth",
+    "dumps",
+    "entries",
+    "field",
+    "loads",
+    "numbers",
+]
+
+#: The deepest nesting of objects and lists (or TOML tables) marse reads; its own files nest
+#: at most six deep.
+MAX_DEPTH = 32
 
 
 def _plain(value: Any) -> Any:
@@ -41,9 +57,38 @@ def _refuse(constant: str) -> None:
     raise json.JSONDecodeError(f"{constant} is not JSON", constant, 0)
 
 
-def loads(text: str) -> Any:
-    """``json.loads`` of strict JSON: ``NaN`` and ``Infinity`` are refused (not JSON)."""
-    return json.loads(text, parse_constant=_refuse)
+def loads(text: str | bytes, max_chars: int | None = None) -> Any:
+    """``json.loads`` of strict JSON: ``NaN`` and ``Infinity``, nesting deeper than
+    :data:`MAX_DEPTH` and a text longer than ``max_chars`` are refused
+    (:class:`json.JSONDecodeError`, a ``ValueError``); so is a value that is no text."""
+    if not isinstance(text, str | bytes):
+        raise json.JSONDecodeError(f"{type(text).__name__} is no JSON text", "", 0)
+    if max_chars is not None and len(text) > max_chars:
+        raise json.JSONDecodeError(f"longer than the {max_chars} characters read", "", 0)
+    try:
+        value = json.loads(text, parse_constant=_refuse)
+    except RecursionError:
+        value = None
+    else:
+        if depth(value) <= MAX_DEPTH:
+            return value
+    raise json.JSONDecodeError(f"nested deeper than the {MAX_DEPTH} levels read", "", 0)
+
+
+def depth(value: Any) -> int:
+    """How deep lists and mappings nest in ``value`` (0 for a scalar), walked without recursion."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, Mapping):
+            children = item.values()
+        elif isinstance(item, list | tuple):
+            children = item
+        else:
+            continue
+        deepest = max(deepest, level)
+        stack.extend((child, level + 1) for child in children)
+    return deepest
 
 
 def field(value: Any, key: str, kind: type | tuple[type, ...] = object) -> Any:

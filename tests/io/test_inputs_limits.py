@@ -1,0 +1,164 @@
+"""The input layer's limits (issue 31, findings 11 and 13): HDF5 files whose datasets declare
+more than the file can hold in total, damaged object headers, text where numbers go, trial
+attributes of the wrong kind, JSON and TOML nested without end; each is one ``error:`` line."""
+
+import contextlib
+import io
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from marsecli.cli.app import run
+from marsecli.errors import InputError, SchemaError
+from marsecli.io.artifacts import write_artifact
+from marsecli.io.contracts import TRIAL
+from marsecli.io.inputs import open_hdf5, read_toml
+from marsecli.io.jsontext import MAX_DEPTH, loads
+
+
+def _trial(path, **attrs):
+    """A small trial artifact with ``attrs`` over the usual ones."""
+    artifact = TRIAL.artifact(
+        {"t": np.arange(50) / 1000.0, "q": np.zeros((50, 7))},
+        {"t": "s", "q": "rad"},
+        attrs={"controller": "smc", "trajectory": "elbow-flexion", "seed": 0, **attrs},
+    )
+    write_artifact(path, artifact)
+    return path
+
+
+def _error_line(args) -> str:
+    """The one ``error:`` line of a command that must fail (exit 1, no traceback)."""
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        code = run([str(a) for a in args])
+    lines = stderr.getvalue().strip().splitlines()
+    assert code == 1 and len(lines) == 1 and lines[0].startswith("error: "), stderr.getvalue()
+    return lines[0]
+
+
+def test_datasets_bounded_in_total(tmp_path):
+    # Twelve fill-only datasets, each within the bound for one, together far beyond it.
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        for k in range(12):
+            h5.create_dataset(f"fill{k}", shape=(915 << 17,), dtype="f8", fillvalue=1.0)
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(InputError, match="together"):
+        open_hdf5(path)
+    assert "together" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+def test_damaged_object_header_is_one_line(tmp_path):
+    path = _trial(tmp_path / "t.h5")
+    raw = bytearray(path.read_bytes())
+    with h5py.File(path, "r") as h5:
+        header = h5["t"].id.get_offset() or 0
+    damaged = []
+    # The bytes of the root group's B-tree and heap (just after the superblock) and those
+    # near the datasets' headers: every corruption is refused in one line, never raised.
+    for offset in [*range(96, 400, 8), *range(max(header - 512, 0), header, 16)]:
+        copy = bytearray(raw)
+        copy[offset : offset + 8] = b"\xff" * 8
+        bad = tmp_path / f"bad{offset}.h5"
+        bad.write_bytes(bytes(copy))
+        try:
+            TRIAL.read(bad)
+        except (InputError, SchemaError):
+            damaged.append(offset)
+    assert damaged  # some of these corruptions make h5py raise RuntimeError while visiting
+    bad = tmp_path / f"bad{damaged[0]}.h5"
+    _error_line(["evaluate", bad, "--out", tmp_path / "e.json"])
+
+
+def test_text_where_numbers_go(tmp_path):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        del h5["t"]
+        h5["t"] = np.array([b"a"] * 50)
+    with pytest.raises(SchemaError, match=r"dataset 't'.*not numbers"):
+        TRIAL.read(path)
+    assert "dataset 't'" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("seed", "abc"), ("subject", ["a", "b"]), ("diverged", 1), ("seed", 1.5)]
+)
+def test_trial_attributes_of_the_wrong_kind(tmp_path, key, value):
+    path = _trial(tmp_path / "t.h5", **{key: value})
+    line = _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+    assert f"'{key}'" in line
+
+
+@pytest.mark.parametrize("raw", ["[" * 100_000 + "]" * 100_000, "[" * 900 + "]" * 900])
+def test_json_attribute_nested_deep(tmp_path, raw):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        h5.attrs["attrs"] = raw
+    assert "nested deeper" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize("raw", [np.int64(5), np.array([1.0, 2.0])])
+def test_json_attribute_that_is_no_text(tmp_path, raw):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        h5.attrs["attrs"] = raw
+    assert "'attrs' attribute is not text" in _error_line(
+        ["evaluate", path, "--out", tmp_path / "e.json"]
+    )
+
+
+def test_loads_bounds_depth_and_size():
+    assert loads(json.dumps([[[1]]])) == [[[1]]]
+    nested = "[" * MAX_DEPTH + "]" * MAX_DEPTH
+    assert loads(nested)
+    with pytest.raises(json.JSONDecodeError, match="deeper"):
+        loads("[" + nested + "]")
+    with pytest.raises(json.JSONDecodeError, match="longer"):
+        loads('"' + "x" * 100 + '"', max_chars=10)
+    with pytest.raises(json.JSONDecodeError, match="no JSON text"):
+        loads(5)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "a = " + "[" * 100_000 + "]" * 100_000,
+        "a = " + "{b = " * 5000 + "1" + "}" * 5000,
+        "a" + ".a" * 100_000 + " = 1",
+        "[a" + ".a" * 100_000 + "]",
+        "[" + ".".join(["a"] * 20) + "]\n" + "b" + ".b" * 20 + " = 1\n",
+    ],
+    ids=["arrays", "inline-tables", "dotted-key", "table-header", "header-and-key"],
+)
+def test_toml_nested_deep(tmp_path, text):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match="nest deeper"):
+        read_toml(path)
+
+
+def test_toml_depth_scan_ignores_strings_and_comments(tmp_path):
+    path = tmp_path / "c.toml"
+    deep = "[" * 100 + "a.b" * 50
+    path.write_text(f'a = "{deep}"\nb = \'{deep}\'\n# {deep}\nc = """\n{deep}\n"""\n')
+    data, _ = read_toml(path)
+    assert data["a"] == deep
+
+
+def test_toml_size_bounded(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("# " + "x" * 1000 + "\n" + "a = 1\n" * 200_000)
+    with pytest.raises(InputError, match="MiB"):
+        read_toml(path)
+
+
+@pytest.mark.parametrize("option", ["--config", "--robot"])
+def test_deep_toml_on_the_command_line(tmp_path, option):
+    path = tmp_path / "c.toml"
+    path.write_text("a" + ".a" * 100_000 + " = 1\n")
+    args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+            "--duration", "0.01", option, path, "--out", tmp_path / "t.h5"]  # fmt: skip
+    assert "nest deeper" in _error_line(args)
