@@ -3,8 +3,9 @@
 Settings are frozen dataclasses. :func:`build_settings` makes one from a config table and
 checks every value against its field before the class's own checks run:
 
-* unknown keys (and, with :func:`check_sections`, unknown tables) are refused with the nearest
-  valid name (``[trail]`` → did you mean ``[trial]``?);
+* the table must be a table, and hold every field without a default; unknown keys (and, with
+  :func:`check_sections`, unknown tables) are refused with the nearest valid name (``[trail]`` →
+  did you mean ``[trial]``?);
 * a value must have its field's type: ``bool`` is true or false; ``int`` a whole number (never a
   float truncated: ``horizon = 2.5`` is refused); ``float`` a finite number; ``str`` text; a tuple
   the stated number of such values; ``Literal`` one of its choices;
@@ -29,9 +30,10 @@ from marsecli.errors import InputError
 __all__ = ["bounded", "build_settings", "check_sections", "did_you_mean", "number"]
 
 
-def bounded(default: Any, *, min: float | None = None, max: float | None = None,
-            above: float | None = None) -> Any:  # fmt: skip
-    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`)."""
+def bounded(default: Any = dataclasses.MISSING, *, min: float | None = None,
+            max: float | None = None, above: float | None = None) -> Any:  # fmt: skip
+    """A dataclass field with bounds for :func:`build_settings` (and :func:`number`); without
+    ``default`` a required one."""
     metadata = {k: v for k, v in (("min", min), ("max", max), ("above", above)) if v is not None}
     if isinstance(default, list | dict | set):
         raise TypeError("mutable defaults are not settings")
@@ -101,7 +103,8 @@ def _convert(value: Any, kind: Any, name: str, bounds: Mapping) -> Any:
                 return _convert(value, option, name, bounds)
             except InputError:
                 continue
-        raise InputError(f"{name} = {value!r} is none of {', '.join(map(str, kinds))}")
+        names = ", ".join(getattr(k, "__name__", str(k)) for k in kinds)
+        raise InputError(f"{name} = {value!r} is none of {names}")
     if origin is typing.Literal:
         choices = typing.get_args(kind)
         if value not in choices:
@@ -143,11 +146,18 @@ def build_settings(
     """A ``cls`` (a settings dataclass) from the table ``section`` of ``where`` (module
     docstring); keys in ``extra`` are allowed but left to the caller; with ``base`` (an instance,
     e.g. a preset) the table's values replace its fields."""
+    if not isinstance(section, Mapping):
+        raise InputError(f"{where} must be a table of keys, not {section!r:.40}")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     known = [*fields, *extra]
     for key in section:
         if key not in known:
             raise InputError(f"{where}: unknown key '{key}'{did_you_mean(key, known)}")
+    if base is None:
+        for name, spec in fields.items():
+            required = spec.default is dataclasses.MISSING
+            if required and spec.default_factory is dataclasses.MISSING and name not in section:
+                raise InputError(f"{where}: missing key '{name}'")
     hints = typing.get_type_hints(cls)
     values = {
         key: _convert(value, hints[key], f"{where}: {key}", fields[key].metadata)

@@ -18,6 +18,7 @@ Columns are named as the header writes them, or numbered from 1 in a header-less
 import difflib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
@@ -25,11 +26,24 @@ from marsecli.ingest.kinect_states import ENCODINGS
 from marsecli.ingest.timebase import TIME_UNITS
 from marsecli.io.csvtable import CsvTable
 from marsecli.io.inputs import read_toml
+from marsecli.settings import bounded, build_settings, did_you_mean
 
 __all__ = ["KinectLayout", "load_layout"]
 
-_KEYS = ("header", "time", "time_unit", "rate", "state", "position_unit", "joints")
 _SCALE = {"m": 1.0, "mm": 1e-3}
+
+
+@dataclass(frozen=True)
+class _LayoutTable:
+    """The layout file's keys besides ``[joints]`` (module docstring), their types and bounds:
+    a column is a header name or a number from 1."""
+
+    header: bool | None = None
+    time: str | int | None = bounded(None, min=1, max=1 << 20)
+    time_unit: Literal[(*TIME_UNITS, "datetime")] | None = None
+    rate: float | None = bounded(None, above=0.0)
+    state: Literal[ENCODINGS] = "levels"
+    position_unit: Literal[tuple(_SCALE)] = "m"
 
 
 @dataclass(frozen=True)
@@ -63,42 +77,18 @@ def load_layout(path: Path) -> KinectLayout:
     """Read and check a layout file (module docstring)."""
     path = Path(path)
     data, _ = read_toml(path, "layout file")
-    for key in data:
-        if key not in _KEYS:
-            near = difflib.get_close_matches(key, _KEYS, n=1)
-            raise InputError(
-                f"{path}: unknown key '{key}'" + (f"; did you mean '{near[0]}'?" if near else "")
-            )
-    state = data.get("state", "levels")
-    if state not in ENCODINGS:
-        raise InputError(f"{path}: state must be one of {', '.join(ENCODINGS)}, not '{state}'")
-    unit = data.get("time_unit")
-    if unit is not None and unit not in (*TIME_UNITS, "datetime"):
-        raise InputError(f"{path}: time_unit must be s, ms, us, ticks or datetime, not '{unit}'")
-    rate = data.get("rate")
-    if rate is not None and not (isinstance(rate, int | float) and rate > 0):
-        raise InputError(f"{path}: rate must be a positive number of frames per second")
-    position_unit = data.get("position_unit", "m")
-    if position_unit not in _SCALE:
-        raise InputError(f"{path}: position_unit must be m or mm, not '{position_unit}'")
-    header = data.get("header")
-    if header is not None and not isinstance(header, bool):
-        raise InputError(f"{path}: header must be true or false")
+    table = build_settings(_LayoutTable, data, str(path), extra=("joints",))
+    state, unit, rate, header = table.state, table.time_unit, table.rate, table.header
     joints = data.get("joints")
     if not isinstance(joints, dict) or not joints:
         raise InputError(f"{path}: needs a [joints] table: joint = [x, y, z, state] columns")
     width = 3 if state == "none" else 4
     for name, refs in joints.items():
         if name not in JOINT_NAMES:
-            near = difflib.get_close_matches(name, JOINT_NAMES, n=1)
             raise InputError(
-                f"{path}: unknown joint '{name}'" + (f"; did you mean '{near[0]}'?" if near else "")
+                f"{path}: unknown joint '{name}' in [joints]{did_you_mean(name, JOINT_NAMES)}"
             )
-        if (
-            not isinstance(refs, list)
-            or len(refs) != width
-            or not all(isinstance(r, str | int) and not isinstance(r, bool) for r in refs)
-        ):
+        if not isinstance(refs, list) or len(refs) != width or not all(_column(r) for r in refs):
             raise InputError(
                 f"{path}: joints.{name} needs {width} column names or numbers "
                 f"(x, y, z{', state' if width == 4 else ''})"
@@ -108,7 +98,7 @@ def load_layout(path: Path) -> KinectLayout:
             f"{path}: [joints] needs Shoulder, Elbow, Wrist and Hand of one arm "
             "(e.g. ShoulderRight … HandRight)"
         )
-    time = data.get("time")
+    time = table.time
     if time is None and rate is None:
         raise InputError(f"{path}: give the time column (time = …) or the frame rate (rate = …)")
     return KinectLayout(
@@ -117,7 +107,14 @@ def load_layout(path: Path) -> KinectLayout:
         state=state,
         time=time,
         time_unit=unit,
-        rate=None if rate is None else float(rate),
+        rate=rate,
         header=header,
-        position_scale=_SCALE[position_unit],
+        position_scale=_SCALE[table.position_unit],
     )
+
+
+def _column(ref: object) -> bool:
+    """Whether ``ref`` names a column: a header name, or a number from 1."""
+    if isinstance(ref, str):
+        return bool(ref)
+    return isinstance(ref, int) and not isinstance(ref, bool) and 1 <= ref <= 1 << 20

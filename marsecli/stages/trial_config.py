@@ -25,15 +25,24 @@ __all__ = ["CONFIG_SECTIONS", "read_config", "trial_settings"]
 CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
 
 
+@dataclasses.dataclass(frozen=True)
+class _TrialTable:
+    """``[trial]``: the joint limits the trial is checked against (the arm's named box)."""
+
+    limits: str = "exercise"
+
+
 def read_config(path: Path | None) -> tuple[dict, str]:
-    """A trial config's tables and text; an unknown section is refused with the nearest."""
+    """A trial config's tables and text; an unknown section is refused with the nearest, and
+    so is a section that is not a table, or an unknown key of ``[trial]``."""
     if path is None:
         return {}, ""
     data, text = read_toml(Path(path), "config file")
     check_sections(data, CONFIG_SECTIONS, str(path))
-    for key in data.get("trial", {}):
-        if key != "limits":
-            raise InputError(f"{path}: unknown key '{key}' in [trial] (known: limits)")
+    for name, section in data.items():
+        if not isinstance(section, dict):
+            raise InputError(f"{path}: [{name}] must be a table, not {section!r:.40}")
+    build_settings(_TrialTable, data.get("trial", {}), f"{path}: [trial]")
     return data, text
 
 

@@ -77,7 +77,7 @@ def test_bad_toml_files(tmp_path):
     with pytest.raises(InputError, match="not valid TOML"):
         arm_from_toml(path)
     path.write_text("[arm]\nname = 'x'\n")
-    with pytest.raises(InputError, match="missing entry"):
+    with pytest.raises(InputError, match=r"missing table \[arm\.mdh\]"):
         arm_from_toml(path)
     with pytest.raises(InputError, match=r"absent\.toml: no such file"):
         arm_from_toml(tmp_path / "absent.toml")
@@ -99,7 +99,10 @@ def test_arm_is_immutable():
     ("edit", "message"),
     [
         (lambda d: d["arm"].__setitem__("gravity", float("nan")), "gravity .* finite"),
-        (lambda d: d["arm"]["links"]["mass"].__setitem__(0, "3.4"), "'3.4' is not a number"),
+        (
+            lambda d: d["arm"]["links"]["mass"].__setitem__(0, "3.4"),
+            r"mass\[0\] must be a number, not '3.4'",
+        ),
         (lambda d: d["arm"]["links"].__setitem__("mass", "heavy"), "not 'heavy'"),
         (lambda d: d["arm"]["limits"]["torque_min"].__setitem__(0, 1.0), "contain zero"),
     ],
