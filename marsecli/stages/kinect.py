@@ -1,5 +1,6 @@
 """Stages of ``marse synth kinect`` and ``marse ingest kinect``: read, compute, write."""
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ from marsecli.io.contracts import KINECT
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files
 from marsecli.robot.arm import Arm
-from marsecli.settings import number
+from marsecli.settings import build_settings, check_sections, number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
 from marsecli.synth.kinect import record_kinect, write_truth
@@ -66,13 +67,21 @@ def _config(meta: dict) -> str:
     return "[synth]\n" + "".join(f"{k} = {v!r}\n".replace("'", '"') for k, v in meta.items())
 
 
+@dataclass(frozen=True)
+class _CameraTable:
+    """``[camera]`` of a calibration file: the camera-to-base rotation, row by row."""
+
+    rotation: tuple[tuple[float, float, float], ...]
+
+
 def read_calibration(path: Path) -> np.ndarray:
     """The camera-to-base rotation of a calibration TOML (``[camera] rotation = [[…], …]``)."""
     data, _ = read_toml(Path(path), "calibration file")
-    try:
-        rotation = np.asarray(data["camera"]["rotation"], dtype=float)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"{path}: needs [camera] rotation = 3x3 matrix ({exc})") from None
+    check_sections(data, ("camera",), str(path))
+    if "camera" not in data:
+        raise InputError(f"{path}: needs [camera] rotation = 3x3 matrix")
+    camera = build_settings(_CameraTable, data["camera"], f"{path}: [camera]")
+    rotation = np.asarray(camera.rotation, dtype=float)
     if (
         rotation.shape != (3, 3)
         or not np.all(np.isfinite(rotation))

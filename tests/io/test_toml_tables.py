@@ -11,6 +11,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import load_layout
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.arm_toml import arm_from_toml
+from marsecli.stages.kinect import read_calibration
 from marsecli.stages.trial_config import read_config
 
 
@@ -153,4 +154,22 @@ def test_trial_config_tables(tmp_path, text, expected):
     path.write_text(text)
     with pytest.raises(InputError) as refused:
         read_config(path)
+    assert expected in str(refused.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("[camera]\nrotaton = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "did you mean 'rotation'?"),
+        ("[camra]\n", "did you mean 'camera'?"),
+        ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, '1']]\n", "must be a number"),
+        ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1]]\n", "needs 3 values"),
+        ("camera = 1\n", "[camera] must be a table"),
+    ],
+)
+def test_calibration_file_tables(tmp_path, text, expected):
+    path = tmp_path / "cal.toml"
+    path.write_text(text)
+    with pytest.raises(InputError) as refused:
+        read_calibration(path)
     assert expected in str(refused.value)
