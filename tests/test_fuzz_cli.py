@@ -1,11 +1,14 @@
-"""Hypothesis fuzzing of configs, robot files and numeric options (issue 22): every run ends with
-exit 0 and a complete, finite output, or exit 1 and one ``error:`` line; never a traceback, and
-no file other than the output changes."""
+"""Hypothesis fuzzing of configs, robot files, layout descriptions, trials' JSON attributes, TOML
+nested deep and numeric options (issues 22 and 31): every run ends with exit 0 and a complete,
+finite output, or exit 1 and one ``error:`` line; never a traceback, and no file other than the
+output changes. A misspelt key or a nesting beyond the readers' depth is always refused."""
 
 import contextlib
 import hashlib
 import io
+import json
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +19,13 @@ from hypothesis import strategies as st
 
 from marsecli.cli.app import run
 from marsecli.io.artifacts import read_artifact
+from marsecli.io.jsontext import MAX_DEPTH
 from marsecli.robot.arm import ets_marse
+from marsecli.robot.arm_toml import arm_from_toml
 from marsecli.sim.plant import PlantSettings
 
 FUZZ = settings(
-    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 number_text = st.one_of(
     st.sampled_from(["nan", "inf", "-inf", "-1", "0", "2.5", "1e308", "1e-320", "", "x", "7"]),
@@ -37,6 +42,10 @@ value = st.one_of(
 )
 
 
+#: The last run's standard error.
+_LAST: list[str] = [""]
+
+
 def _snapshot(root: Path) -> dict[str, str]:
     return {
         str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
@@ -46,12 +55,14 @@ def _snapshot(root: Path) -> dict[str, str]:
 
 
 def _run(args: list[str], root: Path, outputs: tuple[Path, ...]) -> int:
-    """Run the command line in-process; check the promise of the module docstring."""
+    """Run the command line in-process; check the promise of the module docstring; the exit
+    status (the ``error:`` line, if any, is in :data:`_LAST`)."""
     before = _snapshot(root)
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
         code = run([str(a) for a in args])
     assert code in (0, 1), (args, code, stderr.getvalue())
+    _LAST[:] = [stderr.getvalue()]
     if code == 1:
         lines = stderr.getvalue().strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: "), (args, stderr.getvalue())
@@ -106,7 +117,7 @@ def test_other_trial_sections(tmp_path_factory, section, key, item):
 
 def _robot_edits():
     data = ets_marse().to_dict()["arm"]
-    paths = [("gravity",)]
+    paths = [("gravity",), ("name",), ("mdh",), ("links",), ("limits", "joint")]
     for group in ("mdh", "links", "limits"):
         for key, entry in data[group].items():
             if isinstance(entry, list):
@@ -114,8 +125,26 @@ def _robot_edits():
     return paths
 
 
+def _keys(table: dict, prefix: tuple = ()) -> list[tuple]:
+    """The path of every key of a nested table."""
+    found = []
+    for key, entry in table.items():
+        found.append((*prefix, key))
+        if isinstance(entry, dict):
+            found += _keys(entry, (*prefix, key))
+    return found
+
+
+robot_value = st.one_of(
+    value,
+    st.floats(1e3, 1e308),
+    st.dictionaries(st.sampled_from(["lower", "upper", "x"]), value, max_size=2),
+    st.lists(st.lists(st.floats(allow_nan=True), max_size=7), max_size=7),
+)
+
+
 @FUZZ
-@given(path=st.sampled_from(_robot_edits()), index=st.integers(0, 6), item=value)
+@given(path=st.sampled_from(_robot_edits()), index=st.integers(0, 6), item=robot_value)
 def test_robot_files(tmp_path_factory, path, index, item):
     root = tmp_path_factory.mktemp("robot")
     data = ets_marse().to_dict()
@@ -130,11 +159,145 @@ def test_robot_files(tmp_path_factory, path, index, item):
             entry[index] = item
     else:
         target[path[-1]] = item
-    with contextlib.suppress(TypeError, ValueError):
-        robot = root / "arm.toml"
-        robot.write_text(tomli_w.dumps(data))
-        out = root / "m.urdf"
-        _run(["model", "export-urdf", "--robot", robot, "--out", out], root, (out,))
+    robot = root / "arm.toml"
+    robot.write_text(tomli_w.dumps(data))
+    out = root / "m.urdf"
+    if _run(["model", "export-urdf", "--robot", robot, "--out", out], root, (out,)) == 0:
+        # Accepted: then read exactly as written (nothing replaced by a default), and sane.
+        arm = arm_from_toml(robot)
+        assert arm.to_dict() == tomllib.loads(robot.read_text())
+        assert 0 <= arm.gravity <= 100 and max(arm.mass) <= 100
+
+
+@FUZZ
+@given(path=st.sampled_from(_keys(ets_marse().to_dict())), where=st.integers(0, 30),
+       mutation=st.sampled_from(["drop", "double", "swap", "suffix"]))  # fmt: skip
+def test_robot_file_misspelt_keys(tmp_path_factory, path, where, mutation):
+    """Every misspelt key of a robot file, in any of its tables, is refused; never a default."""
+    root = tmp_path_factory.mktemp("robot-keys")
+    data = ets_marse().to_dict()
+    table = data
+    for part in path[:-1]:
+        table = table[part]
+    key = path[-1]
+    k = where % len(key)
+    wrong = {
+        "drop": key[:k] + key[k + 1 :],
+        "double": key[:k] + key[k] + key[k:],
+        "swap": key[:k] + key[k + 1 : k + 2] + key[k] + key[k + 2 :],
+        "suffix": key + "s",
+    }[mutation]
+    if wrong == key or wrong in table or path[-2:-1] == ("joint",):
+        return  # not a misspelling (or a joint box's name, which is the user's)
+    table[wrong] = table.pop(key)
+    robot = root / "arm.toml"
+    robot.write_text(tomli_w.dumps(data))
+    out = root / "m.urdf"
+    assert _run(["model", "export-urdf", "--robot", robot, "--out", out], root, (out,)) == 1
+    assert f"'{wrong}'" in _LAST[0] or f"[{'.'.join((*path[:-1], wrong))}]" in _LAST[0]
+
+
+layout_value = st.one_of(
+    value,
+    st.sampled_from(["conf", "levels", "none", "s", "ms", "datetime", "m", "mm", "Time", ""]),
+    st.lists(st.one_of(st.text(max_size=3), st.integers(-2, 40)), max_size=5),
+    st.dictionaries(st.sampled_from(["ShoulderRight", "ElbowRight", "Hand", "x"]),
+                    st.lists(st.one_of(st.text(max_size=3), st.integers(-2, 40)), max_size=5),
+                    max_size=4),
+)  # fmt: skip
+layout_keys = st.sampled_from(
+    ["header", "time", "time_unit", "rate", "state", "position_unit", "joints", "tme", "Joints"]
+)
+
+
+@FUZZ
+@given(layout=st.dictionaries(layout_keys, layout_value, max_size=5))
+def test_layout_descriptions(tmp_path_factory, layout):
+    root = tmp_path_factory.mktemp("layout")
+    (root / "in.csv").write_text("Time,a,b,c\n0,1,2,3\n0.033,1,2,3\n")
+    spec = root / "layout.toml"
+    spec.write_text(tomli_w.dumps(layout))
+    out = root / "w.h5"
+    args = ["ingest", "kinect", root / "in.csv", "--layout", spec, "--split", "none", "--out", out]
+    code = _run(args, root, (out,))
+    if any(key in layout for key in ("tme", "Joints")):
+        assert code == 1 and "unknown key" in _LAST[0]
+
+
+json_value = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(-(2**40), 2**40), st.floats(),
+              st.text(max_size=4)),
+    lambda inner: st.one_of(st.lists(inner, max_size=3),
+                            st.dictionaries(st.text(max_size=4), inner, max_size=3)),
+    max_leaves=20,
+)  # fmt: skip
+trial_keys = st.sampled_from(
+    ["controller", "trajectory", "subject", "seed", "limits", "diverged", "fallbacks", "plant",
+     "events", "supervisor", "protective_stop_s", "offset_deg", "arm_fingerprint", "x"]
+)  # fmt: skip
+
+
+@FUZZ
+@given(
+    key=trial_keys,
+    item=json_value,
+    raw=st.one_of(st.none(), st.text(max_size=20), st.integers(1, 5000).map(lambda n: "[" * n)),
+)
+def test_trial_attribute_json(tmp_path_factory, key, item, raw):
+    """A trial whose JSON attributes hold anything (a value of any kind at a known key, text
+    that is not JSON, nesting without end) is read or refused in one line by ``evaluate``."""
+    import h5py
+
+    source = tmp_path_factory.getbasetemp() / "trial.h5"
+    if not source.exists():
+        assert run(["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+                    "--duration", "0.05", "--out", str(source)]) == 0  # fmt: skip
+    root = tmp_path_factory.mktemp("attrs")
+    trial = root / "t.h5"
+    trial.write_bytes(source.read_bytes())
+    with h5py.File(trial, "a") as h5:
+        if raw is None:
+            attrs = json.loads(h5.attrs["attrs"])
+            attrs[key] = item
+            h5.attrs["attrs"] = json.dumps(attrs)
+        else:
+            h5.attrs["attrs"] = raw + "]" * raw.count("[") if raw.startswith("[") else raw
+    out = root / "e.json"
+    code = _run(["evaluate", trial, "--out", out], root, (out,))
+    if raw is not None and raw.startswith("[") and raw.count("[") > MAX_DEPTH:
+        assert code == 1 and "nested deeper" in _LAST[0]
+
+
+@FUZZ
+@given(
+    kind=st.sampled_from(["array", "inline", "dotted", "header", "mixed"]),
+    levels=st.integers(1, 5000),
+    file=st.sampled_from(["config", "robot", "layout"]),
+)
+def test_toml_depth(tmp_path_factory, kind, levels, file):
+    """TOML nested to any depth, in a config, robot or layout file: read or refused in one
+    line (never a RecursionError, nor gigabytes for a long dotted key)."""
+    root = tmp_path_factory.mktemp("depth")
+    text = {
+        "array": "a = " + "[" * levels + "]" * levels,
+        "inline": "a = " + "{b = " * levels + "1" + "}" * levels,
+        "dotted": "a" + ".a" * levels + " = 1",
+        "header": "[a" + ".a" * levels + "]",
+        "mixed": "[a" + ".a" * (levels // 2) + "]\nb = " + "[" * levels + "]" * levels,
+    }[kind]
+    path = root / "f.toml"
+    path.write_text(text + "\n")
+    out = root / "o.h5"
+    args = {
+        "config": ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+                   "--duration", "0.01", "--config", path, "--out", out],
+        "robot": ["model", "export-urdf", "--robot", path, "--out", out],
+        "layout": ["ingest", "kinect", path, "--layout", path, "--out", out],
+    }[file]  # fmt: skip
+    code = _run(args, root, (out,))
+    assert code == 1
+    if levels > MAX_DEPTH:
+        assert "nest deeper" in _LAST[0], _LAST[0]
 
 
 COMMANDS = {

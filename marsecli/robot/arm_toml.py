@@ -12,7 +12,7 @@ import tomli_w
 from marsecli.errors import InputError
 from marsecli.io.inputs import read_toml
 from marsecli.robot.description import ETS_ALPHA, ETS_THETA_OFFSET, N_JOINTS, Arm, JointLimits
-from marsecli.settings import bounded, build_settings
+from marsecli.settings import bounded, build_settings, check_sections
 
 __all__ = ["arm_from_dict", "arm_from_toml", "arm_to_toml", "toml_fingerprint"]
 
@@ -78,8 +78,9 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
     an unknown key (with the nearest known one), a value of the wrong type, a quantity outside
     its physical bounds."""
     try:
-        if not isinstance(data, Mapping) or set(data) != {"arm"}:
-            raise InputError(f"{source}: needs one table [arm] and nothing else besides it")
+        check_sections(data, ("arm",), source)
+        if "arm" not in data:
+            raise InputError(f"{source}: missing table [arm]")
         arm_data = data["arm"]
         arm = build_settings(_ArmTable, arm_data, f"{source}: [arm]", extra=_TABLES)
         tables = {}

@@ -67,8 +67,8 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     section = dict(section or {})
     presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
     preset = section.pop("preset", "simulation")
-    if preset not in presets:
-        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
+    if not isinstance(preset, str) or preset not in presets:
+        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not {preset!r}")
     bounds = []
     for key in ("w", "w0"):
         given = section.pop(key, 0.0)

@@ -2,11 +2,14 @@
 trial configs refuse an unknown key with the nearest valid name and its table, a value of the
 wrong type, and a physical quantity beyond its bounds; never a default silently put in."""
 
+import contextlib
+import io
 import math
 
 import pytest
 import tomli_w
 
+from marsecli.cli.app import run
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import load_layout
 from marsecli.robot.arm import ets_marse
@@ -89,7 +92,7 @@ def test_robot_file_wrong_types(tmp_path, edit, expected):
 def test_robot_file_other_top_table(tmp_path):
     path = tmp_path / "arm.toml"
     path.write_text(tomli_w.dumps({**ets_marse().to_dict(), "robot": {"x": 1}}))
-    with pytest.raises(InputError, match=r"one table \[arm\]"):
+    with pytest.raises(InputError, match=r"unknown section \[robot\]"):
         arm_from_toml(path)
 
 
@@ -173,3 +176,15 @@ def test_calibration_file_tables(tmp_path, text, expected):
     with pytest.raises(InputError) as refused:
         read_calibration(path)
     assert expected in str(refused.value)
+
+
+@pytest.mark.parametrize("preset", ["[]", "{a = 1}", "3"])
+def test_fixed_time_preset_of_the_wrong_type(tmp_path, preset):
+    config = tmp_path / "c.toml"
+    config.write_text(f"[fxt]\npreset = {preset}\n")
+    args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "fxt-sta-ppc",
+            "--config", config, "--duration", "0.01", "--out", tmp_path / "t.h5"]  # fmt: skip
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        code = run([str(a) for a in args])
+    assert code == 1 and stderr.getvalue().startswith("error: [fxt] preset must be one of")
