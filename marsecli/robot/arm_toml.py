@@ -116,7 +116,7 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
     except InputError as exc:
         message = str(exc)
         prefix = "" if message.startswith(source) else f"{source}: "
-        raise InputError(prefix + message, remedy=exc.remedy or "arm_layout") from None
+        raise InputError(prefix + message, remedy="arm_layout") from None
 
 
 def arm_from_toml(path: Path) -> Arm:
