@@ -89,7 +89,6 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
                 raise InputError(f"{source}: missing table [arm.{key}]")
             extra = ("joint",) if key == "limits" else ()
             tables[key] = build_settings(cls, arm_data[key], f"{source}: [arm.{key}]", extra=extra)
-        mdh, links, limits = tables["mdh"], tables["links"], tables["limits"]
         boxes = arm_data["limits"].get("joint", {})
         if not isinstance(boxes, Mapping):
             raise InputError(f"{source}: [arm.limits.joint] must be a table of named boxes")
@@ -97,22 +96,9 @@ def arm_from_dict(data: Mapping, source: str = "arm description") -> Arm:
         for name, box in boxes.items():
             checked = build_settings(_JointBox, box, f"{source}: [arm.limits.joint.{name}]")
             joint_limits.append(JointLimits(name, checked.lower, checked.upper))
-        return Arm(
-            name=arm.name,
-            gravity=arm.gravity,
-            alpha=mdh.alpha,
-            a=mdh.a,
-            d=mdh.d,
-            theta_offset=mdh.theta_offset,
-            mass=links.mass,
-            armature=links.armature,
-            com=links.com,
-            inertia=links.inertia,
-            joint_limits=tuple(joint_limits),
-            velocity_max=limits.velocity_max,
-            torque_min=limits.torque_min,
-            torque_max=limits.torque_max,
-        )
+        # The tables' fields are the Arm's own (its checks of sense run on them).
+        fields = {k: v for table in (arm, *tables.values()) for k, v in vars(table).items()}
+        return Arm(**fields, joint_limits=tuple(joint_limits))
     except InputError as exc:
         message = str(exc)
         prefix = "" if message.startswith(source) else f"{source}: "

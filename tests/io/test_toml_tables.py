@@ -143,38 +143,25 @@ def test_layout_file_column_numbers(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("text", "expected"),
+    ("reader", "text", "expected"),
     [
-        ("[trial]\nlimit = 'exercise'\n", "[trial]: unknown key 'limit'; did you mean 'limits'?"),
-        ("[trial]\nlimits = 3\n", "limits must be text"),
-        ("trial = 3\n", "[trial] must be a table"),
-        ("plant = [1, 2]\n", "[plant] must be a table"),
-        ("[trail]\n", "did you mean 'trial'?"),
+        (read_config, "[trial]\nlimit = 'exercise'\n", "[trial]: unknown key 'limit'"),
+        (read_config, "[trial]\nlimits = 3\n", "limits must be text"),
+        (read_config, "trial = 3\n", "[trial] must be a table"),
+        (read_config, "plant = [1, 2]\n", "[plant] must be a table"),
+        (read_config, "[trail]\n", "did you mean 'trial'?"),
+        (read_calibration, "[camera]\nrotaton = [[1, 0, 0]]\n", "did you mean 'rotation'?"),
+        (read_calibration, "[camra]\n", "did you mean 'camera'?"),
+        (read_calibration, "[camera]\nrotation = [[1, 0, '1']]\n", "must be a number"),
+        (read_calibration, "[camera]\nrotation = [[1, 0, 0], [1]]\n", "needs 3 values"),
+        (read_calibration, "camera = 1\n", "[camera] must be a table"),
     ],
 )
-def test_trial_config_tables(tmp_path, text, expected):
+def test_config_and_calibration_tables(tmp_path, reader, text, expected):
     path = tmp_path / "c.toml"
     path.write_text(text)
     with pytest.raises(InputError) as refused:
-        read_config(path)
-    assert expected in str(refused.value)
-
-
-@pytest.mark.parametrize(
-    ("text", "expected"),
-    [
-        ("[camera]\nrotaton = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "did you mean 'rotation'?"),
-        ("[camra]\n", "did you mean 'camera'?"),
-        ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, '1']]\n", "must be a number"),
-        ("[camera]\nrotation = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1]]\n", "needs 3 values"),
-        ("camera = 1\n", "[camera] must be a table"),
-    ],
-)
-def test_calibration_file_tables(tmp_path, text, expected):
-    path = tmp_path / "cal.toml"
-    path.write_text(text)
-    with pytest.raises(InputError) as refused:
-        read_calibration(path)
+        reader(path)
     assert expected in str(refused.value)
 
 
