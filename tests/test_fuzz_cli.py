@@ -241,7 +241,11 @@ trial_keys = st.sampled_from(
 @given(
     key=trial_keys,
     item=json_value,
-    raw=st.one_of(st.none(), st.text(max_size=20), st.integers(1, 5000).map(lambda n: "[" * n)),
+    raw=st.one_of(
+        st.none(),
+        st.text(st.characters(exclude_characters="\0"), max_size=20),
+        st.integers(1, 5000).map(lambda n: "[" * n),
+    ),
 )
 def test_trial_attribute_json(tmp_path_factory, key, item, raw):
     """A trial whose JSON attributes hold anything (a value of any kind at a known key, text
@@ -251,7 +255,7 @@ def test_trial_attribute_json(tmp_path_factory, key, item, raw):
     source = tmp_path_factory.getbasetemp() / "trial.h5"
     if not source.exists():
         assert run(["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
-                    "--duration", "0.05", "--out", str(source)]) == 0  # fmt: skip
+                    "--duration", "0.05", "--supervisor", "--out", str(source)]) == 0  # fmt: skip
     root = tmp_path_factory.mktemp("attrs")
     trial = root / "t.h5"
     trial.write_bytes(source.read_bytes())

@@ -4,14 +4,16 @@ T4.4 and Fig. 4.10, T5.4/T5.5) beside the thesis's figures."""
 
 import itertools
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.registry import ControllerName, ControllerSpec
-from marsecli.errors import InputError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, require
 from marsecli.io.contracts import TRIAL
+from marsecli.io.jsontext import MAYBE, field
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
 from marsecli.sim import thesis
@@ -24,6 +26,27 @@ __all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
 def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
     """A trial's time series, checked (:func:`_checked`)."""
     return checked_series({name: require(artifact, name) for name in SERIES_UNITS}, path)
+
+
+def _event_log(artifact: Artifact, path: Path) -> tuple[list[str], NDArray, NDArray, Any]:
+    """A supervised trial's event names, codes and times and its stop time, checked against
+    each other (every code names an event; one time per code)."""
+    try:
+        names = field(artifact.attrs, "events", list)
+        stop_time = field(field(artifact.attrs, "supervisor", dict), "stop_time_s", MAYBE)
+    except InputError as exc:
+        raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
+    codes, times = artifact.data["events/code"], artifact.data.get("events/t")
+    if (
+        not all(isinstance(name, str) for name in names)
+        or times is None
+        or codes.ndim != 1
+        or codes.shape != times.shape
+        or codes.dtype.kind not in "iu"
+        or (codes.size and not 0 <= codes.min() <= codes.max() < len(names))
+    ):
+        raise SchemaError(f"{path}: its supervisor's event codes, times and names do not match")
+    return names, codes, times, stop_time
 
 
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
@@ -61,21 +84,20 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
             ),
         }
         if "events/code" in artifact.data:
-            names = artifact.attrs["events"]
-            codes = artifact.data["events/code"]
+            names, codes, times, stop_time = _event_log(artifact, path)
             stop_at = artifact.attrs.get("protective_stop_s")
             row["supervisor"] = {
                 "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
-                "event_times_s": artifact.data["events/t"].tolist(),
+                "event_times_s": times.tolist(),
                 "protective_stop_s": stop_at,
                 "stop_causes": sorted(
                     {
                         names[c]
-                        for c, t in zip(codes, artifact.data["events/t"], strict=True)
+                        for c, t in zip(codes, times, strict=True)
                         if names[c] in STOPS and stop_at is not None and abs(t - stop_at) < 1e-9
                     }
                 ),
-                "stop_time_s": artifact.attrs["supervisor"]["stop_time_s"],
+                "stop_time_s": stop_time,
                 **(
                     {}
                     if stop_at is None

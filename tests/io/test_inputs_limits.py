@@ -162,3 +162,27 @@ def test_deep_toml_on_the_command_line(tmp_path, option):
     args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
             "--duration", "0.01", option, path, "--out", tmp_path / "t.h5"]  # fmt: skip
     assert "nest deeper" in _error_line(args)
+
+
+@pytest.fixture(scope="module")
+def supervised(tmp_path_factory):
+    """A supervised trial of marse's own (its events and supervisor attributes)."""
+    path = tmp_path_factory.mktemp("supervised") / "s.h5"
+    args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+            "--duration", "0.05", "--supervisor", "--out", str(path)]  # fmt: skip
+    assert run(args) == 0
+    return path
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("supervisor", {}), ("supervisor", {"stop_time_s": "x"}), ("events", [1, 2]), ("events", [])],
+)
+def test_supervisor_attributes_that_do_not_match(tmp_path, supervised, key, value):
+    path = tmp_path / "s.h5"
+    path.write_bytes(supervised.read_bytes())
+    with h5py.File(path, "a") as h5:
+        attrs = json.loads(h5.attrs["attrs"])
+        attrs[key] = value
+        h5.attrs["attrs"] = json.dumps(attrs)
+    assert "supervisor's" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
