@@ -10,6 +10,7 @@ from pathlib import Path
 from marsecli import __version__
 from marsecli.errors import InputError
 from marsecli.io.contracts import SWEEP_JOURNAL
+from marsecli.io.jsontext import loads
 from marsecli.io.outputs import OutputError, note_input
 from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
@@ -95,8 +96,11 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
         table = read_sweep(out)
         attrs = table["attrs"]
         if attrs.get("config_hash") != header["config_hash"]:
-            theirs = {"depends": json.loads(attrs.get("depends", "{}"))}
-            _refuse_changed(out, theirs, header)
+            try:  # what it depends on, or nothing known when that is not a JSON object
+                depends = loads(attrs.get("depends", "{}"))
+            except json.JSONDecodeError:
+                depends = {}
+            _refuse_changed(out, {"depends": depends if isinstance(depends, dict) else {}}, header)
         return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
     return {}, 0, True
 

@@ -16,6 +16,8 @@ from marsecli.io.artifacts import write_artifact
 from marsecli.io.contracts import TRIAL
 from marsecli.io.inputs import open_hdf5, read_toml
 from marsecli.io.jsontext import MAX_DEPTH, loads
+from marsecli.io.sweeptable import write_sweep
+from marsecli.stages.sweep_journal import _CHANGES, resume
 
 
 def _trial(path, **attrs):
@@ -186,3 +188,12 @@ def test_supervisor_attributes_that_do_not_match(tmp_path, supervised, key, valu
         attrs[key] = value
         h5.attrs["attrs"] = json.dumps(attrs)
     assert "supervisor's" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize("depends", ["[" * 100_000, "not json", "[1, 2]", "NaN"])
+def test_sweep_table_whose_depends_is_no_json_object(tmp_path, depends):
+    table = tmp_path / "sw.h5"
+    write_sweep(table, [], {"config_hash": "old", "depends": depends})
+    header = {"config_hash": "new", "depends": dict.fromkeys(_CHANGES, "x")}
+    with pytest.raises(InputError, match="unknown settings"):
+        resume(table, tmp_path / "sw.journal", header, restart=False)
