@@ -112,7 +112,7 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
     for number, line in enumerate(lines, start=1):
         try:
             parsed.append(json.loads(line))
-        except (json.JSONDecodeError, UnicodeDecodeError):
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
             raise InputError(
                 f"{path}: line {number} is damaged (not one JSON row)", remedy="restart"
             ) from None

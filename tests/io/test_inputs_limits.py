@@ -16,7 +16,7 @@ from marsecli.io.artifacts import write_artifact
 from marsecli.io.contracts import TRIAL
 from marsecli.io.inputs import open_hdf5, read_toml
 from marsecli.io.jsontext import MAX_DEPTH, loads
-from marsecli.io.sweeptable import write_sweep
+from marsecli.io.sweeptable import read_journal, write_sweep
 from marsecli.stages.sweep_journal import _CHANGES, resume
 
 
@@ -197,3 +197,10 @@ def test_sweep_table_whose_depends_is_no_json_object(tmp_path, depends):
     header = {"config_hash": "new", "depends": dict.fromkeys(_CHANGES, "x")}
     with pytest.raises(InputError, match="unknown settings"):
         resume(table, tmp_path / "sw.journal", header, restart=False)
+
+
+def test_sweep_journal_line_nested_deep(tmp_path):
+    journal = tmp_path / "sw.journal"
+    journal.write_text("[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(InputError, match="line 1 is damaged"):
+        read_journal(journal)
