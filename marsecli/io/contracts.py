@@ -102,18 +102,10 @@ class Contract:
         write_artifact(path, self.artifact(data, units, attrs=attrs, config=config, inputs=inputs))
 
 
-KINECT = Contract("kinect", 1, "Ingested Kinect motions in the base frame, with splits.")
-KINECT_TRUTH = Contract("kinect-truth", 1, "The ground truth beside a synthetic Kinect recording.")
-EMG = Contract("emg", 1, "EMG feature windows of Myo or NinaPro recordings, labelled, split.")
-MYO_TRUTH = Contract("myo-truth", 1, "The ground truth beside a synthetic Myo session.")
-SWIVEL_GP = Contract("swivel-gp", 1, "The GP swivel-angle model: training set, hyperparameters.")
-DISCOMFORT = Contract("discomfort", 1, "The fitted weights of the discomfort index.")
-JOINTS = Contract("joints", 1, "A joint trajectory: times and angles, with per-target extras.")
-EMG_MODEL = Contract("emg_model", 1, "The wrist EMG classifiers (CNN and baselines) and scores.")
-MPC = Contract("mpc", 1, "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.")
-TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
-DISTURBANCE = Contract("disturbance", 1, "The sparse GP disturbance model of the learning MPC.")
 _NULL = type(None)
+#: The kinds of the attributes the readers of each artifact use (their writers are in stages/).
+_SYNTHETIC = {"synthetic": bool}
+_WINDOWS = {**_SYNTHETIC, "window": int, "step": int}
 #: What a trial's attributes are (marsecli.stages.trials writes them; docs/artifacts.md).
 _TRIAL_ATTRIBUTES: dict[str, type | tuple[type, ...]] = {
     **dict.fromkeys(("controller", "trajectory", "limits", "subject"), str),
@@ -131,6 +123,39 @@ _TRIAL_ATTRIBUTES: dict[str, type | tuple[type, ...]] = {
     "offset_deg": (int, float, list),
     "disturbance": (str, _NULL),
 }
+KINECT = Contract(
+    "kinect", 1, "Ingested Kinect motions in the base frame, with splits.", _SYNTHETIC
+)
+KINECT_TRUTH = Contract("kinect-truth", 1, "The ground truth beside a synthetic Kinect recording.")
+EMG = Contract(
+    "emg",
+    1,
+    "EMG feature windows of Myo or NinaPro recordings, labelled, split.",
+    {**_WINDOWS, "classes": list, "source": str},
+)
+MYO_TRUTH = Contract("myo-truth", 1, "The ground truth beside a synthetic Myo session.")
+SWIVEL_GP = Contract("swivel-gp", 1, "The GP swivel-angle model: training set, hyperparameters.")
+DISCOMFORT = Contract("discomfort", 1, "The fitted weights of the discomfort index.")
+JOINTS = Contract("joints", 1, "A joint trajectory: times and angles, with per-target extras.")
+EMG_MODEL = Contract(
+    "emg_model",
+    1,
+    "The wrist EMG classifiers (CNN and baselines) and scores.",
+    {**_WINDOWS, "chosen": str, "classes": list},
+)
+MPC = Contract(
+    "mpc",
+    1,
+    "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.",
+    {"alpha": NUMBER, "feasible_joint": int},
+)
+TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
+DISTURBANCE = Contract(
+    "disturbance",
+    1,
+    "The sparse GP disturbance model of the learning MPC.",
+    {"arm": str, "dt": NUMBER, "trials": list},
+)
 TRIAL = Contract(
     "trial", 1, "One closed-loop trial at 1 kHz, logged step by step.", _TRIAL_ATTRIBUTES
 )

@@ -13,7 +13,7 @@ import pytest
 from marsecli.cli.app import run
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import write_artifact
-from marsecli.io.contracts import TRIAL
+from marsecli.io.contracts import CONTRACTS, TRIAL
 from marsecli.io.inputs import open_hdf5, read_toml
 from marsecli.io.jsontext import MAX_DEPTH, loads
 from marsecli.io.sweeptable import read_journal, write_sweep
@@ -204,3 +204,23 @@ def test_sweep_journal_line_nested_deep(tmp_path):
     journal.write_text("[" * 100_000 + "]" * 100_000 + "\n")
     with pytest.raises(InputError, match="line 1 is damaged"):
         read_journal(journal)
+
+
+def _wrong_value(kind):
+    """A JSON value that is not of ``kind``."""
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    return next(v for v in ({"x": 1}, "text", [1], 1.5) if not isinstance(v, kinds))
+
+
+@pytest.mark.parametrize(
+    ("contract", "key"),
+    [(c, key) for c in CONTRACTS for key in c.attributes],
+    ids=lambda x: getattr(x, "name", x),
+)
+def test_every_attribute_kind_is_checked(tmp_path, contract, key):
+    path = tmp_path / "a.h5"
+    contract.write(
+        path, {"t": np.arange(3.0)}, {"t": "s"}, attrs={key: _wrong_value(contract.attributes[key])}
+    )
+    with pytest.raises(SchemaError, match=f"its attribute '{key}' is not"):
+        contract.read(path)
