@@ -216,12 +216,12 @@ def _text_attr(h5: h5py.File, name: str, path: Path) -> str:
 
 def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:
     """A JSON root attribute, refused in one line when it is not valid JSON of the right kind
-    (strict, bounded JSON: :func:`~marsecli.io.jsontext.loads`)."""
+    (bounded JSON: :func:`~marsecli.io.jsontext.loads`; NaN as ``json.dumps`` writes it)."""
     if _attr(h5, name, path) is None:
         return default
     text = _text_attr(h5, name, path)
     try:
-        value = loads(text, MAX_ATTRIBUTE_CHARS)
+        value = loads(text, MAX_ATTRIBUTE_CHARS, allow_nan=True)
     except json.JSONDecodeError as exc:
         raise SchemaError(f"{path}: its '{name}' attribute is not valid JSON ({exc.msg})") from None
     if not isinstance(value, type(default)):

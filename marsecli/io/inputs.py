@@ -28,6 +28,7 @@ from marsecli.io.jsontext import MAX_DEPTH, depth
 from marsecli.io.outputs import note_input
 
 __all__ = [
+    "HDF5_DAMAGE",
     "MAX_DATASET_BYTES",
     "MAX_EXPANSION",
     "MAX_LINE_CHARS",

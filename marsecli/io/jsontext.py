@@ -3,7 +3,7 @@
 empty set) is written as ``null``, and NumPy numbers and arrays as plain JSON. Read back, such
 JSON is strict too (:func:`loads`: no ``NaN``, nested at most :data:`MAX_DEPTH` deep, of bounded
 size), and its fields are taken with their kinds checked (:func:`field`, :func:`numbers`,
-:func:`entries`). Every JSON marse reads (results, artifacts' attributes, journals) goes through
+:func:`entries`). Results, artifacts' attributes, sweep tables and journals are read through
 :func:`loads`."""
 
 import json
@@ -57,22 +57,23 @@ def _refuse(constant: str) -> None:
     raise json.JSONDecodeError(f"{constant} is not JSON", constant, 0)
 
 
-def loads(text: str | bytes, max_chars: int | None = None) -> Any:
-    """``json.loads`` of strict JSON: ``NaN`` and ``Infinity``, nesting deeper than
-    :data:`MAX_DEPTH` and a text longer than ``max_chars`` are refused
+def loads(text: str | bytes, max_chars: int | None = None, *, allow_nan: bool = False) -> Any:
+    """``json.loads`` of strict JSON: ``NaN`` and ``Infinity`` (unless ``allow_nan``: what
+    ``json.dumps`` writes, as artifacts' attributes and sweep journals hold), nesting deeper
+    than :data:`MAX_DEPTH` and a text longer than ``max_chars`` are refused
     (:class:`json.JSONDecodeError`, a ``ValueError``); so is a value that is no text."""
     if not isinstance(text, str | bytes):
         raise json.JSONDecodeError(f"{type(text).__name__} is no JSON text", "", 0)
     if max_chars is not None and len(text) > max_chars:
         raise json.JSONDecodeError(f"longer than the {max_chars} characters read", "", 0)
     try:
-        value = json.loads(text, parse_constant=_refuse)
+        value = json.loads(text, parse_constant=None if allow_nan else _refuse)
+        too_deep = depth(value) > MAX_DEPTH
     except RecursionError:
-        value = None
-    else:
-        if depth(value) <= MAX_DEPTH:
-            return value
-    raise json.JSONDecodeError(f"nested deeper than the {MAX_DEPTH} levels read", "", 0)
+        too_deep = True
+    if too_deep:
+        raise json.JSONDecodeError(f"nested deeper than the {MAX_DEPTH} levels read", "", 0)
+    return value
 
 
 def depth(value: Any) -> int:

@@ -31,6 +31,7 @@ import numpy as np
 from marsecli import __version__
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
+from marsecli.io.jsontext import loads
 from marsecli.io.outputs import OutputError, atomic_path, sync
 
 __all__ = [
@@ -111,8 +112,8 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
     parsed = []
     for number, line in enumerate(lines, start=1):
         try:
-            parsed.append(json.loads(line))
-        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
+            parsed.append(loads(line, allow_nan=True))
+        except (json.JSONDecodeError, UnicodeDecodeError):
             raise InputError(
                 f"{path}: line {number} is damaged (not one JSON row)", remedy="restart"
             ) from None

@@ -97,7 +97,7 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
         attrs = table["attrs"]
         if attrs.get("config_hash") != header["config_hash"]:
             try:  # what it depends on, or nothing known when that is not a JSON object
-                depends = loads(attrs.get("depends", "{}"))
+                depends = loads(attrs.get("depends", "{}"), allow_nan=True)
             except json.JSONDecodeError:
                 depends = {}
             _refuse_changed(out, {"depends": depends if isinstance(depends, dict) else {}}, header)

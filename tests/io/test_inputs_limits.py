@@ -5,6 +5,7 @@ attributes of the wrong kind, JSON and TOML nested without end; each is one ``er
 import contextlib
 import io
 import json
+import math
 
 import h5py
 import numpy as np
@@ -224,3 +225,9 @@ def test_every_attribute_kind_is_checked(tmp_path, contract, key):
     )
     with pytest.raises(SchemaError, match=f"its attribute '{key}' is not"):
         contract.read(path)
+
+
+def test_nan_in_attributes_as_json_dumps_writes_it(tmp_path):
+    """Artifacts' attributes are written by json.dumps, which writes NaN: it is read back."""
+    path = _trial(tmp_path / "t.h5", protective_stop_s=float("nan"))
+    assert math.isnan(TRIAL.read(path).attrs["protective_stop_s"])
