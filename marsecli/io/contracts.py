@@ -50,14 +50,15 @@ class Contract:
     description
         What the artifact holds, in one line.
     attributes
-        The JSON kind of each attribute its readers use (``None`` in a kind admits null); an
-        artifact holding one of another kind is refused in one line naming it.
+        The JSON kind of each attribute its readers use (``NoneType`` in a kind admits null; a
+        mapping of kinds, an object whose keys have those kinds); an artifact holding one of
+        another kind is refused in one line naming it.
     """
 
     name: str
     version: int
     description: str
-    attributes: Mapping[str, type | tuple[type, ...]] = field(default_factory=dict, hash=False)
+    attributes: Mapping[str, Any] = field(default_factory=dict, hash=False)
 
     @property
     def schema(self) -> str:
@@ -68,12 +69,10 @@ class Contract:
         """Read the artifact at ``path``, refusing one of another kind or version, or one whose
         attributes are not of their kinds."""
         artifact = read_artifact(path, self.schema)
-        for key, kind in self.attributes.items():
-            if key in artifact.attrs:
-                try:
-                    json_field(artifact.attrs, key, kind)
-                except InputError as exc:
-                    raise SchemaError(f"{path}: its attribute {exc}") from None
+        try:
+            _check_kinds(artifact.attrs, self.attributes)
+        except InputError as exc:
+            raise SchemaError(f"{path}: its attribute {exc}") from None
         return artifact
 
     def artifact(
@@ -102,12 +101,23 @@ class Contract:
         write_artifact(path, self.artifact(data, units, attrs=attrs, config=config, inputs=inputs))
 
 
+def _check_kinds(attrs: Mapping[str, Any], kinds: Mapping[str, Any], within: str = "") -> None:
+    """Every key of ``kinds`` that ``attrs`` holds is of its kind; a kind that is a mapping
+    means a JSON object whose keys are checked in turn (``within`` names it)."""
+    for key, kind in kinds.items():
+        if key in attrs:
+            name, nested = within + key, isinstance(kind, Mapping)
+            value = json_field({name: attrs[key]}, name, dict if nested else kind)
+            if nested:
+                _check_kinds(value, kind, f"{name}.")
+
+
 _NULL = type(None)
 #: The kinds of the attributes the readers of each artifact use (their writers are in stages/).
 _SYNTHETIC = {"synthetic": bool}
 _WINDOWS = {**_SYNTHETIC, "window": int, "step": int}
 #: What a trial's attributes are (marsecli.stages.trials writes them; docs/artifacts.md).
-_TRIAL_ATTRIBUTES: dict[str, type | tuple[type, ...]] = {
+_TRIAL_ATTRIBUTES: dict[str, Any] = {
     **dict.fromkeys(("controller", "trajectory", "limits", "subject"), str),
     **dict.fromkeys(("seed", "fallbacks", "relaxed", "learned_from", "funnel_exits"), int),
     **dict.fromkeys(("diverged", "simulated", "synthetic"), bool),
@@ -115,10 +125,9 @@ _TRIAL_ATTRIBUTES: dict[str, type | tuple[type, ...]] = {
     **dict.fromkeys(("duration_s", "protective_stop_s"), MAYBE),
     **dict.fromkeys(("ism_gains", "compensation"), (list, _NULL)),
     **dict.fromkeys(("events", "faults", "reaching_bound_s", "settling_bound_s"), list),
-    **dict.fromkeys(
-        ("control", "plant", "supervisor", "fixed_time", "disturbance_bounds", "arm_fingerprint"),
-        dict,
-    ),
+    **dict.fromkeys(("control", "fixed_time", "disturbance_bounds", "arm_fingerprint"), dict),
+    "plant": {"delay": int, "seed": int},
+    "supervisor": {"stop_time_s": MAYBE},
     **dict.fromkeys(("emg_saturated_s", "mirror_swivel"), dict),
     "offset_deg": (int, float, list),
     "disturbance": (str, _NULL),

@@ -188,7 +188,7 @@ def test_supervisor_attributes_that_do_not_match(tmp_path, supervised, key, valu
         attrs = json.loads(h5.attrs["attrs"])
         attrs[key] = value
         h5.attrs["attrs"] = json.dumps(attrs)
-    assert "supervisor's" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+    assert "supervisor" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
 
 
 @pytest.mark.parametrize("depends", ["[" * 100_000, "not json", "[1, 2]", "NaN"])
@@ -208,8 +208,8 @@ def test_sweep_journal_line_nested_deep(tmp_path):
 
 
 def _wrong_value(kind):
-    """A JSON value that is not of ``kind``."""
-    kinds = kind if isinstance(kind, tuple) else (kind,)
+    """A JSON value that is not of ``kind`` (a mapping of kinds: a JSON object)."""
+    kinds = dict if isinstance(kind, dict) else kind
     return next(v for v in ({"x": 1}, "text", [1], 1.5) if not isinstance(v, kinds))
 
 
@@ -231,3 +231,10 @@ def test_nan_in_attributes_as_json_dumps_writes_it(tmp_path):
     """Artifacts' attributes are written by json.dumps, which writes NaN: it is read back."""
     path = _trial(tmp_path / "t.h5", protective_stop_s=float("nan"))
     assert math.isnan(TRIAL.read(path).attrs["protective_stop_s"])
+
+
+@pytest.mark.parametrize(("key", "inner"), [("plant", "delay"), ("supervisor", "stop_time_s")])
+def test_nested_trial_attributes_checked(tmp_path, key, inner):
+    path = _trial(tmp_path / "t.h5", **{key: {inner: "x"}})
+    with pytest.raises(SchemaError, match=f"its attribute '{key}.{inner}' is not"):
+        TRIAL.read(path)
