@@ -58,7 +58,7 @@ HDF5_DAMAGE = (OSError, RuntimeError, KeyError, ValueError, TypeError, SystemErr
 _TOML_STRINGS = re.compile(
     r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|#[^\n]*'
 )
-_TOML_DOTTED = re.compile(r"[\w-]+(?:[ \t]*\.[ \t]*[\w-]+){" + str(MAX_DEPTH) + ",}")
+_TOML_DOTTED = re.compile(r"(?<![\w-])[\w-]++(?:[ \t]*+\.[ \t]*+[\w-]++){" + str(MAX_DEPTH) + ",}")
 
 
 def regular_file(path: Path, what: str = "file") -> Path:
