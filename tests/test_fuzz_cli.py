@@ -237,6 +237,15 @@ trial_keys = st.sampled_from(
 )  # fmt: skip
 
 
+def _supervised_trial(tmp_path_factory) -> Path:
+    """A supervised trial of marse's own, made once for the session's fuzz tests."""
+    source = tmp_path_factory.getbasetemp() / "trial.h5"
+    if not source.exists():
+        assert run(["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+                    "--duration", "0.05", "--supervisor", "--out", str(source)]) == 0  # fmt: skip
+    return source
+
+
 @FUZZ
 @given(
     key=trial_keys,
@@ -252,10 +261,7 @@ def test_trial_attribute_json(tmp_path_factory, key, item, raw):
     that is not JSON, nesting without end) is read or refused in one line by ``evaluate``."""
     import h5py
 
-    source = tmp_path_factory.getbasetemp() / "trial.h5"
-    if not source.exists():
-        assert run(["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
-                    "--duration", "0.05", "--supervisor", "--out", str(source)]) == 0  # fmt: skip
+    source = _supervised_trial(tmp_path_factory)
     root = tmp_path_factory.mktemp("attrs")
     trial = root / "t.h5"
     trial.write_bytes(source.read_bytes())
@@ -341,3 +347,17 @@ def _finite(text: str) -> bool:
         return math.isfinite(float(text))
     except ValueError:
         return False
+
+
+@FUZZ
+@given(offset=st.integers(0, 6000), junk=st.binary(min_size=1, max_size=16))
+def test_damaged_trials(tmp_path_factory, offset, junk):
+    """A trial with bytes overwritten anywhere in its headers is read or refused in one line
+    (h5py's RuntimeError, KeyError or SystemError while walking it never escapes)."""
+    source = _supervised_trial(tmp_path_factory)
+    root = tmp_path_factory.mktemp("damaged")
+    raw = bytearray(source.read_bytes())
+    raw[offset : offset + len(junk)] = junk
+    (root / "t.h5").write_bytes(bytes(raw))
+    out = root / "e.json"
+    _run(["evaluate", root / "t.h5", "--out", out], root, (out,))
