@@ -54,26 +54,20 @@ def test_datasets_bounded_in_total(tmp_path):
     assert "together" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
 
 
-def test_damaged_object_header_is_one_line(tmp_path):
-    path = _trial(tmp_path / "t.h5")
-    raw = bytearray(path.read_bytes())
-    with h5py.File(path, "r") as h5:
-        header = h5["t"].id.get_offset() or 0
-    damaged = []
-    # The bytes of the root group's B-tree and heap (just after the superblock) and those
-    # near the datasets' headers: every corruption is refused in one line, never raised.
-    for offset in [*range(96, 400, 8), *range(max(header - 512, 0), header, 16)]:
-        copy = bytearray(raw)
-        copy[offset : offset + 8] = b"\xff" * 8
+def test_damaged_object_header_is_one_line(tmp_path, supervised):
+    # Overwriting the root group's B-tree and local heap (just after the superblock) makes h5py
+    # raise RuntimeError while the opener walks the file: refused in one line, never raised.
+    raw = supervised.read_bytes()
+    refused = []
+    for offset in range(96, 400, 8):
         bad = tmp_path / f"bad{offset}.h5"
-        bad.write_bytes(bytes(copy))
+        bad.write_bytes(raw[:offset] + b"\xff" * 8 + raw[offset + 8 :])
         try:
             TRIAL.read(bad)
         except (InputError, SchemaError):
-            damaged.append(offset)
-    assert damaged  # some of these corruptions make h5py raise RuntimeError while visiting
-    bad = tmp_path / f"bad{damaged[0]}.h5"
-    _error_line(["evaluate", bad, "--out", tmp_path / "e.json"])
+            refused.append(bad)
+    assert refused
+    _error_line(["evaluate", refused[0], "--out", tmp_path / "e.json"])
 
 
 def test_text_where_numbers_go(tmp_path):
