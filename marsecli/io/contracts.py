@@ -6,13 +6,16 @@ writes and reads it, is described in docs/artifacts.md (one section per contract
 """
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from numpy.typing import NDArray
 
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
+from marsecli.io.jsontext import MAYBE, NUMBER
+from marsecli.io.jsontext import field as json_field
 
 __all__ = [
     "CONTRACTS",
@@ -46,11 +49,16 @@ class Contract:
         The layout's version; a reader refuses any other.
     description
         What the artifact holds, in one line.
+    attributes
+        The JSON kind of each attribute its readers use (``NoneType`` in a kind admits null; a
+        mapping of kinds, an object whose keys have those kinds); an artifact holding one of
+        another kind is refused in one line naming it.
     """
 
     name: str
     version: int
     description: str
+    attributes: Mapping[str, Any] = field(default_factory=dict, hash=False)
 
     @property
     def schema(self) -> str:
@@ -58,8 +66,14 @@ class Contract:
         return f"marse.{self.name}/{self.version}"
 
     def read(self, path: Path) -> Artifact:
-        """Read the artifact at ``path``, refusing one of another kind or version."""
-        return read_artifact(path, self.schema)
+        """Read the artifact at ``path``, refusing one of another kind or version, or one whose
+        attributes are not of their kinds."""
+        artifact = read_artifact(path, self.schema)
+        try:
+            _check_kinds(artifact.attrs, self.attributes)
+        except InputError as exc:
+            raise SchemaError(f"{path}: its attribute {exc}") from None
+        return artifact
 
     def artifact(
         self,
@@ -87,18 +101,73 @@ class Contract:
         write_artifact(path, self.artifact(data, units, attrs=attrs, config=config, inputs=inputs))
 
 
-KINECT = Contract("kinect", 1, "Ingested Kinect motions in the base frame, with splits.")
+def _check_kinds(attrs: Mapping[str, Any], kinds: Mapping[str, Any], within: str = "") -> None:
+    """Every key of ``kinds`` that ``attrs`` holds is of its kind; a kind that is a mapping
+    means a JSON object whose keys are checked in turn (``within`` names it)."""
+    for key, kind in kinds.items():
+        if key in attrs:
+            name, nested = within + key, isinstance(kind, Mapping)
+            value = json_field({name: attrs[key]}, name, dict if nested else kind)
+            if nested:
+                _check_kinds(value, kind, f"{name}.")
+
+
+_NULL = type(None)
+#: The kinds of the attributes the readers of each artifact use (their writers are in stages/).
+_SYNTHETIC = {"synthetic": bool}
+_WINDOWS = {**_SYNTHETIC, "window": int, "step": int}
+#: What a trial's attributes are (marsecli.stages.trials writes them; docs/artifacts.md).
+_TRIAL_ATTRIBUTES: dict[str, Any] = {
+    **dict.fromkeys(("controller", "trajectory", "limits", "subject"), str),
+    **dict.fromkeys(("seed", "fallbacks", "relaxed", "learned_from", "funnel_exits"), int),
+    **dict.fromkeys(("diverged", "simulated", "synthetic"), bool),
+    **dict.fromkeys(("parameter_scale", "cautious"), NUMBER),
+    **dict.fromkeys(("duration_s", "protective_stop_s"), MAYBE),
+    **dict.fromkeys(("ism_gains", "compensation"), (list, _NULL)),
+    **dict.fromkeys(("events", "faults", "reaching_bound_s", "settling_bound_s"), list),
+    **dict.fromkeys(("control", "fixed_time", "disturbance_bounds", "arm_fingerprint"), dict),
+    "plant": {"delay": int, "seed": int},
+    "supervisor": {"stop_time_s": MAYBE},
+    **dict.fromkeys(("emg_saturated_s", "mirror_swivel"), dict),
+    "offset_deg": (int, float, list),
+    "disturbance": (str, _NULL),
+}
+KINECT = Contract(
+    "kinect", 1, "Ingested Kinect motions in the base frame, with splits.", _SYNTHETIC
+)
 KINECT_TRUTH = Contract("kinect-truth", 1, "The ground truth beside a synthetic Kinect recording.")
-EMG = Contract("emg", 1, "EMG feature windows of Myo or NinaPro recordings, labelled, split.")
+EMG = Contract(
+    "emg",
+    1,
+    "EMG feature windows of Myo or NinaPro recordings, labelled, split.",
+    {**_WINDOWS, "classes": list, "source": str},
+)
 MYO_TRUTH = Contract("myo-truth", 1, "The ground truth beside a synthetic Myo session.")
 SWIVEL_GP = Contract("swivel-gp", 1, "The GP swivel-angle model: training set, hyperparameters.")
 DISCOMFORT = Contract("discomfort", 1, "The fitted weights of the discomfort index.")
 JOINTS = Contract("joints", 1, "A joint trajectory: times and angles, with per-target extras.")
-EMG_MODEL = Contract("emg_model", 1, "The wrist EMG classifiers (CNN and baselines) and scores.")
-MPC = Contract("mpc", 1, "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.")
+EMG_MODEL = Contract(
+    "emg_model",
+    1,
+    "The wrist EMG classifiers (CNN and baselines) and scores.",
+    {**_WINDOWS, "chosen": str, "classes": list},
+)
+MPC = Contract(
+    "mpc",
+    1,
+    "Tuned MPC terminal ingredients: K_mpc, eta, P, terminal level.",
+    {"alpha": NUMBER, "feasible_joint": int},
+)
 TUBE = Contract("tube", 1, "A tube set from a trial's mismatch and the tightened constraints.")
-DISTURBANCE = Contract("disturbance", 1, "The sparse GP disturbance model of the learning MPC.")
-TRIAL = Contract("trial", 1, "One closed-loop trial at 1 kHz, logged step by step.")
+DISTURBANCE = Contract(
+    "disturbance",
+    1,
+    "The sparse GP disturbance model of the learning MPC.",
+    {"arm": str, "dt": NUMBER, "trials": list},
+)
+TRIAL = Contract(
+    "trial", 1, "One closed-loop trial at 1 kHz, logged step by step.", _TRIAL_ATTRIBUTES
+)
 LIVE = Contract("live", 1, "A live mirror-therapy session's log at 1 kHz, as the loop ran it.")
 SWEEP = Contract("sweep", 1, "A sweep's table: one row of metrics per grid task.")
 SWEEP_JOURNAL = Contract("sweep-journal", 1, "The JSON-lines journal of a running sweep.")

@@ -32,6 +32,7 @@ from marsecli.errors import InputError, SchemaError
 from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
 from marsecli.io.hdf5_file import new_hdf5
 from marsecli.io.inputs import open_hdf5
+from marsecli.io.jsontext import loads
 from marsecli.io.outputs import OutputError, atomic_path, sync
 from marsecli.io.signals import held_signals
 
@@ -112,7 +113,7 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
     parsed = []
     for number, line in enumerate(lines, start=1):
         try:
-            parsed.append(json.loads(line))
+            parsed.append(loads(line, allow_nan=True))
         except (json.JSONDecodeError, UnicodeDecodeError):
             raise InputError(
                 f"{path}: line {number} is damaged (not one JSON row)", remedy="restart"

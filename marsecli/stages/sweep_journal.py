@@ -11,6 +11,7 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import file_sha256
 from marsecli.io.contracts import SWEEP_JOURNAL
 from marsecli.io.inputs import read_text
+from marsecli.io.jsontext import loads
 from marsecli.io.paths import exists, is_file
 from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
@@ -96,7 +97,10 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
         table = read_sweep(out)
         attrs = table["attrs"]
         if attrs.get("config_hash") != header["config_hash"]:
-            theirs = {"depends": json.loads(attrs.get("depends", "{}"))}
-            _refuse_changed(out, theirs, header)
+            try:  # what it depends on, or nothing known when that is not a JSON object
+                depends = loads(attrs.get("depends", "{}"), allow_nan=True)
+            except json.JSONDecodeError:
+                depends = {}
+            _refuse_changed(out, {"depends": depends if isinstance(depends, dict) else {}}, header)
         return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
     return {}, 0, True

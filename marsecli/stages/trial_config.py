@@ -25,15 +25,24 @@ __all__ = ["CONFIG_SECTIONS", "read_config", "trial_limits", "trial_settings"]
 CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
 
 
+@dataclasses.dataclass(frozen=True)
+class _TrialTable:
+    """``[trial]``: the joint limits the trial is checked against (the arm's named box)."""
+
+    limits: str = "exercise"
+
+
 def read_config(path: Path | None) -> tuple[dict, str]:
-    """A trial config's tables and text; an unknown section is refused with the nearest."""
+    """A trial config's tables and text; an unknown section is refused with the nearest, and
+    so is a section that is not a table, or an unknown key of ``[trial]``."""
     if path is None:
         return {}, ""
     data, text = read_toml(Path(path), "config file")
     check_sections(data, CONFIG_SECTIONS, str(path))
-    for key in data.get("trial", {}):
-        if key != "limits":
-            raise InputError(f"{path}: unknown key '{key}' in [trial] (known: limits)")
+    for name, section in data.items():
+        if not isinstance(section, dict):
+            raise InputError(f"{path}: [{name}] must be a table, not {section!r:.40}")
+    build_settings(_TrialTable, data.get("trial", {}), f"{path}: [trial]")
     return data, text
 
 
@@ -58,8 +67,8 @@ def _fixed_time(section: dict | None) -> tuple[FixedTimeSettings, NDArray, NDArr
     section = dict(section or {})
     presets = {"simulation": SIMULATION, "real-time": REAL_TIME}
     preset = section.pop("preset", "simulation")
-    if preset not in presets:
-        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not '{preset}'")
+    if not isinstance(preset, str) or preset not in presets:
+        raise InputError(f"[fxt] preset must be one of {', '.join(presets)}, not {preset!r}")
     bounds = []
     for key in ("w", "w0"):
         given = section.pop(key, 0.0)

@@ -1,0 +1,234 @@
+"""The input layer's limits (issue 31, findings 11 and 13): HDF5 files whose datasets declare
+more than the file can hold in total, damaged object headers, text where numbers go, trial
+attributes of the wrong kind, JSON and TOML nested without end; each is one ``error:`` line."""
+
+import contextlib
+import io
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from marsecli.cli.app import run
+from marsecli.errors import InputError, SchemaError
+from marsecli.io.artifacts import write_artifact
+from marsecli.io.contracts import CONTRACTS, TRIAL
+from marsecli.io.inputs import open_hdf5, read_toml
+from marsecli.io.jsontext import MAX_DEPTH, loads
+from marsecli.io.sweeptable import read_journal, write_sweep
+from marsecli.stages.sweep_journal import _CHANGES, resume
+
+
+def _trial(path, **attrs):
+    """A small trial artifact with ``attrs`` over the usual ones."""
+    artifact = TRIAL.artifact(
+        {"t": np.arange(50) / 1000.0, "q": np.zeros((50, 7))},
+        {"t": "s", "q": "rad"},
+        attrs={"controller": "smc", "trajectory": "elbow-flexion", "seed": 0, **attrs},
+    )
+    write_artifact(path, artifact)
+    return path
+
+
+def _error_line(args) -> str:
+    """The one ``error:`` line of a command that must fail (exit 1, no traceback)."""
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        code = run([str(a) for a in args])
+    lines = stderr.getvalue().strip().splitlines()
+    assert code == 1 and len(lines) == 1 and lines[0].startswith("error: "), stderr.getvalue()
+    return lines[0]
+
+
+def test_datasets_bounded_in_total(tmp_path):
+    # Twelve fill-only datasets, each within the bound for one, together far beyond it.
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        for k in range(12):
+            h5.create_dataset(f"fill{k}", shape=(915 << 17,), dtype="f8", fillvalue=1.0)
+    assert path.stat().st_size < 1 << 20
+    with pytest.raises(InputError, match="together"):
+        open_hdf5(path)
+    assert "together" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+def test_damaged_object_header_is_one_line(tmp_path, supervised):
+    # Overwriting the root group's B-tree and local heap (just after the superblock) makes h5py
+    # raise RuntimeError while the opener walks the file: refused in one line, never raised.
+    raw = supervised.read_bytes()
+    refused = []
+    for offset in range(96, 400, 8):
+        bad = tmp_path / f"bad{offset}.h5"
+        bad.write_bytes(raw[:offset] + b"\xff" * 8 + raw[offset + 8 :])
+        try:
+            TRIAL.read(bad)
+        except (InputError, SchemaError):
+            refused.append(bad)
+    assert refused
+    _error_line(["evaluate", refused[0], "--out", tmp_path / "e.json"])
+
+
+def test_text_where_numbers_go(tmp_path):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        del h5["t"]
+        h5["t"] = np.array([b"a"] * 50)
+    with pytest.raises(SchemaError, match=r"dataset 't'.*not numbers"):
+        TRIAL.read(path)
+    assert "dataset 't'" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("seed", "abc"), ("subject", ["a", "b"]), ("diverged", 1), ("seed", 1.5)]
+)
+def test_trial_attributes_of_the_wrong_kind(tmp_path, key, value):
+    path = _trial(tmp_path / "t.h5", **{key: value})
+    line = _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+    assert f"'{key}'" in line
+
+
+@pytest.mark.parametrize("raw", ["[" * 100_000 + "]" * 100_000, "[" * 900 + "]" * 900])
+def test_json_attribute_nested_deep(tmp_path, raw):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        h5.attrs["attrs"] = raw
+    assert "nested deeper" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize("raw", [np.int64(5), np.array([1.0, 2.0])])
+def test_json_attribute_that_is_no_text(tmp_path, raw):
+    path = _trial(tmp_path / "t.h5")
+    with h5py.File(path, "a") as h5:
+        h5.attrs["attrs"] = raw
+    assert "'attrs' attribute is not text" in _error_line(
+        ["evaluate", path, "--out", tmp_path / "e.json"]
+    )
+
+
+def test_loads_bounds_depth_and_size():
+    assert loads(json.dumps([[[1]]])) == [[[1]]]
+    nested = "[" * MAX_DEPTH + "]" * MAX_DEPTH
+    assert loads(nested)
+    with pytest.raises(json.JSONDecodeError, match="deeper"):
+        loads("[" + nested + "]")
+    with pytest.raises(json.JSONDecodeError, match="longer"):
+        loads('"' + "x" * 100 + '"', max_chars=10)
+    with pytest.raises(json.JSONDecodeError, match="no JSON text"):
+        loads(5)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "a = " + "[" * 100_000 + "]" * 100_000,
+        "a = " + "{b = " * 5000 + "1" + "}" * 5000,
+        "a" + ".a" * 100_000 + " = 1",
+        "[a" + ".a" * 100_000 + "]",
+        "[" + ".".join(["a"] * 20) + "]\n" + "b" + ".b" * 20 + " = 1\n",
+    ],
+    ids=["arrays", "inline-tables", "dotted-key", "table-header", "header-and-key"],
+)
+def test_toml_nested_deep(tmp_path, text):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match="nest deeper"):
+        read_toml(path)
+
+
+def test_toml_depth_scan_ignores_strings_and_comments(tmp_path):
+    path = tmp_path / "c.toml"
+    deep = "[" * 100 + "a.b" * 50
+    path.write_text(f'a = "{deep}"\nb = \'{deep}\'\n# {deep}\nc = """\n{deep}\n"""\n')
+    data, _ = read_toml(path)
+    assert data["a"] == deep
+
+
+def test_toml_size_bounded(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("# " + "x" * 1000 + "\n" + "a = 1\n" * 200_000)
+    with pytest.raises(InputError, match="MiB"):
+        read_toml(path)
+
+
+@pytest.mark.parametrize("option", ["--config", "--robot"])
+def test_deep_toml_on_the_command_line(tmp_path, option):
+    path = tmp_path / "c.toml"
+    path.write_text("a" + ".a" * 100_000 + " = 1\n")
+    args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+            "--duration", "0.01", option, path, "--out", tmp_path / "t.h5"]  # fmt: skip
+    assert "nest deeper" in _error_line(args)
+
+
+@pytest.fixture(scope="module")
+def supervised(tmp_path_factory):
+    """A supervised trial of marse's own (its events and supervisor attributes)."""
+    path = tmp_path_factory.mktemp("supervised") / "s.h5"
+    args = ["simulate", "--trajectory", "elbow-flexion", "--controller", "smc",
+            "--duration", "0.05", "--supervisor", "--out", str(path)]  # fmt: skip
+    assert run(args) == 0
+    return path
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("supervisor", {}), ("supervisor", {"stop_time_s": "x"}), ("events", [1, 2]), ("events", [])],
+)
+def test_supervisor_attributes_that_do_not_match(tmp_path, supervised, key, value):
+    path = tmp_path / "s.h5"
+    path.write_bytes(supervised.read_bytes())
+    with h5py.File(path, "a") as h5:
+        attrs = json.loads(h5.attrs["attrs"])
+        attrs[key] = value
+        h5.attrs["attrs"] = json.dumps(attrs)
+    assert "supervisor" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+@pytest.mark.parametrize("depends", ["[" * 100_000, "not json", "[1, 2]", "NaN"])
+def test_sweep_table_whose_depends_is_no_json_object(tmp_path, depends):
+    table = tmp_path / "sw.h5"
+    write_sweep(table, [], {"config_hash": "old", "depends": depends})
+    header = {"config_hash": "new", "depends": dict.fromkeys(_CHANGES, "x")}
+    with pytest.raises(InputError, match="unknown settings"):
+        resume(table, tmp_path / "sw.journal", header, restart=False)
+
+
+def test_sweep_journal_line_nested_deep(tmp_path):
+    journal = tmp_path / "sw.journal"
+    journal.write_text("[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(InputError, match="line 1 is damaged"):
+        read_journal(journal)
+
+
+def _wrong_value(kind):
+    """A JSON value that is not of ``kind`` (a mapping of kinds: a JSON object)."""
+    kinds = dict if isinstance(kind, dict) else kind
+    return next(v for v in ({"x": 1}, "text", [1], 1.5) if not isinstance(v, kinds))
+
+
+@pytest.mark.parametrize(
+    ("contract", "key"),
+    [(c, key) for c in CONTRACTS for key in c.attributes],
+    ids=lambda x: getattr(x, "name", x),
+)
+def test_every_attribute_kind_is_checked(tmp_path, contract, key):
+    path = tmp_path / "a.h5"
+    contract.write(
+        path, {"t": np.arange(3.0)}, {"t": "s"}, attrs={key: _wrong_value(contract.attributes[key])}
+    )
+    with pytest.raises(SchemaError, match=f"its attribute '{key}' is not"):
+        contract.read(path)
+
+
+def test_nan_in_attributes_as_json_dumps_writes_it(tmp_path):
+    """Artifacts' attributes are written by json.dumps, which writes NaN: it is read back."""
+    path = _trial(tmp_path / "t.h5", protective_stop_s=float("nan"))
+    assert math.isnan(TRIAL.read(path).attrs["protective_stop_s"])
+
+
+@pytest.mark.parametrize(("key", "inner"), [("plant", "delay"), ("supervisor", "stop_time_s")])
+def test_nested_trial_attributes_checked(tmp_path, key, inner):
+    path = _trial(tmp_path / "t.h5", **{key: {inner: "x"}})
+    with pytest.raises(SchemaError, match=f"its attribute '{key}.{inner}' is not"):
+        TRIAL.read(path)
