@@ -186,6 +186,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
     from marsecli.disturbance.model import train_disturbance
     from marsecli.io.inputs import read_toml
     from marsecli.robot.model import build_model
+    from marsecli.settings import build_settings
     from marsecli.sim.plant import Plant, PlantSettings
     from marsecli.sim.references import default_limits, make_reference
     from marsecli.sim.trial import run_trial
@@ -195,7 +196,8 @@ def _control_rows(quick: bool, config: Path) -> dict:
     model = build_model(arm)
     problem = problem_from_config(arm, config, repair=True, limits=default_limits("infinity"))
     # the controllers as the pipeline configures them (the observer, the implicit step's horizon)
-    control = ControlSettings(**read_toml(Path(config), "config file")[0].get("control", {}))
+    tables = read_toml(Path(config), "config file")[0]
+    control = build_settings(ControlSettings, tables.get("control", {}), f"{config}: [control]")
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
     rows = {}

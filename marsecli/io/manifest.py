@@ -8,6 +8,8 @@ import json
 import os
 from pathlib import Path
 
+from marsecli.io.jsontext import loads
+
 __all__ = ["MANIFEST", "file_sha256", "foreign_entry", "write_manifest"]
 
 #: The file marking a folder as marse's own output (JSON: what wrote it, and its files' hashes).
@@ -59,7 +61,7 @@ def _listed(folder: Path) -> dict[str, str] | None:
     if manifest.is_symlink() or not manifest.is_file():
         return None
     try:
-        value = json.loads(manifest.read_text(encoding="utf-8"))
+        value = loads(manifest.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
     if not isinstance(value, dict) or value.get("written_by") != _WRITER:

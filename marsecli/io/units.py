@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from marsecli.io.jsontext import loads
 from marsecli.io.signals import held_signals
 from marsecli.testpoint import pause
 
@@ -129,7 +130,7 @@ def _swap(temp: Path, target: Path, old: Path | None) -> None:
 def _complete(journal: Path) -> None:
     """Do the renames a dead run's journal lists whose temporary is still there."""
     with contextlib.suppress(OSError, ValueError, TypeError):
-        for entry in json.loads(journal.read_text()):
+        for entry in loads(journal.read_text()):
             temp, target, *old = (Path(p) for p in entry)
             if temp.exists():
                 _swap(temp, target, old[0] if old else None)

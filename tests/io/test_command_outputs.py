@@ -181,6 +181,10 @@ def test_a_folder_is_replaced_only_when_its_manifest_lists_exactly_what_it_holds
     with pytest.raises(OutputError, match="a folder that marse did not write"):
         with atomic_dir(other):
             pass
+    (other / MANIFEST).write_text("[" * 100_000 + "]" * 100_000)  # JSON nested without end
+    with pytest.raises(OutputError, match="a folder that marse did not write"):
+        with atomic_dir(other):
+            pass
     (other / MANIFEST).write_text(json.dumps({"written_by": "marse", "files": ["x.csv"]}))
     with pytest.raises(OutputError, match="a folder that marse did not write"):
         with atomic_dir(other):
