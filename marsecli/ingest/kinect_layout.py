@@ -23,7 +23,7 @@ from typing import Literal
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import ENCODINGS
-from marsecli.ingest.timebase import TIME_UNITS, check_rate
+from marsecli.ingest.timebase import FRAME_RATES, TIME_UNITS
 from marsecli.io.csvtable import CsvTable
 from marsecli.io.inputs import read_toml
 from marsecli.settings import bounded, build_settings, did_you_mean
@@ -41,7 +41,7 @@ class _LayoutTable:
     header: bool | None = None
     time: str | int | None = bounded(None, min=1, max=1 << 20)
     time_unit: Literal[(*TIME_UNITS, "datetime")] | None = None
-    rate: float | None = bounded(None, above=0.0)
+    rate: float | None = bounded(None, min=FRAME_RATES[0], max=FRAME_RATES[1])  # frames/s
     state: Literal[ENCODINGS] = "levels"
     position_unit: Literal[tuple(_SCALE)] = "m"
 
@@ -79,8 +79,6 @@ def load_layout(path: Path) -> KinectLayout:
     data, _ = read_toml(path, "layout file")
     table = build_settings(_LayoutTable, data, str(path), extra=("joints",))
     state, unit, rate, header = table.state, table.time_unit, table.rate, table.header
-    if rate is not None:
-        check_rate(rate, f"{path}: rate (frames/s)", remedy=None)
     joints = data.get("joints")
     if not isinstance(joints, dict) or not joints:
         raise InputError(f"{path}: needs a [joints] table: joint = [x, y, z, state] columns")

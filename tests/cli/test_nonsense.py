@@ -180,10 +180,10 @@ def test_ingest_refuses_nonsense(recordings, tmp_path, args, message):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("rate = 1e308", "rate (frames/s) must be at most 10000, not 1e+308; valid: >= 1 and"),
-        ("rate = inf", "rate (frames/s) must be a finite number"),
-        ("rate = 0.001", "rate (frames/s) must be at least 1"),
-        ("rate = true", "rate (frames/s) must be a number, not True"),
+        ("rate = 1e308", "rate must be at most 10000, not 1e+308; valid: >= 1 and"),
+        ("rate = inf", "rate must be a finite number"),
+        ("rate = 0.001", "rate must be at least 1"),
+        ("rate = true", "rate must be a number, not True"),
     ],
 )
 def test_a_layout_file_rate_must_be_a_sampling_rate(recordings, tmp_path, text, message):
