@@ -319,6 +319,9 @@ reproduce-quick: $(STAMP) ## The same chain on small sets and 2 s trials, in bui
 	ln -sfn $(CURDIR)/pyproject.toml $(QUICK_DIR)/pyproject.toml
 	$(MAKE) -j2 -C $(QUICK_DIR) -f $(CURDIR)/Makefile reproduce-thesis QUICK=1 VENV=$(abspath $(VENV)) STAMP=$(abspath $(STAMP))
 
-clean: ## Remove generated data, models and reports (keeps placeholders)
-	find data/raw data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete
+# data/raw keeps every file marse cannot prove it synthesised (a real recording put there, or a
+# synthetic one edited since): `marse synth remove` names each one kept.
+clean: ## Remove generated data, models and reports (keeps placeholders and real recordings)
+	if [ -x $(MARSE) ]; then $(MARSE) synth remove $(KINECT_RAW) $(MOTION_RAW) data/raw/myo/emg-training data/raw/myo/mirror; fi
+	find data/processed models reports -mindepth 1 ! -name '.gitkeep' ! -name 'README.md' -delete
 	rm -rf build

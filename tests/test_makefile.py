@@ -107,3 +107,30 @@ def test_a_real_recording_with_an_older_time_is_never_planned_over(tree):
     assert not any("synth" in line and "subject-1_reaching" in line for line in planned)
     assert not any("synth myo" in line and "mirror" in line for line in planned)
     assert any("synth kinect --subject subject-2" in line for line in planned)  # still missing
+
+
+def test_clean_removes_synthetic_recordings_and_keeps_real_ones(tree):
+    """`make clean` deletes what marse generated, and of data/raw only the recordings marse can
+    prove it synthesised: a real recording put where a synthetic one goes stays."""
+    folder, variables = tree
+    marse = Path(sys.prefix) / "bin" / "marse"
+    kinect = folder / "data/raw/kinect"
+    real = kinect / "subject-2_reaching.csv"
+    real.write_text("a real recording\n")
+    synthetic = kinect / "subject-1_reaching.csv"
+    subprocess.run([marse, "synth", "kinect", "--duration", "1", "--out", synthetic], check=True)
+    mirror = folder / "data/raw/myo/mirror"
+    mirror.rmdir()
+    subprocess.run([marse, "synth", "myo", "--script", "mirror", "--out", mirror], check=True)
+    (folder / "models/mpc.h5").write_text("generated")
+    result = subprocess.run(
+        ["make", "-f", str(ROOT / "Makefile"), "clean", *variables],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    assert real.read_text() == "a real recording\n"
+    assert f"kept: {real.relative_to(folder)}" in result.stdout
+    assert not synthetic.exists() and not (kinect / "subject-1_reaching.truth.h5").exists()
+    assert not mirror.exists() and not (folder / "models/mpc.h5").exists()

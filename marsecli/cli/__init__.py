@@ -16,6 +16,7 @@ import sys
 from marsecli.cli import inspect as _inspect  # noqa: F401
 from marsecli.cli import kinect as _kinect  # noqa: F401
 from marsecli.cli import myo as _myo  # noqa: F401
+from marsecli.cli import synth as _synth  # noqa: F401
 from marsecli.cli import kinematics as _kinematics  # noqa: F401
 from marsecli.cli import model as _model  # noqa: F401
 from marsecli.cli import swivel as _swivel  # noqa: F401

@@ -16,7 +16,7 @@ from marsecli.io.contracts import KINECT, KINECT_TRUTH
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files, claim_outputs
-from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording
+from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording, truth_path
 from marsecli.robot.arm import Arm
 from marsecli.settings import build_settings, check_sections, number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
@@ -24,7 +24,7 @@ from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
 from marsecli.synth.kinect import record_kinect, write_truth
 from marsecli.synth.kinect_layouts import write_kinect
 
-__all__ = ["ingest_kinect", "read_calibration", "synth_kinect", "truth_path"]
+__all__ = ["ingest_kinect", "read_calibration", "synth_kinect"]
 
 
 def synth_kinect(
@@ -94,12 +94,6 @@ def read_calibration(path: Path) -> np.ndarray:
     ):
         raise InputError(f"{path}: [camera] rotation must be a proper 3x3 rotation matrix")
     return rotation
-
-
-def truth_path(recording: Path) -> Path:
-    """Where the ground truth of a synthetic recording lies."""
-    recording = Path(recording)
-    return recording.with_name(recording.stem + ".truth.h5")
 
 
 def ingest_kinect(

@@ -16,7 +16,8 @@ from marsecli.ingest.kinect_sdk import JOINT_NAMES
 from marsecli.ingest.timebase import frame_times
 from marsecli.io.artifacts import read_artifact
 from marsecli.io.csvtable import read_csv
-from marsecli.stages.kinect import ingest_kinect, synth_kinect, truth_path
+from marsecli.io.synthetic import truth_path
+from marsecli.stages.kinect import ingest_kinect, synth_kinect
 from marsecli.synth.kinect_layouts import SYNTH_LAYOUTS
 
 #: What each synthetic layout needs at ingest, and whether its stamps time the frames.

@@ -248,3 +248,20 @@ def test_a_dead_units_folder_swap_is_completed_from_the_journal_beside_any_targe
         tmp.write_text("newer")
     assert result.read_text() == "newer"
     assert _names(tmp_path) == ["json", "json/r.json", "rep", "rep/a.txt"]
+
+
+def test_synth_remove_deletes_only_what_marse_can_prove_it_synthesised(tmp_path):
+    made, edited = tmp_path / "a.csv", tmp_path / "b.csv"
+    for path in (made, edited):
+        assert marse("synth", "kinect", "--duration", "1", "--out", path).returncode == 0
+    with edited.open("a") as out:
+        out.write("\n")
+    session, own = tmp_path / "myo", tmp_path / "own"
+    assert marse(*SYNTH_MYO, session).returncode == 0
+    with atomic_dir(own) as tmp:  # marse's folder, but no synthetic ground truth in it
+        (tmp / "emg.csv").write_text("a recorded session")
+    result = marse("synth", "remove", made, edited, session, own)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "b.truth.h5", "own"]
+    assert f"kept: {edited} (its content is not the one b.truth.h5 records)" in result.stdout
+    assert f"kept: {own} (it holds no synthetic ground truth" in result.stdout
