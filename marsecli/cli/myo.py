@@ -171,7 +171,8 @@ def report_recordings(recordings: list[dict]) -> None:
         )
         typer.echo(
             f"note: {r['recording']} ({r['layout']}): {w['kept']} windows kept "
-            f"({w['unlabelled']} unlabelled); dropped {w['crosses_gap']} that would cross a gap, "
+            f"({w['labelled']} labelled, {w['unlabelled']} unlabelled); "
+            f"dropped {w['crosses_gap']} that would cross a gap, "
             f"{w['primes_pair']} that only prime a T5.2 pair" + (f"; {gaps}" if gaps else ""),
             err=True,
         )

@@ -230,15 +230,22 @@ def _time(table: CsvTable, column: int | None, options, nominal, rows, unit=None
     lines = _Lines(table, rows)
     if column is None:
         return frame_times(None, lines, rate=options.rate, count=len(rows))
-    first = table.text(column, rows[:1])[0]
+    texts = table.text(column, rows)
+    first = texts[0] if texts else ""
     unit = options.time_unit or unit
     if unit == "datetime" or (first and not is_number(first)) or _is_compact_datetime(first):
-        stamps = parse_datetimes(table.text(column, rows), lines)
+        stamps = parse_datetimes(texts, lines)
         unit = "datetime"
     else:
         stamps = table.numbers([column], rows=rows)[:, 0]
     return frame_times(
-        stamps, lines, unit=unit, rate=options.rate, nominal_rate=nominal, index=slots
+        stamps,
+        lines,
+        unit=unit,
+        rate=options.rate,
+        nominal_rate=nominal,
+        index=slots,
+        written=list(texts),
     )
 
 

@@ -64,6 +64,8 @@ class SampleClock:
         ``samples`` lost, ``kind`` ("stamps" or "index").
     rows_per_stamp
         How many stamps are shared by 1, 2, 4, … rows (Myo EMG: pairs, some fours).
+    stamp_rate_hz
+        The rate the stamps give: samples (by the index) per second of stamps, first to last.
     """
 
     t: NDArray[np.float64]
@@ -75,6 +77,7 @@ class SampleClock:
     rows_per_stamp: dict[int, int]
     tolerance_s: float
     gaps: tuple[dict, ...] = field(default_factory=tuple)
+    stamp_rate_hz: float = 0.0
 
     @property
     def lost_samples(self) -> int:
@@ -90,6 +93,7 @@ class SampleClock:
         n = len(self.t)
         return {
             "rate_hz": self.rate,
+            "stamp_rate_hz": round(self.stamp_rate_hz, 3),
             "samples": n,
             "first_s": float(self.t[0]) if n else None,
             "duration_s": float(self.t[-1] - self.t[0]) if n else 0.0,
@@ -199,6 +203,7 @@ def sample_clock(
         # The rise over the segment, less its last CONFIRM_S (the last packets' latency).
         settled = s + np.searchsorted(t_stamp[s : e + 1], t_stamp[e] - CONFIRM_S, "right") - 1
         slip.append(float(floor[max(settled, s)] - floor[s]))
+    span = float(t_stamp[-1] - t_stamp[0]) if n else 0.0
     _, runs = np.unique(t_stamp, return_counts=True)
     sizes, how_many = np.unique(runs, return_counts=True)
     return SampleClock(
@@ -211,6 +216,7 @@ def sample_clock(
         {int(a): int(b) for a, b in zip(sizes, how_many, strict=True)},
         tolerance,
         tuple(gaps),
+        float(index[-1]) / span if span > 0 else 0.0,
     )
 
 

@@ -101,7 +101,8 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
                 entry[name] = {
                     "emg_rows": c["samples"],
                     "duration_s": round(c["duration_s"], 3),
-                    "effective_rate_hz": round(c["samples"] / max(c["duration_s"], 1e-9), 1),
+                    "rate_hz": c["rate_hz"],
+                    "stamp_rate_hz": c["stamp_rate_hz"],
                     "emg_clock": "index at 200 Hz anchored to the stamps (µs)",
                     "rows_per_stamp": c["rows_per_stamp"],
                     "gaps": c["gaps"],

@@ -105,7 +105,8 @@ def read_emg(f: MyoFile, max_gap: float = 1.0) -> tuple[NDArray, SampleClock, di
 
 def read_imu(f: MyoFile) -> tuple[SampleClock, dict[str, NDArray], str]:
     """An IMU file's clock and its ``quat`` (x, y, z, w), ``accel`` (g), ``gyro`` (deg/s) (those
-    it holds), and a note on the units (myo_raw: raw int16 or already scaled)."""
+    it holds), and notes on the units (myo_raw: raw int16 or already scaled) and on the
+    quaternions' renormalisation to unit norm, with its largest change to a component."""
     table = _table(f)
     names = {
         "myo-raw": {
@@ -121,7 +122,7 @@ def read_imu(f: MyoFile) -> tuple[SampleClock, dict[str, NDArray], str]:
     }.get(f.layout)
     if names is None:  # Myo Data Capture: one quantity per file, order from the header
         names = {"quat": tuple("xyzw")} if f.stream == "orientation" else {f.stream: tuple("xyz")}
-    out, note = {}, ""
+    out, notes = {}, []
     for quantity, cols in names.items():
         columns = [table.column(c) for c in cols]
         out[quantity] = table.numbers(columns)
@@ -131,9 +132,11 @@ def read_imu(f: MyoFile) -> tuple[SampleClock, dict[str, NDArray], str]:
         if raw:
             out = {k: v / _RAW_SCALE[k] for k, v in out.items()}
             norm = norm / _RAW_SCALE["quat"]
-            note = "IMU in raw int16 (quaternion /16384, accelerometer /2048 g, gyro /16 deg/s)"
+            notes.append(
+                "IMU in raw int16 (quaternion /16384, accelerometer /2048 g, gyro /16 deg/s)"
+            )
         elif f.layout == "myo-raw":
-            note = "IMU already scaled (quaternion norm 1)"
+            notes.append("IMU already scaled (quaternion norm 1)")
         bad = np.flatnonzero(np.abs(norm - 1.0) > QUATERNION_TOLERANCE)
         if len(bad):
             k = int(bad[0])
@@ -142,7 +145,14 @@ def read_imu(f: MyoFile) -> tuple[SampleClock, dict[str, NDArray], str]:
                 f"{','.join(names['quat'])}, tolerance {QUATERNION_TOLERANCE}); the file is "
                 "corrupt or not an orientation stream"
             )
-        out["quat"] = out["quat"] / norm[:, None]
+        unit = out["quat"] / norm[:, None]
+        change = float(np.abs(unit - out["quat"]).max())
+        if change > 0:
+            notes.append(
+                f"{f.path.name}: quaternions renormalised to unit norm (largest change to a "
+                f"component {change:.2g}; norms {norm.min():.6f}-{norm.max():.6f})"
+            )
+        out["quat"] = unit
     clock = sample_clock(
         _stamps(table, IMU_RATE),
         IMU_RATE,
@@ -151,7 +161,7 @@ def read_imu(f: MyoFile) -> tuple[SampleClock, dict[str, NDArray], str]:
         path=f.path,
         max_gap=np.inf,
     )
-    return clock, out, note
+    return clock, out, "; ".join(notes)
 
 
 def read_armband_files(files: dict[str, MyoFile], where: str, max_gap: float) -> ArmbandStream:

@@ -68,7 +68,8 @@ def segment_windows(
     * ``crosses_gap`` — windows the samples would give if they were contiguous, less those
       that fit in a segment;
     * ``primes_pair`` — each segment's first window (it has no predecessor for T5.2's pairs);
-    * ``kept`` and, of those, ``unlabelled`` (outside the labels or across a label change).
+    * ``kept`` (in the artifact), which is ``labelled`` plus ``unlabelled`` (label -1: outside
+      the labels or across a label change).
     """
     starts = band.emg_clock.starts
     ends = np.r_[starts[1:], len(band.emg)]
@@ -87,6 +88,7 @@ def segment_windows(
     unlabelled = sum(int((p["label"] < 0).sum()) for p in parts)
     counts = {
         "kept": kept,
+        "labelled": kept - unlabelled,
         "unlabelled": unlabelled,
         "crosses_gap": contiguous - fitted,
         "primes_pair": primes,

@@ -20,6 +20,7 @@ The result records the unit, the origin (absolute Unix or relative), the resolut
 times were made, so the artifact says it.
 """
 
+import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
 
@@ -57,8 +58,9 @@ _COARSE_TOLERANCE = 0.2
 class Clock:
     """How frame times were made: ``unit`` (a key of :data:`TIME_UNITS`, ``datetime`` or
     ``none``), ``origin`` (``unix`` or ``relative``), ``source`` (``stamps`` or ``rate``), the
-    stamps' ``resolution_s``, the ``rate_hz`` used (0 when the stamps time the frames) and the
-    coarse-stamp check (``stamp_span_s`` against ``frames_span_s``)."""
+    stamps' ``resolution_s`` (from the digits written, when the text of the stamps is known),
+    their ``smallest_step_s`` between distinct stamps, the ``rate_hz`` used (0 when the stamps
+    time the frames) and the coarse-stamp check (``stamp_span_s`` against ``frames_span_s``)."""
 
     unit: str
     origin: str
@@ -67,6 +69,7 @@ class Clock:
     rate_hz: float = 0.0
     stamp_span_s: float = 0.0
     frames_span_s: float = 0.0
+    smallest_step_s: float = 0.0
 
     def as_dict(self) -> dict:
         """The clock as JSON-ready data."""
@@ -135,6 +138,33 @@ def _quantum(stamps: NDArray) -> float:
     return 0.0
 
 
+_NUMBER = re.compile(r"[+-]?(\d*)(?:[.,](\d*))?(?:[eE]([+-]?\d+))?")
+
+
+def written_quantum(texts: list[str]) -> float | None:
+    """The step the digits of the stamps resolve, in their own unit (a date-time's in s): the
+    last decimal written (``12.3400`` → 0.0001; ``1,594038E+12`` → 10⁶), or for whole numbers the
+    largest power of ten they all are multiples of; None when a stamp is not a plain number or
+    date-time."""
+    quantum = np.inf
+    for text in texts:
+        text = text.strip()
+        number = _NUMBER.fullmatch(text)
+        if number and (number[1] or number[2]):
+            whole, fraction, exponent = number[1] or "", number[2] or "", int(number[3] or 0)
+            zeros = len(whole) - len(whole.rstrip("0")) if whole.strip("0") else 0
+            step = exponent - len(fraction) if fraction else exponent + zeros
+        elif len(text) == 20 and text.isdigit():
+            step = -6
+        elif len(text) >= 19 and text[10] in " T" and text[13] == ":":
+            fraction = text[19:].split("+")[0].rstrip("Z").lstrip(".")
+            step = -len(fraction) if fraction.isdigit() else 0
+        else:
+            return None
+        quantum = min(quantum, 10.0**step)
+    return float(quantum) if np.isfinite(quantum) else None
+
+
 def _scale(unit: str) -> float:
     return 1.0 if unit == "datetime" else TIME_UNITS[unit]
 
@@ -154,6 +184,7 @@ def frame_times(
     nominal_rate: float | None = None,
     count: int | None = None,
     index: NDArray | None = None,
+    written: list[str] | None = None,
 ) -> tuple[NDArray[np.float64], Clock]:
     """Seconds of every frame and the :class:`Clock` that made them (module docstring).
 
@@ -172,6 +203,8 @@ def frame_times(
     index
         Each frame's position in the recorder's stream (default 0, 1, …): frames placed at a rate
         keep the slots of rows that were dropped before (LSL-Kinect's empty rows).
+    written
+        The stamps' text as the file writes it: the resolution comes from its digits.
     """
     if rate is not None:
         check_rate(rate)
@@ -208,7 +241,10 @@ def frame_times(
         origin = "unix" if unit == "datetime" or _is_unix(stamps[0], unit) else "relative"
     seconds = stamps if unit == "datetime" else _to_seconds(stamps, unit)
     distinct = np.diff(np.unique(seconds))
-    resolution = float(distinct.min()) if len(distinct) else _quantum(stamps) * _scale(unit)
+    smallest = float(distinct.min()) if len(distinct) else 0.0
+    resolution = smallest or _quantum(stamps) * _scale(unit)
+    digits = written_quantum(written) if written is not None else None
+    shown = digits * _scale(unit) if digits is not None else resolution
     use = rate if rate is not None else (nominal_rate if repeated.any() else None)
     if use is None:
         if repeated.any():
@@ -218,7 +254,7 @@ def frame_times(
                 "cannot time the frames",
                 remedy="rate",
             )
-        return seconds, Clock(unit, origin, "stamps", resolution)
+        return seconds, Clock(unit, origin, "stamps", shown, smallest_step_s=smallest)
     slot = np.arange(len(seconds)) if index is None else np.asarray(index) - index[0]
     span = float(seconds[-1] - seconds[0])
     frames_span = float(slot[-1]) / use
@@ -230,4 +266,4 @@ def frame_times(
             remedy="real_rate",
         )
     t = seconds[0] + slot / use
-    return t, Clock(unit, origin, "rate", resolution, float(use), span, frames_span)
+    return t, Clock(unit, origin, "rate", shown, float(use), span, frames_span, smallest)

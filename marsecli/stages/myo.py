@@ -222,7 +222,7 @@ def ingest_myo(
         streams.update(_streams(len(records) - 1, rec))
     totals = {
         cause: sum(r["windows"][cause] for r in records)
-        for cause in ("kept", "unlabelled", "crosses_gap", "primes_pair")
+        for cause in ("kept", "labelled", "unlabelled", "crosses_gap", "primes_pair")
     }
     if not windows:
         longest = max(
@@ -251,7 +251,7 @@ def ingest_myo(
     summary = _emg_artifact(out, windows, splits, streams, attrs, files, classes)
     return {
         **summary,
-        "dropped": {k: v for k, v in totals.items() if k not in ("kept", "unlabelled")},
+        "dropped": {k: v for k, v in totals.items() if k in ("crosses_gap", "primes_pair")},
         "recordings": [_brief(r) for r in records],
         "emg_saturated_s": saturated,
     }

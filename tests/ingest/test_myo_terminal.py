@@ -33,7 +33,9 @@ def test_dropped_windows_gaps_and_ignored_files_are_said(tmp_path):
     said = result.stderr
     record = read_artifact(out, "marse.emg/1").attrs["recordings"][0]
     w = record["windows"]
-    assert f"{w['kept']} windows kept ({w['unlabelled']} unlabelled)" in said
+    assert w["kept"] == w["labelled"] + w["unlabelled"]
+    counts = f"({w['labelled']} labelled, {w['unlabelled']} unlabelled)"
+    assert f"{w['kept']} windows kept {counts}" in said
     assert f"dropped {w['crosses_gap']} that would cross a gap" in said and w["crosses_gap"] > 0
     assert "forearm: 1 gap(s), 46 samples lost" in said
     assert "ignored" in said and "orientationEuler" in said
