@@ -1,7 +1,8 @@
 """``marse inspect``: what a recording is, what ingest would make of it, and how to run it."""
 
+import shlex
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -14,10 +15,15 @@ from marsecli.cli.kinect import (
     TimeUnitOption,
     read_options,
 )
-from marsecli.errors import InputError
+from marsecli.cli.remedies import error_message
+from marsecli.errors import InputError, MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.paths import exists, is_file
-from marsecli.robot.arm import load_arm
+from marsecli.robot.arm import Arm, load_arm
+
+if TYPE_CHECKING:
+    from marsecli.ingest.describe import Description
+    from marsecli.ingest.kinect_read import ReadOptions
 
 
 @app.command()
@@ -36,37 +42,76 @@ def inspect(
     as_json: JsonOption = False,
 ) -> None:
     """Recognise each recording's layout and say how; its rate, duration, units, gaps, tracking
-    or saturation; what ingest would keep and drop; and the ingest command. Writes nothing."""
-    from marsecli.ingest.kinect_describe import describe_kinect
-    from marsecli.ingest.myo_describe import describe_myo
-
+    or saturation; what ingest would keep and drop; and the ingest command. Writes nothing.
+    A recording ingest would refuse gets its refusal, as ingest says it, and exit 1."""
     options = read_options(arm, rate, time_unit, body, state_threshold, layout)
-    described = []
+    model = load_arm(robot)
+    extra = [] if robot is None else ["--robot", str(robot)]
+    entries: list[dict] = []
     for path in paths:
-        if not exists(path):
-            raise InputError(f"{path}: no such file or folder")
-        found = describe_kinect(path, load_arm(robot), options) if is_file(path) else None
-        found = found or describe_myo(path)
-        if found is None:
-            raise InputError(
-                f"{path}: not a recording marse reads (a Kinect v2 skeleton CSV or a Myo "
-                "recording; docs/formats.md lists the layouts; --layout describes another "
-                "Kinect logger)"
-            )
-        described.append(found)
+        try:
+            d = _describe(path, model, options)
+        except MarseError as exc:
+            if not as_json:
+                raise
+            entries.append(_refusal(path, exc))
+            continue
+        entry = d.as_dict()
+        if d.command:
+            entry["command"] = shlex.join([*shlex.split(d.command), *extra])
+        else:
+            refusal = next(w for w in d.warnings if w.startswith(_REFUSES))
+            entry.update(refused=True, error=refusal.removeprefix(_REFUSES))
+        entries.append(entry)
     if as_json:
-        typer.echo(dumps([d.as_dict() for d in described], indent=2))
+        typer.echo(dumps(entries, indent=2))
+        if any(e.get("refused") for e in entries):
+            raise typer.Exit(1)
         return
-    for d in described:
-        typer.echo(f"{d.path}: {d.layout} ({d.family}), recognised by {d.evidence}")
-        for line in _outline(d.facts, 1):
+    for d in entries:
+        typer.echo(f"{d['path']}: {d['layout']} ({d['family']}), recognised by {d['evidence']}")
+        for line in _outline(d["facts"], 1):
             typer.echo(line)
         typer.echo("  ingest would give:")
-        for line in _outline(d.ingest, 2):
+        for line in _outline(d["ingest"], 2):
             typer.echo(line)
-        for warning in d.warnings:
-            typer.echo(f"  warning: {warning}")
-        typer.echo(f"  run: {d.command}")
+        for warning in d["warnings"]:
+            if not warning.startswith(_REFUSES):
+                typer.echo(f"  warning: {warning}")
+        if d["command"]:
+            typer.echo(f"  run: {d['command']}")
+    refused = [e for e in entries if e.get("refused")]
+    if refused:
+        raise InputError(f"ingest would refuse {refused[0]['error']}")
+
+
+#: How a description says that ingest would refuse the recording.
+_REFUSES = "ingest would refuse: "
+
+
+def _describe(path: Path, model: Arm, options: "ReadOptions") -> "Description":
+    """The description of one recording, or the InputError that says why it is none marse reads
+    (the same line, field and cause as ingest gives)."""
+    from marsecli.ingest.kinect_describe import describe_kinect, unrecognised
+    from marsecli.ingest.myo_describe import describe_myo, unrecognised_folder
+
+    if not exists(path):
+        raise InputError(f"{path}: no such file or folder")
+    found = describe_kinect(path, model, options) if is_file(path) else None
+    found = found or describe_myo(path)
+    if found is not None:
+        return found
+    why = unrecognised(path, options.arm) if is_file(path) else unrecognised_folder(path)
+    raise InputError(
+        f"not a recording marse reads (a Kinect v2 skeleton CSV or a Myo recording; "
+        f"docs/formats.md lists the layouts): {why}",
+        remedy=why.remedy,
+    )
+
+
+def _refusal(path: Path, exc: MarseError) -> dict:
+    """A refusal as JSON: the path, the one-line error as ingest prints it, and its remedy."""
+    return {"path": str(path), "refused": True, "error": error_message(exc), "remedy": exc.remedy}
 
 
 def _outline(value: dict, depth: int) -> list[str]:

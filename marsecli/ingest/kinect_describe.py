@@ -3,7 +3,9 @@ what ingest would keep, and the ingest command (reads, never writes).
 
 When the file cannot be read without an option (a frame rate, a state threshold), the
 description is made with the Kinect v2's usual value (30 frames per second; threshold 0.9), says
-so in a warning, and the suggested command carries that option for the user to confirm.
+so in a warning, and the suggested command carries that option for the user to confirm. The
+command keeps every reading option it was given; when ingest would keep no frame, there is no
+command (it would fail) and the description says why.
 """
 
 import shlex
@@ -20,7 +22,7 @@ from marsecli.ingest.kinect_sdk import ARM_JOINTS, INFERRED, NOT_TRACKED, TRACKE
 from marsecli.io.csvtable import read_csv
 from marsecli.robot.arm import Arm
 
-__all__ = ["describe_kinect"]
+__all__ = ["describe_kinect", "unrecognised"]
 
 #: Options tried when a file needs one (by the remedy of its error), with the value assumed and
 #: the flag that sets it.
@@ -33,18 +35,12 @@ _ASSUMED = {
 def describe_kinect(
     path: Path, robot: Arm, options: ReadOptions | None = None
 ) -> Description | None:
-    """Describe a Kinect file, or None when it is not one (no layout recognised)."""
+    """Describe a Kinect file, or None when it is not one (no layout recognised:
+    :func:`unrecognised` says why)."""
     options = options or ReadOptions()
-    if options.layout is None:
-        try:
-            table = read_csv(Path(path))
-            if not table.rows:
-                return None
-            recognise(table, options.arm)
-        except InputError:
-            return None
+    if options.layout is None and unrecognised(path, options.arm) is not None:
+        return None
     warnings: list[str] = []
-    flags: list[str] = []
     for _ in range(len(_ASSUMED) + 1):
         try:
             frames = read_kinect(path, options)
@@ -56,14 +52,17 @@ def describe_kinect(
                 raise
             flag, name, value = assumed
             options = replace(options, **{name: value})
-            flags += [flag, f"{value:g}"]
             warnings.append(f"{text.split(': ', 1)[-1]} (assumed {flag} {value:g}: confirm it)")
     kept = process_frames(frames, robot, arm=options.arm, limits="exercise")
-    command = ["marse", "ingest", "kinect", str(path), "--out", "swivel.h5", *flags]
-    if options.arm != "right":
-        command += ["--arm", options.arm]
-    if len(kept.t) < 700:
-        command += ["--split", "none"]
+    command = ""
+    if len(kept.t):
+        split = ["--split", "none"] if len(kept.t) < 700 else []
+        command = shlex.join(
+            ["marse", "ingest", "kinect", str(path), "--out", "swivel.h5", *_flags(options), *split]
+        )
+    else:
+        causes = ", ".join(f"{k}: {v}" for k, v in kept.counts.items() if k != "kept")
+        warnings.append(f"ingest would refuse: {path}: no frame can be kept ({causes})")
     return Description(
         path=str(path),
         family="kinect",
@@ -71,9 +70,36 @@ def describe_kinect(
         evidence=frames.evidence,
         facts=_facts(frames),
         ingest={**frames.counts, **kept.counts},
-        command=shlex.join(command),
+        command=command,
         warnings=tuple(warnings),
     )
+
+
+def unrecognised(path: Path, arm: str = "right") -> InputError | None:
+    """Why ``path`` is not a Kinect file of a built-in layout, or None when it is one."""
+    try:
+        table = read_csv(Path(path))
+        if not table.rows:
+            return InputError(f"{table.where()}: no rows after the header")
+        recognise(table, arm)
+    except InputError as exc:
+        return exc
+    return None
+
+
+def _flags(options: ReadOptions) -> list[str]:
+    """The ``marse ingest kinect`` options that read the file as ``options`` do."""
+    flags = [] if options.arm == "right" else ["--arm", options.arm]
+    for flag, value in (
+        ("--rate", options.rate),
+        ("--time-unit", options.time_unit),
+        ("--body", options.body),
+        ("--state-threshold", options.state_threshold),
+        ("--layout", options.layout.source if options.layout else None),
+    ):
+        if value is not None:
+            flags += [flag, _number(value) if isinstance(value, float) else str(value)]
+    return flags
 
 
 def _facts(frames: KinectFrames) -> dict:
@@ -104,3 +130,8 @@ def _facts(frames: KinectFrames) -> dict:
         "positions": "m (camera space)",
         "meta": frames.meta,
     }
+
+
+def _number(value: float) -> str:
+    """``value`` as short as it prints exactly (30, 29.97, 0.9)."""
+    return f"{value:g}" if float(f"{value:g}") == value else repr(value)

@@ -43,6 +43,7 @@ from marsecli.ingest.myo_layouts import (
     MyoFile,
     gesture_from_name,
     gesture_movement,
+    no_emg,
     read_meta_yaml,
     recognise,
 )
@@ -199,7 +200,7 @@ def read_recordings(
     )
     for band, available in keys.items():
         if not available:
-            raise InputError(f"{folders[band]}: no EMG file in this armband folder")
+            raise no_emg(folders[band])
         if session is not None and session not in available:
             raise InputError(
                 f"{folders[band]}: no session '{session}'; sessions here: {', '.join(available)}"

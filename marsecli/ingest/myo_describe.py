@@ -5,8 +5,6 @@ the command to run. Reads, never writes."""
 import shlex
 from pathlib import Path
 
-import numpy as np
-
 from marsecli.errors import InputError
 from marsecli.ingest.describe import Description
 from marsecli.ingest.myo import (
@@ -17,11 +15,11 @@ from marsecli.ingest.myo import (
     read_recordings,
     segment_windows,
 )
-from marsecli.ingest.myo_layouts import recognise
+from marsecli.ingest.myo_layouts import no_emg, recognise
 from marsecli.io.paths import files_in, is_file, is_folder
 from marsecli.wrist.emg import saturated_seconds
 
-__all__ = ["describe_myo"]
+__all__ = ["describe_myo", "unrecognised_folder"]
 
 
 def _myo_files(folder: Path) -> list:
@@ -32,6 +30,12 @@ def _myo_files(folder: Path) -> list:
                 if (f := recognise(p)) is not None and f.stream != "labels":
                     found.append(f)
     return found
+
+
+def unrecognised_folder(folder: Path) -> InputError:
+    """Why ``folder`` holds no Myo recording: its armband folder's files that look like EMG and
+    why none was read."""
+    return no_emg(next(iter(_band_folders(Path(folder)).values())))
 
 
 def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description | None:
@@ -88,11 +92,13 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
     }
     ingest: dict = {}
     per_session = {}
+    refused = set()
     for key in chosen:
         try:
             recordings = read_recordings(folder, session=key)
         except InputError as exc:
             warnings.append(f"ingest would refuse: {exc}")
+            refused.add(key)
             continue
         for rec in recordings:
             entry = {}
@@ -137,17 +143,17 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
                 }
             per_session[rec.key] = entry
     facts["recordings"] = per_session
+    usable = [k for k in chosen if k not in refused]
     args = ["marse", "ingest", "myo", str(folder)]
-    if session or (len(all_keys) > 1 and not python):
-        pick = session or all_keys[0]
-        args += ["--session", pick]
+    if usable and (session or (len(all_keys) > 1 and not python)):
+        args += ["--session", session or usable[0]]
         if len(all_keys) > 1 and not python:
             warnings.append(
                 f"{len(all_keys)} sessions in one folder ({', '.join(all_keys)}): ingest one at a "
                 "time with --session"
             )
     args += ["--out", f"{folder.name or 'myo'}.emg.h5"]
-    if np.any([w.startswith("ingest would refuse") for w in warnings]) and not per_session:
+    if not usable:
         ingest["refused"] = True
     return Description(
         path=str(path),
@@ -156,6 +162,6 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
         evidence=evidence,
         facts=facts,
         ingest=ingest,
-        command=shlex.join(args),
+        command=shlex.join(args) if usable else "",
         warnings=tuple(warnings),
     )

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.csvtable import read_text_lines
+from marsecli.io.paths import files_in
 from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "LAYOUTS",
     "MyoFile",
     "gesture_movement",
+    "no_emg",
     "read_meta_yaml",
     "recognise",
 ]
@@ -173,6 +175,32 @@ def recognise(path: Path) -> MyoFile | None:
             )
         return MyoFile(path, "myo-data-capture", stream, key, header, f"{said} and its name")
     return None
+
+
+def no_emg(folder: Path) -> InputError:
+    """The refusal of a folder where no EMG file was recognised, naming each file that looks
+    like one (``emg`` in its name) and why it was not read."""
+    unread = []
+    for path in files_in(folder):
+        if "emg" not in path.name.lower():
+            continue
+        try:
+            f = recognise(path)
+        except InputError as exc:
+            unread.append(f"{path.name}: {str(exc).split(': ', 1)[-1]}")
+            continue
+        if f is not None and f.stream == "emg":
+            continue
+        if path.suffix.lower() != ".csv":
+            why = "not a .csv file"
+        elif f is not None:
+            why = f"its header is a {f.stream} stream's"
+        else:
+            header = peek_header(path)
+            why = f"header {','.join(header[:10])} is not a Myo EMG header" if header else "empty"
+        unread.append(f"{path.name} ({why})")
+    said = f"; not read: {'; '.join(unread)}" if unread else ""
+    return InputError(f"{folder}: no EMG file in this armband folder{said}")
 
 
 def _label_key(path: Path) -> str:
