@@ -17,6 +17,7 @@ import numpy as np
 from marsecli.errors import InputError
 from marsecli.ingest.describe import Description
 from marsecli.ingest.kinect import process_frames
+from marsecli.ingest.kinect_diagnose import explain
 from marsecli.ingest.kinect_read import KinectFrames, ReadOptions, read_kinect, recognise
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, INFERRED, NOT_TRACKED, TRACKED
 from marsecli.io.csvtable import read_csv
@@ -83,7 +84,7 @@ def unrecognised(path: Path, arm: str = "right") -> InputError | None:
             return InputError(f"{table.where()}: no rows after the header")
         recognise(table, arm)
     except InputError as exc:
-        return exc
+        return explain(exc, path, arm)
     return None
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.ingest.kinect_diagnose import check_camera_space, explain
 from marsecli.ingest.kinect_layout import KinectLayout
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES, NOT_TRACKED, TRACKED
 from marsecli.ingest.kinect_states import states_from_numbers, states_from_text
@@ -176,10 +177,18 @@ def recognise(table: CsvTable, arm: str = "Right") -> tuple[str, str]:
 
 
 def read_kinect(path: Path, options: ReadOptions | None = None) -> KinectFrames:
-    """Read a Kinect v2 skeleton file in any layout of the module docstring."""
+    """Read a Kinect v2 skeleton file in any layout of the module docstring; a refusal names
+    the cause the file's text shows (:func:`marsecli.ingest.kinect_diagnose.explain`)."""
     options = options or ReadOptions()
     if options.arm not in ("right", "left"):
         raise InputError(f"the arm must be right or left, not '{options.arm}'", remedy="arm")
+    try:
+        return _read(path, options)
+    except InputError as exc:
+        raise explain(exc, path, options.arm) from None
+
+
+def _read(path: Path, options: ReadOptions) -> KinectFrames:
     table = read_csv(Path(path), header=options.layout.header if options.layout else None)
     if not table.rows:
         raise InputError(f"{table.where()}: no frames after the header")
@@ -471,15 +480,7 @@ def _frames(
         )
     positions = np.where(np.isfinite(positions), positions, 0.0)
     ok = np.all(state != NOT_TRACKED, axis=1)
-    if ok.any():
-        upper = np.median(np.linalg.norm(positions[ok, 1] - positions[ok, 0], axis=-1))
-        if not 0.1 <= upper <= 0.6:
-            raise InputError(
-                f"{table.path}: the upper arm measures {upper:g} position units; Kinect camera "
-                "space is in metres (0.2-0.4 m); a file in millimetres needs a layout with "
-                'position_unit = "mm"',
-                remedy="layout",
-            )
+    check_camera_space(table.path, lines[ok], positions[ok])
     return KinectFrames(
         t=t,
         positions=positions,

@@ -1,0 +1,132 @@
+"""A Kinect file marse cannot read is refused with its real cause, its line, the nearest layout
+marse knows and the fix: fields separated by spaces or tabs, numbers with a decimal comma in a
+comma-separated file, two header rows, positions relative to the body or in another unit. The
+fixtures are ``synth kinect`` output transformed as another logger would write it."""
+
+import pytest
+from typer.testing import CliRunner
+
+from marsecli.cli import app
+from marsecli.errors import InputError
+from marsecli.ingest.kinect_layout import load_layout
+from marsecli.ingest.kinect_read import ReadOptions, read_kinect
+from marsecli.stages.kinect import synth_kinect
+
+
+def _synth(tmp_path, layout="kinect-wide"):
+    path = tmp_path / "k.csv"
+    synth_kinect(path, subject="subject-1", motion="reaching", seed=2, duration=5, layout=layout,
+                 noise=0.0)  # fmt: skip
+    return path
+
+
+def _parts(path):
+    """Preamble, header (None when header-less) and data rows of a synthetic file."""
+    lines = path.read_text().splitlines()
+    k = next((k for k, line in enumerate(lines) if line.startswith("Timestamp,")), None)
+    if k is None:
+        start = next(k for k, line in enumerate(lines) if line and line[0] in "-0123456789")
+        return lines[:start], None, lines[start:]
+    return lines[:k], lines[k], lines[k + 1 :]
+
+
+def _write(path, preamble, header, rows):
+    path.write_text("\n".join([*preamble, *([header] if header else []), *rows]) + "\n")
+    return path
+
+
+def _refusal(path, options=None) -> str:
+    with pytest.raises(InputError) as refused:
+        read_kinect(path, options)
+    return str(refused.value)
+
+
+def test_fields_separated_by_spaces(tmp_path):
+    path = _synth(tmp_path)
+    _, header, rows = _parts(path)
+    _write(path, [], header.replace(",", " "), [r.replace(",", " ") for r in rows])
+    said = _refusal(path)
+    assert said.startswith(f"{path}:1: the fields are separated by spaces, not by commas")
+    assert "replace the spaces by commas" in said and "kinect-wide" in said
+
+
+def test_header_less_rows_separated_by_spaces_name_the_positional_layout(tmp_path):
+    path = _synth(tmp_path, "kinect-positional")
+    _, header, rows = _parts(path)
+    assert header is None
+    _write(path, [], None, [r.replace(",", "  ") for r in rows])
+    said = _refusal(path, ReadOptions(rate=30.0))
+    assert "separated by spaces" in said and "(100 on each line)" in said
+    assert "kinect-positional" in said
+
+
+def test_a_layout_over_a_tab_separated_file_names_the_separator(tmp_path):
+    path = _synth(tmp_path)
+    _, header, rows = _parts(path)
+    _write(path, [], header.replace(",", "\t"), [r.replace(",", "\t") for r in rows])
+    names = header.split(",")
+    joints = "\n".join(
+        f"{j}Right = {[names.index(f'{j}Right_{a}') + 1 for a in ('X', 'Y', 'Z', 'Conf')]}"
+        for j in ("Shoulder", "Elbow", "Wrist", "Hand")
+    )
+    spec = tmp_path / "layout.toml"
+    spec.write_text(f'time = 1\nstate = "conf"\n[joints]\n{joints}\n')
+    said = _refusal(path, ReadOptions(layout=load_layout(spec)))
+    assert "separated by tabs" in said and "beyond the file's" not in said
+
+
+def test_a_decimal_comma_in_a_comma_separated_file(tmp_path):
+    path = _synth(tmp_path)
+    preamble, header, rows = _parts(path)
+    _write(path, preamble, header, [r.replace(".", ",") for r in rows])
+    said = _refusal(path)
+    first_row = len(preamble) + 2
+    assert said.startswith(f"{path}:{first_row}: ")
+    assert "decimal comma" in said and "';' between fields" in said and "kinect-wide" in said
+
+
+def test_two_header_rows(tmp_path):
+    path = _synth(tmp_path)
+    _, header, rows = _parts(path)
+    joints, axes = [], []
+    for name in header.split(","):
+        joint, _, axis = name.rpartition("_")
+        joints.append(name if not joint else joint if axis == "X" else "")
+        axes.append(axis if joint else "")
+    _write(path, [], ",".join(joints), [",".join(axes), *rows])
+    said = _refusal(path)
+    assert said.startswith(f"{path}:1: two header rows (joint names on line 1, axes on line 2)")
+    assert "ShoulderRight_X" in said
+
+
+def _scaled_positions(path, change):
+    """The file with every joint's X, Y, Z passed through ``change(values, axis)``."""
+    preamble, header, rows = _parts(path)
+    names = header.split(",")
+    out = []
+    for row in rows:
+        fields = row.split(",")
+        for k, name in enumerate(names):
+            if name[-2:] in ("_X", "_Y", "_Z"):
+                fields[k] = f"{change(float(fields[k]), name[-1]):.6f}"
+        out.append(",".join(fields))
+    return _write(path, preamble, header, out)
+
+
+def test_positions_relative_to_the_body_are_refused(tmp_path):
+    path = _scaled_positions(_synth(tmp_path), lambda v, axis: v - 2.2 if axis == "Z" else v)
+    said = _refusal(path)
+    assert "the shoulder's depth Z is" in said and "look relative" in said
+
+
+def test_positions_in_centimetres_are_named(tmp_path):
+    path = _scaled_positions(_synth(tmp_path), lambda v, axis: 100 * v)
+    assert "these look like centimetres" in _refusal(path)
+
+
+def test_inspect_names_the_same_cause(tmp_path):
+    path = _synth(tmp_path)
+    preamble, header, rows = _parts(path)
+    _write(path, preamble, header, [r.replace(".", ",") for r in rows])
+    result = CliRunner().invoke(app, ["inspect", str(path)])
+    assert result.exit_code == 1 and "decimal comma" in result.output
