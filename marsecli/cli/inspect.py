@@ -76,7 +76,7 @@ def inspect(
         for line in _outline(d["ingest"], 2):
             typer.echo(line)
         for warning in d["warnings"]:
-            if not warning.startswith(_REFUSES):
+            if d["command"] or not warning.startswith(_REFUSES):  # else it is the error line
                 typer.echo(f"  warning: {warning}")
         if d["command"]:
             typer.echo(f"  run: {d['command']}")

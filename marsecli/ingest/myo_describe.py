@@ -155,6 +155,9 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
     args += ["--out", f"{folder.name or 'myo'}.emg.h5"]
     if not usable:
         ingest["refused"] = True
+        if not refused:
+            why = warnings[0] if warnings else f"{folder}: no session with an EMG file"
+            warnings.append(f"ingest would refuse: {why}")
     return Description(
         path=str(path),
         family="myo",

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from marsecli.cli import app
 from marsecli.stages.kinect import synth_kinect
-from tests.ingest.test_myo import _data_capture
+from tests.ingest.test_myo import _data_capture, _one_band
 
 
 def _run(*args):
@@ -113,3 +113,21 @@ def test_a_folder_names_the_emg_file_it_could_not_read(tmp_path):
     result = _run("inspect", tmp_path)
     assert result.exit_code == 1
     assert "emg-1700000000.txt (not a .csv file)" in _error(result)
+
+
+def test_a_session_ingest_would_refuse_is_not_the_one_in_the_command(tmp_path):
+    """Of two sessions, the first cannot be read: the command names the second, and the first's
+    refusal is still said."""
+    _one_band(tmp_path, 1541872381)
+    _one_band(tmp_path, 1541872950, seed=1)
+    emg = tmp_path / "emg-1541872381.csv"
+    emg.write_text(emg.read_text().replace("\n1541872381000000,", "\n1541872381000000,300,", 1))
+    result = _run("inspect", tmp_path)
+    assert result.exit_code == 0, result.output
+    said = result.output
+    assert "warning: ingest would refuse: " in said and "emg-1541872381.csv" in said
+    (run,) = [x for x in result.output.splitlines() if x.startswith("  run: ")]
+    command = shlex.split(run.removeprefix("  run: "))
+    assert command[command.index("--session") + 1] == "1541872950"
+    command[command.index("--out") + 1] = str(tmp_path / "e.h5")
+    assert _run(*command[1:]).exit_code == 0
