@@ -46,6 +46,7 @@ from marsecli.ingest.myo_layouts import (
     no_emg,
     read_meta_yaml,
     recognise,
+    unknown_layout,
 )
 from marsecli.ingest.myo_streams import (
     EMG_RATE,
@@ -135,11 +136,7 @@ def _sessions(folder: Path) -> tuple[dict[str, dict[str, MyoFile]], list[MyoFile
         if f is None:
             if path.suffix.lower() == ".csv":
                 read_csv(path)  # an empty or non-text file is refused as such
-                raise InputError(
-                    f"{path}:1: unknown layout; expected a Myo header (timestamp,emg1…emg8; "
-                    "timestamp,x,y,z,w; timestamp,ori_w,…; index,timestamp,0…7; …), or move the "
-                    "file out of the recording's folder"
-                )
+                raise unknown_layout(path)
             continue
         if f.stream in ("labels", "index", "euler", "meta"):
             other.append(f)

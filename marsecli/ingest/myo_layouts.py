@@ -44,6 +44,7 @@ __all__ = [
     "no_emg",
     "read_meta_yaml",
     "recognise",
+    "unknown_layout",
 ]
 
 LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
@@ -175,6 +176,25 @@ def recognise(path: Path) -> MyoFile | None:
             )
         return MyoFile(path, "myo-data-capture", stream, key, header, f"{said} and its name")
     return None
+
+
+def unknown_layout(path: Path) -> InputError:
+    """The refusal of a CSV of no Myo layout, naming the separator when the header's fields are
+    separated by tabs or spaces."""
+    lines = [t.strip() for t in read_text_lines(path) if t.strip() and not t.startswith("#")]
+    first = lines[0] if lines else ""
+    cause = ""
+    if first and "," not in first and ";" not in first and len(first.split()) > 1:
+        name = "tabs" if "\t" in first else "spaces"
+        cause = (
+            f"the fields are separated by {name}, not by commas ({len(first.split())} fields); "
+            f"replace the {name} by commas; "
+        )
+    return InputError(
+        f"{path}:1: unknown layout; {cause}expected a Myo header (timestamp,emg1…emg8; "
+        "timestamp,x,y,z,w; timestamp,ori_w,…; index,timestamp,0…7; …), or move the file out "
+        "of the recording's folder"
+    )
 
 
 def no_emg(folder: Path) -> InputError:

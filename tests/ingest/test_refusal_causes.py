@@ -1,7 +1,8 @@
 """A Kinect file marse cannot read is refused with its real cause, its line, the nearest layout
 marse knows and the fix: fields separated by spaces or tabs, numbers with a decimal comma in a
 comma-separated file, two header rows, positions relative to the body or in another unit. The
-fixtures are ``synth kinect`` output transformed as another logger would write it."""
+fixtures are ``synth kinect`` output transformed as another logger would write it. A Myo file
+separated by tabs says so too."""
 
 import pytest
 from typer.testing import CliRunner
@@ -11,6 +12,7 @@ from marsecli.errors import InputError
 from marsecli.ingest.kinect_layout import load_layout
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.stages.kinect import synth_kinect
+from tests.ingest.test_myo import _data_capture
 
 
 def _synth(tmp_path, layout="kinect-wide"):
@@ -130,3 +132,14 @@ def test_inspect_names_the_same_cause(tmp_path):
     _write(path, preamble, header, [r.replace(".", ",") for r in rows])
     result = CliRunner().invoke(app, ["inspect", str(path)])
     assert result.exit_code == 1 and "decimal comma" in result.output
+
+
+def test_a_myo_file_separated_by_tabs_names_the_separator(tmp_path):
+    _data_capture(tmp_path)
+    emg = tmp_path / "forearm" / "emg-1700000000.csv"
+    emg.write_text(emg.read_text().replace(",", "\t"))
+    result = CliRunner().invoke(
+        app, ["ingest", "myo", str(tmp_path), "--out", str(tmp_path / "e.h5")]
+    )
+    assert result.exit_code == 1
+    assert f"{emg}:1: unknown layout; the fields are separated by tabs" in result.output
