@@ -244,7 +244,7 @@ def frame_times(
     smallest = float(distinct.min()) if len(distinct) else 0.0
     resolution = smallest or _quantum(stamps) * _scale(unit)
     digits = written_quantum(written) if written is not None else None
-    shown = digits * _scale(unit) if digits is not None else resolution
+    shown = float(f"{digits * _scale(unit):.12g}") if digits is not None else resolution
     use = rate if rate is not None else (nominal_rate if repeated.any() else None)
     if use is None:
         if repeated.any():
