@@ -43,7 +43,8 @@ def inspect(
 ) -> None:
     """Recognise each recording's layout and say how; its rate, duration, units, gaps, tracking
     or saturation; what ingest would keep and drop; and the ingest command. Writes nothing.
-    A recording ingest would refuse gets its refusal, as ingest says it, and exit 1."""
+    A recording ingest would refuse gets its refusal, as ingest says it, and exit 1 (after the
+    descriptions of the others)."""
     options = read_options(arm, rate, time_unit, body, state_threshold, layout)
     model = load_arm(robot)
     extra = [] if robot is None else ["--robot", str(robot)]
@@ -52,8 +53,6 @@ def inspect(
         try:
             d = _describe(path, model, options)
         except MarseError as exc:
-            if not as_json:
-                raise
             entries.append(_refusal(path, exc))
             continue
         entry = d.as_dict()
@@ -69,6 +68,8 @@ def inspect(
             raise typer.Exit(1)
         return
     for d in entries:
+        if "family" not in d:
+            continue  # a refusal: said as the error line below
         typer.echo(f"{d['path']}: {d['layout']} ({d['family']}), recognised by {d['evidence']}")
         for line in _outline(d["facts"], 1):
             typer.echo(line)
@@ -82,7 +83,10 @@ def inspect(
             typer.echo(f"  run: {d['command']}")
     refused = [e for e in entries if e.get("refused")]
     if refused:
-        raise InputError(f"ingest would refuse {refused[0]['error']}")
+        first = refused[0]
+        raise InputError(
+            first["error"] if "family" not in first else f"ingest would refuse {first['error']}"
+        )
 
 
 #: How a description says that ingest would refuse the recording.

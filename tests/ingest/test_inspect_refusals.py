@@ -131,3 +131,12 @@ def test_a_session_ingest_would_refuse_is_not_the_one_in_the_command(tmp_path):
     assert command[command.index("--session") + 1] == "1541872950"
     command[command.index("--out") + 1] = str(tmp_path / "e.h5")
     assert _run(*command[1:]).exit_code == 0
+
+
+def test_the_other_recordings_are_still_described(tmp_path):
+    good = _synth(tmp_path / "good.csv")
+    bad = _spaced(tmp_path)
+    result = _run("inspect", bad, good)
+    assert result.exit_code == 1
+    assert f"{good}: kinect-wide" in result.output and "run: marse ingest kinect" in result.output
+    assert _error(result).startswith("not a recording marse reads")
