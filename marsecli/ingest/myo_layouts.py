@@ -33,6 +33,7 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.io.csvtable import read_text_lines
+from marsecli.io.paths import files_in
 from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
@@ -40,8 +41,10 @@ __all__ = [
     "LAYOUTS",
     "MyoFile",
     "gesture_movement",
+    "no_emg",
     "read_meta_yaml",
     "recognise",
+    "unknown_layout",
 ]
 
 LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
@@ -173,6 +176,51 @@ def recognise(path: Path) -> MyoFile | None:
             )
         return MyoFile(path, "myo-data-capture", stream, key, header, f"{said} and its name")
     return None
+
+
+def unknown_layout(path: Path) -> InputError:
+    """The refusal of a CSV of no Myo layout, naming the separator when the header's fields are
+    separated by tabs or spaces."""
+    lines = [t.strip() for t in read_text_lines(path) if t.strip() and not t.startswith("#")]
+    first = lines[0] if lines else ""
+    cause = ""
+    if first and "," not in first and ";" not in first and len(first.split()) > 1:
+        name = "tabs" if "\t" in first else "spaces"
+        cause = (
+            f"the fields are separated by {name}, not by commas ({len(first.split())} fields); "
+            f"replace the {name} by commas; "
+        )
+    return InputError(
+        f"{path}:1: unknown layout; {cause}expected a Myo header (timestamp,emg1…emg8; "
+        "timestamp,x,y,z,w; timestamp,ori_w,…; index,timestamp,0…7; …), or move the file out "
+        "of the recording's folder"
+    )
+
+
+def no_emg(folder: Path) -> InputError:
+    """The refusal of a folder where no EMG file was recognised, naming each file that looks
+    like one (``emg`` in its name) and why it was not read."""
+    unread = []
+    for path in files_in(folder):
+        if "emg" not in path.name.lower():
+            continue
+        try:
+            f = recognise(path)
+        except InputError as exc:
+            unread.append(f"{path.name}: {str(exc).split(': ', 1)[-1]}")
+            continue
+        if f is not None and f.stream == "emg":
+            continue
+        if path.suffix.lower() != ".csv":
+            why = "not a .csv file"
+        elif f is not None:
+            why = f"its header is a {f.stream} stream's"
+        else:
+            header = peek_header(path)
+            why = f"header {','.join(header[:10])} is not a Myo EMG header" if header else "empty"
+        unread.append(f"{path.name} ({why})")
+    said = f"; not read: {'; '.join(unread)}" if unread else ""
+    return InputError(f"{folder}: no EMG file in this armband folder{said}")
 
 
 def _label_key(path: Path) -> str:
