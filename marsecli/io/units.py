@@ -165,13 +165,18 @@ def sync(path: Path) -> None:
 def _committing(folders: list[Path]) -> Iterator[None]:
     """The renames of one commit: SIGINT/SIGTERM held until they are done (:func:`held_signals`)
     and the folders locked, so that two runs writing the same outputs cannot interleave their
-    renames."""
+    renames. A folder reached by two paths (a link) is locked once: a second lock on it would
+    wait for the first forever."""
     with held_signals():
-        fds = []
+        fds, locked = [], set()
         try:
             for folder in folders:
-                fds.append(os.open(folder, os.O_RDONLY))
-                fcntl.flock(fds[-1], fcntl.LOCK_EX)
+                fd = os.open(folder, os.O_RDONLY)
+                fds.append(fd)
+                info = os.fstat(fd)
+                if (info.st_dev, info.st_ino) not in locked:
+                    locked.add((info.st_dev, info.st_ino))
+                    fcntl.flock(fd, fcntl.LOCK_EX)
             pause("commit")
             yield
         finally:

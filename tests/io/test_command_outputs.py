@@ -248,3 +248,13 @@ def test_a_dead_units_folder_swap_is_completed_from_the_journal_beside_any_targe
         tmp.write_text("newer")
     assert result.read_text() == "newer"
     assert _names(tmp_path) == ["json", "json/r.json", "rep", "rep/a.txt"]
+
+
+@pytest.mark.timeout(60)
+def test_outputs_in_one_folder_reached_by_two_paths_commit(tmp_path):
+    (tmp_path / "here").symlink_to(tmp_path)  # the commit locked the folder twice: a hang
+    with command_scope():
+        for path in (tmp_path / "a.txt", tmp_path / "here" / "b.txt"):
+            with atomic_path(path) as tmp:
+                tmp.write_text(path.name)
+    assert (tmp_path / "a.txt").read_text() + (tmp_path / "b.txt").read_text() == "a.txtb.txt"
