@@ -53,6 +53,7 @@ from marsecli.io.targets import (
     in_temp,
     inode,
     make_parents,
+    unmake,
 )
 from marsecli.io.units import (
     Rename,
@@ -96,6 +97,7 @@ class _Command:
     inputs: list[Key] = field(default_factory=list)
     renames: list[Rename] = field(default_factory=list)
     discard: list[Path] = field(default_factory=list)
+    made: list[Path] = field(default_factory=list)
     checking: bool = False
 
 
@@ -117,6 +119,7 @@ def command_scope() -> Iterator[None]:
         _command = previous
         for rename in scope.renames:
             remove(rename.temp)
+        unmake(scope.made)  # the folders made for outputs not committed, if still empty
 
 
 def commit_outputs() -> None:
@@ -128,6 +131,7 @@ def commit_outputs() -> None:
     renames, _command.renames = _command.renames, []
     discards, _command.discard = _command.discard, []
     _commit(renames, discards)
+    _command.made = []
 
 
 def use_arm(name: str, fingerprint: str) -> None:
@@ -230,14 +234,21 @@ def _saying(shown: Path) -> Iterator[None]:
         raise _wrap(exc, shown) from None
 
 
+def _made(folders: list[Path]) -> None:
+    """Note ``folders`` made for an output of the running command: removed again, if still
+    empty, when it ends without committing them."""
+    if _command is not None:
+        _command.made.extend(folders)
+
+
 def _prepare(path: Path) -> tuple[Path, int]:
-    """Check an output file, clean what dead runs left, and give the file to replace and the
-    mode the new one gets."""
+    """Check an output file, make its missing folders, clean what dead runs left, and give the
+    file to replace and the mode the new one gets."""
     path = Path(path)
     with _saying(path):
         target = file_target(path)
         check_not_input(target, path, _inputs())
-        make_parents(target, path)
+        _made(make_parents(target, path))
         clean(target)
         exists = os.path.lexists(target)
         return target, stat.S_IMODE(os.stat(target).st_mode) if exists else 0o666 & ~umask()
@@ -330,7 +341,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     with _saying(shown):
         target = folder_target(shown)
         check_folder_place(target, shown, _inputs())
-        make_parents(target, shown)
+        _made(make_parents(target, shown))
         clean(target)
         check_folder(target, shown)
     _check_distinct([(target, shown, True)])

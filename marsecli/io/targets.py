@@ -6,6 +6,7 @@ These checks raise :class:`OutputError` in the user's words; a system error whil
 left to the caller, which says it with the user's path.
 """
 
+import contextlib
 import os
 import stat
 from pathlib import Path
@@ -27,6 +28,7 @@ __all__ = [
     "inode",
     "make_parents",
     "resolved",
+    "unmake",
 ]
 
 
@@ -93,9 +95,10 @@ def folder_target(path: Path) -> Path:
     return full
 
 
-def make_parents(path: Path, shown: Path) -> None:
+def make_parents(path: Path, shown: Path) -> list[Path]:
     """Make the folders ``path`` lies in that are missing, but none a link points to: a link to
-    a missing folder on the way is refused."""
+    a missing folder on the way is refused. Returns the folders made; if one cannot be made,
+    those made before it are removed."""
     missing, folder = [], Path(path).parent
     while not os.path.lexists(folder):
         missing.append(folder)
@@ -105,8 +108,23 @@ def make_parents(path: Path, shown: Path) -> None:
             f"{shown}: {folder} is a symbolic link to a missing folder; marse makes no folder "
             "for a link: give another path"
         )
-    for each in reversed(missing):
-        each.mkdir(exist_ok=True)
+    made: list[Path] = []
+    try:
+        for each in reversed(missing):
+            with contextlib.suppress(FileExistsError):  # made meanwhile by another run
+                each.mkdir()
+                made.append(each)
+    except OSError:
+        unmake(made)
+        raise
+    return made
+
+
+def unmake(folders: list[Path]) -> None:
+    """Remove the ``folders`` :func:`make_parents` made, deepest first, each only if empty."""
+    for folder in reversed(folders):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def in_temp(path: Path) -> bool:

@@ -258,3 +258,14 @@ def test_outputs_in_one_folder_reached_by_two_paths_commit(tmp_path):
             with atomic_path(path) as tmp:
                 tmp.write_text(path.name)
     assert (tmp_path / "a.txt").read_text() + (tmp_path / "b.txt").read_text() == "a.txtb.txt"
+
+
+def test_the_folders_made_for_outputs_not_committed_are_removed(tmp_path):
+    with pytest.raises(RuntimeError), command_scope():
+        with atomic_path(tmp_path / "n1" / "n2" / "a.txt") as tmp:
+            tmp.write_text("new")
+        raise RuntimeError("the command fails after its output")
+    with pytest.raises(OutputError, match="name is too long"), command_scope():
+        with atomic_path(tmp_path / "deep" / ("a" * 300) / "x.csv") as tmp:
+            tmp.write_text("never")
+    assert _names(tmp_path) == []
