@@ -236,3 +236,10 @@ def test_a_read_only_file_system_is_named_by_the_users_path(tmp_path):
         subprocess.run(["mount", "-o", "remount,ro", disk], check=True)
         _fails_in_one_line([*TRIAL, "--out", out], out, "the file system is read-only")
         assert out.read_bytes() == b"the old output"
+
+
+def test_a_mount_point_as_a_folder_output_is_one_line_and_leaves_nothing_beside(tmp_path):
+    with _tmpfs(tmp_path / "disk", "size=64k") as disk:  # a folder that cannot be moved
+        args = ["synth", "myo", "--repetitions", "1", "--out", disk]
+        _fails_in_one_line(args, disk, "device or resource busy")
+        assert [p.name for p in tmp_path.iterdir()] == ["disk"]  # no .old folder beside it

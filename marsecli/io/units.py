@@ -119,7 +119,11 @@ def _swap(temp: Path, target: Path, old: Path | None) -> None:
         os.replace(temp, target)
         return
     old.mkdir(exist_ok=True)
-    os.replace(target, old / target.name)
+    try:
+        os.replace(target, old / target.name)
+    except OSError:  # a mount point, say: nothing moved
+        old.rmdir()
+        raise
     try:
         os.replace(temp, target)
     except OSError:
