@@ -5,6 +5,7 @@ system and an over-long name give one line naming the user's path, never a crash
 is stopped where the signal should land by the test points of :mod:`marsecli.testpoint`."""
 
 import contextlib
+import fcntl
 import hashlib
 import io
 import os
@@ -12,6 +13,7 @@ import resource
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -243,3 +245,31 @@ def test_a_mount_point_as_a_folder_output_is_one_line_and_leaves_nothing_beside(
         args = ["synth", "myo", "--repetitions", "1", "--out", disk]
         _fails_in_one_line(args, disk, "device or resource busy")
         assert [p.name for p in tmp_path.iterdir()] == ["disk"]  # no .old folder beside it
+
+
+def _waits_for_a_lock(pid: int) -> bool:
+    """Whether process ``pid`` is waiting for a file lock (a ``->`` line of /proc/locks)."""
+    lines = Path("/proc/locks").read_text().splitlines()
+    return any("->" in line and line.split("->")[1].split()[3] == str(pid) for line in lines)
+
+
+def test_ctrl_c_while_another_run_holds_the_commit_lock_stops_in_one_line(tmp_path):
+    out = tmp_path / "t.h5"
+    out.write_bytes(b"the old output")
+    held = os.open(tmp_path, os.O_RDONLY)
+    fcntl.flock(held, fcntl.LOCK_EX)  # another run committing into this folder
+    try:
+        run = subprocess.Popen([*MARSE, *TRIAL, "--out", out], stderr=subprocess.PIPE, text=True)
+        while not _waits_for_a_lock(run.pid):
+            assert run.poll() is None, run.stderr.read()
+            time.sleep(0.01)
+        run.send_signal(signal.SIGINT)
+        try:
+            _, err = run.communicate(timeout=30)
+        finally:
+            run.kill()  # the signal used to wait for the lock, held like the renames
+    finally:
+        os.close(held)
+    assert run.returncode == 130 and len(err.strip().splitlines()) == 1, err
+    assert out.read_bytes() == b"the old output"
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]

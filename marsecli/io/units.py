@@ -167,25 +167,26 @@ def sync(path: Path) -> None:
 
 @contextlib.contextmanager
 def _committing(folders: list[Path]) -> Iterator[None]:
-    """The renames of one commit: SIGINT/SIGTERM held until they are done (:func:`held_signals`)
-    and the folders locked, so that two runs writing the same outputs cannot interleave their
-    renames. A folder reached by two paths (a link) is locked once: a second lock on it would
-    wait for the first forever."""
-    with held_signals():
-        fds, locked = [], set()
-        try:
-            for folder in folders:
-                fd = os.open(folder, os.O_RDONLY)
-                fds.append(fd)
-                info = os.fstat(fd)
-                if (info.st_dev, info.st_ino) not in locked:
-                    locked.add((info.st_dev, info.st_ino))
-                    fcntl.flock(fd, fcntl.LOCK_EX)
+    """The renames of one commit: the folders locked, so that two runs writing the same outputs
+    cannot interleave their renames, then SIGINT/SIGTERM held until the renames are done
+    (:func:`held_signals`). A signal while waiting for a lock stops the command, nothing renamed
+    yet. A folder reached by two paths (a link) is locked once: a second lock on it would wait
+    for the first forever."""
+    fds, locked = [], set()
+    try:
+        for folder in folders:
+            fd = os.open(folder, os.O_RDONLY)
+            fds.append(fd)
+            info = os.fstat(fd)
+            if (info.st_dev, info.st_ino) not in locked:
+                locked.add((info.st_dev, info.st_ino))
+                fcntl.flock(fd, fcntl.LOCK_EX)
+        with held_signals():
             pause("commit")
             yield
-        finally:
-            for fd in fds:
-                os.close(fd)
+    finally:
+        for fd in fds:
+            os.close(fd)
 
 
 def remove(path: Path) -> None:
