@@ -33,7 +33,7 @@ from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
 from marsecli.io.hdf5_file import new_hdf5
 from marsecli.io.inputs import open_hdf5
 from marsecli.io.jsontext import loads
-from marsecli.io.outputs import OutputError, atomic_path, sync
+from marsecli.io.outputs import OutputError, atomic_path, file_named, sync
 from marsecli.io.signals import held_signals
 
 __all__ = [
@@ -69,7 +69,7 @@ ROW_FIELDS = (*_STRINGS, *_NUMBERS, "rms_rad")
 
 def journal_path(table: Path) -> Path:
     """The journal beside the sweep table ``table``."""
-    table = Path(table)
+    table = file_named(table)
     return table.with_name(f"{table.name}.journal")
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "check_folder",
     "check_folder_place",
     "check_not_input",
+    "file_named",
     "file_target",
     "folder_target",
     "in_temp",
@@ -82,6 +83,15 @@ def file_target(path: Path) -> Path:
             "regular files and never replaces another kind"
         )
     return real
+
+
+def file_named(path: Path) -> Path:
+    """``path``, an output file that side outputs are named after (``T.h5``: ``T.png``), or one
+    line when it names no file (``.``, ``..``, ``/``)."""
+    path = Path(path)
+    if path.name in ("", ".."):
+        raise OutputError(f"{path}: is a folder; give a file name")
+    return path
 
 
 def folder_target(path: Path) -> Path:

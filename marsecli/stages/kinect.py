@@ -15,7 +15,7 @@ from marsecli.io.artifacts import Artifact, file_sha256, input_records, write_ar
 from marsecli.io.contracts import KINECT, KINECT_TRUTH
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.inputs import read_toml
-from marsecli.io.outputs import atomic_files, claim_outputs
+from marsecli.io.outputs import atomic_files, claim_outputs, file_named
 from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording
 from marsecli.robot.arm import Arm
 from marsecli.settings import build_settings, check_sections, number
@@ -98,7 +98,7 @@ def read_calibration(path: Path) -> np.ndarray:
 
 def truth_path(recording: Path) -> Path:
     """Where the ground truth of a synthetic recording lies."""
-    recording = Path(recording)
+    recording = file_named(recording)
     return recording.with_name(recording.stem + ".truth.h5")
 
 

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.io.outputs import file_named
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
 
@@ -13,7 +14,7 @@ __all__ = ["plot_path", "summarise"]
 
 def plot_path(table: Path) -> Path:
     """Where ``marse sweep`` draws the box plot of the table ``table``: beside it."""
-    return Path(table).with_suffix(".png")
+    return file_named(table).with_suffix(".png")
 
 
 def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:

@@ -269,3 +269,11 @@ def test_the_folders_made_for_outputs_not_committed_are_removed(tmp_path):
         with atomic_path(tmp_path / "deep" / ("a" * 300) / "x.csv") as tmp:
             tmp.write_text("never")
     assert _names(tmp_path) == []
+
+
+@pytest.mark.parametrize("out", [".", "/", ".."])
+def test_an_output_named_after_a_folder_is_one_line_before_its_side_outputs(tmp_path, out):
+    sweep = ["sweep", "--scheduler", "none", "--seeds", "0", "--out", out]
+    for args in (["synth", "kinect", "--out", out], sweep):  # the truth file, the plot
+        assert_one_line_error(marse(*args, cwd=tmp_path), f"{out}: is a folder; give a file name")
+    assert _names(tmp_path) == []
