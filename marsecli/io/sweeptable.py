@@ -39,6 +39,7 @@ from marsecli.io.signals import held_signals
 __all__ = [
     "ROW_FIELDS",
     "SweepJournal",
+    "is_journal",
     "journal_path",
     "plain_row",
     "read_journal",
@@ -97,6 +98,19 @@ def _check_row(row: object) -> bool:
     return len(row["rms_rad"]) == 7 and all(isinstance(v, int | float) for v in floats)
 
 
+def _is_header(line: object) -> bool:
+    return isinstance(line, dict) and line.get("schema") == SWEEP_JOURNAL.schema
+
+
+def is_journal(path: Path) -> bool:
+    """Whether the file ``path`` begins with a sweep journal's header (marse wrote it), however
+    damaged its rows are."""
+    with contextlib.suppress(OSError, ValueError):
+        with open(path, "rb") as handle:
+            return _is_header(loads(handle.readline(1 << 24)))
+    return False
+
+
 def read_journal(path: Path) -> tuple[dict, list[dict], int]:
     """The header, the rows (in the order they were written) and the number of torn lines
     dropped (0 or 1: the last line of a run killed while writing it) of the journal ``path``.
@@ -115,15 +129,16 @@ def read_journal(path: Path) -> tuple[dict, list[dict], int]:
         try:
             parsed.append(loads(line, allow_nan=True))
         except (json.JSONDecodeError, UnicodeDecodeError):
+            if number == 1:  # no header: not a journal
+                break
             raise InputError(
                 f"{path}: line {number} is damaged (not one JSON row)", remedy="restart"
             ) from None
-    if (
-        not parsed
-        or not isinstance(parsed[0], dict)
-        or parsed[0].get("schema") != SWEEP_JOURNAL.schema
-    ):
-        raise SchemaError(f"{path}: not a {SWEEP_JOURNAL.schema} journal", remedy="restart")
+    if not parsed or not _is_header(parsed[0]):
+        raise SchemaError(
+            f"{path}: not a {SWEEP_JOURNAL.schema} journal, so marse did not write it and keeps "
+            "it; move it away or give another --out"
+        )
     for number, row in enumerate(parsed[1:], start=2):
         if not _check_row(row):
             raise InputError(f"{path}: line {number} is not a sweep row", remedy="restart")

@@ -13,7 +13,7 @@ from marsecli.io.contracts import SWEEP_JOURNAL
 from marsecli.io.inputs import read_text
 from marsecli.io.jsontext import loads
 from marsecli.io.paths import exists, is_file
-from marsecli.io.sweeptable import read_journal, read_sweep, rows_of_table
+from marsecli.io.sweeptable import is_journal, read_journal, read_sweep, rows_of_table
 from marsecli.robot.arm import Arm, arm_to_toml
 from marsecli.stages.sweep_grid import seed_text
 
@@ -85,9 +85,9 @@ def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict,
     """The rows already finished (by task), the torn rows dropped, and whether anything but
     the table itself holds them (a journal)."""
     if exists(journal):
+        if restart and is_journal(journal):  # its rows, damaged or not, are not needed
+            return {}, 0, True
         theirs, rows, torn = read_journal(journal)
-        if restart:
-            return {}, torn, True
         if theirs.get("config_hash") != header["config_hash"]:
             _refuse_changed(out, theirs, header)
         return {row["task"]: row for row in rows}, torn, True  # a later row of a task wins

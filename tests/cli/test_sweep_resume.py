@@ -269,10 +269,12 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
     out = tmp_path / "sweep.h5"
     run = dict(subjects=["random"], seeds=[0, 1, 2], duration=0.05, scheduler="none", **GRID)
     journal = journal_path(out)
-    journal.write_text("")  # an empty file where the journal goes: not a journal
-    with pytest.raises(ValueError, match="journal") as refused:
-        sweep_stage.run_sweep(arm, out, **run)
-    assert refused.value.remedy == "restart"
+    for text in ("", "my notes\n"):  # a file where the journal goes: not a journal, kept
+        journal.write_text(text)
+        for restart in (False, True):
+            with pytest.raises(ValueError, match="journal, so marse did not write it") as refused:
+                sweep_stage.run_sweep(arm, out, **run, restart=restart)
+            assert refused.value.remedy is None and journal.read_text() == text
     journal.unlink()
     sweep_stage.run_sweep(arm, out, **run)
     header = json.dumps(_journal_header(arm, run))
@@ -286,9 +288,11 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
     _assert_same(_content(out), reference)
     damaged = lines[:2] + ["{not json"] + lines[2:]
     journal.write_text("\n".join(damaged) + "\n")
-    with pytest.raises(ValueError, match="line 3 is damaged"):
+    with pytest.raises(ValueError, match="line 3 is damaged") as refused:
         sweep_stage.run_sweep(arm, out, **run)
-    assert os.path.exists(out)
+    assert os.path.exists(out) and refused.value.remedy == "restart"
+    sweep_stage.run_sweep(arm, out, **run, restart=True)  # the remedy it names works
+    _assert_same(_content(out), reference)
 
 
 def _journal_header(arm, run: dict) -> dict:
