@@ -104,6 +104,8 @@ class _Command:
 
 
 _command: _Command | None = None
+#: The folder outputs being built: each temporary folder and the user's path it will become.
+_building: dict[Path, Path] = {}
 
 
 @contextlib.contextmanager
@@ -184,8 +186,17 @@ def _check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
     check_distinct([*held, *outputs])
 
 
+def _users(path: Path) -> Path:
+    """``path`` as the user will see it: inside a folder output being built, in that folder."""
+    for temp, shown in _building.items():
+        if Path(path).is_relative_to(temp):
+            return shown / Path(path).relative_to(temp)
+    return Path(path)
+
+
 def _wrap(error: OSError, shown: Path) -> OutputError:
     """The user's path and the system's reason, never a temporary file's name."""
+    shown = _users(shown)
     reason = {
         errno.ENOSPC: "no space left on the device",
         errno.EDQUOT: "the disk quota is exceeded",
@@ -349,6 +360,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     _check_distinct([(target, shown, True)])
     tmp = temp_name(target, "part")
     rename = None
+    _building[tmp] = shown
     try:
         tmp.mkdir(mode=0o777 & ~umask())
         yield tmp
@@ -359,6 +371,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     except OSError as exc:
         raise _wrap(exc, shown) from None
     finally:
+        del _building[tmp]
         if rename is None:
             remove(tmp)
     _hold_or_commit([rename], [shown], now=False)

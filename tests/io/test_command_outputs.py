@@ -4,6 +4,7 @@ refused before any work; nothing is written outside the paths given; a synthetic
 replaces only what it can prove it wrote; a folder is replaced only when its manifest lists
 exactly what it holds; odd output paths (``.``, links, loops) are one line."""
 
+import errno
 import json
 import os
 import shutil
@@ -276,4 +277,13 @@ def test_an_output_named_after_a_folder_is_one_line_before_its_side_outputs(tmp_
     sweep = ["sweep", "--scheduler", "none", "--seeds", "0", "--out", out]
     for args in (["synth", "kinect", "--out", out], sweep):  # the truth file, the plot
         assert_one_line_error(marse(*args, cwd=tmp_path), f"{out}: is a folder; give a file name")
+    assert _names(tmp_path) == []
+
+
+def test_a_write_that_fails_inside_a_folder_output_names_the_users_folder(tmp_path):
+    folder = tmp_path / "d"
+    with pytest.raises(OutputError) as refused, command_scope(), atomic_dir(folder) as building:
+        with atomic_path(building / "x.h5") as tmp:
+            raise OSError(errno.ENOSPC, "No space left on device", str(tmp))  # a full disk
+    assert str(refused.value) == f"{folder / 'x.h5'}: cannot write: no space left on the device"
     assert _names(tmp_path) == []
