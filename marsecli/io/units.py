@@ -131,11 +131,27 @@ def _swap(temp: Path, target: Path, old: Path | None) -> None:
         raise
 
 
+def _is_temp_of(temp: Path, target: Path, kind: str) -> bool:
+    """Whether ``temp`` is named as a temporary of ``kind`` beside ``target`` (by any run)."""
+    name = temp.name
+    return (
+        temp.parent == target.parent
+        and name.startswith(f".{_stem(target)}.{_TAG}-")
+        and name.endswith(f".{kind}")
+    )
+
+
 def _complete(journal: Path) -> None:
-    """Do the renames a dead run's journal lists whose temporary is still there."""
+    """Do the renames a dead run's journal lists whose temporary is still there; an entry whose
+    paths are not temporaries beside its target (a journal marse did not write) is left alone,
+    so no other file is renamed over or removed."""
     with contextlib.suppress(OSError, ValueError, TypeError):
         for entry in loads(journal.read_text()):
             temp, target, *old = (Path(p) for p in entry)
+            if not _is_temp_of(temp, target, "part") or (
+                old and not _is_temp_of(old[0], target, "old")
+            ):
+                continue
             if temp.exists():
                 _swap(temp, target, old[0] if old else None)
             if old and target.exists():

@@ -251,3 +251,22 @@ def test_an_artifact_made_for_another_arm_is_refused(tmp_path):
     line = one_error_line(marse("evaluate", trial, "--robot", other))
     assert "a.h5: made for the arm 'ETS-MARSE'" in line and "same --robot" in line
     assert marse("evaluate", trial).returncode == 0
+
+
+def test_a_journal_naming_other_files_renames_and_removes_none(tmp_path):
+    """A journal of a dead run that marse did not write (or copied from elsewhere) names files
+    that are not its temporaries: they are neither renamed over the target nor removed."""
+    mine, keep, out = tmp_path / "mine.txt", tmp_path / "keep", tmp_path / "out.txt"
+    mine.write_text("mine")
+    keep.mkdir()
+    (keep / "notes.txt").write_text("notes")
+    out.write_text("old")
+    entries = [[str(mine), str(out), str(keep)]]
+    (tmp_path / ".out.txt.marse-999999-0000.unit").write_text(json.dumps(entries))
+    with atomic_path(out) as tmp:
+        tmp.write_text("new")
+    assert (mine.read_text(), (keep / "notes.txt").read_text(), out.read_text()) == (
+        "mine",
+        "notes",
+        "new",
+    )
