@@ -247,11 +247,14 @@ def _saying(shown: Path) -> Iterator[None]:
         raise _wrap(exc, shown) from None
 
 
-def _made(folders: list[Path]) -> None:
-    """Note ``folders`` made for an output of the running command: removed again, if still
-    empty, when it ends without committing them."""
+def _make_room(target: Path, shown: Path) -> None:
+    """Make the folders ``target`` lies in that are missing (removed again, if still empty, when
+    the running command ends without committing its outputs), and clean what dead runs left
+    beside it."""
+    made = make_parents(target, shown)
     if _command is not None:
-        _command.made.extend(folders)
+        _command.made.extend(made)
+    clean(target)
 
 
 def _prepare(path: Path) -> tuple[Path, int]:
@@ -261,8 +264,7 @@ def _prepare(path: Path) -> tuple[Path, int]:
     with _saying(path):
         target = file_target(path)
         check_not_input(target, path, _inputs())
-        _made(make_parents(target, path))
-        clean(target)
+        _make_room(target, path)
         exists = os.path.lexists(target)
         return target, stat.S_IMODE(os.stat(target).st_mode) if exists else 0o666 & ~umask()
 
@@ -354,8 +356,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     with _saying(shown):
         target = folder_target(shown)
         check_folder_place(target, shown, _inputs())
-        _made(make_parents(target, shown))
-        clean(target)
+        _make_room(target, shown)
         check_folder(target, shown)
     _check_distinct([(target, shown, True)])
     tmp = temp_name(target, "part")
