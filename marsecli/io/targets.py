@@ -187,12 +187,19 @@ def check_folder(path: Path, shown: Path) -> None:
         )
 
 
+def _place(path: Path) -> tuple | None:
+    """Where a file not yet there will be: its folder's (device, inode) and its name, the same
+    for one folder reached by two paths (a bind mount)."""
+    folder = inode(Path(path).parent)
+    return None if folder is None else (*folder, Path(path).name)
+
+
 def check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
     """Refuse two ``outputs`` (target, the user's path, whether a folder) that are one path or
     one file, or one inside a folder output."""
-    seen: list[tuple[Path, tuple[int, int] | None, Path, bool]] = []
+    seen: list[tuple[Path, tuple | None, Path, bool]] = []
     for target, shown, folder in outputs:
-        path, node = resolved(target, shown), inode(target)
+        path, node = resolved(target, shown), inode(target) or _place(target)
         for other, other_node, other_shown, other_folder in seen:
             same = other == path or (node is not None and other_node == node)
             inside = (other_folder and path.is_relative_to(other)) or (

@@ -8,6 +8,7 @@ import errno
 import json
 import os
 import shutil
+import subprocess
 from pathlib import Path
 
 import h5py
@@ -287,3 +288,17 @@ def test_a_write_that_fails_inside_a_folder_output_names_the_users_folder(tmp_pa
             raise OSError(errno.ENOSPC, "No space left on device", str(tmp))  # a full disk
     assert str(refused.value) == f"{folder / 'x.h5'}: cannot write: no space left on the device"
     assert _names(tmp_path) == []
+
+
+def test_two_new_outputs_in_one_folder_reached_by_a_bind_mount_are_refused(tmp_path):
+    if os.geteuid() != 0:
+        pytest.skip("a bind mount needs root")
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    subprocess.run(["mount", "--bind", one, two], check=True)
+    try:  # two paths, two resolved names, no file yet: only the folder tells they are one
+        with pytest.raises(OutputError, match=r"is also .*, another output"):
+            claim_outputs([one / "m.h5", two / "m.h5"])
+    finally:
+        subprocess.run(["umount", two], check=True)
