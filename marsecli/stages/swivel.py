@@ -9,6 +9,7 @@ from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError
 from marsecli.io.artifacts import input_records, require
 from marsecli.io.contracts import KINECT
+from marsecli.io.distinct import distinct_inputs
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
@@ -138,6 +139,7 @@ def evaluate_hik(
     angle puts joints 5–7 inside the limits at it (``unreachable_share_all_joints``)."""
     if not motions:
         raise InputError(f"give at least one ingested motion ({KINECT.schema})")
+    distinct_inputs(motions, "motion")
     model, gp_attrs = load_gp(gp)
     weights, dis_attrs = load_discomfort(discomfort)
     box = arm.limits(limits)

@@ -299,3 +299,12 @@ def test_tune_discomfort_refuses_negative_points(recordings, tmp_path):
         ["tune-discomfort", swivel, "--points", "-1", "--out", tmp_path / "out.h5"], tmp_path
     )
     assert "training targets must be at least 1, not -1" in line
+
+
+@pytest.mark.parametrize(("command", "what"), [("evaluate", "trial"), ("eval-hik", "motion")])
+def test_an_input_file_given_twice_is_refused(tmp_path, command, what):
+    given = tmp_path / "t.h5"
+    given.write_bytes(b"refused before it is read")
+    (tmp_path / "link.h5").symlink_to(given)
+    line = refused([command, given, tmp_path / "link.h5"], tmp_path)
+    assert line.endswith(f"link.h5: the {what} is given twice (as {given}); give each once")
