@@ -190,6 +190,11 @@ def test_a_file_size_limit_is_one_line_and_the_old_output_stays(tmp_path):
     _fails_in_one_line([*TRIAL, "--out", out], out, reason, preexec_fn=limit)
     assert out.read_bytes() == b"the old output"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
+    tiny = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (1_000, 1_000))  # noqa: E731
+    sweep = ["sweep", "--scheduler", "none", "--controllers", "smc", "--seeds", "0,1"]
+    sweep += ["--trajectories", "elbow-flexion", "--duration", "0.05", "--out", tmp_path / "s.h5"]
+    journal = tmp_path / "s.h5.journal"  # its rows are appended, not written whole
+    _fails_in_one_line(sweep, journal, reason, preexec_fn=tiny)
 
 
 def test_a_long_name_is_written_and_an_over_long_one_is_named_as_the_user_gave_it(tmp_path):

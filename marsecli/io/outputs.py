@@ -87,6 +87,7 @@ __all__ = [
     "reading_outputs",
     "sync",
     "use_arm",
+    "write_error",
 ]
 
 
@@ -194,7 +195,7 @@ def _users(path: Path) -> Path:
     return Path(path)
 
 
-def _wrap(error: OSError, shown: Path) -> OutputError:
+def write_error(error: OSError, shown: Path) -> OutputError:
     """The user's path and the system's reason, never a temporary file's name."""
     shown = _users(shown)
     reason = {
@@ -225,7 +226,7 @@ def _commit(renames: list[Rename], discards: list[Path]) -> None:
     try:
         commit(renames, check, discards)
     except OSError as exc:
-        raise _wrap(exc, shown_of(exc, renames) if renames else discards[0]) from None
+        raise write_error(exc, shown_of(exc, renames) if renames else discards[0]) from None
     pause("committed")
 
 
@@ -244,7 +245,7 @@ def _saying(shown: Path) -> Iterator[None]:
     try:
         yield
     except OSError as exc:
-        raise _wrap(exc, shown) from None
+        raise write_error(exc, shown) from None
 
 
 def _make_room(target: Path, shown: Path) -> None:
@@ -294,7 +295,7 @@ def atomic_files(paths: Mapping[str, Path], *, now: bool = False) -> Iterator[di
             renames.append(Rename(temps[key], target, shown[key]))
     except OSError as exc:
         key = next((k for k, t in temps.items() if exc.filename in (str(t), t)), None)
-        raise _wrap(exc, shown[key] if key else next(iter(shown.values()))) from None
+        raise write_error(exc, shown[key] if key else next(iter(shown.values()))) from None
     finally:
         if len(renames) < len(temps):
             for tmp in temps.values():
@@ -370,7 +371,7 @@ def atomic_dir(path: Path) -> Iterator[Path]:
             sync(tmp / name)
         rename = Rename(tmp, target, shown, old=temp_name(target, "old"))
     except OSError as exc:
-        raise _wrap(exc, shown) from None
+        raise write_error(exc, shown) from None
     finally:
         del _building[tmp]
         if rename is None:

@@ -33,7 +33,7 @@ from marsecli.io.contracts import SWEEP, SWEEP_JOURNAL
 from marsecli.io.hdf5_file import new_hdf5
 from marsecli.io.inputs import open_hdf5
 from marsecli.io.jsontext import loads
-from marsecli.io.outputs import OutputError, atomic_path, file_named, sync
+from marsecli.io.outputs import OutputError, atomic_path, file_named, sync, write_error
 from marsecli.io.signals import held_signals
 
 __all__ = [
@@ -181,7 +181,7 @@ class SweepJournal:
                     view = view[os.write(self.fd, view) :]
                 os.fsync(self.fd)
         except OSError as exc:
-            raise OutputError(f"{self.shown}: cannot write: {exc.strerror or exc}") from None
+            raise write_error(exc, self.shown) from None
         return row
 
     def close(self) -> None:
