@@ -197,7 +197,7 @@ def test_sweep_table_whose_depends_is_no_json_object(tmp_path, depends):
 def test_sweep_journal_line_nested_deep(tmp_path):
     journal = tmp_path / "sw.journal"
     journal.write_text("[" * 100_000 + "]" * 100_000 + "\n")
-    with pytest.raises(InputError, match="line 1 is damaged"):
+    with pytest.raises(SchemaError, match="journal, so marse did not write it"):  # no header
         read_journal(journal)
 
 
