@@ -48,11 +48,13 @@ from marsecli.io.targets import (
     check_folder,
     check_folder_place,
     check_not_input,
+    file_named,
     file_target,
     folder_target,
     in_temp,
     inode,
     make_parents,
+    unmake,
 )
 from marsecli.io.units import (
     Rename,
@@ -79,11 +81,13 @@ __all__ = [
     "commit_outputs",
     "current_arm",
     "discard",
+    "file_named",
     "install_signal_handlers",
     "note_input",
     "reading_outputs",
     "sync",
     "use_arm",
+    "write_error",
 ]
 
 
@@ -96,10 +100,13 @@ class _Command:
     inputs: list[Key] = field(default_factory=list)
     renames: list[Rename] = field(default_factory=list)
     discard: list[Path] = field(default_factory=list)
+    made: list[Path] = field(default_factory=list)
     checking: bool = False
 
 
 _command: _Command | None = None
+#: The folder outputs being built: each temporary folder and the user's path it will become.
+_building: dict[Path, Path] = {}
 
 
 @contextlib.contextmanager
@@ -117,6 +124,7 @@ def command_scope() -> Iterator[None]:
         _command = previous
         for rename in scope.renames:
             remove(rename.temp)
+        unmake(scope.made)  # the folders made for outputs not committed, if still empty
 
 
 def commit_outputs() -> None:
@@ -128,6 +136,7 @@ def commit_outputs() -> None:
     renames, _command.renames = _command.renames, []
     discards, _command.discard = _command.discard, []
     _commit(renames, discards)
+    _command.made = []
 
 
 def use_arm(name: str, fingerprint: str) -> None:
@@ -178,8 +187,17 @@ def _check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
     check_distinct([*held, *outputs])
 
 
-def _wrap(error: OSError, shown: Path) -> OutputError:
+def _users(path: Path) -> Path:
+    """``path`` as the user will see it: inside a folder output being built, in that folder."""
+    for temp, shown in _building.items():
+        if Path(path).is_relative_to(temp):
+            return shown / Path(path).relative_to(temp)
+    return Path(path)
+
+
+def write_error(error: OSError, shown: Path) -> OutputError:
     """The user's path and the system's reason, never a temporary file's name."""
+    shown = _users(shown)
     reason = {
         errno.ENOSPC: "no space left on the device",
         errno.EDQUOT: "the disk quota is exceeded",
@@ -208,7 +226,7 @@ def _commit(renames: list[Rename], discards: list[Path]) -> None:
     try:
         commit(renames, check, discards)
     except OSError as exc:
-        raise _wrap(exc, shown_of(exc, renames) if renames else discards[0]) from None
+        raise write_error(exc, shown_of(exc, renames) if renames else discards[0]) from None
     pause("committed")
 
 
@@ -227,18 +245,27 @@ def _saying(shown: Path) -> Iterator[None]:
     try:
         yield
     except OSError as exc:
-        raise _wrap(exc, shown) from None
+        raise write_error(exc, shown) from None
+
+
+def _make_room(target: Path, shown: Path) -> None:
+    """Make the folders ``target`` lies in that are missing (removed again, if still empty, when
+    the running command ends without committing its outputs), and clean what dead runs left
+    beside it."""
+    made = make_parents(target, shown)
+    if _command is not None:
+        _command.made.extend(made)
+    clean(target)
 
 
 def _prepare(path: Path) -> tuple[Path, int]:
-    """Check an output file, clean what dead runs left, and give the file to replace and the
-    mode the new one gets."""
+    """Check an output file, make its missing folders, clean what dead runs left, and give the
+    file to replace and the mode the new one gets."""
     path = Path(path)
     with _saying(path):
         target = file_target(path)
         check_not_input(target, path, _inputs())
-        make_parents(target, path)
-        clean(target)
+        _make_room(target, path)
         exists = os.path.lexists(target)
         return target, stat.S_IMODE(os.stat(target).st_mode) if exists else 0o666 & ~umask()
 
@@ -268,7 +295,7 @@ def atomic_files(paths: Mapping[str, Path], *, now: bool = False) -> Iterator[di
             renames.append(Rename(temps[key], target, shown[key]))
     except OSError as exc:
         key = next((k for k, t in temps.items() if exc.filename in (str(t), t)), None)
-        raise _wrap(exc, shown[key] if key else next(iter(shown.values()))) from None
+        raise write_error(exc, shown[key] if key else next(iter(shown.values()))) from None
     finally:
         if len(renames) < len(temps):
             for tmp in temps.values():
@@ -330,12 +357,12 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     with _saying(shown):
         target = folder_target(shown)
         check_folder_place(target, shown, _inputs())
-        make_parents(target, shown)
-        clean(target)
+        _make_room(target, shown)
         check_folder(target, shown)
     _check_distinct([(target, shown, True)])
     tmp = temp_name(target, "part")
     rename = None
+    _building[tmp] = shown
     try:
         tmp.mkdir(mode=0o777 & ~umask())
         yield tmp
@@ -344,8 +371,9 @@ def atomic_dir(path: Path) -> Iterator[Path]:
             sync(tmp / name)
         rename = Rename(tmp, target, shown, old=temp_name(target, "old"))
     except OSError as exc:
-        raise _wrap(exc, shown) from None
+        raise write_error(exc, shown) from None
     finally:
+        del _building[tmp]
         if rename is None:
             remove(tmp)
     _hold_or_commit([rename], [shown], now=False)

@@ -12,7 +12,7 @@ from marsecli.errors import MarseError
 from marsecli.io.artifacts import read_artifact
 from marsecli.io.contracts import KINECT_TRUTH, MYO_TRUTH
 from marsecli.io.manifest import MANIFEST, file_sha256, foreign_entry
-from marsecli.io.outputs import reading_outputs
+from marsecli.io.outputs import file_named, reading_outputs
 from marsecli.io.targets import OutputError, file_target
 from marsecli.io.units import temp_name
 
@@ -31,7 +31,7 @@ RECORDING_SHA256 = "recording_sha256"
 
 def truth_path(recording: Path) -> Path:
     """Where the ground truth of a synthetic Kinect recording lies: ``<stem>.truth.h5``."""
-    recording = Path(recording)
+    recording = file_named(recording)
     return recording.with_name(recording.stem + ".truth.h5")
 
 

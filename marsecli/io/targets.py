@@ -6,6 +6,7 @@ These checks raise :class:`OutputError` in the user's words; a system error whil
 left to the caller, which says it with the user's path.
 """
 
+import contextlib
 import os
 import stat
 from pathlib import Path
@@ -21,12 +22,14 @@ __all__ = [
     "check_folder",
     "check_folder_place",
     "check_not_input",
+    "file_named",
     "file_target",
     "folder_target",
     "in_temp",
     "inode",
     "make_parents",
     "resolved",
+    "unmake",
 ]
 
 
@@ -82,6 +85,15 @@ def file_target(path: Path) -> Path:
     return real
 
 
+def file_named(path: Path) -> Path:
+    """``path``, an output file that side outputs are named after (``T.h5``: ``T.png``), or one
+    line when it names no file (``.``, ``..``, ``/``)."""
+    path = Path(path)
+    if path.name in ("", ".."):
+        raise OutputError(f"{path}: is a folder; give a file name")
+    return path
+
+
 def folder_target(path: Path) -> Path:
     """The folder that ``path`` names, absolute (``.`` and ``..`` taken as the folders they are
     now), its last part unresolved so that a link there is refused, not followed."""
@@ -93,9 +105,10 @@ def folder_target(path: Path) -> Path:
     return full
 
 
-def make_parents(path: Path, shown: Path) -> None:
+def make_parents(path: Path, shown: Path) -> list[Path]:
     """Make the folders ``path`` lies in that are missing, but none a link points to: a link to
-    a missing folder on the way is refused."""
+    a missing folder on the way is refused. Returns the folders made; if one cannot be made,
+    those made before it are removed."""
     missing, folder = [], Path(path).parent
     while not os.path.lexists(folder):
         missing.append(folder)
@@ -105,8 +118,23 @@ def make_parents(path: Path, shown: Path) -> None:
             f"{shown}: {folder} is a symbolic link to a missing folder; marse makes no folder "
             "for a link: give another path"
         )
-    for each in reversed(missing):
-        each.mkdir(exist_ok=True)
+    made: list[Path] = []
+    try:
+        for each in reversed(missing):
+            with contextlib.suppress(FileExistsError):  # made meanwhile by another run
+                each.mkdir()
+                made.append(each)
+    except OSError:
+        unmake(made)
+        raise
+    return made
+
+
+def unmake(folders: list[Path]) -> None:
+    """Remove the ``folders`` :func:`make_parents` made, deepest first, each only if empty."""
+    for folder in reversed(folders):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def in_temp(path: Path) -> bool:
@@ -159,12 +187,19 @@ def check_folder(path: Path, shown: Path) -> None:
         )
 
 
+def _place(path: Path) -> tuple | None:
+    """Where a file not yet there will be: its folder's (device, inode) and its name, the same
+    for one folder reached by two paths (a bind mount)."""
+    folder = inode(Path(path).parent)
+    return None if folder is None else (*folder, Path(path).name)
+
+
 def check_distinct(outputs: list[tuple[Path, Path, bool]]) -> None:
     """Refuse two ``outputs`` (target, the user's path, whether a folder) that are one path or
     one file, or one inside a folder output."""
-    seen: list[tuple[Path, tuple[int, int] | None, Path, bool]] = []
+    seen: list[tuple[Path, tuple | None, Path, bool]] = []
     for target, shown, folder in outputs:
-        path, node = resolved(target, shown), inode(target)
+        path, node = resolved(target, shown), inode(target) or _place(target)
         for other, other_node, other_shown, other_folder in seen:
             same = other == path or (node is not None and other_node == node)
             inside = (other_folder and path.is_relative_to(other)) or (

@@ -119,7 +119,11 @@ def _swap(temp: Path, target: Path, old: Path | None) -> None:
         os.replace(temp, target)
         return
     old.mkdir(exist_ok=True)
-    os.replace(target, old / target.name)
+    try:
+        os.replace(target, old / target.name)
+    except OSError:  # a mount point, say: nothing moved
+        old.rmdir()
+        raise
     try:
         os.replace(temp, target)
     except OSError:
@@ -127,11 +131,27 @@ def _swap(temp: Path, target: Path, old: Path | None) -> None:
         raise
 
 
+def _is_temp_of(temp: Path, target: Path, kind: str) -> bool:
+    """Whether ``temp`` is named as a temporary of ``kind`` beside ``target`` (by any run)."""
+    name = temp.name
+    return (
+        temp.parent == target.parent
+        and name.startswith(f".{_stem(target)}.{_TAG}-")
+        and name.endswith(f".{kind}")
+    )
+
+
 def _complete(journal: Path) -> None:
-    """Do the renames a dead run's journal lists whose temporary is still there."""
+    """Do the renames a dead run's journal lists whose temporary is still there; an entry whose
+    paths are not temporaries beside its target (a journal marse did not write) is left alone,
+    so no other file is renamed over or removed."""
     with contextlib.suppress(OSError, ValueError, TypeError):
         for entry in loads(journal.read_text()):
             temp, target, *old = (Path(p) for p in entry)
+            if not _is_temp_of(temp, target, "part") or (
+                old and not _is_temp_of(old[0], target, "old")
+            ):
+                continue
             if temp.exists():
                 _swap(temp, target, old[0] if old else None)
             if old and target.exists():
@@ -163,20 +183,26 @@ def sync(path: Path) -> None:
 
 @contextlib.contextmanager
 def _committing(folders: list[Path]) -> Iterator[None]:
-    """The renames of one commit: SIGINT/SIGTERM held until they are done (:func:`held_signals`)
-    and the folders locked, so that two runs writing the same outputs cannot interleave their
-    renames."""
-    with held_signals():
-        fds = []
-        try:
-            for folder in folders:
-                fds.append(os.open(folder, os.O_RDONLY))
-                fcntl.flock(fds[-1], fcntl.LOCK_EX)
+    """The renames of one commit: the folders locked, so that two runs writing the same outputs
+    cannot interleave their renames, then SIGINT/SIGTERM held until the renames are done
+    (:func:`held_signals`). A signal while waiting for a lock stops the command, nothing renamed
+    yet. A folder reached by two paths (a link) is locked once: a second lock on it would wait
+    for the first forever."""
+    fds, locked = [], set()
+    try:
+        for folder in folders:
+            fd = os.open(folder, os.O_RDONLY)
+            fds.append(fd)
+            info = os.fstat(fd)
+            if (info.st_dev, info.st_ino) not in locked:
+                locked.add((info.st_dev, info.st_ino))
+                fcntl.flock(fd, fcntl.LOCK_EX)
+        with held_signals():
             pause("commit")
             yield
-        finally:
-            for fd in fds:
-                os.close(fd)
+    finally:
+        for fd in fds:
+            os.close(fd)
 
 
 def remove(path: Path) -> None:

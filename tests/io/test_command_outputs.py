@@ -4,9 +4,11 @@ refused before any work; nothing is written outside the paths given; a synthetic
 replaces only what it can prove it wrote; a folder is replaced only when its manifest lists
 exactly what it holds; odd output paths (``.``, links, loops) are one line."""
 
+import errno
 import json
 import os
 import shutil
+import subprocess
 from pathlib import Path
 
 import h5py
@@ -265,3 +267,55 @@ def test_synth_remove_deletes_only_what_marse_can_prove_it_synthesised(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "b.truth.h5", "own"]
     assert f"kept: {edited} (its content is not the one b.truth.h5 records)" in result.stdout
     assert f"kept: {own} (it holds no synthetic ground truth" in result.stdout
+
+
+@pytest.mark.timeout(60)
+def test_outputs_in_one_folder_reached_by_two_paths_commit(tmp_path):
+    (tmp_path / "here").symlink_to(tmp_path)  # the commit locked the folder twice: a hang
+    with command_scope():
+        for path in (tmp_path / "a.txt", tmp_path / "here" / "b.txt"):
+            with atomic_path(path) as tmp:
+                tmp.write_text(path.name)
+    assert (tmp_path / "a.txt").read_text() + (tmp_path / "b.txt").read_text() == "a.txtb.txt"
+
+
+def test_the_folders_made_for_outputs_not_committed_are_removed(tmp_path):
+    with pytest.raises(RuntimeError), command_scope():
+        with atomic_path(tmp_path / "n1" / "n2" / "a.txt") as tmp:
+            tmp.write_text("new")
+        raise RuntimeError("the command fails after its output")
+    with pytest.raises(OutputError, match="name is too long"), command_scope():
+        with atomic_path(tmp_path / "deep" / ("a" * 300) / "x.csv") as tmp:
+            tmp.write_text("never")
+    assert _names(tmp_path) == []
+
+
+@pytest.mark.parametrize("out", [".", "/", ".."])
+def test_an_output_named_after_a_folder_is_one_line_before_its_side_outputs(tmp_path, out):
+    sweep = ["sweep", "--scheduler", "none", "--seeds", "0", "--out", out]
+    for args in (["synth", "kinect", "--out", out], sweep):  # the truth file, the plot
+        assert_one_line_error(marse(*args, cwd=tmp_path), f"{out}: is a folder; give a file name")
+    assert _names(tmp_path) == []
+
+
+def test_a_write_that_fails_inside_a_folder_output_names_the_users_folder(tmp_path):
+    folder = tmp_path / "d"
+    with pytest.raises(OutputError) as refused, command_scope(), atomic_dir(folder) as building:
+        with atomic_path(building / "x.h5") as tmp:
+            raise OSError(errno.ENOSPC, "No space left on device", str(tmp))  # a full disk
+    assert str(refused.value) == f"{folder / 'x.h5'}: cannot write: no space left on the device"
+    assert _names(tmp_path) == []
+
+
+def test_two_new_outputs_in_one_folder_reached_by_a_bind_mount_are_refused(tmp_path):
+    if os.geteuid() != 0:
+        pytest.skip("a bind mount needs root")
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    subprocess.run(["mount", "--bind", one, two], check=True)
+    try:  # two paths, two resolved names, no file yet: only the folder tells they are one
+        with pytest.raises(OutputError, match=r"is also .*, another output"):
+            claim_outputs([one / "m.h5", two / "m.h5"])
+    finally:
+        subprocess.run(["umount", two], check=True)
