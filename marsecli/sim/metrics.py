@@ -286,10 +286,18 @@ def _series(values: NDArray, name: str) -> NDArray:
     return array
 
 
-def checked_series(data: dict[str, NDArray], where: object) -> dict[str, NDArray]:
-    """A trial's time series ``data``, checked: one row per step, seven joints, finite values;
-    ``where`` (a file, or what the series are) names them in the refusal."""
-    steps = len(data["t"])
+def checked_series(
+    data: dict[str, NDArray], where: object, min_steps: int = 1
+) -> dict[str, NDArray]:
+    """A trial's time series ``data``, checked: at least ``min_steps`` steps, times increasing,
+    one row per step, seven joints, finite values, step times not negative; ``where`` (a file,
+    or what the series are) names them in the refusal."""
+    t = data["t"]
+    if t.ndim != 1 or len(t) < min_steps:
+        raise InputError(
+            f"{where}: dataset 't' has shape {t.shape}, not (steps,) with at least {min_steps}"
+        )
+    steps = len(t)
     for name, values in data.items():
         shape = (steps,) if name in ("t", "step_time") else (steps, N_JOINTS)
         if values.shape != shape:
@@ -298,4 +306,9 @@ def checked_series(data: dict[str, NDArray], where: object) -> dict[str, NDArray
             raise InputError(
                 f"{where}: dataset '{name}' holds NaN or infinite values; not a trial marse wrote"
             )
+    if np.any(np.diff(t) <= 0) or np.any(data.get("step_time", 0.0) < 0):
+        raise InputError(
+            f"{where}: its times do not increase, or a step took negative time; "
+            "not a trial marse wrote"
+        )
     return data

@@ -240,6 +240,7 @@ def _mismatch(source: Path):
     from marsecli.control.tube import mismatch
     from marsecli.errors import SchemaError
     from marsecli.io.artifacts import require
+    from marsecli.sim.metrics import checked_series
 
     try:
         artifact = TRIAL.read(source)
@@ -254,12 +255,13 @@ def _mismatch(source: Path):
         return require(learned, "mismatch", (N_JOINTS, 2))
     if "signals/nu" not in artifact.data:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
-    t = require(artifact, "t")
+    names = ("t", "q_meas", "dq_meas", "signals/nu")
+    series = checked_series({name: require(artifact, name) for name in names}, source, 2)
     return mismatch(
-        require(artifact, "q_meas", (N_JOINTS,)),
-        require(artifact, "dq_meas", (N_JOINTS,)),
-        require(artifact, "signals/nu", (N_JOINTS,)),
-        float(t[1] - t[0]),
+        series["q_meas"],
+        series["dq_meas"],
+        series["signals/nu"],
+        float(series["t"][1] - series["t"][0]),
     )
 
 

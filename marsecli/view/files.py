@@ -11,6 +11,7 @@ from marsecli.io.artifacts import require
 from marsecli.io.contracts import TRIAL
 from marsecli.io.textout import write_text
 from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.sim.metrics import checked_series
 from marsecli.view.animation import view_commands
 from marsecli.view.motion import FPS, TrialMotion
 from marsecli.view.page import page_html
@@ -28,13 +29,8 @@ def read_motion(path: Path) -> TrialMotion:
         q, q_ref = require(artifact, "q", (N_JOINTS,)), require(artifact, "q_ref", (N_JOINTS,))
     except MarseError as exc:
         raise InputError(f"{path}: {exc}; not a complete trial") from None
+    checked_series({"t": t, "q": q, "q_ref": q_ref}, path, min_steps=2)
     n = len(t)
-    if t.ndim != 1 or n < 2 or q.shape != (n, N_JOINTS) or q_ref.shape != (n, N_JOINTS):
-        raise InputError(f"{path}: t, q and q_ref need one row per sample (at least two)")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.isfinite(q_ref))):
-        raise InputError(f"{path}: t, q or q_ref hold NaN or infinite values")
-    if np.any(np.diff(t) <= 0):
-        raise InputError(f"{path}: its time t does not increase")
     mode = artifact.data.get("signals/supervisor_mode")
     mode = np.zeros(n) if mode is None else np.asarray(mode, float).reshape(n, -1).max(1)
     attrs = artifact.attrs

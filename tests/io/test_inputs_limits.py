@@ -232,3 +232,35 @@ def test_nested_trial_attributes_checked(tmp_path, key, inner):
     path = _trial(tmp_path / "t.h5", **{key: {inner: "x"}})
     with pytest.raises(SchemaError, match=f"its attribute '{key}.{inner}' is not"):
         TRIAL.read(path)
+
+
+def _rewrite(path, source, change) -> None:
+    """``source`` copied to ``path`` with ``change(datasets)`` applied to its datasets."""
+    path.write_bytes(source.read_bytes())
+    with h5py.File(path, "a") as h5:
+        data = {k: h5[k][()] for k in ("t", "step_time", "q_meas", "signals/nu")}
+        for name, values in change(data).items():
+            del h5[name]
+            h5[name] = values
+
+
+_SERIES_CASES = {
+    "scalar-time": (lambda d: {"t": np.float64(0.0)}, ("evaluate", "view", "build-tube")),
+    "time-decreasing": (lambda d: {"t": d["t"][::-1].copy()}, ("evaluate", "view", "build-tube")),
+    "negative-step-time": (lambda d: {"step_time": -d["step_time"]}, ("evaluate",)),
+    "one-step": (lambda d: {k: v[:1] for k, v in d.items()}, ("view", "build-tube")),
+    "no-step": (lambda d: {k: v[:0] for k, v in d.items()}, ("evaluate", "view", "build-tube")),
+}
+
+
+@pytest.mark.parametrize(
+    ("case", "command"),
+    [(case, command) for case, (_, commands) in _SERIES_CASES.items() for command in commands],
+)
+def test_trial_time_series_malformed(tmp_path, supervised, case, command):
+    """Every reader of a trial's series checks them in one place (sim.metrics.checked_series)."""
+    path = tmp_path / "s.h5"
+    _rewrite(path, supervised, _SERIES_CASES[case][0])
+    line = _error_line([command, path, "--out", tmp_path / "out"])
+    assert "dataset 't'" in line or "times do not increase" in line, line
+    assert not (tmp_path / "out").exists()
