@@ -34,6 +34,7 @@ __all__ = [
     "MAX_LINE_CHARS",
     "MAX_TEXT_BYTES",
     "MAX_TOML_BYTES",
+    "declared_limit",
     "open_hdf5",
     "read_text",
     "read_toml",
@@ -177,8 +178,14 @@ def open_hdf5(path: Path) -> h5py.File:
     return h5
 
 
+def declared_limit(path: Path) -> int:
+    """The most bytes the data of the file ``path`` may declare: :data:`MAX_DATASET_BYTES`, and
+    :data:`MAX_EXPANSION` times its size (at least 1 MiB)."""
+    return min(MAX_DATASET_BYTES, MAX_EXPANSION * max(path.stat().st_size, 1 << 20))
+
+
 def _check_hdf5(h5: h5py.File, path: Path) -> None:
-    limit = min(MAX_DATASET_BYTES, MAX_EXPANSION * max(path.stat().st_size, 1 << 20))
+    limit = declared_limit(path)
     total = 0
 
     def check(name: str, link: object) -> str | None:

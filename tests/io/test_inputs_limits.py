@@ -6,6 +6,8 @@ import contextlib
 import io
 import json
 import math
+import struct
+import zlib
 
 import h5py
 import numpy as np
@@ -52,6 +54,27 @@ def test_datasets_bounded_in_total(tmp_path):
     with pytest.raises(InputError, match="together"):
         open_hdf5(path)
     assert "together" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+def _mat_declaring(path, rows: int) -> None:
+    """A MATLAB 5 file of one compressed variable 'emg' that declares ``rows`` x 8 doubles and
+    holds 4 kB of them (its header is what a zlib bomb's would be)."""
+    body = (
+        struct.pack("<8I", 6, 8, 6, 0, 5, 8, rows, 8) + struct.pack("<II", 1, 3) + b"emg" + bytes(5)
+    )
+    body += struct.pack("<II", 9, rows * 64 & 0xFFFFFFFF) + bytes(4096)
+    packed = zlib.compress(struct.pack("<II", 14, len(body) - 4096 + rows * 64 & 0xFFFFFFFF) + body)
+    header = b"MATLAB 5.0 MAT-file".ljust(116) + bytes(8) + struct.pack("<H", 0x0100) + b"IM"
+    path.write_bytes(header + struct.pack("<II", 15, len(packed)) + packed)
+
+
+def test_mat_variables_bounded_before_they_are_read(tmp_path):
+    # 1.2 GiB declared in a file of 200 bytes: refused on the headers, before SciPy reads it.
+    path = tmp_path / "S1_E2_A1.mat"
+    _mat_declaring(path, 20_000_000)
+    line = _error_line(["ingest", "ninapro", path, "--out", tmp_path / "e.h5"])
+    assert "variables declare 1221 MiB" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
 
 
 def test_damaged_object_header_is_one_line(tmp_path, supervised):
