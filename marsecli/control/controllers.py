@@ -16,16 +16,14 @@ The switching terms of ``smc``, ``smc-erl`` and the ISM are discretised implicit
 the equations are in :mod:`marsecli.control.sliding`.
 """
 
-import dataclasses
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from marsecli.control import kernels
-from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog, state_box
+from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog
 from marsecli.control.estimator import JointObserver, ObserverSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.protocol import Controller, MpcStatus, WithoutSolver
@@ -39,9 +37,7 @@ from marsecli.control.sliding import (
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.disturbance.prediction import LearnedPrediction
 from marsecli.errors import InputError
-from marsecli.io.artifacts import require
-from marsecli.io.contracts import MPC, TUBE
-from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.robot.arm import N_JOINTS
 from marsecli.settings import bounded
 
 __all__ = [
@@ -49,7 +45,6 @@ __all__ = [
     "MpcController",
     "SlidingModeController",
     "SmcSettings",
-    "mpc_problem",
 ]
 
 #: λ of the SMC surfaces (T3.5, T4.3), 1/s.
@@ -369,31 +364,3 @@ class MpcController(SignalLog, Controller):
         if len(horizon) < n + 1:
             return True
         return self.mpc.solve(np.column_stack([q0, dq0]), horizon).ok
-
-
-def mpc_problem(
-    path: Path, arm: Arm, limits: str = "exercise", tube: Path | None = None
-) -> MpcProblem:
-    """The MPC of a ``marse tune-mpc`` artifact, with the state box of ``limits``, tightened by
-    the tube of ``marse build-tube`` when given."""
-    artifact = MPC.read(path)
-    z_lo, z_hi = state_box(arm, limits)
-    nu_max = require(artifact, "nu_max")
-    v_lo, v_hi = -nu_max, nu_max
-    if tube is not None:
-        tightened = TUBE.read(tube)
-        z_lo, z_hi = require(tightened, "z_lo", (2,)), require(tightened, "z_hi", (2,))
-        v_lo, v_hi = require(tightened, "v_lo"), require(tightened, "v_hi")
-    problem = MpcProblem.from_ingredients(
-        require(artifact, "K"),
-        require(artifact, "Q"),
-        require(artifact, "R"),
-        require(artifact, "P"),
-        float(artifact.attrs["alpha"]),
-        v_hi,
-        z_lo,
-        z_hi,
-        int(require(artifact, "horizon")),
-        float(require(artifact, "dt")),
-    )
-    return dataclasses.replace(problem, v_lo=np.asarray(v_lo, float))

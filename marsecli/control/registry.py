@@ -129,7 +129,7 @@ def make_controller(
     control: ControlSettings = _CONTROL,
 ) -> Controller:
     """A controller by spec or name with its thesis parameters; the MPC ones need the
-    ``problem`` of a tuned MPC (:func:`~marsecli.control.controllers.mpc_problem`) and the
+    ``problem`` of a tuned MPC (:func:`~marsecli.control.tuned.mpc_problem`) and the
     torque limits (min, max), the learned ones a trained disturbance model (and, with
     ``cautious`` = k > 0, tighten the state constraints by k standard deviations of the
     learned prediction); ``ism`` replaces the default ISM gains; ``fxt-sta-ppc`` takes

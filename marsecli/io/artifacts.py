@@ -37,6 +37,7 @@ __all__ = [
     "input_records",
     "read_artifact",
     "require",
+    "require_shaped",
     "write_artifact",
 ]
 
@@ -231,6 +232,22 @@ def require(artifact: Artifact, name: str, shape_tail: tuple[int, ...] = ()) -> 
     if shape_tail and arr.shape[-len(shape_tail) :] != shape_tail:
         raise SchemaError(f"dataset '{name}' has shape {arr.shape}, expected (..., {shape_tail})")
     return arr
+
+
+def require_shaped(
+    artifact: Artifact, path: Path, shapes: Mapping[str, tuple[int, ...]]
+) -> dict[str, NDArray]:
+    """The datasets named in ``shapes`` as float arrays, each of exactly its shape and finite;
+    refused in one line naming ``path`` otherwise."""
+    data = {}
+    for name, shape in shapes.items():
+        values = require(artifact, name)
+        if values.shape != shape:
+            raise SchemaError(f"{path}: dataset '{name}' has shape {values.shape}, not {shape}")
+        if not np.all(np.isfinite(values)):
+            raise SchemaError(f"{path}: dataset '{name}' holds NaN or infinite values")
+        data[name] = values
+    return data
 
 
 def read_provenance(path: Path) -> dict[str, Any]:

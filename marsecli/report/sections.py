@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.control.controllers import mpc_problem
+from marsecli.control.tuned import mpc_problem
 from marsecli.errors import InputError
 from marsecli.io.artifacts import read_provenance, require
 from marsecli.io.contracts import EMG_MODEL, MPC, TRIAL, TUBE

@@ -268,18 +268,15 @@ def _mismatch(source: Path):
 def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
     """Tube set from a trial's one-step mismatch, or from the residual of a disturbance model's
     learning (the learned controller's tube), and the constraints it tightens (3.76)."""
-    from marsecli.control.base import state_box
     from marsecli.control.tube import joint_tubes, tightened
-    from marsecli.io.artifacts import require
+    from marsecli.control.tuned import mpc_problem
 
     psi = _mismatch(trial)
-    tuned = MPC.read(mpc)
-    k_full = require(tuned, "K")
-    k = np.column_stack([np.diag(k_full[:, :N_JOINTS]), np.diag(k_full[:, N_JOINTS:])])
-    nu_max = require(tuned, "nu_max")
-    z_lo, z_hi = state_box(arm, limits)
+    problem = mpc_problem(mpc, arm, limits)
     tubes = joint_tubes(psi)
-    tz_lo, tz_hi, tv_lo, tv_hi = tightened(tubes, k, z_lo, z_hi, -nu_max, nu_max)
+    tz_lo, tz_hi, tv_lo, tv_hi = tightened(
+        tubes, problem.k, problem.z_lo, problem.z_hi, problem.v_lo, problem.v_hi
+    )
     width = max(len(tb.vertices) for tb in tubes)
     faces = max(len(tb.equations) for tb in tubes)
     vertices = np.full((N_JOINTS, width, 2), np.nan)
@@ -311,5 +308,5 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
         "samples": len(psi),
         "max_position_mismatch_rad": float(np.abs(psi[..., 0]).max()),
         "max_velocity_mismatch_rad_s": float(np.abs(psi[..., 1]).max()),
-        "input_margin_lost": (nu_max - tv_hi).tolist(),
+        "input_margin_lost": (problem.v_hi - tv_hi).tolist(),
     }

@@ -13,10 +13,10 @@ from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
 from marsecli.control.compensation import compensation
-from marsecli.control.controllers import mpc_problem
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem
 from marsecli.control.registry import Family
+from marsecli.control.tuned import mpc_problem
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import TRIAL

@@ -8,6 +8,7 @@ import json
 import math
 import struct
 import zlib
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -287,3 +288,50 @@ def test_trial_time_series_malformed(tmp_path, supervised, case, command):
     line = _error_line([command, path, "--out", tmp_path / "out"])
     assert "dataset 't'" in line or "times do not increase" in line, line
     assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    """A tuned MPC of marse's own (chapter 4's weights, eta repaired)."""
+    path = tmp_path_factory.mktemp("mpc") / "mpc.h5"
+    config = Path(__file__).parents[2] / "pipelines" / "chapter4.toml"
+    assert run(["tune-mpc", "--config", str(config), "--repair", "--out", str(path)]) == 0
+    return path
+
+
+def _set(h5, name, value) -> None:
+    """Dataset ``name`` of ``h5`` replaced by ``value``, or attribute ``alpha`` when so named."""
+    if name == "alpha":
+        h5.attrs["attrs"] = json.dumps({**json.loads(h5.attrs["attrs"]), "alpha": value})
+        return
+    del h5[name]
+    h5[name] = value
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("K", np.full((7, 14), np.nan), "NaN or infinite"),
+        ("K", np.zeros(14), "has shape (14,), not (7, 14)"),
+        ("nu_max", np.zeros((0, 7)), "has shape (0, 7)"),
+        ("horizon", 0, "not positive"),
+        ("dt", -1e-3, "not positive"),
+        ("alpha", float("nan"), "terminal level alpha"),
+        ("R", -np.eye(7), "weights R > 0"),
+    ],
+)
+@pytest.mark.parametrize("command", ["simulate", "build-tube"])
+def test_tuned_mpc_malformed(tmp_path, tuned, supervised, name, value, message, command):
+    """Every reader of a tuned MPC builds it in one place (control.tuned.mpc_problem)."""
+    path = tmp_path / "mpc.h5"
+    path.write_bytes(tuned.read_bytes())
+    with h5py.File(path, "a") as h5:
+        _set(h5, name, value)
+    out = tmp_path / "out.h5"
+    args = {
+        "simulate": ["simulate", "--trajectory", "elbow-flexion", "--controller", "mpc",
+                     "--duration", "0.01", "--mpc", path, "--out", out],
+        "build-tube": ["build-tube", supervised, "--mpc", path, "--out", out],
+    }[command]  # fmt: skip
+    assert message in _error_line(args)
+    assert not out.exists()
