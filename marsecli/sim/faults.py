@@ -79,6 +79,16 @@ FAULT_KINDS = (
 REFERENCE_KINDS = ("myo-gap", "myo-duplicate", "jitter")
 MYO_PERIOD_S = 0.05  # the armbands' orientation updates
 CAMERA_PERIOD_S = 1 / 30  # Kinect v2 frames
+#: The largest size of the kinds that have one, in their units: a spasm within the torques a
+#: robot file admits (N m), a spike or jitter within a turn (rad), a mismatch of a hundred
+#: times the link's mass, a solver cap of a million pivots.
+MAX_SIZE = {
+    "spasm": 1e4,
+    "spike": 2 * math.pi,
+    "jitter": 2 * math.pi,
+    "mismatch": 100.0,
+    "solver-cap": 1e6,
+}
 
 
 @dataclass(frozen=True)
@@ -98,6 +108,11 @@ class Fault:
             raise InputError("a fault needs a joint 1-7, start >= 0 and duration >= 0")
         if not np.isfinite(self.size):
             raise InputError("a fault's size must be finite")
+        if abs(self.size) > MAX_SIZE.get(self.kind, math.inf):
+            raise InputError(
+                f"a {self.kind} fault's size must be within ±{MAX_SIZE[self.kind]:g}, "
+                f"not {self.size:g}"
+            )
         if self.kind == "saturation" and not 0 <= self.size <= 1:
             raise InputError("a saturation fault's size is the share of the limits kept, 0-1")
         if self.kind == "mismatch" and self.size <= -1:
