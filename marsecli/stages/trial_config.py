@@ -18,6 +18,7 @@ from marsecli.settings import build_settings, check_sections, number
 from marsecli.sim.build import TrialSettings
 from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import default_limits
+from marsecli.stages.mpc import MpcSettings
 
 __all__ = ["CONFIG_SECTIONS", "read_config", "trial_limits", "trial_settings"]
 
@@ -34,7 +35,7 @@ class _TrialTable:
 
 def read_config(path: Path | None) -> tuple[dict, str]:
     """A trial config's tables and text; an unknown section is refused with the nearest, and
-    so is a section that is not a table, or an unknown key of ``[trial]``."""
+    so is a section that is not a table, or an unknown key of ``[trial]`` or ``[mpc]``."""
     if path is None:
         return {}, ""
     data, text = read_toml(Path(path), "config file")
@@ -43,6 +44,8 @@ def read_config(path: Path | None) -> tuple[dict, str]:
         if not isinstance(section, dict):
             raise InputError(f"{path}: [{name}] must be a table, not {section!r:.40}")
     build_settings(_TrialTable, data.get("trial", {}), f"{path}: [trial]")
+    if "mpc" in data:  # read by tune-mpc; checked here too, so that no command ignores it
+        build_settings(MpcSettings, data["mpc"], f"{path}: [mpc]")
     return data, text
 
 

@@ -75,6 +75,7 @@ def test_tune_mpc_refuses_nonsense_in_mpc(tmp_path, line, message):
         ("[fxt]\nk1 = [1e300, 1, 1, 1, 1, 1, 1]", "k1[0] must be at most 1e+06"),
         ("[ism]\nk = [1, 1, 1, 1, 1, 1, 1]\nalpha = [1e300, 1, 1, 1, 1, 1, 1]", "alpha[0] must"),
         (f"[plant]\nseed = {MAX_SEED + 1}", f"seed must be at most {MAX_SEED}"),
+        ("[mpc]\nhorizn = 10", "[mpc]: unknown key 'horizn'; did you mean 'horizon'?"),
     ],
 )
 def test_simulate_refuses_nonsense_in_every_section(tmp_path, section, message):
