@@ -13,6 +13,7 @@ from marsecli.control.registry import ControllerName, ControllerSpec
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, require
 from marsecli.io.contracts import TRIAL
+from marsecli.io.distinct import distinct_inputs
 from marsecli.io.jsontext import MAYBE, field
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
@@ -53,6 +54,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
     """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
     if not trials:
         raise InputError("give at least one trial file")
+    distinct_inputs(trials, "trial")
     results = {}
     for path in trials:
         artifact = TRIAL.read(path)

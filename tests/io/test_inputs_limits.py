@@ -335,3 +335,12 @@ def test_tuned_mpc_malformed(tmp_path, tuned, supervised, name, value, message, 
     }[command]  # fmt: skip
     assert message in _error_line(args)
     assert not out.exists()
+
+
+def test_evaluate_refuses_a_trial_given_twice(tmp_path, supervised):
+    """Issue 31: its rows would be counted twice in the tables (here by a hard link)."""
+    link = tmp_path / "again.h5"
+    link.hardlink_to(supervised)
+    out = tmp_path / "e.json"
+    assert "the trial is given twice" in _error_line(["evaluate", supervised, link, "--out", out])
+    assert not out.exists()
