@@ -4,10 +4,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from marsecli.angles import wrapped_rms
-from marsecli.errors import InputError
-from marsecli.io.artifacts import input_records, require
+from marsecli.errors import InputError, SchemaError
+from marsecli.io.artifacts import Artifact, input_records, require, require_shaped
 from marsecli.io.contracts import KINECT
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
@@ -23,14 +24,30 @@ from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, sav
 __all__ = ["evaluate_hik", "train_gp", "tune_discomfort_weights"]
 
 
-def _sets(path: Path) -> tuple[dict, dict]:
-    """Inputs h and swivel angles of each split of an ingested Kinect set."""
+def _motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
+    """An ingested Kinect set with its inputs h (n, 6) and swivel angles psi (n,): at least one
+    frame, finite values; refused in one line otherwise."""
     artifact = KINECT.read(path)
-    h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
-    parts = {
-        name: require(artifact, f"split/{name}").astype(int) for name in ("train", "val", "test")
-    }
-    return {name: (h[idx], psi[idx]) for name, idx in parts.items()}, dict(artifact.attrs)
+    frames = np.shape(artifact.data.get("psi", ()))[:1] or (0,)
+    data = require_shaped(artifact, path, {"h": (*frames, 6), "psi": frames})
+    if not frames[0]:
+        raise SchemaError(f"{path}: holds no frame")
+    return artifact, data["h"], data["psi"]
+
+
+def _sets(path: Path) -> tuple[dict, dict]:
+    """Inputs h and swivel angles of each split of an ingested Kinect set; a split's indices
+    are whole numbers of frames it holds."""
+    artifact, h, psi = _motion(path)
+    sets = {}
+    for name in ("train", "val", "test"):
+        idx = require(artifact, f"split/{name}")
+        if idx.ndim != 1 or not np.all((idx >= 0) & (idx < len(psi)) & (idx == np.floor(idx))):
+            raise SchemaError(
+                f"{path}: split '{name}' holds indices that are not frames 0-{len(psi) - 1}"
+            )
+        sets[name] = (h[idx.astype(int)], psi[idx.astype(int)])
+    return sets, dict(artifact.attrs)
 
 
 def train_gp(
@@ -151,8 +168,7 @@ def evaluate_hik(
     projected_rms: dict[str, dict] = {}
     bands: dict[str, dict] = {}
     for path in motions:
-        artifact = KINECT.read(path)
-        h, psi = require(artifact, "h", (6,)), require(artifact, "psi")
+        artifact, h, psi = _motion(path)
         synthetic &= bool(artifact.attrs.get("synthetic", False))
         name = Path(path).stem
         results[name] = {}

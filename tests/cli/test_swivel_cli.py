@@ -130,6 +130,45 @@ def test_bad_swivel_inputs(trained, tmp_path):
     assert not (tmp_path / "q.csv").exists() and not (tmp_path / "gp.h5").exists()
 
 
+_KINECT_CASES = {
+    "no-frame": ("h", lambda a: a[:0], "dataset 'h' has shape (0, 6)"),
+    "psi-short": ("psi", lambda a: a[:5], "has shape"),
+    "psi-nan": ("psi", lambda a: np.full(a.shape, np.nan), "dataset 'psi' holds NaN"),
+    "split-beyond": ("split/test", lambda a: a - 10**9, "split 'test' holds indices that are not"),
+    "split-nan": ("split/test", lambda a: np.full(a.shape, np.nan), "split 'test' holds indices"),
+}
+
+
+@pytest.mark.parametrize(
+    ("case", "command"),
+    [
+        (case, command)
+        for case, (name, _, _) in _KINECT_CASES.items()
+        for command in ("train-gp", "tune-discomfort", "eval-hik")
+        if command != "eval-hik" or not name.startswith("split")  # eval-hik reads no split
+    ],
+)
+def test_malformed_kinect_sets(trained, tmp_path, case, command):
+    """Every reader of an ingested Kinect set checks it in one place (stages.swivel._motion)."""
+    import h5py
+
+    name, change, message = _KINECT_CASES[case]
+    data = tmp_path / "swivel.h5"
+    data.write_bytes(trained["data"].read_bytes())
+    with h5py.File(data, "a") as h5:
+        values = change(h5[name][()])
+        del h5[name]
+        h5[name] = values
+    out = tmp_path / "out.h5"
+    args = {
+        "train-gp": ["train-gp", data, "--out", out],
+        "tune-discomfort": ["tune-discomfort", data, "--out", out],
+        "eval-hik": ["eval-hik", data, "--gp", trained["gp"], "--discomfort", trained["dis"]],
+    }[command]
+    assert_one_line_error(marse(*args), message)
+    assert not out.exists()
+
+
 def test_bench_reports_ratios():
     result = marse("bench", "--quick", "--json")
     assert result.returncode == 0, result.stderr
