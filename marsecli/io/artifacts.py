@@ -37,6 +37,7 @@ __all__ = [
     "input_records",
     "read_artifact",
     "require",
+    "require_indices",
     "require_shaped",
     "write_artifact",
 ]
@@ -248,6 +249,15 @@ def require_shaped(
             raise SchemaError(f"{path}: dataset '{name}' holds NaN or infinite values")
         data[name] = values
     return data
+
+
+def require_indices(artifact: Artifact, path: Path, name: str, rows: int) -> NDArray:
+    """Dataset ``name`` as integer indices of ``rows`` rows (a split of a training set): whole
+    numbers 0 to ``rows`` - 1, one by one; refused in one line naming ``path`` otherwise."""
+    index = require(artifact, name)
+    if index.ndim != 1 or not np.all((index >= 0) & (index < rows) & (index == np.floor(index))):
+        raise SchemaError(f"{path}: '{name}' holds indices that are not rows 0-{rows - 1}")
+    return index.astype(np.int64)
 
 
 def read_provenance(path: Path) -> dict[str, Any]:

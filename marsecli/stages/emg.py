@@ -6,8 +6,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.errors import InputError, SchemaError
+from marsecli.io.artifacts import (
+    Artifact,
+    input_records,
+    require,
+    require_indices,
+    require_shaped,
+    write_artifact,
+)
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.io.paths import is_file
 from marsecli.settings import number
@@ -21,11 +28,22 @@ from marsecli.wrist.thesis import T5_2
 __all__ = ["load_wrist_classifier", "load_wrist_cnn", "train"]
 
 
+def _windows(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
+    """An EMG set's labels (whole numbers) and feature pairs (windows, 16), one row per window,
+    finite; refused in one line otherwise."""
+    windows = np.shape(artifact.data.get("windows/label", ()))[:1] or (0,)
+    shapes = {"windows/label": windows, **{f"windows/{p}": (*windows, 16) for p in FEATURE_PAIRS}}
+    data = require_shaped(artifact, path, shapes)
+    if not windows[0] or np.any(data["windows/label"] != np.floor(data["windows/label"])):
+        raise SchemaError(f"{path}: holds no window, or labels that are not whole numbers")
+    return data
+
+
 def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
-    labels = require(artifact, "windows/label").astype(np.int64)
+    labels = _windows(artifact, path)["windows/label"].astype(np.int64)
     splits = {}
     for name in ("train", "val", "test"):
-        index = require(artifact, f"split/{name}").astype(np.int64)
+        index = require_indices(artifact, path, f"split/{name}", len(labels))
         index = index[labels[index] >= 0]
         if len(index) == 0:
             raise InputError(f"{path}: the {name} split has no labelled window")
@@ -51,13 +69,14 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
             "of its own, or map its gestures onto these"
         )
     splits = _splits(artifact, path)
-    y = require(artifact, "windows/label").astype(np.int64)
+    windows = _windows(artifact, path)
+    y = windows["windows/label"].astype(np.int64)
     y_train, y_val, y_test = (y[splits[k]] for k in ("train", "val", "test"))
     data, units = {}, {}
     accuracy: dict = {"cnn": {}, **{name: {} for name in BASELINES}}
     validation, best_iterations = {}, {}
     for pair in FEATURE_PAIRS:
-        x = require(artifact, f"windows/{pair}", (16,))
+        x = windows[f"windows/{pair}"]
         x_train, x_val, x_test = (x[splits[k]] for k in ("train", "val", "test"))
         cnn, info = train_cnn(x_train, y_train, x_val, y_val, seed, iterations)
         validation[pair], best_iterations[pair] = info.val_accuracy, info.best_iteration

@@ -8,7 +8,7 @@ from numpy.typing import NDArray
 
 from marsecli.angles import wrapped_rms
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import Artifact, input_records, require, require_shaped
+from marsecli.io.artifacts import Artifact, input_records, require_indices, require_shaped
 from marsecli.io.contracts import KINECT
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
@@ -41,12 +41,8 @@ def _sets(path: Path) -> tuple[dict, dict]:
     artifact, h, psi = _motion(path)
     sets = {}
     for name in ("train", "val", "test"):
-        idx = require(artifact, f"split/{name}")
-        if idx.ndim != 1 or not np.all((idx >= 0) & (idx < len(psi)) & (idx == np.floor(idx))):
-            raise SchemaError(
-                f"{path}: split '{name}' holds indices that are not frames 0-{len(psi) - 1}"
-            )
-        sets[name] = (h[idx.astype(int)], psi[idx.astype(int)])
+        idx = require_indices(artifact, path, f"split/{name}", len(psi))
+        sets[name] = (h[idx], psi[idx])
     return sets, dict(artifact.attrs)
 
 

@@ -85,3 +85,28 @@ def test_t5_2_ranking_on_the_synthetic_set(tmp_path):
         gp = report["accuracy"]["gp"][pair]
         for movement in ("flexion_extension", "ulnar_radial", "pronation_supination"):
             assert cnn[movement] >= gp[movement], (pair, movement)
+
+
+@pytest.mark.parametrize(
+    ("name", "change", "message"),
+    [
+        ("windows/mav_mav", lambda a: np.full(a.shape, np.nan), "holds NaN or infinite"),
+        ("windows/mav_mav", lambda a: a[:10], "has shape (10, 16)"),
+        ("windows/label", lambda a: a + 0.5, "labels that are not whole numbers"),
+        ("split/train", lambda a: a + 10**9, "'split/train' holds indices that are not rows"),
+        ("split/train", lambda a: np.full(a.shape, np.nan), "'split/train' holds indices"),
+    ],
+)
+def test_malformed_emg_sets(windows, tmp_path, name, change, message):
+    """An EMG set's windows and splits are checked before any classifier is trained."""
+    import h5py
+
+    data = tmp_path / "emg.h5"
+    data.write_bytes(windows.read_bytes())
+    with h5py.File(data, "a") as h5:
+        values = change(h5[name][()])
+        del h5[name]
+        h5[name] = values
+    out = tmp_path / "m.h5"
+    assert_one_line_error(marse("train-emg", data, "--out", out, "--iterations", "10"), message)
+    assert not out.exists()

@@ -134,8 +134,12 @@ _KINECT_CASES = {
     "no-frame": ("h", lambda a: a[:0], "dataset 'h' has shape (0, 6)"),
     "psi-short": ("psi", lambda a: a[:5], "has shape"),
     "psi-nan": ("psi", lambda a: np.full(a.shape, np.nan), "dataset 'psi' holds NaN"),
-    "split-beyond": ("split/test", lambda a: a - 10**9, "split 'test' holds indices that are not"),
-    "split-nan": ("split/test", lambda a: np.full(a.shape, np.nan), "split 'test' holds indices"),
+    "split-beyond": (
+        "split/test",
+        lambda a: a - 10**9,
+        "'split/test' holds indices that are not rows",
+    ),
+    "split-nan": ("split/test", lambda a: np.full(a.shape, np.nan), "'split/test' holds indices"),
 }
 
 
