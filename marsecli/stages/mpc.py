@@ -240,6 +240,7 @@ def _mismatch(source: Path):
     from marsecli.control.tube import mismatch
     from marsecli.errors import SchemaError
     from marsecli.io.artifacts import require
+    from marsecli.sim.metrics import checked_series
 
     try:
         artifact = TRIAL.read(source)
@@ -254,30 +255,28 @@ def _mismatch(source: Path):
         return require(learned, "mismatch", (N_JOINTS, 2))
     if "signals/nu" not in artifact.data:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
-    t = require(artifact, "t")
+    names = ("t", "q_meas", "dq_meas", "signals/nu")
+    series = checked_series({name: require(artifact, name) for name in names}, source, 2)
     return mismatch(
-        require(artifact, "q_meas", (N_JOINTS,)),
-        require(artifact, "dq_meas", (N_JOINTS,)),
-        require(artifact, "signals/nu", (N_JOINTS,)),
-        float(t[1] - t[0]),
+        series["q_meas"],
+        series["dq_meas"],
+        series["signals/nu"],
+        float(series["t"][1] - series["t"][0]),
     )
 
 
 def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
     """Tube set from a trial's one-step mismatch, or from the residual of a disturbance model's
     learning (the learned controller's tube), and the constraints it tightens (3.76)."""
-    from marsecli.control.base import state_box
     from marsecli.control.tube import joint_tubes, tightened
-    from marsecli.io.artifacts import require
+    from marsecli.control.tuned import mpc_problem
 
     psi = _mismatch(trial)
-    tuned = MPC.read(mpc)
-    k_full = require(tuned, "K")
-    k = np.column_stack([np.diag(k_full[:, :N_JOINTS]), np.diag(k_full[:, N_JOINTS:])])
-    nu_max = require(tuned, "nu_max")
-    z_lo, z_hi = state_box(arm, limits)
+    problem = mpc_problem(mpc, arm, limits)
     tubes = joint_tubes(psi)
-    tz_lo, tz_hi, tv_lo, tv_hi = tightened(tubes, k, z_lo, z_hi, -nu_max, nu_max)
+    tz_lo, tz_hi, tv_lo, tv_hi = tightened(
+        tubes, problem.k, problem.z_lo, problem.z_hi, problem.v_lo, problem.v_hi
+    )
     width = max(len(tb.vertices) for tb in tubes)
     faces = max(len(tb.equations) for tb in tubes)
     vertices = np.full((N_JOINTS, width, 2), np.nan)
@@ -309,5 +308,5 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
         "samples": len(psi),
         "max_position_mismatch_rad": float(np.abs(psi[..., 0]).max()),
         "max_velocity_mismatch_rad_s": float(np.abs(psi[..., 1]).max()),
-        "input_margin_lost": (nu_max - tv_hi).tolist(),
+        "input_margin_lost": (problem.v_hi - tv_hi).tolist(),
     }

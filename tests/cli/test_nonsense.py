@@ -75,6 +75,7 @@ def test_tune_mpc_refuses_nonsense_in_mpc(tmp_path, line, message):
         ("[fxt]\nk1 = [1e300, 1, 1, 1, 1, 1, 1]", "k1[0] must be at most 1e+06"),
         ("[ism]\nk = [1, 1, 1, 1, 1, 1, 1]\nalpha = [1e300, 1, 1, 1, 1, 1, 1]", "alpha[0] must"),
         (f"[plant]\nseed = {MAX_SEED + 1}", f"seed must be at most {MAX_SEED}"),
+        ("[mpc]\nhorizn = 10", "[mpc]: unknown key 'horizn'; did you mean 'horizon'?"),
     ],
 )
 def test_simulate_refuses_nonsense_in_every_section(tmp_path, section, message):
@@ -113,6 +114,9 @@ def test_simulate_refuses_nonsense_options(tmp_path, option, message):
             "starts after the trial's end: the trial lasts 3",
         ),
         (["spike:2:9:0:0.5"], "starts after the trial's end: the trial lasts 7 s"),
+        (["spasm:4:1:0.3:1e308"], "a spasm fault's size must be within ±10000, not 1e+308"),
+        (["jitter:4:1:0.3:-7"], "a jitter fault's size must be within ±6.28319, not -7"),
+        (["solver-cap:1:1:0.5:1e20"], "size must be within ±1e+06"),
         (["--controllers", "smc,smc"], "the controller smc is given twice; give each once"),
         (["--trajectories", "rest,rest"], "the exercise rest is given twice; give each once"),
     ],

@@ -6,6 +6,9 @@ import contextlib
 import io
 import json
 import math
+import struct
+import zlib
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -52,6 +55,27 @@ def test_datasets_bounded_in_total(tmp_path):
     with pytest.raises(InputError, match="together"):
         open_hdf5(path)
     assert "together" in _error_line(["evaluate", path, "--out", tmp_path / "e.json"])
+
+
+def _mat_declaring(path, rows: int) -> None:
+    """A MATLAB 5 file of one compressed variable 'emg' that declares ``rows`` x 8 doubles and
+    holds 4 kB of them (its header is what a zlib bomb's would be)."""
+    body = (
+        struct.pack("<8I", 6, 8, 6, 0, 5, 8, rows, 8) + struct.pack("<II", 1, 3) + b"emg" + bytes(5)
+    )
+    body += struct.pack("<II", 9, rows * 64 & 0xFFFFFFFF) + bytes(4096)
+    packed = zlib.compress(struct.pack("<II", 14, len(body) - 4096 + rows * 64 & 0xFFFFFFFF) + body)
+    header = b"MATLAB 5.0 MAT-file".ljust(116) + bytes(8) + struct.pack("<H", 0x0100) + b"IM"
+    path.write_bytes(header + struct.pack("<II", 15, len(packed)) + packed)
+
+
+def test_mat_variables_bounded_before_they_are_read(tmp_path):
+    # 1.2 GiB declared in a file of 200 bytes: refused on the headers, before SciPy reads it.
+    path = tmp_path / "S1_E2_A1.mat"
+    _mat_declaring(path, 20_000_000)
+    line = _error_line(["ingest", "ninapro", path, "--out", tmp_path / "e.h5"])
+    assert "variables declare 1221 MiB" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
 
 
 def test_damaged_object_header_is_one_line(tmp_path, supervised):
@@ -232,3 +256,91 @@ def test_nested_trial_attributes_checked(tmp_path, key, inner):
     path = _trial(tmp_path / "t.h5", **{key: {inner: "x"}})
     with pytest.raises(SchemaError, match=f"its attribute '{key}.{inner}' is not"):
         TRIAL.read(path)
+
+
+def _rewrite(path, source, change) -> None:
+    """``source`` copied to ``path`` with ``change(datasets)`` applied to its datasets."""
+    path.write_bytes(source.read_bytes())
+    with h5py.File(path, "a") as h5:
+        data = {k: h5[k][()] for k in ("t", "step_time", "q_meas", "signals/nu")}
+        for name, values in change(data).items():
+            del h5[name]
+            h5[name] = values
+
+
+_SERIES_CASES = {
+    "scalar-time": (lambda d: {"t": np.float64(0.0)}, ("evaluate", "view", "build-tube")),
+    "time-decreasing": (lambda d: {"t": d["t"][::-1].copy()}, ("evaluate", "view", "build-tube")),
+    "negative-step-time": (lambda d: {"step_time": -d["step_time"]}, ("evaluate",)),
+    "one-step": (lambda d: {k: v[:1] for k, v in d.items()}, ("view", "build-tube")),
+    "no-step": (lambda d: {k: v[:0] for k, v in d.items()}, ("evaluate", "view", "build-tube")),
+}
+
+
+@pytest.mark.parametrize(
+    ("case", "command"),
+    [(case, command) for case, (_, commands) in _SERIES_CASES.items() for command in commands],
+)
+def test_trial_time_series_malformed(tmp_path, supervised, case, command):
+    """Every reader of a trial's series checks them in one place (sim.metrics.checked_series)."""
+    path = tmp_path / "s.h5"
+    _rewrite(path, supervised, _SERIES_CASES[case][0])
+    line = _error_line([command, path, "--out", tmp_path / "out"])
+    assert "dataset 't'" in line or "times do not increase" in line, line
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    """A tuned MPC of marse's own (chapter 4's weights, eta repaired)."""
+    path = tmp_path_factory.mktemp("mpc") / "mpc.h5"
+    config = Path(__file__).parents[2] / "pipelines" / "chapter4.toml"
+    assert run(["tune-mpc", "--config", str(config), "--repair", "--out", str(path)]) == 0
+    return path
+
+
+def _set(h5, name, value) -> None:
+    """Dataset ``name`` of ``h5`` replaced by ``value``, or attribute ``alpha`` when so named."""
+    if name == "alpha":
+        h5.attrs["attrs"] = json.dumps({**json.loads(h5.attrs["attrs"]), "alpha": value})
+        return
+    del h5[name]
+    h5[name] = value
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("K", np.full((7, 14), np.nan), "NaN or infinite"),
+        ("K", np.zeros(14), "has shape (14,), not (7, 14)"),
+        ("nu_max", np.zeros((0, 7)), "has shape (0, 7)"),
+        ("horizon", 0, "not positive"),
+        ("dt", -1e-3, "not positive"),
+        ("alpha", float("nan"), "terminal level alpha"),
+        ("R", -np.eye(7), "weights R > 0"),
+    ],
+)
+@pytest.mark.parametrize("command", ["simulate", "build-tube"])
+def test_tuned_mpc_malformed(tmp_path, tuned, supervised, name, value, message, command):
+    """Every reader of a tuned MPC builds it in one place (control.tuned.mpc_problem)."""
+    path = tmp_path / "mpc.h5"
+    path.write_bytes(tuned.read_bytes())
+    with h5py.File(path, "a") as h5:
+        _set(h5, name, value)
+    out = tmp_path / "out.h5"
+    args = {
+        "simulate": ["simulate", "--trajectory", "elbow-flexion", "--controller", "mpc",
+                     "--duration", "0.01", "--mpc", path, "--out", out],
+        "build-tube": ["build-tube", supervised, "--mpc", path, "--out", out],
+    }[command]  # fmt: skip
+    assert message in _error_line(args)
+    assert not out.exists()
+
+
+def test_evaluate_refuses_a_trial_given_twice(tmp_path, supervised):
+    """Issue 31: its rows would be counted twice in the tables (here by a hard link)."""
+    link = tmp_path / "again.h5"
+    link.hardlink_to(supervised)
+    out = tmp_path / "e.json"
+    assert "the trial is given twice" in _error_line(["evaluate", supervised, link, "--out", out])
+    assert not out.exists()
