@@ -20,6 +20,7 @@ from marsecli.errors import MarseError
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import command_scope
 from marsecli.io.signals import Stopped, last_signal
+from marsecli.io.textout import one_line
 from marsecli.report.document import Table
 from marsecli.settings import MAX_SEED
 from marsecli.tasks import SCHEDULER_HELP
@@ -94,8 +95,9 @@ SideResultOption = Annotated[
 
 
 def fail(message: str) -> None:
-    """Print ``error: message`` on stderr and exit with status 1."""
-    typer.echo(f"error: {message}", err=True)
+    """Print ``error: message`` on stderr, on one line (:func:`one_line`), and exit with
+    status 1."""
+    typer.echo(f"error: {one_line(message)}", err=True)
     raise typer.Exit(1)
 
 
@@ -169,7 +171,7 @@ def run(args: list[str] | None = None) -> int:
         if code == 130 and len(_said) == said:  # typer's silent exit for Ctrl-C as it parses
             return stopped_line(signal.SIGINT)
     except TyperException as exc:
-        typer.echo(f"error: {exc.format_message()} (see --help)", err=True)
+        typer.echo(f"error: {one_line(exc.format_message())} (see --help)", err=True)
         return 1
     except typer.Abort:
         return stopped_line(signal.SIGINT)

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from marsecli.io.outputs import atomic_path
 
-__all__ = ["FORMULA_STARTS", "TextOut", "csv_cell", "text_file", "write_text"]
+__all__ = ["FORMULA_STARTS", "TextOut", "csv_cell", "one_line", "text_file", "write_text"]
 
 #: The first characters that make a spreadsheet read a cell as a formula.
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
@@ -39,6 +39,16 @@ def csv_cell(text: object) -> str:
     if any(c in cell for c in ',;"'):
         cell = '"' + cell.replace('"', '""') + '"'
     return cell
+
+
+def one_line(text: object) -> str:
+    """``text`` on one line for a terminal: each character that is not printable (a line
+    break, a terminal escape, a byte of a name that is not UTF-8) shown as its escape, so
+    that a name given by the user can neither add a line nor drive the terminal."""
+    return "".join(
+        c if c.isprintable() else c.encode("unicode_escape", "backslashreplace").decode("ascii")
+        for c in str(text)
+    )
 
 
 class TextOut:

@@ -83,6 +83,18 @@ def test_the_installed_command():
     assert_one_line_error(bad, "missing.h5")
 
 
+def test_a_name_with_a_line_break_or_an_escape_is_named_on_one_line(tmp_path):
+    """The user's text in an error (a path, an option's value) cannot add a line or drive the
+    terminal: its line breaks and escapes are shown as escapes."""
+    name = tmp_path / "a\nerror: forged\x1b[31m.csv"
+    assert_one_line_error(
+        marse("fk", name, "--out", tmp_path / "q.csv"), r"a\nerror: forged\x1b[31m"
+    )
+    usage = marse("simulate", "--controller", "smc\r\nx", "--out", tmp_path / "t.h5")
+    assert_one_line_error(usage, r"smc\r\nx")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_ik_on_the_infinity_exercise_retraces_it(tmp_path, arm):
     targets, joints = tmp_path / "inf.csv", tmp_path / "joints.csv"
     assert (
