@@ -3,9 +3,9 @@
 The page is self-contained (:mod:`marsecli.view.page`), so a plain HTTP server that answers
 every GET with it is enough (MeshCat's own server, which listens for browsers on every
 interface, is never started); it listens on the loopback interface alone, and answers only a
-request that names it as ``127.0.0.1:PORT`` or ``localhost:PORT`` in its ``Host`` header: a
-page of another site whose name was made to resolve to 127.0.0.1 (DNS rebinding) sends its own
-name there, and gets 403.
+request that names it as ``127.0.0.1:PORT`` or ``localhost:PORT`` in its one ``Host`` header,
+for a path of its own (not a proxy's absolute URL): a page of another site whose name was made
+to resolve to 127.0.0.1 (DNS rebinding) sends its own name there, and gets 403.
 """
 
 from collections.abc import Callable
@@ -26,7 +26,8 @@ def serve_page(page: str, port: int, ready: Callable[[str], None]) -> None:
 
     class Handler(BaseHTTPRequestHandler):
         def do_GET(self) -> None:
-            if (self.headers.get("Host") or "").lower() not in hosts:
+            named = self.headers.get_all("Host") or []
+            if len(named) != 1 or named[0].lower() not in hosts or not self.path.startswith("/"):
                 self.send_error(403, "not a request for this machine's page")
                 return
             self.send_response(200)

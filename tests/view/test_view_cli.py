@@ -61,18 +61,18 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     assert not out.exists()
 
 
-def _status(url: str, host: str | None) -> int:
-    """The HTTP status of a GET of ``url`` (on loopback) with the ``Host`` header ``host``
-    (None: none sent)."""
+def _status(url: str, host: str | list[str] | None, target: str = "/") -> int:
+    """The HTTP status of a GET of ``target`` from ``url``'s server (on loopback) with the
+    ``Host`` header ``host`` (a list: one header each; None: none sent)."""
     import http.client
     from urllib.parse import urlsplit
 
     parts = urlsplit(url)
     connection = http.client.HTTPConnection(parts.hostname, parts.port, timeout=30)
     try:
-        connection.putrequest("GET", "/", skip_host=True)
-        if host is not None:
-            connection.putheader("Host", host)
+        connection.putrequest("GET", target, skip_host=True)
+        for name in [host] if isinstance(host, str) else host or []:
+            connection.putheader("Host", name)
         connection.endheaders()
         return connection.getresponse().status
     finally:
@@ -99,6 +99,9 @@ def test_serve_answers_only_this_machine_on_loopback_until_ctrl_c(trial, page):
         for host in ("attacker.example", f"attacker.example:{port}", "127.0.0.1", "localhost:1",
                      f"127.0.0.1:{port}.attacker.example", None):  # fmt: skip
             assert _status(url, host) == 403, host
+        mine = f"127.0.0.1:{port}"
+        assert _status(url, [mine, "attacker.example"]) == 403  # two Host headers
+        assert _status(url, mine, "http://attacker.example/") == 403  # a proxy's request
         server.send_signal(signal.SIGINT)
         out, err = server.communicate(timeout=60)
     finally:
