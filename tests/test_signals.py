@@ -86,6 +86,28 @@ def test_ctrl_c_after_the_commit_is_one_line_and_the_output_complete(tmp_path, p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.h5"]
 
 
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_terminal_signal_to_a_local_sweep_and_its_workers_is_one_line(tmp_path, signum, status):
+    """Ctrl-C in a terminal signals the command's whole process group: the Dask workers it
+    spawned say nothing (each said its own 'stopped by' line), the command says the one."""
+    pytest.importorskip("distributed")
+    args = ["sweep", "--controllers", "smc-erl", "--trajectories", "elbow-flexion,rest"]
+    args += ["--duration", "0.5", "--workers", "2", "--scheduler", "local"]
+    process = subprocess.Popen(
+        [*MARSE, *args, "--out", str(tmp_path / "s.h5")],
+        env={**os.environ, VARIABLE: "sweep-row"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # a group of its own, as a terminal gives a command
+    )
+    _, stopped = os.waitpid(process.pid, os.WUNTRACED)
+    assert os.WIFSTOPPED(stopped)  # at the first row: the workers are up
+    os.killpg(process.pid, signum)
+    process.send_signal(signal.SIGCONT)
+    _one_stop_line(process, status)
+
+
 def test_a_signal_reported_by_a_compiled_call_is_the_signal():
     """Numba's dispatcher reports a KeyboardInterrupt raised while it ran as a SystemError
     ('returned a result with an exception set') caused by it: one line and 130, as for Ctrl-C."""
