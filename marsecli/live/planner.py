@@ -88,7 +88,8 @@ class Feed(Protocol):
         """What the session's log keeps of the feed (picklable)."""
 
     def record(self, path: Path) -> list[str]:
-        """Write what the streams delivered to ``path``, atomically; the files written."""
+        """Write what the streams delivered to ``path`` (a temporary of the command's outputs);
+        the files written inside it."""
 
 
 class Source(Protocol):

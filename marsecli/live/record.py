@@ -1,5 +1,6 @@
-"""A live session's streams recorded in layouts ingest reads (docs/formats.md), each written
-whole or not at all (:mod:`marsecli.io.outputs`).
+"""A live session's streams recorded in layouts ingest reads (docs/formats.md), into the
+temporary folder or file of the command's outputs (:mod:`marsecli.io.outputs`), which the
+command commits with its other outputs.
 
 * The armbands (:func:`write_capture`): the Myo Data Capture layout, ``upperarm/`` and
   ``forearm/``, each with ``emg-<s>.csv`` (``timestamp,emg1…emg8``) and ``orientation-<s>.csv``
@@ -16,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.errors import InputError
-from marsecli.io.outputs import atomic_dir, atomic_path
 from marsecli.io.paths import make_folder
 from marsecli.io.textout import text_file
 from marsecli.live.lsl_input import Received
@@ -44,31 +44,30 @@ def write_capture(
         raise InputError(f"nothing to record: no sample came on {', '.join(empty)}")
     stamp = int(min(float(t[0]) for t in unix.values()))
     written = []
-    with atomic_dir(Path(folder)) as tmp:
-        for (band, kind), got in streams.items():
-            _, values = got.arrays()
-            us = np.rint(unix[(band, kind)] * 1e6).astype(np.int64)
-            sub = make_folder(tmp / band)
-            if kind == "EMG":
-                name, header = (
-                    f"emg-{stamp}.csv",
-                    "timestamp," + ",".join(f"emg{i}" for i in range(1, 9)),
-                )
-                rows, fmt = np.column_stack([us, np.rint(values)]), "%d"
-            else:
-                name, header = f"orientation-{stamp}.csv", "timestamp,x,y,z,w"
-                rows, fmt = np.column_stack([us, values[:, order]]), ["%d"] + ["%.9g"] * 4
-            with text_file(sub / name) as out:
-                out.comment(_COMMENT)
-                out.cells(header.split(","))
-                out.numbers(rows, fmt)
-            written.append(f"{band}/{name}")
+    for (band, kind), got in streams.items():
+        _, values = got.arrays()
+        us = np.rint(unix[(band, kind)] * 1e6).astype(np.int64)
+        sub = make_folder(Path(folder) / band)
+        if kind == "EMG":
+            name, header = (
+                f"emg-{stamp}.csv",
+                "timestamp," + ",".join(f"emg{i}" for i in range(1, 9)),
+            )
+            rows, fmt = np.column_stack([us, np.rint(values)]), "%d"
+        else:
+            name, header = f"orientation-{stamp}.csv", "timestamp,x,y,z,w"
+            rows, fmt = np.column_stack([us, values[:, order]]), ["%d"] + ["%.9g"] * 4
+        with text_file(sub / name) as out:
+            out.comment(_COMMENT)
+            out.cells(header.split(","))
+            out.numbers(rows, fmt)
+        written.append(f"{band}/{name}")
     return written
 
 
 def write_skeleton(path: Path, got: Received, labels: list[str] | None) -> list[str]:
     """Write the skeleton stream's samples (``labels`` its channels', LSL-Kinect's when None)
-    to the CSV ``path``. Returns the file's name."""
+    to the CSV ``path``. Returns the files written (none but ``path``)."""
     from marsecli.live.kinect_stream import skeleton_labels
 
     _, values = got.arrays()
@@ -81,9 +80,9 @@ def write_skeleton(path: Path, got: Received, labels: list[str] | None) -> list[
         f"Sequence Name : {got.spec.name}",
         "generator : marse live kinect",
     )
-    with atomic_path(Path(path)) as tmp, text_file(tmp, "\r\n") as out:
+    with text_file(Path(path), "\r\n") as out:
         out.cells(preamble)
         out.write("\r\n")
         out.cells(header)  # the stream's own labels: made inert (io/textout.py)
         out.numbers(values, ["%.6f"] + ["%.9g"] * (values.shape[1] - 1))
-    return [Path(path).name]
+    return []

@@ -2,6 +2,7 @@
 inputs read and checked, the loop run (:func:`~marsecli.live.loop.run_live`), its log written
 as a live artifact (``contracts.LIVE``) and its streams recorded (:mod:`marsecli.live.record`)."""
 
+import contextlib
 from collections import Counter
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from marsecli.ingest.myo import read_session
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import LIVE
 from marsecli.io.csvtable import read_csv
+from marsecli.io.outputs import atomic_dir, atomic_path
 from marsecli.io.paths import is_file
 from marsecli.live.kinect_feed import KinectSource
 from marsecli.live.loop import LiveLog, LiveSettings, run_live
@@ -135,9 +137,14 @@ def _session(
     streams: dict[str, str],
     delay: float,
 ) -> dict:
-    """Run the loop on ``source``; the result, the log written to ``out``."""
+    """Run the loop on ``source``; the result, the log written to ``out``. The planner records
+    the streams into a temporary of this command's outputs, committed with them (never when
+    the session fails or is stopped)."""
     record = None if record is None else Path(record)
-    log = run_live(arm, source, controller, settings, record=record)
+    with _recording(record, isinstance(source, MyoSource)) as into:
+        log = run_live(arm, source, controller, settings, record=into)
+        if record is not None and (log.record_error or log.recorded is None):
+            raise InputError(log.record_error or f"{record}: the live planner ended unrecorded")
     result = {
         "ticks": log.timing,
         "delay_s": round(delay, 3),
@@ -155,11 +162,16 @@ def _session(
         _write_log(Path(out), log, controller, streams, result, frames)
         result["out"] = str(out)
     if record is not None:
-        if log.record_error:
-            raise InputError(log.record_error)
-        result["recorded"] = log.recorded
+        result["recorded"] = log.recorded or [record.name]
         result["record"] = str(record)
     return result
+
+
+def _recording(record: Path | None, folder: bool) -> contextlib.AbstractContextManager:
+    """The temporary folder or file the session's streams are recorded into (None: none)."""
+    if record is None:
+        return contextlib.nullcontext(None)
+    return atomic_dir(record) if folder else atomic_path(record)
 
 
 def _write_log(

@@ -206,3 +206,25 @@ def test_refusals(files, tmp_path):
     assert_one_line_error(_live(files, stream, "--arm", "middle"), "right or left")
     missing = tmp_path / "gp.h5"
     assert_one_line_error(marse("live", "kinect", "--gp", missing), "train-gp")
+
+
+def test_a_live_session_stopped_before_its_commit_leaves_the_old_recording(files, tmp_path):
+    """The planner process records the stream into the command's unit: killed just before the
+    unit's renames, the command leaves the old recording and log (the planner had replaced the
+    recording itself, before the command's end)."""
+    import signal
+
+    from tests.test_signals import stopped_at
+
+    stream = name("kinect-stop")
+    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
+    log.write_bytes(b"old log")
+    record.write_bytes(b"old recording")
+    replay = (files["session"], "--stream", stream, "--duration", "4", "--linger", "0")
+    live = ("live", "kinect", "--stream", stream, "--gp", files["gp"], "--duration", "2")
+    with replay_process(*replay) as finish:
+        args = (*live, "--timeout", WAIT_FOR_REPLAY, "--out", log, "--record", record)
+        stopped_at("commit", args, signal.SIGKILL).wait(timeout=120)
+        finish()
+    assert record.read_bytes() == b"old recording"
+    assert log.read_bytes() == b"old log"
