@@ -80,11 +80,11 @@ class TextOut:
 def text_file(path: Path, newline: str = "\n") -> Iterator[TextOut]:
     """A new UTF-8 text file at ``path``: a temporary path of the output layer
     (:func:`~marsecli.io.outputs.atomic_path`) or a file in a folder it is building."""
-    with open(path, "w", newline="", encoding="utf-8") as stream:
+    with open(path, "w", newline="", encoding="utf-8", errors="backslashreplace") as stream:
         yield TextOut(stream, newline)
 
 
 def write_text(path: Path, text: str) -> None:
     """``text`` (UTF-8) into the file ``path``, which is replaced only once it is complete."""
     with atomic_path(Path(path)) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8", errors="backslashreplace")

@@ -78,4 +78,4 @@ def render_view(arm: Arm, trial: Path, fps: float = FPS) -> str:
 def write_page(page: str, out: Path) -> dict:
     """Write a view's page to ``out`` (only once complete); returns where and its size."""
     write_text(Path(out), page)
-    return {"out": str(out), "bytes": len(page.encode("utf-8"))}
+    return {"out": str(out), "bytes": len(page.encode("utf-8", "backslashreplace"))}

@@ -21,7 +21,7 @@ _POLL = 0.2
 def serve_page(page: str, port: int, ready: Callable[[str], None]) -> None:
     """Answer every GET on ``HOST:port`` (0: a free port) with ``page``; ``ready`` receives the
     address once the server listens. Returns, with the socket closed, when interrupted."""
-    body = page.encode("utf-8")
+    body = page.encode("utf-8", "backslashreplace")
     hosts: set[str] = set()
 
     class Handler(BaseHTTPRequestHandler):

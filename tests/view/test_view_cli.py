@@ -34,6 +34,18 @@ def _trial_without(name: str, path, source) -> None:
     write_artifact(path, Artifact("marse.trial/1", data, {k: "-" for k in data}))
 
 
+def test_a_trial_whose_name_is_not_utf8_is_viewed(trial, tmp_path):
+    """Its name (a byte a UTF-8 page cannot hold) is written as an escape, not a traceback."""
+    import os
+    import shutil
+
+    named = tmp_path / os.fsdecode(b"patient-\xe9.h5")
+    shutil.copyfile(trial, named)
+    result = marse("view", named, "--out", tmp_path / "p.html")
+    assert result.returncode == 0, result.stderr
+    assert "patient-\\udce9.h5" in (tmp_path / "p.html").read_text(encoding="utf-8")
+
+
 def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     out = tmp_path / "view.html"
     text = tmp_path / "notes.txt"
