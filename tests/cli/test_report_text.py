@@ -25,3 +25,12 @@ def test_html_and_markup_from_a_trial_are_escaped_in_report_md(tmp_path):
     assert "\\*em\\* # heading" in line  # one line: the '#' starts no heading
     assert "<script" not in markdown and "\n# heading" not in markdown
     assert "<script" not in (report / "index.html").read_text()
+
+
+def test_a_dollar_in_an_artifacts_text_is_drawn_not_parsed_as_mathtext(tmp_path):
+    """A campaign's controller named ``$\\foo{$`` failed the report in matplotlib's mathtext."""
+    from marsecli.report.figures import figure
+
+    with figure(tmp_path / "f.png") as axes:
+        axes[0, 0].set_title("$\\foo{$ on elbow-flexion")
+    assert (tmp_path / "f.png").stat().st_size > 0
