@@ -1,9 +1,9 @@
-"""Every socket marse opens is on the loopback interface: the sockets of ``marse replay
---as-lsl`` into ``marse live mirror``, ``marse view --serve`` and a sweep on the embedded Dask
-cluster, listed from /proc while each runs (every process of each command's tree), none bound
-or connected on another address; the embedded cluster runs no code for a client without the
-run's credentials and serves no page (nor reports distributed's Ctrl-C race); a malformed
-scheduler address is refused before any work. All traffic here is to 127.0.0.1."""
+"""Every socket marse opens is on the loopback interface: the sockets of ``marse replay --as-lsl``
+into ``marse live mirror``, ``marse view --serve``, and a sweep and a fault campaign on the
+embedded Dask cluster, listed from /proc while each runs (every process of each command's tree),
+none bound or connected on another address; the embedded cluster runs no code for a client
+without the run's credentials and serves no page (nor reports distributed's Ctrl-C race); a
+malformed scheduler address is refused before any work. All traffic here is to 127.0.0.1."""
 
 import http.client
 import os
@@ -169,10 +169,21 @@ def test_view_serve_listens_on_loopback_only(tmp_path):
     _assert_loopback(seen)
 
 
-def test_a_local_sweep_listens_on_loopback_only(tmp_path):
+@pytest.mark.parametrize(
+    "args",
+    [("sweep", *GRID, "--seeds", "0", "--out", "sweep.h5"),
+     ("faults", "spasm:2:0.1:0.1:40", "--controllers", "smc-erl", "--out", "campaign")],
+)  # fmt: skip
+def test_a_local_sweep_or_campaign_listens_on_loopback_only(tmp_path, args):
     pytest.importorskip("distributed")
-    args = ("sweep", *GRID, "--seeds", "0", "--duration", "0.5", "--workers", "1")
-    sweep = _popen(*args, "--scheduler", "local", "--out", tmp_path / "sweep.h5")
+    options = ("--duration", "0.5", "--workers", "1", "--scheduler", "local")
+    sweep = subprocess.Popen(
+        [sys.executable, "-m", "marsecli", *args, *options],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         seen = _watch([sweep])
     finally:
