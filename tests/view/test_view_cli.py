@@ -34,6 +34,18 @@ def _trial_without(name: str, path, source) -> None:
     write_artifact(path, Artifact("marse.trial/1", data, {k: "-" for k in data}))
 
 
+def test_a_trial_whose_name_is_not_utf8_is_viewed(trial, tmp_path):
+    """Its name (a byte a UTF-8 page cannot hold) is written as an escape, not a traceback."""
+    import os
+    import shutil
+
+    named = tmp_path / os.fsdecode(b"patient-\xe9.h5")
+    shutil.copyfile(trial, named)
+    result = marse("view", named, "--out", tmp_path / "p.html")
+    assert result.returncode == 0, result.stderr
+    assert "patient-\\udce9.h5" in (tmp_path / "p.html").read_text(encoding="utf-8")
+
+
 def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     out = tmp_path / "view.html"
     text = tmp_path / "notes.txt"
@@ -61,18 +73,18 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     assert not out.exists()
 
 
-def _status(url: str, host: str | None) -> int:
-    """The HTTP status of a GET of ``url`` (on loopback) with the ``Host`` header ``host``
-    (None: none sent)."""
+def _status(url: str, host: str | list[str] | None, target: str = "/") -> int:
+    """The HTTP status of a GET of ``target`` from ``url``'s server (on loopback) with the
+    ``Host`` header ``host`` (a list: one header each; None: none sent)."""
     import http.client
     from urllib.parse import urlsplit
 
     parts = urlsplit(url)
     connection = http.client.HTTPConnection(parts.hostname, parts.port, timeout=30)
     try:
-        connection.putrequest("GET", "/", skip_host=True)
-        if host is not None:
-            connection.putheader("Host", host)
+        connection.putrequest("GET", target, skip_host=True)
+        for name in [host] if isinstance(host, str) else host or []:
+            connection.putheader("Host", name)
         connection.endheaders()
         return connection.getresponse().status
     finally:
@@ -99,6 +111,9 @@ def test_serve_answers_only_this_machine_on_loopback_until_ctrl_c(trial, page):
         for host in ("attacker.example", f"attacker.example:{port}", "127.0.0.1", "localhost:1",
                      f"127.0.0.1:{port}.attacker.example", None):  # fmt: skip
             assert _status(url, host) == 403, host
+        mine = f"127.0.0.1:{port}"
+        assert _status(url, [mine, "attacker.example"]) == 403  # two Host headers
+        assert _status(url, mine, "http://attacker.example/") == 403  # a proxy's request
         server.send_signal(signal.SIGINT)
         out, err = server.communicate(timeout=60)
     finally:
