@@ -300,3 +300,24 @@ def test_ctrl_c_while_another_run_holds_the_commit_lock_stops_in_one_line(tmp_pa
     assert run.returncode == 130 and len(err.strip().splitlines()) == 1, err
     assert out.read_bytes() == b"the old output"
     assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
+def test_a_signal_ignored_when_marse_started_stays_ignored(tmp_path):
+    """A background job of a script starts with SIGINT ignored: a Ctrl-C meant for the terminal
+    must not stop it, even in its commit."""
+    out = tmp_path / "t.h5"
+    process = subprocess.Popen(
+        [*MARSE, *TRIAL, "--out", out],
+        env={**os.environ, VARIABLE: "commit"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
+    _, status = os.waitpid(process.pid, os.WUNTRACED)
+    assert os.WIFSTOPPED(status)
+    process.send_signal(signal.SIGINT)
+    process.send_signal(signal.SIGCONT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 0, err
+    read_artifact(out, "marse.trial/1")

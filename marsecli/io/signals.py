@@ -60,6 +60,7 @@ def install_signal_handlers() -> None:
     """Turn SIGTERM into :class:`Stopped` and SIGINT into KeyboardInterrupt, remembering either
     so that a write in progress is never committed after it (a library that swallows the
     exception cannot make it commit); and make a file-size limit an error instead of a crash.
+    A signal the process was started ignoring (a background job's SIGINT) stays ignored.
 
     A signal that lands in a finaliser or a weakref callback raises where Python cannot
     propagate it and would print it with a traceback: that one is kept quiet, since it is
@@ -75,6 +76,7 @@ def install_signal_handlers() -> None:
             sys.__unraisablehook__(info)
 
     for signum in _SIGNALS:
-        signal.signal(signum, stop)
+        if signal.getsignal(signum) != signal.SIG_IGN:  # ignored by whoever started marse: kept
+            signal.signal(signum, stop)
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     sys.unraisablehook = unraisable
