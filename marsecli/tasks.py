@@ -103,7 +103,7 @@ def local_cluster(workers: int):
             security=security,
             dashboard_address=None,
             scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-            silence_logs=logging.ERROR,  # its own warnings are not the command's output
+            silence_logs=logging.CRITICAL,  # its own logs are not the command's output
         )
     return cluster, security
 
