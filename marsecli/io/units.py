@@ -60,7 +60,7 @@ def shown_of(error: OSError, renames: list[Rename]) -> Path:
 
 
 #: Longest output name (in bytes) kept whole in its temporaries' names: the temporary's suffix
-#: (``.marse-PID-XXXXXXXX.part``) must still fit in the file system's 255 bytes.
+#: (``.marse-<pid>-<8 hex digits>.part``) must still fit in the file system's 255 bytes.
 _WHOLE_NAME = 200
 
 
