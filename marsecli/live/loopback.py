@@ -29,7 +29,6 @@ _RTLD_DI_LINKMAP = 2
 _DT = {"pltrelsz": 2, "strtab": 5, "symtab": 6, "rela": 7, "relasz": 8, "pltrel": 20, "jmprel": 23}
 #: The functions of libc that liblsl is made to call through marse (:func:`_make_hooks`).
 _HOOKED = ("bind", "connect", "sendto")
-_DT_RELA = 7
 _PLT = ("pltrelsz", "strtab", "symtab", "jmprel")  # the entries marse needs
 _RELA = 24  # bytes of an Elf64_Rela
 _SYM = 24  # bytes of an Elf64_Sym
@@ -174,7 +173,7 @@ def _imports(library: ctypes.CDLL) -> dict[str, list[int]]:
     while (tag := ctypes.c_int64.from_address(dynamic).value) != 0:
         tags[tag] = ctypes.c_uint64.from_address(dynamic + 8).value
         dynamic += 16
-    if tags.get(_DT["pltrel"]) != _DT_RELA or not all(tags.get(_DT[k]) for k in _PLT):
+    if tags.get(_DT["pltrel"]) != _DT["rela"] or not all(tags.get(_DT[k]) for k in _PLT):
         raise _refuse("liblsl's import table is not of the kind marse reads")
 
     def address(tag: int) -> int:  # glibc relocates these entries in place on most machines
@@ -226,7 +225,5 @@ def hold_to_loopback(library: ctypes.CDLL) -> None:
         for slot in places:
             if mprotect(slot - slot % page, page, _PROTECT_RW) != 0:
                 raise _refuse("liblsl's import table cannot be written")
-            ctypes.c_void_p.from_address(slot).value = ctypes.cast(
-                hooks[name], ctypes.c_void_p
-            ).value
+            ctypes.c_void_p.from_address(slot).value = _address_of(hooks[name])
     _held.extend(hooks.values())
