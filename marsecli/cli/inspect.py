@@ -17,6 +17,7 @@ from marsecli.cli.kinect import (
 )
 from marsecli.cli.remedies import error_message
 from marsecli.errors import InputError, MarseError
+from marsecli.ingest.describe import REFUSES
 from marsecli.io.jsontext import dumps
 from marsecli.io.paths import exists, is_file
 from marsecli.robot.arm import Arm, load_arm
@@ -59,8 +60,8 @@ def inspect(
         if d.command:
             entry["command"] = shlex.join([*shlex.split(d.command), *extra])
         else:
-            refusal = next(w for w in d.warnings if w.startswith(_REFUSES))
-            entry.update(refused=True, error=refusal.removeprefix(_REFUSES))
+            refusal = next(w for w in d.warnings if w.startswith(REFUSES))
+            entry.update(refused=True, error=refusal.removeprefix(REFUSES))
         entries.append(entry)
     if as_json:
         typer.echo(dumps(entries, indent=2))
@@ -77,7 +78,7 @@ def inspect(
         for line in _outline(d["ingest"], 2):
             typer.echo(line)
         for warning in d["warnings"]:
-            if d["command"] or not warning.startswith(_REFUSES):  # else it is the error line
+            if d["command"] or not warning.startswith(REFUSES):  # else it is the error line
                 typer.echo(f"  warning: {warning}")
         if d["command"]:
             typer.echo(f"  run: {d['command']}")
@@ -87,10 +88,6 @@ def inspect(
         raise InputError(
             first["error"] if "family" not in first else f"ingest would refuse {first['error']}"
         )
-
-
-#: How a description says that ingest would refuse the recording.
-_REFUSES = "ingest would refuse: "
 
 
 def _describe(path: Path, model: Arm, options: "ReadOptions") -> "Description":

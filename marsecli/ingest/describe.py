@@ -7,7 +7,11 @@ paths it recognises; the description is plain data, so it prints as text or JSON
 
 from dataclasses import asdict, dataclass, field
 
-__all__ = ["Description"]
+__all__ = ["REFUSES", "Description"]
+
+#: How a description's warning says that ingest would refuse the recording (what follows is
+#: the refusal).
+REFUSES = "ingest would refuse: "
 
 
 @dataclass(frozen=True)

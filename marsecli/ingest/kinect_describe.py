@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.errors import InputError
-from marsecli.ingest.describe import Description
+from marsecli.ingest.describe import REFUSES, Description
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_diagnose import explain
 from marsecli.ingest.kinect_read import KinectFrames, ReadOptions, read_kinect, recognise
@@ -63,7 +63,7 @@ def describe_kinect(
         )
     else:
         causes = ", ".join(f"{k}: {v}" for k, v in kept.counts.items() if k != "kept")
-        warnings.append(f"ingest would refuse: {path}: no frame can be kept ({causes})")
+        warnings.append(f"{REFUSES}{path}: no frame can be kept ({causes})")
     return Description(
         path=str(path),
         family="kinect",

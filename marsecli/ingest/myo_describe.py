@@ -6,7 +6,7 @@ import shlex
 from pathlib import Path
 
 from marsecli.errors import InputError
-from marsecli.ingest.describe import Description
+from marsecli.ingest.describe import REFUSES, Description
 from marsecli.ingest.myo import (
     BANDS,
     EMG_RATE,
@@ -97,7 +97,7 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
         try:
             recordings = read_recordings(folder, session=key)
         except InputError as exc:
-            warnings.append(f"ingest would refuse: {exc}")
+            warnings.append(f"{REFUSES}{exc}")
             refused.add(key)
             continue
         for rec in recordings:
@@ -157,7 +157,7 @@ def describe_myo(path: Path, *, window: int = 40, step: int = 10) -> Description
         ingest["refused"] = True
         if not refused:
             why = warnings[0] if warnings else f"{folder}: no session with an EMG file"
-            warnings.append(f"ingest would refuse: {why}")
+            warnings.append(f"{REFUSES}{why}")
     return Description(
         path=str(path),
         family="myo",
