@@ -39,7 +39,7 @@ def describe_kinect(
     """Describe a Kinect file, or None when it is not one (no layout recognised:
     :func:`unrecognised` says why)."""
     options = options or ReadOptions()
-    if options.layout is None and unrecognised(path, options.arm) is not None:
+    if options.layout is None and _symptom(path, options.arm) is not None:
         return None
     warnings: list[str] = []
     for _ in range(len(_ASSUMED) + 1):
@@ -78,13 +78,20 @@ def describe_kinect(
 
 def unrecognised(path: Path, arm: str = "right") -> InputError | None:
     """Why ``path`` is not a Kinect file of a built-in layout, or None when it is one."""
+    why = _symptom(path, arm)
+    return None if why is None else explain(why, path, arm)
+
+
+def _symptom(path: Path, arm: str) -> InputError | None:
+    """The refusal reading ``path`` as a Kinect file of a built-in layout meets first (None:
+    it is one), before :func:`explain` looks at its text for the cause."""
     try:
         table = read_csv(Path(path))
         if not table.rows:
             return InputError(f"{table.where()}: no rows after the header")
         recognise(table, arm)
     except InputError as exc:
-        return explain(exc, path, arm)
+        return exc
     return None
 
 
