@@ -22,8 +22,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.io.outputs import atomic_path
+from marsecli.io.paths import make_folder
 
-__all__ = ["FORMULA_STARTS", "TextOut", "csv_cell", "one_line", "text_file", "write_text"]
+__all__ = [
+    "FORMULA_STARTS",
+    "TextOut",
+    "csv_cell",
+    "one_line",
+    "text_file",
+    "write_csv",
+    "write_text",
+]
 
 #: The first characters that make a spreadsheet read a cell as a formula.
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
@@ -82,6 +91,17 @@ def text_file(path: Path, newline: str = "\n") -> Iterator[TextOut]:
     (:func:`~marsecli.io.outputs.atomic_path`) or a file in a folder it is building."""
     with open(path, "w", newline="", encoding="utf-8", errors="backslashreplace") as stream:
         yield TextOut(stream, newline)
+
+
+def write_csv(path: Path, header: str, rows: NDArray, fmt, comment: str) -> None:
+    """A CSV of ``rows`` (numbers, by ``fmt``) under ``header`` and the ``# comment`` line, in a
+    folder of a recording being written (:func:`~marsecli.io.outputs.atomic_dir`; made if
+    missing)."""
+    make_folder(Path(path).parent)
+    with text_file(path) as out:
+        out.comment(comment)
+        out.cells(header.split(","))
+        out.numbers(rows, fmt)
 
 
 def write_text(path: Path, text: str) -> None:

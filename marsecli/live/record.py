@@ -17,8 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.errors import InputError
-from marsecli.io.paths import make_folder
-from marsecli.io.textout import text_file
+from marsecli.io.textout import text_file, write_csv
 from marsecli.live.lsl_input import Received
 
 __all__ = ["write_capture", "write_skeleton"]
@@ -47,7 +46,6 @@ def write_capture(
     for (band, kind), got in streams.items():
         _, values = got.arrays()
         us = np.rint(unix[(band, kind)] * 1e6).astype(np.int64)
-        sub = make_folder(Path(folder) / band)
         if kind == "EMG":
             name, header = (
                 f"emg-{stamp}.csv",
@@ -57,10 +55,7 @@ def write_capture(
         else:
             name, header = f"orientation-{stamp}.csv", "timestamp,x,y,z,w"
             rows, fmt = np.column_stack([us, values[:, order]]), ["%d"] + ["%.9g"] * 4
-        with text_file(sub / name) as out:
-            out.comment(_COMMENT)
-            out.cells(header.split(","))
-            out.numbers(rows, fmt)
+        write_csv(Path(folder) / band / name, header, rows, fmt, _COMMENT)
         written.append(f"{band}/{name}")
     return written
 

@@ -13,25 +13,14 @@ and seed (real files have none).
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
 from marsecli.io.paths import make_folder
-from marsecli.io.textout import text_file
+from marsecli.io.textout import text_file, write_csv
 from marsecli.synth.emg import EMG_RATE
 
-__all__ = ["LAYOUTS", "write_csv", "write_data_capture", "write_myo_python", "write_myo_raw"]
+__all__ = ["LAYOUTS", "write_data_capture", "write_myo_python", "write_myo_raw"]
 
 LAYOUTS = ("myo-data-capture", "myo-python", "myo-raw")
-
-
-def write_csv(path: Path, header: str, rows: NDArray, fmt, comment: str) -> None:
-    """A CSV of ``rows`` (numbers, by ``fmt``) under ``header`` and the ``# comment`` line, in
-    a folder of the session being written (made if missing)."""
-    make_folder(path.parent)
-    with text_file(path) as out:
-        out.comment(comment)
-        out.cells(header.split(","))
-        out.numbers(rows, fmt)
 
 
 def write_data_capture(sub: Path, stamp: int, b: dict, emg_us, imu_us, extra, comment):
