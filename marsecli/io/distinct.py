@@ -1,11 +1,11 @@
 """Inputs given more than once: the same file or folder named twice (by one path or by two, a
 link or a hard link), which would be read and counted twice, is refused naming both."""
 
-import os
 from collections.abc import Iterable
 from pathlib import Path
 
 from marsecli.errors import InputError
+from marsecli.io.targets import inode
 
 __all__ = ["distinct_inputs"]
 
@@ -16,12 +16,9 @@ def distinct_inputs(paths: Iterable[Path], what: str) -> None:
     seen: dict[object, Path] = {}
     for path in map(Path, paths):
         keys: list[object] = [path.resolve()]
-        try:
-            info = os.stat(path)
-        except OSError:  # a missing input is refused by its reader, naming it
-            info = None
-        if info is not None:
-            keys.append((info.st_dev, info.st_ino))
+        node = inode(path)  # None for a missing input, refused by its reader, naming it
+        if node is not None:
+            keys.append(node)
         for key in keys:
             if key in seen:
                 same = "" if str(seen[key]) == str(path) else f" (as {seen[key]})"
