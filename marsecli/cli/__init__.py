@@ -34,10 +34,8 @@ from marsecli.cli import live as _live  # noqa: F401
 
 # isort: on
 from marsecli.cli.app import app, run, signal_behind, stopped_line
-from marsecli.io.signals import Stopped, install_signal_handlers, last_signal
+from marsecli.io.signals import SIGNALS, Stopped, install_signal_handlers, last_signal
 from marsecli.testpoint import pause
-
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 __all__ = ["app", "main"]
 

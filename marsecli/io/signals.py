@@ -8,9 +8,16 @@ import signal
 import sys
 from collections.abc import Iterator
 
-__all__ = ["Stopped", "held_signals", "install_signal_handlers", "last_signal", "raise_if_stopped"]
+__all__ = [
+    "SIGNALS",
+    "Stopped",
+    "held_signals",
+    "install_signal_handlers",
+    "last_signal",
+    "raise_if_stopped",
+]
 
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _stop: list[int] = []  # every signal received, in order
 _held: list[int] = []  # one entry per held step in progress
 
@@ -44,7 +51,7 @@ def held_signals() -> Iterator[None]:
     """SIGINT and SIGTERM wait until the block is done, then stop the command: for steps that
     must not be cut in half. Marse's handlers only note a signal that comes in the block (it
     may reach any thread); for other handlers it is blocked in this thread."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
     start = len(_stop)
     _held.append(start)
     try:
@@ -75,7 +82,7 @@ def install_signal_handlers() -> None:
         if not (_stop and isinstance(info.exc_value, KeyboardInterrupt | Stopped)):
             sys.__unraisablehook__(info)
 
-    for signum in _SIGNALS:
+    for signum in SIGNALS:
         if signal.getsignal(signum) != signal.SIG_IGN:  # ignored by whoever started marse: kept
             signal.signal(signum, stop)
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
