@@ -193,11 +193,12 @@ def _attr(h5: h5py.File, name: str, path: Path) -> object:
         raise SchemaError(f"{path}: its '{name}' attribute cannot be read ({exc})") from None
 
 
-def _text_attr(h5: h5py.File, name: str, path: Path) -> str:
-    """A root attribute that holds text ("" when absent); refused when it holds anything else."""
+def _text_attr(h5: h5py.File, name: str, path: Path, absent: str | None = "") -> str | None:
+    """A root attribute that holds text (``absent`` when absent); refused when it holds anything
+    else."""
     raw = _attr(h5, name, path)
     if raw is None:
-        return ""
+        return absent
     if isinstance(raw, bytes | np.bytes_):
         try:
             return bytes(raw).decode()
@@ -211,9 +212,9 @@ def _text_attr(h5: h5py.File, name: str, path: Path) -> str:
 def _json_attr(h5: h5py.File, name: str, default: object, path: Path) -> object:
     """A JSON root attribute, refused in one line when it is not valid JSON of the right kind
     (bounded JSON: :func:`~marsecli.io.jsontext.loads`; NaN as ``json.dumps`` writes it)."""
-    if _attr(h5, name, path) is None:
+    text = _text_attr(h5, name, path, absent=None)
+    if text is None:
         return default
-    text = _text_attr(h5, name, path)
     try:
         value = loads(text, MAX_ATTRIBUTE_CHARS, allow_nan=True)
     except json.JSONDecodeError as exc:
