@@ -31,6 +31,7 @@ from marsecli.cli import evaluate as _evaluate  # noqa: F401
 from marsecli.cli import sweep as _sweep  # noqa: F401
 from marsecli.cli import report as _report  # noqa: F401
 from marsecli.cli import view as _view  # noqa: F401
+from marsecli.cli import plot as _plot  # noqa: F401
 from marsecli.cli import live as _live  # noqa: F401
 
 # isort: on

@@ -118,19 +118,23 @@ def write_artifact(path: Path, artifact: Artifact) -> None:
             dset.attrs["units"] = artifact.units[name]
 
 
-def read_artifact(path: Path, schema: str) -> Artifact:
-    """Read an artifact, refusing one whose schema kind or version differs from ``schema``, one
-    whose attributes are not text (or JSON of the right kind), and one holding a dataset that
-    is not numbers."""
+def read_artifact(path: Path, schema: str | Sequence[str]) -> Artifact:
+    """Read an artifact, refusing one whose schema kind or version differs from ``schema`` (or
+    from each of several), one whose attributes are not text (or JSON of the right kind), and
+    one holding a dataset that is not numbers."""
     path = Path(path)
-    kind, version = _parse_schema(schema)
+    wanted = [schema] if isinstance(schema, str) else list(schema)
     with open_hdf5(path) as h5:
         found = _text_attr(h5, "schema", path)
         if not found:
             raise SchemaError(f"{path}: not a marse artifact (no 'schema' attribute)")
         found_kind, found_version = _parse_schema(found)
-        if found_kind != kind:
-            raise SchemaError(f"{path}: holds '{found}', but '{schema}' is needed here")
+        kinds = {_parse_schema(s)[0]: s for s in wanted}
+        if found_kind not in kinds:
+            needed = " or ".join(f"'{s}'" for s in wanted)
+            raise SchemaError(f"{path}: holds '{found}', but {needed} is needed here")
+        schema = kinds[found_kind]
+        kind, version = _parse_schema(schema)
         if found_version != version:
             raise SchemaError(
                 f"{path}: schema version {found_version} of '{kind}', but this marse reads "

@@ -34,6 +34,7 @@ __all__ = [
     "TRIAL",
     "TUBE",
     "Contract",
+    "read_either",
 ]
 
 
@@ -68,12 +69,7 @@ class Contract:
     def read(self, path: Path) -> Artifact:
         """Read the artifact at ``path``, refusing one of another kind or version, or one whose
         attributes are not of their kinds."""
-        artifact = read_artifact(path, self.schema)
-        try:
-            _check_kinds(artifact.attrs, self.attributes)
-        except InputError as exc:
-            raise SchemaError(f"{path}: its attribute {exc}") from None
-        return artifact
+        return read_either(path, self)
 
     def artifact(
         self,
@@ -190,3 +186,15 @@ CONTRACTS: tuple[Contract, ...] = (
     SWEEP,
     SWEEP_JOURNAL,
 )
+
+
+def read_either(path: Path, *contracts: Contract) -> Artifact:
+    """Read the artifact at ``path`` if it is of one of ``contracts`` (kind and version),
+    refusing any other, or one whose attributes are not of its contract's kinds."""
+    artifact = read_artifact(path, [c.schema for c in contracts])
+    contract = next(c for c in contracts if c.schema == artifact.schema)
+    try:
+        _check_kinds(artifact.attrs, contract.attributes)
+    except InputError as exc:
+        raise SchemaError(f"{path}: its attribute {exc}") from None
+    return artifact

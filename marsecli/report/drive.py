@@ -15,6 +15,7 @@ from marsecli.io.results import Evaluation, RmsColumn, T44Entry
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
+from marsecli.sim.metrics import HF_CUTOFF_HZ, high_frequency_share, torque_spectrum
 
 __all__ = ["TARGETS", "drive_figures", "drive_section", "torque_span"]
 
@@ -190,8 +191,6 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
     """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
     one trial (``results``: per discretisation, the trials' metrics by file), implicit and
     explicit overlaid, the 50 Hz line marked."""
-    from scipy.signal import welch  # here: a second of start-up
-
     shown: dict = {}
     chosen: dict = {}  # per chapter-3 controller the (motion, wearer) shown, the same for both
     for kind, trials in results.items():
@@ -220,13 +219,14 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
     with figure(path, rows, cols, size=(4.2 * cols, 3.2 * rows)) as axes:
         for ax, (label, kinds) in zip(axes.flat, shown.items(), strict=False):
             for kind, trial in kinds.items():
-                tau = TRIAL.read(trial).data["tau_cmd"]
-                freq, power = welch(tau - tau.mean(0), fs=1000.0, axis=0, nperseg=1024)
-                total = power.sum(1)
-                share = total[freq > 50].sum() / max(total.sum(), 1e-300)
+                data = TRIAL.read(trial).data
+                tau, dt = data["tau_cmd"], float(data["t"][1] - data["t"][0])
+                freq, power = torque_spectrum(tau, dt)
+                _, share = high_frequency_share(tau, dt)
                 style = "-" if kind == "implicit" else "--"
-                ax.semilogy(freq, total, style, lw=1, label=f"{kind}: {100 * share:.1f} % > 50 Hz")
-            ax.axvline(50.0, color="k", lw=0.6, ls=":")
+                ax.semilogy(freq, power.sum(1), style, lw=1,
+                            label=f"{kind}: {100 * share:.1f} % > {HF_CUTOFF_HZ:g} Hz")  # fmt: skip
+            ax.axvline(HF_CUTOFF_HZ, color="k", lw=0.6, ls=":")
             ax.set_title(label, fontsize=9)
             ax.set_xlabel("frequency (Hz)")
             ax.set_ylabel("torque PSD, sum of joints (N² m²/Hz)")

@@ -35,6 +35,7 @@ from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import wrist_position
 
 __all__ = [
+    "HF_CUTOFF_HZ",
     "beyond_limits",
     "checked_series",
     "funnel_metrics",
@@ -44,6 +45,7 @@ __all__ = [
     "stop_metrics",
     "torque_metrics",
     "torque_slew",
+    "torque_spectrum",
     "trial_metrics",
 ]
 
@@ -127,7 +129,23 @@ def trial_metrics(
     return out
 
 
-def high_frequency_share(tau: NDArray, dt: float, cutoff: float = 50.0) -> tuple[NDArray, float]:
+#: Where a drive's "high frequency" starts, Hz: the band the torque metrics and figures count.
+HF_CUTOFF_HZ = 50.0
+
+
+def torque_spectrum(tau: NDArray, dt: float) -> tuple[NDArray, NDArray]:
+    """The one-sided Welch periodogram of each column of ``tau`` (T, n) less its mean: Hann
+    windows of min(1024, T) samples, half overlapping, sample period ``dt`` s. Returns the
+    frequencies (F,), Hz, and the power (F, n), (unit of ``tau``)²/Hz."""
+    from scipy.signal import welch  # here: a second of start-up
+
+    tau = _series(tau, "tau")
+    return welch(tau - tau.mean(0), fs=1.0 / dt, axis=0, nperseg=min(1024, len(tau)))
+
+
+def high_frequency_share(
+    tau: NDArray, dt: float, cutoff: float = HF_CUTOFF_HZ
+) -> tuple[NDArray, float]:
     """The share of each column's power above ``cutoff`` (Hz), and of all columns together.
 
     With P_j(f) the one-sided Welch periodogram of column j of ``tau`` (T, n) less its mean
@@ -143,10 +161,7 @@ def high_frequency_share(tau: NDArray, dt: float, cutoff: float = 50.0) -> tuple
     total : float
         Over all columns, in [0, 1].
     """
-    from scipy.signal import welch  # here: a second of start-up
-
-    tau = _series(tau, "tau")
-    freq, power = welch(tau - tau.mean(0), fs=1.0 / dt, axis=0, nperseg=min(1024, len(tau)))
+    freq, power = torque_spectrum(tau, dt)
     high, every = power[freq > cutoff].sum(0), power.sum(0)
     share = np.divide(high, every, out=np.zeros_like(high), where=every > 0)
     total = float(high.sum() / every.sum()) if every.sum() > 0 else 0.0

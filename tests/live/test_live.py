@@ -14,6 +14,7 @@ from marsecli.ingest.myo import read_session, segment_windows
 from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
+from tests.cli.test_plot_cli import assert_figures
 from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process
 
 # The live loop holds a core at real-time priority while it runs: on the same worker as the
@@ -136,6 +137,7 @@ def _compare(files, tmp_path, seconds: float) -> dict:
     error = np.abs(q_ref - reference).max()
     assert error < BOUND, error
     assert not live.data["held"].any() and live.attrs["protective_stop_s"] is None
+    assert_figures(log, tmp_path)  # marse plot draws the live log as it draws a trial
     # The recording re-ingests to the windows of the session it was replayed from.
     again = read_session(record, need=("upperarm", "forearm"))
     source = read_session(files["mirror"], need=("upperarm", "forearm"))

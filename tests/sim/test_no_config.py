@@ -3,6 +3,7 @@
 elbow flexion with subject-1 meets the drive targets the report checks (``TARGETS``), on the
 metrics ``evaluate`` reads (``simulated_metrics`` is them, tests/sim/test_sweep_metrics.py)."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -80,3 +81,15 @@ def test_the_controller_knows_the_plant_it_runs_on_unless_told(arm):
     trial = build_trial(arm, ControllerSpec.parse("smc"), reference, TrialSettings(plant))
     assert trial.settings.control.reading_delay == 2  # what the trial's file records
     assert trial.controller.observer.settings.delay == 2
+
+
+@pytest.mark.parametrize("controller", ("mpc-ism", "fxt-sta-ppc"))
+def test_the_supervisor_leaves_a_fault_free_trial_nearly_alone(arm, models, controller):
+    """Supervised (the sweep's default), the whole elbow flexion with subject 1: the drive
+    targets hold and the velocity barrier, above the reference's own speed bound, cuts in at
+    few steps (at the reference's bound it cut fxt-sta-ppc's command at 144 steps, chattering)."""
+    request = replace(_request(controller, models, None), supervised=True)
+    _assert_meets_targets(arm, request)
+    metrics = simulated_metrics(arm, request)
+    assert metrics["protective_stop_s"] is None
+    assert metrics["supervisor_events"] < 50, metrics["supervisor_events"]
