@@ -1,5 +1,5 @@
-"""The view's files: a trial artifact in (``contracts.TRIAL``, as ``marse simulate`` writes it),
-one HTML page out, written atomically (:mod:`marsecli.io.outputs`, docs/files.md)."""
+"""The view's files: a trial or a live session's log in (:mod:`marsecli.io.runs`), one HTML
+page out, written atomically (:mod:`marsecli.io.outputs`, docs/files.md)."""
 
 from pathlib import Path
 
@@ -8,7 +8,7 @@ import numpy as np
 from marsecli.errors import InputError, MarseError
 from marsecli.human.anthropometry import Subject, subject_by_name
 from marsecli.io.artifacts import require
-from marsecli.io.contracts import TRIAL
+from marsecli.io.runs import read_run
 from marsecli.io.textout import write_text
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.sim.metrics import checked_series
@@ -23,7 +23,8 @@ def read_motion(path: Path) -> TrialMotion:
     """The motion of the trial in ``path``; a file that is not a trial, or whose time and
     joint datasets are missing, malformed or not finite, is refused in one line."""
     path = Path(path)
-    artifact = TRIAL.read(path)
+    run = read_run(path, ("t",))  # the joints are checked below, in their shape
+    artifact = run.artifact
     try:
         t = require(artifact, "t")
         q, q_ref = require(artifact, "q", (N_JOINTS,)), require(artifact, "q_ref", (N_JOINTS,))
@@ -31,7 +32,7 @@ def read_motion(path: Path) -> TrialMotion:
         raise InputError(f"{path}: {exc}; not a complete trial") from None
     checked_series({"t": t, "q": q, "q_ref": q_ref}, path, min_steps=2)
     n = len(t)
-    mode = artifact.data.get("signals/supervisor_mode")
+    mode = run.series.get("supervisor_mode")
     mode = np.zeros(n) if mode is None else np.asarray(mode, float).reshape(n, -1).max(1)
     attrs = artifact.attrs
     subject = attrs.get("subject")
@@ -41,10 +42,11 @@ def read_motion(path: Path) -> TrialMotion:
         q=q,
         q_ref=q_ref,
         mode=mode,
-        event_t=np.asarray(artifact.data.get("events/t", np.zeros(0)), float),
+        event_t=np.asarray([when for when, _ in run.events], float),
         subject=None if subject in (None, "none") else str(subject),
         seed=int(attrs.get("seed", 0)),
-        title=f"{path.name}: {controller} on {trajectory} (simulated)",
+        title=f"{path.name}: {controller} on {trajectory} "
+        + ("(a live session)" if run.live else "(simulated)"),
     )
 
 

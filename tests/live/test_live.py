@@ -138,6 +138,9 @@ def _compare(files, tmp_path, seconds: float) -> dict:
     assert error < BOUND, error
     assert not live.data["held"].any() and live.attrs["protective_stop_s"] is None
     assert_figures(log, tmp_path)  # marse plot draws the live log as it draws a trial
+    shown = marse("view", log, "--out", tmp_path / "live.html")
+    assert shown.returncode == 0, shown.stderr
+    assert "(a live session)" in (tmp_path / "live.html").read_text()
     # The recording re-ingests to the windows of the session it was replayed from.
     again = read_session(record, need=("upperarm", "forearm"))
     source = read_session(files["mirror"], need=("upperarm", "forearm"))

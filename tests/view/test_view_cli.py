@@ -53,7 +53,7 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     cases = {
         tmp_path / "missing.h5": "no such file",
         text: "not a readable HDF5 file",
-        tmp_path / "other.h5": "'marse.trial/1' is needed here",
+        tmp_path / "other.h5": "'marse.trial/1' or 'marse.live/1' is needed here",
         tmp_path / "no_q.h5": "no dataset 'q'",
         tmp_path / "nan.h5": "NaN or infinite",
     }

@@ -1,0 +1,52 @@
+"""A run read alike whether it was simulated or live: a trial (``contracts.TRIAL``) or a live
+session's log (``contracts.LIVE``), with its series under one set of names and its safety
+supervisor's events as (time, name), for the commands that show one run (plot, view)."""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact
+from marsecli.io.contracts import LIVE, TRIAL, read_either
+
+__all__ = ["NEEDED", "Run", "read_run"]
+
+#: What every run holds: time, joints, their reference and the commanded torque.
+NEEDED = ("t", "q", "q_ref", "tau_cmd")
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run as read: its ``artifact``, its ``series`` (a trial's ``signals/`` without the
+    prefix, so that ``supervisor_mode`` is found in both kinds), its supervisor's ``events``
+    (time s, name) and whether it was ``live``."""
+
+    artifact: Artifact
+    series: dict[str, NDArray]
+    events: list[tuple[float, str]]
+    live: bool
+
+
+def read_run(path: Path, needed: tuple[str, ...] = NEEDED) -> Run:
+    """The trial or live log at ``path``; any other file, or a run without the datasets
+    ``needed`` or whose events do not match their names, is refused in one line."""
+    path = Path(path)
+    artifact = read_either(path, TRIAL, LIVE)
+    series = {k.removeprefix("signals/"): v for k, v in artifact.data.items()}
+    missing = [name for name in needed if name not in series]
+    if missing:
+        raise InputError(f"{path}: no dataset {missing[0]!r}; not a complete trial or live log")
+    live = artifact.schema == LIVE.schema
+    if live:  # the loop's log keeps its events as [t, name, joint, value]
+        events = [(float(e[0]), str(e[1])) for e in artifact.attrs.get("event_log", [])]
+    else:
+        names = list(artifact.attrs.get("events", []))
+        when = np.asarray(series.get("events/t", np.zeros(0)), float).ravel()
+        codes = np.asarray(series.get("events/code", np.zeros(0, int))).ravel()
+        if len(when) != len(codes) or not np.isin(codes, np.arange(len(names))).all():
+            raise InputError(f"{path}: its events do not match their list of names")
+        events = [(float(t), names[int(c)]) for t, c in zip(when, codes, strict=True)]
+    return Run(artifact, series, events, live)
