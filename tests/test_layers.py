@@ -18,7 +18,6 @@ LAYERS: dict[str, int] = {
     "marsecli.errors": 0,
     "marsecli.compiled_cache": 0,
     "marsecli.angles": 0,
-    "marsecli.progress": 0,
     "marsecli.settings": 0,
     "marsecli.io": 0,
     "marsecli.testpoint": 0,
