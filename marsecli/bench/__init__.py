@@ -13,7 +13,8 @@ Figures so far (chapter 3):
 * GP training (100 initial models → 4 elite × 500 iterations) vs scikit-learn's ``fit`` with 4
   L-BFGS starts on the same 20 points — target ≤ 5 s;
 * Jacobian (3.39) and discomfort (3.46) online queries vs the GP single query — target: the GP
-  ≥ 20× faster than both;
+  ≥ 20× faster than both; these three are timed warm by :func:`marsecli.swivel.timing.query_time`,
+  the measurement ``marse eval-hik`` reports as T3.3;
 * each of those two baselines per query (compiled, T3.3's iterations and tolerances) vs the
   thesis's 0.81 and 1.44 ms (T3.3, fixed figures) — target: at or below them, so that T3.3
   compares methods, not interpreters.
@@ -48,6 +49,7 @@ from marsecli.swivel.discomfort import DiscomfortIK
 from marsecli.swivel.discomfort_tuning import tune_discomfort
 from marsecli.swivel.gp import SwivelGP, train_swivel_gp
 from marsecli.swivel.jacobian import JacobianIK
+from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = ["run_bench", "sklearn_twin"]
 
@@ -134,16 +136,10 @@ def run_bench(
         elite=1,
         iterations=20,
     )
-    steps = 50 if quick else 200
-    rows = h[:steps]
-
-    def sequence(make):
-        solver = make()
-        return lambda: [solver(target) for target in rows]
-
-    jac = best_time(sequence(lambda: JacobianIK(arm).swivel), repeats) / steps
-    dis = best_time(sequence(lambda: DiscomfortIK(arm, weights).swivel), repeats) / steps
-    gp_seq = best_time(sequence(lambda: model.predict_one), repeats) / steps
+    rows = h[: 50 if quick else QUERY_ROWS]
+    jac = query_time(lambda: JacobianIK(arm).swivel, rows, passes=repeats).per_query_s
+    dis = query_time(lambda: DiscomfortIK(arm, weights).swivel, rows, passes=repeats).per_query_s
+    gp_seq = query_time(lambda: model.predict_one, rows, passes=repeats).per_query_s
     slower = min(jac, dis) / gp_seq
     results["online_ik_vs_gp"] = row(
         gp_seq,

@@ -267,7 +267,8 @@ class ProjectedRms:
 
 @dataclass(frozen=True)
 class HikResult:
-    """``marse eval-hik``: T3.2 (training, ours and the thesis's), T3.3 (ms per query), T3.6
+    """``marse eval-hik``: T3.2 (training, ours and the thesis's), T3.3 (ms per warm query and
+    how it was timed), T3.6
     per motion without and with projection, the rankings, and the frame-by-frame series the
     report plots (measured swivel angle, each estimate, the feasible band)."""
 
@@ -281,6 +282,7 @@ class HikResult:
     samples: int
     series: Mapping[str, Mapping[str, list]]
     bands: Mapping[str, Mapping[str, list]]
+    query_method: str | None = None  # how T3.3 was timed; None in results written before
 
     @classmethod
     def from_json(cls, value: Any) -> Self:
@@ -299,6 +301,7 @@ class HikResult:
             field(value, "samples", int),
             value.get("swivel_series_rad", {}),
             value.get("feasible_band_rad", {}),
+            field(value, "T3.3_method", str) if "T3.3_method" in value else None,
         )
 
 

@@ -73,11 +73,12 @@ def training_table(hik: HikResult) -> Table:
 
 
 def query_time_table(hik: HikResult) -> Table:
-    """T3.3: time per online query of each method, ours / thesis."""
+    """T3.3: time per online query of each method, ours / thesis, and how ours was timed."""
+    how = hik.query_method or "how it was timed is not recorded (a result written before)"
     return Table(
         ["method", "per query (ms), ours / thesis"],
         [[m, f"{ours:.4f} / {theirs}"] for m, (ours, theirs) in hik.per_query_ms.items()],
-        "T3.3: time per online query (ours in Python on this machine)",
+        f"T3.3: time per online query (ours in Python on this machine; {how})",
     )
 
 

@@ -1,6 +1,7 @@
 """Stages of ``marse train-gp``, ``marse tune-discomfort`` and ``marse eval-hik``."""
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -16,13 +17,14 @@ from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.settings import number
 from marsecli.swivel import thesis
-from marsecli.swivel.discomfort import DiscomfortIK
+from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.discomfort_tuning import tune_discomfort
-from marsecli.swivel.gp import train_swivel_gp
+from marsecli.swivel.gp import SwivelGP, train_swivel_gp
 from marsecli.swivel.jacobian import JacobianIK
 from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, save_gp
+from marsecli.swivel.timing import QUERY_ROWS, query_time
 
-__all__ = ["evaluate_hik", "train_gp", "tune_discomfort_weights"]
+__all__ = ["estimates", "estimators", "evaluate_hik", "train_gp", "tune_discomfort_weights"]
 
 
 def _motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
@@ -141,7 +143,8 @@ def tune_discomfort_weights(
 def evaluate_hik(
     motions: list[Path], gp: Path, discomfort: Path, arm: Arm, limits: str | None = "workspace"
 ) -> dict:
-    """T3.6 (RMS swivel error per motion and method) and T3.3 (time per online query), with
+    """T3.6 (RMS swivel error per motion and method) and T3.3 (time per warm online query,
+    :func:`~marsecli.swivel.timing.query_time`, as ``marse bench``), with
     the measured swivel angle and every method's estimate, frame by frame — and the same with
     each estimate projected onto its target's feasible swivel set (issue 18): the share of
     targets projected per method, the RMS before and after, the ranking with projection, and
@@ -156,12 +159,8 @@ def evaluate_hik(
     model, gp_attrs = load_gp(gp)
     weights, dis_attrs = load_discomfort(discomfort)
     box = arm.limits(limits)
-    methods = {
-        "jacobian": lambda: JacobianIK(arm).swivel,
-        "discomfort": lambda: DiscomfortIK(arm, weights).swivel,
-        "gp": lambda: model.predict_one,
-    }
-    results, times, counts, synthetic = {}, {name: 0.0 for name in methods}, 0, True
+    methods = estimators(arm, model, weights)
+    results, counts, synthetic, queried = {}, 0, True, []
     series: dict[str, dict[str, list[float]]] = {}
     projected_rms: dict[str, dict] = {}
     bands: dict[str, dict] = {}
@@ -184,11 +183,9 @@ def evaluate_hik(
             if live.any()
             else 0.0,
         }
+        queried.append(h)
         for method, make in methods.items():
-            estimator = make()
-            start = time.perf_counter()
-            estimate = np.array([estimator(row) for row in h])
-            times[method] += time.perf_counter() - start
+            estimate = estimates(make, h)
             results[name][method] = wrapped_rms(estimate, psi)
             series[name][method] = estimate.tolist()
             projection = project_path(sets, estimate)
@@ -216,11 +213,14 @@ def evaluate_hik(
         if name in thesis.T3_6:
             results[name]["thesis"] = thesis.T3_6[name]
         counts += len(h)
-    per_query_ms = {m: 1000.0 * t / counts for m, t in times.items()}
+    rows = np.concatenate(queried)[:QUERY_ROWS]
+    timed = {m: query_time(make, rows) for m, make in methods.items()}
+    per_query_ms = {m: 1000.0 * t.per_query_s for m, t in timed.items()}
     return {
         "T3.6_rms_rad": results,
         "T3.6_projected": projected_rms,
         "T3.3_per_query_ms": {"ours": per_query_ms, "thesis": thesis.T3_3_MS},
+        "T3.3_method": f"{timed['gp'].method}; {len(rows)} targets of the test motions",
         "T3.2_training": {
             "ours": {
                 "gp": {k: gp_attrs.get(k) for k in ("training_s", "validation_rms", "test_rms")},
@@ -235,6 +235,24 @@ def evaluate_hik(
         "swivel_series_rad": series,  # measured ψ and each method's estimate, frame by frame
         "feasible_band_rad": bands,  # arcs (lower, upper) of the feasible ψ of every frame
     }
+
+
+Estimator = Callable[[], Callable[[NDArray], float]]
+
+
+def estimators(arm: Arm, model: SwivelGP, weights: DiscomfortWeights) -> dict[str, Estimator]:
+    """The three methods of T3.6, each a maker of a fresh online estimator (target -> psi)."""
+    return {
+        "jacobian": lambda: JacobianIK(arm).swivel,
+        "discomfort": lambda: DiscomfortIK(arm, weights).swivel,
+        "gp": lambda: model.predict_one,
+    }
+
+
+def estimates(make: Estimator, h: NDArray) -> NDArray:
+    """The swivel angle a fresh estimator gives each target of ``h`` (n, 6), in sequence."""
+    estimator = make()
+    return np.array([estimator(row) for row in h])
 
 
 def _arm_joints(box: JointLimits) -> JointLimits:

@@ -46,6 +46,8 @@ def test_eval_hik_prints_ours_beside_the_thesis(trained, tmp_path):
     assert "synthetic" in result.stdout
     saved = json.loads(out.read_text())
     assert saved["T3.6_rms_rad"]["pick-and-place"]["thesis"]["jacobian"] == 0.5082
+    assert "warm-up" in saved["T3.3_method"] and "median" in saved["T3.3_method"]
+    assert "T3.3: time per online query" in result.stdout and "warm queries" in result.stdout
 
 
 @pytest.mark.parametrize("source", ["gp", "discomfort", "jacobian"])
