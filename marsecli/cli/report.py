@@ -27,6 +27,7 @@ def report(
         "reports/thesis"
     ),
     hik: Annotated[Path | None, _result_option("hik")] = None,
+    swivel_loso: Annotated[Path | None, _result_option("swivel_loso")] = None,
     ch3: Annotated[Path | None, _result_option("ch3")] = None,
     ch3_explicit: Annotated[Path | None, _result_option("ch3_explicit")] = None,
     ch3_offset: Annotated[Path | None, _result_option("ch3_offset")] = None,
@@ -50,6 +51,7 @@ def report(
         load_arm(robot),
         out,
         hik=hik,
+        swivel_loso=swivel_loso,
         ch3=ch3,
         ch3_explicit=ch3_explicit,
         ch3_offset=ch3_offset,

@@ -1,5 +1,6 @@
-"""``marse train-gp``, ``marse tune-discomfort`` and ``marse eval-hik``: the swivel-angle models
-of chapter 3 (:mod:`marsecli.stages.swivel`)."""
+"""``marse train-gp``, ``marse tune-discomfort``, ``marse eval-hik`` and ``marse eval-swivel``:
+the swivel-angle models of chapter 3 (:mod:`marsecli.stages.swivel`,
+:mod:`marsecli.stages.swivel_loso`)."""
 
 from pathlib import Path
 from typing import Annotated
@@ -123,3 +124,54 @@ def eval_hik(
             "ranking GP < discomfort < Jacobian with projection on every motion: "
             f"{hik.ranking_holds_projected}"
         )
+
+
+@app.command("eval-swivel")
+@handles_errors
+def eval_swivel(
+    sets: Annotated[
+        list[Path],
+        typer.Argument(help=f"Ingested Kinect sets ({KINECT.schema}), one per subject (its stem)."),
+    ],
+    out: ResultOption = None,
+    dataset: Annotated[
+        str | None, typer.Option(help="Name of the data set(s), said in the table and report.")
+    ] = None,
+    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
+    discomfort_points: Annotated[
+        int, typer.Option(help="Training targets of the discomfort weights (T3.2: 300).")
+    ] = 300,
+    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
+    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    iterations: Annotated[int, typer.Option(help="Iterations per elite model.")] = 500,
+    seed: SeedOption = 0,
+    robot: RobotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """T3.6 leave-one-subject-out: for each subject, the GP and the discomfort weights trained
+    on the other subjects, the three methods scored on the held-out one; per subject, overall."""
+    claim_outputs([out], inputs=[*sets, robot])
+    from marsecli.report.swivel_real import LosoResult, loso_table
+    from marsecli.stages.swivel_loso import evaluate_loso
+
+    result = evaluate_loso(
+        sets,
+        load_arm(robot),
+        dataset=dataset,
+        seed=seed,
+        gp_points=points,
+        discomfort_points=discomfort_points,
+        initial=initial,
+        elite=elite,
+        iterations=iterations,
+    )
+    if out is not None:
+        write_json(out, result)
+    if as_json:
+        typer.echo(dumps(result, indent=2))
+        return
+    loso = LosoResult.from_json(result)
+    echo_table(loso_table(loso))
+    typer.echo(
+        f"ranking GP < discomfort < Jacobian on every held-out subject: {loso.ranking_holds}"
+    )

@@ -5,6 +5,7 @@ __all__ = ["RESULTS"]
 #: The results a report can take, by option name, and what each is.
 RESULTS = {
     "hik": "T3.2, T3.3, T3.6 (marse eval-hik --out)",
+    "swivel_loso": "T3.6 leave-one-subject-out, real or synthetic (marse eval-swivel --out)",
     "ch3": "T3.8, T3.9 (marse evaluate --out of the chapter-3 trials)",
     "ch3_explicit": "T3.8, T3.9 re-run with the explicit switching terms (marse evaluate --out)",
     "ch3_offset": "the regulation trials from an offset (marse evaluate --out)",

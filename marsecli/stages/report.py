@@ -17,6 +17,7 @@ from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
+from marsecli.report.swivel_real import LosoResult, loso_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, view_link
 from marsecli.robot.arm import Arm
@@ -60,6 +61,7 @@ _KINDS = {
     "ch5": Evaluation.from_json,
     "emg": EmgResult.from_json,
     "faults": FaultCampaign.from_json,
+    "swivel_loso": LosoResult.from_json,
 }
 
 
@@ -109,6 +111,8 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
         parts = [sections.about(given)]
         if "hik" in typed:
             part("hik", sections.chapter3_ik, typed["hik"], folder)
+        if "swivel_loso" in typed:
+            part("swivel_loso", loso_section, typed["swivel_loso"], typed.get("hik"))
         if "ch3" in typed:
             offset = typed.get("ch3_offset")
             part("ch3", sections.chapter3_trials, typed["ch3"], offset, arm, folder)

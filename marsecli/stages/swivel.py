@@ -24,10 +24,17 @@ from marsecli.swivel.jacobian import JacobianIK
 from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, save_gp
 from marsecli.swivel.timing import QUERY_ROWS, query_time
 
-__all__ = ["estimates", "estimators", "evaluate_hik", "train_gp", "tune_discomfort_weights"]
+__all__ = [
+    "estimates",
+    "estimators",
+    "evaluate_hik",
+    "read_motion",
+    "train_gp",
+    "tune_discomfort_weights",
+]
 
 
-def _motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
+def read_motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
     """An ingested Kinect set with its inputs h (n, 6) and swivel angles psi (n,): at least one
     frame, finite values; refused in one line otherwise."""
     artifact = KINECT.read(path)
@@ -41,7 +48,7 @@ def _motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
 def _sets(path: Path) -> tuple[dict, dict]:
     """Inputs h and swivel angles of each split of an ingested Kinect set; a split's indices
     are whole numbers of frames it holds."""
-    artifact, h, psi = _motion(path)
+    artifact, h, psi = read_motion(path)
     sets = {}
     for name in ("train", "val", "test"):
         idx = require_indices(artifact, path, f"split/{name}", len(psi))
@@ -165,7 +172,7 @@ def evaluate_hik(
     projected_rms: dict[str, dict] = {}
     bands: dict[str, dict] = {}
     for path in motions:
-        artifact, h, psi = _motion(path)
+        artifact, h, psi = read_motion(path)
         synthetic &= bool(artifact.attrs.get("synthetic", False))
         name = Path(path).stem
         results[name] = {}
