@@ -24,6 +24,10 @@ from marsecli.io.results import HikResult, write_json
 from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
 from marsecli.robot.arm import load_arm
 
+PointsOption = Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")]
+InitialOption = Annotated[int, typer.Option(help="Random initial models.")]
+EliteOption = Annotated[int, typer.Option(help="Best initial models refined.")]
+
 
 def _swivel_stages():
     """The swivel stages, imported on first use (they load torch)."""
@@ -39,9 +43,9 @@ def train_gp(
         Path, typer.Argument(help=f"Ingested Kinect set ({KINECT.schema}) with splits.")
     ],
     out: Annotated[Path, typer.Option("--out", help=f"GP model to write ({SWIVEL_GP.schema}).")],
-    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
-    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
-    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    points: PointsOption = 20,
+    initial: InitialOption = 100,
+    elite: EliteOption = 4,
     iterations: Annotated[
         int, typer.Option(help="Gradient-ascent iterations per elite model.")
     ] = 500,
@@ -137,12 +141,12 @@ def eval_swivel(
     dataset: Annotated[
         str | None, typer.Option(help="Name of the data set(s), said in the table and report.")
     ] = None,
-    points: Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")] = 20,
+    points: PointsOption = 20,
     discomfort_points: Annotated[
         int, typer.Option(help="Training targets of the discomfort weights (T3.2: 300).")
     ] = 300,
-    initial: Annotated[int, typer.Option(help="Random initial models.")] = 100,
-    elite: Annotated[int, typer.Option(help="Best initial models refined.")] = 4,
+    initial: InitialOption = 100,
+    elite: EliteOption = 4,
     iterations: Annotated[int, typer.Option(help="Iterations per elite model.")] = 500,
     seed: SeedOption = 0,
     robot: RobotOption = None,

@@ -25,6 +25,7 @@ from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, sav
 from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = [
+    "check_search",
     "estimates",
     "estimators",
     "evaluate_hik",
@@ -68,7 +69,7 @@ def train_gp(
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
     number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
-    _check_search(initial, elite, iterations)
+    check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     start = time.perf_counter()
     model, report = train_swivel_gp(
@@ -113,7 +114,7 @@ def tune_discomfort_weights(
 ) -> dict:
     """Tune the discomfort-index weights (T3.2, left column) and save them."""
     number(points, "the training targets", integer=True, min=1, max=100_000, remedy="gp_points")
-    _check_search(initial, elite, iterations)
+    check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     h, psi = sets["train"]
     if len(h) < points:
@@ -276,7 +277,7 @@ def _listed(values: np.ndarray) -> list:
     return np.where(np.isfinite(values), values, None).tolist()
 
 
-def _check_search(initial: int, elite: int, iterations: int) -> None:
+def check_search(initial: int, elite: int, iterations: int) -> None:
     """Refuse a multistart search (initial models, the elite refined, their iterations) that is
     not whole numbers within its bounds."""
     number(initial, "the initial models", integer=True, min=1, max=100_000, remedy="initial")

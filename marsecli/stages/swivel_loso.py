@@ -20,7 +20,7 @@ from marsecli.io.distinct import distinct_inputs
 from marsecli.io.results import METHODS
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
-from marsecli.stages.swivel import estimates, estimators, read_motion
+from marsecli.stages.swivel import check_search, estimates, estimators, read_motion
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort_tuning import tune_discomfort
 from marsecli.swivel.gp import train_swivel_gp
@@ -117,9 +117,7 @@ def evaluate_loso(
     )
     number(discomfort_points, "the discomfort training targets", integer=True, min=2, max=100_000)
     number(val_frames, "the validation frames", integer=True, min=1, max=1_000_000)
-    number(initial, "the initial models", integer=True, min=1, max=100_000, remedy="initial")
-    number(elite, "the elite models", integer=True, min=1, max=initial, remedy="elite")
-    number(iterations, "the iterations", integer=True, min=0, max=1_000_000, remedy="iterations")
+    check_search(initial, elite, iterations)
     subjects = _subjects(sets)
     rng = np.random.default_rng(seed)
     search = {"initial": initial, "elite": elite, "iterations": iterations}
