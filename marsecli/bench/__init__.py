@@ -1,8 +1,9 @@
 """``marse bench``: the speed figures (docs/commands.md), each beside a reference of the same run.
 
 Absolute times on shared machines are noisy, so every figure is reported with its reference (and
-their ratio) from the same process, each timed as the best of several repeats. The data are a
-synthetic subject's natural reaches (:mod:`marsecli.human.motion`), generated on the spot.
+their ratio) from the same process, each timed as the best of several repeats (the online
+swivel queries: the median of warm passes, as T3.3). The data are a synthetic subject's natural
+reaches (:mod:`marsecli.human.motion`), generated on the spot.
 
 Figures so far (chapter 3):
 
