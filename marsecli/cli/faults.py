@@ -18,6 +18,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
+from marsecli.cli.trials import DisturbanceOption, WearerModelOption
 from marsecli.io.outputs import claim_outputs
 from marsecli.report.faults import checks_sentence
 from marsecli.robot.arm import load_arm
@@ -44,6 +45,8 @@ def faults(
     ] = None,
     config: Annotated[Path | None, typer.Option(help="TOML config for every cell.")] = None,
     mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    disturbance: DisturbanceOption = None,
+    wearer_model: WearerModelOption = None,
     duration: DurationOption = None,
     scheduler: SchedulerOption = "none",
     workers: WorkersOption = 2,
@@ -57,7 +60,8 @@ def faults(
     from marsecli.stages.faults import DEFAULT_SCENARIOS, campaign
 
     exercises = [Path(t) for t in trajectories.split(",") if t]
-    claim_outputs(folders=[out], inputs=[config, mpc, robot, *exercises])
+    given = [config, mpc, disturbance, wearer_model, robot]
+    claim_outputs(folders=[out], inputs=[*given, *exercises])
     result = campaign(
         load_arm(robot),
         out,
@@ -67,6 +71,8 @@ def faults(
         subject=subject,
         config=config,
         mpc=mpc,
+        disturbance=disturbance,
+        wearer_model=wearer_model,
         seed=seed,
         duration=duration,
         scheduler=scheduler,

@@ -18,7 +18,12 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
-from marsecli.cli.trials import MpcOption, TrialConfigOption
+from marsecli.cli.trials import (
+    DisturbanceOption,
+    MpcOption,
+    TrialConfigOption,
+    WearerModelOption,
+)
 from marsecli.io.outputs import Stopped
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report.tables import sweep_table
@@ -53,6 +58,8 @@ def sweep(
     ] = "0-3",
     config: TrialConfigOption = None,
     mpc: MpcOption = None,
+    disturbance: DisturbanceOption = None,
+    wearer_model: WearerModelOption = None,
     duration: DurationOption = None,
     supervisor: Annotated[
         str,
@@ -103,6 +110,8 @@ def sweep(
             seeds=parse_seeds(seeds),
             config=config,
             mpc=mpc,
+            disturbance=disturbance,
+            wearer_model=wearer_model,
             duration=duration,
             supervised=supervisor,
             robot=robot,

@@ -33,6 +33,11 @@ WearerModelOption = Annotated[
     Path | None,
     typer.Option(help="Identified wearer (marse identify) in the controllers' nominal model."),
 ]
+#: ``--disturbance`` of the commands that run trials (read by the learning-based controllers).
+DisturbanceOption = Annotated[
+    Path | None,
+    typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
+]
 #: ``--mpc`` of the commands that run trials.
 MpcOption = Annotated[
     Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default {DEFAULT_MPC}.")
@@ -71,10 +76,7 @@ def simulate(
     tube: Annotated[
         Path | None, typer.Option(help="Tube (marse build-tube) tightening the MPC's constraints.")
     ] = None,
-    disturbance: Annotated[
-        Path | None,
-        typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
-    ] = None,
+    disturbance: DisturbanceOption = None,
     cautious: Annotated[
         float,
         typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),

@@ -39,7 +39,7 @@ from marsecli.io.textout import write_text
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
-from marsecli.stages.trial_request import TrialRequest, check_duration
+from marsecli.stages.trial_request import TrialRequest, check_duration, learned_only
 from marsecli.stages.trials import exercise_seconds, simulate
 from marsecli.tasks import check_scheduler, run_tasks
 
@@ -117,13 +117,17 @@ def campaign(
     subject: str | None = None,
     config: Path | None = None,
     mpc: Path | None = None,
+    disturbance: Path | None = None,
+    wearer_model: Path | None = None,
     seed: int = 0,
     duration: float | None = None,
     scheduler: str = "none",
     workers: int = 2,
 ) -> FaultCampaign:
     """Run every cell into the folder ``out`` (one trial artifact each) and report them;
-    ``duration`` (s) shortens every trial to the exercise's start; the cells run as tasks
+    ``duration`` (s) shortens every trial to the exercise's start; ``disturbance`` is the
+    learning-based controllers' model, ``wearer_model`` the identified wearer every
+    controller's nominal model carries; the cells run as tasks
     (:func:`~marsecli.tasks.run_tasks`: here, or on a Dask cluster)."""
     if not scenarios or not controllers or not trajectories:
         raise InputError("a campaign needs at least one scenario, controller and trajectory")
@@ -151,7 +155,8 @@ def campaign(
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:
         grid = (scenarios, schedules, controllers, trajectories, labels)
-        options = (subject, config, mpc, seed, duration, scheduler, workers)
+        models = {"mpc": mpc, "disturbance": disturbance, "wearer_model": wearer_model}
+        options = (subject, config, models, seed, duration, scheduler, workers)
         result = _run_cells(arm, folder, out, grid, options)
         write_text(folder / "campaign.json", dumps(result.to_json(), indent=2) + "\n")
     return result
@@ -169,9 +174,10 @@ def _trajectory_labels(trajectories: list[str]) -> list[str]:
 def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -> FaultCampaign:
     """Run every cell into ``folder`` (the campaign's folder ``out`` until it is committed)."""
     scenarios, schedules, controllers, trajectories, labels = grid
-    subject, config, mpc, seed, duration, scheduler, workers = options
+    subject, config, models, seed, duration, scheduler, workers = options
     cells, tasks = [], []
     for controller in controllers:
+        given = {**models, "disturbance": learned_only(controller, models["disturbance"])}
         for trajectory, label in zip(trajectories, labels, strict=True):
             for k, faults in enumerate([(), *schedules]):
                 if not ControllerSpec.parse(controller).uses_mpc and any(
@@ -187,7 +193,7 @@ def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -
                         subject=subject,
                         config=config,
                         seed=seed,
-                        mpc=mpc,
+                        **given,
                         supervised=supervised,
                         faults=faults,
                         duration=duration,

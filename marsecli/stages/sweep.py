@@ -5,12 +5,13 @@ at the end (:mod:`marsecli.io.sweeptable`), so a sweep stopped in any way (Ctrl-
 SIGKILL at any byte) resumes where it stopped when the same command is run again.
 
 Resume rules. The journal's header records what the results depend on (the grid's tasks, the
-config file's text, the MPC, trajectory and robot files, ``duration``, the marse version) and
-their hash. A run whose hash differs is refused, saying what changed, unless ``restart`` (the
-sweep's own table and journal are then replaced; the old table stays until the new one is
-complete). Tasks with a row are not run again; with ``retry_failed`` the failed ones are. A
-torn last row (a kill while it was written) is dropped, counted, and its task runs again. A
-duplicate grid entry (``smc,smc``, seeds ``0-3,2-5``) runs once, and the result says so.
+config file's text, the MPC, disturbance, wearer, trajectory and robot files, ``duration``, the
+marse version) and their hash. A run whose hash differs is refused, saying what changed,
+unless ``restart`` (the sweep's own table and journal are then replaced; the old table stays
+until the new one is complete). Tasks with a row are not run again; with ``retry_failed`` the
+failed ones are. A torn last row (a kill while it was written) is dropped, counted, and its
+task runs again. A duplicate grid entry (``smc,smc``, seeds ``0-3,2-5``) runs once, and the
+result says so.
 
 Where the tasks run: ``scheduler="local"`` starts an embedded Dask cluster (``workers``
 processes, one thread each), an address ``tcp://host:port`` uses a running Dask cluster, and
@@ -24,8 +25,8 @@ report can show it), a box plot beside the table, and the run's throughput: the 
 minute of wall time, the cluster's start-up included.
 
 Every controller runs inside the safety supervisor unless ``supervised`` is false (a law
-studied alone). Each worker builds a tuned MPC once and reuses it for every task it runs
-(:class:`~marsecli.stages.sweep_worker.WorkerState`).
+studied alone). Each worker builds a tuned MPC once and loads a disturbance model once, and
+reuses them for every task it runs (:class:`~marsecli.stages.sweep_worker.WorkerState`).
 
 Bounds checked before any work: at most :data:`MAX_TASKS` tasks in one grid, seeds between 0
 and 2**63 - 1, ``workers`` (:func:`~marsecli.tasks.check_workers`), the scheduler
@@ -45,7 +46,7 @@ from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
 from marsecli.stages.sweep_summary import plot_path, summarise, worst_path
 from marsecli.stages.sweep_worker import WorkerState, replay_worst
-from marsecli.stages.trial_request import TrialRequest, check_duration
+from marsecli.stages.trial_request import TrialRequest, check_duration, learned_only
 from marsecli.tasks import check_scheduler, check_workers, run_tasks
 from marsecli.testpoint import pause
 
@@ -53,9 +54,12 @@ __all__ = ["run_sweep"]
 
 
 def _request(spec: dict, settings: dict) -> TrialRequest:
-    """The trial of the grid task ``spec`` under the sweep's ``settings``."""
+    """The trial of the grid task ``spec`` under the sweep's ``settings`` (its disturbance model
+    only for a learning-based controller)."""
     subject = None if spec["subject"] == "none" else spec["subject"]
     given = {"trajectory": spec["trajectory"], "subject": subject, "seed": spec["seed"]}
+    model = learned_only(spec["controller"], settings["disturbance"])
+    settings = {**settings, "disturbance": model}
     return TrialRequest(spec["controller"], **given, **settings)
 
 
@@ -113,6 +117,8 @@ def run_sweep(
     seeds: list[int],
     config: Path | None = None,
     mpc: Path | None = None,
+    disturbance: Path | None = None,
+    wearer_model: Path | None = None,
     duration: float | None = None,
     supervised: bool = True,
     robot: Path | None = None,
@@ -124,7 +130,9 @@ def run_sweep(
 ) -> dict:
     """Run the grid's tasks not yet finished in the sweep ``out`` (module docstring: resume
     rules) and return the summary; ``progress`` is called with each finished row, ``robot`` is
-    the file ``arm`` was read from (None: the built-in arm), named in the replay commands.
+    the file ``arm`` was read from (None: the built-in arm), named in the replay commands;
+    ``disturbance`` is the learning-based controllers' model, ``wearer_model`` the identified
+    wearer every controller's nominal model carries.
 
     Everything is checked before a task runs. Ctrl-C or SIGTERM end the run
     (``KeyboardInterrupt`` / :class:`~marsecli.io.outputs.Stopped`) with every finished row
@@ -136,11 +144,14 @@ def run_sweep(
     check_scheduler(scheduler)
     check_duration(duration)
     journal, plot = journal_path(out), plot_path(out)
-    files = [config, mpc, robot, *map(Path, {s["trajectory"] for s in grid})]
+    files = [config, mpc, disturbance, wearer_model, robot]
+    files += map(Path, {s["trajectory"] for s in grid})
     worst = {c: worst_path(out, c) for c in dict.fromkeys(s["controller"] for s in grid)}
     claim_outputs([out, journal, plot, *worst.values()], inputs=files)
-    header = journal_header(arm, grid, config, mpc, duration, supervised, robot)
-    settings = {"config": config, "mpc": mpc, "duration": duration, "supervised": supervised}
+    models = {"disturbance": disturbance, "wearer_model": wearer_model}
+    header = journal_header(arm, grid, config, mpc, duration, supervised, robot, **models)
+    settings = {"config": config, "mpc": mpc, **models}
+    settings.update(duration=duration, supervised=supervised)
     ran, kept, todo, wall = 0, {}, [], 0.0
     try:
         with atomic_path(out) as table:  # out checked now; the table is committed at the end
@@ -201,10 +212,11 @@ def run_sweep(
 
 def _throughput(ran: int, wall: float, scheduler: str, workers: int, state: WorkerState) -> dict:
     """This run's tasks per minute of wall time (the cluster's start-up included), where they
-    ran, and the MPCs built here (the tasks run here and the worst wearers' replays; a
+    ran, and the MPCs built and disturbance models loaded here (by the tasks run here; a
     cluster's workers count their own)."""
     return {
         "mpc_builds_here": state.mpc_builds,
+        "disturbance_loads_here": state.disturbance_loads,
         "tasks_run": ran,
         "wall_s": wall,
         "trials_per_minute": ran / wall * 60.0 if ran and wall > 0 else None,

@@ -28,6 +28,8 @@ _CHANGES = {
     "tasks": "another grid (other controllers, trajectories, subjects or seeds)",
     "config_text": "another config file text",
     "mpc": "another MPC file",
+    "disturbance": "another disturbance model file",
+    "wearer_model": "another wearer model file",
     "trajectory_files": "changed trajectory files",
     "robot": "another robot",
     "duration_s": "another --duration",
@@ -44,9 +46,12 @@ def journal_header(
     duration: float | None,
     supervised: bool = True,
     robot: Path | None = None,
+    disturbance: Path | None = None,
+    wearer_model: Path | None = None,
 ) -> dict:
     """The journal's header: the grid (with the robot file ``robot`` the arm came from, None
-    for the built-in one), what its rows depend on, and the hash of that."""
+    for the built-in one, and the files of the MPC, the disturbance model and the wearer
+    model), what its rows depend on (those files' hashes among it), and the hash of that."""
     specs = {key: sorted({spec[key] for spec in grid}) for key in ("controller", "trajectory")}
     config_text = read_text(Path(config), "config file") if config else ""
     files = {t: file_sha256(Path(t)) for t in specs["trajectory"] if is_file(t)}
@@ -54,6 +59,8 @@ def journal_header(
         "tasks": _sha256("\n".join(sorted(spec["task"] for spec in grid)).encode()),
         "config_text": _sha256(config_text.encode()),
         "mpc": None if mpc is None else file_sha256(Path(mpc)),
+        "disturbance": None if disturbance is None else file_sha256(Path(disturbance)),
+        "wearer_model": None if wearer_model is None else file_sha256(Path(wearer_model)),
         "trajectory_files": files,
         "robot": _sha256(arm_to_toml(arm).encode()),
         "duration_s": duration,
@@ -71,6 +78,8 @@ def journal_header(
             "seeds": seed_text([s["seed"] for s in grid]),
             "config": None if config is None else str(config),
             "mpc": None if mpc is None else str(mpc),
+            "disturbance": None if disturbance is None else str(disturbance),
+            "wearer_model": None if wearer_model is None else str(wearer_model),
             "duration_s": duration,
             "supervised": supervised,
             "robot": None if robot is None else str(robot),

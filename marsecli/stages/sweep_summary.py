@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.control.registry import ControllerSpec
 from marsecli.io.outputs import file_named
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
@@ -30,15 +31,20 @@ def worst_path(table: Path, controller: str) -> Path:
 def replay_command(grid: dict, task: dict, out: Path) -> str:
     """The ``marse simulate`` command that runs the sweep task ``task`` (its controller,
     trajectory, subject and seed) of the sweep whose ``grid`` attribute is given, with that
-    sweep's config, MPC, duration, supervisor and robot, writing ``out``."""
+    sweep's config, MPC, disturbance model, wearer model, duration, supervisor and robot,
+    writing ``out``."""
     words = ["marse", "simulate", "--controller", task["controller"]]
     words += ["--trajectory", task["trajectory"]]
     if task["subject"] != "none":
         words += ["--subject", task["subject"]]
     words += ["--seed", str(task["seed"])]
     given = {"--config": "config", "--duration": "duration_s", "--robot": "robot"}
-    if task["controller"].startswith(("mpc", "lbmpc")):
+    given["--wearer-model"] = "wearer_model"
+    spec = ControllerSpec.parse(task["controller"])
+    if spec.uses_mpc:
         given["--mpc"] = "mpc"
+    if spec.learned:
+        given["--disturbance"] = "disturbance"
     for option, key in given.items():
         if grid.get(key) is not None:
             words += [option, str(grid[key])]

@@ -10,7 +10,7 @@ from marsecli.errors import InputError
 from marsecli.settings import MAX_SEED, number
 from marsecli.sim.faults import Fault
 
-__all__ = ["DEFAULT_EMG", "DEFAULT_MPC", "TrialRequest", "check_duration"]
+__all__ = ["DEFAULT_EMG", "DEFAULT_MPC", "TrialRequest", "check_duration", "learned_only"]
 
 #: The wrist classifier of ``marse train-emg`` a mirror trial uses unless told otherwise.
 DEFAULT_EMG = Path("models/emg_cnn.h5")
@@ -107,3 +107,9 @@ def check_duration(duration: float | None) -> None:
     (``None``: the whole exercise)."""
     if duration is not None:
         number(duration, "the duration (s)", above=0.0, max=3600.0, remedy="duration")
+
+
+def learned_only(controller: str, disturbance: Path | None) -> Path | None:
+    """The disturbance model a grid of many controllers gives ``controller``'s trial: the
+    learning-based ones take it, the others none (their request would refuse it)."""
+    return disturbance if ControllerSpec.parse(controller).learned else None

@@ -18,6 +18,7 @@ from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.registry import Family
 from marsecli.control.tuned import mpc_problem
+from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import TRIAL
@@ -36,11 +37,22 @@ from marsecli.stages.trial_config import read_config, trial_limits, trial_settin
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
-__all__ = ["SERIES_UNITS", "MpcSource", "exercise_seconds", "simulate", "simulated_metrics"]
+__all__ = [
+    "SERIES_UNITS",
+    "DisturbanceSource",
+    "MpcSource",
+    "exercise_seconds",
+    "simulate",
+    "simulated_metrics",
+]
 
 #: Where a trial's tuned MPC comes from when it is not built for the trial alone: (arm, request,
 #: limits) → its problem and the MPC built from it (a sweep's worker builds each once).
 MpcSource = Callable[[Arm, TrialRequest, str], tuple[MpcProblem, TubeMpc]]
+#: Where a learning-based trial's disturbance model comes from: (file, arm, control period) →
+#: the model and the trials it learned from (:func:`load_disturbance`; a sweep's worker loads
+#: each file once).
+DisturbanceSource = Callable[[Path, Arm, float], tuple[DisturbanceGP, list[str]]]
 
 #: A trial's time series and their units (every trial artifact holds them).
 SERIES_UNITS = {
@@ -145,9 +157,14 @@ class _Simulated:
     w0: NDArray
 
 
-def _simulated(arm: Arm, request: TrialRequest, mpcs: MpcSource | None = None) -> _Simulated:
-    """Load what ``request``'s trial needs (its MPC from ``mpcs`` if given), build it and run
-    it."""
+def _simulated(
+    arm: Arm,
+    request: TrialRequest,
+    mpcs: MpcSource | None = None,
+    disturbances: DisturbanceSource = load_disturbance,
+) -> _Simulated:
+    """Load what ``request``'s trial needs (its MPC from ``mpcs`` if given, its disturbance
+    model from ``disturbances``), build it and run it."""
     cfg, cfg_text = read_config(request.config)
     spec, trajectory = request.spec, request.trajectory
     settings, w, w0 = trial_settings(
@@ -181,7 +198,7 @@ def _simulated(arm: Arm, request: TrialRequest, mpcs: MpcSource | None = None) -
     elif spec.uses_mpc:
         problem = mpc_problem(request.mpc_file, arm, settings.limits, request.tube)
     if spec.learned:
-        learned, learned_from = load_disturbance(request.disturbance, arm, problem.dt)
+        learned, learned_from = disturbances(Path(request.disturbance), arm, problem.dt)
     trial = build_trial(
         arm,
         spec,
@@ -222,13 +239,18 @@ def exercise_seconds(
     return _seconds(_shortened(reference, duration))
 
 
-def simulated_metrics(arm: Arm, request: TrialRequest, mpcs: MpcSource | None = None) -> dict:
-    """The trial :func:`simulate` would write for ``request`` (its MPC from ``mpcs`` if given),
-    reduced in memory to the metrics ``evaluate`` reads from its file
-    (:func:`~marsecli.sim.metrics.trial_metrics`, the same arrays, checked the same way),
-    whether it diverged, the supervisor's events and its protective stop (s; None without one):
-    what a sweep's task keeps."""
-    run_ = _simulated(arm, request, mpcs)
+def simulated_metrics(
+    arm: Arm,
+    request: TrialRequest,
+    mpcs: MpcSource | None = None,
+    disturbances: DisturbanceSource = load_disturbance,
+) -> dict:
+    """The trial :func:`simulate` would write for ``request`` (its MPC from ``mpcs`` if given,
+    its disturbance model from ``disturbances``), reduced in memory to the metrics ``evaluate``
+    reads from its file (:func:`~marsecli.sim.metrics.trial_metrics`, the same arrays, checked
+    the same way), whether it diverged, the supervisor's events and its protective stop (s;
+    None without one): what a sweep's task keeps."""
+    run_ = _simulated(arm, request, mpcs, disturbances)
     log = run_.log
     series = {name: getattr(log, name) for name in SERIES_UNITS}
     data = checked_series(series, "the simulated trial")
