@@ -63,6 +63,10 @@ def identify(
         typer.Argument(help="Trial artifacts of one wearer; with two or more the last validates."),
     ],
     out: Annotated[Path, typer.Option("--out", help="Wearer TOML to write (for --wearer-model).")],
+    summary: Annotated[
+        Path | None,
+        typer.Option(help="JSON of the fit, identified against true values (marse report)."),
+    ] = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -70,8 +74,8 @@ def identify(
     joint-torque regressor, each segment physically consistent (an LMI); the fit's quality."""
     from marsecli.stages.identify import identify as run
 
-    claim_outputs([out], inputs=[*trials, robot])
-    result = run(load_arm(robot), trials, out)
+    claim_outputs([out, summary], inputs=[*trials, robot])
+    result = run(load_arm(robot), trials, out, summary)
     if as_json:
         echo_result(result, True)
         return

@@ -39,6 +39,7 @@ def report(
     ch5: Annotated[Path | None, _result_option("ch5")] = None,
     faults: Annotated[Path | None, _result_option("faults")] = None,
     sweep: Annotated[Path | None, _result_option("sweep")] = None,
+    identify: Annotated[Path | None, _result_option("identify")] = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -62,6 +63,7 @@ def report(
         ch5=ch5,
         faults=faults,
         sweep=sweep,
+        identify=identify,
     )
     if as_json:
         echo_result(result, True)

@@ -17,4 +17,5 @@ RESULTS = {
     "ch5": "T5.4, T5.5 (marse evaluate --out of the mirror trials)",
     "faults": "a fault campaign's campaign.json (marse faults)",
     "sweep": "a sweep's table (marse sweep)",
+    "identify": "the wearer identified against the true one (marse identify --summary)",
 }

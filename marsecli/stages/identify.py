@@ -20,6 +20,7 @@ from marsecli.human.anthropometry import THESIS_SUBJECTS, subject_by_name
 from marsecli.human.wearer_model import segment_table, wearer_from_tables
 from marsecli.io.contracts import TRIAL
 from marsecli.io.inputs import read_toml
+from marsecli.io.results import write_json
 from marsecli.io.textout import write_text
 from marsecli.robot import identify as idf
 from marsecli.robot.arm import N_JOINTS, Arm
@@ -73,9 +74,11 @@ def _stack(parts: list[_Rows]) -> _Rows:
     return _Rows(y_w, friction, torque, np.ones(len(torque), bool), measured)
 
 
-def identify(arm: Arm, trials: list[Path], out: Path) -> dict:
+def identify(arm: Arm, trials: list[Path], out: Path, summary_out: Path | None = None) -> dict:
     """Fit the wearer on ``trials`` (all but the last when there are two or more, the last then
-    validates) and write the wearer TOML ``out``; returns its summary."""
+    validates) and write the wearer TOML ``out`` (and, if given, the JSON ``summary_out``: the
+    fit, the segments identified and true, the base parameters; the report's input); returns
+    its summary."""
     fitting = trials[:-1] if len(trials) > 1 else trials
     read = [_rows(arm, Path(p)) for p in trials]
     wearers = {w for _, w in read}
@@ -116,6 +119,7 @@ def identify(arm: Arm, trials: list[Path], out: Path) -> dict:
         "identified": known.tolist(),
     }
     doc = {"fit": summary, **_segments(fit.theta), "base": base}
+    result = {"fit": summary, "segments": _segments(fit.theta), "base": base, "true": None}
     subject, seed, scale = next(iter(wearers))
     if subject != "none" and seed is not None and scale == 1.0:
         truth = idf.parameters_of(wearer_inertias(arm, subject_by_name(subject, int(seed))))
@@ -124,7 +128,10 @@ def identify(arm: Arm, trials: list[Path], out: Path) -> dict:
         errors = np.abs(estimate - truth_base) / size
         summary["worst_identified_error_share"] = float(errors[known].max(initial=0.0))
         doc["true"] = {"subject": subject, "seed": int(seed), **_segments(truth)}
+        result["true"] = {"subject": subject, "seed": int(seed), "segments": _segments(truth)}
     write_text(out, tomli_w.dumps(doc))
+    if summary_out is not None:
+        write_json(summary_out, {**result, "simulated": True})
     return {"out": str(out), **summary}
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from marsecli.errors import InputError
 from marsecli.io.artifacts import atomic_dir
 from marsecli.io.campaign import FaultCampaign
+from marsecli.io.identification import Identification
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.paths import exists
 from marsecli.io.results import EmgResult, Evaluation, HikResult, read_json
@@ -17,6 +18,7 @@ from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
+from marsecli.report.identification import identification_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, view_link
 from marsecli.robot.arm import Arm
@@ -60,6 +62,7 @@ _KINDS = {
     "ch5": Evaluation.from_json,
     "emg": EmgResult.from_json,
     "faults": FaultCampaign.from_json,
+    "identify": Identification.from_json,
 }
 
 
@@ -131,6 +134,8 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
             part("faults", fault_section, arm, typed["faults"], folder)
         if "sweep" in given:
             part("sweep", _sweep, arm, given["sweep"], folder)
+        if "identify" in typed:
+            part("identify", identification_section, typed["identify"])
         add_views(arm, parts, data, folder)
         parts.append(sections.deviations())
         write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")

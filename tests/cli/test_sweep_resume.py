@@ -207,11 +207,11 @@ def test_retry_failed_runs_the_failed_tasks_again(arm, tmp_path, reference, monk
     real = sweep_worker.simulated_metrics
     calls = []
 
-    def disk_full_once(arm, request, mpcs=None):
+    def disk_full_once(arm, request, *sources):
         calls.append(request.seed)
         if request.seed == 1 and calls.count(1) == 1:
             raise OSError(errno.ENOSPC, "No space left on device", str(request.mpc))
-        return real(arm, request, mpcs)
+        return real(arm, request, *sources)
 
     monkeypatch.setattr(sweep_worker, "simulated_metrics", disk_full_once)
     out = tmp_path / "sweep.h5"
