@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from tests.cli.test_cli import assert_one_line_error, marse
-from tests.cli.test_identify_cli import CONFIG, _ok, _trajectories
+from tests.cli.test_identify_cli import _identified, _trajectories
 
 TITLE = "Wearer identification (simulated)"
 
@@ -76,22 +76,8 @@ def test_the_section_states_identified_against_true_values(tmp_path):
 
 def test_identify_writes_the_summary_the_report_reads(tmp_path):
     fit, check = _trajectories(tmp_path, 4.0, 2)
-    trials = []
-    for name, trajectory in (("fit", fit), ("check", check)):
-        trials.append(tmp_path / f"{name}.h5")
-        wearer = ("--subject", "random", "--seed", 7, "--config", CONFIG)
-        _ok(
-            "simulate",
-            "--controller",
-            "smc-erl",
-            "--trajectory",
-            trajectory,
-            *wearer,
-            "--out",
-            trials[-1],
-        )
     summary = tmp_path / "identified.json"
-    shown = _ok("identify", *trials, "--out", tmp_path / "wearer.toml", "--summary", summary)
+    shown, _ = _identified(tmp_path, 7, fit, check, "--summary", summary)
     written = json.loads(summary.read_text())
     assert written["fit"]["validation_share"] == shown["validation_share"]
     assert written["true"]["seed"] == 7 and set(written["segments"]) == set(

@@ -35,8 +35,9 @@ def _trajectories(folder: Path, period: float, periods: int) -> tuple[Path, Path
     return fit, check
 
 
-def _identified(folder: Path, seed: int, fit: Path, check: Path) -> tuple[dict, Path]:
-    """Simulate both trials of wearer ``random`` ``seed`` and identify it."""
+def _identified(folder: Path, seed: int, fit: Path, check: Path, *extra) -> tuple[dict, Path]:
+    """Simulate both trials of wearer ``random`` ``seed`` and identify it (``extra``: more
+    options of identify)."""
     trials = []
     for name, trajectory in (("fit", fit), ("check", check)):
         out = folder / f"{name}-{seed}.h5"
@@ -55,7 +56,7 @@ def _identified(folder: Path, seed: int, fit: Path, check: Path) -> tuple[dict, 
         )
         trials.append(out)
     model = folder / f"wearer-{seed}.toml"
-    return _ok("identify", *trials, "--out", model), model
+    return _ok("identify", *trials, "--out", model, *extra), model
 
 
 def test_identify_a_random_wearer(tmp_path):
