@@ -59,14 +59,15 @@ def journal_header(
         "tasks": _sha256("\n".join(sorted(spec["task"] for spec in grid)).encode()),
         "config_text": _sha256(config_text.encode()),
         "mpc": None if mpc is None else file_sha256(Path(mpc)),
-        "disturbance": None if disturbance is None else file_sha256(Path(disturbance)),
-        "wearer_model": None if wearer_model is None else file_sha256(Path(wearer_model)),
         "trajectory_files": files,
         "robot": _sha256(arm_to_toml(arm).encode()),
         "duration_s": duration,
         "supervised": supervised,
         "marse_version": __version__,
     }
+    for key, path in (("disturbance", disturbance), ("wearer_model", wearer_model)):
+        if path is not None:  # absent when not given: the hash of a sweep without is unchanged
+            depends[key] = file_sha256(Path(path))
     return {
         "schema": SWEEP_JOURNAL.schema,
         "config_hash": _sha256(json.dumps(depends, sort_keys=True).encode()),
@@ -91,7 +92,7 @@ def journal_header(
 def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
     """Refuse to resume a sweep whose rows depend on something else than this run's."""
     old = theirs.get("depends") or {}
-    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"][key]]
+    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"].get(key)]
     what = "; ".join(changed) or "another configuration"
     if not old:
         what = "unknown settings (its table records no config hash: an older marse wrote it)"
