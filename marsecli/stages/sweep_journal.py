@@ -28,6 +28,8 @@ _CHANGES = {
     "tasks": "another grid (other controllers, trajectories, subjects or seeds)",
     "config_text": "another config file text",
     "mpc": "another MPC file",
+    "disturbance": "another disturbance model file",
+    "wearer_model": "another wearer model file",
     "trajectory_files": "changed trajectory files",
     "robot": "another robot",
     "duration_s": "another --duration",
@@ -44,9 +46,12 @@ def journal_header(
     duration: float | None,
     supervised: bool = True,
     robot: Path | None = None,
+    disturbance: Path | None = None,
+    wearer_model: Path | None = None,
 ) -> dict:
     """The journal's header: the grid (with the robot file ``robot`` the arm came from, None
-    for the built-in one), what its rows depend on, and the hash of that."""
+    for the built-in one, and the files of the MPC, the disturbance model and the wearer
+    model), what its rows depend on (those files' hashes among it), and the hash of that."""
     specs = {key: sorted({spec[key] for spec in grid}) for key in ("controller", "trajectory")}
     config_text = read_text(Path(config), "config file") if config else ""
     files = {t: file_sha256(Path(t)) for t in specs["trajectory"] if is_file(t)}
@@ -60,6 +65,9 @@ def journal_header(
         "supervised": supervised,
         "marse_version": __version__,
     }
+    for key, path in (("disturbance", disturbance), ("wearer_model", wearer_model)):
+        if path is not None:  # absent when not given: the hash of a sweep without is unchanged
+            depends[key] = file_sha256(Path(path))
     return {
         "schema": SWEEP_JOURNAL.schema,
         "config_hash": _sha256(json.dumps(depends, sort_keys=True).encode()),
@@ -71,6 +79,8 @@ def journal_header(
             "seeds": seed_text([s["seed"] for s in grid]),
             "config": None if config is None else str(config),
             "mpc": None if mpc is None else str(mpc),
+            "disturbance": None if disturbance is None else str(disturbance),
+            "wearer_model": None if wearer_model is None else str(wearer_model),
             "duration_s": duration,
             "supervised": supervised,
             "robot": None if robot is None else str(robot),
@@ -82,7 +92,7 @@ def journal_header(
 def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
     """Refuse to resume a sweep whose rows depend on something else than this run's."""
     old = theirs.get("depends") or {}
-    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"][key]]
+    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"].get(key)]
     what = "; ".join(changed) or "another configuration"
     if not old:
         what = "unknown settings (its table records no config hash: an older marse wrote it)"
