@@ -36,7 +36,14 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 
-__all__ = ["CONFIRM_S", "GAP_TOLERANCE_S", "SampleClock", "sample_clock", "stamp_seconds"]
+__all__ = [
+    "CONFIRM_S",
+    "GAP_TOLERANCE_S",
+    "UNIT_SECONDS",
+    "SampleClock",
+    "sample_clock",
+    "stamp_seconds",
+]
 
 #: Rise of the stamps over the index clock at one place that is a gap, s (EMG: 4 samples, two
 #: packets; IMU: 1.5 samples). Real receipt jitter moves the floor by well under 1 ms.
@@ -44,7 +51,7 @@ GAP_TOLERANCE_S = {"EMG": 0.02, "IMU": 0.03}
 #: Stream needed after a rise for it to count as a gap (before the end of a file), s.
 CONFIRM_S = 0.2
 #: Seconds per stamp unit a layout may state, and the units as the terminal shows them.
-_UNITS = {"us": 1e-6, "ms": 1e-3, "s": 1.0, "ticks": 1e-7}
+UNIT_SECONDS = {"us": 1e-6, "ms": 1e-3, "s": 1.0, "ticks": 1e-7}
 _SHOWN = {"us": "µs", "ms": "ms", "s": "s", "ticks": "100 ns ticks"}
 
 
@@ -152,20 +159,20 @@ def stamp_seconds(
             "must advance with the samples (is it a time column?)"
         )
     if unit is not None:
-        if unit not in _UNITS:
+        if unit not in UNIT_SECONDS:
             raise InputError(f"{path}: [time] unit = {unit!r} is not read for Myo stamps")
         span = min(run, len(stamps) - 1)
         if span >= 1:  # the median over runs of rows: bursts and gaps left out
             spacing = float(np.median((stamps[span:] - stamps[:-span]) / span))
-        fits = 0.5 / rate <= spacing * _UNITS[unit] <= 2 / rate
+        fits = 0.5 / rate <= spacing * UNIT_SECONDS[unit] <= 2 / rate
         if len(stamps) >= 3 and not fits:
             raise InputError(
                 f"{path}:{lines[0]}: column {column}: the stamps advance {spacing:g} "
-                f"{_SHOWN[unit]} per sample, not about {1 / rate / _UNITS[unit]:g} at "
+                f"{_SHOWN[unit]} per sample, not about {1 / rate / UNIT_SECONDS[unit]:g} at "
                 f"{rate:g} samples per second: its rows are not one per sample (held or "
                 "resampled), or the layout's [time] unit or rate is wrong"
             )
-        return stamps * _UNITS[unit], unit
+        return stamps * UNIT_SECONDS[unit], unit
     for scale, name in ((1e-6, "us"), (1e-3, "ms"), (1.0, "s")):
         if 0.1 / rate <= spacing * scale <= 10 / rate:
             return stamps * scale, name

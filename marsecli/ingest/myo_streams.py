@@ -16,7 +16,8 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.layout import Column, fold
-from marsecli.ingest.myo_clock import SampleClock, sample_clock, stamp_seconds
+from marsecli.ingest.myo_clock import UNIT_SECONDS, SampleClock, sample_clock, stamp_seconds
+from marsecli.ingest.myo_held import Hold, find_hold
 from marsecli.ingest.myo_layouts import MyoFile
 from marsecli.io.csvtable import CsvTable, read_csv
 from marsecli.settings import did_you_mean
@@ -100,21 +101,35 @@ def _said(table: CsvTable, used: set[int]) -> list[str]:
     return notes + ([f"{table.path.name}: columns not read: {', '.join(rest)}"] if rest else [])
 
 
+def _held(table: CsvTable, f: MyoFile, values: NDArray, rate: float) -> Hold | None:
+    """The sample-and-hold of a file with a time column in a stated unit
+    (:mod:`marsecli.ingest.myo_held`), or None."""
+    ref, unit = f.spec.time.column, f.spec.time.unit
+    if ref is None or unit not in UNIT_SECONDS or f.spec.device_spec.samples_per_row != 1:
+        return None
+    stamps = table.numbers([_column(table, ref, f)])[:, 0]
+    return find_hold(values, stamps * UNIT_SECONDS[unit], rate)
+
+
 def _stamps(
-    table: CsvTable, f: MyoFile, rate: float, per_row: int = 1
+    table: CsvTable, f: MyoFile, rate: float, per_row: int = 1, keep: NDArray | None = None
 ) -> tuple[NDArray, int | None, str]:
     """Sample times from the time column (s) and its unit, or the index at ``rate`` when the
     layout has no time column (``[time] rate``). With ``per_row`` samples on each row, a row's
-    stamp is its first sample's and the others follow at ``rate``."""
+    stamp is its first sample's and the others follow at ``rate``; ``keep``: the rows read
+    (a hold's real samples)."""
     ref = f.spec.time.column
     if ref is None:
         return np.arange(len(table.rows) * per_row) / rate, None, ""
     column = _column(table, ref, f)
     stamps = table.numbers([column])[:, 0]
+    lines = table.lines
+    if keep is not None:
+        stamps, lines = stamps[keep], lines[keep]
     seconds, unit = stamp_seconds(
         table.path,
         stamps,
-        table.lines,
+        lines,
         rate / per_row,
         f.spec.time.unit,
         table.name(column),
@@ -162,19 +177,31 @@ def read_emg(f: MyoFile, max_gap: float = 1.0) -> tuple[NDArray, SampleClock, di
         used.add(at := _column(table, spec.label, f))
         labels = [v for v in table.text(at) for _ in range(per_row)]
     rate = f.spec.time.rate or EMG_RATE
-    stamps, time_column, unit = _stamps(table, f, rate, per_row)
+    lines = table.lines if per_row == 1 else np.repeat(table.lines, per_row)
+    notes = []
+    hold = _held(table, f, values, rate)
+    if hold is not None:
+        values, lines = values[hold.keep], lines[hold.keep]
+        if labels is not None:
+            labels = [v for v, k in zip(labels, hold.keep, strict=True) if k]
+        if index is not None:
+            index = index[hold.keep]
+        notes.append(hold.note(table.path.name))
+        rate = hold.rate
+    keep = None if hold is None else hold.keep
+    stamps, time_column, unit = _stamps(table, f, rate, per_row, keep)
     used |= {time_column} - {None}
     clock = sample_clock(
         stamps,
         rate,
         stream="EMG",
-        lines=table.lines if per_row == 1 else np.repeat(table.lines, per_row),
+        lines=lines,
         path=f.path,
         index=index,
         max_gap=max_gap,
         unit=unit,
     )
-    notes = _said(table, used)
+    notes += _said(table, used)
     return values, clock, table.meta(), {"labels": labels, "notes": notes}
 
 

@@ -22,6 +22,7 @@ import tomllib
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 from marsecli.errors import InputError
 from marsecli.io.jsontext import MAX_DEPTH, depth
@@ -36,6 +37,7 @@ __all__ = [
     "MAX_TOML_BYTES",
     "declared_limit",
     "open_hdf5",
+    "read_int16",
     "read_text",
     "read_toml",
     "regular_file",
@@ -116,6 +118,20 @@ def read_text(path: Path, what: str = "file") -> str:
                 )
             start = end + 1
     return text
+
+
+def read_int16(path: Path, what: str = "file") -> np.ndarray:
+    """The little-endian int16 values of a binary file of at most :data:`MAX_TEXT_BYTES`
+    (an odd size is refused)."""
+    path = regular_file(path, what)
+    size = path.stat().st_size
+    if size > MAX_TEXT_BYTES or size % 2:
+        raise InputError(f"{path}: {size} bytes is not a file of int16 values")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({exc.strerror})") from None
+    return np.frombuffer(raw, dtype="<i2").copy()
 
 
 def read_toml(path: Path, what: str = "TOML file") -> tuple[dict, str]:

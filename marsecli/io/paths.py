@@ -5,7 +5,7 @@ folder holds; a folder made inside an output the output layer is building
 
 from pathlib import Path
 
-__all__ = ["exists", "files_in", "is_file", "is_folder", "make_folder"]
+__all__ = ["exists", "files_in", "folders_in", "is_file", "is_folder", "make_folder"]
 
 
 def exists(path: Path) -> bool:
@@ -26,6 +26,11 @@ def is_folder(path: Path) -> bool:
 def files_in(folder: Path) -> list[Path]:
     """The regular files directly in ``folder``, by name."""
     return sorted(p for p in Path(folder).iterdir() if p.is_file())
+
+
+def folders_in(folder: Path) -> list[Path]:
+    """The folders directly in ``folder`` (links followed), by name, hidden ones left out."""
+    return sorted(p for p in Path(folder).iterdir() if p.is_dir() and not p.name.startswith("."))
 
 
 def make_folder(path: Path) -> Path:

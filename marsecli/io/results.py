@@ -26,6 +26,7 @@ __all__ = [
     "LearningChain",
     "MirrorTable",
     "ProjectedRms",
+    "RealEmgResult",
     "RmsColumn",
     "SwivelRms",
     "T44Cell",
@@ -325,6 +326,28 @@ class EmgResult:
             accuracy,
             field(value, "thesis", dict),
         )
+
+
+@dataclass(frozen=True)
+class RealEmgResult:
+    """``marse eval-emg``: per real data set (its name, subjects, window), per split
+    (``within``, ``cross``) and classifier, the mean accuracy and balanced accuracy (%)."""
+
+    datasets: list[dict[str, Any]]
+
+    @classmethod
+    def from_json(cls, value: Any) -> Self:
+        if field(value, "real", bool) is not True:
+            raise InputError("'real' is not true")
+        found = field(value, "datasets", list)
+        for entry in found:
+            for key, kind in (("dataset", str), ("subjects", int), ("window_ms", NUMBER)):
+                field(entry, key, kind)
+            for split in field(entry, "results", dict).values():
+                for scores in split.values():
+                    field(scores, "accuracy", MAYBE)
+                    field(scores, "balanced_accuracy", MAYBE)
+        return cls(found)
 
 
 def read_json(path: Path, what: str = "result file") -> dict:

@@ -13,6 +13,7 @@ RESULTS = {
     "ch4": "T4.4, Fig. 4.10 (marse evaluate --out of the chapter-4 chain)",
     "ch4_explicit": "T4.4, Fig. 4.10 with the explicit switching terms (marse evaluate --out)",
     "emg": "T5.2 (marse train-emg --result)",
+    "emg_real": "T5.2 on real recordings (marse eval-emg --result)",
     "emg_model": "the EMG classifiers with their confusion matrices (marse train-emg --out)",
     "ch5": "T5.4, T5.5 (marse evaluate --out of the mirror trials)",
     "faults": "a fault campaign's campaign.json (marse faults)",

@@ -11,12 +11,13 @@ from marsecli.io.artifacts import atomic_dir
 from marsecli.io.campaign import FaultCampaign
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.paths import exists
-from marsecli.io.results import EmgResult, Evaluation, HikResult, read_json
+from marsecli.io.results import EmgResult, Evaluation, HikResult, RealEmgResult, read_json
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
+from marsecli.report.real_emg import real_emg_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, view_link
 from marsecli.robot.arm import Arm
@@ -59,6 +60,7 @@ _KINDS = {
     "ch4_explicit": Evaluation.from_json,
     "ch5": Evaluation.from_json,
     "emg": EmgResult.from_json,
+    "emg_real": RealEmgResult.from_json,
     "faults": FaultCampaign.from_json,
 }
 
@@ -127,6 +129,8 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
         if "emg" in typed and "ch5" in typed:
             emg, ch5 = typed["emg"], typed["ch5"]
             part("ch5", sections.chapter5, emg, given.get("emg_model"), ch5, folder)
+        if "emg_real" in typed:
+            part("emg_real", real_emg_section, typed["emg_real"])
         if "faults" in typed:
             part("faults", fault_section, arm, typed["faults"], folder)
         if "sweep" in given:

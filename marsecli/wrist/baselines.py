@@ -13,7 +13,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-__all__ = ["BASELINES", "GP_POINTS", "fit_baseline"]
+__all__ = ["BASELINES", "GP_POINTS", "fit_baseline", "stratified"]
 
 BASELINES = ("gp", "lda", "svm")
 GP_POINTS = 50
@@ -23,7 +23,7 @@ def fit_baseline(name: str, x: NDArray, y: NDArray, rng: np.random.Generator):
     """A fitted scikit-learn classifier ``name`` (:data:`BASELINES`); the GP classifier sees
     :data:`GP_POINTS` training windows drawn per class in proportion, at least one of each."""
     if name == "gp":
-        keep = _stratified(y, GP_POINTS, rng)
+        keep = stratified(y, GP_POINTS, rng)
         kernel = ConstantKernel(1.0) * RBF(1.0)
         model = GaussianProcessClassifier(kernel, random_state=int(rng.integers(2**31)))
         return make_pipeline(StandardScaler(), model).fit(x[keep], y[keep])
@@ -34,7 +34,8 @@ def fit_baseline(name: str, x: NDArray, y: NDArray, rng: np.random.Generator):
     raise ValueError(f"unknown baseline '{name}'")
 
 
-def _stratified(y: NDArray, total: int, rng: np.random.Generator) -> NDArray[np.int64]:
+def stratified(y: NDArray, total: int, rng: np.random.Generator) -> NDArray[np.int64]:
+    """About ``total`` indices of ``y`` drawn per class in proportion, at least one of each."""
     classes, counts = np.unique(y, return_counts=True)
     share = np.maximum(1, np.round(total * counts / counts.sum()).astype(int))
     picks = [
