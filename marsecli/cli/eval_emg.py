@@ -32,7 +32,9 @@ def eval_emg(
         str, typer.Option(help="t52 (rest, flexion/extension, radial/ulnar) or all.")
     ] = "t52",
     iterations: Annotated[int, typer.Option(help="Adam iterations of each CNN.")] = 500,
-    svm_max: Annotated[int, typer.Option(help="Most training windows of the SVM.")] = 10_000,
+    max_train: Annotated[
+        int, typer.Option(help="Most training windows per fold (a stratified draw, all models).")
+    ] = 10_000,
     name: Annotated[
         str | None, typer.Option(help="The data sets' names in the tables, comma-separated.")
     ] = None,
@@ -53,7 +55,7 @@ def eval_emg(
         class_set=classes,
         seed=seed,
         iterations=iterations,
-        svm_max=svm_max,
+        max_train=max_train,
         progress=None if as_json else lambda text: typer.echo(f"fold: {text}", err=True),
     )
     if summary is not None:

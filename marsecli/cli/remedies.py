@@ -69,6 +69,10 @@ REMEDIES: dict[str, str] = {
     "linger": "give another --linger",
     "wait": "give another --wait",
     "cautious": "give another --cautious",
+    "window_ms": "give another --window-ms",
+    "step_ms": "give another --step-ms",
+    "max_train": "give another --max-train",
+    "names": "give one --name per folder of recordings, comma-separated",
 }
 
 

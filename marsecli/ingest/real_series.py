@@ -34,6 +34,7 @@ __all__ = [
     "CLASS_SETS",
     "COTE_ALLARD_CLASSES",
     "COTE_ALLARD_RATE",
+    "MAX_GAP_S",
     "T52_CLASSES",
     "UCI_EXTRA",
     "read_real",
@@ -55,6 +56,8 @@ T52_CLASSES = MOVEMENTS[:5]
 #: The UCI set's classes beyond T5.2's, in "all" mode: its class numbers → names.
 UCI_EXTRA = {"2": "fist", "7": "palm"}
 CLASS_SETS = ("t52", "all")
+#: Longest gap of a text recording, s: a gap only splits its segments (windows never cross it).
+MAX_GAP_S = 10.0
 _DAT = re.compile(r"classe_(\d+)\.dat$")
 
 
@@ -118,7 +121,7 @@ def _sample_labels(t: NDArray, runs) -> NDArray[np.int64]:
 
 
 def _myo_text(subject: Path, keep: tuple[str, ...], extra: dict) -> tuple[list[Series], list]:
-    sessions = read_recordings(subject, classes=keep, gestures=extra or None)
+    sessions = read_recordings(subject, classes=keep, gestures=extra or None, max_gap=MAX_GAP_S)
     out, rates = [], []
     for s in sorted(sessions, key=lambda s: _series_order(s.key)):
         band = s.bands["forearm"]

@@ -50,7 +50,8 @@ def real_emg_section(result: RealEmgResult) -> Section:
         f"{d['dataset']}: {d['subjects']} subjects, {d['series']} series, classes "
         f"{', '.join(d['classes'])}; windows of {d['window_ms']:g} ms every {d['step_ms']:g} ms "
         f"({d['window_samples']}/{d['step_samples']} samples at {d['rate_hz']} Hz); CNN "
-        f"{d['cnn']['iterations']} iterations; SVM on at most {d['svm_max_train']} windows."
+        f"{d['cnn']['iterations']} iterations; every model trained on at most "
+        f"{d['max_train']} windows per fold."
         for d in result.datasets
     ]
     return Section(

@@ -23,7 +23,7 @@ def eval_emg_sets(
         raise InputError("give at least one folder of recordings")
     if names is not None and len(names) != len(folders):
         raise InputError(
-            f"{len(names)} names for {len(folders)} folders of recordings", remedy="name"
+            f"{len(names)} names for {len(folders)} folders of recordings", remedy="names"
         )
     sets = []
     for k, folder in enumerate(folders):
@@ -41,7 +41,7 @@ def eval_emg(
     class_set: str = "t52",
     seed: int = 0,
     iterations: int = 500,
-    svm_max: int = 10_000,
+    max_train: int = 10_000,
     name: str | None = None,
     progress=None,
 ) -> dict:
@@ -51,7 +51,7 @@ def eval_emg(
     number(window_ms, "the window (ms)", min=10, max=10_000, remedy="window_ms")
     number(step_ms, "the window step (ms)", min=1, max=10_000, remedy="step_ms")
     number(iterations, "the iterations", integer=True, min=10, max=1_000_000, remedy="iterations")
-    number(svm_max, "the SVM's training windows", integer=True, min=10, max=10**7)
+    number(max_train, "the training windows", integer=True, min=10, max=10**7, remedy="max_train")
     data = read_real(recordings, class_set)
     rate = data["rate"]
     length, step = round(window_ms * rate / 1000), max(1, round(step_ms * rate / 1000))
@@ -69,7 +69,7 @@ def eval_emg(
             step,
             seed=seed,
             iterations=iterations,
-            svm_max=svm_max,
+            max_train=max_train,
             progress=progress,
         )
     except ValueError as exc:
@@ -90,7 +90,7 @@ def eval_emg(
         "step_samples": step,
         "cnn": {"input": "wl_mav", "iterations": iterations, "validation": VALIDATION},
         "td": {"features": list(TD_FEATURES), "threshold_counts": THRESHOLD},
-        "svm_max_train": svm_max,
+        "max_train": max_train,
         "seed": seed,
         **result,
     }

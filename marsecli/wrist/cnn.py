@@ -36,9 +36,14 @@ class WristCnn(nn.Module):
         self.register_buffer("std", torch.ones(INPUTS))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Class scores (logits) of a batch of feature pairs (B, 16)."""
-        z = ((x - self.mean) / self.std).reshape(-1, 1, INPUTS, 1)
-        return self.fc(torch.relu(self.conv(z)).flatten(1))
+        """Class scores (logits) of a batch of feature pairs (B, 16). The 3×1 convolution is
+        computed as a product of each run of 3 inputs with the filters (the same numbers as
+        ``self.conv`` of the (B, 1, 16, 1) input, flattened filter by filter, many times faster
+        on a large batch)."""
+        z = ((x - self.mean) / self.std).reshape(-1, INPUTS)
+        runs = z.unfold(1, 3, 1)  # (B, 14, 3)
+        conv = runs @ self.conv.weight[:, 0, :, 0].T + self.conv.bias  # (B, 14, filters)
+        return self.fc(torch.relu(conv).transpose(1, 2).flatten(1))
 
     def predict(self, x: NDArray) -> NDArray[np.int64]:
         """The class of each feature pair (B, 16)."""

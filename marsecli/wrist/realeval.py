@@ -8,9 +8,10 @@ with an SVM, on identical windows and splits of several subjects' series.
   :func:`~marsecli.wrist.td.td_features` (32 values), standardised.
 * **Within-subject**: per subject with two series or more, train on its first series, test on
   the others. **Cross-subject**: leave one subject out, train on all the others.
-* The CNN keeps the parameters of its best accuracy on :data:`VALIDATION` of the training
-  windows (stratified, seeded), trained on the rest; LDA and the SVM see all of them, the SVM at
-  most ``svm_max`` (a stratified draw, said in the result).
+* Every classifier trains on the same windows: all the fold's training windows, or a stratified
+  seeded draw of ``max_train`` of them when there are more (said in the result). The CNN keeps
+  the parameters of its best accuracy on :data:`VALIDATION` of them (stratified, seeded),
+  trained on the rest; LDA and the SVM see all of them.
 
 Per fold: accuracy, balanced accuracy (the mean of the per-class recalls) and the confusion;
 overall: their means over the folds and the summed confusion.
@@ -92,21 +93,24 @@ def _holdout(y: NDArray, rng: np.random.Generator) -> tuple[NDArray, NDArray]:
     return fit, (val if len(val) else fit)
 
 
-def _fold(train: dict, test: dict, k: int, seed: int, iterations: int, svm_max: int) -> dict:
-    """Every classifier trained on ``train``, its predictions of ``test``."""
+def _fold(train: dict, test: dict, k: int, seed: int, iterations: int, max_train: int) -> dict:
+    """Every classifier trained on ``train`` (at most about ``max_train`` of its windows), its
+    scores on ``test``, and how many windows it trained on (``trained_on``)."""
     rng = np.random.default_rng(seed)
+    if len(train["label"]) > max_train:
+        keep = stratified(train["label"], max_train, rng)
+        train = {key: value[keep] for key, value in train.items()}
     y = train["label"]
     fit, val = _holdout(y, rng)
     cnn, _ = train_cnn(train["pair"][fit], y[fit], train["pair"][val], y[val], seed, iterations)
     lda = fit_baseline("lda", train["td"], y, rng)
-    keep = stratified(y, svm_max, rng) if len(y) > svm_max else np.arange(len(y))
-    svm = fit_baseline("svm", train["td"][keep], y[keep], rng)
+    svm = fit_baseline("svm", train["td"], y, rng)
     predicted = {
         "cnn": cnn.predict(test["pair"]),
         "td_lda": lda.predict(test["td"]),
         "td_svm": svm.predict(test["td"]),
     }
-    out = {}
+    out: dict = {"trained_on": len(y)}
     for name, p in predicted.items():
         truth = test["label"]
         out[name] = {
@@ -145,7 +149,7 @@ def evaluate(
     *,
     seed: int = 0,
     iterations: int = 500,
-    svm_max: int = 10_000,
+    max_train: int = 10_000,
     progress=None,
 ) -> dict:
     """Within-subject and leave-one-subject-out scores of :data:`CLASSIFIERS` (module
@@ -180,13 +184,15 @@ def evaluate(
             continue
         if progress is not None:
             progress(f"{kind} {subject} ({number + 1}/{len(plans)})")
-        scores = _fold(a, b, k, seed, iterations, svm_max)
+        scores = _fold(a, b, k, seed, iterations, max_train)
+        trained_on = scores.pop("trained_on")
         folds[kind].append(
             {
                 "subject": subject,
                 "train": [name for name, _ in train],
                 "test": [name for name, _ in test],
                 "train_windows": len(a["label"]),
+                "trained_on": trained_on,
                 "test_windows": len(b["label"]),
                 "scores": scores,
             }

@@ -40,6 +40,8 @@ def test_loso_never_trains_on_the_subject_it_tests_and_within_stays_in_one(uci):
         assert all(n.startswith(f"{fold['subject']}/") for n in names)
         assert not set(fold["train"]) & set(fold["test"]) and len(fold["train"]) == 1
     assert set(result["results"]["cross"]) == set(CLASSIFIERS)
+    capped = evaluate(uci["series"][:4], uci["classes"], 20, 5, iterations=10, max_train=100)
+    assert all(95 <= f["trained_on"] <= 105 for f in capped["folds"]["cross"])
 
 
 def test_the_uci_layout_keeps_t52s_classes_and_all_adds_the_fist(tmp_path, uci):
