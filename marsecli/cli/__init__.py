@@ -27,7 +27,6 @@ from marsecli.cli import identify as _identify  # noqa: F401
 from marsecli.cli import faults as _faults  # noqa: F401
 from marsecli.cli import disturbance as _disturbance  # noqa: F401
 from marsecli.cli import emg as _emg  # noqa: F401
-from marsecli.cli import eval_emg as _eval_emg  # noqa: F401
 from marsecli.cli import evaluate as _evaluate  # noqa: F401
 from marsecli.cli import sweep as _sweep  # noqa: F401
 from marsecli.cli import report as _report  # noqa: F401

@@ -67,14 +67,8 @@ def test_cote_allard_files_are_read_in_their_gesture_order(tmp_path):
     # file i holds gesture i mod 7, a segment of its own, 50 samples each
     assert first.segment.max() == 27 and len(first.emg) == 28 * 50
     order = [data["classes"][first.label[50 * i]] for i in range(7)]
-    assert order == [
-        "rest",
-        "radial_deviation",
-        "wrist_flexion",
-        "ulnar_deviation",
-        "wrist_extension",
-        "hand_close",
-        "hand_open",
-    ]
+    # The data set's README: 0 neutral, 1 radial, 2 flexion, 3 ulnar, 4 extension, 5 close, 6 open.
+    readme = "rest radial_deviation wrist_flexion ulnar_deviation wrist_extension hand_close"
+    assert order == [*readme.split(), "hand_open"]
     t52 = read_real(tmp_path, "t52")
     assert (t52["series"][0].label[5 * 50 : 7 * 50] == -1).all()  # hands are no T5.2 class
