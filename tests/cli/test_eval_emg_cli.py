@@ -40,6 +40,13 @@ def test_both_layouts_scored_in_one_result_and_reported_as_real(sets, tmp_path):
     assert "T5.2 on real recordings (real)" in text and "ca (real, 2 subjects)" in text
 
 
+def _broken_dat(root, size):
+    folder = root / "Male0" / "training0"
+    folder.mkdir(parents=True)
+    (folder / "classe_0.dat").write_bytes(bytes(size))
+    return root
+
+
 @pytest.mark.parametrize(
     ("make", "args", "fragment"),
     [
@@ -49,6 +56,8 @@ def test_both_layouts_scored_in_one_result_and_reported_as_real(sets, tmp_path):
         (lambda p: write_uci(p, subjects=2, series=1), ["--classes", "some"], "class set 'some'"),
         (lambda p: write_uci(p, subjects=2, series=1), ["--window-ms", "10"], "at least 3"),
         (lambda p: write_uci(p, subjects=2, series=1), ["--name", "a,b"], "2 names for 1"),
+        (lambda p: _broken_dat(p, 3), [], "3 bytes is not a file of int16 values"),
+        (lambda p: _broken_dat(p, 20), [], "10 int16 values, not rows of 8 channels"),
     ],
 )
 def test_bad_input_is_one_line(tmp_path, make, args, fragment):
