@@ -341,7 +341,7 @@ class RealEmgResult:
             raise InputError("'real' is not true")
         found = field(value, "datasets", list)
         for entry in found:
-            for key, kind in (("dataset", str), ("subjects", int), ("window_ms", NUMBER)):
+            for key, kind in (("dataset", str), ("subjects", int), ("classes", list)):
                 field(entry, key, kind)
             for split in field(entry, "results", dict).values():
                 for scores in split.values():

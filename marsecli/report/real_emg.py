@@ -23,7 +23,7 @@ def real_emg_table(result: RealEmgResult) -> Table:
         for name in _NAMES:
             rows.append(
                 [
-                    f"{d['dataset']} (real, {d['subjects']} subjects)",
+                    f"{d['dataset']} (real, {d['subjects']} subjects, {len(d['classes'])} classes)",
                     _NAMES[name],
                     *(_cell(within.get(name), k) for k in ("accuracy", "balanced_accuracy")),
                     *(_cell(cross.get(name), k) for k in ("accuracy", "balanced_accuracy")),
@@ -39,8 +39,8 @@ def real_emg_table(result: RealEmgResult) -> Table:
             "cross (LOSO) balanced",
         ],
         rows,
-        "T5.2 on real recordings: accuracy (%) of rest, flexion/extension and radial/ulnar "
-        "deviation where held, means over the folds",
+        "T5.2 on real recordings: accuracy (%) over each data set's classes (t52: rest, "
+        "flexion/extension, radial/ulnar deviation; all: every class it holds), fold means",
     )
 
 

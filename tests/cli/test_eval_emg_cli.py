@@ -20,7 +20,7 @@ def test_both_layouts_scored_in_one_result_and_reported_as_real(sets, tmp_path):
     args = ["--iterations", "20", "--name", "uci,ca", "--result", out]
     result = marse("eval-emg", *sets, *args)
     assert result.returncode == 0, result.stderr
-    assert "uci (real, 2 subjects)" in result.stdout and "TD + SVM" in result.stdout
+    assert "uci (real, 2 subjects, 5 classes)" in result.stdout and "TD + SVM" in result.stdout
     value = json.loads(out.read_text())
     assert value["real"] is True and [d["dataset"] for d in value["datasets"]] == ["uci", "ca"]
     uci, ca = value["datasets"]
@@ -37,7 +37,7 @@ def test_both_layouts_scored_in_one_result_and_reported_as_real(sets, tmp_path):
     report = marse("report", "--emg-real", out, "--out", tmp_path / "rep")
     assert report.returncode == 0, report.stderr
     text = (tmp_path / "rep" / "report.md").read_text()
-    assert "T5.2 on real recordings (real)" in text and "ca (real, 2 subjects)" in text
+    assert "T5.2 on real recordings (real)" in text and "ca (real, 2 subjects, 5 classes)" in text
 
 
 def _broken_dat(root, size):
