@@ -10,8 +10,8 @@ Two shapes are read as published:
   collapsed to the real samples (:mod:`marsecli.ingest.myo_held`); gaps split segments;
 * **Côté-Allard et al.'s Myo data set** (2019, github UlysseCoteAllard/MyoArmbandDataset):
   ``<subject>/<series>/classe_<i>.dat``, raw little-endian int16, 8 channels interleaved, 200 Hz;
-  file ``i`` holds one repetition of gesture ``i mod 7`` (:data:`COTE_ALLARD_CLASSES`, the order
-  of its README and loaders); each file is a segment of its own.
+  file ``i`` holds repetition ``i div 7`` of gesture ``i mod 7`` (:data:`COTE_ALLARD_CLASSES`,
+  the order of its README and loaders); each file is a segment of its own.
 
 Series are ordered with those whose name starts with ``train`` first (the within-subject split
 trains on the first).
@@ -87,7 +87,7 @@ def _cote_allard(subject: Path, keep: tuple[str, ...]) -> list[Series]:
         files = _dat_files(folder)
         if not files:
             continue
-        emg, label, segment = [], [], []
+        emg, label, segment, repetition = [], [], [], []
         for k, (i, path) in enumerate(files):
             values = read_int16(path, "Côté-Allard recording")
             if len(values) % 8 or not len(values):
@@ -97,6 +97,7 @@ def _cote_allard(subject: Path, keep: tuple[str, ...]) -> list[Series]:
             emg.append(rows)
             label.append(np.full(len(rows), keep.index(name) if name in keep else -1))
             segment.append(np.full(len(rows), k))
+            repetition.append(np.full(len(rows), i // len(COTE_ALLARD_CLASSES)))
         series = folder.name if folder != subject else ""
         out.append(
             Series(
@@ -105,6 +106,7 @@ def _cote_allard(subject: Path, keep: tuple[str, ...]) -> list[Series]:
                 np.concatenate(emg),
                 np.concatenate(label),
                 np.concatenate(segment),
+                np.concatenate(repetition),
             )
         )
     return out

@@ -7,7 +7,9 @@ with an SVM, on identical windows and splits of several subjects' series.
   values: the same window the baselines see, no predecessor needed); the baselines read
   :func:`~marsecli.wrist.td.td_features` (32 values), standardised.
 * **Within-subject**: per subject with two series or more, train on its first series, test on
-  the others. **Cross-subject**: leave one subject out, train on all the others.
+  the others; a subject of one series whose samples say their repetition (``repetition``)
+  trains on the first half of its repetitions and tests on the others. **Cross-subject**:
+  leave one subject out, train on all the others.
 * Every classifier trains on the same windows: all the fold's training windows, or a stratified
   seeded draw of ``max_train`` of them when there are more (said in the result). The CNN keeps
   the parameters of its best accuracy on :data:`VALIDATION` of them (stratified, seeded),
@@ -40,22 +42,26 @@ VALIDATION = 0.2
 class Series:
     """One series (a recording, or a set of repetitions) of one subject: raw EMG ``(n, 8)``,
     each sample's class (an index into the data set's classes, −1 none) and segment (windows
-    never cross one)."""
+    never cross one), and where known its repetition (each segment one)."""
 
     subject: str
     name: str
     emg: NDArray
     label: NDArray
     segment: NDArray
+    repetition: NDArray | None = None
 
 
 def series_windows(series: Series, length: int, step: int) -> dict[str, NDArray]:
-    """The windows of one series (module docstring): ``label`` (w,), ``pair`` (w, 16) and
-    ``td`` (w, 32)."""
+    """The windows of one series (module docstring): ``label`` (w,), ``pair`` (w, 16), ``td``
+    (w, 32) and ``repetition`` (w,; −1 where the series does not say)."""
     label = np.asarray(series.label, np.int64)
     segment = np.asarray(series.segment)
     edges = np.r_[0, np.flatnonzero(np.diff(segment)) + 1, len(label)]
     changes = np.r_[0, np.cumsum(label[1:] != label[:-1])]
+    repetition = (
+        np.full(len(label), -1) if series.repetition is None else np.asarray(series.repetition)
+    )
     parts = []
     for a, b in pairwise(edges):
         starts = a + window_starts(int(b - a), length, step)
@@ -74,10 +80,16 @@ def series_windows(series: Series, length: int, step: int) -> dict[str, NDArray]
                 "label": first,
                 "pair": np.concatenate([wl[at], mav[at]], axis=1),
                 "td": td_features(series.emg, starts, length),
+                "repetition": repetition[starts],
             }
         )
     if not parts:
-        return {"label": np.zeros(0, np.int64), "pair": np.zeros((0, 16)), "td": np.zeros((0, 32))}
+        return {
+            "label": np.zeros(0, np.int64),
+            "pair": np.zeros((0, 16)),
+            "td": np.zeros((0, 32)),
+            "repetition": np.zeros(0, np.int64),
+        }
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
@@ -123,6 +135,21 @@ def _fold(train: dict, test: dict, k: int, seed: int, iterations: int, max_train
 
 def _join(parts: list[dict]) -> dict:
     return {key: np.concatenate([p[key] for p in parts]) for key in ("label", "pair", "td")}
+
+
+def _by_repetition(name: str, w: dict) -> tuple[list, list] | None:
+    """One series' windows split into its first half of repetitions and the rest, named; None
+    when it says fewer than two repetitions."""
+    reps = np.unique(w["repetition"][w["repetition"] >= 0])
+    if len(reps) < 2:
+        return None
+    first = reps[: len(reps) // 2]
+    parts = []
+    for chosen in (np.isin(w["repetition"], first), ~np.isin(w["repetition"], first)):
+        kept = {key: value[chosen] for key, value in w.items()}
+        which = np.unique(kept["repetition"])
+        parts.append([(f"{name} repetitions {', '.join(str(int(r)) for r in which)}", kept)])
+    return parts[0], parts[1]
 
 
 def _summary(folds: list[dict], k: int) -> dict:
@@ -174,6 +201,8 @@ def evaluate(
     for subject, items in by_subject.items():
         if len(items) >= 2:
             plans.append(("within", subject, items[:1], items[1:]))
+        elif (halves := _by_repetition(*items[0])) is not None:
+            plans.append(("within", subject, *halves))
     for subject, items in by_subject.items():
         others = [it for other, its in by_subject.items() if other != subject for it in its]
         if others:

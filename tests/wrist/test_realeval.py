@@ -72,3 +72,15 @@ def test_cote_allard_files_are_read_in_their_gesture_order(tmp_path):
     assert order == [*readme.split(), "hand_open"]
     t52 = read_real(tmp_path, "t52")
     assert (t52["series"][0].label[5 * 50 : 7 * 50] == -1).all()  # hands are no T5.2 class
+
+
+def test_a_subject_of_one_series_trains_on_half_its_repetitions_and_tests_on_the_rest(tmp_path):
+    data = read_real(write_cote_allard(tmp_path, subjects=2, series=("training0",), n=60))
+    result = evaluate(data["series"], data["classes"], 40, 10, iterations=10)
+    within = result["folds"]["within"]
+    assert [f["subject"] for f in within] == ["Male0", "Male1"]
+    for fold in within:
+        name = f"{fold['subject']}/training0"
+        assert fold["train"] == [f"{name} repetitions 0, 1"]
+        assert fold["test"] == [f"{name} repetitions 2, 3"]
+        assert fold["train_windows"] == fold["test_windows"]  # two cycles each
