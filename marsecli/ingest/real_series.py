@@ -13,6 +13,11 @@ Two shapes are read as published:
   file ``i`` holds repetition ``i div 7`` of gesture ``i mod 7`` (:data:`COTE_ALLARD_CLASSES`,
   the order of its README and loaders); each file is a segment of its own.
 
+* **Already ingested** windows: a folder of ``marse ingest myo`` outputs (``marse.emg/1``), one
+  file per subject, each recording a series. Each sample takes the class of the labelled
+  windows that hold it (``windows/start``, the ingest's window), else none; the raw EMG and its
+  clock segments are the artifact's.
+
 Series are ordered with those whose name starts with ``train`` first (the within-subject split
 trains on the first).
 """
@@ -25,6 +30,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.myo import read_recordings
+from marsecli.io.contracts import EMG
 from marsecli.io.inputs import read_int16
 from marsecli.io.paths import files_in, folders_in, is_folder
 from marsecli.wrist.emg import MOVEMENTS
@@ -140,12 +146,53 @@ def _myo_text(subject: Path, keep: tuple[str, ...], extra: dict) -> tuple[list[S
     return out, rates
 
 
+def _ingested(path: Path, class_set: str) -> tuple[list[Series], list[str], list[float]]:
+    """The series of one ingested subject (module docstring), its classes and rates."""
+    artifact = EMG.read(path)
+    data, attrs = artifact.data, artifact.attrs
+    classes = list(attrs["classes"])
+    keep = [c for c in classes if class_set == "all" or c in T52_CLASSES]
+    window = int(attrs.get("window", 0) or 0)
+    source, start = data.get("windows/source"), data.get("windows/start")
+    if source is None or start is None or window < 2:
+        raise InputError(f"{path}: not the windows of `marse ingest myo` (no windows/start)")
+    out, rates = [], []
+    for k, record in enumerate(attrs.get("recordings", [])):
+        root = f"recordings/{k}/forearm"
+        if f"{root}/emg" not in data:
+            continue
+        emg = np.asarray(data[f"{root}/emg"], float)
+        label = np.full(len(emg), -1, np.int64)
+        mine = (source == k) & (data["windows/label"] >= 0)
+        for s, c in zip(start[mine], data["windows/label"][mine].astype(int), strict=True):
+            if classes[c] in keep:
+                label[int(s) : int(s) + window] = keep.index(classes[c])
+        try:
+            segment = np.asarray(data[f"{root}/emg_segment"])
+            rates.append(float(record["armbands"]["forearm"]["emg_clock"]["rate_hz"]))
+        except (KeyError, TypeError, ValueError):
+            raise InputError(
+                f"{path}: recording {k} has no EMG clock of `marse ingest myo`"
+            ) from None
+        out.append(Series(path.stem, str(record.get("session", k)), emg, label, segment))
+    return out, keep, rates
+
+
 def read_real(root: Path, class_set: str = "t52") -> dict:
     """The series of every subject folder of ``root`` (module docstring): ``series``,
     ``classes`` (the names their labels index), ``rate`` (Hz; for held text recordings the
     median of the measured rates, with their range in ``rates``) and the data set's ``kind``."""
     if class_set not in CLASS_SETS:
         raise InputError(f"class set '{class_set}': use one of {', '.join(CLASS_SETS)}")
+    ingested = [p for p in files_in(root) if p.suffix == ".h5"] if is_folder(root) else []
+    if ingested and not folders_in(root):
+        series, rates, keep = [], [], None
+        for path in ingested:
+            found, classes, r = _ingested(path, class_set)
+            if keep is not None and classes != keep:
+                raise InputError(f"{path}: its classes {classes} are not those of {ingested[0]}")
+            series, rates, keep = series + found, rates + r, classes
+        return _found(root, series, keep, rates, "ingested")
     subjects = _subject_folders(Path(root))
     cote = any(_dat_files(p) or any(_dat_files(q) for q in folders_in(p)) for p in subjects)
     series, rates = [], []
@@ -163,6 +210,10 @@ def read_real(root: Path, class_set: str = "t52") -> dict:
             series += found
             rates += r
         kind = "myo-text"
+    return _found(root, series, keep, rates, kind)
+
+
+def _found(root: Path, series: list, keep, rates: list, kind: str) -> dict:
     if not series:
         raise InputError(f"{root}: no recording in its subject folders")
     return {

@@ -84,3 +84,25 @@ def test_a_subject_of_one_series_trains_on_half_its_repetitions_and_tests_on_the
         assert fold["train"] == [f"{name} repetitions 0, 1"]
         assert fold["test"] == [f"{name} repetitions 2, 3"]
         assert fold["train_windows"] == fold["test_windows"]  # two cycles each
+
+
+def test_ingested_subjects_give_the_same_series_as_their_recordings(tmp_path):
+    """A folder of `marse ingest myo` outputs, one per subject: the raw EMG and segments are the
+    recordings', and each sample labelled by an ingested window keeps its class."""
+    from tests.cli.test_cli import marse
+
+    root = write_uci(tmp_path / "uci", subjects=2)
+    (tmp_path / "ingested").mkdir()
+    for subject in ("01", "02"):
+        out = tmp_path / "ingested" / f"{subject}.h5"
+        assert marse("ingest", "myo", root / subject, "--out", out).returncode == 0
+    direct, ingested = read_real(root), read_real(tmp_path / "ingested")
+    assert ingested["kind"] == "ingested" and ingested["classes"] == direct["classes"]
+    assert ingested["rate"] == pytest.approx(direct["rate"])
+    for a, b in zip(direct["series"], ingested["series"], strict=True):
+        assert (a.subject, a.name) == (b.subject, b.name)
+        np.testing.assert_array_equal(a.emg, b.emg)
+        np.testing.assert_array_equal(a.segment, b.segment)
+        labelled = b.label >= 0
+        assert labelled.mean() > 0.5 * (a.label >= 0).mean()
+        np.testing.assert_array_equal(b.label[labelled], a.label[labelled])
