@@ -13,7 +13,7 @@ Two shapes are read as published:
   file ``i`` holds repetition ``i div 7`` of gesture ``i mod 7`` (:data:`COTE_ALLARD_CLASSES`,
   the order of its README and loaders); each file is a segment of its own.
 
-* **Already ingested** windows: a folder of ``marse ingest myo`` outputs (``marse.emg/1``), one
+* **Already ingested** windows: a folder of ``marse ingest myo`` outputs (EMG window sets), one
   file per subject, each recording a series. Each sample takes the class of the labelled
   windows that hold it (``windows/start``, the ingest's window), else none; the raw EMG and its
   clock segments are the artifact's.
