@@ -12,13 +12,14 @@ from marsecli.io.campaign import FaultCampaign
 from marsecli.io.identification import Identification
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.paths import exists
-from marsecli.io.results import EmgResult, Evaluation, HikResult, read_json
+from marsecli.io.results import EmgResult, Evaluation, HikResult, RealEmgResult, read_json
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
 from marsecli.report.drive import drive_section
 from marsecli.report.faults import fault_section
 from marsecli.report.identification import identification_section
+from marsecli.report.real_emg import real_emg_section
 from marsecli.report.swivel_real import LosoResult, loso_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, view_link
@@ -62,6 +63,7 @@ _KINDS = {
     "ch4_explicit": Evaluation.from_json,
     "ch5": Evaluation.from_json,
     "emg": EmgResult.from_json,
+    "emg_real": RealEmgResult.from_json,
     "faults": FaultCampaign.from_json,
     "swivel_loso": LosoResult.from_json,
     "identify": Identification.from_json,
@@ -134,6 +136,8 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
         if "emg" in typed and "ch5" in typed:
             emg, ch5 = typed["emg"], typed["ch5"]
             part("ch5", sections.chapter5, emg, given.get("emg_model"), ch5, folder)
+        if "emg_real" in typed:
+            part("emg_real", real_emg_section, typed["emg_real"])
         if "faults" in typed:
             part("faults", fault_section, arm, typed["faults"], folder)
         if "sweep" in given:
