@@ -33,7 +33,7 @@ EMG_ARGS   := --iterations 300
 endif
 SIMULATE = $(MARSE) simulate $(if $(DURATION),--duration $(DURATION))
 
-.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis reproduce-quick clean
+.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis reproduce-quick reproduce-real clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -318,6 +318,39 @@ reproduce-quick: $(STAMP) ## The same chain on small sets and 2 s trials, in bui
 	ln -sfn $(CURDIR)/pipelines $(QUICK_DIR)/pipelines
 	ln -sfn $(CURDIR)/pyproject.toml $(QUICK_DIR)/pyproject.toml
 	$(MAKE) -j2 -C $(QUICK_DIR) -f $(CURDIR)/Makefile reproduce-thesis QUICK=1 VENV=$(abspath $(VENV)) STAMP=$(abspath $(STAMP))
+
+# The real-data chain (docs/real-data.md): DATA holds kinect/<subject>/ (each subject's Kinect
+# files, any layout `marse ingest kinect` reads) and myo/<data set>/ (each a Myo data set as
+# published, a folder per subject); either may be missing. The report marks every table real.
+REAL_DIR          ?= reports/real
+REAL_WORK         ?= data/processed/real
+KINECT_REAL_ARGS  ?=
+SWIVEL_REAL_ARGS  ?=
+EMG_REAL_ARGS     ?= --iterations 500 --max-train 10000
+
+reproduce-real: $(STAMP) ## The chain on real recordings: make reproduce-real DATA=DIR, ending in reports/real/index.html
+	@test -n "$(DATA)" || { echo "error: give DATA=DIR, a folder with kinect/<subject>/ and myo/<data set>/ (docs/real-data.md)" >&2; exit 1; }
+	@test -d "$(DATA)" || { echo "error: $(DATA): no such folder" >&2; exit 1; }
+	mkdir -p $(REAL_WORK)/kinect
+	@set -ex; results=""; \
+	subjects=$$(find -L "$(DATA)/kinect" -mindepth 1 -maxdepth 1 -type d 2>/dev/null | sort); \
+	if [ -n "$$subjects" ]; then \
+	  for s in $$subjects; do \
+	    $(MARSE) ingest kinect $$s/* --out $(REAL_WORK)/kinect/$$(basename "$$s").h5 --split none $(KINECT_REAL_ARGS); \
+	  done; \
+	  $(MARSE) eval-swivel $$(for s in $$subjects; do echo $(REAL_WORK)/kinect/$$(basename "$$s").h5; done) \
+	    --dataset "$(notdir $(abspath $(DATA)))" $(SWIVEL_REAL_ARGS) --out $(REAL_WORK)/swivel_loso.json; \
+	  results="$$results --swivel-loso $(REAL_WORK)/swivel_loso.json"; \
+	fi; \
+	sets=$$(find -L "$(DATA)/myo" -mindepth 1 -maxdepth 1 -type d 2>/dev/null | sort); \
+	if [ -n "$$sets" ]; then \
+	  $(MARSE) eval-emg $$sets --name "$$(for d in $$sets; do basename "$$d"; done | paste -sd, -)" \
+	    $(EMG_REAL_ARGS) --result $(REAL_WORK)/emg_real.json; \
+	  results="$$results --emg-real $(REAL_WORK)/emg_real.json"; \
+	fi; \
+	test -n "$$results" || { echo "error: $(DATA) has no kinect/<subject>/ or myo/<data set>/ folder" >&2; exit 1; }; \
+	$(MARSE) report $$results --out $(REAL_DIR)
+	@echo "done: $(REAL_DIR)/index.html"
 
 # data/raw keeps every file marse cannot prove it synthesised (a real recording put there, or a
 # synthetic one edited since): `marse synth remove` names each one kept.

@@ -89,7 +89,10 @@ def _provenance(path: Path) -> list[str]:
         data = read_json(path)
         rows = data.get("trials", {}).values()
         simulated = data.get("simulated", True if rows else None)
-        synthetic = data.get("synthetic", data.get("synthetic_data"))
+        real = data.get("real")  # eval-emg's word for its recordings
+        synthetic = data.get(
+            "synthetic", data.get("synthetic_data", None if real is None else not real)
+        )
         seeds = sorted({row["seed"] for row in rows if row.get("seed") is not None})
     else:
         attrs = read_provenance(path)
