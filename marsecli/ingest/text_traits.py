@@ -81,8 +81,8 @@ class TextTraits:
         """Whether every field of column ``k`` is a whole number within ``low``…``high``."""
         values = self.numbers(k)
         return len(values) == len(self.rows) > 0 and all(
-            v == int(v) and low <= v <= high for v in values
-        )
+            low <= v <= high and v == int(v) for v in values
+        )  # the range first: an infinite field has no int
 
     def time_named(self) -> int | None:
         """The first column whose name says time (``Timestamp``, ``time_ms``, ``TimeSpan``)."""

@@ -22,7 +22,7 @@ class SafetySettings:
     stop_margin_deg: float = 1.0
     velocity_share: float = 0.95
     barrier_share: float = 0.85
-    barrier_rate: float = bounded(200.0, max=1e4)
+    barrier_rate: float = bounded(100.0, max=1e4)
     tracking_deg: float = bounded(15.0, max=360.0)
     reference_velocity_share: float = 0.8
     reference_acceleration: float = bounded(10.0, max=1e4)

@@ -56,13 +56,15 @@ Defaults (:class:`SafetySettings`), and why:
 * position margin 3° for the reference, stop margin 1°: a joint that tracks is never near the
   stop margin, and at the barrier's speed the drive stops a joint well within a degree;
 * safe velocity 95 % of the limit, the reference at 80 % and 10 rad/s² (three times the
-  exercises' largest acceleration), the barrier between them at 85 % with α = 200 s⁻¹ (5 ms,
-  the loop's latency: 3 ms of lag and two periods): a controller tracking a reference at its
-  fastest overshoots it by a few per cent, and a barrier at the reference's own bound cut in at
-  every such peak, one step of ν = α(v̄ − q̇) after another, so that the torque chattered
-  (fxt-sta-ppc on elbow flexion, subject 1: 144 cut steps, 2.7 % of the torque's power above
-  50 Hz, p99 slew 6.7 % of the range per ms; at 85 %: 18, 0.6 %, 0.8 %); higher, the wrist
-  driven flat out overshoots the limit itself within the latency (at 90 %: 100.5 %);
+  exercises' largest acceleration), the barrier between them at 85 % with α = 100 s⁻¹ (10 ms,
+  twice the loop's latency of 3 ms of lag and two periods). A controller tracking a reference at
+  its fastest overshoots it by a few per cent: a barrier at the reference's own bound (80 %)
+  with α = 200 s⁻¹ (one latency) cut in at every such peak and its cut ν = α(v̄ − q̇) rang with
+  the drive's lag, so that the torque chattered (fxt-sta-ppc on elbow flexion, subject 1: 144
+  cut steps, 2.7 % of the torque's power above 50 Hz, p99 slew 6.7 % of the range per ms; now
+  22, 0.5 %, 3.3 %); 85 % with α = 200 s⁻¹ let a chattering explicit smc-erl on the encoder's
+  readings reach the safe velocity (a protective stop), 90 % let a wrist driven flat out pass
+  its limit;
 * tracking bound 15°: therapy motions are slow, a controller this far off has lost the arm;
 * frozen after 10 periods of identical readings while the reference moved on by 1°: an 18-bit
   encoder changes every 0.5 ms at 0.05 rad/s, but friction holds a joint still for tens of

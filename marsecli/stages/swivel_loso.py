@@ -1,6 +1,6 @@
 """Stage of ``marse eval-swivel``: T3.6 on several people, leave one subject out.
 
-Each ingested Kinect set (``marse.kinect/1``) is one subject's recordings, named by its file
+Each ingested Kinect set (``contracts.KINECT``) is one subject's recordings, named by its file
 stem. For each subject in turn, the GP swivel model (T3.2's search) and the discomfort weights
 are trained on the frames of every *other* subject — a share of them held out for validation —
 and the three methods of T3.6 (GP, discomfort, Jacobian) are scored on every frame of the

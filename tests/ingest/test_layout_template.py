@@ -5,7 +5,7 @@ reads back as the same tables."""
 import tomllib
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from marsecli.errors import InputError
@@ -173,6 +173,7 @@ _CHARACTERS = st.characters(
     ),
     st.sampled_from([",", ";", "\t", " "]),
 )
+@example([["INF"]], ",")  # an infinite field is a number no whole-number check can take
 def test_any_text_gives_a_template_that_loads_or_a_refusal(rows, separator):
     lines = [separator.join(r) for r in rows]
     try:

@@ -275,9 +275,10 @@ def test_the_mode_sequence_of_a_spasm_trial_is_unchanged(arm):
     """An elbow spasm of 12 N m at 0.5 s under smc-erl, as `marse simulate --supervisor` builds
     it: the supervisor runs, stops when the observer sees the push and holds once the arm is
     still, at the steps the supervisor took before it was split into its parts (533, 683),
-    with the barrier where it was then (80 % of the velocity limit)."""
+    with the barrier where it was then (80 % of the velocity limit, 200 s⁻¹)."""
     limits = default_limits("elbow-flexion")
-    safety = SafetySettings(torque_slew_share=PlantSettings().torque_slew_share, barrier_share=0.8)
+    slew = PlantSettings().torque_slew_share
+    safety = SafetySettings(torque_slew_share=slew, barrier_share=0.8, barrier_rate=200.0)
     trial = build_trial(
         arm,
         ControllerSpec.parse("smc-erl"),
