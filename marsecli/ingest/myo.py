@@ -42,7 +42,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from marsecli.errors import InputError
 from marsecli.ingest.layout import Layout, builtin_layouts
-from marsecli.ingest.myo_labels import read_labels, session_labels
+from marsecli.ingest.myo_labels import LEFT_OUT, check_gestures, read_labels, session_labels
 from marsecli.ingest.myo_layouts import (
     TEXT_SUFFIXES,
     MyoFile,
@@ -107,6 +107,11 @@ class MyoSession:
     def emg(self) -> dict[str, NDArray[np.float64]]:
         """Raw EMG per armband."""
         return {name: band.emg for name, band in self.bands.items()}
+
+    @property
+    def left_out(self) -> bool:
+        """Whether ``--gestures`` maps none of this recording's gesture (ingest leaves it out)."""
+        return self.label_source == LEFT_OUT
 
     @property
     def name(self) -> str:
@@ -204,6 +209,7 @@ def read_recordings(
     """Every recording at ``path`` (module docstring); ``need`` lists the armbands that must be
     there; ``gestures`` maps a gesture recorder's names to ``classes``; ``layout`` is a user's
     layout description, tried before the built-in ones."""
+    check_gestures(gestures, classes)
     path = Path(path)
     if is_file(path):
         f = recognise(path, layout)

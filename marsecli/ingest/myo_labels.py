@@ -8,7 +8,8 @@
   is. Rows whose value is none of the classes stay unlabelled, said in the notes; a recording
   none of whose values is a class is refused;
 * one gesture per file (``[myo] gesture = "name"``): the ``gesture:`` of its ``…-meta.yaml`` or
-  its file name.
+  its file name, mapped by ``--gestures`` first, else by its own name; with ``--gestures``, a
+  file whose gesture is neither is left out (:data:`LEFT_OUT`), else refused.
 """
 
 import re
@@ -24,6 +25,8 @@ from marsecli.wrist.emg import MOVEMENTS
 
 __all__ = [
     "GESTURE_NAMES",
+    "LEFT_OUT",
+    "check_gestures",
     "gesture_from_name",
     "gesture_movement",
     "label_value",
@@ -45,6 +48,8 @@ GESTURE_NAMES = {
     "pronate": "pronation",
     "supinate": "supination",
 }
+#: The label source of a recording whose gesture ``--gestures`` does not map: left out.
+LEFT_OUT = "left out"
 #: The labels of a window-length before and after the EMG that need not be covered, s.
 _SLACK_S = 40 / 200.0
 Labels = tuple[NDArray, NDArray, NDArray]
@@ -101,6 +106,22 @@ def gesture_from_name(stem: str, mapping: dict[str, str] | None = None) -> str |
 
 def _own(classes: tuple[str, ...]) -> dict[str, str] | None:
     return None if tuple(classes) == MOVEMENTS else {c: c for c in classes}
+
+
+def _file_class(gesture: str, gestures: dict[str, str] | None, own) -> str | None:
+    """A file's class: its gesture through the user's ``--gestures`` first, else by the
+    classes' own names (:func:`gesture_movement`)."""
+    return (gestures and gesture_movement(gesture, gestures)) or gesture_movement(gesture, own)
+
+
+def check_gestures(gestures: dict[str, str] | None, classes: tuple[str, ...]) -> None:
+    """Refuse a ``--gestures`` pair whose movement is none of ``classes``."""
+    for name, movement in (gestures or {}).items():
+        if movement not in classes:
+            raise InputError(
+                f"--gestures {name}={movement}: '{movement}' is none of the classes "
+                f"{', '.join(classes)}"
+            )
 
 
 def read_labels(
@@ -224,18 +245,21 @@ def _file_gesture(folder: Path, key: str, fore, gestures, classes) -> tuple:
         meta = read_meta_yaml(meta_file)
         files.append(meta_file)
         gesture = meta.get("gesture")
-    own = gestures if gestures else _own(classes)
-    named = gesture_from_name(key, own)
+    own = _own(classes)
+    named = (gestures and gesture_from_name(key, gestures)) or gesture_from_name(key, own)
     gesture = gesture or named
-    movement = gesture_movement(gesture, own) if gesture else None
-    if movement is None or movement not in classes:
+    movement = _file_class(gesture, gestures, own) if gesture else None
+    if movement is None:
         said = f"gesture '{gesture}'" if gesture else "no gesture"
+        if gestures:
+            why = f"{said} is" if gesture else "its name holds no gesture that is"
+            return None, files, meta, LEFT_OUT, [f"{why} neither in --gestures nor a class"]
         raise InputError(
             f"{meta_file if is_file(meta_file) else fore.files[0]}: {said}; expected one of "
             f"{', '.join(classes)} (in the file name or the meta.yaml's 'gesture:')",
             remedy="gestures",
         )
-    if named and gesture_movement(named, own) != movement:
+    if named and _file_class(named, gestures, own) != movement:
         raise InputError(
             f"{meta_file}: gesture '{gesture}' but the file name says '{named}'; fix one"
         )

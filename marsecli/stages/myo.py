@@ -206,7 +206,8 @@ def ingest_myo(
     user's layout description, :func:`~marsecli.ingest.layout.load_layout`): the forearm's EMG
     windows within clock segments with MAV/WL and the T5.2 pairs, labels, a seeded stratified
     split, every armband's raw streams, and per recording its layout, clocks and the windows
-    kept and dropped by cause. An ingest that would keep no window is refused, never written."""
+    kept and dropped by cause; the recordings whose gesture ``gestures`` does not map are left
+    out (``left_out``). An ingest that would keep no window is refused, never written."""
     if not folders:
         raise InputError("give at least one Myo recording (a folder or a file)")
     check_windows(window, step)
@@ -221,7 +222,14 @@ def ingest_myo(
         "classes": classes,
         "layout": None if layout is None else load_layout(layout, "myo"),
     }
-    recordings = [rec for folder in folders for rec in read_recordings(folder, **options)]
+    found = [rec for folder in folders for rec in read_recordings(folder, **options)]
+    recordings = [rec for rec in found if not rec.left_out]
+    left_out = [f"{rec.name}: {'; '.join(rec.notes)}" for rec in found if rec.left_out]
+    if not recordings:
+        raise InputError(
+            f"{folders[0]}: --gestures maps the gesture of no recording of {len(found)} "
+            f"({left_out[0]}); nothing written"
+        )
     for rec in recordings:
         if "forearm" not in rec.bands:
             raise InputError(
@@ -270,6 +278,7 @@ def ingest_myo(
     return {
         **summary,
         "dropped": {k: v for k, v in totals.items() if k in ("crosses_gap", "primes_pair")},
+        **({"left_out": left_out} if left_out else {}),
         "recordings": [_brief(r) for r in records],
         "emg_saturated_s": saturated,
     }

@@ -351,6 +351,29 @@ def test_gesture_names_of_ones_own(tmp_path):
     assert not (tmp_path / "cnn.h5").exists()
 
 
+def test_gestures_mapping_some_ingests_those_and_leaves_the_others_out(tmp_path):
+    for key in ("s1-fist-01", "s1-open-01", "s1-pronation-01"):
+        _gesture_file(tmp_path, key)
+    _gesture_file(tmp_path, "s1-peace-01", "gesture: peace\n")
+    got = ingest_myo(
+        [tmp_path], tmp_path / "e.h5", gestures={"fist": "wrist_flexion", "open": "wrist_extension"}
+    )
+    assert {k for k, n in got["per_class"].items() if n} == {
+        "wrist_flexion",
+        "wrist_extension",
+        "pronation",  # its own name, one of the movements the refusal lists
+    }
+    assert got["left_out"] == [
+        f"{tmp_path} (session s1-peace-01): gesture 'peace' is neither in --gestures nor a class"
+    ]
+    with pytest.raises(InputError, match=r"--gestures fist=flex: 'flex' is none of the classes"):
+        ingest_myo([tmp_path], tmp_path / "f.h5", gestures={"fist": "flex"})
+    _gesture_file(tmp_path / "only", "s1-peace-01", "gesture: peace\n")
+    with pytest.raises(InputError, match=r"maps the gesture of no recording of 1 "):
+        ingest_myo([tmp_path / "only"], tmp_path / "f.h5", gestures={"thumb": "rest"})
+    assert not (tmp_path / "f.h5").exists()
+
+
 def test_a_gap_beyond_max_gap_is_refused_and_a_shorter_one_splits(tmp_path):
     folder = tmp_path / "rec"
     _one_band(folder, 1541872381)
