@@ -63,7 +63,8 @@ def synth_kinect(
         lines = write_kinect(tmp["recording"], recording, meta, layout)
         attrs = {**meta, "layout": layout, RECORDING_SHA256: file_sha256(tmp["recording"])}
         write_truth(tmp["truth"], recording, person, attrs, _config(meta), lines)
-    return {"frames": len(recording.timestamp), "out": str(out), "truth": str(truth)}
+    # The frames the file holds: a layout may leave some out (lsl-kinect keeps 15 Hz of 30).
+    return {"frames": int((lines >= 0).sum()), "out": str(out), "truth": str(truth)}
 
 
 def _config(meta: dict) -> str:

@@ -144,3 +144,14 @@ def test_synth_names_its_layouts_when_given_another(tmp_path, device, out, layou
     assert result.exit_code == 1 and result.output.count("\n") == 1
     assert all(name in result.output for name in layouts)
     assert not (tmp_path / out).exists()
+
+
+def test_synth_kinect_counts_the_frames_written_at_the_layouts_rate(tmp_path):
+    from marsecli.ingest.kinect_read import read_kinect
+
+    for layout in ("lsl-kinect", "kinect-wide"):  # 15 Hz and 30 Hz
+        path = tmp_path / f"{layout}.csv"
+        said = synth_kinect(
+            path, subject="subject-1", motion="reaching", seed=1, duration=10, layout=layout
+        )
+        assert said["frames"] == len(read_kinect(path).t)
