@@ -90,7 +90,13 @@ def simulate(
     ] = False,
     faults: Annotated[
         str,
-        typer.Option(help="Faults to inject: kind:joint:start:duration:size, comma-separated."),
+        typer.Option(
+            help="Faults to inject: kind:joint:start:duration:size, comma-separated (joint "
+            "1-7; start and duration in s). The size by kind: spike rad, spasm N m, saturation "
+            "share of the torque limits kept (0-1), mismatch share of the link's mass added, "
+            "jitter rad (standard deviation), solver-cap pivots per solve; dropout, freeze, "
+            "actuator-loss, myo-gap and myo-duplicate take none (give 0)."
+        ),
     ] = "",
     duration: DurationOption = None,
     discretisation: Annotated[

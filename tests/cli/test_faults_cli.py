@@ -6,8 +6,14 @@ spike and a drop-out); the report shows its table and one figure per fault."""
 import contextlib
 import io
 import json
+import re
+from pathlib import Path
 
+import typer
+
+from marsecli.cli import app as cli_app
 from marsecli.cli.app import run
+from marsecli.sim.faults import FAULT_KINDS
 from tests.test_defects import _error
 
 SCENARIOS = ("spasm:4:2.0:0.3:12", "spike:2:2.0:0:0.5", "dropout:1:2.0:0.1:0")
@@ -64,3 +70,26 @@ def test_bad_campaigns_and_reports_are_refused(tmp_path):
     junk = tmp_path / "junk.json"
     junk.write_text("{not json")
     assert "not JSON" in _error(["report", "--faults", junk, "--out", tmp_path / "r"], tmp_path)
+
+
+#: Each fault kind's size unit (marsecli.sim.faults), as --faults' help and docs/commands.md say it.
+SIZE_UNITS = {
+    "spike": "rad",
+    "spasm": "N m",
+    "saturation": "share of the torque limits kept (0",
+    "mismatch": "share of the link's mass added",
+    "jitter": "rad (standard deviation)",
+    "solver-cap": "pivots per solve",
+}
+
+
+def test_faults_help_and_docs_give_each_kinds_size_unit():
+    simulate = typer.main.get_command(cli_app).get_command(None, "simulate")
+    helped = next(p.help for p in simulate.params if p.name == "faults")
+    docs = Path("docs/commands.md").read_text()
+    said = docs[docs.index("`--faults kind:joint") :].split("`--duration`")[0]
+    for text in (helped, re.sub(r"\s+", " ", said)):
+        for kind, unit in SIZE_UNITS.items():
+            assert f"{kind} {unit}" in text, (kind, text)
+        unsized = text.split("take none")[0].rsplit(";", 1)[-1]
+        assert all(k in unsized for k in FAULT_KINDS if k not in SIZE_UNITS), text
