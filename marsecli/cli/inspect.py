@@ -46,7 +46,8 @@ if TYPE_CHECKING:
 @handles_errors
 def inspect(
     paths: Annotated[
-        list[Path], typer.Argument(help="Recordings: Kinect CSV files, Myo files or folders.")
+        list[Path],
+        typer.Argument(help="Recordings: Kinect CSV files, Myo files or folders, NinaPro .mat."),
     ],
     arm: Annotated[str, typer.Option(help="right or left (Kinect).")] = "right",
     rate: RateOption = None,
@@ -79,7 +80,7 @@ def inspect(
             continue
         entry = d.as_dict()
         if d.command:
-            entry["command"] = shlex.join([*shlex.split(d.command), *extra])
+            entry["command"] = _command(d, extra)
         else:
             entry.update(refused=True, error=_refused(d))
         entries.append(entry)
@@ -133,9 +134,12 @@ def _describe(
     (the same line, field and cause as ingest gives)."""
     from marsecli.ingest.kinect_describe import describe_kinect, unrecognised
     from marsecli.ingest.myo_describe import describe_myo, unrecognised_file, unrecognised_folder
+    from marsecli.ingest.ninapro_describe import describe_ninapro, is_ninapro_path
 
     if not exists(path):
         raise InputError(f"{path}: no such file or folder")
+    if is_file(path) and is_ninapro_path(path):
+        return describe_ninapro(path)  # or ingest ninapro's refusal
     found = describe_kinect(path, model, options) if is_file(path) and myo is None else None
     found = found or describe_myo(path, layout=myo)
     if found is not None:
@@ -184,7 +188,7 @@ def _template(
         entry["with_template"] = _refusal(path, exc)
     else:
         entry["with_template"] = d.as_dict()
-        entry["with_template"]["command"] = shlex.join([*shlex.split(d.command), *extra])
+        entry["with_template"]["command"] = _command(d, extra)
     if as_json:
         typer.echo(dumps(entry, indent=2))
         return
@@ -234,6 +238,12 @@ def _unread(path: Path) -> list[str]:
             return True
 
     return [p.name for p in files_in(path.parent) if p.name != path.name and unknown(p)]
+
+
+def _command(d: "Description", extra: list[str]) -> str:
+    """The description's ingest command with inspect's ``extra`` options (``--robot``), which
+    only ``ingest kinect`` takes (the robot's limits decide the frames it keeps)."""
+    return shlex.join([*shlex.split(d.command), *extra]) if d.family == "kinect" else d.command
 
 
 def _refused(d: "Description") -> str:

@@ -1,8 +1,9 @@
 """What ``marse inspect`` says of a recording: its layout, how that was recognised, the facts that
 matter before ingesting it, and the ingest command to run.
 
-Each recorder family (:mod:`marsecli.ingest.kinect`, :mod:`marsecli.ingest.myo`) describes the
-paths it recognises; the description is plain data, so it prints as text or JSON alike.
+Each recorder family (:mod:`marsecli.ingest.kinect`, :mod:`marsecli.ingest.myo`,
+:mod:`marsecli.ingest.ninapro`) describes the paths it recognises; the description is plain
+data, so it prints as text or JSON alike.
 """
 
 from dataclasses import asdict, dataclass, field
@@ -23,7 +24,7 @@ class Description:
     path
         The file or folder described.
     family
-        ``"kinect"`` or ``"myo"``.
+        ``"kinect"``, ``"myo"`` or ``"ninapro"``.
     layout
         The layout's name as ``--layout`` of ``marse synth`` spells it.
     evidence
