@@ -44,6 +44,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from marsecli.bench.rows import best_time, row
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.motion import generate_motion
+from marsecli.io.project import BENCH_CONFIG, find_default
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.hik import kinect_orientation
 from marsecli.swivel.discomfort import DiscomfortIK
@@ -73,10 +74,10 @@ def _data(seed: int) -> tuple[np.ndarray, np.ndarray]:
     return h[::5], motion.psi[::5]
 
 
-def run_bench(
-    quick: bool = False, seed: int = 0, config: Path = Path("pipelines/chapter3.toml")
-) -> dict:
-    """Every figure as a dict row (module docstring); ``config`` holds the ``[mpc]`` section."""
+def run_bench(quick: bool = False, seed: int = 0, config: Path | None = None) -> dict:
+    """Every figure as a dict row (module docstring); ``config`` holds the ``[mpc]`` section
+    (default the project's :data:`~marsecli.io.project.BENCH_CONFIG`)."""
+    config = config or find_default(BENCH_CONFIG)
     repeats = 2 if quick else 5
     calls = 2_000 if quick else 20_000
     batch = 100_000 if quick else 1_000_000

@@ -11,6 +11,7 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.io.jsontext import dumps
+from marsecli.io.project import BENCH_CONFIG
 
 
 @app.command()
@@ -19,8 +20,12 @@ def bench(
     as_json: JsonOption = False,
     quick: Annotated[bool, typer.Option(help="Fewer repetitions (for a smoke test).")] = False,
     config: Annotated[
-        Path, typer.Option(help="Pipeline config with the \\[mpc] section to tune.")
-    ] = Path("pipelines/chapter3.toml"),
+        Path | None,
+        typer.Option(
+            help="Pipeline config with the \\[mpc] section to tune; default the project's "
+            f"{BENCH_CONFIG.path}."
+        ),
+    ] = None,
 ) -> None:
     """Performance figures (docs/commands.md), each against a reference measured in the same run."""
     from marsecli.bench import run_bench

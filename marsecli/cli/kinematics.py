@@ -15,6 +15,7 @@ from marsecli.cli.app import (
     handles_errors,
     trajectory_app,
 )
+from marsecli.io import project
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import write_json
@@ -35,7 +36,7 @@ def ik(
         typer.Option(
             "--swivel",
             help="Radians, a column name, gp:MODEL.h5, discomfort:MODEL.h5 or jacobian; default: "
-            "the psi column, else the GP in models/swivel_gp.h5.",
+            f"the psi column, else the project's GP {project.SWIVEL_GP.path}.",
         ),
     ] = None,
     std_max: Annotated[

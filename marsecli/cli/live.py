@@ -11,6 +11,7 @@ import typer
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
 from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import claim_outputs
+from marsecli.io.project import EMG_CNN, SWIVEL_GP, find_default
 
 live_app = typer.Typer(
     help="Run the therapy loop live from Lab Streaming Layer streams (this machine only).",
@@ -52,8 +53,14 @@ ControllerOption = Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl
 OrderOption = Annotated[
     str, typer.Option("--quaternion-order", help="Orientation channels: wxyz or xyzw.")
 ]
-EmgOption = Annotated[Path, typer.Option(help="Wrist classifier (marse train-emg).")]
-GpOption = Annotated[Path, typer.Option(help="Swivel GP (marse train-gp).")]
+EmgOption = Annotated[
+    Path | None,
+    typer.Option(help=f"Wrist classifier (marse train-emg); default the project's {EMG_CNN.path}."),
+]
+GpOption = Annotated[
+    Path | None,
+    typer.Option(help=f"Swivel GP (marse train-gp); default the project's {SWIVEL_GP.path}."),
+]
 RecordMyoOption = Annotated[
     Path | None, typer.Option(help="Record the armbands' streams (Myo Data Capture folder).")
 ]
@@ -99,7 +106,7 @@ def _order(order: str) -> str:
 def live_mirror(
     myo_upper: UpperOption = "myo-upperarm",
     myo_fore: ForeOption = "myo-forearm",
-    emg: EmgOption = Path("models/emg_cnn.h5"),
+    emg: EmgOption = None,
     controller: ControllerOption = "fxt-sta-ppc",
     duration: DurationOption = None,
     out: OutOption = None,
@@ -117,6 +124,7 @@ def live_mirror(
     marse-reference and marse-state."""
     from marsecli.live.session import live_mirror as run
 
+    emg = emg or find_default(EMG_CNN)
     claim_outputs([out], folders=[record], inputs=[emg, robot])
     common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
     source = {"emg": emg, "emg_suffix": emg_suffix, "orientation_suffix": orientation_suffix}
@@ -127,7 +135,7 @@ def live_mirror(
 @handles_errors
 def live_kinect(
     stream: StreamOption = "EuroMov-Mocap-Kinect",
-    gp: GpOption = Path("models/swivel_gp.h5"),
+    gp: GpOption = None,
     controller: ControllerOption = "fxt-sta-ppc",
     duration: DurationOption = None,
     out: OutOption = None,
@@ -144,6 +152,7 @@ def live_kinect(
     reference and state published as LSL streams marse-reference and marse-state."""
     from marsecli.live.session import live_kinect as run
 
+    gp = gp or find_default(SWIVEL_GP)
     claim_outputs([out, record], inputs=[gp, robot])
     common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
     common.run(run, stream, gp=gp, side=arm, channels=channels)

@@ -13,6 +13,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
+from marsecli.io import project
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
@@ -66,9 +67,12 @@ def build_tube(
         ),
     ],
     out: Annotated[Path, typer.Option("--out", help=f"Tube artifact ({TUBE.schema}).")],
-    mpc: Annotated[Path, typer.Option(help="Tuned MPC (for K and the input box).")] = Path(
-        "models/mpc.h5"
-    ),
+    mpc: Annotated[
+        Path | None,
+        typer.Option(
+            help=f"Tuned MPC (for K and the input box); default the project's {project.MPC.path}."
+        ),
+    ] = None,
     limits: Annotated[str, typer.Option(help="State limits to tighten.")] = "exercise",
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -76,5 +80,6 @@ def build_tube(
     """Tube set (2.75): per-joint convex hulls and ellipses of the measured model mismatch."""
     from marsecli.stages.mpc import build_tube as run
 
+    mpc = mpc or project.find_default(project.MPC)
     claim_outputs([out], inputs=[trial, mpc, robot])
     echo_result(run(load_arm(robot), trial, mpc, out, limits), as_json)

@@ -5,8 +5,12 @@ caller can change; this table says it in the command line's words.
 """
 
 from marsecli.errors import MarseError
+from marsecli.io.project import BENCH_CONFIG, DISCOMFORT, EMG_CNN, MPC, SWIVEL_GP
 
 __all__ = ["REMEDIES", "error_message"]
+
+#: The command that makes the project's swivel GP from the pipeline's ingested swivel set.
+_TRAIN_GP = f"`marse train-gp data/processed/swivel.h5 --out {SWIVEL_GP.path}`"
 
 #: Remedy key of a library error → what to do on the command line.
 REMEDIES: dict[str, str] = {
@@ -73,6 +77,19 @@ REMEDIES: dict[str, str] = {
     "step_ms": "give another --step-ms",
     "max_train": "give another --max-train",
     "names": "give one --name per folder of recordings, comma-separated",
+    MPC.remedy: "pass --mpc FILE, or make one with "
+    f"`marse tune-mpc --config pipelines/chapter3.toml --repair --out {MPC.path}`",
+    EMG_CNN.remedy: "pass --emg FILE, or make one with "
+    f"`marse train-emg data/processed/emg.h5 --out {EMG_CNN.path}`",
+    SWIVEL_GP.remedy: f"pass --gp FILE, or make one with {_TRAIN_GP}",
+    DISCOMFORT.remedy: "pass --discomfort FILE, or make one with "
+    f"`marse tune-discomfort data/processed/swivel.h5 --out {DISCOMFORT.path}`",
+    BENCH_CONFIG.remedy: "pass --config FILE (a TOML with an [mpc] section), or run from "
+    "marse's checkout",
+    "swivel_default": "give --swivel (radians, a column, gp:MODEL.h5, discomfort:MODEL.h5 or "
+    f"jacobian), or make the GP with {_TRAIN_GP}",
+    "psi_default": "add a psi column to the CSV (rad; `marse fk` writes one from joint angles), "
+    f"or make the GP with {_TRAIN_GP}",
 }
 
 

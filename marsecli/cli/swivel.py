@@ -17,6 +17,7 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
+from marsecli.io import project
 from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
@@ -96,10 +97,13 @@ def eval_hik(
     motions: Annotated[
         list[Path], typer.Argument(help=f"Ingested test motions ({KINECT.schema}).")
     ],
-    gp: Annotated[Path, typer.Option(help="GP model.")] = Path("models/swivel_gp.h5"),
-    discomfort: Annotated[Path, typer.Option(help="Discomfort weights.")] = Path(
-        "models/discomfort.h5"
-    ),
+    gp: Annotated[
+        Path | None, typer.Option(help=f"GP model; default the project's {project.SWIVEL_GP.path}.")
+    ] = None,
+    discomfort: Annotated[
+        Path | None,
+        typer.Option(help=f"Discomfort weights; default the project's {project.DISCOMFORT.path}."),
+    ] = None,
     out: ResultOption = None,
     robot: RobotOption = None,
     limits: Annotated[
@@ -109,6 +113,10 @@ def eval_hik(
 ) -> None:
     """T3.6 and T3.3: RMS swivel error per motion, time per query: GP, discomfort, Jacobian;
     T3.6 again with each estimate projected onto its target's feasible swivel set."""
+    gp, discomfort = (
+        gp or project.find_default(project.SWIVEL_GP),
+        discomfort or project.find_default(project.DISCOMFORT),
+    )
     claim_outputs([out], inputs=[*motions, gp, discomfort, robot])
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if out is not None:

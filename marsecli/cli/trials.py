@@ -20,8 +20,8 @@ from marsecli.control.registry import ControllerName
 from marsecli.errors import MarseError
 from marsecli.io.contracts import TRIAL
 from marsecli.io.outputs import claim_outputs
+from marsecli.io.project import EMG_CNN, MPC
 from marsecli.robot.arm import N_JOINTS, load_arm
-from marsecli.stages.trial_request import DEFAULT_EMG, DEFAULT_MPC
 
 #: ``--config`` of the commands that run trials (simulate, sweep).
 TrialConfigOption = Annotated[
@@ -40,7 +40,7 @@ DisturbanceOption = Annotated[
 ]
 #: ``--mpc`` of the commands that run trials.
 MpcOption = Annotated[
-    Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default {DEFAULT_MPC}.")
+    Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default the project's {MPC.path}.")
 ]
 
 
@@ -69,8 +69,12 @@ def simulate(
         Path | None, typer.Option(help="mirror: the Myo session folder (left arm).")
     ] = None,
     emg: Annotated[
-        Path, typer.Option(help="mirror: the wrist classifier of `marse train-emg`.")
-    ] = DEFAULT_EMG,
+        Path | None,
+        typer.Option(
+            help=f"mirror: the wrist classifier of `marse train-emg`; default the project's "
+            f"{EMG_CNN.path}."
+        ),
+    ] = None,
     scale: Annotated[float, typer.Option(help="True link parameters x this (ch. 5: 1.6).")] = 1.0,
     mpc: MpcOption = None,
     tube: Annotated[

@@ -214,7 +214,7 @@ def make_reference(
                 "task-space CSV"
             )
         targets = read_targets(path)
-        psi = swivel_for_targets(arm, targets, swivel, path).psi
+        psi = swivel_for_targets(arm, targets, swivel, path, remedy="psi_default").psi
         task = TaskTrajectory(targets.t, targets.wrist, targets.euler, psi)
         reference = _spline(targets.t, _projected_joints(arm, task, limits, path), dt)
     try:

@@ -7,15 +7,11 @@ from pathlib import Path
 
 from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
+from marsecli.io.project import EMG_CNN, MPC, find_default
 from marsecli.settings import MAX_SEED, number
 from marsecli.sim.faults import Fault
 
-__all__ = ["DEFAULT_EMG", "DEFAULT_MPC", "TrialRequest", "check_duration", "learned_only"]
-
-#: The wrist classifier of ``marse train-emg`` a mirror trial uses unless told otherwise.
-DEFAULT_EMG = Path("models/emg_cnn.h5")
-#: The tuned MPC of ``marse tune-mpc`` the MPC controllers use unless told otherwise.
-DEFAULT_MPC = Path("models/mpc.h5")
+__all__ = ["TrialRequest", "check_duration", "learned_only"]
 
 
 @dataclass(frozen=True)
@@ -39,11 +35,13 @@ class TrialRequest:
     scale
         The true link parameters × this (chapter 5: 1.6).
     mpc, tube
-        The tuned MPC (default :data:`DEFAULT_MPC`) and the tube tightening its constraints.
+        The tuned MPC (default :data:`~marsecli.io.project.MPC`, found by
+        :func:`~marsecli.io.project.find_default`) and the tube tightening its constraints.
     disturbance, cautious
         The GP disturbance model of the learning-based MPC and its tightening, std.
     recording, emg
-        A mirror trial's Myo session folder and wrist classifier.
+        A mirror trial's Myo session folder and wrist classifier (default
+        :data:`~marsecli.io.project.EMG_CNN`, found as the MPC is).
     supervised
         Whether the controller runs inside the safety supervisor.
     faults
@@ -68,7 +66,7 @@ class TrialRequest:
     disturbance: Path | None = None
     cautious: float = 0.0
     recording: Path | None = None
-    emg: Path = DEFAULT_EMG
+    emg: Path | None = None
     supervised: bool = False
     faults: tuple[Fault, ...] = ()
     duration: float | None = None
@@ -98,8 +96,14 @@ class TrialRequest:
 
     @property
     def mpc_file(self) -> Path:
-        """The tuned MPC the trial reads (MPC controllers only)."""
-        return self.mpc or DEFAULT_MPC
+        """The tuned MPC the trial reads (MPC controllers only): the given one, else the
+        project's; refused with what to do when there is none."""
+        return self.mpc or find_default(MPC)
+
+    @property
+    def emg_file(self) -> Path:
+        """The wrist classifier a mirror trial reads: the given one, else the project's."""
+        return self.emg or find_default(EMG_CNN)
 
 
 def check_duration(duration: float | None) -> None:

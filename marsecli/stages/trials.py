@@ -105,6 +105,8 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "duration_s": request.duration,
         "parameter_scale": request.scale,
         "wearer_model": str(request.wearer_model) if request.wearer_model else None,
+        "mpc_file": str(Path(request.mpc_file).resolve()) if spec.uses_mpc else None,
+        "emg_file": str(Path(request.emg_file).resolve()) if session is not None else None,
     }
     attrs = {
         **given,
@@ -119,10 +121,10 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
         "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in request.faults],
     }
-    mirrored = (request.emg, *session.files) if session is not None else ()
+    mirrored = (request.emg_file, *session.files) if session is not None else ()
     extra = _mirror_parts(session, run_.mirror, data, units)
     attrs.update(extra)
-    models = (request.mpc, request.tube, request.disturbance) if spec.uses_mpc else ()
+    models = (request.mpc_file, request.tube, request.disturbance) if spec.uses_mpc else ()
     sources = (request.config, request.trajectory, request.wearer_model, *mirrored, *models)
     inputs = input_records([Path(p) for p in sources if p and is_file(p)])
     config_text = run_.config_text
@@ -184,7 +186,7 @@ def _simulated(
     if session is not None:  # the mirror loop's CNN: torch is loaded for it alone
         from marsecli.stages.emg import load_wrist_classifier
 
-        wrist = load_wrist_classifier(Path(request.emg))
+        wrist = load_wrist_classifier(Path(request.emg_file))
     reference = make_reference(
         arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
     )

@@ -8,9 +8,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.io import project
 from marsecli.io.artifacts import Artifact, require, write_artifact
 from marsecli.io.contracts import DISCOMFORT, SWIVEL_GP
-from marsecli.io.paths import is_file
 from marsecli.robot.arm import Arm
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.gp import SwivelGP
@@ -18,7 +18,6 @@ from marsecli.swivel.jacobian import JacobianIK
 from marsecli.trajectories import TaskTrajectory
 
 __all__ = [
-    "DEFAULT_GP",
     "STD_MAX",
     "SwivelEstimate",
     "estimate_swivel",
@@ -117,8 +116,6 @@ def estimate_swivel(spec: str, arm: Arm, h: NDArray[np.float64]) -> SwivelEstima
     )
 
 
-#: Where the learned swivel model is looked for when nothing else gives ψ.
-DEFAULT_GP = Path("models/swivel_gp.h5")
 #: GP standard deviation (rad) above which a target is flagged as outside the training data.
 STD_MAX = 0.3
 
@@ -135,23 +132,24 @@ def is_column(spec: str | None) -> bool:
 
 
 def swivel_for_targets(
-    arm: Arm, targets: TaskTrajectory, spec: str | None, path: Path
+    arm: Arm,
+    targets: TaskTrajectory,
+    spec: str | None,
+    path: Path,
+    remedy: str = "swivel_default",
 ) -> SwivelEstimate:
     """ψ for every target: a constant, a column, a swivel model, or by default the targets' psi
-    column, else the learned GP at :data:`DEFAULT_GP`."""
+    column, else the project's learned GP (:data:`~marsecli.io.project.SWIVEL_GP`); without
+    either, refused with ``remedy`` (what the caller can give instead)."""
     if is_column(spec):
         return SwivelEstimate(targets.psi, None, f"column {spec}")
     if spec is None:
         if targets.psi is not None:
             return SwivelEstimate(targets.psi, None, "psi column")
-        if is_file(DEFAULT_GP):
-            spec = f"gp:{DEFAULT_GP}"
-        else:
-            raise InputError(
-                f"{path}: no swivel angle: add a psi column, train {DEFAULT_GP}, or choose "
-                "another swivel source",
-                remedy="swivel",
-            )
+        try:
+            spec = f"gp:{project.find_default(project.SWIVEL_GP)}"
+        except InputError as exc:
+            raise InputError(f"{path}: no psi column, and {exc}", remedy=remedy) from None
     try:
         value = float(spec)
     except ValueError:
