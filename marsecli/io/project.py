@@ -43,15 +43,15 @@ class Default:
 
 
 #: The tuned MPC of ``marse tune-mpc`` the MPC controllers read.
-MPC = Default(Path("models/mpc.h5"), "tuned MPC", "mpc_default")
+MPC = Default(Path("models/mpc.h5"), "tuned MPC", remedy="mpc_default")
 #: The wrist classifier of ``marse train-emg`` the mirror trials and ``live mirror`` read.
-EMG_CNN = Default(Path("models/emg_cnn.h5"), "wrist classifier", "emg_default")
+EMG_CNN = Default(Path("models/emg_cnn.h5"), "wrist classifier", remedy="emg_default")
 #: The swivel GP of ``marse train-gp`` (``eval-hik``, ``live kinect``, targets without psi).
-SWIVEL_GP = Default(Path("models/swivel_gp.h5"), "swivel GP", "gp_default")
+SWIVEL_GP = Default(Path("models/swivel_gp.h5"), "swivel GP", remedy="gp_default")
 #: The discomfort weights of ``marse tune-discomfort`` (``eval-hik``).
-DISCOMFORT = Default(Path("models/discomfort.h5"), "discomfort model", "discomfort_default")
+DISCOMFORT = Default(Path("models/discomfort.h5"), "discomfort model", remedy="discomfort_default")
 #: The pipeline config whose ``[mpc]`` section ``marse bench`` tunes.
-BENCH_CONFIG = Default(Path("pipelines/chapter3.toml"), "config", "bench_config_default")
+BENCH_CONFIG = Default(Path("pipelines/chapter3.toml"), "config", remedy="bench_config_default")
 
 #: The root of marse's own checkout when installed editable (``marsecli/io/`` is two below).
 _CHECKOUT = Path(__file__).resolve().parents[2]

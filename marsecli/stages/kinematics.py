@@ -119,7 +119,7 @@ def inverse(
     number(std_max, "the GP swivel std bound (rad)", above=0.0, max=10.0, remedy="std_max")
     _check_swivel_rate(swivel_rate)
     targets = read_targets(targets_path, swivel if is_column(swivel) else None)
-    estimate = swivel_for_targets(arm, targets, swivel, targets_path)
+    estimate = swivel_for_targets(arm, targets, swivel, targets_path, remedy="swivel_default")
     uncertain = None if estimate.std is None else estimate.std > std_max
     task = TaskTrajectory(targets.t, targets.wrist, targets.euler, estimate.psi)
     try:

@@ -136,7 +136,8 @@ def swivel_for_targets(
     targets: TaskTrajectory,
     spec: str | None,
     path: Path,
-    remedy: str = "swivel_default",
+    *,
+    remedy: str,
 ) -> SwivelEstimate:
     """ψ for every target: a constant, a column, a swivel model, or by default the targets' psi
     column, else the project's learned GP (:data:`~marsecli.io.project.SWIVEL_GP`); without

@@ -184,7 +184,7 @@ TARGET_HEADER = "t,wx,wy,wz,alpha,beta,gamma"
             ["--swivel", "0"],
             "nan is not a finite number",
         ),
-        (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no swivel angle"),
+        (TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n", [], "no psi column"),
         (
             TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n",
             ["--swivel", "nan"],

@@ -190,9 +190,12 @@ def test_the_gp_is_the_default_swivel_source(trained, tmp_path):
     (tmp_path / "models" / "swivel_gp.h5").write_bytes(trained["gp"].read_bytes())
     (tmp_path / "t.csv").write_text(TARGET_HEADER + "\n0,0.32,0.18,0.36,3.1416,0.05,0.05\n")
     result = marse("ik", "t.csv", "--out", "q.csv", "--json", cwd=tmp_path)
-    assert json.loads(result.stdout)["swivel_source"] == "gp:models/swivel_gp.h5"
+    found = tmp_path.resolve() / "models" / "swivel_gp.h5"
+    assert json.loads(result.stdout)["swivel_source"] == f"gp:{found}"
     (tmp_path / "models" / "swivel_gp.h5").unlink()
-    assert_one_line_error(marse("ik", "t.csv", "--out", "q2.csv", cwd=tmp_path), "no swivel angle")
+    refused = marse("ik", "t.csv", "--out", "q2.csv", cwd=tmp_path)
+    assert_one_line_error(refused, "no psi column, and no swivel GP given")
+    assert "give --swivel" in refused.stderr and "marse train-gp" in refused.stderr
 
 
 def test_infinity_exercise_with_the_gp_swivel(trained, tmp_path):
