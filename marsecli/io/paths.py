@@ -5,7 +5,12 @@ folder holds; a folder made inside an output the output layer is building
 
 from pathlib import Path
 
-__all__ = ["exists", "files_in", "folders_in", "is_file", "is_folder", "make_folder"]
+__all__ = ["absolute", "exists", "files_in", "folders_in", "is_file", "is_folder", "make_folder"]
+
+
+def absolute(path: Path) -> Path:
+    """``path`` as an absolute path, symbolic links resolved (what a record names)."""
+    return Path(path).resolve()
 
 
 def exists(path: Path) -> bool:

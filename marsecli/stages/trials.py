@@ -22,7 +22,7 @@ from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import TRIAL
-from marsecli.io.paths import is_file
+from marsecli.io.paths import absolute, is_file
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import EVENTS, Event
 from marsecli.sim.build import Trial, build_trial
@@ -105,8 +105,8 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "duration_s": request.duration,
         "parameter_scale": request.scale,
         "wearer_model": str(request.wearer_model) if request.wearer_model else None,
-        "mpc_file": str(Path(request.mpc_file).resolve()) if spec.uses_mpc else None,
-        "emg_file": str(Path(request.emg_file).resolve()) if session is not None else None,
+        "mpc_file": str(absolute(request.mpc_file)) if spec.uses_mpc else None,
+        "emg_file": str(absolute(request.emg_file)) if session is not None else None,
     }
     attrs = {
         **given,
