@@ -39,7 +39,12 @@ from marsecli.io.textout import write_text
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
-from marsecli.stages.trial_request import TrialRequest, check_duration, learned_only
+from marsecli.stages.trial_request import (
+    TrialRequest,
+    check_duration,
+    grid_mpc,
+    learned_only,
+)
 from marsecli.stages.trials import exercise_seconds, simulate
 from marsecli.tasks import check_scheduler, run_tasks
 
@@ -151,6 +156,7 @@ def campaign(
         seconds = exercise_seconds(arm, trajectory, config, duration)
         for schedule in schedules:
             check_within(schedule, seconds)
+    mpc = grid_mpc(controllers, mpc)
     out = Path(out)
     labels = _trajectory_labels(trajectories)
     with atomic_dir(out) as folder:

@@ -46,7 +46,12 @@ from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
 from marsecli.stages.sweep_summary import plot_path, summarise, worst_path
 from marsecli.stages.sweep_worker import WorkerState, replay_worst
-from marsecli.stages.trial_request import TrialRequest, check_duration, learned_only
+from marsecli.stages.trial_request import (
+    TrialRequest,
+    check_duration,
+    grid_mpc,
+    learned_only,
+)
 from marsecli.tasks import check_scheduler, check_workers, run_tasks
 from marsecli.testpoint import pause
 
@@ -144,6 +149,7 @@ def run_sweep(
     check_scheduler(scheduler)
     check_duration(duration)
     journal, plot = journal_path(out), plot_path(out)
+    mpc = grid_mpc(controllers, mpc)
     files = [config, mpc, disturbance, wearer_model, robot]
     files += map(Path, {s["trajectory"] for s in grid})
     worst = {c: worst_path(out, c) for c in dict.fromkeys(s["controller"] for s in grid)}

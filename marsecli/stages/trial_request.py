@@ -11,7 +11,7 @@ from marsecli.io.project import EMG_CNN, MPC, find_default
 from marsecli.settings import MAX_SEED, number
 from marsecli.sim.faults import Fault
 
-__all__ = ["TrialRequest", "check_duration", "learned_only"]
+__all__ = ["TrialRequest", "check_duration", "grid_mpc", "learned_only"]
 
 
 @dataclass(frozen=True)
@@ -117,3 +117,12 @@ def learned_only(controller: str, disturbance: Path | None) -> Path | None:
     """The disturbance model a grid of many controllers gives ``controller``'s trial: the
     learning-based ones take it, the others none (their request would refuse it)."""
     return disturbance if ControllerSpec.parse(controller).learned else None
+
+
+def grid_mpc(controllers: list[str], mpc: Path | None) -> Path | None:
+    """The tuned MPC a grid of ``controllers``' trials reads: the given one, else the project's
+    when one of them is an MPC (found once, before any trial runs, so every worker reads the
+    same file and a missing one is refused up front)."""
+    if mpc is None and any(ControllerSpec.parse(c).uses_mpc for c in controllers):
+        return find_default(MPC)
+    return mpc

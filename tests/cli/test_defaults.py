@@ -2,6 +2,7 @@
 current folder, else the project holding it (its Makefile and pipelines/), else marse's checkout;
 else refused in one line with the option to pass and the command that makes it."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -102,3 +103,22 @@ def test_eval_hik_finds_neither_model_and_says_so(tmp_path):
     result = marse("eval-hik", "motion.h5", cwd=tmp_path)
     assert_one_line_error(result, "no swivel GP given and none at models/swivel_gp.h5")
     assert f"(looked in {tmp_path.resolve()}" in result.stderr
+
+
+def test_a_sweep_of_mpc_trials_without_an_mpc_is_refused_before_any_task(tmp_path):
+    _not_in_checkout("models/mpc.h5")
+    grid = ["--controllers", "smc-erl,mpc-ism", "--trajectories", "rest", "--subjects", "none"]
+    result = marse("sweep", *grid, "--seeds", "0", "--scheduler", "none", cwd=tmp_path)
+    assert_one_line_error(result, "no tuned MPC given and none at models/mpc.h5")
+    assert "pass --mpc FILE" in result.stderr
+    assert not (tmp_path / "reports").exists()
+
+
+def test_a_sweep_run_in_a_projects_subfolder_reads_the_projects_mpc(project):
+    below = project / "sweeps"
+    below.mkdir(exist_ok=True)
+    grid = ["--controllers", "mpc-ism", "--trajectories", "rest", "--subjects", "none"]
+    run = ["--seeds", "0", "--duration", "0.02", "--scheduler", "none", "--config", CONFIG]
+    result = marse("sweep", *grid, *run, "--out", "s.h5", "--json", cwd=below)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["controllers"]["mpc-ism"]["finished"] == 1
