@@ -310,5 +310,6 @@ def test_an_input_file_given_twice_is_refused(tmp_path, command, what):
     given = tmp_path / "t.h5"
     given.write_bytes(b"refused before it is read")
     (tmp_path / "link.h5").symlink_to(given)
-    line = refused([command, given, tmp_path / "link.h5"], tmp_path)
+    models = ["--gp", "gp.h5", "--discomfort", "dis.h5"] if command == "eval-hik" else []
+    line = refused([command, given, tmp_path / "link.h5", *models], tmp_path)
     assert line.endswith(f"link.h5: the {what} is given twice (as {given}); give each once")

@@ -283,11 +283,12 @@ _SERIES_CASES = {
     ("case", "command"),
     [(case, command) for case, (_, commands) in _SERIES_CASES.items() for command in commands],
 )
-def test_trial_time_series_malformed(tmp_path, supervised, case, command):
+def test_trial_time_series_malformed(tmp_path, supervised, tuned, case, command):
     """Every reader of a trial's series checks them in one place (sim.metrics.checked_series)."""
     path = tmp_path / "s.h5"
     _rewrite(path, supervised, _SERIES_CASES[case][0])
-    line = _error_line([command, path, "--out", tmp_path / "out"])
+    mpc = ["--mpc", tuned] if command == "build-tube" else []  # no default looked for
+    line = _error_line([command, path, *mpc, "--out", tmp_path / "out"])
     assert "dataset 't'" in line or "times do not increase" in line, line
     assert not (tmp_path / "out").exists()
 
