@@ -47,7 +47,6 @@ def kinect(tmp_path_factory):
     ("args", "message"),
     [
         (["synth", "kinect", "--noise", "nan"], "noise .* finite number, not nan; .*--noise"),
-        (["synth", "kinect", "--seed", "-1"], "Invalid value for '--seed'"),
         (["trajectory", "infinity", "--period", "nan"], r"period \(s\) must be a finite.*--period"),
         (["trajectory", "infinity", "--period", "1e6", "--rate", "1e5"],
          r"period \(s\) must be at most .*--period"),

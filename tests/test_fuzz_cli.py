@@ -1,13 +1,17 @@
 """Hypothesis fuzzing of configs, robot files, layout descriptions, trials' JSON attributes, TOML
 nested deep and numeric options (issues 22 and 31): every run ends with exit 0 and a complete,
-finite output, or exit 1 and one ``error:`` line; never a traceback, and no file other than the
+finite output, exit 1 and one ``error:`` line, or exit 2 and a usage error (a value the parser
+refuses: the usage, then one ``error:`` line); never a traceback, and no file other than the
 output changes. A misspelt key or a nesting beyond the readers' depth is always refused."""
 
 import contextlib
 import hashlib
 import io
+import itertools
 import json
 import math
+import re
+import subprocess
 import tomllib
 from pathlib import Path
 
@@ -23,6 +27,7 @@ from marsecli.io.jsontext import MAX_DEPTH
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.arm_toml import arm_from_toml
 from marsecli.sim.plant import PlantSettings
+from tests.cli.test_cli import assert_usage_error
 
 FUZZ = settings(
     max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -61,11 +66,15 @@ def _run(args: list[str], root: Path, outputs: tuple[Path, ...]) -> int:
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
         code = run([str(a) for a in args])
-    assert code in (0, 1), (args, code, stderr.getvalue())
+    assert code in (0, 1, 2), (args, code, stderr.getvalue())
     _LAST[:] = [stderr.getvalue()]
+    said = subprocess.CompletedProcess(args, code, "", stderr.getvalue())
     if code == 1:
         lines = stderr.getvalue().strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: "), (args, stderr.getvalue())
+    if code == 2:
+        words = itertools.takewhile(lambda a: isinstance(a, str) and a[:1] != "-", args)
+        assert_usage_error(said, " ".join(["marse", *words]), "")
     after = _snapshot(root)
     changed = {name for name in set(before) | set(after) if before.get(name) != after.get(name)}
     allowed = {str(o.relative_to(root)) for o in outputs}
@@ -225,7 +234,7 @@ def test_layout_descriptions(tmp_path_factory, layout):
     args = ["ingest", "kinect", root / "in.csv", "--layout", spec, "--split", "none", "--out", out]
     code = _run(args, root, (out,))
     if any(key in layout for key in ("tme", "Joints")):
-        assert code == 1 and "unknown key" in _LAST[0]
+        assert code == 1 and re.search("unknown (key|section)", _LAST[0]), _LAST[0]
 
 
 json_value = st.recursive(

@@ -3,7 +3,8 @@
 The application and its shared options are in :mod:`marsecli.cli.app`; each module below
 registers the commands of one stage group when imported (the order is that of ``marse --help``).
 Each command parses its options, calls one stage function and prints a short result (or JSON
-with ``--json``). Known bad input ends in one ``error: …`` line on stderr and exit status 1.
+with ``--json``). Known bad input ends in one ``error: …`` line on stderr and exit status 1, a
+malformed command line in its usage and one such line, exit status 2.
 """
 
 import contextlib

@@ -2,11 +2,13 @@
 
 Command modules (:mod:`marsecli.cli.kinect`, :mod:`marsecli.cli.myo`, …) register their commands
 on these objects. Known bad input (:class:`~marsecli.errors.MarseError`, unreadable files) ends
-in one ``error: …`` line on stderr and exit status 1, never a traceback.
+in one ``error: …`` line on stderr and exit status 1, never a traceback; a malformed command
+line is a usage error, exit status 2 (:func:`usage_error`).
 """
 
 import functools
 import signal
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -47,6 +49,7 @@ __all__ = [
     "stopped_line",
     "synth_app",
     "trajectory_app",
+    "usage_error",
 ]
 
 app = typer.Typer(
@@ -163,16 +166,16 @@ def signal_behind(exc: BaseException | None) -> int | None:
 
 
 def run(args: list[str] | None = None) -> int:
-    """Run the command line and give its exit status; a usage error (an unknown option, a value
-    of the wrong type or range) is one ``error: …`` line and exit 1 like any other bad input."""
+    """Run the command line and give its exit status; a usage error (an unknown option or
+    command, a missing argument, a value of the wrong type, choice or range) prints the
+    command's usage and one ``error: …`` line, exit 2 (:func:`usage_error`)."""
     said = len(_said)
     try:
         code = app(args, standalone_mode=False, prog_name="marse")
         if code == 130 and len(_said) == said:  # typer's silent exit for Ctrl-C as it parses
             return stopped_line(signal.SIGINT)
     except TyperException as exc:
-        typer.echo(f"error: {one_line(exc.format_message())} (see --help)", err=True)
-        return 1
+        return usage_error(exc, sys.argv[1:] if args is None else args)
     except typer.Abort:
         return stopped_line(signal.SIGINT)
     except SystemExit:
@@ -183,6 +186,37 @@ def run(args: list[str] | None = None) -> int:
             raise
         return stopped_line(signum)
     return int(code or 0)
+
+
+def usage_error(exc: TyperException, args: list[str]) -> int:
+    """Tell of an error the parser raised on the command line ``args`` and give its exit
+    status: click's usage errors (exit status 2) print the usage line(s) of the command they
+    are in, then one ``error: …`` line naming its ``--help``; a command group given no command
+    has printed its help, and ends there. Any other (exit status 1) is one ``error: …`` line."""
+    status = getattr(exc, "exit_code", 1)
+    message = one_line(exc.format_message())
+    if not message.strip():  # NoArgsIsHelpError: the help it formats is printed already
+        return status
+    ctx = getattr(exc, "ctx", None) or _context_of(args)
+    if status == 2:
+        typer.echo(ctx.get_usage(), err=True)
+    typer.echo(f"error: {message} (see {ctx.command_path} --help)", err=True)
+    return status
+
+
+def _context_of(args: list[str]) -> typer.Context:
+    """The context of the (sub-)command that the leading words of ``args`` name, for an error
+    the parser raised without one (an option missing its value)."""
+    command = typer.main.get_command(app)
+    ctx = typer.Context(command, info_name="marse")
+    for word in args:
+        commands = getattr(command, "commands", None)
+        if commands is None or (word not in commands and not word.startswith("-")):
+            break
+        if word in commands:
+            command = commands[word]
+            ctx = typer.Context(command, info_name=word, parent=ctx)
+    return ctx
 
 
 def _version(value: bool) -> None:

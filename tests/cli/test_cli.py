@@ -41,6 +41,46 @@ def assert_one_line_error(result: subprocess.CompletedProcess, fragment: str) ->
     assert "Traceback" not in result.stderr
 
 
+def assert_usage_error(result: subprocess.CompletedProcess, command: str, fragment: str) -> None:
+    """A malformed command line of ``command`` (``marse simulate``): exit status 2, its usage
+    line(s) on stderr, then one ``error:`` line with ``fragment`` that names its ``--help``;
+    nothing on stdout, no traceback."""
+    assert result.returncode == 2, result.stderr
+    *usage, last = result.stderr.strip().splitlines()
+    assert usage and usage[0].startswith(f"Usage: {command} ["), result.stderr
+    assert not any(line.startswith("error:") for line in usage), result.stderr
+    assert last.startswith("error: ") and last.endswith(f"(see {command} --help)"), last
+    assert fragment in last
+    assert result.stdout == "" and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "command", "fragment"),
+    [
+        (["simulate", "--bogus"], "marse simulate", "No such option: --bogus"),
+        (["fk", "--out", "q.csv"], "marse fk", "Missing argument 'joints'"),
+        (["synth", "kinect", "--seed", "x"], "marse synth kinect", "should be a valid integer"),
+        (["synth", "kinect", "--seed", "-1"], "marse synth kinect", "greater than or equal to 0"),
+        (["simulate", "--controller", "pid"], "marse simulate", "'pid' is not one of 'smc'"),
+        (["view", "t.h5", "--port", "70000"], "marse view", "Invalid value for '--port'"),
+        (["ingest", "kinect", "k.csv", "--out"], "marse ingest kinect", "'--out' requires an"),
+        (["nosuch"], "marse", "No such command 'nosuch'"),
+        (["model", "nosuch"], "marse model", "No such command 'nosuch'"),
+    ],
+)
+def test_a_malformed_command_line_is_a_usage_error(tmp_path, args, command, fragment):
+    """An unknown option or command, a missing argument or value, a value of the wrong type,
+    choice or range: the command's usage and one error line, exit 2, and nothing written."""
+    assert_usage_error(marse(*args, cwd=tmp_path), command, fragment)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_command_group_without_its_command_shows_its_help():
+    shown = marse("model")
+    assert shown.returncode == 2 and "show" in shown.stdout and "export-urdf" in shown.stdout
+    assert shown.stderr == ""
+
+
 def test_help_and_version():
     top = marse("--help")
     assert top.returncode == 0
@@ -91,7 +131,7 @@ def test_a_name_with_a_line_break_or_an_escape_is_named_on_one_line(tmp_path):
         marse("fk", name, "--out", tmp_path / "q.csv"), r"a\nerror: forged\x1b[31m"
     )
     usage = marse("simulate", "--controller", "smc\r\nx", "--out", tmp_path / "t.h5")
-    assert_one_line_error(usage, r"smc\r\nx")
+    assert_usage_error(usage, "marse simulate", r"smc\r\nx")
     assert list(tmp_path.iterdir()) == []
 
 
