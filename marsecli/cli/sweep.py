@@ -16,6 +16,7 @@ from marsecli.cli.app import (
     app,
     echo_result,
     echo_table,
+    fail,
     handles_errors,
 )
 from marsecli.cli.trials import (
@@ -24,7 +25,7 @@ from marsecli.cli.trials import (
     TrialConfigOption,
     WearerModelOption,
 )
-from marsecli.io.outputs import Stopped
+from marsecli.io.outputs import Stopped, commit_outputs
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report.tables import sweep_table
 from marsecli.robot.arm import load_arm
@@ -130,6 +131,7 @@ def sweep(
         raise
     if as_json:
         echo_result(result, True)
+        _failed(result)
         return
     if result["torn_rows_dropped"]:
         typer.echo(
@@ -155,8 +157,6 @@ def sweep(
             )
     for failure in result["failures"]:
         typer.echo(f"  failed: {failure['task']}: {failure['error']}")
-    if result["failures"]:
-        typer.echo("  (--retry-failed runs the failed tasks again)")
     if result["plot"]:
         typer.echo(f"  box plot: {result['plot']}")
     pace = result["throughput"]
@@ -164,4 +164,16 @@ def sweep(
         typer.echo(
             f"  throughput: {pace['trials_per_minute']:.1f} trials/min ({pace['tasks_run']} in "
             f"{pace['wall_s']:.0f} s, scheduler {pace['scheduler']})"
+        )
+    _failed(result)
+
+
+def _failed(result: dict) -> None:
+    """End a sweep with failed tasks in one ``error: …`` line that gives the command running
+    them again, and exit status 1, its table and the rest of its outputs committed first."""
+    if result["failures"]:
+        commit_outputs()
+        fail(
+            f"{len(result['failures'])} of {result['tasks']} tasks failed (listed in the table); "
+            f"once mended, run them again: {result['retry']}"
         )

@@ -18,7 +18,8 @@ processes, one thread each), an address ``tcp://host:port`` uses a running Dask 
 ``"none"`` runs them one after the other in this process (no Dask needed: the path that always
 works). A subject ``random`` draws a new wearer from each seed, so ``--subjects random --seeds
 0-199`` is 200 random wearers. A task that fails is a row with its error, listed in the
-summary; it does not stop the sweep. The summary gives, per controller, the distribution of
+summary with the command that runs the failed tasks again (``retry``); it does not stop the
+sweep. The summary gives, per controller, the distribution of
 the mean RMS over the grid (quartiles), the supervisor's interventions, the worst wearer with
 the ``marse simulate`` command that replays it (its trial written beside the table, so the
 report can show it), a box plot beside the table, and the run's throughput: the tasks it ran per
@@ -44,7 +45,7 @@ from marsecli.io.sweeptable import SweepJournal, journal_path, write_sweep
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
-from marsecli.stages.sweep_summary import plot_path, summarise, worst_path
+from marsecli.stages.sweep_summary import plot_path, retry_command, summarise, worst_path
 from marsecli.stages.sweep_worker import WorkerState, replay_worst
 from marsecli.stages.trial_request import TrialRequest, check_duration, learned_only
 from marsecli.tasks import check_scheduler, check_workers, run_tasks
@@ -206,6 +207,9 @@ def run_sweep(
         "skipped": len(grid) - len(todo),
         "merged": merged,
         "torn_rows_dropped": torn,
+        "retry": retry_command(header["grid"], out, scheduler, workers)
+        if summary["failures"]
+        else None,
         "throughput": _throughput(ran, wall, scheduler, workers, state),
     }
 

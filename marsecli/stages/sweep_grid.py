@@ -95,9 +95,10 @@ def sweep_grid(
 
 
 def seed_text(seeds: list[int]) -> str:
-    """Seeds as sorted ranges (``0-3,7``): the grid attribute stays small for any grid."""
+    """Seeds as sorted ranges (``0-3,7``), each once: the grid attribute stays small for any
+    grid."""
     spans: list[list[int]] = []
-    for seed in sorted(seeds):
+    for seed in sorted(set(seeds)):
         if spans and seed == spans[-1][1] + 1:
             spans[-1][1] = seed
         else:

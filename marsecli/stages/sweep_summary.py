@@ -1,6 +1,6 @@
 """A sweep's summary (:mod:`marsecli.stages.sweep`): per controller the quartiles of the mean
 RMS over its finished tasks, the supervisor's interventions, the worst wearer and the command
-that replays it, the failures, and their box plot."""
+that replays it, the failures and the command that runs them again, and their box plot."""
 
 import json
 import shlex
@@ -13,7 +13,7 @@ from marsecli.io.outputs import file_named
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
 
-__all__ = ["plot_path", "replay_command", "summarise", "worst_path"]
+__all__ = ["plot_path", "replay_command", "retry_command", "summarise", "worst_path"]
 
 
 def plot_path(table: Path) -> Path:
@@ -51,6 +51,28 @@ def replay_command(grid: dict, task: dict, out: Path) -> str:
     if grid.get("supervised", True):
         words.append("--supervisor")
     return shlex.join([*words, "--out", str(out)])
+
+
+def retry_command(grid: dict, out: Path, scheduler: str, workers: int) -> str:
+    """The ``marse sweep … --retry-failed`` command that runs the failed tasks of the sweep
+    ``out`` again, where they ran (``scheduler``, ``workers``): its grid, config, model files,
+    duration, supervisor and robot as its ``grid`` attribute records them, so that the sweep
+    accepts it as its own."""
+    words = ["marse", "sweep", "--out", str(out)]
+    for option, key in (("--controllers", "controllers"), ("--trajectories", "trajectories")):
+        words += [option, ",".join(grid[key])]
+    words += ["--subjects", ",".join(grid["subjects"]), "--seeds", str(grid["seeds"])]
+    given = {"--config": "config", "--mpc": "mpc", "--disturbance": "disturbance"}
+    given |= {"--wearer-model": "wearer_model", "--duration": "duration_s", "--robot": "robot"}
+    for option, key in given.items():
+        if grid.get(key) is not None:
+            words += [option, str(grid[key])]
+    if not grid.get("supervised", True):
+        words += ["--supervisor", "false"]
+    words += ["--scheduler", scheduler]
+    if scheduler == "local":
+        words += ["--workers", str(workers)]
+    return shlex.join([*words, "--retry-failed"])
 
 
 def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:

@@ -24,7 +24,7 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     out = tmp_path / "sweep.h5"
     args = ("sweep", *GRID, "--subjects", "random,nobody", "--seeds", "0-1", "--duration", "0.5")
     result = marse(*args, "--scheduler", "none", "--out", out, "--json")
-    assert result.returncode == 0, result.stderr
+    assert_one_line_error(result, "4 of 8 tasks failed")  # its table written, as it says
     summary = json.loads(result.stdout)
     assert summary["tasks"] == 8 and summary["ran"] == 8 and summary["skipped"] == 0
     speed = summary["throughput"]
@@ -37,7 +37,9 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     ran = [e == "" for e in table["error"]]
     assert np.all(np.isfinite(np.asarray(table["mean_rms_rad"])[ran]))
     assert (tmp_path / "sweep.png").exists()  # the box plot
-    again = json.loads(marse(*args, "--scheduler", "none", "--out", out, "--json").stdout)
+    again = marse(*args, "--scheduler", "none", "--out", out, "--json")
+    assert_one_line_error(again, "4 of 8 tasks failed")
+    again = json.loads(again.stdout)
     assert again["ran"] == 0 and again["skipped"] == 8
     assert again["throughput"] | {"wall_s": 0} == {
         **speed,
@@ -49,6 +51,27 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     assert_one_line_error(other, "another grid")
     assert "--restart" in other.stderr
     assert_one_line_error(marse("sweep", "--seeds", "x", "--out", tmp_path / "s.h5"), "--seeds")
+
+
+def test_a_sweep_with_failed_tasks_exits_1_and_its_retry_line_runs_them_again(tmp_path):
+    """lbmpc-ism without --disturbance fails at once: the table is written with its rows, the
+    last line gives the command that retries them, and that command, run as written from the
+    same folder, is the same sweep's and runs only the failed tasks."""
+    grid = ("--controllers", "lbmpc-ism,smc", "--trajectories", "elbow-flexion")
+    args = ("sweep", *grid, "--seeds", "0-1", "--duration", "0.2", "--scheduler", "none")
+    first = marse(*args, "--out", "s.h5", cwd=tmp_path)
+    assert_one_line_error(first, "2 of 4 tasks failed (listed in the table)")
+    table = read_sweep(tmp_path / "s.h5")["columns"]
+    assert sorted(bool(e) for e in table["error"]) == [False, False, True, True]
+    assert first.stdout.count("failed: lbmpc-ism|elbow-flexion|") == 2
+    words = shlex.split(first.stderr.split("once mended, run them again: ")[1])
+    assert words[:2] == ["marse", "sweep"] and words[-1] == "--retry-failed"
+    assert words[words.index("--seeds") + 1] == "0-1"  # each seed once
+    retried = marse(*words[1:], "--json", cwd=tmp_path)
+    assert_one_line_error(retried, "2 of 4 tasks failed")
+    summary = json.loads(retried.stdout)
+    assert summary["ran"] == 2 and summary["skipped"] == 2
+    assert summary["retry"] == shlex.join(words)
 
 
 def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path):

@@ -54,9 +54,11 @@ def _wearer_toml(arm, path: Path, factor: float) -> Path:
 
 
 def _sweep(*args) -> dict:
+    """The summary of a sweep run here; exit status 1 when a task failed, else 0."""
     result = marse("sweep", *args, "--scheduler", "none", "--json")
-    assert result.returncode == 0, result.stderr
-    return json.loads(result.stdout)
+    summary = json.loads(result.stdout)
+    assert result.returncode == (1 if summary["failures"] else 0), result.stderr
+    return summary
 
 
 def _replayed(summary: dict, controller: str, out: Path) -> tuple[list[str], dict]:

@@ -232,7 +232,7 @@ def test_retry_failed_on_the_command_line_and_duplicates_merged(tmp_path):
     args += ("--subjects", "random,nobody", "--seeds", "0-1,1-2", "--duration", "0.05")
     args += ("--scheduler", "none", "--out", out)
     first = marse(*args)
-    assert first.returncode == 0, first.stderr
+    assert_one_line_error(first, "3 of 6 tasks failed")
     assert "duplicate grid entries run once: controllers smc-erl; seeds 1" in first.stdout
     table = read_sweep(out)["columns"]["task"]
     assert len(table) == len(set(table)) == 6  # 1 controller x 2 subjects x 3 seeds
