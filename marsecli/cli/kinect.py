@@ -131,7 +131,12 @@ def ingest_kinect(
         bool, typer.Option("--accept-inferred", help="Keep frames with Inferred joints.")
     ] = False,
     split: Annotated[
-        str, typer.Option(help="Training,validation sizes (counts, or fractions < 1), or none.")
+        str,
+        typer.Option(
+            help="Training,validation sizes, the rest for testing: counts (333,300) or fractions "
+            "< 1 (0.6,0.2); or none: no split, every frame a test frame (a held-out recording, "
+            "e.g. one subject for eval-swivel; train-gp and tune-discomfort need training frames).",
+        ),
     ] = "333,300",
     seed: SeedOption = 0,
     limits: Annotated[

@@ -81,6 +81,16 @@ def test_a_command_group_without_its_command_shows_its_help():
     assert shown.stderr == ""
 
 
+def test_split_none_is_defined_in_the_help_and_the_docs():
+    """`ingest kinect --split none`, used in the README and docs/real-data.md, says what it
+    does where it is offered."""
+    kinect = typer.main.get_command(app).commands["ingest"].commands["kinect"]
+    split = next(param for param in kinect.params if param.name == "split")
+    assert "none: no split, every frame a test frame" in split.help
+    docs = " ".join(open("docs/commands.md").read().split())
+    assert "or `none` (no split: every frame in the test set and none for training" in docs
+
+
 def test_help_and_version():
     top = marse("--help")
     assert top.returncode == 0
