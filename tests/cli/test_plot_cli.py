@@ -7,7 +7,7 @@ import pytest
 from matplotlib.image import imread
 
 from marsecli.report.trial_plots import PLOTS
-from tests.cli.test_cli import assert_one_line_error, marse
+from tests.cli.test_cli import assert_one_line_error, assert_usage_error, marse
 
 
 @pytest.fixture(scope="module")
@@ -62,5 +62,7 @@ def test_a_file_that_is_not_a_trial_is_refused(trials, tmp_path):
     out = tmp_path / "x.png"
     assert_one_line_error(marse("plot", text, "--out", out), "notes.h5")
     assert not out.exists()
-    assert_one_line_error(marse("plot", trials[0], "--what", "all", "--out", out), "'all'")
+    assert_usage_error(
+        marse("plot", trials[0], "--what", "all", "--out", out), "marse plot", "'all'"
+    )
     assert not out.exists()
