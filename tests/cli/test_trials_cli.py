@@ -9,7 +9,7 @@ import pytest
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
 from marsecli.io.results import Evaluation, read_result
 from marsecli.robot.arm import N_JOINTS
-from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
+from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, assert_usage_error, marse
 
 
 def test_simulate_and_evaluate(tmp_path):
@@ -63,8 +63,8 @@ def _evaluate_writes_its_result_file(trial, printed: dict, tmp_path) -> None:
 
 def test_bad_trial_inputs(tmp_path):
     out = tmp_path / "trial.h5"
-    assert_one_line_error(  # a usage error: its one line is python -m marsecli's own
-        marse("simulate", "--out", out, "--controller", "pid"), "'pid' is not one of"
+    assert_usage_error(
+        marse("simulate", "--out", out, "--controller", "pid"), "marse simulate", "'pid' is not one"
     )
     assert_one_line_error(
         marse("simulate", "--out", out, "--trajectory", "circle"), "unknown trajectory"
