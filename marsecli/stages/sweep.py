@@ -4,14 +4,15 @@ made durable in the sweep's journal before it counts, and the HDF5 table is buil
 at the end (:mod:`marsecli.io.sweeptable`), so a sweep stopped in any way (Ctrl-C, SIGTERM,
 SIGKILL at any byte) resumes where it stopped when the same command is run again.
 
-Resume rules. The journal's header records what the results depend on (the grid's tasks, the
-config file's text, the MPC, disturbance, wearer, trajectory and robot files, ``duration``, the
-marse version) and their hash. A run whose hash differs is refused, saying what changed,
-unless ``restart`` (the sweep's own table and journal are then replaced; the old table stays
-until the new one is complete). Tasks with a row are not run again; with ``retry_failed`` the
-failed ones are. A torn last row (a kill while it was written) is dropped, counted, and its
-task runs again. A duplicate grid entry (``smc,smc``, seeds ``0-3,2-5``) runs once, and the
-result says so.
+Resume rules. The journal's header records what the results depend on (the grid's tasks, the config
+file's text, the MPC, disturbance, wearer, trajectory and robot files, ``duration``, the marse
+version) and their hash. A run whose hash differs is refused, saying what changed (but not a
+``retry_failed`` run that only gives an MPC or disturbance file no finished task used: the remedy
+of tasks that failed for want of it), unless ``restart`` (the sweep's own table and journal are
+then replaced; the old table stays until the new one is complete). Tasks with a row are not run
+again; with ``retry_failed`` the failed ones are. A torn last row (a kill while it was written) is
+dropped, counted, and its task runs again. A duplicate grid entry (``smc,smc``, seeds ``0-3,2-5``)
+runs once, and the result says so.
 
 Where the tasks run: ``scheduler="local"`` starts an embedded Dask cluster (``workers``
 processes, one thread each), an address ``tcp://host:port`` uses a running Dask cluster, and
@@ -157,7 +158,7 @@ def run_sweep(
     try:
         with atomic_path(out) as table:  # out checked now; the table is committed at the end
             with reading_outputs():  # this sweep's own table and journal, not its inputs
-                kept, torn, journalled = resume(out, journal, header, restart)
+                kept, torn, journalled = resume(out, journal, header, restart, retry_failed)
             if retry_failed:
                 kept = {task: row for task, row in kept.items() if not row["error"]}
             todo = [spec for spec in grid if spec["task"] not in kept]

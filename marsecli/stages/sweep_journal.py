@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from marsecli import __version__
+from marsecli.control.registry import ControllerSpec
 from marsecli.errors import InputError
 from marsecli.io.artifacts import file_sha256
 from marsecli.io.contracts import SWEEP_JOURNAL
@@ -89,11 +90,25 @@ def journal_header(
     }
 
 
-def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
-    """Refuse to resume a sweep whose rows depend on something else than this run's."""
+def _unused(rows: list[dict]) -> set[str]:
+    """The model files that none of ``rows`` finished with: a retry of the failed tasks may
+    give them (the remedy of an MPC or learned task that failed for want of one)."""
+    finished = [ControllerSpec.parse(row["controller"]) for row in rows if not row["error"]]
+    return {
+        key
+        for key, uses in (("mpc", "uses_mpc"), ("disturbance", "learned"))
+        if not any(getattr(spec, uses) for spec in finished)
+    }
+
+
+def _refuse_changed(out: Path, theirs: dict, ours: dict, retried: list[dict] | None) -> None:
+    """Refuse to resume a sweep whose rows depend on something else than this run's; but not a
+    retry (``retried``: the rows kept) that only gives model files no finished row used."""
     old = theirs.get("depends") or {}
-    changed = [why for key, why in _CHANGES.items() if old.get(key) != ours["depends"].get(key)]
-    what = "; ".join(changed) or "another configuration"
+    keys = [key for key in _CHANGES if old.get(key) != ours["depends"].get(key)]
+    if old and retried is not None and set(keys) <= _unused(retried):
+        return
+    what = "; ".join(_CHANGES[key] for key in keys) or "another configuration"
     if not old:
         what = "unknown settings (its table records no config hash: an older marse wrote it)"
     raise InputError(
@@ -102,26 +117,31 @@ def _refuse_changed(out: Path, theirs: dict, ours: dict) -> None:
     )
 
 
-def resume(out: Path, journal: Path, header: dict, restart: bool) -> tuple[dict, int, bool]:
+def resume(
+    out: Path, journal: Path, header: dict, restart: bool, retry_failed: bool = False
+) -> tuple[dict, int, bool]:
     """The rows already finished (by task), the torn rows dropped, and whether anything but
-    the table itself holds them (a journal)."""
+    the table itself holds them (a journal); with ``retry_failed``, the failed rows may have
+    lacked a model file this run gives (:func:`_refuse_changed`)."""
     if exists(journal):
         if restart and is_journal(journal):  # its rows, damaged or not, are not needed
             return {}, 0, True
         theirs, rows, torn = read_journal(journal)
         if theirs.get("config_hash") != header["config_hash"]:
-            _refuse_changed(out, theirs, header)
+            _refuse_changed(out, theirs, header, rows if retry_failed else None)
         return {row["task"]: row for row in rows}, torn, True  # a later row of a task wins
     if exists(out):
         if restart:
             return {}, 0, True
         table = read_sweep(out)
         attrs = table["attrs"]
+        rows = rows_of_table(table["columns"])
         if attrs.get("config_hash") != header["config_hash"]:
             try:  # what it depends on, or nothing known when that is not a JSON object
                 depends = loads(attrs.get("depends", "{}"), allow_nan=True)
             except json.JSONDecodeError:
                 depends = {}
-            _refuse_changed(out, {"depends": depends if isinstance(depends, dict) else {}}, header)
-        return {row["task"]: row for row in rows_of_table(table["columns"])}, 0, False
+            theirs = {"depends": depends if isinstance(depends, dict) else {}}
+            _refuse_changed(out, theirs, header, rows if retry_failed else None)
+        return {row["task"]: row for row in rows}, 0, False
     return {}, 0, True

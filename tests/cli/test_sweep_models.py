@@ -72,7 +72,9 @@ def _replayed(summary: dict, controller: str, out: Path) -> tuple[list[str], dic
 
 def test_a_sweep_runs_lbmpc_ism_with_its_disturbance_model(models, tmp_path):
     """Issue 32's six controllers in one sweep: lbmpc-ism reads the --disturbance model (loaded
-    once here), the others take none; the table records the file and its hash."""
+    once here), the others take none; the table records the file and its hash. Its tasks fail
+    without the model, and a retry that gives it runs them in the same sweep; another model is
+    refused while finished rows used the first."""
     mpc, disturbance = models
     out = tmp_path / "sweep.h5"
     grid = ("--controllers", "lbmpc-ism,smc", "--trajectories", "elbow-flexion")
@@ -91,9 +93,16 @@ def test_a_sweep_runs_lbmpc_ism_with_its_disturbance_model(models, tmp_path):
     other.write_bytes(disturbance.read_bytes() + b"\0")  # another file: the rows may differ
     changed = marse("sweep", *grid, "--disturbance", other, "--out", out, "--scheduler", "none")
     assert_one_line_error(changed, "another disturbance model file")
+    retried = marse("sweep", *grid, "--disturbance", other, "--out", out, "--retry-failed")
+    assert_one_line_error(retried, "another disturbance model file")  # finished rows used it
     without = _sweep(*grid, "--out", tmp_path / "without.h5")
     assert all("disturbance model" in f["error"] for f in without["failures"])
     assert {f["task"].split("|")[0] for f in without["failures"]} == {"lbmpc-ism"}
+    mended = _sweep(*grid, "--disturbance", disturbance, "--out", tmp_path / "without.h5",
+                    "--retry-failed")  # fmt: skip
+    assert not mended["failures"] and mended["ran"] == 2 and mended["skipped"] == 2
+    worst = [s["controllers"]["lbmpc-ism"]["worst"]["mean_rms_rad"] for s in (summary, mended)]
+    assert worst[0] == worst[1]  # the same tasks with the model given from the start
 
 
 def test_a_sweep_task_uses_the_wearer_model(arm, tmp_path):
