@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 
 from marsecli.io.artifacts import Artifact, write_artifact
-from tests.cli.test_cli import assert_one_line_error, marse
+from tests.cli.test_cli import assert_one_line_error, assert_usage_error, marse
 
 
 def test_view_writes_one_page(trial, page, tmp_path):
@@ -69,7 +69,7 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     for path, fragment in cases.items():
         assert_one_line_error(marse("view", path, "--out", out), fragment)
         assert not out.exists()
-    assert_one_line_error(marse("view", trial, "--fps", "0", "--out", out), "--fps")
+    assert_usage_error(marse("view", trial, "--fps", "0", "--out", out), "marse view", "--fps")
     assert not out.exists()
 
 
