@@ -131,6 +131,10 @@ def test_the_installed_command():
         text=True,
     )
     assert_one_line_error(bad, "missing.h5")
+    usage = subprocess.run(
+        [sys.executable, "-m", "marsecli", "fk", "--bogus"], capture_output=True, text=True
+    )
+    assert_usage_error(usage, "marse fk", "No such option: --bogus")
 
 
 def test_a_name_with_a_line_break_or_an_escape_is_named_on_one_line(tmp_path):
