@@ -9,13 +9,18 @@ import shlex
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from marsecli.io.sweeptable import journal_path, read_journal, read_sweep
+from marsecli.robot.arm import ets_marse
+from marsecli.stages.mpc import tune_mpc
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.test_signals import stopped_at
+
+CHAPTER3 = Path(__file__).parents[2] / "pipelines" / "chapter3.toml"
 
 GRID = ("--controllers", "smc-erl,fxt-sta-ppc", "--trajectories", "elbow-flexion")
 
@@ -56,7 +61,10 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
 def test_a_sweep_with_failed_tasks_exits_1_and_its_retry_line_runs_them_again(tmp_path):
     """lbmpc-ism without --disturbance fails at once: the table is written with its rows, the
     last line gives the command that retries them, and that command, run as written from the
-    same folder, is the same sweep's and runs only the failed tasks."""
+    same folder, is the same sweep's and runs only the failed tasks (the folder holds the
+    tuned MPC the learning-based controller needs, where the pipeline writes it)."""
+    (tmp_path / "models").mkdir()
+    tune_mpc(ets_marse(), CHAPTER3, tmp_path / "models" / "mpc.h5", repair=True)
     grid = ("--controllers", "lbmpc-ism,smc", "--trajectories", "elbow-flexion")
     args = ("sweep", *grid, "--seeds", "0-1", "--duration", "0.2", "--scheduler", "none")
     first = marse(*args, "--out", "s.h5", cwd=tmp_path)
