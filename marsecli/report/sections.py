@@ -166,16 +166,20 @@ def _band(ax, t: np.ndarray, band: dict) -> None:
 def chapter3_trials(ch3: Evaluation, offset: Evaluation | None, arm: Arm, folder: Path) -> Section:
     """T3.8 and T3.9, the regulation from an offset, and one trial's tracking in figures."""
     columns = [*ch3.t3_8.values(), *ch3.t3_9.values()]
-    checks = [e.ranking_holds for e in columns]
+    checks = [e.ranking_holds for e in columns if len(e.ranking) >= 2]  # two ranked at least
     rows = ch3.trials.values()
     controllers = ", ".join(dict.fromkeys(r["controller"] for r in rows))
     motions = ", ".join(dict.fromkeys(r["trajectory"] for r in rows))
     wearers = ", ".join(w for w in dict.fromkeys(r["subject"] for r in rows) if w != "none")
-    blocks: list = [
-        f"Simulated trials of {controllers} on {motions}, without a wearer (T3.8) and with "
-        f"{wearers or 'no'} wearer (T3.9). The thesis's ranking mpc-ism < mpc < smc "
-        f"{holds(all(checks))} in {sum(checks)} of {len(checks)} columns.",
-    ]
+    ranking = (
+        f"The thesis's ranking mpc-ism < mpc < smc {holds(all(checks))} in {sum(checks)} of "
+        f"{len(checks)} columns of T3.8 and T3.9."
+        if checks
+        else "No column of T3.8 or T3.9 among them holds two of mpc-ism, mpc and smc on a "
+        "chapter-3 motion, so the thesis's ranking is not checked."
+    )
+    who = f"with {wearers} and without a wearer" if wearers else "without a wearer"
+    blocks: list = [f"Simulated trials of {controllers} on {motions}, {who}. {ranking}"]
     blocks += [
         tables.rms_table(ch3, name)
         for name, kept in (("T3.8", ch3.t3_8), ("T3.9", ch3.t3_9))

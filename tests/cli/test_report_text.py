@@ -23,6 +23,7 @@ def test_html_and_markup_from_a_trial_are_escaped_in_report_md(tmp_path):
     line = next(x for x in markdown.splitlines() if x.startswith("Simulated trials of"))
     assert "&lt;script>alert(1)&lt;/script> \\| \\`code\\` \\[link\\](javascript:x)" in line
     assert "\\*em\\* # heading" in line  # one line: the '#' starts no heading
+    assert "ranking is not checked" in line and "0 of 0" not in line  # one smc-erl trial
     assert "<script" not in markdown and "\n# heading" not in markdown
     assert "<script" not in (report / "index.html").read_text()
 
