@@ -38,6 +38,19 @@ def problem(arm: Arm) -> MpcProblem:
     return MpcProblem.from_ingredients(t.k, t.q, t.r, t.p, t.alpha, t.nu_max, z_lo, z_hi, 10, 1e-3)
 
 
+@pytest.fixture
+def bare_checkout(tmp_path_factory, monkeypatch):
+    """marse's own checkout, the last place a default model is looked for, stood in for by a
+    project holding no model, so that a refusal is seen whatever the real checkout has made."""
+    import marsecli.io.project as project
+
+    root = tmp_path_factory.mktemp("checkout")
+    (root / "Makefile").write_text("all:\n")
+    (root / "pipelines").mkdir()
+    monkeypatch.setattr(project, "_CHECKOUT", root)
+    return root.resolve()
+
+
 def pytest_collection_modifyitems(items) -> None:
     """Tests marked ``first`` run first (a stable sort: the rest keep their order)."""
     items.sort(key=lambda item: item.get_closest_marker("first") is None)

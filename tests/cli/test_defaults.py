@@ -7,19 +7,10 @@ from pathlib import Path
 
 import pytest
 
-import marsecli
 from marsecli.io.artifacts import read_artifact
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, marse
 
 CONFIG = Path("pipelines/chapter3.toml").resolve()
-#: marse's own checkout, searched last (the tests run from it).
-CHECKOUT = Path(marsecli.__file__).resolve().parents[1]
-
-
-def _not_in_checkout(relative: str) -> None:
-    """The refusals are seen only when the checkout has not made the model itself."""
-    if (CHECKOUT / relative).exists():
-        pytest.skip(f"the checkout holds {relative}, so the default is found there")
 
 
 @pytest.fixture(scope="module")
@@ -62,20 +53,18 @@ def test_simulate_finds_the_projects_mpc_from_a_subfolder(project):
     assert used in [record["path"] for record in trial.inputs]
 
 
-def test_simulate_without_an_mpc_anywhere_says_what_to_do(tmp_path):
-    _not_in_checkout("models/mpc.h5")
+def test_simulate_without_an_mpc_anywhere_says_what_to_do(tmp_path, bare_checkout):
     result = _simulate("--out", "trial.h5", cwd=tmp_path)
     assert_one_line_error(
         result,
         f"no tuned MPC given and none at models/mpc.h5 (looked in {tmp_path.resolve()}, "
-        f"{CHECKOUT}); pass --mpc FILE, or make one with "
+        f"{bare_checkout}); pass --mpc FILE, or make one with "
         "`marse tune-mpc --config pipelines/chapter3.toml --repair --out models/mpc.h5`",
     )
     assert not (tmp_path / "trial.h5").exists()
 
 
-def test_a_task_csv_without_psi_in_simulate_is_told_what_simulate_can_do(tmp_path):
-    _not_in_checkout("models/swivel_gp.h5")
+def test_a_task_csv_without_psi_in_simulate_is_told_what_simulate_can_do(tmp_path, bare_checkout):
     (tmp_path / "t.csv").write_text(TARGET_HEADER + "\n0,0.3,0.1,0.3,3.14,0,0\n")
     result = marse("simulate", "--trajectory", "t.csv", "--out", "trial.h5", cwd=tmp_path)
     assert_one_line_error(result, "t.csv: no psi column, and no swivel GP given")
@@ -90,23 +79,20 @@ def test_a_task_csv_without_psi_in_simulate_is_told_what_simulate_can_do(tmp_pat
         (["live", "kinect"], "models/swivel_gp.h5", "no swivel GP given"),
     ],
 )
-def test_live_without_its_model_says_what_to_do(tmp_path, command, model, words):
-    _not_in_checkout(model)
+def test_live_without_its_model_says_what_to_do(tmp_path, command, model, words, bare_checkout):
     option = "--emg" if "emg" in model else "--gp"
     result = marse(*command, "--duration", "1", cwd=tmp_path)
     assert_one_line_error(result, f"{words} and none at {model}")
     assert f"pass {option} FILE, or make one with `marse train-" in result.stderr
 
 
-def test_eval_hik_finds_neither_model_and_says_so(tmp_path):
-    _not_in_checkout("models/swivel_gp.h5")
+def test_eval_hik_finds_neither_model_and_says_so(tmp_path, bare_checkout):
     result = marse("eval-hik", "motion.h5", cwd=tmp_path)
     assert_one_line_error(result, "no swivel GP given and none at models/swivel_gp.h5")
     assert f"(looked in {tmp_path.resolve()}" in result.stderr
 
 
-def test_a_sweep_of_mpc_trials_without_an_mpc_is_refused_before_any_task(tmp_path):
-    _not_in_checkout("models/mpc.h5")
+def test_a_sweep_of_mpc_trials_without_an_mpc_is_refused_before_any_task(tmp_path, bare_checkout):
     grid = ["--controllers", "smc-erl,mpc-ism", "--trajectories", "rest", "--subjects", "none"]
     result = marse("sweep", *grid, "--seeds", "0", "--scheduler", "none", cwd=tmp_path)
     assert_one_line_error(result, "no tuned MPC given and none at models/mpc.h5")

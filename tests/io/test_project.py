@@ -35,12 +35,10 @@ def test_the_current_folder_comes_before_the_project_holding_it(tmp_path):
     assert find_default(MPC, below) == here
 
 
-def test_a_folder_of_no_project_is_refused_with_where_it_looked(tmp_path):
+def test_a_folder_of_no_project_is_refused_with_where_it_looked(tmp_path, bare_checkout):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    folders = search_folders(elsewhere)
-    if any((f / MPC.path).exists() for f in folders):
-        pytest.skip("the checkout holds models/mpc.h5, so the default is found there")
+    assert search_folders(elsewhere) == [elsewhere.resolve(), bare_checkout]
     with pytest.raises(InputError, match=r"no tuned MPC given and none at models/mpc\.h5") as no:
         find_default(MPC, elsewhere)
     assert f"(looked in {elsewhere.resolve()}" in str(no.value)
