@@ -92,10 +92,7 @@ def read_text(path: Path, what: str = "file") -> str:
             f"{path}: {size / 2**30:.1f} GiB is larger than the {MAX_TEXT_BYTES >> 30} GiB "
             "marse reads as text"
         )
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read it ({exc.strerror})") from None
+    raw = _bytes(path)
     if b"\0" in raw[: 1 << 16]:
         raise InputError(f"{path}: not a text file")
     try:
@@ -127,11 +124,15 @@ def read_int16(path: Path, what: str = "file") -> np.ndarray:
     size = path.stat().st_size
     if size > MAX_TEXT_BYTES or size % 2:
         raise InputError(f"{path}: {size} bytes is not a file of int16 values")
+    return np.frombuffer(_bytes(path), dtype="<i2").copy()
+
+
+def _bytes(path: Path) -> bytes:
+    """The bytes of the regular file ``path``, its read's failure said in one line."""
     try:
-        raw = path.read_bytes()
+        return path.read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read it ({exc.strerror})") from None
-    return np.frombuffer(raw, dtype="<i2").copy()
 
 
 def read_toml(path: Path, what: str = "TOML file") -> tuple[dict, str]:

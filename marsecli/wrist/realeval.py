@@ -156,14 +156,14 @@ def _summary(folds: list[dict], k: int) -> dict:
     out = {}
     for name in CLASSIFIERS:
         scores = [f["scores"][name] for f in folds]
+        if not scores:
+            empty = np.zeros((k, k), int).tolist()
+            out[name] = {"accuracy": None, "balanced_accuracy": None, "confusion": empty}
+            continue
         out[name] = {
-            "accuracy": float(np.mean([s["accuracy"] for s in scores])) if scores else None,
-            "balanced_accuracy": (
-                float(np.mean([s["balanced_accuracy"] for s in scores])) if scores else None
-            ),
-            "confusion": np.sum([s["confusion"] for s in scores], axis=0).tolist()
-            if scores
-            else np.zeros((k, k), int).tolist(),
+            "accuracy": float(np.mean([s["accuracy"] for s in scores])),
+            "balanced_accuracy": float(np.mean([s["balanced_accuracy"] for s in scores])),
+            "confusion": np.sum([s["confusion"] for s in scores], axis=0).tolist(),
         }
     return out
 
