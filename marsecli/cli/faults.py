@@ -18,7 +18,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
-from marsecli.cli.trials import DisturbanceOption, WearerModelOption
+from marsecli.cli.trials import DisturbanceOption, MpcOption, WearerModelOption
 from marsecli.io.outputs import claim_outputs
 from marsecli.report.faults import checks_sentence
 from marsecli.robot.arm import load_arm
@@ -44,7 +44,7 @@ def faults(
         typer.Option(help="Wearer (subject-1..3, subject-ch45, random); none if absent."),
     ] = None,
     config: Annotated[Path | None, typer.Option(help="TOML config for every cell.")] = None,
-    mpc: Annotated[Path | None, typer.Option(help="Tuned MPC for the MPC controllers.")] = None,
+    mpc: MpcOption = None,
     disturbance: DisturbanceOption = None,
     wearer_model: WearerModelOption = None,
     duration: DurationOption = None,

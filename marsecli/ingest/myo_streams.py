@@ -101,28 +101,38 @@ def _said(table: CsvTable, used: set[int]) -> list[str]:
     return notes + ([f"{table.path.name}: columns not read: {', '.join(rest)}"] if rest else [])
 
 
-def _held(table: CsvTable, f: MyoFile, values: NDArray, rate: float) -> Hold | None:
-    """The sample-and-hold of a file with a time column in a stated unit
+def _written_stamps(table: CsvTable, f: MyoFile) -> NDArray | None:
+    """The time column's numbers as written, parsed once (None: the layout has none)."""
+    ref = f.spec.time.column
+    return None if ref is None else table.numbers([_column(table, ref, f)])[:, 0]
+
+
+def _held(f: MyoFile, values: NDArray, written: NDArray | None, rate: float) -> Hold | None:
+    """The sample-and-hold of a file with a time column (``written``) in a stated unit
     (:mod:`marsecli.ingest.myo_held`), or None."""
-    ref, unit = f.spec.time.column, f.spec.time.unit
-    if ref is None or unit not in UNIT_SECONDS or f.spec.device_spec.samples_per_row != 1:
+    unit = f.spec.time.unit
+    if written is None or unit not in UNIT_SECONDS or f.spec.device_spec.samples_per_row != 1:
         return None
-    stamps = table.numbers([_column(table, ref, f)])[:, 0]
-    return find_hold(values, stamps * UNIT_SECONDS[unit], rate)
+    return find_hold(values, written * UNIT_SECONDS[unit], rate)
 
 
 def _stamps(
-    table: CsvTable, f: MyoFile, rate: float, per_row: int = 1, keep: NDArray | None = None
+    table: CsvTable,
+    f: MyoFile,
+    rate: float,
+    per_row: int = 1,
+    keep: NDArray | None = None,
+    written: NDArray | None = None,
 ) -> tuple[NDArray, int | None, str]:
     """Sample times from the time column (s) and its unit, or the index at ``rate`` when the
     layout has no time column (``[time] rate``). With ``per_row`` samples on each row, a row's
     stamp is its first sample's and the others follow at ``rate``; ``keep``: the rows read
-    (a hold's real samples)."""
+    (a hold's real samples); ``written``: the column already parsed."""
     ref = f.spec.time.column
     if ref is None:
         return np.arange(len(table.rows) * per_row) / rate, None, ""
     column = _column(table, ref, f)
-    stamps = table.numbers([column])[:, 0]
+    stamps = table.numbers([column])[:, 0] if written is None else written
     lines = table.lines
     if keep is not None:
         stamps, lines = stamps[keep], lines[keep]
@@ -179,7 +189,8 @@ def read_emg(f: MyoFile, max_gap: float = 1.0) -> tuple[NDArray, SampleClock, di
     rate = f.spec.time.rate or EMG_RATE
     lines = table.lines if per_row == 1 else np.repeat(table.lines, per_row)
     notes = []
-    hold = _held(table, f, values, rate)
+    written = _written_stamps(table, f)
+    hold = _held(f, values, written, rate)
     if hold is not None:
         values, lines = values[hold.keep], lines[hold.keep]
         if labels is not None:
@@ -189,7 +200,7 @@ def read_emg(f: MyoFile, max_gap: float = 1.0) -> tuple[NDArray, SampleClock, di
         notes.append(hold.note(table.path.name))
         rate = hold.rate
     keep = None if hold is None else hold.keep
-    stamps, time_column, unit = _stamps(table, f, rate, per_row, keep)
+    stamps, time_column, unit = _stamps(table, f, rate, per_row, keep, written)
     used |= {time_column} - {None}
     clock = sample_clock(
         stamps,

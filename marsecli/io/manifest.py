@@ -10,7 +10,7 @@ from pathlib import Path
 
 from marsecli.io.jsontext import loads
 
-__all__ = ["MANIFEST", "file_sha256", "foreign_entry", "write_manifest"]
+__all__ = ["MANIFEST", "file_identity", "file_sha256", "foreign_entry", "write_manifest"]
 
 #: The file marking a folder as marse's own output (JSON: what wrote it, and its files' hashes).
 MANIFEST = ".marse-manifest.json"
@@ -96,3 +96,12 @@ def foreign_entry(folder: Path) -> str | None:
     if missing:
         return f"its {MANIFEST} lists {missing[0]}, which is not there"
     return None
+
+
+def file_identity(path: Path | None) -> tuple | None:
+    """A file as a cache's key: its path, size and modification time (cheap beside its
+    :func:`file_sha256`; a file changed since is another key). None for no file."""
+    if path is None:
+        return None
+    stat = Path(path).stat()
+    return str(path), stat.st_size, stat.st_mtime_ns

@@ -15,7 +15,7 @@ from marsecli.io.results import Evaluation, RmsColumn, T44Entry
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
-from marsecli.sim.metrics import HF_CUTOFF_HZ, high_frequency_share, torque_spectrum
+from marsecli.sim.metrics import HF_CUTOFF_HZ, spectrum_shares, torque_spectrum
 
 __all__ = ["TARGETS", "drive_figures", "drive_section", "torque_span"]
 
@@ -222,7 +222,7 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
                 data = TRIAL.read(trial).data
                 tau, dt = data["tau_cmd"], float(data["t"][1] - data["t"][0])
                 freq, power = torque_spectrum(tau, dt)
-                _, share = high_frequency_share(tau, dt)
+                _, share = spectrum_shares(freq, power)
                 style = "-" if kind == "implicit" else "--"
                 ax.semilogy(freq, power.sum(1), style, lw=1,
                             label=f"{kind}: {100 * share:.1f} % > {HF_CUTOFF_HZ:g} Hz")  # fmt: skip

@@ -15,7 +15,7 @@ from marsecli.report.figures import figure
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import elbow_position, wrist_position
-from marsecli.sim.metrics import HF_CUTOFF_HZ, high_frequency_share, torque_spectrum
+from marsecli.sim.metrics import HF_CUTOFF_HZ, spectrum_shares, torque_spectrum
 
 __all__ = ["PLOTS", "plot_trial"]
 
@@ -65,7 +65,7 @@ def _spectrum(arm: Arm, data: Mapping[str, NDArray], page: dict) -> None:
     dt = float(np.median(np.diff(t)))
     tau = np.asarray(data["tau_cmd"], float)
     freq, power = torque_spectrum(tau, dt)
-    _, share = high_frequency_share(tau, dt)
+    _, share = spectrum_shares(freq, power)
     with figure(page["path"], size=(8.0, 4.5)) as axes:
         ax = axes[0, 0]
         for j in range(N_JOINTS):
@@ -160,12 +160,13 @@ def plot_trial(
     what: str,
     path: Path,
     events: list[tuple[float, str]],
+    kind: str,
 ) -> Path:
     """Draw the figure ``what`` (:data:`PLOTS`) of a trial or live log (its ``data`` and
-    ``attrs``; ``events``: its supervisor's events as (time, name)) to the PNG ``path``."""
+    ``attrs``; ``events``: its supervisor's events as (time, name); ``kind``: what it is, for
+    the title) to the PNG ``path``."""
     if what not in PLOTS:
         raise InputError(f"--what {what!r}: choose one of {', '.join(PLOTS)}")
-    kind = "live session" if "ticks" in attrs else "simulated trial"
     parts = [attrs.get("controller"), attrs.get("trajectory"), attrs.get("subject")]
     text = f"{what}: {kind} ({', '.join(str(p) for p in parts if p)})"
     box = arm.limits(str(attrs.get("limits", "exercise")))

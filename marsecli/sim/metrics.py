@@ -42,6 +42,7 @@ __all__ = [
     "high_frequency_share",
     "jump_share",
     "mpc_shares",
+    "spectrum_shares",
     "stop_metrics",
     "torque_metrics",
     "torque_slew",
@@ -161,7 +162,13 @@ def high_frequency_share(
     total : float
         Over all columns, in [0, 1].
     """
-    freq, power = torque_spectrum(tau, dt)
+    return spectrum_shares(*torque_spectrum(tau, dt), cutoff)
+
+
+def spectrum_shares(
+    freq: NDArray, power: NDArray, cutoff: float = HF_CUTOFF_HZ
+) -> tuple[NDArray, float]:
+    """:func:`high_frequency_share` of a spectrum already computed (:func:`torque_spectrum`)."""
     high, every = power[freq > cutoff].sum(0), power.sum(0)
     share = np.divide(high, every, out=np.zeros_like(high), where=every > 0)
     total = float(high.sum() / every.sum()) if every.sum() > 0 else 0.0

@@ -15,6 +15,6 @@ def plot(arm: Arm, path: Path, what: str, out: Path) -> dict:
     """Draw the figure ``what`` of the trial or live log ``path`` to ``out`` (PNG)."""
     run = read_run(path)
     checked_series({n: run.series[n] for n in NEEDED}, path, min_steps=2)
-    plot_trial(arm, run.series, run.artifact.attrs, what, out, run.events)
     kind = "live session" if run.live else "simulated trial"
+    plot_trial(arm, run.series, run.artifact.attrs, what, out, run.events, kind)
     return {"out": str(out), "what": what, "source": str(path), "of": kind}

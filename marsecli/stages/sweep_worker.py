@@ -9,7 +9,7 @@ from pathlib import Path
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
-from marsecli.io.artifacts import file_sha256
+from marsecli.io.manifest import file_identity
 from marsecli.robot.arm import Arm
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.trial_request import TrialRequest
@@ -40,9 +40,8 @@ class WorkerState:
         """The problem of ``request``'s tuned MPC (its file, tube, and the state box of
         ``limits``) and a fresh copy of the MPC built from it."""
         files = (request.mpc_file, request.tube)
-        hashes = tuple(None if f is None else file_sha256(Path(f)) for f in files)
         learned = request.spec.learned
-        key = (id(arm), *map(str, files), *hashes, limits, learned)
+        key = (id(arm), *map(file_identity, files), limits, learned)
         if key not in self._built:  # the arm is kept with it, so its id is not reused
             problem = mpc_problem(request.mpc_file, arm, limits, request.tube)
             self._built[key] = (arm, problem, TubeMpc(problem, learned=learned))
@@ -54,7 +53,7 @@ class WorkerState:
         """The disturbance model of the file ``path`` for ``arm`` at the control period ``dt``
         (:func:`~marsecli.stages.disturbance.load_disturbance`) and the trials it learned
         from."""
-        key = (id(arm), str(path), file_sha256(path), dt)
+        key = (id(arm), file_identity(path), dt)
         if key not in self._models:  # the arm is kept with it, so its id is not reused
             self._models[key] = (arm, *load_disturbance(path, arm, dt))
             self.disturbance_loads += 1

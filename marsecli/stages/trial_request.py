@@ -3,6 +3,7 @@ by a sweep's task and by a fault campaign's cell, checked once, and run by
 :mod:`marsecli.stages.trials`."""
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from marsecli.control.registry import ControllerSpec
@@ -94,13 +95,13 @@ class TrialRequest:
         """The requested controller's family and parts."""
         return ControllerSpec.parse(self.controller)
 
-    @property
+    @cached_property
     def mpc_file(self) -> Path:
         """The tuned MPC the trial reads (MPC controllers only): the given one, else the
         project's; refused with what to do when there is none."""
         return self.mpc or find_default(MPC)
 
-    @property
+    @cached_property
     def emg_file(self) -> Path:
         """The wrist classifier a mirror trial reads: the given one, else the project's."""
         return self.emg or find_default(EMG_CNN)
