@@ -18,12 +18,11 @@ from typer.exceptions import TyperException
 
 from marsecli import __version__
 from marsecli.cli.remedies import error_message
+from marsecli.cli.show import echo_result, echo_table
 from marsecli.errors import MarseError
-from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import command_scope
 from marsecli.io.signals import Stopped, last_signal
 from marsecli.io.textout import one_line
-from marsecli.report.document import Table
 from marsecli.settings import MAX_SEED
 from marsecli.tasks import SCHEDULER_HELP
 from marsecli.testpoint import pause
@@ -251,14 +250,6 @@ SubjectOption = Annotated[
 ]
 
 
-def echo_result(result: dict, as_json: bool) -> None:
-    """Print a result as ``key: value`` pairs, or as JSON."""
-    if as_json:
-        typer.echo(dumps(result))
-    else:
-        typer.echo(", ".join(f"{k}: {v}" for k, v in result.items()))
-
-
 def number_pair(text: str, name: str) -> tuple[float, float]:
     """Two comma-separated numbers of option ``name``."""
     try:
@@ -266,13 +257,3 @@ def number_pair(text: str, name: str) -> tuple[float, float]:
     except ValueError:
         fail(f"{name} takes two numbers separated by a comma, e.g. 333,300 or 0.7,0.15")
     return a, b
-
-
-def echo_table(table: Table) -> None:
-    """Print a result table (:mod:`marsecli.report.tables`) as text: its caption, then the
-    header and the rows in aligned columns."""
-    typer.echo(f"{table.caption}:")
-    lines = [table.header, *table.rows]
-    widths = [max(len(row[k]) for row in lines) for k in range(len(table.header))]
-    for row in lines:
-        typer.echo("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())

@@ -13,6 +13,7 @@ from marsecli.cli.app import (
     handles_errors,
     model_app,
 )
+from marsecli.cli.show import listing, yes_no
 from marsecli.io.jsontext import dumps
 from marsecli.io.results import write_json
 from marsecli.robot.arm import arm_to_toml, load_arm
@@ -48,8 +49,10 @@ def model_show(
             f"{row['d_m']:>6.3f}   {_deg(row['theta_offset_rad']):>11.1f}   {mass:>8.2f}"
         )
     for name, box in info["joint_limits_deg"].items():
-        typer.echo(f"limits '{name}' (deg): lower {_fmt(box['lower'])} upper {_fmt(box['upper'])}")
-    typer.echo(f"torque (N m): min {_fmt(info['torque_min_nm'])} max {_fmt(info['torque_max_nm'])}")
+        lower, upper = listing(box["lower"], "deg"), listing(box["upper"], "deg")
+        typer.echo(f"limits '{name}': lower {lower}; upper {upper}")
+    low, high = listing(info["torque_min_nm"], "N m"), listing(info["torque_max_nm"], "N m")
+    typer.echo(f"torque: min {low}; max {high}")
     check = info["check"]
     typer.echo(
         f"check over {check['samples']} configurations: "
@@ -57,7 +60,7 @@ def model_show(
         f"URDF round trip M {check['urdf_mass_matrix_diff']:.1e} "
         f"G {check['urdf_gravity_diff_nm']:.1e}, "
         f"min eig(M) {check['min_mass_matrix_eigenvalue']:.3g}, "
-        f"gravity within torque limits: {check['gravity_within_torque_limits']}"
+        f"gravity within torque limits: {yes_no(check['gravity_within_torque_limits'])}"
     )
 
 
@@ -74,7 +77,3 @@ def model_export_urdf(
 
 def _deg(rad: float) -> float:
     return rad * 180.0 / 3.141592653589793
-
-
-def _fmt(values: list[float], digits: int = 2) -> str:
-    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"

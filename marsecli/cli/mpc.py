@@ -13,6 +13,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
+from marsecli.cli.show import listing
 from marsecli.io import project
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.jsontext import dumps
@@ -45,14 +46,15 @@ def tune_mpc(
     typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
     real = checks["real_eigenvalues_3_84"]
     if not real["holds"]:
-        typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {real['failing_joints']}")
+        joints = listing(real["failing_joints"])
+        typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {joints}")
     alpha = checks["alpha"]
     typer.echo(
         f"terminal level: {result['alpha']:.4g} (input bound {alpha['input_bound']:.4g}, "
         f"state bound {alpha['state_bound']:.4g}, requested {alpha['requested']})"
     )
-    typer.echo("P11 ours " + ", ".join(f"{x:.1f}" for x in result["P11"]))
-    typer.echo("P11 thesis " + ", ".join(f"{x:g}" for x in result["published_P"]["P11"]))
+    typer.echo(f"P11 ours {listing(result['P11'])}")
+    typer.echo(f"P11 thesis {listing(result['published_P']['P11'])}")
     typer.echo(f"-> {out}")
 
 

@@ -17,6 +17,7 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
+from marsecli.cli.show import yes_no
 from marsecli.io import project
 from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
 from marsecli.io.jsontext import dumps
@@ -58,7 +59,7 @@ def train_gp(
     result = _swivel_stages().train_gp(
         data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
     )
-    echo_result(result, as_json)
+    echo_result(result, as_json, _swivel_stages().RESULT_UNITS)
 
 
 @app.command("tune-discomfort")
@@ -88,7 +89,7 @@ def tune_discomfort(
         elite=elite,
         iterations=iterations,
     )
-    echo_result(result, as_json)
+    echo_result(result, as_json, _swivel_stages().RESULT_UNITS)
 
 
 @app.command("eval-hik")
@@ -129,12 +130,12 @@ def eval_hik(
         typer.echo(f"synthetic recordings, {hik.samples} test frames")
     for table in (training_table(hik), query_time_table(hik), swivel_table(hik)):
         echo_table(table)
-    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {hik.ranking_holds}")
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {yes_no(hik.ranking_holds)}")
     if hik.t3_6_projected:
         echo_table(projected_table(hik))
         typer.echo(
             "ranking GP < discomfort < Jacobian with projection on every motion: "
-            f"{hik.ranking_holds_projected}"
+            f"{yes_no(hik.ranking_holds_projected)}"
         )
 
 
@@ -185,5 +186,6 @@ def eval_swivel(
     loso = LosoResult.from_json(result)
     echo_table(loso_table(loso))
     typer.echo(
-        f"ranking GP < discomfort < Jacobian on every held-out subject: {loso.ranking_holds}"
+        "ranking GP < discomfort < Jacobian on every held-out subject: "
+        f"{yes_no(loso.ranking_holds)}"
     )

@@ -25,6 +25,7 @@ from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, sav
 from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = [
+    "RESULT_UNITS",
     "check_search",
     "estimates",
     "estimators",
@@ -33,6 +34,17 @@ __all__ = [
     "train_gp",
     "tune_discomfort_weights",
 ]
+
+
+#: Units of the fields of train-gp's and tune-discomfort's results whose keys (kept as the
+#: models' attributes and T3.2 spell them) carry none: swivel-angle errors and psi_n in rad.
+RESULT_UNITS = {
+    "validation_rms": "rad",
+    "test_rms": "rad",
+    "training_rms": "rad",
+    "elite_validation_rms": "rad",
+    "psi_n": "rad",
+}
 
 
 def read_motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:

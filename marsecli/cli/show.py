@@ -1,0 +1,282 @@
+"""How a command's result reads for a person: the one formatter every command prints through.
+
+A result (a dict, as ``--json`` prints it whole and at full precision) is shown as an aligned
+block, one field a line: a readable label, the value at four significant digits (integers as
+integers; below 0.001 or from a million on in engineering form, ``47.27e-6``), its unit, and the
+thesis's figure beside ours where the result carries one (a ``thesis`` dict beside the fields it
+matches, or an ``ours``/``thesis`` pair). Lists read as short comma lists (a long one by its
+length and range), dicts as indented blocks, booleans as yes/no, ``None`` as "none", paths as
+written.
+
+A field's unit comes from its key's last words (:data:`UNITS`): ``training_s`` is "training" in
+s, ``max_velocity_mismatch_rad_s`` in rad/s, ``slew_max_nm_per_ms`` in N m/ms, and before a
+statistic's name, ``lateness_ms_p99`` is "lateness p99" in ms; a ``_share``
+(a fraction, 0-1) is shown in %. A dict's fields without a unit of their own take the unit of the
+key the dict is under (``emg_saturated_s: {upperarm: 0.0}`` is in s). A command whose result has
+keys without the suffix names their units (``echo_result(..., units=...)``).
+"""
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import typer
+
+from marsecli.io.jsontext import dumps
+from marsecli.report.document import Table
+
+__all__ = [
+    "UNITS",
+    "echo_result",
+    "echo_table",
+    "label",
+    "listing",
+    "number",
+    "quantity",
+    "result_lines",
+    "yes_no",
+]
+
+#: Key suffixes and the unit each stands for, the longest first (a key ends in one at most).
+UNITS: tuple[tuple[str, str], ...] = (
+    ("_nm_per_ms", "N m/ms"),
+    ("_rad_s2", "rad/s²"),
+    ("_rad_s", "rad/s"),
+    ("_deg_s", "deg/s"),
+    ("_percent", "%"),
+    ("_share", "%"),
+    ("_bytes", "bytes"),
+    ("_pct", "%"),
+    ("_rad", "rad"),
+    ("_deg", "deg"),
+    ("_kg", "kg"),
+    ("_hz", "Hz"),
+    ("_nm", "N m"),
+    ("_ms", "ms"),
+    ("_us", "µs"),
+    ("_ns", "ns"),
+    ("_mm", "mm"),
+    ("_s", "s"),
+    ("_m", "m"),
+)
+#: Whole keys that are a unit's name.
+_NAMED = {"seconds": ("duration", "s"), "bytes": ("size", "bytes")}
+#: Statistics a key may name after its unit (``lateness_ms_p99``: "lateness p99" in ms).
+_STATISTICS = {"p50", "p95", "p99", "min", "max", "mean", "median", "total"}
+#: Words a label spells in capitals.
+_ACRONYMS = {
+    w: w.upper() for w in ("rms", "emg", "imu", "gp", "mpc", "lml", "lsl", "cnn", "ism", "fk", "ik")
+}
+#: Most items a list shows one by one (seven joints fit).
+SHORT_LIST = 8
+_SHARE = "_share"
+
+
+def yes_no(flag: bool) -> str:
+    """A boolean as a person says it."""
+    return "yes" if flag else "no"
+
+
+def number(value: float) -> str:
+    """A number at four significant digits: an integer as it is; a float from 0.001 to under
+    10 000 in plain form (``0.1192``, ``14.65``), to under a million rounded to a whole number,
+    beyond in engineering form (``47.27e-6``, ``1.5e6``)."""
+    if isinstance(value, bool | np.bool_):
+        return yes_no(bool(value))
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    x = float(value)
+    if not math.isfinite(x):
+        return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+    rounded = float(f"{x:.4g}")
+    size = abs(rounded)
+    if size == 0:
+        return "0"
+    if 1e-3 <= size < 1e4:
+        return f"{rounded:.4g}"
+    if 1e4 <= size < 1e6:
+        return f"{x:.0f}"
+    exponent = 3 * math.floor(math.log10(size) / 3)
+    mantissa = float(f"{x / 10**exponent:.4g}")
+    if abs(mantissa) >= 1000:
+        exponent, mantissa = exponent + 3, float(f"{mantissa / 1000:.4g}")
+    return f"{mantissa:.4g}e{exponent}"
+
+
+def _with_unit(text: str, unit: str) -> str:
+    return f"{text} {unit}" if unit and text not in ("none", "yes", "no") else text
+
+
+def _scaled(value: Any, unit: str) -> Any:
+    """A share (0-1) in percent; any other value as it is."""
+    if unit == _SHARE and isinstance(value, float | int) and not isinstance(value, bool):
+        return 100 * value
+    return value
+
+
+def _unit_shown(unit: str) -> str:
+    return "%" if unit == _SHARE else unit
+
+
+def quantity(value: Any, unit: str = "") -> str:
+    """One scalar as a person reads it, with its unit (``_share`` for a fraction shown in %)."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool | np.bool_):
+        return yes_no(bool(value))
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | float | np.number):
+        return _with_unit(number(_scaled(value, unit)), _unit_shown(unit))
+    return str(value)
+
+
+def listing(values: Sequence[Any], unit: str = "") -> str:
+    """A list of scalars as a short comma list with its unit once, or, longer than
+    :data:`SHORT_LIST`, by its length and range (numbers) or its first items (others)."""
+    values = list(values)
+    if not values:
+        return "none"
+    numeric = all(
+        isinstance(v, int | float | np.number) and not isinstance(v, bool | np.bool_)
+        for v in values
+    )
+    shown = _unit_shown(unit)
+    if numeric:
+        scaled = [_scaled(v, unit) for v in values]
+        if len(values) <= SHORT_LIST:
+            return _with_unit(", ".join(number(v) for v in scaled), shown)
+        finite = [float(v) for v in scaled if math.isfinite(float(v))]
+        span = f"{number(min(finite))} to {number(max(finite))}" if finite else "none finite"
+        return _with_unit(f"{len(values)} values, {span}", shown)
+    texts = [quantity(v, unit) for v in values]
+    if len(texts) <= SHORT_LIST:
+        return ", ".join(texts)
+    return ", ".join(texts[:3]) + f", … ({len(texts)} in all)"
+
+
+def label(key: str, unit: str = "") -> tuple[str, str]:
+    """A key's readable label and its unit: the suffix of :data:`UNITS` it ends in (or the
+    ``unit`` it inherits), underscores as spaces, acronyms in capitals."""
+    if key in _NAMED:
+        return _NAMED[key]
+    stem, _, last = key.rpartition("_")
+    statistic = last if stem and last in _STATISTICS else ""
+    stem = stem if statistic else key
+    for suffix, name in UNITS:
+        if stem.endswith(suffix) and len(stem) > len(suffix):
+            stem, unit = stem[: -len(suffix)], name
+            if suffix == _SHARE:  # a fraction: the word stays, the value is shown in %
+                stem, unit = f"{stem}{_SHARE}", _SHARE
+            key = f"{stem}_{statistic}" if statistic else stem
+            break
+    words = [_ACRONYMS.get(w.lower(), w) for w in key.split("_") if w]
+    return " ".join(words), unit
+
+
+def _is_scalar(value: Any) -> bool:
+    return not isinstance(value, Mapping | list | tuple | np.ndarray)
+
+
+def _plain(value: Any) -> Any:
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def _inline(value: Mapping, unit: str) -> str:
+    """A small dict of scalars on one line: ``upperarm 0 s, forearm 0 s``."""
+    parts = []
+    for key, item in value.items():
+        name, own = label(str(key), unit)
+        parts.append(f"{name} {quantity(item, own)}")
+    return ", ".join(parts)
+
+
+def _beside(ours: str, theirs: Any, unit: str) -> str:
+    if isinstance(theirs, list | tuple):
+        return f"{ours}  (thesis {listing(theirs, unit)})"
+    return f"{ours}  (thesis {quantity(theirs, unit)})"
+
+
+def _value(value: Any, unit: str) -> str | None:
+    """A field's value on its own line, or None if it needs a block of its own."""
+    value = _plain(value)
+    if isinstance(value, Mapping):
+        if not value:
+            return "none"
+        if set(value) <= {"ours", "thesis"} and "ours" in value and _is_scalar(value["ours"]):
+            text = quantity(value["ours"], unit)
+            return _beside(text, value["thesis"], unit) if "thesis" in value else text
+        return None
+    if isinstance(value, list | tuple):
+        if all(_is_scalar(v) for v in value):
+            return listing(value, unit)
+        if len(value) == 1 and isinstance(value[0], Mapping):
+            return _value(value[0], unit) or (
+                _inline(value[0], unit) if all(map(_is_scalar, value[0].values())) else None
+            )
+        return None
+    return quantity(value, unit)
+
+
+def result_lines(
+    result: Mapping, units: Mapping[str, str] | None = None, indent: int = 0
+) -> list[str]:
+    """The lines of ``result`` for a person: an aligned block, nested dicts and lists of them
+    indented below their label. ``units`` names the unit of keys without a suffix (its ``""``
+    entry: the unit a field without one inherits)."""
+    units = dict(units or {})
+    fields = dict(result)
+    thesis = fields.pop("thesis", None)
+    theirs = dict(thesis) if isinstance(thesis, Mapping) else {}
+    if thesis is not None and not isinstance(thesis, Mapping):
+        fields["thesis"] = thesis
+    inherited = units.get("", "")
+    rows: list[tuple[str, str | None, Any, str]] = []
+    for key, value in fields.items():
+        key = str(key)
+        name, unit = label(key, units.get(key, inherited))
+        value = _plain(value)
+        text = _value(value, unit)
+        if key in theirs and (text is not None or isinstance(value, Mapping)):
+            if text is None:
+                value = {**value, "thesis": theirs.pop(key)}
+            else:
+                text = _beside(text, theirs.pop(key), unit)
+        rows.append((name, text, value, unit))
+    if theirs:
+        rows.append(("thesis", None, theirs, inherited))
+    width = max((len(name) for name, text, _, _ in rows if text is not None), default=0) + 1
+    pad = " " * indent
+    lines = []
+    for name, text, value, unit in rows:
+        if text is not None:
+            lines.append(f"{pad}{name + ':':<{width}} {text}".rstrip())
+            continue
+        lines.append(f"{pad}{name}:")
+        if not isinstance(value, Mapping):
+            value = {str(k + 1): item for k, item in enumerate(value)}
+        lines += result_lines(value, {**units, "": unit}, indent + 2)
+    return lines
+
+
+def echo_result(result: Mapping, as_json: bool, units: Mapping[str, str] | None = None) -> None:
+    """Print a result for a person (:func:`result_lines`), or whole as JSON at full
+    precision."""
+    if as_json:
+        typer.echo(dumps(result))
+    else:
+        typer.echo("\n".join(result_lines(result, units)))
+
+
+def echo_table(table: Table) -> None:
+    """Print a result table (:mod:`marsecli.report.tables`) as text: its caption, then the
+    header and the rows in aligned columns."""
+    typer.echo(f"{table.caption}:")
+    lines = [table.header, *table.rows]
+    widths = [max(len(row[k]) for row in lines) for k in range(len(table.header))]
+    for row in lines:
+        typer.echo("  " + "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
