@@ -17,6 +17,7 @@ from marsecli.cli.kinect import (
     read_options,
 )
 from marsecli.cli.remedies import error_message
+from marsecli.cli.show import result_lines
 from marsecli.errors import InputError, MarseError
 from marsecli.ingest.describe import REFUSES
 from marsecli.io.csvtable import read_text_lines
@@ -104,10 +105,10 @@ def _say(d: dict) -> None:
     """One description as text: the layout and its evidence, the facts, what ingest would give,
     the warnings and the command (none when ingest would refuse)."""
     typer.echo(f"{d['path']}: {d['layout']} ({d['family']}), recognised by {d['evidence']}")
-    for line in _outline(d["facts"], 1):
+    for line in result_lines(d["facts"], indent=2):
         typer.echo(line)
     typer.echo("  ingest would give:")
-    for line in _outline(d["ingest"], 2):
+    for line in result_lines(d["ingest"], indent=4):
         typer.echo(line)
     for warning in d["warnings"]:
         if d["command"] or not warning.startswith(REFUSES):  # else it is the error line
@@ -254,24 +255,3 @@ def _refused(d: "Description") -> str:
 def _refusal(path: Path, exc: MarseError) -> dict:
     """A refusal as JSON: the path, the one-line error as ingest prints it, and its remedy."""
     return {"path": str(path), "refused": True, "error": error_message(exc), "remedy": exc.remedy}
-
-
-def _outline(value: dict, depth: int) -> list[str]:
-    """Nested facts as indented ``key: value`` lines (short lists and scalars on one line)."""
-    lines = []
-    for key, item in value.items():
-        pad = "  " * depth
-        if isinstance(item, dict) and item:
-            lines.append(f"{pad}{key}:")
-            lines += _outline(item, depth + 1)
-        elif isinstance(item, list) and any(isinstance(x, dict | list) for x in item):
-            lines.append(f"{pad}{key}:")
-            lines += [f"{pad}  - {dumps(x)}" for x in item]
-        elif isinstance(item, list) and len(item) > 3:
-            lines.append(f"{pad}{key}:")
-            lines += [f"{pad}  - {x}" for x in item]
-        else:
-            lines.append(
-                f"{pad}{key}: {', '.join(map(str, item)) if isinstance(item, list) else item}"
-            )
-    return lines

@@ -49,6 +49,7 @@ UNITS: tuple[tuple[str, str], ...] = (
     ("_share", "%"),
     ("_bytes", "bytes"),
     ("_pct", "%"),
+    ("_ppm", "ppm"),
     ("_rad", "rad"),
     ("_deg", "deg"),
     ("_kg", "kg"),
@@ -71,6 +72,8 @@ _ACRONYMS = {
 }
 #: Most items a list shows one by one (seven joints fit).
 SHORT_LIST = 8
+#: Most fields of a dict of scalars shown on one line (``upperarm 0 s, forearm 0 s``).
+_INLINE = 4
 _SHARE = "_share"
 
 
@@ -191,7 +194,8 @@ def _inline(value: Mapping, unit: str) -> str:
     parts = []
     for key, item in value.items():
         name, own = label(str(key), unit)
-        parts.append(f"{name} {quantity(item, own)}")
+        joint = ": " if name[:1].isdigit() else " "  # a number as a key: "2: 6400"
+        parts.append(f"{name}{joint}{quantity(item, own)}")
     return ", ".join(parts)
 
 
@@ -201,23 +205,35 @@ def _beside(ours: str, theirs: Any, unit: str) -> str:
     return f"{ours}  (thesis {quantity(theirs, unit)})"
 
 
+def _rows(rows: list, unit: str) -> str:
+    """A list of short lists (time spans, pairs) on one line, the unit once; a long one by
+    its first rows and its length."""
+    shown = [", ".join(quantity(v, unit if unit == _SHARE else "") for v in r) for r in rows]
+    if len(shown) > SHORT_LIST:
+        shown = [*shown[:3], f"… ({len(rows)} in all)"]
+    return _with_unit("; ".join(shown), _unit_shown(unit))
+
+
 def _value(value: Any, unit: str) -> str | None:
     """A field's value on its own line, or None if it needs a block of its own."""
     value = _plain(value)
     if isinstance(value, Mapping):
         if not value:
             return "none"
-        if set(value) <= {"ours", "thesis"} and "ours" in value and _is_scalar(value["ours"]):
-            text = quantity(value["ours"], unit)
-            return _beside(text, value["thesis"], unit) if "thesis" in value else text
+        if set(value) == {"ours", "thesis"} and not isinstance(value["thesis"], Mapping):
+            ours = value["ours"]
+            text = quantity(ours, unit) if _is_scalar(ours) else _value(ours, unit)
+            return None if text is None else _beside(text, value["thesis"], unit)
+        if len(value) <= _INLINE and all(map(_is_scalar, value.values())):
+            return _inline(value, unit)
         return None
     if isinstance(value, list | tuple):
         if all(_is_scalar(v) for v in value):
             return listing(value, unit)
-        if len(value) == 1 and isinstance(value[0], Mapping):
-            return _value(value[0], unit) or (
-                _inline(value[0], unit) if all(map(_is_scalar, value[0].values())) else None
-            )
+        if all(isinstance(v, list | tuple) and all(map(_is_scalar, v)) for v in value):
+            return _rows(value, unit)
+        if len(value) == 1:
+            return _value(value[0], unit)
         return None
     return quantity(value, unit)
 
@@ -240,12 +256,11 @@ def result_lines(
         key = str(key)
         name, unit = label(key, units.get(key, inherited))
         value = _plain(value)
+        if isinstance(value, Mapping) and isinstance(theirs.get(key), Mapping):
+            value = {**value, "thesis": theirs.pop(key)}
         text = _value(value, unit)
-        if key in theirs and (text is not None or isinstance(value, Mapping)):
-            if text is None:
-                value = {**value, "thesis": theirs.pop(key)}
-            else:
-                text = _beside(text, theirs.pop(key), unit)
+        if text is not None and key in theirs and not isinstance(theirs[key], Mapping):
+            text = _beside(text, theirs.pop(key), unit)
         rows.append((name, text, value, unit))
     if theirs:
         rows.append(("thesis", None, theirs, inherited))
@@ -258,7 +273,9 @@ def result_lines(
             continue
         lines.append(f"{pad}{name}:")
         if not isinstance(value, Mapping):
-            value = {str(k + 1): item for k, item in enumerate(value)}
+            value = {str(k + 1): item for k, item in enumerate(value[:SHORT_LIST])} | (
+                {"…": f"{len(value)} in all"} if len(value) > SHORT_LIST else {}
+            )
         lines += result_lines(value, {**units, "": unit}, indent + 2)
     return lines
 

@@ -199,7 +199,7 @@ def test_a_mirrored_swivel_outside_the_limits_is_projected(files, tmp_path):
     trial = tmp_path / "swung.h5"
     result = _mirror(session, files["model"], "--out", trial)
     assert result.returncode == 0, result.stderr
-    assert "mirror_swivel" in result.stdout and "projected_share" in result.stdout
+    assert "\nmirror swivel:\n" in result.stdout and "  projected share: " in result.stdout
     artifact = read_artifact(trial, "marse.trial/1")
     assert len(artifact.data["q_ref"]) > 20_000  # the whole 20 s
     check_joint_limits(artifact.data["q_ref"], box)

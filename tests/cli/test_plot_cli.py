@@ -31,7 +31,7 @@ def assert_figures(trial, folder, kinds=tuple(PLOTS)) -> None:
         out = folder / f"{what}.png"
         result = marse("plot", trial, "--what", what, "--out", out)
         assert result.returncode == 0, result.stderr
-        assert f"what: {what}" in result.stdout
+        assert f"\nwhat:   {what}\n" in result.stdout  # the block of marsecli/cli/show.py
         image = imread(out)[..., :3]
         assert image.shape[0] > 300 and image.shape[1] > 600
         ink = (image < 0.9).any(-1).mean()  # the share of pixels that are not near white

@@ -1,0 +1,196 @@
+"""The one result formatter (marsecli/cli/show.py): labels, units, precision, lists, nested
+results, booleans and the thesis's figure for a person; ``--json`` whole, at full precision."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from marsecli.cli.show import label, listing, number, quantity, result_lines
+from tests.cli.test_cli import marse
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [
+        (0.11920422773550532, "0.1192"),
+        (14.654570385343973, "14.65"),
+        (2.6767645449999975, "2.677"),
+        (1001, "1001"),
+        (1001.0, "1001"),
+        (np.int64(15001), "15001"),
+        (0.0, "0"),
+        (-1.0895907495246238, "-1.09"),
+        (0.001, "0.001"),
+        (4.726713384650694e-05, "47.27e-6"),
+        (-4.5678e-7, "-456.8e-9"),
+        (123456.789, "123457"),
+        (9999.7, "10000"),
+        (1.23456e9, "1.235e9"),
+        (999.96e6, "1e9"),
+        (float("nan"), "nan"),
+        (True, "yes"),
+    ],
+)
+def test_numbers_at_four_significant_digits(value, shown):
+    assert number(value) == shown
+
+
+@pytest.mark.parametrize(
+    ("key", "shown", "unit"),
+    [
+        ("training_s", "training", "s"),
+        ("mean_rms_rad", "mean RMS", "rad"),
+        ("max_velocity_mismatch_rad_s", "max velocity mismatch", "rad/s"),
+        ("slew_max_nm_per_ms", "slew max", "N m/ms"),
+        ("lateness_ms_p99", "lateness p99", "ms"),
+        ("torque_max_nm", "torque max", "N m"),
+        ("rate_hz", "rate", "Hz"),
+        ("start_us", "start", "µs"),
+        ("overshoot_percent", "overshoot", "%"),
+        ("emg_samples", "EMG samples", ""),
+        ("steps", "steps", ""),
+        ("seconds", "duration", "s"),
+    ],
+)
+def test_labels_and_units_from_the_key(key, shown, unit):
+    assert label(key) == (shown, unit)
+
+
+def test_a_share_is_shown_in_percent():
+    assert quantity(0.01234, label("validation_share")[1]) == "1.234 %"
+    assert result_lines({"hf_share": 0.5}) == ["hf share: 50 %"]
+
+
+def test_lists_short_and_long():
+    assert listing([0.5, 1.25, 3], "rad") == "0.5, 1.25, 3 rad"
+    assert listing(list(range(1000)), "s") == "1000 values, 0 to 999 s"
+    assert listing(["a.csv", "b.csv"]) == "a.csv, b.csv"
+    assert listing([f"f{k}" for k in range(20)]) == "f0, f1, f2, … (20 in all)"
+    assert listing([]) == "none"
+
+
+def test_a_result_block_aligned_with_booleans_none_and_paths():
+    lines = result_lines(
+        {
+            "out": "trial.h5",
+            "steps": 1001,
+            "diverged": False,
+            "mean_rms_rad": 0.000503723031918835,
+            "protective_stop_s": None,
+            "events": {},
+        }
+    )
+    assert lines == [
+        "out:             trial.h5",
+        "steps:           1001",
+        "diverged:        no",
+        "mean RMS:        503.7e-6 rad",
+        "protective stop: none",
+        "events:          none",
+    ]
+
+
+def test_nested_results_are_indented_and_inherit_their_unit():
+    ticks = {"ticks": 15001, "deadline_misses": 0, "lateness_ms_p99": 0.0125}
+    ticks |= {"publish_ms_p50": 0.25, "publish_ms_max": 1.0}
+    lines = result_lines(
+        {
+            "ticks": ticks,
+            "emg_saturated_s": [{"upperarm": 0.0, "forearm": 1.5}],
+            "dropped": {"crosses_gap": 0, "primes_pair": 1},
+            "spans_s": [[0.5, 1.0], [2.0, 2.25]],
+            "jumps": [{"t_s": 1.0, "size_rad": 0.2}, {"t_s": 2.0, "size_rad": -0.1}],
+        }
+    )
+    assert lines == [
+        "ticks:",
+        "  ticks:           15001",
+        "  deadline misses: 0",
+        "  lateness p99:    0.0125 ms",
+        "  publish p50:     0.25 ms",
+        "  publish max:     1 ms",
+        "EMG saturated: upperarm 0 s, forearm 1.5 s",
+        "dropped:       crosses gap 0, primes pair 1",
+        "spans:         0.5, 1; 2, 2.25 s",
+        "jumps:",
+        "  1: t 1 s, size 0.2 rad",
+        "  2: t 2 s, size -0.1 rad",
+    ]
+    long = result_lines({"jumps": [{"t_s": float(k)} for k in range(20)]})
+    assert len(long) == 1 + 8 + 1 and long[-1] == "  …: 20 in all"
+
+
+def test_the_thesis_figure_beside_ours():
+    lines = result_lines(
+        {
+            "training_s": 2.6767645449999975,
+            "validation_rms": 0.11920422773550532,
+            "thesis": {"training_s": 58.64, "validation_rms": 0.1134, "test_rms": 0.11725},
+        },
+        {"validation_rms": "rad", "test_rms": "rad"},
+    )
+    assert lines == [
+        "training:       2.677 s  (thesis 58.64 s)",
+        "validation RMS: 0.1192 rad  (thesis 0.1134 rad)",
+        "thesis:",
+        "  test RMS: 0.1172 rad",
+    ]
+    assert result_lines({"eta": {"ours": 3.6, "thesis": 18.61}}) == ["eta: 3.6  (thesis 18.61)"]
+
+
+#: A float written with more than six significant digits.
+LONG_FLOAT = re.compile(r"(?<![\w.])-?(\d+\.\d+|\d+(\.\d+)?e[-+]?\d+)")
+#: What a Python repr of a list, dict, string or constant leaves in text.
+REPR = re.compile(r"[\[\]{}]|'[^']*':|\b(True|False|None)\b")
+
+
+def _digits(token: str) -> int:
+    mantissa = token.lstrip("-").split("e")[0].replace(".", "")
+    return len(mantissa.lstrip("0"))
+
+
+def _assert_for_a_person(text: str) -> None:
+    for line in text.splitlines():
+        assert not REPR.search(line), line
+        long = [m.group(0) for m in LONG_FLOAT.finditer(line) if _digits(m.group(0)) > 6]
+        assert long == [], line
+
+
+def _both(*args) -> tuple[str, dict]:
+    """A command's output for a person and its ``--json``, each run checked."""
+    shown = marse(*args)
+    assert shown.returncode == 0, shown.stderr
+    printed = marse(*args, "--json")
+    assert printed.returncode == 0, printed.stderr
+    return shown.stdout, json.loads(printed.stdout)
+
+
+def test_commands_print_for_a_person_and_json_whole(tmp_path):
+    made = tmp_path
+    raw, data, gp = made / "k.csv", made / "swivel.h5", made / "gp.h5"
+    text, result = _both("synth", "kinect", "--out", raw, "--duration", "30", "--seed", "1")
+    assert f"frames: {result['frames']}" in text
+    outputs = [text]
+    inspected = marse("inspect", raw)  # nested facts: the same block, indented
+    assert inspected.returncode == 0 and "\n  rate:  " in inspected.stdout, inspected.stderr
+    outputs.append(inspected.stdout)
+    text, result = _both("ingest", "kinect", raw, "--out", data, "--split", "0.4,0.2")
+    assert "rows read:" in text and f" {result['rows_read']}\n" in text
+    outputs.append(text)
+    train = ("train-gp", data, "--out", gp, "--initial", "4", "--elite", "2", "--iterations", "5")
+    text, result = _both(*train)
+    outputs.append(text)
+    assert f"(thesis {number(result['thesis']['validation_rms'])} rad)" in text
+    trial = made / "trial.h5"
+    simulate = ("simulate", "--out", trial, "--controller", "smc-erl", "--duration", "0.3")
+    text, simulated = _both(*simulate, "--trajectory", "elbow-flexion")
+    outputs.append(text)
+    assert f"mean RMS:  {number(simulated['mean_rms_rad'])} rad" in text
+    assert "diverged:  no" in text
+    text, result = _both("synth", "myo", "--script", "mirror", "--seed", "6", "--out", made / "m")
+    outputs.append(text)
+    for text in outputs:
+        _assert_for_a_person(text)
+    assert _digits(repr(simulated["mean_rms_rad"])) > 6  # --json: whole, at full precision
