@@ -112,11 +112,13 @@ def _with_unit(text: str, unit: str) -> str:
     return f"{text} {unit}" if unit and text not in ("none", "yes", "no") else text
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float | np.number) and not isinstance(value, bool | np.bool_)
+
+
 def _scaled(value: Any, unit: str) -> Any:
     """A share (0-1) in percent; any other value as it is."""
-    if unit == _SHARE and isinstance(value, float | int) and not isinstance(value, bool):
-        return 100 * value
-    return value
+    return 100 * value if unit == _SHARE and _is_number(value) else value
 
 
 def _unit_shown(unit: str) -> str:
@@ -133,7 +135,7 @@ def quantity(value: Any, unit: str = "") -> str:
         return str(value)
     if isinstance(value, str):
         return value
-    if isinstance(value, int | float | np.number):
+    if _is_number(value):
         return _with_unit(number(_scaled(value, unit)), _unit_shown(unit))
     return str(value)
 
@@ -144,10 +146,7 @@ def listing(values: Sequence[Any], unit: str = "") -> str:
     values = list(values)
     if not values:
         return "none"
-    numeric = all(
-        isinstance(v, int | float | np.number) and not isinstance(v, bool | np.bool_)
-        for v in values
-    )
+    numeric = all(map(_is_number, values))
     shown = _unit_shown(unit)
     if numeric:
         scaled = [_scaled(v, unit) for v in values]
@@ -205,10 +204,15 @@ def _beside(ours: str, theirs: Any, unit: str) -> str:
     return f"{ours}  (thesis {quantity(theirs, unit)})"
 
 
+def _bare(value: Any, unit: str) -> str:
+    """A scalar without its unit (said once after its list)."""
+    return number(_scaled(value, unit)) if _is_number(value) else quantity(value)
+
+
 def _rows(rows: list, unit: str) -> str:
     """A list of short lists (time spans, pairs) on one line, the unit once; a long one by
     its first rows and its length."""
-    shown = [", ".join(quantity(v, unit if unit == _SHARE else "") for v in r) for r in rows]
+    shown = [", ".join(_bare(v, unit) for v in row) for row in rows]
     if len(shown) > SHORT_LIST:
         shown = [*shown[:3], f"… ({len(rows)} in all)"]
     return _with_unit("; ".join(shown), _unit_shown(unit))

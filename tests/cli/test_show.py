@@ -69,6 +69,10 @@ def test_lists_short_and_long():
     assert listing(["a.csv", "b.csv"]) == "a.csv, b.csv"
     assert listing([f"f{k}" for k in range(20)]) == "f0, f1, f2, … (20 in all)"
     assert listing([]) == "none"
+    assert result_lines({"rows_per_stamp": {2: 6400}}) == ["rows per stamp: 2: 6400"]
+    assert result_lines({"moved_share": [[0.5, 0.25], [1, None]]}) == [
+        "moved share: 50, 25; 100, none %"
+    ]
 
 
 def test_a_result_block_aligned_with_booleans_none_and_paths():
