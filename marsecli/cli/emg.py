@@ -15,6 +15,7 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
+from marsecli.cli.show import quantity
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import EmgResult, RealEmgResult, write_json
@@ -95,6 +96,6 @@ def eval_emg(
         typer.echo(
             f"{d['dataset']} (real): {d['subjects']} subjects, {d['series']} series, "
             f"{d['windows']} windows of {d['window_samples']} samples every "
-            f"{d['step_samples']} at {d['rate_hz']} Hz"
+            f"{d['step_samples']} at {quantity(d['rate_hz'], 'Hz')}"
         )
     echo_table(real_emg_table(RealEmgResult.from_json(result)))

@@ -13,7 +13,7 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
-from marsecli.cli.show import listing
+from marsecli.cli.show import listing, number, quantity
 from marsecli.io import project
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
 from marsecli.io.jsontext import dumps
@@ -43,15 +43,18 @@ def tune_mpc(
         typer.echo(dumps(result, indent=2))
         return
     checks = result["checks"]
-    typer.echo(f"eta: {checks['eta']} (bound {checks['eta_bound']:.4g}) -> {result['eta']:.4g}")
+    typer.echo(
+        f"eta: {checks['eta']} (bound {number(checks['eta_bound'])}) -> {number(result['eta'])}"
+    )
     real = checks["real_eigenvalues_3_84"]
     if not real["holds"]:
         joints = listing(real["failing_joints"])
         typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {joints}")
     alpha = checks["alpha"]
     typer.echo(
-        f"terminal level: {result['alpha']:.4g} (input bound {alpha['input_bound']:.4g}, "
-        f"state bound {alpha['state_bound']:.4g}, requested {alpha['requested']})"
+        f"terminal level: {number(result['alpha'])} (input bound "
+        f"{number(alpha['input_bound'])}, state bound {number(alpha['state_bound'])}, "
+        f"requested {quantity(alpha['requested'])})"
     )
     typer.echo(f"P11 ours {listing(result['P11'])}")
     typer.echo(f"P11 thesis {listing(result['published_P']['P11'])}")

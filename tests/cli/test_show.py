@@ -172,8 +172,9 @@ def _both(*args) -> tuple[str, dict]:
 
 
 def test_commands_print_for_a_person_and_json_whole(tmp_path):
-    made = tmp_path
-    raw, data, gp = made / "k.csv", made / "swivel.h5", made / "gp.h5"
+    """synth, inspect, ingest, train-gp, simulate: no Python repr and no float of more than six
+    significant digits for a person; the same numbers whole in --json."""
+    raw, data, gp = tmp_path / "k.csv", tmp_path / "swivel.h5", tmp_path / "gp.h5"
     text, result = _both("synth", "kinect", "--out", raw, "--duration", "30", "--seed", "1")
     assert f"frames: {result['frames']}" in text
     outputs = [text]
@@ -187,13 +188,14 @@ def test_commands_print_for_a_person_and_json_whole(tmp_path):
     text, result = _both(*train)
     outputs.append(text)
     assert f"(thesis {number(result['thesis']['validation_rms'])} rad)" in text
-    trial = made / "trial.h5"
+    trial = tmp_path / "trial.h5"
     simulate = ("simulate", "--out", trial, "--controller", "smc-erl", "--duration", "0.3")
     text, simulated = _both(*simulate, "--trajectory", "elbow-flexion")
     outputs.append(text)
     assert f"mean RMS:  {number(simulated['mean_rms_rad'])} rad" in text
     assert "diverged:  no" in text
-    text, result = _both("synth", "myo", "--script", "mirror", "--seed", "6", "--out", made / "m")
+    text, result = _both("synth", "myo", "--script", "mirror", "--out", tmp_path / "m")
+    assert f"duration:    {number(result['seconds'])} s" in text
     outputs.append(text)
     for text in outputs:
         _assert_for_a_person(text)
