@@ -86,15 +86,12 @@ def _held_out(
         "train_frames": len(train),
         "val_frames": len(val),
         "rms_rad": rms,
-        "validation_rms_rad": {"gp": report.validation_rms_chosen, **_validation(info)},
+        "validation_rms_rad": {
+            "gp": report.validation_rms_chosen,
+            "discomfort": info["validation_rms"],
+        },
         "ranking_as_thesis": rms["gp"] < rms["discomfort"] < rms["jacobian"],
     }
-
-
-def _validation(info: dict) -> dict:
-    """The discomfort tuning's validation RMS, when it reports one."""
-    value = info.get("validation_rms")
-    return {} if value is None else {"discomfort": float(value)}
 
 
 def evaluate_loso(
