@@ -194,7 +194,7 @@ def _reaches(
     which fits as it did), so the walk never ends in a dead end."""
     current, starts = _start(arm, policy, rng), 1
     paths: list[NDArray[np.float64]] = []
-    came_from: list[tuple[tuple[float, ...], float]] = []  # each reach's start and span
+    came_from: tuple[tuple[float, ...], float] = (current, 0.0)  # the last reach's start, span
     total = 0.0
     while total < duration:
         reach = _reach(arm, policy, rng, current, rate)
@@ -204,11 +204,11 @@ def _reaches(
             current, starts = _start(arm, policy, rng), starts + 1
             continue
         if reach is None:  # a dead end: back along the last reach
-            (target, span), path = came_from[-1], paths[-1][::-1]
+            (target, span), path = came_from, paths[-1][::-1]
         else:
             target, span, path = reach
         paths.append(path)
-        came_from.append((current, span))
+        came_from = (current, span)
         current, total = target, total + span
     return paths
 
