@@ -26,8 +26,11 @@ from marsecli.report.tables import projected_table, query_time_table, swivel_tab
 from marsecli.robot.arm import load_arm
 
 PointsOption = Annotated[int, typer.Option(help="Training points p of the GP (T3.2: 20).")]
-InitialOption = Annotated[int, typer.Option(help="Random initial models.")]
+# The elite search of the GP and of the discomfort weights (T3.2): random initial models, the
+# best of them refined by gradient steps.
+InitialOption = Annotated[int, typer.Option(help="Random initial models (GPs or weight sets).")]
 EliteOption = Annotated[int, typer.Option(help="Best initial models refined.")]
+IterationsOption = Annotated[int, typer.Option(help="Gradient iterations per elite model.")]
 
 
 def _swivel_stages():
@@ -47,9 +50,7 @@ def train_gp(
     points: PointsOption = 20,
     initial: InitialOption = 100,
     elite: EliteOption = 4,
-    iterations: Annotated[
-        int, typer.Option(help="Gradient-ascent iterations per elite model.")
-    ] = 500,
+    iterations: IterationsOption = 500,
     seed: SeedOption = 0,
     as_json: JsonOption = False,
 ) -> None:
@@ -69,9 +70,9 @@ def tune_discomfort(
     ],
     out: Annotated[Path, typer.Option("--out", help=f"Weights to write ({DISCOMFORT.schema}).")],
     points: Annotated[int, typer.Option(help="Training targets used (T3.2: 300).")] = 300,
-    initial: Annotated[int, typer.Option(help="Random initial weight sets.")] = 100,
-    elite: Annotated[int, typer.Option(help="Best initial sets refined.")] = 4,
-    iterations: Annotated[int, typer.Option(help="Gradient iterations per elite set.")] = 500,
+    initial: InitialOption = 100,
+    elite: EliteOption = 4,
+    iterations: IterationsOption = 500,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -155,7 +156,7 @@ def eval_swivel(
     ] = 300,
     initial: InitialOption = 100,
     elite: EliteOption = 4,
-    iterations: Annotated[int, typer.Option(help="Iterations per elite model.")] = 500,
+    iterations: IterationsOption = 500,
     seed: SeedOption = 0,
     robot: RobotOption = None,
     as_json: JsonOption = False,

@@ -25,6 +25,7 @@ from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, sav
 from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = [
+    "check_gp_points",
     "check_search",
     "estimates",
     "estimators",
@@ -68,7 +69,7 @@ def train_gp(
     iterations: int = 500,
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
-    number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
+    check_gp_points(points)
     check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     start = time.perf_counter()
@@ -275,6 +276,11 @@ def _arm_joints(box: JointLimits) -> JointLimits:
 def _listed(values: np.ndarray) -> list:
     """``values`` as nested lists with None for NaN (JSON has no NaN)."""
     return np.where(np.isfinite(values), values, None).tolist()
+
+
+def check_gp_points(points: int) -> None:
+    """Refuse a number of GP training points that is not a whole number within its bounds."""
+    number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
 
 
 def check_search(initial: int, elite: int, iterations: int) -> None:

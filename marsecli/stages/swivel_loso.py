@@ -20,7 +20,13 @@ from marsecli.io.distinct import distinct_inputs
 from marsecli.io.results import METHODS
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
-from marsecli.stages.swivel import check_search, estimates, estimators, read_motion
+from marsecli.stages.swivel import (
+    check_gp_points,
+    check_search,
+    estimates,
+    estimators,
+    read_motion,
+)
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort_tuning import tune_discomfort
 from marsecli.swivel.gp import train_swivel_gp
@@ -109,9 +115,7 @@ def evaluate_loso(
 ) -> dict:
     """T3.6 per held-out subject and overall (module docstring). ``overall`` pools every
     held-out frame (each subject weighted by its frames); ``mean`` averages the subjects."""
-    number(
-        gp_points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points"
-    )
+    check_gp_points(gp_points)
     number(discomfort_points, "the discomfort training targets", integer=True, min=2, max=100_000)
     number(val_frames, "the validation frames", integer=True, min=1, max=1_000_000)
     check_search(initial, elite, iterations)
