@@ -1,8 +1,24 @@
 """marse: learning-based upper-limb robotic rehabilitation for 7-DoF exoskeletons.
 
-The library is importable on its own; the ``marse`` command line (``marsecli.cli``) is a
-thin layer over it.
+The ``marse`` command line (``marsecli.cli``) is a thin layer over the library; from Python,
+the names of :data:`__all__` are the documented way in (docs/api/): the arm, a simulated trial
+and its evaluation, the recording readers, the artifact readers and the controllers' names. A
+name is imported on first use, so ``import marsecli`` (and the command's start) stays fast.
+
+>>> from pathlib import Path
+>>> import marsecli
+>>> arm = marsecli.load_arm(None)  # the ETS-MARSE
+>>> request = marsecli.TrialRequest("smc", "elbow-flexion", duration=0.5)
+>>> marsecli.simulate(arm, Path("trial.h5"), request)["steps"]
+501
+>>> row = marsecli.evaluate(arm, [Path("trial.h5")])["trials"]["trial.h5"]
+>>> row["controller"], row["mean_rms_rad"] < 0.01
+('smc', True)
+>>> marsecli.read_run(Path("trial.h5")).series["q"].shape
+(501, 7)
 """
+
+from importlib import import_module
 
 from marsecli.startup import quiet_start
 
@@ -16,4 +32,36 @@ compiled_cache.configure()  # before anything imports Numba
 #: "0.0.0+unknown" when running from a source tree that was not installed.
 __version__ = installed_version("marse") or "0.0.0+unknown"
 
-__all__ = ["__version__"]
+#: Each public name and the module it is defined in, imported when the name is first used.
+_PUBLIC = {
+    "Arm": "marsecli.robot.description",
+    "load_arm": "marsecli.robot.arm",
+    "ControllerName": "marsecli.control.registry",
+    "TrialRequest": "marsecli.stages.trial_request",
+    "simulate": "marsecli.stages.trials",
+    "evaluate": "marsecli.stages.evaluate",
+    "read_kinect": "marsecli.ingest.kinect_read",
+    "ReadOptions": "marsecli.ingest.kinect_frames",
+    "KinectFrames": "marsecli.ingest.kinect_frames",
+    "read_session": "marsecli.ingest.myo",
+    "MyoSession": "marsecli.ingest.myo",
+    "read_run": "marsecli.io.runs",
+    "Run": "marsecli.io.runs",
+    "load_artifact": "marsecli.io.contracts",
+    "Artifact": "marsecli.io.artifacts",
+}
+
+__all__ = ["__version__", *_PUBLIC]
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use (PEP 562)."""
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'marsecli' has no attribute '{name}'")
+    value = getattr(import_module(_PUBLIC[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_PUBLIC})

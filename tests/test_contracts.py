@@ -9,6 +9,7 @@ import pytest
 import marsecli
 from marsecli.errors import SchemaError
 from marsecli.io import contracts
+from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import CONTRACTS, EMG, TRIAL, Contract
 
 PACKAGE = Path(marsecli.__file__).parent
@@ -39,7 +40,8 @@ def test_no_module_but_contracts_spells_a_schema_name():
 def test_write_then_read_gives_the_same_artifact(tmp_path):
     path = tmp_path / "trial.h5"
     data = {"t": np.linspace(0.0, 1.0, 5), "q": np.ones((5, 7))}
-    TRIAL.write(path, data, {"t": "s", "q": "rad"}, attrs={"seed": 3}, config="a = 1\n")
+    units = {"t": "s", "q": "rad"}
+    write_artifact(path, Artifact(TRIAL.schema, data, units, {"seed": 3}, config="a = 1\n"))
     back = TRIAL.read(path)
     assert back.schema == "marse.trial/1"
     assert back.attrs["seed"] == 3 and back.config == "a = 1\n"
@@ -49,7 +51,7 @@ def test_write_then_read_gives_the_same_artifact(tmp_path):
 
 def test_a_contract_refuses_another_kind_and_another_version(tmp_path):
     path = tmp_path / "emg.h5"
-    EMG.write(path, {"x": np.zeros(2)}, {"x": "-"})
+    write_artifact(path, Artifact(EMG.schema, {"x": np.zeros(2)}, {"x": "-"}))
     with pytest.raises(SchemaError, match=r"'marse\.trial/1' is needed"):
         TRIAL.read(path)
     with pytest.raises(SchemaError, match=r"version 1 of 'marse\.emg'"):

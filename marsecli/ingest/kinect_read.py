@@ -116,8 +116,24 @@ _OPTION_REMEDIES = ("rate", "real_rate", "time_unit", "clock", "state_threshold"
 
 
 def read_kinect(path: Path, options: ReadOptions | None = None) -> KinectFrames:
-    """Read a Kinect v2 skeleton file of any layout (module docstring); a refusal names the
-    cause the file's text shows (:func:`marsecli.ingest.kinect_diagnose.explain`)."""
+    """One arm's raw frames of a Kinect v2 skeleton file (``marse ingest kinect`` reads it so).
+
+    Parameters
+    ----------
+    path
+        A CSV or text file of any layout marse knows (docs/formats.md), recognised from its
+        content, or of the layout ``options.layout`` describes.
+    options
+        Which arm, and what the file cannot say itself (frame rate, time unit, body id).
+
+    Returns
+    -------
+    KinectFrames
+        Times, camera-frame joint positions and tracking states, as the file holds them.
+
+    A file that cannot be read is refused with an :class:`~marsecli.errors.InputError` naming
+    the cause its text shows.
+    """
     options = options or ReadOptions()
     if options.arm not in ("right", "left"):
         raise InputError(f"the arm must be right or left, not '{options.arm}'", remedy="arm")

@@ -90,7 +90,12 @@ MAX_ORIENTATION_GAP_S = 0.2
 class MyoSession:
     """One recording: its armbands (``forearm`` and/or ``upperarm``), labels as (start s,
     end s, class) arrays and where they came from (``label_source``: ``labels.csv``, ``label
-    column`` or the file's gesture), the files read and those ignored (with the reason)."""
+    column`` or the file's gesture), the files read and those ignored (with the reason).
+
+    Each armband of ``bands`` holds its raw EMG ``emg`` ``(N, 8)`` (int8 counts) on
+    ``emg_clock`` (200 Hz) and its orientations ``quat`` ``(M, 4)`` (x, y, z, w) on
+    ``imu_clock`` (50 Hz); :attr:`emg` gathers the EMG, :attr:`imu_t` and :attr:`quat` the
+    orientations on one common clock."""
 
     folder: Path
     key: str
@@ -128,6 +133,7 @@ class MyoSession:
 
     @property
     def quat(self) -> dict[str, NDArray[np.float64]]:
+        """Each armband's unit quaternions (x, y, z, w) on :attr:`imu_t`."""
         return self._orientations[1]
 
 
@@ -291,7 +297,26 @@ def read_armband(folder: Path, **options) -> ArmbandStream:
 
 
 def read_session(path: Path, **options) -> MyoSession:
-    """The one recording at ``path`` (:func:`read_recordings`; refused when there are more)."""
+    """The one Myo recording at ``path`` (``marse ingest myo`` reads each so).
+
+    Parameters
+    ----------
+    path
+        A session folder (``upperarm/`` and/or ``forearm/``, or one armband's files, taken as
+        the forearm's) or one file of any layout marse knows (docs/formats.md).
+    **options
+        ``session`` (which one, when the folder holds several), ``need`` (armbands that must
+        be there), ``max_gap`` (s, the longest gap in a stream), ``gestures`` (a recorder's
+        gesture names mapped to ``classes``), ``layout`` (a user's layout description).
+
+    Returns
+    -------
+    MyoSession
+        Each armband's raw EMG and IMU streams on their sample clocks, and the labels.
+
+    A folder holding several recordings, or a file that cannot be read, is refused with an
+    :class:`~marsecli.errors.InputError`.
+    """
     sessions = read_recordings(path, **options)
     if len(sessions) > 1:
         raise InputError(

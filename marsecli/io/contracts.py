@@ -1,19 +1,17 @@
-"""Every artifact kind marse writes or reads: its schema name, version and typed reader/writer.
+"""Every artifact kind marse writes or reads: its schema name, version and typed reader.
 
 This module is the one place that spells a schema name (``marse.<kind>/<version>``); every other
 module names an artifact by its :class:`Contract`. What each artifact holds, and which command
 writes and reads it, is described in docs/artifacts.md (one section per contract).
 """
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from numpy.typing import NDArray
-
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
+from marsecli.io.artifacts import Artifact, read_artifact
 from marsecli.io.jsontext import MAYBE, NUMBER
 from marsecli.io.jsontext import field as json_field
 
@@ -34,6 +32,7 @@ __all__ = [
     "TRIAL",
     "TUBE",
     "Contract",
+    "load_artifact",
     "read_either",
 ]
 
@@ -70,31 +69,6 @@ class Contract:
         """Read the artifact at ``path``, refusing one of another kind or version, or one whose
         attributes are not of their kinds."""
         return read_either(path, self)
-
-    def artifact(
-        self,
-        data: Mapping[str, NDArray],
-        units: Mapping[str, str],
-        *,
-        attrs: Mapping[str, Any] | None = None,
-        config: str = "",
-        inputs: Sequence[Mapping[str, str]] = (),
-    ) -> Artifact:
-        """An in-memory artifact of this kind (every dataset of ``data`` needs its ``units``)."""
-        return Artifact(self.schema, data, units, dict(attrs or {}), config, inputs)
-
-    def write(
-        self,
-        path: Path,
-        data: Mapping[str, NDArray],
-        units: Mapping[str, str],
-        *,
-        attrs: Mapping[str, Any] | None = None,
-        config: str = "",
-        inputs: Sequence[Mapping[str, str]] = (),
-    ) -> None:
-        """Write an artifact of this kind to ``path`` atomically."""
-        write_artifact(path, self.artifact(data, units, attrs=attrs, config=config, inputs=inputs))
 
 
 def _check_kinds(attrs: Mapping[str, Any], kinds: Mapping[str, Any], within: str = "") -> None:
@@ -198,3 +172,15 @@ def read_either(path: Path, *contracts: Contract) -> Artifact:
     except InputError as exc:
         raise SchemaError(f"{path}: its attribute {exc}") from None
     return artifact
+
+
+def load_artifact(path: Path) -> Artifact:
+    """The marse artifact at ``path``, whatever its kind: an HDF5 file a marse command wrote
+    (every artifact of docs/artifacts.md but a sweep's journal, which is JSON lines).
+
+    Its ``schema`` (e.g. ``marse.trial/1``) says what it is (docs/artifacts.md), ``data`` and
+    ``units`` hold its datasets, ``attrs`` what the command recorded, ``config`` and ``inputs``
+    how it was made. A file that is not one, or of a layout this marse does not read, is refused
+    with :class:`~marsecli.errors.SchemaError` or :class:`~marsecli.errors.InputError`.
+    """
+    return read_either(path, *CONTRACTS)

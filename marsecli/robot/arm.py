@@ -16,8 +16,10 @@ __all__ = ["N_JOINTS", "Arm", "JointLimits", "arm_to_toml", "ets_marse", "load_a
 
 
 def load_arm(path: Path | None) -> Arm:
-    """The arm described in ``path``, or the ETS-MARSE when ``path`` is ``None``; the running
-    command works for it (its artifacts carry its fingerprint)."""
+    """The arm described in the TOML file ``path`` (``marse model show --toml`` writes one), or
+    the ETS-MARSE when ``path`` is ``None``. Within a ``marse`` command, the command then works
+    for it: the artifacts it writes carry its fingerprint, and those made for another arm are
+    refused."""
     arm = ets_marse() if path is None else arm_from_toml(path)
     use_arm(arm.name, toml_fingerprint(arm))
     return arm

@@ -51,7 +51,26 @@ def _event_log(artifact: Artifact, path: Path) -> tuple[list[str], NDArray, NDAr
 
 
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
-    """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
+    """Every trial's metrics read back from its file (``marse evaluate``).
+
+    Parameters
+    ----------
+    arm
+        The arm the trials ran on (its limits and kinematics give the margins and the
+        Cartesian error).
+    trials
+        Trial artifacts (:func:`simulate`), each given once.
+
+    Returns
+    -------
+    dict
+        ``trials``: one row per file, keyed by its path as given: the trial's controller,
+        exercise, wearer and seed, and its metrics (``rms_rad``, ``mean_rms_rad``,
+        ``torque_rms_nm``, ``chattering_index``, ``cartesian_rms_m``, ``settling_time_s``,
+        ``overshoot_percent``, ``margins``, ``violations``; a supervised trial's
+        ``supervisor`` events, a funnel controller's ``funnel``). ``tables``: the chapters'
+        tables these trials cover (T3.8/T3.9, T4.4, T5.4/T5.5), ours beside the thesis's.
+    """
     if not trials:
         raise InputError("give at least one trial file")
     distinct_inputs(trials, "trial")  # else read and counted twice in the tables

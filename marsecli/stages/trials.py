@@ -86,10 +86,26 @@ _SIGNAL_UNITS = {
 
 
 def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
-    """One closed-loop trial at 1 kHz, written as a ``TRIAL`` artifact; ``lbmpc`` and
-    ``lbmpc-ism`` need the request's ``disturbance`` model of ``marse train-disturbance``, the
-    ``mirror`` trajectory a Myo ``recording`` and the wrist classifier ``emg``; ``duration`` (s)
-    keeps only the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
+    """Run one closed-loop trial at 1 kHz (``marse simulate``) and write it to ``out``.
+
+    Parameters
+    ----------
+    arm
+        The arm the trial's plant and controllers model (:func:`load_arm`).
+    out
+        The trial artifact to write (HDF5, ``contracts.TRIAL``; :func:`read_run` reads it).
+    request
+        The trial: controller, exercise, wearer and the files it reads. ``lbmpc`` and
+        ``lbmpc-ism`` need its ``disturbance`` model (``marse train-disturbance``), the
+        ``mirror`` trajectory a Myo ``recording`` and the wrist classifier ``emg``.
+
+    Returns
+    -------
+    dict
+        A summary: ``out``, ``steps``, whether it ``diverged``, the MPC's ``fallbacks`` and
+        ``relaxed`` solves, ``mean_rms_rad`` (the joints' mean tracking RMS, rad), and a mirror
+        trial's wrist and swivel figures.
+    """
     run_ = _simulated(arm, request)
     trial, log, events, session = run_.trial, run_.log, run_.events, run_.session
     settings, spec = trial.settings, trial.spec

@@ -16,7 +16,7 @@ import pytest
 
 from marsecli.cli.app import run
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import write_artifact
+from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import CONTRACTS, TRIAL
 from marsecli.io.inputs import open_hdf5, read_toml
 from marsecli.io.jsontext import MAX_DEPTH, loads
@@ -26,7 +26,8 @@ from marsecli.stages.sweep_journal import _CHANGES, resume
 
 def _trial(path, **attrs):
     """A small trial artifact with ``attrs`` over the usual ones."""
-    artifact = TRIAL.artifact(
+    artifact = Artifact(
+        TRIAL.schema,
         {"t": np.arange(50) / 1000.0, "q": np.zeros((50, 7))},
         {"t": "s", "q": "rad"},
         attrs={"controller": "smc", "trajectory": "elbow-flexion", "seed": 0, **attrs},
@@ -240,9 +241,8 @@ def _wrong_value(kind):
 )
 def test_every_attribute_kind_is_checked(tmp_path, contract, key):
     path = tmp_path / "a.h5"
-    contract.write(
-        path, {"t": np.arange(3.0)}, {"t": "s"}, attrs={key: _wrong_value(contract.attributes[key])}
-    )
+    attrs = {key: _wrong_value(contract.attributes[key])}
+    write_artifact(path, Artifact(contract.schema, {"t": np.arange(3.0)}, {"t": "s"}, attrs))
     with pytest.raises(SchemaError, match=f"its attribute '{key}' is not"):
         contract.read(path)
 
