@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import marsecli
-from marsecli.errors import SchemaError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io import contracts
 from marsecli.io.artifacts import Artifact, write_artifact
-from marsecli.io.contracts import CONTRACTS, EMG, TRIAL, Contract
+from marsecli.io.contracts import CONTRACTS, EMG, TRIAL, Contract, load_artifact
 
 PACKAGE = Path(marsecli.__file__).parent
 SCHEMA_NAME = re.compile(r"marse\.[a-z0-9_-]+/\d+")
@@ -56,3 +56,14 @@ def test_a_contract_refuses_another_kind_and_another_version(tmp_path):
         TRIAL.read(path)
     with pytest.raises(SchemaError, match=r"version 1 of 'marse\.emg'"):
         Contract("emg", 2, "a later layout").read(path)
+
+
+def test_load_artifact_reads_any_kind_and_refuses_a_file_of_none(tmp_path):
+    for contract in (TRIAL, EMG):
+        path = tmp_path / f"{contract.name}.h5"
+        write_artifact(path, Artifact(contract.schema, {"x": np.zeros(2)}, {"x": "-"}))
+        assert load_artifact(path).schema == contract.schema
+    other = tmp_path / "other.h5"
+    other.write_bytes(b"not hdf5")
+    with pytest.raises(InputError):
+        load_artifact(other)

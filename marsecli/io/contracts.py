@@ -161,6 +161,9 @@ CONTRACTS: tuple[Contract, ...] = (
     SWEEP_JOURNAL,
 )
 
+#: The sweep's files, which have readers of their own (:mod:`marsecli.io.sweeptable`).
+_SWEEP_FILES = (SWEEP, SWEEP_JOURNAL)
+
 
 def read_either(path: Path, *contracts: Contract) -> Artifact:
     """Read the artifact at ``path`` if it is of one of ``contracts`` (kind and version),
@@ -176,11 +179,12 @@ def read_either(path: Path, *contracts: Contract) -> Artifact:
 
 def load_artifact(path: Path) -> Artifact:
     """The marse artifact at ``path``, whatever its kind: an HDF5 file a marse command wrote
-    (every artifact of docs/artifacts.md but a sweep's journal, which is JSON lines).
+    (every artifact of docs/artifacts.md but a sweep's table and journal, which
+    :mod:`marsecli.io.sweeptable` reads).
 
     Its ``schema`` (e.g. ``marse.trial/1``) says what it is (docs/artifacts.md), ``data`` and
     ``units`` hold its datasets, ``attrs`` what the command recorded, ``config`` and ``inputs``
     how it was made. A file that is not one, or of a layout this marse does not read, is refused
     with :class:`~marsecli.errors.SchemaError` or :class:`~marsecli.errors.InputError`.
     """
-    return read_either(path, *CONTRACTS)
+    return read_either(path, *(c for c in CONTRACTS if c not in _SWEEP_FILES))
