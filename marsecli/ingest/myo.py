@@ -74,7 +74,6 @@ __all__ = [
     "common_orientations",
     "describe_myo",
     "emg_windows",
-    "read_armband",
     "read_labels",
     "read_recordings",
     "read_session",
@@ -288,12 +287,6 @@ def _belongs(path: Path, key: str, groups: dict) -> bool:
     recording ``key``: its name starts with the key (else it goes with the first)."""
     owner = max((k for k in groups if path.name.startswith(k)), key=len, default=None)
     return owner == key or (owner is None and key == next(iter(sorted(groups)), None))
-
-
-def read_armband(folder: Path, **options) -> ArmbandStream:
-    """The one armband whose files are in ``folder`` (:func:`read_session`)."""
-    session = read_session(folder, **options)
-    return next(iter(session.bands.values()))
 
 
 def read_session(path: Path, **options) -> MyoSession:

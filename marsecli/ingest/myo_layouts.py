@@ -54,7 +54,6 @@ __all__ = [
     "ignored_by",
     "looks_like_myo",
     "no_emg",
-    "peek_header",
     "recognise",
     "unknown_layout",
 ]
@@ -129,12 +128,6 @@ def _head(path: Path, separator: str | None = None, skip: int = 0) -> _Head | No
             fields.pop()  # one trailing separator
         return _Head(tuple(fields), sep, k, "\n".join(comments))
     return _Head((), ",", 0, "\n".join(comments))
-
-
-def peek_header(path: Path) -> tuple[str, ...] | None:
-    """The first line's fields of a CSV, lower case (None for a file that is not text)."""
-    head = _head(path)
-    return None if head is None else tuple(f.lower() for f in head.fields)
 
 
 def _numbers_where(layout: Layout, head: _Head) -> bool:

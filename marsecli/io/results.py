@@ -1,7 +1,7 @@
 """The stages' JSON result files, typed: a frozen dataclass per result kind (what the command
 line and the report read, each field named once), and the one reader and atomic writer of those
-files (docs/files.md). ``from_json`` names the first missing or mistyped field and
-:func:`read_result` the file, so a file that is not the result expected is refused in one line."""
+files (docs/files.md). ``from_json`` names the first missing or mistyped field and its reader
+the file (``marse report``), so a file that is not the result expected is refused in one line."""
 
 import json
 from collections.abc import Callable, Mapping
@@ -32,7 +32,6 @@ __all__ = [
     "T44Cell",
     "T44Entry",
     "read_json",
-    "read_result",
     "write_json",
 ]
 
@@ -362,16 +361,6 @@ def read_json(path: Path, what: str = "result file") -> dict:
     if not isinstance(value, dict):
         raise InputError(f"{path}: not a result of a marse stage (a JSON object is expected)")
     return value
-
-
-def read_result(path: Path, kind: Callable[[Any], T], expected: str) -> T:
-    """The result file ``path`` as ``kind`` (a ``from_json``); one line naming the file and
-    ``expected`` (what should have written it) when it is not that result."""
-    value = read_json(path)
-    try:
-        return kind(value)
-    except InputError as exc:
-        raise InputError(f"{path}: not {expected} ({exc})") from None
 
 
 def write_json(path: Path, value: Mapping[str, Any]) -> None:

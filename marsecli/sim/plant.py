@@ -11,7 +11,7 @@ with the rigid-body model of robot + wearer (+ armature) evaluated by Pinocchio'
 (smoothed over v_s = 0.01 rad/s) and viscous joint friction, and the wearer's force f_w at the
 forearm's centre along +z₀, ``f₀ (1 + ½ sin 2π f t)`` (held over each period). Integration:
 classical RK4 with ``substeps`` per period (1 by default; the lag is integrated exactly);
-:func:`energy_drift` and the tests show it converges (relative energy drift ~1e-11 over 2 s at
+the tests show it converges (relative energy drift ~1e-11 over 2 s at
 one step per millisecond, and trials agree to within the sensor resolution with 8 sub-steps).
 
 The drive (off by default, then the above is all): a current (torque) loop of closed-loop
@@ -57,7 +57,7 @@ from marsecli.settings import MAX_SEED, bounded
 from marsecli.sim import drive, rk4
 from marsecli.sim.faults import Fault, FaultSchedule, scaled_inertias
 
-__all__ = ["Plant", "PlantSettings", "energy_drift"]
+__all__ = ["Plant", "PlantSettings"]
 
 
 @dataclass(frozen=True)
@@ -317,33 +317,3 @@ class Plant:
     def sequence(self) -> int:
         """The packet counter of the reading :meth:`measure` returns."""
         return self._sequence[self._oldest]
-
-
-def energy_drift(model: pin.Model, q0: NDArray, seconds: float, dt: float, substeps: int) -> float:
-    """Relative drift of the total energy of the unforced, frictionless arm integrated as the
-    plant integrates it (RK4, ``substeps`` per ``dt``) over ``seconds``."""
-    data = model.createData()
-    zero = np.zeros(N_JOINTS)
-
-    def energy(q, v):
-        return pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(
-            model, data, q
-        )
-
-    q, v = np.asarray(q0, float).copy(), zero.copy()
-    e0 = energy(q, v)
-    h = dt / substeps
-    for _ in range(round(seconds / h)):
-        k1q, k1v = v, pin.aba(model, data, q, v, zero)
-        k2q, k2v = (
-            v + 0.5 * h * k1v,
-            pin.aba(model, data, q + 0.5 * h * k1q, v + 0.5 * h * k1v, zero),
-        )
-        k3q, k3v = (
-            v + 0.5 * h * k2v,
-            pin.aba(model, data, q + 0.5 * h * k2q, v + 0.5 * h * k2v, zero),
-        )
-        k4q, k4v = v + h * k3v, pin.aba(model, data, q + h * k3q, v + h * k3v, zero)
-        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-    return abs(energy(q, v) - e0) / max(abs(e0), 1e-12)

@@ -10,7 +10,7 @@ import pytest
 
 from marsecli.cli.app import echo_table
 from marsecli.io.jsontext import dumps
-from marsecli.io.results import Evaluation, HikResult, read_result
+from marsecli.io.results import Evaluation, HikResult, read_json
 from marsecli.report import sections
 from marsecli.report.document import Table
 from marsecli.report.tables import (
@@ -90,7 +90,7 @@ def test_the_cli_prints_the_tables_the_report_draws(tmp_path, capsys):
     result = marse("report", "--hik", saved, "--out", tmp_path / "report")
     assert result.returncode == 0, result.stderr
     drawn = _html_tables((tmp_path / "report" / "index.html").read_text())
-    hik = read_result(saved, HikResult.from_json, "an eval-hik result")
+    hik = HikResult.from_json(read_json(saved))
     builders = (training_table, query_time_table, swivel_table, projected_table)
     for build in builders:
         table = build(hik)

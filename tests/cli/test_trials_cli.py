@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
-from marsecli.io.results import Evaluation, read_result
+from marsecli.io.results import Evaluation, read_json
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, assert_usage_error, marse
 
@@ -49,7 +49,7 @@ def _evaluate_writes_its_result_file(trial, printed: dict, tmp_path) -> None:
     assert result.returncode == 0, result.stderr
     assert "simulated" in result.stdout
     assert json.loads(saved.read_text()) == printed
-    evaluation = read_result(saved, Evaluation.from_json, "an evaluation")
+    evaluation = Evaluation.from_json(read_json(saved))
     assert evaluation.trials[str(trial)]["controller"] == "smc-erl"
     before = saved.read_bytes()
     junk = tmp_path / "junk.h5"

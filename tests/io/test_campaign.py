@@ -8,7 +8,7 @@ import pytest
 from marsecli.errors import InputError
 from marsecli.io.campaign import CampaignChecks, FaultCampaign, FaultCell, ViolationSteps
 from marsecli.io.jsontext import dumps, loads
-from marsecli.io.results import read_result
+from marsecli.io.results import read_json
 from tests.test_defects import _error
 
 
@@ -58,7 +58,7 @@ def test_a_campaign_reads_back_as_it_was_written(tmp_path):
     text = dumps(CAMPAIGN.to_json(), indent=2) + "\n"
     path = tmp_path / "campaign.json"
     path.write_text(text)
-    back = read_result(path, FaultCampaign.from_json, "a campaign")
+    back = FaultCampaign.from_json(read_json(path))
     assert back == CAMPAIGN
     assert dumps(back.to_json(), indent=2) + "\n" == text  # the same bytes, key for key
     assert list(loads(text)["cells"][0]) == list(FaultCell.__dataclass_fields__)

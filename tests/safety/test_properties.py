@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from marsecli.control.protocol import WithoutSolver
 from marsecli.errors import MarseError
 from marsecli.ingest.kinect_read import read_kinect
-from marsecli.ingest.myo import read_armband, read_labels
+from marsecli.ingest.myo import read_labels, read_session
 from marsecli.ingest.ninapro import read_ninapro
 from marsecli.io.tables import read_joints
 from marsecli.robot.arm import ets_marse
@@ -82,7 +82,7 @@ def _myo_folder(root, name, data):
 
 PARSERS = {
     "kinect": lambda root, data: read_kinect(_file(root, "k.csv", data)),
-    "myo": lambda root, data: read_armband(_myo_folder(root, "band", data)),
+    "myo": lambda root, data: read_session(_myo_folder(root, "band", data)),
     "labels": lambda root, data: read_labels(_file(root, "labels.csv", data)),
     "ninapro": lambda root, data: read_ninapro(_file(root, "S1_E2_A1.mat", data)),
     "targets": lambda root, data: read_targets(_file(root, "t.csv", data)),

@@ -1,20 +1,40 @@
 """The plant: integrator accuracy, wearer bodies, friction, lag, sensors."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.robot.model import build_model
-from marsecli.sim.plant import Plant, PlantSettings, energy_drift
+from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.wearer import add_wearer, scale_model
 
 Q0 = np.radians([30, 60, -20, 60, 10, 5, 10])
 
 
+def _energy_drift(arm, model: pin.Model, seconds: float, substeps: int) -> float:
+    """Relative drift of the total energy of the unforced arm on the frictionless plant
+    (RK4, ``substeps`` per millisecond) over ``seconds``."""
+    settings = dataclasses.replace(PlantSettings.ideal(), substeps=substeps)
+    plant = Plant(model, settings, arm.torque_min, arm.torque_max)
+    plant.reset(Q0)
+    data = model.createData()
+
+    def energy() -> float:
+        kinetic = pin.computeKineticEnergy(model, data, plant.q, plant.v)
+        return kinetic + pin.computePotentialEnergy(model, data, plant.q)
+
+    e0 = energy()
+    for _ in range(round(seconds / plant.dt)):
+        plant.apply(np.zeros(7))
+    return abs(energy() - e0) / abs(e0)
+
+
 def test_energy_is_conserved_on_the_unforced_frictionless_arm(arm):
     model = add_wearer(build_model(arm), arm, subject_by_name("subject-1"))
-    drift = [energy_drift(model, Q0, 2.0, 1e-3, substeps) for substeps in (1, 2, 4)]
+    drift = [_energy_drift(arm, model, 2.0, substeps) for substeps in (1, 2, 4)]
     assert drift[0] < 1e-9
     assert drift[2] < drift[1] < drift[0]  # RK4 converges as the step shrinks
 
