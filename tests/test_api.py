@@ -29,7 +29,8 @@ def test_importing_the_package_imports_none_of_its_exports():
         text=True,
         check=True,
     ).stdout.split()
-    heavy = sorted(m for m in loaded if m.startswith(("marsecli.stages", "marsecli.sim", "numba")))
+    exports = set(marsecli._PUBLIC.values())
+    heavy = [m for m in loaded if m in exports or m.startswith(("marsecli.stages", "numba"))]
     assert heavy == []
 
 
