@@ -131,8 +131,10 @@ def read_kinect(path: Path, options: ReadOptions | None = None) -> KinectFrames:
     KinectFrames
         Times, camera-frame joint positions and tracking states, as the file holds them.
 
-    A file that cannot be read is refused with an :class:`~marsecli.errors.InputError` naming
-    the cause its text shows.
+    Raises
+    ------
+    InputError
+        The file cannot be read; the message names the cause its text shows.
     """
     options = options or ReadOptions()
     if options.arm not in ("right", "left"):

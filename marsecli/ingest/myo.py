@@ -307,8 +307,10 @@ def read_session(path: Path, **options) -> MyoSession:
     MyoSession
         Each armband's raw EMG and IMU streams on their sample clocks, and the labels.
 
-    A folder holding several recordings, or a file that cannot be read, is refused with an
-    :class:`~marsecli.errors.InputError`.
+    Raises
+    ------
+    InputError
+        The folder holds several recordings (``session`` picks one), or a file cannot be read.
     """
     sessions = read_recordings(path, **options)
     if len(sessions) > 1:
