@@ -42,9 +42,7 @@ __all__ = ["ControllerName", "ControllerSpec", "Family", "ism_gains", "make_cont
 
 
 class ControllerName(StrEnum):
-    """Every controller a trial can run, by the name the command line takes: ``smc``,
-    ``smc-erl``, ``mpc``, ``mpc-ism``, ``lbmpc``, ``lbmpc-ism``, ``fxt-sta-ppc`` (the module
-    :mod:`marsecli.control.registry` says what each is)."""
+    """Every controller a trial can run, by the name the command line takes."""
 
     SMC = "smc"
     SMC_ERL = "smc-erl"
