@@ -108,7 +108,7 @@ def _supervisor(arm: Arm, data: Mapping[str, NDArray], page: dict) -> None:
     if "supervisor_mode" not in data:
         raise InputError(
             "this trial ran without the safety supervisor: nothing to plot for --what "
-            "supervisor (run it with --supervisor true)"
+            "supervisor (simulate it with --supervisor)"
         )
     t = _time(data)
     mode = np.asarray(data["supervisor_mode"], float)
