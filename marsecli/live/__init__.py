@@ -1,2 +1,2 @@
 """Live sessions over Lab Streaming Layer: the mirror loop on armband streams, and recorded
-sessions replayed as streams (README, "Live in the lab")."""
+sessions replayed as streams (docs/live.md)."""

@@ -7,6 +7,7 @@ from the code. Commands run in this process through the console script's own ``r
 
 import contextlib
 import io
+import json
 import shutil
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import typer
 import marsecli
 from marsecli.cli import app
 from marsecli.cli.app import run
+from marsecli.safety.events import EVENTS
 from tests.docs.blocks import LANGUAGES, Block, Command, blocks, matches, missing
 
 pytestmark = pytest.mark.xdist_group("docs-examples")
@@ -140,6 +142,27 @@ def test_the_readme_runs_as_written(tmp_path):
     assert any(b.language == "python" for b in readme), "the README's From Python is run"
     assert sum(len(b.commands) for b in readme) >= 7, "synth to view"
     run_page(README, fresh_project(tmp_path / "clone"))
+
+
+def printed_json(folder: Path, *args: str) -> dict:
+    out = io.StringIO()
+    with contextlib.chdir(folder), contextlib.redirect_stdout(out):
+        assert run([*args, "--json"]) == 0
+    return json.loads(out.getvalue())
+
+
+def test_the_glossary_names_every_metric_evaluate_gives_and_every_event(tmp_path):
+    """A supervised fixed-time trial has every group of metrics but the MPC's: each of its keys
+    (and of its groups) is in docs/glossary.md, as is every supervisor event code."""
+    glossary = (ROOT / "docs" / "glossary.md").read_text(encoding="utf-8")
+    folder = fresh_project(tmp_path / "project")
+    trial = ["--trajectory", "elbow-flexion", "--duration", "0.5", "--supervisor"]
+    printed_json(folder, "simulate", "--controller", "fxt-sta-ppc", *trial, "--out", "t.h5")
+    row = printed_json(folder, "evaluate", "t.h5")["trials"]["t.h5"]
+    keys = {k for k, v in row.items() for k in [k, *(v if isinstance(v, dict) else ())]}
+    assert {"drive", "funnel", "supervisor", "hf_share_total"} <= keys
+    absent = sorted(k for k in keys | set(EVENTS) if f"`{k}`" not in glossary)
+    assert absent == [], f"docs/glossary.md does not name {absent}"
 
 
 @pytest.fixture(scope="module")
