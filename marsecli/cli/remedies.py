@@ -46,7 +46,7 @@ REMEDIES: dict[str, str] = {
     "workers": "give another --workers",
     "scheduler": "give --scheduler local, none or tcp://host:port (none runs the tasks here)",
     "on_infeasible": "the option is --on-infeasible",
-    "skip_unreachable": "use --on-infeasible skip to leave such targets out",
+    "skip_unreachable": "leave such targets out (`marse ik` or `trajectory` --on-infeasible skip)",
     "repetitions": "give another --repetitions",
     "armbands": "give --armbands 1 or 2",
     "sessions": "give another --sessions",
