@@ -8,6 +8,7 @@ from the code. Commands run in this process through the console script's own ``r
 import contextlib
 import io
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -119,6 +120,14 @@ def test_every_command_shown_has_the_options_it_uses():
             assert used <= options, f"{block.where}: `{name}` has no {sorted(used - options)}"
 
 
+def test_every_relative_link_of_every_page_resolves():
+    """tests/test_docs.py checks docs/*.md; this, the pages below it too (the how-to pages)."""
+    for page in [README, *PAGES]:
+        for link in re.findall(r"\]\(([^)#]+)\)", page.read_text(encoding="utf-8")):
+            if "://" not in link:
+                assert (page.parent / link).resolve().exists(), f"{page.name}: {link}"
+
+
 @pytest.mark.parametrize(
     ("shown", "printed", "same"),
     [
@@ -133,6 +142,28 @@ def test_every_command_shown_has_the_options_it_uses():
 )
 def test_a_shown_line_matches_what_is_printed_within_the_tolerance(shown, printed, same):
     assert matches(shown, printed) is same
+
+
+def test_a_page_is_read_as_its_reader_sees_it(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        "<!-- not run: a synopsis -->\n```sh\nmarse simulate … --out T.h5  # a trial\n```\n"
+        "<!-- file: a.csv -->\n```csv\nt,q1\n```\n"
+        "```console\n$ marse model show \\\n    --toml > ARM.toml\n$ marse fk Q.csv --out T.csv\n"
+        "5 of 5 …\nerror: …\n```\n",
+        encoding="utf-8",
+    )
+    synopsis, table, session = blocks(page)
+    assert synopsis.not_run == "a synopsis"
+    assert synopsis.commands[0].words == ("marse", "simulate", "…", "--out", "T.h5")
+    assert (table.file, table.text) == ("a.csv", "t,q1\n")
+    show, fk = session.commands
+    assert (show.words, show.stdout_to, show.shown) == (
+        ("marse", "model", "show", "--toml"),
+        "ARM.toml",
+        (),
+    )
+    assert fk.shown == ("5 of 5 …", "error: …")
 
 
 def test_the_readme_runs_as_written(tmp_path):
