@@ -33,7 +33,7 @@ EMG_ARGS   := --iterations 300
 endif
 SIMULATE = $(MARSE) simulate $(if $(DURATION),--duration $(DURATION))
 
-.PHONY: help venv test test-all lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis reproduce-quick reproduce-real clean
+.PHONY: help venv test test-all api-docs lint recordings learning-chain mirror-trials fault-campaign reproduce-thesis reproduce-quick reproduce-real clean
 .DEFAULT_GOAL := help
 # Keep every artifact, including those that only pattern rules mention.
 .SECONDARY:
@@ -54,6 +54,9 @@ test: $(STAMP) ## Run the test suite without the long runs marked slow (what CI 
 
 test-all: $(STAMP) ## Run every test, the slow ones too
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+
+api-docs: $(STAMP) ## The API reference (docs/api, Sphinx) in build/api/index.html; a warning fails it
+	$(BIN)/sphinx-build -q -W -b html docs/api build/api
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
