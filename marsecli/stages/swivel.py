@@ -26,6 +26,7 @@ from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = [
     "RESULT_UNITS",
+    "check_gp_points",
     "check_search",
     "estimates",
     "estimators",
@@ -80,7 +81,7 @@ def train_gp(
     iterations: int = 500,
 ) -> dict:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
-    number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
+    check_gp_points(points)
     check_search(initial, elite, iterations)
     sets, attrs = _sets(data)
     start = time.perf_counter()
@@ -287,6 +288,11 @@ def _arm_joints(box: JointLimits) -> JointLimits:
 def _listed(values: np.ndarray) -> list:
     """``values`` as nested lists with None for NaN (JSON has no NaN)."""
     return np.where(np.isfinite(values), values, None).tolist()
+
+
+def check_gp_points(points: int) -> None:
+    """Refuse a number of GP training points that is not a whole number within its bounds."""
+    number(points, "the GP's training points", integer=True, min=2, max=100_000, remedy="gp_points")
 
 
 def check_search(initial: int, elite: int, iterations: int) -> None:
