@@ -32,6 +32,8 @@ def test_synth_and_ingest_myo_end_to_end(tmp_path):
     assert not list(tmp_path.glob(".*part"))
     summary = json.loads(marse("ingest", "myo", session, "--out", out, "--json").stdout)
     assert summary["labelled"] > 0
+    (recording,) = summary["recordings"]  # --json: the whole result, its recordings too
+    assert recording["windows"]["labelled"] == summary["labelled"]
     labels = session / "labels.csv"
     rows = labels.read_text().splitlines()
     labels.write_text("\n".join(rows[:4]) + "\n")
