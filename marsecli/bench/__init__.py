@@ -178,8 +178,9 @@ def _baseline_rows(jacobian: float, discomfort: float) -> dict:
 def _control_rows(quick: bool, config: Path) -> dict:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     from marsecli.bench.mpc import mpc_peer_rows
+    from marsecli.control import catalogue
+    from marsecli.control.catalogue import make_controller
     from marsecli.control.controllers import ControlSettings
-    from marsecli.control.registry import make_controller
     from marsecli.disturbance.data import disturbance_data
     from marsecli.disturbance.model import train_disturbance
     from marsecli.io.inputs import read_toml
@@ -201,9 +202,10 @@ def _control_rows(quick: bool, config: Path) -> dict:
     reference = make_reference(arm, "infinity")
     steps = 1000 if quick else len(reference.q)
     rows = {}
-    learned = None  # the disturbance model of lbmpc-ism, learned on the mpc-ism trial (not timed)
-    targets = {"mpc-ism": (1e-4, 5e-4), "lbmpc-ism": (2e-4, 1e-3)}
-    for name in ("smc", "smc-erl", "mpc", "mpc-ism", "lbmpc-ism"):
+    learned = None  # chapter 4's disturbance model, learned on chapter 3's trial (not timed)
+    first = catalogue.proposed(3)
+    for name in catalogue.ranked("bench"):
+        roles = catalogue.entry(name).roles
         runs = []
         for _ in range(1 if quick else 2):  # the better of two runs, as the other rows
             plant = Plant(model, PlantSettings(), arm.torque_min, arm.torque_max)
@@ -221,18 +223,19 @@ def _control_rows(quick: bool, config: Path) -> dict:
             runs.append((time.perf_counter() - start, log))
         wall, log = min(runs, key=lambda run: run[0])
         step_time = log.step_time
-        if name == "mpc-ism":
+        if name == first:
             data = disturbance_data(log.q_meas, log.dq_meas, log.signals["v_mpc"], 1e-3, 2)
             learned, _ = train_disturbance(data, np.random.default_rng(0))
         median, p99 = float(np.median(step_time)), float(np.percentile(step_time, 99))
-        limit = targets.get(name)
+        limit = roles.targets.get("step_s")
         target = (
             "report"
             if limit is None
             else (f"median <= {limit[0] * 1e3:.2f} ms, p99 <= {limit[1] * 1e3:.1f} ms")
         )
         passed = limit is None or (median <= limit[0] and p99 <= limit[1])
-        published = (0.687e-3, "LB-MPC+ISM") if name == "lbmpc-ism" else (0.387e-3, "MPC+ISM")
+        own = roles if "step_s" in roles.published else catalogue.entry(first).roles
+        published = (own.published["step_s"], own.label)
         rows[f"control_step_{name}"] = row(
             median,
             published[0],
@@ -241,7 +244,7 @@ def _control_rows(quick: bool, config: Path) -> dict:
             f"median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms "
             f"(thesis {published[1]} {published[0] * 1e3:.3f} ms)",
         )
-        if name == "mpc-ism":
+        if name == first:
             factor = steps * 1e-3 / wall
             rows["real_time_factor_mpc_ism"] = row(
                 wall,

@@ -14,7 +14,7 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.io.contracts import TRIAL
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
@@ -54,7 +54,7 @@ def evaluate(
             f"{v['velocity_steps']}/{v['torque_steps']}, "
             f"step {row['step_time_median_s'] * 1e3:.3f} ms median, "
             f"{row['step_time_p99_s'] * 1e3:.3f} ms p99"
-            + (mpc if ControllerSpec.parse(row["controller"]).uses_mpc else "")
+            + (mpc if catalogue.entry(row["controller"]).uses_mpc else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
         d = row["drive"]

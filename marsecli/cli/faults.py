@@ -19,9 +19,13 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.cli.trials import DisturbanceOption, MpcOption, WearerModelOption
+from marsecli.control import catalogue
 from marsecli.io.outputs import claim_outputs
 from marsecli.report.faults import checks_sentence
 from marsecli.robot.arm import load_arm
+
+#: The controllers a campaign runs when given none (the catalogue's).
+_CONTROLLERS = ",".join(catalogue.defaults("faults"))
 
 
 @app.command()
@@ -37,7 +41,7 @@ def faults(
     out: Annotated[
         Path, typer.Option("--out", help="Folder for the campaign's trials and campaign.json.")
     ] = Path("reports/faults"),
-    controllers: ControllersOption = "smc,smc-erl,mpc,mpc-ism,fxt-sta-ppc",
+    controllers: ControllersOption = _CONTROLLERS,
     trajectories: ExercisesOption = "elbow-flexion,pick-and-place",
     subject: Annotated[
         str | None,

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
+from marsecli.control import catalogue
 from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.project import EMG_CNN, SWIVEL_GP, find_default
@@ -49,7 +50,9 @@ TimeoutOption = Annotated[float, typer.Option(help="Seconds to wait for each str
 StallOption = Annotated[
     float, typer.Option(help="A stream silent this long (s) stops the session.")
 ]
-ControllerOption = Annotated[str, typer.Option(help="fxt-sta-ppc, smc or smc-erl.")]
+ControllerOption = Annotated[
+    str, typer.Option(help=f"The controller: {', '.join(catalogue.live_names())}.")
+]
 OrderOption = Annotated[
     str, typer.Option("--quaternion-order", help="Orientation channels: wxyz or xyzw.")
 ]
@@ -101,13 +104,17 @@ def _order(order: str) -> str:
     return order
 
 
+#: The controller a live session runs when given none (the catalogue's first live one).
+_CONTROLLER = catalogue.live_names()[0]
+
+
 @live_app.command("mirror")
 @handles_errors
 def live_mirror(
     myo_upper: UpperOption = "myo-upperarm",
     myo_fore: ForeOption = "myo-forearm",
     emg: EmgOption = None,
-    controller: ControllerOption = "fxt-sta-ppc",
+    controller: ControllerOption = _CONTROLLER,
     duration: DurationOption = None,
     out: OutOption = None,
     record: RecordMyoOption = None,
@@ -136,7 +143,7 @@ def live_mirror(
 def live_kinect(
     stream: StreamOption = "EuroMov-Mocap-Kinect",
     gp: GpOption = None,
-    controller: ControllerOption = "fxt-sta-ppc",
+    controller: ControllerOption = _CONTROLLER,
     duration: DurationOption = None,
     out: OutOption = None,
     record: RecordKinectOption = None,

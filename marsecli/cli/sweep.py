@@ -25,6 +25,7 @@ from marsecli.cli.trials import (
     TrialConfigOption,
     WearerModelOption,
 )
+from marsecli.control import catalogue
 from marsecli.io.outputs import Stopped, commit_outputs
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report.tables import sweep_table
@@ -42,13 +43,17 @@ def on_off(text: str) -> bool:
     return (_ON | _OFF)[word]
 
 
+#: The controllers a sweep runs when given none (the catalogue's).
+_CONTROLLERS = ",".join(catalogue.defaults("sweep"))
+
+
 @app.command()
 @handles_errors
 def sweep(
     out: Annotated[
         Path, typer.Option("--out", help="The sweep's HDF5 table (resumed if it exists).")
     ] = Path("reports/sweep/sweep.h5"),
-    controllers: ControllersOption = "smc-erl,mpc-ism,fxt-sta-ppc",
+    controllers: ControllersOption = _CONTROLLERS,
     trajectories: ExercisesOption = "elbow-flexion,pick-and-place",
     subjects: Annotated[
         str,

@@ -1,6 +1,7 @@
 """``marse simulate``: one simulated closed-loop trial (:mod:`marsecli.stages.trials`)."""
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -16,12 +17,13 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.cli.myo import warn_saturation
-from marsecli.control.registry import ControllerName
+from marsecli.control import catalogue
 from marsecli.errors import MarseError
 from marsecli.io.contracts import TRIAL
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.project import EMG_CNN, MPC
 from marsecli.robot.arm import N_JOINTS, load_arm
+from marsecli.settings import did_you_mean
 
 #: ``--config`` of the commands that run trials (simulate, sweep).
 TrialConfigOption = Annotated[
@@ -38,10 +40,30 @@ DisturbanceOption = Annotated[
     Path | None,
     typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
 ]
+
+
+def controller_choice(choices: Callable[[], tuple[str, ...]]) -> Callable[[str], str]:
+    """A ``--controller`` callback refusing a name not in ``choices()`` (the catalogue's, read
+    when the command runs, so a registered controller is accepted) as a usage error."""
+
+    def check(name: str) -> str:
+        names = choices()
+        if name not in names:
+            listed = ", ".join(repr(n) for n in names)
+            raise typer.BadParameter(f"{name!r} is not one of {listed}{did_you_mean(name, names)}")
+        return name
+
+    return check
+
+
 #: ``--mpc`` of the commands that run trials.
 MpcOption = Annotated[
     Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default the project's {MPC.path}.")
 ]
+
+
+#: The controller a trial runs when given none (the catalogue's).
+_CONTROLLER = catalogue.defaults("simulate")[0]
 
 
 @app.command()
@@ -49,8 +71,12 @@ MpcOption = Annotated[
 def simulate(
     out: Annotated[Path, typer.Option("--out", help=f"Trial artifact to write ({TRIAL.schema}).")],
     controller: Annotated[
-        ControllerName, typer.Option(help="The controller (docs/commands.md).")
-    ] = ControllerName.SMC_ERL,
+        str,
+        typer.Option(
+            help=f"The controller: {', '.join(catalogue.names())} (docs/commands.md).",
+            callback=controller_choice(catalogue.names),
+        ),
+    ] = _CONTROLLER,
     trajectory: Annotated[
         str,
         typer.Option(

@@ -1,7 +1,7 @@
 """The controllers a trial can run, each built from (nominal model, settings) and implementing
 :class:`~marsecli.control.protocol.Controller`: ``reset(steps)`` before a trial and
 ``step(k, q, dq) -> τ`` once per period; the signals each logs per step (:class:`SignalLog`)
-are read back with ``signals(steps)``. :mod:`marsecli.control.registry` builds them by name.
+are read back with ``signals(steps)``. :mod:`marsecli.control.catalogue` builds them by name.
 
 Here: :class:`SlidingModeController` (``smc``, conventional SMC, T3.5 gains; ``smc-erl``, SMC
 with the exponential reaching law, T4.3 gains) and :class:`MpcController` (the robust MPC
@@ -143,16 +143,6 @@ class SmcSettings:
     discretisation: str = "implicit"
     control: ControlSettings = ControlSettings()
     """The drive as the controller knows it and the velocity source."""
-
-
-#: Conventional SMC of T3.5 and SMC-ERL of T4.3 (δ = 0.1, α = 20, p = 1).
-DEFAULTS = {
-    "smc": SmcSettings(),
-    "smc-erl": SmcSettings(
-        k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0),
-        erl=ErlGains(k=(145.0, 155.0, 160.0, 45.0, 180.0, 55.0, 30.0)),
-    ),
-}
 
 
 @dataclass

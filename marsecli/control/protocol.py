@@ -3,8 +3,8 @@
 an MPC's step.
 
 A wrapper (:class:`~marsecli.sim.faults.SolverCap`, :class:`~marsecli.safety.supervisor.
-Supervisor`) uses only these members, never a controller's own attributes; the registry
-(:mod:`marsecli.control.registry`) builds the controllers.
+Supervisor`) uses only these members, never a controller's own attributes; the catalogue
+(:mod:`marsecli.control.catalogue`) builds the controllers.
 """
 
 from enum import IntEnum

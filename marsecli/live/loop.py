@@ -44,10 +44,11 @@ from queue import Empty
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.control import catalogue
 from marsecli.control.base import Reference
+from marsecli.control.catalogue import make_controller
 from marsecli.control.controllers import ControlSettings
 from marsecli.control.fixed_time import SIMULATION
-from marsecli.control.registry import make_controller
 from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
@@ -59,10 +60,8 @@ from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.build import knowing_plant
 from marsecli.sim.plant import Plant, PlantSettings
 
-__all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_live"]
+__all__ = ["LiveLog", "LiveSettings", "run_live"]
 
-#: Controllers the live loop runs (the MPC ones need their tuned problem: offline only).
-LIVE_CONTROLLERS = ("fxt-sta-ppc", "smc", "smc-erl")
 REFERENCE = StreamSpec("marse-reference", "Position", N_JOINTS, 1000.0)
 STATE = StreamSpec("marse-state", "Position", 2 * N_JOINTS, 1000.0)
 
@@ -120,10 +119,10 @@ def run_live(
     """The live session of the module docstring, the planner's feed opened from ``source``,
     its streams recorded into ``record`` when given; refused before the first tick when the
     streams cannot be opened or never give a reference."""
-    if controller not in LIVE_CONTROLLERS:
+    if controller not in catalogue.live_names():
         raise InputError(
             f"controller '{controller}' is not run live; choose one of "
-            f"{', '.join(LIVE_CONTROLLERS)}"
+            f"{', '.join(catalogue.live_names())}"
         )
     dt = 1e-3
     steps = round((settings.duration or settings.longest_s) / dt) + 1

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.control import catalogue
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect, recognise
 from marsecli.ingest.myo import read_session
@@ -46,7 +47,7 @@ def live_mirror(
     names: dict[str, str],
     *,
     emg: Path,
-    controller: str = "fxt-sta-ppc",
+    controller: str | None = None,
     duration: float | None = None,
     out: Path | None = None,
     record: Path | None = None,
@@ -74,7 +75,7 @@ def live_kinect(
     stream: str = LSL_KINECT.name,
     *,
     gp: Path,
-    controller: str = "fxt-sta-ppc",
+    controller: str | None = None,
     duration: float | None = None,
     out: Path | None = None,
     record: Path | None = None,
@@ -129,16 +130,18 @@ def _replay_times(duration: float | None, linger: float, wait: float) -> None:
 def _session(
     arm: Arm,
     source: Source,
-    controller: str,
+    controller: str | None,
     settings: LiveSettings,
     out: Path | None,
     record: Path | None,
     streams: dict[str, str],
     delay: float,
 ) -> dict:
-    """Run the loop on ``source``; the result, the log written to ``out``. The planner records
+    """Run the loop on ``source`` with ``controller`` (None: the first of the catalogue's live
+    ones); the result, the log written to ``out``. The planner records
     the streams into a temporary of this command's outputs, committed with them (never when
     the session fails or is stopped)."""
+    controller = controller or catalogue.live_names()[0]
     record = None if record is None else Path(record)
     with _recording(record, isinstance(source, MyoSource)) as into:
         log = run_live(arm, source, controller, settings, record=into)

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from marsecli.control import catalogue
 from marsecli.io.contracts import TRIAL
 from marsecli.io.paths import exists
 from marsecli.io.results import Evaluation, RmsColumn, T44Entry
@@ -23,7 +24,7 @@ __all__ = ["TARGETS", "drive_figures", "drive_section", "torque_span"]
 #: the joint's torque range), MPC optimal share at least, mean RMS at most this times the
 #: explicit / 10 ms / Chen–Allgöwer / no-drive baseline.
 TARGETS = {"hf_share": 0.05, "slew_share": 0.10, "optimal": 0.95, "rms_factor": 2.0}
-PROPOSED = ("mpc-ism", "lbmpc-ism")
+PROPOSED = (catalogue.proposed(3), catalogue.proposed(4))
 KINDS = ("implicit", "explicit")
 
 
@@ -198,7 +199,7 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
             name = _name(trial, row)
             key = (row["trajectory"], row["subject"])
             if row["trajectory"] == "infinity":
-                if name not in ("T1", "T3", "smc", "smc-erl"):
+                if name not in ("T1", "T3", *catalogue.with_role(lambda e: 4 in e.roles.compared)):
                     continue
                 label = f"{row['controller']} ({name}, ch. 4)"
             else:
@@ -261,7 +262,8 @@ def drive_section(
         "shares, beside the tracking. Implicit: the switching terms solved for the surface when "
         "the command shows in the reading (5 ms: one period, the reading's delay, the drive's "
         "lag), with the velocity observer; explicit: the sign at the sample, the same observer "
-        "and gains (mpc and lbmpc have no switching term: their trials are shared). "
+        f"and gains ({' and '.join(catalogue.with_role(lambda e: e.uses_mpc and e.ism is None))} "
+        "have no switching term: their trials are shared). "
         f"Targets for {' and '.join(PROPOSED)}: HF share below "
         f"{100 * TARGETS['hf_share']:.0f} %, p99 slew at most {100 * TARGETS['slew_share']:.0f} "
         f"% of the range per ms, no violation, the MPC optimal in at least "

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.control import catalogue
 from marsecli.io.campaign import HARMLESS_RMS, CampaignChecks, FaultCampaign, FaultCell
 from marsecli.io.contracts import TRIAL
 from marsecli.report.document import Figure, Section, Table
@@ -17,7 +18,7 @@ from marsecli.sim.faults import parse_faults
 __all__ = ["checks_sentence", "fault_section", "fault_table", "plot_fault_trials"]
 
 #: Which controller's trial shows a fault, in order of preference (the thesis's proposals first).
-_SHOWN = ("mpc-ism", "fxt-sta-ppc", "smc-erl", "mpc", "smc", "lbmpc-ism")
+_SHOWN = catalogue.ranked("faults")
 #: Kinds that act on the whole system: the joint shown is the one the fault moved most.
 _WHOLE = ("dropout", "saturation", "myo-gap", "myo-duplicate", "solver-cap")
 

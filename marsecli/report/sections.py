@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.control import catalogue
 from marsecli.control.tuned import mpc_problem
 from marsecli.errors import InputError
 from marsecli.io.artifacts import read_provenance, require
@@ -20,6 +21,7 @@ from marsecli.report.figures import figure
 from marsecli.report.tables import holds
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import wrist_position
+from marsecli.sim import thesis
 from marsecli.wrist.emg import MOVEMENTS
 from marsecli.wrist.thesis import MOVEMENT_PAIRS
 
@@ -171,12 +173,13 @@ def chapter3_trials(ch3: Evaluation, offset: Evaluation | None, arm: Arm, folder
     controllers = ", ".join(dict.fromkeys(r["controller"] for r in rows))
     motions = ", ".join(dict.fromkeys(r["trajectory"] for r in rows))
     wearers = ", ".join(w for w in dict.fromkeys(r["subject"] for r in rows) if w != "none")
+    ranked = thesis.RANKING
     ranking = (
-        f"The thesis's ranking mpc-ism < mpc < smc {holds(all(checks))} in {sum(checks)} of "
+        f"The thesis's ranking {' < '.join(ranked)} {holds(all(checks))} in {sum(checks)} of "
         f"{len(checks)} columns of T3.8 and T3.9."
         if checks
-        else "No column of T3.8 or T3.9 among them holds two of mpc-ism, mpc and smc on a "
-        "chapter-3 motion, so the thesis's ranking is not checked."
+        else f"No column of T3.8 or T3.9 among them holds two of {', '.join(ranked[:-1])} and "
+        f"{ranked[-1]} on a chapter-3 motion, so the thesis's ranking is not checked."
     )
     who = f"with {wearers} and without a wearer" if wearers else "without a wearer"
     blocks: list = [f"Simulated trials of {controllers} on {motions}, {who}. {ranking}"]
@@ -187,7 +190,7 @@ def chapter3_trials(ch3: Evaluation, offset: Evaluation | None, arm: Arm, folder
     ]
     if offset is not None:
         blocks.append(tables.offset_table(offset))
-    shown = [p for p, r in ch3.trials.items() if r["controller"] == "mpc-ism"]
+    shown = [p for p, r in ch3.trials.items() if r["controller"] == catalogue.proposed(3)]
     shown = [p for p in shown if "subject-1" in p and "pick-and-place" in p] or shown
     if shown:
         blocks += _tracking(arm, Path(shown[0]), folder)

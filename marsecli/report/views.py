@@ -9,6 +9,7 @@ the first supervised trial that ended in a protective stop (its colour cue shows
 
 from pathlib import Path
 
+from marsecli.control import catalogue
 from marsecli.report.document import Link, Section
 from marsecli.robot.arm import Arm
 from marsecli.view.files import render_view, write_page
@@ -17,9 +18,9 @@ __all__ = ["CHAPTERS", "add_views", "representative", "view_link"]
 
 #: Result key → (the start of its section's title, the chapter's controller).
 CHAPTERS = {
-    "ch3": ("Chapter 3: robust MPC", "mpc-ism"),
-    "ch4": ("Chapter 4", "lbmpc-ism"),
-    "ch5": ("Chapter 5", "fxt-sta-ppc"),
+    "ch3": ("Chapter 3: robust MPC", catalogue.proposed(3)),
+    "ch4": ("Chapter 4", catalogue.proposed(4)),
+    "ch5": ("Chapter 5", catalogue.proposed(5)),
     "faults": ("Safety", None),
 }
 

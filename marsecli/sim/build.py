@@ -1,7 +1,7 @@
 """A closed-loop trial put together from objects already loaded (``marse simulate`` loads the
 files and parses the config, :mod:`marsecli.stages.trials`): the reference as the controller
 receives it under the faults and the supervisor, the true plant, the controller of a
-:class:`~marsecli.control.registry.ControllerSpec` and what wraps it. :func:`~marsecli.sim.
+catalogue :class:`~marsecli.control.catalogue.Entry` and what wraps it. :func:`~marsecli.sim.
 trial.run` runs what :func:`build_trial` builds.
 """
 
@@ -12,11 +12,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.control.catalogue import Entry, make_controller
 from marsecli.control.controllers import ControlSettings
 from marsecli.control.fixed_time import SIMULATION, FixedTimeSettings
 from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.protocol import Controller, ControlLoop
-from marsecli.control.registry import ControllerSpec, ism_gains, make_controller
 from marsecli.control.sliding import ErlGains
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.errors import InputError
@@ -39,7 +39,7 @@ class TrialSettings:
     plant: PlantSettings = field(default_factory=PlantSettings)
     control: ControlSettings = field(default_factory=ControlSettings)
     ism: ErlGains | None = None
-    """The ISM's gains; None: the controller's own (:func:`~marsecli.control.registry.
+    """The ISM's gains; None: the controller's own (:meth:`~marsecli.control.catalogue.Entry.
     ism_gains`)."""
     fixed_time: FixedTimeSettings = SIMULATION
     safety: SafetySettings | None = None
@@ -61,7 +61,7 @@ class Trial:
     gains in use, and the events of the reference's safety edits."""
 
     settings: TrialSettings
-    spec: ControllerSpec
+    entry: Entry
     controller: Controller
     loop: ControlLoop
     supervisor: Supervisor | None
@@ -74,7 +74,7 @@ class Trial:
 
 def build_trial(
     arm: Arm,
-    spec: ControllerSpec,
+    entry: Entry,
     reference: Reference,
     settings: TrialSettings,
     *,
@@ -89,14 +89,14 @@ def build_trial(
     subject: str | None = None,
     wearer_model: dict | None = None,
 ) -> Trial:
-    """The trial of ``spec`` on ``reference``: the reference corrupted by the reference-stream
-    faults (the jitter drawn from ``seed``) and, with a supervisor, made safe; the true plant
-    (the nominal model's link parameters × ``scale``, the ``subject``'s arm drawn from
-    ``seed``, the faults); the controller on the nominal model (the MPC ones with ``problem``
-    and, if already built, its ``mpc``; the learned ones with ``disturbance`` and ``cautious``;
-    with an identified ``wearer_model``, joint → inertia, the nominal model carries it), refused
-    if it cannot start at the reference's start offset by ``offset_deg``; the controller knows
-    the plant's delay and lag unless ``settings.control`` gives them (:func:`knowing_plant`)."""
+    """The trial of ``entry``'s controller on ``reference``: the reference corrupted by the
+    reference-stream faults (the jitter drawn from ``seed``) and, with a supervisor, made safe; the
+    true plant (the nominal model's link parameters × ``scale``, the ``subject``'s arm drawn from
+    ``seed``, the faults); the controller on the nominal model (the MPC ones with ``problem`` and,
+    if already built, its ``mpc``; the learned ones with ``disturbance`` and ``cautious``; with an
+    identified ``wearer_model``, joint → inertia, the nominal model carries it), refused if it
+    cannot start at the reference's start offset by ``offset_deg``; the controller knows the plant's
+    delay and lag unless ``settings.control`` gives them (:func:`knowing_plant`)."""
     control = knowing_plant(settings.control, settings.plant)
     settings = dataclasses.replace(settings, control=control)
     reference = corrupt_reference(reference, faults, seed)
@@ -113,7 +113,7 @@ def build_trial(
         nominal = with_inertias(nominal, wearer_model)
     q0 = reference.q[0] + np.radians(offset_deg)
     law = make_controller(
-        spec,
+        entry,
         nominal,
         reference,
         problem,
@@ -147,13 +147,13 @@ def build_trial(
     )
     return Trial(
         settings,
-        spec,
+        entry,
         law,
         driven if supervisor is None else supervisor,
         supervisor,
         plant,
         reference,
         q0,
-        ism_gains(spec, settings.ism),
+        entry.ism_gains(settings.ism),
         events,
     )

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.control.registry import ControllerName, ControllerSpec
+from marsecli.control import catalogue
 from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, require
 from marsecli.io.contracts import TRIAL
@@ -127,7 +127,7 @@ def chapter5_tables(rows: list[dict]) -> dict:
     time, and (T5.4) each offset joint settled before its fixed-time bound."""
     tables: dict = {}
     for row in rows:
-        if row["controller"] != ControllerName.FXT_STA_PPC or row["trajectory"] != "mirror":
+        if row["controller"] != catalogue.proposed(5) or row["trajectory"] != "mirror":
             continue
         funnel = row["funnel"]
         checks = {
@@ -163,12 +163,14 @@ def chapter5_tables(rows: list[dict]) -> dict:
 def chapter3_tables(rows: list[dict]) -> dict:
     """T3.8 (no subject) and T3.9 (subjects 1–3) from the trials that cover them, ours beside
     the thesis's (mean RMS of seven joints, 1e-4 rad), with the checks the thesis claims: the
-    ranking mpc-ism < mpc < smc per column, no limit violation by the MPC controllers, and the
-    conventional SMC's chattering the highest of the three (smc-erl, a chapter-4 baseline, is
-    listed but not ranked). Columns without the needed trials are left out."""
-    rows = [r for r in rows if r["controller"] in ("smc", "smc-erl", "mpc", "mpc-ism")]
+    ranking (:data:`~marsecli.sim.thesis.RANKING`) per column, no limit violation by the MPC
+    controllers, and the conventional SMC's chattering the highest of them (Fig. 3.20; the
+    controllers chapter 3's tables list but do not rank are listed, not ranked). Columns
+    without the needed trials are left out."""
+    listed = catalogue.with_role(lambda e: 3 in e.roles.compared)
+    rows = [r for r in rows if r["controller"] in listed]
     by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
-    motions = sorted({r["trajectory"] for r in rows} & set(thesis.T3_8["smc"]))
+    motions = sorted({r["trajectory"] for r in rows} & set().union(*thesis.T3_8.values()))
     controllers = sorted({r["controller"] for r in rows})
     subjects = sorted({r["subject"] for r in rows} - {"none"})
     tables: dict = {}
@@ -184,15 +186,16 @@ def chapter3_tables(rows: list[dict]) -> dict:
         }
         ranked = [c for c in thesis.RANKING if c in present]
         rms = [present[c]["mean_rms_rad"] for c in ranked]
-        mpc_rows = [row for c, row in present.items() if ControllerSpec.parse(c).uses_mpc]
+        mpc_rows = [row for c, row in present.items() if catalogue.entry(c).uses_mpc]
         checks = {
             "ranking": ranked,
             "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(rms)),
             "mpc_violation_steps": sum(sum(row["violations"].values()) for row in mpc_rows),
         }
-        if "smc" in present:  # among the controllers chapter 3 compares (T3.8, Fig. 3.20)
+        chatterer = catalogue.ranked("Fig3.20")[0]
+        if chatterer in present:  # among the controllers chapter 3 compares (T3.8, Fig. 3.20)
             chatter = {c: present[c]["chattering_index"] for c in ranked}
-            checks["smc_chatters_most"] = max(chatter, key=chatter.get) == "smc"
+            checks["smc_chatters_most"] = max(chatter, key=chatter.get) == chatterer
         tables.setdefault(name, {})[f"{motion}/{subject}"] = {"rms_1e-4_rad": column, **checks}
     return tables
 
@@ -208,7 +211,7 @@ def chapter4_tables(rows: list[dict]) -> dict:
     infinity = [r for r in rows if r["trajectory"] == "infinity"]
     for subject in sorted({r["subject"] for r in infinity}):
         mine = [r for r in infinity if r["subject"] == subject]
-        for first, learner in (("mpc-ism", "lbmpc-ism"), ("mpc", "lbmpc")):
+        for first, learner in catalogue.learning_chains():
             chain = [r for r in mine if r["controller"] == first and not r.get("learned_from")]
             chain += sorted(
                 (r for r in mine if r["controller"] == learner and not r.get("cautious")),
@@ -232,12 +235,14 @@ def chapter4_tables(rows: list[dict]) -> dict:
                 "violation_steps": [sum(r["violations"].values()) for r in chain],
                 "compensation": chain[-1].get("compensation"),
             }
-        learned = [r for r in mine if r["controller"] == "lbmpc-ism"]
-        present = {c: r for r in mine for c in ("smc-erl", "smc") if r["controller"] == c}
+        proposed = catalogue.proposed(4)
+        baselines = [c for c in thesis.RANKING_CH4 if c != proposed]
+        learned = [r for r in mine if r["controller"] == proposed]
+        present = {c: r for r in mine for c in baselines if r["controller"] == c}
         if not learned or not present:
             continue
-        present = {"lbmpc-ism": max(learned, key=lambda r: r.get("learned_from") or 0), **present}
-        reference = present["lbmpc-ism"]["mean_rms_rad"]
+        present = {proposed: max(learned, key=lambda r: r.get("learned_from") or 0), **present}
+        reference = present[proposed]["mean_rms_rad"]
         columns = {
             c: {
                 "ours": {
@@ -256,7 +261,7 @@ def chapter4_tables(rows: list[dict]) -> dict:
             "controllers": columns,
             "ranking": ranked,
             "ranking_holds": len(ranked) >= 2 and all(a < b for a, b in itertools.pairwise(means)),
-            "learned_violation_steps": sum(present["lbmpc-ism"]["violations"].values()),
+            "learned_violation_steps": sum(present[proposed]["violations"].values()),
         }
     return tables
 

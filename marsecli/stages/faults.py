@@ -24,7 +24,7 @@ drop-outs (so the campaign can fail).
 
 from pathlib import Path
 
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.errors import InputError
 from marsecli.io.campaign import (
     HARMLESS_RMS,
@@ -186,7 +186,7 @@ def _run_cells(arm: Arm, folder: Path, out: Path, grid: tuple, options: tuple) -
         given = {**models, "disturbance": learned_only(controller, models["disturbance"])}
         for trajectory, label in zip(trajectories, labels, strict=True):
             for k, faults in enumerate([(), *schedules]):
-                if not ControllerSpec.parse(controller).uses_mpc and any(
+                if not catalogue.entry(controller).uses_mpc and any(
                     f.kind == "solver-cap" for f in faults
                 ):
                     continue  # no solver to cap

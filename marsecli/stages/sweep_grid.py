@@ -4,7 +4,7 @@
 import math
 from itertools import product
 
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.errors import InputError
 from marsecli.settings import MAX_SEED
 
@@ -62,7 +62,7 @@ def sweep_grid(
     """The grid's tasks and the entries given more than once (merged: each runs once; repeated
     seeds as ranges)."""
     for controller in controllers:  # an unknown name is refused with the nearest
-        ControllerSpec.parse(controller)
+        catalogue.entry(controller)
     if not (controllers and trajectories and subjects and seeds):
         raise InputError("a sweep needs at least one controller, trajectory, subject and seed")
     axes, merged = {}, {}

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from marsecli import __version__
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.errors import InputError
 from marsecli.io.artifacts import file_sha256
 from marsecli.io.contracts import SWEEP_JOURNAL
@@ -93,12 +93,9 @@ def journal_header(
 def _unused(rows: list[dict]) -> set[str]:
     """The model files that none of ``rows`` finished with: a retry of the failed tasks may
     give them (the remedy of an MPC or learned task that failed for want of one)."""
-    finished = [ControllerSpec.parse(row["controller"]) for row in rows if not row["error"]]
-    return {
-        key
-        for key, uses in (("mpc", "uses_mpc"), ("disturbance", "learned"))
-        if not any(getattr(spec, uses) for spec in finished)
-    }
+    finished = [catalogue.entry(row["controller"]) for row in rows if not row["error"]]
+    needs = {"mpc": lambda e: e.uses_mpc, "disturbance": lambda e: e.learned}
+    return {key for key, uses in needs.items() if not any(uses(e) for e in finished)}
 
 
 def _refuse_changed(out: Path, theirs: dict, ours: dict, retried: list[dict] | None) -> None:

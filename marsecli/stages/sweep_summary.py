@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.io.outputs import file_named
 from marsecli.io.sweeptable import read_sweep
 from marsecli.report.figures import figure
@@ -40,10 +40,10 @@ def replay_command(grid: dict, task: dict, out: Path) -> str:
     words += ["--seed", str(task["seed"])]
     given = {"--config": "config", "--duration": "duration_s", "--robot": "robot"}
     given["--wearer-model"] = "wearer_model"
-    spec = ControllerSpec.parse(task["controller"])
-    if spec.uses_mpc:
+    entry = catalogue.entry(task["controller"])
+    if entry.uses_mpc:
         given["--mpc"] = "mpc"
-    if spec.learned:
+    if entry.learned:
         given["--disturbance"] = "disturbance"
     for option, key in given.items():
         if grid.get(key) is not None:

@@ -40,7 +40,7 @@ class WorkerState:
         """The problem of ``request``'s tuned MPC (its file, tube, and the state box of
         ``limits``) and a fresh copy of the MPC built from it."""
         files = (request.mpc_file, request.tube)
-        learned = request.spec.learned
+        learned = request.entry.learned
         key = (id(arm), *map(file_identity, files), limits, learned)
         if key not in self._built:  # the arm is kept with it, so its id is not reused
             problem = mpc_problem(request.mpc_file, arm, limits, request.tube)

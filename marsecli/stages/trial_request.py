@@ -6,7 +6,8 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
+from marsecli.control.catalogue import Entry
 from marsecli.errors import InputError
 from marsecli.io.project import EMG_CNN, MPC, find_default
 from marsecli.settings import MAX_SEED, number
@@ -22,7 +23,8 @@ class TrialRequest:
     Attributes
     ----------
     controller
-        A controller's name (``control.registry``), e.g. ``mpc-ism``.
+        A controller's name (:mod:`marsecli.control.catalogue`), parsed once into
+        :attr:`entry`.
     trajectory
         A built-in exercise (``pick-and-place``, …, ``mirror``) or a task-space CSV file.
     subject
@@ -75,14 +77,15 @@ class TrialRequest:
     wearer_model: Path | None = None
 
     def __post_init__(self) -> None:
-        spec = self.spec  # an unknown controller is refused with the nearest name
-        if self.disturbance is not None and not spec.learned:
+        entry = self.entry  # an unknown controller is refused with the nearest name
+        if self.disturbance is not None and not entry.learned:
+            learners = ", ".join(catalogue.with_role(lambda e: e.learned))
             raise InputError(
                 f"{self.controller} learns nothing: a disturbance model is for the "
-                "learning-based controllers lbmpc, lbmpc-ism",
+                f"learning-based controllers {learners}",
                 remedy="no_disturbance",
             )
-        if spec.learned and self.disturbance is None:
+        if entry.learned and self.disturbance is None:
             raise InputError(
                 f"{self.controller} needs a learned disturbance model", remedy="disturbance"
             )
@@ -90,10 +93,10 @@ class TrialRequest:
         number(self.seed, "the seed", integer=True, min=0, max=MAX_SEED, remedy="seed")
         number(self.cautious, "the caution (GP std)", min=0.0, max=10.0, remedy="cautious")
 
-    @property
-    def spec(self) -> ControllerSpec:
-        """The requested controller's family and parts."""
-        return ControllerSpec.parse(self.controller)
+    @cached_property
+    def entry(self) -> Entry:
+        """The requested controller's catalogue entry, looked up once."""
+        return catalogue.entry(self.controller)
 
     @cached_property
     def mpc_file(self) -> Path:
@@ -117,13 +120,13 @@ def check_duration(duration: float | None) -> None:
 def learned_only(controller: str, disturbance: Path | None) -> Path | None:
     """The disturbance model a grid of many controllers gives ``controller``'s trial: the
     learning-based ones take it, the others none (their request would refuse it)."""
-    return disturbance if ControllerSpec.parse(controller).learned else None
+    return disturbance if catalogue.entry(controller).learned else None
 
 
 def grid_mpc(controllers: list[str], mpc: Path | None) -> Path | None:
     """The tuned MPC a grid of ``controllers``' trials reads: the given one, else the project's
     when one of them is an MPC (found once, before any trial runs, so every worker reads the
     same file and a missing one is refused up front)."""
-    if mpc is None and any(ControllerSpec.parse(c).uses_mpc for c in controllers):
+    if mpc is None and any(catalogue.entry(c).uses_mpc for c in controllers):
         return find_default(MPC)
     return mpc

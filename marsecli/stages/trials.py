@@ -13,10 +13,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
+from marsecli.control.catalogue import Family
 from marsecli.control.compensation import compensation
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.registry import Family
 from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
@@ -75,9 +75,6 @@ _EVENT_UNITS = {
     "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
 }
 _SIGNAL_UNITS = {
-    "z": "- (transformed error)",
-    "eta": "rad (funnel half-width)",
-    "mpc_status": "0 optimal, 1 relaxed (outside the feasible region), 2 fallback",
     "supervisor_mode": "0 run, 1 protective stop, 2 hold",
     "brakes": "1 where the joint's holding brake is engaged",
     "residual": "N m (the observer's estimate of unmodelled joint torque)",
@@ -92,7 +89,7 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     keeps only the exercise's start; ``discretisation`` replaces the config's ``[control]`` one."""
     run_ = _simulated(arm, request)
     trial, log, events, session = run_.trial, run_.log, run_.events, run_.session
-    settings, spec = trial.settings, trial.spec
+    settings, entry = trial.settings, trial.entry
     data, units = _datasets(trial, log, events)
     offset = request.offset_deg
     given = {
@@ -105,7 +102,7 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "duration_s": request.duration,
         "parameter_scale": request.scale,
         "wearer_model": str(request.wearer_model) if request.wearer_model else None,
-        "mpc_file": str(absolute(request.mpc_file)) if spec.uses_mpc else None,
+        "mpc_file": str(absolute(request.mpc_file)) if entry.uses_mpc else None,
         "emg_file": str(absolute(request.emg_file)) if session is not None else None,
     }
     attrs = {
@@ -114,8 +111,8 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "disturbance": str(request.disturbance) if request.disturbance else None,
         "learned_from": len(run_.learned_from),
         "cautious": request.cautious,
-        "compensation": list(compensation(run_.problem)) if spec.learned else None,
-        **(_fixed_time_attrs(trial, run_.w, run_.w0) if spec.family is Family.FIXED_TIME else {}),
+        "compensation": list(compensation(run_.problem)) if entry.learned else None,
+        **(_fixed_time_attrs(trial, run_.w, run_.w0) if entry.family == Family.FIXED_TIME else {}),
         **_supervisor_attrs(trial),
         "simulated": True,
         "plant": {f.name: getattr(settings.plant, f.name) for f in fields(PlantSettings)},
@@ -124,7 +121,7 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     mirrored = (request.emg_file, *session.files) if session is not None else ()
     extra = _mirror_parts(session, run_.mirror, data, units)
     attrs.update(extra)
-    models = (request.mpc_file, request.tube, request.disturbance) if spec.uses_mpc else ()
+    models = (request.mpc_file, request.tube, request.disturbance) if entry.uses_mpc else ()
     sources = (request.config, request.trajectory, request.wearer_model, *mirrored, *models)
     inputs = input_records([Path(p) for p in sources if p and is_file(p)])
     config_text = run_.config_text
@@ -168,7 +165,7 @@ def _simulated(
     """Load what ``request``'s trial needs (its MPC from ``mpcs`` if given, its disturbance
     model from ``disturbances``), build it and run it."""
     cfg, cfg_text = read_config(request.config)
-    spec, trajectory = request.spec, request.trajectory
+    entry, trajectory = request.entry, request.trajectory
     settings, w, w0 = trial_settings(
         cfg,
         trajectory,
@@ -195,15 +192,15 @@ def _simulated(
     check_within(request.faults, _seconds(reference))
     problem = learned = built = None
     learned_from: list[str] = []
-    if spec.uses_mpc and mpcs is not None:
+    if entry.uses_mpc and mpcs is not None:
         problem, built = mpcs(arm, request, settings.limits)
-    elif spec.uses_mpc:
+    elif entry.uses_mpc:
         problem = mpc_problem(request.mpc_file, arm, settings.limits, request.tube)
-    if spec.learned:
+    if entry.learned:
         learned, learned_from = disturbances(Path(request.disturbance), arm, problem.dt)
     trial = build_trial(
         arm,
-        spec,
+        entry,
         reference,
         settings,
         problem=problem,
@@ -282,10 +279,10 @@ def _datasets(
             }
         )
         units.update(_EVENT_UNITS)
-    sigma = "1/s" if trial.spec.family is Family.FIXED_TIME else "rad/s"
+    signal_units = {**_SIGNAL_UNITS, **trial.entry.logs}
     for name, values in log.signals.items():
         data[f"signals/{name}"] = values
-        units[f"signals/{name}"] = sigma if name == "sigma" else _SIGNAL_UNITS.get(name, "rad/s^2")
+        units[f"signals/{name}"] = signal_units.get(name, "rad/s^2")
     return data, units
 
 

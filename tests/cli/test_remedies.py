@@ -7,7 +7,7 @@ import pytest
 
 import marsecli
 from marsecli.cli.remedies import REMEDIES, error_message
-from marsecli.control.registry import make_controller
+from marsecli.control.catalogue import make_controller
 from marsecli.errors import InputError
 from marsecli.robot.model import build_model
 

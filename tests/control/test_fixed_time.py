@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
+from marsecli.control.catalogue import make_controller
 from marsecli.control.fixed_time import (
     EDGE,
     REAL_TIME,
@@ -19,7 +20,6 @@ from marsecli.control.fixed_time import (
     sliding_bound,
     transform,
 )
-from marsecli.control.registry import make_controller
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import extreme_subjects
 from marsecli.robot.model import build_model

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
+from marsecli.control.catalogue import make_controller
 from marsecli.control.controllers import ControlSettings
-from marsecli.control.registry import make_controller
 from marsecli.control.sliding import (
     ErlGains,
     IntegralSlidingMode,

@@ -7,9 +7,9 @@ from functools import partial
 import numpy as np
 
 from marsecli.control import kernels
+from marsecli.control.catalogue import make_controller
 from marsecli.control.controllers import ISM_GAINS
 from marsecli.control.mpc import TubeMpc
-from marsecli.control.registry import make_controller
 from marsecli.robot.model import build_model
 from marsecli.sim.faults import Fault, SolverCap
 from marsecli.sim.plant import Plant, PlantSettings

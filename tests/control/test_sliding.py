@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 from marsecli.control.base import FeedbackLinearisation, double_integrator
-from marsecli.control.registry import make_controller
+from marsecli.control.catalogue import make_controller
 from marsecli.control.sliding import ErlGains, IntegralSlidingMode, reaching_gain
 from marsecli.robot.model import build_model
 from marsecli.sim.plant import Plant, PlantSettings
@@ -29,7 +29,7 @@ def test_feedback_linearisation_gives_double_integrators(arm):
 def test_sliding_modes_converge_to_their_band_on_the_nominal_plant(arm, name):
     """From a 10° offset the error falls into the discrete-time quasi-sliding band |s| ≲ k Δt,
     i.e. |e| ≲ k Δt / λ per joint, and stays there."""
-    from marsecli.control.controllers import DEFAULTS
+    from marsecli.control import catalogue
 
     model = build_model(arm)
     reference = make_reference(arm, "elbow-flexion")
@@ -37,7 +37,7 @@ def test_sliding_modes_converge_to_their_band_on_the_nominal_plant(arm, name):
     q0 = reference.q[0] + np.radians(10.0)
     log = run_trial(make_controller(name, model, reference), plant, reference, q0, len(reference.q))
     error = np.abs(log.q - log.q_ref)
-    settings = DEFAULTS[name]
+    settings = catalogue.entry(name).settings
     band = np.asarray(settings.k) * 1e-3 / np.asarray(settings.lam)
     assert np.all(error[-2000:].max(0) < 3 * band + 1e-4)
     assert np.all(error[-2000:].max(0) < np.radians(10.0))

@@ -7,10 +7,11 @@ the supervisor the same faults break limits."""
 import numpy as np
 import pytest
 
+from marsecli.control import catalogue
+from marsecli.control.catalogue import make_controller
 from marsecli.control.controllers import ControlSettings
 from marsecli.control.fixed_time import REAL_TIME
 from marsecli.control.protocol import ControlLoop
-from marsecli.control.registry import ControllerSpec, make_controller
 from marsecli.errors import InputError
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model
@@ -281,7 +282,7 @@ def test_the_mode_sequence_of_a_spasm_trial_is_unchanged(arm):
     safety = SafetySettings(torque_slew_share=slew, barrier_share=0.8, barrier_rate=200.0)
     trial = build_trial(
         arm,
-        ControllerSpec.parse("smc-erl"),
+        catalogue.entry("smc-erl"),
         make_reference(arm, "elbow-flexion", limits=limits).head(1501),
         TrialSettings(control=THEN, safety=safety, limits=limits),
         faults=parse_faults("spasm:4:0.5:0.3:12"),

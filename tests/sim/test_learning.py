@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from marsecli.control import catalogue
 from marsecli.control.controllers import ISM_GAINS_CH4, ControlSettings
-from marsecli.control.registry import ControllerSpec
 from marsecli.disturbance.data import DisturbanceData, disturbance_data
 from marsecli.disturbance.model import train_disturbance
 from marsecli.sim.build import TrialSettings, build_trial
@@ -38,7 +38,7 @@ def _trial(arm, setting, name, subject, settings, steps, model=None, control=Non
     reference, problem = setting
     trial = build_trial(
         arm,
-        ControllerSpec.parse(name),
+        catalogue.entry(name),
         reference.head(steps),
         TrialSettings(settings, control or EXACT, ISM_GAINS_CH4),
         problem=problem,

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from marsecli.control import catalogue
+from marsecli.control.catalogue import make_controller
 from marsecli.control.protocol import MpcStatus
-from marsecli.control.registry import ControllerSpec, make_controller
 from marsecli.errors import InputError
 from marsecli.robot.model import build_model
 from marsecli.sim.build import TrialSettings, build_trial
@@ -31,7 +32,7 @@ def _trial(arm, problem, name, steps=1500):
         coulomb=(1.0, 1.0, 0.8, 0.8, 0.3, 0.2, 0.2), wearer_force=10.0, actuator_lag=0.003
     )
     reference = make_reference(arm, "pick-and-place").head(steps)
-    spec = ControllerSpec.parse(name)
+    spec = catalogue.entry(name)
     trial = build_trial(
         arm, spec, reference, TrialSettings(settings), problem=problem, subject="subject-3"
     )

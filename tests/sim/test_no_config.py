@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from marsecli.control import catalogue
 from marsecli.control.controllers import ControlSettings
-from marsecli.control.registry import ControllerSpec
 from marsecli.report.drive import TARGETS, drive_figures, torque_span
 from marsecli.sim.build import TrialSettings, build_trial, knowing_plant
 from marsecli.sim.plant import PlantSettings
@@ -78,7 +78,7 @@ def test_the_controller_knows_the_plant_it_runs_on_unless_told(arm):
     told = ControlSettings(reading_delay=0, drive_lag=0.0)
     assert knowing_plant(told, plant) == told
     reference = make_reference(arm, "elbow-flexion").head(10)
-    trial = build_trial(arm, ControllerSpec.parse("smc"), reference, TrialSettings(plant))
+    trial = build_trial(arm, catalogue.entry("smc"), reference, TrialSettings(plant))
     assert trial.settings.control.reading_delay == 2  # what the trial's file records
     assert trial.controller.observer.settings.delay == 2
 

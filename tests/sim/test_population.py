@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.control.registry import ControllerSpec
+from marsecli.control import catalogue
 from marsecli.disturbance.data import disturbance_data
 from marsecli.disturbance.model import train_disturbance
 from marsecli.human.anthropometry import extreme_subjects
@@ -54,7 +54,7 @@ def setting(request, exercise):
     ``setting(name)`` is (reference, MPC problem or None, GP or None)."""
 
     def of(name: str) -> tuple:
-        spec = ControllerSpec.parse(name)
+        spec = catalogue.entry(name)
         problem = request.getfixturevalue("problem4") if spec.uses_mpc else None
         gp = request.getfixturevalue("learned") if spec.learned else None
         return exercise, problem, gp
@@ -76,7 +76,7 @@ def _trial(arm, setting, name, subject, seed, steps, supervised=False):
         supervised=supervised,
         discretisation=None,
     )
-    spec = ControllerSpec.parse(name)
+    spec = catalogue.entry(name)
     trial = build_trial(
         arm,
         spec,
@@ -115,7 +115,7 @@ def _keeps_its_guarantee(name: str, outcome: dict) -> bool:
     shares = outcome["mpc"]
     if shares is not None:
         ok &= shares["fallback"] == 0.0
-        if ControllerSpec.parse(name).ism:
+        if catalogue.entry(name).ism:
             ok &= shares["optimal"] >= 0.95
     return ok
 

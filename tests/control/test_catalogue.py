@@ -1,29 +1,58 @@
-"""The controller registry: every name parses once into its spec and back, an unknown name is
-refused with the nearest, and every controller the factory builds keeps the Controller
-protocol (what a wrapper may ask: the MPC's status, its counts, the solver cap)."""
+"""The controller catalogue: every name looks up its entry, an unknown name is refused with the
+nearest, a registered entry is found and taken out again, and every controller the catalogue
+builds keeps the Controller protocol (what a wrapper may ask: the MPC's status, its counts, the
+solver cap)."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 
+from marsecli.control import catalogue
+from marsecli.control.catalogue import Family, make_controller
 from marsecli.control.protocol import Controller, MpcStatus
-from marsecli.control.registry import ControllerName, ControllerSpec, Family, make_controller
 from marsecli.disturbance.data import DisturbanceData
 from marsecli.disturbance.model import train_disturbance
 from marsecli.errors import InputError
 from marsecli.robot.model import build_model
 from marsecli.sim.references import make_reference
 
+THESIS = ("smc", "smc-erl", "mpc", "mpc-ism", "lbmpc", "lbmpc-ism", "fxt-sta-ppc")
 
-@pytest.mark.parametrize("name", list(ControllerName))
-def test_every_name_round_trips(name):
-    spec = ControllerSpec.parse(name.value)
-    assert spec.name is name and str(spec.name) == name.value
-    assert ControllerSpec.parse(spec.name) == spec
-    # what each name says, read off the name independently of the registry's table
-    assert spec.learned == name.value.startswith("lb")
-    assert spec.ism == name.value.endswith("-ism")
-    assert spec.uses_mpc == ("mpc" in name.value)
-    assert (spec.family is Family.FIXED_TIME) == (name.value == "fxt-sta-ppc")
+
+@pytest.mark.parametrize("name", THESIS)
+def test_every_name_finds_its_entry(name):
+    entry = catalogue.entry(name)
+    assert entry.name == name and catalogue.entry(entry) is entry
+    # what each name says, read off the name independently of the catalogue's entries
+    assert entry.learned == name.startswith("lb")
+    assert (entry.ism is not None) == name.endswith("-ism")
+    assert entry.uses_mpc == ("mpc" in name)
+    assert (entry.family == Family.FIXED_TIME) == (name == "fxt-sta-ppc")
+    assert entry.live == (not entry.uses_mpc)
+    assert entry.description and entry.roles.label
+
+
+def test_the_thesis_roles():
+    """Who each chapter proposes, the rankings its tables claim, its learning chains."""
+    assert [catalogue.proposed(c) for c in (3, 4, 5)] == ["mpc-ism", "lbmpc-ism", "fxt-sta-ppc"]
+    assert catalogue.ranked("T3.8") == ("mpc-ism", "mpc", "smc")
+    assert catalogue.ranked("T4.4") == ("lbmpc-ism", "smc-erl", "smc")
+    assert catalogue.learning_chains() == [("mpc-ism", "lbmpc-ism"), ("mpc", "lbmpc")]
+    assert catalogue.live_names() == ("fxt-sta-ppc", "smc", "smc-erl")
+    assert catalogue.published("T3.8")["smc"]["elbow-flexion"] == 2202
+
+
+def test_a_registered_entry_is_found_then_taken_out():
+    smc = catalogue.entry("smc")
+    twin = catalogue.register(dataclasses.replace(smc, name="smc-twin"))
+    try:
+        assert catalogue.entry("smc-twin") is twin and catalogue.names()[-1] == "smc-twin"
+        with pytest.raises(ValueError, match="already registered"):
+            catalogue.register(twin)
+    finally:
+        catalogue.unregister("smc-twin")
+    assert "smc-twin" not in catalogue.names()
 
 
 @pytest.mark.parametrize(
@@ -31,12 +60,12 @@ def test_every_name_round_trips(name):
 )
 def test_an_unknown_name_is_refused_with_the_nearest(given, nearest):
     with pytest.raises(InputError, match=f"unknown controller '{given}'; did you mean '{nearest}'"):
-        ControllerSpec.parse(given)
+        catalogue.entry(given)
 
 
 def test_a_name_without_a_near_one_is_refused_with_the_list():
     with pytest.raises(InputError, match=r"unknown controller 'pid' \(available: smc, smc-erl"):
-        ControllerSpec.parse("pid")
+        catalogue.entry("pid")
 
 
 @pytest.fixture(scope="module")
@@ -49,9 +78,9 @@ def disturbance():
     return model
 
 
-@pytest.mark.parametrize("name", list(ControllerName))
+@pytest.mark.parametrize("name", THESIS)
 def test_every_controller_keeps_the_protocol(arm, problem, disturbance, name):
-    spec = ControllerSpec.parse(name)
+    spec = catalogue.entry(name)
     reference = make_reference(arm, "elbow-flexion")
     law = make_controller(
         spec,
