@@ -114,3 +114,12 @@ def test_the_mpc_refuses_a_start_outside_its_feasible_region(arm, problem):
         "mpc", build_model(arm), reference, problem, (arm.torque_min, arm.torque_max)
     )
     assert not law.can_start(reference.q[0] + np.radians(25.0), reference.dq[0])
+
+
+@pytest.mark.parametrize("name", ["smc", "mpc-ism", "fxt-sta-ppc"])
+def test_a_caution_is_refused_where_nothing_is_learned(arm, problem, name):
+    """What an entry needs is checked before it builds, the same for every family."""
+    reference = make_reference(arm, "elbow-flexion")
+    limits = (arm.torque_min, arm.torque_max)
+    with pytest.raises(InputError, match="learning-based MPC only"):
+        make_controller(name, build_model(arm), reference, problem, limits, cautious=1.0)
