@@ -40,12 +40,24 @@ def _per_subject(*rows: tuple[int, int, int]) -> dict:
     return {m: dict(zip(_SUBJECTS, r, strict=True)) for m, r in zip(_MOTIONS, rows, strict=True)}
 
 
+def _t4_4(rms: list[float], mean: float, normalised: float, step_ms: float) -> dict:
+    """T4.4's column of one controller."""
+    return {"rms_rad": rms, "mean_rad": mean, "normalised": normalised, "step_ms": step_ms}
+
+
 def _sliding(entry: Entry, build: Build) -> Controller:
     """The sliding-mode controller of the entry's gains, discretised as ``[control]`` says."""
     settings = dataclasses.replace(
         entry.settings, discretisation=build.control.discretisation, control=build.control
     )
     return SlidingModeController(build.model, settings, build.reference, build.limits)
+
+
+def _sliding_entry(name: str, description: str, settings: SmcSettings, roles: Roles) -> Entry:
+    """A sliding-mode controller's entry: it logs ν and s and runs live."""
+    return Entry(
+        name, Family.SLIDING, description, settings, _sliding, _SLIDING_LOGS, roles, live=True
+    )
 
 
 def _mpc(entry: Entry, build: Build) -> Controller:
@@ -71,13 +83,10 @@ def _fixed_time(entry: Entry, build: Build) -> Controller:
 
 
 register(
-    Entry(
+    _sliding_entry(
         "smc",
-        Family.SLIDING,
         "conventional sliding-mode control (T3.5 gains)",
         SmcSettings(),
-        _sliding,
-        _SLIDING_LOGS,
         Roles(
             "SMC",
             compared=(3, 4),
@@ -85,40 +94,29 @@ register(
             ranks={"T3.8": 2, "T4.4": 2, "Fig3.20": 0, "faults": 4, "bench": 0, "live": 1},
             published={
                 "T3.8": dict(zip(_MOTIONS, (2109, 2979, 2202), strict=True)),
-                "T4.4": {
-                    "rms_rad": [0.0488, 0.1148, 0.0658, 0.0152, 0.0214, 0.0300, 0.0588],
-                    "mean_rad": 0.0507,
-                    "normalised": 3.5361,
-                    "step_ms": 0.273,
-                },
+                "T4.4": _t4_4(
+                    [0.0488, 0.1148, 0.0658, 0.0152, 0.0214, 0.0300, 0.0588], 0.0507, 3.5361, 0.273
+                ),
             },
         ),
-        live=True,
     )
 )
 register(
-    Entry(
+    _sliding_entry(
         "smc-erl",
-        Family.SLIDING,
         "sliding-mode control with the exponential reaching law (T4.3 gains)",
         SmcSettings(k=_ERL_K, erl=ErlGains(k=_ERL_K)),
-        _sliding,
-        _SLIDING_LOGS,
         Roles(
             "SMC-ERL",
             compared=(3, 4),
             defaults=("simulate", "sweep", "faults"),
             ranks={"T4.4": 1, "faults": 2, "bench": 1, "live": 2},
             published={
-                "T4.4": {
-                    "rms_rad": [0.0130, 0.0500, 0.0096, 0.0261, 0.0063, 0.0467, 0.0385],
-                    "mean_rad": 0.0271,
-                    "normalised": 1.8940,
-                    "step_ms": 0.281,
-                }
+                "T4.4": _t4_4(
+                    [0.0130, 0.0500, 0.0096, 0.0261, 0.0063, 0.0467, 0.0385], 0.0271, 1.8940, 0.281
+                )
             },
         ),
-        live=True,
     )
 )
 register(
@@ -194,12 +192,9 @@ register(
             ranks={"T4.4": 0, "faults": 5, "bench": 4},
             learns_after="mpc-ism",
             published={
-                "T4.4": {
-                    "rms_rad": [0.0143, 0.0082, 0.0155, 0.0061, 0.0033, 0.0085, 0.0445],
-                    "mean_rad": 0.0143,
-                    "normalised": 1.0,
-                    "step_ms": 0.687,
-                },
+                "T4.4": _t4_4(
+                    [0.0143, 0.0082, 0.0155, 0.0061, 0.0033, 0.0085, 0.0445], 0.0143, 1.0, 0.687
+                ),
                 "step_s": 0.687e-3,
             },
             targets={"step_s": (2e-4, 1e-3)},
