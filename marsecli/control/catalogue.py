@@ -39,6 +39,7 @@ __all__ = [
     "Entry",
     "Family",
     "Roles",
+    "compared",
     "defaults",
     "entries",
     "entry",
@@ -207,6 +208,11 @@ def live_names() -> tuple[str, ...]:
 def proposed(chapter: int) -> str:
     """The controller chapter ``chapter`` of the thesis proposes."""
     return next(e.name for e in _ENTRIES.values() if e.roles.proposed == chapter)
+
+
+def compared(chapter: int) -> tuple[str, ...]:
+    """The controllers the tables of chapter ``chapter`` list, in the order registered."""
+    return with_role(lambda e: chapter in e.roles.compared)
 
 
 def published(table: str) -> dict[str, Any]:

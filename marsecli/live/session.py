@@ -138,9 +138,9 @@ def _session(
     delay: float,
 ) -> dict:
     """Run the loop on ``source`` with ``controller`` (None: the first of the catalogue's live
-    ones); the result, the log written to ``out``. The planner records
-    the streams into a temporary of this command's outputs, committed with them (never when
-    the session fails or is stopped)."""
+    ones); the result, the log written to ``out``. The planner records the streams into a
+    temporary of this command's outputs, committed with them (never when the session fails or
+    is stopped)."""
     controller = controller or catalogue.live_names()[0]
     record = None if record is None else Path(record)
     with _recording(record, isinstance(source, MyoSource)) as into:

@@ -199,7 +199,7 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
             name = _name(trial, row)
             key = (row["trajectory"], row["subject"])
             if row["trajectory"] == "infinity":
-                if name not in ("T1", "T3", *catalogue.with_role(lambda e: 4 in e.roles.compared)):
+                if name not in ("T1", "T3", *catalogue.compared(4)):
                     continue
                 label = f"{row['controller']} ({name}, ch. 4)"
             else:

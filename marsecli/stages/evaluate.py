@@ -167,8 +167,7 @@ def chapter3_tables(rows: list[dict]) -> dict:
     controllers, and the conventional SMC's chattering the highest of them (Fig. 3.20; the
     controllers chapter 3's tables list but do not rank are listed, not ranked). Columns
     without the needed trials are left out."""
-    listed = catalogue.with_role(lambda e: 3 in e.roles.compared)
-    rows = [r for r in rows if r["controller"] in listed]
+    rows = [r for r in rows if r["controller"] in catalogue.compared(3)]
     by = {(r["controller"], r["trajectory"], r["subject"]): r for r in rows}
     motions = sorted({r["trajectory"] for r in rows} & set().union(*thesis.T3_8.values()))
     controllers = sorted({r["controller"] for r in rows})

@@ -40,6 +40,7 @@ def test_the_thesis_roles():
     assert catalogue.ranked("T4.4") == ("lbmpc-ism", "smc-erl", "smc")
     assert catalogue.learning_chains() == [("mpc-ism", "lbmpc-ism"), ("mpc", "lbmpc")]
     assert catalogue.live_names() == ("fxt-sta-ppc", "smc", "smc-erl")
+    assert catalogue.compared(4) == ("smc", "smc-erl")
     assert catalogue.published("T3.8")["smc"]["elbow-flexion"] == 2202
 
 
