@@ -35,10 +35,13 @@ WearerModelOption = Annotated[
     Path | None,
     typer.Option(help="Identified wearer (marse identify) in the controllers' nominal model."),
 ]
+#: The controllers that learn, and those of the sliding-mode family, as help text names them.
+_LEARNERS = " and ".join(catalogue.with_role(lambda e: e.learned))
+_SLIDING = ", ".join(catalogue.with_role(lambda e: e.family == catalogue.Family.SLIDING))
 #: ``--disturbance`` of the commands that run trials (read by the learning-based controllers).
 DisturbanceOption = Annotated[
     Path | None,
-    typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
+    typer.Option(help=f"GP disturbance model (marse train-disturbance), for {_LEARNERS}."),
 ]
 
 
@@ -109,7 +112,7 @@ def simulate(
     disturbance: DisturbanceOption = None,
     cautious: Annotated[
         float,
-        typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),
+        typer.Option(help=f"{_LEARNERS}: tighten the state constraints by k std of the GP."),
     ] = 0.0,
     supervisor: Annotated[
         bool,
@@ -132,7 +135,7 @@ def simulate(
     discretisation: Annotated[
         str | None,
         typer.Option(
-            help="Switching terms of smc, smc-erl and the ISM: implicit or explicit; "
+            help=f"Switching terms of {_SLIDING} and the ISM: implicit or explicit; "
             "default the config's \\[control] (implicit)."
         ),
     ] = None,

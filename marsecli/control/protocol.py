@@ -85,7 +85,7 @@ class WithoutSolver:
     relaxed = 0
 
     def set_solver_cap(self, cap: int | None) -> None:
-        raise InputError("a solver-cap fault needs an MPC controller (mpc, mpc-ism, lbmpc…)")
+        raise InputError("a solver-cap fault needs an MPC controller (one that solves a tuned MPC)")
 
     def can_start(self, q0: NDArray, dq0: NDArray) -> bool:
         return True

@@ -5,6 +5,7 @@ HTML (:mod:`marsecli.report.document`)."""
 
 from collections.abc import Sequence
 
+from marsecli.control import catalogue
 from marsecli.io.results import (
     METHODS,
     EmgResult,
@@ -182,8 +183,8 @@ def t44_tables(evaluation: Evaluation) -> list[Table]:
                 ["controller", "mean RMS (1e-4 rad)", "normalised", "step (ms)", "RMS (rad)"],
                 rows,
                 f"T4.4 (simulated, {subject}), ours / thesis; ranking "
-                f"{' < '.join(entry.ranking)} {holds(entry.ranking_holds)}; lbmpc-ism "
-                f"limit-violation steps {entry.learned_violation_steps}",
+                f"{' < '.join(entry.ranking)} {holds(entry.ranking_holds)}; "
+                f"{catalogue.proposed(4)} limit-violation steps {entry.learned_violation_steps}",
             )
         )
     return tables

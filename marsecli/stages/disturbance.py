@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marsecli.control import catalogue
 from marsecli.disturbance.data import SMOOTH, WINDOW, DisturbanceData, disturbance_data, one_step
 from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
@@ -32,7 +33,8 @@ def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
         controller = artifact.attrs.get("controller", "?")
         raise InputError(
             f"{path}: no logged MPC control 'signals/v_mpc' (controller '{controller}'); "
-            "the disturbance model learns from trials of mpc, mpc-ism or lbmpc-ism"
+            "the disturbance model learns from trials of the MPC controllers "
+            f"({', '.join(catalogue.with_role(lambda e: e.uses_mpc))})"
         )
     t = require(artifact, "t")
     if len(t) < 2:
