@@ -16,6 +16,7 @@ from marsecli.disturbance.model import train_disturbance
 from marsecli.errors import InputError
 from marsecli.robot.model import build_model
 from marsecli.sim.references import make_reference
+from marsecli.stages.trial_request import TrialRequest
 
 THESIS = ("smc", "smc-erl", "mpc", "mpc-ism", "lbmpc", "lbmpc-ism", "fxt-sta-ppc")
 
@@ -124,3 +125,11 @@ def test_a_caution_is_refused_where_nothing_is_learned(arm, problem, name):
     limits = (arm.torque_min, arm.torque_max)
     with pytest.raises(InputError, match="learning-based MPC only"):
         make_controller(name, build_model(arm), reference, problem, limits, cautious=1.0)
+
+
+def test_a_trial_request_keeps_its_entry():
+    """The request looks its controller up once, when it is made, and keeps the entry."""
+    request = TrialRequest("smc", "elbow-flexion")
+    assert request.entry is catalogue.entry("smc") and request.entry is request.entry
+    with pytest.raises(InputError, match="did you mean 'smc-erl'"):
+        TrialRequest("smc-rl", "elbow-flexion")
