@@ -76,7 +76,9 @@ def simulate(
     controller: Annotated[
         str,
         typer.Option(
-            help=f"The controller: {', '.join(catalogue.names())} (docs/commands.md).",
+            help="The controller (docs/commands.md): "
+            + "; ".join(f"{e.name}, {e.description}" for e in catalogue.entries())
+            + ".",
             callback=controller_choice(catalogue.names),
         ),
     ] = _CONTROLLER,

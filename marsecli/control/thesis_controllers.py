@@ -123,7 +123,7 @@ register(
     Entry(
         "mpc",
         Family.MPC,
-        "the robust tube MPC (3.76)-(3.82) alone (needs --mpc)",
+        "the robust tube MPC (3.76)-(3.82) alone (needs a tuned MPC)",
         None,
         _mpc,
         _MPC_LOGS,
@@ -144,7 +144,7 @@ register(
     Entry(
         "mpc-ism",
         Family.MPC,
-        "the robust tube MPC with the integral sliding mode, chapter 3's (needs --mpc)",
+        "the robust tube MPC with the integral sliding mode, chapter 3's (needs a tuned MPC)",
         None,
         _mpc,
         _ISM_LOGS,
@@ -169,7 +169,7 @@ register(
     Entry(
         "lbmpc",
         Family.MPC,
-        "the learning-based MPC on a GP disturbance model (needs --mpc, --disturbance)",
+        "the learning-based MPC on a GP disturbance model (needs a tuned MPC and --disturbance)",
         None,
         _mpc,
         _MPC_LOGS,
@@ -182,7 +182,7 @@ register(
     Entry(
         "lbmpc-ism",
         Family.MPC,
-        "the learning-based MPC with the ISM, chapter 4's (needs --mpc, --disturbance)",
+        "the learning-based MPC with the ISM, chapter 4's (needs a tuned MPC and --disturbance)",
         None,
         _mpc,
         _ISM_LOGS,
