@@ -2,12 +2,14 @@
 
 The ``marse`` command line (``marsecli.cli``) is a thin layer over the library; from Python,
 the names of :data:`__all__` are the documented way in (docs/api/): the arm, a simulated trial
-and its evaluation, the recording readers, the artifact readers and the controllers' names. A
+and its evaluation, the controller catalogue, the recording readers and the artifact readers. A
 name is imported on first use, so ``import marsecli`` (and the command's start) stays fast.
 
 >>> from pathlib import Path
 >>> import marsecli
 >>> arm = marsecli.load_arm(None)  # the ETS-MARSE
+>>> "fxt-sta-ppc" in marsecli.controllers()
+True
 >>> request = marsecli.TrialRequest("smc", "elbow-flexion", duration=0.5)
 >>> marsecli.simulate(arm, Path("trial.h5"), request)["steps"]
 501
@@ -32,11 +34,17 @@ compiled_cache.configure()  # before anything imports Numba
 #: "0.0.0+unknown" when running from a source tree that was not installed.
 __version__ = installed_version("marse") or "0.0.0+unknown"
 
-#: Each public name and the module it is defined in, imported when the name is first used.
+#: Each public name and the module it is defined in (with the name it has there, where the
+#: package's name says more), imported when the name is first used.
 _PUBLIC = {
     "Arm": "marsecli.robot.description",
     "load_arm": "marsecli.robot.arm",
-    "ControllerName": "marsecli.control.registry",
+    "controller": ("marsecli.control.catalogue", "entry"),
+    "controllers": ("marsecli.control.catalogue", "names"),
+    "register_controller": ("marsecli.control.catalogue", "register"),
+    "ControllerEntry": "marsecli.control.catalogue",
+    "ControllerBuild": "marsecli.control.catalogue",
+    "ControllerRoles": "marsecli.control.catalogue",
     "TrialRequest": "marsecli.stages.trial_request",
     "simulate": "marsecli.stages.trials",
     "evaluate": "marsecli.stages.evaluate",
@@ -58,7 +66,8 @@ def __getattr__(name: str) -> object:
     """A public name, imported from its module on first use (PEP 562)."""
     if name not in _PUBLIC:
         raise AttributeError(f"module 'marsecli' has no attribute '{name}'")
-    value = getattr(import_module(_PUBLIC[name]), name)
+    module, inner = _PUBLIC[name] if isinstance(_PUBLIC[name], tuple) else (_PUBLIC[name], name)
+    value = getattr(import_module(module), inner)
     globals()[name] = value
     return value
 

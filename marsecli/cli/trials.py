@@ -1,6 +1,7 @@
 """``marse simulate``: one simulated closed-loop trial (:mod:`marsecli.stages.trials`)."""
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -16,12 +17,13 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.cli.myo import warn_saturation
-from marsecli.control.registry import ControllerName
+from marsecli.control import catalogue
 from marsecli.errors import MarseError
 from marsecli.io.contracts import TRIAL
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.project import EMG_CNN, MPC
 from marsecli.robot.arm import N_JOINTS, load_arm
+from marsecli.settings import did_you_mean
 
 #: ``--config`` of the commands that run trials (simulate, sweep).
 TrialConfigOption = Annotated[
@@ -33,15 +35,38 @@ WearerModelOption = Annotated[
     Path | None,
     typer.Option(help="Identified wearer (marse identify) in the controllers' nominal model."),
 ]
+#: The controllers that learn, and those of the sliding-mode family, as help text names them.
+_LEARNERS = " and ".join(catalogue.with_role(lambda e: e.learned))
+_SLIDING = ", ".join(catalogue.with_role(lambda e: e.family == catalogue.Family.SLIDING))
 #: ``--disturbance`` of the commands that run trials (read by the learning-based controllers).
 DisturbanceOption = Annotated[
     Path | None,
-    typer.Option(help="GP disturbance model (marse train-disturbance), for lbmpc(-ism)."),
+    typer.Option(help=f"GP disturbance model (marse train-disturbance), for {_LEARNERS}."),
 ]
+
+
+def controller_choice(choices: Callable[[], tuple[str, ...]]) -> Callable[[str], str]:
+    """A ``--controller`` callback refusing a name not in ``choices()`` (the catalogue's, read
+    when the command runs, so a registered controller is accepted) as a usage error."""
+
+    def check(name: str) -> str:
+        names = choices()
+        if name not in names:
+            listed = ", ".join(repr(n) for n in names)
+            raise typer.BadParameter(f"{name!r} is not one of {listed}{did_you_mean(name, names)}")
+        return name
+
+    return check
+
+
 #: ``--mpc`` of the commands that run trials.
 MpcOption = Annotated[
     Path | None, typer.Option(help=f"Tuned MPC (marse tune-mpc); default the project's {MPC.path}.")
 ]
+
+
+#: The controller a trial runs when given none (the catalogue's).
+_CONTROLLER = catalogue.defaults("simulate")[0]
 
 
 @app.command()
@@ -49,8 +74,14 @@ MpcOption = Annotated[
 def simulate(
     out: Annotated[Path, typer.Option("--out", help=f"Trial artifact to write ({TRIAL.schema}).")],
     controller: Annotated[
-        ControllerName, typer.Option(help="The controller (docs/commands.md).")
-    ] = ControllerName.SMC_ERL,
+        str,
+        typer.Option(
+            help="The controller (docs/commands.md): "
+            + "; ".join(f"{e.name}, {e.description}" for e in catalogue.entries())
+            + ".",
+            callback=controller_choice(catalogue.names),
+        ),
+    ] = _CONTROLLER,
     trajectory: Annotated[
         str,
         typer.Option(
@@ -83,7 +114,7 @@ def simulate(
     disturbance: DisturbanceOption = None,
     cautious: Annotated[
         float,
-        typer.Option(help="lbmpc(-ism): tighten the state constraints by k std of the GP."),
+        typer.Option(help=f"{_LEARNERS}: tighten the state constraints by k std of the GP."),
     ] = 0.0,
     supervisor: Annotated[
         bool,
@@ -106,7 +137,7 @@ def simulate(
     discretisation: Annotated[
         str | None,
         typer.Option(
-            help="Switching terms of smc, smc-erl and the ISM: implicit or explicit; "
+            help=f"Switching terms of {_SLIDING} and the ISM: implicit or explicit; "
             "default the config's \\[control] (implicit)."
         ),
     ] = None,

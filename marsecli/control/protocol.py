@@ -3,8 +3,8 @@
 an MPC's step.
 
 A wrapper (:class:`~marsecli.sim.faults.SolverCap`, :class:`~marsecli.safety.supervisor.
-Supervisor`) uses only these members, never a controller's own attributes; the registry
-(:mod:`marsecli.control.registry`) builds the controllers.
+Supervisor`) uses only these members, never a controller's own attributes; the catalogue
+(:mod:`marsecli.control.catalogue`) builds the controllers.
 """
 
 from enum import IntEnum
@@ -85,7 +85,7 @@ class WithoutSolver:
     relaxed = 0
 
     def set_solver_cap(self, cap: int | None) -> None:
-        raise InputError("a solver-cap fault needs an MPC controller (mpc, mpc-ism, lbmpc…)")
+        raise InputError("a solver-cap fault needs an MPC controller (one that solves a tuned MPC)")
 
     def can_start(self, q0: NDArray, dq0: NDArray) -> bool:
         return True
