@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from marsecli.cli.app import JsonOption, RobotOption, app, echo_result, handles_errors
+from marsecli.cli.trials import WearerModelOption
 from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.project import EMG_CNN, SWIVEL_GP, find_default
@@ -116,6 +117,7 @@ def live_mirror(
     quaternion_order: OrderOption = "wxyz",
     timeout: TimeoutOption = 5.0,
     stall: StallOption = 0.5,
+    wearer_model: WearerModelOption = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -125,8 +127,10 @@ def live_mirror(
     from marsecli.live.session import live_mirror as run
 
     emg = emg or find_default(EMG_CNN)
-    claim_outputs([out], folders=[record], inputs=[emg, robot])
-    common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
+    claim_outputs([out], folders=[record], inputs=[emg, wearer_model, robot])
+    common = _Common(
+        controller, duration, out, record, timeout, stall, wearer_model, robot, as_json
+    )
     source = {"emg": emg, "emg_suffix": emg_suffix, "orientation_suffix": orientation_suffix}
     common.run(run, _names(myo_upper, myo_fore), order=_order(quaternion_order), **source)
 
@@ -144,6 +148,7 @@ def live_kinect(
     channels: ChannelsOption = 101,
     timeout: TimeoutOption = 5.0,
     stall: StallOption = 0.5,
+    wearer_model: WearerModelOption = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
 ) -> None:
@@ -153,8 +158,10 @@ def live_kinect(
     from marsecli.live.session import live_kinect as run
 
     gp = gp or find_default(SWIVEL_GP)
-    claim_outputs([out, record], inputs=[gp, robot])
-    common = _Common(controller, duration, out, record, timeout, stall, robot, as_json)
+    claim_outputs([out, record], inputs=[gp, wearer_model, robot])
+    common = _Common(
+        controller, duration, out, record, timeout, stall, wearer_model, robot, as_json
+    )
     common.run(run, stream, gp=gp, side=arm, channels=channels)
 
 
@@ -168,6 +175,7 @@ class _Common:
     record: Path | None
     timeout: float
     stall: float
+    wearer_model: Path | None
     robot: Path | None
     as_json: bool
 
@@ -185,6 +193,7 @@ class _Common:
             record=self.record,
             timeout=self.timeout,
             stall_s=self.stall,
+            wearer_model=self.wearer_model,
             **source,
         )
         if result["protective_stop_s"] is not None:

@@ -31,6 +31,7 @@ class KinectSource:
     timeout: float = 5.0
     stall_s: float = 0.5
     waiting: str = "check that the skeleton stream flows with a body in view"
+    pose: str = "starting pose (in the Kinect's view, the arm within the exercise's reach)"
 
     @property
     def spec(self) -> StreamSpec:

@@ -39,7 +39,6 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from queue import Empty
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,13 +50,23 @@ from marsecli.control.registry import make_controller
 from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
-from marsecli.live.planner import PlannerJob, SharedReference, Source, plan
+from marsecli.live.operator import REFRESH_TICKS, Operator
+from marsecli.live.planner import (
+    PlannerJob,
+    SharedReference,
+    Source,
+    fault_word,
+    finished,
+    plan,
+    started,
+)
 from marsecli.live.ticker import Ticker, keep_off_loop_core
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.build import knowing_plant
 from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.wearer import with_inertias
 
 __all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_live"]
 
@@ -116,10 +125,14 @@ def run_live(
     safety: SafetySettings = _SAFETY,
     limits: str = "exercise",
     record: Path | None = None,
+    wearer: dict | None = None,
+    operator: Operator | None = None,
 ) -> LiveLog:
     """The live session of the module docstring, the planner's feed opened from ``source``,
-    its streams recorded into ``record`` when given; refused before the first tick when the
-    streams cannot be opened or never give a reference."""
+    its streams recorded into ``record`` when given, the controller's nominal model carrying
+    the identified ``wearer`` (joint → inertia) when given, the ``operator`` told how it goes;
+    refused before the first tick when the streams cannot be opened or never give a
+    reference."""
     if controller not in LIVE_CONTROLLERS:
         raise InputError(
             f"controller '{controller}' is not run live; choose one of "
@@ -155,21 +168,24 @@ def run_live(
     summary: dict = {}
     try:
         keep_off_loop_core()  # the outlets' threads, made before the loop takes its core, too
-        _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
+        nominal = _nominal(arm, wearer)
+        _warm_up(arm, nominal, controller, plant_settings, safety, limits)  # as the planner starts
         timeout = settings.start_timeout_s + source.timeout
         log = _loop(
             arm,
+            nominal,
             shared,
             queue,
             (controller, settings, plant_settings, safety, limits),
-            lambda: _started(planner, queue, shared, timeout, source.waiting),
+            lambda: started(planner, queue, shared, timeout, source.waiting, operator),
             loop_cpu,
+            operator,
         )
     finally:
         if cores is not None:
             os.sched_setaffinity(0, cores)
         stop.set()
-        summary = _finished(planner, queue)
+        summary = finished(planner, queue)
         shared.close(unlink=True)
     events = sorted(summary.pop("events", []) + log.events)
     return dataclasses.replace(
@@ -181,59 +197,20 @@ def run_live(
     )
 
 
-def _started(planner, queue, shared: SharedReference, timeout: float, waiting: str) -> None:
-    """Wait for the planner's streams and the reference's first row; refuse in one line what
-    stops them."""
-    deadline = time.monotonic() + timeout
-    while shared.ready == 0:
-        try:
-            kind, text = queue.get(timeout=0.01)
-        except Empty:
-            kind, text = None, None
-        if kind in ("error", "fault"):
-            raise InputError(text)
-        if not planner.is_alive():
-            _last_word(queue)
-            raise InputError("the live planner stopped before the first reference row")
-        if time.monotonic() > deadline:
-            raise InputError(f"no reference within {timeout:g} s: {waiting}")
+def _nominal(arm: Arm, wearer: dict | None):
+    """The controller's nominal model: the arm's, carrying the identified ``wearer``."""
+    nominal = build_model(arm)
+    return nominal if wearer is None else with_inertias(nominal, wearer)
 
 
-def _last_word(queue) -> None:
-    """Raise the error a planner that has just ended sent (its queue may still be flushing)."""
-    while True:
-        try:
-            kind, text = queue.get(timeout=1.0)
-        except Empty:
-            return
-        if kind in ("error", "fault"):
-            raise InputError(text)
-
-
-def _finished(planner, queue) -> dict:
-    """The planner's summary once it has closed the streams and written the recording."""
-    deadline = time.monotonic() + 60.0
-    while time.monotonic() < deadline and (planner.is_alive() or not queue.empty()):
-        try:
-            kind, payload = queue.get(timeout=0.1)
-        except Empty:
-            continue
-        if kind == "done":
-            planner.join(timeout=5.0)
-            return payload
-    planner.join(timeout=1.0)
-    return {}
-
-
-def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> None:
+def _warm_up(arm: Arm, nominal, controller: str, plant_settings, safety, limits: str) -> None:
     """A few steps of the same controller, supervisor and plant on copies at the middle of the
     limits, so that their first calls (Numba's compilation, Pinocchio's buffers) are done
     before the first tick."""
     box = arm.limits(limits)
     middle = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
     still = Reference(middle[None], np.zeros((1, N_JOINTS)), np.zeros((1, N_JOINTS)), 1e-3)
-    nominal = build_model(arm)
-    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, still.dt)
+    plant = Plant(build_model(arm), plant_settings, arm.torque_min, arm.torque_max, still.dt)
     torque = (arm.torque_min, arm.torque_max)
     control = knowing_plant(ControlSettings(), plant_settings)
     law = make_controller(
@@ -247,15 +224,23 @@ def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> 
 
 
 def _loop(
-    arm: Arm, shared: SharedReference, queue, setup: tuple, started, cpu: int | None
+    arm: Arm,
+    nominal,
+    shared: SharedReference,
+    queue,
+    setup: tuple,
+    started,
+    cpu: int | None,
+    operator: Operator | None,
 ) -> LiveLog:
-    """Build the plant, controller, supervisor and outlets, wait for the reference
-    (``started``), then tick on ``cpu`` (module docstring)."""
+    """Build the plant (the arm's model), the controller on ``nominal``, the supervisor and
+    the outlets, wait for the reference (``started``), then tick on ``cpu`` (module
+    docstring), the ``operator`` told the session's status every
+    :data:`~marsecli.live.operator.REFRESH_TICKS`."""
     controller, settings, plant_settings, safety, limits = setup
     reference = shared.reference
     dt, steps = reference.dt, len(reference.q)
-    nominal = build_model(arm)
-    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, dt)
+    plant = Plant(build_model(arm), plant_settings, arm.torque_min, arm.torque_max, dt)
     law = make_controller(
         controller,
         nominal,
@@ -307,7 +292,7 @@ def _loop(
                 dry = 0
             if cause is None and (dry > dry_ticks or shared.faulted):
                 cause = (
-                    _fault(queue)
+                    fault_word(queue)
                     if shared.faulted
                     else (f"the reference ran dry for {settings.dry_s:g} s (the streams are late)")
                 )
@@ -328,6 +313,8 @@ def _loop(
                 ref_out.push_chunk(chunk[:, :N_JOINTS], stamp)
                 state_out.push_chunk(chunk[:, N_JOINTS:], stamp)
             ticker.done(k)
+            if operator is not None and k % REFRESH_TICKS == REFRESH_TICKS - 1:
+                operator.status(k + 1, ticker.misses(), runner.mode)
             if runner.mode == 2 and rested is None:
                 rested = k
             if rested is not None and (k - rested) * dt >= settings.hold_s:
@@ -337,6 +324,8 @@ def _loop(
         _normal(scheduling)
         gc.enable()
         gc.unfreeze()
+        if operator is not None:
+            operator.end(ticker.ticks, ticker.misses(), runner.mode)
     if cause is None and runner.stop_at is not None:
         cause = "the supervisor's own checks"
     return LiveLog(
@@ -352,15 +341,6 @@ def _loop(
         cause,
         {**ticker.summary(), "scheduling": scheduling, "cpu": cpu},
     )
-
-
-def _fault(queue) -> str:
-    """The planner's word on its fault (it sends it as it raises the flag)."""
-    try:
-        _, text = queue.get(timeout=0.05)
-    except Empty:
-        return "the planner reports a fault"
-    return text
 
 
 def _realtime(cpu: int | None) -> str:

@@ -58,12 +58,13 @@ class StreamInputs:
             self.streams[key] = Received(spec, unix=clock == "unix")
         self._lost: str | None = None
         self._clock = pylsl().local_clock
+        self._pulled: float | None = None  # when the streams were last pulled
 
     def poll(self, sink: Callable[[Hashable, NDArray, NDArray], None]) -> None:
         """Pull what every stream has without waiting; hand each chunk to ``sink(key, stamps,
         values)``."""
         lsl = pylsl()
-        now = self._clock()
+        now = self._pulled = self._clock()
         for key, stream in self.inlets.items():
             try:
                 values, stamps = stream.pull_chunk(timeout=0.0, max_samples=512, as_numpy=True)
@@ -80,10 +81,12 @@ class StreamInputs:
             sink(key, stamps, values)
 
     def fault(self) -> str | None:
-        """What ends the session, in words, or None: a stream gone, or one that stalled."""
+        """What ends the session, in words, or None: a stream gone, or one that stalled, silent
+        for ``stall_s`` when it was last pulled (the time the samples then pulled took to
+        compute is not the stream's silence: what came meanwhile waits in its inlet)."""
         if self._lost:
             return f"LSL stream '{self._lost}' went away (its outlet closed)"
-        now = self._clock()
+        now = self._pulled
         for got in self.streams.values():
             if got.last_arrival is not None and now - got.last_arrival > self.stall_s:
                 return f"LSL stream '{got.spec.name}' stalled: no sample for {self.stall_s:g} s"

@@ -31,6 +31,7 @@ class MyoSource:
     timeout: float = 5.0
     stall_s: float = 0.5
     waiting: str = "check that all four streams flow (both armbands' EMG and orientation)"
+    pose: str = "calibration pose (the arm still, extended to the front)"
 
     def open(self, arm: Arm, limits: str) -> "MyoFeed":
         return MyoFeed(self, arm, limits)

@@ -10,24 +10,39 @@ reference the loop reads, in shared memory (:class:`SharedReference`).
 It tells the loop (its queue): ``("started", None)`` once the streams are open, ``("error",
 text)`` when they cannot be (before the loop starts) or the feed refuses a pose, ``("fault",
 text)`` when a stream goes away or stalls (:meth:`Feed.fault`), and at the end ``("done",
-summary)``: the guard's events, the feed's summary, the recording's files.
+summary)``: the guard's events, the feed's summary, the recording's files. The loop reads
+them with :func:`started` (before its first tick), :func:`fault_word` and :func:`finished`.
 """
 
 import time
 from dataclasses import dataclass
 from multiprocessing.shared_memory import SharedMemory
 from pathlib import Path
+from queue import Empty
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.base import Reference
-from marsecli.errors import MarseError
+from marsecli.errors import InputError, MarseError
+from marsecli.live.operator import Operator
 from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.supervisor import SafetySettings, safe_reference
 
-__all__ = ["NO_ROWS", "POLL_S", "Feed", "PlannerJob", "SharedReference", "Source", "plan"]
+__all__ = [
+    "NO_ROWS",
+    "POLL_S",
+    "Feed",
+    "PlannerJob",
+    "SharedReference",
+    "Source",
+    "fault_word",
+    "finished",
+    "last_word",
+    "plan",
+    "started",
+]
 
 #: How often the planner polls the streams, s.
 POLL_S = 0.01
@@ -94,10 +109,12 @@ class Feed(Protocol):
 
 class Source(Protocol):
     """A feed's settings (picklable): how long to wait for its streams (s), what to check when
-    no reference comes, and how to open it (refused with a :class:`MarseError`)."""
+    no reference comes, the pose the wearer holds as the streams open, and how to open it
+    (refused with a :class:`MarseError`)."""
 
     timeout: float
     waiting: str
+    pose: str
 
     def open(self, arm, limits: str) -> Feed: ...
 
@@ -185,3 +202,75 @@ class _Guard:
         ref.dq[at : at + len(q)] = guarded.dq[lead:]
         ref.ddq[at : at + len(q)] = guarded.ddq[lead:]
         shared.ready = at + len(q)
+
+
+def started(
+    planner,
+    queue,
+    shared: SharedReference,
+    timeout: float,
+    waiting: str,
+    operator: Operator | None = None,
+) -> None:
+    """Wait for the planner's streams and the reference's first row, counting the ``operator``
+    down to the starting pose; refuse in one line what stops them."""
+    deadline = time.monotonic() + timeout
+    opened = False
+    if operator is not None:
+        operator.wait()
+    try:
+        while shared.ready == 0:
+            try:
+                kind, text = queue.get(timeout=0.01)
+            except Empty:
+                kind, text = None, None
+            if kind in ("error", "fault"):
+                raise InputError(text)
+            opened = opened or kind == "started"
+            if operator is not None:
+                operator.waiting(opened)
+            if not planner.is_alive():
+                last_word(queue)
+                raise InputError("the live planner stopped before the first reference row")
+            if time.monotonic() > deadline:
+                raise InputError(f"no reference within {timeout:g} s: {waiting}")
+    finally:
+        if operator is not None:
+            operator.close()
+    if operator is not None:
+        operator.calibrated()
+
+
+def last_word(queue) -> None:
+    """Raise the error a planner that has just ended sent (its queue may still be flushing)."""
+    while True:
+        try:
+            kind, text = queue.get(timeout=1.0)
+        except Empty:
+            return
+        if kind in ("error", "fault"):
+            raise InputError(text)
+
+
+def finished(planner, queue) -> dict:
+    """The planner's summary once it has closed the streams and written the recording."""
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and (planner.is_alive() or not queue.empty()):
+        try:
+            kind, payload = queue.get(timeout=0.1)
+        except Empty:
+            continue
+        if kind == "done":
+            planner.join(timeout=5.0)
+            return payload
+    planner.join(timeout=1.0)
+    return {}
+
+
+def fault_word(queue) -> str:
+    """The planner's word on its fault (it sends it as it raises the flag)."""
+    try:
+        _, text = queue.get(timeout=0.05)
+    except Empty:
+        return "the planner reports a fault"
+    return text

@@ -4,6 +4,7 @@ as a live artifact (``contracts.LIVE``) and its streams recorded (:mod:`marsecli
 
 import contextlib
 from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import numpy as np
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect, recognise
 from marsecli.ingest.myo import read_session
-from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.artifacts import Artifact, input_records, write_artifact
 from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import atomic_dir, atomic_path
 from marsecli.io.paths import is_file
@@ -20,10 +21,12 @@ from marsecli.live.loop import LiveLog, LiveSettings, run_live
 from marsecli.live.lsl import LSL_KINECT
 from marsecli.live.mirror_stream import delay_s
 from marsecli.live.myo_feed import MyoSource
+from marsecli.live.operator import Operator
 from marsecli.live.planner import Source
 from marsecli.live.replay import kinect_track, myo_tracks, replay
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.settings import number
+from marsecli.stages.identify import read_wearer_model
 
 __all__ = [
     "KINECT_MARGIN_S",
@@ -55,18 +58,21 @@ def live_mirror(
     orientation_suffix: str = "-Orientation",
     timeout: float = 5.0,
     stall_s: float = 0.5,
+    wearer_model: Path | None = None,
 ) -> dict:
     """One live mirror session (:mod:`marsecli.live.loop`) from the armbands' streams ``names``
-    (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``; its log into
+    (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``, the controller's
+    nominal model carrying the identified wearer of ``wearer_model`` when given; its log into
     ``out`` and its streams into ``record`` (Myo Data Capture layout) when given."""
     _live_times(duration, timeout, stall_s)
     if not is_file(emg):
         raise InputError(f"{emg}: no wrist classifier; train one with `marse train-emg`")
+    wearer = _Wearer.read(wearer_model)
     source = MyoSource(names, Path(emg), order, emg_suffix, orientation_suffix, timeout, stall_s)
     settings = LiveSettings(duration=duration)
-    return _session(
-        arm, source, controller, settings, out, record, names, delay_s() + settings.margin_s
-    )
+    streams = {"upperarm": names["upperarm"], "forearm": names["forearm"]}
+    delay = delay_s() + settings.margin_s
+    return _session(arm, source, controller, settings, out, record, streams, delay, wearer)
 
 
 def live_kinect(
@@ -82,9 +88,11 @@ def live_kinect(
     channels: int = LSL_KINECT.channels,
     timeout: float = 5.0,
     stall_s: float = 0.5,
+    wearer_model: Path | None = None,
 ) -> dict:
     """One live Kinect session (:mod:`marsecli.live.loop`) from the skeleton stream ``stream``
-    (:mod:`marsecli.live.kinect_stream`), the swivel angle from the GP ``gp``; its log into
+    (:mod:`marsecli.live.kinect_stream`), the swivel angle from the GP ``gp``, the controller's
+    nominal model carrying the identified wearer of ``wearer_model`` when given; its log into
     ``out`` (with each frame's swivel angles and joints) and its stream into ``record``
     (LSL-Kinect's CSV) when given."""
     _live_times(duration, timeout, stall_s)
@@ -93,11 +101,31 @@ def live_kinect(
         raise InputError(f"the arm is right or left, not {side}", remedy="arm")
     if not is_file(gp):
         raise InputError(f"{gp}: no swivel GP; train one with `marse train-gp`")
+    wearer = _Wearer.read(wearer_model)
     source = KinectSource(Path(gp), stream, channels, side, timeout, stall_s)
     settings = LiveSettings(duration=duration, margin_s=KINECT_MARGIN_S)
+    streams = {"skeleton": stream}
     return _session(
-        arm, source, controller, settings, out, record, {"skeleton": stream}, settings.margin_s
+        arm, source, controller, settings, out, record, streams, settings.margin_s, wearer
     )
+
+
+@dataclass(frozen=True)
+class _Wearer:
+    """The identified wearer of the controllers' nominal model (joint → inertia; None: the
+    arm's own) and its file's provenance records (``{"path", "sha256"}``, taken as it is read)."""
+
+    inertias: dict | None = None
+    inputs: tuple = ()
+
+    @classmethod
+    def read(cls, path: Path | None) -> "_Wearer":
+        """The wearer TOML at ``path`` (``marse identify``) read and checked, refused in one
+        line before any stream opens; none without a path."""
+        if path is None:
+            return cls()
+        records = tuple(input_records([Path(path)])) if is_file(path) else ()
+        return cls(read_wearer_model(Path(path)), records)
 
 
 def _live_times(duration: float | None, timeout: float, stall_s: float) -> None:
@@ -135,13 +163,23 @@ def _session(
     record: Path | None,
     streams: dict[str, str],
     delay: float,
+    wearer: _Wearer,
 ) -> dict:
-    """Run the loop on ``source``; the result, the log written to ``out``. The planner records
-    the streams into a temporary of this command's outputs, committed with them (never when
-    the session fails or is stopped)."""
+    """Run the loop on ``source``, the operator told how it goes (stderr); the result, the log
+    written to ``out``. The planner records the streams into a temporary of this command's
+    outputs, committed with them (never when the session fails or is stopped)."""
     record = None if record is None else Path(record)
+    operator = Operator(list(streams.values()), settings.duration, source.pose)
     with _recording(record, isinstance(source, MyoSource)) as into:
-        log = run_live(arm, source, controller, settings, record=into)
+        log = run_live(
+            arm,
+            source,
+            controller,
+            settings,
+            record=into,
+            wearer=wearer.inertias,
+            operator=operator,
+        )
         if record is not None and (log.record_error or log.recorded is None):
             raise InputError(log.record_error or f"{record}: the live planner ended unrecorded")
     result = {
@@ -157,8 +195,10 @@ def _session(
     if frames is not None:
         result["frames"] = len(frames["t"])
         result["frame_counts"] = log.feed.get("counts", {})
+    if wearer.inputs:
+        result["wearer_model"] = wearer.inputs[0]["path"]
     if out is not None:
-        _write_log(Path(out), log, controller, streams, result, frames)
+        _write_log(Path(out), log, controller, streams, result, frames, wearer)
         result["out"] = str(out)
     if record is not None:
         result["recorded"] = log.recorded or [record.name]
@@ -174,9 +214,16 @@ def _recording(record: Path | None, folder: bool) -> contextlib.AbstractContextM
 
 
 def _write_log(
-    out: Path, log: LiveLog, controller: str, streams: dict, result: dict, frames: dict | None
+    out: Path,
+    log: LiveLog,
+    controller: str,
+    streams: dict,
+    result: dict,
+    frames: dict | None,
+    wearer: _Wearer,
 ) -> None:
-    """The session's log (``contracts.LIVE``; docs/artifacts.md)."""
+    """The session's log (``contracts.LIVE``; docs/artifacts.md), with the wearer model's path
+    and hash when one was given (``wearer_model``, ``wearer_model_sha256``)."""
     n = len(log.q_ref)
     data = {
         "t": np.arange(n) * 1e-3,
@@ -206,8 +253,11 @@ def _write_log(
         "controller": controller,
         "streams": streams,
         "event_log": [[float(t), code, int(j) + 1, float(v)] for t, code, j, v in log.events],
+        "wearer_model": wearer.inputs[0]["path"] if wearer.inputs else None,
+        "wearer_model_sha256": wearer.inputs[0]["sha256"] if wearer.inputs else None,
     }
-    write_artifact(out, Artifact(LIVE.schema, data, units, attrs=attrs))
+    artifact = Artifact(LIVE.schema, data, units, attrs=attrs, inputs=list(wearer.inputs))
+    write_artifact(out, artifact)
 
 
 _FRAME_UNITS = {

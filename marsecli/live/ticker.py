@@ -61,6 +61,7 @@ class Ticker:
         self._finish.fill(0)  # touched now, not as the ticks run
         self._ticks = 0
         self._origin = 0
+        self._counted = self._missed = 0  # ticks looked at by :meth:`misses`, misses among them
 
     def start(self) -> None:
         self._origin = time.perf_counter_ns()
@@ -78,6 +79,18 @@ class Ticker:
         """Tick ``k``'s output is published."""
         self._finish[k] = time.perf_counter_ns() - self._origin - k * self._period_ns
         self._ticks = k + 1
+
+    @property
+    def ticks(self) -> int:
+        """Ticks published so far."""
+        return self._ticks
+
+    def misses(self) -> int:
+        """Deadline misses so far, counted on from the last call (cheap at any rate)."""
+        new = self._finish[self._counted : self._ticks]
+        self._missed += int(np.count_nonzero(new > self._period_ns))
+        self._counted = self._ticks
+        return self._missed
 
     def summary(self) -> dict:
         """Ticks, deadline misses, the p99 and largest lateness (ms), the p50, p99 and latest

@@ -9,12 +9,28 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 #: Seconds any one command may take: the machine is shared.
 TIMEOUT = 600
 #: Seconds a live loop in this process waits for the replay's streams (``--timeout``): the
 #: replay's process is still importing marse when the loop starts.
 WAIT_FOR_REPLAY = 120
+
+
+def wearer_toml(arm, path: Path) -> Path:
+    """An identified wearer's TOML (``marse identify``'s layout): subject-1's true segments."""
+    import tomli_w
+
+    from marsecli.human.anthropometry import subject_by_name
+    from marsecli.human.wearer_model import segment_table
+    from marsecli.robot.identify import SEGMENT_NAMES, WEARER_JOINTS
+    from marsecli.sim.wearer import wearer_inertias
+
+    truth = wearer_inertias(arm, subject_by_name("subject-1", 0))
+    tables = {n: segment_table(truth[j]) for n, j in zip(SEGMENT_NAMES, WEARER_JOINTS, strict=True)}
+    path.write_text(tomli_w.dumps(tables))
+    return path
 
 
 def name(tag: str) -> str:

@@ -15,7 +15,7 @@ from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.cli.test_plot_cli import assert_figures
-from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process
+from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process, wearer_toml
 
 # The live loop holds a core at real-time priority while it runs: on the same worker as the
 # reproduce chain (make -j2), never beside it, so that the replay's process is not starved
@@ -167,11 +167,18 @@ def test_twenty_seconds_of_replay_into_live_mirror(files, tmp_path):
     print(measured)
 
 
-def test_a_stream_that_stops_ends_in_a_protective_stop(files, tmp_path):
+def test_a_stream_that_stops_ends_in_a_protective_stop(files, arm, tmp_path):
+    """... the operator told how it goes (stderr), the identified wearer in the controller's
+    nominal model recorded in the log."""
+    from marsecli.io.manifest import file_sha256
+
     names = _names("stop")
-    log = tmp_path / "live.h5"
+    log, wearer = tmp_path / "live.h5", wearer_toml(arm, tmp_path / "wearer.toml")
     with replay_process(files["mirror"], *names, "--duration", "8", "--linger", "0") as finish:
-        result = _live(files, names, "--duration", "15", "--out", log, "--timeout", WAIT_FOR_REPLAY)
+        result = _live(
+            files, names, "--duration", "15", "--out", log, "--timeout", WAIT_FOR_REPLAY,
+            "--wearer-model", wearer,
+        )  # fmt: skip
         finish()
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
@@ -182,6 +189,20 @@ def test_a_stream_that_stops_ends_in_a_protective_stop(files, tmp_path):
     assert live.data["supervisor_mode"][-1] == 2  # resting on the brakes
     assert live.attrs["events"].get("stop-complete") == 1
     assert len(live.data["q_ref"]) < 15_000  # ended after the stop, not at --duration
+    assert live.attrs["wearer_model"] == str(wearer)
+    assert live.attrs["wearer_model_sha256"] == file_sha256(wearer)
+    assert live.inputs == [{"path": str(wearer), "sha256": file_sha256(wearer)}]
+    # The operator: the countdown to the pose, "calibrated", then the session's status lines.
+    lines = result.stderr.splitlines()
+    pose = "hold the calibration pose (the arm still, extended to the front) in 3…"
+    assert lines[0].startswith(pose), result.stderr
+    assert "calibrated: the loop starts" in lines
+    status = [line for line in lines if line.startswith("live: ")]
+    assert status and lines.index(status[0]) > lines.index("calibrated: the loop starts")
+    assert f"{len(live.data['q_ref'])} ticks" in status[-1]
+    assert "deadline misses · supervisor on the brakes · " in status[-1]
+    assert status[-1].endswith("of 15 s")
+    assert result.stdout.lstrip().startswith("{")  # --json's stdout is the result alone
 
 
 def test_a_stream_of_the_wrong_layout_is_refused_before_the_loop(files, tmp_path):
@@ -203,3 +224,11 @@ def test_refusals(files, tmp_path):
     result = _live(files, names, "--controller", "mpc", "--duration", "1")
     assert_one_line_error(result, "not run live")
     assert_one_line_error(_live(files, names, "--quaternion-order", "zyx"), "wxyz")
+    # A bad wearer model: refused in one line before any stream opens (no countdown).
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[upper_arm]\nmass = 2.0\n")
+    result = _live(files, names, "--wearer-model", bad, "--duration", "1", "--timeout", "600")
+    assert_one_line_error(result, "com")
+    missing = tmp_path / "none.toml"
+    result = _live(files, names, "--wearer-model", missing, "--duration", "1")
+    assert_one_line_error(result, "none.toml")

@@ -6,7 +6,7 @@ from queue import Empty
 import pytest
 
 from marsecli.errors import InputError
-from marsecli.live.loop import _started
+from marsecli.live.planner import started
 
 
 class _LateQueue:
@@ -35,4 +35,4 @@ class _NotReady:
 
 def test_an_ended_planners_late_error_is_the_reason_given():
     with pytest.raises(InputError, match="no stream named upperarm-EMG"):
-        _started(_Ended(), _LateQueue(), _NotReady(), 5.0, "waiting")
+        started(_Ended(), _LateQueue(), _NotReady(), 5.0, "waiting")
