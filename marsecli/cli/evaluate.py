@@ -1,5 +1,5 @@
-"""``marse evaluate``: the metrics and tables of simulated trials
-(:mod:`marsecli.stages.evaluate`)."""
+"""``marse evaluate``: the metrics and tables of simulated trials, and the metrics of live
+sessions' logs (:mod:`marsecli.stages.evaluate`)."""
 
 from pathlib import Path
 from typing import Annotated
@@ -15,7 +15,7 @@ from marsecli.cli.app import (
     handles_errors,
 )
 from marsecli.control.registry import ControllerSpec
-from marsecli.io.contracts import TRIAL
+from marsecli.io.contracts import LIVE, TRIAL
 from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.results import Evaluation, write_json
@@ -26,7 +26,10 @@ from marsecli.robot.arm import N_JOINTS, load_arm
 @app.command()
 @handles_errors
 def evaluate(
-    trials: Annotated[list[Path], typer.Argument(help=f"Trial artifacts ({TRIAL.schema}).")],
+    trials: Annotated[
+        list[Path],
+        typer.Argument(help=f"Trial artifacts ({TRIAL.schema}) or live logs ({LIVE.schema})."),
+    ],
     out: ResultOption = None,
     robot: RobotOption = None,
     as_json: JsonOption = False,
@@ -34,7 +37,9 @@ def evaluate(
     """Tracking RMS per joint (and mean of seven), torque RMS, chattering, violations, timing;
     the commanded torque as a drive sees it (power above 50 Hz, slew, jumps), torque beyond its
     limits as commanded and as applied, the MPC's optimal / dual-mode / fallback shares; the
-    tables the trials cover (T3.8, T3.9, T4.4, Fig. 4.10, T5.4, T5.5)."""
+    tables the trials cover (T3.8, T3.9, T4.4, Fig. 4.10, T5.4, T5.5). A live session's log
+    (marse live ... --out): its tracking against the reference the loop followed, the drive,
+    the ticks and the supervisor."""
     from marsecli.stages.evaluate import evaluate as run
 
     claim_outputs([out], inputs=[*trials, robot])
@@ -45,6 +50,9 @@ def evaluate(
         typer.echo(dumps(result, indent=2))
         return
     for path, row in result["trials"].items():
+        if row["live"]:
+            _echo_live(path, row)
+            continue
         v = row["violations"]
         mpc = f", MPC relaxed/fallback steps {row['relaxed']}/{row['fallbacks']}"
         typer.echo(
@@ -57,24 +65,12 @@ def evaluate(
             + (mpc if ControllerSpec.parse(row["controller"]).uses_mpc else "")
             + (", DIVERGED" if row["diverged"] else "")
         )
-        d = row["drive"]
-
-        def joints(values, form):
-            return ", ".join(format(x, form) for x in values)
-
-        typer.echo(
-            f"  drive (commanded torque): power above 50 Hz {d['hf_share_total']:.1%} "
-            f"({joints(d['hf_share'], '.1%')}); slew p99/max "
-            f"{d['slew_p99_total_nm_per_ms']:.3g}/{d['slew_max_total_nm_per_ms']:.3g} N m/ms "
-            f"(p99 {joints(d['slew_p99_nm_per_ms'], '.3g')}; max "
-            f"{joints(d['slew_max_nm_per_ms'], '.3g')}); steps jumping > 20 % of the range "
-            f"{d['jump_share_total']:.2%}"
-        )
+        _echo_drive(row["drive"])
         b = row["torque_beyond_limits"]
         typer.echo(
             f"  torque beyond its limits: commanded {b['commanded_steps']} steps "
-            f"({joints(b['commanded_per_joint'], 'd')}), applied {b['applied_steps']} "
-            f"({joints(b['applied_per_joint'], 'd')})"
+            f"({_joints(b['commanded_per_joint'], 'd')}), applied {b['applied_steps']} "
+            f"({_joints(b['applied_per_joint'], 'd')})"
         )
         if "mpc" in row:
             m = row["mpc"]
@@ -83,14 +79,7 @@ def evaluate(
                 f"fallback {m['fallback']:.1%} (of {m['steps']})"
             )
         if "supervisor" in row:
-            sup = row["supervisor"]
-            stop = sup["protective_stop_s"]
-            counts = ", ".join(f"{code} {n}" for code, n in sup["events"].items()) or "none"
-            typer.echo(
-                "  supervisor: "
-                + ("no protective stop" if stop is None else f"protective stop at {stop:.3f} s")
-                + f"; events {counts}"
-            )
+            _echo_supervisor(row["supervisor"])
         if "funnel" in row:
             f = row["funnel"]
             bounds = f["settling_bound_s"] or [float("nan")] * N_JOINTS
@@ -105,3 +94,50 @@ def evaluate(
             )
     for table in evaluation_tables(Evaluation.from_json(result)):
         echo_table(table)
+
+
+def _joints(values, form: str) -> str:
+    return ", ".join(format(x, form) for x in values)
+
+
+def _echo_live(path: str, row: dict) -> None:
+    """A live session's lines: tracking, ticks, the drive, the torque beyond its limits, the
+    supervisor."""
+    ticks = row["ticks"] or {}
+    typer.echo(
+        f"{path}: {row['controller']} on {row['trajectory'].removeprefix('live ')} "
+        f"(a live session, {row['duration_s']:.3f} s): mean RMS "
+        f"{row['mean_rms_rad'] * 1e4:.0f}e-4 rad against the reference it followed (held "
+        f"{row['reference_held_ticks']} ticks), position outside the limits "
+        f"{row['violations']['position_steps']} steps; {ticks.get('ticks', '?')} ticks, "
+        f"{ticks.get('deadline_misses', '?')} deadline misses"
+    )
+    _echo_drive(row["drive"])
+    b = row["torque_beyond_limits"]
+    typer.echo(
+        f"  torque beyond its limits: commanded {b['applied_steps']} steps "
+        f"({_joints(b['applied_per_joint'], 'd')})"
+    )
+    _echo_supervisor(row["supervisor"])
+
+
+def _echo_drive(d: dict) -> None:
+    typer.echo(
+        f"  drive (commanded torque): power above 50 Hz {d['hf_share_total']:.1%} "
+        f"({_joints(d['hf_share'], '.1%')}); slew p99/max "
+        f"{d['slew_p99_total_nm_per_ms']:.3g}/{d['slew_max_total_nm_per_ms']:.3g} N m/ms "
+        f"(p99 {_joints(d['slew_p99_nm_per_ms'], '.3g')}; max "
+        f"{_joints(d['slew_max_nm_per_ms'], '.3g')}); steps jumping > 20 % of the range "
+        f"{d['jump_share_total']:.2%}"
+    )
+
+
+def _echo_supervisor(sup: dict) -> None:
+    stop = sup["protective_stop_s"]
+    counts = ", ".join(f"{code} {n}" for code, n in sup["events"].items()) or "none"
+    cause = f" ({sup['stop_cause']})" if stop is not None and sup.get("stop_cause") else ""
+    typer.echo(
+        "  supervisor: "
+        + ("no protective stop" if stop is None else f"protective stop at {stop:.3f} s{cause}")
+        + f"; events {counts}"
+    )

@@ -1,6 +1,7 @@
 """A run read alike whether it was simulated or live: a trial (``contracts.TRIAL``) or a live
 session's log (``contracts.LIVE``), with its series under one set of names and its safety
-supervisor's events as (time, name), for the commands that show one run (plot, view)."""
+supervisor's events as (time, name), for the commands that show or measure one run (plot,
+view, evaluate)."""
 
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +41,11 @@ def read_run(path: Path, needed: tuple[str, ...] = NEEDED) -> Run:
     if missing:
         raise InputError(f"{path}: no dataset {missing[0]!r}; not a complete trial or live log")
     live = artifact.schema == LIVE.schema
+    if live and "t" in series and not len(series["t"]):
+        raise InputError(
+            f"{path}: a live session that ended before its first tick, nothing to show "
+            f"(its stop: {artifact.attrs.get('stop_cause') or 'not logged'})"
+        )
     if live:  # the loop's log keeps its events as [t, name, joint, value]
         events = [(float(e[0]), str(e[1])) for e in artifact.attrs.get("event_log", [])]
     else:

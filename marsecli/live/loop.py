@@ -28,7 +28,10 @@ Faults, handled as the supervisor handles their offline kinds:
   swivel angle): a **protective stop**. The stream fault reaches the supervisor as the
   drop-out it knows: the packet counter it watches stops until it has latched its stop (its
   ``dropout`` event), then counts on, and the stop runs on the arm's readings. The session ends
-  ``hold_s`` after the arm rests on its brakes.
+  ``hold_s`` after the arm rests on its brakes;
+* a stream gone or stalled once the streams are open but before the reference's first row (a
+  Kinect whose frames all lack a feasible swivel angle gives none): the session ends in a
+  protective stop at 0 s before its first tick, the arm never driven, its log the feed's so far.
 """
 
 import contextlib
@@ -68,10 +71,12 @@ from marsecli.sim.build import knowing_plant
 from marsecli.sim.plant import Plant, PlantSettings
 from marsecli.sim.wearer import with_inertias
 
-__all__ = ["LIVE_CONTROLLERS", "LiveLog", "LiveSettings", "run_live"]
+__all__ = ["LIVE_CONTROLLERS", "LIVE_LIMITS", "LiveLog", "LiveSettings", "run_live"]
 
 #: Controllers the live loop runs (the MPC ones need their tuned problem: offline only).
 LIVE_CONTROLLERS = ("fxt-sta-ppc", "smc", "smc-erl")
+#: The joint limits a live session's reference and supervisor keep to.
+LIVE_LIMITS = "exercise"
 REFERENCE = StreamSpec("marse-reference", "Position", N_JOINTS, 1000.0)
 STATE = StreamSpec("marse-state", "Position", 2 * N_JOINTS, 1000.0)
 
@@ -123,7 +128,7 @@ def run_live(
     settings: LiveSettings = _SETTINGS,
     plant_settings: PlantSettings = _PLANT,
     safety: SafetySettings = _SAFETY,
-    limits: str = "exercise",
+    limits: str = LIVE_LIMITS,
     record: Path | None = None,
     wearer: dict | None = None,
     operator: Operator | None = None,
@@ -261,12 +266,12 @@ def _loop(
     state_out = outlet(
         STATE, "marse-live-state", [f"q{j}" for j in joints] + [f"dq{j}" for j in joints], "rad"
     )
-    started()
+    early = started()  # a stream's fault before the first row: no tick runs
     plant.reset(reference.q[0], reference.dq[0])
     runner.reset(steps)
     log = np.full((steps, 4, N_JOINTS), 0.0)  # q_ref, q, q_meas, tau; touched before the ticks
     held = np.full(steps, False)
-    cause, dry, rested = None, 0, None
+    cause, dry, rested = early, 0, None
     dry_ticks = round(settings.dry_s / dt)
     chunk = np.zeros((settings.chunk, 3 * N_JOINTS))
     ticker = Ticker(steps, dt)
@@ -277,11 +282,11 @@ def _loop(
     gc.freeze()  # what exists now is never scanned again
     gc.disable()
     scheduling = _realtime(cpu)
-    done = steps
-    time.sleep(max(settings.margin_s, 0.0))
+    done = 0 if early else steps
+    time.sleep(0.0 if early else max(settings.margin_s, 0.0))
     ticker.start()
     try:
-        for k in range(steps):
+        for k in range(done):
             ticker.wait(k)
             if k >= shared.ready and k:  # dry: hold the last row (a Myo gap)
                 reference.q[k] = reference.q[k - 1]
@@ -324,7 +329,7 @@ def _loop(
         _normal(scheduling)
         gc.enable()
         gc.unfreeze()
-        if operator is not None:
+        if operator is not None and done:
             operator.end(ticker.ticks, ticker.misses(), runner.mode)
     if cause is None and runner.stop_at is not None:
         cause = "the supervisor's own checks"
@@ -337,7 +342,7 @@ def _loop(
         held[:done],
         runner.signals(done)["supervisor_mode"][:, 0],
         list(runner.events),
-        runner.stop_at,
+        0.0 if early else runner.stop_at,
         cause,
         {**ticker.summary(), "scheduling": scheduling, "cpu": cpu},
     )

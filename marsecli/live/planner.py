@@ -211,9 +211,11 @@ def started(
     timeout: float,
     waiting: str,
     operator: Operator | None = None,
-) -> None:
+) -> str | None:
     """Wait for the planner's streams and the reference's first row, counting the ``operator``
-    down to the starting pose; refuse in one line what stops them."""
+    down to the starting pose; refuse in one line what stops them before the streams are open.
+    A stream's fault once they are open (it went away or stalled before any row came) ends the
+    session before its first tick: that fault, in words (None: the first row came)."""
     deadline = time.monotonic() + timeout
     opened = False
     if operator is not None:
@@ -224,6 +226,8 @@ def started(
                 kind, text = queue.get(timeout=0.01)
             except Empty:
                 kind, text = None, None
+            if kind == "fault" and opened:
+                return text
             if kind in ("error", "fault"):
                 raise InputError(text)
             opened = opened or kind == "started"
@@ -239,6 +243,7 @@ def started(
             operator.close()
     if operator is not None:
         operator.calibrated()
+    return None
 
 
 def last_word(queue) -> None:

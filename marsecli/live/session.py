@@ -3,6 +3,7 @@ inputs read and checked, the loop run (:func:`~marsecli.live.loop.run_live`), it
 as a live artifact (``contracts.LIVE``) and its streams recorded (:mod:`marsecli.live.record`)."""
 
 import contextlib
+import dataclasses
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +18,7 @@ from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import atomic_dir, atomic_path
 from marsecli.io.paths import is_file
 from marsecli.live.kinect_feed import KinectSource
-from marsecli.live.loop import LiveLog, LiveSettings, run_live
+from marsecli.live.loop import LIVE_LIMITS, LiveLog, LiveSettings, run_live
 from marsecli.live.lsl import LSL_KINECT
 from marsecli.live.mirror_stream import delay_s
 from marsecli.live.myo_feed import MyoSource
@@ -182,6 +183,8 @@ def _session(
         )
         if record is not None and (log.record_error or log.recorded is None):
             raise InputError(log.record_error or f"{record}: the live planner ended unrecorded")
+    if not len(log.q_ref):
+        log = dataclasses.replace(log, cause=_before_first_row(log))
     result = {
         "ticks": log.timing,
         "delay_s": round(delay, 3),
@@ -204,6 +207,21 @@ def _session(
         result["recorded"] = log.recorded or [record.name]
         result["record"] = str(record)
     return result
+
+
+def _before_first_row(log: LiveLog) -> str:
+    """What ended a session before its first tick, and why no reference row had come where
+    the feed can say (a Kinect's frames: none kept, or none with a feasible swivel angle)."""
+    frames = log.feed.get("frames")
+    why = ""
+    if frames is not None:
+        kept = len(frames["t"])
+        why = (
+            f" (none of its {kept} kept frames has a feasible swivel angle in the exercise limits)"
+            if kept
+            else " (no skeleton frame was kept: see the log's frame counts)"
+        )
+    return f"{log.cause}, before the reference's first row{why}: the arm was never driven"
 
 
 def _recording(record: Path | None, folder: bool) -> contextlib.AbstractContextManager:
@@ -251,6 +269,7 @@ def _write_log(
     attrs = {
         **result,
         "controller": controller,
+        "limits": LIVE_LIMITS,
         "streams": streams,
         "event_log": [[float(t), code, int(j) + 1, float(v)] for t, code, j, v in log.events],
         "wearer_model": wearer.inputs[0]["path"] if wearer.inputs else None,

@@ -1,24 +1,31 @@
 """The stage of ``marse evaluate``: every trial's metrics read back from its file
-(:func:`~marsecli.sim.metrics.trial_metrics`), and the chapters' tables they cover (T3.8/T3.9,
-T4.4 and Fig. 4.10, T5.4/T5.5) beside the thesis's figures."""
+(:func:`~marsecli.sim.metrics.trial_metrics`), a live session's log's as far as it has them,
+both read by :func:`~marsecli.io.runs.read_run`, and the chapters' tables the simulated trials
+cover (T3.8/T3.9, T4.4 and Fig. 4.10, T5.4/T5.5) beside the thesis's figures."""
 
 import itertools
+from collections import Counter
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control.registry import ControllerName, ControllerSpec
-from marsecli.errors import InputError, SchemaError
+from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, require
-from marsecli.io.contracts import TRIAL
 from marsecli.io.distinct import distinct_inputs
-from marsecli.io.jsontext import MAYBE, field
+from marsecli.io.runs import NEEDED, Run, read_run
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
 from marsecli.sim import thesis
-from marsecli.sim.metrics import checked_series, funnel_metrics, stop_metrics, trial_metrics
+from marsecli.sim.metrics import (
+    beyond_limits,
+    checked_series,
+    funnel_metrics,
+    stop_metrics,
+    torque_metrics,
+    trial_metrics,
+)
 from marsecli.stages.trials import SERIES_UNITS
 
 __all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
@@ -29,95 +36,124 @@ def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
     return checked_series({name: require(artifact, name) for name in SERIES_UNITS}, path)
 
 
-def _event_log(artifact: Artifact, path: Path) -> tuple[list[str], NDArray, NDArray, Any]:
-    """A supervised trial's event names, codes and times and its stop time, checked against
-    each other (every code names an event; one time per code)."""
-    try:
-        names = field(artifact.attrs, "events", list)
-        stop_time = field(field(artifact.attrs, "supervisor", dict), "stop_time_s", MAYBE)
-    except InputError as exc:
-        raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
-    codes, times = artifact.data["events/code"], artifact.data.get("events/t")
-    if (
-        not all(isinstance(name, str) for name in names)
-        or times is None
-        or codes.ndim != 1
-        or codes.shape != times.shape
-        or codes.dtype.kind not in "iu"
-        or (codes.size and not 0 <= codes.min() <= codes.max() < len(names))
-    ):
-        raise SchemaError(f"{path}: its supervisor's event codes, times and names do not match")
-    return names, codes, times, stop_time
-
-
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
-    """Metrics of every trial, keyed by file name, and the chapter-3 tables they cover."""
+    """Metrics of every trial or live session's log (:func:`~marsecli.io.runs.read_run`), keyed
+    by file name, and the chapters' tables the simulated trials cover."""
     if not trials:
         raise InputError("give at least one trial file")
     distinct_inputs(trials, "trial")  # else read and counted twice in the tables
     results = {}
     for path in trials:
-        artifact = TRIAL.read(path)
-        data = _trial_data(artifact, path)
-        keys = (
-            "controller",
-            "trajectory",
-            "subject",
-            "seed",
-            "diverged",
-            "fallbacks",
-            "relaxed",
-            "learned_from",
-            "cautious",
-            "compensation",
-            "parameter_scale",
-        )
-        row = {
-            **{k: artifact.attrs.get(k) for k in keys},
-            **trial_metrics(
-                arm,
-                data,
-                artifact.attrs.get("limits", "exercise"),
-                {
-                    name.removeprefix("signals/"): artifact.data[name]
-                    for name in artifact.data
-                    if name.startswith("signals/")
-                },
-            ),
-        }
-        if "events/code" in artifact.data:
-            names, codes, times, stop_time = _event_log(artifact, path)
-            stop_at = artifact.attrs.get("protective_stop_s")
-            row["supervisor"] = {
-                "events": {names[c]: int((codes == c).sum()) for c in np.unique(codes)},
-                "event_times_s": times.tolist(),
-                "protective_stop_s": stop_at,
-                "stop_causes": sorted(
-                    {
-                        names[c]
-                        for c, t in zip(codes, times, strict=True)
-                        if names[c] in STOPS and stop_at is not None and abs(t - stop_at) < 1e-9
-                    }
-                ),
-                "stop_time_s": stop_time,
-                **(
-                    {}
-                    if stop_at is None
-                    else stop_metrics(arm, data["t"], data["dq"], data["tau_cmd"], stop_at)
-                ),
-            }
-        if "signals/eta" in artifact.data:
-            row["funnel"] = {
-                **funnel_metrics(
-                    data["t"], data["q"] - data["q_ref"], artifact.data["signals/eta"]
-                ),
-                "edge_steps": artifact.attrs.get("funnel_exits"),
-                "settling_bound_s": artifact.attrs.get("settling_bound_s"),
-            }
-        results[str(path)] = row
-    rows = list(results.values())
+        run = read_run(path)
+        results[str(path)] = _live_row(arm, run, path) if run.live else _trial_row(arm, run, path)
+    rows = [row for row in results.values() if not row["live"]]
     tables = {**chapter3_tables(rows), **chapter4_tables(rows), **chapter5_tables(rows)}
     return {"trials": results, "tables": tables}
+
+
+def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
+    """A simulated trial's metrics (:func:`~marsecli.sim.metrics.trial_metrics`), its
+    supervisor's and its funnel's."""
+    artifact = run.artifact
+    data = _trial_data(artifact, path)
+    keys = (
+        "controller",
+        "trajectory",
+        "subject",
+        "seed",
+        "diverged",
+        "fallbacks",
+        "relaxed",
+        "learned_from",
+        "cautious",
+        "compensation",
+        "parameter_scale",
+    )
+    signals = {
+        name.removeprefix("signals/"): artifact.data[name]
+        for name in artifact.data
+        if name.startswith("signals/")
+    }
+    row = {
+        "live": False,
+        **{k: artifact.attrs.get(k) for k in keys},
+        **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise"), signals),
+    }
+    if "events/code" in artifact.data:
+        stop_at = artifact.attrs.get("protective_stop_s")
+        row["supervisor"] = {
+            **_supervisor(run, stop_at),
+            "stop_time_s": artifact.attrs.get("supervisor", {}).get("stop_time_s"),
+            **(
+                {}
+                if stop_at is None
+                else stop_metrics(arm, data["t"], data["dq"], data["tau_cmd"], stop_at)
+            ),
+        }
+    if "signals/eta" in artifact.data:
+        row["funnel"] = {
+            **funnel_metrics(data["t"], data["q"] - data["q_ref"], artifact.data["signals/eta"]),
+            "edge_steps": artifact.attrs.get("funnel_exits"),
+            "settling_bound_s": artifact.attrs.get("settling_bound_s"),
+        }
+    return row
+
+
+def _live_row(arm: Arm, run: Run, path: Path) -> dict:
+    """A live session's metrics: tracking against the reference the loop followed, the
+    commanded torque as a drive sees it and beyond its limits, the reference held, the ticks'
+    schedule and the supervisor's events and stop (the loop's log keeps no velocities or step
+    times: the metrics of those are a trial's only)."""
+    data = checked_series({name: run.series[name] for name in NEEDED}, path, min_steps=2)
+    attrs = run.artifact.attrs
+    t, error, tau = data["t"], data["q"] - data["q_ref"], data["tau_cmd"]
+    dt = float(t[1] - t[0])
+    rms = np.sqrt(np.mean(error**2, 0))
+    box = arm.limits(attrs.get("limits", "exercise"))
+    outside = np.any((data["q"] < np.asarray(box.lower)) | (data["q"] > np.asarray(box.upper)), 1)
+    applied = beyond_limits(tau, arm.torque_min, arm.torque_max)
+    streams = attrs.get("streams") if isinstance(attrs.get("streams"), dict) else {}
+    stop_at = attrs.get("protective_stop_s")
+    held = run.series.get("held")
+    return {
+        "live": True,
+        "controller": str(attrs.get("controller", "?")),
+        "trajectory": "live kinect" if "skeleton" in streams else "live mirror",
+        "subject": "none",
+        "streams": streams,
+        "wearer_model": attrs.get("wearer_model"),
+        "rms_rad": rms.tolist(),
+        "mean_rms_rad": float(rms.mean()),
+        "torque_rms_nm": np.sqrt(np.mean(tau**2, 0)).tolist(),
+        "violations": {"position_steps": int(outside.sum()), "torque_steps": applied["steps"]},
+        "torque_beyond_limits": {
+            "applied_steps": applied["steps"],
+            "applied_per_joint": applied["per_joint"],
+        },
+        "drive": torque_metrics(tau, dt, arm.torque_min, arm.torque_max),
+        "reference_held_ticks": 0 if held is None else int(np.count_nonzero(held)),
+        "ticks": attrs.get("ticks"),
+        "duration_s": float(t[-1] + dt),
+        "supervisor": {**_supervisor(run, stop_at), "stop_cause": attrs.get("stop_cause")},
+    }
+
+
+def _supervisor(run: Run, stop_at: float | None) -> dict:
+    """The supervisor's events of ``run`` (counts by name, times), its protective stop's time
+    and the stop events at that time."""
+    names = [name for _, name in run.events]
+    return {
+        "events": dict(Counter(names)),
+        "event_times_s": [t for t, _ in run.events],
+        "protective_stop_s": stop_at,
+        "stop_causes": sorted(
+            {
+                name
+                for t, name in run.events
+                if name in STOPS and stop_at is not None and abs(t - stop_at) < 1e-9
+            }
+        ),
+    }
 
 
 def chapter5_tables(rows: list[dict]) -> dict:

@@ -33,6 +33,17 @@ def wearer_toml(arm, path: Path) -> Path:
     return path
 
 
+def assert_refused_at_the_streams(result: subprocess.CompletedProcess, fragment: str) -> None:
+    """A live command refused once it waited for its streams: exit status 1, one ``error:``
+    line with ``fragment`` after the operator's countdown (``hold the … pose in 3…``), nothing
+    else, no traceback."""
+    assert result.returncode == 1, result.stderr
+    *told, last = result.stderr.strip().splitlines()
+    assert len(told) == 1 and told[0].startswith("hold the "), result.stderr
+    assert last.startswith("error: ") and fragment in last
+    assert "Traceback" not in result.stderr
+
+
 def name(tag: str) -> str:
     """A stream name (or name prefix) of this test run only."""
     return f"t{os.getpid()}-{tag}"

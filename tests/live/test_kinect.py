@@ -13,7 +13,12 @@ from marsecli.ingest.kinect_read import read_kinect
 from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
-from tests.live.conftest import WAIT_FOR_REPLAY, name, replay_process
+from tests.live.conftest import (
+    WAIT_FOR_REPLAY,
+    assert_refused_at_the_streams,
+    name,
+    replay_process,
+)
 
 # The live loop holds a core at real-time priority while it runs: on the same worker as the
 # reproduce chain (make -j2), never beside it, so that the replay's process is not starved
@@ -195,7 +200,7 @@ def test_a_stream_of_the_wrong_channel_count_is_refused_before_the_loop(files, t
     bad = lsl.StreamOutlet(lsl.StreamInfo(stream, "MoCap", 76, 15.0, "double64", "bad"))
     log = tmp_path / "live.h5"
     result = _live(files, stream, "--duration", "2", "--timeout", "10", "--out", log)
-    assert_one_line_error(result, "has 76 channels; MoCap streams have 101")
+    assert_refused_at_the_streams(result, "has 76 channels; MoCap streams have 101")
     assert not log.exists()
     del bad
 
@@ -228,3 +233,38 @@ def test_a_live_session_stopped_before_its_commit_leaves_the_old_recording(files
         finish()
     assert record.read_bytes() == b"old recording"
     assert log.read_bytes() == b"old log"
+
+
+def test_the_readmes_demo_with_the_default_seed_ends_in_a_logged_protective_stop(files, tmp_path):
+    """`marse synth kinect --layout lsl-kinect --duration 12` (the default seed, 0) gives a
+    session none of whose kept frames has a feasible swivel angle in the exercise limits, so no
+    reference row ever comes; the stream that then stalls ends the session in a protective stop
+    before its first tick: exit 0, one warning line that says why, the log and the recording of
+    the frames that came (once: an error, exit 1, nothing written)."""
+    session = tmp_path / "session.csv"
+    made = marse("synth", "kinect", "--layout", "lsl-kinect", "--duration", "12", "--out", session)
+    assert made.returncode == 0, made.stderr
+    stream = name("kinect-seed0")
+    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
+    replay = (session, "--stream", stream, "--duration", "4", "--linger", "2")  # then silent
+    with replay_process(*replay) as finish:
+        result = _live(
+            files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
+        )
+        finish()
+    assert result.returncode == 0, result.stderr
+    warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1, result.stderr
+    assert warning[0].startswith("warning: protective stop at t = 0.000 s: ")
+    assert "stalled" in warning[0] and "before the reference's first row" in warning[0]
+    assert "feasible swivel angle" in warning[0] and "Traceback" not in result.stderr
+    live = read_artifact(log, "marse.live/1")
+    assert len(live.data["q_ref"]) == 0 and live.attrs["ticks"]["ticks"] == 0
+    assert live.attrs["protective_stop_s"] == 0.0
+    solved = live.data["frames/solved"]
+    assert len(solved) > 10 and not solved.any()
+    counts = live.attrs["frame_counts"]
+    assert counts["skipped_unreachable"] == len(solved)
+    assert len(read_kinect(record).t) >= len(solved)  # the frames that came, recorded
+    # What shows one run refuses a session that never ticked, in one line.
+    assert_one_line_error(marse("plot", log, "--out", tmp_path / "p.png"), "before its first tick")

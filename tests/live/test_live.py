@@ -15,7 +15,14 @@ from marsecli.io.artifacts import read_artifact
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import assert_one_line_error, marse
 from tests.cli.test_plot_cli import assert_figures
-from tests.live.conftest import WAIT_FOR_REPLAY, marse_process, name, replay_process, wearer_toml
+from tests.live.conftest import (
+    WAIT_FOR_REPLAY,
+    assert_refused_at_the_streams,
+    marse_process,
+    name,
+    replay_process,
+    wearer_toml,
+)
 
 # The live loop holds a core at real-time priority while it runs: on the same worker as the
 # reproduce chain (make -j2), never beside it, so that the replay's process is not starved
@@ -138,6 +145,7 @@ def _compare(files, tmp_path, seconds: float) -> dict:
     assert error < BOUND, error
     assert not live.data["held"].any() and live.attrs["protective_stop_s"] is None
     assert_figures(log, tmp_path)  # marse plot draws the live log as it draws a trial
+    _evaluated(log, trial, live)
     shown = marse("view", log, "--out", tmp_path / "live.html")
     assert shown.returncode == 0, shown.stderr
     assert "(a live session)" in (tmp_path / "live.html").read_text()
@@ -154,6 +162,37 @@ def _compare(files, tmp_path, seconds: float) -> dict:
         assert np.array_equal(ours["wl"], theirs["wl"][:n])
         assert np.abs(ours["t"] - theirs["t"][:n]).max() < 2e-6
     return {"error": error, **live.attrs["ticks"]}
+
+
+def _evaluated(log, trial, live) -> None:
+    """``marse evaluate`` measures the live log beside a trial: its tracking against the
+    reference the loop followed and its drive, from the log's own series; its supervisor's
+    events from the log's; the tables from the trial alone."""
+    import json
+
+    from marsecli.robot.arm import ets_marse
+    from marsecli.sim.metrics import torque_metrics
+
+    result = marse("evaluate", log, trial, "--json")
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(result.stdout)["trials"]
+    row, simulated = rows[str(log)], rows[str(trial)]
+    assert row["live"] is True and simulated["live"] is False
+    assert row["controller"] == "fxt-sta-ppc" and row["trajectory"] == "live mirror"
+    rms = np.sqrt(np.mean((live.data["q"] - live.data["q_ref"]) ** 2, 0))
+    assert np.allclose(row["rms_rad"], rms, rtol=1e-12, atol=0)
+    arm = ets_marse()
+    drive = torque_metrics(live.data["tau_cmd"], 1e-3, arm.torque_min, arm.torque_max)
+    assert row["drive"]["hf_share_total"] == pytest.approx(drive["hf_share_total"], rel=1e-12)
+    assert row["drive"]["slew_p99_total_nm_per_ms"] == pytest.approx(
+        drive["slew_p99_total_nm_per_ms"], rel=1e-12
+    )
+    events = [e[1] for e in live.attrs["event_log"]]
+    assert row["supervisor"]["events"] == {e: events.count(e) for e in set(events)}
+    assert row["ticks"]["ticks"] == len(live.data["t"])
+    said = marse("evaluate", log)
+    assert said.returncode == 0, said.stderr
+    assert f"{log}: fxt-sta-ppc on mirror (a live session, " in said.stdout
 
 
 def test_replay_into_live_mirror_reproduces_the_offline_reference(files, tmp_path):
@@ -213,7 +252,7 @@ def test_a_stream_of_the_wrong_layout_is_refused_before_the_loop(files, tmp_path
     bad = lsl.StreamOutlet(lsl.StreamInfo(f"{names[1]}-EMG", "EMG", 6, 200.0, "float32", "bad"))
     log = tmp_path / "live.h5"
     result = _live(files, names, "--duration", "2", "--timeout", "10", "--out", log)
-    assert_one_line_error(result, "has 6 channels; EMG streams have 8")
+    assert_refused_at_the_streams(result, "has 6 channels; EMG streams have 8")
     assert not log.exists()
     del bad
 
