@@ -119,6 +119,9 @@ def _echo_live(path: str, row: dict) -> None:
         f"({_joints(b['applied_per_joint'], 'd')})"
     )
     _echo_supervisor(row["supervisor"])
+    if "frame_counts" in row:
+        counts = ", ".join(f"{name} {n}" for name, n in row["frame_counts"].items())
+        typer.echo(f"  skeleton frames: {counts}")
 
 
 def _echo_drive(d: dict) -> None:

@@ -102,8 +102,8 @@ def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
 def _live_row(arm: Arm, run: Run, path: Path) -> dict:
     """A live session's metrics: tracking against the reference the loop followed, the
     commanded torque as a drive sees it and beyond its limits, the reference held, the ticks'
-    schedule and the supervisor's events and stop (the loop's log keeps no velocities or step
-    times: the metrics of those are a trial's only)."""
+    schedule, the supervisor's events and stop and a Kinect session's frame counts (the loop's
+    log keeps no velocities or step times: the metrics of those are a trial's only)."""
     data = checked_series({name: run.series[name] for name in NEEDED}, path, min_steps=2)
     attrs = run.artifact.attrs
     t, error, tau = data["t"], data["q"] - data["q_ref"], data["tau_cmd"]
@@ -115,6 +115,7 @@ def _live_row(arm: Arm, run: Run, path: Path) -> dict:
     streams = attrs.get("streams") if isinstance(attrs.get("streams"), dict) else {}
     stop_at = attrs.get("protective_stop_s")
     held = run.series.get("held")
+    counts = attrs.get("frame_counts")
     return {
         "live": True,
         "controller": str(attrs.get("controller", "?")),
@@ -135,6 +136,7 @@ def _live_row(arm: Arm, run: Run, path: Path) -> dict:
         "ticks": attrs.get("ticks"),
         "duration_s": float(t[-1] + dt),
         "supervisor": {**_supervisor(run, stop_at), "stop_cause": attrs.get("stop_cause")},
+        **({"frame_counts": counts} if isinstance(counts, dict) else {}),
     }
 
 

@@ -5,6 +5,8 @@ kinect`` (the same estimates and reference, the recording re-ingested, a stream 
 stream of the wrong channel count. ``marse replay`` runs in a process of its own, the live loop
 in this one (tests/live/conftest.py)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -166,6 +168,12 @@ def test_replay_into_live_kinect_gives_the_offline_chain_then_stops(files, arm, 
     assert live.data["supervisor_mode"][-1] == 2  # resting on the brakes
     assert live.attrs["events"].get("stop-complete") == 1
     assert len(live.data["q_ref"]) < 12_000  # ended after the stop, not at --duration
+    evaluated = marse("evaluate", log, "--json")
+    assert evaluated.returncode == 0, evaluated.stderr
+    row = json.loads(evaluated.stdout)["trials"][str(log)]
+    assert row["live"] and row["trajectory"] == "live kinect"
+    assert row["frame_counts"] == live.attrs["frame_counts"]
+    assert row["supervisor"]["protective_stop_s"] == live.attrs["protective_stop_s"]
     offline = _offline(arm, files)
     frames = {key: live.data[f"frames/{key}"] for key in ("t", "psi_measured", "psi_gp", "psi")}
     n = len(frames["t"])
