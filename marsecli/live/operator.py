@@ -81,7 +81,7 @@ class Operator:
     def _status(self, ticks: int, misses: int, mode: int) -> str:
         length = "until a stream stops" if self.duration is None else f"of {self.duration:g} s"
         return (
-            f"live: {self.streams} · {ticks} ticks · {misses} deadline misses · "
+            f"live: {self.streams} · {ticks} ticks · deadline misses {misses} · "
             f"supervisor {_MODES.get(mode, str(mode))} · {ticks * 1e-3:.1f} s {length}"
         )
 

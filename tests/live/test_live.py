@@ -239,7 +239,7 @@ def test_a_stream_that_stops_ends_in_a_protective_stop(files, arm, tmp_path):
     status = [line for line in lines if line.startswith("live: ")]
     assert status and lines.index(status[0]) > lines.index("calibrated: the loop starts")
     assert f"{len(live.data['q_ref'])} ticks" in status[-1]
-    assert "deadline misses · supervisor on the brakes · " in status[-1]
+    assert " · supervisor on the brakes · " in status[-1] and "deadline misses " in status[-1]
     assert status[-1].endswith("of 15 s")
     assert result.stdout.lstrip().startswith("{")  # --json's stdout is the result alone
 

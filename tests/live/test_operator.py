@@ -34,10 +34,11 @@ def test_a_pipe_gets_the_countdown_and_a_status_line_every_few_seconds():
     status = lines[3:]
     assert len(status) == len(range(REFRESH_TICKS, 12_001, QUIET_TICKS)) + 1  # and the last
     assert status[0] == (
-        "live: myo-upperarm, myo-forearm · 500 ticks · 2 deadline misses · supervisor running"
+        "live: myo-upperarm, myo-forearm · 500 ticks · deadline misses 2 · supervisor running"
         " · 0.5 s of 12 s"
     )
-    assert status[-1].startswith("live: myo-upperarm, myo-forearm · 12001 ticks · 3 deadline")
+    last = "live: myo-upperarm, myo-forearm · 12001 ticks · deadline misses 3"
+    assert status[-1].startswith(last)
     assert "supervisor on the brakes" in status[-1]
     assert "\r" not in "".join(lines)
 
