@@ -177,6 +177,7 @@ class _Guard:
     def __init__(self, shared: SharedReference, arm, limits: str, safety: SafetySettings):
         self.shared, self.arm, self.limits, self.safety = shared, arm, limits, safety
         self.events: list = []
+        self._first: tuple | None = None  # a lone first row, held until the next ones come
 
     def append(self, q: NDArray, dq: NDArray, ddq: NDArray) -> None:
         shared = self.shared
@@ -184,6 +185,14 @@ class _Guard:
         room = len(ref.q) - at
         if not len(q) or room <= 0:
             return
+        if at == 0:  # the guard differentiates its block: a first row alone waits for more
+            if self._first is not None:
+                held = zip(self._first, (q, dq, ddq), strict=True)
+                q, dq, ddq = (np.vstack(pair) for pair in held)
+                self._first = None
+            if len(q) < 2:
+                self._first = (q, dq, ddq)
+                return
         q, dq, ddq = q[:room], dq[:room], ddq[:room]
         # The last row leads the block, with the guard's own velocity after it (a difference;
         # after the first row, the reference's), so the guard continues where it was.

@@ -60,23 +60,33 @@ def _offline(arm, files) -> dict:
     kept = process_frames(frames, arm)
     h = np.column_stack([kept.target, kept.o])
     estimate = estimate_swivel(f"gp:{files['gp']}", arm, h)
+    # `ik --on-infeasible project` on the frames with a feasible swivel angle (`skip` finds
+    # them), the others left out.
+    uncertain = estimate.std > STD_MAX
     task = TaskTrajectory(kept.t, kept.target, kept.o, estimate.psi)
-    solution = solve_task(
-        arm, task, None, "exercise", on_infeasible="skip", uncertain=estimate.std > STD_MAX
+    reachable = ~solve_task(arm, task, None, "exercise", on_infeasible="skip").sets.empty
+    part = TaskTrajectory(
+        kept.t[reachable], kept.target[reachable], kept.o[reachable], estimate.psi[reachable]
     )
-    first = int(np.flatnonzero(solution.kept)[0])
+    projected = solve_task(
+        arm, part, None, "exercise", on_infeasible="project", uncertain=uncertain[reachable]
+    )
+    q, psi = np.full((len(kept.t), N_JOINTS), np.nan), np.full(len(kept.t), np.nan)
+    q[reachable], psi[reachable] = projected.q, projected.psi
+    first = int(np.flatnonzero(reachable)[0])
     # Every frame read holds the last solved joints where it gives none.
-    solved = np.isin(frames.lines, kept.line[solution.kept])
+    solved = np.isin(frames.lines, kept.line[reachable])
     at = np.searchsorted(kept.line, frames.lines)
     start = int(np.flatnonzero(solved)[0])
     held = np.maximum.accumulate(np.where(solved, np.arange(len(frames.t)), 0))
-    path_q = solution.q[np.minimum(at, len(kept.t) - 1)][held]
+    path_q = q[np.minimum(at, len(kept.t) - 1)][held]
     return {
         "t": kept.t - kept.t[first],
         "psi_measured": kept.psi,
         "psi_gp": estimate.psi,
-        "psi": solution.psi,
-        "q": solution.q,
+        "psi": psi,
+        "q": q,
+        "projected": int(np.count_nonzero(projected.shift)),
         "path_t": frames.t[start:] - kept.t[first],  # the frames the reference goes through
         "path_q": path_q[start:],
     }
@@ -86,6 +96,23 @@ def _rows(offline: dict, n: int) -> np.ndarray:
     """The offline joints at 1 kHz from the first frame, as the live loop interpolates them."""
     grid, t, q = np.arange(n) * 1e-3, offline["path_t"], offline["path_q"]
     return np.column_stack([np.interp(grid, t, q[:, j]) for j in range(N_JOINTS)])
+
+
+def _guarded(arm, offline: dict, n: int) -> np.ndarray:
+    """The offline rows (:func:`_rows`) with the live stream's q̇ (a segment's slope; 0 on the
+    first row, final before the second frame comes; a row on a frame's stamp the slope of the
+    segment it ends) through the supervisor's reference guard, as the planner passes them."""
+    from marsecli.control.base import Reference
+    from marsecli.safety.supervisor import SafetySettings, safe_reference
+
+    q, t, knots = _rows(offline, n), np.arange(n) * 1e-3, offline["path_t"]
+    slope = np.diff(offline["path_q"], axis=0) / np.diff(knots)[:, None]
+    segment = np.clip(np.searchsorted(knots, t - 1e-9, side="right") - 1, 0, len(knots) - 2)
+    dq = slope[segment]
+    dq[0] = 0.0
+    guarded, _ = safe_reference(arm, Reference(q, dq, np.zeros_like(q), 1e-3), "exercise",
+                                SafetySettings())  # fmt: skip
+    return guarded.q
 
 
 def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
@@ -108,6 +135,8 @@ def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
         assert _differ(frames[key], offline[key]) <= BOUND, key
     assert frames["solved"].sum() < len(frames["t"])  # frames were skipped: their hold checked
     assert stream.counts["skipped_unreachable"] == len(frames["t"]) - frames["solved"].sum()
+    # The GP's angle is projected onto the feasible set, not the frame skipped for it.
+    assert stream.projected == offline["projected"] > 0
     # Every frame read from the first solved one is on the path; those not solved hold.
     held = len(offline["path_t"]) - frames["solved"].sum()
     assert held > 0 and stream.counts["held_last_solved"] == held
@@ -118,8 +147,14 @@ def test_frames_pushed_one_at_a_time_give_the_offline_chain(files, arm):
     assert np.all(q >= box.lower) and np.all(q <= box.upper)
     dq = np.vstack([r[1] for r in rows])
     # q̇ is each segment's slope: a row's difference to the next within its segment.
-    segment = np.searchsorted(offline["path_t"], np.arange(len(q)) * 1e-3, side="right")
+    grid = np.arange(len(q)) * 1e-3
+    segment = np.searchsorted(offline["path_t"], grid, side="right")
     inside = segment[:-1] == segment[1:]
+    # A row on a frame's stamp takes the slope of the segment it ends (the next frame is not
+    # yet known), and the first row, final before the second frame comes, a q̇ of 0.
+    knot = np.abs(grid[:, None] - offline["path_t"][None]).min(1) < 1e-6
+    inside &= ~knot[:-1]
+    assert not dq[0].any()
     slope = np.diff(q, axis=0) / 1e-3
     assert inside.mean() > 0.9
     assert np.abs(slope[inside] - dq[:-1][inside]).max() < 1e-6
@@ -182,14 +217,13 @@ def test_replay_into_live_kinect_gives_the_offline_chain_then_stops(files, arm, 
         assert _differ(value, offline[key][:n]) <= BOUND, key
     assert _differ(live.data["frames/q"], offline["q"][:n]) <= BOUND
     # The reference the loop ran, before the stop and inside the frames that came, is the
-    # offline chain's until the supervisor's reference guard first limits it (a frame held
-    # through skipped ones, then a jump to the next solved posture): the guard's rows differ.
+    # offline chain's rows through the supervisor's reference guard (it limits a start from
+    # rest, a jump from a held posture to the next solved one, a joint on its exercise limit).
     stop = live.attrs["protective_stop_s"]
-    guarded = [t for t, *_ in live.attrs["event_log"] if t < stop]
-    ran = live.data["t"] < min([stop, frames["t"][-1] - 0.1, *guarded])
+    ran = live.data["t"] < min(stop, frames["t"][-1] - 0.1)
     q_ref = live.data["q_ref"][ran]
-    assert len(q_ref) > 50  # the first frame period at least
-    assert np.abs(q_ref - _rows(offline, len(q_ref))).max() <= BOUND
+    assert len(q_ref) > 1000
+    assert np.abs(q_ref - _guarded(arm, offline, len(q_ref))).max() <= BOUND  # measured 2e-14
     assert not live.data["held"][ran].any()
     # The recording re-ingests to the frames replayed.
     again, source = read_kinect(record), read_kinect(files["session"])
@@ -243,36 +277,74 @@ def test_a_live_session_stopped_before_its_commit_leaves_the_old_recording(files
     assert log.read_bytes() == b"old log"
 
 
-def test_the_readmes_demo_with_the_default_seed_ends_in_a_logged_protective_stop(files, tmp_path):
-    """`marse synth kinect --layout lsl-kinect --duration 12` (the default seed, 0) gives a
-    session none of whose kept frames has a feasible swivel angle in the exercise limits, so no
-    reference row ever comes; the stream that then stalls ends the session in a protective stop
-    before its first tick: exit 0, one warning line that says why, the log and the recording of
-    the frames that came (once: an error, exit 1, nothing written)."""
-    session = tmp_path / "session.csv"
+@pytest.fixture(scope="module")
+def default_seed(tmp_path_factory):
+    """The README's demo recording: `marse synth kinect --layout lsl-kinect --duration 12`, the
+    default seed (0). Its first frames are outside the limits, the first kept one comes at 2.2
+    s, the first with a feasible swivel angle in the exercise limits at 3 s, and of those few
+    the GP's angle is outside the feasible set (skipping them, rather than projecting their
+    angle, left the session with none)."""
+    session = tmp_path_factory.mktemp("seed0") / "session.csv"
     made = marse("synth", "kinect", "--layout", "lsl-kinect", "--duration", "12", "--out", session)
     assert made.returncode == 0, made.stderr
+    return session
+
+
+def _stopped(result) -> str:
+    """The one warning line of a session that ended in a protective stop, exit status 0."""
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1 and warning[0].startswith("warning: protective stop at t = ")
+    return warning[0]
+
+
+def test_the_readmes_demo_with_the_default_seed_ends_in_a_logged_protective_stop(
+    files, default_seed, tmp_path
+):
+    """The README's demo (replayed for 6 s, then silent): a session on the GP's angles
+    projected onto the feasible set, then the stall ends it in a protective stop, logged, exit
+    0 (it ended "stalled", exit 1 and no log)."""
     stream = name("kinect-seed0")
     log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
-    replay = (session, "--stream", stream, "--duration", "4", "--linger", "2")  # then silent
+    replay = (default_seed, "--stream", stream, "--duration", "6", "--linger", "2")
     with replay_process(*replay) as finish:
         result = _live(
             files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
         )
         finish()
-    assert result.returncode == 0, result.stderr
-    warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
-    assert len(warning) == 1, result.stderr
-    assert warning[0].startswith("warning: protective stop at t = 0.000 s: ")
-    assert "stalled" in warning[0] and "before the reference's first row" in warning[0]
-    assert "feasible swivel angle" in warning[0] and "Traceback" not in result.stderr
+    warning = _stopped(result)
+    assert "stalled" in warning
+    live = read_artifact(log, "marse.live/1")
+    assert len(live.data["q_ref"]) > 1000 and live.data["supervisor_mode"][-1] == 2
+    assert live.attrs["events"].get("stop-complete") == 1
+    assert live.data["frames/solved"].sum() > 0 and live.attrs["projected_samples"] > 0
+    assert len(read_kinect(record).t) >= len(live.data["frames/t"])
+
+
+def test_a_stream_that_stalls_before_any_reference_row_ends_before_the_first_tick(
+    files, default_seed, tmp_path
+):
+    """The demo's first 2.8 s (kept frames, none reachable), then silence: a protective stop at
+    0 s before the first tick, exit 0, one warning line that says why no row came, the log and
+    the recording of the frames that came; what shows one run refuses that log in one line."""
+    stream = name("kinect-early")
+    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
+    replay = (default_seed, "--stream", stream, "--duration", "2.8", "--linger", "2")
+    with replay_process(*replay) as finish:
+        result = _live(
+            files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
+        )
+        finish()
+    warning = _stopped(result)
+    assert warning.startswith("warning: protective stop at t = 0.000 s: ")
+    assert "stalled" in warning and "before the reference's first row" in warning
+    assert "feasible swivel angle" in warning
     live = read_artifact(log, "marse.live/1")
     assert len(live.data["q_ref"]) == 0 and live.attrs["ticks"]["ticks"] == 0
     assert live.attrs["protective_stop_s"] == 0.0
     solved = live.data["frames/solved"]
-    assert len(solved) > 10 and not solved.any()
-    counts = live.attrs["frame_counts"]
-    assert counts["skipped_unreachable"] == len(solved)
-    assert len(read_kinect(record).t) >= len(solved)  # the frames that came, recorded
-    # What shows one run refuses a session that never ticked, in one line.
+    assert len(solved) > 0 and not solved.any()
+    assert live.attrs["frame_counts"]["skipped_unreachable"] == len(solved)
+    assert len(read_kinect(record).t) >= len(solved)
     assert_one_line_error(marse("plot", log, "--out", tmp_path / "p.png"), "before its first tick")
