@@ -290,13 +290,24 @@ def default_seed(tmp_path_factory):
     return session
 
 
-def _stopped(result) -> str:
-    """The one warning line of a session that ended in a protective stop, exit status 0."""
+def _stalled(files, session, seconds: str, tmp_path) -> tuple:
+    """``session``'s first ``seconds`` replayed, then 2 s of silence, into ``marse live kinect
+    --out --record``: the one warning line of its protective stop (exit status 0), the log and
+    the recording."""
+    stream = name(f"kinect-{seconds.replace('.', '-')}s")
+    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
+    replay = (session, "--stream", stream, "--duration", seconds, "--linger", "2")
+    with replay_process(*replay) as finish:
+        result = _live(
+            files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
+        )
+        finish()
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     warning = [line for line in result.stderr.splitlines() if line.startswith("warning: ")]
     assert len(warning) == 1 and warning[0].startswith("warning: protective stop at t = ")
-    return warning[0]
+    assert "stalled" in warning[0]
+    return warning[0], read_artifact(log, "marse.live/1"), read_kinect(record)
 
 
 def test_the_readmes_demo_with_the_default_seed_ends_in_a_logged_protective_stop(
@@ -305,21 +316,11 @@ def test_the_readmes_demo_with_the_default_seed_ends_in_a_logged_protective_stop
     """The README's demo (replayed for 6 s, then silent): a session on the GP's angles
     projected onto the feasible set, then the stall ends it in a protective stop, logged, exit
     0 (it ended "stalled", exit 1 and no log)."""
-    stream = name("kinect-seed0")
-    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
-    replay = (default_seed, "--stream", stream, "--duration", "6", "--linger", "2")
-    with replay_process(*replay) as finish:
-        result = _live(
-            files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
-        )
-        finish()
-    warning = _stopped(result)
-    assert "stalled" in warning
-    live = read_artifact(log, "marse.live/1")
+    _, live, recorded = _stalled(files, default_seed, "6", tmp_path)
     assert len(live.data["q_ref"]) > 1000 and live.data["supervisor_mode"][-1] == 2
     assert live.attrs["events"].get("stop-complete") == 1
     assert live.data["frames/solved"].sum() > 0 and live.attrs["projected_samples"] > 0
-    assert len(read_kinect(record).t) >= len(live.data["frames/t"])
+    assert len(recorded.t) >= len(live.data["frames/t"])
 
 
 def test_a_stream_that_stalls_before_any_reference_row_ends_before_the_first_tick(
@@ -328,23 +329,15 @@ def test_a_stream_that_stalls_before_any_reference_row_ends_before_the_first_tic
     """The demo's first 2.8 s (kept frames, none reachable), then silence: a protective stop at
     0 s before the first tick, exit 0, one warning line that says why no row came, the log and
     the recording of the frames that came; what shows one run refuses that log in one line."""
-    stream = name("kinect-early")
-    log, record = tmp_path / "live.h5", tmp_path / "recorded.csv"
-    replay = (default_seed, "--stream", stream, "--duration", "2.8", "--linger", "2")
-    with replay_process(*replay) as finish:
-        result = _live(
-            files, stream, "--out", log, "--record", record, "--timeout", WAIT_FOR_REPLAY
-        )
-        finish()
-    warning = _stopped(result)
+    warning, live, recorded = _stalled(files, default_seed, "2.8", tmp_path)
     assert warning.startswith("warning: protective stop at t = 0.000 s: ")
-    assert "stalled" in warning and "before the reference's first row" in warning
+    assert "before the reference's first row" in warning
     assert "feasible swivel angle" in warning
-    live = read_artifact(log, "marse.live/1")
     assert len(live.data["q_ref"]) == 0 and live.attrs["ticks"]["ticks"] == 0
     assert live.attrs["protective_stop_s"] == 0.0
     solved = live.data["frames/solved"]
     assert len(solved) > 0 and not solved.any()
     assert live.attrs["frame_counts"]["skipped_unreachable"] == len(solved)
-    assert len(read_kinect(record).t) >= len(solved)
-    assert_one_line_error(marse("plot", log, "--out", tmp_path / "p.png"), "before its first tick")
+    assert len(recorded.t) >= len(solved)
+    plotted = marse("plot", tmp_path / "live.h5", "--out", tmp_path / "p.png")
+    assert_one_line_error(plotted, "before its first tick")
