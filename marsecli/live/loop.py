@@ -136,8 +136,9 @@ def run_live(
     """The live session of the module docstring, the planner's feed opened from ``source``,
     its streams recorded into ``record`` when given, the controller's nominal model carrying
     the identified ``wearer`` (joint → inertia) when given, the ``operator`` told how it goes;
-    refused before the first tick when the streams cannot be opened or never give a
-    reference."""
+    refused before the first tick when the streams cannot be opened or give no reference row
+    within the start's timeout (a stream's fault once they are open ends it untouched: module
+    docstring)."""
     if controller not in LIVE_CONTROLLERS:
         raise InputError(
             f"controller '{controller}' is not run live; choose one of "
