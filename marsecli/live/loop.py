@@ -28,7 +28,10 @@ Faults, handled as the supervisor handles their offline kinds:
   swivel angle): a **protective stop**. The stream fault reaches the supervisor as the
   drop-out it knows: the packet counter it watches stops until it has latched its stop (its
   ``dropout`` event), then counts on, and the stop runs on the arm's readings. The session ends
-  ``hold_s`` after the arm rests on its brakes.
+  ``hold_s`` after the arm rests on its brakes;
+* a stream gone or stalled once the streams are open but before the reference's first row (a
+  Kinect whose frames all lack a feasible swivel angle gives none): the session ends in a
+  protective stop at 0 s before its first tick, the arm never driven, its log the feed's so far.
 """
 
 import contextlib
@@ -39,7 +42,6 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from queue import Empty
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,16 +54,28 @@ from marsecli.control.fixed_time import SIMULATION
 from marsecli.errors import InputError
 from marsecli.ingest.myo import MAX_ORIENTATION_GAP_S
 from marsecli.live.lsl import StreamSpec, outlet
-from marsecli.live.planner import PlannerJob, SharedReference, Source, plan
+from marsecli.live.operator import REFRESH_TICKS, Operator
+from marsecli.live.planner import (
+    PlannerJob,
+    SharedReference,
+    Source,
+    fault_word,
+    finished,
+    plan,
+    started,
+)
 from marsecli.live.ticker import Ticker, keep_off_loop_core
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.safety.supervisor import SafetySettings, Supervisor
 from marsecli.sim.build import knowing_plant
 from marsecli.sim.plant import Plant, PlantSettings
+from marsecli.sim.wearer import with_inertias
 
-__all__ = ["LiveLog", "LiveSettings", "run_live"]
+__all__ = ["LIVE_LIMITS", "LiveLog", "LiveSettings", "run_live"]
 
+#: The joint limits a live session's reference and supervisor keep to.
+LIVE_LIMITS = "exercise"
 REFERENCE = StreamSpec("marse-reference", "Position", N_JOINTS, 1000.0)
 STATE = StreamSpec("marse-state", "Position", 2 * N_JOINTS, 1000.0)
 
@@ -113,12 +127,17 @@ def run_live(
     settings: LiveSettings = _SETTINGS,
     plant_settings: PlantSettings = _PLANT,
     safety: SafetySettings = _SAFETY,
-    limits: str = "exercise",
+    limits: str = LIVE_LIMITS,
     record: Path | None = None,
+    wearer: dict | None = None,
+    operator: Operator | None = None,
 ) -> LiveLog:
     """The live session of the module docstring, the planner's feed opened from ``source``,
-    its streams recorded into ``record`` when given; refused before the first tick when the
-    streams cannot be opened or never give a reference."""
+    its streams recorded into ``record`` when given, the controller's nominal model carrying
+    the identified ``wearer`` (joint → inertia) when given, the ``operator`` told how it goes;
+    refused before the first tick when the streams cannot be opened or give no reference row
+    within the start's timeout (a stream's fault once they are open ends it untouched: module
+    docstring)."""
     if controller not in catalogue.live_names():
         raise InputError(
             f"controller '{controller}' is not run live; choose one of "
@@ -154,21 +173,24 @@ def run_live(
     summary: dict = {}
     try:
         keep_off_loop_core()  # the outlets' threads, made before the loop takes its core, too
-        _warm_up(arm, controller, plant_settings, safety, limits)  # while the planner starts
+        nominal = _nominal(arm, wearer)
+        _warm_up(arm, nominal, controller, plant_settings, safety, limits)  # as the planner starts
         timeout = settings.start_timeout_s + source.timeout
         log = _loop(
             arm,
+            nominal,
             shared,
             queue,
             (controller, settings, plant_settings, safety, limits),
-            lambda: _started(planner, queue, shared, timeout, source.waiting),
+            lambda: started(planner, queue, shared, timeout, source.waiting, operator),
             loop_cpu,
+            operator,
         )
     finally:
         if cores is not None:
             os.sched_setaffinity(0, cores)
         stop.set()
-        summary = _finished(planner, queue)
+        summary = finished(planner, queue)
         shared.close(unlink=True)
     events = sorted(summary.pop("events", []) + log.events)
     return dataclasses.replace(
@@ -180,59 +202,20 @@ def run_live(
     )
 
 
-def _started(planner, queue, shared: SharedReference, timeout: float, waiting: str) -> None:
-    """Wait for the planner's streams and the reference's first row; refuse in one line what
-    stops them."""
-    deadline = time.monotonic() + timeout
-    while shared.ready == 0:
-        try:
-            kind, text = queue.get(timeout=0.01)
-        except Empty:
-            kind, text = None, None
-        if kind in ("error", "fault"):
-            raise InputError(text)
-        if not planner.is_alive():
-            _last_word(queue)
-            raise InputError("the live planner stopped before the first reference row")
-        if time.monotonic() > deadline:
-            raise InputError(f"no reference within {timeout:g} s: {waiting}")
+def _nominal(arm: Arm, wearer: dict | None):
+    """The controller's nominal model: the arm's, carrying the identified ``wearer``."""
+    nominal = build_model(arm)
+    return nominal if wearer is None else with_inertias(nominal, wearer)
 
 
-def _last_word(queue) -> None:
-    """Raise the error a planner that has just ended sent (its queue may still be flushing)."""
-    while True:
-        try:
-            kind, text = queue.get(timeout=1.0)
-        except Empty:
-            return
-        if kind in ("error", "fault"):
-            raise InputError(text)
-
-
-def _finished(planner, queue) -> dict:
-    """The planner's summary once it has closed the streams and written the recording."""
-    deadline = time.monotonic() + 60.0
-    while time.monotonic() < deadline and (planner.is_alive() or not queue.empty()):
-        try:
-            kind, payload = queue.get(timeout=0.1)
-        except Empty:
-            continue
-        if kind == "done":
-            planner.join(timeout=5.0)
-            return payload
-    planner.join(timeout=1.0)
-    return {}
-
-
-def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> None:
+def _warm_up(arm: Arm, nominal, controller: str, plant_settings, safety, limits: str) -> None:
     """A few steps of the same controller, supervisor and plant on copies at the middle of the
     limits, so that their first calls (Numba's compilation, Pinocchio's buffers) are done
     before the first tick."""
     box = arm.limits(limits)
     middle = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
     still = Reference(middle[None], np.zeros((1, N_JOINTS)), np.zeros((1, N_JOINTS)), 1e-3)
-    nominal = build_model(arm)
-    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, still.dt)
+    plant = Plant(build_model(arm), plant_settings, arm.torque_min, arm.torque_max, still.dt)
     torque = (arm.torque_min, arm.torque_max)
     control = knowing_plant(ControlSettings(), plant_settings)
     law = make_controller(
@@ -246,15 +229,23 @@ def _warm_up(arm: Arm, controller: str, plant_settings, safety, limits: str) -> 
 
 
 def _loop(
-    arm: Arm, shared: SharedReference, queue, setup: tuple, started, cpu: int | None
+    arm: Arm,
+    nominal,
+    shared: SharedReference,
+    queue,
+    setup: tuple,
+    started,
+    cpu: int | None,
+    operator: Operator | None,
 ) -> LiveLog:
-    """Build the plant, controller, supervisor and outlets, wait for the reference
-    (``started``), then tick on ``cpu`` (module docstring)."""
+    """Build the plant (the arm's model), the controller on ``nominal``, the supervisor and
+    the outlets, wait for the reference (``started``), then tick on ``cpu`` (module
+    docstring), the ``operator`` told the session's status every
+    :data:`~marsecli.live.operator.REFRESH_TICKS`."""
     controller, settings, plant_settings, safety, limits = setup
     reference = shared.reference
     dt, steps = reference.dt, len(reference.q)
-    nominal = build_model(arm)
-    plant = Plant(nominal, plant_settings, arm.torque_min, arm.torque_max, dt)
+    plant = Plant(build_model(arm), plant_settings, arm.torque_min, arm.torque_max, dt)
     law = make_controller(
         controller,
         nominal,
@@ -275,12 +266,12 @@ def _loop(
     state_out = outlet(
         STATE, "marse-live-state", [f"q{j}" for j in joints] + [f"dq{j}" for j in joints], "rad"
     )
-    started()
+    early = started()  # a stream's fault before the first row: no tick runs
     plant.reset(reference.q[0], reference.dq[0])
     runner.reset(steps)
     log = np.full((steps, 4, N_JOINTS), 0.0)  # q_ref, q, q_meas, tau; touched before the ticks
     held = np.full(steps, False)
-    cause, dry, rested = None, 0, None
+    cause, dry, rested = early, 0, None
     dry_ticks = round(settings.dry_s / dt)
     chunk = np.zeros((settings.chunk, 3 * N_JOINTS))
     ticker = Ticker(steps, dt)
@@ -291,11 +282,11 @@ def _loop(
     gc.freeze()  # what exists now is never scanned again
     gc.disable()
     scheduling = _realtime(cpu)
-    done = steps
-    time.sleep(max(settings.margin_s, 0.0))
+    done = 0 if early else steps
+    time.sleep(0.0 if early else max(settings.margin_s, 0.0))
     ticker.start()
     try:
-        for k in range(steps):
+        for k in range(done):
             ticker.wait(k)
             if k >= shared.ready and k:  # dry: hold the last row (a Myo gap)
                 reference.q[k] = reference.q[k - 1]
@@ -306,7 +297,7 @@ def _loop(
                 dry = 0
             if cause is None and (dry > dry_ticks or shared.faulted):
                 cause = (
-                    _fault(queue)
+                    fault_word(queue)
                     if shared.faulted
                     else (f"the reference ran dry for {settings.dry_s:g} s (the streams are late)")
                 )
@@ -327,6 +318,8 @@ def _loop(
                 ref_out.push_chunk(chunk[:, :N_JOINTS], stamp)
                 state_out.push_chunk(chunk[:, N_JOINTS:], stamp)
             ticker.done(k)
+            if operator is not None and k % REFRESH_TICKS == REFRESH_TICKS - 1:
+                operator.status(k + 1, ticker.misses(), runner.mode)
             if runner.mode == 2 and rested is None:
                 rested = k
             if rested is not None and (k - rested) * dt >= settings.hold_s:
@@ -336,6 +329,8 @@ def _loop(
         _normal(scheduling)
         gc.enable()
         gc.unfreeze()
+        if operator is not None and done:
+            operator.end(ticker.ticks, ticker.misses(), runner.mode)
     if cause is None and runner.stop_at is not None:
         cause = "the supervisor's own checks"
     return LiveLog(
@@ -347,19 +342,10 @@ def _loop(
         held[:done],
         runner.signals(done)["supervisor_mode"][:, 0],
         list(runner.events),
-        runner.stop_at,
+        0.0 if early else runner.stop_at,
         cause,
         {**ticker.summary(), "scheduling": scheduling, "cpu": cpu},
     )
-
-
-def _fault(queue) -> str:
-    """The planner's word on its fault (it sends it as it raises the flag)."""
-    try:
-        _, text = queue.get(timeout=0.05)
-    except Empty:
-        return "the planner reports a fault"
-    return text
 
 
 def _realtime(cpu: int | None) -> str:
