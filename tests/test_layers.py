@@ -53,10 +53,8 @@ LAYERS: dict[str, int] = {
 MAX_LINES = 400
 #: Modules over MAX_LINES because each holds one algorithm that reads best whole.
 ONE_ALGORITHM: dict[str, str] = {
-    "marsecli/control/mpc.py": "the tube MPC's per-joint QP solve, (3.76)-(3.82)",
-    "marsecli/control/kernels.py": "the same solve's compiled inner loops, step for step",
+    "marsecli/control/mpc/solver.py": "the tube MPC's per-joint QP set-up and solve, (3.76)-(3.82)",
     "marsecli/robot/feasible.py": "the feasible swivel set of a wrist pose and its projection",
-    "marsecli/control/active_set.py": "the dual active-set method on the stacked joint QPs",
 }
 
 

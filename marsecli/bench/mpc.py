@@ -263,10 +263,10 @@ def agreement(qp: CondensedQp, ours: NDArray, theirs: NDArray | None) -> tuple[b
 
 def _reference_agrees(mpc: TubeMpc, made: dict, state: _State, ours, qp: CondensedQp) -> bool:
     """Whether marse's first input and cost agree (1e-6 abs, 1e-8 rel) with the referee's: with
-    μ > 0 the exact Lagrangian solve (:func:`~marsecli.control.mpc_reference.lagrangian_solve`;
+    μ > 0 the exact Lagrangian solve (:func:`~marsecli.bench.mpc_reference.lagrangian_solve`;
     an interior point on the cone stops 1e-5 short in v₀), else the polished CVXPY + Clarabel
     reference (compiled into ``made`` once with, once without the terminal constraint)."""
-    from marsecli.control.mpc_reference import ReferenceMpc, lagrangian_solve
+    from marsecli.bench.mpc_reference import ReferenceMpc, lagrangian_solve
 
     terminal = ours.status == "optimal"
     try:

@@ -23,10 +23,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from marsecli.control import kernels
 from marsecli.control.base import FeedbackLinearisation, Reference, SignalLog
 from marsecli.control.estimator import JointObserver, ObserverSettings, drive_start, observed_torque
 from marsecli.control.mpc import MpcProblem, TubeMpc
+from marsecli.control.mpc.ism_step import IsmLaw, IsmStep, ism_command
 from marsecli.control.protocol import Controller, MpcStatus, WithoutSolver
 from marsecli.control.sliding import (
     ErlGains,
@@ -228,7 +228,7 @@ class MpcController(SignalLog, Controller):
     Torque limits. The MPC's input box keeps M₀v_mpc + h₀ within the torque limits over the
     exercise workspace (:func:`~marsecli.control.terminal.virtual_input_box`); the ISM's share
     is limited joint by joint to the acceleration the torque left at this state can deliver
-    before M₀ is applied (:func:`~marsecli.control.kernels.share_torque`), so the command never
+    before M₀ is applied (:func:`~marsecli.control.mpc.ism_step.share_torque`), so the command never
     leaves the limits and no joint's saturation leaks into its neighbours through M₀'s
     coupling terms. What is cut acts on that joint's own surface as disturbance; (3.63) still
     integrates v_mpc only.
@@ -276,10 +276,10 @@ class MpcController(SignalLog, Controller):
         self._window = n + 1  # the reference's samples over the horizon
         limits = np.stack(self.torque_limits)
         sliding = self.sliding
-        self._ism = (  # the ISM's arguments of kernels.ism_command that stay over a trial
+        self._ism = (  # what ism_command keeps over a trial
             None
             if sliding is None
-            else (
+            else IsmLaw(
                 sliding.state,
                 sliding.gains.table,
                 sliding.dt,
@@ -322,8 +322,8 @@ class MpcController(SignalLog, Controller):
         mass, bias = self.fl.terms(q, dq)
         row = self.log[k]
         if self.sliding is not None and self.learned is None:
-            ism = (mass, bias, dq, self._rates, k, *self._ism, row)
-            word, tau = self.mpc.solve_ism(z0, zd, ism)
+            step = IsmStep(mass, bias, dq, self._rates, k, row)
+            word, tau = self.mpc.solve_ism(z0, zd, step, self._ism)
             code = self._count(word)
             if code == MpcStatus.FALLBACK:  # tau holds the terminal controller's v₀
                 tau = self._command(tau, code, k, dq, mass, bias, row)
@@ -354,11 +354,11 @@ class MpcController(SignalLog, Controller):
         self, v: NDArray, code: int, k: int, dq: NDArray, mass: NDArray, bias: NDArray, row: NDArray
     ) -> NDArray:
         """The torque of the MPC's input v, M₀v + h₀ (3.58), plus the ISM's (3.68) if enabled
-        (:func:`~marsecli.control.kernels.ism_command`); the step's signals into ``row``."""
+        (:func:`~marsecli.control.mpc.ism_step.ism_command`); the step's signals into ``row``."""
         if self.sliding is None:
             row[0], row[1], row[2] = v, code, v
             return mass @ v + bias
-        return kernels.ism_command(v, mass, bias, dq, self._rates, k, *self._ism, code, row)
+        return ism_command(v, IsmStep(mass, bias, dq, self._rates, k, row), self._ism, code)
 
     def set_solver_cap(self, cap: int | None) -> None:
         self.mpc.cap = cap

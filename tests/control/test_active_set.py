@@ -9,13 +9,18 @@ import numpy as np
 import pytest
 
 from marsecli.bench.mpc import ClarabelPeer, DaqpPeer, agreement, state_sequences
-from marsecli.control import active_set, kernels
+from marsecli.bench.mpc_reference import reference_solve
 from marsecli.control.mpc import TubeMpc
-from marsecli.control.mpc_reference import reference_solve
+from marsecli.control.mpc.active_set import goldfarb_idnani
+from marsecli.control.mpc.certificates import no_pins
+from marsecli.control.mpc.packing import pack
+from marsecli.control.mpc.pivoting import find_slots, free_plan_leaves_states
+from marsecli.control.mpc.start import new_cache, shift_sets, tail_start
+from marsecli.control.mpc.state_bounded import problem_data, solve_at_mu
 
 
 def _pack(z0, zd):
-    return kernels.pack(z0, zd, np.zeros((0, 7, 2)))
+    return pack(z0, zd, np.zeros((0, 7, 2)))
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +99,7 @@ def test_shifted_sets_move_one_step():
     # input 0 at its upper bound, input 3 at its lower, the velocity of z̄₂ at its upper bound
     sets[0, :3] = [2 * 0, 2 * 3 + 1, 2 * (n + 2 * 1 + 1)]
     counts = np.array([3])
-    assert active_set.shift_sets(sets, counts, n)
+    assert shift_sets(sets, counts, n)
     assert sorted(sets[0, : counts[0]]) == sorted([2 * 2 + 1, 2 * 3 + 1, 2 * (n + 1)])
 
 
@@ -119,17 +124,19 @@ def test_the_peers_solve_the_same_problem(sequences):
 
 def _floors_and_least(mpc, z0, zd):
     """Each joint's bound of its least terminal level after the μ = 0 solve (the certificate
-    of :func:`active_set._floor`), and that least level from CVXPY + Clarabel."""
-    h0, j0, tpt, t, p, chol, rows, scale = mpc._bounded_data[:8]
-    f, c, upper, lower = active_set.problem_data(_pack(z0, zd), mpc._no_margin, mpc._bounded_data)
+    of :func:`~marsecli.control.mpc.certificates.level_floor`), and that least level from CVXPY
+    + Clarabel."""
+    data = mpc._bounded_data
+    j0, t, chol, rows, scale = data.j0, data.t, data.chol, data.rows, data.scale
+    vectors = problem_data(_pack(z0, zd), mpc._no_margin, data)
+    f, c, upper, lower = vectors
     joints, n = f.shape
-    cache = active_set.new_cache(j0, rows, scale)
+    cache = new_cache(j0, rows, scale)
     sets, counts = np.zeros((joints, 6 * n), np.int64), np.zeros(joints, np.int64)
     x, y, s_mat = np.zeros((joints, n)), np.zeros((joints, 2)), np.zeros((joints, 2, 2))
     floors = np.zeros(joints)
-    problem = (h0, j0, tpt, t, p, chol, f, c, rows, upper, lower, scale)
-    work = (sets, counts, x, y, s_mat, cache, active_set.no_pins(joints, n), floors)
-    assert active_set._at(0.0, problem, work, True)
+    work = (sets, counts, x, y, s_mat, cache, no_pins(joints, n), floors)
+    assert solve_at_mu(0.0, data, vectors, work, True)
     least = np.empty(joints)
     for j in range(joints):
         v = cp.Variable(n)
@@ -162,9 +169,9 @@ def test_the_tail_runs_are_factored_with_their_multiplier_maps(sequences):
     horizon's end on its side, and the map from residuals to multipliers (N_AᵀH⁻¹N_A)⁻¹ of it,
     checked against numpy's inverse of H and of that Gram matrix."""
     mpc = sequences[0]
-    h0, _, _, _, _, _, rows = mpc._bounded_data[:7]
+    h0, rows = mpc._bounded_data.h, mpc._bounded_data.rows
     n = mpc.problem.horizon
-    sizes, acts, grams = mpc._cache[1], mpc._cache[2], mpc._cache[8]
+    sizes, acts, grams = mpc._cache.sizes, mpc._cache.acts, mpc._cache.grams
     for j in (0, 3, 6):
         h_inv = np.linalg.inv(h0[j])
         for side in (0, 1):
@@ -185,24 +192,28 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
     holds a run of velocity bounds to the horizon's end starts from that set itself in at least
     nine cases of ten; a joint whose unconstrained plan breaks no state bound keeps its start."""
     mpc, states, _ = sequences
-    h0, j0, _, _, _, _, rows, scale = mpc._bounded_data[:8]
-    cache = mpc._cache
-    sizes, acts, bands, rows_t, grams = cache[1], cache[2], cache[6], cache[7], cache[8]
+    data, cache = mpc._bounded_data, mpc._cache
+    h0, j0, rows, scale = data.h, data.j0, data.rows, data.scale
+    sizes, acts, bands, rows_t, grams = (
+        cache.sizes,
+        cache.acts,
+        cache.bands,
+        cache.rows_t,
+        cache.grams,
+    )
     n = mpc.problem.horizon
     runs = right = kept = 0
     for state in [s for s in states if s.kind == "D"]:
-        f, _, upper, lower = active_set.problem_data(
+        f, _, upper, lower = problem_data(
             _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
         )
         for j in range(7):
             args = (rows[j], bands[j], upper[j], lower[j], scale[j])
             start = np.array([3, 5] + [0] * (6 * n - 2))  # two inputs at their upper bounds
-            size = active_set._tail_start(
-                j0[j], f[j], *args, start, 2, (sizes[j], acts[j], grams[j])
-            )
+            size = tail_start(j0[j], f[j], *args, start, 2, (sizes[j], acts[j], grams[j]))
             act, x, u = np.zeros(6 * n, np.int64), np.zeros(n), np.zeros(n)
             held = tuple(a[j] for a in cache[:5]) + (cache[5][j, :0],)
-            q = active_set._qp(
+            q = goldfarb_idnani(
                 j0[j].copy(), np.zeros((n, n)), f[j], rows[j], bands[j], rows_t[j],
                 upper[j], lower[j], scale[j], act, 0, x, u, held,
             )  # fmt: skip
@@ -221,12 +232,13 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
 
 
 def _free_plan_leaves_states(mpc, state, bounds=None, bz_tol=None):
-    """The route's test (:func:`kernels.free_plan_leaves_states`) on a state, as the route
+    """The route's test (:func:`~marsecli.control.mpc.pivoting.free_plan_leaves_states`) on a
+    state, as the route
     calls it with no warm start (the bounds and tolerances the solver's unless given)."""
     free = np.zeros((7, mpc.problem.horizon), bool)
-    slots = kernels.find_slots(free, free, mpc._keys, mpc._count)
+    slots = find_slots(free, free, mpc._keys, mpc._count)
     u = _pack(np.ascontiguousarray(state.z0), np.ascontiguousarray(state.zd))
-    return kernels.free_plan_leaves_states(
+    return free_plan_leaves_states(
         mpc._store[0],
         slots,
         u,

@@ -6,8 +6,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from marsecli.bench.mpc_reference import ReferenceMpc
 from marsecli.control.compensation import compensation
-from marsecli.control.mpc_reference import ReferenceMpc
 from marsecli.disturbance.prediction import accumulate
 
 

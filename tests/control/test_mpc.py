@@ -6,10 +6,10 @@ import warnings
 import numpy as np
 import pytest
 
-from marsecli.control import kernels
+from marsecli.bench.mpc_reference import ReferenceMpc, reference_solve
 from marsecli.control.base import joint_step
 from marsecli.control.mpc import TubeMpc
-from marsecli.control.mpc_reference import ReferenceMpc, reference_solve
+from marsecli.control.mpc.packing import pack
 
 
 def mpc_case(problem, rng, at_limit=False, spread=2.0):
@@ -187,7 +187,7 @@ def test_pivoting_agrees_with_the_active_set_method(problem):
             continue
         other.reset()
         status, (v, mu) = other._state_bounded(
-            kernels.pack(z0, zd, np.zeros((0, 7, 2))), None, "optimal", True
+            pack(z0, zd, np.zeros((0, 7, 2))), None, "optimal", True
         )
         assert status == ours.status
         scale = 1 + np.abs(v).max()
@@ -213,7 +213,7 @@ def test_feasibility_certificate_against_brute_force(problem):
     n = problem.horizon
     for _ in range(5):
         z0, zd = mpc_case(problem, rng)
-        u = kernels.pack(z0, zd, np.zeros((0, 7, 2)))
+        u = pack(z0, zd, np.zeros((0, 7, 2)))
         c = (mpc._c_map @ u[:, :-1, None])[..., 0]
         v = cp.Variable((7, n))
         level = sum(cp.quad_form(mpc._t[j] @ v[j] + c[j], problem.p[j]) for j in range(7))

@@ -6,9 +6,9 @@ from functools import partial
 
 import numpy as np
 
-from marsecli.control import kernels
 from marsecli.control.controllers import ISM_GAINS
 from marsecli.control.mpc import TubeMpc
+from marsecli.control.mpc.ism_step import IsmLaw, IsmStep, ism_command
 from marsecli.control.registry import make_controller
 from marsecli.robot.model import build_model
 from marsecli.sim.faults import Fault, SolverCap
@@ -34,33 +34,30 @@ def test_solve_ism_is_the_solve_then_the_ism_command(arm, problem):
         dq, k = rng.normal(size=7), int(rng.integers(0, 60))
         rows = np.zeros((2, 5, 7))
         ism = (ISM_GAINS.table, 1e-3, True, 0.003, 0.005, limits)
+        laws = [IsmLaw(state, *ism) for state in states]
+        steps = [IsmStep(mass, bias, dq, rates, k, row) for row in rows]
         solution = apart.solve(z0, zd, relax=True)
         code = {"optimal": 0, "relaxed": 1, "fallback": 2}[solution.status]
-        tau = kernels.ism_command(
-            solution.v0, mass, bias, dq, rates, k, states[0], *ism, code, rows[0]
-        )
-        word, out = together.solve_ism(z0, zd, (mass, bias, dq, rates, k, states[1], *ism, rows[1]))
+        tau = ism_command(solution.v0, steps[0], laws[0], code)
+        word, out = together.solve_ism(z0, zd, steps[1], laws[1])
         words.add(word)
         assert word == solution.status
         if word == "fallback":  # the terminal controller's v₀; the ISM is the caller's to apply
             assert np.array_equal(out, solution.v0)
-            kernels.ism_command(out, mass, bias, dq, rates, k, states[1], *ism, code, rows[1])
+            ism_command(out, steps[1], laws[1], code)
         else:
             assert np.array_equal(out, tau)
         assert np.array_equal(rows[0], rows[1]) and np.array_equal(states[0], states[1])
     assert words == {"optimal", "relaxed", "fallback"}
 
 
-def _apart(mpc, z0, zd, ism):
+def _apart(mpc, z0, zd, step, law):
     """TubeMpc.solve_ism as the solve, then the ISM's command (the step before the one call)."""
     solution = mpc.solve(z0, zd, relax=True)
     if solution.status == "fallback":
         return "fallback", solution.v0
     code = 0 if solution.status == "optimal" else 1
-    mass, bias, dq, rates, k, *rest, row = ism
-    return solution.status, kernels.ism_command(
-        solution.v0, mass, bias, dq, rates, k, *rest, code, row
-    )
+    return solution.status, ism_command(solution.v0, step, law, code)
 
 
 def test_an_mpc_ism_trial_is_the_same_as_with_the_solve_and_the_ism_apart(arm, problem):

@@ -1,5 +1,5 @@
 """The bench's referee where the terminal ellipsoid is active (:mod:`marsecli.bench.mpc`,
-:func:`marsecli.control.mpc_reference.lagrangian_solve`): on a state on the edge of the feasible
+:func:`marsecli.bench.mpc_reference.lagrangian_solve`): on a state on the edge of the feasible
 region, where Clarabel's interior point leaves the first input 1e-5 loose, it must side with the
 optimum, not with the looser plan."""
 
@@ -14,8 +14,8 @@ from marsecli.bench.mpc import (
     _reference_agrees,
     _State,
 )
+from marsecli.bench.mpc_reference import lagrangian_solve
 from marsecli.control.mpc import MpcSolution, TubeMpc
-from marsecli.control.mpc_reference import lagrangian_solve
 
 
 @pytest.fixture(scope="module")

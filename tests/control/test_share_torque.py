@@ -1,11 +1,11 @@
-"""The ISM's torque share (kernels.share_torque): within the limits, consistent with the ν it
+"""The ISM's torque share (ism_step.share_torque): within the limits, consistent with the ν it
 reports, and no leak of one joint's saturation into its neighbours."""
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from marsecli.control.kernels import share_torque
+from marsecli.control.mpc.ism_step import share_torque
 from marsecli.robot.arm import ets_marse
 from marsecli.robot.model import build_model, mass_matrix
 

@@ -23,174 +23,48 @@ before any pivoting — the least terminal level any input plan can reach is the
 origin to a polygon (a zonotope) per joint — and then, in dual mode, the problem is solved
 without the terminal constraint. When state bounds are active (or the pivoting does not settle),
 every bound is handled by the compiled dual active-set method of
-:mod:`marsecli.control.active_set`, warm-started from the previous such solve (or, with none,
+:mod:`marsecli.control.mpc.state_bounded`, warm-started from the previous such solve (or, with none,
 from the pivoting's last input set), μ by the secular equation of its active sets, certified by
 the same KKT check; a run of such states goes to it directly. The whole route is one compiled
-call (:mod:`marsecli.control.mpc_route`); Python only factors a pivoting set met for the first
+call (:mod:`marsecli.control.mpc.route`); Python only factors a pivoting set met for the first
 time. If anything fails, the saturated terminal controller K ē is returned, flagged
 ``"fallback"``.
 
-:mod:`marsecli.control.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
-polished): the tests compare the two.
+:mod:`marsecli.bench.mpc_reference` solves the same problem independently (CVXPY + Clarabel,
+polished): the bench and the tests compare the two.
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.control import active_set, kernels, mpc_route
-from marsecli.control.base import joint_step
+from marsecli.control.mpc import route as mpc_route
+from marsecli.control.mpc.constraints import inverse_factor
+from marsecli.control.mpc.feasibility import min_level, zonotope
+from marsecli.control.mpc.ism_step import IsmLaw, IsmStep
+from marsecli.control.mpc.packing import pack
+from marsecli.control.mpc.pivoting import (
+    PivotingData,
+    SetFactors,
+    find_slots,
+    set_factors,
+    set_keys,
+)
+from marsecli.control.mpc.problem import CondensedQp, JointQp, MpcProblem, MpcSolution
+from marsecli.control.mpc.start import new_cache
+from marsecli.control.mpc.state_bounded import BoundedData, WarmSets, problem_data, state_bounded
+from marsecli.control.mpc.tolerances import KKT_TOL as _KKT_TOL
 from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
 
-__all__ = ["CondensedQp", "MpcProblem", "MpcSolution", "TubeMpc"]
+__all__ = ["TubeMpc"]
 
-_KKT_TOL = kernels.KKT_TOL
 _CACHE = 256  # active sets per joint whose factors are kept
 
 
 #: The status word of a route outcome that found a plan.
 _WORDS = {mpc_route.OPTIMAL: "optimal", mpc_route.RELAXED: "relaxed"}
-
-
-@dataclass(frozen=True)
-class MpcProblem:
-    """The MPC's data, per joint j = 1…7.
-
-    Attributes
-    ----------
-    horizon, dt
-        N steps of Δt s.
-    k
-        Terminal/feedback gains (k_j1, k_j2), shape (7, 2).
-    q, r
-        Stage weights: diag Q per joint (7, 2) and R (7,).
-    p
-        Terminal penalty blocks (7, 2, 2).
-    alpha
-        Terminal level α.
-    v_lo, v_hi
-        Input box on v (7,), rad/s².
-    z_lo, z_hi
-        State box (7, 2): position (rad) and velocity (rad/s).
-    """
-
-    horizon: int
-    dt: float
-    k: NDArray
-    q: NDArray
-    r: NDArray
-    p: NDArray
-    alpha: float
-    v_lo: NDArray
-    v_hi: NDArray
-    z_lo: NDArray
-    z_hi: NDArray
-
-    @classmethod
-    def from_ingredients(
-        cls, k_full, q_full, r_full, p_full, alpha, nu_max, z_lo, z_hi, horizon, dt
-    ):
-        """Per-joint blocks from the 14-state matrices of :mod:`marsecli.control.terminal`."""
-        idx = np.arange(N_JOINTS)
-        p = np.stack(
-            [p_full[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] for j in range(N_JOINTS)]
-        )
-        off = np.abs(p_full).copy()
-        for j in range(N_JOINTS):
-            off[np.ix_([j, j + N_JOINTS], [j, j + N_JOINTS])] = 0.0
-        if off.max() > 1e-9 * np.abs(p_full).max():
-            raise InputError("P is not block-diagonal per joint; the MPC decomposition needs it")
-        return cls(
-            int(horizon),
-            float(dt),
-            np.column_stack([k_full[idx, idx], k_full[idx, idx + N_JOINTS]]),
-            np.column_stack([np.diag(q_full)[:N_JOINTS], np.diag(q_full)[N_JOINTS:]]),
-            np.diag(r_full).copy(),
-            p,
-            float(alpha),
-            -np.asarray(nu_max, float),
-            np.asarray(nu_max, float),
-            np.asarray(z_lo, float),
-            np.asarray(z_hi, float),
-        )
-
-
-@dataclass(frozen=True)
-class CondensedQp:
-    """One solve's problem in the inputs v (7, N) themselves, as a general solver takes it:
-    minimise Σⱼ ½vⱼᵀhⱼvⱼ + fⱼᵀvⱼ + const subject to v_lo ≤ v ≤ v_hi, z_lo ≤ gⱼvⱼ ≤ z_hi (the
-    predicted states z̄₁…z̄_N, position and velocity interleaved, 2N rows per joint) and, with the
-    terminal constraint, Σⱼ (tⱼvⱼ + cⱼ)ᵀpⱼ(tⱼvⱼ + cⱼ) ≤ α (the terminal errors ē_N)."""
-
-    h: NDArray
-    f: NDArray
-    const: float
-    v_lo: NDArray
-    v_hi: NDArray
-    g: NDArray
-    z_lo: NDArray
-    z_hi: NDArray
-    t: NDArray
-    c: NDArray
-    p: NDArray
-    alpha: float
-
-
-class MpcSolution:
-    """First input v₀ (7,), μ, and how it was obtained: ``"optimal"`` (certified optimum of
-    (3.76)), ``"relaxed"`` (outside the feasible region: the optimum without the terminal
-    constraint) or ``"fallback"`` (the saturated terminal controller); the plan Π (7, N) and
-    its cost are computed when asked for (the controller needs only v₀)."""
-
-    def __init__(self, v0: NDArray, mu: float, status: str, plan, inputs=None) -> None:
-        self.v0, self.mu, self.status, self._plan = v0, mu, status, plan
-        self.inputs = inputs  # the planned v (7, N) when the solver has it at hand, else None
-
-    @property
-    def ok(self) -> bool:
-        """True for a certified optimum of the full problem."""
-        return self.status == "optimal"
-
-    @cached_property
-    def pi(self) -> NDArray:
-        return self._plan()[0]
-
-    @cached_property
-    def cost(self) -> float:
-        return self._plan()[1]
-
-
-class _JointQP:
-    """One joint's condensed QP in Π: ē_k = Γ_k Π + r_k with r affine in (z₀, reference); the
-    rows G of its inequalities GΠ ≤ b (:meth:`TubeMpc.data`)."""
-
-    def __init__(self, problem: MpcProblem, j: int) -> None:
-        n, dt = problem.horizon, problem.dt
-        ad, bd = joint_step(dt)
-        kj = problem.k[j]
-        acl = ad + np.outer(bd, kj)
-        # z̄_k = Φ_k z₀ + Γ_k (Π − c), c_i = K z_d,i
-        self.phi = np.zeros((n + 1, 2, 2))
-        self.gam = np.zeros((n + 1, 2, n))
-        self.phi[0] = np.eye(2)
-        for k in range(n):
-            self.phi[k + 1] = acl @ self.phi[k]
-            self.gam[k + 1] = acl @ self.gam[k]
-            self.gam[k + 1][:, k] += bd
-        self.kj, self.n, self.dt = kj, n, dt
-        qd, rj, pj = np.diag(problem.q[j]), problem.r[j], problem.p[j]
-        self.qd, self.rj, self.pj = qd, rj, pj
-        h = dt * (np.einsum("kai,ab,kbj->ij", self.gam[:n], qd, self.gam[:n]) + rj * np.eye(n))
-        self.h_base = h + self.gam[n].T @ pj @ self.gam[n]
-        self.h_term = self.gam[n].T @ pj @ self.gam[n]
-        # Inequalities G Π ≤ b(r): v_k box (k < N) and z̄_k box (k = 1…N).
-        rows_v = np.einsum("a,kai->ki", kj, self.gam[:n]) + np.eye(n)
-        rows_z = self.gam[1:].reshape(2 * n, n)
-        self.g = np.vstack([rows_v, -rows_v, rows_z, -rows_z])
 
 
 class TubeMpc:
@@ -207,7 +81,7 @@ class TubeMpc:
         if not 1 <= n <= 31:
             raise InputError(f"MPC horizon {n}: 1 to 31 steps are supported")
         self.problem = problem
-        self.joints = [_JointQP(problem, j) for j in range(N_JOINTS)]
+        self.joints = [JointQp(problem, j) for j in range(N_JOINTS)]
         js = self.joints
         self._phi = np.stack([jq.phi for jq in js])
         self._gam = np.stack([jq.gam for jq in js])
@@ -236,12 +110,12 @@ class TubeMpc:
                 self._v_hi + _KKT_TOL * (1 + np.abs(self._v_hi)),
             ]
         )
-        # the inputs' and the states' rows of the state-bounded problem (:mod:`active_set`)
+        # the inputs' and the states' rows of the state-bounded problem (:mod:`.state_bounded`)
         self._rows = np.concatenate(
             [np.broadcast_to(np.eye(n), (N_JOINTS, n, n)), self._gz[:, : 2 * n]], 1
         )
         self._scale = np.linalg.norm(self._rows, axis=2)
-        self._j0 = np.stack([active_set.inverse_factor(h) for h in self._hv])
+        self._j0 = np.stack([inverse_factor(h) for h in self._hv])
         self._tpt = np.einsum("jai,jab,jbk->jik", self._t, self._p, self._t)
         self._no_margin = np.zeros((N_JOINTS, 4 * n))
         self._route: mpc_route.RouteData | None = None  # the route's arrays (_route_data)
@@ -250,18 +124,9 @@ class TubeMpc:
         self._width = 2 * (n + 2) + (2 * n if learned else 0)  # u = [z₀, z_d, (D₁…D_N)]
         # the offsets D of a solve given none: zeros, or no rows for a nominal MPC
         self._no_offset = np.zeros((n if learned else 0, N_JOINTS, 2))
-        self._eye = np.eye(n)
         self._maps()
-        self._zonotope()
-        self._zonotope_data = (
-            self._ct,
-            self._c_map,
-            self._mid[..., 0],
-            self._edge_a,
-            self._edge_d,
-            self._edge_dd,
-        )
-        self._bounded_data = (
+        self._zonotope = zonotope(self._chol, self._t, self._v_lo, self._v_hi, self._c_map)
+        self._bounded_data = BoundedData(
             self._hv,
             self._j0,
             self._tpt,
@@ -270,21 +135,21 @@ class TubeMpc:
             self._chol,
             self._rows,
             self._scale,
-            # u-major, as active_set.problem_data reads them
+            # u-major, as problem_data reads them
             *(np.ascontiguousarray(np.swapaxes(m, 1, 2)) for m in (self._f_map, self._c_map)),
             self._bz_lin,
             self._v_lo,
             self._v_hi,
         )
-        self._cache = active_set.new_cache(self._j0, self._rows, self._scale)
+        self._cache = new_cache(self._j0, self._rows, self._scale)
         self._prefactor()
         self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
-        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # active_set's warm start
-        # [μ of the last plan, a state bound was active in it (start with active_set), a plan
-        # was made since the last reset]
+        sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # state_bounded's start
+        # [μ of the last plan, a state bound was active in it (start with state_bounded), a
+        # plan was made since the last reset]
         self._state = np.zeros(3)
-        self._warm_sets = (sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
+        self._warm_sets = WarmSets(sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
 
     def _prefactor(self) -> None:
         """Factor the active sets a saturating input takes, a run of bounds at the start or the
@@ -345,26 +210,6 @@ class TubeMpc:
         self._const_map = (
             c0 + np.swapaxes(krm, 1, 2) @ self._hv @ krm - cross - np.swapaxes(cross, 1, 2)
         )
-
-    def _zonotope(self) -> None:
-        """The reachable terminal errors of each joint, c + T·box, as a polygon around c in
-        w = Cᵀē coordinates (the level is |w|²): generators sorted by angle, 2N edges."""
-        half = 0.5 * (self._v_hi - self._v_lo)
-        ct = np.swapaxes(self._chol, 1, 2)
-        self._ct = ct
-        self._mid = ct @ self._t @ (0.5 * (self._v_hi + self._v_lo))[..., None]
-        gens = np.einsum("jab,jbk->jka", ct, self._t) * half[..., None]  # (7, N, 2)
-        flip = (gens[..., 1] < 0) | ((gens[..., 1] == 0) & (gens[..., 0] < 0))
-        gens = np.where(flip[..., None], -gens, gens)
-        order = np.argsort(np.arctan2(gens[..., 1], gens[..., 0]), 1)
-        gens = np.take_along_axis(gens, order[..., None], 1)
-        steps = np.concatenate([2 * gens, -2 * gens], 1)
-        verts = -gens.sum(1)[:, None] + np.concatenate(
-            [np.zeros((N_JOINTS, 1, 2)), np.cumsum(steps, 1)], 1
-        )
-        self._edge_a, self._edge_d = verts[:, :-1], np.diff(verts, axis=1)
-        dd = np.einsum("jea,jea->je", self._edge_d, self._edge_d)
-        self._edge_dd = np.where(dd > 0, dd, 1.0)
 
     def reset(self) -> None:
         """Forget the warm start (the active bounds of the previous plan), in place: the
@@ -428,7 +273,7 @@ class TubeMpc:
             return self._failed(z0, zd)
 
         def detail(v=v) -> tuple[NDArray, float]:
-            u = kernels.pack(z0, zd, dd)[:, :-1, None]
+            u = pack(z0, zd, dd)[:, :-1, None]
             f_v = (self._f_map @ u)[..., 0]
             pi = (self._w @ (v[..., None] - self._kr_map @ u))[..., 0]
             cost = 0.5 * np.sum(v * (self._hv @ v[..., None])[..., 0]) + np.sum(f_v * v)
@@ -436,14 +281,16 @@ class TubeMpc:
 
         return MpcSolution(v[:, 0].copy(), mu, _WORDS[outcome], detail, v)
 
-    def solve_ism(self, z0: NDArray, zd: NDArray, ism: tuple) -> tuple[str, NDArray]:
+    def solve_ism(
+        self, z0: NDArray, zd: NDArray, step: IsmStep, law: IsmLaw
+    ) -> tuple[str, NDArray]:
         """The nominal MPC's step in dual mode (:meth:`solve` with ``relax``, z₀ (7, 2) and z_d
         (N+1, 7, 2) contiguous) and the ISM's command on its first input in one compiled call
-        (:func:`~marsecli.control.mpc_route.solve_ism`, ``ism`` the ISM's arguments there):
+        (:func:`~marsecli.control.mpc.route.solve_ism` of the ISM's ``step`` and ``law``):
         (status, τ); after a failed solve (status ``"fallback"``) the saturated terminal
         controller's v₀ instead of τ, the ISM not applied."""
         outcome, out = self._solve_routed(
-            mpc_route.solve_ism, z0, zd, self._no_offset, self._no_margin, True, ism
+            mpc_route.solve_ism, z0, zd, self._no_offset, self._no_margin, True, step, law
         )
         if outcome == mpc_route.FALLBACK:
             return "fallback", self._failed(z0, zd).v0
@@ -459,7 +306,7 @@ class TubeMpc:
         relax: bool,
         *extra,
     ) -> tuple:
-        """``route`` (:func:`~marsecli.control.mpc_route.solve` or ``solve_ism``) on these
+        """``route`` (:func:`~marsecli.control.mpc.route.solve` or ``solve_ism``) on these
         arguments, the solver cap and the route's data, again after factoring the active sets
         it found missing, until none is: its result."""
         cap = -1 if self.cap is None else self.cap
@@ -476,8 +323,8 @@ class TubeMpc:
         if self._route is None:
             self._route = mpc_route.RouteData(
                 self.problem.alpha,
-                tuple(self._store),
-                (
+                SetFactors(*self._store),
+                PivotingData(
                     self._keys,
                     self._count,
                     self._p,
@@ -488,7 +335,7 @@ class TubeMpc:
                     self._bz_lin,
                     self._bz_tol,
                 ),
-                self._zonotope_data,
+                self._zonotope,
                 self._bounded_data,
                 self._warm_sets,
             )
@@ -498,18 +345,18 @@ class TubeMpc:
         self, u: NDArray, margin: NDArray | None, status: str, relax: bool
     ) -> tuple[str, tuple[NDArray, float] | None]:
         """The problem with every bound, by the active-set method alone
-        (:func:`~marsecli.control.active_set.state_bounded`) warm-started from the previous such
-        solve: (status, plan or None). With the terminal constraint unless ``status`` is already
-        ``"relaxed"``; if no plan reaches Ω_α, without it in dual mode (``relax``)."""
+        (:func:`~marsecli.control.mpc.state_bounded.state_bounded`) warm-started from the
+        previous such solve: (status, plan or None). With the terminal constraint unless ``status``
+        is already ``"relaxed"``; if no plan reaches Ω_α, without it in dual mode (``relax``)."""
         margin = self._no_margin if margin is None else margin
-        found, terminal, v, mu = active_set.state_bounded(
-            active_set.problem_data(u, margin, self._bounded_data),
+        found, terminal, v, mu = state_bounded(
+            problem_data(u, margin, self._bounded_data),
             status == "optimal",
             relax,
             self._min_level(u),
             self.problem.alpha,
             self._bounded_data,
-            *self._warm_sets,
+            self._warm_sets,
         )
         if not found:
             return status, None
@@ -521,7 +368,7 @@ class TubeMpc:
         n = self.problem.horizon
         if dd is None or not self.learned:
             dd = self._no_offset
-        u = kernels.pack(z0, zd, dd)[:, :-1, None]
+        u = pack(z0, zd, dd)[:, :-1, None]
         bz = (self._bz_map @ u)[..., 0] + self._bz0
         const = 0.5 * float(np.sum(u * (self._const_map @ u)))
         return CondensedQp(
@@ -544,65 +391,44 @@ class TubeMpc:
 
         Per joint the reachable ē_N form a zonotope c + T·box in the plane; in w = Cᵀē_N
         coordinates the level is |w|², so the minimum is the squared distance from the origin
-        to a convex polygon (precomputed by :meth:`_zonotope`), found exactly on its edges.
+        to a convex polygon (:func:`~marsecli.control.mpc.feasibility.zonotope`), found exactly on
+        its edges.
         """
-        ct, c_map, mid, edge_a, edge_d, edge_dd = self._zonotope_data
-        return kernels.min_level(ct, c_map, u[:, :-1], mid, edge_a, edge_d, edge_dd)
+        return min_level(self._zonotope, u[:, :-1])
 
     def _factor(self, lo: NDArray, hi: NDArray) -> None:
         """Store the factors of each joint's active set (inputs at their lower/upper bounds,
-        each (7, N)) that the stores do not hold yet (:meth:`_factor_all`); a full cache starts
+        each (7, N)) that the stores do not hold yet
+        (:func:`~marsecli.control.mpc.pivoting.set_factors`); a full cache starts
         again from the saturation sets.
 
         Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1], stored u-major
-        (as :func:`~marsecli.control.kernels.pivot_step` reads them) — rows x₀ (N), terminal
+        (as :func:`~marsecli.control.mpc.pivoting.pivot_step` reads them) — rows x₀ (N), terminal
         error y₀ (2) and gradient (N) at μ = 0; the μ-corrections of (x, gradient) per unit
         2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
-        :func:`~marsecli.control.kernels.multiplier`. The slot of a set is found by its key
-        (:func:`~marsecli.control.kernels.set_keys`) in ``_keys``."""
-        new = np.flatnonzero(kernels.find_slots(lo, hi, self._keys, self._count) < 0)
+        :func:`~marsecli.control.mpc.pivoting.multiplier`. The slot of a set is found by its key
+        (:func:`~marsecli.control.mpc.pivoting.set_keys`) in ``_keys``."""
+        new = np.flatnonzero(find_slots(lo, hi, self._keys, self._count) < 0)
         if len(new) == 0:
             return
         if self._count[new].max() >= _CACHE:
             self._prefactor()
             self._factor(lo, hi)
             return
-        fresh = self._factor_all(lo, hi)
+        fresh = set_factors(
+            self._hv, self._t, self._chol, self._f_map, self._c_map, self._v_lo, self._v_hi, lo, hi
+        )
         if not self._store:
             self._store = [np.zeros((N_JOINTS, 64, *field.shape[1:])) for field in fresh]
         if self._count[new].max() >= self._store[0].shape[1]:  # grow by doubling
             self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
-        keys = kernels.set_keys(lo, hi)
+        keys = set_keys(lo, hi)
         for j in new:
             slot = self._count[j]
             for store, field in zip(self._store, fresh, strict=True):
                 store[j, slot] = field[j]
             self._keys[j, slot] = keys[j]
             self._count[j] += 1
-
-    def _factor_all(self, lo: NDArray, hi: NDArray) -> tuple[NDArray, ...]:
-        """The factors of :meth:`_factor` computed for all joints at once."""
-        fixed = lo | hi
-        free = ~fixed
-        h, t, tt = self._hv, self._t, np.swapaxes(self._t, 1, 2)
-        hm = np.where(free[:, :, None] & free[:, None, :], h, 0.0)
-        inv = np.linalg.inv(hm + fixed[:, :, None] * self._eye)
-        xc = np.where(lo, self._v_lo, np.where(hi, self._v_hi, 0.0))
-        # rhs = free: −f_v − H x_c, fixed: x_c, with f_v = F ũ (no constant term)
-        f_aug = np.concatenate([self._f_map, np.zeros((N_JOINTS, self._f_map.shape[1], 1))], 2)
-        rhs = np.where(free[..., None], -f_aug, 0.0)
-        rhs[..., -1] += np.where(free, -(h @ xc[..., None])[..., 0], xc)
-        x_map = inv @ rhs
-        c_aug = np.concatenate([self._c_map, np.zeros((N_JOINTS, 2, 1))], 2)
-        y_map = t @ x_map + c_aug
-        g_map = h @ x_map + f_aug
-        xu = inv @ np.where(free[:, :, None], tt, 0.0)
-        d_xg = np.concatenate([xu, tt - h @ xu], 1)
-        s = t @ xu
-        lam, vec = np.linalg.eigh(np.swapaxes(self._chol, 1, 2) @ s @ self._chol)
-        uc = np.swapaxes(vec, 1, 2) @ np.swapaxes(self._chol, 1, 2)
-        maps = np.ascontiguousarray(np.swapaxes(np.concatenate([x_map, y_map, g_map], 1), 1, 2))
-        return maps, d_xg, lam, uc, np.linalg.inv(uc)
 
     def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """The saturated terminal controller K ē₀, flagged as not solved."""
