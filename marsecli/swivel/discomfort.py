@@ -28,9 +28,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.robot.compiled_kinematics import mdh_table
 from marsecli.robot.hik import hik
 from marsecli.robot.kinematics import euler_to_rotation
-from marsecli.swivel.compiled import ELBOW_WEIGHT, THETA_M, descend, mdh_table
+from marsecli.swivel.compiled import ELBOW_WEIGHT, THETA_M, descend
 
 __all__ = ["GRID", "DiscomfortIK", "DiscomfortWeights", "discomfort", "discomfort_terms"]
 

@@ -15,9 +15,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from marsecli.robot.arm import Arm
+from marsecli.robot.compiled_kinematics import mdh_table, posture_swivel
 from marsecli.robot.hik import orientation_joints, swivel_angle
 from marsecli.robot.kinematics import elbow_position, wrist_position
-from marsecli.swivel.compiled import mdh_table, newton, posture_swivel
+from marsecli.swivel.compiled import newton
 
 __all__ = ["JacobianIK"]
 

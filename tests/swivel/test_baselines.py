@@ -5,6 +5,7 @@ import pytest
 
 from marsecli.angles import wrap
 from marsecli.errors import MarseError
+from marsecli.robot.compiled_kinematics import mdh_table
 from marsecli.robot.hik import swivel_angle
 from marsecli.robot.kinematics import (
     elbow_position,
@@ -14,7 +15,6 @@ from marsecli.robot.kinematics import (
     wrist_position,
 )
 from marsecli.swivel.compiled import _discomfort as compiled_discomfort
-from marsecli.swivel.compiled import mdh_table
 from marsecli.swivel.discomfort import GRID, DiscomfortIK, DiscomfortWeights, discomfort
 from marsecli.swivel.discomfort_tuning import tune_discomfort
 from marsecli.swivel.jacobian import JacobianIK
