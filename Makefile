@@ -129,7 +129,7 @@ reports/hik.json: models/swivel_gp.h5 models/discomfort.h5 $(MOTION_SETS) ## T3.
 	$(MARSE) eval-hik $(MOTION_SETS) --gp models/swivel_gp.h5 --discomfort models/discomfort.h5 --out $@
 
 # ---- chapter 3: trials (simulated) -------------------------------------------------------------
-SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) $(STAMP)
+SIM_SRC    := $(wildcard marsecli/sim/*.py marsecli/control/*.py marsecli/control/mpc/*.py marsecli/robot/*.py marsecli/human/motion.py marsecli/stages/trials.py) $(STAMP)
 CH3_CTRL   := smc smc-erl mpc mpc-ism
 CH3_WHO    ?= none subject-1 subject-2 subject-3
 CH3_MOVES  ?= $(MOTIONS)
