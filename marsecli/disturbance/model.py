@@ -35,6 +35,7 @@ from marsecli.learning.gaussian_process import (
     adam_ascent,
     log_marginal_likelihood,
     se_kernel,
+    se_term,
     unpack,
 )
 from marsecli.robot.arm import N_JOINTS
@@ -138,15 +139,12 @@ def _cho_solve(chol: NDArray, rhs: NDArray) -> NDArray:
 
 @njit(cache=True)
 def _kernel_row(x, x_mean, inv_l, scaled, k, xt, row):
-    """exp(−½‖x̃ − p̃ᵢ‖²) of output k's points p̃ᵢ into ``row``, x̃ = (x − x̄) ∘ inv_lₖ (into xt)."""
+    """exp(−½‖x̃ − p̃ᵢ‖²) of output k's points p̃ᵢ into ``row``, x̃ = (x − x̄) ∘ inv_lₖ (into xt),
+    by the GP kernel of :func:`~marsecli.learning.gaussian_process.se_term`."""
     for d in range(x.size):
         xt[d] = (x[d] - x_mean[d]) * inv_l[k, d]
     for i in range(row.size):
-        dist = 0.0
-        for d in range(x.size):
-            gap = xt[d] - scaled[k, i, d]
-            dist += gap * gap
-        row[i] = np.exp(-0.5 * dist)
+        row[i] = se_term(xt, scaled[k, i])
 
 
 @njit(cache=True)

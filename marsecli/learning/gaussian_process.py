@@ -7,8 +7,9 @@ as logs ``θ = [log σ_f, log l₁…l_D, log σ_n]`` (any input dimension D).
 
 Prediction of one model from inputs centred on ``c`` and scaled by 1/l (x̃ = (x − c)/l): the
 batched mean and standard deviation (:func:`se_predict`, blocks of queries through preallocated
-buffers, the log kernel of a block in one compiled pass) and the compiled single-query mean
-(:func:`se_mean_one`).
+buffers, the log kernel of a block in one compiled pass whose loops run over the queries, then
+NumPy's ``exp``) and the compiled single-query mean (:func:`se_mean_one`) on the one compiled
+single-query kernel (:func:`se_term`), which the disturbance model uses too.
 """
 
 import math
@@ -25,6 +26,7 @@ __all__ = [
     "se_kernel",
     "se_mean_one",
     "se_predict",
+    "se_term",
     "unpack",
 ]
 
@@ -111,18 +113,30 @@ def _log_kernel(h, centre, inv_l, scaled, log_sf2, floor, ht, out):
 
 
 @njit(cache=True)
+def se_term(xt, point):
+    """``exp(−½‖x̃ − p̃‖²)`` of a scaled query x̃ (D,) and a scaled point p̃ (its first D entries):
+    the kernel (3.49) without σ_f², the squared distance summed over d in order. The one compiled
+    form of the kernel for a single query, which :func:`se_mean_one` and the disturbance model
+    (:mod:`marsecli.disturbance.model`) both use."""
+    s = 0.0
+    for d in range(xt.size):
+        t = xt[d] - point[d]
+        s += t * t
+    return math.exp(-0.5 * s)
+
+
+@njit(cache=True)
 def se_mean_one(h, packed):
     """Mean ``Σᵢ wᵢ exp(−½‖h̃ − x̃ᵢ‖²)`` for one query ``h (D,)``, ``h̃ = (h − c)/l``, in one
-    compiled pass that allocates nothing. ``packed`` (p + 2, D + 1) holds everything the mean
-    needs in one array, so that a call unboxes two arrays (:func:`pack_mean_one`)."""
+    compiled pass (:func:`se_term`). ``packed`` (p + 2, D + 1) holds everything the mean needs in
+    one array, so that a call unboxes two arrays (:func:`pack_mean_one`)."""
     d = h.size
+    xt = np.empty(d)
+    for j in range(d):
+        xt[j] = (h[j] - packed[0, j]) * packed[1, j]
     total = 0.0
     for i in range(2, packed.shape[0]):
-        s = 0.0
-        for j in range(d):
-            t = (h[j] - packed[0, j]) * packed[1, j] - packed[i, j]
-            s += t * t
-        total += packed[i, d] * math.exp(-0.5 * s)
+        total += packed[i, d] * se_term(xt, packed[i])
     return total
 
 
