@@ -276,10 +276,10 @@ class MpcController(SignalLog, Controller):
         self._window = n + 1  # the reference's samples over the horizon
         limits = np.stack(self.torque_limits)
         sliding = self.sliding
-        self._ism = (  # what ism_command keeps over a trial
+        self._ism: IsmLaw | None = (  # what ism_command keeps over a trial
             None
             if sliding is None
-            else IsmLaw(
+            else (
                 sliding.state,
                 sliding.gains.table,
                 sliding.dt,
@@ -322,7 +322,7 @@ class MpcController(SignalLog, Controller):
         mass, bias = self.fl.terms(q, dq)
         row = self.log[k]
         if self.sliding is not None and self.learned is None:
-            step = IsmStep(mass, bias, dq, self._rates, k, row)
+            step: IsmStep = (mass, bias, dq, self._rates, k, row)
             word, tau = self.mpc.solve_ism(z0, zd, step, self._ism)
             code = self._count(word)
             if code == MpcStatus.FALLBACK:  # tau holds the terminal controller's v₀
@@ -358,7 +358,7 @@ class MpcController(SignalLog, Controller):
         if self.sliding is None:
             row[0], row[1], row[2] = v, code, v
             return mass @ v + bias
-        return ism_command(v, IsmStep(mass, bias, dq, self._rates, k, row), self._ism, code)
+        return ism_command(v, (mass, bias, dq, self._rates, k, row), self._ism, code)
 
     def set_solver_cap(self, cap: int | None) -> None:
         self.mpc.cap = cap

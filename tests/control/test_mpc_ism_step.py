@@ -8,7 +8,7 @@ import numpy as np
 
 from marsecli.control.controllers import ISM_GAINS
 from marsecli.control.mpc import TubeMpc
-from marsecli.control.mpc.ism_step import IsmLaw, IsmStep, ism_command
+from marsecli.control.mpc.ism_step import ism_command
 from marsecli.control.registry import make_controller
 from marsecli.robot.model import build_model
 from marsecli.sim.faults import Fault, SolverCap
@@ -34,8 +34,8 @@ def test_solve_ism_is_the_solve_then_the_ism_command(arm, problem):
         dq, k = rng.normal(size=7), int(rng.integers(0, 60))
         rows = np.zeros((2, 5, 7))
         ism = (ISM_GAINS.table, 1e-3, True, 0.003, 0.005, limits)
-        laws = [IsmLaw(state, *ism) for state in states]
-        steps = [IsmStep(mass, bias, dq, rates, k, row) for row in rows]
+        laws = [(state, *ism) for state in states]
+        steps = [(mass, bias, dq, rates, k, row) for row in rows]
         solution = apart.solve(z0, zd, relax=True)
         code = {"optimal": 0, "relaxed": 1, "fallback": 2}[solution.status]
         tau = ism_command(solution.v0, steps[0], laws[0], code)

@@ -1,7 +1,5 @@
 """The nominal MPC + ISM step's torque on the MPC's first input, compiled by Numba."""
 
-from typing import NamedTuple
-
 import numpy as np
 from numba import njit
 
@@ -10,34 +8,24 @@ from marsecli.control.sliding import ism, ism_delivered
 __all__ = ["IsmLaw", "IsmStep", "ism_command", "share_torque"]
 
 
-class IsmLaw(NamedTuple):
-    """What :func:`ism_command` keeps over a trial: the ISM's state and gains, its step and how
-    it switches, and the torque limits."""
-
-    state: np.ndarray  #: the ISM's state (:func:`~marsecli.control.sliding.ism`), advanced in place
-    gains: np.ndarray  #: its gains' table
-    dt: float  #: control period, s
-    implicit: bool  #: the backward-Euler switching term
-    lag: float  #: the drive's lag, s
-    horizon: float  #: how far the implicit term looks ahead, s
-    limits: np.ndarray  #: (2, n) the torque limits, rows min, max
-
-
-class IsmStep(NamedTuple):
-    """What :func:`ism_command` is given at a control step."""
-
-    mass: np.ndarray  #: (n, n) the nominal mass matrix M
-    bias: np.ndarray  #: (n,) the nominal bias h
-    dq: np.ndarray  #: (n,) the measured velocity
-    rates: np.ndarray  #: (T, 2, n) the reference's (q̇_d, q̈_d), held after its end
-    k: int  #: the step
-    row: np.ndarray  #: (5, n) the step's signals, written
+#: What :func:`ism_command` keeps over a trial, in this order: the ISM's ``state``
+#: (:func:`~marsecli.control.sliding.ism`, advanced in place), its ``gains`` table, the control
+#: period ``dt`` (s), ``implicit`` (the backward-Euler switching term), the drive's ``lag`` (s),
+#: the ``horizon`` (s) the implicit term looks ahead and the torque ``limits`` (2, n: rows min,
+#: max). A plain tuple, not a NamedTuple: it crosses into compiled code at every step, where
+#: Numba unboxes a named tuple some 3 µs slower than a plain one.
+IsmLaw = tuple[np.ndarray, np.ndarray, float, bool, float, float, np.ndarray]
+#: What :func:`ism_command` is given at a control step, in this order: the nominal ``mass``
+#: matrix M (n, n) and ``bias`` h (n,), the measured velocity ``dq`` (n,), the reference's
+#: ``rates`` (q̇_d, q̈_d) (T, 2, n), held after its end, the step ``k`` and the ``row`` (5, n)
+#: of the step's signals, written. A plain tuple, as :data:`IsmLaw`.
+IsmStep = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]
 
 
 @njit(cache=True)
 def ism_command(v_mpc, step, law, code):
     """The torque of v_mpc, M v_mpc + h (3.58) from the nominal ``mass`` and ``bias`` (of the
-    :class:`IsmStep` ``step``; the :class:`IsmLaw` ``law`` holds the rest), plus the
+    :data:`IsmStep` ``step``; the :data:`IsmLaw` ``law`` holds the rest), plus the
     ISM (:func:`~marsecli.control.sliding.ism` on the velocity error dq − q̇_d, its ``state``
     advanced in place; ``implicit``: the backward-Euler switching term looking ``horizon`` (s)
     ahead through the drive's ``lag``, s) shared within ``limits`` (rows min, max) by
