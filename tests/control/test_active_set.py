@@ -13,6 +13,7 @@ from marsecli.bench.mpc_reference import reference_solve
 from marsecli.control.mpc import TubeMpc
 from marsecli.control.mpc.active_set import goldfarb_idnani
 from marsecli.control.mpc.certificates import no_pins
+from marsecli.control.mpc.constraints import JointRows
 from marsecli.control.mpc.packing import pack
 from marsecli.control.mpc.pivoting import find_slots, free_plan_leaves_states
 from marsecli.control.mpc.start import new_cache, shift_sets, tail_start
@@ -208,15 +209,12 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
             _pack(state.z0, state.zd), mpc._no_margin, mpc._bounded_data
         )
         for j in range(7):
-            args = (rows[j], bands[j], upper[j], lower[j], scale[j])
+            cons = JointRows(rows[j], bands[j], rows_t[j], upper[j], lower[j], scale[j])
             start = np.array([3, 5] + [0] * (6 * n - 2))  # two inputs at their upper bounds
-            size = tail_start(j0[j], f[j], *args, start, 2, (sizes[j], acts[j], grams[j]))
+            size = tail_start(j0[j], f[j], cons, start, 2, (sizes[j], acts[j], grams[j]))
             act, x, u = np.zeros(6 * n, np.int64), np.zeros(n), np.zeros(n)
             held = tuple(a[j] for a in cache[:5]) + (cache[5][j, :0],)
-            q = goldfarb_idnani(
-                j0[j].copy(), np.zeros((n, n)), f[j], rows[j], bands[j], rows_t[j],
-                upper[j], lower[j], scale[j], act, 0, x, u, held,
-            )  # fmt: skip
+            q = goldfarb_idnani(j0[j].copy(), np.zeros((n, n)), f[j], cons, act, 0, x, u, held)
             optimum = sorted(act[:q])
             x0 = -np.linalg.solve(h0[j], f[j])
             values = rows[j][n:] @ x0

@@ -40,14 +40,17 @@ def is_active(act, q, c):
 
 
 @njit(cache=True)
-def goldfarb_idnani(jt, rmat, f, rows, band, rows_t, upper, lower, scale, act, q, x, u, cache):
-    """Goldfarb–Idnani from the active set act[:q] (module docstring), its factors from
+def goldfarb_idnani(jt, rmat, f, cons, act, q, x, u, cache):
+    """Goldfarb–Idnani on the constraints ``cons``
+    (:class:`~marsecli.control.mpc.constraints.JointRows`) from the active set act[:q] (module
+    docstring), its factors from
     ``cache`` (:func:`~marsecli.control.mpc.start.factor_start_set`). Returns the final q, or
     −1 if the constraints are inconsistent or the iteration does not settle."""
+    rows, band, rows_t, upper, lower, scale = cons
     n, m = jt.shape[0], rows.shape[0]
     q = factor_start_set(jt, rmat, rows, band, scale, act, q, cache)
     d = np.empty(n)
-    equality_plan(jt, rmat, q, act, rows, band, upper, lower, f, x, u)
+    equality_plan(jt, rmat, q, act, cons, f, x, u)
     while q > 0:
         worst, pos = 0.0, -1
         for a in range(q):
@@ -57,7 +60,7 @@ def goldfarb_idnani(jt, rmat, f, rows, band, rows_t, upper, lower, scale, act, q
             break
         drop_constraint(jt, rmat, q, pos, act, u)
         q -= 1
-        equality_plan(jt, rmat, q, act, rows, band, upper, lower, f, x, u)
+        equality_plan(jt, rmat, q, act, cons, f, x, u)
     z = np.empty(n)
     r = np.empty(n)
     rx = np.empty(m)

@@ -27,8 +27,11 @@ __all__ = ["kkt_certified", "level_floor", "no_pins", "pin_joint"]
 
 
 @njit(cache=True)
-def kkt_certified(h, f, rows, band, rows_t, upper, lower, act, q, x, u):
-    """KKT to the tolerance: every constraint met, u ≥ 0, H x + f = N_A u."""
+def kkt_certified(h, f, cons, act, q, x, u):
+    """KKT to the tolerance on the constraints ``cons``
+    (:class:`~marsecli.control.mpc.constraints.JointRows`): every constraint met, u ≥ 0,
+    H x + f = N_A u."""
+    rows, band, rows_t, upper, lower = cons.rows, cons.band, cons.rows_t, cons.upper, cons.lower
     n, m = x.size, rows.shape[0]
     rx = np.empty(m)
     all_rows(rows_t, x, rx)
@@ -70,10 +73,12 @@ def pin_joint(jt, rmat, tj, pj, yj, u, mu, pins, j):
 
 
 @njit(cache=True)
-def level_floor(jt, rmat, q, act, rows, band, upper, lower, tj, cj, cholj, yj):
+def level_floor(jt, rmat, q, act, cons, tj, cj, cholj, yj):
     """A lower bound of the least terminal level of one joint over its feasible plans (module
     docstring), from its plan's terminal error y and active set act[:q] with factors J, R (any
-    μ: the feasible set does not depend on it)."""
+    μ: the feasible set does not depend on it), on its constraints ``cons``
+    (:class:`~marsecli.control.mpc.constraints.JointRows`)."""
+    rows, band, upper, lower = cons.rows, cons.band, cons.upper, cons.lower
     n = jt.shape[0]
     w0 = cholj[0, 0] * yj[0] + cholj[1, 0] * yj[1]
     w1 = cholj[0, 1] * yj[0] + cholj[1, 1] * yj[1]

@@ -8,12 +8,15 @@ is added by a Householder reflection (:func:`add_constraint`), dropped by Givens
 (:func:`drop_constraint`). Rows are read over their band of nonzero columns (:func:`row_bands`).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from marsecli.control.mpc.tolerances import KKT_TOL
 
 __all__ = [
+    "JointRows",
     "add_constraint",
     "all_rows",
     "back_substitute",
@@ -28,6 +31,17 @@ __all__ = [
     "scaled_violation",
     "times_normal",
 ]
+
+
+class JointRows(NamedTuple):
+    """One joint's constraints as the active-set method reads them (M = 3N rows)."""
+
+    rows: np.ndarray  #: (M, N) the rows: the N inputs, then z̄₁…z̄_N, two a step
+    band: np.ndarray  #: (M, 2) each row's nonzero columns [first, last) (:func:`row_bands`)
+    rows_t: np.ndarray  #: (N, M) the rows transposed
+    upper: np.ndarray  #: (M,) the rows' upper bounds
+    lower: np.ndarray  #: (M,) and lower bounds
+    scale: np.ndarray  #: (M,) the rows' norms
 
 
 @njit(cache=True)
@@ -225,9 +239,10 @@ def back_substitute(rmat, q, d, out):
 
 
 @njit(cache=True)
-def equality_plan(jt, rmat, q, act, rows, band, upper, lower, f, x, u):
-    """The plan with the q active constraints as equalities and their multipliers:
-    x = x₀ + J₁R⁻ᵀr, u = R⁻¹R⁻ᵀr, r = b_A − N_Aᵀx₀, x₀ = −JJᵀf."""
+def equality_plan(jt, rmat, q, act, cons, f, x, u):
+    """The plan with the q active constraints (of the :class:`JointRows` ``cons``) as
+    equalities and their multipliers: x = x₀ + J₁R⁻ᵀr, u = R⁻¹R⁻ᵀr, r = b_A − N_Aᵀx₀,
+    x₀ = −JJᵀf."""
     n = jt.shape[0]
     d = np.empty(n)
     for i in range(n):
@@ -242,7 +257,7 @@ def equality_plan(jt, rmat, q, act, rows, band, upper, lower, f, x, u):
     if q == 0:
         return
     w = np.empty(q)
-    forward_residual(rmat, q, act, rows, band, upper, lower, x, w)
+    forward_residual(rmat, q, act, cons, x, w)
     for i in range(q):
         for k in range(n):
             x[k] += jt[i, k] * w[i]
@@ -250,8 +265,9 @@ def equality_plan(jt, rmat, q, act, rows, band, upper, lower, f, x, u):
 
 
 @njit(cache=True)
-def forward_residual(rmat, q, act, rows, band, upper, lower, x0, w):
+def forward_residual(rmat, q, act, cons, x0, w):
     """w = R⁻ᵀr with r = b_A − N_Aᵀx₀ (forward substitution; :func:`equality_plan`)."""
+    rows, band, upper, lower = cons.rows, cons.band, cons.upper, cons.lower
     for a in range(q):
         i, sign = act[a] // 2, normal_sign(act[a])
         acc = bound_of(upper, lower, act[a])

@@ -172,7 +172,7 @@ def unconstrained_plan(j0, f):
 
 
 @njit(cache=True)
-def tail_start(j0, f, rows, band, upper, lower, scale, act, q, runs):
+def tail_start(j0, f, cons, act, q, runs):
     """The start set of a joint whose start set ``act[:q]`` holds no state bound: the tail run
     of velocity bounds (:func:`tail_run`) its unconstrained plan x₀ = −H⁻¹f breaks at the horizon's
     end, from its first broken step on, shortened to the longest run whose multipliers
@@ -180,7 +180,9 @@ def tail_start(j0, f, rows, band, upper, lower, scale, act, q, runs):
     bisection on the run's first step; ``runs`` = (sizes, acts, those maps) from the cache);
     ``act[:q]`` as it is when x₀ keeps the last step's velocity bounds or a state bound is
     already in the set. Returns the start set's size. Only a start: the active-set method then
-    drops and adds what it must."""
+    drops and adds what it must. ``cons``: the joint's
+    :class:`~marsecli.control.mpc.constraints.JointRows`."""
+    rows, band, upper, lower, scale = cons.rows, cons.band, cons.upper, cons.lower, cons.scale
     n = j0.shape[0]
     for a in range(q):
         if act[a] // 2 >= n:

@@ -23,7 +23,7 @@ from numba import njit
 
 from marsecli.control.mpc.active_set import goldfarb_idnani
 from marsecli.control.mpc.certificates import kkt_certified, level_floor, no_pins, pin_joint
-from marsecli.control.mpc.constraints import inverse_factor
+from marsecli.control.mpc.constraints import JointRows, inverse_factor
 from marsecli.control.mpc.packing import box_bound
 from marsecli.control.mpc.start import shift_sets, tail_start
 from marsecli.control.mpc.tolerances import MU_MAX
@@ -111,7 +111,7 @@ def solve_at_mu(mu, data, vectors, work, bound):
     )
     bands, rows_t = cache.bands, cache.rows_t
     for j in range(joints):
-        band, con_t = bands[j], rows_t[j]
+        cons = JointRows(rows[j], bands[j], rows_t[j], upper[j], lower[j], scale[j])
         if mu == 0.0:
             h = h0[j]
             f = f0[j].copy()
@@ -120,7 +120,7 @@ def solve_at_mu(mu, data, vectors, work, bound):
             f = f0[j] + 2 * mu * (t[j].T @ (p[j] @ c[j]))
         if pins[0][j]:
             u[:] = pins[1][j] + (mu - pins[3][j]) * pins[2][j]
-            if kkt_certified(h, f, rows[j], band, con_t, upper[j], lower[j], sets[j], n, x[j], u):
+            if kkt_certified(h, f, cons, sets[j], n, x[j], u):
                 continue  # its plan, terminal error and S (zero) are those of the earlier μ
             pins[0][j] = False
         if mu == 0.0:
@@ -129,25 +129,8 @@ def solve_at_mu(mu, data, vectors, work, bound):
         else:
             jt = inverse_factor(h)
             held = (keys[j], sizes[j], acts[j], jts[j], rs[j], meta[j, :0])
-        q = goldfarb_idnani(
-            jt,
-            rmat,
-            f,
-            rows[j],
-            band,
-            con_t,
-            upper[j],
-            lower[j],
-            scale[j],
-            sets[j],
-            counts[j],
-            x[j],
-            u,
-            held,
-        )
-        if q < 0 or not kkt_certified(
-            h, f, rows[j], band, con_t, upper[j], lower[j], sets[j], q, x[j], u
-        ):
+        q = goldfarb_idnani(jt, rmat, f, cons, sets[j], counts[j], x[j], u, held)
+        if q < 0 or not kkt_certified(h, f, cons, sets[j], q, x[j], u):
             return False
         counts[j] = q
         tj = t[j]
@@ -168,9 +151,7 @@ def solve_at_mu(mu, data, vectors, work, bound):
             s11 += t1 * t1
         s_mat[j, 0, 0], s_mat[j, 0, 1], s_mat[j, 1, 0], s_mat[j, 1, 1] = s00, s01, s01, s11
         if bound:
-            floor = level_floor(
-                jt, rmat, q, sets[j], rows[j], band, upper[j], lower[j], tj, c[j], chol[j], y[j]
-            )
+            floor = level_floor(jt, rmat, q, sets[j], cons, tj, c[j], chol[j], y[j])
             floors[j] = max(floors[j], floor)
         if q == n:
             pin_joint(jt, rmat, tj, p[j], y[j], u, mu, pins, j)
@@ -268,12 +249,17 @@ def solve_joints(data, vectors, alpha, terminal, mu, sets, counts, cache):
     j0, p, chol, rows, scale = data.j0, data.p, data.chol, data.rows, data.scale
     f0, upper, lower = vectors.f, vectors.upper, vectors.lower
     joints, n = f0.shape
-    sizes, acts, bands, grams = cache.sizes, cache.acts, cache.bands, cache.grams
+    sizes, acts, bands, rows_t, grams = (
+        cache.sizes,
+        cache.acts,
+        cache.bands,
+        cache.rows_t,
+        cache.grams,
+    )
     for j in range(joints):
         runs = (sizes[j], acts[j], grams[j])
-        counts[j] = tail_start(
-            j0[j], f0[j], rows[j], bands[j], upper[j], lower[j], scale[j], sets[j], counts[j], runs
-        )
+        cons = JointRows(rows[j], bands[j], rows_t[j], upper[j], lower[j], scale[j])
+        counts[j] = tail_start(j0[j], f0[j], cons, sets[j], counts[j], runs)
     x = np.zeros((joints, n))
     y = np.zeros((joints, 2))
     s_mat = np.zeros((joints, 2, 2))
