@@ -1,5 +1,5 @@
-"""The state-bounded MPC solve (:mod:`marsecli.control.active_set`) against CVXPY + Clarabel and
-the pivoting path, warm-started along closed-loop sequences, and the bench's peers
+"""The state-bounded MPC solve (:mod:`marsecli.control.mpc.state_bounded`) against CVXPY +
+Clarabel and the pivoting path, warm-started along closed-loop sequences, and the bench's peers
 (:mod:`marsecli.bench.mpc`) on the same problem."""
 
 import warnings
