@@ -53,7 +53,6 @@ LAYERS: dict[str, int] = {
 MAX_LINES = 400
 #: Modules over MAX_LINES because each holds one algorithm that reads best whole.
 ONE_ALGORITHM: dict[str, str] = {
-    "marsecli/control/mpc/solver.py": "the tube MPC's per-joint QP set-up and solve, (3.76)-(3.82)",
     "marsecli/robot/feasible.py": "the feasible swivel set of a wrist pose and its projection",
 }
 

@@ -234,10 +234,10 @@ def _free_plan_leaves_states(mpc, state, bounds=None, bz_tol=None):
     state, as the route
     calls it with no warm start (the bounds and tolerances the solver's unless given)."""
     free = np.zeros((7, mpc.problem.horizon), bool)
-    slots = find_slots(free, free, mpc._keys, mpc._count)
+    slots = find_slots(free, free, mpc._sets.keys, mpc._sets.count)
     u = _pack(np.ascontiguousarray(state.z0), np.ascontiguousarray(state.zd))
     return free_plan_leaves_states(
-        mpc._store[0],
+        mpc._sets.store[0],
         slots,
         u,
         mpc._bounds if bounds is None else bounds,

@@ -4,6 +4,8 @@ Its face: :class:`TubeMpc`, built from an :class:`MpcProblem`, whose :meth:`Tube
 returns an :class:`MpcSolution` and whose :meth:`TubeMpc.condensed` states one solve as a
 :class:`CondensedQp` for a general solver. The modules behind it, in the order a solve runs:
 
+* :mod:`~marsecli.control.mpc.solver` — :class:`TubeMpc`, the problem set up once;
+* :mod:`~marsecli.control.mpc.set_store` — the pivoting's factored active sets;
 * :mod:`~marsecli.control.mpc.route` — the solve as one compiled call, ordering the stages;
 * :mod:`~marsecli.control.mpc.feasibility` — the least terminal level (is Ω_α in reach?);
 * :mod:`~marsecli.control.mpc.pivoting` — block pivoting on the input bounds;

@@ -40,7 +40,7 @@ CONVERGED, CHANGED, UNREACHABLE, REJECTED, MISSING = 0, 1, 2, 3, 4
 
 class SetFactors(NamedTuple):
     """The stores of the pivoting's factored sets, each (7, slots, …), a set's slot found by its
-    key (:func:`find_slots`); :meth:`~marsecli.control.mpc.TubeMpc._factor` fills them."""
+    key (:func:`find_slots`); :class:`~marsecli.control.mpc.set_store.SetStore` fills them."""
 
     maps: np.ndarray  #: the plan's affine maps of ũ = [u, 1], u-major: x₀ (N), y₀ (2), gradient (N)
     d_xg: np.ndarray  #: the μ-corrections of (x, gradient) per unit 2μPy

@@ -35,6 +35,7 @@ polished): the bench and the tests compare the two.
 """
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,14 +45,9 @@ from marsecli.control.mpc.constraints import inverse_factor
 from marsecli.control.mpc.feasibility import min_level, zonotope
 from marsecli.control.mpc.ism_step import IsmLaw, IsmStep
 from marsecli.control.mpc.packing import pack
-from marsecli.control.mpc.pivoting import (
-    PivotingData,
-    SetFactors,
-    find_slots,
-    set_factors,
-    set_keys,
-)
+from marsecli.control.mpc.pivoting import PivotingData, SetFactors, set_factors
 from marsecli.control.mpc.problem import CondensedQp, JointQp, MpcProblem, MpcSolution
+from marsecli.control.mpc.set_store import SetStore
 from marsecli.control.mpc.start import new_cache
 from marsecli.control.mpc.state_bounded import BoundedData, WarmSets, problem_data, state_bounded
 from marsecli.control.mpc.tolerances import KKT_TOL as _KKT_TOL
@@ -59,8 +55,6 @@ from marsecli.errors import InputError
 from marsecli.robot.arm import N_JOINTS
 
 __all__ = ["TubeMpc"]
-
-_CACHE = 256  # active sets per joint whose factors are kept
 
 
 #: The status word of a route outcome that found a plan.
@@ -142,7 +136,9 @@ class TubeMpc:
             self._v_hi,
         )
         self._cache = new_cache(self._j0, self._rows, self._scale)
-        self._prefactor()
+        # the pivoting's factored sets
+        factors = (self._hv, self._t, self._chol, self._f_map, self._c_map, self._v_lo, self._v_hi)
+        self._sets = SetStore(partial(set_factors, *factors), N_JOINTS, n)
         self._warm = np.zeros((2, N_JOINTS, self.problem.horizon), bool)  # inputs at lower, upper
         self._active = self._warm.copy()  # the set being pivoted
         sets = np.zeros((N_JOINTS, 6 * self.problem.horizon), np.int64)  # state_bounded's start
@@ -150,21 +146,6 @@ class TubeMpc:
         # plan was made since the last reset]
         self._state = np.zeros(3)
         self._warm_sets = WarmSets(sets, np.zeros(N_JOINTS, np.int64), self._cache, self._state)
-
-    def _prefactor(self) -> None:
-        """Factor the active sets a saturating input takes, a run of bounds at the start or the
-        end of the horizon on one side, so that a step rarely has to factor a new set."""
-        n = self.problem.horizon
-        empty = np.zeros((N_JOINTS, n), bool)
-        self._keys = np.full((N_JOINTS, _CACHE), -1, np.int64)  # the set in each slot (set_keys)
-        self._count = np.zeros(N_JOINTS, np.int64)
-        self._store: list[NDArray] = []
-        self._factor(empty, empty)
-        for k in range(1, n + 1):
-            for run in (np.arange(n) < k, np.arange(n) >= n - k):
-                block = np.broadcast_to(run, (N_JOINTS, n)).copy()
-                self._factor(block, empty)
-                self._factor(empty, block)
 
     def _maps(self) -> None:
         """Everything the v-form needs is linear in u = [z₀, z_d,0…N] per joint (24 numbers):
@@ -314,7 +295,7 @@ class TubeMpc:
             result = route(z0, zd, dd, margin, relax, cap, *extra, self._route_data())
             if result[0] != mpc_route.MISSING:
                 return result
-            self._factor(self._active[0], self._active[1])
+            self._sets.factor(self._active[0], self._active[1])
             self._route = None  # the stores may have grown or started again
 
     def _route_data(self) -> mpc_route.RouteData:
@@ -323,10 +304,10 @@ class TubeMpc:
         if self._route is None:
             self._route = mpc_route.RouteData(
                 self.problem.alpha,
-                SetFactors(*self._store),
+                SetFactors(*self._sets.store),
                 PivotingData(
-                    self._keys,
-                    self._count,
+                    self._sets.keys,
+                    self._sets.count,
                     self._p,
                     self._warm,
                     self._active,
@@ -395,40 +376,6 @@ class TubeMpc:
         its edges.
         """
         return min_level(self._zonotope, u[:, :-1])
-
-    def _factor(self, lo: NDArray, hi: NDArray) -> None:
-        """Store the factors of each joint's active set (inputs at their lower/upper bounds,
-        each (7, N)) that the stores do not hold yet
-        (:func:`~marsecli.control.mpc.pivoting.set_factors`); a full cache starts
-        again from the saturation sets.
-
-        Per joint and set the stores hold: the plan as affine maps of ũ = [u, 1], stored u-major
-        (as :func:`~marsecli.control.mpc.pivoting.pivot_step` reads them) — rows x₀ (N), terminal
-        error y₀ (2) and gradient (N) at μ = 0; the μ-corrections of (x, gradient) per unit
-        2μPy; and the eigen-factors of G = CᵀSC (λ, UᵀCᵀ, its inverse) for
-        :func:`~marsecli.control.mpc.pivoting.multiplier`. The slot of a set is found by its key
-        (:func:`~marsecli.control.mpc.pivoting.set_keys`) in ``_keys``."""
-        new = np.flatnonzero(find_slots(lo, hi, self._keys, self._count) < 0)
-        if len(new) == 0:
-            return
-        if self._count[new].max() >= _CACHE:
-            self._prefactor()
-            self._factor(lo, hi)
-            return
-        fresh = set_factors(
-            self._hv, self._t, self._chol, self._f_map, self._c_map, self._v_lo, self._v_hi, lo, hi
-        )
-        if not self._store:
-            self._store = [np.zeros((N_JOINTS, 64, *field.shape[1:])) for field in fresh]
-        if self._count[new].max() >= self._store[0].shape[1]:  # grow by doubling
-            self._store = [np.concatenate([f, np.zeros_like(f)], 1) for f in self._store]
-        keys = set_keys(lo, hi)
-        for j in new:
-            slot = self._count[j]
-            for store, field in zip(self._store, fresh, strict=True):
-                store[j, slot] = field[j]
-            self._keys[j, slot] = keys[j]
-            self._count[j] += 1
 
     def _failed(self, z0: NDArray, zd: NDArray) -> MpcSolution:
         """The saturated terminal controller K ē₀, flagged as not solved."""
