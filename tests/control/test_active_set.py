@@ -195,13 +195,8 @@ def test_the_tail_start_is_the_optimal_set_of_the_state_bounded_joints(sequences
     mpc, states, _ = sequences
     data, cache = mpc._bounded_data, mpc._cache
     h0, j0, rows, scale = data.h, data.j0, data.rows, data.scale
-    sizes, acts, bands, rows_t, grams = (
-        cache.sizes,
-        cache.acts,
-        cache.bands,
-        cache.rows_t,
-        cache.grams,
-    )
+    sizes, acts, grams = cache.sizes, cache.acts, cache.grams
+    bands, rows_t = cache.bands, cache.rows_t
     n = mpc.problem.horizon
     runs = right = kept = 0
     for state in [s for s in states if s.kind == "D"]:
