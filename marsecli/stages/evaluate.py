@@ -11,9 +11,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.control import catalogue
-from marsecli.errors import InputError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, require
 from marsecli.io.distinct import distinct_inputs
+from marsecli.io.jsontext import MAYBE, field
 from marsecli.io.runs import NEEDED, Run, read_run
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
@@ -104,7 +105,7 @@ def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
         stop_at = artifact.attrs.get("protective_stop_s")
         row["supervisor"] = {
             **_supervisor(run, stop_at),
-            "stop_time_s": artifact.attrs.get("supervisor", {}).get("stop_time_s"),
+            "stop_time_s": _stop_time(artifact, path),
             **(
                 {}
                 if stop_at is None
@@ -118,6 +119,15 @@ def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
             "settling_bound_s": artifact.attrs.get("settling_bound_s"),
         }
     return row
+
+
+def _stop_time(artifact: Artifact, path: Path) -> float | None:
+    """The stop time a supervised trial's ``supervisor`` attribute records (None: no stop),
+    refused when that attribute is malformed."""
+    try:
+        return field(field(artifact.attrs, "supervisor", dict), "stop_time_s", MAYBE)
+    except InputError as exc:
+        raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
 
 
 def _live_row(arm: Arm, run: Run, path: Path) -> dict:
