@@ -100,3 +100,25 @@ def test_a_task_space_swivel_crossing_a_gap_is_refused_by_time_and_size(arm, tmp
     )
     with pytest.raises(InputError, match=re.escape(message)):
         make_reference(arm, str(path), limits="workspace")
+
+
+def test_a_reference_leaves_a_limit_it_rested_on_without_a_corner(arm, tmp_path):
+    """The infinity exercise at 1 kHz with a swivel angle of -20 deg throughout: the HIK at it
+    leaves the exercise limits over stretches, where ψ is projected and a joint rests on its
+    limit. A projection alone leaves that limit with a corner (a velocity jump, which the spline
+    made an acceleration of 3·10^2 rad/s^2 at one sample here, and the controllers' feedforward
+    a torque spike): the shift is smoothed and the reference's acceleration stays within that of
+    the exercise's own motion, and inside the limits."""
+    from marsecli.robot.hik import check_joint_limits
+    from marsecli.targets import write_targets
+    from marsecli.trajectories import TaskTrajectory, infinity_exercise
+
+    t = np.arange(0.0, 8.0 + 1e-9, 0.001)
+    task = infinity_exercise(t)
+    path = tmp_path / "infinity.csv"
+    write_targets(path, TaskTrajectory(t, task.wrist, task.euler, np.full(len(t), -0.35)))
+    projected = make_reference(arm, str(path))
+    free = make_reference(arm, "infinity")  # the exercise inside its limits, ψ = -10 deg
+    check_joint_limits(projected.q, arm.limits("exercise"))
+    assert np.abs(projected.ddq).max() < 10 * np.abs(free.ddq).max()
+    assert np.abs(projected.ddq).max() < 50.0  # rad/s^2
