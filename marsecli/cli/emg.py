@@ -11,14 +11,13 @@ from marsecli.cli.app import (
     SeedOption,
     SideResultOption,
     app,
-    echo_result,
     echo_table,
     handles_errors,
 )
-from marsecli.cli.show import quantity
+from marsecli.cli.show import quantity, saved_or_dumped
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import EmgResult, RealEmgResult, write_json
+from marsecli.io.results import EmgResult, RealEmgResult
 from marsecli.report.real_emg import real_emg_table
 from marsecli.report.tables import emg_table
 
@@ -39,10 +38,7 @@ def train_emg(
 
     claim_outputs([out, summary], inputs=[windows])
     result = run(windows, out, seed=seed, iterations=iterations)
-    if summary is not None:
-        write_json(summary, result)
-    if as_json:
-        echo_result(result, True)
+    if saved_or_dumped(result, summary, as_json, indent=None):
         return
     typer.echo(f"out: {result['out']}, streaming CNN on {result['chosen']}")
     echo_table(emg_table(EmgResult.from_json(result)))
@@ -87,10 +83,7 @@ def eval_emg(
         max_train=max_train,
         progress=None if as_json else lambda text: typer.echo(f"fold: {text}", err=True),
     )
-    if summary is not None:
-        write_json(summary, result)
-    if as_json:
-        echo_result(result, True)
+    if saved_or_dumped(result, summary, as_json, indent=None):
         return
     for d in result["datasets"]:
         typer.echo(

@@ -14,11 +14,11 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
+from marsecli.cli.show import saved_or_dumped
 from marsecli.control import catalogue
 from marsecli.io.contracts import LIVE, TRIAL
-from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import Evaluation, write_json
+from marsecli.io.results import Evaluation
 from marsecli.report.tables import evaluation_tables
 from marsecli.robot.arm import N_JOINTS, load_arm
 
@@ -44,10 +44,7 @@ def evaluate(
 
     claim_outputs([out], inputs=[*trials, robot])
     result = run(load_arm(robot), trials)
-    if out is not None:
-        write_json(out, result)
-    if as_json:
-        typer.echo(dumps(result, indent=2))
+    if saved_or_dumped(result, out, as_json):
         return
     for path, row in result["trials"].items():
         if row["live"]:

@@ -13,9 +13,7 @@ from marsecli.cli.app import (
     handles_errors,
     model_app,
 )
-from marsecli.cli.show import listing, yes_no
-from marsecli.io.jsontext import dumps
-from marsecli.io.results import write_json
+from marsecli.cli.show import listing, saved_or_dumped, yes_no
 from marsecli.robot.arm import arm_to_toml, load_arm
 from marsecli.stages import model as model_stage
 
@@ -36,10 +34,7 @@ def model_show(
         typer.echo(arm_to_toml(description), nl=False)
         return
     info = model_stage.describe(description)
-    if out is not None:
-        write_json(out, info)
-    if as_json:
-        typer.echo(dumps(info, indent=2))
+    if saved_or_dumped(info, out, as_json):
         return
     typer.echo(f"{info['name']}  (mDH, modified Denavit-Hartenberg)")
     typer.echo(" i   alpha_{i-1}(deg)   a_{i-1}(m)   d_i(m)   offset(deg)   mass(kg)")

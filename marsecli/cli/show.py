@@ -25,6 +25,7 @@ import numpy as np
 import typer
 
 from marsecli.io.jsontext import dumps
+from marsecli.io.results import write_json
 from marsecli.report.document import Table
 
 __all__ = [
@@ -291,6 +292,19 @@ def echo_result(result: Mapping, as_json: bool, units: Mapping[str, str] | None 
         typer.echo(dumps(result))
     else:
         typer.echo("\n".join(result_lines(result, units)))
+
+
+def saved_or_dumped(
+    result: Mapping, out: Path | None, as_json: bool, indent: int | None = 2
+) -> bool:
+    """Write ``result`` to the JSON file ``out`` when one is given, and print it whole as JSON
+    with ``--json``; whether that printed it (the command's own lines for a person are not
+    owed then)."""
+    if out is not None:
+        write_json(out, result)
+    if as_json:
+        typer.echo(dumps(result, indent=indent))
+    return as_json
 
 
 def echo_table(table: Table) -> None:

@@ -17,12 +17,11 @@ from marsecli.cli.app import (
     echo_table,
     handles_errors,
 )
-from marsecli.cli.show import yes_no
+from marsecli.cli.show import saved_or_dumped, yes_no
 from marsecli.io import project
 from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
-from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import HikResult, write_json
+from marsecli.io.results import HikResult
 from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
 from marsecli.robot.arm import load_arm
 
@@ -121,10 +120,7 @@ def eval_hik(
     )
     claim_outputs([out], inputs=[*motions, gp, discomfort, robot])
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
-    if out is not None:
-        write_json(out, result)
-    if as_json:
-        typer.echo(dumps(result, indent=2))
+    if saved_or_dumped(result, out, as_json):
         return
     hik = HikResult.from_json(result)
     if hik.synthetic_data:
@@ -179,10 +175,7 @@ def eval_swivel(
         elite=elite,
         iterations=iterations,
     )
-    if out is not None:
-        write_json(out, result)
-    if as_json:
-        typer.echo(dumps(result, indent=2))
+    if saved_or_dumped(result, out, as_json):
         return
     loso = LosoResult.from_json(result)
     echo_table(loso_table(loso))
