@@ -303,6 +303,7 @@ def solve_task(
     *,
     on_infeasible: str = "project",
     rate_max: float | None = None,
+    return_s: float | None = None,
     uncertain: ArrayLike | None = None,
 ) -> HikSolution:
     """HIK (3.17)–(3.30) of every target with its swivel angle projected onto the feasible set.
@@ -317,6 +318,9 @@ def solve_task(
         One of :data:`ON_INFEASIBLE`.
     rate_max
         Bound on the swivel rate of projected angles, rad/s (None: nearest feasible angle).
+    return_s
+        Without ``rate_max``: over how long, s, a projected angle comes back to its
+        preference (None: at once, with a corner where a joint leaves its limit).
     uncertain
         ``(N,)`` booleans: targets whose swivel estimate is unsure (flagged ``gp-uncertain``).
 
@@ -360,7 +364,14 @@ def solve_task(
             index=i,
             remedy="skip_unreachable",
         )
-    path = project_path(sets, preferred, targets.t, rate_max)
+    closed = (
+        np.allclose(targets.wrist[0], targets.wrist[-1], atol=1e-9)
+        and np.allclose(rotation[0], rotation[-1], atol=1e-9)
+        and abs(preferred[0] - preferred[-1]) <= 1e-9
+    )
+    path = project_path(
+        sets, preferred, targets.t, rate_max, return_s=return_s, closed=bool(closed)
+    )
     kept = ~sets.empty
     status[sets.empty] |= STATUS_FLAGS["unreachable"] | STATUS_FLAGS["skipped"]
     moved = kept & (path.shift != 0)

@@ -509,36 +509,38 @@ def project_path(
     t: ArrayLike | None = None,
     rate_max: float | None = None,
     margin: float = MARGIN,
+    *,
+    return_s: float | None = None,
+    closed: bool = False,
 ) -> SwivelPath:
     """Project a trajectory's preferred swivel angles onto its feasible sets, in order.
 
     Without ``rate_max`` every target takes its nearest feasible angle (:func:`project_swivel`)
     and a step between arcs that do not overlap (the feasible band in the (t, ψ) plane is left
-    for another) is a discontinuity. With ``rate_max`` (rad/s, times ``t`` in s) the projected
-    angle is smoothed inside the feasible set: each target takes the feasible angle nearest its
-    preference within ``rate_max · Δt`` of the previous one; when there is none, the nearest
-    feasible angle to the previous one, flagged as a discontinuity of its size.
+    for another) is a discontinuity; with ``return_s`` (s, times ``t`` in s) too, a projected
+    angle comes back to its preference smoothly (:func:`_smooth_shift`; ``closed``: the last
+    target is the first, smoothed around) and is projected again. With ``rate_max`` (rad/s) the
+    projected angle is smoothed inside the feasible set: each target takes the feasible angle
+    nearest its preference within ``rate_max · Δt`` of the previous one; when there is none,
+    the nearest feasible angle to the previous one, flagged as a discontinuity of its size.
 
     Parameters
     ----------
     psi
         Preferred swivel angles, ``(N,)`` rad.
     t
-        Sample times, ``(N,)`` s (needed with ``rate_max``).
+        Sample times, ``(N,)`` s (needed with ``rate_max`` or ``return_s``).
     """
     psi = np.asarray(psi, float).reshape(-1)
     if rate_max is None:
-        used, arc = project_swivel(sets, psi, margin)
-        jump = np.zeros(len(psi))
-        live = np.flatnonzero(~sets.empty)
-        if len(live) > 1:
-            a, b = live[:-1], live[1:]
-            lo1, hi1 = sets.lower[a, arc[a]], sets.upper[a, arc[a]]
-            lo2, hi2 = sets.lower[b, arc[b]], sets.upper[b, arc[b]]
-            cut = ~_arcs_overlap(lo1, hi1, lo2, hi2)
-            step = np.mod(used[b] - used[a] + math.pi, TWO_PI) - math.pi
-            jump[b[cut]] = step[cut]
-        return SwivelPath(used, _wrapped(used - psi), jump, arc)
+        path = _nearest_path(sets, psi, margin)
+        if return_s is None or not np.any(path.shift != 0) or np.any(path.jump):
+            return path
+        if t is None:
+            raise InputError("a smoothed return needs sample times")
+        t = np.asarray(t, float).reshape(-1)
+        path = _nearest_path(sets, psi + _smooth_shift(path.shift, t, return_s, closed), margin)
+        return SwivelPath(path.psi, _wrapped(path.psi - psi), path.jump, path.arc)
     if t is None or not rate_max > 0:
         raise InputError("a swivel rate bound needs sample times and a positive rate (rad/s)")
     t = np.asarray(t, float).reshape(-1)
@@ -556,6 +558,47 @@ def project_path(
         )
         prev = k
     return SwivelPath(used, _wrapped(used - psi), jump, arc)
+
+
+def _nearest_path(sets: SwivelIntervals, psi: NDArray, margin: float) -> SwivelPath:
+    """Every target at its nearest feasible angle; a step between arcs that do not overlap is
+    a discontinuity."""
+    used, arc = project_swivel(sets, psi, margin)
+    jump = np.zeros(len(psi))
+    live = np.flatnonzero(~sets.empty)
+    if len(live) > 1:
+        a, b = live[:-1], live[1:]
+        lo1, hi1 = sets.lower[a, arc[a]], sets.upper[a, arc[a]]
+        lo2, hi2 = sets.lower[b, arc[b]], sets.upper[b, arc[b]]
+        cut = ~_arcs_overlap(lo1, hi1, lo2, hi2)
+        step = np.mod(used[b] - used[a] + math.pi, TWO_PI) - math.pi
+        jump[b[cut]] = step[cut]
+    return SwivelPath(used, _wrapped(used - psi), jump, arc)
+
+
+def _smooth_shift(shift: NDArray, t: NDArray, span: float, closed: bool) -> NDArray:
+    """A smooth swivel shift at least as large as ``shift`` (N,) rad at every sample, on the
+    same side: each side's magnitude through a running maximum over ``span`` s, then a Hann
+    window of the same span. Each smoothed value is a weighted mean of maxima that each bound
+    the sample's own magnitude, so it bounds it too; and its second derivative is bounded, so a
+    joint that rested on a limit leaves it with a continuous velocity and a bounded
+    acceleration (a projection alone leaves a corner there, which a spline turns into an
+    acceleration spike). A ``closed`` path (its last sample its first) is smoothed around."""
+    from scipy.ndimage import convolve1d, maximum_filter1d
+    from scipy.signal.windows import hann
+
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    size = 2 * max(1, round(0.5 * span / dt)) + 1
+    window = hann(size + 2)[1:-1]
+    window /= window.sum()
+    mode = "wrap" if closed else "nearest"
+    sides = [np.maximum(shift, 0.0), np.maximum(-shift, 0.0)]
+    if closed:  # the last sample repeats the first
+        sides = [side[:-1] for side in sides]
+    up, down = (
+        convolve1d(maximum_filter1d(side, size, mode=mode), window, mode=mode) for side in sides
+    )
+    return np.r_[up - down, up[0] - down[0]] if closed else up - down
 
 
 def _rate_step(

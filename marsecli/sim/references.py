@@ -21,10 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
-from scipy.ndimage import convolve1d, maximum_filter1d
-from scipy.signal.windows import hann
 
 from marsecli.control.base import Reference
 from marsecli.errors import InputError, JointLimitError, MarseError, UnreachableError
@@ -58,7 +55,8 @@ __all__ = [
 TRAJECTORIES = (*TEST_MOTIONS, "infinity", "rest", "mirror")
 #: How far inside the limits projected task-space references stay, rad (0.06 deg).
 _SPLINE_MARGIN = 1e-3
-#: Over how long a projected swivel angle comes back to the preferred one, s (_smooth_shift).
+#: Over how long a projected swivel angle comes back to the preferred one, s
+#: (:func:`~marsecli.robot.feasible.project_path`'s ``return_s``).
 _RETURN_S = 0.25
 _REST_SECONDS = 3.0
 _MIRROR_UNITS = {
@@ -90,44 +88,17 @@ def _inset(box: JointLimits) -> JointLimits:
     )
 
 
-def _smooth_shift(shift: NDArray, t: NDArray, span: float, closed: bool) -> NDArray:
-    """A smooth swivel shift at least as large as ``shift`` (N,) rad at every sample, on the
-    same side: each side's magnitude through a running maximum over ``span`` s, then a Hann
-    window of the same span. Each smoothed value is a weighted mean of maxima that each bound
-    the sample's own magnitude, so it bounds it too; and its second derivative is bounded, so a
-    joint that rested on a limit leaves it with a continuous velocity and a bounded
-    acceleration (a projection alone leaves a corner there, which the spline turns into an
-    acceleration spike). A ``closed`` path (its last sample its first) is smoothed around."""
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    size = 2 * max(1, round(0.5 * span / dt)) + 1
-    window = hann(size + 2)[1:-1]
-    window /= window.sum()
-    mode = "wrap" if closed else "nearest"
-    sides = [np.maximum(shift, 0.0), np.maximum(-shift, 0.0)]
-    if closed:  # the last sample repeats the first
-        sides = [side[:-1] for side in sides]
-    up, down = (
-        convolve1d(maximum_filter1d(side, size, mode=mode), window, mode=mode) for side in sides
-    )
-    return np.r_[up - down, up[0] - down[0]] if closed else up - down
-
-
 def _projected_joints(arm: Arm, task: TaskTrajectory, limits: str, path: Path) -> np.ndarray:
     """HIK of a task-space file with each preferred swivel angle projected onto its feasible
     set (:func:`~marsecli.trajectories.solve_task`) of limits :data:`_SPLINE_MARGIN` inside
     ``limits`` (the spline between the samples bends past a joint that rests on its limit),
-    the projection's shift smoothed over :data:`_RETURN_S` (:func:`_smooth_shift`) and projected
-    again (a feasible angle stays as it is); a jump between feasible bands, which the spline
-    would turn into a joint-space leap, is refused by time and size."""
+    each projected angle brought back to its preference over :data:`_RETURN_S`; a jump between
+    feasible bands, which the spline would turn into a joint-space leap, is refused by time and
+    size."""
     inner = _inset(arm.limits(limits))
     inset = replace(arm, joint_limits=(inner, *arm.joint_limits))
     try:
-        solution = solve_task(arm=inset, targets=task, limits_name=inner.name)
-        if np.any(solution.shift != 0) and not np.any(solution.jump):
-            closed = np.allclose(solution.q[0], solution.q[-1], atol=1e-9)
-            shift = _smooth_shift(solution.shift, task.t, _RETURN_S, closed)
-            smooth = solution.preferred + shift
-            solution = solve_task(arm=inset, targets=task, psi=smooth, limits_name=inner.name)
+        solution = solve_task(arm=inset, targets=task, limits_name=inner.name, return_s=_RETURN_S)
     except MarseError as exc:
         if exc.index is None:
             raise
