@@ -6,12 +6,12 @@ view, evaluate)."""
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.errors import InputError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact
 from marsecli.io.contracts import LIVE, TRIAL, read_either
+from marsecli.io.jsontext import field
 
 __all__ = ["NEEDED", "Run", "read_run"]
 
@@ -49,10 +49,27 @@ def read_run(path: Path, needed: tuple[str, ...] = NEEDED) -> Run:
     if live:  # the loop's log keeps its events as [t, name, joint, value]
         events = [(float(e[0]), str(e[1])) for e in artifact.attrs.get("event_log", [])]
     else:
-        names = list(artifact.attrs.get("events", []))
-        when = np.asarray(series.get("events/t", np.zeros(0)), float).ravel()
-        codes = np.asarray(series.get("events/code", np.zeros(0, int))).ravel()
-        if len(when) != len(codes) or not np.isin(codes, np.arange(len(names))).all():
-            raise InputError(f"{path}: its events do not match their list of names")
-        events = [(float(t), names[int(c)]) for t, c in zip(when, codes, strict=True)]
+        events = _trial_events(artifact, path)
     return Run(artifact, series, events, live)
+
+
+def _trial_events(artifact: Artifact, path: Path) -> list[tuple[float, str]]:
+    """A supervised trial's events as (time, name), its codes, times and names checked against
+    each other (every code names an event; one time per code); none without a supervisor."""
+    if "events/code" not in artifact.data:
+        return []
+    try:
+        names = field(artifact.attrs, "events", list)
+    except InputError as exc:
+        raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
+    codes, times = artifact.data["events/code"], artifact.data.get("events/t")
+    if (
+        not all(isinstance(name, str) for name in names)
+        or times is None
+        or codes.ndim != 1
+        or codes.shape != times.shape
+        or codes.dtype.kind not in "iu"
+        or (codes.size and not 0 <= codes.min() <= codes.max() < len(names))
+    ):
+        raise SchemaError(f"{path}: its supervisor's event codes, times and names do not match")
+    return [(float(t), names[int(c)]) for t, c in zip(times, codes, strict=True)]
