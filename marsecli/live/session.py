@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from marsecli.control import catalogue
 from marsecli.errors import InputError
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect, recognise
 from marsecli.ingest.myo import read_session
@@ -51,7 +50,7 @@ def live_mirror(
     names: dict[str, str],
     *,
     emg: Path,
-    controller: str | None = None,
+    controller: str,
     duration: float | None = None,
     out: Path | None = None,
     record: Path | None = None,
@@ -82,7 +81,7 @@ def live_kinect(
     stream: str = LSL_KINECT.name,
     *,
     gp: Path,
-    controller: str | None = None,
+    controller: str,
     duration: float | None = None,
     out: Path | None = None,
     record: Path | None = None,
@@ -159,7 +158,7 @@ def _replay_times(duration: float | None, linger: float, wait: float) -> None:
 def _session(
     arm: Arm,
     source: Source,
-    controller: str | None,
+    controller: str,
     settings: LiveSettings,
     out: Path | None,
     record: Path | None,
@@ -167,11 +166,9 @@ def _session(
     delay: float,
     wearer: _Wearer,
 ) -> dict:
-    """Run the loop on ``source`` with ``controller`` (None: the first of the catalogue's live
-    ones), the operator told how it goes (stderr); the result, the log written to ``out``. The
-    planner records the streams into a temporary of this command's outputs, committed with them
-    (never when the session fails or is stopped)."""
-    controller = controller or catalogue.live_names()[0]
+    """Run the loop on ``source`` with ``controller``, the operator told how it goes (stderr);
+    the result, the log written to ``out``. The planner records the streams into a temporary of
+    this command's outputs, committed with them (never when the session fails or is stopped)."""
     record = None if record is None else Path(record)
     operator = Operator(list(streams.values()), settings.duration, source.pose)
     with _recording(record, isinstance(source, MyoSource)) as into:
