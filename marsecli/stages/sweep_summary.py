@@ -38,16 +38,14 @@ def replay_command(grid: dict, task: dict, out: Path) -> str:
     if task["subject"] != "none":
         words += ["--subject", task["subject"]]
     words += ["--seed", str(task["seed"])]
-    given = {"--config": "config", "--duration": "duration_s", "--robot": "robot"}
-    given["--wearer-model"] = "wearer_model"
+    given = [("--config", "config"), ("--duration", "duration_s"), ("--robot", "robot")]
+    given.append(("--wearer-model", "wearer_model"))
     entry = catalogue.entry(task["controller"])
     if entry.uses_mpc:
-        given["--mpc"] = "mpc"
+        given.append(("--mpc", "mpc"))
     if entry.learned:
-        given["--disturbance"] = "disturbance"
-    for option, key in given.items():
-        if grid.get(key) is not None:
-            words += [option, str(grid[key])]
+        given.append(("--disturbance", "disturbance"))
+    words += _given_words(grid, given)
     if grid.get("supervised", True):
         words.append("--supervisor")
     return shlex.join([*words, "--out", str(out)])
@@ -62,17 +60,26 @@ def retry_command(grid: dict, out: Path, scheduler: str, workers: int) -> str:
     for option, key in (("--controllers", "controllers"), ("--trajectories", "trajectories")):
         words += [option, ",".join(grid[key])]
     words += ["--subjects", ",".join(grid["subjects"]), "--seeds", str(grid["seeds"])]
-    given = {"--config": "config", "--mpc": "mpc", "--disturbance": "disturbance"}
-    given |= {"--wearer-model": "wearer_model", "--duration": "duration_s", "--robot": "robot"}
-    for option, key in given.items():
-        if grid.get(key) is not None:
-            words += [option, str(grid[key])]
+    given = [("--config", "config"), ("--mpc", "mpc"), ("--disturbance", "disturbance")]
+    given += [("--wearer-model", "wearer_model"), ("--duration", "duration_s")]
+    words += _given_words(grid, [*given, ("--robot", "robot")])
     if not grid.get("supervised", True):
         words += ["--supervisor", "false"]
     words += ["--scheduler", scheduler]
     if scheduler == "local":
         words += ["--workers", str(workers)]
     return shlex.join([*words, "--retry-failed"])
+
+
+def _given_words(grid: dict, options: list[tuple[str, str]]) -> list[str]:
+    """The command-line words of each (option, key) the sweep's ``grid`` record holds a value
+    for, in the order given."""
+    return [
+        word
+        for option, key in options
+        if grid.get(key) is not None
+        for word in (option, str(grid[key]))
+    ]
 
 
 def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:
