@@ -305,6 +305,7 @@ def solve_task(
     rate_max: float | None = None,
     return_s: float | None = None,
     uncertain: ArrayLike | None = None,
+    skip_unreachable: bool = False,
 ) -> HikSolution:
     """HIK (3.17)–(3.30) of every target with its swivel angle projected onto the feasible set.
 
@@ -323,6 +324,9 @@ def solve_task(
         preference (None: at once, with a corner where a joint leaves its limit).
     uncertain
         ``(N,)`` booleans: targets whose swivel estimate is unsure (flagged ``gp-uncertain``).
+    skip_unreachable
+        With ``project``: a target without any feasible swivel angle is left out (``kept``
+        False, NaN joints and angle) instead of refused.
 
     Raises
     ------
@@ -356,7 +360,7 @@ def solve_task(
         zero = np.zeros(n)
         return HikSolution(q, preferred, preferred, zero, zero, status, np.ones(n, bool), None)
     sets = feasible_swivel(arm, targets.wrist, rotation, limits)
-    if on_infeasible == "project" and np.any(sets.empty):
+    if on_infeasible == "project" and not skip_unreachable and np.any(sets.empty):
         i = int(np.flatnonzero(sets.empty)[0])
         raise UnreachableError(
             f"{sets.why(i)} (unreachable, {REASONS[int(sets.reason[i])]}, within the "

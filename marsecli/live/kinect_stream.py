@@ -8,10 +8,11 @@ Each LSL-Kinect sample (:data:`~marsecli.live.lsl.LSL_KINECT`: a Unix-time chann
    shoulder, elbow, wrist and hand in the robot's base frame, the measured swivel angle, the
    robot's wrist target and orientation (3.35); frames not tracked or outside the limits
    dropped, as offline;
-2. ``ik --swivel gp:MODEL``'s steps on the targets (:func:`solve_frames`): the swivel GP's
-   estimate (3.49) from the wrist pose h, then the human-like IK (3.17)–(3.30) with that angle
-   projected onto the feasible swivel interval (its nearest feasible angle, as ``ik
-   --on-infeasible project`` does; counted as ``projected``); a frame that admits no feasible
+2. ``ik --swivel gp:MODEL``'s steps on the targets
+   (:func:`~marsecli.trajectories.solve_task`): the swivel GP's estimate (3.49) from the wrist
+   pose h, then the human-like IK (3.17)–(3.30) with that angle projected onto the feasible
+   swivel interval (its nearest feasible angle, as ``ik --on-infeasible project`` does;
+   counted as ``projected``); a frame that admits no feasible
    swivel angle is skipped (left out, as ``ik --on-infeasible skip`` leaves it) and counted
    (``skipped_unreachable``). Such frames are many, by design of the chain, not of the live
    path: the orientation o of (3.35) has its roll fixed at π and only the hand's direction
@@ -44,12 +45,11 @@ from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.kinect_states import states_from_numbers
 from marsecli.live.planner import NO_ROWS
 from marsecli.robot.arm import N_JOINTS, Arm
-from marsecli.robot.feasible import feasible_swivel
 from marsecli.swivel.gp import SwivelGP
 from marsecli.swivel.store import STD_MAX
-from marsecli.trajectories import STATUS_FLAGS, HikSolution, TaskTrajectory, solve_task
+from marsecli.trajectories import TaskTrajectory, solve_task
 
-__all__ = ["KinectStream", "arm_channels", "skeleton_frames", "skeleton_labels", "solve_frames"]
+__all__ = ["KinectStream", "arm_channels", "skeleton_frames", "skeleton_labels"]
 
 #: The channel suffixes of a joint, in LSL-Kinect's order.
 _SUFFIXES = ("_X", "_Y", "_Z", "_Conf")
@@ -94,29 +94,6 @@ def skeleton_frames(t: NDArray, samples: NDArray, channels: NDArray) -> KinectFr
     )
 
 
-def solve_frames(arm: Arm, task: TaskTrajectory, limits: str, uncertain: NDArray) -> HikSolution:
-    """Step 2's HIK of the frames ``task`` (their ψ the GP's, ``uncertain`` where its standard
-    deviation is above :data:`~marsecli.swivel.store.STD_MAX`): each frame with a feasible swivel
-    angle solved at its ψ projected onto the feasible set (``ik --on-infeasible project``), the
-    others left out (``kept`` False, NaN joints and angle)."""
-    reachable = ~feasible_swivel(arm, task.wrist, task.rotation, arm.limits(limits)).empty
-    n = len(task.t)
-    q, psi = np.full((n, N_JOINTS), np.nan), np.full(n, np.nan)
-    shift, jump = np.zeros(n), np.zeros(n)
-    status = np.where(reachable, 0, STATUS_FLAGS["unreachable"] | STATUS_FLAGS["skipped"])
-    if reachable.any():
-        part = TaskTrajectory(
-            task.t[reachable], task.wrist[reachable], task.euler[reachable], task.psi[reachable]
-        )
-        solved = solve_task(
-            arm, part, None, limits, on_infeasible="project", uncertain=uncertain[reachable]
-        )
-        q[reachable], psi[reachable] = solved.q, solved.psi
-        shift[reachable], jump[reachable] = solved.shift, solved.jump
-        status[reachable] = solved.status
-    return HikSolution(q, psi, task.psi, shift, jump, status, reachable, None)
-
-
 class KinectStream:
     """Push each chunk of frames (:meth:`push`) for the new reference rows at 1 kHz (``dt``)
     from the first solved frame; per kept frame the measured swivel angle, the GP's estimate
@@ -148,7 +125,9 @@ class KinectStream:
         h = np.column_stack([kept.target, kept.o])
         psi, std = self.gp.predict(h, return_std=True)
         task = TaskTrajectory(kept.t, kept.target, kept.o, psi)
-        solution = solve_frames(self.arm, task, self.limits, std > STD_MAX)
+        solution = solve_task(  # step 2: projected where it must be, left out where it cannot
+            self.arm, task, None, self.limits, uncertain=std > STD_MAX, skip_unreachable=True
+        )
         solved = solution.kept
         self.projected += int(np.count_nonzero(np.abs(solution.shift[solved]) > 0))
         self.counts["skipped_unreachable"] += int((~solved).sum())
