@@ -108,10 +108,12 @@ def _own(classes: tuple[str, ...]) -> dict[str, str] | None:
     return None if tuple(classes) == MOVEMENTS else {c: c for c in classes}
 
 
-def _file_class(gesture: str, gestures: dict[str, str] | None, own) -> str | None:
+def _file_class(gesture: str, gestures: dict[str, str] | None, own, lookup=None) -> str | None:
     """A file's class: its gesture through the user's ``--gestures`` first, else by the
-    classes' own names (:func:`gesture_movement`)."""
-    return (gestures and gesture_movement(gesture, gestures)) or gesture_movement(gesture, own)
+    classes' own names, each by ``lookup`` (:func:`gesture_movement` unless given, e.g.
+    :func:`gesture_from_name` for a file's name)."""
+    lookup = lookup or gesture_movement
+    return (gestures and lookup(gesture, gestures)) or lookup(gesture, own)
 
 
 def check_gestures(gestures: dict[str, str] | None, classes: tuple[str, ...]) -> None:
@@ -246,7 +248,7 @@ def _file_gesture(folder: Path, key: str, fore, gestures, classes) -> tuple:
         files.append(meta_file)
         gesture = meta.get("gesture")
     own = _own(classes)
-    named = (gestures and gesture_from_name(key, gestures)) or gesture_from_name(key, own)
+    named = _file_class(key, gestures, own, gesture_from_name)
     gesture = gesture or named
     movement = _file_class(gesture, gestures, own) if gesture else None
     if movement is None:
