@@ -35,3 +35,19 @@ def test_a_dollar_in_an_artifacts_text_is_drawn_not_parsed_as_mathtext(tmp_path)
     with figure(tmp_path / "f.png") as axes:
         axes[0, 0].set_title("$\\foo{$ on elbow-flexion")
     assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_a_log_axis_writes_its_decades_as_mathtext(tmp_path):
+    """The figures' own text is not parsed as mathtext, but a log axis's tick labels are: with
+    parsing off everywhere, the spectrum's decades were drawn as ``$\\mathdefault{10^{0}}$``."""
+    from marsecli.report.figures import figure
+
+    with figure(tmp_path / "f.png") as axes:
+        axes[0, 0].semilogy([1, 2, 3], [1e-4, 1e-2, 1.0])
+        axes[0, 0].set_title("$\\foo{$")
+        axes[0, 0].set_xticks([1, 2], ["$\\foo{$", "smc"])  # a tick named from a file
+    ticks = axes[0, 0].yaxis.get_ticklabels()
+    assert ticks and all(t.get_parse_math() for t in ticks)
+    assert any("mathdefault" in t.get_text() for t in ticks)
+    assert not axes[0, 0].title.get_parse_math()
+    assert not any(t.get_parse_math() for t in axes[0, 0].xaxis.get_ticklabels())
