@@ -19,6 +19,7 @@ LAYERS: dict[str, int] = {
     "marsecli.compiled_cache": 0,
     "marsecli.angles": 0,
     "marsecli.settings": 0,
+    "marsecli.results": 0,
     "marsecli.io": 0,
     "marsecli.testpoint": 0,
     "marsecli.startup": 0,

@@ -1,19 +1,20 @@
 """How a command's result reads for a person: the one formatter every command prints through.
 
-A result (a dict, as ``--json`` prints it whole and at full precision) is shown as an aligned
-block, one field a line: a readable label, the value at four significant digits (integers as
-integers; below 0.001 or from a million on in engineering form, ``47.27e-6``), its unit, and the
-thesis's figure beside ours where the result carries one (a ``thesis`` dict beside the fields it
-matches, or an ``ours``/``thesis`` pair). Lists read as short comma lists (a long one by its
-length and range), dicts as indented blocks, booleans as yes/no, ``None`` as "none", paths as
-written.
+A result (a :class:`~marsecli.results.Result`, as ``--json`` prints it whole and at full
+precision) is shown as an aligned block, one field a line: a readable label, the value at four
+significant digits (integers as integers; below 0.001 or from a million on in engineering form,
+``47.27e-6``), its unit, and the thesis's figure beside ours where the result carries one (a
+``thesis`` dict beside the fields it matches, or an ``ours``/``thesis`` pair). Lists read as
+short comma lists (a long one by its length and range), results and dicts nested in it as
+indented blocks, booleans as yes/no, ``None`` as "none", paths as written.
 
-A field's unit comes from its key's last words (:data:`UNITS`): ``training_s`` is "training" in
-s, ``max_velocity_mismatch_rad_s`` in rad/s, ``slew_max_nm_per_ms`` in N m/ms, and before a
-statistic's name, ``lateness_ms_p99`` is "lateness p99" in ms; a ``_share``
-(a fraction, 0-1) is shown in %. A dict's fields without a unit of their own take the unit of the
-key the dict is under (``emg_saturated_s: {upperarm: 0.0}`` is in s). A command whose result has
-keys without the suffix names their units (``echo_result(..., units=...)``).
+A typed result's field brings its unit and label (:func:`~marsecli.results.quantity`). A
+free-form dict nested in one (a table of recordings, a check's figures) falls back on the
+suffix rule: a key's unit comes from its last words (:data:`UNITS`): ``t_s`` is "t" in s,
+``slew_max_nm_per_ms`` in N m/ms, and before a statistic's name, ``lateness_ms_p99`` is
+"lateness p99" in ms; a ``_share`` (a fraction, 0-1) is shown in %. Its keys without a unit of
+their own take the unit of the field the dict is under (``emg_saturated_s: {upperarm: 0.0}`` is
+in s).
 """
 
 import math
@@ -27,6 +28,7 @@ import typer
 from marsecli.io.jsontext import dumps
 from marsecli.io.results import write_json
 from marsecli.report.document import Table
+from marsecli.results import FRACTION, Entry, Result
 
 __all__ = [
     "UNITS",
@@ -119,15 +121,16 @@ def _is_number(value: Any) -> bool:
 
 def _scaled(value: Any, unit: str) -> Any:
     """A share (0-1) in percent; any other value as it is."""
-    return 100 * value if unit == _SHARE and _is_number(value) else value
+    return 100 * value if unit == FRACTION and _is_number(value) else value
 
 
 def _unit_shown(unit: str) -> str:
-    return "%" if unit == _SHARE else unit
+    return "%" if unit == FRACTION else unit
 
 
 def quantity(value: Any, unit: str = "") -> str:
-    """One scalar as a person reads it, with its unit (``_share`` for a fraction shown in %)."""
+    """One scalar as a person reads it, with its unit (:data:`~marsecli.results.FRACTION` for a
+    fraction shown in %)."""
     if value is None:
         return "none"
     if isinstance(value, bool | np.bool_):
@@ -174,7 +177,7 @@ def label(key: str, unit: str = "") -> tuple[str, str]:
         if stem.endswith(suffix) and len(stem) > len(suffix):
             stem, unit = stem[: -len(suffix)], name
             if suffix == _SHARE:  # a fraction: the word stays, the value is shown in %
-                stem, unit = f"{stem}{_SHARE}", _SHARE
+                stem, unit = f"{stem}{_SHARE}", FRACTION
             key = f"{stem}_{statistic}" if statistic else stem
             break
     words = [_ACRONYMS.get(w.lower(), w) for w in key.split("_") if w]
@@ -189,11 +192,28 @@ def _plain(value: Any) -> Any:
     return value.tolist() if isinstance(value, np.ndarray) else value
 
 
+def _entries(result: Mapping, units: Mapping[str, str]) -> list[Entry]:
+    """A result's fields with their labels and units: a :class:`~marsecli.results.Result`'s
+    as it declares them; a free-form dict's by the suffix rule (:func:`label`), ``units``
+    naming those of keys without a suffix (its ``""`` entry: the unit one inherits)."""
+    if isinstance(result, Result):
+        return [
+            Entry(e.key, *label(e.key), e.value)
+            if e.unit is None
+            else e._replace(label=e.label or label(e.key, e.unit)[0])
+            for e in result.entries()
+        ]
+    inherited = units.get("", "")
+    return [
+        Entry(str(key), *label(str(key), units.get(str(key), inherited)), value)
+        for key, value in result.items()
+    ]
+
+
 def _inline(value: Mapping, unit: str) -> str:
     """A small dict of scalars on one line: ``upperarm 0 s, forearm 0 s``."""
     parts = []
-    for key, item in value.items():
-        name, own = label(str(key), unit)
+    for _, name, own, item in _entries(value, {"": unit}):
         joint = ": " if name[:1].isdigit() else " "  # a number as a key: "2: 6400"
         parts.append(f"{name}{joint}{quantity(item, own)}")
     return ", ".join(parts)
@@ -246,20 +266,19 @@ def _value(value: Any, unit: str) -> str | None:
 def result_lines(
     result: Mapping, units: Mapping[str, str] | None = None, indent: int = 0
 ) -> list[str]:
-    """The lines of ``result`` for a person: an aligned block, nested dicts and lists of them
-    indented below their label. ``units`` names the unit of keys without a suffix (its ``""``
-    entry: the unit a field without one inherits)."""
+    """The lines of ``result`` for a person: an aligned block, nested results, dicts and lists
+    of them indented below their label. ``units`` names the unit of a free-form dict's keys
+    without a suffix (its ``""`` entry: the unit a field without one inherits)."""
     units = dict(units or {})
-    fields = dict(result)
-    thesis = fields.pop("thesis", None)
+    entries = _entries(result, units)
+    thesis = next((e.value for e in entries if e.key == "thesis"), None)
     theirs = dict(thesis) if isinstance(thesis, Mapping) else {}
-    if thesis is not None and not isinstance(thesis, Mapping):
-        fields["thesis"] = thesis
+    if theirs:
+        entries = [e for e in entries if e.key != "thesis"]
+    unit_of = {e.key: e.unit for e in entries}
     inherited = units.get("", "")
     rows: list[tuple[str, str | None, Any, str]] = []
-    for key, value in fields.items():
-        key = str(key)
-        name, unit = label(key, units.get(key, inherited))
+    for key, name, unit, value in entries:
         value = _plain(value)
         if isinstance(value, Mapping) and isinstance(theirs.get(key), Mapping):
             value = {**value, "thesis": theirs.pop(key)}
@@ -269,6 +288,7 @@ def result_lines(
         rows.append((name, text, value, unit))
     if theirs:
         rows.append(("thesis", None, theirs, inherited))
+        units = {**{k: u for k, u in unit_of.items() if u}, **units}
     width = max((len(name) for name, text, _, _ in rows if text is not None), default=0) + 1
     pad = " " * indent
     lines = []
@@ -277,6 +297,9 @@ def result_lines(
             lines.append(f"{pad}{name + ':':<{width}} {text}".rstrip())
             continue
         lines.append(f"{pad}{name}:")
+        if isinstance(value, Result):
+            lines += result_lines(value, indent=indent + 2)
+            continue
         if not isinstance(value, Mapping):
             value = {str(k + 1): item for k, item in enumerate(value[:SHORT_LIST])} | (
                 {"…": f"{len(value)} in all"} if len(value) > SHORT_LIST else {}
@@ -285,11 +308,16 @@ def result_lines(
     return lines
 
 
+def _data(result: Mapping) -> Mapping:
+    """What ``--json`` prints of ``result``: a typed result's fields, a dict as it is."""
+    return result.as_json() if isinstance(result, Result) else result
+
+
 def echo_result(result: Mapping, as_json: bool, units: Mapping[str, str] | None = None) -> None:
     """Print a result for a person (:func:`result_lines`), or whole as JSON at full
     precision."""
     if as_json:
-        typer.echo(dumps(result))
+        typer.echo(dumps(_data(result)))
     else:
         typer.echo("\n".join(result_lines(result, units)))
 
@@ -301,9 +329,9 @@ def saved_or_dumped(
     with ``--json``; whether that printed it (the command's own lines for a person are not
     owed then)."""
     if out is not None:
-        write_json(out, result)
+        write_json(out, _data(result))
     if as_json:
-        typer.echo(dumps(result, indent=indent))
+        typer.echo(dumps(_data(result), indent=indent))
     return as_json
 
 

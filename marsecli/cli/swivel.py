@@ -59,7 +59,7 @@ def train_gp(
     result = _swivel_stages().train_gp(
         data, out, seed=seed, points=points, initial=initial, elite=elite, iterations=iterations
     )
-    echo_result(result, as_json, _swivel_stages().RESULT_UNITS)
+    echo_result(result, as_json)
 
 
 @app.command("tune-discomfort")
@@ -89,7 +89,7 @@ def tune_discomfort(
         elite=elite,
         iterations=iterations,
     )
-    echo_result(result, as_json, _swivel_stages().RESULT_UNITS)
+    echo_result(result, as_json)
 
 
 @app.command("eval-hik")
@@ -122,7 +122,7 @@ def eval_hik(
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if saved_or_dumped(result, out, as_json):
         return
-    hik = HikResult.from_json(result)
+    hik = HikResult.from_json(result.as_json())
     if hik.synthetic_data:
         typer.echo(f"synthetic recordings, {hik.samples} test frames")
     for table in (training_table(hik), query_time_table(hik), swivel_table(hik)):
@@ -177,7 +177,7 @@ def eval_swivel(
     )
     if saved_or_dumped(result, out, as_json):
         return
-    loso = LosoResult.from_json(result)
+    loso = LosoResult.from_json(result.as_json())
     echo_table(loso_table(loso))
     typer.echo(
         "ranking GP < discomfort < Jacobian on every held-out subject: "

@@ -15,6 +15,7 @@ from marsecli.io.artifacts import Artifact, input_records, require, write_artifa
 from marsecli.io.contracts import DISTURBANCE, TRIAL
 from marsecli.io.distinct import distinct_inputs
 from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.stages.results.disturbance import DisturbanceResult
 
 __all__ = ["arm_fingerprint", "load_disturbance", "train"]
 
@@ -51,7 +52,9 @@ def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
     return data, dt, str(artifact.attrs.get("controller", "?"))
 
 
-def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: int = 0) -> dict:
+def train(
+    arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: int = 0
+) -> DisturbanceResult:
     """Train on the trials' disturbance data and write the model with its learning residual."""
     if not trials:
         raise InputError("give at least one trial file")
@@ -101,15 +104,15 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
             DISTURBANCE.schema, arrays, units, attrs=attrs, inputs=input_records(list(trials))
         ),
     )
-    return {
-        "out": str(out),
-        "trials": len(trials),
-        "samples": report.samples,
-        "points": points,
-        "r2_held_out": report.r2_greedy.round(3).tolist(),
-        "r2_random_points": report.r2_random.round(3).tolist(),
-        "residual_max_velocity_rad_s": float(np.abs(residual[..., 1]).max()),
-    }
+    return DisturbanceResult(
+        out=str(out),
+        trials=len(trials),
+        samples=report.samples,
+        points=points,
+        r2_held_out=report.r2_greedy.round(3).tolist(),
+        r2_random_points=report.r2_random.round(3).tolist(),
+        residual_max_velocity_rad_s=float(np.abs(residual[..., 1]).max()),
+    )
 
 
 def load_disturbance(path: Path, arm: Arm, dt: float) -> tuple[DisturbanceGP, list[str]]:

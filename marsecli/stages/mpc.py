@@ -18,6 +18,7 @@ from marsecli.io.inputs import read_toml
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.settings import bounded, build_settings
+from marsecli.stages.results.mpc import TubeResult, TuneMpcResult
 
 __all__ = [
     "MpcSettings",
@@ -162,7 +163,7 @@ def problem_from_config(arm: Arm, config: Path, *, repair: bool = False, limits:
     return _problem(arm, terminal, section, limits)
 
 
-def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict:
+def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> TuneMpcResult:
     """Check and compute K_mpc, η, P, the terminal level and the input box, and the feasible
     region of the MPC they make with the exercise limits' state box (the report's Fig. 3.9,
     :func:`~marsecli.control.regions.feasible_grid`); write them."""
@@ -221,17 +222,17 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         out,
         Artifact(MPC.schema, data, units, attrs=attrs, config=text, inputs=input_records([config])),
     )
-    return {
-        "out": str(out),
-        "eta": result.eta,
-        "alpha": result.alpha,
-        "terminal_set": result.checks["terminal_set"]["method"],
-        "checks": result.checks,
-        "P11": np.diag(result.p)[:N_JOINTS].tolist(),
-        "P12": np.diag(result.p, N_JOINTS).tolist(),
-        "P22": np.diag(result.p)[N_JOINTS:].tolist(),
-        "published_P": PUBLISHED_P,
-    }
+    return TuneMpcResult(
+        out=str(out),
+        eta=result.eta,
+        alpha=result.alpha,
+        terminal_set=result.checks["terminal_set"]["method"],
+        checks=result.checks,
+        P11=np.diag(result.p)[:N_JOINTS].tolist(),
+        P12=np.diag(result.p, N_JOINTS).tolist(),
+        P22=np.diag(result.p)[N_JOINTS:].tolist(),
+        published_P=PUBLISHED_P,
+    )
 
 
 def _mismatch(source: Path):
@@ -265,7 +266,7 @@ def _mismatch(source: Path):
     )
 
 
-def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
+def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> TubeResult:
     """Tube set from a trial's one-step mismatch, or from the residual of a disturbance model's
     learning (the learned controller's tube), and the constraints it tightens (3.76)."""
     from marsecli.control.tube import joint_tubes, tightened
@@ -303,10 +304,10 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
             TUBE.schema, data, units, attrs={"limits": limits}, inputs=input_records([trial, mpc])
         ),
     )
-    return {
-        "out": str(out),
-        "samples": len(psi),
-        "max_position_mismatch_rad": float(np.abs(psi[..., 0]).max()),
-        "max_velocity_mismatch_rad_s": float(np.abs(psi[..., 1]).max()),
-        "input_margin_lost": (problem.v_hi - tv_hi).tolist(),
-    }
+    return TubeResult(
+        out=str(out),
+        samples=len(psi),
+        max_position_mismatch_rad=float(np.abs(psi[..., 0]).max()),
+        max_velocity_mismatch_rad_s=float(np.abs(psi[..., 1]).max()),
+        input_margin_lost=(problem.v_hi - tv_hi).tolist(),
+    )

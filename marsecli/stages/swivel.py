@@ -16,6 +16,7 @@ from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.settings import number
+from marsecli.stages.results.swivel import DiscomfortResult, GpResult, HikEvaluation
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.discomfort_tuning import tune_discomfort
@@ -25,7 +26,6 @@ from marsecli.swivel.store import load_discomfort, load_gp, save_discomfort, sav
 from marsecli.swivel.timing import QUERY_ROWS, query_time
 
 __all__ = [
-    "RESULT_UNITS",
     "check_gp_points",
     "check_search",
     "estimates",
@@ -35,17 +35,6 @@ __all__ = [
     "train_gp",
     "tune_discomfort_weights",
 ]
-
-
-#: Units of the fields of train-gp's and tune-discomfort's results whose keys (kept as the
-#: models' attributes and T3.2 spell them) carry none: swivel-angle errors and psi_n in rad.
-RESULT_UNITS = {
-    "validation_rms": "rad",
-    "test_rms": "rad",
-    "training_rms": "rad",
-    "elite_validation_rms": "rad",
-    "psi_n": "rad",
-}
 
 
 def read_motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
@@ -79,7 +68,7 @@ def train_gp(
     initial: int = 100,
     elite: int = 4,
     iterations: int = 500,
-) -> dict:
+) -> GpResult:
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
     check_gp_points(points)
     check_search(initial, elite, iterations)
@@ -111,7 +100,7 @@ def train_gp(
         "synthetic_data": bool(attrs.get("synthetic", False)),
     }
     save_gp(out, model, summary, input_records([data]))
-    return {"out": str(out), **summary, "thesis": thesis.T3_2["gp"]}
+    return GpResult(out=str(out), **summary, thesis=thesis.T3_2["gp"])
 
 
 def tune_discomfort_weights(
@@ -124,7 +113,7 @@ def tune_discomfort_weights(
     initial: int = 100,
     elite: int = 4,
     iterations: int = 500,
-) -> dict:
+) -> DiscomfortResult:
     """Tune the discomfort-index weights (T3.2, left column) and save them."""
     number(points, "the training targets", integer=True, min=1, max=100_000, remedy="gp_points")
     check_search(initial, elite, iterations)
@@ -158,12 +147,12 @@ def tune_discomfort_weights(
         "psi_n": weights.psi_n,
     }
     save_discomfort(out, weights, summary, input_records([data]))
-    return {"out": str(out), **summary, "thesis": thesis.T3_2["discomfort"]}
+    return DiscomfortResult(out=str(out), **summary, thesis=thesis.T3_2["discomfort"])
 
 
 def evaluate_hik(
     motions: list[Path], gp: Path, discomfort: Path, arm: Arm, limits: str | None = "workspace"
-) -> dict:
+) -> HikEvaluation:
     """T3.6 (RMS swivel error per motion and method) and T3.3 (time per warm online query,
     :func:`~marsecli.swivel.timing.query_time`, as ``marse bench``), with
     the measured swivel angle and every method's estimate, frame by frame — and the same with
@@ -237,25 +226,25 @@ def evaluate_hik(
     rows = np.concatenate(queried)[:QUERY_ROWS]
     timed = {m: query_time(make, rows) for m, make in methods.items()}
     per_query_ms = {m: 1000.0 * t.per_query_s for m, t in timed.items()}
-    return {
-        "T3.6_rms_rad": results,
-        "T3.6_projected": projected_rms,
-        "T3.3_per_query_ms": {"ours": per_query_ms, "thesis": thesis.T3_3_MS},
-        "T3.3_method": f"{timed['gp'].method}; {len(rows)} targets of the test motions",
-        "T3.2_training": {
+    return HikEvaluation(
+        t3_6_rms_rad=results,
+        t3_6_projected=projected_rms,
+        t3_3_per_query_ms={"ours": per_query_ms, "thesis": thesis.T3_3_MS},
+        t3_3_method=f"{timed['gp'].method}; {len(rows)} targets of the test motions",
+        t3_2_training={
             "ours": {
                 "gp": {k: gp_attrs.get(k) for k in ("training_s", "validation_rms", "test_rms")},
                 "discomfort": {k: dis_attrs.get(k) for k in ("training_s", "validation_rms")},
             },
             "thesis": thesis.T3_2,
         },
-        "ranking_holds": all(r["ranking_as_thesis"] for r in results.values()),
-        "ranking_holds_projected": all(r["ranking_as_thesis"] for r in projected_rms.values()),
-        "synthetic_data": synthetic,
-        "samples": counts,
-        "swivel_series_rad": series,  # measured ψ and each method's estimate, frame by frame
-        "feasible_band_rad": bands,  # arcs (lower, upper) of the feasible ψ of every frame
-    }
+        ranking_holds=all(r["ranking_as_thesis"] for r in results.values()),
+        ranking_holds_projected=all(r["ranking_as_thesis"] for r in projected_rms.values()),
+        synthetic_data=synthetic,
+        samples=counts,
+        swivel_series_rad=series,  # measured ψ and each method's estimate, frame by frame
+        feasible_band_rad=bands,  # arcs (lower, upper) of the feasible ψ of every frame
+    )
 
 
 Estimator = Callable[[], Callable[[NDArray], float]]

@@ -20,6 +20,7 @@ from marsecli.io.distinct import distinct_inputs
 from marsecli.io.results import METHODS
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
+from marsecli.stages.results.swivel import LosoEvaluation
 from marsecli.stages.swivel import (
     check_gp_points,
     check_search,
@@ -112,7 +113,7 @@ def evaluate_loso(
     elite: int = 4,
     iterations: int = 500,
     val_frames: int = 300,
-) -> dict:
+) -> LosoEvaluation:
     """T3.6 per held-out subject and overall (module docstring). ``overall`` pools every
     held-out frame (each subject weighted by its frames); ``mean`` averages the subjects."""
     check_gp_points(gp_points)
@@ -138,23 +139,23 @@ def evaluate_loso(
     }
     mean = {m: float(np.mean([r["rms_rad"][m] for r in rows.values()])) for m in METHODS}
     synthetic = [row["synthetic"] for row in rows.values()]
-    return {
-        "evaluation": "leave-one-subject-out",
-        "dataset": dataset,
-        "synthetic_data": all(synthetic),
-        "real_data": not any(synthetic),
-        "subjects": rows,
-        "overall_rms_rad": overall,
-        "mean_rms_rad": mean,
-        "ranking_holds": all(row["ranking_as_thesis"] for row in rows.values()),
-        "ranking_holds_overall": overall["gp"] < overall["discomfort"] < overall["jacobian"],
-        "settings": {
+    return LosoEvaluation(
+        evaluation="leave-one-subject-out",
+        dataset=dataset,
+        synthetic_data=all(synthetic),
+        real_data=not any(synthetic),
+        subjects=rows,
+        overall_rms_rad=overall,
+        mean_rms_rad=mean,
+        ranking_holds=all(row["ranking_as_thesis"] for row in rows.values()),
+        ranking_holds_overall=overall["gp"] < overall["discomfort"] < overall["jacobian"],
+        settings={
             "seed": seed,
             "gp_points": gp_points,
             "discomfort_points": discomfort_points,
             "val_frames": val_frames,
             **search,
         },
-        "thesis_T3.6_rms_rad": thesis.T3_6,
-        "inputs": [str(path) for path in sets],
-    }
+        thesis_t3_6_rms_rad=thesis.T3_6,
+        inputs=[str(path) for path in sets],
+    )

@@ -33,6 +33,7 @@ from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.identify import read_wearer_model
+from marsecli.stages.results.trials import TrialResult
 from marsecli.stages.trial_config import read_config, trial_limits, trial_settings
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
@@ -82,7 +83,7 @@ _SIGNAL_UNITS = {
 }
 
 
-def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
+def simulate(arm: Arm, out: Path, request: TrialRequest) -> TrialResult:
     """Run one closed-loop trial at 1 kHz (``marse simulate``) and write it to ``out``.
 
     Parameters
@@ -145,15 +146,15 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=config_text, inputs=inputs)
     )
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
-    return {
+    return TrialResult(
         **extra,
-        "out": str(out),
-        "steps": len(log.t),
-        "diverged": log.diverged,
-        "fallbacks": int(trial.controller.fallbacks),
-        "relaxed": int(trial.controller.relaxed),
-        "mean_rms_rad": float(rms.mean()),
-    }
+        out=str(out),
+        steps=len(log.t),
+        diverged=log.diverged,
+        fallbacks=int(trial.controller.fallbacks),
+        relaxed=int(trial.controller.relaxed),
+        mean_rms_rad=float(rms.mean()),
+    )
 
 
 @dataclasses.dataclass(frozen=True)
