@@ -27,13 +27,20 @@ def quantity(
     """A field holding a number (or a list or dict of them) in ``unit``, shown as ``label`` (by
     default its key's words, a unit spelled at its end dropped); ``optional``: absent (``None``)
     unless given, and then left out of the JSON."""
-    return _field(unit, label, key, optional)
+    return _field(unit, label, key, optional, False)
 
 
-def fact(label: str | None = None, *, key: str | None = None, optional: bool = False) -> Any:
+def fact(
+    label: str | None = None,
+    *,
+    key: str | None = None,
+    optional: bool = False,
+    json_only: bool = False,
+) -> Any:
     """A field without a unit (a count, a name, a path, a flag, a nested result), shown as
-    ``label`` (by default its key's words)."""
-    return _field("", label, key, optional)
+    ``label`` (by default its key's words); ``json_only``: in the JSON, not in the lines for a
+    person (who reads it otherwise, e.g. on stderr)."""
+    return _field("", label, key, optional, json_only)
 
 
 def spread() -> Any:
@@ -43,8 +50,9 @@ def spread() -> Any:
     return dataclasses.field(default_factory=dict, metadata={"spread": True})
 
 
-def _field(unit: str, label: str | None, key: str | None, optional: bool) -> Any:
+def _field(unit: str, label: str | None, key: str | None, optional: bool, json_only: bool) -> Any:
     metadata = {"unit": unit, "label": label, "key": key, "optional": optional}
+    metadata["json_only"] = json_only
     return dataclasses.field(default=None if optional else MISSING, metadata=metadata)
 
 
@@ -62,9 +70,12 @@ class Entry(NamedTuple):
 class Result(Mapping[str, Any]):
     """The base of every command's result: its fields in order, as entries and as JSON."""
 
-    def entries(self) -> Iterator[Entry]:
-        """The fields given, in their order (an optional field left unset is not)."""
+    def entries(self, person: bool = False) -> Iterator[Entry]:
+        """The fields given, in their order (an optional field left unset is not; for a
+        ``person``, no field that is for the JSON only)."""
         for f in dataclasses.fields(self):
+            if person and f.metadata.get("json_only"):
+                continue
             value = getattr(self, f.name)
             if f.metadata.get("spread"):
                 yield from (Entry(str(k), None, None, v) for k, v in value.items())

@@ -41,7 +41,7 @@ def train_emg(
     if saved_or_dumped(result, summary, as_json, indent=None):
         return
     typer.echo(f"out: {result['out']}, streaming CNN on {result['chosen']}")
-    echo_table(emg_table(EmgResult.from_json(result)))
+    echo_table(emg_table(EmgResult.from_json(result.as_json())))
 
 
 @app.command("eval-emg")
@@ -91,4 +91,4 @@ def eval_emg(
             f"{d['windows']} windows of {d['window_samples']} samples every "
             f"{d['step_samples']} at {quantity(d['rate_hz'], 'Hz')}"
         )
-    echo_table(real_emg_table(RealEmgResult.from_json(result)))
+    echo_table(real_emg_table(RealEmgResult.from_json(result.as_json())))

@@ -89,7 +89,7 @@ def evaluate(
                 f"{f['edge_steps']}; settling from the initial offset per joint, s (fixed-time "
                 f"bound (5.51)): {cells}"
             )
-    for table in evaluation_tables(Evaluation.from_json(result)):
+    for table in evaluation_tables(Evaluation.from_json(result.as_json())):
         echo_table(table)
 
 

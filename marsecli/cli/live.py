@@ -14,6 +14,7 @@ from marsecli.control import catalogue
 from marsecli.io.contracts import LIVE
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.project import EMG_CNN, SWIVEL_GP, find_default
+from marsecli.live.results import LiveResult
 
 live_app = typer.Typer(
     help="Run the therapy loop live from Lab Streaming Layer streams (this machine only).",
@@ -186,7 +187,7 @@ class _Common:
     robot: Path | None
     as_json: bool
 
-    def run(self, stage: Callable[..., dict], streams, **source) -> None:
+    def run(self, stage: Callable[..., LiveResult], streams, **source) -> None:
         """Run the session ``stage`` on ``streams``; its result, a protective stop said in one
         warning line."""
         from marsecli.robot.arm import load_arm

@@ -13,10 +13,9 @@ from marsecli.cli.app import (
     echo_result,
     handles_errors,
 )
-from marsecli.cli.show import listing, number, quantity
+from marsecli.cli.show import listing, number, quantity, saved_or_dumped
 from marsecli.io import project
 from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
-from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
 from marsecli.robot.arm import load_arm
 
@@ -39,8 +38,7 @@ def tune_mpc(
 
     claim_outputs([out], inputs=[config, robot])
     result = run(load_arm(robot), config, out, repair=repair)
-    if as_json:
-        typer.echo(dumps(result, indent=2))
+    if saved_or_dumped(result, None, as_json):
         return
     checks = result["checks"]
     typer.echo(

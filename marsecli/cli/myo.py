@@ -184,8 +184,7 @@ def ingest_myo(
         layout=layout,
         **({"classes": own} if own else {}),
     )
-    shown = result if as_json else {k: v for k, v in result.items() if k != "recordings"}
-    echo_result(shown, as_json)  # a person reads the recordings' notes on stderr
+    echo_result(result, as_json)  # a person reads the recordings' notes on stderr
     report_recordings(result["recordings"])
     warn_saturation([r["recording"] for r in result["recordings"]], result["emg_saturated_s"])
 

@@ -201,7 +201,7 @@ def _entries(result: Mapping, units: Mapping[str, str]) -> list[Entry]:
             Entry(e.key, *label(e.key), e.value)
             if e.unit is None
             else e._replace(label=e.label or label(e.key, e.unit)[0])
-            for e in result.entries()
+            for e in result.entries(person=True)
         ]
     inherited = units.get("", "")
     return [

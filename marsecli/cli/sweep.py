@@ -30,6 +30,7 @@ from marsecli.io.outputs import Stopped, commit_outputs
 from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report.tables import sweep_table
 from marsecli.robot.arm import load_arm
+from marsecli.stages.results.sweep import SweepResult
 
 _ON = {"true": True, "on": True, "yes": True, "1": True}
 _OFF = {"false": False, "off": False, "no": False, "0": False}
@@ -152,7 +153,7 @@ def sweep(
         f"{result['skipped']} already there)"
         + (f"; duplicate grid entries run once: {merged}" if merged else "")
     )
-    echo_table(sweep_table(SweepSummary.from_json(result), out.name))
+    echo_table(sweep_table(SweepSummary.from_json(result.as_json()), out.name))
     for controller, entry in result["controllers"].items():
         if entry["worst"] is not None:
             worst = entry["worst"]
@@ -173,7 +174,7 @@ def sweep(
     _failed(result)
 
 
-def _failed(result: dict) -> None:
+def _failed(result: SweepResult) -> None:
     """End a sweep with failed tasks in one ``error: …`` line that gives the command running
     them again, and exit status 1, its table and the rest of its outputs committed first."""
     if result["failures"]:

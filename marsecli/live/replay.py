@@ -26,6 +26,7 @@ from marsecli.ingest.kinect_read import KinectFrames
 from marsecli.ingest.kinect_sdk import ARM_JOINTS, JOINT_NAMES
 from marsecli.ingest.myo import MyoSession
 from marsecli.live.lsl import LSL_KINECT, StreamSpec, myo_streams, pylsl
+from marsecli.live.results import ReplayResult
 
 __all__ = ["QUATERNION_ORDERS", "Track", "kinect_track", "myo_tracks", "replay"]
 
@@ -77,7 +78,7 @@ def replay(
     duration: float | None = None,
     linger: float = 1.0,
     wait: float = 120.0,
-) -> dict:
+) -> ReplayResult:
     """Publish ``tracks`` in real time from their earliest stamp, the first ``duration`` s
     (all by default), once every stream has a consumer (at most ``wait`` s: LSL gives a
     consumer only what is pushed after it connected); the outlets stay up ``linger`` s after
@@ -116,7 +117,7 @@ def replay(
             break
         time.sleep(_TICK_S)
     time.sleep(linger)
-    return {
-        "streams": {t.spec.name: n for t, n in zip(tracks, sent, strict=True)},
-        "seconds": round(end, 3),
-    }
+    return ReplayResult(
+        streams={t.spec.name: n for t, n in zip(tracks, sent, strict=True)},
+        seconds=round(end, 3),
+    )

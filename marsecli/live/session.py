@@ -25,6 +25,7 @@ from marsecli.live.myo_feed import MyoSource
 from marsecli.live.operator import Operator
 from marsecli.live.planner import Source
 from marsecli.live.replay import kinect_track, myo_tracks, replay
+from marsecli.live.results import LiveResult, ReplayResult
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.settings import number
 from marsecli.stages.identify import read_wearer_model
@@ -60,7 +61,7 @@ def live_mirror(
     timeout: float = 5.0,
     stall_s: float = 0.5,
     wearer_model: Path | None = None,
-) -> dict:
+) -> LiveResult:
     """One live mirror session (:mod:`marsecli.live.loop`) from the armbands' streams ``names``
     (upperarm/forearm → LSL name prefix), the wrist from the CNN of ``emg``, the controller's
     nominal model carrying the identified wearer of ``wearer_model`` when given; its log into
@@ -90,7 +91,7 @@ def live_kinect(
     timeout: float = 5.0,
     stall_s: float = 0.5,
     wearer_model: Path | None = None,
-) -> dict:
+) -> LiveResult:
     """One live Kinect session (:mod:`marsecli.live.loop`) from the skeleton stream ``stream``
     (:mod:`marsecli.live.kinect_stream`), the swivel angle from the GP ``gp``, the controller's
     nominal model carrying the identified wearer of ``wearer_model`` when given; its log into
@@ -165,7 +166,7 @@ def _session(
     streams: dict[str, str],
     delay: float,
     wearer: _Wearer,
-) -> dict:
+) -> LiveResult:
     """Run the loop on ``source`` with ``controller``, the operator told how it goes (stderr);
     the result, the log written to ``out``. The planner records the streams into a temporary of
     this command's outputs, committed with them (never when the session fails or is stopped)."""
@@ -206,7 +207,7 @@ def _session(
     if record is not None:
         result["recorded"] = log.recorded or [record.name]
         result["record"] = str(record)
-    return result
+    return LiveResult(**result)
 
 
 def _before_first_row(log: LiveLog) -> str:
@@ -299,7 +300,7 @@ def replay_session(
     linger: float = 1.0,
     order: str = "wxyz",
     wait: float = 120.0,
-) -> dict:
+) -> ReplayResult:
     """Publish the Myo recording at ``path`` (any layout ingest reads) as LSL streams
     (:mod:`marsecli.live.replay`)."""
     _replay_times(duration, linger, wait)
@@ -318,7 +319,7 @@ def replay_kinect(
     duration: float | None = None,
     linger: float = 1.0,
     wait: float = 120.0,
-) -> dict:
+) -> ReplayResult:
     """Publish the Kinect recording at ``path`` (any layout ingest reads) as an LSL-Kinect
     skeleton stream (:mod:`marsecli.live.replay`)."""
     _replay_times(duration, linger, wait)

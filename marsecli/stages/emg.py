@@ -18,6 +18,7 @@ from marsecli.io.artifacts import (
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.io.paths import is_file
 from marsecli.settings import number
+from marsecli.stages.results.emg import TrainEmgResult
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
@@ -55,7 +56,7 @@ def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
     return splits
 
 
-def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> dict:
+def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> TrainEmgResult:
     """Train and compare every classifier on every feature pair; write the CNNs (the one with
     the best validation accuracy chosen for streaming) and the T5.2 figures."""
     path = Path(path)
@@ -113,13 +114,13 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     write_artifact(
         out, Artifact(EMG_MODEL.schema, data, units, attrs=attrs, inputs=input_records([path]))
     )
-    return {
-        "out": str(out),
-        "chosen": chosen,
-        "synthetic": attrs["synthetic"],
-        "accuracy": accuracy,
-        "thesis": T5_2,
-    }
+    return TrainEmgResult(
+        out=str(out),
+        chosen=chosen,
+        synthetic=attrs["synthetic"],
+        accuracy=accuracy,
+        thesis=T5_2,
+    )
 
 
 def load_wrist_cnn(path: Path) -> tuple[WristCnn, str, dict]:

@@ -27,6 +27,7 @@ from marsecli.sim.metrics import (
     torque_metrics,
     trial_metrics,
 )
+from marsecli.stages.results.evaluate import EvaluationResult
 from marsecli.stages.trials import SERIES_UNITS
 
 __all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
@@ -37,7 +38,7 @@ def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
     return checked_series({name: require(artifact, name) for name in SERIES_UNITS}, path)
 
 
-def evaluate(arm: Arm, trials: list[Path]) -> dict:
+def evaluate(arm: Arm, trials: list[Path]) -> EvaluationResult:
     """Every trial's or live session's metrics read back from its file (``marse evaluate``),
     through :func:`~marsecli.io.runs.read_run`.
 
@@ -70,7 +71,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
         results[str(path)] = _live_row(arm, run, path) if run.live else _trial_row(arm, run, path)
     rows = [row for row in results.values() if not row["live"]]
     tables = {**chapter3_tables(rows), **chapter4_tables(rows), **chapter5_tables(rows)}
-    return {"trials": results, "tables": tables}
+    return EvaluationResult(trials=results, tables=tables)
 
 
 def _trial_row(arm: Arm, run: Run, path: Path) -> dict:

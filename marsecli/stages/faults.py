@@ -39,6 +39,7 @@ from marsecli.io.textout import write_text
 from marsecli.robot.arm import Arm
 from marsecli.sim.faults import FAULT_KINDS, Fault, check_within, parse_faults
 from marsecli.stages.evaluate import evaluate
+from marsecli.stages.results.trials import TrialResult
 from marsecli.stages.trial_request import (
     TrialRequest,
     check_duration,
@@ -107,7 +108,7 @@ def _harmless(faults: tuple[Fault, ...], on: dict, off: dict, baseline: dict) ->
     return True
 
 
-def _cell(arm: Arm, path: Path, cell: TrialRequest) -> dict:
+def _cell(arm: Arm, path: Path, cell: TrialRequest) -> TrialResult:
     """One cell's trial, written to ``path``."""
     return simulate(arm, path, cell)
 

@@ -26,6 +26,7 @@ from marsecli.robot import identify as idf
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.sim.wearer import wearer_inertias
+from marsecli.stages.results.identify import IdentifyResult
 
 __all__ = ["PRIOR_SUBJECT", "identify", "read_wearer_model"]
 
@@ -74,7 +75,9 @@ def _stack(parts: list[_Rows]) -> _Rows:
     return _Rows(y_w, friction, torque, np.ones(len(torque), bool), measured)
 
 
-def identify(arm: Arm, trials: list[Path], out: Path, summary_out: Path | None = None) -> dict:
+def identify(
+    arm: Arm, trials: list[Path], out: Path, summary_out: Path | None = None
+) -> IdentifyResult:
     """Fit the wearer on ``trials`` (all but the last when there are two or more, the last then
     validates) and write the wearer TOML ``out`` (and, if given, the JSON ``summary_out``: the
     fit, the segments identified and true, the base parameters; the report's input); returns
@@ -132,7 +135,7 @@ def identify(arm: Arm, trials: list[Path], out: Path, summary_out: Path | None =
     write_text(out, tomli_w.dumps(doc))
     if summary_out is not None:
         write_json(summary_out, {**result, "simulated": True})
-    return {"out": str(out), **summary}
+    return IdentifyResult(out=str(out), **summary)
 
 
 def _segments(theta: NDArray) -> dict:

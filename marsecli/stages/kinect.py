@@ -19,6 +19,7 @@ from marsecli.io.outputs import atomic_files, claim_outputs
 from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording, truth_path
 from marsecli.robot.arm import Arm
 from marsecli.settings import build_settings, check_sections, number
+from marsecli.stages.results.kinect import IngestKinectResult, SynthKinectResult
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.kinect import GENERATOR as KINECT_GENERATOR
 from marsecli.synth.kinect import record_kinect, write_truth
@@ -36,7 +37,7 @@ def synth_kinect(
     duration: float,
     layout: str = "kinect-wide",
     noise: float = 1.0,
-) -> dict:
+) -> SynthKinectResult:
     """Write a synthetic Kinect recording and its ground truth ``<out stem>.truth.h5``, which
     records the recording's hash; files there that marse did not write are refused first."""
     truth = truth_path(out)
@@ -64,7 +65,7 @@ def synth_kinect(
         attrs = {**meta, "layout": layout, RECORDING_SHA256: file_sha256(tmp["recording"])}
         write_truth(tmp["truth"], recording, person, attrs, _config(meta), lines)
     # The frames the file holds: a layout may leave some out (lsl-kinect keeps 15 Hz of 30).
-    return {"frames": int((lines >= 0).sum()), "out": str(out), "truth": str(truth)}
+    return SynthKinectResult(frames=int((lines >= 0).sum()), out=str(out), truth=str(truth))
 
 
 def _config(meta: dict) -> str:
@@ -108,7 +109,7 @@ def ingest_kinect(
     seed: int = 0,
     limits: str = "exercise",
     camera_rotation: np.ndarray | None = None,
-) -> dict:
+) -> IngestKinectResult:
     """Ingest Kinect recordings (any layout) into one ``KINECT`` artifact with a seeded
     split; every frame not kept is counted by cause, per recording and in total."""
     if not files:
@@ -173,8 +174,8 @@ def ingest_kinect(
         Artifact(KINECT.schema, data, units, attrs=attrs, inputs=input_records(files)),
     )
     recovered = [f"{r['file']}: {r['recovered']}" for r in records if "recovered" in r]
-    summary = {"out": str(out), **counts, **{name: len(idx) for name, idx in parts.items()}}
-    return {**summary, **({"recovered": recovered} if recovered else {})}
+    sizes = {name: len(idx) for name, idx in parts.items()}
+    return IngestKinectResult(out=str(out), counts={**counts, **sizes}, recovered=recovered or None)
 
 
 _FIELDS = ("t", "shoulder", "elbow", "wrist", "hand", "psi", "flexion", "target", "o", "q", "line")

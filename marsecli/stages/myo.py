@@ -16,6 +16,7 @@ from marsecli.io.contracts import EMG
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.outputs import claim_outputs
 from marsecli.settings import number
+from marsecli.stages.results.myo import EmgSetResult, IngestMyoResult, SynthMyoResult
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
@@ -37,7 +38,7 @@ def synth_myo(
     stamps: str = "regular",
     extra_imu: bool = True,
     extras: bool = False,
-) -> dict:
+) -> SynthMyoResult:
     """Write synthetic Myo recordings in ``layout`` (:mod:`marsecli.synth.myo`) with their
     ground truth; the generator, its version and the seed are in every file. A folder at
     ``out`` that is not marse's own as it is now is refused first."""
@@ -69,7 +70,7 @@ def synth_myo(
             extras=extras,
             **options,
         )
-    return {**summary, "folder": str(out)}
+    return SynthMyoResult(**{**summary, "folder": str(out)})
 
 
 def _emg_artifact(
@@ -80,7 +81,7 @@ def _emg_artifact(
     attrs: dict,
     inputs: list[Path],
     classes: tuple[str, ...] = MOVEMENTS,
-) -> dict:
+) -> EmgSetResult:
     """Write windows of one or more recordings (concatenated, indices shifted) as ``EMG``."""
     offsets = np.cumsum([0] + [len(w["t"]) for w in windows])
     data = {f"windows/{key}": np.concatenate([w[key] for w in windows]) for key in windows[0]}
@@ -105,13 +106,13 @@ def _emg_artifact(
         ),
     )
     label = data["windows/label"]
-    return {
-        "out": str(out),
-        "windows": len(label),
-        "labelled": int((label >= 0).sum()),
-        "per_class": {classes[k]: int((label == k).sum()) for k in range(len(classes))},
+    return EmgSetResult(
+        out=str(out),
+        windows=len(label),
+        labelled=int((label >= 0).sum()),
+        per_class={classes[k]: int((label == k).sum()) for k in range(len(classes))},
         **{name: len(data[f"split/{name}"]) for name in ("train", "val", "test")},
-    }
+    )
 
 
 _EMG_UNITS = {
@@ -201,7 +202,7 @@ def ingest_myo(
     gestures: dict[str, str] | None = None,
     classes: tuple[str, ...] = MOVEMENTS,
     layout: Path | None = None,
-) -> dict:
+) -> IngestMyoResult:
     """Ingest Myo recordings (:func:`~marsecli.ingest.myo.read_recordings`; ``layout``: the
     user's layout description, :func:`~marsecli.ingest.layout.load_layout`): the forearm's EMG
     windows within clock segments with MAV/WL and the T5.2 pairs, labels, a seeded stratified
@@ -275,13 +276,13 @@ def ingest_myo(
         "windows_by_cause": totals,
     }
     summary = _emg_artifact(out, windows, splits, streams, attrs, files, classes)
-    return {
+    return IngestMyoResult(
         **summary,
-        "dropped": {k: v for k, v in totals.items() if k in ("crosses_gap", "primes_pair")},
-        **({"left_out": left_out} if left_out else {}),
-        "recordings": [_brief(r) for r in records],
-        "emg_saturated_s": saturated,
-    }
+        dropped={k: v for k, v in totals.items() if k in ("crosses_gap", "primes_pair")},
+        left_out=left_out or None,
+        recordings=[_brief(r) for r in records],
+        emg_saturated_s=saturated,
+    )
 
 
 def _brief(record: dict) -> dict:
@@ -308,7 +309,7 @@ def ingest_ninapro(
     window: int = 40,
     step: int = 10,
     seed: int = 0,
-) -> dict:
+) -> EmgSetResult:
     """Ingest NinaPro DB5 exercise-2 files with the repetition-based split."""
     if not files:
         raise InputError("give at least one NinaPro .mat file")

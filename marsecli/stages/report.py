@@ -24,6 +24,7 @@ from marsecli.report.swivel_real import LosoResult, loso_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, view_link
 from marsecli.robot.arm import Arm
+from marsecli.stages.results.report import ReportResult
 from marsecli.stages.sweep_summary import summarise, worst_path
 
 __all__ = ["build_report"]
@@ -83,7 +84,7 @@ def _typed(key: str, path: Path, value: dict):
         ) from None
 
 
-def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
+def build_report(arm: Arm, out: Path, **results: Path | None) -> ReportResult:
     """Write the report into the folder ``out`` (replaced whole, only once it is complete) from
     the ``results`` given (keys of :data:`RESULTS`); returns where it went and its sections."""
     unknown = set(results) - set(RESULTS)
@@ -147,9 +148,9 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
         add_views(arm, parts, data, folder)
         parts.append(sections.deviations())
         write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")
-    return {
-        "out": str(out),
-        "index": str(out / "index.html"),
-        "markdown": str(out / "report.md"),
-        "sections": [s.title for s in parts],
-    }
+    return ReportResult(
+        out=str(out),
+        index=str(out / "index.html"),
+        markdown=str(out / "report.md"),
+        sections=[s.title for s in parts],
+    )

@@ -44,6 +44,7 @@ from marsecli.errors import MarseError
 from marsecli.io.outputs import atomic_path, claim_outputs, discard, reading_outputs
 from marsecli.io.sweeptable import SweepJournal, journal_path, write_sweep
 from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.stages.results.sweep import SweepResult, Throughput
 from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
 from marsecli.stages.sweep_summary import plot_path, retry_command, summarise, worst_path
@@ -134,7 +135,7 @@ def run_sweep(
     restart: bool = False,
     retry_failed: bool = False,
     progress=None,
-) -> dict:
+) -> SweepResult:
     """Run the grid's tasks not yet finished in the sweep ``out`` (module docstring: resume
     rules) and return the summary; ``progress`` is called with each finished row, ``robot`` is
     the file ``arm`` was read from (None: the built-in arm), named in the replay commands;
@@ -208,29 +209,31 @@ def run_sweep(
         discard(journal)  # compacted: its rows are the table's once it is committed
     except _Unchanged:
         torn, summary = 0, summarise(out, plot)
-    return {
+    return SweepResult(
         **summary,
-        "ran": ran,
-        "skipped": len(grid) - len(todo),
-        "merged": merged,
-        "torn_rows_dropped": torn,
-        "retry": retry_command(header["grid"], out, scheduler, workers)
+        ran=ran,
+        skipped=len(grid) - len(todo),
+        merged=merged,
+        torn_rows_dropped=torn,
+        retry=retry_command(header["grid"], out, scheduler, workers)
         if summary["failures"]
         else None,
-        "throughput": _throughput(ran, wall, scheduler, workers, state),
-    }
+        throughput=_throughput(ran, wall, scheduler, workers, state),
+    )
 
 
-def _throughput(ran: int, wall: float, scheduler: str, workers: int, state: WorkerState) -> dict:
+def _throughput(
+    ran: int, wall: float, scheduler: str, workers: int, state: WorkerState
+) -> Throughput:
     """This run's tasks per minute of wall time (the cluster's start-up included), where they
     ran, and the MPCs built and disturbance models loaded here (by the tasks run here; a
     cluster's workers count their own)."""
-    return {
-        "mpc_builds_here": state.mpc_builds,
-        "disturbance_loads_here": state.disturbance_loads,
-        "tasks_run": ran,
-        "wall_s": wall,
-        "trials_per_minute": ran / wall * 60.0 if ran and wall > 0 else None,
-        "scheduler": scheduler,
-        "workers": {"none": 1, "local": workers}.get(scheduler),  # a cluster's own: not known
-    }
+    return Throughput(
+        mpc_builds_here=state.mpc_builds,
+        disturbance_loads_here=state.disturbance_loads,
+        tasks_run=ran,
+        wall_s=wall,
+        trials_per_minute=ran / wall * 60.0 if ran and wall > 0 else None,
+        scheduler=scheduler,
+        workers={"none": 1, "local": workers}.get(scheduler),  # a cluster's own: not known
+    )

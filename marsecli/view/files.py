@@ -1,6 +1,7 @@
 """The view's files: a trial or a live session's log in (:mod:`marsecli.io.runs`), one HTML
 page out, written atomically (:mod:`marsecli.io.outputs`, docs/files.md)."""
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from marsecli.human.anthropometry import Subject, subject_by_name
 from marsecli.io.artifacts import require
 from marsecli.io.runs import read_run
 from marsecli.io.textout import write_text
+from marsecli.results import Result, fact, quantity
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.sim.metrics import checked_series
 from marsecli.view.animation import view_commands
@@ -73,7 +75,15 @@ def render_view(arm: Arm, trial: Path, fps: float = FPS) -> str:
     return page_html(commands, motion.title, legend(motion, subject))
 
 
-def write_page(page: str, out: Path) -> dict:
+@dataclass(frozen=True, kw_only=True)
+class PageResult(Result):
+    """``marse view``'s result: where its page is and its size."""
+
+    out: str = fact()
+    bytes: int = quantity("bytes", "size")
+
+
+def write_page(page: str, out: Path) -> PageResult:
     """Write a view's page to ``out`` (only once complete); returns where and its size."""
     write_text(Path(out), page)
-    return {"out": str(out), "bytes": len(page.encode("utf-8", "backslashreplace"))}
+    return PageResult(out=str(out), bytes=len(page.encode("utf-8", "backslashreplace")))

@@ -75,7 +75,7 @@ def test_a_real_result_is_said_real_in_its_section_and_the_about(subjects, tmp_p
     """The flags eval-swivel writes from the sets' own: here a result marked as real data."""
     result = evaluate_loso(
         subjects[:2], ets_marse(), dataset="KIMORE", discomfort_points=40, **QUICK
-    )
+    ).as_json()
     result.update(synthetic_data=False, real_data=True)
     out = tmp_path / "real.json"
     out.write_text(json.dumps(result))

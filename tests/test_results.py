@@ -1,0 +1,134 @@
+"""A command's typed result (marsecli/results.py): fields with their units and labels, JSON
+keys as declared, nested results, and every stage a command prints returning one."""
+
+import inspect
+import json
+import typing
+from dataclasses import FrozenInstanceError, dataclass
+
+import pytest
+
+from marsecli.cli.show import result_lines
+from marsecli.io.jsontext import dumps
+from marsecli.results import FRACTION, Result, fact, quantity, spread
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Inner(Result):
+    joint: int = fact()
+    offset_rad: float = quantity("rad", "offset")
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Outer(Result):
+    out: str = fact()
+    validation_rms: float = quantity("rad", "validation RMS")
+    t3_3_ms: dict = quantity("ms", "T3.3", key="T3.3_ms")
+    moved: float = quantity(FRACTION)
+    rows: list[_Inner] = fact()
+    counts: dict = spread()
+    note: str | None = fact(optional=True)
+    recordings: list = fact(json_only=True)
+
+
+def _outer(**given) -> _Outer:
+    return _Outer(
+        out="a.h5",
+        validation_rms=0.11920422773550532,
+        t3_3_ms={"gp": 0.25},
+        moved=0.5,
+        rows=[_Inner(joint=1, offset_rad=0.5)],
+        counts={"frames_read": 10, "gap_s": 1.5},
+        recordings=[{"path": "x"}],
+        **given,
+    )
+
+
+def test_json_keys_as_declared_nested_results_as_dicts_at_full_precision():
+    data = _outer().as_json()
+    assert data == {
+        "out": "a.h5",
+        "validation_rms": 0.11920422773550532,
+        "T3.3_ms": {"gp": 0.25},
+        "moved": 0.5,
+        "rows": [{"joint": 1, "offset_rad": 0.5}],
+        "frames_read": 10,
+        "gap_s": 1.5,
+        "recordings": [{"path": "x"}],
+    }
+    assert json.loads(dumps(_outer())) == data  # the JSON writer takes a result as it is
+    assert _outer(note="kept").as_json()["note"] == "kept"
+
+
+def test_a_result_reads_as_the_mapping_its_json_is():
+    result = _outer()
+    assert result["T3.3_ms"] == {"gp": 0.25} and result["frames_read"] == 10
+    assert list(result) == list(result.as_json()) and len(result) == len(result.as_json())
+    assert "note" not in result
+    with pytest.raises(KeyError):
+        result["note"]
+    with pytest.raises(FrozenInstanceError):
+        result.out = "b.h5"  # type: ignore[misc]
+
+
+def test_a_person_reads_each_field_in_its_own_unit_and_label():
+    """The unit comes from the field, not from the key (``validation_rms`` names none); a
+    spread dict's keys fall back on their suffix; a JSON-only field is not shown."""
+    assert result_lines(_outer()) == [
+        "out:            a.h5",
+        "validation RMS: 0.1192 rad",
+        "T3.3:           GP 0.25 ms",
+        "moved:          50 %",
+        "rows:           joint 1, offset 0.5 rad",
+        "frames read:    10",
+        "gap:            1.5 s",
+    ]
+
+
+def test_the_thesis_figure_beside_ours_in_the_field_unit():
+    @dataclass(frozen=True, kw_only=True)
+    class Trained(Result):
+        training_s: float = quantity("s")
+        test_rms: float = quantity("rad", "test RMS")
+        thesis: dict = fact()
+
+    lines = result_lines(Trained(training_s=2.5, test_rms=0.1309, thesis={"test_rms": 0.1172}))
+    assert lines == ["training: 2.5 s", "test RMS: 0.1309 rad  (thesis 0.1172 rad)"]
+
+
+#: (stage module, function) of every stage a command prints through cli/show.py.
+PRINTED = [
+    ("marsecli.stages.trials", "simulate"),
+    ("marsecli.stages.evaluate", "evaluate"),
+    ("marsecli.stages.sweep", "run_sweep"),
+    ("marsecli.stages.mpc", "tune_mpc"),
+    ("marsecli.stages.mpc", "build_tube"),
+    ("marsecli.stages.disturbance", "train"),
+    ("marsecli.stages.identify", "identify"),
+    ("marsecli.stages.emg", "train"),
+    ("marsecli.stages.eval_emg", "eval_emg_sets"),
+    ("marsecli.stages.kinect", "synth_kinect"),
+    ("marsecli.stages.kinect", "ingest_kinect"),
+    ("marsecli.stages.myo", "synth_myo"),
+    ("marsecli.stages.myo", "ingest_myo"),
+    ("marsecli.stages.myo", "ingest_ninapro"),
+    ("marsecli.stages.swivel", "train_gp"),
+    ("marsecli.stages.swivel", "tune_discomfort_weights"),
+    ("marsecli.stages.swivel", "evaluate_hik"),
+    ("marsecli.stages.swivel_loso", "evaluate_loso"),
+    ("marsecli.stages.model", "describe"),
+    ("marsecli.stages.plot", "plot"),
+    ("marsecli.stages.report", "build_report"),
+    ("marsecli.view.files", "write_page"),
+    ("marsecli.live.session", "live_mirror"),
+    ("marsecli.live.session", "live_kinect"),
+    ("marsecli.live.session", "replay_session"),
+    ("marsecli.live.session", "replay_kinect"),
+]
+
+
+@pytest.mark.parametrize(("module", "name"), PRINTED)
+def test_no_stage_a_command_prints_returns_a_bare_dict(module, name):
+    function = getattr(pytest.importorskip(module), name)
+    returned = typing.get_type_hints(function)["return"]
+    assert inspect.isclass(returned) and issubclass(returned, Result), (module, name, returned)
