@@ -1,5 +1,6 @@
 """A command's typed result (marsecli/results.py): fields with their units and labels, JSON
-keys as declared, nested results, and every stage a command prints returning one."""
+keys as declared, nested results, and every stage a command prints returning one (how a
+person reads one: tests/cli/test_show.py)."""
 
 import inspect
 import json
@@ -8,7 +9,6 @@ from dataclasses import FrozenInstanceError, dataclass
 
 import pytest
 
-from marsecli.cli.show import result_lines
 from marsecli.io.jsontext import dumps
 from marsecli.results import FRACTION, Result, fact, quantity, spread
 
@@ -69,31 +69,6 @@ def test_a_result_reads_as_the_mapping_its_json_is():
         result["note"]
     with pytest.raises(FrozenInstanceError):
         result.out = "b.h5"  # type: ignore[misc]
-
-
-def test_a_person_reads_each_field_in_its_own_unit_and_label():
-    """The unit comes from the field, not from the key (``validation_rms`` names none); a
-    spread dict's keys fall back on their suffix; a JSON-only field is not shown."""
-    assert result_lines(_outer()) == [
-        "out:            a.h5",
-        "validation RMS: 0.1192 rad",
-        "T3.3:           GP 0.25 ms",
-        "moved:          50 %",
-        "rows:           joint 1, offset 0.5 rad",
-        "frames read:    10",
-        "gap:            1.5 s",
-    ]
-
-
-def test_the_thesis_figure_beside_ours_in_the_field_unit():
-    @dataclass(frozen=True, kw_only=True)
-    class Trained(Result):
-        training_s: float = quantity("s")
-        test_rms: float = quantity("rad", "test RMS")
-        thesis: dict = fact()
-
-    lines = result_lines(Trained(training_s=2.5, test_rms=0.1309, thesis={"test_rms": 0.1172}))
-    assert lines == ["training: 2.5 s", "test RMS: 0.1309 rad  (thesis 0.1172 rad)"]
 
 
 #: (stage module, function) of every stage a command prints through cli/show.py.

@@ -273,11 +273,10 @@ def result_lines(
     entries = _entries(result, units)
     thesis = next((e.value for e in entries if e.key == "thesis"), None)
     theirs = dict(thesis) if isinstance(thesis, Mapping) else {}
-    if theirs:
+    if isinstance(thesis, Mapping):
         entries = [e for e in entries if e.key != "thesis"]
-    unit_of = {e.key: e.unit for e in entries}
     inherited = units.get("", "")
-    rows: list[tuple[str, str | None, Any, str]] = []
+    rows: list[tuple[str, str | None, Any, Mapping[str, str]]] = []
     for key, name, unit, value in entries:
         value = _plain(value)
         if isinstance(value, Mapping) and isinstance(theirs.get(key), Mapping):
@@ -285,14 +284,14 @@ def result_lines(
         text = _value(value, unit)
         if text is not None and key in theirs and not isinstance(theirs[key], Mapping):
             text = _beside(text, theirs.pop(key), unit)
-        rows.append((name, text, value, unit))
-    if theirs:
-        rows.append(("thesis", None, theirs, inherited))
-        units = {**{k: u for k, u in unit_of.items() if u}, **units}
+        rows.append((name, text, value, {**units, "": unit}))
+    if theirs:  # the thesis's figures of no field here, each in the unit of its field's kind
+        own = {e.key: e.unit for e in entries if e.unit}
+        rows.append(("thesis", None, theirs, {**own, **units, "": inherited}))
     width = max((len(name) for name, text, _, _ in rows if text is not None), default=0) + 1
     pad = " " * indent
     lines = []
-    for name, text, value, unit in rows:
+    for name, text, value, inner in rows:
         if text is not None:
             lines.append(f"{pad}{name + ':':<{width}} {text}".rstrip())
             continue
@@ -304,7 +303,7 @@ def result_lines(
             value = {str(k + 1): item for k, item in enumerate(value[:SHORT_LIST])} | (
                 {"…": f"{len(value)} in all"} if len(value) > SHORT_LIST else {}
             )
-        lines += result_lines(value, {**units, "": unit}, indent + 2)
+        lines += result_lines(value, inner, indent + 2)
     return lines
 
 

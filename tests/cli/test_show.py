@@ -1,14 +1,18 @@
 """The one result formatter (marsecli/cli/show.py): labels, units, precision, lists, nested
-results, booleans and the thesis's figure for a person; ``--json`` whole, at full precision."""
+results, booleans and the thesis's figure for a person; ``--json`` whole, at full precision. A
+typed result's fields bring their units; the suffix rule (``label``) is for free-form dicts."""
 
 import json
 import re
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 
+from marsecli import results
 from marsecli.cli.show import label, listing, number, quantity, result_lines
 from tests.cli.test_cli import marse
+from tests.test_results import _Inner, _outer
 
 
 @pytest.mark.parametrize(
@@ -54,8 +58,39 @@ def test_numbers_at_four_significant_digits(value, shown):
         ("seconds", "duration", "s"),
     ],
 )
-def test_labels_and_units_from_the_key(key, shown, unit):
+def test_labels_and_units_of_a_free_form_dict_from_the_key(key, shown, unit):
     assert label(key) == (shown, unit)
+
+
+def test_a_person_reads_each_field_in_its_own_unit_and_label():
+    """The unit comes from the field, not from the key (``validation_rms`` names none); a
+    spread dict's keys fall back on their suffix; a JSON-only field is not shown."""
+    assert result_lines(_outer()) == [
+        "out:            a.h5",
+        "validation RMS: 0.1192 rad",
+        "T3.3:           GP 0.25 ms",
+        "moved:          50 %",
+        "rows:           joint 1, offset 0.5 rad",
+        "frames read:    10",
+        "gap:            1.5 s",
+    ]
+
+
+def test_results_nested_in_a_result_read_in_their_own_units():
+    rows = [_Inner(joint=1, offset_rad=0.5), _Inner(joint=2, offset_rad=-0.25)]
+    lines = result_lines(replace(_outer(), rows=rows))
+    assert lines[4:7] == ["rows:", "  1: joint 1, offset 0.5 rad", "  2: joint 2, offset -0.25 rad"]
+
+
+def test_the_thesis_figure_beside_ours_in_the_field_unit():
+    @dataclass(frozen=True, kw_only=True)
+    class Trained(results.Result):
+        training_s: float = results.quantity("s")
+        test_rms: float = results.quantity("rad", "test RMS")
+        thesis: dict = results.fact()
+
+    lines = result_lines(Trained(training_s=2.5, test_rms=0.1309, thesis={"test_rms": 0.1172}))
+    assert lines == ["training: 2.5 s", "test RMS: 0.1309 rad  (thesis 0.1172 rad)"]
 
 
 def test_a_share_is_shown_in_percent():
