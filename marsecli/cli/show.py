@@ -271,9 +271,9 @@ def result_lines(
     without a suffix (its ``""`` entry: the unit a field without one inherits)."""
     units = dict(units or {})
     entries = _entries(result, units)
-    thesis = next((e.value for e in entries if e.key == "thesis"), None)
-    theirs = dict(thesis) if isinstance(thesis, Mapping) else {}
-    if isinstance(thesis, Mapping):
+    thesis = next((e for e in entries if e.key == "thesis"), None)
+    theirs = dict(thesis.value) if thesis and isinstance(thesis.value, Mapping) else {}
+    if thesis and isinstance(thesis.value, Mapping):
         entries = [e for e in entries if e.key != "thesis"]
     inherited = units.get("", "")
     rows: list[tuple[str, str | None, Any, Mapping[str, str]]] = []
@@ -285,9 +285,9 @@ def result_lines(
         if text is not None and key in theirs and not isinstance(theirs[key], Mapping):
             text = _beside(text, theirs.pop(key), unit)
         rows.append((name, text, value, {**units, "": unit}))
-    if theirs:  # the thesis's figures of no field here, each in the unit of its field's kind
-        own = {e.key: e.unit for e in entries if e.unit}
-        rows.append(("thesis", None, theirs, {**own, **units, "": inherited}))
+    if theirs:  # the thesis's figures of no field here: in their own unit (that of the field
+        own = {e.key: e.unit for e in entries if e.unit}  # of the same key, else the thesis's)
+        rows.append(("thesis", None, theirs, {**own, **units, "": thesis.unit or inherited}))
     width = max((len(name) for name, text, _, _ in rows if text is not None), default=0) + 1
     pad = " " * indent
     lines = []

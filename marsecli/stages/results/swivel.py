@@ -23,7 +23,7 @@ class GpResult(Result):
     iterations: int = fact()
     seed: int = fact()
     synthetic_data: bool = fact()
-    thesis: dict = fact()
+    thesis: dict = quantity("rad")  # T3.2: errors in rad, times in the unit their key names
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,7 +42,7 @@ class DiscomfortResult(Result):
     e2: float = fact("E2")
     e3: float = fact("E3")
     psi_n: float = quantity("rad", "psi n")
-    thesis: dict = fact()
+    thesis: dict = quantity("rad")  # T3.2: errors in rad, times in the unit their key names
 
 
 @dataclass(frozen=True, kw_only=True)
