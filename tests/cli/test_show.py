@@ -87,10 +87,16 @@ def test_the_thesis_figure_beside_ours_in_the_field_unit():
     class Trained(results.Result):
         training_s: float = results.quantity("s")
         test_rms: float = results.quantity("rad", "test RMS")
-        thesis: dict = results.fact()
+        thesis: dict = results.quantity("rad")
 
-    lines = result_lines(Trained(training_s=2.5, test_rms=0.1309, thesis={"test_rms": 0.1172}))
-    assert lines == ["training: 2.5 s", "test RMS: 0.1309 rad  (thesis 0.1172 rad)"]
+    theirs = {"test_rms": 0.1172, "training_s": 58.64, "val_rms": 0.1134}
+    lines = result_lines(Trained(training_s=2.5, test_rms=0.1309, thesis=theirs))
+    assert lines == [
+        "training: 2.5 s  (thesis 58.64 s)",
+        "test RMS: 0.1309 rad  (thesis 0.1172 rad)",
+        "thesis:",
+        "  val RMS: 0.1134 rad",  # a figure of no field here: in the thesis field's unit
+    ]
 
 
 def test_a_share_is_shown_in_percent():
