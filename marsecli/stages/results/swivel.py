@@ -8,12 +8,18 @@ from marsecli.results import Result, fact, quantity
 
 
 @dataclass(frozen=True, kw_only=True)
-class GpResult(Result):
-    """The GP swivel model (T3.2, right column) beside the thesis's."""
+class _Trained(Result):
+    """A swivel model trained for T3.2: where it is, how long it took, its validation error."""
 
     out: str = fact()
     training_s: float = quantity("s")
     validation_rms: float = quantity("rad", "validation RMS")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GpResult(_Trained):
+    """The GP swivel model (T3.2, right column) beside the thesis's."""
+
     test_rms: float = quantity("rad", "test RMS")
     elite_validation_rms: list[float] = quantity("rad", "elite validation RMS")
     lml: float = fact("LML")
@@ -27,12 +33,9 @@ class GpResult(Result):
 
 
 @dataclass(frozen=True, kw_only=True)
-class DiscomfortResult(Result):
+class DiscomfortResult(_Trained):
     """The discomfort-index weights (T3.2, left column) beside the thesis's."""
 
-    out: str = fact()
-    training_s: float = quantity("s")
-    validation_rms: float = quantity("rad", "validation RMS")
     training_rms: float = quantity("rad", "training RMS")
     elite_validation_rms: list[float] = quantity("rad", "elite validation RMS")
     points: int = fact()
@@ -42,7 +45,7 @@ class DiscomfortResult(Result):
     e2: float = fact("E2")
     e3: float = fact("E3")
     psi_n: float = quantity("rad", "psi n")
-    thesis: dict = quantity("rad")  # T3.2: errors in rad, times in the unit their key names
+    thesis: dict = quantity("rad")  # as GpResult's
 
 
 @dataclass(frozen=True, kw_only=True)
