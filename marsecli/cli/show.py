@@ -307,18 +307,13 @@ def result_lines(
     return lines
 
 
-def _data(result: Mapping) -> Mapping:
-    """What ``--json`` prints of ``result``: a typed result's fields, a dict as it is."""
-    return result.as_json() if isinstance(result, Result) else result
-
-
-def echo_result(result: Mapping, as_json: bool, units: Mapping[str, str] | None = None) -> None:
+def echo_result(result: Mapping, as_json: bool) -> None:
     """Print a result for a person (:func:`result_lines`), or whole as JSON at full
     precision."""
     if as_json:
-        typer.echo(dumps(_data(result)))
+        typer.echo(dumps(result))
     else:
-        typer.echo("\n".join(result_lines(result, units)))
+        typer.echo("\n".join(result_lines(result)))
 
 
 def saved_or_dumped(
@@ -328,9 +323,9 @@ def saved_or_dumped(
     with ``--json``; whether that printed it (the command's own lines for a person are not
     owed then)."""
     if out is not None:
-        write_json(out, _data(result))
+        write_json(out, result)
     if as_json:
-        typer.echo(dumps(_data(result), indent=indent))
+        typer.echo(dumps(result, indent=indent))
     return as_json
 
 
