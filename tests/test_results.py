@@ -107,3 +107,17 @@ def test_no_stage_a_command_prints_returns_a_bare_dict(module, name):
     function = getattr(pytest.importorskip(module), name)
     returned = typing.get_type_hints(function)["return"]
     assert inspect.isclass(returned) and issubclass(returned, Result), (module, name, returned)
+
+
+def test_stages_return_their_typed_result(tmp_path):
+    """Two stages called as a notebook would: fields by name, the JSON as the command's."""
+    from marsecli.robot.arm import load_arm
+    from marsecli.stages.kinect import ingest_kinect, synth_kinect
+    from marsecli.stages.results.kinect import IngestKinectResult, SynthKinectResult
+
+    raw = tmp_path / "k.csv"
+    made = synth_kinect(raw, subject="subject-1", motion="reaching", seed=1, duration=5.0)
+    assert isinstance(made, SynthKinectResult) and made.out == str(raw) and made.frames > 0
+    kept = ingest_kinect([raw], tmp_path / "k.h5", load_arm(None), split=None)
+    assert isinstance(kept, IngestKinectResult) and kept.counts["frames_read"] == made.frames
+    assert kept.as_json()["frames_read"] == made.frames  # the readers' counts beside out
