@@ -13,6 +13,7 @@ from marsecli.control.tuned import mpc_problem
 from marsecli.errors import InputError
 from marsecli.io.artifacts import read_provenance, require
 from marsecli.io.contracts import EMG_MODEL, MPC, TRIAL, TUBE
+from marsecli.io.mpc_record import TunedMpc
 from marsecli.io.package import installed_version, package_text
 from marsecli.io.results import METHODS, EmgResult, Evaluation, HikResult, read_json
 from marsecli.report import tables
@@ -241,7 +242,7 @@ def mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path) -> Section
     """The terminal region Ω_α and the MPC's feasible region (states from which a plan reaches
     Ω_α within the horizon, found by ``marse tune-mpc`` on a grid) in a joint's (e, ė) plane,
     and the tube hulls of the measured mismatch."""
-    problem = mpc_problem(mpc, arm, "exercise")
+    problem = mpc_problem(TunedMpc.read(mpc), arm, "exercise")
     tuned = MPC.read(mpc)
     if "feasible/ok" not in tuned.data:
         raise InputError(

@@ -11,14 +11,13 @@ from marsecli.control import catalogue
 from marsecli.disturbance.data import SMOOTH, WINDOW, DisturbanceData, disturbance_data, one_step
 from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
-from marsecli.io.contracts import DISTURBANCE, TRIAL
+from marsecli.io.artifacts import input_records, require
+from marsecli.io.contracts import TRIAL
 from marsecli.io.distinct import distinct_inputs
+from marsecli.io.disturbance_record import GP_ARRAYS, DisturbanceRecord
 from marsecli.robot.arm import N_JOINTS, Arm
 
 __all__ = ["arm_fingerprint", "load_disturbance", "train"]
-
-_FIELDS = ("points", "theta", "beta", "chol_mm", "chol_a", "x_mean", "x_scale", "y_scale")
 
 
 def arm_fingerprint(arm: Arm) -> str:
@@ -66,41 +65,24 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
     data = DisturbanceData.concatenate([d for d, _, _ in parts])
     model, report = train_disturbance(data, np.random.default_rng(seed), m=points)
     residual = one_step(data.xi - model.predict(data.zeta), dt)  # builds the learned tube
-    arrays = {name: getattr(model, name) for name in _FIELDS}
-    units = dict.fromkeys(arrays, "standardised (see x_mean, x_scale, y_scale)")
-    units.update(
-        x_mean="rad, rad/s, rad/s^2",
-        x_scale="rad, rad/s, rad/s^2",
-        y_scale="rad/s, rad/s^2",
-        theta="log hyperparameters [log sf, log l_1..21, log sn]",
-    )
-    arrays.update(
-        mismatch=residual, r2_greedy=report.r2_greedy, r2_random=report.r2_random, lml=report.lml
-    )
-    units.update(
-        mismatch="rad, rad/s (one-period residual after the learned model)",
-        r2_greedy="- (held-out R^2 per output)",
-        r2_random="- (held-out R^2, random points)",
-        lml="nats",
-    )
-    attrs = {
-        "arm": arm_fingerprint(arm),
-        "dt": dt,
-        "m": points,
-        "seed": seed,
-        "trials": [str(p) for p in trials],
-        "controllers": [c for _, _, c in parts],
-        "samples": report.samples,
-        "held_out": report.held_out,
-        "filter": {"derivative_window": WINDOW, "smoothing_window": SMOOTH},
-        "simulated": True,
-    }
-    write_artifact(
-        out,
-        Artifact(
-            DISTURBANCE.schema, arrays, units, attrs=attrs, inputs=input_records(list(trials))
-        ),
-    )
+    DisturbanceRecord(
+        **{name: getattr(model, name) for name in GP_ARRAYS},
+        mismatch=residual,
+        r2_greedy=report.r2_greedy,
+        r2_random=report.r2_random,
+        lml=report.lml,
+        arm=arm_fingerprint(arm),
+        dt=dt,
+        m=points,
+        seed=seed,
+        trials=tuple(str(p) for p in trials),
+        controllers=tuple(c for _, _, c in parts),
+        samples=report.samples,
+        held_out=report.held_out,
+        filter={"derivative_window": WINDOW, "smoothing_window": SMOOTH},
+        simulated=True,
+        inputs=input_records(list(trials)),
+    ).write(out)
     return {
         "out": str(out),
         "trials": len(trials),
@@ -115,17 +97,14 @@ def train(arm: Arm, trials: list[Path], out: Path, *, points: int = 30, seed: in
 def load_disturbance(path: Path, arm: Arm, dt: float) -> tuple[DisturbanceGP, list[str]]:
     """A trained model and the trials it learned from, refused if it was trained for another
     arm or control period."""
-    artifact = DISTURBANCE.read(path)
-    trained_for = artifact.attrs.get("arm")
-    if trained_for != arm_fingerprint(arm):
+    record = DisturbanceRecord.read(path)
+    if record.arm != arm_fingerprint(arm):
         raise InputError(
-            f"{path}: trained for the arm '{trained_for}', not '{arm_fingerprint(arm)}'; "
+            f"{path}: trained for the arm '{record.arm}', not '{arm_fingerprint(arm)}'; "
             "retrain it on trials of this arm"
         )
-    period = float(artifact.attrs.get("dt", np.nan))
-    if not np.isclose(period, dt, rtol=1e-9, atol=0):
+    if not np.isclose(record.dt, dt, rtol=1e-9, atol=0):
         raise InputError(
-            f"{path}: trained at a control period of {period:g} s, not {dt:g} s; retrain it"
+            f"{path}: trained at a control period of {record.dt:g} s, not {dt:g} s; retrain it"
         )
-    model = DisturbanceGP(**{name: require(artifact, name) for name in _FIELDS})
-    return model, list(artifact.attrs.get("trials", []))
+    return DisturbanceGP(**record.gp_arrays), list(record.trials)

@@ -12,9 +12,11 @@ from marsecli.control.terminal import (
     virtual_input_box,
 )
 from marsecli.errors import InputError
-from marsecli.io.artifacts import Artifact, input_records, write_artifact
-from marsecli.io.contracts import DISTURBANCE, MPC, TRIAL, TUBE
+from marsecli.io.artifacts import input_records
+from marsecli.io.contracts import DISTURBANCE, TRIAL
+from marsecli.io.disturbance_record import DisturbanceRecord
 from marsecli.io.inputs import read_toml
+from marsecli.io.mpc_record import Tube, TunedMpc
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.settings import bounded, build_settings
@@ -25,6 +27,7 @@ __all__ = [
     "mpc_ingredients",
     "problem_from_config",
     "tune_mpc",
+    "tuned_problem",
 ]
 
 
@@ -174,53 +177,35 @@ def tune_mpc(arm: Arm, config: Path, out: Path, *, repair: bool = False) -> dict
         _problem(arm, result, section, _REGION_LIMITS),
         0.5 * (np.asarray(box.lower) + np.asarray(box.upper)),
     )
-    data = {
-        "K": result.k,
-        "Q": result.q,
-        "R": result.r,
-        "P": result.p,
-        "nu_max": result.nu_max,
-        "input_reserve": reserve,
-        "horizon": np.array(section.horizon),
-        "dt": np.array(section.dt),
-        "feasible/e": region.e,
-        "feasible/de": region.de,
-        "feasible/ok": region.feasible.astype(np.int8),
-    }
     inner = result.checks["terminal_set"].get("P_chen_allgower")
+    chen_allgower = None
     if inner is not None:  # block-diagonal per joint: its three diagonals are the whole of it
         p11, p12, p22 = (np.asarray(inner[key]) for key in ("P11", "P12", "P22"))
-        data["P_chen_allgower"] = (
-            np.diag(np.r_[p11, p22]) + np.diag(p12, N_JOINTS) + np.diag(p12, -N_JOINTS)
-        )
-    units = {
-        "K": "1/s^2, 1/s",
-        "Q": "-",
-        "R": "-",
-        "P": "- (terminal cost and, at level alpha, the terminal set)",
-        "nu_max": "rad/s^2",
-        "input_reserve": "rad/s^2 (reference acceleration and friction the box carries)",
-        "P_chen_allgower": "- (Chen-Allgower's set: level alpha_chen_allgower, inside P's)",
-        "horizon": "steps",
-        "dt": "s",
-        "feasible/e": "rad (the joint's error about the centre of its exercise range)",
-        "feasible/de": "rad/s",
-        "feasible/ok": "1: a plan reaches the terminal set from (e[column], de[row])",
-    }
-    attrs = {
-        "eta": result.eta,
-        "alpha": result.alpha,
-        "terminal_set": result.checks["terminal_set"]["method"],
-        "alpha_chen_allgower": result.checks["terminal_set"]["alpha_chen_allgower"],
-        "checks": result.checks,
-        "published_P": PUBLISHED_P,
-        "feasible_joint": region.joint,
-        "feasible_limits": _REGION_LIMITS,
-    }
-    write_artifact(
-        out,
-        Artifact(MPC.schema, data, units, attrs=attrs, config=text, inputs=input_records([config])),
-    )
+        chen_allgower = np.diag(np.r_[p11, p22]) + np.diag(p12, N_JOINTS) + np.diag(p12, -N_JOINTS)
+    TunedMpc(
+        K=result.k,
+        Q=result.q,
+        R=result.r,
+        P=result.p,
+        nu_max=result.nu_max,
+        input_reserve=reserve,
+        horizon=section.horizon,
+        dt=section.dt,
+        feasible_e=region.e,
+        feasible_de=region.de,
+        feasible_ok=region.feasible.astype(np.int8),
+        P_chen_allgower=chen_allgower,
+        alpha=result.alpha,
+        eta=result.eta,
+        terminal_set=result.checks["terminal_set"]["method"],
+        alpha_chen_allgower=result.checks["terminal_set"]["alpha_chen_allgower"],
+        checks=result.checks,
+        published_P=PUBLISHED_P,
+        feasible_joint=region.joint,
+        feasible_limits=_REGION_LIMITS,
+        config=text,
+        inputs=input_records([config]),
+    ).write(out)
     return {
         "out": str(out),
         "eta": result.eta,
@@ -246,13 +231,12 @@ def _mismatch(source: Path):
         artifact = TRIAL.read(source)
     except SchemaError:
         try:
-            learned = DISTURBANCE.read(source)
+            return DisturbanceRecord.read(source).mismatch
         except SchemaError:
             raise InputError(
                 f"{source}: neither a trial ({TRIAL.schema}) nor a disturbance model "
                 f"({DISTURBANCE.schema})"
             ) from None
-        return require(learned, "mismatch", (N_JOINTS, 2))
     if "signals/nu" not in artifact.data:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
     names = ("t", "q_meas", "dq_meas", "signals/nu")
@@ -265,14 +249,22 @@ def _mismatch(source: Path):
     )
 
 
+def tuned_problem(arm: Arm, mpc: Path, limits: str = "exercise", tube: Path | None = None):
+    """The MPC problem (:func:`~marsecli.control.tuned.mpc_problem`) of the tuned MPC at ``mpc``
+    with the state box of ``limits``, tightened by the tube at ``tube`` when given."""
+    from marsecli.control.tuned import mpc_problem
+
+    tuned = TunedMpc.read(mpc)
+    return mpc_problem(tuned, arm, limits, None if tube is None else Tube.read(tube))
+
+
 def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exercise") -> dict:
     """Tube set from a trial's one-step mismatch, or from the residual of a disturbance model's
     learning (the learned controller's tube), and the constraints it tightens (3.76)."""
     from marsecli.control.tube import joint_tubes, tightened
-    from marsecli.control.tuned import mpc_problem
 
     psi = _mismatch(trial)
-    problem = mpc_problem(mpc, arm, limits)
+    problem = tuned_problem(arm, mpc, limits)
     tubes = joint_tubes(psi)
     tz_lo, tz_hi, tv_lo, tv_hi = tightened(
         tubes, problem.k, problem.z_lo, problem.z_hi, problem.v_lo, problem.v_hi
@@ -284,25 +276,19 @@ def build_tube(arm: Arm, trial: Path, mpc: Path, out: Path, limits: str = "exerc
     for j, tb in enumerate(tubes):
         vertices[j, : len(tb.vertices)] = tb.vertices
         equations[j, : len(tb.equations)] = tb.equations
-    data = {
-        "vertices": vertices,
-        "equations": equations,
-        "ellipse_a": np.stack([tb.ellipse_a for tb in tubes]),
-        "ellipse_b": np.stack([tb.ellipse_b for tb in tubes]),
-        "mismatch": psi,
-        "z_lo": tz_lo,
-        "z_hi": tz_hi,
-        "v_lo": tv_lo,
-        "v_hi": tv_hi,
-    }
-    units = {name: "rad, rad/s" for name in data}
-    units.update(v_lo="rad/s^2", v_hi="rad/s^2", equations="n (rad, rad/s), offset; NaN pads")
-    write_artifact(
-        out,
-        Artifact(
-            TUBE.schema, data, units, attrs={"limits": limits}, inputs=input_records([trial, mpc])
-        ),
-    )
+    Tube(
+        vertices=vertices,
+        equations=equations,
+        ellipse_a=np.stack([tb.ellipse_a for tb in tubes]),
+        ellipse_b=np.stack([tb.ellipse_b for tb in tubes]),
+        mismatch=psi,
+        z_lo=tz_lo,
+        z_hi=tz_hi,
+        v_lo=tv_lo,
+        v_hi=tv_hi,
+        limits=limits,
+        inputs=input_records([trial, mpc]),
+    ).write(out)
     return {
         "out": str(out),
         "samples": len(psi),

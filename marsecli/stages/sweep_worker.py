@@ -7,11 +7,11 @@ import copy
 from pathlib import Path
 
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.io.manifest import file_identity
 from marsecli.robot.arm import Arm
 from marsecli.stages.disturbance import load_disturbance
+from marsecli.stages.mpc import tuned_problem
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate, simulated_metrics
 
@@ -43,7 +43,7 @@ class WorkerState:
         learned = request.entry.learned
         key = (id(arm), *map(file_identity, files), limits, learned)
         if key not in self._built:  # the arm is kept with it, so its id is not reused
-            problem = mpc_problem(request.mpc_file, arm, limits, request.tube)
+            problem = tuned_problem(arm, request.mpc_file, limits, request.tube)
             self._built[key] = (arm, problem, TubeMpc(problem, learned=learned))
             self.mpc_builds += 1
         _, problem, built = self._built[key]

@@ -17,7 +17,6 @@ from marsecli.control.catalogue import Family
 from marsecli.control.compensation import compensation
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
@@ -33,6 +32,7 @@ from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.identify import read_wearer_model
+from marsecli.stages.mpc import tuned_problem
 from marsecli.stages.trial_config import read_config, trial_limits, trial_settings
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
@@ -211,7 +211,7 @@ def _simulated(
     if entry.uses_mpc and mpcs is not None:
         problem, built = mpcs(arm, request, settings.limits)
     elif entry.uses_mpc:
-        problem = mpc_problem(request.mpc_file, arm, settings.limits, request.tube)
+        problem = tuned_problem(arm, request.mpc_file, settings.limits, request.tube)
     if entry.learned:
         learned, learned_from = disturbances(Path(request.disturbance), arm, problem.dt)
     trial = build_trial(
