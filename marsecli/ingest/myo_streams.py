@@ -121,21 +121,20 @@ def _stamps(
     f: MyoFile,
     rate: float,
     per_row: int = 1,
-    keep: NDArray | None = None,
     written: NDArray | None = None,
+    lines: NDArray | None = None,
 ) -> tuple[NDArray, int | None, str]:
     """Sample times from the time column (s) and its unit, or the index at ``rate`` when the
     layout has no time column (``[time] rate``). With ``per_row`` samples on each row, a row's
-    stamp is its first sample's and the others follow at ``rate``; ``keep``: the rows read
-    (a hold's real samples); ``written``: the column already parsed."""
+    stamp is its first sample's and the others follow at ``rate``; ``written``: the column
+    already parsed, and ``lines`` its rows' lines (both cut to a hold's real samples; default
+    the table's)."""
     ref = f.spec.time.column
     if ref is None:
         return np.arange(len(table.rows) * per_row) / rate, None, ""
     column = _column(table, ref, f)
     stamps = table.numbers([column])[:, 0] if written is None else written
-    lines = table.lines
-    if keep is not None:
-        stamps, lines = stamps[keep], lines[keep]
+    lines = table.lines if lines is None else lines
     seconds, unit = stamp_seconds(
         table.path,
         stamps,
@@ -191,16 +190,17 @@ def read_emg(f: MyoFile, max_gap: float = 1.0) -> tuple[NDArray, SampleClock, di
     notes = []
     written = _written_stamps(table, f)
     hold = _held(f, values, written, rate)
-    if hold is not None:
-        values, lines = values[hold.keep], lines[hold.keep]
+    if hold is not None:  # one sample a row: the real samples' rows, cut once
+        keep = hold.keep
+        values, lines, written = values[keep], lines[keep], written[keep]
         if labels is not None:
-            labels = [v for v, k in zip(labels, hold.keep, strict=True) if k]
+            labels = [v for v, k in zip(labels, keep, strict=True) if k]
         if index is not None:
-            index = index[hold.keep]
+            index = index[keep]
         notes.append(hold.note(table.path.name))
         rate = hold.rate
-    keep = None if hold is None else hold.keep
-    stamps, time_column, unit = _stamps(table, f, rate, per_row, keep, written)
+    held_lines = None if hold is None else lines
+    stamps, time_column, unit = _stamps(table, f, rate, per_row, written, held_lines)
     used |= {time_column} - {None}
     clock = sample_clock(
         stamps,
