@@ -30,12 +30,46 @@ __all__ = [
     "BODY_TO_WORLD",
     "CALIBRATION_S",
     "FRONT_Q",
+    "ArmbandRecording",
     "Calibration",
     "arm_points",
     "calibrate",
     "front_frames",
     "segment_orientations",
 ]
+
+
+@dataclass(frozen=True)
+class ArmbandRecording:
+    """A recording of one arm by two armbands, as the mirror loop reads it: both segments'
+    orientations on one clock, and the forearm's EMG on its own.
+
+    Attributes
+    ----------
+    name
+        The recording, for messages.
+    imu_t
+        ``(M,)`` the orientations' common clock, s.
+    quat
+        ``upperarm`` and ``forearm``: unit quaternions ``(M, 4)`` (x, y, z, w) on ``imu_t``.
+    emg
+        ``(N, 8)`` the forearm's raw EMG, counts.
+    emg_t
+        ``(N,)`` its sample times, s (the clock of ``imu_t``).
+    emg_starts
+        The first sample of each stretch of EMG without a gap.
+    emg_rate
+        The EMG's samples per second, Hz.
+    """
+
+    name: str
+    imu_t: NDArray
+    quat: dict[str, NDArray]
+    emg: NDArray
+    emg_t: NDArray
+    emg_starts: NDArray
+    emg_rate: float
+
 
 #: Base frame (x forward, y right, z down) to a gravity-up world frame with heading 0.
 BODY_TO_WORLD = np.diag([1.0, -1.0, -1.0])

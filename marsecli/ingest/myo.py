@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
 from marsecli.errors import InputError
+from marsecli.human.armbands import ArmbandRecording
 from marsecli.ingest.layout import Layout, builtin_layouts
 from marsecli.ingest.myo_labels import LEFT_OUT, check_gestures, read_labels, session_labels
 from marsecli.ingest.myo_layouts import (
@@ -134,6 +135,20 @@ class MyoSession:
     def quat(self) -> dict[str, NDArray[np.float64]]:
         """Each armband's unit quaternions (x, y, z, w) on :attr:`imu_t`."""
         return self._orientations[1]
+
+    def armbands(self) -> ArmbandRecording:
+        """The recording as the mirror loop reads it: both armbands' orientations on their
+        common clock, the forearm's EMG on its own; refused unless it has both armbands."""
+        if set(self.bands) != set(BANDS):
+            raise InputError(
+                f"{self.name}: the mirror loop needs two armbands, upperarm/ and forearm/; this "
+                f"recording has {', '.join(self.bands)}"
+            )
+        fore = self.bands["forearm"]
+        clock = fore.emg_clock
+        return ArmbandRecording(
+            self.name, self.imu_t, self.quat, fore.emg, fore.emg_t, clock.starts, clock.rate
+        )
 
 
 def _band_folders(folder: Path) -> dict[str, Path]:

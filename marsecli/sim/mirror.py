@@ -32,9 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.errors import InputError, UnreachableError
+from marsecli.errors import UnreachableError
 from marsecli.human.armbands import (
     CALIBRATION_S,
+    ArmbandRecording,
     arm_points,
     calibrate,
     front_frames,
@@ -42,7 +43,6 @@ from marsecli.human.armbands import (
 )
 from marsecli.human.mirror import mirror_frame, mirror_point
 from marsecli.human.motion import Z_TO_X, segment_frames
-from marsecli.ingest.myo import MyoSession
 from marsecli.robot.arm import N_JOINTS, Arm, JointLimits
 from marsecli.robot.feasible import MARGIN, REASONS, feasible_swivel, project_path
 from marsecli.robot.hik import hik, limit_excess, orientation_joints, position_joints, swivel_angle
@@ -234,7 +234,7 @@ def project_mirrored(
 
 def mirror_joints(
     arm: Arm,
-    session: MyoSession,
+    recording: ArmbandRecording,
     cnn: WristCnn,
     pair: str,
     window: int,
@@ -242,41 +242,36 @@ def mirror_joints(
     limits: JointLimits | None = None,
     margin: float = MARGIN,
 ) -> MirrorMotion:
-    """The right arm's joints mirroring a left-arm session (module docstring); with ``limits``
-    the swivel angle is projected where the mirrored posture leaves them
+    """The right arm's joints mirroring a left arm's ``recording`` (module docstring); with
+    ``limits`` the swivel angle is projected where the mirrored posture leaves them
     (:func:`project_mirrored`, ``margin`` rad inside)."""
-    if set(session.bands) != {"upperarm", "forearm"}:
-        raise InputError(
-            f"{session.name}: the mirror loop needs two armbands, upperarm/ and forearm/; this "
-            f"recording has {', '.join(session.bands)}"
-        )
-    t = session.imu_t - session.imu_t[0]
+    t = recording.imu_t - recording.imu_t[0]
     still = t < CALIBRATION_S
     calibration = calibrate(
-        {band: q[still] for band, q in session.quat.items()}, front_frames(arm, "left")
+        {band: q[still] for band, q in recording.quat.items()}, front_frames(arm, "left")
     )
-    frames = segment_orientations(calibration, session.quat)
+    frames = segment_orientations(calibration, recording.quat)
     elbow, wrist = arm_points(frames["upperarm"], frames["forearm"], arm.d_e, arm.d_w)
     shoulder = np.asarray(arm.shoulder, float)
     elbow, wrist = shoulder + mirror_point(elbow), shoulder + mirror_point(wrist)
     upper, forearm = mirror_frame(frames["upperarm"]), mirror_frame(frames["forearm"])
-    fore = session.bands["forearm"]
+    emg, emg_t = recording.emg, recording.emg_t
     # The forearm EMG streamed segment by segment (no window spans a gap in the recording), the
     # admittance filter carried across; window k (k ≥ 1; the first primes the pair) of a
     # segment starting at sample a ends at sample a + window − 1 + k·step.
     ends_list, class_list, delta_list, admittance = [], [], [], None
-    starts = fore.emg_clock.starts
-    for a, b in zip(starts, np.r_[starts[1:], len(fore.emg)], strict=True):
-        stream = WristStream(cnn, pair, window, step, fore.emg_clock.rate)
+    starts = recording.emg_starts
+    for a, b in zip(starts, np.r_[starts[1:], len(emg)], strict=True):
+        stream = WristStream(cnn, pair, window, step, recording.emg_rate)
         if admittance is not None:
             stream.filter = admittance
-        classes, delta = stream.push(fore.emg[a:b])
+        classes, delta = stream.push(emg[a:b])
         admittance = stream.filter
         class_list.append(classes)
         delta_list.append(delta)
-        ends_list.append(fore.emg_t[a + window - 1 + step * (1 + np.arange(len(classes)))])
+        ends_list.append(emg_t[a + window - 1 + step * (1 + np.arange(len(classes)))])
     classes, delta = np.concatenate(class_list), np.concatenate(delta_list)
-    ends = np.concatenate(ends_list) - session.imu_t[0]
+    ends = np.concatenate(ends_list) - recording.imu_t[0]
     held = np.searchsorted(ends, t, side="right") - 1  # the latest window done by then
     at = np.where(held >= 0, held, 0)
     d = np.where((held >= 0)[:, None], delta[at], 0.0)

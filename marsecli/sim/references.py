@@ -25,8 +25,8 @@ from scipy.interpolate import CubicSpline
 
 from marsecli.control.base import Reference
 from marsecli.errors import InputError, JointLimitError, MarseError, UnreachableError
+from marsecli.human.armbands import ArmbandRecording
 from marsecli.human.motion import TEST_MOTIONS
-from marsecli.ingest.myo import MyoSession
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.hik import check_joint_limits
 from marsecli.swivel.store import swivel_for_targets
@@ -147,10 +147,14 @@ class MirrorReference(Reference):
 
 
 def mirror_reference(
-    arm: Arm, session: MyoSession, wrist: "WristClassifier", dt: float, limits: str = "exercise"
+    arm: Arm,
+    recording: ArmbandRecording,
+    wrist: "WristClassifier",
+    dt: float,
+    limits: str = "exercise",
 ) -> MirrorReference:
-    """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband session of
-    the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the ``wrist`` CNN),
+    """The ``mirror`` trajectory: the right arm's joints mirroring a two-armband ``recording``
+    of the left arm (:func:`~marsecli.sim.mirror.mirror_joints`, the wrist from the ``wrist`` CNN),
     smoothed by a zero-phase 4th-order Butterworth low-pass at 3 Hz (the armbands' 50 Hz angles
     carry their orientation noise), kept inside ``limits`` by projecting the swivel angle of
     every smoothed posture that leaves them onto the feasible set of its wrist pose,
@@ -162,13 +166,13 @@ def mirror_reference(
 
     from marsecli.sim.mirror import mirror_joints, project_mirrored
 
-    motion = mirror_joints(arm, session, wrist.model, wrist.pair, wrist.window, wrist.step)
+    motion = mirror_joints(arm, recording, wrist.model, wrist.pair, wrist.window, wrist.step)
     rate = 1.0 / float(np.median(np.diff(motion.t)))
     smooth = sosfiltfilt(butter(4, 3.0, fs=rate, output="sos"), np.unwrap(motion.q, axis=0), axis=0)
     try:
         smooth, swivel = project_mirrored(arm, smooth, motion.t, _inset(arm.limits(limits)))
     except UnreachableError as exc:
-        raise UnreachableError(f"{session.name}: {exc}", index=exc.index) from None
+        raise UnreachableError(f"{recording.name}: {exc}", index=exc.index) from None
     lag = np.arange(0.0, motion.latency, 1.0 / rate)
     t = np.concatenate([lag, motion.t + motion.latency])
     q = np.concatenate([np.repeat(smooth[:1], len(lag), 0), smooth])
@@ -182,11 +186,12 @@ def make_reference(
     dt: float = 1e-3,
     limits: str | None = None,
     swivel: str | None = None,
-    recording: MyoSession | None = None,
+    recording: ArmbandRecording | None = None,
     wrist: "WristClassifier | None" = None,
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
-    ``mirror`` needs a Myo ``recording`` (:func:`~marsecli.ingest.myo.read_session`) and the
+    ``mirror`` needs a two-armband ``recording`` (a Myo session's
+    :meth:`~marsecli.ingest.myo.MyoSession.armbands`) and the
     ``wrist`` classifier (:class:`~marsecli.wrist.stream.WristClassifier`))."""
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":

@@ -200,8 +200,9 @@ def _simulated(
         from marsecli.stages.emg import load_wrist_classifier
 
         wrist = load_wrist_classifier(Path(request.emg_file))
+    recording = None if session is None else session.armbands()
     reference = make_reference(
-        arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
+        arm, trajectory, limits=settings.limits, recording=recording, wrist=wrist
     )
     mirror = reference if isinstance(reference, MirrorReference) else None
     reference = _shortened(reference, request.duration)

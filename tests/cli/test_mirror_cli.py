@@ -190,7 +190,9 @@ def test_a_mirrored_swivel_outside_the_limits_is_projected(files, tmp_path):
     box = arm.limits("exercise")
     session = _swivel_session(files["mirror"], tmp_path / "swung", 45.0)
     cnn, pair, attrs = load_wrist_cnn(files["model"])
-    raw = mirror_joints(arm, read_session(session), cnn, pair, attrs["window"], attrs["step"])
+    raw = mirror_joints(
+        arm, read_session(session).armbands(), cnn, pair, attrs["window"], attrs["step"]
+    )
     excess = limit_excess(raw.q, box)
     outside = np.any(excess > 0, -1)
     assert outside.sum() > 50 and np.flatnonzero(excess.max(0) > 0).tolist() == [0]

@@ -72,7 +72,7 @@ def test_the_recording_mirrors_onto_the_truth(arm, session):
     """Calibration, FK, reflection and IK recover the right arm's shoulder and elbow joints of
     the synthetic left-arm session to within its 0.3° orientation noise and 3° mounting tilt."""
     data = read_session(session)
-    motion = mirror_joints(arm, data, WristCnn(), "wl_wl", 40, 10)
+    motion = mirror_joints(arm, data.armbands(), WristCnn(), "wl_wl", 40, 10)
     truth = read_artifact(session / "truth.h5", "marse.myo-truth/1")
     clock = data.imu_t[0] - (1_704_067_200.0 + 3600.0 * 6)  # the synthetic clock of seed 6
     index = np.clip(np.searchsorted(truth.data["emg_t"], motion.t + clock), 0, None)

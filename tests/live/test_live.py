@@ -91,7 +91,7 @@ def test_the_streaming_reference_is_the_offline_one(files, arm):
 
     session = read_session(files["mirror"], need=("upperarm", "forearm"))
     wrist = load_wrist_classifier(files["model"])
-    offline = mirror_reference(arm, session, wrist, 1e-3, "exercise")
+    offline = mirror_reference(arm, session.armbands(), wrist, 1e-3, "exercise")
     stream = MirrorStream(arm, wrist.model, wrist.pair, wrist.window, wrist.step, "exercise")
     bands = session.bands
     first = min(min(b.emg_t[0], b.imu_clock.t[0]) for b in bands.values())

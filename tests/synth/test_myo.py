@@ -169,7 +169,7 @@ def test_the_mirror_loop_runs_on_real_stamps(tmp_path, arm):
     synth_myo(folder, subject="subject-ch45", script="mirror", seed=6, stamps="real")
     data = read_session(folder, need=("upperarm", "forearm"))
     assert data.bands["forearm"].emg_clock.lost_samples == 46
-    motion = mirror_joints(arm, data, WristCnn(), "wl_wl", 40, 10)
+    motion = mirror_joints(arm, data.armbands(), WristCnn(), "wl_wl", 40, 10)
     truth = read_artifact(folder / "truth.h5", "marse.myo-truth/1")
     clock = data.imu_t[0] - truth.attrs["start_us"] * 1e-6
     index = np.clip(np.searchsorted(truth.data["emg_t"], motion.t + clock), 0, None)
