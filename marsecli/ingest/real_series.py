@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from marsecli.errors import InputError
 from marsecli.ingest.myo import read_recordings
-from marsecli.io.contracts import EMG
+from marsecli.io.emg_set import EmgSet
 from marsecli.io.inputs import read_int16
 from marsecli.io.paths import files_in, folders_in, is_folder
 from marsecli.wrist.emg import MOVEMENTS
@@ -148,27 +148,25 @@ def _myo_text(subject: Path, keep: tuple[str, ...], extra: dict) -> tuple[list[S
 
 def _ingested(path: Path, class_set: str) -> tuple[list[Series], list[str], list[float]]:
     """The series of one ingested subject (module docstring), its classes and rates."""
-    artifact = EMG.read(path)
-    data, attrs = artifact.data, artifact.attrs
-    classes = list(attrs["classes"])
+    emg_set = EmgSet.read(path)
+    streams, classes = emg_set.streams, list(emg_set.classes or ())
     keep = [c for c in classes if class_set == "all" or c in T52_CLASSES]
-    window = int(attrs.get("window", 0) or 0)
-    source, start = data.get("windows/source"), data.get("windows/start")
-    if source is None or start is None or window < 2:
+    window, source, start = emg_set.window, emg_set.recording, emg_set.start
+    if start is None or window < 2:
         raise InputError(f"{path}: not the windows of `marse ingest myo` (no windows/start)")
     out, rates = [], []
-    for k, record in enumerate(attrs.get("recordings", [])):
+    for k, record in enumerate(emg_set.recordings or []):
         root = f"recordings/{k}/forearm"
-        if f"{root}/emg" not in data:
+        if f"{root}/emg" not in streams:
             continue
-        emg = np.asarray(data[f"{root}/emg"], float)
+        emg = np.asarray(streams[f"{root}/emg"], float)
         label = np.full(len(emg), -1, np.int64)
-        mine = (source == k) & (data["windows/label"] >= 0)
-        for s, c in zip(start[mine], data["windows/label"][mine].astype(int), strict=True):
+        mine = (source == k) & (emg_set.label >= 0)
+        for s, c in zip(start[mine], emg_set.label[mine].astype(int), strict=True):
             if classes[c] in keep:
                 label[int(s) : int(s) + window] = keep.index(classes[c])
         try:
-            segment = np.asarray(data[f"{root}/emg_segment"])
+            segment = np.asarray(streams[f"{root}/emg_segment"])
             rates.append(float(record["armbands"]["forearm"]["emg_clock"]["rate_hz"]))
         except (KeyError, TypeError, ValueError):
             raise InputError(

@@ -6,16 +6,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import (
-    Artifact,
-    input_records,
-    require,
-    require_indices,
-    require_shaped,
-    write_artifact,
-)
-from marsecli.io.contracts import EMG, EMG_MODEL
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, input_records, require, write_artifact
+from marsecli.io.contracts import EMG_MODEL
+from marsecli.io.emg_set import EmgSet
 from marsecli.io.paths import is_file
 from marsecli.settings import number
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
@@ -28,22 +22,13 @@ from marsecli.wrist.thesis import T5_2
 __all__ = ["load_wrist_classifier", "load_wrist_cnn", "train"]
 
 
-def _windows(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
-    """An EMG set's labels (whole numbers) and feature pairs (windows, 16), one row per window,
-    finite; refused in one line otherwise."""
-    windows = np.shape(artifact.data.get("windows/label", ()))[:1] or (0,)
-    shapes = {"windows/label": windows, **{f"windows/{p}": (*windows, 16) for p in FEATURE_PAIRS}}
-    data = require_shaped(artifact, path, shapes)
-    if not windows[0] or np.any(data["windows/label"] != np.floor(data["windows/label"])):
-        raise SchemaError(f"{path}: holds no window, or labels that are not whole numbers")
-    return data
-
-
-def _splits(artifact: Artifact, path: Path) -> dict[str, np.ndarray]:
-    labels = _windows(artifact, path)["windows/label"].astype(np.int64)
+def _splits(emg_set: EmgSet, path: Path) -> dict[str, np.ndarray]:
+    """The set's splits, their labelled windows only; refused unless each has one and the
+    training split holds every class."""
+    labels = emg_set.label.astype(np.int64)
     splits = {}
     for name in ("train", "val", "test"):
-        index = require_indices(artifact, path, f"split/{name}", len(labels))
+        index = getattr(emg_set, name)
         index = index[labels[index] >= 0]
         if len(index) == 0:
             raise InputError(f"{path}: the {name} split has no labelled window")
@@ -60,23 +45,22 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
     the best validation accuracy chosen for streaming) and the T5.2 figures."""
     path = Path(path)
     number(iterations, "the iterations", integer=True, min=10, max=1_000_000, remedy="iterations")
-    artifact = EMG.read(path)
-    classes = list(artifact.attrs.get("classes", MOVEMENTS))
+    emg_set = EmgSet.read(path)
+    classes = list(MOVEMENTS if emg_set.classes is None else emg_set.classes)
     if classes != list(MOVEMENTS):
         raise InputError(
             f"{path}: its classes are {', '.join(classes)}; the T5.2 classifiers are trained on "
             f"the seven wrist movements ({', '.join(MOVEMENTS)}): ingest without a label set "
             "of its own, or map its gestures onto these"
         )
-    splits = _splits(artifact, path)
-    windows = _windows(artifact, path)
-    y = windows["windows/label"].astype(np.int64)
+    splits = _splits(emg_set, path)
+    y = emg_set.label.astype(np.int64)
     y_train, y_val, y_test = (y[splits[k]] for k in ("train", "val", "test"))
     data, units = {}, {}
     accuracy: dict = {"cnn": {}, **{name: {} for name in BASELINES}}
     validation, best_iterations = {}, {}
     for pair in FEATURE_PAIRS:
-        x = windows[f"windows/{pair}"]
+        x = getattr(emg_set, pair)
         x_train, x_val, x_test = (x[splits[k]] for k in ("train", "val", "test"))
         cnn, info = train_cnn(x_train, y_train, x_val, y_val, seed, iterations)
         validation[pair], best_iterations[pair] = info.val_accuracy, info.best_iteration
@@ -105,10 +89,10 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> di
         "thesis_T5_2": T5_2,
         "seed": seed,
         "windows": {k: len(v) for k, v in splits.items()},
-        "synthetic": bool(artifact.attrs.get("synthetic", False)),
-        "source": artifact.attrs.get("source"),
-        "window": artifact.attrs.get("window"),
-        "step": artifact.attrs.get("step"),
+        "synthetic": bool(emg_set.synthetic),
+        "source": emg_set.source,
+        "window": emg_set.window,
+        "step": emg_set.step,
     }
     write_artifact(
         out, Artifact(EMG_MODEL.schema, data, units, attrs=attrs, inputs=input_records([path]))

@@ -11,15 +11,15 @@ from marsecli.ingest.myo import EMG_RATE, MyoSession, read_recordings, segment_w
 from marsecli.ingest.myo_windows import check_windows
 from marsecli.ingest.ninapro import ninapro_windows, read_ninapro
 from marsecli.ingest.split import stratified_split
-from marsecli.io.artifacts import Artifact, atomic_dir, input_records, write_artifact
-from marsecli.io.contracts import EMG
+from marsecli.io.artifacts import atomic_dir, input_records
 from marsecli.io.distinct import distinct_inputs
+from marsecli.io.emg_set import EmgSet
 from marsecli.io.outputs import claim_outputs
 from marsecli.settings import number
 from marsecli.synth import EPOCH, GENERATOR_VERSION
 from marsecli.synth.myo import GENERATOR as MYO_GENERATOR
 from marsecli.synth.myo import write_myo_session
-from marsecli.wrist.emg import MOVEMENTS, saturated_seconds
+from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS, saturated_seconds
 
 __all__ = ["ingest_myo", "ingest_ninapro", "synth_myo"]
 
@@ -77,74 +77,41 @@ def _emg_artifact(
     windows: list[dict],
     splits: list[dict],
     streams: dict,
-    attrs: dict,
+    said: dict,
     inputs: list[Path],
     classes: tuple[str, ...] = MOVEMENTS,
 ) -> dict:
-    """Write windows of one or more recordings (concatenated, indices shifted) as ``EMG``."""
+    """Write windows of one or more recordings (concatenated, indices shifted) as an
+    :class:`~marsecli.io.emg_set.EmgSet` with the ingest's account ``said`` (its fields)."""
     offsets = np.cumsum([0] + [len(w["t"]) for w in windows])
-    data = {f"windows/{key}": np.concatenate([w[key] for w in windows]) for key in windows[0]}
-    if "windows/source" not in data:  # else the caller's index into its recordings
-        data["windows/source"] = np.concatenate(
-            [np.full(len(w["t"]), k) for k, w in enumerate(windows)]
-        )
-    for name in ("train", "val", "test"):
-        data[f"split/{name}"] = np.concatenate(
-            [s[name] + o for s, o in zip(splits, offsets, strict=False)]
-        )
-    data.update(streams)
-    units = {key: _EMG_UNITS.get(key.split("/")[-1], "-") for key in data}
-    write_artifact(
-        out,
-        Artifact(
-            EMG.schema,
-            data,
-            units,
-            attrs={**attrs, "classes": list(classes)},
-            inputs=input_records(inputs),
-        ),
+    joined = {key: np.concatenate([w[key] for w in windows]) for key in windows[0]}
+    if "source" not in joined:  # else the caller's index into its recordings
+        joined["source"] = np.concatenate([np.full(len(w["t"]), k) for k, w in enumerate(windows)])
+    split = {
+        name: np.concatenate([s[name] + o for s, o in zip(splits, offsets, strict=False)])
+        for name in ("train", "val", "test")
+    }
+    pairs = {pair: joined[pair] for pair in FEATURE_PAIRS}
+    emg_set = EmgSet(
+        **{key: joined[key] for key in ("t", "mav", "wl", "label")},
+        **pairs,
+        start=joined.get("start"),
+        recording=joined["source"],
+        **split,
+        streams=streams,
+        **said,
+        classes=tuple(classes),
+        inputs=input_records(inputs),
     )
-    label = data["windows/label"]
+    emg_set.write(out)
+    label = emg_set.label
     return {
         "out": str(out),
         "windows": len(label),
         "labelled": int((label >= 0).sum()),
         "per_class": {classes[k]: int((label == k).sum()) for k in range(len(classes))},
-        **{name: len(data[f"split/{name}"]) for name in ("train", "val", "test")},
+        **{name: len(split[name]) for name in ("train", "val", "test")},
     }
-
-
-_EMG_UNITS = {
-    "t": "s",
-    "mav": "counts",
-    "wl": "counts",
-    "wl_wl": "counts",
-    "mav_mav": "counts",
-    "wl_mav": "counts",
-    "label": "class index (-1 unlabelled)",
-    "source": "index into the recordings",
-    "start": "first sample of the window in its recording's EMG",
-    "emg": "counts (int8)",
-    "emg_segment": "segment of the sample clock",
-    "quat": "unit quaternion (x, y, z, w)",
-    "accel": "g",
-    "gyro": "deg/s",
-    "accel_t": "s",
-    "gyro_t": "s",
-    "train": "window index",
-    "val": "window index",
-    "test": "window index",
-    "forearm": "counts",
-    "upperarm": "counts",
-    "emg_t": "s",
-    "imu_t": "s",
-    "quat_forearm": "unit quaternion (x, y, z, w)",
-    "quat_upperarm": "unit quaternion (x, y, z, w)",
-    "accel_forearm": "g",
-    "accel_upperarm": "g",
-    "gyro_forearm": "deg/s",
-    "gyro_upperarm": "deg/s",
-}
 
 
 def _streams(k: int, session: MyoSession) -> dict:
@@ -264,7 +231,7 @@ def ingest_myo(
             f"a gap has {longest} samples; {totals['primes_pair']} windows only prime a T5.2 "
             "pair); nothing written; use a shorter --window or a longer recording"
         )
-    attrs = {
+    said = {
         "window": window,
         "step": step,
         "split_seed": seed,
@@ -274,7 +241,7 @@ def ingest_myo(
         "emg_saturated_s": saturated,
         "windows_by_cause": totals,
     }
-    summary = _emg_artifact(out, windows, splits, streams, attrs, files, classes)
+    summary = _emg_artifact(out, windows, splits, streams, said, files, classes)
     return {
         **summary,
         "dropped": {k: v for k, v in totals.items() if k in ("crosses_gap", "primes_pair")},
@@ -325,7 +292,7 @@ def ingest_ninapro(
         windows.append(w)
         splits.append(sp)
         numbering.append(str(data["numbering"]))
-    attrs = {
+    said = {
         "window": window,
         "step": step,
         "split_seed": seed,
@@ -334,4 +301,4 @@ def ingest_ninapro(
         "label_numbering": numbering,
         "synthetic": False,
     }
-    return _emg_artifact(out, windows, splits, {}, attrs, list(files))
+    return _emg_artifact(out, windows, splits, {}, said, list(files))
