@@ -11,11 +11,12 @@ from marsecli.human.motion import generate_motion
 from marsecli.ingest.kinect import process_frames
 from marsecli.ingest.kinect_read import ReadOptions, read_kinect
 from marsecli.ingest.split import split_indices
-from marsecli.io.artifacts import Artifact, file_sha256, input_records, write_artifact
-from marsecli.io.contracts import KINECT, KINECT_TRUTH
+from marsecli.io.artifacts import file_sha256, input_records
+from marsecli.io.contracts import KINECT_TRUTH
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files, claim_outputs
+from marsecli.io.swivel_set import SwivelSet
 from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording, truth_path
 from marsecli.robot.arm import Arm
 from marsecli.settings import build_settings, check_sections, number
@@ -109,8 +110,9 @@ def ingest_kinect(
     limits: str = "exercise",
     camera_rotation: np.ndarray | None = None,
 ) -> dict:
-    """Ingest Kinect recordings (any layout) into one ``KINECT`` artifact with a seeded
-    split; every frame not kept is counted by cause, per recording and in total."""
+    """Ingest Kinect recordings (any layout) into one swivel set
+    (:class:`~marsecli.io.swivel_set.SwivelSet`) with a seeded split; every frame not kept is
+    counted by cause, per recording and in total."""
     if not files:
         raise InputError("give at least one Kinect recording")
     distinct_inputs(files, "recording")
@@ -155,39 +157,24 @@ def ingest_kinect(
     merged = {name: np.concatenate([getattr(s, name) for s in sets]) for name in _FIELDS}
     source = np.concatenate([np.full(len(s.t), k) for k, s in enumerate(sets)])
     parts = split_indices(len(merged["t"]), split, np.random.default_rng(seed))
-    data = {**merged, "h": np.column_stack([merged["target"], merged["o"]]), "source": source}
-    data.update({f"split/{name}": idx for name, idx in parts.items()})
-    units = dict(_UNITS, h="m, m, m, rad, rad, rad", source="index into inputs")
-    units.update({f"split/{name}": "frame index" for name in parts})
     synthetic = all(r["meta"].get("synthetic") == "true" for r in records)
-    attrs = {
-        "counts": counts,
-        "arm": read.arm,
-        "limits": limits,
-        "split_seed": seed,
-        "synthetic": synthetic,
-        "recordings": records,
-    }
-    write_artifact(
-        out,
-        Artifact(KINECT.schema, data, units, attrs=attrs, inputs=input_records(files)),
-    )
+    SwivelSet(
+        **merged,
+        h=np.column_stack([merged["target"], merged["o"]]),
+        source=source,
+        **parts,
+        counts=counts,
+        arm=read.arm,
+        limits=limits,
+        split_seed=seed,
+        synthetic=synthetic,
+        recordings=records,
+        inputs=input_records(files),
+    ).write(out)
     recovered = [f"{r['file']}: {r['recovered']}" for r in records if "recovered" in r]
     summary = {"out": str(out), **counts, **{name: len(idx) for name, idx in parts.items()}}
     return {**summary, **({"recovered": recovered} if recovered else {})}
 
 
+#: The datasets of each recording's frames (:func:`~marsecli.ingest.kinect.process_frames`).
 _FIELDS = ("t", "shoulder", "elbow", "wrist", "hand", "psi", "flexion", "target", "o", "q", "line")
-_UNITS = {
-    "t": "s (Unix, or from the recording's start: see recordings[k].clock.origin)",
-    "shoulder": "m (base frame)",
-    "elbow": "m (base frame)",
-    "wrist": "m (base frame)",
-    "hand": "m (base frame)",
-    "psi": "rad",
-    "flexion": "rad",
-    "target": "m (base frame, robot wrist target)",
-    "o": "rad (3.35)",
-    "q": "rad (robot HIK)",
-    "line": "line of the frame in its recording",
-}

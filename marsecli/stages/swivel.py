@@ -8,10 +8,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.angles import wrapped_rms
-from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import Artifact, input_records, require_indices, require_shaped
+from marsecli.errors import InputError
+from marsecli.io.artifacts import input_records
 from marsecli.io.contracts import KINECT
 from marsecli.io.distinct import distinct_inputs
+from marsecli.io.swivel_set import SwivelSet
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
@@ -31,7 +32,6 @@ __all__ = [
     "estimates",
     "estimators",
     "evaluate_hik",
-    "read_motion",
     "train_gp",
     "tune_discomfort_weights",
 ]
@@ -48,26 +48,13 @@ RESULT_UNITS = {
 }
 
 
-def read_motion(path: Path) -> tuple[Artifact, NDArray, NDArray]:
-    """An ingested Kinect set with its inputs h (n, 6) and swivel angles psi (n,): at least one
-    frame, finite values; refused in one line otherwise."""
-    artifact = KINECT.read(path)
-    frames = np.shape(artifact.data.get("psi", ()))[:1] or (0,)
-    data = require_shaped(artifact, path, {"h": (*frames, 6), "psi": frames})
-    if not frames[0]:
-        raise SchemaError(f"{path}: holds no frame")
-    return artifact, data["h"], data["psi"]
-
-
-def _sets(path: Path) -> tuple[dict, dict]:
-    """Inputs h and swivel angles of each split of an ingested Kinect set; a split's indices
-    are whole numbers of frames it holds."""
-    artifact, h, psi = read_motion(path)
-    sets = {}
-    for name in ("train", "val", "test"):
-        idx = require_indices(artifact, path, f"split/{name}", len(psi))
-        sets[name] = (h[idx], psi[idx])
-    return sets, dict(artifact.attrs)
+def _sets(path: Path) -> tuple[dict, bool]:
+    """Inputs h and swivel angles of each split of an ingested Kinect set, and whether it is
+    synthetic."""
+    motion = SwivelSet.read(path)
+    splits = {"train": motion.train, "val": motion.val, "test": motion.test}
+    sets = {name: (motion.h[idx], motion.psi[idx]) for name, idx in splits.items()}
+    return sets, bool(motion.synthetic)
 
 
 def train_gp(
@@ -83,7 +70,7 @@ def train_gp(
     """Train the swivel GP of T3.2 on an ingested Kinect set and save it."""
     check_gp_points(points)
     check_search(initial, elite, iterations)
-    sets, attrs = _sets(data)
+    sets, synthetic = _sets(data)
     start = time.perf_counter()
     model, report = train_swivel_gp(
         *sets["train"],
@@ -108,7 +95,7 @@ def train_gp(
         "elite": elite,
         "iterations": iterations,
         "seed": seed,
-        "synthetic_data": bool(attrs.get("synthetic", False)),
+        "synthetic_data": synthetic,
     }
     save_gp(out, model, summary, input_records([data]))
     return {"out": str(out), **summary, "thesis": thesis.T3_2["gp"]}
@@ -128,7 +115,7 @@ def tune_discomfort_weights(
     """Tune the discomfort-index weights (T3.2, left column) and save them."""
     number(points, "the training targets", integer=True, min=1, max=100_000, remedy="gp_points")
     check_search(initial, elite, iterations)
-    sets, attrs = _sets(data)
+    sets, synthetic = _sets(data)
     h, psi = sets["train"]
     if len(h) < points:
         raise InputError(f"{data}: {len(h)} training targets, fewer than the {points} asked for")
@@ -151,7 +138,7 @@ def tune_discomfort_weights(
         **info,
         "points": points,
         "seed": seed,
-        "synthetic_data": bool(attrs.get("synthetic", False)),
+        "synthetic_data": synthetic,
         "e1": list(weights.e1),
         "e2": weights.e2,
         "e3": weights.e3,
@@ -186,8 +173,9 @@ def evaluate_hik(
     projected_rms: dict[str, dict] = {}
     bands: dict[str, dict] = {}
     for path in motions:
-        artifact, h, psi = read_motion(path)
-        synthetic &= bool(artifact.attrs.get("synthetic", False))
+        motion = SwivelSet.read(path)
+        h, psi = motion.h, motion.psi
+        synthetic &= bool(motion.synthetic)
         name = Path(path).stem
         results[name] = {}
         series[name] = {"psi": psi.tolist()}

@@ -18,6 +18,7 @@ from marsecli.errors import InputError
 from marsecli.io.contracts import KINECT
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.results import METHODS
+from marsecli.io.swivel_set import SwivelSet
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
 from marsecli.stages.swivel import (
@@ -25,7 +26,6 @@ from marsecli.stages.swivel import (
     check_search,
     estimates,
     estimators,
-    read_motion,
 )
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort_tuning import tune_discomfort
@@ -49,8 +49,8 @@ def _subjects(sets: list[Path]) -> dict[str, tuple[NDArray, NDArray, bool]]:
             raise InputError(
                 f"{path}: a second set named {name!r}; give each subject's set its own name"
             )
-        artifact, h, psi = read_motion(path)
-        subjects[name] = (h, psi, bool(artifact.attrs.get("synthetic", False)))
+        motion = SwivelSet.read(path)
+        subjects[name] = (motion.h, motion.psi, bool(motion.synthetic))
     return subjects
 
 

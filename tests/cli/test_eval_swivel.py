@@ -28,9 +28,9 @@ def subjects(tmp_path_factory):
 
 
 def _frames(path) -> int:
-    from marsecli.stages.swivel import read_motion
+    from marsecli.io.swivel_set import SwivelSet
 
-    return len(read_motion(path)[2])
+    return len(SwivelSet.read(path).psi)
 
 
 def test_no_subject_is_in_both_its_training_and_its_test(subjects):
