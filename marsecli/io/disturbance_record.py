@@ -52,7 +52,7 @@ class DisturbanceRecord:
     m: int = 0
     seed: int = 0
     trials: tuple[str, ...] = ()
-    controllers: tuple[str, ...] = ()
+    controllers: Sequence[str] = ()
     samples: int = 0
     held_out: int = 0
     filter: Mapping[str, int] = field(default_factory=dict)
