@@ -29,8 +29,6 @@ from marsecli.human.armbands import ArmbandRecording
 from marsecli.human.motion import TEST_MOTIONS
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.hik import check_joint_limits
-from marsecli.swivel.store import swivel_for_targets
-from marsecli.targets import read_targets
 from marsecli.trajectories import (
     INFINITY_DEFAULT,
     TaskTrajectory,
@@ -185,14 +183,16 @@ def make_reference(
     trajectory: str,
     dt: float = 1e-3,
     limits: str | None = None,
-    swivel: str | None = None,
     recording: ArmbandRecording | None = None,
     wrist: "WristClassifier | None" = None,
+    task: TaskTrajectory | None = None,
 ) -> Reference:
     """The joint reference of ``trajectory`` (a name of :data:`TRAJECTORIES` or a CSV path;
     ``mirror`` needs a two-armband ``recording`` (a Myo session's
-    :meth:`~marsecli.ingest.myo.MyoSession.armbands`) and the
-    ``wrist`` classifier (:class:`~marsecli.wrist.stream.WristClassifier`))."""
+    :meth:`~marsecli.ingest.myo.MyoSession.armbands`) and the ``wrist`` classifier
+    (:class:`~marsecli.wrist.stream.WristClassifier`), a CSV path the ``task`` its file holds,
+    with a swivel angle for every target, read by the stage
+    (:func:`~marsecli.stages.trial_config.trial_reference`))."""
     limits = limits or default_limits(trajectory)
     if trajectory == "mirror":
         if recording is None:
@@ -215,17 +215,13 @@ def make_reference(
         t = np.arange(0.0, INFINITY_DEFAULT.period + 0.5 * 0.01, 0.01)
         targets = infinity_exercise(t, INFINITY_DEFAULT)
         reference = _spline(t, task_to_joint(arm, targets, None, limits), dt)
+    elif task is None:
+        raise InputError(
+            f"unknown trajectory '{trajectory}'; use one of {', '.join(TRAJECTORIES)} or a "
+            "task-space CSV"
+        )
     else:
-        path = Path(trajectory)
-        if path.suffix.lower() != ".csv":
-            raise InputError(
-                f"unknown trajectory '{trajectory}'; use one of {', '.join(TRAJECTORIES)} or a "
-                "task-space CSV"
-            )
-        targets = read_targets(path)
-        psi = swivel_for_targets(arm, targets, swivel, path, remedy="psi_default").psi
-        task = TaskTrajectory(targets.t, targets.wrist, targets.euler, psi)
-        reference = _spline(targets.t, _projected_joints(arm, task, limits, path), dt)
+        reference = _spline(task.t, _projected_joints(arm, task, limits, Path(trajectory)), dt)
     try:
         check_joint_limits(reference.q, arm.limits(limits))
     except JointLimitError as exc:

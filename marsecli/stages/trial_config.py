@@ -3,24 +3,33 @@ parsed into :class:`~marsecli.sim.build.TrialSettings`."""
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from marsecli.control.base import Reference
 from marsecli.control.controllers import ControlSettings
 from marsecli.control.fixed_time import REAL_TIME, SIMULATION, FixedTimeSettings
 from marsecli.control.sliding import ErlGains
 from marsecli.errors import InputError
+from marsecli.ingest.myo import MyoSession
 from marsecli.io.inputs import read_toml
-from marsecli.robot.arm import N_JOINTS
+from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import SafetySettings
 from marsecli.settings import build_settings, check_sections, number
 from marsecli.sim.build import TrialSettings
 from marsecli.sim.plant import PlantSettings
-from marsecli.sim.references import default_limits
+from marsecli.sim.references import TRAJECTORIES, default_limits, make_reference
 from marsecli.stages.mpc import MpcSettings
+from marsecli.swivel.store import swivel_for_targets
+from marsecli.targets import read_targets
+from marsecli.trajectories import TaskTrajectory
 
-__all__ = ["CONFIG_SECTIONS", "read_config", "trial_limits", "trial_settings"]
+if TYPE_CHECKING:  # it imports torch: only the mirror trajectory loads it
+    from marsecli.wrist.stream import WristClassifier
+
+__all__ = ["CONFIG_SECTIONS", "read_config", "trial_limits", "trial_reference", "trial_settings"]
 
 #: The sections a trial's config may have (each is checked key by key where it is read).
 CONFIG_SECTIONS = ("plant", "trial", "mpc", "ism", "control", "safety", "fxt")
@@ -118,3 +127,28 @@ def trial_limits(cfg: dict, trajectory: str) -> str:
     """The joint limits a trial of ``trajectory`` keeps: the config's ``[trial] limits``, else
     the trajectory's own (:func:`~marsecli.sim.references.default_limits`)."""
     return cfg.get("trial", {}).get("limits", default_limits(trajectory))
+
+
+def trial_reference(
+    arm: Arm,
+    trajectory: str,
+    *,
+    limits: str | None = None,
+    recording: MyoSession | None = None,
+    wrist: "WristClassifier | None" = None,
+    swivel: str | None = None,
+) -> Reference:
+    """The joint reference of ``trajectory`` (:func:`~marsecli.sim.references.make_reference`)
+    with its files read here: a task-space CSV's targets and their swivel angles (its ``psi``
+    column, else ``swivel``, else the project's GP), and the mirror's Myo ``recording`` as the
+    armbands the loop reads."""
+    task = None
+    if trajectory not in TRAJECTORIES and Path(trajectory).suffix.lower() == ".csv":
+        path = Path(trajectory)
+        targets = read_targets(path)
+        psi = swivel_for_targets(arm, targets, swivel, path, remedy="psi_default").psi
+        task = TaskTrajectory(targets.t, targets.wrist, targets.euler, psi)
+    armbands = None if recording is None else recording.armbands()
+    return make_reference(
+        arm, trajectory, limits=limits, recording=armbands, wrist=wrist, task=task
+    )

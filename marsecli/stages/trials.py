@@ -28,12 +28,17 @@ from marsecli.sim.build import Trial, build_trial
 from marsecli.sim.faults import check_within
 from marsecli.sim.metrics import checked_series, trial_metrics
 from marsecli.sim.plant import PlantSettings
-from marsecli.sim.references import MirrorReference, make_reference
+from marsecli.sim.references import MirrorReference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.identify import read_wearer_model
 from marsecli.stages.mpc import tuned_problem
-from marsecli.stages.trial_config import read_config, trial_limits, trial_settings
+from marsecli.stages.trial_config import (
+    read_config,
+    trial_limits,
+    trial_reference,
+    trial_settings,
+)
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
@@ -200,9 +205,8 @@ def _simulated(
         from marsecli.stages.emg import load_wrist_classifier
 
         wrist = load_wrist_classifier(Path(request.emg_file))
-    recording = None if session is None else session.armbands()
-    reference = make_reference(
-        arm, trajectory, limits=settings.limits, recording=recording, wrist=wrist
+    reference = trial_reference(
+        arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
     )
     mirror = reference if isinstance(reference, MirrorReference) else None
     reference = _shortened(reference, request.duration)
@@ -251,7 +255,7 @@ def exercise_seconds(
     """How long a trial of ``trajectory`` with ``config`` lasts (its first ``duration`` s), known
     without running it: what a campaign checks its faults against before any cell runs."""
     cfg, _ = read_config(config)
-    reference = make_reference(arm, trajectory, limits=trial_limits(cfg, trajectory))
+    reference = trial_reference(arm, trajectory, limits=trial_limits(cfg, trajectory))
     return _seconds(_shortened(reference, duration))
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from marsecli.errors import InputError
 from marsecli.sim.references import make_reference
+from marsecli.stages.trial_config import trial_reference
 
 
 def test_rest_holds_a_posture(arm):
@@ -56,7 +57,7 @@ def test_a_task_space_swivel_outside_the_limits_is_projected(arm, tmp_path):
     assert 20 < outside.sum() < len(t)  # the preference leaves the limits for a stretch
     path = tmp_path / "reach.csv"
     _write_targets(path, t, pose, psi)
-    reference = make_reference(arm, str(path))
+    reference = trial_reference(arm, str(path))
     check_joint_limits(reference.q, box)
     lower, upper = np.asarray(box.lower), np.asarray(box.upper)
     knots = np.rint(t / reference.dt).astype(int)
@@ -99,7 +100,7 @@ def test_a_task_space_swivel_crossing_a_gap_is_refused_by_time_and_size(arm, tmp
         f"jumps between feasible bands at t = {t[k]:.3f} s (by {size:.3f} rad, 1 jumps in all)"
     )
     with pytest.raises(InputError, match=re.escape(message)):
-        make_reference(arm, str(path), limits="workspace")
+        trial_reference(arm, str(path), limits="workspace")
 
 
 def test_a_reference_leaves_a_limit_it_rested_on_without_a_corner(arm, tmp_path):
@@ -117,7 +118,7 @@ def test_a_reference_leaves_a_limit_it_rested_on_without_a_corner(arm, tmp_path)
     task = infinity_exercise(t)
     path = tmp_path / "infinity.csv"
     write_targets(path, TaskTrajectory(t, task.wrist, task.euler, np.full(len(t), -0.35)))
-    projected = make_reference(arm, str(path))
+    projected = trial_reference(arm, str(path))
     free = make_reference(arm, "infinity")  # the exercise inside its limits, ψ = -10 deg
     check_joint_limits(projected.q, arm.limits("exercise"))
     assert np.abs(projected.ddq).max() < 10 * np.abs(free.ddq).max()
