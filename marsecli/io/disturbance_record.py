@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.io.artifacts import Artifact, require, write_artifact
+from marsecli.io.artifacts import require
 from marsecli.io.contracts import DISTURBANCE
-from marsecli.io.records import datasets, units
+from marsecli.io.records import units, write_record
 
 __all__ = ["GP_ARRAYS", "DisturbanceRecord"]
 
@@ -66,7 +66,6 @@ class DisturbanceRecord:
 
     def write(self, path: Path) -> None:
         """Write the model to ``path`` (atomically)."""
-        data, data_units = datasets(self)
         attrs = {
             "arm": self.arm,
             "dt": self.dt,
@@ -79,9 +78,7 @@ class DisturbanceRecord:
             "filter": dict(self.filter),
             "simulated": self.simulated,
         }
-        write_artifact(
-            path, Artifact(DISTURBANCE.schema, data, data_units, attrs, inputs=list(self.inputs))
-        )
+        write_record(path, self, DISTURBANCE.schema, attrs)
 
     @classmethod
     def read(cls, path: Path) -> "DisturbanceRecord":

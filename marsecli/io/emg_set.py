@@ -13,9 +13,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import SchemaError
-from marsecli.io.artifacts import Artifact, require, require_indices, require_shaped, write_artifact
+from marsecli.io.artifacts import require, require_indices, require_shaped
 from marsecli.io.contracts import EMG
-from marsecli.io.records import datasets, units
+from marsecli.io.records import units, write_record
 
 __all__ = ["STREAM_UNITS", "EmgSet"]
 
@@ -83,11 +83,6 @@ class EmgSet:
 
     def write(self, path: Path) -> None:
         """Write the set to ``path`` (atomically)."""
-        data, data_units = datasets(self)
-        data.update(self.streams)
-        data_units.update(
-            {name: STREAM_UNITS.get(name.split("/")[-1], "-") for name in self.streams}
-        )
         said = {
             "armband": self.armband,
             "label_numbering": None if self.label_numbering is None else list(self.label_numbering),
@@ -104,9 +99,11 @@ class EmgSet:
             **{key: value for key, value in said.items() if value is not None},
             "classes": list(self.classes or ()),
         }
-        write_artifact(
-            path, Artifact(EMG.schema, data, data_units, attrs, inputs=list(self.inputs))
-        )
+        streams = {
+            name: (values, STREAM_UNITS.get(name.split("/")[-1], "-"))
+            for name, values in self.streams.items()
+        }
+        write_record(path, self, EMG.schema, attrs, streams)
 
     @classmethod
     def read(cls, path: Path) -> "EmgSet":

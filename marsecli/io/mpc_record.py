@@ -12,9 +12,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import SchemaError
-from marsecli.io.artifacts import Artifact, require, require_shaped, write_artifact
+from marsecli.io.artifacts import require, require_shaped
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.io.records import datasets, units
+from marsecli.io.records import units, write_record
 
 __all__ = ["Tube", "TunedMpc"]
 
@@ -67,7 +67,6 @@ class TunedMpc:
 
     def write(self, path: Path) -> None:
         """Write the tuned MPC to ``path`` (atomically)."""
-        data, data_units = datasets(self)
         attrs = {
             "eta": self.eta,
             "alpha": self.alpha,
@@ -78,9 +77,7 @@ class TunedMpc:
             "feasible_joint": self.feasible_joint,
             "feasible_limits": self.feasible_limits,
         }
-        write_artifact(
-            path, Artifact(MPC.schema, data, data_units, attrs, self.config, list(self.inputs))
-        )
+        write_record(path, self, MPC.schema, attrs, config=self.config)
 
     @classmethod
     def read(cls, path: Path) -> "TunedMpc":
@@ -165,11 +162,7 @@ class Tube:
 
     def write(self, path: Path) -> None:
         """Write the tube to ``path`` (atomically)."""
-        data, data_units = datasets(self)
-        attrs = {"limits": self.limits}
-        write_artifact(
-            path, Artifact(TUBE.schema, data, data_units, attrs, inputs=list(self.inputs))
-        )
+        write_record(path, self, TUBE.schema, {"limits": self.limits})
 
     @classmethod
     def read(cls, path: Path) -> "Tube":

@@ -8,11 +8,15 @@ Its other fields are the attributes and provenance its module maps to the file i
 """
 
 import dataclasses
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from numpy.typing import NDArray
 
-__all__ = ["dataset_units", "datasets", "units"]
+from marsecli.io.artifacts import Artifact, write_artifact
+
+__all__ = ["dataset_units", "datasets", "units", "write_record"]
 
 
 def units(text: str, name: str | None = None) -> dict[str, Any]:
@@ -42,3 +46,22 @@ def datasets(record: Any) -> tuple[dict[str, NDArray], dict[str, str]]:
         if value is not None:
             data[_name(f)], units[_name(f)] = value, f.metadata["units"]
     return data, units
+
+
+def write_record(
+    path: Path,
+    record: Any,
+    schema: str,
+    attrs: Mapping[str, Any],
+    more: Mapping[str, tuple[NDArray, str]] | None = None,
+    config: str = "",
+) -> None:
+    """Write ``record``'s datasets, then ``more`` (name: values and units), with ``attrs``,
+    ``config`` and the record's ``inputs`` as an artifact of ``schema`` at ``path``
+    (atomically, :func:`~marsecli.io.artifacts.write_artifact`)."""
+    data, data_units = datasets(record)
+    for name, (values, unit) in (more or {}).items():
+        data[name], data_units[name] = values, unit
+    write_artifact(
+        path, Artifact(schema, data, data_units, dict(attrs), config, list(record.inputs))
+    )

@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import SchemaError
-from marsecli.io.artifacts import Artifact, require, require_indices, require_shaped, write_artifact
+from marsecli.io.artifacts import require, require_indices, require_shaped
 from marsecli.io.contracts import KINECT
-from marsecli.io.records import datasets, units
+from marsecli.io.records import units, write_record
 
 __all__ = ["SwivelSet"]
 
@@ -65,7 +65,6 @@ class SwivelSet:
 
     def write(self, path: Path) -> None:
         """Write the set to ``path`` (atomically)."""
-        data, data_units = datasets(self)
         attrs = {
             "counts": dict(self.counts),
             "arm": self.arm,
@@ -74,9 +73,7 @@ class SwivelSet:
             "synthetic": self.synthetic,
             "recordings": list(self.recordings),
         }
-        write_artifact(
-            path, Artifact(KINECT.schema, data, data_units, attrs, inputs=list(self.inputs))
-        )
+        write_record(path, self, KINECT.schema, attrs)
 
     @classmethod
     def read(cls, path: Path) -> "SwivelSet":
