@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from marsecli.io.artifacts import require
 from marsecli.io.contracts import DISTURBANCE
-from marsecli.io.records import units, write_record
+from marsecli.io.records import N_JOINTS, units, write_record
 
 __all__ = ["GP_ARRAYS", "DisturbanceRecord"]
 
@@ -20,8 +20,6 @@ _STANDARDISED = "standardised (see x_mean, x_scale, y_scale)"
 GP_ARRAYS = ("points", "theta", "beta", "chol_mm", "chol_a", "x_mean", "x_scale", "y_scale")
 #: The training's facts its attributes keep beside ``arm``, ``dt`` and ``trials`` (as written).
 _FACTS = ("m", "seed", "controllers", "samples", "held_out", "filter", "simulated")
-#: The arm's joints (``robot.N_JOINTS``, which io/ sits below).
-_JOINTS = 7
 
 
 @dataclass(frozen=True)
@@ -90,7 +88,7 @@ class DisturbanceRecord:
         attrs = artifact.attrs
         return cls(
             **arrays,
-            mismatch=require(artifact, "mismatch", (_JOINTS, 2)),
+            mismatch=require(artifact, "mismatch", (N_JOINTS, 2)),
             **scores,
             arm=attrs.get("arm"),
             dt=float(attrs.get("dt", np.nan)),

@@ -14,13 +14,12 @@ from numpy.typing import NDArray
 from marsecli.errors import SchemaError
 from marsecli.io.artifacts import require, require_shaped
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.io.records import units, write_record
+from marsecli.io.records import N_JOINTS, units, write_record
 
 __all__ = ["Tube", "TunedMpc"]
 
-#: The arm's joints (``robot.N_JOINTS``, which io/ sits below) and its states (angle, speed).
-_JOINTS = 7
-_STATES = 2 * _JOINTS
+#: The arm's states (angle and speed of each joint).
+_STATES = 2 * N_JOINTS
 
 
 @dataclass(frozen=True)
@@ -86,11 +85,11 @@ class TunedMpc:
         weights R > 0 and Q >= 0 and input bounds nu_max > 0."""
         artifact = MPC.read(path)
         shapes = {
-            "K": (_JOINTS, _STATES),
+            "K": (N_JOINTS, _STATES),
             "Q": (_STATES, _STATES),
-            "R": (_JOINTS, _JOINTS),
+            "R": (N_JOINTS, N_JOINTS),
             "P": (_STATES, _STATES),
-            "nu_max": (_JOINTS,),
+            "nu_max": (N_JOINTS,),
             "horizon": (),
             "dt": (),
         }
@@ -173,10 +172,10 @@ class Tube:
             artifact,
             path,
             {
-                "z_lo": (_JOINTS, 2),
-                "z_hi": (_JOINTS, 2),
-                "v_lo": (_JOINTS,),
-                "v_hi": (_JOINTS,),
+                "z_lo": (N_JOINTS, 2),
+                "z_hi": (N_JOINTS, 2),
+                "v_lo": (N_JOINTS,),
+                "v_hi": (N_JOINTS,),
             },
         )
         sets = {

@@ -16,7 +16,11 @@ from numpy.typing import NDArray
 
 from marsecli.io.artifacts import Artifact, write_artifact
 
-__all__ = ["dataset_units", "datasets", "units", "write_record"]
+__all__ = ["N_JOINTS", "dataset_units", "datasets", "units", "write_record"]
+
+#: The arm's joints, the rows of a record's per-joint datasets (``robot.N_JOINTS``; io/ sits
+#: below robot/).
+N_JOINTS = 7
 
 
 def units(text: str, name: str | None = None) -> dict[str, Any]:
