@@ -17,7 +17,6 @@ from marsecli.control.catalogue import Family
 from marsecli.control.compensation import compensation
 from marsecli.control.fixed_time import reaching_bound, settling_bound
 from marsecli.control.mpc import MpcProblem, TubeMpc
-from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
 from marsecli.io.artifacts import Artifact, input_records, write_artifact
@@ -29,12 +28,18 @@ from marsecli.sim.build import Trial, build_trial
 from marsecli.sim.faults import check_within
 from marsecli.sim.metrics import checked_series, trial_metrics
 from marsecli.sim.plant import PlantSettings
-from marsecli.sim.references import MirrorReference, make_reference
+from marsecli.sim.references import MirrorReference
 from marsecli.sim.trial import TrialLog, run
 from marsecli.stages.disturbance import load_disturbance
 from marsecli.stages.identify import read_wearer_model
+from marsecli.stages.mpc import tuned_problem
 from marsecli.stages.results.trials import TrialResult
-from marsecli.stages.trial_config import read_config, trial_limits, trial_settings
+from marsecli.stages.trial_config import (
+    read_config,
+    trial_limits,
+    trial_reference,
+    trial_settings,
+)
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
@@ -201,7 +206,7 @@ def _simulated(
         from marsecli.stages.emg import load_wrist_classifier
 
         wrist = load_wrist_classifier(Path(request.emg_file))
-    reference = make_reference(
+    reference = trial_reference(
         arm, trajectory, limits=settings.limits, recording=session, wrist=wrist
     )
     mirror = reference if isinstance(reference, MirrorReference) else None
@@ -212,7 +217,7 @@ def _simulated(
     if entry.uses_mpc and mpcs is not None:
         problem, built = mpcs(arm, request, settings.limits)
     elif entry.uses_mpc:
-        problem = mpc_problem(request.mpc_file, arm, settings.limits, request.tube)
+        problem = tuned_problem(arm, request.mpc_file, settings.limits, request.tube)
     if entry.learned:
         learned, learned_from = disturbances(Path(request.disturbance), arm, problem.dt)
     trial = build_trial(
@@ -251,7 +256,7 @@ def exercise_seconds(
     """How long a trial of ``trajectory`` with ``config`` lasts (its first ``duration`` s), known
     without running it: what a campaign checks its faults against before any cell runs."""
     cfg, _ = read_config(config)
-    reference = make_reference(arm, trajectory, limits=trial_limits(cfg, trajectory))
+    reference = trial_reference(arm, trajectory, limits=trial_limits(cfg, trajectory))
     return _seconds(_shortened(reference, duration))
 
 
