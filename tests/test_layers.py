@@ -2,6 +2,7 @@
 layer or a lower one, packages import each other without cycles, and modules stay small."""
 
 import ast
+import importlib
 from collections import defaultdict
 from pathlib import Path
 
@@ -311,3 +312,99 @@ def test_sockets_are_opened_only_where_they_are_held_to_loopback():
                     if library and where not in NETWORK_IMPORTS[library]:
                         found.append(f"{where} imports {name}")
     assert found == [], "network libraries reached outside their one module:\n" + "\n".join(found)
+
+
+#: The layers below ``stages/`` that read no file: they are given what was read, as objects.
+READ_NOTHING = ("marsecli.control", "marsecli.sim", "marsecli.report")
+#: The functions of ``io/`` that read a file or look at what is at a path, besides every
+#: ``read_*``/``load_*`` and every ``Contract`` (whose ``read`` opens its artifact). Writers,
+#: record classes and pure helpers (``require``, ``field``, a ``from_json`` of parsed text) are
+#: not readers; nor are ``package_text`` and ``installed_version``, which read marse's own
+#: install, no file a command is given or finds.
+IO_READERS = frozenset(
+    "exists is_file is_folder files_in folders_in open_hdf5 regular_file is_journal "
+    "find_default is_project search_folders file_sha256 file_identity input_records "
+    "check_own_recording require_own".split()
+)
+
+
+def _is_io(module: str) -> bool:
+    return module == "marsecli.io" or module.startswith("marsecli.io.")
+
+
+def _io_reader(module: str, name: str) -> bool:
+    """Whether importing ``name`` from the io module ``module`` imports a reader: one of
+    :data:`IO_READERS`, a ``read_*``/``load_*``, a ``Contract``, or a module of io/ whole."""
+    from marsecli.io.contracts import Contract
+
+    if f"{module}.{name}" in _modules():
+        return True
+    value = getattr(importlib.import_module(module), name, None)
+    return name.startswith(("read_", "load_")) or name in IO_READERS or isinstance(value, Contract)
+
+
+def _marse_imports(path: Path) -> list[tuple[int, str, str | None]]:
+    """Every import of marsecli by the module at ``path``: (line, module, name imported from
+    it, None for ``import module``)."""
+    found: list[tuple[int, str, str | None]] = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            found += [(node.lineno, node.module, a.name) for a in node.names]
+        elif isinstance(node, ast.Import):
+            found += [(node.lineno, a.name, None) for a in node.names]
+    return [(line, m, n) for line, m, n in found if m.split(".")[0] == "marsecli"]
+
+
+def _reads(module: str, name: str | None, reading: set[str]) -> bool:
+    """Whether importing ``name`` (None: the module whole) from ``module`` imports a reader:
+    of io/ (:func:`_io_reader`), anything of a module that reads files itself (``reading``), or
+    a ``read_*``/``load_*`` of any layer."""
+    if _is_io(module):
+        return name is None or _io_reader(module, name)
+    return module in reading or (name or "").startswith(("read_", "load_"))
+
+
+def _reading_modules() -> set[str]:
+    """The modules outside io/ that import a reader of io/ themselves: what they offer comes
+    from a file (a recording's session, a model file's contents, a path's targets)."""
+    return {
+        module
+        for module, path in _modules().items()
+        if not _is_io(module)
+        and any(_is_io(m) and _reads(m, n, set()) for _, m, n in _marse_imports(path))
+    }
+
+
+def test_no_file_is_read_below_stages():
+    """control/, sim/ and report/ import no reader (:func:`_reads`): the stages read the
+    records and pass objects down (docs/architecture.md)."""
+    reading = _reading_modules()
+    found = []
+    for module, path in _modules().items():
+        if module.startswith(READ_NOTHING):
+            where = str(path.relative_to(PACKAGE.parent))
+            found += [
+                f"{where}:{line}: {source}{'' if name is None else '.' + name}"
+                for line, source, name in _marse_imports(path)
+                if _reads(source, name, reading)
+            ]
+    assert found == [], "files read below stages/:\n" + "\n".join(found)
+
+
+def test_the_reader_walk_tells_a_reader_from_a_record():
+    reading = {"marsecli.ingest.myo"}
+    readers = [
+        ("marsecli.io.contracts", "TRIAL"), ("marsecli.io.paths", "exists"),
+        ("marsecli.io.artifacts", "read_artifact"), ("marsecli.io", "paths"),
+        ("marsecli.ingest.myo", "MyoSession"), ("marsecli.targets", "read_targets"),
+        ("marsecli.io.paths", None),
+    ]  # fmt: skip
+    others = [
+        ("marsecli.io.artifacts", "require"), ("marsecli.io.artifacts", "Artifact"),
+        ("marsecli.io.results", "Evaluation"), ("marsecli.io.images", "save_png"),
+        ("marsecli.io.contracts", "Contract"), ("marsecli.robot.arm", "Arm"),
+    ]  # fmt: skip
+    for module, name in readers:
+        assert _reads(module, name, reading), (module, name)
+    for module, name in others:
+        assert not _reads(module, name, reading), (module, name)
