@@ -40,7 +40,8 @@ def view(
     """The exoskeleton and its wearer moving as in the trial, the reference and actual wrist
     paths, the swivel plane, and the safety supervisor's colour cue: one HTML page that opens
     without a server or a network (MeshCat's viewer inlined)."""
-    from marsecli.view.files import render_view, write_page
+    from marsecli.view.files import render_view
+    from marsecli.view.render import write_page
     from marsecli.view.serve import serve_page
 
     arm = load_arm(robot)

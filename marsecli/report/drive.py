@@ -10,15 +10,14 @@ from typing import Any
 import numpy as np
 
 from marsecli.control import catalogue
-from marsecli.io.contracts import TRIAL
-from marsecli.io.paths import exists
 from marsecli.io.results import Evaluation, RmsColumn, T44Entry
+from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.sim.metrics import HF_CUTOFF_HZ, spectrum_shares, torque_spectrum
 
-__all__ = ["TARGETS", "drive_figures", "drive_section", "torque_span"]
+__all__ = ["TARGETS", "drive_figures", "drive_section", "spectrum_trials", "torque_span"]
 
 #: The issue's targets for mpc-ism and lbmpc-ism: HF share below, p99 slew per ms at most (of
 #: the joint's torque range), MPC optimal share at least, mean RMS at most this times the
@@ -188,10 +187,9 @@ def _preference(key: tuple[str, str]) -> int:
     return 0 if key == ("elbow-flexion", "subject-1") else 1 if key[1] == "subject-1" else 2
 
 
-def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -> Figure | None:
-    """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
-    one trial (``results``: per discretisation, the trials' metrics by file), implicit and
-    explicit overlaid, the 50 Hz line marked."""
+def _shown(results: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> dict[str, dict[str, Path]]:
+    """The trials the spectrum shows (``results``: per discretisation, the trials' metrics by
+    file): per label, the trial of each discretisation."""
     shown: dict = {}
     chosen: dict = {}  # per chapter-3 controller the (motion, wearer) shown, the same for both
     for kind, trials in results.items():
@@ -211,8 +209,43 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
                 label = f"{name} ({key[0]}, {key[1]})"
             shown.setdefault(label, {})[kind] = Path(trial)
     keep = {f"{n} ({k[0]}, {k[1]})" for n, k in chosen.items()}
-    shown = {k: v for k, v in shown.items() if "ch. 4" in k or k in keep}
-    shown = {k: v for k, v in shown.items() if all(exists(p) for p in v.values())}
+    return {k: v for k, v in shown.items() if "ch. 4" in k or k in keep}
+
+
+def _merged(
+    ch3: Evaluation | None,
+    ch3_explicit: Evaluation | None,
+    ch4: Evaluation | None,
+    ch4_explicit: Evaluation | None,
+) -> dict[str, dict[str, Mapping[str, Any]]]:
+    """Per discretisation, the trials of both chapters' evaluations given, by file."""
+    spectra = {k: v for k, v in zip(KINDS, (ch3, ch3_explicit), strict=True) if v}
+    extra = {k: v for k, v in zip(KINDS, (ch4, ch4_explicit), strict=True) if v}
+    return {
+        kind: {
+            **(spectra[kind].trials if kind in spectra else {}),
+            **(extra[kind].trials if kind in extra else {}),
+        }
+        for kind in KINDS
+        if kind in spectra or kind in extra
+    }
+
+
+def spectrum_trials(
+    ch3: Evaluation | None = None,
+    ch3_explicit: Evaluation | None = None,
+    ch4: Evaluation | None = None,
+    ch4_explicit: Evaluation | None = None,
+) -> list[Path]:
+    """The trials whose spectra :func:`drive_section` draws, where they exist."""
+    shown = _shown(_merged(ch3, ch3_explicit, ch4, ch4_explicit))
+    return list(dict.fromkeys(p for kinds in shown.values() for p in kinds.values()))
+
+
+def _spectrum(path: Path, shown: dict[str, dict[str, TrialRecord]]) -> Figure | None:
+    """Per controller the Welch spectrum of the commanded torque (summed over the joints) of
+    one trial (``shown``: per label, the trial of each discretisation), implicit and explicit
+    overlaid, the 50 Hz line marked."""
     if not shown:
         return None
     cols = min(3, len(shown))
@@ -220,8 +253,7 @@ def _spectrum(path: Path, results: dict[str, Mapping[str, Mapping[str, Any]]]) -
     with figure(path, rows, cols, size=(4.2 * cols, 3.2 * rows)) as axes:
         for ax, (label, kinds) in zip(axes.flat, shown.items(), strict=False):
             for kind, trial in kinds.items():
-                data = TRIAL.read(trial).data
-                tau, dt = data["tau_cmd"], float(data["t"][1] - data["t"][0])
+                tau, dt = trial.tau_cmd, float(trial.t[1] - trial.t[0])
                 freq, power = torque_spectrum(tau, dt)
                 _, share = spectrum_shares(freq, power)
                 style = "-" if kind == "implicit" else "--"
@@ -249,10 +281,11 @@ def drive_section(
     ch3_explicit: Evaluation | None = None,
     ch4: Evaluation | None = None,
     ch4_explicit: Evaluation | None = None,
+    trials: Mapping[Path, TrialRecord] | None = None,
 ) -> Section:
     """The section of the module docstring from the evaluations given (``marse evaluate
     --json``): the chapter-3 grid and the chapter-4 chain, implicit, and their explicit
-    re-runs."""
+    re-runs; the spectra of those of ``trials`` (:func:`spectrum_trials`, read) it shows."""
     span = torque_span(arm)
     blocks: list = [
         "The commanded torque as a drive sees it (marse evaluate): its power share above 50 Hz "
@@ -304,19 +337,15 @@ def drive_section(
                         "Fig. 4.10 re-run, implicit and explicit (simulated)",
                     )
                 )
-    spectra = {k: v for k, v in zip(KINDS, (ch3, ch3_explicit), strict=True) if v}
-    extra = {k: v for k, v in zip(KINDS, (ch4, ch4_explicit), strict=True) if v}
-    merged = {
-        kind: {
-            **(spectra[kind].trials if kind in spectra else {}),
-            **(extra[kind].trials if kind in extra else {}),
-        }
-        for kind in KINDS
-        if kind in spectra or kind in extra
+    trials = trials or {}
+    shown = {
+        label: {kind: trials[p] for kind, p in kinds.items()}
+        for label, kinds in _shown(_merged(ch3, ch3_explicit, ch4, ch4_explicit)).items()
+        if all(p in trials for p in kinds.values())
     }
-    shown = _spectrum(folder / "torque_spectrum.png", merged)
-    if shown is not None:
-        blocks.append(shown)
+    spectrum = _spectrum(folder / "torque_spectrum.png", shown)
+    if spectrum is not None:
+        blocks.append(spectrum)
     return Section(
         "The torque a drive sees: implicit and explicit sliding modes (simulated)", blocks
     )

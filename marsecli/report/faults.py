@@ -2,20 +2,27 @@
 the table of faults × controllers and one plotted trial per fault, with and without the
 supervisor (simulated)."""
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from marsecli.control import catalogue
 from marsecli.io.campaign import HARMLESS_RMS, CampaignChecks, FaultCampaign, FaultCell
-from marsecli.io.contracts import TRIAL
+from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import EVENTS
 from marsecli.sim.faults import parse_faults
 
-__all__ = ["checks_sentence", "fault_section", "fault_table", "plot_fault_trials"]
+__all__ = [
+    "checks_sentence",
+    "fault_section",
+    "fault_table",
+    "plot_fault_trials",
+    "shown_trials",
+]
 
 #: Which controller's trial shows a fault, in order of preference (the thesis's proposals first).
 _SHOWN = catalogue.ranked("faults")
@@ -83,28 +90,37 @@ def _shown_cell(campaign: FaultCampaign, scenario: str) -> tuple[FaultCell, Faul
     return None
 
 
-def plot_fault_trials(arm: Arm, campaign: FaultCampaign, folder: Path) -> list[tuple[str, Path]]:
-    """One figure per scenario (PNG in ``folder``): the faulted joint's position and speed with
-    the supervisor and without, the fault's window, the protective stop and the events."""
+def _shown_cells(campaign: FaultCampaign) -> dict[str, tuple[FaultCell, FaultCell]]:
+    """Per scenario but the fault-free one, the cells that show it (:func:`_shown_cell`)."""
+    cells = {s: _shown_cell(campaign, s) for s in dict.fromkeys(c.scenario for c in campaign.cells)}
+    return {s: shown for s, shown in cells.items() if s != "none" and shown is not None}
+
+
+def shown_trials(campaign: FaultCampaign) -> list[Path]:
+    """The trials :func:`plot_fault_trials` draws."""
+    return [Path(c.trial) for shown in _shown_cells(campaign).values() for c in shown]
+
+
+def plot_fault_trials(
+    arm: Arm, campaign: FaultCampaign, folder: Path, trials: Mapping[Path, TrialRecord]
+) -> list[tuple[str, Path]]:
+    """One figure per scenario (PNG in ``folder``) from its ``trials`` (:func:`shown_trials`,
+    read): the faulted joint's position and speed with the supervisor and without, the fault's
+    window, the protective stop and the events."""
     out = []
-    for scenario in dict.fromkeys(c.scenario for c in campaign.cells):
-        if scenario == "none":
-            continue
-        shown = _shown_cell(campaign, scenario)
-        if shown is None:
-            continue
-        on, off = (TRIAL.read(Path(c.trial)) for c in shown)
+    for scenario, shown in _shown_cells(campaign).items():
+        on, off = (trials[Path(c.trial)] for c in shown)
         faults = parse_faults(scenario)
-        t = on.data["t"]
-        lost = np.abs(off.data["q"] - on.data["q"]).max(0)
+        t = on.t
+        lost = np.abs(off.q - on.q).max(0)
         joint = faults[0].joint if faults[0].kind not in _WHOLE else int(np.argmax(lost))
         path = Path(folder) / f"fault-{faults[0].kind}.png"
         with figure(path, 2, 1, size=(8.0, 5.5)) as axes:
             top, bottom = axes[0, 0], axes[1, 0]
-            top.plot(t, np.degrees(on.data["q_ref"][:, joint]), "k:", lw=1, label="reference")
-            for artifact, name, style in ((off, "supervisor off", "C3"), (on, "on", "C0")):
-                top.plot(t, np.degrees(artifact.data["q"][:, joint]), style, lw=1.2, label=name)
-                bottom.plot(t, np.abs(artifact.data["dq"][:, joint]), style, lw=1.2)
+            top.plot(t, np.degrees(on.q_ref[:, joint]), "k:", lw=1, label="reference")
+            for trial, name, style in ((off, "supervisor off", "C3"), (on, "on", "C0")):
+                top.plot(t, np.degrees(trial.q[:, joint]), style, lw=1.2, label=name)
+                bottom.plot(t, np.abs(trial.dq[:, joint]), style, lw=1.2)
             box = arm.limits(on.attrs["limits"])
             for edge in (box.lower[joint], box.upper[joint]):
                 top.axhline(np.degrees(edge), color="0.5", lw=0.8, ls="--")
@@ -116,10 +132,10 @@ def plot_fault_trials(arm: Arm, campaign: FaultCampaign, folder: Path) -> list[t
                     ax.axvline(on.attrs["protective_stop_s"], color="C2", lw=1, label="stop")
                 ax.set_xlim(max(faults[0].start - 1.0, 0.0), min(faults[0].start + 3.0, t[-1]))
             # The trial's own list of event names decodes its codes.
-            names = [on.attrs.get("events", EVENTS)[c] for c in on.data["events/code"]]
+            names = [on.attrs.get("events", EVENTS)[c] for c in on.events.code]
             marks = [
                 (tt, n)
-                for tt, n in zip(on.data["events/t"], names, strict=True)
+                for tt, n in zip(on.events.t, names, strict=True)
                 if n not in ("torque-clamped", "torque-slew-limited", "velocity-limited")
             ]
             for tt, _ in marks:
@@ -150,8 +166,11 @@ def checks_sentence(checks: CampaignChecks) -> str:
     )
 
 
-def fault_section(arm: Arm, campaign: FaultCampaign, folder: Path) -> Section:
-    """The section, its figures written into ``folder``."""
+def fault_section(
+    arm: Arm, campaign: FaultCampaign, folder: Path, trials: Mapping[Path, TrialRecord]
+) -> Section:
+    """The section, its figures (of ``trials``: :func:`shown_trials`, read) written into
+    ``folder``."""
     blocks: list = [
         f"Every fault x controller x exercise, with the safety supervisor and without, on the "
         f"simulated plant with wearer {campaign.subject}. A fault counts as answered when the "
@@ -165,7 +184,7 @@ def fault_section(arm: Arm, campaign: FaultCampaign, folder: Path) -> Section:
         fault_table(campaign),
         checks_sentence(campaign.checks),
     ]
-    for scenario, path in plot_fault_trials(arm, campaign, folder):
+    for scenario, path in plot_fault_trials(arm, campaign, folder, trials):
         blocks.append(
             Figure(
                 path,

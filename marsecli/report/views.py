@@ -7,14 +7,17 @@ wearer where there is one (the last trial of chapter 4's learning chain); of the
 the first supervised trial that ended in a protective stop (its colour cue shows it).
 """
 
+from collections.abc import Mapping
 from pathlib import Path
 
 from marsecli.control import catalogue
+from marsecli.io.runs import Run
+from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Link, Section
 from marsecli.robot.arm import Arm
-from marsecli.view.files import render_view, write_page
+from marsecli.view.render import run_motion, view_page, write_page
 
-__all__ = ["CHAPTERS", "add_views", "representative", "view_link"]
+__all__ = ["CHAPTERS", "add_views", "representative", "representatives", "view_link"]
 
 #: Result key → (the start of its section's title, the chapter's controller).
 CHAPTERS = {
@@ -41,22 +44,43 @@ def representative(key: str, result: dict) -> Path | None:
     return Path((worn or chosen)[-1]) if chosen else None
 
 
-def add_views(arm: Arm, parts: list[Section], results: dict[str, dict], folder: Path) -> None:
-    """Write the view of each chapter in ``results`` that has a section in ``parts`` into
-    ``folder`` and name it at the end of the section."""
+def _shown(parts: list[Section], results: dict[str, dict]) -> dict[str, tuple[Section, Path]]:
+    """Per chapter of ``results`` with a section in ``parts``, that section and its trial."""
+    shown = {}
     for key, (title, _) in CHAPTERS.items():
         section = next((s for s in parts if s.title.startswith(title)), None)
         trial = representative(key, results[key]) if key in results else None
-        if section is None or trial is None:
-            continue
-        section.blocks.append(view_link(arm, trial, folder, f"view-{key}.html"))
+        if section is not None and trial is not None:
+            shown[key] = (section, trial)
+    return shown
 
 
-def view_link(arm: Arm, trial: Path, folder: Path, name: str) -> Link:
-    """The 3-D view of ``trial`` written into ``folder`` as ``name``, and the link to it."""
-    write_page(render_view(arm, trial), Path(folder) / name)
+def representatives(parts: list[Section], results: dict[str, dict]) -> list[Path]:
+    """The trials :func:`add_views` shows."""
+    return [trial for _, trial in _shown(parts, results).values()]
+
+
+def add_views(
+    arm: Arm,
+    parts: list[Section],
+    results: dict[str, dict],
+    folder: Path,
+    trials: Mapping[Path, TrialRecord],
+) -> None:
+    """Write the view of each chapter in ``results`` that has a section in ``parts`` (of its
+    trial in ``trials``: :func:`representatives`, read) into ``folder`` and name it at the end
+    of the section."""
+    for key, (section, trial) in _shown(parts, results).items():
+        section.blocks.append(view_link(arm, trial, trials[trial], folder, f"view-{key}.html"))
+
+
+def view_link(arm: Arm, path: Path, trial: TrialRecord, folder: Path, name: str) -> Link:
+    """The 3-D view of ``trial`` (read from ``path``) written into ``folder`` as ``name``, and
+    the link to it."""
+    page = view_page(arm, run_motion(Run.of_trial(trial), path.name))
+    write_page(page, Path(folder) / name)
     return Link(
-        f"3-D view of the trial {trial.name} (simulated): an animation of the exoskeleton and "
+        f"3-D view of the trial {path.name} (simulated): an animation of the exoskeleton and "
         "its wearer with the reference and actual wrist paths, the swivel plane and the safety "
         "supervisor's colour cue (MeshCat; opens in a browser without a server or a network).",
         name,

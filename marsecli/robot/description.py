@@ -15,11 +15,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
+from marsecli.io.series import N_JOINTS
 
 __all__ = ["ETS_ALPHA", "ETS_THETA_OFFSET", "N_JOINTS", "Arm", "JointLimits"]
 
-#: The arm's joints (shoulder 3, elbow 1, forearm 1, wrist 2).
-N_JOINTS = 7
 #: Link twists α_{i-1} of the ETS-MARSE joint structure (T3.1), rad.
 ETS_ALPHA = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2)
 #: θ_i = q_i + offset_i; only θ₆ = q₆ − π/2 is offset (T3.1).

@@ -27,21 +27,26 @@
   took to fall under 1°/s, and whether the commanded torque stayed within its limits.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.io.series import checked_series
+from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
 
 __all__ = [
     "HF_CUTOFF_HZ",
+    "RunFigures",
     "beyond_limits",
     "checked_series",
     "funnel_metrics",
     "high_frequency_share",
     "jump_share",
     "mpc_shares",
+    "run_figures",
     "spectrum_shares",
     "stop_metrics",
     "torque_metrics",
@@ -68,6 +73,31 @@ def _settling(t: NDArray, error: NDArray) -> tuple[NDArray, NDArray]:
     return settle, overshoot
 
 
+@dataclass(frozen=True)
+class RunFigures:
+    """What a trial and a live session's log are both measured by (:func:`run_figures`)."""
+
+    rms: NDArray  #: tracking RMS per joint, rad
+    dt: float  #: the sample period, s
+    position: NDArray  #: per step, whether a joint is outside the limits' box
+    applied: dict  #: the commanded torque beyond the torque limits (:func:`beyond_limits`)
+    drive: dict  #: the commanded torque as a drive sees it (:func:`torque_metrics`)
+    duration_s: float
+
+
+def run_figures(
+    arm: Arm, t: NDArray, q: NDArray, q_ref: NDArray, tau_cmd: NDArray, limits: str
+) -> RunFigures:
+    """The figures of a run's tracking and commanded torque, simulated or live."""
+    rms = np.sqrt(np.mean((q - q_ref) ** 2, 0))
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    box = arm.limits(limits)
+    position = np.any((q < np.asarray(box.lower)) | (q > np.asarray(box.upper)), 1)
+    applied = beyond_limits(tau_cmd, arm.torque_min, arm.torque_max)
+    drive = torque_metrics(tau_cmd, dt, arm.torque_min, arm.torque_max)
+    return RunFigures(rms, dt, position, applied, drive, float(t[-1] + dt))
+
+
 def trial_metrics(
     arm: Arm,
     data: dict[str, NDArray],
@@ -84,16 +114,14 @@ def trial_metrics(
     tau_cmd, step_time = data["tau_cmd"], data["step_time"]
     signals = signals or {}
     error = q - q_ref
-    rms = np.sqrt(np.mean(error**2, 0))
+    common = run_figures(arm, t, q, q_ref, tau_cmd, limits)
+    rms, dt, position, applied = common.rms, common.dt, common.position, common.applied
     wrist_error = np.linalg.norm(wrist_position(arm, q) - wrist_position(arm, q_ref), axis=1)
-    dt = float(t[1] - t[0]) if len(t) > 1 else 1e-3
     freq, power = welch(tau_cmd, fs=1.0 / dt, axis=0, nperseg=min(1024, len(t)))
     high = freq > 50.0
     chattering = float(np.trapezoid(power[high], freq[high], axis=0).sum()) if high.any() else 0.0
     box = arm.limits(limits)
-    position = np.any((q < np.asarray(box.lower)) | (q > np.asarray(box.upper)), 1)
     velocity = np.any(np.abs(dq) > np.asarray(arm.velocity_max), 1)
-    applied = beyond_limits(tau_cmd, arm.torque_min, arm.torque_max)
     commanded = beyond_limits(signals.get("tau_request", tau_cmd), arm.torque_min, arm.torque_max)
     settle, overshoot = _settling(t, error)
     out = {
@@ -119,10 +147,10 @@ def trial_metrics(
             "commanded_steps": commanded["steps"],
             "commanded_per_joint": commanded["per_joint"],
         },
-        "drive": torque_metrics(tau_cmd, dt, arm.torque_min, arm.torque_max),
+        "drive": common.drive,
         "step_time_median_s": float(np.median(step_time)),
         "step_time_p99_s": float(np.percentile(step_time, 99)),
-        "duration_s": float(t[-1] + dt),
+        "duration_s": common.duration_s,
     }
     if "mpc_status" in signals:
         mode = signals.get("supervisor_mode")
@@ -306,31 +334,3 @@ def _series(values: NDArray, name: str) -> NDArray:
     if array.ndim != 2 or len(array) < 1:
         raise InputError(f"{name} must be an array (steps, joints), not of shape {array.shape}")
     return array
-
-
-def checked_series(
-    data: dict[str, NDArray], where: object, min_steps: int = 1
-) -> dict[str, NDArray]:
-    """A trial's time series ``data``, checked: at least ``min_steps`` steps, times increasing,
-    one row per step, seven joints, finite values, step times not negative; ``where`` (a file,
-    or what the series are) names them in the refusal."""
-    t = data["t"]
-    if t.ndim != 1 or len(t) < min_steps:
-        raise InputError(
-            f"{where}: dataset 't' has shape {t.shape}, not (steps,) with at least {min_steps}"
-        )
-    steps = len(t)
-    for name, values in data.items():
-        shape = (steps,) if name in ("t", "step_time") else (steps, N_JOINTS)
-        if values.shape != shape:
-            raise InputError(f"{where}: dataset '{name}' has shape {values.shape}, not {shape}")
-        if not np.all(np.isfinite(values)):
-            raise InputError(
-                f"{where}: dataset '{name}' holds NaN or infinite values; not a trial marse wrote"
-            )
-    if np.any(np.diff(t) <= 0) or np.any(data.get("step_time", 0.0) < 0):
-        raise InputError(
-            f"{where}: its times do not increase, or a step took negative time; "
-            "not a trial marse wrote"
-        )
-    return data

@@ -1,6 +1,7 @@
 """The stage of ``marse evaluate``: every trial's metrics read back from its file
 (:func:`~marsecli.sim.metrics.trial_metrics`), a live session's log's as far as it has them,
-both read by :func:`~marsecli.io.runs.read_run`, and the chapters' tables the simulated trials
+both read by :func:`~marsecli.io.runs.read_run` (a trial as its
+:class:`~marsecli.io.trial.TrialRecord`), and the chapters' tables the simulated trials
 cover (T3.8/T3.9, T4.4 and Fig. 4.10, T5.4/T5.5) beside the thesis's figures."""
 
 import itertools
@@ -8,33 +9,19 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
 from marsecli.control import catalogue
 from marsecli.errors import InputError, SchemaError
-from marsecli.io.artifacts import Artifact, require
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.jsontext import MAYBE, field
-from marsecli.io.runs import NEEDED, Run, read_run
+from marsecli.io.runs import Run, read_run
+from marsecli.io.trial import TrialRecord
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
 from marsecli.sim import thesis
-from marsecli.sim.metrics import (
-    beyond_limits,
-    checked_series,
-    funnel_metrics,
-    stop_metrics,
-    torque_metrics,
-    trial_metrics,
-)
-from marsecli.stages.trials import SERIES_UNITS
+from marsecli.sim.metrics import funnel_metrics, run_figures, stop_metrics, trial_metrics
 
 __all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
-
-
-def _trial_data(artifact: Artifact, path: Path) -> dict[str, NDArray]:
-    """A trial's time series, checked (:func:`_checked`)."""
-    return checked_series({name: require(artifact, name) for name in SERIES_UNITS}, path)
 
 
 def evaluate(arm: Arm, trials: list[Path]) -> dict:
@@ -76,8 +63,8 @@ def evaluate(arm: Arm, trials: list[Path]) -> dict:
 def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
     """A simulated trial's metrics (:func:`~marsecli.sim.metrics.trial_metrics`), its
     supervisor's and its funnel's."""
-    artifact = run.artifact
-    data = _trial_data(artifact, path)
+    trial = run.trial
+    data, attrs = trial.series, trial.attrs
     keys = (
         "controller",
         "trajectory",
@@ -91,41 +78,36 @@ def _trial_row(arm: Arm, run: Run, path: Path) -> dict:
         "compensation",
         "parameter_scale",
     )
-    signals = {
-        name.removeprefix("signals/"): artifact.data[name]
-        for name in artifact.data
-        if name.startswith("signals/")
-    }
     row = {
         "live": False,
-        **{k: artifact.attrs.get(k) for k in keys},
-        **trial_metrics(arm, data, artifact.attrs.get("limits", "exercise"), signals),
+        **{k: attrs.get(k) for k in keys},
+        **trial_metrics(arm, data, attrs.get("limits", "exercise"), dict(trial.signals)),
     }
-    if "events/code" in artifact.data:
-        stop_at = artifact.attrs.get("protective_stop_s")
+    if trial.events is not None:
+        stop_at = attrs.get("protective_stop_s")
         row["supervisor"] = {
             **_supervisor(run, stop_at),
-            "stop_time_s": _stop_time(artifact, path),
+            "stop_time_s": _stop_time(trial, path),
             **(
                 {}
                 if stop_at is None
                 else stop_metrics(arm, data["t"], data["dq"], data["tau_cmd"], stop_at)
             ),
         }
-    if "signals/eta" in artifact.data:
+    if "eta" in trial.signals:
         row["funnel"] = {
-            **funnel_metrics(data["t"], data["q"] - data["q_ref"], artifact.data["signals/eta"]),
-            "edge_steps": artifact.attrs.get("funnel_exits"),
-            "settling_bound_s": artifact.attrs.get("settling_bound_s"),
+            **funnel_metrics(data["t"], data["q"] - data["q_ref"], trial.signals["eta"]),
+            "edge_steps": attrs.get("funnel_exits"),
+            "settling_bound_s": attrs.get("settling_bound_s"),
         }
     return row
 
 
-def _stop_time(artifact: Artifact, path: Path) -> float | None:
+def _stop_time(trial: TrialRecord, path: Path) -> float | None:
     """The stop time a supervised trial's ``supervisor`` attribute records (None: no stop),
     refused when that attribute is malformed."""
     try:
-        return field(field(artifact.attrs, "supervisor", dict), "stop_time_s", MAYBE)
+        return field(field(trial.attrs, "supervisor", dict), "stop_time_s", MAYBE)
     except InputError as exc:
         raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
 
@@ -135,17 +117,19 @@ def _live_row(arm: Arm, run: Run, path: Path) -> dict:
     commanded torque as a drive sees it and beyond its limits, the reference held, the ticks'
     schedule, the supervisor's events and stop and a Kinect session's frame counts (the loop's
     log keeps no velocities or step times: the metrics of those are a trial's only)."""
-    data = checked_series({name: run.series[name] for name in NEEDED}, path, min_steps=2)
-    attrs = run.artifact.attrs
-    t, error, tau = data["t"], data["q"] - data["q_ref"], data["tau_cmd"]
-    dt = float(t[1] - t[0])
-    rms = np.sqrt(np.mean(error**2, 0))
-    box = arm.limits(attrs.get("limits", "exercise"))
-    outside = np.any((data["q"] < np.asarray(box.lower)) | (data["q"] > np.asarray(box.upper)), 1)
-    applied = beyond_limits(tau, arm.torque_min, arm.torque_max)
+    attrs, series = run.attrs, run.series
+    figures = run_figures(
+        arm,
+        series["t"],
+        series["q"],
+        series["q_ref"],
+        series["tau_cmd"],
+        attrs.get("limits", "exercise"),
+    )
+    applied = figures.applied
     streams = attrs.get("streams") if isinstance(attrs.get("streams"), dict) else {}
     stop_at = attrs.get("protective_stop_s")
-    held = run.series.get("held")
+    held = series.get("held")
     counts = attrs.get("frame_counts")
     return {
         "live": True,
@@ -154,18 +138,21 @@ def _live_row(arm: Arm, run: Run, path: Path) -> dict:
         "subject": "none",
         "streams": streams,
         "wearer_model": attrs.get("wearer_model"),
-        "rms_rad": rms.tolist(),
-        "mean_rms_rad": float(rms.mean()),
-        "torque_rms_nm": np.sqrt(np.mean(tau**2, 0)).tolist(),
-        "violations": {"position_steps": int(outside.sum()), "torque_steps": applied["steps"]},
+        "rms_rad": figures.rms.tolist(),
+        "mean_rms_rad": float(figures.rms.mean()),
+        "torque_rms_nm": np.sqrt(np.mean(series["tau_cmd"] ** 2, 0)).tolist(),
+        "violations": {
+            "position_steps": int(figures.position.sum()),
+            "torque_steps": applied["steps"],
+        },
         "torque_beyond_limits": {
             "applied_steps": applied["steps"],
             "applied_per_joint": applied["per_joint"],
         },
-        "drive": torque_metrics(tau, dt, arm.torque_min, arm.torque_max),
+        "drive": figures.drive,
         "reference_held_ticks": 0 if held is None else int(np.count_nonzero(held)),
         "ticks": attrs.get("ticks"),
-        "duration_s": float(t[-1] + dt),
+        "duration_s": figures.duration_s,
         "supervisor": {**_supervisor(run, stop_at), "stop_cause": attrs.get("stop_cause")},
         **({"frame_counts": counts} if isinstance(counts, dict) else {}),
     }

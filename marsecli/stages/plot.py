@@ -3,18 +3,16 @@
 
 from pathlib import Path
 
-from marsecli.io.runs import NEEDED, read_run
+from marsecli.io.runs import read_run
 from marsecli.report.trial_plots import plot_trial
 from marsecli.robot.arm import Arm
-from marsecli.sim.metrics import checked_series
 
 __all__ = ["plot"]
 
 
 def plot(arm: Arm, path: Path, what: str, out: Path) -> dict:
     """Draw the figure ``what`` of the trial or live log ``path`` to ``out`` (PNG)."""
-    run = read_run(path)
-    checked_series({n: run.series[n] for n in NEEDED}, path, min_steps=2)
+    run = read_run(path, min_steps=2)
     kind = "live session" if run.live else "simulated trial"
-    plot_trial(arm, run.series, run.artifact.attrs, what, out, run.events, kind)
+    plot_trial(arm, run.series, run.attrs, what, out, run.events, kind)
     return {"out": str(out), "what": what, "source": str(path), "of": kind}

@@ -4,25 +4,30 @@ its section (:mod:`marsecli.report.sections`, :mod:`marsecli.report.faults`); th
 what is simulated and synthetic, with the versions and seeds, and the last lists every
 deviation from the thesis."""
 
+from collections.abc import Iterable
 from pathlib import Path
 
+from marsecli.control.tuned import mpc_problem
 from marsecli.errors import InputError
-from marsecli.io.artifacts import atomic_dir
+from marsecli.io.artifacts import atomic_dir, read_provenance
 from marsecli.io.campaign import FaultCampaign
+from marsecli.io.contracts import EMG_MODEL, MPC, TUBE
 from marsecli.io.identification import Identification
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.paths import exists
 from marsecli.io.results import EmgResult, Evaluation, HikResult, RealEmgResult, read_json
 from marsecli.io.sweepsummary import SweepSummary
+from marsecli.io.trial import TrialRecord
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
-from marsecli.report.drive import drive_section
-from marsecli.report.faults import fault_section
+from marsecli.report.drive import drive_section, spectrum_trials
+from marsecli.report.faults import fault_section, shown_trials
 from marsecli.report.identification import identification_section
 from marsecli.report.real_emg import real_emg_section
+from marsecli.report.regions import mpc_regions
 from marsecli.report.swivel_real import LosoResult, loso_section
 from marsecli.report.tables import sweep_table
-from marsecli.report.views import add_views, view_link
+from marsecli.report.views import add_views, representatives, view_link
 from marsecli.robot.arm import Arm
 from marsecli.stages.sweep_summary import summarise, worst_path
 
@@ -49,7 +54,8 @@ def _sweep(arm: Arm, path: Path, folder: Path) -> Section:
         blocks.append(f"Worst wearer of {controller}: {entry.worst[0]}; replay: {entry.worst[2]}")
         trial = worst_path(path, controller)
         if exists(trial):
-            blocks.append(view_link(arm, trial, folder, f"view-sweep-{controller}.html"))
+            record = TrialRecord.read(trial, min_steps=2)
+            blocks.append(view_link(arm, trial, record, folder, f"view-sweep-{controller}.html"))
     return Section("Sweep (simulated)", blocks)
 
 
@@ -83,6 +89,20 @@ def _typed(key: str, path: Path, value: dict):
         ) from None
 
 
+def _trials(paths: Iterable[Path | None], *, existing: bool = False) -> dict[Path, TrialRecord]:
+    """The trials at ``paths`` (None: none) that a section draws, read; only those that exist
+    when ``existing``."""
+    wanted = dict.fromkeys(p for p in paths if p is not None and (not existing or exists(p)))
+    return {p: TrialRecord.read(p, min_steps=2) for p in wanted}
+
+
+def _mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path) -> Section:
+    """The MPC's section from its file and the tube's, read."""
+    problem = mpc_problem(mpc, arm, "exercise")
+    tubes = None if tube is None else TUBE.read(tube)
+    return mpc_regions(problem, mpc, MPC.read(mpc), tubes, folder)
+
+
 def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
     """Write the report into the folder ``out`` (replaced whole, only once it is complete) from
     the ``results`` given (keys of :data:`RESULTS`); returns where it went and its sections."""
@@ -113,16 +133,24 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
                     f"({type(exc).__name__}: {exc}); give the file its stage wrote"
                 ) from None
 
-        parts = [sections.about(given)]
+        said = {k: data[k] if k in data else read_provenance(p) for k, p in given.items()}
+        parts = [sections.about(given, said)]
         if "hik" in typed:
             part("hik", sections.chapter3_ik, typed["hik"], folder)
         if "swivel_loso" in typed:
             part("swivel_loso", loso_section, typed["swivel_loso"], typed.get("hik"))
         if "ch3" in typed:
             offset = typed.get("ch3_offset")
-            part("ch3", sections.chapter3_trials, typed["ch3"], offset, arm, folder)
+            ch3 = typed["ch3"]
+
+            def chapter3() -> Section:
+                shown = sections.tracking_trial(ch3)
+                tracked = _trials([shown]).get(shown)
+                return sections.chapter3_trials(ch3, offset, arm, folder, tracked)
+
+            part("ch3", chapter3)
         if "mpc" in given:
-            part("mpc", sections.mpc_regions, arm, given["mpc"], given.get("tube"), folder)
+            part("mpc", _mpc_regions, arm, given["mpc"], given.get("tube"), folder)
         if "ch4" in typed:
             part("ch4", sections.chapter4, typed["ch4"], folder)
         if "ch3" in data or "ch4" in data:
@@ -132,19 +160,36 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
                 typed.get("ch4"),
                 typed.get("ch4_explicit"),
             )
-            part("ch3" if "ch3" in data else "ch4", drive_section, arm, folder, *drive)
+            part(
+                "ch3" if "ch3" in data else "ch4",
+                lambda: drive_section(
+                    arm, folder, *drive, _trials(spectrum_trials(*drive), existing=True)
+                ),
+            )
         if "emg" in typed and "ch5" in typed:
             emg, ch5 = typed["emg"], typed["ch5"]
-            part("ch5", sections.chapter5, emg, given.get("emg_model"), ch5, folder)
+
+            def chapter5() -> Section:
+                model = given.get("emg_model")
+                shown = sections.funnel_trial(ch5)
+                funnel = _trials([shown]).get(shown)
+                emg_model = None if model is None else EMG_MODEL.read(model)
+                return sections.chapter5(emg, emg_model, ch5, folder, funnel)
+
+            part("ch5", chapter5)
         if "emg_real" in typed:
             part("emg_real", real_emg_section, typed["emg_real"])
         if "faults" in typed:
-            part("faults", fault_section, arm, typed["faults"], folder)
+            campaign = typed["faults"]
+            part(
+                "faults",
+                lambda: fault_section(arm, campaign, folder, _trials(shown_trials(campaign))),
+            )
         if "sweep" in given:
             part("sweep", _sweep, arm, given["sweep"], folder)
         if "identify" in typed:
             part("identify", identification_section, typed["identify"])
-        add_views(arm, parts, data, folder)
+        add_views(arm, parts, data, folder, _trials(representatives(parts, data)))
         parts.append(sections.deviations())
         write_report(folder, parts, "marse: learning-based upper-limb rehabilitation, reproduced")
     return {

@@ -2,7 +2,8 @@
 
 ``marse simulate`` loads what a trial needs (its config, the Myo recording, the tuned MPC, the
 disturbance model), builds the trial (:func:`~marsecli.sim.build.build_trial`), runs it
-(:func:`~marsecli.sim.trial.run`) and writes it as a trial artifact (``contracts.TRIAL``)."""
+(:func:`~marsecli.sim.trial.run`) and writes its record (:class:`~marsecli.io.trial.
+TrialRecord`)."""
 
 import dataclasses
 from collections.abc import Callable
@@ -20,14 +21,15 @@ from marsecli.control.mpc import MpcProblem, TubeMpc
 from marsecli.control.tuned import mpc_problem
 from marsecli.disturbance.model import DisturbanceGP
 from marsecli.ingest.myo import EMG_RATE, MyoSession, read_session
-from marsecli.io.artifacts import Artifact, input_records, write_artifact
-from marsecli.io.contracts import TRIAL
+from marsecli.io.artifacts import input_records
 from marsecli.io.paths import absolute, is_file
+from marsecli.io.series import checked_series
+from marsecli.io.trial import SERIES, SIGNAL_UNITS, TrialEvents, TrialMirror, TrialRecord
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.supervisor import EVENTS, Event
 from marsecli.sim.build import Trial, build_trial
 from marsecli.sim.faults import check_within
-from marsecli.sim.metrics import checked_series, trial_metrics
+from marsecli.sim.metrics import trial_metrics
 from marsecli.sim.plant import PlantSettings
 from marsecli.sim.references import MirrorReference, make_reference
 from marsecli.sim.trial import TrialLog, run
@@ -38,7 +40,6 @@ from marsecli.stages.trial_request import TrialRequest
 from marsecli.wrist.emg import saturated_seconds
 
 __all__ = [
-    "SERIES_UNITS",
     "DisturbanceSource",
     "MpcSource",
     "exercise_seconds",
@@ -54,33 +55,6 @@ MpcSource = Callable[[Arm, TrialRequest, str], tuple[MpcProblem, TubeMpc]]
 #: each file once).
 DisturbanceSource = Callable[[Path, Arm, float], tuple[DisturbanceGP, list[str]]]
 
-#: A trial's time series and their units (every trial artifact holds them).
-SERIES_UNITS = {
-    "t": "s",
-    "q": "rad",
-    "dq": "rad/s",
-    "q_meas": "rad",
-    "dq_meas": "rad/s",
-    "q_ref": "rad",
-    "dq_ref": "rad/s",
-    "ddq_ref": "rad/s^2",
-    "tau": "N m (delivered)",
-    "tau_cmd": "N m (commanded)",
-    "step_time": "s (controller computation per step)",
-}
-_EVENT_UNITS = {
-    "events/t": "s",
-    "events/code": "index into the attribute events",
-    "events/joint": f"joint 1..{N_JOINTS}",
-    "events/value": "what tripped the check: rad, rad/s, N m (s for stop-complete)",
-}
-_SIGNAL_UNITS = {
-    "supervisor_mode": "0 run, 1 protective stop, 2 hold",
-    "brakes": "1 where the joint's holding brake is engaged",
-    "residual": "N m (the observer's estimate of unmodelled joint torque)",
-    "tau_request": "N m (the controller's command before the supervisor; NaN in a stop)",
-}
-
 
 def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     """Run one closed-loop trial at 1 kHz (``marse simulate``) and write it to ``out``.
@@ -90,7 +64,7 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     arm
         The arm the trial's plant and controllers model (:func:`load_arm`).
     out
-        The trial artifact to write (HDF5, ``contracts.TRIAL``; :func:`read_run` reads it).
+        The trial artifact to write (:class:`~marsecli.io.trial.TrialRecord`).
     request
         The trial: controller, exercise, wearer and the files it reads. ``lbmpc`` and
         ``lbmpc-ism`` need its ``disturbance`` model (``marse train-disturbance``), the
@@ -106,7 +80,6 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
     run_ = _simulated(arm, request)
     trial, log, events, session = run_.trial, run_.log, run_.events, run_.session
     settings, entry = trial.settings, trial.entry
-    data, units = _datasets(trial, log, events)
     offset = request.offset_deg
     given = {
         "controller": request.controller,
@@ -135,15 +108,12 @@ def simulate(arm: Arm, out: Path, request: TrialRequest) -> dict:
         "faults": [{**dataclasses.asdict(f), "joint": f.joint + 1} for f in request.faults],
     }
     mirrored = (request.emg_file, *session.files) if session is not None else ()
-    extra = _mirror_parts(session, run_.mirror, data, units)
+    extra = _mirror_attrs(session, run_.mirror)
     attrs.update(extra)
     models = (request.mpc_file, request.tube, request.disturbance) if entry.uses_mpc else ()
     sources = (request.config, request.trajectory, request.wearer_model, *mirrored, *models)
     inputs = input_records([Path(p) for p in sources if p and is_file(p)])
-    config_text = run_.config_text
-    write_artifact(
-        out, Artifact(TRIAL.schema, data, units, attrs=attrs, config=config_text, inputs=inputs)
-    )
+    _record(trial, log, events, run_.mirror, attrs, run_.config_text, inputs).write(out)
     rms = np.sqrt(np.mean((log.q - log.q_ref) ** 2, 0))
     return {
         **extra,
@@ -267,7 +237,7 @@ def simulated_metrics(
     None without one): what a sweep's task keeps."""
     run_ = _simulated(arm, request, mpcs, disturbances)
     log = run_.log
-    series = {name: getattr(log, name) for name in SERIES_UNITS}
+    series = {name: getattr(log, name) for name in SERIES}
     data = checked_series(series, "the simulated trial")
     limits = run_.trial.settings.limits
     supervisor = run_.trial.supervisor
@@ -279,27 +249,40 @@ def simulated_metrics(
     }
 
 
-def _datasets(
-    trial: Trial, log: TrialLog, events: list[Event]
-) -> tuple[dict[str, NDArray], dict[str, str]]:
-    """A trial's datasets and their units: the log, the supervisor's events, the signals."""
-    data = {name: getattr(log, name) for name in SERIES_UNITS}
-    units = dict(SERIES_UNITS)
+def _record(
+    trial: Trial,
+    log: TrialLog,
+    events: list[Event],
+    mirror: MirrorReference | None,
+    attrs: dict,
+    config: str,
+    inputs: list[dict[str, str]],
+) -> TrialRecord:
+    """The trial's record: the log, the supervisor's events, the signals (their units the
+    supervisor's and the controller's entry's), a mirror trial's swivel, and ``attrs``."""
+    recorded = None
     if trial.supervisor is not None:
-        data.update(
-            {
-                "events/t": np.array([e[0] for e in events], float),
-                "events/code": np.array([EVENTS.index(e[1]) for e in events], np.int64),
-                "events/joint": np.array([e[2] + 1 for e in events], np.int64),
-                "events/value": np.array([e[3] for e in events], float),
-            }
+        recorded = TrialEvents(
+            t=np.array([e[0] for e in events], float),
+            code=np.array([EVENTS.index(e[1]) for e in events], np.int64),
+            joint=np.array([e[2] + 1 for e in events], np.int64),
+            value=np.array([e[3] for e in events], float),
         )
-        units.update(_EVENT_UNITS)
-    signal_units = {**_SIGNAL_UNITS, **trial.entry.logs}
-    for name, values in log.signals.items():
-        data[f"signals/{name}"] = values
-        units[f"signals/{name}"] = signal_units.get(name, "rad/s^2")
-    return data, units
+    signal_units = {**SIGNAL_UNITS, **trial.entry.logs}
+    swivel = None
+    if mirror is not None:  # where the swivel angle was projected, per armband sample
+        data, _ = mirror.swivel_datasets()
+        swivel = TrialMirror(**{k.removeprefix("mirror/"): v for k, v in data.items()})
+    return TrialRecord(
+        **{name: getattr(log, name) for name in SERIES},
+        signals=dict(log.signals),
+        signal_units={name: signal_units.get(name, "rad/s^2") for name in log.signals},
+        events=recorded,
+        mirror=swivel,
+        attrs=attrs,
+        config=config,
+        inputs=inputs,
+    )
 
 
 def _run_attrs(trial: Trial, log: TrialLog) -> dict:
@@ -326,24 +309,15 @@ def _supervisor_attrs(trial: Trial) -> dict:
     }
 
 
-def _mirror_parts(
-    session: MyoSession | None,
-    mirror: MirrorReference | None,
-    data: dict[str, NDArray],
-    units: dict[str, str],
-) -> dict:
-    """A mirror trial's EMG saturation and projected swivel angle (attributes, returned), and
-    the swivel's datasets (added to ``data`` and ``units``)."""
+def _mirror_attrs(session: MyoSession | None, mirror: MirrorReference | None) -> dict:
+    """A mirror trial's EMG saturation and projected swivel angle (attributes)."""
     extra = {}
     if session is not None:
         extra["emg_saturated_s"] = {
             band: saturated_seconds(x, EMG_RATE) for band, x in session.emg.items()
         }
-    if mirror is not None:  # where the swivel angle was projected, per armband sample
+    if mirror is not None:
         extra["mirror_swivel"] = mirror.swivel.summary(mirror.swivel_t)
-        swivel_data, swivel_units = mirror.swivel_datasets()
-        data.update(swivel_data)
-        units.update(swivel_units)
     return extra
 
 

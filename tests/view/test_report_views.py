@@ -1,8 +1,9 @@
 """The report's views: each chapter's representative trial is written beside the report as
 view-<result>.html and named in its chapter's section; a chapter without a section gets none."""
 
+from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Section
-from marsecli.report.views import add_views, representative
+from marsecli.report.views import add_views, representative, representatives
 from marsecli.robot.arm import ets_marse
 
 
@@ -22,7 +23,9 @@ def test_each_chapter_section_names_its_view(trial, page, tmp_path):
     }
     mirror = Section("Chapter 5: mirror therapy (simulated)", ["text"])
     safety = Section("Safety: fault campaign (simulated)", [])
-    add_views(ets_marse(), [mirror, safety], results, tmp_path)
+    shown = representatives([mirror, safety], results)
+    assert shown == [trial, trial]  # ch3 has no section here: its trial is not read
+    add_views(ets_marse(), [mirror, safety], results, tmp_path, {trial: TrialRecord.read(trial)})
     assert sorted(p.name for p in tmp_path.iterdir()) == ["view-ch5.html", "view-faults.html"]
     for name in ("view-ch5.html", "view-faults.html"):
         assert (tmp_path / name).read_text(encoding="utf-8") == page

@@ -61,10 +61,8 @@ def test_bad_input_is_one_error_line_and_no_page(trial, tmp_path):
     write_artifact(tmp_path / "other.h5", other)
     _trial_without("q", tmp_path / "no_q.h5", trial)
     with h5py.File(trial) as h5:
-        q = h5["q"][()]
-        t, q_ref = h5["t"][()], h5["q_ref"][()]
-    q[5, 2] = np.nan
-    data = {"t": t, "q": q, "q_ref": q_ref}
+        data = {k: h5[k][()] for k in h5 if isinstance(h5[k], h5py.Dataset)}
+    data["q"][5, 2] = np.nan
     write_artifact(tmp_path / "nan.h5", Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
     for path, fragment in cases.items():
         assert_one_line_error(marse("view", path, "--out", out), fragment)
