@@ -122,3 +122,28 @@ def test_trial_metrics_report_the_drive_and_both_torque_violations(arm):
     plain = trial_metrics(arm, data)  # no signals: the request is what the plant received
     assert plain["torque_beyond_limits"]["commanded_steps"] == 0 and "mpc" not in plain
     assert torque_metrics(tau, DT, arm.torque_min, arm.torque_max) == drive
+
+
+def test_a_live_log_is_measured_as_the_trial_of_the_same_series(arm):
+    """evaluate's live row and a trial's metrics share one computation (run_figures): the same
+    series give the same figures, to the bit, whichever kind of run they came from."""
+    from marsecli.io.runs import Run
+    from marsecli.stages.evaluate import _live_row
+
+    rng = np.random.default_rng(4)
+    n = 1500
+    t = np.arange(n) * DT
+    q_ref = np.radians([30, 60, -20, 60, 10, 5, 10]) + 0.2 * np.sin(t[:, None] + np.arange(7))
+    q = q_ref + rng.normal(0, 1e-3, (n, 7))
+    q[200:230, 0] = arm.limits("exercise").upper[0] + 0.01  # out of the box for 30 steps
+    tau = rng.normal(0, 2.0, (n, 7))
+    tau[50:60, 2] = 3 * arm.torque_max[2]
+    data = {"t": t, "q": q, "dq": np.zeros((n, 7)), "q_ref": q_ref, "tau": tau, "tau_cmd": tau}
+    trial = trial_metrics(arm, {**data, "step_time": np.full(n, 1e-4)})
+    live = _live_row(arm, Run(data, [], {}, True), "live.h5")
+    for key in ("rms_rad", "mean_rms_rad", "torque_rms_nm", "drive", "duration_s"):
+        assert live[key] == trial[key], key
+    assert live["violations"]["position_steps"] == trial["violations"]["position_steps"] == 30
+    assert live["torque_beyond_limits"] == {
+        k: trial["torque_beyond_limits"][k] for k in ("applied_steps", "applied_per_joint")
+    }

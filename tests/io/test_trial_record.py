@@ -1,0 +1,84 @@
+"""The trial artifact as one record (marsecli/io/trial.py): what it writes is what it reads,
+each dataset under the unit its field carries; every reader of a trial (plot, view, evaluate)
+checks every series of it, in the reader."""
+
+import h5py
+import numpy as np
+import pytest
+
+from marsecli.errors import InputError
+from marsecli.io.artifacts import Artifact, write_artifact
+from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord, units_of
+from marsecli.robot.arm import N_JOINTS, ets_marse
+from marsecli.stages.evaluate import evaluate
+from marsecli.stages.plot import plot
+from marsecli.view.files import read_motion
+
+STEPS = 50
+
+
+def _series() -> dict[str, np.ndarray]:
+    t = np.arange(STEPS) * 1e-3
+    wave = 0.01 * np.sin(t[:, None] * 20 + np.arange(N_JOINTS))
+    data = {name: wave.copy() for name in SERIES}
+    data["t"], data["step_time"] = t, np.full(STEPS, 1e-5)
+    return data
+
+
+def _record() -> TrialRecord:
+    events = TrialEvents(
+        t=np.array([0.01]), code=np.array([1]), joint=np.array([3]), value=np.array([0.5])
+    )
+    mirror = TrialMirror(*(np.zeros(4) for _ in range(4)), projected=np.zeros(4, np.int8))
+    return TrialRecord(
+        **_series(),
+        signals={"supervisor_mode": np.zeros((STEPS, N_JOINTS))},
+        signal_units={"supervisor_mode": "0 run, 1 protective stop, 2 hold"},
+        events=events,
+        mirror=mirror,
+        attrs={"controller": "smc", "trajectory": "infinity", "events": ["a", "b"]},
+        config="x = 1\n",
+    )
+
+
+def test_a_trial_record_reads_back_what_it_wrote_under_its_fields_units(tmp_path):
+    path = tmp_path / "trial.h5"
+    record = _record()
+    record.write(path)
+    back = TrialRecord.read(path)
+    for name in SERIES:
+        np.testing.assert_array_equal(getattr(back, name), getattr(record, name))
+    np.testing.assert_array_equal(back.mirror.projected, record.mirror.projected)
+    assert back.event_list() == [(0.01, "b")] and back.config == "x = 1\n"
+    assert back.signal_units == record.signal_units
+    with h5py.File(path) as h5:
+        units = {name: h5[name].attrs["units"] for name in SERIES}
+        assert units == units_of(TrialRecord)
+        assert h5["events/joint"].attrs["units"] == units_of(TrialEvents)["joint"]
+        assert h5["mirror/projected"].dtype == np.int8
+
+
+def _trial_with(path, name: str) -> None:
+    """A trial of every series whose dataset ``name`` holds a NaN (written as an artifact, as
+    any file of that layout may be)."""
+    data = _series()
+    data[name][5, 2] = np.nan
+    write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+
+
+@pytest.mark.parametrize("name", ["dq", "q_meas", "tau"])
+def test_every_reader_refuses_a_trial_with_a_non_finite_series_it_does_not_draw(tmp_path, name):
+    """plot drew, and view showed, a trial whose velocities were NaN: they checked only the
+    series they drew. The record's reader checks every series for every command."""
+    path = tmp_path / "trial.h5"
+    _trial_with(path, name)
+    arm = ets_marse()
+    readers = {
+        "plot": lambda: plot(arm, path, "joints", tmp_path / "p.png"),
+        "view": lambda: read_motion(path),
+        "evaluate": lambda: evaluate(arm, [path]),
+    }
+    for reader, call in readers.items():
+        with pytest.raises(InputError, match=f"dataset '{name}' holds NaN"):
+            call()
+        assert not (tmp_path / "p.png").exists(), reader
