@@ -22,8 +22,10 @@ import contextlib
 import fcntl
 import json
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -40,37 +42,45 @@ from marsecli.io.signals import held_signals
 __all__ = [
     "ROW_FIELDS",
     "SweepJournal",
+    "SweepRow",
+    "SweepTable",
     "is_journal",
     "journal_path",
     "plain_row",
     "read_journal",
-    "read_sweep",
-    "rows_of_table",
-    "write_sweep",
 ]
 
-_STRINGS = ("task", "controller", "trajectory", "subject", "error")
-_NUMBERS = {
-    "seed": np.int64,
-    "violation_steps": np.int64,
-    "interventions": np.int64,
-    "mean_rms_rad": np.float64,
-    "chattering_index": np.float64,
-    "stop_s": np.float64,
-    "elapsed_s": np.float64,
-}
-_UNITS = {
-    "seed": "1",
-    "violation_steps": "1",
-    "interventions": "1",
-    "stop_s": "s",
-    "mean_rms_rad": "rad",
-    "chattering_index": "1",
-    "elapsed_s": "s",
-    "rms_rad": "rad",
-}
+
+def _column(kind: type, units: str | None = None) -> Any:
+    """A column's field: its numbers' type (``str`` for text) and its unit (None for text)."""
+    return field(metadata={"kind": kind, "units": units})
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """The columns of one row of a sweep's table, journal and table alike: each field's
+    metadata says its kind and its unit (text has none); ``rms_rad`` holds seven values."""
+
+    task: str = _column(str)
+    controller: str = _column(str)
+    trajectory: str = _column(str)
+    subject: str = _column(str)
+    error: str = _column(str)
+    seed: int = _column(np.int64, "1")
+    violation_steps: int = _column(np.int64, "1")
+    interventions: int = _column(np.int64, "1")
+    mean_rms_rad: float = _column(np.float64, "rad")
+    chattering_index: float = _column(np.float64, "1")
+    stop_s: float = _column(np.float64, "s")
+    elapsed_s: float = _column(np.float64, "s")
+    rms_rad: tuple[float, ...] = _column(np.float64, "rad")
+
+
+_KINDS = {f.name: f.metadata["kind"] for f in fields(SweepRow)}
+_STRINGS = tuple(name for name, kind in _KINDS.items() if kind is str)
+_NUMBERS = {name: kind for name, kind in _KINDS.items() if kind is not str and name != "rms_rad"}
 #: The fields of one row, journal and table alike.
-ROW_FIELDS = (*_STRINGS, *_NUMBERS, "rms_rad")
+ROW_FIELDS = tuple(_KINDS)
 
 
 def journal_path(table: Path) -> Path:
@@ -233,42 +243,57 @@ def _fsync_folder(folder: Path) -> None:
             os.close(fd)
 
 
-def write_sweep(path: Path, rows: list[dict], attrs: dict) -> None:
-    """The table of ``rows`` (in that order) into the new file ``path`` (a temporary one of the
-    output layer, :func:`~marsecli.io.outputs.atomic_path`, renamed over the table when
-    complete), flushed to disk; ``attrs`` values are stored as JSON (strings as they are)."""
-    with new_hdf5(path) as h5:
-        h5.attrs["schema"] = SWEEP.schema
-        h5.attrs["marse_version"] = __version__
-        h5.attrs["simulated"] = True
-        for key, value in attrs.items():
-            h5.attrs[key] = value if isinstance(value, str) else json.dumps(value)
-        for name in _STRINGS:
-            h5.create_dataset(name, data=[r[name] for r in rows], dtype=h5py.string_dtype())
+@dataclass(frozen=True)
+class SweepTable:
+    """A sweep's table (``SWEEP``): its ``rows`` (:func:`plain_row`) in the grid's order and
+    its ``attrs`` (``grid``, ``config_text``, ``config_hash``, ``depends``: JSON text, or
+    strings as they are), with :meth:`write` and :meth:`read` the only way to the file."""
+
+    rows: list[dict]
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def columns(self) -> dict[str, Any]:
+        """Every column: text as lists, numbers as arrays of their kind, ``rms_rad`` (n, 7)."""
+        columns: dict[str, Any] = {name: [r[name] for r in self.rows] for name in _STRINGS}
         for name, dtype in _NUMBERS.items():
-            h5.create_dataset(name, data=np.array([r[name] for r in rows], dtype))
-        rms = np.array([r["rms_rad"] for r in rows], float).reshape(len(rows), 7)
-        h5.create_dataset("rms_rad", data=rms)
-        for name, units in _UNITS.items():
-            h5[name].attrs["units"] = units
-    sync(path)
+            columns[name] = np.array([r[name] for r in self.rows], dtype)
+        rms = np.array([r["rms_rad"] for r in self.rows], float)
+        columns["rms_rad"] = rms.reshape(len(self.rows), 7)
+        return columns
 
+    def write(self, path: Path) -> None:
+        """The table into the new file ``path`` (a temporary one of the output layer,
+        :func:`~marsecli.io.outputs.atomic_path`, renamed over the table when complete),
+        flushed to disk; ``attrs`` values are stored as JSON (strings as they are)."""
+        columns = self.columns
+        with new_hdf5(path) as h5:
+            h5.attrs["schema"] = SWEEP.schema
+            h5.attrs["marse_version"] = __version__
+            h5.attrs["simulated"] = True
+            for key, value in self.attrs.items():
+                h5.attrs[key] = value if isinstance(value, str) else json.dumps(value)
+            for name in _STRINGS:
+                h5.create_dataset(name, data=columns[name], dtype=h5py.string_dtype())
+            for name in (*_NUMBERS, "rms_rad"):
+                h5.create_dataset(name, data=columns[name])
+            for f in fields(SweepRow):
+                if f.metadata["units"] is not None:
+                    h5[f.name].attrs["units"] = f.metadata["units"]
+        sync(path)
 
-def read_sweep(path: Path) -> dict:
-    """Every column of a sweep table (strings decoded) and its attributes, read through the
-    checked opener (:func:`~marsecli.io.inputs.open_hdf5`: nothing kept outside the file)."""
-    path = Path(path)
-    with open_hdf5(path) as h5:
-        if h5.attrs.get("schema") != SWEEP.schema:
-            raise SchemaError(f"{path}: not a {SWEEP.schema} table")
-        columns = {name: h5[name][()] for name in ROW_FIELDS}
+    @classmethod
+    def read(cls, path: Path) -> "SweepTable":
+        """The table at ``path``, read through the checked opener
+        (:func:`~marsecli.io.inputs.open_hdf5`: nothing kept outside the file)."""
+        path = Path(path)
+        with open_hdf5(path) as h5:
+            if h5.attrs.get("schema") != SWEEP.schema:
+                raise SchemaError(f"{path}: not a {SWEEP.schema} table")
+            columns = {name: h5[name][()] for name in ROW_FIELDS}
+            attrs = {k: h5.attrs[k] for k in h5.attrs}
         for name in _STRINGS:
             columns[name] = [v.decode() if isinstance(v, bytes) else v for v in columns[name]]
-        attrs = {k: h5.attrs[k] for k in h5.attrs}
-    return {"columns": columns, "attrs": attrs}
-
-
-def rows_of_table(columns: dict) -> list[dict]:
-    """The rows of a table's columns (:func:`read_sweep`), with JSON's own types."""
-    n = len(columns["task"])
-    return [plain_row({name: columns[name][k] for name in ROW_FIELDS}) for k in range(n)]
+        n = len(columns["task"])
+        rows = [plain_row({name: columns[name][k] for name in ROW_FIELDS}) for k in range(n)]
+        return cls(rows, attrs)

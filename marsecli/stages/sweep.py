@@ -42,7 +42,7 @@ import numpy as np
 
 from marsecli.errors import MarseError
 from marsecli.io.outputs import atomic_path, claim_outputs, discard, reading_outputs
-from marsecli.io.sweeptable import SweepJournal, journal_path, write_sweep
+from marsecli.io.sweeptable import SweepJournal, SweepTable, journal_path
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
@@ -202,7 +202,7 @@ def run_sweep(
                 "config_hash": header["config_hash"],
                 "depends": header["depends"],
             }
-            write_sweep(table, [kept[spec["task"]] for spec in grid], attrs)
+            SweepTable([kept[spec["task"]] for spec in grid], attrs).write(table)
             summary = summarise(table, plot, shown=out)
             replay_worst(arm, summary, worst, lambda spec: _request(spec, settings))
         discard(journal)  # compacted: its rows are the table's once it is committed

@@ -14,7 +14,7 @@ from marsecli.io.contracts import SWEEP_JOURNAL
 from marsecli.io.inputs import read_text
 from marsecli.io.jsontext import loads
 from marsecli.io.paths import exists, is_file
-from marsecli.io.sweeptable import is_journal, read_journal, read_sweep, rows_of_table
+from marsecli.io.sweeptable import SweepTable, is_journal, read_journal
 from marsecli.robot.arm import Arm, arm_to_toml
 from marsecli.stages.sweep_grid import seed_text
 
@@ -130,9 +130,8 @@ def resume(
     if exists(out):
         if restart:
             return {}, 0, True
-        table = read_sweep(out)
-        attrs = table["attrs"]
-        rows = rows_of_table(table["columns"])
+        table = SweepTable.read(out)
+        attrs, rows = table.attrs, table.rows
         if attrs.get("config_hash") != header["config_hash"]:
             try:  # what it depends on, or nothing known when that is not a JSON object
                 depends = loads(attrs.get("depends", "{}"), allow_nan=True)

@@ -10,7 +10,7 @@ import numpy as np
 
 from marsecli.control import catalogue
 from marsecli.io.outputs import file_named
-from marsecli.io.sweeptable import read_sweep
+from marsecli.io.sweeptable import SweepTable
 from marsecli.report.figures import figure
 
 __all__ = ["plot_path", "replay_command", "retry_command", "summarise", "worst_path"]
@@ -87,10 +87,10 @@ def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:
     ``path`` (``shown`` is its name in the summary, ``path`` by default), the supervisor's
     interventions, the worst wearer (its task and replay command), the failures, and their box
     plot drawn into ``plot`` (none when no task finished)."""
-    table = read_sweep(path)
+    table = SweepTable.read(path)
     name = shown or path
-    columns = table["columns"]
-    grid = json.loads(table["attrs"].get("grid", "{}"))
+    columns = table.columns
+    grid = json.loads(table.attrs.get("grid", "{}"))
     controllers = list(dict.fromkeys(columns["controller"]))
     names = np.asarray(columns["controller"])
     ok = np.array([e == "" for e in columns["error"]], bool)

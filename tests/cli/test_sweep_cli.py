@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.io.sweeptable import journal_path, read_journal, read_sweep
+from marsecli.io.sweeptable import SweepTable, journal_path, read_journal
 from marsecli.robot.arm import ets_marse
 from marsecli.stages.mpc import tune_mpc
 from tests.cli.test_cli import assert_one_line_error, marse
@@ -37,7 +37,7 @@ def test_a_sweep_here_resumes_and_lists_its_failures(tmp_path):
     assert speed["trials_per_minute"] == pytest.approx(8 / speed["wall_s"] * 60)
     assert {f["task"].split("|")[2] for f in summary["failures"]} == {"nobody"}
     assert all("nobody" in f["error"] for f in summary["failures"])
-    table = read_sweep(out)["columns"]
+    table = SweepTable.read(out).columns
     assert len(set(table["task"])) == 8
     ran = [e == "" for e in table["error"]]
     assert np.all(np.isfinite(np.asarray(table["mean_rms_rad"])[ran]))
@@ -69,7 +69,7 @@ def test_a_sweep_with_failed_tasks_exits_1_and_its_retry_line_runs_them_again(tm
     args = ("sweep", *grid, "--seeds", "0-1", "--duration", "0.2", "--scheduler", "none")
     first = marse(*args, "--out", "s.h5", cwd=tmp_path)
     assert_one_line_error(first, "2 of 4 tasks failed (listed in the table)")
-    table = read_sweep(tmp_path / "s.h5")["columns"]
+    table = SweepTable.read(tmp_path / "s.h5").columns
     assert sorted(bool(e) for e in table["error"]) == [False, False, True, True]
     assert first.stdout.count("failed: lbmpc-ism|elbow-flexion|") == 2
     words = shlex.split(first.stderr.split("once mended, run them again: ")[1])
@@ -99,7 +99,7 @@ def test_a_sweep_on_a_local_dask_cluster_resumes_after_an_interruption(tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     summary = json.loads(resumed.stdout)
     assert summary["skipped"] == kept and summary["ran"] == 12 - kept  # none repeated
-    tasks = read_sweep(out)["columns"]["task"]
+    tasks = SweepTable.read(out).columns["task"]
     assert len(tasks) == len(set(tasks)) == 12
     assert not summary["failures"]
     assert not journal_path(out).exists()  # compacted into the table
@@ -129,8 +129,8 @@ def test_a_sweep_is_supervised_by_default_and_names_its_worst_wearers(tmp_path):
     result = marse(*args, "--out", out, "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    assert summary["supervised"] and json.loads(read_sweep(out)["attrs"]["grid"])["supervised"]
-    table = read_sweep(out)["columns"]
+    assert summary["supervised"] and json.loads(SweepTable.read(out).attrs["grid"])["supervised"]
+    table = SweepTable.read(out).columns
     assert np.all(np.asarray(table["interventions"]) >= 0)
     shown = marse(*args, "--out", out).stdout  # nothing to run: the summary again
     for controller, entry in summary["controllers"].items():
@@ -160,6 +160,6 @@ def test_a_sweep_is_supervised_by_default_and_names_its_worst_wearers(tmp_path):
     summary = json.loads(unsupervised.stdout)
     assert not summary["supervised"]
     assert all("--supervisor" not in e["worst"]["command"] for e in summary["controllers"].values())
-    assert set(read_sweep(alone)["columns"]["interventions"]) == {0}
+    assert set(SweepTable.read(alone).columns["interventions"]) == {0}
     bad = marse(*args, "--supervisor", "maybe", "--out", tmp_path / "x.h5")
     assert bad.returncode != 0 and "true or false" in bad.stderr

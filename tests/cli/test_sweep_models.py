@@ -13,7 +13,7 @@ import tomli_w
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.wearer_model import segment_table
 from marsecli.io.artifacts import read_artifact
-from marsecli.io.sweeptable import read_sweep
+from marsecli.io.sweeptable import SweepTable
 from marsecli.robot.identify import SEGMENT_NAMES, WEARER_JOINTS
 from marsecli.sim.wearer import wearer_inertias
 from marsecli.stages.disturbance import train
@@ -82,7 +82,7 @@ def test_a_sweep_runs_lbmpc_ism_with_its_disturbance_model(models, tmp_path):
     summary = _sweep(*grid, "--disturbance", disturbance, "--out", out)
     assert not summary["failures"] and summary["ran"] == 4
     assert summary["throughput"]["disturbance_loads_here"] == 1  # two lbmpc-ism tasks
-    attrs = read_sweep(out)["attrs"]
+    attrs = SweepTable.read(out).attrs
     assert json.loads(attrs["grid"])["disturbance"] == str(disturbance)
     assert json.loads(attrs["depends"])["disturbance"] is not None
     words, replay = _replayed(summary, "lbmpc-ism", tmp_path / "replay.h5")
@@ -126,7 +126,7 @@ def test_a_sweep_task_uses_the_wearer_model(arm, tmp_path):
     assert replay["mean_rms_rad"] == rms["wrong"]
     trial = read_artifact(tmp_path / "wrong.worst-fxt-sta-ppc.h5", "marse.trial/1")
     assert trial.attrs["wearer_model"] == str(wrong)
-    assert json.loads(read_sweep(tmp_path / "wrong.h5")["attrs"]["grid"])["wearer_model"] == str(
+    assert json.loads(SweepTable.read(tmp_path / "wrong.h5").attrs["grid"])["wearer_model"] == str(
         wrong
     )
     changed = marse("sweep", *grid, "--wearer-model", true, "--out", tmp_path / "wrong.h5")

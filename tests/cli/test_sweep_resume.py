@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from marsecli.io.sweeptable import ROW_FIELDS, journal_path, read_journal, read_sweep
+from marsecli.io.sweeptable import ROW_FIELDS, SweepTable, journal_path, read_journal
 from marsecli.stages import sweep as sweep_stage
 from marsecli.stages import sweep_worker
 from marsecli.stages.sweep_grid import parse_seeds, sweep_grid
@@ -51,9 +51,9 @@ def _command(out: Path, *extra: str) -> list[str]:
 
 def _content(path: Path) -> dict:
     """The table's columns but the run times, and its config hash."""
-    table = read_sweep(path)
-    columns = {name: table["columns"][name] for name in COMPARED}
-    return {**columns, "config_hash": table["attrs"]["config_hash"]}
+    table = SweepTable.read(path)
+    columns = {name: table.columns[name] for name in COMPARED}
+    return {**columns, "config_hash": table.attrs["config_hash"]}
 
 
 def _assert_same(got: dict, want: dict) -> None:
@@ -193,11 +193,11 @@ def test_an_edited_config_is_refused_on_resume_and_accepted_with_restart(tmp_pat
     refused = marse(*args)
     assert_one_line_error(refused, "another config file text")
     assert "--restart" in refused.stderr and str(out) in refused.stderr
-    assert read_sweep(out)["attrs"]["config_text"] == "# first protocol\n"  # left as it was
+    assert SweepTable.read(out).attrs["config_text"] == "# first protocol\n"  # left as it was
     restarted = marse(*args, "--restart")
     assert restarted.returncode == 0, restarted.stderr
     assert json.loads(restarted.stdout)["ran"] == 2
-    assert read_sweep(out)["attrs"]["config_text"] == "# second protocol\n"
+    assert SweepTable.read(out).attrs["config_text"] == "# second protocol\n"
     assert _leftovers(tmp_path) == []
 
 
@@ -234,7 +234,7 @@ def test_retry_failed_on_the_command_line_and_duplicates_merged(tmp_path):
     first = marse(*args)
     assert_one_line_error(first, "3 of 6 tasks failed")
     assert "duplicate grid entries run once: controllers smc-erl; seeds 1" in first.stdout
-    table = read_sweep(out)["columns"]["task"]
+    table = SweepTable.read(out).columns["task"]
     assert len(table) == len(set(table)) == 6  # 1 controller x 2 subjects x 3 seeds
     retried = json.loads(marse(*args, "--retry-failed", "--json").stdout)
     assert retried["ran"] == 3 and retried["skipped"] == 3  # the three 'nobody' tasks
@@ -279,8 +279,7 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
     journal.unlink()
     sweep_stage.run_sweep(arm, out, **run)
     header = json.dumps(_journal_header(arm, run))
-    rows = read_sweep(out)
-    lines = [header] + [json.dumps(r) for r in _rows(rows)]
+    lines = [header] + [json.dumps(r) for r in SweepTable.read(out).rows]
     text = "\n".join(lines) + "\n"
     out.unlink()
     journal.write_text(text[: len(text) - 17])  # cut inside its last row
@@ -299,9 +298,3 @@ def test_a_damaged_journal_line_is_refused_and_a_torn_last_one_dropped(arm, tmp_
 def _journal_header(arm, run: dict) -> dict:
     grid, _ = sweep_grid(run["controllers"], run["trajectories"], run["subjects"], run["seeds"])
     return journal_header(arm, grid, None, None, run["duration"])
-
-
-def _rows(table: dict) -> list[dict]:
-    from marsecli.io.sweeptable import rows_of_table
-
-    return rows_of_table(table["columns"])

@@ -22,7 +22,7 @@ from marsecli.io.outputs import (
     claim_outputs,
     command_scope,
 )
-from marsecli.io.sweeptable import write_sweep
+from marsecli.io.sweeptable import SweepTable
 from tests.cli.test_cli import assert_one_line_error, marse
 
 TARGETS = "t,wx,wy,wz,alpha,beta,gamma,psi\n0,0.3,0.15,0.35,3.1416,0.087,0.087,-0.17\n"
@@ -107,7 +107,7 @@ def _sweep_table(path: Path) -> None:
     row.update(subject="none", error="", seed=0, violation_steps=0, mean_rms_rad=1e-3)
     row.update(chattering_index=0.1, elapsed_s=0.1, rms_rad=[1e-3] * 7)
     row.update(interventions=0, stop_s=float("nan"))
-    write_sweep(path, [row], {"grid": {}, "config_text": "", "config_hash": "", "depends": {}})
+    SweepTable([row], {"grid": {}, "config_text": "", "config_hash": "", "depends": {}}).write(path)
 
 
 def test_report_neither_deletes_its_input_nor_writes_beside_it(tmp_path):

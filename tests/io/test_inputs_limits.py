@@ -20,7 +20,7 @@ from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.contracts import CONTRACTS, TRIAL
 from marsecli.io.inputs import open_hdf5, read_toml
 from marsecli.io.jsontext import MAX_DEPTH, loads
-from marsecli.io.sweeptable import read_journal, write_sweep
+from marsecli.io.sweeptable import SweepTable, read_journal
 from marsecli.stages.sweep_journal import _CHANGES, resume
 
 
@@ -215,7 +215,7 @@ def test_supervisor_attributes_that_do_not_match(tmp_path, supervised, key, valu
 @pytest.mark.parametrize("depends", ["[" * 100_000, "not json", "[1, 2]", "NaN"])
 def test_sweep_table_whose_depends_is_no_json_object(tmp_path, depends):
     table = tmp_path / "sw.h5"
-    write_sweep(table, [], {"config_hash": "old", "depends": depends})
+    SweepTable([], {"config_hash": "old", "depends": depends}).write(table)
     header = {"config_hash": "new", "depends": dict.fromkeys(_CHANGES, "x")}
     with pytest.raises(InputError, match="unknown settings"):
         resume(table, tmp_path / "sw.journal", header, restart=False)

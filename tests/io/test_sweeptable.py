@@ -4,7 +4,7 @@ report (issue 31, finding 2)."""
 
 import h5py
 
-from marsecli.io.sweeptable import write_sweep
+from marsecli.io.sweeptable import SweepTable
 from tests.cli.test_cli import assert_one_line_error, marse
 
 
@@ -19,7 +19,7 @@ def _row(k: int) -> dict:
 
 def test_a_sweep_table_with_an_external_column_is_refused_and_reports_nothing(tmp_path):
     table, secret = tmp_path / "sweep.h5", tmp_path / "secret.txt"
-    write_sweep(table, [_row(0), _row(1)], {"grid": "{}", "config_hash": "x"})
+    SweepTable([_row(0), _row(1)], {"grid": "{}", "config_hash": "x"}).write(table)
     secret.write_bytes(b"PATIENT-SECRET-42".ljust(64, b"."))
     with h5py.File(table, "a") as h5:
         del h5["error"]  # its strings now read from secret.txt's bytes
@@ -29,3 +29,23 @@ def test_a_sweep_table_with_an_external_column_is_refused_and_reports_nothing(tm
     assert_one_line_error(result, "outside the file")
     assert not out.exists()
     assert "PATIENT-SECRET" not in result.stdout + result.stderr
+
+
+def test_a_sweep_table_reads_back_its_rows_under_its_columns_units(tmp_path):
+    """The table is one record (SweepTable, its columns' kinds and units SweepRow's fields):
+    what it writes it reads back, row for row."""
+    from dataclasses import fields
+
+    import numpy as np
+
+    from marsecli.io.sweeptable import SweepRow
+
+    table = tmp_path / "sweep.h5"
+    rows = [_row(0), {**_row(1), "error": "diverged", "stop_s": 1.5}]
+    SweepTable(rows, {"grid": "{}", "config_hash": "x"}).write(table)
+    back = SweepTable.read(table)
+    assert back.attrs["config_hash"] == "x"
+    np.testing.assert_equal(back.rows, rows)
+    with h5py.File(table) as h5:
+        for f in fields(SweepRow):
+            assert h5[f.name].attrs.get("units") == f.metadata["units"], f.name
