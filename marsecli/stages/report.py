@@ -96,11 +96,34 @@ def _trials(paths: Iterable[Path | None], *, existing: bool = False) -> dict[Pat
     return {p: TrialRecord.read(p, min_steps=2) for p in wanted}
 
 
+def _chapter3(arm: Arm, ch3: Evaluation, offset: Evaluation | None, folder: Path) -> Section:
+    """Chapter 3's section, the trial whose tracking it draws read."""
+    shown = sections.tracking_trial(ch3)
+    return sections.chapter3_trials(ch3, offset, arm, folder, _trials([shown]).get(shown))
+
+
 def _mpc_regions(arm: Arm, mpc: Path, tube: Path | None, folder: Path) -> Section:
     """The MPC's section from its file and the tube's, read."""
     problem = mpc_problem(mpc, arm, "exercise")
     tubes = None if tube is None else TUBE.read(tube)
     return mpc_regions(problem, mpc, MPC.read(mpc), tubes, folder)
+
+
+def _drive(arm: Arm, folder: Path, *drive: Evaluation | None) -> Section:
+    """The drive's section, the trials whose spectra it draws read (those that exist)."""
+    return drive_section(arm, folder, *drive, _trials(spectrum_trials(*drive), existing=True))
+
+
+def _chapter5(emg: EmgResult, model: Path | None, ch5: Evaluation, folder: Path) -> Section:
+    """Chapter 5's section, the EMG model and the trial whose funnel it draws read."""
+    shown = sections.funnel_trial(ch5)
+    emg_model = None if model is None else EMG_MODEL.read(model)
+    return sections.chapter5(emg, emg_model, ch5, folder, _trials([shown]).get(shown))
+
+
+def _faults(arm: Arm, campaign: FaultCampaign, folder: Path) -> Section:
+    """The fault campaign's section, the trials it draws read."""
+    return fault_section(arm, campaign, folder, _trials(shown_trials(campaign)))
 
 
 def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
@@ -141,14 +164,7 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
             part("swivel_loso", loso_section, typed["swivel_loso"], typed.get("hik"))
         if "ch3" in typed:
             offset = typed.get("ch3_offset")
-            ch3 = typed["ch3"]
-
-            def chapter3() -> Section:
-                shown = sections.tracking_trial(ch3)
-                tracked = _trials([shown]).get(shown)
-                return sections.chapter3_trials(ch3, offset, arm, folder, tracked)
-
-            part("ch3", chapter3)
+            part("ch3", _chapter3, arm, typed["ch3"], offset, folder)
         if "mpc" in given:
             part("mpc", _mpc_regions, arm, given["mpc"], given.get("tube"), folder)
         if "ch4" in typed:
@@ -160,31 +176,14 @@ def build_report(arm: Arm, out: Path, **results: Path | None) -> dict:
                 typed.get("ch4"),
                 typed.get("ch4_explicit"),
             )
-            part(
-                "ch3" if "ch3" in data else "ch4",
-                lambda: drive_section(
-                    arm, folder, *drive, _trials(spectrum_trials(*drive), existing=True)
-                ),
-            )
+            part("ch3" if "ch3" in data else "ch4", _drive, arm, folder, *drive)
         if "emg" in typed and "ch5" in typed:
             emg, ch5 = typed["emg"], typed["ch5"]
-
-            def chapter5() -> Section:
-                model = given.get("emg_model")
-                shown = sections.funnel_trial(ch5)
-                funnel = _trials([shown]).get(shown)
-                emg_model = None if model is None else EMG_MODEL.read(model)
-                return sections.chapter5(emg, emg_model, ch5, folder, funnel)
-
-            part("ch5", chapter5)
+            part("ch5", _chapter5, emg, given.get("emg_model"), ch5, folder)
         if "emg_real" in typed:
             part("emg_real", real_emg_section, typed["emg_real"])
         if "faults" in typed:
-            campaign = typed["faults"]
-            part(
-                "faults",
-                lambda: fault_section(arm, campaign, folder, _trials(shown_trials(campaign))),
-            )
+            part("faults", _faults, arm, typed["faults"], folder)
         if "sweep" in given:
             part("sweep", _sweep, arm, given["sweep"], folder)
         if "identify" in typed:
