@@ -7,7 +7,6 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError, MarseError, SchemaError
@@ -188,27 +187,22 @@ def _group(artifact: Artifact, group: str, record: type) -> Any:
 
 def _events(artifact: Artifact, path: Path) -> TrialEvents | None:
     """A supervised trial's events, their codes, times and names checked against each other
-    (every code names an event; one time per code); None without a supervisor."""
+    (every code names an event; one time, joint and value per code); None without a
+    supervisor."""
     if "events/code" not in artifact.data:
         return None
     try:
         names = json_field(artifact.attrs, "events", list)
     except InputError as exc:
         raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
-    codes, times = artifact.data["events/code"], artifact.data.get("events/t")
+    got = {name: artifact.data.get(f"events/{name}") for name in units_of(TrialEvents)}
+    codes = got["code"]
     if (
         not all(isinstance(name, str) for name in names)
-        or times is None
+        or any(values is None or values.shape != codes.shape for values in got.values())
         or codes.ndim != 1
-        or codes.shape != times.shape
         or codes.dtype.kind not in "iu"
         or (codes.size and not 0 <= codes.min() <= codes.max() < len(names))
     ):
         raise SchemaError(f"{path}: its supervisor's event codes, times and names do not match")
-    empty = np.zeros(len(codes))
-    return TrialEvents(
-        t=times,
-        code=codes,
-        joint=artifact.data.get("events/joint", empty),
-        value=artifact.data.get("events/value", empty),
-    )
+    return TrialEvents(**got)
