@@ -18,10 +18,10 @@ from threadpoolctl import threadpool_limits
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import THESIS_SUBJECTS, subject_by_name
 from marsecli.human.wearer_model import segment_table, wearer_from_tables
-from marsecli.io.contracts import TRIAL
 from marsecli.io.inputs import read_toml
 from marsecli.io.results import write_json
 from marsecli.io.textout import write_text
+from marsecli.io.trial import TrialRecord
 from marsecli.robot import identify as idf
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
@@ -50,10 +50,10 @@ class _Rows:
 
 def _rows(arm: Arm, path: Path) -> tuple[_Rows, tuple]:
     """A trial's rows and its wearer (subject, seed, parameter scale)."""
-    artifact = TRIAL.read(path)
-    data, attrs = artifact.data, artifact.attrs
+    trial = TrialRecord.read(path)
+    attrs = trial.attrs
     delay = int(attrs.get("plant", {}).get("delay", 0))
-    t, q, tau = data["t"], data["q_meas"], data["tau"]
+    t, q, tau = trial.t, trial.q_meas, trial.tau
     if len(t) < 2:
         raise InputError(f"{path}: too short a trial to identify from")
     dt = float(t[1] - t[0])

@@ -11,6 +11,7 @@ from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord, units_of
 from marsecli.robot.arm import N_JOINTS, ets_marse
 from marsecli.stages.evaluate import evaluate
+from marsecli.stages.identify import identify
 from marsecli.stages.plot import plot
 from marsecli.view.files import read_motion
 
@@ -68,8 +69,9 @@ def _trial_with(path, name: str) -> None:
 
 @pytest.mark.parametrize("name", ["dq", "q_meas", "tau"])
 def test_every_reader_refuses_a_trial_with_a_non_finite_series_it_does_not_draw(tmp_path, name):
-    """plot drew, and view showed, a trial whose velocities were NaN: they checked only the
-    series they drew. The record's reader checks every series for every command."""
+    """plot drew, and view showed, a trial whose velocities were NaN, identify fitted one: they
+    checked only the series they used, or none. The record's reader checks every series for
+    every command."""
     path = tmp_path / "trial.h5"
     _trial_with(path, name)
     arm = ets_marse()
@@ -77,8 +79,9 @@ def test_every_reader_refuses_a_trial_with_a_non_finite_series_it_does_not_draw(
         "plot": lambda: plot(arm, path, "joints", tmp_path / "p.png"),
         "view": lambda: read_motion(path),
         "evaluate": lambda: evaluate(arm, [path]),
+        "identify": lambda: identify(arm, [path], tmp_path / "w.toml"),
     }
     for reader, call in readers.items():
         with pytest.raises(InputError, match=f"dataset '{name}' holds NaN"):
             call()
-        assert not (tmp_path / "p.png").exists(), reader
+        assert not (tmp_path / "p.png").exists() and not (tmp_path / "w.toml").exists(), reader
