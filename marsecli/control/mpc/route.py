@@ -40,7 +40,17 @@ from marsecli.control.mpc.ism_step import ism_command
 from marsecli.control.mpc.packing import pack
 from marsecli.control.mpc.state_bounded import problem_data, state_bounded
 
-__all__ = ["FALLBACK", "MISSING", "OPTIMAL", "PIVOTS", "RELAXED", "RouteData", "solve", "solve_ism"]
+__all__ = [
+    "FALLBACK",
+    "MISSING",
+    "OPTIMAL",
+    "PIVOTS",
+    "RELAXED",
+    "RouteData",
+    "route_data",
+    "solve",
+    "solve_ism",
+]
 
 #: Outcomes of :func:`solve` (MISSING: an active set of the pivoting is not factored yet).
 OPTIMAL, RELAXED, FALLBACK, MISSING = 0, 1, 2, 3
@@ -63,6 +73,14 @@ class RouteData(structref.StructRefProxy):
 structref.define_proxy(
     RouteData, _RouteType, ["alpha", "store", "pivoting", "zonotope", "bounded", "warm_sets"]
 )
+
+
+@njit(cache=True)
+def route_data(alpha, store, pivoting, zonotope, bounded, warm_sets):
+    """A :class:`RouteData` of these fields, built by compiled code that Numba caches: the
+    proxy's own constructor (``RouteData(...)`` from Python) is compiled anew in every process,
+    seconds that each sweep worker and each ``marse simulate`` of an MPC would spend."""
+    return RouteData(alpha, store, pivoting, zonotope, bounded, warm_sets)
 
 
 @njit(cache=True)

@@ -302,7 +302,7 @@ class TubeMpc:
         """The compiled route's arrays as one argument, packed again after a new factor (which
         may replace the stores; everything else is written in place)."""
         if self._route is None:
-            self._route = mpc_route.RouteData(
+            self._route = mpc_route.route_data(
                 self.problem.alpha,
                 SetFactors(*self._sets.store),
                 PivotingData(
