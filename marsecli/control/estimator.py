@@ -152,7 +152,7 @@ def observed_torque(
     if limits is not None:
         lo, hi = limits
         held = np.minimum(np.maximum(tau, lo), hi)  # np.clip's result, without its overhead
-        if np.any(held != tau):  # the drive saturates: the acceleration it delivers
+        if np.count_nonzero(held != tau):  # the drive saturates: the acceleration it delivers
             if observer is not None:
                 observer.record(nu + np.linalg.solve(mass, held - tau))
             return held if hold else tau

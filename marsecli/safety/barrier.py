@@ -5,6 +5,7 @@ actions 2 and 3)."""
 
 import numpy as np
 import quadprog
+from numpy.linalg import _umath_linalg
 from numpy.typing import NDArray
 
 from marsecli.robot.arm import N_JOINTS
@@ -25,6 +26,7 @@ class Barrier:
         self.limits, self.rate = limits, rate
         self._eye = np.eye(N_JOINTS)
         self._uncut = np.zeros(N_JOINTS, bool)
+        self._bounds = np.empty((3, N_JOINTS))  # the bounds on ν and ν kept within them
 
     def limit(
         self,
@@ -42,8 +44,9 @@ class Barrier:
         inertia, can still stop before the stop margin: √(2 a d); a cut is logged and the
         command allocated within the step's ``torque`` box (min, max)."""
         limits = self.limits
-        nu = np.linalg.solve(mass, tau - bias)
-        lo, hi, kept = np.empty(N_JOINTS), np.empty(N_JOINTS), np.empty(N_JOINTS)
+        nu = _umath_linalg.solve1(mass, tau - bias, signature="dd->d")  # np.linalg.solve's
+        # own routine without its checks (M₀ is positive definite), a third of its time
+        lo, hi, kept = self._bounds
         bounds = (limits.reach, limits.stop_lo, limits.stop_hi, limits.vbar, self.rate)
         if not barrier_bounds(nu, mass, q, dq, *bounds, lo, hi, kept):
             log.episodes(t, "velocity-limited", self._uncut, dq)

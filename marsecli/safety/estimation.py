@@ -52,12 +52,15 @@ class StateEstimator:
         self._age = np.zeros(N_JOINTS, int)
         self._predicted: NDArray | None = None  # (2, 7): the next reading's q, q̇
         self._motor = np.zeros(N_JOINTS)  # the drives' torque, as the lag makes it
-        self._delivered = [np.zeros(N_JOINTS)] * (self.settings.delay_periods + 1)
+        # the torques delivered over the last delay + 1 periods, a ring: the oldest at _turn
+        self._delivered = np.zeros((self.settings.delay_periods + 1, N_JOINTS))
+        self._turn = 0
+        self._out = np.empty((5, N_JOINTS))  # trusted_estimate's rows, overwritten each period
 
     @property
     def delivered(self) -> NDArray:
         """The torque (7,) the drives delivered over the period just measured, N m."""
-        return self._delivered[0]
+        return self._delivered[self._turn]
 
     def estimate(
         self, k: int, q: NDArray, dq: NDArray, running: bool, log: EventLog
@@ -92,7 +95,7 @@ class StateEstimator:
         if self._predicted is None:  # the first reading: nothing to compare it with
             self._anchor = np.where(finite, q, self.reference.q[0])
             return self._anchor.copy(), np.where(finite, dq, 0.0), finite
-        out = np.empty((5, N_JOINTS))
+        out = self._out
         trusted_estimate(
             q,
             dq,
@@ -107,17 +110,17 @@ class StateEstimator:
             self._predicted,
             out,
         )
-        log.episodes(t, "implausible-reading", out[3] != 0.0, out[2])
+        log.episodes(t, "implausible-reading", out[3], out[2])
         return out[0], out[1], out[4] != 0.0
 
     def advance(self, q: NDArray, dq: NDArray, tau: NDArray, brakes: NDArray) -> None:
         """The drives' torque through the lag, and the prediction of the next reading under the
         torque delivered over the period it spans (``delay`` periods back); a joint whose brake
         is engaged (``brakes`` (7,)) stays where it is."""
-        delivered = np.empty(N_JOINTS)  # over the period just commanded
-        lagged(tau, self._motor, self._half, self._decay, delivered)
-        self._delivered = [*self._delivered[1:], delivered]
-        acc = pin.aba(self.model, self.data, q, dq, self._delivered[0])
+        ring, turn = self._delivered, self._turn  # over the period just commanded, in the
+        lagged(tau, self._motor, self._half, self._decay, ring[turn])  # oldest's place
+        self._turn = turn = (turn + 1) % len(ring)
+        acc = pin.aba(self.model, self.data, q, dq, ring[turn])
         if self._predicted is None:
             self._predicted = np.empty((2, N_JOINTS))
         predict(q, dq, acc, brakes, self.dt, self.dt**2, self._predicted)

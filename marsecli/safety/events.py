@@ -1,6 +1,7 @@
 """The supervisor's events: their codes (:data:`EVENTS`, the stop's causes :data:`STOPS`) and
 the log that records each episode's start once (:class:`EventLog`)."""
 
+import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.robot.arm import N_JOINTS
@@ -61,9 +62,9 @@ class EventLog:
             self._open[code] -= 1
 
     def episodes(self, t: float, code: str, flags: NDArray, values: NDArray) -> None:
-        """:meth:`event` for each joint: ``flags`` (7,) whether it is active, ``values`` (7,);
-        at once when no joint's episode is active or starts (most periods)."""
-        if not self._open.get(code) and not flags.any():
+        """:meth:`event` for each joint: ``flags`` (7,) whether it is active (nonzero),
+        ``values`` (7,); at once when no joint's episode is active or starts (most periods)."""
+        if not self._open.get(code) and not np.count_nonzero(flags):
             return
         for j in range(N_JOINTS):
             self.event(t, code, j, values[j], bool(flags[j]))

@@ -8,14 +8,22 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "any_fault",
+    "EXTERNAL",
+    "MISMATCH",
+    "POSITION",
+    "STALE",
+    "TRACKING",
+    "VELOCITY",
     "barrier_bounds",
+    "fault_flags",
     "lagged",
     "maximum",
     "minimum",
     "predict",
     "reading_counts",
+    "residual",
     "shaped",
+    "slew_box",
     "track_reference",
     "trusted_estimate",
     "within",
@@ -53,19 +61,29 @@ def track_reference(ref_q, ref_dq, lo, hi, vmax, accel, dt, q, v):
             v[j] = (q[k, j] - q[k - 1, j]) / dt
 
 
+#: The rows of :func:`fault_flags`' flags, in the order the stop logs their causes.
+POSITION, VELOCITY, TRACKING, STALE, EXTERNAL, MISMATCH = range(6)
+
+
 @njit(cache=True)
-def any_fault(q, dq, q_d, fast, slow, frozen, stop_lo, stop_hi, vmax, track, external, mismatch):
-    """Whether any joint is beyond its stop margin, its safe velocity or the tracking bound,
-    frozen, or has a fast or slow residual beyond its threshold (the per-joint checks of
-    :meth:`marsecli.safety.modes.ModeMachine.faults`)."""
+def fault_flags(
+    q, dq, q_d, fast, slow, frozen, stop_lo, stop_hi, vmax, track, external, mismatch, flags
+):
+    """Into ``flags`` (6, 7) which joints are beyond their stop margin, their safe velocity or
+    the tracking bound, frozen, or have a fast or slow residual beyond its threshold (the rows
+    :data:`POSITION` … :data:`MISMATCH`, the per-joint checks of
+    :meth:`marsecli.safety.modes.ModeMachine.faults`); whether any is."""
+    found = False
     for j in range(q.size):
-        if q[j] < stop_lo[j] or q[j] > stop_hi[j] or abs(dq[j]) > vmax[j] or frozen[j]:
-            return True
-        if abs(q[j] - q_d[j]) > track:
-            return True
-        if abs(fast[j]) > external[j] or abs(slow[j]) > mismatch[j]:
-            return True
-    return False
+        flags[POSITION, j] = q[j] < stop_lo[j] or q[j] > stop_hi[j]
+        flags[VELOCITY, j] = abs(dq[j]) > vmax[j]
+        flags[TRACKING, j] = abs(q[j] - q_d[j]) > track
+        flags[STALE, j] = frozen[j]
+        flags[EXTERNAL, j] = abs(fast[j]) > external[j]
+        flags[MISMATCH, j] = abs(slow[j]) > mismatch[j]
+        for row in range(6):
+            found |= flags[row, j]
+    return found
 
 
 @njit(cache=True)
@@ -172,3 +190,43 @@ def shaped(tau, tmin, tmax, lo, hi, last, out):
         out[0, j], out[1, j] = limited, reached
         out[2, j], out[3, j] = limited != tau[j], reached != limited
         out[4, j] = limited - last[j]
+
+
+@njit(cache=True)
+def slew_box(last, slew, tmin, tmax, box):
+    """Into ``box`` (2, 7) the step's torque box, ``np.maximum(tmin, last − slew)`` and
+    ``np.minimum(tmax, last + slew)``: what the drives reach from the ``last`` command."""
+    for j in range(last.size):
+        box[0, j] = maximum(tmin[j], last[j] - slew[j])
+        box[1, j] = minimum(tmax[j], last[j] + slew[j])
+
+
+#: The rows of :func:`residual`'s workspace.
+P0, INTEGRAL, R, BETA, SLOW, FAST = range(6)
+
+
+@njit(cache=True)
+def residual(work, p, ct_dq, gravity, delivered, trusted, periods, gain, dt, smooth, arming):
+    """The momentum observer's period (:meth:`marsecli.safety.observer.MomentumObserver.
+    update`) in ``work`` (6, 7), rows :data:`P0` … :data:`FAST`, from the momentum ``p`` = M₀q̇,
+    ``ct_dq`` = C₀ᵀq̇ and g₀ (β = g₀ − C₀ᵀq̇) and the torque ``delivered``: started at
+    ``periods`` < 0, advanced while ``trusted``, else re-anchored; the trusted ``periods`` seen
+    after it (returned), the slow part set at ``arming`` and averaged by ``smooth`` after."""
+    started = periods < 0
+    counted = trusted and not started
+    periods = 0 if started else periods + counted
+    for j in range(p.size):
+        if started:
+            work[P0, j], work[INTEGRAL, j], work[R, j] = p[j], 0.0, 0.0
+        elif trusted:
+            work[INTEGRAL, j] = work[INTEGRAL, j] + (delivered[j] - work[BETA, j] + work[R, j]) * dt
+            work[R, j] = gain * (p[j] - work[P0, j] - work[INTEGRAL, j])
+        else:
+            work[INTEGRAL, j] = p[j] - work[P0, j] - work[R, j] / gain
+        work[BETA, j] = gravity[j] - ct_dq[j]
+        if counted and periods == arming:
+            work[SLOW, j] = work[R, j]
+        elif counted and periods > arming:
+            work[SLOW, j] = work[SLOW, j] + (work[R, j] - work[SLOW, j]) * smooth
+        work[FAST, j] = work[R, j] - work[SLOW, j]
+    return periods

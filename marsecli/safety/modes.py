@@ -10,7 +10,15 @@ from numpy.typing import NDArray
 from marsecli.robot.arm import N_JOINTS
 from marsecli.safety.estimation import StateEstimator
 from marsecli.safety.events import BRAKED, EventLog
-from marsecli.safety.kernels import any_fault
+from marsecli.safety.kernels import (
+    EXTERNAL,
+    MISMATCH,
+    POSITION,
+    STALE,
+    TRACKING,
+    VELOCITY,
+    fault_flags,
+)
 from marsecli.safety.settings import SafeLimits, SafetySettings
 
 __all__ = ["Mode", "ModeMachine"]
@@ -34,6 +42,7 @@ class ModeMachine:
 
     def __init__(self, settings: SafetySettings, limits: SafeLimits) -> None:
         self.settings, self.limits = settings, limits
+        self._flags = np.zeros((6, N_JOINTS), bool)  # the per-joint checks' findings
 
     def reset(self) -> None:
         """Back to running, no brake engaged."""
@@ -54,30 +63,33 @@ class ModeMachine:
         """What starts the stop at the estimate (q, q̇) with the reference's q_d, the
         residual's fast and slow parts, the estimator's counts and the MPC's consecutive
         ``fallbacks``: (cause, joint, value) each."""
-        limits = self.limits
+        limits, flags = self.limits, self._flags
         found = []
         counts = estimator.missing > self.settings.dropout_periods or (
             fallbacks > self.settings.stale_periods
         )
         joints = (q, dq, q_d, fast, slow, estimator.frozen, limits.stop_lo, limits.stop_hi)
-        if not counts and not any_fault(
-            *joints, limits.vmax, limits.track, limits.external, limits.mismatch
+        if (
+            not fault_flags(
+                *joints, limits.vmax, limits.track, limits.external, limits.mismatch, flags
+            )
+            and not counts
         ):
             return found  # most periods: nothing to look at joint by joint
-        for j in np.flatnonzero((q < limits.stop_lo) | (q > limits.stop_hi)):
-            found.append(("position", int(j), q[j]))
-        for j in np.flatnonzero(np.abs(dq) > limits.vmax):
-            found.append(("velocity", int(j), dq[j]))
-        for j in np.flatnonzero(np.abs(q - q_d) > limits.track):
-            found.append(("tracking", int(j), q[j] - q_d[j]))
-        for j in np.flatnonzero(estimator.frozen):
-            found.append(("stale", int(j), max(estimator.same[j], estimator.replaced[j])))
+        for row, code, values in (
+            (POSITION, "position", q),
+            (VELOCITY, "velocity", dq),
+            (TRACKING, "tracking", q - q_d),
+            (STALE, "stale", np.maximum(estimator.same, estimator.replaced)),
+        ):
+            found += [(code, int(j), values[j]) for j in np.flatnonzero(flags[row])]
         if estimator.missing > self.settings.dropout_periods:
             found.append(("dropout", 0, estimator.missing))
-        for j in np.flatnonzero(np.abs(fast) > limits.external):
-            found.append(("external-torque", int(j), fast[j]))
-        for j in np.flatnonzero(np.abs(slow) > limits.mismatch):
-            found.append(("model-mismatch", int(j), slow[j]))
+        for row, code, values in (
+            (EXTERNAL, "external-torque", fast),
+            (MISMATCH, "model-mismatch", slow),
+        ):
+            found += [(code, int(j), values[j]) for j in np.flatnonzero(flags[row])]
         if fallbacks > self.settings.stale_periods:
             found.append(("solver-failed", 0, fallbacks))
         return found

@@ -104,7 +104,7 @@ from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.safety.barrier import Barrier
 from marsecli.safety.estimation import StateEstimator
 from marsecli.safety.events import EVENTS, STOPS, Event, EventLog
-from marsecli.safety.kernels import shaped, within
+from marsecli.safety.kernels import shaped, slew_box, within
 from marsecli.safety.modes import Mode, ModeMachine
 from marsecli.safety.observer import MomentumObserver
 from marsecli.safety.reference import safe_reference
@@ -179,7 +179,8 @@ class Supervisor:
         self._modes = np.zeros(steps)
         self._requests = np.full((steps, N_JOINTS), np.nan)
         self._last_tau = np.zeros(N_JOINTS)  # the last command passed on: the drives start at zero
-        self._lo, self._hi = self.limits.tmin, self.limits.tmax  # the step's torque box
+        self._box = np.stack([self.limits.tmin, self.limits.tmax])  # the step's torque box
+        self._shaped = np.empty((5, N_JOINTS))  # the command as the limits shape it
         self._braking = np.zeros((steps, N_JOINTS))
         self._residuals = np.zeros((steps, N_JOINTS))
 
@@ -196,7 +197,7 @@ class Supervisor:
         t = k * self.dt
         limits, machine, log = self.limits, self.machine, self.log
         q, dq, trusted = self.estimator.estimate(k, q, dq, machine.mode == Mode.RUN, log)
-        seen = bool(trusted.all())
+        seen = np.count_nonzero(trusted) == N_JOINTS
         # The model sees only states an arm can have: bounded to the joint ranges and 3x the
         # velocity limit (a wild estimate is caught by the checks; the model must not overflow).
         q, dq = within(q, limits.lower, limits.upper), within(dq, *self._speed)
@@ -214,9 +215,8 @@ class Supervisor:
             machine.stop(t, faults, log)
         tau = None
         if limits.slew is not None:  # what the drives can reach from the last command
-            self._lo = np.maximum(limits.tmin, self._last_tau - limits.slew)
-            self._hi = np.minimum(limits.tmax, self._last_tau + limits.slew)
-        box = (self._lo, self._hi)
+            slew_box(self._last_tau, limits.slew, limits.tmin, limits.tmax, self._box)
+        lo, hi = box = self._box[0], self._box[1]
         if machine.mode == Mode.RUN:
             tau = self.controller.step(k, q, dq)
             self._requests[k] = tau
@@ -224,20 +224,20 @@ class Supervisor:
             failed = status == MpcStatus.FALLBACK
             self._fallbacks = self._fallbacks + 1 if failed else 0
             log.event(t, "solver-fallback", 0, status, failed)
-            if not np.all(np.isfinite(tau)):
+            if np.count_nonzero(np.isfinite(tau)) < N_JOINTS:
                 machine.stop(t, [("nonfinite", int(np.argmin(np.isfinite(tau))), np.nan)], log)
             else:  # the barrier acts on the torque the drives can deliver
-                out = np.empty((5, N_JOINTS))  # limited, reached, where each changed it
-                shaped(tau, limits.tmin, limits.tmax, self._lo, self._hi, self._last_tau, out)
-                log.episodes(t, "torque-clamped", out[2] != 0.0, tau)
-                log.episodes(t, "torque-slew-limited", out[3] != 0.0, out[4])
+                out = self._shaped  # limited, reached, where each changed it
+                shaped(tau, limits.tmin, limits.tmax, lo, hi, self._last_tau, out)
+                log.episodes(t, "torque-clamped", out[2], tau)
+                log.episodes(t, "torque-slew-limited", out[3], out[4])
                 tau = self.barrier.limit(t, out[1], q, dq, mass, bias, box, log)
         machine.settle(t, seen, dq, log)
         if machine.mode != Mode.RUN:  # the stop, or the hold on the brakes, with what the
             # model leaves out
             nu = self.barrier.braking(q, dq, mass) if machine.mode == Mode.STOP else self._zero
             tau = self.barrier.allocate(nu, mass, bias - (fast + slow), box)
-        clipped = within(tau, self._lo, self._hi)
+        clipped = within(tau, lo, hi)
         self._last_tau = clipped
         self._modes[k] = machine.mode
         self._braking[k] = machine.brakes

@@ -211,7 +211,7 @@ class Plant:
             if scale is not None:
                 scaled_inertias(model, self._inertias, scale)
         (q1, v1, net1), (q2, v2, net2), (q3, v3, net3), (q4, v4, net4) = self._stage_views
-        braked = brakes is not None and brakes.any()
+        braked = brakes is not None and np.count_nonzero(brakes) > 0
         aba, stage = pin.aba, rk4.stage
         for _ in range(self.settings.substeps):
             if self._drive:
