@@ -2,7 +2,17 @@
 
 import numpy as np
 
-from marsecli.safety.kernels import barrier_bounds, maximum, minimum, track_reference
+from marsecli.safety.kernels import (
+    FAST,
+    SLOW,
+    barrier_bounds,
+    fault_flags,
+    maximum,
+    minimum,
+    residual,
+    slew_box,
+    track_reference,
+)
 
 EDGES = [(-0.0, 0.0), (0.0, -0.0), (np.nan, 1.0), (1.0, np.nan), (np.nan, np.nan), (2.0, 1.0)]
 
@@ -59,3 +69,73 @@ def test_the_reference_tracker_is_numpys_loop():
         v = (want[k] - want[k - 1]) / dt
     track_reference(ref_q, ref_dq, lo, hi, vmax, accel, dt, q, v0.copy())
     assert _same(q, want)
+
+
+def test_the_slew_box_is_numpys_expression():
+    rng = np.random.default_rng(7)
+    tmin, tmax = -np.full(7, 10.0), np.full(7, 10.0)
+    for _ in range(100):
+        last, slew = rng.normal(0, 12, 7), rng.uniform(0, 3, 7)
+        last[rng.integers(7)] = np.nan
+        box = np.empty((2, 7))
+        slew_box(last, slew, tmin, tmax, box)
+        assert _same(box[0], np.maximum(tmin, last - slew))
+        assert _same(box[1], np.minimum(tmax, last + slew))
+
+
+def test_the_fault_flags_are_numpys_checks():
+    rng = np.random.default_rng(11)
+    stop_lo, stop_hi, vmax = -np.ones(7), np.ones(7), np.full(7, 2.0)
+    external, mismatch, track = np.full(7, 5.0), np.full(7, 4.0), 0.3
+    for _ in range(200):
+        q, dq, q_d = rng.normal(0, 0.6, 7), rng.normal(0, 1.2, 7), rng.normal(0, 0.3, 7)
+        fast, slow = rng.normal(0, 3, 7), rng.normal(0, 2.5, 7)
+        frozen = rng.random(7) < 0.1
+        q[rng.integers(7)] = np.nan
+        flags = np.ones((6, 7), bool)
+        found = fault_flags(
+            q, dq, q_d, fast, slow, frozen, stop_lo, stop_hi, vmax, track, external, mismatch, flags
+        )
+        want = np.array(
+            [
+                (q < stop_lo) | (q > stop_hi),
+                np.abs(dq) > vmax,
+                np.abs(q - q_d) > track,
+                frozen,
+                np.abs(fast) > external,
+                np.abs(slow) > mismatch,
+            ]
+        )
+        assert (flags == want).all() and found == bool(want.any())
+
+
+def test_the_residual_is_the_observers_numpy_update():
+    """The momentum observer's period, as NumPy wrote it before it was compiled: started,
+    advanced while trusted, re-anchored while not, armed and averaged."""
+    rng = np.random.default_rng(13)
+    gain, dt, smooth, arming = 50.0, 1e-3, 1e-3, 5
+    work, periods = np.zeros((6, 7)), -1
+    p0 = integral = r = beta = slow = None
+    count = 0
+    for k in range(40):
+        p, ct_dq, gravity, delivered = (rng.normal(0, 1, 7) for _ in range(4))
+        trusted = k % 7 != 3
+        periods = residual(
+            work, p, ct_dq, gravity, delivered, trusted, periods, gain, dt, smooth, arming
+        )
+        if p0 is None:
+            p0, integral, r = p, np.zeros(7), np.zeros(7)
+        elif trusted:
+            integral = integral + (delivered - beta + r) * dt
+            r = gain * (p - p0 - integral)
+            count += 1
+            if count == arming:
+                slow = r.copy()
+            elif count > arming:
+                slow = slow + (r - slow) * smooth
+        else:
+            integral = p - p0 - r / gain
+        beta = gravity - ct_dq
+        assert periods == count
+        if count >= arming:
+            assert _same(work[SLOW], slow) and _same(work[FAST], r - slow)
