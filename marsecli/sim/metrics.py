@@ -33,7 +33,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError
-from marsecli.io.series import checked_series
 from marsecli.robot.arm import Arm
 from marsecli.robot.kinematics import wrist_position
 
@@ -41,7 +40,6 @@ __all__ = [
     "HF_CUTOFF_HZ",
     "RunFigures",
     "beyond_limits",
-    "checked_series",
     "funnel_metrics",
     "high_frequency_share",
     "jump_share",

@@ -11,11 +11,12 @@ from marsecli.control import catalogue
 from marsecli.disturbance.data import SMOOTH, WINDOW, DisturbanceData, disturbance_data, one_step
 from marsecli.disturbance.model import DisturbanceGP, train_disturbance
 from marsecli.errors import InputError
-from marsecli.io.artifacts import input_records, require
-from marsecli.io.contracts import TRIAL
+from marsecli.io.artifacts import input_records
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.disturbance_record import GP_ARRAYS, DisturbanceRecord
-from marsecli.robot.arm import N_JOINTS, Arm
+from marsecli.io.series import checked_series
+from marsecli.io.trial import TrialRecord
+from marsecli.robot.arm import Arm
 from marsecli.stages.results.disturbance import DisturbanceResult
 
 __all__ = ["arm_fingerprint", "load_disturbance", "train"]
@@ -28,27 +29,21 @@ def arm_fingerprint(arm: Arm) -> str:
 
 
 def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
-    artifact = TRIAL.read(path)
-    if "signals/v_mpc" not in artifact.data:
-        controller = artifact.attrs.get("controller", "?")
+    trial = TrialRecord.read(path)
+    controller = str(trial.attrs.get("controller", "?"))
+    if "v_mpc" not in trial.signals:
         raise InputError(
             f"{path}: no logged MPC control 'signals/v_mpc' (controller '{controller}'); "
             "the disturbance model learns from trials of the MPC controllers "
             f"({', '.join(catalogue.with_role(lambda e: e.uses_mpc))})"
         )
-    t = require(artifact, "t")
-    if len(t) < 2:
-        raise InputError(f"{path}: a trial of {len(t)} steps has no period")
-    dt = float(t[1] - t[0])
-    lead = int(artifact.attrs.get("plant", {}).get("delay", 1)) + 1
-    data = disturbance_data(
-        require(artifact, "q_meas", (N_JOINTS,)),
-        require(artifact, "dq_meas", (N_JOINTS,)),
-        require(artifact, "signals/v_mpc", (N_JOINTS,)),
-        dt,
-        lead,
-    )
-    return data, dt, str(artifact.attrs.get("controller", "?"))
+    if len(trial.t) < 2:
+        raise InputError(f"{path}: a trial of {len(trial.t)} steps has no period")
+    dt = float(trial.t[1] - trial.t[0])
+    lead = int(trial.attrs.get("plant", {}).get("delay", 1)) + 1
+    v_mpc = checked_series({"t": trial.t, "signals/v_mpc": trial.signals["v_mpc"]}, path)
+    v_mpc = v_mpc["signals/v_mpc"]
+    return disturbance_data(trial.q_meas, trial.dq_meas, v_mpc, dt, lead), dt, controller
 
 
 def train(

@@ -17,6 +17,8 @@ from marsecli.io.contracts import DISTURBANCE, TRIAL
 from marsecli.io.disturbance_record import DisturbanceRecord
 from marsecli.io.inputs import read_toml
 from marsecli.io.mpc_record import Tube, TunedMpc
+from marsecli.io.series import checked_series
+from marsecli.io.trial import TrialRecord
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
 from marsecli.settings import bounded, build_settings
@@ -225,11 +227,9 @@ def _mismatch(source: Path):
     applied ν) or of a disturbance model (the residual of its learning, §4.4.2)."""
     from marsecli.control.tube import mismatch
     from marsecli.errors import SchemaError
-    from marsecli.io.artifacts import require
-    from marsecli.sim.metrics import checked_series
 
     try:
-        artifact = TRIAL.read(source)
+        trial = TrialRecord.read(source, min_steps=2)
     except SchemaError:
         try:
             return DisturbanceRecord.read(source).mismatch
@@ -238,16 +238,10 @@ def _mismatch(source: Path):
                 f"{source}: neither a trial ({TRIAL.schema}) nor a disturbance model "
                 f"({DISTURBANCE.schema})"
             ) from None
-    if "signals/nu" not in artifact.data:
+    if "nu" not in trial.signals:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
-    names = ("t", "q_meas", "dq_meas", "signals/nu")
-    series = checked_series({name: require(artifact, name) for name in names}, source, 2)
-    return mismatch(
-        series["q_meas"],
-        series["dq_meas"],
-        series["signals/nu"],
-        float(series["t"][1] - series["t"][0]),
-    )
+    nu = checked_series({"t": trial.t, "signals/nu": trial.signals["nu"]}, source)["signals/nu"]
+    return mismatch(trial.q_meas, trial.dq_meas, nu, float(trial.t[1] - trial.t[0]))
 
 
 def tuned_problem(arm: Arm, mpc: Path, limits: str = "exercise", tube: Path | None = None):

@@ -284,7 +284,7 @@ _SERIES_CASES = {
     [(case, command) for case, (_, commands) in _SERIES_CASES.items() for command in commands],
 )
 def test_trial_time_series_malformed(tmp_path, supervised, tuned, case, command):
-    """Every reader of a trial's series checks them in one place (sim.metrics.checked_series)."""
+    """Every reader of a trial's series checks them in one place (io.series.checked_series)."""
     path = tmp_path / "s.h5"
     _rewrite(path, supervised, _SERIES_CASES[case][0])
     mpc = ["--mpc", tuned] if command == "build-tube" else []  # no default looked for
