@@ -94,7 +94,7 @@ PRINTED = [
     ("marsecli.stages.model", "describe"),
     ("marsecli.stages.plot", "plot"),
     ("marsecli.stages.report", "build_report"),
-    ("marsecli.view.files", "write_page"),
+    ("marsecli.view.render", "write_page"),
     ("marsecli.live.session", "live_mirror"),
     ("marsecli.live.session", "live_kinect"),
     ("marsecli.live.session", "replay_session"),
