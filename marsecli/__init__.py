@@ -2,8 +2,9 @@
 
 The ``marse`` command line (``marsecli.cli``) is a thin layer over the library; from Python,
 the names of :data:`__all__` are the documented way in (docs/api/): the arm, a simulated trial
-and its evaluation, the controller catalogue, the recording readers and the artifact readers. A
-name is imported on first use, so ``import marsecli`` (and the command's start) stays fast.
+and its evaluation, the controller catalogue, the recording readers, the artifact records (each
+the one way to its file) and the typed result every stage returns. A name is imported on first
+use, so ``import marsecli`` (and the command's start) stays fast.
 
 >>> from pathlib import Path
 >>> import marsecli
@@ -11,12 +12,12 @@ name is imported on first use, so ``import marsecli`` (and the command's start) 
 >>> "fxt-sta-ppc" in marsecli.controllers()
 True
 >>> request = marsecli.TrialRequest("smc", "elbow-flexion", duration=0.5)
->>> marsecli.simulate(arm, Path("trial.h5"), request)["steps"]
+>>> marsecli.simulate(arm, Path("trial.h5"), request).steps
 501
->>> row = marsecli.evaluate(arm, [Path("trial.h5")])["trials"]["trial.h5"]
+>>> row = marsecli.evaluate(arm, [Path("trial.h5")]).trials["trial.h5"]
 >>> row["controller"], row["mean_rms_rad"] < 0.01
 ('smc', True)
->>> marsecli.read_run(Path("trial.h5")).series["q"].shape
+>>> marsecli.TrialRecord.read(Path("trial.h5")).q.shape
 (501, 7)
 """
 
@@ -57,6 +58,14 @@ _PUBLIC = {
     "Run": "marsecli.io.runs",
     "load_artifact": "marsecli.io.contracts",
     "Artifact": "marsecli.io.artifacts",
+    "TrialRecord": "marsecli.io.trial",
+    "SweepTable": "marsecli.io.sweeptable",
+    "TunedMpc": "marsecli.io.mpc_record",
+    "Tube": "marsecli.io.mpc_record",
+    "DisturbanceRecord": "marsecli.io.disturbance_record",
+    "EmgSet": "marsecli.io.emg_set",
+    "SwivelSet": "marsecli.io.swivel_set",
+    "Result": "marsecli.results",
 }
 
 __all__ = ["__version__", *_PUBLIC]

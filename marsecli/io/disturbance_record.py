@@ -11,7 +11,8 @@ from numpy.typing import NDArray
 
 from marsecli.io.artifacts import require
 from marsecli.io.contracts import DISTURBANCE
-from marsecli.io.records import N_JOINTS, units, write_record
+from marsecli.io.records import units, write_record
+from marsecli.io.series import N_JOINTS
 
 __all__ = ["GP_ARRAYS", "DisturbanceRecord"]
 

@@ -14,7 +14,8 @@ from numpy.typing import NDArray
 from marsecli.errors import SchemaError
 from marsecli.io.artifacts import require, require_shaped
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.io.records import N_JOINTS, units, write_record
+from marsecli.io.records import units, write_record
+from marsecli.io.series import N_JOINTS
 
 __all__ = ["Tube", "TunedMpc"]
 

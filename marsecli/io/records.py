@@ -16,11 +16,7 @@ from numpy.typing import NDArray
 
 from marsecli.io.artifacts import Artifact, write_artifact
 
-__all__ = ["N_JOINTS", "dataset_units", "datasets", "units", "write_record"]
-
-#: The arm's joints, the rows of a record's per-joint datasets (``robot.N_JOINTS``; io/ sits
-#: below robot/).
-N_JOINTS = 7
+__all__ = ["dataset_units", "datasets", "units", "write_record"]
 
 
 def units(text: str, name: str | None = None) -> dict[str, Any]:
@@ -34,7 +30,7 @@ def _dataset_fields(record_type: type) -> list[dataclasses.Field]:
 
 
 def _name(f: dataclasses.Field) -> str:
-    return f.metadata["dataset"] or f.name
+    return f.metadata.get("dataset") or f.name
 
 
 def dataset_units(record_type: type) -> dict[str, str]:

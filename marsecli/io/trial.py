@@ -3,7 +3,7 @@
 :meth:`TrialRecord.read` and :meth:`TrialRecord.write` the only way to and from the file."""
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ from marsecli.errors import InputError, MarseError, SchemaError
 from marsecli.io.artifacts import Artifact, require, write_artifact
 from marsecli.io.contracts import TRIAL
 from marsecli.io.jsontext import field as json_field
+from marsecli.io.records import dataset_units
 from marsecli.io.series import N_JOINTS, checked_series
 
 __all__ = [
@@ -21,13 +22,7 @@ __all__ = [
     "TrialEvents",
     "TrialMirror",
     "TrialRecord",
-    "units_of",
 ]
-
-
-def units_of(record: type) -> dict[str, str]:
-    """The unit of every dataset field of the record class ``record``, by field name."""
-    return {f.name: f.metadata["units"] for f in fields(record) if "units" in f.metadata}
 
 
 @dataclass(frozen=True)
@@ -118,7 +113,7 @@ class TrialRecord:
 
     def write(self, path: Path) -> None:
         """Write the trial to ``path``, atomically (:func:`.write_artifact`)."""
-        data, units = dict(self.series), units_of(TrialRecord)
+        data, units = dict(self.series), dataset_units(TrialRecord)
         _add_group(data, units, "events", self.events)
         for name, values in self.signals.items():
             data[f"signals/{name}"] = values
@@ -165,21 +160,21 @@ class TrialRecord:
 
 
 #: A trial's time series, in the order they are written.
-SERIES = tuple(units_of(TrialRecord))
+SERIES = tuple(dataset_units(TrialRecord))
 
 
 def _add_group(data: dict[str, NDArray], units: dict[str, str], group: str, values: Any) -> None:
     """The fields of the record ``values`` (nothing for None) as datasets ``group/<field>``."""
     if values is None:
         return
-    for name, unit in units_of(type(values)).items():
+    for name, unit in dataset_units(type(values)).items():
         data[f"{group}/{name}"] = getattr(values, name)
         units[f"{group}/{name}"] = unit
 
 
 def _group(artifact: Artifact, group: str, record: type) -> Any:
     """The datasets ``group/<field>`` of ``artifact`` as a ``record`` (None when it has none)."""
-    names = units_of(record)
+    names = dataset_units(record)
     if f"{group}/{next(iter(names))}" not in artifact.data:
         return None
     return record(**{name: artifact.data[f"{group}/{name}"] for name in names})
@@ -195,7 +190,7 @@ def _events(artifact: Artifact, path: Path) -> TrialEvents | None:
         names = json_field(artifact.attrs, "events", list)
     except InputError as exc:
         raise SchemaError(f"{path}: its supervisor's attributes are malformed ({exc})") from None
-    got = {name: artifact.data.get(f"events/{name}") for name in units_of(TrialEvents)}
+    got = {name: artifact.data.get(f"events/{name}") for name in dataset_units(TrialEvents)}
     codes = got["code"]
     if (
         not all(isinstance(name, str) for name in names)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from marsecli.errors import SchemaError
-from marsecli.io import records
+from marsecli.io import series
 from marsecli.io.contracts import load_artifact
 from marsecli.io.disturbance_record import DisturbanceRecord
 from marsecli.io.emg_set import EmgSet
@@ -162,4 +162,4 @@ def test_a_tuned_mpc_no_tuning_gives_is_refused_in_one_line(tmp_path):
 
 
 def test_the_records_joints_are_the_arms():
-    assert records.N_JOINTS == N_JOINTS
+    assert series.N_JOINTS == N_JOINTS

@@ -8,7 +8,8 @@ import pytest
 
 from marsecli.errors import InputError
 from marsecli.io.artifacts import Artifact, write_artifact
-from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord, units_of
+from marsecli.io.records import dataset_units
+from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord
 from marsecli.robot.arm import N_JOINTS, ets_marse
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.identify import identify
@@ -54,8 +55,8 @@ def test_a_trial_record_reads_back_what_it_wrote_under_its_fields_units(tmp_path
     assert back.signal_units == record.signal_units
     with h5py.File(path) as h5:
         units = {name: h5[name].attrs["units"] for name in SERIES}
-        assert units == units_of(TrialRecord)
-        assert h5["events/joint"].attrs["units"] == units_of(TrialEvents)["joint"]
+        assert units == dataset_units(TrialRecord)
+        assert h5["events/joint"].attrs["units"] == dataset_units(TrialEvents)["joint"]
         assert h5["mirror/projected"].dtype == np.int8
 
 
