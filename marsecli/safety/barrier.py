@@ -45,7 +45,10 @@ class Barrier:
         command allocated within the step's ``torque`` box (min, max)."""
         limits = self.limits
         nu = _umath_linalg.solve1(mass, tau - bias, signature="dd->d")  # np.linalg.solve's
-        # own routine without its checks (M₀ is positive definite), a third of its time
+        # own routine without its Python-side checks, a third of its time; a singular M₀ fills
+        # ν with NaN there, refused here as np.linalg.solve refuses it (no NaN to the drives)
+        if nu[0] != nu[0]:
+            raise np.linalg.LinAlgError("Singular matrix")
         lo, hi, kept = self._bounds
         bounds = (limits.reach, limits.stop_lo, limits.stop_hi, limits.vbar, self.rate)
         if not barrier_bounds(nu, mass, q, dq, *bounds, lo, hi, kept):

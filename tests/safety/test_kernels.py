@@ -1,6 +1,7 @@
 """The supervisor's compiled arithmetic (safety/kernels.py) gives NumPy's results to the bit."""
 
 import numpy as np
+import pytest
 
 from marsecli.safety.kernels import (
     FAST,
@@ -139,3 +140,21 @@ def test_the_residual_is_the_observers_numpy_update():
         assert periods == count
         if count >= arming:
             assert _same(work[SLOW], slow) and _same(work[FAST], r - slow)
+
+
+def test_the_barrier_refuses_a_singular_mass_matrix_as_numpy_solve_does():
+    """The barrier's solve skips np.linalg.solve's Python checks; a singular M₀ must still be
+    refused (LinAlgError), not turned into a NaN torque for the drives."""
+    from marsecli.robot.arm import ets_marse
+    from marsecli.safety.barrier import Barrier
+    from marsecli.safety.events import EventLog
+    from marsecli.safety.settings import SafeLimits, SafetySettings
+
+    limits = SafeLimits.of(ets_marse(), "exercise", SafetySettings(), 1e-3)
+    barrier = Barrier(limits, 1e3)
+    q, dq = 0.5 * (limits.lower + limits.upper), np.zeros(7)
+    box = (limits.tmin, limits.tmax)
+    with pytest.raises(np.linalg.LinAlgError):
+        barrier.limit(0.0, np.ones(7), q, dq, np.zeros((7, 7)), np.zeros(7), box, EventLog())
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(np.zeros((7, 7)), np.ones(7))
