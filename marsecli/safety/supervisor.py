@@ -208,7 +208,8 @@ class Supervisor:
         bias = coriolis @ dq + gravity  # h₀ = C₀q̇ + g₀, from the terms the observer needs
         delivered = self.estimator.delivered
         fast, slow = self.observer.update(dq, mass, coriolis, gravity, seen, delivered)
-        self._residuals[k] = fast + slow
+        residual = self._residuals[k]  # the observer's r = fast + slow, stored for the log
+        np.add(fast, slow, out=residual)
         q_d, _, _ = self.reference.at(k)
         faults = machine.faults(q, dq, q_d, fast, slow, self.estimator, self._fallbacks)
         if faults:
@@ -236,7 +237,7 @@ class Supervisor:
         if machine.mode != Mode.RUN:  # the stop, or the hold on the brakes, with what the
             # model leaves out
             nu = self.barrier.braking(q, dq, mass) if machine.mode == Mode.STOP else self._zero
-            tau = self.barrier.allocate(nu, mass, bias - (fast + slow), box)
+            tau = self.barrier.allocate(nu, mass, bias - residual, box)
         clipped = within(tau, lo, hi)
         self._last_tau = clipped
         self._modes[k] = machine.mode
