@@ -57,13 +57,6 @@ _SPLINE_MARGIN = 1e-3
 #: (:func:`~marsecli.robot.feasible.project_path`'s ``return_s``).
 _RETURN_S = 0.25
 _REST_SECONDS = 3.0
-_MIRROR_UNITS = {
-    "mirror/t": "s (from the recording's start; the reference lags it by the latency)",
-    "mirror/psi": "rad (swivel angle of the mirrored posture, 3.31)",
-    "mirror/psi_shift": "rad (swivel angle used minus psi; 0 where not projected)",
-    "mirror/psi_jump": "rad (discontinuity of the projected swivel angle; 0 where none)",
-    "mirror/projected": "1 where the mirrored posture left the limits and psi was projected",
-}
 
 
 def _spline(t: np.ndarray, q: np.ndarray, dt: float) -> Reference:
@@ -130,18 +123,6 @@ class MirrorReference(Reference):
 
     swivel: "MirrorSwivel | None" = None
     swivel_t: np.ndarray | None = None
-
-    def swivel_datasets(self) -> tuple[dict[str, np.ndarray], dict[str, str]]:
-        """The per-sample projection as a trial artifact's datasets (``mirror/…``) and units."""
-        s = self.swivel
-        data = {
-            "mirror/t": self.swivel_t,
-            "mirror/psi": s.psi,
-            "mirror/psi_shift": s.shift,
-            "mirror/psi_jump": s.jump,
-            "mirror/projected": s.projected.astype(np.int8),
-        }
-        return data, dict(_MIRROR_UNITS)
 
 
 def mirror_reference(

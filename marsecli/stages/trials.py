@@ -277,8 +277,14 @@ def _record(
     signal_units = {**SIGNAL_UNITS, **trial.entry.logs}
     swivel = None
     if mirror is not None:  # where the swivel angle was projected, per armband sample
-        data, _ = mirror.swivel_datasets()
-        swivel = TrialMirror(**{k.removeprefix("mirror/"): v for k, v in data.items()})
+        s = mirror.swivel
+        swivel = TrialMirror(
+            t=mirror.swivel_t,
+            psi=s.psi,
+            psi_shift=s.shift,
+            psi_jump=s.jump,
+            projected=s.projected.astype(np.int8),
+        )
     return TrialRecord(
         **{name: getattr(log, name) for name in SERIES},
         signals=dict(log.signals),
