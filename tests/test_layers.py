@@ -376,9 +376,39 @@ def _reading_modules() -> set[str]:
     }
 
 
+#: The methods of an io/ record class that go to its file.
+RECORD_FILE_METHODS = frozenset({"read", "of_artifact", "write"})
+
+
+def _record_file_calls(tree: ast.AST) -> list[tuple[int, str]]:
+    """Every call ``Name.read(``, ``Name.of_artifact(`` or ``Name.write(`` in ``tree`` on a
+    name imported from ``marsecli.io.*`` (or on a record built from it, ``Name(...).write(``):
+    (line, ``Name.method``)."""
+    from_io = {
+        a.asname or a.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and not node.level and _is_io(node.module or "")
+        for a in node.names
+    }
+    found = []
+    for node in ast.walk(tree):
+        if not (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr in RECORD_FILE_METHODS
+        ):
+            continue
+        owner = node.func.value  # the class, or a record built from it: ``Name(...).write(``
+        owner = owner.func if isinstance(owner, ast.Call) else owner
+        if isinstance(owner, ast.Name) and owner.id in from_io:
+            found.append((node.lineno, f"{owner.id}.{node.func.attr}"))
+    return found
+
+
 def test_no_file_is_read_below_stages():
-    """control/, sim/ and report/ import no reader (:func:`_reads`): the stages read the
-    records and pass objects down (docs/architecture.md)."""
+    """control/, sim/ and report/ import no reader (:func:`_reads`) and call no record's
+    file methods (:func:`_record_file_calls`): the stages read the records and pass objects
+    down (docs/architecture.md)."""
     reading = _reading_modules()
     found = []
     for module, path in _modules().items():
@@ -389,7 +419,25 @@ def test_no_file_is_read_below_stages():
                 for line, source, name in _marse_imports(path)
                 if _reads(source, name, reading)
             ]
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            found += [f"{where}:{line}: {call}(" for line, call in _record_file_calls(tree)]
     assert found == [], "files read below stages/:\n" + "\n".join(found)
+
+
+def test_the_record_walk_finds_a_record_going_to_its_file():
+    source = """
+from marsecli.io.trial import TrialRecord as Trial
+from marsecli.io.sweeptable import SweepTable
+from marsecli.robot.arm import Arm
+Trial.read(path)
+SweepTable.of_artifact(artifact, path)
+SweepTable(rows).write(path)
+Arm.read(path)
+table.write(path)
+"""
+    assert sorted(_record_file_calls(ast.parse(source))) == [
+        (5, "Trial.read"), (6, "SweepTable.of_artifact"), (7, "SweepTable.write"),
+    ]  # fmt: skip
 
 
 def test_the_reader_walk_tells_a_reader_from_a_record():
