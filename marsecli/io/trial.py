@@ -111,6 +111,12 @@ class TrialRecord:
             (float(t), names[int(c)]) for t, c in zip(self.events.t, self.events.code, strict=True)
         ]
 
+    def signal(self, name: str, where: object) -> NDArray:
+        """The logged signal ``name`` (``signals/<name>``), checked against the trial's times
+        (:func:`~marsecli.io.series.checked_series`; ``where`` names it in the refusal)."""
+        key = f"signals/{name}"
+        return checked_series({"t": self.t, key: self.signals[name]}, where)[key]
+
     def write(self, path: Path) -> None:
         """Write the trial to ``path``, atomically (:func:`.write_artifact`)."""
         data, units = dict(self.series), dataset_units(TrialRecord)

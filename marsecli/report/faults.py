@@ -13,7 +13,6 @@ from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.robot.arm import Arm
-from marsecli.safety.supervisor import EVENTS
 from marsecli.sim.faults import parse_faults
 
 __all__ = [
@@ -131,11 +130,9 @@ def plot_fault_trials(
                 if on.attrs.get("protective_stop_s") is not None:
                     ax.axvline(on.attrs["protective_stop_s"], color="C2", lw=1, label="stop")
                 ax.set_xlim(max(faults[0].start - 1.0, 0.0), min(faults[0].start + 3.0, t[-1]))
-            # The trial's own list of event names decodes its codes.
-            names = [on.attrs.get("events", EVENTS)[c] for c in on.events.code]
             marks = [
                 (tt, n)
-                for tt, n in zip(on.events.t, names, strict=True)
+                for tt, n in on.event_list()
                 if n not in ("torque-clamped", "torque-slew-limited", "velocity-limited")
             ]
             for tt, _ in marks:

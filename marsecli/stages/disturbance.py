@@ -14,7 +14,6 @@ from marsecli.errors import InputError
 from marsecli.io.artifacts import input_records
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.disturbance_record import GP_ARRAYS, DisturbanceRecord
-from marsecli.io.series import checked_series
 from marsecli.io.trial import TrialRecord
 from marsecli.robot.arm import Arm
 from marsecli.stages.results.disturbance import DisturbanceResult
@@ -41,8 +40,7 @@ def _trial_data(path: Path) -> tuple[DisturbanceData, float, str]:
         raise InputError(f"{path}: a trial of {len(trial.t)} steps has no period")
     dt = float(trial.t[1] - trial.t[0])
     lead = int(trial.attrs.get("plant", {}).get("delay", 1)) + 1
-    v_mpc = checked_series({"t": trial.t, "signals/v_mpc": trial.signals["v_mpc"]}, path)
-    v_mpc = v_mpc["signals/v_mpc"]
+    v_mpc = trial.signal("v_mpc", path)
     return disturbance_data(trial.q_meas, trial.dq_meas, v_mpc, dt, lead), dt, controller
 
 

@@ -17,7 +17,6 @@ from marsecli.io.contracts import DISTURBANCE, TRIAL
 from marsecli.io.disturbance_record import DisturbanceRecord
 from marsecli.io.inputs import read_toml
 from marsecli.io.mpc_record import Tube, TunedMpc
-from marsecli.io.series import checked_series
 from marsecli.io.trial import TrialRecord
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.model import build_model
@@ -240,7 +239,7 @@ def _mismatch(source: Path):
             ) from None
     if "nu" not in trial.signals:
         raise InputError(f"{source}: no logged virtual control 'signals/nu'; re-run the trial")
-    nu = checked_series({"t": trial.t, "signals/nu": trial.signals["nu"]}, source)["signals/nu"]
+    nu = trial.signal("nu", source)
     return mismatch(trial.q_meas, trial.dq_meas, nu, float(trial.t[1] - trial.t[0]))
 
 

@@ -86,3 +86,19 @@ def test_every_reader_refuses_a_trial_with_a_non_finite_series_it_does_not_draw(
         with pytest.raises(InputError, match=f"dataset '{name}' holds NaN"):
             call()
         assert not (tmp_path / "p.png").exists() and not (tmp_path / "w.toml").exists(), reader
+
+
+def test_a_trial_records_signal_is_checked_against_its_times(tmp_path):
+    """train-disturbance and build-tube take a logged signal through TrialRecord.signal: a
+    signal of the wrong length or with a NaN is refused in one line naming it."""
+    record = _record()
+    np.testing.assert_array_equal(
+        record.signal("supervisor_mode", "here"), record.signals["supervisor_mode"]
+    )
+    short = TrialRecord(**_series(), signals={"nu": np.zeros((STEPS - 1, N_JOINTS))})
+    with pytest.raises(InputError, match=r"^trial\.h5: dataset 'signals/nu' has shape"):
+        short.signal("nu", "trial.h5")
+    bad = np.zeros((STEPS, N_JOINTS))
+    bad[3, 1] = np.inf
+    with pytest.raises(InputError, match="'signals/v_mpc' holds NaN or infinite"):
+        TrialRecord(**_series(), signals={"v_mpc": bad}).signal("v_mpc", "trial.h5")
