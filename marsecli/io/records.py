@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from marsecli.io.artifacts import Artifact, write_artifact
 
-__all__ = ["dataset_units", "datasets", "units", "write_record"]
+__all__ = ["dataset_units", "units", "write_record"]
 
 
 def units(text: str, name: str | None = None) -> dict[str, Any]:
@@ -38,7 +38,7 @@ def dataset_units(record_type: type) -> dict[str, str]:
     return {_name(f): f.metadata["units"] for f in _dataset_fields(record_type)}
 
 
-def datasets(record: Any) -> tuple[dict[str, NDArray], dict[str, str]]:
+def _datasets(record: Any) -> tuple[dict[str, NDArray], dict[str, str]]:
     """The datasets of ``record`` (those not None) and their units, by name, in field order."""
     data, units = {}, {}
     for f in _dataset_fields(type(record)):
@@ -59,7 +59,7 @@ def write_record(
     """Write ``record``'s datasets, then ``more`` (name: values and units), with ``attrs``,
     ``config`` and the record's ``inputs`` as an artifact of ``schema`` at ``path``
     (atomically, :func:`~marsecli.io.artifacts.write_artifact`)."""
-    data, data_units = datasets(record)
+    data, data_units = _datasets(record)
     for name, (values, unit) in (more or {}).items():
         data[name], data_units[name] = values, unit
     write_artifact(

@@ -10,10 +10,10 @@ from typing import Any
 from numpy.typing import NDArray
 
 from marsecli.errors import InputError, MarseError, SchemaError
-from marsecli.io.artifacts import Artifact, require, write_artifact
+from marsecli.io.artifacts import Artifact, require
 from marsecli.io.contracts import TRIAL
 from marsecli.io.jsontext import field as json_field
-from marsecli.io.records import dataset_units
+from marsecli.io.records import dataset_units, units, write_record
 from marsecli.io.series import N_JOINTS, checked_series
 
 __all__ = [
@@ -29,11 +29,11 @@ __all__ = [
 class TrialEvents:
     """The safety supervisor's events, one per row (datasets ``events/<field>``)."""
 
-    t: NDArray = field(metadata={"units": "s"})
-    code: NDArray = field(metadata={"units": "index into the attribute events"})
-    joint: NDArray = field(metadata={"units": f"joint 1..{N_JOINTS}"})
+    t: NDArray = field(metadata=units("s"))
+    code: NDArray = field(metadata=units("index into the attribute events"))
+    joint: NDArray = field(metadata=units(f"joint 1..{N_JOINTS}"))
     value: NDArray = field(
-        metadata={"units": "what tripped the check: rad, rad/s, N m (s for stop-complete)"}
+        metadata=units("what tripped the check: rad, rad/s, N m (s for stop-complete)")
     )
 
 
@@ -42,17 +42,17 @@ class TrialMirror:
     """A mirror trial's swivel angle, per armband sample (datasets ``mirror/<field>``)."""
 
     t: NDArray = field(
-        metadata={"units": "s (from the recording's start; the reference lags it by the latency)"}
+        metadata=units("s (from the recording's start; the reference lags it by the latency)")
     )
-    psi: NDArray = field(metadata={"units": "rad (swivel angle of the mirrored posture, 3.31)"})
+    psi: NDArray = field(metadata=units("rad (swivel angle of the mirrored posture, 3.31)"))
     psi_shift: NDArray = field(
-        metadata={"units": "rad (swivel angle used minus psi; 0 where not projected)"}
+        metadata=units("rad (swivel angle used minus psi; 0 where not projected)")
     )
     psi_jump: NDArray = field(
-        metadata={"units": "rad (discontinuity of the projected swivel angle; 0 where none)"}
+        metadata=units("rad (discontinuity of the projected swivel angle; 0 where none)")
     )
     projected: NDArray = field(
-        metadata={"units": "1 where the mirrored posture left the limits and psi was projected"}
+        metadata=units("1 where the mirrored posture left the limits and psi was projected")
     )
 
 
@@ -78,17 +78,17 @@ class TrialRecord:
     ``contracts.TRIAL``; docs/artifacts.md), ``config`` and ``inputs`` how it was made.
     """
 
-    t: NDArray = field(metadata={"units": "s"})
-    q: NDArray = field(metadata={"units": "rad"})
-    dq: NDArray = field(metadata={"units": "rad/s"})
-    q_meas: NDArray = field(metadata={"units": "rad"})
-    dq_meas: NDArray = field(metadata={"units": "rad/s"})
-    q_ref: NDArray = field(metadata={"units": "rad"})
-    dq_ref: NDArray = field(metadata={"units": "rad/s"})
-    ddq_ref: NDArray = field(metadata={"units": "rad/s^2"})
-    tau: NDArray = field(metadata={"units": "N m (delivered)"})
-    tau_cmd: NDArray = field(metadata={"units": "N m (commanded)"})
-    step_time: NDArray = field(metadata={"units": "s (controller computation per step)"})
+    t: NDArray = field(metadata=units("s"))
+    q: NDArray = field(metadata=units("rad"))
+    dq: NDArray = field(metadata=units("rad/s"))
+    q_meas: NDArray = field(metadata=units("rad"))
+    dq_meas: NDArray = field(metadata=units("rad/s"))
+    q_ref: NDArray = field(metadata=units("rad"))
+    dq_ref: NDArray = field(metadata=units("rad/s"))
+    ddq_ref: NDArray = field(metadata=units("rad/s^2"))
+    tau: NDArray = field(metadata=units("N m (delivered)"))
+    tau_cmd: NDArray = field(metadata=units("N m (commanded)"))
+    step_time: NDArray = field(metadata=units("s (controller computation per step)"))
     signals: Mapping[str, NDArray] = field(default_factory=dict)
     signal_units: Mapping[str, str] = field(default_factory=dict)
     events: TrialEvents | None = None
@@ -118,17 +118,17 @@ class TrialRecord:
         return checked_series({"t": self.t, key: self.signals[name]}, where)[key]
 
     def write(self, path: Path) -> None:
-        """Write the trial to ``path``, atomically (:func:`.write_artifact`)."""
-        data, units = dict(self.series), dataset_units(TrialRecord)
-        _add_group(data, units, "events", self.events)
-        for name, values in self.signals.items():
-            data[f"signals/{name}"] = values
-            units[f"signals/{name}"] = self.signal_units[name]
-        _add_group(data, units, "mirror", self.mirror)
-        artifact = Artifact(
-            TRIAL.schema, data, units, self.attrs, config=self.config, inputs=self.inputs
-        )
-        write_artifact(path, artifact)
+        """Write the trial to ``path``, atomically (:func:`~marsecli.io.records.write_record`):
+        its series, then the events, the signals and the mirror group."""
+        more = {
+            **_group_datasets("events", self.events),
+            **{
+                f"signals/{name}": (values, self.signal_units[name])
+                for name, values in self.signals.items()
+            },
+            **_group_datasets("mirror", self.mirror),
+        }
+        write_record(path, self, TRIAL.schema, self.attrs, more, self.config)
 
     @classmethod
     def read(cls, path: Path, min_steps: int = 1) -> "TrialRecord":
@@ -158,7 +158,7 @@ class TrialRecord:
             signals=signals,
             signal_units={name: artifact.units[f"signals/{name}"] for name in signals},
             events=_events(artifact, path),
-            mirror=_group(artifact, "mirror", TrialMirror),
+            mirror=_group(artifact, path, "mirror", TrialMirror),
             attrs=artifact.attrs,
             config=artifact.config,
             inputs=artifact.inputs,
@@ -169,21 +169,27 @@ class TrialRecord:
 SERIES = tuple(dataset_units(TrialRecord))
 
 
-def _add_group(data: dict[str, NDArray], units: dict[str, str], group: str, values: Any) -> None:
-    """The fields of the record ``values`` (nothing for None) as datasets ``group/<field>``."""
+def _group_datasets(group: str, values: Any) -> dict[str, tuple[NDArray, str]]:
+    """The fields of the record ``values`` (nothing for None) as datasets ``group/<field>``
+    with their units."""
     if values is None:
-        return
-    for name, unit in dataset_units(type(values)).items():
-        data[f"{group}/{name}"] = getattr(values, name)
-        units[f"{group}/{name}"] = unit
+        return {}
+    return {
+        f"{group}/{name}": (getattr(values, name), unit)
+        for name, unit in dataset_units(type(values)).items()
+    }
 
 
-def _group(artifact: Artifact, group: str, record: type) -> Any:
-    """The datasets ``group/<field>`` of ``artifact`` as a ``record`` (None when it has none)."""
-    names = dataset_units(record)
-    if f"{group}/{next(iter(names))}" not in artifact.data:
+def _group(artifact: Artifact, path: Path, group: str, record: type) -> Any:
+    """The datasets ``group/<field>`` of ``artifact`` (read from ``path``) as a ``record``;
+    None when it has none of them, refused in one line when it has some but not all."""
+    keys = {name: f"{group}/{name}" for name in dataset_units(record)}
+    missing = [key for key in keys.values() if key not in artifact.data]
+    if len(missing) == len(keys):
         return None
-    return record(**{name: artifact.data[f"{group}/{name}"] for name in names})
+    if missing:
+        raise SchemaError(f"{path}: its '{group}' group has no dataset {missing[0]!r}")
+    return record(**{name: artifact.data[key] for name, key in keys.items()})
 
 
 def _events(artifact: Artifact, path: Path) -> TrialEvents | None:

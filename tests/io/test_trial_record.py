@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from marsecli.errors import InputError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.records import dataset_units
 from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord
@@ -102,3 +102,14 @@ def test_a_trial_records_signal_is_checked_against_its_times(tmp_path):
     bad[3, 1] = np.inf
     with pytest.raises(InputError, match="'signals/v_mpc' holds NaN or infinite"):
         TrialRecord(**_series(), signals={"v_mpc": bad}).signal("v_mpc", "trial.h5")
+
+
+def test_a_trial_with_part_of_its_mirror_group_is_refused_in_one_line(tmp_path):
+    """A trial holding 'mirror/t' but not the rest of the group raised a KeyError."""
+    path = tmp_path / "trial.h5"
+    data = {**_series(), "mirror/t": np.zeros(4), "mirror/psi": np.zeros(4)}
+    write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+    with pytest.raises(
+        SchemaError, match=r"trial\.h5: its 'mirror' group has no dataset 'mirror/psi_shift'$"
+    ):
+        TrialRecord.read(path)
