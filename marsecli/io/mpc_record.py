@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from marsecli.errors import SchemaError
 from marsecli.io.artifacts import require, require_shaped
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.io.records import units, write_record
+from marsecli.io.records import dataset_units, units, write_record
 from marsecli.io.series import N_JOINTS
 
 __all__ = ["Tube", "TunedMpc"]
@@ -179,9 +179,6 @@ class Tube:
                 "v_hi": (N_JOINTS,),
             },
         )
-        sets = {
-            name: require(artifact, name)
-            for name in ("vertices", "equations", "ellipse_a", "ellipse_b", "mismatch")
-        }
+        sets = {name: require(artifact, name) for name in dataset_units(cls) if name not in boxes}
         limits = str(artifact.attrs.get("limits", "exercise"))
         return cls(**sets, **boxes, limits=limits, inputs=tuple(artifact.inputs))

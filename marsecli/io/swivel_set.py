@@ -16,9 +16,9 @@ from numpy.typing import NDArray
 from marsecli.errors import SchemaError
 from marsecli.io.artifacts import require, require_indices, require_shaped
 from marsecli.io.contracts import KINECT
-from marsecli.io.records import units, write_record
+from marsecli.io.records import dataset_units, units, write_record
 
-__all__ = ["SwivelSet"]
+__all__ = ["FRAME_FIELDS", "SwivelSet"]
 
 _BASE = "m (base frame)"
 _FRAME = "frame index"
@@ -85,19 +85,8 @@ class SwivelSet:
             raise SchemaError(f"{path}: holds no frame")
         rows = {
             name: require(artifact, name)
-            for name in (
-                "t",
-                "shoulder",
-                "elbow",
-                "wrist",
-                "hand",
-                "flexion",
-                "target",
-                "o",
-                "q",
-                "line",
-                "source",
-            )
+            for name in dataset_units(cls)
+            if name not in checked and not name.startswith("split/")
         }
         splits = {
             name: require_indices(artifact, path, f"split/{name}", frames[0])
@@ -116,3 +105,9 @@ class SwivelSet:
             recordings=attrs.get("recordings", ()),
             inputs=tuple(artifact.inputs),
         )
+
+
+#: The datasets of each frame as a recording gives them (every one before the GP's input ``h``),
+#: in order.
+_DATASETS = tuple(dataset_units(SwivelSet))
+FRAME_FIELDS = _DATASETS[: _DATASETS.index("h")]

@@ -16,7 +16,7 @@ from marsecli.io.contracts import KINECT_TRUTH
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.inputs import read_toml
 from marsecli.io.outputs import atomic_files, claim_outputs
-from marsecli.io.swivel_set import SwivelSet
+from marsecli.io.swivel_set import FRAME_FIELDS, SwivelSet
 from marsecli.io.synthetic import RECORDING_SHA256, check_own_recording, truth_path
 from marsecli.robot.arm import Arm
 from marsecli.settings import build_settings, check_sections, number
@@ -155,7 +155,7 @@ def ingest_kinect(
         raise InputError(
             f"no frame of {len(files)} recording(s) can be kept ({causes}); nothing written"
         )
-    merged = {name: np.concatenate([getattr(s, name) for s in sets]) for name in _FIELDS}
+    merged = {name: np.concatenate([getattr(s, name) for s in sets]) for name in FRAME_FIELDS}
     source = np.concatenate([np.full(len(s.t), k) for k, s in enumerate(sets)])
     parts = split_indices(len(merged["t"]), split, np.random.default_rng(seed))
     synthetic = all(r["meta"].get("synthetic") == "true" for r in records)
@@ -175,7 +175,3 @@ def ingest_kinect(
     recovered = [f"{r['file']}: {r['recovered']}" for r in records if "recovered" in r]
     sizes = {name: len(idx) for name, idx in parts.items()}
     return IngestKinectResult(out=str(out), counts={**counts, **sizes}, recovered=recovered or None)
-
-
-#: The datasets of each recording's frames (:func:`~marsecli.ingest.kinect.process_frames`).
-_FIELDS = ("t", "shoulder", "elbow", "wrist", "hand", "psi", "flexion", "target", "o", "q", "line")
