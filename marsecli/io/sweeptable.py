@@ -37,6 +37,7 @@ from marsecli.io.hdf5_file import new_hdf5
 from marsecli.io.inputs import open_hdf5
 from marsecli.io.jsontext import loads
 from marsecli.io.outputs import OutputError, atomic_path, file_named, sync, write_error
+from marsecli.io.series import N_JOINTS
 from marsecli.io.signals import held_signals
 
 __all__ = [
@@ -95,7 +96,7 @@ def plain_row(row: dict) -> dict:
     for name, dtype in _NUMBERS.items():
         out[name] = int(row[name]) if dtype is np.int64 else float(row[name])
     rms = [float(v) for v in np.asarray(row["rms_rad"], float).ravel()]
-    if len(rms) != 7:
+    if len(rms) != N_JOINTS:
         raise ValueError(f"a sweep row has seven rms_rad values, not {len(rms)}")
     out["rms_rad"] = rms
     return out
@@ -106,11 +107,11 @@ def _check_row(row: object) -> bool:
         return False
     if not all(isinstance(row[name], str) for name in _STRINGS):
         return False
-    ints = ("seed", "violation_steps", "interventions")
+    ints = [name for name, kind in _NUMBERS.items() if kind is np.int64]
     if not all(isinstance(row[n], int) and not isinstance(row[n], bool) for n in ints):
         return False
     floats = [row[n] for n in _NUMBERS if n not in ints] + list(row["rms_rad"])
-    return len(row["rms_rad"]) == 7 and all(isinstance(v, int | float) for v in floats)
+    return len(row["rms_rad"]) == N_JOINTS and all(isinstance(v, int | float) for v in floats)
 
 
 def _is_header(line: object) -> bool:
@@ -259,7 +260,7 @@ class SweepTable:
         for name, dtype in _NUMBERS.items():
             columns[name] = np.array([r[name] for r in self.rows], dtype)
         rms = np.array([r["rms_rad"] for r in self.rows], float)
-        columns["rms_rad"] = rms.reshape(len(self.rows), 7)
+        columns["rms_rad"] = rms.reshape(len(self.rows), N_JOINTS)
         return columns
 
     def write(self, path: Path) -> None:
