@@ -113,6 +113,9 @@ class TunedMpc:
         def optional(name: str) -> NDArray | None:
             return require(artifact, name) if name in artifact.data else None
 
+        grid = {name: optional(f"feasible/{name}") for name in ("e", "de", "ok")}
+        if all(values is not None for values in grid.values()):
+            _check_grid(path, **grid)
         return cls(
             K=tuned["K"],
             Q=tuned["Q"],
@@ -122,9 +125,9 @@ class TunedMpc:
             input_reserve=optional("input_reserve"),
             horizon=int(tuned["horizon"]),
             dt=float(tuned["dt"]),
-            feasible_e=optional("feasible/e"),
-            feasible_de=optional("feasible/de"),
-            feasible_ok=optional("feasible/ok"),
+            feasible_e=grid["e"],
+            feasible_de=grid["de"],
+            feasible_ok=grid["ok"],
             P_chen_allgower=optional("P_chen_allgower"),
             alpha=alpha,
             eta=attrs.get("eta"),
@@ -136,6 +139,15 @@ class TunedMpc:
             feasible_limits=str(attrs.get("feasible_limits", "")),
             config=artifact.config,
             inputs=tuple(artifact.inputs),
+        )
+
+
+def _check_grid(path: Path, e: NDArray, de: NDArray, ok: NDArray) -> None:
+    """The feasible region's grid: ``ok`` one row per ``de``, one column per ``e``."""
+    if e.ndim != 1 or de.ndim != 1 or ok.shape != (len(de), len(e)):
+        raise SchemaError(
+            f"{path}: 'feasible/ok' has shape {ok.shape}, not the grid's (de, e) "
+            f"{(de.size, e.size)}"
         )
 
 

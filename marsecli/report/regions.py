@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from marsecli.control.mpc import MpcProblem
-from marsecli.errors import InputError, SchemaError
+from marsecli.errors import InputError
 from marsecli.io.mpc_record import Tube, TunedMpc
 from marsecli.report.document import Figure, Section
 from marsecli.report.figures import figure
@@ -30,8 +30,6 @@ def mpc_regions(
         )
     joint = tuned.feasible_joint
     e, de = tuned.feasible_e, tuned.feasible_de
-    if np.shape(tuned.feasible_ok)[-1:] != (len(e),):
-        raise SchemaError(f"{mpc}: 'feasible/ok' has shape {np.shape(tuned.feasible_ok)}")
     feasible = tuned.feasible_ok != 0
     p = problem.p[joint]
     path = folder / "regions.png"

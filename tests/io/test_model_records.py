@@ -161,5 +161,14 @@ def test_a_tuned_mpc_no_tuning_gives_is_refused_in_one_line(tmp_path):
         TunedMpc.read(path)
 
 
+def test_a_tuned_mpc_whose_feasible_grid_is_not_its_axes_is_refused_in_one_line(tmp_path):
+    """The report checked the grid's shape (its columns only) when it drew it; the read checks
+    it whole."""
+    path = tmp_path / "mpc.h5"
+    dataclasses.replace(_tuned(), feasible_ok=np.ones((3, 3), np.int8)).write(path)
+    with pytest.raises(SchemaError, match=r"mpc\.h5: 'feasible/ok' has shape \(3, 3\), not the"):
+        TunedMpc.read(path)
+
+
 def test_the_records_joints_are_the_arms():
     assert series.N_JOINTS == N_JOINTS
