@@ -154,6 +154,12 @@ def _ingested(path: Path, class_set: str) -> tuple[list[Series], list[str], list
     window, source, start = emg_set.window, emg_set.recording, emg_set.start
     if start is None or window < 2:
         raise InputError(f"{path}: not the windows of `marse ingest myo` (no windows/start)")
+    labelled = emg_set.label[emg_set.label >= 0]
+    if labelled.size and labelled.max() >= len(classes):
+        raise InputError(
+            f"{path}: its windows' labels name no class of its attribute 'classes' "
+            f"({len(classes)} named); not the windows of `marse ingest myo`"
+        )
     out, rates = [], []
     for k, record in enumerate(emg_set.recordings or []):
         root = f"recordings/{k}/forearm"

@@ -1,9 +1,12 @@
 """T5.2 on real recordings: windows inside one segment and one class, within-subject folds on
 one subject's series, and leave-one-subject-out folds that never train on the subject tested."""
 
+import json
+
 import numpy as np
 import pytest
 
+from marsecli.errors import InputError
 from marsecli.ingest.real_series import read_real
 from marsecli.wrist.realeval import CLASSIFIERS, Series, evaluate, series_windows
 from tests.wrist.real_layouts import write_cote_allard, write_uci
@@ -106,3 +109,23 @@ def test_ingested_subjects_give_the_same_series_as_their_recordings(tmp_path):
         labelled = b.label >= 0
         assert labelled.mean() > 0.5 * (a.label >= 0).mean()
         np.testing.assert_array_equal(b.label[labelled], a.label[labelled])
+
+
+@pytest.mark.parametrize("classes", [None, []])
+def test_an_ingested_set_without_its_class_names_is_refused_in_one_line(tmp_path, classes):
+    """A set whose attributes name no classes (or fewer than its labels index) failed with a
+    KeyError or IndexError."""
+    import h5py
+
+    from tests.cli.test_cli import marse
+
+    root = write_uci(tmp_path / "uci", subjects=1)
+    (tmp_path / "ingested").mkdir()
+    out = tmp_path / "ingested" / "01.h5"
+    assert marse("ingest", "myo", root / "01", "--out", out).returncode == 0
+    with h5py.File(out, "r+") as h5:
+        attrs = json.loads(h5.attrs["attrs"])
+        attrs.pop("classes") if classes is None else attrs.update(classes=classes)
+        h5.attrs["attrs"] = json.dumps(attrs)
+    with pytest.raises(InputError, match=r"01\.h5: its windows' labels name no class"):
+        read_real(tmp_path / "ingested")
