@@ -83,7 +83,8 @@ class TunedMpc:
     def read(cls, path: Path) -> "TunedMpc":
         """The tuned MPC at ``path``, refused in one line unless its ingredients are those of a
         tuning: the shapes of a 7-joint arm, finite, a positive horizon, step and level alpha,
-        weights R > 0 and Q >= 0 and input bounds nu_max > 0."""
+        weights R > 0 and Q >= 0, input bounds nu_max > 0 and a feasible grid of one row per
+        ``de`` and one column per ``e``."""
         artifact = MPC.read(path)
         shapes = {
             "K": (N_JOINTS, _STATES),
