@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from marsecli.errors import SchemaError
 from marsecli.io.artifacts import require, require_shaped
 from marsecli.io.contracts import MPC, TUBE
-from marsecli.io.records import units, write_record
+from marsecli.io.records import dataset_units, units, write_record
 from marsecli.io.series import N_JOINTS
 
 __all__ = ["Tube", "TunedMpc"]
@@ -83,7 +83,8 @@ class TunedMpc:
     def read(cls, path: Path) -> "TunedMpc":
         """The tuned MPC at ``path``, refused in one line unless its ingredients are those of a
         tuning: the shapes of a 7-joint arm, finite, a positive horizon, step and level alpha,
-        weights R > 0 and Q >= 0 and input bounds nu_max > 0."""
+        weights R > 0 and Q >= 0, input bounds nu_max > 0 and a feasible grid of one row per
+        ``de`` and one column per ``e``."""
         artifact = MPC.read(path)
         shapes = {
             "K": (N_JOINTS, _STATES),
@@ -113,6 +114,9 @@ class TunedMpc:
         def optional(name: str) -> NDArray | None:
             return require(artifact, name) if name in artifact.data else None
 
+        grid = {name: optional(f"feasible/{name}") for name in ("e", "de", "ok")}
+        if all(values is not None for values in grid.values()):
+            _check_grid(path, **grid)
         return cls(
             K=tuned["K"],
             Q=tuned["Q"],
@@ -122,9 +126,9 @@ class TunedMpc:
             input_reserve=optional("input_reserve"),
             horizon=int(tuned["horizon"]),
             dt=float(tuned["dt"]),
-            feasible_e=optional("feasible/e"),
-            feasible_de=optional("feasible/de"),
-            feasible_ok=optional("feasible/ok"),
+            feasible_e=grid["e"],
+            feasible_de=grid["de"],
+            feasible_ok=grid["ok"],
             P_chen_allgower=optional("P_chen_allgower"),
             alpha=alpha,
             eta=attrs.get("eta"),
@@ -136,6 +140,15 @@ class TunedMpc:
             feasible_limits=str(attrs.get("feasible_limits", "")),
             config=artifact.config,
             inputs=tuple(artifact.inputs),
+        )
+
+
+def _check_grid(path: Path, e: NDArray, de: NDArray, ok: NDArray) -> None:
+    """The feasible region's grid: ``ok`` one row per ``de``, one column per ``e``."""
+    if e.ndim != 1 or de.ndim != 1 or ok.shape != (len(de), len(e)):
+        raise SchemaError(
+            f"{path}: 'feasible/ok' has shape {ok.shape}, not the grid's (de, e) "
+            f"{(de.size, e.size)}"
         )
 
 
@@ -179,9 +192,6 @@ class Tube:
                 "v_hi": (N_JOINTS,),
             },
         )
-        sets = {
-            name: require(artifact, name)
-            for name in ("vertices", "equations", "ellipse_a", "ellipse_b", "mismatch")
-        }
+        sets = {name: require(artifact, name) for name in dataset_units(cls) if name not in boxes}
         limits = str(artifact.attrs.get("limits", "exercise"))
         return cls(**sets, **boxes, limits=limits, inputs=tuple(artifact.inputs))

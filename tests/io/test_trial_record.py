@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from marsecli.errors import InputError
+from marsecli.errors import InputError, SchemaError
 from marsecli.io.artifacts import Artifact, write_artifact
 from marsecli.io.records import dataset_units
 from marsecli.io.trial import SERIES, TrialEvents, TrialMirror, TrialRecord
@@ -86,3 +86,30 @@ def test_every_reader_refuses_a_trial_with_a_non_finite_series_it_does_not_draw(
         with pytest.raises(InputError, match=f"dataset '{name}' holds NaN"):
             call()
         assert not (tmp_path / "p.png").exists() and not (tmp_path / "w.toml").exists(), reader
+
+
+def test_a_trial_records_signal_is_checked_against_its_times(tmp_path):
+    """train-disturbance and build-tube take a logged signal through TrialRecord.signal: a
+    signal of the wrong length or with a NaN is refused in one line naming it."""
+    record = _record()
+    np.testing.assert_array_equal(
+        record.signal("supervisor_mode", "here"), record.signals["supervisor_mode"]
+    )
+    short = TrialRecord(**_series(), signals={"nu": np.zeros((STEPS - 1, N_JOINTS))})
+    with pytest.raises(InputError, match=r"^trial\.h5: dataset 'signals/nu' has shape"):
+        short.signal("nu", "trial.h5")
+    bad = np.zeros((STEPS, N_JOINTS))
+    bad[3, 1] = np.inf
+    with pytest.raises(InputError, match="'signals/v_mpc' holds NaN or infinite"):
+        TrialRecord(**_series(), signals={"v_mpc": bad}).signal("v_mpc", "trial.h5")
+
+
+def test_a_trial_with_part_of_its_mirror_group_is_refused_in_one_line(tmp_path):
+    """A trial holding 'mirror/t' but not the rest of the group raised a KeyError."""
+    path = tmp_path / "trial.h5"
+    data = {**_series(), "mirror/t": np.zeros(4), "mirror/psi": np.zeros(4)}
+    write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+    with pytest.raises(
+        SchemaError, match=r"trial\.h5: its 'mirror' group has no dataset 'mirror/psi_shift'$"
+    ):
+        TrialRecord.read(path)
