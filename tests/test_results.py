@@ -2,6 +2,7 @@
 keys as declared, nested results, and every stage a command prints returning one (how a
 person reads one: tests/cli/test_show.py)."""
 
+import importlib
 import inspect
 import json
 import typing
@@ -104,7 +105,7 @@ PRINTED = [
 
 @pytest.mark.parametrize(("module", "name"), PRINTED)
 def test_no_stage_a_command_prints_returns_a_bare_dict(module, name):
-    function = getattr(pytest.importorskip(module), name)
+    function = getattr(importlib.import_module(module), name)
     returned = typing.get_type_hints(function)["return"]
     assert inspect.isclass(returned) and issubclass(returned, Result), (module, name, returned)
 
