@@ -15,6 +15,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import MISSING, dataclass
 from typing import Any, NamedTuple
 
+from marsecli.io.jsontext import plain
+
 __all__ = ["FRACTION", "Entry", "Result", "fact", "quantity", "spread"]
 
 #: The unit of a fraction (0-1), shown to a person in percent.
@@ -86,8 +88,9 @@ class Result(Mapping[str, Any]):
             yield Entry(meta.get("key") or f.name, meta.get("label"), meta.get("unit", ""), value)
 
     def as_json(self) -> dict[str, Any]:
-        """The result as ``--json`` prints it: every field given, nested results as dicts."""
-        return {e.key: _json(e.value) for e in self.entries()}
+        """The plain value ``--json`` prints (:func:`marsecli.io.jsontext.plain`): every field
+        given, nested results as dicts."""
+        return plain(self)
 
     def __getitem__(self, key: str) -> Any:
         for entry in self.entries():
@@ -100,13 +103,3 @@ class Result(Mapping[str, Any]):
 
     def __len__(self) -> int:
         return sum(1 for _ in self.entries())
-
-
-def _json(value: Any) -> Any:
-    if isinstance(value, Result):
-        return value.as_json()
-    if isinstance(value, Mapping):
-        return {k: _json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json(v) for v in value]
-    return value

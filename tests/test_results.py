@@ -2,12 +2,14 @@
 keys as declared, nested results, and every stage a command prints returning one (how a
 person reads one: tests/cli/test_show.py)."""
 
+import dataclasses
 import importlib
 import inspect
 import json
 import typing
 from dataclasses import FrozenInstanceError, dataclass
 
+import numpy as np
 import pytest
 
 from marsecli.io.jsontext import dumps
@@ -59,6 +61,17 @@ def test_json_keys_as_declared_nested_results_as_dicts_at_full_precision():
     }
     assert json.loads(dumps(_outer())) == data  # the JSON writer takes a result as it is
     assert _outer(note="kept").as_json()["note"] == "kept"
+
+
+def test_as_json_is_the_plain_value_the_json_prints():
+    """NumPy as Python, a tuple as a list, a number that is not finite as null."""
+    result = dataclasses.replace(
+        _outer(), t3_3_ms={"gp": np.float64("nan"), "dm": (np.int64(2), 0.5)}
+    )
+    data = result.as_json()
+    assert data["T3.3_ms"] == {"gp": None, "dm": [2, 0.5]}
+    assert type(data["T3.3_ms"]["dm"][0]) is int
+    assert data == json.loads(dumps(result))
 
 
 def test_a_result_reads_as_the_mapping_its_json_is():

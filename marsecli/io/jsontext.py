@@ -27,6 +27,7 @@ __all__ = [
     "field",
     "loads",
     "numbers",
+    "plain",
 ]
 
 #: The deepest nesting of objects and lists (or TOML tables) marse reads; its own files nest
@@ -34,15 +35,17 @@ __all__ = [
 MAX_DEPTH = 32
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, Mapping):  # a dict, or a typed result (marsecli.results)
-        return {str(k): _plain(v) for k, v in value.items()}
+def plain(value: Any) -> Any:
+    """``value`` as the plain JSON value :func:`dumps` writes: mappings (a typed result too,
+    :mod:`marsecli.results`) as dicts, tuples as lists, NumPy as Python, non-finite as None."""
+    if isinstance(value, Mapping):
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, np.generic):
-        return _plain(value.item())
+        return plain(value.item())
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
@@ -50,7 +53,7 @@ def _plain(value: Any) -> Any:
 
 def dumps(value: Any, **options: Any) -> str:
     """``json.dumps`` of ``value`` with non-finite numbers as null (strict JSON)."""
-    return json.dumps(_plain(value), allow_nan=False, default=str, **options)
+    return json.dumps(plain(value), allow_nan=False, default=str, **options)
 
 
 def _refuse(constant: str) -> None:
