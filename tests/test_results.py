@@ -123,6 +123,25 @@ def test_no_stage_a_command_prints_returns_a_bare_dict(module, name):
     assert inspect.isclass(returned) and issubclass(returned, Result), (module, name, returned)
 
 
+#: (stage module, function, module and class of the reader) of each result read back.
+READ_BACK = [
+    ("marsecli.stages.evaluate", "evaluate", "marsecli.results.evaluation", "Evaluation"),
+    ("marsecli.stages.emg", "train", "marsecli.results.emg", "EmgResult"),
+    ("marsecli.stages.eval_emg", "eval_emg_sets", "marsecli.results.emg", "RealEmgResult"),
+    ("marsecli.stages.swivel", "evaluate_hik", "marsecli.results.swivel", "HikResult"),
+    ("marsecli.stages.swivel_loso", "evaluate_loso", "marsecli.results.swivel", "LosoResult"),
+    ("marsecli.stages.sweep", "run_sweep", "marsecli.results.sweep", "SweepSummary"),
+]
+
+
+@pytest.mark.parametrize(("module", "name", "reader_module", "reader"), READ_BACK)
+def test_a_result_read_back_is_the_class_its_stage_returns(module, name, reader_module, reader):
+    """One class per result: what the report reads from the file is what the stage returned."""
+    returned = typing.get_type_hints(getattr(importlib.import_module(module), name))["return"]
+    read = getattr(importlib.import_module(reader_module), reader)
+    assert issubclass(read, Result) and issubclass(returned, read), (returned, read)
+
+
 def test_stages_return_their_typed_result(tmp_path):
     """Two stages called as a notebook would: fields by name, the JSON as the command's."""
     from marsecli.robot.arm import load_arm

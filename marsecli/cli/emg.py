@@ -17,7 +17,6 @@ from marsecli.cli.app import (
 from marsecli.cli.show import quantity, saved_or_dumped
 from marsecli.io.contracts import EMG, EMG_MODEL
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import EmgResult, RealEmgResult
 from marsecli.report.real_emg import real_emg_table
 from marsecli.report.tables import emg_table
 
@@ -41,7 +40,7 @@ def train_emg(
     if saved_or_dumped(result, summary, as_json, indent=None):
         return
     typer.echo(f"out: {result['out']}, streaming CNN on {result['chosen']}")
-    echo_table(emg_table(EmgResult.from_json(result.as_json())))
+    echo_table(emg_table(result))
 
 
 @app.command("eval-emg")
@@ -91,4 +90,4 @@ def eval_emg(
             f"{d['windows']} windows of {d['window_samples']} samples every "
             f"{d['step_samples']} at {quantity(d['rate_hz'], 'Hz')}"
         )
-    echo_table(real_emg_table(RealEmgResult.from_json(result.as_json())))
+    echo_table(real_emg_table(result))

@@ -18,7 +18,6 @@ from marsecli.cli.show import saved_or_dumped
 from marsecli.control import catalogue
 from marsecli.io.contracts import LIVE, TRIAL
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import Evaluation
 from marsecli.report.tables import evaluation_tables
 from marsecli.robot.arm import N_JOINTS, load_arm
 
@@ -89,7 +88,7 @@ def evaluate(
                 f"{f['edge_steps']}; settling from the initial offset per joint, s (fixed-time "
                 f"bound (5.51)): {cells}"
             )
-    for table in evaluation_tables(Evaluation.from_json(result.as_json())):
+    for table in evaluation_tables(result):
         echo_table(table)
 
 

@@ -27,10 +27,9 @@ from marsecli.cli.trials import (
 )
 from marsecli.control import catalogue
 from marsecli.io.outputs import Stopped, commit_outputs
-from marsecli.io.sweepsummary import SweepSummary
 from marsecli.report.tables import sweep_table
+from marsecli.results.sweep import SweepResult
 from marsecli.robot.arm import load_arm
-from marsecli.stages.results.sweep import SweepResult
 
 _ON = {"true": True, "on": True, "yes": True, "1": True}
 _OFF = {"false": False, "off": False, "no": False, "0": False}
@@ -153,7 +152,7 @@ def sweep(
         f"{result['skipped']} already there)"
         + (f"; duplicate grid entries run once: {merged}" if merged else "")
     )
-    echo_table(sweep_table(SweepSummary.from_json(result.as_json()), out.name))
+    echo_table(sweep_table(result, out.name))
     for controller, entry in result["controllers"].items():
         if entry["worst"] is not None:
             worst = entry["worst"]

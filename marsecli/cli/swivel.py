@@ -21,7 +21,6 @@ from marsecli.cli.show import saved_or_dumped, yes_no
 from marsecli.io import project
 from marsecli.io.contracts import DISCOMFORT, KINECT, SWIVEL_GP
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import HikResult
 from marsecli.report.tables import projected_table, query_time_table, swivel_table, training_table
 from marsecli.robot.arm import load_arm
 
@@ -122,17 +121,17 @@ def eval_hik(
     result = _swivel_stages().evaluate_hik(motions, gp, discomfort, load_arm(robot), limits)
     if saved_or_dumped(result, out, as_json):
         return
-    hik = HikResult.from_json(result.as_json())
-    if hik.synthetic_data:
-        typer.echo(f"synthetic recordings, {hik.samples} test frames")
-    for table in (training_table(hik), query_time_table(hik), swivel_table(hik)):
+    if result.synthetic_data:
+        typer.echo(f"synthetic recordings, {result.samples} test frames")
+    for table in (training_table(result), query_time_table(result), swivel_table(result)):
         echo_table(table)
-    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {yes_no(hik.ranking_holds)}")
-    if hik.t3_6_projected:
-        echo_table(projected_table(hik))
+    holds = yes_no(result.ranking_holds)
+    typer.echo(f"ranking GP < discomfort < Jacobian on every motion: {holds}")
+    if result.projected:
+        echo_table(projected_table(result))
         typer.echo(
             "ranking GP < discomfort < Jacobian with projection on every motion: "
-            f"{yes_no(hik.ranking_holds_projected)}"
+            f"{yes_no(result.ranking_holds_projected)}"
         )
 
 
@@ -161,7 +160,7 @@ def eval_swivel(
     """T3.6 leave-one-subject-out: for each subject, the GP and the discomfort weights trained
     on the other subjects, the three methods scored on the held-out one; per subject, overall."""
     claim_outputs([out], inputs=[*sets, robot])
-    from marsecli.report.swivel_real import LosoResult, loso_table
+    from marsecli.report.swivel_real import loso_table
     from marsecli.stages.swivel_loso import evaluate_loso
 
     result = evaluate_loso(
@@ -177,9 +176,8 @@ def eval_swivel(
     )
     if saved_or_dumped(result, out, as_json):
         return
-    loso = LosoResult.from_json(result.as_json())
-    echo_table(loso_table(loso))
+    echo_table(loso_table(result))
     typer.echo(
         "ranking GP < discomfort < Jacobian on every held-out subject: "
-        f"{yes_no(loso.ranking_holds)}"
+        f"{yes_no(result.ranking_holds)}"
     )

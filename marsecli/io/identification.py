@@ -1,7 +1,7 @@
 """The result of ``marse identify --summary`` typed (:mod:`marsecli.stages.identify`): the fit's
 quality, the identified segments, the true ones of a simulated wearer, and the base parameters
 with their truth. ``from_json`` names the first missing or mistyped field (as
-:mod:`marsecli.io.results` does), so a file that is not this result is refused in one line."""
+:mod:`marsecli.results` does), so a file that is not this result is refused in one line."""
 
 from dataclasses import dataclass
 from typing import Any, Self

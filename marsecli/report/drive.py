@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 
 from marsecli.control import catalogue
-from marsecli.io.results import Evaluation, RmsColumn, T44Entry
 from marsecli.io.trial import TrialRecord
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
+from marsecli.results.evaluation import Evaluation, RmsColumn, T44Entry
 from marsecli.robot.arm import Arm
 from marsecli.sim.metrics import HF_CUTOFF_HZ, spectrum_shares, torque_spectrum
 

@@ -1,8 +1,8 @@
 """T5.2 on real recordings (``marse eval-emg``): the CNN of Fig. 5.4 beside Hudgins' TD
 features with LDA and SVM, within-subject and leave-one-subject-out, per real data set."""
 
-from marsecli.io.results import RealEmgResult
 from marsecli.report.document import Section, Table
+from marsecli.results.emg import RealEmgResult
 
 __all__ = ["real_emg_section", "real_emg_table"]
 

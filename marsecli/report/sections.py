@@ -13,12 +13,15 @@ import numpy as np
 from marsecli.control import catalogue
 from marsecli.io.artifacts import Artifact
 from marsecli.io.package import installed_version, package_text
-from marsecli.io.results import METHODS, EmgResult, Evaluation, HikResult
+from marsecli.io.results import METHODS
 from marsecli.io.trial import TrialRecord
 from marsecli.report import tables
 from marsecli.report.document import Figure, Section, Table
 from marsecli.report.figures import figure
 from marsecli.report.tables import holds
+from marsecli.results.emg import EmgResult
+from marsecli.results.evaluation import Evaluation
+from marsecli.results.swivel import HikResult
 from marsecli.robot.arm import N_JOINTS, Arm
 from marsecli.robot.kinematics import wrist_position
 from marsecli.sim import thesis
@@ -118,7 +121,7 @@ def chapter3_ik(hik: HikResult, folder: Path) -> Section:
         tables.query_time_table(hik),
         tables.swivel_table(hik),
     ]
-    if hik.t3_6_projected:
+    if hik.projected:
         blocks.append(tables.projected_table(hik))
     series, bands = hik.series, hik.bands
     if series:

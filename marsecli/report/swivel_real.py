@@ -1,75 +1,15 @@
-"""T3.6 leave-one-subject-out (``marse eval-swivel``): the typed result, its table and its
-report section, labelled real or synthetic with the data set's name, beside the synthetic
-T3.6 of ``marse eval-hik`` when that is given."""
+"""T3.6 leave-one-subject-out (``marse eval-swivel``): the table and the report section
+of its result (:class:`~marsecli.results.swivel.LosoResult`), labelled real or synthetic
+with the data set's name, beside the synthetic T3.6 of ``marse eval-hik`` when given."""
 
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any, Self
 
-from marsecli.errors import InputError
-from marsecli.io.jsontext import NUMBER, entries, field
-from marsecli.io.results import METHODS, HikResult
+from marsecli.io.results import METHODS
 from marsecli.report.document import Section, Table
 from marsecli.report.tables import holds
+from marsecli.results.swivel import HikResult, LosoResult
 
-__all__ = ["LosoResult", "loso_section", "loso_table"]
-
-
-@dataclass(frozen=True)
-class LosoSubject:
-    """One held-out subject: its frames, the subjects trained on, RMS per method (rad)."""
-
-    frames: int
-    trained_on: tuple[str, ...]
-    rms: dict[str, float]
-    ranking_as_thesis: bool
-
-    @classmethod
-    def from_json(cls, value: Any) -> Self:
-        rms = field(value, "rms_rad", dict)
-        return cls(
-            field(value, "frames", int),
-            tuple(field(value, "trained_on", list)),
-            {m: field(rms, m, NUMBER) for m in METHODS},
-            field(value, "ranking_as_thesis", bool),
-        )
-
-
-@dataclass(frozen=True)
-class LosoResult:
-    """``marse eval-swivel``: T3.6 per held-out subject, pooled over them and their mean."""
-
-    dataset: str | None
-    synthetic: bool
-    real: bool
-    subjects: dict[str, LosoSubject]
-    overall: dict[str, float]
-    mean: dict[str, float]
-    ranking_holds: bool
-    thesis: Mapping[str, Mapping[str, float]]
-
-    @classmethod
-    def from_json(cls, value: Any) -> Self:
-        if field(value, "evaluation", str) != "leave-one-subject-out":
-            raise InputError("not a leave-one-subject-out evaluation")
-        overall, mean = field(value, "overall_rms_rad", dict), field(value, "mean_rms_rad", dict)
-        dataset = value.get("dataset")
-        return cls(
-            dataset if isinstance(dataset, str) else None,
-            field(value, "synthetic_data", bool),
-            field(value, "real_data", bool),
-            entries(value, "subjects", LosoSubject.from_json),
-            {m: field(overall, m, NUMBER) for m in METHODS},
-            {m: field(mean, m, NUMBER) for m in METHODS},
-            field(value, "ranking_holds", bool),
-            value.get("thesis_T3.6_rms_rad", {}),
-        )
-
-    @property
-    def label(self) -> str:
-        """Real, synthetic or mixed, with the data set's name."""
-        kind = "real" if self.real else "synthetic" if self.synthetic else "real and synthetic"
-        return f"{kind}: {self.dataset}" if self.dataset else kind
+__all__ = ["loso_section", "loso_table"]
 
 
 def _mean(rms: Mapping[str, Mapping[str, float]], method: str) -> float:
@@ -87,9 +27,9 @@ def loso_table(result: LosoResult, hik: HikResult | None = None) -> Table:
             *(f"{row.rms[m]:.4f}" for m in METHODS),
             holds(row.ranking_as_thesis),
         ]
-        for subject, row in result.subjects.items()
+        for subject, row in result.held_out.items()
     ]
-    frames = str(sum(row.frames for row in result.subjects.values()))
+    frames = str(sum(row.frames for row in result.held_out.values()))
     rows.append(["overall (every held-out frame)", frames, "-", *_cells(result.overall), "-"])
     rows.append(["mean over the subjects", frames, "-", *_cells(result.mean), "-"])
     if hik is not None and hik.t3_6:
@@ -114,11 +54,11 @@ def _cells(rms: Mapping[str, float]) -> list[str]:
 
 def loso_section(result: LosoResult, hik: HikResult | None) -> Section:
     """The section: what was done, the table, and the ranking stated plainly."""
-    kind = "real" if result.real else "synthetic" if result.synthetic else "mixed"
+    kind = "real" if result.real_data else "synthetic" if result.synthetic_data else "mixed"
     return Section(
         f"Chapter 3: swivel models on {kind} people, leave one subject out ({result.label})",
         [
-            f"{len(result.subjects)} subjects ({result.label}). For each subject in turn, the GP "
+            f"{len(result.held_out)} subjects ({result.label}). For each subject in turn, the GP "
             "swivel model and the discomfort weights were trained on the other subjects' "
             "recordings and the three methods scored on every frame of the held-out one. "
             "Ranking gp < discomfort < jacobian on every held-out subject: "

@@ -1,19 +1,17 @@
 """Every result table, defined once: title, header, rows and the formatting of each cell, built
-from the typed results of :mod:`marsecli.io.results`. The command line prints a table as text
-(:func:`marsecli.cli.app.echo_table`); the report draws the same :class:`Table` in Markdown and
-HTML (:mod:`marsecli.report.document`)."""
+from the typed results of :mod:`marsecli.results` (``evaluation``, ``emg``, ``sweep``, ``swivel``).
+The command line prints a table as text (:func:`marsecli.cli.app.echo_table`); the report draws
+the same :class:`Table` in Markdown and HTML (:mod:`marsecli.report.document`)."""
 
 from collections.abc import Sequence
 
 from marsecli.control import catalogue
-from marsecli.io.results import (
-    METHODS,
-    EmgResult,
-    Evaluation,
-    HikResult,
-)
-from marsecli.io.sweepsummary import SweepSummary
+from marsecli.io.results import METHODS
 from marsecli.report.document import Table
+from marsecli.results.emg import EmgResult
+from marsecli.results.evaluation import Evaluation
+from marsecli.results.sweep import SweepSummary
+from marsecli.results.swivel import HikResult
 from marsecli.wrist.thesis import MOVEMENT_PAIRS
 
 __all__ = [
@@ -112,7 +110,7 @@ def projected_table(hik: HikResult) -> Table:
             ),
             holds(row.ranking_as_thesis),
         ]
-        for motion, row in hik.t3_6_projected.items()
+        for motion, row in hik.projected.items()
     ]
     return Table(
         ["motion", *METHODS, "ranking as the thesis"],
@@ -316,7 +314,7 @@ def sweep_table(summary: SweepSummary, name: str) -> Table:
             else "unsupervised",
             "-" if entry.worst is None else f"{entry.worst[0]} ({entry.worst[1] * 1e4:.1f})",
         ]
-        for controller, entry in summary.controllers.items()
+        for controller, entry in summary.spreads.items()
     ]
     return Table(
         [

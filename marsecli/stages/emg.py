@@ -11,8 +11,8 @@ from marsecli.io.artifacts import Artifact, input_records, require, write_artifa
 from marsecli.io.contracts import EMG_MODEL
 from marsecli.io.emg_set import EmgSet
 from marsecli.io.paths import is_file
+from marsecli.results.emg import EmgResult
 from marsecli.settings import number
-from marsecli.stages.results.emg import TrainEmgResult
 from marsecli.wrist.baselines import BASELINES, GP_POINTS, fit_baseline
 from marsecli.wrist.cnn import WristCnn, train_cnn
 from marsecli.wrist.emg import FEATURE_PAIRS, MOVEMENTS
@@ -41,7 +41,7 @@ def _splits(emg_set: EmgSet, path: Path) -> dict[str, np.ndarray]:
     return splits
 
 
-def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> TrainEmgResult:
+def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> EmgResult:
     """Train and compare every classifier on every feature pair; write the CNNs (the one with
     the best validation accuracy chosen for streaming) and the T5.2 figures."""
     path = Path(path)
@@ -98,7 +98,7 @@ def train(path: Path, out: Path, *, seed: int = 0, iterations: int = 1000) -> Tr
     write_artifact(
         out, Artifact(EMG_MODEL.schema, data, units, attrs=attrs, inputs=input_records([path]))
     )
-    return TrainEmgResult(
+    return EmgResult(
         out=str(out),
         chosen=chosen,
         synthetic=attrs["synthetic"],

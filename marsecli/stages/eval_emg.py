@@ -6,8 +6,8 @@ from pathlib import Path
 
 from marsecli.errors import InputError
 from marsecli.ingest.real_series import read_real
+from marsecli.results.emg import RealEmgResult
 from marsecli.settings import number
-from marsecli.stages.results.emg import EvalEmgResult
 from marsecli.wrist.realeval import VALIDATION, evaluate
 from marsecli.wrist.td import TD_FEATURES, THRESHOLD
 
@@ -16,7 +16,7 @@ __all__ = ["eval_emg", "eval_emg_sets"]
 
 def eval_emg_sets(
     folders: list[Path], names: list[str] | None = None, progress=None, **options
-) -> EvalEmgResult:
+) -> RealEmgResult:
     """:func:`eval_emg` on each folder of recordings (a data set each, named by ``names`` or
     its folder), in one result."""
     folders = [Path(f) for f in folders]
@@ -31,7 +31,7 @@ def eval_emg_sets(
         label = names[k] if names else folder.name
         told = None if progress is None else (lambda text, at=label: progress(f"{at}: {text}"))
         sets.append(eval_emg(folder, name=label, progress=told, **options))
-    return EvalEmgResult(real=True, datasets=sets)
+    return RealEmgResult(real=True, datasets=sets)
 
 
 def eval_emg(

@@ -16,16 +16,16 @@ from marsecli.io.distinct import distinct_inputs
 from marsecli.io.jsontext import MAYBE, field
 from marsecli.io.runs import Run, read_run
 from marsecli.io.trial import TrialRecord
+from marsecli.results.evaluation import Evaluation
 from marsecli.robot.arm import Arm
 from marsecli.safety.supervisor import STOPS
 from marsecli.sim import thesis
 from marsecli.sim.metrics import funnel_metrics, run_figures, stop_metrics, trial_metrics
-from marsecli.stages.results.evaluate import EvaluationResult
 
 __all__ = ["chapter3_tables", "chapter4_tables", "chapter5_tables", "evaluate"]
 
 
-def evaluate(arm: Arm, trials: list[Path]) -> EvaluationResult:
+def evaluate(arm: Arm, trials: list[Path]) -> Evaluation:
     """Every trial's or live session's metrics read back from its file (``marse evaluate``),
     through :func:`~marsecli.io.runs.read_run`.
 
@@ -58,7 +58,7 @@ def evaluate(arm: Arm, trials: list[Path]) -> EvaluationResult:
         results[str(path)] = _live_row(arm, run, path) if run.live else _trial_row(arm, run, path)
     rows = [row for row in results.values() if not row["live"]]
     tables = {**chapter3_tables(rows), **chapter4_tables(rows), **chapter5_tables(rows)}
-    return EvaluationResult(trials=results, tables=tables)
+    return Evaluation(trials=results, tables=tables)
 
 
 def _trial_row(arm: Arm, run: Run, path: Path) -> dict:

@@ -16,8 +16,7 @@ from marsecli.io.identification import Identification
 from marsecli.io.mpc_record import Tube, TunedMpc
 from marsecli.io.outputs import claim_outputs
 from marsecli.io.paths import exists
-from marsecli.io.results import EmgResult, Evaluation, HikResult, RealEmgResult, read_json
-from marsecli.io.sweepsummary import SweepSummary
+from marsecli.io.results import read_json
 from marsecli.io.trial import TrialRecord
 from marsecli.report import RESULTS, sections
 from marsecli.report.document import Figure, Section, write_report
@@ -26,9 +25,13 @@ from marsecli.report.faults import fault_section, shown_trials
 from marsecli.report.identification import identification_section
 from marsecli.report.real_emg import real_emg_section
 from marsecli.report.regions import mpc_regions
-from marsecli.report.swivel_real import LosoResult, loso_section
+from marsecli.report.swivel_real import loso_section
 from marsecli.report.tables import sweep_table
 from marsecli.report.views import add_views, representatives, view_link
+from marsecli.results.emg import EmgResult, RealEmgResult
+from marsecli.results.evaluation import Evaluation
+from marsecli.results.sweep import SweepSummary
+from marsecli.results.swivel import HikResult, LosoResult
 from marsecli.robot.arm import Arm
 from marsecli.stages.results.report import ReportResult
 from marsecli.stages.sweep_summary import summarise, worst_path
@@ -45,12 +48,12 @@ def _sweep(arm: Arm, path: Path, folder: Path) -> Section:
     blocks: list = [
         f"Every controller {'inside' if summary.supervised else 'without'} the safety supervisor.",
         sweep_table(summary, path.name),
-        f"Failed tasks: {len(summary.failures)}"
-        + "".join(f"; {task}: {error}" for task, error in summary.failures[:20]),
+        f"Failed tasks: {len(summary.failed)}"
+        + "".join(f"; {task}: {error}" for task, error in summary.failed[:20]),
     ]
     if summary.plot:
         blocks.append(Figure(plot, "Distribution of the mean RMS per controller over the sweep"))
-    for controller, entry in summary.controllers.items():
+    for controller, entry in summary.spreads.items():
         if entry.worst is None:
             continue
         blocks.append(f"Worst wearer of {controller}: {entry.worst[0]}; replay: {entry.worst[2]}")

@@ -43,8 +43,8 @@ import numpy as np
 from marsecli.errors import MarseError
 from marsecli.io.outputs import atomic_path, claim_outputs, discard, reading_outputs
 from marsecli.io.sweeptable import SweepJournal, SweepTable, journal_path
+from marsecli.results.sweep import SweepResult, Throughput
 from marsecli.robot.arm import N_JOINTS, Arm
-from marsecli.stages.results.sweep import SweepResult, Throughput
 from marsecli.stages.sweep_grid import sweep_grid
 from marsecli.stages.sweep_journal import journal_header, resume
 from marsecli.stages.sweep_summary import plot_path, retry_command, summarise, worst_path

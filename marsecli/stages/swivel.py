@@ -13,11 +13,12 @@ from marsecli.io.artifacts import input_records
 from marsecli.io.contracts import KINECT
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.swivel_set import SwivelSet
+from marsecli.results.swivel import HikResult
 from marsecli.robot.arm import Arm, JointLimits
 from marsecli.robot.feasible import feasible_swivel, project_path
 from marsecli.robot.kinematics import euler_to_rotation
 from marsecli.settings import number
-from marsecli.stages.results.swivel import DiscomfortResult, GpResult, HikEvaluation
+from marsecli.stages.results.swivel import DiscomfortResult, GpResult
 from marsecli.swivel import thesis
 from marsecli.swivel.discomfort import DiscomfortIK, DiscomfortWeights
 from marsecli.swivel.discomfort_tuning import tune_discomfort
@@ -139,7 +140,7 @@ def tune_discomfort_weights(
 
 def evaluate_hik(
     motions: list[Path], gp: Path, discomfort: Path, arm: Arm, limits: str | None = "workspace"
-) -> HikEvaluation:
+) -> HikResult:
     """T3.6 (RMS swivel error per motion and method) and T3.3 (time per warm online query,
     :func:`~marsecli.swivel.timing.query_time`, as ``marse bench``), with
     the measured swivel angle and every method's estimate, frame by frame — and the same with
@@ -214,7 +215,7 @@ def evaluate_hik(
     rows = np.concatenate(queried)[:QUERY_ROWS]
     timed = {m: query_time(make, rows) for m, make in methods.items()}
     per_query_ms = {m: 1000.0 * t.per_query_s for m, t in timed.items()}
-    return HikEvaluation(
+    return HikResult(
         t3_6_rms_rad=results,
         t3_6_projected=projected_rms,
         t3_3_per_query_ms={"ours": per_query_ms, "thesis": thesis.T3_3_MS},

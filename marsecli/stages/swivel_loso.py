@@ -19,9 +19,9 @@ from marsecli.io.contracts import KINECT
 from marsecli.io.distinct import distinct_inputs
 from marsecli.io.results import METHODS
 from marsecli.io.swivel_set import SwivelSet
+from marsecli.results.swivel import LosoResult
 from marsecli.robot.arm import Arm
 from marsecli.settings import number
-from marsecli.stages.results.swivel import LosoEvaluation
 from marsecli.stages.swivel import (
     check_gp_points,
     check_search,
@@ -113,7 +113,7 @@ def evaluate_loso(
     elite: int = 4,
     iterations: int = 500,
     val_frames: int = 300,
-) -> LosoEvaluation:
+) -> LosoResult:
     """T3.6 per held-out subject and overall (module docstring). ``overall`` pools every
     held-out frame (each subject weighted by its frames); ``mean`` averages the subjects."""
     check_gp_points(gp_points)
@@ -139,7 +139,7 @@ def evaluate_loso(
     }
     mean = {m: float(np.mean([r["rms_rad"][m] for r in rows.values()])) for m in METHODS}
     synthetic = [row["synthetic"] for row in rows.values()]
-    return LosoEvaluation(
+    return LosoResult(
         evaluation="leave-one-subject-out",
         dataset=dataset,
         synthetic_data=all(synthetic),

@@ -10,7 +10,7 @@ import pytest
 
 from marsecli.cli.app import echo_table
 from marsecli.io.jsontext import dumps
-from marsecli.io.results import Evaluation, HikResult, read_json
+from marsecli.io.results import read_json
 from marsecli.report import sections
 from marsecli.report.document import Table
 from marsecli.report.tables import (
@@ -20,6 +20,8 @@ from marsecli.report.tables import (
     swivel_table,
     training_table,
 )
+from marsecli.results.evaluation import Evaluation
+from marsecli.results.swivel import HikResult
 from marsecli.stages.evaluate import chapter4_tables
 from tests.cli.test_cli import assert_one_line_error, marse
 

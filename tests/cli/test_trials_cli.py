@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from marsecli.io.artifacts import Artifact, read_artifact, write_artifact
-from marsecli.io.results import Evaluation, read_json
+from marsecli.io.results import read_json
+from marsecli.results.evaluation import Evaluation
 from marsecli.robot.arm import N_JOINTS
 from tests.cli.test_cli import TARGET_HEADER, assert_one_line_error, assert_usage_error, marse
 

@@ -8,6 +8,9 @@ key is its name unless ``key`` spells one a Python name cannot. Only :func:`spre
 free-form items (a reader's counts), each shown with the unit its key's suffix names. Results
 nest (a field's value may be a result, or a list or dict of them). A result also reads as the
 mapping ``--json`` prints (``result["steps"]``), for code written against the stages' dicts.
+
+The results ``marse report`` reads back are here too, one class each, with their ``from_json``
+(:mod:`.evaluation`, :mod:`.emg`, :mod:`.swivel`, :mod:`.sweep`).
 """
 
 import dataclasses
