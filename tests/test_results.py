@@ -2,16 +2,19 @@
 keys as declared, nested results, and every stage a command prints returning one (how a
 person reads one: tests/cli/test_show.py)."""
 
+import ast
 import dataclasses
 import importlib
 import inspect
 import json
 import typing
 from dataclasses import FrozenInstanceError, dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import marsecli.cli
 from marsecli.io.jsontext import dumps
 from marsecli.results import FRACTION, Result, fact, quantity, spread
 
@@ -154,3 +157,15 @@ def test_stages_return_their_typed_result(tmp_path):
     kept = ingest_kinect([raw], tmp_path / "k.h5", load_arm(None), split=None)
     assert isinstance(kept, IngestKinectResult) and kept.counts["frames_read"] == made.frames
     assert kept.as_json()["frames_read"] == made.frames  # the readers' counts beside out
+
+
+def test_the_command_line_reads_a_typed_result_by_its_fields():
+    """``result.rows``, not ``result["rows"]``: a field renamed is then an error where it is
+    read, not a key looked up in vain."""
+    found = []
+    for path in sorted(Path(marsecli.cli.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            keyed = isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant)
+            if keyed and isinstance(node.value, ast.Name) and node.value.id == "result":
+                found.append(f"{path.name}:{node.lineno}")
+    assert found == []

@@ -39,7 +39,7 @@ def train_emg(
     result = run(windows, out, seed=seed, iterations=iterations)
     if saved_or_dumped(result, summary, as_json, indent=None):
         return
-    typer.echo(f"out: {result['out']}, streaming CNN on {result['chosen']}")
+    typer.echo(f"out: {result.out}, streaming CNN on {result.chosen}")
     echo_table(emg_table(result))
 
 
@@ -84,7 +84,7 @@ def eval_emg(
     )
     if saved_or_dumped(result, summary, as_json, indent=None):
         return
-    for d in result["datasets"]:
+    for d in result.datasets:
         typer.echo(
             f"{d['dataset']} (real): {d['subjects']} subjects, {d['series']} series, "
             f"{d['windows']} windows of {d['window_samples']} samples every "

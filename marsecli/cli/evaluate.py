@@ -45,7 +45,7 @@ def evaluate(
     result = run(load_arm(robot), trials)
     if saved_or_dumped(result, out, as_json):
         return
-    for path, row in result["trials"].items():
+    for path, row in result.trials.items():
         if row["live"]:
             _echo_live(path, row)
             continue

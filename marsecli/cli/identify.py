@@ -80,12 +80,12 @@ def identify(
         echo_result(result, True)
         return
     typer.echo(
-        f"{result['rows']} rows, rank {result['rank']} of 30, condition number "
-        f"{result['condition_number']:.2f} -> {out}"
+        f"{result.rows} rows, rank {result.rank} of 30, condition number "
+        f"{result.condition_number:.2f} -> {out}"
     )
-    if "validation_share" in result:
-        typer.echo(f"validation: torque error {100 * result['validation_share']:.2f} % of its RMS")
-    for name in result["unidentified"]:
+    if result.validation_share is not None:
+        typer.echo(f"validation: torque error {100 * result.validation_share:.2f} % of its RMS")
+    for name in result.unidentified:
         typer.echo(f"unidentified: {name}")
-    for name in result["weakly_identified"]:
+    for name in result.weakly_identified:
         typer.echo(f"weakly identified: {name}")

@@ -204,10 +204,10 @@ class _Common:
             wearer_model=self.wearer_model,
             **source,
         )
-        if result["protective_stop_s"] is not None:
+        if result.protective_stop_s is not None:
             typer.echo(
-                f"warning: protective stop at t = {result['protective_stop_s']:.3f} s: "
-                f"{result['stop_cause']}",
+                f"warning: protective stop at t = {result.protective_stop_s:.3f} s: "
+                f"{result.stop_cause}",
                 err=True,
             )
         echo_result(result, as_json=self.as_json)

@@ -36,26 +36,26 @@ def model_show(
     info = model_stage.describe(description)
     if saved_or_dumped(info, out, as_json):
         return
-    typer.echo(f"{info['name']}  (mDH, modified Denavit-Hartenberg)")
+    typer.echo(f"{info.name}  (mDH, modified Denavit-Hartenberg)")
     typer.echo(" i   alpha_{i-1}(deg)   a_{i-1}(m)   d_i(m)   offset(deg)   mass(kg)")
-    for row, mass in zip(info["mdh"], info["mass_kg"], strict=True):
+    for row, mass in zip(info.mdh, info.mass_kg, strict=True):
         typer.echo(
-            f"{row['joint']:>2}   {_deg(row['alpha_rad']):>14.1f}   {row['a_m']:>10.3f}   "
-            f"{row['d_m']:>6.3f}   {_deg(row['theta_offset_rad']):>11.1f}   {mass:>8.2f}"
+            f"{row.joint:>2}   {_deg(row.alpha_rad):>14.1f}   {row.a_m:>10.3f}   "
+            f"{row.d_m:>6.3f}   {_deg(row.theta_offset_rad):>11.1f}   {mass:>8.2f}"
         )
-    for name, box in info["joint_limits_deg"].items():
+    for name, box in info.joint_limits_deg.items():
         lower, upper = listing(box["lower"], "deg"), listing(box["upper"], "deg")
         typer.echo(f"limits '{name}': lower {lower}; upper {upper}")
-    low, high = listing(info["torque_min_nm"], "N m"), listing(info["torque_max_nm"], "N m")
+    low, high = listing(info.torque_min_nm, "N m"), listing(info.torque_max_nm, "N m")
     typer.echo(f"torque: min {low}; max {high}")
-    check = info["check"]
+    check = info.check
     typer.echo(
-        f"check over {check['samples']} configurations: "
-        f"FK closed form vs Pinocchio {check['fk_closed_form_vs_pinocchio']:.1e}, "
-        f"URDF round trip M {check['urdf_mass_matrix_diff']:.1e} "
-        f"G {check['urdf_gravity_diff_nm']:.1e}, "
-        f"min eig(M) {check['min_mass_matrix_eigenvalue']:.3g}, "
-        f"gravity within torque limits: {yes_no(check['gravity_within_torque_limits'])}"
+        f"check over {check.samples} configurations: "
+        f"FK closed form vs Pinocchio {check.fk_closed_form_vs_pinocchio:.1e}, "
+        f"URDF round trip M {check.urdf_mass_matrix_diff:.1e} "
+        f"G {check.urdf_gravity_diff_nm:.1e}, "
+        f"min eig(M) {check.min_mass_matrix_eigenvalue:.3g}, "
+        f"gravity within torque limits: {yes_no(check.gravity_within_torque_limits)}"
     )
 
 

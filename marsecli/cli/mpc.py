@@ -40,9 +40,9 @@ def tune_mpc(
     result = run(load_arm(robot), config, out, repair=repair)
     if saved_or_dumped(result, None, as_json):
         return
-    checks = result["checks"]
+    checks = result.checks
     typer.echo(
-        f"eta: {checks['eta']} (bound {number(checks['eta_bound'])}) -> {number(result['eta'])}"
+        f"eta: {checks['eta']} (bound {number(checks['eta_bound'])}) -> {number(result.eta)}"
     )
     real = checks["real_eigenvalues_3_84"]
     if not real["holds"]:
@@ -50,12 +50,12 @@ def tune_mpc(
         typer.echo(f"note: k_i2^2 + 4 k_i1 > 0 (3.84) fails for joints {joints}")
     alpha = checks["alpha"]
     typer.echo(
-        f"terminal level: {number(result['alpha'])} (input bound "
+        f"terminal level: {number(result.alpha)} (input bound "
         f"{number(alpha['input_bound'])}, state bound {number(alpha['state_bound'])}, "
         f"requested {quantity(alpha['requested'])})"
     )
-    typer.echo(f"P11 ours {listing(result['P11'])}")
-    typer.echo(f"P11 thesis {listing(result['published_P']['P11'])}")
+    typer.echo(f"P11 ours {listing(result.P11)}")
+    typer.echo(f"P11 thesis {listing(result.published_P['P11'])}")
     typer.echo(f"-> {out}")
 
 

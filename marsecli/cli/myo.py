@@ -185,8 +185,8 @@ def ingest_myo(
         **({"classes": own} if own else {}),
     )
     echo_result(result, as_json)  # a person reads the recordings' notes on stderr
-    report_recordings(result["recordings"])
-    warn_saturation([r["recording"] for r in result["recordings"]], result["emg_saturated_s"])
+    report_recordings(result.recordings)
+    warn_saturation([r["recording"] for r in result.recordings], result.emg_saturated_s)
 
 
 def report_recordings(recordings: list[dict]) -> None:

@@ -72,6 +72,6 @@ def report(
     if as_json:
         echo_result(result, True)
         return
-    typer.echo(f"report ({len(result['sections'])} sections) -> {result['index']}")
-    for title in result["sections"]:
+    typer.echo(f"report ({len(result.sections)} sections) -> {result.index}")
+    for title in result.sections:
         typer.echo(f"  {title}")

@@ -138,37 +138,37 @@ def sweep(
         echo_result(result, True)
         _failed(result)
         return
-    if result["torn_rows_dropped"]:
+    if result.torn_rows_dropped:
         typer.echo(
             f"warning: {journal_path(out)}: dropped its last row, cut short by a killed run; "
             "that task ran again",
             err=True,
         )
     merged = "; ".join(
-        f"{k} {v if isinstance(v, str) else ', '.join(v)}" for k, v in result["merged"].items()
+        f"{k} {v if isinstance(v, str) else ', '.join(v)}" for k, v in result.merged.items()
     )
     typer.echo(
-        f"sweep (simulated): {result['tasks']} tasks in {out} ({result['ran']} run now, "
-        f"{result['skipped']} already there)"
+        f"sweep (simulated): {result.tasks} tasks in {out} ({result.ran} run now, "
+        f"{result.skipped} already there)"
         + (f"; duplicate grid entries run once: {merged}" if merged else "")
     )
     echo_table(sweep_table(result, out.name))
-    for controller, entry in result["controllers"].items():
+    for controller, entry in result.controllers.items():
         if entry["worst"] is not None:
             worst = entry["worst"]
             typer.echo(
                 f"  worst {controller}: {worst['subject']} seed {worst['seed']}, mean RMS "
                 f"{worst['mean_rms_rad'] * 1e4:.1f}e-4 rad; replay: {worst['command']}"
             )
-    for failure in result["failures"]:
+    for failure in result.failures:
         typer.echo(f"  failed: {failure['task']}: {failure['error']}")
-    if result["plot"]:
-        typer.echo(f"  box plot: {result['plot']}")
-    pace = result["throughput"]
-    if pace["trials_per_minute"] is not None:
+    if result.plot:
+        typer.echo(f"  box plot: {result.plot}")
+    pace = result.throughput
+    if pace.trials_per_minute is not None:
         typer.echo(
-            f"  throughput: {pace['trials_per_minute']:.1f} trials/min ({pace['tasks_run']} in "
-            f"{pace['wall_s']:.0f} s, scheduler {pace['scheduler']})"
+            f"  throughput: {pace.trials_per_minute:.1f} trials/min ({pace.tasks_run} in "
+            f"{pace.wall_s:.0f} s, scheduler {pace.scheduler})"
         )
     _failed(result)
 
@@ -176,9 +176,9 @@ def sweep(
 def _failed(result: SweepResult) -> None:
     """End a sweep with failed tasks in one ``error: …`` line that gives the command running
     them again, and exit status 1, its table and the rest of its outputs committed first."""
-    if result["failures"]:
+    if result.failures:
         commit_outputs()
         fail(
-            f"{len(result['failures'])} of {result['tasks']} tasks failed (listed in the table); "
-            f"once mended, run them again: {result['retry']}"
+            f"{len(result.failures)} of {result.tasks} tasks failed (listed in the table); "
+            f"once mended, run them again: {result.retry}"
         )

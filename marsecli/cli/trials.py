@@ -176,8 +176,8 @@ def simulate(
     )
     result = run(load_arm(robot), out, request)
     echo_result(result, as_json)
-    if "emg_saturated_s" in result:
-        warn_saturation([recording], [result["emg_saturated_s"]])
+    if result.emg_saturated_s is not None:
+        warn_saturation([recording], [result.emg_saturated_s])
 
 
 def _offsets(text: str) -> float | tuple[float, ...]:

@@ -6,8 +6,9 @@ full precision (:meth:`Result.as_json`). A field is declared with :func:`quantit
 numbers in a unit) or :func:`fact` (a count, a name, a path, a flag, a nested result); its JSON
 key is its name unless ``key`` spells one a Python name cannot. Only :func:`spread` holds
 free-form items (a reader's counts), each shown with the unit its key's suffix names. Results
-nest (a field's value may be a result, or a list or dict of them). A result also reads as the
-mapping ``--json`` prints (``result["steps"]``), for code written against the stages' dicts.
+nest (a field's value may be a result, or a list or dict of them). Code reads a result's fields
+by name (``result.steps``); a result is also the mapping ``--json`` prints, its JSON keys to its
+values, which is how the JSON writer below it (:func:`marsecli.io.jsontext.plain`) takes it.
 
 The results ``marse report`` reads back are here too, one class each, with their ``from_json``
 (:mod:`.evaluation`, :mod:`.emg`, :mod:`.swivel`, :mod:`.sweep`).

@@ -76,4 +76,4 @@ def replay_worst(arm: Arm, summary: dict, paths: dict, request) -> None:
             continue
         result = simulate(arm, paths[controller], request(worst))
         worst["trial"] = str(paths[controller])
-        worst["replayed_rms_rad"] = result["mean_rms_rad"]
+        worst["replayed_rms_rad"] = result.mean_rms_rad
