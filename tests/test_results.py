@@ -2,13 +2,19 @@
 keys as declared, nested results, and every stage a command prints returning one (how a
 person reads one: tests/cli/test_show.py)."""
 
+import ast
+import dataclasses
+import importlib
 import inspect
 import json
 import typing
 from dataclasses import FrozenInstanceError, dataclass
+from pathlib import Path
 
+import numpy as np
 import pytest
 
+import marsecli.cli
 from marsecli.io.jsontext import dumps
 from marsecli.results import FRACTION, Result, fact, quantity, spread
 
@@ -60,6 +66,17 @@ def test_json_keys_as_declared_nested_results_as_dicts_at_full_precision():
     assert _outer(note="kept").as_json()["note"] == "kept"
 
 
+def test_as_json_is_the_plain_value_the_json_prints():
+    """NumPy as Python, a tuple as a list, a number that is not finite as null."""
+    result = dataclasses.replace(
+        _outer(), t3_3_ms={"gp": np.float64("nan"), "dm": (np.int64(2), 0.5)}
+    )
+    data = result.as_json()
+    assert data["T3.3_ms"] == {"gp": None, "dm": [2, 0.5]}
+    assert type(data["T3.3_ms"]["dm"][0]) is int
+    assert data == json.loads(dumps(result))
+
+
 def test_a_result_reads_as_the_mapping_its_json_is():
     result = _outer()
     assert result["T3.3_ms"] == {"gp": 0.25} and result["frames_read"] == 10
@@ -104,9 +121,28 @@ PRINTED = [
 
 @pytest.mark.parametrize(("module", "name"), PRINTED)
 def test_no_stage_a_command_prints_returns_a_bare_dict(module, name):
-    function = getattr(pytest.importorskip(module), name)
+    function = getattr(importlib.import_module(module), name)
     returned = typing.get_type_hints(function)["return"]
     assert inspect.isclass(returned) and issubclass(returned, Result), (module, name, returned)
+
+
+#: (stage module, function, module and class of the reader) of each result read back.
+READ_BACK = [
+    ("marsecli.stages.evaluate", "evaluate", "marsecli.results.evaluation", "Evaluation"),
+    ("marsecli.stages.emg", "train", "marsecli.results.emg", "EmgResult"),
+    ("marsecli.stages.eval_emg", "eval_emg_sets", "marsecli.results.emg", "RealEmgResult"),
+    ("marsecli.stages.swivel", "evaluate_hik", "marsecli.results.swivel", "HikResult"),
+    ("marsecli.stages.swivel_loso", "evaluate_loso", "marsecli.results.swivel", "LosoResult"),
+    ("marsecli.stages.sweep", "run_sweep", "marsecli.results.sweep", "SweepSummary"),
+]
+
+
+@pytest.mark.parametrize(("module", "name", "reader_module", "reader"), READ_BACK)
+def test_a_result_read_back_is_the_class_its_stage_returns(module, name, reader_module, reader):
+    """One class per result: what the report reads from the file is what the stage returned."""
+    returned = typing.get_type_hints(getattr(importlib.import_module(module), name))["return"]
+    read = getattr(importlib.import_module(reader_module), reader)
+    assert issubclass(read, Result) and issubclass(returned, read), (returned, read)
 
 
 def test_stages_return_their_typed_result(tmp_path):
@@ -121,3 +157,15 @@ def test_stages_return_their_typed_result(tmp_path):
     kept = ingest_kinect([raw], tmp_path / "k.h5", load_arm(None), split=None)
     assert isinstance(kept, IngestKinectResult) and kept.counts["frames_read"] == made.frames
     assert kept.as_json()["frames_read"] == made.frames  # the readers' counts beside out
+
+
+def test_the_command_line_reads_a_typed_result_by_its_fields():
+    """``result.rows``, not ``result["rows"]``: a field renamed is then an error where it is
+    read, not a key looked up in vain."""
+    found = []
+    for path in sorted(Path(marsecli.cli.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            keyed = isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant)
+            if keyed and isinstance(node.value, ast.Name) and node.value.id == "result":
+                found.append(f"{path.name}:{node.lineno}")
+    assert found == []

@@ -6,14 +6,20 @@ full precision (:meth:`Result.as_json`). A field is declared with :func:`quantit
 numbers in a unit) or :func:`fact` (a count, a name, a path, a flag, a nested result); its JSON
 key is its name unless ``key`` spells one a Python name cannot. Only :func:`spread` holds
 free-form items (a reader's counts), each shown with the unit its key's suffix names. Results
-nest (a field's value may be a result, or a list or dict of them). A result also reads as the
-mapping ``--json`` prints (``result["steps"]``), for code written against the stages' dicts.
+nest (a field's value may be a result, or a list or dict of them). Code reads a result's fields
+by name (``result.steps``); a result is also the mapping ``--json`` prints, its JSON keys to its
+values, which is how the JSON writer below it (:func:`marsecli.io.jsontext.plain`) takes it.
+
+The results ``marse report`` reads back are here too, one class each, with their ``from_json``
+(:mod:`.evaluation`, :mod:`.emg`, :mod:`.swivel`, :mod:`.sweep`).
 """
 
 import dataclasses
 from collections.abc import Iterator, Mapping
 from dataclasses import MISSING, dataclass
 from typing import Any, NamedTuple
+
+from marsecli.io.jsontext import plain
 
 __all__ = ["FRACTION", "Entry", "Result", "fact", "quantity", "spread"]
 
@@ -86,8 +92,9 @@ class Result(Mapping[str, Any]):
             yield Entry(meta.get("key") or f.name, meta.get("label"), meta.get("unit", ""), value)
 
     def as_json(self) -> dict[str, Any]:
-        """The result as ``--json`` prints it: every field given, nested results as dicts."""
-        return {e.key: _json(e.value) for e in self.entries()}
+        """The plain value ``--json`` prints (:func:`marsecli.io.jsontext.plain`): every field
+        given, nested results as dicts."""
+        return plain(self)
 
     def __getitem__(self, key: str) -> Any:
         for entry in self.entries():
@@ -100,13 +107,3 @@ class Result(Mapping[str, Any]):
 
     def __len__(self) -> int:
         return sum(1 for _ in self.entries())
-
-
-def _json(value: Any) -> Any:
-    if isinstance(value, Result):
-        return value.as_json()
-    if isinstance(value, Mapping):
-        return {k: _json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json(v) for v in value]
-    return value
