@@ -450,7 +450,7 @@ def test_the_reader_walk_tells_a_reader_from_a_record():
     ]  # fmt: skip
     others = [
         ("marsecli.io.artifacts", "require"), ("marsecli.io.artifacts", "Artifact"),
-        ("marsecli.io.results", "Evaluation"), ("marsecli.io.images", "save_png"),
+        ("marsecli.io.trial", "TrialRecord"), ("marsecli.io.images", "save_png"),
         ("marsecli.io.contracts", "Contract"), ("marsecli.robot.arm", "Arm"),
     ]  # fmt: skip
     for module, name in readers:

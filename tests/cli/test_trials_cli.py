@@ -169,8 +169,9 @@ def test_mpc_refuses_an_infeasible_initial_state(tmp_path, tuned):
 
 
 def _trial_file(path, noise, seed=0):
-    """A trial artifact of the nominal double integrators with a known mismatch (no plant)."""
-    from marsecli.io.artifacts import Artifact, write_artifact
+    """A trial of the nominal double integrators with a known mismatch (no plant): measured and
+    true states alike, the other series zero."""
+    from marsecli.io.trial import TrialRecord
 
     rng = np.random.default_rng(seed)
     n, dt = 400, 1e-3
@@ -179,8 +180,22 @@ def _trial_file(path, noise, seed=0):
     for k in range(n - 1):
         q[k + 1] = q[k] + dt * dq[k] + 0.5 * dt * dt * nu[k] + rng.normal(0, noise[0], N_JOINTS)
         dq[k + 1] = dq[k] + dt * nu[k] + rng.normal(0, noise[1], N_JOINTS)
-    data = {"t": np.arange(n) * dt, "q_meas": q, "dq_meas": dq, "signals/nu": nu}
-    write_artifact(path, Artifact("marse.trial/1", data, dict.fromkeys(data, "-")))
+    zero = np.zeros((n, N_JOINTS))
+    TrialRecord(
+        t=np.arange(n) * dt,
+        q=q,
+        dq=dq,
+        q_meas=q,
+        dq_meas=dq,
+        q_ref=zero,
+        dq_ref=zero,
+        ddq_ref=zero,
+        tau=zero,
+        tau_cmd=zero,
+        step_time=np.zeros(n),
+        signals={"nu": nu},
+        signal_units={"nu": "rad/s^2"},
+    ).write(path)
 
 
 def test_build_tube_from_a_trial(tmp_path, tuned):
