@@ -116,6 +116,10 @@ PRINTED = [
     ("marsecli.live.session", "live_kinect"),
     ("marsecli.live.session", "replay_session"),
     ("marsecli.live.session", "replay_kinect"),
+    ("marsecli.stages.kinematics", "inverse"),
+    ("marsecli.stages.kinematics", "forward"),
+    ("marsecli.stages.excitation", "write_excitation"),
+    ("marsecli.bench", "run_bench"),
 ]
 
 
@@ -169,3 +173,22 @@ def test_the_command_line_reads_a_typed_result_by_its_fields():
             if keyed and isinstance(node.value, ast.Name) and node.value.id == "result":
                 found.append(f"{path.name}:{node.lineno}")
     assert found == []
+
+
+def test_bench_rows_print_as_they_did():
+    """``marse bench --json``: each figure's row under its name, with the keys it always had."""
+    from marsecli.bench.rows import BenchResult, row
+    from marsecli.io.jsontext import dumps
+
+    result = BenchResult(rows={"gp_training": row(2.0, 4.0, "<= 5 s", True, "ours 2 s")})
+    assert result.rows["gp_training"].passed and result["gp_training"]["pass"]
+    assert json.loads(dumps(result, indent=2)) == {
+        "gp_training": {
+            "ours_s": 2.0,
+            "reference_s": 4.0,
+            "ratio": 2.0,
+            "target": "<= 5 s",
+            "pass": True,
+            "summary": "ours 2 s",
+        }
+    }

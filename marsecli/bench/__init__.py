@@ -41,7 +41,7 @@ import numpy as np
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-from marsecli.bench.rows import best_time, row
+from marsecli.bench.rows import BenchResult, BenchRow, best_time, row
 from marsecli.human.anthropometry import subject_by_name
 from marsecli.human.motion import generate_motion
 from marsecli.io.project import BENCH_CONFIG, find_default
@@ -74,8 +74,8 @@ def _data(seed: int) -> tuple[np.ndarray, np.ndarray]:
     return h[::5], motion.psi[::5]
 
 
-def run_bench(quick: bool = False, seed: int = 0, config: Path | None = None) -> dict:
-    """Every figure as a dict row (module docstring); ``config`` holds the ``[mpc]`` section
+def run_bench(quick: bool = False, seed: int = 0, config: Path | None = None) -> BenchResult:
+    """Every figure as a row (module docstring); ``config`` holds the ``[mpc]`` section
     (default the project's :data:`~marsecli.io.project.BENCH_CONFIG`)."""
     config = config or find_default(BENCH_CONFIG)
     repeats = 2 if quick else 5
@@ -84,7 +84,7 @@ def run_bench(quick: bool = False, seed: int = 0, config: Path | None = None) ->
     h, psi = _data(seed)
     n = len(h)
     train, val = slice(0, n // 2), slice(n // 2, n)
-    results = {}
+    results: dict[str, BenchRow] = {}
 
     start = time.perf_counter()
     model, _ = train_swivel_gp(h[train], psi[train], h[val], psi[val], np.random.default_rng(seed))
@@ -153,14 +153,14 @@ def run_bench(quick: bool = False, seed: int = 0, config: Path | None = None) ->
     )
     results.update(_baseline_rows(jac, dis))
     results.update(_control_rows(quick, config))
-    return results
+    return BenchResult(rows=results)
 
 
 #: The baselines' online time per query in T3.3 (s): Jacobian, discomfort.
 THESIS_BASELINES = {"jacobian": 0.81e-3, "discomfort": 1.44e-3}
 
 
-def _baseline_rows(jacobian: float, discomfort: float) -> dict:
+def _baseline_rows(jacobian: float, discomfort: float) -> dict[str, BenchRow]:
     """Per-query time of each baseline against the thesis's (module docstring)."""
     rows = {}
     for name, ours in (("jacobian", jacobian), ("discomfort", discomfort)):
@@ -175,7 +175,7 @@ def _baseline_rows(jacobian: float, discomfort: float) -> dict:
     return rows
 
 
-def _control_rows(quick: bool, config: Path) -> dict:
+def _control_rows(quick: bool, config: Path) -> dict[str, BenchRow]:
     """Control-step, MPC-solve and real-time figures (module docstring)."""
     from marsecli.bench.mpc import mpc_peer_rows
     from marsecli.control import catalogue

@@ -37,7 +37,7 @@ from functools import partial
 import numpy as np
 from numpy.typing import NDArray
 
-from marsecli.bench.rows import row
+from marsecli.bench.rows import BenchRow, row
 from marsecli.control.base import joint_step
 from marsecli.control.mpc import CondensedQp, MpcProblem, TubeMpc
 from marsecli.errors import InputError
@@ -357,7 +357,7 @@ _HOW = {
 }
 
 
-def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict:
+def mpc_peer_rows(problem: MpcProblem, quick: bool) -> dict[str, BenchRow]:
     """The rows ``mpc_vs_<peer>_<class>_<cold|warm>`` (module docstring): marse's median and
     p99 against the peer's on the same states, the agreement of every peer solve."""
 

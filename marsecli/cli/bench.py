@@ -10,8 +10,9 @@ from marsecli.cli.app import (
     app,
     handles_errors,
 )
-from marsecli.io.jsontext import dumps
+from marsecli.cli.show import echo_table, saved_or_dumped
 from marsecli.io.project import BENCH_CONFIG
+from marsecli.report.document import Table
 
 
 @app.command()
@@ -31,9 +32,10 @@ def bench(
     from marsecli.bench import run_bench
 
     result = run_bench(quick=quick, config=config)
-    if as_json:
-        typer.echo(dumps(result, indent=2))
+    if saved_or_dumped(result, None, as_json):
         return
-    for name, row in result.items():
-        verdict = "ok" if row["pass"] else "MISSED"
-        typer.echo(f"{name:28s} {row['summary']}  target {row['target']}  {verdict}")
+    rows = [
+        [name, row.summary, row.target, "ok" if row.passed else "MISSED"]
+        for name, row in result.rows.items()
+    ]
+    echo_table(Table(["figure", "summary", "target", "verdict"], rows, "marse bench"))

@@ -33,13 +33,14 @@ def trajectory_excitation(
     ] = "exercise",
     seed: SeedOption = 0,
     robot: RobotOption = None,
+    as_json: JsonOption = False,
 ) -> None:
     """A periodic excitation for `marse identify`: a Fourier series per joint inside the joint,
     velocity and torque limits, chosen for a well-conditioned regressor of the wearer."""
     from marsecli.stages.excitation import write_excitation
 
     claim_outputs([out], inputs=[robot])
-    excitation, rows = write_excitation(
+    result = write_excitation(
         load_arm(robot),
         out,
         period=period,
@@ -49,10 +50,7 @@ def trajectory_excitation(
         limits=limits,
         seed=seed,
     )
-    typer.echo(
-        f"{rows} targets over {periods} x {period:g} s, base-regressor condition number "
-        f"{excitation.condition:.2f} -> {out}"
-    )
+    echo_result(result, as_json)
 
 
 @app.command()

@@ -15,10 +15,9 @@ from marsecli.cli.app import (
     handles_errors,
     trajectory_app,
 )
+from marsecli.cli.show import echo_result, saved_or_dumped
 from marsecli.io import project
-from marsecli.io.jsontext import dumps
 from marsecli.io.outputs import claim_outputs
-from marsecli.io.results import write_json
 from marsecli.robot.arm import load_arm
 from marsecli.stages import kinematics as kin_stage
 from marsecli.swivel.store import STD_MAX
@@ -70,23 +69,8 @@ def ik(
     summary = kin_stage.inverse(
         load_arm(robot), targets, out, swivel, limits, std_max, on_infeasible, swivel_rate
     )
-    if summary_out is not None:
-        write_json(summary_out, summary.__dict__)
-    if as_json:
-        typer.echo(dumps(summary.__dict__))
-        return
-    counts = summary.status_counts
-    typer.echo(
-        f"{summary.rows} of {summary.targets_in} targets -> {out}; swivel from "
-        f"{summary.swivel_source}; FK residual {summary.max_position_error_m:.2e} m, within "
-        f"'{summary.limits}' limits"
-    )
-    if counts.get("projected"):
-        typer.echo(
-            f"{counts['projected']} swivel angles projected onto the feasible set (largest "
-            f"{summary.max_shift_rad:.4f} rad, RMS {summary.rms_shift_rad:.4f} rad); the "
-            "status column names them"
-        )
+    if not saved_or_dumped(summary, summary_out, as_json, indent=None):
+        echo_result(summary, False)
     for name, what in (
         ("discontinuity", "jump between feasible swivel bands"),
         ("skipped", "left out"),
@@ -121,11 +105,7 @@ def fk(
 ) -> None:
     """Forward kinematics (3.3)-(3.9): joint angles to wrist pose and swivel angle."""
     claim_outputs([out], inputs=[joints, robot])
-    rows = kin_stage.forward(load_arm(robot), joints, out, limits)
-    if as_json:
-        typer.echo(dumps({"rows": rows, "out": str(out)}))
-    else:
-        typer.echo(f"{rows} configurations -> {out}")
+    echo_result(kin_stage.forward(load_arm(robot), joints, out, limits), as_json)
 
 
 @trajectory_app.command("infinity")

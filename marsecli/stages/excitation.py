@@ -11,11 +11,12 @@ from threadpoolctl import threadpool_limits
 from marsecli.errors import InputError
 from marsecli.human.anthropometry import Subject
 from marsecli.robot.arm import Arm
-from marsecli.robot.excitation import Excitation, design_excitation
+from marsecli.robot.excitation import design_excitation
 from marsecli.robot.model import build_model
 from marsecli.settings import MAX_SEED, number
 from marsecli.sim.wearer import add_wearer
 from marsecli.stages.kinematics import task_targets
+from marsecli.stages.results.kinematics import ExcitationResult
 from marsecli.targets import write_targets
 from marsecli.trajectories import solve_task
 
@@ -40,10 +41,10 @@ def write_excitation(
     rate: float = 100.0,
     limits: str = "exercise",
     seed: int = 0,
-) -> tuple[Excitation, int]:
+) -> ExcitationResult:
     """Design the excitation (``harmonics`` per joint, ``period`` s) inside ``limits`` and
     write ``periods`` periods of it, sampled at ``rate`` Hz, as a task-space CSV at ``out``.
-    Returns the excitation and the number of rows written."""
+    Returns what was written and the condition number of the excitation's base regressor."""
     number(period, "the period (s)", min=2.0, max=120.0, remedy="period")
     number(periods, "the number of periods", integer=True, min=1, max=100, remedy="periods")
     number(harmonics, "the number of harmonics", integer=True, min=1, max=20, remedy="harmonics")
@@ -78,4 +79,11 @@ def write_excitation(
             "off): try another --seed"
         )
     write_targets(out, targets)
-    return excitation, len(t)
+    return ExcitationResult(
+        out=str(out),
+        rows=len(t),
+        periods=periods,
+        period_s=period,
+        harmonics=harmonics,
+        condition=float(excitation.condition),
+    )

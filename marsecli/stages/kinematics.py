@@ -1,6 +1,5 @@
 """Stages of the kinematics commands: ``marse ik``, ``marse fk`` and ``marse trajectory``."""
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ from marsecli.robot.feasible import REASONS
 from marsecli.robot.hik import check_joint_limits, swivel_angle
 from marsecli.robot.kinematics import forward_kinematics, rotation_to_euler
 from marsecli.settings import number
+from marsecli.stages.results.kinematics import FkResult, IkResult
 from marsecli.swivel.store import STD_MAX, estimate_swivel, is_column, swivel_for_targets
 from marsecli.targets import read_targets, write_targets
 from marsecli.trajectories import (
@@ -30,42 +30,12 @@ from marsecli.trajectories import (
 
 __all__ = [
     "IK_COLUMNS",
-    "IkSummary",
     "forward",
     "inverse",
     "target_report",
     "task_targets",
     "write_infinity",
 ]
-
-
-@dataclass(frozen=True)
-class IkSummary:
-    """What ``marse ik`` did: sample count, the worst FK residuals of its own output, where the
-    swivel angles came from, the targets the GP is unsure of (``psi_std`` > ``std_max``), and
-    what the projection onto the feasible swivel set did to each target.
-
-    ``status_counts`` counts the targets per status (:data:`STATUS_FLAGS`; a target may have
-    several); ``targets`` lists every target that is not ``ok``: its ``line`` (CSV line, or
-    ``sample`` of an HDF5 file), ``t``, ``status`` names, ``shift_rad`` (projection, signed),
-    ``jump_rad`` (discontinuity) and, when unreachable, ``reason`` and ``detail``.
-    """
-
-    rows: int
-    max_position_error_m: float
-    max_orientation_error: float
-    limits: str
-    swivel_source: str
-    max_psi_std: float | None = None
-    flagged: int = 0
-    flagged_lines: tuple[int, ...] = ()
-    on_infeasible: str = "project"
-    swivel_rate_max: float | None = None
-    targets_in: int = 0
-    status_counts: dict = field(default_factory=dict)
-    max_shift_rad: float = 0.0
-    rms_shift_rad: float = 0.0
-    targets: tuple[dict, ...] = ()
 
 
 #: Units of the per-target columns ``marse ik`` writes besides t and q.
@@ -86,7 +56,8 @@ def _where(path: Path, index: int) -> dict:
 
 
 def target_report(solution: HikSolution, t: np.ndarray, path: Path) -> list[dict]:
-    """One entry per target that is not ``ok`` (:class:`IkSummary`)."""
+    """One entry per target that is not ``ok``
+    (:class:`~marsecli.stages.results.kinematics.IkResult`)."""
     rows = []
     for i in np.flatnonzero(solution.status):
         row = {
@@ -112,7 +83,7 @@ def inverse(
     std_max: float = STD_MAX,
     on_infeasible: str = "project",
     swivel_rate: float | None = None,
-) -> IkSummary:
+) -> IkResult:
     """HIK of every target in a CSV with its swivel angle projected onto the feasible set
     (:func:`~marsecli.trajectories.solve_task`); write ``t,q1…q7`` and the columns of
     :data:`IK_COLUMNS` (CSV or HDF5), and check FK on it."""
@@ -156,7 +127,7 @@ def inverse(
     }
     counts = {"ok": int(np.count_nonzero(solution.status == 0)), **counts}
     moved = np.abs(solution.shift[kept & np.isfinite(solution.shift)])
-    summary = IkSummary(
+    summary = IkResult(
         rows=len(q),
         max_position_error_m=float(np.abs(pose.wrist - targets.wrist[kept]).max()),
         max_orientation_error=float(np.abs(pose.rotation - targets.rotation[kept]).max()),
@@ -193,8 +164,8 @@ def inverse(
     return summary
 
 
-def forward(arm: Arm, joints_path: Path, out: Path, limits: str | None = None) -> int:
-    """FK of a joint trajectory; write the task-space CSV with the swivel angle. Returns rows.
+def forward(arm: Arm, joints_path: Path, out: Path, limits: str | None = None) -> FkResult:
+    """FK of a joint trajectory; write the task-space CSV with the swivel angle.
 
     Where the swivel angle is undefined (wrist on the vertical through the shoulder, e.g. the
     arm hanging straight) ``psi`` is written as 0.
@@ -205,7 +176,7 @@ def forward(arm: Arm, joints_path: Path, out: Path, limits: str | None = None) -
     except MarseError as exc:
         raise _located(exc, joints_path, 0) from None
     write_targets(out, task_targets(arm, t, q))
-    return len(t)
+    return FkResult(rows=len(t), out=str(out))
 
 
 def task_targets(arm: Arm, t: np.ndarray, q: np.ndarray) -> TaskTrajectory:
