@@ -35,7 +35,7 @@ def bench(
     if saved_or_dumped(result, None, as_json):
         return
     rows = [
-        [name, row.summary, row.target, "ok" if row.passed else "MISSED"]
+        [name, "ok" if row.passed else "MISSED", row.target, row.summary]
         for name, row in result.rows.items()
     ]
-    echo_table(Table(["figure", "summary", "target", "verdict"], rows, "marse bench"))
+    echo_table(Table(["figure", "verdict", "target", "summary"], rows, "marse bench"))
