@@ -128,6 +128,7 @@ def inverse(
     counts = {"ok": int(np.count_nonzero(solution.status == 0)), **counts}
     moved = np.abs(solution.shift[kept & np.isfinite(solution.shift)])
     summary = IkResult(
+        out=str(out),
         rows=len(q),
         max_position_error_m=float(np.abs(pose.wrist - targets.wrist[kept]).max()),
         max_orientation_error=float(np.abs(pose.rotation - targets.rotation[kept]).max()),

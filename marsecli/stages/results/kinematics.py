@@ -20,6 +20,7 @@ class IkResult(Result):
     file), ``t``, ``status`` names, ``shift_rad`` (projection, signed), ``jump_rad``
     (discontinuity) and, when unreachable, ``reason`` and ``detail``."""
 
+    out: str = fact()
     rows: int = fact("targets written")
     max_position_error_m: float = quantity("m", "FK position residual")
     max_orientation_error: float = fact("FK orientation residual")
