@@ -197,8 +197,13 @@ class Evaluation(Result):
             getattr(result, view)
         return result
 
+    @cached_property
+    def _tables(self) -> dict[str, Any]:
+        """The tables as plain JSON values, converted once for every view."""
+        return plain(self.tables)
+
     def _part(self, name: str, parse: Callable[[Any], T]) -> dict[str, T]:
-        tables = plain(self.tables)
+        tables = self._tables
         return entries(tables, name, parse) if name in tables else {}
 
     @cached_property
@@ -229,5 +234,5 @@ class Evaluation(Result):
     @cached_property
     def mirror(self) -> dict[str, MirrorTable]:
         """T5.4 and T5.5, those the trials cover."""
-        tables = plain(self.tables)
+        tables = self._tables
         return {n: MirrorTable.from_json(tables[n]) for n in ("T5.4", "T5.5") if n in tables}
