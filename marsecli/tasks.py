@@ -151,6 +151,12 @@ def run_tasks(
     client, cluster = _client(scheduler, workers)
     tornado = logging.getLogger("tornado.application")
     tornado.addFilter(_cancel_race)
+    # The cluster's own silencing is undone inside cluster.close(), before its comms have
+    # closed: a comm closed by a signal then logged its traceback at INFO on the command's
+    # stderr. distributed's logger stays quiet until the cluster is gone.
+    distributed = logging.getLogger("distributed")
+    level = distributed.level
+    distributed.setLevel(logging.CRITICAL)
     try:
         common = [client.scatter(value, broadcast=True) for value in shared]
         futures = {client.submit(function, *common, *task, pure=False): task for task in tasks}
@@ -167,6 +173,7 @@ def run_tasks(
         if cluster is not None:
             cluster.close()
         tornado.removeFilter(_cancel_race)
+        distributed.setLevel(level)
 
 
 def _cancel_race(record: logging.LogRecord) -> bool:
