@@ -13,7 +13,7 @@ from marsecli.io.outputs import file_named
 from marsecli.io.sweeptable import SweepTable
 from marsecli.report.figures import figure
 
-__all__ = ["plot_path", "replay_command", "retry_command", "summarise", "worst_path"]
+__all__ = ["logarithmic", "plot_path", "replay_command", "retry_command", "summarise", "worst_path"]
 
 
 def plot_path(table: Path) -> Path:
@@ -120,6 +120,8 @@ def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:
             shown = [c for c in controllers if per[c]["finished"]]
             values = [rms[ok & (names == c)] * 1e4 for c in shown]
             ax.boxplot(values, tick_labels=shown)
+            if logarithmic(values):
+                ax.set_yscale("log")
             ax.set_ylabel("mean RMS tracking error (1e-4 rad)")
             ax.set_title(f"sweep of {len(rms)} simulated trials")
     failures = [
@@ -134,6 +136,17 @@ def summarise(path: Path, plot: Path, *, shown: Path | None = None) -> dict:
         "plot": str(plot) if drawn else None,
         "simulated": True,
     }
+
+
+def logarithmic(values: list[np.ndarray]) -> bool:
+    """Whether a box plot of ``values`` (one array per controller) needs a logarithmic axis:
+    every value positive and the controllers' medians more than a decade apart, where a linear
+    axis would flatten the better controllers' boxes to a line."""
+    finite = [v[np.isfinite(v)] for v in values]
+    if not all(len(v) for v in finite) or any(np.any(v <= 0) for v in finite):
+        return False
+    medians = [float(np.median(v)) for v in finite]
+    return max(medians) > 10 * min(medians)
 
 
 def _worst(columns: dict, rows: np.ndarray, grid: dict, out: Path) -> dict | None:

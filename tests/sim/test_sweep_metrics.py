@@ -9,6 +9,7 @@ import pytest
 from marsecli.stages.evaluate import evaluate
 from marsecli.stages.mpc import tune_mpc
 from marsecli.stages.sweep import run_sweep
+from marsecli.stages.sweep_summary import logarithmic
 from marsecli.stages.sweep_worker import WorkerState
 from marsecli.stages.trial_request import TrialRequest
 from marsecli.stages.trials import simulate, simulated_metrics
@@ -79,3 +80,13 @@ def test_a_sweep_worker_builds_its_mpc_once_and_its_tasks_run_as_simulate_does(a
         scheduler="none",
     )
     assert summary["throughput"]["mpc_builds_here"] == 1  # three mpc-ism tasks
+
+
+def test_the_sweep_box_plot_goes_logarithmic_when_controllers_are_decades_apart():
+    """A controller the supervisor stops (mean RMS 0.27 rad) beside ones at 1e-3 rad: on a
+    linear axis the good ones' boxes are a line at zero."""
+    good, stopped = np.full(5, 1.2e-3), np.full(5, 0.27)
+    assert logarithmic([good, stopped])
+    assert not logarithmic([good, 3 * good])
+    assert not logarithmic([good, np.array([0.0, 0.3])])  # a zero has no logarithm
+    assert not logarithmic([good, np.array([np.nan])])
