@@ -133,6 +133,7 @@ def test_same_optimum_as_cvxpy_clarabel(problem):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)  # learned: 27 min alone on a quiet 2-core machine (CVXPY recompiles)
 @pytest.mark.parametrize("learned", [False, True])
 def test_same_optimum_on_three_thousand_states(problem, learned):
     compared, active_input, active_state, with_mu = _compare(problem, 3000, 1, learned)
