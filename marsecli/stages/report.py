@@ -53,14 +53,15 @@ def _sweep(arm: Arm, path: Path, folder: Path) -> Section:
     ]
     if summary.plot:
         blocks.append(Figure(plot, "Distribution of the mean RMS per controller over the sweep"))
-    for controller, entry in summary.spreads.items():
-        if entry.worst is None:
-            continue
-        blocks.append(f"Worst wearer of {controller}: {entry.worst[0]}; replay: {entry.worst[2]}")
+    worst = {c: e.worst for c, e in summary.spreads.items() if e.worst is not None}
+    written = _trials((worst_path(path, c) for c in worst), existing=True)
+    for controller, (task, _, replay) in worst.items():
+        blocks.append(f"Worst wearer of {controller}: {task}; replay: {replay}")
         trial = worst_path(path, controller)
-        if exists(trial):
-            record = TrialRecord.read(trial, min_steps=2)
-            blocks.append(view_link(arm, trial, record, folder, f"view-sweep-{controller}.html"))
+        if trial in written:
+            blocks.append(
+                view_link(arm, trial, written[trial], folder, f"view-sweep-{controller}.html")
+            )
     return Section("Sweep (simulated)", blocks)
 
 
